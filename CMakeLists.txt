@@ -1,0 +1,99 @@
+cmake_minimum_required(VERSION 3.18)
+project(sidetrack VERSION 0.1.0 LANGUAGES C)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SIDETRACK_WERROR "Treat warnings as errors" OFF)
+option(SIDETRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SIDETRACK_TESTS "Build the tests" ON)
+
+include(GNUInstallDirs)
+find_package(PkgConfig REQUIRED)
+find_package(SUNDIALS 6 REQUIRED CONFIG)
+find_package(NLopt 2.7 REQUIRED CONFIG)
+pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
+pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
+pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
+
+# Results must not depend on FMA contraction (reproducibility across builds).
+set(SIDETRACK_WARNINGS -Wall -Wextra -Wshadow -Wconversion -ffp-contract=off)
+if(SIDETRACK_WERROR)
+  list(APPEND SIDETRACK_WARNINGS -Werror)
+endif()
+if(SIDETRACK_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+set(SIDETRACK_LIB_SOURCES
+  src/util.c
+  src/units.c
+  src/params.c
+  src/problem.c
+  src/model.c
+  src/contact.c
+  src/bit.c
+  src/beam.c
+  src/stages.c
+  src/integrate.c
+  src/simulate.c
+  src/window.c
+  src/output.c
+  src/plot.c
+)
+
+add_library(libsidetrack ${SIDETRACK_LIB_SOURCES})
+set_target_properties(libsidetrack PROPERTIES OUTPUT_NAME sidetrack
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  PUBLIC_HEADER include/sidetrack.h POSITION_INDEPENDENT_CODE ON)
+target_include_directories(libsidetrack PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_options(libsidetrack PRIVATE ${SIDETRACK_WARNINGS})
+target_link_libraries(libsidetrack
+  PRIVATE SUNDIALS::arkode_shared SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
+          SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
+          PkgConfig::INIH PkgConfig::JANSSON PkgConfig::GSL PkgConfig::PLPLOT
+  PUBLIC m)
+add_library(sidetrack::sidetrack ALIAS libsidetrack)
+
+# The CLI is a pure client of the public header.
+add_executable(sidetrack src/main.c)
+target_compile_options(sidetrack PRIVATE ${SIDETRACK_WARNINGS})
+target_link_libraries(sidetrack PRIVATE libsidetrack)
+
+add_executable(bench_simulate bench/bench_simulate.c)
+target_compile_options(bench_simulate PRIVATE ${SIDETRACK_WARNINGS})
+target_include_directories(bench_simulate PRIVATE src)
+target_link_libraries(bench_simulate PRIVATE libsidetrack)
+
+# ---- install: library, header, CMake package config, pkg-config file
+install(TARGETS libsidetrack sidetrack EXPORT sidetrackTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT sidetrackTargets NAMESPACE sidetrack::
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sidetrack)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/sidetrackConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/sidetrackConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sidetrack)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/sidetrackConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sidetrackConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/sidetrackConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sidetrack)
+configure_file(cmake/sidetrack.pc.in ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
+if(SIDETRACK_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,41 @@
+/*
+ * internal.h -- declarations shared between the library's modules; not API.
+ */
+#ifndef SIDETRACK_INTERNAL_H
+#define SIDETRACK_INTERNAL_H
+
+#include "sidetrack.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+#if defined(__GNUC__)
+#define ST_PRINTF(a, b) __attribute__((format(printf, a, b)))
+#else
+#define ST_PRINTF(a, b)
+#endif
+
+/* snprintf into an optional message buffer. */
+void st_msg(char *msg, size_t len, const char *fmt, ...) ST_PRINTF(3, 4);
+const char *st_dim_name(sidetrack_dim d);
+
+/* Monotonic wall clock [s]. */
+double st_now(void);
+
+/* Write a file atomically: open "path.tmp.PID", the caller writes, then
+ * st_atomic_commit() renames it over path (or st_atomic_abort() removes it). */
+typedef struct {
+  FILE *f;
+  char tmp[4096];
+  char path[4096];
+  int is_stdout;
+} st_atomic_file;
+sidetrack_status st_atomic_open(st_atomic_file *af, const char *path, char *msg, size_t msglen);
+sidetrack_status st_atomic_commit(st_atomic_file *af, char *msg, size_t msglen);
+void st_atomic_abort(st_atomic_file *af);
+
+#endif

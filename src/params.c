@@ -1,0 +1,331 @@
+/*
+ * params.c -- the key table of MODEL 8, the "paper" preset, and the one
+ * validation function.
+ *
+ * Every problem-file key maps to one field of sidetrack_params. The table
+ * knows each key's dimension (hence the units it accepts), its default and
+ * where in the paper the value comes from.
+ */
+#include "internal.h"
+
+#include <math.h>
+#include <stddef.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef enum { K_DOUBLE, K_METHOD, K_LATERAL, K_AUTO_P3, K_AUTO_T3 } kind_t;
+
+typedef struct {
+  sidetrack_param_info info;
+  kind_t kind;
+  size_t off;      /* offset of the double field */
+  int positive;    /* 1: must be > 0; 2: must be >= 0; 0: any finite */
+} key_def;
+
+#define D(key, field, dim, unit, pos, help) \
+  {{key, dim, unit, NULL, help}, K_DOUBLE, offsetof(sidetrack_params, field), pos}
+
+static const key_def keys[] = {
+    D("tool.L1", L1, SIDETRACK_DIM_LENGTH, "m", 1, "L1, restraint end to watermelon mill A (Table 1: 640 mm)"),
+    D("tool.L2", L2, SIDETRACK_DIM_LENGTH, "m", 1, "L2, watermelon mill A to pilot mill B (Table 1: 320 mm)"),
+    D("tool.L3", L3, SIDETRACK_DIM_LENGTH, "m", 1, "L3, pilot mill B to window mill C (Table 1: 320 mm)"),
+    D("tool.outer_diameter", Do, SIDETRACK_DIM_LENGTH, "m", 1, "D_out (Table 1: 215.9 mm)"),
+    D("tool.inner_diameter", Di, SIDETRACK_DIM_LENGTH, "m", 2, "D_in (Table 1: 86.1 mm)"),
+    D("tool.window_mill_diameter", d_mill, SIDETRACK_DIM_LENGTH, "m", 1, "d of Eq. 59 (Sec. 3.4: 184.15 mm)"),
+    D("tool.eccentricity", e, SIDETRACK_DIM_LENGTH, "m", 2, "e, Eq. 18 (Table 1: 8 mm)"),
+    D("tool.unbalanced_mass", m_b, SIDETRACK_DIM_MASS, "kg", 2, "m_b (Table 1: 10 kg); no printed equation uses it"),
+    D("material.youngs_modulus", E, SIDETRACK_DIM_PRESSURE, "Pa", 1, "E (Table 1: 2.1e11 Pa)"),
+    D("material.shear_modulus", G, SIDETRACK_DIM_PRESSURE, "Pa", 1, "G (Table 1: 7.7e10 Pa)"),
+    D("material.density", rho, SIDETRACK_DIM_DENSITY, "kg/m^3", 1, "rho (Table 1: 7800 kg/m^3)"),
+    D("casing.inner_diameter", Dc, SIDETRACK_DIM_LENGTH, "m", 1, "D_c, Eq. 45 (Table 1: 244.5 mm)"),
+    D("casing.diameter", D, SIDETRACK_DIM_LENGTH, "m", 1, "D of Eq. 59 (Sec. 3.4: 244.48 mm)"),
+    D("casing.wall_thickness", wall, SIDETRACK_DIM_LENGTH, "m", 2, "delta of Eq. 59 (Sec. 3.4: 13.84 mm)"),
+    D("whipstock.angle", alpha, SIDETRACK_DIM_ANGLE, "rad", 1, "alpha (Table 1: 2 deg)"),
+    D("whipstock.support_force", F_ob, SIDETRACK_DIM_FORCE, "N", 2, "F_ob, Eq. 18 (Table 1: 200 kN)"),
+    D("operation.wob", W0, SIDETRACK_DIM_FORCE, "N", 1, "W0, initial weight on bit (Table 1: 30 kN)"),
+    D("operation.speed", theta, SIDETRACK_DIM_ANGULAR_SPEED, "rad/s", 1, "theta, top speed (Table 1: 3.14 rad/s)"),
+    D("operation.initial_twist", phi_t0, SIDETRACK_DIM_ANGLE, "rad", 0, "phi_t0, top initial angle (Table 1: 10 deg)"),
+    D("contact.stiffness", k_p, SIDETRACK_DIM_STIFFNESS, "N/m", 2, "k_p, Eq. 48 (Table 1: 1e8 N/m)"),
+    D("contact.damping", c_p, SIDETRACK_DIM_DAMPING, "N*s/m", 2, "c_p, Eq. 48 (Table 1: 5e3 N s/m)"),
+    D("contact.friction", mu_r, SIDETRACK_DIM_NONE, "", 2, "mu_r, Eqs. 18, 49 (not given; default = mu_d)"),
+    D("contact.axial_slip_velocity", v_s, SIDETRACK_DIM_VELOCITY, "m/s", 1, "v_s, regularises sign(z') (1e-4 m/s)"),
+    D("bit.stiffness", k_c, SIDETRACK_DIM_STIFFNESS, "N/m", 1, "k_c, Eq. 54 (Table 1 '25e3', read as 25 kN/mm)"),
+    D("bit.static_friction", mu_e, SIDETRACK_DIM_NONE, "", 2, "mu_e, Eq. 58 (Table 1: 0.35)"),
+    D("bit.dynamic_friction", mu_d, SIDETRACK_DIM_NONE, "", 2, "mu_d, Eq. 58 (Table 1: 0.1)"),
+    D("bit.steepness", eps, SIDETRACK_DIM_INV_ANGULAR_SPEED, "s/rad", 2, "eps, Eq. 58 (Table 1: 0.5)"),
+    D("bit.decay", tau, SIDETRACK_DIM_INV_ANGULAR_SPEED, "s/rad", 2, "tau, Eq. 58 (not given: 1 s/rad)"),
+    D("bit.cutting_coefficient", zeta, SIDETRACK_DIM_NONE, "", 2, "zeta, Eq. 55 (Table 1: 0.1)"),
+    D("bit.surface_amplitude", s0, SIDETRACK_DIM_LENGTH, "m", 2, "s0, Eq. 54 (Table 1: 0.001 m)"),
+    D("bit.lobes", n_b, SIDETRACK_DIM_NONE, "", 2, "n_b, Eq. 54 (Table 1: 3)"),
+    D("bit.rop_c1", c1, SIDETRACK_DIM_SI, "m/(s*N*(rad/s)^0.5)", 2, "c1, Eq. 57 (Table 1: 1.35e-8)"),
+    D("bit.rop_c2", c2, SIDETRACK_DIM_VELOCITY, "m/s", 2, "c2, Eq. 57 (Table 1: 1.9e-4 m/s)"),
+    D("damping.axial", c_a, SIDETRACK_DIM_DAMPING, "N*s/m", 2, "c_a, Eq. 12 (not given: 5e3)"),
+    D("damping.lateral", c_b, SIDETRACK_DIM_DAMPING, "N*s/m", 2, "c_b, Eq. 12 (not given: 5e3)"),
+    D("damping.torsional", c_t, SIDETRACK_DIM_ROT_DAMPING, "N*m*s/rad", 2, "c_t, Eq. 12 (not given: 100)"),
+    D("stage3.lateral_force", F_lat, SIDETRACK_DIM_FORCE, "N", 2, "F_lat, Sec. 3.3 (23.3 kN)"),
+    {{"stage3.wob", SIDETRACK_DIM_FORCE, "N", "auto", "P: auto = operation.wob (paper printed 5 t)"},
+     K_AUTO_P3, offsetof(sidetrack_params, P3), 2},
+    {{"stage3.torque", SIDETRACK_DIM_TORQUE, "N*m", "auto",
+      "T: auto = max |T_b| of stage 3 (paper printed 130 kN m)"},
+     K_AUTO_T3, offsetof(sidetrack_params, T3), 0},
+    D("simulation.duration", duration, SIDETRACK_DIM_TIME, "s", 1, "simulated time per stage (0.2 s)"),
+    {{"simulation.lateral_stiffness", SIDETRACK_DIM_CHOICE, "", "beam|paper",
+      "beam: pinned-pinned flexibility (Eq. 11); paper: printed 33 and 48 EI/L^3"},
+     K_LATERAL, 0, 0},
+    {{"simulation.method", SIDETRACK_DIM_CHOICE, "", "erk|cvode",
+      "erk: ARKODE explicit RK (Fehlberg 7(8)); cvode: CVODE BDF"},
+     K_METHOD, 0, 0},
+    D("simulation.rtol", rtol, SIDETRACK_DIM_NONE, "", 1, "relative tolerance (1e-8)"),
+    D("simulation.atol", atol, SIDETRACK_DIM_NONE, "", 1, "absolute tolerance, scalar, SI (1e-12)"),
+    D("simulation.gravity", g, SIDETRACK_DIM_ACCELERATION, "m/s^2", 2, "g (9.81 m/s^2)"),
+    D("simulation.max_steps", max_steps, SIDETRACK_DIM_NONE, "", 1, "step budget per stage (2e6)"),
+    D("simulation.output_step", output_step, SIDETRACK_DIM_TIME, "s", 1, "time-series grid of --csv/--plot (10 us)"),
+};
+
+#define NKEYS (sizeof keys / sizeof keys[0])
+
+size_t sidetrack_param_count(void) { return NKEYS; }
+
+const sidetrack_param_info *sidetrack_param_at(size_t i) { return i < NKEYS ? &keys[i].info : NULL; }
+
+static const key_def *find(const char *key) {
+  if (!key) return NULL;
+  for (size_t i = 0; i < NKEYS; i++)
+    if (strcmp(keys[i].info.key, key) == 0) return &keys[i];
+  return NULL;
+}
+
+const sidetrack_param_info *sidetrack_param_find(const char *key) {
+  const key_def *k = find(key);
+  return k ? &k->info : NULL;
+}
+
+static double *field(sidetrack_params *p, const key_def *k) { return (double *)((char *)p + k->off); }
+static const double *cfield(const sidetrack_params *p, const key_def *k) {
+  return (const double *)((const char *)p + k->off);
+}
+
+sidetrack_status sidetrack_params_preset(sidetrack_params *p, const char *name) {
+  if (!p) return SIDETRACK_EINVAL;
+  if (name && strcmp(name, "paper") != 0) return SIDETRACK_EINVAL;
+  memset(p, 0, sizeof *p);
+  const double mm = 1e-3, deg = M_PI / 180.0;
+  p->L1 = 640 * mm, p->L2 = 320 * mm, p->L3 = 320 * mm;
+  p->Do = 215.9 * mm, p->Di = 86.1 * mm, p->d_mill = 184.15 * mm;
+  p->e = 8 * mm, p->m_b = 10.0;
+  p->E = 2.1e11, p->G = 7.7e10, p->rho = 7800.0;
+  p->Dc = 244.5 * mm, p->D = 244.48 * mm, p->wall = 13.84 * mm;
+  p->alpha = 2 * deg, p->F_ob = 200e3;
+  p->W0 = 30e3, p->theta = 3.14, p->phi_t0 = 10 * deg;
+  p->k_p = 1e8, p->c_p = 5e3, p->mu_r = 0.1, p->v_s = 1e-4;
+  p->k_c = 2.5e7, p->mu_e = 0.35, p->mu_d = 0.1, p->eps = 0.5, p->tau = 1.0;
+  p->zeta = 0.1, p->s0 = 1e-3, p->n_b = 3.0, p->c1 = 1.35e-8, p->c2 = 1.9e-4;
+  p->c_a = 5e3, p->c_b = 5e3, p->c_t = 100.0;
+  p->F_lat = 23.3e3, p->P3 = 0.0, p->T3 = 0.0, p->P3_auto = 1, p->T3_auto = 1;
+  p->duration = 0.2, p->rtol = 1e-8, p->atol = 1e-12, p->g = 9.81;
+  p->max_steps = 2e6, p->output_step = 1e-5;
+  p->method = SIDETRACK_ERK, p->lateral = SIDETRACK_LATERAL_BEAM, p->flags = 0;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_params_format(const sidetrack_params *p, const char *key, char *buf,
+                                         size_t buflen) {
+  const key_def *k = find(key);
+  if (!p || !k || !buf) return SIDETRACK_EKEY;
+  switch (k->kind) {
+    case K_METHOD: snprintf(buf, buflen, "%s", p->method == SIDETRACK_CVODE ? "cvode" : "erk"); break;
+    case K_LATERAL:
+      snprintf(buf, buflen, "%s", p->lateral == SIDETRACK_LATERAL_PAPER ? "paper" : "beam");
+      break;
+    case K_AUTO_P3:
+    case K_AUTO_T3: {
+      int is_auto = k->kind == K_AUTO_P3 ? p->P3_auto : p->T3_auto;
+      if (is_auto) {
+        snprintf(buf, buflen, "auto");
+        break;
+      }
+    } /* fall through */
+    case K_DOUBLE: snprintf(buf, buflen, "%.17g", *cfield(p, k)); break;
+  }
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_params_get(const sidetrack_params *p, const char *key, double *value) {
+  const key_def *k = find(key);
+  if (!p || !value) return SIDETRACK_EINVAL;
+  if (!k) return SIDETRACK_EKEY;
+  if (k->kind == K_METHOD || k->kind == K_LATERAL) return SIDETRACK_EINVAL;
+  if ((k->kind == K_AUTO_P3 && p->P3_auto) || (k->kind == K_AUTO_T3 && p->T3_auto))
+    return SIDETRACK_EINVAL;
+  *value = *cfield(p, k);
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_params_set_si(sidetrack_params *p, const char *key, double value) {
+  const key_def *k = find(key);
+  if (!p) return SIDETRACK_EINVAL;
+  if (!k) return SIDETRACK_EKEY;
+  if (k->kind == K_METHOD || k->kind == K_LATERAL) return SIDETRACK_EINVAL;
+  if (!isfinite(value)) return SIDETRACK_ENONFINITE;
+  *field(p, k) = value;
+  if (k->kind == K_AUTO_P3) p->P3_auto = 0;
+  if (k->kind == K_AUTO_T3) p->T3_auto = 0;
+  return SIDETRACK_OK;
+}
+
+/* Trim leading and trailing blanks into buf. */
+static const char *trim(const char *s, char *buf, size_t n) {
+  while (*s == ' ' || *s == '\t') s++;
+  size_t l = strlen(s);
+  while (l > 0 && (s[l - 1] == ' ' || s[l - 1] == '\t' || s[l - 1] == '\r' || s[l - 1] == '\n')) l--;
+  if (l >= n) l = n - 1;
+  memcpy(buf, s, l);
+  buf[l] = '\0';
+  return buf;
+}
+
+sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, const char *text,
+                                      char *msg, size_t msglen) {
+  const key_def *k = find(key);
+  if (!p || !text) return SIDETRACK_EINVAL;
+  if (!k) {
+    st_msg(msg, msglen, "unknown key");
+    return SIDETRACK_EKEY;
+  }
+  char word[64];
+  trim(text, word, sizeof word);
+  switch (k->kind) {
+    case K_METHOD:
+      if (strcmp(word, "erk") == 0) p->method = SIDETRACK_ERK;
+      else if (strcmp(word, "cvode") == 0) p->method = SIDETRACK_CVODE;
+      else {
+        st_msg(msg, msglen, "'%s' is not one of erk, cvode", word);
+        return SIDETRACK_ESYNTAX;
+      }
+      return SIDETRACK_OK;
+    case K_LATERAL:
+      if (strcmp(word, "beam") == 0) p->lateral = SIDETRACK_LATERAL_BEAM;
+      else if (strcmp(word, "paper") == 0) p->lateral = SIDETRACK_LATERAL_PAPER;
+      else {
+        st_msg(msg, msglen, "'%s' is not one of beam, paper", word);
+        return SIDETRACK_ESYNTAX;
+      }
+      return SIDETRACK_OK;
+    case K_AUTO_P3:
+    case K_AUTO_T3:
+      if (strcmp(word, "auto") == 0) {
+        if (k->kind == K_AUTO_P3) p->P3_auto = 1;
+        else p->T3_auto = 1;
+        return SIDETRACK_OK;
+      }
+      break;
+    case K_DOUBLE: break;
+  }
+  double v;
+  sidetrack_status s = sidetrack_parse_quantity(text, k->info.dim, &v, msg, msglen);
+  if (s != SIDETRACK_OK) return s;
+  if (k->positive == 1 && !(v > 0)) {
+    st_msg(msg, msglen, "must be positive, got %g %s", v, k->info.si_unit);
+    return SIDETRACK_EINVAL;
+  }
+  if (k->positive == 2 && !(v >= 0)) {
+    st_msg(msg, msglen, "must not be negative, got %g %s", v, k->info.si_unit);
+    return SIDETRACK_EINVAL;
+  }
+  return sidetrack_params_set_si(p, key, v);
+}
+
+sidetrack_status sidetrack_params_validate(const sidetrack_params *p, char *msg, size_t msglen) {
+  if (!p) return SIDETRACK_EINVAL;
+  for (size_t i = 0; i < NKEYS; i++) {
+    const key_def *k = &keys[i];
+    if (k->kind == K_METHOD || k->kind == K_LATERAL) continue;
+    if ((k->kind == K_AUTO_P3 && p->P3_auto) || (k->kind == K_AUTO_T3 && p->T3_auto)) continue;
+    double v = *cfield(p, k);
+    if (!isfinite(v)) {
+      st_msg(msg, msglen, "%s: not a finite number", k->info.key);
+      return SIDETRACK_ENONFINITE;
+    }
+    if ((k->positive == 1 && !(v > 0)) || (k->positive == 2 && !(v >= 0))) {
+      st_msg(msg, msglen, "%s: must be %s, got %g %s", k->info.key,
+             k->positive == 1 ? "positive" : "non-negative", v, k->info.si_unit);
+      return SIDETRACK_EINVAL;
+    }
+  }
+  if (p->method != SIDETRACK_ERK && p->method != SIDETRACK_CVODE) {
+    st_msg(msg, msglen, "simulation.method: not erk or cvode");
+    return SIDETRACK_EINVAL;
+  }
+  if (p->lateral != SIDETRACK_LATERAL_BEAM && p->lateral != SIDETRACK_LATERAL_PAPER) {
+    st_msg(msg, msglen, "simulation.lateral_stiffness: not beam or paper");
+    return SIDETRACK_EINVAL;
+  }
+  /* geometry: a hollow body, inside the casing, mills that fit */
+  if (!(p->Di < p->Do)) {
+    st_msg(msg, msglen, "tool.inner_diameter: %g mm is not smaller than tool.outer_diameter %g mm",
+           p->Di * 1e3, p->Do * 1e3);
+    return SIDETRACK_EGEOMETRY;
+  }
+  if (!(p->Do < p->Dc)) {
+    st_msg(msg, msglen,
+           "tool.outer_diameter: tool (%g mm) is not narrower than casing.inner_diameter (%g mm)",
+           p->Do * 1e3, p->Dc * 1e3);
+    return SIDETRACK_EGEOMETRY;
+  }
+  if (!(p->d_mill < p->D)) {
+    st_msg(msg, msglen,
+           "tool.window_mill_diameter: mill (%g mm) is not smaller than casing.diameter (%g mm), "
+           "Eq. 59 needs d < D",
+           p->d_mill * 1e3, p->D * 1e3);
+    return SIDETRACK_EGEOMETRY;
+  }
+  if (!(p->alpha < M_PI / 2)) {
+    st_msg(msg, msglen, "whipstock.angle: must be below 90 deg");
+    return SIDETRACK_EGEOMETRY;
+  }
+  /* the three segments must make a tool a slender beam model can describe:
+   * the total length is at least ten outer diameters (Euler-Bernoulli) and
+   * at most 20 m (beyond that the "tool" is a drill string, MODEL 1). */
+  double L = p->L1 + p->L2 + p->L3;
+  if (!(L <= 20.0)) {
+    st_msg(msg, msglen, "tool.L3: L1+L2+L3 = %g m does not fit the 20 m model limit", L);
+    return SIDETRACK_EGEOMETRY;
+  }
+  if (!(L >= 2.0 * p->Do)) {
+    st_msg(msg, msglen, "tool.L3: L1+L2+L3 = %g mm is shorter than two outer diameters", L * 1e3);
+    return SIDETRACK_EGEOMETRY;
+  }
+  if (!(p->rtol < 1e-2) || !(p->rtol >= 1e-14)) {
+    st_msg(msg, msglen, "simulation.rtol: %g is outside [1e-14, 1e-2)", p->rtol);
+    return SIDETRACK_EINVAL;
+  }
+  if (!(p->output_step <= p->duration)) {
+    st_msg(msg, msglen, "simulation.output_step: longer than simulation.duration");
+    return SIDETRACK_EINVAL;
+  }
+  if ((p->flags & SIDETRACK_TOP_FIXED) == 0 && !(sidetrack_rop(p) > 0)) {
+    st_msg(msg, msglen, "bit.rop_c2: Eq. 57 gives no positive ROP");
+    return SIDETRACK_EINVAL;
+  }
+  return SIDETRACK_OK;
+}
+
+double sidetrack_rop(const sidetrack_params *p) { return p->c1 * p->W0 * sqrt(p->theta) + p->c2; }
+
+const char *sidetrack_strerror(sidetrack_status s) {
+  switch (s) {
+    case SIDETRACK_OK: return "success";
+    case SIDETRACK_EINVAL: return "invalid value";
+    case SIDETRACK_ESYNTAX: return "syntax error";
+    case SIDETRACK_EKEY: return "unknown or missing key";
+    case SIDETRACK_EUNIT: return "wrong unit";
+    case SIDETRACK_EGEOMETRY: return "impossible geometry";
+    case SIDETRACK_EDOMAIN: return "argument outside the domain";
+    case SIDETRACK_EIO: return "input/output error";
+    case SIDETRACK_ENOMEM: return "out of memory";
+    case SIDETRACK_ESOLVER: return "time integrator failed";
+    case SIDETRACK_ESTEPS: return "step budget exhausted";
+    case SIDETRACK_ENONFINITE: return "not a finite number";
+  }
+  return "unknown status";
+}
