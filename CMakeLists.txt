@@ -42,6 +42,7 @@ set(SIDETRACK_LIB_SOURCES
   src/beam.c
   src/stages.c
   src/integrate.c
+  src/observe.c
   src/simulate.c
   src/window.c
   src/output.c

@@ -73,7 +73,7 @@ static const key_def keys[] = {
       "beam: pinned-pinned flexibility (Eq. 11); paper: printed 33 and 48 EI/L^3"},
      K_LATERAL, 0, 0},
     {{"simulation.method", SIDETRACK_DIM_CHOICE, "", "erk|cvode",
-      "erk: ARKODE explicit RK (Fehlberg 7(8)); cvode: CVODE BDF"},
+      "erk: ARKODE explicit RK (Dormand-Prince 5(4)); cvode: CVODE BDF"},
      K_METHOD, 0, 0},
     D("simulation.rtol", rtol, SIDETRACK_DIM_NONE, "", 1, "relative tolerance (1e-8)"),
     D("simulation.atol", atol, SIDETRACK_DIM_NONE, "", 1, "absolute tolerance, scalar, SI (1e-12)"),

@@ -1,0 +1,65 @@
+/*
+ * integrate.h -- SUNDIALS time integration of one stage, with switching
+ * roots, restarts and continuous-solution observation. Internal.
+ */
+#ifndef SIDETRACK_INTEGRATE_H
+#define SIDETRACK_INTEGRATE_H
+
+#include "model.h"
+
+#include <sundials/sundials_context.h>
+
+/* ---- observer (observe.c): extrema and means over the continuous solution */
+
+/* Tracked quantities: per free node i: x_i, rho_i; tip: phi_tip', T_b. */
+#define ST_MAX_Q (2 * ST_MAX_FREE + 2)
+
+/* Dense output of the integrator: y(t) (k = 0) for t in the last step. */
+typedef int (*st_dense_fn)(void *ctx, double t, double *y);
+
+typedef struct {
+  const st_stage *sm;
+  int nq;                       /* number of tracked quantities */
+  double qmax[ST_MAX_Q], qmin[ST_MAX_Q];
+  double t_prev;                /* last observed time */
+  double q_prev[ST_MAX_Q], dq_prev[ST_MAX_Q];
+  double wob_prev;              /* W_b at t_prev */
+  double wob_integral;          /* integral of W_b dt */
+  long refinements;
+  /* time-series recording on the grid k * dt_out */
+  int record;
+  double dt_out;
+  long next_out;                /* index of the next grid point to record */
+  size_t ncols, nrows, cap;
+  double *rows;
+} st_observer;
+
+void st_obs_init(st_observer *ob, const st_stage *sm, int record, double dt_out);
+void st_obs_free(st_observer *ob);
+/* First point (t0, y0). Returns 0, or -1 on allocation failure. */
+int st_obs_start(st_observer *ob, double t0, const double *y0);
+/* The solution on (t_prev, t1] is available through dense(ctx, t, y);
+ * y1 = y(t1) exactly. Returns 0, or < 0 on failure. */
+int st_obs_advance(st_observer *ob, double t1, const double *y1, st_dense_fn dense, void *ctx);
+
+/* ---- integrator (integrate.c) */
+
+typedef struct st_integ st_integ;
+
+st_integ *st_integ_create(SUNContext ctx, sidetrack_method method, int neq);
+void st_integ_destroy(st_integ *ig);
+
+typedef struct {
+  long steps, rhs_evals, restarts, roots;
+  double wall_s;
+} st_run_stats;
+
+/* Integrate stage sm from 0 to p->duration from y0, feeding ob. */
+sidetrack_status st_integ_run(st_integ *ig, const st_stage *sm, const double *y0, st_observer *ob,
+                              st_run_stats *stats, char *msg, size_t msglen);
+
+/* Quantities and their time derivatives at (t, y) (observe.c). */
+void st_quantities(const st_stage *sm, double t, const double *y, double *q, double *dq,
+                   double *W_b);
+
+#endif

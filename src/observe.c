@@ -1,0 +1,211 @@
+/*
+ * observe.c -- extrema and means over the continuous solution (MODEL 7).
+ *
+ * Every maximum and minimum the model reports (|x_i|, rho_i, phi_tip',
+ * |T_b|) is taken over the continuous solution, not over solver steps: the
+ * quantities are sampled on each step at the 4-point Gauss-Lobatto nodes
+ * through the integrator's dense output, and wherever a quantity's time
+ * derivative (known in closed form from the state) changes sign between two
+ * samples in a way that could beat the current extreme, the extremum is
+ * located by the Illinois method on the derivative of the dense solution.
+ * The same Lobatto nodes integrate the WOB (exact for degree 5 on each
+ * step); the integrator restarts at every bit lift-off, so W_b is smooth
+ * inside a step.
+ */
+#include "integrate.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* Eq. 58's f and its derivative. */
+static double bit_friction_deriv(const sidetrack_params *p, double w) {
+  double aw = fabs(w), den = 1.0 + p->tau * aw;
+  double gw = (p->mu_e - p->mu_d) / den + p->mu_d;
+  double dg = -(p->mu_e - p->mu_d) * p->tau * (w > 0 ? 1.0 : w < 0 ? -1.0 : 0.0) / (den * den);
+  return (2.0 / M_PI) * (p->eps / (1.0 + p->eps * p->eps * w * w) * gw + atan(p->eps * w) * dg);
+}
+
+void st_quantities(const st_stage *sm, double t, const double *y, double *q, double *dq,
+                   double *W_b) {
+  const sidetrack_params *p = sm->p;
+  const int nq = sm->ndof, tip = sm->na - 1;
+  const double *pos = y, *vel = y + nq;
+  int j = 0;
+  for (int i = 0; i < sm->nf; i++) {
+    double x = pos[st_ix(sm, i)], yy = pos[st_iy(sm, i)];
+    double xd = vel[st_ix(sm, i)], yd = vel[st_iy(sm, i)];
+    q[j] = x;
+    dq[j++] = xd;
+    double rho = hypot(x, yy);
+    q[j] = rho;
+    dq[j++] = rho > 0 ? (x * xd + yy * yd) / rho : hypot(xd, yd);
+  }
+  double z = pos[st_iz(sm, tip)], zd = vel[st_iz(sm, tip)];
+  double phi = pos[st_iphi(sm, tip)], phid = vel[st_iphi(sm, tip)];
+  double W, T;
+  st_bit_forces(sm, t, z, phi, phid, &W, &T);
+  /* tip torsional acceleration: its own row of the equation of motion */
+  double phi_up = tip > 0 ? pos[st_iphi(sm, tip - 1)] : st_phitop(sm, t);
+  double acc = (-p->c_t * phid - sm->kt[tip] * (phi - phi_up) - T) / sm->J[tip];
+  q[j] = phid;
+  dq[j++] = acc;
+  double dT = 0;
+  if (sm->bit_on) {
+    double r = sm->d.r;
+    double pen = st_bit_penetration(sm, t, z, phi);
+    double dW = pen > 0 ? p->k_c * (zd - sm->d.v0 - p->s0 * p->n_b * cos(p->n_b * phi) * phid) : 0.0;
+    double h = (2.0 / 3.0) * r * st_bit_friction(p, phid) + p->zeta * sqrt(r * sm->d.delta_c);
+    dT = dW * h + W * (2.0 / 3.0) * r * bit_friction_deriv(p, phid) * acc;
+  }
+  q[j] = T;
+  dq[j++] = dT;
+  *W_b = W;
+}
+
+void st_obs_init(st_observer *ob, const st_stage *sm, int record, double dt_out) {
+  memset(ob, 0, sizeof *ob);
+  ob->sm = sm;
+  ob->nq = 2 * sm->nf + 2;
+  ob->record = record;
+  ob->dt_out = dt_out;
+  ob->ncols = 1 + (size_t)sm->neq + 2;
+}
+
+void st_obs_free(st_observer *ob) {
+  free(ob->rows);
+  ob->rows = NULL;
+  ob->nrows = ob->cap = 0;
+}
+
+static void take(st_observer *ob, const double *q) {
+  for (int j = 0; j < ob->nq; j++) {
+    if (q[j] > ob->qmax[j]) ob->qmax[j] = q[j];
+    if (q[j] < ob->qmin[j]) ob->qmin[j] = q[j];
+  }
+}
+
+static int record_row(st_observer *ob, double t, const double *y) {
+  if (ob->nrows == ob->cap) {
+    size_t cap = ob->cap ? 2 * ob->cap : 4096;
+    double *r = realloc(ob->rows, cap * ob->ncols * sizeof *r);
+    if (!r) return -1;
+    ob->rows = r;
+    ob->cap = cap;
+  }
+  double *row = ob->rows + ob->nrows * ob->ncols;
+  const st_stage *sm = ob->sm;
+  int tip = sm->na - 1;
+  row[0] = t;
+  memcpy(row + 1, y, (size_t)sm->neq * sizeof *y);
+  st_bit_forces(sm, t, y[st_iz(sm, tip)], y[st_iphi(sm, tip)], y[sm->ndof + st_iphi(sm, tip)],
+                &row[1 + sm->neq], &row[2 + sm->neq]);
+  ob->nrows++;
+  return 0;
+}
+
+int st_obs_start(st_observer *ob, double t0, const double *y0) {
+  double dq[ST_MAX_Q];
+  st_quantities(ob->sm, t0, y0, ob->q_prev, dq, &ob->wob_prev);
+  memcpy(ob->dq_prev, dq, sizeof dq);
+  for (int j = 0; j < ob->nq; j++) ob->qmax[j] = ob->qmin[j] = ob->q_prev[j];
+  ob->t_prev = t0;
+  ob->wob_integral = 0;
+  ob->nrows = 0;
+  ob->next_out = 0;
+  if (ob->record) {
+    if (record_row(ob, t0, y0) != 0) return -1;
+    ob->next_out = 1;
+  }
+  return 0;
+}
+
+/* Locate the zero of dq_j on [ta, tb] (opposite signs) by the Illinois
+ * method on the dense solution; every evaluated point feeds the extrema. */
+static int refine(st_observer *ob, int j, double ta, double fa, double tb, double fb,
+                  st_dense_fn dense, void *ctx) {
+  double y[ST_MAX_NEQ], q[ST_MAX_Q], dq[ST_MAX_Q], W;
+  double tol = 1e-10 * (tb - ta);
+  ob->refinements++;
+  for (int it = 0; it < 60; it++) {
+    double tc = tb - fb * (tb - ta) / (fb - fa);
+    if (!(tc > fmin(ta, tb) && tc < fmax(ta, tb))) tc = 0.5 * (ta + tb);
+    if (dense(ctx, tc, y) != 0) return -1;
+    st_quantities(ob->sm, tc, y, q, dq, &W);
+    take(ob, q);
+    double fc = dq[j];
+    if (fc == 0.0) break;
+    if ((fc > 0) == (fb > 0)) {
+      fa *= 0.5; /* Illinois: halve the retained end's value */
+    } else {
+      ta = tb;
+      fa = fb;
+    }
+    tb = tc;
+    fb = fc;
+    if (fabs(tb - ta) <= tol) break;
+  }
+  return 0;
+}
+
+int st_obs_advance(st_observer *ob, double t1, const double *y1, st_dense_fn dense, void *ctx) {
+  const st_stage *sm = ob->sm;
+  double t0 = ob->t_prev, h = t1 - t0;
+  if (!(h > 0)) return 0;
+  /* 4-point Gauss-Lobatto nodes on [t0, t1] */
+  static const double c[4] = {0.0, 0.27639320225002103, 0.72360679774997897, 1.0};
+  static const double w[4] = {1.0 / 12.0, 5.0 / 12.0, 5.0 / 12.0, 1.0 / 12.0};
+  double ts[4], qs[4][ST_MAX_Q], dqs[4][ST_MAX_Q], Ws[4];
+  double y[ST_MAX_NEQ];
+  ts[0] = t0;
+  memcpy(qs[0], ob->q_prev, sizeof qs[0]);
+  memcpy(dqs[0], ob->dq_prev, sizeof dqs[0]);
+  Ws[0] = ob->wob_prev;
+  for (int k = 1; k < 4; k++) {
+    ts[k] = k == 3 ? t1 : t0 + c[k] * h;
+    const double *yk = y1;
+    if (k < 3) {
+      if (dense(ctx, ts[k], y) != 0) return -1;
+      yk = y;
+    }
+    st_quantities(sm, ts[k], yk, qs[k], dqs[k], &Ws[k]);
+    take(ob, qs[k]);
+  }
+  ob->wob_integral += h * (w[0] * Ws[0] + w[1] * Ws[1] + w[2] * Ws[2] + w[3] * Ws[3]);
+
+  for (int k = 1; k < 4; k++) {
+    double dt = ts[k] - ts[k - 1];
+    for (int j = 0; j < ob->nq; j++) {
+      double da = dqs[k - 1][j], db = dqs[k][j];
+      if (da > 0 && db < 0) { /* interior maximum */
+        double bound = fmax(qs[k - 1][j], qs[k][j]) + 0.5 * dt * (da - db);
+        if (bound > ob->qmax[j] && refine(ob, j, ts[k - 1], da, ts[k], db, dense, ctx) != 0)
+          return -1;
+      } else if (da < 0 && db > 0) { /* interior minimum */
+        double bound = fmin(qs[k - 1][j], qs[k][j]) - 0.5 * dt * (db - da);
+        if (bound < ob->qmin[j] && refine(ob, j, ts[k - 1], da, ts[k], db, dense, ctx) != 0)
+          return -1;
+      }
+    }
+  }
+
+  if (ob->record) {
+    for (;;) {
+      double tg = (double)ob->next_out * ob->dt_out;
+      if (tg > t1 + 1e-9 * ob->dt_out) break;
+      if (tg >= t1) {
+        tg = t1;
+        if (record_row(ob, tg, y1) != 0) return -1;
+      } else {
+        if (dense(ctx, tg, y) != 0) return -1;
+        if (record_row(ob, tg, y) != 0) return -1;
+      }
+      ob->next_out++;
+    }
+  }
+  ob->t_prev = t1;
+  memcpy(ob->q_prev, qs[3], sizeof ob->q_prev);
+  memcpy(ob->dq_prev, dqs[3], sizeof ob->dq_prev);
+  ob->wob_prev = Ws[3];
+  return 0;
+}

@@ -1,0 +1,299 @@
+/*
+ * output.c -- the JSON result of `simulate` and the per-stage CSV series.
+ *
+ * JSON: every number is written with 17 significant digits, so it reads back
+ * to the same double; SI values except where a key names its unit (_mm, _h,
+ * _m_per_h). jansson cannot represent NaN or infinity, so a non-finite value
+ * anywhere is an error (SIDETRACK_ENONFINITE, naming the field) and nothing is
+ * written. Both writers go through st_atomic_*: a temporary file renamed over
+ * the target, so a failed write never leaves a partial file.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "internal.h"
+
+#include <errno.h>
+#include <jansson.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+
+/* ------------------------------------------------------------------ JSON */
+
+/* Builder state: the first failure wins (non-finite field or no memory). */
+typedef struct {
+  sidetrack_status status;
+  char field[160];
+} jb;
+
+static void jb_fail(jb *b, sidetrack_status s, const char *prefix, const char *key) {
+  if (b->status != SIDETRACK_OK) return;
+  b->status = s;
+  snprintf(b->field, sizeof b->field, "%s%s", prefix, key);
+}
+
+static json_t *jb_obj(jb *b, json_t *parent, const char *key, const char *prefix) {
+  json_t *o = json_object();
+  if (!o || json_object_set_new(parent, key, o) != 0) {
+    jb_fail(b, SIDETRACK_ENOMEM, prefix, key);
+    return NULL;
+  }
+  return o;
+}
+
+static void jb_real(jb *b, json_t *obj, const char *prefix, const char *key, double v) {
+  if (!obj || b->status != SIDETRACK_OK) return;
+  if (!isfinite(v)) {
+    jb_fail(b, SIDETRACK_ENONFINITE, prefix, key);
+    return;
+  }
+  if (json_object_set_new(obj, key, json_real(v)) != 0) jb_fail(b, SIDETRACK_ENOMEM, prefix, key);
+}
+
+static void jb_int(jb *b, json_t *obj, const char *prefix, const char *key, json_int_t v) {
+  if (!obj || b->status != SIDETRACK_OK) return;
+  if (json_object_set_new(obj, key, json_integer(v)) != 0) jb_fail(b, SIDETRACK_ENOMEM, prefix, key);
+}
+
+static void jb_str(jb *b, json_t *obj, const char *prefix, const char *key, const char *v) {
+  if (!obj || b->status != SIDETRACK_OK) return;
+  if (json_object_set_new(obj, key, json_string(v)) != 0) jb_fail(b, SIDETRACK_ENOMEM, prefix, key);
+}
+
+static void build_parameters(jb *b, json_t *root, const sidetrack_params *p) {
+  json_t *o = jb_obj(b, root, "parameters", "");
+  size_t n = sidetrack_param_count();
+  for (size_t i = 0; i < n && b->status == SIDETRACK_OK; i++) {
+    const sidetrack_param_info *info = sidetrack_param_at(i);
+    double v;
+    if (info->dim != SIDETRACK_DIM_CHOICE && sidetrack_params_get(p, info->key, &v) == SIDETRACK_OK) {
+      jb_real(b, o, "parameters.", info->key, v);
+    } else {
+      char text[64];
+      if (sidetrack_params_format(p, info->key, text, sizeof text) != SIDETRACK_OK) {
+        jb_fail(b, SIDETRACK_EKEY, "parameters.", info->key);
+        return;
+      }
+      jb_str(b, o, "parameters.", info->key, text);
+    }
+  }
+}
+
+static void build_metrics(jb *b, json_t *root, const sidetrack_metrics *m) {
+  json_t *o = jb_obj(b, root, "metrics", "");
+  const char *px = "metrics.";
+  jb_real(b, o, px, "overcut_mm", m->overcut * 1000.0);
+  jb_real(b, o, px, "w1_mm", m->w1 * 1000.0);
+  jb_real(b, o, px, "w2_mm", m->w2 * 1000.0);
+  jb_real(b, o, px, "w3_mm", m->w3 * 1000.0);
+  jb_real(b, o, px, "ideal_width_mm", m->ideal_width * 1000.0);
+  jb_real(b, o, px, "final_width_mm", m->final_width * 1000.0);
+  jb_real(b, o, px, "clearance_mm", m->clearance * 1000.0);
+  jb_real(b, o, px, "rop_m_per_h", m->rop * 3600.0);
+  jb_real(b, o, px, "window_length_m", m->window_length);
+  jb_real(b, o, px, "milling_time_h", m->milling_time / 3600.0);
+  jb_real(b, o, px, "peak_bit_torque_Nm", m->peak_bit_torque);
+  jb_real(b, o, px, "stick_slip", m->stick_slip);
+}
+
+static void build_stage(jb *b, json_t *arr, int i, const sidetrack_stage_result *s) {
+  char px[64];
+  if (b->status != SIDETRACK_OK) return;
+  json_t *o = json_object();
+  if (!o || json_array_append_new(arr, o) != 0) {
+    jb_fail(b, SIDETRACK_ENOMEM, "stages", "");
+    return;
+  }
+  snprintf(px, sizeof px, "stages[%d].", i);
+  jb_int(b, o, px, "stage", i + 1);
+  jb_int(b, o, px, "dof", s->dof);
+
+  json_t *nodes = jb_obj(b, o, "nodes", px);
+  if (s->nfree < 0 || s->nfree > 2) {
+    jb_fail(b, SIDETRACK_EINVAL, px, "nfree (not 0, 1 or 2)");
+    return;
+  }
+  for (int j = 0; j < s->nfree && b->status == SIDETRACK_OK; j++) {
+    char name[2] = {s->nodes[j].name, '\0'};
+    char npx[96];
+    if (name[0] != 'A' && name[0] != 'B') {
+      jb_fail(b, SIDETRACK_EINVAL, px, "nodes (name is not A or B)");
+      return;
+    }
+    snprintf(npx, sizeof npx, "%snodes.%s.", px, name);
+    json_t *nd = jb_obj(b, nodes, name, px);
+    jb_real(b, nd, npx, "max_abs_x_mm", s->nodes[j].max_abs_x * 1000.0);
+    jb_real(b, nd, npx, "max_radius_mm", s->nodes[j].max_radius * 1000.0);
+  }
+
+  char tpx[96], spx[96];
+  snprintf(tpx, sizeof tpx, "%stip.", px);
+  snprintf(spx, sizeof spx, "%ssolver.", px);
+  json_t *tip = jb_obj(b, o, "tip", px);
+  jb_real(b, tip, tpx, "min_speed_rad_s", s->tip_min_speed);
+  jb_real(b, tip, tpx, "max_speed_rad_s", s->tip_max_speed);
+  jb_real(b, tip, tpx, "mean_wob_N", s->mean_wob);
+  jb_real(b, tip, tpx, "max_abs_bit_torque_Nm", s->max_abs_bit_torque);
+
+  json_t *sol = jb_obj(b, o, "solver", px);
+  jb_str(b, sol, spx, "method", s->method == SIDETRACK_CVODE ? "cvode" : "erk");
+  jb_int(b, sol, spx, "steps", (json_int_t)s->steps);
+  jb_int(b, sol, spx, "rhs_evals", (json_int_t)s->rhs_evals);
+  jb_real(b, sol, spx, "wall_s", s->wall_s);
+}
+
+static void build_static(jb *b, json_t *root, const sidetrack_static_result *s) {
+  json_t *o = jb_obj(b, root, "stage3_static", "");
+  const char *px = "stage3_static.";
+  jb_real(b, o, px, "P_N", s->P);
+  jb_real(b, o, px, "T_Nm", s->T);
+  jb_real(b, o, px, "F_lat_N", s->F_lat);
+  jb_real(b, o, px, "x_at_A_mm", s->x_at_A * 1000.0);
+  jb_real(b, o, px, "y_at_A_mm", s->y_at_A * 1000.0);
+  jb_real(b, o, px, "y_tip_mm", s->y_tip * 1000.0);
+}
+
+sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *p,
+                                      const sidetrack_result *res, char *msg, size_t msglen) {
+  if (!path || !*path || !p || !res) {
+    st_msg(msg, msglen, "write_json: missing path, parameters or result");
+    return SIDETRACK_EINVAL;
+  }
+  jb b = {SIDETRACK_OK, ""};
+  json_t *root = json_object();
+  if (!root) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
+  build_parameters(&b, root, p);
+  build_metrics(&b, root, &res->metrics);
+  json_t *stages = json_array();
+  if (!stages || json_object_set_new(root, "stages", stages) != 0) {
+    jb_fail(&b, SIDETRACK_ENOMEM, "stages", "");
+  } else {
+    for (int i = 0; i < SIDETRACK_NSTAGES; i++) build_stage(&b, stages, i, &res->stage[i]);
+  }
+  build_static(&b, root, &res->stage3_static);
+
+  if (b.status != SIDETRACK_OK) {
+    json_decref(root);
+    if (b.status == SIDETRACK_ENONFINITE)
+      st_msg(msg, msglen, "%s: %s is not finite; no JSON written", path, b.field);
+    else if (b.status == SIDETRACK_ENOMEM)
+      st_msg(msg, msglen, "%s: out of memory at %s", path, b.field);
+    else
+      st_msg(msg, msglen, "%s: invalid result field %s", path, b.field);
+    return b.status;
+  }
+
+  char *text = json_dumps(root, JSON_INDENT(2) | JSON_REAL_PRECISION(17) | JSON_PRESERVE_ORDER);
+  json_decref(root);
+  if (!text) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
+
+  st_atomic_file af;
+  sidetrack_status st = st_atomic_open(&af, path, msg, msglen);
+  if (st != SIDETRACK_OK) {
+    free(text);
+    return st;
+  }
+  int bad = fputs(text, af.f) == EOF || fputc('\n', af.f) == EOF;
+  free(text);
+  if (bad) {
+    st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
+    st_atomic_abort(&af);
+    return SIDETRACK_EIO;
+  }
+  return st_atomic_commit(&af, msg, msglen);
+}
+
+/* ------------------------------------------------------------------- CSV */
+
+/* mkdir -p; EIO with the reason in msg. */
+static sidetrack_status make_dirs(const char *dir, char *msg, size_t msglen) {
+  char buf[4096];
+  size_t n = strlen(dir);
+  if (n == 0 || n >= sizeof buf) {
+    st_msg(msg, msglen, "%s: invalid directory name", dir);
+    return SIDETRACK_EIO;
+  }
+  memcpy(buf, dir, n + 1);
+  for (size_t i = 1; i <= n; i++) {
+    if (buf[i] != '/' && buf[i] != '\0') continue;
+    char c = buf[i];
+    buf[i] = '\0';
+    if (mkdir(buf, 0777) != 0 && errno != EEXIST) {
+      st_msg(msg, msglen, "%s: cannot create directory: %s", buf, strerror(errno));
+      return SIDETRACK_EIO;
+    }
+    buf[i] = c;
+  }
+  struct stat sb;
+  if (stat(dir, &sb) != 0 || !S_ISDIR(sb.st_mode)) {
+    st_msg(msg, msglen, "%s: not a directory", dir);
+    return SIDETRACK_EIO;
+  }
+  return SIDETRACK_OK;
+}
+
+static sidetrack_status write_series_csv(const char *path, const sidetrack_series *s, char *msg,
+                                         size_t msglen) {
+  st_atomic_file af;
+  sidetrack_status st = st_atomic_open(&af, path, msg, msglen);
+  if (st != SIDETRACK_OK) return st;
+  FILE *f = af.f;
+  for (size_t c = 0; c < s->ncols; c++) {
+    const char *u = s->units && s->units[c] && s->units[c][0] ? s->units[c] : "1";
+    fprintf(f, "%s%s [%s]", c ? "," : "", s->names[c], u);
+  }
+  fputc('\n', f);
+  for (size_t r = 0; r < s->nrows && !ferror(f); r++) {
+    const double *row = s->data + r * s->ncols;
+    for (size_t c = 0; c < s->ncols; c++) fprintf(f, "%s%.10g", c ? "," : "", row[c]);
+    fputc('\n', f);
+  }
+  if (ferror(f)) {
+    st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
+    st_atomic_abort(&af);
+    return SIDETRACK_EIO;
+  }
+  return st_atomic_commit(&af, msg, msglen);
+}
+
+sidetrack_status sidetrack_write_csv(const char *dir, const sidetrack_sim sim, char *msg,
+                                     size_t msglen) {
+  if (!dir || !*dir || !sim) {
+    st_msg(msg, msglen, "write_csv: missing directory or simulator");
+    return SIDETRACK_EINVAL;
+  }
+  /* Check all three series before creating anything. */
+  sidetrack_series ser[SIDETRACK_NSTAGES];
+  for (int s = 1; s <= SIDETRACK_NSTAGES; s++) {
+    sidetrack_series *z = &ser[s - 1];
+    memset(z, 0, sizeof *z);
+    if (sidetrack_sim_series(sim, s, z) != SIDETRACK_OK || z->nrows == 0 || z->ncols == 0 ||
+        !z->data || !z->names) {
+      st_msg(msg, msglen,
+             "%s: stage %d has no recorded time series (call sidetrack_sim_set_record before "
+             "the run)",
+             dir, s);
+      return SIDETRACK_EINVAL;
+    }
+  }
+  sidetrack_status st = make_dirs(dir, msg, msglen);
+  if (st != SIDETRACK_OK) return st;
+  for (int s = 1; s <= SIDETRACK_NSTAGES; s++) {
+    char path[4096];
+    if ((size_t)snprintf(path, sizeof path, "%s/stage%d.csv", dir, s) >= sizeof path - 32) {
+      st_msg(msg, msglen, "%s: path too long", dir);
+      return SIDETRACK_EIO;
+    }
+    st = write_series_csv(path, &ser[s - 1], msg, msglen);
+    if (st != SIDETRACK_OK) return st;
+  }
+  return SIDETRACK_OK;
+}

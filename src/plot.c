@@ -1,0 +1,785 @@
+/*
+ * plot.c -- PNG and SVG figures of a run with PLplot (the paper's Figs. 6-16).
+ *
+ * Figures (each written as NAME.png and NAME.svg into the directory):
+ *   stage{1,2}_lateral        x, y of each free node vs t       (Figs. 6, 10)
+ *   stage{1,2,3}_angle        phi of every node vs t            (Figs. 7, 11)
+ *   stage{1,2,3}_speed        phi' of every node vs t           (Figs. 8, 12)
+ *   stage1_orbit_{A,B}, stage2_orbit_A   x-y path, equal scale  (Figs. 9, 13)
+ *   stage3_deflection         static beam-column x(z), y(z)     (Fig. 14)
+ *   window_profile            Eq. 59 W(x) and the widened ones  (Fig. 16)
+ *
+ * PLplot keeps global state. The library therefore uses a stream of its own
+ * (plmkstrm ... plend1, never plend), restores the caller's current stream,
+ * serialises its own calls with a mutex, routes plabort() messages into a
+ * buffer (plsError) and turns plexit() -- which would end the process -- into
+ * an error return by jumping out of the exit handler. Only non-interactive
+ * file drivers are used (pngcairo, svgcairo). PLplot's plwarn() still writes
+ * to stderr; the data are range-checked so that it is not triggered.
+ * Another thread using PLplot at the same time is not protected against.
+ *
+ * Each file is written to NAME.EXT.tmp.PID and renamed when complete.
+ * Long series are reduced for drawing to a min/max envelope per pixel-sized
+ * bucket, so peaks are kept.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "internal.h"
+
+#include <errno.h>
+#include <math.h>
+#include <plplot.h>
+#include <pthread.h>
+#include <setjmp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+#include <unistd.h>
+
+#define MAX_LINES 6
+#define MAX_PANELS 2
+#define MAX_MARKS 3
+#define NBUCKETS 1500      /* envelope buckets of a time series */
+#define MAX_ORBIT 40000    /* points of an x-y path before striding */
+#define NZ_DEFLECTION 401
+#define NX_WINDOW 1601
+
+/* ------------------------------------------------------------ figure spec */
+
+typedef struct {
+  const double *x, *y;
+  size_t n;
+  const char *label;
+  int color, style;
+} line_t;
+
+typedef struct {
+  const char *title, *xlabel, *ylabel, *note;
+  int note_above;            /* note between title and frame, else inside top left */
+  int legend_pos;            /* 0 top right, 1 bottom centre, 2 bottom right */
+  int no_legend;
+  int equal;                 /* same data scale on both axes */
+  int fixed;                 /* use xr/yr instead of the data range */
+  double xr[2], yr[2];
+  line_t lines[MAX_LINES];
+  int nlines;
+  double mark[MAX_MARKS];    /* dashed vertical lines at x = mark[i] */
+  const char *mark_label[MAX_MARKS];
+  int nmarks;
+} panel_t;
+
+typedef struct {
+  const char *name;
+  int width, height;         /* pixels */
+  panel_t panel[MAX_PANELS];
+  int npanels;
+} figure_t;
+
+/* Buffers of the figure being built, freed together. */
+typedef struct {
+  void *ptr[64];
+  int n;
+  int failed;
+} arena_t;
+
+static double *arena_alloc(arena_t *a, size_t n) {
+  if (a->n >= (int)(sizeof a->ptr / sizeof a->ptr[0])) {
+    a->failed = 1;
+    return NULL;
+  }
+  double *p = malloc((n ? n : 1) * sizeof *p);
+  if (!p) {
+    a->failed = 1;
+    return NULL;
+  }
+  a->ptr[a->n++] = p;
+  return p;
+}
+
+static void arena_free(arena_t *a) {
+  for (int i = 0; i < a->n; i++) free(a->ptr[i]);
+  a->n = 0;
+  a->failed = 0;
+}
+
+/* ------------------------------------------------------------ series data */
+
+static int col(const sidetrack_series *s, const char *name) {
+  for (size_t c = 0; c < s->ncols; c++)
+    if (s->names[c] && strcmp(s->names[c], name) == 0) return (int)c;
+  return -1;
+}
+
+static double cell(const sidetrack_series *s, size_t r, int c) {
+  return s->data[r * s->ncols + (size_t)c];
+}
+
+/* Time series t -> scale * column, reduced to a min/max envelope. */
+static int ts_line(arena_t *a, const sidetrack_series *s, int ct, int cy, double scale,
+                   line_t *ln) {
+  size_t n = s->nrows;
+  size_t k = n > 2 * NBUCKETS ? (n + NBUCKETS - 1) / NBUCKETS : 1;
+  size_t cap = k > 1 ? 2 * ((n + k - 1) / k) + 2 : n;
+  double *x = arena_alloc(a, cap), *y = arena_alloc(a, cap);
+  if (!x || !y) return -1;
+  size_t m = 0;
+  if (k == 1) {
+    for (size_t r = 0; r < n; r++) {
+      x[m] = cell(s, r, ct);
+      y[m++] = scale * cell(s, r, cy);
+    }
+  } else {
+    for (size_t b = 0; b < n; b += k) {
+      size_t e = b + k < n ? b + k : n, imin = b, imax = b;
+      for (size_t r = b; r < e; r++) {
+        double v = cell(s, r, cy);
+        if (!isfinite(v)) {
+          imin = imax = r; /* keep the gap visible */
+          break;
+        }
+        if (v < cell(s, imin, cy)) imin = r;
+        if (v > cell(s, imax, cy)) imax = r;
+      }
+      if (b == 0 && imin != 0 && imax != 0) {
+        x[m] = cell(s, 0, ct);
+        y[m++] = scale * cell(s, 0, cy);
+      }
+      size_t i1 = imin < imax ? imin : imax, i2 = imin < imax ? imax : imin;
+      x[m] = cell(s, i1, ct);
+      y[m++] = scale * cell(s, i1, cy);
+      if (i2 != i1) {
+        x[m] = cell(s, i2, ct);
+        y[m++] = scale * cell(s, i2, cy);
+      }
+      if (e == n && i2 != n - 1 && m < cap) {
+        x[m] = cell(s, n - 1, ct);
+        y[m++] = scale * cell(s, n - 1, cy);
+      }
+    }
+  }
+  ln->x = x, ln->y = y, ln->n = m;
+  return 0;
+}
+
+/* x-y path of two columns (scaled), strided if very long. */
+static int xy_line(arena_t *a, const sidetrack_series *s, int cx, int cy, double scale,
+                   line_t *ln) {
+  size_t n = s->nrows;
+  size_t k = n > MAX_ORBIT ? (n + MAX_ORBIT - 1) / MAX_ORBIT : 1;
+  size_t cap = (n + k - 1) / k + 1;
+  double *x = arena_alloc(a, cap), *y = arena_alloc(a, cap);
+  if (!x || !y) return -1;
+  size_t m = 0;
+  for (size_t r = 0; r < n; r += k) {
+    x[m] = scale * cell(s, r, cx);
+    y[m++] = scale * cell(s, r, cy);
+  }
+  if ((n - 1) % k != 0) {
+    x[m] = scale * cell(s, n - 1, cx);
+    y[m++] = scale * cell(s, n - 1, cy);
+  }
+  ln->x = x, ln->y = y, ln->n = m;
+  return 0;
+}
+
+/* ---------------------------------------------------------------- drawing */
+
+/* cmap0: 0 background, 1 axes/text, 2.. curves, 8 grid. */
+static const PLINT cmap_r[] = {255, 0, 31, 214, 44, 255, 148, 140, 200, 127};
+static const PLINT cmap_g[] = {255, 0, 119, 39, 160, 127, 103, 86, 200, 127};
+static const PLINT cmap_b[] = {255, 0, 180, 40, 44, 14, 189, 75, 200, 127};
+#define COL_FG 1
+#define COL_GRID 8
+#define COL_MARK 9
+
+static void range_of(const panel_t *pn, int axis, double r[2]) {
+  double lo = INFINITY, hi = -INFINITY;
+  for (int i = 0; i < pn->nlines; i++) {
+    const double *v = axis == 0 ? pn->lines[i].x : pn->lines[i].y;
+    for (size_t j = 0; j < pn->lines[i].n; j++)
+      if (isfinite(v[j])) {
+        if (v[j] < lo) lo = v[j];
+        if (v[j] > hi) hi = v[j];
+      }
+  }
+  if (!(lo <= hi)) lo = -1.0, hi = 1.0;
+  double w = hi - lo, mag = fmax(fabs(lo), fabs(hi));
+  if (w <= 1e-9 * mag || w < 1e-300) {
+    double h = mag > 0 ? 0.05 * mag : 1.0;
+    lo -= h, hi += h;
+  } else if (axis == 1) {
+    lo -= 0.05 * w, hi += 0.05 * w;
+  }
+  r[0] = lo, r[1] = hi;
+}
+
+/* plline over the finite runs of a curve. */
+static void draw_line(const line_t *ln) {
+  size_t i = 0;
+  while (i < ln->n) {
+    while (i < ln->n && !(isfinite(ln->x[i]) && isfinite(ln->y[i]))) i++;
+    size_t j = i;
+    while (j < ln->n && isfinite(ln->x[j]) && isfinite(ln->y[j])) j++;
+    if (j - i >= 2) plline((PLINT)(j - i), ln->x + i, ln->y + i);
+    i = j;
+  }
+}
+
+static const PLINT legend_position[3] = {PL_POSITION_RIGHT | PL_POSITION_TOP, PL_POSITION_BOTTOM,
+                                         PL_POSITION_RIGHT | PL_POSITION_BOTTOM};
+
+static void draw_panel(const panel_t *pn, double vy0, double vy1) {
+  double xr[2], yr[2];
+  if (pn->fixed) {
+    xr[0] = pn->xr[0], xr[1] = pn->xr[1], yr[0] = pn->yr[0], yr[1] = pn->yr[1];
+  } else {
+    range_of(pn, 0, xr);
+    range_of(pn, 1, yr);
+  }
+  if (pn->equal) {
+    /* Equal scale: a square window around the centre of the path. */
+    double w = 1.12 * fmax(xr[1] - xr[0], yr[1] - yr[0]);
+    double cx = 0.5 * (xr[0] + xr[1]), cy = 0.5 * (yr[0] + yr[1]);
+    xr[0] = cx - 0.5 * w, xr[1] = cx + 0.5 * w, yr[0] = cy - 0.5 * w, yr[1] = cy + 0.5 * w;
+    plvpas(0.12, 0.95, vy0, vy1, 1.0);
+  } else {
+    plvpor(0.11, 0.96, vy0, vy1);
+  }
+  plwind(xr[0], xr[1], yr[0], yr[1]);
+
+  plwidth(0.5);
+  plcol0(COL_GRID);
+  pllsty(1);
+  plbox("g", 0.0, 0, "g", 0.0, 0);
+  plwidth(1.0);
+  plcol0(COL_FG);
+  plbox("bcnst", 0.0, 0, "bcnstv", 0.0, 0);
+  pllab(pn->xlabel, pn->ylabel, "");
+  plmtex("t", pn->note && pn->note_above ? 2.6 : 1.6, 0.5, 0.5, pn->title);
+
+  for (int i = 0; i < pn->nmarks; i++) {
+    double mx[2] = {pn->mark[i], pn->mark[i]}, my[2] = {yr[0], yr[1]};
+    plcol0(COL_MARK);
+    pllsty(3);
+    plline(2, mx, my);
+    pllsty(1);
+    if (pn->mark_label[i])
+      plptex(pn->mark[i], yr[0] + 0.04 * (yr[1] - yr[0]), 1.0, 0.0, -0.3, pn->mark_label[i]);
+  }
+
+  for (int i = 0; i < pn->nlines; i++) {
+    plcol0(pn->lines[i].color);
+    pllsty(pn->lines[i].style);
+    plwidth(1.6);
+    draw_line(&pn->lines[i]);
+  }
+  pllsty(1);
+  plwidth(1.0);
+
+  if (pn->note) {
+    plcol0(COL_FG);
+    plschr(0.0, 0.85);
+    if (pn->note_above)
+      plmtex("t", 0.8, 0.5, 0.5, pn->note);
+    else
+      plmtex("t", -1.6, 0.02, 0.0, pn->note);
+    plschr(0.0, 1.0);
+  }
+
+  if (!pn->no_legend && (pn->nlines > 1 || (pn->nlines == 1 && pn->lines[0].label))) {
+    PLINT opt[MAX_LINES], tcol[MAX_LINES], lcol[MAX_LINES], lsty[MAX_LINES];
+    PLFLT lw[MAX_LINES];
+    const char *text[MAX_LINES];
+    for (int i = 0; i < pn->nlines; i++) {
+      opt[i] = PL_LEGEND_LINE;
+      tcol[i] = COL_FG;
+      lcol[i] = pn->lines[i].color;
+      lsty[i] = pn->lines[i].style;
+      lw[i] = 1.6;
+      text[i] = pn->lines[i].label ? pn->lines[i].label : " ";
+    }
+    PLFLT lgw, lgh;
+    plschr(0.0, 0.85);
+    pllegend(&lgw, &lgh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
+             legend_position[pn->legend_pos] | PL_POSITION_INSIDE, pn->legend_pos == 1 ? 0.0 : 0.01,
+             pn->legend_pos == 1 ? 0.03 : 0.01, 0.06, 0,
+             COL_FG, 1, 0, 0, pn->nlines, opt, 0.8, 1.0, 2.0, 0.0, tcol, text, NULL, NULL, NULL,
+             NULL, lcol, lsty, lw, NULL, NULL, NULL, NULL);
+    plschr(0.0, 1.0);
+  }
+}
+
+static void draw_figure(const figure_t *fig) {
+  pladv(0);
+  plschr(0.0, 1.0);
+  if (fig->npanels == 1) {
+    draw_panel(&fig->panel[0], 0.11, 0.91);
+  } else {
+    draw_panel(&fig->panel[0], 0.59, 0.915);
+    draw_panel(&fig->panel[1], 0.10, 0.425);
+  }
+}
+
+/* ------------------------------------------------------- PLplot sessions */
+
+static pthread_mutex_t plot_lock = PTHREAD_MUTEX_INITIALIZER;
+static jmp_buf plot_jmp;
+static char plot_exitmsg[512];
+static char plot_abortmsg[512];
+
+static int plot_exit_handler(PLCHAR_VECTOR m) {
+  snprintf(plot_exitmsg, sizeof plot_exitmsg, "%s", m ? m : "fatal error");
+  longjmp(plot_jmp, 1);
+}
+
+static void plot_abort_handler(PLCHAR_VECTOR m) {
+  if (!plot_abortmsg[0]) snprintf(plot_abortmsg, sizeof plot_abortmsg, "%s", m ? m : "error");
+}
+
+/* One figure into one file with one driver, in a stream of our own. */
+static sidetrack_status render(const figure_t *fig, const char *driver, const char *file,
+                               const char *shown, char *msg, size_t msglen) {
+  static PLINT errcode;
+  static char errbuf[1024];
+  static volatile int created, cleaning;
+  PLINT old = 0;
+  plgstrm(&old);
+  created = 0, cleaning = 0;
+  errcode = 0, errbuf[0] = '\0', plot_abortmsg[0] = '\0';
+  if (setjmp(plot_jmp) != 0) {
+    if (created && !cleaning) {
+      cleaning = 1;
+      if (setjmp(plot_jmp) == 0) plend1();
+    }
+    plsstrm(old);
+    st_msg(msg, msglen, "%s: PLplot: %s", shown, plot_exitmsg);
+    return SIDETRACK_EIO;
+  }
+  PLINT strm = 0;
+  plmkstrm(&strm);
+  created = 1;
+  plsError(&errcode, errbuf);
+  plsdev(driver);
+  plsfnam(file);
+  plspage(0.0, 0.0, fig->width, fig->height, 0, 0);
+  plscmap0(cmap_r, cmap_g, cmap_b, (PLINT)(sizeof cmap_r / sizeof cmap_r[0]));
+  plinit();
+  draw_figure(fig);
+  plend1();
+  created = 0;
+  plsstrm(old);
+  if (errcode) {
+    st_msg(msg, msglen, "%s: PLplot: %s", shown, plot_abortmsg[0] ? plot_abortmsg : errbuf);
+    return SIDETRACK_EIO;
+  }
+  return SIDETRACK_OK;
+}
+
+/* Both drivers must exist: for an unknown device PLplot prompts on stdin. */
+static sidetrack_status check_drivers(char *msg, size_t msglen) {
+  static PLCHAR_VECTOR menu[128], dev[128];
+  static int ndev;
+  static const char *const need[2] = {"pngcairo", "svgcairo"};
+  ndev = (int)(sizeof dev / sizeof dev[0]);
+  if (setjmp(plot_jmp) != 0) {
+    st_msg(msg, msglen, "PLplot: %s", plot_exitmsg);
+    return SIDETRACK_EIO;
+  }
+  PLCHAR_VECTOR *pm = menu, *pd = dev;
+  plgFileDevs(&pm, &pd, &ndev);
+  for (int k = 0; k < 2; k++) {
+    int found = 0;
+    for (int i = 0; i < ndev && !found; i++) found = pd[i] && strcmp(pd[i], need[k]) == 0;
+    if (!found) {
+      st_msg(msg, msglen, "PLplot driver %s is not available (install the PLplot cairo driver)",
+             need[k]);
+      return SIDETRACK_EIO;
+    }
+  }
+  return SIDETRACK_OK;
+}
+
+/* NAME.png and NAME.svg, each through a temporary file. */
+static sidetrack_status emit(const char *dir, const figure_t *fig, char *msg, size_t msglen) {
+  static const char *const drv[2] = {"pngcairo", "svgcairo"};
+  static const char *const ext[2] = {"png", "svg"};
+  for (int k = 0; k < 2; k++) {
+    char path[4096], tmp[4200];
+    if ((size_t)snprintf(path, sizeof path, "%s/%s.%s", dir, fig->name, ext[k]) >= sizeof path) {
+      st_msg(msg, msglen, "%s: path too long", dir);
+      return SIDETRACK_EIO;
+    }
+    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
+    /* Probe the temporary file first: PLplot's own open loops and exits. */
+    FILE *f = fopen(tmp, "wb");
+    if (!f) {
+      st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
+      return SIDETRACK_EIO;
+    }
+    fclose(f);
+    sidetrack_status st = render(fig, drv[k], tmp, path, msg, msglen);
+    struct stat sb;
+    if (st == SIDETRACK_OK && (stat(tmp, &sb) != 0 || sb.st_size == 0)) {
+      st_msg(msg, msglen, "%s: PLplot wrote nothing", path);
+      st = SIDETRACK_EIO;
+    }
+    if (st == SIDETRACK_OK && rename(tmp, path) != 0) {
+      st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
+      st = SIDETRACK_EIO;
+    }
+    if (st != SIDETRACK_OK) {
+      remove(tmp);
+      return st;
+    }
+  }
+  return SIDETRACK_OK;
+}
+
+/* mkdir -p */
+static sidetrack_status make_dirs(const char *dir, char *msg, size_t msglen) {
+  char buf[4096];
+  size_t n = strlen(dir);
+  if (n == 0 || n >= sizeof buf) {
+    st_msg(msg, msglen, "%s: invalid directory name", dir);
+    return SIDETRACK_EIO;
+  }
+  memcpy(buf, dir, n + 1);
+  for (size_t i = 1; i <= n; i++) {
+    if (buf[i] != '/' && buf[i] != '\0') continue;
+    char c = buf[i];
+    buf[i] = '\0';
+    if (mkdir(buf, 0777) != 0 && errno != EEXIST) {
+      st_msg(msg, msglen, "%s: cannot create directory: %s", buf, strerror(errno));
+      return SIDETRACK_EIO;
+    }
+    buf[i] = c;
+  }
+  struct stat sb;
+  if (stat(dir, &sb) != 0 || !S_ISDIR(sb.st_mode)) {
+    st_msg(msg, msglen, "%s: not a directory", dir);
+    return SIDETRACK_EIO;
+  }
+  return SIDETRACK_OK;
+}
+
+/* ---------------------------------------------------------------- figures */
+
+static const char *const node_part[3] = {"watermelon mill", "pilot mill", "window mill"};
+static const int curve_color[MAX_LINES] = {2, 3, 4, 5, 6, 7};
+
+/* Paper figure numbers per stage: lateral, angle, speed, orbit (0: none). */
+static const int paper_fig[3][4] = {{6, 7, 8, 9}, {10, 11, 12, 13}, {0, 0, 0, 0}};
+
+static const char *cf(char *buf, size_t n, int stage, int which) {
+  int f = paper_fig[stage - 1][which];
+  if (f)
+    snprintf(buf, n, " (cf. paper Fig. %d)", f);
+  else
+    buf[0] = '\0';
+  return buf;
+}
+
+typedef struct {
+  const char *dir;
+  char *msg;
+  size_t msglen;
+  arena_t arena;
+  char text[24][160]; /* titles, labels and notes of the figure being built */
+  int ntext;
+} builder;
+
+static char *btext(builder *b) {
+  if (b->ntext >= (int)(sizeof b->text / sizeof b->text[0])) b->ntext = 0;
+  char *t = b->text[b->ntext++];
+  t[0] = '\0';
+  return t;
+}
+
+static sidetrack_status finish(builder *b, figure_t *fig) {
+  sidetrack_status st;
+  if (b->arena.failed) {
+    st_msg(b->msg, b->msglen, "%s/%s: out of memory", b->dir, fig->name);
+    st = SIDETRACK_ENOMEM;
+  } else {
+    st = emit(b->dir, fig, b->msg, b->msglen);
+  }
+  arena_free(&b->arena);
+  b->ntext = 0;
+  return st;
+}
+
+static sidetrack_status fig_lateral(builder *b, const sidetrack_series *s) {
+  figure_t fig;
+  memset(&fig, 0, sizeof fig);
+  char *name = btext(b), *ref = btext(b);
+  snprintf(name, 160, "stage%d_lateral", s->stage);
+  fig.name = name, fig.width = 1100, fig.height = 900;
+  cf(ref, 160, s->stage, 0);
+  int ct = col(s, "t");
+  for (int j = 0; j < 2; j++) {
+    char cx[8], cy[8];
+    snprintf(cx, sizeof cx, "x_%c", 'A' + j);
+    snprintf(cy, sizeof cy, "y_%c", 'A' + j);
+    int ix = col(s, cx), iy = col(s, cy);
+    if (ix < 0 || iy < 0) continue;
+    panel_t *pn = &fig.panel[fig.npanels++];
+    char *title = btext(b), *lx = btext(b), *ly = btext(b);
+    snprintf(title, 160, "Stage %d: lateral displacement of node %c (%s)%s", s->stage, 'A' + j,
+             node_part[j], ref);
+    snprintf(lx, 160, "x#d%c#u", 'A' + j);
+    snprintf(ly, 160, "y#d%c#u", 'A' + j);
+    pn->title = title;
+    pn->xlabel = "time t [s]";
+    pn->ylabel = "lateral displacement [mm]";
+    ts_line(&b->arena, s, ct, ix, 1000.0, &pn->lines[0]);
+    ts_line(&b->arena, s, ct, iy, 1000.0, &pn->lines[1]);
+    pn->lines[0].label = lx, pn->lines[0].color = curve_color[0], pn->lines[0].style = 1;
+    pn->lines[1].label = ly, pn->lines[1].color = curve_color[1], pn->lines[1].style = 1;
+    pn->nlines = 2;
+  }
+  if (fig.npanels == 1) fig.height = 700;
+  return finish(b, &fig);
+}
+
+/* phi (rate = 0) or phi' (rate = 1) of every node. */
+static sidetrack_status fig_rotation(builder *b, const sidetrack_series *s, int rate) {
+  figure_t fig;
+  memset(&fig, 0, sizeof fig);
+  char *name = btext(b), *ref = btext(b), *title = btext(b);
+  snprintf(name, 160, "stage%d_%s", s->stage, rate ? "speed" : "angle");
+  fig.name = name, fig.width = 1100, fig.height = 700, fig.npanels = 1;
+  cf(ref, 160, s->stage, rate ? 2 : 1);
+  snprintf(title, 160, "Stage %d: angular %s of the nodes%s", s->stage,
+           rate ? "speed" : "displacement", ref);
+  panel_t *pn = &fig.panel[0];
+  pn->title = title;
+  pn->xlabel = "time t [s]";
+  pn->ylabel = rate ? "angular speed d#gf/dt [rad/s]" : "angular displacement #gf [rad]";
+  pn->legend_pos = rate ? 0 : 2; /* phi grows with t: bottom right is free */
+  int ct = col(s, "t");
+  for (int j = 0; j < 3; j++) {
+    char cn[16];
+    snprintf(cn, sizeof cn, rate ? "phi_%c_dot" : "phi_%c", 'A' + j);
+    int c = col(s, cn);
+    if (c < 0) continue;
+    line_t *ln = &pn->lines[pn->nlines];
+    char *lab = btext(b);
+    snprintf(lab, 160, rate ? "d#gf#d%c#u/dt (%s) " : "#gf#d%c#u (%s) ", 'A' + j, node_part[j]);
+    ts_line(&b->arena, s, ct, c, 1.0, ln);
+    ln->label = lab, ln->color = curve_color[pn->nlines], ln->style = 1;
+    pn->nlines++;
+  }
+  return finish(b, &fig);
+}
+
+static sidetrack_status fig_orbit(builder *b, const sidetrack_series *s, int j,
+                                  const sidetrack_params *p) {
+  char cx[8], cy[8];
+  snprintf(cx, sizeof cx, "x_%c", 'A' + j);
+  snprintf(cy, sizeof cy, "y_%c", 'A' + j);
+  int ix = col(s, cx), iy = col(s, cy);
+  if (ix < 0 || iy < 0) return SIDETRACK_OK;
+  figure_t fig;
+  memset(&fig, 0, sizeof fig);
+  char *name = btext(b), *ref = btext(b), *title = btext(b), *lx = btext(b), *ly = btext(b),
+       *note = btext(b);
+  snprintf(name, 160, "stage%d_orbit_%c", s->stage, 'A' + j);
+  fig.name = name, fig.width = 900, fig.height = 900, fig.npanels = 1;
+  cf(ref, 160, s->stage, 3);
+  snprintf(title, 160, "Stage %d: orbit of node %c (%s)%s", s->stage, 'A' + j, node_part[j], ref);
+  snprintf(lx, 160, "x#d%c#u [mm] (parallel to the whipstock face)", 'A' + j);
+  snprintf(ly, 160, "y#d%c#u [mm]", 'A' + j);
+  double rmax = 0.0;
+  for (size_t r = 0; r < s->nrows; r++) {
+    double rr = hypot(cell(s, r, ix), cell(s, r, iy));
+    if (rr > rmax) rmax = rr;
+  }
+  snprintf(note, 160, "max radius %.4g mm, casing clearance %.4g mm", 1000.0 * rmax,
+           1000.0 * 0.5 * (p->Dc - p->Do));
+  panel_t *pn = &fig.panel[0];
+  pn->title = title, pn->xlabel = lx, pn->ylabel = ly, pn->note = note, pn->equal = 1;
+  xy_line(&b->arena, s, ix, iy, 1000.0, &pn->lines[0]);
+  pn->lines[0].color = curve_color[0], pn->lines[0].style = 1;
+  pn->nlines = 1;
+  return finish(b, &fig);
+}
+
+static sidetrack_status fig_deflection(builder *b, const sidetrack_params *p,
+                                       const sidetrack_result *res) {
+  figure_t fig;
+  memset(&fig, 0, sizeof fig);
+  fig.name = "stage3_deflection", fig.width = 1100, fig.height = 900, fig.npanels = 2;
+  double A_s = 0.0, I = 0.0, L = p->L1 + p->L2 + p->L3;
+  sidetrack_section(p->Do, p->Di, &A_s, &I);
+  const sidetrack_static_result *sr = &res->stage3_static;
+  double *z = arena_alloc(&b->arena, NZ_DEFLECTION), *x = arena_alloc(&b->arena, NZ_DEFLECTION),
+         *y = arena_alloc(&b->arena, NZ_DEFLECTION);
+  if (!z || !x || !y) return finish(b, &fig);
+  for (size_t i = 0; i < NZ_DEFLECTION; i++) z[i] = L * (double)i / (NZ_DEFLECTION - 1);
+  sidetrack_status st =
+      sidetrack_beam_column(p->E * I, L, sr->P, sr->T, sr->F_lat, NZ_DEFLECTION, z, x, y);
+  if (st != SIDETRACK_OK) {
+    st_msg(b->msg, b->msglen, "%s/stage3_deflection: beam-column: %s", b->dir,
+           sidetrack_strerror(st));
+    arena_free(&b->arena);
+    b->ntext = 0;
+    return st;
+  }
+  for (size_t i = 0; i < NZ_DEFLECTION; i++) x[i] *= 1000.0, y[i] *= 1000.0;
+  char *note = btext(b);
+  snprintf(note, 160, "P = %.4g kN, T = %.4g kN m, F#dlat#u = %.4g kN", 1e-3 * sr->P, 1e-3 * sr->T,
+           1e-3 * sr->F_lat);
+  for (int k = 0; k < 2; k++) {
+    panel_t *pn = &fig.panel[k];
+    pn->xlabel = "axial position z [m] (0: restraint end)";
+    pn->lines[0].x = z, pn->lines[0].n = NZ_DEFLECTION, pn->lines[0].style = 1;
+    pn->lines[0].y = k == 0 ? y : x;
+    pn->lines[0].color = curve_color[k];
+    pn->nlines = 1;
+    pn->mark[0] = p->L1, pn->mark_label[0] = "A";
+    pn->mark[1] = p->L1 + p->L2, pn->mark_label[1] = "B";
+    pn->nmarks = 2;
+  }
+  fig.panel[0].title = "Stage 3: static deflection y(z), normal to the whipstock face (cf. paper Fig. 14)";
+  fig.panel[0].ylabel = "y [mm]";
+  fig.panel[0].note = note;
+  fig.panel[1].title = "Stage 3: static deflection x(z), parallel to the face (own scale)";
+  fig.panel[1].ylabel = "x [mm]";
+  return finish(b, &fig);
+}
+
+static sidetrack_status fig_window(builder *b, const sidetrack_params *p,
+                                   const sidetrack_result *res) {
+  figure_t fig;
+  memset(&fig, 0, sizeof fig);
+  fig.name = "window_profile", fig.width = 1100, fig.height = 950, fig.npanels = 2;
+  const sidetrack_metrics *m = &res->metrics;
+  double xmax = p->d_mill + p->wall;
+  double *xs = arena_alloc(&b->arena, NX_WINDOW);
+  double *w[4];
+  for (int k = 0; k < 4; k++) w[k] = arena_alloc(&b->arena, NX_WINDOW);
+  if (!xs || !w[0] || !w[1] || !w[2] || !w[3]) return finish(b, &fig);
+  const double add[4] = {0.0, m->w1, m->w1 + m->w2, m->overcut};
+  double wmax = -INFINITY;
+  for (size_t i = 0; i < NX_WINDOW; i++) {
+    double xv = xmax * (double)i / (NX_WINDOW - 1), W = NAN;
+    if (sidetrack_window_width(p->D, p->d_mill, p->wall, xv, &W) != SIDETRACK_OK || !isfinite(W))
+      W = NAN;
+    xs[i] = 1000.0 * xv;
+    for (int k = 0; k < 4; k++) w[k][i] = 1000.0 * (W + add[k]);
+    if (W > wmax) wmax = W;
+  }
+  if (!isfinite(wmax)) {
+    st_msg(b->msg, b->msglen, "%s/window_profile: Eq. 59 is undefined on the whole domain",
+           b->dir);
+    arena_free(&b->arena);
+    b->ntext = 0;
+    return SIDETRACK_EDOMAIN;
+  }
+  static const char *const lab[4] = {
+      "(1) ideal, Eq. 59", "(2) + w#d1#u (window mill, stage 1)",
+      "(3) + w#d1#u + w#d2#u (pilot mill, stage 2)",
+      "(4) + w#d1#u + w#d2#u + w#d3#u (watermelon mill, stage 3)"};
+  static const int sty[4] = {1, 2, 3, 1};
+  char *note = btext(b);
+  snprintf(note, 160, "ideal width %.2f mm, overcut %.3f mm, final width %.2f mm",
+           1000.0 * m->ideal_width, 1000.0 * m->overcut, 1000.0 * m->final_width);
+  for (int q = 0; q < 2; q++) {
+    panel_t *pn = &fig.panel[q];
+    pn->xlabel = "mill offset x [mm]";
+    pn->ylabel = "window width W [mm]";
+    for (int k = 0; k < 4; k++) {
+      pn->lines[k].x = xs, pn->lines[k].y = w[k], pn->lines[k].n = NX_WINDOW;
+      pn->lines[k].label = lab[k], pn->lines[k].color = curve_color[k], pn->lines[k].style = sty[k];
+    }
+    pn->nlines = 4;
+  }
+  fig.panel[0].title = "Window profile: Eq. 59 and the widening by each stage (cf. paper Fig. 16)";
+  fig.panel[0].note = note;
+  fig.panel[0].note_above = 1;
+  fig.panel[0].legend_pos = 1;
+  /* Zoom on the maximum, where the overcut (about 1 mm of 184 mm) is visible. */
+  panel_t *z = &fig.panel[1];
+  z->title = "Window profile near the maximum width (curves as above)";
+  z->no_legend = 1;
+  double oc = isfinite(m->overcut) ? fabs(1000.0 * m->overcut) : 0.0;
+  double band = fmax(4.0 * oc, 0.5), top = 1000.0 * wmax;
+  double lo = INFINITY, hi = -INFINITY;
+  for (size_t i = 0; i < NX_WINDOW; i++)
+    if (isfinite(w[0][i]) && w[0][i] >= top - band) {
+      if (xs[i] < lo) lo = xs[i];
+      if (xs[i] > hi) hi = xs[i];
+    }
+  if (!(hi > lo)) lo = 0.0, hi = 1000.0 * xmax;
+  double padx = 0.05 * (hi - lo);
+  z->fixed = 1;
+  z->xr[0] = fmax(0.0, lo - padx), z->xr[1] = fmin(1000.0 * xmax, hi + padx);
+  z->yr[0] = top - band, z->yr[1] = top + oc + 0.35 * band;
+  return finish(b, &fig);
+}
+
+/* ------------------------------------------------------------------ API */
+
+static const char *const req1[] = {"t", "x_A", "y_A", "x_B", "y_B", "phi_A", "phi_B", "phi_C",
+                                   "phi_A_dot", "phi_B_dot", "phi_C_dot", NULL};
+static const char *const req2[] = {"t", "x_A", "y_A", "phi_A", "phi_B", "phi_A_dot",
+                                   "phi_B_dot", NULL};
+static const char *const req3[] = {"t", "phi_A", "phi_A_dot", NULL};
+
+sidetrack_status sidetrack_write_plots(const char *dir, const sidetrack_sim sim,
+                                       const sidetrack_params *p, const sidetrack_result *res,
+                                       char *msg, size_t msglen) {
+  if (!dir || !*dir || !sim || !p || !res) {
+    st_msg(msg, msglen, "write_plots: missing directory, simulator, parameters or result");
+    return SIDETRACK_EINVAL;
+  }
+  const char *const *req[3] = {req1, req2, req3};
+  sidetrack_series ser[SIDETRACK_NSTAGES];
+  for (int s = 1; s <= SIDETRACK_NSTAGES; s++) {
+    sidetrack_series *z = &ser[s - 1];
+    memset(z, 0, sizeof *z);
+    if (sidetrack_sim_series(sim, s, z) != SIDETRACK_OK || z->nrows < 2 || !z->data ||
+        !z->names) {
+      st_msg(msg, msglen,
+             "%s: stage %d has no recorded time series (call sidetrack_sim_set_record before "
+             "the run)",
+             dir, s);
+      return SIDETRACK_EINVAL;
+    }
+    z->stage = s;
+    for (int k = 0; req[s - 1][k]; k++)
+      if (col(z, req[s - 1][k]) < 0) {
+        st_msg(msg, msglen, "%s: stage %d series has no column %s", dir, s, req[s - 1][k]);
+        return SIDETRACK_EINVAL;
+      }
+  }
+  sidetrack_status st = make_dirs(dir, msg, msglen);
+  if (st != SIDETRACK_OK) return st;
+
+  builder *b = calloc(1, sizeof *b);
+  if (!b) {
+    st_msg(msg, msglen, "%s: out of memory", dir);
+    return SIDETRACK_ENOMEM;
+  }
+  b->dir = dir, b->msg = msg, b->msglen = msglen;
+
+  pthread_mutex_lock(&plot_lock);
+  plsexit(plot_exit_handler);
+  plsabort(plot_abort_handler);
+  st = check_drivers(msg, msglen);
+  for (int s = 1; s <= 2 && st == SIDETRACK_OK; s++) st = fig_lateral(b, &ser[s - 1]);
+  for (int s = 1; s <= 3 && st == SIDETRACK_OK; s++) st = fig_rotation(b, &ser[s - 1], 0);
+  for (int s = 1; s <= 3 && st == SIDETRACK_OK; s++) st = fig_rotation(b, &ser[s - 1], 1);
+  for (int s = 1; s <= 2; s++)
+    for (int j = 0; j < 2 && st == SIDETRACK_OK; j++) st = fig_orbit(b, &ser[s - 1], j, p);
+  if (st == SIDETRACK_OK) st = fig_deflection(b, p, res);
+  if (st == SIDETRACK_OK) st = fig_window(b, p, res);
+  plsexit(NULL);
+  plsabort(NULL);
+  pthread_mutex_unlock(&plot_lock);
+
+  arena_free(&b->arena);
+  free(b);
+  return st;
+}

@@ -1,0 +1,218 @@
+/*
+ * simulate.c -- the full evaluation of a design: the three stage
+ * simulations (MODEL 2-5), the stage-3 beam-column (MODEL 6), Eq. 59 and the
+ * derived metrics (MODEL 7).
+ *
+ *   w1 = max_t max_{A,B} |x_i(t)| (stage 1),  w2 = max_t |x_A(t)| (stage 2),
+ *   w3 = |x(z = L1)| of the stage-3 beam-column, overcut = w1 + w2 + w3,
+ *   ideal_width = max_x W(x) (Eq. 59), final_width = ideal_width + overcut,
+ *   clearance = beta - max over stages, free nodes, t of rho_i(t),
+ *   window_length = (d + delta)/tan(alpha), milling_time = window_length/ROP,
+ *   peak_bit_torque = max over stages of max_t |T_b|,
+ *   stick_slip = max over stages of (max - min of phi_tip')/(2 theta).
+ */
+#include "integrate.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+struct sidetrack_sim_s {
+  SUNContext ctx;
+  st_integ *ig[2][SIDETRACK_NSTAGES]; /* [method][stage-1], created on first use */
+  int record;
+  int have_series[SIDETRACK_NSTAGES];
+  st_stage stage[SIDETRACK_NSTAGES];
+  st_observer obs[SIDETRACK_NSTAGES];
+  sidetrack_params params;            /* the stages point at this copy */
+  char err[512];
+};
+
+sidetrack_sim sidetrack_sim_create(void) {
+  sidetrack_sim sim = calloc(1, sizeof *sim);
+  if (!sim) return NULL;
+  if (SUNContext_Create(NULL, &sim->ctx) != 0) {
+    free(sim);
+    return NULL;
+  }
+  return sim;
+}
+
+void sidetrack_sim_destroy(sidetrack_sim sim) {
+  if (!sim) return;
+  for (int m = 0; m < 2; m++)
+    for (int s = 0; s < SIDETRACK_NSTAGES; s++) st_integ_destroy(sim->ig[m][s]);
+  for (int s = 0; s < SIDETRACK_NSTAGES; s++) st_obs_free(&sim->obs[s]);
+  SUNContext_Free(&sim->ctx);
+  free(sim);
+}
+
+sidetrack_status sidetrack_sim_set_record(sidetrack_sim sim, int on) {
+  if (!sim) return SIDETRACK_EINVAL;
+  sim->record = on != 0;
+  return SIDETRACK_OK;
+}
+
+const char *sidetrack_sim_errmsg(const sidetrack_sim sim) { return sim ? sim->err : "no simulator"; }
+
+static sidetrack_status prepare(sidetrack_sim sim, const sidetrack_params *p) {
+  if (!sim || !p) return SIDETRACK_EINVAL;
+  sim->err[0] = '\0';
+  sidetrack_status st = sidetrack_params_validate(p, sim->err, sizeof sim->err);
+  if (st != SIDETRACK_OK) return st;
+  sim->params = *p;
+  return SIDETRACK_OK;
+}
+
+static sidetrack_status run_stage(sidetrack_sim sim, int s, sidetrack_stage_result *out) {
+  const sidetrack_params *p = &sim->params;
+  st_stage *sm = &sim->stage[s - 1];
+  sim->have_series[s - 1] = 0;
+  sidetrack_status st = st_stage_init(sm, p, s, sim->err, sizeof sim->err);
+  if (st != SIDETRACK_OK) return st;
+  int m = p->method == SIDETRACK_CVODE ? 1 : 0;
+  st_integ **ig = &sim->ig[m][s - 1];
+  if (!*ig && !(*ig = st_integ_create(sim->ctx, p->method, sm->neq))) {
+    st_msg(sim->err, sizeof sim->err, "stage %d: cannot create the integrator", s);
+    return SIDETRACK_ENOMEM;
+  }
+  double y0[ST_MAX_NEQ];
+  st_stage_initial_state(sm, y0);
+  /* keep the series buffer of the previous run */
+  st_observer *ob = &sim->obs[s - 1];
+  double *rows = ob->rows;
+  size_t cap = ob->cap;
+  st_obs_init(ob, sm, sim->record, p->output_step);
+  ob->rows = rows;
+  ob->cap = cap;
+  st_run_stats rs;
+  st = st_integ_run(*ig, sm, y0, ob, &rs, sim->err, sizeof sim->err);
+  if (st != SIDETRACK_OK) return st;
+  sim->have_series[s - 1] = sim->record;
+
+  memset(out, 0, sizeof *out);
+  out->stage = s;
+  out->dof = sm->ndof;
+  out->nfree = sm->nf;
+  for (int i = 0; i < sm->nf; i++) {
+    out->nodes[i].name = sm->names[i];
+    out->nodes[i].max_abs_x = fmax(ob->qmax[2 * i], -ob->qmin[2 * i]);
+    out->nodes[i].max_radius = ob->qmax[2 * i + 1];
+  }
+  int jt = 2 * sm->nf;
+  out->tip_min_speed = ob->qmin[jt];
+  out->tip_max_speed = ob->qmax[jt];
+  out->max_abs_bit_torque = fmax(ob->qmax[jt + 1], -ob->qmin[jt + 1]);
+  out->mean_wob = ob->wob_integral / p->duration;
+  out->steps = rs.steps;
+  out->rhs_evals = rs.rhs_evals;
+  out->restarts = rs.restarts;
+  out->wall_s = rs.wall_s;
+  out->method = p->method;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_sim_run_stage(sidetrack_sim sim, const sidetrack_params *p, int stage,
+                                         sidetrack_result *res) {
+  if (!res || stage < 1 || stage > SIDETRACK_NSTAGES) return SIDETRACK_EINVAL;
+  sidetrack_status st = prepare(sim, p);
+  if (st != SIDETRACK_OK) return st;
+  return run_stage(sim, stage, &res->stage[stage - 1]);
+}
+
+sidetrack_status sidetrack_sim_run(sidetrack_sim sim, const sidetrack_params *p,
+                                   sidetrack_result *res) {
+  if (!res) return SIDETRACK_EINVAL;
+  sidetrack_status st = prepare(sim, p);
+  if (st != SIDETRACK_OK) return st;
+  memset(res, 0, sizeof *res);
+  for (int s = 1; s <= SIDETRACK_NSTAGES; s++) {
+    st = run_stage(sim, s, &res->stage[s - 1]);
+    if (st != SIDETRACK_OK) return st;
+  }
+  const sidetrack_params *q = &sim->params;
+  const st_derived *d = &sim->stage[0].d;
+
+  /* MODEL 6: the stage-3 static beam-column over the whole tool */
+  sidetrack_static_result *b = &res->stage3_static;
+  double L = q->L1 + q->L2 + q->L3;
+  b->P = q->P3_auto ? q->W0 : q->P3;
+  b->T = q->T3_auto ? res->stage[2].max_abs_bit_torque : q->T3;
+  b->F_lat = q->F_lat;
+  double zz[2] = {q->L1, L}, xx[2], yy[2];
+  st = sidetrack_beam_column(d->EI, L, b->P, b->T, b->F_lat, 2, zz, xx, yy);
+  if (st != SIDETRACK_OK) {
+    st_msg(sim->err, sizeof sim->err,
+           "stage 3 beam-column: %s (P = %g N is at or beyond the buckling load of the tool)",
+           sidetrack_strerror(st), b->P);
+    return st;
+  }
+  b->x_at_A = xx[0];
+  b->y_at_A = yy[0];
+  b->y_tip = yy[1];
+
+  /* MODEL 7: window and metrics */
+  sidetrack_metrics *mt = &res->metrics;
+  mt->w1 = fmax(res->stage[0].nodes[0].max_abs_x, res->stage[0].nodes[1].max_abs_x);
+  mt->w2 = res->stage[1].nodes[0].max_abs_x;
+  mt->w3 = fabs(b->x_at_A);
+  mt->overcut = mt->w1 + mt->w2 + mt->w3;
+  st = sidetrack_window_ideal(q->D, q->d_mill, q->wall, &mt->ideal_width, NULL);
+  if (st != SIDETRACK_OK) {
+    st_msg(sim->err, sizeof sim->err, "Eq. 59: %s", sidetrack_strerror(st));
+    return st;
+  }
+  mt->final_width = mt->ideal_width + mt->overcut;
+  double rmax = 0, tmax = 0, ss = 0;
+  for (int s = 0; s < SIDETRACK_NSTAGES; s++) {
+    const sidetrack_stage_result *r = &res->stage[s];
+    for (int i = 0; i < r->nfree; i++) rmax = fmax(rmax, r->nodes[i].max_radius);
+    tmax = fmax(tmax, r->max_abs_bit_torque);
+    ss = fmax(ss, (r->tip_max_speed - r->tip_min_speed) / (2.0 * q->theta));
+  }
+  mt->clearance = d->beta - rmax;
+  mt->rop = d->rop;
+  mt->window_length = (q->d_mill + q->wall) / tan(q->alpha);
+  mt->milling_time = mt->window_length / d->rop;
+  mt->peak_bit_torque = tmax;
+  mt->stick_slip = ss;
+  const double *all = &mt->overcut;
+  for (size_t i = 0; i < sizeof *mt / sizeof(double); i++)
+    if (!isfinite(all[i])) {
+      st_msg(sim->err, sizeof sim->err, "a metric is not finite");
+      return SIDETRACK_ENONFINITE;
+    }
+  return SIDETRACK_OK;
+}
+
+/* ---- recorded series */
+
+static const char *const names1[] = {"t",         "x_A",       "y_A",       "x_B",       "y_B",
+                                     "z_A",       "z_B",       "z_C",       "phi_A",     "phi_B",
+                                     "phi_C",     "x_A_dot",   "y_A_dot",   "x_B_dot",   "y_B_dot",
+                                     "z_A_dot",   "z_B_dot",   "z_C_dot",   "phi_A_dot", "phi_B_dot",
+                                     "phi_C_dot", "W_b",       "T_b"};
+static const char *const units1[] = {"s",   "m",   "m",   "m",   "m",     "m",     "m",     "m",
+                                     "rad", "rad", "rad", "m/s", "m/s",   "m/s",   "m/s",   "m/s",
+                                     "m/s", "m/s", "rad/s", "rad/s", "rad/s", "N", "N*m"};
+static const char *const names2[] = {"t",       "x_A",     "y_A",     "z_A",       "z_B",
+                                     "phi_A",   "phi_B",   "x_A_dot", "y_A_dot",   "z_A_dot",
+                                     "z_B_dot", "phi_A_dot", "phi_B_dot", "W_b",   "T_b"};
+static const char *const units2[] = {"s",   "m",   "m",     "m",     "m",     "rad", "rad", "m/s",
+                                     "m/s", "m/s", "m/s",   "rad/s", "rad/s", "N",   "N*m"};
+static const char *const names3[] = {"t", "z_A", "phi_A", "z_A_dot", "phi_A_dot", "W_b", "T_b"};
+static const char *const units3[] = {"s", "m", "rad", "m/s", "rad/s", "N", "N*m"};
+
+sidetrack_status sidetrack_sim_series(const sidetrack_sim sim, int stage, sidetrack_series *out) {
+  if (!sim || !out || stage < 1 || stage > SIDETRACK_NSTAGES) return SIDETRACK_EINVAL;
+  memset(out, 0, sizeof *out);
+  if (!sim->have_series[stage - 1]) return SIDETRACK_EINVAL;
+  const st_observer *ob = &sim->obs[stage - 1];
+  out->stage = stage;
+  out->nrows = ob->nrows;
+  out->ncols = ob->ncols;
+  out->data = ob->rows;
+  out->names = stage == 1 ? names1 : stage == 2 ? names2 : names3;
+  out->units = stage == 1 ? units1 : stage == 2 ? units2 : units3;
+  return SIDETRACK_OK;
+}

@@ -1,0 +1,28 @@
+find_package(cmocka REQUIRED CONFIG)
+
+# One cmocka executable per concern; unit tests may include src/internal
+# headers to reach model pieces that are not API.
+function(sidetrack_test name)
+  add_executable(${name} ${name}.c)
+  target_compile_options(${name} PRIVATE ${SIDETRACK_WARNINGS})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(${name} PRIVATE libsidetrack cmocka::cmocka m)
+  add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
+endfunction()
+
+sidetrack_test(test_stiffness)
+sidetrack_test(test_beam)
+sidetrack_test(test_window)
+sidetrack_test(test_energy)
+sidetrack_test(test_convergence)
+sidetrack_test(test_problem)
+sidetrack_test(test_output)
+
+# Command-line behaviour: exit statuses, messages, no partial output.
+add_test(NAME cli_errors
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_simulate
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_simulate.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

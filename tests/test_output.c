@@ -1,0 +1,425 @@
+/*
+ * test_output.c -- the JSON writer: exact shape, exact numbers (mm, m/h, h
+ * conversions; 17-digit round trip), non-finite values refused with nothing
+ * left on disk, unwritable paths reported with the path.
+ *
+ * The result is built by hand, so this test does not depend on the
+ * simulator. CSV and plot output need a real run: tests/cli_simulate.sh.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+#include <dirent.h>
+#include <jansson.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "sidetrack.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+static char tmpdir[256];
+
+static int setup(void **state) {
+  (void)state;
+  snprintf(tmpdir, sizeof tmpdir, "/tmp/sidetrack_test_output.XXXXXX");
+  return mkdtemp(tmpdir) ? 0 : -1;
+}
+
+/* Remove the files of the (flat) temporary directory, then the directory. */
+static int teardown(void **state) {
+  (void)state;
+  DIR *d = opendir(tmpdir);
+  if (d) {
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+      if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0) continue;
+      char p[600];
+      snprintf(p, sizeof p, "%s/%s", tmpdir, e->d_name);
+      remove(p);
+    }
+    closedir(d);
+  }
+  rmdir(tmpdir);
+  return 0;
+}
+
+static int count_entries(const char *dir) {
+  int n = 0;
+  DIR *d = opendir(dir);
+  if (!d) return -1;
+  struct dirent *e;
+  while ((e = readdir(d)) != NULL)
+    if (strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0) n++;
+  closedir(d);
+  return n;
+}
+
+/* Numbers chosen so that the decimal forms are long and the x1000, x3600,
+ * /3600 products are not exact in binary. */
+static void fill_result(sidetrack_result *r) {
+  memset(r, 0, sizeof *r);
+  sidetrack_metrics *m = &r->metrics;
+  m->w1 = 1.0123456789012345e-3;
+  m->w2 = 2.6e-4 / 3.0;
+  m->w3 = 7.1e-10;
+  m->overcut = m->w1 + m->w2 + m->w3;
+  m->ideal_width = 0.18415;
+  m->final_width = m->ideal_width + m->overcut;
+  m->clearance = -0.1 / 7.0;
+  m->rop = 1.9e-4 + 1.35e-8 * 30e3 * sqrt(3.14);
+  m->window_length = (0.18415 + 0.01384) / tan(2.0 * M_PI / 180.0);
+  m->milling_time = m->window_length / m->rop;
+  m->peak_bit_torque = 12345.678901234567;
+  m->stick_slip = 1.0 / 3.0;
+
+  const int dof[3] = {10, 6, 2}, nfree[3] = {2, 1, 0};
+  for (int i = 0; i < 3; i++) {
+    sidetrack_stage_result *s = &r->stage[i];
+    s->stage = i + 1;
+    s->dof = dof[i];
+    s->nfree = nfree[i];
+    for (int j = 0; j < nfree[i]; j++) {
+      s->nodes[j].name = (char)('A' + j);
+      s->nodes[j].max_abs_x = (1.0 + 0.1 * i + 0.01 * j) * 1e-3 / 3.0;
+      s->nodes[j].max_radius = (1.5 + 0.1 * i + 0.01 * j) * 1e-3 / 7.0;
+    }
+    s->tip_min_speed = -1060.123456789 - i;
+    s->tip_max_speed = 1170.987654321 + i;
+    s->mean_wob = 8800.0 / 3.0 + i;
+    s->max_abs_bit_torque = 20000.0 / 7.0 + i;
+    s->steps = 123456 + i;
+    s->rhs_evals = 1234567890123L + i;
+    s->restarts = 3;
+    s->wall_s = 0.1 * (i + 1);
+    s->method = i == 1 ? SIDETRACK_CVODE : SIDETRACK_ERK;
+  }
+  r->stage3_static.P = 30e3;
+  r->stage3_static.T = 2.0e4 / 3.0;
+  r->stage3_static.F_lat = 23.3e3;
+  r->stage3_static.x_at_A = 1.1e-12 / 3.0;
+  r->stage3_static.y_at_A = 2.3e-4 / 3.0;
+  r->stage3_static.y_tip = 7.4e-4 / 3.0;
+}
+
+static json_t *get(json_t *obj, const char *key) {
+  json_t *v = json_object_get(obj, key);
+  if (!v) fail_msg("missing key %s", key);
+  return v;
+}
+
+static void assert_real(json_t *obj, const char *key, double expected) {
+  json_t *v = get(obj, key);
+  if (!json_is_real(v)) fail_msg("%s is not a real", key);
+  if (json_real_value(v) != expected)
+    fail_msg("%s = %.17g, expected %.17g", key, json_real_value(v), expected);
+}
+
+/* The object has exactly these keys, in this order. */
+static void assert_keys(json_t *obj, const char *const *keys, size_t n) {
+  assert_true(json_is_object(obj));
+  assert_int_equal(json_object_size(obj), n);
+  size_t i = 0;
+  for (void *it = json_object_iter(obj); it; it = json_object_iter_next(obj, it), i++) {
+    if (strcmp(json_object_iter_key(it), keys[i]) != 0)
+      fail_msg("key %zu is %s, expected %s", i, json_object_iter_key(it), keys[i]);
+  }
+}
+
+static json_t *write_and_load(const char *name, const sidetrack_params *p,
+                              const sidetrack_result *r) {
+  char path[512], msg[512] = "";
+  snprintf(path, sizeof path, "%s/%s", tmpdir, name);
+  sidetrack_status st = sidetrack_write_json(path, p, r, msg, sizeof msg);
+  if (st != SIDETRACK_OK) fail_msg("write_json: %s (%s)", sidetrack_strerror(st), msg);
+  json_error_t err;
+  json_t *root = json_load_file(path, 0, &err);
+  if (!root) fail_msg("%s:%d: %s", path, err.line, err.text);
+  return root;
+}
+
+static void test_json_shape(void **state) {
+  (void)state;
+  sidetrack_params p;
+  sidetrack_result r;
+  assert_int_equal(sidetrack_params_preset(&p, "paper"), SIDETRACK_OK);
+  fill_result(&r);
+  json_t *root = write_and_load("result.json", &p, &r);
+
+  static const char *const top[] = {"parameters", "metrics", "stages", "stage3_static"};
+  assert_keys(root, top, 4);
+
+  /* parameters: every key of the table, in table order; SI numbers, words for
+   * choices and "auto". */
+  json_t *par = get(root, "parameters");
+  size_t n = sidetrack_param_count();
+  assert_int_equal(json_object_size(par), n);
+  void *it = json_object_iter(par);
+  for (size_t i = 0; i < n; i++, it = json_object_iter_next(par, it)) {
+    const sidetrack_param_info *info = sidetrack_param_at(i);
+    assert_non_null(it);
+    assert_string_equal(json_object_iter_key(it), info->key);
+    json_t *v = json_object_iter_value(it);
+    double x;
+    if (info->dim == SIDETRACK_DIM_CHOICE ||
+        sidetrack_params_get(&p, info->key, &x) != SIDETRACK_OK) {
+      char text[64];
+      assert_int_equal(sidetrack_params_format(&p, info->key, text, sizeof text), SIDETRACK_OK);
+      assert_true(json_is_string(v));
+      assert_string_equal(json_string_value(v), text);
+    } else {
+      assert_true(json_is_real(v));
+      if (json_real_value(v) != x) fail_msg("%s = %.17g, expected %.17g", info->key,
+                                            json_real_value(v), x);
+    }
+  }
+  assert_string_equal(json_string_value(get(par, "simulation.method")), "erk");
+  assert_string_equal(json_string_value(get(par, "simulation.lateral_stiffness")), "beam");
+  assert_string_equal(json_string_value(get(par, "stage3.wob")), "auto");
+  assert_string_equal(json_string_value(get(par, "stage3.torque")), "auto");
+  assert_real(par, "tool.L1", p.L1);
+  assert_real(par, "operation.initial_twist", p.phi_t0);
+
+  /* metrics: unit conversions exactly as documented. */
+  static const char *const mk[] = {"overcut_mm",         "w1_mm",          "w2_mm",
+                                   "w3_mm",              "ideal_width_mm", "final_width_mm",
+                                   "clearance_mm",       "rop_m_per_h",    "window_length_m",
+                                   "milling_time_h",     "peak_bit_torque_Nm", "stick_slip"};
+  json_t *met = get(root, "metrics");
+  assert_keys(met, mk, 12);
+  const sidetrack_metrics *m = &r.metrics;
+  assert_real(met, "overcut_mm", m->overcut * 1000.0);
+  assert_real(met, "w1_mm", m->w1 * 1000.0);
+  assert_real(met, "w2_mm", m->w2 * 1000.0);
+  assert_real(met, "w3_mm", m->w3 * 1000.0);
+  assert_real(met, "ideal_width_mm", m->ideal_width * 1000.0);
+  assert_real(met, "final_width_mm", m->final_width * 1000.0);
+  assert_real(met, "clearance_mm", m->clearance * 1000.0);
+  assert_real(met, "rop_m_per_h", m->rop * 3600.0);
+  assert_real(met, "window_length_m", m->window_length);
+  assert_real(met, "milling_time_h", m->milling_time / 3600.0);
+  assert_real(met, "peak_bit_torque_Nm", m->peak_bit_torque);
+  assert_real(met, "stick_slip", m->stick_slip);
+
+  /* stages */
+  json_t *stages = get(root, "stages");
+  assert_true(json_is_array(stages));
+  assert_int_equal(json_array_size(stages), 3);
+  static const char *const sk[] = {"stage", "dof", "nodes", "tip", "solver"};
+  static const char *const nk[] = {"max_abs_x_mm", "max_radius_mm"};
+  static const char *const tk[] = {"min_speed_rad_s", "max_speed_rad_s", "mean_wob_N",
+                                   "max_abs_bit_torque_Nm"};
+  static const char *const vk[] = {"method", "steps", "rhs_evals", "wall_s"};
+  static const char *const names_all[] = {"A", "B"};
+  for (int i = 0; i < 3; i++) {
+    const sidetrack_stage_result *s = &r.stage[i];
+    json_t *js = json_array_get(stages, (size_t)i);
+    assert_keys(js, sk, 5);
+    assert_true(json_is_integer(get(js, "stage")));
+    assert_int_equal(json_integer_value(get(js, "stage")), i + 1);
+    assert_true(json_is_integer(get(js, "dof")));
+    assert_int_equal(json_integer_value(get(js, "dof")), s->dof);
+
+    json_t *nodes = get(js, "nodes");
+    assert_keys(nodes, names_all, (size_t)s->nfree); /* stage 2: only A; stage 3: {} */
+    for (int j = 0; j < s->nfree; j++) {
+      json_t *nd = get(nodes, names_all[j]);
+      assert_keys(nd, nk, 2);
+      assert_real(nd, "max_abs_x_mm", s->nodes[j].max_abs_x * 1000.0);
+      assert_real(nd, "max_radius_mm", s->nodes[j].max_radius * 1000.0);
+    }
+
+    json_t *tip = get(js, "tip");
+    assert_keys(tip, tk, 4);
+    assert_real(tip, "min_speed_rad_s", s->tip_min_speed);
+    assert_real(tip, "max_speed_rad_s", s->tip_max_speed);
+    assert_real(tip, "mean_wob_N", s->mean_wob);
+    assert_real(tip, "max_abs_bit_torque_Nm", s->max_abs_bit_torque);
+
+    json_t *sol = get(js, "solver");
+    assert_keys(sol, vk, 4);
+    assert_string_equal(json_string_value(get(sol, "method")), i == 1 ? "cvode" : "erk");
+    assert_true(json_is_integer(get(sol, "steps")));
+    assert_true(json_integer_value(get(sol, "steps")) == s->steps);
+    assert_true(json_is_integer(get(sol, "rhs_evals")));
+    assert_true(json_integer_value(get(sol, "rhs_evals")) == s->rhs_evals);
+    assert_real(sol, "wall_s", s->wall_s);
+  }
+  assert_int_equal(json_object_size(get(json_array_get(stages, 2), "nodes")), 0);
+
+  /* stage-3 static beam */
+  static const char *const bk[] = {"P_N", "T_Nm", "F_lat_N", "x_at_A_mm", "y_at_A_mm",
+                                   "y_tip_mm"};
+  json_t *st3 = get(root, "stage3_static");
+  assert_keys(st3, bk, 6);
+  assert_real(st3, "P_N", r.stage3_static.P);
+  assert_real(st3, "T_Nm", r.stage3_static.T);
+  assert_real(st3, "F_lat_N", r.stage3_static.F_lat);
+  assert_real(st3, "x_at_A_mm", r.stage3_static.x_at_A * 1000.0);
+  assert_real(st3, "y_at_A_mm", r.stage3_static.y_at_A * 1000.0);
+  assert_real(st3, "y_tip_mm", r.stage3_static.y_tip * 1000.0);
+
+  json_decref(root);
+  /* Only the target is left: no temporary file. */
+  assert_int_equal(count_entries(tmpdir), 1);
+}
+
+/* Non-auto stage-3 loads and the other choices are written as such. */
+static void test_json_choices(void **state) {
+  (void)state;
+  sidetrack_params p;
+  sidetrack_result r;
+  char msg[256];
+  assert_int_equal(sidetrack_params_preset(&p, "paper"), SIDETRACK_OK);
+  assert_int_equal(sidetrack_params_set(&p, "stage3.wob", "5 t", msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_params_set(&p, "simulation.method", "cvode", msg, sizeof msg),
+                   SIDETRACK_OK);
+  assert_int_equal(
+      sidetrack_params_set(&p, "simulation.lateral_stiffness", "paper", msg, sizeof msg),
+      SIDETRACK_OK);
+  fill_result(&r);
+  json_t *root = write_and_load("choices.json", &p, &r);
+  json_t *par = get(root, "parameters");
+  double P3 = 0.0;
+  assert_int_equal(sidetrack_params_get(&p, "stage3.wob", &P3), SIDETRACK_OK);
+  assert_true(fabs(P3 - 5.0 * 9806.65) < 1e-6);
+  assert_real(par, "stage3.wob", P3);
+  assert_string_equal(json_string_value(get(par, "stage3.torque")), "auto");
+  assert_string_equal(json_string_value(get(par, "simulation.method")), "cvode");
+  assert_string_equal(json_string_value(get(par, "simulation.lateral_stiffness")), "paper");
+  json_decref(root);
+}
+
+/* Overwrites atomically: a second write replaces the first. */
+static void test_json_overwrite(void **state) {
+  (void)state;
+  sidetrack_params p;
+  sidetrack_result r;
+  assert_int_equal(sidetrack_params_preset(&p, "paper"), SIDETRACK_OK);
+  fill_result(&r);
+  json_decref(write_and_load("same.json", &p, &r));
+  r.metrics.w1 = 2e-3;
+  json_t *root = write_and_load("same.json", &p, &r);
+  assert_real(get(root, "metrics"), "w1_mm", 2e-3 * 1000.0);
+  json_decref(root);
+  assert_int_equal(count_entries(tmpdir), 1);
+}
+
+static void expect_nonfinite(sidetrack_result *r, const char *field) {
+  sidetrack_params p;
+  char path[512], msg[512] = "";
+  assert_int_equal(sidetrack_params_preset(&p, "paper"), SIDETRACK_OK);
+  snprintf(path, sizeof path, "%s/bad.json", tmpdir);
+  assert_int_equal(sidetrack_write_json(path, &p, r, msg, sizeof msg), SIDETRACK_ENONFINITE);
+  if (!strstr(msg, field)) fail_msg("message \"%s\" does not name %s", msg, field);
+  struct stat sb;
+  assert_int_not_equal(stat(path, &sb), 0);   /* no file */
+  assert_int_equal(count_entries(tmpdir), 0); /* and no bad.json.tmp.* either */
+}
+
+static void test_json_nonfinite(void **state) {
+  (void)state;
+  sidetrack_result r;
+  fill_result(&r);
+  r.metrics.w2 = NAN;
+  expect_nonfinite(&r, "w2_mm");
+  fill_result(&r);
+  r.metrics.milling_time = INFINITY;
+  expect_nonfinite(&r, "milling_time_h");
+  fill_result(&r);
+  r.stage[1].tip_max_speed = -INFINITY;
+  expect_nonfinite(&r, "max_speed_rad_s");
+  fill_result(&r);
+  r.stage[0].nodes[1].max_radius = NAN;
+  expect_nonfinite(&r, "max_radius_mm");
+  fill_result(&r);
+  r.stage3_static.y_tip = NAN;
+  expect_nonfinite(&r, "y_tip_mm");
+
+  /* A non-finite parameter is refused too. */
+  sidetrack_params p;
+  char path[512], msg[512] = "";
+  assert_int_equal(sidetrack_params_preset(&p, "paper"), SIDETRACK_OK);
+  p.g = NAN;
+  fill_result(&r);
+  snprintf(path, sizeof path, "%s/badp.json", tmpdir);
+  assert_int_equal(sidetrack_write_json(path, &p, &r, msg, sizeof msg), SIDETRACK_ENONFINITE);
+  assert_non_null(strstr(msg, "simulation.gravity"));
+  assert_int_equal(count_entries(tmpdir), 0);
+}
+
+static void test_json_unwritable(void **state) {
+  (void)state;
+  sidetrack_params p;
+  sidetrack_result r;
+  char msg[512] = "";
+  const char *path = "/nonexistent/dir/x.json";
+  assert_int_equal(sidetrack_params_preset(&p, "paper"), SIDETRACK_OK);
+  fill_result(&r);
+  assert_int_equal(sidetrack_write_json(path, &p, &r, msg, sizeof msg), SIDETRACK_EIO);
+  if (!strstr(msg, path)) fail_msg("message \"%s\" does not name the path", msg);
+  /* NULL message buffer is allowed. */
+  assert_int_equal(sidetrack_write_json(path, &p, &r, NULL, 0), SIDETRACK_EIO);
+}
+
+static void test_bad_arguments(void **state) {
+  (void)state;
+  sidetrack_params p;
+  sidetrack_result r;
+  char msg[256];
+  assert_int_equal(sidetrack_params_preset(&p, "paper"), SIDETRACK_OK);
+  fill_result(&r);
+  assert_int_equal(sidetrack_write_json(NULL, &p, &r, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_write_json("x.json", NULL, &r, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_write_json("x.json", &p, NULL, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_write_csv(tmpdir, NULL, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_write_plots(tmpdir, NULL, &p, &r, msg, sizeof msg),
+                   SIDETRACK_EINVAL);
+  r.stage[0].nfree = 3;
+  char path[512];
+  snprintf(path, sizeof path, "%s/nfree.json", tmpdir);
+  assert_int_equal(sidetrack_write_json(path, &p, &r, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_int_equal(count_entries(tmpdir), 0);
+}
+
+/* A simulator that has not run has no series: EINVAL, and nothing created. */
+static void test_no_series(void **state) {
+  (void)state;
+  sidetrack_params p;
+  sidetrack_result r;
+  char dir[512], msg[512] = "";
+  assert_int_equal(sidetrack_params_preset(&p, "paper"), SIDETRACK_OK);
+  fill_result(&r);
+  sidetrack_sim sim = sidetrack_sim_create();
+  assert_non_null(sim);
+  snprintf(dir, sizeof dir, "%s/csv", tmpdir);
+  assert_int_equal(sidetrack_write_csv(dir, sim, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_true(msg[0] != '\0');
+  assert_int_equal(sidetrack_write_plots(dir, sim, &p, &r, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_true(msg[0] != '\0');
+  assert_int_equal(count_entries(tmpdir), 0);
+  sidetrack_sim_destroy(sim);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test_setup_teardown(test_json_shape, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_json_choices, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_json_overwrite, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_json_nonfinite, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_json_unwritable, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_bad_arguments, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_no_series, setup, teardown),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}
