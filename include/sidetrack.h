@@ -252,7 +252,7 @@ sidetrack_status sidetrack_sim_series(const sidetrack_sim sim, int stage, sidetr
 /* ------------------------------------------------------------ model pieces */
 
 /* Section properties, Eqs. 3-4: A_s [m^2], I [m^4]. */
-void sidetrack_section(double Do, double Di, double *A_s, double *I);
+void sidetrack_section(double Do, double Di, double *A_s, double *I_2nd);
 
 /* MODEL 2: lateral stiffness of n (1 or 2) free nodes at positions z[] on a
  * pinned-pinned beam of span S: K = F^-1, row-major n x n. */

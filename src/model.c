@@ -11,10 +11,10 @@
 
 #include <math.h>
 
-void sidetrack_section(double Do, double Di, double *A_s, double *I) {
+void sidetrack_section(double Do, double Di, double *A_s, double *I_2nd) {
   double Do2 = Do * Do, Di2 = Di * Di;
   if (A_s) *A_s = M_PI / 4.0 * (Do2 - Di2);
-  if (I) *I = M_PI / 64.0 * (Do2 * Do2 - Di2 * Di2);
+  if (I_2nd) *I_2nd = M_PI / 64.0 * (Do2 * Do2 - Di2 * Di2);
 }
 
 void st_derive(const sidetrack_params *p, st_derived *d) {

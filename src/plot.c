@@ -43,7 +43,7 @@
 #define NBUCKETS 1500      /* envelope buckets of a time series */
 #define MAX_ORBIT 40000    /* points of an x-y path before striding */
 #define NZ_DEFLECTION 401
-#define NX_WINDOW 1601
+#define NX_WINDOW 801
 
 /* ------------------------------------------------------------ figure spec */
 
@@ -314,10 +314,10 @@ static void draw_figure(const figure_t *fig) {
   pladv(0);
   plschr(0.0, 1.0);
   if (fig->npanels == 1) {
-    draw_panel(&fig->panel[0], 0.11, 0.91);
+    draw_panel(&fig->panel[0], 0.11, 0.875);
   } else {
-    draw_panel(&fig->panel[0], 0.59, 0.915);
-    draw_panel(&fig->panel[1], 0.10, 0.425);
+    draw_panel(&fig->panel[0], 0.585, 0.89);
+    draw_panel(&fig->panel[1], 0.10, 0.405);
   }
 }
 
@@ -512,10 +512,10 @@ static sidetrack_status finish(builder *b, figure_t *fig) {
 static sidetrack_status fig_lateral(builder *b, const sidetrack_series *s) {
   figure_t fig;
   memset(&fig, 0, sizeof fig);
-  char *name = btext(b), *ref = btext(b);
+  char *name = btext(b), ref[48];
   snprintf(name, 160, "stage%d_lateral", s->stage);
   fig.name = name, fig.width = 1100, fig.height = 900;
-  cf(ref, 160, s->stage, 0);
+  cf(ref, sizeof ref, s->stage, 0);
   int ct = col(s, "t");
   for (int j = 0; j < 2; j++) {
     char cx[8], cy[8];
@@ -546,10 +546,10 @@ static sidetrack_status fig_lateral(builder *b, const sidetrack_series *s) {
 static sidetrack_status fig_rotation(builder *b, const sidetrack_series *s, int rate) {
   figure_t fig;
   memset(&fig, 0, sizeof fig);
-  char *name = btext(b), *ref = btext(b), *title = btext(b);
+  char *name = btext(b), *title = btext(b), ref[48];
   snprintf(name, 160, "stage%d_%s", s->stage, rate ? "speed" : "angle");
   fig.name = name, fig.width = 1100, fig.height = 700, fig.npanels = 1;
-  cf(ref, 160, s->stage, rate ? 2 : 1);
+  cf(ref, sizeof ref, s->stage, rate ? 2 : 1);
   snprintf(title, 160, "Stage %d: angular %s of the nodes%s", s->stage,
            rate ? "speed" : "displacement", ref);
   panel_t *pn = &fig.panel[0];
@@ -582,11 +582,12 @@ static sidetrack_status fig_orbit(builder *b, const sidetrack_series *s, int j,
   if (ix < 0 || iy < 0) return SIDETRACK_OK;
   figure_t fig;
   memset(&fig, 0, sizeof fig);
-  char *name = btext(b), *ref = btext(b), *title = btext(b), *lx = btext(b), *ly = btext(b),
+  char ref[48];
+  char *name = btext(b), *title = btext(b), *lx = btext(b), *ly = btext(b),
        *note = btext(b);
   snprintf(name, 160, "stage%d_orbit_%c", s->stage, 'A' + j);
   fig.name = name, fig.width = 900, fig.height = 900, fig.npanels = 1;
-  cf(ref, 160, s->stage, 3);
+  cf(ref, sizeof ref, s->stage, 3);
   snprintf(title, 160, "Stage %d: orbit of node %c (%s)%s", s->stage, 'A' + j, node_part[j], ref);
   snprintf(lx, 160, "x#d%c#u [mm] (parallel to the whipstock face)", 'A' + j);
   snprintf(ly, 160, "y#d%c#u [mm]", 'A' + j);

@@ -173,6 +173,14 @@ static size_t edit_distance(const char *a, const char *b) {
   return prev[lb];
 }
 
+/* Distance for suggestions: the edit distance, but a typed prefix of at
+ * least 3 characters ("mat" for "material") counts as 1. */
+static size_t closeness(const char *typed, const char *cand) {
+  size_t tl = strlen(typed), d = edit_distance(typed, cand);
+  if (tl >= 3 && tl < strlen(cand) && strncmp(typed, cand, tl) == 0 && d > 1) d = 1;
+  return d;
+}
+
 /* The parameter sections: the key prefixes of the table, in table order. */
 typedef struct {
   const char *name; /* points into a table key: not terminated at len */
@@ -266,7 +274,7 @@ static void suggest_section(const sections *S, const char *name, char *buf, size
   buf[0] = '\0';
   for (size_t i = 0; i < S->nps + NEXTRA; i++) {
     section_name(S, (int)i, cand, sizeof cand);
-    size_t d = edit_distance(name, cand);
+    size_t d = closeness(name, cand);
     if (d < best) best = d, snprintf(bestname, sizeof bestname, "%s", cand);
   }
   if (bestname[0]) snprintf(buf, n, " (did you mean [%s]?)", bestname);
@@ -286,7 +294,7 @@ static void suggest_key(const sections *S, int sec, const char *name, char *buf,
     const char *k = sidetrack_param_at(i)->key;
     const char *dot = strchr(k, '.');
     if (!dot) continue;
-    size_t d = edit_distance(name, dot + 1);
+    size_t d = closeness(name, dot + 1);
     int in_sec = strlen(secbuf) == (size_t)(dot - k) && strncmp(k, secbuf, (size_t)(dot - k)) == 0;
     if (in_sec && d < best_same) best_same = d, snprintf(same, sizeof same, "%s", dot + 1);
     if (!in_sec && d < best_other) best_other = d, snprintf(other, sizeof other, "%s", k);
@@ -294,7 +302,7 @@ static void suggest_key(const sections *S, int sec, const char *name, char *buf,
   if (sec >= 0 && (size_t)sec >= S->nps) {
     const char *const *ks = extra_sections[(size_t)sec - S->nps].keys;
     for (size_t i = 0; ks && ks[i]; i++) {
-      size_t d = edit_distance(name, ks[i]);
+      size_t d = closeness(name, ks[i]);
       if (d < best_same) best_same = d, snprintf(same, sizeof same, "%s", ks[i]);
     }
   }
@@ -310,9 +318,9 @@ static void suggest_full_key(const char *key, char *buf, size_t n) {
   for (size_t i = 0; i < nk; i++) {
     const char *k = sidetrack_param_at(i)->key;
     const char *dot = strchr(k, '.');
-    size_t d = edit_distance(key, k);
+    size_t d = closeness(key, k);
     if (bare && dot) {
-      size_t d2 = edit_distance(key, dot + 1);
+      size_t d2 = closeness(key, dot + 1);
       if (d2 < d) d = d2;
     }
     if (d < best) best = d, bestkey = k;
@@ -424,6 +432,10 @@ static char *reader(char *str, int num, void *stream) {
   char key[2 * MAX_NAME + 2];
 
   size_t bad = bad_byte(s, n);
+  if (bad < n && s[bad] == '\r')
+    return fail_line(f, SIDETRACK_ESYNTAX, NULL,
+                     "carriage return inside a line at column %zu (use LF or CRLF line ends)",
+                     bad + 1);
   if (bad < n)
     return fail_line(f, SIDETRACK_ESYNTAX, NULL,
                      "binary data, not a text problem file (byte 0x%02x at column %zu)",

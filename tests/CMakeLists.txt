@@ -1,4 +1,4 @@
-find_package(cmocka REQUIRED CONFIG)
+pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
 
 # One cmocka executable per concern; unit tests may include src/internal
 # headers to reach model pieces that are not API.
@@ -6,7 +6,7 @@ function(sidetrack_test name)
   add_executable(${name} ${name}.c)
   target_compile_options(${name} PRIVATE ${SIDETRACK_WARNINGS})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
-  target_link_libraries(${name} PRIVATE libsidetrack cmocka::cmocka m)
+  target_link_libraries(${name} PRIVATE libsidetrack PkgConfig::CMOCKA m)
   add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
 endfunction()

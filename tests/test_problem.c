@@ -608,6 +608,9 @@ static void test_err_binary(void **state) {
   memcpy(buf + n, "\0 mm\n", 5);
   write_bytes("nul.ini", buf, (size_t)n + 5);
   load_expect("nul.ini", SIDETRACK_ESYNTAX, 5, NULL, "binary data, not a text problem file (byte 0x00");
+  /* a lone carriage return (old Mac line ends) */
+  write_text("cr.ini", "[tool]\rL1 = 640 mm\r");
+  load_expect("cr.ini", SIDETRACK_ESYNTAX, 1, NULL, "carriage return inside a line at column 7");
   /* bytes that are not UTF-8 */
   write_text("latin1.ini", "[tool]\nL1 = 640 mm\n[problem]\nname = caf\xe9\n");
   load_expect("latin1.ini", SIDETRACK_ESYNTAX, 4, NULL, "byte 0xe9 at column 11");
@@ -692,7 +695,7 @@ static void test_err_geometry(void **state) {
                   "tool (250 mm) is not narrower than casing.inner_diameter (244.5 mm)");
   /* the casing was made narrower: the tool's default has no line, the
    * message names the file and where the casing was set */
-  char want[PATH_MAX + 128], f[PATH_MAX + 64];
+  char want[2 * PATH_MAX], f[PATH_MAX + 64];
   write_text("narrow.ini", BASE_HDR "[casing]\ninner_diameter = 200 mm\n", paper_abs);
   tpath(f, sizeof f, "narrow.ini");
   snprintf(want, sizeof want, "(200 mm); casing.inner_diameter set at %s:4", f);

@@ -1,0 +1,89 @@
+/*
+ * test_convergence -- the paper case's maxima against the tolerance.
+ *
+ * A reference is computed at rtol 1e-11. The global error of an adaptive
+ * run is bounded by the local tolerance times the number of oscillations it
+ * carries (each period adds at most about one local tolerance of phase
+ * error): 0.2 s at the fastest mode, about 3e4 rad/s, is ~1000 periods. So
+ * a maximum at rtol must lie within 1000 * rtol (relative) of the reference,
+ * the rtol/2 run must be no worse, and ERK and CVODE must agree within the
+ * sum of their bounds.
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+#include <math.h>
+
+#include "sidetrack.h"
+
+#define NV 9
+static void values(const sidetrack_result *r, double *v) {
+  v[0] = r->metrics.w1;
+  v[1] = r->metrics.w2;
+  v[2] = r->stage[0].nodes[1].max_abs_x;
+  v[3] = r->stage[0].nodes[0].max_radius;
+  v[4] = r->stage[0].tip_max_speed;
+  v[5] = -r->stage[0].tip_min_speed;
+  v[6] = r->stage[0].mean_wob;
+  v[7] = r->metrics.peak_bit_torque;
+  v[8] = r->stage[1].tip_max_speed;
+}
+static const char *names[NV] = {"w1", "w2", "max|x_B|", "max rho_A", "max w_C", "-min w_C",
+                                "mean WOB", "peak T_b", "max w_B"};
+
+static void solve(sidetrack_method m, double rtol, double *v) {
+  sidetrack_params p;
+  sidetrack_params_preset(&p, "paper");
+  p.method = m;
+  p.rtol = rtol;
+  p.atol = rtol * 1e-4;
+  sidetrack_sim sim = sidetrack_sim_create();
+  sidetrack_result r;
+  assert_int_equal(sidetrack_sim_run(sim, &p, &r), SIDETRACK_OK);
+  values(&r, v);
+  sidetrack_sim_destroy(sim);
+}
+
+static double ref[NV];
+static const double PERIODS = 1000.0;
+
+static int setup(void **state) {
+  (void)state;
+  solve(SIDETRACK_ERK, 1e-11, ref);
+  return 0;
+}
+
+static void halving(void **state) {
+  (void)state;
+  double rtol = 1e-7, a[NV], b[NV];
+  solve(SIDETRACK_ERK, rtol, a);
+  solve(SIDETRACK_ERK, rtol / 2, b);
+  for (int i = 0; i < NV; i++) {
+    double ea = fabs(a[i] - ref[i]) / fabs(ref[i]), eb = fabs(b[i] - ref[i]) / fabs(ref[i]);
+    print_message("%-10s ref %.12g  err(rtol) %.2e  err(rtol/2) %.2e  bound %.1e\n", names[i], ref[i],
+                  ea, eb, PERIODS * rtol);
+    assert_true(ea <= PERIODS * rtol);
+    assert_true(eb <= PERIODS * rtol / 2);
+  }
+}
+
+static void erk_vs_cvode(void **state) {
+  (void)state;
+  double rtol = 1e-8, e[NV], c[NV];
+  solve(SIDETRACK_ERK, rtol, e);
+  solve(SIDETRACK_CVODE, rtol, c);
+  for (int i = 0; i < NV; i++) {
+    double d = fabs(e[i] - c[i]) / fabs(ref[i]);
+    print_message("%-10s erk %.12g cvode %.12g rel diff %.2e (bound %.1e)\n", names[i], e[i], c[i], d,
+                  2 * PERIODS * rtol);
+    assert_true(d <= 2 * PERIODS * rtol);
+    assert_true(fabs(c[i] - ref[i]) / fabs(ref[i]) <= PERIODS * rtol);
+  }
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {cmocka_unit_test(halving), cmocka_unit_test(erk_vs_cvode)};
+  return cmocka_run_group_tests(tests, setup, NULL);
+}
