@@ -65,7 +65,10 @@ static int roots(realtype t, N_Vector yv, realtype *g, void *ud) {
   const double *y = N_VGetArrayPointer(yv);
   int n = 0;
   if (sm->contact_on)
-    for (int i = 0; i < sm->nf; i++) g[n++] = hypot(y[st_ix(sm, i)], y[st_iy(sm, i)]) - sm->d.beta;
+    for (int i = 0; i < sm->nf; i++) {
+      double x = y[st_ix(sm, i)], yy = y[st_iy(sm, i)];
+      g[n++] = sqrt(x * x + yy * yy) - sm->d.beta;
+    }
   if (sm->bit_on) {
     int tip = sm->na - 1;
     g[n++] = st_bit_penetration(sm, t, y[st_iz(sm, tip)], y[st_iphi(sm, tip)]);
@@ -90,6 +93,11 @@ st_integ *st_integ_create(SUNContext ctx, sidetrack_method method, int neq) {
   ig->y = N_VNew_Serial(neq, ctx);
   ig->ydky = N_VNew_Serial(neq, ctx);
   if (!ig->y || !ig->ydky) goto fail;
+  /* fused vector kernels: one pass for the Runge-Kutta stage sums instead
+   * of a chain of N_VLinearSum calls (off by default in NVECTOR_SERIAL);
+   * the integrators clone their work vectors from y and inherit this */
+  N_VEnableFusedOps_Serial(ig->y, SUNTRUE);
+  N_VEnableFusedOps_Serial(ig->ydky, SUNTRUE);
   N_VConst(0.0, ig->y);
   if (method == SIDETRACK_ERK) {
     ig->mem = ERKStepCreate(rhs, 0.0, ig->y, ctx);

@@ -37,7 +37,7 @@ void st_quantities(const st_stage *sm, double t, const double *y, double *q, dou
     double xd = vel[st_ix(sm, i)], yd = vel[st_iy(sm, i)];
     q[j] = x;
     dq[j++] = xd;
-    double rho = hypot(x, yy);
+    double rho = sqrt(x * x + yy * yy);
     q[j] = rho;
     dq[j++] = rho > 0 ? (x * xd + yy * yd) / rho : hypot(xd, yd);
   }

@@ -668,7 +668,8 @@ static sidetrack_status fig_window(builder *b, const sidetrack_params *p,
     if (sidetrack_window_width(p->D, p->d_mill, p->wall, xv, &W) != SIDETRACK_OK || !isfinite(W))
       W = NAN;
     xs[i] = 1000.0 * xv;
-    for (int k = 0; k < 4; k++) w[k][i] = 1000.0 * (W + add[k]);
+    /* No window, no widening: where the chord vanishes all curves are 0. */
+    for (int k = 0; k < 4; k++) w[k][i] = 1000.0 * (W > 0.0 ? W + add[k] : W);
     if (W > wmax) wmax = W;
   }
   if (!isfinite(wmax)) {

@@ -129,7 +129,7 @@ sidetrack_status sidetrack_parse_quantity(const char *text, sidetrack_dim dim, d
     if (units[i].dim != dim) {
       char ok[160];
       list_units(dim, ok, sizeof ok);
-      st_msg(msg, msglen, "unit '%s' is a %s, this key is a %s%s%s%s", unit,
+      st_msg(msg, msglen, "unit '%s' measures %s, this key takes %s%s%s%s", unit,
              st_dim_name(units[i].dim), st_dim_name(dim), ok[0] ? " (" : " (bare SI number only",
              ok, ok[0] ? ")" : ")");
       return SIDETRACK_EUNIT;

@@ -20,6 +20,17 @@ PROBLEM=problems/paper.ini
 TMP=$(mktemp -d "${TMPDIR:-/tmp}/sidetrack_cli_simulate.XXXXXX") || exit 2
 trap 'rm -rf "$TMP"' EXIT
 
+# Under SIDETRACK_SANITIZE, LeakSanitizer reports the caches that fontconfig
+# (through PLplot's cairo driver) never frees; those are not ours. A
+# suppressions file given by the caller wins.
+case "${LSAN_OPTIONS:-}" in
+  *suppressions=*) ;;
+  *)
+    printf 'leak:libfontconfig.so\nleak:libpango\nleak:libcairo.so\n' >"$TMP/lsan.supp"
+    export LSAN_OPTIONS="${LSAN_OPTIONS:+$LSAN_OPTIONS:}suppressions=$TMP/lsan.supp"
+    ;;
+esac
+
 n=0
 passed=0
 failed=0
