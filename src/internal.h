@@ -38,4 +38,7 @@ sidetrack_status st_atomic_open(st_atomic_file *af, const char *path, char *msg,
 sidetrack_status st_atomic_commit(st_atomic_file *af, char *msg, size_t msglen);
 void st_atomic_abort(st_atomic_file *af);
 
+/* mkdir -p; EIO with the reason in msg. */
+sidetrack_status st_mkdirs(const char *dir, char *msg, size_t msglen);
+
 #endif

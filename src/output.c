@@ -213,32 +213,6 @@ sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *
 
 /* ------------------------------------------------------------------- CSV */
 
-/* mkdir -p; EIO with the reason in msg. */
-static sidetrack_status make_dirs(const char *dir, char *msg, size_t msglen) {
-  char buf[4096];
-  size_t n = strlen(dir);
-  if (n == 0 || n >= sizeof buf) {
-    st_msg(msg, msglen, "%s: invalid directory name", dir);
-    return SIDETRACK_EIO;
-  }
-  memcpy(buf, dir, n + 1);
-  for (size_t i = 1; i <= n; i++) {
-    if (buf[i] != '/' && buf[i] != '\0') continue;
-    char c = buf[i];
-    buf[i] = '\0';
-    if (mkdir(buf, 0777) != 0 && errno != EEXIST) {
-      st_msg(msg, msglen, "%s: cannot create directory: %s", buf, strerror(errno));
-      return SIDETRACK_EIO;
-    }
-    buf[i] = c;
-  }
-  struct stat sb;
-  if (stat(dir, &sb) != 0 || !S_ISDIR(sb.st_mode)) {
-    st_msg(msg, msglen, "%s: not a directory", dir);
-    return SIDETRACK_EIO;
-  }
-  return SIDETRACK_OK;
-}
 
 static sidetrack_status write_series_csv(const char *path, const sidetrack_series *s, char *msg,
                                          size_t msglen) {
@@ -284,7 +258,7 @@ sidetrack_status sidetrack_write_csv(const char *dir, const sidetrack_sim sim, c
       return SIDETRACK_EINVAL;
     }
   }
-  sidetrack_status st = make_dirs(dir, msg, msglen);
+  sidetrack_status st = st_mkdirs(dir, msg, msglen);
   if (st != SIDETRACK_OK) return st;
   for (int s = 1; s <= SIDETRACK_NSTAGES; s++) {
     char path[4096];

@@ -436,32 +436,6 @@ static sidetrack_status emit(const char *dir, const figure_t *fig, char *msg, si
   return SIDETRACK_OK;
 }
 
-/* mkdir -p */
-static sidetrack_status make_dirs(const char *dir, char *msg, size_t msglen) {
-  char buf[4096];
-  size_t n = strlen(dir);
-  if (n == 0 || n >= sizeof buf) {
-    st_msg(msg, msglen, "%s: invalid directory name", dir);
-    return SIDETRACK_EIO;
-  }
-  memcpy(buf, dir, n + 1);
-  for (size_t i = 1; i <= n; i++) {
-    if (buf[i] != '/' && buf[i] != '\0') continue;
-    char c = buf[i];
-    buf[i] = '\0';
-    if (mkdir(buf, 0777) != 0 && errno != EEXIST) {
-      st_msg(msg, msglen, "%s: cannot create directory: %s", buf, strerror(errno));
-      return SIDETRACK_EIO;
-    }
-    buf[i] = c;
-  }
-  struct stat sb;
-  if (stat(dir, &sb) != 0 || !S_ISDIR(sb.st_mode)) {
-    st_msg(msg, msglen, "%s: not a directory", dir);
-    return SIDETRACK_EIO;
-  }
-  return SIDETRACK_OK;
-}
 
 /* ---------------------------------------------------------------- figures */
 
@@ -756,7 +730,7 @@ sidetrack_status sidetrack_write_plots(const char *dir, const sidetrack_sim sim,
         return SIDETRACK_EINVAL;
       }
   }
-  sidetrack_status st = make_dirs(dir, msg, msglen);
+  sidetrack_status st = st_mkdirs(dir, msg, msglen);
   if (st != SIDETRACK_OK) return st;
 
   builder *b = calloc(1, sizeof *b);

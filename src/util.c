@@ -5,6 +5,7 @@
 #include "internal.h"
 
 #include <errno.h>
+#include <sys/stat.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -67,4 +68,31 @@ void st_atomic_abort(st_atomic_file *af) {
   fclose(af->f);
   af->f = NULL;
   remove(af->tmp);
+}
+
+/* mkdir -p */
+sidetrack_status st_mkdirs(const char *dir, char *msg, size_t msglen) {
+  char buf[4096];
+  size_t n = strlen(dir);
+  if (n == 0 || n >= sizeof buf) {
+    st_msg(msg, msglen, "%s: invalid directory name", dir);
+    return SIDETRACK_EIO;
+  }
+  memcpy(buf, dir, n + 1);
+  for (size_t i = 1; i <= n; i++) {
+    if (buf[i] != '/' && buf[i] != '\0') continue;
+    char c = buf[i];
+    buf[i] = '\0';
+    if (mkdir(buf, 0777) != 0 && errno != EEXIST) {
+      st_msg(msg, msglen, "%s: cannot create directory: %s", buf, strerror(errno));
+      return SIDETRACK_EIO;
+    }
+    buf[i] = c;
+  }
+  struct stat sb;
+  if (stat(dir, &sb) != 0 || !S_ISDIR(sb.st_mode)) {
+    st_msg(msg, msglen, "%s: not a directory", dir);
+    return SIDETRACK_EIO;
+  }
+  return SIDETRACK_OK;
 }

@@ -125,7 +125,7 @@ expect_error "nonexistent file" "$TMP/nope.ini: cannot open" \
   -- simulate "$TMP/nope.ini" --json "$OUT"
 
 with_base unit.ini '[tool]\nL1 = 30 kN\n'
-expect_error "wrong-dimension unit" "$TMP/unit.ini:4: tool.L1: unit 'kN' is a force, this key is a length" \
+expect_error "wrong-dimension unit" "$TMP/unit.ini:4: tool.L1: unit 'kN' measures force, this key takes length" \
   -- simulate "$TMP/unit.ini" --json "$OUT"
 
 with_base uunit.ini '[operation]\nwob = 3 elephants\n'
@@ -172,7 +172,7 @@ expect_error "base file cycle" "$TMP/cyc-b.ini:2: problem.base: base file cycle"
   -- simulate "$TMP/cyc-a.ini" --json "$OUT"
 
 # ---- --set: "--set KEY=VALUE: KEY: reason"
-expect_error "--set with a wrong unit" "--set tool.L1=3 kN: tool.L1: unit 'kN' is a force" \
+expect_error "--set with a wrong unit" "--set tool.L1=3 kN: tool.L1: unit 'kN' measures force" \
   -- simulate problems/paper.ini --set "tool.L1=3 kN" --json "$OUT"
 
 expect_error "--set of an unknown key" "--set operation.wobb=3 kN: operation.wobb: unknown key" \

@@ -640,11 +640,11 @@ static void test_err_units(void **state) {
   (void)state;
   write_text("dim.ini", BASE_HDR "[tool]\nL1 = 30 kN\n", paper_abs);
   load_expect("dim.ini", SIDETRACK_EUNIT, 4, "tool.L1",
-              "unit 'kN' is a force, this key is a length (m, mm, cm, in, ft)");
+              "unit 'kN' measures force, this key takes length (m, mm, cm, in, ft)");
   write_text("dim2.ini", BASE_HDR "[operation]\nwob = 30 mm\n", paper_abs);
-  load_expect("dim2.ini", SIDETRACK_EUNIT, 4, "operation.wob", "unit 'mm' is a length, this key is a force");
+  load_expect("dim2.ini", SIDETRACK_EUNIT, 4, "operation.wob", "unit 'mm' measures length, this key takes force");
   write_text("dim3.ini", BASE_HDR "[bit]\nlobes = 3 mm\n", paper_abs);
-  load_expect("dim3.ini", SIDETRACK_EUNIT, 4, "bit.lobes", "this key is a dimensionless");
+  load_expect("dim3.ini", SIDETRACK_EUNIT, 4, "bit.lobes", "this key takes dimensionless");
   write_text("uunit.ini", BASE_HDR "[tool]\nL1 = 3 furlong\n", paper_abs);
   load_expect("uunit.ini", SIDETRACK_EUNIT, 4, "tool.L1", "unknown unit 'furlong' (use m, mm, cm, in, ft)");
   /* '#' is not an inline comment: the message says so */
@@ -754,7 +754,7 @@ static void test_err_set(void **state) {
              "unknown key 'operation.wobb' (did you mean 'operation.wob'?)");
   set_expect(pb, "L1=3 m", SIDETRACK_EKEY, "L1", "(did you mean 'tool.L1'?)");
   set_expect(pb, "problem.name=x", SIDETRACK_EKEY, "problem.name", "unknown key");
-  set_expect(pb, "tool.L1=3 kN", SIDETRACK_EUNIT, "tool.L1", "unit 'kN' is a force, this key is a length");
+  set_expect(pb, "tool.L1=3 kN", SIDETRACK_EUNIT, "tool.L1", "unit 'kN' measures force, this key takes length");
   set_expect(pb, "tool.L1=3 parsecs", SIDETRACK_EUNIT, "tool.L1", "unknown unit 'parsecs'");
   set_expect(pb, "tool.L1=nan", SIDETRACK_ENONFINITE, "tool.L1", "not a finite number");
   set_expect(pb, "tool.L1=-inf m", SIDETRACK_ENONFINITE, "tool.L1", "not a finite number");
@@ -828,7 +828,7 @@ static void test_err_base(void **state) {
   assert_int_equal(sidetrack_problem_load(pb, p), SIDETRACK_EUNIT);
   tpath(p, sizeof p, "badparent.ini");
   snprintf(prefix, sizeof prefix, "%s:2: tool.L1: ", p);
-  expect_msg(pb, prefix, "unit 'kN' is a force");
+  expect_msg(pb, prefix, "unit 'kN' measures force");
   sidetrack_problem_destroy(pb);
 }
 
