@@ -45,6 +45,10 @@ set(SIDETRACK_LIB_SOURCES
   src/observe.c
   src/simulate.c
   src/window.c
+  src/metrics.c
+  src/study.c
+  src/journal.c
+  src/optimise.c
   src/output.c
   src/plot.c
 )

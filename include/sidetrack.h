@@ -287,6 +287,180 @@ sidetrack_status sidetrack_write_plots(const char *dir, const sidetrack_sim sim,
                                        const sidetrack_params *p, const sidetrack_result *res,
                                        char *msg, size_t msglen);
 
+
+/* ----------------------------------------------------------------- metrics */
+
+/* The named metrics of a result, as in `simulate --json` ("overcut_mm",
+ * "milling_time_h", ...), in the unit their name says. Index order is fixed:
+ * metric i of sidetrack_metric_name(i). */
+size_t sidetrack_metric_count(void);
+const char *sidetrack_metric_name(size_t i);
+/* Index of a metric name, or -1. */
+int sidetrack_metric_index(const char *name);
+/* All metrics of a result into v[sidetrack_metric_count()]. */
+void sidetrack_metrics_vector(const sidetrack_result *r, double *v);
+
+/* ------------------------------------------------------------ optimisation */
+
+typedef enum { SIDETRACK_MINIMIZE = 0, SIDETRACK_MAXIMIZE = 1 } sidetrack_sense;
+typedef enum { SIDETRACK_LE = 0, SIDETRACK_GE = 1 } sidetrack_op;
+
+#define SIDETRACK_NAME_MAX 64
+
+/* [design]: KEY = LOWER, UPPER [, START] (units of the key). */
+typedef struct {
+  char key[SIDETRACK_NAME_MAX];
+  double lower, upper, start; /* SI */
+  int line;                   /* where it was set, for messages */
+} sidetrack_design_var;
+
+/* [objective]: METRIC = minimize | maximize (one line; two for pareto). */
+typedef struct {
+  char metric[SIDETRACK_NAME_MAX];
+  sidetrack_sense sense;
+} sidetrack_objective;
+
+/* [constraints]: METRIC <= BOUND or METRIC >= BOUND (the metric's unit). */
+typedef struct {
+  char metric[SIDETRACK_NAME_MAX];
+  sidetrack_op op;
+  double bound;
+} sidetrack_constraint;
+
+/* [optimiser]: plain options; the CLI overrides them. */
+typedef struct {
+  char algorithm[32];        /* cobyla (default), neldermead, sbplx, bobyqa, direct, crs2, isres, mlsl */
+  char local_algorithm[32];  /* local optimiser of mlsl and of auglag's subproblems (cobyla: bobyqa) */
+  long max_evaluations;      /* 200 */
+  double xtol_rel;           /* 1e-4, relative to each variable's range */
+  double ftol_rel;           /* 1e-8 */
+  double max_time;           /* [s], 0 = none */
+  double initial_step;       /* fraction of each range, 0.1 */
+  unsigned long seed;        /* 1 */
+  int starts;                /* 1 */
+  int max_consecutive_failures; /* 20 */
+} sidetrack_optimiser_options;
+
+/* Named preset "default" of the options above. */
+sidetrack_status sidetrack_optimiser_options_preset(sidetrack_optimiser_options *o, const char *name);
+sidetrack_status sidetrack_optimiser_options_validate(const sidetrack_optimiser_options *o, char *msg,
+                                                      size_t msglen);
+
+/* The optimisation part of a problem (empty for a pure simulation file). */
+size_t sidetrack_problem_ndesign(const sidetrack_problem pb);
+const sidetrack_design_var *sidetrack_problem_design(const sidetrack_problem pb, size_t i);
+size_t sidetrack_problem_nobjectives(const sidetrack_problem pb);
+const sidetrack_objective *sidetrack_problem_objective(const sidetrack_problem pb, size_t i);
+size_t sidetrack_problem_nconstraints(const sidetrack_problem pb);
+const sidetrack_constraint *sidetrack_problem_constraint(const sidetrack_problem pb, size_t i);
+const sidetrack_optimiser_options *sidetrack_problem_optimiser(const sidetrack_problem pb);
+sidetrack_optimiser_options *sidetrack_problem_optimiser_mut(sidetrack_problem pb);
+/* A digest (16 hex digits) of what defines the problem's evaluations: every
+ * model value that is not a design variable, and the design keys in order.
+ * Journals carry it; a journal from another problem is refused. Bounds,
+ * objectives, constraints and optimiser options are not part of it: cached
+ * metrics stay valid when those change. */
+const char *sidetrack_problem_digest(const sidetrack_problem pb);
+
+/* One evaluation of a design: what the optimiser, journal and progress see. */
+typedef enum {
+  SIDETRACK_EVAL_OK = 0,
+  SIDETRACK_EVAL_FAILED = 1  /* the simulation failed: reason says why */
+} sidetrack_eval_status;
+
+typedef struct {
+  long id;                   /* 1, 2, ... in completion order */
+  int start;                 /* multi-start index */
+  int cached;                /* answered from the journal */
+  size_t ndesign;
+  const double *design;      /* SI values of the design variables */
+  const double *metrics;     /* all metrics (sidetrack_metric_count), NaN when failed */
+  const double *constraints; /* constraint values in their metric's unit */
+  double objective;          /* the first objective's metric value */
+  int feasible;
+  sidetrack_eval_status status;
+  const char *reason;        /* failure reason, "" when ok */
+  long steps, rhs_evals;
+  double wall_s;
+} sidetrack_evaluation;
+
+/* An evaluator maps a parameter set to all metrics. The default runs the
+ * full simulation; tests plug in closed forms. Return SIDETRACK_OK, or a
+ * failure status with a reason (recorded, penalised, never fatal). */
+typedef sidetrack_status (*sidetrack_evaluator_fn)(void *ud, const sidetrack_params *p, double *metrics,
+                                                    long *steps, long *rhs_evals, char *reason,
+                                                    size_t reasonlen);
+
+typedef void (*sidetrack_progress_fn)(void *ud, const sidetrack_evaluation *ev, long done, long limit,
+                                      double best, int best_feasible);
+
+typedef struct sidetrack_opt_s *sidetrack_opt;
+
+typedef struct {
+  int feasible;              /* a feasible evaluation was found */
+  int stopped;               /* interrupted by sidetrack_opt_stop() */
+  long evaluations, failed_evaluations, cached_evaluations;
+  const char *status;        /* NLopt's result, e.g. "XTOL_REACHED", or "INTERRUPTED" */
+  size_t ndesign;
+  double *start_design, *start_metrics; /* owned by the handle */
+  int start_ok;
+  double *best_design, *best_metrics, *best_constraints;
+  double best_objective;
+  long best_id;
+  double wall_s;
+} sidetrack_opt_result;
+
+/* Create from a loaded, validated problem (copied: pb may go). */
+sidetrack_opt sidetrack_opt_create(const sidetrack_problem pb);
+void sidetrack_opt_destroy(sidetrack_opt opt);
+sidetrack_status sidetrack_opt_set_algorithm(sidetrack_opt opt, const char *name);
+sidetrack_status sidetrack_opt_set_max_evaluations(sidetrack_opt opt, long n);
+sidetrack_status sidetrack_opt_set_seed(sidetrack_opt opt, unsigned long seed);
+sidetrack_status sidetrack_opt_set_starts(sidetrack_opt opt, int starts, int threads);
+sidetrack_status sidetrack_opt_set_journal(sidetrack_opt opt, const char *path, int resume);
+sidetrack_status sidetrack_opt_set_evaluator(sidetrack_opt opt, sidetrack_evaluator_fn fn, void *ud);
+sidetrack_status sidetrack_opt_set_progress(sidetrack_opt opt, sidetrack_progress_fn fn, void *ud);
+/* Run to convergence, the evaluation limit, a stop or too many failures. */
+sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res);
+/* Ask a running optimisation to stop (async-signal-safe). */
+void sidetrack_opt_stop(sidetrack_opt opt);
+const char *sidetrack_opt_errmsg(const sidetrack_opt opt);
+
+/* JSON of `optimise` (shape in the README). */
+sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_problem pb,
+                                          const sidetrack_opt opt, const sidetrack_opt_result *res,
+                                          char *msg, size_t msglen);
+
+/* ----------------------------------------------------------------- journal */
+
+/* An SQLite journal of evaluations. One handle is safe to share between the
+ * threads of one process (serialised internally). */
+typedef struct sidetrack_journal_s *sidetrack_journal;
+
+/* Open or create. A journal records the problem digest and design keys; an
+ * existing one with another digest is refused (SIDETRACK_EINVAL). With
+ * resume = 0 an existing non-empty journal is refused too. */
+sidetrack_status sidetrack_journal_open(sidetrack_journal *out, const char *path, const char *digest,
+                                        size_t ndesign, const char *const *design_keys,
+                                        size_t nconstraints, int resume, char *msg, size_t msglen);
+/* Open read-only for listing. */
+sidetrack_status sidetrack_journal_open_read(sidetrack_journal *out, const char *path, char *msg,
+                                             size_t msglen);
+void sidetrack_journal_close(sidetrack_journal j);
+/* Append one completed evaluation (a transaction of its own). */
+sidetrack_status sidetrack_journal_append(sidetrack_journal j, const sidetrack_evaluation *ev);
+/* Look up an exact design vector; fills ev's arrays (caller's buffers of
+ * ndesign, sidetrack_metric_count() and nconstraints doubles and a reason
+ * buffer). Returns 1 when found, 0 when not, < 0 on error. */
+int sidetrack_journal_lookup(sidetrack_journal j, const double *design, double *metrics,
+                             double *constraints, sidetrack_eval_status *status, char *reason,
+                             size_t reasonlen, long *steps, long *rhs_evals, double *wall_s);
+long sidetrack_journal_count(sidetrack_journal j);
+/* List (human table) or export (CSV) every evaluation. */
+sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int csv, char *msg,
+                                          size_t msglen);
+const char *sidetrack_journal_errmsg(const sidetrack_journal j);
+
 #ifdef __cplusplus
 }
 #endif

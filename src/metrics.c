@@ -1,0 +1,42 @@
+/*
+ * metrics.c -- the named metrics of a result (MODEL 7 table), in the units
+ * their names carry. Objectives and constraints of problem files, the
+ * journal and the JSON outputs all use these names.
+ */
+#include "internal.h"
+
+#include <string.h>
+
+static const char *const names[] = {
+    "overcut_mm",     "w1_mm",          "w2_mm",           "w3_mm",
+    "ideal_width_mm", "final_width_mm", "clearance_mm",    "rop_m_per_h",
+    "window_length_m", "milling_time_h", "peak_bit_torque_Nm", "stick_slip",
+};
+#define NMETRICS (sizeof names / sizeof names[0])
+
+size_t sidetrack_metric_count(void) { return NMETRICS; }
+
+const char *sidetrack_metric_name(size_t i) { return i < NMETRICS ? names[i] : NULL; }
+
+int sidetrack_metric_index(const char *name) {
+  if (!name) return -1;
+  for (size_t i = 0; i < NMETRICS; i++)
+    if (strcmp(names[i], name) == 0) return (int)i;
+  return -1;
+}
+
+void sidetrack_metrics_vector(const sidetrack_result *r, double *v) {
+  const sidetrack_metrics *m = &r->metrics;
+  v[0] = m->overcut * 1e3;
+  v[1] = m->w1 * 1e3;
+  v[2] = m->w2 * 1e3;
+  v[3] = m->w3 * 1e3;
+  v[4] = m->ideal_width * 1e3;
+  v[5] = m->final_width * 1e3;
+  v[6] = m->clearance * 1e3;
+  v[7] = m->rop * 3600.0;
+  v[8] = m->window_length;
+  v[9] = m->milling_time / 3600.0;
+  v[10] = m->peak_bit_torque;
+  v[11] = m->stick_slip;
+}
