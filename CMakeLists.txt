@@ -16,10 +16,12 @@ include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)
 find_package(SUNDIALS 6 REQUIRED CONFIG)
 find_package(NLopt 2.7 REQUIRED CONFIG)
+find_package(Threads REQUIRED)
 pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
+pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 
 # Results must not depend on FMA contraction (reproducibility across builds).
 set(SIDETRACK_WARNINGS -Wall -Wextra -Wshadow -Wconversion -ffp-contract=off)
@@ -64,8 +66,8 @@ target_compile_options(libsidetrack PRIVATE ${SIDETRACK_WARNINGS})
 target_link_libraries(libsidetrack
   PRIVATE SUNDIALS::arkode_shared SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
-          PkgConfig::INIH PkgConfig::JANSSON PkgConfig::GSL PkgConfig::PLPLOT
-  PUBLIC m)
+          PkgConfig::INIH PkgConfig::JANSSON PkgConfig::GSL PkgConfig::PLPLOT PkgConfig::SQLITE3 NLopt::nlopt
+  PUBLIC m Threads::Threads)
 add_library(sidetrack::sidetrack ALIAS libsidetrack)
 
 # The CLI is a pure client of the public header.

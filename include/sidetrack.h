@@ -169,6 +169,9 @@ sidetrack_status sidetrack_problem_load(sidetrack_problem pb, const char *path);
 sidetrack_status sidetrack_problem_set(sidetrack_problem pb, const char *assignment);
 /* Final validation (geometry, ranges) of the loaded and overridden values. */
 sidetrack_status sidetrack_problem_validate(sidetrack_problem pb);
+/* The model values only: what `simulate` needs (a design range that does
+ * not hold a --set value is no reason to refuse a simulation). */
+sidetrack_status sidetrack_problem_validate_model(sidetrack_problem pb);
 const sidetrack_params *sidetrack_problem_params(const sidetrack_problem pb);
 const char *sidetrack_problem_path(const sidetrack_problem pb);
 const char *sidetrack_problem_errmsg(const sidetrack_problem pb);
@@ -385,8 +388,11 @@ typedef struct {
 } sidetrack_evaluation;
 
 /* An evaluator maps a parameter set to all metrics. The default runs the
- * full simulation; tests plug in closed forms. Return SIDETRACK_OK, or a
- * failure status with a reason (recorded, penalised, never fatal). */
+ * full simulation (one simulator per thread); tests plug in closed forms.
+ * Return SIDETRACK_OK, or a failure status with a reason (recorded,
+ * penalised, never fatal). With several starts on several threads it is
+ * called concurrently: ud must be safe for that. The progress callback is
+ * called under the optimiser's lock, one evaluation at a time. */
 typedef sidetrack_status (*sidetrack_evaluator_fn)(void *ud, const sidetrack_params *p, double *metrics,
                                                     long *steps, long *rhs_evals, char *reason,
                                                     size_t reasonlen);

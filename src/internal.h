@@ -41,4 +41,13 @@ void st_atomic_abort(st_atomic_file *af);
 /* mkdir -p; EIO with the reason in msg. */
 sidetrack_status st_mkdirs(const char *dir, char *msg, size_t msglen);
 
+/* Read access to an optimiser's definition (optimise.c), for output.c. */
+size_t st_opt_nconstraints(const sidetrack_opt opt);
+const sidetrack_constraint *st_opt_constraint(const sidetrack_opt opt, size_t i);
+const sidetrack_design_var *st_opt_design(const sidetrack_opt opt, size_t i);
+const sidetrack_objective *st_opt_objective(const sidetrack_opt opt);
+const char *st_opt_algorithm(const sidetrack_opt opt);
+unsigned long st_opt_seed(const sidetrack_opt opt);
+const char *st_opt_journal(const sidetrack_opt opt);
+
 #endif

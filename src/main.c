@@ -10,6 +10,9 @@
 #include "sidetrack.h"
 
 #include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <time.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -27,6 +30,10 @@ static void usage(FILE *f) {
   fprintf(f,
           "usage: sidetrack simulate PROBLEM [--set KEY=VALUE]... [--json PATH|-] [--csv DIR]\n"
           "                          [--plot DIR]\n"
+          "       sidetrack optimise PROBLEM [--algorithm A] [--max-evaluations N] [--seed S]\n"
+          "                          [--starts N] [--jobs N] [--journal FILE] [--resume]\n"
+          "                          [--json PATH|-] [--set KEY=VALUE]... [--quiet]\n"
+          "       sidetrack journal FILE [--csv PATH|-]\n"
           "       sidetrack keys            list every problem-file key, its SI unit and source\n"
           "       sidetrack --version | --help\n"
           "\n"
@@ -36,7 +43,19 @@ static void usage(FILE *f) {
           "  --json PATH|-    write the result as JSON (\"-\": JSON is all of standard output)\n"
           "  --csv DIR        write stage1.csv, stage2.csv, stage3.csv time series\n"
           "  --plot DIR       draw the paper's figures (PNG and SVG)\n"
-          "exit status: 0 ok, 1 simulation failed, 2 bad input\n");
+          "\n"
+          "optimise  searches the [design] variables of PROBLEM for the best [objective]\n"
+          "          under its [constraints] with NLopt; every evaluation goes to an SQLite\n"
+          "          journal (default NAME.journal.sqlite next to --json or in the working\n"
+          "          directory); --resume answers evaluations already journaled from it.\n"
+          "  --algorithm A    cobyla (default), neldermead, sbplx, bobyqa, direct, crs2, isres,\n"
+          "                   mlsl\n"
+          "  --starts N       N local searches from seeded start points, run on --jobs threads\n"
+          "                   (default: one per core)\n"
+          "  --seed S         seed of the stochastic algorithms and of the start points\n"
+          "journal   lists a journal, or exports it as CSV\n"
+          "exit status: 0 ok, 1 simulation failed or no feasible design, 2 bad input,\n"
+          "             130 interrupted (Ctrl-C; the journal is kept, --resume continues)\n");
 }
 
 /* Fail early, before computing, when an output file cannot be created. */
@@ -128,6 +147,18 @@ static void print_summary(FILE *f, const char *path, const sidetrack_params *p,
           b->P, b->T, b->F_lat, b->x_at_A * 1e3, b->y_at_A * 1e3, b->y_tip * 1e3);
 }
 
+/* Load PROBLEM and apply every "--set KEY=VALUE" of argv; then validate. */
+static int load_problem(sidetrack_problem pb, const char *problem, int argc, char **argv, int study) {
+  if (sidetrack_problem_load(pb, problem) != SIDETRACK_OK)
+    return fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
+  for (int i = 0; i + 1 < argc; i++)
+    if (strcmp(argv[i], "--set") == 0 && sidetrack_problem_set(pb, argv[++i]) != SIDETRACK_OK)
+      return fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
+  sidetrack_status st = study ? sidetrack_problem_validate(pb) : sidetrack_problem_validate_model(pb);
+  if (st != SIDETRACK_OK) return fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
+  return 0;
+}
+
 static int cmd_keys(void) {
   for (size_t i = 0; i < sidetrack_param_count(); i++) {
     const sidetrack_param_info *k = sidetrack_param_at(i);
@@ -177,24 +208,7 @@ static int cmd_simulate(int argc, char **argv) {
   }
   int code = 0;
   sidetrack_sim sim = NULL;
-  if (sidetrack_problem_load(pb, problem) != SIDETRACK_OK) {
-    code = fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
-    goto done;
-  }
-  for (int i = 0; i < argc; i++)
-    if (strcmp(argv[i], "--set") == 0) {
-      if (sidetrack_problem_set(pb, argv[++i]) != SIDETRACK_OK) {
-        code = fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
-        goto done;
-      }
-    } else if (strcmp(argv[i], "--json") == 0 || strcmp(argv[i], "--csv") == 0 ||
-               strcmp(argv[i], "--plot") == 0) {
-      i++;
-    }
-  if (sidetrack_problem_validate(pb) != SIDETRACK_OK) {
-    code = fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
-    goto done;
-  }
+  if ((code = load_problem(pb, problem, argc, argv, 0)) != 0) goto done;
   if ((json && probe_file(json, msg, sizeof msg) != 0) ||
       (csv && probe_dir(csv, msg, sizeof msg) != 0) ||
       (plot && probe_dir(plot, msg, sizeof msg) != 0)) {
@@ -235,6 +249,247 @@ done:
   return code;
 }
 
+/* ---------------------------------------------------------------- optimise */
+
+static sidetrack_opt g_opt; /* for the SIGINT handler */
+
+static void on_sigint(int sig) {
+  (void)sig;
+  sidetrack_opt_stop(g_opt);
+}
+
+typedef struct {
+  int live;
+  struct timespec t0;
+  const char *unit;
+} progress_state;
+
+static double elapsed(const struct timespec *t0) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (double)(t.tv_sec - t0->tv_sec) + 1e-9 * (double)(t.tv_nsec - t0->tv_nsec);
+}
+
+static void on_progress(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best,
+                        int feasible) {
+  progress_state *ps = ud;
+  (void)ev;
+  if (!ps->live) return;
+  double e = elapsed(&ps->t0);
+  fprintf(stderr, "\r  evaluation %ld/%ld  best %.6g%s  %.1f eval/s  %02d:%02d   ", done, limit, best,
+          isnan(best) ? "" : feasible ? " (feasible)" : " (infeasible)", e > 0 ? (double)done / e : 0.0,
+          (int)(e / 60), (int)e % 60);
+  fflush(stderr);
+}
+
+/* Default journal: next to the JSON output, else next to the problem file's
+ * name in the working directory: NAME.journal.sqlite. */
+static void default_journal(const char *problem, const char *json, char *out, size_t n) {
+  int beside_json = json && strcmp(json, "-") != 0;
+  const char *path = beside_json ? json : problem;
+  const char *slash = strrchr(path, '/');
+  const char *name = slash ? slash + 1 : path;
+  const char *dot = strrchr(name, '.');
+  size_t stem = dot && dot != name ? (size_t)(dot - name) : strlen(name);
+  size_t dir = beside_json ? (size_t)(name - path) : 0; /* keep the JSON's directory */
+  snprintf(out, n, "%.*s%.*s.journal.sqlite", (int)dir, path, (int)stem, name);
+}
+
+static void print_opt_summary(FILE *f, const sidetrack_problem pb, const sidetrack_opt_result *r,
+                              const char *algorithm, const char *journal) {
+  const sidetrack_objective *ob = sidetrack_problem_objective(pb, 0);
+  int oi = sidetrack_metric_index(ob->metric);
+  fprintf(f, "\nsidetrack optimise %s: %s, %s %s\n", sidetrack_problem_path(pb), algorithm,
+          ob->sense == SIDETRACK_MAXIMIZE ? "maximise" : "minimise", ob->metric);
+  fprintf(f, "  %-30s %22s %22s\n", "design variable (SI)", "start", "best");
+  for (size_t i = 0; i < r->ndesign; i++)
+    fprintf(f, "  %-30s %22.10g %22.10g\n", sidetrack_problem_design(pb, i)->key, r->start_design[i],
+            r->best_design[i]);
+  if (r->start_ok)
+    fprintf(f, "  %-30s %22.10g %22.10g\n", ob->metric, r->start_metrics[oi], r->best_objective);
+  else
+    fprintf(f, "  %-30s %22s %22.10g\n", ob->metric, "(failed)", r->best_objective);
+  fprintf(f, "\n  %-30s %4s %12s %16s %14s  %s\n", "constraint", "", "bound", "best value", "margin",
+          "ok");
+  for (size_t i = 0; i < sidetrack_problem_nconstraints(pb); i++) {
+    const sidetrack_constraint *c = sidetrack_problem_constraint(pb, i);
+    double v = r->best_constraints[i];
+    double margin = c->op == SIDETRACK_LE ? c->bound - v : v - c->bound;
+    fprintf(f, "  %-30s %4s %12.6g %16.10g %14.6g  %s\n", c->metric, c->op == SIDETRACK_LE ? "<=" : ">=",
+            c->bound, v, margin, margin >= 0 ? "yes" : "NO");
+  }
+  fprintf(f, "\n  status %s; %ld evaluations (%ld from the journal, %ld failed), %.2f s; %s\n",
+          r->status, r->evaluations, r->cached_evaluations, r->failed_evaluations, r->wall_s,
+          r->feasible ? "best design is feasible" : "NO FEASIBLE DESIGN FOUND (least violating shown)");
+  fprintf(f, "  journal %s\n", journal);
+}
+
+static int cmd_optimise(int argc, char **argv) {
+  const char *problem = NULL, *json = NULL, *journal = NULL, *algorithm = NULL;
+  long maxeval = 0, starts = 0, jobs = 0;
+  unsigned long seed = 0;
+  int have_seed = 0, resume = 0, quiet = 0;
+  char msg[1024];
+  for (int i = 0; i < argc; i++) {
+    const char *a = argv[i];
+    int takes = strcmp(a, "--set") == 0 || strcmp(a, "--json") == 0 || strcmp(a, "--journal") == 0 ||
+                strcmp(a, "--algorithm") == 0 || strcmp(a, "--max-evaluations") == 0 ||
+                strcmp(a, "--seed") == 0 || strcmp(a, "--starts") == 0 || strcmp(a, "--jobs") == 0;
+    if (takes) {
+      if (i + 1 >= argc) {
+        snprintf(msg, sizeof msg, "%s: missing argument (see sidetrack --help)", a);
+        return fail(EXIT_USAGE, msg);
+      }
+      const char *v = argv[++i];
+      char *end = NULL;
+      if (strcmp(a, "--json") == 0) json = v;
+      else if (strcmp(a, "--journal") == 0) journal = v;
+      else if (strcmp(a, "--algorithm") == 0) algorithm = v;
+      else if (strcmp(a, "--set") != 0) {
+        errno = 0;
+        unsigned long long n = strtoull(v, &end, 10);
+        if (!*v || *end || errno || v[0] == '-' || (strcmp(a, "--seed") != 0 && n == 0) ||
+            (strcmp(a, "--seed") != 0 && n > 100000000ULL)) {
+          snprintf(msg, sizeof msg, "%s %s: expected a positive integer", a, v);
+          return fail(EXIT_USAGE, msg);
+        }
+        if (strcmp(a, "--seed") == 0) seed = (unsigned long)n, have_seed = 1;
+        else if (strcmp(a, "--max-evaluations") == 0) maxeval = (long)n;
+        else if (strcmp(a, "--starts") == 0) starts = (long)n;
+        else jobs = (long)n;
+      }
+    } else if (strcmp(a, "--resume") == 0) {
+      resume = 1;
+    } else if (strcmp(a, "--quiet") == 0) {
+      quiet = 1;
+    } else if (a[0] == '-' && a[1] != '\0') {
+      snprintf(msg, sizeof msg, "%s: unknown option (see sidetrack --help)", a);
+      return fail(EXIT_USAGE, msg);
+    } else if (!problem) {
+      problem = a;
+    } else {
+      snprintf(msg, sizeof msg, "%s: unexpected argument, PROBLEM is already %s", a, problem);
+      return fail(EXIT_USAGE, msg);
+    }
+  }
+  if (!problem) return fail(EXIT_USAGE, "optimise: missing PROBLEM file (see sidetrack --help)");
+  sidetrack_problem pb = sidetrack_problem_create();
+  sidetrack_opt opt = NULL;
+  int code = load_problem(pb, problem, argc, argv, 1);
+  if (code) goto done;
+  if (sidetrack_problem_ndesign(pb) == 0 || sidetrack_problem_nobjectives(pb) == 0) {
+    snprintf(msg, sizeof msg, "%s: no [design] variables or no [objective]: nothing to optimise", problem);
+    code = fail(EXIT_USAGE, msg);
+    goto done;
+  }
+  char jpath[4096];
+  if (journal) snprintf(jpath, sizeof jpath, "%s", journal);
+  else default_journal(problem, json, jpath, sizeof jpath);
+  if (json && probe_file(json, msg, sizeof msg) != 0) {
+    code = fail(EXIT_USAGE, msg);
+    goto done;
+  }
+  opt = sidetrack_opt_create(pb);
+  if (!opt) {
+    code = fail(EXIT_FAIL, "cannot create the optimiser");
+    goto done;
+  }
+  const sidetrack_optimiser_options *oo = sidetrack_problem_optimiser(pb);
+  long nstarts = starts ? starts : oo->starts;
+  long ncores = sysconf(_SC_NPROCESSORS_ONLN);
+  if ((algorithm && sidetrack_opt_set_algorithm(opt, algorithm) != SIDETRACK_OK) ||
+      (maxeval && sidetrack_opt_set_max_evaluations(opt, maxeval) != SIDETRACK_OK) ||
+      (have_seed && sidetrack_opt_set_seed(opt, seed) != SIDETRACK_OK) ||
+      sidetrack_opt_set_starts(opt, (int)nstarts, (int)(jobs ? jobs : (ncores > 0 ? ncores : 1))) !=
+          SIDETRACK_OK) {
+    snprintf(msg, sizeof msg, "%s: %s", problem, sidetrack_opt_errmsg(opt));
+    code = fail(EXIT_USAGE, msg);
+    goto done;
+  }
+  sidetrack_opt_set_journal(opt, jpath, resume);
+  progress_state ps = {isatty(2) && !quiet, {0, 0}, ""};
+  clock_gettime(CLOCK_MONOTONIC, &ps.t0);
+  sidetrack_opt_set_progress(opt, on_progress, &ps);
+  g_opt = opt;
+  struct sigaction sa, old;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_sigint;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &old);
+  sidetrack_opt_result res;
+  sidetrack_status st = sidetrack_opt_run(opt, &res);
+  sigaction(SIGINT, &old, NULL);
+  if (ps.live) fputc('\n', stderr);
+  if (st != SIDETRACK_OK && res.evaluations == 0) {
+    snprintf(msg, sizeof msg, "%s", sidetrack_opt_errmsg(opt));
+    code = fail(st == SIDETRACK_EINVAL || st == SIDETRACK_EIO ? EXIT_USAGE : EXIT_FAIL, msg);
+    goto done;
+  }
+  int json_stdout = json && strcmp(json, "-") == 0;
+  if (st == SIDETRACK_OK && json && sidetrack_write_opt_json(json, pb, opt, &res, msg, sizeof msg) != SIDETRACK_OK) {
+    code = fail(EXIT_USAGE, msg);
+    goto done;
+  }
+  if (!json_stdout || st != SIDETRACK_OK)
+    print_opt_summary(json_stdout ? stderr : stdout, pb, &res, algorithm ? algorithm : oo->algorithm, jpath);
+  if (st != SIDETRACK_OK) {
+    snprintf(msg, sizeof msg, "%s: %s", problem, sidetrack_opt_errmsg(opt));
+    code = fail(EXIT_FAIL, msg);
+  } else if (res.stopped) {
+    code = fail(130, "interrupted: the journal keeps every finished evaluation; rerun with --resume");
+  } else if (!res.feasible) {
+    code = fail(EXIT_FAIL, "no feasible design found");
+  }
+done:
+  g_opt = NULL;
+  sidetrack_opt_destroy(opt);
+  sidetrack_problem_destroy(pb);
+  return code;
+}
+
+static int cmd_journal(int argc, char **argv) {
+  const char *path = NULL, *csv = NULL;
+  char msg[1024];
+  for (int i = 0; i < argc; i++) {
+    if (strcmp(argv[i], "--csv") == 0) {
+      if (i + 1 >= argc) return fail(EXIT_USAGE, "--csv: missing argument (PATH or -)");
+      csv = argv[++i];
+    } else if (argv[i][0] == '-' && argv[i][1]) {
+      snprintf(msg, sizeof msg, "%s: unknown option (see sidetrack --help)", argv[i]);
+      return fail(EXIT_USAGE, msg);
+    } else if (!path) {
+      path = argv[i];
+    } else {
+      return fail(EXIT_USAGE, "journal: one FILE only");
+    }
+  }
+  if (!path) return fail(EXIT_USAGE, "journal: missing FILE (see sidetrack --help)");
+  sidetrack_journal j = NULL;
+  if (sidetrack_journal_open_read(&j, path, msg, sizeof msg) != SIDETRACK_OK) return fail(EXIT_USAGE, msg);
+  int code = 0;
+  if (csv && strcmp(csv, "-") != 0) {
+    char tmp[4200];
+    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", csv, (long)getpid());
+    FILE *f = fopen(tmp, "w");
+    if (!f) {
+      snprintf(msg, sizeof msg, "%s: cannot write: %s", csv, strerror(errno));
+      code = fail(EXIT_USAGE, msg);
+    } else if (sidetrack_journal_export(j, f, 1, msg, sizeof msg) != SIDETRACK_OK) {
+      fclose(f);
+      remove(tmp);
+      code = fail(EXIT_FAIL, msg);
+    } else if (fclose(f) != 0 || rename(tmp, csv) != 0) {
+      remove(tmp);
+      snprintf(msg, sizeof msg, "%s: cannot write: %s", csv, strerror(errno));
+      code = fail(EXIT_USAGE, msg);
+    }
+  } else if (sidetrack_journal_export(j, stdout, csv != NULL, msg, sizeof msg) != SIDETRACK_OK) {
+    code = fail(EXIT_FAIL, msg);
+  }
+  sidetrack_journal_close(j);
+  return code;
+}
+
 int main(int argc, char **argv) {
   if (argc < 2) {
     usage(stderr);
@@ -251,7 +506,9 @@ int main(int argc, char **argv) {
   }
   if (strcmp(cmd, "simulate") == 0) return cmd_simulate(argc - 2, argv + 2);
   if (strcmp(cmd, "keys") == 0) return cmd_keys();
+  if (strcmp(cmd, "optimise") == 0 || strcmp(cmd, "optimize") == 0) return cmd_optimise(argc - 2, argv + 2);
+  if (strcmp(cmd, "journal") == 0) return cmd_journal(argc - 2, argv + 2);
   char msg[256];
-  snprintf(msg, sizeof msg, "%s: unknown command (simulate, keys; see sidetrack --help)", cmd);
+  snprintf(msg, sizeof msg, "%s: unknown command (simulate, optimise, journal, keys; see sidetrack --help)", cmd);
   return fail(EXIT_USAGE, msg);
 }

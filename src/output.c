@@ -81,21 +81,18 @@ static void build_parameters(jb *b, json_t *root, const sidetrack_params *p) {
   }
 }
 
-static void build_metrics(jb *b, json_t *root, const sidetrack_metrics *m) {
-  json_t *o = jb_obj(b, root, "metrics", "");
-  const char *px = "metrics.";
-  jb_real(b, o, px, "overcut_mm", m->overcut * 1000.0);
-  jb_real(b, o, px, "w1_mm", m->w1 * 1000.0);
-  jb_real(b, o, px, "w2_mm", m->w2 * 1000.0);
-  jb_real(b, o, px, "w3_mm", m->w3 * 1000.0);
-  jb_real(b, o, px, "ideal_width_mm", m->ideal_width * 1000.0);
-  jb_real(b, o, px, "final_width_mm", m->final_width * 1000.0);
-  jb_real(b, o, px, "clearance_mm", m->clearance * 1000.0);
-  jb_real(b, o, px, "rop_m_per_h", m->rop * 3600.0);
-  jb_real(b, o, px, "window_length_m", m->window_length);
-  jb_real(b, o, px, "milling_time_h", m->milling_time / 3600.0);
-  jb_real(b, o, px, "peak_bit_torque_Nm", m->peak_bit_torque);
-  jb_real(b, o, px, "stick_slip", m->stick_slip);
+/* All named metrics (metrics.c) from a vector in their named units. */
+static void build_metric_values(jb *b, json_t *parent, const char *key, const double *v) {
+  json_t *o = jb_obj(b, parent, key, "");
+  char px[64];
+  snprintf(px, sizeof px, "%s.", key);
+  for (size_t i = 0; i < sidetrack_metric_count(); i++) jb_real(b, o, px, sidetrack_metric_name(i), v[i]);
+}
+
+static void build_metrics(jb *b, json_t *root, const sidetrack_result *r) {
+  double v[64];
+  sidetrack_metrics_vector(r, v);
+  build_metric_values(b, root, "metrics", v);
 }
 
 static void build_stage(jb *b, json_t *arr, int i, const sidetrack_stage_result *s) {
@@ -155,46 +152,24 @@ static void build_static(jb *b, json_t *root, const sidetrack_static_result *s) 
   jb_real(b, o, px, "y_tip_mm", s->y_tip * 1000.0);
 }
 
-sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *p,
-                                      const sidetrack_result *res, char *msg, size_t msglen) {
-  if (!path || !*path || !p || !res) {
-    st_msg(msg, msglen, "write_json: missing path, parameters or result");
-    return SIDETRACK_EINVAL;
-  }
-  jb b = {SIDETRACK_OK, ""};
-  json_t *root = json_object();
-  if (!root) {
-    st_msg(msg, msglen, "%s: out of memory", path);
-    return SIDETRACK_ENOMEM;
-  }
-  build_parameters(&b, root, p);
-  build_metrics(&b, root, &res->metrics);
-  json_t *stages = json_array();
-  if (!stages || json_object_set_new(root, "stages", stages) != 0) {
-    jb_fail(&b, SIDETRACK_ENOMEM, "stages", "");
-  } else {
-    for (int i = 0; i < SIDETRACK_NSTAGES; i++) build_stage(&b, stages, i, &res->stage[i]);
-  }
-  build_static(&b, root, &res->stage3_static);
-
-  if (b.status != SIDETRACK_OK) {
+/* Check the builder, serialise and write atomically (or to stdout). */
+static sidetrack_status finish(jb *b, json_t *root, const char *path, char *msg, size_t msglen) {
+  if (b->status != SIDETRACK_OK) {
     json_decref(root);
-    if (b.status == SIDETRACK_ENONFINITE)
-      st_msg(msg, msglen, "%s: %s is not finite; no JSON written", path, b.field);
-    else if (b.status == SIDETRACK_ENOMEM)
-      st_msg(msg, msglen, "%s: out of memory at %s", path, b.field);
+    if (b->status == SIDETRACK_ENONFINITE)
+      st_msg(msg, msglen, "%s: %s is not finite; no JSON written", path, b->field);
+    else if (b->status == SIDETRACK_ENOMEM)
+      st_msg(msg, msglen, "%s: out of memory at %s", path, b->field);
     else
-      st_msg(msg, msglen, "%s: invalid result field %s", path, b.field);
-    return b.status;
+      st_msg(msg, msglen, "%s: invalid result field %s", path, b->field);
+    return b->status;
   }
-
   char *text = json_dumps(root, JSON_INDENT(2) | JSON_REAL_PRECISION(17) | JSON_PRESERVE_ORDER);
   json_decref(root);
   if (!text) {
     st_msg(msg, msglen, "%s: out of memory", path);
     return SIDETRACK_ENOMEM;
   }
-
   st_atomic_file af;
   sidetrack_status st = st_atomic_open(&af, path, msg, msglen);
   if (st != SIDETRACK_OK) {
@@ -209,6 +184,92 @@ sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *
     return SIDETRACK_EIO;
   }
   return st_atomic_commit(&af, msg, msglen);
+}
+
+sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *p,
+                                      const sidetrack_result *res, char *msg, size_t msglen) {
+  if (!path || !*path || !p || !res) {
+    st_msg(msg, msglen, "write_json: missing path, parameters or result");
+    return SIDETRACK_EINVAL;
+  }
+  jb b = {SIDETRACK_OK, ""};
+  json_t *root = json_object();
+  if (!root) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
+  build_parameters(&b, root, p);
+  build_metrics(&b, root, res);
+  json_t *stages = json_array();
+  if (!stages || json_object_set_new(root, "stages", stages) != 0) {
+    jb_fail(&b, SIDETRACK_ENOMEM, "stages", "");
+  } else {
+    for (int i = 0; i < SIDETRACK_NSTAGES; i++) build_stage(&b, stages, i, &res->stage[i]);
+  }
+  build_static(&b, root, &res->stage3_static);
+
+  return finish(&b, root, path, msg, msglen);
+}
+
+/* ------------------------------------------------------ optimisation JSON */
+
+static void build_design(jb *b, json_t *parent, const sidetrack_opt opt, size_t nd, const double *x) {
+  json_t *o = jb_obj(b, parent, "design", "");
+  for (size_t i = 0; i < nd; i++) jb_real(b, o, "design.", st_opt_design(opt, i)->key, x[i]);
+}
+
+sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_problem pb,
+                                          const sidetrack_opt opt, const sidetrack_opt_result *res,
+                                          char *msg, size_t msglen) {
+  if (!path || !*path || !pb || !opt || !res) {
+    st_msg(msg, msglen, "write_opt_json: missing argument");
+    return SIDETRACK_EINVAL;
+  }
+  jb b = {SIDETRACK_OK, ""};
+  json_t *root = json_object();
+  if (!root) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
+  jb_str(&b, root, "", "problem", sidetrack_problem_path(pb));
+  jb_str(&b, root, "", "algorithm", st_opt_algorithm(opt));
+  jb_str(&b, root, "", "status", res->status ? res->status : "");
+  jb_int(&b, root, "", "evaluations", (json_int_t)res->evaluations);
+  jb_int(&b, root, "", "failed_evaluations", (json_int_t)res->failed_evaluations);
+  jb_int(&b, root, "", "seed", (json_int_t)st_opt_seed(opt));
+  json_t *start = jb_obj(&b, root, "start", "");
+  build_design(&b, start, opt, res->ndesign, res->start_design);
+  if (res->start_ok) build_metric_values(&b, start, "metrics", res->start_metrics);
+  else if (b.status == SIDETRACK_OK) json_object_set_new(start, "metrics", json_null());
+  json_t *best = jb_obj(&b, root, "best", "");
+  build_design(&b, best, opt, res->ndesign, res->best_design);
+  build_metric_values(&b, best, "metrics", res->best_metrics);
+  json_t *ob = jb_obj(&b, best, "objective", "best.");
+  const sidetrack_objective *o = st_opt_objective(opt);
+  jb_str(&b, ob, "best.objective.", "name", o->metric);
+  jb_str(&b, ob, "best.objective.", "sense", o->sense == SIDETRACK_MAXIMIZE ? "max" : "min");
+  jb_real(&b, ob, "best.objective.", "value", res->best_objective);
+  json_t *cons = json_array();
+  if (!cons || json_object_set_new(best, "constraints", cons) != 0) jb_fail(&b, SIDETRACK_ENOMEM, "best.", "constraints");
+  for (size_t i = 0; cons && i < st_opt_nconstraints(opt) && b.status == SIDETRACK_OK; i++) {
+    const sidetrack_constraint *c = st_opt_constraint(opt, i);
+    json_t *e = json_object();
+    if (!e || json_array_append_new(cons, e) != 0) {
+      jb_fail(&b, SIDETRACK_ENOMEM, "best.", "constraints");
+      break;
+    }
+    double v = res->best_constraints[i];
+    jb_str(&b, e, "best.constraints.", "metric", c->metric);
+    jb_str(&b, e, "best.constraints.", "op", c->op == SIDETRACK_LE ? "<=" : ">=");
+    jb_real(&b, e, "best.constraints.", "bound", c->bound);
+    jb_real(&b, e, "best.constraints.", "value", v);
+    jb_real(&b, e, "best.constraints.", "margin", c->op == SIDETRACK_LE ? c->bound - v : v - c->bound);
+    if (b.status == SIDETRACK_OK)
+      json_object_set_new(e, "satisfied", json_boolean(c->op == SIDETRACK_LE ? v <= c->bound : v >= c->bound));
+  }
+  if (b.status == SIDETRACK_OK) json_object_set_new(best, "feasible", json_boolean(res->feasible));
+  jb_str(&b, root, "", "journal", st_opt_journal(opt));
+  return finish(&b, root, path, msg, msglen);
 }
 
 /* ------------------------------------------------------------------- CSV */

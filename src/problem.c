@@ -21,6 +21,36 @@
  * order. Every error is one line in the handle: "FILE:LINE: KEY: reason",
  * "FILE:LINE: reason" for a line that has no recognisable key, "FILE: reason"
  * for whole-file errors, "--set KEY=VALUE: KEY: reason" for overrides.
+ *
+ * Four optional sections describe an optimisation problem; a simulation file
+ * has none of them:
+ *   [design]       KEY = LOWER, UPPER [, START]   a numeric model key and its
+ *                  range, each value "NUMBER [UNIT]" of the key's dimension;
+ *                  START defaults to the key's model value after bases and
+ *                  --set (filled in after loading, after each --set and by
+ *                  sidetrack_problem_validate(), which also checks the
+ *                  start point and each bound as model values). At most
+ *                  32 variables.
+ *   [objective]    METRIC = minimize | maximize (min, max, minimise,
+ *                  maximise); one line, or two for a Pareto problem.
+ *   [constraints]  METRIC <= BOUND or METRIC >= BOUND, BOUND a bare number in
+ *                  the unit the metric's name carries. At most 16. (inih
+ *                  splits "m >= 5" at the '=': the name is "m >".)
+ *   [optimiser]    algorithm, local_algorithm, max_evaluations, xtol_rel,
+ *                  ftol_rel, max_time (a time), initial_step, seed, starts,
+ *                  max_consecutive_failures; checked with
+ *                  sidetrack_optimiser_options_validate().
+ * Their lines are parsed and checked in step (1), like key names, so that
+ * every message carries the line. Inheritance: a file without one of
+ * [design], [objective], [constraints] keeps its base's list; a file that
+ * has the section header (even with no line under it) REPLACES the base's
+ * whole list. [optimiser] keys override the base's key by key, like the
+ * model sections.
+ *
+ * The digest (sidetrack_problem_digest) is FNV-1a 64 over, for every key of
+ * the table in table order that is not a design key, "KEY=VALUE\n" with
+ * VALUE as sidetrack_params_format() writes it, then "design:KEY\n" for
+ * each design key in file order; 16 lowercase hex digits.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "internal.h"
@@ -28,6 +58,9 @@
 #include <ini.h>
 
 #include <errno.h>
+#include <limits.h>
+#include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -38,6 +71,10 @@
 #define MAX_FILE_BYTES (1L << 20) /* a problem file is text of a few kB */
 #define MAX_SECTIONS 32
 #define MAX_NAME 63               /* longest key or section name accepted */
+#define MAX_DESIGN 32
+#define MAX_OBJECTIVES 2
+#define MAX_CONSTRAINTS 16
+#define TEXT_MAX 48               /* a bound as typed, kept for messages */
 
 /* ------------------------------------------------------------- the handle */
 
@@ -46,8 +83,26 @@ typedef struct {
   int line;         /* 0 for --set */
 } origin_t;
 
+/* Where a design variable was given, and its values as typed. */
+typedef struct {
+  const char *file;
+  int has_start;  /* START given; else the model value at validate time */
+  char lower[TEXT_MAX], upper[TEXT_MAX], start[TEXT_MAX];
+} design_meta;
+
 struct sidetrack_problem_s {
   sidetrack_params p;
+  sidetrack_design_var design[MAX_DESIGN];
+  design_meta dmeta[MAX_DESIGN];
+  size_t ndesign;
+  sidetrack_objective obj[MAX_OBJECTIVES];
+  origin_t obj_at[MAX_OBJECTIVES];
+  size_t nobj;
+  sidetrack_constraint con[MAX_CONSTRAINTS];
+  origin_t con_at[MAX_CONSTRAINTS];
+  size_t ncon;
+  sidetrack_optimiser_options opt;
+  char digest[17];
   size_t nkeys;
   origin_t *origin;   /* per key of the table: where it was last assigned */
   char **names;       /* owned strings (file paths, --set texts) origins point to */
@@ -102,8 +157,13 @@ static char *dupstr(const char *s) {
   return c;
 }
 
+static void compute_digest(sidetrack_problem pb);
+static void resolve_starts(sidetrack_problem pb);
+
 static void reset(sidetrack_problem pb) {
   sidetrack_params_preset(&pb->p, "paper");
+  pb->ndesign = pb->nobj = pb->ncon = 0;
+  sidetrack_optimiser_options_preset(&pb->opt, "default");
   for (size_t i = 0; i < pb->nkeys; i++) pb->origin[i] = (origin_t){NULL, 0};
   for (size_t i = 0; i < pb->nnames; i++) free(pb->names[i]);
   pb->nnames = 0;
@@ -111,6 +171,7 @@ static void reset(sidetrack_problem pb) {
   free(pb->name), pb->name = NULL;
   free(pb->description), pb->description = NULL;
   pb->errmsg[0] = '\0';
+  compute_digest(pb);
 }
 
 sidetrack_problem sidetrack_problem_create(void) {
@@ -204,20 +265,32 @@ static size_t param_sections(secname *out, size_t max) {
 /* ------------------------------------------------- extra section handlers */
 
 /* Sections that are not parameter prefixes. Each lists its keys (checked
- * while parsing, used for suggestions) and applies a value in file order,
- * after the base file. Later issues register [design], [objective],
- * [constraints] and [optimiser] here; until then they are unknown sections. */
-typedef sidetrack_status (*extra_apply_fn)(sidetrack_problem pb, const char *name,
-                                           const char *value, char *why, size_t whylen);
+ * while parsing, used for suggestions; NULL: the check function knows the
+ * names, as [design] takes model keys and [objective] metric names), may
+ * check a line while parsing (step 1, so the message has the line), may
+ * clear its list when a file has the section (replacing the base's list),
+ * and applies a value in file order, after the base file. */
+typedef struct frame frame;
+
+typedef sidetrack_status (*extra_check_fn)(const frame *f, const char *name, const char *value,
+                                           char *key, size_t keylen, char *why, size_t whylen);
+typedef sidetrack_status (*extra_apply_fn)(sidetrack_problem pb, const char *file, int line,
+                                           const char *name, const char *value, char *why,
+                                           size_t whylen);
+typedef void (*extra_clear_fn)(sidetrack_problem pb);
 
 typedef struct {
   const char *section;
-  const char *const *keys; /* NULL-terminated */
+  const char *const *keys; /* NULL-terminated; NULL: names checked by check */
+  extra_check_fn check;    /* may be NULL */
+  extra_clear_fn clear;    /* may be NULL: keys override key by key */
   extra_apply_fn apply;
 } extra_section;
 
-static sidetrack_status problem_apply(sidetrack_problem pb, const char *name, const char *value,
-                                      char *why, size_t whylen) {
+static sidetrack_status problem_apply(sidetrack_problem pb, const char *file, int line,
+                                      const char *name, const char *value, char *why,
+                                      size_t whylen) {
+  (void)file, (void)line;
   char **dst = NULL;
   if (strcmp(name, "base") == 0) return SIDETRACK_OK; /* handled while loading */
   if (strcmp(name, "name") == 0) dst = &pb->name;
@@ -237,12 +310,41 @@ static sidetrack_status problem_apply(sidetrack_problem pb, const char *name, co
 }
 
 static const char *const problem_keys[] = {"base", "name", "description", NULL};
+static const char *const optimiser_keys[] = {
+    "algorithm", "local_algorithm", "max_evaluations", "xtol_rel",   "ftol_rel",
+    "max_time",  "initial_step",    "seed",            "starts",     "max_consecutive_failures",
+    NULL};
+
+/* defined with the file loading below */
+static sidetrack_status design_check(const frame *f, const char *name, const char *value,
+                                     char *key, size_t keylen, char *why, size_t whylen);
+static sidetrack_status design_apply(sidetrack_problem pb, const char *file, int line,
+                                     const char *name, const char *value, char *why, size_t whylen);
+static void design_clear(sidetrack_problem pb);
+static sidetrack_status objective_check(const frame *f, const char *name, const char *value,
+                                        char *key, size_t keylen, char *why, size_t whylen);
+static sidetrack_status objective_apply(sidetrack_problem pb, const char *file, int line,
+                                        const char *name, const char *value, char *why,
+                                        size_t whylen);
+static void objective_clear(sidetrack_problem pb);
+static sidetrack_status constraint_check(const frame *f, const char *name, const char *value,
+                                         char *key, size_t keylen, char *why, size_t whylen);
+static sidetrack_status constraint_apply(sidetrack_problem pb, const char *file, int line,
+                                         const char *name, const char *value, char *why,
+                                         size_t whylen);
+static void constraint_clear(sidetrack_problem pb);
+static sidetrack_status optimiser_check(const frame *f, const char *name, const char *value,
+                                        char *key, size_t keylen, char *why, size_t whylen);
+static sidetrack_status optimiser_apply(sidetrack_problem pb, const char *file, int line,
+                                        const char *name, const char *value, char *why,
+                                        size_t whylen);
 
 static const extra_section extra_sections[] = {
-    {"problem", problem_keys, problem_apply},
-    /* {"design", design_keys, design_apply},           later issue */
-    /* {"objective", objective_keys, objective_apply},  later issue */
-    /* {"constraints", ...}, {"optimiser", ...}         later issues */
+    {"problem", problem_keys, NULL, NULL, problem_apply},
+    {"design", NULL, design_check, design_clear, design_apply},
+    {"objective", NULL, objective_check, objective_clear, objective_apply},
+    {"constraints", NULL, constraint_check, constraint_clear, constraint_apply},
+    {"optimiser", optimiser_keys, optimiser_check, NULL, optimiser_apply},
 };
 #define NEXTRA (sizeof extra_sections / sizeof extra_sections[0])
 
@@ -323,7 +425,7 @@ static void suggest_full_key(const char *key, char *buf, size_t n) {
       size_t d2 = closeness(key, dot + 1);
       if (d2 < d) d = d2;
     }
-    if (d < best) best = d, bestkey = k;
+    if (d < best && d < strlen(key)) best = d, bestkey = k; /* "x" is no typo of "L1" */
   }
   buf[0] = '\0';
   if (bestkey) snprintf(buf, n, " (did you mean '%s'?)", bestkey);
@@ -338,7 +440,7 @@ typedef struct {
 
 typedef struct load_state load_state;
 
-typedef struct {
+struct frame {
   load_state *ls;
   const char *file; /* as shown in messages; kept by the handle */
   const char *data;
@@ -350,7 +452,8 @@ typedef struct {
   entry *entries;
   size_t n, cap;
   size_t base;      /* index of the [problem] base entry, or (size_t)-1 */
-} frame;
+  unsigned long long fseen; /* bit i: this file has a header of section i */
+};
 
 struct load_state {
   sidetrack_problem pb;
@@ -478,6 +581,7 @@ static char *reader(char *str, int num, void *stream) {
     f->cur = idx;
     f->content = 1;
     f->ls->seen |= 1ull << idx;
+    f->fseen |= 1ull << idx;
     snprintf(str, (size_t)num, "[%.*s]\n", (int)len, a);
     return str;
   }
@@ -485,6 +589,11 @@ static char *reader(char *str, int num, void *stream) {
   const char *colon = memchr(s, ':', eq ? (size_t)(eq - s) : n);
   if (!eq || colon) {
     guess_key(f, s, n, key, sizeof key);
+    char sec[MAX_NAME + 1];
+    section_name(&f->ls->S, f->cur, sec, sizeof sec);
+    if (!eq && strcmp(sec, "constraints") == 0)
+      return fail_line(f, SIDETRACK_ESYNTAX, key,
+                       "missing '=': expected METRIC <= BOUND or METRIC >= BOUND");
     return fail_line(f, SIDETRACK_ESYNTAX, key, "%s (expected 'KEY = VALUE' or '[section]')",
                      colon ? "':' is not an assignment, use '='" : "missing '='");
   }
@@ -526,24 +635,34 @@ static int handler(void *user, const char *section, const char *name, const char
     fail_line(f, SIDETRACK_EKEY, key, "unknown section [%s]", section);
     return 0;
   }
+  const extra_section *x = (size_t)sec < S->nps ? NULL : &extra_sections[(size_t)sec - S->nps];
   int known = 0;
-  if ((size_t)sec < S->nps) known = sidetrack_param_find(key) != NULL;
+  if (!x) known = sidetrack_param_find(key) != NULL;
+  else if (!x->keys) known = 1; /* x->check knows the names */
   else {
-    const char *const *ks = extra_sections[(size_t)sec - S->nps].keys;
-    for (size_t i = 0; ks && ks[i]; i++)
-      if (strcmp(ks[i], name) == 0) known = 1;
+    for (size_t i = 0; x->keys[i]; i++)
+      if (strcmp(x->keys[i], name) == 0) known = 1;
   }
   if (!known) {
     suggest_key(S, sec, name, hint, sizeof hint);
     fail_line(f, SIDETRACK_EKEY, key, "unknown key '%s' in [%s]%s", name, section, hint);
     return 0;
   }
-  for (size_t i = 0; i < f->n; i++)
-    if (strcmp(f->entries[i].section, section) == 0 && strcmp(f->entries[i].name, name) == 0) {
-      fail_line(f, SIDETRACK_ESYNTAX, key, "duplicate key, first set on line %d",
-                f->entries[i].line);
+  if (!x || x->keys)
+    for (size_t i = 0; i < f->n; i++)
+      if (strcmp(f->entries[i].section, section) == 0 && strcmp(f->entries[i].name, name) == 0) {
+        fail_line(f, SIDETRACK_ESYNTAX, key, "duplicate key, first set on line %d",
+                  f->entries[i].line);
+        return 0;
+      }
+  if (x && x->check) {
+    char why[1024] = "";
+    sidetrack_status cst = x->check(f, name, value, key, sizeof key, why, sizeof why);
+    if (cst != SIDETRACK_OK) {
+      fail_line(f, cst, key, "%s", why);
       return 0;
     }
+  }
   if (f->n == f->cap) {
     size_t cap = f->cap ? 2 * f->cap : 32;
     entry *e = realloc(f->entries, cap * sizeof *e);
@@ -630,6 +749,445 @@ static void free_entries(frame *f) {
   f->entries = NULL, f->n = f->cap = 0;
 }
 
+/* ------------------------------------------- [design], [objective], ... */
+
+/* Copy s[0..n) without leading and trailing blanks into buf. */
+static void trim_copy(const char *s, size_t n, char *buf, size_t bufn) {
+  while (n > 0 && is_blank(*s)) s++, n--;
+  while (n > 0 && is_blank(s[n - 1])) n--;
+  if (n >= bufn) n = bufn - 1;
+  memcpy(buf, s, n);
+  buf[n] = '\0';
+}
+
+/* " (did you mean 'overcut_mm'?)", or the list of metrics. */
+static void suggest_metric(const char *name, char *buf, size_t n) {
+  size_t best = 3, nm = sidetrack_metric_count();
+  const char *bestname = NULL;
+  for (size_t i = 0; i < nm; i++) {
+    size_t d = closeness(name, sidetrack_metric_name(i));
+    if (d < best) best = d, bestname = sidetrack_metric_name(i);
+  }
+  if (bestname) {
+    snprintf(buf, n, " (did you mean '%s'?)", bestname);
+    return;
+  }
+  size_t used = 0;
+  int w = snprintf(buf, n, " (metrics:");
+  if (w > 0 && (size_t)w < n) used = (size_t)w;
+  for (size_t i = 0; i < nm; i++) {
+    w = snprintf(buf + used, n - used, " %s%s", sidetrack_metric_name(i), i + 1 < nm ? "," : ")");
+    if (w < 0 || (size_t)w >= n - used) break;
+    used += (size_t)w;
+  }
+}
+
+static int same_section(const entry *e, const char *section) { return strcmp(e->section, section) == 0; }
+
+typedef struct {
+  sidetrack_design_var v;
+  design_meta m;
+} design_item;
+
+/* KEY = LOWER, UPPER [, START]: everything that one line can tell. */
+static sidetrack_status parse_design(const char *name, const char *value, design_item *d, char *why,
+                                     size_t whylen) {
+  memset(d, 0, sizeof *d);
+  const sidetrack_param_info *info = sidetrack_param_find(name);
+  if (!info) {
+    char hint[200];
+    suggest_full_key(name, hint, sizeof hint);
+    st_msg(why, whylen, "unknown model key '%s'%s", name, hint);
+    return SIDETRACK_EKEY;
+  }
+  if (info->dim == SIDETRACK_DIM_CHOICE) {
+    st_msg(why, whylen, "not a numeric key (a choice of %s), it cannot be a design variable",
+           info->choices ? info->choices : "words");
+    return SIDETRACK_EINVAL;
+  }
+  if (info->choices) {
+    st_msg(why, whylen, "not a numeric key (it may be '%s'), it cannot be a design variable",
+           info->choices);
+    return SIDETRACK_EINVAL;
+  }
+  const char *fields[3];
+  size_t flen[3], nf = 0;
+  const char *p = value;
+  for (;;) {
+    const char *comma = strchr(p, ',');
+    size_t len = comma ? (size_t)(comma - p) : strlen(p);
+    if (nf < 3) fields[nf] = p, flen[nf] = len;
+    nf++;
+    if (!comma) break;
+    p = comma + 1;
+  }
+  char first[TEXT_MAX];
+  trim_copy(fields[0], flen[0], first, sizeof first);
+  if (nf == 1 && first[0] == '\0') {
+    st_msg(why, whylen, "empty value (expected LOWER, UPPER or LOWER, UPPER, START)");
+    return SIDETRACK_ESYNTAX;
+  }
+  if (nf < 2 || nf > 3) {
+    st_msg(why, whylen, "expected LOWER, UPPER or LOWER, UPPER, START, got %zu value%s", nf,
+           nf == 1 ? "" : "s");
+    return SIDETRACK_ESYNTAX;
+  }
+  static const char *const what[] = {"lower bound", "upper bound", "start"};
+  char *text[3] = {d->m.lower, d->m.upper, d->m.start};
+  double v[3] = {0, 0, 0};
+  for (size_t i = 0; i < nf; i++) {
+    char buf[256], sub[1024] = "";
+    trim_copy(fields[i], flen[i], buf, sizeof buf);
+    trim_copy(buf, strlen(buf), text[i], TEXT_MAX);
+    sidetrack_status st = sidetrack_parse_quantity(buf, info->dim, &v[i], sub, sizeof sub);
+    if (st != SIDETRACK_OK) {
+      st_msg(why, whylen, "%s: %s", what[i], sub);
+      return st;
+    }
+  }
+  if (v[0] == v[1]) {
+    st_msg(why, whylen, "empty range: lower %s equals upper %s (a fixed value belongs in its section)",
+           d->m.lower, d->m.upper);
+    return SIDETRACK_EINVAL;
+  }
+  if (v[0] > v[1]) {
+    st_msg(why, whylen, "bounds reversed: lower %s >= upper %s", d->m.lower, d->m.upper);
+    return SIDETRACK_EINVAL;
+  }
+  if (nf == 3 && !(v[2] >= v[0] && v[2] <= v[1])) {
+    st_msg(why, whylen, "start %s is outside [%s, %s]", d->m.start, d->m.lower, d->m.upper);
+    return SIDETRACK_EINVAL;
+  }
+  snprintf(d->v.key, sizeof d->v.key, "%s", info->key);
+  d->v.lower = v[0], d->v.upper = v[1];
+  d->v.start = nf == 3 ? v[2] : NAN;
+  d->m.has_start = nf == 3;
+  return SIDETRACK_OK;
+}
+
+static sidetrack_status design_check(const frame *f, const char *name, const char *value,
+                                     char *key, size_t keylen, char *why, size_t whylen) {
+  (void)key, (void)keylen;
+  design_item d;
+  sidetrack_status st = parse_design(name, value, &d, why, whylen);
+  if (st != SIDETRACK_OK) return st;
+  size_t count = 0;
+  for (size_t i = 0; i < f->n; i++) {
+    const entry *e = &f->entries[i];
+    if (!same_section(e, "design")) continue;
+    count++;
+    if (strcmp(e->name, name) == 0) {
+      st_msg(why, whylen, "duplicate design variable, first given on line %d", e->line);
+      return SIDETRACK_ESYNTAX;
+    }
+  }
+  if (count >= MAX_DESIGN) {
+    st_msg(why, whylen, "more than %d design variables", MAX_DESIGN);
+    return SIDETRACK_EINVAL;
+  }
+  return SIDETRACK_OK;
+}
+
+static sidetrack_status design_apply(sidetrack_problem pb, const char *file, int line,
+                                     const char *name, const char *value, char *why,
+                                     size_t whylen) {
+  design_item d;
+  sidetrack_status st = parse_design(name, value, &d, why, whylen);
+  if (st != SIDETRACK_OK) return st;
+  if (pb->ndesign >= MAX_DESIGN) {
+    st_msg(why, whylen, "more than %d design variables", MAX_DESIGN);
+    return SIDETRACK_EINVAL;
+  }
+  d.v.line = line;
+  d.m.file = file;
+  pb->design[pb->ndesign] = d.v;
+  pb->dmeta[pb->ndesign] = d.m;
+  pb->ndesign++;
+  return SIDETRACK_OK;
+}
+
+static void design_clear(sidetrack_problem pb) { pb->ndesign = 0; }
+
+/* METRIC = minimize | maximize */
+static sidetrack_status parse_objective(const char *name, const char *value, sidetrack_objective *o,
+                                        char *why, size_t whylen) {
+  memset(o, 0, sizeof *o);
+  if (sidetrack_metric_index(name) < 0) {
+    char hint[400];
+    suggest_metric(name, hint, sizeof hint);
+    st_msg(why, whylen, "unknown metric '%s'%s", name, hint);
+    return SIDETRACK_EKEY;
+  }
+  char w[64];
+  trim_copy(value, strlen(value), w, sizeof w);
+  if (strcmp(w, "minimize") == 0 || strcmp(w, "minimise") == 0 || strcmp(w, "min") == 0)
+    o->sense = SIDETRACK_MINIMIZE;
+  else if (strcmp(w, "maximize") == 0 || strcmp(w, "maximise") == 0 || strcmp(w, "max") == 0)
+    o->sense = SIDETRACK_MAXIMIZE;
+  else {
+    if (w[0]) st_msg(why, whylen, "'%s' is not minimize or maximize (or min, max, minimise, maximise)", w);
+    else st_msg(why, whylen, "empty value (expected minimize or maximize)");
+    return SIDETRACK_ESYNTAX;
+  }
+  snprintf(o->metric, sizeof o->metric, "%s", name);
+  return SIDETRACK_OK;
+}
+
+static sidetrack_status objective_check(const frame *f, const char *name, const char *value,
+                                        char *key, size_t keylen, char *why, size_t whylen) {
+  (void)key, (void)keylen;
+  sidetrack_objective o;
+  sidetrack_status st = parse_objective(name, value, &o, why, whylen);
+  if (st != SIDETRACK_OK) return st;
+  int lines[MAX_OBJECTIVES];
+  size_t count = 0;
+  for (size_t i = 0; i < f->n; i++) {
+    const entry *e = &f->entries[i];
+    if (!same_section(e, "objective")) continue;
+    if (strcmp(e->name, name) == 0) {
+      st_msg(why, whylen, "duplicate objective, first given on line %d", e->line);
+      return SIDETRACK_ESYNTAX;
+    }
+    if (count < MAX_OBJECTIVES) lines[count] = e->line;
+    count++;
+  }
+  if (count >= MAX_OBJECTIVES) {
+    st_msg(why, whylen,
+           "a third objective: at most %d (one, or two for a Pareto front), given on lines %d and %d",
+           MAX_OBJECTIVES, lines[0], lines[1]);
+    return SIDETRACK_EINVAL;
+  }
+  return SIDETRACK_OK;
+}
+
+static sidetrack_status objective_apply(sidetrack_problem pb, const char *file, int line,
+                                        const char *name, const char *value, char *why,
+                                        size_t whylen) {
+  sidetrack_objective o;
+  sidetrack_status st = parse_objective(name, value, &o, why, whylen);
+  if (st != SIDETRACK_OK) return st;
+  if (pb->nobj >= MAX_OBJECTIVES) {
+    st_msg(why, whylen, "at most %d objectives", MAX_OBJECTIVES);
+    return SIDETRACK_EINVAL;
+  }
+  pb->obj_at[pb->nobj] = (origin_t){file, line};
+  pb->obj[pb->nobj++] = o;
+  return SIDETRACK_OK;
+}
+
+static void objective_clear(sidetrack_problem pb) { pb->nobj = 0; }
+
+/* The metric of a constraint line: the name without its operator. */
+static void constraint_metric(const char *name, char *buf, size_t n) {
+  size_t l = strlen(name);
+  while (l > 0 && is_blank(name[l - 1])) l--;
+  if (l > 0 && (name[l - 1] == '<' || name[l - 1] == '>')) l--;
+  trim_copy(name, l, buf, n);
+}
+
+/* "METRIC <" + "BOUND" or "METRIC >" + "BOUND" (inih split "<=" / ">="). */
+static sidetrack_status parse_constraint(const char *name, const char *value, sidetrack_constraint *c,
+                                         char *why, size_t whylen) {
+  memset(c, 0, sizeof *c);
+  size_t l = strlen(name);
+  while (l > 0 && is_blank(name[l - 1])) l--;
+  char op = l > 0 ? name[l - 1] : '\0';
+  char metric[MAX_NAME + 1], v[256];
+  constraint_metric(name, metric, sizeof metric);
+  trim_copy(value, strlen(value), v, sizeof v);
+  if ((op != '<' && op != '>') || v[0] == '=' || v[0] == '<' || v[0] == '>' || metric[0] == '\0') {
+    st_msg(why, whylen, "expected METRIC <= BOUND or METRIC >= BOUND");
+    return SIDETRACK_ESYNTAX;
+  }
+  if (sidetrack_metric_index(metric) < 0) {
+    char hint[400];
+    suggest_metric(metric, hint, sizeof hint);
+    st_msg(why, whylen, "unknown metric '%s'%s", metric, hint);
+    return SIDETRACK_EKEY;
+  }
+  if (v[0] == '\0') {
+    st_msg(why, whylen, "empty bound (expected METRIC %c= BOUND)", op);
+    return SIDETRACK_ESYNTAX;
+  }
+  char *end = NULL;
+  errno = 0;
+  double b = strtod(v, &end);
+  if (end == v) {
+    st_msg(why, whylen, "bound '%s' is not a number", v);
+    return SIDETRACK_ESYNTAX;
+  }
+  if (!isfinite(b) || errno == ERANGE) {
+    st_msg(why, whylen, "bound '%s' is not a finite number", v);
+    return SIDETRACK_ENONFINITE;
+  }
+  while (is_blank(*end)) end++;
+  if (*end) {
+    st_msg(why, whylen,
+           "bound '%s': a bare number in the unit the metric's name carries (%s), no unit",
+           v, metric);
+    return SIDETRACK_EUNIT;
+  }
+  snprintf(c->metric, sizeof c->metric, "%s", metric);
+  c->op = op == '<' ? SIDETRACK_LE : SIDETRACK_GE;
+  c->bound = b;
+  return SIDETRACK_OK;
+}
+
+static sidetrack_status constraint_check(const frame *f, const char *name, const char *value,
+                                         char *key, size_t keylen, char *why, size_t whylen) {
+  char metric[MAX_NAME + 1];
+  constraint_metric(name, metric, sizeof metric);
+  snprintf(key, keylen, "constraints.%s", metric[0] ? metric : name);
+  sidetrack_constraint c;
+  sidetrack_status st = parse_constraint(name, value, &c, why, whylen);
+  if (st != SIDETRACK_OK) return st;
+  size_t count = 0;
+  for (size_t i = 0; i < f->n; i++) {
+    const entry *e = &f->entries[i];
+    if (!same_section(e, "constraints")) continue;
+    count++;
+    sidetrack_constraint o;
+    char ignore[16];
+    if (parse_constraint(e->name, e->value, &o, ignore, sizeof ignore) != SIDETRACK_OK) continue;
+    if (strcmp(o.metric, c.metric) != 0) continue;
+    if (o.op == c.op) {
+      st_msg(why, whylen, "duplicate constraint %s %s, first given on line %d", c.metric,
+             c.op == SIDETRACK_LE ? "<=" : ">=", e->line);
+      return SIDETRACK_ESYNTAX;
+    }
+    double lo = c.op == SIDETRACK_GE ? c.bound : o.bound, hi = c.op == SIDETRACK_LE ? c.bound : o.bound;
+    if (lo > hi) {
+      st_msg(why, whylen, "%s %s %g contradicts %s %s %g on line %d: no value satisfies both",
+             c.metric, c.op == SIDETRACK_LE ? "<=" : ">=", c.bound, o.metric,
+             o.op == SIDETRACK_LE ? "<=" : ">=", o.bound, e->line);
+      return SIDETRACK_EINVAL;
+    }
+  }
+  if (count >= MAX_CONSTRAINTS) {
+    st_msg(why, whylen, "more than %d constraints", MAX_CONSTRAINTS);
+    return SIDETRACK_EINVAL;
+  }
+  return SIDETRACK_OK;
+}
+
+static sidetrack_status constraint_apply(sidetrack_problem pb, const char *file, int line,
+                                         const char *name, const char *value, char *why,
+                                         size_t whylen) {
+  sidetrack_constraint c;
+  sidetrack_status st = parse_constraint(name, value, &c, why, whylen);
+  if (st != SIDETRACK_OK) return st;
+  if (pb->ncon >= MAX_CONSTRAINTS) {
+    st_msg(why, whylen, "more than %d constraints", MAX_CONSTRAINTS);
+    return SIDETRACK_EINVAL;
+  }
+  pb->con_at[pb->ncon] = (origin_t){file, line};
+  pb->con[pb->ncon++] = c;
+  return SIDETRACK_OK;
+}
+
+static void constraint_clear(sidetrack_problem pb) { pb->ncon = 0; }
+
+/* A decimal integer, all of the text; negative only when allowed. */
+static sidetrack_status parse_integer(const char *text, int allow_negative, long *out,
+                                      unsigned long *uout, char *why, size_t whylen) {
+  char v[128];
+  trim_copy(text, strlen(text), v, sizeof v);
+  const char *p = v;
+  if (*p == '+' || (*p == '-' && allow_negative)) p++;
+  int digits = *p != '\0';
+  for (const char *q = p; *q; q++)
+    if (*q < '0' || *q > '9') digits = 0;
+  if (!v[0]) {
+    st_msg(why, whylen, "empty value");
+    return SIDETRACK_ESYNTAX;
+  }
+  if (!digits) {
+    st_msg(why, whylen, "'%s' is not %s integer", v, allow_negative ? "an" : "a non-negative");
+    return SIDETRACK_ESYNTAX;
+  }
+  errno = 0;
+  if (allow_negative) *out = strtol(v, NULL, 10);
+  else *uout = strtoul(v, NULL, 10);
+  if (errno == ERANGE) {
+    st_msg(why, whylen, "'%s' is out of range", v);
+    return SIDETRACK_ESYNTAX;
+  }
+  return SIDETRACK_OK;
+}
+
+/* Set one [optimiser] key of o and check it with the one validation
+ * function; why gets the reason without the "optimiser.KEY: " prefix. */
+static sidetrack_status set_option(sidetrack_optimiser_options *o, const char *name,
+                                   const char *value, char *why, size_t whylen) {
+  sidetrack_status st = SIDETRACK_OK;
+  long l = 0;
+  unsigned long u = 0;
+  if (strcmp(name, "algorithm") == 0 || strcmp(name, "local_algorithm") == 0) {
+    char *dst = name[0] == 'a' ? o->algorithm : o->local_algorithm;
+    char w[256];
+    trim_copy(value, strlen(value), w, sizeof w);
+    if (!w[0]) {
+      st_msg(why, whylen, "empty value");
+      return SIDETRACK_ESYNTAX;
+    }
+    size_t wl = strlen(w), cap = sizeof o->algorithm;
+    memcpy(dst, w, wl < cap ? wl + 1 : cap); /* too long: unterminated, refused below */
+  } else if (strcmp(name, "max_evaluations") == 0) {
+    st = parse_integer(value, 1, &l, &u, why, whylen);
+    if (st == SIDETRACK_OK) o->max_evaluations = l;
+  } else if (strcmp(name, "seed") == 0) {
+    st = parse_integer(value, 0, &l, &u, why, whylen);
+    if (st == SIDETRACK_OK) o->seed = u;
+  } else if (strcmp(name, "starts") == 0 || strcmp(name, "max_consecutive_failures") == 0) {
+    st = parse_integer(value, 1, &l, &u, why, whylen);
+    if (st == SIDETRACK_OK && (l < INT_MIN || l > INT_MAX)) {
+      st_msg(why, whylen, "%ld is out of range", l);
+      st = SIDETRACK_EINVAL;
+    }
+    if (st == SIDETRACK_OK) *(name[0] == 's' ? &o->starts : &o->max_consecutive_failures) = (int)l;
+  } else {
+    double *dst = strcmp(name, "xtol_rel") == 0   ? &o->xtol_rel
+                  : strcmp(name, "ftol_rel") == 0 ? &o->ftol_rel
+                  : strcmp(name, "max_time") == 0 ? &o->max_time
+                  : strcmp(name, "initial_step") == 0 ? &o->initial_step
+                                                      : NULL;
+    if (!dst) {
+      st_msg(why, whylen, "unknown key");
+      return SIDETRACK_EKEY;
+    }
+    double v;
+    st = sidetrack_parse_quantity(value, dst == &o->max_time ? SIDETRACK_DIM_TIME : SIDETRACK_DIM_NONE,
+                                  &v, why, whylen);
+    if (st == SIDETRACK_OK) *dst = v;
+  }
+  if (st != SIDETRACK_OK) return st;
+  char msg[1024] = "", prefix[MAX_NAME + 16];
+  st = sidetrack_optimiser_options_validate(o, msg, sizeof msg);
+  if (st == SIDETRACK_OK) return SIDETRACK_OK;
+  snprintf(prefix, sizeof prefix, "optimiser.%s: ", name);
+  size_t pl = strlen(prefix);
+  st_msg(why, whylen, "%s", strncmp(msg, prefix, pl) == 0 ? msg + pl : msg);
+  return st;
+}
+
+static sidetrack_status optimiser_check(const frame *f, const char *name, const char *value,
+                                        char *key, size_t keylen, char *why, size_t whylen) {
+  (void)f, (void)key, (void)keylen;
+  sidetrack_optimiser_options o;
+  sidetrack_optimiser_options_preset(&o, "default");
+  return set_option(&o, name, value, why, whylen);
+}
+
+static sidetrack_status optimiser_apply(sidetrack_problem pb, const char *file, int line,
+                                        const char *name, const char *value, char *why,
+                                        size_t whylen) {
+  (void)file, (void)line;
+  sidetrack_optimiser_options o = pb->opt;
+  sidetrack_status st = set_option(&o, name, value, why, whylen);
+  if (st == SIDETRACK_OK) pb->opt = o;
+  return st;
+}
+
 /* Load one file (and its bases) into ls->pb->p. from/from_line: the
  * [problem] base line that names this file, NULL for the top file. */
 static sidetrack_status load_file(load_state *ls, const char *path, const char *from,
@@ -706,7 +1264,11 @@ static sidetrack_status load_file(load_state *ls, const char *path, const char *
     }
   }
 
-  /* 3: this file's values, in file order */
+  /* 3: this file's values, in file order; a list section of this file
+   * replaces the base's list */
+  for (size_t x = 0; st == SIDETRACK_OK && x < NEXTRA; x++)
+    if (extra_sections[x].clear && (f.fseen & (1ull << (ls->S.nps + x))))
+      extra_sections[x].clear(pb);
   for (size_t i = 0; st == SIDETRACK_OK && i < f.n; i++) {
     const entry *e = &f.entries[i];
     char key[2 * MAX_NAME + 2];
@@ -718,7 +1280,8 @@ static sidetrack_status load_file(load_state *ls, const char *path, const char *
       size_t k = key_index(key);
       if (st == SIDETRACK_OK && k < pb->nkeys) pb->origin[k] = (origin_t){file, e->line};
     } else if (sec >= 0) {
-      st = extra_sections[(size_t)sec - ls->S.nps].apply(pb, e->name, e->value, why, sizeof why);
+      st = extra_sections[(size_t)sec - ls->S.nps].apply(pb, file, e->line, e->name, e->value,
+                                                         why, sizeof why);
     } else {
       st = SIDETRACK_EKEY;
       st_msg(why, sizeof why, "unknown section [%s]", e->section);
@@ -780,6 +1343,8 @@ sidetrack_status sidetrack_problem_load(sidetrack_problem pb, const char *path) 
     memcpy(pb->errmsg, msg, ERRLEN);
     return st;
   }
+  resolve_starts(pb);
+  compute_digest(pb);
   pb->errmsg[0] = '\0';
   return SIDETRACK_OK;
 }
@@ -813,6 +1378,8 @@ sidetrack_status sidetrack_problem_set(sidetrack_problem pb, const char *assignm
   const char *w = keep(pb, where);
   if (!w) return seterr(pb, SIDETRACK_ENOMEM, where, 0, key, "out of memory");
   if (k < pb->nkeys) pb->origin[k] = (origin_t){w, 0};
+  resolve_starts(pb);
+  compute_digest(pb);
   pb->errmsg[0] = '\0';
   return SIDETRACK_OK;
 }
@@ -843,13 +1410,18 @@ static int names_key(const char *msg, size_t i, const char *about) {
   return strncmp(about, key, sl + 1) == 0 && mentions(msg, dot + 1);
 }
 
-sidetrack_status sidetrack_problem_validate(sidetrack_problem pb) {
+static sidetrack_status validate_study(sidetrack_problem pb);
+
+static sidetrack_status validate(sidetrack_problem pb, int study) {
   if (!pb) return SIDETRACK_EINVAL;
+  resolve_starts(pb);
+  compute_digest(pb);
   char why[1024] = "";
   sidetrack_status st = sidetrack_params_validate(&pb->p, why, sizeof why);
   if (st == SIDETRACK_OK) {
-    pb->errmsg[0] = '\0';
-    return SIDETRACK_OK;
+    if (study) st = validate_study(pb);
+    if (st == SIDETRACK_OK) pb->errmsg[0] = '\0';
+    return st;
   }
   /* messages begin with "KEY: "; name where that key was set */
   size_t k = (size_t)-1;
@@ -887,3 +1459,156 @@ sidetrack_status sidetrack_problem_validate(sidetrack_problem pb) {
   if (o.file) return seterr(pb, st, o.file, o.line, NULL, "%s%s", why, also);
   return seterr(pb, st, pb->path, 0, NULL, "%s%s", why, also);
 }
+
+sidetrack_status sidetrack_problem_validate(sidetrack_problem pb) { return validate(pb, 1); }
+
+sidetrack_status sidetrack_problem_validate_model(sidetrack_problem pb) { return validate(pb, 0); }
+
+/* ------------------------------------------------------ the optimisation */
+
+static int is_design_key(const sidetrack_problem pb, const char *key) {
+  for (size_t i = 0; i < pb->ndesign; i++)
+    if (strcmp(pb->design[i].key, key) == 0) return 1;
+  return 0;
+}
+
+/* An unset START is the key's model value, now. */
+static void resolve_starts(sidetrack_problem pb) {
+  for (size_t i = 0; i < pb->ndesign; i++) {
+    if (pb->dmeta[i].has_start) continue;
+    double v;
+    pb->design[i].start =
+        sidetrack_params_get(&pb->p, pb->design[i].key, &v) == SIDETRACK_OK ? v : NAN;
+  }
+}
+
+static uint64_t fnv1a(uint64_t h, const char *s) {
+  for (const unsigned char *u = (const unsigned char *)s; *u; u++) {
+    h ^= *u;
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+static void compute_digest(sidetrack_problem pb) {
+  uint64_t h = 0xcbf29ce484222325ULL;
+  size_t nk = sidetrack_param_count();
+  for (size_t i = 0; i < nk; i++) {
+    const char *key = sidetrack_param_at(i)->key;
+    if (is_design_key(pb, key)) continue;
+    char val[64] = "";
+    sidetrack_params_format(&pb->p, key, val, sizeof val);
+    h = fnv1a(h, key);
+    h = fnv1a(h, "=");
+    h = fnv1a(h, val);
+    h = fnv1a(h, "\n");
+  }
+  for (size_t i = 0; i < pb->ndesign; i++) {
+    h = fnv1a(h, "design:");
+    h = fnv1a(h, pb->design[i].key);
+    h = fnv1a(h, "\n");
+  }
+  snprintf(pb->digest, sizeof pb->digest, "%016llx", (unsigned long long)h);
+}
+
+/* The design part, once the model itself is valid: an objective for the
+ * design, starts inside their ranges, a valid model at the start point and
+ * at every bound (each variable alone at its bound, the others at their
+ * starts). Messages name the [design] line. */
+static sidetrack_status validate_study(sidetrack_problem pb) {
+  char why[1024] = "";
+  sidetrack_status st = sidetrack_optimiser_options_validate(&pb->opt, why, sizeof why);
+  if (st != SIDETRACK_OK) return seterr(pb, st, pb->path, 0, NULL, "%s", why);
+  if (pb->ndesign == 0) return SIDETRACK_OK;
+  const design_meta *m0 = &pb->dmeta[0];
+  if (pb->nobj == 0) {
+    if (pb->path && m0->file && strcmp(pb->path, m0->file) != 0)
+      return seterr(pb, SIDETRACK_EKEY, pb->path, 0, NULL,
+                    "[design] given but no [objective] (design from %s:%d)", m0->file,
+                    pb->design[0].line);
+    return seterr(pb, SIDETRACK_EKEY, pb->path, 0, NULL, "[design] given but no [objective]");
+  }
+  char key[2 * MAX_NAME + 2];
+  for (size_t i = 0; i < pb->ndesign; i++) {
+    const sidetrack_design_var *d = &pb->design[i];
+    const design_meta *m = &pb->dmeta[i];
+    snprintf(key, sizeof key, "design.%s", d->key);
+    if (!m->has_start && !(d->start >= d->lower && d->start <= d->upper)) {
+      const sidetrack_param_info *info = sidetrack_param_find(d->key);
+      size_t k = key_index(d->key);
+      origin_t o = k < pb->nkeys ? pb->origin[k] : (origin_t){NULL, 0};
+      char from[600];
+      if (o.file && o.line > 0) snprintf(from, sizeof from, "set at %s:%d", o.file, o.line);
+      else if (o.file) snprintf(from, sizeof from, "set by %s", o.file);
+      else snprintf(from, sizeof from, "the preset");
+      return seterr(pb, SIDETRACK_EINVAL, m->file, d->line, key,
+                    "start %g %s (the model value, %s) is outside [%s, %s]; give a START or "
+                    "change the bounds",
+                    d->start, info ? info->si_unit : "", from, m->lower, m->upper);
+    }
+  }
+  /* the start point */
+  sidetrack_params q = pb->p;
+  for (size_t i = 0; i < pb->ndesign; i++) sidetrack_params_set_si(&q, pb->design[i].key, pb->design[i].start);
+  why[0] = '\0';
+  st = sidetrack_params_validate(&q, why, sizeof why);
+  if (st != SIDETRACK_OK) {
+    size_t blame = 0;
+    int found = 0;
+    for (size_t i = 0; i < pb->ndesign && !found; i++)
+      if (strncmp(why, pb->design[i].key, strlen(pb->design[i].key)) == 0 &&
+          why[strlen(pb->design[i].key)] == ':')
+        blame = i, found = 1;
+    for (size_t i = 0; i < pb->ndesign && !found; i++)
+      if (pb->dmeta[i].has_start) blame = i, found = 1;
+    snprintf(key, sizeof key, "design.%s", pb->design[blame].key);
+    return seterr(pb, st, pb->dmeta[blame].file, pb->design[blame].line, key,
+                  "the start point (every design variable at its start) is not a valid model: %s",
+                  why);
+  }
+  /* each bound */
+  for (size_t i = 0; i < pb->ndesign; i++) {
+    const sidetrack_design_var *d = &pb->design[i];
+    const design_meta *m = &pb->dmeta[i];
+    for (int b = 0; b < 2; b++) {
+      sidetrack_params r = q;
+      sidetrack_params_set_si(&r, d->key, b ? d->upper : d->lower);
+      why[0] = '\0';
+      st = sidetrack_params_validate(&r, why, sizeof why);
+      if (st != SIDETRACK_OK) {
+        snprintf(key, sizeof key, "design.%s", d->key);
+        return seterr(pb, st, m->file, d->line, key, "%s bound %s is not a valid model value: %s",
+                      b ? "upper" : "lower", b ? m->upper : m->lower, why);
+      }
+    }
+  }
+  return SIDETRACK_OK;
+}
+
+size_t sidetrack_problem_ndesign(const sidetrack_problem pb) { return pb ? pb->ndesign : 0; }
+
+const sidetrack_design_var *sidetrack_problem_design(const sidetrack_problem pb, size_t i) {
+  return pb && i < pb->ndesign ? &pb->design[i] : NULL;
+}
+
+size_t sidetrack_problem_nobjectives(const sidetrack_problem pb) { return pb ? pb->nobj : 0; }
+
+const sidetrack_objective *sidetrack_problem_objective(const sidetrack_problem pb, size_t i) {
+  return pb && i < pb->nobj ? &pb->obj[i] : NULL;
+}
+
+size_t sidetrack_problem_nconstraints(const sidetrack_problem pb) { return pb ? pb->ncon : 0; }
+
+const sidetrack_constraint *sidetrack_problem_constraint(const sidetrack_problem pb, size_t i) {
+  return pb && i < pb->ncon ? &pb->con[i] : NULL;
+}
+
+const sidetrack_optimiser_options *sidetrack_problem_optimiser(const sidetrack_problem pb) {
+  return pb ? &pb->opt : NULL;
+}
+
+sidetrack_optimiser_options *sidetrack_problem_optimiser_mut(sidetrack_problem pb) {
+  return pb ? &pb->opt : NULL;
+}
+
+const char *sidetrack_problem_digest(const sidetrack_problem pb) { return pb ? pb->digest : NULL; }

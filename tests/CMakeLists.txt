@@ -18,6 +18,9 @@ sidetrack_test(test_energy)
 sidetrack_test(test_convergence)
 sidetrack_test(test_problem)
 sidetrack_test(test_output)
+sidetrack_test(test_journal)
+target_link_libraries(test_journal PRIVATE PkgConfig::SQLITE3)
+sidetrack_test(test_optimise)
 
 # Command-line behaviour: exit statuses, messages, no partial output.
 add_test(NAME cli_errors

@@ -135,7 +135,7 @@ static void validate_expect(const char *name, sidetrack_status want, const char 
              sidetrack_problem_errmsg(pb));
   int w = line > 0 ? snprintf(prefix, sizeof prefix, "%s:%d: ", pf, line)
                    : snprintf(prefix, sizeof prefix, "%s: ", pf);
-  snprintf(prefix + w, sizeof prefix - (size_t)w, "%s: ", key);
+  if (key) snprintf(prefix + w, sizeof prefix - (size_t)w, "%s: ", key);
   expect_msg(pb, prefix, needle);
   sidetrack_problem_destroy(pb);
 }
@@ -528,9 +528,11 @@ static void test_err_unknown_section(void **state) {
   (void)state;
   write_text("usec.ini", BASE_HDR "[tol]\nL1 = 640 mm\n", paper_abs);
   load_expect("usec.ini", SIDETRACK_EKEY, 3, NULL, "unknown section [tol] (did you mean [tool]?)");
-  /* reserved for later issues, unknown for now */
-  write_text("usec2.ini", BASE_HDR "[design]\nx = 1\n", paper_abs);
-  load_expect("usec2.ini", SIDETRACK_EKEY, 3, NULL, "unknown section [design]");
+  /* the optimisation sections are suggested like the others */
+  write_text("usec2.ini", BASE_HDR "[designs]\nx = 1\n", paper_abs);
+  load_expect("usec2.ini", SIDETRACK_EKEY, 3, NULL, "unknown section [designs] (did you mean [design]?)");
+  write_text("usec3.ini", BASE_HDR "[optimizer]\nseed = 1\n", paper_abs);
+  load_expect("usec3.ini", SIDETRACK_EKEY, 3, NULL, "unknown section [optimizer] (did you mean [optimiser]?)");
 }
 
 static void test_err_missing_section(void **state) {
@@ -832,6 +834,786 @@ static void test_err_base(void **state) {
   sidetrack_problem_destroy(pb);
 }
 
+/* ====================================================== optimisation part */
+
+static sidetrack_problem load_ok(const char *path) {
+  sidetrack_problem pb = sidetrack_problem_create();
+  assert_non_null(pb);
+  sidetrack_status st = sidetrack_problem_load(pb, path);
+  if (st != SIDETRACK_OK) fail_msg("%s: %s", path, sidetrack_problem_errmsg(pb));
+  return pb;
+}
+
+static sidetrack_problem load_tmp_ok(const char *name) {
+  char p[PATH_MAX + 64];
+  tpath(p, sizeof p, name);
+  return load_ok(p);
+}
+
+static void validate_ok(sidetrack_problem pb) {
+  sidetrack_status st = sidetrack_problem_validate(pb);
+  if (st != SIDETRACK_OK) fail_msg("validate: %s", sidetrack_problem_errmsg(pb));
+  assert_string_equal(sidetrack_problem_errmsg(pb), "");
+}
+
+static void expect_design(const sidetrack_problem pb, size_t i, const char *key, double lower,
+                          double upper, double start, int line) {
+  const sidetrack_design_var *d = sidetrack_problem_design(pb, i);
+  assert_non_null(d);
+  assert_string_equal(d->key, key);
+  assert_ulps(d->lower, lower);
+  assert_ulps(d->upper, upper);
+  assert_ulps(d->start, start);
+  if (line > 0) assert_int_equal(d->line, line);
+}
+
+static void expect_constraint(const sidetrack_problem pb, size_t i, const char *metric,
+                              sidetrack_op op, double bound) {
+  const sidetrack_constraint *c = sidetrack_problem_constraint(pb, i);
+  assert_non_null(c);
+  assert_string_equal(c->metric, metric);
+  assert_int_equal(c->op, op);
+  assert_true(c->bound == bound);
+}
+
+static void expect_default_options_except_evals(const sidetrack_optimiser_options *o, long evals) {
+  assert_string_equal(o->algorithm, "cobyla");
+  assert_string_equal(o->local_algorithm, "bobyqa");
+  assert_int_equal(o->max_evaluations, evals);
+  assert_true(o->xtol_rel == 1e-4);
+  assert_true(o->ftol_rel == 1e-8);
+  assert_true(o->max_time == 0.0);
+  assert_true(o->initial_step == 0.1);
+  assert_int_equal(o->seed, 1);
+  assert_int_equal(o->starts, 1);
+  assert_int_equal(o->max_consecutive_failures, 20);
+}
+
+/* ---------------------------------------------------- optimiser options */
+
+static void options_expect(const sidetrack_optimiser_options *o, sidetrack_status want,
+                           const char *msg_start) {
+  char msg[512] = "";
+  sidetrack_status st = sidetrack_optimiser_options_validate(o, msg, sizeof msg);
+  if (st != want) fail_msg("status %d, want %d; message '%s'", st, want, msg);
+  if (strncmp(msg, msg_start, strlen(msg_start)) != 0)
+    fail_msg("message '%s' does not start with '%s'", msg, msg_start);
+}
+
+static void test_optimiser_options(void **state) {
+  (void)state;
+  sidetrack_optimiser_options o, d;
+  assert_int_equal(sidetrack_optimiser_options_preset(&o, "default"), SIDETRACK_OK);
+  expect_default_options_except_evals(&o, 200);
+  assert_int_equal(sidetrack_optimiser_options_preset(&d, NULL), SIDETRACK_OK);
+  assert_memory_equal(&o, &d, sizeof o);
+  assert_int_equal(sidetrack_optimiser_options_preset(&d, "fast"), SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_optimiser_options_preset(NULL, "default"), SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_optimiser_options_validate(NULL, NULL, 0), SIDETRACK_EINVAL);
+  char msg[64] = "x";
+  assert_int_equal(sidetrack_optimiser_options_validate(&o, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_optimiser_options_validate(&o, NULL, 0), SIDETRACK_OK);
+
+  static const char *const algs[] = {"cobyla", "neldermead", "sbplx", "bobyqa",
+                                     "direct", "crs2",       "isres", "mlsl"};
+  for (size_t i = 0; i < 8; i++) {
+    d = o;
+    snprintf(d.algorithm, sizeof d.algorithm, "%s", algs[i]);
+    options_expect(&d, SIDETRACK_OK, "");
+  }
+  static const char *const locals[] = {"cobyla", "bobyqa", "neldermead", "sbplx"};
+  for (size_t i = 0; i < 4; i++) {
+    d = o;
+    snprintf(d.local_algorithm, sizeof d.local_algorithm, "%s", locals[i]);
+    options_expect(&d, SIDETRACK_OK, "");
+  }
+  d = o, snprintf(d.algorithm, sizeof d.algorithm, "slsqp");
+  options_expect(&d, SIDETRACK_EINVAL, "optimiser.algorithm: 'slsqp' is not one of cobyla, neldermead");
+  d = o, memset(d.algorithm, 'a', sizeof d.algorithm); /* unterminated */
+  options_expect(&d, SIDETRACK_EINVAL, "optimiser.algorithm: not one of");
+  d = o, snprintf(d.local_algorithm, sizeof d.local_algorithm, "direct");
+  options_expect(&d, SIDETRACK_EINVAL, "optimiser.local_algorithm: 'direct' is not one of cobyla, bobyqa");
+  d = o, d.max_evaluations = 0;
+  options_expect(&d, SIDETRACK_EINVAL, "optimiser.max_evaluations: must be at least 1");
+  d = o, d.max_evaluations = 1;
+  options_expect(&d, SIDETRACK_OK, "");
+  d = o, d.xtol_rel = -1e-3;
+  options_expect(&d, SIDETRACK_EINVAL, "optimiser.xtol_rel: must not be negative");
+  d = o, d.xtol_rel = 0;
+  options_expect(&d, SIDETRACK_OK, "");
+  d = o, d.ftol_rel = NAN;
+  options_expect(&d, SIDETRACK_ENONFINITE, "optimiser.ftol_rel: not a finite number");
+  d = o, d.max_time = INFINITY;
+  options_expect(&d, SIDETRACK_ENONFINITE, "optimiser.max_time: not a finite number");
+  d = o, d.max_time = -1;
+  options_expect(&d, SIDETRACK_EINVAL, "optimiser.max_time: must not be negative");
+  d = o, d.initial_step = 0;
+  options_expect(&d, SIDETRACK_EINVAL, "optimiser.initial_step: must be in (0, 1]");
+  d = o, d.initial_step = 1.0;
+  options_expect(&d, SIDETRACK_OK, "");
+  d = o, d.initial_step = 1.01;
+  options_expect(&d, SIDETRACK_EINVAL, "optimiser.initial_step: must be in (0, 1]");
+  d = o, d.starts = 0;
+  options_expect(&d, SIDETRACK_EINVAL, "optimiser.starts: must be in 1..1024, got 0");
+  d = o, d.starts = 1024;
+  options_expect(&d, SIDETRACK_OK, "");
+  d = o, d.starts = 1025;
+  options_expect(&d, SIDETRACK_EINVAL, "optimiser.starts: must be in 1..1024");
+  d = o, d.max_consecutive_failures = 0;
+  options_expect(&d, SIDETRACK_EINVAL, "optimiser.max_consecutive_failures: must be at least 1");
+}
+
+/* ------------------------------------------------------ shipped problems */
+
+static void test_shipped_problems(void **state) {
+  (void)state;
+  const double mm = 1e-3;
+  sidetrack_problem pb = load_ok("problems/min-overcut.ini");
+  validate_ok(pb);
+  /* the model is the paper case: only the study differs */
+  expect_preset_except(sidetrack_problem_params(pb), NULL);
+  assert_int_equal(sidetrack_problem_ndesign(pb), 6);
+  expect_design(pb, 0, "tool.L2", 250 * mm, 450 * mm, 320 * mm, 0);
+  expect_design(pb, 1, "tool.L3", 250 * mm, 450 * mm, 320 * mm, 0);
+  expect_design(pb, 2, "tool.outer_diameter", 200 * mm, 225 * mm, 215.9 * mm, 0);
+  expect_design(pb, 3, "tool.window_mill_diameter", 175 * mm, 195 * mm, 184.15 * mm, 0);
+  expect_design(pb, 4, "operation.wob", 15e3, 60e3, 30e3, 0);
+  expect_design(pb, 5, "operation.speed", 1.5, 8, 3.14, 0);
+  assert_null(sidetrack_problem_design(pb, 6));
+  assert_int_equal(sidetrack_problem_design(pb, 0)->line,
+                   line_of("problems/min-overcut.ini", "tool.L2 ="));
+  assert_int_equal(sidetrack_problem_nobjectives(pb), 1);
+  assert_string_equal(sidetrack_problem_objective(pb, 0)->metric, "overcut_mm");
+  assert_int_equal(sidetrack_problem_objective(pb, 0)->sense, SIDETRACK_MINIMIZE);
+  assert_null(sidetrack_problem_objective(pb, 1));
+  assert_int_equal(sidetrack_problem_nconstraints(pb), 3);
+  expect_constraint(pb, 0, "clearance_mm", SIDETRACK_GE, 10);
+  expect_constraint(pb, 1, "milling_time_h", SIDETRACK_LE, 2.0);
+  expect_constraint(pb, 2, "ideal_width_mm", SIDETRACK_GE, 180);
+  assert_null(sidetrack_problem_constraint(pb, 3));
+  expect_default_options_except_evals(sidetrack_problem_optimiser(pb), 150);
+  sidetrack_problem_destroy(pb);
+
+  pb = load_ok("problems/min-milling-time.ini");
+  validate_ok(pb);
+  expect_preset_except(sidetrack_problem_params(pb), NULL);
+  assert_int_equal(sidetrack_problem_ndesign(pb), 3);
+  expect_design(pb, 0, "operation.wob", 15e3, 90e3, 30e3, 0);
+  expect_design(pb, 1, "operation.speed", 1.5, 10.5, 3.14, 0);
+  expect_design(pb, 2, "tool.window_mill_diameter", 175 * mm, 195 * mm, 184.15 * mm, 0);
+  assert_int_equal(sidetrack_problem_nobjectives(pb), 1);
+  assert_string_equal(sidetrack_problem_objective(pb, 0)->metric, "milling_time_h");
+  assert_int_equal(sidetrack_problem_objective(pb, 0)->sense, SIDETRACK_MINIMIZE);
+  assert_int_equal(sidetrack_problem_nconstraints(pb), 4);
+  expect_constraint(pb, 0, "overcut_mm", SIDETRACK_LE, 1.3);
+  expect_constraint(pb, 1, "clearance_mm", SIDETRACK_GE, 10);
+  expect_constraint(pb, 2, "ideal_width_mm", SIDETRACK_GE, 180);
+  expect_constraint(pb, 3, "peak_bit_torque_Nm", SIDETRACK_LE, 1000);
+  expect_default_options_except_evals(sidetrack_problem_optimiser(pb), 150);
+  sidetrack_problem_destroy(pb);
+
+  /* a simulation file has no study, and the default options */
+  pb = load_ok("problems/paper.ini");
+  validate_ok(pb);
+  assert_int_equal(sidetrack_problem_ndesign(pb), 0);
+  assert_int_equal(sidetrack_problem_nobjectives(pb), 0);
+  assert_int_equal(sidetrack_problem_nconstraints(pb), 0);
+  assert_null(sidetrack_problem_design(pb, 0));
+  expect_default_options_except_evals(sidetrack_problem_optimiser(pb), 200);
+  sidetrack_problem_destroy(pb);
+
+  /* NULL handles */
+  assert_int_equal(sidetrack_problem_ndesign(NULL), 0);
+  assert_null(sidetrack_problem_design(NULL, 0));
+  assert_int_equal(sidetrack_problem_nobjectives(NULL), 0);
+  assert_null(sidetrack_problem_objective(NULL, 0));
+  assert_int_equal(sidetrack_problem_nconstraints(NULL), 0);
+  assert_null(sidetrack_problem_constraint(NULL, 0));
+  assert_null(sidetrack_problem_optimiser(NULL));
+  assert_null(sidetrack_problem_optimiser_mut(NULL));
+  assert_null(sidetrack_problem_digest(NULL));
+}
+
+/* --------------------------------------------------- positive study cases */
+
+static void test_study_parsing(void **state) {
+  (void)state;
+  const double mm = 1e-3;
+  write_text("study.ini",
+             BASE_HDR
+             "[design]\n"
+             "tool.L2 = 250 mm, 450 mm, 300 mm    ; explicit start\n"
+             "tool.L3=0.25,0.45\n"
+             "operation.speed = 20 rpm, 80 rpm\n"
+             "bit.lobes = 2, 5, 3\n"
+             "[objective]\n"
+             "overcut_mm = min\n"
+             "milling_time_h = maximise\n"
+             "[constraints]\n"
+             "clearance_mm >= 10\n"
+             "milling_time_h<=2.5\n"
+             "clearance_mm <= 1e3   ; an interval with the first line\n"
+             "overcut_mm <= -0.5e-1\n"
+             "[optimiser]\n"
+             "algorithm = mlsl\n"
+             "local_algorithm = sbplx\n"
+             "max_evaluations = +75\n"
+             "xtol_rel = 0\n"
+             "ftol_rel = 1e-6\n"
+             "max_time = 30 min\n"
+             "initial_step = 0.25\n"
+             "seed = 18446744073709551615\n"
+             "starts = 8\n"
+             "max_consecutive_failures = 5\n",
+             paper_abs);
+  sidetrack_problem pb = load_tmp_ok("study.ini");
+  assert_int_equal(sidetrack_problem_ndesign(pb), 4);
+  expect_design(pb, 0, "tool.L2", 250 * mm, 450 * mm, 300 * mm, 4);
+  expect_design(pb, 1, "tool.L3", 0.25, 0.45, 320 * mm, 5); /* start: the model value */
+  expect_design(pb, 2, "operation.speed", 20 * 2 * M_PI / 60, 80 * 2 * M_PI / 60, 3.14, 6);
+  expect_design(pb, 3, "bit.lobes", 2, 5, 3, 7);
+  assert_int_equal(sidetrack_problem_nobjectives(pb), 2); /* order kept */
+  assert_string_equal(sidetrack_problem_objective(pb, 0)->metric, "overcut_mm");
+  assert_int_equal(sidetrack_problem_objective(pb, 0)->sense, SIDETRACK_MINIMIZE);
+  assert_string_equal(sidetrack_problem_objective(pb, 1)->metric, "milling_time_h");
+  assert_int_equal(sidetrack_problem_objective(pb, 1)->sense, SIDETRACK_MAXIMIZE);
+  assert_int_equal(sidetrack_problem_nconstraints(pb), 4);
+  expect_constraint(pb, 0, "clearance_mm", SIDETRACK_GE, 10);
+  expect_constraint(pb, 1, "milling_time_h", SIDETRACK_LE, 2.5);
+  expect_constraint(pb, 2, "clearance_mm", SIDETRACK_LE, 1e3);
+  expect_constraint(pb, 3, "overcut_mm", SIDETRACK_LE, -0.05);
+  const sidetrack_optimiser_options *o = sidetrack_problem_optimiser(pb);
+  assert_string_equal(o->algorithm, "mlsl");
+  assert_string_equal(o->local_algorithm, "sbplx");
+  assert_int_equal(o->max_evaluations, 75);
+  assert_true(o->xtol_rel == 0);
+  assert_true(o->ftol_rel == 1e-6);
+  assert_true(o->max_time == 1800);
+  assert_true(o->initial_step == 0.25);
+  assert_true(o->seed == 18446744073709551615UL);
+  assert_int_equal(o->starts, 8);
+  assert_int_equal(o->max_consecutive_failures, 5);
+  /* the study does not touch the model */
+  expect_preset_except(sidetrack_problem_params(pb), NULL);
+  validate_ok(pb);
+
+  /* a default start follows --set; an explicit one does not */
+  assert_int_equal(sidetrack_problem_set(pb, "tool.L3=400 mm"), SIDETRACK_OK);
+  assert_int_equal(sidetrack_problem_set(pb, "tool.L2=440 mm"), SIDETRACK_OK);
+  expect_design(pb, 0, "tool.L2", 250 * mm, 450 * mm, 300 * mm, 4);
+  expect_design(pb, 1, "tool.L3", 0.25, 0.45, 400 * mm, 5);
+  validate_ok(pb);
+  expect_design(pb, 1, "tool.L3", 0.25, 0.45, 400 * mm, 5);
+
+  /* the CLI may change options through the mutable accessor; validate
+   * checks them */
+  sidetrack_optimiser_options *mo = sidetrack_problem_optimiser_mut(pb);
+  assert_ptr_equal(mo, sidetrack_problem_optimiser(pb));
+  mo->starts = 0;
+  char p[PATH_MAX + 64], prefix[PATH_MAX + 128];
+  tpath(p, sizeof p, "study.ini");
+  assert_int_equal(sidetrack_problem_validate(pb), SIDETRACK_EINVAL);
+  snprintf(prefix, sizeof prefix, "%s: optimiser.starts: ", p);
+  expect_msg(pb, prefix, "must be in 1..1024, got 0");
+  mo->starts = 4;
+  validate_ok(pb);
+  /* a new load starts from the defaults again */
+  assert_int_equal(sidetrack_problem_load(pb, "problems/paper.ini"), SIDETRACK_OK);
+  expect_default_options_except_evals(sidetrack_problem_optimiser(pb), 200);
+  assert_int_equal(sidetrack_problem_ndesign(pb), 0);
+  sidetrack_problem_destroy(pb);
+
+  /* every sense spelling; an objective without a design is fine */
+  static const char *const senses[] = {"minimize", "minimise", "min", "maximize", "maximise", "max"};
+  for (size_t i = 0; i < 6; i++) {
+    write_text("sense.ini", BASE_HDR "[objective]\nstick_slip = %s\n", paper_abs, senses[i]);
+    pb = load_tmp_ok("sense.ini");
+    assert_int_equal(sidetrack_problem_objective(pb, 0)->sense,
+                     i < 3 ? SIDETRACK_MINIMIZE : SIDETRACK_MAXIMIZE);
+    validate_ok(pb);
+    sidetrack_problem_destroy(pb);
+  }
+  /* equal bounds from two lines are a (thin) interval, not a contradiction */
+  write_text("thin.ini", BASE_HDR "[constraints]\nw1_mm >= 1\nw1_mm <= 1\n", paper_abs);
+  pb = load_tmp_ok("thin.ini");
+  assert_int_equal(sidetrack_problem_nconstraints(pb), 2);
+  sidetrack_problem_destroy(pb);
+  /* 32 design variables are accepted */
+  char buf[8192];
+  size_t used = (size_t)snprintf(buf, sizeof buf, "[design]\n");
+  size_t nd = 0;
+  for (size_t i = 0; i < sidetrack_param_count() && nd < 32; i++) {
+    const sidetrack_param_info *info = sidetrack_param_at(i);
+    if (info->dim == SIDETRACK_DIM_CHOICE || info->choices) continue;
+    used += (size_t)snprintf(buf + used, sizeof buf - used, "%s = -1e9, 1e9, 0\n", info->key);
+    nd++;
+  }
+  assert_int_equal(nd, 32);
+  write_text("d32.ini", BASE_HDR "%s", paper_abs, buf);
+  pb = load_tmp_ok("d32.ini");
+  assert_int_equal(sidetrack_problem_ndesign(pb), 32);
+  sidetrack_problem_destroy(pb);
+}
+
+static void test_study_inheritance(void **state) {
+  (void)state;
+  const double mm = 1e-3;
+  write_text("sparent.ini",
+             BASE_HDR
+             "[design]\n"
+             "tool.L2 = 250 mm, 450 mm\n"
+             "tool.L3 = 250 mm, 450 mm\n"
+             "[objective]\n"
+             "overcut_mm = minimize\n"
+             "[constraints]\n"
+             "clearance_mm >= 10\n"
+             "milling_time_h <= 2\n"
+             "[optimiser]\n"
+             "algorithm = sbplx\n"
+             "max_evaluations = 50\n",
+             paper_abs);
+  /* no study section: everything inherited; the child's model value is the
+   * start */
+  write_text("skeep.ini", "[problem]\nbase = sparent.ini\n[tool]\nL3 = 300 mm\n");
+  sidetrack_problem pb = load_tmp_ok("skeep.ini");
+  char parent[PATH_MAX + 64];
+  tpath(parent, sizeof parent, "sparent.ini");
+  assert_int_equal(sidetrack_problem_ndesign(pb), 2);
+  expect_design(pb, 0, "tool.L2", 250 * mm, 450 * mm, 320 * mm, 4);
+  expect_design(pb, 1, "tool.L3", 250 * mm, 450 * mm, 300 * mm, 5);
+  assert_int_equal(sidetrack_problem_nobjectives(pb), 1);
+  assert_int_equal(sidetrack_problem_nconstraints(pb), 2);
+  assert_string_equal(sidetrack_problem_optimiser(pb)->algorithm, "sbplx");
+  assert_int_equal(sidetrack_problem_optimiser(pb)->max_evaluations, 50);
+  validate_ok(pb);
+  sidetrack_problem_destroy(pb);
+
+  /* [design] replaces the whole design list; [optimiser] overrides key by
+   * key; an empty [constraints] header drops the base's constraints */
+  write_text("sreplace.ini",
+             "[problem]\nbase = sparent.ini\n"
+             "[design]\n"
+             "operation.wob = 20 kN, 40 kN\n"
+             "[constraints]\n"
+             "[optimiser]\n"
+             "max_evaluations = 80\n");
+  pb = load_tmp_ok("sreplace.ini");
+  assert_int_equal(sidetrack_problem_ndesign(pb), 1);
+  expect_design(pb, 0, "operation.wob", 20e3, 40e3, 30e3, 4);
+  assert_int_equal(sidetrack_problem_nobjectives(pb), 1); /* inherited */
+  assert_string_equal(sidetrack_problem_objective(pb, 0)->metric, "overcut_mm");
+  assert_int_equal(sidetrack_problem_nconstraints(pb), 0);
+  assert_string_equal(sidetrack_problem_optimiser(pb)->algorithm, "sbplx"); /* base's */
+  assert_int_equal(sidetrack_problem_optimiser(pb)->max_evaluations, 80);    /* child's */
+  validate_ok(pb);
+  sidetrack_problem_destroy(pb);
+
+  /* replacing the objectives: the child's one line, not three */
+  write_text("sobj.ini", "[problem]\nbase = sparent.ini\n[objective]\nmilling_time_h = min\n"
+                         "[constraints]\novercut_mm <= 2\n");
+  pb = load_tmp_ok("sobj.ini");
+  assert_int_equal(sidetrack_problem_nobjectives(pb), 1);
+  assert_string_equal(sidetrack_problem_objective(pb, 0)->metric, "milling_time_h");
+  assert_int_equal(sidetrack_problem_nconstraints(pb), 1);
+  expect_constraint(pb, 0, "overcut_mm", SIDETRACK_LE, 2);
+  assert_int_equal(sidetrack_problem_ndesign(pb), 2);
+  validate_ok(pb);
+  sidetrack_problem_destroy(pb);
+
+  /* an empty [design] turns the problem back into a simulation */
+  write_text("snodesign.ini", "[problem]\nbase = sparent.ini\n[design]\n[objective]\n");
+  pb = load_tmp_ok("snodesign.ini");
+  assert_int_equal(sidetrack_problem_ndesign(pb), 0);
+  assert_int_equal(sidetrack_problem_nobjectives(pb), 0);
+  assert_int_equal(sidetrack_problem_nconstraints(pb), 2);
+  validate_ok(pb);
+  sidetrack_problem_destroy(pb);
+
+  /* a design inherited without any objective: named at validate */
+  write_text("sdonly.ini", BASE_HDR "[design]\ntool.L2 = 250 mm, 450 mm\n", paper_abs);
+  write_text("sdchild.ini", "[problem]\nbase = sdonly.ini\n");
+  char want[PATH_MAX + 128], f[PATH_MAX + 64];
+  tpath(f, sizeof f, "sdonly.ini");
+  snprintf(want, sizeof want, "[design] given but no [objective] (design from %s:4)", f);
+  validate_expect("sdchild.ini", SIDETRACK_EKEY, "sdchild.ini", 0, NULL, want);
+}
+
+/* ------------------------------------------------------------- digest */
+
+static uint64_t fnv(uint64_t h, const char *s) {
+  for (; *s; s++) h = (h ^ (unsigned char)*s) * 0x100000001b3ULL;
+  return h;
+}
+
+/* The digest as the header documents it, from the public API alone. */
+static void digest_by_hand(const sidetrack_problem pb, char out[17]) {
+  const sidetrack_params *p = sidetrack_problem_params(pb);
+  uint64_t h = 0xcbf29ce484222325ULL;
+  for (size_t i = 0; i < sidetrack_param_count(); i++) {
+    const char *key = sidetrack_param_at(i)->key;
+    int design = 0;
+    for (size_t j = 0; j < sidetrack_problem_ndesign(pb); j++)
+      if (strcmp(sidetrack_problem_design(pb, j)->key, key) == 0) design = 1;
+    if (design) continue;
+    char v[64];
+    assert_int_equal(sidetrack_params_format(p, key, v, sizeof v), SIDETRACK_OK);
+    h = fnv(fnv(fnv(fnv(h, key), "="), v), "\n");
+  }
+  for (size_t j = 0; j < sidetrack_problem_ndesign(pb); j++)
+    h = fnv(fnv(fnv(h, "design:"), sidetrack_problem_design(pb, j)->key), "\n");
+  snprintf(out, 17, "%016llx", (unsigned long long)h);
+}
+
+static void test_digest(void **state) {
+  (void)state;
+  char d1[17], d2[17], hand[17];
+  sidetrack_problem pb = load_ok("problems/min-overcut.ini");
+  const char *d = sidetrack_problem_digest(pb);
+  assert_non_null(d);
+  assert_int_equal(strlen(d), 16);
+  for (size_t i = 0; i < 16; i++) assert_true((d[i] >= '0' && d[i] <= '9') || (d[i] >= 'a' && d[i] <= 'f'));
+  digest_by_hand(pb, hand);
+  assert_string_equal(d, hand);
+  snprintf(d1, sizeof d1, "%s", d);
+  validate_ok(pb);
+  assert_string_equal(sidetrack_problem_digest(pb), d1);
+  sidetrack_problem_destroy(pb);
+
+  /* stable across loads and handles */
+  pb = load_ok("problems/min-overcut.ini");
+  assert_string_equal(sidetrack_problem_digest(pb), d1);
+  /* a design key's model value (the start) is not part of it */
+  assert_int_equal(sidetrack_problem_set(pb, "tool.L2=300 mm"), SIDETRACK_OK);
+  assert_string_equal(sidetrack_problem_digest(pb), d1);
+  /* any other model value is */
+  assert_int_equal(sidetrack_problem_set(pb, "operation.initial_twist=12 deg"), SIDETRACK_OK);
+  snprintf(d2, sizeof d2, "%s", sidetrack_problem_digest(pb));
+  assert_string_not_equal(d2, d1);
+  digest_by_hand(pb, hand);
+  assert_string_equal(d2, hand);
+  assert_int_equal(sidetrack_problem_set(pb, "operation.initial_twist=10 deg"), SIDETRACK_OK);
+  assert_string_equal(sidetrack_problem_digest(pb), d1);
+  assert_int_equal(sidetrack_problem_set(pb, "simulation.method=cvode"), SIDETRACK_OK);
+  assert_string_not_equal(sidetrack_problem_digest(pb), d1);
+  /* optimiser options changed through the handle: unchanged */
+  assert_int_equal(sidetrack_problem_set(pb, "simulation.method=erk"), SIDETRACK_OK);
+  sidetrack_problem_optimiser_mut(pb)->max_evaluations = 7;
+  validate_ok(pb);
+  assert_string_equal(sidetrack_problem_digest(pb), d1);
+  sidetrack_problem_destroy(pb);
+
+  /* bounds, objectives, constraints, options in a file: unchanged */
+  write_text("dg1.ini",
+             "[problem]\nbase = %s/problems/min-overcut.ini\n"
+             "[design]\n"
+             "tool.L2 = 200 mm, 500 mm, 260 mm\n"
+             "tool.L3 = 250 mm, 450 mm\n"
+             "tool.outer_diameter = 200 mm, 225 mm\n"
+             "tool.window_mill_diameter = 175 mm, 195 mm\n"
+             "operation.wob = 15 kN, 60 kN\n"
+             "operation.speed = 1.5 rad/s, 8 rad/s\n"
+             "[objective]\nclearance_mm = maximize\n"
+             "[constraints]\nclearance_mm >= 12\nstick_slip <= 5\n"
+             "[optimiser]\nalgorithm = isres\nseed = 42\n",
+             root);
+  pb = load_tmp_ok("dg1.ini");
+  assert_string_equal(sidetrack_problem_digest(pb), d1);
+  sidetrack_problem_destroy(pb);
+  /* the design keys (and their order) are part of it */
+  write_text("dg2.ini",
+             "[problem]\nbase = %s/problems/min-overcut.ini\n"
+             "[design]\n"
+             "tool.L3 = 250 mm, 450 mm\n"
+             "tool.L2 = 250 mm, 450 mm\n"
+             "tool.outer_diameter = 200 mm, 225 mm\n"
+             "tool.window_mill_diameter = 175 mm, 195 mm\n"
+             "operation.wob = 15 kN, 60 kN\n"
+             "operation.speed = 1.5 rad/s, 8 rad/s\n",
+             root);
+  pb = load_tmp_ok("dg2.ini");
+  assert_string_not_equal(sidetrack_problem_digest(pb), d1);
+  digest_by_hand(pb, hand);
+  assert_string_equal(sidetrack_problem_digest(pb), hand);
+  sidetrack_problem_destroy(pb);
+  write_text("dg3.ini", "[problem]\nbase = %s/problems/min-overcut.ini\n[design]\n"
+                        "tool.L2 = 250 mm, 450 mm\n", root);
+  pb = load_tmp_ok("dg3.ini");
+  snprintf(d2, sizeof d2, "%s", sidetrack_problem_digest(pb));
+  assert_string_not_equal(d2, d1);
+  digest_by_hand(pb, hand);
+  assert_string_equal(d2, hand);
+  sidetrack_problem_destroy(pb);
+
+  /* a simulation problem: every key; the paper file equals a fresh handle */
+  pb = load_ok("problems/paper.ini");
+  sidetrack_problem fresh = sidetrack_problem_create();
+  assert_string_equal(sidetrack_problem_digest(pb), sidetrack_problem_digest(fresh));
+  digest_by_hand(pb, hand);
+  assert_string_equal(sidetrack_problem_digest(pb), hand);
+  assert_string_not_equal(sidetrack_problem_digest(pb), d1);
+  sidetrack_problem_destroy(fresh);
+  /* a failed load leaves the preset's digest */
+  snprintf(d2, sizeof d2, "%s", sidetrack_problem_digest(pb));
+  write_text("dgbad.ini", BASE_HDR "[tool]\nL1 = 1 m\nL2 = 3 kN\n", paper_abs);
+  char p[PATH_MAX + 64];
+  tpath(p, sizeof p, "dgbad.ini");
+  assert_int_equal(sidetrack_problem_load(pb, p), SIDETRACK_EUNIT);
+  assert_string_equal(sidetrack_problem_digest(pb), d2);
+  sidetrack_problem_destroy(pb);
+}
+
+/* --------------------------------------------------------- study errors */
+
+static void test_err_design(void **state) {
+  (void)state;
+#define DESIGN(name, line) write_text(name, BASE_HDR "[design]\n%s\n", paper_abs, line)
+  DESIGN("de1.ini", "tool.L22 = 250 mm, 450 mm");
+  load_expect("de1.ini", SIDETRACK_EKEY, 4, "design.tool.L22",
+              "unknown model key 'tool.L22' (did you mean 'tool.L2'?)");
+  DESIGN("de2.ini", "L2 = 250 mm, 450 mm");
+  load_expect("de2.ini", SIDETRACK_EKEY, 4, "design.L2", "(did you mean 'tool.L2'?)");
+  DESIGN("de3.ini", "simulation.method = 1, 2");
+  load_expect("de3.ini", SIDETRACK_EINVAL, 4, "design.simulation.method",
+              "not a numeric key (a choice of erk|cvode)");
+  DESIGN("de4.ini", "stage3.wob = 10 kN, 50 kN");
+  load_expect("de4.ini", SIDETRACK_EINVAL, 4, "design.stage3.wob", "not a numeric key (it may be 'auto')");
+  DESIGN("de5.ini", "tool.L2 = 250 mm");
+  load_expect("de5.ini", SIDETRACK_ESYNTAX, 4, "design.tool.L2",
+              "expected LOWER, UPPER or LOWER, UPPER, START, got 1 value");
+  DESIGN("de6.ini", "tool.L2 = 250 mm, 450 mm, 300 mm, 310 mm");
+  load_expect("de6.ini", SIDETRACK_ESYNTAX, 4, "design.tool.L2", "got 4 values");
+  DESIGN("de7.ini", "tool.L2 =");
+  load_expect("de7.ini", SIDETRACK_ESYNTAX, 4, "design.tool.L2", "empty value");
+  DESIGN("de8.ini", "tool.L2 = 250 mm, 450 mm,");
+  load_expect("de8.ini", SIDETRACK_ESYNTAX, 4, "design.tool.L2", "start: empty value");
+  DESIGN("de9.ini", "tool.L2 = 250 kN, 450 mm");
+  load_expect("de9.ini", SIDETRACK_EUNIT, 4, "design.tool.L2",
+              "lower bound: unit 'kN' measures force, this key takes length");
+  DESIGN("de10.ini", "operation.wob = 10 kN, 50 furlong");
+  load_expect("de10.ini", SIDETRACK_EUNIT, 4, "design.operation.wob", "upper bound: unknown unit 'furlong'");
+  DESIGN("de11.ini", "tool.L2 = 250 mm, nan");
+  load_expect("de11.ini", SIDETRACK_ENONFINITE, 4, "design.tool.L2", "upper bound: 'nan' is not a finite number");
+  DESIGN("de12.ini", "tool.L2 = -inf, 450 mm");
+  load_expect("de12.ini", SIDETRACK_ENONFINITE, 4, "design.tool.L2", "lower bound:");
+  DESIGN("de13.ini", "tool.L2 = 450 mm, 250 mm");
+  load_expect("de13.ini", SIDETRACK_EINVAL, 4, "design.tool.L2", "bounds reversed: lower 450 mm >= upper 250 mm");
+  DESIGN("de14.ini", "tool.L2 = 300 mm, 0.3");
+  load_expect("de14.ini", SIDETRACK_EINVAL, 4, "design.tool.L2", "empty range: lower 300 mm equals upper 0.3");
+  DESIGN("de15.ini", "tool.L2 = 250 mm, 450 mm, 500 mm");
+  load_expect("de15.ini", SIDETRACK_EINVAL, 4, "design.tool.L2", "start 500 mm is outside [250 mm, 450 mm]");
+  DESIGN("de16.ini", "tool.L2 = 250 mm, 450 mm, long");
+  load_expect("de16.ini", SIDETRACK_ESYNTAX, 4, "design.tool.L2", "start: 'long' is not a number");
+  write_text("de17.ini", BASE_HDR "[design]\ntool.L2 = 250 mm, 450 mm\ntool.L3 = 250 mm, 450 mm\n"
+                         "tool.L2 = 260 mm, 400 mm\n", paper_abs);
+  load_expect("de17.ini", SIDETRACK_ESYNTAX, 6, "design.tool.L2",
+              "duplicate design variable, first given on line 4");
+  /* 33 variables */
+  char buf[8192];
+  size_t used = (size_t)snprintf(buf, sizeof buf, "[design]\n");
+  size_t nd = 0;
+  for (size_t i = 0; i < sidetrack_param_count() && nd < 33; i++) {
+    const sidetrack_param_info *info = sidetrack_param_at(i);
+    if (info->dim == SIDETRACK_DIM_CHOICE || info->choices) continue;
+    used += (size_t)snprintf(buf + used, sizeof buf - used, "%s = -1e9, 1e9, 0\n", info->key);
+    nd++;
+  }
+  assert_int_equal(nd, 33);
+  write_text("de18.ini", BASE_HDR "%s", paper_abs, buf);
+  load_expect("de18.ini", SIDETRACK_EINVAL, 36, NULL, "more than 32 design variables");
+#undef DESIGN
+
+  /* validate: a default start outside the range names the model value's line */
+  char want[PATH_MAX + 256];
+#define VDESIGN(name, line) \
+  write_text(name, BASE_HDR "[design]\n%s\n[objective]\novercut_mm = min\n", paper_abs, line)
+  VDESIGN("dv1.ini", "tool.L2 = 350 mm, 450 mm");
+  snprintf(want, sizeof want,
+           "start 0.32 m (the model value, set at %s:%d) is outside [350 mm, 450 mm]; give a START",
+           paper_abs, line_of("problems/paper.ini", "L2 ="));
+  validate_expect("dv1.ini", SIDETRACK_EINVAL, "dv1.ini", 4, "design.tool.L2", want);
+  /* ... or the --set that moved it */
+  {
+    char p[PATH_MAX + 64], prefix[PATH_MAX + 128];
+    VDESIGN("dv2.ini", "operation.wob = 20 kN, 40 kN");
+    tpath(p, sizeof p, "dv2.ini");
+    sidetrack_problem pb = load_ok(p);
+    validate_ok(pb);
+    assert_int_equal(sidetrack_problem_set(pb, "operation.wob=50 kN"), SIDETRACK_OK);
+    assert_int_equal(sidetrack_problem_validate(pb), SIDETRACK_EINVAL);
+    snprintf(prefix, sizeof prefix, "%s:4: design.operation.wob: ", p);
+    expect_msg(pb, prefix, "start 50000 N (the model value, set by --set operation.wob=50 kN) is outside [20 kN, 40 kN]");
+    sidetrack_problem_destroy(pb);
+  }
+  /* a bound that is no valid model value */
+  VDESIGN("dv3.ini", "tool.L2 = -10 mm, 450 mm");
+  validate_expect("dv3.ini", SIDETRACK_EINVAL, "dv3.ini", 4, "design.tool.L2",
+                  "lower bound -10 mm is not a valid model value: tool.L2: must be positive");
+  VDESIGN("dv4.ini", "tool.outer_diameter = 200 mm, 250 mm");
+  validate_expect("dv4.ini", SIDETRACK_EGEOMETRY, "dv4.ini", 4, "design.tool.outer_diameter",
+                  "upper bound 250 mm is not a valid model value: tool.outer_diameter: tool (250 mm) "
+                  "is not narrower than casing.inner_diameter (244.5 mm)");
+  VDESIGN("dv5.ini", "tool.window_mill_diameter = 175 mm, 10 in");
+  validate_expect("dv5.ini", SIDETRACK_EGEOMETRY, "dv5.ini", 4, "design.tool.window_mill_diameter",
+                  "upper bound 10 in is not a valid model value: tool.window_mill_diameter: mill (254 mm)");
+  /* a bound of another key that the model contradicts: the casing */
+  VDESIGN("dv6.ini", "casing.inner_diameter = 200 mm, 250 mm");
+  validate_expect("dv6.ini", SIDETRACK_EGEOMETRY, "dv6.ini", 4, "design.casing.inner_diameter",
+                  "lower bound 200 mm is not a valid model value: tool.outer_diameter: tool (215.9 mm)");
+  /* explicit starts that together are no valid model */
+  write_text("dv7.ini",
+             BASE_HDR "[design]\ntool.outer_diameter = 150 mm, 225 mm, 160 mm\n"
+                      "tool.inner_diameter = 50 mm, 200 mm, 170 mm\n"
+                      "[objective]\novercut_mm = min\n",
+             paper_abs);
+  validate_expect("dv7.ini", SIDETRACK_EGEOMETRY, "dv7.ini", 5, "design.tool.inner_diameter",
+                  "the start point (every design variable at its start) is not a valid model: "
+                  "tool.inner_diameter: 170 mm is not smaller than tool.outer_diameter 160 mm");
+  /* a design without objective */
+  write_text("dv8.ini", BASE_HDR "[design]\ntool.L2 = 250 mm, 450 mm\n", paper_abs);
+  validate_expect("dv8.ini", SIDETRACK_EKEY, "dv8.ini", 0, NULL, "[design] given but no [objective]");
+  /* the model itself is checked first, as for a simulation */
+  write_text("dv9.ini", BASE_HDR "[tool]\nouter_diameter = 250 mm\n[design]\ntool.L2 = 250 mm, 450 mm\n"
+                        "[objective]\novercut_mm = min\n", paper_abs);
+  validate_expect("dv9.ini", SIDETRACK_EGEOMETRY, "dv9.ini", 4, "tool.outer_diameter", "not narrower");
+#undef VDESIGN
+}
+
+static void test_err_objective(void **state) {
+  (void)state;
+  write_text("oe1.ini", BASE_HDR "[objective]\novercut = minimize\n", paper_abs);
+  load_expect("oe1.ini", SIDETRACK_EKEY, 4, "objective.overcut",
+              "unknown metric 'overcut' (did you mean 'overcut_mm'?)");
+  write_text("oe2.ini", BASE_HDR "[objective]\nfrobnicate = minimize\n", paper_abs);
+  load_expect("oe2.ini", SIDETRACK_EKEY, 4, "objective.frobnicate",
+              "unknown metric 'frobnicate' (metrics: overcut_mm, w1_mm,");
+  write_text("oe3.ini", BASE_HDR "[objective]\novercut_mm = lowest\n", paper_abs);
+  load_expect("oe3.ini", SIDETRACK_ESYNTAX, 4, "objective.overcut_mm",
+              "'lowest' is not minimize or maximize (or min, max, minimise, maximise)");
+  write_text("oe4.ini", BASE_HDR "[objective]\novercut_mm =\n", paper_abs);
+  load_expect("oe4.ini", SIDETRACK_ESYNTAX, 4, "objective.overcut_mm", "empty value");
+  write_text("oe5.ini", BASE_HDR "[objective]\novercut_mm = min\nmilling_time_h = min\nstick_slip = max\n",
+             paper_abs);
+  load_expect("oe5.ini", SIDETRACK_EINVAL, 6, "objective.stick_slip",
+              "a third objective: at most 2 (one, or two for a Pareto front), given on lines 4 and 5");
+  write_text("oe6.ini", BASE_HDR "[objective]\novercut_mm = min\novercut_mm = max\n", paper_abs);
+  load_expect("oe6.ini", SIDETRACK_ESYNTAX, 5, "objective.overcut_mm",
+              "duplicate objective, first given on line 4");
+  write_text("oe7.ini", BASE_HDR "[objective]\nMinimize = overcut_mm\n", paper_abs);
+  load_expect("oe7.ini", SIDETRACK_EKEY, 4, "objective.Minimize", "unknown metric 'Minimize'");
+}
+
+static void test_err_constraints(void **state) {
+  (void)state;
+  write_text("ce1.ini", BASE_HDR "[constraints]\nclearence_mm >= 10\n", paper_abs);
+  load_expect("ce1.ini", SIDETRACK_EKEY, 4, "constraints.clearence_mm",
+              "unknown metric 'clearence_mm' (did you mean 'clearance_mm'?)");
+  write_text("ce2.ini", BASE_HDR "[constraints]\nclearance_mm = 10\n", paper_abs);
+  load_expect("ce2.ini", SIDETRACK_ESYNTAX, 4, "constraints.clearance_mm",
+              "expected METRIC <= BOUND or METRIC >= BOUND");
+  write_text("ce3.ini", BASE_HDR "[constraints]\nclearance_mm < 10\n", paper_abs);
+  load_expect("ce3.ini", SIDETRACK_ESYNTAX, 4, "constraints.clearance_mm",
+              "expected METRIC <= BOUND or METRIC >= BOUND");
+  write_text("ce4.ini", BASE_HDR "[constraints]\nclearance_mm == 10\n", paper_abs);
+  load_expect("ce4.ini", SIDETRACK_ESYNTAX, 4, "constraints.clearance_mm",
+              "expected METRIC <= BOUND or METRIC >= BOUND");
+  write_text("ce5.ini", BASE_HDR "[constraints]\nclearance_mm => 10\n", paper_abs);
+  load_expect("ce5.ini", SIDETRACK_ESYNTAX, 4, "constraints.clearance_mm",
+              "expected METRIC <= BOUND or METRIC >= BOUND");
+  write_text("ce6.ini", BASE_HDR "[constraints]\nclearance_mm >= nan\n", paper_abs);
+  load_expect("ce6.ini", SIDETRACK_ENONFINITE, 4, "constraints.clearance_mm",
+              "bound 'nan' is not a finite number");
+  write_text("ce7.ini", BASE_HDR "[constraints]\nclearance_mm >= 10 mm\n", paper_abs);
+  load_expect("ce7.ini", SIDETRACK_EUNIT, 4, "constraints.clearance_mm",
+              "bound '10 mm': a bare number in the unit the metric's name carries (clearance_mm)");
+  write_text("ce8.ini", BASE_HDR "[constraints]\nclearance_mm >= wide\n", paper_abs);
+  load_expect("ce8.ini", SIDETRACK_ESYNTAX, 4, "constraints.clearance_mm", "bound 'wide' is not a number");
+  write_text("ce9.ini", BASE_HDR "[constraints]\nclearance_mm >=\n", paper_abs);
+  load_expect("ce9.ini", SIDETRACK_ESYNTAX, 4, "constraints.clearance_mm", "empty bound");
+  write_text("ce10.ini", BASE_HDR "[constraints]\nclearance_mm >= 5\nmilling_time_h <= 2\nclearance_mm <= 3\n",
+             paper_abs);
+  load_expect("ce10.ini", SIDETRACK_EINVAL, 6, "constraints.clearance_mm",
+              "clearance_mm <= 3 contradicts clearance_mm >= 5 on line 4: no value satisfies both");
+  write_text("ce11.ini", BASE_HDR "[constraints]\nclearance_mm >= 10\nclearance_mm >= 10\n", paper_abs);
+  load_expect("ce11.ini", SIDETRACK_ESYNTAX, 5, "constraints.clearance_mm",
+              "duplicate constraint clearance_mm >=, first given on line 4");
+  write_text("ce12.ini", BASE_HDR "[constraints]\nclearance_mm >= 10\nclearance_mm>=12\n", paper_abs);
+  load_expect("ce12.ini", SIDETRACK_ESYNTAX, 5, "constraints.clearance_mm", "duplicate constraint");
+  write_text("ce13.ini", BASE_HDR "[constraints]\n<= 3\n", paper_abs);
+  load_expect("ce13.ini", SIDETRACK_ESYNTAX, 4, NULL, "expected METRIC <= BOUND or METRIC >= BOUND");
+  /* 17 constraints */
+  char buf[8192];
+  size_t used = (size_t)snprintf(buf, sizeof buf, "[constraints]\n");
+  for (size_t i = 0; i < 17; i++)
+    used += (size_t)snprintf(buf + used, sizeof buf - used, "%s %s= %d\n", sidetrack_metric_name(i / 2),
+                             i % 2 ? "<" : ">", i % 2 ? 1000000 : -1000000);
+  write_text("ce14.ini", BASE_HDR "%s", paper_abs, buf);
+  load_expect("ce14.ini", SIDETRACK_EINVAL, 20, "constraints.window_length_m", "more than 16 constraints");
+}
+
+static void test_err_optimiser(void **state) {
+  (void)state;
+#define OPT(name, line) write_text(name, BASE_HDR "[optimiser]\n%s\n", paper_abs, line)
+  OPT("pe1.ini", "max_evaluatons = 10");
+  load_expect("pe1.ini", SIDETRACK_EKEY, 4, "optimiser.max_evaluatons",
+              "unknown key 'max_evaluatons' in [optimiser] (did you mean 'max_evaluations'?)");
+  OPT("pe2.ini", "algorithm = slsqp");
+  load_expect("pe2.ini", SIDETRACK_EINVAL, 4, "optimiser.algorithm",
+              "'slsqp' is not one of cobyla, neldermead, sbplx, bobyqa, direct, crs2, isres, mlsl");
+  OPT("pe3.ini", "local_algorithm = isres");
+  load_expect("pe3.ini", SIDETRACK_EINVAL, 4, "optimiser.local_algorithm",
+              "'isres' is not one of cobyla, bobyqa, neldermead, sbplx");
+  OPT("pe4.ini", "algorithm = cobylacobylacobylacobylacobylacobyla");
+  load_expect("pe4.ini", SIDETRACK_EINVAL, 4, "optimiser.algorithm", "not one of cobyla");
+  OPT("pe5.ini", "max_evaluations = 150.5");
+  load_expect("pe5.ini", SIDETRACK_ESYNTAX, 4, "optimiser.max_evaluations", "'150.5' is not an integer");
+  OPT("pe6.ini", "max_evaluations = 1e3");
+  load_expect("pe6.ini", SIDETRACK_ESYNTAX, 4, "optimiser.max_evaluations", "'1e3' is not an integer");
+  OPT("pe7.ini", "max_evaluations = 0");
+  load_expect("pe7.ini", SIDETRACK_EINVAL, 4, "optimiser.max_evaluations", "must be at least 1, got 0");
+  OPT("pe8.ini", "max_evaluations = 99999999999999999999999");
+  load_expect("pe8.ini", SIDETRACK_ESYNTAX, 4, "optimiser.max_evaluations", "is out of range");
+  OPT("pe9.ini", "seed = -1");
+  load_expect("pe9.ini", SIDETRACK_ESYNTAX, 4, "optimiser.seed", "'-1' is not a non-negative integer");
+  OPT("pe10.ini", "starts = 2000");
+  load_expect("pe10.ini", SIDETRACK_EINVAL, 4, "optimiser.starts", "must be in 1..1024, got 2000");
+  OPT("pe11.ini", "starts = 99999999999");
+  load_expect("pe11.ini", SIDETRACK_EINVAL, 4, "optimiser.starts", "out of range");
+  OPT("pe12.ini", "max_consecutive_failures = 0");
+  load_expect("pe12.ini", SIDETRACK_EINVAL, 4, "optimiser.max_consecutive_failures", "must be at least 1");
+  OPT("pe13.ini", "xtol_rel = -1e-4");
+  load_expect("pe13.ini", SIDETRACK_EINVAL, 4, "optimiser.xtol_rel", "must not be negative");
+  OPT("pe14.ini", "ftol_rel = inf");
+  load_expect("pe14.ini", SIDETRACK_ENONFINITE, 4, "optimiser.ftol_rel", "not a finite number");
+  OPT("pe15.ini", "max_time = 3 kN");
+  load_expect("pe15.ini", SIDETRACK_EUNIT, 4, "optimiser.max_time", "unit 'kN' measures force, this key takes time");
+  OPT("pe16.ini", "max_time = -5 min");
+  load_expect("pe16.ini", SIDETRACK_EINVAL, 4, "optimiser.max_time", "must not be negative");
+  OPT("pe17.ini", "initial_step = 1.5");
+  load_expect("pe17.ini", SIDETRACK_EINVAL, 4, "optimiser.initial_step", "must be in (0, 1]");
+  OPT("pe18.ini", "xtol_rel = 1 mm");
+  load_expect("pe18.ini", SIDETRACK_EUNIT, 4, "optimiser.xtol_rel", "this key takes dimensionless");
+  OPT("pe19.ini", "algorithm =");
+  load_expect("pe19.ini", SIDETRACK_ESYNTAX, 4, "optimiser.algorithm", "empty value");
+  write_text("pe20.ini", BASE_HDR "[optimiser]\nseed = 1\nstarts = 2\nseed = 3\n", paper_abs);
+  load_expect("pe20.ini", SIDETRACK_ESYNTAX, 6, "optimiser.seed", "duplicate key, first set on line 4");
+#undef OPT
+  /* an error in a base's study names the base */
+  write_text("pbase.ini", BASE_HDR "[objective]\novercut_mm = most\n", paper_abs);
+  write_text("pchild.ini", "[problem]\nbase = pbase.ini\n");
+  char p[PATH_MAX + 64], prefix[PATH_MAX + 128];
+  tpath(p, sizeof p, "pchild.ini");
+  sidetrack_problem pb = sidetrack_problem_create();
+  assert_int_equal(sidetrack_problem_load(pb, p), SIDETRACK_ESYNTAX);
+  tpath(p, sizeof p, "pbase.ini");
+  snprintf(prefix, sizeof prefix, "%s:4: objective.overcut_mm: ", p);
+  expect_msg(pb, prefix, "'most' is not minimize or maximize");
+  /* and a failed load leaves no study behind */
+  assert_int_equal(sidetrack_problem_ndesign(pb), 0);
+  assert_int_equal(sidetrack_problem_nobjectives(pb), 0);
+  expect_default_options_except_evals(sidetrack_problem_optimiser(pb), 200);
+  sidetrack_problem_destroy(pb);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_handles),
@@ -858,6 +1640,15 @@ int main(void) {
       cmocka_unit_test(test_err_geometry),
       cmocka_unit_test(test_err_set),
       cmocka_unit_test(test_err_base),
+      cmocka_unit_test(test_optimiser_options),
+      cmocka_unit_test(test_shipped_problems),
+      cmocka_unit_test(test_study_parsing),
+      cmocka_unit_test(test_study_inheritance),
+      cmocka_unit_test(test_digest),
+      cmocka_unit_test(test_err_design),
+      cmocka_unit_test(test_err_objective),
+      cmocka_unit_test(test_err_constraints),
+      cmocka_unit_test(test_err_optimiser),
   };
   return cmocka_run_group_tests(tests, setup_dir, teardown_dir);
 }

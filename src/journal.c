@@ -1,0 +1,1125 @@
+/*
+ * journal.c -- the SQLite journal of evaluations (sidetrack.h, "journal").
+ *
+ * One file per optimisation (or per series of resumed optimisations) of one
+ * problem. Every completed evaluation is appended as one row in a transaction
+ * of its own, committed (and, with synchronous=FULL, fsynced to the WAL)
+ * before sidetrack_journal_append() returns: an evaluation that completed is
+ * never lost when the process is killed right after, and a kill at any point
+ * leaves a file that passes PRAGMA integrity_check (SQLite's WAL recovery).
+ *
+ * Schema (format_version 1):
+ *
+ *   PRAGMA application_id = 0x53544a4c ('STJL'); journal_mode = WAL
+ *
+ *   meta(key TEXT PRIMARY KEY, value TEXT)
+ *     format_version  "1"
+ *     digest          sidetrack_problem_digest() of the problem (16 hex digits)
+ *     design_keys     the design variables' keys in order, comma-separated
+ *                     ("tool.L1,operation.speed")
+ *     nconstraints    number of constraints of the last run that opened the
+ *                     journal for writing (constraints are not part of the
+ *                     digest and may change between resumed runs)
+ *     metric_names    sidetrack_metric_name(0..count-1), comma-separated
+ *     created         UTC creation time, ISO 8601
+ *
+ *   evaluations(
+ *     id          INTEGER PRIMARY KEY  -- assigned by the journal: 1, 2, ...;
+ *                                      -- continues across resumed runs
+ *     start       INTEGER              -- multi-start index
+ *     design_key  TEXT NOT NULL        -- the cache key, see below
+ *     design      TEXT                 -- JSON array of the SI design values, %.17g
+ *     metrics     TEXT                 -- JSON array of all metrics (metric_names
+ *                                      -- order, their units), %.17g, NaN as null
+ *     constraints TEXT                 -- JSON array of the constraint values
+ *     objective   REAL                 -- NULL when NaN
+ *     feasible    INTEGER              -- 0 | 1
+ *     status      TEXT                 -- 'ok' | 'failed'
+ *     reason      TEXT                 -- failure reason, '' when ok
+ *     steps       INTEGER, rhs_evals INTEGER, wall_s REAL
+ *     created     TEXT                 -- UTC time of the append, ISO 8601
+ *   )
+ *   INDEX evaluations_design_key ON evaluations(design_key)
+ *
+ * In the JSON arrays NaN is null and +-infinity is written +-1e999 (valid
+ * JSON grammar; strtod reads it back as +-HUGE_VAL). %.17g and strtod make
+ * every finite double (-0, subnormals, 0.1+0.2) round-trip exactly.
+ *
+ * design_key: the exact bit pattern of the design vector, each double as the
+ * 16 lowercase hex digits of its IEEE-754 uint64 bits, joined by ':'
+ * ("3fe47ae147ae147b:4059000000000000"). No rounding: 0.0 and -0.0 are
+ * different designs. When a design appears in several rows the first one (the
+ * lowest id) answers lookups.
+ *
+ * A handle opened for writing loads every row into an in-memory hash table on
+ * design_key; sidetrack_journal_lookup() uses only that table (no SQL), and
+ * appends go into it too. One handle may be shared by the threads of a
+ * process: every entry point takes the handle's mutex.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "internal.h"
+
+#include <errno.h>
+#include <inttypes.h>
+#include <math.h>
+#include <pthread.h>
+#include <sqlite3.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define JOURNAL_FORMAT "1"
+#define JOURNAL_APP_ID 0x53544a4c /* 'STJL' */
+#define ERRLEN 1024
+
+typedef struct {
+  char *key;
+  uint64_t hash;
+  double *metrics;    /* nmetrics */
+  double *cons;       /* ncons (as stored in the row) */
+  size_t ncons;
+  sidetrack_eval_status status;
+  char *reason;
+  long steps, rhs_evals;
+  double wall_s;
+} st_jentry;
+
+struct sidetrack_journal_s {
+  sqlite3 *db;
+  sqlite3_stmt *insert;
+  pthread_mutex_t mu;
+  int readonly;
+  char *path;
+  char *digest;
+  size_t ndesign;
+  char **design_keys;
+  size_t nconstraints;
+  size_t nmetrics;
+  char **metric_names;
+  long count;
+  /* hash table: slots hold entry index + 1, 0 = empty; capacity a power of 2 */
+  st_jentry *entries;
+  size_t nentries, entries_cap;
+  size_t *slots;
+  size_t nslots;
+  char errmsg[ERRLEN];
+};
+
+/* ------------------------------------------------------------ small helpers */
+
+static char *st_strdup(const char *s) {
+  size_t n = strlen(s) + 1;
+  char *d = malloc(n);
+  if (d) memcpy(d, s, n);
+  return d;
+}
+
+static void free_list(char **v, size_t n) {
+  if (!v) return;
+  for (size_t i = 0; i < n; i++) free(v[i]);
+  free(v);
+}
+
+/* Split "a,b,c" into a list; "" gives 0 items. NULL on allocation failure. */
+static char **split_list(const char *s, size_t *n) {
+  size_t cnt = 0;
+  *n = 0;
+  if (*s) {
+    cnt = 1;
+    for (const char *p = s; *p; p++)
+      if (*p == ',') cnt++;
+  }
+  char **v = calloc(cnt ? cnt : 1, sizeof *v);
+  if (!v) return NULL;
+  const char *p = s;
+  for (size_t i = 0; i < cnt; i++) {
+    const char *e = strchr(p, ',');
+    size_t len = e ? (size_t)(e - p) : strlen(p);
+    v[i] = malloc(len + 1);
+    if (!v[i]) {
+      free_list(v, i);
+      return NULL;
+    }
+    memcpy(v[i], p, len);
+    v[i][len] = '\0';
+    p = e ? e + 1 : p + len;
+  }
+  *n = cnt;
+  return v;
+}
+
+/* Join a list with commas (malloc'd). */
+static char *join_list(const char *const *v, size_t n) {
+  size_t len = 1;
+  for (size_t i = 0; i < n; i++) len += strlen(v[i]) + 1;
+  char *s = malloc(len), *p = s;
+  if (!s) return NULL;
+  *p = '\0';
+  for (size_t i = 0; i < n; i++) {
+    size_t l = strlen(v[i]);
+    if (i) *p++ = ',';
+    memcpy(p, v[i], l);
+    p += l;
+    *p = '\0';
+  }
+  return s;
+}
+
+static int lists_equal(char **a, size_t na, const char *const *b, size_t nb) {
+  if (na != nb) return 0;
+  for (size_t i = 0; i < na; i++)
+    if (strcmp(a[i], b[i]) != 0) return 0;
+  return 1;
+}
+
+/* The exact-bits key of a design vector: "%016x:%016x:..." (malloc'd). */
+static char *design_key(const double *x, size_t n) {
+  char *s = malloc(n * 17 + 1), *p = s;
+  if (!s) return NULL;
+  *p = '\0';
+  for (size_t i = 0; i < n; i++) {
+    uint64_t u;
+    memcpy(&u, &x[i], sizeof u);
+    if (i) *p++ = ':';
+    snprintf(p, 17, "%016" PRIx64, u);
+    p += 16;
+  }
+  return s;
+}
+
+static uint64_t fnv1a(const char *s) {
+  uint64_t h = 1469598103934665603ull;
+  for (; *s; s++) {
+    h ^= (unsigned char)*s;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+/* Append one number to a JSON array text. */
+static size_t fmt_json_number(char *p, size_t room, double v) {
+  int n;
+  if (isnan(v))
+    n = snprintf(p, room, "null");
+  else if (isinf(v))
+    n = snprintf(p, room, "%s", v > 0 ? "1e999" : "-1e999");
+  else
+    n = snprintf(p, room, "%.17g", v);
+  return n > 0 ? (size_t)n : 0;
+}
+
+/* A JSON array of n doubles (malloc'd); NULL values stand for all-NaN. */
+static char *json_array(const double *v, size_t n) {
+  size_t cap = n * 32 + 3;
+  char *s = malloc(cap), *p = s;
+  if (!s) return NULL;
+  *p++ = '[';
+  for (size_t i = 0; i < n; i++) {
+    if (i) *p++ = ',';
+    p += fmt_json_number(p, cap - (size_t)(p - s), v ? v[i] : NAN);
+  }
+  *p++ = ']';
+  *p = '\0';
+  return s;
+}
+
+/* Parse a flat JSON array of numbers and nulls. Writes at most cap values to
+ * dst (may be NULL) and returns the number of elements, or -1 if malformed. */
+static long parse_array(const char *s, double *dst, size_t cap) {
+  if (!s) return -1;
+  while (*s == ' ' || *s == '\t' || *s == '\n' || *s == '\r') s++;
+  if (*s++ != '[') return -1;
+  long n = 0;
+  while (*s == ' ' || *s == '\t' || *s == '\n' || *s == '\r') s++;
+  if (*s == ']') return 0;
+  for (;;) {
+    while (*s == ' ' || *s == '\t' || *s == '\n' || *s == '\r') s++;
+    double v;
+    if (strncmp(s, "null", 4) == 0) {
+      v = NAN;
+      s += 4;
+    } else {
+      char *end;
+      v = strtod(s, &end);
+      if (end == s) return -1;
+      s = end;
+    }
+    if (dst && (size_t)n < cap) dst[n] = v;
+    n++;
+    while (*s == ' ' || *s == '\t' || *s == '\n' || *s == '\r') s++;
+    if (*s == ',') {
+      s++;
+      continue;
+    }
+    if (*s == ']') break;
+    return -1;
+  }
+  return n;
+}
+
+static sidetrack_status sql_status(int rc) {
+  switch (rc & 0xff) {
+  case SQLITE_NOMEM: return SIDETRACK_ENOMEM;
+  case SQLITE_MISUSE:
+  case SQLITE_RANGE: return SIDETRACK_EINVAL;
+  default: return SIDETRACK_EIO;
+  }
+}
+
+/* "PATH: WHAT: sqlite's message" into the handle. */
+static sidetrack_status jfail(sidetrack_journal j, int rc, const char *what) {
+  const char *m = j->db ? sqlite3_errmsg(j->db) : sqlite3_errstr(rc);
+  snprintf(j->errmsg, sizeof j->errmsg, "%s: %s: %s", j->path, what, m);
+  return sql_status(rc);
+}
+
+static int exec(sqlite3 *db, const char *sql) { return sqlite3_exec(db, sql, NULL, NULL, NULL); }
+
+/* Read meta[key] (malloc'd) into *val; *val = NULL when missing. */
+static int meta_get(sqlite3 *db, const char *key, char **val) {
+  sqlite3_stmt *st;
+  *val = NULL;
+  int rc = sqlite3_prepare_v2(db, "SELECT value FROM meta WHERE key = ?1", -1, &st, NULL);
+  if (rc != SQLITE_OK) return rc;
+  sqlite3_bind_text(st, 1, key, -1, SQLITE_STATIC);
+  rc = sqlite3_step(st);
+  if (rc == SQLITE_ROW) {
+    const unsigned char *t = sqlite3_column_text(st, 0);
+    *val = st_strdup(t ? (const char *)t : "");
+    rc = *val ? SQLITE_OK : SQLITE_NOMEM;
+  } else if (rc == SQLITE_DONE) {
+    rc = SQLITE_OK;
+  }
+  sqlite3_finalize(st);
+  return rc;
+}
+
+static int meta_set(sqlite3 *db, const char *key, const char *value) {
+  sqlite3_stmt *st;
+  int rc = sqlite3_prepare_v2(db, "INSERT OR REPLACE INTO meta(key, value) VALUES (?1, ?2)", -1, &st,
+                              NULL);
+  if (rc != SQLITE_OK) return rc;
+  sqlite3_bind_text(st, 1, key, -1, SQLITE_STATIC);
+  sqlite3_bind_text(st, 2, value, -1, SQLITE_STATIC);
+  rc = sqlite3_step(st);
+  sqlite3_finalize(st);
+  return rc == SQLITE_DONE ? SQLITE_OK : rc;
+}
+
+static int query_long(sqlite3 *db, const char *sql, long *out) {
+  sqlite3_stmt *st;
+  int rc = sqlite3_prepare_v2(db, sql, -1, &st, NULL);
+  if (rc != SQLITE_OK) return rc;
+  rc = sqlite3_step(st);
+  if (rc == SQLITE_ROW) {
+    *out = (long)sqlite3_column_int64(st, 0);
+    rc = SQLITE_OK;
+  } else if (rc == SQLITE_DONE) {
+    *out = 0;
+    rc = SQLITE_OK;
+  }
+  sqlite3_finalize(st);
+  return rc;
+}
+
+/* ---------------------------------------------------------------- the table */
+
+static void entry_free(st_jentry *e) {
+  free(e->key);
+  free(e->metrics);
+  free(e->cons);
+  free(e->reason);
+}
+
+static size_t *table_find(sidetrack_journal j, const char *key, uint64_t h) {
+  size_t mask = j->nslots - 1;
+  for (size_t i = (size_t)h & mask;; i = (i + 1) & mask) {
+    size_t *s = &j->slots[i];
+    if (*s == 0) return s;
+    const st_jentry *e = &j->entries[*s - 1];
+    if (e->hash == h && strcmp(e->key, key) == 0) return s;
+  }
+}
+
+static int table_grow(sidetrack_journal j) {
+  size_t n = j->nslots ? j->nslots * 2 : 64;
+  size_t *slots = calloc(n, sizeof *slots);
+  if (!slots) return -1;
+  free(j->slots);
+  j->slots = slots;
+  j->nslots = n;
+  for (size_t k = 0; k < j->nentries; k++) {
+    size_t *s = table_find(j, j->entries[k].key, j->entries[k].hash);
+    if (*s == 0) *s = k + 1;
+  }
+  return 0;
+}
+
+/* Take ownership of *e. A key already present keeps its first entry. */
+static int table_insert(sidetrack_journal j, st_jentry *e) {
+  e->hash = fnv1a(e->key);
+  if (j->nslots == 0 || 2 * (j->nentries + 1) > j->nslots) {
+    if (table_grow(j) != 0) {
+      entry_free(e);
+      return -1;
+    }
+  }
+  size_t *s = table_find(j, e->key, e->hash);
+  if (*s != 0) {
+    entry_free(e);
+    return 0;
+  }
+  if (j->nentries == j->entries_cap) {
+    size_t cap = j->entries_cap ? 2 * j->entries_cap : 64;
+    st_jentry *ne = realloc(j->entries, cap * sizeof *ne);
+    if (!ne) {
+      entry_free(e);
+      return -1;
+    }
+    j->entries = ne;
+    j->entries_cap = cap;
+  }
+  j->entries[j->nentries] = *e;
+  *s = ++j->nentries;
+  return 0;
+}
+
+/* Build an entry from the row's texts (copies everything). */
+static int entry_make(st_jentry *e, size_t nmetrics, const char *key, const char *metrics_json,
+                      const double *metrics, const char *cons_json, const double *cons,
+                      size_t ncons, sidetrack_eval_status status, const char *reason, long steps,
+                      long rhs_evals, double wall_s) {
+  memset(e, 0, sizeof *e);
+  e->key = st_strdup(key);
+  e->reason = st_strdup(reason ? reason : "");
+  e->metrics = malloc((nmetrics ? nmetrics : 1) * sizeof *e->metrics);
+  if (!e->key || !e->reason || !e->metrics) goto nomem;
+  if (metrics_json) {
+    if (parse_array(metrics_json, e->metrics, nmetrics) != (long)nmetrics) goto bad;
+  } else {
+    for (size_t i = 0; i < nmetrics; i++) e->metrics[i] = metrics ? metrics[i] : NAN;
+  }
+  if (cons_json) {
+    long n = parse_array(cons_json, NULL, 0);
+    if (n < 0) goto bad;
+    ncons = (size_t)n;
+  }
+  e->cons = malloc((ncons ? ncons : 1) * sizeof *e->cons);
+  if (!e->cons) goto nomem;
+  if (cons_json)
+    parse_array(cons_json, e->cons, ncons);
+  else
+    for (size_t i = 0; i < ncons; i++) e->cons[i] = cons ? cons[i] : NAN;
+  e->ncons = ncons;
+  e->status = status;
+  e->steps = steps;
+  e->rhs_evals = rhs_evals;
+  e->wall_s = wall_s;
+  return 0;
+nomem:
+  entry_free(e);
+  return -1;
+bad:
+  entry_free(e);
+  return -2;
+}
+
+static double col_double(sqlite3_stmt *st, int c) {
+  return sqlite3_column_type(st, c) == SQLITE_NULL ? NAN : sqlite3_column_double(st, c);
+}
+
+static const char *col_text(sqlite3_stmt *st, int c) {
+  const unsigned char *t = sqlite3_column_text(st, c);
+  return t ? (const char *)t : NULL;
+}
+
+/* Load every row into the table (ordered by id: the first row of a key wins). */
+static sidetrack_status table_load(sidetrack_journal j) {
+  sqlite3_stmt *st;
+  int rc = sqlite3_prepare_v2(j->db,
+                              "SELECT id, design_key, metrics, constraints, status, reason, steps, "
+                              "rhs_evals, wall_s FROM evaluations ORDER BY id",
+                              -1, &st, NULL);
+  if (rc != SQLITE_OK) return jfail(j, rc, "cannot read journal");
+  long n = 0;
+  while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+    long id = (long)sqlite3_column_int64(st, 0);
+    const char *key = col_text(st, 1), *status = col_text(st, 4), *mj = col_text(st, 2),
+               *cj = col_text(st, 3);
+    if (!key || !status || !mj || !cj) {
+      snprintf(j->errmsg, sizeof j->errmsg, "%s: evaluation %ld is incomplete", j->path, id);
+      sqlite3_finalize(st);
+      return SIDETRACK_EIO;
+    }
+    st_jentry e;
+    int r = entry_make(&e, j->nmetrics, key, mj, NULL, cj, NULL, 0,
+                       strcmp(status, "ok") == 0 ? SIDETRACK_EVAL_OK : SIDETRACK_EVAL_FAILED,
+                       col_text(st, 5), (long)sqlite3_column_int64(st, 6),
+                       (long)sqlite3_column_int64(st, 7), col_double(st, 8));
+    if (r == -2) {
+      snprintf(j->errmsg, sizeof j->errmsg,
+               "%s: evaluation %ld: malformed metrics or constraints (expected %zu metrics)",
+               j->path, id, j->nmetrics);
+      sqlite3_finalize(st);
+      return SIDETRACK_EIO;
+    }
+    if (r != 0 || table_insert(j, &e) != 0) {
+      snprintf(j->errmsg, sizeof j->errmsg, "%s: out of memory loading the journal", j->path);
+      sqlite3_finalize(st);
+      return SIDETRACK_ENOMEM;
+    }
+    n++;
+  }
+  if (rc != SQLITE_DONE) {
+    sidetrack_status s = jfail(j, rc, "cannot read journal");
+    sqlite3_finalize(st);
+    return s;
+  }
+  sqlite3_finalize(st);
+  j->count = n;
+  return SIDETRACK_OK;
+}
+
+/* ----------------------------------------------------------- open / close */
+
+void sidetrack_journal_close(sidetrack_journal j) {
+  if (!j) return;
+  if (j->insert) sqlite3_finalize(j->insert);
+  if (j->db) sqlite3_close(j->db);
+  for (size_t i = 0; i < j->nentries; i++) entry_free(&j->entries[i]);
+  free(j->entries);
+  free(j->slots);
+  free_list(j->design_keys, j->ndesign);
+  free_list(j->metric_names, j->nmetrics);
+  free(j->digest);
+  free(j->path);
+  pthread_mutex_destroy(&j->mu);
+  free(j);
+}
+
+static sidetrack_journal handle_new(const char *path) {
+  sidetrack_journal j = calloc(1, sizeof *j);
+  if (!j) return NULL;
+  j->path = st_strdup(path);
+  if (!j->path || pthread_mutex_init(&j->mu, NULL) != 0) {
+    free(j->path);
+    free(j);
+    return NULL;
+  }
+  return j;
+}
+
+/* What an opened file is. */
+enum { KIND_EMPTY, KIND_JOURNAL, KIND_FOREIGN };
+
+/* Classify the open database without changing it. EIO/EINVAL with a message. */
+static sidetrack_status classify(sidetrack_journal j, int *kind) {
+  long nobj = 0, app = 0, has_meta = 0;
+  int rc = query_long(j->db, "SELECT count(*) FROM sqlite_master", &nobj);
+  if ((rc & 0xff) == SQLITE_NOTADB) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: not a sidetrack journal (not an SQLite database)",
+             j->path);
+    return SIDETRACK_EIO;
+  }
+  if (rc != SQLITE_OK) return jfail(j, rc, "cannot read journal");
+  rc = query_long(j->db, "PRAGMA application_id", &app);
+  if (rc != SQLITE_OK) return jfail(j, rc, "cannot read journal");
+  if (nobj == 0 && app == 0) {
+    *kind = KIND_EMPTY;
+    return SIDETRACK_OK;
+  }
+  rc = query_long(j->db,
+                  "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name IN "
+                  "('meta', 'evaluations')",
+                  &has_meta);
+  if (rc != SQLITE_OK) return jfail(j, rc, "cannot read journal");
+  *kind = (app == JOURNAL_APP_ID && has_meta == 2) ? KIND_JOURNAL : KIND_FOREIGN;
+  return SIDETRACK_OK;
+}
+
+static const char SCHEMA[] =
+    "CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT);"
+    "CREATE TABLE evaluations(id INTEGER PRIMARY KEY, start INTEGER, design_key TEXT NOT NULL,"
+    " design TEXT, metrics TEXT, constraints TEXT, objective REAL, feasible INTEGER,"
+    " status TEXT, reason TEXT, steps INTEGER, rhs_evals INTEGER, wall_s REAL, created TEXT);"
+    "CREATE INDEX evaluations_design_key ON evaluations(design_key);";
+
+/* Create the schema and meta rows in one transaction (re-checking emptiness
+ * inside it, so two processes creating the same file do not both write). */
+static sidetrack_status create_schema(sidetrack_journal j, int *created) {
+  *created = 0;
+  int rc = exec(j->db, "BEGIN IMMEDIATE");
+  if (rc != SQLITE_OK) return jfail(j, rc, "cannot create journal");
+  int kind;
+  sidetrack_status s = classify(j, &kind);
+  if (s != SIDETRACK_OK || kind != KIND_EMPTY) {
+    exec(j->db, "ROLLBACK");
+    return s;
+  }
+  char buf[64], *keys = join_list((const char *const *)j->design_keys, j->ndesign),
+                *metrics = join_list((const char *const *)j->metric_names, j->nmetrics);
+  if (!keys || !metrics) {
+    free(keys);
+    free(metrics);
+    exec(j->db, "ROLLBACK");
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: out of memory", j->path);
+    return SIDETRACK_ENOMEM;
+  }
+  snprintf(buf, sizeof buf, "PRAGMA application_id = %d", JOURNAL_APP_ID);
+  rc = exec(j->db, buf);
+  if (rc == SQLITE_OK) rc = exec(j->db, SCHEMA);
+  if (rc == SQLITE_OK) rc = meta_set(j->db, "format_version", JOURNAL_FORMAT);
+  if (rc == SQLITE_OK) rc = meta_set(j->db, "digest", j->digest);
+  if (rc == SQLITE_OK) rc = meta_set(j->db, "design_keys", keys);
+  snprintf(buf, sizeof buf, "%zu", j->nconstraints);
+  if (rc == SQLITE_OK) rc = meta_set(j->db, "nconstraints", buf);
+  if (rc == SQLITE_OK) rc = meta_set(j->db, "metric_names", metrics);
+  if (rc == SQLITE_OK)
+    rc = exec(j->db, "INSERT INTO meta(key, value) VALUES "
+                     "('created', strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))");
+  free(keys);
+  free(metrics);
+  if (rc == SQLITE_OK) rc = exec(j->db, "COMMIT");
+  if (rc != SQLITE_OK) {
+    s = jfail(j, rc, "cannot create journal");
+    exec(j->db, "ROLLBACK");
+    return s;
+  }
+  *created = 1;
+  return SIDETRACK_OK;
+}
+
+/* Read meta of a journal file: writing = 1 checks it against the handle's
+ * digest, design keys and metric names; writing = 0 (listing) adopts them. */
+static sidetrack_status read_meta(sidetrack_journal j, int writing) {
+  char *fmt = NULL, *digest = NULL, *keys = NULL, *metrics = NULL, *ncons = NULL;
+  int rc = meta_get(j->db, "format_version", &fmt);
+  if (rc == SQLITE_OK) rc = meta_get(j->db, "digest", &digest);
+  if (rc == SQLITE_OK) rc = meta_get(j->db, "design_keys", &keys);
+  if (rc == SQLITE_OK) rc = meta_get(j->db, "metric_names", &metrics);
+  if (rc == SQLITE_OK) rc = meta_get(j->db, "nconstraints", &ncons);
+  sidetrack_status s = SIDETRACK_OK;
+  size_t nk = 0, nm = 0;
+  char **klist = NULL, **mlist = NULL;
+  if (rc != SQLITE_OK) {
+    s = jfail(j, rc, "cannot read journal");
+    goto done;
+  }
+  if (!fmt || !digest || !keys || !metrics || !ncons) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: not a sidetrack journal (meta data incomplete)",
+             j->path);
+    s = writing ? SIDETRACK_EINVAL : SIDETRACK_EIO;
+    goto done;
+  }
+  if (strcmp(fmt, JOURNAL_FORMAT) != 0) {
+    snprintf(j->errmsg, sizeof j->errmsg,
+             "%s: journal format version %s is not supported (this build reads %s)", j->path, fmt,
+             JOURNAL_FORMAT);
+    s = writing ? SIDETRACK_EINVAL : SIDETRACK_EIO;
+    goto done;
+  }
+  klist = split_list(keys, &nk);
+  mlist = split_list(metrics, &nm);
+  if (!klist || !mlist) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: out of memory", j->path);
+    s = SIDETRACK_ENOMEM;
+    goto done;
+  }
+  if (writing) {
+    if (strcmp(digest, j->digest) != 0) {
+      snprintf(j->errmsg, sizeof j->errmsg,
+               "%s: journal belongs to another problem (digest %s, this problem %s)", j->path,
+               digest, j->digest);
+      s = SIDETRACK_EINVAL;
+      goto done;
+    }
+    if (!lists_equal(klist, nk, (const char *const *)j->design_keys, j->ndesign)) {
+      char *mine = join_list((const char *const *)j->design_keys, j->ndesign);
+      snprintf(j->errmsg, sizeof j->errmsg,
+               "%s: journal belongs to another problem (design variables %s, this problem %s)",
+               j->path, keys, mine ? mine : "?");
+      free(mine);
+      s = SIDETRACK_EINVAL;
+      goto done;
+    }
+    if (!lists_equal(mlist, nm, (const char *const *)j->metric_names, j->nmetrics)) {
+      char *mine = join_list((const char *const *)j->metric_names, j->nmetrics);
+      snprintf(j->errmsg, sizeof j->errmsg,
+               "%s: journal was written with other metrics (%s; this build has %s)", j->path,
+               metrics, mine ? mine : "?");
+      free(mine);
+      s = SIDETRACK_EINVAL;
+      goto done;
+    }
+  } else {
+    j->digest = digest;
+    digest = NULL;
+    j->design_keys = klist;
+    j->ndesign = nk;
+    klist = NULL;
+    j->metric_names = mlist;
+    j->nmetrics = nm;
+    mlist = NULL;
+    char *end;
+    unsigned long long v = strtoull(ncons, &end, 10);
+    j->nconstraints = (end != ncons && *end == '\0') ? (size_t)v : 0;
+  }
+done:
+  free_list(klist, nk);
+  free_list(mlist, nm);
+  free(fmt);
+  free(digest);
+  free(keys);
+  free(metrics);
+  free(ncons);
+  return s;
+}
+
+static sidetrack_status open_fail(sidetrack_journal j, sidetrack_status s, char *msg, size_t msglen) {
+  st_msg(msg, msglen, "%s", j->errmsg);
+  sidetrack_journal_close(j);
+  return s;
+}
+
+static sidetrack_status open_db(sidetrack_journal j, int flags, const char *what) {
+  int rc = sqlite3_open_v2(j->path, &j->db, flags | SQLITE_OPEN_NOMUTEX, NULL);
+  if (rc != SQLITE_OK) {
+    int e = j->db ? sqlite3_system_errno(j->db) : 0;
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: %s: %s", j->path, what,
+             e ? strerror(e) : (j->db ? sqlite3_errmsg(j->db) : sqlite3_errstr(rc)));
+    return sql_status(rc) == SIDETRACK_ENOMEM ? SIDETRACK_ENOMEM : SIDETRACK_EIO;
+  }
+  sqlite3_extended_result_codes(j->db, 0);
+  sqlite3_busy_timeout(j->db, 30000);
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_journal_open(sidetrack_journal *out, const char *path, const char *digest,
+                                        size_t ndesign, const char *const *design_keys,
+                                        size_t nconstraints, int resume, char *msg, size_t msglen) {
+  if (out) *out = NULL;
+  if (!out || !path || !*path || !digest || (ndesign && !design_keys)) {
+    st_msg(msg, msglen, "journal: invalid arguments");
+    return SIDETRACK_EINVAL;
+  }
+  for (size_t i = 0; i < ndesign; i++) {
+    if (!design_keys[i] || !*design_keys[i] || strchr(design_keys[i], ',')) {
+      st_msg(msg, msglen, "%s: invalid design key", path);
+      return SIDETRACK_EINVAL;
+    }
+  }
+  sidetrack_journal j = handle_new(path);
+  if (!j) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
+  j->ndesign = ndesign;
+  j->nconstraints = nconstraints;
+  j->nmetrics = sidetrack_metric_count();
+  j->digest = st_strdup(digest);
+  j->design_keys = calloc(ndesign ? ndesign : 1, sizeof *j->design_keys);
+  j->metric_names = calloc(j->nmetrics ? j->nmetrics : 1, sizeof *j->metric_names);
+  int oom = !j->digest || !j->design_keys || !j->metric_names;
+  for (size_t i = 0; !oom && i < ndesign; i++) oom = !(j->design_keys[i] = st_strdup(design_keys[i]));
+  for (size_t i = 0; !oom && i < j->nmetrics; i++)
+    oom = !(j->metric_names[i] = st_strdup(sidetrack_metric_name(i)));
+  if (oom) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: out of memory", path);
+    return open_fail(j, SIDETRACK_ENOMEM, msg, msglen);
+  }
+
+  sidetrack_status s = open_db(j, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, "cannot open journal");
+  if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
+  int kind;
+  s = classify(j, &kind);
+  if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
+  if (kind == KIND_FOREIGN) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: not a sidetrack journal (an SQLite database of another kind)",
+             path);
+    return open_fail(j, SIDETRACK_EINVAL, msg, msglen);
+  }
+  /* Durability: WAL, fsync at every commit. journal_mode is persistent. */
+  char *mode = NULL;
+  {
+    sqlite3_stmt *st;
+    int rc = sqlite3_prepare_v2(j->db, "PRAGMA journal_mode=WAL", -1, &st, NULL);
+    if (rc == SQLITE_OK && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+      const char *m = col_text(st, 0);
+      mode = st_strdup(m ? m : "");
+      rc = SQLITE_OK;
+    }
+    if (st) sqlite3_finalize(st);
+    if (rc != SQLITE_OK) {
+      s = jfail(j, rc, "cannot open journal");
+      free(mode);
+      return open_fail(j, s, msg, msglen);
+    }
+    int wal = mode && strcmp(mode, "wal") == 0;
+    free(mode);
+    if (!wal) {
+      snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot open journal: WAL mode unavailable", path);
+      return open_fail(j, SIDETRACK_EIO, msg, msglen);
+    }
+  }
+  int rc = exec(j->db, "PRAGMA synchronous=FULL");
+  if (rc != SQLITE_OK) return open_fail(j, jfail(j, rc, "cannot open journal"), msg, msglen);
+
+  int created = 0;
+  if (kind == KIND_EMPTY) {
+    s = create_schema(j, &created);
+    if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
+    if (!created) { /* someone else created it meanwhile */
+      s = classify(j, &kind);
+      if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
+      if (kind != KIND_JOURNAL) {
+        snprintf(j->errmsg, sizeof j->errmsg,
+                 "%s: not a sidetrack journal (an SQLite database of another kind)", path);
+        return open_fail(j, SIDETRACK_EINVAL, msg, msglen);
+      }
+    }
+  }
+  if (!created) {
+    s = read_meta(j, 1);
+    if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
+    long n = 0;
+    rc = query_long(j->db, "SELECT count(*) FROM evaluations", &n);
+    if (rc != SQLITE_OK) return open_fail(j, jfail(j, rc, "cannot read journal"), msg, msglen);
+    if (n > 0 && !resume) {
+      snprintf(j->errmsg, sizeof j->errmsg,
+               "%s: journal already holds %ld evaluation%s; use --resume to continue it or choose "
+               "another --journal",
+               path, n, n == 1 ? "" : "s");
+      return open_fail(j, SIDETRACK_EINVAL, msg, msglen);
+    }
+    char *old = NULL, buf[32];
+    snprintf(buf, sizeof buf, "%zu", nconstraints);
+    rc = meta_get(j->db, "nconstraints", &old);
+    if (rc == SQLITE_OK && (!old || strcmp(old, buf) != 0)) rc = meta_set(j->db, "nconstraints", buf);
+    free(old);
+    if (rc != SQLITE_OK) return open_fail(j, jfail(j, rc, "cannot write journal"), msg, msglen);
+    s = table_load(j);
+    if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
+  }
+  rc = sqlite3_prepare_v3(j->db,
+                          "INSERT INTO evaluations(start, design_key, design, metrics, constraints,"
+                          " objective, feasible, status, reason, steps, rhs_evals, wall_s, created)"
+                          " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12,"
+                          " strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))",
+                          -1, SQLITE_PREPARE_PERSISTENT, &j->insert, NULL);
+  if (rc != SQLITE_OK) return open_fail(j, jfail(j, rc, "cannot prepare journal"), msg, msglen);
+  *out = j;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_journal_open_read(sidetrack_journal *out, const char *path, char *msg,
+                                             size_t msglen) {
+  if (out) *out = NULL;
+  if (!out || !path || !*path) {
+    st_msg(msg, msglen, "journal: invalid arguments");
+    return SIDETRACK_EINVAL;
+  }
+  sidetrack_journal j = handle_new(path);
+  if (!j) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
+  j->readonly = 1;
+  sidetrack_status s = open_db(j, SQLITE_OPEN_READONLY, "cannot open journal");
+  if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
+  int kind;
+  s = classify(j, &kind);
+  if (s != SIDETRACK_OK) return open_fail(j, SIDETRACK_EIO, msg, msglen);
+  if (kind != KIND_JOURNAL) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: not a sidetrack journal%s", path,
+             kind == KIND_EMPTY ? " (empty file)" : " (an SQLite database of another kind)");
+    return open_fail(j, SIDETRACK_EIO, msg, msglen);
+  }
+  s = read_meta(j, 0);
+  if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
+  *out = j;
+  return SIDETRACK_OK;
+}
+
+const char *sidetrack_journal_errmsg(const sidetrack_journal j) { return j ? j->errmsg : "no journal"; }
+
+/* ------------------------------------------------------- append / lookup */
+
+sidetrack_status sidetrack_journal_append(sidetrack_journal j, const sidetrack_evaluation *ev) {
+  if (!j) return SIDETRACK_EINVAL;
+  pthread_mutex_lock(&j->mu);
+  sidetrack_status s = SIDETRACK_OK;
+  char *key = NULL, *dj = NULL, *mj = NULL, *cj = NULL;
+  if (j->readonly) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: journal opened read-only", j->path);
+    s = SIDETRACK_EINVAL;
+    goto out;
+  }
+  if (!ev || ev->ndesign != j->ndesign || (j->ndesign && !ev->design)) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: evaluation with %zu design values, journal has %zu",
+             j->path, ev ? ev->ndesign : 0, j->ndesign);
+    s = SIDETRACK_EINVAL;
+    goto out;
+  }
+  key = design_key(ev->design, j->ndesign);
+  dj = json_array(ev->design, j->ndesign);
+  mj = json_array(ev->metrics, j->nmetrics);
+  cj = json_array(ev->constraints, j->nconstraints);
+  if (!key || !dj || !mj || !cj) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: out of memory", j->path);
+    s = SIDETRACK_ENOMEM;
+    goto out;
+  }
+  const char *reason = ev->reason ? ev->reason : "";
+  sqlite3_stmt *st = j->insert;
+  sqlite3_bind_int(st, 1, ev->start);
+  sqlite3_bind_text(st, 2, key, -1, SQLITE_STATIC);
+  sqlite3_bind_text(st, 3, dj, -1, SQLITE_STATIC);
+  sqlite3_bind_text(st, 4, mj, -1, SQLITE_STATIC);
+  sqlite3_bind_text(st, 5, cj, -1, SQLITE_STATIC);
+  if (isnan(ev->objective))
+    sqlite3_bind_null(st, 6);
+  else
+    sqlite3_bind_double(st, 6, ev->objective);
+  sqlite3_bind_int(st, 7, ev->feasible ? 1 : 0);
+  sqlite3_bind_text(st, 8, ev->status == SIDETRACK_EVAL_OK ? "ok" : "failed", -1, SQLITE_STATIC);
+  sqlite3_bind_text(st, 9, reason, -1, SQLITE_STATIC);
+  sqlite3_bind_int64(st, 10, ev->steps);
+  sqlite3_bind_int64(st, 11, ev->rhs_evals);
+  if (isnan(ev->wall_s))
+    sqlite3_bind_null(st, 12);
+  else
+    sqlite3_bind_double(st, 12, ev->wall_s);
+  /* autocommit: the INSERT is its own transaction, durable when step returns */
+  int rc = sqlite3_step(st);
+  if (rc != SQLITE_DONE) {
+    s = jfail(j, rc, "cannot append to journal");
+    sqlite3_reset(st);
+    sqlite3_clear_bindings(st);
+    goto out;
+  }
+  sqlite3_reset(st);
+  sqlite3_clear_bindings(st);
+  j->count++;
+  st_jentry e;
+  if (entry_make(&e, j->nmetrics, key, NULL, ev->metrics, NULL, ev->constraints, j->nconstraints,
+                 ev->status == SIDETRACK_EVAL_OK ? SIDETRACK_EVAL_OK : SIDETRACK_EVAL_FAILED, reason,
+                 ev->steps, ev->rhs_evals, ev->wall_s) != 0 ||
+      table_insert(j, &e) != 0) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: out of memory (evaluation recorded)", j->path);
+    s = SIDETRACK_ENOMEM;
+  }
+out:
+  free(key);
+  free(dj);
+  free(mj);
+  free(cj);
+  pthread_mutex_unlock(&j->mu);
+  return s;
+}
+
+int sidetrack_journal_lookup(sidetrack_journal j, const double *design, double *metrics,
+                             double *constraints, sidetrack_eval_status *status, char *reason,
+                             size_t reasonlen, long *steps, long *rhs_evals, double *wall_s) {
+  if (!j) return -(int)SIDETRACK_EINVAL;
+  pthread_mutex_lock(&j->mu);
+  int found = 0;
+  if (j->readonly) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: lookup needs a journal opened for writing", j->path);
+    found = -(int)SIDETRACK_EINVAL;
+    goto out;
+  }
+  if (j->ndesign && !design) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: lookup without a design", j->path);
+    found = -(int)SIDETRACK_EINVAL;
+    goto out;
+  }
+  if (j->nentries == 0) goto out;
+  char *key = design_key(design, j->ndesign);
+  if (!key) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: out of memory", j->path);
+    found = -(int)SIDETRACK_ENOMEM;
+    goto out;
+  }
+  size_t *slot = table_find(j, key, fnv1a(key));
+  free(key);
+  if (*slot == 0) goto out;
+  const st_jentry *e = &j->entries[*slot - 1];
+  if (metrics) memcpy(metrics, e->metrics, j->nmetrics * sizeof *metrics);
+  if (constraints) {
+    /* rows written under another constraint set cannot answer for this one */
+    for (size_t i = 0; i < j->nconstraints; i++)
+      constraints[i] = e->ncons == j->nconstraints ? e->cons[i] : NAN;
+  }
+  if (status) *status = e->status;
+  if (reason && reasonlen) snprintf(reason, reasonlen, "%s", e->reason);
+  if (steps) *steps = e->steps;
+  if (rhs_evals) *rhs_evals = e->rhs_evals;
+  if (wall_s) *wall_s = e->wall_s;
+  found = 1;
+out:
+  pthread_mutex_unlock(&j->mu);
+  return found;
+}
+
+long sidetrack_journal_count(sidetrack_journal j) {
+  if (!j) return -1;
+  pthread_mutex_lock(&j->mu);
+  long n = j->count;
+  if (j->readonly) {
+    int rc = query_long(j->db, "SELECT count(*) FROM evaluations", &n);
+    if (rc != SQLITE_OK) {
+      jfail(j, rc, "cannot read journal");
+      n = -1;
+    }
+  }
+  pthread_mutex_unlock(&j->mu);
+  return n;
+}
+
+/* ----------------------------------------------------------------- export */
+
+static void csv_number(FILE *out, double v) {
+  if (!isnan(v)) fprintf(out, "%.17g", v);
+}
+
+static void csv_quoted(FILE *out, const char *s) {
+  fputc('"', out);
+  for (; s && *s; s++) {
+    if (*s == '"') fputc('"', out);
+    fputc(*s, out);
+  }
+  fputc('"', out);
+}
+
+/* Parse a JSON array into v[n], padding with NaN; 0 ok, -1 malformed. */
+static int fill_array(const char *json, double *v, size_t n) {
+  for (size_t i = 0; i < n; i++) v[i] = NAN;
+  if (!json) return 0;
+  return parse_array(json, v, n) < 0 ? -1 : 0;
+}
+
+static void table_value(FILE *out, int width, double v) {
+  if (isnan(v))
+    fprintf(out, " %*s", width, "-");
+  else
+    fprintf(out, " %*.6g", width, v);
+}
+
+static int name_width(const char *name) {
+  size_t n = strlen(name);
+  return n < 12 ? 12 : (int)n;
+}
+
+sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int csv, char *msg,
+                                          size_t msglen) {
+  if (!j || !out) {
+    st_msg(msg, msglen, "journal: invalid arguments");
+    return SIDETRACK_EINVAL;
+  }
+  pthread_mutex_lock(&j->mu);
+  sidetrack_status s = SIDETRACK_OK;
+  sqlite3_stmt *st = NULL;
+  size_t nd = j->ndesign, nm = j->nmetrics, nc = j->nconstraints;
+  double *buf = malloc((nd + nm + nc + 1) * sizeof *buf);
+  double *dv = buf, *mv = buf ? buf + nd : NULL, *cv = buf ? buf + nd + nm : NULL;
+  /* the key metrics of the human table */
+  static const char *const key_metrics[] = {"final_width_mm", "overcut_mm", "clearance_mm",
+                                            "rop_m_per_h", "stick_slip"};
+  int kidx[sizeof key_metrics / sizeof key_metrics[0]];
+  size_t nk = 0;
+  for (size_t k = 0; k < sizeof key_metrics / sizeof key_metrics[0]; k++)
+    for (size_t i = 0; i < nm; i++)
+      if (strcmp(j->metric_names[i], key_metrics[k]) == 0) kidx[nk++] = (int)i;
+  if (!buf) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: out of memory", j->path);
+    s = SIDETRACK_ENOMEM;
+    goto out;
+  }
+  long count = 0;
+  int rc = query_long(j->db, "SELECT count(*) FROM evaluations", &count);
+  if (rc == SQLITE_OK)
+    rc = sqlite3_prepare_v2(j->db,
+                            "SELECT id, start, status, feasible, objective, design, metrics,"
+                            " constraints, steps, rhs_evals, wall_s, reason FROM evaluations"
+                            " ORDER BY id",
+                            -1, &st, NULL);
+  if (rc != SQLITE_OK) {
+    s = jfail(j, rc, "cannot read journal");
+    goto out;
+  }
+  if (csv) {
+    fputs("id,start,status,feasible,objective", out);
+    for (size_t i = 0; i < nd; i++) fprintf(out, ",%s", j->design_keys[i]);
+    for (size_t i = 0; i < nm; i++) fprintf(out, ",%s", j->metric_names[i]);
+    for (size_t i = 0; i < nc; i++) fprintf(out, ",c%zu", i + 1);
+    fputs(",steps,rhs_evals,wall_s,reason\n", out);
+  } else {
+    fprintf(out, "# journal %s: problem digest %s, %ld evaluation%s\n", j->path, j->digest, count,
+            count == 1 ? "" : "s");
+    fprintf(out, "%6s %5s %-6s %4s %12s", "id", "start", "status", "feas", "objective");
+    for (size_t i = 0; i < nd; i++) fprintf(out, " %*s", name_width(j->design_keys[i]), j->design_keys[i]);
+    for (size_t k = 0; k < nk; k++)
+      fprintf(out, " %*s", name_width(j->metric_names[kidx[k]]), j->metric_names[kidx[k]]);
+    fputs("  reason\n", out);
+  }
+  while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+    long id = (long)sqlite3_column_int64(st, 0);
+    const char *status = col_text(st, 2), *reason = col_text(st, 11);
+    if (fill_array(col_text(st, 5), dv, nd) || fill_array(col_text(st, 6), mv, nm) ||
+        fill_array(col_text(st, 7), cv, nc)) {
+      snprintf(j->errmsg, sizeof j->errmsg, "%s: evaluation %ld: malformed arrays", j->path, id);
+      s = SIDETRACK_EIO;
+      goto out;
+    }
+    double objective = col_double(st, 4), wall = col_double(st, 10);
+    int feasible = (int)sqlite3_column_int(st, 3);
+    long start = (long)sqlite3_column_int64(st, 1);
+    if (csv) {
+      fprintf(out, "%ld,%ld,%s,%d,", id, start, status ? status : "", feasible);
+      csv_number(out, objective);
+      for (size_t i = 0; i < nd; i++) {
+        fputc(',', out);
+        csv_number(out, dv[i]);
+      }
+      for (size_t i = 0; i < nm; i++) {
+        fputc(',', out);
+        csv_number(out, mv[i]);
+      }
+      for (size_t i = 0; i < nc; i++) {
+        fputc(',', out);
+        csv_number(out, cv[i]);
+      }
+      fprintf(out, ",%lld,%lld,", (long long)sqlite3_column_int64(st, 8),
+              (long long)sqlite3_column_int64(st, 9));
+      csv_number(out, wall);
+      fputc(',', out);
+      csv_quoted(out, reason);
+      fputc('\n', out);
+    } else {
+      fprintf(out, "%6ld %5ld %-6s %4s", id, start, status ? status : "?", feasible ? "yes" : "no");
+      table_value(out, 12, objective);
+      for (size_t i = 0; i < nd; i++) table_value(out, name_width(j->design_keys[i]), dv[i]);
+      for (size_t k = 0; k < nk; k++) table_value(out, name_width(j->metric_names[kidx[k]]), mv[kidx[k]]);
+      if (reason && *reason) {
+        fputs("  ", out);
+        for (const char *p = reason; *p; p++) fputc(*p == '\n' || *p == '\r' ? ' ' : *p, out);
+      }
+      fputc('\n', out);
+    }
+  }
+  if (rc != SQLITE_DONE) {
+    s = jfail(j, rc, "cannot read journal");
+    goto out;
+  }
+  if (fflush(out) != 0 || ferror(out)) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot write the listing: %s", j->path,
+             strerror(errno));
+    s = SIDETRACK_EIO;
+  }
+out:
+  if (st) sqlite3_finalize(st);
+  free(buf);
+  if (s != SIDETRACK_OK) st_msg(msg, msglen, "%s", j->errmsg);
+  pthread_mutex_unlock(&j->mu);
+  return s;
+}

@@ -1,0 +1,632 @@
+/*
+ * optimise.c -- design optimisation with NLopt around the full evaluation.
+ *
+ * Problem: minimise (or maximise) one metric of the three-stage simulation
+ * plus Eq. 59 over design variables x in [lower, upper], subject to
+ * constraints  metric <= bound  or  metric >= bound.
+ *
+ * Scaling. NLopt sees u in [0, 1]^n with x = lower + u (upper - lower), so
+ * that steps and tolerances are fractions of each range; constraints are
+ * passed as c(u) <= 0 with c = (m - b)/s for "m <= b" and (b - m)/s for
+ * "m >= b", s = max(|b|, 1) (dimensionless, comparable across constraints).
+ *
+ * Algorithms (--algorithm): cobyla (LN_COBYLA, constraints native), isres
+ * (GN_ISRES, native), direct (GN_ORIG_DIRECT_L, native); neldermead,
+ * sbplx, bobyqa and crs2 take no nonlinear constraints and run inside
+ * AUGLAG as its subsidiary optimiser with their own stopping tolerances;
+ * mlsl (G_MLSL_LDS with the local optimiser local_algorithm) runs inside
+ * AUGLAG the same way. Stochastic ones are seeded: nlopt_srand(seed + start).
+ *
+ * Best point. NLopt 2.7's COBYLA may return its last point, not its best, and
+ * may report success at an infeasible one: the result is the best FEASIBLE
+ * evaluation seen (ties broken by start index then sequence, so threads do
+ * not change it); with none feasible, the least violating one, flagged.
+ *
+ * Failures. A simulation that fails (solver error, step budget, NaN, invalid
+ * parameter combination) is recorded with its reason; NLopt then receives
+ * the penalty  f = f_worst + max(1, f_worst - f_best)  (the worst and best
+ * successful objective of that start so far, 1e10 before any) and every
+ * constraint at +1 (violated by its whole bound). After
+ * max_consecutive_failures failures in a row the run stops with a message.
+ *
+ * Journal and resume. Each completed evaluation is appended to the SQLite
+ * journal before NLopt sees it; with resume, evaluations whose exact design
+ * vector is in the journal are answered from it, so a deterministic re-run
+ * retraces the interrupted one at no cost and continues.
+ *
+ * Multi-start. Start 0 is the problem's start point, start k > 0 a point
+ * drawn uniformly in the bounds by splitmix64(seed, k). Starts run on a pool
+ * of POSIX threads, each with its own simulator (own SUNContext).
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "internal.h"
+
+#include <math.h>
+#include <nlopt.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define MAXD 32
+#define MAXC 16
+#define MAXM 32
+
+struct sidetrack_opt_s {
+  sidetrack_params base;
+  size_t nd, ncon;
+  sidetrack_design_var dv[MAXD];
+  sidetrack_objective obj;
+  sidetrack_constraint con[MAXC];
+  sidetrack_optimiser_options o;
+  char digest[32];
+  char algorithm[32];
+  sidetrack_evaluator_fn eval;
+  void *eval_ud;
+  sidetrack_progress_fn progress;
+  void *progress_ud;
+  char journal_path[4096];
+  int resume, threads;
+  sidetrack_journal journal;
+  volatile sig_atomic_t stop;
+  pthread_mutex_t lock;
+  /* shared state, under lock */
+  long done, failed, cached;
+  int have_best, best_feasible, best_start;
+  long best_seq, best_id;
+  double best_obj, best_viol;
+  double best_x[MAXD], best_m[MAXM], best_c[MAXC];
+  int start_ok;
+  double start_x[MAXD], start_m[MAXM];
+  int too_many_failures;
+  char fail_msg[512];
+  char err[1024];
+};
+
+/* Per-start (per-thread) state. */
+typedef struct {
+  sidetrack_opt opt;
+  int start;
+  sidetrack_sim sim;
+  long seq;                /* evaluations of this start */
+  long consecutive_failures;
+  int have_f;
+  double f_best, f_worst;  /* minimised sense */
+  /* memo of the last evaluated point (NLopt asks f and each c separately) */
+  int memo_valid;
+  double memo_u[MAXD];
+  double memo_f, memo_c[MAXC];
+  nlopt_opt nl;
+  nlopt_result result;
+  double u0[MAXD];
+} start_ctx;
+
+static sidetrack_status sim_evaluator(void *ud, const sidetrack_params *p, double *metrics, long *steps,
+                                      long *rhs, char *reason, size_t n) {
+  sidetrack_sim sim = ud;
+  sidetrack_result r;
+  sidetrack_status st = sidetrack_sim_run(sim, p, &r);
+  *steps = *rhs = 0;
+  for (int s = 0; s < SIDETRACK_NSTAGES; s++) {
+    *steps += r.stage[s].steps;
+    *rhs += r.stage[s].rhs_evals;
+  }
+  if (st != SIDETRACK_OK) {
+    st_msg(reason, n, "%s", sidetrack_sim_errmsg(sim));
+    return st;
+  }
+  sidetrack_metrics_vector(&r, metrics);
+  return SIDETRACK_OK;
+}
+
+sidetrack_opt sidetrack_opt_create(const sidetrack_problem pb) {
+  if (!pb) return NULL;
+  sidetrack_opt opt = calloc(1, sizeof *opt);
+  if (!opt) return NULL;
+  opt->base = *sidetrack_problem_params(pb);
+  opt->nd = sidetrack_problem_ndesign(pb);
+  opt->ncon = sidetrack_problem_nconstraints(pb);
+  if (opt->nd > MAXD || opt->ncon > MAXC || sidetrack_metric_count() > MAXM) {
+    free(opt);
+    return NULL;
+  }
+  for (size_t i = 0; i < opt->nd; i++) opt->dv[i] = *sidetrack_problem_design(pb, i);
+  for (size_t i = 0; i < opt->ncon; i++) opt->con[i] = *sidetrack_problem_constraint(pb, i);
+  if (sidetrack_problem_nobjectives(pb) > 0) opt->obj = *sidetrack_problem_objective(pb, 0);
+  opt->o = *sidetrack_problem_optimiser(pb);
+  snprintf(opt->algorithm, sizeof opt->algorithm, "%s", opt->o.algorithm);
+  snprintf(opt->digest, sizeof opt->digest, "%s", sidetrack_problem_digest(pb));
+  opt->threads = 0;
+  pthread_mutex_init(&opt->lock, NULL);
+  return opt;
+}
+
+void sidetrack_opt_destroy(sidetrack_opt opt) {
+  if (!opt) return;
+  sidetrack_journal_close(opt->journal);
+  pthread_mutex_destroy(&opt->lock);
+  free(opt);
+}
+
+const char *sidetrack_opt_errmsg(const sidetrack_opt opt) { return opt ? opt->err : "no optimiser"; }
+
+sidetrack_status sidetrack_opt_set_algorithm(sidetrack_opt opt, const char *name) {
+  if (!opt || !name) return SIDETRACK_EINVAL;
+  sidetrack_optimiser_options o = opt->o;
+  snprintf(o.algorithm, sizeof o.algorithm, "%s", name);
+  if (sidetrack_optimiser_options_validate(&o, opt->err, sizeof opt->err) != SIDETRACK_OK)
+    return SIDETRACK_EINVAL;
+  opt->o = o;
+  snprintf(opt->algorithm, sizeof opt->algorithm, "%s", name);
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_opt_set_max_evaluations(sidetrack_opt opt, long n) {
+  if (!opt || n < 1) {
+    if (opt) st_msg(opt->err, sizeof opt->err, "max evaluations must be at least 1");
+    return SIDETRACK_EINVAL;
+  }
+  opt->o.max_evaluations = n;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_opt_set_seed(sidetrack_opt opt, unsigned long seed) {
+  if (!opt) return SIDETRACK_EINVAL;
+  opt->o.seed = seed;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_opt_set_starts(sidetrack_opt opt, int starts, int threads) {
+  if (!opt || starts < 1 || starts > 1024 || threads < 0) {
+    if (opt) st_msg(opt->err, sizeof opt->err, "starts must be in 1..1024, threads >= 0");
+    return SIDETRACK_EINVAL;
+  }
+  opt->o.starts = starts;
+  opt->threads = threads;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_opt_set_journal(sidetrack_opt opt, const char *path, int resume) {
+  if (!opt) return SIDETRACK_EINVAL;
+  snprintf(opt->journal_path, sizeof opt->journal_path, "%s", path ? path : "");
+  opt->resume = resume != 0;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_opt_set_evaluator(sidetrack_opt opt, sidetrack_evaluator_fn fn, void *ud) {
+  if (!opt) return SIDETRACK_EINVAL;
+  opt->eval = fn;
+  opt->eval_ud = ud;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_opt_set_progress(sidetrack_opt opt, sidetrack_progress_fn fn, void *ud) {
+  if (!opt) return SIDETRACK_EINVAL;
+  opt->progress = fn;
+  opt->progress_ud = ud;
+  return SIDETRACK_OK;
+}
+
+void sidetrack_opt_stop(sidetrack_opt opt) {
+  if (opt) opt->stop = 1;
+}
+
+/* ---- one evaluation */
+
+static void design_of(const sidetrack_opt opt, const double *u, double *x) {
+  for (size_t i = 0; i < opt->nd; i++) {
+    double lo = opt->dv[i].lower, hi = opt->dv[i].upper;
+    double ui = u[i] < 0 ? 0 : u[i] > 1 ? 1 : u[i];
+    x[i] = lo + ui * (hi - lo);
+    if (x[i] > hi) x[i] = hi;
+  }
+}
+
+static double scaled_constraint(const sidetrack_constraint *c, double m) {
+  double s = fmax(fabs(c->bound), 1.0);
+  return c->op == SIDETRACK_LE ? (m - c->bound) / s : (c->bound - m) / s;
+}
+
+/* Is candidate (obj, viol, start, seq) better than the current best? */
+static int better(const sidetrack_opt opt, int feas, double f, double viol, int start, long seq) {
+  if (!opt->have_best) return 1;
+  if (feas != opt->best_feasible) return feas;
+  double a = feas ? f : viol, b = feas ? opt->best_obj : opt->best_viol;
+  if (a != b) return a < b;
+  if (start != opt->best_start) return start < opt->best_start;
+  return seq < opt->best_seq;
+}
+
+static int must_stop(const start_ctx *sc) { return sc->opt->stop || sc->opt->too_many_failures; }
+
+/* Evaluate the design of u; fills the NLopt view (minimised f, scaled c). */
+static void evaluate(start_ctx *sc, const double *u) {
+  sidetrack_opt opt = sc->opt;
+  size_t nm = sidetrack_metric_count();
+  double x[MAXD], m[MAXM], cv[MAXC];
+  char reason[512] = "";
+  long steps = 0, rhs = 0;
+  double wall = 0;
+  sidetrack_eval_status es = SIDETRACK_EVAL_OK;
+  int cached = 0;
+  design_of(opt, u, x);
+  if (opt->journal) {
+    int hit = sidetrack_journal_lookup(opt->journal, x, m, cv, &es, reason, sizeof reason, &steps, &rhs,
+                                       &wall);
+    cached = hit == 1;
+  }
+  if (!cached) {
+    sidetrack_params p = opt->base;
+    sidetrack_status st = SIDETRACK_OK;
+    for (size_t i = 0; i < opt->nd && st == SIDETRACK_OK; i++)
+      st = sidetrack_params_set_si(&p, opt->dv[i].key, x[i]);
+    double t0 = st_now();
+    if (st == SIDETRACK_OK) {
+      st = sidetrack_params_validate(&p, reason, sizeof reason);
+      if (st == SIDETRACK_OK) {
+        if (opt->eval) st = opt->eval(opt->eval_ud, &p, m, &steps, &rhs, reason, sizeof reason);
+        else st = sim_evaluator(sc->sim, &p, m, &steps, &rhs, reason, sizeof reason);
+      }
+    } else {
+      st_msg(reason, sizeof reason, "cannot set a design variable");
+    }
+    for (size_t k = 0; st == SIDETRACK_OK && k < nm; k++)
+      if (!isfinite(m[k])) {
+        st = SIDETRACK_ENONFINITE;
+        st_msg(reason, sizeof reason, "metric %s is not finite", sidetrack_metric_name(k));
+      }
+    wall = st_now() - t0;
+    if (st != SIDETRACK_OK) {
+      es = SIDETRACK_EVAL_FAILED;
+      if (!reason[0]) st_msg(reason, sizeof reason, "%s", sidetrack_strerror(st));
+      for (size_t k = 0; k < nm; k++) m[k] = NAN;
+    }
+  }
+  /* constraint values are metrics: recomputed from the metrics even on a
+   * journal hit (constraints may have changed since it was written) */
+  for (size_t c = 0; c < opt->ncon; c++)
+    cv[c] = es == SIDETRACK_EVAL_OK ? m[sidetrack_metric_index(opt->con[c].metric)] : NAN;
+  int oi = sidetrack_metric_index(opt->obj.metric);
+  double objective = es == SIDETRACK_EVAL_OK ? m[oi] : NAN;
+  double fmin_sense = opt->obj.sense == SIDETRACK_MAXIMIZE ? -objective : objective;
+  int feasible = es == SIDETRACK_EVAL_OK;
+  double viol = 0;
+  for (size_t c = 0; c < opt->ncon; c++) {
+    double g = es == SIDETRACK_EVAL_OK ? scaled_constraint(&opt->con[c], cv[c]) : 1.0;
+    sc->memo_c[c] = g;
+    if (g > 0) {
+      feasible = 0;
+      viol += g;
+    }
+  }
+  if (es == SIDETRACK_EVAL_OK) {
+    if (!sc->have_f) sc->f_best = sc->f_worst = fmin_sense;
+    sc->have_f = 1;
+    sc->f_best = fmin(sc->f_best, fmin_sense);
+    sc->f_worst = fmax(sc->f_worst, fmin_sense);
+    sc->memo_f = fmin_sense;
+    sc->consecutive_failures = 0;
+  } else {
+    sc->memo_f = sc->have_f ? sc->f_worst + fmax(1.0, sc->f_worst - sc->f_best) : 1e10;
+    sc->consecutive_failures++;
+    viol = INFINITY;
+  }
+  memcpy(sc->memo_u, u, opt->nd * sizeof *u);
+  sc->memo_valid = 1;
+  long seq = sc->seq++;
+
+  pthread_mutex_lock(&opt->lock);
+  long id = ++opt->done;
+  if (es != SIDETRACK_EVAL_OK) opt->failed++;
+  if (cached) opt->cached++;
+  if (sc->start == 0 && seq == 0) {
+    opt->start_ok = es == SIDETRACK_EVAL_OK;
+    memcpy(opt->start_x, x, opt->nd * sizeof *x);
+    memcpy(opt->start_m, m, nm * sizeof *m);
+  }
+  if (es == SIDETRACK_EVAL_OK && better(opt, feasible, fmin_sense, viol, sc->start, seq)) {
+    opt->have_best = 1;
+    opt->best_feasible = feasible;
+    opt->best_obj = fmin_sense;
+    opt->best_viol = viol;
+    opt->best_start = sc->start;
+    opt->best_seq = seq;
+    opt->best_id = id;
+    memcpy(opt->best_x, x, opt->nd * sizeof *x);
+    memcpy(opt->best_m, m, nm * sizeof *m);
+    memcpy(opt->best_c, cv, opt->ncon * sizeof *cv);
+  }
+  sidetrack_evaluation ev = {id, sc->start, cached, opt->nd, x, m, cv, objective, feasible, es, reason,
+                             steps, rhs, wall};
+  if (opt->journal && !cached && sidetrack_journal_append(opt->journal, &ev) != SIDETRACK_OK &&
+      !opt->fail_msg[0]) {
+    st_msg(opt->fail_msg, sizeof opt->fail_msg, "journal: %s", sidetrack_journal_errmsg(opt->journal));
+    opt->stop = 1;
+  }
+  if (sc->consecutive_failures >= opt->o.max_consecutive_failures && !opt->too_many_failures) {
+    opt->too_many_failures = 1;
+    st_msg(opt->fail_msg, sizeof opt->fail_msg,
+           "%ld evaluations in a row failed (last: %s); stopping", sc->consecutive_failures, reason);
+  }
+  if (opt->progress) {
+    double best = opt->have_best ? (opt->obj.sense == SIDETRACK_MAXIMIZE ? -opt->best_obj : opt->best_obj)
+                                 : NAN;
+    opt->progress(opt->progress_ud, &ev, opt->done, opt->o.max_evaluations * opt->o.starts, best,
+                  opt->have_best && opt->best_feasible);
+  }
+  pthread_mutex_unlock(&opt->lock);
+}
+
+static void ensure(start_ctx *sc, const double *u) {
+  if (sc->memo_valid && memcmp(sc->memo_u, u, sc->opt->nd * sizeof *u) == 0) return;
+  /* once a stop is asked, NLopt may still probe points while it unwinds:
+   * answer them with the last values instead of simulating */
+  if (sc->memo_valid && must_stop(sc)) return;
+  evaluate(sc, u);
+}
+
+static double nl_objective(unsigned n, const double *u, double *grad, void *data) {
+  start_ctx *sc = data;
+  (void)n;
+  (void)grad; /* derivative-free algorithms only */
+  ensure(sc, u);
+  if (must_stop(sc)) nlopt_force_stop(sc->nl);
+  return sc->memo_f;
+}
+
+typedef struct {
+  start_ctx *sc;
+  size_t index;
+} con_ref;
+
+static double nl_constraint(unsigned n, const double *u, double *grad, void *data) {
+  con_ref *cr = data;
+  (void)n;
+  (void)grad;
+  ensure(cr->sc, u);
+  return cr->sc->memo_c[cr->index];
+}
+
+/* ---- algorithms */
+
+static nlopt_algorithm local_alg(const char *name) {
+  if (strcmp(name, "neldermead") == 0) return NLOPT_LN_NELDERMEAD;
+  if (strcmp(name, "sbplx") == 0) return NLOPT_LN_SBPLX;
+  if (strcmp(name, "cobyla") == 0) return NLOPT_LN_COBYLA;
+  return NLOPT_LN_BOBYQA;
+}
+
+static void set_stops(nlopt_opt o, const sidetrack_optimiser_options *op, unsigned n) {
+  nlopt_set_lower_bounds1(o, 0.0);
+  nlopt_set_upper_bounds1(o, 1.0);
+  nlopt_set_xtol_abs1(o, op->xtol_rel); /* u is a fraction of the range */
+  nlopt_set_ftol_rel(o, op->ftol_rel);
+  nlopt_set_maxeval(o, (int)op->max_evaluations);
+  if (op->max_time > 0) nlopt_set_maxtime(o, op->max_time);
+  double *dx = malloc(n * sizeof *dx);
+  if (dx) {
+    for (unsigned i = 0; i < n; i++) dx[i] = op->initial_step;
+    nlopt_set_initial_step(o, dx);
+    free(dx);
+  }
+}
+
+/* Build the NLopt object for one start; NULL on failure. */
+static nlopt_opt build(start_ctx *sc, con_ref *crefs) {
+  sidetrack_opt opt = sc->opt;
+  const char *a = opt->algorithm;
+  unsigned n = (unsigned)opt->nd;
+  nlopt_opt top = NULL, sub = NULL;
+  int native = 0;
+  if (strcmp(a, "cobyla") == 0) top = nlopt_create(NLOPT_LN_COBYLA, n), native = 1;
+  else if (strcmp(a, "isres") == 0) top = nlopt_create(NLOPT_GN_ISRES, n), native = 1;
+  else if (strcmp(a, "direct") == 0) top = nlopt_create(NLOPT_GN_ORIG_DIRECT_L, n), native = 1;
+  else {
+    top = nlopt_create(NLOPT_AUGLAG, n);
+    if (strcmp(a, "crs2") == 0) sub = nlopt_create(NLOPT_GN_CRS2_LM, n);
+    else if (strcmp(a, "mlsl") == 0) {
+      sub = nlopt_create(NLOPT_G_MLSL_LDS, n);
+      nlopt_opt loc = nlopt_create(local_alg(opt->o.local_algorithm), n);
+      if (!sub || !loc) {
+        nlopt_destroy(loc);
+        nlopt_destroy(sub);
+        nlopt_destroy(top);
+        return NULL;
+      }
+      set_stops(loc, &opt->o, n);
+      nlopt_set_local_optimizer(sub, loc);
+      nlopt_destroy(loc);
+    } else sub = nlopt_create(local_alg(a), n);
+    if (!sub) {
+      nlopt_destroy(top);
+      return NULL;
+    }
+    set_stops(sub, &opt->o, n);
+  }
+  if (!top) return NULL;
+  set_stops(top, &opt->o, n);
+  if (sub) {
+    nlopt_set_local_optimizer(top, sub);
+    nlopt_destroy(sub);
+  }
+  (void)native;
+  nlopt_set_min_objective(top, nl_objective, sc);
+  for (size_t c = 0; c < opt->ncon; c++) {
+    crefs[c].sc = sc;
+    crefs[c].index = c;
+    if (nlopt_add_inequality_constraint(top, nl_constraint, &crefs[c], 0.0) != NLOPT_SUCCESS) {
+      nlopt_destroy(top);
+      return NULL;
+    }
+  }
+  return top;
+}
+
+static uint64_t splitmix64(uint64_t *s) {
+  uint64_t z = (*s += 0x9e3779b97f4a7c15ULL);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+typedef struct {
+  sidetrack_opt opt;
+  start_ctx *ctx;
+  int nstarts;
+  int next;              /* next start to run, under opt->lock */
+  sidetrack_status st;
+  char err[512];
+} pool;
+
+static void run_start(start_ctx *sc) {
+  sidetrack_opt opt = sc->opt;
+  con_ref crefs[MAXC];
+  sc->nl = build(sc, crefs);
+  if (!sc->nl) {
+    sc->result = NLOPT_OUT_OF_MEMORY;
+    return;
+  }
+  nlopt_srand(opt->o.seed + (unsigned long)sc->start);
+  double u[MAXD], f;
+  memcpy(u, sc->u0, opt->nd * sizeof *u);
+  sc->result = nlopt_optimize(sc->nl, u, &f);
+  nlopt_destroy(sc->nl);
+  sc->nl = NULL;
+}
+
+static void *worker(void *arg) {
+  pool *pl = arg;
+  sidetrack_opt opt = pl->opt;
+  sidetrack_sim sim = opt->eval ? NULL : sidetrack_sim_create();
+  for (;;) {
+    pthread_mutex_lock(&opt->lock);
+    int k = pl->next < pl->nstarts && !opt->stop ? pl->next++ : -1;
+    pthread_mutex_unlock(&opt->lock);
+    if (k < 0) break;
+    pl->ctx[k].sim = sim;
+    run_start(&pl->ctx[k]);
+  }
+  sidetrack_sim_destroy(sim);
+  return NULL;
+}
+
+static const char *result_name(nlopt_result r) {
+  switch (r) {
+    case NLOPT_SUCCESS: return "SUCCESS";
+    case NLOPT_STOPVAL_REACHED: return "STOPVAL_REACHED";
+    case NLOPT_FTOL_REACHED: return "FTOL_REACHED";
+    case NLOPT_XTOL_REACHED: return "XTOL_REACHED";
+    case NLOPT_MAXEVAL_REACHED: return "MAXEVAL_REACHED";
+    case NLOPT_MAXTIME_REACHED: return "MAXTIME_REACHED";
+    case NLOPT_FAILURE: return "FAILURE";
+    case NLOPT_INVALID_ARGS: return "INVALID_ARGS";
+    case NLOPT_OUT_OF_MEMORY: return "OUT_OF_MEMORY";
+    case NLOPT_ROUNDOFF_LIMITED: return "ROUNDOFF_LIMITED";
+    case NLOPT_FORCED_STOP: return "FORCED_STOP";
+    default: return "UNKNOWN";
+  }
+}
+
+sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res) {
+  if (!opt || !res) return SIDETRACK_EINVAL;
+  memset(res, 0, sizeof *res);
+  opt->err[0] = opt->fail_msg[0] = '\0';
+  if (opt->nd == 0) {
+    st_msg(opt->err, sizeof opt->err, "the problem has no [design] variables");
+    return SIDETRACK_EINVAL;
+  }
+  if (sidetrack_metric_index(opt->obj.metric) < 0) {
+    st_msg(opt->err, sizeof opt->err, "the problem has no [objective]");
+    return SIDETRACK_EINVAL;
+  }
+  if (sidetrack_optimiser_options_validate(&opt->o, opt->err, sizeof opt->err) != SIDETRACK_OK)
+    return SIDETRACK_EINVAL;
+  opt->done = opt->failed = opt->cached = 0;
+  opt->have_best = opt->start_ok = opt->too_many_failures = 0;
+  opt->stop = 0;
+  double t0 = st_now();
+  if (opt->journal_path[0]) {
+    const char *keys[MAXD];
+    for (size_t i = 0; i < opt->nd; i++) keys[i] = opt->dv[i].key;
+    sidetrack_journal_close(opt->journal);
+    opt->journal = NULL;
+    sidetrack_status js = sidetrack_journal_open(&opt->journal, opt->journal_path, opt->digest, opt->nd,
+                                                 keys, opt->ncon, opt->resume, opt->err,
+                                                 sizeof opt->err);
+    if (js != SIDETRACK_OK) return js;
+  }
+  int ns = opt->o.starts;
+  start_ctx *ctx = calloc((size_t)ns, sizeof *ctx);
+  if (!ctx) return SIDETRACK_ENOMEM;
+  uint64_t rs = opt->o.seed * 0x2545F4914F6CDD1DULL + 12345u;
+  for (int k = 0; k < ns; k++) {
+    ctx[k].opt = opt;
+    ctx[k].start = k;
+    for (size_t i = 0; i < opt->nd; i++) {
+      if (k == 0) {
+        const sidetrack_design_var *d = &opt->dv[i];
+        ctx[k].u0[i] = (d->start - d->lower) / (d->upper - d->lower);
+      } else {
+        ctx[k].u0[i] = (double)(splitmix64(&rs) >> 11) * 0x1.0p-53;
+      }
+    }
+  }
+  pool pl = {opt, ctx, ns, 0, SIDETRACK_OK, ""};
+  int nthreads = opt->threads > 0 ? opt->threads : 1;
+  if (nthreads > ns) nthreads = ns;
+  if (nthreads == 1) {
+    worker(&pl);
+  } else {
+    pthread_t *th = calloc((size_t)nthreads, sizeof *th);
+    int started = 0;
+    for (int t = 0; th && t < nthreads; t++)
+      if (pthread_create(&th[t], NULL, worker, &pl) == 0) started++;
+    if (started == 0) worker(&pl);
+    for (int t = 0; t < started; t++) pthread_join(th[t], NULL);
+    free(th);
+  }
+  /* the status reported: start 0's NLopt result, or the stop reason */
+  nlopt_result r0 = ctx[0].result;
+  free(ctx);
+  res->evaluations = opt->done;
+  res->failed_evaluations = opt->failed;
+  res->cached_evaluations = opt->cached;
+  res->ndesign = opt->nd;
+  res->stopped = opt->stop && !opt->too_many_failures && !opt->fail_msg[0];
+  res->status = opt->too_many_failures ? "TOO_MANY_FAILURES" : res->stopped ? "INTERRUPTED"
+                                                                            : result_name(r0);
+  res->start_design = opt->start_x;
+  res->start_metrics = opt->start_m;
+  res->start_ok = opt->start_ok;
+  res->best_design = opt->best_x;
+  res->best_metrics = opt->best_m;
+  res->best_constraints = opt->best_c;
+  res->feasible = opt->have_best && opt->best_feasible;
+  res->best_objective =
+      opt->have_best ? (opt->obj.sense == SIDETRACK_MAXIMIZE ? -opt->best_obj : opt->best_obj) : NAN;
+  res->best_id = opt->best_id;
+  res->wall_s = st_now() - t0;
+  if (opt->fail_msg[0]) {
+    st_msg(opt->err, sizeof opt->err, "%s", opt->fail_msg);
+    return SIDETRACK_ESOLVER;
+  }
+  if (r0 == NLOPT_INVALID_ARGS || r0 == NLOPT_OUT_OF_MEMORY) {
+    st_msg(opt->err, sizeof opt->err, "NLopt: %s with algorithm %s", result_name(r0), opt->algorithm);
+    return r0 == NLOPT_OUT_OF_MEMORY ? SIDETRACK_ENOMEM : SIDETRACK_EINVAL;
+  }
+  if (!opt->have_best) {
+    st_msg(opt->err, sizeof opt->err, "no evaluation succeeded");
+    return SIDETRACK_ESOLVER;
+  }
+  return SIDETRACK_OK;
+}
+
+/* accessors for the JSON writer */
+size_t st_opt_nconstraints(const sidetrack_opt opt) { return opt->ncon; }
+const sidetrack_constraint *st_opt_constraint(const sidetrack_opt opt, size_t i) { return &opt->con[i]; }
+const sidetrack_design_var *st_opt_design(const sidetrack_opt opt, size_t i) { return &opt->dv[i]; }
+const sidetrack_objective *st_opt_objective(const sidetrack_opt opt) { return &opt->obj; }
+const char *st_opt_algorithm(const sidetrack_opt opt) { return opt->algorithm; }
+unsigned long st_opt_seed(const sidetrack_opt opt) { return opt->o.seed; }
+const char *st_opt_journal(const sidetrack_opt opt) { return opt->journal_path; }
