@@ -51,6 +51,8 @@ set(SIDETRACK_LIB_SOURCES
   src/study.c
   src/journal.c
   src/optimise.c
+  src/pareto.c
+  src/verify.c
   src/output.c
   src/plot.c
 )

@@ -467,6 +467,113 @@ sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int cs
                                           size_t msglen);
 const char *sidetrack_journal_errmsg(const sidetrack_journal j);
 
+/* ------------------------------------------------------------------ pareto */
+
+typedef enum { SIDETRACK_PARETO_EPSILON = 0, SIDETRACK_PARETO_WEIGHTED = 1 } sidetrack_pareto_method;
+
+typedef struct {
+  sidetrack_pareto_method method; /* epsilon (default) or weighted */
+  int points;                     /* sub-problems, >= 2 (8) */
+  int jobs;                       /* threads, 0 = one per core */
+  int rank, nranks;               /* distributed runs: this rank's share of the sub-problems (0, 1) */
+} sidetrack_pareto_options;
+
+typedef struct {
+  size_t ndesign;
+  double *design;   /* SI, ndesign values */
+  double *metrics;  /* sidetrack_metric_count() values */
+} sidetrack_pareto_point;
+
+typedef struct {
+  size_t npoints;                 /* front size */
+  sidetrack_pareto_point *front;  /* sorted by the first objective's metric, ascending */
+  long evaluations;               /* evaluations of all sub-problems (cached included) */
+  long feasible_evaluations;      /* distinct feasible designs */
+  long failed_evaluations;
+  double *all_f1, *all_f2;        /* the objective metrics of every distinct feasible design */
+  size_t nall;
+  long knee;                      /* index into front of the knee point, -1 if none */
+  double *records;                /* every distinct evaluated design: nrecords x reclen doubles, */
+  size_t nrecords, reclen;        /* [ok (1/0), design..., metrics...]: what ranks exchange */
+  int subproblems;                /* sub-problems run (by this rank) */
+  int subproblems_failed;         /* sub-problems that ended without a feasible point */
+  double wall_s;
+} sidetrack_pareto_result;
+
+/* The non-dominated subset of n points (f1[i], f2[i]) where sense says
+ * whether each is minimised or maximised: keep[i] = 1 for the front.
+ * Exact duplicates are kept once (the lowest index). Returns the count. */
+size_t sidetrack_nondominated(size_t n, const double *f1, const double *f2, const sidetrack_sense sense[2],
+                              int *keep);
+
+/* Trace the front of a two-objective problem (MODEL-independent: each
+ * sub-problem is an optimise run through the same plumbing). The journal
+ * (optional, path) is shared by every sub-problem; eval may be NULL (full
+ * simulation). Distributed runs (nranks > 1) compute only this rank's
+ * sub-problems; merge them with sidetrack_pareto_merge. */
+sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrack_pareto_options *po,
+                                      const char *journal, int resume, sidetrack_evaluator_fn eval,
+                                      void *eval_ud, sidetrack_pareto_result *res, char *msg,
+                                      size_t msglen);
+/* Rebuild the front from the union of several ranks' records (res->records
+ * of each, concatenated); duplicates across ranks count once. */
+sidetrack_status sidetrack_pareto_from_records(const sidetrack_problem pb, const double *buf, size_t nrec,
+                                               size_t reclen, sidetrack_pareto_result *res);
+void sidetrack_pareto_result_free(sidetrack_pareto_result *res);
+sidetrack_status sidetrack_write_pareto_json(const char *path, const sidetrack_problem pb,
+                                             const sidetrack_pareto_options *po,
+                                             const sidetrack_pareto_result *res, const char *journal,
+                                             char *msg, size_t msglen);
+sidetrack_status sidetrack_write_pareto_csv(const char *path, const sidetrack_problem pb,
+                                            const sidetrack_pareto_result *res, char *msg, size_t msglen);
+/* PNG and SVG: every feasible evaluation, the front highlighted, the knee
+ * marked; path without extension or ending in .png/.svg. */
+sidetrack_status sidetrack_write_pareto_plot(const char *path, const sidetrack_problem pb,
+                                             const sidetrack_pareto_result *res, char *msg,
+                                             size_t msglen);
+
+/* ------------------------------------------------------------------ verify */
+
+/* One check of `verify`: a re-simulated value against the reference. */
+typedef struct {
+  char check[32];    /* "same-settings", "tight-tolerance", "other-integrator", "long-duration",
+                        "perturbation" */
+  char quantity[96]; /* "overcut_mm", "clearance_mm (constraint)", "tool.L2 -1%: overcut_mm", ... */
+  double reference, value, diff, tolerance;
+  int pass;
+} sidetrack_verify_check;
+
+typedef struct {
+  int verified;                 /* every check passed */
+  size_t nchecks;
+  sidetrack_verify_check *checks; /* owned; sidetrack_verify_report_free */
+  char active[512];             /* active constraints, comma-separated ("" if none) */
+  double tolerance;             /* the stated relative tolerance of the re-simulation checks */
+} sidetrack_verify_report;
+
+/* Re-simulate a design (SI values of the problem's design keys) whose
+ * metrics were reported as ref_metrics (sidetrack_metric_count values):
+ * (1) same settings: every metric reproduced exactly; (2) rtol and atol 100
+ * times tighter and (3) the other integrator: objective and constraint
+ * metrics within the stated tolerance; (4) twice the duration: the maxima
+ * do not grow beyond it; (5) each design variable moved by +-1 % of its
+ * range (inside the bounds): no feasible neighbour better than the design
+ * by more than the tolerance (front points: none dominating it), and the
+ * active constraints named. front_point = 1 for a Pareto-front point. */
+sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const double *design,
+                                         const double *ref_metrics, int front_point,
+                                         sidetrack_evaluator_fn eval, void *eval_ud,
+                                         sidetrack_verify_report *rep, char *msg, size_t msglen);
+/* Read RESULT.json of `optimise` (best) or of `pareto` (front[point]),
+ * load its problem and verify. Bad input (unreadable, malformed, point out
+ * of range, design keys that do not match the problem) returns an error
+ * status with a one-line message. */
+sidetrack_status sidetrack_verify_file(const char *result_json, long point,
+                                       sidetrack_verify_report *rep, char *msg, size_t msglen);
+void sidetrack_verify_report_free(sidetrack_verify_report *rep);
+sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_verify_report *rep,
+                                             char *msg, size_t msglen);
+
 #ifdef __cplusplus
 }
 #endif

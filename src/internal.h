@@ -50,4 +50,14 @@ const char *st_opt_algorithm(const sidetrack_opt opt);
 unsigned long st_opt_seed(const sidetrack_opt opt);
 const char *st_opt_journal(const sidetrack_opt opt);
 
+/* Hooks of optimise.c for pareto.c: a weighted objective (f = sum w_k
+ * m_k / scale_k, minimised; signs in w), an extra (epsilon) constraint, a
+ * warm start design, a journal shared by several optimisers. */
+sidetrack_status st_opt_set_terms(sidetrack_opt opt, int n, const int *metric, const double *w,
+                                  const double *scale);
+sidetrack_status st_opt_set_objective(sidetrack_opt opt, const sidetrack_objective *o);
+sidetrack_status st_opt_add_constraint(sidetrack_opt opt, const sidetrack_constraint *c);
+void st_opt_set_start_design(sidetrack_opt opt, const double *x);
+void st_opt_share_journal(sidetrack_opt opt, sidetrack_journal j, int start_offset);
+
 #endif

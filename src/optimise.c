@@ -58,7 +58,16 @@ struct sidetrack_opt_s {
   size_t nd, ncon;
   sidetrack_design_var dv[MAXD];
   sidetrack_objective obj;
+  /* the minimised scalar f = sum_k w_k sign_k m_k / scale_k: one term
+   * (w = scale = 1) for optimise, two for pareto's weighted sums */
+  int nterms;
+  int term_metric[2];
+  double term_w[2], term_scale[2];
   sidetrack_constraint con[MAXC];
+  int have_x0;
+  double x0[MAXD];         /* start design override (pareto warm starts) */
+  int start_offset;        /* journal/tie-break index of start 0 */
+  int borrowed_journal;
   sidetrack_optimiser_options o;
   char digest[32];
   char algorithm[32];
@@ -134,6 +143,9 @@ sidetrack_opt sidetrack_opt_create(const sidetrack_problem pb) {
   for (size_t i = 0; i < opt->nd; i++) opt->dv[i] = *sidetrack_problem_design(pb, i);
   for (size_t i = 0; i < opt->ncon; i++) opt->con[i] = *sidetrack_problem_constraint(pb, i);
   if (sidetrack_problem_nobjectives(pb) > 0) opt->obj = *sidetrack_problem_objective(pb, 0);
+  opt->nterms = 1;
+  opt->term_metric[0] = sidetrack_metric_index(opt->obj.metric);
+  opt->term_w[0] = opt->term_scale[0] = 1.0;
   opt->o = *sidetrack_problem_optimiser(pb);
   snprintf(opt->algorithm, sizeof opt->algorithm, "%s", opt->o.algorithm);
   snprintf(opt->digest, sizeof opt->digest, "%s", sidetrack_problem_digest(pb));
@@ -144,7 +156,7 @@ sidetrack_opt sidetrack_opt_create(const sidetrack_problem pb) {
 
 void sidetrack_opt_destroy(sidetrack_opt opt) {
   if (!opt) return;
-  sidetrack_journal_close(opt->journal);
+  if (!opt->borrowed_journal) sidetrack_journal_close(opt->journal);
   pthread_mutex_destroy(&opt->lock);
   free(opt);
 }
@@ -238,6 +250,12 @@ static int better(const sidetrack_opt opt, int feas, double f, double viol, int 
   return seq < opt->best_seq;
 }
 
+/* The minimised value back in the objective's own sense. */
+static double reported(const sidetrack_opt opt, double fmin) {
+  if (opt->nterms > 1 || opt->term_w[0] != 1.0 || opt->term_scale[0] != 1.0) return fmin;
+  return opt->obj.sense == SIDETRACK_MAXIMIZE ? -fmin : fmin;
+}
+
 static int must_stop(const start_ctx *sc) { return sc->opt->stop || sc->opt->too_many_failures; }
 
 /* Evaluate the design of u; fills the NLopt view (minimised f, scaled c). */
@@ -290,6 +308,11 @@ static void evaluate(start_ctx *sc, const double *u) {
   int oi = sidetrack_metric_index(opt->obj.metric);
   double objective = es == SIDETRACK_EVAL_OK ? m[oi] : NAN;
   double fmin_sense = opt->obj.sense == SIDETRACK_MAXIMIZE ? -objective : objective;
+  if (opt->nterms > 1 || opt->term_w[0] != 1.0 || opt->term_scale[0] != 1.0) {
+    fmin_sense = 0;
+    for (int k = 0; k < opt->nterms; k++) fmin_sense += opt->term_w[k] * m[opt->term_metric[k]] / opt->term_scale[k];
+    objective = fmin_sense;
+  }
   int feasible = es == SIDETRACK_EVAL_OK;
   double viol = 0;
   for (size_t c = 0; c < opt->ncon; c++) {
@@ -315,6 +338,7 @@ static void evaluate(start_ctx *sc, const double *u) {
   memcpy(sc->memo_u, u, opt->nd * sizeof *u);
   sc->memo_valid = 1;
   long seq = sc->seq++;
+  int start_tag = opt->start_offset + sc->start;
 
   pthread_mutex_lock(&opt->lock);
   long id = ++opt->done;
@@ -325,19 +349,19 @@ static void evaluate(start_ctx *sc, const double *u) {
     memcpy(opt->start_x, x, opt->nd * sizeof *x);
     memcpy(opt->start_m, m, nm * sizeof *m);
   }
-  if (es == SIDETRACK_EVAL_OK && better(opt, feasible, fmin_sense, viol, sc->start, seq)) {
+  if (es == SIDETRACK_EVAL_OK && better(opt, feasible, fmin_sense, viol, start_tag, seq)) {
     opt->have_best = 1;
     opt->best_feasible = feasible;
     opt->best_obj = fmin_sense;
     opt->best_viol = viol;
-    opt->best_start = sc->start;
+    opt->best_start = start_tag;
     opt->best_seq = seq;
     opt->best_id = id;
     memcpy(opt->best_x, x, opt->nd * sizeof *x);
     memcpy(opt->best_m, m, nm * sizeof *m);
     memcpy(opt->best_c, cv, opt->ncon * sizeof *cv);
   }
-  sidetrack_evaluation ev = {id, sc->start, cached, opt->nd, x, m, cv, objective, feasible, es, reason,
+  sidetrack_evaluation ev = {id, start_tag, cached, opt->nd, x, m, cv, objective, feasible, es, reason,
                              steps, rhs, wall};
   if (opt->journal && !cached && sidetrack_journal_append(opt->journal, &ev) != SIDETRACK_OK &&
       !opt->fail_msg[0]) {
@@ -350,8 +374,7 @@ static void evaluate(start_ctx *sc, const double *u) {
            "%ld evaluations in a row failed (last: %s); stopping", sc->consecutive_failures, reason);
   }
   if (opt->progress) {
-    double best = opt->have_best ? (opt->obj.sense == SIDETRACK_MAXIMIZE ? -opt->best_obj : opt->best_obj)
-                                 : NAN;
+    double best = opt->have_best ? reported(opt, opt->best_obj) : NAN;
     opt->progress(opt->progress_ud, &ev, opt->done, opt->o.max_evaluations * opt->o.starts, best,
                   opt->have_best && opt->best_feasible);
   }
@@ -546,7 +569,7 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
   opt->have_best = opt->start_ok = opt->too_many_failures = 0;
   opt->stop = 0;
   double t0 = st_now();
-  if (opt->journal_path[0]) {
+  if (opt->journal_path[0] && !opt->borrowed_journal) {
     const char *keys[MAXD];
     for (size_t i = 0; i < opt->nd; i++) keys[i] = opt->dv[i].key;
     sidetrack_journal_close(opt->journal);
@@ -566,7 +589,8 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
     for (size_t i = 0; i < opt->nd; i++) {
       if (k == 0) {
         const sidetrack_design_var *d = &opt->dv[i];
-        ctx[k].u0[i] = (d->start - d->lower) / (d->upper - d->lower);
+        double x = opt->have_x0 ? opt->x0[i] : d->start;
+        ctx[k].u0[i] = (x - d->lower) / (d->upper - d->lower);
       } else {
         ctx[k].u0[i] = (double)(splitmix64(&rs) >> 11) * 0x1.0p-53;
       }
@@ -603,8 +627,7 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
   res->best_metrics = opt->best_m;
   res->best_constraints = opt->best_c;
   res->feasible = opt->have_best && opt->best_feasible;
-  res->best_objective =
-      opt->have_best ? (opt->obj.sense == SIDETRACK_MAXIMIZE ? -opt->best_obj : opt->best_obj) : NAN;
+  res->best_objective = opt->have_best ? reported(opt, opt->best_obj) : NAN;
   res->best_id = opt->best_id;
   res->wall_s = st_now() - t0;
   if (opt->fail_msg[0]) {
@@ -620,6 +643,45 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
     return SIDETRACK_ESOLVER;
   }
   return SIDETRACK_OK;
+}
+
+/* ---- hooks for pareto.c (internal.h) */
+
+sidetrack_status st_opt_set_terms(sidetrack_opt opt, int n, const int *metric, const double *w,
+                                  const double *scale) {
+  if (n < 1 || n > 2) return SIDETRACK_EINVAL;
+  opt->nterms = n;
+  for (int k = 0; k < n; k++) {
+    opt->term_metric[k] = metric[k];
+    opt->term_w[k] = w[k];
+    opt->term_scale[k] = scale[k];
+  }
+  return SIDETRACK_OK;
+}
+
+sidetrack_status st_opt_set_objective(sidetrack_opt opt, const sidetrack_objective *o) {
+  opt->obj = *o;
+  opt->nterms = 1;
+  opt->term_metric[0] = sidetrack_metric_index(o->metric);
+  opt->term_w[0] = opt->term_scale[0] = 1.0;
+  return opt->term_metric[0] < 0 ? SIDETRACK_EINVAL : SIDETRACK_OK;
+}
+
+sidetrack_status st_opt_add_constraint(sidetrack_opt opt, const sidetrack_constraint *c) {
+  if (opt->ncon >= MAXC) return SIDETRACK_EINVAL;
+  opt->con[opt->ncon++] = *c;
+  return SIDETRACK_OK;
+}
+
+void st_opt_set_start_design(sidetrack_opt opt, const double *x) {
+  opt->have_x0 = x != NULL;
+  if (x) memcpy(opt->x0, x, opt->nd * sizeof *x);
+}
+
+void st_opt_share_journal(sidetrack_opt opt, sidetrack_journal j, int start_offset) {
+  opt->journal = j;
+  opt->borrowed_journal = j != NULL;
+  opt->start_offset = start_offset;
 }
 
 /* accessors for the JSON writer */

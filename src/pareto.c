@@ -1,0 +1,470 @@
+/*
+ * pareto.c -- two-objective trade-off fronts (overcut against clearance,
+ * milling time against bit torque, ...), each sub-problem an `optimise` run
+ * through the same plumbing (algorithms, best-point tracking, failure
+ * capture, journal).
+ *
+ * Epsilon-constraint method (default), N points:
+ *   sub-problems 0 and 1 are the anchors: the optimum of objective 1 alone
+ *   (A1) and of objective 2 alone (A2), under the problem's constraints;
+ *   sub-problem k = 2..N-1 optimises objective 1 with objective 2 bounded:
+ *       f2 <= eps_j (f2 minimised) or f2 >= eps_j (maximised),
+ *       eps_j = f2(A2) + (f2(A1) - f2(A2)) j/(N-1),  j = k - 1 = 1..N-2,
+ *   i.e. bounds spread evenly between the two single-objective optima.
+ * Weighted sums: the same anchors, then minimise
+ *       w s1 f1/R1 + (1 - w) s2 f2/R2,  w = j/(N-1),
+ *   s = +1 for minimised and -1 for maximised objectives, R_i = |f_i(A1) -
+ *   f_i(A2)| (1 when zero) so that both terms weigh alike.
+ * Warm starts: sub-problem j starts from the design A2 + (A1 - A2) j/(N-1)
+ *   (componentwise), the neighbour-to-neighbour interpolation of the anchors.
+ *   It depends on the anchors only, never on which sub-problem finished
+ *   first, so threads and MPI ranks reproduce the serial front exactly.
+ *
+ * The front is the non-dominated set of EVERY distinct feasible evaluation
+ * of all sub-problems (feasible for the problem's own constraints), not just
+ * the sub-problem optima; it is sorted by objective 1's metric, ascending.
+ * The knee is the front point farthest from the chord between the front's
+ * ends, with both objectives scaled to [0, 1] over the front.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "internal.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+/* A distinct evaluated design: ok flag, design, metrics. */
+typedef struct {
+  size_t nd, nm, reclen;
+  pthread_mutex_t lock;
+  double *rec;  /* n records of reclen doubles: [ok, design..., metrics...] */
+  size_t n, cap;
+  long evaluations, failed;
+} collector;
+
+static void collect(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best,
+                    int feasible) {
+  collector *c = ud;
+  (void)done, (void)limit, (void)best, (void)feasible;
+  pthread_mutex_lock(&c->lock);
+  c->evaluations++;
+  if (ev->status != SIDETRACK_EVAL_OK) c->failed++;
+  if (c->n == c->cap) {
+    size_t cap = c->cap ? 2 * c->cap : 256;
+    double *r = realloc(c->rec, cap * c->reclen * sizeof *r);
+    if (!r) {
+      pthread_mutex_unlock(&c->lock);
+      return; /* the point is lost to the front, not to the journal */
+    }
+    c->rec = r;
+    c->cap = cap;
+  }
+  double *r = c->rec + c->n * c->reclen;
+  r[0] = ev->status == SIDETRACK_EVAL_OK ? 1.0 : 0.0;
+  memcpy(r + 1, ev->design, c->nd * sizeof *r);
+  memcpy(r + 1 + c->nd, ev->metrics, c->nm * sizeof *r);
+  c->n++;
+  pthread_mutex_unlock(&c->lock);
+}
+
+size_t sidetrack_nondominated(size_t n, const double *f1, const double *f2, const sidetrack_sense sense[2],
+                              int *keep) {
+  double s1 = sense[0] == SIDETRACK_MAXIMIZE ? -1 : 1, s2 = sense[1] == SIDETRACK_MAXIMIZE ? -1 : 1;
+  size_t count = 0;
+  for (size_t i = 0; i < n; i++) {
+    keep[i] = 1;
+    double a1 = s1 * f1[i], a2 = s2 * f2[i];
+    for (size_t j = 0; j < n && keep[i]; j++) {
+      if (j == i) continue;
+      double b1 = s1 * f1[j], b2 = s2 * f2[j];
+      if (b1 <= a1 && b2 <= a2 && (b1 < a1 || b2 < a2)) keep[i] = 0; /* j dominates i */
+      else if (b1 == a1 && b2 == a2 && j < i) keep[i] = 0;           /* duplicate: keep the first */
+    }
+    count += (size_t)keep[i];
+  }
+  return count;
+}
+
+static size_t g_cmp_len; /* qsort has no context argument in C11 */
+static int cmp_design(const void *a, const void *b) {
+  return memcmp((const double *)a + 1, (const double *)b + 1, g_cmp_len);
+}
+
+typedef struct {
+  double f1;
+  size_t rec;
+} order;
+static int cmp_order(const void *a, const void *b) {
+  double x = ((const order *)a)->f1, y = ((const order *)b)->f1;
+  return (x > y) - (x < y);
+}
+
+static int feasible_for(const sidetrack_problem pb, const double *m) {
+  for (size_t c = 0; c < sidetrack_problem_nconstraints(pb); c++) {
+    const sidetrack_constraint *k = sidetrack_problem_constraint(pb, c);
+    double v = m[sidetrack_metric_index(k->metric)];
+    if (!(k->op == SIDETRACK_LE ? v <= k->bound : v >= k->bound)) return 0;
+  }
+  return 1;
+}
+
+void sidetrack_pareto_result_free(sidetrack_pareto_result *res) {
+  if (!res) return;
+  for (size_t i = 0; i < res->npoints; i++) free(res->front[i].design);
+  free(res->front);
+  free(res->all_f1);
+  free(res->all_f2);
+  free(res->records);
+  memset(res, 0, sizeof *res);
+}
+
+/* Dedupe records by design, keep the feasible ones, build the front. */
+static sidetrack_status build_front(const sidetrack_problem pb, double *rec, size_t n, size_t reclen,
+                                    sidetrack_pareto_result *res) {
+  size_t nd = sidetrack_problem_ndesign(pb), nm = sidetrack_metric_count();
+  g_cmp_len = nd * sizeof(double);
+  qsort(rec, n, reclen * sizeof *rec, cmp_design);
+  size_t i1 = (size_t)sidetrack_metric_index(sidetrack_problem_objective(pb, 0)->metric);
+  size_t i2 = (size_t)sidetrack_metric_index(sidetrack_problem_objective(pb, 1)->metric);
+  double *f1 = malloc((n + 1) * sizeof *f1), *f2 = malloc((n + 1) * sizeof *f2);
+  size_t *which = malloc((n + 1) * sizeof *which);
+  int *keep = malloc((n + 1) * sizeof *keep);
+  if (!f1 || !f2 || !which || !keep) {
+    free(f1), free(f2), free(which), free(keep);
+    return SIDETRACK_ENOMEM;
+  }
+  /* distinct designs, in design order (the same for any arrival order) */
+  size_t nu = 0;
+  for (size_t r = 0; r < n; r++) {
+    if (nu > 0 && memcmp(rec + r * reclen + 1, rec + (nu - 1) * reclen + 1, g_cmp_len) == 0) {
+      if (rec[r * reclen] == 1.0) memcpy(rec + (nu - 1) * reclen, rec + r * reclen, reclen * sizeof *rec);
+      continue;
+    }
+    if (nu != r) memmove(rec + nu * reclen, rec + r * reclen, reclen * sizeof *rec);
+    nu++;
+  }
+  n = nu;
+  size_t nf = 0;
+  for (size_t r = 0; r < n; r++) {
+    const double *x = rec + r * reclen;
+    if (x[0] != 1.0 || !feasible_for(pb, x + 1 + nd)) continue;
+    f1[nf] = x[1 + nd + i1];
+    f2[nf] = x[1 + nd + i2];
+    which[nf++] = r;
+  }
+  sidetrack_sense sense[2] = {sidetrack_problem_objective(pb, 0)->sense,
+                              sidetrack_problem_objective(pb, 1)->sense};
+  size_t nfront = sidetrack_nondominated(nf, f1, f2, sense, keep);
+  order *ord = malloc((nfront + 1) * sizeof *ord);
+  res->front = calloc(nfront + 1, sizeof *res->front);
+  if (!ord || !res->front) {
+    free(f1), free(f2), free(which), free(keep), free(ord);
+    return SIDETRACK_ENOMEM;
+  }
+  size_t k = 0;
+  for (size_t i = 0; i < nf; i++)
+    if (keep[i]) ord[k++] = (order){f1[i], which[i]};
+  qsort(ord, nfront, sizeof *ord, cmp_order);
+  for (size_t i = 0; i < nfront; i++) {
+    sidetrack_pareto_point *pt = &res->front[i];
+    pt->ndesign = nd;
+    pt->design = malloc((nd + nm) * sizeof *pt->design);
+    if (!pt->design) {
+      res->npoints = i;
+      free(f1), free(f2), free(which), free(keep), free(ord);
+      return SIDETRACK_ENOMEM;
+    }
+    pt->metrics = pt->design + nd;
+    memcpy(pt->design, rec + ord[i].rec * reclen + 1, (nd + nm) * sizeof *pt->design);
+  }
+  res->npoints = nfront;
+  res->all_f1 = f1;
+  res->all_f2 = f2;
+  res->nall = nf;
+  res->feasible_evaluations = (long)nf;
+  /* knee: farthest from the chord of the ends, objectives scaled to [0, 1] */
+  res->knee = -1;
+  if (nfront >= 3) {
+    double a1 = res->front[0].metrics[i1], b1 = res->front[nfront - 1].metrics[i1];
+    double lo2 = INFINITY, hi2 = -INFINITY;
+    for (size_t i = 0; i < nfront; i++) {
+      lo2 = fmin(lo2, res->front[i].metrics[i2]);
+      hi2 = fmax(hi2, res->front[i].metrics[i2]);
+    }
+    double r1 = b1 - a1, r2 = hi2 - lo2, best = -1;
+    if (r1 > 0 && r2 > 0) {
+      double x0 = 0, y0 = (res->front[0].metrics[i2] - lo2) / r2;
+      double x1 = 1, y1 = (res->front[nfront - 1].metrics[i2] - lo2) / r2;
+      double len = hypot(x1 - x0, y1 - y0);
+      for (size_t i = 1; i + 1 < nfront; i++) {
+        double x = (res->front[i].metrics[i1] - a1) / r1, y = (res->front[i].metrics[i2] - lo2) / r2;
+        double dist = fabs((x1 - x0) * (y0 - y) - (x0 - x) * (y1 - y0)) / len;
+        if (dist > best) best = dist, res->knee = (long)i;
+      }
+    }
+  }
+  free(which), free(keep), free(ord);
+  res->records = malloc((n + 1) * reclen * sizeof *res->records);
+  if (!res->records) return SIDETRACK_ENOMEM;
+  memcpy(res->records, rec, n * reclen * sizeof *rec);
+  res->nrecords = n;
+  res->reclen = reclen;
+  return SIDETRACK_OK;
+}
+
+/* ---- sub-problems */
+
+typedef struct {
+  const sidetrack_problem pb;
+  const sidetrack_pareto_options *po;
+  sidetrack_journal journal;
+  sidetrack_evaluator_fn eval;
+  void *eval_ud;
+  collector *col;
+  pthread_mutex_t lock;
+  int next, count;          /* queue of sub-problems (indices into list) */
+  int *list;
+  /* per sub-problem inputs and outputs */
+  double *start;            /* [k][nd] start designs (NULL row: problem start) */
+  int *has_start;
+  double eps[1024];
+  double w[1024];
+  double anchor_f[2][2];    /* [anchor][objective] metric values */
+  double range[2];
+  double *best;             /* [k][nd] best design of each sub-problem */
+  int *ok;
+  sidetrack_status st;
+  char err[512];
+} plan;
+
+static void run_sub(plan *pl, int k) {
+  const sidetrack_problem pb = pl->pb;
+  size_t nd = sidetrack_problem_ndesign(pb);
+  sidetrack_opt opt = sidetrack_opt_create(pb);
+  if (!opt) {
+    pl->ok[k] = 0;
+    return;
+  }
+  const sidetrack_objective *o1 = sidetrack_problem_objective(pb, 0), *o2 = sidetrack_problem_objective(pb, 1);
+  if (k == 1) st_opt_set_objective(opt, o2);
+  else st_opt_set_objective(opt, o1);
+  if (k >= 2) {
+    int j = k - 1;
+    if (pl->po->method == SIDETRACK_PARETO_EPSILON) {
+      sidetrack_constraint c;
+      memset(&c, 0, sizeof c);
+      snprintf(c.metric, sizeof c.metric, "%s", o2->metric);
+      c.op = o2->sense == SIDETRACK_MAXIMIZE ? SIDETRACK_GE : SIDETRACK_LE;
+      c.bound = pl->eps[j];
+      st_opt_add_constraint(opt, &c);
+    } else {
+      int mi[2] = {sidetrack_metric_index(o1->metric), sidetrack_metric_index(o2->metric)};
+      double w = pl->w[j];
+      double ww[2] = {w * (o1->sense == SIDETRACK_MAXIMIZE ? -1 : 1),
+                      (1 - w) * (o2->sense == SIDETRACK_MAXIMIZE ? -1 : 1)};
+      st_opt_set_terms(opt, 2, mi, ww, pl->range);
+    }
+  }
+  if (pl->has_start[k]) st_opt_set_start_design(opt, pl->start + (size_t)k * nd);
+  st_opt_share_journal(opt, pl->journal, k);
+  sidetrack_opt_set_progress(opt, collect, pl->col);
+  if (pl->eval) sidetrack_opt_set_evaluator(opt, pl->eval, pl->eval_ud);
+  sidetrack_opt_set_starts(opt, 1, 1);
+  sidetrack_opt_result r;
+  sidetrack_status st = sidetrack_opt_run(opt, &r);
+  pl->ok[k] = st == SIDETRACK_OK && r.feasible;
+  if (st == SIDETRACK_OK || r.evaluations > 0) memcpy(pl->best + (size_t)k * nd, r.best_design, nd * sizeof(double));
+  if (st != SIDETRACK_OK && st != SIDETRACK_ESOLVER) {
+    pthread_mutex_lock(&pl->lock);
+    if (pl->st == SIDETRACK_OK) {
+      pl->st = st;
+      snprintf(pl->err, sizeof pl->err, "sub-problem %d: %s", k, sidetrack_opt_errmsg(opt));
+    }
+    pthread_mutex_unlock(&pl->lock);
+  }
+  sidetrack_opt_destroy(opt);
+}
+
+static void *sub_worker(void *arg) {
+  plan *pl = arg;
+  for (;;) {
+    pthread_mutex_lock(&pl->lock);
+    int i = pl->next < pl->count ? pl->next++ : -1;
+    pthread_mutex_unlock(&pl->lock);
+    if (i < 0) break;
+    run_sub(pl, pl->list[i]);
+  }
+  return NULL;
+}
+
+static void run_list(plan *pl, int *list, int count, int jobs) {
+  pl->list = list;
+  pl->count = count;
+  pl->next = 0;
+  if (jobs > count) jobs = count;
+  if (jobs <= 1) {
+    sub_worker(pl);
+    return;
+  }
+  pthread_t th[64];
+  int started = 0;
+  for (int t = 0; t < jobs && t < 64; t++)
+    if (pthread_create(&th[t], NULL, sub_worker, pl) == 0) started++;
+  if (started == 0) sub_worker(pl);
+  for (int t = 0; t < started; t++) pthread_join(th[t], NULL);
+}
+
+sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrack_pareto_options *po,
+                                      const char *journal, int resume, sidetrack_evaluator_fn eval,
+                                      void *eval_ud, sidetrack_pareto_result *res, char *msg,
+                                      size_t msglen) {
+  if (!pb || !po || !res) return SIDETRACK_EINVAL;
+  memset(res, 0, sizeof *res);
+  size_t nd = sidetrack_problem_ndesign(pb), nm = sidetrack_metric_count();
+  if (sidetrack_problem_nobjectives(pb) != 2 || nd == 0) {
+    st_msg(msg, msglen, "%s: a Pareto problem needs [design] variables and two [objective] lines",
+           sidetrack_problem_path(pb));
+    return SIDETRACK_EINVAL;
+  }
+  int N = po->points;
+  if (N < 2 || N > 1000) {
+    st_msg(msg, msglen, "--points: %d is outside 2..1000", N);
+    return SIDETRACK_EINVAL;
+  }
+  int nranks = po->nranks > 0 ? po->nranks : 1, rank = po->rank;
+  if (rank < 0 || rank >= nranks) return SIDETRACK_EINVAL;
+  double t0 = st_now();
+  collector col = {nd, nm, 1 + nd + nm, PTHREAD_MUTEX_INITIALIZER, NULL, 0, 0, 0, 0};
+  plan pl;
+  memset(&pl, 0, sizeof pl);
+  *(sidetrack_problem *)&pl.pb = pb;
+  pl.po = po;
+  pl.eval = eval;
+  pl.eval_ud = eval_ud;
+  pl.col = &col;
+  pthread_mutex_init(&pl.lock, NULL);
+  pl.start = calloc((size_t)N * nd, sizeof(double));
+  pl.best = calloc((size_t)N * nd, sizeof(double));
+  pl.has_start = calloc((size_t)N, sizeof(int));
+  pl.ok = calloc((size_t)N, sizeof(int));
+  sidetrack_status st = SIDETRACK_OK;
+  if (!pl.start || !pl.best || !pl.has_start || !pl.ok) {
+    st = SIDETRACK_ENOMEM;
+    goto out;
+  }
+  if (journal && journal[0]) {
+    const char *keys[64];
+    for (size_t i = 0; i < nd && i < 64; i++) keys[i] = sidetrack_problem_design(pb, i)->key;
+    /* ranks > 0 keep their own journal beside rank 0's */
+    char path[4200];
+    if (nranks > 1 && rank > 0) snprintf(path, sizeof path, "%s.rank%d", journal, rank);
+    else snprintf(path, sizeof path, "%s", journal);
+    st = sidetrack_journal_open(&pl.journal, path, sidetrack_problem_digest(pb), nd, keys,
+                                sidetrack_problem_nconstraints(pb), resume, msg, msglen);
+    if (st != SIDETRACK_OK) goto out;
+  }
+  int jobs = po->jobs > 0 ? po->jobs : (int)sysconf(_SC_NPROCESSORS_ONLN);
+  if (jobs < 1) jobs = 1;
+  /* anchors: every rank computes both (deterministic, so all agree) */
+  int anchors[2] = {0, 1};
+  run_list(&pl, anchors, 2, jobs);
+  res->subproblems = 2;
+  if (pl.st != SIDETRACK_OK) {
+    st = pl.st;
+    st_msg(msg, msglen, "%s", pl.err);
+    goto out;
+  }
+  if (!pl.ok[0] || !pl.ok[1]) {
+    st = SIDETRACK_ESOLVER;
+    st_msg(msg, msglen, "%s: the single-objective optimum of %s has no feasible design",
+           sidetrack_problem_path(pb),
+           sidetrack_problem_objective(pb, pl.ok[0] ? 1 : 0)->metric);
+    goto out;
+  }
+  /* anchor metrics: re-read from the collected records (exact designs) */
+  size_t i1 = (size_t)sidetrack_metric_index(sidetrack_problem_objective(pb, 0)->metric);
+  size_t i2 = (size_t)sidetrack_metric_index(sidetrack_problem_objective(pb, 1)->metric);
+  for (int a = 0; a < 2; a++) {
+    const double *x = pl.best + (size_t)a * nd;
+    int found = 0;
+    for (size_t r = 0; r < col.n && !found; r++) {
+      const double *rr = col.rec + r * col.reclen;
+      if (rr[0] == 1.0 && memcmp(rr + 1, x, nd * sizeof *x) == 0) {
+        pl.anchor_f[a][0] = rr[1 + nd + i1];
+        pl.anchor_f[a][1] = rr[1 + nd + i2];
+        found = 1;
+      }
+    }
+    if (!found) {
+      st = SIDETRACK_ESOLVER;
+      st_msg(msg, msglen, "anchor %d: best design not among the evaluations", a);
+      goto out;
+    }
+  }
+  for (int i = 0; i < 2; i++) {
+    double r = fabs(pl.anchor_f[0][i] - pl.anchor_f[1][i]);
+    pl.range[i] = r > 0 ? r : 1.0;
+  }
+  /* interior sub-problems k = 2..N-1 (j = 1..N-2) */
+  int nint = 0, *mine = calloc((size_t)N, sizeof(int));
+  if (!mine) {
+    st = SIDETRACK_ENOMEM;
+    goto out;
+  }
+  for (int k = 2; k < N; k++) {
+    int j = k - 1;
+    double frac = (double)j / (double)(N - 1);
+    pl.eps[j] = pl.anchor_f[1][1] + (pl.anchor_f[0][1] - pl.anchor_f[1][1]) * frac;
+    pl.w[j] = frac;
+    for (size_t i = 0; i < nd; i++) {
+      double a2 = pl.best[nd + i], a1 = pl.best[i];
+      pl.start[(size_t)k * nd + i] = a2 + (a1 - a2) * frac;
+    }
+    pl.has_start[k] = 1;
+    if ((k - 2) % nranks == rank) mine[nint++] = k;
+  }
+  run_list(&pl, mine, nint, jobs);
+  free(mine);
+  res->subproblems += nint;
+  for (int k = 0; k < N; k++)
+    if ((k < 2 || (k - 2) % nranks == rank) && !pl.ok[k]) res->subproblems_failed++;
+  if (pl.st != SIDETRACK_OK) {
+    st = pl.st;
+    st_msg(msg, msglen, "%s", pl.err);
+    goto out;
+  }
+  res->evaluations = col.evaluations;
+  res->failed_evaluations = col.failed;
+  st = sidetrack_pareto_from_records(pb, col.rec, col.n, col.reclen, res);
+  res->evaluations = col.evaluations;
+  res->failed_evaluations = col.failed;
+  res->subproblems = 2 + nint;
+out:
+  res->wall_s = st_now() - t0;
+  sidetrack_journal_close(pl.journal);
+  free(col.rec);
+  free(pl.start), free(pl.best), free(pl.has_start), free(pl.ok);
+  pthread_mutex_destroy(&pl.lock);
+  pthread_mutex_destroy(&col.lock);
+  return st;
+}
+
+sidetrack_status sidetrack_pareto_from_records(const sidetrack_problem pb, const double *buf, size_t nrec,
+                                               size_t reclen, sidetrack_pareto_result *res) {
+  size_t nd = sidetrack_problem_ndesign(pb), nm = sidetrack_metric_count();
+  if (reclen != 1 + nd + nm) return SIDETRACK_EINVAL;
+  double *copy = malloc((nrec + 1) * reclen * sizeof *copy);
+  if (!copy) return SIDETRACK_ENOMEM;
+  if (nrec) memcpy(copy, buf, nrec * reclen * sizeof *copy);
+  long ev = res->evaluations, fl = res->failed_evaluations;
+  int sp = res->subproblems, spf = res->subproblems_failed;
+  double wall = res->wall_s;
+  sidetrack_pareto_result_free(res);
+  res->evaluations = ev, res->failed_evaluations = fl, res->subproblems = sp;
+  res->subproblems_failed = spf, res->wall_s = wall;
+  sidetrack_status st = build_front(pb, copy, nrec, reclen, res);
+  free(copy);
+  return st;
+}
