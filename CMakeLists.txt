@@ -11,6 +11,7 @@ endif()
 option(SIDETRACK_WERROR "Treat warnings as errors" OFF)
 option(SIDETRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SIDETRACK_TESTS "Build the tests" ON)
+option(SIDETRACK_MPI "Distribute `sidetrack pareto` over MPI ranks when MPI is found" ON)
 
 include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)
@@ -72,10 +73,20 @@ target_link_libraries(libsidetrack
   PUBLIC m Threads::Threads)
 add_library(sidetrack::sidetrack ALIAS libsidetrack)
 
-# The CLI is a pure client of the public header.
+# The CLI is a pure client of the public header. MPI lives only here: the
+# library is rank-aware (sidetrack_pareto_options.rank/nranks), the CLI
+# moves the records between ranks.
 add_executable(sidetrack src/main.c)
 target_compile_options(sidetrack PRIVATE ${SIDETRACK_WARNINGS})
 target_link_libraries(sidetrack PRIVATE libsidetrack)
+if(SIDETRACK_MPI)
+  find_package(MPI COMPONENTS C)
+  if(MPI_C_FOUND)
+    target_compile_definitions(sidetrack PRIVATE SIDETRACK_HAVE_MPI=1)
+    target_link_libraries(sidetrack PRIVATE MPI::MPI_C)
+    message(STATUS "sidetrack pareto: MPI enabled (${MPI_C_LIBRARY_VERSION_STRING})")
+  endif()
+endif()
 
 add_executable(bench_simulate bench/bench_simulate.c)
 target_compile_options(bench_simulate PRIVATE ${SIDETRACK_WARNINGS})

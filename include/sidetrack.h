@@ -462,6 +462,15 @@ int sidetrack_journal_lookup(sidetrack_journal j, const double *design, double *
                              double *constraints, sidetrack_eval_status *status, char *reason,
                              size_t reasonlen, long *steps, long *rhs_evals, double *wall_s);
 long sidetrack_journal_count(sidetrack_journal j);
+/* Merge another journal into j (opened for writing): every evaluation of the
+ * journal at other_path whose design_key j does not hold yet is appended (the
+ * first row of each key; start, status, reason, counters and creation time
+ * kept, ids are j's), all in one transaction, and j's lookup cache follows.
+ * other must have j's digest, design keys and metrics, else EINVAL with a
+ * one-line message; nothing is copied on any error. *imported (may be NULL)
+ * gets the number of rows copied. MPI rank 0 merges FILE.rankN this way. */
+sidetrack_status sidetrack_journal_import(sidetrack_journal j, const char *other_path, long *imported,
+                                          char *msg, size_t msglen);
 /* List (human table) or export (CSV) every evaluation. */
 sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int csv, char *msg,
                                           size_t msglen);

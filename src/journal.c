@@ -51,6 +51,10 @@
  * different designs. When a design appears in several rows the first one (the
  * lowest id) answers lookups.
  *
+ * sidetrack_journal_import() merges another journal of the same problem (the
+ * FILE.rankN of an MPI run) into one opened for writing: the rows whose
+ * design_key it does not hold, copied in one transaction.
+ *
  * A handle opened for writing loads every row into an in-memory hash table on
  * design_key; sidetrack_journal_lookup() uses only that table (no SQL), and
  * appends go into it too. One handle may be shared by the threads of a
@@ -974,6 +978,174 @@ long sidetrack_journal_count(sidetrack_journal j) {
   }
   pthread_mutex_unlock(&j->mu);
   return n;
+}
+
+/* ----------------------------------------------------------------- import */
+
+/* Forget the in-memory table (entries and slots). */
+static void table_clear(sidetrack_journal j) {
+  for (size_t i = 0; i < j->nentries; i++) entry_free(&j->entries[i]);
+  j->nentries = 0;
+  if (j->slots) memset(j->slots, 0, j->nslots * sizeof *j->slots);
+}
+
+/* Rows are copied column for column (start, status, reason, counters and
+ * the creation time of the evaluation kept; the id is j's own), the first row
+ * of each design_key only, inside one BEGIN IMMEDIATE ... COMMIT. The table
+ * takes each copied row as it goes; if anything fails the transaction is
+ * rolled back and the table reloaded from the file, so j stays as it was. */
+sidetrack_status sidetrack_journal_import(sidetrack_journal j, const char *other_path, long *imported,
+                                          char *msg, size_t msglen) {
+  if (imported) *imported = 0;
+  if (!j || !other_path || !*other_path) {
+    st_msg(msg, msglen, "journal import: invalid arguments");
+    return SIDETRACK_EINVAL;
+  }
+  sidetrack_journal o = NULL;
+  char omsg[ERRLEN];
+  sidetrack_status s = sidetrack_journal_open_read(&o, other_path, omsg, sizeof omsg);
+  if (s != SIDETRACK_OK) {
+    st_msg(msg, msglen, "%s", omsg);
+    return s;
+  }
+  pthread_mutex_lock(&j->mu);
+  sqlite3_stmt *sel = NULL, *ins = NULL;
+  int in_tx = 0, touched = 0;
+  long copied = 0;
+  if (j->readonly) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: journal opened read-only", j->path);
+    s = SIDETRACK_EINVAL;
+    goto out;
+  }
+  if (strcmp(o->digest, j->digest) != 0) {
+    snprintf(j->errmsg, sizeof j->errmsg,
+             "%s: cannot import: journal belongs to another problem (digest %s, %s has %s)",
+             other_path, o->digest, j->path, j->digest);
+    s = SIDETRACK_EINVAL;
+    goto out;
+  }
+  if (!lists_equal(o->design_keys, o->ndesign, (const char *const *)j->design_keys, j->ndesign)) {
+    char *theirs = join_list((const char *const *)o->design_keys, o->ndesign);
+    char *mine = join_list((const char *const *)j->design_keys, j->ndesign);
+    snprintf(j->errmsg, sizeof j->errmsg,
+             "%s: cannot import: journal belongs to another problem (design variables %s, %s has "
+             "%s)",
+             other_path, theirs ? theirs : "?", j->path, mine ? mine : "?");
+    free(theirs);
+    free(mine);
+    s = SIDETRACK_EINVAL;
+    goto out;
+  }
+  if (!lists_equal(o->metric_names, o->nmetrics, (const char *const *)j->metric_names,
+                   j->nmetrics)) {
+    snprintf(j->errmsg, sizeof j->errmsg,
+             "%s: cannot import: journal was written with other metrics than %s", other_path,
+             j->path);
+    s = SIDETRACK_EINVAL;
+    goto out;
+  }
+  int rc = sqlite3_prepare_v2(o->db,
+                              "SELECT id, start, design_key, design, metrics, constraints, objective,"
+                              " feasible, status, reason, steps, rhs_evals, wall_s, created"
+                              " FROM evaluations ORDER BY id",
+                              -1, &sel, NULL);
+  if (rc != SQLITE_OK) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot read journal: %s", other_path,
+             sqlite3_errmsg(o->db));
+    s = sql_status(rc);
+    goto out;
+  }
+  rc = sqlite3_prepare_v2(j->db,
+                          "INSERT INTO evaluations(start, design_key, design, metrics, constraints,"
+                          " objective, feasible, status, reason, steps, rhs_evals, wall_s, created)"
+                          " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12,"
+                          " coalesce(?13, strftime('%Y-%m-%dT%H:%M:%fZ', 'now')))",
+                          -1, &ins, NULL);
+  if (rc == SQLITE_OK) rc = exec(j->db, "BEGIN IMMEDIATE");
+  if (rc != SQLITE_OK) {
+    s = jfail(j, rc, "cannot import into journal");
+    goto out;
+  }
+  in_tx = 1;
+  while ((rc = sqlite3_step(sel)) == SQLITE_ROW) {
+    long id = (long)sqlite3_column_int64(sel, 0);
+    const char *key = col_text(sel, 2), *mj = col_text(sel, 4), *cj = col_text(sel, 5),
+               *status = col_text(sel, 8);
+    if (!key || !mj || !cj || !status) {
+      snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot import: evaluation %ld is incomplete",
+               other_path, id);
+      s = SIDETRACK_EIO;
+      goto out;
+    }
+    if (j->nslots && *table_find(j, key, fnv1a(key)) != 0) continue; /* held (or just copied) */
+    st_jentry e;
+    int r = entry_make(&e, j->nmetrics, key, mj, NULL, cj, NULL, 0,
+                       strcmp(status, "ok") == 0 ? SIDETRACK_EVAL_OK : SIDETRACK_EVAL_FAILED,
+                       col_text(sel, 9), (long)sqlite3_column_int64(sel, 10),
+                       (long)sqlite3_column_int64(sel, 11), col_double(sel, 12));
+    if (r == -2) {
+      snprintf(j->errmsg, sizeof j->errmsg,
+               "%s: cannot import: evaluation %ld: malformed metrics or constraints (expected %zu "
+               "metrics)",
+               other_path, id, j->nmetrics);
+      s = SIDETRACK_EIO;
+      goto out;
+    }
+    if (r != 0 || table_insert(j, &e) != 0) {
+      touched = 1; /* table_insert may have grown the table */
+      snprintf(j->errmsg, sizeof j->errmsg, "%s: out of memory importing %s", j->path, other_path);
+      s = SIDETRACK_ENOMEM;
+      goto out;
+    }
+    touched = 1;
+    /* select column c (1..13) is insert parameter c */
+    for (int c = 1; c <= 13; c++) sqlite3_bind_value(ins, c, sqlite3_column_value(sel, c));
+    rc = sqlite3_step(ins);
+    sqlite3_reset(ins);
+    sqlite3_clear_bindings(ins);
+    if (rc != SQLITE_DONE) {
+      s = jfail(j, rc, "cannot import into journal");
+      goto out;
+    }
+    copied++;
+  }
+  if (rc != SQLITE_DONE) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot read journal: %s", other_path,
+             sqlite3_errmsg(o->db));
+    s = sql_status(rc);
+    goto out;
+  }
+  rc = exec(j->db, "COMMIT");
+  if (rc != SQLITE_OK) {
+    s = jfail(j, rc, "cannot import into journal");
+    goto out;
+  }
+  in_tx = 0;
+  j->count += copied;
+  if (imported) *imported = copied;
+out:
+  if (sel) sqlite3_finalize(sel);
+  if (ins) sqlite3_finalize(ins);
+  if (in_tx) {
+    /* nothing of the import stays: neither rows nor cache entries */
+    exec(j->db, "ROLLBACK");
+    if (touched) {
+      char keep[ERRLEN];
+      snprintf(keep, sizeof keep, "%s", j->errmsg);
+      table_clear(j);
+      if (table_load(j) != SIDETRACK_OK) {
+        char again[ERRLEN];
+        snprintf(again, sizeof again, "%s", j->errmsg);
+        snprintf(j->errmsg, sizeof j->errmsg, "%.480s; reloading the cache: %.480s", keep, again);
+      } else {
+        snprintf(j->errmsg, sizeof j->errmsg, "%s", keep);
+      }
+    }
+  }
+  if (s != SIDETRACK_OK) st_msg(msg, msglen, "%s", j->errmsg);
+  pthread_mutex_unlock(&j->mu);
+  sidetrack_journal_close(o);
+  return s;
 }
 
 /* ----------------------------------------------------------------- export */

@@ -19,6 +19,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#ifdef SIDETRACK_HAVE_MPI
+#include <mpi.h>
+#endif
+
 enum { EXIT_FAIL = 1, EXIT_USAGE = 2 };
 
 static int fail(int code, const char *msg) {
@@ -33,6 +37,12 @@ static void usage(FILE *f) {
           "       sidetrack optimise PROBLEM [--algorithm A] [--max-evaluations N] [--seed S]\n"
           "                          [--starts N] [--jobs N] [--journal FILE] [--resume]\n"
           "                          [--json PATH|-] [--set KEY=VALUE]... [--quiet]\n"
+          "                          [--verify]\n"
+          "       sidetrack pareto PROBLEM [--points N] [--method epsilon|weighted] [--jobs N]\n"
+          "                          [--journal FILE] [--resume] [--json PATH|-] [--plot PATH]\n"
+          "                          [--csv PATH] [--algorithm A] [--max-evaluations N]\n"
+          "                          [--set KEY=VALUE]... [--quiet]\n"
+          "       sidetrack verify RESULT.json [--point I] [--json PATH|-]\n"
           "       sidetrack journal FILE [--csv PATH|-]\n"
           "       sidetrack keys            list every problem-file key, its SI unit and source\n"
           "       sidetrack --version | --help\n"
@@ -53,6 +63,15 @@ static void usage(FILE *f) {
           "  --starts N       N local searches from seeded start points, run on --jobs threads\n"
           "                   (default: one per core)\n"
           "  --seed S         seed of the stochastic algorithms and of the start points\n"
+          "  --verify         re-simulate the best design at the end (see verify)\n"
+          "pareto    traces the front of PROBLEM's two objectives: the anchors (each\n"
+          "          objective alone), then --points - 2 sub-problems (epsilon bounds or\n"
+          "          weights between them) on --jobs threads; under mpirun the\n"
+          "          sub-problems are spread over the ranks and rank 0 merges\n"
+          "verify    re-simulates an optimum (optimise JSON) or a front point (pareto\n"
+          "          JSON, --point I): same settings, tighter tolerances, the other\n"
+          "          integrator, twice the duration, +-1 %% of each range;\n"
+          "          exit 0 verified, 1 not\n"
           "journal   lists a journal, or exports it as CSV\n"
           "exit status: 0 ok, 1 simulation failed or no feasible design, 2 bad input,\n"
           "             130 interrupted (Ctrl-C; the journal is kept, --resume continues)\n");
@@ -164,8 +183,10 @@ static int cmd_keys(void) {
     const sidetrack_param_info *k = sidetrack_param_at(i);
     sidetrack_params p;
     char v[64];
+    double x;
     sidetrack_params_preset(&p, "paper");
-    sidetrack_params_format(&p, k->key, v, sizeof v);
+    if (sidetrack_params_get(&p, k->key, &x) == SIDETRACK_OK) snprintf(v, sizeof v, "%.10g", x);
+    else sidetrack_params_format(&p, k->key, v, sizeof v);
     printf("%-30s %-22s %-12s %s\n", k->key, v, k->choices ? k->choices : k->si_unit, k->help);
   }
   return 0;
@@ -249,6 +270,20 @@ done:
   return code;
 }
 
+/* ------------------------------------------------------------------ verify */
+
+static void print_verify(FILE *f, const sidetrack_verify_report *rep) {
+  fprintf(f, "\n  %-17s %-50s %16s %16s %11s %10s  %s\n", "check", "quantity", "reference", "value",
+          "difference", "tolerance", "result");
+  for (size_t i = 0; i < rep->nchecks; i++) {
+    const sidetrack_verify_check *c = &rep->checks[i];
+    fprintf(f, "  %-17s %-50s %16.10g %16.10g %11.3e %10.3e  %s\n", c->check, c->quantity,
+            c->reference, c->value, c->diff, c->tolerance, c->pass ? "pass" : "FAIL");
+  }
+  fprintf(f, "\n  active constraints: %s\n  verified: %s (tolerance %.3g relative)\n",
+          rep->active[0] ? rep->active : "none", rep->verified ? "yes" : "NO", rep->tolerance);
+}
+
 /* ---------------------------------------------------------------- optimise */
 
 static sidetrack_opt g_opt; /* for the SIGINT handler */
@@ -328,7 +363,7 @@ static int cmd_optimise(int argc, char **argv) {
   const char *problem = NULL, *json = NULL, *journal = NULL, *algorithm = NULL;
   long maxeval = 0, starts = 0, jobs = 0;
   unsigned long seed = 0;
-  int have_seed = 0, resume = 0, quiet = 0;
+  int have_seed = 0, resume = 0, quiet = 0, verify = 0;
   char msg[1024];
   for (int i = 0; i < argc; i++) {
     const char *a = argv[i];
@@ -362,6 +397,8 @@ static int cmd_optimise(int argc, char **argv) {
       resume = 1;
     } else if (strcmp(a, "--quiet") == 0) {
       quiet = 1;
+    } else if (strcmp(a, "--verify") == 0) {
+      verify = 1;
     } else if (a[0] == '-' && a[1] != '\0') {
       snprintf(msg, sizeof msg, "%s: unknown option (see sidetrack --help)", a);
       return fail(EXIT_USAGE, msg);
@@ -426,11 +463,12 @@ static int cmd_optimise(int argc, char **argv) {
     goto done;
   }
   int json_stdout = json && strcmp(json, "-") == 0;
-  if (st == SIDETRACK_OK && json && sidetrack_write_opt_json(json, pb, opt, &res, msg, sizeof msg) != SIDETRACK_OK) {
+  if (st == SIDETRACK_OK && !res.stopped && json &&
+      sidetrack_write_opt_json(json, pb, opt, &res, msg, sizeof msg) != SIDETRACK_OK) {
     code = fail(EXIT_USAGE, msg);
     goto done;
   }
-  if (!json_stdout || st != SIDETRACK_OK)
+  if (!json_stdout || st != SIDETRACK_OK || res.stopped)
     print_opt_summary(json_stdout ? stderr : stdout, pb, &res, algorithm ? algorithm : oo->algorithm, jpath);
   if (st != SIDETRACK_OK) {
     snprintf(msg, sizeof msg, "%s: %s", problem, sidetrack_opt_errmsg(opt));
@@ -439,6 +477,17 @@ static int cmd_optimise(int argc, char **argv) {
     code = fail(130, "interrupted: the journal keeps every finished evaluation; rerun with --resume");
   } else if (!res.feasible) {
     code = fail(EXIT_FAIL, "no feasible design found");
+  } else if (verify) {
+    sidetrack_verify_report rep;
+    memset(&rep, 0, sizeof rep);
+    if (sidetrack_verify_design(pb, res.best_design, res.best_metrics, 0, NULL, NULL, &rep, msg,
+                                sizeof msg) != SIDETRACK_OK) {
+      code = fail(EXIT_FAIL, msg);
+    } else {
+      print_verify(json_stdout ? stderr : stdout, &rep);
+      if (!rep.verified) code = fail(EXIT_FAIL, "the best design did not verify");
+    }
+    sidetrack_verify_report_free(&rep);
   }
 done:
   g_opt = NULL;
@@ -490,6 +539,249 @@ static int cmd_journal(int argc, char **argv) {
   return code;
 }
 
+static int cmd_verify(int argc, char **argv) {
+  const char *path = NULL, *json = NULL;
+  long point = -1;
+  char msg[1024];
+  for (int i = 0; i < argc; i++) {
+    const char *a = argv[i];
+    if (strcmp(a, "--json") == 0 || strcmp(a, "--point") == 0) {
+      if (i + 1 >= argc) {
+        snprintf(msg, sizeof msg, "%s: missing argument (see sidetrack --help)", a);
+        return fail(EXIT_USAGE, msg);
+      }
+      const char *v = argv[++i];
+      if (strcmp(a, "--json") == 0) {
+        json = v;
+      } else {
+        char *end = NULL;
+        errno = 0;
+        point = strtol(v, &end, 10);
+        if (!*v || *end || errno || point < 0) {
+          snprintf(msg, sizeof msg, "--point %s: expected a front index 0, 1, ...", v);
+          return fail(EXIT_USAGE, msg);
+        }
+      }
+    } else if (a[0] == '-' && a[1] != '\0') {
+      snprintf(msg, sizeof msg, "%s: unknown option (see sidetrack --help)", a);
+      return fail(EXIT_USAGE, msg);
+    } else if (!path) {
+      path = a;
+    } else {
+      return fail(EXIT_USAGE, "verify: one RESULT.json only");
+    }
+  }
+  if (!path) return fail(EXIT_USAGE, "verify: missing RESULT.json (see sidetrack --help)");
+  if (json && probe_file(json, msg, sizeof msg) != 0) return fail(EXIT_USAGE, msg);
+  sidetrack_verify_report rep;
+  memset(&rep, 0, sizeof rep);
+  sidetrack_status st = sidetrack_verify_file(path, point, &rep, msg, sizeof msg);
+  if (st != SIDETRACK_OK) {
+    sidetrack_verify_report_free(&rep);
+    return fail(st == SIDETRACK_ESOLVER || st == SIDETRACK_ESTEPS ? EXIT_FAIL : EXIT_USAGE, msg);
+  }
+  int code = rep.verified ? 0 : EXIT_FAIL;
+  if (json && sidetrack_write_verify_json(json, &rep, msg, sizeof msg) != SIDETRACK_OK)
+    code = fail(EXIT_USAGE, msg);
+  if (!json || strcmp(json, "-") != 0) {
+    if (point >= 0) printf("sidetrack verify %s --point %ld\n", path, point);
+    else printf("sidetrack verify %s\n", path);
+    print_verify(stdout, &rep);
+  }
+  sidetrack_verify_report_free(&rep);
+  return code;
+}
+
+/* ------------------------------------------------------------------ pareto */
+
+static int cmd_pareto(int argc, char **argv) {
+  const char *problem = NULL, *json = NULL, *journal = NULL, *plot = NULL, *csv = NULL, *algorithm = NULL;
+  long points = 8, jobs = 0, maxeval = 0;
+  int resume = 0, quiet = 0;
+  sidetrack_pareto_method method = SIDETRACK_PARETO_EPSILON;
+  char msg[1024];
+  int rank = 0, nranks = 1;
+#ifdef SIDETRACK_HAVE_MPI
+  /* only under a launcher: a plain run stays free of MPI start-up */
+  int use_mpi = getenv("OMPI_COMM_WORLD_SIZE") || getenv("PMI_SIZE") || getenv("PMIX_RANK");
+  if (use_mpi) {
+    MPI_Init(NULL, NULL);
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &nranks);
+  }
+#endif
+  int code = 0;
+  sidetrack_problem pb = sidetrack_problem_create();
+  for (int i = 0; i < argc && !code; i++) {
+    const char *a = argv[i];
+    int takes = strcmp(a, "--set") == 0 || strcmp(a, "--json") == 0 || strcmp(a, "--journal") == 0 ||
+                strcmp(a, "--plot") == 0 || strcmp(a, "--csv") == 0 || strcmp(a, "--points") == 0 ||
+                strcmp(a, "--method") == 0 || strcmp(a, "--jobs") == 0 || strcmp(a, "--algorithm") == 0 ||
+                strcmp(a, "--max-evaluations") == 0;
+    if (takes) {
+      if (i + 1 >= argc) {
+        snprintf(msg, sizeof msg, "%s: missing argument (see sidetrack --help)", a);
+        code = fail(EXIT_USAGE, msg);
+        break;
+      }
+      const char *v = argv[++i];
+      if (strcmp(a, "--json") == 0) json = v;
+      else if (strcmp(a, "--journal") == 0) journal = v;
+      else if (strcmp(a, "--plot") == 0) plot = v;
+      else if (strcmp(a, "--csv") == 0) csv = v;
+      else if (strcmp(a, "--algorithm") == 0) algorithm = v;
+      else if (strcmp(a, "--method") == 0) {
+        if (strcmp(v, "epsilon") == 0) method = SIDETRACK_PARETO_EPSILON;
+        else if (strcmp(v, "weighted") == 0) method = SIDETRACK_PARETO_WEIGHTED;
+        else {
+          snprintf(msg, sizeof msg, "--method %s: expected epsilon or weighted", v);
+          code = fail(EXIT_USAGE, msg);
+        }
+      } else if (strcmp(a, "--set") != 0) {
+        char *end = NULL;
+        errno = 0;
+        long n = strtol(v, &end, 10);
+        if (!*v || *end || errno || n < 1 || n > 100000000) {
+          snprintf(msg, sizeof msg, "%s %s: expected a positive integer", a, v);
+          code = fail(EXIT_USAGE, msg);
+        } else if (strcmp(a, "--points") == 0) points = n;
+        else if (strcmp(a, "--jobs") == 0) jobs = n;
+        else maxeval = n;
+      }
+    } else if (strcmp(a, "--resume") == 0) {
+      resume = 1;
+    } else if (strcmp(a, "--quiet") == 0) {
+      quiet = 1;
+    } else if (a[0] == '-' && a[1] != '\0') {
+      snprintf(msg, sizeof msg, "%s: unknown option (see sidetrack --help)", a);
+      code = fail(EXIT_USAGE, msg);
+    } else if (!problem) {
+      problem = a;
+    } else {
+      snprintf(msg, sizeof msg, "%s: unexpected argument, PROBLEM is already %s", a, problem);
+      code = fail(EXIT_USAGE, msg);
+    }
+  }
+  if (!code && !problem) code = fail(EXIT_USAGE, "pareto: missing PROBLEM file (see sidetrack --help)");
+  if (!code) code = load_problem(pb, problem, argc, argv, 1);
+  if (!code && (sidetrack_problem_nobjectives(pb) != 2 || sidetrack_problem_ndesign(pb) == 0)) {
+    snprintf(msg, sizeof msg, "%s: a Pareto problem needs [design] variables and two [objective] lines",
+             problem);
+    code = fail(EXIT_USAGE, msg);
+  }
+  if (!code && points < 2) code = fail(EXIT_USAGE, "--points: at least 2");
+  sidetrack_optimiser_options *oo = code ? NULL : sidetrack_problem_optimiser_mut(pb);
+  if (!code && algorithm) snprintf(oo->algorithm, sizeof oo->algorithm, "%s", algorithm);
+  if (!code && maxeval) oo->max_evaluations = maxeval;
+  if (!code && sidetrack_optimiser_options_validate(oo, msg, sizeof msg) != SIDETRACK_OK)
+    code = fail(EXIT_USAGE, msg);
+  char jpath[4096] = "";
+  if (!code) {
+    if (journal) snprintf(jpath, sizeof jpath, "%s", journal);
+    else default_journal(problem, json, jpath, sizeof jpath);
+  }
+  if (!code && rank == 0 &&
+      ((json && probe_file(json, msg, sizeof msg) != 0) || (csv && probe_file(csv, msg, sizeof msg) != 0) ||
+       (plot && probe_file(plot, msg, sizeof msg) != 0)))
+    code = fail(EXIT_USAGE, msg);
+  sidetrack_pareto_options po = {method, (int)points, (int)jobs, rank, nranks};
+  sidetrack_pareto_result res;
+  memset(&res, 0, sizeof res);
+  sidetrack_status st = SIDETRACK_OK;
+  if (!code) {
+    if (!quiet && rank == 0 && isatty(2))
+      fprintf(stderr, "  tracing %ld points (%s), %d rank(s) ...\n", points,
+              method == SIDETRACK_PARETO_WEIGHTED ? "weighted sums" : "epsilon-constraint", nranks);
+    st = sidetrack_pareto_run(pb, &po, jpath, resume, NULL, NULL, &res, msg, sizeof msg);
+  }
+#ifdef SIDETRACK_HAVE_MPI
+  if (nranks > 1) {
+    /* every rank learns whether any failed, so nobody waits forever */
+    int bad = code || st != SIDETRACK_OK, anybad = 0;
+    MPI_Allreduce(&bad, &anybad, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    if (anybad) {
+      if (bad && !code) code = fail(EXIT_FAIL, msg);
+      if (!code) code = EXIT_FAIL; /* another rank failed and said so */
+    } else {
+      long counts[2] = {res.evaluations, res.failed_evaluations}, sums[2] = {0, 0};
+      MPI_Reduce(counts, sums, 2, MPI_LONG, MPI_SUM, 0, MPI_COMM_WORLD);
+      int n = (int)(res.nrecords * res.reclen);
+      int *ns = rank == 0 ? calloc((size_t)nranks, sizeof *ns) : NULL;
+      MPI_Gather(&n, 1, MPI_INT, ns, 1, MPI_INT, 0, MPI_COMM_WORLD);
+      int *displ = NULL, total = 0;
+      double *all = NULL;
+      if (rank == 0) {
+        displ = calloc((size_t)nranks, sizeof *displ);
+        for (int r = 0; r < nranks; r++) displ[r] = total, total += ns[r];
+        all = malloc(((size_t)total + 1) * sizeof *all);
+      }
+      MPI_Gatherv(res.records, n, MPI_DOUBLE, all, ns, displ, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+      if (rank == 0) {
+        size_t reclen = res.reclen;
+        st = sidetrack_pareto_from_records(pb, all, (size_t)total / reclen, reclen, &res);
+        res.evaluations = sums[0];
+        res.failed_evaluations = sums[1];
+        /* merge the ranks' journals into rank 0's */
+        sidetrack_journal j = NULL;
+        const char *keys[64];
+        size_t nd = sidetrack_problem_ndesign(pb);
+        for (size_t i = 0; i < nd && i < 64; i++) keys[i] = sidetrack_problem_design(pb, i)->key;
+        if (st == SIDETRACK_OK &&
+            sidetrack_journal_open(&j, jpath, sidetrack_problem_digest(pb), nd, keys,
+                                   sidetrack_problem_nconstraints(pb), 1, msg, sizeof msg) == SIDETRACK_OK) {
+          for (int r = 1; r < nranks; r++) {
+            char other[4200];
+            long imported = 0;
+            snprintf(other, sizeof other, "%s.rank%d", jpath, r);
+            if (sidetrack_journal_import(j, other, &imported, msg, sizeof msg) != SIDETRACK_OK) {
+              fprintf(stderr, "sidetrack: warning: %s\n", msg);
+            } else {
+              remove(other);
+              snprintf(other, sizeof other, "%s.rank%d-wal", jpath, r);
+              remove(other);
+              snprintf(other, sizeof other, "%s.rank%d-shm", jpath, r);
+              remove(other);
+            }
+          }
+          sidetrack_journal_close(j);
+        }
+      }
+      free(ns), free(displ), free(all);
+    }
+  }
+#endif
+  if (!code && rank == 0) {
+    if (st != SIDETRACK_OK) {
+      code = fail(st == SIDETRACK_EINVAL || st == SIDETRACK_EIO ? EXIT_USAGE : EXIT_FAIL, msg);
+    } else if ((json && sidetrack_write_pareto_json(json, pb, &po, &res, jpath, msg, sizeof msg)) ||
+               (csv && sidetrack_write_pareto_csv(csv, pb, &res, msg, sizeof msg)) ||
+               (plot && sidetrack_write_pareto_plot(plot, pb, &res, msg, sizeof msg))) {
+      code = fail(EXIT_USAGE, msg);
+    } else if (!json || strcmp(json, "-") != 0) {
+      const sidetrack_objective *o1 = sidetrack_problem_objective(pb, 0), *o2 = sidetrack_problem_objective(pb, 1);
+      int i1 = sidetrack_metric_index(o1->metric), i2 = sidetrack_metric_index(o2->metric);
+      printf("sidetrack pareto %s: %s %s vs %s %s, %d points (%s), %d rank(s)\n", problem,
+             o1->sense == SIDETRACK_MAXIMIZE ? "max" : "min", o1->metric,
+             o2->sense == SIDETRACK_MAXIMIZE ? "max" : "min", o2->metric, po.points,
+             method == SIDETRACK_PARETO_WEIGHTED ? "weighted" : "epsilon", nranks);
+      printf("  %5s %22s %22s\n", "point", o1->metric, o2->metric);
+      for (size_t i = 0; i < res.npoints; i++)
+        printf("  %5zu %22.10g %22.10g%s\n", i, res.front[i].metrics[i1], res.front[i].metrics[i2],
+               (long)i == res.knee ? "   <- knee" : "");
+      printf("  front of %zu points from %ld distinct feasible designs; %ld evaluations (%ld failed), "
+             "%.2f s\n  journal %s\n",
+             res.npoints, res.feasible_evaluations, res.evaluations, res.failed_evaluations, res.wall_s,
+             jpath);
+    }
+  }
+  sidetrack_pareto_result_free(&res);
+  sidetrack_problem_destroy(pb);
+#ifdef SIDETRACK_HAVE_MPI
+  if (use_mpi) MPI_Finalize();
+#endif
+  return code;
+}
+
 int main(int argc, char **argv) {
   if (argc < 2) {
     usage(stderr);
@@ -508,7 +800,9 @@ int main(int argc, char **argv) {
   if (strcmp(cmd, "keys") == 0) return cmd_keys();
   if (strcmp(cmd, "optimise") == 0 || strcmp(cmd, "optimize") == 0) return cmd_optimise(argc - 2, argv + 2);
   if (strcmp(cmd, "journal") == 0) return cmd_journal(argc - 2, argv + 2);
+  if (strcmp(cmd, "pareto") == 0) return cmd_pareto(argc - 2, argv + 2);
+  if (strcmp(cmd, "verify") == 0) return cmd_verify(argc - 2, argv + 2);
   char msg[256];
-  snprintf(msg, sizeof msg, "%s: unknown command (simulate, optimise, journal, keys; see sidetrack --help)", cmd);
+  snprintf(msg, sizeof msg, "%s: unknown command (simulate, optimise, pareto, verify, journal, keys; see sidetrack --help)", cmd);
   return fail(EXIT_USAGE, msg);
 }

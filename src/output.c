@@ -272,6 +272,76 @@ sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_prob
   return finish(&b, root, path, msg, msglen);
 }
 
+/* ------------------------------------------------------------ pareto JSON */
+
+sidetrack_status sidetrack_write_pareto_json(const char *path, const sidetrack_problem pb,
+                                             const sidetrack_pareto_options *po,
+                                             const sidetrack_pareto_result *res, const char *journal,
+                                             char *msg, size_t msglen) {
+  if (!path || !*path || !pb || !po || !res || sidetrack_problem_nobjectives(pb) != 2) {
+    st_msg(msg, msglen, "write_pareto_json: missing argument");
+    return SIDETRACK_EINVAL;
+  }
+  jb b = {SIDETRACK_OK, ""};
+  json_t *root = json_object();
+  if (!root) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
+  jb_str(&b, root, "", "problem", sidetrack_problem_path(pb));
+  json_t *names = json_array(), *senses = json_array(), *front = json_array();
+  if (!names || !senses || !front || json_object_set_new(root, "objectives", names) ||
+      json_object_set_new(root, "senses", senses) || json_object_set_new(root, "front", front)) {
+    jb_fail(&b, SIDETRACK_ENOMEM, "", "front");
+  }
+  for (size_t k = 0; k < 2 && b.status == SIDETRACK_OK; k++) {
+    const sidetrack_objective *o = sidetrack_problem_objective(pb, k);
+    json_array_append_new(names, json_string(o->metric));
+    json_array_append_new(senses, json_string(o->sense == SIDETRACK_MAXIMIZE ? "max" : "min"));
+  }
+  size_t nd = sidetrack_problem_ndesign(pb);
+  for (size_t i = 0; i < res->npoints && b.status == SIDETRACK_OK; i++) {
+    json_t *pt = json_object();
+    if (!pt || json_array_append_new(front, pt) != 0) {
+      jb_fail(&b, SIDETRACK_ENOMEM, "front", "");
+      break;
+    }
+    json_t *d = jb_obj(&b, pt, "design", "front.");
+    for (size_t k = 0; k < nd; k++)
+      jb_real(&b, d, "front.design.", sidetrack_problem_design(pb, k)->key, res->front[i].design[k]);
+    build_metric_values(&b, pt, "metrics", res->front[i].metrics);
+  }
+  jb_int(&b, root, "", "evaluations", (json_int_t)res->evaluations);
+  jb_str(&b, root, "", "method", po->method == SIDETRACK_PARETO_WEIGHTED ? "weighted" : "epsilon");
+  jb_int(&b, root, "", "points", po->points);
+  jb_int(&b, root, "", "feasible_evaluations", (json_int_t)res->feasible_evaluations);
+  jb_int(&b, root, "", "failed_evaluations", (json_int_t)res->failed_evaluations);
+  if (b.status == SIDETRACK_OK)
+    json_object_set_new(root, "knee", res->knee >= 0 ? json_integer(res->knee) : json_null());
+  jb_str(&b, root, "", "journal", journal ? journal : "");
+  return finish(&b, root, path, msg, msglen);
+}
+
+sidetrack_status sidetrack_write_pareto_csv(const char *path, const sidetrack_problem pb,
+                                            const sidetrack_pareto_result *res, char *msg, size_t msglen) {
+  if (!path || !pb || !res) return SIDETRACK_EINVAL;
+  st_atomic_file af;
+  sidetrack_status st = st_atomic_open(&af, path, msg, msglen);
+  if (st != SIDETRACK_OK) return st;
+  size_t nd = sidetrack_problem_ndesign(pb), nm = sidetrack_metric_count();
+  fprintf(af.f, "index,knee");
+  for (size_t k = 0; k < nd; k++) fprintf(af.f, ",%s", sidetrack_problem_design(pb, k)->key);
+  for (size_t k = 0; k < nm; k++) fprintf(af.f, ",%s", sidetrack_metric_name(k));
+  fputc('\n', af.f);
+  for (size_t i = 0; i < res->npoints; i++) {
+    fprintf(af.f, "%zu,%d", i, (long)i == res->knee);
+    for (size_t k = 0; k < nd; k++) fprintf(af.f, ",%.17g", res->front[i].design[k]);
+    for (size_t k = 0; k < nm; k++) fprintf(af.f, ",%.17g", res->front[i].metrics[k]);
+    fputc('\n', af.f);
+  }
+  return st_atomic_commit(&af, msg, msglen);
+}
+
 /* ------------------------------------------------------------------- CSV */
 
 

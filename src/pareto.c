@@ -239,18 +239,28 @@ typedef struct {
   char err[512];
 } plan;
 
+/* A sub-problem that cannot be set up is an error of the whole run (first one wins). */
+static void sub_error(plan *pl, int k, sidetrack_status st, const char *what) {
+  pthread_mutex_lock(&pl->lock);
+  if (pl->st == SIDETRACK_OK) {
+    pl->st = st;
+    snprintf(pl->err, sizeof pl->err, "sub-problem %d: %s", k, what);
+  }
+  pthread_mutex_unlock(&pl->lock);
+}
+
 static void run_sub(plan *pl, int k) {
   const sidetrack_problem pb = pl->pb;
   size_t nd = sidetrack_problem_ndesign(pb);
   sidetrack_opt opt = sidetrack_opt_create(pb);
   if (!opt) {
     pl->ok[k] = 0;
+    sub_error(pl, k, SIDETRACK_ENOMEM, "cannot create the optimiser");
     return;
   }
   const sidetrack_objective *o1 = sidetrack_problem_objective(pb, 0), *o2 = sidetrack_problem_objective(pb, 1);
-  if (k == 1) st_opt_set_objective(opt, o2);
-  else st_opt_set_objective(opt, o1);
-  if (k >= 2) {
+  sidetrack_status setup = st_opt_set_objective(opt, k == 1 ? o2 : o1);
+  if (k >= 2 && setup == SIDETRACK_OK) {
     int j = k - 1;
     if (pl->po->method == SIDETRACK_PARETO_EPSILON) {
       sidetrack_constraint c;
@@ -258,14 +268,20 @@ static void run_sub(plan *pl, int k) {
       snprintf(c.metric, sizeof c.metric, "%s", o2->metric);
       c.op = o2->sense == SIDETRACK_MAXIMIZE ? SIDETRACK_GE : SIDETRACK_LE;
       c.bound = pl->eps[j];
-      st_opt_add_constraint(opt, &c);
+      setup = st_opt_add_constraint(opt, &c); /* never dropped: that would be objective 1 alone */
     } else {
       int mi[2] = {sidetrack_metric_index(o1->metric), sidetrack_metric_index(o2->metric)};
       double w = pl->w[j];
       double ww[2] = {w * (o1->sense == SIDETRACK_MAXIMIZE ? -1 : 1),
                       (1 - w) * (o2->sense == SIDETRACK_MAXIMIZE ? -1 : 1)};
-      st_opt_set_terms(opt, 2, mi, ww, pl->range);
+      setup = st_opt_set_terms(opt, 2, mi, ww, pl->range);
     }
+  }
+  if (setup != SIDETRACK_OK) {
+    pl->ok[k] = 0;
+    sub_error(pl, k, SIDETRACK_EINVAL, "cannot set up its objective or epsilon constraint");
+    sidetrack_opt_destroy(opt);
+    return;
   }
   if (pl->has_start[k]) st_opt_set_start_design(opt, pl->start + (size_t)k * nd);
   st_opt_share_journal(opt, pl->journal, k);
@@ -334,7 +350,36 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
     return SIDETRACK_EINVAL;
   }
   int nranks = po->nranks > 0 ? po->nranks : 1, rank = po->rank;
-  if (rank < 0 || rank >= nranks) return SIDETRACK_EINVAL;
+  if (rank < 0 || rank >= nranks) {
+    st_msg(msg, msglen, "rank %d is outside 0..%d", rank, nranks - 1);
+    return SIDETRACK_EINVAL;
+  }
+  {
+    /* the optimiser must take the problem, and under the epsilon method
+     * one constraint more (the bound on objective 2): refuse up front
+     * rather than drop the bound and trace objective 1 alone */
+    sidetrack_opt probe = sidetrack_opt_create(pb);
+    sidetrack_status ps = probe ? SIDETRACK_OK : SIDETRACK_EINVAL;
+    if (probe && po->method == SIDETRACK_PARETO_EPSILON && N > 2) {
+      sidetrack_constraint c;
+      memset(&c, 0, sizeof c);
+      snprintf(c.metric, sizeof c.metric, "%s", sidetrack_problem_objective(pb, 1)->metric);
+      ps = st_opt_add_constraint(probe, &c);
+    }
+    sidetrack_opt_destroy(probe);
+    if (ps != SIDETRACK_OK) {
+      if (!probe)
+        st_msg(msg, msglen, "%s: the optimiser cannot take this problem (too many design variables or "
+               "constraints)", sidetrack_problem_path(pb));
+      else
+        st_msg(msg, msglen,
+               "%s: the epsilon-constraint method bounds %s by one more constraint than the problem's "
+               "%zu, and that is more than the optimiser takes; drop a constraint or use the weighted "
+               "method", sidetrack_problem_path(pb), sidetrack_problem_objective(pb, 1)->metric,
+               sidetrack_problem_nconstraints(pb));
+      return SIDETRACK_EINVAL;
+    }
+  }
   double t0 = st_now();
   collector col = {nd, nm, 1 + nd + nm, PTHREAD_MUTEX_INITIALIZER, NULL, 0, 0, 0, 0};
   plan pl;

@@ -8,6 +8,9 @@
  *   stage1_orbit_{A,B}, stage2_orbit_A   x-y path, equal scale  (Figs. 9, 13)
  *   stage3_deflection         static beam-column x(z), y(z)     (Fig. 14)
  *   window_profile            Eq. 59 W(x) and the widened ones  (Fig. 16)
+ * and, for `pareto`, one scatter plot PATH.{png,svg} of the two objectives:
+ * every feasible evaluation, the front and its knee
+ * (sidetrack_write_pareto_plot).
  *
  * PLplot keeps global state. The library therefore uses a stream of its own
  * (plmkstrm ... plend1, never plend), restores the caller's current stream,
@@ -33,6 +36,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 #include <sys/types.h>
 #include <unistd.h>
@@ -52,13 +56,29 @@ typedef struct {
   size_t n;
   const char *label;
   int color, style;
+  int no_line;               /* markers only */
+  int marker;                /* MARK_* drawn at every point, 0: none */
+  double marker_mm;          /* its radius [mm] */
 } line_t;
+
+/* Markers are filled polygons in world coordinates (exactly centred,
+ * independent of the fonts); the legend shows the matching UTF-8 glyph. */
+enum { MARK_NONE = 0, MARK_DOT, MARK_CIRCLE, MARK_DIAMOND };
+
+/* A text placed at world coordinates (x, y), pointing at a data point. */
+typedef struct {
+  double x, y;
+  double just;               /* 0 left, 0.5 centre, 1 right of (x, y) */
+  const char *text;
+} label_t;
 
 typedef struct {
   const char *title, *xlabel, *ylabel, *note;
   int note_above;            /* note between title and frame, else inside top left */
-  int legend_pos;            /* 0 top right, 1 bottom centre, 2 bottom right */
+  int legend_pos;            /* 0 top right, 1 bottom centre, 2 bottom right, 3 bottom left,
+                                4 top left */
   int no_legend;
+  int legend_below;          /* one row under the frame, outside the data */
   int equal;                 /* same data scale on both axes */
   int fixed;                 /* use xr/yr instead of the data range */
   double xr[2], yr[2];
@@ -67,6 +87,8 @@ typedef struct {
   double mark[MAX_MARKS];    /* dashed vertical lines at x = mark[i] */
   const char *mark_label[MAX_MARKS];
   int nmarks;
+  label_t labels[MAX_MARKS]; /* texts at data points */
+  int nlabels;
 } panel_t;
 
 typedef struct {
@@ -185,13 +207,14 @@ static int xy_line(arena_t *a, const sidetrack_series *s, int cx, int cy, double
 
 /* ---------------------------------------------------------------- drawing */
 
-/* cmap0: 0 background, 1 axes/text, 2.. curves, 8 grid. */
-static const PLINT cmap_r[] = {255, 0, 31, 214, 44, 255, 148, 140, 200, 127};
-static const PLINT cmap_g[] = {255, 0, 119, 39, 160, 127, 103, 86, 200, 127};
-static const PLINT cmap_b[] = {255, 0, 180, 40, 44, 14, 189, 75, 200, 127};
+/* cmap0: 0 background, 1 axes/text, 2.. curves, 8 grid, 9 marks, 10 point clouds. */
+static const PLINT cmap_r[] = {255, 0, 31, 214, 44, 255, 148, 140, 200, 127, 160};
+static const PLINT cmap_g[] = {255, 0, 119, 39, 160, 127, 103, 86, 200, 127, 160};
+static const PLINT cmap_b[] = {255, 0, 180, 40, 44, 14, 189, 75, 200, 127, 160};
 #define COL_FG 1
 #define COL_GRID 8
 #define COL_MARK 9
+#define COL_CLOUD 10
 
 static void range_of(const panel_t *pn, int axis, double r[2]) {
   double lo = INFINITY, hi = -INFINITY;
@@ -214,6 +237,34 @@ static void range_of(const panel_t *pn, int axis, double r[2]) {
   r[0] = lo, r[1] = hi;
 }
 
+/* World units per millimetre of the current viewport, x and y. */
+static void world_per_mm(double *wx, double *wy) {
+  PLFLT sx0, sx1, sy0, sy1, vx0, vx1, vy0, vy1, wx0, wx1, wy0, wy1;
+  plgspa(&sx0, &sx1, &sy0, &sy1);
+  plgvpd(&vx0, &vx1, &vy0, &vy1);
+  plgvpw(&wx0, &wx1, &wy0, &wy1);
+  double mx = (vx1 - vx0) * (sx1 - sx0), my = (vy1 - vy0) * (sy1 - sy0);
+  *wx = mx > 0 ? (wx1 - wx0) / mx : 0.0;
+  *wy = my > 0 ? (wy1 - wy0) / my : 0.0;
+}
+
+static void draw_markers(const line_t *ln) {
+  double wx, wy;
+  world_per_mm(&wx, &wy);
+  int nv = ln->marker == MARK_DIAMOND ? 4 : 16;
+  double r = ln->marker_mm > 0 ? ln->marker_mm : 1.0;
+  PLFLT px[16], py[16];
+  for (size_t j = 0; j < ln->n; j++) {
+    if (!isfinite(ln->x[j]) || !isfinite(ln->y[j])) continue;
+    for (int k = 0; k < nv; k++) {
+      double a = 2.0 * M_PI * k / nv;
+      px[k] = ln->x[j] + r * wx * sin(a);
+      py[k] = ln->y[j] + r * wy * cos(a);
+    }
+    plfill(nv, px, py);
+  }
+}
+
 /* plline over the finite runs of a curve. */
 static void draw_line(const line_t *ln) {
   size_t i = 0;
@@ -226,8 +277,10 @@ static void draw_line(const line_t *ln) {
   }
 }
 
-static const PLINT legend_position[3] = {PL_POSITION_RIGHT | PL_POSITION_TOP, PL_POSITION_BOTTOM,
-                                         PL_POSITION_RIGHT | PL_POSITION_BOTTOM};
+static const PLINT legend_position[5] = {PL_POSITION_RIGHT | PL_POSITION_TOP, PL_POSITION_BOTTOM,
+                                         PL_POSITION_RIGHT | PL_POSITION_BOTTOM,
+                                         PL_POSITION_LEFT | PL_POSITION_BOTTOM,
+                                         PL_POSITION_LEFT | PL_POSITION_TOP};
 
 static void draw_panel(const panel_t *pn, double vy0, double vy1) {
   double xr[2], yr[2];
@@ -269,13 +322,24 @@ static void draw_panel(const panel_t *pn, double vy0, double vy1) {
   }
 
   for (int i = 0; i < pn->nlines; i++) {
-    plcol0(pn->lines[i].color);
-    pllsty(pn->lines[i].style);
+    const line_t *ln = &pn->lines[i];
+    plcol0(ln->color);
+    pllsty(ln->style ? ln->style : 1);
     plwidth(1.6);
-    draw_line(&pn->lines[i]);
+    if (!ln->no_line) draw_line(ln);
+    if (ln->marker) draw_markers(ln);
   }
   pllsty(1);
   plwidth(1.0);
+
+  for (int i = 0; i < pn->nlabels; i++) {
+    const label_t *lb = &pn->labels[i];
+    if (!lb->text || !isfinite(lb->x) || !isfinite(lb->y)) continue;
+    plcol0(COL_FG);
+    plschr(0.0, 0.9);
+    plptex(lb->x, lb->y, 1.0, 0.0, lb->just, lb->text);
+    plschr(0.0, 1.0);
+  }
 
   if (pn->note) {
     plcol0(COL_FG);
@@ -288,24 +352,38 @@ static void draw_panel(const panel_t *pn, double vy0, double vy1) {
   }
 
   if (!pn->no_legend && (pn->nlines > 1 || (pn->nlines == 1 && pn->lines[0].label))) {
-    PLINT opt[MAX_LINES], tcol[MAX_LINES], lcol[MAX_LINES], lsty[MAX_LINES];
-    PLFLT lw[MAX_LINES];
-    const char *text[MAX_LINES];
+    PLINT opt[MAX_LINES], tcol[MAX_LINES], lcol[MAX_LINES], lsty[MAX_LINES], snum[MAX_LINES];
+    PLFLT lw[MAX_LINES], sscale[MAX_LINES];
+    const char *text[MAX_LINES], *sym[MAX_LINES];
+    int any_mark = 0;
+    static const char *const mark_glyph[4] = {" ", "\u2022", "\u25cf", "\u25c6"};
+    static const double mark_scale[4] = {1.0, 0.8, 0.9, 1.4};
     for (int i = 0; i < pn->nlines; i++) {
-      opt[i] = PL_LEGEND_LINE;
+      const line_t *ln = &pn->lines[i];
+      opt[i] = (ln->no_line ? 0 : PL_LEGEND_LINE) | (ln->marker ? PL_LEGEND_SYMBOL : 0);
+      if (!opt[i]) opt[i] = PL_LEGEND_NONE;
       tcol[i] = COL_FG;
-      lcol[i] = pn->lines[i].color;
-      lsty[i] = pn->lines[i].style;
+      lcol[i] = ln->color;
+      lsty[i] = ln->style ? ln->style : 1;
       lw[i] = 1.6;
-      text[i] = pn->lines[i].label ? pn->lines[i].label : " ";
+      text[i] = ln->label ? ln->label : " ";
+      int mk = ln->marker >= 0 && ln->marker <= MARK_DIAMOND ? ln->marker : 0;
+      sym[i] = mark_glyph[mk];
+      sscale[i] = mark_scale[mk];
+      snum[i] = ln->no_line ? 1 : 2;
+      any_mark |= ln->marker != MARK_NONE;
     }
     PLFLT lgw, lgh;
     plschr(0.0, 0.85);
-    pllegend(&lgw, &lgh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
-             legend_position[pn->legend_pos] | PL_POSITION_INSIDE, pn->legend_pos == 1 ? 0.0 : 0.01,
-             pn->legend_pos == 1 ? 0.03 : 0.01, 0.06, 0,
-             COL_FG, 1, 0, 0, pn->nlines, opt, 0.8, 1.0, 2.0, 0.0, tcol, text, NULL, NULL, NULL,
-             NULL, lcol, lsty, lw, NULL, NULL, NULL, NULL);
+    PLINT lpos = pn->legend_below ? PL_POSITION_BOTTOM | PL_POSITION_OUTSIDE
+                                  : legend_position[pn->legend_pos] | PL_POSITION_INSIDE;
+    PLFLT lx = pn->legend_below || pn->legend_pos == 1 ? 0.0 : 0.01;
+    PLFLT ly = pn->legend_below ? 0.14 : pn->legend_pos == 1 ? 0.03 : 0.01;
+    pllegend(&lgw, &lgh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, lpos, lx, ly, 0.06, 0,
+             COL_FG, 1, pn->legend_below ? 1 : 0, pn->legend_below ? pn->nlines : 0, pn->nlines, opt,
+             0.8, 1.0, 2.0, 0.0, tcol, text, NULL, NULL, NULL,
+             NULL, lcol, lsty, lw, any_mark ? lcol : NULL, any_mark ? sscale : NULL,
+             any_mark ? snum : NULL, any_mark ? sym : NULL);
     plschr(0.0, 1.0);
   }
 }
@@ -314,7 +392,7 @@ static void draw_figure(const figure_t *fig) {
   pladv(0);
   plschr(0.0, 1.0);
   if (fig->npanels == 1) {
-    draw_panel(&fig->panel[0], 0.11, 0.875);
+    draw_panel(&fig->panel[0], fig->panel[0].legend_below ? 0.19 : 0.11, 0.875);
   } else {
     draw_panel(&fig->panel[0], 0.585, 0.89);
     draw_panel(&fig->panel[1], 0.10, 0.405);
@@ -400,14 +478,14 @@ static sidetrack_status check_drivers(char *msg, size_t msglen) {
   return SIDETRACK_OK;
 }
 
-/* NAME.png and NAME.svg, each through a temporary file. */
-static sidetrack_status emit(const char *dir, const figure_t *fig, char *msg, size_t msglen) {
+/* BASE.png and BASE.svg, each through a temporary file. */
+static sidetrack_status emit_base(const char *base, const figure_t *fig, char *msg, size_t msglen) {
   static const char *const drv[2] = {"pngcairo", "svgcairo"};
   static const char *const ext[2] = {"png", "svg"};
   for (int k = 0; k < 2; k++) {
     char path[4096], tmp[4200];
-    if ((size_t)snprintf(path, sizeof path, "%s/%s.%s", dir, fig->name, ext[k]) >= sizeof path) {
-      st_msg(msg, msglen, "%s: path too long", dir);
+    if ((size_t)snprintf(path, sizeof path, "%s.%s", base, ext[k]) >= sizeof path) {
+      st_msg(msg, msglen, "%s: path too long", base);
       return SIDETRACK_EIO;
     }
     snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
@@ -434,6 +512,16 @@ static sidetrack_status emit(const char *dir, const figure_t *fig, char *msg, si
     }
   }
   return SIDETRACK_OK;
+}
+
+/* DIR/NAME.png and DIR/NAME.svg. */
+static sidetrack_status emit(const char *dir, const figure_t *fig, char *msg, size_t msglen) {
+  char base[4096];
+  if ((size_t)snprintf(base, sizeof base, "%s/%s", dir, fig->name) >= sizeof base) {
+    st_msg(msg, msglen, "%s: path too long", dir);
+    return SIDETRACK_EIO;
+  }
+  return emit_base(base, fig, msg, msglen);
 }
 
 
@@ -756,6 +844,213 @@ sidetrack_status sidetrack_write_plots(const char *dir, const sidetrack_sim sim,
   pthread_mutex_unlock(&plot_lock);
 
   arena_free(&b->arena);
+  free(b);
+  return st;
+}
+
+/* ------------------------------------------------------------ pareto plot */
+
+/* "overcut_mm" -> "overcut [mm]", "peak_bit_torque_Nm" -> "peak bit torque
+ * [N m]", "rop_m_per_h" -> "rop [m/h]", "stick_slip" -> "stick slip". */
+static void metric_label(const char *name, char *buf, size_t n) {
+  static const struct {
+    const char *suffix, *unit;
+  } units[] = {{"_m_per_h", "m/h"}, {"_mm", "mm"}, {"_Nm", "N m"}, {"_h", "h"}, {"_m", "m"}};
+  size_t len = strlen(name);
+  const char *unit = NULL;
+  for (size_t k = 0; k < sizeof units / sizeof units[0] && !unit; k++) {
+    size_t sl = strlen(units[k].suffix);
+    if (len > sl && strcmp(name + len - sl, units[k].suffix) == 0) {
+      unit = units[k].unit;
+      len -= sl;
+    }
+  }
+  char q[SIDETRACK_NAME_MAX + 1];
+  if (len >= sizeof q) len = sizeof q - 1;
+  for (size_t i = 0; i < len; i++) q[i] = name[i] == '_' ? ' ' : name[i];
+  q[len] = '\0';
+  if (unit)
+    snprintf(buf, n, "%s [%s]", q, unit);
+  else
+    snprintf(buf, n, "%s", q);
+}
+
+/* The quantity alone ("overcut"), for titles. */
+static void metric_quantity(const char *name, char *buf, size_t n) {
+  metric_label(name, buf, n);
+  char *br = strstr(buf, " [");
+  if (br) *br = '\0';
+}
+
+/* PATH minus a trailing .png or .svg (any case). */
+static int pareto_base(const char *path, char *base, size_t n) {
+  size_t len = strlen(path);
+  if (len >= 4 && (strcasecmp(path + len - 4, ".png") == 0 || strcasecmp(path + len - 4, ".svg") == 0))
+    len -= 4;
+  if (len == 0 || len >= n) return -1;
+  memcpy(base, path, len);
+  base[len] = '\0';
+  return 0;
+}
+
+/* Finite-valued copy of n points (x[i], y[i]); returns the count kept. */
+static size_t finite_points(arena_t *a, const double *x, size_t xstride, const double *y,
+                            size_t ystride, size_t n, double **ox, double **oy) {
+  double *px = arena_alloc(a, n), *py = arena_alloc(a, n);
+  *ox = px, *oy = py;
+  if (!px || !py) return 0;
+  size_t m = 0;
+  for (size_t i = 0; i < n; i++) {
+    double u = x[i * xstride], v = y[i * ystride];
+    if (isfinite(u) && isfinite(v)) px[m] = u, py[m++] = v;
+  }
+  return m;
+}
+
+/* Data range of a set of values padded by 6 % (a fixed width when flat). */
+static void padded_range(const double *a, size_t na, const double *b, size_t nb, double r[2]) {
+  double lo = INFINITY, hi = -INFINITY;
+  for (size_t i = 0; i < na; i++) lo = fmin(lo, a[i]), hi = fmax(hi, a[i]);
+  for (size_t i = 0; i < nb; i++) lo = fmin(lo, b[i]), hi = fmax(hi, b[i]);
+  if (!(lo <= hi)) lo = 0.0, hi = 1.0;
+  double w = hi - lo, mag = fmax(fabs(lo), fabs(hi));
+  if (w <= 1e-9 * mag || w < 1e-300) {
+    double h = mag > 0 ? 0.05 * mag : 1.0;
+    lo -= h, hi += h;
+  } else {
+    lo -= 0.06 * w, hi += 0.06 * w;
+  }
+  r[0] = lo, r[1] = hi;
+}
+
+sidetrack_status sidetrack_write_pareto_plot(const char *path, const sidetrack_problem pb,
+                                             const sidetrack_pareto_result *res, char *msg,
+                                             size_t msglen) {
+  if (!path || !*path || !pb || !res || sidetrack_problem_nobjectives(pb) != 2) {
+    st_msg(msg, msglen, "write_pareto_plot: missing path, problem (with two objectives) or result");
+    return SIDETRACK_EINVAL;
+  }
+  char base[4096];
+  if (pareto_base(path, base, sizeof base) != 0) {
+    st_msg(msg, msglen, "%s: invalid plot path", path);
+    return SIDETRACK_EINVAL;
+  }
+  const sidetrack_objective *o1 = sidetrack_problem_objective(pb, 0), *o2 = sidetrack_problem_objective(pb, 1);
+  int i1 = sidetrack_metric_index(o1->metric), i2 = sidetrack_metric_index(o2->metric);
+  if (i1 < 0 || i2 < 0) {
+    st_msg(msg, msglen, "%s: unknown objective metric", path);
+    return SIDETRACK_EINVAL;
+  }
+  if ((res->nall > 0 && (!res->all_f1 || !res->all_f2)) || (res->npoints > 0 && !res->front)) {
+    st_msg(msg, msglen, "%s: incomplete Pareto result", path);
+    return SIDETRACK_EINVAL;
+  }
+  if (res->npoints == 0 && res->nall == 0) {
+    st_msg(msg, msglen, "%s: nothing to plot: no feasible evaluation and no front", path);
+    return SIDETRACK_EINVAL;
+  }
+  builder *b = calloc(1, sizeof *b);
+  if (!b) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
+  b->dir = ".", b->msg = msg, b->msglen = msglen;
+  arena_t *a = &b->arena;
+
+  figure_t fig;
+  memset(&fig, 0, sizeof fig);
+  fig.name = "pareto", fig.width = 1100, fig.height = 850, fig.npanels = 1;
+  panel_t *pn = &fig.panel[0];
+
+  /* every feasible evaluation: small grey points */
+  double *ax = NULL, *ay = NULL;
+  size_t na = finite_points(a, res->all_f1, 1, res->all_f2, 1, res->nall, &ax, &ay);
+  /* the front: line and markers, in front order (ascending objective 1) */
+  double *fx = arena_alloc(a, res->npoints), *fy = arena_alloc(a, res->npoints);
+  size_t nf = 0;
+  long knee = -1;
+  double kx = NAN, ky = NAN;
+  if (fx && fy) {
+    for (size_t i = 0; i < res->npoints; i++) {
+      const double *m = res->front[i].metrics;
+      if (!m || !isfinite(m[i1]) || !isfinite(m[i2])) continue;
+      if ((long)i == res->knee) knee = (long)nf, kx = m[i1], ky = m[i2];
+      fx[nf] = m[i1], fy[nf++] = m[i2];
+    }
+  }
+  if (a->failed) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    arena_free(a);
+    free(b);
+    return SIDETRACK_ENOMEM;
+  }
+
+  char q1[96], q2[96], *lx = btext(b), *ly = btext(b), *title = btext(b), *note = btext(b),
+                       *lall = btext(b), *lfront = btext(b), *lknee = btext(b);
+  metric_label(o1->metric, lx, 160);
+  metric_label(o2->metric, ly, 160);
+  metric_quantity(o1->metric, q1, sizeof q1);
+  metric_quantity(o2->metric, q2, sizeof q2);
+  const char *s1 = o1->sense == SIDETRACK_MAXIMIZE ? "maximised" : "minimised";
+  const char *s2 = o2->sense == SIDETRACK_MAXIMIZE ? "maximised" : "minimised";
+  snprintf(title, 160, "Pareto front: %.48s (%s) against %.48s (%s)", q1, s1, q2, s2);
+  snprintf(note, 160, "better: %s %.56s, %s %.56s", o1->sense == SIDETRACK_MAXIMIZE ? "higher" : "lower",
+           q1, o2->sense == SIDETRACK_MAXIMIZE ? "higher" : "lower", q2);
+  snprintf(lall, 160, "evaluations (%zu)", na);
+  snprintf(lfront, 160, "front (%zu)", nf);
+  snprintf(lknee, 160, "knee");
+  pn->title = title, pn->xlabel = lx, pn->ylabel = ly, pn->note = note, pn->note_above = 1;
+  /* the legend under the frame: evaluations may fill any part of it */
+  pn->legend_below = 1;
+
+  pn->fixed = 1;
+  padded_range(ax, na, fx, nf, pn->xr);
+  padded_range(ay, na, fy, nf, pn->yr);
+
+  if (na > 0) {
+    line_t *ln = &pn->lines[pn->nlines++];
+    ln->x = ax, ln->y = ay, ln->n = na, ln->label = lall, ln->color = COL_CLOUD;
+    ln->no_line = 1, ln->marker = MARK_DOT, ln->marker_mm = 0.7;
+  }
+  if (nf > 0) {
+    line_t *ln = &pn->lines[pn->nlines++];
+    ln->x = fx, ln->y = fy, ln->n = nf, ln->label = lfront, ln->color = curve_color[0];
+    ln->style = 1, ln->marker = MARK_CIRCLE, ln->marker_mm = 1.3;
+  }
+  if (knee >= 0) {
+    double *px = arena_alloc(a, 1), *py = arena_alloc(a, 1);
+    if (px && py) {
+      px[0] = kx, py[0] = ky;
+      line_t *ln = &pn->lines[pn->nlines++];
+      ln->x = px, ln->y = py, ln->n = 1, ln->label = lknee, ln->color = curve_color[1];
+      ln->no_line = 1, ln->marker = MARK_DIAMOND, ln->marker_mm = 3.0;
+      /* the label beside the knee, towards the middle of the plot */
+      char *kl = btext(b);
+      snprintf(kl, 160, "  knee (%.4g, %.4g)  ", kx, ky);
+      int right_half = kx > 0.5 * (pn->xr[0] + pn->xr[1]);
+      label_t *lb = &pn->labels[pn->nlabels++];
+      lb->x = kx, lb->y = ky + 0.025 * (pn->yr[1] - pn->yr[0]);
+      lb->just = right_half ? 1.0 : 0.0;
+      lb->text = kl;
+    }
+  }
+  if (a->failed) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    arena_free(a);
+    free(b);
+    return SIDETRACK_ENOMEM;
+  }
+
+  pthread_mutex_lock(&plot_lock);
+  plsexit(plot_exit_handler);
+  plsabort(plot_abort_handler);
+  sidetrack_status st = check_drivers(msg, msglen);
+  if (st == SIDETRACK_OK) st = emit_base(base, &fig, msg, msglen);
+  plsexit(NULL);
+  plsabort(NULL);
+  pthread_mutex_unlock(&plot_lock);
+
+  arena_free(a);
   free(b);
   return st;
 }

@@ -21,6 +21,8 @@ sidetrack_test(test_output)
 sidetrack_test(test_journal)
 target_link_libraries(test_journal PRIVATE PkgConfig::SQLITE3)
 sidetrack_test(test_optimise)
+sidetrack_test(test_pareto)
+sidetrack_test(test_verify)
 
 # Command-line behaviour: exit statuses, messages, no partial output.
 add_test(NAME cli_errors
@@ -29,3 +31,4 @@ add_test(NAME cli_errors
 add_test(NAME cli_simulate
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_simulate.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_optimise COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_optimise.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

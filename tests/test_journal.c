@@ -3,6 +3,7 @@
  * metrics (the cache key is the exact bit pattern), NaN metrics of failed
  * evaluations, resume, refusals (other problem, other design keys, resume
  * off on a non-empty journal, a file that is not a journal), CSV export,
+ * merging another journal (import),
  * concurrent appends from several threads, and SIGKILL at random moments
  * (no completed evaluation lost, integrity_check ok).
  */
@@ -407,6 +408,183 @@ static void export_csv(void **state) {
   assert_int_equal(lines, 2 + N);
 }
 
+/* ----------------------------------------------------------------- import */
+
+static long journal_rows(const char *path) { return sql_long(path, "SELECT count(*) FROM evaluations"); }
+
+/* Merging a rank's journal: only the design keys not held are copied (the
+ * first row of each), in one transaction, and the cache answers them at
+ * once; other problems, other design keys and broken rows change nothing. */
+static void import_rank(void **state) {
+  (void)state;
+  char main_path[512], other[512], msg[512];
+  path_of(main_path, sizeof main_path, "merge.sqlite");
+  path_of(other, sizeof other, "merge.sqlite.rank1");
+  sidetrack_journal j = open_j(main_path, 0);
+  for (long k = 0; k < 10; k++) {
+    test_eval t;
+    make_eval(&t, 0, k, k == 4);
+    assert_int_equal(sidetrack_journal_append(j, &t.ev), SIDETRACK_OK);
+  }
+  /* the rank's journal: 5 designs j holds (start 0, k = 5..9), 5 new ones
+   * (start 1), one of them twice with other metrics (the first row counts) */
+  sidetrack_journal o = open_j(other, 0);
+  for (long k = 5; k < 10; k++) {
+    test_eval t;
+    make_eval(&t, 0, k, 0);
+    t.metrics[0] = -1.0; /* must not replace j's own row */
+    assert_int_equal(sidetrack_journal_append(o, &t.ev), SIDETRACK_OK);
+  }
+  for (long k = 0; k < 5; k++) {
+    test_eval t;
+    make_eval(&t, 1, k, k == 3);
+    assert_int_equal(sidetrack_journal_append(o, &t.ev), SIDETRACK_OK);
+  }
+  test_eval dup;
+  make_eval(&dup, 1, 2, 0);
+  dup.metrics[0] = 99.0;
+  assert_int_equal(sidetrack_journal_append(o, &dup.ev), SIDETRACK_OK);
+  sidetrack_journal_close(o);
+  assert_int_equal(journal_rows(other), 11);
+
+  long n = -1;
+  assert_int_equal(sidetrack_journal_import(j, other, &n, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(n, 5);
+  assert_int_equal(sidetrack_journal_count(j), 15);
+  for (long k = 0; k < 10; k++) {
+    test_eval t;
+    make_eval(&t, 0, k, k == 4);
+    expect_found(j, &t); /* j's own rows, untouched */
+  }
+  for (long k = 0; k < 5; k++) {
+    test_eval t;
+    make_eval(&t, 1, k, k == 3);
+    expect_found(j, &t); /* answered from the cache without reopening */
+  }
+  /* again: nothing left to copy */
+  assert_int_equal(sidetrack_journal_import(j, other, &n, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(n, 0);
+  assert_int_equal(sidetrack_journal_count(j), 15);
+  /* importing itself copies nothing either */
+  assert_int_equal(sidetrack_journal_import(j, main_path, &n, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(n, 0);
+
+  /* the copies keep start, status, reason and creation time; ids are j's */
+  assert_int_equal(journal_rows(main_path), 15);
+  assert_int_equal(sql_long(main_path, "SELECT count(*) FROM evaluations WHERE id > 10 AND start = 1"),
+                   5);
+  assert_int_equal(sql_long(main_path, "SELECT max(id) FROM evaluations"), 15);
+  assert_int_equal(sql_long(main_path, "SELECT count(*) FROM evaluations WHERE status = 'failed'"), 2);
+  {
+    sqlite3 *db;
+    assert_int_equal(sqlite3_open_v2(main_path, &db, SQLITE_OPEN_READWRITE, NULL), SQLITE_OK);
+    char attach[1100];
+    snprintf(attach, sizeof attach, "ATTACH '%s' AS o", other);
+    assert_int_equal(sqlite3_exec(db, attach, NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_stmt *st;
+    assert_int_equal(sqlite3_prepare_v2(db,
+                                        "SELECT count(*) FROM evaluations m JOIN o.evaluations r"
+                                        " ON m.design_key = r.design_key AND m.created = r.created"
+                                        " AND m.reason = r.reason AND m.metrics = r.metrics"
+                                        " AND m.steps = r.steps WHERE m.id > 10 AND r.start = 1",
+                                        -1, &st, NULL),
+                     SQLITE_OK);
+    assert_int_equal(sqlite3_step(st), SQLITE_ROW);
+    assert_int_equal(sqlite3_column_int(st, 0), 5); /* the duplicate's second row is not there */
+    sqlite3_finalize(st);
+    sqlite3_close(db);
+  }
+
+  /* refusals: one line, nothing copied */
+  char bad[512];
+  path_of(bad, sizeof bad, "merge-other-digest.sqlite");
+  sidetrack_journal b = NULL;
+  assert_int_equal(sidetrack_journal_open(&b, bad, "fedcba9876543210", ND, KEYS, NC, 0, msg, sizeof msg),
+                   SIDETRACK_OK);
+  test_eval x;
+  make_eval(&x, 7, 77, 0);
+  assert_int_equal(sidetrack_journal_append(b, &x.ev), SIDETRACK_OK);
+  sidetrack_journal_close(b);
+  n = -1;
+  assert_int_equal(sidetrack_journal_import(j, bad, &n, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_int_equal(n, 0);
+  assert_non_null(strstr(msg, bad));
+  assert_non_null(strstr(msg, "another problem (digest fedcba9876543210"));
+  assert_null(strchr(msg, '\n'));
+  const char *const other_keys[] = {"tool.L1", "operation.wob", "operation.speed"};
+  path_of(bad, sizeof bad, "merge-other-keys.sqlite");
+  assert_int_equal(sidetrack_journal_open(&b, bad, DIGEST, ND, other_keys, NC, 0, msg, sizeof msg),
+                   SIDETRACK_OK);
+  assert_int_equal(sidetrack_journal_append(b, &x.ev), SIDETRACK_OK);
+  sidetrack_journal_close(b);
+  assert_int_equal(sidetrack_journal_import(j, bad, &n, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_non_null(strstr(msg, "design variables tool.L1,operation.wob,operation.speed"));
+  assert_null(strchr(msg, '\n'));
+  path_of(bad, sizeof bad, "merge-missing.sqlite");
+  assert_int_equal(sidetrack_journal_import(j, bad, &n, msg, sizeof msg), SIDETRACK_EIO);
+  assert_non_null(strstr(msg, bad));
+  assert_int_equal(sidetrack_journal_count(j), 15);
+  assert_int_equal(sidetrack_journal_lookup(j, x.design, NULL, NULL, NULL, NULL, 0, NULL, NULL, NULL), 0);
+
+  /* a broken row after good ones: rolled back, the cache forgets the good ones too */
+  path_of(bad, sizeof bad, "merge-broken.sqlite");
+  b = open_j(bad, 0);
+  for (long k = 0; k < 4; k++) {
+    test_eval t;
+    make_eval(&t, 3, k, 0);
+    assert_int_equal(sidetrack_journal_append(b, &t.ev), SIDETRACK_OK);
+  }
+  sidetrack_journal_close(b);
+  {
+    sqlite3 *db;
+    assert_int_equal(sqlite3_open_v2(bad, &db, SQLITE_OPEN_READWRITE, NULL), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(db, "UPDATE evaluations SET metrics = '[1,2' WHERE id = 3", NULL, NULL,
+                                  NULL),
+                     SQLITE_OK);
+    sqlite3_close(db);
+  }
+  assert_int_equal(sidetrack_journal_import(j, bad, &n, msg, sizeof msg), SIDETRACK_EIO);
+  assert_int_equal(n, 0);
+  assert_non_null(strstr(msg, "evaluation 3: malformed"));
+  assert_int_equal(sidetrack_journal_count(j), 15);
+  assert_int_equal(journal_rows(main_path), 15);
+  for (long k = 0; k < 4; k++) {
+    test_eval t;
+    make_eval(&t, 3, k, 0);
+    assert_int_equal(sidetrack_journal_lookup(j, t.design, NULL, NULL, NULL, NULL, 0, NULL, NULL, NULL),
+                     0);
+  }
+  for (long k = 0; k < 5; k++) {
+    test_eval t;
+    make_eval(&t, 1, k, k == 3);
+    expect_found(j, &t); /* the cache was rebuilt, with the earlier import */
+  }
+  /* still appendable after the rollback */
+  test_eval after;
+  make_eval(&after, 4, 40, 0);
+  assert_int_equal(sidetrack_journal_append(j, &after.ev), SIDETRACK_OK);
+  expect_found(j, &after);
+  sidetrack_journal_close(j);
+
+  /* a read-only handle cannot import */
+  assert_int_equal(sidetrack_journal_open_read(&j, main_path, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_journal_import(j, other, &n, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_non_null(strstr(msg, "read-only"));
+  sidetrack_journal_close(j);
+
+  /* reopened: every row answers, 16 in all */
+  j = open_j(main_path, 1);
+  assert_int_equal(sidetrack_journal_count(j), 16);
+  for (long k = 0; k < 5; k++) {
+    test_eval t;
+    make_eval(&t, 1, k, k == 3);
+    expect_found(j, &t);
+  }
+  sidetrack_journal_close(j);
+  expect_integrity(main_path);
+  assert_int_equal(sidetrack_journal_import(NULL, other, &n, msg, sizeof msg), SIDETRACK_EINVAL);
+}
+
 /* ----------------------------------------------------------- concurrency */
 
 typedef struct {
@@ -551,7 +729,7 @@ static void crash(void **state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(round_trip), cmocka_unit_test(refusals), cmocka_unit_test(export_csv),
-      cmocka_unit_test(threads),    cmocka_unit_test(crash),
+      cmocka_unit_test(threads),    cmocka_unit_test(crash),      cmocka_unit_test(import_rank),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -1,0 +1,868 @@
+/*
+ * verify.c -- re-simulate a reported optimum (or Pareto-front point) and say
+ * whether it holds up: reproduction, numerical accuracy, duration, and local
+ * optimality.
+ *
+ * Checks, in report order (one sidetrack_verify_check row per quantity):
+ *
+ *  (1) same-settings     every metric of the design at the problem's own
+ *                        settings equals the reported one exactly (the JSON
+ *                        writers use 17 digits, so a value reads back to the
+ *                        same double; a difference means the evaluation is
+ *                        not deterministic or the problem file changed).
+ *  (2) tight-tolerance   rtol and atol / 100;
+ *  (3) other-integrator  ERK <-> CVODE, same rtol and atol;
+ *  (4) long-duration     simulation.duration x 2;
+ *  (5) perturbation      each design variable +-1 % of its range.
+ *
+ * (2)-(4) compare the "checked metrics" -- the objective(s) and every
+ * constraint metric -- with the same-settings values; (1)'s values are the
+ * reference of everything after it.
+ *
+ * Tolerance. A run at relative tolerance rtol carries a global error of at
+ * most about  tol = 1e3 rtol  (relative) in its maxima: an adaptive step
+ * controller keeps each step's local error below rtol, and each oscillation
+ * period adds at most about one local tolerance of phase error; the paper
+ * case's 0.2 s per stage at the fastest mode (~3e4 rad/s) is ~1000 periods.
+ * This is the bound tests/test_convergence.c checks against a reference at
+ * rtol 1e-11. tol is floored at 1e-6, so a loose-looking but very short run
+ * is not held to less than a ppm. report->tolerance is this per-run bound.
+ *
+ * A comparison of two runs is allowed the sum of their bounds, as
+ * test_convergence does for ERK against CVODE:
+ *   tight-tolerance   tol + tol/100   (the tight run's bound is 100x smaller)
+ *   other-integrator  2 tol
+ *   long-duration     tol + 2 tol     (twice the periods, twice the bound)
+ *   perturbation      2 tol           (design and neighbour, same settings)
+ * Each row's "tolerance" is absolute, in the metric's unit:
+ *   factor * tol * max(|reference|, floor),  floor = 1e-6 for an objective and
+ *   1e-6 + |bound| for a constraint metric (a constraint value near zero is
+ *   judged on the scale of its bound, not on a vanishing one).
+ *
+ * Long duration. The maxima (overcut_mm, w1..w3_mm, final_width_mm,
+ * peak_bit_torque_Nm, stick_slip) must not grow beyond the tolerance: if
+ * they do, the stage runs were too short to reach them and the reported
+ * optimum is an artefact of the duration. clearance_mm (a minimum) must not
+ * shrink; ideal_width_mm, rop_m_per_h, window_length_m and milling_time_h do
+ * not depend on the duration and must match. The step budget
+ * simulation.max_steps is a guard, not a model value: it is doubled with the
+ * duration (and multiplied by 10 for the tight run, above the ~100^(1/4)..
+ * 100^(1/5) growth in steps of a 4th/5th-order method) so that the checks
+ * compare results instead of tripping the guard.
+ *
+ * Perturbation. Neighbours x_i +- 1 % of (upper - lower), clamped into the
+ * bounds (a side where x_i sits on the bound is skipped). A neighbour is
+ * feasible when every problem constraint holds exactly. A single-objective
+ * design fails when a feasible neighbour is better than it by more than the
+ * tolerance; a front point fails when a feasible neighbour dominates it: no
+ * worse than the tolerance in both objectives and better by more than the
+ * tolerance in at least one. Infeasible neighbours cannot disprove
+ * optimality (the row names the constraints they cross, with "inactive"
+ * when the crossed constraint was not active at the design). The design
+ * itself must satisfy every constraint (within one run's tolerance)
+ * and lie inside its bounds: one "design: ..." row per constraint, plus a row
+ * for a variable outside its bounds. Active constraints -- margin
+ * |value - bound| <= 1e-3 max(|bound|, 1) at the design -- are listed in
+ * report->active.
+ *
+ * A failed evaluation (invalid parameters, solver error, step budget, NaN)
+ * is a failed row whose quantity carries the reason.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "internal.h"
+
+#include <errno.h>
+#include <jansson.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#define MAXM 32
+
+static const double PERIODS = 1e3; /* see the comment at the top */
+static const double TOL_FLOOR = 1e-6;
+static const double ACTIVE_REL = 1e-3;
+static const double STEP_FRACTION = 0.01; /* perturbation: 1 % of the range */
+
+/* ---------------------------------------------------------------- report */
+
+void sidetrack_verify_report_free(sidetrack_verify_report *rep) {
+  if (!rep) return;
+  free(rep->checks);
+  memset(rep, 0, sizeof *rep);
+}
+
+typedef struct {
+  sidetrack_problem pb;
+  sidetrack_evaluator_fn eval;
+  void *eval_ud;
+  sidetrack_sim sim; /* created on first use when eval is NULL */
+  sidetrack_verify_report *rep;
+  size_t cap;
+  int nomem;
+} vctx;
+
+static void add_row(vctx *v, const char *check, double reference, double value, double tolerance, int pass,
+                    const char *fmt, ...) ST_PRINTF(7, 8);
+
+static void add_row(vctx *v, const char *check, double reference, double value, double tolerance, int pass,
+                    const char *fmt, ...) {
+  sidetrack_verify_report *rep = v->rep;
+  if (v->nomem) return;
+  if (rep->nchecks == v->cap) {
+    size_t cap = v->cap ? 2 * v->cap : 32;
+    sidetrack_verify_check *c = realloc(rep->checks, cap * sizeof *c);
+    if (!c) {
+      v->nomem = 1;
+      return;
+    }
+    rep->checks = c;
+    v->cap = cap;
+  }
+  sidetrack_verify_check *c = &rep->checks[rep->nchecks++];
+  memset(c, 0, sizeof *c);
+  snprintf(c->check, sizeof c->check, "%s", check);
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(c->quantity, sizeof c->quantity, fmt, ap);
+  va_end(ap);
+  c->reference = reference;
+  c->value = value;
+  c->diff = value - reference;
+  c->tolerance = tolerance;
+  c->pass = pass != 0;
+}
+
+/* ------------------------------------------------------------ evaluation */
+
+static sidetrack_status evaluate(vctx *v, const sidetrack_params *p, double *m, char *reason, size_t n) {
+  size_t nm = sidetrack_metric_count();
+  reason[0] = '\0';
+  for (size_t k = 0; k < nm; k++) m[k] = NAN;
+  sidetrack_status st = sidetrack_params_validate(p, reason, n);
+  if (st == SIDETRACK_OK) {
+    if (v->eval) {
+      long steps = 0, rhs = 0;
+      st = v->eval(v->eval_ud, p, m, &steps, &rhs, reason, n);
+    } else {
+      if (!v->sim) v->sim = sidetrack_sim_create();
+      if (!v->sim) {
+        st_msg(reason, n, "cannot create a simulator (out of memory)");
+        return SIDETRACK_ENOMEM;
+      }
+      sidetrack_result r;
+      memset(&r, 0, sizeof r);
+      st = sidetrack_sim_run(v->sim, p, &r);
+      if (st != SIDETRACK_OK) st_msg(reason, n, "%s", sidetrack_sim_errmsg(v->sim));
+      else sidetrack_metrics_vector(&r, m);
+    }
+  }
+  for (size_t k = 0; st == SIDETRACK_OK && k < nm; k++)
+    if (!isfinite(m[k])) {
+      st = SIDETRACK_ENONFINITE;
+      st_msg(reason, n, "metric %s is not finite", sidetrack_metric_name(k));
+    }
+  if (st != SIDETRACK_OK) {
+    if (!reason[0]) st_msg(reason, n, "%s", sidetrack_strerror(st));
+    for (size_t k = 0; k < nm; k++) m[k] = NAN;
+  }
+  return st;
+}
+
+/* ------------------------------------------------------ checked metrics */
+
+typedef enum { KIND_MAX, KIND_MIN, KIND_FIXED } duration_kind;
+
+static duration_kind kind_of(const char *name) {
+  static const char *const maxima[] = {"overcut_mm",     "w1_mm",        "w2_mm",     "w3_mm",
+                                       "final_width_mm", "peak_bit_torque_Nm", "stick_slip"};
+  for (size_t i = 0; i < sizeof maxima / sizeof maxima[0]; i++)
+    if (strcmp(name, maxima[i]) == 0) return KIND_MAX;
+  if (strcmp(name, "clearance_mm") == 0) return KIND_MIN;
+  /* ideal_width_mm, rop_m_per_h, window_length_m, milling_time_h: closed
+   * forms of the parameters; anything else unknown is held to a match too */
+  return KIND_FIXED;
+}
+
+typedef struct {
+  int metric;         /* index into the metric vector */
+  int constraint;     /* listed as a constraint (not an objective) */
+  double floor;       /* scale floor of its tolerance */
+} checked;
+
+static size_t checked_metrics(const sidetrack_problem pb, checked *out, size_t cap) {
+  size_t n = 0;
+  for (size_t k = 0; k < sidetrack_problem_nobjectives(pb) && k < 2; k++) {
+    int mi = sidetrack_metric_index(sidetrack_problem_objective(pb, k)->metric);
+    int dup = 0;
+    for (size_t j = 0; j < n; j++) dup |= out[j].metric == mi;
+    if (mi < 0 || dup || n == cap) continue;
+    out[n++] = (checked){mi, 0, TOL_FLOOR};
+  }
+  for (size_t c = 0; c < sidetrack_problem_nconstraints(pb); c++) {
+    const sidetrack_constraint *k = sidetrack_problem_constraint(pb, c);
+    int mi = sidetrack_metric_index(k->metric);
+    if (mi < 0) continue;
+    double fl = TOL_FLOOR + fabs(k->bound);
+    size_t j = 0;
+    while (j < n && out[j].metric != mi) j++;
+    if (j < n) {
+      out[j].floor = fmax(out[j].floor, fl);
+      continue;
+    }
+    if (n == cap) continue;
+    out[n++] = (checked){mi, 1, fl};
+  }
+  return n;
+}
+
+static void quantity_of(const checked *c, char *buf, size_t n) {
+  st_msg(buf, n, "%s%s", sidetrack_metric_name((size_t)c->metric), c->constraint ? " (constraint)" : "");
+}
+
+/* (2) and (3): |value - reference| within factor * tol * scale. */
+static void compare_run(vctx *v, const char *check, const sidetrack_params *p, const double *m0,
+                        const checked *cm, size_t ncm, double tol, double factor) {
+  double m[MAXM];
+  char reason[256];
+  sidetrack_status st = evaluate(v, p, m, reason, sizeof reason);
+  if (st != SIDETRACK_OK) {
+    add_row(v, check, NAN, NAN, NAN, 0, "evaluation failed: %s", reason);
+    return;
+  }
+  for (size_t j = 0; j < ncm; j++) {
+    char q[96];
+    quantity_of(&cm[j], q, sizeof q);
+    double ref = m0[cm[j].metric], val = m[cm[j].metric];
+    double t = factor * tol * fmax(fabs(ref), cm[j].floor);
+    add_row(v, check, ref, val, t, fabs(val - ref) <= t, "%s", q);
+  }
+}
+
+/* (4): the maxima must not grow, the minimum not shrink, the rest match. */
+static void duration_run(vctx *v, const sidetrack_params *p, const double *m0, const checked *cm, size_t ncm,
+                         double tol) {
+  double m[MAXM];
+  char reason[256];
+  if (evaluate(v, p, m, reason, sizeof reason) != SIDETRACK_OK) {
+    add_row(v, "long-duration", NAN, NAN, NAN, 0, "evaluation failed: %s", reason);
+    return;
+  }
+  for (size_t j = 0; j < ncm; j++) {
+    char q[96];
+    quantity_of(&cm[j], q, sizeof q);
+    double ref = m0[cm[j].metric], val = m[cm[j].metric], d = val - ref;
+    double t = 3.0 * tol * fmax(fabs(ref), cm[j].floor);
+    duration_kind kd = kind_of(sidetrack_metric_name((size_t)cm[j].metric));
+    int pass = kd == KIND_MAX ? d <= t : kd == KIND_MIN ? -d <= t : fabs(d) <= t;
+    if (pass) add_row(v, "long-duration", ref, val, t, 1, "%s", q);
+    else
+      add_row(v, "long-duration", ref, val, t, 0, "%s %s", q,
+              kd == KIND_MAX ? "grows: duration too short" : kd == KIND_MIN ? "shrinks: duration too short"
+                                                                          : "changes with the duration");
+  }
+}
+
+/* Does metric vector m satisfy constraint k (exactly, or within slack)? */
+static int holds(const sidetrack_constraint *k, const double *m, double slack) {
+  int mi = sidetrack_metric_index(k->metric);
+  if (mi < 0) return 1; /* not a metric: the problem loader refuses it */
+  double v = m[mi];
+  return k->op == SIDETRACK_LE ? v - k->bound <= slack : k->bound - v <= slack;
+}
+
+static int is_active(const sidetrack_constraint *k, const double *m) {
+  int mi = sidetrack_metric_index(k->metric);
+  if (mi < 0) return 0;
+  double v = m[mi];
+  return fabs(v - k->bound) <= ACTIVE_REL * fmax(fabs(k->bound), 1.0);
+}
+
+static double objective_gain(const sidetrack_objective *o, double f_design, double f_neighbour) {
+  /* > 0: the neighbour is better */
+  return o->sense == SIDETRACK_MAXIMIZE ? f_neighbour - f_design : f_design - f_neighbour;
+}
+
+/* Is name one of the ", "-separated entries of list? */
+static int list_has(const char *list, const char *name) {
+  size_t len = strlen(name);
+  for (const char *s = list; *s;) {
+    const char *e = strchr(s, ',');
+    size_t n = e ? (size_t)(e - s) : strlen(s);
+    if (n == len && strncmp(s, name, len) == 0) return 1;
+    if (!e) break;
+    s = e + 1;
+    while (*s == ' ') s++;
+  }
+  return 0;
+}
+
+static void append_list(char *buf, size_t n, const char *name) {
+  size_t used = strlen(buf);
+  size_t need = strlen(name) + (used ? 2 : 0);
+  if (used + need + 1 > n) return; /* keep whole names only */
+  snprintf(buf + used, n - used, "%s%s", used ? ", " : "", name);
+}
+
+/* (5) */
+static void perturbation(vctx *v, const sidetrack_params *base, const double *design, const double *m0,
+                         int front_point, double tol) {
+  const sidetrack_problem pb = v->pb;
+  size_t nd = sidetrack_problem_ndesign(pb), nc = sidetrack_problem_nconstraints(pb);
+  int nobj = front_point ? 2 : 1;
+  const sidetrack_objective *obj[2] = {sidetrack_problem_objective(pb, 0),
+                                       front_point ? sidetrack_problem_objective(pb, 1) : NULL};
+  int oi[2] = {sidetrack_metric_index(obj[0]->metric), front_point ? sidetrack_metric_index(obj[1]->metric) : -1};
+
+  /* the design itself: inside its bounds, every constraint satisfied */
+  for (size_t i = 0; i < nd; i++) {
+    const sidetrack_design_var *d = sidetrack_problem_design(pb, i);
+    if (design[i] < d->lower || design[i] > d->upper) {
+      double b = design[i] < d->lower ? d->lower : d->upper;
+      add_row(v, "perturbation", b, design[i], 0.0, 0, "design: %s outside [%.6g, %.6g]", d->key, d->lower,
+              d->upper);
+    }
+  }
+  v->rep->active[0] = '\0';
+  for (size_t c = 0; c < nc; c++) {
+    const sidetrack_constraint *k = sidetrack_problem_constraint(pb, c);
+    if (sidetrack_metric_index(k->metric) < 0) continue;
+    double val = m0[sidetrack_metric_index(k->metric)];
+    double t = tol * fmax(fabs(val), TOL_FLOOR + fabs(k->bound)); /* one run's bound */
+    add_row(v, "perturbation", k->bound, val, t, holds(k, m0, t), "design: %s %s %.6g", k->metric,
+            k->op == SIDETRACK_LE ? "<=" : ">=", k->bound);
+    if (is_active(k, m0) && !list_has(v->rep->active, k->metric))
+      append_list(v->rep->active, sizeof v->rep->active, k->metric);
+  }
+
+  for (size_t i = 0; i < nd; i++) {
+    const sidetrack_design_var *d = sidetrack_problem_design(pb, i);
+    double h = STEP_FRACTION * (d->upper - d->lower);
+    for (int sgn = -1; sgn <= 1; sgn += 2) {
+      double xi = design[i] + sgn * h;
+      if (xi < d->lower) xi = d->lower;
+      if (xi > d->upper) xi = d->upper;
+      if (xi == design[i]) continue; /* on the bound: no move that side */
+      char label[80];
+      st_msg(label, sizeof label, "%s %s1%%", d->key, sgn < 0 ? "-" : "+");
+      sidetrack_params q = *base;
+      if (sidetrack_params_set_si(&q, d->key, xi) != SIDETRACK_OK) {
+        add_row(v, "perturbation", NAN, NAN, NAN, 0, "%s: cannot set %s", label, d->key);
+        continue;
+      }
+      double m[MAXM];
+      char reason[256];
+      if (evaluate(v, &q, m, reason, sizeof reason) != SIDETRACK_OK) {
+        add_row(v, "perturbation", m0[oi[0]], NAN, NAN, 0, "%s: failed: %s", label, reason);
+        continue;
+      }
+      char crossed[96] = "";
+      int inactive_crossed = 0, feasible = 1;
+      for (size_t c = 0; c < nc; c++) {
+        const sidetrack_constraint *k = sidetrack_problem_constraint(pb, c);
+        if (holds(k, m, 0.0)) continue;
+        feasible = 0;
+        if (!list_has(crossed, k->metric)) append_list(crossed, sizeof crossed, k->metric);
+        if (!is_active(k, m0)) inactive_crossed = 1;
+      }
+      double t[2] = {0, 0}, gain[2] = {0, 0};
+      for (int k = 0; k < nobj; k++) {
+        t[k] = 2.0 * tol * fmax(fabs(m0[oi[k]]), TOL_FLOOR);
+        gain[k] = objective_gain(obj[k], m0[oi[k]], m[oi[k]]);
+      }
+      int beaten;
+      if (nobj == 1) beaten = feasible && gain[0] > t[0];
+      else
+        beaten = feasible && gain[0] >= -t[0] && gain[1] >= -t[1] && (gain[0] > t[0] || gain[1] > t[1]);
+      for (int k = 0; k < nobj; k++) {
+        if (!feasible)
+          add_row(v, "perturbation", m0[oi[k]], m[oi[k]], t[k], 1, "%s: %s (infeasible: %s%s)", label,
+                  obj[k]->metric, crossed, inactive_crossed ? "; inactive" : "");
+        else
+          add_row(v, "perturbation", m0[oi[k]], m[oi[k]], t[k], !beaten, "%s: %s%s", label, obj[k]->metric,
+                  beaten ? (nobj == 1 ? " (better)" : " (dominates)") : "");
+      }
+    }
+  }
+}
+
+/* ---------------------------------------------------------------- design */
+
+sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const double *design,
+                                         const double *ref_metrics, int front_point,
+                                         sidetrack_evaluator_fn eval, void *eval_ud,
+                                         sidetrack_verify_report *rep, char *msg, size_t msglen) {
+  if (!rep) {
+    st_msg(msg, msglen, "verify: no report");
+    return SIDETRACK_EINVAL;
+  }
+  memset(rep, 0, sizeof *rep);
+  if (!pb || !design || !ref_metrics) {
+    st_msg(msg, msglen, "verify: missing problem, design or reference metrics");
+    return SIDETRACK_EINVAL;
+  }
+  size_t nm = sidetrack_metric_count(), nd = sidetrack_problem_ndesign(pb);
+  if (nm > MAXM) {
+    st_msg(msg, msglen, "verify: %zu metrics exceed the %d supported", nm, MAXM);
+    return SIDETRACK_EINVAL;
+  }
+  if (nd == 0) {
+    st_msg(msg, msglen, "verify: the problem has no [design] variables");
+    return SIDETRACK_EINVAL;
+  }
+  size_t nobj = sidetrack_problem_nobjectives(pb);
+  if (nobj < (front_point ? 2u : 1u)) {
+    st_msg(msg, msglen, "verify: %s needs %s, the problem has %zu",
+           front_point ? "a front point" : "a design", front_point ? "two objectives" : "an [objective]", nobj);
+    return SIDETRACK_EINVAL;
+  }
+  for (size_t k = 0; k < nobj && k < 2; k++)
+    if (sidetrack_metric_index(sidetrack_problem_objective(pb, k)->metric) < 0) {
+      st_msg(msg, msglen, "verify: objective %s is not a metric", sidetrack_problem_objective(pb, k)->metric);
+      return SIDETRACK_EINVAL;
+    }
+
+  sidetrack_params base = *sidetrack_problem_params(pb);
+  for (size_t i = 0; i < nd; i++) {
+    const sidetrack_design_var *d = sidetrack_problem_design(pb, i);
+    if (!isfinite(design[i]) || sidetrack_params_set_si(&base, d->key, design[i]) != SIDETRACK_OK) {
+      st_msg(msg, msglen, "verify: design.%s: cannot set %g", d->key, design[i]);
+      return SIDETRACK_EINVAL;
+    }
+  }
+
+  vctx v = {pb, eval, eval_ud, NULL, rep, 0, 0};
+  double tol = fmax(PERIODS * base.rtol, TOL_FLOOR);
+  rep->tolerance = tol;
+  checked cm[MAXM];
+  size_t ncm = checked_metrics(pb, cm, MAXM);
+
+  /* (1) same settings */
+  double m0[MAXM];
+  char reason[256];
+  if (evaluate(&v, &base, m0, reason, sizeof reason) != SIDETRACK_OK) {
+    add_row(&v, "same-settings", NAN, NAN, 0.0, 0, "evaluation failed: %s", reason);
+    /* the reported values stand in as the reference of the other checks */
+    memcpy(m0, ref_metrics, nm * sizeof *m0);
+  } else {
+    for (size_t k = 0; k < nm; k++)
+      add_row(&v, "same-settings", ref_metrics[k], m0[k], 0.0, m0[k] == ref_metrics[k], "%s",
+              sidetrack_metric_name(k));
+  }
+
+  /* (2) tolerances / 100 (rtol kept inside the validated range) */
+  sidetrack_params q = base;
+  q.rtol = fmax(base.rtol / 100.0, 1e-14);
+  q.atol = base.atol / 100.0;
+  q.max_steps = base.max_steps * 10.0;
+  compare_run(&v, "tight-tolerance", &q, m0, cm, ncm, tol, 1.0 + 1.0 / 100.0);
+
+  /* (3) the other integrator */
+  q = base;
+  q.method = base.method == SIDETRACK_ERK ? SIDETRACK_CVODE : SIDETRACK_ERK;
+  compare_run(&v, "other-integrator", &q, m0, cm, ncm, tol, 2.0);
+
+  /* (4) twice the duration */
+  q = base;
+  q.duration = 2.0 * base.duration;
+  q.max_steps = 2.0 * base.max_steps;
+  duration_run(&v, &q, m0, cm, ncm, tol);
+
+  /* (5) neighbours */
+  perturbation(&v, &base, design, m0, front_point, tol);
+
+  sidetrack_sim_destroy(v.sim);
+  if (v.nomem) {
+    sidetrack_verify_report_free(rep);
+    st_msg(msg, msglen, "verify: out of memory");
+    return SIDETRACK_ENOMEM;
+  }
+  rep->verified = rep->nchecks > 0;
+  for (size_t i = 0; i < rep->nchecks; i++)
+    if (!rep->checks[i].pass) rep->verified = 0;
+  return SIDETRACK_OK;
+}
+
+/* ------------------------------------------------------------------ file */
+
+static const char *type_name(const json_t *j) {
+  switch (json_typeof(j)) {
+    case JSON_OBJECT: return "an object";
+    case JSON_ARRAY: return "an array";
+    case JSON_STRING: return "a string";
+    case JSON_INTEGER:
+    case JSON_REAL: return "a number";
+    case JSON_TRUE:
+    case JSON_FALSE: return "a boolean";
+    case JSON_NULL: return "null";
+  }
+  return "unknown";
+}
+
+/* obj[key] as an object; EKEY when missing, ESYNTAX when of another type. */
+static sidetrack_status get_object(const char *file, json_t *obj, const char *where, const char *key,
+                                   json_t **out, char *msg, size_t msglen) {
+  json_t *j = json_object_get(obj, key);
+  if (!j) {
+    st_msg(msg, msglen, "%s: missing \"%s%s%s\"", file, where, where[0] ? "." : "", key);
+    return SIDETRACK_EKEY;
+  }
+  if (!json_is_object(j)) {
+    st_msg(msg, msglen, "%s: \"%s%s%s\" is %s, not an object", file, where, where[0] ? "." : "", key,
+           type_name(j));
+    return SIDETRACK_ESYNTAX;
+  }
+  *out = j;
+  return SIDETRACK_OK;
+}
+
+static sidetrack_status get_number(const char *file, json_t *obj, const char *where, const char *key,
+                                   double *out, char *msg, size_t msglen) {
+  json_t *j = json_object_get(obj, key);
+  if (!j) {
+    st_msg(msg, msglen, "%s: missing \"%s.%s\"", file, where, key);
+    return SIDETRACK_EKEY;
+  }
+  if (!json_is_number(j)) {
+    st_msg(msg, msglen, "%s: \"%s.%s\" is %s, not a number", file, where, key, type_name(j));
+    return SIDETRACK_ESYNTAX;
+  }
+  *out = json_number_value(j);
+  if (!isfinite(*out)) { /* an integer literal beyond double range cannot reach here; kept for safety */
+    st_msg(msg, msglen, "%s: \"%s.%s\" is not finite", file, where, key);
+    return SIDETRACK_ESYNTAX;
+  }
+  return SIDETRACK_OK;
+}
+
+static void design_keys(const sidetrack_problem pb, char *buf, size_t n) {
+  buf[0] = '\0';
+  for (size_t i = 0; i < sidetrack_problem_ndesign(pb); i++)
+    append_list(buf, n, sidetrack_problem_design(pb, i)->key);
+}
+
+/* design {KEY: SI} -> x in the problem's order; exactly the problem's keys. */
+static sidetrack_status read_design(const char *file, const sidetrack_problem pb, json_t *d, const char *where,
+                                    double *x, char *msg, size_t msglen) {
+  size_t nd = sidetrack_problem_ndesign(pb);
+  char keys[512];
+  const char *key;
+  json_t *val;
+  json_object_foreach(d, key, val) {
+    size_t i = 0;
+    while (i < nd && strcmp(sidetrack_problem_design(pb, i)->key, key) != 0) i++;
+    if (i == nd) {
+      design_keys(pb, keys, sizeof keys);
+      st_msg(msg, msglen, "%s: \"%s.%s\" is not a design variable of %s (%s)", file, where, key,
+             sidetrack_problem_path(pb), keys);
+      return SIDETRACK_EINVAL;
+    }
+  }
+  for (size_t i = 0; i < nd; i++) {
+    const char *k = sidetrack_problem_design(pb, i)->key;
+    if (!json_object_get(d, k)) {
+      st_msg(msg, msglen, "%s: \"%s\" has no %s, a design variable of %s", file, where, k,
+             sidetrack_problem_path(pb));
+      return SIDETRACK_EINVAL;
+    }
+    sidetrack_status st = get_number(file, d, where, k, &x[i], msg, msglen);
+    if (st != SIDETRACK_OK) return st;
+  }
+  return SIDETRACK_OK;
+}
+
+static sidetrack_status read_metrics(const char *file, json_t *mo, const char *where, double *m, char *msg,
+                                     size_t msglen) {
+  for (size_t k = 0; k < sidetrack_metric_count(); k++) {
+    sidetrack_status st = get_number(file, mo, where, sidetrack_metric_name(k), &m[k], msg, msglen);
+    if (st != SIDETRACK_OK) return st;
+  }
+  return SIDETRACK_OK;
+}
+
+/* The problem path as written (relative to the working directory), else
+ * relative to the JSON file's directory. */
+static sidetrack_status load_problem(const char *file, const char *ppath, sidetrack_problem *out, char *msg,
+                                     size_t msglen) {
+  char alt[4096] = "";
+  const char *use = ppath;
+  if (access(ppath, F_OK) != 0 && ppath[0] != '/') {
+    const char *slash = strrchr(file, '/');
+    if (slash) {
+      int w = snprintf(alt, sizeof alt, "%.*s/%s", (int)(slash - file), file, ppath);
+      if (w <= 0 || (size_t)w >= sizeof alt) alt[0] = '\0';
+      else if (access(alt, F_OK) == 0) use = alt;
+    }
+  }
+  sidetrack_problem pb = sidetrack_problem_create();
+  if (!pb) {
+    st_msg(msg, msglen, "%s: out of memory", file);
+    return SIDETRACK_ENOMEM;
+  }
+  sidetrack_status st = sidetrack_problem_load(pb, use);
+  if (st == SIDETRACK_OK) st = sidetrack_problem_validate(pb);
+  if (st != SIDETRACK_OK) {
+    if (use == ppath && alt[0])
+      st_msg(msg, msglen, "%s: problem %s (not found next to the JSON either, %s): %s", file, ppath, alt,
+             sidetrack_problem_errmsg(pb));
+    else
+      st_msg(msg, msglen, "%s: problem %s: %s", file, ppath, sidetrack_problem_errmsg(pb));
+    sidetrack_problem_destroy(pb);
+    return st;
+  }
+  *out = pb;
+  return SIDETRACK_OK;
+}
+
+/* The objective names a result claims must be the problem's. */
+static sidetrack_status check_objectives(const char *file, const sidetrack_problem pb, json_t *root,
+                                         int pareto, char *msg, size_t msglen) {
+  size_t nobj = sidetrack_problem_nobjectives(pb);
+  if (pareto) {
+    json_t *a = json_object_get(root, "objectives");
+    if (!a) return SIDETRACK_OK;
+    if (!json_is_array(a)) {
+      st_msg(msg, msglen, "%s: \"objectives\" is %s, not an array", file, type_name(a));
+      return SIDETRACK_ESYNTAX;
+    }
+    int same = json_array_size(a) == nobj;
+    for (size_t k = 0; same && k < nobj; k++) {
+      const char *s = json_string_value(json_array_get(a, k));
+      same = s && strcmp(s, sidetrack_problem_objective(pb, k)->metric) == 0;
+    }
+    if (!same) {
+      st_msg(msg, msglen, "%s: \"objectives\" are not those of %s (%s, %s)", file, sidetrack_problem_path(pb),
+             nobj > 0 ? sidetrack_problem_objective(pb, 0)->metric : "none",
+             nobj > 1 ? sidetrack_problem_objective(pb, 1)->metric : "none");
+      return SIDETRACK_EINVAL;
+    }
+    return SIDETRACK_OK;
+  }
+  json_t *o = json_object_get(json_object_get(root, "best"), "objective");
+  const char *name = json_string_value(json_object_get(o, "name"));
+  if (name && nobj > 0 && strcmp(name, sidetrack_problem_objective(pb, 0)->metric) != 0) {
+    st_msg(msg, msglen, "%s: best.objective.name %s is not the objective of %s (%s)", file, name,
+           sidetrack_problem_path(pb), sidetrack_problem_objective(pb, 0)->metric);
+    return SIDETRACK_EINVAL;
+  }
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_verify_file(const char *result_json, long point, sidetrack_verify_report *rep,
+                                       char *msg, size_t msglen) {
+  if (rep) memset(rep, 0, sizeof *rep);
+  if (msg && msglen) msg[0] = '\0';
+  if (!result_json || !result_json[0] || !rep) {
+    st_msg(msg, msglen, "verify: missing RESULT.json or report");
+    return SIDETRACK_EINVAL;
+  }
+  const char *file = result_json;
+  struct stat sb;
+  if (stat(file, &sb) != 0) {
+    st_msg(msg, msglen, "%s: cannot read: %s", file, strerror(errno));
+    return SIDETRACK_EIO;
+  }
+  if (S_ISDIR(sb.st_mode)) {
+    st_msg(msg, msglen, "%s: cannot read: is a directory", file);
+    return SIDETRACK_EIO;
+  }
+  FILE *f = fopen(file, "rb");
+  if (!f) {
+    st_msg(msg, msglen, "%s: cannot read: %s", file, strerror(errno));
+    return SIDETRACK_EIO;
+  }
+  json_error_t err;
+  json_t *root = json_loadf(f, JSON_REJECT_DUPLICATES, &err);
+  fclose(f);
+  if (!root) {
+    st_msg(msg, msglen, "%s:%d:%d: not valid JSON: %s", file, err.line, err.column, err.text);
+    return SIDETRACK_ESYNTAX;
+  }
+
+  sidetrack_status st = SIDETRACK_OK;
+  sidetrack_problem pb = NULL;
+  double *x = NULL, m[MAXM];
+  int pareto = 0;
+  json_t *entry = NULL;
+  char where[64];
+  if (sidetrack_metric_count() > MAXM) {
+    st_msg(msg, msglen, "verify: too many metrics");
+    st = SIDETRACK_EINVAL;
+    goto done;
+  }
+  if (!json_is_object(root)) {
+    st_msg(msg, msglen, "%s: the top level is %s, not an object (an optimise or pareto result)", file,
+           type_name(root));
+    st = SIDETRACK_ESYNTAX;
+    goto done;
+  }
+  if (json_object_get(root, "front")) {
+    pareto = 1;
+    json_t *front = json_object_get(root, "front");
+    if (!json_is_array(front)) {
+      st_msg(msg, msglen, "%s: \"front\" is %s, not an array", file, type_name(front));
+      st = SIDETRACK_ESYNTAX;
+      goto done;
+    }
+    size_t n = json_array_size(front);
+    if (point < 0) {
+      st_msg(msg, msglen, "%s: a pareto front of %zu points: choose one with --point 0..%zu", file, n,
+             n ? n - 1 : 0);
+      st = SIDETRACK_EINVAL;
+      goto done;
+    }
+    if ((size_t)point >= n) {
+      st_msg(msg, msglen, "%s: --point %ld: the front has %zu point%s", file, point, n, n == 1 ? "" : "s");
+      st = SIDETRACK_EINVAL;
+      goto done;
+    }
+    entry = json_array_get(front, (size_t)point);
+    snprintf(where, sizeof where, "front[%ld]", point);
+    if (!json_is_object(entry)) {
+      st_msg(msg, msglen, "%s: \"%s\" is %s, not an object", file, where, type_name(entry));
+      st = SIDETRACK_ESYNTAX;
+      goto done;
+    }
+  } else if (json_object_get(root, "best")) {
+    if (point > 0) {
+      st_msg(msg, msglen, "%s: --point %ld: an optimise result holds one design (best); --point selects a "
+             "pareto front point", file, point);
+      st = SIDETRACK_EINVAL;
+      goto done;
+    }
+    st = get_object(file, root, "", "best", &entry, msg, msglen);
+    if (st != SIDETRACK_OK) goto done;
+    snprintf(where, sizeof where, "best");
+  } else {
+    st_msg(msg, msglen, "%s: neither an optimise result (no \"best\") nor a pareto result (no \"front\")", file);
+    st = SIDETRACK_EKEY;
+    goto done;
+  }
+
+  json_t *pj = json_object_get(root, "problem");
+  if (!pj) {
+    st_msg(msg, msglen, "%s: missing \"problem\" (the problem file's path)", file);
+    st = SIDETRACK_EKEY;
+    goto done;
+  }
+  if (!json_is_string(pj) || !json_string_value(pj)[0]) {
+    st_msg(msg, msglen, "%s: \"problem\" is %s, not a path", file,
+           json_is_string(pj) ? "an empty string" : type_name(pj));
+    st = SIDETRACK_ESYNTAX;
+    goto done;
+  }
+
+  json_t *dj, *mj;
+  st = get_object(file, entry, where, "design", &dj, msg, msglen);
+  if (st == SIDETRACK_OK) st = get_object(file, entry, where, "metrics", &mj, msg, msglen);
+  if (st != SIDETRACK_OK) goto done;
+  char mwhere[80];
+  snprintf(mwhere, sizeof mwhere, "%s.metrics", where);
+  st = read_metrics(file, mj, mwhere, m, msg, msglen);
+  if (st != SIDETRACK_OK) goto done;
+
+  st = load_problem(file, json_string_value(pj), &pb, msg, msglen);
+  if (st != SIDETRACK_OK) goto done;
+  st = check_objectives(file, pb, root, pareto, msg, msglen);
+  if (st != SIDETRACK_OK) goto done;
+  size_t nd = sidetrack_problem_ndesign(pb);
+  x = calloc(nd ? nd : 1, sizeof *x);
+  if (!x) {
+    st_msg(msg, msglen, "%s: out of memory", file);
+    st = SIDETRACK_ENOMEM;
+    goto done;
+  }
+  char dwhere[80];
+  snprintf(dwhere, sizeof dwhere, "%s.design", where);
+  st = read_design(file, pb, dj, dwhere, x, msg, msglen);
+  if (st != SIDETRACK_OK) goto done;
+
+  char vmsg[512] = "";
+  st = sidetrack_verify_design(pb, x, m, pareto, NULL, NULL, rep, vmsg, sizeof vmsg);
+  if (st != SIDETRACK_OK) st_msg(msg, msglen, "%s: %s", file, vmsg);
+
+done:
+  free(x);
+  sidetrack_problem_destroy(pb);
+  json_decref(root);
+  return st;
+}
+
+/* ------------------------------------------------------------------ JSON */
+
+static int set_real(json_t *o, const char *key, double v) {
+  return json_object_set_new(o, key, isfinite(v) ? json_real(v) : json_null());
+}
+
+sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_verify_report *rep, char *msg,
+                                             size_t msglen) {
+  if (!path || !path[0] || !rep || (rep->nchecks && !rep->checks)) {
+    st_msg(msg, msglen, "write_verify_json: missing path or report");
+    return SIDETRACK_EINVAL;
+  }
+  int bad = 0;
+  json_t *root = json_object(), *active = json_array(), *checks = json_array();
+  if (!root || !active || !checks) {
+    json_decref(root);
+    json_decref(active);
+    json_decref(checks);
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
+  bad |= json_object_set_new(root, "verified", json_boolean(rep->verified));
+  bad |= set_real(root, "tolerance", rep->tolerance);
+  bad |= json_object_set_new(root, "active_constraints", active);
+  bad |= json_object_set_new(root, "checks", checks);
+  char names[sizeof rep->active + 1];
+  snprintf(names, sizeof names, "%.*s", (int)sizeof rep->active, rep->active);
+  for (char *s = names; *s;) {
+    char *comma = strchr(s, ',');
+    if (comma) *comma = '\0';
+    while (*s == ' ') s++;
+    if (*s) bad |= json_array_append_new(active, json_string(s));
+    if (!comma) break;
+    s = comma + 1;
+  }
+  for (size_t i = 0; i < rep->nchecks && !bad; i++) {
+    const sidetrack_verify_check *c = &rep->checks[i];
+    json_t *e = json_object();
+    if (!e || json_array_append_new(checks, e) != 0) {
+      bad = 1;
+      break;
+    }
+    char check[sizeof c->check + 1], quantity[sizeof c->quantity + 1];
+    snprintf(check, sizeof check, "%.*s", (int)sizeof c->check, c->check);
+    snprintf(quantity, sizeof quantity, "%.*s", (int)sizeof c->quantity, c->quantity);
+    bad |= json_object_set_new(e, "check", json_string(check));
+    bad |= json_object_set_new(e, "quantity", json_string(quantity));
+    bad |= set_real(e, "reference", c->reference);
+    bad |= set_real(e, "value", c->value);
+    bad |= set_real(e, "diff", c->diff);
+    bad |= set_real(e, "tolerance", c->tolerance);
+    bad |= json_object_set_new(e, "pass", json_boolean(c->pass));
+  }
+  char *text = bad ? NULL : json_dumps(root, JSON_INDENT(2) | JSON_REAL_PRECISION(17) | JSON_PRESERVE_ORDER);
+  json_decref(root);
+  if (!text) {
+    /* json_string() refuses invalid UTF-8 too: a quantity is built from
+     * problem keys and messages, so say which */
+    st_msg(msg, msglen, "%s: cannot build the JSON (out of memory or a non-UTF-8 quantity)", path);
+    return SIDETRACK_ENOMEM;
+  }
+  st_atomic_file af;
+  sidetrack_status st = st_atomic_open(&af, path, msg, msglen);
+  if (st != SIDETRACK_OK) {
+    free(text);
+    return st;
+  }
+  int werr = fputs(text, af.f) == EOF || fputc('\n', af.f) == EOF;
+  free(text);
+  if (werr) {
+    st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
+    st_atomic_abort(&af);
+    return SIDETRACK_EIO;
+  }
+  return st_atomic_commit(&af, msg, msglen);
+}

@@ -1,0 +1,832 @@
+/*
+ * test_pareto -- two-objective fronts: the non-dominated filter on hand-made
+ * sets and against a brute-force reference, and sidetrack_pareto_run through
+ * its real plumbing (problem file, sub-problems, NLopt, threads, rank split,
+ * journal merge, plot) with the simulation replaced by closed-form metrics.
+ *
+ * Analytic problem: design u = tool.L2, v = tool.L3 in [0.2, 0.5] m, a =
+ * (0.25, 0.25), b = (0.45, 0.45), p = (u, v):
+ *   overcut_mm   = f1 = 1000 |p - a|^2   minimised
+ *   clearance_mm = f2 = 1000 |p - b|^2   minimised (or -f2, maximised)
+ * Both are convex with minima a and b, so the Pareto set is the segment ab:
+ * p = a + t (b - a), t in [0, 1], f1 = 80 t^2, f2 = 80 (1 - t)^2, i.e. the
+ * front is  sqrt(f1) + sqrt(f2) = sqrt(80). Off the segment, sqrt(f1) +
+ * sqrt(f2) = sqrt(1000) (|p - a| + |p - b|) > sqrt(80) (triangle inequality),
+ * and the excess is at most 2 sqrt(1000) dist(p, ab).
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+#include <dirent.h>
+#include <math.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "sidetrack.h"
+
+static char dir[256];
+
+#define XTOL 1e-6      /* xtol_rel of the analytic problems: a fraction of each range */
+#define RANGE 0.3      /* upper - lower of both design variables [m] */
+#define SQRT80 8.94427190999915878564
+
+/* ------------------------------------------------------------ problem */
+
+typedef struct {
+  const char *sense2;      /* "minimize" or "maximize" (clearance_mm = -f2) */
+  double u0, v0;           /* start design */
+  const char *constraints; /* lines of [constraints], or NULL */
+  const char *optimiser;   /* extra [optimiser] lines, or NULL */
+} spec;
+
+static const char *write_problem(const char *name, const spec *s) {
+  static char path[512];
+  char cwd[256];
+  if (!getcwd(cwd, sizeof cwd)) fail();
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fprintf(f,
+          "[problem]\nbase = %s/problems/paper.ini\n"
+          "[design]\ntool.L2 = 0.2, 0.5, %.17g\ntool.L3 = 0.2, 0.5, %.17g\n"
+          "[objective]\novercut_mm = minimize\nclearance_mm = %s\n",
+          cwd, s->u0 > 0 ? s->u0 : 0.3, s->v0 > 0 ? s->v0 : 0.4, s->sense2 ? s->sense2 : "minimize");
+  if (s->constraints) fprintf(f, "[constraints]\n%s", s->constraints);
+  fprintf(f, "[optimiser]\nalgorithm = cobyla\nmax_evaluations = 600\nxtol_rel = %g\nftol_rel = 0\n%s",
+          XTOL, s->optimiser ? s->optimiser : "");
+  fclose(f);
+  return path;
+}
+
+static sidetrack_problem load(const char *path) {
+  sidetrack_problem pb = sidetrack_problem_create();
+  if (sidetrack_problem_load(pb, path) != SIDETRACK_OK || sidetrack_problem_validate(pb) != SIDETRACK_OK)
+    fail_msg("%s", sidetrack_problem_errmsg(pb));
+  return pb;
+}
+
+/* The evaluator runs on several threads at once (jobs > 1): atomic counter. */
+typedef struct {
+  _Atomic long calls;
+  int negate;          /* clearance_mm = -f2 */
+  double fail_radius;  /* fail within this distance of (0.35, 0.35) (0: never) */
+  int fail_all;
+} analytic;
+
+static sidetrack_status closed_form(void *ud, const sidetrack_params *p, double *m, long *steps,
+                                    long *rhs, char *reason, size_t n) {
+  analytic *a = ud;
+  a->calls++;
+  *steps = *rhs = 0;
+  for (size_t i = 0; i < sidetrack_metric_count(); i++) m[i] = 0;
+  double u = p->L2, v = p->L3;
+  if (a->fail_all || (a->fail_radius > 0 && hypot(u - 0.35, v - 0.35) < a->fail_radius)) {
+    snprintf(reason, n, "scripted failure at (%g, %g)", u, v);
+    return SIDETRACK_ESOLVER;
+  }
+  double f1 = 1000 * ((u - 0.25) * (u - 0.25) + (v - 0.25) * (v - 0.25));
+  double f2 = 1000 * ((u - 0.45) * (u - 0.45) + (v - 0.45) * (v - 0.45));
+  m[sidetrack_metric_index("overcut_mm")] = f1;
+  m[sidetrack_metric_index("clearance_mm")] = a->negate ? -f2 : f2;
+  return SIDETRACK_OK;
+}
+
+static sidetrack_pareto_options options(sidetrack_pareto_method method, int points, int jobs) {
+  sidetrack_pareto_options po;
+  memset(&po, 0, sizeof po);
+  po.method = method;
+  po.points = points;
+  po.jobs = jobs;
+  po.rank = 0;
+  po.nranks = 1;
+  return po;
+}
+
+static int I1, I2; /* metric indices of overcut_mm and clearance_mm */
+
+static double f1_of(const sidetrack_pareto_point *pt) { return pt->metrics[I1]; }
+static double f2_of(const sidetrack_pareto_point *pt, int negate) {
+  return negate ? -pt->metrics[I2] : pt->metrics[I2];
+}
+
+/* Distance of a design from the segment ab. */
+static double off_segment(const double *x) {
+  double t = ((x[0] - 0.25) * 0.2 + (x[1] - 0.25) * 0.2) / (2 * 0.2 * 0.2);
+  t = t < 0 ? 0 : t > 1 ? 1 : t;
+  return hypot(x[0] - 0.25 - 0.2 * t, x[1] - 0.25 - 0.2 * t);
+}
+
+/* Everything a front must be, whatever its points: sorted by f1 ascending,
+ * pairwise non-dominated, on or above the true front; returns the largest
+ * excess sqrt(f1) + sqrt(f2) - sqrt(80). */
+static double check_front_shape(const sidetrack_pareto_result *r, int negate) {
+  assert_true(r->npoints >= 1);
+  double worst = 0;
+  for (size_t i = 0; i < r->npoints; i++) {
+    const sidetrack_pareto_point *p = &r->front[i];
+    assert_int_equal(p->ndesign, 2);
+    double a = f1_of(p), b = f2_of(p, negate);
+    assert_true(a >= 0 && b >= 0);
+    double excess = sqrt(a) + sqrt(b) - SQRT80;
+    assert_true(excess >= -1e-12); /* nothing beats the true front */
+    /* the excess bound of the header, from the design's distance */
+    assert_true(excess <= 2 * sqrt(1000) * off_segment(p->design) + 1e-12);
+    if (excess > worst) worst = excess;
+    if (i > 0) assert_true(f1_of(&r->front[i - 1]) < a); /* strictly: equal f1 is dominance */
+    for (size_t k = 0; k < r->npoints; k++) {
+      if (k == i) continue;
+      double c = f1_of(&r->front[k]), d = f2_of(&r->front[k], negate);
+      assert_false(c <= a && d <= b && (c < a || d < b));
+    }
+  }
+  return worst;
+}
+
+/* ------------------------------------------------------- nondominated */
+
+static const sidetrack_sense MINMIN[2] = {SIDETRACK_MINIMIZE, SIDETRACK_MINIMIZE};
+static const sidetrack_sense MINMAX[2] = {SIDETRACK_MINIMIZE, SIDETRACK_MAXIMIZE};
+static const sidetrack_sense MAXMIN[2] = {SIDETRACK_MAXIMIZE, SIDETRACK_MINIMIZE};
+static const sidetrack_sense MAXMAX[2] = {SIDETRACK_MAXIMIZE, SIDETRACK_MAXIMIZE};
+
+static void expect_keep(size_t n, const double *f1, const double *f2, const sidetrack_sense *sense,
+                        const int *want) {
+  int keep[64];
+  size_t want_n = 0;
+  for (size_t i = 0; i < n; i++) want_n += (size_t)want[i];
+  assert_int_equal(sidetrack_nondominated(n, f1, f2, sense, keep), want_n);
+  for (size_t i = 0; i < n; i++) {
+    if (keep[i] != want[i]) fail_msg("point %zu (%g, %g): keep %d, expected %d", i, f1[i], f2[i], keep[i], want[i]);
+  }
+}
+
+static void nondominated_hand(void **state) {
+  (void)state;
+  /* min/min: (2,3) dominates (3,4); (2,3) twice: the first; (1,5) and (4,1) ends */
+  {
+    double f1[] = {1, 2, 3, 4, 2, 5, 1};
+    double f2[] = {5, 3, 4, 1, 3, 5, 6};
+    int want[] = {1, 1, 0, 1, 0, 0, 0}; /* (1,6): same f1 as (1,5), worse f2: weakly dominated */
+    expect_keep(7, f1, f2, MINMIN, want);
+  }
+  /* min/max: lower f1 and higher f2 are better */
+  {
+    double f1[] = {1, 2, 3, 3, 0.5};
+    double f2[] = {1, 3, 2, 3, 0.5};
+    int want[] = {1, 1, 0, 0, 1};
+    expect_keep(5, f1, f2, MINMAX, want);
+  }
+  /* max/min and max/max on the same points */
+  {
+    double f1[] = {1, 2, 3, 3, 0.5};
+    double f2[] = {1, 3, 2, 3, 0.5};
+    int want_maxmin[] = {1, 0, 1, 0, 1}; /* (1,1): nothing with f1 >= 1 has f2 <= 1 */
+    int want_maxmax[] = {0, 0, 0, 1, 0};
+    expect_keep(5, f1, f2, MAXMIN, want_maxmin);
+    expect_keep(5, f1, f2, MAXMAX, want_maxmax);
+  }
+  /* duplicates kept once, the lowest index, also when the duplicate comes first */
+  {
+    double f1[] = {3, 1, 3, 1, 2};
+    double f2[] = {1, 3, 1, 3, 2};
+    int want[] = {1, 1, 0, 0, 1};
+    expect_keep(5, f1, f2, MINMIN, want);
+  }
+  /* all equal: one point, the first */
+  {
+    double f1[] = {7, 7, 7, 7};
+    double f2[] = {-2, -2, -2, -2};
+    int want[] = {1, 0, 0, 0};
+    for (int s = 0; s < 4; s++) {
+      const sidetrack_sense *sense = s == 0 ? MINMIN : s == 1 ? MINMAX : s == 2 ? MAXMIN : MAXMAX;
+      expect_keep(4, f1, f2, sense, want);
+    }
+  }
+  /* a single point, and none */
+  {
+    double f1[] = {0.25}, f2[] = {-4};
+    int want[] = {1};
+    expect_keep(1, f1, f2, MINMAX, want);
+    int keep[1] = {7};
+    assert_int_equal(sidetrack_nondominated(0, f1, f2, MINMIN, keep), 0);
+  }
+  /* points on a line: a falling line is all front for min/min and max/max,
+   * a rising one keeps only its lower (min/min) or upper (max/max) end */
+  {
+    double f1[9], down[9], up[9];
+    for (int i = 0; i < 9; i++) f1[i] = 0.125 * i, down[i] = 10 - 0.5 * i, up[i] = 3 + 0.25 * i;
+    int all[9] = {1, 1, 1, 1, 1, 1, 1, 1, 1}, first[9] = {1, 0, 0, 0, 0, 0, 0, 0, 0},
+        last[9] = {0, 0, 0, 0, 0, 0, 0, 0, 1};
+    expect_keep(9, f1, down, MINMIN, all);
+    expect_keep(9, f1, down, MAXMAX, all);
+    expect_keep(9, f1, down, MINMAX, first);
+    expect_keep(9, f1, down, MAXMIN, last);
+    expect_keep(9, f1, up, MINMIN, first);
+    expect_keep(9, f1, up, MAXMAX, last);
+    expect_keep(9, f1, up, MINMAX, all);
+    expect_keep(9, f1, up, MAXMIN, all);
+    /* a vertical and a horizontal line: only the best end */
+    double c[9];
+    for (int i = 0; i < 9; i++) c[i] = 1.5;
+    expect_keep(9, c, up, MINMIN, first);
+    expect_keep(9, up, c, MINMAX, first);
+    expect_keep(9, up, c, MAXMAX, last);
+  }
+}
+
+/* Reference: i is kept iff no j dominates it and no j < i equals it. */
+static size_t brute_force(size_t n, const double *f1, const double *f2, const sidetrack_sense *sense,
+                          int *keep) {
+  size_t count = 0;
+  for (size_t i = 0; i < n; i++) {
+    int k = 1;
+    for (size_t j = 0; j < n && k; j++) {
+      if (j == i) continue;
+      int better1 = sense[0] == SIDETRACK_MINIMIZE ? f1[j] < f1[i] : f1[j] > f1[i];
+      int better2 = sense[1] == SIDETRACK_MINIMIZE ? f2[j] < f2[i] : f2[j] > f2[i];
+      int eq1 = f1[j] == f1[i], eq2 = f2[j] == f2[i];
+      if ((better1 || eq1) && (better2 || eq2) && (better1 || better2)) k = 0;
+      if (eq1 && eq2 && j < i) k = 0;
+    }
+    keep[i] = k;
+    count += (size_t)k;
+  }
+  return count;
+}
+
+static void nondominated_random(void **state) {
+  (void)state;
+  enum { N = 200 };
+  double f1[N], f2[N];
+  int keep[N], ref[N];
+  uint64_t s = 0x5eedu;
+  for (int round = 0; round < 3; round++) {
+    for (int i = 0; i < N; i++) {
+      s = s * 6364136223846793005ull + 1442695040888963407ull;
+      double x = (double)(s >> 11) * 0x1.0p-53;
+      s = s * 6364136223846793005ull + 1442695040888963407ull;
+      double y = (double)(s >> 11) * 0x1.0p-53;
+      if (round == 1) x = floor(8 * x) / 8, y = floor(8 * y) / 8; /* a grid: ties and duplicates */
+      if (round == 2) y = 1 - x + 0.05 * y;                       /* a noisy falling line */
+      f1[i] = x, f2[i] = y;
+    }
+    for (int sc = 0; sc < 4; sc++) {
+      const sidetrack_sense *sense = sc == 0 ? MINMIN : sc == 1 ? MINMAX : sc == 2 ? MAXMIN : MAXMAX;
+      size_t n = sidetrack_nondominated(N, f1, f2, sense, keep);
+      size_t m = brute_force(N, f1, f2, sense, ref);
+      print_message("round %d senses %d: %zu of %d non-dominated\n", round, sc, n, N);
+      assert_int_equal(n, m);
+      assert_true(n >= 1);
+      assert_memory_equal(keep, ref, sizeof keep);
+    }
+  }
+}
+
+/* ------------------------------------------------------- analytic fronts */
+
+static void print_front(const char *what, const sidetrack_pareto_result *r, int negate) {
+  print_message("%s: %zu front points of %zu feasible, %ld evaluations, knee %ld, %d sub-problems "
+                "(%d failed)\n",
+                what, r->npoints, r->nall, r->evaluations, r->knee, r->subproblems,
+                r->subproblems_failed);
+  for (size_t i = 0; i < r->npoints; i++) {
+    const sidetrack_pareto_point *p = &r->front[i];
+    double a = f1_of(p), b = f2_of(p, negate);
+    print_message("  %3zu  u %.9f v %.9f  f1 %12.8f f2 %12.8f  excess %.3e  off %.3e\n", i, p->design[0],
+                  p->design[1], a, b, sqrt(a) + sqrt(b) - SQRT80, off_segment(p->design));
+  }
+}
+
+/* The analytic front: anchors, knee, points near the segment, and the
+ * optimum of every interior sub-problem j = 1..N-2 (w = j/(N-1)):
+ *   epsilon: f2 <= eps_j = f2(A2) + (f2(A1) - f2(A2)) w ~ 80 w, so the
+ *            optimum has f2 = 80 w, f1 = (sqrt(80) - sqrt(80 w))^2;
+ *   weighted: min w f1/80 + (1 - w) f2/80 on the segment: t = 1 - w,
+ *            f2 = 80 w^2, f1 = 80 (1 - w)^2. */
+static void check_analytic_method(const sidetrack_pareto_result *r, sidetrack_pareto_method method,
+                                  int points, int negate);
+static void check_analytic(const sidetrack_pareto_result *r, int points, int negate) {
+  double worst = check_front_shape(r, negate);
+  (void)worst;
+  assert_true(r->npoints >= (size_t)points);
+  /* the sub-problem optima converge to xtol: design error ~ XTOL * RANGE per
+   * variable; allow 20 times that (COBYLA's xtol is a step size, not an error
+   * bound), which bounds the excess at 2 sqrt(1000) * 20 XTOL RANGE sqrt(2) */
+  double dtol = 20 * XTOL * RANGE * sqrt(2.0);
+  double etol = 2 * sqrt(1000.0) * dtol;
+  /* anchors: f1 ~ 0 at the first point, f2 ~ 0 at the last */
+  const sidetrack_pareto_point *first = &r->front[0], *last = &r->front[r->npoints - 1];
+  assert_true(f1_of(first) <= 1000 * dtol * dtol);
+  assert_true(f2_of(last, negate) <= 1000 * dtol * dtol);
+  assert_true(fabs(f2_of(first, negate) - 80) <= etol * SQRT80 * 2 + 1e-6);
+  assert_true(fabs(f1_of(last) - 80) <= etol * SQRT80 * 2 + 1e-6);
+  /* at least `points` of the front lie on the true front within etol */
+  size_t on = 0;
+  for (size_t i = 0; i < r->npoints; i++) {
+    double excess = sqrt(f1_of(&r->front[i])) + sqrt(f2_of(&r->front[i], negate)) - SQRT80;
+    if (excess <= etol) on++;
+  }
+  print_message("  %zu of %zu front points within %.2e of sqrt(f1) + sqrt(f2) = sqrt(80)\n", on,
+                r->npoints, etol);
+  assert_true(on >= (size_t)points);
+  /* knee: by symmetry the point nearest t = 1/2 (f1 = f2 = 20) */
+  assert_true(r->knee > 0 && (size_t)r->knee + 1 < r->npoints);
+  const sidetrack_pareto_point *k = &r->front[r->knee];
+  double t = sqrt(f1_of(k)) / (sqrt(f1_of(k)) + sqrt(f2_of(k, negate)));
+  print_message("  knee %ld at t = %.4f (f1 %.4f, f2 %.4f)\n", r->knee, t, f1_of(k), f2_of(k, negate));
+  assert_true(fabs(t - 0.5) <= 0.1);
+  /* every feasible evaluation is listed, the front among them */
+  assert_true(r->nall >= r->npoints && r->all_f1 && r->all_f2);
+  assert_int_equal((long)r->nall, r->feasible_evaluations);
+  assert_int_equal(r->nrecords, r->nall); /* no failures, no constraints */
+  assert_int_equal(r->reclen, 1 + 2 + sidetrack_metric_count());
+}
+
+static void check_analytic_method(const sidetrack_pareto_result *r, sidetrack_pareto_method method,
+                                  int points, int negate) {
+  check_analytic(r, points, negate);
+  double dtol = 20 * XTOL * RANGE * sqrt(2.0), etol = 2 * sqrt(1000.0) * dtol;
+  for (int j = 1; j <= points - 2; j++) {
+    double w = (double)j / (double)(points - 1);
+    double want2 = method == SIDETRACK_PARETO_EPSILON ? 80 * w : 80 * w * w;
+    double want1 = method == SIDETRACK_PARETO_EPSILON ? pow(SQRT80 - sqrt(want2), 2) : 80 * (1 - w) * (1 - w);
+    /* f2 within what the design tolerance moves it: |grad f2| = 2 sqrt(1000 f2) */
+    double tol2 = 2 * sqrt(1000 * 80.0) * dtol + 1e-6;
+    int found = 0;
+    for (size_t i = 0; i < r->npoints && !found; i++) {
+      double a = f1_of(&r->front[i]), b = f2_of(&r->front[i], negate);
+      found = fabs(b - want2) <= tol2 && fabs(a - want1) <= tol2 && sqrt(a) + sqrt(b) - SQRT80 <= etol;
+    }
+    if (!found)
+      fail_msg("sub-problem %d (w = %.4f): no front point at f1 = %.6f, f2 = %.6f (+- %.2e)", j + 1, w,
+               want1, want2, tol2);
+  }
+}
+
+static sidetrack_status run_front(const char *path, const sidetrack_pareto_options *po, analytic *a,
+                                  const char *journal, int resume, sidetrack_pareto_result *r, char *msg,
+                                  size_t msglen) {
+  sidetrack_problem pb = load(path);
+  memset(r, 0, sizeof *r);
+  msg[0] = '\0';
+  sidetrack_status st = sidetrack_pareto_run(pb, po, journal, resume, closed_form, a, r, msg, msglen);
+  sidetrack_problem_destroy(pb);
+  return st;
+}
+
+static void analytic_epsilon(void **state) {
+  (void)state;
+  spec s = {"minimize", 0, 0, NULL, NULL};
+  const char *path = write_problem("eps.ini", &s);
+  sidetrack_pareto_options po = options(SIDETRACK_PARETO_EPSILON, 9, 1);
+  analytic a = {0, 0, 0, 0};
+  sidetrack_pareto_result r;
+  char msg[512];
+  sidetrack_status st = run_front(path, &po, &a, NULL, 0, &r, msg, sizeof msg);
+  if (st != SIDETRACK_OK) fail_msg("%s", msg);
+  print_front("epsilon", &r, 0);
+  check_analytic_method(&r, po.method, po.points, 0);
+  assert_int_equal(r.subproblems, 9);
+  assert_int_equal(r.subproblems_failed, 0);
+  assert_int_equal(r.failed_evaluations, 0);
+  assert_int_equal(r.evaluations, a.calls);
+
+  /* the plot of it: both files, no temporary left */
+  sidetrack_problem pb = load(path);
+  char base[400], png[420], svg[420];
+  snprintf(base, sizeof base, "%s/front.png", dir);
+  snprintf(png, sizeof png, "%s/front.png", dir);
+  snprintf(svg, sizeof svg, "%s/front.svg", dir);
+  assert_int_equal(sidetrack_write_pareto_plot(base, pb, &r, msg, sizeof msg), SIDETRACK_OK);
+  struct stat sb;
+  assert_int_equal(stat(png, &sb), 0);
+  assert_true(sb.st_size > 1000);
+  assert_int_equal(stat(svg, &sb), 0);
+  assert_true(sb.st_size > 1000);
+  if (getenv("SIDETRACK_KEEP_PLOT")) {
+    char cmd[1200];
+    snprintf(cmd, sizeof cmd, "cp '%s' '%s' '%s'", png, svg, getenv("SIDETRACK_KEEP_PLOT"));
+    if (system(cmd) != 0) print_message("could not keep the plot\n");
+  }
+  sidetrack_problem_destroy(pb);
+  sidetrack_pareto_result_free(&r);
+  sidetrack_pareto_result_free(&r); /* idempotent */
+}
+
+static void analytic_weighted(void **state) {
+  (void)state;
+  spec s = {"minimize", 0, 0, NULL, NULL};
+  const char *path = write_problem("weighted.ini", &s);
+  sidetrack_pareto_options po = options(SIDETRACK_PARETO_WEIGHTED, 9, 2);
+  analytic a = {0, 0, 0, 0};
+  sidetrack_pareto_result r;
+  char msg[512];
+  sidetrack_status st = run_front(path, &po, &a, NULL, 0, &r, msg, sizeof msg);
+  if (st != SIDETRACK_OK) fail_msg("%s", msg);
+  print_front("weighted", &r, 0);
+  check_analytic_method(&r, po.method, po.points, 0);
+  sidetrack_pareto_result_free(&r);
+}
+
+/* Maximising -f2 traces the mirrored front: the same designs, f2 negated. */
+static void analytic_maximise(void **state) {
+  (void)state;
+  for (int m = 0; m < 2; m++) {
+    sidetrack_pareto_method method = m ? SIDETRACK_PARETO_WEIGHTED : SIDETRACK_PARETO_EPSILON;
+    spec smin = {"minimize", 0, 0, NULL, NULL}, smax = {"maximize", 0, 0, NULL, NULL};
+    sidetrack_pareto_options po = options(method, 7, 1);
+    analytic a = {0, 0, 0, 0}, b = {0, 1, 0, 0};
+    sidetrack_pareto_result rmin, rmax;
+    char msg[512];
+    const char *path = write_problem("mirror-min.ini", &smin);
+    assert_int_equal(run_front(path, &po, &a, NULL, 0, &rmin, msg, sizeof msg), SIDETRACK_OK);
+    path = write_problem("mirror-max.ini", &smax);
+    sidetrack_status st = run_front(path, &po, &b, NULL, 0, &rmax, msg, sizeof msg);
+    if (st != SIDETRACK_OK) fail_msg("%s", msg);
+    print_front(m ? "weighted, clearance maximised" : "epsilon, clearance maximised", &rmax, 1);
+    check_analytic_method(&rmax, method, po.points, 1);
+    /* clearance_mm = -f2 <= 0 rises along the front (f1 ascending) */
+    for (size_t i = 1; i < rmax.npoints; i++)
+      assert_true(rmax.front[i].metrics[I2] > rmax.front[i - 1].metrics[I2]);
+    /* and the negation is exact all the way through (scaling, epsilon
+     * bounds, weights): the very same designs */
+    assert_int_equal(rmax.npoints, rmin.npoints);
+    assert_int_equal(rmax.nall, rmin.nall);
+    assert_int_equal(a.calls, b.calls);
+    for (size_t i = 0; i < rmin.npoints; i++) {
+      assert_memory_equal(rmax.front[i].design, rmin.front[i].design, 2 * sizeof(double));
+      assert_true(rmax.front[i].metrics[I1] == rmin.front[i].metrics[I1]);
+      assert_true(rmax.front[i].metrics[I2] == -rmin.front[i].metrics[I2]);
+    }
+    assert_true(labs(rmax.knee - rmin.knee) <= 1);
+    sidetrack_pareto_result_free(&rmin);
+    sidetrack_pareto_result_free(&rmax);
+  }
+}
+
+/* ------------------------------------------------------- reproducibility */
+
+static void expect_same_front(const sidetrack_pareto_result *x, const sidetrack_pareto_result *y) {
+  size_t nm = sidetrack_metric_count();
+  assert_int_equal(x->npoints, y->npoints);
+  for (size_t i = 0; i < x->npoints; i++) {
+    assert_int_equal(x->front[i].ndesign, y->front[i].ndesign);
+    assert_memory_equal(x->front[i].design, y->front[i].design, x->front[i].ndesign * sizeof(double));
+    assert_memory_equal(x->front[i].metrics, y->front[i].metrics, nm * sizeof(double));
+  }
+  assert_int_equal(x->knee, y->knee);
+  assert_int_equal(x->nall, y->nall);
+  assert_memory_equal(x->all_f1, y->all_f1, x->nall * sizeof(double));
+  assert_memory_equal(x->all_f2, y->all_f2, x->nall * sizeof(double));
+  assert_int_equal(x->nrecords, y->nrecords);
+  assert_memory_equal(x->records, y->records, x->nrecords * x->reclen * sizeof(double));
+}
+
+static void serial_threads(void **state) {
+  (void)state;
+  spec s = {"minimize", 0, 0, NULL, NULL};
+  const char *path = write_problem("threads.ini", &s);
+  for (int m = 0; m < 2; m++) {
+    sidetrack_pareto_method method = m ? SIDETRACK_PARETO_WEIGHTED : SIDETRACK_PARETO_EPSILON;
+    sidetrack_pareto_options p1 = options(method, 8, 1), p2 = options(method, 8, 2),
+                             p4 = options(method, 8, 4);
+    analytic a = {0, 0, 0, 0}, b = {0, 0, 0, 0}, c = {0, 0, 0, 0};
+    sidetrack_pareto_result r1, r2, r4;
+    char msg[512];
+    assert_int_equal(run_front(path, &p1, &a, NULL, 0, &r1, msg, sizeof msg), SIDETRACK_OK);
+    assert_int_equal(run_front(path, &p2, &b, NULL, 0, &r2, msg, sizeof msg), SIDETRACK_OK);
+    assert_int_equal(run_front(path, &p4, &c, NULL, 0, &r4, msg, sizeof msg), SIDETRACK_OK);
+    expect_same_front(&r1, &r2);
+    expect_same_front(&r1, &r4);
+    assert_int_equal(r1.evaluations, r2.evaluations);
+    assert_int_equal(a.calls, b.calls);
+    /* with a shared journal too: the threads answer each other's designs
+     * from it, the front does not change */
+    char jpath[400];
+    snprintf(jpath, sizeof jpath, "%s/threads-%d.sqlite", dir, m);
+    sidetrack_pareto_result rj;
+    analytic d = {0, 0, 0, 0};
+    assert_int_equal(run_front(path, &p2, &d, jpath, 0, &rj, msg, sizeof msg), SIDETRACK_OK);
+    expect_same_front(&r1, &rj);
+    sidetrack_pareto_result_free(&r1);
+    sidetrack_pareto_result_free(&r2);
+    sidetrack_pareto_result_free(&r4);
+    sidetrack_pareto_result_free(&rj);
+  }
+}
+
+/* Rank split: each rank runs the anchors and its share of the sub-problems;
+ * the union of their records rebuilds the serial front exactly, and the
+ * ranks' journals merge into one holding every distinct design. */
+static void rank_split(void **state) {
+  (void)state;
+  spec s = {"minimize", 0, 0, NULL, NULL};
+  const char *path = write_problem("ranks.ini", &s);
+  for (int m = 0; m < 2; m++) {
+    sidetrack_pareto_method method = m ? SIDETRACK_PARETO_WEIGHTED : SIDETRACK_PARETO_EPSILON;
+    sidetrack_pareto_options po = options(method, 9, 1);
+    analytic a = {0, 0, 0, 0};
+    sidetrack_pareto_result serial, part[3];
+    char msg[512];
+    assert_int_equal(run_front(path, &po, &a, NULL, 0, &serial, msg, sizeof msg), SIDETRACK_OK);
+    for (int nranks = 2; nranks <= 3; nranks++) {
+      char jpath[400];
+      snprintf(jpath, sizeof jpath, "%s/ranks-%d-%d.sqlite", dir, m, nranks);
+      size_t total = 0, reclen = 0;
+      int subproblems = 0;
+      for (int rank = 0; rank < nranks; rank++) {
+        sidetrack_pareto_options pr = po;
+        pr.rank = rank, pr.nranks = nranks;
+        pr.jobs = nranks == 2 ? 1 : 2; /* ranks with threads too */
+        analytic b = {0, 0, 0, 0};
+        sidetrack_status st = run_front(path, &pr, &b, jpath, 0, &part[rank], msg, sizeof msg);
+        if (st != SIDETRACK_OK) fail_msg("rank %d/%d: %s", rank, nranks, msg);
+        total += part[rank].nrecords;
+        reclen = part[rank].reclen;
+        subproblems += part[rank].subproblems - 2;
+      }
+      assert_int_equal(subproblems, po.points - 2); /* the interior ones, each once */
+      double *buf = malloc((total + 1) * reclen * sizeof *buf), *p = buf;
+      assert_non_null(buf);
+      for (int rank = 0; rank < nranks; rank++) {
+        memcpy(p, part[rank].records, part[rank].nrecords * reclen * sizeof *buf);
+        p += part[rank].nrecords * reclen;
+      }
+      sidetrack_problem pb = load(path);
+      sidetrack_pareto_result merged;
+      memset(&merged, 0, sizeof merged);
+      assert_int_equal(sidetrack_pareto_from_records(pb, buf, total, reclen, &merged), SIDETRACK_OK);
+      expect_same_front(&serial, &merged);
+      /* the same through the journals: rank 0 imports FILE.rankN */
+      const char *keys[2] = {"tool.L2", "tool.L3"};
+      sidetrack_journal j;
+      assert_int_equal(sidetrack_journal_open(&j, jpath, sidetrack_problem_digest(pb), 2, keys, 0, 1, msg,
+                                              sizeof msg),
+                       SIDETRACK_OK);
+      for (int rank = 1; rank < nranks; rank++) {
+        char other[420];
+        long n = -1;
+        snprintf(other, sizeof other, "%s.rank%d", jpath, rank);
+        if (sidetrack_journal_import(j, other, &n, msg, sizeof msg) != SIDETRACK_OK) fail_msg("%s", msg);
+        assert_true(n > 0);
+      }
+      /* one row per distinct design; with threads, two sub-problems may
+       * evaluate one design at the same moment and both append it */
+      if (nranks == 2) assert_int_equal(sidetrack_journal_count(j), (long)serial.nrecords);
+      assert_true(sidetrack_journal_count(j) >= (long)serial.nrecords);
+      for (size_t i = 0; i < serial.nrecords; i++) {
+        const double *rec = serial.records + i * serial.reclen;
+        double mv[32];
+        assert_int_equal(sidetrack_journal_lookup(j, rec + 1, mv, NULL, NULL, NULL, 0, NULL, NULL, NULL), 1);
+        assert_memory_equal(mv, rec + 3, sidetrack_metric_count() * sizeof(double));
+      }
+      sidetrack_journal_close(j);
+      sidetrack_pareto_result_free(&merged);
+      sidetrack_problem_destroy(pb);
+      free(buf);
+      for (int rank = 0; rank < nranks; rank++) sidetrack_pareto_result_free(&part[rank]);
+    }
+    sidetrack_pareto_result_free(&serial);
+  }
+}
+
+/* ------------------------------------------------------------- failures */
+
+static void failures(void **state) {
+  (void)state;
+  char msg[512];
+  sidetrack_pareto_result r;
+  sidetrack_pareto_options po = options(SIDETRACK_PARETO_EPSILON, 7, 1);
+
+  /* every simulation fails: no anchor, a clear error */
+  spec s = {"minimize", 0, 0, NULL, "max_consecutive_failures = 5\n"};
+  const char *path = write_problem("fail-all.ini", &s);
+  analytic a = {0, 0, 0, 1};
+  assert_int_equal(run_front(path, &po, &a, NULL, 0, &r, msg, sizeof msg), SIDETRACK_ESOLVER);
+  print_message("all failing: %s\n", msg);
+  assert_non_null(strstr(msg, "has no feasible design"));
+  assert_null(strchr(msg, '\n'));
+  assert_int_equal(r.npoints, 0);
+  sidetrack_pareto_result_free(&r);
+
+  /* infeasible everywhere (a constraint no design meets): the same */
+  spec si = {"minimize", 0, 0, "stick_slip >= 1\n", NULL};
+  path = write_problem("infeasible.ini", &si);
+  analytic b = {0, 0, 0, 0};
+  assert_int_equal(run_front(path, &po, &b, NULL, 0, &r, msg, sizeof msg), SIDETRACK_ESOLVER);
+  print_message("infeasible: %s\n", msg);
+  assert_non_null(strstr(msg, "the single-objective optimum of overcut_mm has no feasible design"));
+  assert_non_null(strstr(msg, "infeasible.ini"));
+  sidetrack_pareto_result_free(&r);
+
+  /* sub-problems whose starts lie in a failing disk around the middle of
+   * the segment: counted, the front is still built from the rest */
+  spec sd = {"minimize", 0.45, 0.2, NULL, "max_consecutive_failures = 3\n"};
+  path = write_problem("fail-middle.ini", &sd);
+  analytic c = {0, 0, 0.1, 0};
+  po.points = 9;
+  sidetrack_status st = run_front(path, &po, &c, NULL, 0, &r, msg, sizeof msg);
+  if (st != SIDETRACK_OK) fail_msg("%s", msg);
+  print_front("failing middle", &r, 0);
+  assert_true(r.subproblems_failed >= 1);
+  assert_true(r.failed_evaluations > 0);
+  assert_true(r.nrecords > r.nall); /* failed designs are records, not feasible points */
+  check_front_shape(&r, 0);
+  for (size_t i = 0; i < r.npoints; i++) assert_true(hypot(r.front[i].design[0] - 0.35, r.front[i].design[1] - 0.35) >= 0.1);
+  sidetrack_pareto_result_free(&r);
+
+  /* bad requests */
+  spec sok = {"minimize", 0, 0, NULL, NULL};
+  path = write_problem("ok.ini", &sok);
+  analytic d = {0, 0, 0, 0};
+  sidetrack_pareto_options bad = options(SIDETRACK_PARETO_EPSILON, 1, 1);
+  assert_int_equal(run_front(path, &bad, &d, NULL, 0, &r, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_non_null(strstr(msg, "--points: 1 is outside 2..1000"));
+  bad = options(SIDETRACK_PARETO_EPSILON, 5, 1);
+  bad.rank = 2, bad.nranks = 2;
+  assert_int_equal(run_front(path, &bad, &d, NULL, 0, &r, msg, sizeof msg), SIDETRACK_EINVAL);
+  print_message("rank 2 of 2: %s\n", msg);
+  assert_non_null(strstr(msg, "rank"));
+  assert_int_equal(d.calls, 0);
+  /* a single objective is no Pareto problem */
+  char one[400];
+  snprintf(one, sizeof one, "%s/one.ini", dir);
+  FILE *f = fopen(one, "w");
+  assert_non_null(f);
+  char cwd[256];
+  assert_non_null(getcwd(cwd, sizeof cwd));
+  fprintf(f, "[problem]\nbase = %s/problems/paper.ini\n[design]\ntool.L2 = 0.2, 0.5\n"
+             "[objective]\novercut_mm = minimize\n", cwd);
+  fclose(f);
+  assert_int_equal(run_front(one, &po, &d, NULL, 0, &r, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_non_null(strstr(msg, "two [objective] lines"));
+  /* a journal of another problem is refused before anything runs */
+  char jpath[400];
+  snprintf(jpath, sizeof jpath, "%s/other-problem.sqlite", dir);
+  {
+    sidetrack_journal j;
+    const char *keys[2] = {"tool.L2", "tool.L3"};
+    assert_int_equal(sidetrack_journal_open(&j, jpath, "0123456789abcdef", 2, keys, 0, 0, msg, sizeof msg),
+                     SIDETRACK_OK);
+    sidetrack_journal_close(j);
+  }
+  assert_int_equal(run_front(path, &po, &d, jpath, 1, &r, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_non_null(strstr(msg, "another problem"));
+  assert_int_equal(d.calls, 0);
+}
+
+/* The most constraints a problem may have: the epsilon method adds one to
+ * every interior sub-problem; that must not be dropped silently. */
+static void constraint_limit(void **state) {
+  (void)state;
+  static const char *const metrics[] = {"w1_mm", "w2_mm", "w3_mm", "ideal_width_mm", "final_width_mm",
+                                        "rop_m_per_h", "window_length_m", "stick_slip"};
+  char lines[2048] = "";
+  for (size_t i = 0; i < 8; i++) {
+    char l[128];
+    snprintf(l, sizeof l, "%s >= -1\n%s <= 1\n", metrics[i], metrics[i]);
+    strcat(lines, l);
+  }
+  spec s = {"minimize", 0, 0, lines, NULL};
+  const char *path = write_problem("sixteen.ini", &s);
+  sidetrack_problem pb = load(path);
+  assert_int_equal(sidetrack_problem_nconstraints(pb), 16);
+  sidetrack_problem_destroy(pb);
+  sidetrack_pareto_options po = options(SIDETRACK_PARETO_EPSILON, 7, 1);
+  analytic a = {0, 0, 0, 0};
+  sidetrack_pareto_result r;
+  char msg[512];
+  sidetrack_status st = run_front(path, &po, &a, NULL, 0, &r, msg, sizeof msg);
+  print_message("16 constraints, epsilon: %s\n", msg);
+  /* refused up front, before any evaluation (it used to run with the bound
+   * dropped: every interior sub-problem then minimised overcut_mm alone) */
+  assert_int_equal(st, SIDETRACK_EINVAL);
+  assert_non_null(strstr(msg, "one more constraint than the problem's 16"));
+  assert_non_null(strstr(msg, "weighted"));
+  assert_null(strchr(msg, '\n'));
+  assert_int_equal(a.calls, 0);
+  sidetrack_pareto_result_free(&r);
+  /* the weighted method adds none: it runs */
+  po.method = SIDETRACK_PARETO_WEIGHTED;
+  analytic b = {0, 0, 0, 0};
+  st = run_front(path, &po, &b, NULL, 0, &r, msg, sizeof msg);
+  if (st != SIDETRACK_OK) fail_msg("%s", msg);
+  check_analytic_method(&r, po.method, po.points, 0);
+  sidetrack_pareto_result_free(&r);
+}
+
+/* ------------------------------------------------------------------ plot */
+
+static void plot_files(void **state) {
+  (void)state;
+  /* a small hand-made result: the plot takes what it is given */
+  size_t nm = sidetrack_metric_count();
+  spec s = {"maximize", 0, 0, NULL, NULL};
+  const char *path = write_problem("plot.ini", &s);
+  sidetrack_problem pb = load(path);
+  sidetrack_pareto_result r;
+  memset(&r, 0, sizeof r);
+  enum { NF = 5, NA = 40 };
+  sidetrack_pareto_point pts[NF];
+  double store[NF][2 + 32], all1[NA], all2[NA];
+  for (size_t i = 0; i < NF; i++) {
+    double t = (double)i / (NF - 1);
+    memset(store[i], 0, sizeof store[i]);
+    store[i][0] = 0.25 + 0.2 * t, store[i][1] = 0.25 + 0.2 * t;
+    store[i][2 + I1] = 80 * t * t;
+    store[i][2 + I2] = -80 * (1 - t) * (1 - t);
+    pts[i] = (sidetrack_pareto_point){2, store[i], store[i] + 2};
+  }
+  for (size_t i = 0; i < NA; i++) {
+    double t = (double)(i % 10) / 9, d = 0.01 * (double)(i / 10);
+    all1[i] = 1000 * (pow(0.2 * t + d, 2) + pow(0.2 * t, 2));
+    all2[i] = -1000 * (pow(0.2 * (1 - t) + d, 2) + pow(0.2 * (1 - t), 2)); /* behind the front */
+  }
+  (void)nm;
+  r.npoints = NF, r.front = pts, r.nall = NA, r.all_f1 = all1, r.all_f2 = all2, r.knee = 2;
+  char msg[512], p[400], q[420];
+  /* no extension: PATH.png and PATH.svg */
+  snprintf(p, sizeof p, "%s/plain", dir);
+  assert_int_equal(sidetrack_write_pareto_plot(p, pb, &r, msg, sizeof msg), SIDETRACK_OK);
+  struct stat sb;
+  snprintf(q, sizeof q, "%s/plain.png", dir);
+  assert_int_equal(stat(q, &sb), 0);
+  snprintf(q, sizeof q, "%s/plain.svg", dir);
+  assert_int_equal(stat(q, &sb), 0);
+  /* .svg given: the same pair, no plain.svg.png */
+  snprintf(p, sizeof p, "%s/given.svg", dir);
+  assert_int_equal(sidetrack_write_pareto_plot(p, pb, &r, msg, sizeof msg), SIDETRACK_OK);
+  snprintf(q, sizeof q, "%s/given.png", dir);
+  assert_int_equal(stat(q, &sb), 0);
+  snprintf(q, sizeof q, "%s/given.svg.png", dir);
+  assert_int_not_equal(stat(q, &sb), 0);
+  /* an SVG document (the cairo driver draws text as glyph paths) */
+  snprintf(q, sizeof q, "%s/given.svg", dir);
+  FILE *f = fopen(q, "r");
+  assert_non_null(f);
+  char head[256] = "";
+  size_t got = fread(head, 1, sizeof head - 1, f);
+  head[got] = '\0';
+  fclose(f);
+  assert_true(strncmp(head, "<?xml", 5) == 0 && strstr(head, "<svg") != NULL);
+  /* no temporary file left beside the figures */
+  DIR *dp = opendir(dir);
+  assert_non_null(dp);
+  int ntmp = 0;
+  for (struct dirent *e; (e = readdir(dp));) ntmp += strstr(e->d_name, ".tmp.") != NULL;
+  closedir(dp);
+  assert_int_equal(ntmp, 0);
+  if (getenv("SIDETRACK_KEEP_PLOT")) {
+    char cmd[1200];
+    snprintf(cmd, sizeof cmd, "cp '%s/given.png' '%s/mirror.png'", dir, getenv("SIDETRACK_KEEP_PLOT"));
+    if (system(cmd) != 0) print_message("could not keep the plot\n");
+  }
+  /* one front point, no knee, no cloud */
+  r.npoints = 1, r.nall = 0, r.knee = -1;
+  snprintf(p, sizeof p, "%s/single", dir);
+  assert_int_equal(sidetrack_write_pareto_plot(p, pb, &r, msg, sizeof msg), SIDETRACK_OK);
+  /* nothing at all: refused */
+  r.npoints = 0;
+  assert_int_equal(sidetrack_write_pareto_plot(p, pb, &r, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_non_null(strstr(msg, "nothing to plot"));
+  /* a directory that does not exist: EIO naming the file, nothing left */
+  r.npoints = NF;
+  snprintf(p, sizeof p, "%s/no/such/dir/front", dir);
+  assert_int_equal(sidetrack_write_pareto_plot(p, pb, &r, msg, sizeof msg), SIDETRACK_EIO);
+  assert_non_null(strstr(msg, "front.png"));
+  assert_int_equal(sidetrack_write_pareto_plot(NULL, pb, &r, msg, sizeof msg), SIDETRACK_EINVAL);
+  sidetrack_problem_destroy(pb);
+}
+
+static int setup(void **state) {
+  (void)state;
+  I1 = sidetrack_metric_index("overcut_mm");
+  I2 = sidetrack_metric_index("clearance_mm");
+  snprintf(dir, sizeof dir, "/tmp/st_pareto_XXXXXX");
+  return mkdtemp(dir) ? 0 : -1;
+}
+
+static int teardown(void **state) {
+  (void)state;
+  char cmd[300];
+  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+  return system(cmd) == 0 ? 0 : -1;
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(nondominated_hand), cmocka_unit_test(nondominated_random),
+      cmocka_unit_test(analytic_epsilon),  cmocka_unit_test(analytic_weighted),
+      cmocka_unit_test(analytic_maximise), cmocka_unit_test(serial_threads),
+      cmocka_unit_test(rank_split),        cmocka_unit_test(failures),
+      cmocka_unit_test(constraint_limit),  cmocka_unit_test(plot_files),
+  };
+  return cmocka_run_group_tests(tests, setup, teardown);
+}

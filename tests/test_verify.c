@@ -1,0 +1,697 @@
+/*
+ * test_verify -- sidetrack_verify_design, sidetrack_verify_file and the
+ * verify JSON.
+ *
+ * Most cases replace the simulation with closed forms (as test_optimise
+ * does), so every check runs in microseconds:
+ *   design u = tool.L2, v = tool.L3 in [0.2, 0.5] m;
+ *   overcut_mm   = 1000 ((u - 0.30)^2 + (v - 0.45)^2)          (minimised)
+ *   clearance_mm = 1000 (C - u - v)      constraint clearance_mm >= 0
+ * With C = 0.70 the constrained optimum is (0.275, 0.425), on the
+ * constraint. For the front: a second objective
+ *   milling_time_h = 1000 ((u - 0.45)^2 + (v - 0.30)^2)        (minimised)
+ * and C = 0.80; the Pareto set is the segment from (0.30, 0.45) to
+ * (0.45, 0.30).
+ *
+ * One case runs the real simulator on the start point of
+ * problems/min-overcut.ini (the paper design), and the file-level cases
+ * simulate a short (0.05 s per stage) variant of the paper case.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "sidetrack.h"
+
+static char dir[256];
+static char cwd[512];
+
+static double now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* ------------------------------------------------------------- helpers */
+
+static const char *path_in(const char *name) {
+  static char buf[16][600]; /* rotating: a few paths stay valid at once */
+  static int k;
+  char *p = buf[k++ % 16];
+  snprintf(p, sizeof buf[0], "%s/%s", dir, name);
+  return p;
+}
+
+static void write_text(const char *path, const char *text) {
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fputs(text, f);
+  fclose(f);
+}
+
+static char *read_text(const char *path) {
+  FILE *f = fopen(path, "rb");
+  if (!f) return NULL;
+  static char buf[1 << 16];
+  size_t n = fread(buf, 1, sizeof buf - 1, f);
+  fclose(f);
+  buf[n] = '\0';
+  return buf;
+}
+
+/* A problem on the paper case; objectives and constraint as in the header. */
+static const char *write_problem(const char *name, int pareto, const char *extra) {
+  const char *path = path_in(name);
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fprintf(f,
+          "[problem]\nbase = %s/problems/paper.ini\n"
+          "[design]\ntool.L2 = 0.2, 0.5, 0.25\ntool.L3 = 0.2, 0.5, 0.25\n"
+          "[objective]\novercut_mm = minimize\n%s"
+          "[constraints]\nclearance_mm >= 0\n%s",
+          cwd, pareto ? "milling_time_h = minimize\n" : "", extra ? extra : "");
+  fclose(f);
+  return path;
+}
+
+static sidetrack_problem load(const char *path) {
+  sidetrack_problem pb = sidetrack_problem_create();
+  assert_non_null(pb);
+  if (sidetrack_problem_load(pb, path) != SIDETRACK_OK || sidetrack_problem_validate(pb) != SIDETRACK_OK)
+    fail_msg("%s", sidetrack_problem_errmsg(pb));
+  return pb;
+}
+
+typedef struct {
+  double C;            /* clearance = 1000 (C - u - v) */
+  int pareto;          /* fill milling_time_h with the second objective */
+  double grow;         /* overcut *= 1 + grow (duration / 0.2 s - 1) */
+  double shrink;       /* clearance -= shrink (duration / 0.2 s - 1) */
+  int fail_cvode;      /* the CVODE run fails */
+  long calls;
+} analytic;
+
+static sidetrack_status closed_form(void *ud, const sidetrack_params *p, double *m, long *steps, long *rhs,
+                                    char *reason, size_t n) {
+  analytic *a = ud;
+  a->calls++;
+  *steps = *rhs = 0;
+  for (size_t i = 0; i < sidetrack_metric_count(); i++) m[i] = 0;
+  if (a->fail_cvode && p->method == SIDETRACK_CVODE) {
+    snprintf(reason, n, "scripted CVODE failure");
+    return SIDETRACK_ESOLVER;
+  }
+  double u = p->L2, v = p->L3, stretch = p->duration / 0.2 - 1.0;
+  double f = 1000 * ((u - 0.30) * (u - 0.30) + (v - 0.45) * (v - 0.45));
+  m[sidetrack_metric_index("overcut_mm")] = f * (1.0 + a->grow * stretch);
+  m[sidetrack_metric_index("clearance_mm")] = 1000 * (a->C - u - v) - a->shrink * stretch;
+  if (a->pareto)
+    m[sidetrack_metric_index("milling_time_h")] = 1000 * ((u - 0.45) * (u - 0.45) + (v - 0.30) * (v - 0.30));
+  return SIDETRACK_OK;
+}
+
+/* The reported metrics of a design: one evaluation at the problem's settings. */
+static void reference(const sidetrack_problem pb, analytic *a, const double *x, double *m) {
+  sidetrack_params p = *sidetrack_problem_params(pb);
+  for (size_t i = 0; i < sidetrack_problem_ndesign(pb); i++)
+    assert_int_equal(sidetrack_params_set_si(&p, sidetrack_problem_design(pb, i)->key, x[i]), SIDETRACK_OK);
+  long s, r;
+  char why[256];
+  assert_int_equal(closed_form(a, &p, m, &s, &r, why, sizeof why), SIDETRACK_OK);
+}
+
+static void print_report(const sidetrack_verify_report *rep) {
+  for (size_t i = 0; i < rep->nchecks; i++) {
+    const sidetrack_verify_check *c = &rep->checks[i];
+    print_message("  %-17s %-58s %14.8g %14.8g %10.2e %9.2e %s\n", c->check, c->quantity, c->reference, c->value,
+                  c->diff, c->tolerance, c->pass ? "pass" : "FAIL");
+  }
+  print_message("  active: [%s]  verified %d  tolerance %g\n", rep->active, rep->verified, rep->tolerance);
+}
+
+static size_t count_rows(const sidetrack_verify_report *rep, const char *check, int failed_only) {
+  size_t n = 0;
+  for (size_t i = 0; i < rep->nchecks; i++)
+    if (strcmp(rep->checks[i].check, check) == 0 && (!failed_only || !rep->checks[i].pass)) n++;
+  return n;
+}
+
+static const sidetrack_verify_check *find_row(const sidetrack_verify_report *rep, const char *check,
+                                              const char *quantity_part) {
+  for (size_t i = 0; i < rep->nchecks; i++)
+    if (strcmp(rep->checks[i].check, check) == 0 && strstr(rep->checks[i].quantity, quantity_part))
+      return &rep->checks[i];
+  return NULL;
+}
+
+static void verify_closed(const char *problem, analytic *a, double u, double v, int front_point,
+                          sidetrack_verify_report *rep) {
+  sidetrack_problem pb = load(problem);
+  double x[2] = {u, v}, m[32];
+  reference(pb, a, x, m);
+  char msg[512] = "";
+  memset(rep, 0xab, sizeof *rep); /* verify_design must not rely on a zeroed report */
+  assert_int_equal(sidetrack_verify_design(pb, x, m, front_point, closed_form, a, rep, msg, sizeof msg),
+                   SIDETRACK_OK);
+  print_report(rep);
+  sidetrack_problem_destroy(pb);
+}
+
+/* ------------------------------------------------------- closed forms */
+
+static void optimum_verifies(void **state) {
+  (void)state;
+  analytic a = {0.70, 0, 0, 0, 0, 0};
+  sidetrack_verify_report rep;
+  verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.275, 0.425, 0, &rep);
+  assert_true(rep.verified);
+  assert_string_equal(rep.active, "clearance_mm");
+  assert_true(fabs(rep.tolerance - 1e-5) < 1e-20); /* 1e3 x the paper's rtol 1e-8 */
+  assert_int_equal(count_rows(&rep, "same-settings", 0), sidetrack_metric_count());
+  assert_int_equal(count_rows(&rep, "tight-tolerance", 0), 2); /* overcut, clearance */
+  assert_int_equal(count_rows(&rep, "other-integrator", 0), 2);
+  assert_int_equal(count_rows(&rep, "long-duration", 0), 2);
+  /* one design row for the constraint, 2 variables x 2 sides */
+  assert_int_equal(count_rows(&rep, "perturbation", 0), 5);
+  assert_non_null(find_row(&rep, "perturbation", "design: clearance_mm >= 0"));
+  const sidetrack_verify_check *c = find_row(&rep, "perturbation", "tool.L2 +1%");
+  assert_non_null(c);
+  assert_non_null(strstr(c->quantity, "infeasible: clearance_mm")); /* crosses the active constraint */
+  c = find_row(&rep, "perturbation", "tool.L2 -1%");
+  assert_non_null(c);
+  assert_true(c->value > c->reference); /* worse, and feasible */
+  sidetrack_verify_report_free(&rep);
+  assert_int_equal(rep.nchecks, 0);
+  assert_null(rep.checks);
+  sidetrack_verify_report_free(&rep); /* zeroed: fine */
+  sidetrack_verify_report_free(NULL);
+}
+
+static void moved_design_fails(void **state) {
+  (void)state;
+  analytic a = {0.70, 0, 0, 0, 0, 0};
+  sidetrack_verify_report rep;
+  verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.30, 0.35, 0, &rep);
+  assert_false(rep.verified);
+  assert_string_equal(rep.active, ""); /* clearance 50 mm: not active */
+  assert_int_equal(count_rows(&rep, "same-settings", 1), 0);
+  assert_int_equal(count_rows(&rep, "tight-tolerance", 1), 0);
+  assert_int_equal(count_rows(&rep, "other-integrator", 1), 0);
+  assert_int_equal(count_rows(&rep, "long-duration", 1), 0);
+  /* v + 1 % moves toward 0.45: feasible and better */
+  const sidetrack_verify_check *c = find_row(&rep, "perturbation", "tool.L3 +1%: overcut_mm");
+  assert_non_null(c);
+  assert_false(c->pass);
+  assert_true(c->value < c->reference - c->tolerance);
+  assert_non_null(strstr(c->quantity, "(better)"));
+  assert_int_equal(count_rows(&rep, "perturbation", 1), 1);
+  sidetrack_verify_report_free(&rep);
+}
+
+static void short_duration_fails(void **state) {
+  (void)state;
+  /* the maximum grows 1 % when the duration doubles: far above 3e-5 */
+  analytic a = {0.70, 0, 0.01, 0, 0, 0};
+  sidetrack_verify_report rep;
+  verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.275, 0.425, 0, &rep);
+  assert_false(rep.verified);
+  const sidetrack_verify_check *c = find_row(&rep, "long-duration", "overcut_mm");
+  assert_non_null(c);
+  assert_false(c->pass);
+  assert_non_null(strstr(c->quantity, "grows"));
+  assert_int_equal(count_rows(&rep, "long-duration", 1), 1);
+  assert_int_equal(count_rows(&rep, "perturbation", 1), 0);
+  sidetrack_verify_report_free(&rep);
+
+  /* a minimum (the clearance) that shrinks with the duration fails too;
+   * at the optimum the clearance is 0, judged on the floor scale 1e-6 */
+  analytic b = {0.70, 0, 0, 1e-3, 0, 0};
+  verify_closed(write_problem("opt.ini", 0, NULL), &b, 0.275, 0.425, 0, &rep);
+  c = find_row(&rep, "long-duration", "clearance_mm");
+  assert_non_null(c);
+  assert_false(c->pass);
+  assert_non_null(strstr(c->quantity, "shrinks"));
+  sidetrack_verify_report_free(&rep);
+
+  /* ... while a growing clearance is no sign of a short run */
+  analytic g = {0.70, 0, 0, -1.0, 0, 0};
+  verify_closed(write_problem("opt.ini", 0, NULL), &g, 0.275, 0.425, 0, &rep);
+  c = find_row(&rep, "long-duration", "clearance_mm");
+  assert_non_null(c);
+  assert_true(c->pass);
+  sidetrack_verify_report_free(&rep);
+}
+
+static void failed_evaluation_is_a_failed_row(void **state) {
+  (void)state;
+  analytic a = {0.70, 0, 0, 0, 1, 0};
+  sidetrack_verify_report rep;
+  verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.275, 0.425, 0, &rep);
+  assert_false(rep.verified);
+  assert_int_equal(count_rows(&rep, "other-integrator", 0), 1);
+  const sidetrack_verify_check *c = find_row(&rep, "other-integrator", "scripted CVODE failure");
+  assert_non_null(c);
+  assert_false(c->pass);
+  assert_int_equal(count_rows(&rep, "same-settings", 1), 0);
+  assert_int_equal(count_rows(&rep, "perturbation", 1), 0);
+  sidetrack_verify_report_free(&rep);
+}
+
+static void not_reproduced_fails(void **state) {
+  (void)state;
+  analytic a = {0.70, 0, 0, 0, 0, 0};
+  const char *problem = write_problem("opt.ini", 0, NULL);
+  sidetrack_problem pb = load(problem);
+  double x[2] = {0.275, 0.425}, m[32];
+  reference(pb, &a, x, m);
+  int oi = sidetrack_metric_index("overcut_mm");
+  m[oi] = nextafter(m[oi], INFINITY); /* one ulp off: not the same evaluation */
+  sidetrack_verify_report rep;
+  char msg[256];
+  assert_int_equal(sidetrack_verify_design(pb, x, m, 0, closed_form, &a, &rep, msg, sizeof msg), SIDETRACK_OK);
+  assert_false(rep.verified);
+  const sidetrack_verify_check *c = find_row(&rep, "same-settings", "overcut_mm");
+  assert_non_null(c);
+  assert_false(c->pass);
+  assert_true(c->diff < 0 && c->tolerance == 0);
+  assert_int_equal(count_rows(&rep, "same-settings", 1), 1);
+  sidetrack_verify_report_free(&rep);
+
+  /* outside the bounds: a failed design row */
+  x[0] = 0.19;
+  reference(pb, &a, x, m);
+  assert_int_equal(sidetrack_verify_design(pb, x, m, 0, closed_form, &a, &rep, msg, sizeof msg), SIDETRACK_OK);
+  c = find_row(&rep, "perturbation", "design: tool.L2 outside");
+  assert_non_null(c);
+  assert_false(c->pass);
+  sidetrack_verify_report_free(&rep);
+
+  /* bad arguments */
+  assert_int_equal(sidetrack_verify_design(NULL, x, m, 0, closed_form, &a, &rep, msg, sizeof msg),
+                   SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_verify_design(pb, x, m, 1, closed_form, &a, &rep, msg, sizeof msg),
+                   SIDETRACK_EINVAL); /* one objective: no front */
+  assert_non_null(strstr(msg, "two objectives"));
+  assert_int_equal(rep.nchecks, 0);
+  sidetrack_problem_destroy(pb);
+}
+
+static void front_points(void **state) {
+  (void)state;
+  analytic a = {0.80, 1, 0, 0, 0, 0};
+  const char *problem = write_problem("front.ini", 1, NULL);
+  sidetrack_verify_report rep;
+  /* on the Pareto segment: every neighbour trades one objective for the other */
+  verify_closed(problem, &a, 0.375, 0.375, 1, &rep);
+  assert_true(rep.verified);
+  assert_string_equal(rep.active, "");
+  assert_int_equal(count_rows(&rep, "tight-tolerance", 0), 3); /* two objectives, clearance */
+  assert_int_equal(count_rows(&rep, "perturbation", 0), 1 + 2 * 4);
+  assert_non_null(find_row(&rep, "perturbation", "tool.L2 +1%: milling_time_h"));
+  sidetrack_verify_report_free(&rep);
+
+  /* below the segment: u + 1 % improves both objectives */
+  verify_closed(problem, &a, 0.25, 0.25, 1, &rep);
+  assert_false(rep.verified);
+  const sidetrack_verify_check *c = find_row(&rep, "perturbation", "tool.L2 +1%: overcut_mm");
+  assert_non_null(c);
+  assert_false(c->pass);
+  assert_non_null(strstr(c->quantity, "(dominates)"));
+  c = find_row(&rep, "perturbation", "tool.L2 +1%: milling_time_h");
+  assert_non_null(c);
+  assert_false(c->pass);
+  sidetrack_verify_report_free(&rep);
+
+  /* a single-objective view of the same point: only the overcut counts */
+  verify_closed(problem, &a, 0.375, 0.375, 0, &rep);
+  assert_false(rep.verified); /* moving toward (0.30, 0.45) lowers the overcut */
+  assert_null(find_row(&rep, "perturbation", "+1%: milling_time_h"));
+  /* but the second objective is still checked for accuracy */
+  assert_non_null(find_row(&rep, "tight-tolerance", "milling_time_h"));
+  sidetrack_verify_report_free(&rep);
+}
+
+/* A design on an upper bound has no neighbour above it. */
+static void bound_sides_skipped(void **state) {
+  (void)state;
+  analytic a = {1.0, 0, 0, 0, 0, 0};
+  sidetrack_verify_report rep;
+  verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.30, 0.45, 0, &rep);
+  assert_true(rep.verified);
+  sidetrack_verify_report_free(&rep);
+  verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.5, 0.2, 0, &rep);
+  assert_null(find_row(&rep, "perturbation", "tool.L2 +1%"));
+  assert_null(find_row(&rep, "perturbation", "tool.L3 -1%"));
+  assert_non_null(find_row(&rep, "perturbation", "tool.L2 -1%"));
+  assert_non_null(find_row(&rep, "perturbation", "tool.L3 +1%"));
+  assert_false(rep.verified);
+  sidetrack_verify_report_free(&rep);
+}
+
+/* ------------------------------------------------------ verify JSON */
+
+static void verify_json(void **state) {
+  (void)state;
+  sidetrack_verify_check rows[2] = {
+      {"same-settings", "overcut_mm", 1.25, 1.25, 0.0, 0.0, 1},
+      {"perturbation", "tool.L2 -1%: failed: \"solver\" \\ error", 1.25, NAN, NAN, NAN, 0},
+  };
+  sidetrack_verify_report rep = {0, 2, rows, "clearance_mm, milling_time_h", 1e-5};
+  char msg[512];
+  const char *out = path_in("verify.json");
+  assert_int_equal(sidetrack_write_verify_json(out, &rep, msg, sizeof msg), SIDETRACK_OK);
+  const char *t = read_text(out);
+  assert_non_null(t);
+  print_message("%s", t);
+  assert_non_null(strstr(t, "\"verified\": false"));
+  assert_non_null(strstr(t, "\"tolerance\": 1.0000000000000001e-5,"));
+  assert_non_null(strstr(t, "\"active_constraints\": [\n    \"clearance_mm\",\n    \"milling_time_h\"\n  ]"));
+  assert_non_null(strstr(t, "\"value\": null"));
+  assert_non_null(strstr(t, "\"diff\": null"));
+  assert_non_null(strstr(t, "\"tolerance\": null"));
+  assert_non_null(strstr(t, "\"quantity\": \"tool.L2 -1%: failed: \\\"solver\\\" \\\\ error\""));
+  assert_non_null(strstr(t, "\"pass\": true"));
+  assert_non_null(strstr(t, "\"pass\": false"));
+  char tmp[700];
+  snprintf(tmp, sizeof tmp, "%s.tmp.%ld", out, (long)getpid());
+  assert_int_equal(access(tmp, F_OK), -1);
+  /* no active constraint: an empty array */
+  sidetrack_verify_report none = {1, 1, rows, "", 1e-5};
+  assert_int_equal(sidetrack_write_verify_json(out, &none, msg, sizeof msg), SIDETRACK_OK);
+  t = read_text(out);
+  assert_non_null(strstr(t, "\"active_constraints\": []"));
+  assert_non_null(strstr(t, "\"verified\": true"));
+  /* an unwritable path: EIO naming it, the old file kept */
+  assert_int_equal(sidetrack_write_verify_json(path_in("no/such/dir/v.json"), &rep, msg, sizeof msg),
+                   SIDETRACK_EIO);
+  assert_non_null(strstr(msg, "no/such/dir/v.json"));
+  assert_int_equal(sidetrack_write_verify_json(NULL, &rep, msg, sizeof msg), SIDETRACK_EINVAL);
+}
+
+/* --------------------------------------------------- real simulator */
+
+static void paper_design_real_simulator(void **state) {
+  (void)state;
+  sidetrack_problem pb = load("problems/min-overcut.ini");
+  size_t nd = sidetrack_problem_ndesign(pb);
+  assert_int_equal(nd, 6);
+  double x[6], m[32];
+  sidetrack_params p = *sidetrack_problem_params(pb);
+  for (size_t i = 0; i < nd; i++) {
+    x[i] = sidetrack_problem_design(pb, i)->start;
+    sidetrack_params_set_si(&p, sidetrack_problem_design(pb, i)->key, x[i]);
+  }
+  sidetrack_sim sim = sidetrack_sim_create();
+  sidetrack_result r;
+  double t0 = now();
+  assert_int_equal(sidetrack_sim_run(sim, &p, &r), SIDETRACK_OK);
+  double t_one = now() - t0;
+  sidetrack_metrics_vector(&r, m);
+  sidetrack_sim_destroy(sim);
+
+  sidetrack_verify_report rep;
+  char msg[512] = "";
+  t0 = now();
+  sidetrack_status st = sidetrack_verify_design(pb, x, m, 0, NULL, NULL, &rep, msg, sizeof msg);
+  double t_all = now() - t0;
+  assert_int_equal(st, SIDETRACK_OK);
+  print_report(&rep);
+  print_message("one evaluation %.2f s, verify %.2f s\n", t_one, t_all);
+  const char *checks[] = {"same-settings", "tight-tolerance", "other-integrator", "long-duration"};
+  for (size_t k = 0; k < 4; k++) {
+    assert_true(count_rows(&rep, checks[k], 0) > 0);
+    assert_int_equal(count_rows(&rep, checks[k], 1), 0);
+  }
+  /* objective + 3 constraint metrics */
+  assert_int_equal(count_rows(&rep, "tight-tolerance", 0), 4);
+  /* the start is no optimum: only the rows' presence is checked (3 design
+   * constraint rows, 6 interior variables x 2 sides) */
+  assert_int_equal(count_rows(&rep, "perturbation", 0), 3 + 12);
+  assert_non_null(find_row(&rep, "perturbation", "operation.speed +1%: overcut_mm"));
+  assert_string_equal(rep.active, ""); /* clearance 13.27 >= 10, time 1.74 <= 2, width 184 >= 180 */
+  assert_true(fabs(rep.tolerance - 1e-5) < 1e-20);
+
+  const char *out = path_in("paper-verify.json");
+  assert_int_equal(sidetrack_write_verify_json(out, &rep, msg, sizeof msg), SIDETRACK_OK);
+  const char *t = read_text(out);
+  assert_non_null(strstr(t, "\"check\": \"long-duration\""));
+  sidetrack_verify_report_free(&rep);
+  sidetrack_problem_destroy(pb);
+}
+
+/* ------------------------------------------------------------ files */
+
+/* The short paper variant of the file tests (0.05 s per stage). */
+static const char *SHORT = "[simulation]\nduration = 0.05 s\n";
+
+static void real_metrics(const char *problem, const double *x, double *m) {
+  sidetrack_problem pb = load(problem);
+  sidetrack_params p = *sidetrack_problem_params(pb);
+  for (size_t i = 0; i < sidetrack_problem_ndesign(pb); i++)
+    sidetrack_params_set_si(&p, sidetrack_problem_design(pb, i)->key, x[i]);
+  sidetrack_sim sim = sidetrack_sim_create();
+  sidetrack_result r;
+  assert_int_equal(sidetrack_sim_run(sim, &p, &r), SIDETRACK_OK);
+  sidetrack_metrics_vector(&r, m);
+  sidetrack_sim_destroy(sim);
+  sidetrack_problem_destroy(pb);
+}
+
+static void metrics_json(char *buf, size_t n, const double *m, const char *skip, const char *replace) {
+  size_t used = (size_t)snprintf(buf, n, "{");
+  int first = 1;
+  for (size_t k = 0; k < sidetrack_metric_count(); k++) {
+    const char *name = sidetrack_metric_name(k);
+    if (skip && strcmp(name, skip) == 0) {
+      if (replace) {
+        used += (size_t)snprintf(buf + used, n - used, "%s\"%s\": %s", first ? "" : ", ", name, replace);
+        first = 0;
+      }
+      continue;
+    }
+    used += (size_t)snprintf(buf + used, n - used, "%s\"%s\": %.17g", first ? "" : ", ", name, m[k]);
+    first = 0;
+  }
+  snprintf(buf + used, n - used, "}");
+}
+
+static const char *opt_json(const char *name, const char *problem, const char *design, const char *metrics) {
+  static char text[8192];
+  snprintf(text, sizeof text,
+           "{\n  \"problem\": \"%s\",\n  \"algorithm\": \"cobyla\",\n  \"best\": {\n    \"design\": %s,\n"
+           "    \"metrics\": %s,\n    \"objective\": {\"name\": \"overcut_mm\", \"sense\": \"min\"}\n  }\n}\n",
+           problem, design, metrics);
+  const char *path = path_in(name);
+  write_text(path, text);
+  return path;
+}
+
+static sidetrack_status vfile(const char *path, long point, sidetrack_verify_report *rep, char *msg,
+                              size_t msglen) {
+  sidetrack_status st = sidetrack_verify_file(path, point, rep, msg, msglen);
+  print_message("  verify_file(%s, %ld): %s: %s\n", path, point, sidetrack_strerror(st), msg);
+  return st;
+}
+
+static void file_optimise_and_pareto(void **state) {
+  (void)state;
+  const char *problem = write_problem("short.ini", 0, SHORT);
+  double x[2] = {0.30, 0.32}, m[32];
+  real_metrics(problem, x, m);
+  char metrics[2048], msg[1024];
+  metrics_json(metrics, sizeof metrics, m, NULL, NULL);
+  sidetrack_verify_report rep;
+
+  /* optimise JSON: the problem path as the CLI writes it (absolute here) */
+  const char *oj = opt_json("opt.json", problem, "{\"tool.L3\": 0.32, \"tool.L2\": 0.3}", metrics);
+  double t0 = now();
+  assert_int_equal(vfile(oj, -1, &rep, msg, sizeof msg), SIDETRACK_OK);
+  print_message("  verify_file: %.2f s\n", now() - t0);
+  assert_int_equal(count_rows(&rep, "same-settings", 0), sidetrack_metric_count());
+  assert_int_equal(count_rows(&rep, "same-settings", 1), 0);
+  assert_int_equal(count_rows(&rep, "perturbation", 0), 1 + 4);
+  sidetrack_verify_report_free(&rep);
+  /* --point 0 means the one design too */
+  assert_int_equal(vfile(oj, 0, &rep, msg, sizeof msg), SIDETRACK_OK);
+  sidetrack_verify_report_free(&rep);
+  assert_int_equal(vfile(oj, 1, &rep, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_non_null(strstr(msg, oj));
+  assert_non_null(strstr(msg, "--point 1"));
+
+  /* pareto JSON, problem path relative to the JSON's directory */
+  const char *pproblem = write_problem("short-front.ini", 1, SHORT);
+  double y[2] = {0.28, 0.36}, n[32];
+  real_metrics(pproblem, y, n);
+  char m2[2048], text[8192];
+  metrics_json(m2, sizeof m2, n, NULL, NULL);
+  snprintf(text, sizeof text,
+           "{\"problem\": \"short-front.ini\", \"objectives\": [\"overcut_mm\", \"milling_time_h\"],"
+           " \"senses\": [\"min\", \"min\"], \"front\": ["
+           "{\"design\": {\"tool.L2\": 0.3, \"tool.L3\": 0.32}, \"metrics\": %s},"
+           "{\"design\": {\"tool.L2\": 0.28, \"tool.L3\": 0.36}, \"metrics\": %s}]}",
+           metrics, m2);
+  const char *pj = path_in("front.json");
+  write_text(pj, text);
+  assert_int_equal(vfile(pj, 1, &rep, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(count_rows(&rep, "same-settings", 1), 0); /* point 1's metrics reproduced */
+  assert_non_null(find_row(&rep, "perturbation", "tool.L3 +1%: milling_time_h")); /* front rows */
+  sidetrack_verify_report_free(&rep);
+
+  assert_int_equal(vfile(pj, 9, &rep, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_non_null(strstr(msg, pj));
+  assert_non_null(strstr(msg, "--point 9: the front has 2 points"));
+  assert_int_equal(rep.nchecks, 0);
+  assert_int_equal(vfile(pj, -1, &rep, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_non_null(strstr(msg, "--point"));
+
+  /* objectives that are not the problem's */
+  snprintf(text, sizeof text,
+           "{\"problem\": \"short-front.ini\", \"objectives\": [\"overcut_mm\", \"stick_slip\"],"
+           " \"front\": [{\"design\": {\"tool.L2\": 0.3, \"tool.L3\": 0.32}, \"metrics\": %s}]}",
+           metrics);
+  write_text(pj, text);
+  assert_int_equal(vfile(pj, 0, &rep, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_non_null(strstr(msg, "objectives"));
+}
+
+typedef struct {
+  const char *name;
+  const char *text;            /* %1$s problem path, %2$s metrics */
+  sidetrack_status status;
+  const char *part;            /* in the message besides the file name */
+} bad_case;
+
+static void file_malformed(void **state) {
+  (void)state;
+  char problem[600]; /* path_in's buffers rotate */
+  snprintf(problem, sizeof problem, "%s", write_problem("opt.ini", 0, NULL));
+  double m[32];
+  for (size_t k = 0; k < 32; k++) m[k] = 1.0;
+  char metrics[2048], no_metric[2048], str_metric[2048], null_metric[2048];
+  metrics_json(metrics, sizeof metrics, m, NULL, NULL);
+  metrics_json(no_metric, sizeof no_metric, m, "clearance_mm", NULL);
+  metrics_json(str_metric, sizeof str_metric, m, "clearance_mm", "\"13 mm\"");
+  metrics_json(null_metric, sizeof null_metric, m, "clearance_mm", "null");
+  const char *D = "{\"tool.L2\": 0.3, \"tool.L3\": 0.32}";
+  char text[8192], msg[1024];
+  sidetrack_verify_report rep;
+
+  struct {
+    const char *name, *design, *metrics, *problem;
+    sidetrack_status status;
+    const char *part;
+  } opt_cases[] = {
+      {"extra-key.json", "{\"tool.L2\": 0.3, \"tool.L3\": 0.32, \"tool.L9\": 1}", metrics, problem,
+       SIDETRACK_EINVAL, "tool.L9"},
+      {"missing-key.json", "{\"tool.L2\": 0.3}", metrics, problem, SIDETRACK_EINVAL, "tool.L3"},
+      {"string-design.json", "{\"tool.L2\": \"0.3\", \"tool.L3\": 0.32}", metrics, problem, SIDETRACK_ESYNTAX,
+       "best.design.tool.L2"},
+      {"no-metric.json", D, no_metric, problem, SIDETRACK_EKEY, "best.metrics.clearance_mm"},
+      {"string-metric.json", D, str_metric, problem, SIDETRACK_ESYNTAX, "best.metrics.clearance_mm"},
+      {"null-metric.json", D, null_metric, problem, SIDETRACK_ESYNTAX, "null"},
+      {"design-array.json", "[0.3, 0.32]", metrics, problem, SIDETRACK_ESYNTAX, "best.design"},
+      {"no-problem-file.json", D, metrics, "no-such-problem.ini", SIDETRACK_EIO, "no-such-problem.ini"},
+  };
+  for (size_t i = 0; i < sizeof opt_cases / sizeof opt_cases[0]; i++) {
+    const char *path = opt_json(opt_cases[i].name, opt_cases[i].problem, opt_cases[i].design,
+                                opt_cases[i].metrics);
+    sidetrack_status st = vfile(path, -1, &rep, msg, sizeof msg);
+    assert_int_equal(st, opt_cases[i].status);
+    assert_non_null(strstr(msg, path));
+    assert_non_null(strstr(msg, opt_cases[i].part));
+    assert_null(strchr(msg, '\n'));
+    assert_int_equal(rep.nchecks, 0);
+  }
+
+  struct {
+    const char *name, *text;
+    sidetrack_status status;
+    const char *part;
+  } raw[] = {
+      {"not-json.json", "{\"problem\": \"x.ini\",\n  \"best\": {\"design\": }\n", SIDETRACK_ESYNTAX, ":2:"},
+      {"empty.json", "", SIDETRACK_ESYNTAX, "not valid JSON"},
+      {"array.json", "[1, 2]", SIDETRACK_ESYNTAX, "not an object"},
+      {"neither.json", "{\"problem\": \"x.ini\"}", SIDETRACK_EKEY, "neither"},
+      {"no-problem.json", "{\"best\": {\"design\": {}, \"metrics\": {}}}", SIDETRACK_EKEY, "\"problem\""},
+      {"problem-number.json", "{\"problem\": 3, \"best\": {\"design\": {}, \"metrics\": {}}}", SIDETRACK_ESYNTAX,
+       "\"problem\""},
+      {"no-design.json", "{\"problem\": \"x.ini\", \"best\": {\"metrics\": {}}}", SIDETRACK_EKEY, "best.design"},
+      {"best-string.json", "{\"problem\": \"x.ini\", \"best\": \"yes\"}", SIDETRACK_ESYNTAX, "best"},
+      {"front-object.json", "{\"problem\": \"x.ini\", \"front\": {}}", SIDETRACK_ESYNTAX, "front"},
+      {"front-entry.json", "{\"problem\": \"x.ini\", \"front\": [3]}", SIDETRACK_ESYNTAX, "front[0]"},
+      {"duplicate.json", "{\"problem\": \"x.ini\", \"problem\": \"y.ini\", \"best\": {}}", SIDETRACK_ESYNTAX,
+       "duplicate"},
+      {"nan.json", "{\"problem\": \"x.ini\", \"best\": {\"design\": {\"tool.L2\": NaN}}}", SIDETRACK_ESYNTAX,
+       "not valid JSON"},
+  };
+  for (size_t i = 0; i < sizeof raw / sizeof raw[0]; i++) {
+    const char *path = path_in(raw[i].name);
+    write_text(path, raw[i].text);
+    sidetrack_status st = vfile(path, 0, &rep, msg, sizeof msg);
+    assert_int_equal(st, raw[i].status);
+    assert_non_null(strstr(msg, path));
+    assert_non_null(strstr(msg, raw[i].part));
+    assert_null(strchr(msg, '\n'));
+  }
+
+  /* a result of another objective than the problem's */
+  snprintf(text, sizeof text,
+           "{\"problem\": \"%s\", \"best\": {\"design\": %s, \"metrics\": %s,"
+           " \"objective\": {\"name\": \"stick_slip\", \"sense\": \"min\"}}}",
+           problem, D, metrics);
+  const char *wo = path_in("wrong-objective.json");
+  write_text(wo, text);
+  assert_int_equal(vfile(wo, -1, &rep, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_non_null(strstr(msg, wo));
+  assert_non_null(strstr(msg, "best.objective.name stick_slip"));
+
+  /* a file that is not there, a directory */
+  assert_int_equal(vfile(path_in("absent.json"), -1, &rep, msg, sizeof msg), SIDETRACK_EIO);
+  assert_non_null(strstr(msg, "absent.json"));
+  assert_int_equal(vfile(dir, -1, &rep, msg, sizeof msg), SIDETRACK_EIO);
+  assert_non_null(strstr(msg, dir));
+  assert_int_equal(sidetrack_verify_file(NULL, -1, &rep, msg, sizeof msg), SIDETRACK_EINVAL);
+}
+
+/* ------------------------------------------------------------- main */
+
+static int setup(void **state) {
+  (void)state;
+  if (!getcwd(cwd, sizeof cwd)) return -1;
+  snprintf(dir, sizeof dir, "/tmp/test_verify.XXXXXX");
+  return mkdtemp(dir) ? 0 : -1;
+}
+
+static int teardown(void **state) {
+  (void)state;
+  char cmd[400];
+  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+  return system(cmd) == 0 ? 0 : -1;
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(optimum_verifies),
+      cmocka_unit_test(moved_design_fails),
+      cmocka_unit_test(short_duration_fails),
+      cmocka_unit_test(failed_evaluation_is_a_failed_row),
+      cmocka_unit_test(not_reproduced_fails),
+      cmocka_unit_test(front_points),
+      cmocka_unit_test(bound_sides_skipped),
+      cmocka_unit_test(verify_json),
+      cmocka_unit_test(file_malformed),
+      cmocka_unit_test(file_optimise_and_pareto),
+      cmocka_unit_test(paper_design_real_simulator),
+  };
+  return cmocka_run_group_tests(tests, setup, teardown);
+}
