@@ -426,7 +426,9 @@ sidetrack_status sidetrack_opt_set_starts(sidetrack_opt opt, int starts, int thr
 sidetrack_status sidetrack_opt_set_journal(sidetrack_opt opt, const char *path, int resume);
 sidetrack_status sidetrack_opt_set_evaluator(sidetrack_opt opt, sidetrack_evaluator_fn fn, void *ud);
 sidetrack_status sidetrack_opt_set_progress(sidetrack_opt opt, sidetrack_progress_fn fn, void *ud);
-/* Run to convergence, the evaluation limit, a stop or too many failures. */
+/* Run to convergence, the evaluation limit, a stop or too many failures
+ * (SIDETRACK_ESOLVER); a journal that cannot be written stops it with
+ * SIDETRACK_EIO. */
 sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res);
 /* Ask a running optimisation to stop (async-signal-safe). */
 void sidetrack_opt_stop(sidetrack_opt opt);
@@ -525,7 +527,8 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
                                       void *eval_ud, sidetrack_pareto_result *res, char *msg,
                                       size_t msglen);
 /* Rebuild the front from the union of several ranks' records (res->records
- * of each, concatenated); duplicates across ranks count once. */
+ * of each, concatenated); duplicates across ranks count once. res must be
+ * zeroed or hold a previous result (it is freed and refilled). */
 sidetrack_status sidetrack_pareto_from_records(const sidetrack_problem pb, const double *buf, size_t nrec,
                                                size_t reclen, sidetrack_pareto_result *res);
 void sidetrack_pareto_result_free(sidetrack_pareto_result *res);

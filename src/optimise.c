@@ -89,6 +89,7 @@ struct sidetrack_opt_s {
   int start_ok;
   double start_x[MAXD], start_m[MAXM];
   int too_many_failures;
+  int journal_failed;
   char fail_msg[512];
   char err[1024];
 };
@@ -366,6 +367,7 @@ static void evaluate(start_ctx *sc, const double *u) {
   if (opt->journal && !cached && sidetrack_journal_append(opt->journal, &ev) != SIDETRACK_OK &&
       !opt->fail_msg[0]) {
     st_msg(opt->fail_msg, sizeof opt->fail_msg, "journal: %s", sidetrack_journal_errmsg(opt->journal));
+    opt->journal_failed = 1;
     opt->stop = 1;
   }
   if (sc->consecutive_failures >= opt->o.max_consecutive_failures && !opt->too_many_failures) {
@@ -566,7 +568,7 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
   if (sidetrack_optimiser_options_validate(&opt->o, opt->err, sizeof opt->err) != SIDETRACK_OK)
     return SIDETRACK_EINVAL;
   opt->done = opt->failed = opt->cached = 0;
-  opt->have_best = opt->start_ok = opt->too_many_failures = 0;
+  opt->have_best = opt->start_ok = opt->too_many_failures = opt->journal_failed = 0;
   opt->stop = 0;
   double t0 = st_now();
   if (opt->journal_path[0] && !opt->borrowed_journal) {
@@ -632,7 +634,7 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
   res->wall_s = st_now() - t0;
   if (opt->fail_msg[0]) {
     st_msg(opt->err, sizeof opt->err, "%s", opt->fail_msg);
-    return SIDETRACK_ESOLVER;
+    return opt->journal_failed ? SIDETRACK_EIO : SIDETRACK_ESOLVER;
   }
   if (r0 == NLOPT_INVALID_ARGS || r0 == NLOPT_OUT_OF_MEMORY) {
     st_msg(opt->err, sizeof opt->err, "NLopt: %s with algorithm %s", result_name(r0), opt->algorithm);

@@ -87,7 +87,7 @@ size_t sidetrack_nondominated(size_t n, const double *f1, const double *f2, cons
   return count;
 }
 
-static size_t g_cmp_len; /* qsort has no context argument in C11 */
+static _Thread_local size_t g_cmp_len; /* qsort has no context argument in C11 */
 static int cmp_design(const void *a, const void *b) {
   return memcmp((const double *)a + 1, (const double *)b + 1, g_cmp_len);
 }

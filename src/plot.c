@@ -994,9 +994,10 @@ sidetrack_status sidetrack_write_pareto_plot(const char *path, const sidetrack_p
   const char *s1 = o1->sense == SIDETRACK_MAXIMIZE ? "maximised" : "minimised";
   const char *s2 = o2->sense == SIDETRACK_MAXIMIZE ? "maximised" : "minimised";
   snprintf(title, 160, "Pareto front: %.48s (%s) against %.48s (%s)", q1, s1, q2, s2);
-  snprintf(note, 160, "better: %s %.56s, %s %.56s", o1->sense == SIDETRACK_MAXIMIZE ? "higher" : "lower",
-           q1, o2->sense == SIDETRACK_MAXIMIZE ? "higher" : "lower", q2);
-  snprintf(lall, 160, "evaluations (%zu)", na);
+  snprintf(note, 160, "better: %s %.48s, %s %.48s; grey: every feasible evaluation",
+           o1->sense == SIDETRACK_MAXIMIZE ? "higher" : "lower", q1,
+           o2->sense == SIDETRACK_MAXIMIZE ? "higher" : "lower", q2);
+  snprintf(lall, 160, "evaluations (%zu)", na); /* longer ones overflow the legend row */
   snprintf(lfront, 160, "front (%zu)", nf);
   snprintf(lknee, 160, "knee");
   pn->title = title, pn->xlabel = lx, pn->ylabel = ly, pn->note = note, pn->note_above = 1;

@@ -583,6 +583,21 @@ static void import_rank(void **state) {
   sidetrack_journal_close(j);
   expect_integrity(main_path);
   assert_int_equal(sidetrack_journal_import(NULL, other, &n, msg, sizeof msg), SIDETRACK_EINVAL);
+
+  /* into a fresh, empty journal: every distinct design of the other */
+  char fresh[512];
+  path_of(fresh, sizeof fresh, "merge-fresh.sqlite");
+  j = open_j(fresh, 0);
+  assert_int_equal(sidetrack_journal_import(j, other, &n, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(n, 10);
+  assert_int_equal(sidetrack_journal_count(j), 10);
+  for (long k = 0; k < 5; k++) {
+    test_eval t;
+    make_eval(&t, 1, k, k == 3);
+    expect_found(j, &t);
+  }
+  sidetrack_journal_close(j);
+  assert_int_equal(journal_rows(fresh), 10);
 }
 
 /* ----------------------------------------------------------- concurrency */

@@ -783,15 +783,17 @@ static void plot_files(void **state) {
   for (struct dirent *e; (e = readdir(dp));) ntmp += strstr(e->d_name, ".tmp.") != NULL;
   closedir(dp);
   assert_int_equal(ntmp, 0);
-  if (getenv("SIDETRACK_KEEP_PLOT")) {
-    char cmd[1200];
-    snprintf(cmd, sizeof cmd, "cp '%s/given.png' '%s/mirror.png'", dir, getenv("SIDETRACK_KEEP_PLOT"));
-    if (system(cmd) != 0) print_message("could not keep the plot\n");
-  }
   /* one front point, no knee, no cloud */
   r.npoints = 1, r.nall = 0, r.knee = -1;
   snprintf(p, sizeof p, "%s/single", dir);
   assert_int_equal(sidetrack_write_pareto_plot(p, pb, &r, msg, sizeof msg), SIDETRACK_OK);
+  if (getenv("SIDETRACK_KEEP_PLOT")) {
+    char cmd[1200];
+    snprintf(cmd, sizeof cmd, "cp '%s/given.png' '%s/mirror.png'", dir, getenv("SIDETRACK_KEEP_PLOT"));
+    if (system(cmd) != 0) print_message("could not keep the plot\n");
+    snprintf(cmd, sizeof cmd, "cp '%s/single.png' '%s/single.png'", dir, getenv("SIDETRACK_KEEP_PLOT"));
+    if (system(cmd) != 0) print_message("could not keep the plot\n");
+  }
   /* nothing at all: refused */
   r.npoints = 0;
   assert_int_equal(sidetrack_write_pareto_plot(p, pb, &r, msg, sizeof msg), SIDETRACK_EINVAL);
