@@ -482,11 +482,17 @@ const char *sidetrack_journal_errmsg(const sidetrack_journal j);
 
 typedef enum { SIDETRACK_PARETO_EPSILON = 0, SIDETRACK_PARETO_WEIGHTED = 1 } sidetrack_pareto_method;
 
+/* Distributed runs: broadcast n doubles of buf from rank root to all ranks
+ * (MPI_Bcast in the CLI). Return 0 on success. */
+typedef int (*sidetrack_pareto_share_fn)(void *ud, double *buf, size_t n, int root);
+
 typedef struct {
   sidetrack_pareto_method method; /* epsilon (default) or weighted */
   int points;                     /* sub-problems, >= 2 (8) */
   int jobs;                       /* threads, 0 = one per core */
   int rank, nranks;               /* distributed runs: this rank's share of the sub-problems (0, 1) */
+  sidetrack_pareto_share_fn share;/* with nranks > 1: anchors are computed once and shared; */
+  void *share_ud;                 /* NULL: every rank computes both anchors itself */
 } sidetrack_pareto_options;
 
 typedef struct {

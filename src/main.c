@@ -594,6 +594,13 @@ static int cmd_verify(int argc, char **argv) {
 
 /* ------------------------------------------------------------------ pareto */
 
+#ifdef SIDETRACK_HAVE_MPI
+static int mpi_share(void *ud, double *buf, size_t n, int root) {
+  (void)ud;
+  return MPI_Bcast(buf, (int)n, MPI_DOUBLE, root, MPI_COMM_WORLD) == MPI_SUCCESS ? 0 : -1;
+}
+#endif
+
 static int cmd_pareto(int argc, char **argv) {
   const char *problem = NULL, *json = NULL, *journal = NULL, *plot = NULL, *csv = NULL, *algorithm = NULL;
   long points = 8, jobs = 0, maxeval = 0;
@@ -684,7 +691,10 @@ static int cmd_pareto(int argc, char **argv) {
       ((json && probe_file(json, msg, sizeof msg) != 0) || (csv && probe_file(csv, msg, sizeof msg) != 0) ||
        (plot && probe_file(plot, msg, sizeof msg) != 0)))
     code = fail(EXIT_USAGE, msg);
-  sidetrack_pareto_options po = {method, (int)points, (int)jobs, rank, nranks};
+  sidetrack_pareto_options po = {method, (int)points, (int)jobs, rank, nranks, NULL, NULL};
+#ifdef SIDETRACK_HAVE_MPI
+  if (nranks > 1) po.share = mpi_share;
+#endif
   sidetrack_pareto_result res;
   memset(&res, 0, sizeof res);
   sidetrack_status st = SIDETRACK_OK;

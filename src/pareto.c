@@ -408,45 +408,75 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
     else snprintf(path, sizeof path, "%s", journal);
     st = sidetrack_journal_open(&pl.journal, path, sidetrack_problem_digest(pb), nd, keys,
                                 sidetrack_problem_nconstraints(pb), resume, msg, msglen);
-    if (st != SIDETRACK_OK) goto out;
+    if (st != SIDETRACK_OK) {
+      if (!(nranks > 1 && po->share)) goto out;
+      /* the other ranks wait for this rank's anchor: take part in the
+       * exchange with an error state instead of leaving them blocked */
+      pl.st = st;
+      snprintf(pl.err, sizeof pl.err, "%s", msg);
+    }
   }
   int jobs = po->jobs > 0 ? po->jobs : (int)sysconf(_SC_NPROCESSORS_ONLN);
   if (jobs < 1) jobs = 1;
-  /* anchors: every rank computes both (deterministic, so all agree) */
-  int anchors[2] = {0, 1};
-  run_list(&pl, anchors, 2, jobs);
-  res->subproblems = 2;
+  /* anchors: with a share hook, anchor a is computed by rank a % nranks and
+   * broadcast; without one every rank computes both (they are
+   * deterministic, so all ranks agree either way) */
+  int sharing = nranks > 1 && po->share != NULL;
+  int anchors[2], nanch = 0;
+  for (int a = 0; a < 2; a++)
+    if (!sharing || a % nranks == rank) anchors[nanch++] = a;
+  if (pl.st == SIDETRACK_OK) run_list(&pl, anchors, nanch, jobs);
+  res->subproblems = nanch;
+  size_t i1 = (size_t)sidetrack_metric_index(sidetrack_problem_objective(pb, 0)->metric);
+  size_t i2 = (size_t)sidetrack_metric_index(sidetrack_problem_objective(pb, 1)->metric);
+  /* pack [state, design..., f1, f2] per anchor: state 1 ok, 0 infeasible,
+   * -1 error; the metrics are re-read from the collected records */
+  double pack[2][2 + 64 + 2];
+  for (int a = 0; a < 2; a++) {
+    double *b = pack[a];
+    memset(b, 0, sizeof pack[a]);
+    if (sharing && a % nranks != rank) continue;
+    b[0] = pl.st != SIDETRACK_OK ? -1.0 : pl.ok[a] ? 1.0 : 0.0;
+    memcpy(b + 1, pl.best + (size_t)a * nd, nd * sizeof *b);
+    int found = 0;
+    for (size_t r = 0; r < col.n && !found && b[0] == 1.0; r++) {
+      const double *rr = col.rec + r * col.reclen;
+      if (rr[0] == 1.0 && memcmp(rr + 1, b + 1, nd * sizeof *b) == 0) {
+        b[1 + nd] = rr[1 + nd + i1];
+        b[2 + nd] = rr[1 + nd + i2];
+        found = 1;
+      }
+    }
+    if (b[0] == 1.0 && !found) b[0] = -1.0;
+  }
+  for (int a = 0; sharing && a < 2; a++)
+    if (po->share(po->share_ud, pack[a], nd + 3, a % nranks) != 0) {
+      st = SIDETRACK_EIO;
+      st_msg(msg, msglen, "anchor %d: could not be shared between ranks", a);
+      goto out;
+    }
   if (pl.st != SIDETRACK_OK) {
     st = pl.st;
     st_msg(msg, msglen, "%s", pl.err);
     goto out;
   }
-  if (!pl.ok[0] || !pl.ok[1]) {
-    st = SIDETRACK_ESOLVER;
-    st_msg(msg, msglen, "%s: the single-objective optimum of %s has no feasible design",
-           sidetrack_problem_path(pb),
-           sidetrack_problem_objective(pb, pl.ok[0] ? 1 : 0)->metric);
-    goto out;
-  }
-  /* anchor metrics: re-read from the collected records (exact designs) */
-  size_t i1 = (size_t)sidetrack_metric_index(sidetrack_problem_objective(pb, 0)->metric);
-  size_t i2 = (size_t)sidetrack_metric_index(sidetrack_problem_objective(pb, 1)->metric);
   for (int a = 0; a < 2; a++) {
-    const double *x = pl.best + (size_t)a * nd;
-    int found = 0;
-    for (size_t r = 0; r < col.n && !found; r++) {
-      const double *rr = col.rec + r * col.reclen;
-      if (rr[0] == 1.0 && memcmp(rr + 1, x, nd * sizeof *x) == 0) {
-        pl.anchor_f[a][0] = rr[1 + nd + i1];
-        pl.anchor_f[a][1] = rr[1 + nd + i2];
-        found = 1;
-      }
-    }
-    if (!found) {
+    if (pack[a][0] < 0) {
       st = SIDETRACK_ESOLVER;
-      st_msg(msg, msglen, "anchor %d: best design not among the evaluations", a);
+      st_msg(msg, msglen, "anchor %d (%s) failed on rank %d", a,
+             sidetrack_problem_objective(pb, (size_t)a)->metric, sharing ? a % nranks : rank);
       goto out;
     }
+    if (pack[a][0] == 0) {
+      st = SIDETRACK_ESOLVER;
+      st_msg(msg, msglen, "%s: the single-objective optimum of %s has no feasible design",
+             sidetrack_problem_path(pb), sidetrack_problem_objective(pb, (size_t)a)->metric);
+      goto out;
+    }
+    pl.ok[a] = 1;
+    memcpy(pl.best + (size_t)a * nd, pack[a] + 1, nd * sizeof(double));
+    pl.anchor_f[a][0] = pack[a][1 + nd];
+    pl.anchor_f[a][1] = pack[a][2 + nd];
   }
   for (int i = 0; i < 2; i++) {
     double r = fabs(pl.anchor_f[0][i] - pl.anchor_f[1][i]);
@@ -468,13 +498,14 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
       pl.start[(size_t)k * nd + i] = a2 + (a1 - a2) * frac;
     }
     pl.has_start[k] = 1;
-    if ((k - 2) % nranks == rank) mine[nint++] = k;
+    if ((sharing ? k : k - 2) % nranks == rank) mine[nint++] = k;
   }
   run_list(&pl, mine, nint, jobs);
   free(mine);
   res->subproblems += nint;
   for (int k = 0; k < N; k++)
-    if ((k < 2 || (k - 2) % nranks == rank) && !pl.ok[k]) res->subproblems_failed++;
+    if (((k < 2 && !sharing) || (sharing ? k : k - 2) % nranks == rank) && !pl.ok[k])
+      res->subproblems_failed++;
   if (pl.st != SIDETRACK_OK) {
     st = pl.st;
     st_msg(msg, msglen, "%s", pl.err);
@@ -485,7 +516,7 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
   st = sidetrack_pareto_from_records(pb, col.rec, col.n, col.reclen, res);
   res->evaluations = col.evaluations;
   res->failed_evaluations = col.failed;
-  res->subproblems = 2 + nint;
+  res->subproblems = nanch + nint;
 out:
   res->wall_s = st_now() - t0;
   sidetrack_journal_close(pl.journal);

@@ -79,7 +79,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#define MAXM 32
+#define MAXM ST_VERIFY_MAXM
 
 static const double PERIODS = 1e3; /* see the comment at the top */
 static const double TOL_FLOOR = 1e-6;
@@ -650,15 +650,22 @@ static sidetrack_status check_objectives(const char *file, const sidetrack_probl
   return SIDETRACK_OK;
 }
 
-sidetrack_status sidetrack_verify_file(const char *result_json, long point, sidetrack_verify_report *rep,
-                                       char *msg, size_t msglen) {
-  if (rep) memset(rep, 0, sizeof *rep);
+void st_verify_input_free(st_verify_input *in) {
+  if (!in) return;
+  sidetrack_problem_destroy(in->pb);
+  free(in->design);
+  memset(in, 0, sizeof *in);
+}
+
+/* Read and check RESULT.json (see internal.h); never simulates. */
+sidetrack_status st_verify_read(const char *path, long point, st_verify_input *out, char *msg, size_t msglen) {
+  if (out) memset(out, 0, sizeof *out);
   if (msg && msglen) msg[0] = '\0';
-  if (!result_json || !result_json[0] || !rep) {
+  if (!path || !path[0] || !out) {
     st_msg(msg, msglen, "verify: missing RESULT.json or report");
     return SIDETRACK_EINVAL;
   }
-  const char *file = result_json;
+  const char *file = path;
   struct stat sb;
   if (stat(file, &sb) != 0) {
     st_msg(msg, msglen, "%s: cannot read: %s", file, strerror(errno));
@@ -683,7 +690,7 @@ sidetrack_status sidetrack_verify_file(const char *result_json, long point, side
 
   sidetrack_status st = SIDETRACK_OK;
   sidetrack_problem pb = NULL;
-  double *x = NULL, m[MAXM];
+  double *x = NULL, *m = out->metrics;
   int pareto = 0;
   json_t *entry = NULL;
   char where[64];
@@ -779,14 +786,33 @@ sidetrack_status sidetrack_verify_file(const char *result_json, long point, side
   st = read_design(file, pb, dj, dwhere, x, msg, msglen);
   if (st != SIDETRACK_OK) goto done;
 
-  char vmsg[512] = "";
-  st = sidetrack_verify_design(pb, x, m, pareto, NULL, NULL, rep, vmsg, sizeof vmsg);
-  if (st != SIDETRACK_OK) st_msg(msg, msglen, "%s: %s", file, vmsg);
+  out->pb = pb, out->design = x, out->front_point = pareto;
+  pb = NULL, x = NULL;
 
 done:
   free(x);
   sidetrack_problem_destroy(pb);
   json_decref(root);
+  if (st != SIDETRACK_OK) memset(out, 0, sizeof *out);
+  return st;
+}
+
+sidetrack_status sidetrack_verify_file(const char *result_json, long point, sidetrack_verify_report *rep,
+                                       char *msg, size_t msglen) {
+  if (rep) memset(rep, 0, sizeof *rep);
+  if (msg && msglen) msg[0] = '\0';
+  if (!result_json || !result_json[0] || !rep) {
+    st_msg(msg, msglen, "verify: missing RESULT.json or report");
+    return SIDETRACK_EINVAL;
+  }
+  st_verify_input in;
+  sidetrack_status st = st_verify_read(result_json, point, &in, msg, msglen);
+  if (st != SIDETRACK_OK) return st;
+  char vmsg[512] = "";
+  st = sidetrack_verify_design(in.pb, in.design, in.metrics, in.front_point, NULL, NULL, rep, vmsg,
+                               sizeof vmsg);
+  if (st != SIDETRACK_OK) st_msg(msg, msglen, "%s: %s", result_json, vmsg);
+  st_verify_input_free(&in);
   return st;
 }
 
