@@ -100,9 +100,13 @@ const sidetrack_param_info *sidetrack_param_find(const char *key) {
   return k ? &k->info : NULL;
 }
 
-static double *field(sidetrack_params *p, const key_def *k) { return (double *)((char *)p + k->off); }
+/* The field a key names: offsetof into the struct (the table is checked
+ * against the struct by construction, D() takes the member name). */
+static double *field(sidetrack_params *p, const key_def *k) {
+  return (double *)((char *)p + k->off); /* cppcheck-suppress invalidPointerCast */
+}
 static const double *cfield(const sidetrack_params *p, const key_def *k) {
-  return (const double *)((const char *)p + k->off);
+  return (const double *)((const char *)p + k->off); /* cppcheck-suppress invalidPointerCast */
 }
 
 sidetrack_status sidetrack_params_preset(sidetrack_params *p, const char *name) {

@@ -84,7 +84,7 @@ sidetrack_status st_stage_init(st_stage *sm, const sidetrack_params *p, int stag
 
   /* static axial state: tridiagonal K_ax z_s = f_s (Thomas algorithm) */
   int n = sm->na;
-  double a[3], b[3], c[3], f[3];
+  double a[3] = {0}, b[3] = {0}, c[3] = {0}, f[3] = {0};
   for (int k = 0; k < n; k++) {
     double kr = k + 1 < n ? sm->ka[k + 1] : 0.0;
     b[k] = sm->ka[k] + kr;

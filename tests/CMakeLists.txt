@@ -39,3 +39,6 @@ add_test(NAME step_budget COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/step_budget.sh $<T
 add_test(NAME cli_pareto
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_pareto.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME memory_flat
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/memory_flat.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
