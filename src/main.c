@@ -80,6 +80,11 @@ static void usage(FILE *f) {
 /* Fail early, before computing, when an output file cannot be created. */
 static int probe_file(const char *path, char *msg, size_t n) {
   if (strcmp(path, "-") == 0) return 0;
+  struct stat sb;
+  if (stat(path, &sb) == 0 && S_ISDIR(sb.st_mode)) {
+    snprintf(msg, n, "%s: is a directory, not a file", path);
+    return -1;
+  }
   char tmp[4200];
   snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
   FILE *f = fopen(tmp, "w");
@@ -92,31 +97,33 @@ static int probe_file(const char *path, char *msg, size_t n) {
   return 0;
 }
 
+/* A directory that exists and is writable, or can be made (mkdir -p): its
+ * nearest existing ancestor must be a writable directory. */
 static int probe_dir(const char *dir, char *msg, size_t n) {
-  struct stat sb;
-  if (stat(dir, &sb) == 0) {
-    if (!S_ISDIR(sb.st_mode)) {
-      snprintf(msg, n, "%s: exists and is not a directory", dir);
-      return -1;
+  char path[4096];
+  snprintf(path, sizeof path, "%s", dir);
+  for (;;) {
+    struct stat sb;
+    if (stat(path, &sb) == 0) {
+      if (!S_ISDIR(sb.st_mode)) {
+        snprintf(msg, n, "%.400s: %.400s is not a directory", dir, path);
+        return -1;
+      }
+      if (access(path, W_OK) != 0) {
+        snprintf(msg, n, "%.400s: cannot write in %.400s: %.100s", dir, path, strerror(errno));
+        return -1;
+      }
+      return 0;
     }
-    if (access(dir, W_OK) != 0) {
-      snprintf(msg, n, "%s: cannot write: %s", dir, strerror(errno));
-      return -1;
+    char *slash = strrchr(path, '/');
+    while (slash && slash > path && slash[1] == '\0') { /* trailing slashes */
+      *slash = '\0';
+      slash = strrchr(path, '/');
     }
-    return 0;
+    if (!slash) snprintf(path, sizeof path, ".");
+    else if (slash == path) path[1] = '\0';
+    else *slash = '\0';
   }
-  /* the parent must be writable for the directory to be made */
-  char parent[4096];
-  snprintf(parent, sizeof parent, "%s", dir);
-  char *slash = strrchr(parent, '/');
-  if (slash == parent) slash[1] = '\0';
-  else if (slash) *slash = '\0';
-  else snprintf(parent, sizeof parent, ".");
-  if (access(parent, W_OK) != 0) {
-    snprintf(msg, n, "%s: cannot create: %s", dir, strerror(errno));
-    return -1;
-  }
-  return 0;
 }
 
 static void print_summary(FILE *f, const char *path, const sidetrack_params *p,
@@ -255,11 +262,19 @@ static int cmd_simulate(int argc, char **argv) {
     code = fail(EXIT_USAGE, msg);
     goto done;
   }
+  /* a later output that fails takes the earlier ones with it */
   if (csv && sidetrack_write_csv(csv, sim, msg, sizeof msg) != SIDETRACK_OK) {
+    if (json && !json_stdout) remove(json);
     code = fail(EXIT_USAGE, msg);
     goto done;
   }
   if (plot && sidetrack_write_plots(plot, sim, p, &res, msg, sizeof msg) != SIDETRACK_OK) {
+    if (json && !json_stdout) remove(json);
+    for (int s3 = 1; csv && s3 <= SIDETRACK_NSTAGES; s3++) {
+      char f[4200];
+      snprintf(f, sizeof f, "%s/stage%d.csv", csv, s3);
+      remove(f);
+    }
     code = fail(EXIT_USAGE, msg);
     goto done;
   }
@@ -336,6 +351,12 @@ static void print_opt_summary(FILE *f, const sidetrack_problem pb, const sidetra
   int oi = sidetrack_metric_index(ob->metric);
   fprintf(f, "\nsidetrack optimise %s: %s, %s %s\n", sidetrack_problem_path(pb), algorithm,
           ob->sense == SIDETRACK_MAXIMIZE ? "maximise" : "minimise", ob->metric);
+  if (r->best_id == 0) {
+    fprintf(f, "  no evaluation succeeded: there is no best design (see the journal's reasons)\n");
+    fprintf(f, "  status %s; %ld evaluations (%ld failed)\n  journal %s\n", r->status, r->evaluations,
+            r->failed_evaluations, journal);
+    return;
+  }
   fprintf(f, "  %-30s %22s %22s\n", "design variable (SI)", "start", "best");
   for (size_t i = 0; i < r->ndesign; i++)
     fprintf(f, "  %-30s %22.10g %22.10g\n", sidetrack_problem_design(pb, i)->key, r->start_design[i],
@@ -385,7 +406,8 @@ static int cmd_optimise(int argc, char **argv) {
         unsigned long long n = strtoull(v, &end, 10);
         if (!*v || *end || errno || v[0] == '-' || (strcmp(a, "--seed") != 0 && n == 0) ||
             (strcmp(a, "--seed") != 0 && n > 100000000ULL)) {
-          snprintf(msg, sizeof msg, "%s %s: expected a positive integer", a, v);
+          snprintf(msg, sizeof msg, "%s %s: expected a %s integer", a, v,
+                   strcmp(a, "--seed") == 0 ? "non-negative" : "positive");
           return fail(EXIT_USAGE, msg);
         }
         if (strcmp(a, "--seed") == 0) seed = (unsigned long)n, have_seed = 1;
@@ -588,6 +610,12 @@ static int cmd_verify(int argc, char **argv) {
     else printf("sidetrack verify %s\n", path);
     print_verify(stdout, &rep);
   }
+  if (code == EXIT_FAIL) {
+    size_t nfail = 0;
+    for (size_t i = 0; i < rep.nchecks; i++) nfail += !rep.checks[i].pass;
+    snprintf(msg, sizeof msg, "%s: not verified: %zu of %zu checks failed", path, nfail, rep.nchecks);
+    fail(EXIT_FAIL, msg);
+  }
   sidetrack_verify_report_free(&rep);
   return code;
 }
@@ -766,6 +794,9 @@ static int cmd_pareto(int argc, char **argv) {
     } else if ((json && sidetrack_write_pareto_json(json, pb, &po, &res, jpath, msg, sizeof msg)) ||
                (csv && sidetrack_write_pareto_csv(csv, pb, &res, msg, sizeof msg)) ||
                (plot && sidetrack_write_pareto_plot(plot, pb, &res, msg, sizeof msg))) {
+      /* leave no partial set of outputs */
+      if (json && strcmp(json, "-") != 0) remove(json);
+      if (csv) remove(csv);
       code = fail(EXIT_USAGE, msg);
     } else if (!json || strcmp(json, "-") != 0) {
       const sidetrack_objective *o1 = sidetrack_problem_objective(pb, 0), *o2 = sidetrack_problem_objective(pb, 1);

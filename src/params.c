@@ -236,6 +236,10 @@ sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, cons
     st_msg(msg, msglen, "must not be negative, got %g %s", v, k->info.si_unit);
     return SIDETRACK_EINVAL;
   }
+  if ((strcmp(key, "bit.lobes") == 0 || strcmp(key, "simulation.max_steps") == 0) && v != floor(v)) {
+    st_msg(msg, msglen, "must be a whole number, got %g", v);
+    return SIDETRACK_EINVAL;
+  }
   return sidetrack_params_set_si(p, key, v);
 }
 

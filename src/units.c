@@ -98,6 +98,12 @@ sidetrack_status sidetrack_parse_quantity(const char *text, sidetrack_dim dim, d
     st_msg(msg, msglen, "empty value");
     return SIDETRACK_ESYNTAX;
   }
+  /* decimal numbers only: strtod would also take "0x1p3" and "infinity" */
+  for (const char *c = s; *c && !isspace((unsigned char)*c); c++)
+    if (*c == 'x' || *c == 'X') {
+      st_msg(msg, msglen, "'%s' is not a decimal number", s);
+      return SIDETRACK_ESYNTAX;
+    }
   char *end = NULL;
   errno = 0;
   double v = strtod(s, &end);
@@ -134,7 +140,12 @@ sidetrack_status sidetrack_parse_quantity(const char *text, sidetrack_dim dim, d
              ok, ok[0] ? ")" : ")");
       return SIDETRACK_EUNIT;
     }
-    *si = v * units[i].factor;
+    double x = v * units[i].factor;
+    if (!isfinite(x)) { /* "1e308 GPa": a finite number, an infinite SI value */
+      st_msg(msg, msglen, "'%s' is not a finite number in SI units (it overflows)", s);
+      return SIDETRACK_ENONFINITE;
+    }
+    *si = x;
     return SIDETRACK_OK;
   }
   char ok[160];
