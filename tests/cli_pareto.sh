@@ -42,6 +42,10 @@ check "plot PNG and SVG written" "head -c 8 '$TMP/front.png' | od -An -tx1 | gre
 check "CSV has a header and one row per front point" "[ \$((\$(wc -l <'$TMP/s.csv') - 1)) -eq \$(python3 -c 'import json;print(len(json.load(open(\"$TMP/s.json\"))[\"front\"]))') ]"
 
 if command -v mpirun >/dev/null 2>&1; then
+  # OpenMPI's own allocations (and its dlopen'ed plugins, which LSan cannot
+  # name) are never freed: leak checking is left to the serial runs above,
+  # which go through the same sidetrack code
+  ASAN_OPTIONS="${ASAN_OPTIONS:-}:detect_leaks=0" \
   OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 \
     mpirun -n 2 "$BIN" pareto "$P" "${ARGS[@]}" --jobs 1 --journal "$TMP/m.sqlite" \
     --json "$TMP/m.json" >"$TMP/m.out" 2>"$TMP/m.err"
