@@ -117,3 +117,9 @@ if(SIDETRACK_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# libFuzzer targets (clang only): tests/fuzz, run by scripts/fuzz.sh.
+option(SIDETRACK_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
+if(SIDETRACK_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()

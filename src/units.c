@@ -111,8 +111,17 @@ sidetrack_status sidetrack_parse_quantity(const char *text, sidetrack_dim dim, d
     st_msg(msg, msglen, "'%s' is not a number", s);
     return SIDETRACK_ESYNTAX;
   }
-  if (!isfinite(v) || errno == ERANGE) {
+  /* strtod sets ERANGE on overflow (v = +-HUGE_VAL) and on underflow: a
+   * subnormal result is a finite number and accepted (the 17 digits that
+   * JSON and sidetrack_params_format write of one must read back); one that
+   * rounds to zero is refused rather than silently read as 0 */
+  if (!isfinite(v)) {
     st_msg(msg, msglen, "'%s' is not a finite number", s);
+    return SIDETRACK_ENONFINITE;
+  }
+  int underflow = errno == ERANGE && v == 0.0;
+  if (underflow) {
+    st_msg(msg, msglen, "'%s' is not a finite number: too small for a double (it underflows to 0)", s);
     return SIDETRACK_ENONFINITE;
   }
   while (isspace((unsigned char)*end)) end++;
@@ -143,6 +152,10 @@ sidetrack_status sidetrack_parse_quantity(const char *text, sidetrack_dim dim, d
     double x = v * units[i].factor;
     if (!isfinite(x)) { /* "1e308 GPa": a finite number, an infinite SI value */
       st_msg(msg, msglen, "'%s' is not a finite number in SI units (it overflows)", s);
+      return SIDETRACK_ENONFINITE;
+    }
+    if (x == 0.0 && v != 0.0) { /* "1e-322 mm" */
+      st_msg(msg, msglen, "'%s' is not a finite number in SI units: too small (it underflows to 0)", s);
       return SIDETRACK_ENONFINITE;
     }
     *si = x;

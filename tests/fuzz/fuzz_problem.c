@@ -11,7 +11,9 @@
  * validated again; and to a fresh handle (the paper preset).
  *
  * Invariants (a violation traps, libFuzzer reports a crash):
- *  - a failing call leaves a non-empty sidetrack_problem_errmsg;
+ *  - a failing call leaves a non-empty sidetrack_problem_errmsg; a failed
+ *    load leaves the paper preset and no design, objective or constraint; a
+ *    failed --set leaves the parameters as they were;
  *  - a successful load keeps the path and a 16-hex-digit digest;
  *  - a validated problem has valid model parameters (sidetrack_params_validate
  *    agrees), finite design ranges lower < upper with the start inside, at
@@ -82,9 +84,12 @@ static void validate_and_check(sidetrack_problem pb) {
 }
 
 static void apply_set(sidetrack_problem pb, const char *assignment) {
+  sidetrack_params before;
+  memcpy(&before, sidetrack_problem_params(pb), sizeof before);
   sidetrack_status st = sidetrack_problem_set(pb, assignment);
   if (st != SIDETRACK_OK) {
     check_failed(pb, st);
+    FUZZ_CHECK(memcmp(&before, sidetrack_problem_params(pb), sizeof before) == 0);
     return;
   }
   check_digest(pb);
@@ -112,7 +117,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     validate_and_check(pb);
     apply_set(pb, first);
   } else {
+    /* a failed load keeps the message and the path, the rest is the preset */
     check_failed(pb, st);
+    sidetrack_params preset;
+    sidetrack_params_preset(&preset, "paper");
+    FUZZ_CHECK(memcmp(&preset, sidetrack_problem_params(pb), sizeof preset) == 0);
+    FUZZ_CHECK(sidetrack_problem_ndesign(pb) == 0 && sidetrack_problem_nobjectives(pb) == 0 &&
+               sidetrack_problem_nconstraints(pb) == 0);
   }
   sidetrack_problem_destroy(pb);
 
