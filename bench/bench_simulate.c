@@ -66,9 +66,8 @@ int main(int argc, char **argv) {
     double bare = (st_now() - t0) / (double)n;
     qsort(sw[s], (size_t)reps, sizeof(double), cmp);
     double med = sw[s][reps / 2];
-    printf("%-6d %8ld %10ld %12.3f %14.1f %10.2f%s\n", s + 1, res.stage[s].steps,
-           res.stage[s].rhs_evals, med * 1e3, bare * 1e9, med / ((double)res.stage[s].rhs_evals * bare),
-           acc == 12345.0 ? "!" : "");
+    printf("%-6d %8ld %10ld %12.3f %14.1f %10.2f%s\n", s + 1, res.stage[s].steps, res.stage[s].rhs_evals,
+           med * 1e3, bare * 1e9, med / ((double)res.stage[s].rhs_evals * bare), acc == 12345.0 ? "!" : "");
   }
   printf("three-stage evaluation: median %.3f ms, min %.3f ms, max %.3f ms\n", wall[reps / 2] * 1e3,
          wall[0] * 1e3, wall[reps - 1] * 1e3);

@@ -31,17 +31,17 @@ extern "C" {
 
 typedef enum {
   SIDETRACK_OK = 0,
-  SIDETRACK_EINVAL,     /* invalid argument or parameter value */
-  SIDETRACK_ESYNTAX,    /* malformed problem-file line or value */
-  SIDETRACK_EKEY,       /* unknown key or section, missing section */
-  SIDETRACK_EUNIT,      /* unknown unit, or a unit of the wrong dimension */
-  SIDETRACK_EGEOMETRY,  /* impossible geometry (tool wider than casing, ...) */
-  SIDETRACK_EDOMAIN,    /* argument outside a function's domain */
-  SIDETRACK_EIO,        /* file could not be read or written */
-  SIDETRACK_ENOMEM,     /* allocation failed */
-  SIDETRACK_ESOLVER,    /* the time integrator failed */
-  SIDETRACK_ESTEPS,     /* the step budget (simulation.max_steps) ran out */
-  SIDETRACK_ENONFINITE  /* NaN or infinity in the state or a result */
+  SIDETRACK_EINVAL,    /* invalid argument or parameter value */
+  SIDETRACK_ESYNTAX,   /* malformed problem-file line or value */
+  SIDETRACK_EKEY,      /* unknown key or section, missing section */
+  SIDETRACK_EUNIT,     /* unknown unit, or a unit of the wrong dimension */
+  SIDETRACK_EGEOMETRY, /* impossible geometry (tool wider than casing, ...) */
+  SIDETRACK_EDOMAIN,   /* argument outside a function's domain */
+  SIDETRACK_EIO,       /* file could not be read or written */
+  SIDETRACK_ENOMEM,    /* allocation failed */
+  SIDETRACK_ESOLVER,   /* the time integrator failed */
+  SIDETRACK_ESTEPS,    /* the step budget (simulation.max_steps) ran out */
+  SIDETRACK_ENONFINITE /* NaN or infinity in the state or a result */
 } sidetrack_status;
 
 /* A short constant description of a status ("unknown key", ...). */
@@ -57,12 +57,12 @@ typedef enum { SIDETRACK_LATERAL_BEAM = 0, SIDETRACK_LATERAL_PAPER = 1 } sidetra
 
 /* Model switches for verification runs (not problem-file keys). */
 enum {
-  SIDETRACK_NO_BIT = 1u << 0,        /* W_b = T_b = 0 (and no W0 in the static state) */
-  SIDETRACK_NO_CONTACT = 1u << 1,    /* casing contact forces off */
-  SIDETRACK_NO_UNBALANCE = 1u << 2,  /* Eq. 18 unbalance off */
-  SIDETRACK_NO_GRAVITY = 1u << 3,    /* g = 0 */
-  SIDETRACK_NO_WHIPSTOCK = 1u << 4,  /* F_ob sin(alpha) off */
-  SIDETRACK_TOP_FIXED = 1u << 5      /* top held still: v0 = theta = 0, start at rest */
+  SIDETRACK_NO_BIT = 1u << 0,       /* W_b = T_b = 0 (and no W0 in the static state) */
+  SIDETRACK_NO_CONTACT = 1u << 1,   /* casing contact forces off */
+  SIDETRACK_NO_UNBALANCE = 1u << 2, /* Eq. 18 unbalance off */
+  SIDETRACK_NO_GRAVITY = 1u << 3,   /* g = 0 */
+  SIDETRACK_NO_WHIPSTOCK = 1u << 4, /* F_ob sin(alpha) off */
+  SIDETRACK_TOP_FIXED = 1u << 5     /* top held still: v0 = theta = 0, start at rest */
 };
 
 /* All model inputs, SI. Field comments give the problem-file key
@@ -108,15 +108,15 @@ sidetrack_status sidetrack_params_validate(const sidetrack_params *p, char *msg,
 
 /* Physical dimension of a key's value; selects the units it accepts. */
 typedef enum {
-  SIDETRACK_DIM_NONE = 0,  /* dimensionless: bare number only */
+  SIDETRACK_DIM_NONE = 0, /* dimensionless: bare number only */
   SIDETRACK_DIM_LENGTH,
   SIDETRACK_DIM_FORCE,
   SIDETRACK_DIM_MASS,
   SIDETRACK_DIM_PRESSURE,
-  SIDETRACK_DIM_STIFFNESS,      /* N/m */
-  SIDETRACK_DIM_DAMPING,        /* N s/m */
-  SIDETRACK_DIM_TORQUE,         /* N m */
-  SIDETRACK_DIM_ROT_DAMPING,    /* N m s/rad */
+  SIDETRACK_DIM_STIFFNESS,   /* N/m */
+  SIDETRACK_DIM_DAMPING,     /* N s/m */
+  SIDETRACK_DIM_TORQUE,      /* N m */
+  SIDETRACK_DIM_ROT_DAMPING, /* N m s/rad */
   SIDETRACK_DIM_ANGLE,
   SIDETRACK_DIM_ANGULAR_SPEED,
   SIDETRACK_DIM_TIME,
@@ -124,16 +124,16 @@ typedef enum {
   SIDETRACK_DIM_ACCELERATION,
   SIDETRACK_DIM_VELOCITY,
   SIDETRACK_DIM_INV_ANGULAR_SPEED, /* s/rad */
-  SIDETRACK_DIM_SI,             /* composite SI unit: bare number only */
-  SIDETRACK_DIM_CHOICE          /* a word from a fixed list (e.g. erk | cvode) */
+  SIDETRACK_DIM_SI,                /* composite SI unit: bare number only */
+  SIDETRACK_DIM_CHOICE             /* a word from a fixed list (e.g. erk | cvode) */
 } sidetrack_dim;
 
 typedef struct {
-  const char *key;      /* "tool.L1" */
+  const char *key; /* "tool.L1" */
   sidetrack_dim dim;
-  const char *si_unit;  /* "m", "N", ... ("" when dimensionless) */
-  const char *choices;  /* "erk|cvode" for DIM_CHOICE; "auto" allowed for stage3 loads */
-  const char *help;     /* symbol and source, one line */
+  const char *si_unit; /* "m", "N", ... ("" when dimensionless) */
+  const char *choices; /* "erk|cvode" for DIM_CHOICE; "auto" allowed for stage3 loads */
+  const char *help;    /* symbol and source, one line */
 } sidetrack_param_info;
 
 /* The key table (MODEL 8), in problem-file order. */
@@ -147,8 +147,8 @@ sidetrack_status sidetrack_params_format(const sidetrack_params *p, const char *
 /* Numeric value of a key in SI; EINVAL for choice keys and for "auto". */
 sidetrack_status sidetrack_params_get(const sidetrack_params *p, const char *key, double *value);
 /* Set a key from text "NUMBER [UNIT]" or a choice word; msg gets the reason. */
-sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, const char *text,
-                                      char *msg, size_t msglen);
+sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, const char *text, char *msg,
+                                      size_t msglen);
 /* Set a numeric key from an SI value (design variables). */
 sidetrack_status sidetrack_params_set_si(sidetrack_params *p, const char *key, double value);
 
@@ -181,39 +181,39 @@ const char *sidetrack_problem_errmsg(const sidetrack_problem pb);
 #define SIDETRACK_NSTAGES 3
 
 typedef struct {
-  char name;          /* 'A' or 'B' */
-  double max_abs_x;   /* max_t |x_i(t)| [m] */
-  double max_radius;  /* max_t sqrt(x_i^2 + y_i^2) [m] */
+  char name;         /* 'A' or 'B' */
+  double max_abs_x;  /* max_t |x_i(t)| [m] */
+  double max_radius; /* max_t sqrt(x_i^2 + y_i^2) [m] */
 } sidetrack_node_result;
 
 typedef struct {
-  int stage;                /* 1, 2, 3 */
-  int dof;                  /* 10, 6, 2 */
-  int nfree;                /* laterally free nodes listed in nodes[] */
+  int stage; /* 1, 2, 3 */
+  int dof;   /* 10, 6, 2 */
+  int nfree; /* laterally free nodes listed in nodes[] */
   sidetrack_node_result nodes[2];
   double tip_min_speed, tip_max_speed; /* min/max of phi_tip' [rad/s] */
-  double mean_wob;          /* (1/T) integral of W_b dt [N] */
-  double max_abs_bit_torque;/* max_t |T_b| [N m] */
-  long steps, rhs_evals, restarts; /* internal steps, RHS calls, restarts at switches */
-  double wall_s;            /* wall time of the stage [s] */
+  double mean_wob;                     /* (1/T) integral of W_b dt [N] */
+  double max_abs_bit_torque;           /* max_t |T_b| [N m] */
+  long steps, rhs_evals, restarts;     /* internal steps, RHS calls, restarts at switches */
+  double wall_s;                       /* wall time of the stage [s] */
   sidetrack_method method;
 } sidetrack_stage_result;
 
 typedef struct {
-  double P, T, F_lat;       /* loads used [N, N m, N] */
-  double x_at_A, y_at_A;    /* deflection at z = L1 [m] */
-  double y_tip;             /* y at z = L [m] */
+  double P, T, F_lat;    /* loads used [N, N m, N] */
+  double x_at_A, y_at_A; /* deflection at z = L1 [m] */
+  double y_tip;          /* y at z = L [m] */
 } sidetrack_static_result;
 
 typedef struct {
-  double overcut, w1, w2, w3;       /* [m] */
-  double ideal_width, final_width;  /* [m] */
-  double clearance;                 /* [m], negative = contact */
-  double rop;                       /* [m/s] */
-  double window_length;             /* [m] */
-  double milling_time;              /* [s] */
-  double peak_bit_torque;           /* [N m] */
-  double stick_slip;                /* [1] */
+  double overcut, w1, w2, w3;      /* [m] */
+  double ideal_width, final_width; /* [m] */
+  double clearance;                /* [m], negative = contact */
+  double rop;                      /* [m/s] */
+  double window_length;            /* [m] */
+  double milling_time;             /* [s] */
+  double peak_bit_torque;          /* [N m] */
+  double stick_slip;               /* [1] */
 } sidetrack_metrics;
 
 typedef struct {
@@ -233,8 +233,7 @@ void sidetrack_sim_destroy(sidetrack_sim sim);
 /* Record time series on the p->output_step grid during the next runs. */
 sidetrack_status sidetrack_sim_set_record(sidetrack_sim sim, int on);
 /* The full evaluation: three stages, the stage-3 beam, Eq. 59, the metrics. */
-sidetrack_status sidetrack_sim_run(sidetrack_sim sim, const sidetrack_params *p,
-                                   sidetrack_result *res);
+sidetrack_status sidetrack_sim_run(sidetrack_sim sim, const sidetrack_params *p, sidetrack_result *res);
 /* Only stage s (1..3); res->stage[s-1] is filled. */
 sidetrack_status sidetrack_sim_run_stage(sidetrack_sim sim, const sidetrack_params *p, int stage,
                                          sidetrack_result *res);
@@ -245,9 +244,9 @@ const char *sidetrack_sim_errmsg(const sidetrack_sim sim);
 typedef struct {
   int stage;
   size_t nrows, ncols;
-  const double *data;          /* row-major nrows x ncols */
-  const char *const *names;    /* "t", "x_A", ..., "phi_C_dot", "W_b", "T_b" */
-  const char *const *units;    /* "s", "m", ... */
+  const double *data;       /* row-major nrows x ncols */
+  const char *const *names; /* "t", "x_A", ..., "phi_C_dot", "W_b", "T_b" */
+  const char *const *units; /* "s", "m", ... */
 } sidetrack_series;
 
 sidetrack_status sidetrack_sim_series(const sidetrack_sim sim, int stage, sidetrack_series *out);
@@ -259,19 +258,17 @@ void sidetrack_section(double Do, double Di, double *A_s, double *I_2nd);
 
 /* MODEL 2: lateral stiffness of n (1 or 2) free nodes at positions z[] on a
  * pinned-pinned beam of span S: K = F^-1, row-major n x n. */
-sidetrack_status sidetrack_lateral_stiffness(double EI, double S, int n, const double *z,
-                                             double *K);
+sidetrack_status sidetrack_lateral_stiffness(double EI, double S, int n, const double *z, double *K);
 
 /* MODEL 6: static beam-column, clamped at 0, free at L, tip load F in +y,
  * compression P >= 0, axial torque T. Deflection at nz points z[]. */
-sidetrack_status sidetrack_beam_column(double EI, double L, double P, double T, double F,
-                                       size_t nz, const double *z, double *x, double *y);
+sidetrack_status sidetrack_beam_column(double EI, double L, double P, double T, double F, size_t nz,
+                                       const double *z, double *x, double *y);
 
 /* MODEL 7, Eq. 59: window width at offset x in [0, d + delta], D > d > 0. */
 sidetrack_status sidetrack_window_width(double D, double d, double delta, double x, double *W);
 /* max over the domain of W (equals d when the maximiser lies inside). */
-sidetrack_status sidetrack_window_ideal(double D, double d, double delta, double *Wmax,
-                                        double *x_at_max);
+sidetrack_status sidetrack_window_ideal(double D, double d, double delta, double *Wmax, double *x_at_max);
 
 /* Eq. 57: ROP = c1 W0 sqrt(theta) + c2 [m/s]. */
 double sidetrack_rop(const sidetrack_params *p);
@@ -283,13 +280,10 @@ double sidetrack_rop(const sidetrack_params *p);
 sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *p,
                                       const sidetrack_result *res, char *msg, size_t msglen);
 /* One CSV per stage, stageN.csv, header row with units. */
-sidetrack_status sidetrack_write_csv(const char *dir, const sidetrack_sim sim, char *msg,
-                                     size_t msglen);
+sidetrack_status sidetrack_write_csv(const char *dir, const sidetrack_sim sim, char *msg, size_t msglen);
 /* PNG and SVG figures (MODEL figures 6-16). */
-sidetrack_status sidetrack_write_plots(const char *dir, const sidetrack_sim sim,
-                                       const sidetrack_params *p, const sidetrack_result *res,
-                                       char *msg, size_t msglen);
-
+sidetrack_status sidetrack_write_plots(const char *dir, const sidetrack_sim sim, const sidetrack_params *p,
+                                       const sidetrack_result *res, char *msg, size_t msglen);
 
 /* ----------------------------------------------------------------- metrics */
 
@@ -332,15 +326,15 @@ typedef struct {
 
 /* [optimiser]: plain options; the CLI overrides them. */
 typedef struct {
-  char algorithm[32];        /* cobyla (default), neldermead, sbplx, bobyqa, direct, crs2, isres, mlsl */
-  char local_algorithm[32];  /* local optimiser of mlsl and of auglag's subproblems (cobyla: bobyqa) */
-  long max_evaluations;      /* 200 */
-  double xtol_rel;           /* 1e-4, relative to each variable's range */
-  double ftol_rel;           /* 1e-8 */
-  double max_time;           /* [s], 0 = none */
-  double initial_step;       /* fraction of each range, 0.1 */
-  unsigned long seed;        /* 1 */
-  int starts;                /* 1 */
+  char algorithm[32];           /* cobyla (default), neldermead, sbplx, bobyqa, direct, crs2, isres, mlsl */
+  char local_algorithm[32];     /* local optimiser of mlsl and of auglag's subproblems (cobyla: bobyqa) */
+  long max_evaluations;         /* 200 */
+  double xtol_rel;              /* 1e-4, relative to each variable's range */
+  double ftol_rel;              /* 1e-8 */
+  double max_time;              /* [s], 0 = none */
+  double initial_step;          /* fraction of each range, 0.1 */
+  unsigned long seed;           /* 1 */
+  int starts;                   /* 1 */
   int max_consecutive_failures; /* 20 */
 } sidetrack_optimiser_options;
 
@@ -368,13 +362,13 @@ const char *sidetrack_problem_digest(const sidetrack_problem pb);
 /* One evaluation of a design: what the optimiser, journal and progress see. */
 typedef enum {
   SIDETRACK_EVAL_OK = 0,
-  SIDETRACK_EVAL_FAILED = 1  /* the simulation failed: reason says why */
+  SIDETRACK_EVAL_FAILED = 1 /* the simulation failed: reason says why */
 } sidetrack_eval_status;
 
 typedef struct {
-  long id;                   /* 1, 2, ... in completion order */
-  int start;                 /* multi-start index */
-  int cached;                /* answered from the journal */
+  long id;    /* 1, 2, ... in completion order */
+  int start;  /* multi-start index */
+  int cached; /* answered from the journal */
   size_t ndesign;
   const double *design;      /* SI values of the design variables */
   const double *metrics;     /* all metrics (sidetrack_metric_count), NaN when failed */
@@ -382,7 +376,7 @@ typedef struct {
   double objective;          /* the first objective's metric value */
   int feasible;
   sidetrack_eval_status status;
-  const char *reason;        /* failure reason, "" when ok */
+  const char *reason; /* failure reason, "" when ok */
   long steps, rhs_evals;
   double wall_s;
 } sidetrack_evaluation;
@@ -394,8 +388,8 @@ typedef struct {
  * called concurrently: ud must be safe for that. The progress callback is
  * called under the optimiser's lock, one evaluation at a time. */
 typedef sidetrack_status (*sidetrack_evaluator_fn)(void *ud, const sidetrack_params *p, double *metrics,
-                                                    long *steps, long *rhs_evals, char *reason,
-                                                    size_t reasonlen);
+                                                   long *steps, long *rhs_evals, char *reason,
+                                                   size_t reasonlen);
 
 typedef void (*sidetrack_progress_fn)(void *ud, const sidetrack_evaluation *ev, long done, long limit,
                                       double best, int best_feasible);
@@ -403,10 +397,10 @@ typedef void (*sidetrack_progress_fn)(void *ud, const sidetrack_evaluation *ev, 
 typedef struct sidetrack_opt_s *sidetrack_opt;
 
 typedef struct {
-  int feasible;              /* a feasible evaluation was found */
-  int stopped;               /* interrupted by sidetrack_opt_stop() */
+  int feasible; /* a feasible evaluation was found */
+  int stopped;  /* interrupted by sidetrack_opt_stop() */
   long evaluations, failed_evaluations, cached_evaluations;
-  const char *status;        /* NLopt's result, e.g. "XTOL_REACHED", or "INTERRUPTED" */
+  const char *status; /* NLopt's result, e.g. "XTOL_REACHED", or "INTERRUPTED" */
   size_t ndesign;
   double *start_design, *start_metrics; /* owned by the handle */
   int start_ok;
@@ -436,8 +430,8 @@ const char *sidetrack_opt_errmsg(const sidetrack_opt opt);
 
 /* JSON of `optimise` (shape in the README). */
 sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_problem pb,
-                                          const sidetrack_opt opt, const sidetrack_opt_result *res,
-                                          char *msg, size_t msglen);
+                                          const sidetrack_opt opt, const sidetrack_opt_result *res, char *msg,
+                                          size_t msglen);
 
 /* ----------------------------------------------------------------- journal */
 
@@ -449,8 +443,8 @@ typedef struct sidetrack_journal_s *sidetrack_journal;
  * existing one with another digest is refused (SIDETRACK_EINVAL). With
  * resume = 0 an existing non-empty journal is refused too. */
 sidetrack_status sidetrack_journal_open(sidetrack_journal *out, const char *path, const char *digest,
-                                        size_t ndesign, const char *const *design_keys,
-                                        size_t nconstraints, int resume, char *msg, size_t msglen);
+                                        size_t ndesign, const char *const *design_keys, size_t nconstraints,
+                                        int resume, char *msg, size_t msglen);
 /* Open read-only for listing. */
 sidetrack_status sidetrack_journal_open_read(sidetrack_journal *out, const char *path, char *msg,
                                              size_t msglen);
@@ -460,9 +454,9 @@ sidetrack_status sidetrack_journal_append(sidetrack_journal j, const sidetrack_e
 /* Look up an exact design vector; fills ev's arrays (caller's buffers of
  * ndesign, sidetrack_metric_count() and nconstraints doubles and a reason
  * buffer). Returns 1 when found, 0 when not, < 0 on error. */
-int sidetrack_journal_lookup(sidetrack_journal j, const double *design, double *metrics,
-                             double *constraints, sidetrack_eval_status *status, char *reason,
-                             size_t reasonlen, long *steps, long *rhs_evals, double *wall_s);
+int sidetrack_journal_lookup(sidetrack_journal j, const double *design, double *metrics, double *constraints,
+                             sidetrack_eval_status *status, char *reason, size_t reasonlen, long *steps,
+                             long *rhs_evals, double *wall_s);
 long sidetrack_journal_count(sidetrack_journal j);
 /* Merge another journal into j (opened for writing): every evaluation of the
  * journal at other_path whose design_key j does not hold yet is appended (the
@@ -474,8 +468,7 @@ long sidetrack_journal_count(sidetrack_journal j);
 sidetrack_status sidetrack_journal_import(sidetrack_journal j, const char *other_path, long *imported,
                                           char *msg, size_t msglen);
 /* List (human table) or export (CSV) every evaluation. */
-sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int csv, char *msg,
-                                          size_t msglen);
+sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int csv, char *msg, size_t msglen);
 const char *sidetrack_journal_errmsg(const sidetrack_journal j);
 
 /* ------------------------------------------------------------------ pareto */
@@ -487,33 +480,33 @@ typedef enum { SIDETRACK_PARETO_EPSILON = 0, SIDETRACK_PARETO_WEIGHTED = 1 } sid
 typedef int (*sidetrack_pareto_share_fn)(void *ud, double *buf, size_t n, int root);
 
 typedef struct {
-  sidetrack_pareto_method method; /* epsilon (default) or weighted */
-  int points;                     /* sub-problems, >= 2 (8) */
-  int jobs;                       /* threads, 0 = one per core */
-  int rank, nranks;               /* distributed runs: this rank's share of the sub-problems (0, 1) */
-  sidetrack_pareto_share_fn share;/* with nranks > 1: anchors are computed once and shared; */
-  void *share_ud;                 /* NULL: every rank computes both anchors itself */
+  sidetrack_pareto_method method;  /* epsilon (default) or weighted */
+  int points;                      /* sub-problems, >= 2 (8) */
+  int jobs;                        /* threads, 0 = one per core */
+  int rank, nranks;                /* distributed runs: this rank's share of the sub-problems (0, 1) */
+  sidetrack_pareto_share_fn share; /* with nranks > 1: anchors are computed once and shared; */
+  void *share_ud;                  /* NULL: every rank computes both anchors itself */
 } sidetrack_pareto_options;
 
 typedef struct {
   size_t ndesign;
-  double *design;   /* SI, ndesign values */
-  double *metrics;  /* sidetrack_metric_count() values */
+  double *design;  /* SI, ndesign values */
+  double *metrics; /* sidetrack_metric_count() values */
 } sidetrack_pareto_point;
 
 typedef struct {
-  size_t npoints;                 /* front size */
-  sidetrack_pareto_point *front;  /* sorted by the first objective's metric, ascending */
-  long evaluations;               /* evaluations of all sub-problems (cached included) */
-  long feasible_evaluations;      /* distinct feasible designs */
+  size_t npoints;                /* front size */
+  sidetrack_pareto_point *front; /* sorted by the first objective's metric, ascending */
+  long evaluations;              /* evaluations of all sub-problems (cached included) */
+  long feasible_evaluations;     /* distinct feasible designs */
   long failed_evaluations;
-  double *all_f1, *all_f2;        /* the objective metrics of every distinct feasible design */
+  double *all_f1, *all_f2; /* the objective metrics of every distinct feasible design */
   size_t nall;
-  long knee;                      /* index into front of the knee point, -1 if none */
-  double *records;                /* every distinct evaluated design: nrecords x reclen doubles, */
-  size_t nrecords, reclen;        /* [ok (1/0), design..., metrics...]: what ranks exchange */
-  int subproblems;                /* sub-problems run (by this rank) */
-  int subproblems_failed;         /* sub-problems that ended without a feasible point */
+  long knee;               /* index into front of the knee point, -1 if none */
+  double *records;         /* every distinct evaluated design: nrecords x reclen doubles, */
+  size_t nrecords, reclen; /* [ok (1/0), design..., metrics...]: what ranks exchange */
+  int subproblems;         /* sub-problems run (by this rank) */
+  int subproblems_failed;  /* sub-problems that ended without a feasible point */
   double wall_s;
 } sidetrack_pareto_result;
 
@@ -530,8 +523,7 @@ size_t sidetrack_nondominated(size_t n, const double *f1, const double *f2, cons
  * sub-problems; merge them with sidetrack_pareto_merge. */
 sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrack_pareto_options *po,
                                       const char *journal, int resume, sidetrack_evaluator_fn eval,
-                                      void *eval_ud, sidetrack_pareto_result *res, char *msg,
-                                      size_t msglen);
+                                      void *eval_ud, sidetrack_pareto_result *res, char *msg, size_t msglen);
 /* Rebuild the front from the union of several ranks' records (res->records
  * of each, concatenated); duplicates across ranks count once. res must be
  * zeroed or hold a previous result (it is freed and refilled). */
@@ -547,8 +539,7 @@ sidetrack_status sidetrack_write_pareto_csv(const char *path, const sidetrack_pr
 /* PNG and SVG: every feasible evaluation, the front highlighted, the knee
  * marked; path without extension or ending in .png/.svg. */
 sidetrack_status sidetrack_write_pareto_plot(const char *path, const sidetrack_problem pb,
-                                             const sidetrack_pareto_result *res, char *msg,
-                                             size_t msglen);
+                                             const sidetrack_pareto_result *res, char *msg, size_t msglen);
 
 /* ------------------------------------------------------------------ verify */
 
@@ -562,11 +553,11 @@ typedef struct {
 } sidetrack_verify_check;
 
 typedef struct {
-  int verified;                 /* every check passed */
+  int verified; /* every check passed */
   size_t nchecks;
   sidetrack_verify_check *checks; /* owned; sidetrack_verify_report_free */
-  char active[512];             /* active constraints, comma-separated ("" if none) */
-  double tolerance;             /* the stated relative tolerance of the re-simulation checks */
+  char active[512];               /* active constraints, comma-separated ("" if none) */
+  double tolerance;               /* the stated relative tolerance of the re-simulation checks */
 } sidetrack_verify_report;
 
 /* Re-simulate a design (SI values of the problem's design keys) whose
@@ -586,11 +577,11 @@ sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const doubl
  * load its problem and verify. Bad input (unreadable, malformed, point out
  * of range, design keys that do not match the problem) returns an error
  * status with a one-line message. */
-sidetrack_status sidetrack_verify_file(const char *result_json, long point,
-                                       sidetrack_verify_report *rep, char *msg, size_t msglen);
+sidetrack_status sidetrack_verify_file(const char *result_json, long point, sidetrack_verify_report *rep,
+                                       char *msg, size_t msglen);
 void sidetrack_verify_report_free(sidetrack_verify_report *rep);
-sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_verify_report *rep,
-                                             char *msg, size_t msglen);
+sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_verify_report *rep, char *msg,
+                                             size_t msglen);
 
 #ifdef __cplusplus
 }

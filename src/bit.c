@@ -22,8 +22,8 @@ double st_bit_penetration(const st_stage *sm, double t, double z_tip, double phi
   return z_tip - z_rock - p->s0 * sin(p->n_b * phi_tip);
 }
 
-void st_bit_forces(const st_stage *sm, double t, double z_tip, double phi_tip, double phid_tip,
-                   double *W_b, double *T_b) {
+void st_bit_forces(const st_stage *sm, double t, double z_tip, double phi_tip, double phid_tip, double *W_b,
+                   double *T_b) {
   if (!sm->bit_on) {
     *W_b = *T_b = 0.0;
     return;

@@ -15,8 +15,8 @@
 
 #include <math.h>
 
-void st_contact_force(double k_p, double c_p, double mu_r, double beta, double r, double x,
-                      double y, double xd, double yd, double phid, st_contact *c) {
+void st_contact_force(double k_p, double c_p, double mu_r, double beta, double r, double x, double y,
+                      double xd, double yd, double phid, st_contact *c) {
   double rho = sqrt(x * x + y * y);
   c->delta = rho - beta;
   c->Fx = c->Fy = c->Fn = c->Ft = c->T = 0.0;

@@ -43,13 +43,13 @@ struct st_integ {
   SUNContext ctx;
   sidetrack_method method;
   int neq;
-  void *mem;          /* ERKStep or CVODE memory */
+  void *mem; /* ERKStep or CVODE memory */
   N_Vector y, ydky;
   SUNMatrix A;
   SUNLinearSolver LS;
   const st_stage *sm; /* the stage being integrated */
   long nrhs;
-  char err[256];      /* last SUNDIALS message */
+  char err[256]; /* last SUNDIALS message */
 };
 
 static int rhs(realtype t, N_Vector y, N_Vector ydot, void *ud) {
@@ -126,8 +126,10 @@ fail:
 void st_integ_destroy(st_integ *ig) {
   if (!ig) return;
   if (ig->mem) {
-    if (ig->method == SIDETRACK_ERK) ERKStepFree(&ig->mem);
-    else CVodeFree(&ig->mem);
+    if (ig->method == SIDETRACK_ERK)
+      ERKStepFree(&ig->mem);
+    else
+      CVodeFree(&ig->mem);
   }
   if (ig->LS) SUNLinSolFree(ig->LS);
   if (ig->A) SUNMatDestroy(ig->A);
@@ -195,8 +197,8 @@ sidetrack_status st_integ_run(st_integ *ig, const st_stage *sm, const double *y0
   while (t < T) {
     if (stats->steps >= budget) {
       st_msg(msg, msglen,
-             "stage %d: step budget simulation.max_steps = %ld exhausted at t = %.6g s of %.6g s",
-             sm->stage, budget, t, T);
+             "stage %d: step budget simulation.max_steps = %ld exhausted at t = %.6g s of %.6g s", sm->stage,
+             budget, t, T);
       st = SIDETRACK_ESTEPS;
       break;
     }
@@ -204,8 +206,8 @@ sidetrack_status st_integ_run(st_integ *ig, const st_stage *sm, const double *y0
                                        : CVode(ig->mem, T, ig->y, &t, CV_ONE_STEP);
     if (flag < 0) {
       st_msg(msg, msglen, "stage %d: %s at t = %.6g s: %s", sm->stage,
-             ig->method == SIDETRACK_ERK ? ERKStepGetReturnFlagName(flag) : CVodeGetReturnFlagName(flag),
-             t, ig->err[0] ? ig->err : "integration failed");
+             ig->method == SIDETRACK_ERK ? ERKStepGetReturnFlagName(flag) : CVodeGetReturnFlagName(flag), t,
+             ig->err[0] ? ig->err : "integration failed");
       st = SIDETRACK_ESOLVER;
       break;
     }

@@ -19,17 +19,17 @@ typedef int (*st_dense_fn)(void *ctx, double t, double *y);
 
 typedef struct {
   const st_stage *sm;
-  int nq;                       /* number of tracked quantities */
+  int nq; /* number of tracked quantities */
   double qmax[ST_MAX_Q], qmin[ST_MAX_Q];
-  double t_prev;                /* last observed time */
+  double t_prev; /* last observed time */
   double q_prev[ST_MAX_Q], dq_prev[ST_MAX_Q];
-  double wob_prev;              /* W_b at t_prev */
-  double wob_integral;          /* integral of W_b dt */
+  double wob_prev;     /* W_b at t_prev */
+  double wob_integral; /* integral of W_b dt */
   long refinements;
   /* time-series recording on the grid k * dt_out */
   int record;
   double dt_out;
-  long next_out;                /* index of the next grid point to record */
+  long next_out; /* index of the next grid point to record */
   size_t ncols, nrows, cap;
   double *rows;
 } st_observer;
@@ -59,7 +59,6 @@ sidetrack_status st_integ_run(st_integ *ig, const st_stage *sm, const double *y0
                               st_run_stats *stats, char *msg, size_t msglen);
 
 /* Quantities and their time derivatives at (t, y) (observe.c). */
-void st_quantities(const st_stage *sm, double t, const double *y, double *q, double *dq,
-                   double *W_b);
+void st_quantities(const st_stage *sm, double t, const double *y, double *q, double *dq, double *W_b);
 
 #endif

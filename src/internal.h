@@ -68,10 +68,10 @@ void st_opt_share_journal(sidetrack_opt opt, sidetrack_journal j, int start_offs
  * on failure *out is empty and msg holds the one-line reason. */
 #define ST_VERIFY_MAXM 32
 typedef struct {
-  sidetrack_problem pb;        /* loaded and validated */
-  double *design;              /* SI values in the problem's design order (ndesign, >= 1 allocated) */
+  sidetrack_problem pb;           /* loaded and validated */
+  double *design;                 /* SI values in the problem's design order (ndesign, >= 1 allocated) */
   double metrics[ST_VERIFY_MAXM]; /* the reported metrics, sidetrack_metric_count() of them */
-  int front_point;             /* 1: a pareto front point, 0: an optimise best */
+  int front_point;                /* 1: a pareto front point, 0: an optimise best */
 } st_verify_input;
 sidetrack_status st_verify_read(const char *path, long point, st_verify_input *out, char *msg, size_t msglen);
 void st_verify_input_free(st_verify_input *in);

@@ -79,8 +79,8 @@
 typedef struct {
   char *key;
   uint64_t hash;
-  double *metrics;    /* nmetrics */
-  double *cons;       /* ncons (as stored in the row) */
+  double *metrics; /* nmetrics */
+  double *cons;    /* ncons (as stored in the row) */
   size_t ncons;
   sidetrack_eval_status status;
   char *reason;
@@ -263,10 +263,13 @@ static long parse_array(const char *s, double *dst, size_t cap) {
 
 static sidetrack_status sql_status(int rc) {
   switch (rc & 0xff) {
-  case SQLITE_NOMEM: return SIDETRACK_ENOMEM;
-  case SQLITE_MISUSE:
-  case SQLITE_RANGE: return SIDETRACK_EINVAL;
-  default: return SIDETRACK_EIO;
+    case SQLITE_NOMEM:
+      return SIDETRACK_ENOMEM;
+    case SQLITE_MISUSE:
+    case SQLITE_RANGE:
+      return SIDETRACK_EINVAL;
+    default:
+      return SIDETRACK_EIO;
   }
 }
 
@@ -300,8 +303,7 @@ static int meta_get(sqlite3 *db, const char *key, char **val) {
 
 static int meta_set(sqlite3 *db, const char *key, const char *value) {
   sqlite3_stmt *st;
-  int rc = sqlite3_prepare_v2(db, "INSERT OR REPLACE INTO meta(key, value) VALUES (?1, ?2)", -1, &st,
-                              NULL);
+  int rc = sqlite3_prepare_v2(db, "INSERT OR REPLACE INTO meta(key, value) VALUES (?1, ?2)", -1, &st, NULL);
   if (rc != SQLITE_OK) return rc;
   sqlite3_bind_text(st, 1, key, -1, SQLITE_STATIC);
   sqlite3_bind_text(st, 2, value, -1, SQLITE_STATIC);
@@ -390,9 +392,9 @@ static int table_insert(sidetrack_journal j, st_jentry *e) {
 
 /* Build an entry from the row's texts (copies everything). */
 static int entry_make(st_jentry *e, size_t nmetrics, const char *key, const char *metrics_json,
-                      const double *metrics, const char *cons_json, const double *cons,
-                      size_t ncons, sidetrack_eval_status status, const char *reason, long steps,
-                      long rhs_evals, double wall_s) {
+                      const double *metrics, const char *cons_json, const double *cons, size_t ncons,
+                      sidetrack_eval_status status, const char *reason, long steps, long rhs_evals,
+                      double wall_s) {
   memset(e, 0, sizeof *e);
   e->key = st_strdup(key);
   e->reason = st_strdup(reason ? reason : "");
@@ -456,14 +458,14 @@ static sidetrack_status table_load(sidetrack_journal j) {
       return SIDETRACK_EIO;
     }
     st_jentry e;
-    int r = entry_make(&e, j->nmetrics, key, mj, NULL, cj, NULL, 0,
-                       strcmp(status, "ok") == 0 ? SIDETRACK_EVAL_OK : SIDETRACK_EVAL_FAILED,
-                       col_text(st, 5), (long)sqlite3_column_int64(st, 6),
-                       (long)sqlite3_column_int64(st, 7), col_double(st, 8));
+    int r =
+        entry_make(&e, j->nmetrics, key, mj, NULL, cj, NULL, 0,
+                   strcmp(status, "ok") == 0 ? SIDETRACK_EVAL_OK : SIDETRACK_EVAL_FAILED, col_text(st, 5),
+                   (long)sqlite3_column_int64(st, 6), (long)sqlite3_column_int64(st, 7), col_double(st, 8));
     if (r == -2) {
       snprintf(j->errmsg, sizeof j->errmsg,
-               "%s: evaluation %ld: malformed metrics or constraints (expected %zu metrics)",
-               j->path, id, j->nmetrics);
+               "%s: evaluation %ld: malformed metrics or constraints (expected %zu metrics)", j->path, id,
+               j->nmetrics);
       sqlite3_finalize(st);
       return SIDETRACK_EIO;
     }
@@ -521,8 +523,7 @@ static sidetrack_status classify(sidetrack_journal j, int *kind) {
   long nobj = 0, app = 0, has_meta = 0;
   int rc = query_long(j->db, "SELECT count(*) FROM sqlite_master", &nobj);
   if ((rc & 0xff) == SQLITE_NOTADB) {
-    snprintf(j->errmsg, sizeof j->errmsg, "%s: not a sidetrack journal (not an SQLite database)",
-             j->path);
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: not a sidetrack journal (not an SQLite database)", j->path);
     return SIDETRACK_EIO;
   }
   if (rc != SQLITE_OK) return jfail(j, rc, "cannot read journal");
@@ -579,8 +580,9 @@ static sidetrack_status create_schema(sidetrack_journal j, int *created) {
   if (rc == SQLITE_OK) rc = meta_set(j->db, "nconstraints", buf);
   if (rc == SQLITE_OK) rc = meta_set(j->db, "metric_names", metrics);
   if (rc == SQLITE_OK)
-    rc = exec(j->db, "INSERT INTO meta(key, value) VALUES "
-                     "('created', strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))");
+    rc = exec(j->db,
+              "INSERT INTO meta(key, value) VALUES "
+              "('created', strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))");
   free(keys);
   free(metrics);
   if (rc == SQLITE_OK) rc = exec(j->db, "COMMIT");
@@ -610,8 +612,7 @@ static sidetrack_status read_meta(sidetrack_journal j, int writing) {
     goto done;
   }
   if (!fmt || !digest || !keys || !metrics || !ncons) {
-    snprintf(j->errmsg, sizeof j->errmsg, "%s: not a sidetrack journal (meta data incomplete)",
-             j->path);
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: not a sidetrack journal (meta data incomplete)", j->path);
     s = writing ? SIDETRACK_EINVAL : SIDETRACK_EIO;
     goto done;
   }
@@ -632,16 +633,16 @@ static sidetrack_status read_meta(sidetrack_journal j, int writing) {
   if (writing) {
     if (strcmp(digest, j->digest) != 0) {
       snprintf(j->errmsg, sizeof j->errmsg,
-               "%s: journal belongs to another problem (digest %s, this problem %s)", j->path,
-               digest, j->digest);
+               "%s: journal belongs to another problem (digest %s, this problem %s)", j->path, digest,
+               j->digest);
       s = SIDETRACK_EINVAL;
       goto done;
     }
     if (!lists_equal(klist, nk, (const char *const *)j->design_keys, j->ndesign)) {
       char *mine = join_list((const char *const *)j->design_keys, j->ndesign);
       snprintf(j->errmsg, sizeof j->errmsg,
-               "%s: journal belongs to another problem (design variables %s, this problem %s)",
-               j->path, keys, mine ? mine : "?");
+               "%s: journal belongs to another problem (design variables %s, this problem %s)", j->path, keys,
+               mine ? mine : "?");
       free(mine);
       s = SIDETRACK_EINVAL;
       goto done;
@@ -649,8 +650,8 @@ static sidetrack_status read_meta(sidetrack_journal j, int writing) {
     if (!lists_equal(mlist, nm, (const char *const *)j->metric_names, j->nmetrics)) {
       char *mine = join_list((const char *const *)j->metric_names, j->nmetrics);
       snprintf(j->errmsg, sizeof j->errmsg,
-               "%s: journal was written with other metrics (%s; this build has %s)", j->path,
-               metrics, mine ? mine : "?");
+               "%s: journal was written with other metrics (%s; this build has %s)", j->path, metrics,
+               mine ? mine : "?");
       free(mine);
       s = SIDETRACK_EINVAL;
       goto done;
@@ -699,8 +700,8 @@ static sidetrack_status open_db(sidetrack_journal j, int flags, const char *what
 }
 
 sidetrack_status sidetrack_journal_open(sidetrack_journal *out, const char *path, const char *digest,
-                                        size_t ndesign, const char *const *design_keys,
-                                        size_t nconstraints, int resume, char *msg, size_t msglen) {
+                                        size_t ndesign, const char *const *design_keys, size_t nconstraints,
+                                        int resume, char *msg, size_t msglen) {
   if (out) *out = NULL;
   if (!out || !path || !*path || !digest || (ndesign && !design_keys)) {
     st_msg(msg, msglen, "journal: invalid arguments");
@@ -859,8 +860,8 @@ sidetrack_status sidetrack_journal_append(sidetrack_journal j, const sidetrack_e
     goto out;
   }
   if (!ev || ev->ndesign != j->ndesign || (j->ndesign && !ev->design)) {
-    snprintf(j->errmsg, sizeof j->errmsg, "%s: evaluation with %zu design values, journal has %zu",
-             j->path, ev ? ev->ndesign : 0, j->ndesign);
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: evaluation with %zu design values, journal has %zu", j->path,
+             ev ? ev->ndesign : 0, j->ndesign);
     s = SIDETRACK_EINVAL;
     goto out;
   }
@@ -921,9 +922,9 @@ out:
   return s;
 }
 
-int sidetrack_journal_lookup(sidetrack_journal j, const double *design, double *metrics,
-                             double *constraints, sidetrack_eval_status *status, char *reason,
-                             size_t reasonlen, long *steps, long *rhs_evals, double *wall_s) {
+int sidetrack_journal_lookup(sidetrack_journal j, const double *design, double *metrics, double *constraints,
+                             sidetrack_eval_status *status, char *reason, size_t reasonlen, long *steps,
+                             long *rhs_evals, double *wall_s) {
   if (!j) return -(int)SIDETRACK_EINVAL;
   pthread_mutex_lock(&j->mu);
   int found = 0;
@@ -1019,8 +1020,8 @@ sidetrack_status sidetrack_journal_import(sidetrack_journal j, const char *other
   }
   if (strcmp(o->digest, j->digest) != 0) {
     snprintf(j->errmsg, sizeof j->errmsg,
-             "%s: cannot import: journal belongs to another problem (digest %s, %s has %s)",
-             other_path, o->digest, j->path, j->digest);
+             "%s: cannot import: journal belongs to another problem (digest %s, %s has %s)", other_path,
+             o->digest, j->path, j->digest);
     s = SIDETRACK_EINVAL;
     goto out;
   }
@@ -1036,11 +1037,9 @@ sidetrack_status sidetrack_journal_import(sidetrack_journal j, const char *other
     s = SIDETRACK_EINVAL;
     goto out;
   }
-  if (!lists_equal(o->metric_names, o->nmetrics, (const char *const *)j->metric_names,
-                   j->nmetrics)) {
-    snprintf(j->errmsg, sizeof j->errmsg,
-             "%s: cannot import: journal was written with other metrics than %s", other_path,
-             j->path);
+  if (!lists_equal(o->metric_names, o->nmetrics, (const char *const *)j->metric_names, j->nmetrics)) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot import: journal was written with other metrics than %s",
+             other_path, j->path);
     s = SIDETRACK_EINVAL;
     goto out;
   }
@@ -1050,8 +1049,7 @@ sidetrack_status sidetrack_journal_import(sidetrack_journal j, const char *other
                               " FROM evaluations ORDER BY id",
                               -1, &sel, NULL);
   if (rc != SQLITE_OK) {
-    snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot read journal: %s", other_path,
-             sqlite3_errmsg(o->db));
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot read journal: %s", other_path, sqlite3_errmsg(o->db));
     s = sql_status(rc);
     goto out;
   }
@@ -1072,8 +1070,8 @@ sidetrack_status sidetrack_journal_import(sidetrack_journal j, const char *other
     const char *key = col_text(sel, 2), *mj = col_text(sel, 4), *cj = col_text(sel, 5),
                *status = col_text(sel, 8);
     if (!key || !mj || !cj || !status) {
-      snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot import: evaluation %ld is incomplete",
-               other_path, id);
+      snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot import: evaluation %ld is incomplete", other_path,
+               id);
       s = SIDETRACK_EIO;
       goto out;
     }
@@ -1110,8 +1108,7 @@ sidetrack_status sidetrack_journal_import(sidetrack_journal j, const char *other
     copied++;
   }
   if (rc != SQLITE_DONE) {
-    snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot read journal: %s", other_path,
-             sqlite3_errmsg(o->db));
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot read journal: %s", other_path, sqlite3_errmsg(o->db));
     s = sql_status(rc);
     goto out;
   }
@@ -1182,8 +1179,7 @@ static int name_width(const char *name) {
   return n < 12 ? 12 : (int)n;
 }
 
-sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int csv, char *msg,
-                                          size_t msglen) {
+sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int csv, char *msg, size_t msglen) {
   if (!j || !out) {
     st_msg(msg, msglen, "journal: invalid arguments");
     return SIDETRACK_EINVAL;
@@ -1195,8 +1191,8 @@ sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int cs
   double *buf = malloc((nd + nm + nc + 1) * sizeof *buf);
   double *dv = buf, *mv = buf ? buf + nd : NULL, *cv = buf ? buf + nd + nm : NULL;
   /* the key metrics of the human table */
-  static const char *const key_metrics[] = {"final_width_mm", "overcut_mm", "clearance_mm",
-                                            "rop_m_per_h", "stick_slip"};
+  static const char *const key_metrics[] = {"final_width_mm", "overcut_mm", "clearance_mm", "rop_m_per_h",
+                                            "stick_slip"};
   int kidx[sizeof key_metrics / sizeof key_metrics[0]];
   size_t nk = 0;
   for (size_t k = 0; k < sizeof key_metrics / sizeof key_metrics[0]; k++)
@@ -1284,8 +1280,7 @@ sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int cs
     goto out;
   }
   if (fflush(out) != 0 || ferror(out)) {
-    snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot write the listing: %s", j->path,
-             strerror(errno));
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot write the listing: %s", j->path, strerror(errno));
     s = SIDETRACK_EIO;
   }
 out:

@@ -120,14 +120,16 @@ static int probe_dir(const char *dir, char *msg, size_t n) {
       *slash = '\0';
       slash = strrchr(path, '/');
     }
-    if (!slash) snprintf(path, sizeof path, ".");
-    else if (slash == path) path[1] = '\0';
-    else *slash = '\0';
+    if (!slash)
+      snprintf(path, sizeof path, ".");
+    else if (slash == path)
+      path[1] = '\0';
+    else
+      *slash = '\0';
   }
 }
 
-static void print_summary(FILE *f, const char *path, const sidetrack_params *p,
-                          const sidetrack_result *r) {
+static void print_summary(FILE *f, const char *path, const sidetrack_params *p, const sidetrack_result *r) {
   const sidetrack_metrics *m = &r->metrics;
   fprintf(f, "sidetrack %s: %s (method %s, rtol %g, %g s per stage)\n\n", SIDETRACK_VERSION, path,
           p->method == SIDETRACK_CVODE ? "cvode" : "erk", p->rtol, p->duration);
@@ -159,17 +161,18 @@ static void print_summary(FILE *f, const char *path, const sidetrack_params *p,
         mr = st->nodes[i].max_radius * 1e3;
       }
       if (i == 0)
-        fprintf(f, "  %-5d %-4s %11.6f %11.6f %10.2f %10.2f %10.1f %8.2f %9ld %7.3f\n", st->stage,
-                node, mx, mr, st->tip_min_speed, st->tip_max_speed, st->mean_wob,
-                st->max_abs_bit_torque, st->steps, st->wall_s);
+        fprintf(f, "  %-5d %-4s %11.6f %11.6f %10.2f %10.2f %10.1f %8.2f %9ld %7.3f\n", st->stage, node, mx,
+                mr, st->tip_min_speed, st->tip_max_speed, st->mean_wob, st->max_abs_bit_torque, st->steps,
+                st->wall_s);
       else
         fprintf(f, "  %-5s %-4s %11.6f %11.6f\n", "", node, mx, mr);
       if (st->nfree == 0) break;
     }
   }
   const sidetrack_static_result *b = &r->stage3_static;
-  fprintf(f, "\n  stage-3 beam-column: P %.1f N, T %.3f N*m, F_lat %.1f N -> x(A) %.4e mm, "
-             "y(A) %.4f mm, y(tip) %.4f mm\n",
+  fprintf(f,
+          "\n  stage-3 beam-column: P %.1f N, T %.3f N*m, F_lat %.1f N -> x(A) %.4e mm, "
+          "y(A) %.4f mm, y(tip) %.4f mm\n",
           b->P, b->T, b->F_lat, b->x_at_A * 1e3, b->y_at_A * 1e3, b->y_tip * 1e3);
 }
 
@@ -192,8 +195,10 @@ static int cmd_keys(void) {
     char v[64];
     double x;
     sidetrack_params_preset(&p, "paper");
-    if (sidetrack_params_get(&p, k->key, &x) == SIDETRACK_OK) snprintf(v, sizeof v, "%.10g", x);
-    else sidetrack_params_format(&p, k->key, v, sizeof v);
+    if (sidetrack_params_get(&p, k->key, &x) == SIDETRACK_OK)
+      snprintf(v, sizeof v, "%.10g", x);
+    else
+      sidetrack_params_format(&p, k->key, v, sizeof v);
     printf("%-30s %-22s %-12s %s\n", k->key, v, k->choices ? k->choices : k->si_unit, k->help);
   }
   return 0;
@@ -215,9 +220,12 @@ static int cmd_simulate(int argc, char **argv) {
         return fail(EXIT_USAGE, msg);
       }
       const char *v = argv[++i];
-      if (strcmp(a, "--json") == 0) json = v;
-      else if (strcmp(a, "--csv") == 0) csv = v;
-      else if (strcmp(a, "--plot") == 0) plot = v;
+      if (strcmp(a, "--json") == 0)
+        json = v;
+      else if (strcmp(a, "--csv") == 0)
+        csv = v;
+      else if (strcmp(a, "--plot") == 0)
+        plot = v;
     } else if (a[0] == '-' && a[1] != '\0') {
       snprintf(msg, sizeof msg, "%s: unknown option (see sidetrack --help)", a);
       sidetrack_problem_destroy(pb);
@@ -237,8 +245,7 @@ static int cmd_simulate(int argc, char **argv) {
   int code = 0;
   sidetrack_sim sim = NULL;
   if ((code = load_problem(pb, problem, argc, argv, 0)) != 0) goto done;
-  if ((json && probe_file(json, msg, sizeof msg) != 0) ||
-      (csv && probe_dir(csv, msg, sizeof msg) != 0) ||
+  if ((json && probe_file(json, msg, sizeof msg) != 0) || (csv && probe_dir(csv, msg, sizeof msg) != 0) ||
       (plot && probe_dir(plot, msg, sizeof msg) != 0)) {
     code = fail(EXIT_USAGE, msg);
     goto done;
@@ -292,8 +299,8 @@ static void print_verify(FILE *f, const sidetrack_verify_report *rep) {
           "difference", "tolerance", "result");
   for (size_t i = 0; i < rep->nchecks; i++) {
     const sidetrack_verify_check *c = &rep->checks[i];
-    fprintf(f, "  %-17s %-50s %16.10g %16.10g %11.3e %10.3e  %s\n", c->check, c->quantity,
-            c->reference, c->value, c->diff, c->tolerance, c->pass ? "pass" : "FAIL");
+    fprintf(f, "  %-17s %-50s %16.10g %16.10g %11.3e %10.3e  %s\n", c->check, c->quantity, c->reference,
+            c->value, c->diff, c->tolerance, c->pass ? "pass" : "FAIL");
   }
   fprintf(f, "\n  active constraints: %s\n  verified: %s (tolerance %.3g relative)\n",
           rep->active[0] ? rep->active : "none", rep->verified ? "yes" : "NO", rep->tolerance);
@@ -327,8 +334,10 @@ static void on_progress(void *ud, const sidetrack_evaluation *ev, long done, lon
   if (!ps->live) return;
   double e = elapsed(&ps->t0);
   fprintf(stderr, "\r  evaluation %ld/%ld  best %.6g%s  %.1f eval/s  %02d:%02d   ", done, limit, best,
-          isnan(best) ? "" : feasible ? " (feasible)" : " (infeasible)", e > 0 ? (double)done / e : 0.0,
-          (int)(e / 60), (int)e % 60);
+          isnan(best) ? ""
+          : feasible  ? " (feasible)"
+                      : " (infeasible)",
+          e > 0 ? (double)done / e : 0.0, (int)(e / 60), (int)e % 60);
   fflush(stderr);
 }
 
@@ -365,17 +374,16 @@ static void print_opt_summary(FILE *f, const sidetrack_problem pb, const sidetra
     fprintf(f, "  %-30s %22.10g %22.10g\n", ob->metric, r->start_metrics[oi], r->best_objective);
   else
     fprintf(f, "  %-30s %22s %22.10g\n", ob->metric, "(failed)", r->best_objective);
-  fprintf(f, "\n  %-30s %4s %12s %16s %14s  %s\n", "constraint", "", "bound", "best value", "margin",
-          "ok");
+  fprintf(f, "\n  %-30s %4s %12s %16s %14s  %s\n", "constraint", "", "bound", "best value", "margin", "ok");
   for (size_t i = 0; i < sidetrack_problem_nconstraints(pb); i++) {
     const sidetrack_constraint *c = sidetrack_problem_constraint(pb, i);
     double v = r->best_constraints[i];
     double margin = c->op == SIDETRACK_LE ? c->bound - v : v - c->bound;
-    fprintf(f, "  %-30s %4s %12.6g %16.10g %14.6g  %s\n", c->metric, c->op == SIDETRACK_LE ? "<=" : ">=",
-            c->bound, v, margin, margin >= 0 ? "yes" : "NO");
+    fprintf(f, "  %-30s %4s %12.6g %16.10g %14.6g  %s\n", c->metric,
+            c->op == SIDETRACK_LE ? "<=" : ">=", c->bound, v, margin, margin >= 0 ? "yes" : "NO");
   }
-  fprintf(f, "\n  status %s; %ld evaluations (%ld from the journal, %ld failed), %.2f s; %s\n",
-          r->status, r->evaluations, r->cached_evaluations, r->failed_evaluations, r->wall_s,
+  fprintf(f, "\n  status %s; %ld evaluations (%ld from the journal, %ld failed), %.2f s; %s\n", r->status,
+          r->evaluations, r->cached_evaluations, r->failed_evaluations, r->wall_s,
           r->feasible ? "best design is feasible" : "NO FEASIBLE DESIGN FOUND (least violating shown)");
   fprintf(f, "  journal %s\n", journal);
 }
@@ -398,9 +406,12 @@ static int cmd_optimise(int argc, char **argv) {
       }
       const char *v = argv[++i];
       char *end = NULL;
-      if (strcmp(a, "--json") == 0) json = v;
-      else if (strcmp(a, "--journal") == 0) journal = v;
-      else if (strcmp(a, "--algorithm") == 0) algorithm = v;
+      if (strcmp(a, "--json") == 0)
+        json = v;
+      else if (strcmp(a, "--journal") == 0)
+        journal = v;
+      else if (strcmp(a, "--algorithm") == 0)
+        algorithm = v;
       else if (strcmp(a, "--set") != 0) {
         errno = 0;
         unsigned long long n = strtoull(v, &end, 10);
@@ -410,10 +421,14 @@ static int cmd_optimise(int argc, char **argv) {
                    strcmp(a, "--seed") == 0 ? "non-negative" : "positive");
           return fail(EXIT_USAGE, msg);
         }
-        if (strcmp(a, "--seed") == 0) seed = (unsigned long)n, have_seed = 1;
-        else if (strcmp(a, "--max-evaluations") == 0) maxeval = (long)n;
-        else if (strcmp(a, "--starts") == 0) starts = (long)n;
-        else jobs = (long)n;
+        if (strcmp(a, "--seed") == 0)
+          seed = (unsigned long)n, have_seed = 1;
+        else if (strcmp(a, "--max-evaluations") == 0)
+          maxeval = (long)n;
+        else if (strcmp(a, "--starts") == 0)
+          starts = (long)n;
+        else
+          jobs = (long)n;
       }
     } else if (strcmp(a, "--resume") == 0) {
       resume = 1;
@@ -442,8 +457,10 @@ static int cmd_optimise(int argc, char **argv) {
     goto done;
   }
   char jpath[4096];
-  if (journal) snprintf(jpath, sizeof jpath, "%s", journal);
-  else default_journal(problem, json, jpath, sizeof jpath);
+  if (journal)
+    snprintf(jpath, sizeof jpath, "%s", journal);
+  else
+    default_journal(problem, json, jpath, sizeof jpath);
   if (json && probe_file(json, msg, sizeof msg) != 0) {
     code = fail(EXIT_USAGE, msg);
     goto done;
@@ -606,8 +623,10 @@ static int cmd_verify(int argc, char **argv) {
   if (json && sidetrack_write_verify_json(json, &rep, msg, sizeof msg) != SIDETRACK_OK)
     code = fail(EXIT_USAGE, msg);
   if (!json || strcmp(json, "-") != 0) {
-    if (point >= 0) printf("sidetrack verify %s --point %ld\n", path, point);
-    else printf("sidetrack verify %s\n", path);
+    if (point >= 0)
+      printf("sidetrack verify %s --point %ld\n", path, point);
+    else
+      printf("sidetrack verify %s\n", path);
     print_verify(stdout, &rep);
   }
   if (code == EXIT_FAIL) {
@@ -660,14 +679,21 @@ static int cmd_pareto(int argc, char **argv) {
         break;
       }
       const char *v = argv[++i];
-      if (strcmp(a, "--json") == 0) json = v;
-      else if (strcmp(a, "--journal") == 0) journal = v;
-      else if (strcmp(a, "--plot") == 0) plot = v;
-      else if (strcmp(a, "--csv") == 0) csv = v;
-      else if (strcmp(a, "--algorithm") == 0) algorithm = v;
+      if (strcmp(a, "--json") == 0)
+        json = v;
+      else if (strcmp(a, "--journal") == 0)
+        journal = v;
+      else if (strcmp(a, "--plot") == 0)
+        plot = v;
+      else if (strcmp(a, "--csv") == 0)
+        csv = v;
+      else if (strcmp(a, "--algorithm") == 0)
+        algorithm = v;
       else if (strcmp(a, "--method") == 0) {
-        if (strcmp(v, "epsilon") == 0) method = SIDETRACK_PARETO_EPSILON;
-        else if (strcmp(v, "weighted") == 0) method = SIDETRACK_PARETO_WEIGHTED;
+        if (strcmp(v, "epsilon") == 0)
+          method = SIDETRACK_PARETO_EPSILON;
+        else if (strcmp(v, "weighted") == 0)
+          method = SIDETRACK_PARETO_WEIGHTED;
         else {
           snprintf(msg, sizeof msg, "--method %s: expected epsilon or weighted", v);
           code = fail(EXIT_USAGE, msg);
@@ -679,9 +705,12 @@ static int cmd_pareto(int argc, char **argv) {
         if (!*v || *end || errno || n < 1 || n > 100000000) {
           snprintf(msg, sizeof msg, "%s %s: expected a positive integer", a, v);
           code = fail(EXIT_USAGE, msg);
-        } else if (strcmp(a, "--points") == 0) points = n;
-        else if (strcmp(a, "--jobs") == 0) jobs = n;
-        else maxeval = n;
+        } else if (strcmp(a, "--points") == 0)
+          points = n;
+        else if (strcmp(a, "--jobs") == 0)
+          jobs = n;
+        else
+          maxeval = n;
       }
     } else if (strcmp(a, "--resume") == 0) {
       resume = 1;
@@ -712,8 +741,10 @@ static int cmd_pareto(int argc, char **argv) {
     code = fail(EXIT_USAGE, msg);
   char jpath[4096] = "";
   if (!code) {
-    if (journal) snprintf(jpath, sizeof jpath, "%s", journal);
-    else default_journal(problem, json, jpath, sizeof jpath);
+    if (journal)
+      snprintf(jpath, sizeof jpath, "%s", journal);
+    else
+      default_journal(problem, json, jpath, sizeof jpath);
   }
   if (!code && rank == 0 &&
       ((json && probe_file(json, msg, sizeof msg) != 0) || (csv && probe_file(csv, msg, sizeof msg) != 0) ||
@@ -799,7 +830,8 @@ static int cmd_pareto(int argc, char **argv) {
       if (csv) remove(csv);
       code = fail(EXIT_USAGE, msg);
     } else if (!json || strcmp(json, "-") != 0) {
-      const sidetrack_objective *o1 = sidetrack_problem_objective(pb, 0), *o2 = sidetrack_problem_objective(pb, 1);
+      const sidetrack_objective *o1 = sidetrack_problem_objective(pb, 0),
+                                *o2 = sidetrack_problem_objective(pb, 1);
       int i1 = sidetrack_metric_index(o1->metric), i2 = sidetrack_metric_index(o2->metric);
       printf("sidetrack pareto %s: %s %s vs %s %s, %d points (%s), %d rank(s)\n", problem,
              o1->sense == SIDETRACK_MAXIMIZE ? "max" : "min", o1->metric,
@@ -809,10 +841,10 @@ static int cmd_pareto(int argc, char **argv) {
       for (size_t i = 0; i < res.npoints; i++)
         printf("  %5zu %22.10g %22.10g%s\n", i, res.front[i].metrics[i1], res.front[i].metrics[i2],
                (long)i == res.knee ? "   <- knee" : "");
-      printf("  front of %zu points from %ld distinct feasible designs; %ld evaluations (%ld failed), "
-             "%.2f s\n  journal %s\n",
-             res.npoints, res.feasible_evaluations, res.evaluations, res.failed_evaluations, res.wall_s,
-             jpath);
+      printf(
+          "  front of %zu points from %ld distinct feasible designs; %ld evaluations (%ld failed), "
+          "%.2f s\n  journal %s\n",
+          res.npoints, res.feasible_evaluations, res.evaluations, res.failed_evaluations, res.wall_s, jpath);
     }
   }
   sidetrack_pareto_result_free(&res);
@@ -844,6 +876,8 @@ int main(int argc, char **argv) {
   if (strcmp(cmd, "pareto") == 0) return cmd_pareto(argc - 2, argv + 2);
   if (strcmp(cmd, "verify") == 0) return cmd_verify(argc - 2, argv + 2);
   char msg[256];
-  snprintf(msg, sizeof msg, "%s: unknown command (simulate, optimise, pareto, verify, journal, keys; see sidetrack --help)", cmd);
+  snprintf(msg, sizeof msg,
+           "%s: unknown command (simulate, optimise, pareto, verify, journal, keys; see sidetrack --help)",
+           cmd);
   return fail(EXIT_USAGE, msg);
 }

@@ -8,9 +8,9 @@
 #include <string.h>
 
 static const char *const names[] = {
-    "overcut_mm",     "w1_mm",          "w2_mm",           "w3_mm",
-    "ideal_width_mm", "final_width_mm", "clearance_mm",    "rop_m_per_h",
-    "window_length_m", "milling_time_h", "peak_bit_torque_Nm", "stick_slip",
+    "overcut_mm",         "w1_mm",        "w2_mm",       "w3_mm",           "ideal_width_mm",
+    "final_width_mm",     "clearance_mm", "rop_m_per_h", "window_length_m", "milling_time_h",
+    "peak_bit_torque_Nm", "stick_slip",
 };
 #define NMETRICS (sizeof names / sizeof names[0])
 

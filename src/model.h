@@ -19,54 +19,53 @@
 
 /* Derived, stage-independent quantities. */
 typedef struct {
-  double A_s, I, Ip, EI;    /* Eqs. 3-4 */
-  double m[3], J[3];        /* own lumped masses of A, B, C (MODEL 1) */
-  double rop, v0;           /* Eq. 57; feed v0 = ROP (0 when the top is fixed) */
-  double omega;             /* top speed theta (0 when the top is fixed) */
-  double delta_c;           /* Eq. 56 */
-  double beta;              /* Eq. 45 clearance */
-  double r;                 /* Do/2 */
-  double F_whip;            /* F_ob sin(alpha) */
-  double g;                 /* gravity actually applied */
-  double torque_static;     /* (2/3) r f(.) is speed dependent; zeta sqrt(r delta_c) is not */
+  double A_s, I, Ip, EI; /* Eqs. 3-4 */
+  double m[3], J[3];     /* own lumped masses of A, B, C (MODEL 1) */
+  double rop, v0;        /* Eq. 57; feed v0 = ROP (0 when the top is fixed) */
+  double omega;          /* top speed theta (0 when the top is fixed) */
+  double delta_c;        /* Eq. 56 */
+  double beta;           /* Eq. 45 clearance */
+  double r;              /* Do/2 */
+  double F_whip;         /* F_ob sin(alpha) */
+  double g;              /* gravity actually applied */
+  double torque_static;  /* (2/3) r f(.) is speed dependent; zeta sqrt(r delta_c) is not */
 } st_derived;
 
 typedef struct {
   const sidetrack_params *p;
   st_derived d;
-  int stage;                /* 1..3 */
-  int nf, na;               /* free nodes, axial nodes */
+  int stage;  /* 1..3 */
+  int nf, na; /* free nodes, axial nodes */
   int ndof, neq;
-  char names[ST_MAX_AX];    /* 'A', 'B', 'C' of the axial nodes */
-  double span;              /* S, top to tip (lateral beam span) */
-  double zpos[ST_MAX_AX];   /* node positions along the tool */
-  double m[ST_MAX_AX], J[ST_MAX_AX]; /* carried mass / inertia */
+  char names[ST_MAX_AX];               /* 'A', 'B', 'C' of the axial nodes */
+  double span;                         /* S, top to tip (lateral beam span) */
+  double zpos[ST_MAX_AX];              /* node positions along the tool */
+  double m[ST_MAX_AX], J[ST_MAX_AX];   /* carried mass / inertia */
   double ka[ST_MAX_AX], kt[ST_MAX_AX]; /* segment springs, segment j joins node j-1 (top) and j */
   double Klat[ST_MAX_FREE * ST_MAX_FREE];
-  double zr0;               /* rock surface at t = 0 */
-  double zs[ST_MAX_AX];     /* static axial state */
+  double zr0;           /* rock surface at t = 0 */
+  double zs[ST_MAX_AX]; /* static axial state */
   int bit_on, contact_on, unbalance_on;
 } st_stage;
 
 /* Fill derived quantities. */
 void st_derive(const sidetrack_params *p, st_derived *d);
 /* Build stage s (1..3) of MODEL 2; initial state y0[neq] (MODEL 5). */
-sidetrack_status st_stage_init(st_stage *sm, const sidetrack_params *p, int stage, char *msg,
-                               size_t msglen);
+sidetrack_status st_stage_init(st_stage *sm, const sidetrack_params *p, int stage, char *msg, size_t msglen);
 void st_stage_initial_state(const st_stage *sm, double *y0);
 
 /* Casing contact of one free node (MODEL 3). */
 typedef struct {
   double Fx, Fy, Fn, Ft, T;
-  double delta;            /* rho - beta */
+  double delta; /* rho - beta */
 } st_contact;
-void st_contact_force(double k_p, double c_p, double mu_r, double beta, double r, double x,
-                      double y, double xd, double yd, double phid, st_contact *c);
+void st_contact_force(double k_p, double c_p, double mu_r, double beta, double r, double x, double y,
+                      double xd, double yd, double phid, st_contact *c);
 
 /* Bit-rock interaction (MODEL 4): penetration, W_b, T_b. */
 double st_bit_penetration(const st_stage *sm, double t, double z_tip, double phi_tip);
-void st_bit_forces(const st_stage *sm, double t, double z_tip, double phi_tip, double phid_tip,
-                   double *W_b, double *T_b);
+void st_bit_forces(const st_stage *sm, double t, double z_tip, double phi_tip, double phid_tip, double *W_b,
+                   double *T_b);
 double st_bit_friction(const sidetrack_params *p, double w); /* Eq. 58 f(w) */
 
 /* Top motion. */
@@ -82,8 +81,14 @@ int st_stage_rhs(const st_stage *sm, double t, const double *y, double *ydot);
 double st_stage_energy(const st_stage *sm, double t, const double *y);
 
 /* Index helpers. */
-static inline int st_ix(const st_stage *sm, int i) { (void)sm; return 2 * i; }
-static inline int st_iy(const st_stage *sm, int i) { (void)sm; return 2 * i + 1; }
+static inline int st_ix(const st_stage *sm, int i) {
+  (void)sm;
+  return 2 * i;
+}
+static inline int st_iy(const st_stage *sm, int i) {
+  (void)sm;
+  return 2 * i + 1;
+}
 static inline int st_iz(const st_stage *sm, int k) { return 2 * sm->nf + k; }
 static inline int st_iphi(const st_stage *sm, int k) { return 2 * sm->nf + sm->na + k; }
 

@@ -26,8 +26,7 @@ static double bit_friction_deriv(const sidetrack_params *p, double w) {
   return (2.0 / M_PI) * (p->eps / (1.0 + p->eps * p->eps * w * w) * gw + atan(p->eps * w) * dg);
 }
 
-void st_quantities(const st_stage *sm, double t, const double *y, double *q, double *dq,
-                   double *W_b) {
+void st_quantities(const st_stage *sm, double t, const double *y, double *q, double *dq, double *W_b) {
   const sidetrack_params *p = sm->p;
   const int nq = sm->ndof, tip = sm->na - 1;
   const double *pos = y, *vel = y + nq;
@@ -122,8 +121,8 @@ int st_obs_start(st_observer *ob, double t0, const double *y0) {
 
 /* Locate the zero of dq_j on [ta, tb] (opposite signs) by the Illinois
  * method on the dense solution; every evaluated point feeds the extrema. */
-static int refine(st_observer *ob, int j, double ta, double fa, double tb, double fb,
-                  st_dense_fn dense, void *ctx) {
+static int refine(st_observer *ob, int j, double ta, double fa, double tb, double fb, st_dense_fn dense,
+                  void *ctx) {
   double y[ST_MAX_NEQ], q[ST_MAX_Q], dq[ST_MAX_Q], W;
   double tol = 1e-10 * (tb - ta);
   ob->refinements++;
@@ -179,12 +178,10 @@ int st_obs_advance(st_observer *ob, double t1, const double *y1, st_dense_fn den
       double da = dqs[k - 1][j], db = dqs[k][j];
       if (da > 0 && db < 0) { /* interior maximum */
         double bound = fmax(qs[k - 1][j], qs[k][j]) + 0.5 * dt * (da - db);
-        if (bound > ob->qmax[j] && refine(ob, j, ts[k - 1], da, ts[k], db, dense, ctx) != 0)
-          return -1;
+        if (bound > ob->qmax[j] && refine(ob, j, ts[k - 1], da, ts[k], db, dense, ctx) != 0) return -1;
       } else if (da < 0 && db > 0) { /* interior minimum */
         double bound = fmin(qs[k - 1][j], qs[k][j]) - 0.5 * dt * (db - da);
-        if (bound < ob->qmin[j] && refine(ob, j, ts[k - 1], da, ts[k], db, dense, ctx) != 0)
-          return -1;
+        if (bound < ob->qmin[j] && refine(ob, j, ts[k - 1], da, ts[k], db, dense, ctx) != 0) return -1;
       }
     }
   }

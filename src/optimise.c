@@ -65,8 +65,8 @@ struct sidetrack_opt_s {
   double term_w[2], term_scale[2];
   sidetrack_constraint con[MAXC];
   int have_x0;
-  double x0[MAXD];         /* start design override (pareto warm starts) */
-  int start_offset;        /* journal/tie-break index of start 0 */
+  double x0[MAXD];  /* start design override (pareto warm starts) */
+  int start_offset; /* journal/tie-break index of start 0 */
   int borrowed_journal;
   sidetrack_optimiser_options o;
   char digest[32];
@@ -99,10 +99,10 @@ typedef struct {
   sidetrack_opt opt;
   int start;
   sidetrack_sim sim;
-  long seq;                /* evaluations of this start */
+  long seq; /* evaluations of this start */
   long consecutive_failures;
   int have_f;
-  double f_best, f_worst;  /* minimised sense */
+  double f_best, f_worst; /* minimised sense */
   /* memo of the last evaluated point (NLopt asks f and each c separately) */
   int memo_valid;
   double memo_u[MAXD];
@@ -271,8 +271,8 @@ static void evaluate(start_ctx *sc, const double *u) {
   int cached = 0;
   design_of(opt, u, x);
   if (opt->journal) {
-    int hit = sidetrack_journal_lookup(opt->journal, x, m, cv, &es, reason, sizeof reason, &steps, &rhs,
-                                       &wall);
+    int hit =
+        sidetrack_journal_lookup(opt->journal, x, m, cv, &es, reason, sizeof reason, &steps, &rhs, &wall);
     cached = hit == 1;
   }
   if (!cached) {
@@ -284,8 +284,10 @@ static void evaluate(start_ctx *sc, const double *u) {
     if (st == SIDETRACK_OK) {
       st = sidetrack_params_validate(&p, reason, sizeof reason);
       if (st == SIDETRACK_OK) {
-        if (opt->eval) st = opt->eval(opt->eval_ud, &p, m, &steps, &rhs, reason, sizeof reason);
-        else st = sim_evaluator(sc->sim, &p, m, &steps, &rhs, reason, sizeof reason);
+        if (opt->eval)
+          st = opt->eval(opt->eval_ud, &p, m, &steps, &rhs, reason, sizeof reason);
+        else
+          st = sim_evaluator(sc->sim, &p, m, &steps, &rhs, reason, sizeof reason);
       }
     } else {
       st_msg(reason, sizeof reason, "cannot set a design variable");
@@ -311,7 +313,8 @@ static void evaluate(start_ctx *sc, const double *u) {
   double fmin_sense = opt->obj.sense == SIDETRACK_MAXIMIZE ? -objective : objective;
   if (opt->nterms > 1 || opt->term_w[0] != 1.0 || opt->term_scale[0] != 1.0) {
     fmin_sense = 0;
-    for (int k = 0; k < opt->nterms; k++) fmin_sense += opt->term_w[k] * m[opt->term_metric[k]] / opt->term_scale[k];
+    for (int k = 0; k < opt->nterms; k++)
+      fmin_sense += opt->term_w[k] * m[opt->term_metric[k]] / opt->term_scale[k];
     objective = fmin_sense;
   }
   int feasible = es == SIDETRACK_EVAL_OK;
@@ -362,8 +365,8 @@ static void evaluate(start_ctx *sc, const double *u) {
     memcpy(opt->best_m, m, nm * sizeof *m);
     memcpy(opt->best_c, cv, opt->ncon * sizeof *cv);
   }
-  sidetrack_evaluation ev = {id, start_tag, cached, opt->nd, x, m, cv, objective, feasible, es, reason,
-                             steps, rhs, wall};
+  sidetrack_evaluation ev = {id,        start_tag, cached, opt->nd, x,     m,   cv,
+                             objective, feasible,  es,     reason,  steps, rhs, wall};
   if (opt->journal && !cached && sidetrack_journal_append(opt->journal, &ev) != SIDETRACK_OK &&
       !opt->fail_msg[0]) {
     st_msg(opt->fail_msg, sizeof opt->fail_msg, "journal: %s", sidetrack_journal_errmsg(opt->journal));
@@ -372,8 +375,8 @@ static void evaluate(start_ctx *sc, const double *u) {
   }
   if (sc->consecutive_failures >= opt->o.max_consecutive_failures && !opt->too_many_failures) {
     opt->too_many_failures = 1;
-    st_msg(opt->fail_msg, sizeof opt->fail_msg,
-           "%ld evaluations in a row failed (last: %s); stopping", sc->consecutive_failures, reason);
+    st_msg(opt->fail_msg, sizeof opt->fail_msg, "%ld evaluations in a row failed (last: %s); stopping",
+           sc->consecutive_failures, reason);
   }
   if (opt->progress) {
     double best = opt->have_best ? reported(opt, opt->best_obj) : NAN;
@@ -444,12 +447,16 @@ static nlopt_opt build(start_ctx *sc, con_ref *crefs) {
   unsigned n = (unsigned)opt->nd;
   nlopt_opt top = NULL, sub = NULL;
   int native = 0;
-  if (strcmp(a, "cobyla") == 0) top = nlopt_create(NLOPT_LN_COBYLA, n), native = 1;
-  else if (strcmp(a, "isres") == 0) top = nlopt_create(NLOPT_GN_ISRES, n), native = 1;
-  else if (strcmp(a, "direct") == 0) top = nlopt_create(NLOPT_GN_ORIG_DIRECT_L, n), native = 1;
+  if (strcmp(a, "cobyla") == 0)
+    top = nlopt_create(NLOPT_LN_COBYLA, n), native = 1;
+  else if (strcmp(a, "isres") == 0)
+    top = nlopt_create(NLOPT_GN_ISRES, n), native = 1;
+  else if (strcmp(a, "direct") == 0)
+    top = nlopt_create(NLOPT_GN_ORIG_DIRECT_L, n), native = 1;
   else {
     top = nlopt_create(NLOPT_AUGLAG, n);
-    if (strcmp(a, "crs2") == 0) sub = nlopt_create(NLOPT_GN_CRS2_LM, n);
+    if (strcmp(a, "crs2") == 0)
+      sub = nlopt_create(NLOPT_GN_CRS2_LM, n);
     else if (strcmp(a, "mlsl") == 0) {
       sub = nlopt_create(NLOPT_G_MLSL_LDS, n);
       nlopt_opt loc = nlopt_create(local_alg(opt->o.local_algorithm), n);
@@ -462,7 +469,8 @@ static nlopt_opt build(start_ctx *sc, con_ref *crefs) {
       set_stops(loc, &opt->o, n);
       nlopt_set_local_optimizer(sub, loc);
       nlopt_destroy(loc);
-    } else sub = nlopt_create(local_alg(a), n);
+    } else
+      sub = nlopt_create(local_alg(a), n);
     if (!sub) {
       nlopt_destroy(top);
       return NULL;
@@ -499,7 +507,7 @@ typedef struct {
   sidetrack_opt opt;
   start_ctx *ctx;
   int nstarts;
-  int next;              /* next start to run, under opt->lock */
+  int next; /* next start to run, under opt->lock */
   sidetrack_status st;
   char err[512];
 } pool;
@@ -538,18 +546,30 @@ static void *worker(void *arg) {
 
 static const char *result_name(nlopt_result r) {
   switch (r) {
-    case NLOPT_SUCCESS: return "SUCCESS";
-    case NLOPT_STOPVAL_REACHED: return "STOPVAL_REACHED";
-    case NLOPT_FTOL_REACHED: return "FTOL_REACHED";
-    case NLOPT_XTOL_REACHED: return "XTOL_REACHED";
-    case NLOPT_MAXEVAL_REACHED: return "MAXEVAL_REACHED";
-    case NLOPT_MAXTIME_REACHED: return "MAXTIME_REACHED";
-    case NLOPT_FAILURE: return "FAILURE";
-    case NLOPT_INVALID_ARGS: return "INVALID_ARGS";
-    case NLOPT_OUT_OF_MEMORY: return "OUT_OF_MEMORY";
-    case NLOPT_ROUNDOFF_LIMITED: return "ROUNDOFF_LIMITED";
-    case NLOPT_FORCED_STOP: return "FORCED_STOP";
-    default: return "UNKNOWN";
+    case NLOPT_SUCCESS:
+      return "SUCCESS";
+    case NLOPT_STOPVAL_REACHED:
+      return "STOPVAL_REACHED";
+    case NLOPT_FTOL_REACHED:
+      return "FTOL_REACHED";
+    case NLOPT_XTOL_REACHED:
+      return "XTOL_REACHED";
+    case NLOPT_MAXEVAL_REACHED:
+      return "MAXEVAL_REACHED";
+    case NLOPT_MAXTIME_REACHED:
+      return "MAXTIME_REACHED";
+    case NLOPT_FAILURE:
+      return "FAILURE";
+    case NLOPT_INVALID_ARGS:
+      return "INVALID_ARGS";
+    case NLOPT_OUT_OF_MEMORY:
+      return "OUT_OF_MEMORY";
+    case NLOPT_ROUNDOFF_LIMITED:
+      return "ROUNDOFF_LIMITED";
+    case NLOPT_FORCED_STOP:
+      return "FORCED_STOP";
+    default:
+      return "UNKNOWN";
   }
 }
 
@@ -576,9 +596,8 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
     for (size_t i = 0; i < opt->nd; i++) keys[i] = opt->dv[i].key;
     sidetrack_journal_close(opt->journal);
     opt->journal = NULL;
-    sidetrack_status js = sidetrack_journal_open(&opt->journal, opt->journal_path, opt->digest, opt->nd,
-                                                 keys, opt->ncon, opt->resume, opt->err,
-                                                 sizeof opt->err);
+    sidetrack_status js = sidetrack_journal_open(&opt->journal, opt->journal_path, opt->digest, opt->nd, keys,
+                                                 opt->ncon, opt->resume, opt->err, sizeof opt->err);
     if (js != SIDETRACK_OK) return js;
   }
   int ns = opt->o.starts;
@@ -620,8 +639,7 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
   res->cached_evaluations = opt->cached;
   res->ndesign = opt->nd;
   res->stopped = opt->stop && !opt->too_many_failures && !opt->fail_msg[0];
-  res->status = opt->too_many_failures ? "TOO_MANY_FAILURES" : res->stopped ? "INTERRUPTED"
-                                                                            : result_name(r0);
+  res->status = opt->too_many_failures ? "TOO_MANY_FAILURES" : res->stopped ? "INTERRUPTED" : result_name(r0);
   res->start_design = opt->start_x;
   res->start_metrics = opt->start_m;
   res->start_ok = opt->start_ok;

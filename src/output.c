@@ -219,8 +219,8 @@ static void build_design(jb *b, json_t *parent, const sidetrack_opt opt, size_t 
 }
 
 sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_problem pb,
-                                          const sidetrack_opt opt, const sidetrack_opt_result *res,
-                                          char *msg, size_t msglen) {
+                                          const sidetrack_opt opt, const sidetrack_opt_result *res, char *msg,
+                                          size_t msglen) {
   if (!path || !*path || !pb || !opt || !res) {
     st_msg(msg, msglen, "write_opt_json: missing argument");
     return SIDETRACK_EINVAL;
@@ -239,8 +239,10 @@ sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_prob
   jb_int(&b, root, "", "seed", (json_int_t)st_opt_seed(opt));
   json_t *start = jb_obj(&b, root, "start", "");
   build_design(&b, start, opt, res->ndesign, res->start_design);
-  if (res->start_ok) build_metric_values(&b, start, "metrics", res->start_metrics);
-  else if (b.status == SIDETRACK_OK) json_object_set_new(start, "metrics", json_null());
+  if (res->start_ok)
+    build_metric_values(&b, start, "metrics", res->start_metrics);
+  else if (b.status == SIDETRACK_OK)
+    json_object_set_new(start, "metrics", json_null());
   json_t *best = jb_obj(&b, root, "best", "");
   build_design(&b, best, opt, res->ndesign, res->best_design);
   build_metric_values(&b, best, "metrics", res->best_metrics);
@@ -250,7 +252,8 @@ sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_prob
   jb_str(&b, ob, "best.objective.", "sense", o->sense == SIDETRACK_MAXIMIZE ? "max" : "min");
   jb_real(&b, ob, "best.objective.", "value", res->best_objective);
   json_t *cons = json_array();
-  if (!cons || json_object_set_new(best, "constraints", cons) != 0) jb_fail(&b, SIDETRACK_ENOMEM, "best.", "constraints");
+  if (!cons || json_object_set_new(best, "constraints", cons) != 0)
+    jb_fail(&b, SIDETRACK_ENOMEM, "best.", "constraints");
   for (size_t i = 0; cons && i < st_opt_nconstraints(opt) && b.status == SIDETRACK_OK; i++) {
     const sidetrack_constraint *c = st_opt_constraint(opt, i);
     json_t *e = json_object();
@@ -265,7 +268,8 @@ sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_prob
     jb_real(&b, e, "best.constraints.", "value", v);
     jb_real(&b, e, "best.constraints.", "margin", c->op == SIDETRACK_LE ? c->bound - v : v - c->bound);
     if (b.status == SIDETRACK_OK)
-      json_object_set_new(e, "satisfied", json_boolean(c->op == SIDETRACK_LE ? v <= c->bound : v >= c->bound));
+      json_object_set_new(e, "satisfied",
+                          json_boolean(c->op == SIDETRACK_LE ? v <= c->bound : v >= c->bound));
   }
   if (b.status == SIDETRACK_OK) json_object_set_new(best, "feasible", json_boolean(res->feasible));
   jb_str(&b, root, "", "journal", st_opt_journal(opt));
@@ -344,7 +348,6 @@ sidetrack_status sidetrack_write_pareto_csv(const char *path, const sidetrack_pr
 
 /* ------------------------------------------------------------------- CSV */
 
-
 static sidetrack_status write_series_csv(const char *path, const sidetrack_series *s, char *msg,
                                          size_t msglen) {
   st_atomic_file af;
@@ -369,8 +372,7 @@ static sidetrack_status write_series_csv(const char *path, const sidetrack_serie
   return st_atomic_commit(&af, msg, msglen);
 }
 
-sidetrack_status sidetrack_write_csv(const char *dir, const sidetrack_sim sim, char *msg,
-                                     size_t msglen) {
+sidetrack_status sidetrack_write_csv(const char *dir, const sidetrack_sim sim, char *msg, size_t msglen) {
   if (!dir || !*dir || !sim) {
     st_msg(msg, msglen, "write_csv: missing directory or simulator");
     return SIDETRACK_EINVAL;
@@ -380,8 +382,8 @@ sidetrack_status sidetrack_write_csv(const char *dir, const sidetrack_sim sim, c
   for (int s = 1; s <= SIDETRACK_NSTAGES; s++) {
     sidetrack_series *z = &ser[s - 1];
     memset(z, 0, sizeof *z);
-    if (sidetrack_sim_series(sim, s, z) != SIDETRACK_OK || z->nrows == 0 || z->ncols == 0 ||
-        !z->data || !z->names) {
+    if (sidetrack_sim_series(sim, s, z) != SIDETRACK_OK || z->nrows == 0 || z->ncols == 0 || !z->data ||
+        !z->names) {
       st_msg(msg, msglen,
              "%s: stage %d has no recorded time series (call sidetrack_sim_set_record before "
              "the run)",

@@ -18,22 +18,24 @@ typedef enum { K_DOUBLE, K_METHOD, K_LATERAL, K_AUTO_P3, K_AUTO_T3 } kind_t;
 typedef struct {
   sidetrack_param_info info;
   kind_t kind;
-  size_t off;      /* offset of the double field */
-  int positive;    /* 1: must be > 0; 2: must be >= 0; 0: any finite */
+  size_t off;   /* offset of the double field */
+  int positive; /* 1: must be > 0; 2: must be >= 0; 0: any finite */
 } key_def;
 
 #define D(key, field, dim, unit, pos, help) \
-  {{key, dim, unit, NULL, help}, K_DOUBLE, offsetof(sidetrack_params, field), pos}
+  { {key, dim, unit, NULL, help}, K_DOUBLE, offsetof(sidetrack_params, field), pos }
 
 static const key_def keys[] = {
-    D("tool.L1", L1, SIDETRACK_DIM_LENGTH, "m", 1, "L1, restraint end to watermelon mill A (Table 1: 640 mm)"),
+    D("tool.L1", L1, SIDETRACK_DIM_LENGTH, "m", 1,
+      "L1, restraint end to watermelon mill A (Table 1: 640 mm)"),
     D("tool.L2", L2, SIDETRACK_DIM_LENGTH, "m", 1, "L2, watermelon mill A to pilot mill B (Table 1: 320 mm)"),
     D("tool.L3", L3, SIDETRACK_DIM_LENGTH, "m", 1, "L3, pilot mill B to window mill C (Table 1: 320 mm)"),
     D("tool.outer_diameter", Do, SIDETRACK_DIM_LENGTH, "m", 1, "D_out (Table 1: 215.9 mm)"),
     D("tool.inner_diameter", Di, SIDETRACK_DIM_LENGTH, "m", 2, "D_in (Table 1: 86.1 mm)"),
     D("tool.window_mill_diameter", d_mill, SIDETRACK_DIM_LENGTH, "m", 1, "d of Eq. 59 (Sec. 3.4: 184.15 mm)"),
     D("tool.eccentricity", e, SIDETRACK_DIM_LENGTH, "m", 2, "e, Eq. 18 (Table 1: 8 mm)"),
-    D("tool.unbalanced_mass", m_b, SIDETRACK_DIM_MASS, "kg", 2, "m_b (Table 1: 10 kg); no printed equation uses it"),
+    D("tool.unbalanced_mass", m_b, SIDETRACK_DIM_MASS, "kg", 2,
+      "m_b (Table 1: 10 kg); no printed equation uses it"),
     D("material.youngs_modulus", E, SIDETRACK_DIM_PRESSURE, "Pa", 1, "E (Table 1: 2.1e11 Pa)"),
     D("material.shear_modulus", G, SIDETRACK_DIM_PRESSURE, "Pa", 1, "G (Table 1: 7.7e10 Pa)"),
     D("material.density", rho, SIDETRACK_DIM_DENSITY, "kg/m^3", 1, "rho (Table 1: 7800 kg/m^3)"),
@@ -43,13 +45,17 @@ static const key_def keys[] = {
     D("whipstock.angle", alpha, SIDETRACK_DIM_ANGLE, "rad", 1, "alpha (Table 1: 2 deg)"),
     D("whipstock.support_force", F_ob, SIDETRACK_DIM_FORCE, "N", 2, "F_ob, Eq. 18 (Table 1: 200 kN)"),
     D("operation.wob", W0, SIDETRACK_DIM_FORCE, "N", 1, "W0, initial weight on bit (Table 1: 30 kN)"),
-    D("operation.speed", theta, SIDETRACK_DIM_ANGULAR_SPEED, "rad/s", 1, "theta, top speed (Table 1: 3.14 rad/s)"),
-    D("operation.initial_twist", phi_t0, SIDETRACK_DIM_ANGLE, "rad", 0, "phi_t0, top initial angle (Table 1: 10 deg)"),
+    D("operation.speed", theta, SIDETRACK_DIM_ANGULAR_SPEED, "rad/s", 1,
+      "theta, top speed (Table 1: 3.14 rad/s)"),
+    D("operation.initial_twist", phi_t0, SIDETRACK_DIM_ANGLE, "rad", 0,
+      "phi_t0, top initial angle (Table 1: 10 deg)"),
     D("contact.stiffness", k_p, SIDETRACK_DIM_STIFFNESS, "N/m", 2, "k_p, Eq. 48 (Table 1: 1e8 N/m)"),
     D("contact.damping", c_p, SIDETRACK_DIM_DAMPING, "N*s/m", 2, "c_p, Eq. 48 (Table 1: 5e3 N s/m)"),
     D("contact.friction", mu_r, SIDETRACK_DIM_NONE, "", 2, "mu_r, Eqs. 18, 49 (not given; default = mu_d)"),
-    D("contact.axial_slip_velocity", v_s, SIDETRACK_DIM_VELOCITY, "m/s", 1, "v_s, regularises sign(z') (1e-4 m/s)"),
-    D("bit.stiffness", k_c, SIDETRACK_DIM_STIFFNESS, "N/m", 1, "k_c, Eq. 54 (Table 1 '25e3', read as 25 kN/mm)"),
+    D("contact.axial_slip_velocity", v_s, SIDETRACK_DIM_VELOCITY, "m/s", 1,
+      "v_s, regularises sign(z') (1e-4 m/s)"),
+    D("bit.stiffness", k_c, SIDETRACK_DIM_STIFFNESS, "N/m", 1,
+      "k_c, Eq. 54 (Table 1 '25e3', read as 25 kN/mm)"),
     D("bit.static_friction", mu_e, SIDETRACK_DIM_NONE, "", 2, "mu_e, Eq. 58 (Table 1: 0.35)"),
     D("bit.dynamic_friction", mu_d, SIDETRACK_DIM_NONE, "", 2, "mu_d, Eq. 58 (Table 1: 0.1)"),
     D("bit.steepness", eps, SIDETRACK_DIM_INV_ANGULAR_SPEED, "s/rad", 2, "eps, Eq. 58 (Table 1: 0.5)"),
@@ -64,22 +70,31 @@ static const key_def keys[] = {
     D("damping.torsional", c_t, SIDETRACK_DIM_ROT_DAMPING, "N*m*s/rad", 2, "c_t, Eq. 12 (not given: 100)"),
     D("stage3.lateral_force", F_lat, SIDETRACK_DIM_FORCE, "N", 2, "F_lat, Sec. 3.3 (23.3 kN)"),
     {{"stage3.wob", SIDETRACK_DIM_FORCE, "N", "auto", "P: auto = operation.wob (paper printed 5 t)"},
-     K_AUTO_P3, offsetof(sidetrack_params, P3), 2},
+     K_AUTO_P3,
+     offsetof(sidetrack_params, P3),
+     2},
     {{"stage3.torque", SIDETRACK_DIM_TORQUE, "N*m", "auto",
       "T: auto = max |T_b| of stage 3 (paper printed 130 kN m)"},
-     K_AUTO_T3, offsetof(sidetrack_params, T3), 0},
+     K_AUTO_T3,
+     offsetof(sidetrack_params, T3),
+     0},
     D("simulation.duration", duration, SIDETRACK_DIM_TIME, "s", 1, "simulated time per stage (0.2 s)"),
     {{"simulation.lateral_stiffness", SIDETRACK_DIM_CHOICE, "", "beam|paper",
       "beam: pinned-pinned flexibility (Eq. 11); paper: printed 33 and 48 EI/L^3"},
-     K_LATERAL, 0, 0},
+     K_LATERAL,
+     0,
+     0},
     {{"simulation.method", SIDETRACK_DIM_CHOICE, "", "erk|cvode",
       "erk: ARKODE explicit RK (Dormand-Prince 5(4)); cvode: CVODE BDF"},
-     K_METHOD, 0, 0},
+     K_METHOD,
+     0,
+     0},
     D("simulation.rtol", rtol, SIDETRACK_DIM_NONE, "", 1, "relative tolerance (1e-8)"),
     D("simulation.atol", atol, SIDETRACK_DIM_NONE, "", 1, "absolute tolerance, scalar, SI (1e-12)"),
     D("simulation.gravity", g, SIDETRACK_DIM_ACCELERATION, "m/s^2", 2, "g (9.81 m/s^2)"),
     D("simulation.max_steps", max_steps, SIDETRACK_DIM_NONE, "", 1, "step budget per stage (2e6)"),
-    D("simulation.output_step", output_step, SIDETRACK_DIM_TIME, "s", 1, "time-series grid of --csv/--plot (10 us)"),
+    D("simulation.output_step", output_step, SIDETRACK_DIM_TIME, "s", 1,
+      "time-series grid of --csv/--plot (10 us)"),
 };
 
 #define NKEYS (sizeof keys / sizeof keys[0])
@@ -137,7 +152,9 @@ sidetrack_status sidetrack_params_format(const sidetrack_params *p, const char *
   const key_def *k = find(key);
   if (!p || !k || !buf) return SIDETRACK_EKEY;
   switch (k->kind) {
-    case K_METHOD: snprintf(buf, buflen, "%s", p->method == SIDETRACK_CVODE ? "cvode" : "erk"); break;
+    case K_METHOD:
+      snprintf(buf, buflen, "%s", p->method == SIDETRACK_CVODE ? "cvode" : "erk");
+      break;
     case K_LATERAL:
       snprintf(buf, buflen, "%s", p->lateral == SIDETRACK_LATERAL_PAPER ? "paper" : "beam");
       break;
@@ -149,7 +166,9 @@ sidetrack_status sidetrack_params_format(const sidetrack_params *p, const char *
         break;
       }
     } /* fall through */
-    case K_DOUBLE: snprintf(buf, buflen, "%.17g", *cfield(p, k)); break;
+    case K_DOUBLE:
+      snprintf(buf, buflen, "%.17g", *cfield(p, k));
+      break;
   }
   return SIDETRACK_OK;
 }
@@ -159,8 +178,7 @@ sidetrack_status sidetrack_params_get(const sidetrack_params *p, const char *key
   if (!p || !value) return SIDETRACK_EINVAL;
   if (!k) return SIDETRACK_EKEY;
   if (k->kind == K_METHOD || k->kind == K_LATERAL) return SIDETRACK_EINVAL;
-  if ((k->kind == K_AUTO_P3 && p->P3_auto) || (k->kind == K_AUTO_T3 && p->T3_auto))
-    return SIDETRACK_EINVAL;
+  if ((k->kind == K_AUTO_P3 && p->P3_auto) || (k->kind == K_AUTO_T3 && p->T3_auto)) return SIDETRACK_EINVAL;
   *value = *cfield(p, k);
   return SIDETRACK_OK;
 }
@@ -188,8 +206,8 @@ static const char *trim(const char *s, char *buf, size_t n) {
   return buf;
 }
 
-sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, const char *text,
-                                      char *msg, size_t msglen) {
+sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, const char *text, char *msg,
+                                      size_t msglen) {
   const key_def *k = find(key);
   if (!p || !text) return SIDETRACK_EINVAL;
   if (!k) {
@@ -200,16 +218,20 @@ sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, cons
   trim(text, word, sizeof word);
   switch (k->kind) {
     case K_METHOD:
-      if (strcmp(word, "erk") == 0) p->method = SIDETRACK_ERK;
-      else if (strcmp(word, "cvode") == 0) p->method = SIDETRACK_CVODE;
+      if (strcmp(word, "erk") == 0)
+        p->method = SIDETRACK_ERK;
+      else if (strcmp(word, "cvode") == 0)
+        p->method = SIDETRACK_CVODE;
       else {
         st_msg(msg, msglen, "'%s' is not one of erk, cvode", word);
         return SIDETRACK_ESYNTAX;
       }
       return SIDETRACK_OK;
     case K_LATERAL:
-      if (strcmp(word, "beam") == 0) p->lateral = SIDETRACK_LATERAL_BEAM;
-      else if (strcmp(word, "paper") == 0) p->lateral = SIDETRACK_LATERAL_PAPER;
+      if (strcmp(word, "beam") == 0)
+        p->lateral = SIDETRACK_LATERAL_BEAM;
+      else if (strcmp(word, "paper") == 0)
+        p->lateral = SIDETRACK_LATERAL_PAPER;
       else {
         st_msg(msg, msglen, "'%s' is not one of beam, paper", word);
         return SIDETRACK_ESYNTAX;
@@ -218,12 +240,15 @@ sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, cons
     case K_AUTO_P3:
     case K_AUTO_T3:
       if (strcmp(word, "auto") == 0) {
-        if (k->kind == K_AUTO_P3) p->P3_auto = 1;
-        else p->T3_auto = 1;
+        if (k->kind == K_AUTO_P3)
+          p->P3_auto = 1;
+        else
+          p->T3_auto = 1;
         return SIDETRACK_OK;
       }
       break;
-    case K_DOUBLE: break;
+    case K_DOUBLE:
+      break;
   }
   double v;
   sidetrack_status s = sidetrack_parse_quantity(text, k->info.dim, &v, msg, msglen);
@@ -322,18 +347,30 @@ double sidetrack_rop(const sidetrack_params *p) { return p->c1 * p->W0 * sqrt(p-
 
 const char *sidetrack_strerror(sidetrack_status s) {
   switch (s) {
-    case SIDETRACK_OK: return "success";
-    case SIDETRACK_EINVAL: return "invalid value";
-    case SIDETRACK_ESYNTAX: return "syntax error";
-    case SIDETRACK_EKEY: return "unknown or missing key";
-    case SIDETRACK_EUNIT: return "wrong unit";
-    case SIDETRACK_EGEOMETRY: return "impossible geometry";
-    case SIDETRACK_EDOMAIN: return "argument outside the domain";
-    case SIDETRACK_EIO: return "input/output error";
-    case SIDETRACK_ENOMEM: return "out of memory";
-    case SIDETRACK_ESOLVER: return "time integrator failed";
-    case SIDETRACK_ESTEPS: return "step budget exhausted";
-    case SIDETRACK_ENONFINITE: return "not a finite number";
+    case SIDETRACK_OK:
+      return "success";
+    case SIDETRACK_EINVAL:
+      return "invalid value";
+    case SIDETRACK_ESYNTAX:
+      return "syntax error";
+    case SIDETRACK_EKEY:
+      return "unknown or missing key";
+    case SIDETRACK_EUNIT:
+      return "wrong unit";
+    case SIDETRACK_EGEOMETRY:
+      return "impossible geometry";
+    case SIDETRACK_EDOMAIN:
+      return "argument outside the domain";
+    case SIDETRACK_EIO:
+      return "input/output error";
+    case SIDETRACK_ENOMEM:
+      return "out of memory";
+    case SIDETRACK_ESOLVER:
+      return "time integrator failed";
+    case SIDETRACK_ESTEPS:
+      return "step budget exhausted";
+    case SIDETRACK_ENONFINITE:
+      return "not a finite number";
   }
   return "unknown status";
 }

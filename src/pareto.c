@@ -39,7 +39,7 @@
 typedef struct {
   size_t nd, nm, reclen;
   pthread_mutex_t lock;
-  double *rec;  /* n records of reclen doubles: [ok, design..., metrics...] */
+  double *rec; /* n records of reclen doubles: [ok, design..., metrics...] */
   size_t n, cap;
   long evaluations, failed;
 } collector;
@@ -79,8 +79,10 @@ size_t sidetrack_nondominated(size_t n, const double *f1, const double *f2, cons
     for (size_t j = 0; j < n && keep[i]; j++) {
       if (j == i) continue;
       double b1 = s1 * f1[j], b2 = s2 * f2[j];
-      if (b1 <= a1 && b2 <= a2 && (b1 < a1 || b2 < a2)) keep[i] = 0; /* j dominates i */
-      else if (b1 == a1 && b2 == a2 && j < i) keep[i] = 0;           /* duplicate: keep the first */
+      if (b1 <= a1 && b2 <= a2 && (b1 < a1 || b2 < a2))
+        keep[i] = 0; /* j dominates i */
+      else if (b1 == a1 && b2 == a2 && j < i)
+        keep[i] = 0; /* duplicate: keep the first */
     }
     count += (size_t)keep[i];
   }
@@ -224,16 +226,16 @@ typedef struct {
   void *eval_ud;
   collector *col;
   pthread_mutex_t lock;
-  int next, count;          /* queue of sub-problems (indices into list) */
+  int next, count; /* queue of sub-problems (indices into list) */
   int *list;
   /* per sub-problem inputs and outputs */
-  double *start;            /* [k][nd] start designs (NULL row: problem start) */
+  double *start; /* [k][nd] start designs (NULL row: problem start) */
   int *has_start;
   double eps[1024];
   double w[1024];
-  double anchor_f[2][2];    /* [anchor][objective] metric values */
+  double anchor_f[2][2]; /* [anchor][objective] metric values */
   double range[2];
-  double *best;             /* [k][nd] best design of each sub-problem */
+  double *best; /* [k][nd] best design of each sub-problem */
   int *ok;
   sidetrack_status st;
   char err[512];
@@ -258,7 +260,8 @@ static void run_sub(plan *pl, int k) {
     sub_error(pl, k, SIDETRACK_ENOMEM, "cannot create the optimiser");
     return;
   }
-  const sidetrack_objective *o1 = sidetrack_problem_objective(pb, 0), *o2 = sidetrack_problem_objective(pb, 1);
+  const sidetrack_objective *o1 = sidetrack_problem_objective(pb, 0),
+                            *o2 = sidetrack_problem_objective(pb, 1);
   sidetrack_status setup = st_opt_set_objective(opt, k == 1 ? o2 : o1);
   if (k >= 2 && setup == SIDETRACK_OK) {
     int j = k - 1;
@@ -291,7 +294,8 @@ static void run_sub(plan *pl, int k) {
   sidetrack_opt_result r;
   sidetrack_status st = sidetrack_opt_run(opt, &r);
   pl->ok[k] = st == SIDETRACK_OK && r.feasible;
-  if (st == SIDETRACK_OK || r.evaluations > 0) memcpy(pl->best + (size_t)k * nd, r.best_design, nd * sizeof(double));
+  if (st == SIDETRACK_OK || r.evaluations > 0)
+    memcpy(pl->best + (size_t)k * nd, r.best_design, nd * sizeof(double));
   if (st != SIDETRACK_OK && st != SIDETRACK_ESOLVER) {
     pthread_mutex_lock(&pl->lock);
     if (pl->st == SIDETRACK_OK) {
@@ -334,8 +338,7 @@ static void run_list(plan *pl, int *list, int count, int jobs) {
 
 sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrack_pareto_options *po,
                                       const char *journal, int resume, sidetrack_evaluator_fn eval,
-                                      void *eval_ud, sidetrack_pareto_result *res, char *msg,
-                                      size_t msglen) {
+                                      void *eval_ud, sidetrack_pareto_result *res, char *msg, size_t msglen) {
   if (!pb || !po || !res) return SIDETRACK_EINVAL;
   memset(res, 0, sizeof *res);
   size_t nd = sidetrack_problem_ndesign(pb), nm = sidetrack_metric_count();
@@ -369,13 +372,16 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
     sidetrack_opt_destroy(probe);
     if (ps != SIDETRACK_OK) {
       if (!probe)
-        st_msg(msg, msglen, "%s: the optimiser cannot take this problem (too many design variables or "
-               "constraints)", sidetrack_problem_path(pb));
+        st_msg(msg, msglen,
+               "%s: the optimiser cannot take this problem (too many design variables or "
+               "constraints)",
+               sidetrack_problem_path(pb));
       else
         st_msg(msg, msglen,
                "%s: the epsilon-constraint method bounds %s by one more constraint than the problem's "
                "%zu, and that is more than the optimiser takes; drop a constraint or use the weighted "
-               "method", sidetrack_problem_path(pb), sidetrack_problem_objective(pb, 1)->metric,
+               "method",
+               sidetrack_problem_path(pb), sidetrack_problem_objective(pb, 1)->metric,
                sidetrack_problem_nconstraints(pb));
       return SIDETRACK_EINVAL;
     }
@@ -404,8 +410,10 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
     for (size_t i = 0; i < nd && i < 64; i++) keys[i] = sidetrack_problem_design(pb, i)->key;
     /* ranks > 0 keep their own journal beside rank 0's */
     char path[4200];
-    if (nranks > 1 && rank > 0) snprintf(path, sizeof path, "%s.rank%d", journal, rank);
-    else snprintf(path, sizeof path, "%s", journal);
+    if (nranks > 1 && rank > 0)
+      snprintf(path, sizeof path, "%s.rank%d", journal, rank);
+    else
+      snprintf(path, sizeof path, "%s", journal);
     st = sidetrack_journal_open(&pl.journal, path, sidetrack_problem_digest(pb), nd, keys,
                                 sidetrack_problem_nconstraints(pb), resume, msg, msglen);
     if (st != SIDETRACK_OK) {

@@ -44,8 +44,8 @@
 #define MAX_LINES 6
 #define MAX_PANELS 2
 #define MAX_MARKS 3
-#define NBUCKETS 1500      /* envelope buckets of a time series */
-#define MAX_ORBIT 40000    /* points of an x-y path before striding */
+#define NBUCKETS 1500   /* envelope buckets of a time series */
+#define MAX_ORBIT 40000 /* points of an x-y path before striding */
 #define NZ_DEFLECTION 401
 #define NX_WINDOW 801
 
@@ -56,9 +56,9 @@ typedef struct {
   size_t n;
   const char *label;
   int color, style;
-  int no_line;               /* markers only */
-  int marker;                /* MARK_* drawn at every point, 0: none */
-  double marker_mm;          /* its radius [mm] */
+  int no_line;      /* markers only */
+  int marker;       /* MARK_* drawn at every point, 0: none */
+  double marker_mm; /* its radius [mm] */
 } line_t;
 
 /* Markers are filled polygons in world coordinates (exactly centred,
@@ -68,23 +68,23 @@ enum { MARK_NONE = 0, MARK_DOT, MARK_CIRCLE, MARK_DIAMOND };
 /* A text placed at world coordinates (x, y), pointing at a data point. */
 typedef struct {
   double x, y;
-  double just;               /* 0 left, 0.5 centre, 1 right of (x, y) */
+  double just; /* 0 left, 0.5 centre, 1 right of (x, y) */
   const char *text;
 } label_t;
 
 typedef struct {
   const char *title, *xlabel, *ylabel, *note;
-  int note_above;            /* note between title and frame, else inside top left */
-  int legend_pos;            /* 0 top right, 1 bottom centre, 2 bottom right, 3 bottom left,
-                                4 top left */
+  int note_above; /* note between title and frame, else inside top left */
+  int legend_pos; /* 0 top right, 1 bottom centre, 2 bottom right, 3 bottom left,
+                     4 top left */
   int no_legend;
-  int legend_below;          /* one row under the frame, outside the data */
-  int equal;                 /* same data scale on both axes */
-  int fixed;                 /* use xr/yr instead of the data range */
+  int legend_below; /* one row under the frame, outside the data */
+  int equal;        /* same data scale on both axes */
+  int fixed;        /* use xr/yr instead of the data range */
   double xr[2], yr[2];
   line_t lines[MAX_LINES];
   int nlines;
-  double mark[MAX_MARKS];    /* dashed vertical lines at x = mark[i] */
+  double mark[MAX_MARKS]; /* dashed vertical lines at x = mark[i] */
   const char *mark_label[MAX_MARKS];
   int nmarks;
   label_t labels[MAX_MARKS]; /* texts at data points */
@@ -93,7 +93,7 @@ typedef struct {
 
 typedef struct {
   const char *name;
-  int width, height;         /* pixels */
+  int width, height; /* pixels */
   panel_t panel[MAX_PANELS];
   int npanels;
 } figure_t;
@@ -133,13 +133,10 @@ static int col(const sidetrack_series *s, const char *name) {
   return -1;
 }
 
-static double cell(const sidetrack_series *s, size_t r, int c) {
-  return s->data[r * s->ncols + (size_t)c];
-}
+static double cell(const sidetrack_series *s, size_t r, int c) { return s->data[r * s->ncols + (size_t)c]; }
 
 /* Time series t -> scale * column, reduced to a min/max envelope. */
-static int ts_line(arena_t *a, const sidetrack_series *s, int ct, int cy, double scale,
-                   line_t *ln) {
+static int ts_line(arena_t *a, const sidetrack_series *s, int ct, int cy, double scale, line_t *ln) {
   size_t n = s->nrows;
   size_t k = n > 2 * NBUCKETS ? (n + NBUCKETS - 1) / NBUCKETS : 1;
   size_t cap = k > 1 ? 2 * ((n + k - 1) / k) + 2 : n;
@@ -185,8 +182,7 @@ static int ts_line(arena_t *a, const sidetrack_series *s, int ct, int cy, double
 }
 
 /* x-y path of two columns (scaled), strided if very long. */
-static int xy_line(arena_t *a, const sidetrack_series *s, int cx, int cy, double scale,
-                   line_t *ln) {
+static int xy_line(arena_t *a, const sidetrack_series *s, int cx, int cy, double scale, line_t *ln) {
   size_t n = s->nrows;
   size_t k = n > MAX_ORBIT ? (n + MAX_ORBIT - 1) / MAX_ORBIT : 1;
   size_t cap = (n + k - 1) / k + 1;
@@ -277,10 +273,9 @@ static void draw_line(const line_t *ln) {
   }
 }
 
-static const PLINT legend_position[5] = {PL_POSITION_RIGHT | PL_POSITION_TOP, PL_POSITION_BOTTOM,
-                                         PL_POSITION_RIGHT | PL_POSITION_BOTTOM,
-                                         PL_POSITION_LEFT | PL_POSITION_BOTTOM,
-                                         PL_POSITION_LEFT | PL_POSITION_TOP};
+static const PLINT legend_position[5] = {
+    PL_POSITION_RIGHT | PL_POSITION_TOP, PL_POSITION_BOTTOM, PL_POSITION_RIGHT | PL_POSITION_BOTTOM,
+    PL_POSITION_LEFT | PL_POSITION_BOTTOM, PL_POSITION_LEFT | PL_POSITION_TOP};
 
 static void draw_panel(const panel_t *pn, double vy0, double vy1) {
   double xr[2], yr[2];
@@ -379,11 +374,10 @@ static void draw_panel(const panel_t *pn, double vy0, double vy1) {
                                   : legend_position[pn->legend_pos] | PL_POSITION_INSIDE;
     PLFLT lx = pn->legend_below || pn->legend_pos == 1 ? 0.0 : 0.01;
     PLFLT ly = pn->legend_below ? 0.14 : pn->legend_pos == 1 ? 0.03 : 0.01;
-    pllegend(&lgw, &lgh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, lpos, lx, ly, 0.06, 0,
-             COL_FG, 1, pn->legend_below ? 1 : 0, pn->legend_below ? pn->nlines : 0, pn->nlines, opt,
-             0.8, 1.0, 2.0, 0.0, tcol, text, NULL, NULL, NULL,
-             NULL, lcol, lsty, lw, any_mark ? lcol : NULL, any_mark ? sscale : NULL,
-             any_mark ? snum : NULL, any_mark ? sym : NULL);
+    pllegend(&lgw, &lgh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, lpos, lx, ly, 0.06, 0, COL_FG, 1,
+             pn->legend_below ? 1 : 0, pn->legend_below ? pn->nlines : 0, pn->nlines, opt, 0.8, 1.0, 2.0, 0.0,
+             tcol, text, NULL, NULL, NULL, NULL, lcol, lsty, lw, any_mark ? lcol : NULL,
+             any_mark ? sscale : NULL, any_mark ? snum : NULL, any_mark ? sym : NULL);
     plschr(0.0, 1.0);
   }
 }
@@ -416,8 +410,8 @@ static void plot_abort_handler(PLCHAR_VECTOR m) {
 }
 
 /* One figure into one file with one driver, in a stream of our own. */
-static sidetrack_status render(const figure_t *fig, const char *driver, const char *file,
-                               const char *shown, char *msg, size_t msglen) {
+static sidetrack_status render(const figure_t *fig, const char *driver, const char *file, const char *shown,
+                               char *msg, size_t msglen) {
   static PLINT errcode;
   static char errbuf[1024];
   static volatile int created, cleaning;
@@ -470,8 +464,7 @@ static sidetrack_status check_drivers(char *msg, size_t msglen) {
     int found = 0;
     for (int i = 0; i < ndev && !found; i++) found = pd[i] && strcmp(pd[i], need[k]) == 0;
     if (!found) {
-      st_msg(msg, msglen, "PLplot driver %s is not available (install the PLplot cairo driver)",
-             need[k]);
+      st_msg(msg, msglen, "PLplot driver %s is not available (install the PLplot cairo driver)", need[k]);
       return SIDETRACK_EIO;
     }
   }
@@ -523,7 +516,6 @@ static sidetrack_status emit(const char *dir, const figure_t *fig, char *msg, si
   }
   return emit_base(base, fig, msg, msglen);
 }
-
 
 /* ---------------------------------------------------------------- figures */
 
@@ -587,8 +579,8 @@ static sidetrack_status fig_lateral(builder *b, const sidetrack_series *s) {
     if (ix < 0 || iy < 0) continue;
     panel_t *pn = &fig.panel[fig.npanels++];
     char *title = btext(b), *lx = btext(b), *ly = btext(b);
-    snprintf(title, 160, "Stage %d: lateral displacement of node %c (%s)%s", s->stage, 'A' + j,
-             node_part[j], ref);
+    snprintf(title, 160, "Stage %d: lateral displacement of node %c (%s)%s", s->stage, 'A' + j, node_part[j],
+             ref);
     snprintf(lx, 160, "x#d%c#u", 'A' + j);
     snprintf(ly, 160, "y#d%c#u", 'A' + j);
     pn->title = title;
@@ -612,8 +604,7 @@ static sidetrack_status fig_rotation(builder *b, const sidetrack_series *s, int 
   snprintf(name, 160, "stage%d_%s", s->stage, rate ? "speed" : "angle");
   fig.name = name, fig.width = 1100, fig.height = 700, fig.npanels = 1;
   cf(ref, sizeof ref, s->stage, rate ? 2 : 1);
-  snprintf(title, 160, "Stage %d: angular %s of the nodes%s", s->stage,
-           rate ? "speed" : "displacement", ref);
+  snprintf(title, 160, "Stage %d: angular %s of the nodes%s", s->stage, rate ? "speed" : "displacement", ref);
   panel_t *pn = &fig.panel[0];
   pn->title = title;
   pn->xlabel = "time t [s]";
@@ -635,8 +626,7 @@ static sidetrack_status fig_rotation(builder *b, const sidetrack_series *s, int 
   return finish(b, &fig);
 }
 
-static sidetrack_status fig_orbit(builder *b, const sidetrack_series *s, int j,
-                                  const sidetrack_params *p) {
+static sidetrack_status fig_orbit(builder *b, const sidetrack_series *s, int j, const sidetrack_params *p) {
   char cx[8], cy[8];
   snprintf(cx, sizeof cx, "x_%c", 'A' + j);
   snprintf(cy, sizeof cy, "y_%c", 'A' + j);
@@ -645,8 +635,7 @@ static sidetrack_status fig_orbit(builder *b, const sidetrack_series *s, int j,
   figure_t fig;
   memset(&fig, 0, sizeof fig);
   char ref[48];
-  char *name = btext(b), *title = btext(b), *lx = btext(b), *ly = btext(b),
-       *note = btext(b);
+  char *name = btext(b), *title = btext(b), *lx = btext(b), *ly = btext(b), *note = btext(b);
   snprintf(name, 160, "stage%d_orbit_%c", s->stage, 'A' + j);
   fig.name = name, fig.width = 900, fig.height = 900, fig.npanels = 1;
   cf(ref, sizeof ref, s->stage, 3);
@@ -668,8 +657,7 @@ static sidetrack_status fig_orbit(builder *b, const sidetrack_series *s, int j,
   return finish(b, &fig);
 }
 
-static sidetrack_status fig_deflection(builder *b, const sidetrack_params *p,
-                                       const sidetrack_result *res) {
+static sidetrack_status fig_deflection(builder *b, const sidetrack_params *p, const sidetrack_result *res) {
   figure_t fig;
   memset(&fig, 0, sizeof fig);
   fig.name = "stage3_deflection", fig.width = 1100, fig.height = 900, fig.npanels = 2;
@@ -680,11 +668,9 @@ static sidetrack_status fig_deflection(builder *b, const sidetrack_params *p,
          *y = arena_alloc(&b->arena, NZ_DEFLECTION);
   if (!z || !x || !y) return finish(b, &fig);
   for (size_t i = 0; i < NZ_DEFLECTION; i++) z[i] = L * (double)i / (NZ_DEFLECTION - 1);
-  sidetrack_status st =
-      sidetrack_beam_column(p->E * I, L, sr->P, sr->T, sr->F_lat, NZ_DEFLECTION, z, x, y);
+  sidetrack_status st = sidetrack_beam_column(p->E * I, L, sr->P, sr->T, sr->F_lat, NZ_DEFLECTION, z, x, y);
   if (st != SIDETRACK_OK) {
-    st_msg(b->msg, b->msglen, "%s/stage3_deflection: beam-column: %s", b->dir,
-           sidetrack_strerror(st));
+    st_msg(b->msg, b->msglen, "%s/stage3_deflection: beam-column: %s", b->dir, sidetrack_strerror(st));
     arena_free(&b->arena);
     b->ntext = 0;
     return st;
@@ -712,8 +698,7 @@ static sidetrack_status fig_deflection(builder *b, const sidetrack_params *p,
   return finish(b, &fig);
 }
 
-static sidetrack_status fig_window(builder *b, const sidetrack_params *p,
-                                   const sidetrack_result *res) {
+static sidetrack_status fig_window(builder *b, const sidetrack_params *p, const sidetrack_result *res) {
   figure_t fig;
   memset(&fig, 0, sizeof fig);
   fig.name = "window_profile", fig.width = 1100, fig.height = 950, fig.npanels = 2;
@@ -727,28 +712,25 @@ static sidetrack_status fig_window(builder *b, const sidetrack_params *p,
   double wmax = -INFINITY;
   for (size_t i = 0; i < NX_WINDOW; i++) {
     double xv = xmax * (double)i / (NX_WINDOW - 1), W = NAN;
-    if (sidetrack_window_width(p->D, p->d_mill, p->wall, xv, &W) != SIDETRACK_OK || !isfinite(W))
-      W = NAN;
+    if (sidetrack_window_width(p->D, p->d_mill, p->wall, xv, &W) != SIDETRACK_OK || !isfinite(W)) W = NAN;
     xs[i] = 1000.0 * xv;
     /* No window, no widening: where the chord vanishes all curves are 0. */
     for (int k = 0; k < 4; k++) w[k][i] = 1000.0 * (W > 0.0 ? W + add[k] : W);
     if (W > wmax) wmax = W;
   }
   if (!isfinite(wmax)) {
-    st_msg(b->msg, b->msglen, "%s/window_profile: Eq. 59 is undefined on the whole domain",
-           b->dir);
+    st_msg(b->msg, b->msglen, "%s/window_profile: Eq. 59 is undefined on the whole domain", b->dir);
     arena_free(&b->arena);
     b->ntext = 0;
     return SIDETRACK_EDOMAIN;
   }
-  static const char *const lab[4] = {
-      "(1) ideal, Eq. 59", "(2) + w#d1#u (window mill, stage 1)",
-      "(3) + w#d1#u + w#d2#u (pilot mill, stage 2)",
-      "(4) + w#d1#u + w#d2#u + w#d3#u (watermelon mill, stage 3)"};
+  static const char *const lab[4] = {"(1) ideal, Eq. 59", "(2) + w#d1#u (window mill, stage 1)",
+                                     "(3) + w#d1#u + w#d2#u (pilot mill, stage 2)",
+                                     "(4) + w#d1#u + w#d2#u + w#d3#u (watermelon mill, stage 3)"};
   static const int sty[4] = {1, 2, 3, 1};
   char *note = btext(b);
-  snprintf(note, 160, "ideal width %.2f mm, overcut %.3f mm, final width %.2f mm",
-           1000.0 * m->ideal_width, 1000.0 * m->overcut, 1000.0 * m->final_width);
+  snprintf(note, 160, "ideal width %.2f mm, overcut %.3f mm, final width %.2f mm", 1000.0 * m->ideal_width,
+           1000.0 * m->overcut, 1000.0 * m->final_width);
   for (int q = 0; q < 2; q++) {
     panel_t *pn = &fig.panel[q];
     pn->xlabel = "mill offset x [mm]";
@@ -785,15 +767,13 @@ static sidetrack_status fig_window(builder *b, const sidetrack_params *p,
 
 /* ------------------------------------------------------------------ API */
 
-static const char *const req1[] = {"t", "x_A", "y_A", "x_B", "y_B", "phi_A", "phi_B", "phi_C",
-                                   "phi_A_dot", "phi_B_dot", "phi_C_dot", NULL};
-static const char *const req2[] = {"t", "x_A", "y_A", "phi_A", "phi_B", "phi_A_dot",
-                                   "phi_B_dot", NULL};
+static const char *const req1[] = {"t",     "x_A",   "y_A",       "x_B",       "y_B",       "phi_A",
+                                   "phi_B", "phi_C", "phi_A_dot", "phi_B_dot", "phi_C_dot", NULL};
+static const char *const req2[] = {"t", "x_A", "y_A", "phi_A", "phi_B", "phi_A_dot", "phi_B_dot", NULL};
 static const char *const req3[] = {"t", "phi_A", "phi_A_dot", NULL};
 
-sidetrack_status sidetrack_write_plots(const char *dir, const sidetrack_sim sim,
-                                       const sidetrack_params *p, const sidetrack_result *res,
-                                       char *msg, size_t msglen) {
+sidetrack_status sidetrack_write_plots(const char *dir, const sidetrack_sim sim, const sidetrack_params *p,
+                                       const sidetrack_result *res, char *msg, size_t msglen) {
   if (!dir || !*dir || !sim || !p || !res) {
     st_msg(msg, msglen, "write_plots: missing directory, simulator, parameters or result");
     return SIDETRACK_EINVAL;
@@ -803,8 +783,7 @@ sidetrack_status sidetrack_write_plots(const char *dir, const sidetrack_sim sim,
   for (int s = 1; s <= SIDETRACK_NSTAGES; s++) {
     sidetrack_series *z = &ser[s - 1];
     memset(z, 0, sizeof *z);
-    if (sidetrack_sim_series(sim, s, z) != SIDETRACK_OK || z->nrows < 2 || !z->data ||
-        !z->names) {
+    if (sidetrack_sim_series(sim, s, z) != SIDETRACK_OK || z->nrows < 2 || !z->data || !z->names) {
       st_msg(msg, msglen,
              "%s: stage %d has no recorded time series (call sidetrack_sim_set_record before "
              "the run)",
@@ -894,8 +873,8 @@ static int pareto_base(const char *path, char *base, size_t n) {
 }
 
 /* Finite-valued copy of n points (x[i], y[i]); returns the count kept. */
-static size_t finite_points(arena_t *a, const double *x, size_t xstride, const double *y,
-                            size_t ystride, size_t n, double **ox, double **oy) {
+static size_t finite_points(arena_t *a, const double *x, size_t xstride, const double *y, size_t ystride,
+                            size_t n, double **ox, double **oy) {
   double *px = arena_alloc(a, n), *py = arena_alloc(a, n);
   *ox = px, *oy = py;
   if (!px || !py) return 0;
@@ -924,8 +903,7 @@ static void padded_range(const double *a, size_t na, const double *b, size_t nb,
 }
 
 sidetrack_status sidetrack_write_pareto_plot(const char *path, const sidetrack_problem pb,
-                                             const sidetrack_pareto_result *res, char *msg,
-                                             size_t msglen) {
+                                             const sidetrack_pareto_result *res, char *msg, size_t msglen) {
   if (!path || !*path || !pb || !res || sidetrack_problem_nobjectives(pb) != 2) {
     st_msg(msg, msglen, "write_pareto_plot: missing path, problem (with two objectives) or result");
     return SIDETRACK_EINVAL;
@@ -935,7 +913,8 @@ sidetrack_status sidetrack_write_pareto_plot(const char *path, const sidetrack_p
     st_msg(msg, msglen, "%s: invalid plot path", path);
     return SIDETRACK_EINVAL;
   }
-  const sidetrack_objective *o1 = sidetrack_problem_objective(pb, 0), *o2 = sidetrack_problem_objective(pb, 1);
+  const sidetrack_objective *o1 = sidetrack_problem_objective(pb, 0),
+                            *o2 = sidetrack_problem_objective(pb, 1);
   int i1 = sidetrack_metric_index(o1->metric), i2 = sidetrack_metric_index(o2->metric);
   if (i1 < 0 || i2 < 0) {
     st_msg(msg, msglen, "%s: unknown objective metric", path);
@@ -985,8 +964,8 @@ sidetrack_status sidetrack_write_pareto_plot(const char *path, const sidetrack_p
     return SIDETRACK_ENOMEM;
   }
 
-  char q1[96], q2[96], *lx = btext(b), *ly = btext(b), *title = btext(b), *note = btext(b),
-                       *lall = btext(b), *lfront = btext(b), *lknee = btext(b);
+  char q1[96], q2[96], *lx = btext(b), *ly = btext(b), *title = btext(b), *note = btext(b), *lall = btext(b),
+                       *lfront = btext(b), *lknee = btext(b);
   metric_label(o1->metric, lx, 160);
   metric_label(o2->metric, ly, 160);
   metric_quantity(o1->metric, q1, sizeof q1);

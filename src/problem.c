@@ -70,11 +70,11 @@
 #define MAX_BASE_DEPTH 8          /* base files may nest this deep */
 #define MAX_FILE_BYTES (1L << 20) /* a problem file is text of a few kB */
 #define MAX_SECTIONS 32
-#define MAX_NAME 63               /* longest key or section name accepted */
+#define MAX_NAME 63 /* longest key or section name accepted */
 #define MAX_DESIGN 32
 #define MAX_OBJECTIVES 2
 #define MAX_CONSTRAINTS 16
-#define TEXT_MAX 48               /* a bound as typed, kept for messages */
+#define TEXT_MAX 48 /* a bound as typed, kept for messages */
 
 /* ------------------------------------------------------------- the handle */
 
@@ -86,7 +86,7 @@ typedef struct {
 /* Where a design variable was given, and its values as typed. */
 typedef struct {
   const char *file;
-  int has_start;  /* START given; else the model value at validate time */
+  int has_start; /* START given; else the model value at validate time */
   char lower[TEXT_MAX], upper[TEXT_MAX], start[TEXT_MAX];
 } design_meta;
 
@@ -104,25 +104,27 @@ struct sidetrack_problem_s {
   sidetrack_optimiser_options opt;
   char digest[17];
   size_t nkeys;
-  origin_t *origin;   /* per key of the table: where it was last assigned */
-  char **names;       /* owned strings (file paths, --set texts) origins point to */
+  origin_t *origin; /* per key of the table: where it was last assigned */
+  char **names;     /* owned strings (file paths, --set texts) origins point to */
   size_t nnames, capnames;
-  char *path;         /* the problem file as given to load */
+  char *path;               /* the problem file as given to load */
   char *name, *description; /* [problem] name, description (stored, unused) */
   char errmsg[ERRLEN];
 };
 
-static sidetrack_status seterr(sidetrack_problem pb, sidetrack_status st, const char *file,
-                               int line, const char *key, const char *fmt, ...) ST_PRINTF(6, 7);
+static sidetrack_status seterr(sidetrack_problem pb, sidetrack_status st, const char *file, int line,
+                               const char *key, const char *fmt, ...) ST_PRINTF(6, 7);
 
-static sidetrack_status seterr(sidetrack_problem pb, sidetrack_status st, const char *file,
-                               int line, const char *key, const char *fmt, ...) {
+static sidetrack_status seterr(sidetrack_problem pb, sidetrack_status st, const char *file, int line,
+                               const char *key, const char *fmt, ...) {
   size_t used = 0;
   char *m = pb->errmsg;
   int w = 0;
   m[0] = '\0';
-  if (file && line > 0) w = snprintf(m, ERRLEN, "%s:%d: ", file, line);
-  else if (file) w = snprintf(m, ERRLEN, "%s: ", file);
+  if (file && line > 0)
+    w = snprintf(m, ERRLEN, "%s:%d: ", file, line);
+  else if (file)
+    w = snprintf(m, ERRLEN, "%s: ", file);
   if (w > 0) used = (size_t)w < ERRLEN ? (size_t)w : ERRLEN - 1;
   if (key && used < ERRLEN) {
     w = snprintf(m + used, ERRLEN - used, "%s: ", key);
@@ -195,9 +197,7 @@ void sidetrack_problem_destroy(sidetrack_problem pb) {
   free(pb);
 }
 
-const sidetrack_params *sidetrack_problem_params(const sidetrack_problem pb) {
-  return pb ? &pb->p : NULL;
-}
+const sidetrack_params *sidetrack_problem_params(const sidetrack_problem pb) { return pb ? &pb->p : NULL; }
 
 const char *sidetrack_problem_path(const sidetrack_problem pb) { return pb ? pb->path : NULL; }
 
@@ -272,11 +272,10 @@ static size_t param_sections(secname *out, size_t max) {
  * and applies a value in file order, after the base file. */
 typedef struct frame frame;
 
-typedef sidetrack_status (*extra_check_fn)(const frame *f, const char *name, const char *value,
-                                           char *key, size_t keylen, char *why, size_t whylen);
-typedef sidetrack_status (*extra_apply_fn)(sidetrack_problem pb, const char *file, int line,
-                                           const char *name, const char *value, char *why,
-                                           size_t whylen);
+typedef sidetrack_status (*extra_check_fn)(const frame *f, const char *name, const char *value, char *key,
+                                           size_t keylen, char *why, size_t whylen);
+typedef sidetrack_status (*extra_apply_fn)(sidetrack_problem pb, const char *file, int line, const char *name,
+                                           const char *value, char *why, size_t whylen);
 typedef void (*extra_clear_fn)(sidetrack_problem pb);
 
 typedef struct {
@@ -287,14 +286,15 @@ typedef struct {
   extra_apply_fn apply;
 } extra_section;
 
-static sidetrack_status problem_apply(sidetrack_problem pb, const char *file, int line,
-                                      const char *name, const char *value, char *why,
-                                      size_t whylen) {
+static sidetrack_status problem_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                      const char *value, char *why, size_t whylen) {
   (void)file, (void)line;
   char **dst = NULL;
   if (strcmp(name, "base") == 0) return SIDETRACK_OK; /* handled while loading */
-  if (strcmp(name, "name") == 0) dst = &pb->name;
-  else if (strcmp(name, "description") == 0) dst = &pb->description;
+  if (strcmp(name, "name") == 0)
+    dst = &pb->name;
+  else if (strcmp(name, "description") == 0)
+    dst = &pb->description;
   else {
     st_msg(why, whylen, "unknown key");
     return SIDETRACK_EKEY;
@@ -310,34 +310,38 @@ static sidetrack_status problem_apply(sidetrack_problem pb, const char *file, in
 }
 
 static const char *const problem_keys[] = {"base", "name", "description", NULL};
-static const char *const optimiser_keys[] = {
-    "algorithm", "local_algorithm", "max_evaluations", "xtol_rel",   "ftol_rel",
-    "max_time",  "initial_step",    "seed",            "starts",     "max_consecutive_failures",
-    NULL};
+static const char *const optimiser_keys[] = {"algorithm",
+                                             "local_algorithm",
+                                             "max_evaluations",
+                                             "xtol_rel",
+                                             "ftol_rel",
+                                             "max_time",
+                                             "initial_step",
+                                             "seed",
+                                             "starts",
+                                             "max_consecutive_failures",
+                                             NULL};
 
 /* defined with the file loading below */
-static sidetrack_status design_check(const frame *f, const char *name, const char *value,
-                                     char *key, size_t keylen, char *why, size_t whylen);
-static sidetrack_status design_apply(sidetrack_problem pb, const char *file, int line,
-                                     const char *name, const char *value, char *why, size_t whylen);
+static sidetrack_status design_check(const frame *f, const char *name, const char *value, char *key,
+                                     size_t keylen, char *why, size_t whylen);
+static sidetrack_status design_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                     const char *value, char *why, size_t whylen);
 static void design_clear(sidetrack_problem pb);
-static sidetrack_status objective_check(const frame *f, const char *name, const char *value,
-                                        char *key, size_t keylen, char *why, size_t whylen);
-static sidetrack_status objective_apply(sidetrack_problem pb, const char *file, int line,
-                                        const char *name, const char *value, char *why,
-                                        size_t whylen);
+static sidetrack_status objective_check(const frame *f, const char *name, const char *value, char *key,
+                                        size_t keylen, char *why, size_t whylen);
+static sidetrack_status objective_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                        const char *value, char *why, size_t whylen);
 static void objective_clear(sidetrack_problem pb);
-static sidetrack_status constraint_check(const frame *f, const char *name, const char *value,
-                                         char *key, size_t keylen, char *why, size_t whylen);
-static sidetrack_status constraint_apply(sidetrack_problem pb, const char *file, int line,
-                                         const char *name, const char *value, char *why,
-                                         size_t whylen);
+static sidetrack_status constraint_check(const frame *f, const char *name, const char *value, char *key,
+                                         size_t keylen, char *why, size_t whylen);
+static sidetrack_status constraint_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                         const char *value, char *why, size_t whylen);
 static void constraint_clear(sidetrack_problem pb);
-static sidetrack_status optimiser_check(const frame *f, const char *name, const char *value,
-                                        char *key, size_t keylen, char *why, size_t whylen);
-static sidetrack_status optimiser_apply(sidetrack_problem pb, const char *file, int line,
-                                        const char *name, const char *value, char *why,
-                                        size_t whylen);
+static sidetrack_status optimiser_check(const frame *f, const char *name, const char *value, char *key,
+                                        size_t keylen, char *why, size_t whylen);
+static sidetrack_status optimiser_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                        const char *value, char *why, size_t whylen);
 
 static const extra_section extra_sections[] = {
     {"problem", problem_keys, NULL, NULL, problem_apply},
@@ -364,9 +368,12 @@ static int section_find(const sections *S, const char *name, size_t len) {
 }
 
 static void section_name(const sections *S, int idx, char *buf, size_t n) {
-  if (idx < 0) snprintf(buf, n, "?");
-  else if ((size_t)idx < S->nps) snprintf(buf, n, "%.*s", (int)S->ps[idx].len, S->ps[idx].name);
-  else snprintf(buf, n, "%s", extra_sections[(size_t)idx - S->nps].section);
+  if (idx < 0)
+    snprintf(buf, n, "?");
+  else if ((size_t)idx < S->nps)
+    snprintf(buf, n, "%.*s", (int)S->ps[idx].len, S->ps[idx].name);
+  else
+    snprintf(buf, n, "%s", extra_sections[(size_t)idx - S->nps].section);
 }
 
 /* " (did you mean [tool]?)" or "". */
@@ -408,8 +415,10 @@ static void suggest_key(const sections *S, int sec, const char *name, char *buf,
       if (d < best_same) best_same = d, snprintf(same, sizeof same, "%s", ks[i]);
     }
   }
-  if (same[0]) snprintf(buf, n, " (did you mean '%s'?)", same);
-  else if (other[0]) snprintf(buf, n, " (did you mean '%s'?)", other);
+  if (same[0])
+    snprintf(buf, n, " (did you mean '%s'?)", same);
+  else if (other[0])
+    snprintf(buf, n, " (did you mean '%s'?)", other);
 }
 
 /* Nearest full key for a --set key ("tool.L11" or a bare "L1"). */
@@ -445,13 +454,13 @@ struct frame {
   const char *file; /* as shown in messages; kept by the handle */
   const char *data;
   size_t len, pos;
-  int line;         /* physical line last handed to inih */
-  int cur;          /* current section index, -1 before the first header */
-  int content;      /* saw a section header or a key */
+  int line;    /* physical line last handed to inih */
+  int cur;     /* current section index, -1 before the first header */
+  int content; /* saw a section header or a key */
   sidetrack_status st;
   entry *entries;
   size_t n, cap;
-  size_t base;      /* index of the [problem] base entry, or (size_t)-1 */
+  size_t base;              /* index of the [problem] base entry, or (size_t)-1 */
   unsigned long long fseen; /* bit i: this file has a header of section i */
 };
 
@@ -472,8 +481,8 @@ static void guess_key(const frame *f, const char *s, size_t n, char *buf, size_t
   size_t k = 0;
   buf[0] = '\0';
   while (k < n && k < MAX_NAME &&
-         ((s[k] >= 'a' && s[k] <= 'z') || (s[k] >= 'A' && s[k] <= 'Z') ||
-          (s[k] >= '0' && s[k] <= '9') || s[k] == '_' || s[k] == '.' || s[k] == '-'))
+         ((s[k] >= 'a' && s[k] <= 'z') || (s[k] >= 'A' && s[k] <= 'Z') || (s[k] >= '0' && s[k] <= '9') ||
+          s[k] == '_' || s[k] == '.' || s[k] == '-'))
     k++;
   if (k == 0 || f->cur < 0) return;
   if (k < n && !(is_blank(s[k]) || s[k] == '=' || s[k] == ':')) return;
@@ -499,16 +508,15 @@ static size_t bad_byte(const char *s, size_t n) {
     if (len == 0 || i + len > n) return i;
     for (size_t j = 1; j < len; j++)
       if ((u[i + j] & 0xc0) != 0x80) return i;
-    if ((c == 0xe0 && u[i + 1] < 0xa0) || (c == 0xed && u[i + 1] >= 0xa0) ||
-        (c == 0xf0 && u[i + 1] < 0x90) || (c == 0xf4 && u[i + 1] >= 0x90))
+    if ((c == 0xe0 && u[i + 1] < 0xa0) || (c == 0xed && u[i + 1] >= 0xa0) || (c == 0xf0 && u[i + 1] < 0x90) ||
+        (c == 0xf4 && u[i + 1] >= 0x90))
       return i; /* overlong, surrogate, beyond U+10FFFF */
     i += len;
   }
   return n;
 }
 
-static char *fail_line(frame *f, sidetrack_status st, const char *key, const char *fmt, ...)
-    ST_PRINTF(4, 5);
+static char *fail_line(frame *f, sidetrack_status st, const char *key, const char *fmt, ...) ST_PRINTF(4, 5);
 
 static char *fail_line(frame *f, sidetrack_status st, const char *key, const char *fmt, ...) {
   char why[1024];
@@ -537,8 +545,7 @@ static char *reader(char *str, int num, void *stream) {
   size_t bad = bad_byte(s, n);
   if (bad < n && s[bad] == '\r')
     return fail_line(f, SIDETRACK_ESYNTAX, NULL,
-                     "carriage return inside a line at column %zu (use LF or CRLF line ends)",
-                     bad + 1);
+                     "carriage return inside a line at column %zu (use LF or CRLF line ends)", bad + 1);
   if (bad < n)
     return fail_line(f, SIDETRACK_ESYNTAX, NULL,
                      "binary data, not a text problem file (byte 0x%02x at column %zu)",
@@ -592,8 +599,7 @@ static char *reader(char *str, int num, void *stream) {
     char sec[MAX_NAME + 1];
     section_name(&f->ls->S, f->cur, sec, sizeof sec);
     if (!eq && strcmp(sec, "constraints") == 0)
-      return fail_line(f, SIDETRACK_ESYNTAX, key,
-                       "missing '=': expected METRIC <= BOUND or METRIC >= BOUND");
+      return fail_line(f, SIDETRACK_ESYNTAX, key, "missing '=': expected METRIC <= BOUND or METRIC >= BOUND");
     return fail_line(f, SIDETRACK_ESYNTAX, key, "%s (expected 'KEY = VALUE' or '[section]')",
                      colon ? "':' is not an assignment, use '='" : "missing '='");
   }
@@ -637,8 +643,10 @@ static int handler(void *user, const char *section, const char *name, const char
   }
   const extra_section *x = (size_t)sec < S->nps ? NULL : &extra_sections[(size_t)sec - S->nps];
   int known = 0;
-  if (!x) known = sidetrack_param_find(key) != NULL;
-  else if (!x->keys) known = 1; /* x->check knows the names */
+  if (!x)
+    known = sidetrack_param_find(key) != NULL;
+  else if (!x->keys)
+    known = 1; /* x->check knows the names */
   else {
     for (size_t i = 0; x->keys[i]; i++)
       if (strcmp(x->keys[i], name) == 0) known = 1;
@@ -651,8 +659,7 @@ static int handler(void *user, const char *section, const char *name, const char
   if (!x || x->keys)
     for (size_t i = 0; i < f->n; i++)
       if (strcmp(f->entries[i].section, section) == 0 && strcmp(f->entries[i].name, name) == 0) {
-        fail_line(f, SIDETRACK_ESYNTAX, key, "duplicate key, first set on line %d",
-                  f->entries[i].line);
+        fail_line(f, SIDETRACK_ESYNTAX, key, "duplicate key, first set on line %d", f->entries[i].line);
         return 0;
       }
   if (x && x->check) {
@@ -686,8 +693,7 @@ static int handler(void *user, const char *section, const char *name, const char
 }
 
 /* Read a whole file into memory. */
-static sidetrack_status read_all(const char *path, char **data, size_t *len, char *why,
-                                 size_t whylen) {
+static sidetrack_status read_all(const char *path, char **data, size_t *len, char *why, size_t whylen) {
   *data = NULL, *len = 0;
   FILE *fp = fopen(path, "rb");
   if (!fp) {
@@ -744,7 +750,8 @@ static char *resolve_base(const char *from, const char *base) {
 }
 
 static void free_entries(frame *f) {
-  for (size_t i = 0; i < f->n; i++) free(f->entries[i].section), free(f->entries[i].name), free(f->entries[i].value);
+  for (size_t i = 0; i < f->n; i++)
+    free(f->entries[i].section), free(f->entries[i].name), free(f->entries[i].value);
   free(f->entries);
   f->entries = NULL, f->n = f->cap = 0;
 }
@@ -806,8 +813,7 @@ static sidetrack_status parse_design(const char *name, const char *value, design
     return SIDETRACK_EINVAL;
   }
   if (info->choices) {
-    st_msg(why, whylen, "not a numeric key (it may be '%s'), it cannot be a design variable",
-           info->choices);
+    st_msg(why, whylen, "not a numeric key (it may be '%s'), it cannot be a design variable", info->choices);
     return SIDETRACK_EINVAL;
   }
   const char *fields[3];
@@ -865,8 +871,8 @@ static sidetrack_status parse_design(const char *name, const char *value, design
   return SIDETRACK_OK;
 }
 
-static sidetrack_status design_check(const frame *f, const char *name, const char *value,
-                                     char *key, size_t keylen, char *why, size_t whylen) {
+static sidetrack_status design_check(const frame *f, const char *name, const char *value, char *key,
+                                     size_t keylen, char *why, size_t whylen) {
   (void)key, (void)keylen;
   design_item d;
   sidetrack_status st = parse_design(name, value, &d, why, whylen);
@@ -888,9 +894,8 @@ static sidetrack_status design_check(const frame *f, const char *name, const cha
   return SIDETRACK_OK;
 }
 
-static sidetrack_status design_apply(sidetrack_problem pb, const char *file, int line,
-                                     const char *name, const char *value, char *why,
-                                     size_t whylen) {
+static sidetrack_status design_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                     const char *value, char *why, size_t whylen) {
   design_item d;
   sidetrack_status st = parse_design(name, value, &d, why, whylen);
   if (st != SIDETRACK_OK) return st;
@@ -925,16 +930,18 @@ static sidetrack_status parse_objective(const char *name, const char *value, sid
   else if (strcmp(w, "maximize") == 0 || strcmp(w, "maximise") == 0 || strcmp(w, "max") == 0)
     o->sense = SIDETRACK_MAXIMIZE;
   else {
-    if (w[0]) st_msg(why, whylen, "'%s' is not minimize or maximize (or min, max, minimise, maximise)", w);
-    else st_msg(why, whylen, "empty value (expected minimize or maximize)");
+    if (w[0])
+      st_msg(why, whylen, "'%s' is not minimize or maximize (or min, max, minimise, maximise)", w);
+    else
+      st_msg(why, whylen, "empty value (expected minimize or maximize)");
     return SIDETRACK_ESYNTAX;
   }
   snprintf(o->metric, sizeof o->metric, "%s", name);
   return SIDETRACK_OK;
 }
 
-static sidetrack_status objective_check(const frame *f, const char *name, const char *value,
-                                        char *key, size_t keylen, char *why, size_t whylen) {
+static sidetrack_status objective_check(const frame *f, const char *name, const char *value, char *key,
+                                        size_t keylen, char *why, size_t whylen) {
   (void)key, (void)keylen;
   sidetrack_objective o;
   sidetrack_status st = parse_objective(name, value, &o, why, whylen);
@@ -960,9 +967,8 @@ static sidetrack_status objective_check(const frame *f, const char *name, const 
   return SIDETRACK_OK;
 }
 
-static sidetrack_status objective_apply(sidetrack_problem pb, const char *file, int line,
-                                        const char *name, const char *value, char *why,
-                                        size_t whylen) {
+static sidetrack_status objective_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                        const char *value, char *why, size_t whylen) {
   sidetrack_objective o;
   sidetrack_status st = parse_objective(name, value, &o, why, whylen);
   if (st != SIDETRACK_OK) return st;
@@ -1022,9 +1028,8 @@ static sidetrack_status parse_constraint(const char *name, const char *value, si
   }
   while (is_blank(*end)) end++;
   if (*end) {
-    st_msg(why, whylen,
-           "bound '%s': a bare number in the unit the metric's name carries (%s), no unit",
-           v, metric);
+    st_msg(why, whylen, "bound '%s': a bare number in the unit the metric's name carries (%s), no unit", v,
+           metric);
     return SIDETRACK_EUNIT;
   }
   snprintf(c->metric, sizeof c->metric, "%s", metric);
@@ -1033,8 +1038,8 @@ static sidetrack_status parse_constraint(const char *name, const char *value, si
   return SIDETRACK_OK;
 }
 
-static sidetrack_status constraint_check(const frame *f, const char *name, const char *value,
-                                         char *key, size_t keylen, char *why, size_t whylen) {
+static sidetrack_status constraint_check(const frame *f, const char *name, const char *value, char *key,
+                                         size_t keylen, char *why, size_t whylen) {
   char metric[MAX_NAME + 1];
   constraint_metric(name, metric, sizeof metric);
   snprintf(key, keylen, "constraints.%s", metric[0] ? metric : name);
@@ -1057,8 +1062,8 @@ static sidetrack_status constraint_check(const frame *f, const char *name, const
     }
     double lo = c.op == SIDETRACK_GE ? c.bound : o.bound, hi = c.op == SIDETRACK_LE ? c.bound : o.bound;
     if (lo > hi) {
-      st_msg(why, whylen, "%s %s %g contradicts %s %s %g on line %d: no value satisfies both",
-             c.metric, c.op == SIDETRACK_LE ? "<=" : ">=", c.bound, o.metric,
+      st_msg(why, whylen, "%s %s %g contradicts %s %s %g on line %d: no value satisfies both", c.metric,
+             c.op == SIDETRACK_LE ? "<=" : ">=", c.bound, o.metric,
              o.op == SIDETRACK_LE ? "<=" : ">=", o.bound, e->line);
       return SIDETRACK_EINVAL;
     }
@@ -1070,9 +1075,8 @@ static sidetrack_status constraint_check(const frame *f, const char *name, const
   return SIDETRACK_OK;
 }
 
-static sidetrack_status constraint_apply(sidetrack_problem pb, const char *file, int line,
-                                         const char *name, const char *value, char *why,
-                                         size_t whylen) {
+static sidetrack_status constraint_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                         const char *value, char *why, size_t whylen) {
   sidetrack_constraint c;
   sidetrack_status st = parse_constraint(name, value, &c, why, whylen);
   if (st != SIDETRACK_OK) return st;
@@ -1088,8 +1092,8 @@ static sidetrack_status constraint_apply(sidetrack_problem pb, const char *file,
 static void constraint_clear(sidetrack_problem pb) { pb->ncon = 0; }
 
 /* A decimal integer, all of the text; negative only when allowed. */
-static sidetrack_status parse_integer(const char *text, int allow_negative, long *out,
-                                      unsigned long *uout, char *why, size_t whylen) {
+static sidetrack_status parse_integer(const char *text, int allow_negative, long *out, unsigned long *uout,
+                                      char *why, size_t whylen) {
   char v[128];
   trim_copy(text, strlen(text), v, sizeof v);
   const char *p = v;
@@ -1106,8 +1110,10 @@ static sidetrack_status parse_integer(const char *text, int allow_negative, long
     return SIDETRACK_ESYNTAX;
   }
   errno = 0;
-  if (allow_negative) *out = strtol(v, NULL, 10);
-  else *uout = strtoul(v, NULL, 10);
+  if (allow_negative)
+    *out = strtol(v, NULL, 10);
+  else
+    *uout = strtoul(v, NULL, 10);
   if (errno == ERANGE) {
     st_msg(why, whylen, "'%s' is out of range", v);
     return SIDETRACK_ESYNTAX;
@@ -1117,8 +1123,8 @@ static sidetrack_status parse_integer(const char *text, int allow_negative, long
 
 /* Set one [optimiser] key of o and check it with the one validation
  * function; why gets the reason without the "optimiser.KEY: " prefix. */
-static sidetrack_status set_option(sidetrack_optimiser_options *o, const char *name,
-                                   const char *value, char *why, size_t whylen) {
+static sidetrack_status set_option(sidetrack_optimiser_options *o, const char *name, const char *value,
+                                   char *why, size_t whylen) {
   sidetrack_status st = SIDETRACK_OK;
   long l = 0;
   unsigned long u = 0;
@@ -1146,9 +1152,9 @@ static sidetrack_status set_option(sidetrack_optimiser_options *o, const char *n
     }
     if (st == SIDETRACK_OK) *(name[0] == 's' ? &o->starts : &o->max_consecutive_failures) = (int)l;
   } else {
-    double *dst = strcmp(name, "xtol_rel") == 0   ? &o->xtol_rel
-                  : strcmp(name, "ftol_rel") == 0 ? &o->ftol_rel
-                  : strcmp(name, "max_time") == 0 ? &o->max_time
+    double *dst = strcmp(name, "xtol_rel") == 0       ? &o->xtol_rel
+                  : strcmp(name, "ftol_rel") == 0     ? &o->ftol_rel
+                  : strcmp(name, "max_time") == 0     ? &o->max_time
                   : strcmp(name, "initial_step") == 0 ? &o->initial_step
                                                       : NULL;
     if (!dst) {
@@ -1156,8 +1162,8 @@ static sidetrack_status set_option(sidetrack_optimiser_options *o, const char *n
       return SIDETRACK_EKEY;
     }
     double v;
-    st = sidetrack_parse_quantity(value, dst == &o->max_time ? SIDETRACK_DIM_TIME : SIDETRACK_DIM_NONE,
-                                  &v, why, whylen);
+    st = sidetrack_parse_quantity(value, dst == &o->max_time ? SIDETRACK_DIM_TIME : SIDETRACK_DIM_NONE, &v,
+                                  why, whylen);
     if (st == SIDETRACK_OK) *dst = v;
   }
   if (st != SIDETRACK_OK) return st;
@@ -1170,17 +1176,16 @@ static sidetrack_status set_option(sidetrack_optimiser_options *o, const char *n
   return st;
 }
 
-static sidetrack_status optimiser_check(const frame *f, const char *name, const char *value,
-                                        char *key, size_t keylen, char *why, size_t whylen) {
+static sidetrack_status optimiser_check(const frame *f, const char *name, const char *value, char *key,
+                                        size_t keylen, char *why, size_t whylen) {
   (void)f, (void)key, (void)keylen;
   sidetrack_optimiser_options o;
   sidetrack_optimiser_options_preset(&o, "default");
   return set_option(&o, name, value, why, whylen);
 }
 
-static sidetrack_status optimiser_apply(sidetrack_problem pb, const char *file, int line,
-                                        const char *name, const char *value, char *why,
-                                        size_t whylen) {
+static sidetrack_status optimiser_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                        const char *value, char *why, size_t whylen) {
   (void)file, (void)line;
   sidetrack_optimiser_options o = pb->opt;
   sidetrack_status st = set_option(&o, name, value, why, whylen);
@@ -1190,8 +1195,7 @@ static sidetrack_status optimiser_apply(sidetrack_problem pb, const char *file, 
 
 /* Load one file (and its bases) into ls->pb->p. from/from_line: the
  * [problem] base line that names this file, NULL for the top file. */
-static sidetrack_status load_file(load_state *ls, const char *path, const char *from,
-                                  int from_line) {
+static sidetrack_status load_file(load_state *ls, const char *path, const char *from, int from_line) {
   sidetrack_problem pb = ls->pb;
   char why[1024];
   const char *file = keep(pb, path);
@@ -1203,14 +1207,12 @@ static sidetrack_status load_file(load_state *ls, const char *path, const char *
   if (stat(path, &sb) != 0) {
     int e = errno;
     if (from)
-      return seterr(pb, SIDETRACK_EIO, from, from_line, "problem.base", "cannot open '%s': %s",
-                    path, strerror(e));
+      return seterr(pb, SIDETRACK_EIO, from, from_line, "problem.base", "cannot open '%s': %s", path,
+                    strerror(e));
     return seterr(pb, SIDETRACK_EIO, path, 0, NULL, "cannot open: %s", strerror(e));
   }
   if (S_ISDIR(sb.st_mode)) {
-    if (from)
-      return seterr(pb, SIDETRACK_EIO, from, from_line, "problem.base", "'%s' is a directory",
-                    path);
+    if (from) return seterr(pb, SIDETRACK_EIO, from, from_line, "problem.base", "'%s' is a directory", path);
     return seterr(pb, SIDETRACK_EIO, path, 0, NULL, "cannot read: is a directory");
   }
   for (int i = 0; i < ls->depth; i++)
@@ -1223,15 +1225,14 @@ static sidetrack_status load_file(load_state *ls, const char *path, const char *
         if (w < 0 || (size_t)w >= sizeof chain - used) break;
         used += (size_t)w;
       }
-      return seterr(pb, SIDETRACK_ESYNTAX, from, from_line, "problem.base",
-                    "base file cycle: %s%s", chain, path);
+      return seterr(pb, SIDETRACK_ESYNTAX, from, from_line, "problem.base", "base file cycle: %s%s", chain,
+                    path);
     }
   char *data;
   size_t len;
   sidetrack_status st = read_all(path, &data, &len, why, sizeof why);
   if (st != SIDETRACK_OK) {
-    if (from)
-      return seterr(pb, st, from, from_line, "problem.base", "'%s': %s", path, why);
+    if (from) return seterr(pb, st, from, from_line, "problem.base", "'%s': %s", path, why);
     return seterr(pb, st, path, 0, NULL, "%s", why);
   }
 
@@ -1245,7 +1246,8 @@ static sidetrack_status load_file(load_state *ls, const char *path, const char *
   /* 1: parse and check */
   int rc = ini_parse_stream(reader, &f, handler, &f);
   st = f.st;
-  if (st == SIDETRACK_OK && rc == -2) st = seterr(pb, SIDETRACK_ENOMEM, file, 0, NULL, "out of memory");
+  if (st == SIDETRACK_OK && rc == -2)
+    st = seterr(pb, SIDETRACK_ENOMEM, file, 0, NULL, "out of memory");
   else if (st == SIDETRACK_OK && rc != 0)
     st = seterr(pb, SIDETRACK_ESYNTAX, file, rc, NULL, "syntax error");
   if (st == SIDETRACK_OK && !f.content)
@@ -1258,8 +1260,10 @@ static sidetrack_status load_file(load_state *ls, const char *path, const char *
       st = seterr(pb, SIDETRACK_ESYNTAX, file, b->line, "problem.base", "empty file name");
     } else {
       char *bp = resolve_base(file, b->value);
-      if (!bp) st = seterr(pb, SIDETRACK_ENOMEM, file, b->line, "problem.base", "out of memory");
-      else st = load_file(ls, bp, file, b->line);
+      if (!bp)
+        st = seterr(pb, SIDETRACK_ENOMEM, file, b->line, "problem.base", "out of memory");
+      else
+        st = load_file(ls, bp, file, b->line);
       free(bp);
     }
   }
@@ -1267,8 +1271,7 @@ static sidetrack_status load_file(load_state *ls, const char *path, const char *
   /* 3: this file's values, in file order; a list section of this file
    * replaces the base's list */
   for (size_t x = 0; st == SIDETRACK_OK && x < NEXTRA; x++)
-    if (extra_sections[x].clear && (f.fseen & (1ull << (ls->S.nps + x))))
-      extra_sections[x].clear(pb);
+    if (extra_sections[x].clear && (f.fseen & (1ull << (ls->S.nps + x)))) extra_sections[x].clear(pb);
   for (size_t i = 0; st == SIDETRACK_OK && i < f.n; i++) {
     const entry *e = &f.entries[i];
     char key[2 * MAX_NAME + 2];
@@ -1280,8 +1283,8 @@ static sidetrack_status load_file(load_state *ls, const char *path, const char *
       size_t k = key_index(key);
       if (st == SIDETRACK_OK && k < pb->nkeys) pb->origin[k] = (origin_t){file, e->line};
     } else if (sec >= 0) {
-      st = extra_sections[(size_t)sec - ls->S.nps].apply(pb, file, e->line, e->name, e->value,
-                                                         why, sizeof why);
+      st = extra_sections[(size_t)sec - ls->S.nps].apply(pb, file, e->line, e->name, e->value, why,
+                                                         sizeof why);
     } else {
       st = SIDETRACK_EKEY;
       st_msg(why, sizeof why, "unknown section [%s]", e->section);
@@ -1319,7 +1322,8 @@ sidetrack_status sidetrack_problem_load(sidetrack_problem pb, const char *path) 
     int first = -1;
     for (size_t i = 0; i < ls.S.nps; i++) {
       if (ls.seen & (1ull << i)) continue;
-      if (first < 0) first = (int)i;
+      if (first < 0)
+        first = (int)i;
       else {
         int w = snprintf(missing + used, sizeof missing - used, "%s[%.*s]", nmiss > 1 ? ", " : "",
                          (int)ls.S.ps[i].len, ls.S.ps[i].name);
@@ -1328,9 +1332,8 @@ sidetrack_status sidetrack_problem_load(sidetrack_problem pb, const char *path) 
       nmiss++;
     }
     if (first >= 0)
-      st = seterr(pb, SIDETRACK_EKEY, path, 0, NULL, "missing section [%.*s]%s%s%s",
-                  (int)ls.S.ps[first].len, ls.S.ps[first].name, nmiss > 1 ? " (also missing " : "",
-                  missing, nmiss > 1 ? ")" : "");
+      st = seterr(pb, SIDETRACK_EKEY, path, 0, NULL, "missing section [%.*s]%s%s%s", (int)ls.S.ps[first].len,
+                  ls.S.ps[first].name, nmiss > 1 ? " (also missing " : "", missing, nmiss > 1 ? ")" : "");
   }
   if (st != SIDETRACK_OK) {
     /* keep the message and the path; the parameters go back to the preset */
@@ -1391,7 +1394,7 @@ static int mentions(const char *msg, const char *word) {
   size_t wl = strlen(word);
   for (const char *p = strstr(msg, word); p; p = strstr(p + 1, word)) {
     char before = p == msg ? ' ' : p[-1], after = p[wl];
-#define ST_WORDCHAR(c) \
+#define ST_WORDCHAR(c)                                                                     \
   ((c) == '.' || (c) == '_' || ((c) >= 'a' && (c) <= 'z') || ((c) >= 'A' && (c) <= 'Z') || \
    ((c) >= '0' && (c) <= '9'))
     if (!ST_WORDCHAR(before) && !ST_WORDCHAR(after)) return 1;
@@ -1450,10 +1453,9 @@ static sidetrack_status validate(sidetrack_problem pb, int study) {
     sidetrack_params_format(&ref, name, def, sizeof def);
     if (strcmp(now, def) == 0) continue;
     int w = pb->origin[i].line > 0
-                ? snprintf(also + used, sizeof also - used, "; %s set at %s:%d", name,
-                           pb->origin[i].file, pb->origin[i].line)
-                : snprintf(also + used, sizeof also - used, "; %s set by %s", name,
-                           pb->origin[i].file);
+                ? snprintf(also + used, sizeof also - used, "; %s set at %s:%d", name, pb->origin[i].file,
+                           pb->origin[i].line)
+                : snprintf(also + used, sizeof also - used, "; %s set by %s", name, pb->origin[i].file);
     if (w > 0 && (size_t)w < sizeof also - used) used += (size_t)w;
   }
   if (o.file) return seterr(pb, st, o.file, o.line, NULL, "%s%s", why, also);
@@ -1477,8 +1479,7 @@ static void resolve_starts(sidetrack_problem pb) {
   for (size_t i = 0; i < pb->ndesign; i++) {
     if (pb->dmeta[i].has_start) continue;
     double v;
-    pb->design[i].start =
-        sidetrack_params_get(&pb->p, pb->design[i].key, &v) == SIDETRACK_OK ? v : NAN;
+    pb->design[i].start = sidetrack_params_get(&pb->p, pb->design[i].key, &v) == SIDETRACK_OK ? v : NAN;
   }
 }
 
@@ -1524,8 +1525,7 @@ static sidetrack_status validate_study(sidetrack_problem pb) {
   if (pb->nobj == 0) {
     if (pb->path && m0->file && strcmp(pb->path, m0->file) != 0)
       return seterr(pb, SIDETRACK_EKEY, pb->path, 0, NULL,
-                    "[design] given but no [objective] (design from %s:%d)", m0->file,
-                    pb->design[0].line);
+                    "[design] given but no [objective] (design from %s:%d)", m0->file, pb->design[0].line);
     return seterr(pb, SIDETRACK_EKEY, pb->path, 0, NULL, "[design] given but no [objective]");
   }
   char key[2 * MAX_NAME + 2];
@@ -1538,9 +1538,12 @@ static sidetrack_status validate_study(sidetrack_problem pb) {
       size_t k = key_index(d->key);
       origin_t o = k < pb->nkeys ? pb->origin[k] : (origin_t){NULL, 0};
       char from[600];
-      if (o.file && o.line > 0) snprintf(from, sizeof from, "set at %s:%d", o.file, o.line);
-      else if (o.file) snprintf(from, sizeof from, "set by %s", o.file);
-      else snprintf(from, sizeof from, "the preset");
+      if (o.file && o.line > 0)
+        snprintf(from, sizeof from, "set at %s:%d", o.file, o.line);
+      else if (o.file)
+        snprintf(from, sizeof from, "set by %s", o.file);
+      else
+        snprintf(from, sizeof from, "the preset");
       return seterr(pb, SIDETRACK_EINVAL, m->file, d->line, key,
                     "start %g %s (the model value, %s) is outside [%s, %s]; give a START or "
                     "change the bounds",
@@ -1549,7 +1552,8 @@ static sidetrack_status validate_study(sidetrack_problem pb) {
   }
   /* the start point */
   sidetrack_params q = pb->p;
-  for (size_t i = 0; i < pb->ndesign; i++) sidetrack_params_set_si(&q, pb->design[i].key, pb->design[i].start);
+  for (size_t i = 0; i < pb->ndesign; i++)
+    sidetrack_params_set_si(&q, pb->design[i].key, pb->design[i].start);
   why[0] = '\0';
   st = sidetrack_params_validate(&q, why, sizeof why);
   if (st != SIDETRACK_OK) {
@@ -1563,8 +1567,7 @@ static sidetrack_status validate_study(sidetrack_problem pb) {
       if (pb->dmeta[i].has_start) blame = i, found = 1;
     snprintf(key, sizeof key, "design.%s", pb->design[blame].key);
     return seterr(pb, st, pb->dmeta[blame].file, pb->design[blame].line, key,
-                  "the start point (every design variable at its start) is not a valid model: %s",
-                  why);
+                  "the start point (every design variable at its start) is not a valid model: %s", why);
   }
   /* each bound */
   for (size_t i = 0; i < pb->ndesign; i++) {

@@ -24,7 +24,7 @@ struct sidetrack_sim_s {
   int have_series[SIDETRACK_NSTAGES];
   st_stage stage[SIDETRACK_NSTAGES];
   st_observer obs[SIDETRACK_NSTAGES];
-  sidetrack_params params;            /* the stages point at this copy */
+  sidetrack_params params; /* the stages point at this copy */
   char err[512];
 };
 
@@ -120,8 +120,7 @@ sidetrack_status sidetrack_sim_run_stage(sidetrack_sim sim, const sidetrack_para
   return run_stage(sim, stage, &res->stage[stage - 1]);
 }
 
-sidetrack_status sidetrack_sim_run(sidetrack_sim sim, const sidetrack_params *p,
-                                   sidetrack_result *res) {
+sidetrack_status sidetrack_sim_run(sidetrack_sim sim, const sidetrack_params *p, sidetrack_result *res) {
   if (!res) return SIDETRACK_EINVAL;
   sidetrack_status st = prepare(sim, p);
   if (st != SIDETRACK_OK) return st;
@@ -187,19 +186,18 @@ sidetrack_status sidetrack_sim_run(sidetrack_sim sim, const sidetrack_params *p,
 
 /* ---- recorded series */
 
-static const char *const names1[] = {"t",         "x_A",       "y_A",       "x_B",       "y_B",
-                                     "z_A",       "z_B",       "z_C",       "phi_A",     "phi_B",
-                                     "phi_C",     "x_A_dot",   "y_A_dot",   "x_B_dot",   "y_B_dot",
-                                     "z_A_dot",   "z_B_dot",   "z_C_dot",   "phi_A_dot", "phi_B_dot",
-                                     "phi_C_dot", "W_b",       "T_b"};
-static const char *const units1[] = {"s",   "m",   "m",   "m",   "m",     "m",     "m",     "m",
-                                     "rad", "rad", "rad", "m/s", "m/s",   "m/s",   "m/s",   "m/s",
-                                     "m/s", "m/s", "rad/s", "rad/s", "rad/s", "N", "N*m"};
-static const char *const names2[] = {"t",       "x_A",     "y_A",     "z_A",       "z_B",
-                                     "phi_A",   "phi_B",   "x_A_dot", "y_A_dot",   "z_A_dot",
-                                     "z_B_dot", "phi_A_dot", "phi_B_dot", "W_b",   "T_b"};
-static const char *const units2[] = {"s",   "m",   "m",     "m",     "m",     "rad", "rad", "m/s",
-                                     "m/s", "m/s", "m/s",   "rad/s", "rad/s", "N",   "N*m"};
+static const char *const names1[] = {"t",         "x_A",       "y_A",       "x_B",     "y_B",     "z_A",
+                                     "z_B",       "z_C",       "phi_A",     "phi_B",   "phi_C",   "x_A_dot",
+                                     "y_A_dot",   "x_B_dot",   "y_B_dot",   "z_A_dot", "z_B_dot", "z_C_dot",
+                                     "phi_A_dot", "phi_B_dot", "phi_C_dot", "W_b",     "T_b"};
+static const char *const units1[] = {"s",   "m",   "m",     "m",     "m",     "m",   "m",   "m",
+                                     "rad", "rad", "rad",   "m/s",   "m/s",   "m/s", "m/s", "m/s",
+                                     "m/s", "m/s", "rad/s", "rad/s", "rad/s", "N",   "N*m"};
+static const char *const names2[] = {"t",       "x_A",       "y_A",       "z_A",     "z_B",
+                                     "phi_A",   "phi_B",     "x_A_dot",   "y_A_dot", "z_A_dot",
+                                     "z_B_dot", "phi_A_dot", "phi_B_dot", "W_b",     "T_b"};
+static const char *const units2[] = {"s",   "m",   "m",   "m",     "m",     "rad", "rad", "m/s",
+                                     "m/s", "m/s", "m/s", "rad/s", "rad/s", "N",   "N*m"};
 static const char *const names3[] = {"t", "z_A", "phi_A", "z_A_dot", "phi_A_dot", "W_b", "T_b"};
 static const char *const units3[] = {"s", "m", "rad", "m/s", "rad/s", "N", "N*m"};
 

@@ -35,8 +35,7 @@
 double st_ztop(const st_stage *sm, double t) { return sm->d.v0 * t; }
 double st_phitop(const st_stage *sm, double t) { return sm->p->phi_t0 + sm->d.omega * t; }
 
-sidetrack_status st_stage_init(st_stage *sm, const sidetrack_params *p, int stage, char *msg,
-                               size_t msglen) {
+sidetrack_status st_stage_init(st_stage *sm, const sidetrack_params *p, int stage, char *msg, size_t msglen) {
   memset(sm, 0, sizeof *sm);
   if (stage < 1 || stage > 3) return SIDETRACK_EINVAL;
   sm->p = p;

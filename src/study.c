@@ -9,14 +9,13 @@
 #include <math.h>
 #include <string.h>
 
-static const char *const algorithms[] = {"cobyla", "neldermead", "sbplx", "bobyqa",
-                                         "direct", "crs2",       "isres", "mlsl",  NULL};
+static const char *const algorithms[] = {"cobyla", "neldermead", "sbplx", "bobyqa", "direct",
+                                         "crs2",   "isres",      "mlsl",  NULL};
 static const char *const local_algorithms[] = {"cobyla", "bobyqa", "neldermead", "sbplx", NULL};
 
 #define MAX_STARTS 1024
 
-sidetrack_status sidetrack_optimiser_options_preset(sidetrack_optimiser_options *o,
-                                                    const char *name) {
+sidetrack_status sidetrack_optimiser_options_preset(sidetrack_optimiser_options *o, const char *name) {
   if (!o) return SIDETRACK_EINVAL;
   if (name && strcmp(name, "default") != 0) return SIDETRACK_EINVAL;
   memset(o, 0, sizeof *o);
@@ -51,12 +50,14 @@ static void join(const char *const *list, char *buf, size_t n) {
   }
 }
 
-static sidetrack_status bad_word(char *msg, size_t msglen, const char *key, const char *word,
-                                 size_t n, const char *const *list) {
+static sidetrack_status bad_word(char *msg, size_t msglen, const char *key, const char *word, size_t n,
+                                 const char *const *list) {
   char all[160];
   join(list, all, sizeof all);
-  if (!memchr(word, '\0', n)) st_msg(msg, msglen, "optimiser.%s: not one of %s", key, all);
-  else st_msg(msg, msglen, "optimiser.%s: '%s' is not one of %s", key, word, all);
+  if (!memchr(word, '\0', n))
+    st_msg(msg, msglen, "optimiser.%s: not one of %s", key, all);
+  else
+    st_msg(msg, msglen, "optimiser.%s: '%s' is not one of %s", key, word, all);
   return SIDETRACK_EINVAL;
 }
 
@@ -69,8 +70,8 @@ static sidetrack_status bad_tol(char *msg, size_t msglen, const char *key, doubl
   return SIDETRACK_EINVAL;
 }
 
-sidetrack_status sidetrack_optimiser_options_validate(const sidetrack_optimiser_options *o,
-                                                      char *msg, size_t msglen) {
+sidetrack_status sidetrack_optimiser_options_validate(const sidetrack_optimiser_options *o, char *msg,
+                                                      size_t msglen) {
   if (!o) return SIDETRACK_EINVAL;
   if (!one_of(o->algorithm, sizeof o->algorithm, algorithms))
     return bad_word(msg, msglen, "algorithm", o->algorithm, sizeof o->algorithm, algorithms);
@@ -78,16 +79,14 @@ sidetrack_status sidetrack_optimiser_options_validate(const sidetrack_optimiser_
     return bad_word(msg, msglen, "local_algorithm", o->local_algorithm, sizeof o->local_algorithm,
                     local_algorithms);
   if (o->max_evaluations < 1) {
-    st_msg(msg, msglen, "optimiser.max_evaluations: must be at least 1, got %ld",
-           o->max_evaluations);
+    st_msg(msg, msglen, "optimiser.max_evaluations: must be at least 1, got %ld", o->max_evaluations);
     return SIDETRACK_EINVAL;
   }
   if (!(isfinite(o->xtol_rel) && o->xtol_rel >= 0)) return bad_tol(msg, msglen, "xtol_rel", o->xtol_rel);
   if (!(isfinite(o->ftol_rel) && o->ftol_rel >= 0)) return bad_tol(msg, msglen, "ftol_rel", o->ftol_rel);
   if (!(isfinite(o->max_time) && o->max_time >= 0)) {
     if (!isfinite(o->max_time)) return bad_tol(msg, msglen, "max_time", o->max_time);
-    st_msg(msg, msglen, "optimiser.max_time: must not be negative, got %g s (0 = no limit)",
-           o->max_time);
+    st_msg(msg, msglen, "optimiser.max_time: must not be negative, got %g s (0 = no limit)", o->max_time);
     return SIDETRACK_EINVAL;
   }
   if (!isfinite(o->initial_step)) return bad_tol(msg, msglen, "initial_step", o->initial_step);

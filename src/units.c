@@ -66,11 +66,24 @@ static const unit_def units[] = {
     {"s/rad", SIDETRACK_DIM_INV_ANGULAR_SPEED, 1.0},
 };
 
-static const char *dim_names[] = {
-    "dimensionless", "length", "force", "mass", "pressure", "stiffness",
-    "damping", "torque", "rotational damping", "angle", "angular speed", "time",
-    "density", "acceleration", "velocity", "inverse angular speed",
-    "composite SI quantity", "choice"};
+static const char *dim_names[] = {"dimensionless",
+                                  "length",
+                                  "force",
+                                  "mass",
+                                  "pressure",
+                                  "stiffness",
+                                  "damping",
+                                  "torque",
+                                  "rotational damping",
+                                  "angle",
+                                  "angular speed",
+                                  "time",
+                                  "density",
+                                  "acceleration",
+                                  "velocity",
+                                  "inverse angular speed",
+                                  "composite SI quantity",
+                                  "choice"};
 
 const char *st_dim_name(sidetrack_dim d) {
   size_t i = (size_t)d;
@@ -144,9 +157,8 @@ sidetrack_status sidetrack_parse_quantity(const char *text, sidetrack_dim dim, d
     if (units[i].dim != dim) {
       char ok[160];
       list_units(dim, ok, sizeof ok);
-      st_msg(msg, msglen, "unit '%s' measures %s, this key takes %s%s%s%s", unit,
-             st_dim_name(units[i].dim), st_dim_name(dim), ok[0] ? " (" : " (bare SI number only",
-             ok, ok[0] ? ")" : ")");
+      st_msg(msg, msglen, "unit '%s' measures %s, this key takes %s%s%s%s", unit, st_dim_name(units[i].dim),
+             st_dim_name(dim), ok[0] ? " (" : " (bare SI number only", ok, ok[0] ? ")" : ")");
       return SIDETRACK_EUNIT;
     }
     double x = v * units[i].factor;

@@ -155,8 +155,10 @@ static sidetrack_status evaluate(vctx *v, const sidetrack_params *p, double *m, 
       sidetrack_result r;
       memset(&r, 0, sizeof r);
       st = sidetrack_sim_run(v->sim, p, &r);
-      if (st != SIDETRACK_OK) st_msg(reason, n, "%s", sidetrack_sim_errmsg(v->sim));
-      else sidetrack_metrics_vector(&r, m);
+      if (st != SIDETRACK_OK)
+        st_msg(reason, n, "%s", sidetrack_sim_errmsg(v->sim));
+      else
+        sidetrack_metrics_vector(&r, m);
     }
   }
   for (size_t k = 0; st == SIDETRACK_OK && k < nm; k++)
@@ -176,8 +178,8 @@ static sidetrack_status evaluate(vctx *v, const sidetrack_params *p, double *m, 
 typedef enum { KIND_MAX, KIND_MIN, KIND_FIXED } duration_kind;
 
 static duration_kind kind_of(const char *name) {
-  static const char *const maxima[] = {"overcut_mm",     "w1_mm",        "w2_mm",     "w3_mm",
-                                       "final_width_mm", "peak_bit_torque_Nm", "stick_slip"};
+  static const char *const maxima[] = {"overcut_mm",         "w1_mm",     "w2_mm", "w3_mm", "final_width_mm",
+                                       "peak_bit_torque_Nm", "stick_slip"};
   for (size_t i = 0; i < sizeof maxima / sizeof maxima[0]; i++)
     if (strcmp(name, maxima[i]) == 0) return KIND_MAX;
   if (strcmp(name, "clearance_mm") == 0) return KIND_MIN;
@@ -187,9 +189,9 @@ static duration_kind kind_of(const char *name) {
 }
 
 typedef struct {
-  int metric;         /* index into the metric vector */
-  int constraint;     /* listed as a constraint (not an objective) */
-  double floor;       /* scale floor of its tolerance */
+  int metric;     /* index into the metric vector */
+  int constraint; /* listed as a constraint (not an objective) */
+  double floor;   /* scale floor of its tolerance */
 } checked;
 
 static size_t checked_metrics(const sidetrack_problem pb, checked *out, size_t cap) {
@@ -257,11 +259,13 @@ static void duration_run(vctx *v, const sidetrack_params *p, const double *m0, c
     double t = 3.0 * tol * fmax(fabs(ref), cm[j].floor);
     duration_kind kd = kind_of(sidetrack_metric_name((size_t)cm[j].metric));
     int pass = kd == KIND_MAX ? d <= t : kd == KIND_MIN ? -d <= t : fabs(d) <= t;
-    if (pass) add_row(v, "long-duration", ref, val, t, 1, "%s", q);
+    if (pass)
+      add_row(v, "long-duration", ref, val, t, 1, "%s", q);
     else
       add_row(v, "long-duration", ref, val, t, 0, "%s %s", q,
-              kd == KIND_MAX ? "grows: duration too short" : kd == KIND_MIN ? "shrinks: duration too short"
-                                                                          : "changes with the duration");
+              kd == KIND_MAX   ? "grows: duration too short"
+              : kd == KIND_MIN ? "shrinks: duration too short"
+                               : "changes with the duration");
   }
 }
 
@@ -314,7 +318,8 @@ static void perturbation(vctx *v, const sidetrack_params *base, const double *de
   int nobj = front_point ? 2 : 1;
   const sidetrack_objective *obj[2] = {sidetrack_problem_objective(pb, 0),
                                        front_point ? sidetrack_problem_objective(pb, 1) : NULL};
-  int oi[2] = {sidetrack_metric_index(obj[0]->metric), front_point ? sidetrack_metric_index(obj[1]->metric) : -1};
+  int oi[2] = {sidetrack_metric_index(obj[0]->metric),
+               front_point ? sidetrack_metric_index(obj[1]->metric) : -1};
 
   /* the design itself: inside its bounds, every constraint satisfied */
   for (size_t i = 0; i < nd; i++) {
@@ -373,7 +378,8 @@ static void perturbation(vctx *v, const sidetrack_params *base, const double *de
         gain[k] = objective_gain(obj[k], m0[oi[k]], m[oi[k]]);
       }
       int beaten;
-      if (nobj == 1) beaten = feasible && gain[0] > t[0];
+      if (nobj == 1)
+        beaten = feasible && gain[0] > t[0];
       else
         beaten = feasible && gain[0] >= -t[0] && gain[1] >= -t[1] && (gain[0] > t[0] || gain[1] > t[1]);
       for (int k = 0; k < nobj; k++) {
@@ -415,7 +421,8 @@ sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const doubl
   size_t nobj = sidetrack_problem_nobjectives(pb);
   if (nobj < (front_point ? 2u : 1u)) {
     st_msg(msg, msglen, "verify: %s needs %s, the problem has %zu",
-           front_point ? "a front point" : "a design", front_point ? "two objectives" : "an [objective]", nobj);
+           front_point ? "a front point" : "a design", front_point ? "two objectives" : "an [objective]",
+           nobj);
     return SIDETRACK_EINVAL;
   }
   for (size_t k = 0; k < nobj && k < 2; k++)
@@ -489,14 +496,20 @@ sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const doubl
 
 static const char *type_name(const json_t *j) {
   switch (json_typeof(j)) {
-    case JSON_OBJECT: return "an object";
-    case JSON_ARRAY: return "an array";
-    case JSON_STRING: return "a string";
+    case JSON_OBJECT:
+      return "an object";
+    case JSON_ARRAY:
+      return "an array";
+    case JSON_STRING:
+      return "a string";
     case JSON_INTEGER:
-    case JSON_REAL: return "a number";
+    case JSON_REAL:
+      return "a number";
     case JSON_TRUE:
-    case JSON_FALSE: return "a boolean";
-    case JSON_NULL: return "null";
+    case JSON_FALSE:
+      return "a boolean";
+    case JSON_NULL:
+      return "null";
   }
   return "unknown";
 }
@@ -544,8 +557,8 @@ static void design_keys(const sidetrack_problem pb, char *buf, size_t n) {
 }
 
 /* design {KEY: SI} -> x in the problem's order; exactly the problem's keys. */
-static sidetrack_status read_design(const char *file, const sidetrack_problem pb, json_t *d, const char *where,
-                                    double *x, char *msg, size_t msglen) {
+static sidetrack_status read_design(const char *file, const sidetrack_problem pb, json_t *d,
+                                    const char *where, double *x, char *msg, size_t msglen) {
   size_t nd = sidetrack_problem_ndesign(pb);
   char keys[512];
   const char *key;
@@ -592,8 +605,10 @@ static sidetrack_status load_problem(const char *file, const char *ppath, sidetr
     const char *slash = strrchr(file, '/');
     if (slash) {
       int w = snprintf(alt, sizeof alt, "%.*s/%s", (int)(slash - file), file, ppath);
-      if (w <= 0 || (size_t)w >= sizeof alt) alt[0] = '\0';
-      else if (access(alt, F_OK) == 0) use = alt;
+      if (w <= 0 || (size_t)w >= sizeof alt)
+        alt[0] = '\0';
+      else if (access(alt, F_OK) == 0)
+        use = alt;
     }
   }
   sidetrack_problem pb = sidetrack_problem_create();
@@ -658,7 +673,8 @@ void st_verify_input_free(st_verify_input *in) {
 }
 
 /* Read and check RESULT.json (see internal.h); never simulates. */
-sidetrack_status st_verify_read(const char *path, long point, st_verify_input *out, char *msg, size_t msglen) {
+sidetrack_status st_verify_read(const char *path, long point, st_verify_input *out, char *msg,
+                                size_t msglen) {
   if (out) memset(out, 0, sizeof *out);
   if (msg && msglen) msg[0] = '\0';
   if (!path || !path[0] || !out) {
@@ -734,8 +750,10 @@ sidetrack_status st_verify_read(const char *path, long point, st_verify_input *o
     }
   } else if (json_object_get(root, "best")) {
     if (point > 0) {
-      st_msg(msg, msglen, "%s: --point %ld: an optimise result holds one design (best); --point selects a "
-             "pareto front point", file, point);
+      st_msg(msg, msglen,
+             "%s: --point %ld: an optimise result holds one design (best); --point selects a "
+             "pareto front point",
+             file, point);
       st = SIDETRACK_EINVAL;
       goto done;
     }
@@ -743,7 +761,8 @@ sidetrack_status st_verify_read(const char *path, long point, st_verify_input *o
     if (st != SIDETRACK_OK) goto done;
     snprintf(where, sizeof where, "best");
   } else {
-    st_msg(msg, msglen, "%s: neither an optimise result (no \"best\") nor a pareto result (no \"front\")", file);
+    st_msg(msg, msglen, "%s: neither an optimise result (no \"best\") nor a pareto result (no \"front\")",
+           file);
     st = SIDETRACK_EKEY;
     goto done;
   }

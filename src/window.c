@@ -35,8 +35,7 @@ sidetrack_status sidetrack_window_width(double D, double d, double delta, double
   return SIDETRACK_OK;
 }
 
-sidetrack_status sidetrack_window_ideal(double D, double d, double delta, double *Wmax,
-                                        double *x_at_max) {
+sidetrack_status sidetrack_window_ideal(double D, double d, double delta, double *Wmax, double *x_at_max) {
   sidetrack_status st = check(D, d, delta);
   if (st != SIDETRACK_OK) return st;
   /* W is unimodal in x (concave radicand in s^2): the maximiser is s*, or

@@ -117,8 +117,8 @@ static void bad_input(void **state) {
 }
 
 int main(void) {
-  const struct CMUnitTest tests[] = {
-      cmocka_unit_test(cantilever), cmocka_unit_test(beam_column_T0), cmocka_unit_test(greenhill),
-      cmocka_unit_test(x_grows_with_T), cmocka_unit_test(bad_input)};
+  const struct CMUnitTest tests[] = {cmocka_unit_test(cantilever), cmocka_unit_test(beam_column_T0),
+                                     cmocka_unit_test(greenhill), cmocka_unit_test(x_grows_with_T),
+                                     cmocka_unit_test(bad_input)};
   return cmocka_run_group_tests(tests, setup, NULL);
 }

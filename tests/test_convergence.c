@@ -30,8 +30,8 @@ static void values(const sidetrack_result *r, double *v) {
   v[7] = r->metrics.peak_bit_torque;
   v[8] = r->stage[1].tip_max_speed;
 }
-static const char *names[NV] = {"w1", "w2", "max|x_B|", "max rho_A", "max w_C", "-min w_C",
-                                "mean WOB", "peak T_b", "max w_B"};
+static const char *names[NV] = {"w1",       "w2",       "max|x_B|", "max rho_A", "max w_C",
+                                "-min w_C", "mean WOB", "peak T_b", "max w_B"};
 
 static void solve(sidetrack_method m, double rtol, double *v) {
   sidetrack_params p;
@@ -62,8 +62,8 @@ static void halving(void **state) {
   solve(SIDETRACK_ERK, rtol / 2, b);
   for (int i = 0; i < NV; i++) {
     double ea = fabs(a[i] - ref[i]) / fabs(ref[i]), eb = fabs(b[i] - ref[i]) / fabs(ref[i]);
-    print_message("%-10s ref %.12g  err(rtol) %.2e  err(rtol/2) %.2e  bound %.1e\n", names[i], ref[i],
-                  ea, eb, PERIODS * rtol);
+    print_message("%-10s ref %.12g  err(rtol) %.2e  err(rtol/2) %.2e  bound %.1e\n", names[i], ref[i], ea, eb,
+                  PERIODS * rtol);
     assert_true(ea <= PERIODS * rtol);
     assert_true(eb <= PERIODS * rtol / 2);
   }

@@ -71,8 +71,8 @@ static void conserved(void **state) {
       long n;
       double rtol = 1e-9;
       run(s, (sidetrack_method)m, rtol, 0, &drift, &rise, &n);
-      print_message("stage %d %s: energy drift %.3e over %ld steps (bound %.3e)\n", s,
-                    m ? "cvode" : "erk", drift, n, (double)n * rtol);
+      print_message("stage %d %s: energy drift %.3e over %ld steps (bound %.3e)\n", s, m ? "cvode" : "erk",
+                    drift, n, (double)n * rtol);
       assert_true(drift <= (double)n * rtol);
       /* and it converges: 100 times tighter, clearly smaller drift */
       double drift2;
@@ -89,8 +89,7 @@ static void damped_never_rises(void **state) {
     long n;
     double rtol = 1e-10;
     run(s, SIDETRACK_ERK, rtol, 1, &drift, &rise, &n);
-    print_message("stage %d damped: largest rise between samples %.3e, energy lost %.3e\n", s, rise,
-                  drift);
+    print_message("stage %d damped: largest rise between samples %.3e, energy lost %.3e\n", s, rise, drift);
     /* a rise may only be integration error, bounded as above */
     assert_true(rise <= (double)n * rtol);
     assert_true(drift > 1e3 * (double)n * rtol); /* damping really dissipates */

@@ -62,9 +62,7 @@ static int teardown(void **state) {
   return 0;
 }
 
-static void path_of(char *buf, size_t len, const char *name) {
-  snprintf(buf, len, "%s/%s", tmpdir, name);
-}
+static void path_of(char *buf, size_t len, const char *name) { snprintf(buf, len, "%s/%s", tmpdir, name); }
 
 static int same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
 
@@ -229,11 +227,13 @@ static void round_trip(void **state) {
   sqlite3_close(db);
 
   /* meta */
-  assert_int_equal(sql_long(path, "SELECT count(*) FROM meta WHERE key IN ('format_version', 'digest',"
-                                  " 'design_keys', 'nconstraints', 'metric_names', 'created')"),
+  assert_int_equal(sql_long(path,
+                            "SELECT count(*) FROM meta WHERE key IN ('format_version', 'digest',"
+                            " 'design_keys', 'nconstraints', 'metric_names', 'created')"),
                    6);
-  assert_int_equal(sql_long(path, "SELECT value = 'tool.L1,operation.speed,operation.wob' FROM meta"
-                                  " WHERE key = 'design_keys'"),
+  assert_int_equal(sql_long(path,
+                            "SELECT value = 'tool.L1,operation.speed,operation.wob' FROM meta"
+                            " WHERE key = 'design_keys'"),
                    1);
 
   /* reopen with resume: everything answers exactly, ids continue */
@@ -270,8 +270,9 @@ static void refusals(void **state) {
                    SIDETRACK_EINVAL);
   assert_null(j);
   assert_non_null(strstr(msg, path));
-  assert_non_null(strstr(msg, "journal belongs to another problem (digest 0123456789abcdef, this "
-                              "problem fedcba9876543210)"));
+  assert_non_null(strstr(msg,
+                         "journal belongs to another problem (digest 0123456789abcdef, this "
+                         "problem fedcba9876543210)"));
   /* other design keys */
   const char *const other[] = {"tool.L1", "operation.wob", "operation.speed"};
   assert_int_equal(sidetrack_journal_open(&j, path, DIGEST, ND, other, NC, 1, msg, sizeof msg),
@@ -282,8 +283,9 @@ static void refusals(void **state) {
   /* resume off on a non-empty journal */
   assert_int_equal(sidetrack_journal_open(&j, path, DIGEST, ND, KEYS, NC, 0, msg, sizeof msg),
                    SIDETRACK_EINVAL);
-  assert_non_null(strstr(msg, "journal already holds 1 evaluation; use --resume to continue it or "
-                              "choose another --journal"));
+  assert_non_null(strstr(msg,
+                         "journal already holds 1 evaluation; use --resume to continue it or "
+                         "choose another --journal"));
   /* an empty journal may be reopened without resume; another constraint count is accepted */
   char empty[512];
   path_of(empty, sizeof empty, "empty.sqlite");
@@ -300,8 +302,7 @@ static void refusals(void **state) {
   assert_non_null(fp);
   for (int i = 0; i < 4096; i++) fputc((i * 7919 + 13) & 0xff, fp);
   fclose(fp);
-  assert_int_equal(sidetrack_journal_open(&j, junk, DIGEST, ND, KEYS, NC, 1, msg, sizeof msg),
-                   SIDETRACK_EIO);
+  assert_int_equal(sidetrack_journal_open(&j, junk, DIGEST, ND, KEYS, NC, 1, msg, sizeof msg), SIDETRACK_EIO);
   assert_non_null(strstr(msg, "not a sidetrack journal"));
   assert_null(strchr(msg, '\n'));
   assert_int_equal(sidetrack_journal_open_read(&j, junk, msg, sizeof msg), SIDETRACK_EIO);
@@ -341,8 +342,10 @@ static size_t csv_fields(const char *line) {
   size_t n = 1;
   int q = 0;
   for (const char *p = line; *p && *p != '\n'; p++) {
-    if (*p == '"') q = !q;
-    else if (*p == ',' && !q) n++;
+    if (*p == '"')
+      q = !q;
+    else if (*p == ',' && !q)
+      n++;
   }
   return n;
 }
@@ -371,8 +374,9 @@ static void export_csv(void **state) {
   char line[8192];
   int rows = 0;
   assert_non_null(fgets(line, sizeof line, fp));
-  const char *head = "id,start,status,feasible,objective,tool.L1,operation.speed,"
-                     "operation.wob,overcut_mm,";
+  const char *head =
+      "id,start,status,feasible,objective,tool.L1,operation.speed,"
+      "operation.wob,overcut_mm,";
   assert_true(strncmp(line, head, strlen(head)) == 0);
   assert_non_null(strstr(line, ",c1,c2,steps,rhs_evals,wall_s,reason\n"));
   assert_int_equal(csv_fields(line), cols);
@@ -471,8 +475,7 @@ static void import_rank(void **state) {
 
   /* the copies keep start, status, reason and creation time; ids are j's */
   assert_int_equal(journal_rows(main_path), 15);
-  assert_int_equal(sql_long(main_path, "SELECT count(*) FROM evaluations WHERE id > 10 AND start = 1"),
-                   5);
+  assert_int_equal(sql_long(main_path, "SELECT count(*) FROM evaluations WHERE id > 10 AND start = 1"), 5);
   assert_int_equal(sql_long(main_path, "SELECT max(id) FROM evaluations"), 15);
   assert_int_equal(sql_long(main_path, "SELECT count(*) FROM evaluations WHERE status = 'failed'"), 2);
   {
@@ -538,9 +541,9 @@ static void import_rank(void **state) {
   {
     sqlite3 *db;
     assert_int_equal(sqlite3_open_v2(bad, &db, SQLITE_OPEN_READWRITE, NULL), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(db, "UPDATE evaluations SET metrics = '[1,2' WHERE id = 3", NULL, NULL,
-                                  NULL),
-                     SQLITE_OK);
+    assert_int_equal(
+        sqlite3_exec(db, "UPDATE evaluations SET metrics = '[1,2' WHERE id = 3", NULL, NULL, NULL),
+        SQLITE_OK);
     sqlite3_close(db);
   }
   assert_int_equal(sidetrack_journal_import(j, bad, &n, msg, sizeof msg), SIDETRACK_EIO);
@@ -551,8 +554,7 @@ static void import_rank(void **state) {
   for (long k = 0; k < 4; k++) {
     test_eval t;
     make_eval(&t, 3, k, 0);
-    assert_int_equal(sidetrack_journal_lookup(j, t.design, NULL, NULL, NULL, NULL, 0, NULL, NULL, NULL),
-                     0);
+    assert_int_equal(sidetrack_journal_lookup(j, t.design, NULL, NULL, NULL, NULL, 0, NULL, NULL, NULL), 0);
   }
   for (long k = 0; k < 5; k++) {
     test_eval t;
@@ -618,8 +620,7 @@ static void *worker(void *p) {
     make_eval(&t, w->thread, k, k % 10 == 9);
     if (sidetrack_journal_append(w->j, &t.ev) != SIDETRACK_OK) w->errors++;
     double m[NMAX];
-    if (sidetrack_journal_lookup(w->j, t.design, m, NULL, NULL, NULL, 0, NULL, NULL, NULL) != 1)
-      w->errors++;
+    if (sidetrack_journal_lookup(w->j, t.design, m, NULL, NULL, NULL, 0, NULL, NULL, NULL) != 1) w->errors++;
     (void)sidetrack_journal_count(w->j);
   }
   return NULL;
@@ -665,8 +666,7 @@ static void threads(void **state) {
 static void child_loop(const char *path, int round, int fd) {
   sidetrack_journal j = NULL;
   char msg[256];
-  if (sidetrack_journal_open(&j, path, DIGEST, ND, KEYS, NC, 1, msg, sizeof msg) != SIDETRACK_OK)
-    _exit(2);
+  if (sidetrack_journal_open(&j, path, DIGEST, ND, KEYS, NC, 1, msg, sizeof msg) != SIDETRACK_OK) _exit(2);
   for (long k = 0; k < 1000000; k++) {
     test_eval t;
     make_eval(&t, round, k, k % 5 == 4);
@@ -712,14 +712,16 @@ static void crash(void **state) {
   long count = sidetrack_journal_count(j);
   long rows = sql_long(path, "SELECT count(*) FROM evaluations");
   assert_int_equal(count, rows);
-  assert_int_equal(sql_long(path, "SELECT count(*) FROM evaluations WHERE design_key IS NULL OR"
-                                  " design IS NULL OR metrics IS NULL OR constraints IS NULL OR"
-                                  " status IS NULL OR reason IS NULL OR steps IS NULL OR"
-                                  " rhs_evals IS NULL OR wall_s IS NULL OR created IS NULL OR"
-                                  " feasible IS NULL OR start IS NULL"),
+  assert_int_equal(sql_long(path,
+                            "SELECT count(*) FROM evaluations WHERE design_key IS NULL OR"
+                            " design IS NULL OR metrics IS NULL OR constraints IS NULL OR"
+                            " status IS NULL OR reason IS NULL OR steps IS NULL OR"
+                            " rhs_evals IS NULL OR wall_s IS NULL OR created IS NULL OR"
+                            " feasible IS NULL OR start IS NULL"),
                    0);
-  assert_int_equal(sql_long(path, "SELECT count(*) FROM evaluations WHERE status = 'ok' AND"
-                                  " objective IS NULL"),
+  assert_int_equal(sql_long(path,
+                            "SELECT count(*) FROM evaluations WHERE status = 'ok' AND"
+                            " objective IS NULL"),
                    0);
   long total_acked = 0;
   for (int round = 0; round < 5; round++) {
@@ -744,7 +746,7 @@ static void crash(void **state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(round_trip), cmocka_unit_test(refusals), cmocka_unit_test(export_csv),
-      cmocka_unit_test(threads),    cmocka_unit_test(crash),      cmocka_unit_test(import_rank),
+      cmocka_unit_test(threads),    cmocka_unit_test(crash),    cmocka_unit_test(import_rank),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

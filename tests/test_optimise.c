@@ -26,8 +26,7 @@
 
 static char dir[256];
 
-static const char *write_problem(const char *name, const char *algorithm, long maxeval,
-                                 const char *extra) {
+static const char *write_problem(const char *name, const char *algorithm, long maxeval, const char *extra) {
   static char path[512];
   char cwd[256];
   if (!getcwd(cwd, sizeof cwd)) fail();
@@ -49,13 +48,13 @@ static const char *write_problem(const char *name, const char *algorithm, long m
  * parallel: its counter is atomic. */
 typedef struct {
   _Atomic long calls;
-  long fail_after;       /* >0: every call after this fails */
-  double fail_u_above;   /* fail where L2 > this (0: never) */
-  long worse_after;      /* >0: add 100 to the objective after this many calls */
+  long fail_after;     /* >0: every call after this fails */
+  double fail_u_above; /* fail where L2 > this (0: never) */
+  long worse_after;    /* >0: add 100 to the objective after this many calls */
 } analytic;
 
-static sidetrack_status closed_form(void *ud, const sidetrack_params *p, double *m, long *steps,
-                                    long *rhs, char *reason, size_t n) {
+static sidetrack_status closed_form(void *ud, const sidetrack_params *p, double *m, long *steps, long *rhs,
+                                    char *reason, size_t n) {
   analytic *a = ud;
   a->calls++;
   *steps = *rhs = 0;
@@ -125,9 +124,8 @@ static void each_algorithm(void **state) {
     long maxeval;
     double tol; /* on each coordinate, m */
   } algs[] = {
-      {"cobyla", 400, 1e-4},   {"bobyqa", 2000, 1e-3}, {"neldermead", 3000, 1e-3},
-      {"sbplx", 3000, 1e-3},   {"direct", 3000, 5e-3}, {"isres", 6000, 1e-2},
-      {"crs2", 4000, 5e-3},    {"mlsl", 4000, 5e-3},
+      {"cobyla", 400, 1e-4},  {"bobyqa", 2000, 1e-3}, {"neldermead", 3000, 1e-3}, {"sbplx", 3000, 1e-3},
+      {"direct", 3000, 5e-3}, {"isres", 6000, 1e-2},  {"crs2", 4000, 5e-3},       {"mlsl", 4000, 5e-3},
   };
   for (size_t k = 0; k < sizeof algs / sizeof algs[0]; k++) {
     const char *path = write_problem("alg.ini", algs[k].name, algs[k].maxeval, NULL);
@@ -303,8 +301,8 @@ static void real_min_overcut(void **state) {
   sidetrack_opt_set_max_evaluations(opt, 25);
   sidetrack_opt_result r;
   assert_int_equal(sidetrack_opt_run(opt, &r), SIDETRACK_OK);
-  print_message("min-overcut: start %.6f mm -> best %.6f mm after %ld evaluations (%s)\n",
-                r.start_metrics[0], r.best_objective, r.evaluations, r.status);
+  print_message("min-overcut: start %.6f mm -> best %.6f mm after %ld evaluations (%s)\n", r.start_metrics[0],
+                r.best_objective, r.evaluations, r.status);
   assert_true(r.start_ok && r.feasible);
   assert_true(r.best_objective < r.start_metrics[sidetrack_metric_index("overcut_mm")]);
   sidetrack_opt_destroy(opt);

@@ -136,8 +136,7 @@ static void assert_keys(json_t *obj, const char *const *keys, size_t n) {
   }
 }
 
-static json_t *write_and_load(const char *name, const sidetrack_params *p,
-                              const sidetrack_result *r) {
+static json_t *write_and_load(const char *name, const sidetrack_params *p, const sidetrack_result *r) {
   char path[512], msg[512] = "";
   snprintf(path, sizeof path, "%s/%s", tmpdir, name);
   sidetrack_status st = sidetrack_write_json(path, p, r, msg, sizeof msg);
@@ -171,16 +170,14 @@ static void test_json_shape(void **state) {
     assert_string_equal(json_object_iter_key(it), info->key);
     json_t *v = json_object_iter_value(it);
     double x;
-    if (info->dim == SIDETRACK_DIM_CHOICE ||
-        sidetrack_params_get(&p, info->key, &x) != SIDETRACK_OK) {
+    if (info->dim == SIDETRACK_DIM_CHOICE || sidetrack_params_get(&p, info->key, &x) != SIDETRACK_OK) {
       char text[64];
       assert_int_equal(sidetrack_params_format(&p, info->key, text, sizeof text), SIDETRACK_OK);
       assert_true(json_is_string(v));
       assert_string_equal(json_string_value(v), text);
     } else {
       assert_true(json_is_real(v));
-      if (json_real_value(v) != x) fail_msg("%s = %.17g, expected %.17g", info->key,
-                                            json_real_value(v), x);
+      if (json_real_value(v) != x) fail_msg("%s = %.17g, expected %.17g", info->key, json_real_value(v), x);
     }
   }
   assert_string_equal(json_string_value(get(par, "simulation.method")), "erk");
@@ -191,10 +188,10 @@ static void test_json_shape(void **state) {
   assert_real(par, "operation.initial_twist", p.phi_t0);
 
   /* metrics: unit conversions exactly as documented. */
-  static const char *const mk[] = {"overcut_mm",         "w1_mm",          "w2_mm",
-                                   "w3_mm",              "ideal_width_mm", "final_width_mm",
-                                   "clearance_mm",       "rop_m_per_h",    "window_length_m",
-                                   "milling_time_h",     "peak_bit_torque_Nm", "stick_slip"};
+  static const char *const mk[] = {
+      "overcut_mm",         "w1_mm",        "w2_mm",       "w3_mm",           "ideal_width_mm",
+      "final_width_mm",     "clearance_mm", "rop_m_per_h", "window_length_m", "milling_time_h",
+      "peak_bit_torque_Nm", "stick_slip"};
   json_t *met = get(root, "metrics");
   assert_keys(met, mk, 12);
   const sidetrack_metrics *m = &r.metrics;
@@ -258,8 +255,7 @@ static void test_json_shape(void **state) {
   assert_int_equal(json_object_size(get(json_array_get(stages, 2), "nodes")), 0);
 
   /* stage-3 static beam */
-  static const char *const bk[] = {"P_N", "T_Nm", "F_lat_N", "x_at_A_mm", "y_at_A_mm",
-                                   "y_tip_mm"};
+  static const char *const bk[] = {"P_N", "T_Nm", "F_lat_N", "x_at_A_mm", "y_at_A_mm", "y_tip_mm"};
   json_t *st3 = get(root, "stage3_static");
   assert_keys(st3, bk, 6);
   assert_real(st3, "P_N", r.stage3_static.P);
@@ -282,11 +278,9 @@ static void test_json_choices(void **state) {
   char msg[256];
   assert_int_equal(sidetrack_params_preset(&p, "paper"), SIDETRACK_OK);
   assert_int_equal(sidetrack_params_set(&p, "stage3.wob", "5 t", msg, sizeof msg), SIDETRACK_OK);
-  assert_int_equal(sidetrack_params_set(&p, "simulation.method", "cvode", msg, sizeof msg),
+  assert_int_equal(sidetrack_params_set(&p, "simulation.method", "cvode", msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_params_set(&p, "simulation.lateral_stiffness", "paper", msg, sizeof msg),
                    SIDETRACK_OK);
-  assert_int_equal(
-      sidetrack_params_set(&p, "simulation.lateral_stiffness", "paper", msg, sizeof msg),
-      SIDETRACK_OK);
   fill_result(&r);
   json_t *root = write_and_load("choices.json", &p, &r);
   json_t *par = get(root, "parameters");
@@ -383,8 +377,7 @@ static void test_bad_arguments(void **state) {
   assert_int_equal(sidetrack_write_json("x.json", NULL, &r, msg, sizeof msg), SIDETRACK_EINVAL);
   assert_int_equal(sidetrack_write_json("x.json", &p, NULL, msg, sizeof msg), SIDETRACK_EINVAL);
   assert_int_equal(sidetrack_write_csv(tmpdir, NULL, msg, sizeof msg), SIDETRACK_EINVAL);
-  assert_int_equal(sidetrack_write_plots(tmpdir, NULL, &p, &r, msg, sizeof msg),
-                   SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_write_plots(tmpdir, NULL, &p, &r, msg, sizeof msg), SIDETRACK_EINVAL);
   r.stage[0].nfree = 3;
   char path[512];
   snprintf(path, sizeof path, "%s/nfree.json", tmpdir);

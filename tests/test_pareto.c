@@ -33,8 +33,8 @@
 
 static char dir[256];
 
-#define XTOL 1e-6      /* xtol_rel of the analytic problems: a fraction of each range */
-#define RANGE 0.3      /* upper - lower of both design variables [m] */
+#define XTOL 1e-6 /* xtol_rel of the analytic problems: a fraction of each range */
+#define RANGE 0.3 /* upper - lower of both design variables [m] */
 #define SQRT80 8.94427190999915878564
 
 /* ------------------------------------------------------------ problem */
@@ -59,8 +59,8 @@ static const char *write_problem(const char *name, const spec *s) {
           "[objective]\novercut_mm = minimize\nclearance_mm = %s\n",
           cwd, s->u0 > 0 ? s->u0 : 0.3, s->v0 > 0 ? s->v0 : 0.4, s->sense2 ? s->sense2 : "minimize");
   if (s->constraints) fprintf(f, "[constraints]\n%s", s->constraints);
-  fprintf(f, "[optimiser]\nalgorithm = cobyla\nmax_evaluations = 600\nxtol_rel = %g\nftol_rel = 0\n%s",
-          XTOL, s->optimiser ? s->optimiser : "");
+  fprintf(f, "[optimiser]\nalgorithm = cobyla\nmax_evaluations = 600\nxtol_rel = %g\nftol_rel = 0\n%s", XTOL,
+          s->optimiser ? s->optimiser : "");
   fclose(f);
   return path;
 }
@@ -75,13 +75,13 @@ static sidetrack_problem load(const char *path) {
 /* The evaluator runs on several threads at once (jobs > 1): atomic counter. */
 typedef struct {
   _Atomic long calls;
-  int negate;          /* clearance_mm = -f2 */
-  double fail_radius;  /* fail within this distance of (0.35, 0.35) (0: never) */
+  int negate;         /* clearance_mm = -f2 */
+  double fail_radius; /* fail within this distance of (0.35, 0.35) (0: never) */
   int fail_all;
 } analytic;
 
-static sidetrack_status closed_form(void *ud, const sidetrack_params *p, double *m, long *steps,
-                                    long *rhs, char *reason, size_t n) {
+static sidetrack_status closed_form(void *ud, const sidetrack_params *p, double *m, long *steps, long *rhs,
+                                    char *reason, size_t n) {
   analytic *a = ud;
   a->calls++;
   *steps = *rhs = 0;
@@ -163,7 +163,8 @@ static void expect_keep(size_t n, const double *f1, const double *f2, const side
   for (size_t i = 0; i < n; i++) want_n += (size_t)want[i];
   assert_int_equal(sidetrack_nondominated(n, f1, f2, sense, keep), want_n);
   for (size_t i = 0; i < n; i++) {
-    if (keep[i] != want[i]) fail_msg("point %zu (%g, %g): keep %d, expected %d", i, f1[i], f2[i], keep[i], want[i]);
+    if (keep[i] != want[i])
+      fail_msg("point %zu (%g, %g): keep %d, expected %d", i, f1[i], f2[i], keep[i], want[i]);
   }
 }
 
@@ -292,10 +293,10 @@ static void nondominated_random(void **state) {
 /* ------------------------------------------------------- analytic fronts */
 
 static void print_front(const char *what, const sidetrack_pareto_result *r, int negate) {
-  print_message("%s: %zu front points of %zu feasible, %ld evaluations, knee %ld, %d sub-problems "
-                "(%d failed)\n",
-                what, r->npoints, r->nall, r->evaluations, r->knee, r->subproblems,
-                r->subproblems_failed);
+  print_message(
+      "%s: %zu front points of %zu feasible, %ld evaluations, knee %ld, %d sub-problems "
+      "(%d failed)\n",
+      what, r->npoints, r->nall, r->evaluations, r->knee, r->subproblems, r->subproblems_failed);
   for (size_t i = 0; i < r->npoints; i++) {
     const sidetrack_pareto_point *p = &r->front[i];
     double a = f1_of(p), b = f2_of(p, negate);
@@ -333,8 +334,8 @@ static void check_analytic(const sidetrack_pareto_result *r, int points, int neg
     double excess = sqrt(f1_of(&r->front[i])) + sqrt(f2_of(&r->front[i], negate)) - SQRT80;
     if (excess <= etol) on++;
   }
-  print_message("  %zu of %zu front points within %.2e of sqrt(f1) + sqrt(f2) = sqrt(80)\n", on,
-                r->npoints, etol);
+  print_message("  %zu of %zu front points within %.2e of sqrt(f1) + sqrt(f2) = sqrt(80)\n", on, r->npoints,
+                etol);
   assert_true(on >= (size_t)points);
   /* knee: by symmetry the point nearest t = 1/2 (f1 = f2 = 20) */
   assert_true(r->knee > 0 && (size_t)r->knee + 1 < r->npoints);
@@ -365,8 +366,8 @@ static void check_analytic_method(const sidetrack_pareto_result *r, sidetrack_pa
       found = fabs(b - want2) <= tol2 && fabs(a - want1) <= tol2 && sqrt(a) + sqrt(b) - SQRT80 <= etol;
     }
     if (!found)
-      fail_msg("sub-problem %d (w = %.4f): no front point at f1 = %.6f, f2 = %.6f (+- %.2e)", j + 1, w,
-               want1, want2, tol2);
+      fail_msg("sub-problem %d (w = %.4f): no front point at f1 = %.6f, f2 = %.6f (+- %.2e)", j + 1, w, want1,
+               want2, tol2);
   }
 }
 
@@ -567,9 +568,9 @@ static void rank_split(void **state) {
       /* the same through the journals: rank 0 imports FILE.rankN */
       const char *keys[2] = {"tool.L2", "tool.L3"};
       sidetrack_journal j;
-      assert_int_equal(sidetrack_journal_open(&j, jpath, sidetrack_problem_digest(pb), 2, keys, 0, 1, msg,
-                                              sizeof msg),
-                       SIDETRACK_OK);
+      assert_int_equal(
+          sidetrack_journal_open(&j, jpath, sidetrack_problem_digest(pb), 2, keys, 0, 1, msg, sizeof msg),
+          SIDETRACK_OK);
       for (int rank = 1; rank < nranks; rank++) {
         char other[420];
         long n = -1;
@@ -639,7 +640,8 @@ static void failures(void **state) {
   assert_true(r.failed_evaluations > 0);
   assert_true(r.nrecords > r.nall); /* failed designs are records, not feasible points */
   check_front_shape(&r, 0);
-  for (size_t i = 0; i < r.npoints; i++) assert_true(hypot(r.front[i].design[0] - 0.35, r.front[i].design[1] - 0.35) >= 0.1);
+  for (size_t i = 0; i < r.npoints; i++)
+    assert_true(hypot(r.front[i].design[0] - 0.35, r.front[i].design[1] - 0.35) >= 0.1);
   sidetrack_pareto_result_free(&r);
 
   /* bad requests */
@@ -662,8 +664,10 @@ static void failures(void **state) {
   assert_non_null(f);
   char cwd[256];
   assert_non_null(getcwd(cwd, sizeof cwd));
-  fprintf(f, "[problem]\nbase = %s/problems/paper.ini\n[design]\ntool.L2 = 0.2, 0.5\n"
-             "[objective]\novercut_mm = minimize\n", cwd);
+  fprintf(f,
+          "[problem]\nbase = %s/problems/paper.ini\n[design]\ntool.L2 = 0.2, 0.5\n"
+          "[objective]\novercut_mm = minimize\n",
+          cwd);
   fclose(f);
   assert_int_equal(run_front(one, &po, &d, NULL, 0, &r, msg, sizeof msg), SIDETRACK_EINVAL);
   assert_non_null(strstr(msg, "two [objective] lines"));
@@ -686,8 +690,8 @@ static void failures(void **state) {
  * every interior sub-problem; that must not be dropped silently. */
 static void constraint_limit(void **state) {
   (void)state;
-  static const char *const metrics[] = {"w1_mm", "w2_mm", "w3_mm", "ideal_width_mm", "final_width_mm",
-                                        "rop_m_per_h", "window_length_m", "stick_slip"};
+  static const char *const metrics[] = {"w1_mm",          "w2_mm",       "w3_mm",           "ideal_width_mm",
+                                        "final_width_mm", "rop_m_per_h", "window_length_m", "stick_slip"};
   char lines[2048] = "";
   for (size_t i = 0; i < 8; i++) {
     char l[128];

@@ -33,7 +33,7 @@
 #endif
 
 static char tmpdir[PATH_MAX];
-static char root[PATH_MAX];  /* the project root (working directory) */
+static char root[PATH_MAX]; /* the project root (working directory) */
 static char paper_abs[PATH_MAX + 32];
 
 /* ---------------------------------------------------------------- helpers */
@@ -109,8 +109,8 @@ static void load_expect(const char *name, sidetrack_status want, int line, const
   assert_non_null(pb);
   sidetrack_status st = sidetrack_problem_load(pb, p);
   if (st != want)
-    fail_msg("%s: status %d (%s), want %d (%s); message '%s'", name, st, sidetrack_strerror(st),
-             want, sidetrack_strerror(want), sidetrack_problem_errmsg(pb));
+    fail_msg("%s: status %d (%s), want %d (%s); message '%s'", name, st, sidetrack_strerror(st), want,
+             sidetrack_strerror(want), sidetrack_problem_errmsg(pb));
   int w = line > 0 ? snprintf(prefix, sizeof prefix, "%s:%d: ", p, line)
                    : snprintf(prefix, sizeof prefix, "%s: ", p);
   if (key) snprintf(prefix + w, sizeof prefix - (size_t)w, "%s: ", key);
@@ -119,20 +119,21 @@ static void load_expect(const char *name, sidetrack_status want, int line, const
 }
 
 /* Load, expect success, validate, expect status and message. */
-static void validate_expect(const char *name, sidetrack_status want, const char *prefix_file,
-                            int line, const char *key, const char *needle) {
+static void validate_expect(const char *name, sidetrack_status want, const char *prefix_file, int line,
+                            const char *key, const char *needle) {
   char p[PATH_MAX + 64], pf[PATH_MAX + 64], prefix[PATH_MAX + 256];
   tpath(p, sizeof p, name);
-  if (prefix_file[0] == '/') snprintf(pf, sizeof pf, "%s", prefix_file);
-  else tpath(pf, sizeof pf, prefix_file);
+  if (prefix_file[0] == '/')
+    snprintf(pf, sizeof pf, "%s", prefix_file);
+  else
+    tpath(pf, sizeof pf, prefix_file);
   sidetrack_problem pb = sidetrack_problem_create();
   assert_non_null(pb);
   sidetrack_status st = sidetrack_problem_load(pb, p);
   if (st != SIDETRACK_OK) fail_msg("%s: load failed: %s", name, sidetrack_problem_errmsg(pb));
   st = sidetrack_problem_validate(pb);
   if (st != want)
-    fail_msg("%s: validate status %d, want %d; message '%s'", name, st, want,
-             sidetrack_problem_errmsg(pb));
+    fail_msg("%s: validate status %d, want %d; message '%s'", name, st, want, sidetrack_problem_errmsg(pb));
   int w = line > 0 ? snprintf(prefix, sizeof prefix, "%s:%d: ", pf, line)
                    : snprintf(prefix, sizeof prefix, "%s: ", pf);
   if (key) snprintf(prefix + w, sizeof prefix - (size_t)w, "%s: ", key);
@@ -140,15 +141,17 @@ static void validate_expect(const char *name, sidetrack_status want, const char 
   sidetrack_problem_destroy(pb);
 }
 
-static void set_expect(sidetrack_problem pb, const char *assignment, sidetrack_status want,
-                       const char *key, const char *needle) {
+static void set_expect(sidetrack_problem pb, const char *assignment, sidetrack_status want, const char *key,
+                       const char *needle) {
   char prefix[1024];
   sidetrack_status st = sidetrack_problem_set(pb, assignment);
   if (st != want)
     fail_msg("--set %s: status %d, want %d; message '%s'", assignment, st, want,
              sidetrack_problem_errmsg(pb));
-  if (key) snprintf(prefix, sizeof prefix, "--set %s: %s: ", assignment, key);
-  else snprintf(prefix, sizeof prefix, "--set %s: ", assignment);
+  if (key)
+    snprintf(prefix, sizeof prefix, "--set %s: %s: ", assignment, key);
+  else
+    snprintf(prefix, sizeof prefix, "--set %s: ", assignment);
   expect_msg(pb, prefix, needle);
 }
 
@@ -232,9 +235,8 @@ static void test_handles(void **state) {
 /* The ten sections of the file format are the key prefixes of the table. */
 static void test_sections_are_key_prefixes(void **state) {
   (void)state;
-  static const char *const secs[] = {"tool",      "material", "casing",  "whipstock",
-                                     "operation", "contact",  "bit",     "damping",
-                                     "stage3",    "simulation"};
+  static const char *const secs[] = {"tool",    "material", "casing",  "whipstock", "operation",
+                                     "contact", "bit",      "damping", "stage3",    "simulation"};
   int used[10] = {0};
   for (size_t i = 0; i < sidetrack_param_count(); i++) {
     const char *k = sidetrack_param_at(i)->key, *dot = strchr(k, '.');
@@ -363,14 +365,14 @@ static void test_units(void **state) {
   assert_true(q->e == 0.004);
   assert_ulps(q->F_ob, 10000 * 4.4482216152605);
   assert_true(q->alpha == 0.05);
-  assert_ulps(q->W0, 3 * 9806.65);           /* t = tonne-force = 9806.65 N */
-  assert_ulps(q->theta, 2 * M_PI);           /* 60 rpm = 1 rev/s */
+  assert_ulps(q->W0, 3 * 9806.65); /* t = tonne-force = 9806.65 N */
+  assert_ulps(q->theta, 2 * M_PI); /* 60 rpm = 1 rev/s */
   assert_ulps(q->phi_t0, M_PI / 4);
   assert_ulps(q->E, 30e6 * 6894.757293168361); /* psi = lbf/in^2 */
   assert_true(q->G == 8e10);
   assert_true(q->k_c == 3e7);
   assert_true(q->k_p == 5e7);
-  assert_ulps(q->v_s, 1e-4);                 /* 0.36 m/h */
+  assert_ulps(q->v_s, 1e-4); /* 0.36 m/h */
   assert_true(q->T3 == 1e5);
   assert_int_equal(q->T3_auto, 0);
   assert_true(q->P3 == 2e6);
@@ -401,7 +403,7 @@ static void test_syntax_features(void **state) {
                    "    L1 = 700 mm   ; indented key, inline comment\r\n"
                    "L2=0.3\r\n"
                    "[tool]\r\n"
-                   "L3 = 300 mm",                   /* no final newline */
+                   "L3 = 300 mm", /* no final newline */
                    paper_abs);
   write_bytes("features.ini", buf, (size_t)n);
   char p[PATH_MAX + 64];
@@ -412,8 +414,8 @@ static void test_syntax_features(void **state) {
   char l1[32], l3[32];
   snprintf(l1, sizeof l1, "%.17g", 700 * 1e-3);
   snprintf(l3, sizeof l3, "%.17g", 300 * 1e-3);
-  expect_preset_except(sidetrack_problem_params(pb), "tool.L1", l1, "tool.L2",
-                       "0.29999999999999999", "tool.L3", l3, NULL);
+  expect_preset_except(sidetrack_problem_params(pb), "tool.L1", l1, "tool.L2", "0.29999999999999999",
+                       "tool.L3", l3, NULL);
   sidetrack_problem_destroy(pb);
 }
 
@@ -464,9 +466,8 @@ static void test_set_overrides(void **state) {
   char l1[32], speed[32];
   snprintf(l1, sizeof l1, "%.17g", 700 * 1e-3);
   snprintf(speed, sizeof speed, "%.17g", p->theta);
-  expect_preset_except(p, "operation.wob", "40000", "tool.L1", l1,
-                       "simulation.method", "cvode", "operation.speed", speed,
-                       NULL);
+  expect_preset_except(p, "operation.wob", "40000", "tool.L1", l1, "simulation.method", "cvode",
+                       "operation.speed", speed, NULL);
   sidetrack_problem_destroy(pb);
 }
 
@@ -495,8 +496,7 @@ static void test_base_inheritance(void **state) {
   assert_true(q->W0 == 5 * 9806.65);
   char l2[32];
   snprintf(l2, sizeof l2, "%.17g", 450 * 1e-3);
-  expect_preset_except(q, "tool.L1", "0.5", "tool.L2", l2, "operation.wob",
-                       "49033.25", NULL);
+  expect_preset_except(q, "tool.L1", "0.5", "tool.L2", l2, "operation.wob", "49033.25", NULL);
   assert_int_equal(sidetrack_problem_validate(pb), SIDETRACK_OK);
   sidetrack_problem_destroy(pb);
 
@@ -512,8 +512,7 @@ static void test_base_inheritance(void **state) {
 static void test_err_unknown_key(void **state) {
   (void)state;
   write_text("ukey.ini", BASE_HDR "[tool]\nL11 = 640 mm\n", paper_abs);
-  load_expect("ukey.ini", SIDETRACK_EKEY, 4, "tool.L11",
-              "unknown key 'L11' in [tool] (did you mean 'L1'?)");
+  load_expect("ukey.ini", SIDETRACK_EKEY, 4, "tool.L11", "unknown key 'L11' in [tool] (did you mean 'L1'?)");
   write_text("ukey2.ini", BASE_HDR "[tool]\nL1 = 640 mm\nwob = 3 kN\n", paper_abs);
   load_expect("ukey2.ini", SIDETRACK_EKEY, 5, "tool.wob", "(did you mean 'operation.wob'?)");
   write_text("ukey3.ini", BASE_HDR "[tool]\nfrobnicate = 1\n", paper_abs);
@@ -532,7 +531,8 @@ static void test_err_unknown_section(void **state) {
   write_text("usec2.ini", BASE_HDR "[designs]\nx = 1\n", paper_abs);
   load_expect("usec2.ini", SIDETRACK_EKEY, 3, NULL, "unknown section [designs] (did you mean [design]?)");
   write_text("usec3.ini", BASE_HDR "[optimizer]\nseed = 1\n", paper_abs);
-  load_expect("usec3.ini", SIDETRACK_EKEY, 3, NULL, "unknown section [optimizer] (did you mean [optimiser]?)");
+  load_expect("usec3.ini", SIDETRACK_EKEY, 3, NULL,
+              "unknown section [optimizer] (did you mean [optimiser]?)");
 }
 
 static void test_err_missing_section(void **state) {
@@ -570,8 +570,7 @@ static void test_err_duplicate_key(void **state) {
   write_text("dup.ini", BASE_HDR "[tool]\nL1 = 640 mm\nL2 = 320 mm\nL1 = 700 mm\n", paper_abs);
   load_expect("dup.ini", SIDETRACK_ESYNTAX, 6, "tool.L1", "duplicate key, first set on line 4");
   /* also across two headers of the same section */
-  write_text("dup2.ini", BASE_HDR "[tool]\nL1 = 640 mm\n[bit]\nlobes = 3\n[tool]\nL1 = 1 m\n",
-             paper_abs);
+  write_text("dup2.ini", BASE_HDR "[tool]\nL1 = 640 mm\n[bit]\nlobes = 3\n[tool]\nL1 = 1 m\n", paper_abs);
   load_expect("dup2.ini", SIDETRACK_ESYNTAX, 8, "tool.L1", "duplicate key, first set on line 4");
 }
 
@@ -601,7 +600,9 @@ static void test_err_long_line(void **state) {
 
 static void test_err_binary(void **state) {
   (void)state;
-  static const char junk[] = "\x7f" "ELF\x02\x01\x01\x00\x00\x00\xff\xfe\n\x01\x02";
+  static const char junk[] =
+      "\x7f"
+      "ELF\x02\x01\x01\x00\x00\x00\xff\xfe\n\x01\x02";
   write_bytes("junk.ini", junk, sizeof junk - 1);
   load_expect("junk.ini", SIDETRACK_ESYNTAX, 1, NULL, "binary data");
   /* a NUL inside an otherwise good line */
@@ -644,7 +645,8 @@ static void test_err_units(void **state) {
   load_expect("dim.ini", SIDETRACK_EUNIT, 4, "tool.L1",
               "unit 'kN' measures force, this key takes length (m, mm, cm, in, ft)");
   write_text("dim2.ini", BASE_HDR "[operation]\nwob = 30 mm\n", paper_abs);
-  load_expect("dim2.ini", SIDETRACK_EUNIT, 4, "operation.wob", "unit 'mm' measures length, this key takes force");
+  load_expect("dim2.ini", SIDETRACK_EUNIT, 4, "operation.wob",
+              "unit 'mm' measures length, this key takes force");
   write_text("dim3.ini", BASE_HDR "[bit]\nlobes = 3 mm\n", paper_abs);
   load_expect("dim3.ini", SIDETRACK_EUNIT, 4, "bit.lobes", "this key takes dimensionless");
   write_text("uunit.ini", BASE_HDR "[tool]\nL1 = 3 furlong\n", paper_abs);
@@ -756,7 +758,8 @@ static void test_err_set(void **state) {
              "unknown key 'operation.wobb' (did you mean 'operation.wob'?)");
   set_expect(pb, "L1=3 m", SIDETRACK_EKEY, "L1", "(did you mean 'tool.L1'?)");
   set_expect(pb, "problem.name=x", SIDETRACK_EKEY, "problem.name", "unknown key");
-  set_expect(pb, "tool.L1=3 kN", SIDETRACK_EUNIT, "tool.L1", "unit 'kN' measures force, this key takes length");
+  set_expect(pb, "tool.L1=3 kN", SIDETRACK_EUNIT, "tool.L1",
+             "unit 'kN' measures force, this key takes length");
   set_expect(pb, "tool.L1=3 parsecs", SIDETRACK_EUNIT, "tool.L1", "unknown unit 'parsecs'");
   set_expect(pb, "tool.L1=nan", SIDETRACK_ENONFINITE, "tool.L1", "not a finite number");
   set_expect(pb, "tool.L1=-inf m", SIDETRACK_ENONFINITE, "tool.L1", "not a finite number");
@@ -798,8 +801,10 @@ static void test_err_base(void **state) {
   for (int i = 0; i < 9; i++) {
     char name[32];
     snprintf(name, sizeof name, "deep%d.ini", i);
-    if (i < 8) write_text(name, "[problem]\nbase = deep%d.ini\n", i + 1);
-    else write_text(name, "[problem]\nbase = %s\n", paper_abs);
+    if (i < 8)
+      write_text(name, "[problem]\nbase = deep%d.ini\n", i + 1);
+    else
+      write_text(name, "[problem]\nbase = %s\n", paper_abs);
   }
   char p[PATH_MAX + 64];
   tpath(p, sizeof p, "deep1.ini"); /* deep1 .. deep8 + paper: 8 bases */
@@ -856,8 +861,8 @@ static void validate_ok(sidetrack_problem pb) {
   assert_string_equal(sidetrack_problem_errmsg(pb), "");
 }
 
-static void expect_design(const sidetrack_problem pb, size_t i, const char *key, double lower,
-                          double upper, double start, int line) {
+static void expect_design(const sidetrack_problem pb, size_t i, const char *key, double lower, double upper,
+                          double start, int line) {
   const sidetrack_design_var *d = sidetrack_problem_design(pb, i);
   assert_non_null(d);
   assert_string_equal(d->key, key);
@@ -867,8 +872,8 @@ static void expect_design(const sidetrack_problem pb, size_t i, const char *key,
   if (line > 0) assert_int_equal(d->line, line);
 }
 
-static void expect_constraint(const sidetrack_problem pb, size_t i, const char *metric,
-                              sidetrack_op op, double bound) {
+static void expect_constraint(const sidetrack_problem pb, size_t i, const char *metric, sidetrack_op op,
+                              double bound) {
   const sidetrack_constraint *c = sidetrack_problem_constraint(pb, i);
   assert_non_null(c);
   assert_string_equal(c->metric, metric);
@@ -980,8 +985,7 @@ static void test_shipped_problems(void **state) {
   expect_design(pb, 4, "operation.wob", 15e3, 60e3, 30e3, 0);
   expect_design(pb, 5, "operation.speed", 1.5, 8, 3.14, 0);
   assert_null(sidetrack_problem_design(pb, 6));
-  assert_int_equal(sidetrack_problem_design(pb, 0)->line,
-                   line_of("problems/min-overcut.ini", "tool.L2 ="));
+  assert_int_equal(sidetrack_problem_design(pb, 0)->line, line_of("problems/min-overcut.ini", "tool.L2 ="));
   assert_int_equal(sidetrack_problem_nobjectives(pb), 1);
   assert_string_equal(sidetrack_problem_objective(pb, 0)->metric, "overcut_mm");
   assert_int_equal(sidetrack_problem_objective(pb, 0)->sense, SIDETRACK_MINIMIZE);
@@ -1204,13 +1208,14 @@ static void test_study_inheritance(void **state) {
   assert_string_equal(sidetrack_problem_objective(pb, 0)->metric, "overcut_mm");
   assert_int_equal(sidetrack_problem_nconstraints(pb), 0);
   assert_string_equal(sidetrack_problem_optimiser(pb)->algorithm, "sbplx"); /* base's */
-  assert_int_equal(sidetrack_problem_optimiser(pb)->max_evaluations, 80);    /* child's */
+  assert_int_equal(sidetrack_problem_optimiser(pb)->max_evaluations, 80);   /* child's */
   validate_ok(pb);
   sidetrack_problem_destroy(pb);
 
   /* replacing the objectives: the child's one line, not three */
-  write_text("sobj.ini", "[problem]\nbase = sparent.ini\n[objective]\nmilling_time_h = min\n"
-                         "[constraints]\novercut_mm <= 2\n");
+  write_text("sobj.ini",
+             "[problem]\nbase = sparent.ini\n[objective]\nmilling_time_h = min\n"
+             "[constraints]\novercut_mm <= 2\n");
   pb = load_tmp_ok("sobj.ini");
   assert_int_equal(sidetrack_problem_nobjectives(pb), 1);
   assert_string_equal(sidetrack_problem_objective(pb, 0)->metric, "milling_time_h");
@@ -1335,8 +1340,10 @@ static void test_digest(void **state) {
   digest_by_hand(pb, hand);
   assert_string_equal(sidetrack_problem_digest(pb), hand);
   sidetrack_problem_destroy(pb);
-  write_text("dg3.ini", "[problem]\nbase = %s/problems/min-overcut.ini\n[design]\n"
-                        "tool.L2 = 250 mm, 450 mm\n", root);
+  write_text("dg3.ini",
+             "[problem]\nbase = %s/problems/min-overcut.ini\n[design]\n"
+             "tool.L2 = 250 mm, 450 mm\n",
+             root);
   pb = load_tmp_ok("dg3.ini");
   snprintf(d2, sizeof d2, "%s", sidetrack_problem_digest(pb));
   assert_string_not_equal(d2, d1);
@@ -1392,19 +1399,25 @@ static void test_err_design(void **state) {
   DESIGN("de10.ini", "operation.wob = 10 kN, 50 furlong");
   load_expect("de10.ini", SIDETRACK_EUNIT, 4, "design.operation.wob", "upper bound: unknown unit 'furlong'");
   DESIGN("de11.ini", "tool.L2 = 250 mm, nan");
-  load_expect("de11.ini", SIDETRACK_ENONFINITE, 4, "design.tool.L2", "upper bound: 'nan' is not a finite number");
+  load_expect("de11.ini", SIDETRACK_ENONFINITE, 4, "design.tool.L2",
+              "upper bound: 'nan' is not a finite number");
   DESIGN("de12.ini", "tool.L2 = -inf, 450 mm");
   load_expect("de12.ini", SIDETRACK_ENONFINITE, 4, "design.tool.L2", "lower bound:");
   DESIGN("de13.ini", "tool.L2 = 450 mm, 250 mm");
-  load_expect("de13.ini", SIDETRACK_EINVAL, 4, "design.tool.L2", "bounds reversed: lower 450 mm >= upper 250 mm");
+  load_expect("de13.ini", SIDETRACK_EINVAL, 4, "design.tool.L2",
+              "bounds reversed: lower 450 mm >= upper 250 mm");
   DESIGN("de14.ini", "tool.L2 = 300 mm, 0.3");
-  load_expect("de14.ini", SIDETRACK_EINVAL, 4, "design.tool.L2", "empty range: lower 300 mm equals upper 0.3");
+  load_expect("de14.ini", SIDETRACK_EINVAL, 4, "design.tool.L2",
+              "empty range: lower 300 mm equals upper 0.3");
   DESIGN("de15.ini", "tool.L2 = 250 mm, 450 mm, 500 mm");
   load_expect("de15.ini", SIDETRACK_EINVAL, 4, "design.tool.L2", "start 500 mm is outside [250 mm, 450 mm]");
   DESIGN("de16.ini", "tool.L2 = 250 mm, 450 mm, long");
   load_expect("de16.ini", SIDETRACK_ESYNTAX, 4, "design.tool.L2", "start: 'long' is not a number");
-  write_text("de17.ini", BASE_HDR "[design]\ntool.L2 = 250 mm, 450 mm\ntool.L3 = 250 mm, 450 mm\n"
-                         "tool.L2 = 260 mm, 400 mm\n", paper_abs);
+  write_text("de17.ini",
+             BASE_HDR
+             "[design]\ntool.L2 = 250 mm, 450 mm\ntool.L3 = 250 mm, 450 mm\n"
+             "tool.L2 = 260 mm, 400 mm\n",
+             paper_abs);
   load_expect("de17.ini", SIDETRACK_ESYNTAX, 6, "design.tool.L2",
               "duplicate design variable, first given on line 4");
   /* 33 variables */
@@ -1441,7 +1454,8 @@ static void test_err_design(void **state) {
     assert_int_equal(sidetrack_problem_set(pb, "operation.wob=50 kN"), SIDETRACK_OK);
     assert_int_equal(sidetrack_problem_validate(pb), SIDETRACK_EINVAL);
     snprintf(prefix, sizeof prefix, "%s:4: design.operation.wob: ", p);
-    expect_msg(pb, prefix, "start 50000 N (the model value, set by --set operation.wob=50 kN) is outside [20 kN, 40 kN]");
+    expect_msg(pb, prefix,
+               "start 50000 N (the model value, set by --set operation.wob=50 kN) is outside [20 kN, 40 kN]");
     sidetrack_problem_destroy(pb);
   }
   /* a bound that is no valid model value */
@@ -1461,9 +1475,10 @@ static void test_err_design(void **state) {
                   "lower bound 200 mm is not a valid model value: tool.outer_diameter: tool (215.9 mm)");
   /* explicit starts that together are no valid model */
   write_text("dv7.ini",
-             BASE_HDR "[design]\ntool.outer_diameter = 150 mm, 225 mm, 160 mm\n"
-                      "tool.inner_diameter = 50 mm, 200 mm, 170 mm\n"
-                      "[objective]\novercut_mm = min\n",
+             BASE_HDR
+             "[design]\ntool.outer_diameter = 150 mm, 225 mm, 160 mm\n"
+             "tool.inner_diameter = 50 mm, 200 mm, 170 mm\n"
+             "[objective]\novercut_mm = min\n",
              paper_abs);
   validate_expect("dv7.ini", SIDETRACK_EGEOMETRY, "dv7.ini", 5, "design.tool.inner_diameter",
                   "the start point (every design variable at its start) is not a valid model: "
@@ -1472,8 +1487,11 @@ static void test_err_design(void **state) {
   write_text("dv8.ini", BASE_HDR "[design]\ntool.L2 = 250 mm, 450 mm\n", paper_abs);
   validate_expect("dv8.ini", SIDETRACK_EKEY, "dv8.ini", 0, NULL, "[design] given but no [objective]");
   /* the model itself is checked first, as for a simulation */
-  write_text("dv9.ini", BASE_HDR "[tool]\nouter_diameter = 250 mm\n[design]\ntool.L2 = 250 mm, 450 mm\n"
-                        "[objective]\novercut_mm = min\n", paper_abs);
+  write_text("dv9.ini",
+             BASE_HDR
+             "[tool]\nouter_diameter = 250 mm\n[design]\ntool.L2 = 250 mm, 450 mm\n"
+             "[objective]\novercut_mm = min\n",
+             paper_abs);
   validate_expect("dv9.ini", SIDETRACK_EGEOMETRY, "dv9.ini", 4, "tool.outer_diameter", "not narrower");
 #undef VDESIGN
 }
@@ -1529,7 +1547,8 @@ static void test_err_constraints(void **state) {
   load_expect("ce8.ini", SIDETRACK_ESYNTAX, 4, "constraints.clearance_mm", "bound 'wide' is not a number");
   write_text("ce9.ini", BASE_HDR "[constraints]\nclearance_mm >=\n", paper_abs);
   load_expect("ce9.ini", SIDETRACK_ESYNTAX, 4, "constraints.clearance_mm", "empty bound");
-  write_text("ce10.ini", BASE_HDR "[constraints]\nclearance_mm >= 5\nmilling_time_h <= 2\nclearance_mm <= 3\n",
+  write_text("ce10.ini",
+             BASE_HDR "[constraints]\nclearance_mm >= 5\nmilling_time_h <= 2\nclearance_mm <= 3\n",
              paper_abs);
   load_expect("ce10.ini", SIDETRACK_EINVAL, 6, "constraints.clearance_mm",
               "clearance_mm <= 3 contradicts clearance_mm >= 5 on line 4: no value satisfies both");
@@ -1585,7 +1604,8 @@ static void test_err_optimiser(void **state) {
   OPT("pe14.ini", "ftol_rel = inf");
   load_expect("pe14.ini", SIDETRACK_ENONFINITE, 4, "optimiser.ftol_rel", "not a finite number");
   OPT("pe15.ini", "max_time = 3 kN");
-  load_expect("pe15.ini", SIDETRACK_EUNIT, 4, "optimiser.max_time", "unit 'kN' measures force, this key takes time");
+  load_expect("pe15.ini", SIDETRACK_EUNIT, 4, "optimiser.max_time",
+              "unit 'kN' measures force, this key takes time");
   OPT("pe16.ini", "max_time = -5 min");
   load_expect("pe16.ini", SIDETRACK_EINVAL, 4, "optimiser.max_time", "must not be negative");
   OPT("pe17.ini", "initial_step = 1.5");

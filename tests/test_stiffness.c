@@ -11,7 +11,7 @@
 
 #include "model.h"
 
-#define REL(a, b, tol) assert_true(fabs((a) - (b)) <= (tol) * fabs(b))
+#define REL(a, b, tol) assert_true(fabs((a) - (b)) <= (tol)*fabs(b))
 
 /* Eq. 11's Hessian, exactly as printed: (3/1058) 224^2 + (192/529)(211 + 225), ... */
 static const double H11 = 3.0 * 224 * 224 / 1058.0 + 192.0 * (211 + 225) / 529.0;
@@ -103,9 +103,8 @@ static void masses(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(eq11_hessian),     cmocka_unit_test(midspan_48),
-      cmocka_unit_test(symmetric_positive), cmocka_unit_test(paper_option),
-      cmocka_unit_test(masses),
+      cmocka_unit_test(eq11_hessian), cmocka_unit_test(midspan_48), cmocka_unit_test(symmetric_positive),
+      cmocka_unit_test(paper_option), cmocka_unit_test(masses),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -93,11 +93,11 @@ static sidetrack_problem load(const char *path) {
 }
 
 typedef struct {
-  double C;            /* clearance = 1000 (C - u - v) */
-  int pareto;          /* fill milling_time_h with the second objective */
-  double grow;         /* overcut *= 1 + grow (duration / 0.2 s - 1) */
-  double shrink;       /* clearance -= shrink (duration / 0.2 s - 1) */
-  int fail_cvode;      /* the CVODE run fails */
+  double C;       /* clearance = 1000 (C - u - v) */
+  int pareto;     /* fill milling_time_h with the second objective */
+  double grow;    /* overcut *= 1 + grow (duration / 0.2 s - 1) */
+  double shrink;  /* clearance -= shrink (duration / 0.2 s - 1) */
+  int fail_cvode; /* the CVODE run fails */
   long calls;
 } analytic;
 
@@ -133,8 +133,8 @@ static void reference(const sidetrack_problem pb, analytic *a, const double *x, 
 static void print_report(const sidetrack_verify_report *rep) {
   for (size_t i = 0; i < rep->nchecks; i++) {
     const sidetrack_verify_check *c = &rep->checks[i];
-    print_message("  %-17s %-58s %14.8g %14.8g %10.2e %9.2e %s\n", c->check, c->quantity, c->reference, c->value,
-                  c->diff, c->tolerance, c->pass ? "pass" : "FAIL");
+    print_message("  %-17s %-58s %14.8g %14.8g %10.2e %9.2e %s\n", c->check, c->quantity, c->reference,
+                  c->value, c->diff, c->tolerance, c->pass ? "pass" : "FAIL");
   }
   print_message("  active: [%s]  verified %d  tolerance %g\n", rep->active, rep->verified, rep->tolerance);
 }
@@ -278,7 +278,8 @@ static void not_reproduced_fails(void **state) {
   m[oi] = nextafter(m[oi], INFINITY); /* one ulp off: not the same evaluation */
   sidetrack_verify_report rep;
   char msg[256];
-  assert_int_equal(sidetrack_verify_design(pb, x, m, 0, closed_form, &a, &rep, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_verify_design(pb, x, m, 0, closed_form, &a, &rep, msg, sizeof msg),
+                   SIDETRACK_OK);
   assert_false(rep.verified);
   const sidetrack_verify_check *c = find_row(&rep, "same-settings", "overcut_mm");
   assert_non_null(c);
@@ -290,7 +291,8 @@ static void not_reproduced_fails(void **state) {
   /* outside the bounds: a failed design row */
   x[0] = 0.19;
   reference(pb, &a, x, m);
-  assert_int_equal(sidetrack_verify_design(pb, x, m, 0, closed_form, &a, &rep, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_verify_design(pb, x, m, 0, closed_form, &a, &rep, msg, sizeof msg),
+                   SIDETRACK_OK);
   c = find_row(&rep, "perturbation", "design: tool.L2 outside");
   assert_non_null(c);
   assert_false(c->pass);
@@ -487,10 +489,11 @@ static void metrics_json(char *buf, size_t n, const double *m, const char *skip,
 
 static const char *opt_json(const char *name, const char *problem, const char *design, const char *metrics) {
   static char text[8192];
-  snprintf(text, sizeof text,
-           "{\n  \"problem\": \"%s\",\n  \"algorithm\": \"cobyla\",\n  \"best\": {\n    \"design\": %s,\n"
-           "    \"metrics\": %s,\n    \"objective\": {\"name\": \"overcut_mm\", \"sense\": \"min\"}\n  }\n}\n",
-           problem, design, metrics);
+  snprintf(
+      text, sizeof text,
+      "{\n  \"problem\": \"%s\",\n  \"algorithm\": \"cobyla\",\n  \"best\": {\n    \"design\": %s,\n"
+      "    \"metrics\": %s,\n    \"objective\": {\"name\": \"overcut_mm\", \"sense\": \"min\"}\n  }\n}\n",
+      problem, design, metrics);
   const char *path = path_in(name);
   write_text(path, text);
   return path;
@@ -566,9 +569,9 @@ static void file_optimise_and_pareto(void **state) {
 
 typedef struct {
   const char *name;
-  const char *text;            /* %1$s problem path, %2$s metrics */
+  const char *text; /* %1$s problem path, %2$s metrics */
   sidetrack_status status;
-  const char *part;            /* in the message besides the file name */
+  const char *part; /* in the message besides the file name */
 } bad_case;
 
 static void file_malformed(void **state) {
@@ -603,8 +606,8 @@ static void file_malformed(void **state) {
       {"no-problem-file.json", D, metrics, "no-such-problem.ini", SIDETRACK_EIO, "no-such-problem.ini"},
   };
   for (size_t i = 0; i < sizeof opt_cases / sizeof opt_cases[0]; i++) {
-    const char *path = opt_json(opt_cases[i].name, opt_cases[i].problem, opt_cases[i].design,
-                                opt_cases[i].metrics);
+    const char *path =
+        opt_json(opt_cases[i].name, opt_cases[i].problem, opt_cases[i].design, opt_cases[i].metrics);
     sidetrack_status st = vfile(path, -1, &rep, msg, sizeof msg);
     assert_int_equal(st, opt_cases[i].status);
     assert_non_null(strstr(msg, path));
@@ -623,9 +626,10 @@ static void file_malformed(void **state) {
       {"array.json", "[1, 2]", SIDETRACK_ESYNTAX, "not an object"},
       {"neither.json", "{\"problem\": \"x.ini\"}", SIDETRACK_EKEY, "neither"},
       {"no-problem.json", "{\"best\": {\"design\": {}, \"metrics\": {}}}", SIDETRACK_EKEY, "\"problem\""},
-      {"problem-number.json", "{\"problem\": 3, \"best\": {\"design\": {}, \"metrics\": {}}}", SIDETRACK_ESYNTAX,
-       "\"problem\""},
-      {"no-design.json", "{\"problem\": \"x.ini\", \"best\": {\"metrics\": {}}}", SIDETRACK_EKEY, "best.design"},
+      {"problem-number.json", "{\"problem\": 3, \"best\": {\"design\": {}, \"metrics\": {}}}",
+       SIDETRACK_ESYNTAX, "\"problem\""},
+      {"no-design.json", "{\"problem\": \"x.ini\", \"best\": {\"metrics\": {}}}", SIDETRACK_EKEY,
+       "best.design"},
       {"best-string.json", "{\"problem\": \"x.ini\", \"best\": \"yes\"}", SIDETRACK_ESYNTAX, "best"},
       {"front-object.json", "{\"problem\": \"x.ini\", \"front\": {}}", SIDETRACK_ESYNTAX, "front"},
       {"front-entry.json", "{\"problem\": \"x.ini\", \"front\": [3]}", SIDETRACK_ESYNTAX, "front[0]"},

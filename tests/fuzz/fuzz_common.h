@@ -24,12 +24,12 @@
 #include <sys/types.h>
 #include <unistd.h>
 
-#define FUZZ_CHECK(cond)                                                              \
-  do {                                                                                \
-    if (!(cond)) {                                                                    \
+#define FUZZ_CHECK(cond)                                                             \
+  do {                                                                               \
+    if (!(cond)) {                                                                   \
       fprintf(stderr, "%s:%d: invariant violated: %s\n", __FILE__, __LINE__, #cond); \
-      __builtin_trap();                                                               \
-    }                                                                                 \
+      __builtin_trap();                                                              \
+    }                                                                                \
   } while (0)
 
 static char fuzz_dir[PATH_MAX];

@@ -79,8 +79,10 @@ static void validate_and_check(sidetrack_problem pb) {
   if (fuzz_verbose() && st == SIDETRACK_OK)
     fprintf(stderr, "  valid: %zu design, %zu objectives, %zu constraints\n", sidetrack_problem_ndesign(pb),
             sidetrack_problem_nobjectives(pb), sidetrack_problem_nconstraints(pb));
-  if (st == SIDETRACK_OK) check_valid(pb);
-  else check_failed(pb, st);
+  if (st == SIDETRACK_OK)
+    check_valid(pb);
+  else
+    check_failed(pb, st);
 }
 
 static void apply_set(sidetrack_problem pb, const char *assignment) {
@@ -105,7 +107,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
    * an override of the loaded problem */
   const uint8_t *nl = memchr(data, '\n', size);
   size_t n1 = nl ? (size_t)(nl - data) : size, skip = 0;
-  while (skip < n1 && (data[skip] == '#' || data[skip] == ';' || data[skip] == ' ' || data[skip] == '\t')) skip++;
+  while (skip < n1 && (data[skip] == '#' || data[skip] == ';' || data[skip] == ' ' || data[skip] == '\t'))
+    skip++;
   char *first = fuzz_strndup(data + skip, n1 - skip);
 
   sidetrack_problem pb = sidetrack_problem_create();

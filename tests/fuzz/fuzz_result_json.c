@@ -43,8 +43,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     return 0;
   }
   FUZZ_CHECK(in.pb != NULL && in.design != NULL);
-  if (in.front_point) FUZZ_CHECK(point >= 0);
-  else FUZZ_CHECK(point <= 0);
+  if (in.front_point)
+    FUZZ_CHECK(point >= 0);
+  else
+    FUZZ_CHECK(point <= 0);
   for (size_t i = 0; i < sidetrack_problem_ndesign(in.pb); i++) FUZZ_CHECK(isfinite(in.design[i]));
   for (size_t k = 0; k < sidetrack_metric_count(); k++) FUZZ_CHECK(isfinite(in.metrics[k]));
   st_verify_input_free(&in);
