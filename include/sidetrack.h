@@ -492,6 +492,7 @@ typedef struct {
   size_t ndesign;
   double *design;  /* SI, ndesign values */
   double *metrics; /* sidetrack_metric_count() values */
+  int optimum;     /* the converged optimum of a sub-problem (else a point met on the way) */
 } sidetrack_pareto_point;
 
 typedef struct {

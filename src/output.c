@@ -314,6 +314,7 @@ sidetrack_status sidetrack_write_pareto_json(const char *path, const sidetrack_p
     for (size_t k = 0; k < nd; k++)
       jb_real(&b, d, "front.design.", sidetrack_problem_design(pb, k)->key, res->front[i].design[k]);
     build_metric_values(&b, pt, "metrics", res->front[i].metrics);
+    if (b.status == SIDETRACK_OK) json_object_set_new(pt, "optimum", json_boolean(res->front[i].optimum));
   }
   jb_int(&b, root, "", "evaluations", (json_int_t)res->evaluations);
   jb_str(&b, root, "", "method", po->method == SIDETRACK_PARETO_WEIGHTED ? "weighted" : "epsilon");

@@ -141,7 +141,10 @@ static sidetrack_status build_front(const sidetrack_problem pb, double *rec, siz
   size_t nu = 0;
   for (size_t r = 0; r < n; r++) {
     if (nu > 0 && memcmp(rec + r * reclen + 1, rec + (nu - 1) * reclen + 1, g_cmp_len) == 0) {
-      if (rec[r * reclen] == 1.0) memcpy(rec + (nu - 1) * reclen, rec + r * reclen, reclen * sizeof *rec);
+      /* the same design again: keep the record with the highest state
+       * (2 = a sub-problem's optimum, 1 = ok, 0 = failed) */
+      if (rec[r * reclen] > rec[(nu - 1) * reclen])
+        memcpy(rec + (nu - 1) * reclen, rec + r * reclen, reclen * sizeof *rec);
       continue;
     }
     if (nu != r) memmove(rec + nu * reclen, rec + r * reclen, reclen * sizeof *rec);
@@ -151,7 +154,7 @@ static sidetrack_status build_front(const sidetrack_problem pb, double *rec, siz
   size_t nf = 0;
   for (size_t r = 0; r < n; r++) {
     const double *x = rec + r * reclen;
-    if (x[0] != 1.0 || !feasible_for(pb, x + 1 + nd)) continue;
+    if (x[0] < 1.0 || !feasible_for(pb, x + 1 + nd)) continue;
     f1[nf] = x[1 + nd + i1];
     f2[nf] = x[1 + nd + i2];
     which[nf++] = r;
@@ -180,14 +183,19 @@ static sidetrack_status build_front(const sidetrack_problem pb, double *rec, siz
     }
     pt->metrics = pt->design + nd;
     memcpy(pt->design, rec + ord[i].rec * reclen + 1, (nd + nm) * sizeof *pt->design);
+    pt->optimum = rec[ord[i].rec * reclen] == 2.0;
   }
   res->npoints = nfront;
   res->all_f1 = f1;
   res->all_f2 = f2;
   res->nall = nf;
   res->feasible_evaluations = (long)nf;
-  /* knee: farthest from the chord of the ends, objectives scaled to [0, 1] */
+  /* knee: farthest from the chord of the ends, objectives scaled to [0, 1];
+   * chosen among the sub-problem optima (converged points) when there are
+   * three or more of them on the front, else among all front points */
   res->knee = -1;
+  size_t nopt = 0;
+  for (size_t i = 0; i < nfront; i++) nopt += (size_t)res->front[i].optimum;
   if (nfront >= 3) {
     double a1 = res->front[0].metrics[i1], b1 = res->front[nfront - 1].metrics[i1];
     double lo2 = INFINITY, hi2 = -INFINITY;
@@ -201,6 +209,7 @@ static sidetrack_status build_front(const sidetrack_problem pb, double *rec, siz
       double x1 = 1, y1 = (res->front[nfront - 1].metrics[i2] - lo2) / r2;
       double len = hypot(x1 - x0, y1 - y0);
       for (size_t i = 1; i + 1 < nfront; i++) {
+        if (nopt >= 3 && !res->front[i].optimum) continue;
         double x = (res->front[i].metrics[i1] - a1) / r1, y = (res->front[i].metrics[i2] - lo2) / r2;
         double dist = fabs((x1 - x0) * (y0 - y) - (x0 - x) * (y1 - y0)) / len;
         if (dist > best) best = dist, res->knee = (long)i;
@@ -449,7 +458,7 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
     int found = 0;
     for (size_t r = 0; r < col.n && !found && b[0] == 1.0; r++) {
       const double *rr = col.rec + r * col.reclen;
-      if (rr[0] == 1.0 && memcmp(rr + 1, b + 1, nd * sizeof *b) == 0) {
+      if (rr[0] >= 1.0 && memcmp(rr + 1, b + 1, nd * sizeof *b) == 0) {
         b[1 + nd] = rr[1 + nd + i1];
         b[2 + nd] = rr[1 + nd + i2];
         found = 1;
@@ -518,6 +527,16 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
     st = pl.st;
     st_msg(msg, msglen, "%s", pl.err);
     goto out;
+  }
+  /* mark the records of this rank's sub-problem optima (state 2) */
+  for (int k = 0; k < N; k++) {
+    int mine_k =
+        (k < 2 && (!sharing || k % nranks == rank)) || (k >= 2 && (sharing ? k : k - 2) % nranks == rank);
+    if (!mine_k || !pl.ok[k]) continue;
+    for (size_t r = 0; r < col.n; r++) {
+      double *rr = col.rec + r * col.reclen;
+      if (rr[0] >= 1.0 && memcmp(rr + 1, pl.best + (size_t)k * nd, nd * sizeof(double)) == 0) rr[0] = 2.0;
+    }
   }
   res->evaluations = col.evaluations;
   res->failed_evaluations = col.failed;

@@ -746,7 +746,7 @@ static void plot_files(void **state) {
     store[i][0] = 0.25 + 0.2 * t, store[i][1] = 0.25 + 0.2 * t;
     store[i][2 + I1] = 80 * t * t;
     store[i][2 + I2] = -80 * (1 - t) * (1 - t);
-    pts[i] = (sidetrack_pareto_point){2, store[i], store[i] + 2};
+    pts[i] = (sidetrack_pareto_point){2, store[i], store[i] + 2, 1};
   }
   for (size_t i = 0; i < NA; i++) {
     double t = (double)(i % 10) / 9, d = 0.01 * (double)(i / 10);

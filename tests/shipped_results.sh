@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# shipped_results.sh SIDETRACK PROJECT_ROOT -- `verify` passes on the
+# optimisation results shipped in results/ (made by the README's commands).
+# The same-settings check is exact; results made on a machine whose libm
+# takes another code path (e.g. without FMA) may differ in the last bits, so
+# a failure that is only same-settings differences below 1e-12 relative is
+# reported and accepted; every other check must pass as is.
+set -u
+BIN=$1
+cd "$2" || exit 2
+TMP=$(mktemp -d)
+trap 'rm -rf "$TMP"' EXIT
+pass=0 failn=0 n=0
+run() { # name, verify arguments...
+  local name=$1
+  shift
+  n=$((n + 1))
+  "$BIN" verify "$@" --json "$TMP/v$n.json" >/dev/null 2>"$TMP/e$n"
+  local rc=$?
+  if [ $rc -eq 0 ]; then
+    pass=$((pass + 1)); echo "ok $n - $name verifies"
+  elif [ $rc -eq 1 ] && python3 - "$TMP/v$n.json" <<'PY'; then
+import json, sys
+d = json.load(open(sys.argv[1]))
+bad = [c for c in d["checks"] if not c["pass"]]
+ok = all(c["check"] == "same-settings" and abs(c["diff"]) <= 1e-12 * max(abs(c["reference"]), 1e-300)
+         for c in bad)
+print("# only last-bit same-settings differences: %d" % len(bad) if ok else "# failed: %s" % bad)
+sys.exit(0 if ok else 1)
+PY
+    pass=$((pass + 1)); echo "ok $n - $name verifies (last-bit libm differences only)"
+  else
+    failn=$((failn + 1)); echo "not ok $n - $name: exit $rc: $(cat "$TMP/e$n")"
+  fi
+}
+run "results/min-overcut.json" results/min-overcut.json
+run "results/min-milling-time.json" results/min-milling-time.json
+run "knee of results/pareto-overcut-vs-clearance.json" results/pareto-overcut-vs-clearance.json \
+  --point "$(python3 -c 'import json; print(json.load(open("results/pareto-overcut-vs-clearance.json"))["knee"])')"
+echo "$pass passed, $failn failed"
+[ "$failn" -eq 0 ]
