@@ -38,6 +38,9 @@ sidetrack_status st_atomic_open(st_atomic_file *af, const char *path, char *msg,
 sidetrack_status st_atomic_commit(st_atomic_file *af, char *msg, size_t msglen);
 void st_atomic_abort(st_atomic_file *af);
 
+/* Write text and a newline to path atomically ("-": standard output). */
+sidetrack_status st_write_text(const char *path, const char *text, char *msg, size_t msglen);
+
 /* mkdir -p; EIO with the reason in msg. */
 sidetrack_status st_mkdirs(const char *dir, char *msg, size_t msglen);
 

@@ -170,20 +170,9 @@ static sidetrack_status finish(jb *b, json_t *root, const char *path, char *msg,
     st_msg(msg, msglen, "%s: out of memory", path);
     return SIDETRACK_ENOMEM;
   }
-  st_atomic_file af;
-  sidetrack_status st = st_atomic_open(&af, path, msg, msglen);
-  if (st != SIDETRACK_OK) {
-    free(text);
-    return st;
-  }
-  int bad = fputs(text, af.f) == EOF || fputc('\n', af.f) == EOF;
+  sidetrack_status st = st_write_text(path, text, msg, msglen);
   free(text);
-  if (bad) {
-    st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
-    st_atomic_abort(&af);
-    return SIDETRACK_EIO;
-  }
-  return st_atomic_commit(&af, msg, msglen);
+  return st;
 }
 
 sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *p,

@@ -96,3 +96,15 @@ sidetrack_status st_mkdirs(const char *dir, char *msg, size_t msglen) {
   }
   return SIDETRACK_OK;
 }
+
+sidetrack_status st_write_text(const char *path, const char *text, char *msg, size_t msglen) {
+  st_atomic_file af;
+  sidetrack_status st = st_atomic_open(&af, path, msg, msglen);
+  if (st != SIDETRACK_OK) return st;
+  if (fputs(text, af.f) == EOF || fputc('\n', af.f) == EOF) {
+    st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
+    st_atomic_abort(&af);
+    return SIDETRACK_EIO;
+  }
+  return st_atomic_commit(&af, msg, msglen);
+}

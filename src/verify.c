@@ -896,18 +896,7 @@ sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_v
     st_msg(msg, msglen, "%s: cannot build the JSON (out of memory or a non-UTF-8 quantity)", path);
     return SIDETRACK_ENOMEM;
   }
-  st_atomic_file af;
-  sidetrack_status st = st_atomic_open(&af, path, msg, msglen);
-  if (st != SIDETRACK_OK) {
-    free(text);
-    return st;
-  }
-  int werr = fputs(text, af.f) == EOF || fputc('\n', af.f) == EOF;
+  sidetrack_status st = st_write_text(path, text, msg, msglen);
   free(text);
-  if (werr) {
-    st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
-    st_atomic_abort(&af);
-    return SIDETRACK_EIO;
-  }
-  return st_atomic_commit(&af, msg, msglen);
+  return st;
 }

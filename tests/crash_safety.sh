@@ -48,18 +48,8 @@ cleanup() {
 trap cleanup EXIT
 cd "$TMP" || exit 2
 
-n=0
-passed=0
-failed=0
-verdict() { # verdict DESCRIPTION WHY: ok when WHY is empty
-  n=$((n + 1))
-  if [ -z "$2" ]; then
-    passed=$((passed + 1)); echo "ok $n - $1"
-  else
-    failed=$((failed + 1)); echo "not ok $n - $1"
-    printf '%s\n' "$2" | head -n 12 | sed 's/^/#   /'
-  fi
-}
+TAP_WHY_LINES=12
+. "$ROOT/tests/tap.sh"
 
 printf '[problem]\nbase = %s/problems/min-overcut.ini\n[optimiser]\nmax_evaluations = 24\n' "$ROOT" >small.ini
 

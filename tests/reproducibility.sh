@@ -41,18 +41,8 @@ fi
 TMP=$(mktemp -d "${TMPDIR:-/tmp}/sidetrack_reproducibility.XXXXXX") || exit 2
 trap 'rm -rf "$TMP"' EXIT
 
-n=0
-passed=0
-failed=0
-verdict() { # verdict DESCRIPTION WHY: ok when WHY is empty
-  n=$((n + 1))
-  if [ -z "$2" ]; then
-    passed=$((passed + 1)); echo "ok $n - $1"
-  else
-    failed=$((failed + 1)); echo "not ok $n - $1"
-    printf '%s\n' "$2" | head -n 15 | sed 's/^/#   /'
-  fi
-}
+TAP_WHY_LINES=15
+. "$ROOT/tests/tap.sh"
 # run NAME ARG...: sidetrack ARG... with stdout/stderr in $TMP/NAME.out/.err;
 # prints the reason when the exit status is not 0
 run() {

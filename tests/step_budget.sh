@@ -32,18 +32,8 @@ fi
 TMP=$(mktemp -d "${TMPDIR:-/tmp}/sidetrack_step_budget.XXXXXX") || exit 2
 trap 'rm -rf "$TMP"' EXIT
 
-n=0
-passed=0
-failed=0
-verdict() { # verdict DESCRIPTION WHY: ok when WHY is empty
-  n=$((n + 1))
-  if [ -z "$2" ]; then
-    passed=$((passed + 1)); echo "ok $n - $1"
-  else
-    failed=$((failed + 1)); echo "not ok $n - $1"
-    printf '%s\n' "$2" | head -n 12 | sed 's/^/#   /'
-  fi
-}
+TAP_WHY_LINES=12
+. "$ROOT/tests/tap.sh"
 # check NAME WANT_RC NEEDLE...: reason text unless `sidetrack` exited WANT_RC
 # with exactly one stderr line "sidetrack: ..." holding every NEEDLE
 check() {
