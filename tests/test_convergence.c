@@ -83,7 +83,35 @@ static void erk_vs_cvode(void **state) {
   }
 }
 
+/* A body nearly as wide as the casing bore (0.5 mm radial gap): the nodes
+ * touch the casing, so the contact switching roots and restarts are taken;
+ * both integrators must still agree within their bounds. */
+static void contact_erk_vs_cvode(void **state) {
+  (void)state;
+  double v[2][3];
+  long restarts = 0;
+  for (int m = 0; m < 2; m++) {
+    sidetrack_params p;
+    sidetrack_params_preset(&p, "paper");
+    p.Do = 0.2435;
+    p.method = (sidetrack_method)m;
+    sidetrack_sim sim = sidetrack_sim_create();
+    sidetrack_result r;
+    assert_int_equal(sidetrack_sim_run(sim, &p, &r), SIDETRACK_OK);
+    v[m][0] = r.metrics.w1;
+    v[m][1] = r.stage[0].nodes[0].max_radius;
+    v[m][2] = r.metrics.w2;
+    if (m == 0) restarts = r.stage[0].restarts + r.stage[1].restarts;
+    assert_true(r.metrics.clearance < 0); /* in contact */
+    sidetrack_sim_destroy(sim);
+  }
+  print_message("contact: %ld restarts at switches (ERK); w1 %.12g vs %.12g\n", restarts, v[0][0], v[1][0]);
+  assert_true(restarts > 0);
+  for (int i = 0; i < 3; i++) assert_true(fabs(v[0][i] - v[1][i]) <= 2 * PERIODS * 1e-8 * fabs(v[0][i]));
+}
+
 int main(void) {
-  const struct CMUnitTest tests[] = {cmocka_unit_test(halving), cmocka_unit_test(erk_vs_cvode)};
+  const struct CMUnitTest tests[] = {cmocka_unit_test(halving), cmocka_unit_test(erk_vs_cvode),
+                                     cmocka_unit_test(contact_erk_vs_cvode)};
   return cmocka_run_group_tests(tests, setup, NULL);
 }
