@@ -446,13 +446,12 @@ static nlopt_opt build(start_ctx *sc, con_ref *crefs) {
   const char *a = opt->algorithm;
   unsigned n = (unsigned)opt->nd;
   nlopt_opt top = NULL, sub = NULL;
-  int native = 0;
   if (strcmp(a, "cobyla") == 0)
-    top = nlopt_create(NLOPT_LN_COBYLA, n), native = 1;
+    top = nlopt_create(NLOPT_LN_COBYLA, n);
   else if (strcmp(a, "isres") == 0)
-    top = nlopt_create(NLOPT_GN_ISRES, n), native = 1;
+    top = nlopt_create(NLOPT_GN_ISRES, n);
   else if (strcmp(a, "direct") == 0)
-    top = nlopt_create(NLOPT_GN_ORIG_DIRECT_L, n), native = 1;
+    top = nlopt_create(NLOPT_GN_ORIG_DIRECT_L, n);
   else {
     top = nlopt_create(NLOPT_AUGLAG, n);
     if (strcmp(a, "crs2") == 0)
@@ -483,7 +482,6 @@ static nlopt_opt build(start_ctx *sc, con_ref *crefs) {
     nlopt_set_local_optimizer(top, sub);
     nlopt_destroy(sub);
   }
-  (void)native;
   nlopt_set_min_objective(top, nl_objective, sc);
   for (size_t c = 0; c < opt->ncon; c++) {
     crefs[c].sc = sc;
@@ -508,8 +506,6 @@ typedef struct {
   start_ctx *ctx;
   int nstarts;
   int next; /* next start to run, under opt->lock */
-  sidetrack_status st;
-  char err[512];
 } pool;
 
 static void run_start(start_ctx *sc) {
@@ -617,15 +613,15 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
       }
     }
   }
-  pool pl = {opt, ctx, ns, 0, SIDETRACK_OK, ""};
-  int nthreads = opt->threads > 0 ? opt->threads : 1;
-  if (nthreads > ns) nthreads = ns;
-  if (nthreads == 1) {
+  pool pl = {opt, ctx, ns, 0};
+  unsigned nthreads = opt->threads > 0 ? (unsigned)opt->threads : 1u;
+  if (nthreads > (unsigned)ns) nthreads = (unsigned)ns;
+  if (nthreads <= 1) {
     worker(&pl);
   } else {
-    pthread_t *th = calloc((size_t)nthreads, sizeof *th);
+    pthread_t *th = calloc(nthreads, sizeof *th);
     int started = 0;
-    for (int t = 0; th && t < nthreads; t++)
+    for (unsigned t = 0; th && t < nthreads; t++)
       if (pthread_create(&th[t], NULL, worker, &pl) == 0) started++;
     if (started == 0) worker(&pl);
     for (int t = 0; t < started; t++) pthread_join(th[t], NULL);
