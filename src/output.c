@@ -52,6 +52,13 @@ static void jb_real(jb *b, json_t *obj, const char *prefix, const char *key, dou
   if (json_object_set_new(obj, key, json_real(v)) != 0) jb_fail(b, SIDETRACK_ENOMEM, prefix, key);
 }
 
+/* A real that may be NaN or infinite: null in the JSON. */
+static void jb_real_or_null(jb *b, json_t *obj, const char *prefix, const char *key, double v) {
+  if (!obj || b->status != SIDETRACK_OK) return;
+  if (json_object_set_new(obj, key, isfinite(v) ? json_real(v) : json_null()) != 0)
+    jb_fail(b, SIDETRACK_ENOMEM, prefix, key);
+}
+
 static void jb_int(jb *b, json_t *obj, const char *prefix, const char *key, json_int_t v) {
   if (!obj || b->status != SIDETRACK_OK) return;
   if (json_object_set_new(obj, key, json_integer(v)) != 0) jb_fail(b, SIDETRACK_ENOMEM, prefix, key);
@@ -334,6 +341,63 @@ sidetrack_status sidetrack_write_pareto_csv(const char *path, const sidetrack_pr
     fputc('\n', af.f);
   }
   return st_atomic_commit(&af, msg, msglen);
+}
+
+/* ------------------------------------------------------------ verify JSON */
+
+sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_verify_report *rep, char *msg,
+                                             size_t msglen) {
+  if (!path || !path[0] || !rep || (rep->nchecks && !rep->checks)) {
+    st_msg(msg, msglen, "write_verify_json: missing path or report");
+    return SIDETRACK_EINVAL;
+  }
+  jb b = {SIDETRACK_OK, ""};
+  json_t *root = json_object();
+  if (!root) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
+  if (json_object_set_new(root, "verified", json_boolean(rep->verified)) != 0)
+    jb_fail(&b, SIDETRACK_ENOMEM, "", "verified");
+  jb_real_or_null(&b, root, "", "tolerance", rep->tolerance);
+  json_t *active = json_array(), *checks = json_array();
+  if (!active || json_object_set_new(root, "active_constraints", active) != 0)
+    jb_fail(&b, SIDETRACK_ENOMEM, "", "active_constraints");
+  if (!checks || json_object_set_new(root, "checks", checks) != 0)
+    jb_fail(&b, SIDETRACK_ENOMEM, "", "checks");
+  char names[sizeof rep->active + 1];
+  snprintf(names, sizeof names, "%.*s", (int)sizeof rep->active, rep->active);
+  for (char *s = names; *s && b.status == SIDETRACK_OK;) {
+    char *comma = strchr(s, ',');
+    if (comma) *comma = '\0';
+    while (*s == ' ') s++;
+    if (*s && json_array_append_new(active, json_string(s)) != 0)
+      jb_fail(&b, SIDETRACK_ENOMEM, "", "active_constraints");
+    if (!comma) break;
+    s = comma + 1;
+  }
+  for (size_t i = 0; i < rep->nchecks && b.status == SIDETRACK_OK; i++) {
+    const sidetrack_verify_check *c = &rep->checks[i];
+    json_t *e = json_object();
+    if (!e || json_array_append_new(checks, e) != 0) {
+      jb_fail(&b, SIDETRACK_ENOMEM, "", "checks");
+      break;
+    }
+    char check[sizeof c->check + 1], quantity[sizeof c->quantity + 1];
+    snprintf(check, sizeof check, "%.*s", (int)sizeof c->check, c->check);
+    snprintf(quantity, sizeof quantity, "%.*s", (int)sizeof c->quantity, c->quantity);
+    /* json_string() refuses invalid UTF-8 too (a quantity is built from
+     * problem keys and messages): reported as a failed field */
+    jb_str(&b, e, "checks.", "check", check);
+    jb_str(&b, e, "checks.", "quantity", quantity);
+    jb_real_or_null(&b, e, "checks.", "reference", c->reference);
+    jb_real_or_null(&b, e, "checks.", "value", c->value);
+    jb_real_or_null(&b, e, "checks.", "diff", c->diff);
+    jb_real_or_null(&b, e, "checks.", "tolerance", c->tolerance);
+    if (b.status == SIDETRACK_OK && json_object_set_new(e, "pass", json_boolean(c->pass)) != 0)
+      jb_fail(&b, SIDETRACK_ENOMEM, "checks.", "pass");
+  }
+  return finish(&b, root, path, msg, msglen);
 }
 
 /* ------------------------------------------------------------------- CSV */

@@ -1015,22 +1015,19 @@ static sidetrack_status parse_constraint(const char *name, const char *value, si
     st_msg(why, whylen, "empty bound (expected METRIC %c= BOUND)", op);
     return SIDETRACK_ESYNTAX;
   }
-  char *end = NULL;
-  errno = 0;
-  double b = strtod(v, &end);
-  if (end == v) {
-    st_msg(why, whylen, "bound '%s' is not a number", v);
-    return SIDETRACK_ESYNTAX;
-  }
-  if (!isfinite(b) || errno == ERANGE) {
-    st_msg(why, whylen, "bound '%s' is not a finite number", v);
-    return SIDETRACK_ENONFINITE;
-  }
-  while (is_blank(*end)) end++;
-  if (*end) {
+  /* the number syntax of every value (units.c): decimal, finite, no
+   * silent underflow; a unit is refused, the metric's name carries it */
+  double b;
+  char pq[256];
+  sidetrack_status pst = sidetrack_parse_quantity(v, SIDETRACK_DIM_NONE, &b, pq, sizeof pq);
+  if (pst == SIDETRACK_EUNIT) {
     st_msg(why, whylen, "bound '%s': a bare number in the unit the metric's name carries (%s), no unit", v,
            metric);
     return SIDETRACK_EUNIT;
+  }
+  if (pst != SIDETRACK_OK) {
+    st_msg(why, whylen, "bound %s", pq);
+    return pst;
   }
   snprintf(c->metric, sizeof c->metric, "%s", metric);
   c->op = op == '<' ? SIDETRACK_LE : SIDETRACK_GE;
