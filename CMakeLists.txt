@@ -35,27 +35,27 @@ if(SIDETRACK_SANITIZE)
 endif()
 
 set(SIDETRACK_LIB_SOURCES
-  src/util.c
-  src/units.c
-  src/params.c
-  src/problem.c
-  src/model.c
-  src/contact.c
-  src/bit.c
-  src/beam.c
-  src/stages.c
-  src/integrate.c
-  src/observe.c
-  src/simulate.c
-  src/window.c
-  src/metrics.c
-  src/study.c
-  src/journal.c
-  src/optimise.c
-  src/pareto.c
-  src/verify.c
-  src/output.c
-  src/plot.c
+  src/io/util.c
+  src/io/units.c
+  src/model/params.c
+  src/io/problem.c
+  src/model/model.c
+  src/model/contact.c
+  src/model/bit.c
+  src/model/beam.c
+  src/model/stages.c
+  src/solve/integrate.c
+  src/solve/observe.c
+  src/solve/simulate.c
+  src/model/window.c
+  src/model/metrics.c
+  src/study/study.c
+  src/io/journal.c
+  src/study/optimise.c
+  src/study/pareto.c
+  src/study/verify.c
+  src/io/output.c
+  src/io/plot.c
 )
 
 add_library(libsidetrack ${SIDETRACK_LIB_SOURCES})
@@ -65,6 +65,11 @@ set_target_properties(libsidetrack PROPERTIES OUTPUT_NAME sidetrack
 target_include_directories(libsidetrack PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# Layers (README "The library"): model -> solve -> study, io beside them;
+# internal.h (src/) is what the modules share and is not API.
+set(SIDETRACK_PRIVATE_INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}/src/model
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/solve)
+target_include_directories(libsidetrack PRIVATE ${SIDETRACK_PRIVATE_INCLUDES})
 target_compile_options(libsidetrack PRIVATE ${SIDETRACK_WARNINGS})
 target_link_libraries(libsidetrack
   PRIVATE SUNDIALS::arkode_shared SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
@@ -76,7 +81,8 @@ add_library(sidetrack::sidetrack ALIAS libsidetrack)
 # The CLI is a pure client of the public header. MPI lives only here: the
 # library is rank-aware (sidetrack_pareto_options.rank/nranks), the CLI
 # moves the records between ranks.
-add_executable(sidetrack src/main.c)
+file(GLOB SIDETRACK_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.c)
+add_executable(sidetrack ${SIDETRACK_CLI_SOURCES})
 target_compile_options(sidetrack PRIVATE ${SIDETRACK_WARNINGS})
 target_link_libraries(sidetrack PRIVATE libsidetrack)
 if(SIDETRACK_MPI)
@@ -90,7 +96,7 @@ endif()
 
 add_executable(bench_simulate bench/bench_simulate.c)
 target_compile_options(bench_simulate PRIVATE ${SIDETRACK_WARNINGS})
-target_include_directories(bench_simulate PRIVATE src)
+target_include_directories(bench_simulate PRIVATE ${SIDETRACK_PRIVATE_INCLUDES})
 target_link_libraries(bench_simulate PRIVATE libsidetrack)
 
 # ---- install: library, header, CMake package config, pkg-config file

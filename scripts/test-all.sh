@@ -12,13 +12,13 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 jobs=$(nproc)
-SOURCES=(src/*.c src/*.h include/*.h bench/*.c tests/*.c tests/fuzz/*.c tests/fuzz/*.h)
+SOURCES=(src/*.h src/*/*.c src/*/*.h include/*.h bench/*.c tests/*.c tests/fuzz/*.c tests/fuzz/*.h)
 
 echo "== clang-format"
 clang-format --dry-run -Werror "${SOURCES[@]}"
 echo "== cppcheck"
 cppcheck --quiet --enable=warning,performance,portability --std=c11 --error-exitcode=1 --inline-suppr \
-  --suppressions-list=.cppcheck-suppressions -Iinclude -Isrc src/
+  --suppressions-list=.cppcheck-suppressions -Iinclude -Isrc -Isrc/model -Isrc/solve src/
 
 echo "== Release build, -Werror"
 cmake -S . -B build-ci -DCMAKE_BUILD_TYPE=Release -DSIDETRACK_WERROR=ON >/dev/null
