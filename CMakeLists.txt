@@ -52,6 +52,7 @@ set(SIDETRACK_LIB_SOURCES
   src/study/study.c
   src/io/journal.c
   src/study/optimise.c
+  src/study/batch.c
   src/study/pareto.c
   src/study/verify.c
   src/io/output.c

@@ -362,7 +362,8 @@ const char *sidetrack_problem_digest(const sidetrack_problem pb);
 /* One evaluation of a design: what the optimiser, journal and progress see. */
 typedef enum {
   SIDETRACK_EVAL_OK = 0,
-  SIDETRACK_EVAL_FAILED = 1 /* the simulation failed: reason says why */
+  SIDETRACK_EVAL_FAILED = 1, /* the simulation failed: reason says why */
+  SIDETRACK_EVAL_SKIPPED = 2 /* not evaluated: another rank's row, or the run was stopped */
 } sidetrack_eval_status;
 
 typedef struct {
@@ -470,6 +471,64 @@ sidetrack_status sidetrack_journal_import(sidetrack_journal j, const char *other
 /* List (human table) or export (CSV) every evaluation. */
 sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int csv, char *msg, size_t msglen);
 const char *sidetrack_journal_errmsg(const sidetrack_journal j);
+
+/* ------------------------------------------------------------------ batch */
+
+/* A batch evaluates a list of parameter sets -- nkeys numeric keys set on
+ * top of a problem's model values -- on a pool of threads, one simulator
+ * each, through the journal's cache and with the failure capture of
+ * optimise. It is the plumbing of the studies that are not optimisations
+ * (sweep, sensitivity, uq, calibrate). Row i of a run sets the keys to
+ * designs[i * nkeys + k] (SI); its metrics (sidetrack_metric_count() of
+ * them, NaN unless OK) go to metrics[i * count + ...] and its status to
+ * status[i]. A failed row keeps its reason and never stops the batch.
+ * Results do not depend on the number of threads. With a journal (digest
+ * of the model values without the keys, plus the keys: the same recipe as
+ * sidetrack_problem_digest), rows already journaled are answered from it
+ * and every new row is appended before it counts as done. */
+typedef struct sidetrack_batch_s *sidetrack_batch;
+
+typedef struct {
+  long evaluations;        /* rows finished (cached included; all ranks' with a gather) */
+  long failed_evaluations; /* of which failed */
+  long cached_evaluations; /* of which answered from the journal */
+  int stopped;             /* sidetrack_batch_stop() ended it early: unfinished rows are SKIPPED */
+  double wall_s;
+} sidetrack_batch_result;
+
+/* NULL when pb is NULL or a key is unknown, repeated, or not numeric. */
+sidetrack_batch sidetrack_batch_create(const sidetrack_problem pb, size_t nkeys, const char *const *keys);
+void sidetrack_batch_destroy(sidetrack_batch b);
+/* Threads (0: one per core; default 0). */
+sidetrack_status sidetrack_batch_set_jobs(sidetrack_batch b, int jobs);
+/* Journal path ("" or NULL: none) and resume (an existing non-empty journal
+ * is refused without it). Opened at the first run, kept open until destroy. */
+sidetrack_status sidetrack_batch_set_journal(sidetrack_batch b, const char *path, int resume);
+/* The evaluator (NULL: the full simulation), as for sidetrack_opt. */
+sidetrack_status sidetrack_batch_set_evaluator(sidetrack_batch b, sidetrack_evaluator_fn fn, void *ud);
+/* Called under the batch's lock after every row (best = NaN). */
+sidetrack_status sidetrack_batch_set_progress(sidetrack_batch b, sidetrack_progress_fn fn, void *ud);
+/* Distributed runs: every rank contributes one block of `bytes` bytes and
+ * receives all nranks blocks in rank order into recv (MPI_Allgather).
+ * Return 0 on success. */
+typedef int (*sidetrack_allgather_fn)(void *ud, const void *send, size_t bytes, void *recv);
+/* Evaluate only rows i with i % nranks == rank (default 0, 1); with gather
+ * set, every rank then receives every row, so a run returns the whole batch
+ * on all ranks (counters summed over ranks); without it the other ranks'
+ * rows stay SKIPPED. Give each rank its own journal (FILE.rankN) and merge
+ * them with sidetrack_journal_import(). */
+sidetrack_status sidetrack_batch_set_ranks(sidetrack_batch b, int rank, int nranks,
+                                           sidetrack_allgather_fn gather, void *ud);
+/* Evaluate n rows. EIO when the journal cannot be opened or written. */
+sidetrack_status sidetrack_batch_run(sidetrack_batch b, size_t n, const double *designs, double *metrics,
+                                     sidetrack_eval_status *status, sidetrack_batch_result *res);
+/* Reason of row i of the last run ("" when OK); valid until the next run. */
+const char *sidetrack_batch_reason(const sidetrack_batch b, size_t i);
+/* The journal digest of the batch (16 hex digits). */
+const char *sidetrack_batch_digest(const sidetrack_batch b);
+/* Ask a running batch to stop after the rows under way (async-signal-safe). */
+void sidetrack_batch_stop(sidetrack_batch b);
+const char *sidetrack_batch_errmsg(const sidetrack_batch b);
 
 /* ------------------------------------------------------------------ pareto */
 

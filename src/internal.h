@@ -44,6 +44,21 @@ sidetrack_status st_write_text(const char *path, const char *text, char *msg, si
 /* mkdir -p; EIO with the reason in msg. */
 sidetrack_status st_mkdirs(const char *dir, char *msg, size_t msglen);
 
+/* Number of online cores (>= 1). */
+unsigned st_ncores(void);
+
+/* The journal digest of parameters p with nkeys keys varied (problem.c):
+ * FNV-1a 64 over "KEY=VALUE\n" of every other key of the table, then
+ * "design:KEY\n" per varied key; sidetrack_problem_digest() is this with
+ * the [design] keys. */
+void st_digest_params(const sidetrack_params *p, size_t nkeys, const char *const *keys, char out[17]);
+
+/* One evaluation of validated parameters (optimise.c): fn(ud_or_sim, ...)
+ * when fn is set, else the full simulation on the simulator ud_or_sim;
+ * a non-finite metric is a failure (ENONFINITE) naming the metric. */
+sidetrack_status st_evaluate(sidetrack_evaluator_fn fn, void *ud_or_sim, const sidetrack_params *p,
+                             double *metrics, long *steps, long *rhs, char *reason, size_t n);
+
 /* Read access to an optimiser's definition (optimise.c), for output.c. */
 size_t st_opt_nconstraints(const sidetrack_opt opt);
 const sidetrack_constraint *st_opt_constraint(const sidetrack_opt opt, size_t i);

@@ -14,6 +14,10 @@
 #include <time.h>
 #include <unistd.h>
 
+#ifdef SIDETRACK_HAVE_MPI
+#include <mpi.h>
+#endif
+
 int cli_fail(int code, const char *msg) {
   fprintf(stderr, "sidetrack: %s\n", msg);
   return code;
@@ -119,4 +123,88 @@ void print_verify(FILE *f, const sidetrack_verify_report *rep) {
   }
   fprintf(f, "\n  active constraints: %s\n  verified: %s (tolerance %.3g relative)\n",
           rep->active[0] ? rep->active : "none", rep->verified ? "yes" : "NO", rep->tolerance);
+}
+
+/* ------------------------------------------------------------------ MPI */
+
+static int mpi_began;
+
+void cli_mpi_begin(int *rank, int *nranks) {
+  *rank = 0;
+  *nranks = 1;
+#ifdef SIDETRACK_HAVE_MPI
+  /* only under a launcher: a plain run stays free of MPI start-up */
+  if (getenv("OMPI_COMM_WORLD_SIZE") || getenv("PMI_SIZE") || getenv("PMIX_RANK")) {
+    MPI_Init(NULL, NULL);
+    MPI_Comm_rank(MPI_COMM_WORLD, rank);
+    MPI_Comm_size(MPI_COMM_WORLD, nranks);
+    mpi_began = 1;
+  }
+#endif
+}
+
+void cli_mpi_end(void) {
+#ifdef SIDETRACK_HAVE_MPI
+  if (mpi_began) MPI_Finalize();
+#endif
+  mpi_began = 0;
+}
+
+int cli_mpi_allgather(void *ud, const void *send, size_t bytes, void *recv) {
+  (void)ud;
+#ifdef SIDETRACK_HAVE_MPI
+  if (mpi_began && bytes <= (size_t)2147483647)
+    return MPI_Allgather(send, (int)bytes, MPI_BYTE, recv, (int)bytes, MPI_BYTE, MPI_COMM_WORLD) ==
+                   MPI_SUCCESS
+               ? 0
+               : -1;
+#endif
+  if (!mpi_began) {
+    memcpy(recv, send, bytes);
+    return 0;
+  }
+  return -1;
+}
+
+int cli_mpi_any(int bad) {
+#ifdef SIDETRACK_HAVE_MPI
+  if (mpi_began) {
+    int any = 0;
+    MPI_Allreduce(&bad, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    return any != 0;
+  }
+#endif
+  return bad != 0;
+}
+
+void cli_rank_journal(const char *path, int rank, char *out, size_t n) {
+  if (rank == 0)
+    snprintf(out, n, "%s", path);
+  else
+    snprintf(out, n, "%s.rank%d", path, rank);
+}
+
+int cli_merge_rank_journals(const char *path, int nranks, const char *digest, size_t nkeys,
+                            const char *const *keys, char *msg, size_t n) {
+  if (nranks <= 1 || !path[0]) return 0;
+  sidetrack_journal j = NULL;
+  if (sidetrack_journal_open(&j, path, digest, nkeys, keys, 0, 1, msg, n) != SIDETRACK_OK) return -1;
+  int rc = 0;
+  for (int r = 1; r < nranks && rc == 0; r++) {
+    char other[4200];
+    long imported = 0;
+    cli_rank_journal(path, r, other, sizeof other);
+    if (sidetrack_journal_import(j, other, &imported, msg, n) != SIDETRACK_OK) {
+      rc = -1;
+      break;
+    }
+    static const char *const suffix[] = {"", "-wal", "-shm"};
+    for (int k = 0; k < 3; k++) {
+      char f[4300];
+      snprintf(f, sizeof f, "%s%s", other, suffix[k]);
+      remove(f);
+    }
+  }
+  sidetrack_journal_close(j);
+  return rc;
 }

@@ -43,6 +43,25 @@ void on_progress(void *ud, const sidetrack_evaluation *ev, long done, long limit
 /* The table of verify's checks. */
 void print_verify(FILE *f, const sidetrack_verify_report *rep);
 
+/* MPI for the studies built on sidetrack_batch (sweep, sensitivity, uq,
+ * calibrate). cli_mpi_begin initialises MPI only under a launcher
+ * (OMPI_COMM_WORLD_SIZE, PMI_SIZE or PMIX_RANK set), else *rank = 0,
+ * *nranks = 1 and nothing happens; cli_mpi_end finalises what it began.
+ * cli_mpi_allgather is a sidetrack_allgather_fn for
+ * sidetrack_batch_set_ranks. cli_mpi_any returns 1 on every rank when
+ * `bad` is non-zero on any rank (so no rank waits for a failed one). */
+void cli_mpi_begin(int *rank, int *nranks);
+void cli_mpi_end(void);
+int cli_mpi_allgather(void *ud, const void *send, size_t bytes, void *recv);
+int cli_mpi_any(int bad);
+/* The journal of a rank: PATH for rank 0, PATH.rankN for the others. */
+void cli_rank_journal(const char *path, int rank, char *out, size_t n);
+/* On rank 0 after a distributed run: import PATH.rank1 .. PATH.rank(n-1)
+ * into PATH (a batch journal: digest and keys as the batch's) and remove
+ * each merged file with its -wal/-shm. 0, or -1 with the reason in msg. */
+int cli_merge_rank_journals(const char *path, int nranks, const char *digest, size_t nkeys,
+                            const char *const *keys, char *msg, size_t n);
+
 /* The commands (argv after the command name). */
 int cmd_simulate(int argc, char **argv);
 int cmd_optimise(int argc, char **argv);

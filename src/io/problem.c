@@ -1465,12 +1465,6 @@ sidetrack_status sidetrack_problem_validate_model(sidetrack_problem pb) { return
 
 /* ------------------------------------------------------ the optimisation */
 
-static int is_design_key(const sidetrack_problem pb, const char *key) {
-  for (size_t i = 0; i < pb->ndesign; i++)
-    if (strcmp(pb->design[i].key, key) == 0) return 1;
-  return 0;
-}
-
 /* An unset START is the key's model value, now. */
 static void resolve_starts(sidetrack_problem pb) {
   for (size_t i = 0; i < pb->ndesign; i++) {
@@ -1488,25 +1482,34 @@ static uint64_t fnv1a(uint64_t h, const char *s) {
   return h;
 }
 
-static void compute_digest(sidetrack_problem pb) {
+void st_digest_params(const sidetrack_params *p, size_t nkeys, const char *const *keys, char out[17]) {
   uint64_t h = 0xcbf29ce484222325ULL;
   size_t nk = sidetrack_param_count();
   for (size_t i = 0; i < nk; i++) {
     const char *key = sidetrack_param_at(i)->key;
-    if (is_design_key(pb, key)) continue;
+    int skip = 0;
+    for (size_t k = 0; k < nkeys && !skip; k++) skip = strcmp(keys[k], key) == 0;
+    if (skip) continue;
     char val[64] = "";
-    sidetrack_params_format(&pb->p, key, val, sizeof val);
+    sidetrack_params_format(p, key, val, sizeof val);
     h = fnv1a(h, key);
     h = fnv1a(h, "=");
     h = fnv1a(h, val);
     h = fnv1a(h, "\n");
   }
-  for (size_t i = 0; i < pb->ndesign; i++) {
+  for (size_t k = 0; k < nkeys; k++) {
     h = fnv1a(h, "design:");
-    h = fnv1a(h, pb->design[i].key);
+    h = fnv1a(h, keys[k]);
     h = fnv1a(h, "\n");
   }
-  snprintf(pb->digest, sizeof pb->digest, "%016llx", (unsigned long long)h);
+  snprintf(out, 17, "%016llx", (unsigned long long)h);
+}
+
+static void compute_digest(sidetrack_problem pb) {
+  const char *keys[MAX_DESIGN];
+  size_t n = pb->ndesign < MAX_DESIGN ? pb->ndesign : MAX_DESIGN;
+  for (size_t i = 0; i < n; i++) keys[i] = pb->design[i].key;
+  st_digest_params(&pb->p, n, keys, pb->digest);
 }
 
 /* The design part, once the model itself is valid: an objective for the

@@ -108,3 +108,8 @@ sidetrack_status st_write_text(const char *path, const char *text, char *msg, si
   }
   return st_atomic_commit(&af, msg, msglen);
 }
+
+unsigned st_ncores(void) {
+  long n = sysconf(_SC_NPROCESSORS_ONLN);
+  return n > 0 && n < 4096 ? (unsigned)n : 1u;
+}

@@ -130,6 +130,22 @@ static sidetrack_status sim_evaluator(void *ud, const sidetrack_params *p, doubl
   return SIDETRACK_OK;
 }
 
+/* One evaluation of validated parameters (internal.h): the plugged-in
+ * evaluator, or the full simulation on sim; a metric that is not finite
+ * is a failure (ENONFINITE) with the metric named. */
+sidetrack_status st_evaluate(sidetrack_evaluator_fn fn, void *ud_or_sim, const sidetrack_params *p,
+                             double *metrics, long *steps, long *rhs, char *reason, size_t n) {
+  sidetrack_status st = fn ? fn(ud_or_sim, p, metrics, steps, rhs, reason, n)
+                           : sim_evaluator(ud_or_sim, p, metrics, steps, rhs, reason, n);
+  size_t nm = sidetrack_metric_count();
+  for (size_t k = 0; st == SIDETRACK_OK && k < nm; k++)
+    if (!isfinite(metrics[k])) {
+      st = SIDETRACK_ENONFINITE;
+      st_msg(reason, n, "metric %s is not finite", sidetrack_metric_name(k));
+    }
+  return st;
+}
+
 sidetrack_opt sidetrack_opt_create(const sidetrack_problem pb) {
   if (!pb) return NULL;
   sidetrack_opt opt = calloc(1, sizeof *opt);
@@ -283,20 +299,12 @@ static void evaluate(start_ctx *sc, const double *u) {
     double t0 = st_now();
     if (st == SIDETRACK_OK) {
       st = sidetrack_params_validate(&p, reason, sizeof reason);
-      if (st == SIDETRACK_OK) {
-        if (opt->eval)
-          st = opt->eval(opt->eval_ud, &p, m, &steps, &rhs, reason, sizeof reason);
-        else
-          st = sim_evaluator(sc->sim, &p, m, &steps, &rhs, reason, sizeof reason);
-      }
+      if (st == SIDETRACK_OK)
+        st = st_evaluate(opt->eval, opt->eval ? opt->eval_ud : (void *)sc->sim, &p, m, &steps, &rhs, reason,
+                         sizeof reason);
     } else {
       st_msg(reason, sizeof reason, "cannot set a design variable");
     }
-    for (size_t k = 0; st == SIDETRACK_OK && k < nm; k++)
-      if (!isfinite(m[k])) {
-        st = SIDETRACK_ENONFINITE;
-        st_msg(reason, sizeof reason, "metric %s is not finite", sidetrack_metric_name(k));
-      }
     wall = st_now() - t0;
     if (st != SIDETRACK_OK) {
       es = SIDETRACK_EVAL_FAILED;

@@ -1,0 +1,358 @@
+/*
+ * batch.c -- evaluate a list of parameter sets: the plumbing of the studies
+ * that are not optimisations (sweep, sensitivity, uq, calibrate).
+ *
+ * A batch is bound to a problem's model values (the base) and to nkeys
+ * numeric keys; row i of a run is the base with those keys set to
+ * designs[i * nkeys .. i * nkeys + nkeys - 1] (SI). Each row is one full
+ * evaluation, exactly as `optimise` makes it (sidetrack_params_validate, the
+ * evaluator -- by default the three-stage simulation --, every metric
+ * finite), so `simulate --set KEY=VALUE ...` of a row reproduces its
+ * metrics bit for bit.
+ *
+ * Journal and cache. With a journal path the batch opens the SQLite journal
+ * of sidetrack_journal_open() with the digest of the base WITHOUT the
+ * batch's keys plus the keys in order (st_digest_params, the recipe of
+ * sidetrack_problem_digest), and the keys as its design keys. Every row is
+ * looked up first (exact bit pattern of its values) and answered from the
+ * journal when found; otherwise it is evaluated and appended before the row
+ * counts as done. So an interrupted run resumes where it stopped, and any
+ * two studies over the same keys of the same problem share evaluations.
+ *
+ * Failures are captured per row (status FAILED, metrics NaN, the reason kept)
+ * and never stop a batch. A journal that cannot be written stops it (EIO).
+ *
+ * Threads. Rows are dealt to `jobs` POSIX threads in index order, each with
+ * its own simulator (own SUNContext); results are stored by row, so the
+ * outcome does not depend on the number of threads or on timing (only the
+ * journal's id column does).
+ *
+ * Distributed runs. With set_ranks(rank, nranks, gather, ud) a run
+ * evaluates only rows i with i % nranks == rank. Then, when gather is set,
+ * every rank packs its rows (counters, status, metrics, reasons) into one
+ * block of equal size, gather (MPI_Allgather in the CLI) hands every rank
+ * all blocks, and each row is taken from its owner: every rank returns the
+ * whole batch, identical to a serial run, so iterative studies (calibrate's
+ * Levenberg-Marquardt steps) go on in step on all ranks. Without gather the
+ * other ranks' rows stay SIDETRACK_EVAL_SKIPPED. Each rank journals to its
+ * own file; the caller merges them with sidetrack_journal_import().
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "internal.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define BATCH_MAXK 64
+#define BATCH_REASON 256
+
+struct sidetrack_batch_s {
+  sidetrack_params base;
+  size_t nk;
+  char keys[BATCH_MAXK][SIDETRACK_NAME_MAX];
+  char digest[17];
+  int jobs;
+  int rank, nranks;
+  sidetrack_allgather_fn gather;
+  void *gather_ud;
+  sidetrack_evaluator_fn eval;
+  void *eval_ud;
+  sidetrack_progress_fn progress;
+  void *progress_ud;
+  char journal_path[4096];
+  int resume;
+  sidetrack_journal journal;
+  volatile sig_atomic_t stop;
+  /* the current run, shared by the workers under lock */
+  pthread_mutex_t lock;
+  size_t n, next;
+  const double *designs;
+  double *metrics;
+  sidetrack_eval_status *status;
+  char *reasons; /* n x BATCH_REASON */
+  size_t nreasons;
+  long done, todo, failed, cached;
+  int journal_failed;
+  char fail_msg[512];
+  char err[1024];
+};
+
+sidetrack_batch sidetrack_batch_create(const sidetrack_problem pb, size_t nkeys, const char *const *keys) {
+  if (!pb || nkeys > BATCH_MAXK || (nkeys > 0 && !keys)) return NULL;
+  sidetrack_batch b = calloc(1, sizeof *b);
+  if (!b) return NULL;
+  b->base = *sidetrack_problem_params(pb);
+  b->nk = nkeys;
+  for (size_t i = 0; i < nkeys; i++) {
+    double v;
+    /* numeric keys only (not a choice, not "auto"), each once */
+    int dup = 0;
+    for (size_t k = 0; k < i; k++) dup |= strcmp(keys[k], keys[i]) == 0;
+    if (!keys[i] || strlen(keys[i]) >= SIDETRACK_NAME_MAX || dup ||
+        sidetrack_params_get(&b->base, keys[i], &v) != SIDETRACK_OK) {
+      free(b);
+      return NULL;
+    }
+    snprintf(b->keys[i], sizeof b->keys[i], "%s", keys[i]);
+  }
+  const char *kp[BATCH_MAXK];
+  for (size_t i = 0; i < nkeys; i++) kp[i] = b->keys[i];
+  st_digest_params(&b->base, nkeys, kp, b->digest);
+  b->nranks = 1;
+  pthread_mutex_init(&b->lock, NULL);
+  return b;
+}
+
+void sidetrack_batch_destroy(sidetrack_batch b) {
+  if (!b) return;
+  sidetrack_journal_close(b->journal);
+  pthread_mutex_destroy(&b->lock);
+  free(b->reasons);
+  free(b);
+}
+
+const char *sidetrack_batch_errmsg(const sidetrack_batch b) { return b ? b->err : "no batch"; }
+const char *sidetrack_batch_digest(const sidetrack_batch b) { return b ? b->digest : ""; }
+
+sidetrack_status sidetrack_batch_set_jobs(sidetrack_batch b, int jobs) {
+  if (!b || jobs < 0 || jobs > 1024) {
+    if (b) st_msg(b->err, sizeof b->err, "jobs must be in 0..1024 (0: one per core)");
+    return SIDETRACK_EINVAL;
+  }
+  b->jobs = jobs;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_batch_set_ranks(sidetrack_batch b, int rank, int nranks,
+                                           sidetrack_allgather_fn gather, void *ud) {
+  if (!b || nranks < 1 || rank < 0 || rank >= nranks) {
+    if (b) st_msg(b->err, sizeof b->err, "rank %d of %d ranks is not a rank", rank, nranks);
+    return SIDETRACK_EINVAL;
+  }
+  b->rank = rank;
+  b->nranks = nranks;
+  b->gather = gather;
+  b->gather_ud = ud;
+  return SIDETRACK_OK;
+}
+
+/* Block of one rank: 4 counters (done, failed, cached, journal_failed),
+ * then per row its status, metrics and reason (only the owner's rows are
+ * meaningful). Doubles first, then the reasons, so the block is aligned. */
+static size_t block_bytes(size_t n, size_t nm) {
+  return (4 + n * (1 + nm)) * sizeof(double) + n * BATCH_REASON;
+}
+
+static sidetrack_status share_rows(sidetrack_batch b, size_t nm) {
+  size_t n = b->n, bytes = block_bytes(n, nm);
+  char *mine = malloc(bytes), *all = malloc(bytes * (size_t)b->nranks);
+  if (!mine || !all) {
+    free(mine), free(all);
+    st_msg(b->err, sizeof b->err, "out of memory sharing %zu rows over %d ranks", n, b->nranks);
+    return SIDETRACK_ENOMEM;
+  }
+  double *d = (double *)(void *)mine;
+  d[0] = (double)b->done, d[1] = (double)b->failed, d[2] = (double)b->cached, d[3] = b->journal_failed;
+  for (size_t i = 0; i < n; i++) {
+    d[4 + i * (1 + nm)] = (double)b->status[i];
+    memcpy(d + 4 + i * (1 + nm) + 1, b->metrics + i * nm, nm * sizeof *d);
+  }
+  memcpy(mine + (4 + n * (1 + nm)) * sizeof(double), b->reasons, n * BATCH_REASON);
+  if (b->gather(b->gather_ud, mine, bytes, all) != 0) {
+    free(mine), free(all);
+    st_msg(b->err, sizeof b->err, "sharing the rows between ranks failed");
+    return SIDETRACK_EIO;
+  }
+  b->done = b->failed = b->cached = 0;
+  for (int r = 0; r < b->nranks; r++) {
+    const double *o = (const double *)(const void *)(all + (size_t)r * bytes);
+    b->done += (long)o[0], b->failed += (long)o[1], b->cached += (long)o[2];
+    b->journal_failed |= o[3] != 0;
+  }
+  for (size_t i = 0; i < n; i++) {
+    size_t owner = i % (size_t)b->nranks;
+    const char *blk = all + owner * bytes;
+    const double *o = (const double *)(const void *)blk;
+    b->status[i] = (sidetrack_eval_status)(int)o[4 + i * (1 + nm)];
+    memcpy(b->metrics + i * nm, o + 4 + i * (1 + nm) + 1, nm * sizeof *o);
+    memcpy(b->reasons + i * BATCH_REASON, blk + (4 + n * (1 + nm)) * sizeof(double) + i * BATCH_REASON,
+           BATCH_REASON);
+  }
+  free(mine), free(all);
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_batch_set_journal(sidetrack_batch b, const char *path, int resume) {
+  if (!b) return SIDETRACK_EINVAL;
+  if (b->journal) {
+    st_msg(b->err, sizeof b->err, "the journal is already open");
+    return SIDETRACK_EINVAL;
+  }
+  snprintf(b->journal_path, sizeof b->journal_path, "%s", path ? path : "");
+  b->resume = resume != 0;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_batch_set_evaluator(sidetrack_batch b, sidetrack_evaluator_fn fn, void *ud) {
+  if (!b) return SIDETRACK_EINVAL;
+  b->eval = fn;
+  b->eval_ud = ud;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_batch_set_progress(sidetrack_batch b, sidetrack_progress_fn fn, void *ud) {
+  if (!b) return SIDETRACK_EINVAL;
+  b->progress = fn;
+  b->progress_ud = ud;
+  return SIDETRACK_OK;
+}
+
+void sidetrack_batch_stop(sidetrack_batch b) {
+  if (b) b->stop = 1;
+}
+
+const char *sidetrack_batch_reason(const sidetrack_batch b, size_t i) {
+  if (!b || !b->reasons || i >= b->nreasons) return "";
+  return b->reasons + i * BATCH_REASON;
+}
+
+/* ---- one row */
+
+static void eval_row(sidetrack_batch b, sidetrack_sim sim, size_t i) {
+  size_t nm = sidetrack_metric_count();
+  const double *x = b->designs + i * b->nk;
+  double *m = b->metrics + i * nm;
+  char *reason = b->reasons + i * BATCH_REASON;
+  long steps = 0, rhs = 0;
+  double wall = 0;
+  sidetrack_eval_status es = SIDETRACK_EVAL_OK;
+  int cached = 0;
+  reason[0] = '\0';
+  if (b->journal)
+    cached =
+        sidetrack_journal_lookup(b->journal, x, m, NULL, &es, reason, BATCH_REASON, &steps, &rhs, &wall) == 1;
+  if (!cached) {
+    sidetrack_params p = b->base;
+    sidetrack_status st = SIDETRACK_OK;
+    for (size_t k = 0; k < b->nk && st == SIDETRACK_OK; k++)
+      st = sidetrack_params_set_si(&p, b->keys[k], x[k]);
+    double t0 = st_now();
+    if (st != SIDETRACK_OK)
+      st_msg(reason, BATCH_REASON, "cannot set a key");
+    else
+      st = sidetrack_params_validate(&p, reason, BATCH_REASON);
+    if (st == SIDETRACK_OK)
+      st = st_evaluate(b->eval, b->eval ? b->eval_ud : sim, &p, m, &steps, &rhs, reason, BATCH_REASON);
+    wall = st_now() - t0;
+    if (st != SIDETRACK_OK) {
+      es = SIDETRACK_EVAL_FAILED;
+      if (!reason[0]) st_msg(reason, BATCH_REASON, "%s", sidetrack_strerror(st));
+      for (size_t k = 0; k < nm; k++) m[k] = NAN;
+    }
+  }
+  pthread_mutex_lock(&b->lock);
+  b->status[i] = es;
+  long id = ++b->done;
+  if (es != SIDETRACK_EVAL_OK) b->failed++;
+  if (cached) b->cached++;
+  sidetrack_evaluation ev = {id, 0,      cached, b->nk, x,   m, NULL, NAN, es == SIDETRACK_EVAL_OK,
+                             es, reason, steps,  rhs,   wall};
+  if (b->journal && !cached && sidetrack_journal_append(b->journal, &ev) != SIDETRACK_OK && !b->fail_msg[0]) {
+    st_msg(b->fail_msg, sizeof b->fail_msg, "journal: %s", sidetrack_journal_errmsg(b->journal));
+    b->journal_failed = 1;
+    b->stop = 1;
+  }
+  if (b->progress) b->progress(b->progress_ud, &ev, b->done, b->todo, NAN, 0);
+  pthread_mutex_unlock(&b->lock);
+}
+
+static void *worker(void *arg) {
+  sidetrack_batch b = arg;
+  sidetrack_sim sim = b->eval ? NULL : sidetrack_sim_create();
+  for (;;) {
+    pthread_mutex_lock(&b->lock);
+    size_t i = b->next;
+    while (i < b->n && (int)(i % (size_t)b->nranks) != b->rank) i++;
+    b->next = i + 1;
+    int go = i < b->n && !b->stop;
+    pthread_mutex_unlock(&b->lock);
+    if (!go) break;
+    if (!b->eval && !sim) { /* no simulator: every row of this worker fails */
+      pthread_mutex_lock(&b->lock);
+      b->status[i] = SIDETRACK_EVAL_FAILED;
+      st_msg(b->reasons + i * BATCH_REASON, BATCH_REASON, "cannot create a simulator");
+      b->done++, b->failed++;
+      pthread_mutex_unlock(&b->lock);
+      continue;
+    }
+    eval_row(b, sim, i);
+  }
+  sidetrack_sim_destroy(sim);
+  return NULL;
+}
+
+sidetrack_status sidetrack_batch_run(sidetrack_batch b, size_t n, const double *designs, double *metrics,
+                                     sidetrack_eval_status *status, sidetrack_batch_result *res) {
+  if (!b || (n > 0 && (!designs || !metrics || !status)) || !res) return SIDETRACK_EINVAL;
+  memset(res, 0, sizeof *res);
+  b->err[0] = b->fail_msg[0] = '\0';
+  double t0 = st_now();
+  if (b->journal_path[0] && !b->journal) {
+    const char *kp[BATCH_MAXK];
+    for (size_t k = 0; k < b->nk; k++) kp[k] = b->keys[k];
+    sidetrack_status js = sidetrack_journal_open(&b->journal, b->journal_path, b->digest, b->nk, kp, 0,
+                                                 b->resume, b->err, sizeof b->err);
+    if (js != SIDETRACK_OK) return js;
+  }
+  char *r = realloc(b->reasons, (n > 0 ? n : 1) * BATCH_REASON);
+  if (!r) return SIDETRACK_ENOMEM;
+  b->reasons = r;
+  b->nreasons = n;
+  size_t nm = sidetrack_metric_count();
+  for (size_t i = 0; i < n; i++) {
+    status[i] = SIDETRACK_EVAL_SKIPPED;
+    b->reasons[i * BATCH_REASON] = '\0';
+    for (size_t k = 0; k < nm; k++) metrics[i * nm + k] = NAN;
+  }
+  b->n = n;
+  b->next = 0;
+  b->designs = designs;
+  b->metrics = metrics;
+  b->status = status;
+  b->done = b->failed = b->cached = 0;
+  b->journal_failed = 0;
+  b->stop = 0;
+  b->todo = 0;
+  for (size_t i = 0; i < n; i++) b->todo += (int)(i % (size_t)b->nranks) == b->rank;
+  unsigned nthreads = b->jobs > 0 ? (unsigned)b->jobs : st_ncores();
+  if (nthreads > (unsigned long)b->todo) nthreads = b->todo > 0 ? (unsigned)b->todo : 1u;
+  if (nthreads <= 1) {
+    worker(b);
+  } else {
+    pthread_t *th = calloc(nthreads, sizeof *th);
+    unsigned started = 0;
+    for (unsigned t = 0; th && t < nthreads; t++)
+      if (pthread_create(&th[t], NULL, worker, b) == 0) started++;
+    if (started == 0) worker(b);
+    for (unsigned t = 0; t < started; t++) pthread_join(th[t], NULL);
+    free(th);
+  }
+  if (b->nranks > 1 && b->gather) {
+    sidetrack_status gs = share_rows(b, nm);
+    if (gs != SIDETRACK_OK) return gs;
+  }
+  res->evaluations = b->done;
+  res->failed_evaluations = b->failed;
+  res->cached_evaluations = b->cached;
+  res->stopped = b->stop && !b->journal_failed;
+  res->wall_s = st_now() - t0;
+  if (b->journal_failed) {
+    st_msg(b->err, sizeof b->err, "%s",
+           b->fail_msg[0] ? b->fail_msg : "journal: another rank could not write");
+    return SIDETRACK_EIO;
+  }
+  return SIDETRACK_OK;
+}
