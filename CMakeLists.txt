@@ -56,6 +56,7 @@ set(SIDETRACK_LIB_SOURCES
   src/study/verify.c
   src/io/output.c
   src/io/plot.c
+  src/io/version.c
 )
 
 add_library(libsidetrack ${SIDETRACK_LIB_SOURCES})
@@ -77,6 +78,8 @@ target_link_libraries(libsidetrack
           PkgConfig::INIH PkgConfig::JANSSON PkgConfig::GSL PkgConfig::PLPLOT PkgConfig::SQLITE3 NLopt::nlopt
   PUBLIC m Threads::Threads)
 add_library(sidetrack::sidetrack ALIAS libsidetrack)
+# nlopt.h has no version macro: the built-with version comes from its package.
+set_property(SOURCE src/io/version.c APPEND PROPERTY COMPILE_DEFINITIONS SIDETRACK_NLOPT_BUILT="${NLopt_VERSION}")
 
 # The CLI is a pure client of the public header. MPI lives only here: the
 # library is rank-aware (sidetrack_pareto_options.rank/nranks), the CLI

@@ -584,6 +584,19 @@ void sidetrack_verify_report_free(sidetrack_verify_report *rep);
 sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_verify_report *rep, char *msg,
                                              size_t msglen);
 
+/* ---------------------------------------------------------------- versions */
+
+/* The version of sidetrack and of the libraries it was built with. */
+typedef struct {
+  char name[16];    /* "sidetrack", "SUNDIALS", "NLopt", "SQLite", "GSL", "jansson", "PLplot" */
+  char built[32];   /* the version of the headers sidetrack was compiled against */
+  char runtime[32]; /* the version of the library loaded now, "" where it cannot say */
+} sidetrack_component_version;
+
+/* Fill out[0..n) (sidetrack first, then its dependencies); returns how many
+ * components there are (may exceed n: call with n = 0 to count). */
+size_t sidetrack_versions(sidetrack_component_version *out, size_t n);
+
 #ifdef __cplusplus
 }
 #endif

@@ -4,7 +4,10 @@
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
 
+#include <ctype.h>
 #include <errno.h>
+#include <getopt.h>
+#include <limits.h>
 #include <math.h>
 #include <signal.h>
 #include <stdio.h>
@@ -68,11 +71,11 @@ int probe_dir(const char *dir, char *msg, size_t n) {
   }
 }
 
-int load_problem(sidetrack_problem pb, const char *problem, int argc, char **argv, int study) {
+int load_problem(sidetrack_problem pb, const char *problem, const cli_common *c, int study) {
   if (sidetrack_problem_load(pb, problem) != SIDETRACK_OK)
     return cli_fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
-  for (int i = 0; i + 1 < argc; i++)
-    if (strcmp(argv[i], "--set") == 0 && sidetrack_problem_set(pb, argv[++i]) != SIDETRACK_OK)
+  for (size_t i = 0; c && i < c->nsets; i++)
+    if (sidetrack_problem_set(pb, c->sets[i]) != SIDETRACK_OK)
       return cli_fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
   sidetrack_status st = study ? sidetrack_problem_validate(pb) : sidetrack_problem_validate_model(pb);
   if (st != SIDETRACK_OK) return cli_fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
@@ -119,4 +122,390 @@ void print_verify(FILE *f, const sidetrack_verify_report *rep) {
   }
   fprintf(f, "\n  active constraints: %s\n  verified: %s (tolerance %.3g relative)\n",
           rep->active[0] ? rep->active : "none", rep->verified ? "yes" : "NO", rep->tolerance);
+}
+
+/* ================================================================ parsing */
+
+/* The getopt_long table and short-option string built from a command's
+ * cli_option table (private to this file). */
+typedef struct {
+  struct option *longopts;
+  char shortopts[64];
+  size_t nopts;
+} getopt_table;
+
+static const cli_option *find_by_id(const cli_command *cmd, int id) {
+  for (const cli_option *o = cmd->options; o->name; o++)
+    if (o->id == id) return o;
+  return NULL;
+}
+
+static const cli_option *find_by_name(const cli_command *cmd, const char *name, size_t len) {
+  for (const cli_option *o = cmd->options; o->name; o++)
+    if (strlen(o->name) == len && strncmp(o->name, name, len) == 0) return o;
+  return NULL;
+}
+
+void cli_begin(cli_parser *p, const cli_command *cmd, int argc, char **argv) {
+  memset(p, 0, sizeof *p);
+  p->cmd = cmd;
+  p->argc = argc;
+  p->argv = argv;
+  p->stop = -1;
+  size_t n = 0;
+  while (cmd->options[n].name) n++;
+  getopt_table *t = calloc(1, sizeof *t);
+  p->pos = calloc((size_t)argc + 1, sizeof *p->pos);
+  p->common.sets = calloc((size_t)argc + 1, sizeof *p->common.sets);
+  if (t) t->longopts = calloc(n + 1, sizeof *t->longopts);
+  if (!t || !t->longopts || !p->pos || !p->common.sets) {
+    if (t) free(t->longopts);
+    free(t);
+    p->stop = cli_fail(EXIT_FAIL, "out of memory");
+    return;
+  }
+  /* "-": positional arguments come back in order (code 1) whatever
+   * POSIXLY_CORRECT says; ":": a missing value is reported as ':'. */
+  size_t k = 0;
+  t->shortopts[k++] = '-';
+  t->shortopts[k++] = ':';
+  for (size_t i = 0; i < n; i++) {
+    const cli_option *o = &cmd->options[i];
+    t->longopts[i].name = o->name;
+    t->longopts[i].has_arg = o->metavar ? required_argument : no_argument;
+    t->longopts[i].flag = NULL;
+    t->longopts[i].val = o->id;
+    if (o->short_name && k + 3 < sizeof t->shortopts) {
+      t->shortopts[k++] = o->short_name;
+      if (o->metavar) t->shortopts[k++] = ':';
+    }
+  }
+  t->shortopts[k] = '\0';
+  t->nopts = n;
+  p->getopt_table = t;
+  optind = 0; /* glibc: a full re-initialisation of getopt's state */
+  opterr = 0;
+}
+
+int cli_end(cli_parser *p) {
+  getopt_table *t = p->getopt_table;
+  if (t) free(t->longopts);
+  free(t);
+  free(p->pos);
+  free(p->common.sets);
+  p->getopt_table = NULL;
+  p->pos = NULL;
+  p->common.sets = NULL;
+  return p->stop < 0 ? 0 : p->stop;
+}
+
+/* "--jsn: unknown option of simulate; did you mean --json? (see sidetrack
+ * simulate --help)": the suggestion is the option nearest in edit distance,
+ * or every option the text is an ambiguous prefix of. */
+static int unknown_option(cli_parser *p, const char *text) {
+  const cli_command *cmd = p->cmd;
+  char msg[1024];
+  if (text[0] == '-' && text[1] == '-') {
+    const char *name = text + 2;
+    size_t len = strcspn(name, "=");
+    char word[128];
+    snprintf(word, sizeof word, "%.*s", (int)(len < sizeof word - 1 ? len : sizeof word - 1), name);
+    const cli_option *exact = find_by_name(cmd, word, strlen(word));
+    if (exact && name[len] == '=' && !exact->metavar) {
+      snprintf(msg, sizeof msg, "%.200s: --%s takes no value (see sidetrack %s --help)", text, exact->name,
+               cmd->name);
+      return p->stop = cli_fail(EXIT_USAGE, msg);
+    }
+    char prefixes[512] = "";
+    size_t nprefix = 0;
+    const char *names[64];
+    size_t nnames = 0;
+    for (const cli_option *o = cmd->options; o->name; o++) {
+      if (nnames < 64) names[nnames++] = o->name;
+      if (len && strncmp(o->name, word, strlen(word)) == 0) {
+        size_t used = strlen(prefixes);
+        snprintf(prefixes + used, sizeof prefixes - used, "%s--%s", nprefix ? ", " : "", o->name);
+        nprefix++;
+      }
+    }
+    if (nprefix > 1) {
+      snprintf(msg, sizeof msg, "%.200s: ambiguous option of %s: %s? (see sidetrack %s --help)", text,
+               cmd->name, prefixes, cmd->name);
+      return p->stop = cli_fail(EXIT_USAGE, msg);
+    }
+    const char *near = cli_nearest(word, names, nnames);
+    if (near)
+      snprintf(msg, sizeof msg, "%.200s: unknown option of %s; did you mean --%s? (see sidetrack %s --help)",
+               text, cmd->name, near, cmd->name);
+    else
+      snprintf(msg, sizeof msg, "%.200s: unknown option of %s (see sidetrack %s --help)", text, cmd->name,
+               cmd->name);
+  } else {
+    snprintf(msg, sizeof msg, "%.200s: unknown option of %s (see sidetrack %s --help)", text, cmd->name,
+             cmd->name);
+  }
+  return p->stop = cli_fail(EXIT_USAGE, msg);
+}
+
+/* The shared options: their values go to p->common. Returns 1 when id was
+ * one of them. */
+static int common_option(cli_parser *p, int id, const char *arg) {
+  cli_common *c = &p->common;
+  int bad = 0;
+  switch (id) {
+    case CLI_OPT_HELP:
+      cli_print_help(stdout, p->cmd);
+      p->stop = 0;
+      return 1;
+    case CLI_OPT_SET:
+      c->sets[c->nsets++] = arg;
+      return 1;
+    case CLI_OPT_JSON:
+      bad = cli_path_arg("--json", arg, 1);
+      c->json = arg;
+      break;
+    case CLI_OPT_JOURNAL:
+      bad = cli_path_arg("--journal", arg, 0);
+      c->journal = arg;
+      break;
+    case CLI_OPT_RESUME:
+      c->resume = 1;
+      return 1;
+    case CLI_OPT_QUIET:
+      c->quiet = 1;
+      return 1;
+    case CLI_OPT_JOBS:
+      bad = cli_long_arg("--jobs", arg, 1, 4096, &c->jobs);
+      break;
+    case CLI_OPT_SEED:
+      bad = cli_seed_arg("--seed", arg, &c->seed);
+      c->have_seed = 1;
+      break;
+    default:
+      return 0;
+  }
+  if (bad) p->stop = bad;
+  return 1;
+}
+
+int cli_next(cli_parser *p, const char **arg) {
+  getopt_table *t = p->getopt_table;
+  *arg = NULL;
+  while (p->stop < 0 && t) {
+    int o = getopt_long(p->argc + 1, p->argv - 1, t->shortopts, t->longopts, NULL);
+    if (o == -1) { /* "--" ends the options: the rest is positional */
+      for (int i = optind; i < p->argc + 1; i++) p->pos[p->npos++] = p->argv[i - 1];
+      return CLI_END;
+    }
+    if (o == 1) {
+      p->pos[p->npos++] = optarg;
+      continue;
+    }
+    const char *text = p->argv[optind - 2]; /* the option just read (argv is shifted by one) */
+    if (o == ':') {
+      const cli_option *opt = optopt ? find_by_id(p->cmd, optopt) : NULL;
+      char msg[512];
+      if (opt)
+        snprintf(msg, sizeof msg, "--%s: missing argument %s (see sidetrack %s --help)", opt->name,
+                 opt->metavar, p->cmd->name);
+      else
+        snprintf(msg, sizeof msg, "%.200s: missing argument (see sidetrack %s --help)", text, p->cmd->name);
+      p->stop = cli_fail(EXIT_USAGE, msg);
+      break;
+    }
+    if (o == '?') {
+      if (text[0] == '-' && text[1] == '-') {
+        unknown_option(p, text);
+      } else {
+        char shorttext[8];
+        snprintf(shorttext, sizeof shorttext, "-%c", optopt ? optopt : '?');
+        unknown_option(p, shorttext);
+      }
+      break;
+    }
+    if (common_option(p, o, optarg)) continue;
+    *arg = optarg;
+    return o;
+  }
+  return CLI_END;
+}
+
+int cli_finish(cli_parser *p, size_t min, size_t max) {
+  if (p->stop >= 0) return 1;
+  char msg[1024];
+  if (p->npos < min) {
+    snprintf(msg, sizeof msg, "%s: missing %s (see sidetrack %s --help)", p->cmd->name, p->cmd->args,
+             p->cmd->name);
+    p->stop = cli_fail(EXIT_USAGE, msg);
+  } else if (p->npos > max && max == 0) {
+    snprintf(msg, sizeof msg, "%s: takes no arguments, got '%.300s' (see sidetrack %s --help)", p->cmd->name,
+             p->pos[0], p->cmd->name);
+    p->stop = cli_fail(EXIT_USAGE, msg);
+  } else if (p->npos > max) {
+    snprintf(msg, sizeof msg, "%.300s: unexpected argument, %s is already %.300s (see sidetrack %s --help)",
+             p->pos[max], p->cmd->args, p->pos[0], p->cmd->name);
+    p->stop = cli_fail(EXIT_USAGE, msg);
+  }
+  return p->stop >= 0;
+}
+
+/* ---------------------------------------------------------- option values */
+
+int cli_long_arg(const char *opt, const char *v, long lo, long hi, long *out) {
+  char *end = NULL;
+  errno = 0;
+  long n = (v && *v && !isspace((unsigned char)*v)) ? strtol(v, &end, 10) : 0;
+  if (!v || !*v || !end || *end || errno || n < lo || n > hi) {
+    char msg[512];
+    if (lo == 1)
+      snprintf(msg, sizeof msg, "%s %.100s: expected a positive integer up to %ld", opt, v ? v : "", hi);
+    else if (lo == 0)
+      snprintf(msg, sizeof msg, "%s %.100s: expected a non-negative integer up to %ld", opt, v ? v : "", hi);
+    else
+      snprintf(msg, sizeof msg, "%s %.100s: expected an integer from %ld to %ld", opt, v ? v : "", lo, hi);
+    return cli_fail(EXIT_USAGE, msg);
+  }
+  *out = n;
+  return 0;
+}
+
+int cli_seed_arg(const char *opt, const char *v, unsigned long *out) {
+  char *end = NULL;
+  errno = 0;
+  unsigned long long n = (v && isdigit((unsigned char)*v)) ? strtoull(v, &end, 10) : 0;
+  if (!v || !isdigit((unsigned char)*v) || !end || *end || errno || n > ULONG_MAX) {
+    char msg[512];
+    snprintf(msg, sizeof msg, "%s %.100s: expected a non-negative integer up to %lu", opt, v ? v : "",
+             ULONG_MAX);
+    return cli_fail(EXIT_USAGE, msg);
+  }
+  *out = (unsigned long)n;
+  return 0;
+}
+
+int cli_double_arg(const char *opt, const char *v, double lo, double hi, double *out) {
+  char *end = NULL;
+  errno = 0;
+  /* decimal numbers only, as in problem files (no hex, nan, inf) */
+  int ok = v && *v && !isspace((unsigned char)*v) && !strpbrk(v, "xXnNiI");
+  double x = ok ? strtod(v, &end) : 0;
+  if (!ok || !end || *end || errno == ERANGE || !isfinite(x) || x < lo || x > hi) {
+    char msg[512];
+    snprintf(msg, sizeof msg, "%s %.100s: expected a number from %g to %g", opt, v ? v : "", lo, hi);
+    return cli_fail(EXIT_USAGE, msg);
+  }
+  *out = x;
+  return 0;
+}
+
+int cli_path_arg(const char *opt, const char *v, int dash_ok) {
+  char msg[512];
+  if (!v || !*v) {
+    snprintf(msg, sizeof msg, "%s \"\": empty path", opt);
+    return cli_fail(EXIT_USAGE, msg);
+  }
+  if (strcmp(v, "-") == 0 && !dash_ok) {
+    snprintf(msg, sizeof msg, "%s -: standard output is not possible here; give a file", opt);
+    return cli_fail(EXIT_USAGE, msg);
+  }
+  if (v[0] == '-' && v[1] == '-') {
+    snprintf(msg, sizeof msg, "%s %.200s: missing argument? (for a file of that name write ./%.200s)", opt, v,
+             v);
+    return cli_fail(EXIT_USAGE, msg);
+  }
+  return 0;
+}
+
+/* ------------------------------------------------------------------- help */
+
+/* Print help text from column col to column 79, wrapped at spaces. The
+ * first line is already at col. */
+static void print_wrapped_help(FILE *f, const char *help, int col) {
+  const int width = 79 - col;
+  int used = 0;
+  for (const char *s = help; *s;) {
+    if (*s == ' ' || *s == '\n') {
+      s++;
+      continue;
+    }
+    int n = (int)strcspn(s, " \n");
+    if (used && used + 1 + n > width) {
+      fprintf(f, "\n%*s", col, "");
+      used = 0;
+    }
+    fprintf(f, "%s%.*s", used ? " " : "", n, s);
+    used += (used ? 1 : 0) + n;
+    s += n;
+  }
+  fputc('\n', f);
+}
+
+void cli_print_help(FILE *f, const cli_command *cmd) {
+  enum { COL = 28 };
+  const char *sep = cmd->args[0] ? " " : "";
+  fprintf(f, "usage: sidetrack %s%s%s [OPTION]...\n", cmd->name, sep, cmd->args);
+  if (cmd->alias) fprintf(f, "       sidetrack %s%s%s [OPTION]...\n", cmd->alias, sep, cmd->args);
+  fprintf(f, "%s\n\n%s\n\noptions:\n", cmd->summary, cmd->description);
+  for (const cli_option *o = cmd->options; o->name; o++) {
+    char head[128];
+    if (o->short_name)
+      snprintf(head, sizeof head, "  -%c, --%s%s%s", o->short_name, o->name, o->metavar ? " " : "",
+               o->metavar ? o->metavar : "");
+    else
+      snprintf(head, sizeof head, "      --%s%s%s", o->name, o->metavar ? " " : "",
+               o->metavar ? o->metavar : "");
+    int w = (int)strlen(head);
+    if (w < COL - 1)
+      fprintf(f, "%-*s", COL, head);
+    else
+      fprintf(f, "%s\n%*s", head, COL, "");
+    print_wrapped_help(f, o->help, COL);
+  }
+  fprintf(f, "  Values: --opt=VALUE or --opt VALUE; \"--\" ends the options.\n\nexamples:\n");
+  for (const char *s = cmd->examples; *s;) {
+    size_t n = strcspn(s, "\n");
+    fprintf(f, "  %.*s\n", (int)n, s);
+    s += n + (s[n] == '\n');
+  }
+  fprintf(f, "\nexit status:\n");
+  for (const char *s = cmd->exits; *s;) {
+    size_t n = strcspn(s, "\n");
+    fprintf(f, "  %.*s\n", (int)n, s);
+    s += n + (s[n] == '\n');
+  }
+}
+
+/* ------------------------------------------------------------ suggestions */
+
+size_t cli_edit_distance(const char *a, const char *b) {
+  enum { MAXLEN = 64 };
+  size_t na = strlen(a), nb = strlen(b);
+  if (na > MAXLEN || nb > MAXLEN) return na > nb ? na : nb;
+  size_t row[MAXLEN + 1];
+  for (size_t j = 0; j <= nb; j++) row[j] = j;
+  for (size_t i = 1; i <= na; i++) {
+    size_t diag = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= nb; j++) {
+      size_t up = row[j];
+      size_t best = diag + (a[i - 1] != b[j - 1]);
+      if (up + 1 < best) best = up + 1;
+      if (row[j - 1] + 1 < best) best = row[j - 1] + 1;
+      row[j] = best;
+      diag = up;
+    }
+  }
+  return row[nb];
+}
+
+const char *cli_nearest(const char *word, const char *const *names, size_t n) {
+  const char *best = NULL;
+  size_t bestd = (size_t)-1;
+  for (size_t i = 0; i < n; i++) {
+    size_t d = cli_edit_distance(word, names[i]);
+    if (d < bestd) bestd = d, best = names[i];
+  }
+  /* a typo: at most a third of the word wrong (one edit for short words) */
+  size_t len = strlen(word), limit = len / 3 > 1 ? len / 3 : 1;
+  return best && bestd <= limit && bestd < strlen(best) ? best : NULL;
 }

@@ -26,9 +26,10 @@ int cli_fail(int code, const char *msg);
  * created: 0 ok, -1 with the reason in msg. */
 int probe_file(const char *path, char *msg, size_t n);
 int probe_dir(const char *dir, char *msg, size_t n);
-/* Load PROBLEM and apply every "--set KEY=VALUE" of argv; then validate
- * (study = 1: the whole problem, 0: the model values only). */
-int load_problem(sidetrack_problem pb, const char *problem, int argc, char **argv, int study);
+/* Load PROBLEM and apply the --set assignments gathered in c (in order);
+ * then validate (study = 1: the whole problem, 0: the model values only). */
+struct cli_common;
+int load_problem(sidetrack_problem pb, const char *problem, const struct cli_common *c, int study);
 /* Default journal: NAME.journal.sqlite beside the JSON output, else in the
  * working directory, NAME from the problem file. */
 void default_journal(const char *problem, const char *json, char *out, size_t n);
@@ -43,12 +44,159 @@ void on_progress(void *ud, const sidetrack_evaluation *ev, long done, long limit
 /* The table of verify's checks. */
 void print_verify(FILE *f, const sidetrack_verify_report *rep);
 
-/* The commands (argv after the command name). */
-int cmd_simulate(int argc, char **argv);
-int cmd_optimise(int argc, char **argv);
-int cmd_pareto(int argc, char **argv);
-int cmd_verify(int argc, char **argv);
-int cmd_journal(int argc, char **argv);
-int cmd_keys(int argc, char **argv);
+/* ================================================================ commands
+ *
+ * The convention (docs/notes/cli.md): one command per file, cmd_NAME.c,
+ * which defines
+ *
+ *   static const cli_option options[] = { CLI_OPTION_JSON, ...,
+ *       {"points", 'P'?0, OPT_POINTS, "N", "sub-problems (default 8)"},
+ *       CLI_OPTION_HELP, {0} };
+ *   static int cmd_NAME(int argc, char **argv) { ... cli_parse ... }
+ *   const cli_command cli_cmd_NAME = {"NAME", NULL, "PROBLEM", "one line",
+ *       "paragraph", options, "example", "exit codes", cmd_NAME};
+ *
+ * and main.c lists it with one line X(NAME) in SIDETRACK_COMMANDS. The
+ * option table is the single source of getopt_long's table, of the help
+ * text (`sidetrack NAME --help`, `sidetrack help NAME`, the man page) and of
+ * the "did you mean" suggestions.
+ */
+
+/* Option ids. Short options use their letter (h, j, q); long-only options
+ * use ids from CLI_OPT_SET up; each command numbers its own options from
+ * CLI_OPT_COMMAND. */
+enum {
+  CLI_OPT_HELP = 'h',
+  CLI_OPT_JOBS = 'j',
+  CLI_OPT_QUIET = 'q',
+  CLI_OPT_SET = 256,
+  CLI_OPT_JSON,
+  CLI_OPT_JOURNAL,
+  CLI_OPT_RESUME,
+  CLI_OPT_SEED,
+  CLI_OPT_COMMAND = 300
+};
+
+/* One option of a command. */
+typedef struct {
+  const char *name;    /* long name without "--"; NULL ends a table */
+  char short_name;     /* one-letter alias ('j' for -j), 0 for none */
+  int id;              /* what cli_parse reports for it */
+  const char *metavar; /* the value's name ("N", "PATH|-"); NULL: a flag */
+  const char *help;    /* one sentence with the default, wrapped when printed */
+} cli_option;
+
+/* The options most commands share, parsed by cli_common_option. */
+#define CLI_OPTION_SET                                                                                 \
+  {                                                                                                    \
+    "set", 0, CLI_OPT_SET, "KEY=VALUE",                                                                \
+        "override a problem-file key, e.g. --set \"tool.L2=250 mm\" (bare number = SI);\nrepeatable, " \
+        "applied "                                                                                     \
+        "in order after PROBLEM is read; keys: sidetrack keys"                                         \
+  }
+#define CLI_OPTION_JSON \
+  { "json", 0, CLI_OPT_JSON, "PATH|-", "write the result as JSON (\"-\": JSON is all of standard output)" }
+#define CLI_OPTION_JOURNAL                                                                             \
+  {                                                                                                    \
+    "journal", 0, CLI_OPT_JOURNAL, "FILE",                                                             \
+        "SQLite journal of every evaluation (default NAME.journal.sqlite beside\n--json, else in the " \
+        "working "                                                                                     \
+        "directory)"                                                                                   \
+  }
+#define CLI_OPTION_RESUME                                                       \
+  {                                                                             \
+    "resume", 0, CLI_OPT_RESUME, NULL,                                          \
+        "answer evaluations already in the journal from it (default: refuse a " \
+        "non-empty journal)"                                                    \
+  }
+#define CLI_OPTION_JOBS \
+  { "jobs", 'j', CLI_OPT_JOBS, "N", "threads (default: one per core)" }
+#define CLI_OPTION_QUIET \
+  { "quiet", 'q', CLI_OPT_QUIET, NULL, "no live progress line on standard error" }
+#define CLI_OPTION_SEED                                                             \
+  {                                                                                 \
+    "seed", 0, CLI_OPT_SEED, "S",                                                   \
+        "seed of the stochastic algorithms and start points (default: [optimiser] " \
+        "seed, 1)"                                                                  \
+  }
+#define CLI_OPTION_HELP \
+  { "help", 'h', CLI_OPT_HELP, NULL, "print this help and exit" }
+
+/* A command: its usage text lives in these fields, beside its code. */
+typedef struct cli_command {
+  const char *name;        /* "simulate" */
+  const char *alias;       /* another accepted name ("optimize"), or NULL */
+  const char *args;        /* positional arguments, "PROBLEM" */
+  const char *summary;     /* one line for `sidetrack --help` */
+  const char *description; /* a paragraph (lines of < 80 columns) */
+  const cli_option *options;
+  const char *examples; /* one command per line */
+  const char *exits;    /* exit statuses, "0 ..., 1 ..., 2 ..." */
+  int (*run)(int argc, char **argv);
+} cli_command;
+
+/* The values of the shared options (CLI_OPTION_*). Zero-initialise, then
+ * let cli_common_option fill it. sets[] points into argv. */
+typedef struct cli_common {
+  const char *json, *journal;
+  const char **sets; /* --set assignments in order (cli_parse allocates) */
+  size_t nsets;
+  long jobs; /* 0: not given */
+  unsigned long seed;
+  int have_seed, resume, quiet;
+} cli_common;
+
+/* The parser state of one command line. */
+typedef struct {
+  const cli_command *cmd;
+  int argc;
+  char **argv;
+  const char **pos; /* positional arguments, in order */
+  size_t npos;
+  cli_common common;
+  int stop;           /* -1 while parsing; else the command returns this status */
+  void *getopt_table; /* private */
+} cli_parser;
+
+enum { CLI_END = -1 };
+
+/* Start parsing argv (the arguments after the command name). */
+void cli_begin(cli_parser *p, const cli_command *cmd, int argc, char **argv);
+/* The next option of the command's own: its id with *arg its value (NULL
+ * for flags), or CLI_END. The shared options (CLI_OPTION_*) are handled
+ * inside and land in p->common. CLI_END comes when argv is done (the
+ * positional arguments are then in p->pos; "--" ends the options) and as
+ * soon as p->stop >= 0: after --help was printed on stdout (stop = 0), or
+ * after a one-line error message (stop = EXIT_USAGE: an unknown option with
+ * the nearest one suggested, a missing or unexpected value, a bad value of a
+ * shared option). A command that finds a bad value sets p->stop itself. */
+int cli_next(cli_parser *p, const char **arg);
+/* After CLI_END: check that there are between min and max positional
+ * arguments (messages name cmd->args); sets p->stop on error. Returns 1
+ * when the command must return cli_end(p) now. */
+int cli_finish(cli_parser *p, size_t min, size_t max);
+/* Free the parser; returns p->stop (or 0 while parsing). */
+int cli_end(cli_parser *p);
+
+/* Numeric option values, whole text only; on error print "--OPT VALUE:
+ * expected ..." naming the option and return EXIT_USAGE, else 0. */
+int cli_long_arg(const char *opt, const char *v, long lo, long hi, long *out);
+int cli_seed_arg(const char *opt, const char *v, unsigned long *out);
+int cli_double_arg(const char *opt, const char *v, double lo, double hi, double *out);
+/* A path value: refuses "" and values that look like an option ("--csv"
+ * after --json forgot its value); "-" allowed when dash_ok. */
+int cli_path_arg(const char *opt, const char *v, int dash_ok);
+/* Print a command's help (usage, options with defaults, examples, exit
+ * status) to f. */
+void cli_print_help(FILE *f, const cli_command *cmd);
+/* The candidate of names[0..n) nearest to word in edit distance, if near
+ * enough to be a likely typo; else NULL. */
+const char *cli_nearest(const char *word, const char *const *names, size_t n);
+/* Edit distance (Levenshtein) of two short strings. */
+size_t cli_edit_distance(const char *a, const char *b);
+
+/* The command table of main.c. */
+extern const cli_command *const cli_commands[];
+extern const size_t cli_ncommands;
 
 #endif

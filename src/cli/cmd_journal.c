@@ -14,26 +14,34 @@
 #include <time.h>
 #include <unistd.h>
 
-int cmd_journal(int argc, char **argv) {
-  const char *path = NULL, *csv = NULL;
+extern const cli_command cli_cmd_journal;
+
+enum { OPT_CSV = CLI_OPT_COMMAND };
+
+static const cli_option options[] = {
+    {"csv", 0, OPT_CSV, "PATH|-", "export every evaluation as CSV to PATH (\"-\": standard output)"},
+    CLI_OPTION_HELP,
+    {0},
+};
+
+static int cmd_journal(int argc, char **argv) {
+  const char *csv = NULL;
   char msg[1024];
-  for (int i = 0; i < argc; i++) {
-    if (strcmp(argv[i], "--csv") == 0) {
-      if (i + 1 >= argc) return cli_fail(EXIT_USAGE, "--csv: missing argument (PATH or -)");
-      csv = argv[++i];
-    } else if (argv[i][0] == '-' && argv[i][1]) {
-      snprintf(msg, sizeof msg, "%s: unknown option (see sidetrack --help)", argv[i]);
-      return cli_fail(EXIT_USAGE, msg);
-    } else if (!path) {
-      path = argv[i];
-    } else {
-      return cli_fail(EXIT_USAGE, "journal: one FILE only");
-    }
-  }
-  if (!path) return cli_fail(EXIT_USAGE, "journal: missing FILE (see sidetrack --help)");
+  cli_parser cp;
+  cli_begin(&cp, &cli_cmd_journal, argc, argv);
+  const char *arg;
+  for (int o; (o = cli_next(&cp, &arg)) != CLI_END;)
+    if (o == OPT_CSV && cli_path_arg("--csv", arg, 1))
+      cp.stop = EXIT_USAGE;
+    else if (o == OPT_CSV)
+      csv = arg;
+  if (cli_finish(&cp, 1, 1)) return cli_end(&cp);
+  const char *path = cp.pos[0];
   sidetrack_journal j = NULL;
-  if (sidetrack_journal_open_read(&j, path, msg, sizeof msg) != SIDETRACK_OK)
+  if (sidetrack_journal_open_read(&j, path, msg, sizeof msg) != SIDETRACK_OK) {
+    cli_end(&cp);
     return cli_fail(EXIT_USAGE, msg);
+  }
   int code = 0;
   if (csv && strcmp(csv, "-") != 0) {
     char tmp[4200];
@@ -55,5 +63,23 @@ int cmd_journal(int argc, char **argv) {
     code = cli_fail(EXIT_FAIL, msg);
   }
   sidetrack_journal_close(j);
+  cli_end(&cp);
   return code;
 }
+
+const cli_command cli_cmd_journal = {
+    "journal",
+    NULL,
+    "FILE",
+    "list the evaluations of a journal, or export them as CSV",
+    "Lists every evaluation of the SQLite journal FILE (written by optimise and\n"
+    "pareto) as a table, or exports it as CSV. The journal is only read: no file is\n"
+    "created or changed beside it, and a read-only file or directory is fine.",
+    options,
+    "sidetrack journal min-overcut.journal.sqlite\n"
+    "sidetrack journal min-overcut.journal.sqlite --csv evaluations.csv",
+    "0 listed\n"
+    "1 reading the journal failed midway\n"
+    "2 bad input (not a journal, unreadable, output path)",
+    cmd_journal,
+};

@@ -14,11 +14,38 @@
 #include <time.h>
 #include <unistd.h>
 
-int cmd_keys(int argc, char **argv) {
-  (void)argc;
-  (void)argv;
+extern const cli_command cli_cmd_keys;
+
+enum { OPT_METRICS = CLI_OPT_COMMAND, OPT_NAMES };
+
+static const cli_option options[] = {
+    {"metrics", 0, OPT_METRICS, NULL, "list the metric names of objectives and constraints instead"},
+    {"names", 0, OPT_NAMES, NULL, "names only, one a line (for scripts and shell completion)"},
+    CLI_OPTION_HELP,
+    {0},
+};
+
+static int cmd_keys(int argc, char **argv) {
+  int metrics = 0, names = 0;
+  cli_parser cp;
+  cli_begin(&cp, &cli_cmd_keys, argc, argv);
+  const char *arg;
+  for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
+    if (o == OPT_METRICS) metrics = 1;
+    if (o == OPT_NAMES) names = 1;
+  }
+  if (cli_finish(&cp, 0, 0)) return cli_end(&cp);
+  cli_end(&cp);
+  if (metrics) {
+    for (size_t i = 0; i < sidetrack_metric_count(); i++) printf("%s\n", sidetrack_metric_name(i));
+    return 0;
+  }
   for (size_t i = 0; i < sidetrack_param_count(); i++) {
     const sidetrack_param_info *k = sidetrack_param_at(i);
+    if (names) {
+      printf("%s\n", k->key);
+      continue;
+    }
     sidetrack_params p;
     char v[64];
     double x;
@@ -31,3 +58,19 @@ int cmd_keys(int argc, char **argv) {
   }
   return 0;
 }
+
+const cli_command cli_cmd_keys = {
+    "keys",
+    NULL,
+    "",
+    "list every problem-file key with its default, SI unit and source",
+    "Lists every key a problem file (or --set) accepts, in problem-file order: the\n"
+    "key, its value in the \"paper\" preset (SI), its SI unit or choices, and the\n"
+    "symbol and source. Values take a unit (\"250 mm\"); a bare number is SI.",
+    options,
+    "sidetrack keys\n"
+    "sidetrack keys --metrics",
+    "0 listed\n"
+    "2 bad option",
+    cmd_keys,
+};

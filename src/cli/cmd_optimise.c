@@ -55,68 +55,55 @@ static void print_opt_summary(FILE *f, const sidetrack_problem pb, const sidetra
   fprintf(f, "  journal %s\n", journal);
 }
 
-int cmd_optimise(int argc, char **argv) {
-  const char *problem = NULL, *json = NULL, *journal = NULL, *algorithm = NULL;
-  long maxeval = 0, starts = 0, jobs = 0;
-  unsigned long seed = 0;
-  int have_seed = 0, resume = 0, quiet = 0, verify = 0;
+extern const cli_command cli_cmd_optimise;
+
+enum { OPT_ALGORITHM = CLI_OPT_COMMAND, OPT_MAXEVAL, OPT_STARTS, OPT_VERIFY };
+
+static const cli_option options[] = {
+    {"algorithm", 0, OPT_ALGORITHM, "A",
+     "cobyla, neldermead, sbplx, bobyqa, direct, crs2, isres, mlsl (default: [optimiser] algorithm, cobyla)"},
+    {"max-evaluations", 0, OPT_MAXEVAL, "N", "evaluation budget (default: [optimiser] max_evaluations, 200)"},
+    {"starts", 0, OPT_STARTS, "N",
+     "N local searches from seeded start points, run on --jobs threads (default: "
+     "[optimiser] starts, 1)"},
+    CLI_OPTION_JOBS,
+    CLI_OPTION_SEED,
+    CLI_OPTION_JOURNAL,
+    CLI_OPTION_RESUME,
+    CLI_OPTION_JSON,
+    CLI_OPTION_SET,
+    {"verify", 0, OPT_VERIFY, NULL, "re-simulate the best design at the end (see sidetrack help verify)"},
+    CLI_OPTION_QUIET,
+    CLI_OPTION_HELP,
+    {0},
+};
+
+static int cmd_optimise(int argc, char **argv) {
+  const char *algorithm = NULL;
+  long maxeval = 0, starts = 0;
+  int verify = 0;
   char msg[1024];
-  for (int i = 0; i < argc; i++) {
-    const char *a = argv[i];
-    int takes = strcmp(a, "--set") == 0 || strcmp(a, "--json") == 0 || strcmp(a, "--journal") == 0 ||
-                strcmp(a, "--algorithm") == 0 || strcmp(a, "--max-evaluations") == 0 ||
-                strcmp(a, "--seed") == 0 || strcmp(a, "--starts") == 0 || strcmp(a, "--jobs") == 0;
-    if (takes) {
-      if (i + 1 >= argc) {
-        snprintf(msg, sizeof msg, "%s: missing argument (see sidetrack --help)", a);
-        return cli_fail(EXIT_USAGE, msg);
-      }
-      const char *v = argv[++i];
-      char *end = NULL;
-      if (strcmp(a, "--json") == 0)
-        json = v;
-      else if (strcmp(a, "--journal") == 0)
-        journal = v;
-      else if (strcmp(a, "--algorithm") == 0)
-        algorithm = v;
-      else if (strcmp(a, "--set") != 0) {
-        errno = 0;
-        unsigned long long n = strtoull(v, &end, 10);
-        if (!*v || *end || errno || v[0] == '-' || (strcmp(a, "--seed") != 0 && n == 0) ||
-            (strcmp(a, "--seed") != 0 && n > 100000000ULL)) {
-          snprintf(msg, sizeof msg, "%s %s: expected a %s integer", a, v,
-                   strcmp(a, "--seed") == 0 ? "non-negative" : "positive");
-          return cli_fail(EXIT_USAGE, msg);
-        }
-        if (strcmp(a, "--seed") == 0)
-          seed = (unsigned long)n, have_seed = 1;
-        else if (strcmp(a, "--max-evaluations") == 0)
-          maxeval = (long)n;
-        else if (strcmp(a, "--starts") == 0)
-          starts = (long)n;
-        else
-          jobs = (long)n;
-      }
-    } else if (strcmp(a, "--resume") == 0) {
-      resume = 1;
-    } else if (strcmp(a, "--quiet") == 0) {
-      quiet = 1;
-    } else if (strcmp(a, "--verify") == 0) {
+  cli_parser cp;
+  cli_begin(&cp, &cli_cmd_optimise, argc, argv);
+  const char *arg;
+  for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
+    if (o == OPT_ALGORITHM)
+      algorithm = arg;
+    else if (o == OPT_MAXEVAL && cli_long_arg("--max-evaluations", arg, 1, 100000000, &maxeval))
+      cp.stop = EXIT_USAGE;
+    else if (o == OPT_STARTS && cli_long_arg("--starts", arg, 1, 100000000, &starts))
+      cp.stop = EXIT_USAGE;
+    else if (o == OPT_VERIFY)
       verify = 1;
-    } else if (a[0] == '-' && a[1] != '\0') {
-      snprintf(msg, sizeof msg, "%s: unknown option (see sidetrack --help)", a);
-      return cli_fail(EXIT_USAGE, msg);
-    } else if (!problem) {
-      problem = a;
-    } else {
-      snprintf(msg, sizeof msg, "%s: unexpected argument, PROBLEM is already %s", a, problem);
-      return cli_fail(EXIT_USAGE, msg);
-    }
   }
-  if (!problem) return cli_fail(EXIT_USAGE, "optimise: missing PROBLEM file (see sidetrack --help)");
+  if (cli_finish(&cp, 1, 1)) return cli_end(&cp);
+  const char *problem = cp.pos[0], *json = cp.common.json, *journal = cp.common.journal;
+  long jobs = cp.common.jobs;
+  int resume = cp.common.resume, quiet = cp.common.quiet, have_seed = cp.common.have_seed;
+  unsigned long seed = cp.common.seed;
   sidetrack_problem pb = sidetrack_problem_create();
   sidetrack_opt opt = NULL;
-  int code = load_problem(pb, problem, argc, argv, 1);
+  int code = load_problem(pb, problem, &cp.common, 1);
   if (code) goto done;
   if (sidetrack_problem_ndesign(pb) == 0 || sidetrack_problem_nobjectives(pb) == 0) {
     snprintf(msg, sizeof msg, "%s: no [design] variables or no [objective]: nothing to optimise", problem);
@@ -199,5 +186,27 @@ done:
   g_opt = NULL;
   sidetrack_opt_destroy(opt);
   sidetrack_problem_destroy(pb);
+  cli_end(&cp);
   return code;
 }
+
+const cli_command cli_cmd_optimise = {
+    "optimise",
+    "optimize",
+    "PROBLEM",
+    "optimise the [design] variables of PROBLEM with NLopt, every evaluation journaled",
+    "Searches the [design] variables of PROBLEM for the best [objective] under its\n"
+    "[constraints] with NLopt. Every evaluation goes to an SQLite journal; with\n"
+    "--resume the evaluations already journaled are answered from it, so an\n"
+    "interrupted run (Ctrl-C) continues where it stopped. Prints the start and best\n"
+    "designs and the constraint margins (or, with --json -, only the JSON).",
+    options,
+    "sidetrack optimise problems/min-overcut.ini --json min-overcut.json --verify\n"
+    "sidetrack optimise problems/min-overcut.ini --starts 4 --jobs 2 --seed 7\n"
+    "sidetrack optimise problems/min-overcut.ini --journal run.sqlite --resume",
+    "0 a feasible best design (and, with --verify, it verified)\n"
+    "1 no feasible design, no evaluation succeeded, or --verify failed\n"
+    "2 bad input (options, problem file, journal of another problem, output paths)\n"
+    "130 interrupted: the journal keeps every finished evaluation; rerun with --resume",
+    cmd_optimise,
+};

@@ -25,12 +25,78 @@ static int mpi_share(void *ud, double *buf, size_t n, int root) {
 }
 #endif
 
-int cmd_pareto(int argc, char **argv) {
-  const char *problem = NULL, *json = NULL, *journal = NULL, *plot = NULL, *csv = NULL, *algorithm = NULL;
-  long points = 8, jobs = 0, maxeval = 0;
-  int resume = 0, quiet = 0;
+extern const cli_command cli_cmd_pareto;
+
+enum {
+  OPT_POINTS = CLI_OPT_COMMAND,
+  OPT_METHOD,
+  OPT_ALGORITHM,
+  OPT_MAXEVAL,
+  OPT_PLOT,
+  OPT_CSV,
+  OPT_RESOLUTION
+};
+
+static const cli_option options[] = {
+    {"points", 0, OPT_POINTS, "N", "sub-problems: the two anchors and N - 2 between them (default 8)"},
+    {"method", 0, OPT_METHOD, "M", "epsilon (epsilon-constraint, default) or weighted (weighted sums)"},
+    {"resolution", 0, OPT_RESOLUTION, "R",
+     "keep one point per box of R times each objective's range on the front (epsilon-dominance; the "
+     "sub-problem optima are always kept; 0 keeps every non-dominated point; default 1e-3)"},
+    CLI_OPTION_JOBS,
+    CLI_OPTION_JOURNAL,
+    CLI_OPTION_RESUME,
+    CLI_OPTION_JSON,
+    {"csv", 0, OPT_CSV, "PATH", "write the front as CSV"},
+    {"plot", 0, OPT_PLOT, "PATH", "draw the front (PATH.png and PATH.svg)"},
+    {"algorithm", 0, OPT_ALGORITHM, "A",
+     "NLopt algorithm of every sub-problem (default: [optimiser] algorithm)"},
+    {"max-evaluations", 0, OPT_MAXEVAL, "N", "evaluation budget of each sub-problem (default: [optimiser])"},
+    CLI_OPTION_SET,
+    CLI_OPTION_QUIET,
+    CLI_OPTION_HELP,
+    {0},
+};
+
+static int cmd_pareto(int argc, char **argv) {
+  const char *plot = NULL, *csv = NULL, *algorithm = NULL;
+  long points = 8, maxeval = 0;
+  double resolution = 1e-3;
   sidetrack_pareto_method method = SIDETRACK_PARETO_EPSILON;
   char msg[1024];
+  cli_parser cp;
+  cli_begin(&cp, &cli_cmd_pareto, argc, argv);
+  const char *arg;
+  for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
+    if (o == OPT_POINTS && cli_long_arg("--points", arg, 2, 100000, &points))
+      cp.stop = EXIT_USAGE;
+    else if (o == OPT_MAXEVAL && cli_long_arg("--max-evaluations", arg, 1, 100000000, &maxeval))
+      cp.stop = EXIT_USAGE;
+    else if (o == OPT_RESOLUTION && cli_double_arg("--resolution", arg, 0, 1, &resolution))
+      cp.stop = EXIT_USAGE;
+    else if ((o == OPT_CSV || o == OPT_PLOT) && cli_path_arg(o == OPT_CSV ? "--csv" : "--plot", arg, 0))
+      cp.stop = EXIT_USAGE;
+    else if (o == OPT_CSV)
+      csv = arg;
+    else if (o == OPT_PLOT)
+      plot = arg;
+    else if (o == OPT_ALGORITHM)
+      algorithm = arg;
+    else if (o == OPT_METHOD) {
+      if (strcmp(arg, "epsilon") == 0)
+        method = SIDETRACK_PARETO_EPSILON;
+      else if (strcmp(arg, "weighted") == 0)
+        method = SIDETRACK_PARETO_WEIGHTED;
+      else {
+        snprintf(msg, sizeof msg, "--method %.200s: expected epsilon or weighted", arg);
+        cp.stop = cli_fail(EXIT_USAGE, msg);
+      }
+    }
+  }
+  if (cli_finish(&cp, 1, 1)) return cli_end(&cp);
+  const char *problem = cp.pos[0], *json = cp.common.json, *journal = cp.common.journal;
+  long jobs = cp.common.jobs;
+  int resume = cp.common.resume, quiet = cp.common.quiet;
   int rank = 0, nranks = 1;
 #ifdef SIDETRACK_HAVE_MPI
   /* only under a launcher: a plain run stays free of MPI start-up */
@@ -43,74 +109,12 @@ int cmd_pareto(int argc, char **argv) {
 #endif
   int code = 0;
   sidetrack_problem pb = sidetrack_problem_create();
-  for (int i = 0; i < argc && !code; i++) {
-    const char *a = argv[i];
-    int takes = strcmp(a, "--set") == 0 || strcmp(a, "--json") == 0 || strcmp(a, "--journal") == 0 ||
-                strcmp(a, "--plot") == 0 || strcmp(a, "--csv") == 0 || strcmp(a, "--points") == 0 ||
-                strcmp(a, "--method") == 0 || strcmp(a, "--jobs") == 0 || strcmp(a, "--algorithm") == 0 ||
-                strcmp(a, "--max-evaluations") == 0;
-    if (takes) {
-      if (i + 1 >= argc) {
-        snprintf(msg, sizeof msg, "%s: missing argument (see sidetrack --help)", a);
-        code = cli_fail(EXIT_USAGE, msg);
-        break;
-      }
-      const char *v = argv[++i];
-      if (strcmp(a, "--json") == 0)
-        json = v;
-      else if (strcmp(a, "--journal") == 0)
-        journal = v;
-      else if (strcmp(a, "--plot") == 0)
-        plot = v;
-      else if (strcmp(a, "--csv") == 0)
-        csv = v;
-      else if (strcmp(a, "--algorithm") == 0)
-        algorithm = v;
-      else if (strcmp(a, "--method") == 0) {
-        if (strcmp(v, "epsilon") == 0)
-          method = SIDETRACK_PARETO_EPSILON;
-        else if (strcmp(v, "weighted") == 0)
-          method = SIDETRACK_PARETO_WEIGHTED;
-        else {
-          snprintf(msg, sizeof msg, "--method %s: expected epsilon or weighted", v);
-          code = cli_fail(EXIT_USAGE, msg);
-        }
-      } else if (strcmp(a, "--set") != 0) {
-        char *end = NULL;
-        errno = 0;
-        long n = strtol(v, &end, 10);
-        if (!*v || *end || errno || n < 1 || n > 100000000) {
-          snprintf(msg, sizeof msg, "%s %s: expected a positive integer", a, v);
-          code = cli_fail(EXIT_USAGE, msg);
-        } else if (strcmp(a, "--points") == 0)
-          points = n;
-        else if (strcmp(a, "--jobs") == 0)
-          jobs = n;
-        else
-          maxeval = n;
-      }
-    } else if (strcmp(a, "--resume") == 0) {
-      resume = 1;
-    } else if (strcmp(a, "--quiet") == 0) {
-      quiet = 1;
-    } else if (a[0] == '-' && a[1] != '\0') {
-      snprintf(msg, sizeof msg, "%s: unknown option (see sidetrack --help)", a);
-      code = cli_fail(EXIT_USAGE, msg);
-    } else if (!problem) {
-      problem = a;
-    } else {
-      snprintf(msg, sizeof msg, "%s: unexpected argument, PROBLEM is already %s", a, problem);
-      code = cli_fail(EXIT_USAGE, msg);
-    }
-  }
-  if (!code && !problem) code = cli_fail(EXIT_USAGE, "pareto: missing PROBLEM file (see sidetrack --help)");
-  if (!code) code = load_problem(pb, problem, argc, argv, 1);
+  if (!code) code = load_problem(pb, problem, &cp.common, 1);
   if (!code && (sidetrack_problem_nobjectives(pb) != 2 || sidetrack_problem_ndesign(pb) == 0)) {
     snprintf(msg, sizeof msg, "%s: a Pareto problem needs [design] variables and two [objective] lines",
              problem);
     code = cli_fail(EXIT_USAGE, msg);
   }
-  if (!code && points < 2) code = cli_fail(EXIT_USAGE, "--points: at least 2");
   sidetrack_optimiser_options *oo = code ? NULL : sidetrack_problem_optimiser_mut(pb);
   if (!code && algorithm) snprintf(oo->algorithm, sizeof oo->algorithm, "%s", algorithm);
   if (!code && maxeval) oo->max_evaluations = maxeval;
@@ -229,5 +233,26 @@ int cmd_pareto(int argc, char **argv) {
 #ifdef SIDETRACK_HAVE_MPI
   if (use_mpi) MPI_Finalize();
 #endif
+  cli_end(&cp);
   return code;
 }
+
+const cli_command cli_cmd_pareto = {
+    "pareto",
+    NULL,
+    "PROBLEM",
+    "trace the Pareto front of PROBLEM's two objectives (threads, MPI ranks)",
+    "Traces the front of PROBLEM's two [objective] lines: the anchors (each\n"
+    "objective alone), then --points - 2 sub-problems (epsilon bounds or weights\n"
+    "between them) on --jobs threads; under mpirun the sub-problems are spread over\n"
+    "the ranks and rank 0 merges. The front shown keeps one point per --resolution\n"
+    "box; the JSON also holds every non-dominated evaluation (\"nondominated\").",
+    options,
+    "sidetrack pareto problems/pareto-overcut-vs-clearance.ini --points 8 \\\n"
+    "    --json front.json --csv front.csv --plot front\n"
+    "mpirun -n 2 sidetrack pareto problems/pareto-overcut-vs-clearance.ini --jobs 1 --json front.json",
+    "0 a front was traced\n"
+    "1 a sub-problem failed, or no feasible design\n"
+    "2 bad input (options, problem file, journal of another problem, output paths)",
+    cmd_pareto,
+};

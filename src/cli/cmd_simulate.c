@@ -61,47 +61,43 @@ static void print_summary(FILE *f, const char *path, const sidetrack_params *p, 
           b->P, b->T, b->F_lat, b->x_at_A * 1e3, b->y_at_A * 1e3, b->y_tip * 1e3);
 }
 
-int cmd_simulate(int argc, char **argv) {
-  const char *problem = NULL, *json = NULL, *csv = NULL, *plot = NULL;
+extern const cli_command cli_cmd_simulate;
+
+enum { OPT_CSV = CLI_OPT_COMMAND, OPT_PLOT };
+
+static const cli_option options[] = {
+    CLI_OPTION_SET,
+    CLI_OPTION_JSON,
+    {"csv", 0, OPT_CSV, "DIR", "write stage1.csv, stage2.csv, stage3.csv time series into DIR (created)"},
+    {"plot", 0, OPT_PLOT, "DIR", "draw the paper's figures (PNG and SVG) into DIR (created)"},
+    CLI_OPTION_HELP,
+    {0},
+};
+
+static int cmd_simulate(int argc, char **argv) {
+  const char *csv = NULL, *plot = NULL;
   char msg[1024];
-  sidetrack_problem pb = sidetrack_problem_create();
-  if (!pb) return cli_fail(EXIT_FAIL, "out of memory");
-  /* first pass: options; --set needs the problem loaded first */
-  for (int i = 0; i < argc; i++) {
-    const char *a = argv[i];
-    if (strcmp(a, "--set") == 0 || strcmp(a, "--json") == 0 || strcmp(a, "--csv") == 0 ||
-        strcmp(a, "--plot") == 0) {
-      if (i + 1 >= argc) {
-        snprintf(msg, sizeof msg, "%s: missing argument (see sidetrack --help)", a);
-        sidetrack_problem_destroy(pb);
-        return cli_fail(EXIT_USAGE, msg);
-      }
-      const char *v = argv[++i];
-      if (strcmp(a, "--json") == 0)
-        json = v;
-      else if (strcmp(a, "--csv") == 0)
-        csv = v;
-      else if (strcmp(a, "--plot") == 0)
-        plot = v;
-    } else if (a[0] == '-' && a[1] != '\0') {
-      snprintf(msg, sizeof msg, "%s: unknown option (see sidetrack --help)", a);
-      sidetrack_problem_destroy(pb);
-      return cli_fail(EXIT_USAGE, msg);
-    } else if (!problem) {
-      problem = a;
-    } else {
-      snprintf(msg, sizeof msg, "%s: unexpected argument, PROBLEM is already %s", a, problem);
-      sidetrack_problem_destroy(pb);
-      return cli_fail(EXIT_USAGE, msg);
-    }
+  cli_parser cp;
+  cli_begin(&cp, &cli_cmd_simulate, argc, argv);
+  const char *arg;
+  for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
+    if (cli_path_arg(o == OPT_CSV ? "--csv" : "--plot", arg, 0))
+      cp.stop = EXIT_USAGE;
+    else if (o == OPT_CSV)
+      csv = arg;
+    else
+      plot = arg;
   }
-  if (!problem) {
-    sidetrack_problem_destroy(pb);
-    return cli_fail(EXIT_USAGE, "simulate: missing PROBLEM file (see sidetrack --help)");
+  if (cli_finish(&cp, 1, 1)) return cli_end(&cp);
+  const char *problem = cp.pos[0], *json = cp.common.json;
+  sidetrack_problem pb = sidetrack_problem_create();
+  if (!pb) {
+    cli_end(&cp);
+    return cli_fail(EXIT_FAIL, "out of memory");
   }
   int code = 0;
   sidetrack_sim sim = NULL;
-  if ((code = load_problem(pb, problem, argc, argv, 0)) != 0) goto done;
+  if ((code = load_problem(pb, problem, &cp.common, 0)) != 0) goto done;
   if ((json && probe_file(json, msg, sizeof msg) != 0) || (csv && probe_dir(csv, msg, sizeof msg) != 0) ||
       (plot && probe_dir(plot, msg, sizeof msg) != 0)) {
     code = cli_fail(EXIT_USAGE, msg);
@@ -146,5 +142,23 @@ int cmd_simulate(int argc, char **argv) {
 done:
   sidetrack_sim_destroy(sim);
   sidetrack_problem_destroy(pb);
+  cli_end(&cp);
   return code;
 }
+
+const cli_command cli_cmd_simulate = {
+    "simulate",
+    NULL,
+    "PROBLEM",
+    "simulate one design: three milling stages, the window (Eq. 59), the metrics",
+    "Runs the three milling stages of PROBLEM (an INI problem file; `sidetrack keys`\n"
+    "lists every key), the stage-3 beam-column and the window model of Eq. 59, and\n"
+    "prints a summary table (or, with --json -, only the JSON).",
+    options,
+    "sidetrack simulate problems/paper.ini\n"
+    "sidetrack simulate problems/paper.ini --set \"tool.L2=250 mm\" --json out.json --plot fig",
+    "0 the simulation ran\n"
+    "1 the simulation failed (solver error, step budget simulation.max_steps)\n"
+    "2 bad input (options, problem file, values, output paths); nothing written",
+    cmd_simulate,
+};

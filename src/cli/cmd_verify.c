@@ -4,6 +4,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
 
+#include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <signal.h>
@@ -14,49 +15,52 @@
 #include <time.h>
 #include <unistd.h>
 
-int cmd_verify(int argc, char **argv) {
-  const char *path = NULL, *json = NULL;
+extern const cli_command cli_cmd_verify;
+
+enum { OPT_POINT = CLI_OPT_COMMAND };
+
+static const cli_option options[] = {
+    {"point", 0, OPT_POINT, "I", "verify front point I of a pareto JSON (0, 1, ...; required for one)"},
+    CLI_OPTION_JSON,
+    CLI_OPTION_HELP,
+    {0},
+};
+
+static int run_verify(const char *path, long point, const char *json, char *msg, size_t msglen);
+
+static int cmd_verify(int argc, char **argv) {
   long point = -1;
   char msg[1024];
-  for (int i = 0; i < argc; i++) {
-    const char *a = argv[i];
-    if (strcmp(a, "--json") == 0 || strcmp(a, "--point") == 0) {
-      if (i + 1 >= argc) {
-        snprintf(msg, sizeof msg, "%s: missing argument (see sidetrack --help)", a);
-        return cli_fail(EXIT_USAGE, msg);
-      }
-      const char *v = argv[++i];
-      if (strcmp(a, "--json") == 0) {
-        json = v;
-      } else {
-        char *end = NULL;
-        errno = 0;
-        point = strtol(v, &end, 10);
-        if (!*v || *end || errno || point < 0) {
-          snprintf(msg, sizeof msg, "--point %s: expected a front index 0, 1, ...", v);
-          return cli_fail(EXIT_USAGE, msg);
-        }
-      }
-    } else if (a[0] == '-' && a[1] != '\0') {
-      snprintf(msg, sizeof msg, "%s: unknown option (see sidetrack --help)", a);
-      return cli_fail(EXIT_USAGE, msg);
-    } else if (!path) {
-      path = a;
-    } else {
-      return cli_fail(EXIT_USAGE, "verify: one RESULT.json only");
+  cli_parser cp;
+  cli_begin(&cp, &cli_cmd_verify, argc, argv);
+  const char *arg;
+  for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
+    char *end = NULL;
+    errno = 0;
+    point = o == OPT_POINT && isdigit((unsigned char)arg[0]) ? strtol(arg, &end, 10) : -1;
+    if (!end || *end || errno) {
+      snprintf(msg, sizeof msg, "--point %.200s: expected a front index 0, 1, ...", arg);
+      cp.stop = cli_fail(EXIT_USAGE, msg);
     }
   }
-  if (!path) return cli_fail(EXIT_USAGE, "verify: missing RESULT.json (see sidetrack --help)");
-  if (json && probe_file(json, msg, sizeof msg) != 0) return cli_fail(EXIT_USAGE, msg);
+  if (cli_finish(&cp, 1, 1)) return cli_end(&cp);
+  const char *path = cp.pos[0], *json = cp.common.json;
+  int code = run_verify(path, point, json, msg, sizeof msg);
+  cli_end(&cp);
+  return code;
+}
+
+static int run_verify(const char *path, long point, const char *json, char *msg, size_t msglen) {
+  if (json && probe_file(json, msg, msglen) != 0) return cli_fail(EXIT_USAGE, msg);
   sidetrack_verify_report rep;
   memset(&rep, 0, sizeof rep);
-  sidetrack_status st = sidetrack_verify_file(path, point, &rep, msg, sizeof msg);
+  sidetrack_status st = sidetrack_verify_file(path, point, &rep, msg, msglen);
   if (st != SIDETRACK_OK) {
     sidetrack_verify_report_free(&rep);
     return cli_fail(st == SIDETRACK_ESOLVER || st == SIDETRACK_ESTEPS ? EXIT_FAIL : EXIT_USAGE, msg);
   }
   int code = rep.verified ? 0 : EXIT_FAIL;
-  if (json && sidetrack_write_verify_json(json, &rep, msg, sizeof msg) != SIDETRACK_OK)
+  if (json && sidetrack_write_verify_json(json, &rep, msg, msglen) != SIDETRACK_OK)
     code = cli_fail(EXIT_USAGE, msg);
   if (!json || strcmp(json, "-") != 0) {
     if (point >= 0)
@@ -68,9 +72,27 @@ int cmd_verify(int argc, char **argv) {
   if (code == EXIT_FAIL) {
     size_t nfail = 0;
     for (size_t i = 0; i < rep.nchecks; i++) nfail += !rep.checks[i].pass;
-    snprintf(msg, sizeof msg, "%s: not verified: %zu of %zu checks failed", path, nfail, rep.nchecks);
+    snprintf(msg, msglen, "%s: not verified: %zu of %zu checks failed", path, nfail, rep.nchecks);
     cli_fail(EXIT_FAIL, msg);
   }
   sidetrack_verify_report_free(&rep);
   return code;
 }
+
+const cli_command cli_cmd_verify = {
+    "verify",
+    NULL,
+    "RESULT.json",
+    "re-simulate an optimum or a front point and check that it holds",
+    "Re-simulates the best design of an optimise JSON, or front point --point I of a\n"
+    "pareto JSON: the same settings (exactly reproduced), tighter tolerances, the\n"
+    "other integrator, twice the duration, and +-1 % of each design range (no\n"
+    "feasible neighbour better beyond the tolerance); prints the checks.",
+    options,
+    "sidetrack verify results/min-overcut.json\n"
+    "sidetrack verify results/pareto-overcut-vs-clearance.json --point 3 --json check.json",
+    "0 verified (every check passed)\n"
+    "1 not verified, or a re-simulation failed\n"
+    "2 bad input (unreadable or malformed RESULT.json, --point out of range, output path)",
+    cmd_verify,
+};
