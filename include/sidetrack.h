@@ -486,6 +486,7 @@ typedef struct {
   int rank, nranks;                /* distributed runs: this rank's share of the sub-problems (0, 1) */
   sidetrack_pareto_share_fn share; /* with nranks > 1: anchors are computed once and shared; */
   void *share_ud;                  /* NULL: every rank computes both anchors itself */
+  double resolution;               /* front thinning, see sidetrack_pareto_thin (0: none; CLI 1e-3) */
 } sidetrack_pareto_options;
 
 typedef struct {
@@ -509,6 +510,11 @@ typedef struct {
   int subproblems;         /* sub-problems run (by this rank) */
   int subproblems_failed;  /* sub-problems that ended without a feasible point */
   double wall_s;
+  /* After sidetrack_pareto_thin: front holds the representatives, these
+   * every non-dominated evaluation (sorted like front); else NULL, 0. */
+  size_t nnondominated;
+  sidetrack_pareto_point *nondominated;
+  double resolution; /* the resolution front was thinned with (0: not thinned) */
 } sidetrack_pareto_result;
 
 /* The non-dominated subset of n points (f1[i], f2[i]) where sense says
@@ -583,6 +589,33 @@ sidetrack_status sidetrack_verify_file(const char *result_json, long point, side
 void sidetrack_verify_report_free(sidetrack_verify_report *rep);
 sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_verify_report *rep, char *msg,
                                              size_t msglen);
+
+/* ------------------------------------------------------- pareto resolution */
+
+/* Epsilon-box thinning of a non-dominated set (Laumanns et al. 2002,
+ * "Combining convergence and diversity in evolutionary multiobjective
+ * optimization"): each objective's range over the n points is cut into boxes
+ * of resolution times that range; a point is dropped when another point's box
+ * is no worse in both objectives (box-dominance), or the same box holds a
+ * preferred point (always[] first, then the one nearest the box's best
+ * corner, then the lower index). So one representative per occupied,
+ * non-box-dominated box is kept, and every dropped point is within one box
+ * (resolution times the range, each objective) of a kept point that is at
+ * least as good. Points with always[i] != 0 (may be NULL) are always kept,
+ * and so are the two ends of the set (the best point of each objective).
+ * resolution = 0 keeps every point. keep[i] = 1 for the kept; returns their
+ * count. */
+size_t sidetrack_epsilon_thin(size_t n, const double *f1, const double *f2, const sidetrack_sense sense[2],
+                              const int *always, double resolution, int *keep);
+
+/* Thin res->front with sidetrack_epsilon_thin (the sub-problem optima always
+ * kept): the full set moves to res->nondominated, res->front keeps the
+ * representatives in the same order and the knee is chosen again among
+ * them. pareto_run does this with po->resolution; call it after
+ * sidetrack_pareto_from_records. Calling again re-thins from the full set.
+ * EINVAL for a resolution outside [0, 1]. */
+sidetrack_status sidetrack_pareto_thin(const sidetrack_problem pb, sidetrack_pareto_result *res,
+                                       double resolution);
 
 /* ---------------------------------------------------------------- versions */
 

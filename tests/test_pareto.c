@@ -819,6 +819,164 @@ static int setup(void **state) {
   return mkdtemp(dir) ? 0 : -1;
 }
 
+/* ------------------------------------------------------- epsilon thinning */
+
+/* Every dropped point lies within one box (eps = resolution * range, each
+ * objective) of a kept point that is at least as good up to eps; no two kept
+ * points other than the fixed ones share a box or box-dominate each other. */
+static void check_thin(size_t n, const double *f1, const double *f2, const sidetrack_sense sense[2],
+                       const int *always, double res, const int *keep) {
+  double s1 = sense[0] == SIDETRACK_MAXIMIZE ? -1 : 1, s2 = sense[1] == SIDETRACK_MAXIMIZE ? -1 : 1;
+  double lo1 = INFINITY, hi1 = -INFINITY, lo2 = INFINITY, hi2 = -INFINITY;
+  for (size_t i = 0; i < n; i++) {
+    lo1 = fmin(lo1, s1 * f1[i]), hi1 = fmax(hi1, s1 * f1[i]);
+    lo2 = fmin(lo2, s2 * f2[i]), hi2 = fmax(hi2, s2 * f2[i]);
+  }
+  double e1 = res * (hi1 - lo1), e2 = res * (hi2 - lo2);
+  for (size_t i = 0; i < n; i++) {
+    if (always && always[i]) assert_int_equal(keep[i], 1);
+    if (s1 * f1[i] == lo1 || s2 * f2[i] == lo2) assert_int_equal(keep[i], 1); /* the ends */
+    if (keep[i]) continue;
+    int covered = 0;
+    for (size_t j = 0; j < n && !covered; j++)
+      covered = keep[j] && s1 * f1[j] < s1 * f1[i] + e1 && s2 * f2[j] < s2 * f2[i] + e2;
+    if (!covered)
+      fail_msg("dropped point %zu (%g, %g) has no kept point within (%g, %g)", i, f1[i], f2[i], e1, e2);
+  }
+}
+
+/* A hand-worked set on f2 = 1 - f1, both minimised, resolution 1/8 (exact in
+ * binary, range 1 in both: boxes of 0.125):
+ *   f1      0      0.0625  0.09375  0.5    0.53125  1
+ *   box     (0,8)  (0,7)   (0,7)    (4,4)  (4,3)    (8,0)
+ * (0,8) is the end of objective 1 (kept although (0,7) box-dominates it);
+ * 0.0625 and 0.09375 share (0,7): 0.0625 is nearer the box's best corner
+ * (offsets (0.5, 0.5) against (0.75, 0.25) boxes: 0.707 < 0.791); (4,3)
+ * box-dominates (4,4), so 0.5 goes unless it is a sub-problem optimum. */
+static void epsilon_thin_hand(void **state) {
+  (void)state;
+  const double x[6] = {0, 0.0625, 0.09375, 0.5, 0.53125, 1};
+  double f1[6], f2[6], g1[6], g2[6];
+  for (int i = 0; i < 6; i++) f1[i] = x[i], f2[i] = 1 - x[i], g1[i] = -f1[i], g2[i] = -f2[i];
+  int keep[6];
+  const sidetrack_sense mm[2] = {SIDETRACK_MINIMIZE, SIDETRACK_MINIMIZE};
+  assert_int_equal(sidetrack_epsilon_thin(6, f1, f2, mm, NULL, 0.125, keep), 4);
+  const int want[6] = {1, 1, 0, 0, 1, 1};
+  for (int i = 0; i < 6; i++) assert_int_equal(keep[i], want[i]);
+  check_thin(6, f1, f2, mm, NULL, 0.125, keep);
+  /* the optimum at 0.5 stays */
+  const int always[6] = {0, 0, 0, 1, 0, 0};
+  assert_int_equal(sidetrack_epsilon_thin(6, f1, f2, mm, always, 0.125, keep), 5);
+  assert_int_equal(keep[3], 1);
+  assert_int_equal(keep[2], 0);
+  /* an optimum sharing a box wins it: 0.09375 instead of 0.0625 */
+  const int always2[6] = {0, 0, 1, 0, 0, 0};
+  assert_int_equal(sidetrack_epsilon_thin(6, f1, f2, mm, always2, 0.125, keep), 4);
+  assert_int_equal(keep[1], 0);
+  assert_int_equal(keep[2], 1);
+  /* maximising the negated values is the same problem */
+  const sidetrack_sense xx[2] = {SIDETRACK_MAXIMIZE, SIDETRACK_MAXIMIZE};
+  assert_int_equal(sidetrack_epsilon_thin(6, g1, g2, xx, NULL, 0.125, keep), 4);
+  for (int i = 0; i < 6; i++) assert_int_equal(keep[i], want[i]);
+  /* resolution 0 keeps all; a resolution of the whole range keeps the ends
+   * and the one interior point (every one is in box (0,0)) nearest (0,0):
+   * 0.5, at 0.707 from it (0.53125: 0.7085) */
+  assert_int_equal(sidetrack_epsilon_thin(6, f1, f2, mm, NULL, 0, keep), 6);
+  assert_int_equal(sidetrack_epsilon_thin(6, f1, f2, mm, NULL, 1, keep), 3);
+  assert_true(keep[0] && keep[3] && keep[5]);
+  /* runs of near-duplicates (the shipped front's trouble): ten points within
+   * 1e-9 of each anchor collapse onto the anchor */
+  double h1[22], h2[22];
+  for (int i = 0; i < 11; i++) {
+    h1[i] = 1e-10 * i, h2[i] = 1 - 1e-10 * i;
+    h1[11 + i] = 1 - 1e-10 * (10 - i), h2[11 + i] = 1e-10 * (10 - i);
+  }
+  int k22[22];
+  assert_int_equal(sidetrack_epsilon_thin(22, h1, h2, mm, NULL, 1e-3, k22), 2);
+  check_thin(22, h1, h2, mm, NULL, 1e-3, k22);
+}
+
+/* Random non-dominated sets: the epsilon guarantee at several resolutions,
+ * and fewer points for coarser boxes. */
+static void epsilon_thin_random(void **state) {
+  (void)state;
+  enum { N = 400 };
+  double a[N], b[N], f1[N], f2[N];
+  int keep[N], always[N];
+  unsigned seed = 12345;
+  for (int rep = 0; rep < 20; rep++) {
+    for (int i = 0; i < N; i++) {
+      seed = seed * 1103515245u + 12345u;
+      a[i] = (double)(seed >> 8) / 16777216.0;
+      seed = seed * 1103515245u + 12345u;
+      b[i] = (double)(seed >> 8) / 16777216.0;
+    }
+    const sidetrack_sense sense[2] = {SIDETRACK_MINIMIZE, rep % 2 ? SIDETRACK_MAXIMIZE : SIDETRACK_MINIMIZE};
+    int nd[N];
+    sidetrack_nondominated(N, a, b, sense, nd);
+    size_t n = 0;
+    for (int i = 0; i < N; i++)
+      if (nd[i]) f1[n] = a[i], f2[n] = b[i], always[n] = (i % 7) == 0, n++;
+    size_t last = n + 1;
+    const double res[4] = {0.3, 0.05, 0.01, 0};
+    for (int r = 0; r < 4; r++) {
+      size_t k = sidetrack_epsilon_thin(n, f1, f2, sense, rep % 3 ? always : NULL, res[r], keep);
+      check_thin(n, f1, f2, sense, rep % 3 ? always : NULL, res[r], keep);
+      if (r) assert_true(k >= last); /* finer boxes keep at least as many */
+      last = k;
+    }
+    assert_int_equal(last, n);
+  }
+}
+
+/* sidetrack_pareto_thin on a hand-made result: the full set moves to
+ * nondominated, the optima stay, the knee is re-chosen in the thinned
+ * front, and thinning again starts from the full set. */
+static void pareto_thin_result(void **state) {
+  (void)state;
+  spec s = {"minimize", 0, 0, NULL, NULL};
+  sidetrack_problem pb = load(write_problem("thin.ini", &s));
+  size_t nm = sidetrack_metric_count();
+  enum { NF = 41 };
+  sidetrack_pareto_result r;
+  memset(&r, 0, sizeof r);
+  r.front = calloc(NF, sizeof *r.front);
+  assert_non_null(r.front);
+  for (size_t i = 0; i < NF; i++) {
+    /* the analytic front f1 = 80 t^2, f2 = 80 (1 - t)^2; every tenth point
+     * an optimum, the others clustered 1e-7 in t after one */
+    double t = (double)(i / 10) / 4 + 1e-7 * (double)(i % 10);
+    if (t > 1) t = 1;
+    double *d = calloc(2 + nm, sizeof *d);
+    assert_non_null(d);
+    d[0] = d[1] = 0.25 + 0.2 * t;
+    d[2 + I1] = 80 * t * t;
+    d[2 + I2] = 80 * (1 - t) * (1 - t);
+    r.front[i] = (sidetrack_pareto_point){2, d, d + 2, i % 10 == 0};
+  }
+  r.npoints = NF;
+  assert_int_equal(sidetrack_pareto_thin(pb, &r, 2), SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_pareto_thin(pb, &r, 3e-3), SIDETRACK_OK);
+  assert_int_equal(r.nnondominated, NF);
+  assert_non_null(r.nondominated);
+  /* the 5 optima (t = 0, 1/4, 1/2, 3/4, 1), nothing else: the clusters are
+   * 1e-6 wide in t, far inside a box of 3e-3 of the range (0.24; 3e-3
+   * puts no optimum on a box edge: 5, 20, 45 / 0.24 are not whole) */
+  assert_int_equal(r.npoints, 5);
+  for (size_t i = 0; i < r.npoints; i++) assert_true(r.front[i].optimum);
+  assert_int_equal(r.knee, 2); /* t = 1/2 by symmetry */
+  assert_true(fabs(r.front[2].metrics[I1] - 20) < 1e-12);
+  assert_true(r.resolution == 3e-3);
+  /* again with 0: the whole set is back */
+  assert_int_equal(sidetrack_pareto_thin(pb, &r, 0), SIDETRACK_OK);
+  assert_int_equal(r.npoints, NF);
+  for (size_t i = 0; i < NF; i++) assert_true(r.front[i].metrics[I1] == r.nondominated[i].metrics[I1]);
+  sidetrack_pareto_result_free(&r);
+  assert_null(r.front);
+  assert_null(r.nondominated);
+  sidetrack_problem_destroy(pb);
+}
+
 static int teardown(void **state) {
   (void)state;
   char cmd[300];
@@ -828,11 +986,13 @@ static int teardown(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(nondominated_hand), cmocka_unit_test(nondominated_random),
-      cmocka_unit_test(analytic_epsilon),  cmocka_unit_test(analytic_weighted),
-      cmocka_unit_test(analytic_maximise), cmocka_unit_test(serial_threads),
-      cmocka_unit_test(rank_split),        cmocka_unit_test(failures),
-      cmocka_unit_test(constraint_limit),  cmocka_unit_test(plot_files),
+      cmocka_unit_test(nondominated_hand),  cmocka_unit_test(nondominated_random),
+      cmocka_unit_test(analytic_epsilon),   cmocka_unit_test(analytic_weighted),
+      cmocka_unit_test(analytic_maximise),  cmocka_unit_test(serial_threads),
+      cmocka_unit_test(rank_split),         cmocka_unit_test(failures),
+      cmocka_unit_test(constraint_limit),   cmocka_unit_test(plot_files),
+      cmocka_unit_test(epsilon_thin_hand),  cmocka_unit_test(epsilon_thin_random),
+      cmocka_unit_test(pareto_thin_result),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

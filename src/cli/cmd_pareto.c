@@ -68,7 +68,7 @@ static int cmd_pareto(int argc, char **argv) {
   cli_begin(&cp, &cli_cmd_pareto, argc, argv);
   const char *arg;
   for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
-    if (o == OPT_POINTS && cli_long_arg("--points", arg, 2, 100000, &points))
+    if (o == OPT_POINTS && cli_long_arg("--points", arg, 2, 1000, &points))
       cp.stop = EXIT_USAGE;
     else if (o == OPT_MAXEVAL && cli_long_arg("--max-evaluations", arg, 1, 100000000, &maxeval))
       cp.stop = EXIT_USAGE;
@@ -131,7 +131,7 @@ static int cmd_pareto(int argc, char **argv) {
       ((json && probe_file(json, msg, sizeof msg) != 0) || (csv && probe_file(csv, msg, sizeof msg) != 0) ||
        (plot && probe_file(plot, msg, sizeof msg) != 0)))
     code = cli_fail(EXIT_USAGE, msg);
-  sidetrack_pareto_options po = {method, (int)points, (int)jobs, rank, nranks, NULL, NULL};
+  sidetrack_pareto_options po = {method, (int)points, (int)jobs, rank, nranks, NULL, NULL, resolution};
 #ifdef SIDETRACK_HAVE_MPI
   if (nranks > 1) po.share = mpi_share;
 #endif
@@ -169,6 +169,7 @@ static int cmd_pareto(int argc, char **argv) {
       if (rank == 0) {
         size_t reclen = res.reclen;
         st = sidetrack_pareto_from_records(pb, all, (size_t)total / reclen, reclen, &res);
+        if (st == SIDETRACK_OK) st = sidetrack_pareto_thin(pb, &res, resolution);
         res.evaluations = sums[0];
         res.failed_evaluations = sums[1];
         /* merge the ranks' journals into rank 0's */
@@ -222,10 +223,14 @@ static int cmd_pareto(int argc, char **argv) {
       for (size_t i = 0; i < res.npoints; i++)
         printf("  %5zu %22.10g %22.10g%s\n", i, res.front[i].metrics[i1], res.front[i].metrics[i2],
                (long)i == res.knee ? "   <- knee" : "");
-      printf(
-          "  front of %zu points from %ld distinct feasible designs; %ld evaluations (%ld failed), "
-          "%.2f s\n  journal %s\n",
-          res.npoints, res.feasible_evaluations, res.evaluations, res.failed_evaluations, res.wall_s, jpath);
+      size_t nnd = res.nondominated ? res.nnondominated : res.npoints;
+      if (resolution > 0)
+        printf("  front of %zu points, one per box of %g of each objective's range, of %zu non-dominated\n",
+               res.npoints, resolution, nnd);
+      else
+        printf("  front of %zu points (every non-dominated evaluation)\n", res.npoints);
+      printf("  from %ld distinct feasible designs; %ld evaluations (%ld failed), %.2f s\n  journal %s\n",
+             res.feasible_evaluations, res.evaluations, res.failed_evaluations, res.wall_s, jpath);
     }
   }
   sidetrack_pareto_result_free(&res);

@@ -69,8 +69,10 @@
 #include <pthread.h>
 #include <sqlite3.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #define JOURNAL_FORMAT "1"
 #define JOURNAL_APP_ID 0x53544a4c /* 'STJL' */
@@ -686,8 +688,8 @@ static sidetrack_status open_fail(sidetrack_journal j, sidetrack_status s, char 
   return s;
 }
 
-static sidetrack_status open_db(sidetrack_journal j, int flags, const char *what) {
-  int rc = sqlite3_open_v2(j->path, &j->db, flags | SQLITE_OPEN_NOMUTEX, NULL);
+static sidetrack_status open_db_name(sidetrack_journal j, const char *name, int flags, const char *what) {
+  int rc = sqlite3_open_v2(name, &j->db, flags | SQLITE_OPEN_NOMUTEX, NULL);
   if (rc != SQLITE_OK) {
     int e = j->db ? sqlite3_system_errno(j->db) : 0;
     snprintf(j->errmsg, sizeof j->errmsg, "%s: %s: %s", j->path, what,
@@ -697,6 +699,45 @@ static sidetrack_status open_db(sidetrack_journal j, int flags, const char *what
   sqlite3_extended_result_codes(j->db, 0);
   sqlite3_busy_timeout(j->db, 30000);
   return SIDETRACK_OK;
+}
+
+static sidetrack_status open_db(sidetrack_journal j, int flags, const char *what) {
+  return open_db_name(j, j->path, flags, what);
+}
+
+/* Read-only opening that creates no file. A journal is in WAL mode: SQLite
+ * opens even a read-only connection by creating PATH-shm (and PATH-wal) when
+ * they are missing, and leaves them behind. When no PATH-wal exists every
+ * committed evaluation is in PATH itself (a writer that closed cleanly
+ * checkpointed and removed its WAL), so PATH is opened immutable: no lock,
+ * no -shm, no -wal. When a PATH-wal exists (a writer is running, or one was
+ * killed) it must be read for its committed rows: the normal read-only
+ * opening, which reuses the existing files. */
+static sidetrack_status open_db_readonly(sidetrack_journal j, const char *what) {
+  size_t n = strlen(j->path);
+  char *wal = malloc(n + 5);
+  if (!wal) return SIDETRACK_ENOMEM;
+  memcpy(wal, j->path, n);
+  memcpy(wal + n, "-wal", 5);
+  struct stat sb;
+  int have_wal = stat(wal, &sb) == 0;
+  free(wal);
+  if (have_wal) return open_db(j, SQLITE_OPEN_READONLY, what);
+  /* URI: file:PATH?immutable=1 with %, ?, # escaped (RFC 3986 as SQLite reads it) */
+  char *uri = malloc(3 * n + 32);
+  if (!uri) return SIDETRACK_ENOMEM;
+  size_t k = (size_t)sprintf(uri, "file:");
+  if (j->path[0] == '/' && j->path[1] == '/') k += (size_t)sprintf(uri + k, "//localhost"); /* no authority */
+  for (const char *c = j->path; *c; c++) {
+    if (*c == '%' || *c == '?' || *c == '#')
+      k += (size_t)sprintf(uri + k, "%%%02X", (unsigned char)*c);
+    else
+      uri[k++] = *c;
+  }
+  sprintf(uri + k, "?immutable=1");
+  sidetrack_status s = open_db_name(j, uri, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, what);
+  free(uri);
+  return s;
 }
 
 sidetrack_status sidetrack_journal_open(sidetrack_journal *out, const char *path, const char *digest,
@@ -829,7 +870,7 @@ sidetrack_status sidetrack_journal_open_read(sidetrack_journal *out, const char 
     return SIDETRACK_ENOMEM;
   }
   j->readonly = 1;
-  sidetrack_status s = open_db(j, SQLITE_OPEN_READONLY, "cannot open journal");
+  sidetrack_status s = open_db_readonly(j, "cannot open journal");
   if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
   int kind;
   s = classify(j, &kind);

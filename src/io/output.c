@@ -274,6 +274,26 @@ sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_prob
 
 /* ------------------------------------------------------------ pareto JSON */
 
+/* Front points as JSON objects {design, metrics, optimum} appended to arr. */
+static void build_front_points(jb *b, json_t *arr, const char *where, const sidetrack_problem pb,
+                               const sidetrack_pareto_point *pts, size_t n) {
+  size_t nd = sidetrack_problem_ndesign(pb);
+  char dwhere[64];
+  snprintf(dwhere, sizeof dwhere, "%sdesign.", where);
+  for (size_t i = 0; arr && i < n && b->status == SIDETRACK_OK; i++) {
+    json_t *pt = json_object();
+    if (!pt || json_array_append_new(arr, pt) != 0) {
+      jb_fail(b, SIDETRACK_ENOMEM, where, "");
+      break;
+    }
+    json_t *d = jb_obj(b, pt, "design", where);
+    for (size_t k = 0; k < nd; k++)
+      jb_real(b, d, dwhere, sidetrack_problem_design(pb, k)->key, pts[i].design[k]);
+    build_metric_values(b, pt, "metrics", pts[i].metrics);
+    if (b->status == SIDETRACK_OK) json_object_set_new(pt, "optimum", json_boolean(pts[i].optimum));
+  }
+}
+
 sidetrack_status sidetrack_write_pareto_json(const char *path, const sidetrack_problem pb,
                                              const sidetrack_pareto_options *po,
                                              const sidetrack_pareto_result *res, const char *journal,
@@ -299,19 +319,17 @@ sidetrack_status sidetrack_write_pareto_json(const char *path, const sidetrack_p
     json_array_append_new(names, json_string(o->metric));
     json_array_append_new(senses, json_string(o->sense == SIDETRACK_MAXIMIZE ? "max" : "min"));
   }
-  size_t nd = sidetrack_problem_ndesign(pb);
-  for (size_t i = 0; i < res->npoints && b.status == SIDETRACK_OK; i++) {
-    json_t *pt = json_object();
-    if (!pt || json_array_append_new(front, pt) != 0) {
-      jb_fail(&b, SIDETRACK_ENOMEM, "front", "");
-      break;
-    }
-    json_t *d = jb_obj(&b, pt, "design", "front.");
-    for (size_t k = 0; k < nd; k++)
-      jb_real(&b, d, "front.design.", sidetrack_problem_design(pb, k)->key, res->front[i].design[k]);
-    build_metric_values(&b, pt, "metrics", res->front[i].metrics);
-    if (b.status == SIDETRACK_OK) json_object_set_new(pt, "optimum", json_boolean(res->front[i].optimum));
-  }
+  build_front_points(&b, front, "front.", pb, res->front, res->npoints);
+  /* the full non-dominated set the front was thinned from (the front itself
+   * when it was not thinned) */
+  json_t *nondom = json_array();
+  if (!nondom || json_object_set_new(root, "nondominated", nondom))
+    jb_fail(&b, SIDETRACK_ENOMEM, "", "nondominated");
+  if (res->nondominated)
+    build_front_points(&b, nondom, "nondominated.", pb, res->nondominated, res->nnondominated);
+  else
+    build_front_points(&b, nondom, "nondominated.", pb, res->front, res->npoints);
+  jb_real(&b, root, "", "resolution", res->resolution);
   jb_int(&b, root, "", "evaluations", (json_int_t)res->evaluations);
   jb_str(&b, root, "", "method", po->method == SIDETRACK_PARETO_WEIGHTED ? "weighted" : "epsilon");
   jb_int(&b, root, "", "points", po->points);

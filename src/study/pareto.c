@@ -25,6 +25,12 @@
  * the sub-problem optima; it is sorted by objective 1's metric, ascending.
  * The knee is the front point farthest from the chord between the front's
  * ends, with both objectives scaled to [0, 1] over the front.
+ *
+ * Readable fronts: the non-dominated set holds every point met on the way,
+ * many of them within 1e-5 of a sub-problem optimum. sidetrack_pareto_thin
+ * keeps one representative per epsilon-box (po->resolution times each
+ * objective's range; the optima and the two ends always kept) in front and
+ * moves the full set to nondominated.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "internal.h"
@@ -112,14 +118,49 @@ static int feasible_for(const sidetrack_problem pb, const double *m) {
   return 1;
 }
 
+static void free_points(sidetrack_pareto_point *pts, size_t n) {
+  for (size_t i = 0; pts && i < n; i++) free(pts[i].design);
+  free(pts);
+}
+
 void sidetrack_pareto_result_free(sidetrack_pareto_result *res) {
   if (!res) return;
-  for (size_t i = 0; i < res->npoints; i++) free(res->front[i].design);
-  free(res->front);
+  free_points(res->front, res->npoints);
+  free_points(res->nondominated, res->nnondominated);
   free(res->all_f1);
   free(res->all_f2);
   free(res->records);
   memset(res, 0, sizeof *res);
+}
+
+/* The knee: farthest from the chord of the ends, objectives scaled to
+ * [0, 1]; chosen among the sub-problem optima (converged points) when there
+ * are three or more of them on the front, else among all front points. */
+static long knee_of(const sidetrack_pareto_point *front, size_t nfront, size_t i1, size_t i2) {
+  long knee = -1;
+  size_t nopt = 0;
+  for (size_t i = 0; i < nfront; i++) nopt += (size_t)front[i].optimum;
+  if (nfront >= 3) {
+    double a1 = front[0].metrics[i1], b1 = front[nfront - 1].metrics[i1];
+    double lo2 = INFINITY, hi2 = -INFINITY;
+    for (size_t i = 0; i < nfront; i++) {
+      lo2 = fmin(lo2, front[i].metrics[i2]);
+      hi2 = fmax(hi2, front[i].metrics[i2]);
+    }
+    double r1 = b1 - a1, r2 = hi2 - lo2, best = -1;
+    if (r1 > 0 && r2 > 0) {
+      double x0 = 0, y0 = (front[0].metrics[i2] - lo2) / r2;
+      double x1 = 1, y1 = (front[nfront - 1].metrics[i2] - lo2) / r2;
+      double len = hypot(x1 - x0, y1 - y0);
+      for (size_t i = 1; i + 1 < nfront; i++) {
+        if (nopt >= 3 && !front[i].optimum) continue;
+        double x = (front[i].metrics[i1] - a1) / r1, y = (front[i].metrics[i2] - lo2) / r2;
+        double dist = fabs((x1 - x0) * (y0 - y) - (x0 - x) * (y1 - y0)) / len;
+        if (dist > best) best = dist, knee = (long)i;
+      }
+    }
+  }
+  return knee;
 }
 
 /* Dedupe records by design, keep the feasible ones, build the front. */
@@ -190,32 +231,7 @@ static sidetrack_status build_front(const sidetrack_problem pb, double *rec, siz
   res->all_f2 = f2;
   res->nall = nf;
   res->feasible_evaluations = (long)nf;
-  /* knee: farthest from the chord of the ends, objectives scaled to [0, 1];
-   * chosen among the sub-problem optima (converged points) when there are
-   * three or more of them on the front, else among all front points */
-  res->knee = -1;
-  size_t nopt = 0;
-  for (size_t i = 0; i < nfront; i++) nopt += (size_t)res->front[i].optimum;
-  if (nfront >= 3) {
-    double a1 = res->front[0].metrics[i1], b1 = res->front[nfront - 1].metrics[i1];
-    double lo2 = INFINITY, hi2 = -INFINITY;
-    for (size_t i = 0; i < nfront; i++) {
-      lo2 = fmin(lo2, res->front[i].metrics[i2]);
-      hi2 = fmax(hi2, res->front[i].metrics[i2]);
-    }
-    double r1 = b1 - a1, r2 = hi2 - lo2, best = -1;
-    if (r1 > 0 && r2 > 0) {
-      double x0 = 0, y0 = (res->front[0].metrics[i2] - lo2) / r2;
-      double x1 = 1, y1 = (res->front[nfront - 1].metrics[i2] - lo2) / r2;
-      double len = hypot(x1 - x0, y1 - y0);
-      for (size_t i = 1; i + 1 < nfront; i++) {
-        if (nopt >= 3 && !res->front[i].optimum) continue;
-        double x = (res->front[i].metrics[i1] - a1) / r1, y = (res->front[i].metrics[i2] - lo2) / r2;
-        double dist = fabs((x1 - x0) * (y0 - y) - (x0 - x) * (y1 - y0)) / len;
-        if (dist > best) best = dist, res->knee = (long)i;
-      }
-    }
-  }
+  res->knee = knee_of(res->front, nfront, i1, i2);
   free(which), free(keep), free(ord);
   res->records = malloc((n + 1) * reclen * sizeof *res->records);
   if (!res->records) return SIDETRACK_ENOMEM;
@@ -359,6 +375,10 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
   int N = po->points;
   if (N < 2 || N > 1000) {
     st_msg(msg, msglen, "--points: %d is outside 2..1000", N);
+    return SIDETRACK_EINVAL;
+  }
+  if (!(po->resolution >= 0 && po->resolution <= 1)) {
+    st_msg(msg, msglen, "--resolution: %g is outside [0, 1]", po->resolution);
     return SIDETRACK_EINVAL;
   }
   int nranks = po->nranks > 0 ? po->nranks : 1, rank = po->rank;
@@ -541,6 +561,7 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
   res->evaluations = col.evaluations;
   res->failed_evaluations = col.failed;
   st = sidetrack_pareto_from_records(pb, col.rec, col.n, col.reclen, res);
+  if (st == SIDETRACK_OK) st = sidetrack_pareto_thin(pb, res, po->resolution);
   res->evaluations = col.evaluations;
   res->failed_evaluations = col.failed;
   res->subproblems = nanch + nint;
@@ -569,5 +590,101 @@ sidetrack_status sidetrack_pareto_from_records(const sidetrack_problem pb, const
   res->subproblems_failed = spf, res->wall_s = wall;
   sidetrack_status st = build_front(pb, copy, nrec, reclen, res);
   free(copy);
+  return st;
+}
+
+/* ------------------------------------------------------- epsilon thinning */
+
+size_t sidetrack_epsilon_thin(size_t n, const double *f1, const double *f2, const sidetrack_sense sense[2],
+                              const int *always, double resolution, int *keep) {
+  for (size_t i = 0; i < n; i++) keep[i] = 1;
+  if (n < 2 || !(resolution > 0)) return n;
+  /* minimisation form g = s f; box index b = floor((g - min) / eps) */
+  double s1 = sense[0] == SIDETRACK_MAXIMIZE ? -1 : 1, s2 = sense[1] == SIDETRACK_MAXIMIZE ? -1 : 1;
+  double lo1 = INFINITY, hi1 = -INFINITY, lo2 = INFINITY, hi2 = -INFINITY;
+  size_t end1 = 0, end2 = 0; /* best point of each objective (ties: the other objective) */
+  for (size_t i = 0; i < n; i++) {
+    double g1 = s1 * f1[i], g2 = s2 * f2[i];
+    lo1 = fmin(lo1, g1), hi1 = fmax(hi1, g1), lo2 = fmin(lo2, g2), hi2 = fmax(hi2, g2);
+    double e1a = s1 * f1[end1], e1b = s2 * f2[end1], e2a = s1 * f1[end2], e2b = s2 * f2[end2];
+    if (g1 < e1a || (g1 == e1a && g2 < e1b)) end1 = i;
+    if (g2 < e2b || (g2 == e2b && g1 < e2a)) end2 = i;
+  }
+  double eps1 = resolution * (hi1 - lo1), eps2 = resolution * (hi2 - lo2);
+  double *b = malloc(4 * n * sizeof *b);
+  if (!b) return n; /* keep everything rather than fail */
+  double *b1 = b, *b2 = b + n, *dist = b + 2 * n;
+  for (size_t i = 0; i < n; i++) {
+    double u1 = eps1 > 0 ? (s1 * f1[i] - lo1) / eps1 : 0, u2 = eps2 > 0 ? (s2 * f2[i] - lo2) / eps2 : 0;
+    b1[i] = floor(u1), b2[i] = floor(u2);
+    dist[i] = hypot(u1 - b1[i], u2 - b2[i]); /* from the box's best corner, in box units */
+  }
+  size_t count = 0;
+  for (size_t i = 0; i < n; i++) {
+    int fixed = (always && always[i]) || i == end1 || i == end2;
+    for (size_t j = 0; j < n && !fixed && keep[i]; j++) {
+      if (j == i || b1[j] > b1[i] || b2[j] > b2[i]) continue;
+      if (b1[j] < b1[i] || b2[j] < b2[i])
+        keep[i] = 0; /* j's box dominates i's box */
+      else if ((always && always[j]) || j == end1 || j == end2 || dist[j] < dist[i] ||
+               (dist[j] == dist[i] && j < i))
+        keep[i] = 0; /* the same box holds a preferred point */
+    }
+    count += (size_t)keep[i];
+  }
+  free(b);
+  return count;
+}
+
+sidetrack_status sidetrack_pareto_thin(const sidetrack_problem pb, sidetrack_pareto_result *res,
+                                       double resolution) {
+  if (!pb || !res || !(resolution >= 0 && resolution <= 1) || sidetrack_problem_nobjectives(pb) != 2)
+    return SIDETRACK_EINVAL;
+  if (!res->nondominated) { /* first thinning: the current front is the full set */
+    res->nondominated = res->front;
+    res->nnondominated = res->npoints;
+    res->front = NULL;
+    res->npoints = 0;
+  } else {
+    free_points(res->front, res->npoints);
+    res->front = NULL;
+    res->npoints = 0;
+  }
+  size_t n = res->nnondominated, nd = sidetrack_problem_ndesign(pb), nm = sidetrack_metric_count();
+  size_t i1 = (size_t)sidetrack_metric_index(sidetrack_problem_objective(pb, 0)->metric);
+  size_t i2 = (size_t)sidetrack_metric_index(sidetrack_problem_objective(pb, 1)->metric);
+  double *f = malloc((2 * n + 1) * sizeof *f);
+  int *flags = malloc((2 * n + 1) * sizeof *flags);
+  res->front = calloc(n + 1, sizeof *res->front);
+  if (!f || !flags || !res->front) {
+    free(f), free(flags);
+    return SIDETRACK_ENOMEM;
+  }
+  int *always = flags, *keep = flags + n;
+  for (size_t i = 0; i < n; i++) {
+    f[i] = res->nondominated[i].metrics[i1];
+    f[n + i] = res->nondominated[i].metrics[i2];
+    always[i] = res->nondominated[i].optimum;
+  }
+  sidetrack_sense sense[2] = {sidetrack_problem_objective(pb, 0)->sense,
+                              sidetrack_problem_objective(pb, 1)->sense};
+  sidetrack_epsilon_thin(n, f, f + n, sense, always, resolution, keep);
+  sidetrack_status st = SIDETRACK_OK;
+  for (size_t i = 0; i < n && st == SIDETRACK_OK; i++) {
+    if (!keep[i]) continue;
+    sidetrack_pareto_point *pt = &res->front[res->npoints];
+    *pt = res->nondominated[i];
+    pt->design = malloc((nd + nm + 1) * sizeof *pt->design);
+    if (!pt->design) {
+      st = SIDETRACK_ENOMEM;
+      break;
+    }
+    memcpy(pt->design, res->nondominated[i].design, (nd + nm) * sizeof *pt->design);
+    pt->metrics = pt->design + nd;
+    res->npoints++;
+  }
+  free(f), free(flags);
+  res->resolution = resolution;
+  res->knee = knee_of(res->front, res->npoints, i1, i2);
   return st;
 }
