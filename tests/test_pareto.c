@@ -846,13 +846,13 @@ static void check_thin(size_t n, const double *f1, const double *f2, const sidet
 }
 
 /* A hand-worked set on f2 = 1 - f1, both minimised, resolution 1/8 (exact in
- * binary, range 1 in both: boxes of 0.125):
+ * binary, range 1 in both: 8 boxes of 0.125 each way, the range's worst end
+ * in the last box):
  *   f1      0      0.0625  0.09375  0.5    0.53125  1
- *   box     (0,8)  (0,7)   (0,7)    (4,4)  (4,3)    (8,0)
- * (0,8) is the end of objective 1 (kept although (0,7) box-dominates it);
- * 0.0625 and 0.09375 share (0,7): 0.0625 is nearer the box's best corner
- * (offsets (0.5, 0.5) against (0.75, 0.25) boxes: 0.707 < 0.791); (4,3)
- * box-dominates (4,4), so 0.5 goes unless it is a sub-problem optimum. */
+ *   box     (0,7)  (0,7)   (0,7)    (4,4)  (4,3)    (7,0)
+ * 0 is the end of objective 1 (always kept) and wins its box over 0.0625 and
+ * 0.09375; (4,3) box-dominates (4,4), so 0.5 goes unless it is a
+ * sub-problem optimum. */
 static void epsilon_thin_hand(void **state) {
   (void)state;
   const double x[6] = {0, 0.0625, 0.09375, 0.5, 0.53125, 1};
@@ -860,30 +860,36 @@ static void epsilon_thin_hand(void **state) {
   for (int i = 0; i < 6; i++) f1[i] = x[i], f2[i] = 1 - x[i], g1[i] = -f1[i], g2[i] = -f2[i];
   int keep[6];
   const sidetrack_sense mm[2] = {SIDETRACK_MINIMIZE, SIDETRACK_MINIMIZE};
-  assert_int_equal(sidetrack_epsilon_thin(6, f1, f2, mm, NULL, 0.125, keep), 4);
-  const int want[6] = {1, 1, 0, 0, 1, 1};
+  assert_int_equal(sidetrack_epsilon_thin(6, f1, f2, mm, NULL, 0.125, keep), 3);
+  const int want[6] = {1, 0, 0, 0, 1, 1};
   for (int i = 0; i < 6; i++) assert_int_equal(keep[i], want[i]);
   check_thin(6, f1, f2, mm, NULL, 0.125, keep);
   /* the optimum at 0.5 stays */
   const int always[6] = {0, 0, 0, 1, 0, 0};
-  assert_int_equal(sidetrack_epsilon_thin(6, f1, f2, mm, always, 0.125, keep), 5);
+  assert_int_equal(sidetrack_epsilon_thin(6, f1, f2, mm, always, 0.125, keep), 4);
   assert_int_equal(keep[3], 1);
   assert_int_equal(keep[2], 0);
-  /* an optimum sharing a box wins it: 0.09375 instead of 0.0625 */
+  /* an optimum is kept in the end's box; the plain points there go */
   const int always2[6] = {0, 0, 1, 0, 0, 0};
   assert_int_equal(sidetrack_epsilon_thin(6, f1, f2, mm, always2, 0.125, keep), 4);
   assert_int_equal(keep[1], 0);
   assert_int_equal(keep[2], 1);
+  /* without an end in the box, the point nearer its best corner wins:
+   * 0.3125 (box (2,5), offsets (0.5, 0.5), 0.707) over 0.34375 ((2,5),
+   * (0.75, 0.25), 0.791) */
+  double c1[4] = {0, 0.3125, 0.34375, 1}, c2[4] = {1, 0.6875, 0.65625, 0};
+  int kc[4];
+  assert_int_equal(sidetrack_epsilon_thin(4, c1, c2, mm, NULL, 0.125, kc), 3);
+  assert_true(kc[1] && !kc[2]);
   /* maximising the negated values is the same problem */
   const sidetrack_sense xx[2] = {SIDETRACK_MAXIMIZE, SIDETRACK_MAXIMIZE};
-  assert_int_equal(sidetrack_epsilon_thin(6, g1, g2, xx, NULL, 0.125, keep), 4);
+  assert_int_equal(sidetrack_epsilon_thin(6, g1, g2, xx, NULL, 0.125, keep), 3);
   for (int i = 0; i < 6; i++) assert_int_equal(keep[i], want[i]);
-  /* resolution 0 keeps all; a resolution of the whole range keeps the ends
-   * and the one interior point (every one is in box (0,0)) nearest (0,0):
-   * 0.5, at 0.707 from it (0.53125: 0.7085) */
+  /* resolution 0 keeps all; a resolution of the whole range (one box) keeps
+   * the ends only */
   assert_int_equal(sidetrack_epsilon_thin(6, f1, f2, mm, NULL, 0, keep), 6);
-  assert_int_equal(sidetrack_epsilon_thin(6, f1, f2, mm, NULL, 1, keep), 3);
-  assert_true(keep[0] && keep[3] && keep[5]);
+  assert_int_equal(sidetrack_epsilon_thin(6, f1, f2, mm, NULL, 1, keep), 2);
+  assert_true(keep[0] && keep[5]);
   /* runs of near-duplicates (the shipped front's trouble): ten points within
    * 1e-9 of each anchor collapse onto the anchor */
   double h1[22], h2[22];

@@ -614,9 +614,14 @@ size_t sidetrack_epsilon_thin(size_t n, const double *f1, const double *f2, cons
   double *b = malloc(4 * n * sizeof *b);
   if (!b) return n; /* keep everything rather than fail */
   double *b1 = b, *b2 = b + n, *dist = b + 2 * n;
+  /* ceil(1/resolution) boxes cover each range; the worst end of a range
+   * belongs to the last box, not to one of its own beyond it (else the end of
+   * the other objective, which sits there, would be box-dominated by its own
+   * near-duplicates and keep one of them beside it) */
+  double nbox = ceil(1 / resolution - 1e-9);
   for (size_t i = 0; i < n; i++) {
     double u1 = eps1 > 0 ? (s1 * f1[i] - lo1) / eps1 : 0, u2 = eps2 > 0 ? (s2 * f2[i] - lo2) / eps2 : 0;
-    b1[i] = floor(u1), b2[i] = floor(u2);
+    b1[i] = fmin(floor(u1), nbox - 1), b2[i] = fmin(floor(u2), nbox - 1);
     dist[i] = hypot(u1 - b1[i], u2 - b2[i]); /* from the box's best corner, in box units */
   }
   size_t count = 0;
