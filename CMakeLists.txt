@@ -11,6 +11,7 @@ endif()
 option(SIDETRACK_WERROR "Treat warnings as errors" OFF)
 option(SIDETRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SIDETRACK_TESTS "Build the tests" ON)
+option(SIDETRACK_EXAMPLES "Build examples/ (and test them when SIDETRACK_TESTS is on)" ON)
 option(SIDETRACK_MPI "Distribute `sidetrack pareto` over MPI ranks when MPI is found" ON)
 
 include(GNUInstallDirs)
@@ -103,11 +104,21 @@ target_include_directories(bench_simulate PRIVATE ${SIDETRACK_PRIVATE_INCLUDES})
 target_link_libraries(bench_simulate PRIVATE libsidetrack)
 
 # ---- install: library, header, CMake package config, pkg-config file
-install(TARGETS libsidetrack sidetrack EXPORT sidetrackTargets
+# The library is exported as sidetrack::sidetrack (the in-tree alias's name);
+# the executable is installed but not exported.
+set_target_properties(libsidetrack PROPERTIES EXPORT_NAME sidetrack)
+install(TARGETS libsidetrack EXPORT sidetrackTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
   PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS sidetrack RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# the static library's private dependencies are the consumer's to find
+get_target_property(SIDETRACK_LIB_TYPE libsidetrack TYPE)
+if(SIDETRACK_LIB_TYPE STREQUAL "STATIC_LIBRARY")
+  set(SIDETRACK_STATIC 1)
+else()
+  set(SIDETRACK_STATIC 0)
+endif()
 install(EXPORT sidetrackTargets NAMESPACE sidetrack::
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sidetrack)
 include(CMakePackageConfigHelpers)
@@ -125,6 +136,9 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.pc DESTINATION ${CMAKE_INSTA
 if(SIDETRACK_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(SIDETRACK_EXAMPLES)
+  add_subdirectory(examples)
 endif()
 
 # libFuzzer targets (clang only): tests/fuzz, run by scripts/fuzz.sh.
