@@ -130,6 +130,17 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/sidetrackConfigVers
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sidetrackConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/sidetrackConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sidetrack)
+# The manual page, written by the CLI from its command tables (the --help
+# texts), and the bash completion (which asks the CLI for commands, options,
+# keys and metrics).
+add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.1
+  COMMAND sidetrack help --man > ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.1
+  DEPENDS sidetrack COMMENT "Writing the manual page sidetrack.1")
+add_custom_target(sidetrack_man ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.1)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+install(FILES scripts/sidetrack-completion.bash DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions
+  RENAME sidetrack)
+install(DIRECTORY problems/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sidetrack/problems FILES_MATCHING PATTERN "*.ini")
 configure_file(cmake/sidetrack.pc.in ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 

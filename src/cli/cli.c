@@ -478,24 +478,24 @@ void cli_print_help(FILE *f, const cli_command *cmd) {
 /* ------------------------------------------------------------ suggestions */
 
 size_t cli_edit_distance(const char *a, const char *b) {
+  /* optimal string alignment: insertions, deletions, substitutions and
+   * transpositions of neighbours ("jsno" -> "json") cost one each */
   enum { MAXLEN = 64 };
   size_t na = strlen(a), nb = strlen(b);
   if (na > MAXLEN || nb > MAXLEN) return na > nb ? na : nb;
-  size_t row[MAXLEN + 1];
-  for (size_t j = 0; j <= nb; j++) row[j] = j;
-  for (size_t i = 1; i <= na; i++) {
-    size_t diag = row[0];
-    row[0] = i;
+  size_t d[MAXLEN + 1][MAXLEN + 1];
+  for (size_t i = 0; i <= na; i++) d[i][0] = i;
+  for (size_t j = 0; j <= nb; j++) d[0][j] = j;
+  for (size_t i = 1; i <= na; i++)
     for (size_t j = 1; j <= nb; j++) {
-      size_t up = row[j];
-      size_t best = diag + (a[i - 1] != b[j - 1]);
-      if (up + 1 < best) best = up + 1;
-      if (row[j - 1] + 1 < best) best = row[j - 1] + 1;
-      row[j] = best;
-      diag = up;
+      size_t best = d[i - 1][j - 1] + (a[i - 1] != b[j - 1]);
+      if (d[i - 1][j] + 1 < best) best = d[i - 1][j] + 1;
+      if (d[i][j - 1] + 1 < best) best = d[i][j - 1] + 1;
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] && d[i - 2][j - 2] + 1 < best)
+        best = d[i - 2][j - 2] + 1;
+      d[i][j] = best;
     }
-  }
-  return row[nb];
+  return d[na][nb];
 }
 
 const char *cli_nearest(const char *word, const char *const *names, size_t n) {

@@ -195,6 +195,9 @@ const char *cli_nearest(const char *word, const char *const *names, size_t n);
 /* Edit distance (Levenshtein) of two short strings. */
 size_t cli_edit_distance(const char *a, const char *b);
 
+/* The manual page (roff) from the command tables (man.c). */
+void cli_print_man(FILE *f);
+
 /* The command table of main.c. */
 extern const cli_command *const cli_commands[];
 extern const size_t cli_ncommands;

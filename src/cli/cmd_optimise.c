@@ -194,7 +194,7 @@ const cli_command cli_cmd_optimise = {
     "optimise",
     "optimize",
     "PROBLEM",
-    "optimise the [design] variables of PROBLEM with NLopt, every evaluation journaled",
+    "optimise the [design] variables of PROBLEM with NLopt, journaled",
     "Searches the [design] variables of PROBLEM for the best [objective] under its\n"
     "[constraints] with NLopt. Every evaluation goes to an SQLite journal; with\n"
     "--resume the evaluations already journaled are answered from it, so an\n"
@@ -207,6 +207,6 @@ const cli_command cli_cmd_optimise = {
     "0 a feasible best design (and, with --verify, it verified)\n"
     "1 no feasible design, no evaluation succeeded, or --verify failed\n"
     "2 bad input (options, problem file, journal of another problem, output paths)\n"
-    "130 interrupted: the journal keeps every finished evaluation; rerun with --resume",
+    "130 interrupted: the journal keeps every finished evaluation (--resume)",
     cmd_optimise,
 };

@@ -255,7 +255,7 @@ const cli_command cli_cmd_pareto = {
     options,
     "sidetrack pareto problems/pareto-overcut-vs-clearance.ini --points 8 \\\n"
     "    --json front.json --csv front.csv --plot front\n"
-    "mpirun -n 2 sidetrack pareto problems/pareto-overcut-vs-clearance.ini --jobs 1 --json front.json",
+    "mpirun -n 2 sidetrack pareto problems/pareto-overcut-vs-clearance.ini --jobs 1",
     "0 a front was traced\n"
     "1 a sub-problem failed, or no feasible design\n"
     "2 bad input (options, problem file, journal of another problem, output paths)",

@@ -156,7 +156,8 @@ const cli_command cli_cmd_simulate = {
     "prints a summary table (or, with --json -, only the JSON).",
     options,
     "sidetrack simulate problems/paper.ini\n"
-    "sidetrack simulate problems/paper.ini --set \"tool.L2=250 mm\" --json out.json --plot fig",
+    "sidetrack simulate problems/paper.ini --set \"tool.L2=250 mm\" --json out.json\n"
+    "sidetrack simulate problems/paper.ini --csv series --plot figures",
     "0 the simulation ran\n"
     "1 the simulation failed (solver error, step budget simulation.max_steps)\n"
     "2 bad input (options, problem file, values, output paths); nothing written",

@@ -90,9 +90,9 @@ const cli_command cli_cmd_verify = {
     "feasible neighbour better beyond the tolerance); prints the checks.",
     options,
     "sidetrack verify results/min-overcut.json\n"
-    "sidetrack verify results/pareto-overcut-vs-clearance.json --point 3 --json check.json",
+    "sidetrack verify results/pareto-overcut-vs-clearance.json --point 3",
     "0 verified (every check passed)\n"
     "1 not verified, or a re-simulation failed\n"
-    "2 bad input (unreadable or malformed RESULT.json, --point out of range, output path)",
+    "2 bad input (unreadable or malformed RESULT.json, --point out of range)",
     cmd_verify,
 };

@@ -94,6 +94,10 @@ int main(int argc, char **argv) {
     usage(stdout);
     return 0;
   }
+  if (strcmp(cmd, "help") == 0 && strcmp(argv[2], "--man") == 0) { /* the build makes sidetrack.1 */
+    cli_print_man(stdout);
+    return 0;
+  }
   if (strcmp(cmd, "help") == 0) {
     if (argc > 3) return cli_fail(EXIT_USAGE, "help: one COMMAND only (see sidetrack --help)");
     const cli_command *c = find_command(argv[2]);

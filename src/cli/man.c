@@ -1,0 +1,122 @@
+/*
+ * man.c -- `sidetrack help --man`: the manual page sidetrack.1 in roff,
+ * written from the same command tables as the --help texts (so the two
+ * cannot drift apart). The build runs it to make sidetrack.1, which
+ * `cmake --install` puts in share/man/man1.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "cli.h"
+
+#include <stdio.h>
+#include <string.h>
+
+/* Roff text: backslashes doubled as \e, '-' as \- (a real minus in options),
+ * a line never starting with '.' or '\''. */
+static void roff(FILE *f, const char *s) {
+  int bol = 1;
+  for (; *s; s++) {
+    if (bol && (*s == '.' || *s == '\'')) fputs("\\&", f);
+    bol = *s == '\n';
+    if (*s == '\\')
+      fputs("\\e", f);
+    else if (*s == '-')
+      fputs("\\-", f);
+    else
+      fputc(*s, f);
+  }
+}
+
+/* A paragraph: the help texts break lines at 80 columns; roff refills. */
+static void paragraph(FILE *f, const char *s) {
+  for (; *s; s++) {
+    char c[2] = {*s == '\n' ? ' ' : *s, 0};
+    roff(f, c);
+  }
+  fputc('\n', f);
+}
+
+static void lines_block(FILE *f, const char *s) {
+  fputs(".RS\n.nf\n", f);
+  roff(f, s);
+  fputs("\n.fi\n.RE\n", f);
+}
+
+void cli_print_man(FILE *f) {
+  fprintf(f, ".TH SIDETRACK 1 \"\" \"sidetrack %s\" \"User Commands\"\n.nh\n", SIDETRACK_VERSION);
+  fputs(
+      ".SH NAME\nsidetrack \\- casing-window sidetracking tool: vibration, window overcut, design "
+      "optimisation\n",
+      f);
+  fputs(".SH SYNOPSIS\n", f);
+  for (size_t i = 0; i < cli_ncommands; i++) {
+    const cli_command *c = cli_commands[i];
+    fprintf(f, ".B sidetrack %s\n", c->name);
+    if (c->args[0]) {
+      fputs(".I ", f);
+      roff(f, c->args);
+      fputc('\n', f);
+    }
+    fputs("[\\fIOPTION\\fR]...\n.br\n", f);
+  }
+  fputs(".B sidetrack help\n.I COMMAND\n.br\n.B sidetrack\n\\-\\-version | \\-\\-help\n", f);
+  fputs(
+      ".SH DESCRIPTION\n"
+      "sidetrack simulates a casing-window sidetracking tool (coupled axial, lateral and torsional "
+      "vibration in three milling stages, integrated with SUNDIALS ARKODE or CVODE), turns the "
+      "vibration into the overcut of the window (Eq. 59 of the paper), and optimises designs with "
+      "NLopt, journaling every evaluation in SQLite. A study is described by an INI problem file;\n"
+      ".B sidetrack keys\nlists every key, its unit and source. Values take a unit (\"250 mm\"); a bare "
+      "number is SI.\n.PP\n"
+      "Options of every command take their value as \\fB\\-\\-opt=VALUE\\fR or \\fB\\-\\-opt VALUE\\fR; "
+      "\\fB\\-\\-\\fR ends the options; an unknown option is refused with the nearest one suggested. "
+      "Every error is one line on standard error, \"sidetrack: MESSAGE\", naming the file, line and key "
+      "where they apply.\n",
+      f);
+  fputs(".SH COMMANDS\n", f);
+  for (size_t i = 0; i < cli_ncommands; i++) {
+    const cli_command *c = cli_commands[i];
+    fprintf(f, ".SS \"sidetrack %s", c->name);
+    if (c->args[0]) {
+      fputc(' ', f);
+      roff(f, c->args);
+    }
+    fputs(" [OPTION]...\"\n", f);
+    paragraph(f, c->summary);
+    fputs(".PP\n", f);
+    paragraph(f, c->description);
+    if (c->alias) fprintf(f, ".PP\nAlso spelled \\fB%s\\fR.\n", c->alias);
+    for (const cli_option *o = c->options; o->name; o++) {
+      fputs(".TP\n", f);
+      if (o->short_name) fprintf(f, "\\fB\\-%c\\fR, ", o->short_name);
+      fputs("\\fB\\-\\-", f);
+      roff(f, o->name);
+      fputs("\\fR", f);
+      if (o->metavar) {
+        fputs(" \\fI", f);
+        roff(f, o->metavar);
+        fputs("\\fR", f);
+      }
+      fputc('\n', f);
+      paragraph(f, o->help);
+    }
+    fputs(".PP\nExamples:\n", f);
+    lines_block(f, c->examples);
+    fputs(".PP\nExit status:\n", f);
+    lines_block(f, c->exits);
+  }
+  fputs(
+      ".SH EXIT STATUS\n"
+      "0 success; 1 the simulation failed, a design did not verify or no feasible design was found; "
+      "2 bad input (usage, problem file, values, output paths), nothing half-written; 130 interrupted "
+      "(the journal keeps every finished evaluation, \\fB\\-\\-resume\\fR continues).\n",
+      f);
+  fputs(
+      ".SH FILES\n.TP\n\\fINAME\\fR.ini\nproblem files: [problem] base = another file, model sections, "
+      "[design], [objective], [constraints], [optimiser]\n.TP\n\\fINAME\\fR.journal.sqlite\n"
+      "the SQLite journal of optimise and pareto (default beside \\fB\\-\\-json\\fR)\n",
+      f);
+  fputs(
+      ".SH SEE ALSO\n\\fBsidetrack help\\fR \\fICOMMAND\\fR, \\fBsidetrack keys\\fR, the README and "
+      "examples/ of the source distribution.\n",
+      f);
+}
