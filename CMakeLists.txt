@@ -141,6 +141,17 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.1 DESTINATION ${CMAKE_INSTAL
 install(FILES scripts/sidetrack-completion.bash DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions
   RENAME sidetrack)
 install(DIRECTORY problems/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sidetrack/problems FILES_MATCHING PATTERN "*.ini")
+# A relocatable pkg-config file: prefix relative to where it is installed
+# (${pcfiledir}), so `cmake --install --prefix P` anywhere gives a right one.
+if(IS_ABSOLUTE "${CMAKE_INSTALL_LIBDIR}")
+  set(SIDETRACK_PC_PREFIX "${CMAKE_INSTALL_PREFIX}")
+else()
+  set(SIDETRACK_PC_PREFIX "\${pcfiledir}/..")
+  string(REPLACE "/" ";" _st_libparts "${CMAKE_INSTALL_LIBDIR}")
+  foreach(_st_part IN LISTS _st_libparts)
+    string(APPEND SIDETRACK_PC_PREFIX "/..")
+  endforeach()
+endif()
 configure_file(cmake/sidetrack.pc.in ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
