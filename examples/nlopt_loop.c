@@ -69,7 +69,12 @@ int main(int argc, char **argv) {
   }
   model md = {*sidetrack_problem_params(pb), sidetrack_sim_create(), NULL, {0, 0}, 0, 0};
   md.metrics = malloc(sidetrack_metric_count() * sizeof *md.metrics);
-  if (!md.sim || !md.metrics) return 1;
+  if (!md.sim || !md.metrics) {
+    free(md.metrics);
+    sidetrack_sim_destroy(md.sim);
+    sidetrack_problem_destroy(pb);
+    return 1;
+  }
 
   nlopt_opt opt = nlopt_create(NLOPT_LN_COBYLA, 2);
   const double lb[2] = {0.25, 0.25}, ub[2] = {0.45, 0.45}, step[2] = {0.02, 0.02};

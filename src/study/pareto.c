@@ -632,7 +632,7 @@ size_t sidetrack_epsilon_thin(size_t n, const double *f1, const double *f2, cons
       if (b1[j] < b1[i] || b2[j] < b2[i])
         keep[i] = 0; /* j's box dominates i's box */
       else if ((always && always[j]) || j == end1 || j == end2 || dist[j] < dist[i] ||
-               (dist[j] == dist[i] && j < i))
+               (j < i && dist[j] == dist[i]))
         keep[i] = 0; /* the same box holds a preferred point */
     }
     count += (size_t)keep[i];
