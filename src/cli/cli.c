@@ -323,6 +323,11 @@ int cli_next(cli_parser *p, const char **arg) {
       }
       break;
     }
+    for (const cli_option *so = p->cmd->options; o < 256 && so->name; so++)
+      if (so->short_name && so->short_name == o) { /* -X: the id of its long option */
+        o = so->id;
+        break;
+      }
     if (common_option(p, o, optarg)) continue;
     *arg = optarg;
     return o;

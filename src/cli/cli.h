@@ -50,9 +50,9 @@ void print_verify(FILE *f, const sidetrack_verify_report *rep);
  * which defines
  *
  *   static const cli_option options[] = { CLI_OPTION_JSON, ...,
- *       {"points", 'P'?0, OPT_POINTS, "N", "sub-problems (default 8)"},
+ *       {"points", 0, OPT_POINTS, "N", "sub-problems (default 8)"},
  *       CLI_OPTION_HELP, {0} };
- *   static int cmd_NAME(int argc, char **argv) { ... cli_parse ... }
+ *   static int cmd_NAME(int argc, char **argv) { cli_begin, cli_next, cli_finish ... cli_end }
  *   const cli_command cli_cmd_NAME = {"NAME", NULL, "PROBLEM", "one line",
  *       "paragraph", options, "example", "exit codes", cmd_NAME};
  *
@@ -80,7 +80,7 @@ enum {
 /* One option of a command. */
 typedef struct {
   const char *name;    /* long name without "--"; NULL ends a table */
-  char short_name;     /* one-letter alias ('j' for -j), 0 for none */
+  char short_name;     /* one-letter alias ('j' for -j), 0 for none; -X reports id too */
   int id;              /* what cli_parse reports for it */
   const char *metavar; /* the value's name ("N", "PATH|-"); NULL: a flag */
   const char *help;    /* one sentence with the default, wrapped when printed */
