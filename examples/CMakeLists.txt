@@ -55,7 +55,7 @@ set_tests_properties(example_journal_clean PROPERTIES FIXTURES_SETUP example_jou
 add_test(NAME example_journal_best COMMAND example_journal_best ${P}/min-overcut.ini
   ${CMAKE_CURRENT_BINARY_DIR}/example.journal.sqlite)
 set_tests_properties(example_journal_best PROPERTIES FIXTURES_REQUIRED example_journal
-  PASS_REGULAR_EXPRESSION "made [^\n]+: 4 evaluations\n[^\n]+: 4 evaluations, [1-4] feasible\nbest feasible: overcut_mm = [0-9.]+\n  tool\\.L2 +0\\.[0-9]+\n")
+  PASS_REGULAR_EXPRESSION "made [^\n]+: 4 evaluations\n[^\n]+: 4 evaluations, [1-4] feasible\nbest feasible: evaluation [1-4], overcut_mm = [0-9.]+\n  tool\\.L2 +0\\.[0-9]+\n")
 
 add_test(NAME example_threads COMMAND example_threads ${P}/paper.ini 4 2)
 set_tests_properties(example_threads PROPERTIES

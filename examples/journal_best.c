@@ -3,13 +3,14 @@
  *
  * Shows: the journal as the record of a study. Every evaluation of
  * `sidetrack optimise` / `pareto` (or of sidetrack_opt_run) is a row of an
- * SQLite journal; sidetrack_journal_export writes them as CSV, which this
- * program reads back to find the best feasible row for the problem's
- * objective. With no journal at hand it first makes one: a short
- * sidetrack_opt_run of the problem (budget 4), journaled to JOURNAL.
+ * SQLite journal; sidetrack_journal_each hands them back one by one as
+ * sidetrack_evaluation records (design, every metric, constraints, status),
+ * here to find the best feasible one for the problem's objective. With no
+ * journal at hand it first makes one: a short sidetrack_opt_run of the
+ * problem (budget 4), journaled to JOURNAL.
  *
  * Run:   ./example_journal_best problems/min-overcut.ini run.journal.sqlite
- *        (PROBLEM with [design] and [objective], JOURNAL: read if it exists)
+ *        (PROBLEM with [design] and [objective]; JOURNAL is read if it exists)
  */
 #define _POSIX_C_SOURCE 200809L
 #include <sidetrack.h>
@@ -34,6 +35,32 @@ static int make_journal(const sidetrack_problem pb, const char *path) {
   return ok ? 0 : -1;
 }
 
+/* What the row callback keeps: the best feasible evaluation so far. */
+typedef struct {
+  int metric;            /* sidetrack_metric_index of the objective */
+  sidetrack_sense sense; /* minimise or maximise it */
+  long rows, feasible, best_id;
+  double best_value;
+  double best_design[64]; /* a copy: ev's arrays live only during the call */
+  size_t ndesign;
+} best_state;
+
+static int on_row(void *ud, const sidetrack_evaluation *ev) {
+  best_state *b = ud;
+  b->rows++;
+  if (ev->status != SIDETRACK_EVAL_OK || !ev->feasible) return 0; /* failed or infeasible */
+  b->feasible++;
+  double v = ev->metrics[b->metric];
+  int better = b->sense == SIDETRACK_MAXIMIZE ? v > b->best_value : v < b->best_value;
+  if (b->best_id == 0 || better) {
+    b->best_id = ev->id;
+    b->best_value = v;
+    b->ndesign = ev->ndesign < 64 ? ev->ndesign : 64;
+    memcpy(b->best_design, ev->design, b->ndesign * sizeof *ev->design);
+  }
+  return 0; /* 0: go on; nonzero would stop the iteration */
+}
+
 int main(int argc, char **argv) {
   const char *path = argc > 1 ? argv[1] : "problems/min-overcut.ini";
   const char *jpath = argc > 2 ? argv[2] : "example.journal.sqlite";
@@ -44,56 +71,34 @@ int main(int argc, char **argv) {
     sidetrack_problem_destroy(pb);
     return 2;
   }
-  if (access(jpath, F_OK) != 0 && make_journal(pb, jpath) != 0) return 1;
-
-  char msg[512];
-  sidetrack_journal j = NULL;
-  if (sidetrack_journal_open_read(&j, jpath, msg, sizeof msg) != SIDETRACK_OK) {
-    fprintf(stderr, "%s\n", msg);
-    return 2;
-  }
-  FILE *csv = tmpfile();
-  if (!csv || sidetrack_journal_export(j, csv, 1, msg, sizeof msg) != SIDETRACK_OK) {
-    fprintf(stderr, "%s\n", csv ? msg : "tmpfile failed");
-    return 1;
-  }
-  sidetrack_journal_close(j);
-  rewind(csv);
-
-  /* CSV columns: id,start,status,feasible,objective,DESIGN KEYS...,METRICS...,... */
-  const sidetrack_objective *ob = sidetrack_problem_objective(pb, 0);
-  size_t nd = sidetrack_problem_ndesign(pb);
-  char line[8192], best[8192] = "";
-  double best_value = 0;
-  long rows = 0, feasible = 0;
-  if (!fgets(line, sizeof line, csv)) return 1; /* header */
-  while (fgets(line, sizeof line, csv)) {
-    char copy[8192];
-    snprintf(copy, sizeof copy, "%s", line);
-    char *save = NULL, *id = strtok_r(copy, ",", &save);
-    strtok_r(NULL, ",", &save); /* start */
-    char *status = strtok_r(NULL, ",", &save), *feas = strtok_r(NULL, ",", &save);
-    char *obj = strtok_r(NULL, ",", &save);
-    rows++;
-    if (!id || !status || !feas || !obj || strcmp(status, "ok") != 0 || strcmp(feas, "1") != 0) continue;
-    feasible++;
-    double v = strtod(obj, NULL);
-    int better = ob->sense == SIDETRACK_MAXIMIZE ? v > best_value : v < best_value;
-    if (!best[0] || better) best_value = v, snprintf(best, sizeof best, "%s", line);
-  }
-  fclose(csv);
-  printf("%s: %ld evaluations, %ld feasible\n", jpath, rows, feasible);
-  if (!best[0]) {
-    printf("no feasible design\n");
+  if (access(jpath, F_OK) != 0 && make_journal(pb, jpath) != 0) {
     sidetrack_problem_destroy(pb);
     return 1;
   }
-  printf("best feasible: %s = %.6g\n", ob->metric, best_value);
-  /* the design values follow the objective column, in [design] order */
-  char *save = NULL, *tok = strtok_r(best, ",", &save);
-  for (int c = 1; tok && c < 5; c++) tok = strtok_r(NULL, ",", &save);
-  for (size_t i = 0; i < nd && (tok = strtok_r(NULL, ",", &save)); i++)
-    printf("  %-28s %.10g\n", sidetrack_problem_design(pb, i)->key, strtod(tok, NULL));
+
+  char msg[512];
+  sidetrack_journal j = NULL; /* read-only: creates nothing beside the file */
+  if (sidetrack_journal_open_read(&j, jpath, msg, sizeof msg) != SIDETRACK_OK) {
+    fprintf(stderr, "%s\n", msg);
+    sidetrack_problem_destroy(pb);
+    return 2;
+  }
+  const sidetrack_objective *ob = sidetrack_problem_objective(pb, 0);
+  best_state b;
+  memset(&b, 0, sizeof b);
+  b.metric = sidetrack_metric_index(ob->metric);
+  b.sense = ob->sense;
+  sidetrack_status st = sidetrack_journal_each(j, on_row, &b, msg, sizeof msg);
+  if (st != SIDETRACK_OK) fprintf(stderr, "%s\n", msg);
+  printf("%s: %ld evaluations, %ld feasible\n", jpath, b.rows, b.feasible);
+  if (st == SIDETRACK_OK && b.best_id > 0) {
+    printf("best feasible: evaluation %ld, %s = %.6g\n", b.best_id, ob->metric, b.best_value);
+    for (size_t i = 0; i < b.ndesign; i++) /* the journal's design keys, in [design] order */
+      printf("  %-28s %.10g\n", sidetrack_journal_design_key(j, i), b.best_design[i]);
+  } else if (st == SIDETRACK_OK) {
+    printf("no feasible design\n");
+  }
+  sidetrack_journal_close(j);
   sidetrack_problem_destroy(pb);
-  return 0;
+  return st != SIDETRACK_OK ? 2 : b.best_id > 0 ? 0 : 1;
 }

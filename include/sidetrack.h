@@ -590,6 +590,22 @@ void sidetrack_verify_report_free(sidetrack_verify_report *rep);
 sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_verify_report *rep, char *msg,
                                              size_t msglen);
 
+/* ----------------------------------------------------------- journal rows */
+
+/* Called once per journaled evaluation, in id order. ev's arrays and reason
+ * are valid during the call only; ev->metrics follows sidetrack_metric_name
+ * (index it with sidetrack_metric_index), ev->design the journal's design
+ * keys, ev->cached is 1. Return nonzero to stop. Do not call other journal
+ * functions on the same handle from it. */
+typedef int (*sidetrack_journal_row_fn)(void *ud, const sidetrack_evaluation *ev);
+/* Iterate the evaluations of a journal (opened either way). EINVAL when the
+ * journal was written with another metric table than this library's. */
+sidetrack_status sidetrack_journal_each(sidetrack_journal j, sidetrack_journal_row_fn fn, void *ud, char *msg,
+                                        size_t msglen);
+/* The journal's design variables (the problem's [design] keys, in order). */
+size_t sidetrack_journal_ndesign(const sidetrack_journal j);
+const char *sidetrack_journal_design_key(const sidetrack_journal j, size_t i);
+
 /* ------------------------------------------------------- pareto resolution */
 
 /* Epsilon-box thinning of a non-dominated set (Laumanns et al. 2002,

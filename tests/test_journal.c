@@ -412,6 +412,64 @@ static void export_csv(void **state) {
   assert_int_equal(lines, 2 + N);
 }
 
+/* ----------------------------------------------------------- iteration */
+
+typedef struct {
+  int rows, stop_at;
+  long ids[16];
+  int bad; /* a row that does not match what was appended */
+} each_state;
+
+static int each_row(void *ud, const sidetrack_evaluation *ev) {
+  each_state *es = ud;
+  test_eval t;
+  make_eval(&t, (int)(es->rows % 2), es->rows, es->rows == 3);
+  int ok = ev->id == es->rows + 1 && ev->start == t.ev.start && ev->ndesign == ND && ev->cached == 1 &&
+           ev->status == t.ev.status && ev->feasible == t.ev.feasible && strcmp(ev->reason, t.reason) == 0 &&
+           ev->steps == t.ev.steps && ev->rhs_evals == t.ev.rhs_evals && same_bits(ev->wall_s, t.ev.wall_s);
+  for (size_t i = 0; ok && i < ND; i++) ok = same_bits(ev->design[i], t.design[i]);
+  for (size_t i = 0; ok && i < sidetrack_metric_count(); i++)
+    ok = t.ev.status == SIDETRACK_EVAL_FAILED ? isnan(ev->metrics[i])
+                                              : same_bits(ev->metrics[i], t.metrics[i]);
+  for (size_t i = 0; ok && i < NC; i++)
+    ok = isnan(t.cons[i]) ? isnan(ev->constraints[i]) : same_bits(ev->constraints[i], t.cons[i]);
+  ok = ok && (t.ev.status == SIDETRACK_EVAL_FAILED ? isnan(ev->objective)
+                                                   : same_bits(ev->objective, t.ev.objective));
+  if (!ok) es->bad++;
+  es->ids[es->rows++] = ev->id;
+  return es->rows == es->stop_at;
+}
+
+/* sidetrack_journal_each gives back every appended evaluation bit for bit,
+ * in id order, on a read-only handle too, and stops when asked. */
+static void iterate(void **state) {
+  (void)state;
+  char path[512], msg[256];
+  path_of(path, sizeof path, "each.sqlite");
+  sidetrack_journal j = open_j(path, 0);
+  const int N = 7;
+  for (int k = 0; k < N; k++) {
+    test_eval t;
+    make_eval(&t, k % 2, k, k == 3);
+    assert_int_equal(sidetrack_journal_append(j, &t.ev), SIDETRACK_OK);
+  }
+  each_state es = {0, 0, {0}, 0};
+  assert_int_equal(sidetrack_journal_each(j, each_row, &es, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(es.rows, N);
+  assert_int_equal(es.bad, 0);
+  sidetrack_journal_close(j);
+  assert_int_equal(sidetrack_journal_open_read(&j, path, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_journal_ndesign(j), ND);
+  for (size_t i = 0; i < ND; i++) assert_string_equal(sidetrack_journal_design_key(j, i), KEYS[i]);
+  assert_null(sidetrack_journal_design_key(j, ND));
+  each_state stop = {0, 3, {0}, 0};
+  assert_int_equal(sidetrack_journal_each(j, each_row, &stop, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(stop.rows, 3);
+  assert_int_equal(stop.bad, 0);
+  assert_int_equal(sidetrack_journal_each(j, NULL, NULL, msg, sizeof msg), SIDETRACK_EINVAL);
+  sidetrack_journal_close(j);
+}
+
 /* ----------------------------------------------------------------- import */
 
 static long journal_rows(const char *path) { return sql_long(path, "SELECT count(*) FROM evaluations"); }
@@ -745,8 +803,9 @@ static void crash(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(round_trip), cmocka_unit_test(refusals), cmocka_unit_test(export_csv),
-      cmocka_unit_test(threads),    cmocka_unit_test(crash),    cmocka_unit_test(import_rank),
+      cmocka_unit_test(round_trip),  cmocka_unit_test(refusals), cmocka_unit_test(export_csv),
+      cmocka_unit_test(iterate),     cmocka_unit_test(threads),  cmocka_unit_test(crash),
+      cmocka_unit_test(import_rank),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -1331,3 +1331,86 @@ out:
   pthread_mutex_unlock(&j->mu);
   return s;
 }
+
+/* ------------------------------------------------------- row iteration */
+
+size_t sidetrack_journal_ndesign(const sidetrack_journal j) { return j ? j->ndesign : 0; }
+
+const char *sidetrack_journal_design_key(const sidetrack_journal j, size_t i) {
+  return j && i < j->ndesign ? j->design_keys[i] : NULL;
+}
+
+sidetrack_status sidetrack_journal_each(sidetrack_journal j, sidetrack_journal_row_fn fn, void *ud, char *msg,
+                                        size_t msglen) {
+  if (!j || !fn) {
+    st_msg(msg, msglen, "journal: invalid arguments");
+    return SIDETRACK_EINVAL;
+  }
+  pthread_mutex_lock(&j->mu);
+  sidetrack_status s = SIDETRACK_OK;
+  sqlite3_stmt *st = NULL;
+  size_t nd = j->ndesign, nm = j->nmetrics, nc = j->nconstraints;
+  double *buf = NULL;
+  /* ev.metrics must be in the library's metric order, which the caller
+   * indexes with sidetrack_metric_index */
+  int same = nm == sidetrack_metric_count();
+  for (size_t i = 0; same && i < nm; i++) same = strcmp(j->metric_names[i], sidetrack_metric_name(i)) == 0;
+  if (!same) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: journal was written with other metrics than this sidetrack's",
+             j->path);
+    s = SIDETRACK_EINVAL;
+    goto out;
+  }
+  buf = malloc((nd + nm + nc + 1) * sizeof *buf);
+  if (!buf) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: out of memory", j->path);
+    s = SIDETRACK_ENOMEM;
+    goto out;
+  }
+  int rc = sqlite3_prepare_v2(j->db,
+                              "SELECT id, start, status, feasible, objective, design, metrics,"
+                              " constraints, steps, rhs_evals, wall_s, reason FROM evaluations"
+                              " ORDER BY id",
+                              -1, &st, NULL);
+  if (rc != SQLITE_OK) {
+    s = jfail(j, rc, "cannot read journal");
+    goto out;
+  }
+  while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+    long id = (long)sqlite3_column_int64(st, 0);
+    const char *status = col_text(st, 2), *reason = col_text(st, 11);
+    if (fill_array(col_text(st, 5), buf, nd) || fill_array(col_text(st, 6), buf + nd, nm) ||
+        fill_array(col_text(st, 7), buf + nd + nm, nc)) {
+      snprintf(j->errmsg, sizeof j->errmsg, "%s: evaluation %ld: malformed arrays", j->path, id);
+      s = SIDETRACK_EIO;
+      goto out;
+    }
+    sidetrack_evaluation ev;
+    memset(&ev, 0, sizeof ev);
+    ev.id = id;
+    ev.start = (int)sqlite3_column_int64(st, 1);
+    ev.cached = 1;
+    ev.ndesign = nd;
+    ev.design = buf;
+    ev.metrics = buf + nd;
+    ev.constraints = buf + nd + nm;
+    ev.objective = col_double(st, 4);
+    ev.feasible = sqlite3_column_int(st, 3);
+    ev.status = status && strcmp(status, "ok") == 0 ? SIDETRACK_EVAL_OK : SIDETRACK_EVAL_FAILED;
+    ev.reason = reason ? reason : "";
+    ev.steps = (long)sqlite3_column_int64(st, 8);
+    ev.rhs_evals = (long)sqlite3_column_int64(st, 9);
+    ev.wall_s = col_double(st, 10);
+    if (fn(ud, &ev) != 0) {
+      rc = SQLITE_DONE; /* the caller stopped */
+      break;
+    }
+  }
+  if (rc != SQLITE_DONE) s = jfail(j, rc, "cannot read journal");
+out:
+  if (st) sqlite3_finalize(st);
+  free(buf);
+  if (s != SIDETRACK_OK) st_msg(msg, msglen, "%s", j->errmsg);
+  pthread_mutex_unlock(&j->mu);
+  return s;
+}
