@@ -611,7 +611,8 @@ const char *sidetrack_journal_design_key(const sidetrack_journal j, size_t i);
 /* Epsilon-box thinning of a non-dominated set (Laumanns et al. 2002,
  * "Combining convergence and diversity in evolutionary multiobjective
  * optimization"): each objective's range over the n points is cut into boxes
- * of resolution times that range; a point is dropped when another point's box
+ * of resolution times that range (ceil(1/resolution) of them, the worst value
+ * in the last); a point is dropped when another point's box
  * is no worse in both objectives (box-dominance), or the same box holds a
  * preferred point (always[] first, then the one nearest the box's best
  * corner, then the lower index). So one representative per occupied,

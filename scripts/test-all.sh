@@ -37,7 +37,8 @@ for f in bin/sidetrack include/sidetrack.h share/man/man1/sidetrack.1 share/bash
   share/sidetrack/problems/paper.ini; do
   test -e "$PREFIX/usr/$f" || { echo "not installed: $f"; exit 1; }
 done
-"$PREFIX/usr/bin/sidetrack" simulate "$PREFIX/usr/share/sidetrack/problems/paper.ini" | grep -q "overcut (w1 + w2 + w3)"
+"$PREFIX/usr/bin/sidetrack" simulate "$PREFIX/usr/share/sidetrack/problems/paper.ini" >"$PREFIX/simulate.out"
+grep -q "overcut (w1 + w2 + w3)" "$PREFIX/simulate.out"
 cmake -S examples -B "$PREFIX/build-examples" -DCMAKE_PREFIX_PATH="$PREFIX/usr" >/dev/null
 cmake --build "$PREFIX/build-examples" -j"$jobs"
 ctest --test-dir "$PREFIX/build-examples" --output-on-failure -j"$jobs"
@@ -45,7 +46,8 @@ PC_DIR=$(dirname "$(find "$PREFIX/usr" -name sidetrack.pc)")
 # shellcheck disable=SC2046  # pkg-config's flags are words
 cc -std=c11 -Wall -Wextra -Werror examples/evaluate_design.c -o "$PREFIX/evaluate_design" \
   $(PKG_CONFIG_PATH="$PC_DIR" pkg-config --cflags --libs --static sidetrack)
-"$PREFIX/evaluate_design" problems/paper.ini | grep -qE "overcut_mm +1\.2636"
+"$PREFIX/evaluate_design" problems/paper.ini >"$PREFIX/evaluate_design.out"
+grep -qE "overcut_mm +1\.2636" "$PREFIX/evaluate_design.out"
 echo "pkg-config consumer: ok"
 
 echo "== -DSIDETRACK_MPI=OFF builds"
