@@ -11,6 +11,7 @@ endif()
 option(SIDETRACK_WERROR "Treat warnings as errors" OFF)
 option(SIDETRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SIDETRACK_TESTS "Build the tests" ON)
+option(SIDETRACK_EXAMPLES "Build examples/ (and test them when SIDETRACK_TESTS is on)" ON)
 option(SIDETRACK_MPI "Distribute `sidetrack pareto` over MPI ranks when MPI is found" ON)
 
 include(GNUInstallDirs)
@@ -57,6 +58,7 @@ set(SIDETRACK_LIB_SOURCES
   src/study/verify.c
   src/io/output.c
   src/io/plot.c
+  src/io/version.c
 )
 
 add_library(libsidetrack ${SIDETRACK_LIB_SOURCES})
@@ -78,6 +80,8 @@ target_link_libraries(libsidetrack
           PkgConfig::INIH PkgConfig::JANSSON PkgConfig::GSL PkgConfig::PLPLOT PkgConfig::SQLITE3 NLopt::nlopt
   PUBLIC m Threads::Threads)
 add_library(sidetrack::sidetrack ALIAS libsidetrack)
+# nlopt.h has no version macro: the built-with version comes from its package.
+set_property(SOURCE src/io/version.c APPEND PROPERTY COMPILE_DEFINITIONS SIDETRACK_NLOPT_BUILT="${NLopt_VERSION}")
 
 # The CLI is a pure client of the public header. MPI lives only here: the
 # library is rank-aware (sidetrack_pareto_options.rank/nranks), the CLI
@@ -101,11 +105,21 @@ target_include_directories(bench_simulate PRIVATE ${SIDETRACK_PRIVATE_INCLUDES})
 target_link_libraries(bench_simulate PRIVATE libsidetrack)
 
 # ---- install: library, header, CMake package config, pkg-config file
-install(TARGETS libsidetrack sidetrack EXPORT sidetrackTargets
+# The library is exported as sidetrack::sidetrack (the in-tree alias's name);
+# the executable is installed but not exported.
+set_target_properties(libsidetrack PROPERTIES EXPORT_NAME sidetrack)
+install(TARGETS libsidetrack EXPORT sidetrackTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
   PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS sidetrack RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# the static library's private dependencies are the consumer's to find
+get_target_property(SIDETRACK_LIB_TYPE libsidetrack TYPE)
+if(SIDETRACK_LIB_TYPE STREQUAL "STATIC_LIBRARY")
+  set(SIDETRACK_STATIC 1)
+else()
+  set(SIDETRACK_STATIC 0)
+endif()
 install(EXPORT sidetrackTargets NAMESPACE sidetrack::
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sidetrack)
 include(CMakePackageConfigHelpers)
@@ -117,12 +131,37 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/sidetrackConfigVers
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sidetrackConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/sidetrackConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sidetrack)
+# The manual page, written by the CLI from its command tables (the --help
+# texts), and the bash completion (which asks the CLI for commands, options,
+# keys and metrics).
+add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.1
+  COMMAND sidetrack help --man > ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.1
+  DEPENDS sidetrack COMMENT "Writing the manual page sidetrack.1")
+add_custom_target(sidetrack_man ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.1)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+install(FILES scripts/sidetrack-completion.bash DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions
+  RENAME sidetrack)
+install(DIRECTORY problems/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sidetrack/problems FILES_MATCHING PATTERN "*.ini")
+# A relocatable pkg-config file: prefix relative to where it is installed
+# (${pcfiledir}), so `cmake --install --prefix P` anywhere gives a right one.
+if(IS_ABSOLUTE "${CMAKE_INSTALL_LIBDIR}")
+  set(SIDETRACK_PC_PREFIX "${CMAKE_INSTALL_PREFIX}")
+else()
+  set(SIDETRACK_PC_PREFIX "\${pcfiledir}/..")
+  string(REPLACE "/" ";" _st_libparts "${CMAKE_INSTALL_LIBDIR}")
+  foreach(_st_part IN LISTS _st_libparts)
+    string(APPEND SIDETRACK_PC_PREFIX "/..")
+  endforeach()
+endif()
 configure_file(cmake/sidetrack.pc.in ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
 if(SIDETRACK_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(SIDETRACK_EXAMPLES)
+  add_subdirectory(examples)
 endif()
 
 # libFuzzer targets (clang only): tests/fuzz, run by scripts/fuzz.sh.

@@ -69,8 +69,10 @@
 #include <pthread.h>
 #include <sqlite3.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #define JOURNAL_FORMAT "1"
 #define JOURNAL_APP_ID 0x53544a4c /* 'STJL' */
@@ -686,8 +688,8 @@ static sidetrack_status open_fail(sidetrack_journal j, sidetrack_status s, char 
   return s;
 }
 
-static sidetrack_status open_db(sidetrack_journal j, int flags, const char *what) {
-  int rc = sqlite3_open_v2(j->path, &j->db, flags | SQLITE_OPEN_NOMUTEX, NULL);
+static sidetrack_status open_db_name(sidetrack_journal j, const char *name, int flags, const char *what) {
+  int rc = sqlite3_open_v2(name, &j->db, flags | SQLITE_OPEN_NOMUTEX, NULL);
   if (rc != SQLITE_OK) {
     int e = j->db ? sqlite3_system_errno(j->db) : 0;
     snprintf(j->errmsg, sizeof j->errmsg, "%s: %s: %s", j->path, what,
@@ -697,6 +699,45 @@ static sidetrack_status open_db(sidetrack_journal j, int flags, const char *what
   sqlite3_extended_result_codes(j->db, 0);
   sqlite3_busy_timeout(j->db, 30000);
   return SIDETRACK_OK;
+}
+
+static sidetrack_status open_db(sidetrack_journal j, int flags, const char *what) {
+  return open_db_name(j, j->path, flags, what);
+}
+
+/* Read-only opening that creates no file. A journal is in WAL mode: SQLite
+ * opens even a read-only connection by creating PATH-shm (and PATH-wal) when
+ * they are missing, and leaves them behind. When no PATH-wal exists every
+ * committed evaluation is in PATH itself (a writer that closed cleanly
+ * checkpointed and removed its WAL), so PATH is opened immutable: no lock,
+ * no -shm, no -wal. When a PATH-wal exists (a writer is running, or one was
+ * killed) it must be read for its committed rows: the normal read-only
+ * opening, which reuses the existing files. */
+static sidetrack_status open_db_readonly(sidetrack_journal j, const char *what) {
+  size_t n = strlen(j->path);
+  char *wal = malloc(n + 5);
+  if (!wal) return SIDETRACK_ENOMEM;
+  memcpy(wal, j->path, n);
+  memcpy(wal + n, "-wal", 5);
+  struct stat sb;
+  int have_wal = stat(wal, &sb) == 0;
+  free(wal);
+  if (have_wal) return open_db(j, SQLITE_OPEN_READONLY, what);
+  /* URI: file:PATH?immutable=1 with %, ?, # escaped (RFC 3986 as SQLite reads it) */
+  char *uri = malloc(3 * n + 32);
+  if (!uri) return SIDETRACK_ENOMEM;
+  size_t k = (size_t)sprintf(uri, "file:");
+  if (j->path[0] == '/' && j->path[1] == '/') k += (size_t)sprintf(uri + k, "//localhost"); /* no authority */
+  for (const char *c = j->path; *c; c++) {
+    if (*c == '%' || *c == '?' || *c == '#')
+      k += (size_t)sprintf(uri + k, "%%%02X", (unsigned char)*c);
+    else
+      uri[k++] = *c;
+  }
+  sprintf(uri + k, "?immutable=1");
+  sidetrack_status s = open_db_name(j, uri, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, what);
+  free(uri);
+  return s;
 }
 
 sidetrack_status sidetrack_journal_open(sidetrack_journal *out, const char *path, const char *digest,
@@ -829,7 +870,7 @@ sidetrack_status sidetrack_journal_open_read(sidetrack_journal *out, const char 
     return SIDETRACK_ENOMEM;
   }
   j->readonly = 1;
-  sidetrack_status s = open_db(j, SQLITE_OPEN_READONLY, "cannot open journal");
+  sidetrack_status s = open_db_readonly(j, "cannot open journal");
   if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
   int kind;
   s = classify(j, &kind);
@@ -1283,6 +1324,89 @@ sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int cs
     snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot write the listing: %s", j->path, strerror(errno));
     s = SIDETRACK_EIO;
   }
+out:
+  if (st) sqlite3_finalize(st);
+  free(buf);
+  if (s != SIDETRACK_OK) st_msg(msg, msglen, "%s", j->errmsg);
+  pthread_mutex_unlock(&j->mu);
+  return s;
+}
+
+/* ------------------------------------------------------- row iteration */
+
+size_t sidetrack_journal_ndesign(const sidetrack_journal j) { return j ? j->ndesign : 0; }
+
+const char *sidetrack_journal_design_key(const sidetrack_journal j, size_t i) {
+  return j && i < j->ndesign ? j->design_keys[i] : NULL;
+}
+
+sidetrack_status sidetrack_journal_each(sidetrack_journal j, sidetrack_journal_row_fn fn, void *ud, char *msg,
+                                        size_t msglen) {
+  if (!j || !fn) {
+    st_msg(msg, msglen, "journal: invalid arguments");
+    return SIDETRACK_EINVAL;
+  }
+  pthread_mutex_lock(&j->mu);
+  sidetrack_status s = SIDETRACK_OK;
+  sqlite3_stmt *st = NULL;
+  size_t nd = j->ndesign, nm = j->nmetrics, nc = j->nconstraints;
+  double *buf = NULL;
+  /* ev.metrics must be in the library's metric order, which the caller
+   * indexes with sidetrack_metric_index */
+  int same = nm == sidetrack_metric_count();
+  for (size_t i = 0; same && i < nm; i++) same = strcmp(j->metric_names[i], sidetrack_metric_name(i)) == 0;
+  if (!same) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: journal was written with other metrics than this sidetrack's",
+             j->path);
+    s = SIDETRACK_EINVAL;
+    goto out;
+  }
+  buf = malloc((nd + nm + nc + 1) * sizeof *buf);
+  if (!buf) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: out of memory", j->path);
+    s = SIDETRACK_ENOMEM;
+    goto out;
+  }
+  int rc = sqlite3_prepare_v2(j->db,
+                              "SELECT id, start, status, feasible, objective, design, metrics,"
+                              " constraints, steps, rhs_evals, wall_s, reason FROM evaluations"
+                              " ORDER BY id",
+                              -1, &st, NULL);
+  if (rc != SQLITE_OK) {
+    s = jfail(j, rc, "cannot read journal");
+    goto out;
+  }
+  while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+    long id = (long)sqlite3_column_int64(st, 0);
+    const char *status = col_text(st, 2), *reason = col_text(st, 11);
+    if (fill_array(col_text(st, 5), buf, nd) || fill_array(col_text(st, 6), buf + nd, nm) ||
+        fill_array(col_text(st, 7), buf + nd + nm, nc)) {
+      snprintf(j->errmsg, sizeof j->errmsg, "%s: evaluation %ld: malformed arrays", j->path, id);
+      s = SIDETRACK_EIO;
+      goto out;
+    }
+    sidetrack_evaluation ev;
+    memset(&ev, 0, sizeof ev);
+    ev.id = id;
+    ev.start = (int)sqlite3_column_int64(st, 1);
+    ev.cached = 1;
+    ev.ndesign = nd;
+    ev.design = buf;
+    ev.metrics = buf + nd;
+    ev.constraints = buf + nd + nm;
+    ev.objective = col_double(st, 4);
+    ev.feasible = sqlite3_column_int(st, 3);
+    ev.status = status && strcmp(status, "ok") == 0 ? SIDETRACK_EVAL_OK : SIDETRACK_EVAL_FAILED;
+    ev.reason = reason ? reason : "";
+    ev.steps = (long)sqlite3_column_int64(st, 8);
+    ev.rhs_evals = (long)sqlite3_column_int64(st, 9);
+    ev.wall_s = col_double(st, 10);
+    if (fn(ud, &ev) != 0) {
+      rc = SQLITE_DONE; /* the caller stopped */
+      break;
+    }
+  }
+  if (rc != SQLITE_DONE) s = jfail(j, rc, "cannot read journal");
 out:
   if (st) sqlite3_finalize(st);
   free(buf);
