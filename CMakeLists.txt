@@ -98,6 +98,12 @@ add_executable(bench_simulate bench/bench_simulate.c)
 target_compile_options(bench_simulate PRIVATE ${SIDETRACK_WARNINGS})
 target_include_directories(bench_simulate PRIVATE ${SIDETRACK_PRIVATE_INCLUDES})
 target_link_libraries(bench_simulate PRIVATE libsidetrack)
+foreach(b bench_accuracy bench_batch)
+  add_executable(${b} bench/${b}.c)
+  target_compile_options(${b} PRIVATE ${SIDETRACK_WARNINGS})
+  target_include_directories(${b} PRIVATE ${SIDETRACK_PRIVATE_INCLUDES})
+  target_link_libraries(${b} PRIVATE libsidetrack)
+endforeach()
 
 # ---- install: library, header, CMake package config, pkg-config file
 install(TARGETS libsidetrack sidetrack EXPORT sidetrackTargets

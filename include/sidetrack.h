@@ -49,7 +49,9 @@ const char *sidetrack_strerror(sidetrack_status s);
 
 /* -------------------------------------------------------------- parameters */
 
-typedef enum { SIDETRACK_ERK = 0, SIDETRACK_CVODE = 1 } sidetrack_method;
+/* simulation.method: erk = ARKODE ERKStep, Dormand-Prince 5(4); cvode = CVODE
+ * BDF; erk8 = ERKStep with Hairer's DOP853 8(5) (see "Evaluation speed"). */
+typedef enum { SIDETRACK_ERK = 0, SIDETRACK_CVODE = 1, SIDETRACK_ERK8 = 2 } sidetrack_method;
 
 /* MODEL 2: `beam` = inverse flexibility of a pinned-pinned beam (baseline),
  * `paper` = the printed diagonal values 33 EI/L^3 and 48 EI/L^3. */
@@ -583,6 +585,19 @@ sidetrack_status sidetrack_verify_file(const char *result_json, long point, side
 void sidetrack_verify_report_free(sidetrack_verify_report *rep);
 sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_verify_report *rep, char *msg,
                                              size_t msglen);
+
+/* ---------------------------------------------------------- evaluation speed */
+
+/* Run the three stages of one evaluation on up to `threads` threads (1..3;
+ * larger values mean 3): the caller and threads - 1 helpers, each stage with
+ * its own SUNContext. Results are bit-identical to the serial run (1, the
+ * default). Studies (optimise, pareto) set it themselves from their thread
+ * budget, so that starts x stage threads never exceed the threads asked for. */
+sidetrack_status sidetrack_sim_set_stage_threads(sidetrack_sim sim, int threads);
+int sidetrack_sim_stage_threads(const sidetrack_sim sim);
+
+/* The problem-file name of a method: "erk", "cvode", "erk8" ("?" otherwise). */
+const char *sidetrack_method_name(sidetrack_method m);
 
 #ifdef __cplusplus
 }

@@ -17,7 +17,7 @@
 static void print_summary(FILE *f, const char *path, const sidetrack_params *p, const sidetrack_result *r) {
   const sidetrack_metrics *m = &r->metrics;
   fprintf(f, "sidetrack %s: %s (method %s, rtol %g, %g s per stage)\n\n", SIDETRACK_VERSION, path,
-          p->method == SIDETRACK_CVODE ? "cvode" : "erk", p->rtol, p->duration);
+          sidetrack_method_name(p->method), p->rtol, p->duration);
   fprintf(f, "  %-28s %14s\n", "metric", "value");
   fprintf(f, "  %-28s %14.6f mm\n", "overcut (w1 + w2 + w3)", m->overcut * 1e3);
   fprintf(f, "  %-28s %14.6f mm\n", "w1 (stage 1, window mill)", m->w1 * 1e3);
@@ -114,6 +114,8 @@ int cmd_simulate(int argc, char **argv) {
     goto done;
   }
   sidetrack_sim_set_record(sim, csv || plot);
+  long ncores = sysconf(_SC_NPROCESSORS_ONLN); /* the three stages at once, up to one per core */
+  sidetrack_sim_set_stage_threads(sim, ncores > 1 ? (int)ncores : 1);
   sidetrack_result res;
   sidetrack_status st = sidetrack_sim_run(sim, p, &res);
   if (st != SIDETRACK_OK) {

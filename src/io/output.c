@@ -142,7 +142,7 @@ static void build_stage(jb *b, json_t *arr, int i, const sidetrack_stage_result 
   jb_real(b, tip, tpx, "max_abs_bit_torque_Nm", s->max_abs_bit_torque);
 
   json_t *sol = jb_obj(b, o, "solver", px);
-  jb_str(b, sol, spx, "method", s->method == SIDETRACK_CVODE ? "cvode" : "erk");
+  jb_str(b, sol, spx, "method", sidetrack_method_name(s->method));
   jb_int(b, sol, spx, "steps", (json_int_t)s->steps);
   jb_int(b, sol, spx, "rhs_evals", (json_int_t)s->rhs_evals);
   jb_real(b, sol, spx, "wall_s", s->wall_s);

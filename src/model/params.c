@@ -84,12 +84,13 @@ static const key_def keys[] = {
      K_LATERAL,
      0,
      0},
-    {{"simulation.method", SIDETRACK_DIM_CHOICE, "", "erk|cvode",
-      "erk: ARKODE explicit RK (Dormand-Prince 5(4)); cvode: CVODE BDF"},
+    {{"simulation.method", SIDETRACK_DIM_CHOICE, "", "erk|erk8|cvode",
+      "erk: ARKODE explicit RK (Dormand-Prince 5(4)); erk8: DOP853; cvode: CVODE BDF"},
      K_METHOD,
      0,
      0},
-    D("simulation.rtol", rtol, SIDETRACK_DIM_NONE, "", 1, "relative tolerance (1e-8)"),
+    D("simulation.rtol", rtol, SIDETRACK_DIM_NONE, "", 1,
+      "relative tolerance (1e-7: the accuracy budget, every metric within 1e-6; MODEL 8: 1e-8)"),
     D("simulation.atol", atol, SIDETRACK_DIM_NONE, "", 1, "absolute tolerance, scalar, SI (1e-12)"),
     D("simulation.gravity", g, SIDETRACK_DIM_ACCELERATION, "m/s^2", 2, "g (9.81 m/s^2)"),
     D("simulation.max_steps", max_steps, SIDETRACK_DIM_NONE, "", 1, "step budget per stage (2e6)"),
@@ -141,7 +142,11 @@ sidetrack_status sidetrack_params_preset(sidetrack_params *p, const char *name) 
   p->zeta = 0.1, p->s0 = 1e-3, p->n_b = 3.0, p->c1 = 1.35e-8, p->c2 = 1.9e-4;
   p->c_a = 5e3, p->c_b = 5e3, p->c_t = 100.0;
   p->F_lat = 23.3e3, p->P3 = 0.0, p->T3 = 0.0, p->P3_auto = 1, p->T3_auto = 1;
-  p->duration = 0.2, p->rtol = 1e-8, p->atol = 1e-12, p->g = 9.81;
+  /* rtol: MODEL 8 says 1e-8 and lets the default come from a documented
+   * accuracy budget; at 1e-7 every metric of the paper case and seven
+   * varied designs is within 1e-6 (relative) of the converged value
+   * (README "Accuracy budget", bench/bench_accuracy.c, test_convergence) */
+  p->duration = 0.2, p->rtol = 1e-7, p->atol = 1e-12, p->g = 9.81;
   p->max_steps = 2e6, p->output_step = 1e-5;
   p->method = SIDETRACK_ERK, p->lateral = SIDETRACK_LATERAL_BEAM, p->flags = 0;
   return SIDETRACK_OK;
@@ -153,7 +158,7 @@ sidetrack_status sidetrack_params_format(const sidetrack_params *p, const char *
   if (!p || !k || !buf) return SIDETRACK_EKEY;
   switch (k->kind) {
     case K_METHOD:
-      snprintf(buf, buflen, "%s", p->method == SIDETRACK_CVODE ? "cvode" : "erk");
+      snprintf(buf, buflen, "%s", sidetrack_method_name(p->method));
       break;
     case K_LATERAL:
       snprintf(buf, buflen, "%s", p->lateral == SIDETRACK_LATERAL_PAPER ? "paper" : "beam");
@@ -222,8 +227,10 @@ sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, cons
         p->method = SIDETRACK_ERK;
       else if (strcmp(word, "cvode") == 0)
         p->method = SIDETRACK_CVODE;
+      else if (strcmp(word, "erk8") == 0)
+        p->method = SIDETRACK_ERK8;
       else {
-        st_msg(msg, msglen, "'%s' is not one of erk, cvode", word);
+        st_msg(msg, msglen, "'%s' is not one of erk, erk8, cvode", word);
         return SIDETRACK_ESYNTAX;
       }
       return SIDETRACK_OK;
@@ -285,8 +292,8 @@ sidetrack_status sidetrack_params_validate(const sidetrack_params *p, char *msg,
       return SIDETRACK_EINVAL;
     }
   }
-  if (p->method != SIDETRACK_ERK && p->method != SIDETRACK_CVODE) {
-    st_msg(msg, msglen, "simulation.method: not erk or cvode");
+  if (p->method != SIDETRACK_ERK && p->method != SIDETRACK_CVODE && p->method != SIDETRACK_ERK8) {
+    st_msg(msg, msglen, "simulation.method: not erk, erk8 or cvode");
     return SIDETRACK_EINVAL;
   }
   if (p->lateral != SIDETRACK_LATERAL_BEAM && p->lateral != SIDETRACK_LATERAL_PAPER) {

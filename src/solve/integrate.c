@@ -52,6 +52,242 @@ struct st_integ {
   char err[256]; /* last SUNDIALS message */
 };
 
+/* ---- vector kernels
+ *
+ * The stage vectors are short (4 to 20 elements) and the integrators spend
+ * most of their time in N_Vector operations: the Runge-Kutta stage sums
+ * (N_VLinearCombination), the error norm and the error weights. The
+ * Debian/Ubuntu SUNDIALS 6.4 packages are built without optimisation, so
+ * NVECTOR_SERIAL's loops run at -O0 there (48 % of a paper-case evaluation
+ * in N_VLinearCombination_Serial alone, measured with callgrind). The ops
+ * table of an N_Vector is the documented extension point: these kernels
+ * replace the serial ones on the integrator's template vector (clones copy
+ * the table) and do exactly the arithmetic of NVECTOR_SERIAL 6.4, operation
+ * for operation and in the same order, including its special cases
+ * (c (x + y) for a == b, c (x - y) for a == -b), so every result is bit for
+ * bit the one the library's own kernels give, only faster. */
+#define NVD(v) NV_DATA_S(v)
+#define NVN(v) NV_LENGTH_S(v)
+
+static void k_linearsum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
+  const double *xd = NVD(x), *yd = NVD(y);
+  double *zd = NVD(z);
+  sunindextype n = NVN(x);
+  /* N_VLinearSum_Serial: axpy, sum, difference, a x + y and a x - y are the
+   * plain formula bit for bit; only c (x + y) and c (x - y) round apart */
+  int one = a == 1.0 || a == -1.0 || b == 1.0 || b == -1.0;
+  if (!one && a == b) {
+    for (sunindextype i = 0; i < n; i++) zd[i] = a * (xd[i] + yd[i]);
+  } else if (!one && a == -b) {
+    for (sunindextype i = 0; i < n; i++) zd[i] = a * (xd[i] - yd[i]);
+  } else {
+    for (sunindextype i = 0; i < n; i++) zd[i] = (a * xd[i]) + (b * yd[i]);
+  }
+}
+
+static void k_scale(realtype c, N_Vector x, N_Vector z) {
+  const double *xd = NVD(x);
+  double *zd = NVD(z);
+  for (sunindextype i = 0, n = NVN(x); i < n; i++) zd[i] = c * xd[i]; /* copy and negation are exact */
+}
+
+static int k_lincomb(int nvec, realtype *c, N_Vector *X, N_Vector z) {
+  if (nvec < 1 || nvec > 32) return -1;
+  if (nvec == 1) {
+    k_scale(c[0], X[0], z);
+    return 0;
+  }
+  if (nvec == 2) {
+    k_linearsum(c[0], X[0], c[1], X[1], z);
+    return 0;
+  }
+  for (int k = 1; k < nvec; k++)
+    if (X[k] == z) return N_VLinearCombination_Serial(nvec, c, X, z); /* aliasing: keep its order */
+  double *restrict zd = NVD(z);
+  sunindextype n = NVN(z);
+  /* z = c0 x0, then z += c_k x_k for k = 1.. in order (also when X[0] is z) */
+  const double *x0 = NVD(X[0]);
+  for (sunindextype j = 0; j < n; j++) zd[j] = c[0] * x0[j];
+  for (int k = 1; k < nvec; k++) {
+    const double *restrict xk = NVD(X[k]);
+    double ck = c[k];
+    for (sunindextype j = 0; j < n; j++) zd[j] += ck * xk[j];
+  }
+  return 0;
+}
+
+static realtype k_wsqrsum(N_Vector x, N_Vector w) {
+  const double *xd = NVD(x), *wd = NVD(w);
+  double sum = 0.0;
+  for (sunindextype i = 0, n = NVN(x); i < n; i++) {
+    double p = xd[i] * wd[i];
+    sum += p * p;
+  }
+  return sum;
+}
+
+static realtype k_wrmsnorm(N_Vector x, N_Vector w) { return sqrt(k_wsqrsum(x, w) / (double)NVN(x)); }
+
+static void k_abs(N_Vector x, N_Vector z) {
+  const double *xd = NVD(x);
+  double *zd = NVD(z);
+  for (sunindextype i = 0, n = NVN(x); i < n; i++) zd[i] = fabs(xd[i]);
+}
+
+static void k_inv(N_Vector x, N_Vector z) {
+  const double *xd = NVD(x);
+  double *zd = NVD(z);
+  for (sunindextype i = 0, n = NVN(x); i < n; i++) zd[i] = 1.0 / xd[i];
+}
+
+static void k_addconst(N_Vector x, realtype b, N_Vector z) {
+  const double *xd = NVD(x);
+  double *zd = NVD(z);
+  for (sunindextype i = 0, n = NVN(x); i < n; i++) zd[i] = xd[i] + b;
+}
+
+static void k_prod(N_Vector x, N_Vector y, N_Vector z) {
+  const double *xd = NVD(x), *yd = NVD(y);
+  double *zd = NVD(z);
+  for (sunindextype i = 0, n = NVN(x); i < n; i++) zd[i] = xd[i] * yd[i];
+}
+
+static realtype k_min(N_Vector x) {
+  const double *xd = NVD(x);
+  double m = xd[0];
+  for (sunindextype i = 1, n = NVN(x); i < n; i++)
+    if (xd[i] < m) m = xd[i];
+  return m;
+}
+
+static void use_fast_kernels(N_Vector v) {
+  v->ops->nvlinearsum = k_linearsum;
+  v->ops->nvscale = k_scale;
+  v->ops->nvlinearcombination = k_lincomb;
+  v->ops->nvwrmsnorm = k_wrmsnorm;
+  v->ops->nvwsqrsumlocal = k_wsqrsum;
+  v->ops->nvabs = k_abs;
+  v->ops->nvinv = k_inv;
+  v->ops->nvaddconst = k_addconst;
+  v->ops->nvprod = k_prod;
+  v->ops->nvmin = k_min;
+  v->ops->nvminlocal = k_min;
+}
+
+/* ---- DOP853 (Hairer, Norsett & Wanner, "Solving Ordinary Differential
+ * Equations I", 2nd ed., Springer 1993, Sec. II.10; the coefficients of
+ * E. Hairer's dop853.f): the 8th-order, 12-stage Dormand-Prince method.
+ * SUNDIALS takes one embedding; it is DOP853's 5th-order error estimator
+ * (dop853.f's ER1..ER12: bhat = b - e5), so the controller works with
+ * p = 5. dop853.f's 3rd-order estimator and its 7th-order dense output need
+ * the stages, which ERKStep keeps to itself: the dense output is ARKODE's
+ * Hermite interpolant. */
+#define DOP_S 12
+static const double dop_c[DOP_S] = {0.0,
+                                    0.526001519587677318785587544488e-01,
+                                    0.789002279381515978178381316732e-01,
+                                    0.118350341907227396726757197510,
+                                    0.281649658092772603273242802490,
+                                    0.333333333333333333333333333333,
+                                    0.25,
+                                    0.307692307692307692307692307692,
+                                    0.651282051282051282051282051282,
+                                    0.6,
+                                    0.857142857142857142857142857142,
+                                    1.0};
+/* non-zero a_ij as (i, j, value), 0-based stage indices */
+static const struct {
+  int i, j;
+  double a;
+} dop_a[] = {
+    {1, 0, 5.26001519587677318785587544488e-2},
+    {2, 0, 1.97250569845378994544595329183e-2},
+    {2, 1, 5.91751709536136983633785987549e-2},
+    {3, 0, 2.95875854768068491816892993775e-2},
+    {3, 2, 8.87627564304205475450678981324e-2},
+    {4, 0, 2.41365134159266685502369798665e-1},
+    {4, 2, -8.84549479328286085344864962717e-1},
+    {4, 3, 9.24834003261792003115737966543e-1},
+    {5, 0, 3.7037037037037037037037037037e-2},
+    {5, 3, 1.70828608729473871279604482173e-1},
+    {5, 4, 1.25467687566822425016691814123e-1},
+    {6, 0, 3.7109375e-2},
+    {6, 3, 1.70252211019544039314978060272e-1},
+    {6, 4, 6.02165389804559606850219397283e-2},
+    {6, 5, -1.7578125e-2},
+    {7, 0, 3.70920001185047927108779319836e-2},
+    {7, 3, 1.70383925712239993810214054705e-1},
+    {7, 4, 1.07262030446373284651809199168e-1},
+    {7, 5, -1.53194377486244017527936158236e-2},
+    {7, 6, 8.27378916381402288758473766002e-3},
+    {8, 0, 6.24110958716075717114429577812e-1},
+    {8, 3, -3.36089262944694129406857109825},
+    {8, 4, -8.68219346841726006818189891453e-1},
+    {8, 5, 2.75920996994467083049415600797e1},
+    {8, 6, 2.01540675504778934086186788979e1},
+    {8, 7, -4.34898841810699588477366255144e1},
+    {9, 0, 4.77662536438264365890433908527e-1},
+    {9, 3, -2.48811461997166764192642586468},
+    {9, 4, -5.90290826836842996371446475743e-1},
+    {9, 5, 2.12300514481811942347288949897e1},
+    {9, 6, 1.52792336328824235832596922938e1},
+    {9, 7, -3.32882109689848629194453265587e1},
+    {9, 8, -2.03312017085086261358222928593e-2},
+    {10, 0, -9.3714243008598732571704021658e-1},
+    {10, 3, 5.18637242884406370830023853209},
+    {10, 4, 1.09143734899672957818500254654},
+    {10, 5, -8.14978701074692612513997267357},
+    {10, 6, -1.85200656599969598641566180701e1},
+    {10, 7, 2.27394870993505042818970056734e1},
+    {10, 8, 2.49360555267965238987089396762},
+    {10, 9, -3.0467644718982195003823669022},
+    {11, 0, 2.27331014751653820792359768449},
+    {11, 3, -1.05344954667372501984066689879e1},
+    {11, 4, -2.00087205822486249909675718444},
+    {11, 5, -1.79589318631187989172765950534e1},
+    {11, 6, 2.79488845294199600508499808837e1},
+    {11, 7, -2.85899827713502369474065508674},
+    {11, 8, -8.87285693353062954433549289258},
+    {11, 9, 1.23605671757943030647266201528e1},
+    {11, 10, 6.43392746015763530355970484046e-1},
+};
+static const double dop_b[DOP_S] = {5.42937341165687622380535766363e-2,
+                                    0.0,
+                                    0.0,
+                                    0.0,
+                                    0.0,
+                                    4.45031289275240888144113950566,
+                                    1.89151789931450038304281599044,
+                                    -5.8012039600105847814672114227,
+                                    3.1116436695781989440891606237e-1,
+                                    -1.52160949662516078556178806805e-1,
+                                    2.01365400804030348374776537501e-1,
+                                    4.47106157277725905176885569043e-2};
+static const double dop_e5[DOP_S] = {0.1312004499419488073250102996e-1,
+                                     0.0,
+                                     0.0,
+                                     0.0,
+                                     0.0,
+                                     -0.1225156446376204440720569753e1,
+                                     -0.4957589496572501915214079952,
+                                     0.1664377182454986536961530415e1,
+                                     -0.3503288487499736816886487290,
+                                     0.3341791187130174790297318841,
+                                     0.8192320648511571246570742613e-1,
+                                     -0.2235530786388629525884427845e-1};
+
+/* The DOP853 table for ERKStepSetTable (which copies it). */
+static ARKodeButcherTable dop853_table(void) {
+  double A[DOP_S * DOP_S] = {0}, c[DOP_S], b[DOP_S], d[DOP_S];
+  for (size_t k = 0; k < sizeof dop_a / sizeof dop_a[0]; k++) A[dop_a[k].i * DOP_S + dop_a[k].j] = dop_a[k].a;
+  for (int i = 0; i < DOP_S; i++) {
+    c[i] = dop_c[i];
+    b[i] = dop_b[i];
+    d[i] = dop_b[i] - dop_e5[i];
+  }
+  return ARKodeButcherTable_Create(DOP_S, 8, 5, c, A, b, d);
+}
+
 static int rhs(realtype t, N_Vector y, N_Vector ydot, void *ud) {
   st_integ *ig = ud;
   ig->nrhs++;
@@ -98,13 +334,22 @@ st_integ *st_integ_create(SUNContext ctx, sidetrack_method method, int neq) {
    * the integrators clone their work vectors from y and inherit this */
   N_VEnableFusedOps_Serial(ig->y, SUNTRUE);
   N_VEnableFusedOps_Serial(ig->ydky, SUNTRUE);
+  use_fast_kernels(ig->y);
+  use_fast_kernels(ig->ydky);
   N_VConst(0.0, ig->y);
-  if (method == SIDETRACK_ERK) {
+  if (method != SIDETRACK_CVODE) {
     ig->mem = ERKStepCreate(rhs, 0.0, ig->y, ctx);
     if (!ig->mem) goto fail;
     ERKStepSetErrHandlerFn(ig->mem, errh, ig);
     ERKStepSetUserData(ig->mem, ig);
-    if (ERKStepSetTableNum(ig->mem, ARKODE_DORMAND_PRINCE_7_4_5) != ARK_SUCCESS) goto fail;
+    if (method == SIDETRACK_ERK) {
+      if (ERKStepSetTableNum(ig->mem, ARKODE_DORMAND_PRINCE_7_4_5) != ARK_SUCCESS) goto fail;
+    } else {
+      ARKodeButcherTable B = dop853_table();
+      int fl = B ? ERKStepSetTable(ig->mem, B) : -1;
+      ARKodeButcherTable_Free(B);
+      if (fl != ARK_SUCCESS) goto fail;
+    }
     ERKStepSetNoInactiveRootWarn(ig->mem);
   } else {
     ig->mem = CVodeCreate(CV_BDF, ctx);
@@ -126,7 +371,7 @@ fail:
 void st_integ_destroy(st_integ *ig) {
   if (!ig) return;
   if (ig->mem) {
-    if (ig->method == SIDETRACK_ERK)
+    if (ig->method != SIDETRACK_CVODE)
       ERKStepFree(&ig->mem);
     else
       CVodeFree(&ig->mem);
@@ -140,8 +385,8 @@ void st_integ_destroy(st_integ *ig) {
 
 static int dense(void *ud, double t, double *out) {
   st_integ *ig = ud;
-  int flag = ig->method == SIDETRACK_ERK ? ERKStepGetDky(ig->mem, t, 0, ig->ydky)
-                                         : CVodeGetDky(ig->mem, t, 0, ig->ydky);
+  int flag = ig->method != SIDETRACK_CVODE ? ERKStepGetDky(ig->mem, t, 0, ig->ydky)
+                                           : CVodeGetDky(ig->mem, t, 0, ig->ydky);
   if (flag != 0) return -1;
   memcpy(out, N_VGetArrayPointer(ig->ydky), (size_t)ig->neq * sizeof *out);
   return 0;
@@ -149,7 +394,7 @@ static int dense(void *ud, double t, double *out) {
 
 /* (Re)start the integrator at (t, y): used at t = 0 and at every switch. */
 static int restart(st_integ *ig, double t, int first) {
-  if (ig->method == SIDETRACK_ERK) {
+  if (ig->method != SIDETRACK_CVODE) {
     if (first) return ERKStepReInit(ig->mem, rhs, t, ig->y);
     return ERKStepReset(ig->mem, t, ig->y);
   }
@@ -170,7 +415,7 @@ sidetrack_status st_integ_run(st_integ *ig, const st_stage *sm, const double *y0
   double T = p->duration;
   int flag;
   int nr = nroots(sm);
-  if (ig->method == SIDETRACK_ERK) {
+  if (ig->method != SIDETRACK_CVODE) {
     flag = restart(ig, 0.0, 1);
     if (!flag) flag = ERKStepSStolerances(ig->mem, p->rtol, p->atol);
     if (!flag) flag = ERKStepSetStopTime(ig->mem, T);
@@ -202,11 +447,11 @@ sidetrack_status st_integ_run(st_integ *ig, const st_stage *sm, const double *y0
       st = SIDETRACK_ESTEPS;
       break;
     }
-    flag = ig->method == SIDETRACK_ERK ? ERKStepEvolve(ig->mem, T, ig->y, &t, ARK_ONE_STEP)
-                                       : CVode(ig->mem, T, ig->y, &t, CV_ONE_STEP);
+    flag = ig->method != SIDETRACK_CVODE ? ERKStepEvolve(ig->mem, T, ig->y, &t, ARK_ONE_STEP)
+                                         : CVode(ig->mem, T, ig->y, &t, CV_ONE_STEP);
     if (flag < 0) {
       st_msg(msg, msglen, "stage %d: %s at t = %.6g s: %s", sm->stage,
-             ig->method == SIDETRACK_ERK ? ERKStepGetReturnFlagName(flag) : CVodeGetReturnFlagName(flag), t,
+             ig->method != SIDETRACK_CVODE ? ERKStepGetReturnFlagName(flag) : CVodeGetReturnFlagName(flag), t,
              ig->err[0] ? ig->err : "integration failed");
       st = SIDETRACK_ESOLVER;
       break;

@@ -24,8 +24,10 @@ typedef struct {
   double t_prev; /* last observed time */
   double q_prev[ST_MAX_Q], dq_prev[ST_MAX_Q];
   double wob_prev;     /* W_b at t_prev */
+  double dwob_prev;    /* dW_b/dt at t_prev */
   double wob_integral; /* integral of W_b dt */
   long refinements;
+  long samples; /* steps that needed dense output (may_beat) */
   /* time-series recording on the grid k * dt_out */
   int record;
   double dt_out;
@@ -59,6 +61,7 @@ sidetrack_status st_integ_run(st_integ *ig, const st_stage *sm, const double *y0
                               st_run_stats *stats, char *msg, size_t msglen);
 
 /* Quantities and their time derivatives at (t, y) (observe.c). */
-void st_quantities(const st_stage *sm, double t, const double *y, double *q, double *dq, double *W_b);
+void st_quantities(const st_stage *sm, double t, const double *y, double *q, double *dq, double *W_b,
+                   double *dW_b);
 
 #endif

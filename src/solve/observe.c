@@ -26,7 +26,8 @@ static double bit_friction_deriv(const sidetrack_params *p, double w) {
   return (2.0 / M_PI) * (p->eps / (1.0 + p->eps * p->eps * w * w) * gw + atan(p->eps * w) * dg);
 }
 
-void st_quantities(const st_stage *sm, double t, const double *y, double *q, double *dq, double *W_b) {
+void st_quantities(const st_stage *sm, double t, const double *y, double *q, double *dq, double *W_b,
+                   double *dW_b) {
   const sidetrack_params *p = sm->p;
   const int nq = sm->ndof, tip = sm->na - 1;
   const double *pos = y, *vel = y + nq;
@@ -49,17 +50,18 @@ void st_quantities(const st_stage *sm, double t, const double *y, double *q, dou
   double acc = (-p->c_t * phid - sm->kt[tip] * (phi - phi_up) - T) / sm->J[tip];
   q[j] = phid;
   dq[j++] = acc;
-  double dT = 0;
+  double dT = 0, dW = 0;
   if (sm->bit_on) {
     double r = sm->d.r;
     double pen = st_bit_penetration(sm, t, z, phi);
-    double dW = pen > 0 ? p->k_c * (zd - sm->d.v0 - p->s0 * p->n_b * cos(p->n_b * phi) * phid) : 0.0;
+    dW = pen > 0 ? p->k_c * (zd - sm->d.v0 - p->s0 * p->n_b * cos(p->n_b * phi) * phid) : 0.0;
     double h = (2.0 / 3.0) * r * st_bit_friction(p, phid) + p->zeta * sqrt(r * sm->d.delta_c);
     dT = dW * h + W * (2.0 / 3.0) * r * bit_friction_deriv(p, phid) * acc;
   }
   q[j] = T;
   dq[j++] = dT;
   *W_b = W;
+  *dW_b = dW;
 }
 
 void st_obs_init(st_observer *ob, const st_stage *sm, int record, double dt_out) {
@@ -105,7 +107,7 @@ static int record_row(st_observer *ob, double t, const double *y) {
 
 int st_obs_start(st_observer *ob, double t0, const double *y0) {
   double dq[ST_MAX_Q];
-  st_quantities(ob->sm, t0, y0, ob->q_prev, dq, &ob->wob_prev);
+  st_quantities(ob->sm, t0, y0, ob->q_prev, dq, &ob->wob_prev, &ob->dwob_prev);
   memcpy(ob->dq_prev, dq, sizeof dq);
   for (int j = 0; j < ob->nq; j++) ob->qmax[j] = ob->qmin[j] = ob->q_prev[j];
   ob->t_prev = t0;
@@ -123,14 +125,14 @@ int st_obs_start(st_observer *ob, double t0, const double *y0) {
  * method on the dense solution; every evaluated point feeds the extrema. */
 static int refine(st_observer *ob, int j, double ta, double fa, double tb, double fb, st_dense_fn dense,
                   void *ctx) {
-  double y[ST_MAX_NEQ], q[ST_MAX_Q], dq[ST_MAX_Q], W;
+  double y[ST_MAX_NEQ], q[ST_MAX_Q], dq[ST_MAX_Q], W, dW;
   double tol = 1e-10 * (tb - ta);
   ob->refinements++;
   for (int it = 0; it < 60; it++) {
     double tc = tb - fb * (tb - ta) / (fb - fa);
     if (!(tc > fmin(ta, tb) && tc < fmax(ta, tb))) tc = 0.5 * (ta + tb);
     if (dense(ctx, tc, y) != 0) return -1;
-    st_quantities(ob->sm, tc, y, q, dq, &W);
+    st_quantities(ob->sm, tc, y, q, dq, &W, &dW);
     take(ob, q);
     double fc = dq[j];
     if (fc == 0.0) break;
@@ -147,46 +149,83 @@ static int refine(st_observer *ob, int j, double ta, double fa, double tb, doubl
   return 0;
 }
 
+/* Could quantity j exceed the running extreme somewhere inside the step
+ * (t0, t1] of length h? Bound: on a step shorter than a quarter period of
+ * the motion, q is monotone or has one extremum with q'' of one sign between
+ * it and either end, so it cannot rise more than h max(|q'(t0)|, |q'(t1)|)
+ * above the larger end value; SCREEN doubles that for margin (superposed
+ * modes, a step near a quarter period). The end values and derivatives are
+ * exact (closed form at the accepted states), so a step that passes the
+ * screen needs no dense output at all. Which extremes count: max |x_i| (w1,
+ * w2), max rho_i (clearance), max and min phi_tip' (stick-slip), max |T_b|. */
+#define SCREEN 2.0
+static int may_beat(const st_observer *ob, double h, const double *q0, const double *dq0, const double *q1,
+                    const double *dq1) {
+  const int nf = ob->sm->nf, jt = 2 * nf;
+  for (int j = 0; j < ob->nq; j++) {
+    double slack = SCREEN * h * fmax(fabs(dq0[j]), fabs(dq1[j]));
+    if (j < jt && j % 2 == 1) { /* rho_i: maximum only */
+      if (fmax(q0[j], q1[j]) + slack > ob->qmax[j]) return 1;
+    } else if (j == jt) { /* tip speed: maximum and minimum */
+      if (fmax(q0[j], q1[j]) + slack > ob->qmax[j] || fmin(q0[j], q1[j]) - slack < ob->qmin[j]) return 1;
+    } else { /* x_i and T_b: the largest magnitude */
+      double m = fmax(ob->qmax[j], -ob->qmin[j]);
+      if (fmax(fabs(q0[j]), fabs(q1[j])) + slack > m) return 1;
+    }
+  }
+  return 0;
+}
+
 int st_obs_advance(st_observer *ob, double t1, const double *y1, st_dense_fn dense, void *ctx) {
   const st_stage *sm = ob->sm;
   double t0 = ob->t_prev, h = t1 - t0;
   if (!(h > 0)) return 0;
-  /* 4-point Gauss-Lobatto nodes on [t0, t1] */
-  static const double c[4] = {0.0, 0.27639320225002103, 0.72360679774997897, 1.0};
-  static const double w[4] = {1.0 / 12.0, 5.0 / 12.0, 5.0 / 12.0, 1.0 / 12.0};
-  double ts[4], qs[4][ST_MAX_Q], dqs[4][ST_MAX_Q], Ws[4];
-  double y[ST_MAX_NEQ];
-  ts[0] = t0;
-  memcpy(qs[0], ob->q_prev, sizeof qs[0]);
-  memcpy(dqs[0], ob->dq_prev, sizeof dqs[0]);
-  Ws[0] = ob->wob_prev;
-  for (int k = 1; k < 4; k++) {
-    ts[k] = k == 3 ? t1 : t0 + c[k] * h;
-    const double *yk = y1;
-    if (k < 3) {
+  double q1[ST_MAX_Q], dq1[ST_MAX_Q], W1, dW1;
+  st_quantities(sm, t1, y1, q1, dq1, &W1, &dW1);
+  /* mean WOB: the integral of W_b over the step by the two-point Hermite
+   * (corrected trapezoidal) rule from exact end values and slopes, exact
+   * for cubics; W_b is smooth inside a step (the integrator stops at every
+   * lift-off) */
+  ob->wob_integral += 0.5 * h * (ob->wob_prev + W1) + h * h / 12.0 * (ob->dwob_prev - dW1);
+  int sample = may_beat(ob, h, ob->q_prev, ob->dq_prev, q1, dq1);
+  take(ob, q1);
+  if (sample) {
+    /* 4-point Gauss-Lobatto nodes on [t0, t1]: the ends and two interior
+     * dense-output samples; between neighbouring samples a sign change of
+     * q' that could beat the extreme is refined */
+    static const double c[4] = {0.0, 0.27639320225002103, 0.72360679774997897, 1.0};
+    double ts[4], qs[4][ST_MAX_Q], dqs[4][ST_MAX_Q], W, dW;
+    double y[ST_MAX_NEQ];
+    ts[0] = t0;
+    ts[3] = t1;
+    memcpy(qs[0], ob->q_prev, sizeof qs[0]);
+    memcpy(dqs[0], ob->dq_prev, sizeof dqs[0]);
+    memcpy(qs[3], q1, sizeof qs[3]);
+    memcpy(dqs[3], dq1, sizeof dqs[3]);
+    for (int k = 1; k < 3; k++) {
+      ts[k] = t0 + c[k] * h;
       if (dense(ctx, ts[k], y) != 0) return -1;
-      yk = y;
+      st_quantities(sm, ts[k], y, qs[k], dqs[k], &W, &dW);
+      take(ob, qs[k]);
     }
-    st_quantities(sm, ts[k], yk, qs[k], dqs[k], &Ws[k]);
-    take(ob, qs[k]);
-  }
-  ob->wob_integral += h * (w[0] * Ws[0] + w[1] * Ws[1] + w[2] * Ws[2] + w[3] * Ws[3]);
-
-  for (int k = 1; k < 4; k++) {
-    double dt = ts[k] - ts[k - 1];
-    for (int j = 0; j < ob->nq; j++) {
-      double da = dqs[k - 1][j], db = dqs[k][j];
-      if (da > 0 && db < 0) { /* interior maximum */
-        double bound = fmax(qs[k - 1][j], qs[k][j]) + 0.5 * dt * (da - db);
-        if (bound > ob->qmax[j] && refine(ob, j, ts[k - 1], da, ts[k], db, dense, ctx) != 0) return -1;
-      } else if (da < 0 && db > 0) { /* interior minimum */
-        double bound = fmin(qs[k - 1][j], qs[k][j]) - 0.5 * dt * (db - da);
-        if (bound < ob->qmin[j] && refine(ob, j, ts[k - 1], da, ts[k], db, dense, ctx) != 0) return -1;
+    ob->samples++;
+    for (int k = 1; k < 4; k++) {
+      double dt = ts[k] - ts[k - 1];
+      for (int j = 0; j < ob->nq; j++) {
+        double da = dqs[k - 1][j], db = dqs[k][j];
+        if (da > 0 && db < 0) { /* interior maximum */
+          double bound = fmax(qs[k - 1][j], qs[k][j]) + 0.5 * dt * (da - db);
+          if (bound > ob->qmax[j] && refine(ob, j, ts[k - 1], da, ts[k], db, dense, ctx) != 0) return -1;
+        } else if (da < 0 && db > 0) { /* interior minimum */
+          double bound = fmin(qs[k - 1][j], qs[k][j]) - 0.5 * dt * (db - da);
+          if (bound < ob->qmin[j] && refine(ob, j, ts[k - 1], da, ts[k], db, dense, ctx) != 0) return -1;
+        }
       }
     }
   }
 
   if (ob->record) {
+    double y[ST_MAX_NEQ];
     for (;;) {
       double tg = (double)ob->next_out * ob->dt_out;
       if (tg > t1 + 1e-9 * ob->dt_out) break;
@@ -201,8 +240,9 @@ int st_obs_advance(st_observer *ob, double t1, const double *y1, st_dense_fn den
     }
   }
   ob->t_prev = t1;
-  memcpy(ob->q_prev, qs[3], sizeof ob->q_prev);
-  memcpy(ob->dq_prev, dqs[3], sizeof ob->dq_prev);
-  ob->wob_prev = Ws[3];
+  memcpy(ob->q_prev, q1, sizeof ob->q_prev);
+  memcpy(ob->dq_prev, dq1, sizeof ob->dq_prev);
+  ob->wob_prev = W1;
+  ob->dwob_prev = dW1;
   return 0;
 }

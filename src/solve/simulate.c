@@ -10,42 +10,80 @@
  *   window_length = (d + delta)/tan(alpha), milling_time = window_length/ROP,
  *   peak_bit_torque = max over stages of max_t |T_b|,
  *   stick_slip = max over stages of (max - min of phi_tip')/(2 theta).
+ *
+ * The three stages are independent simulations of one design (MODEL 2: each
+ * starts from its own static state), so they may run at once: with
+ * sidetrack_sim_set_stage_threads(sim, n), n - 1 helper threads and the
+ * caller take the stages 1, 2, 3 in turn from a queue. Every stage has its
+ * own SUNContext, integrator memory, observer and message buffer, and the
+ * code a stage runs is the same in either mode, so the result is bit for bit
+ * the serial one; a failure is reported for the lowest failing stage, as the
+ * serial loop would.
  */
 #include "integrate.h"
 
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
+#define NMETHODS 3
+
 struct sidetrack_sim_s {
-  SUNContext ctx;
-  st_integ *ig[2][SIDETRACK_NSTAGES]; /* [method][stage-1], created on first use */
+  SUNContext ctx[SIDETRACK_NSTAGES];         /* one per stage: a stage may run on its own thread */
+  st_integ *ig[NMETHODS][SIDETRACK_NSTAGES]; /* [method][stage-1], created on first use */
   int record;
+  int threads; /* stage threads, 1..3 */
   int have_series[SIDETRACK_NSTAGES];
   st_stage stage[SIDETRACK_NSTAGES];
   st_observer obs[SIDETRACK_NSTAGES];
-  sidetrack_params params; /* the stages point at this copy */
+  sidetrack_params params;           /* the stages point at this copy */
+  char serr[SIDETRACK_NSTAGES][512]; /* per-stage messages */
   char err[512];
 };
 
 sidetrack_sim sidetrack_sim_create(void) {
   sidetrack_sim sim = calloc(1, sizeof *sim);
   if (!sim) return NULL;
-  if (SUNContext_Create(NULL, &sim->ctx) != 0) {
-    free(sim);
-    return NULL;
-  }
+  sim->threads = 1;
+  for (int s = 0; s < SIDETRACK_NSTAGES; s++)
+    if (SUNContext_Create(NULL, &sim->ctx[s]) != 0) {
+      sidetrack_sim_destroy(sim);
+      return NULL;
+    }
   return sim;
 }
 
 void sidetrack_sim_destroy(sidetrack_sim sim) {
   if (!sim) return;
-  for (int m = 0; m < 2; m++)
+  for (int m = 0; m < NMETHODS; m++)
     for (int s = 0; s < SIDETRACK_NSTAGES; s++) st_integ_destroy(sim->ig[m][s]);
-  for (int s = 0; s < SIDETRACK_NSTAGES; s++) st_obs_free(&sim->obs[s]);
-  SUNContext_Free(&sim->ctx);
+  for (int s = 0; s < SIDETRACK_NSTAGES; s++) {
+    st_obs_free(&sim->obs[s]);
+    if (sim->ctx[s]) SUNContext_Free(&sim->ctx[s]);
+  }
   free(sim);
 }
+
+const char *sidetrack_method_name(sidetrack_method m) {
+  switch (m) {
+    case SIDETRACK_ERK:
+      return "erk";
+    case SIDETRACK_CVODE:
+      return "cvode";
+    case SIDETRACK_ERK8:
+      return "erk8";
+  }
+  return "?";
+}
+
+sidetrack_status sidetrack_sim_set_stage_threads(sidetrack_sim sim, int threads) {
+  if (!sim || threads < 1) return SIDETRACK_EINVAL;
+  sim->threads = threads > SIDETRACK_NSTAGES ? SIDETRACK_NSTAGES : threads;
+  return SIDETRACK_OK;
+}
+
+int sidetrack_sim_stage_threads(const sidetrack_sim sim) { return sim ? sim->threads : 0; }
 
 sidetrack_status sidetrack_sim_set_record(sidetrack_sim sim, int on) {
   if (!sim) return SIDETRACK_EINVAL;
@@ -64,16 +102,21 @@ static sidetrack_status prepare(sidetrack_sim sim, const sidetrack_params *p) {
   return SIDETRACK_OK;
 }
 
+/* Stage s alone; touches only the stage's own members (thread-safe across stages). */
 static sidetrack_status run_stage(sidetrack_sim sim, int s, sidetrack_stage_result *out) {
   const sidetrack_params *p = &sim->params;
   st_stage *sm = &sim->stage[s - 1];
+  char *err = sim->serr[s - 1];
+  size_t errlen = sizeof sim->serr[s - 1];
+  err[0] = '\0';
   sim->have_series[s - 1] = 0;
-  sidetrack_status st = st_stage_init(sm, p, s, sim->err, sizeof sim->err);
+  sidetrack_status st = st_stage_init(sm, p, s, err, errlen);
   if (st != SIDETRACK_OK) return st;
-  int m = p->method == SIDETRACK_CVODE ? 1 : 0;
+  int m = (int)p->method;
+  if (m < 0 || m >= NMETHODS) return SIDETRACK_EINVAL;
   st_integ **ig = &sim->ig[m][s - 1];
-  if (!*ig && !(*ig = st_integ_create(sim->ctx, p->method, sm->neq))) {
-    st_msg(sim->err, sizeof sim->err, "stage %d: cannot create the integrator", s);
+  if (!*ig && !(*ig = st_integ_create(sim->ctx[s - 1], p->method, sm->neq))) {
+    st_msg(err, errlen, "stage %d: cannot create the integrator", s);
     return SIDETRACK_ENOMEM;
   }
   double y0[ST_MAX_NEQ];
@@ -86,7 +129,7 @@ static sidetrack_status run_stage(sidetrack_sim sim, int s, sidetrack_stage_resu
   ob->rows = rows;
   ob->cap = cap;
   st_run_stats rs;
-  st = st_integ_run(*ig, sm, y0, ob, &rs, sim->err, sizeof sim->err);
+  st = st_integ_run(*ig, sm, y0, ob, &rs, err, errlen);
   if (st != SIDETRACK_OK) return st;
   sim->have_series[s - 1] = sim->record;
 
@@ -117,7 +160,65 @@ sidetrack_status sidetrack_sim_run_stage(sidetrack_sim sim, const sidetrack_para
   if (!res || stage < 1 || stage > SIDETRACK_NSTAGES) return SIDETRACK_EINVAL;
   sidetrack_status st = prepare(sim, p);
   if (st != SIDETRACK_OK) return st;
-  return run_stage(sim, stage, &res->stage[stage - 1]);
+  st = run_stage(sim, stage, &res->stage[stage - 1]);
+  if (st != SIDETRACK_OK) snprintf(sim->err, sizeof sim->err, "%s", sim->serr[stage - 1]);
+  return st;
+}
+
+/* ---- the stages on several threads */
+
+typedef struct {
+  sidetrack_sim sim;
+  sidetrack_result *res;
+  pthread_mutex_t lock;
+  int next; /* next stage to take, under lock */
+  sidetrack_status st[SIDETRACK_NSTAGES];
+} stage_queue;
+
+static void *stage_worker(void *arg) {
+  stage_queue *q = arg;
+  for (;;) {
+    pthread_mutex_lock(&q->lock);
+    int s = q->next <= SIDETRACK_NSTAGES ? q->next++ : 0;
+    pthread_mutex_unlock(&q->lock);
+    if (!s) break;
+    q->st[s - 1] = run_stage(q->sim, s, &q->res->stage[s - 1]);
+  }
+  return NULL;
+}
+
+/* Run the three stages (serially, or on sim->threads threads); the status
+ * and message of the lowest failing stage. */
+static sidetrack_status run_stages(sidetrack_sim sim, sidetrack_result *res) {
+  if (sim->threads <= 1) {
+    for (int s = 1; s <= SIDETRACK_NSTAGES; s++) {
+      sidetrack_status st = run_stage(sim, s, &res->stage[s - 1]);
+      if (st != SIDETRACK_OK) {
+        snprintf(sim->err, sizeof sim->err, "%s", sim->serr[s - 1]);
+        return st;
+      }
+    }
+    return SIDETRACK_OK;
+  }
+  stage_queue q;
+  memset(&q, 0, sizeof q);
+  q.sim = sim;
+  q.res = res;
+  q.next = 1;
+  if (pthread_mutex_init(&q.lock, NULL) != 0) return SIDETRACK_ENOMEM;
+  pthread_t th[SIDETRACK_NSTAGES - 1];
+  int started = 0;
+  for (int t = 0; t < sim->threads - 1; t++)
+    if (pthread_create(&th[started], NULL, stage_worker, &q) == 0) started++;
+  stage_worker(&q); /* the caller is one of the threads */
+  for (int t = 0; t < started; t++) pthread_join(th[t], NULL);
+  pthread_mutex_destroy(&q.lock);
+  for (int s = 1; s <= SIDETRACK_NSTAGES; s++)
+    if (q.st[s - 1] != SIDETRACK_OK) {
+      snprintf(sim->err, sizeof sim->err, "%s", sim->serr[s - 1]);
+      return q.st[s - 1];
+    }
+  return SIDETRACK_OK;
 }
 
 sidetrack_status sidetrack_sim_run(sidetrack_sim sim, const sidetrack_params *p, sidetrack_result *res) {
@@ -125,10 +226,8 @@ sidetrack_status sidetrack_sim_run(sidetrack_sim sim, const sidetrack_params *p,
   sidetrack_status st = prepare(sim, p);
   if (st != SIDETRACK_OK) return st;
   memset(res, 0, sizeof *res);
-  for (int s = 1; s <= SIDETRACK_NSTAGES; s++) {
-    st = run_stage(sim, s, &res->stage[s - 1]);
-    if (st != SIDETRACK_OK) return st;
-  }
+  st = run_stages(sim, res);
+  if (st != SIDETRACK_OK) return st;
   const sidetrack_params *q = &sim->params;
   const st_derived *d = &sim->stage[0].d;
 

@@ -36,7 +36,13 @@
  *
  * Multi-start. Start 0 is the problem's start point, start k > 0 a point
  * drawn uniformly in the bounds by splitmix64(seed, k). Starts run on a pool
- * of POSIX threads, each with its own simulator (own SUNContext).
+ * of POSIX threads, each with its own simulator (own SUNContexts).
+ *
+ * Thread budget. `threads` (--jobs) is the whole budget: min(threads, starts)
+ * start threads, and each simulator runs the three stages of an evaluation
+ * on threads / start threads of them (1..3; sidetrack_sim_set_stage_threads),
+ * so starts x stage threads never exceed it and threads = 1 is strictly
+ * serial. Stage threads do not change any result (bit-identical).
  */
 #define _POSIX_C_SOURCE 200809L
 #include "internal.h"
@@ -505,7 +511,8 @@ typedef struct {
   sidetrack_opt opt;
   start_ctx *ctx;
   int nstarts;
-  int next; /* next start to run, under opt->lock */
+  int next;          /* next start to run, under opt->lock */
+  int stage_threads; /* per simulator */
 } pool;
 
 static void run_start(start_ctx *sc) {
@@ -528,6 +535,7 @@ static void *worker(void *arg) {
   pool *pl = arg;
   sidetrack_opt opt = pl->opt;
   sidetrack_sim sim = opt->eval ? NULL : sidetrack_sim_create();
+  if (sim) sidetrack_sim_set_stage_threads(sim, pl->stage_threads);
   for (;;) {
     pthread_mutex_lock(&opt->lock);
     int k = pl->next < pl->nstarts && !opt->stop ? pl->next++ : -1;
@@ -613,9 +621,10 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
       }
     }
   }
-  pool pl = {opt, ctx, ns, 0};
-  unsigned nthreads = opt->threads > 0 ? (unsigned)opt->threads : 1u;
-  if (nthreads > (unsigned)ns) nthreads = (unsigned)ns;
+  unsigned budget = opt->threads > 0 ? (unsigned)opt->threads : 1u;
+  unsigned nthreads = budget > (unsigned)ns ? (unsigned)ns : budget;
+  unsigned per = budget / nthreads; /* stage threads per simulator */
+  pool pl = {opt, ctx, ns, 0, per > SIDETRACK_NSTAGES ? SIDETRACK_NSTAGES : (int)per};
   if (nthreads <= 1) {
     worker(&pl);
   } else {

@@ -235,7 +235,8 @@ typedef struct {
   void *eval_ud;
   collector *col;
   pthread_mutex_t lock;
-  int next, count; /* queue of sub-problems (indices into list) */
+  int next, count;   /* queue of sub-problems (indices into list) */
+  int stage_threads; /* thread budget of each sub-problem's optimiser */
   int *list;
   /* per sub-problem inputs and outputs */
   double *start; /* [k][nd] start designs (NULL row: problem start) */
@@ -299,7 +300,7 @@ static void run_sub(plan *pl, int k) {
   st_opt_share_journal(opt, pl->journal, k);
   sidetrack_opt_set_progress(opt, collect, pl->col);
   if (pl->eval) sidetrack_opt_set_evaluator(opt, pl->eval, pl->eval_ud);
-  sidetrack_opt_set_starts(opt, 1, 1);
+  sidetrack_opt_set_starts(opt, 1, pl->stage_threads); /* one start: all of it for the stages */
   sidetrack_opt_result r;
   sidetrack_status st = sidetrack_opt_run(opt, &r);
   pl->ok[k] = st == SIDETRACK_OK && r.feasible;
@@ -332,14 +333,20 @@ static void run_list(plan *pl, int *list, int count, int jobs) {
   pl->list = list;
   pl->count = count;
   pl->next = 0;
+  /* the thread budget: min(jobs, count) sub-problems at once, the rest of
+   * the budget for their stages (jobs = 1: strictly serial) */
+  int budget = jobs < 1 ? 1 : jobs;
   if (jobs > count) jobs = count;
+  if (jobs > 64) jobs = 64;
+  if (jobs < 1) jobs = 1;
+  pl->stage_threads = budget / jobs;
   if (jobs <= 1) {
     sub_worker(pl);
     return;
   }
   pthread_t th[64];
   int started = 0;
-  for (int t = 0; t < jobs && t < 64; t++)
+  for (int t = 0; t < jobs; t++)
     if (pthread_create(&th[t], NULL, sub_worker, pl) == 0) started++;
   if (started == 0) sub_worker(pl);
   for (int t = 0; t < started; t++) pthread_join(th[t], NULL);

@@ -26,7 +26,12 @@
  * case's 0.2 s per stage at the fastest mode (~3e4 rad/s) is ~1000 periods.
  * This is the bound tests/test_convergence.c checks against a reference at
  * rtol 1e-11. tol is floored at 1e-6, so a loose-looking but very short run
- * is not held to less than a ppm. report->tolerance is this per-run bound.
+ * is not held to less than a ppm, and capped at 1e-5 (TOL_CAP): the default
+ * rtol comes from the accuracy budget of the README (every metric within
+ * 1e-6 of the converged value at rtol 1e-7, tests/test_convergence.c), far
+ * inside 1e3 rtol, and verify never accepts more than 1e-5 relative on an
+ * objective or constraint metric, whatever rtol (the strictness it had at
+ * the former default rtol 1e-8). report->tolerance is this per-run bound.
  *
  * A comparison of two runs is allowed the sum of their bounds, as
  * test_convergence does for ERK against CVODE:
@@ -83,6 +88,7 @@
 
 static const double PERIODS = 1e3; /* see the comment at the top */
 static const double TOL_FLOOR = 1e-6;
+static const double TOL_CAP = 1e-5;
 static const double ACTIVE_REL = 1e-3;
 static const double STEP_FRACTION = 0.01; /* perturbation: 1 % of the range */
 
@@ -441,7 +447,7 @@ sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const doubl
   }
 
   vctx v = {pb, eval, eval_ud, NULL, rep, 0, 0};
-  double tol = fmax(PERIODS * base.rtol, TOL_FLOOR);
+  double tol = fmin(fmax(PERIODS * base.rtol, TOL_FLOOR), TOL_CAP);
   rep->tolerance = tol;
   checked cm[MAXM];
   size_t ncm = checked_metrics(pb, cm, MAXM);
@@ -468,7 +474,7 @@ sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const doubl
 
   /* (3) the other integrator */
   q = base;
-  q.method = base.method == SIDETRACK_ERK ? SIDETRACK_CVODE : SIDETRACK_ERK;
+  q.method = base.method == SIDETRACK_CVODE ? SIDETRACK_ERK : SIDETRACK_CVODE; /* explicit <-> implicit */
   compare_run(&v, "other-integrator", &q, m0, cm, ncm, tol, 2.0);
 
   /* (4) twice the duration */
