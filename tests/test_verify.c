@@ -176,7 +176,7 @@ static void optimum_verifies(void **state) {
   verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.275, 0.425, 0, &rep);
   assert_true(rep.verified);
   assert_string_equal(rep.active, "clearance_mm");
-  assert_true(fabs(rep.tolerance - 1e-5) < 1e-20); /* 1e3 x the paper's rtol 1e-8 */
+  assert_true(fabs(rep.tolerance - 1e-5) < 1e-20); /* 1e3 x rtol, capped at 1e-5 */
   assert_int_equal(count_rows(&rep, "same-settings", 0), sidetrack_metric_count());
   assert_int_equal(count_rows(&rep, "tight-tolerance", 0), 2); /* overcut, clearance */
   assert_int_equal(count_rows(&rep, "other-integrator", 0), 2);

@@ -84,7 +84,7 @@ static const key_def keys[] = {
      K_LATERAL,
      0,
      0},
-    {{"simulation.method", SIDETRACK_DIM_CHOICE, "", "erk|erk8|cvode",
+    {{"simulation.method", SIDETRACK_DIM_CHOICE, "", "erk|cvode|erk8",
       "erk: ARKODE explicit RK (Dormand-Prince 5(4)); erk8: DOP853; cvode: CVODE BDF"},
      K_METHOD,
      0,
@@ -230,7 +230,7 @@ sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, cons
       else if (strcmp(word, "erk8") == 0)
         p->method = SIDETRACK_ERK8;
       else {
-        st_msg(msg, msglen, "'%s' is not one of erk, erk8, cvode", word);
+        st_msg(msg, msglen, "'%s' is not one of erk, cvode, erk8", word);
         return SIDETRACK_ESYNTAX;
       }
       return SIDETRACK_OK;
@@ -293,7 +293,7 @@ sidetrack_status sidetrack_params_validate(const sidetrack_params *p, char *msg,
     }
   }
   if (p->method != SIDETRACK_ERK && p->method != SIDETRACK_CVODE && p->method != SIDETRACK_ERK8) {
-    st_msg(msg, msglen, "simulation.method: not erk, erk8 or cvode");
+    st_msg(msg, msglen, "simulation.method: not erk, cvode or erk8");
     return SIDETRACK_EINVAL;
   }
   if (p->lateral != SIDETRACK_LATERAL_BEAM && p->lateral != SIDETRACK_LATERAL_PAPER) {
