@@ -31,7 +31,9 @@ static void *worker(void *arg) {
   batch *b = arg;
   sidetrack_sim sim = sidetrack_sim_create();
   if (!sim) return NULL;
+#ifndef BENCH_NO_STAGE_THREADS /* for timing a library without stage threads */
   sidetrack_sim_set_stage_threads(sim, b->stage_threads);
+#endif
   for (;;) {
     pthread_mutex_lock(&b->lock);
     int k = b->next < b->n * b->n ? b->next++ : -1;

@@ -1,54 +1,84 @@
 #!/usr/bin/env bash
-# bench_optimise.sh [SIDETRACK] -- wall times of the optimisation workloads
-# quoted in the README (run on an otherwise idle machine):
-#   1. problems/min-overcut.ini with COBYLA to convergence: evaluations, wall
-#      time, evaluations per second;
-#   2. --starts 2 (30 evaluations each) on 1 and on 2 threads: speed-up;
-#   3. problems/pareto-overcut-vs-clearance.ini, 8 points: serial, --jobs 2
-#      and mpirun -n 2 (one thread per rank).
+# bench_optimise.sh [NEW_BUILD] [OLD_BUILD] [REPEATS] -- wall times of the
+# study workloads of the README, the new build against an old one in the
+# same run (interleaved, medians of REPEATS runs; default build, none, 3):
+#   1. optimise problems/min-overcut.ini (COBYLA to convergence; --jobs =
+#      cores, i.e. the stages of each evaluation on 2 threads here) and the
+#      same with --jobs 1 (strictly serial): evaluations, status, optimum;
+#   2. --starts 2 --max-evaluations 30 on --jobs 1 and --jobs 2;
+#   3. pareto problems/pareto-overcut-vs-clearance.ini --points 8 --jobs 2
+#      (one run each: it is the longest);
+#   4. a 16 x 16 batch of evaluations (WOB x speed) through the library,
+#      bench_batch on 2 threads (OLD_BUILD/bench_batch_old if present: the
+#      same program built against the old library, see the README).
+# A build directory holds the sidetrack binary (and bench_batch).
 set -euo pipefail
-BIN=${1:-build/sidetrack}
+NEW=${1:-build}
+OLD=${2:-}
+R=${3:-3}
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 now() { date +%s.%N; }
-elapsed() { python3 -c "print(f'{$2 - $1:.2f}')"; }
+median() { python3 -c "import sys, statistics; print(f'{statistics.median(float(x) for x in sys.argv[1:]):.2f}')" "$@"; }
+field() { python3 -c "import json, sys; d = json.load(open(sys.argv[1])); print(eval(sys.argv[2]))" "$@"; }
+builds=("$NEW")
+[ -n "$OLD" ] && builds+=("$OLD")
 
-t0=$(now)
-"$BIN" optimise problems/min-overcut.ini --journal "$TMP/a.sqlite" --json "$TMP/a.json" --quiet >/dev/null
-t1=$(now)
-ev=$(python3 -c "import json; print(json.load(open('$TMP/a.json'))['evaluations'])")
-st=$(python3 -c "import json; print(json.load(open('$TMP/a.json'))['status'])")
-w=$(elapsed "$t0" "$t1")
-echo "min-overcut COBYLA: $ev evaluations ($st) in $w s = $(python3 -c "print(f'{$ev / $w:.2f}')") evaluations/s"
-
-for j in 1 2; do
+declare -A T
+timed() { # key, command...
+  local key=$1
+  shift
+  local t0 t1
   t0=$(now)
-  "$BIN" optimise problems/min-overcut.ini --starts 2 --jobs $j --max-evaluations 30 \
-    --journal "$TMP/s$j.sqlite" --json "$TMP/s$j.json" --quiet >/dev/null
+  "$@" >/dev/null
   t1=$(now)
-  eval "ms$j=$(elapsed "$t0" "$t1")"
+  T[$key]="${T[$key]:-} $(python3 -c "print($t1 - $t0)")"
+}
+
+for r in $(seq "$R"); do
+  for b in "${builds[@]}"; do
+    for j in 0 1; do
+      jarg=()
+      [ $j = 1 ] && jarg=(--jobs 1)
+      rm -f "$TMP/oc.sqlite"*
+      timed "oc $b $j" "$b/sidetrack" optimise problems/min-overcut.ini "${jarg[@]}" --journal "$TMP/oc.sqlite" \
+        --json "$TMP/oc-$j.json" --quiet
+      cp "$TMP/oc-$j.json" "$TMP/oc-$j-$(basename "$b").json"
+    done
+    for j in 1 2; do
+      rm -f "$TMP/s.sqlite"*
+      timed "st $b $j" "$b/sidetrack" optimise problems/min-overcut.ini --starts 2 --jobs $j --max-evaluations 30 \
+        --journal "$TMP/s.sqlite" --json "$TMP/s$j.json" --quiet
+    done
+    if [ -x "$b/bench_batch" ]; then timed "batch $b" "$b/bench_batch" problems/paper.ini 2 16; fi
+    if [ -x "$b/bench_batch_old" ]; then timed "batch $b" "$b/bench_batch_old" problems/paper.ini 2 16; fi
+  done
 done
-echo "--starts 2: 1 thread $ms1 s, 2 threads $ms2 s, speed-up $(python3 -c "print(f'{$ms1 / $ms2:.2f}')")x"
+for b in "${builds[@]}"; do
+  rm -f "$TMP/p.sqlite"*
+  timed "pareto $b" "$b/sidetrack" pareto problems/pareto-overcut-vs-clearance.ini --points 8 --jobs 2 \
+    --journal "$TMP/p.sqlite" --json "$TMP/p-$(basename "$b").json" --quiet
+done
 
-P=problems/pareto-overcut-vs-clearance.ini
-t0=$(now); "$BIN" pareto $P --points 8 --jobs 1 --journal "$TMP/p1.sqlite" --json "$TMP/p1.json" --quiet >/dev/null; t1=$(now)
-p1=$(elapsed "$t0" "$t1")
-t0=$(now); "$BIN" pareto $P --points 8 --jobs 2 --journal "$TMP/p2.sqlite" --json "$TMP/p2.json" --quiet >/dev/null; t1=$(now)
-p2=$(elapsed "$t0" "$t1")
-line="pareto 8 points: serial $p1 s, --jobs 2 $p2 s (speed-up $(python3 -c "print(f'{$p1 / $p2:.2f}')")x)"
-if command -v mpirun >/dev/null; then
-  t0=$(now)
-  OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun -n 2 "$BIN" pareto $P --points 8 --jobs 1 \
-    --journal "$TMP/pm.sqlite" --json "$TMP/pm.json" --quiet >/dev/null
-  t1=$(now)
-  pm=$(elapsed "$t0" "$t1")
-  line="$line, mpirun -n 2 $pm s (speed-up $(python3 -c "print(f'{$p1 / $pm:.2f}')")x)"
-fi
-echo "$line"
-python3 - "$TMP" <<'PY'
-import json, sys
-d = sys.argv[1]
-a, b = (json.load(open(f"{d}/{n}.json"))["front"] for n in ("p1", "p2"))
-print("fronts identical (serial, --jobs 2%s): %s" % (", mpi" if __import__("os").path.exists(f"{d}/pm.json") else "",
-      a == b and (not __import__("os").path.exists(f"{d}/pm.json") or a == json.load(open(f"{d}/pm.json"))["front"])))
-PY
+echo "| workload | ${builds[*]} |"
+echo "|---|$(for b in "${builds[@]}"; do printf -- '---|'; done)"
+row() { # label, key prefix
+  local line="| $1 |"
+  for b in "${builds[@]}"; do
+    # shellcheck disable=SC2086
+    if [ -n "${T[$2 $b${3:-}]:-}" ]; then line="$line $(median ${T[$2 $b${3:-}]}) s |"; else line="$line - |"; fi
+  done
+  echo "$line"
+}
+row "optimise min-overcut.ini (--jobs = cores)" oc " 0"
+row "optimise min-overcut.ini --jobs 1" oc " 1"
+row "--starts 2 --max-evaluations 30, --jobs 1" st " 1"
+row "--starts 2 --max-evaluations 30, --jobs 2" st " 2"
+row "pareto 8 points --jobs 2 (one run)" pareto
+row "16 x 16 batch of evaluations, 2 threads" batch
+for b in "${builds[@]}"; do
+  n=$(basename "$b")
+  echo "$b: min-overcut $(field "$TMP/oc-0-$n.json" "d['evaluations'], d['status'], d['best']['objective']['value']")," \
+    "--jobs 1 identical: $(python3 -c "import json; a, b = (json.load(open(f)) for f in ('$TMP/oc-0-$n.json', '$TMP/oc-1-$n.json')); print(a['best'] == b['best'] and a['evaluations'] == b['evaluations'])")," \
+    "pareto: $(field "$TMP/p-$n.json" "len(d['front']), d['evaluations']")"
+done
