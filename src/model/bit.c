@@ -33,5 +33,6 @@ void st_bit_forces(const st_stage *sm, double t, double z_tip, double phi_tip, d
   double W = pen > 0.0 ? p->k_c * pen : 0.0;
   double r = sm->d.r;
   *W_b = W;
-  *T_b = W * ((2.0 / 3.0) * r * st_bit_friction(p, phid_tip) + p->zeta * sqrt(r * sm->d.delta_c));
+  *T_b =
+      W * ((2.0 / 3.0) * r * st_bit_friction(p, phid_tip) + sm->d.torque_static); /* zeta sqrt(r delta_c) */
 }

@@ -41,6 +41,9 @@ sidetrack_status st_stage_init(st_stage *sm, const sidetrack_params *p, int stag
   sm->p = p;
   sm->stage = stage;
   st_derive(p, &sm->d);
+  /* Eq. 55's speed-independent term, once per stage instead of a sqrt per
+   * right-hand side (the same expression, so the same double) */
+  sm->d.torque_static = p->zeta * sqrt(sm->d.r * sm->d.delta_c);
   const st_derived *d = &sm->d;
   double seg[3] = {p->L1, p->L2, p->L3};
   double L = p->L1 + p->L2 + p->L3;

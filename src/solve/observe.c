@@ -55,7 +55,7 @@ void st_quantities(const st_stage *sm, double t, const double *y, double *q, dou
     double r = sm->d.r;
     double pen = st_bit_penetration(sm, t, z, phi);
     dW = pen > 0 ? p->k_c * (zd - sm->d.v0 - p->s0 * p->n_b * cos(p->n_b * phi) * phid) : 0.0;
-    double h = (2.0 / 3.0) * r * st_bit_friction(p, phid) + p->zeta * sqrt(r * sm->d.delta_c);
+    double h = (2.0 / 3.0) * r * st_bit_friction(p, phid) + sm->d.torque_static;
     dT = dW * h + W * (2.0 / 3.0) * r * bit_friction_deriv(p, phid) * acc;
   }
   q[j] = T;
