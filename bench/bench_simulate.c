@@ -20,6 +20,15 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
+
+/* CPU time of the whole process (all threads), s: on a loaded machine a
+ * steadier measure of the work than wall time */
+static double cpu_now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
 
 static int cmp(const void *a, const void *b) {
   double x = *(const double *)a, y = *(const double *)b;
@@ -46,6 +55,7 @@ int main(int argc, char **argv) {
   sidetrack_sim sim = sidetrack_sim_create();
   sidetrack_result res, res2;
   double *wall = calloc((size_t)reps, sizeof *wall), *wpar = calloc((size_t)reps, sizeof *wpar);
+  double *cpu = calloc((size_t)reps, sizeof *cpu);
   double *sw[3];
   for (int s = 0; s < 3; s++) sw[s] = calloc((size_t)reps, sizeof(double));
   for (int k = 0; k < nr; k++) {
@@ -53,12 +63,13 @@ int main(int argc, char **argv) {
     /* serial and parallel runs interleaved, so that a change of machine load hits both */
     for (int r = 0; r < reps; r++) {
       sidetrack_sim_set_stage_threads(sim, 1);
-      double t0 = st_now();
+      double t0 = st_now(), c0 = cpu_now();
       if (sidetrack_sim_run(sim, &p, &res) != SIDETRACK_OK) {
         fprintf(stderr, "bench_simulate: %s\n", sidetrack_sim_errmsg(sim));
         return 1;
       }
       wall[r] = st_now() - t0;
+      cpu[r] = cpu_now() - c0;
       for (int s = 0; s < 3; s++) sw[s][r] = res.stage[s].wall_s;
       sidetrack_sim_set_stage_threads(sim, 3);
       t0 = st_now();
@@ -74,6 +85,7 @@ int main(int argc, char **argv) {
     }
     qsort(wall, (size_t)reps, sizeof *wall, cmp);
     qsort(wpar, (size_t)reps, sizeof *wpar, cmp);
+    qsort(cpu, (size_t)reps, sizeof *cpu, cmp);
     printf("problem %s, method %s, rtol %g, atol %g, %d runs\n", path, sidetrack_method_name(p.method),
            p.rtol, p.atol, reps);
     printf("%-6s %8s %10s %12s %14s %10s\n", "stage", "steps", "rhs_evals", "median_ms", "bare_rhs_ns",
@@ -97,8 +109,8 @@ int main(int argc, char **argv) {
       printf("%-6d %8ld %10ld %12.3f %14.1f %10.2f%s\n", s + 1, res.stage[s].steps, res.stage[s].rhs_evals,
              med * 1e3, bare * 1e9, med / ((double)res.stage[s].rhs_evals * bare), acc == 12345.0 ? "!" : "");
     }
-    printf("three-stage evaluation, serial:   median %.3f ms (min %.3f, max %.3f)\n", wall[reps / 2] * 1e3,
-           wall[0] * 1e3, wall[reps - 1] * 1e3);
+    printf("three-stage evaluation, serial:   median %.3f ms (min %.3f, max %.3f), CPU %.3f ms\n",
+           wall[reps / 2] * 1e3, wall[0] * 1e3, wall[reps - 1] * 1e3, cpu[reps / 2] * 1e3);
     printf("three-stage evaluation, parallel: median %.3f ms (min %.3f, max %.3f); metrics identical\n\n",
            wpar[reps / 2] * 1e3, wpar[0] * 1e3, wpar[reps - 1] * 1e3);
   }
