@@ -22,9 +22,13 @@
  * Failures are captured per row (status FAILED, metrics NaN, the reason kept)
  * and never stop a batch. A journal that cannot be written stops it (EIO).
  *
- * Threads. Rows are dealt to `jobs` POSIX threads in index order, each with
- * its own simulator (own SUNContext); results are stored by row, so the
- * outcome does not depend on the number of threads or on timing (only the
+ * Threads. `jobs` is the whole thread budget: min(jobs, rows) workers take
+ * rows in index order, each with its own simulator (own SUNContexts), and
+ * a budget larger than the rows goes to the stages of each evaluation
+ * (jobs / workers stage threads, 1..3; sidetrack_sim_set_stage_threads),
+ * so workers x stage threads never exceed jobs. Results are stored by row
+ * and the stage threads are bit-identical to serial stages, so the outcome
+ * does not depend on the number of threads or on timing (only the
  * journal's id column does).
  *
  * Distributed runs. With set_ranks(rank, nranks, gather, ud) a run
@@ -55,6 +59,7 @@ struct sidetrack_batch_s {
   char keys[BATCH_MAXK][SIDETRACK_NAME_MAX];
   char digest[17];
   int jobs;
+  int stage_threads; /* per simulator, for the current run */
   int rank, nranks;
   sidetrack_allgather_fn gather;
   void *gather_ud;
@@ -272,6 +277,7 @@ static void eval_row(sidetrack_batch b, sidetrack_sim sim, size_t i) {
 static void *worker(void *arg) {
   sidetrack_batch b = arg;
   sidetrack_sim sim = b->eval ? NULL : sidetrack_sim_create();
+  if (sim) sidetrack_sim_set_stage_threads(sim, b->stage_threads);
   for (;;) {
     pthread_mutex_lock(&b->lock);
     size_t i = b->next;
@@ -327,8 +333,11 @@ sidetrack_status sidetrack_batch_run(sidetrack_batch b, size_t n, const double *
   b->stop = 0;
   b->todo = 0;
   for (size_t i = 0; i < n; i++) b->todo += (int)(i % (size_t)b->nranks) == b->rank;
-  unsigned nthreads = b->jobs > 0 ? (unsigned)b->jobs : st_ncores();
+  unsigned budget = b->jobs > 0 ? (unsigned)b->jobs : st_ncores();
+  unsigned nthreads = budget;
   if (nthreads > (unsigned long)b->todo) nthreads = b->todo > 0 ? (unsigned)b->todo : 1u;
+  unsigned per = budget / nthreads;
+  b->stage_threads = per > 3 ? 3 : (int)per;
   if (nthreads <= 1) {
     worker(b);
   } else {
