@@ -23,6 +23,7 @@ target_link_libraries(test_journal PRIVATE PkgConfig::SQLITE3)
 sidetrack_test(test_optimise)
 sidetrack_test(test_pareto)
 sidetrack_test(test_verify)
+sidetrack_test(test_physics)
 
 # Command-line behaviour: exit statuses, messages, no partial output.
 add_test(NAME cli_errors
