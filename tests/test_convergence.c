@@ -48,6 +48,9 @@ static void solve(sidetrack_method m, double rtol, double *v) {
 
 static double ref[NV];
 static const double PERIODS = 1000.0;
+/* README (design decisions): ERK and CVODE "agree on the paper case within
+ * 4e-7 relative" at rtol 1e-8; measured worst 3.98e-7 (-min w_C). */
+static const double README_ERK_CVODE = 4e-7;
 
 static int setup(void **state) {
   (void)state;
@@ -66,6 +69,11 @@ static void halving(void **state) {
                   PERIODS * rtol);
     assert_true(ea <= PERIODS * rtol);
     assert_true(eb <= PERIODS * rtol / 2);
+    /* and the error falls: DP5's global error is about proportional to
+     * rtol (measured ratios 0.40 .. 0.62 on halving); errors already at
+     * round-off (the |T_b| peak of the first microseconds, ~1e-15) are
+     * exempt */
+    if (ea > 1e-12) assert_true(eb < 0.8 * ea);
   }
 }
 
@@ -77,8 +85,8 @@ static void erk_vs_cvode(void **state) {
   for (int i = 0; i < NV; i++) {
     double d = fabs(e[i] - c[i]) / fabs(ref[i]);
     print_message("%-10s erk %.12g cvode %.12g rel diff %.2e (bound %.1e)\n", names[i], e[i], c[i], d,
-                  2 * PERIODS * rtol);
-    assert_true(d <= 2 * PERIODS * rtol);
+                  README_ERK_CVODE);
+    assert_true(d <= README_ERK_CVODE);
     assert_true(fabs(c[i] - ref[i]) / fabs(ref[i]) <= PERIODS * rtol);
   }
 }
