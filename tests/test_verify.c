@@ -70,7 +70,10 @@ static char *read_text(const char *path) {
 }
 
 /* A problem on the paper case; objectives and constraint as in the header. */
-static const char *write_problem(const char *name, int pareto, const char *extra) {
+/* The tolerances are set here, not inherited: the verify tolerance is
+ * max(1000 rtol, 1e-6), and the default rtol may change. extra: more
+ * [simulation] keys. */
+static const char *write_problem_rtol(const char *name, int pareto, const char *rtol, const char *extra) {
   const char *path = path_in(name);
   FILE *f = fopen(path, "w");
   assert_non_null(f);
@@ -78,10 +81,14 @@ static const char *write_problem(const char *name, int pareto, const char *extra
           "[problem]\nbase = %s/problems/paper.ini\n"
           "[design]\ntool.L2 = 0.2, 0.5, 0.25\ntool.L3 = 0.2, 0.5, 0.25\n"
           "[objective]\novercut_mm = minimize\n%s"
-          "[constraints]\nclearance_mm >= 0\n%s",
-          cwd, pareto ? "milling_time_h = minimize\n" : "", extra ? extra : "");
+          "[constraints]\nclearance_mm >= 0\n[simulation]\nrtol = %s\natol = 1e-12\n%s",
+          cwd, pareto ? "milling_time_h = minimize\n" : "", rtol, extra ? extra : "");
   fclose(f);
   return path;
+}
+
+static const char *write_problem(const char *name, int pareto, const char *extra) {
+  return write_problem_rtol(name, pareto, "1e-8", extra);
 }
 
 static sidetrack_problem load(const char *path) {
@@ -99,6 +106,10 @@ typedef struct {
   double shrink;  /* clearance -= shrink (duration / 0.2 s - 1) */
   int fail_cvode; /* the CVODE run fails */
   long calls;
+  /* the integration error: overcut *= 1 + k rtol, k by integrator, so
+   * the accuracy rows see an error that scales with rtol and differs
+   * between ERK and CVODE, as a real simulation's does */
+  double k_erk, k_cvode;
 } analytic;
 
 static sidetrack_status closed_form(void *ud, const sidetrack_params *p, double *m, long *steps, long *rhs,
@@ -113,7 +124,8 @@ static sidetrack_status closed_form(void *ud, const sidetrack_params *p, double 
   }
   double u = p->L2, v = p->L3, stretch = p->duration / 0.2 - 1.0;
   double f = 1000 * ((u - 0.30) * (u - 0.30) + (v - 0.45) * (v - 0.45));
-  m[sidetrack_metric_index("overcut_mm")] = f * (1.0 + a->grow * stretch);
+  double k = p->method == SIDETRACK_CVODE ? a->k_cvode : a->k_erk;
+  m[sidetrack_metric_index("overcut_mm")] = f * (1.0 + a->grow * stretch) * (1.0 + k * p->rtol);
   m[sidetrack_metric_index("clearance_mm")] = 1000 * (a->C - u - v) - a->shrink * stretch;
   if (a->pareto)
     m[sidetrack_metric_index("milling_time_h")] = 1000 * ((u - 0.45) * (u - 0.45) + (v - 0.30) * (v - 0.30));
@@ -171,7 +183,7 @@ static void verify_closed(const char *problem, analytic *a, double u, double v, 
 
 static void optimum_verifies(void **state) {
   (void)state;
-  analytic a = {0.70, 0, 0, 0, 0, 0};
+  analytic a = {0.70, 0, 0, 0, 0, 0, 0, 0};
   sidetrack_verify_report rep;
   verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.275, 0.425, 0, &rep);
   assert_true(rep.verified);
@@ -199,7 +211,7 @@ static void optimum_verifies(void **state) {
 
 static void moved_design_fails(void **state) {
   (void)state;
-  analytic a = {0.70, 0, 0, 0, 0, 0};
+  analytic a = {0.70, 0, 0, 0, 0, 0, 0, 0};
   sidetrack_verify_report rep;
   verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.30, 0.35, 0, &rep);
   assert_false(rep.verified);
@@ -221,7 +233,7 @@ static void moved_design_fails(void **state) {
 static void short_duration_fails(void **state) {
   (void)state;
   /* the maximum grows 1 % when the duration doubles: far above 3e-5 */
-  analytic a = {0.70, 0, 0.01, 0, 0, 0};
+  analytic a = {0.70, 0, 0.01, 0, 0, 0, 0, 0};
   sidetrack_verify_report rep;
   verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.275, 0.425, 0, &rep);
   assert_false(rep.verified);
@@ -235,7 +247,7 @@ static void short_duration_fails(void **state) {
 
   /* a minimum (the clearance) that shrinks with the duration fails too;
    * at the optimum the clearance is 0, judged on the floor scale 1e-6 */
-  analytic b = {0.70, 0, 0, 1e-3, 0, 0};
+  analytic b = {0.70, 0, 0, 1e-3, 0, 0, 0, 0};
   verify_closed(write_problem("opt.ini", 0, NULL), &b, 0.275, 0.425, 0, &rep);
   c = find_row(&rep, "long-duration", "clearance_mm");
   assert_non_null(c);
@@ -244,7 +256,7 @@ static void short_duration_fails(void **state) {
   sidetrack_verify_report_free(&rep);
 
   /* ... while a growing clearance is no sign of a short run */
-  analytic g = {0.70, 0, 0, -1.0, 0, 0};
+  analytic g = {0.70, 0, 0, -1.0, 0, 0, 0, 0};
   verify_closed(write_problem("opt.ini", 0, NULL), &g, 0.275, 0.425, 0, &rep);
   c = find_row(&rep, "long-duration", "clearance_mm");
   assert_non_null(c);
@@ -252,9 +264,65 @@ static void short_duration_fails(void **state) {
   sidetrack_verify_report_free(&rep);
 }
 
+/* The accuracy rows against an error that scales with rtol: at rtol 1e-8
+ * the tolerance is tol = 1e-5, the tight run (rtol 1e-10) differs from the
+ * reference by k (1e-8 - 1e-10) = 9.9e-9 k relative against 1.01 tol, so
+ * k = 1000 passes (9.90e-6) and k = 1030 fails (1.020e-5); the other
+ * integrator differs by (k_cvode - k_erk) 1e-8 against 2 tol: 1990 passes,
+ * 2010 fails. At rtol 1e-10 the floor 1e-6 rules: k (1e-10 - 1e-12) against
+ * 1.01e-6: 10 000 passes, 10 500 fails. */
+static void accuracy_rows_can_fail(void **state) {
+  (void)state;
+  struct {
+    const char *rtol;
+    double k_erk, k_cvode;
+    int tight_pass, other_pass;
+  } cases[] = {
+      {"1e-8", 500, 500, 1, 1},      {"1e-8", 1000, 1000, 1, 1}, {"1e-8", 1030, 1030, 0, 1},
+      {"1e-8", -1030, -1030, 0, 1},  {"1e-8", 0, 1990, 1, 1},    {"1e-8", 0, 2010, 1, 0},
+      {"1e-8", 500, -1600, 1, 0},    {"1e-8", 3000, 500, 0, 0},  {"1e-10", 10000, 10000, 1, 1},
+      {"1e-10", 10500, 10500, 0, 1}, {"1e-10", 0, 19000, 1, 1},  {"1e-10", 0, 21000, 1, 0},
+  };
+  for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+    analytic a = {0.70, 0, 0, 0, 0, 0, cases[i].k_erk, cases[i].k_cvode};
+    sidetrack_verify_report rep;
+    print_message("rtol %s, k_erk %g, k_cvode %g:\n", cases[i].rtol, a.k_erk, a.k_cvode);
+    verify_closed(write_problem_rtol("acc.ini", 0, cases[i].rtol, NULL), &a, 0.275, 0.425, 0, &rep);
+    assert_true(fabs(rep.tolerance - (cases[i].rtol[3] == '8' ? 1e-5 : 1e-6)) < 1e-20);
+    const sidetrack_verify_check *t = find_row(&rep, "tight-tolerance", "overcut_mm");
+    const sidetrack_verify_check *o = find_row(&rep, "other-integrator", "overcut_mm");
+    assert_non_null(t);
+    assert_non_null(o);
+    assert_int_equal(t->pass, cases[i].tight_pass);
+    assert_int_equal(o->pass, cases[i].other_pass);
+    assert_int_equal(count_rows(&rep, "same-settings", 1), 0);
+    assert_int_equal(count_rows(&rep, "long-duration", 1), 0);
+    assert_int_equal(rep.verified, cases[i].tight_pass && cases[i].other_pass);
+    sidetrack_verify_report_free(&rep);
+  }
+}
+
+/* The long-duration row of a maximum: growth up to 3 tol = 3e-5 relative
+ * passes, beyond fails; shrinking is no sign of a short run. */
+static void duration_row_threshold(void **state) {
+  (void)state;
+  double grow[] = {2.9e-5, 3.1e-5, -0.5};
+  int pass[] = {1, 0, 1};
+  for (int i = 0; i < 3; i++) {
+    analytic a = {0.70, 0, grow[i], 0, 0, 0, 0, 0};
+    sidetrack_verify_report rep;
+    verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.275, 0.425, 0, &rep);
+    const sidetrack_verify_check *c = find_row(&rep, "long-duration", "overcut_mm");
+    assert_non_null(c);
+    assert_int_equal(c->pass, pass[i]);
+    assert_int_equal(rep.verified, pass[i]);
+    sidetrack_verify_report_free(&rep);
+  }
+}
+
 static void failed_evaluation_is_a_failed_row(void **state) {
   (void)state;
-  analytic a = {0.70, 0, 0, 0, 1, 0};
+  analytic a = {0.70, 0, 0, 0, 1, 0, 0, 0};
   sidetrack_verify_report rep;
   verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.275, 0.425, 0, &rep);
   assert_false(rep.verified);
@@ -269,7 +337,7 @@ static void failed_evaluation_is_a_failed_row(void **state) {
 
 static void not_reproduced_fails(void **state) {
   (void)state;
-  analytic a = {0.70, 0, 0, 0, 0, 0};
+  analytic a = {0.70, 0, 0, 0, 0, 0, 0, 0};
   const char *problem = write_problem("opt.ini", 0, NULL);
   sidetrack_problem pb = load(problem);
   double x[2] = {0.275, 0.425}, m[32];
@@ -310,7 +378,7 @@ static void not_reproduced_fails(void **state) {
 
 static void front_points(void **state) {
   (void)state;
-  analytic a = {0.80, 1, 0, 0, 0, 0};
+  analytic a = {0.80, 1, 0, 0, 0, 0, 0, 0};
   const char *problem = write_problem("front.ini", 1, NULL);
   sidetrack_verify_report rep;
   /* on the Pareto segment: every neighbour trades one objective for the other */
@@ -346,7 +414,7 @@ static void front_points(void **state) {
 /* A design on an upper bound has no neighbour above it. */
 static void bound_sides_skipped(void **state) {
   (void)state;
-  analytic a = {1.0, 0, 0, 0, 0, 0};
+  analytic a = {1.0, 0, 0, 0, 0, 0, 0, 0};
   sidetrack_verify_report rep;
   verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.30, 0.45, 0, &rep);
   assert_true(rep.verified);
@@ -454,7 +522,7 @@ static void paper_design_real_simulator(void **state) {
 /* ------------------------------------------------------------ files */
 
 /* The short paper variant of the file tests (0.05 s per stage). */
-static const char *SHORT = "[simulation]\nduration = 0.05 s\n";
+static const char *SHORT = "duration = 0.05 s\n";
 
 static void real_metrics(const char *problem, const double *x, double *m) {
   sidetrack_problem pb = load(problem);
@@ -688,6 +756,8 @@ int main(void) {
       cmocka_unit_test(optimum_verifies),
       cmocka_unit_test(moved_design_fails),
       cmocka_unit_test(short_duration_fails),
+      cmocka_unit_test(accuracy_rows_can_fail),
+      cmocka_unit_test(duration_row_threshold),
       cmocka_unit_test(failed_evaluation_is_a_failed_row),
       cmocka_unit_test(not_reproduced_fails),
       cmocka_unit_test(front_points),
