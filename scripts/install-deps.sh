@@ -6,7 +6,7 @@ pkgs=(build-essential cmake pkg-config
       libsundials-dev libnlopt-dev libinih-dev libjansson-dev libgsl-dev
       libplplot-dev plplot-driver-cairo libsqlite3-dev sqlite3
       libcmocka-dev python3 valgrind libopenmpi-dev openmpi-bin clang libclang-rt-14-dev
-      clang-format cppcheck)
+      clang-format cppcheck strace time)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
