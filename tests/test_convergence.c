@@ -102,6 +102,8 @@ static void contact_erk_vs_cvode(void **state) {
     sidetrack_params p;
     sidetrack_params_preset(&p, "paper");
     p.Do = 0.2435;
+    p.rtol = 1e-8; /* the bound below is for rtol 1e-8 */
+    p.atol = 1e-12;
     p.method = (sidetrack_method)m;
     sidetrack_sim sim = sidetrack_sim_create();
     sidetrack_result r;

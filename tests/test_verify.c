@@ -188,7 +188,7 @@ static void optimum_verifies(void **state) {
   verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.275, 0.425, 0, &rep);
   assert_true(rep.verified);
   assert_string_equal(rep.active, "clearance_mm");
-  assert_true(fabs(rep.tolerance - 1e-5) < 1e-20); /* 1e3 x the paper's rtol 1e-8 */
+  assert_true(fabs(rep.tolerance - 1e-5) < 1e-20); /* 1e3 x the problem's rtol 1e-8 */
   assert_int_equal(count_rows(&rep, "same-settings", 0), sidetrack_metric_count());
   assert_int_equal(count_rows(&rep, "tight-tolerance", 0), 2); /* overcut, clearance */
   assert_int_equal(count_rows(&rep, "other-integrator", 0), 2);
@@ -509,7 +509,8 @@ static void paper_design_real_simulator(void **state) {
   assert_int_equal(count_rows(&rep, "perturbation", 0), 3 + 12);
   assert_non_null(find_row(&rep, "perturbation", "operation.speed +1%: overcut_mm"));
   assert_string_equal(rep.active, ""); /* clearance 13.27 >= 10, time 1.74 <= 2, width 184 >= 180 */
-  assert_true(fabs(rep.tolerance - 1e-5) < 1e-20);
+  /* max(1000 rtol, 1e-6) of the problem's rtol, whatever its default */
+  assert_true(fabs(rep.tolerance - fmax(1e3 * sidetrack_problem_params(pb)->rtol, 1e-6)) < 1e-20);
 
   const char *out = path_in("paper-verify.json");
   assert_int_equal(sidetrack_write_verify_json(out, &rep, msg, sizeof msg), SIDETRACK_OK);
