@@ -114,6 +114,11 @@ static void contact_invariants(void **state) {
   st_contact_force(p.k_p, p.c_p, p.mu_r, beta, r, 0.01, -0.01, 3.0, 2.0, 100.0, &c);
   assert_true(c.delta < 0);
   assert_true(c.Fx == 0 && c.Fy == 0 && c.Fn == 0 && c.Ft == 0 && c.T == 0);
+  /* 10 um inside, moving out at 2 m/s: k_p delta + c_p v_n = -1e3 + 1e4 N
+   * would be positive, but there is no contact yet */
+  st_contact_force(p.k_p, p.c_p, p.mu_r, beta, r, 0, beta - 1e-5, 0, 2.0, 100.0, &c);
+  assert_true(c.delta < 0);
+  assert_true(c.Fx == 0 && c.Fy == 0 && c.Fn == 0 && c.Ft == 0 && c.T == 0);
 
   /* without friction the force points along -n (the radius), whatever the
    * velocity; F_n >= 0 always, = 0 when separating fast */
