@@ -11,6 +11,9 @@
 #   -k PATTERN   only the mutations whose "FILE: description" contains PATTERN
 #   MUTATE_JOBS  build parallelism (default 2)
 #   MUTATE_KEEP=1  keep the scratch tree (its path is printed)
+#   MUTATE_ALL=1   run every test of the subset on each mutation and list
+#                  all the tests that kill it (slower; shows which tests
+#                  see which wrong line)
 # Takes about 15-25 min for the whole list on 2 cores.
 set -u
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
@@ -42,20 +45,23 @@ build() { cmake --build "$TREE/build" -j"$JOBS" --target "${TARGETS[@]}" >"$SCRA
 
 # run the subset; prints the first failing test and returns 1, or returns 0
 run_suite() {
-  local t
+  local t killers=""
   for t in "${TESTS[@]}"; do
     if ! (cd "$TREE" && timeout 300 "build/tests/$t" >"$SCRATCH/$t.log" 2>&1); then
-      echo "$t"
-      return 1
+      killers="$killers${killers:+,}$t"
+      [ "${MUTATE_ALL:-0}" = 1 ] || break
     fi
   done
-  for t in "${CLI_TESTS[@]}"; do
-    if ! (cd "$TREE" && timeout 300 bash "tests/$t.sh" "$TREE/build/sidetrack" "$TREE" >"$SCRATCH/$t.log" 2>&1); then
-      echo "$t"
-      return 1
-    fi
-  done
-  return 0
+  if [ -z "$killers" ] || [ "${MUTATE_ALL:-0}" = 1 ]; then
+    for t in "${CLI_TESTS[@]}"; do
+      if ! (cd "$TREE" && timeout 300 bash "tests/$t.sh" "$TREE/build/sidetrack" "$TREE" >"$SCRATCH/$t.log" 2>&1); then
+        killers="$killers${killers:+,}$t"
+      fi
+    done
+  fi
+  [ -z "$killers" ] && return 0
+  echo "$killers"
+  return 1
 }
 
 cmake -S "$TREE" -B "$TREE/build" -DCMAKE_BUILD_TYPE=Release >"$SCRATCH/cmake.log" 2>&1 || {
@@ -71,7 +77,7 @@ if failed=$(run_suite); then
   echo "# unmutated tree: the fast suite passes"
 else
   echo "mutate.sh: the unmutated tree fails $failed; fix that first" >&2
-  tail -n 20 "$SCRATCH/$failed.log" >&2
+  tail -n 20 "$SCRATCH/${failed%%,*}.log" >&2
   exit 2
 fi
 
