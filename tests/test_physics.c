@@ -370,12 +370,9 @@ static void stick_slip_closed_form(void **state) {
  * ~ 3e4 rad/s) give (omega h)^2/8 = 5e-8. Bound: 2e-6 relative. A missed
  * refinement between the Lobatto nodes (2-3 us apart) costs ~1e-4. The
  * mean WOB equals the trapezoid rule on the grid within (omega h)^2/12. */
-static void observer_against_series(void **state) {
-  (void)state;
-  sidetrack_params p = paper();
-  p.duration = 0.003;
-  p.output_step = 2e-8;
-  for (int s = 1; s <= 3; s++) {
+static void observe_stage(const sidetrack_params *pp, int s, int all) {
+  sidetrack_params p = *pp;
+  {
     sidetrack_sim sim = sidetrack_sim_create();
     assert_int_equal(sidetrack_sim_set_record(sim, 1), SIDETRACK_OK);
     sidetrack_result r;
@@ -405,16 +402,34 @@ static void observer_against_series(void **state) {
         s, st->tip_max_speed, wmax, st->tip_min_speed, wmin, st->max_abs_bit_torque, tmax, st->mean_wob,
         wint / p.duration);
     const double e = 2e-6;
-    assert_true(st->tip_max_speed >= wmax && st->tip_max_speed <= wmax + e * fabs(wmax));
-    assert_true(st->tip_min_speed <= wmin && st->tip_min_speed >= wmin - e * fabs(wmin));
-    assert_true(st->max_abs_bit_torque >= tmax && st->max_abs_bit_torque <= tmax * (1 + e));
+    if (all) {
+      assert_true(st->tip_max_speed >= wmax && st->tip_max_speed <= wmax + e * fabs(wmax));
+      assert_true(st->tip_min_speed <= wmin && st->tip_min_speed >= wmin - e * fabs(wmin));
+      assert_true(st->max_abs_bit_torque >= tmax && st->max_abs_bit_torque <= tmax * (1 + e));
+    }
     for (int i = 0; i < nf; i++) {
       assert_true(st->nodes[i].max_abs_x >= xmax[i] && st->nodes[i].max_abs_x <= xmax[i] * (1 + e));
       assert_true(st->nodes[i].max_radius >= rmax[i] && st->nodes[i].max_radius <= rmax[i] * (1 + e));
     }
-    CLOSE(st->mean_wob, wint / p.duration, 1e-8);
+    if (all) CLOSE(st->mean_wob, wint / p.duration, 1e-8);
     sidetrack_sim_destroy(sim);
   }
+}
+
+static void observer_against_series(void **state) {
+  (void)state;
+  sidetrack_params p = paper();
+  p.duration = 0.003;
+  p.output_step = 2e-8;
+  for (int s = 1; s <= 3; s++) observe_stage(&p, s, 1);
+  /* The paper case swings +x (the unbalance pushes along (cos phi, sin phi)
+   * with phi near 0 when phi' peaks). With the top held at phi_t0 = pi the
+   * nodes swing through phi = pi at full speed and the largest |x| is on
+   * the -x side (about -52 mm against +11 mm, deep in the casing): max |x|
+   * must see it. */
+  p.flags = SIDETRACK_TOP_FIXED;
+  p.phi_t0 = M_PI;
+  for (int s = 1; s <= 2; s++) observe_stage(&p, s, 0);
 }
 
 int main(void) {

@@ -227,7 +227,12 @@ sidetrack_status st_integ_run(st_integ *ig, const st_stage *sm, const double *y0
     if (flag == ARK_ROOT_RETURN /* == CV_ROOT_RETURN */) {
       stats->roots++;
       if (t < T) {
-        if (restart(ig, t, 0) != 0) {
+        /* set the stop time again after the restart: ERKStepReset drops
+         * it (SUNDIALS 6.4), and the steps after a switch then ran past T,
+         * so the maxima were taken over more than [0, T] (test_physics,
+         * observer_against_series, the top held at phi_t0 = pi) */
+        if (restart(ig, t, 0) != 0 || (ig->method == SIDETRACK_ERK ? ERKStepSetStopTime(ig->mem, T)
+                                                                   : CVodeSetStopTime(ig->mem, T)) != 0) {
           st_msg(msg, msglen, "stage %d: restart failed at t = %.6g s: %s", sm->stage, t, ig->err);
           st = SIDETRACK_ESOLVER;
           break;
