@@ -354,6 +354,14 @@ static void stick_slip_closed_form(void **state) {
   CLOSE(r.stage[2].tip_min_speed, 3.14 - amp, 1e-8);
   CLOSE((r.stage[2].tip_max_speed - r.stage[2].tip_min_speed) / (2 * 3.14), 222.80256034664191, 1e-8);
   assert_true(r.stage[2].max_abs_bit_torque == 0 && r.stage[2].mean_wob == 0);
+  /* stopped at T = 0.3 ms, before the first quarter period (0.392 ms): the
+   * speed still rises, its maximum is theta + phi_t0 omega sin(omega T) at
+   * the end of the run and its minimum theta at the start (no interior
+   * extremum: the end points count) */
+  p.duration = 3e-4;
+  assert_int_equal(sidetrack_sim_run_stage(sim, &p, 3, &r), SIDETRACK_OK);
+  CLOSE(r.stage[2].tip_max_speed, 3.14 + amp * sin(om * 3e-4), 1e-8);
+  CLOSE(r.stage[2].tip_min_speed, 3.14, 1e-12);
   sidetrack_sim_destroy(sim);
 }
 
