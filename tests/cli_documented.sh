@@ -116,13 +116,21 @@ PY"
 "$BIN" journal "$TMP/o.sqlite" --csv - >"$TMP/o2.csv" 2>/dev/null
 check "journal --csv - writes the same CSV to stdout" "cmp -s '$TMP/o.csv' '$TMP/o2.csv'"
 
-# ---- PRAGMA synchronous=FULL: WAL commits are fsynced (with NORMAL they are not)
+# ---- PRAGMA synchronous=FULL: every WAL commit (one per evaluation) is
+# fsynced; with NORMAL only checkpoints are (measured: FULL 9 + N calls for
+# N evaluations, NORMAL 8 whatever N). The setting belongs to the connection,
+# so it cannot be read back from the file afterwards: count the syscalls.
 if command -v strace >/dev/null 2>&1; then
-  strace -f -qq -e trace=fsync,fdatasync -o "$TMP/strace.out" \
-    "$BIN" optimise "$Q" --max-evaluations 4 --journal "$TMP/s.sqlite" --quiet >/dev/null 2>&1
-  nsync=$(grep -c 'sync(' "$TMP/strace.out")
-  check "journal commits are fsynced: $nsync fsync/fdatasync calls for 4 evaluations" "[ '$nsync' -ge 4 ]"
-  check "the journal is in WAL mode" "[ \"\$(sqlite3 '$TMP/s.sqlite' 'PRAGMA journal_mode')\" = wal ]"
+  nsync() { # N: fsync/fdatasync calls of an optimise run with N evaluations
+    strace -f -qq -e trace=fsync,fdatasync -o "$TMP/strace$1.out" \
+      "$BIN" optimise "$Q" --max-evaluations "$1" --journal "$TMP/s$1.sqlite" --quiet >/dev/null 2>&1
+    grep -c 'sync(' "$TMP/strace$1.out"
+  }
+  s4=$(nsync 4)
+  s8=$(nsync 8)
+  check "journal commits are fsynced: $s4 calls for 4 evaluations, $s8 for 8 (>= 1 more per evaluation)" \
+    "[ \$((s8 - s4)) -ge 4 ]"
+  check "the journal is in WAL mode" "[ \"\$(sqlite3 '$TMP/s4.sqlite' 'PRAGMA journal_mode')\" = wal ]"
 else
   bad "strace not installed (scripts/install-deps.sh)"
 fi
