@@ -24,6 +24,8 @@ sidetrack_test(test_optimise)
 sidetrack_test(test_pareto)
 sidetrack_test(test_verify)
 sidetrack_test(test_batch)
+sidetrack_test(test_physics)
+sidetrack_test(test_baseline)
 
 # Command-line behaviour: exit statuses, messages, no partial output.
 add_test(NAME cli_errors
@@ -48,4 +50,7 @@ add_test(NAME shipped_results
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_conventions
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_conventions.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_documented
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_documented.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
