@@ -23,6 +23,7 @@ pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
+pkg_check_modules(NETTLE REQUIRED IMPORTED_TARGET nettle)
 
 # Results must not depend on FMA contraction (reproducibility across builds).
 set(SIDETRACK_WARNINGS -Wall -Wextra -Wshadow -Wconversion -ffp-contract=off)
@@ -74,7 +75,7 @@ target_compile_options(libsidetrack PRIVATE ${SIDETRACK_WARNINGS})
 target_link_libraries(libsidetrack
   PRIVATE SUNDIALS::arkode_shared SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
-          PkgConfig::INIH PkgConfig::JANSSON PkgConfig::GSL PkgConfig::PLPLOT PkgConfig::SQLITE3 NLopt::nlopt
+          PkgConfig::INIH PkgConfig::JANSSON PkgConfig::GSL PkgConfig::PLPLOT PkgConfig::SQLITE3 PkgConfig::NETTLE NLopt::nlopt
   PUBLIC m Threads::Threads)
 add_library(sidetrack::sidetrack ALIAS libsidetrack)
 

@@ -31,17 +31,18 @@ extern "C" {
 
 typedef enum {
   SIDETRACK_OK = 0,
-  SIDETRACK_EINVAL,    /* invalid argument or parameter value */
-  SIDETRACK_ESYNTAX,   /* malformed problem-file line or value */
-  SIDETRACK_EKEY,      /* unknown key or section, missing section */
-  SIDETRACK_EUNIT,     /* unknown unit, or a unit of the wrong dimension */
-  SIDETRACK_EGEOMETRY, /* impossible geometry (tool wider than casing, ...) */
-  SIDETRACK_EDOMAIN,   /* argument outside a function's domain */
-  SIDETRACK_EIO,       /* file could not be read or written */
-  SIDETRACK_ENOMEM,    /* allocation failed */
-  SIDETRACK_ESOLVER,   /* the time integrator failed */
-  SIDETRACK_ESTEPS,    /* the step budget (simulation.max_steps) ran out */
-  SIDETRACK_ENONFINITE /* NaN or infinity in the state or a result */
+  SIDETRACK_EINVAL,      /* invalid argument or parameter value */
+  SIDETRACK_ESYNTAX,     /* malformed problem-file line or value */
+  SIDETRACK_EKEY,        /* unknown key or section, missing section */
+  SIDETRACK_EUNIT,       /* unknown unit, or a unit of the wrong dimension */
+  SIDETRACK_EGEOMETRY,   /* impossible geometry (tool wider than casing, ...) */
+  SIDETRACK_EDOMAIN,     /* argument outside a function's domain */
+  SIDETRACK_EIO,         /* file could not be read or written */
+  SIDETRACK_ENOMEM,      /* allocation failed */
+  SIDETRACK_ESOLVER,     /* the time integrator failed */
+  SIDETRACK_ESTEPS,      /* the step budget (simulation.max_steps) ran out */
+  SIDETRACK_ENONFINITE,  /* NaN or infinity in the state or a result */
+  SIDETRACK_EINTERRUPTED /* stopped by sidetrack_interrupt() (a signal) */
 } sidetrack_status;
 
 /* A short constant description of a status ("unknown key", ...). */
@@ -97,6 +98,7 @@ typedef struct {
   sidetrack_method method;    /* simulation.method: erk | cvode */
   sidetrack_lateral lateral;  /* simulation.lateral_stiffness: beam | paper */
   unsigned flags;             /* SIDETRACK_NO_* switches; 0 for the model */
+  double max_wall_time;       /* simulation.max_wall_time: wall-clock budget per simulation [s], 0 = none */
 } sidetrack_params;
 
 /* Named presets: "paper" (MODEL 8 defaults, the paper's case). */
@@ -583,6 +585,44 @@ sidetrack_status sidetrack_verify_file(const char *result_json, long point, side
 void sidetrack_verify_report_free(sidetrack_verify_report *rep);
 sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_verify_report *rep, char *msg,
                                              size_t msglen);
+
+/* ------------------------------------- limits, signals, outputs (issue 10) */
+
+/* Ask every running simulation of the process to stop at its next
+ * integrator step (it returns SIDETRACK_EINTERRUPTED, which an optimisation
+ * never journals) and every optimisation to stop after it. Async-signal-safe:
+ * meant for a SIGINT/SIGTERM handler. The flag stays set until cleared. */
+void sidetrack_interrupt(void);
+void sidetrack_interrupt_clear(void);
+int sidetrack_interrupted(void);
+/* Bounds checked before anything runs: simulation.max_steps at most 2^53;
+ * a recorded series (--csv, --plot) at most this many rows per stage
+ * (simulation.duration / simulation.output_step + 1): 1e6 rows are 184 MB
+ * of stage-1 data in memory and about 390 MB of CSV. */
+#define SIDETRACK_MAX_STEPS_LIMIT 9007199254740992.0
+#define SIDETRACK_MAX_SERIES_ROWS 1000000.0
+/* Remove every temporary output file the library has open (async-signal-safe;
+ * for a handler that then _exits). */
+void sidetrack_remove_temporaries(void);
+/* Would an output path be accepted (see the output policy in the README):
+ * "-", a new name, a regular file or a character device, not an input of
+ * this process? OK, or EINVAL/EIO with "PATH: reason" in msg. */
+sidetrack_status sidetrack_output_check(const char *path, char *msg, size_t msglen);
+
+/* Reproducibility: the --set assignments applied to a problem, in order
+ * ("tool.L2=250 mm", as given), and the files read by the last load in
+ * loading order (the problem file, its base, ...) with the SHA-256 of each
+ * one's content (64 hex digits, what sha256sum prints). */
+size_t sidetrack_problem_noverrides(const sidetrack_problem pb);
+const char *sidetrack_problem_override(const sidetrack_problem pb, size_t i);
+size_t sidetrack_problem_nfiles(const sidetrack_problem pb);
+const char *sidetrack_problem_file(const sidetrack_problem pb, size_t i);
+const char *sidetrack_problem_file_sha256(const sidetrack_problem pb, size_t i);
+
+/* `sidetrack journal FILE --csv PATH`: export to a path through the output
+ * layer ("-": standard output). */
+sidetrack_status sidetrack_journal_export_path(sidetrack_journal j, const char *path, int csv, char *msg,
+                                               size_t msglen);
 
 #ifdef __cplusplus
 }

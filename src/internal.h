@@ -26,23 +26,60 @@ const char *st_dim_name(sidetrack_dim d);
 /* Monotonic wall clock [s]. */
 double st_now(void);
 
-/* Write a file atomically: open "path.tmp.PID", the caller writes, then
- * st_atomic_commit() renames it over path (or st_atomic_abort() removes it). */
+/* The output layer (util.c; policy at the top of util.c): write a file
+ * atomically: "path.tmp.PID" beside it, the caller writes, then
+ * st_atomic_commit() renames it over path (or st_atomic_abort() removes it).
+ * "-" is standard output and a character device is written directly; an
+ * input of the process, a directory, FIFO, socket or block device is refused. */
 typedef struct {
   FILE *f;
   char tmp[4096];
-  char path[4096];
-  int is_stdout;
+  char path[4096];  /* where the data goes (a symbolic link resolved) */
+  char shown[4096]; /* the path as given, for messages */
+  int is_stdout, direct;
+  int slot; /* in the table of temporaries, -1 if none */
 } st_atomic_file;
 sidetrack_status st_atomic_open(st_atomic_file *af, const char *path, char *msg, size_t msglen);
 sidetrack_status st_atomic_commit(st_atomic_file *af, char *msg, size_t msglen);
 void st_atomic_abort(st_atomic_file *af);
+/* A failed write: message with errno, abort; returns SIDETRACK_EIO. */
+sidetrack_status st_atomic_write_error(st_atomic_file *af, char *msg, size_t msglen);
+/* Check an output path (not "-"): resolved gets the file to write (a link
+ * followed), direct = 1 for a character device. */
+sidetrack_status st_output_check(const char *path, char *resolved, size_t rn, int *direct, char *msg,
+                                 size_t msglen);
+/* A temporary file of another writer (plot.c), removed by
+ * sidetrack_remove_temporaries(); returns a slot (or -1) for release. */
+int st_temp_register(const char *path);
+void st_temp_release(int slot);
+
+/* Inputs: open a file for reading with O_NONBLOCK (a FIFO never blocks),
+ * refuse what is not a regular file ("cannot open: ...", "cannot read: is a
+ * FIFO, not a regular file"), note it as an input of the process (outputs
+ * may not replace it). */
+struct stat;
+sidetrack_status st_open_input(const char *path, int *fd, struct stat *sb, char *why, size_t whylen);
+void st_input_note(const char *path, const struct stat *sb);
+const char *st_file_kind(unsigned mode);
+
+/* Interrupt and wall-clock guard of the simulation running on this thread:
+ * st_guard_begin at the start of a simulation (simulate.c), st_guard_check
+ * once per integrator step (integrate.c): SIDETRACK_EINTERRUPTED after
+ * sidetrack_interrupt(), SIDETRACK_ESTEPS past simulation.max_wall_time. */
+void st_guard_begin(double max_wall_time);
+sidetrack_status st_guard_check(int stage, double t, double T, char *msg, size_t msglen);
 
 /* Write text and a newline to path atomically ("-": standard output). */
 sidetrack_status st_write_text(const char *path, const char *text, char *msg, size_t msglen);
 
 /* mkdir -p; EIO with the reason in msg. */
 sidetrack_status st_mkdirs(const char *dir, char *msg, size_t msglen);
+
+/* journal.c: the objective and constraint definitions a journal's
+ * objective/feasible columns were computed with ("minimize overcut_mm;
+ * clearance_mm >= 10"): recorded on first use; a journal holding rows
+ * computed for other definitions is refused (EINVAL, message in msg). */
+sidetrack_status st_journal_definitions(sidetrack_journal j, const char *defs, char *msg, size_t msglen);
 
 /* Read access to an optimiser's definition (optimise.c), for output.c. */
 size_t st_opt_nconstraints(const sidetrack_opt opt);
@@ -52,6 +89,7 @@ const sidetrack_objective *st_opt_objective(const sidetrack_opt opt);
 const char *st_opt_algorithm(const sidetrack_opt opt);
 unsigned long st_opt_seed(const sidetrack_opt opt);
 const char *st_opt_journal(const sidetrack_opt opt);
+void st_opt_definitions(const sidetrack_opt opt, char *buf, size_t n);
 
 /* Hooks of optimise.c for pareto.c: a weighted objective (f = sum w_k
  * m_k / scale_k, minimised; signs in w), an extra (epsilon) constraint, a

@@ -1,7 +1,7 @@
 /*
  * cli.c -- helpers shared by the command files (cli.h).
  */
-#define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700
 #include "cli.h"
 
 #include <errno.h>
@@ -14,14 +14,130 @@
 #include <time.h>
 #include <unistd.h>
 
+static int g_failed = 0; /* a message was printed: cli_finish adds none */
+
 int cli_fail(int code, const char *msg) {
-  fprintf(stderr, "sidetrack: %s\n", msg);
+  /* one line always: control characters of paths and values (newlines,
+   * terminal escapes) are written as \n, \t, \r or \xNN */
+  char buf[4096];
+  size_t o = 0;
+  const char *m = msg && msg[0] ? msg : "failed (no reason given)";
+  for (const unsigned char *c = (const unsigned char *)m; *c && o + 5 < sizeof buf; c++) {
+    if (*c >= 0x20 && *c != 0x7f) {
+      buf[o++] = (char)*c;
+    } else if (*c == '\n' || *c == '\t' || *c == '\r') {
+      buf[o++] = '\\';
+      buf[o++] = *c == '\n' ? 'n' : *c == '\t' ? 't' : 'r';
+    } else {
+      o += (size_t)snprintf(buf + o, sizeof buf - o, "\\x%02x", *c);
+    }
+  }
+  buf[o] = '\0';
+  fprintf(stderr, "sidetrack: %s\n", buf);
+  g_failed = 1;
   return code;
+}
+
+/* ---- signals (issue 10) */
+
+static volatile sig_atomic_t g_signal = 0; /* the first signal received */
+
+static void on_signal(int sig) {
+  if (g_signal) { /* the second: leave at once, removing temporaries */
+    sidetrack_remove_temporaries();
+    _exit(128 + g_signal);
+  }
+  g_signal = sig;
+  sidetrack_interrupt(); /* running simulations stop within a step, studies after it */
+}
+
+void cli_install_signals(void) {
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, NULL);
+  sigaction(SIGTERM, &sa, NULL);
+  sigaction(SIGHUP, &sa, NULL);
+  /* past RLIMIT_FSIZE a write fails with EFBIG (and the output layer
+   * removes its temporary) instead of the process dying with a core */
+  signal(SIGXFSZ, SIG_IGN);
+}
+
+int cli_interrupted(void) { return g_signal != 0 || sidetrack_interrupted(); }
+
+int cli_interrupt_code(void) { return g_signal ? 128 + g_signal : 130; }
+
+int cli_status_code(sidetrack_status st) {
+  switch (st) {
+    case SIDETRACK_OK:
+      return 0;
+    case SIDETRACK_EINTERRUPTED:
+      return cli_interrupt_code();
+    case SIDETRACK_ESOLVER:
+    case SIDETRACK_ESTEPS:
+    case SIDETRACK_ENONFINITE:
+    case SIDETRACK_ENOMEM:
+    case SIDETRACK_EDOMAIN:
+      return EXIT_FAIL;
+    default:
+      return EXIT_USAGE;
+  }
+}
+
+int cli_finish(int code) {
+  errno = 0;
+  if (fflush(stdout) != 0 || ferror(stdout)) {
+    char msg[256];
+    snprintf(msg, sizeof msg, "standard output: write error: %s", errno ? strerror(errno) : "I/O error");
+    if (!g_failed) cli_fail(EXIT_USAGE, msg);
+    return code ? code : EXIT_USAGE;
+  }
+  return code;
+}
+
+/* Same file (device and inode when both exist, else the same directory
+ * and name)? */
+static int same_file(const char *a, const char *b) {
+  struct stat sa, sb;
+  if (stat(a, &sa) == 0 && stat(b, &sb) == 0) return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+  if (strcmp(a, b) == 0) return 1;
+  char da[4096], db[4096];
+  const char *ba = strrchr(a, '/'), *bb = strrchr(b, '/');
+  snprintf(da, sizeof da, "%.*s", ba ? (int)(ba - a) + 1 : 1, ba ? a : ".");
+  snprintf(db, sizeof db, "%.*s", bb ? (int)(bb - b) + 1 : 1, bb ? b : ".");
+  if (strcmp(ba ? ba + 1 : a, bb ? bb + 1 : b) != 0) return 0;
+  char *ra = realpath(da, NULL), *rb = realpath(db, NULL);
+  int same = ra && rb && strcmp(ra, rb) == 0;
+  free(ra), free(rb);
+  return same;
+}
+
+int probe_distinct(const char *out, const char *in, char *msg, size_t n) {
+  if (!out || !in || strcmp(out, "-") == 0 || !same_file(out, in)) return 0;
+  snprintf(msg, n, "%.1000s: cannot write: it is the same file as the input %.1000s", out, in);
+  return -1;
+}
+
+int probe_journal(const char *journal, char *msg, size_t n) {
+  if (journal && !journal[0]) {
+    snprintf(msg, n, "--journal: empty path (give a file name)");
+    return -1;
+  }
+  return 0;
 }
 
 int probe_file(const char *path, char *msg, size_t n) {
   if (strcmp(path, "-") == 0) return 0;
+  if (!path[0]) {
+    snprintf(msg, n, "empty output path (give a file name or -)");
+    return -1;
+  }
+  /* the output layer's own checks: an input, a FIFO, a device (written
+   * directly, nothing to probe) */
   struct stat sb;
+  if (sidetrack_output_check(path, msg, n) != SIDETRACK_OK) return -1;
+  if (stat(path, &sb) == 0 && S_ISCHR(sb.st_mode)) return 0;
   if (stat(path, &sb) == 0 && S_ISDIR(sb.st_mode)) {
     snprintf(msg, n, "%s: is a directory, not a file", path);
     return -1;
@@ -40,6 +156,10 @@ int probe_file(const char *path, char *msg, size_t n) {
 
 int probe_dir(const char *dir, char *msg, size_t n) {
   char path[4096];
+  if (!dir[0]) {
+    snprintf(msg, n, "empty output directory name");
+    return -1;
+  }
   snprintf(path, sizeof path, "%s", dir);
   for (;;) {
     struct stat sb;

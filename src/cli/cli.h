@@ -26,6 +26,23 @@ int cli_fail(int code, const char *msg);
  * created: 0 ok, -1 with the reason in msg. */
 int probe_file(const char *path, char *msg, size_t n);
 int probe_dir(const char *dir, char *msg, size_t n);
+/* Hostile paths (issue 10): an output that names the input in (-1 with
+ * "OUT: cannot write: it is the same file as the input IN"), an empty
+ * --journal. */
+int probe_distinct(const char *out, const char *in, char *msg, size_t n);
+int probe_journal(const char *journal, char *msg, size_t n);
+/* Signals: SIGINT, SIGTERM, SIGHUP: the first stops the running simulation
+ * within one integrator step and the study after it (exit 128 + signal:
+ * 130 for Ctrl-C); the second removes the temporaries and exits at once.
+ * SIGXFSZ is ignored: a write past RLIMIT_FSIZE fails with EFBIG. */
+void cli_install_signals(void);
+int cli_interrupted(void);
+int cli_interrupt_code(void);
+/* The exit code of a library status: 0, 1 (the simulation failed), 2 (bad
+ * input, output paths), 128 + signal (interrupted). */
+int cli_status_code(sidetrack_status st);
+/* At exit: standard output flushed and checked (a full disk is exit 2). */
+int cli_finish(int code);
 /* Load PROBLEM and apply every "--set KEY=VALUE" of argv; then validate
  * (study = 1: the whole problem, 0: the model values only). */
 int load_problem(sidetrack_problem pb, const char *problem, int argc, char **argv, int study);

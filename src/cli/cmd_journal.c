@@ -35,25 +35,8 @@ int cmd_journal(int argc, char **argv) {
   if (sidetrack_journal_open_read(&j, path, msg, sizeof msg) != SIDETRACK_OK)
     return cli_fail(EXIT_USAGE, msg);
   int code = 0;
-  if (csv && strcmp(csv, "-") != 0) {
-    char tmp[4200];
-    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", csv, (long)getpid());
-    FILE *f = fopen(tmp, "w");
-    if (!f) {
-      snprintf(msg, sizeof msg, "%s: cannot write: %s", csv, strerror(errno));
-      code = cli_fail(EXIT_USAGE, msg);
-    } else if (sidetrack_journal_export(j, f, 1, msg, sizeof msg) != SIDETRACK_OK) {
-      fclose(f);
-      remove(tmp);
-      code = cli_fail(EXIT_FAIL, msg);
-    } else if (fclose(f) != 0 || rename(tmp, csv) != 0) {
-      remove(tmp);
-      snprintf(msg, sizeof msg, "%s: cannot write: %s", csv, strerror(errno));
-      code = cli_fail(EXIT_USAGE, msg);
-    }
-  } else if (sidetrack_journal_export(j, stdout, csv != NULL, msg, sizeof msg) != SIDETRACK_OK) {
-    code = cli_fail(EXIT_FAIL, msg);
-  }
+  sidetrack_status st = sidetrack_journal_export_path(j, csv ? csv : "-", csv != NULL, msg, sizeof msg);
+  if (st != SIDETRACK_OK) code = cli_fail(cli_status_code(st), msg); /* a malformed row is bad input: 2 */
   sidetrack_journal_close(j);
   return code;
 }

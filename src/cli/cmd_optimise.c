@@ -14,13 +14,6 @@
 #include <time.h>
 #include <unistd.h>
 
-static sidetrack_opt g_opt; /* for the SIGINT handler */
-
-static void on_sigint(int sig) {
-  (void)sig;
-  sidetrack_opt_stop(g_opt);
-}
-
 static void print_opt_summary(FILE *f, const sidetrack_problem pb, const sidetrack_opt_result *r,
                               const char *algorithm, const char *journal) {
   const sidetrack_objective *ob = sidetrack_problem_objective(pb, 0);
@@ -128,7 +121,8 @@ int cmd_optimise(int argc, char **argv) {
     snprintf(jpath, sizeof jpath, "%s", journal);
   else
     default_journal(problem, json, jpath, sizeof jpath);
-  if (json && probe_file(json, msg, sizeof msg) != 0) {
+  if ((json && probe_file(json, msg, sizeof msg) != 0) || probe_journal(journal, msg, sizeof msg) != 0 ||
+      (json && probe_distinct(json, jpath, msg, sizeof msg) != 0)) {
     code = cli_fail(EXIT_USAGE, msg);
     goto done;
   }
@@ -153,19 +147,12 @@ int cmd_optimise(int argc, char **argv) {
   progress_state ps = {isatty(2) && !quiet, {0, 0}, ""};
   clock_gettime(CLOCK_MONOTONIC, &ps.t0);
   sidetrack_opt_set_progress(opt, on_progress, &ps);
-  g_opt = opt;
-  struct sigaction sa, old;
-  memset(&sa, 0, sizeof sa);
-  sa.sa_handler = on_sigint;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, &old);
-  sidetrack_opt_result res;
+  sidetrack_opt_result res; /* Ctrl-C: cli_install_signals (main.c) */
   sidetrack_status st = sidetrack_opt_run(opt, &res);
-  sigaction(SIGINT, &old, NULL);
   if (ps.live) fputc('\n', stderr);
   if (st != SIDETRACK_OK && res.evaluations == 0) {
     snprintf(msg, sizeof msg, "%s", sidetrack_opt_errmsg(opt));
-    code = cli_fail(st == SIDETRACK_EINVAL || st == SIDETRACK_EIO ? EXIT_USAGE : EXIT_FAIL, msg);
+    code = cli_fail(cli_status_code(st), msg);
     goto done;
   }
   int json_stdout = json && strcmp(json, "-") == 0;
@@ -180,7 +167,8 @@ int cmd_optimise(int argc, char **argv) {
     snprintf(msg, sizeof msg, "%s: %s", problem, sidetrack_opt_errmsg(opt));
     code = cli_fail(EXIT_FAIL, msg);
   } else if (res.stopped) {
-    code = cli_fail(130, "interrupted: the journal keeps every finished evaluation; rerun with --resume");
+    code = cli_fail(cli_interrupt_code(),
+                    "interrupted: the journal keeps every finished evaluation; rerun with --resume");
   } else if (!res.feasible) {
     code = cli_fail(EXIT_FAIL, "no feasible design found");
   } else if (verify) {
@@ -196,7 +184,6 @@ int cmd_optimise(int argc, char **argv) {
     sidetrack_verify_report_free(&rep);
   }
 done:
-  g_opt = NULL;
   sidetrack_opt_destroy(opt);
   sidetrack_problem_destroy(pb);
   return code;

@@ -125,7 +125,8 @@ int cmd_pareto(int argc, char **argv) {
   }
   if (!code && rank == 0 &&
       ((json && probe_file(json, msg, sizeof msg) != 0) || (csv && probe_file(csv, msg, sizeof msg) != 0) ||
-       (plot && probe_file(plot, msg, sizeof msg) != 0)))
+       (plot && probe_file(plot, msg, sizeof msg) != 0) || probe_journal(journal, msg, sizeof msg) != 0 ||
+       probe_distinct(json, jpath, msg, sizeof msg) || probe_distinct(csv, jpath, msg, sizeof msg)))
     code = cli_fail(EXIT_USAGE, msg);
   sidetrack_pareto_options po = {method, (int)points, (int)jobs, rank, nranks, NULL, NULL};
 #ifdef SIDETRACK_HAVE_MPI
@@ -196,9 +197,12 @@ int cmd_pareto(int argc, char **argv) {
     }
   }
 #endif
+  if (!code && cli_interrupted()) /* no outputs from a front cut short */
+    code = cli_fail(cli_interrupt_code(),
+                    "interrupted: the journal keeps every finished evaluation; rerun with --resume");
   if (!code && rank == 0) {
     if (st != SIDETRACK_OK) {
-      code = cli_fail(st == SIDETRACK_EINVAL || st == SIDETRACK_EIO ? EXIT_USAGE : EXIT_FAIL, msg);
+      code = cli_fail(cli_status_code(st), msg);
     } else if ((json && sidetrack_write_pareto_json(json, pb, &po, &res, jpath, msg, sizeof msg)) ||
                (csv && sidetrack_write_pareto_csv(csv, pb, &res, msg, sizeof msg)) ||
                (plot && sidetrack_write_pareto_plot(plot, pb, &res, msg, sizeof msg))) {

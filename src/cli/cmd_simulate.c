@@ -118,7 +118,7 @@ int cmd_simulate(int argc, char **argv) {
   sidetrack_status st = sidetrack_sim_run(sim, p, &res);
   if (st != SIDETRACK_OK) {
     snprintf(msg, sizeof msg, "%s: %s", problem, sidetrack_sim_errmsg(sim));
-    code = cli_fail(st == SIDETRACK_EINVAL || st == SIDETRACK_EGEOMETRY ? EXIT_USAGE : EXIT_FAIL, msg);
+    code = cli_fail(cli_status_code(st), msg);
     goto done;
   }
   int json_stdout = json && strcmp(json, "-") == 0;

@@ -47,13 +47,14 @@ int cmd_verify(int argc, char **argv) {
     }
   }
   if (!path) return cli_fail(EXIT_USAGE, "verify: missing RESULT.json (see sidetrack --help)");
-  if (json && probe_file(json, msg, sizeof msg) != 0) return cli_fail(EXIT_USAGE, msg);
+  if (json && (probe_file(json, msg, sizeof msg) != 0 || probe_distinct(json, path, msg, sizeof msg) != 0))
+    return cli_fail(EXIT_USAGE, msg);
   sidetrack_verify_report rep;
   memset(&rep, 0, sizeof rep);
   sidetrack_status st = sidetrack_verify_file(path, point, &rep, msg, sizeof msg);
   if (st != SIDETRACK_OK) {
     sidetrack_verify_report_free(&rep);
-    return cli_fail(st == SIDETRACK_ESOLVER || st == SIDETRACK_ESTEPS ? EXIT_FAIL : EXIT_USAGE, msg);
+    return cli_fail(cli_status_code(st), msg);
   }
   int code = rep.verified ? 0 : EXIT_FAIL;
   if (json && sidetrack_write_verify_json(json, &rep, msg, sizeof msg) != SIDETRACK_OK)

@@ -72,6 +72,7 @@ static const struct {
 };
 
 int main(int argc, char **argv) {
+  cli_install_signals();
   if (argc < 2) {
     usage(stderr);
     return EXIT_USAGE;
@@ -86,7 +87,7 @@ int main(int argc, char **argv) {
     return 0;
   }
   for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
-    if (strcmp(cmd, commands[i].name) == 0) return commands[i].fn(argc - 2, argv + 2);
+    if (strcmp(cmd, commands[i].name) == 0) return cli_finish(commands[i].fn(argc - 2, argv + 2));
   char msg[256];
   snprintf(msg, sizeof msg,
            "%s: unknown command (simulate, optimise, pareto, verify, journal, keys; see sidetrack --help)",

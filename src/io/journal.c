@@ -64,6 +64,7 @@
 #include "internal.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <inttypes.h>
 #include <math.h>
 #include <pthread.h>
@@ -71,6 +72,9 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #define JOURNAL_FORMAT "1"
 #define JOURNAL_APP_ID 0x53544a4c /* 'STJL' */
@@ -90,6 +94,7 @@ typedef struct {
 
 struct sidetrack_journal_s {
   sqlite3 *db;
+  int lock_fd; /* flock(LOCK_EX) of the single writer, -1 when none */
   sqlite3_stmt *insert;
   pthread_mutex_t mu;
   int readonly;
@@ -492,6 +497,7 @@ void sidetrack_journal_close(sidetrack_journal j) {
   if (!j) return;
   if (j->insert) sqlite3_finalize(j->insert);
   if (j->db) sqlite3_close(j->db);
+  if (j->lock_fd >= 0) close(j->lock_fd); /* after SQLite's own descriptors: see take_lock */
   for (size_t i = 0; i < j->nentries; i++) entry_free(&j->entries[i]);
   free(j->entries);
   free(j->slots);
@@ -506,6 +512,7 @@ void sidetrack_journal_close(sidetrack_journal j) {
 static sidetrack_journal handle_new(const char *path) {
   sidetrack_journal j = calloc(1, sizeof *j);
   if (!j) return NULL;
+  j->lock_fd = -1;
   j->path = st_strdup(path);
   if (!j->path || pthread_mutex_init(&j->mu, NULL) != 0) {
     free(j->path);
@@ -680,6 +687,112 @@ done:
   return s;
 }
 
+/* ---- hostile paths and the single writer (issue 10) */
+
+/* An existing journal path must be a regular file: opened with O_NONBLOCK
+ * first (SQLite's own open of a FIFO would wait for a writer forever) and
+ * noted as an input, so that no output of the run may replace it. A new
+ * name (writing = 1) needs a directory it can be created in. */
+static sidetrack_status check_input(sidetrack_journal j, int writing) {
+  struct stat sb;
+  if (stat(j->path, &sb) != 0) {
+    if (errno != ENOENT || !writing) return SIDETRACK_OK; /* SQLite says why */
+    char dir[4096];
+    const char *slash = strrchr(j->path, '/');
+    if (!slash)
+      snprintf(dir, sizeof dir, ".");
+    else if (slash == j->path)
+      snprintf(dir, sizeof dir, "/");
+    else
+      snprintf(dir, sizeof dir, "%.*s", (int)(slash - j->path), j->path);
+    struct stat ds;
+    if (stat(dir, &ds) != 0 || !S_ISDIR(ds.st_mode)) {
+      snprintf(j->errmsg, sizeof j->errmsg, "%.400s: cannot create journal: %.400s: %s", j->path, dir,
+               stat(dir, &ds) != 0 ? strerror(errno) : "not a directory");
+      return SIDETRACK_EIO;
+    }
+    if (access(dir, W_OK | X_OK) != 0) {
+      snprintf(j->errmsg, sizeof j->errmsg, "%.400s: cannot create journal in %.400s: %s", j->path, dir,
+               strerror(errno));
+      return SIDETRACK_EIO;
+    }
+    return SIDETRACK_OK;
+  }
+  if (S_ISDIR(sb.st_mode)) return SIDETRACK_OK; /* SQLite: "Is a directory" */
+  int fd;
+  char why[256];
+  if (st_open_input(j->path, &fd, &sb, why, sizeof why) != SIDETRACK_OK) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot open journal: %s", j->path,
+             strncmp(why, "cannot read: ", 13) == 0 ? why + 13 : why);
+    return SIDETRACK_EIO;
+  }
+  close(fd); /* before SQLite opens it: closing a descriptor drops a process's POSIX locks */
+  return SIDETRACK_OK;
+}
+
+/* One writer per journal: flock(LOCK_EX | LOCK_NB) on a descriptor of the
+ * database file held for the handle's lifetime (flock locks are separate
+ * from SQLite's POSIX byte-range locks; the descriptor is closed only after
+ * sqlite3_close, so it never drops those). The holder's PID is kept in meta
+ * row "writer" for the message of the refused one. A process killed by
+ * SIGKILL loses the lock with its descriptors: nothing is ever stale. */
+static sidetrack_status take_lock(sidetrack_journal j) {
+  j->lock_fd = open(j->path, O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  if (j->lock_fd < 0) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot open journal: %s", j->path, strerror(errno));
+    return SIDETRACK_EIO;
+  }
+  if (flock(j->lock_fd, LOCK_EX | LOCK_NB) == 0) return SIDETRACK_OK;
+  int e = errno;
+  close(j->lock_fd);
+  j->lock_fd = -1;
+  if (e != EWOULDBLOCK) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot lock journal: %s", j->path, strerror(e));
+    return SIDETRACK_EIO;
+  }
+  char *who = NULL;
+  if (meta_get(j->db, "writer", &who) != SQLITE_OK) who = NULL;
+  snprintf(j->errmsg, sizeof j->errmsg,
+           "%s: journal is in use by another writer (%s%s); one run per journal: wait for it or choose "
+           "another --journal",
+           j->path, who ? "process " : "a process that is still creating it", who ? who : "");
+  free(who);
+  return SIDETRACK_EINVAL;
+}
+
+static int write_pid(sidetrack_journal j) {
+  char buf[32];
+  snprintf(buf, sizeof buf, "%ld", (long)getpid());
+  return meta_set(j->db, "writer", buf);
+}
+
+sidetrack_status st_journal_definitions(sidetrack_journal j, const char *defs, char *msg, size_t msglen) {
+  if (!j || !defs) return SIDETRACK_EINVAL;
+  pthread_mutex_lock(&j->mu);
+  char *old = NULL;
+  sidetrack_status s = SIDETRACK_OK;
+  long rows = 0;
+  int rc = meta_get(j->db, "definitions", &old);
+  if (rc == SQLITE_OK) rc = query_long(j->db, "SELECT count(*) FROM evaluations", &rows);
+  if (rc != SQLITE_OK) {
+    s = jfail(j, rc, "cannot read journal");
+  } else if (!old || strcmp(old, defs) != 0) {
+    if (old && rows > 0) {
+      snprintf(j->errmsg, sizeof j->errmsg,
+               "%s: journal's objective and feasibility columns were computed for \"%s\", this run defines "
+               "\"%s\": resuming would mix the two; use another --journal",
+               j->path, old, defs);
+      s = SIDETRACK_EINVAL;
+    } else if ((rc = meta_set(j->db, "definitions", defs)) != SQLITE_OK) {
+      s = jfail(j, rc, "cannot write journal");
+    }
+  }
+  free(old);
+  if (s != SIDETRACK_OK) st_msg(msg, msglen, "%s", j->errmsg);
+  pthread_mutex_unlock(&j->mu);
+  return s;
+}
+
 static sidetrack_status open_fail(sidetrack_journal j, sidetrack_status s, char *msg, size_t msglen) {
   st_msg(msg, msglen, "%s", j->errmsg);
   sidetrack_journal_close(j);
@@ -733,8 +846,23 @@ sidetrack_status sidetrack_journal_open(sidetrack_journal *out, const char *path
     return open_fail(j, SIDETRACK_ENOMEM, msg, msglen);
   }
 
-  sidetrack_status s = open_db(j, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, "cannot open journal");
+  sidetrack_status s = check_input(j, 1);
   if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
+  s = open_db(j, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, "cannot open journal");
+  if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
+  /* SQLite falls back to read-only when it cannot open for writing: refuse
+   * here, before anything is computed, not at the first append */
+  if (sqlite3_db_readonly(j->db, "main") == 1) {
+    snprintf(j->errmsg, sizeof j->errmsg, "%s: cannot write journal: %s", j->path,
+             access(j->path, W_OK) != 0 ? strerror(errno) : "opened read-only");
+    return open_fail(j, SIDETRACK_EIO, msg, msglen);
+  }
+  s = take_lock(j);
+  if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
+  {
+    struct stat sb;
+    if (stat(path, &sb) == 0) st_input_note(path, &sb);
+  }
   int kind;
   s = classify(j, &kind);
   if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
@@ -805,6 +933,8 @@ sidetrack_status sidetrack_journal_open(sidetrack_journal *out, const char *path
     s = table_load(j);
     if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
   }
+  rc = write_pid(j);
+  if (rc != SQLITE_OK) return open_fail(j, jfail(j, rc, "cannot write journal"), msg, msglen);
   rc = sqlite3_prepare_v3(j->db,
                           "INSERT INTO evaluations(start, design_key, design, metrics, constraints,"
                           " objective, feasible, status, reason, steps, rhs_evals, wall_s, created)"
@@ -829,7 +959,8 @@ sidetrack_status sidetrack_journal_open_read(sidetrack_journal *out, const char 
     return SIDETRACK_ENOMEM;
   }
   j->readonly = 1;
-  sidetrack_status s = open_db(j, SQLITE_OPEN_READONLY, "cannot open journal");
+  sidetrack_status s = check_input(j, 0); /* harden: a FIFO never blocks */
+  if (s == SIDETRACK_OK) s = open_db(j, SQLITE_OPEN_READONLY, "cannot open journal");
   if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
   int kind;
   s = classify(j, &kind);
@@ -1289,4 +1420,21 @@ out:
   if (s != SIDETRACK_OK) st_msg(msg, msglen, "%s", j->errmsg);
   pthread_mutex_unlock(&j->mu);
   return s;
+}
+
+sidetrack_status sidetrack_journal_export_path(sidetrack_journal j, const char *path, int csv, char *msg,
+                                               size_t msglen) {
+  if (!j || !path) {
+    st_msg(msg, msglen, "journal export: invalid arguments");
+    return SIDETRACK_EINVAL;
+  }
+  st_atomic_file af; /* the output layer: no input replaced, devices written directly */
+  sidetrack_status s = st_atomic_open(&af, path, msg, msglen);
+  if (s != SIDETRACK_OK) return s;
+  s = sidetrack_journal_export(j, af.f, csv, msg, msglen);
+  if (s != SIDETRACK_OK) {
+    st_atomic_abort(&af);
+    return s;
+  }
+  return st_atomic_commit(&af, msg, msglen);
 }

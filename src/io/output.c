@@ -209,6 +209,35 @@ sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *
 
 /* ------------------------------------------------------ optimisation JSON */
 
+/* What reproduces a study's result besides the problem file's name (issue
+ * 10): every --set assignment in order, and each file read (the problem
+ * file, its base, ...) with the SHA-256 of its content; verify applies the
+ * assignments and refuses a file whose content changed. */
+static void build_source(jb *b, json_t *root, const sidetrack_problem pb) {
+  json_t *ov = json_array(), *files = json_array();
+  if (!ov || !files || json_object_set_new(root, "overrides", ov) != 0) {
+    json_decref(files);
+    jb_fail(b, SIDETRACK_ENOMEM, "", "overrides");
+    return;
+  }
+  if (json_object_set_new(root, "problem_files", files) != 0) {
+    jb_fail(b, SIDETRACK_ENOMEM, "", "problem_files");
+    return;
+  }
+  for (size_t i = 0; i < sidetrack_problem_noverrides(pb) && b->status == SIDETRACK_OK; i++)
+    if (json_array_append_new(ov, json_string(sidetrack_problem_override(pb, i))) != 0)
+      jb_fail(b, SIDETRACK_ENOMEM, "", "overrides");
+  for (size_t i = 0; i < sidetrack_problem_nfiles(pb) && b->status == SIDETRACK_OK; i++) {
+    json_t *e = json_object();
+    if (!e || json_array_append_new(files, e) != 0) {
+      jb_fail(b, SIDETRACK_ENOMEM, "", "problem_files");
+      return;
+    }
+    jb_str(b, e, "problem_files.", "path", sidetrack_problem_file(pb, i));
+    jb_str(b, e, "problem_files.", "sha256", sidetrack_problem_file_sha256(pb, i));
+  }
+}
+
 static void build_design(jb *b, json_t *parent, const sidetrack_opt opt, size_t nd, const double *x) {
   json_t *o = jb_obj(b, parent, "design", "");
   for (size_t i = 0; i < nd; i++) jb_real(b, o, "design.", st_opt_design(opt, i)->key, x[i]);
@@ -228,6 +257,7 @@ sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_prob
     return SIDETRACK_ENOMEM;
   }
   jb_str(&b, root, "", "problem", sidetrack_problem_path(pb));
+  build_source(&b, root, pb);
   jb_str(&b, root, "", "algorithm", st_opt_algorithm(opt));
   jb_str(&b, root, "", "status", res->status ? res->status : "");
   jb_int(&b, root, "", "evaluations", (json_int_t)res->evaluations);
@@ -289,6 +319,7 @@ sidetrack_status sidetrack_write_pareto_json(const char *path, const sidetrack_p
     return SIDETRACK_ENOMEM;
   }
   jb_str(&b, root, "", "problem", sidetrack_problem_path(pb));
+  build_source(&b, root, pb);
   json_t *names = json_array(), *senses = json_array(), *front = json_array();
   if (!names || !senses || !front || json_object_set_new(root, "objectives", names) ||
       json_object_set_new(root, "senses", senses) || json_object_set_new(root, "front", front)) {
@@ -408,21 +439,23 @@ static sidetrack_status write_series_csv(const char *path, const sidetrack_serie
   sidetrack_status st = st_atomic_open(&af, path, msg, msglen);
   if (st != SIDETRACK_OK) return st;
   FILE *f = af.f;
-  for (size_t c = 0; c < s->ncols; c++) {
+  int bad = 0;
+  errno = 0;
+  for (size_t c = 0; c < s->ncols && !bad; c++) {
     const char *u = s->units && s->units[c] && s->units[c][0] ? s->units[c] : "1";
-    fprintf(f, "%s%s [%s]", c ? "," : "", s->names[c], u);
+    bad = fprintf(f, "%s%s [%s]", c ? "," : "", s->names[c], u) < 0;
   }
-  fputc('\n', f);
-  for (size_t r = 0; r < s->nrows && !ferror(f); r++) {
+  if (!bad) bad = fputc('\n', f) == EOF;
+  /* every write checked: a full disk (or RLIMIT_FSIZE, SIGXFSZ ignored by
+   * the CLI) stops the export at once and removes the temporary */
+  for (size_t r = 0; r < s->nrows && !bad; r++) {
     const double *row = s->data + r * s->ncols;
-    for (size_t c = 0; c < s->ncols; c++) fprintf(f, "%s%.10g", c ? "," : "", row[c]);
-    fputc('\n', f);
+    for (size_t c = 0; c < s->ncols && !bad; c++) bad = fprintf(f, "%s%.10g", c ? "," : "", row[c]) < 0;
+    if (!bad) bad = fputc('\n', f) == EOF;
+    if ((r & 1023) == 0 && !bad) bad = ferror(f) != 0;
   }
-  if (ferror(f)) {
-    st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
-    st_atomic_abort(&af);
-    return SIDETRACK_EIO;
-  }
+  (void)path;
+  if (bad || ferror(f)) return st_atomic_write_error(&af, msg, msglen);
   return st_atomic_commit(&af, msg, msglen);
 }
 

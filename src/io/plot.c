@@ -481,7 +481,18 @@ static sidetrack_status emit_base(const char *base, const figure_t *fig, char *m
       st_msg(msg, msglen, "%s: path too long", base);
       return SIDETRACK_EIO;
     }
-    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
+    /* the output layer's policy (util.c): no input replaced, a device
+     * written directly, a link's target replaced */
+    char real[4096];
+    int direct = 0;
+    sidetrack_status st = st_output_check(path, real, sizeof real, &direct, msg, msglen);
+    if (st != SIDETRACK_OK) return st;
+    if (direct) {
+      st = render(fig, drv[k], real, path, msg, msglen);
+      if (st != SIDETRACK_OK) return st;
+      continue;
+    }
+    snprintf(tmp, sizeof tmp, "%.4000s.tmp.%ld", real, (long)getpid());
     /* Probe the temporary file first: PLplot's own open loops and exits. */
     FILE *f = fopen(tmp, "wb");
     if (!f) {
@@ -489,20 +500,20 @@ static sidetrack_status emit_base(const char *base, const figure_t *fig, char *m
       return SIDETRACK_EIO;
     }
     fclose(f);
-    sidetrack_status st = render(fig, drv[k], tmp, path, msg, msglen);
+    int slot = st_temp_register(tmp);
+    st = render(fig, drv[k], tmp, path, msg, msglen);
     struct stat sb;
     if (st == SIDETRACK_OK && (stat(tmp, &sb) != 0 || sb.st_size == 0)) {
       st_msg(msg, msglen, "%s: PLplot wrote nothing", path);
       st = SIDETRACK_EIO;
     }
-    if (st == SIDETRACK_OK && rename(tmp, path) != 0) {
+    if (st == SIDETRACK_OK && rename(tmp, real) != 0) {
       st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
       st = SIDETRACK_EIO;
     }
-    if (st != SIDETRACK_OK) {
-      remove(tmp);
-      return st;
-    }
+    if (st != SIDETRACK_OK) remove(tmp);
+    st_temp_release(slot);
+    if (st != SIDETRACK_OK) return st;
   }
   return SIDETRACK_OK;
 }

@@ -56,6 +56,7 @@
 #include "internal.h"
 
 #include <ini.h>
+#include <nettle/sha2.h>
 
 #include <errno.h>
 #include <limits.h>
@@ -65,6 +66,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <sys/types.h>
+#include <unistd.h>
 
 #define ERRLEN 8192
 #define MAX_BASE_DEPTH 8          /* base files may nest this deep */
@@ -107,6 +109,13 @@ struct sidetrack_problem_s {
   origin_t *origin; /* per key of the table: where it was last assigned */
   char **names;     /* owned strings (file paths, --set texts) origins point to */
   size_t nnames, capnames;
+  /* reproducibility (issue 10): the files read, in loading order, with the
+   * SHA-256 of their content, and the --set assignments, in order */
+  const char *files[MAX_BASE_DEPTH + 2];
+  char file_sha[MAX_BASE_DEPTH + 2][2 * SHA256_DIGEST_SIZE + 1];
+  size_t nfiles;
+  const char **overrides;
+  size_t noverrides, capoverrides;
   char *path;               /* the problem file as given to load */
   char *name, *description; /* [problem] name, description (stored, unused) */
   char errmsg[ERRLEN];
@@ -169,6 +178,7 @@ static void reset(sidetrack_problem pb) {
   for (size_t i = 0; i < pb->nkeys; i++) pb->origin[i] = (origin_t){NULL, 0};
   for (size_t i = 0; i < pb->nnames; i++) free(pb->names[i]);
   pb->nnames = 0;
+  pb->nfiles = pb->noverrides = 0;
   free(pb->path), pb->path = NULL;
   free(pb->name), pb->name = NULL;
   free(pb->description), pb->description = NULL;
@@ -193,6 +203,7 @@ void sidetrack_problem_destroy(sidetrack_problem pb) {
   if (!pb) return;
   reset(pb);
   free(pb->names);
+  free(pb->overrides);
   free(pb->origin);
   free(pb);
 }
@@ -695,9 +706,14 @@ static int handler(void *user, const char *section, const char *name, const char
 /* Read a whole file into memory. */
 static sidetrack_status read_all(const char *path, char **data, size_t *len, char *why, size_t whylen) {
   *data = NULL, *len = 0;
-  FILE *fp = fopen(path, "rb");
+  int fd;
+  struct stat sb;
+  sidetrack_status ost = st_open_input(path, &fd, &sb, why, whylen); /* never blocks on a FIFO */
+  if (ost != SIDETRACK_OK) return ost;
+  FILE *fp = fdopen(fd, "rb");
   if (!fp) {
     st_msg(why, whylen, "cannot open: %s", strerror(errno));
+    close(fd);
     return SIDETRACK_EIO;
   }
   size_t cap = 4096, n = 0;
@@ -1212,6 +1228,13 @@ static sidetrack_status load_file(load_state *ls, const char *path, const char *
     if (from) return seterr(pb, SIDETRACK_EIO, from, from_line, "problem.base", "'%s' is a directory", path);
     return seterr(pb, SIDETRACK_EIO, path, 0, NULL, "cannot read: is a directory");
   }
+  if (!S_ISREG(sb.st_mode)) { /* a FIFO would block, a device never ends */
+    if (from)
+      return seterr(pb, SIDETRACK_EIO, from, from_line, "problem.base", "'%s' %s, not a regular file", path,
+                    st_file_kind(sb.st_mode));
+    return seterr(pb, SIDETRACK_EIO, path, 0, NULL, "cannot read: %s, not a regular file",
+                  st_file_kind(sb.st_mode));
+  }
   for (int i = 0; i < ls->depth; i++)
     if (ls->dev[i] == sb.st_dev && ls->ino[i] == sb.st_ino) {
       char chain[3000];
@@ -1231,6 +1254,16 @@ static sidetrack_status load_file(load_state *ls, const char *path, const char *
   if (st != SIDETRACK_OK) {
     if (from) return seterr(pb, st, from, from_line, "problem.base", "'%s': %s", path, why);
     return seterr(pb, st, path, 0, NULL, "%s", why);
+  }
+
+  if (pb->nfiles < sizeof pb->files / sizeof pb->files[0]) {
+    struct sha256_ctx h;
+    uint8_t dg[SHA256_DIGEST_SIZE];
+    sha256_init(&h);
+    sha256_update(&h, len, (const uint8_t *)data);
+    sha256_digest(&h, sizeof dg, dg);
+    for (size_t i = 0; i < sizeof dg; i++) snprintf(pb->file_sha[pb->nfiles] + 2 * i, 3, "%02x", dg[i]);
+    pb->files[pb->nfiles++] = file;
   }
 
   frame f;
@@ -1378,6 +1411,13 @@ sidetrack_status sidetrack_problem_set(sidetrack_problem pb, const char *assignm
   const char *w = keep(pb, where);
   if (!w) return seterr(pb, SIDETRACK_ENOMEM, where, 0, key, "out of memory");
   if (k < pb->nkeys) pb->origin[k] = (origin_t){w, 0};
+  if (pb->noverrides == pb->capoverrides) {
+    size_t cap = pb->capoverrides ? 2 * pb->capoverrides : 8;
+    const char **n = realloc(pb->overrides, cap * sizeof *n);
+    if (!n) return seterr(pb, SIDETRACK_ENOMEM, where, 0, key, "out of memory");
+    pb->overrides = n, pb->capoverrides = cap;
+  }
+  pb->overrides[pb->noverrides++] = w + strlen("--set ");
   resolve_starts(pb);
   compute_digest(pb);
   pb->errmsg[0] = '\0';
@@ -1494,6 +1534,9 @@ static void compute_digest(sidetrack_problem pb) {
   for (size_t i = 0; i < nk; i++) {
     const char *key = sidetrack_param_at(i)->key;
     if (is_design_key(pb, key)) continue;
+    /* a wall-clock budget decides whether a run may finish, not its values;
+     * left out so that journals of earlier versions stay valid */
+    if (strcmp(key, "simulation.max_wall_time") == 0) continue;
     char val[64] = "";
     sidetrack_params_format(&pb->p, key, val, sizeof val);
     h = fnv1a(h, key);
@@ -1612,3 +1655,21 @@ sidetrack_optimiser_options *sidetrack_problem_optimiser_mut(sidetrack_problem p
 }
 
 const char *sidetrack_problem_digest(const sidetrack_problem pb) { return pb ? pb->digest : NULL; }
+
+/* ------------------------------------------------- reproducibility */
+
+size_t sidetrack_problem_noverrides(const sidetrack_problem pb) { return pb ? pb->noverrides : 0; }
+
+const char *sidetrack_problem_override(const sidetrack_problem pb, size_t i) {
+  return pb && i < pb->noverrides ? pb->overrides[i] : NULL;
+}
+
+size_t sidetrack_problem_nfiles(const sidetrack_problem pb) { return pb ? pb->nfiles : 0; }
+
+const char *sidetrack_problem_file(const sidetrack_problem pb, size_t i) {
+  return pb && i < pb->nfiles ? pb->files[i] : NULL;
+}
+
+const char *sidetrack_problem_file_sha256(const sidetrack_problem pb, size_t i) {
+  return pb && i < pb->nfiles ? pb->file_sha[i] : NULL;
+}

@@ -1,14 +1,40 @@
 /*
- * util.c -- messages, clock, atomic file output.
+ * util.c -- messages, clock, the output layer (atomic file output), the
+ * input registry and the interrupt/wall-clock guard.
+ *
+ * Output policy (issue 10), one place for every writer of the library:
+ *   "-"                  standard output, written directly; every write and
+ *                        the final flush are checked;
+ *   a new name           written to "NAME.tmp.PID" beside it (O_EXCL), then
+ *                        renamed over NAME: never half-written;
+ *   a regular file       the same (replaced by the rename);
+ *   a character device   written directly (/dev/null, /dev/full, a tty):
+ *                        never replaced by a regular file;
+ *   a symbolic link      followed: the file it points to is written by the
+ *                        rules above (a regular target is replaced through a
+ *                        temporary beside the target, the link is kept); a
+ *                        dangling link is refused;
+ *   anything else        (directory, FIFO, socket, block device) refused;
+ *   an input             a path that is the same file (device and inode,
+ *                        after following links) as any file the process has
+ *                        read as input (problem files and their bases, a
+ *                        journal, a verify result) is refused.
+ * Every temporary is listed in a fixed table, so that a signal handler can
+ * remove them (sidetrack_remove_temporaries, async-signal-safe).
  */
-#define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700
 #include "internal.h"
 
 #include <errno.h>
-#include <sys/stat.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <pthread.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -26,22 +52,259 @@ double st_now(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-sidetrack_status st_atomic_open(st_atomic_file *af, const char *path, char *msg, size_t msglen) {
-  memset(af, 0, sizeof *af);
-  if (strcmp(path, "-") == 0) {
-    af->f = stdout;
-    af->is_stdout = 1;
-    return SIDETRACK_OK;
+/* ------------------------------------------------------ interrupt, guard */
+
+static volatile sig_atomic_t g_interrupt = 0;
+
+void sidetrack_interrupt(void) { g_interrupt = 1; }
+void sidetrack_interrupt_clear(void) { g_interrupt = 0; }
+int sidetrack_interrupted(void) { return g_interrupt != 0; }
+
+/* The running simulation of this thread: its wall-clock deadline. */
+static _Thread_local double tls_deadline = 0; /* 0: none */
+static _Thread_local double tls_budget = 0;
+
+void st_guard_begin(double max_wall_time) {
+  tls_budget = max_wall_time > 0 ? max_wall_time : 0;
+  tls_deadline = tls_budget > 0 ? st_now() + tls_budget : 0;
+}
+
+sidetrack_status st_guard_check(int stage, double t, double T, char *msg, size_t msglen) {
+  if (g_interrupt) {
+    st_msg(msg, msglen, "stage %d: interrupted at t = %.6g s of %.6g s", stage, t, T);
+    return SIDETRACK_EINTERRUPTED;
   }
-  if (strlen(path) + 32 >= sizeof af->tmp) {
+  if (tls_deadline > 0 && st_now() > tls_deadline) {
+    st_msg(msg, msglen,
+           "stage %d: wall-clock budget simulation.max_wall_time = %g s exhausted at t = %.6g s of %.6g s",
+           stage, tls_budget, t, T);
+    return SIDETRACK_ESTEPS;
+  }
+  return SIDETRACK_OK;
+}
+
+/* ------------------------------------------------------- input registry */
+
+#define ST_MAX_INPUTS 64
+static struct {
+  dev_t dev;
+  ino_t ino;
+  char path[512];
+} g_inputs[ST_MAX_INPUTS];
+static size_t g_ninputs = 0, g_next_input = 0;
+static pthread_mutex_t g_inputs_mu = PTHREAD_MUTEX_INITIALIZER;
+
+void st_input_note(const char *path, const struct stat *sb) {
+  if (!path || !sb || strlen(path) >= sizeof g_inputs[0].path) return;
+  pthread_mutex_lock(&g_inputs_mu);
+  size_t i;
+  for (i = 0; i < g_ninputs; i++)
+    if (g_inputs[i].dev == sb->st_dev && g_inputs[i].ino == sb->st_ino) break;
+  if (i == g_ninputs) { /* new: append, or replace the oldest when full */
+    if (g_ninputs < ST_MAX_INPUTS)
+      g_ninputs++;
+    else
+      i = g_next_input, g_next_input = (g_next_input + 1) % ST_MAX_INPUTS;
+  }
+  g_inputs[i].dev = sb->st_dev;
+  g_inputs[i].ino = sb->st_ino;
+  snprintf(g_inputs[i].path, sizeof g_inputs[i].path, "%s", path);
+  pthread_mutex_unlock(&g_inputs_mu);
+}
+
+/* Is sb the file of a noted input that still is that file (its path
+ * re-checked, so that an inode reused after the input was deleted does not
+ * count)? Copies the input's path into which. */
+static int is_input(const struct stat *sb, char *which, size_t n) {
+  int found = 0;
+  pthread_mutex_lock(&g_inputs_mu);
+  for (size_t i = 0; i < g_ninputs && !found; i++) {
+    if (g_inputs[i].dev != sb->st_dev || g_inputs[i].ino != sb->st_ino) continue;
+    struct stat now;
+    if (stat(g_inputs[i].path, &now) == 0 && now.st_dev == sb->st_dev && now.st_ino == sb->st_ino) {
+      snprintf(which, n, "%s", g_inputs[i].path);
+      found = 1;
+    }
+  }
+  pthread_mutex_unlock(&g_inputs_mu);
+  return found;
+}
+
+sidetrack_status st_open_input(const char *path, int *fd_out, struct stat *sb, char *why, size_t whylen) {
+  *fd_out = -1;
+  /* O_NONBLOCK: opening a FIFO must not wait for a writer */
+  int fd = open(path, O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+  if (fd < 0) {
+    st_msg(why, whylen, "cannot open: %s", strerror(errno));
+    return SIDETRACK_EIO;
+  }
+  if (fstat(fd, sb) != 0) {
+    st_msg(why, whylen, "cannot read: %s", strerror(errno));
+    close(fd);
+    return SIDETRACK_EIO;
+  }
+  if (!S_ISREG(sb->st_mode)) {
+    st_msg(why, whylen, "cannot read: %s, not a regular file", st_file_kind(sb->st_mode));
+    close(fd);
+    return SIDETRACK_EIO;
+  }
+  int fl = fcntl(fd, F_GETFL);
+  if (fl != -1) fcntl(fd, F_SETFL, fl & ~O_NONBLOCK);
+  st_input_note(path, sb);
+  *fd_out = fd;
+  return SIDETRACK_OK;
+}
+
+const char *st_file_kind(unsigned m) {
+  if (S_ISDIR(m)) return "is a directory";
+  if (S_ISFIFO(m)) return "is a FIFO";
+  if (S_ISSOCK(m)) return "is a socket";
+  if (S_ISBLK(m)) return "is a block device";
+  if (S_ISCHR(m)) return "is a character device";
+  if (S_ISLNK(m)) return "is a symbolic link";
+  if (S_ISREG(m)) return "is a regular file";
+  return "is not a regular file";
+}
+
+/* ------------------------------------------------------------ temporaries */
+
+#define ST_MAX_TEMPS 32
+static struct {
+  volatile sig_atomic_t used;
+  char path[4096];
+} g_temps[ST_MAX_TEMPS];
+static pthread_mutex_t g_temps_mu = PTHREAD_MUTEX_INITIALIZER;
+
+int st_temp_register(const char *path) {
+  if (strlen(path) >= sizeof g_temps[0].path) return -1;
+  pthread_mutex_lock(&g_temps_mu);
+  int slot = -1;
+  for (int i = 0; i < ST_MAX_TEMPS && slot < 0; i++)
+    if (!g_temps[i].used) slot = i;
+  if (slot >= 0) {
+    memcpy(g_temps[slot].path, path, strlen(path) + 1);
+    g_temps[slot].used = 1; /* after the path is complete: the handler reads it */
+  }
+  pthread_mutex_unlock(&g_temps_mu);
+  return slot;
+}
+
+void st_temp_release(int slot) {
+  if (slot < 0 || slot >= ST_MAX_TEMPS) return;
+  pthread_mutex_lock(&g_temps_mu);
+  g_temps[slot].used = 0;
+  pthread_mutex_unlock(&g_temps_mu);
+}
+
+void sidetrack_remove_temporaries(void) {
+  /* async-signal-safe: unlink(2) of complete paths, no locks */
+  for (int i = 0; i < ST_MAX_TEMPS; i++)
+    if (g_temps[i].used) unlink(g_temps[i].path);
+}
+
+/* ------------------------------------------------------------ the layer */
+
+sidetrack_status st_output_check(const char *path, char *resolved, size_t rn, int *direct, char *msg,
+                                 size_t msglen) {
+  *direct = 0;
+  if (!path || !path[0]) {
+    st_msg(msg, msglen, "empty output path");
+    return SIDETRACK_EINVAL;
+  }
+  if (strlen(path) + 32 >= rn) {
     st_msg(msg, msglen, "%s: path too long", path);
     return SIDETRACK_EIO;
   }
-  snprintf(af->path, sizeof af->path, "%s", path);
-  snprintf(af->tmp, sizeof af->tmp, "%s.tmp.%ld", path, (long)getpid());
-  af->f = fopen(af->tmp, "w");
+  snprintf(resolved, rn, "%s", path);
+  struct stat lsb, sb;
+  if (lstat(path, &lsb) != 0) {
+    if (errno == ENOENT) return SIDETRACK_OK; /* a new name */
+    st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
+    return SIDETRACK_EIO;
+  }
+  if (stat(path, &sb) != 0) {
+    st_msg(msg, msglen, "%s: cannot write: a dangling symbolic link (%s)", path, strerror(errno));
+    return SIDETRACK_EIO;
+  }
+  char which[512];
+  if (is_input(&sb, which, sizeof which)) {
+    if (strcmp(which, path) == 0)
+      st_msg(msg, msglen, "%s: cannot write: it is an input of this run", path);
+    else
+      st_msg(msg, msglen, "%s: cannot write: it is the same file as the input %s", path, which);
+    return SIDETRACK_EINVAL;
+  }
+  if (S_ISCHR(sb.st_mode)) {
+    *direct = 1;
+    return SIDETRACK_OK;
+  }
+  if (!S_ISREG(sb.st_mode)) {
+    st_msg(msg, msglen,
+           "%s: cannot write: %s (an output is a regular file, a new name, a character device or -)", path,
+           st_file_kind(sb.st_mode));
+    return SIDETRACK_EIO;
+  }
+  if (S_ISLNK(lsb.st_mode)) { /* replace the link's target, keep the link */
+    char *real = realpath(path, NULL);
+    if (!real) {
+      st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
+      return SIDETRACK_EIO;
+    }
+    if (strlen(real) + 32 >= rn) {
+      free(real);
+      st_msg(msg, msglen, "%s: path too long", path);
+      return SIDETRACK_EIO;
+    }
+    snprintf(resolved, rn, "%s", real);
+    free(real);
+  }
+  return SIDETRACK_OK;
+}
+
+sidetrack_status st_atomic_open(st_atomic_file *af, const char *path, char *msg, size_t msglen) {
+  memset(af, 0, sizeof *af);
+  af->slot = -1;
+  if (path && strcmp(path, "-") == 0) {
+    af->f = stdout;
+    af->is_stdout = 1;
+    snprintf(af->shown, sizeof af->shown, "standard output");
+    return SIDETRACK_OK;
+  }
+  int direct = 0;
+  sidetrack_status st = st_output_check(path, af->path, sizeof af->path, &direct, msg, msglen);
+  if (st != SIDETRACK_OK) return st;
+  snprintf(af->shown, sizeof af->shown, "%s", path);
+  if (direct) {
+    int fd = open(af->path, O_WRONLY | O_NOCTTY | O_CLOEXEC);
+    if (fd < 0 || !(af->f = fdopen(fd, "w"))) {
+      st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
+      if (fd >= 0) close(fd);
+      return SIDETRACK_EIO;
+    }
+    af->direct = 1;
+    return SIDETRACK_OK;
+  }
+  int w = snprintf(af->tmp, sizeof af->tmp, "%.4000s.tmp.%ld", af->path, (long)getpid());
+  if (w < 0 || (size_t)w >= sizeof af->tmp) {
+    st_msg(msg, msglen, "%s: path too long", path);
+    return SIDETRACK_EIO;
+  }
+  int fd = -1;
+  for (int attempt = 0; attempt < 2 && fd < 0; attempt++) {
+    fd = open(af->tmp, O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0666);
+    if (fd < 0 && errno == EEXIST && attempt == 0) unlink(af->tmp); /* stale, of a dead process */
+  }
+  if (fd < 0) {
+    st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
+    return SIDETRACK_EIO;
+  }
+  af->slot = st_temp_register(af->tmp);
+  af->f = fdopen(fd, "w");
   if (!af->f) {
     st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
+    close(fd);
+    unlink(af->tmp);
+    st_temp_release(af->slot);
     return SIDETRACK_EIO;
   }
   return SIDETRACK_OK;
@@ -49,25 +312,48 @@ sidetrack_status st_atomic_open(st_atomic_file *af, const char *path, char *msg,
 
 sidetrack_status st_atomic_commit(st_atomic_file *af, char *msg, size_t msglen) {
   if (af->is_stdout) {
-    fflush(stdout);
-    return ferror(stdout) ? SIDETRACK_EIO : SIDETRACK_OK;
+    errno = 0;
+    if (fflush(stdout) != 0 || ferror(stdout)) {
+      st_msg(msg, msglen, "standard output: write error: %s", errno ? strerror(errno) : "I/O error");
+      return SIDETRACK_EIO;
+    }
+    return SIDETRACK_OK;
   }
-  int bad = ferror(af->f);
-  if (fclose(af->f) != 0) bad = 1;
+  errno = 0;
+  int bad = fflush(af->f) != 0 || ferror(af->f);
+  int err = errno;
+  if (fclose(af->f) != 0 && !bad) bad = 1, err = errno;
   af->f = NULL;
-  if (bad || rename(af->tmp, af->path) != 0) {
-    st_msg(msg, msglen, "%s: cannot write: %s", af->path, strerror(errno));
-    remove(af->tmp);
-    return SIDETRACK_EIO;
+  if (!bad && !af->direct && rename(af->tmp, af->path) != 0) bad = 1, err = errno;
+  if (bad) {
+    st_msg(msg, msglen, "%s: cannot write: %s", af->shown, err ? strerror(err) : "I/O error");
+    if (!af->direct) unlink(af->tmp);
   }
-  return SIDETRACK_OK;
+  if (!af->direct) st_temp_release(af->slot);
+  af->slot = -1;
+  return bad ? SIDETRACK_EIO : SIDETRACK_OK;
 }
 
 void st_atomic_abort(st_atomic_file *af) {
-  if (af->is_stdout || !af->f) return;
+  if (af->is_stdout) {
+    fflush(stdout);
+    return;
+  }
+  if (!af->f) return;
   fclose(af->f);
   af->f = NULL;
-  remove(af->tmp);
+  if (!af->direct) {
+    unlink(af->tmp);
+    st_temp_release(af->slot);
+  }
+  af->slot = -1;
+}
+
+sidetrack_status st_atomic_write_error(st_atomic_file *af, char *msg, size_t msglen) {
+  int e = errno;
+  st_msg(msg, msglen, "%s: cannot write: %s", af->shown, e ? strerror(e) : "I/O error");
+  st_atomic_abort(af);
+  return SIDETRACK_EIO;
 }
 
 /* mkdir -p */
@@ -101,10 +387,14 @@ sidetrack_status st_write_text(const char *path, const char *text, char *msg, si
   st_atomic_file af;
   sidetrack_status st = st_atomic_open(&af, path, msg, msglen);
   if (st != SIDETRACK_OK) return st;
-  if (fputs(text, af.f) == EOF || fputc('\n', af.f) == EOF) {
-    st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
-    st_atomic_abort(&af);
-    return SIDETRACK_EIO;
-  }
+  errno = 0;
+  if (fputs(text, af.f) == EOF || fputc('\n', af.f) == EOF) return st_atomic_write_error(&af, msg, msglen);
   return st_atomic_commit(&af, msg, msglen);
+}
+
+sidetrack_status sidetrack_output_check(const char *path, char *msg, size_t msglen) {
+  if (path && strcmp(path, "-") == 0) return SIDETRACK_OK;
+  char resolved[4096];
+  int direct;
+  return st_output_check(path, resolved, sizeof resolved, &direct, msg, msglen);
 }

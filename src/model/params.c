@@ -8,6 +8,7 @@
  */
 #include "internal.h"
 
+#include <float.h>
 #include <math.h>
 #include <stddef.h>
 #include <stdlib.h>
@@ -95,6 +96,8 @@ static const key_def keys[] = {
     D("simulation.max_steps", max_steps, SIDETRACK_DIM_NONE, "", 1, "step budget per stage (2e6)"),
     D("simulation.output_step", output_step, SIDETRACK_DIM_TIME, "s", 1,
       "time-series grid of --csv/--plot (10 us)"),
+    D("simulation.max_wall_time", max_wall_time, SIDETRACK_DIM_TIME, "s", 2,
+      "wall-clock budget per simulation, 0 = none (extension, not in MODEL 8: 600 s)"),
 };
 
 #define NKEYS (sizeof keys / sizeof keys[0])
@@ -142,7 +145,7 @@ sidetrack_status sidetrack_params_preset(sidetrack_params *p, const char *name) 
   p->c_a = 5e3, p->c_b = 5e3, p->c_t = 100.0;
   p->F_lat = 23.3e3, p->P3 = 0.0, p->T3 = 0.0, p->P3_auto = 1, p->T3_auto = 1;
   p->duration = 0.2, p->rtol = 1e-8, p->atol = 1e-12, p->g = 9.81;
-  p->max_steps = 2e6, p->output_step = 1e-5;
+  p->max_steps = 2e6, p->output_step = 1e-5, p->max_wall_time = 600.0;
   p->method = SIDETRACK_ERK, p->lateral = SIDETRACK_LATERAL_BEAM, p->flags = 0;
   return SIDETRACK_OK;
 }
@@ -284,6 +287,34 @@ sidetrack_status sidetrack_params_validate(const sidetrack_params *p, char *msg,
              k->positive == 1 ? "positive" : "non-negative", v, k->info.si_unit);
       return SIDETRACK_EINVAL;
     }
+    /* a subnormal value has lost its precision and underflows in the first
+     * product (E I, k m): no physical input is that small in SI */
+    if (v != 0 && fabs(v) < DBL_MIN) {
+      st_msg(msg, msglen, "%s: %g %s is subnormal (below %g), not a usable value", k->info.key, v,
+             k->info.si_unit, DBL_MIN);
+      return SIDETRACK_EINVAL;
+    }
+  }
+  /* the step budget is counted in a long; 2^53 is the largest count a double
+   * holds exactly (and 2.8 years of steps at 10 ns each) */
+  if (!(p->max_steps <= SIDETRACK_MAX_STEPS_LIMIT)) {
+    st_msg(msg, msglen, "simulation.max_steps: %g is beyond the limit %.0f (2^53)", p->max_steps,
+           SIDETRACK_MAX_STEPS_LIMIT);
+    return SIDETRACK_EINVAL;
+  }
+  /* Eq. 54's surface s0 cos(n_b phi) passes the bit n_b theta / (2 pi) times
+   * a second: no integrator resolves it with fewer than two steps a period
+   * (Nyquist), so a lobe count that needs more steps than the budget can
+   * only end in "step budget exhausted", after minutes. */
+  {
+    double need = p->n_b * p->theta * p->duration / M_PI;
+    if ((p->flags & SIDETRACK_TOP_FIXED) == 0 && p->s0 > 0 && !(need <= p->max_steps)) {
+      st_msg(msg, msglen,
+             "bit.lobes: %g lobes at operation.speed %g rad/s need at least %.3g steps in %g s (two per "
+             "surface period), more than simulation.max_steps = %.0f",
+             p->n_b, p->theta, need, p->duration, p->max_steps);
+      return SIDETRACK_EINVAL;
+    }
   }
   if (p->method != SIDETRACK_ERK && p->method != SIDETRACK_CVODE) {
     st_msg(msg, msglen, "simulation.method: not erk or cvode");
@@ -336,6 +367,26 @@ sidetrack_status sidetrack_params_validate(const sidetrack_params *p, char *msg,
     st_msg(msg, msglen, "simulation.output_step: longer than simulation.duration");
     return SIDETRACK_EINVAL;
   }
+  /* Greenhill: the linear beam-column of MODEL 6 holds below the critical
+   * loads of the clamped-free tool (effective length 2 L): Euler P_E =
+   * pi^2 EI / (4 L^2) and Greenhill's torque T_G = 2 pi EI / (2 L) =
+   * pi EI / L, combined as P/P_E + (T/T_G)^2 < 1 (Greenhill's interaction).
+   * Past it the "deflection" it returns is meaningless (and tiny). */
+  if (!p->T3_auto) {
+    double A_s, I2;
+    sidetrack_section(p->Do, p->Di, &A_s, &I2);
+    double EI = p->E * I2, Lt = p->L1 + p->L2 + p->L3;
+    double P = p->P3_auto ? p->W0 : p->P3, TG = M_PI * EI / Lt, PE = M_PI * M_PI * EI / (4 * Lt * Lt);
+    double r = P / PE + (p->T3 / TG) * (p->T3 / TG);
+    if (!(r < 1)) {
+      st_msg(
+          msg, msglen,
+          "stage3.torque: %g N*m is beyond the Greenhill critical torque of the tool (T_G = pi EI/L = %.4g "
+          "N*m, with P = %g N: P/P_E + (T/T_G)^2 = %.3g >= 1); the beam-column of MODEL 6 does not hold",
+          p->T3, TG, P, r);
+      return SIDETRACK_EINVAL;
+    }
+  }
   if ((p->flags & SIDETRACK_TOP_FIXED) == 0 && !(sidetrack_rop(p) > 0)) {
     st_msg(msg, msglen, "bit.rop_c2: Eq. 57 gives no positive ROP");
     return SIDETRACK_EINVAL;
@@ -371,6 +422,8 @@ const char *sidetrack_strerror(sidetrack_status s) {
       return "step budget exhausted";
     case SIDETRACK_ENONFINITE:
       return "not a finite number";
+    case SIDETRACK_EINTERRUPTED:
+      return "interrupted";
   }
   return "unknown status";
 }

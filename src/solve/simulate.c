@@ -61,6 +61,16 @@ static sidetrack_status prepare(sidetrack_sim sim, const sidetrack_params *p) {
   sidetrack_status st = sidetrack_params_validate(p, sim->err, sizeof sim->err);
   if (st != SIDETRACK_OK) return st;
   sim->params = *p;
+  /* harden (issue 10): a recorded series is bounded before it is grown */
+  if (sim->record && !(p->duration / p->output_step + 1 <= SIDETRACK_MAX_SERIES_ROWS)) {
+    st_msg(sim->err, sizeof sim->err,
+           "simulation.output_step: %g s gives %.3g rows per stage over simulation.duration = %g s, more "
+           "than the limit of %.0f for --csv/--plot (use %g s or more)",
+           p->output_step, p->duration / p->output_step + 1, p->duration, SIDETRACK_MAX_SERIES_ROWS,
+           p->duration / (SIDETRACK_MAX_SERIES_ROWS - 1));
+    return SIDETRACK_EINVAL;
+  }
+  st_guard_begin(p->max_wall_time); /* harden: the budget covers the whole run */
   return SIDETRACK_OK;
 }
 

@@ -52,6 +52,11 @@
 #define MAXD 32
 #define MAXC 16
 #define MAXM 32
+/* NLopt 2.7's GN_ORIG_DIRECT_L work space per allowed evaluation, bytes, as
+ * measured (peak RSS before the first evaluation, see docs/notes/harden.md),
+ * and the limit on it */
+#define ST_DIRECT_BYTES(n) (40.0 + 16.0 * (n))
+#define ST_DIRECT_MAX_BYTES (512.0 * 1048576.0)
 
 struct sidetrack_opt_s {
   sidetrack_params base;
@@ -257,7 +262,9 @@ static double reported(const sidetrack_opt opt, double fmin) {
   return opt->obj.sense == SIDETRACK_MAXIMIZE ? -fmin : fmin;
 }
 
-static int must_stop(const start_ctx *sc) { return sc->opt->stop || sc->opt->too_many_failures; }
+static int must_stop(const start_ctx *sc) {
+  return sc->opt->stop || sc->opt->too_many_failures || sidetrack_interrupted();
+}
 
 /* Evaluate the design of u; fills the NLopt view (minimised f, scaled c). */
 static void evaluate(start_ctx *sc, const double *u) {
@@ -298,6 +305,14 @@ static void evaluate(start_ctx *sc, const double *u) {
         st_msg(reason, sizeof reason, "metric %s is not finite", sidetrack_metric_name(k));
       }
     wall = st_now() - t0;
+    if (st == SIDETRACK_EINTERRUPTED) { /* harden: cut short, not a result: never journaled */
+      opt->stop = 1;
+      sc->memo_f = sc->have_f ? sc->f_worst + fmax(1.0, sc->f_worst - sc->f_best) : 1e10;
+      for (size_t c = 0; c < opt->ncon; c++) sc->memo_c[c] = 1.0;
+      memcpy(sc->memo_u, u, opt->nd * sizeof *u);
+      sc->memo_valid = 1;
+      return;
+    }
     if (st != SIDETRACK_OK) {
       es = SIDETRACK_EVAL_FAILED;
       if (!reason[0]) st_msg(reason, sizeof reason, "%s", sidetrack_strerror(st));
@@ -595,6 +610,24 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
     sidetrack_status js = sidetrack_journal_open(&opt->journal, opt->journal_path, opt->digest, opt->nd, keys,
                                                  opt->ncon, opt->resume, opt->err, sizeof opt->err);
     if (js != SIDETRACK_OK) return js;
+    /* harden: the objective/feasible columns follow one definition */
+    char defs[2048];
+    st_opt_definitions(opt, defs, sizeof defs);
+    js = st_journal_definitions(opt->journal, defs, opt->err, sizeof opt->err);
+    if (js != SIDETRACK_OK) return js;
+  }
+  /* harden: NLopt's original DIRECT allocates its whole work space for
+   * max_evaluations up front (measured: see ST_DIRECT_BYTES) */
+  if (strcmp(opt->o.algorithm, "direct") == 0) {
+    double bytes = (double)opt->o.max_evaluations * ST_DIRECT_BYTES((double)opt->nd);
+    if (!(bytes <= ST_DIRECT_MAX_BYTES)) {
+      st_msg(opt->err, sizeof opt->err,
+             "max_evaluations: %ld with algorithm direct needs about %.0f MiB of NLopt work space for %zu "
+             "design variable(s), more than the %.0f MiB limit (at most %.0f evaluations)",
+             opt->o.max_evaluations, bytes / 1048576.0, opt->nd, ST_DIRECT_MAX_BYTES / 1048576.0,
+             floor(ST_DIRECT_MAX_BYTES / ST_DIRECT_BYTES((double)opt->nd)));
+      return SIDETRACK_EINVAL;
+    }
   }
   int ns = opt->o.starts;
   start_ctx *ctx = calloc((size_t)ns, sizeof *ctx);
@@ -655,10 +688,28 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
     return r0 == NLOPT_OUT_OF_MEMORY ? SIDETRACK_ENOMEM : SIDETRACK_EINVAL;
   }
   if (!opt->have_best) {
+    if (res->stopped) {
+      st_msg(opt->err, sizeof opt->err, "interrupted before any evaluation finished");
+      return SIDETRACK_EINTERRUPTED;
+    }
     st_msg(opt->err, sizeof opt->err, "no evaluation succeeded");
     return SIDETRACK_ESOLVER;
   }
   return SIDETRACK_OK;
+}
+
+/* The definitions behind the journal's objective and feasible columns
+ * (harden): "minimize overcut_mm; clearance_mm >= 10; ...". */
+void st_opt_definitions(const sidetrack_opt opt, char *buf, size_t n) {
+  int w = snprintf(buf, n, "%s %s", opt->obj.sense == SIDETRACK_MAXIMIZE ? "maximize" : "minimize",
+                   opt->obj.metric);
+  size_t used = w > 0 && (size_t)w < n ? (size_t)w : 0;
+  for (size_t c = 0; c < opt->ncon && used < n; c++) {
+    w = snprintf(buf + used, n - used, "; %s %s %.17g", opt->con[c].metric,
+                 opt->con[c].op == SIDETRACK_LE ? "<=" : ">=", opt->con[c].bound);
+    if (w < 0) break;
+    used += (size_t)w < n - used ? (size_t)w : n - used - 1;
+  }
 }
 
 /* ---- hooks for pareto.c (internal.h) */

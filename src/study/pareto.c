@@ -425,6 +425,24 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
       snprintf(path, sizeof path, "%s", journal);
     st = sidetrack_journal_open(&pl.journal, path, sidetrack_problem_digest(pb), nd, keys,
                                 sidetrack_problem_nconstraints(pb), resume, msg, msglen);
+    if (st == SIDETRACK_OK) { /* harden: one definition behind the journal's columns */
+      char defs[2048];
+      size_t used = 0;
+      for (size_t k = 0; k < 2 && used < sizeof defs; k++) {
+        const sidetrack_objective *o = sidetrack_problem_objective(pb, k);
+        int w = snprintf(defs + used, sizeof defs - used, "%s%s %s",
+                         k ? ", " : "pareto: ", o->sense == SIDETRACK_MAXIMIZE ? "maximize" : "minimize",
+                         o->metric);
+        if (w > 0) used += (size_t)w < sizeof defs - used ? (size_t)w : sizeof defs - used - 1;
+      }
+      for (size_t c = 0; c < sidetrack_problem_nconstraints(pb) && used < sizeof defs; c++) {
+        const sidetrack_constraint *k = sidetrack_problem_constraint(pb, c);
+        int w = snprintf(defs + used, sizeof defs - used, "; %s %s %.17g", k->metric,
+                         k->op == SIDETRACK_LE ? "<=" : ">=", k->bound);
+        if (w > 0) used += (size_t)w < sizeof defs - used ? (size_t)w : sizeof defs - used - 1;
+      }
+      st = st_journal_definitions(pl.journal, defs, msg, msglen);
+    }
     if (st != SIDETRACK_OK) {
       if (!(nranks > 1 && po->share)) goto out;
       /* the other ranks wait for this rank's anchor: take part in the

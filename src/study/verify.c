@@ -597,8 +597,55 @@ static sidetrack_status read_metrics(const char *file, json_t *mo, const char *w
 
 /* The problem path as written (relative to the working directory), else
  * relative to the JSON file's directory. */
-static sidetrack_status load_problem(const char *file, const char *ppath, sidetrack_problem *out, char *msg,
+/* The result's "overrides" (every --set of the run, applied in order) and
+ * "problem_files" (the SHA-256 of each file read: a changed file cannot
+ * reproduce the result) of issue 10; results written before them have
+ * neither and load as before. */
+static sidetrack_status apply_source(const char *file, sidetrack_problem pb, json_t *root, char *msg,
                                      size_t msglen) {
+  json_t *files = json_object_get(root, "problem_files"), *ov = json_object_get(root, "overrides");
+  if (files && !json_is_array(files)) {
+    st_msg(msg, msglen, "%s: \"problem_files\" is %s, not an array", file, type_name(files));
+    return SIDETRACK_ESYNTAX;
+  }
+  if (ov && !json_is_array(ov)) {
+    st_msg(msg, msglen, "%s: \"overrides\" is %s, not an array", file, type_name(ov));
+    return SIDETRACK_ESYNTAX;
+  }
+  for (size_t i = 0; files && i < json_array_size(files); i++) {
+    json_t *e = json_array_get(files, i);
+    const char *want = json_string_value(json_object_get(e, "sha256"));
+    const char *was = json_string_value(json_object_get(e, "path"));
+    if (!want) {
+      st_msg(msg, msglen, "%s: problem_files[%zu] has no \"sha256\" string", file, i);
+      return SIDETRACK_ESYNTAX;
+    }
+    const char *now = sidetrack_problem_file_sha256(pb, i);
+    if (!now || strcmp(now, want) != 0) {
+      st_msg(msg, msglen,
+             "%s: problem file %s changed since the result was written (sha256 %.12s..., now %.12s...): "
+             "the result cannot be reproduced from it",
+             file, now ? sidetrack_problem_file(pb, i) : (was ? was : "?"), want, now ? now : "(not read)");
+      return SIDETRACK_EINVAL;
+    }
+  }
+  for (size_t i = 0; ov && i < json_array_size(ov); i++) {
+    const char *a = json_string_value(json_array_get(ov, i));
+    if (!a) {
+      st_msg(msg, msglen, "%s: overrides[%zu] is not a string", file, i);
+      return SIDETRACK_ESYNTAX;
+    }
+    sidetrack_status st = sidetrack_problem_set(pb, a);
+    if (st != SIDETRACK_OK) {
+      st_msg(msg, msglen, "%s: overrides[%zu]: %s", file, i, sidetrack_problem_errmsg(pb));
+      return st;
+    }
+  }
+  return SIDETRACK_OK;
+}
+
+static sidetrack_status load_problem(const char *file, const char *ppath, json_t *root,
+                                     sidetrack_problem *out, char *msg, size_t msglen) {
   char alt[4096] = "";
   const char *use = ppath;
   if (access(ppath, F_OK) != 0 && ppath[0] != '/') {
@@ -617,7 +664,14 @@ static sidetrack_status load_problem(const char *file, const char *ppath, sidetr
     return SIDETRACK_ENOMEM;
   }
   sidetrack_status st = sidetrack_problem_load(pb, use);
-  if (st == SIDETRACK_OK) st = sidetrack_problem_validate(pb);
+  if (st == SIDETRACK_OK) {
+    st = apply_source(file, pb, root, msg, msglen);
+    if (st != SIDETRACK_OK) {
+      sidetrack_problem_destroy(pb);
+      return st;
+    }
+    st = sidetrack_problem_validate(pb);
+  }
   if (st != SIDETRACK_OK) {
     if (use == ppath && alt[0])
       st_msg(msg, msglen, "%s: problem %s (not found next to the JSON either, %s): %s", file, ppath, alt,
@@ -683,17 +737,18 @@ sidetrack_status st_verify_read(const char *path, long point, st_verify_input *o
   }
   const char *file = path;
   struct stat sb;
-  if (stat(file, &sb) != 0) {
-    st_msg(msg, msglen, "%s: cannot read: %s", file, strerror(errno));
+  int fd;
+  char why[256];
+  /* O_NONBLOCK and a regular file only: a FIFO never blocks (issue 10) */
+  if (st_open_input(file, &fd, &sb, why, sizeof why) != SIDETRACK_OK) {
+    const char *r = strncmp(why, "cannot open: ", 13) == 0 ? why + 13 : why;
+    st_msg(msg, msglen, "%s: %s%s", file, r == why ? "" : "cannot read: ", r);
     return SIDETRACK_EIO;
   }
-  if (S_ISDIR(sb.st_mode)) {
-    st_msg(msg, msglen, "%s: cannot read: is a directory", file);
-    return SIDETRACK_EIO;
-  }
-  FILE *f = fopen(file, "rb");
+  FILE *f = fdopen(fd, "rb");
   if (!f) {
     st_msg(msg, msglen, "%s: cannot read: %s", file, strerror(errno));
+    close(fd);
     return SIDETRACK_EIO;
   }
   json_error_t err;
@@ -789,7 +844,7 @@ sidetrack_status st_verify_read(const char *path, long point, st_verify_input *o
   st = read_metrics(file, mj, mwhere, m, msg, msglen);
   if (st != SIDETRACK_OK) goto done;
 
-  st = load_problem(file, json_string_value(pj), &pb, msg, msglen);
+  st = load_problem(file, json_string_value(pj), root, &pb, msg, msglen);
   if (st != SIDETRACK_OK) goto done;
   st = check_objectives(file, pb, root, pareto, msg, msglen);
   if (st != SIDETRACK_OK) goto done;
