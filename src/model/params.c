@@ -372,6 +372,28 @@ sidetrack_status sidetrack_params_validate(const sidetrack_params *p, char *msg,
    * pi^2 EI / (4 L^2) and Greenhill's torque T_G = 2 pi EI / (2 L) =
    * pi EI / L, combined as P/P_E + (T/T_G)^2 < 1 (Greenhill's interaction).
    * Past it the "deflection" it returns is meaningless (and tiny). */
+  /* the moduli through the stiffnesses they make: MODEL 2 inverts the 2x2
+   * lateral flexibility (entries ~ L^3/(E I)), whose determinant must stay
+   * finite; a modulus that small is no solid anyway */
+  {
+    double A_s, I2;
+    sidetrack_section(p->Do, p->Di, &A_s, &I2);
+    double Lt = p->L1 + p->L2 + p->L3, flex = Lt * Lt * Lt / (p->E * I2), tflex = Lt / (p->G * 2 * I2);
+    if (!(flex < 1e150)) {
+      st_msg(msg, msglen,
+             "material.youngs_modulus: %g Pa makes the lateral flexibility L^3/(E I) = %g m/N, beyond 1e150 "
+             "(MODEL 2 cannot invert it); not a modulus of a solid",
+             p->E, flex);
+      return SIDETRACK_EINVAL;
+    }
+    if (!(tflex < 1e150)) {
+      st_msg(msg, msglen,
+             "material.shear_modulus: %g Pa makes the torsional flexibility L/(G J) = %g 1/(N*m), beyond 1e150; "
+             "not a modulus of a solid",
+             p->G, tflex);
+      return SIDETRACK_EINVAL;
+    }
+  }
   if (!p->T3_auto) {
     double A_s, I2;
     sidetrack_section(p->Do, p->Di, &A_s, &I2);

@@ -52,11 +52,12 @@
 #define MAXD 32
 #define MAXC 16
 #define MAXM 32
-/* NLopt 2.7's GN_ORIG_DIRECT_L work space per allowed evaluation, bytes, as
- * measured (peak RSS before the first evaluation, see docs/notes/harden.md),
- * and the limit on it */
-#define ST_DIRECT_BYTES(n) (40.0 + 16.0 * (n))
-#define ST_DIRECT_MAX_BYTES (512.0 * 1048576.0)
+/* NLopt 2.7's GN_ORIG_DIRECT_L allocates and touches its work space for
+ * max_evaluations before the first evaluation: 36 bytes per allowed
+ * evaluation measured (peak RSS, 1e5 vs 2e6 evaluations, 1, 6 and 12 design
+ * variables alike; docs/notes/harden.md), 40 taken; and the limit on it */
+#define ST_DIRECT_BYTES(n) (40.0 + 0.0 * (n))
+#define ST_DIRECT_MAX_BYTES (256.0 * 1048576.0)
 
 struct sidetrack_opt_s {
   sidetrack_params base;
@@ -602,6 +603,19 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
   opt->have_best = opt->start_ok = opt->too_many_failures = opt->journal_failed = 0;
   opt->stop = 0;
   double t0 = st_now();
+  /* harden: NLopt's original DIRECT allocates its whole work space for
+   * max_evaluations up front (measured: see ST_DIRECT_BYTES) */
+  if (strcmp(opt->o.algorithm, "direct") == 0) {
+    double bytes = (double)opt->o.max_evaluations * ST_DIRECT_BYTES((double)opt->nd);
+    if (!(bytes <= ST_DIRECT_MAX_BYTES)) {
+      st_msg(opt->err, sizeof opt->err,
+             "max_evaluations (--max-evaluations): %ld with algorithm direct needs about %.0f MiB of NLopt work space for %zu "
+             "design variable(s), more than the %.0f MiB limit (at most %.0f evaluations)",
+             opt->o.max_evaluations, bytes / 1048576.0, opt->nd, ST_DIRECT_MAX_BYTES / 1048576.0,
+             floor(ST_DIRECT_MAX_BYTES / ST_DIRECT_BYTES((double)opt->nd)));
+      return SIDETRACK_EINVAL;
+    }
+  }
   if (opt->journal_path[0] && !opt->borrowed_journal) {
     const char *keys[MAXD];
     for (size_t i = 0; i < opt->nd; i++) keys[i] = opt->dv[i].key;
@@ -615,19 +629,6 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
     st_opt_definitions(opt, defs, sizeof defs);
     js = st_journal_definitions(opt->journal, defs, opt->err, sizeof opt->err);
     if (js != SIDETRACK_OK) return js;
-  }
-  /* harden: NLopt's original DIRECT allocates its whole work space for
-   * max_evaluations up front (measured: see ST_DIRECT_BYTES) */
-  if (strcmp(opt->o.algorithm, "direct") == 0) {
-    double bytes = (double)opt->o.max_evaluations * ST_DIRECT_BYTES((double)opt->nd);
-    if (!(bytes <= ST_DIRECT_MAX_BYTES)) {
-      st_msg(opt->err, sizeof opt->err,
-             "max_evaluations: %ld with algorithm direct needs about %.0f MiB of NLopt work space for %zu "
-             "design variable(s), more than the %.0f MiB limit (at most %.0f evaluations)",
-             opt->o.max_evaluations, bytes / 1048576.0, opt->nd, ST_DIRECT_MAX_BYTES / 1048576.0,
-             floor(ST_DIRECT_MAX_BYTES / ST_DIRECT_BYTES((double)opt->nd)));
-      return SIDETRACK_EINVAL;
-    }
   }
   int ns = opt->o.starts;
   start_ctx *ctx = calloc((size_t)ns, sizeof *ctx);
