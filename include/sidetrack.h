@@ -355,7 +355,8 @@ const sidetrack_constraint *sidetrack_problem_constraint(const sidetrack_problem
 const sidetrack_optimiser_options *sidetrack_problem_optimiser(const sidetrack_problem pb);
 sidetrack_optimiser_options *sidetrack_problem_optimiser_mut(sidetrack_problem pb);
 /* A digest (16 hex digits) of what defines the problem's evaluations: every
- * model value that is not a design variable, and the design keys in order.
+ * model value that is not a design variable (except simulation.max_wall_time,
+ * a budget that changes no value), and the design keys in order.
  * Journals carry it; a journal from another problem is refused. Bounds,
  * objectives, constraints and optimiser options are not part of it: cached
  * metrics stay valid when those change. */

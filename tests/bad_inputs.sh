@@ -73,6 +73,16 @@ echo 'a regular file' >"$FIX/afile"
 : >"$FIX/empty.sqlite"
 python3 -c 'import sqlite3, sys
 c = sqlite3.connect(sys.argv[1]); c.execute("CREATE TABLE t (x)"); c.commit(); c.close()' "$FIX/other.sqlite"
+# hostile paths (issue 10), all inside this test's own directory, never the
+# system's /dev: a character device like /dev/full (mknod, as root), a FIFO,
+# a dangling symbolic link, and a journal with a malformed row
+mknod "$FIX/full" c 1 7 2>/dev/null || fixture_err="$fixture_err mknod (run as root)"
+mkfifo "$FIX/fifo"
+ln -s nowhere "$FIX/dangling"
+python3 -c 'import shutil, sqlite3, sys
+shutil.copy(sys.argv[1], sys.argv[2])
+c = sqlite3.connect(sys.argv[2]); c.execute("UPDATE evaluations SET metrics = ? WHERE id = 1", ("[1, oops",))
+c.commit(); c.close()' "$FIX/o.sqlite" "$FIX/badrow.sqlite" || fixture_err="$fixture_err badrow.sqlite"
 [ -n "$fixture_err" ] && echo "# fixtures failed: $fixture_err"
 
 # rows JOURNAL: evaluations in a journal's CSV export, or -1

@@ -1259,7 +1259,7 @@ static void digest_by_hand(const sidetrack_problem pb, char out[17]) {
     int design = 0;
     for (size_t j = 0; j < sidetrack_problem_ndesign(pb); j++)
       if (strcmp(sidetrack_problem_design(pb, j)->key, key) == 0) design = 1;
-    if (design) continue;
+    if (design || strcmp(key, "simulation.max_wall_time") == 0) continue; /* a budget, not a value */
     char v[64];
     assert_int_equal(sidetrack_params_format(p, key, v, sizeof v), SIDETRACK_OK);
     h = fnv(fnv(fnv(fnv(h, key), "="), v), "\n");

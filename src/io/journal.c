@@ -707,12 +707,12 @@ static sidetrack_status check_input(sidetrack_journal j, int writing) {
       snprintf(dir, sizeof dir, "%.*s", (int)(slash - j->path), j->path);
     struct stat ds;
     if (stat(dir, &ds) != 0 || !S_ISDIR(ds.st_mode)) {
-      snprintf(j->errmsg, sizeof j->errmsg, "%.400s: cannot create journal: %.400s: %s", j->path, dir,
+      snprintf(j->errmsg, sizeof j->errmsg, "%.400s: cannot open journal: %.400s: %s", j->path, dir,
                stat(dir, &ds) != 0 ? strerror(errno) : "not a directory");
       return SIDETRACK_EIO;
     }
     if (access(dir, W_OK | X_OK) != 0) {
-      snprintf(j->errmsg, sizeof j->errmsg, "%.400s: cannot create journal in %.400s: %s", j->path, dir,
+      snprintf(j->errmsg, sizeof j->errmsg, "%.400s: cannot open journal: cannot create it in %.400s: %s", j->path, dir,
                strerror(errno));
       return SIDETRACK_EIO;
     }
@@ -1433,6 +1433,12 @@ sidetrack_status sidetrack_journal_export_path(sidetrack_journal j, const char *
   if (s != SIDETRACK_OK) return s;
   s = sidetrack_journal_export(j, af.f, csv, msg, msglen);
   if (s != SIDETRACK_OK) {
+    if (ferror(af.f) && msg) { /* a write error: name the output, not the journal */
+      char reason[256];
+      const char *r = strrchr(msg, ':');
+      snprintf(reason, sizeof reason, "%s", r ? r + 2 : "I/O error");
+      st_msg(msg, msglen, "%s: cannot write: %s", af.shown, reason);
+    }
     st_atomic_abort(&af);
     return s;
   }

@@ -48,7 +48,8 @@
  * model sections.
  *
  * The digest (sidetrack_problem_digest) is FNV-1a 64 over, for every key of
- * the table in table order that is not a design key, "KEY=VALUE\n" with
+ * the table in table order that is not a design key (nor
+ * simulation.max_wall_time, a budget that changes no value), "KEY=VALUE\n" with
  * VALUE as sidetrack_params_format() writes it, then "design:KEY\n" for
  * each design key in file order; 16 lowercase hex digits.
  */

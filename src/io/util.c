@@ -238,6 +238,10 @@ sidetrack_status st_output_check(const char *path, char *resolved, size_t rn, in
     *direct = 1;
     return SIDETRACK_OK;
   }
+  if (S_ISDIR(sb.st_mode)) {
+    st_msg(msg, msglen, "%s: is a directory, not a file", path);
+    return SIDETRACK_EIO;
+  }
   if (!S_ISREG(sb.st_mode)) {
     st_msg(msg, msglen,
            "%s: cannot write: %s (an output is a regular file, a new name, a character device or -)", path,
