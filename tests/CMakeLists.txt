@@ -45,3 +45,6 @@ add_test(NAME memory_flat
 add_test(NAME shipped_results
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/shipped_results.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_hostile
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_hostile.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

@@ -129,7 +129,7 @@ int cmd_simulate(int argc, char **argv) {
   /* a later output that fails takes the earlier ones with it */
   if (csv && sidetrack_write_csv(csv, sim, msg, sizeof msg) != SIDETRACK_OK) {
     if (json && !json_stdout) remove(json);
-    code = cli_fail(EXIT_USAGE, msg);
+    code = cli_fail(cli_interrupted() ? cli_interrupt_code() : EXIT_USAGE, msg);
     goto done;
   }
   if (plot && sidetrack_write_plots(plot, sim, p, &res, msg, sizeof msg) != SIDETRACK_OK) {

@@ -712,8 +712,8 @@ static sidetrack_status check_input(sidetrack_journal j, int writing) {
       return SIDETRACK_EIO;
     }
     if (access(dir, W_OK | X_OK) != 0) {
-      snprintf(j->errmsg, sizeof j->errmsg, "%.400s: cannot open journal: cannot create it in %.400s: %s", j->path, dir,
-               strerror(errno));
+      snprintf(j->errmsg, sizeof j->errmsg, "%.400s: cannot open journal: cannot create it in %.400s: %s",
+               j->path, dir, strerror(errno));
       return SIDETRACK_EIO;
     }
     return SIDETRACK_OK;
@@ -1437,7 +1437,7 @@ sidetrack_status sidetrack_journal_export_path(sidetrack_journal j, const char *
       char reason[256];
       const char *r = strrchr(msg, ':');
       snprintf(reason, sizeof reason, "%s", r ? r + 2 : "I/O error");
-      st_msg(msg, msglen, "%s: cannot write: %s", af.shown, reason);
+      st_msg(msg, msglen, "%s: %s: %s", af.shown, af.is_stdout ? "write error" : "cannot write", reason);
     }
     st_atomic_abort(&af);
     return s;

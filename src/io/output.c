@@ -453,6 +453,11 @@ static sidetrack_status write_series_csv(const char *path, const sidetrack_serie
     for (size_t c = 0; c < s->ncols && !bad; c++) bad = fprintf(f, "%s%.10g", c ? "," : "", row[c]) < 0;
     if (!bad) bad = fputc('\n', f) == EOF;
     if ((r & 1023) == 0 && !bad) bad = ferror(f) != 0;
+    if ((r & 1023) == 0 && sidetrack_interrupted()) { /* Ctrl-C stops a long export too */
+      st_msg(msg, msglen, "%s: interrupted while writing", af.shown);
+      st_atomic_abort(&af);
+      return SIDETRACK_EINTERRUPTED;
+    }
   }
   (void)path;
   if (bad || ferror(f)) return st_atomic_write_error(&af, msg, msglen);

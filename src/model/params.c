@@ -387,10 +387,11 @@ sidetrack_status sidetrack_params_validate(const sidetrack_params *p, char *msg,
       return SIDETRACK_EINVAL;
     }
     if (!(tflex < 1e150)) {
-      st_msg(msg, msglen,
-             "material.shear_modulus: %g Pa makes the torsional flexibility L/(G J) = %g 1/(N*m), beyond 1e150; "
-             "not a modulus of a solid",
-             p->G, tflex);
+      st_msg(
+          msg, msglen,
+          "material.shear_modulus: %g Pa makes the torsional flexibility L/(G J) = %g 1/(N*m), beyond 1e150; "
+          "not a modulus of a solid",
+          p->G, tflex);
       return SIDETRACK_EINVAL;
     }
   }

@@ -609,7 +609,8 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
     double bytes = (double)opt->o.max_evaluations * ST_DIRECT_BYTES((double)opt->nd);
     if (!(bytes <= ST_DIRECT_MAX_BYTES)) {
       st_msg(opt->err, sizeof opt->err,
-             "max_evaluations (--max-evaluations): %ld with algorithm direct needs about %.0f MiB of NLopt work space for %zu "
+             "max_evaluations (--max-evaluations): %ld with algorithm direct needs about %.0f MiB of NLopt "
+             "work space for %zu "
              "design variable(s), more than the %.0f MiB limit (at most %.0f evaluations)",
              opt->o.max_evaluations, bytes / 1048576.0, opt->nd, ST_DIRECT_MAX_BYTES / 1048576.0,
              floor(ST_DIRECT_MAX_BYTES / ST_DIRECT_BYTES((double)opt->nd)));
