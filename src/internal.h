@@ -81,6 +81,11 @@ sidetrack_status st_mkdirs(const char *dir, char *msg, size_t msglen);
  * computed for other definitions is refused (EINVAL, message in msg). */
 sidetrack_status st_journal_definitions(sidetrack_journal j, const char *defs, char *msg, size_t msglen);
 
+/* A journal meta row (journal.c); the run's --set assignments and problem
+ * files with their SHA-256, as one JSON line (problem.c). */
+sidetrack_status st_journal_set_meta(sidetrack_journal j, const char *key, const char *value);
+void st_problem_source(const sidetrack_problem pb, char *buf, size_t n);
+
 /* Read access to an optimiser's definition (optimise.c), for output.c. */
 size_t st_opt_nconstraints(const sidetrack_opt opt);
 const sidetrack_constraint *st_opt_constraint(const sidetrack_opt opt, size_t i);

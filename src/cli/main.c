@@ -80,11 +80,11 @@ int main(int argc, char **argv) {
   const char *cmd = argv[1];
   if (strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0 || strcmp(cmd, "help") == 0) {
     usage(stdout);
-    return 0;
+    return cli_finish(0);
   }
   if (strcmp(cmd, "--version") == 0) {
     printf("sidetrack %s\n", SIDETRACK_VERSION);
-    return 0;
+    return cli_finish(0);
   }
   for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
     if (strcmp(cmd, commands[i].name) == 0) return cli_finish(commands[i].fn(argc - 2, argv + 2));

@@ -22,6 +22,13 @@
  *                     digest and may change between resumed runs)
  *     metric_names    sidetrack_metric_name(0..count-1), comma-separated
  *     created         UTC creation time, ISO 8601
+ *     writer          PID of the process that last opened it for writing
+ *                     (the holder of the single-writer lock, issue 10)
+ *     definitions     the objective and constraints its objective and
+ *                     feasible columns were computed with; a run with other
+ *                     ones is refused while the journal holds rows
+ *     source          {"overrides": [the --set assignments], "problem_files":
+ *                     [{"path", "sha256"}]} of the last run that wrote it
  *
  *   evaluations(
  *     id          INTEGER PRIMARY KEY  -- assigned by the journal: 1, 2, ...;
@@ -789,6 +796,15 @@ sidetrack_status st_journal_definitions(sidetrack_journal j, const char *defs, c
   }
   free(old);
   if (s != SIDETRACK_OK) st_msg(msg, msglen, "%s", j->errmsg);
+  pthread_mutex_unlock(&j->mu);
+  return s;
+}
+
+sidetrack_status st_journal_set_meta(sidetrack_journal j, const char *key, const char *value) {
+  if (!j || j->readonly || !key || !value) return SIDETRACK_EINVAL;
+  pthread_mutex_lock(&j->mu);
+  int rc = meta_set(j->db, key, value);
+  sidetrack_status s = rc == SQLITE_OK ? SIDETRACK_OK : jfail(j, rc, "cannot write journal");
   pthread_mutex_unlock(&j->mu);
   return s;
 }

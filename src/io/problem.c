@@ -57,6 +57,7 @@
 #include "internal.h"
 
 #include <ini.h>
+#include <jansson.h>
 #include <nettle/sha2.h>
 
 #include <errno.h>
@@ -1673,4 +1674,25 @@ const char *sidetrack_problem_file(const sidetrack_problem pb, size_t i) {
 
 const char *sidetrack_problem_file_sha256(const sidetrack_problem pb, size_t i) {
   return pb && i < pb->nfiles ? pb->file_sha[i] : NULL;
+}
+
+/* {"overrides": [...], "problem_files": [{"path", "sha256"}, ...]} as one
+ * compact JSON line (journal meta "source"); "" when out of memory. */
+void st_problem_source(const sidetrack_problem pb, char *buf, size_t n) {
+  if (n) buf[0] = '\0';
+  json_t *root = json_object(), *ov = json_array(), *files = json_array();
+  int bad = !root || !ov || !files || json_object_set(root, "overrides", ov) ||
+            json_object_set(root, "problem_files", files);
+  for (size_t i = 0; !bad && i < pb->noverrides; i++)
+    bad = json_array_append_new(ov, json_string(pb->overrides[i]));
+  for (size_t i = 0; !bad && i < pb->nfiles; i++) {
+    json_t *e = json_pack("{s:s, s:s}", "path", pb->files[i], "sha256", pb->file_sha[i]);
+    bad = !e || json_array_append_new(files, e);
+  }
+  char *text = bad ? NULL : json_dumps(root, JSON_COMPACT | JSON_PRESERVE_ORDER);
+  if (text) snprintf(buf, n, "%s", text);
+  free(text);
+  json_decref(ov);
+  json_decref(files);
+  json_decref(root);
 }

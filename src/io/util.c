@@ -63,10 +63,12 @@ int sidetrack_interrupted(void) { return g_interrupt != 0; }
 /* The running simulation of this thread: its wall-clock deadline. */
 static _Thread_local double tls_deadline = 0; /* 0: none */
 static _Thread_local double tls_budget = 0;
+static _Thread_local unsigned tls_calls = 0;
 
 void st_guard_begin(double max_wall_time) {
   tls_budget = max_wall_time > 0 ? max_wall_time : 0;
   tls_deadline = tls_budget > 0 ? st_now() + tls_budget : 0;
+  tls_calls = 0;
 }
 
 sidetrack_status st_guard_check(int stage, double t, double T, char *msg, size_t msglen) {
@@ -74,7 +76,9 @@ sidetrack_status st_guard_check(int stage, double t, double T, char *msg, size_t
     st_msg(msg, msglen, "stage %d: interrupted at t = %.6g s of %.6g s", stage, t, T);
     return SIDETRACK_EINTERRUPTED;
   }
-  if (tls_deadline > 0 && st_now() > tls_deadline) {
+  /* the clock every 64 steps (about 0.1 ms of integration): clock_gettime
+   * costs 0.3 us on this project's VM, a sixth of a step */
+  if (tls_deadline > 0 && (++tls_calls & 63) == 0 && st_now() > tls_deadline) {
     st_msg(msg, msglen,
            "stage %d: wall-clock budget simulation.max_wall_time = %g s exhausted at t = %.6g s of %.6g s",
            stage, tls_budget, t, T);

@@ -148,6 +148,21 @@ sidetrack_status sidetrack_sim_run(sidetrack_sim sim, const sidetrack_params *p,
   b->P = q->P3_auto ? q->W0 : q->P3;
   b->T = q->T3_auto ? res->stage[2].max_abs_bit_torque : q->T3;
   b->F_lat = q->F_lat;
+  /* harden (issue 10): the auto torque against Greenhill's critical torque
+   * of the clamped-free tool, P/P_E + (T/T_G)^2 < 1 (params.c checks a
+   * given stage3.torque at validation) */
+  {
+    double TG = M_PI * d->EI / L, PE = M_PI * M_PI * d->EI / (4 * L * L);
+    double r = b->P / PE + (b->T / TG) * (b->T / TG);
+    if (q->T3_auto && !(r < 1)) {
+      st_msg(sim->err, sizeof sim->err,
+             "stage3.torque: auto = max |T_b| of stage 3 = %g N*m is beyond the Greenhill critical torque "
+             "(T_G = "
+             "pi EI/L = %.4g N*m; P/P_E + (T/T_G)^2 = %.3g >= 1): the beam-column of MODEL 6 does not hold",
+             b->T, TG, r);
+      return SIDETRACK_EDOMAIN;
+    }
+  }
   double zz[2] = {q->L1, L}, xx[2], yy[2];
   st = sidetrack_beam_column(d->EI, L, b->P, b->T, b->F_lat, 2, zz, xx, yy);
   if (st != SIDETRACK_OK) {

@@ -82,6 +82,7 @@ struct sidetrack_opt_s {
   sidetrack_progress_fn progress;
   void *progress_ud;
   char journal_path[4096];
+  char source[4096]; /* harden: overrides and file hashes, for the journal */
   int resume, threads;
   sidetrack_journal journal;
   volatile sig_atomic_t stop;
@@ -156,6 +157,7 @@ sidetrack_opt sidetrack_opt_create(const sidetrack_problem pb) {
   opt->o = *sidetrack_problem_optimiser(pb);
   snprintf(opt->algorithm, sizeof opt->algorithm, "%s", opt->o.algorithm);
   snprintf(opt->digest, sizeof opt->digest, "%s", sidetrack_problem_digest(pb));
+  st_problem_source(pb, opt->source, sizeof opt->source);
   opt->threads = 0;
   pthread_mutex_init(&opt->lock, NULL);
   return opt;
@@ -629,6 +631,11 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
     char defs[2048];
     st_opt_definitions(opt, defs, sizeof defs);
     js = st_journal_definitions(opt->journal, defs, opt->err, sizeof opt->err);
+    if (js == SIDETRACK_OK && opt->source[0] &&
+        st_journal_set_meta(opt->journal, "source", opt->source) != SIDETRACK_OK) {
+      st_msg(opt->err, sizeof opt->err, "%s", sidetrack_journal_errmsg(opt->journal));
+      js = SIDETRACK_EIO;
+    }
     if (js != SIDETRACK_OK) return js;
   }
   int ns = opt->o.starts;

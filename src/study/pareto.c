@@ -442,6 +442,12 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
         if (w > 0) used += (size_t)w < sizeof defs - used ? (size_t)w : sizeof defs - used - 1;
       }
       st = st_journal_definitions(pl.journal, defs, msg, msglen);
+      char src[4096];
+      st_problem_source(pb, src, sizeof src);
+      if (st == SIDETRACK_OK && src[0] && st_journal_set_meta(pl.journal, "source", src) != SIDETRACK_OK) {
+        st_msg(msg, msglen, "%s", sidetrack_journal_errmsg(pl.journal));
+        st = SIDETRACK_EIO;
+      }
     }
     if (st != SIDETRACK_OK) {
       if (!(nranks > 1 && po->share)) goto out;
