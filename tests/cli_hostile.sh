@@ -212,10 +212,17 @@ assert d["overrides"] == ["damping.lateral=4000", "tool.L1=600 mm", "simulation.
 assert d["problem_files"][0]["path"] == "min-overcut.ini" and d["problem_files"][0]["sha256"] == sys.argv[2]
 assert d["problem_files"][1]["path"].endswith("paper.ini")
 EOF
+python3 - rep.sqlite <<'EOF' || why="$why; the journal lacks its source or definitions"
+import json, sqlite3, sys
+meta = dict(sqlite3.connect(sys.argv[1]).execute("select key, value from meta"))
+src = json.loads(meta["source"])
+assert src["overrides"][0] == "damping.lateral=4000" and len(src["problem_files"]) == 2
+assert meta["definitions"].startswith("minimize overcut_mm; clearance_mm >= 10")
+EOF
 "$BIN" verify rep.json >v.out 2>v.err
 grep -q 'same-settings' v.out || why="$why; no same-settings rows: $(head -c 300 v.err)"
 grep 'same-settings' v.out | grep -q FAIL && why="$why; a same-settings check failed"
-verdict "--set overrides and file SHA-256s are in the result; verify applies them (same settings reproduced)" "$why"
+verdict "--set overrides and file SHA-256s are in the result and the journal; verify applies them (same settings reproduced)" "$why"
 
 why=""
 echo '; edited' >>min-overcut.ini
