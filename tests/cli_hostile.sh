@@ -157,7 +157,8 @@ pid=$!
 sleep 2
 t0=$(now)
 kill -INT $pid
-kill -INT $pid
+sleep 0.05 # two signals sent back to back would merge into one
+kill -INT $pid 2>/dev/null # (usually gone already)
 wait $pid
 rc=$?
 dt=$(python3 -c "print(round($(now) - $t0, 3))")
@@ -165,6 +166,29 @@ dt=$(python3 -c "print(round($(now) - $t0, 3))")
 python3 -c "import sys; sys.exit(0 if $dt < 1.0 else 1)" || why="$why; took $dt s"
 [ "$(integrity two.sqlite)" = ok ] || why="$why; integrity_check failed"
 verdict "two SIGINTs: exit 130 at once ($dt s), the journal passes integrity_check" "$why"
+
+# Ctrl-C while the figures are drawn (PLplot cannot be stopped inside one):
+# the first stops between figures, a second one at once; either way no
+# temporary is left
+why=""
+"$BIN" simulate paper.ini --plot plots >p.out 2>p.err &
+pid=$!
+seen=""
+for _ in $(seq 1 3000); do
+  seen=$(find plots -name '*.tmp.*' 2>/dev/null | head -n 1)
+  [ -n "$seen" ] && break
+  kill -0 $pid 2>/dev/null || break
+  sleep 0.01
+done
+kill -INT $pid
+sleep 0.05
+kill -INT $pid 2>/dev/null
+wait $pid
+rc=$?
+[ -n "$seen" ] || why="never saw a temporary figure file"
+[ $rc -eq 130 ] || why="$why; exit $rc, want 130"
+[ -z "$(tmp_left)" ] || why="$why; temporaries left: $(tmp_left)"
+verdict "SIGINT while drawing: exit 130, no temporary figure left" "$why"
 
 why=""
 (ulimit -f 64 && exec "$BIN" simulate paper.ini --csv big) >x.out 2>x.err

@@ -139,7 +139,7 @@ int cmd_simulate(int argc, char **argv) {
       snprintf(f, sizeof f, "%s/stage%d.csv", csv, s3);
       remove(f);
     }
-    code = cli_fail(EXIT_USAGE, msg);
+    code = cli_fail(cli_interrupted() ? cli_interrupt_code() : EXIT_USAGE, msg);
     goto done;
   }
   if (!json_stdout) print_summary(stdout, problem, p, &res);

@@ -521,6 +521,10 @@ static sidetrack_status emit_base(const char *base, const figure_t *fig, char *m
 /* DIR/NAME.png and DIR/NAME.svg. */
 static sidetrack_status emit(const char *dir, const figure_t *fig, char *msg, size_t msglen) {
   char base[4096];
+  if (sidetrack_interrupted()) { /* Ctrl-C between figures (PLplot has no hook inside one) */
+    st_msg(msg, msglen, "%s: interrupted while drawing", dir);
+    return SIDETRACK_EINTERRUPTED;
+  }
   if ((size_t)snprintf(base, sizeof base, "%s/%s", dir, fig->name) >= sizeof base) {
     st_msg(msg, msglen, "%s: path too long", dir);
     return SIDETRACK_EIO;
