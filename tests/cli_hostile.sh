@@ -289,7 +289,8 @@ fi
 # ---- a full standard output
 if [ $ROOTUSER -eq 1 ]; then
   for c in "simulate paper.ini" "keys" "journal sig.sqlite" \
-    "optimise $OC --max-evaluations 2 --journal full-o.sqlite --json - --quiet"; do
+    "optimise $OC --max-evaluations 2 --journal full-o.sqlite --json - --quiet" \
+    "pareto pareto-overcut-vs-clearance.ini --points 2 --max-evaluations 2 --jobs 1 --journal full-p.sqlite --json - --quiet"; do
     why=""
     # shellcheck disable=SC2086
     "$BIN" $c >full 2>f.err
