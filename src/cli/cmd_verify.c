@@ -52,6 +52,8 @@ int cmd_verify(int argc, char **argv) {
   sidetrack_verify_report rep;
   memset(&rep, 0, sizeof rep);
   sidetrack_status st = sidetrack_verify_file(path, point, &rep, msg, sizeof msg);
+  if (st == SIDETRACK_OK && cli_interrupted()) /* the checks cut short say nothing */
+    st = SIDETRACK_EINTERRUPTED, snprintf(msg, sizeof msg, "%s: interrupted", path);
   if (st != SIDETRACK_OK) {
     sidetrack_verify_report_free(&rep);
     return cli_fail(cli_status_code(st), msg);
