@@ -54,3 +54,6 @@ add_test(NAME cli_conventions
 add_test(NAME cli_documented
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_documented.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_hostile
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_hostile.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

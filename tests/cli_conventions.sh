@@ -215,7 +215,7 @@ check_complete "--opt=VALUE as one word" "--algorithm=cobyla" optimise "$OC" --a
 check_complete "--opt=VALUE split at = by bash" "cobyla" optimise "$OC" --algorithm = cob
 check_complete "--opt= split, empty value" "$(printf 'epsilon\nweighted')" pareto "$OC" --method =
 check_complete "--method values" "weighted" pareto "$OC" --method w
-check_complete "PROBLEM files" "$(printf 'problems/paper-printed-loads.ini\nproblems/paper-stiffness.ini\nproblems/paper.ini')" \
+check_complete "PROBLEM files" "$(ls -1 problems/pape*.ini | LC_ALL=C sort)" \
   simulate problems/pape
 check_complete "DIR values are directories" "problems" simulate "$PAPER" --plot prob
 check_complete "keys --metrics and --names" "$(printf -- '--metrics')" keys --me

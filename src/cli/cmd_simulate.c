@@ -116,7 +116,7 @@ static int cmd_simulate(int argc, char **argv) {
   sidetrack_status st = sidetrack_sim_run(sim, p, &res);
   if (st != SIDETRACK_OK) {
     snprintf(msg, sizeof msg, "%s: %s", problem, sidetrack_sim_errmsg(sim));
-    code = cli_fail(st == SIDETRACK_EINVAL || st == SIDETRACK_EGEOMETRY ? EXIT_USAGE : EXIT_FAIL, msg);
+    code = cli_fail(cli_status_code(st), msg);
     goto done;
   }
   int json_stdout = json && strcmp(json, "-") == 0;
@@ -127,7 +127,7 @@ static int cmd_simulate(int argc, char **argv) {
   /* a later output that fails takes the earlier ones with it */
   if (csv && sidetrack_write_csv(csv, sim, msg, sizeof msg) != SIDETRACK_OK) {
     if (json && !json_stdout) remove(json);
-    code = cli_fail(EXIT_USAGE, msg);
+    code = cli_fail(cli_interrupted() ? cli_interrupt_code() : EXIT_USAGE, msg);
     goto done;
   }
   if (plot && sidetrack_write_plots(plot, sim, p, &res, msg, sizeof msg) != SIDETRACK_OK) {
@@ -137,7 +137,7 @@ static int cmd_simulate(int argc, char **argv) {
       snprintf(f, sizeof f, "%s/stage%d.csv", csv, s3);
       remove(f);
     }
-    code = cli_fail(EXIT_USAGE, msg);
+    code = cli_fail(cli_interrupted() ? cli_interrupt_code() : EXIT_USAGE, msg);
     goto done;
   }
   if (!json_stdout) print_summary(stdout, problem, p, &res);

@@ -51,13 +51,16 @@ static int cmd_verify(int argc, char **argv) {
 }
 
 static int run_verify(const char *path, long point, const char *json, char *msg, size_t msglen) {
-  if (json && probe_file(json, msg, msglen) != 0) return cli_fail(EXIT_USAGE, msg);
+  if (json && (probe_file(json, msg, msglen) != 0 || probe_distinct(json, path, msg, msglen) != 0))
+    return cli_fail(EXIT_USAGE, msg);
   sidetrack_verify_report rep;
   memset(&rep, 0, sizeof rep);
   sidetrack_status st = sidetrack_verify_file(path, point, &rep, msg, msglen);
+  if (st == SIDETRACK_OK && cli_interrupted()) /* the checks cut short say nothing */
+    st = SIDETRACK_EINTERRUPTED, snprintf(msg, msglen, "%s: interrupted", path);
   if (st != SIDETRACK_OK) {
     sidetrack_verify_report_free(&rep);
-    return cli_fail(st == SIDETRACK_ESOLVER || st == SIDETRACK_ESTEPS ? EXIT_FAIL : EXIT_USAGE, msg);
+    return cli_fail(cli_status_code(st), msg);
   }
   int code = rep.verified ? 0 : EXIT_FAIL;
   if (json && sidetrack_write_verify_json(json, &rep, msg, msglen) != SIDETRACK_OK)

@@ -85,6 +85,7 @@ static int print_versions(void) {
 }
 
 int main(int argc, char **argv) {
+  cli_install_signals();
   if (argc < 2) {
     usage(stderr);
     return EXIT_USAGE;
@@ -92,21 +93,21 @@ int main(int argc, char **argv) {
   const char *cmd = argv[1];
   if (strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0 || (strcmp(cmd, "help") == 0 && argc == 2)) {
     usage(stdout);
-    return 0;
+    return cli_exit(0);
   }
   if (strcmp(cmd, "help") == 0 && strcmp(argv[2], "--man") == 0) { /* the build makes sidetrack.1 */
     cli_print_man(stdout);
-    return 0;
+    return cli_exit(0);
   }
   if (strcmp(cmd, "help") == 0) {
     if (argc > 3) return cli_fail(EXIT_USAGE, "help: one COMMAND only (see sidetrack --help)");
     const cli_command *c = find_command(argv[2]);
     if (!c) return unknown_command(argv[2]);
     cli_print_help(stdout, c);
-    return 0;
+    return cli_exit(0);
   }
-  if (strcmp(cmd, "--version") == 0 || strcmp(cmd, "-V") == 0) return print_versions();
+  if (strcmp(cmd, "--version") == 0 || strcmp(cmd, "-V") == 0) return cli_exit(print_versions());
   const cli_command *c = find_command(cmd);
   if (!c) return unknown_command(cmd);
-  return c->run(argc - 2, argv + 2);
+  return cli_exit(c->run(argc - 2, argv + 2));
 }
