@@ -11,7 +11,9 @@
  * cost nothing); then the median time of one three-stage evaluation with the
  * stages one after the other (serial) and on three stage threads (parallel;
  * on fewer cores the stages share them), and checks that both give the same
- * metrics bit for bit.
+ * metrics bit for bit. Last, the CPU time of each stage run alone (thread CPU
+ * time, medians) and what the stage threads can give on idle cores: the
+ * critical path max(s1, s2 + s3) on two threads, max(s1, s2, s3) on three.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "integrate.h"
@@ -24,6 +26,12 @@
 
 /* CPU time of the whole process (all threads), s: on a loaded machine a
  * steadier measure of the work than wall time */
+static double thread_cpu_now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 static double cpu_now(void) {
   struct timespec ts;
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
@@ -111,8 +119,26 @@ int main(int argc, char **argv) {
     }
     printf("three-stage evaluation, serial:   median %.3f ms (min %.3f, max %.3f), CPU %.3f ms\n",
            wall[reps / 2] * 1e3, wall[0] * 1e3, wall[reps - 1] * 1e3, cpu[reps / 2] * 1e3);
-    printf("three-stage evaluation, parallel: median %.3f ms (min %.3f, max %.3f); metrics identical\n\n",
+    printf("three-stage evaluation, parallel: median %.3f ms (min %.3f, max %.3f); metrics identical\n",
            wpar[reps / 2] * 1e3, wpar[0] * 1e3, wpar[reps - 1] * 1e3);
+    /* each stage alone, thread CPU time */
+    double sc[3];
+    for (int s = 0; s < 3; s++) {
+      for (int r = 0; r < reps; r++) {
+        double c0 = thread_cpu_now();
+        if (sidetrack_sim_run_stage(sim, &p, s + 1, &res2) != SIDETRACK_OK) return 1;
+        sw[s][r] = thread_cpu_now() - c0;
+      }
+      qsort(sw[s], (size_t)reps, sizeof(double), cmp);
+      sc[s] = sw[s][reps / 2];
+    }
+    double two = sc[0] > sc[1] + sc[2] ? sc[0] : sc[1] + sc[2];
+    double three = sc[0] > sc[1] ? (sc[0] > sc[2] ? sc[0] : sc[2]) : (sc[1] > sc[2] ? sc[1] : sc[2]);
+    printf(
+        "stage CPU ms %.3f %.3f %.3f (sum %.3f); on idle cores: 2 threads %.3f ms (%.2fx), 3 threads %.3f ms "
+        "(%.2fx)\n\n",
+        sc[0] * 1e3, sc[1] * 1e3, sc[2] * 1e3, (sc[0] + sc[1] + sc[2]) * 1e3, two * 1e3,
+        (sc[0] + sc[1] + sc[2]) / two, three * 1e3, (sc[0] + sc[1] + sc[2]) / three);
   }
   sidetrack_sim_destroy(sim);
   sidetrack_problem_destroy(pb);
