@@ -84,7 +84,7 @@ static void contact_hand_values(void **state) {
   st_contact c;
   /* node at radius beta + 1 mm in direction n = (0.6, 0.8), t = (-0.8, 0.6),
    * velocity (0.1, -0.2) m/s, phi' = theta:
-   *   v_n = 0.06 - 0.16 = -0.1 m/s (moving inward, into the casing)
+   *   v_n = 0.06 - 0.16 = -0.1 m/s (moving back toward the centre: the damping lowers F_n)
    *   F_n = 1e8 x 1e-3 + 5e3 x (-0.1) = 1e5 - 500 = 99 500 N
    *   v_r = -0.08 - 0.12 + 0.10795 x 3.14 = 0.138963 m/s
    *   F_t = 0.1 [tanh(0.277926) + 0.277926/(1 + 4 x 0.0193107)] F_n = 5263.37 N
