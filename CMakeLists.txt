@@ -55,6 +55,8 @@ set(SIDETRACK_LIB_SOURCES
   src/study/batch.c
   src/study/pareto.c
   src/study/verify.c
+  src/study/sweep.c
+  src/study/sensitivity.c
   src/io/output.c
   src/io/plot.c
 )

@@ -643,6 +643,155 @@ void sidetrack_verify_report_free(sidetrack_verify_report *rep);
 sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_verify_report *rep, char *msg,
                                              size_t msglen);
 
+/* ------------------------------------------------ sweep and sensitivity */
+
+/* The metrics a study reports (sweep, sensitivity): count and names for a
+ * problem. Today every study reports the sidetrack_metric_count() named
+ * metrics of a full evaluation, in sidetrack_metric_name() order (the rows
+ * of sidetrack_batch_run); a per-problem metric list (statistics of
+ * [uncertain] parameters) changes only these two functions. */
+size_t sidetrack_study_metric_count(const sidetrack_problem pb);
+const char *sidetrack_study_metric_name(const sidetrack_problem pb, size_t i);
+/* Index of a study metric by name, or -1. */
+int sidetrack_study_metric_index(const sidetrack_problem pb, const char *name);
+
+/* One axis of a sweep: [sweep] KEY = LOWER, UPPER, N [, log] in a problem
+ * file (values in the key's unit syntax), or --grid "KEY=LO:HI:N[:log]". */
+typedef struct {
+  char key[SIDETRACK_NAME_MAX];
+  double lower, upper; /* SI, lower < upper (both > 0 on a log axis) */
+  int n;               /* points, >= 2 */
+  int log;             /* 1: logarithmic spacing */
+  int line;            /* problem-file line (0: the command line) */
+} sidetrack_sweep_axis;
+
+/* The [sweep] axes of a problem, in file order (a file with a [sweep]
+ * header replaces its base's list). At most 8 axes. */
+size_t sidetrack_problem_nsweep(const sidetrack_problem pb);
+const sidetrack_sweep_axis *sidetrack_problem_sweep(const sidetrack_problem pb, size_t i);
+
+/* Parse one axis: "LOWER, UPPER, N [, log]" (sep ',', the problem file) or
+ * "LOWER:UPPER:N[:log]" (sep ':', --grid) for a numeric model key. On
+ * failure msg gets the reason (without the key) and ax is untouched. */
+sidetrack_status sidetrack_sweep_axis_parse(const char *key, const char *text, char sep,
+                                            sidetrack_sweep_axis *ax, char *msg, size_t msglen);
+/* Value j (0..n-1) of an axis, SI: lower + j (upper - lower) / (n - 1), or
+ * lower (upper/lower)^(j/(n-1)) on a log axis; the ends are exact. */
+double sidetrack_sweep_axis_value(const sidetrack_sweep_axis *ax, int j);
+/* The full-factorial grid of naxes axes in row-major order (the last axis
+ * varies fastest): *designs (malloc'ed, free()) gets npoints x naxes SI
+ * values. EINVAL for a bad axis, a repeated key or more than 1e7 points. */
+sidetrack_status sidetrack_sweep_grid(size_t naxes, const sidetrack_sweep_axis *axes, size_t *npoints,
+                                      double **designs, char *msg, size_t msglen);
+
+/* A finished sweep, as the writers see it (the caller owns every array). */
+typedef struct {
+  size_t nkeys;
+  const char *const *keys;          /* the swept keys */
+  size_t naxes;                     /* = nkeys for a grid, 0 for a list of designs */
+  const sidetrack_sweep_axis *axes; /* the grid's axes (naxes) */
+  size_t npoints;
+  const double *designs;               /* npoints x nkeys, SI */
+  const double *metrics;               /* npoints x sidetrack_study_metric_count(pb), NaN if failed */
+  const sidetrack_eval_status *status; /* npoints */
+  const char *const *reasons;          /* npoints ("" when ok) */
+  long evaluations, failed_evaluations;
+  const char *journal; /* path, "" without one */
+} sidetrack_sweep_data;
+
+/* JSON: {"problem", "axes": [{"key", "values"}], "points": [{"design",
+ * "metrics", "status": "ok"|"failed", "reason"}], "evaluations",
+ * "failed_evaluations", "journal"}; failed points have no metrics. */
+sidetrack_status sidetrack_write_sweep_json(const char *path, const sidetrack_problem pb,
+                                            const sidetrack_sweep_data *d, char *msg, size_t msglen);
+/* CSV: one row per point: the keys (SI), status, every metric, reason. */
+sidetrack_status sidetrack_write_sweep_csv(const char *path, const sidetrack_problem pb,
+                                           const sidetrack_sweep_data *d, char *msg, size_t msglen);
+/* Figures into dir (PNG and SVG), one per metric: sweep_METRIC against one
+ * axis; a filled contour map over two axes with the problem's
+ * [constraints] as boundary lines and the infeasible side hatched; slices
+ * through the middle of the other axes for more. Failed points are holes. */
+sidetrack_status sidetrack_write_sweep_plots(const char *dir, const sidetrack_problem pb,
+                                             const sidetrack_sweep_data *d, char *msg, size_t msglen);
+
+typedef enum { SIDETRACK_MORRIS = 0, SIDETRACK_SOBOL = 1 } sidetrack_sa_method;
+
+/* Options of a sensitivity analysis (preset "default"). */
+typedef struct {
+  sidetrack_sa_method method;
+  int trajectories;   /* Morris R (10) */
+  int levels;         /* Morris P, even (4) */
+  int candidates;     /* Morris: candidate trajectories the R are chosen from (0: max(10 R, 50)) */
+  long samples;       /* Sobol base points N (256): N (k + 2) evaluations */
+  int bootstrap;      /* resamples of the confidence intervals (1000) */
+  double confidence;  /* level of the intervals (0.95) */
+  unsigned long seed; /* Morris trajectories and every bootstrap (1) */
+} sidetrack_sa_options;
+
+sidetrack_status sidetrack_sa_options_preset(sidetrack_sa_options *o, const char *name);
+/* k factors: Morris needs k >= 1, Sobol 1 <= k <= 20 (gsl_qrng_sobol has 40 dimensions). */
+sidetrack_status sidetrack_sa_options_validate(const sidetrack_sa_options *o, size_t k, char *msg,
+                                               size_t msglen);
+
+/* Per factor and metric; the fields of the other method are NaN. */
+typedef struct {
+  size_t factor;                           /* index into the factors */
+  double mu, mu_star, sigma, mu_star_conf; /* Morris, in the metric's unit per factor range */
+  long effects;                            /* elementary effects used (failed points dropped) */
+  double S1, S1_conf, ST, ST_conf;         /* Sobol; *_conf = half-width of the interval */
+  int wide;                                /* an interval is wider than its index (|index| < half-width) */
+} sidetrack_sa_index;
+
+typedef struct {
+  sidetrack_sa_method method;
+  size_t nfactors, nmetrics;
+  sidetrack_sa_index *index; /* nmetrics x nfactors, each metric's factors ranked by mu_star or ST
+                                (descending, ties by factor order) */
+  long evaluations, failed_evaluations;
+  long used; /* trajectories (Morris) or base points (Sobol) without a failed evaluation */
+} sidetrack_sa_result;
+
+/* The sample: *n points (malloc'ed *x, n x k SI values, free()) for k
+ * factors uniform on [lower[i], upper[i]]. Morris: R trajectories of k + 1
+ * points on a P-level grid (Morris 1991), chosen among `candidates` random
+ * ones for maximal spread (Campolongo et al. 2007). Sobol: the A, B and
+ * AB_i matrices of Saltelli (2010) from the first N + 1 points of a 2k
+ * dimensional Sobol' sequence (gsl_qrng_sobol, the all-zero first point
+ * skipped), stored as blocks [A; B; AB_1; ...; AB_k]. */
+sidetrack_status sidetrack_sa_sample(const sidetrack_sa_options *o, size_t k, const double *lower,
+                                     const double *upper, size_t *n, double **x, char *msg, size_t msglen);
+/* The indices from the sample's outputs y (n x nm, row-major; ok[i] = 0
+ * marks a failed row, whose values are ignored). res is filled (free with
+ * sidetrack_sa_result_free). */
+sidetrack_status sidetrack_sa_analyse(const sidetrack_sa_options *o, size_t k, size_t n, const double *x,
+                                      size_t nm, const double *y, const int *ok, sidetrack_sa_result *res,
+                                      char *msg, size_t msglen);
+/* Sample, evaluate with f (x: k values, y: nm values; return 0 on success,
+ * non-zero for a failed point) and analyse: the estimators on a closed form. */
+typedef int (*sidetrack_sa_fn)(void *ud, const double *x, double *y);
+sidetrack_status sidetrack_sa_run(const sidetrack_sa_options *o, size_t k, const double *lower,
+                                  const double *upper, size_t nm, sidetrack_sa_fn f, void *ud,
+                                  sidetrack_sa_result *res, char *msg, size_t msglen);
+void sidetrack_sa_result_free(sidetrack_sa_result *res);
+
+/* JSON: {"problem", "method", "evaluations", "failed_evaluations",
+ * "factors": [KEY...], "metrics": {METRIC: [{"factor", "mu", "mu_star",
+ * "sigma", "mu_star_conf"}]}} (Morris) or [{"factor", "S1", "S1_conf",
+ * "ST", "ST_conf"}] (Sobol), factors ranked; metrics[] are indices into the
+ * study metrics (nm of them). An index that is not finite is null. */
+sidetrack_status sidetrack_write_sa_json(const char *path, const sidetrack_problem pb,
+                                         const char *const *factors, const size_t *metrics,
+                                         const sidetrack_sa_result *res, char *msg, size_t msglen);
+/* CSV: metric, factor, then the method's columns, one row per pair. */
+sidetrack_status sidetrack_write_sa_csv(const char *path, const sidetrack_problem pb,
+                                        const char *const *factors, const size_t *metrics,
+                                        const sidetrack_sa_result *res, char *msg, size_t msglen);
+/* Figures into dir: morris_METRIC (mu* against sigma, one labelled point
+ * per factor) or sobol_METRIC (S1 and ST bars with their intervals). */
+sidetrack_status sidetrack_write_sa_plots(const char *dir, const sidetrack_problem pb,
+                                          const char *const *factors, const size_t *metrics,
+                                          const sidetrack_sa_result *res, char *msg, size_t msglen);
+
 #ifdef __cplusplus
 }
 #endif

@@ -40,6 +40,11 @@
  *                  ftol_rel, max_time (a time), initial_step, seed, starts,
  *                  max_consecutive_failures; checked with
  *                  sidetrack_optimiser_options_validate().
+ *   [sweep]        KEY = LOWER, UPPER, N [, log]   an axis of `sidetrack
+ *                  sweep`: a numeric model key, LOWER < UPPER in the key's
+ *                  unit syntax, N >= 2 points, `log` for logarithmic
+ *                  spacing (both bounds > 0); at most 8 axes, replaced as a
+ *                  list like [design]. Not part of the digest.
  * Their lines are parsed and checked in step (1), like key names, so that
  * every message carries the line. Inheritance: a file without one of
  * [design], [objective], [constraints] keeps its base's list; a file that
@@ -75,6 +80,7 @@
 #define MAX_OBJECTIVES 2
 #define MAX_CONSTRAINTS 16
 #define TEXT_MAX 48 /* a bound as typed, kept for messages */
+#define MAX_SWEEP 8
 
 /* ------------------------------------------------------------- the handle */
 
@@ -102,6 +108,8 @@ struct sidetrack_problem_s {
   origin_t con_at[MAX_CONSTRAINTS];
   size_t ncon;
   sidetrack_optimiser_options opt;
+  sidetrack_sweep_axis sweep[MAX_SWEEP]; /* [sweep] axes */
+  size_t nsweep;
   char digest[17];
   size_t nkeys;
   origin_t *origin; /* per key of the table: where it was last assigned */
@@ -164,7 +172,7 @@ static void resolve_starts(sidetrack_problem pb);
 
 static void reset(sidetrack_problem pb) {
   sidetrack_params_preset(&pb->p, "paper");
-  pb->ndesign = pb->nobj = pb->ncon = 0;
+  pb->ndesign = pb->nobj = pb->ncon = pb->nsweep = 0;
   sidetrack_optimiser_options_preset(&pb->opt, "default");
   for (size_t i = 0; i < pb->nkeys; i++) pb->origin[i] = (origin_t){NULL, 0};
   for (size_t i = 0; i < pb->nnames; i++) free(pb->names[i]);
@@ -343,12 +351,19 @@ static sidetrack_status optimiser_check(const frame *f, const char *name, const 
 static sidetrack_status optimiser_apply(sidetrack_problem pb, const char *file, int line, const char *name,
                                         const char *value, char *why, size_t whylen);
 
+static sidetrack_status sweep_check(const frame *f, const char *name, const char *value, char *key,
+                                    size_t keylen, char *why, size_t whylen);
+static sidetrack_status sweep_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                    const char *value, char *why, size_t whylen);
+static void sweep_clear(sidetrack_problem pb);
+
 static const extra_section extra_sections[] = {
     {"problem", problem_keys, NULL, NULL, problem_apply},
     {"design", NULL, design_check, design_clear, design_apply},
     {"objective", NULL, objective_check, objective_clear, objective_apply},
     {"constraints", NULL, constraint_check, constraint_clear, constraint_apply},
     {"optimiser", optimiser_keys, optimiser_check, NULL, optimiser_apply},
+    {"sweep", NULL, sweep_check, sweep_clear, sweep_apply},
 };
 #define NEXTRA (sizeof extra_sections / sizeof extra_sections[0])
 
@@ -441,6 +456,7 @@ static void suggest_full_key(const char *key, char *buf, size_t n) {
 }
 
 /* ------------------------------------------------------------ file loading */
+/* (the [sweep] handlers follow the [design] ones below) */
 
 typedef struct {
   char *section, *name, *value;
@@ -912,6 +928,48 @@ static sidetrack_status design_apply(sidetrack_problem pb, const char *file, int
 }
 
 static void design_clear(sidetrack_problem pb) { pb->ndesign = 0; }
+
+/* [sweep] KEY = LOWER, UPPER, N [, log]: sidetrack_sweep_axis_parse (sweep.c)
+ * checks everything one line can tell; duplicates and the axis count here. */
+static sidetrack_status sweep_check(const frame *f, const char *name, const char *value, char *key,
+                                    size_t keylen, char *why, size_t whylen) {
+  (void)key, (void)keylen;
+  sidetrack_sweep_axis ax;
+  sidetrack_status st = sidetrack_sweep_axis_parse(name, value, ',', &ax, why, whylen);
+  if (st != SIDETRACK_OK) return st;
+  size_t count = 0;
+  for (size_t i = 0; i < f->n; i++) {
+    const entry *e = &f->entries[i];
+    if (!same_section(e, "sweep")) continue;
+    count++;
+    if (strcmp(e->name, name) == 0) {
+      st_msg(why, whylen, "duplicate sweep axis, first given on line %d", e->line);
+      return SIDETRACK_ESYNTAX;
+    }
+  }
+  if (count >= MAX_SWEEP) {
+    st_msg(why, whylen, "more than %d sweep axes", MAX_SWEEP);
+    return SIDETRACK_EINVAL;
+  }
+  return SIDETRACK_OK;
+}
+
+static sidetrack_status sweep_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                    const char *value, char *why, size_t whylen) {
+  (void)file;
+  sidetrack_sweep_axis ax;
+  sidetrack_status st = sidetrack_sweep_axis_parse(name, value, ',', &ax, why, whylen);
+  if (st != SIDETRACK_OK) return st;
+  if (pb->nsweep >= MAX_SWEEP) {
+    st_msg(why, whylen, "more than %d sweep axes", MAX_SWEEP);
+    return SIDETRACK_EINVAL;
+  }
+  ax.line = line;
+  pb->sweep[pb->nsweep++] = ax;
+  return SIDETRACK_OK;
+}
+
+static void sweep_clear(sidetrack_problem pb) { pb->nsweep = 0; }
 
 /* METRIC = minimize | maximize */
 static sidetrack_status parse_objective(const char *name, const char *value, sidetrack_objective *o,
@@ -1615,3 +1673,9 @@ sidetrack_optimiser_options *sidetrack_problem_optimiser_mut(sidetrack_problem p
 }
 
 const char *sidetrack_problem_digest(const sidetrack_problem pb) { return pb ? pb->digest : NULL; }
+
+size_t sidetrack_problem_nsweep(const sidetrack_problem pb) { return pb ? pb->nsweep : 0; }
+
+const sidetrack_sweep_axis *sidetrack_problem_sweep(const sidetrack_problem pb, size_t i) {
+  return pb && i < pb->nsweep ? &pb->sweep[i] : NULL;
+}

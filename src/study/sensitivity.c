@@ -1,0 +1,494 @@
+/*
+ * sensitivity.c -- global sensitivity indices of `sidetrack sensitivity`:
+ * Morris elementary effects and Sobol' indices, generic over the evaluation
+ * (sample -> evaluate the rows anywhere -> analyse), so that the estimators
+ * are tested on closed forms and the CLI evaluates the rows with the batch
+ * evaluator (journal, threads, ranks).
+ *
+ * Factors are uniform on [lower, upper]; inside, each is scaled to u in
+ * [0, 1].
+ *
+ * Morris (Morris 1991; Campolongo, Cariboni and Saltelli 2007). A trajectory
+ * on the P-level grid {0, 1/(P-1), ..., 1} starts at a random base point x*
+ * with every u_i in {0, ..., 1 - Delta}, Delta = P / (2 (P - 1)), and moves
+ * one factor at a time, in a random order, by +Delta or -Delta (a random
+ * direction per factor, the start then at x*_i + Delta): k + 1 points (the
+ * B* = (J x* + Delta/2 ((2B - J) D* + J)) P* construction of Morris 1991).
+ * The elementary effect of the step of factor i is EE_i = (y(after) -
+ * y(before)) / (+-Delta): the change of the metric per whole range of the
+ * factor, so mu, mu* = mean |EE| and sigma (sample standard deviation) are
+ * in the metric's unit and comparable between factors. R trajectories are
+ * chosen among M random candidates for spread (Campolongo et al. 2007):
+ * maximise D^2 = sum over pairs (m, l) of d_ml^2, d_ml the sum of the
+ * Euclidean distances between every point of m and every point of l. The
+ * exhaustive search over (M choose R) sets is replaced by the greedy
+ * elimination of Ruano, Ribes and Sin (2012): drop, one at a time, the
+ * trajectory whose removal keeps D^2 largest (the smallest sum of d^2 to
+ * the others still in). An effect whose two points do not both succeed is
+ * dropped (sidetrack_sa_index.effects counts those used).
+ *
+ * Sobol' (Saltelli et al. 2010). A and B are N x k, the first and last k
+ * coordinates of the points 1..N of a 2k-dimensional Sobol' sequence
+ * (gsl_qrng_sobol; point 0, all zeros, skipped); AB_i is A with column i
+ * from B. With f_A, f_B, f_ABi the outputs and V the variance of f_A and f_B
+ * together,
+ *   S1_i = (1/N) sum_j f_B,j (f_ABi,j - f_A,j) / V        (Saltelli 2010, Table 2 b)
+ *   ST_i = (1/2N) sum_j (f_A,j - f_ABi,j)^2 / V           (Jansen 1999)
+ * Outputs are centred by the mean of f_A and f_B first: this leaves the
+ * expectation of the S1 estimator unchanged (E[f_ABi - f_A] = 0) and removes
+ * the variance a large mean adds to it. A base point j counts only when all
+ * its k + 2 evaluations succeeded. A factor that does not enter a metric
+ * gives f_ABi = f_A bit for bit, hence S1 = ST = 0 exactly.
+ *
+ * Confidence intervals: percentile-free bootstrap as in SALib: B resamples
+ * (with replacement) of the effects (Morris) or base points (Sobol); the
+ * half-width is z_{(1+c)/2} times the standard deviation of the resampled
+ * estimates. `wide` flags an index whose half-width exceeds its magnitude
+ * (the interval reaches across zero). Everything is deterministic for a seed
+ * (gsl_rng_mt19937).
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "internal.h"
+
+#include <gsl/gsl_cdf.h>
+#include <gsl/gsl_qrng.h>
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define SOBOL_MAXK 20 /* gsl_qrng_sobol: 40 dimensions = 2k */
+
+sidetrack_status sidetrack_sa_options_preset(sidetrack_sa_options *o, const char *name) {
+  if (!o || !name || strcmp(name, "default") != 0) return SIDETRACK_EINVAL;
+  memset(o, 0, sizeof *o);
+  o->method = SIDETRACK_MORRIS;
+  o->trajectories = 10;
+  o->levels = 4;
+  o->candidates = 0;
+  o->samples = 256;
+  o->bootstrap = 1000;
+  o->confidence = 0.95;
+  o->seed = 1;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_sa_options_validate(const sidetrack_sa_options *o, size_t k, char *msg,
+                                               size_t msglen) {
+  if (!o) return SIDETRACK_EINVAL;
+  if (k < 1) {
+    st_msg(msg, msglen, "no factors: a sensitivity study needs [design] variables");
+    return SIDETRACK_EINVAL;
+  }
+  if (o->method == SIDETRACK_MORRIS) {
+    if (o->trajectories < 2 || o->trajectories > 100000) {
+      st_msg(msg, msglen, "trajectories: %d, expected 2..100000", o->trajectories);
+      return SIDETRACK_EINVAL;
+    }
+    if (o->levels < 2 || o->levels > 1000 || o->levels % 2 != 0) {
+      st_msg(msg, msglen, "levels: %d, expected an even number 2..1000", o->levels);
+      return SIDETRACK_EINVAL;
+    }
+    if (o->candidates < 0 || o->candidates > 5000 || (o->candidates > 0 && o->candidates < o->trajectories)) {
+      st_msg(msg, msglen, "candidates: %d, expected 0 (automatic) or trajectories..5000", o->candidates);
+      return SIDETRACK_EINVAL;
+    }
+  } else if (o->method == SIDETRACK_SOBOL) {
+    if (k > SOBOL_MAXK) {
+      st_msg(msg, msglen, "%zu factors: the Sobol' sequence of GSL allows at most %d", k, SOBOL_MAXK);
+      return SIDETRACK_EINVAL;
+    }
+    if (o->samples < 2 || o->samples > 10000000) {
+      st_msg(msg, msglen, "samples: %ld, expected 2..10000000", o->samples);
+      return SIDETRACK_EINVAL;
+    }
+  } else {
+    st_msg(msg, msglen, "unknown method");
+    return SIDETRACK_EINVAL;
+  }
+  if (o->bootstrap < 2 || o->bootstrap > 1000000) {
+    st_msg(msg, msglen, "bootstrap: %d, expected 2..1000000", o->bootstrap);
+    return SIDETRACK_EINVAL;
+  }
+  if (!(o->confidence > 0 && o->confidence < 1)) {
+    st_msg(msg, msglen, "confidence: %g, expected in (0, 1)", o->confidence);
+    return SIDETRACK_EINVAL;
+  }
+  return SIDETRACK_OK;
+}
+
+static double morris_delta(int levels) { return (double)levels / (2.0 * (levels - 1)); }
+
+static int morris_candidates(const sidetrack_sa_options *o) {
+  if (o->candidates > 0) return o->candidates;
+  int m = 10 * o->trajectories;
+  return m < 50 ? 50 : m;
+}
+
+/* ---------------------------------------------------------------- sample */
+
+static sidetrack_status morris_sample(const sidetrack_sa_options *o, size_t k, double **out, size_t *nout,
+                                      char *msg, size_t msglen) {
+  size_t M = (size_t)morris_candidates(o), R = (size_t)o->trajectories, np = k + 1;
+  double delta = morris_delta(o->levels);
+  double *cand = malloc(M * np * k * sizeof *cand);
+  double *d2 = malloc(M * M * sizeof *d2), *rowsum = malloc(M * sizeof *rowsum);
+  size_t *perm = malloc(k * sizeof *perm);
+  double *sgn = malloc(k * sizeof *sgn);
+  char *in = malloc(M);
+  gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+  double *x = malloc(R * np * k * sizeof *x);
+  if (!cand || !d2 || !rowsum || !perm || !sgn || !in || !rng || !x) {
+    free(cand), free(d2), free(rowsum), free(perm), free(sgn), free(in), free(x);
+    if (rng) gsl_rng_free(rng);
+    st_msg(msg, msglen, "out of memory for %zu candidate trajectories", M);
+    return SIDETRACK_ENOMEM;
+  }
+  gsl_rng_set(rng, o->seed);
+  unsigned long half = (unsigned long)o->levels / 2;
+  for (size_t m = 0; m < M; m++) {
+    double *t = cand + m * np * k;
+    for (size_t i = 0; i < k; i++) {
+      double base = (double)gsl_rng_uniform_int(rng, half) / (double)(o->levels - 1);
+      sgn[i] = gsl_rng_uniform_int(rng, 2) == 1 ? -1.0 : 1.0;
+      t[i] = sgn[i] < 0 ? base + delta : base; /* point 0; a step down starts at x* + Delta */
+      perm[i] = i;
+    }
+    gsl_ran_shuffle(rng, perm, k, sizeof *perm);
+    for (size_t s = 1; s < np; s++) { /* one factor at a time, in the order perm */
+      memcpy(t + s * k, t + (s - 1) * k, k * sizeof *t);
+      size_t i = perm[s - 1];
+      t[s * k + i] = t[(s - 1) * k + i] + sgn[i] * delta;
+    }
+  }
+  /* pairwise spread d_ml (Campolongo 2007, Eq. 3), squared */
+  for (size_t m = 0; m < M; m++) {
+    d2[m * M + m] = 0;
+    for (size_t l = 0; l < m; l++) {
+      const double *a = cand + m * np * k, *b = cand + l * np * k;
+      double d = 0;
+      for (size_t i = 0; i < np; i++)
+        for (size_t j = 0; j < np; j++) {
+          double s = 0;
+          for (size_t q = 0; q < k; q++) {
+            double e = a[i * k + q] - b[j * k + q];
+            s += e * e;
+          }
+          d += sqrt(s);
+        }
+      d2[m * M + l] = d2[l * M + m] = d * d;
+    }
+  }
+  /* greedy elimination down to R (Ruano et al. 2012) */
+  for (size_t m = 0; m < M; m++) {
+    in[m] = 1;
+    rowsum[m] = 0;
+    for (size_t l = 0; l < M; l++) rowsum[m] += d2[m * M + l];
+  }
+  for (size_t left = M; left > R; left--) {
+    size_t worst = M;
+    for (size_t m = 0; m < M; m++)
+      if (in[m] && (worst == M || rowsum[m] < rowsum[worst])) worst = m;
+    in[worst] = 0;
+    for (size_t l = 0; l < M; l++)
+      if (in[l]) rowsum[l] -= d2[l * M + worst];
+  }
+  size_t r = 0;
+  for (size_t m = 0; m < M; m++)
+    if (in[m]) memcpy(x + r++ * np * k, cand + m * np * k, np * k * sizeof *x);
+  free(cand), free(d2), free(rowsum), free(perm), free(sgn), free(in);
+  gsl_rng_free(rng);
+  *out = x, *nout = R * np;
+  return SIDETRACK_OK;
+}
+
+static sidetrack_status sobol_sample(const sidetrack_sa_options *o, size_t k, double **out, size_t *nout,
+                                     char *msg, size_t msglen) {
+  size_t N = (size_t)o->samples, n = N * (k + 2);
+  double *x = malloc(n * k * sizeof *x), q[2 * SOBOL_MAXK];
+  gsl_qrng *g = gsl_qrng_alloc(gsl_qrng_sobol, (unsigned)(2 * k));
+  if (!x || !g) {
+    free(x);
+    if (g) gsl_qrng_free(g);
+    st_msg(msg, msglen, "out of memory for %zu Sobol' points", n);
+    return SIDETRACK_ENOMEM;
+  }
+  gsl_qrng_get(g, q); /* point 0: all zeros */
+  for (size_t j = 0; j < N; j++) {
+    gsl_qrng_get(g, q);
+    double *a = x + j * k, *b = x + (N + j) * k;
+    for (size_t i = 0; i < k; i++) a[i] = q[i], b[i] = q[k + i];
+    for (size_t i = 0; i < k; i++) {
+      double *ab = x + ((2 + i) * N + j) * k;
+      memcpy(ab, a, k * sizeof *ab);
+      ab[i] = b[i];
+    }
+  }
+  gsl_qrng_free(g);
+  *out = x, *nout = n;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_sa_sample(const sidetrack_sa_options *o, size_t k, const double *lower,
+                                     const double *upper, size_t *n, double **x, char *msg, size_t msglen) {
+  if (!o || !lower || !upper || !n || !x) return SIDETRACK_EINVAL;
+  *n = 0, *x = NULL;
+  sidetrack_status st = sidetrack_sa_options_validate(o, k, msg, msglen);
+  if (st != SIDETRACK_OK) return st;
+  for (size_t i = 0; i < k; i++)
+    if (!(lower[i] < upper[i]) || !isfinite(lower[i]) || !isfinite(upper[i])) {
+      st_msg(msg, msglen, "factor %zu: lower bound not below the upper one", i);
+      return SIDETRACK_EINVAL;
+    }
+  double *u = NULL;
+  size_t nu = 0;
+  st = o->method == SIDETRACK_MORRIS ? morris_sample(o, k, &u, &nu, msg, msglen)
+                                     : sobol_sample(o, k, &u, &nu, msg, msglen);
+  if (st != SIDETRACK_OK) return st;
+  /* u = 0 and u = 1 map to the bounds exactly */
+  for (size_t r = 0; r < nu; r++)
+    for (size_t i = 0; i < k; i++) {
+      double v = u[r * k + i];
+      u[r * k + i] = v <= 0 ? lower[i] : v >= 1 ? upper[i] : lower[i] + v * (upper[i] - lower[i]);
+    }
+  *n = nu, *x = u;
+  return SIDETRACK_OK;
+}
+
+/* --------------------------------------------------------------- analyse */
+
+static double zval(double conf) { return gsl_cdf_ugaussian_Pinv(0.5 + 0.5 * conf); }
+
+static double sample_sd(const double *v, size_t n) {
+  if (n < 2) return NAN;
+  double m = 0, s = 0;
+  for (size_t i = 0; i < n; i++) m += v[i];
+  m /= (double)n;
+  for (size_t i = 0; i < n; i++) s += (v[i] - m) * (v[i] - m);
+  return sqrt(s / (double)(n - 1));
+}
+
+static int by_rank(const void *pa, const void *pb, int sobol) {
+  const sidetrack_sa_index *a = pa, *b = pb;
+  double x = sobol ? a->ST : a->mu_star, y = sobol ? b->ST : b->mu_star;
+  int fx = isfinite(x), fy = isfinite(y);
+  if (fx != fy) return fx ? -1 : 1;
+  if (fx && x != y) return x > y ? -1 : 1;
+  return a->factor < b->factor ? -1 : a->factor > b->factor;
+}
+static int by_mu_star(const void *a, const void *b) { return by_rank(a, b, 0); }
+static int by_st(const void *a, const void *b) { return by_rank(a, b, 1); }
+
+static void blank(sidetrack_sa_index *e, size_t factor) {
+  e->factor = factor;
+  e->mu = e->mu_star = e->sigma = e->mu_star_conf = NAN;
+  e->S1 = e->S1_conf = e->ST = e->ST_conf = NAN;
+  e->effects = 0;
+  e->wide = 0;
+}
+
+static sidetrack_status morris_analyse(const sidetrack_sa_options *o, size_t k, size_t n, const double *x,
+                                       size_t nm, const double *y, const int *ok, sidetrack_sa_result *res,
+                                       gsl_rng *rng, char *msg, size_t msglen) {
+  size_t np = k + 1;
+  if (n % np != 0 || n == 0) {
+    st_msg(msg, msglen, "%zu points are not whole trajectories of %zu", n, np);
+    return SIDETRACK_EINVAL;
+  }
+  size_t R = n / np;
+  double delta = morris_delta(o->levels), z = zval(o->confidence);
+  /* ee[(i * R + r)] for one metric; which factor each step moves */
+  double *ee = malloc(k * R * sizeof *ee), *boot = malloc((size_t)o->bootstrap * sizeof *boot);
+  long *cnt = malloc(k * sizeof *cnt);
+  size_t *fac = malloc(R * k * sizeof *fac);
+  double *sg = malloc(R * k * sizeof *sg);
+  if (!ee || !boot || !cnt || !fac || !sg) {
+    free(ee), free(boot), free(cnt), free(fac), free(sg);
+    st_msg(msg, msglen, "out of memory");
+    return SIDETRACK_ENOMEM;
+  }
+  for (size_t r = 0; r < R; r++) {
+    int all = 1;
+    for (size_t s = 0; s < np; s++) all &= ok[r * np + s] != 0;
+    res->used += all;
+    for (size_t s = 1; s < np; s++) {
+      const double *a = x + (r * np + s - 1) * k, *b = x + (r * np + s) * k;
+      size_t moved = k;
+      int nmoved = 0;
+      for (size_t i = 0; i < k; i++)
+        if (a[i] != b[i]) moved = i, nmoved++;
+      if (nmoved != 1) {
+        free(ee), free(boot), free(cnt), free(fac), free(sg);
+        st_msg(msg, msglen, "trajectory %zu, step %zu moves %d factors, not one", r, s, nmoved);
+        return SIDETRACK_EINVAL;
+      }
+      fac[r * k + s - 1] = moved;
+      sg[r * k + s - 1] = b[moved] > a[moved] ? 1.0 : -1.0;
+    }
+  }
+  for (size_t m = 0; m < nm; m++) {
+    for (size_t i = 0; i < k; i++) cnt[i] = 0;
+    for (size_t r = 0; r < R; r++)
+      for (size_t s = 1; s < np; s++) {
+        size_t p0 = r * np + s - 1, p1 = p0 + 1, i = fac[r * k + s - 1];
+        if (!ok[p0] || !ok[p1]) continue;
+        double d = y[p1 * nm + m] - y[p0 * nm + m];
+        if (!isfinite(d)) continue;
+        ee[i * R + (size_t)cnt[i]++] = d / (sg[r * k + s - 1] * delta);
+      }
+    for (size_t i = 0; i < k; i++) {
+      sidetrack_sa_index *e = &res->index[m * k + i];
+      blank(e, i);
+      size_t c = (size_t)cnt[i];
+      e->effects = cnt[i];
+      if (c == 0) continue;
+      const double *v = ee + i * R;
+      double mu = 0, mus = 0;
+      for (size_t j = 0; j < c; j++) mu += v[j], mus += fabs(v[j]);
+      e->mu = mu / (double)c, e->mu_star = mus / (double)c;
+      e->sigma = sample_sd(v, c);
+      for (int b = 0; b < o->bootstrap; b++) {
+        double s = 0;
+        for (size_t j = 0; j < c; j++) s += fabs(v[gsl_rng_uniform_int(rng, c)]);
+        boot[b] = s / (double)c;
+      }
+      e->mu_star_conf = z * sample_sd(boot, (size_t)o->bootstrap);
+      e->wide = e->mu_star_conf > fabs(e->mu_star);
+    }
+    qsort(res->index + m * k, k, sizeof *res->index, by_mu_star);
+  }
+  free(ee), free(boot), free(cnt), free(fac), free(sg);
+  return SIDETRACK_OK;
+}
+
+/* S1 and ST of factor i over the base points idx[0..n) (centred outputs). */
+static void sobol_est(size_t N, size_t nm, size_t m, size_t i, const double *y, const size_t *idx, size_t n,
+                      double *S1, double *ST) {
+  double mean = 0, var = 0, v1 = 0, vt = 0;
+  for (size_t t = 0; t < n; t++) mean += y[idx[t] * nm + m] + y[(N + idx[t]) * nm + m];
+  mean /= (double)(2 * n);
+  for (size_t t = 0; t < n; t++) {
+    size_t j = idx[t];
+    double a = y[j * nm + m] - mean, b = y[(N + j) * nm + m] - mean,
+           ab = y[((2 + i) * N + j) * nm + m] - mean;
+    var += a * a + b * b;
+    v1 += b * (ab - a);
+    vt += (a - ab) * (a - ab);
+  }
+  var /= (double)(2 * n);
+  if (!(var > 0)) {
+    *S1 = *ST = NAN;
+    return;
+  }
+  *S1 = v1 / (double)n / var;
+  *ST = vt / (2.0 * (double)n) / var;
+}
+
+static sidetrack_status sobol_analyse(const sidetrack_sa_options *o, size_t k, size_t n, size_t nm,
+                                      const double *y, const int *ok, sidetrack_sa_result *res, gsl_rng *rng,
+                                      char *msg, size_t msglen) {
+  if (n % (k + 2) != 0 || n == 0) {
+    st_msg(msg, msglen, "%zu points are not N (k + 2) for k = %zu", n, k);
+    return SIDETRACK_EINVAL;
+  }
+  size_t N = n / (k + 2), B = (size_t)o->bootstrap;
+  double z = zval(o->confidence);
+  size_t *idx = malloc(N * sizeof *idx), *ridx = malloc(N * sizeof *ridx);
+  double *b1 = malloc(B * sizeof *b1), *bt = malloc(B * sizeof *bt);
+  if (!idx || !ridx || !b1 || !bt) {
+    free(idx), free(ridx), free(b1), free(bt);
+    st_msg(msg, msglen, "out of memory");
+    return SIDETRACK_ENOMEM;
+  }
+  for (size_t m = 0; m < nm; m++) {
+    /* base points whose k + 2 evaluations all succeeded with finite values */
+    size_t nu = 0;
+    for (size_t j = 0; j < N; j++) {
+      int all = 1;
+      for (size_t blk = 0; blk < k + 2; blk++) {
+        size_t row = blk * N + j;
+        all &= ok[row] != 0 && isfinite(y[row * nm + m]);
+      }
+      if (all) idx[nu++] = j;
+    }
+    if (m == 0) res->used = (long)nu;
+    for (size_t i = 0; i < k; i++) {
+      sidetrack_sa_index *e = &res->index[m * k + i];
+      blank(e, i);
+      e->effects = (long)nu;
+      if (nu < 2) continue;
+      sobol_est(N, nm, m, i, y, idx, nu, &e->S1, &e->ST);
+      if (!isfinite(e->S1)) continue;
+      for (size_t b = 0; b < B; b++) {
+        for (size_t t = 0; t < nu; t++) ridx[t] = idx[gsl_rng_uniform_int(rng, nu)];
+        sobol_est(N, nm, m, i, y, ridx, nu, &b1[b], &bt[b]);
+      }
+      /* a resample with no spread (NaN) would poison the interval: drop it */
+      size_t g = 0;
+      for (size_t b = 0; b < B; b++)
+        if (isfinite(b1[b]) && isfinite(bt[b])) b1[g] = b1[b], bt[g] = bt[b], g++;
+      e->S1_conf = z * sample_sd(b1, g);
+      e->ST_conf = z * sample_sd(bt, g);
+      e->wide = e->S1_conf > fabs(e->S1) || e->ST_conf > fabs(e->ST);
+    }
+    qsort(res->index + m * k, k, sizeof *res->index, by_st);
+  }
+  free(idx), free(ridx), free(b1), free(bt);
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_sa_analyse(const sidetrack_sa_options *o, size_t k, size_t n, const double *x,
+                                      size_t nm, const double *y, const int *ok, sidetrack_sa_result *res,
+                                      char *msg, size_t msglen) {
+  if (!o || !x || !y || !ok || !res || nm == 0) return SIDETRACK_EINVAL;
+  memset(res, 0, sizeof *res);
+  sidetrack_status st = sidetrack_sa_options_validate(o, k, msg, msglen);
+  if (st != SIDETRACK_OK) return st;
+  res->index = calloc(nm * k, sizeof *res->index);
+  gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+  if (!res->index || !rng) {
+    free(res->index), res->index = NULL;
+    if (rng) gsl_rng_free(rng);
+    st_msg(msg, msglen, "out of memory");
+    return SIDETRACK_ENOMEM;
+  }
+  gsl_rng_set(rng, o->seed);
+  res->method = o->method;
+  res->nfactors = k, res->nmetrics = nm;
+  res->evaluations = (long)n;
+  for (size_t i = 0; i < n; i++) res->failed_evaluations += !ok[i];
+  st = o->method == SIDETRACK_MORRIS ? morris_analyse(o, k, n, x, nm, y, ok, res, rng, msg, msglen)
+                                     : sobol_analyse(o, k, n, nm, y, ok, res, rng, msg, msglen);
+  gsl_rng_free(rng);
+  if (st != SIDETRACK_OK) sidetrack_sa_result_free(res);
+  return st;
+}
+
+sidetrack_status sidetrack_sa_run(const sidetrack_sa_options *o, size_t k, const double *lower,
+                                  const double *upper, size_t nm, sidetrack_sa_fn f, void *ud,
+                                  sidetrack_sa_result *res, char *msg, size_t msglen) {
+  if (!f || !res || nm == 0) return SIDETRACK_EINVAL;
+  memset(res, 0, sizeof *res);
+  size_t n = 0;
+  double *x = NULL;
+  sidetrack_status st = sidetrack_sa_sample(o, k, lower, upper, &n, &x, msg, msglen);
+  if (st != SIDETRACK_OK) return st;
+  double *y = malloc(n * nm * sizeof *y);
+  int *ok = malloc(n * sizeof *ok);
+  if (!y || !ok) {
+    free(x), free(y), free(ok);
+    st_msg(msg, msglen, "out of memory");
+    return SIDETRACK_ENOMEM;
+  }
+  for (size_t i = 0; i < n; i++) ok[i] = f(ud, x + i * k, y + i * nm) == 0;
+  st = sidetrack_sa_analyse(o, k, n, x, nm, y, ok, res, msg, msglen);
+  free(x), free(y), free(ok);
+  return st;
+}
+
+void sidetrack_sa_result_free(sidetrack_sa_result *res) {
+  if (!res) return;
+  free(res->index);
+  memset(res, 0, sizeof *res);
+}
