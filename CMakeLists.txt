@@ -59,6 +59,8 @@ set(SIDETRACK_LIB_SOURCES
   src/study/sensitivity.c
   src/io/output.c
   src/io/plot.c
+  src/io/output_study.c
+  src/io/plot_study.c
 )
 
 add_library(libsidetrack ${SIDETRACK_LIB_SOURCES})

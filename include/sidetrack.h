@@ -669,6 +669,9 @@ typedef struct {
  * header replaces its base's list). At most 8 axes. */
 size_t sidetrack_problem_nsweep(const sidetrack_problem pb);
 const sidetrack_sweep_axis *sidetrack_problem_sweep(const sidetrack_problem pb, size_t i);
+/* [sweep] metrics = A, B, ...: the metrics whose maps `sweep --plot` draws,
+ * as written ("" when not given: all). */
+const char *sidetrack_problem_sweep_metrics(const sidetrack_problem pb);
 
 /* Parse one axis: "LOWER, UPPER, N [, log]" (sep ',', the problem file) or
  * "LOWER:UPPER:N[:log]" (sep ':', --grid) for a numeric model key. On
@@ -697,6 +700,8 @@ typedef struct {
   const char *const *reasons;          /* npoints ("" when ok) */
   long evaluations, failed_evaluations;
   const char *journal; /* path, "" without one */
+  size_t nplot;        /* metrics to plot: indices into the study metrics; */
+  const size_t *plot;  /* NULL: every metric */
 } sidetrack_sweep_data;
 
 /* JSON: {"problem", "axes": [{"key", "values"}], "points": [{"design",

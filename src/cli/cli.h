@@ -62,6 +62,34 @@ void cli_rank_journal(const char *path, int rank, char *out, size_t n);
 int cli_merge_rank_journals(const char *path, int nranks, const char *digest, size_t nkeys,
                             const char *const *keys, char *msg, size_t n);
 
+/* Studies on sidetrack_batch (sweep, sensitivity; study_cli.c). */
+typedef struct {
+  int jobs;            /* threads, 0: one per core */
+  const char *journal; /* path; "" none */
+  int resume;
+  int quiet;
+  int rank, nranks; /* from cli_mpi_begin */
+} study_run_options;
+/* Evaluate n rows of nkeys keys on the batch evaluator: threads, the
+ * journal (this rank's file), ranks with every row gathered on all of them,
+ * the progress line on rank 0, Ctrl-C = sidetrack_batch_stop. On rank 0
+ * the ranks' journals are merged afterwards. Returns the batch (for the
+ * reasons; destroy it) or NULL with msg set and *code the exit status
+ * (2: bad input or journal, 1: evaluation plumbing failed, 130: stopped). */
+sidetrack_batch study_run(const sidetrack_problem pb, size_t nkeys, const char *const *keys, size_t n,
+                          const double *designs, double *metrics, sidetrack_eval_status *status,
+                          const study_run_options *o, sidetrack_batch_result *res, int *code, char *msg,
+                          size_t msglen);
+/* "A,B,C" (what: the option or key, for messages) -> study metric indices
+ * (at most the metric count, each once); -1 with msg. */
+int study_parse_metrics(const sidetrack_problem pb, const char *what, const char *list, size_t *idx,
+                        size_t *n, char *msg, size_t msglen);
+/* A whole number in [min, max] from an option's text; -1 with msg. */
+int study_parse_long(const char *opt, const char *text, long min, long max, long *out, char *msg, size_t n);
+/* The default journal of a study: NAME.KIND.journal.sqlite (beside the
+ * JSON, else in the working directory). */
+void study_default_journal(const char *problem, const char *json, const char *kind, char *out, size_t n);
+
 /* The commands (argv after the command name). */
 int cmd_simulate(int argc, char **argv);
 int cmd_optimise(int argc, char **argv);
@@ -69,5 +97,7 @@ int cmd_pareto(int argc, char **argv);
 int cmd_verify(int argc, char **argv);
 int cmd_journal(int argc, char **argv);
 int cmd_keys(int argc, char **argv);
+int cmd_sweep(int argc, char **argv);
+int cmd_sensitivity(int argc, char **argv);
 
 #endif

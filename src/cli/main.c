@@ -68,7 +68,7 @@ static const struct {
 } commands[] = {
     {"simulate", cmd_simulate}, {"optimise", cmd_optimise}, {"optimize", cmd_optimise},
     {"pareto", cmd_pareto},     {"verify", cmd_verify},     {"journal", cmd_journal},
-    {"keys", cmd_keys},
+    {"keys", cmd_keys},         {"sweep", cmd_sweep},       {"sensitivity", cmd_sensitivity},
 };
 
 int main(int argc, char **argv) {

@@ -44,7 +44,9 @@
  *                  sweep`: a numeric model key, LOWER < UPPER in the key's
  *                  unit syntax, N >= 2 points, `log` for logarithmic
  *                  spacing (both bounds > 0); at most 8 axes, replaced as a
- *                  list like [design]. Not part of the digest.
+ *                  list like [design]. `metrics = A, B, ...` names the
+ *                  study metrics `sweep --plot` draws (default: all). Not
+ *                  part of the digest.
  * Their lines are parsed and checked in step (1), like key names, so that
  * every message carries the line. Inheritance: a file without one of
  * [design], [objective], [constraints] keeps its base's list; a file that
@@ -110,6 +112,7 @@ struct sidetrack_problem_s {
   sidetrack_optimiser_options opt;
   sidetrack_sweep_axis sweep[MAX_SWEEP]; /* [sweep] axes */
   size_t nsweep;
+  char sweep_metrics[512]; /* [sweep] metrics = A, B: the maps to draw ("" all) */
   char digest[17];
   size_t nkeys;
   origin_t *origin; /* per key of the table: where it was last assigned */
@@ -173,6 +176,7 @@ static void resolve_starts(sidetrack_problem pb);
 static void reset(sidetrack_problem pb) {
   sidetrack_params_preset(&pb->p, "paper");
   pb->ndesign = pb->nobj = pb->ncon = pb->nsweep = 0;
+  pb->sweep_metrics[0] = '\0';
   sidetrack_optimiser_options_preset(&pb->opt, "default");
   for (size_t i = 0; i < pb->nkeys; i++) pb->origin[i] = (origin_t){NULL, 0};
   for (size_t i = 0; i < pb->nnames; i++) free(pb->names[i]);
@@ -931,9 +935,41 @@ static void design_clear(sidetrack_problem pb) { pb->ndesign = 0; }
 
 /* [sweep] KEY = LOWER, UPPER, N [, log]: sidetrack_sweep_axis_parse (sweep.c)
  * checks everything one line can tell; duplicates and the axis count here. */
+/* metrics = A, B, ...: names of study metrics, each once. */
+static sidetrack_status sweep_metric_list(const char *value, char *why, size_t whylen) {
+  const char *p = value;
+  char seen[16][MAX_NAME + 1];
+  size_t n = 0;
+  for (;;) {
+    const char *comma = strchr(p, ',');
+    size_t len = comma ? (size_t)(comma - p) : strlen(p);
+    char name[MAX_NAME + 1], hint[400];
+    trim_copy(p, len, name, sizeof name);
+    if (!name[0]) {
+      st_msg(why, whylen, "empty metric name (expected METRIC, METRIC, ...)");
+      return SIDETRACK_ESYNTAX;
+    }
+    if (sidetrack_study_metric_index(NULL, name) < 0) {
+      suggest_metric(name, hint, sizeof hint);
+      st_msg(why, whylen, "unknown metric '%s'%s", name, hint);
+      return SIDETRACK_EKEY;
+    }
+    for (size_t i = 0; i < n; i++)
+      if (strcmp(seen[i], name) == 0) {
+        st_msg(why, whylen, "metric '%s' listed twice", name);
+        return SIDETRACK_ESYNTAX;
+      }
+    if (n < 16) snprintf(seen[n++], sizeof seen[0], "%s", name);
+    if (!comma) break;
+    p = comma + 1;
+  }
+  return SIDETRACK_OK;
+}
+
 static sidetrack_status sweep_check(const frame *f, const char *name, const char *value, char *key,
                                     size_t keylen, char *why, size_t whylen) {
   (void)key, (void)keylen;
+  if (strcmp(name, "metrics") == 0) return sweep_metric_list(value, why, whylen);
   sidetrack_sweep_axis ax;
   sidetrack_status st = sidetrack_sweep_axis_parse(name, value, ',', &ax, why, whylen);
   if (st != SIDETRACK_OK) return st;
@@ -957,6 +993,11 @@ static sidetrack_status sweep_check(const frame *f, const char *name, const char
 static sidetrack_status sweep_apply(sidetrack_problem pb, const char *file, int line, const char *name,
                                     const char *value, char *why, size_t whylen) {
   (void)file;
+  if (strcmp(name, "metrics") == 0) {
+    sidetrack_status ms = sweep_metric_list(value, why, whylen);
+    if (ms == SIDETRACK_OK) snprintf(pb->sweep_metrics, sizeof pb->sweep_metrics, "%s", value);
+    return ms;
+  }
   sidetrack_sweep_axis ax;
   sidetrack_status st = sidetrack_sweep_axis_parse(name, value, ',', &ax, why, whylen);
   if (st != SIDETRACK_OK) return st;
@@ -969,7 +1010,10 @@ static sidetrack_status sweep_apply(sidetrack_problem pb, const char *file, int 
   return SIDETRACK_OK;
 }
 
-static void sweep_clear(sidetrack_problem pb) { pb->nsweep = 0; }
+static void sweep_clear(sidetrack_problem pb) {
+  pb->nsweep = 0;
+  pb->sweep_metrics[0] = '\0';
+}
 
 /* METRIC = minimize | maximize */
 static sidetrack_status parse_objective(const char *name, const char *value, sidetrack_objective *o,
@@ -1678,4 +1722,8 @@ size_t sidetrack_problem_nsweep(const sidetrack_problem pb) { return pb ? pb->ns
 
 const sidetrack_sweep_axis *sidetrack_problem_sweep(const sidetrack_problem pb, size_t i) {
   return pb && i < pb->nsweep ? &pb->sweep[i] : NULL;
+}
+
+const char *sidetrack_problem_sweep_metrics(const sidetrack_problem pb) {
+  return pb ? pb->sweep_metrics : "";
 }

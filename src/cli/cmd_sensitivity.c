@@ -1,0 +1,323 @@
+/*
+ * cmd_sensitivity.c -- `sidetrack sensitivity`: Morris screening or Sobol'
+ * indices of the [design] factors, evaluated on the batch evaluator.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "cli.h"
+
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+static const char usage_text[] =
+    "usage: sidetrack sensitivity PROBLEM [--method morris|sobol] [--trajectories R]\n"
+    "                             [--levels P] [--samples N] [--metrics A,B,...]\n"
+    "                             [--set KEY=VALUE]... [--jobs N] [--journal FILE] [--resume]\n"
+    "                             [--json PATH|-] [--csv PATH|-] [--plot DIR] [--quiet]\n"
+    "                             [--seed S]\n"
+    "\n"
+    "Global sensitivity of the metrics to the [design] variables of PROBLEM (the\n"
+    "factors, uniform over their bounds); every sample point is one full evaluation.\n"
+    "  --method morris  elementary effects (default): R trajectories of k + 1 points on\n"
+    "                   a P-level grid, chosen among max(10 R, 50) for spread (Campolongo\n"
+    "                   et al. 2007); mu, mu* and sigma per factor in the metric's unit\n"
+    "                   per factor range, bootstrap interval of mu*; R (k + 1) evaluations\n"
+    "  --method sobol   first-order S1 (Saltelli 2010) and total ST (Jansen 1999) indices\n"
+    "                   over a Sobol' sequence, N (k + 2) evaluations, bootstrap intervals;\n"
+    "                   a warning when an interval is wider than its index\n"
+    "  --trajectories R Morris trajectories (10)\n"
+    "  --levels P       Morris grid levels, even (4)\n"
+    "  --samples N      Sobol' base points (256)\n"
+    "  --metrics A,B    the metrics to analyse (default: all)\n"
+    "  --seed S         Morris trajectories and the bootstrap (1)\n"
+    "  --set, --jobs, --journal, --resume, --json, --csv, --quiet: as for sweep (the\n"
+    "                   default journal is NAME.sensitivity.journal.sqlite; pass a sweep's\n"
+    "                   journal with --resume to reuse its points: same keys, same order)\n"
+    "  --plot DIR       morris_METRIC (mu* against sigma) or sobol_METRIC (S1/ST bars)\n"
+    "Under mpirun the points are dealt over the ranks; rank 0 analyses and writes.\n"
+    "Exit: 0 ok, 1 no usable evaluation, 2 bad input, 130 interrupted.\n";
+
+#define MAXK 64
+
+static void print_table(FILE *f, const sidetrack_problem pb, const char *problem, const char *const *factors,
+                        const size_t *mi, const sidetrack_sa_result *r, double wall, long cached,
+                        int nranks) {
+  int sobol = r->method == SIDETRACK_SOBOL;
+  size_t k = r->nfactors;
+  fprintf(f,
+          "sidetrack sensitivity %s: %s, %zu factors, %ld evaluations (%ld from the journal, %ld failed), "
+          "%.2f s, %d rank(s)\n",
+          problem, sobol ? "Sobol'" : "Morris", k, r->evaluations, cached, r->failed_evaluations, wall,
+          nranks);
+  for (size_t m = 0; m < r->nmetrics; m++) {
+    fprintf(f, "\n  %s\n", sidetrack_study_metric_name(pb, mi[m]));
+    if (sobol)
+      fprintf(f, "    %-28s %10s %10s %10s %10s\n", "factor", "S1", "+-", "ST", "+-");
+    else
+      fprintf(f, "    %-28s %12s %12s %12s %12s\n", "factor", "mu", "mu*", "sigma", "mu* +-");
+    for (size_t i = 0; i < k; i++) {
+      const sidetrack_sa_index *e = &r->index[m * k + i];
+      if (sobol)
+        fprintf(f, "    %-28s %10.4f %10.4f %10.4f %10.4f%s\n", factors[e->factor], e->S1, e->S1_conf, e->ST,
+                e->ST_conf, e->wide ? "  *" : "");
+      else
+        fprintf(f, "    %-28s %12.5g %12.5g %12.5g %12.5g%s\n", factors[e->factor], e->mu, e->mu_star,
+                e->sigma, e->mu_star_conf, e->wide ? "  *" : "");
+    }
+  }
+}
+
+int cmd_sensitivity(int argc, char **argv) {
+  const char *problem = NULL, *json = NULL, *csv = NULL, *plot = NULL, *journal = NULL, *metric_list = NULL;
+  const char *sets[256];
+  size_t nset = 0;
+  long jobs = 0, v = 0;
+  int resume = 0, quiet = 0, code = 0;
+  char msg[2048];
+  sidetrack_sa_options so;
+  sidetrack_sa_options_preset(&so, "default");
+  static const struct option longopts[] = {
+      {"method", required_argument, NULL, 'm'},  {"trajectories", required_argument, NULL, 'R'},
+      {"levels", required_argument, NULL, 'P'},  {"samples", required_argument, NULL, 'N'},
+      {"metrics", required_argument, NULL, 'M'}, {"set", required_argument, NULL, 's'},
+      {"jobs", required_argument, NULL, 'j'},    {"journal", required_argument, NULL, 'J'},
+      {"resume", no_argument, NULL, 'r'},        {"json", required_argument, NULL, 'o'},
+      {"csv", required_argument, NULL, 'c'},     {"plot", required_argument, NULL, 'p'},
+      {"quiet", no_argument, NULL, 'q'},         {"seed", required_argument, NULL, 'S'},
+      {"help", no_argument, NULL, 'h'},          {NULL, 0, NULL, 0}};
+  char **av = malloc(((size_t)argc + 2) * sizeof *av);
+  if (!av) return cli_fail(EXIT_FAIL, "out of memory");
+  av[0] = "sidetrack sensitivity";
+  for (int i = 0; i < argc; i++) av[i + 1] = argv[i];
+  av[argc + 1] = NULL;
+  optind = 1, opterr = 0;
+  int c;
+  while (!code && (c = getopt_long(argc + 1, av, ":h", longopts, NULL)) != -1) {
+    switch (c) {
+      case 'm':
+        if (strcmp(optarg, "morris") == 0)
+          so.method = SIDETRACK_MORRIS;
+        else if (strcmp(optarg, "sobol") == 0)
+          so.method = SIDETRACK_SOBOL;
+        else {
+          snprintf(msg, sizeof msg, "--method %s: expected morris or sobol", optarg);
+          code = cli_fail(EXIT_USAGE, msg);
+        }
+        break;
+      case 'R':
+        if (study_parse_long("--trajectories", optarg, 2, 100000, &v, msg, sizeof msg))
+          code = cli_fail(EXIT_USAGE, msg);
+        so.trajectories = (int)v;
+        break;
+      case 'P':
+        if (study_parse_long("--levels", optarg, 2, 1000, &v, msg, sizeof msg) ||
+            (v % 2 != 0 && snprintf(msg, sizeof msg, "--levels %s: expected an even number", optarg)))
+          code = cli_fail(EXIT_USAGE, msg);
+        so.levels = (int)v;
+        break;
+      case 'N':
+        if (study_parse_long("--samples", optarg, 2, 10000000, &v, msg, sizeof msg))
+          code = cli_fail(EXIT_USAGE, msg);
+        so.samples = v;
+        break;
+      case 'M':
+        metric_list = optarg;
+        break;
+      case 's':
+        if (nset >= sizeof sets / sizeof sets[0])
+          code = cli_fail(EXIT_USAGE, "--set: too many");
+        else
+          sets[nset++] = optarg;
+        break;
+      case 'j':
+        if (study_parse_long("--jobs", optarg, 1, 1024, &jobs, msg, sizeof msg))
+          code = cli_fail(EXIT_USAGE, msg);
+        break;
+      case 'J':
+        journal = optarg;
+        break;
+      case 'r':
+        resume = 1;
+        break;
+      case 'o':
+        json = optarg;
+        break;
+      case 'c':
+        csv = optarg;
+        break;
+      case 'p':
+        plot = optarg;
+        break;
+      case 'q':
+        quiet = 1;
+        break;
+      case 'S':
+        if (study_parse_long("--seed", optarg, 0, 2147483647L, &v, msg, sizeof msg))
+          code = cli_fail(EXIT_USAGE, msg);
+        so.seed = (unsigned long)v;
+        break;
+      case 'h':
+        fputs(usage_text, stdout);
+        free(av);
+        return 0;
+      case ':':
+        snprintf(msg, sizeof msg, "%s: missing argument (see sidetrack sensitivity --help)", av[optind - 1]);
+        code = cli_fail(EXIT_USAGE, msg);
+        break;
+      default:
+        snprintf(msg, sizeof msg, "%s: unknown option (see sidetrack sensitivity --help)", av[optind - 1]);
+        code = cli_fail(EXIT_USAGE, msg);
+        break;
+    }
+  }
+  for (int i = optind; !code && i < argc + 1; i++) {
+    if (!problem)
+      problem = av[i];
+    else {
+      snprintf(msg, sizeof msg, "%s: unexpected argument, PROBLEM is already %s", av[i], problem);
+      code = cli_fail(EXIT_USAGE, msg);
+    }
+  }
+  free(av);
+  if (code) return code;
+  if (!problem)
+    return cli_fail(EXIT_USAGE, "sensitivity: missing PROBLEM file (see sidetrack sensitivity --help)");
+
+  int rank = 0, nranks = 1;
+  cli_mpi_begin(&rank, &nranks);
+  sidetrack_problem pb = sidetrack_problem_create();
+  sidetrack_batch b = NULL;
+  double *x = NULL, *y = NULL, *ysel = NULL;
+  sidetrack_eval_status *status = NULL;
+  int *ok = NULL;
+  size_t n = 0, k = 0, nsel = 0, sel[64];
+  const char *factors[MAXK];
+  double lo[MAXK], hi[MAXK];
+  char jpath[4096] = "";
+  sidetrack_sa_result r;
+  memset(&r, 0, sizeof r);
+
+  if (!pb) {
+    code = cli_fail(EXIT_FAIL, "out of memory");
+    goto done;
+  }
+  if (sidetrack_problem_load(pb, problem) != SIDETRACK_OK) {
+    code = cli_fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
+    goto done;
+  }
+  for (size_t i = 0; i < nset; i++)
+    if (sidetrack_problem_set(pb, sets[i]) != SIDETRACK_OK) {
+      code = cli_fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
+      goto done;
+    }
+  if (sidetrack_problem_validate_model(pb) != SIDETRACK_OK) {
+    code = cli_fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
+    goto done;
+  }
+  k = sidetrack_problem_ndesign(pb);
+  if (k == 0) {
+    snprintf(msg, sizeof msg, "%s: no [design] variables: they are the factors of a sensitivity study",
+             problem);
+    code = cli_fail(EXIT_USAGE, msg);
+    goto done;
+  }
+  for (size_t i = 0; i < k && i < MAXK; i++) {
+    const sidetrack_design_var *dv = sidetrack_problem_design(pb, i);
+    factors[i] = dv->key, lo[i] = dv->lower, hi[i] = dv->upper;
+  }
+  size_t nm = sidetrack_study_metric_count(pb);
+  if (metric_list) {
+    if (study_parse_metrics(pb, "--metrics", metric_list, sel, &nsel, msg, sizeof msg) != 0) {
+      code = cli_fail(EXIT_USAGE, msg);
+      goto done;
+    }
+  } else {
+    for (size_t i = 0; i < nm && i < 64; i++) sel[nsel++] = i;
+  }
+  if (sidetrack_sa_options_validate(&so, k, msg, sizeof msg) != SIDETRACK_OK) {
+    code = cli_fail(EXIT_USAGE, msg);
+    goto done;
+  }
+  if (journal)
+    snprintf(jpath, sizeof jpath, "%s", journal);
+  else
+    study_default_journal(problem, json, "sensitivity", jpath, sizeof jpath);
+  int bad =
+      rank == 0 &&
+      ((json && probe_file(json, msg, sizeof msg) != 0) || (csv && probe_file(csv, msg, sizeof msg) != 0) ||
+       (plot && probe_dir(plot, msg, sizeof msg) != 0) ||
+       (json && csv && strcmp(json, "-") == 0 && strcmp(csv, "-") == 0 &&
+        snprintf(msg, sizeof msg, "--json - and --csv -: only one can be standard output")));
+  if (cli_mpi_any(bad)) {
+    code = bad ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
+    goto done;
+  }
+  if (sidetrack_sa_sample(&so, k, lo, hi, &n, &x, msg, sizeof msg) != SIDETRACK_OK) {
+    code = cli_fail(EXIT_USAGE, msg);
+    goto done;
+  }
+  y = malloc(n * nm * sizeof *y);
+  ysel = malloc(n * nsel * sizeof *ysel);
+  status = malloc(n * sizeof *status);
+  ok = malloc(n * sizeof *ok);
+  if (!y || !ysel || !status || !ok) {
+    code = cli_fail(EXIT_FAIL, "out of memory");
+    goto done;
+  }
+  if (!quiet && rank == 0 && isatty(2))
+    fprintf(stderr, "  %s: %zu evaluations of %zu factors, %d rank(s) ...\n",
+            so.method == SIDETRACK_SOBOL ? "Sobol'" : "Morris", n, k, nranks);
+  study_run_options ro = {(int)jobs, jpath, resume, quiet, rank, nranks};
+  sidetrack_batch_result br;
+  b = study_run(pb, k, factors, n, x, y, status, &ro, &br, &code, msg, sizeof msg);
+  if (!b) {
+    code = rank == 0 || code != 130 ? cli_fail(code, msg) : code;
+    goto done;
+  }
+  for (size_t i = 0; i < n; i++) {
+    ok[i] = status[i] == SIDETRACK_EVAL_OK;
+    for (size_t m = 0; m < nsel; m++) ysel[i * nsel + m] = y[i * nm + sel[m]];
+  }
+  if (sidetrack_sa_analyse(&so, k, n, x, nsel, ysel, ok, &r, msg, sizeof msg) != SIDETRACK_OK) {
+    code = cli_fail(EXIT_FAIL, msg);
+    goto done;
+  }
+  if (rank == 0) {
+    if ((json && sidetrack_write_sa_json(json, pb, factors, sel, &r, msg, sizeof msg) != SIDETRACK_OK) ||
+        (csv && sidetrack_write_sa_csv(csv, pb, factors, sel, &r, msg, sizeof msg) != SIDETRACK_OK) ||
+        (plot && sidetrack_write_sa_plots(plot, pb, factors, sel, &r, msg, sizeof msg) != SIDETRACK_OK)) {
+      if (json && strcmp(json, "-") != 0) remove(json);
+      if (csv && strcmp(csv, "-") != 0) remove(csv);
+      code = cli_fail(EXIT_USAGE, msg);
+      goto done;
+    }
+    int to_stdout = (json && strcmp(json, "-") == 0) || (csv && strcmp(csv, "-") == 0);
+    if (!quiet || !to_stdout)
+      print_table(to_stdout ? stderr : stdout, pb, problem, factors, sel, &r, br.wall_s,
+                  br.cached_evaluations, nranks);
+    long wide = 0;
+    for (size_t i = 0; i < nsel * k; i++) wide += r.index[i].wide;
+    fflush(stdout);
+    if (wide)
+      fprintf(stderr,
+              "sidetrack: warning: %ld of %zu indices have a confidence interval wider than the index "
+              "(marked *); "
+              "more %s narrow them\n",
+              wide, nsel * k, so.method == SIDETRACK_SOBOL ? "--samples" : "--trajectories");
+  }
+  if (r.used == 0)
+    code = rank == 0
+               ? cli_fail(EXIT_FAIL, "no usable evaluation: every trajectory or base point has a failure")
+               : EXIT_FAIL;
+done:
+  sidetrack_sa_result_free(&r);
+  sidetrack_batch_destroy(b);
+  free(x), free(y), free(ysel), free(status), free(ok);
+  sidetrack_problem_destroy(pb);
+  cli_mpi_end();
+  return code;
+}

@@ -1,0 +1,454 @@
+/*
+ * cmd_sweep.c -- `sidetrack sweep`: every point of a grid (or a list of
+ * designs) evaluated on the batch evaluator; operating maps.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "cli.h"
+
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+static const char usage_text[] =
+    "usage: sidetrack sweep PROBLEM [--grid \"KEY=LO:HI:N[:log]\"]... [--designs FILE.csv]\n"
+    "                       [--set KEY=VALUE]... [--jobs N] [--journal FILE] [--resume]\n"
+    "                       [--json PATH|-] [--csv PATH|-] [--plot DIR] [--metrics A,B]\n"
+    "                       [--quiet] [--seed S]\n"
+    "\n"
+    "Evaluates every point of a full-factorial grid -- the [sweep] section of PROBLEM\n"
+    "(KEY = LOWER, UPPER, N [, log]) or the --grid axes, which replace it -- or every\n"
+    "row of --designs, each one full evaluation as in `simulate`. A failed point is\n"
+    "kept with its reason (a hole in the maps) and never stops the sweep. Points are\n"
+    "in row-major order, the last axis varying fastest.\n"
+    "  --grid \"KEY=LO:HI:N[:log]\"  an axis, values in the key's units (\"operation.wob=\n"
+    "                   15 kN:60 kN:16\"), N >= 2 points, log spacing with :log; repeatable\n"
+    "  --designs FILE   a CSV file: a header of keys, one design per row (values SI, or\n"
+    "                   with a unit)\n"
+    "  --set KEY=VALUE  override a model value of PROBLEM (repeatable)\n"
+    "  --jobs N         threads (default: one per core)\n"
+    "  --journal FILE   SQLite journal (default NAME.sweep.journal.sqlite beside --json,\n"
+    "                   else in the working directory); every finished point is in it\n"
+    "  --resume         answer the points already in the journal from it (an\n"
+    "                   interrupted sweep continues; a study over the same keys reuses)\n"
+    "  --json PATH|-    the points as JSON (\"-\": JSON is all of standard output)\n"
+    "  --csv PATH|-     one row per point\n"
+    "  --plot DIR       sweep_METRIC.png/.svg: curves (1 axis), contour maps with the\n"
+    "                   [constraints] as the operating window (2 axes), slices (more)\n"
+    "  --metrics A,B    the metrics to plot (default: [sweep] metrics = ..., else all);\n"
+    "                   JSON and CSV always hold every metric\n"
+    "  --quiet          no progress line\n"
+    "  --seed S         accepted for symmetry with the other studies (a grid has no\n"
+    "                   randomness)\n"
+    "Under mpirun the points are dealt over the ranks; rank 0 merges and writes, the\n"
+    "output is that of a serial run. Exit: 0 ok, 1 no point succeeded, 2 bad input,\n"
+    "130 interrupted (Ctrl-C: the journal is kept, --resume continues).\n";
+
+#define MAXAXES 8
+#define MAXKEYS 64
+
+/* --designs: a header of numeric keys, rows of values. */
+static int read_designs(const char *path, char keys[][SIDETRACK_NAME_MAX], size_t *nkeys, double **designs,
+                        size_t *npoints, char *msg, size_t msglen) {
+  FILE *f = fopen(path, "r");
+  if (!f) {
+    snprintf(msg, msglen, "%s: cannot open: %s", path, strerror(errno));
+    return -1;
+  }
+  char line[8192];
+  int lineno = 0, have_header = 0, rc = 0;
+  const sidetrack_param_info *info[MAXKEYS];
+  size_t nk = 0, n = 0, cap = 0;
+  double *x = NULL;
+  while (rc == 0 && fgets(line, sizeof line, f)) {
+    lineno++;
+    size_t len = strlen(line);
+    if (len == sizeof line - 1 && line[len - 1] != '\n') {
+      snprintf(msg, msglen, "%s:%d: line longer than %zu characters", path, lineno, sizeof line - 2);
+      rc = -1;
+      break;
+    }
+    while (len > 0 && (line[len - 1] == '\n' || line[len - 1] == '\r')) line[--len] = '\0';
+    char *s = line;
+    if (lineno == 1 && (unsigned char)s[0] == 0xef && (unsigned char)s[1] == 0xbb &&
+        (unsigned char)s[2] == 0xbf)
+      s += 3; /* UTF-8 byte order mark */
+    while (*s == ' ' || *s == '\t') s++;
+    if (*s == '\0' || *s == '#') continue;
+    char *field[MAXKEYS + 1];
+    size_t nf = 0;
+    for (char *p = s;;) {
+      char *comma = strchr(p, ',');
+      if (comma) *comma = '\0';
+      while (*p == ' ' || *p == '\t') p++;
+      char *e = p + strlen(p);
+      while (e > p && (e[-1] == ' ' || e[-1] == '\t')) *--e = '\0';
+      if (nf <= MAXKEYS) field[nf] = p;
+      nf++;
+      if (!comma) break;
+      p = comma + 1;
+    }
+    if (!have_header) {
+      if (nf > MAXKEYS) {
+        snprintf(msg, msglen, "%s:%d: more than %d columns", path, lineno, MAXKEYS);
+        rc = -1;
+        break;
+      }
+      for (size_t c = 0; c < nf && rc == 0; c++) {
+        info[c] = sidetrack_param_find(field[c]);
+        if (!info[c]) {
+          snprintf(msg, msglen, "%s:%d: column %zu: unknown model key '%s' (see sidetrack keys)", path,
+                   lineno, c + 1, field[c]);
+          rc = -1;
+        } else if (info[c]->dim == SIDETRACK_DIM_CHOICE || info[c]->choices) {
+          snprintf(msg, msglen, "%s:%d: %s: not a numeric key, it cannot be a design column", path, lineno,
+                   field[c]);
+          rc = -1;
+        }
+        for (size_t b = 0; b < c && rc == 0; b++)
+          if (strcmp(keys[b], field[c]) == 0) {
+            snprintf(msg, msglen, "%s:%d: %s: column %zu repeats column %zu", path, lineno, field[c], c + 1,
+                     b + 1);
+            rc = -1;
+          }
+        if (rc == 0) snprintf(keys[c], SIDETRACK_NAME_MAX, "%s", field[c]);
+      }
+      nk = nf, have_header = 1;
+      continue;
+    }
+    if (nf != nk) {
+      snprintf(msg, msglen, "%s:%d: %zu values, the header has %zu columns", path, lineno, nf, nk);
+      rc = -1;
+      break;
+    }
+    if (n == cap) {
+      cap = cap ? 2 * cap : 64;
+      double *nx = realloc(x, cap * nk * sizeof *nx);
+      if (!nx) {
+        snprintf(msg, msglen, "%s: out of memory", path);
+        rc = -1;
+        break;
+      }
+      x = nx;
+    }
+    for (size_t c = 0; c < nk && rc == 0; c++) {
+      char why[512] = "";
+      if (sidetrack_parse_quantity(field[c], info[c]->dim, &x[n * nk + c], why, sizeof why) != SIDETRACK_OK) {
+        snprintf(msg, msglen, "%s:%d: %s (column %zu): %s", path, lineno, keys[c], c + 1, why);
+        rc = -1;
+      }
+    }
+    n++;
+  }
+  if (rc == 0 && ferror(f)) {
+    snprintf(msg, msglen, "%s: read error", path);
+    rc = -1;
+  }
+  fclose(f);
+  if (rc == 0 && n == 0) {
+    snprintf(msg, msglen, "%s: no designs (expected a header of keys and at least one row)", path);
+    rc = -1;
+  }
+  if (rc != 0) {
+    free(x);
+    return -1;
+  }
+  *nkeys = nk, *designs = x, *npoints = n;
+  return 0;
+}
+
+static void print_summary(FILE *f, const sidetrack_problem pb, const char *problem,
+                          const sidetrack_sweep_data *d, long cached, double wall, int nranks) {
+  fprintf(f, "sidetrack sweep %s: %zu points over", problem, d->npoints);
+  for (size_t k = 0; k < d->nkeys; k++) fprintf(f, "%s %s", k ? "," : "", d->keys[k]);
+  if (d->naxes) {
+    fprintf(f, " (");
+    for (size_t a = 0; a < d->naxes; a++) fprintf(f, "%s%d", a ? " x " : "", d->axes[a].n);
+    fprintf(f, ")");
+  }
+  fprintf(f, ", %d rank(s)\n", nranks);
+  size_t nm = sidetrack_study_metric_count(pb);
+  fprintf(f, "  %-22s %16s %16s\n", "metric", "min", "max");
+  for (size_t i = 0; i < nm; i++) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (size_t p = 0; p < d->npoints; p++)
+      if (d->status[p] == SIDETRACK_EVAL_OK && isfinite(d->metrics[p * nm + i]))
+        lo = fmin(lo, d->metrics[p * nm + i]), hi = fmax(hi, d->metrics[p * nm + i]);
+    if (lo <= hi) fprintf(f, "  %-22s %16.8g %16.8g\n", sidetrack_study_metric_name(pb, i), lo, hi);
+  }
+  fprintf(f, "  %ld evaluations (%ld from the journal, %ld failed), %.2f s, %.2f evaluations/s\n",
+          d->evaluations, cached, d->failed_evaluations, wall,
+          wall > 0 ? (double)(d->evaluations - cached) / wall : 0.0);
+  if (d->failed_evaluations > 0) {
+    for (size_t p = 0, shown = 0; p < d->npoints && shown < 3; p++)
+      if (d->status[p] != SIDETRACK_EVAL_OK)
+        fprintf(f, "  point %zu failed: %s\n", p, d->reasons[p]), shown++;
+  }
+  fprintf(f, "  journal %s\n", d->journal[0] ? d->journal : "(none)");
+}
+
+int cmd_sweep(int argc, char **argv) {
+  const char *problem = NULL, *json = NULL, *csv = NULL, *plot = NULL, *journal = NULL, *designs_csv = NULL,
+             *metric_list = NULL;
+  const char *grids[MAXAXES + 1], *sets[256];
+  size_t ngrid = 0, nset = 0;
+  long jobs = 0, seed = 0;
+  int resume = 0, quiet = 0, code = 0;
+  char msg[2048];
+  static const struct option longopts[] = {{"grid", required_argument, NULL, 'g'},
+                                           {"designs", required_argument, NULL, 'd'},
+                                           {"set", required_argument, NULL, 's'},
+                                           {"jobs", required_argument, NULL, 'j'},
+                                           {"journal", required_argument, NULL, 'J'},
+                                           {"resume", no_argument, NULL, 'r'},
+                                           {"json", required_argument, NULL, 'o'},
+                                           {"csv", required_argument, NULL, 'c'},
+                                           {"plot", required_argument, NULL, 'p'},
+                                           {"quiet", no_argument, NULL, 'q'},
+                                           {"seed", required_argument, NULL, 'S'},
+                                           {"help", no_argument, NULL, 'h'},
+                                           {NULL, 0, NULL, 0}};
+  char **av = malloc(((size_t)argc + 2) * sizeof *av);
+  if (!av) return cli_fail(EXIT_FAIL, "out of memory");
+  av[0] = "sidetrack sweep";
+  for (int i = 0; i < argc; i++) av[i + 1] = argv[i];
+  av[argc + 1] = NULL;
+  optind = 1, opterr = 0;
+  int c;
+  while (!code && (c = getopt_long(argc + 1, av, ":h", longopts, NULL)) != -1) {
+    switch (c) {
+      case 'g':
+        if (ngrid >= MAXAXES) {
+          snprintf(msg, sizeof msg, "--grid: at most %d axes", MAXAXES);
+          code = cli_fail(EXIT_USAGE, msg);
+        } else
+          grids[ngrid++] = optarg;
+        break;
+      case 'd':
+        designs_csv = optarg;
+        break;
+      case 's':
+        if (nset >= sizeof sets / sizeof sets[0])
+          code = cli_fail(EXIT_USAGE, "--set: too many");
+        else
+          sets[nset++] = optarg;
+        break;
+      case 'j':
+        if (study_parse_long("--jobs", optarg, 1, 1024, &jobs, msg, sizeof msg))
+          code = cli_fail(EXIT_USAGE, msg);
+        break;
+      case 'J':
+        journal = optarg;
+        break;
+      case 'r':
+        resume = 1;
+        break;
+      case 'o':
+        json = optarg;
+        break;
+      case 'c':
+        csv = optarg;
+        break;
+      case 'p':
+        plot = optarg;
+        break;
+      case 'q':
+        quiet = 1;
+        break;
+      case 'S':
+        if (study_parse_long("--seed", optarg, 0, 2147483647L, &seed, msg, sizeof msg))
+          code = cli_fail(EXIT_USAGE, msg);
+        break;
+      case 'h':
+        fputs(usage_text, stdout);
+        free(av);
+        return 0;
+      case ':':
+        snprintf(msg, sizeof msg, "%s: missing argument (see sidetrack sweep --help)", av[optind - 1]);
+        code = cli_fail(EXIT_USAGE, msg);
+        break;
+      default:
+        snprintf(msg, sizeof msg, "%s: unknown option (see sidetrack sweep --help)", av[optind - 1]);
+        code = cli_fail(EXIT_USAGE, msg);
+        break;
+    }
+  }
+  for (int i = optind; !code && i < argc + 1; i++) {
+    if (!problem)
+      problem = av[i];
+    else {
+      snprintf(msg, sizeof msg, "%s: unexpected argument, PROBLEM is already %s", av[i], problem);
+      code = cli_fail(EXIT_USAGE, msg);
+    }
+  }
+  free(av);
+  (void)seed;
+  if (code) return code;
+  if (!problem) return cli_fail(EXIT_USAGE, "sweep: missing PROBLEM file (see sidetrack sweep --help)");
+
+  int rank = 0, nranks = 1;
+  cli_mpi_begin(&rank, &nranks);
+  sidetrack_problem pb = sidetrack_problem_create();
+  sidetrack_batch b = NULL;
+  double *x = NULL, *y = NULL;
+  sidetrack_eval_status *status = NULL;
+  const char **reasons = NULL;
+  sidetrack_sweep_axis axes[MAXAXES];
+  size_t naxes = 0, nkeys = 0, n = 0;
+  char keys[MAXKEYS][SIDETRACK_NAME_MAX];
+  const char *kp[MAXKEYS];
+  char jpath[4096] = "";
+
+  if (!pb) {
+    code = cli_fail(EXIT_FAIL, "out of memory");
+    goto done;
+  }
+  if (sidetrack_problem_load(pb, problem) != SIDETRACK_OK) {
+    code = cli_fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
+    goto done;
+  }
+  for (size_t i = 0; i < nset; i++)
+    if (sidetrack_problem_set(pb, sets[i]) != SIDETRACK_OK) {
+      code = cli_fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
+      goto done;
+    }
+  if (sidetrack_problem_validate_model(pb) != SIDETRACK_OK) {
+    code = cli_fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
+    goto done;
+  }
+  if (designs_csv && ngrid > 0) {
+    code = cli_fail(EXIT_USAGE, "--designs and --grid exclude each other");
+    goto done;
+  }
+  if (designs_csv) {
+    if (read_designs(designs_csv, keys, &nkeys, &x, &n, msg, sizeof msg) != 0) {
+      code = cli_fail(EXIT_USAGE, msg);
+      goto done;
+    }
+    if (plot) {
+      code = cli_fail(EXIT_USAGE, "--plot needs a grid ([sweep] or --grid), not --designs");
+      goto done;
+    }
+  } else {
+    for (size_t g = 0; g < ngrid; g++) {
+      const char *eq = strchr(grids[g], '=');
+      char key[SIDETRACK_NAME_MAX + 8], why[1024] = "";
+      size_t kl = eq ? (size_t)(eq - grids[g]) : 0;
+      while (kl > 0 && grids[g][kl - 1] == ' ') kl--;
+      if (!eq || kl == 0 || kl >= SIDETRACK_NAME_MAX) {
+        snprintf(msg, sizeof msg, "--grid %s: expected KEY=LO:HI:N[:log]", grids[g]);
+        code = cli_fail(EXIT_USAGE, msg);
+        goto done;
+      }
+      memcpy(key, grids[g], kl);
+      key[kl] = '\0';
+      if (sidetrack_sweep_axis_parse(key, eq + 1, ':', &axes[naxes], why, sizeof why) != SIDETRACK_OK) {
+        snprintf(msg, sizeof msg, "--grid %s: %s: %s", grids[g], key, why);
+        code = cli_fail(EXIT_USAGE, msg);
+        goto done;
+      }
+      for (size_t a = 0; a < naxes; a++)
+        if (strcmp(axes[a].key, axes[naxes].key) == 0) {
+          snprintf(msg, sizeof msg, "--grid %s: %s: swept twice", grids[g], key);
+          code = cli_fail(EXIT_USAGE, msg);
+          goto done;
+        }
+      naxes++;
+    }
+    if (ngrid == 0) {
+      naxes = sidetrack_problem_nsweep(pb);
+      for (size_t a = 0; a < naxes && a < MAXAXES; a++) axes[a] = *sidetrack_problem_sweep(pb, a);
+    }
+    if (naxes == 0) {
+      snprintf(msg, sizeof msg, "%s: no [sweep] section, --grid or --designs: nothing to sweep", problem);
+      code = cli_fail(EXIT_USAGE, msg);
+      goto done;
+    }
+    if (sidetrack_sweep_grid(naxes, axes, &n, &x, msg, sizeof msg) != SIDETRACK_OK) {
+      code = cli_fail(EXIT_USAGE, msg);
+      goto done;
+    }
+    nkeys = naxes;
+    for (size_t a = 0; a < naxes; a++) memcpy(keys[a], axes[a].key, SIDETRACK_NAME_MAX);
+  }
+  for (size_t k = 0; k < nkeys; k++) kp[k] = keys[k];
+  if (journal)
+    snprintf(jpath, sizeof jpath, "%s", journal);
+  else
+    study_default_journal(problem, json, "sweep", jpath, sizeof jpath);
+  /* outputs that cannot be written fail now, before computing (rank 0 writes) */
+  int bad =
+      rank == 0 &&
+      ((json && probe_file(json, msg, sizeof msg) != 0) || (csv && probe_file(csv, msg, sizeof msg) != 0) ||
+       (plot && probe_dir(plot, msg, sizeof msg) != 0) ||
+       (json && csv && strcmp(json, "-") == 0 && strcmp(csv, "-") == 0 &&
+        snprintf(msg, sizeof msg, "--json - and --csv -: only one can be standard output")));
+  if (cli_mpi_any(bad)) {
+    code = bad ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
+    goto done;
+  }
+
+  size_t nm = sidetrack_study_metric_count(pb), plot_idx[64], nplot = 0;
+  const char *plot_list = metric_list ? metric_list : sidetrack_problem_sweep_metrics(pb);
+  if (plot_list[0] && study_parse_metrics(pb, metric_list ? "--metrics" : "[sweep] metrics =", plot_list,
+                                          plot_idx, &nplot, msg, sizeof msg) != 0) {
+    code = cli_fail(EXIT_USAGE, msg);
+    goto done;
+  }
+  y = malloc(n * nm * sizeof *y);
+  status = malloc(n * sizeof *status);
+  reasons = malloc(n * sizeof *reasons);
+  if (!y || !status || !reasons) {
+    code = cli_fail(EXIT_FAIL, "out of memory");
+    goto done;
+  }
+  if (!quiet && rank == 0 && isatty(2))
+    fprintf(stderr, "  sweeping %zu points over %zu key(s), %d rank(s) ...\n", n, nkeys, nranks);
+  study_run_options ro = {(int)jobs, jpath, resume, quiet, rank, nranks};
+  sidetrack_batch_result br;
+  b = study_run(pb, nkeys, kp, n, x, y, status, &ro, &br, &code, msg, sizeof msg);
+  if (!b) {
+    code = rank == 0 || code != 130 ? cli_fail(code, msg) : code;
+    goto done;
+  }
+  for (size_t p = 0; p < n; p++) reasons[p] = sidetrack_batch_reason(b, p);
+  sidetrack_sweep_data d = {nkeys,
+                            kp,
+                            designs_csv ? 0 : naxes,
+                            axes,
+                            n,
+                            x,
+                            y,
+                            status,
+                            reasons,
+                            br.evaluations,
+                            br.failed_evaluations,
+                            jpath,
+                            nplot,
+                            nplot ? plot_idx : NULL};
+  if (rank == 0) {
+    if ((json && sidetrack_write_sweep_json(json, pb, &d, msg, sizeof msg) != SIDETRACK_OK) ||
+        (csv && sidetrack_write_sweep_csv(csv, pb, &d, msg, sizeof msg) != SIDETRACK_OK) ||
+        (plot && sidetrack_write_sweep_plots(plot, pb, &d, msg, sizeof msg) != SIDETRACK_OK)) {
+      /* leave no partial set of outputs */
+      if (json && strcmp(json, "-") != 0) remove(json);
+      if (csv && strcmp(csv, "-") != 0) remove(csv);
+      code = cli_fail(EXIT_USAGE, msg);
+      goto done;
+    }
+    int to_stdout = (json && strcmp(json, "-") == 0) || (csv && strcmp(csv, "-") == 0);
+    if (!quiet || !to_stdout)
+      print_summary(to_stdout ? stderr : stdout, pb, problem, &d, br.cached_evaluations, br.wall_s, nranks);
+  }
+  if (br.failed_evaluations == br.evaluations)
+    code = rank == 0 ? cli_fail(EXIT_FAIL, "no point of the sweep succeeded (see the reasons)") : EXIT_FAIL;
+done:
+  sidetrack_batch_destroy(b);
+  free(x), free(y), free(status), free(reasons);
+  sidetrack_problem_destroy(pb);
+  cli_mpi_end();
+  return code;
+}

@@ -1,0 +1,153 @@
+/*
+ * study_cli.c -- what `sweep` and `sensitivity` share: one batch run with
+ * threads, journal, ranks, the progress line and Ctrl-C (cli.h).
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "cli.h"
+
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+static sidetrack_batch g_batch; /* for the SIGINT handler */
+
+static void on_sigint(int sig) {
+  (void)sig;
+  sidetrack_batch_stop(g_batch); /* async-signal-safe: sets a flag */
+}
+
+typedef struct {
+  progress_state ps;
+  long failed;
+} study_progress;
+
+static void on_row(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best,
+                   int feasible) {
+  study_progress *sp = ud;
+  (void)best, (void)feasible;
+  if (ev->status != SIDETRACK_EVAL_OK) sp->failed++;
+  if (!sp->ps.live) return;
+  double e = elapsed(&sp->ps.t0);
+  fprintf(stderr, "\r  point %ld/%ld  %ld failed  %.1f eval/s  %02d:%02d   ", done, limit, sp->failed,
+          e > 0 ? (double)done / e : 0.0, (int)(e / 60), (int)e % 60);
+  fflush(stderr);
+}
+
+sidetrack_batch study_run(const sidetrack_problem pb, size_t nkeys, const char *const *keys, size_t n,
+                          const double *designs, double *metrics, sidetrack_eval_status *status,
+                          const study_run_options *o, sidetrack_batch_result *res, int *code, char *msg,
+                          size_t msglen) {
+  *code = 0;
+  sidetrack_batch b = sidetrack_batch_create(pb, nkeys, keys);
+  if (!b) {
+    snprintf(msg, msglen, "cannot create the batch (a key is unknown, repeated or not numeric)");
+    *code = EXIT_USAGE;
+    return NULL;
+  }
+  char jpath[4200] = "";
+  if (o->journal && o->journal[0]) cli_rank_journal(o->journal, o->rank, jpath, sizeof jpath);
+  sidetrack_batch_set_jobs(b, o->jobs);
+  sidetrack_batch_set_journal(b, jpath, o->resume);
+  if (o->nranks > 1) sidetrack_batch_set_ranks(b, o->rank, o->nranks, cli_mpi_allgather, NULL);
+  study_progress sp;
+  memset(&sp, 0, sizeof sp);
+  sp.ps.live = isatty(2) && !o->quiet && o->rank == 0;
+  clock_gettime(CLOCK_MONOTONIC, &sp.ps.t0);
+  sidetrack_batch_set_progress(b, on_row, &sp);
+  g_batch = b;
+  struct sigaction sa, old;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_sigint;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &old);
+  sidetrack_status st = sidetrack_batch_run(b, n, designs, metrics, status, res);
+  sigaction(SIGINT, &old, NULL);
+  g_batch = NULL;
+  if (sp.ps.live) fputc('\n', stderr);
+  /* every rank learns whether any rank failed or was stopped */
+  int bad = st != SIDETRACK_OK, stopped = res->stopped;
+  int anybad = cli_mpi_any(bad), anystop = cli_mpi_any(stopped);
+  if (anybad) {
+    snprintf(msg, msglen, "%s", bad ? sidetrack_batch_errmsg(b) : "another rank failed");
+    *code = st == SIDETRACK_EIO || st == SIDETRACK_EINVAL || !bad ? EXIT_USAGE : EXIT_FAIL;
+    sidetrack_batch_destroy(b);
+    return NULL;
+  }
+  if (o->rank == 0 && o->nranks > 1 && o->journal && o->journal[0] &&
+      cli_merge_rank_journals(o->journal, o->nranks, sidetrack_batch_digest(b), nkeys, keys, msg, msglen) !=
+          0)
+    fprintf(stderr, "sidetrack: warning: merging the rank journals: %s\n", msg);
+  if (anystop) {
+    snprintf(msg, msglen,
+             "interrupted after %ld of %zu points: the journal keeps every finished one; rerun with --resume",
+             res->evaluations, n);
+    *code = 130;
+    sidetrack_batch_destroy(b);
+    return NULL;
+  }
+  return b;
+}
+
+int study_parse_long(const char *opt, const char *text, long min, long max, long *out, char *msg, size_t n) {
+  char *end = NULL;
+  errno = 0;
+  long v = strtol(text, &end, 10);
+  if (!*text || *end || errno || v < min || v > max) {
+    snprintf(msg, n, "%s %s: expected a whole number in %ld..%ld", opt, text, min, max);
+    return -1;
+  }
+  *out = v;
+  return 0;
+}
+
+void study_default_journal(const char *problem, const char *json, const char *kind, char *out, size_t n) {
+  char base[4096];
+  default_journal(problem, json, base, sizeof base);
+  static const char suffix[] = ".journal.sqlite";
+  size_t len = strlen(base), sl = sizeof suffix - 1;
+  if (len >= sl && strcmp(base + len - sl, suffix) == 0) len -= sl;
+  snprintf(out, n, "%.*s.%s%s", (int)len, base, kind, suffix);
+}
+
+/* "a,b,c" -> metric indices; -1 with msg on an unknown name. */
+int study_parse_metrics(const sidetrack_problem pb, const char *what, const char *list, size_t *idx,
+                        size_t *n, char *msg, size_t msglen) {
+  size_t nm = sidetrack_study_metric_count(pb), k = 0;
+  const char *p = list;
+  for (;;) {
+    const char *comma = strchr(p, ',');
+    size_t len = comma ? (size_t)(comma - p) : strlen(p);
+    char name[SIDETRACK_NAME_MAX];
+    while (len > 0 && *p == ' ') p++, len--;
+    while (len > 0 && p[len - 1] == ' ') len--;
+    if (len == 0 || len >= sizeof name) {
+      snprintf(msg, msglen, "%s %s: an empty or over-long metric name", what, list);
+      return -1;
+    }
+    memcpy(name, p, len);
+    name[len] = '\0';
+    int i = sidetrack_study_metric_index(pb, name);
+    if (i < 0) {
+      size_t used = (size_t)snprintf(msg, msglen, "%s %s: unknown metric '%s' (metrics:", what, list, name);
+      for (size_t j = 0; j < nm && used < msglen; j++)
+        used += (size_t)snprintf(msg + used, msglen - used, " %s", sidetrack_study_metric_name(pb, j));
+      if (used < msglen) snprintf(msg + used, msglen - used, ")");
+      return -1;
+    }
+    for (size_t j = 0; j < k; j++)
+      if (idx[j] == (size_t)i) {
+        snprintf(msg, msglen, "%s %s: '%s' given twice", what, list, name);
+        return -1;
+      }
+    idx[k++] = (size_t)i;
+    if (!comma) break;
+    p = comma + 1;
+  }
+  *n = k;
+  return 0;
+}

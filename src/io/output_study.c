@@ -1,0 +1,292 @@
+/*
+ * output_study.c -- JSON and CSV of `sweep` and `sensitivity`.
+ *
+ * As in output.c: numbers with 17 significant digits (they read back to the
+ * same double, so `simulate --set KEY=VALUE` of a point's design repeats its
+ * evaluation bit for bit), SI values except where a metric's name carries
+ * its unit, every file written to a temporary and renamed (or to stdout for
+ * "-"). A failed point has "metrics": null and its reason; an index that is
+ * not defined (a metric that does not vary: no variance) is null.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "internal.h"
+
+#include <jansson.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* The first failure wins (no memory, a non-finite design value). */
+typedef struct {
+  sidetrack_status status;
+  char field[160];
+} jw;
+
+static void jw_fail(jw *w, sidetrack_status s, const char *field) {
+  if (w->status != SIDETRACK_OK) return;
+  w->status = s;
+  snprintf(w->field, sizeof w->field, "%s", field);
+}
+
+static void jw_set(jw *w, json_t *obj, const char *key, json_t *v) {
+  if (w->status != SIDETRACK_OK || !obj) {
+    json_decref(v);
+    return;
+  }
+  if (!v || json_object_set_new(obj, key, v) != 0) jw_fail(w, SIDETRACK_ENOMEM, key);
+}
+
+static void jw_append(jw *w, json_t *arr, json_t *v) {
+  if (w->status != SIDETRACK_OK || !arr) {
+    json_decref(v);
+    return;
+  }
+  if (!v || json_array_append_new(arr, v) != 0) jw_fail(w, SIDETRACK_ENOMEM, "array");
+}
+
+/* A value that must be finite (designs, axis values). */
+static json_t *jw_real(jw *w, const char *field, double v) {
+  if (!isfinite(v)) {
+    jw_fail(w, SIDETRACK_ENONFINITE, field);
+    return NULL;
+  }
+  return json_real(v);
+}
+
+static json_t *real_or_null(double v) { return isfinite(v) ? json_real(v) : json_null(); }
+
+static sidetrack_status jw_finish(jw *w, json_t *root, const char *path, char *msg, size_t msglen) {
+  if (w->status != SIDETRACK_OK) {
+    json_decref(root);
+    if (w->status == SIDETRACK_ENONFINITE)
+      st_msg(msg, msglen, "%s: %s is not finite; no JSON written", path, w->field);
+    else
+      st_msg(msg, msglen, "%s: out of memory at %s", path, w->field);
+    return w->status;
+  }
+  char *text = json_dumps(root, JSON_INDENT(2) | JSON_REAL_PRECISION(17) | JSON_PRESERVE_ORDER);
+  json_decref(root);
+  if (!text) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
+  sidetrack_status st = st_write_text(path, text, msg, msglen);
+  free(text);
+  return st;
+}
+
+static int sweep_ok(const sidetrack_sweep_data *d) {
+  return d && d->npoints > 0 && d->nkeys > 0 && d->keys && d->designs && d->metrics && d->status &&
+         (d->naxes == 0 || d->axes);
+}
+
+/* ----------------------------------------------------------------- sweep */
+
+sidetrack_status sidetrack_write_sweep_json(const char *path, const sidetrack_problem pb,
+                                            const sidetrack_sweep_data *d, char *msg, size_t msglen) {
+  if (!path || !*path || !pb || !sweep_ok(d)) {
+    st_msg(msg, msglen, "write_sweep_json: missing argument");
+    return SIDETRACK_EINVAL;
+  }
+  size_t nm = sidetrack_study_metric_count(pb), nk = d->nkeys;
+  jw w = {SIDETRACK_OK, ""};
+  json_t *root = json_object();
+  if (!root) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
+  jw_set(&w, root, "problem", json_string(sidetrack_problem_path(pb) ? sidetrack_problem_path(pb) : ""));
+  json_t *axes = json_array();
+  jw_set(&w, root, "axes", axes);
+  for (size_t a = 0; a < d->naxes && w.status == SIDETRACK_OK; a++) {
+    json_t *ax = json_object(), *vals = json_array();
+    jw_append(&w, axes, ax);
+    jw_set(&w, ax, "key", json_string(d->axes[a].key));
+    jw_set(&w, ax, "values", vals);
+    for (int j = 0; j < d->axes[a].n; j++)
+      jw_append(&w, vals, jw_real(&w, "axes.values", sidetrack_sweep_axis_value(&d->axes[a], j)));
+  }
+  json_t *points = json_array();
+  jw_set(&w, root, "points", points);
+  for (size_t p = 0; p < d->npoints && w.status == SIDETRACK_OK; p++) {
+    json_t *pt = json_object(), *des = json_object();
+    jw_append(&w, points, pt);
+    jw_set(&w, pt, "design", des);
+    for (size_t k = 0; k < nk; k++)
+      jw_set(&w, des, d->keys[k], jw_real(&w, "points.design", d->designs[p * nk + k]));
+    int ok = d->status[p] == SIDETRACK_EVAL_OK;
+    if (ok) {
+      json_t *m = json_object();
+      jw_set(&w, pt, "metrics", m);
+      for (size_t i = 0; i < nm; i++)
+        jw_set(&w, m, sidetrack_study_metric_name(pb, i), real_or_null(d->metrics[p * nm + i]));
+    } else {
+      jw_set(&w, pt, "metrics", json_null());
+    }
+    jw_set(&w, pt, "status",
+           json_string(ok                                      ? "ok"
+                       : d->status[p] == SIDETRACK_EVAL_FAILED ? "failed"
+                                                               : "skipped"));
+    const char *reason = d->reasons && d->reasons[p] ? d->reasons[p] : "";
+    jw_set(&w, pt, "reason", json_string(ok ? "" : reason));
+  }
+  jw_set(&w, root, "evaluations", json_integer((json_int_t)d->evaluations));
+  jw_set(&w, root, "failed_evaluations", json_integer((json_int_t)d->failed_evaluations));
+  jw_set(&w, root, "journal", json_string(d->journal ? d->journal : ""));
+  return jw_finish(&w, root, path, msg, msglen);
+}
+
+/* A CSV field: quoted when it holds a comma, a quote or a line break. */
+static void csv_text(FILE *f, const char *s) {
+  if (!strpbrk(s, ",\"\r\n")) {
+    fputs(s, f);
+    return;
+  }
+  fputc('"', f);
+  for (; *s; s++) {
+    if (*s == '"') fputc('"', f);
+    fputc(*s == '\r' || *s == '\n' ? ' ' : *s, f);
+  }
+  fputc('"', f);
+}
+
+sidetrack_status sidetrack_write_sweep_csv(const char *path, const sidetrack_problem pb,
+                                           const sidetrack_sweep_data *d, char *msg, size_t msglen) {
+  if (!path || !*path || !pb || !sweep_ok(d)) {
+    st_msg(msg, msglen, "write_sweep_csv: missing argument");
+    return SIDETRACK_EINVAL;
+  }
+  size_t nm = sidetrack_study_metric_count(pb), nk = d->nkeys;
+  st_atomic_file af;
+  sidetrack_status st = st_atomic_open(&af, path, msg, msglen);
+  if (st != SIDETRACK_OK) return st;
+  FILE *f = af.f;
+  fprintf(f, "point");
+  for (size_t k = 0; k < nk; k++) {
+    const sidetrack_param_info *info = sidetrack_param_find(d->keys[k]);
+    fprintf(f, ",%s", d->keys[k]);
+    if (info && info->si_unit[0]) fprintf(f, " [%s]", info->si_unit);
+  }
+  fprintf(f, ",status");
+  for (size_t i = 0; i < nm; i++) fprintf(f, ",%s", sidetrack_study_metric_name(pb, i));
+  fprintf(f, ",reason\n");
+  for (size_t p = 0; p < d->npoints; p++) {
+    int ok = d->status[p] == SIDETRACK_EVAL_OK;
+    fprintf(f, "%zu", p);
+    for (size_t k = 0; k < nk; k++) fprintf(f, ",%.17g", d->designs[p * nk + k]);
+    fprintf(f, ",%s", ok ? "ok" : d->status[p] == SIDETRACK_EVAL_FAILED ? "failed" : "skipped");
+    for (size_t i = 0; i < nm; i++) {
+      double v = d->metrics[p * nm + i];
+      if (ok && isfinite(v))
+        fprintf(f, ",%.17g", v);
+      else
+        fputc(',', f);
+    }
+    fputc(',', f);
+    csv_text(f, ok || !d->reasons || !d->reasons[p] ? "" : d->reasons[p]);
+    fputc('\n', f);
+  }
+  return st_atomic_commit(&af, msg, msglen);
+}
+
+/* ----------------------------------------------------------- sensitivity */
+
+static int sa_ok(const char *const *factors, const size_t *metrics, const sidetrack_sa_result *r) {
+  return factors && metrics && r && r->index && r->nfactors > 0 && r->nmetrics > 0;
+}
+
+sidetrack_status sidetrack_write_sa_json(const char *path, const sidetrack_problem pb,
+                                         const char *const *factors, const size_t *metrics,
+                                         const sidetrack_sa_result *r, char *msg, size_t msglen) {
+  if (!path || !*path || !pb || !sa_ok(factors, metrics, r)) {
+    st_msg(msg, msglen, "write_sa_json: missing argument");
+    return SIDETRACK_EINVAL;
+  }
+  size_t k = r->nfactors;
+  int sobol = r->method == SIDETRACK_SOBOL;
+  jw w = {SIDETRACK_OK, ""};
+  json_t *root = json_object();
+  if (!root) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
+  jw_set(&w, root, "problem", json_string(sidetrack_problem_path(pb) ? sidetrack_problem_path(pb) : ""));
+  jw_set(&w, root, "method", json_string(sobol ? "sobol" : "morris"));
+  jw_set(&w, root, "evaluations", json_integer((json_int_t)r->evaluations));
+  jw_set(&w, root, "failed_evaluations", json_integer((json_int_t)r->failed_evaluations));
+  json_t *fac = json_array();
+  jw_set(&w, root, "factors", fac);
+  for (size_t i = 0; i < k; i++) jw_append(&w, fac, json_string(factors[i]));
+  json_t *mo = json_object();
+  jw_set(&w, root, "metrics", mo);
+  for (size_t m = 0; m < r->nmetrics && w.status == SIDETRACK_OK; m++) {
+    const char *name = sidetrack_study_metric_name(pb, metrics[m]);
+    if (!name) {
+      jw_fail(&w, SIDETRACK_EINVAL, "metrics");
+      break;
+    }
+    json_t *arr = json_array();
+    jw_set(&w, mo, name, arr);
+    for (size_t i = 0; i < k; i++) {
+      const sidetrack_sa_index *e = &r->index[m * k + i];
+      json_t *o = json_object();
+      jw_append(&w, arr, o);
+      jw_set(&w, o, "factor", json_string(e->factor < k ? factors[e->factor] : "?"));
+      if (sobol) {
+        jw_set(&w, o, "S1", real_or_null(e->S1));
+        jw_set(&w, o, "S1_conf", real_or_null(e->S1_conf));
+        jw_set(&w, o, "ST", real_or_null(e->ST));
+        jw_set(&w, o, "ST_conf", real_or_null(e->ST_conf));
+      } else {
+        jw_set(&w, o, "mu", real_or_null(e->mu));
+        jw_set(&w, o, "mu_star", real_or_null(e->mu_star));
+        jw_set(&w, o, "sigma", real_or_null(e->sigma));
+        jw_set(&w, o, "mu_star_conf", real_or_null(e->mu_star_conf));
+      }
+    }
+  }
+  if (w.status == SIDETRACK_EINVAL) {
+    json_decref(root);
+    st_msg(msg, msglen, "%s: a metric index is out of range", path);
+    return SIDETRACK_EINVAL;
+  }
+  return jw_finish(&w, root, path, msg, msglen);
+}
+
+static void csv_real(FILE *f, double v) {
+  if (isfinite(v))
+    fprintf(f, ",%.17g", v);
+  else
+    fputc(',', f);
+}
+
+sidetrack_status sidetrack_write_sa_csv(const char *path, const sidetrack_problem pb,
+                                        const char *const *factors, const size_t *metrics,
+                                        const sidetrack_sa_result *r, char *msg, size_t msglen) {
+  if (!path || !*path || !pb || !sa_ok(factors, metrics, r)) {
+    st_msg(msg, msglen, "write_sa_csv: missing argument");
+    return SIDETRACK_EINVAL;
+  }
+  size_t k = r->nfactors;
+  int sobol = r->method == SIDETRACK_SOBOL;
+  st_atomic_file af;
+  sidetrack_status st = st_atomic_open(&af, path, msg, msglen);
+  if (st != SIDETRACK_OK) return st;
+  FILE *f = af.f;
+  fprintf(f, sobol ? "metric,rank,factor,S1,S1_conf,ST,ST_conf,base_points\n"
+                   : "metric,rank,factor,mu,mu_star,sigma,mu_star_conf,effects\n");
+  for (size_t m = 0; m < r->nmetrics; m++)
+    for (size_t i = 0; i < k; i++) {
+      const sidetrack_sa_index *e = &r->index[m * k + i];
+      fprintf(f, "%s,%zu,%s", sidetrack_study_metric_name(pb, metrics[m]), i + 1,
+              e->factor < k ? factors[e->factor] : "?");
+      if (sobol) {
+        csv_real(f, e->S1), csv_real(f, e->S1_conf), csv_real(f, e->ST), csv_real(f, e->ST_conf);
+      } else {
+        csv_real(f, e->mu), csv_real(f, e->mu_star), csv_real(f, e->sigma), csv_real(f, e->mu_star_conf);
+      }
+      fprintf(f, ",%ld\n", e->effects);
+    }
+  return st_atomic_commit(&af, msg, msglen);
+}

@@ -1,0 +1,796 @@
+/*
+ * plot_study.c -- PNG and SVG figures of `sweep` and `sensitivity` (PLplot).
+ *
+ * Sweep (one figure per study metric, sweep_METRIC.{png,svg}):
+ *   one axis    the metric against the axis: line through the successful
+ *               points, markers on them, failed points as red crosses on
+ *               the bottom of the frame (gaps in the line); a constraint
+ *               on the metric as a dashed horizontal line;
+ *   two axes    a filled contour map (12 shades, colour bar) with labelled
+ *               contour lines; each [constraints] line of the problem drawn
+ *               as its boundary (the zero contour of its margin, black,
+ *               one line style each) and the infeasible side hatched, so
+ *               the clear region is the operating window; failed points
+ *               are white holes with a red cross;
+ *   more axes   the same map over the first two axes, sliced through the
+ *               middle point of every other axis (named in the title).
+ * Axes carry the key and a display unit (kN, mm, deg, ...; SI otherwise);
+ * a log axis is drawn logarithmic. Holes are filled for the contouring by
+ * the mean of their neighbours (repeated until none is left) and then
+ * painted over, so a failed point never draws a contour of its own.
+ *
+ * Sensitivity (one figure per metric): morris_METRIC, mu* against sigma,
+ * one labelled point per factor with the mu* interval as an error bar and
+ * the line sigma = mu* (above it the effect is mostly non-linear or
+ * interacting); sobol_METRIC, S1 and ST bars per factor in rank order with
+ * their intervals.
+ *
+ * PLplot sessions as in plot.c (which other code owns): a stream of our own
+ * (plmkstrm ... plend1), plexit turned into an error return by jumping out
+ * of the exit handler, plabort messages kept, both cairo drivers checked
+ * first, each file written to NAME.EXT.tmp.PID and renamed. A mutex of this
+ * file serialises its figures; the CLI never draws from two threads.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "internal.h"
+
+#include <errno.h>
+#include <math.h>
+#include <plplot.h>
+#include <pthread.h>
+#include <setjmp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#define NSHADES 12
+#define MAXCON 16
+
+/* cmap0: 0 background, 1 axes/text, 2 curve, 3 failed, 4 S1, 5 ST, 6 hatch, 7 grid */
+static const PLINT cm_r[] = {255, 0, 31, 214, 31, 255, 90, 200};
+static const PLINT cm_g[] = {255, 0, 119, 39, 119, 127, 90, 200};
+static const PLINT cm_b[] = {255, 0, 180, 40, 180, 14, 90, 200};
+enum { C_BG = 0, C_FG = 1, C_CURVE = 2, C_FAIL = 3, C_S1 = 4, C_ST = 5, C_HATCH = 6, C_GRID = 7 };
+
+/* ------------------------------------------------------ PLplot sessions */
+
+typedef void (*draw_fn)(const void *ud);
+
+static pthread_mutex_t study_plot_lock = PTHREAD_MUTEX_INITIALIZER;
+static jmp_buf sp_jmp;
+static char sp_exitmsg[512], sp_abortmsg[512];
+
+static int sp_exit_handler(PLCHAR_VECTOR m) {
+  snprintf(sp_exitmsg, sizeof sp_exitmsg, "%s", m ? m : "fatal error");
+  longjmp(sp_jmp, 1);
+}
+
+static void sp_abort_handler(PLCHAR_VECTOR m) {
+  if (!sp_abortmsg[0]) snprintf(sp_abortmsg, sizeof sp_abortmsg, "%s", m ? m : "error");
+}
+
+static sidetrack_status render(draw_fn draw, const void *ud, const char *driver, const char *file,
+                               const char *shown, char *msg, size_t msglen) {
+  static PLINT errcode;
+  static char errbuf[1024];
+  static volatile int created, cleaning;
+  PLINT old = 0;
+  plgstrm(&old);
+  created = 0, cleaning = 0;
+  errcode = 0, errbuf[0] = '\0', sp_abortmsg[0] = '\0';
+  if (setjmp(sp_jmp) != 0) {
+    if (created && !cleaning) {
+      cleaning = 1;
+      if (setjmp(sp_jmp) == 0) plend1();
+    }
+    plsstrm(old);
+    st_msg(msg, msglen, "%s: PLplot: %s", shown, sp_exitmsg);
+    return SIDETRACK_EIO;
+  }
+  PLINT strm = 0;
+  plmkstrm(&strm);
+  created = 1;
+  plsError(&errcode, errbuf);
+  plsdev(driver);
+  plsfnam(file);
+  plspage(0.0, 0.0, 1100, 850, 0, 0);
+  plscmap0(cm_r, cm_g, cm_b, (PLINT)(sizeof cm_r / sizeof cm_r[0]));
+  /* cmap1: dark blue - teal - yellow (viridis-like, readable in grey) */
+  static const PLFLT pos[3] = {0.0, 0.5, 1.0}, r[3] = {0.27, 0.13, 0.99}, g[3] = {0.00, 0.57, 0.91},
+                     b[3] = {0.33, 0.55, 0.14};
+  plscmap1n(256);
+  plscmap1l(1, 3, pos, r, g, b, NULL);
+  plinit();
+  pladv(0);
+  plschr(0.0, 1.0);
+  draw(ud);
+  plend1();
+  created = 0;
+  plsstrm(old);
+  if (errcode) {
+    st_msg(msg, msglen, "%s: PLplot: %s", shown, sp_abortmsg[0] ? sp_abortmsg : errbuf);
+    return SIDETRACK_EIO;
+  }
+  return SIDETRACK_OK;
+}
+
+static sidetrack_status check_drivers(char *msg, size_t msglen) {
+  static PLCHAR_VECTOR menu[128], dev[128];
+  static int ndev;
+  static const char *const need[2] = {"pngcairo", "svgcairo"};
+  ndev = (int)(sizeof dev / sizeof dev[0]);
+  if (setjmp(sp_jmp) != 0) {
+    st_msg(msg, msglen, "PLplot: %s", sp_exitmsg);
+    return SIDETRACK_EIO;
+  }
+  PLCHAR_VECTOR *pm = menu, *pd = dev;
+  plgFileDevs(&pm, &pd, &ndev);
+  for (int k = 0; k < 2; k++) {
+    int found = 0;
+    for (int i = 0; i < ndev && !found; i++) found = pd[i] && strcmp(pd[i], need[k]) == 0;
+    if (!found) {
+      st_msg(msg, msglen, "PLplot driver %s is not available (install the PLplot cairo driver)", need[k]);
+      return SIDETRACK_EIO;
+    }
+  }
+  return SIDETRACK_OK;
+}
+
+/* DIR/NAME.png and DIR/NAME.svg, each through a temporary file; the caller
+ * holds the lock and has set the handlers. */
+static sidetrack_status emit(const char *dir, const char *name, draw_fn draw, const void *ud, char *msg,
+                             size_t msglen) {
+  static const char *const drv[2] = {"pngcairo", "svgcairo"};
+  static const char *const ext[2] = {"png", "svg"};
+  for (int k = 0; k < 2; k++) {
+    char path[4096], tmp[4200];
+    if ((size_t)snprintf(path, sizeof path, "%s/%s.%s", dir, name, ext[k]) >= sizeof path) {
+      st_msg(msg, msglen, "%s: path too long", dir);
+      return SIDETRACK_EIO;
+    }
+    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
+    FILE *f = fopen(tmp, "wb"); /* PLplot's own open loops and exits */
+    if (!f) {
+      st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
+      return SIDETRACK_EIO;
+    }
+    fclose(f);
+    sidetrack_status st = render(draw, ud, drv[k], tmp, path, msg, msglen);
+    struct stat sb;
+    if (st == SIDETRACK_OK && (stat(tmp, &sb) != 0 || sb.st_size == 0)) {
+      st_msg(msg, msglen, "%s: PLplot wrote nothing", path);
+      st = SIDETRACK_EIO;
+    }
+    if (st == SIDETRACK_OK && rename(tmp, path) != 0) {
+      st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
+      st = SIDETRACK_EIO;
+    }
+    if (st != SIDETRACK_OK) {
+      remove(tmp);
+      return st;
+    }
+  }
+  return SIDETRACK_OK;
+}
+
+/* ------------------------------------------------------------- labels */
+
+/* "overcut_mm" -> "overcut [mm]", "peak_bit_torque_Nm" -> "peak bit torque
+ * [N m]", "stick_slip" -> "stick slip [1]". */
+static void metric_label(const char *name, char *buf, size_t n) {
+  static const struct {
+    const char *suffix, *unit;
+  } units[] = {{"_m_per_h", "m/h"}, {"_mm", "mm"}, {"_Nm", "N m"}, {"_h", "h"}, {"_m", "m"}};
+  size_t len = strlen(name);
+  const char *unit = "1";
+  for (size_t k = 0; k < sizeof units / sizeof units[0]; k++) {
+    size_t sl = strlen(units[k].suffix);
+    if (len > sl && strcmp(name + len - sl, units[k].suffix) == 0) {
+      unit = units[k].unit;
+      len -= sl;
+      break;
+    }
+  }
+  char q[SIDETRACK_NAME_MAX + 1];
+  if (len >= sizeof q) len = sizeof q - 1;
+  for (size_t i = 0; i < len; i++) q[i] = name[i] == '_' ? ' ' : name[i];
+  q[len] = '\0';
+  snprintf(buf, n, "%s [%s]", q, unit);
+}
+
+/* A display unit for a key's values: scale * SI, and the unit's name. */
+static double display_unit(const char *key, double hi, char *unit, size_t n) {
+  const sidetrack_param_info *info = sidetrack_param_find(key);
+  double a = fabs(hi);
+  double scale = 1.0;
+  const char *u = info ? info->si_unit : "";
+  if (info) switch (info->dim) {
+      case SIDETRACK_DIM_LENGTH:
+        if (a < 10) scale = 1e3, u = "mm";
+        break;
+      case SIDETRACK_DIM_FORCE:
+        if (a >= 1e3) scale = 1e-3, u = "kN";
+        break;
+      case SIDETRACK_DIM_TORQUE:
+        if (a >= 1e4) scale = 1e-3, u = "kN m";
+        break;
+      case SIDETRACK_DIM_PRESSURE:
+        if (a >= 1e9)
+          scale = 1e-9, u = "GPa";
+        else if (a >= 1e6)
+          scale = 1e-6, u = "MPa";
+        break;
+      case SIDETRACK_DIM_STIFFNESS:
+        if (a >= 1e6) scale = 1e-6, u = "kN/mm";
+        break;
+      case SIDETRACK_DIM_ANGLE:
+        scale = 180.0 / M_PI, u = "deg";
+        break;
+      default:
+        break;
+    }
+  snprintf(unit, n, "%s", u && u[0] ? u : "1");
+  return scale;
+}
+
+static void key_label(const char *key, double hi, char *buf, size_t n, double *scale) {
+  char unit[32];
+  *scale = display_unit(key, hi, unit, sizeof unit);
+  snprintf(buf, n, "%s [%s]", key, unit);
+}
+
+/* ---------------------------------------------------------- sweep maps */
+
+typedef struct {
+  sidetrack_problem pb;
+  const sidetrack_sweep_data *d;
+  size_t metric;
+  /* the map: axes ax0 (x) and ax1 (y), others fixed at fix[] */
+  size_t ax0, ax1;
+  int fix[8];
+  char title[640], xlabel[128], ylabel[128], note[512], zlabel[128];
+} map_t;
+
+/* Point index of grid indices j[] (row-major). */
+static size_t point_of(const sidetrack_sweep_data *d, const int *j) {
+  size_t p = 0;
+  for (size_t a = 0; a < d->naxes; a++) p = p * (size_t)d->axes[a].n + (size_t)j[a];
+  return p;
+}
+
+/* World coordinate of an axis value: display unit, log10 on a log axis. */
+static double world(const sidetrack_sweep_axis *ax, double si, double scale) {
+  return ax->log ? log10(si * scale) : si * scale;
+}
+
+/* Fill NaN cells of z (nx x ny, z[i][j]) with their finite neighbours'
+ * mean, repeatedly; returns 0 when no cell is finite. */
+static int fill_holes(PLFLT **z, int nx, int ny) {
+  int any = 0;
+  for (int i = 0; i < nx; i++)
+    for (int j = 0; j < ny; j++) any |= isfinite(z[i][j]);
+  if (!any) return 0;
+  for (int pass = 0; pass < nx + ny; pass++) {
+    int left = 0;
+    for (int i = 0; i < nx; i++)
+      for (int j = 0; j < ny; j++) {
+        if (isfinite(z[i][j])) continue;
+        double s = 0;
+        int c = 0;
+        static const int di[4] = {1, -1, 0, 0}, dj[4] = {0, 0, 1, -1};
+        for (int k = 0; k < 4; k++) {
+          int a = i + di[k], b = j + dj[k];
+          if (a >= 0 && a < nx && b >= 0 && b < ny && isfinite(z[a][b])) s += z[a][b], c++;
+        }
+        if (c)
+          z[i][j] = s / c;
+        else
+          left = 1;
+      }
+    if (!left) break;
+  }
+  return 1;
+}
+
+static void draw_map(const void *ud) {
+  const map_t *m = ud;
+  const sidetrack_sweep_data *d = m->d;
+  const sidetrack_sweep_axis *X = &d->axes[m->ax0], *Y = &d->axes[m->ax1];
+  int nx = X->n, ny = Y->n;
+  size_t nm = sidetrack_study_metric_count(m->pb);
+  char u0[32], u1[32];
+  double sx = display_unit(X->key, X->upper, u0, sizeof u0),
+         sy = display_unit(Y->key, Y->upper, u1, sizeof u1);
+  PLFLT *xg = malloc((size_t)nx * sizeof *xg), *yg = malloc((size_t)ny * sizeof *yg);
+  PLFLT **z = NULL, **g = NULL, **gall = NULL;
+  int *okp = malloc((size_t)nx * (size_t)ny * sizeof *okp);
+  plAlloc2dGrid(&z, nx, ny);
+  plAlloc2dGrid(&g, nx, ny);
+  plAlloc2dGrid(&gall, nx, ny);
+  if (!xg || !yg || !okp || !z || !g || !gall) goto out;
+  for (int i = 0; i < nx; i++) xg[i] = world(X, sidetrack_sweep_axis_value(X, i), sx);
+  for (int j = 0; j < ny; j++) yg[j] = world(Y, sidetrack_sweep_axis_value(Y, j), sy);
+  int idx[8];
+  memcpy(idx, m->fix, sizeof idx);
+  double zmin = INFINITY, zmax = -INFINITY;
+  for (int i = 0; i < nx; i++)
+    for (int j = 0; j < ny; j++) {
+      idx[m->ax0] = i, idx[m->ax1] = j;
+      size_t p = point_of(d, idx);
+      int ok = d->status[p] == SIDETRACK_EVAL_OK && isfinite(d->metrics[p * nm + m->metric]);
+      okp[i * ny + j] = ok;
+      z[i][j] = ok ? d->metrics[p * nm + m->metric] : NAN;
+      if (ok) zmin = fmin(zmin, z[i][j]), zmax = fmax(zmax, z[i][j]);
+    }
+  if (!fill_holes(z, nx, ny)) goto out;
+  if (!(zmax > zmin)) {
+    double h = zmax != 0 ? 0.01 * fabs(zmax) : 1.0;
+    zmin -= h, zmax += h;
+  }
+  PLFLT edge[NSHADES + 1], lines[NSHADES - 1];
+  for (int k = 0; k <= NSHADES; k++) edge[k] = zmin + (zmax - zmin) * k / NSHADES;
+  for (int k = 0; k < NSHADES - 1; k++) lines[k] = edge[k + 1];
+  PLcGrid cg = {xg, yg, NULL, nx, ny, 0};
+
+  plvpor(0.115, 0.82, 0.11, 0.85);
+  plwind(xg[0], xg[nx - 1], yg[0], yg[ny - 1]);
+  plshades((PLFLT_MATRIX)z, nx, ny, NULL, xg[0], xg[nx - 1], yg[0], yg[ny - 1], edge, NSHADES + 1, 0, 0, 0,
+           plfill, 0, pltr1, &cg);
+  /* labelled contour lines */
+  plcol0(C_FG);
+  plwidth(0.6);
+  pl_setcontlabelformat(4, 3);
+  pl_setcontlabelparam(0.006, 0.45, 0.35, 1);
+  plcont((PLFLT_MATRIX)z, nx, ny, 1, nx, 1, ny, lines, NSHADES - 1, pltr1, &cg);
+  pl_setcontlabelparam(0.006, 0.45, 0.35, 0);
+
+  /* constraints: boundary lines and the infeasible side hatched */
+  size_t nc = sidetrack_problem_nconstraints(m->pb);
+  int drawn = 0;
+  for (int i = 0; i < nx; i++)
+    for (int j = 0; j < ny; j++) gall[i][j] = INFINITY;
+  for (size_t c = 0; c < nc && c < MAXCON; c++) {
+    const sidetrack_constraint *con = sidetrack_problem_constraint(m->pb, c);
+    int mi = sidetrack_study_metric_index(m->pb, con->metric);
+    if (mi < 0) continue;
+    double scale = fabs(con->bound) > 0 ? fabs(con->bound) : 1.0;
+    for (int i = 0; i < nx; i++)
+      for (int j = 0; j < ny; j++) {
+        idx[m->ax0] = i, idx[m->ax1] = j;
+        size_t p = point_of(d, idx);
+        double v = okp[i * ny + j] ? d->metrics[p * nm + (size_t)mi] : NAN;
+        g[i][j] = con->op == SIDETRACK_LE ? (con->bound - v) / scale : (v - con->bound) / scale;
+      }
+    fill_holes(g, nx, ny);
+    for (int i = 0; i < nx; i++)
+      for (int j = 0; j < ny; j++) gall[i][j] = fmin(gall[i][j], g[i][j]);
+    PLFLT zero[1] = {0.0};
+    plcol0(C_FG);
+    plwidth(2.6);
+    pllsty((PLINT)(c % 8) + 1);
+    plcont((PLFLT_MATRIX)g, nx, ny, 1, nx, 1, ny, zero, 1, pltr1, &cg);
+    pllsty(1);
+    drawn++;
+  }
+  if (drawn) {
+    double gmin = INFINITY;
+    for (int i = 0; i < nx; i++)
+      for (int j = 0; j < ny; j++) gmin = fmin(gmin, gall[i][j]);
+    if (gmin < 0) {
+      plpsty(3); /* hatching at 45 degrees */
+      plwidth(0.8);
+      plshade((PLFLT_MATRIX)gall, nx, ny, NULL, xg[0], xg[nx - 1], yg[0], yg[ny - 1], gmin - 1.0, 0.0, 0,
+              (PLFLT)C_HATCH, 0.8, 0, 0, 0, 0, plfill, 0, pltr1, &cg);
+      plpsty(0);
+    }
+  }
+  /* holes: the cell of every failed point, white with a red cross */
+  for (int i = 0; i < nx; i++)
+    for (int j = 0; j < ny; j++) {
+      if (okp[i * ny + j]) continue;
+      double x0 = i > 0 ? 0.5 * (xg[i - 1] + xg[i]) : xg[i],
+             x1 = i + 1 < nx ? 0.5 * (xg[i] + xg[i + 1]) : xg[i];
+      double y0 = j > 0 ? 0.5 * (yg[j - 1] + yg[j]) : yg[j],
+             y1 = j + 1 < ny ? 0.5 * (yg[j] + yg[j + 1]) : yg[j];
+      PLFLT px[4] = {x0, x1, x1, x0}, py[4] = {y0, y0, y1, y1};
+      plcol0(C_BG);
+      plfill(4, px, py);
+      plcol0(C_FAIL);
+      plwidth(1.5);
+      pljoin(x0, y0, x1, y1);
+      pljoin(x0, y1, x1, y0);
+    }
+  plwidth(1.0);
+  plcol0(C_FG);
+  plbox(X->log ? "bcnstl" : "bcnst", 0.0, 0, Y->log ? "bcnstvl" : "bcnstv", 0.0, 0);
+  pllab(m->xlabel, m->ylabel, "");
+  plschr(0.0, 0.85);
+  plmtex("t", 2.6, 0.5, 0.5, m->title);
+  plschr(0.0, 0.62);
+  plmtex("t", 0.9, 0.5, 0.5, m->note);
+  plschr(0.0, 1.0);
+
+  /* colour bar */
+  PLFLT cw, ch;
+  PLINT lopt[1] = {PL_COLORBAR_LABEL_TOP}, sub[1] = {0}, nval[1] = {NSHADES + 1};
+  const char *unit = strrchr(m->zlabel, '[');
+  const char *lab[1] = {unit ? unit : m->zlabel}, *aopt[1] = {"bcvtm"};
+  PLFLT ticks[1] = {0.0};
+  const PLFLT *vals[1] = {edge};
+  plschr(0.0, 0.8);
+  plcolorbar(&cw, &ch, PL_COLORBAR_SHADE | PL_COLORBAR_SHADE_LABEL, PL_POSITION_RIGHT | PL_POSITION_OUTSIDE,
+             0.025, 0.0, 0.035, 0.8, 0, 1, 1, 0.0, 0.0, 0, 0.0, 1, lopt, lab, 1, aopt, ticks, sub, nval,
+             (PLFLT_MATRIX)vals);
+  plschr(0.0, 1.0);
+out:
+  free(xg), free(yg), free(okp);
+  if (z) plFree2dGrid(z, nx, ny);
+  if (g) plFree2dGrid(g, nx, ny);
+  if (gall) plFree2dGrid(gall, nx, ny);
+}
+
+/* One axis: the metric against it. */
+typedef struct {
+  sidetrack_problem pb;
+  const sidetrack_sweep_data *d;
+  size_t metric;
+  char title[256], xlabel[128], ylabel[128], note[512];
+} line_fig;
+
+static void draw_line_fig(const void *ud) {
+  const line_fig *f = ud;
+  const sidetrack_sweep_data *d = f->d;
+  const sidetrack_sweep_axis *X = &d->axes[0];
+  size_t n = (size_t)X->n, nm = sidetrack_study_metric_count(f->pb);
+  char u[32];
+  double sx = display_unit(X->key, X->upper, u, sizeof u);
+  PLFLT *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y);
+  if (!x || !y) {
+    free(x), free(y);
+    return;
+  }
+  double lo = INFINITY, hi = -INFINITY;
+  for (size_t i = 0; i < n; i++) {
+    x[i] = world(X, sidetrack_sweep_axis_value(X, (int)i), sx);
+    double v = d->status[i] == SIDETRACK_EVAL_OK ? d->metrics[i * nm + f->metric] : NAN;
+    y[i] = v;
+    if (isfinite(v)) lo = fmin(lo, v), hi = fmax(hi, v);
+  }
+  /* a constraint on this metric joins the range */
+  const char *mname = sidetrack_study_metric_name(f->pb, f->metric);
+  for (size_t c = 0; c < sidetrack_problem_nconstraints(f->pb); c++) {
+    const sidetrack_constraint *con = sidetrack_problem_constraint(f->pb, c);
+    if (strcmp(con->metric, mname) == 0) lo = fmin(lo, con->bound), hi = fmax(hi, con->bound);
+  }
+  if (!(lo <= hi)) lo = 0, hi = 1;
+  double w = hi - lo;
+  if (!(w > 1e-12 * fmax(fabs(lo), fabs(hi))) || w <= 0) w = fabs(hi) > 0 ? 0.02 * fabs(hi) : 1.0;
+  lo -= 0.06 * w, hi += 0.06 * w;
+  plvpor(0.11, 0.95, 0.11, 0.86);
+  plwind(x[0], x[n - 1], lo, hi);
+  plcol0(C_GRID);
+  plwidth(0.5);
+  plbox(X->log ? "gl" : "g", 0.0, 0, "g", 0.0, 0);
+  plwidth(1.0);
+  plcol0(C_FG);
+  plbox(X->log ? "bcnstl" : "bcnst", 0.0, 0, "bcnstv", 0.0, 0);
+  pllab(f->xlabel, f->ylabel, "");
+  plschr(0.0, 0.85);
+  plmtex("t", 2.6, 0.5, 0.5, f->title);
+  plschr(0.0, 0.68);
+  plmtex("t", 0.9, 0.5, 0.5, f->note);
+  plschr(0.0, 1.0);
+  for (size_t c = 0; c < sidetrack_problem_nconstraints(f->pb); c++) {
+    const sidetrack_constraint *con = sidetrack_problem_constraint(f->pb, c);
+    if (strcmp(con->metric, mname) != 0) continue;
+    plcol0(C_FG);
+    pllsty(2);
+    pljoin(x[0], con->bound, x[n - 1], con->bound);
+    pllsty(1);
+  }
+  plcol0(C_CURVE);
+  plwidth(1.8);
+  for (size_t i = 0; i < n;) { /* the finite runs */
+    while (i < n && !isfinite(y[i])) i++;
+    size_t j = i;
+    while (j < n && isfinite(y[j])) j++;
+    if (j - i >= 2) plline((PLINT)(j - i), x + i, y + i);
+    i = j;
+  }
+  for (size_t i = 0; i < n; i++) {
+    if (isfinite(y[i])) {
+      plcol0(C_CURVE);
+      plpoin(1, &x[i], &y[i], 17);
+    } else {
+      PLFLT yb = lo + 0.02 * (hi - lo);
+      plcol0(C_FAIL);
+      plpoin(1, &x[i], &yb, 5);
+    }
+  }
+  plwidth(1.0);
+  free(x), free(y);
+}
+
+static void constraint_note(const sidetrack_problem pb, char *buf, size_t n, int lines) {
+  static const char *const style[8] = {"solid",    "dashed",       "long dashed", "dotted",
+                                       "dash-dot", "dash-dot-dot", "style 7",     "style 8"};
+  size_t used = 0;
+  buf[0] = '\0';
+  size_t nc = sidetrack_problem_nconstraints(pb);
+  for (size_t c = 0; c < nc && c < MAXCON; c++) {
+    const sidetrack_constraint *con = sidetrack_problem_constraint(pb, c);
+    if (sidetrack_study_metric_index(pb, con->metric) < 0) continue;
+    int w = lines ? snprintf(buf + used, n - used, "%s%s %s %g (%s)", used ? ", " : "", con->metric,
+                             con->op == SIDETRACK_LE ? "<=" : ">=", con->bound, style[c % 8])
+                  : snprintf(buf + used, n - used, "%s%s %s %g", used ? ", " : "", con->metric,
+                             con->op == SIDETRACK_LE ? "<=" : ">=", con->bound);
+    if (w < 0 || (size_t)w >= n - used) break;
+    used += (size_t)w;
+  }
+}
+
+static const char *problem_name(const sidetrack_problem pb) {
+  const char *p = sidetrack_problem_path(pb);
+  if (!p) return "";
+  const char *s = strrchr(p, '/');
+  return s ? s + 1 : p;
+}
+
+sidetrack_status sidetrack_write_sweep_plots(const char *dir, const sidetrack_problem pb,
+                                             const sidetrack_sweep_data *d, char *msg, size_t msglen) {
+  if (!dir || !*dir || !pb || !d || !d->designs || !d->metrics || !d->status || d->npoints == 0) {
+    st_msg(msg, msglen, "write_sweep_plots: missing argument");
+    return SIDETRACK_EINVAL;
+  }
+  if (d->naxes == 0 || !d->axes || d->naxes > 8) {
+    st_msg(msg, msglen, "%s: sweep plots need a grid of 1 to 8 axes (not a list of designs)", dir);
+    return SIDETRACK_EINVAL;
+  }
+  sidetrack_status st = st_mkdirs(dir, msg, msglen);
+  if (st != SIDETRACK_OK) return st;
+  size_t nm = sidetrack_study_metric_count(pb);
+  pthread_mutex_lock(&study_plot_lock);
+  plsexit(sp_exit_handler);
+  plsabort(sp_abort_handler);
+  st = check_drivers(msg, msglen);
+  size_t nplot = d->plot ? d->nplot : nm;
+  for (size_t q = 0; q < nplot && st == SIDETRACK_OK; q++) {
+    size_t mi = d->plot ? d->plot[q] : q;
+    const char *mname = sidetrack_study_metric_name(pb, mi);
+    if (!mname) {
+      st_msg(msg, msglen, "%s: a metric index is out of range", dir);
+      st = SIDETRACK_EINVAL;
+      break;
+    }
+    char name[128];
+    snprintf(name, sizeof name, "sweep_%s", mname);
+    double scale;
+    if (d->naxes == 1) {
+      line_fig f;
+      memset(&f, 0, sizeof f);
+      f.pb = pb;
+      f.d = d, f.metric = mi;
+      key_label(d->axes[0].key, d->axes[0].upper, f.xlabel, sizeof f.xlabel, &scale);
+      metric_label(mname, f.ylabel, sizeof f.ylabel);
+      snprintf(f.title, sizeof f.title, "%s against %s (%s)", f.ylabel, d->axes[0].key, problem_name(pb));
+      char cons[256] = "";
+      size_t used = 0;
+      for (size_t c = 0; c < sidetrack_problem_nconstraints(pb); c++) {
+        const sidetrack_constraint *con = sidetrack_problem_constraint(pb, c);
+        if (strcmp(con->metric, mname) != 0) continue;
+        int w = snprintf(cons + used, sizeof cons - used, "; dashed: %s %s %g", con->metric,
+                         con->op == SIDETRACK_LE ? "<=" : ">=", con->bound);
+        if (w > 0 && (size_t)w < sizeof cons - used) used += (size_t)w;
+      }
+      snprintf(f.note, sizeof f.note, "%zu points, %ld failed (red crosses)%s", d->npoints, d->failed_evaluations,
+               cons);
+      st = emit(dir, name, draw_line_fig, &f, msg, msglen);
+    } else {
+      map_t m;
+      memset(&m, 0, sizeof m);
+      m.pb = pb;
+      m.d = d, m.metric = mi, m.ax0 = 0, m.ax1 = 1;
+      char slice[256] = "";
+      size_t used = 0;
+      for (size_t a = 2; a < d->naxes; a++) {
+        m.fix[a] = d->axes[a].n / 2;
+        char u[32];
+        double sc = display_unit(d->axes[a].key, d->axes[a].upper, u, sizeof u);
+        int w = snprintf(slice + used, sizeof slice - used, "%s%s = %.4g %s", used ? ", " : "; slice at ",
+                         d->axes[a].key, sidetrack_sweep_axis_value(&d->axes[a], m.fix[a]) * sc, u);
+        if (w > 0 && (size_t)w < sizeof slice - used) used += (size_t)w;
+      }
+      key_label(d->axes[0].key, d->axes[0].upper, m.xlabel, sizeof m.xlabel, &scale);
+      key_label(d->axes[1].key, d->axes[1].upper, m.ylabel, sizeof m.ylabel, &scale);
+      metric_label(mname, m.zlabel, sizeof m.zlabel);
+      snprintf(m.title, sizeof m.title, "%s over %s and %s (%s)%s", m.zlabel, d->axes[0].key, d->axes[1].key,
+               problem_name(pb), slice);
+      char cons[400];
+      constraint_note(pb, cons, sizeof cons, 1);
+      snprintf(m.note, sizeof m.note, "%s%s%s", cons,
+               cons[0] ? "; hatched: outside the operating window" : "",
+               d->failed_evaluations > 0 ? "; white with a cross: failed points" : "");
+      st = emit(dir, name, draw_map, &m, msg, msglen);
+    }
+  }
+  plsexit(NULL);
+  plsabort(NULL);
+  pthread_mutex_unlock(&study_plot_lock);
+  return st;
+}
+
+/* ----------------------------------------------------------- sensitivity */
+
+typedef struct {
+  const sidetrack_sa_result *r;
+  const char *const *factors;
+  size_t m; /* row of r */
+  char title[256], ylabel[128], xlabel[128], note[256];
+} sa_fig;
+
+static void draw_morris(const void *ud) {
+  const sa_fig *f = ud;
+  size_t k = f->r->nfactors;
+  const sidetrack_sa_index *e = f->r->index + f->m * k;
+  double xmax = 0, ymax = 0;
+  for (size_t i = 0; i < k; i++) {
+    if (isfinite(e[i].mu_star))
+      xmax = fmax(xmax, e[i].mu_star + (isfinite(e[i].mu_star_conf) ? e[i].mu_star_conf : 0));
+    if (isfinite(e[i].sigma)) ymax = fmax(ymax, e[i].sigma);
+  }
+  if (!(xmax > 0)) xmax = 1;
+  if (!(ymax > 0)) ymax = xmax;
+  xmax *= 1.15, ymax *= 1.15;
+  plvpor(0.11, 0.95, 0.11, 0.86);
+  plwind(0, xmax, 0, ymax);
+  plcol0(C_GRID);
+  plwidth(0.5);
+  plbox("g", 0.0, 0, "g", 0.0, 0);
+  plwidth(1.0);
+  plcol0(C_FG);
+  plbox("bcnst", 0.0, 0, "bcnstv", 0.0, 0);
+  pllab(f->xlabel, f->ylabel, "");
+  plschr(0.0, 0.85);
+  plmtex("t", 2.6, 0.5, 0.5, f->title);
+  plschr(0.0, 0.68);
+  plmtex("t", 0.9, 0.5, 0.5, f->note);
+  plschr(0.0, 1.0);
+  plcol0(C_HATCH);
+  pllsty(2);
+  double t = fmin(xmax, ymax);
+  pljoin(0, 0, t, t); /* sigma = mu* */
+  pllsty(1);
+  for (size_t i = 0; i < k; i++) {
+    if (!isfinite(e[i].mu_star)) continue;
+    PLFLT x = e[i].mu_star, y = isfinite(e[i].sigma) ? e[i].sigma : 0;
+    if (isfinite(e[i].mu_star_conf) && e[i].mu_star_conf > 0) {
+      PLFLT x0 = fmax(0, x - e[i].mu_star_conf), x1 = x + e[i].mu_star_conf;
+      plcol0(C_CURVE);
+      plerrx(1, &x0, &x1, &y);
+    }
+    plcol0(C_CURVE);
+    plpoin(1, &x, &y, 17);
+    plcol0(C_FG);
+    plschr(0.0, 0.75);
+    plptex(x, y + 0.02 * ymax, 1, 0, x > 0.7 * xmax ? 1.0 : 0.0, f->factors[e[i].factor]);
+    plschr(0.0, 1.0);
+  }
+}
+
+static void draw_sobol(const void *ud) {
+  const sa_fig *f = ud;
+  size_t k = f->r->nfactors;
+  const sidetrack_sa_index *e = f->r->index + f->m * k;
+  double ymax = 0, ymin = 0;
+  for (size_t i = 0; i < k; i++) {
+    double c1 = isfinite(e[i].S1_conf) ? e[i].S1_conf : 0, ct = isfinite(e[i].ST_conf) ? e[i].ST_conf : 0;
+    if (isfinite(e[i].S1)) ymax = fmax(ymax, e[i].S1 + c1), ymin = fmin(ymin, e[i].S1 - c1);
+    if (isfinite(e[i].ST)) ymax = fmax(ymax, e[i].ST + ct), ymin = fmin(ymin, e[i].ST - ct);
+  }
+  ymax = fmax(ymax * 1.1, 0.1);
+  ymin = ymin < 0 ? ymin * 1.1 : 0;
+  plvpor(0.11, 0.95, 0.30, 0.86);
+  plwind(-0.5, (double)k - 0.5, ymin, ymax);
+  plcol0(C_GRID);
+  plwidth(0.5);
+  plbox("", 0.0, 0, "g", 0.0, 0);
+  plwidth(1.0);
+  plcol0(C_FG);
+  plbox("bc", 1.0, 0, "bcnstv", 0.0, 0);
+  pllab("", f->ylabel, "");
+  plschr(0.0, 0.85);
+  plmtex("t", 2.6, 0.5, 0.5, f->title);
+  plschr(0.0, 0.68);
+  plmtex("t", 0.9, 0.5, 0.5, f->note);
+  plschr(0.0, 1.0);
+  double bw = 0.36;
+  for (size_t i = 0; i < k; i++) {
+    double xc = (double)i;
+    for (int s = 0; s < 2; s++) {
+      double v = s ? e[i].ST : e[i].S1, c = s ? e[i].ST_conf : e[i].S1_conf;
+      if (!isfinite(v)) continue;
+      double x0 = xc - bw + s * bw, x1 = x0 + bw;
+      PLFLT px[4] = {x0, x1, x1, x0}, py[4] = {0, 0, v, v};
+      plcol0(s ? C_ST : C_S1);
+      plfill(4, px, py);
+      plcol0(C_FG);
+      plline(4, px, py);
+      if (isfinite(c) && c > 0) {
+        PLFLT xm = 0.5 * (x0 + x1), y0 = v - c, y1 = v + c;
+        plerry(1, &xm, &y0, &y1);
+      }
+    }
+    plschr(0.0, 0.7);
+    plmtex("bv", 0.8, ((double)i + 0.5) / (double)k, 1.0, f->factors[e[i].factor]);
+    plschr(0.0, 1.0);
+  }
+  /* legend: two swatches */
+  const char *names[2] = {"S1 (first order)", "ST (total)"};
+  for (int s = 0; s < 2; s++) {
+    double x0 = (double)k - 0.5 - 0.30 * ((double)k), y0 = ymax * (0.93 - 0.07 * s);
+    double w = 0.03 * (double)k + 0.05, h = 0.04 * (ymax - ymin);
+    PLFLT px[4] = {x0, x0 + w, x0 + w, x0}, py[4] = {y0, y0, y0 + h, y0 + h};
+    plcol0(s ? C_ST : C_S1);
+    plfill(4, px, py);
+    plcol0(C_FG);
+    plschr(0.0, 0.8);
+    plptex(x0 + 1.5 * w, y0 + 0.5 * h, 1, 0, 0.0, names[s]);
+    plschr(0.0, 1.0);
+  }
+}
+
+sidetrack_status sidetrack_write_sa_plots(const char *dir, const sidetrack_problem pb,
+                                          const char *const *factors, const size_t *metrics,
+                                          const sidetrack_sa_result *r, char *msg, size_t msglen) {
+  if (!dir || !*dir || !pb || !factors || !metrics || !r || !r->index || r->nfactors == 0) {
+    st_msg(msg, msglen, "write_sa_plots: missing argument");
+    return SIDETRACK_EINVAL;
+  }
+  sidetrack_status st = st_mkdirs(dir, msg, msglen);
+  if (st != SIDETRACK_OK) return st;
+  int sobol = r->method == SIDETRACK_SOBOL;
+  pthread_mutex_lock(&study_plot_lock);
+  plsexit(sp_exit_handler);
+  plsabort(sp_abort_handler);
+  st = check_drivers(msg, msglen);
+  for (size_t m = 0; m < r->nmetrics && st == SIDETRACK_OK; m++) {
+    const char *mname = sidetrack_study_metric_name(pb, metrics[m]);
+    if (!mname) {
+      st_msg(msg, msglen, "%s: a metric index is out of range", dir);
+      st = SIDETRACK_EINVAL;
+      break;
+    }
+    sa_fig f;
+    memset(&f, 0, sizeof f);
+    f.r = r, f.factors = factors, f.m = m;
+    char ml[128], name[128];
+    metric_label(mname, ml, sizeof ml);
+    snprintf(name, sizeof name, "%s_%s", sobol ? "sobol" : "morris", mname);
+    if (sobol) {
+      snprintf(f.title, sizeof f.title, "Sobol' indices of %s (%s)", ml, problem_name(pb));
+      snprintf(f.ylabel, sizeof f.ylabel, "index [1]");
+      snprintf(f.note, sizeof f.note,
+               "%ld evaluations (%ld failed), %ld base points used; error bars: bootstrap intervals",
+               r->evaluations, r->failed_evaluations, r->used);
+      st = emit(dir, name, draw_sobol, &f, msg, msglen);
+    } else {
+      snprintf(f.title, sizeof f.title, "Morris screening of %s (%s)", ml, problem_name(pb));
+      char unit[64];
+      const char *br = strchr(ml, '[');
+      snprintf(unit, sizeof unit, "%s", br ? br : "[1]");
+      snprintf(f.xlabel, sizeof f.xlabel, "mu* (mean |effect| over a factor's range) %s", unit);
+      snprintf(f.ylabel, sizeof f.ylabel, "sigma %s", unit);
+      snprintf(f.note, sizeof f.note,
+               "%ld evaluations (%ld failed), %ld trajectories; dashed: sigma = mu* (above: non-linear or "
+               "interacting)",
+               r->evaluations, r->failed_evaluations, r->used);
+      st = emit(dir, name, draw_morris, &f, msg, msglen);
+    }
+  }
+  plsexit(NULL);
+  plsabort(NULL);
+  pthread_mutex_unlock(&study_plot_lock);
+  return st;
+}
