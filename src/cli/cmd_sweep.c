@@ -210,6 +210,7 @@ int cmd_sweep(int argc, char **argv) {
                                            {"quiet", no_argument, NULL, 'q'},
                                            {"seed", required_argument, NULL, 'S'},
                                            {"help", no_argument, NULL, 'h'},
+                                           {"metrics", required_argument, NULL, 'M'},
                                            {NULL, 0, NULL, 0}};
   char **av = malloc(((size_t)argc + 2) * sizeof *av);
   if (!av) return cli_fail(EXIT_FAIL, "out of memory");
@@ -242,6 +243,9 @@ int cmd_sweep(int argc, char **argv) {
         break;
       case 'J':
         journal = optarg;
+        break;
+      case 'M':
+        metric_list = optarg;
         break;
       case 'r':
         resume = 1;

@@ -131,7 +131,6 @@ static int morris_candidates(const sidetrack_sa_options *o) {
 static sidetrack_status morris_sample(const sidetrack_sa_options *o, size_t k, double **out, size_t *nout,
                                       char *msg, size_t msglen) {
   size_t M = (size_t)morris_candidates(o), R = (size_t)o->trajectories, np = k + 1;
-  double delta = morris_delta(o->levels);
   double *cand = malloc(M * np * k * sizeof *cand);
   double *d2 = malloc(M * M * sizeof *d2), *rowsum = malloc(M * sizeof *rowsum);
   size_t *perm = malloc(k * sizeof *perm);
@@ -146,20 +145,23 @@ static sidetrack_status morris_sample(const sidetrack_sa_options *o, size_t k, d
     return SIDETRACK_ENOMEM;
   }
   gsl_rng_set(rng, o->seed);
+  /* in level indices 0..P-1 (exact integers); u = index / (P - 1) at the
+   * end, so the points are exactly the levels of a P-point sweep axis */
   unsigned long half = (unsigned long)o->levels / 2;
+  double jump = (double)half; /* Delta in levels: P / 2 */
   for (size_t m = 0; m < M; m++) {
     double *t = cand + m * np * k;
     for (size_t i = 0; i < k; i++) {
-      double base = (double)gsl_rng_uniform_int(rng, half) / (double)(o->levels - 1);
+      double base = (double)gsl_rng_uniform_int(rng, half);
       sgn[i] = gsl_rng_uniform_int(rng, 2) == 1 ? -1.0 : 1.0;
-      t[i] = sgn[i] < 0 ? base + delta : base; /* point 0; a step down starts at x* + Delta */
+      t[i] = sgn[i] < 0 ? base + jump : base; /* point 0; a step down starts at x* + Delta */
       perm[i] = i;
     }
     gsl_ran_shuffle(rng, perm, k, sizeof *perm);
     for (size_t s = 1; s < np; s++) { /* one factor at a time, in the order perm */
       memcpy(t + s * k, t + (s - 1) * k, k * sizeof *t);
       size_t i = perm[s - 1];
-      t[s * k + i] = t[(s - 1) * k + i] + sgn[i] * delta;
+      t[s * k + i] = t[(s - 1) * k + i] + sgn[i] * jump;
     }
   }
   /* pairwise spread d_ml (Campolongo 2007, Eq. 3), squared */
@@ -195,8 +197,12 @@ static sidetrack_status morris_sample(const sidetrack_sa_options *o, size_t k, d
       if (in[l]) rowsum[l] -= d2[l * M + worst];
   }
   size_t r = 0;
+  double levels1 = (double)(o->levels - 1);
   for (size_t m = 0; m < M; m++)
-    if (in[m]) memcpy(x + r++ * np * k, cand + m * np * k, np * k * sizeof *x);
+    if (in[m]) {
+      for (size_t q = 0; q < np * k; q++) x[r * np * k + q] = cand[m * np * k + q] / levels1;
+      r++;
+    }
   free(cand), free(d2), free(rowsum), free(perm), free(sgn), free(in);
   gsl_rng_free(rng);
   *out = x, *nout = R * np;

@@ -1,0 +1,213 @@
+#!/usr/bin/env bash
+# cli_sweep.sh SIDETRACK PROJECT_ROOT -- `sidetrack sweep` and `sidetrack
+# sensitivity` end to end: JSON shape and row-major order, `simulate --set`
+# of a point reproducing its metrics exactly, threads / 2 MPI ranks / resume
+# giving the serial JSON, failed points kept with their reason, Ctrl-C (exit
+# 130, journal kept, --resume completes), --designs, CSV and plots, a
+# sensitivity study answered entirely from a sweep's journal, and the
+# model's exact zero effects. Short stages (simulation.duration) keep it fast.
+set -u
+BIN=$1
+ROOT=$(cd "$2" && pwd) || exit 2
+cd "$ROOT" || exit 2
+TMP=$(mktemp -d "${TMPDIR:-/tmp}/sidetrack_cli_sweep.XXXXXX") || exit 2
+trap 'rm -rf "$TMP"' EXIT
+. "$ROOT/tests/tap.sh"
+case "${LSAN_OPTIONS:-}" in
+  *suppressions=*) ;;
+  *)
+    printf 'leak:libfontconfig.so\nleak:libpango\nleak:libcairo.so\n' >"$TMP/lsan.supp"
+    export LSAN_OPTIONS="${LSAN_OPTIONS:+$LSAN_OPTIONS:}suppressions=$TMP/lsan.supp"
+    ;;
+esac
+# check DESCRIPTION COMMAND: the verdict of an eval'ed test
+check() {
+  local why=""
+  eval "$2" >"$TMP/why" 2>&1 || why="failed: $2 $(cat "$TMP/why")"
+  verdict "$1" "$why"
+}
+
+P=problems/paper.ini
+DUR=(--set simulation.duration=0.02)
+GRID=(--grid "operation.wob=15 kN:60 kN:3" --grid "operation.speed=1.5:8:2:log")
+
+"$BIN" sweep "$P" "${GRID[@]}" "${DUR[@]}" --jobs 1 --journal "$TMP/s.sqlite" --json "$TMP/s.json" \
+  --csv "$TMP/s.csv" --plot "$TMP/plots" >"$TMP/s.out" 2>"$TMP/s.err"
+check "serial sweep exits 0" "[ $? -eq 0 ]"
+check "JSON shape, row-major order (last axis fastest), log axis" "python3 - '$TMP/s.json' <<'PY'
+import json, sys, math
+d = json.load(open(sys.argv[1]))
+assert set(d) == {'problem', 'axes', 'points', 'evaluations', 'failed_evaluations', 'journal'}, d.keys()
+assert [a['key'] for a in d['axes']] == ['operation.wob', 'operation.speed']
+assert d['axes'][0]['values'] == [15000, 37500, 60000]
+assert d['axes'][1]['values'] == [1.5, 8]
+assert d['evaluations'] == 6 and d['failed_evaluations'] == 0 and len(d['points']) == 6
+for p, pt in enumerate(d['points']):
+    assert set(pt) == {'design', 'metrics', 'status', 'reason'}
+    assert pt['status'] == 'ok' and pt['reason'] == ''
+    assert pt['design'] == {'operation.wob': d['axes'][0]['values'][p // 2], 'operation.speed': d['axes'][1]['values'][p % 2]}
+    assert len(pt['metrics']) == 12 and all(math.isfinite(v) for v in pt['metrics'].values())
+# more weight on bit: faster milling, at either speed
+t = [pt['metrics']['milling_time_h'] for pt in d['points']]
+assert t[0] > t[2] > t[4] and t[1] > t[3] > t[5]
+PY"
+
+# simulate --set of any point's design reproduces its metrics bit for bit
+reproduce() { # POINT
+  python3 - "$TMP/s.json" "$1" >"$TMP/sets" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1])); pt = d['points'][int(sys.argv[2])]
+for k, v in pt['design'].items(): print('--set'); print('%s=%s' % (k, repr(v)))
+PY
+  mapfile -t SETS <"$TMP/sets"
+  "$BIN" simulate "$P" "${DUR[@]}" "${SETS[@]}" --json "$TMP/sim.json" >/dev/null 2>&1 &&
+    python3 - "$TMP/s.json" "$1" "$TMP/sim.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1])); m = json.load(open(sys.argv[3]))['metrics']
+assert d['points'][int(sys.argv[2])]['metrics'] == m, (d['points'][int(sys.argv[2])]['metrics'], m)
+PY
+}
+check "simulate --set of point 0 reproduces its metrics exactly" "reproduce 0"
+check "simulate --set of point 5 reproduces its metrics exactly" "reproduce 5"
+
+same_json() { # A B: equal apart from the journal path
+  python3 - "$1" "$2" <<'PY'
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+a.pop('journal'); b.pop('journal')
+sys.exit(0 if a == b else 1)
+PY
+}
+"$BIN" sweep "$P" "${GRID[@]}" "${DUR[@]}" --jobs 2 --journal "$TMP/t.sqlite" --json "$TMP/t.json" >/dev/null 2>&1
+check "--jobs 2 exits 0 with the serial JSON" "[ $? -eq 0 ] && same_json '$TMP/s.json' '$TMP/t.json'"
+"$BIN" sweep "$P" "${GRID[@]}" "${DUR[@]}" --journal "$TMP/s.sqlite" --resume --json "$TMP/r.json" >"$TMP/r.out" 2>&1
+check "--resume answers every point from the journal, same JSON" "same_json '$TMP/s.json' '$TMP/r.json' && grep -q '6 evaluations (6 from the journal, 0 failed)' '$TMP/r.out'"
+"$BIN" sweep "$P" "${GRID[@]}" "${DUR[@]}" --journal "$TMP/s.sqlite" --json "$TMP/x.json" >/dev/null 2>"$TMP/x.err"
+check "an existing journal without --resume is refused (exit 2, one line)" "[ $? -eq 2 ] && [ \$(wc -l <'$TMP/x.err') -eq 1 ] && [ ! -e '$TMP/x.json' ]"
+check "CSV: header with units and one row per point" "[ \$(wc -l <'$TMP/s.csv') -eq 7 ] && head -1 '$TMP/s.csv' | grep -q '^point,operation.wob \[N\],operation.speed \[rad/s\],status,overcut_mm,' && sed -n 2p '$TMP/s.csv' | grep -q '^0,15000,1.5,ok,'"
+check "plots: a PNG and an SVG per metric" "[ \$(ls '$TMP/plots'/sweep_*.png | wc -l) -eq 12 ] && [ \$(ls '$TMP/plots'/sweep_*.svg | wc -l) -eq 12 ] && head -c 8 '$TMP/plots/sweep_overcut_mm.png' | od -An -tx1 | grep -q '89 50 4e 47' && grep -q '<svg' '$TMP/plots/sweep_overcut_mm.svg' && ! ls '$TMP/plots' | grep -q tmp"
+"$BIN" sweep "$P" "${GRID[@]}" "${DUR[@]}" --journal "$TMP/js.sqlite" --json - --quiet >"$TMP/stdout.json" 2>"$TMP/stdout.err"
+check "--json - puts only JSON on standard output" "same_json '$TMP/s.json' '$TMP/stdout.json'"
+
+if command -v mpirun >/dev/null 2>&1; then
+  # OpenMPI's own allocations are never freed: no leak check inside mpirun
+  ASAN_OPTIONS="${ASAN_OPTIONS:-}:detect_leaks=0" \
+    OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 \
+    mpirun -n 2 "$BIN" sweep "$P" "${GRID[@]}" "${DUR[@]}" --jobs 1 --journal "$TMP/m.sqlite" \
+    --json "$TMP/m.json" --quiet >"$TMP/m.out" 2>"$TMP/m.err"
+  check "mpirun -n 2 exits 0 with the serial JSON" "[ $? -eq 0 ] && same_json '$TMP/s.json' '$TMP/m.json'"
+  check "rank journals merged into one with every point" "[ ! -e '$TMP/m.sqlite.rank1' ] && [ \$('$BIN' journal '$TMP/m.sqlite' --csv - | wc -l) -eq 7 ]"
+else
+  verdict "mpirun installed" "mpirun not found"
+fi
+
+# failed points: a window mill wider than the casing (Eq. 59 needs d < D)
+"$BIN" sweep "$P" --grid "tool.window_mill_diameter=180 mm:260 mm:3" --grid "tool.L2=300 mm:340 mm:2" \
+  "${DUR[@]}" --journal "$TMP/f.sqlite" --json "$TMP/f.json" --csv "$TMP/f.csv" --plot "$TMP/fplots" \
+  --metrics overcut_mm >"$TMP/f.out" 2>&1
+check "a sweep with failed points exits 0" "[ $? -eq 0 ]"
+check "failed points kept in order with a reason and no metrics" "python3 - '$TMP/f.json' <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d['evaluations'] == 6 and d['failed_evaluations'] == 2
+st = [p['status'] for p in d['points']]
+assert st == ['ok', 'ok', 'ok', 'ok', 'failed', 'failed'], st
+for p in d['points'][4:]:
+    assert p['metrics'] is None and 'window_mill_diameter' in p['reason'], p
+PY"
+check "failed rows in the CSV, plots drawn around the holes (--metrics: one map)" "grep -c ',failed,' '$TMP/f.csv' | grep -qx 2 && [ -s '$TMP/fplots/sweep_overcut_mm.png' ] && [ \$(ls '$TMP/fplots' | wc -l) -eq 2 ]"
+
+# Ctrl-C: exit 130, the journal keeps the finished points, --resume completes
+BIG=(--grid "operation.wob=15 kN:60 kN:6" --grid "operation.speed=1.5:8:6" --set simulation.duration=0.05)
+"$BIN" sweep "$P" "${BIG[@]}" --jobs 1 --journal "$TMP/c.sqlite" --json "$TMP/c.json" --quiet >/dev/null 2>"$TMP/c.err" &
+pid=$!
+sleep 1
+kill -INT $pid
+wait $pid
+rc=$?
+rows=$("$BIN" journal "$TMP/c.sqlite" --csv - 2>/dev/null | tail -n +2 | wc -l)
+check "Ctrl-C exits 130 with no JSON and the finished points journaled" "[ $rc -eq 130 ] && [ ! -e '$TMP/c.json' ] && [ $rows -gt 0 ] && [ $rows -lt 36 ] && grep -q 'resume' '$TMP/c.err'"
+"$BIN" sweep "$P" "${BIG[@]}" --jobs 2 --journal "$TMP/c.sqlite" --resume --json "$TMP/c.json" >"$TMP/c.out" 2>&1
+check "--resume after Ctrl-C completes the sweep ($rows points from the journal)" "[ $? -eq 0 ] && grep -q '36 evaluations ($rows from the journal, 0 failed)' '$TMP/c.out'"
+
+# --designs: a header of keys, one design per row (units allowed)
+printf 'operation.wob,operation.speed\n15 kN,1.5\n60000,8 rad/s\n' >"$TMP/d.csv"
+"$BIN" sweep "$P" --designs "$TMP/d.csv" "${DUR[@]}" --journal "$TMP/d.sqlite" --json "$TMP/d.json" >/dev/null 2>&1
+check "--designs: the rows are the points, no axes, the grid's metrics" "python3 - '$TMP/d.json' '$TMP/s.json' <<'PY'
+import json, sys
+d, s = (json.load(open(p)) for p in sys.argv[1:3])
+assert d['axes'] == [] and len(d['points']) == 2
+assert d['points'][0] == s['points'][0] and d['points'][1] == s['points'][5]
+PY"
+
+# sensitivity: Morris over a problem whose factors are swept first on the
+# Morris grid (P = 4 levels = a 4-point axis): every sample point is in the
+# sweep's journal, so the study needs no new evaluation
+cat >"$TMP/sa.ini" <<EOF
+[problem]
+base = $ROOT/problems/paper.ini
+[simulation]
+duration = 0.02 s
+[design]
+tool.L2 = 250 mm, 450 mm
+tool.window_mill_diameter = 175 mm, 195 mm
+[sweep]
+tool.L2 = 250 mm, 450 mm, 4
+tool.window_mill_diameter = 175 mm, 195 mm, 4
+EOF
+"$BIN" sweep "$TMP/sa.ini" --journal "$TMP/sa.sqlite" --quiet >/dev/null 2>&1
+check "a 4 x 4 sweep of the factors exits 0" "[ $? -eq 0 ]"
+"$BIN" sensitivity "$TMP/sa.ini" --trajectories 3 --journal "$TMP/sa.sqlite" --resume --json "$TMP/sa.json" \
+  --csv "$TMP/sa.csv" --plot "$TMP/saplots" >"$TMP/sa.out" 2>&1
+check "Morris answered entirely from the sweep's journal" "grep -q '9 evaluations (9 from the journal, 0 failed)' '$TMP/sa.out'"
+check "Morris JSON: shape, ranking by mu*, exact zero effects" "python3 - '$TMP/sa.json' <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert set(d) == {'problem', 'method', 'evaluations', 'failed_evaluations', 'factors', 'metrics'}
+assert d['method'] == 'morris' and d['evaluations'] == 9 and d['failed_evaluations'] == 0
+assert d['factors'] == ['tool.L2', 'tool.window_mill_diameter']
+assert len(d['metrics']) == 12
+for m, rows in d['metrics'].items():
+    assert [set(r) for r in rows] == [{'factor', 'mu', 'mu_star', 'sigma', 'mu_star_conf'}] * 2
+    ms = [r['mu_star'] for r in rows]
+    assert ms == sorted(ms, reverse=True), (m, ms)
+by = lambda m, f: [r for r in d['metrics'][m] if r['factor'] == f][0]
+# the window mill diameter never enters the dynamics; L2 never the milling time
+assert by('peak_bit_torque_Nm', 'tool.window_mill_diameter')['mu_star'] == 0
+assert by('milling_time_h', 'tool.L2')['mu_star'] == 0
+assert by('overcut_mm', 'tool.L2')['mu_star'] > 0
+PY"
+check "Morris plots and CSV" "[ \$(ls '$TMP/saplots'/morris_*.png | wc -l) -eq 12 ] && [ \$(wc -l <'$TMP/sa.csv') -eq 25 ]"
+"$BIN" sensitivity "$TMP/sa.ini" --method=sobol --samples 4 --metrics milling_time_h,peak_bit_torque_Nm --jobs 2 \
+  --journal "$TMP/sb.sqlite" --json "$TMP/sb.json" --plot "$TMP/sbplots" >/dev/null 2>"$TMP/sb.err"
+check "Sobol JSON: N (k + 2) evaluations, S1/ST, exact zeros" "python3 - '$TMP/sb.json' <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d['method'] == 'sobol' and d['evaluations'] == 4 * 4 and list(d['metrics']) == ['milling_time_h', 'peak_bit_torque_Nm']
+for rows in d['metrics'].values():
+    assert [set(r) for r in rows] == [{'factor', 'S1', 'S1_conf', 'ST', 'ST_conf'}] * 2
+    st = [r['ST'] for r in rows]; assert st == sorted(st, reverse=True)
+by = lambda m, f: [r for r in d['metrics'][m] if r['factor'] == f][0]
+assert by('peak_bit_torque_Nm', 'tool.window_mill_diameter')['S1'] == 0 == by('peak_bit_torque_Nm', 'tool.window_mill_diameter')['ST']
+assert by('milling_time_h', 'tool.L2')['ST'] == 0
+PY"
+check "Sobol bar charts, a warning for intervals wider than the index" "[ -s '$TMP/sbplots/sobol_milling_time_h.svg' ] && grep -q 'wider than the index' '$TMP/sb.err'"
+if command -v mpirun >/dev/null 2>&1; then
+  ASAN_OPTIONS="${ASAN_OPTIONS:-}:detect_leaks=0" \
+    OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 \
+    mpirun -n 2 "$BIN" sensitivity "$TMP/sa.ini" --method sobol --samples 4 --metrics milling_time_h,peak_bit_torque_Nm \
+    --jobs 1 --journal "$TMP/sm.sqlite" --json "$TMP/sm.json" --quiet >/dev/null 2>&1
+  check "Sobol under mpirun -n 2 gives the serial JSON" "[ $? -eq 0 ] && cmp -s '$TMP/sb.json' '$TMP/sm.json'"
+fi
+
+check "sweep --help exits 0 with the usage" "'$BIN' sweep --help | grep -q '^usage: sidetrack sweep PROBLEM'"
+check "sensitivity --help exits 0 with the usage" "'$BIN' sensitivity --help | grep -q '^usage: sidetrack sensitivity PROBLEM'"
+# the shipped map problems load (their [sweep] replaced by a 2 x 2 grid here)
+for m in map-wob-speed map-spacing; do
+  "$BIN" sweep problems/$m.ini --grid "operation.wob=20 kN:40 kN:2" --grid "tool.L2=300 mm:340 mm:2" \
+    "${DUR[@]}" --journal "$TMP/$m.sqlite" --plot "$TMP/$m" --quiet >/dev/null 2>"$TMP/$m.err"
+  check "problems/$m.ini loads, its metrics list selects the maps" "[ $? -eq 0 ] && [ \$(ls '$TMP/$m'/*.png | wc -l) -eq \$(sed -n 's/^metrics = //p' problems/$m.ini | tr ',' '\n' | wc -l) ]"
+done
+
+echo "$passed passed, $failed failed"
+[ "$failed" -eq 0 ]
