@@ -14,6 +14,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "sidetrack.h"
 
@@ -353,6 +354,42 @@ static void test_sweep_grid(void **state) {
   assert_int_equal(sidetrack_sweep_grid(2, twice, &n, &x, msg, sizeof msg), SIDETRACK_EINVAL);
 }
 
+/* [sweep] through the problem reader: axes in file order, units, log,
+ * the metrics list, and a base file's list replaced by a file's section. */
+static void test_problem_sweep(void **state) {
+  (void)state;
+  char dir[] = "/tmp/test_sweep_XXXXXX", path[256], path2[256];
+  assert_non_null(mkdtemp(dir));
+  snprintf(path, sizeof path, "%s/a.ini", dir);
+  snprintf(path2, sizeof path2, "%s/b.ini", dir);
+  char cwd[1024];
+  assert_non_null(getcwd(cwd, sizeof cwd));
+  FILE *f = fopen(path, "w");
+  fprintf(f,
+          "[problem]\nbase = %s/problems/paper.ini\n[sweep]\noperation.wob = 15 kN, 60 kN, 16\n"
+          "operation.speed = 1.5 rad/s, 8 rad/s, 5, log\nmetrics = overcut_mm, stick_slip\n",
+          cwd);
+  fclose(f);
+  f = fopen(path2, "w");
+  fprintf(f, "[problem]\nbase = a.ini\n[sweep]\ntool.L2 = 250 mm, 450 mm, 3\n");
+  fclose(f);
+  sidetrack_problem pb = sidetrack_problem_create();
+  assert_int_equal(sidetrack_problem_load(pb, path), SIDETRACK_OK);
+  assert_int_equal(sidetrack_problem_nsweep(pb), 2);
+  const sidetrack_sweep_axis *a = sidetrack_problem_sweep(pb, 0), *b = sidetrack_problem_sweep(pb, 1);
+  assert_string_equal(a->key, "operation.wob");
+  assert_true(a->lower == 15000 && a->upper == 60000 && a->n == 16 && !a->log && a->line == 4);
+  assert_true(b->lower == 1.5 && b->upper == 8 && b->n == 5 && b->log && b->line == 5);
+  assert_string_equal(sidetrack_problem_sweep_metrics(pb), "overcut_mm, stick_slip");
+  assert_null(sidetrack_problem_sweep(pb, 2));
+  assert_int_equal(sidetrack_problem_load(pb, path2), SIDETRACK_OK);
+  assert_int_equal(sidetrack_problem_nsweep(pb), 1);
+  assert_string_equal(sidetrack_problem_sweep(pb, 0)->key, "tool.L2");
+  assert_string_equal(sidetrack_problem_sweep_metrics(pb), "");
+  sidetrack_problem_destroy(pb);
+  remove(path), remove(path2), rmdir(dir);
+}
+
 /* ----------------------------------------------------------------- model */
 
 /* The window mill diameter enters only Eq. 59 and the window length (MODEL
@@ -430,6 +467,7 @@ int main(void) {
       cmocka_unit_test(test_failures),
       cmocka_unit_test(test_options),
       cmocka_unit_test(test_sweep_grid),
+      cmocka_unit_test(test_problem_sweep),
       cmocka_unit_test(test_model_zero_morris),
       cmocka_unit_test(test_model_zero_sobol),
   };

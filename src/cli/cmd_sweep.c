@@ -198,20 +198,14 @@ int cmd_sweep(int argc, char **argv) {
   long jobs = 0, seed = 0;
   int resume = 0, quiet = 0, code = 0;
   char msg[2048];
-  static const struct option longopts[] = {{"grid", required_argument, NULL, 'g'},
-                                           {"designs", required_argument, NULL, 'd'},
-                                           {"set", required_argument, NULL, 's'},
-                                           {"jobs", required_argument, NULL, 'j'},
-                                           {"journal", required_argument, NULL, 'J'},
-                                           {"resume", no_argument, NULL, 'r'},
-                                           {"json", required_argument, NULL, 'o'},
-                                           {"csv", required_argument, NULL, 'c'},
-                                           {"plot", required_argument, NULL, 'p'},
-                                           {"quiet", no_argument, NULL, 'q'},
-                                           {"seed", required_argument, NULL, 'S'},
-                                           {"help", no_argument, NULL, 'h'},
-                                           {"metrics", required_argument, NULL, 'M'},
-                                           {NULL, 0, NULL, 0}};
+  static const struct option longopts[] = {
+      {"grid", required_argument, NULL, 'g'},    {"designs", required_argument, NULL, 'd'},
+      {"set", required_argument, NULL, 's'},     {"jobs", required_argument, NULL, 'j'},
+      {"journal", required_argument, NULL, 'J'}, {"resume", no_argument, NULL, 'r'},
+      {"json", required_argument, NULL, 'o'},    {"csv", required_argument, NULL, 'c'},
+      {"plot", required_argument, NULL, 'p'},    {"quiet", no_argument, NULL, 'q'},
+      {"seed", required_argument, NULL, 'S'},    {"help", no_argument, NULL, 'h'},
+      {"metrics", required_argument, NULL, 'M'}, {NULL, 0, NULL, 0}};
   char **av = malloc(((size_t)argc + 2) * sizeof *av);
   if (!av) return cli_fail(EXIT_FAIL, "out of memory");
   av[0] = "sidetrack sweep";

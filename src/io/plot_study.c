@@ -341,7 +341,7 @@ static void draw_map(const void *ud) {
   /* labelled contour lines */
   plcol0(C_FG);
   plwidth(0.6);
-  pl_setcontlabelformat(4, 3);
+  pl_setcontlabelformat(4, 4);
   pl_setcontlabelparam(0.006, 0.45, 0.35, 1);
   plcont((PLFLT_MATRIX)z, nx, ny, 1, nx, 1, ny, lines, NSHADES - 1, pltr1, &cg);
   pl_setcontlabelparam(0.006, 0.45, 0.35, 0);
@@ -584,8 +584,8 @@ sidetrack_status sidetrack_write_sweep_plots(const char *dir, const sidetrack_pr
                          con->op == SIDETRACK_LE ? "<=" : ">=", con->bound);
         if (w > 0 && (size_t)w < sizeof cons - used) used += (size_t)w;
       }
-      snprintf(f.note, sizeof f.note, "%zu points, %ld failed (red crosses)%s", d->npoints, d->failed_evaluations,
-               cons);
+      snprintf(f.note, sizeof f.note, "%zu points, %ld failed (red crosses)%s", d->npoints,
+               d->failed_evaluations, cons);
       st = emit(dir, name, draw_line_fig, &f, msg, msglen);
     } else {
       map_t m;
@@ -598,15 +598,14 @@ sidetrack_status sidetrack_write_sweep_plots(const char *dir, const sidetrack_pr
         m.fix[a] = d->axes[a].n / 2;
         char u[32];
         double sc = display_unit(d->axes[a].key, d->axes[a].upper, u, sizeof u);
-        int w = snprintf(slice + used, sizeof slice - used, "%s%s = %.4g %s", used ? ", " : "; slice at ",
+        int w = snprintf(slice + used, sizeof slice - used, "%s%s = %.4g %s", used ? ", " : ", slice at ",
                          d->axes[a].key, sidetrack_sweep_axis_value(&d->axes[a], m.fix[a]) * sc, u);
         if (w > 0 && (size_t)w < sizeof slice - used) used += (size_t)w;
       }
       key_label(d->axes[0].key, d->axes[0].upper, m.xlabel, sizeof m.xlabel, &scale);
       key_label(d->axes[1].key, d->axes[1].upper, m.ylabel, sizeof m.ylabel, &scale);
       metric_label(mname, m.zlabel, sizeof m.zlabel);
-      snprintf(m.title, sizeof m.title, "%s over %s and %s (%s)%s", m.zlabel, d->axes[0].key, d->axes[1].key,
-               problem_name(pb), slice);
+      snprintf(m.title, sizeof m.title, "%s (%s)%s", m.zlabel, problem_name(pb), slice);
       char cons[400];
       constraint_note(pb, cons, sizeof cons, 1);
       snprintf(m.note, sizeof m.note, "%s%s%s", cons,
