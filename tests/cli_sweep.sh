@@ -121,7 +121,12 @@ check "failed rows in the CSV, plots drawn around the holes (--metrics: one map)
 BIG=(--grid "operation.wob=15 kN:60 kN:6" --grid "operation.speed=1.5:8:6" --set simulation.duration=0.05)
 "$BIN" sweep "$P" "${BIG[@]}" --jobs 1 --journal "$TMP/c.sqlite" --json "$TMP/c.json" --quiet >/dev/null 2>"$TMP/c.err" &
 pid=$!
-sleep 1
+# interrupt once the first points are journaled (however loaded the machine)
+for _ in $(seq 600); do
+  [ "$("$BIN" journal "$TMP/c.sqlite" --csv - 2>/dev/null | wc -l)" -ge 3 ] && break
+  kill -0 $pid 2>/dev/null || break
+  sleep 0.1
+done
 kill -INT $pid
 wait $pid
 rc=$?
