@@ -57,9 +57,13 @@ set(SIDETRACK_LIB_SOURCES
   src/study/batch.c
   src/study/pareto.c
   src/study/verify.c
+  src/study/sweep.c
+  src/study/sensitivity.c
   src/io/output.c
   src/io/plot.c
   src/io/version.c
+  src/io/output_study.c
+  src/io/plot_study.c
 )
 
 add_library(libsidetrack ${SIDETRACK_LIB_SOURCES})

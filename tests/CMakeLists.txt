@@ -26,6 +26,7 @@ sidetrack_test(test_verify)
 sidetrack_test(test_batch)
 sidetrack_test(test_physics)
 sidetrack_test(test_baseline)
+sidetrack_test(test_sensitivity)
 
 # Command-line behaviour: exit statuses, messages, no partial output.
 add_test(NAME cli_errors
@@ -56,4 +57,7 @@ add_test(NAME cli_documented
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_hostile
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_hostile.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_sweep
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_sweep.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

@@ -307,29 +307,44 @@ void cli_rank_journal(const char *path, int rank, char *out, size_t n) {
     snprintf(out, n, "%s.rank%d", path, rank);
 }
 
+/* Remove PATH.rankR and its -wal/-shm once merged. */
+static void remove_rank_journal(const char *other) {
+  static const char *const suffix[] = {"", "-wal", "-shm"};
+  for (int k = 0; k < 3; k++) {
+    char f[4300];
+    snprintf(f, sizeof f, "%s%s", other, suffix[k]);
+    remove(f);
+  }
+}
+
+/* Import PATH.rank1 .. into j (a journal handle) or into b's journal. */
+static int merge_ranks(sidetrack_journal j, sidetrack_batch b, const char *path, int nranks, char *msg,
+                       size_t n) {
+  for (int r = 1; r < nranks; r++) {
+    char other[4200];
+    long imported = 0;
+    cli_rank_journal(path, r, other, sizeof other);
+    sidetrack_status st = j ? sidetrack_journal_import(j, other, &imported, msg, n)
+                            : sidetrack_batch_import(b, other, &imported, msg, n);
+    if (st != SIDETRACK_OK) return -1;
+    remove_rank_journal(other);
+  }
+  return 0;
+}
+
 int cli_merge_rank_journals(const char *path, int nranks, const char *digest, size_t nkeys,
                             const char *const *keys, char *msg, size_t n) {
   if (nranks <= 1 || !path[0]) return 0;
   sidetrack_journal j = NULL;
   if (sidetrack_journal_open(&j, path, digest, nkeys, keys, 0, 1, msg, n) != SIDETRACK_OK) return -1;
-  int rc = 0;
-  for (int r = 1; r < nranks && rc == 0; r++) {
-    char other[4200];
-    long imported = 0;
-    cli_rank_journal(path, r, other, sizeof other);
-    if (sidetrack_journal_import(j, other, &imported, msg, n) != SIDETRACK_OK) {
-      rc = -1;
-      break;
-    }
-    static const char *const suffix[] = {"", "-wal", "-shm"};
-    for (int k = 0; k < 3; k++) {
-      char f[4300];
-      snprintf(f, sizeof f, "%s%s", other, suffix[k]);
-      remove(f);
-    }
-  }
+  int rc = merge_ranks(j, NULL, path, nranks, msg, n);
   sidetrack_journal_close(j);
   return rc;
+}
+
+int cli_merge_rank_journals_into(sidetrack_batch b, const char *path, int nranks, char *msg, size_t n) {
+  if (nranks <= 1 || !path[0]) return 0;
+  return merge_ranks(NULL, b, path, nranks, msg, n);
 }
 
 /* ================================================================ parsing */

@@ -17,7 +17,9 @@
   X(pareto)                   \
   X(verify)                   \
   X(journal)                  \
-  X(keys)
+  X(keys)                     \
+  X(sweep)                    \
+  X(sensitivity)
 
 #define DECLARE(name) extern const cli_command cli_cmd_##name;
 SIDETRACK_COMMANDS(DECLARE)

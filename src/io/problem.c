@@ -40,6 +40,13 @@
  *                  ftol_rel, max_time (a time), initial_step, seed, starts,
  *                  max_consecutive_failures; checked with
  *                  sidetrack_optimiser_options_validate().
+ *   [sweep]        KEY = LOWER, UPPER, N [, log]   an axis of `sidetrack
+ *                  sweep`: a numeric model key, LOWER < UPPER in the key's
+ *                  unit syntax, N >= 2 points, `log` for logarithmic
+ *                  spacing (both bounds > 0); at most 8 axes, replaced as a
+ *                  list like [design]. `metrics = A, B, ...` names the
+ *                  study metrics `sweep --plot` draws (default: all). Not
+ *                  part of the digest.
  * Their lines are parsed and checked in step (1), like key names, so that
  * every message carries the line. Inheritance: a file without one of
  * [design], [objective], [constraints] keeps its base's list; a file that
@@ -79,6 +86,7 @@
 #define MAX_OBJECTIVES 2
 #define MAX_CONSTRAINTS 16
 #define TEXT_MAX 48 /* a bound as typed, kept for messages */
+#define MAX_SWEEP 8
 
 /* ------------------------------------------------------------- the handle */
 
@@ -106,6 +114,9 @@ struct sidetrack_problem_s {
   origin_t con_at[MAX_CONSTRAINTS];
   size_t ncon;
   sidetrack_optimiser_options opt;
+  sidetrack_sweep_axis sweep[MAX_SWEEP]; /* [sweep] axes */
+  size_t nsweep;
+  char sweep_metrics[512]; /* [sweep] metrics = A, B: the maps to draw ("" all) */
   char digest[17];
   size_t nkeys;
   origin_t *origin; /* per key of the table: where it was last assigned */
@@ -175,7 +186,8 @@ static void resolve_starts(sidetrack_problem pb);
 
 static void reset(sidetrack_problem pb) {
   sidetrack_params_preset(&pb->p, "paper");
-  pb->ndesign = pb->nobj = pb->ncon = 0;
+  pb->ndesign = pb->nobj = pb->ncon = pb->nsweep = 0;
+  pb->sweep_metrics[0] = '\0';
   sidetrack_optimiser_options_preset(&pb->opt, "default");
   for (size_t i = 0; i < pb->nkeys; i++) pb->origin[i] = (origin_t){NULL, 0};
   for (size_t i = 0; i < pb->nnames; i++) free(pb->names[i]);
@@ -356,12 +368,19 @@ static sidetrack_status optimiser_check(const frame *f, const char *name, const 
 static sidetrack_status optimiser_apply(sidetrack_problem pb, const char *file, int line, const char *name,
                                         const char *value, char *why, size_t whylen);
 
+static sidetrack_status sweep_check(const frame *f, const char *name, const char *value, char *key,
+                                    size_t keylen, char *why, size_t whylen);
+static sidetrack_status sweep_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                    const char *value, char *why, size_t whylen);
+static void sweep_clear(sidetrack_problem pb);
+
 static const extra_section extra_sections[] = {
     {"problem", problem_keys, NULL, NULL, problem_apply},
     {"design", NULL, design_check, design_clear, design_apply},
     {"objective", NULL, objective_check, objective_clear, objective_apply},
     {"constraints", NULL, constraint_check, constraint_clear, constraint_apply},
     {"optimiser", optimiser_keys, optimiser_check, NULL, optimiser_apply},
+    {"sweep", NULL, sweep_check, sweep_clear, sweep_apply},
 };
 #define NEXTRA (sizeof extra_sections / sizeof extra_sections[0])
 
@@ -454,6 +473,7 @@ static void suggest_full_key(const char *key, char *buf, size_t n) {
 }
 
 /* ------------------------------------------------------------ file loading */
+/* (the [sweep] handlers follow the [design] ones below) */
 
 typedef struct {
   char *section, *name, *value;
@@ -930,6 +950,88 @@ static sidetrack_status design_apply(sidetrack_problem pb, const char *file, int
 }
 
 static void design_clear(sidetrack_problem pb) { pb->ndesign = 0; }
+
+/* [sweep] KEY = LOWER, UPPER, N [, log]: sidetrack_sweep_axis_parse (sweep.c)
+ * checks everything one line can tell; duplicates and the axis count here. */
+/* metrics = A, B, ...: names of study metrics, each once. */
+static sidetrack_status sweep_metric_list(const char *value, char *why, size_t whylen) {
+  const char *p = value;
+  char seen[16][MAX_NAME + 1];
+  size_t n = 0;
+  for (;;) {
+    const char *comma = strchr(p, ',');
+    size_t len = comma ? (size_t)(comma - p) : strlen(p);
+    char name[MAX_NAME + 1], hint[400];
+    trim_copy(p, len, name, sizeof name);
+    if (!name[0]) {
+      st_msg(why, whylen, "empty metric name (expected METRIC, METRIC, ...)");
+      return SIDETRACK_ESYNTAX;
+    }
+    if (sidetrack_study_metric_index(NULL, name) < 0) {
+      suggest_metric(name, hint, sizeof hint);
+      st_msg(why, whylen, "unknown metric '%s'%s", name, hint);
+      return SIDETRACK_EKEY;
+    }
+    for (size_t i = 0; i < n; i++)
+      if (strcmp(seen[i], name) == 0) {
+        st_msg(why, whylen, "metric '%s' listed twice", name);
+        return SIDETRACK_ESYNTAX;
+      }
+    if (n < 16) snprintf(seen[n++], sizeof seen[0], "%s", name);
+    if (!comma) break;
+    p = comma + 1;
+  }
+  return SIDETRACK_OK;
+}
+
+static sidetrack_status sweep_check(const frame *f, const char *name, const char *value, char *key,
+                                    size_t keylen, char *why, size_t whylen) {
+  (void)key, (void)keylen;
+  if (strcmp(name, "metrics") == 0) return sweep_metric_list(value, why, whylen);
+  sidetrack_sweep_axis ax;
+  sidetrack_status st = sidetrack_sweep_axis_parse(name, value, ',', &ax, why, whylen);
+  if (st != SIDETRACK_OK) return st;
+  size_t count = 0;
+  for (size_t i = 0; i < f->n; i++) {
+    const entry *e = &f->entries[i];
+    if (!same_section(e, "sweep")) continue;
+    count++;
+    if (strcmp(e->name, name) == 0) {
+      st_msg(why, whylen, "duplicate sweep axis, first given on line %d", e->line);
+      return SIDETRACK_ESYNTAX;
+    }
+  }
+  if (count >= MAX_SWEEP) {
+    st_msg(why, whylen, "more than %d sweep axes", MAX_SWEEP);
+    return SIDETRACK_EINVAL;
+  }
+  return SIDETRACK_OK;
+}
+
+static sidetrack_status sweep_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                    const char *value, char *why, size_t whylen) {
+  (void)file;
+  if (strcmp(name, "metrics") == 0) {
+    sidetrack_status ms = sweep_metric_list(value, why, whylen);
+    if (ms == SIDETRACK_OK) snprintf(pb->sweep_metrics, sizeof pb->sweep_metrics, "%s", value);
+    return ms;
+  }
+  sidetrack_sweep_axis ax;
+  sidetrack_status st = sidetrack_sweep_axis_parse(name, value, ',', &ax, why, whylen);
+  if (st != SIDETRACK_OK) return st;
+  if (pb->nsweep >= MAX_SWEEP) {
+    st_msg(why, whylen, "more than %d sweep axes", MAX_SWEEP);
+    return SIDETRACK_EINVAL;
+  }
+  ax.line = line;
+  pb->sweep[pb->nsweep++] = ax;
+  return SIDETRACK_OK;
+}
+
+static void sweep_clear(sidetrack_problem pb) {
+  pb->nsweep = 0;
+  pb->sweep_metrics[0] = '\0';
+}
 
 /* METRIC = minimize | maximize */
 static sidetrack_status parse_objective(const char *name, const char *value, sidetrack_objective *o,
@@ -1551,7 +1653,7 @@ void st_digest_params(const sidetrack_params *p, size_t nkeys, const char *const
 }
 
 static void compute_digest(sidetrack_problem pb) {
-  const char *keys[MAX_DESIGN];
+  const char *keys[MAX_DESIGN] = {NULL};
   size_t n = pb->ndesign < MAX_DESIGN ? pb->ndesign : MAX_DESIGN;
   for (size_t i = 0; i < n; i++) keys[i] = pb->design[i].key;
   st_digest_params(&pb->p, n, keys, pb->digest);
@@ -1698,4 +1800,14 @@ void st_problem_source(const sidetrack_problem pb, char *buf, size_t n) {
   json_decref(ov);
   json_decref(files);
   json_decref(root);
+}
+
+size_t sidetrack_problem_nsweep(const sidetrack_problem pb) { return pb ? pb->nsweep : 0; }
+
+const sidetrack_sweep_axis *sidetrack_problem_sweep(const sidetrack_problem pb, size_t i) {
+  return pb && i < pb->nsweep ? &pb->sweep[i] : NULL;
+}
+
+const char *sidetrack_problem_sweep_metrics(const sidetrack_problem pb) {
+  return pb ? pb->sweep_metrics : "";
 }

@@ -21,6 +21,10 @@
  *
  * Failures are captured per row (status FAILED, metrics NaN, the reason kept)
  * and never stop a batch. A journal that cannot be written stops it (EIO).
+ * sidetrack_batch_stop() and the process-wide sidetrack_interrupt() (the
+ * CLI's signal handler) stop it too: a row whose simulation was cut short
+ * (SIDETRACK_EINTERRUPTED) is not a failure of the design, so it is neither
+ * journaled nor counted and stays SKIPPED, and --resume evaluates it again.
  *
  * Threads. `jobs` is the whole thread budget: min(jobs, rows) workers take
  * rows in index order, each with its own simulator (own SUNContexts), and
@@ -252,6 +256,12 @@ static void eval_row(sidetrack_batch b, sidetrack_sim sim, size_t i) {
     if (st == SIDETRACK_OK)
       st = st_evaluate(b->eval, b->eval ? b->eval_ud : sim, &p, m, &steps, &rhs, reason, BATCH_REASON);
     wall = st_now() - t0;
+    if (st == SIDETRACK_EINTERRUPTED) {
+      pthread_mutex_lock(&b->lock);
+      b->stop = 1; /* status[i] stays SKIPPED */
+      pthread_mutex_unlock(&b->lock);
+      return;
+    }
     if (st != SIDETRACK_OK) {
       es = SIDETRACK_EVAL_FAILED;
       if (!reason[0]) st_msg(reason, BATCH_REASON, "%s", sidetrack_strerror(st));
@@ -283,7 +293,7 @@ static void *worker(void *arg) {
     size_t i = b->next;
     while (i < b->n && (int)(i % (size_t)b->nranks) != b->rank) i++;
     b->next = i + 1;
-    int go = i < b->n && !b->stop;
+    int go = i < b->n && !b->stop && !sidetrack_interrupted();
     pthread_mutex_unlock(&b->lock);
     if (!go) break;
     if (!b->eval && !sim) { /* no simulator: every row of this worker fails */
@@ -356,7 +366,7 @@ sidetrack_status sidetrack_batch_run(sidetrack_batch b, size_t n, const double *
   res->evaluations = b->done;
   res->failed_evaluations = b->failed;
   res->cached_evaluations = b->cached;
-  res->stopped = b->stop && !b->journal_failed;
+  res->stopped = (b->stop || sidetrack_interrupted()) && !b->journal_failed;
   res->wall_s = st_now() - t0;
   if (b->journal_failed) {
     st_msg(b->err, sizeof b->err, "%s",
@@ -364,4 +374,13 @@ sidetrack_status sidetrack_batch_run(sidetrack_batch b, size_t n, const double *
     return SIDETRACK_EIO;
   }
   return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_batch_import(sidetrack_batch b, const char *other_path, long *imported, char *msg,
+                                        size_t msglen) {
+  if (!b || !b->journal || !other_path) {
+    st_msg(msg, msglen, "batch import: no journal open (run the batch with a journal first)");
+    return SIDETRACK_EINVAL;
+  }
+  return sidetrack_journal_import(b->journal, other_path, imported, msg, msglen);
 }
