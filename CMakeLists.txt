@@ -55,8 +55,12 @@ set(SIDETRACK_LIB_SOURCES
   src/study/batch.c
   src/study/pareto.c
   src/study/verify.c
+  src/study/uq.c
+  src/study/calibrate.c
   src/io/output.c
+  src/io/output_uq.c
   src/io/plot.c
+  src/io/plot_uq.c
 )
 
 add_library(libsidetrack ${SIDETRACK_LIB_SOURCES})

@@ -643,6 +643,150 @@ void sidetrack_verify_report_free(sidetrack_verify_report *rep);
 sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_verify_report *rep, char *msg,
                                              size_t msglen);
 
+/* ------------------------------------------------------------- uncertainty */
+
+/* [uncertain]: model keys whose values are not known exactly, each with a
+ * distribution given in the key's unit syntax:
+ *   KEY = uniform(LOWER, UPPER)         a = LOWER, b = UPPER
+ *   KEY = normal(MEAN, SD)              a = MEAN, b = SD
+ *   KEY = lognormal(MEDIAN, LOG_SD)     a = MEDIAN, b = LOG_SD (of ln KEY, bare number)
+ *   KEY = triangular(LOWER, MODE, UPPER) a, b = MODE, c = UPPER
+ * and the options samples = N (32), sampling = sobol | lhs | random
+ * (sobol), seed = S (1). Every design of a study is evaluated on the same
+ * sample set (common random numbers). */
+typedef enum {
+  SIDETRACK_DIST_UNIFORM = 0,
+  SIDETRACK_DIST_NORMAL = 1,
+  SIDETRACK_DIST_LOGNORMAL = 2,
+  SIDETRACK_DIST_TRIANGULAR = 3
+} sidetrack_dist;
+
+typedef struct {
+  char key[SIDETRACK_NAME_MAX];
+  sidetrack_dist dist;
+  double a, b, c; /* SI, see above */
+  int line;       /* where it was given */
+} sidetrack_uncertain_var;
+
+typedef enum {
+  SIDETRACK_SAMPLING_SOBOL = 0, /* Sobol' points (GSL), randomly shifted by the seed */
+  SIDETRACK_SAMPLING_LHS = 1,   /* Latin hypercube: one point per stratum per dimension */
+  SIDETRACK_SAMPLING_RANDOM = 2 /* independent uniforms (MT19937) */
+} sidetrack_sampling;
+
+typedef struct {
+  long samples; /* 32 */
+  sidetrack_sampling sampling;
+  unsigned long seed; /* 1 */
+} sidetrack_uq_options;
+
+sidetrack_status sidetrack_uq_options_preset(sidetrack_uq_options *o, const char *name);
+sidetrack_status sidetrack_uq_options_validate(const sidetrack_uq_options *o, char *msg, size_t msglen);
+
+size_t sidetrack_problem_nuncertain(const sidetrack_problem pb);
+const sidetrack_uncertain_var *sidetrack_problem_uncertain(const sidetrack_problem pb, size_t i);
+const sidetrack_uq_options *sidetrack_problem_uq_options(const sidetrack_problem pb);
+sidetrack_uq_options *sidetrack_problem_uq_options_mut(sidetrack_problem pb);
+
+/* Statistics as metrics. "METRIC.STAT" with STAT = mean | std | min | max
+ * | pNN (NN = 1..99, the NN-th percentile) is a metric wherever a metric
+ * is (objective, constraints): its value at a design is that statistic of
+ * METRIC over the problem's samples. The problem's metric list is the base
+ * metrics (sidetrack_metric_name order) followed by every statistic metric
+ * its objectives and constraints name, in file order. Without [uncertain]
+ * it is the base list. */
+size_t sidetrack_problem_metric_count(const sidetrack_problem pb);
+const char *sidetrack_problem_metric_name(const sidetrack_problem pb, size_t i);
+/* Index in the problem's list, or -1. */
+int sidetrack_problem_metric_index(const sidetrack_problem pb, const char *name);
+/* Check a metric name (base or statistic) without a problem: OK, or EKEY
+ * with the reason ("unknown statistic 'p100' ..."). *base (may be NULL)
+ * gets the base metric's index. */
+sidetrack_status sidetrack_metric_parse(const char *name, int *base, char *msg, size_t msglen);
+
+/* The statistic STAT ("mean", "p90", ...) of n values (n >= 1): mean;
+ * std = sample standard deviation (n - 1 in the denominator, 0 for n = 1);
+ * min; max; pNN = linear interpolation between order statistics (Hyndman
+ * and Fan type 7, R's and NumPy's default): h = (n - 1) NN/100, x_(floor h)
+ * + (h - floor h)(x_(floor h + 1) - x_(floor h)), 0-based sorted x. */
+sidetrack_status sidetrack_statistic(const double *v, size_t n, const char *stat, double *out);
+
+/* Inverse CDF of a distribution at probability q in (0, 1). */
+double sidetrack_uncertain_quantile(const sidetrack_uncertain_var *u, double q);
+
+/* The sample set of a problem: o->samples rows of nuncertain SI values
+ * (row-major) into out; deterministic given o (sampling, seed, samples).
+ * EINVAL when the problem has no [uncertain] keys or too many for Sobol'
+ * (40, GSL's limit). */
+sidetrack_status sidetrack_uq_samples(const sidetrack_problem pb, const sidetrack_uq_options *o, double *out,
+                                      char *msg, size_t msglen);
+
+/* A propagation of the uncertainty at one design: a batch (sidetrack_batch
+ * plumbing: threads, journal cache and resume, per-row failures, MPI ranks)
+ * whose keys are the problem's design keys followed by its uncertain keys,
+ * one row for the nominal model (uncertain keys at their model values) and
+ * one per sample. The journal is shared with robust optimisations of the
+ * same problem (same keys, same digest). */
+typedef struct sidetrack_uq_s *sidetrack_uq;
+
+typedef struct {
+  size_t nsamples, nuncertain, nmetrics; /* nmetrics = sidetrack_metric_count() */
+  const double *samples;                 /* nsamples x nuncertain, SI */
+  const double *metrics;                 /* nsamples x nmetrics, NaN for a failed sample */
+  const sidetrack_eval_status *status;   /* per sample */
+  const double *nominal;                 /* nmetrics: the nominal model at the design */
+  int nominal_ok;
+  long evaluations, failed_evaluations, cached_evaluations; /* rows (nominal included) */
+  long failed_samples;
+  int stopped;
+  double wall_s;
+} sidetrack_uq_result;
+
+/* NULL when pb is NULL or has no [uncertain] keys. Options from the problem. */
+sidetrack_uq sidetrack_uq_create(const sidetrack_problem pb);
+void sidetrack_uq_destroy(sidetrack_uq uq);
+/* New options (a new sample set). */
+sidetrack_status sidetrack_uq_set_options(sidetrack_uq uq, const sidetrack_uq_options *o);
+const sidetrack_uq_options *sidetrack_uq_options_of(const sidetrack_uq uq);
+sidetrack_status sidetrack_uq_set_jobs(sidetrack_uq uq, int jobs);
+sidetrack_status sidetrack_uq_set_journal(sidetrack_uq uq, const char *path, int resume);
+sidetrack_status sidetrack_uq_set_evaluator(sidetrack_uq uq, sidetrack_evaluator_fn fn, void *ud);
+sidetrack_status sidetrack_uq_set_progress(sidetrack_uq uq, sidetrack_progress_fn fn, void *ud);
+sidetrack_status sidetrack_uq_set_ranks(sidetrack_uq uq, int rank, int nranks, sidetrack_allgather_fn gather,
+                                        void *ud);
+/* Propagate at design (ndesign SI values; NULL: the model values of the
+ * design keys). The result's arrays belong to uq, valid until the next run.
+ * Thread-safe: concurrent runs are serialised. */
+sidetrack_status sidetrack_uq_run(sidetrack_uq uq, const double *design, sidetrack_uq_result *res);
+/* STAT of base metric k over the successful samples (EDOMAIN if none). */
+sidetrack_status sidetrack_uq_stat(const sidetrack_uq_result *res, size_t k, const char *stat, double *out);
+/* The problem metrics (sidetrack_problem_metric_count of them) of a run:
+ * the nominal base metrics, then each statistic metric. A failed sample or
+ * nominal row makes the whole vector a failure (ESOLVER, reason filled). */
+sidetrack_status sidetrack_uq_problem_metrics(const sidetrack_uq uq, const sidetrack_uq_result *res,
+                                              double *metrics, char *reason, size_t reasonlen);
+void sidetrack_uq_stop(sidetrack_uq uq);
+const char *sidetrack_uq_digest(const sidetrack_uq uq);
+size_t sidetrack_uq_nkeys(const sidetrack_uq uq);
+const char *sidetrack_uq_key(const sidetrack_uq uq, size_t i);
+const char *sidetrack_uq_errmsg(const sidetrack_uq uq);
+
+/* JSON of `uq` (shape in the README) and its plots (histogram and empirical
+ * CDF per metric, constraint bounds marked; PNG and SVG in dir). */
+sidetrack_status sidetrack_write_uq_json(const char *path, const sidetrack_problem pb, const sidetrack_uq uq,
+                                         const sidetrack_uq_result *res, char *msg, size_t msglen);
+sidetrack_status sidetrack_write_uq_plots(const char *dir, const sidetrack_problem pb,
+                                          const sidetrack_uq_result *res, char *msg, size_t msglen);
+
+/* ------------------------------------------------------------- calibration */
+
+/* [calibrate] data = FILE.csv (resolved against the problem file that names
+ * it; NULL when absent) and [parameters] KEY = LOWER, UPPER [, START]
+ * (the syntax of [design]): the unknowns to fit. */
+const char *sidetrack_problem_calibrate_data(const sidetrack_problem pb);
+size_t sidetrack_problem_ncalibrate(const sidetrack_problem pb);
+const sidetrack_design_var *sidetrack_problem_calibrate_param(const sidetrack_problem pb, size_t i);
+
 #ifdef __cplusplus
 }
 #endif

@@ -94,4 +94,26 @@ typedef struct {
 sidetrack_status st_verify_read(const char *path, long point, st_verify_input *out, char *msg, size_t msglen);
 void st_verify_input_free(st_verify_input *in);
 
+/* ---- uncertainty and calibration (uq.c, calibrate.c) */
+#define ST_MAX_UNCERTAIN 16
+#define ST_MAX_PMETRICS 64
+/* One [uncertain] line: KEY = DIST(ARGS) in the key's unit syntax. */
+sidetrack_status st_parse_uncertain(const char *key, const char *value, sidetrack_uncertain_var *u, char *why,
+                                    size_t whylen);
+/* One [uncertain] option (samples, sampling, seed). */
+sidetrack_status st_uq_set_option(sidetrack_uq_options *o, const char *name, const char *value, char *why,
+                                  size_t whylen);
+/* The robust evaluation (optimise.c): the problem metrics of design x (the
+ * nominal base metrics, then the statistics) from one batch over the
+ * samples; *all_cached when every row came from the journal. */
+sidetrack_status st_uq_eval_design(sidetrack_uq uq, const double *x, double *metrics, int *all_cached,
+                                   char *reason, size_t reasonlen);
+/* Design value k of the last run (fallback before any run), and the
+ * failure reason of sample i of the last run. */
+double st_uq_design_value(const sidetrack_uq uq, size_t k, double fallback);
+const char *st_uq_reason(const sidetrack_uq uq, size_t i);
+/* Write a JSON document (consumed) atomically, "-": standard output. */
+struct json_t;
+sidetrack_status st_write_json_doc(const char *path, struct json_t *root, char *msg, size_t msglen);
+
 #endif

@@ -69,5 +69,7 @@ int cmd_pareto(int argc, char **argv);
 int cmd_verify(int argc, char **argv);
 int cmd_journal(int argc, char **argv);
 int cmd_keys(int argc, char **argv);
+int cmd_uq(int argc, char **argv);
+int cmd_calibrate(int argc, char **argv);
 
 #endif

@@ -30,6 +30,8 @@ static void usage(FILE *f) {
           "       sidetrack verify RESULT.json [--point I] [--json PATH|-]\n"
           "       sidetrack journal FILE [--csv PATH|-]\n"
           "       sidetrack keys            list every problem-file key, its SI unit and source\n"
+          "       sidetrack uq PROBLEM [--samples N] [...]   (see sidetrack uq --help)\n"
+          "       sidetrack calibrate PROBLEM [--starts N] [...]   (see sidetrack calibrate --help)\n"
           "       sidetrack --version | --help\n"
           "\n"
           "simulate  runs the three milling stages of PROBLEM (an INI problem file), the\n"
@@ -66,9 +68,11 @@ static const struct {
   const char *name;
   int (*fn)(int argc, char **argv);
 } commands[] = {
-    {"simulate", cmd_simulate}, {"optimise", cmd_optimise}, {"optimize", cmd_optimise},
-    {"pareto", cmd_pareto},     {"verify", cmd_verify},     {"journal", cmd_journal},
-    {"keys", cmd_keys},
+    {"simulate", cmd_simulate},   {"optimise", cmd_optimise},
+    {"optimize", cmd_optimise},   {"pareto", cmd_pareto},
+    {"verify", cmd_verify},       {"journal", cmd_journal},
+    {"keys", cmd_keys},           {"uq", cmd_uq},
+    {"calibrate", cmd_calibrate},
 };
 
 int main(int argc, char **argv) {
@@ -89,7 +93,8 @@ int main(int argc, char **argv) {
     if (strcmp(cmd, commands[i].name) == 0) return commands[i].fn(argc - 2, argv + 2);
   char msg[256];
   snprintf(msg, sizeof msg,
-           "%s: unknown command (simulate, optimise, pareto, verify, journal, keys; see sidetrack --help)",
+           "%s: unknown command (simulate, optimise, pareto, verify, journal, keys, uq, calibrate; see "
+           "sidetrack --help)",
            cmd);
   return cli_fail(EXIT_USAGE, msg);
 }

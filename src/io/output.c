@@ -88,12 +88,20 @@ static void build_parameters(jb *b, json_t *root, const sidetrack_params *p) {
   }
 }
 
-/* All named metrics (metrics.c) from a vector in their named units. */
-static void build_metric_values(jb *b, json_t *parent, const char *key, const double *v) {
+/* All named metrics (metrics.c) from a vector in their named units; with a
+ * problem, its metric list (the base metrics, then its statistics). */
+static void build_problem_metric_values(jb *b, json_t *parent, const char *key, const double *v,
+                                        const sidetrack_problem pb) {
   json_t *o = jb_obj(b, parent, key, "");
   char px[64];
   snprintf(px, sizeof px, "%s.", key);
-  for (size_t i = 0; i < sidetrack_metric_count(); i++) jb_real(b, o, px, sidetrack_metric_name(i), v[i]);
+  size_t n = pb ? sidetrack_problem_metric_count(pb) : sidetrack_metric_count();
+  for (size_t i = 0; i < n; i++)
+    jb_real(b, o, px, pb ? sidetrack_problem_metric_name(pb, i) : sidetrack_metric_name(i), v[i]);
+}
+
+static void build_metric_values(jb *b, json_t *parent, const char *key, const double *v) {
+  build_problem_metric_values(b, parent, key, v, NULL);
 }
 
 static void build_metrics(jb *b, json_t *root, const sidetrack_result *r) {
@@ -233,15 +241,23 @@ sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_prob
   jb_int(&b, root, "", "evaluations", (json_int_t)res->evaluations);
   jb_int(&b, root, "", "failed_evaluations", (json_int_t)res->failed_evaluations);
   jb_int(&b, root, "", "seed", (json_int_t)st_opt_seed(opt));
+  if (sidetrack_problem_nuncertain(pb) > 0) { /* a robust optimisation: its sample set */
+    const sidetrack_uq_options *uo = sidetrack_problem_uq_options(pb);
+    static const char *const sname[] = {"sobol", "lhs", "random"};
+    json_t *u = jb_obj(&b, root, "uncertain", "");
+    jb_int(&b, u, "uncertain.", "samples", (json_int_t)uo->samples);
+    jb_str(&b, u, "uncertain.", "sampling", sname[uo->sampling]);
+    jb_int(&b, u, "uncertain.", "seed", (json_int_t)uo->seed);
+  }
   json_t *start = jb_obj(&b, root, "start", "");
   build_design(&b, start, opt, res->ndesign, res->start_design);
   if (res->start_ok)
-    build_metric_values(&b, start, "metrics", res->start_metrics);
+    build_problem_metric_values(&b, start, "metrics", res->start_metrics, pb);
   else if (b.status == SIDETRACK_OK)
     json_object_set_new(start, "metrics", json_null());
   json_t *best = jb_obj(&b, root, "best", "");
   build_design(&b, best, opt, res->ndesign, res->best_design);
-  build_metric_values(&b, best, "metrics", res->best_metrics);
+  build_problem_metric_values(&b, best, "metrics", res->best_metrics, pb);
   json_t *ob = jb_obj(&b, best, "objective", "best.");
   const sidetrack_objective *o = st_opt_objective(opt);
   jb_str(&b, ob, "best.objective.", "name", o->metric);

@@ -109,6 +109,21 @@ struct sidetrack_problem_s {
   size_t nnames, capnames;
   char *path;               /* the problem file as given to load */
   char *name, *description; /* [problem] name, description (stored, unused) */
+  /* [uncertain] (uq.c parses the lines), the problem's metric list (base
+   * metrics, then the statistic metrics objectives and constraints name),
+   * [calibrate] and [parameters] (calibrate.c) */
+  sidetrack_uncertain_var unc[ST_MAX_UNCERTAIN];
+  size_t nunc;
+  const char *unc_file; /* file of the [uncertain] lines */
+  sidetrack_uq_options uqo;
+  char pmetric[ST_MAX_PMETRICS][SIDETRACK_NAME_MAX];
+  size_t npmetric;
+  char *cal_data; /* resolved against the file that names it */
+  const char *cal_file;
+  int cal_line;
+  sidetrack_design_var cal[MAX_DESIGN];
+  const char *cal_at[MAX_DESIGN];
+  size_t ncal;
   char errmsg[ERRLEN];
 };
 
@@ -161,6 +176,7 @@ static char *dupstr(const char *s) {
 
 static void compute_digest(sidetrack_problem pb);
 static void resolve_starts(sidetrack_problem pb);
+static void compute_metrics(sidetrack_problem pb);
 
 static void reset(sidetrack_problem pb) {
   sidetrack_params_preset(&pb->p, "paper");
@@ -172,8 +188,14 @@ static void reset(sidetrack_problem pb) {
   free(pb->path), pb->path = NULL;
   free(pb->name), pb->name = NULL;
   free(pb->description), pb->description = NULL;
+  pb->nunc = pb->ncal = 0;
+  pb->unc_file = pb->cal_file = NULL;
+  pb->cal_line = 0;
+  free(pb->cal_data), pb->cal_data = NULL;
+  sidetrack_uq_options_preset(&pb->uqo, "default");
   pb->errmsg[0] = '\0';
   compute_digest(pb);
+  compute_metrics(pb);
 }
 
 sidetrack_problem sidetrack_problem_create(void) {
@@ -342,6 +364,19 @@ static sidetrack_status optimiser_check(const frame *f, const char *name, const 
                                         size_t keylen, char *why, size_t whylen);
 static sidetrack_status optimiser_apply(sidetrack_problem pb, const char *file, int line, const char *name,
                                         const char *value, char *why, size_t whylen);
+static sidetrack_status uncertain_check(const frame *f, const char *name, const char *value, char *key,
+                                        size_t keylen, char *why, size_t whylen);
+static sidetrack_status uncertain_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                        const char *value, char *why, size_t whylen);
+static void uncertain_clear(sidetrack_problem pb);
+static sidetrack_status calibrate_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                        const char *value, char *why, size_t whylen);
+static sidetrack_status parameters_check(const frame *f, const char *name, const char *value, char *key,
+                                         size_t keylen, char *why, size_t whylen);
+static sidetrack_status parameters_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                         const char *value, char *why, size_t whylen);
+static void parameters_clear(sidetrack_problem pb);
+static const char *const calibrate_keys[] = {"data", NULL};
 
 static const extra_section extra_sections[] = {
     {"problem", problem_keys, NULL, NULL, problem_apply},
@@ -349,6 +384,9 @@ static const extra_section extra_sections[] = {
     {"objective", NULL, objective_check, objective_clear, objective_apply},
     {"constraints", NULL, constraint_check, constraint_clear, constraint_apply},
     {"optimiser", optimiser_keys, optimiser_check, NULL, optimiser_apply},
+    {"uncertain", NULL, uncertain_check, uncertain_clear, uncertain_apply},
+    {"calibrate", calibrate_keys, NULL, NULL, calibrate_apply},
+    {"parameters", NULL, parameters_check, parameters_clear, parameters_apply},
 };
 #define NEXTRA (sizeof extra_sections / sizeof extra_sections[0])
 
@@ -917,8 +955,9 @@ static void design_clear(sidetrack_problem pb) { pb->ndesign = 0; }
 static sidetrack_status parse_objective(const char *name, const char *value, sidetrack_objective *o,
                                         char *why, size_t whylen) {
   memset(o, 0, sizeof *o);
-  if (sidetrack_metric_index(name) < 0) {
+  if (sidetrack_metric_index(name) < 0 && sidetrack_metric_parse(name, NULL, NULL, 0) != SIDETRACK_OK) {
     char hint[400];
+    if (strchr(name, '.')) return sidetrack_metric_parse(name, NULL, why, whylen);
     suggest_metric(name, hint, sizeof hint);
     st_msg(why, whylen, "unknown metric '%s'%s", name, hint);
     return SIDETRACK_EKEY;
@@ -1005,8 +1044,9 @@ static sidetrack_status parse_constraint(const char *name, const char *value, si
     st_msg(why, whylen, "expected METRIC <= BOUND or METRIC >= BOUND");
     return SIDETRACK_ESYNTAX;
   }
-  if (sidetrack_metric_index(metric) < 0) {
+  if (sidetrack_metric_index(metric) < 0 && sidetrack_metric_parse(metric, NULL, NULL, 0) != SIDETRACK_OK) {
     char hint[400];
+    if (strchr(metric, '.')) return sidetrack_metric_parse(metric, NULL, why, whylen);
     suggest_metric(metric, hint, sizeof hint);
     st_msg(why, whylen, "unknown metric '%s'%s", metric, hint);
     return SIDETRACK_EKEY;
@@ -1345,6 +1385,7 @@ sidetrack_status sidetrack_problem_load(sidetrack_problem pb, const char *path) 
   }
   resolve_starts(pb);
   compute_digest(pb);
+  compute_metrics(pb);
   pb->errmsg[0] = '\0';
   return SIDETRACK_OK;
 }
@@ -1416,6 +1457,7 @@ static sidetrack_status validate(sidetrack_problem pb, int study) {
   if (!pb) return SIDETRACK_EINVAL;
   resolve_starts(pb);
   compute_digest(pb);
+  compute_metrics(pb);
   char why[1024] = "";
   sidetrack_status st = sidetrack_params_validate(&pb->p, why, sizeof why);
   if (st == SIDETRACK_OK) {
@@ -1516,10 +1558,14 @@ static void compute_digest(sidetrack_problem pb) {
  * design, starts inside their ranges, a valid model at the start point and
  * at every bound (each variable alone at its bound, the others at their
  * starts). Messages name the [design] line. */
+static sidetrack_status validate_uncertain(sidetrack_problem pb);
+
 static sidetrack_status validate_study(sidetrack_problem pb) {
   char why[1024] = "";
   sidetrack_status st = sidetrack_optimiser_options_validate(&pb->opt, why, sizeof why);
   if (st != SIDETRACK_OK) return seterr(pb, st, pb->path, 0, NULL, "%s", why);
+  st = validate_uncertain(pb);
+  if (st != SIDETRACK_OK) return st;
   if (pb->ndesign == 0) return SIDETRACK_OK;
   const design_meta *m0 = &pb->dmeta[0];
   if (pb->nobj == 0) {
@@ -1615,3 +1661,219 @@ sidetrack_optimiser_options *sidetrack_problem_optimiser_mut(sidetrack_problem p
 }
 
 const char *sidetrack_problem_digest(const sidetrack_problem pb) { return pb ? pb->digest : NULL; }
+
+/* --------------------------------------- [uncertain], [calibrate], metrics */
+
+/* [uncertain]: the options samples, sampling, seed (uq.c) or
+ * KEY = DISTRIBUTION(...) (uq.c parses it); each key once. */
+static int is_uq_option(const char *name) {
+  return strcmp(name, "samples") == 0 || strcmp(name, "sampling") == 0 || strcmp(name, "seed") == 0;
+}
+
+static sidetrack_status uncertain_check(const frame *f, const char *name, const char *value, char *key,
+                                        size_t keylen, char *why, size_t whylen) {
+  (void)key, (void)keylen;
+  sidetrack_status st;
+  if (is_uq_option(name)) {
+    sidetrack_uq_options o;
+    sidetrack_uq_options_preset(&o, "default");
+    st = st_uq_set_option(&o, name, value, why, whylen);
+  } else {
+    sidetrack_uncertain_var u;
+    st = st_parse_uncertain(name, value, &u, why, whylen);
+  }
+  if (st != SIDETRACK_OK) return st;
+  size_t count = 0;
+  for (size_t i = 0; i < f->n; i++) {
+    const entry *e = &f->entries[i];
+    if (!same_section(e, "uncertain")) continue;
+    if (strcmp(e->name, name) == 0) {
+      st_msg(why, whylen, "duplicate key, first set on line %d", e->line);
+      return SIDETRACK_ESYNTAX;
+    }
+    count += !is_uq_option(e->name);
+  }
+  if (!is_uq_option(name) && count >= ST_MAX_UNCERTAIN) {
+    st_msg(why, whylen, "more than %d uncertain keys", ST_MAX_UNCERTAIN);
+    return SIDETRACK_EINVAL;
+  }
+  return SIDETRACK_OK;
+}
+
+static sidetrack_status uncertain_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                        const char *value, char *why, size_t whylen) {
+  if (is_uq_option(name)) return st_uq_set_option(&pb->uqo, name, value, why, whylen);
+  sidetrack_uncertain_var u;
+  sidetrack_status st = st_parse_uncertain(name, value, &u, why, whylen);
+  if (st != SIDETRACK_OK) return st;
+  if (pb->nunc >= ST_MAX_UNCERTAIN) {
+    st_msg(why, whylen, "more than %d uncertain keys", ST_MAX_UNCERTAIN);
+    return SIDETRACK_EINVAL;
+  }
+  u.line = line;
+  pb->unc_file = file;
+  pb->unc[pb->nunc++] = u;
+  return SIDETRACK_OK;
+}
+
+static void uncertain_clear(sidetrack_problem pb) {
+  pb->nunc = 0;
+  sidetrack_uq_options_preset(&pb->uqo, "default");
+}
+
+/* [calibrate] data = FILE.csv, relative to the file that names it. */
+static sidetrack_status calibrate_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                        const char *value, char *why, size_t whylen) {
+  if (strcmp(name, "data") != 0) {
+    st_msg(why, whylen, "unknown key");
+    return SIDETRACK_EKEY;
+  }
+  char v[4096];
+  trim_copy(value, strlen(value), v, sizeof v);
+  if (!v[0]) {
+    st_msg(why, whylen, "empty file name");
+    return SIDETRACK_ESYNTAX;
+  }
+  char *r = resolve_base(file, v);
+  if (!r) {
+    st_msg(why, whylen, "out of memory");
+    return SIDETRACK_ENOMEM;
+  }
+  free(pb->cal_data);
+  pb->cal_data = r;
+  pb->cal_file = file;
+  pb->cal_line = line;
+  return SIDETRACK_OK;
+}
+
+/* [parameters] KEY = LOWER, UPPER [, START]: the syntax of [design]. */
+static sidetrack_status parameters_check(const frame *f, const char *name, const char *value, char *key,
+                                         size_t keylen, char *why, size_t whylen) {
+  (void)key, (void)keylen;
+  design_item d;
+  sidetrack_status st = parse_design(name, value, &d, why, whylen);
+  if (st != SIDETRACK_OK) return st;
+  size_t count = 0;
+  for (size_t i = 0; i < f->n; i++) {
+    const entry *e = &f->entries[i];
+    if (!same_section(e, "parameters")) continue;
+    count++;
+    if (strcmp(e->name, name) == 0) {
+      st_msg(why, whylen, "duplicate parameter, first given on line %d", e->line);
+      return SIDETRACK_ESYNTAX;
+    }
+  }
+  if (count >= MAX_DESIGN) {
+    st_msg(why, whylen, "more than %d parameters", MAX_DESIGN);
+    return SIDETRACK_EINVAL;
+  }
+  return SIDETRACK_OK;
+}
+
+static sidetrack_status parameters_apply(sidetrack_problem pb, const char *file, int line, const char *name,
+                                         const char *value, char *why, size_t whylen) {
+  design_item d;
+  sidetrack_status st = parse_design(name, value, &d, why, whylen);
+  if (st != SIDETRACK_OK) return st;
+  if (pb->ncal >= MAX_DESIGN) {
+    st_msg(why, whylen, "more than %d parameters", MAX_DESIGN);
+    return SIDETRACK_EINVAL;
+  }
+  d.v.line = line;
+  pb->cal_at[pb->ncal] = file;
+  pb->cal[pb->ncal++] = d.v;
+  return SIDETRACK_OK;
+}
+
+static void parameters_clear(sidetrack_problem pb) { pb->ncal = 0; }
+
+static void add_pmetric(sidetrack_problem pb, const char *name) {
+  for (size_t i = 0; i < pb->npmetric; i++)
+    if (strcmp(pb->pmetric[i], name) == 0) return;
+  if (pb->npmetric < ST_MAX_PMETRICS) snprintf(pb->pmetric[pb->npmetric++], SIDETRACK_NAME_MAX, "%s", name);
+}
+
+/* The base metrics, then every statistic metric named by an objective or
+ * a constraint, in that order. */
+static void compute_metrics(sidetrack_problem pb) {
+  pb->npmetric = 0;
+  for (size_t i = 0; i < sidetrack_metric_count(); i++) add_pmetric(pb, sidetrack_metric_name(i));
+  for (size_t i = 0; i < pb->nobj; i++) add_pmetric(pb, pb->obj[i].metric);
+  for (size_t i = 0; i < pb->ncon; i++) add_pmetric(pb, pb->con[i].metric);
+}
+
+static sidetrack_status validate_uncertain(sidetrack_problem pb) {
+  char why[1024] = "", key[2 * MAX_NAME + 2];
+  for (size_t i = 0; i < pb->nobj; i++)
+    if (strchr(pb->obj[i].metric, '.') && pb->nunc == 0) {
+      snprintf(key, sizeof key, "objective.%s", pb->obj[i].metric);
+      return seterr(pb, SIDETRACK_EKEY, pb->obj_at[i].file, pb->obj_at[i].line, key,
+                    "a statistic over samples needs an [uncertain] section");
+    }
+  for (size_t i = 0; i < pb->ncon; i++)
+    if (strchr(pb->con[i].metric, '.') && pb->nunc == 0) {
+      snprintf(key, sizeof key, "constraints.%s", pb->con[i].metric);
+      return seterr(pb, SIDETRACK_EKEY, pb->con_at[i].file, pb->con_at[i].line, key,
+                    "a statistic over samples needs an [uncertain] section");
+    }
+  if (pb->nunc == 0) return SIDETRACK_OK;
+  sidetrack_status st = sidetrack_uq_options_validate(&pb->uqo, why, sizeof why);
+  if (st != SIDETRACK_OK) return seterr(pb, st, pb->unc_file, 0, NULL, "[uncertain]: %s", why);
+  for (size_t i = 0; i < pb->nunc; i++) {
+    snprintf(key, sizeof key, "uncertain.%s", pb->unc[i].key);
+    for (size_t k = 0; k < pb->ndesign; k++)
+      if (strcmp(pb->design[k].key, pb->unc[i].key) == 0)
+        return seterr(pb, SIDETRACK_EINVAL, pb->unc_file, pb->unc[i].line, key,
+                      "is also a design variable (line %d of %s)", pb->design[k].line,
+                      pb->dmeta[k].file ? pb->dmeta[k].file : "?");
+    /* the model must be valid at the distribution's 0.1 % and 99.9 %
+     * quantiles: a sample outside the key's range would fail every design */
+    for (int e = 0; e < 2; e++) {
+      sidetrack_params q = pb->p;
+      double v = sidetrack_uncertain_quantile(&pb->unc[i], e ? 0.999 : 0.001);
+      why[0] = '\0';
+      st = sidetrack_params_set_si(&q, pb->unc[i].key, v);
+      if (st == SIDETRACK_OK) st = sidetrack_params_validate(&q, why, sizeof why);
+      if (st != SIDETRACK_OK)
+        return seterr(pb, st, pb->unc_file, pb->unc[i].line, key,
+                      "its %s quantile %g is not a valid model value: %s", e ? "99.9 %" : "0.1 %", v, why);
+    }
+  }
+  return SIDETRACK_OK;
+}
+
+size_t sidetrack_problem_nuncertain(const sidetrack_problem pb) { return pb ? pb->nunc : 0; }
+
+const sidetrack_uncertain_var *sidetrack_problem_uncertain(const sidetrack_problem pb, size_t i) {
+  return pb && i < pb->nunc ? &pb->unc[i] : NULL;
+}
+
+const sidetrack_uq_options *sidetrack_problem_uq_options(const sidetrack_problem pb) {
+  return pb ? &pb->uqo : NULL;
+}
+
+sidetrack_uq_options *sidetrack_problem_uq_options_mut(sidetrack_problem pb) { return pb ? &pb->uqo : NULL; }
+
+size_t sidetrack_problem_metric_count(const sidetrack_problem pb) {
+  return pb ? pb->npmetric : sidetrack_metric_count();
+}
+
+const char *sidetrack_problem_metric_name(const sidetrack_problem pb, size_t i) {
+  if (!pb) return sidetrack_metric_name(i);
+  return i < pb->npmetric ? pb->pmetric[i] : NULL;
+}
+
+int sidetrack_problem_metric_index(const sidetrack_problem pb, const char *name) {
+  if (!pb || !name) return sidetrack_metric_index(name);
+  for (size_t i = 0; i < pb->npmetric; i++)
+    if (strcmp(pb->pmetric[i], name) == 0) return (int)i;
+  return -1;
+}
+
+const char *sidetrack_problem_calibrate_data(const sidetrack_problem pb) { return pb ? pb->cal_data : NULL; }
+
+size_t sidetrack_problem_ncalibrate(const sidetrack_problem pb) { return pb ? pb->ncal : 0; }
+
+const sidetrack_design_var *sidetrack_problem_calibrate_param(const sidetrack_problem pb, size_t i) {
+  return pb && i < pb->ncal ? &pb->cal[i] : NULL;
+}

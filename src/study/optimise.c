@@ -51,10 +51,17 @@
 
 #define MAXD 32
 #define MAXC 16
-#define MAXM 32
+#define MAXM ST_MAX_PMETRICS
 
 struct sidetrack_opt_s {
   sidetrack_params base;
+  /* the problem's metric list (base metrics, then statistics); with
+   * [uncertain] every design is evaluated on the samples by `robust` (uq.c),
+   * whose batch journals the sample simulations instead of opt's journal */
+  size_t nm;
+  char mnames[MAXM][SIDETRACK_NAME_MAX];
+  sidetrack_uq robust;
+  int robust_journal_set;
   size_t nd, ncon;
   sidetrack_design_var dv[MAXD];
   sidetrack_objective obj;
@@ -146,14 +153,28 @@ sidetrack_status st_evaluate(sidetrack_evaluator_fn fn, void *ud_or_sim, const s
   return st;
 }
 
+static int metric_index(const sidetrack_opt opt, const char *name) {
+  for (size_t i = 0; i < opt->nm; i++)
+    if (strcmp(opt->mnames[i], name) == 0) return (int)i;
+  return -1;
+}
+
 sidetrack_opt sidetrack_opt_create(const sidetrack_problem pb) {
   if (!pb) return NULL;
   sidetrack_opt opt = calloc(1, sizeof *opt);
   if (!opt) return NULL;
   opt->base = *sidetrack_problem_params(pb);
+  opt->nm = sidetrack_problem_metric_count(pb);
+  for (size_t i = 0; i < opt->nm && i < MAXM; i++)
+    snprintf(opt->mnames[i], SIDETRACK_NAME_MAX, "%s", sidetrack_problem_metric_name(pb, i));
+  if (sidetrack_problem_nuncertain(pb) > 0 && !(opt->robust = sidetrack_uq_create(pb))) {
+    free(opt);
+    return NULL;
+  }
   opt->nd = sidetrack_problem_ndesign(pb);
   opt->ncon = sidetrack_problem_nconstraints(pb);
-  if (opt->nd > MAXD || opt->ncon > MAXC || sidetrack_metric_count() > MAXM) {
+  if (opt->nd > MAXD || opt->ncon > MAXC || opt->nm > MAXM) {
+    sidetrack_uq_destroy(opt->robust);
     free(opt);
     return NULL;
   }
@@ -161,7 +182,7 @@ sidetrack_opt sidetrack_opt_create(const sidetrack_problem pb) {
   for (size_t i = 0; i < opt->ncon; i++) opt->con[i] = *sidetrack_problem_constraint(pb, i);
   if (sidetrack_problem_nobjectives(pb) > 0) opt->obj = *sidetrack_problem_objective(pb, 0);
   opt->nterms = 1;
-  opt->term_metric[0] = sidetrack_metric_index(opt->obj.metric);
+  opt->term_metric[0] = metric_index(opt, opt->obj.metric);
   opt->term_w[0] = opt->term_scale[0] = 1.0;
   opt->o = *sidetrack_problem_optimiser(pb);
   snprintf(opt->algorithm, sizeof opt->algorithm, "%s", opt->o.algorithm);
@@ -174,6 +195,7 @@ sidetrack_opt sidetrack_opt_create(const sidetrack_problem pb) {
 void sidetrack_opt_destroy(sidetrack_opt opt) {
   if (!opt) return;
   if (!opt->borrowed_journal) sidetrack_journal_close(opt->journal);
+  sidetrack_uq_destroy(opt->robust);
   pthread_mutex_destroy(&opt->lock);
   free(opt);
 }
@@ -227,6 +249,7 @@ sidetrack_status sidetrack_opt_set_evaluator(sidetrack_opt opt, sidetrack_evalua
   if (!opt) return SIDETRACK_EINVAL;
   opt->eval = fn;
   opt->eval_ud = ud;
+  if (opt->robust) sidetrack_uq_set_evaluator(opt->robust, fn, ud);
   return SIDETRACK_OK;
 }
 
@@ -239,6 +262,7 @@ sidetrack_status sidetrack_opt_set_progress(sidetrack_opt opt, sidetrack_progres
 
 void sidetrack_opt_stop(sidetrack_opt opt) {
   if (opt) opt->stop = 1;
+  if (opt) sidetrack_uq_stop(opt->robust);
 }
 
 /* ---- one evaluation */
@@ -278,7 +302,7 @@ static int must_stop(const start_ctx *sc) { return sc->opt->stop || sc->opt->too
 /* Evaluate the design of u; fills the NLopt view (minimised f, scaled c). */
 static void evaluate(start_ctx *sc, const double *u) {
   sidetrack_opt opt = sc->opt;
-  size_t nm = sidetrack_metric_count();
+  size_t nm = opt->nm;
   double x[MAXD], m[MAXM], cv[MAXC];
   char reason[512] = "";
   long steps = 0, rhs = 0;
@@ -297,7 +321,9 @@ static void evaluate(start_ctx *sc, const double *u) {
     for (size_t i = 0; i < opt->nd && st == SIDETRACK_OK; i++)
       st = sidetrack_params_set_si(&p, opt->dv[i].key, x[i]);
     double t0 = st_now();
-    if (st == SIDETRACK_OK) {
+    if (st == SIDETRACK_OK && opt->robust) {
+      st = st_uq_eval_design(opt->robust, x, m, &cached, reason, sizeof reason);
+    } else if (st == SIDETRACK_OK) {
       st = sidetrack_params_validate(&p, reason, sizeof reason);
       if (st == SIDETRACK_OK)
         st = st_evaluate(opt->eval, opt->eval ? opt->eval_ud : (void *)sc->sim, &p, m, &steps, &rhs, reason,
@@ -315,8 +341,8 @@ static void evaluate(start_ctx *sc, const double *u) {
   /* constraint values are metrics: recomputed from the metrics even on a
    * journal hit (constraints may have changed since it was written) */
   for (size_t c = 0; c < opt->ncon; c++)
-    cv[c] = es == SIDETRACK_EVAL_OK ? m[sidetrack_metric_index(opt->con[c].metric)] : NAN;
-  int oi = sidetrack_metric_index(opt->obj.metric);
+    cv[c] = es == SIDETRACK_EVAL_OK ? m[metric_index(opt, opt->con[c].metric)] : NAN;
+  int oi = metric_index(opt, opt->obj.metric);
   double objective = es == SIDETRACK_EVAL_OK ? m[oi] : NAN;
   double fmin_sense = opt->obj.sense == SIDETRACK_MAXIMIZE ? -objective : objective;
   if (opt->nterms > 1 || opt->term_w[0] != 1.0 || opt->term_scale[0] != 1.0) {
@@ -585,7 +611,7 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
     st_msg(opt->err, sizeof opt->err, "the problem has no [design] variables");
     return SIDETRACK_EINVAL;
   }
-  if (sidetrack_metric_index(opt->obj.metric) < 0) {
+  if (metric_index(opt, opt->obj.metric) < 0) {
     st_msg(opt->err, sizeof opt->err, "the problem has no [objective]");
     return SIDETRACK_EINVAL;
   }
@@ -595,7 +621,15 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
   opt->have_best = opt->start_ok = opt->too_many_failures = opt->journal_failed = 0;
   opt->stop = 0;
   double t0 = st_now();
-  if (opt->journal_path[0] && !opt->borrowed_journal) {
+  if (opt->robust) {
+    /* the samples' simulations are journaled by the uq batch (set once:
+     * the batch keeps its journal open until the handle goes) */
+    if (opt->journal_path[0] && !opt->robust_journal_set) {
+      sidetrack_uq_set_journal(opt->robust, opt->journal_path, opt->resume);
+      opt->robust_journal_set = 1;
+    }
+    sidetrack_uq_set_jobs(opt->robust, opt->threads);
+  } else if (opt->journal_path[0] && !opt->borrowed_journal) {
     const char *keys[MAXD];
     for (size_t i = 0; i < opt->nd; i++) keys[i] = opt->dv[i].key;
     sidetrack_journal_close(opt->journal);
@@ -686,7 +720,7 @@ sidetrack_status st_opt_set_terms(sidetrack_opt opt, int n, const int *metric, c
 sidetrack_status st_opt_set_objective(sidetrack_opt opt, const sidetrack_objective *o) {
   opt->obj = *o;
   opt->nterms = 1;
-  opt->term_metric[0] = sidetrack_metric_index(o->metric);
+  opt->term_metric[0] = metric_index(opt, o->metric);
   opt->term_w[0] = opt->term_scale[0] = 1.0;
   return opt->term_metric[0] < 0 ? SIDETRACK_EINVAL : SIDETRACK_OK;
 }

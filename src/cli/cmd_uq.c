@@ -1,0 +1,319 @@
+/*
+ * cmd_uq.c -- `sidetrack uq`: propagate the [uncertain] distributions of a
+ * problem at one design (the model values after --set) and report the
+ * statistics of every metric.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "cli.h"
+
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+static const char uq_usage[] =
+    "usage: sidetrack uq PROBLEM [--samples N] [--sampling sobol|lhs|random] [--seed S]\n"
+    "                    [--set KEY=VALUE]... [--jobs N] [--journal FILE] [--resume]\n"
+    "                    [--json PATH|-] [--plot DIR] [--quiet]\n"
+    "\n"
+    "Evaluates PROBLEM at one design -- its model values, the [design] keys\n"
+    "included, after --set -- on the sample set of its [uncertain] section (plus\n"
+    "the nominal model) and prints the statistics of every metric. The samples'\n"
+    "simulations go to an SQLite journal shared with robust `optimise` runs of the\n"
+    "same problem (default NAME.journal.sqlite next to --json or in the working\n"
+    "directory); under mpirun the samples are spread over the ranks.\n"
+    "  --samples N      sample count (default: the problem's samples, 32)\n"
+    "  --sampling S     sobol (default), lhs or random\n"
+    "  --seed S         seed of the sample set (default: the problem's seed, 1)\n"
+    "  --jobs N         threads (default: one per core)\n"
+    "  --journal FILE   journal path; --resume answers journaled samples from it\n"
+    "  --json PATH|-    write the statistics and every sample as JSON\n"
+    "  --plot DIR       histogram and empirical CDF of every metric (PNG, SVG)\n"
+    "  --quiet          no progress line\n"
+    "exit status: 0 ok, 1 the nominal model or every sample failed, 2 bad input,\n"
+    "             130 interrupted\n";
+
+static sidetrack_uq g_uq;
+
+static void on_sigint(int sig) {
+  (void)sig;
+  sidetrack_uq_stop(g_uq);
+}
+
+static int parse_count(const char *opt, const char *v, unsigned long long max, int zero_ok,
+                       unsigned long long *out) {
+  char *end = NULL;
+  errno = 0;
+  unsigned long long n = strtoull(v, &end, 10);
+  if (!*v || *end || errno || v[0] == '-' || v[0] == '+' || (!zero_ok && n == 0) || n > max) {
+    char msg[256];
+    snprintf(msg, sizeof msg, "%s %s: expected a whole number in %d..%llu", opt, v, zero_ok ? 0 : 1, max);
+    cli_fail(EXIT_USAGE, msg);
+    return -1;
+  }
+  *out = n;
+  return 0;
+}
+
+static int st_cli_sampling(const char *name, sidetrack_sampling *out) {
+  if (strcmp(name, "sobol") == 0)
+    *out = SIDETRACK_SAMPLING_SOBOL;
+  else if (strcmp(name, "lhs") == 0)
+    *out = SIDETRACK_SAMPLING_LHS;
+  else if (strcmp(name, "random") == 0)
+    *out = SIDETRACK_SAMPLING_RANDOM;
+  else
+    return -1;
+  return 0;
+}
+
+static const char *const stat_cols[] = {"mean", "std", "min", "p05", "p50", "p95", "max"};
+#define NCOLS (sizeof stat_cols / sizeof stat_cols[0])
+
+static void print_summary(FILE *f, const sidetrack_problem pb, const sidetrack_uq uq,
+                          const sidetrack_uq_result *r, const char *journal) {
+  static const char *const sname[] = {"sobol", "lhs", "random"};
+  const sidetrack_uq_options *o = sidetrack_uq_options_of(uq);
+  fprintf(f, "\nsidetrack uq %s: %zu %s samples (seed %lu) of", sidetrack_problem_path(pb), r->nsamples,
+          sname[o->sampling], o->seed);
+  for (size_t k = 0; k < r->nuncertain; k++)
+    fprintf(f, " %s", sidetrack_uq_key(uq, sidetrack_uq_nkeys(uq) - r->nuncertain + k));
+  fprintf(f, "\n  %-20s %12s", "metric", "nominal");
+  for (size_t c = 0; c < NCOLS; c++) fprintf(f, " %12s", stat_cols[c]);
+  fputc('\n', f);
+  for (size_t m = 0; m < r->nmetrics; m++) {
+    fprintf(f, "  %-20s %12.6g", sidetrack_metric_name(m), r->nominal_ok ? r->nominal[m] : NAN);
+    for (size_t c = 0; c < NCOLS; c++) {
+      double v = NAN;
+      sidetrack_uq_stat(r, m, stat_cols[c], &v);
+      fprintf(f, " %12.6g", v);
+    }
+    fputc('\n', f);
+  }
+  size_t nc = sidetrack_problem_nconstraints(pb);
+  if (nc > 0) {
+    fprintf(f, "\n  %-26s %4s %10s %14s %s\n", "constraint", "", "bound", "value", "ok   samples violating");
+    for (size_t i = 0; i < nc; i++) {
+      const sidetrack_constraint *c = sidetrack_problem_constraint(pb, i);
+      int base = -1;
+      sidetrack_metric_parse(c->metric, &base, NULL, 0);
+      const char *dot = strchr(c->metric, '.');
+      double v = NAN;
+      if (dot)
+        sidetrack_uq_stat(r, (size_t)base, dot + 1, &v);
+      else if (r->nominal_ok)
+        v = r->nominal[base];
+      long viol = 0, nok = 0;
+      for (size_t s = 0; s < r->nsamples; s++) {
+        if (r->status[s] != SIDETRACK_EVAL_OK) continue;
+        double x = r->metrics[s * r->nmetrics + (size_t)base];
+        nok++;
+        viol += c->op == SIDETRACK_LE ? x > c->bound : x < c->bound;
+      }
+      int ok = c->op == SIDETRACK_LE ? v <= c->bound : v >= c->bound;
+      fprintf(f, "  %-26s %4s %10.6g %14.8g %-4s %ld of %ld (%s)\n", c->metric,
+              c->op == SIDETRACK_LE ? "<=" : ">=", c->bound, v, ok ? "yes" : "NO", viol, nok,
+              dot ? "of the base metric" : "nominal value shown");
+    }
+  }
+  fprintf(f, "\n  %ld evaluations (%ld from the journal, %ld failed; %ld failed samples), %.2f s\n",
+          r->evaluations, r->cached_evaluations, r->failed_evaluations, r->failed_samples, r->wall_s);
+  fprintf(f, "  journal %s\n", journal);
+}
+
+int cmd_uq(int argc, char **argv) {
+  static const struct option longopts[] = {
+      {"samples", required_argument, NULL, 'n'}, {"sampling", required_argument, NULL, 'S'},
+      {"seed", required_argument, NULL, 's'},    {"set", required_argument, NULL, 'x'},
+      {"jobs", required_argument, NULL, 'j'},    {"journal", required_argument, NULL, 'J'},
+      {"resume", no_argument, NULL, 'r'},        {"json", required_argument, NULL, 'o'},
+      {"plot", required_argument, NULL, 'p'},    {"quiet", no_argument, NULL, 'q'},
+      {"help", no_argument, NULL, 'h'},          {NULL, 0, NULL, 0}};
+  const char *json = NULL, *journal = NULL, *plot = NULL, *sampling = NULL;
+  unsigned long long samples = 0, seed = 0, jobs = 0;
+  int have_seed = 0, resume = 0, quiet = 0;
+  char msg[2048];
+  /* getopt_long permutes a copy: PROBLEM may come anywhere */
+  char **args = calloc((size_t)argc + 2, sizeof *args);
+  if (!args) return cli_fail(EXIT_FAIL, "out of memory");
+  args[0] = "uq";
+  for (int i = 0; i < argc; i++) args[i + 1] = argv[i];
+  int nargs = argc + 1, c;
+  optind = 1;
+  opterr = 0;
+  while ((c = getopt_long(nargs, args, ":", longopts, NULL)) != -1) {
+    switch (c) {
+      case 'n':
+        if (parse_count("--samples", optarg, 100000, 0, &samples)) goto usage_fail;
+        break;
+      case 'S':
+        sampling = optarg;
+        break;
+      case 's':
+        if (parse_count("--seed", optarg, 4294967295ULL, 1, &seed)) goto usage_fail;
+        have_seed = 1;
+        break;
+      case 'x':
+        break; /* applied by load_problem */
+      case 'j':
+        if (parse_count("--jobs", optarg, 1024, 0, &jobs)) goto usage_fail;
+        break;
+      case 'J':
+        journal = optarg;
+        break;
+      case 'r':
+        resume = 1;
+        break;
+      case 'o':
+        json = optarg;
+        break;
+      case 'p':
+        plot = optarg;
+        break;
+      case 'q':
+        quiet = 1;
+        break;
+      case 'h':
+        fputs(uq_usage, stdout);
+        free(args);
+        return 0;
+      case ':':
+        snprintf(msg, sizeof msg, "%s: missing argument (see sidetrack uq --help)", args[optind - 1]);
+        free(args);
+        return cli_fail(EXIT_USAGE, msg);
+      default:
+        snprintf(msg, sizeof msg, "%s: unknown option (see sidetrack uq --help)", args[optind - 1]);
+        free(args);
+        return cli_fail(EXIT_USAGE, msg);
+    }
+  }
+  if (optind >= nargs) {
+    free(args);
+    return cli_fail(EXIT_USAGE, "uq: missing PROBLEM file (see sidetrack uq --help)");
+  }
+  if (optind + 1 < nargs) {
+    snprintf(msg, sizeof msg, "%s: unexpected argument, PROBLEM is already %s", args[optind + 1],
+             args[optind]);
+    free(args);
+    return cli_fail(EXIT_USAGE, msg);
+  }
+  const char *problem = args[optind];
+  free(args);
+  args = NULL;
+
+  int rank = 0, nranks = 1;
+  sidetrack_problem pb = sidetrack_problem_create();
+  sidetrack_uq uq = NULL;
+  int code = load_problem(pb, problem, argc, argv, 1);
+  if (code) goto done;
+  if (sidetrack_problem_nuncertain(pb) == 0) {
+    snprintf(msg, sizeof msg, "%s: no [uncertain] section: nothing to propagate", problem);
+    code = cli_fail(EXIT_USAGE, msg);
+    goto done;
+  }
+  sidetrack_uq_options uo = *sidetrack_problem_uq_options(pb);
+  if (samples) uo.samples = (long)samples;
+  if (have_seed) uo.seed = (unsigned long)seed;
+  if (sampling) {
+    char why[256];
+    if (st_cli_sampling(sampling, &uo.sampling) != 0) {
+      snprintf(why, sizeof why, "--sampling %s: not sobol, lhs or random", sampling);
+      code = cli_fail(EXIT_USAGE, why);
+      goto done;
+    }
+  }
+  if (sidetrack_uq_options_validate(&uo, msg, sizeof msg) != SIDETRACK_OK) {
+    code = cli_fail(EXIT_USAGE, msg);
+    goto done;
+  }
+  char jpath[4096], myjournal[4200];
+  if (journal)
+    snprintf(jpath, sizeof jpath, "%s", journal);
+  else
+    default_journal(problem, json, jpath, sizeof jpath);
+  if ((json && probe_file(json, msg, sizeof msg) != 0) || (plot && probe_dir(plot, msg, sizeof msg) != 0)) {
+    code = cli_fail(EXIT_USAGE, msg);
+    goto done;
+  }
+  uq = sidetrack_uq_create(pb);
+  if (!uq || sidetrack_uq_set_options(uq, &uo) != SIDETRACK_OK) {
+    snprintf(msg, sizeof msg, "%s: %s", problem, uq ? sidetrack_uq_errmsg(uq) : "cannot create the uq study");
+    code = cli_fail(EXIT_USAGE, msg);
+    goto done;
+  }
+  cli_mpi_begin(&rank, &nranks);
+  cli_rank_journal(jpath, rank, myjournal, sizeof myjournal);
+  sidetrack_uq_set_jobs(uq, (int)jobs);
+  sidetrack_uq_set_journal(uq, myjournal, resume);
+  if (nranks > 1) sidetrack_uq_set_ranks(uq, rank, nranks, cli_mpi_allgather, NULL);
+  progress_state ps = {isatty(2) && !quiet && rank == 0, {0, 0}, ""};
+  clock_gettime(CLOCK_MONOTONIC, &ps.t0);
+  sidetrack_uq_set_progress(uq, on_progress, &ps);
+  g_uq = uq;
+  struct sigaction sa, old;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_sigint;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &old);
+  sidetrack_uq_result res;
+  sidetrack_status st = sidetrack_uq_run(uq, NULL, &res);
+  sigaction(SIGINT, &old, NULL);
+  g_uq = NULL;
+  if (ps.live) fputc('\n', stderr);
+  if (cli_mpi_any(st != SIDETRACK_OK)) {
+    snprintf(msg, sizeof msg, "%s: %s", problem,
+             st != SIDETRACK_OK ? sidetrack_uq_errmsg(uq) : "another rank failed");
+    code = cli_fail(st == SIDETRACK_EIO || st == SIDETRACK_EINVAL ? EXIT_USAGE : EXIT_FAIL, msg);
+    goto done;
+  }
+  if (res.stopped) {
+    code = cli_fail(130, "interrupted: the journal keeps every finished sample; rerun with --resume");
+    goto done;
+  }
+  if (rank == 0) {
+    int json_stdout = json && strcmp(json, "-") == 0;
+    if (json && sidetrack_write_uq_json(json, pb, uq, &res, msg, sizeof msg) != SIDETRACK_OK) {
+      code = cli_fail(EXIT_USAGE, msg);
+      goto done;
+    }
+    if (plot && sidetrack_write_uq_plots(plot, pb, &res, msg, sizeof msg) != SIDETRACK_OK) {
+      code = cli_fail(EXIT_USAGE, msg);
+      goto done;
+    }
+    print_summary(json_stdout ? stderr : stdout, pb, uq, &res, jpath);
+    if (!res.nominal_ok || res.failed_samples == (long)res.nsamples)
+      code = cli_fail(EXIT_FAIL, !res.nominal_ok ? "the nominal model failed" : "every sample failed");
+    else if (res.failed_samples > 0)
+      fprintf(stderr, "sidetrack: warning: %ld of %zu samples failed (statistics are over the others)\n",
+              res.failed_samples, res.nsamples);
+  }
+  if (nranks > 1) {
+    /* every rank closes its journal (destroy), then rank 0 merges them */
+    char keys[128][SIDETRACK_NAME_MAX], digest[17];
+    const char *kp[128];
+    size_t nk = sidetrack_uq_nkeys(uq);
+    for (size_t k = 0; k < nk && k < 128; k++) {
+      snprintf(keys[k], sizeof keys[k], "%s", sidetrack_uq_key(uq, k));
+      kp[k] = keys[k];
+    }
+    snprintf(digest, sizeof digest, "%s", sidetrack_uq_digest(uq));
+    sidetrack_uq_destroy(uq);
+    uq = NULL;
+    cli_mpi_any(0);
+    if (rank == 0 && cli_merge_rank_journals(jpath, nranks, digest, nk, kp, msg, sizeof msg) != 0)
+      code = cli_fail(EXIT_USAGE, msg);
+  }
+done:
+  sidetrack_uq_destroy(uq);
+  sidetrack_problem_destroy(pb);
+  cli_mpi_end();
+  return code;
+usage_fail:
+  free(args);
+  return EXIT_USAGE;
+}

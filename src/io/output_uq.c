@@ -1,0 +1,142 @@
+/*
+ * output_uq.c -- the JSON of `uq` (and of `calibrate`, calibrate.c builds
+ * its own document and writes it with st_write_json_doc).
+ *
+ * uq: {"problem", "samples", "sampling", "seed", "design": {KEY: SI},
+ *      "nominal": {METRIC: value}, "statistics": {METRIC: {"mean", "std",
+ *      "min", "max", "p05", "p10", "p50", "p90", "p95", "mean_conf95":
+ *      [lo, hi]}}, "failed_samples", "evaluations", "cached_evaluations",
+ *      "journal_digest", "points": [{"parameters": {KEY: SI}, "metrics":
+ *      {METRIC: value} | null, "status": "ok" | "failed", "reason"}]}
+ * Statistics are over the successful samples; mean_conf95 is mean +-
+ * t(0.975, n-1) s / sqrt(n) (the i.i.d. interval, conservative for Sobol'
+ * and LHS points). Written atomically (temporary file, rename) or to
+ * standard output for "-".
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "internal.h"
+
+#include <gsl/gsl_cdf.h>
+#include <jansson.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* A finite number, or null (JSON has no NaN). */
+static json_t *num(double v) { return isfinite(v) ? json_real(v) : json_null(); }
+
+sidetrack_status st_write_json_doc(const char *path, json_t *root, char *msg, size_t msglen) {
+  if (!root) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
+  char *text = json_dumps(root, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
+  json_decref(root);
+  if (!text) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
+  sidetrack_status st = st_write_text(path, text, msg, msglen);
+  free(text);
+  return st;
+}
+
+static const char *const report_stats[] = {"mean", "std", "min", "max", "p05", "p10", "p50", "p90", "p95"};
+#define NREPORT (sizeof report_stats / sizeof report_stats[0])
+
+sidetrack_status sidetrack_write_uq_json(const char *path, const sidetrack_problem pb, const sidetrack_uq uq,
+                                         const sidetrack_uq_result *res, char *msg, size_t msglen) {
+  if (!path || !*path || !pb || !uq || !res) {
+    st_msg(msg, msglen, "write_uq_json: missing argument");
+    return SIDETRACK_EINVAL;
+  }
+  static const char *const sname[] = {"sobol", "lhs", "random"};
+  const sidetrack_uq_options *o = sidetrack_uq_options_of(uq);
+  size_t nm = res->nmetrics, nd = sidetrack_uq_nkeys(uq) - res->nuncertain;
+  json_t *root = json_object(), *design = json_object(), *nominal = json_object(), *stats = json_object(),
+         *points = json_array();
+  int bad = !root || !design || !nominal || !stats || !points;
+  if (!bad) {
+    bad |= json_object_set_new(root, "problem", json_string(sidetrack_problem_path(pb))) != 0;
+    bad |= json_object_set_new(root, "samples", json_integer((json_int_t)res->nsamples)) != 0;
+    bad |= json_object_set_new(root, "sampling", json_string(sname[o->sampling])) != 0;
+    bad |= json_object_set_new(root, "seed", json_integer((json_int_t)o->seed)) != 0;
+    json_t *unc = json_array();
+    for (size_t k = 0; unc && k < res->nuncertain; k++)
+      json_array_append_new(unc, json_string(sidetrack_uq_key(uq, nd + k)));
+    bad |= json_object_set_new(root, "uncertain", unc) != 0;
+  }
+  /* the design of the last run (the caller's, or the model values) */
+  const sidetrack_params *p = sidetrack_problem_params(pb);
+  for (size_t k = 0; !bad && k < nd; k++) {
+    double v = NAN;
+    sidetrack_params_get(p, sidetrack_uq_key(uq, k), &v);
+    bad |= json_object_set_new(design, sidetrack_uq_key(uq, k), num(st_uq_design_value(uq, k, v))) != 0;
+  }
+  if (!bad) {
+    bad |= json_object_set_new(root, "design", design) != 0;
+    design = NULL;
+    bad |= json_object_set_new(root, "nominal", res->nominal_ok ? nominal : json_null()) != 0;
+    if (!res->nominal_ok) json_decref(nominal);
+    nominal = NULL;
+  }
+  for (size_t m = 0; !bad && m < nm; m++) {
+    if (res->nominal_ok) {
+      json_t *nom = json_object_get(root, "nominal");
+      bad |= json_object_set_new(nom, sidetrack_metric_name(m), num(res->nominal[m])) != 0;
+    }
+    json_t *s = json_object();
+    for (size_t k = 0; s && k < NREPORT; k++) {
+      double v = NAN;
+      sidetrack_uq_stat(res, m, report_stats[k], &v);
+      json_object_set_new(s, report_stats[k], num(v));
+    }
+    double mean = NAN, sd = NAN;
+    sidetrack_uq_stat(res, m, "mean", &mean);
+    sidetrack_uq_stat(res, m, "std", &sd);
+    size_t nok = res->nsamples - (size_t)res->failed_samples;
+    double half = nok > 1 ? gsl_cdf_tdist_Pinv(0.975, (double)(nok - 1)) * sd / sqrt((double)nok) : NAN;
+    json_t *ci = json_array();
+    if (ci) json_array_append_new(ci, num(mean - half)), json_array_append_new(ci, num(mean + half));
+    if (s && ci) json_object_set_new(s, "mean_conf95", ci);
+    bad |= !s || !ci || json_object_set_new(stats, sidetrack_metric_name(m), s) != 0;
+  }
+  if (!bad) {
+    bad |= json_object_set_new(root, "statistics", stats) != 0;
+    stats = NULL;
+    bad |= json_object_set_new(root, "failed_samples", json_integer((json_int_t)res->failed_samples)) != 0;
+    bad |= json_object_set_new(root, "evaluations", json_integer((json_int_t)res->evaluations)) != 0;
+    bad |= json_object_set_new(root, "cached_evaluations",
+                               json_integer((json_int_t)res->cached_evaluations)) != 0;
+    bad |= json_object_set_new(root, "journal_digest", json_string(sidetrack_uq_digest(uq))) != 0;
+  }
+  for (size_t i = 0; !bad && i < res->nsamples; i++) {
+    json_t *pt = json_object(), *par = json_object(), *met = NULL;
+    bad |= !pt || !par || json_array_append_new(points, pt) != 0;
+    if (bad) {
+      json_decref(par);
+      break;
+    }
+    for (size_t k = 0; k < res->nuncertain; k++)
+      json_object_set_new(par, sidetrack_uq_key(uq, nd + k), num(res->samples[i * res->nuncertain + k]));
+    json_object_set_new(pt, "parameters", par);
+    int ok = res->status[i] == SIDETRACK_EVAL_OK;
+    if (ok && (met = json_object()) != NULL)
+      for (size_t m = 0; m < nm; m++)
+        json_object_set_new(met, sidetrack_metric_name(m), num(res->metrics[i * nm + m]));
+    json_object_set_new(pt, "metrics", ok && met ? met : json_null());
+    json_object_set_new(pt, "status", json_string(ok ? "ok" : "failed"));
+    json_object_set_new(pt, "reason", json_string(ok ? "" : st_uq_reason(uq, i)));
+  }
+  if (!bad) {
+    bad |= json_object_set_new(root, "points", points) != 0;
+    points = NULL;
+  }
+  json_decref(design), json_decref(nominal), json_decref(stats), json_decref(points);
+  if (bad) {
+    json_decref(root);
+    st_msg(msg, msglen, "%s: out of memory building the JSON", path);
+    return SIDETRACK_ENOMEM;
+  }
+  return st_write_json_doc(path, root, msg, msglen);
+}

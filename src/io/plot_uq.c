@@ -1,0 +1,7 @@
+#include "internal.h"
+sidetrack_status sidetrack_write_uq_plots(const char *dir, const sidetrack_problem pb,
+                                          const sidetrack_uq_result *res, char *msg, size_t msglen) {
+  (void)dir, (void)pb, (void)res;
+  st_msg(msg, msglen, "uq plots: not built yet");
+  return SIDETRACK_EINVAL;
+}
