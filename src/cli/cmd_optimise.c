@@ -24,7 +24,7 @@ static void on_sigint(int sig) {
 static void print_opt_summary(FILE *f, const sidetrack_problem pb, const sidetrack_opt_result *r,
                               const char *algorithm, const char *journal) {
   const sidetrack_objective *ob = sidetrack_problem_objective(pb, 0);
-  int oi = sidetrack_metric_index(ob->metric);
+  int oi = sidetrack_problem_metric_index(pb, ob->metric);
   fprintf(f, "\nsidetrack optimise %s: %s, %s %s\n", sidetrack_problem_path(pb), algorithm,
           ob->sense == SIDETRACK_MAXIMIZE ? "maximise" : "minimise", ob->metric);
   if (r->best_id == 0) {
