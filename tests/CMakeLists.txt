@@ -24,6 +24,7 @@ sidetrack_test(test_optimise)
 sidetrack_test(test_pareto)
 sidetrack_test(test_verify)
 sidetrack_test(test_batch)
+sidetrack_test(test_uq)
 
 # Command-line behaviour: exit statuses, messages, no partial output.
 add_test(NAME cli_errors
