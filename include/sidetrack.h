@@ -787,6 +787,80 @@ const char *sidetrack_problem_calibrate_data(const sidetrack_problem pb);
 size_t sidetrack_problem_ncalibrate(const sidetrack_problem pb);
 const sidetrack_design_var *sidetrack_problem_calibrate_param(const sidetrack_problem pb, size_t i);
 
+/* A calibration: weighted nonlinear least squares of the [parameters] to
+ * the measurements of the [calibrate] data file (README "calibrate").
+ * Each CSV row is one job: condition columns are model keys (values in
+ * the key's unit syntax, a bare number SI; an empty cell keeps the model
+ * value), measured columns are metric names in the metric's unit, an
+ * optional METRIC.sigma column is the standard deviation of that
+ * measurement (else each metric's residuals are scaled by the RMS of its
+ * measured values); an empty measured cell is "not measured". The
+ * residual of a measurement is (predicted - measured) / sigma. */
+typedef struct sidetrack_cal_s *sidetrack_cal;
+
+typedef struct {
+  char key[SIDETRACK_NAME_MAX];
+  double value, start; /* SI */
+  double lower, upper; /* SI bounds */
+  double std_error;    /* INFINITY when not identifiable */
+  double ci95[2];      /* value -+ t(0.975, dof) std_error */
+  int at_bound;        /* within 1e-3 of the range of a bound */
+  int identifiable;    /* its Jacobian column is independent of the others */
+} sidetrack_cal_param;
+
+typedef struct {
+  int row; /* line of the CSV file */
+  char metric[SIDETRACK_NAME_MAX];
+  double measured, predicted, sigma, normalised;
+} sidetrack_cal_residual;
+
+typedef struct {
+  const char *status; /* "converged", "max_iterations", "simulation_failed", "interrupted" */
+  int converged, stopped;
+  long evaluations, cached_evaluations, failed_evaluations;
+  int iterations, starts, best_start;
+  size_t nparams;
+  const sidetrack_cal_param *params;
+  const double *correlation; /* nparams x nparams, NaN for unidentifiable rows */
+  size_t nresiduals;
+  const sidetrack_cal_residual *residuals;
+  double chi2;
+  long dof;
+  double reduced_chi2;
+  int sigmas_given;        /* every measurement had its METRIC.sigma */
+  double condition_number; /* of the column-scaled J^T J */
+  int identifiable;        /* no warning below */
+  char warnings[2048];     /* one per line */
+  double fd_step;          /* relative finite-difference step (of each range) */
+  double wall_s;
+} sidetrack_cal_result;
+
+/* Read the problem's [calibrate] data and [parameters]; bad input returns
+ * an error status with "FILE:LINE: COLUMN: reason" in msg and *out NULL. */
+sidetrack_status sidetrack_cal_create(sidetrack_cal *out, const sidetrack_problem pb, char *msg,
+                                      size_t msglen);
+void sidetrack_cal_destroy(sidetrack_cal cal);
+sidetrack_status sidetrack_cal_set_jobs(sidetrack_cal cal, int jobs);
+sidetrack_status sidetrack_cal_set_journal(sidetrack_cal cal, const char *path, int resume);
+sidetrack_status sidetrack_cal_set_evaluator(sidetrack_cal cal, sidetrack_evaluator_fn fn, void *ud);
+sidetrack_status sidetrack_cal_set_progress(sidetrack_cal cal, sidetrack_progress_fn fn, void *ud);
+sidetrack_status sidetrack_cal_set_ranks(sidetrack_cal cal, int rank, int nranks,
+                                         sidetrack_allgather_fn gather, void *ud);
+/* Starts (1: the START values; more: seeded uniform points in the box). */
+sidetrack_status sidetrack_cal_set_starts(sidetrack_cal cal, int starts, unsigned long seed);
+/* Fit. The result's arrays belong to cal, valid until the next run. */
+sidetrack_status sidetrack_cal_run(sidetrack_cal cal, sidetrack_cal_result *res);
+void sidetrack_cal_stop(sidetrack_cal cal);
+const char *sidetrack_cal_digest(const sidetrack_cal cal);
+size_t sidetrack_cal_nkeys(const sidetrack_cal cal);
+const char *sidetrack_cal_key(const sidetrack_cal cal, size_t i);
+const char *sidetrack_cal_errmsg(const sidetrack_cal cal);
+sidetrack_status sidetrack_write_cal_json(const char *path, const sidetrack_problem pb,
+                                          const sidetrack_cal_result *res, char *msg, size_t msglen);
+/* Measured against predicted, one panel per metric (PNG and SVG in dir). */
+sidetrack_status sidetrack_write_cal_plot(const char *dir, const sidetrack_cal_result *res, char *msg,
+                                          size_t msglen);
+
 #ifdef __cplusplus
 }
 #endif

@@ -25,6 +25,8 @@ sidetrack_test(test_pareto)
 sidetrack_test(test_verify)
 sidetrack_test(test_batch)
 sidetrack_test(test_uq)
+sidetrack_test(test_calibrate)
+target_link_libraries(test_calibrate PRIVATE PkgConfig::GSL)
 
 # Command-line behaviour: exit statuses, messages, no partial output.
 add_test(NAME cli_errors

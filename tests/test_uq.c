@@ -127,8 +127,8 @@ static void test_quantiles(void **state) {
 
 /* ---- sample sets */
 
-#define TWO_UNIFORMS                                          \
-  "[uncertain]\n"                                             \
+#define TWO_UNIFORMS                                           \
+  "[uncertain]\n"                                              \
   "damping.torsional = uniform(50 N*m*s/rad, 150 N*m*s/rad)\n" \
   "damping.lateral = uniform(1000 N*s/m, 9000 N*s/m)\n"
 
@@ -219,10 +219,10 @@ static sidetrack_status analytic(void *ud, const sidetrack_params *p, double *m,
   return SIDETRACK_OK;
 }
 
-#define ROBUST                                                \
-  "[design]\ntool.L2 = 200 mm, 500 mm, 450 mm\n"              \
-  "[objective]\novercut_mm.p90 = minimize\n"                  \
-  "[constraints]\nclearance_mm.min >= 10\n"                   \
+#define ROBUST                                               \
+  "[design]\ntool.L2 = 200 mm, 500 mm, 450 mm\n"             \
+  "[objective]\novercut_mm.p90 = minimize\n"                 \
+  "[constraints]\nclearance_mm.min >= 10\n"                  \
   "[optimiser]\nalgorithm = cobyla\nmax_evaluations = 200\n" \
   "xtol_rel = 1e-6\n" TWO_UNIFORMS "samples = 16\n"
 
@@ -336,9 +336,12 @@ static int teardown(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_statistics),      cmocka_unit_test(test_quantiles),
-      cmocka_unit_test(test_lhs_strata),      cmocka_unit_test(test_sobol_mean),
-      cmocka_unit_test(test_common_random_numbers), cmocka_unit_test(test_robust_optimum),
+      cmocka_unit_test(test_statistics),
+      cmocka_unit_test(test_quantiles),
+      cmocka_unit_test(test_lhs_strata),
+      cmocka_unit_test(test_sobol_mean),
+      cmocka_unit_test(test_common_random_numbers),
+      cmocka_unit_test(test_robust_optimum),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -1,9 +1,266 @@
 /*
- * cmd_calibrate.c -- `sidetrack calibrate` (placeholder until calibrate.c lands).
+ * cmd_calibrate.c -- `sidetrack calibrate`: fit the [parameters] of a
+ * problem to the measurements of its [calibrate] data file.
  */
+#define _POSIX_C_SOURCE 200809L
 #include "cli.h"
 
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+static const char calibrate_usage[] =
+    "usage: sidetrack calibrate PROBLEM [--starts N] [--seed S] [--set KEY=VALUE]...\n"
+    "                           [--jobs N] [--journal FILE] [--resume] [--json PATH|-]\n"
+    "                           [--plot DIR] [--quiet]\n"
+    "\n"
+    "Fits the [parameters] (KEY = LOWER, UPPER [, START]) of PROBLEM to the jobs of\n"
+    "its [calibrate] data = FILE.csv by weighted nonlinear least squares (GSL's\n"
+    "trust-region Levenberg-Marquardt, bounds by a sine map, finite-difference\n"
+    "Jacobian of step sqrt(simulation.rtol) of each range, its columns simulated\n"
+    "as one batch) and reports each value with its standard error and 95 %\n"
+    "interval, their correlations and the residuals; warns of parameters the\n"
+    "data cannot fix. Every simulation goes to an SQLite journal (default\n"
+    "NAME.journal.sqlite next to --json or in the working directory); under\n"
+    "mpirun the simulations of each step are spread over the ranks.\n"
+    "  --starts N       N fits: the START values, then seeded uniform points (1)\n"
+    "  --seed S         seed of the extra starts (1)\n"
+    "  --jobs N         threads (default: one per core)\n"
+    "  --journal FILE   journal path; --resume answers journaled simulations from it\n"
+    "  --json PATH|-    write the fit as JSON\n"
+    "  --plot DIR       measured against predicted (PNG, SVG)\n"
+    "  --quiet          no progress line\n"
+    "exit status: 0 fitted, 1 a simulation failed or the fit did not converge,\n"
+    "             2 bad input, 130 interrupted\n";
+
+static sidetrack_cal g_cal;
+
+static void on_sigint(int sig) {
+  (void)sig;
+  sidetrack_cal_stop(g_cal);
+}
+
+static int parse_count(const char *opt, const char *v, unsigned long long max, int zero_ok,
+                       unsigned long long *out) {
+  char *end = NULL;
+  errno = 0;
+  unsigned long long n = strtoull(v, &end, 10);
+  if (!*v || *end || errno || v[0] == '-' || v[0] == '+' || (!zero_ok && n == 0) || n > max) {
+    char msg[256];
+    snprintf(msg, sizeof msg, "%s %s: expected a whole number in %d..%llu", opt, v, zero_ok ? 0 : 1, max);
+    cli_fail(EXIT_USAGE, msg);
+    return -1;
+  }
+  *out = n;
+  return 0;
+}
+
+static void print_summary(FILE *f, const sidetrack_problem pb, const sidetrack_cal_result *r,
+                          const char *journal) {
+  fprintf(f, "\nsidetrack calibrate %s: %s after %d iterations (start %d of %d)\n",
+          sidetrack_problem_path(pb), r->status, r->iterations, r->best_start + 1, r->starts);
+  fprintf(f, "  %-24s %14s %14s %14s %14s  %s\n", "parameter (SI)", "value", "std error", "ci95 low",
+          "ci95 high", "");
+  for (size_t k = 0; k < r->nparams; k++) {
+    const sidetrack_cal_param *p = &r->params[k];
+    fprintf(f, "  %-24s %14.8g %14.4g %14.8g %14.8g  %s%s\n", p->key, p->value, p->std_error, p->ci95[0],
+            p->ci95[1], p->identifiable ? "" : "NOT IDENTIFIABLE", p->at_bound ? " at bound" : "");
+  }
+  if (r->nparams > 1) {
+    fprintf(f, "\n  correlation\n");
+    for (size_t a = 0; a < r->nparams; a++) {
+      fprintf(f, "  %-24s", r->params[a].key);
+      for (size_t b = 0; b < r->nparams; b++) fprintf(f, " %7.3f", r->correlation[a * r->nparams + b]);
+      fputc('\n', f);
+    }
+  }
+  fprintf(f, "\n  %-6s %-20s %14s %14s %12s %10s\n", "line", "metric", "measured", "predicted", "sigma",
+          "residual");
+  for (size_t i = 0; i < r->nresiduals; i++) {
+    const sidetrack_cal_residual *e = &r->residuals[i];
+    fprintf(f, "  %-6d %-20s %14.8g %14.8g %12.4g %10.3f\n", e->row, e->metric, e->measured, e->predicted,
+            e->sigma, e->normalised);
+  }
+  fprintf(f, "\n  chi2 %.6g, %ld degrees of freedom, reduced chi2 %.4g (sigmas %s)\n", r->chi2, r->dof,
+          r->reduced_chi2,
+          r->sigmas_given ? "given" : "= RMS of each metric's measurements; errors scaled by it");
+  fprintf(f, "  condition number of the scaled J^T J %.3g; finite-difference step %.3g of each range\n",
+          r->condition_number, r->fd_step);
+  if (r->warnings[0]) {
+    fprintf(f, "\n");
+    const char *p = r->warnings;
+    while (*p) {
+      const char *nl = strchr(p, '\n');
+      size_t len = nl ? (size_t)(nl - p) : strlen(p);
+      fprintf(f, "  warning: %.*s\n", (int)len, p);
+      p += len + (nl ? 1 : 0);
+    }
+  }
+  fprintf(f, "\n  %ld simulations (%ld from the journal, %ld failed), %.2f s\n  journal %s\n", r->evaluations,
+          r->cached_evaluations, r->failed_evaluations, r->wall_s, journal);
+}
+
 int cmd_calibrate(int argc, char **argv) {
-  (void)argc, (void)argv;
-  return cli_fail(EXIT_USAGE, "calibrate: not built yet");
+  static const struct option longopts[] = {{"starts", required_argument, NULL, 'n'},
+                                           {"seed", required_argument, NULL, 's'},
+                                           {"set", required_argument, NULL, 'x'},
+                                           {"jobs", required_argument, NULL, 'j'},
+                                           {"journal", required_argument, NULL, 'J'},
+                                           {"resume", no_argument, NULL, 'r'},
+                                           {"json", required_argument, NULL, 'o'},
+                                           {"plot", required_argument, NULL, 'p'},
+                                           {"quiet", no_argument, NULL, 'q'},
+                                           {"help", no_argument, NULL, 'h'},
+                                           {NULL, 0, NULL, 0}};
+  const char *json = NULL, *journal = NULL, *plot = NULL;
+  unsigned long long starts = 1, seed = 1, jobs = 0;
+  int resume = 0, quiet = 0, c;
+  char msg[2048];
+  char **args = calloc((size_t)argc + 2, sizeof *args);
+  if (!args) return cli_fail(EXIT_FAIL, "out of memory");
+  args[0] = "calibrate";
+  for (int i = 0; i < argc; i++) args[i + 1] = argv[i];
+  int nargs = argc + 1;
+  optind = 1;
+  opterr = 0;
+  while ((c = getopt_long(nargs, args, ":", longopts, NULL)) != -1) {
+    switch (c) {
+      case 'n':
+        if (parse_count("--starts", optarg, 1024, 0, &starts)) goto usage_fail;
+        break;
+      case 's':
+        if (parse_count("--seed", optarg, 4294967295ULL, 1, &seed)) goto usage_fail;
+        break;
+      case 'x':
+        break; /* applied by load_problem */
+      case 'j':
+        if (parse_count("--jobs", optarg, 1024, 0, &jobs)) goto usage_fail;
+        break;
+      case 'J':
+        journal = optarg;
+        break;
+      case 'r':
+        resume = 1;
+        break;
+      case 'o':
+        json = optarg;
+        break;
+      case 'p':
+        plot = optarg;
+        break;
+      case 'q':
+        quiet = 1;
+        break;
+      case 'h':
+        fputs(calibrate_usage, stdout);
+        free(args);
+        return 0;
+      case ':':
+        snprintf(msg, sizeof msg, "%s: missing argument (see sidetrack calibrate --help)", args[optind - 1]);
+        free(args);
+        return cli_fail(EXIT_USAGE, msg);
+      default:
+        snprintf(msg, sizeof msg, "%s: unknown option (see sidetrack calibrate --help)", args[optind - 1]);
+        free(args);
+        return cli_fail(EXIT_USAGE, msg);
+    }
+  }
+  if (optind >= nargs) {
+    free(args);
+    return cli_fail(EXIT_USAGE, "calibrate: missing PROBLEM file (see sidetrack calibrate --help)");
+  }
+  if (optind + 1 < nargs) {
+    snprintf(msg, sizeof msg, "%s: unexpected argument, PROBLEM is already %s", args[optind + 1],
+             args[optind]);
+    free(args);
+    return cli_fail(EXIT_USAGE, msg);
+  }
+  const char *problem = args[optind];
+  free(args);
+  args = NULL;
+
+  int rank = 0, nranks = 1;
+  sidetrack_problem pb = sidetrack_problem_create();
+  sidetrack_cal cal = NULL;
+  int code = load_problem(pb, problem, argc, argv, 1);
+  if (code) goto done;
+  sidetrack_status st = sidetrack_cal_create(&cal, pb, msg, sizeof msg);
+  if (st != SIDETRACK_OK) {
+    code = cli_fail(st == SIDETRACK_ENOMEM ? EXIT_FAIL : EXIT_USAGE, msg);
+    goto done;
+  }
+  char jpath[4096], myjournal[4200];
+  if (journal)
+    snprintf(jpath, sizeof jpath, "%s", journal);
+  else
+    default_journal(problem, json, jpath, sizeof jpath);
+  if ((json && probe_file(json, msg, sizeof msg) != 0) || (plot && probe_dir(plot, msg, sizeof msg) != 0)) {
+    code = cli_fail(EXIT_USAGE, msg);
+    goto done;
+  }
+  cli_mpi_begin(&rank, &nranks);
+  cli_rank_journal(jpath, rank, myjournal, sizeof myjournal);
+  sidetrack_cal_set_jobs(cal, (int)jobs);
+  sidetrack_cal_set_journal(cal, myjournal, resume);
+  sidetrack_cal_set_starts(cal, (int)starts, (unsigned long)seed);
+  if (nranks > 1) sidetrack_cal_set_ranks(cal, rank, nranks, cli_mpi_allgather, NULL);
+  progress_state ps = {isatty(2) && !quiet && rank == 0, {0, 0}, ""};
+  clock_gettime(CLOCK_MONOTONIC, &ps.t0);
+  sidetrack_cal_set_progress(cal, on_progress, &ps);
+  g_cal = cal;
+  struct sigaction sa, old;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_sigint;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &old);
+  sidetrack_cal_result res;
+  st = sidetrack_cal_run(cal, &res);
+  sigaction(SIGINT, &old, NULL);
+  g_cal = NULL;
+  if (ps.live) fputc('\n', stderr);
+  if (res.stopped) {
+    code = cli_fail(130, "interrupted: the journal keeps every finished simulation; rerun with --resume");
+  } else if (st != SIDETRACK_OK) {
+    snprintf(msg, sizeof msg, "%s: %s", problem, sidetrack_cal_errmsg(cal));
+    code = cli_fail(st == SIDETRACK_EIO ? EXIT_USAGE : EXIT_FAIL, msg);
+  } else if (rank == 0) {
+    int json_stdout = json && strcmp(json, "-") == 0;
+    if (json && sidetrack_write_cal_json(json, pb, &res, msg, sizeof msg) != SIDETRACK_OK) {
+      code = cli_fail(EXIT_USAGE, msg);
+    } else if (plot && sidetrack_write_cal_plot(plot, &res, msg, sizeof msg) != SIDETRACK_OK) {
+      code = cli_fail(EXIT_USAGE, msg);
+    } else {
+      print_summary(json_stdout ? stderr : stdout, pb, &res, jpath);
+      if (!res.converged) code = cli_fail(EXIT_FAIL, "the fit did not converge (see the iterations)");
+    }
+  }
+  if (nranks > 1) {
+    char keys[128][SIDETRACK_NAME_MAX], digest[17];
+    const char *kp[128];
+    size_t nk = sidetrack_cal_nkeys(cal);
+    for (size_t k = 0; k < nk && k < 128; k++) {
+      snprintf(keys[k], sizeof keys[k], "%s", sidetrack_cal_key(cal, k));
+      kp[k] = keys[k];
+    }
+    snprintf(digest, sizeof digest, "%s", sidetrack_cal_digest(cal));
+    sidetrack_cal_destroy(cal);
+    cal = NULL;
+    cli_mpi_any(0);
+    if (rank == 0 && cli_merge_rank_journals(jpath, nranks, digest, nk, kp, msg, sizeof msg) != 0)
+      code = cli_fail(EXIT_USAGE, msg);
+  }
+done:
+  sidetrack_cal_destroy(cal);
+  sidetrack_problem_destroy(pb);
+  cli_mpi_end();
+  return code;
+usage_fail:
+  free(args);
+  return EXIT_USAGE;
 }

@@ -140,3 +140,86 @@ sidetrack_status sidetrack_write_uq_json(const char *path, const sidetrack_probl
   }
   return st_write_json_doc(path, root, msg, msglen);
 }
+
+/* ---------------------------------------------------------- calibrate */
+
+/* calibrate: {"problem", "status", "evaluations", "cached_evaluations",
+ * "iterations", "starts", "best_start", "parameters": [{"key", "value",
+ * "start", "lower", "upper", "std_error", "ci95": [lo, hi], "at_bound",
+ * "identifiable"}], "correlation": [[...]], "residuals": [{"row",
+ * "metric", "measured", "predicted", "sigma", "normalised"}], "chi2",
+ * "dof", "reduced_chi2", "sigmas": "given" | "rms of the measurements",
+ * "condition_number", "fd_step", "warnings": [...]}; an unidentifiable
+ * parameter's std_error, ci95 and correlations are null. */
+sidetrack_status sidetrack_write_cal_json(const char *path, const sidetrack_problem pb,
+                                          const sidetrack_cal_result *res, char *msg, size_t msglen) {
+  if (!path || !*path || !pb || !res) {
+    st_msg(msg, msglen, "write_cal_json: missing argument");
+    return SIDETRACK_EINVAL;
+  }
+  json_t *root = json_object(), *pars = json_array(), *corr = json_array(), *resid = json_array(),
+         *warn = json_array();
+  if (!root || !pars || !corr || !resid || !warn) {
+    json_decref(root), json_decref(pars), json_decref(corr), json_decref(resid), json_decref(warn);
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
+  json_object_set_new(root, "problem", json_string(sidetrack_problem_path(pb)));
+  json_object_set_new(root, "status", json_string(res->status ? res->status : ""));
+  json_object_set_new(root, "evaluations", json_integer(res->evaluations));
+  json_object_set_new(root, "cached_evaluations", json_integer(res->cached_evaluations));
+  json_object_set_new(root, "iterations", json_integer(res->iterations));
+  json_object_set_new(root, "starts", json_integer(res->starts));
+  json_object_set_new(root, "best_start", json_integer(res->best_start));
+  for (size_t k = 0; k < res->nparams; k++) {
+    const sidetrack_cal_param *p = &res->params[k];
+    json_t *o = json_object(), *ci = json_array();
+    if (!o || !ci) {
+      json_decref(o), json_decref(ci);
+      continue;
+    }
+    json_object_set_new(o, "key", json_string(p->key));
+    json_object_set_new(o, "value", num(p->value));
+    json_object_set_new(o, "start", num(p->start));
+    json_object_set_new(o, "lower", num(p->lower));
+    json_object_set_new(o, "upper", num(p->upper));
+    json_object_set_new(o, "std_error", num(p->std_error));
+    json_array_append_new(ci, num(p->ci95[0]));
+    json_array_append_new(ci, num(p->ci95[1]));
+    json_object_set_new(o, "ci95", ci);
+    json_object_set_new(o, "at_bound", json_boolean(p->at_bound));
+    json_object_set_new(o, "identifiable", json_boolean(p->identifiable));
+    json_array_append_new(pars, o);
+    json_t *row = json_array();
+    for (size_t j = 0; row && j < res->nparams; j++)
+      json_array_append_new(row, num(res->correlation[k * res->nparams + j]));
+    if (row) json_array_append_new(corr, row);
+  }
+  for (size_t i = 0; i < res->nresiduals; i++) {
+    const sidetrack_cal_residual *r = &res->residuals[i];
+    json_t *o = json_object();
+    if (!o) continue;
+    json_object_set_new(o, "row", json_integer(r->row));
+    json_object_set_new(o, "metric", json_string(r->metric));
+    json_object_set_new(o, "measured", num(r->measured));
+    json_object_set_new(o, "predicted", num(r->predicted));
+    json_object_set_new(o, "sigma", num(r->sigma));
+    json_object_set_new(o, "normalised", num(r->normalised));
+    json_array_append_new(resid, o);
+  }
+  json_object_set_new(root, "parameters", pars);
+  json_object_set_new(root, "correlation", corr);
+  json_object_set_new(root, "residuals", resid);
+  json_object_set_new(root, "chi2", num(res->chi2));
+  json_object_set_new(root, "dof", json_integer(res->dof));
+  json_object_set_new(root, "reduced_chi2", num(res->reduced_chi2));
+  json_object_set_new(root, "sigmas", json_string(res->sigmas_given ? "given" : "rms of the measurements"));
+  json_object_set_new(root, "condition_number", num(res->condition_number));
+  json_object_set_new(root, "fd_step", num(res->fd_step));
+  char w[sizeof res->warnings];
+  snprintf(w, sizeof w, "%s", res->warnings);
+  for (char *line = strtok(w, "\n"); line; line = strtok(NULL, "\n"))
+    json_array_append_new(warn, json_string(line));
+  json_object_set_new(root, "warnings", warn);
+  return st_write_json_doc(path, root, msg, msglen);
+}
