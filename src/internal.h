@@ -116,4 +116,25 @@ const char *st_uq_reason(const sidetrack_uq uq, size_t i);
 struct json_t;
 sidetrack_status st_write_json_doc(const char *path, struct json_t *root, char *msg, size_t msglen);
 
+/* plot.c: a generic figure (DIR/NAME.png and .svg) of one or two panels of
+ * up to 6 lines and 3 dashed vertical marks, for plot_uq.c. */
+typedef struct {
+  const double *x, *y;
+  size_t n;
+  const char *label;
+  int markers_only, dashed;
+} st_plot_line;
+typedef struct {
+  const char *title, *xlabel, *ylabel, *note;
+  int legend_pos; /* 0 top right, 1 bottom centre, 2 bottom right, 3 bottom left, 4 top left */
+  int equal;
+  st_plot_line lines[6];
+  int nlines;
+  double marks[3];
+  const char *mark_labels[3];
+  int nmarks;
+} st_plot_panel;
+sidetrack_status st_plot_write(const char *dir, const char *name, int width, int height,
+                               const st_plot_panel *panels, int npanels, char *msg, size_t msglen);
+
 #endif

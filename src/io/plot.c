@@ -1034,3 +1034,38 @@ sidetrack_status sidetrack_write_pareto_plot(const char *path, const sidetrack_p
   free(b);
   return st;
 }
+
+/* ------------------------------------------- generic figures (plot_uq.c) */
+
+/* One figure of st_plot_panel panels through the same renderer (stream,
+ * locks, error capture, atomic files) as the figures above. */
+sidetrack_status st_plot_write(const char *dir, const char *name, int width, int height,
+                               const st_plot_panel *panels, int npanels, char *msg, size_t msglen) {
+  if (!dir || !name || !panels || npanels < 1 || npanels > MAX_PANELS) {
+    st_msg(msg, msglen, "plot: bad figure");
+    return SIDETRACK_EINVAL;
+  }
+  figure_t fig;
+  memset(&fig, 0, sizeof fig);
+  fig.name = name, fig.width = width, fig.height = height, fig.npanels = npanels;
+  for (int p = 0; p < npanels; p++) {
+    const st_plot_panel *in = &panels[p];
+    panel_t *pn = &fig.panel[p];
+    pn->title = in->title, pn->xlabel = in->xlabel, pn->ylabel = in->ylabel, pn->note = in->note;
+    pn->legend_pos = in->legend_pos;
+    pn->equal = in->equal;
+    pn->nlines = in->nlines < MAX_LINES ? in->nlines : MAX_LINES;
+    for (int l = 0; l < pn->nlines; l++) {
+      line_t *ln = &pn->lines[l];
+      ln->x = in->lines[l].x, ln->y = in->lines[l].y, ln->n = in->lines[l].n, ln->label = in->lines[l].label;
+      ln->color = curve_color[l % MAX_LINES];
+      ln->style = in->lines[l].dashed ? 2 : 1;
+      ln->no_line = in->lines[l].markers_only;
+      ln->marker = in->lines[l].markers_only ? MARK_DOT : MARK_NONE;
+      ln->marker_mm = 0.8;
+    }
+    pn->nmarks = in->nmarks < MAX_MARKS ? in->nmarks : MAX_MARKS;
+    for (int k = 0; k < pn->nmarks; k++) pn->mark[k] = in->marks[k], pn->mark_label[k] = in->mark_labels[k];
+  }
+  return emit(dir, &fig, msg, msglen);
+}
