@@ -49,3 +49,6 @@ add_test(NAME memory_flat
 add_test(NAME shipped_results
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/shipped_results.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_uq
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_uq.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
