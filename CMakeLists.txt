@@ -56,6 +56,7 @@ set(SIDETRACK_LIB_SOURCES
   src/study/pareto.c
   src/study/verify.c
   src/study/uq.c
+  src/study/verify_uq.c
   src/study/calibrate.c
   src/io/output.c
   src/io/output_uq.c

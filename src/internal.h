@@ -116,6 +116,15 @@ const char *st_uq_reason(const sidetrack_uq uq, size_t i);
 struct json_t;
 sidetrack_status st_write_json_doc(const char *path, struct json_t *root, char *msg, size_t msglen);
 
+/* verify_uq.c: verify a robust optimum (a problem with [uncertain]):
+ * the problem metrics (nominal base metrics and statistics, ref_metrics in
+ * sidetrack_problem_metric_count order) reproduce exactly on the same
+ * samples; with twice the samples, how much each statistic moves and
+ * whether each constraint still holds (stated, not a pass criterion). */
+sidetrack_status st_verify_robust(const sidetrack_problem pb, const double *design, const double *ref_metrics,
+                                  sidetrack_evaluator_fn eval, void *eval_ud, sidetrack_verify_report *rep,
+                                  char *msg, size_t msglen);
+
 /* plot.c: a generic figure (DIR/NAME.png and .svg) of one or two panels of
  * up to 6 lines and 3 dashed vertical marks, for plot_uq.c. */
 typedef struct {

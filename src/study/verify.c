@@ -409,6 +409,9 @@ sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const doubl
     st_msg(msg, msglen, "verify: missing problem, design or reference metrics");
     return SIDETRACK_EINVAL;
   }
+  /* a robust optimum: its statistics over the samples (verify_uq.c) */
+  if (sidetrack_problem_nuncertain(pb) > 0)
+    return st_verify_robust(pb, design, ref_metrics, eval, eval_ud, rep, msg, msglen);
   size_t nm = sidetrack_metric_count(), nd = sidetrack_problem_ndesign(pb);
   if (nm > MAXM) {
     st_msg(msg, msglen, "verify: %zu metrics exceed the %d supported", nm, MAXM);
@@ -792,6 +795,10 @@ sidetrack_status st_verify_read(const char *path, long point, st_verify_input *o
   st = load_problem(file, json_string_value(pj), &pb, msg, msglen);
   if (st != SIDETRACK_OK) goto done;
   st = check_objectives(file, pb, root, pareto, msg, msglen);
+  /* the statistic metrics of a robust result, after the base ones */
+  for (size_t k = sidetrack_metric_count();
+       st == SIDETRACK_OK && k < sidetrack_problem_metric_count(pb) && k < MAXM; k++)
+    st = get_number(file, mj, mwhere, sidetrack_problem_metric_name(pb, k), &m[k], msg, msglen);
   if (st != SIDETRACK_OK) goto done;
   size_t nd = sidetrack_problem_ndesign(pb);
   x = calloc(nd ? nd : 1, sizeof *x);
