@@ -77,6 +77,9 @@ sidetrack_status st_opt_set_objective(sidetrack_opt opt, const sidetrack_objecti
 sidetrack_status st_opt_add_constraint(sidetrack_opt opt, const sidetrack_constraint *c);
 void st_opt_set_start_design(sidetrack_opt opt, const double *x);
 void st_opt_share_journal(sidetrack_opt opt, sidetrack_journal j, int start_offset);
+/* A robust problem's uq shared by several optimisers (pareto), borrowed:
+ * its journal and evaluator are the owner's. */
+void st_opt_share_robust(sidetrack_opt opt, sidetrack_uq uq);
 
 /* verify.c: the reading half of sidetrack_verify_file. Reads RESULT.json of
  * `optimise` (best) or `pareto` (front[point]), loads and validates the

@@ -317,6 +317,46 @@ static void test_robust_optimum(void **state) {
   sidetrack_problem_destroy(pb);
 }
 
+/* A front of statistics: overcut_mm.p90 (min) against clearance_mm.min
+ * (max) over tool.L2; both are monotone in L2 (overcut 1000 L2, clearance
+ * 10 L2 c_min - 200), so every design is on the front and each front
+ * point's statistics follow from L2 and the sample set in closed form. */
+static void test_robust_pareto(void **state) {
+  (void)state;
+  sidetrack_problem pb = load("rpareto",
+                              "[design]\ntool.L2 = 200 mm, 500 mm, 450 mm\n"
+                              "[objective]\novercut_mm.p90 = minimize\nclearance_mm.min = maximize\n"
+                              "[optimiser]\nmax_evaluations = 30\n" TWO_UNIFORMS "samples = 8\n",
+                              SIDETRACK_OK);
+  double s[16];
+  char msg[512];
+  assert_int_equal(sidetrack_uq_samples(pb, sidetrack_problem_uq_options(pb), s, msg, sizeof msg),
+                   SIDETRACK_OK);
+  double cmin = INFINITY;
+  for (int i = 0; i < 8; i++) cmin = fmin(cmin, s[2 * i]);
+  char journal[512];
+  snprintf(journal, sizeof journal, "%s/rpareto.sqlite", dir);
+  sidetrack_pareto_options po = {SIDETRACK_PARETO_EPSILON, 4, 2, 0, 1, NULL, NULL};
+  sidetrack_pareto_result res;
+  memset(&res, 0, sizeof res);
+  counter c = {0};
+  assert_int_equal(sidetrack_pareto_run(pb, &po, journal, 0, analytic, &c, &res, msg, sizeof msg),
+                   SIDETRACK_OK);
+  assert_true(res.npoints >= 2);
+  size_t nb = sidetrack_metric_count();
+  assert_int_equal(sidetrack_problem_metric_count(pb), nb + 2);
+  for (size_t i = 0; i < res.npoints; i++) {
+    double x = res.front[i].design[0], *m = res.front[i].metrics;
+    assert_true(fabs(m[nb] - 1000 * x) <= 1e-9);                  /* overcut_mm.p90 */
+    assert_true(fabs(m[nb + 1] - (10 * x * cmin - 200)) <= 1e-9); /* clearance_mm.min */
+  }
+  /* the anchors reach both ends of the range */
+  assert_true(fabs(res.front[0].design[0] - 0.2) <= 1e-3);
+  assert_true(fabs(res.front[res.npoints - 1].design[0] - 0.5) <= 1e-3);
+  sidetrack_pareto_result_free(&res);
+  sidetrack_problem_destroy(pb);
+}
+
 static int setup(void **state) {
   (void)state;
   snprintf(dir, sizeof dir, "/tmp/sidetrack_test_uq.XXXXXX");
@@ -342,6 +382,7 @@ int main(void) {
       cmocka_unit_test(test_sobol_mean),
       cmocka_unit_test(test_common_random_numbers),
       cmocka_unit_test(test_robust_optimum),
+      cmocka_unit_test(test_robust_pareto),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -209,7 +209,8 @@ int cmd_pareto(int argc, char **argv) {
     } else if (!json || strcmp(json, "-") != 0) {
       const sidetrack_objective *o1 = sidetrack_problem_objective(pb, 0),
                                 *o2 = sidetrack_problem_objective(pb, 1);
-      int i1 = sidetrack_metric_index(o1->metric), i2 = sidetrack_metric_index(o2->metric);
+      int i1 = sidetrack_problem_metric_index(pb, o1->metric),
+          i2 = sidetrack_problem_metric_index(pb, o2->metric);
       printf("sidetrack pareto %s: %s %s vs %s %s, %d points (%s), %d rank(s)\n", problem,
              o1->sense == SIDETRACK_MAXIMIZE ? "max" : "min", o1->metric,
              o2->sense == SIDETRACK_MAXIMIZE ? "max" : "min", o2->metric, po.points,

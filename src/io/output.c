@@ -325,7 +325,7 @@ sidetrack_status sidetrack_write_pareto_json(const char *path, const sidetrack_p
     json_t *d = jb_obj(&b, pt, "design", "front.");
     for (size_t k = 0; k < nd; k++)
       jb_real(&b, d, "front.design.", sidetrack_problem_design(pb, k)->key, res->front[i].design[k]);
-    build_metric_values(&b, pt, "metrics", res->front[i].metrics);
+    build_problem_metric_values(&b, pt, "metrics", res->front[i].metrics, pb);
     if (b.status == SIDETRACK_OK) json_object_set_new(pt, "optimum", json_boolean(res->front[i].optimum));
   }
   jb_int(&b, root, "", "evaluations", (json_int_t)res->evaluations);
@@ -345,10 +345,10 @@ sidetrack_status sidetrack_write_pareto_csv(const char *path, const sidetrack_pr
   st_atomic_file af;
   sidetrack_status st = st_atomic_open(&af, path, msg, msglen);
   if (st != SIDETRACK_OK) return st;
-  size_t nd = sidetrack_problem_ndesign(pb), nm = sidetrack_metric_count();
+  size_t nd = sidetrack_problem_ndesign(pb), nm = sidetrack_problem_metric_count(pb);
   fprintf(af.f, "index,knee");
   for (size_t k = 0; k < nd; k++) fprintf(af.f, ",%s", sidetrack_problem_design(pb, k)->key);
-  for (size_t k = 0; k < nm; k++) fprintf(af.f, ",%s", sidetrack_metric_name(k));
+  for (size_t k = 0; k < nm; k++) fprintf(af.f, ",%s", sidetrack_problem_metric_name(pb, k));
   fputc('\n', af.f);
   for (size_t i = 0; i < res->npoints; i++) {
     fprintf(af.f, "%zu,%d", i, (long)i == res->knee);

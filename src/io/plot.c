@@ -915,7 +915,8 @@ sidetrack_status sidetrack_write_pareto_plot(const char *path, const sidetrack_p
   }
   const sidetrack_objective *o1 = sidetrack_problem_objective(pb, 0),
                             *o2 = sidetrack_problem_objective(pb, 1);
-  int i1 = sidetrack_metric_index(o1->metric), i2 = sidetrack_metric_index(o2->metric);
+  int i1 = sidetrack_problem_metric_index(pb, o1->metric),
+      i2 = sidetrack_problem_metric_index(pb, o2->metric);
   if (i1 < 0 || i2 < 0) {
     st_msg(msg, msglen, "%s: unknown objective metric", path);
     return SIDETRACK_EINVAL;

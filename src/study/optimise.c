@@ -61,7 +61,7 @@ struct sidetrack_opt_s {
   size_t nm;
   char mnames[MAXM][SIDETRACK_NAME_MAX];
   sidetrack_uq robust;
-  int robust_journal_set;
+  int robust_journal_set, borrowed_robust;
   size_t nd, ncon;
   sidetrack_design_var dv[MAXD];
   sidetrack_objective obj;
@@ -195,7 +195,7 @@ sidetrack_opt sidetrack_opt_create(const sidetrack_problem pb) {
 void sidetrack_opt_destroy(sidetrack_opt opt) {
   if (!opt) return;
   if (!opt->borrowed_journal) sidetrack_journal_close(opt->journal);
-  sidetrack_uq_destroy(opt->robust);
+  if (!opt->borrowed_robust) sidetrack_uq_destroy(opt->robust);
   pthread_mutex_destroy(&opt->lock);
   free(opt);
 }
@@ -262,7 +262,7 @@ sidetrack_status sidetrack_opt_set_progress(sidetrack_opt opt, sidetrack_progres
 
 void sidetrack_opt_stop(sidetrack_opt opt) {
   if (opt) opt->stop = 1;
-  if (opt) sidetrack_uq_stop(opt->robust);
+  if (opt && !opt->borrowed_robust) sidetrack_uq_stop(opt->robust);
 }
 
 /* ---- one evaluation */
@@ -310,7 +310,7 @@ static void evaluate(start_ctx *sc, const double *u) {
   sidetrack_eval_status es = SIDETRACK_EVAL_OK;
   int cached = 0;
   design_of(opt, u, x);
-  if (opt->journal) {
+  if (opt->journal && !opt->robust) {
     int hit =
         sidetrack_journal_lookup(opt->journal, x, m, cv, &es, reason, sizeof reason, &steps, &rhs, &wall);
     cached = hit == 1;
@@ -401,8 +401,8 @@ static void evaluate(start_ctx *sc, const double *u) {
   }
   sidetrack_evaluation ev = {id,        start_tag, cached, opt->nd, x,     m,   cv,
                              objective, feasible,  es,     reason,  steps, rhs, wall};
-  if (opt->journal && !cached && sidetrack_journal_append(opt->journal, &ev) != SIDETRACK_OK &&
-      !opt->fail_msg[0]) {
+  if (opt->journal && !opt->robust && !cached &&
+      sidetrack_journal_append(opt->journal, &ev) != SIDETRACK_OK && !opt->fail_msg[0]) {
     st_msg(opt->fail_msg, sizeof opt->fail_msg, "journal: %s", sidetrack_journal_errmsg(opt->journal));
     opt->journal_failed = 1;
     opt->stop = 1;
@@ -624,11 +624,11 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
   if (opt->robust) {
     /* the samples' simulations are journaled by the uq batch (set once:
      * the batch keeps its journal open until the handle goes) */
-    if (opt->journal_path[0] && !opt->robust_journal_set) {
+    if (opt->journal_path[0] && !opt->robust_journal_set && !opt->borrowed_robust) {
       sidetrack_uq_set_journal(opt->robust, opt->journal_path, opt->resume);
       opt->robust_journal_set = 1;
     }
-    sidetrack_uq_set_jobs(opt->robust, opt->threads);
+    if (!opt->borrowed_robust) sidetrack_uq_set_jobs(opt->robust, opt->threads);
   } else if (opt->journal_path[0] && !opt->borrowed_journal) {
     const char *keys[MAXD];
     for (size_t i = 0; i < opt->nd; i++) keys[i] = opt->dv[i].key;
@@ -734,6 +734,13 @@ sidetrack_status st_opt_add_constraint(sidetrack_opt opt, const sidetrack_constr
 void st_opt_set_start_design(sidetrack_opt opt, const double *x) {
   opt->have_x0 = x != NULL;
   if (x) memcpy(opt->x0, x, opt->nd * sizeof *x);
+}
+
+void st_opt_share_robust(sidetrack_opt opt, sidetrack_uq uq) {
+  if (!opt->robust || !uq) return;
+  if (!opt->borrowed_robust) sidetrack_uq_destroy(opt->robust);
+  opt->robust = uq;
+  opt->borrowed_robust = 1;
 }
 
 void st_opt_share_journal(sidetrack_opt opt, sidetrack_journal j, int start_offset) {

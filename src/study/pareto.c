@@ -106,7 +106,7 @@ static int cmp_order(const void *a, const void *b) {
 static int feasible_for(const sidetrack_problem pb, const double *m) {
   for (size_t c = 0; c < sidetrack_problem_nconstraints(pb); c++) {
     const sidetrack_constraint *k = sidetrack_problem_constraint(pb, c);
-    double v = m[sidetrack_metric_index(k->metric)];
+    double v = m[sidetrack_problem_metric_index(pb, k->metric)];
     if (!(k->op == SIDETRACK_LE ? v <= k->bound : v >= k->bound)) return 0;
   }
   return 1;
@@ -125,11 +125,11 @@ void sidetrack_pareto_result_free(sidetrack_pareto_result *res) {
 /* Dedupe records by design, keep the feasible ones, build the front. */
 static sidetrack_status build_front(const sidetrack_problem pb, double *rec, size_t n, size_t reclen,
                                     sidetrack_pareto_result *res) {
-  size_t nd = sidetrack_problem_ndesign(pb), nm = sidetrack_metric_count();
+  size_t nd = sidetrack_problem_ndesign(pb), nm = sidetrack_problem_metric_count(pb);
   g_cmp_len = nd * sizeof(double);
   qsort(rec, n, reclen * sizeof *rec, cmp_design);
-  size_t i1 = (size_t)sidetrack_metric_index(sidetrack_problem_objective(pb, 0)->metric);
-  size_t i2 = (size_t)sidetrack_metric_index(sidetrack_problem_objective(pb, 1)->metric);
+  size_t i1 = (size_t)sidetrack_problem_metric_index(pb, sidetrack_problem_objective(pb, 0)->metric);
+  size_t i2 = (size_t)sidetrack_problem_metric_index(pb, sidetrack_problem_objective(pb, 1)->metric);
   double *f1 = malloc((n + 1) * sizeof *f1), *f2 = malloc((n + 1) * sizeof *f2);
   size_t *which = malloc((n + 1) * sizeof *which);
   int *keep = malloc((n + 1) * sizeof *keep);
@@ -231,6 +231,7 @@ typedef struct {
   const sidetrack_problem pb;
   const sidetrack_pareto_options *po;
   sidetrack_journal journal;
+  sidetrack_uq robust; /* [uncertain]: shared by every sub-problem (NULL otherwise) */
   sidetrack_evaluator_fn eval;
   void *eval_ud;
   collector *col;
@@ -282,7 +283,8 @@ static void run_sub(plan *pl, int k) {
       c.bound = pl->eps[j];
       setup = st_opt_add_constraint(opt, &c); /* never dropped: that would be objective 1 alone */
     } else {
-      int mi[2] = {sidetrack_metric_index(o1->metric), sidetrack_metric_index(o2->metric)};
+      int mi[2] = {sidetrack_problem_metric_index(pb, o1->metric),
+                   sidetrack_problem_metric_index(pb, o2->metric)};
       double w = pl->w[j];
       double ww[2] = {w * (o1->sense == SIDETRACK_MAXIMIZE ? -1 : 1),
                       (1 - w) * (o2->sense == SIDETRACK_MAXIMIZE ? -1 : 1)};
@@ -297,6 +299,7 @@ static void run_sub(plan *pl, int k) {
   }
   if (pl->has_start[k]) st_opt_set_start_design(opt, pl->start + (size_t)k * nd);
   st_opt_share_journal(opt, pl->journal, k);
+  if (pl->robust) st_opt_share_robust(opt, pl->robust);
   sidetrack_opt_set_progress(opt, collect, pl->col);
   if (pl->eval) sidetrack_opt_set_evaluator(opt, pl->eval, pl->eval_ud);
   sidetrack_opt_set_starts(opt, 1, 1);
@@ -350,7 +353,7 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
                                       void *eval_ud, sidetrack_pareto_result *res, char *msg, size_t msglen) {
   if (!pb || !po || !res) return SIDETRACK_EINVAL;
   memset(res, 0, sizeof *res);
-  size_t nd = sidetrack_problem_ndesign(pb), nm = sidetrack_metric_count();
+  size_t nd = sidetrack_problem_ndesign(pb), nm = sidetrack_problem_metric_count(pb);
   if (sidetrack_problem_nobjectives(pb) != 2 || nd == 0) {
     st_msg(msg, msglen, "%s: a Pareto problem needs [design] variables and two [objective] lines",
            sidetrack_problem_path(pb));
@@ -414,7 +417,26 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
     st = SIDETRACK_ENOMEM;
     goto out;
   }
-  if (journal && journal[0]) {
+  if (sidetrack_problem_nuncertain(pb) > 0) {
+    /* a robust front: one uq for every sub-problem (uq.c), its batch
+     * journals the samples; the design journal is not used */
+    pl.robust = sidetrack_uq_create(pb);
+    if (!pl.robust) {
+      st_msg(msg, msglen, "%s: cannot create the uncertainty study", sidetrack_problem_path(pb));
+      st = SIDETRACK_ENOMEM;
+      goto out;
+    }
+    sidetrack_uq_set_evaluator(pl.robust, eval, eval_ud);
+    sidetrack_uq_set_jobs(pl.robust, po->jobs);
+    if (journal && journal[0]) {
+      char path[4200];
+      if (nranks > 1 && rank > 0)
+        snprintf(path, sizeof path, "%s.rank%d", journal, rank);
+      else
+        snprintf(path, sizeof path, "%s", journal);
+      sidetrack_uq_set_journal(pl.robust, path, resume);
+    }
+  } else if (journal && journal[0]) {
     const char *keys[64];
     for (size_t i = 0; i < nd && i < 64; i++) keys[i] = sidetrack_problem_design(pb, i)->key;
     /* ranks > 0 keep their own journal beside rank 0's */
@@ -444,8 +466,8 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
     if (!sharing || a % nranks == rank) anchors[nanch++] = a;
   if (pl.st == SIDETRACK_OK) run_list(&pl, anchors, nanch, jobs);
   res->subproblems = nanch;
-  size_t i1 = (size_t)sidetrack_metric_index(sidetrack_problem_objective(pb, 0)->metric);
-  size_t i2 = (size_t)sidetrack_metric_index(sidetrack_problem_objective(pb, 1)->metric);
+  size_t i1 = (size_t)sidetrack_problem_metric_index(pb, sidetrack_problem_objective(pb, 0)->metric);
+  size_t i2 = (size_t)sidetrack_problem_metric_index(pb, sidetrack_problem_objective(pb, 1)->metric);
   /* pack [state, design..., f1, f2] per anchor: state 1 ok, 0 infeasible,
    * -1 error; the metrics are re-read from the collected records */
   double pack[2][2 + 64 + 2];
@@ -547,6 +569,7 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
 out:
   res->wall_s = st_now() - t0;
   sidetrack_journal_close(pl.journal);
+  sidetrack_uq_destroy(pl.robust);
   free(col.rec);
   free(pl.start), free(pl.best), free(pl.has_start), free(pl.ok);
   pthread_mutex_destroy(&pl.lock);
@@ -556,7 +579,7 @@ out:
 
 sidetrack_status sidetrack_pareto_from_records(const sidetrack_problem pb, const double *buf, size_t nrec,
                                                size_t reclen, sidetrack_pareto_result *res) {
-  size_t nd = sidetrack_problem_ndesign(pb), nm = sidetrack_metric_count();
+  size_t nd = sidetrack_problem_ndesign(pb), nm = sidetrack_problem_metric_count(pb);
   if (reclen != 1 + nd + nm) return SIDETRACK_EINVAL;
   double *copy = malloc((nrec + 1) * reclen * sizeof *copy);
   if (!copy) return SIDETRACK_ENOMEM;
