@@ -80,6 +80,39 @@ else
   bad "mpirun not installed"
 fi
 
+# ---- robust optimisation: resume from the sample journal, verify
+cat >"$TMP/o.ini" <<INI
+[problem]
+base = $TMP/u.ini
+[uncertain]
+damping.torsional = uniform(50 N*m*s/rad, 200 N*m*s/rad)
+samples = 4
+[design]
+tool.L2 = 250 mm, 400 mm
+[objective]
+overcut_mm.p90 = minimize
+[constraints]
+clearance_mm.min >= 10
+[optimiser]
+max_evaluations = 4
+INI
+"$BIN" optimise "$TMP/o.ini" --jobs 2 --journal "$TMP/o.sqlite" --json "$TMP/o.json" --quiet >/dev/null 2>&1
+check "robust optimise exits 0" "[ $? -eq 0 ]"
+"$BIN" optimise "$TMP/o.ini" --jobs 1 --journal "$TMP/o.sqlite" --resume --json "$TMP/o2.json" --quiet >/dev/null 2>&1
+check "resumed robust optimise: every design from the sample journal, same best" "python3 -c '
+import json; a=json.load(open(\"$TMP/o.json\")); b=json.load(open(\"$TMP/o2.json\"))
+assert a[\"best\"]==b[\"best\"] and b[\"evaluations\"]==4 and a[\"uncertain\"]=={\"samples\":4,\"sampling\":\"sobol\",\"seed\":1}
+m=b[\"best\"][\"metrics\"]; assert \"overcut_mm.p90\" in m and \"clearance_mm.min\" in m
+' && [ \"\$('$BIN' journal '$TMP/o.sqlite' --csv - | wc -l)\" -le 21 ]"
+"$BIN" verify "$TMP/o.json" --json "$TMP/v.json" >"$TMP/v.out" 2>&1
+check "verify of the robust optimum: statistics exact on the same samples, twice the samples stated" "python3 -c '
+import json; d=json.load(open(\"$TMP/v.json\"))
+same=[c for c in d[\"checks\"] if c[\"check\"]==\"same-samples\"]
+twice=[c for c in d[\"checks\"] if c[\"check\"]==\"twice-samples\"]
+assert same and all(c[\"pass\"] and c[\"diff\"]==0 for c in same), same
+assert any(\"overcut_mm.p90\" in c[\"quantity\"] for c in twice)
+'"
+
 # ---- calibrate: three jobs made by the model at c_t = 150 N m s/rad
 for w in 20 30 40; do
   "$BIN" simulate "$TMP/u.ini" --set "operation.wob=$w kN" --set "damping.torsional=150" --json "$TMP/s$w.json" \

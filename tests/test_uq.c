@@ -186,6 +186,16 @@ static void test_sobol_mean(void **state) {
     assert_true(fabs(m1 - 5000) <= 2 * 8000.0 / (double)n);
     free(s);
   }
+  /* twice the samples keep the first n (verify's twice-samples relies on
+   * it): the same shift, the same sequence */
+  {
+    double a[32], b[64];
+    o.samples = 16;
+    assert_int_equal(sidetrack_uq_samples(pb, &o, a, msg, sizeof msg), SIDETRACK_OK);
+    o.samples = 32;
+    assert_int_equal(sidetrack_uq_samples(pb, &o, b, msg, sizeof msg), SIDETRACK_OK);
+    assert_memory_equal(a, b, sizeof a);
+  }
   /* random sampling: the mean within 4 standard errors */
   o.sampling = SIDETRACK_SAMPLING_RANDOM;
   o.samples = 4096;
