@@ -1548,7 +1548,7 @@ void st_digest_params(const sidetrack_params *p, size_t nkeys, const char *const
 }
 
 static void compute_digest(sidetrack_problem pb) {
-  const char *keys[MAX_DESIGN];
+  const char *keys[MAX_DESIGN] = {NULL};
   size_t n = pb->ndesign < MAX_DESIGN ? pb->ndesign : MAX_DESIGN;
   for (size_t i = 0; i < n; i++) keys[i] = pb->design[i].key;
   st_digest_params(&pb->p, n, keys, pb->digest);
