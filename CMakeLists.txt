@@ -59,11 +59,16 @@ set(SIDETRACK_LIB_SOURCES
   src/study/verify.c
   src/study/sweep.c
   src/study/sensitivity.c
+  src/study/uq.c
+  src/study/verify_uq.c
+  src/study/calibrate.c
   src/io/output.c
+  src/io/output_uq.c
   src/io/plot.c
   src/io/version.c
   src/io/output_study.c
   src/io/plot_study.c
+  src/io/plot_uq.c
 )
 
 add_library(libsidetrack ${SIDETRACK_LIB_SOURCES})

@@ -119,6 +119,9 @@ sidetrack_status st_opt_set_objective(sidetrack_opt opt, const sidetrack_objecti
 sidetrack_status st_opt_add_constraint(sidetrack_opt opt, const sidetrack_constraint *c);
 void st_opt_set_start_design(sidetrack_opt opt, const double *x);
 void st_opt_share_journal(sidetrack_opt opt, sidetrack_journal j, int start_offset);
+/* A robust problem's uq shared by several optimisers (pareto), borrowed:
+ * its journal and evaluator are the owner's. */
+void st_opt_share_robust(sidetrack_opt opt, sidetrack_uq uq);
 
 /* verify.c: the reading half of sidetrack_verify_file. Reads RESULT.json of
  * `optimise` (best) or `pareto` (front[point]), loads and validates the
@@ -135,5 +138,57 @@ typedef struct {
 } st_verify_input;
 sidetrack_status st_verify_read(const char *path, long point, st_verify_input *out, char *msg, size_t msglen);
 void st_verify_input_free(st_verify_input *in);
+
+/* ---- uncertainty and calibration (uq.c, calibrate.c) */
+#define ST_MAX_UNCERTAIN 16
+#define ST_MAX_PMETRICS 64
+/* One [uncertain] line: KEY = DIST(ARGS) in the key's unit syntax. */
+sidetrack_status st_parse_uncertain(const char *key, const char *value, sidetrack_uncertain_var *u, char *why,
+                                    size_t whylen);
+/* One [uncertain] option (samples, sampling, seed). */
+sidetrack_status st_uq_set_option(sidetrack_uq_options *o, const char *name, const char *value, char *why,
+                                  size_t whylen);
+/* The robust evaluation (optimise.c): the problem metrics of design x (the
+ * nominal base metrics, then the statistics) from one batch over the
+ * samples; *all_cached when every row came from the journal. */
+sidetrack_status st_uq_eval_design(sidetrack_uq uq, const double *x, double *metrics, int *all_cached,
+                                   char *reason, size_t reasonlen);
+/* Design value k of the last run (fallback before any run), and the
+ * failure reason of sample i of the last run. */
+double st_uq_design_value(const sidetrack_uq uq, size_t k, double fallback);
+const char *st_uq_reason(const sidetrack_uq uq, size_t i);
+/* Write a JSON document (consumed) atomically, "-": standard output. */
+struct json_t;
+sidetrack_status st_write_json_doc(const char *path, struct json_t *root, char *msg, size_t msglen);
+
+/* verify_uq.c: verify a robust optimum (a problem with [uncertain]):
+ * the problem metrics (nominal base metrics and statistics, ref_metrics in
+ * sidetrack_problem_metric_count order) reproduce exactly on the same
+ * samples; with twice the samples, how much each statistic moves and
+ * whether each constraint still holds (stated, not a pass criterion). */
+sidetrack_status st_verify_robust(const sidetrack_problem pb, const double *design, const double *ref_metrics,
+                                  sidetrack_evaluator_fn eval, void *eval_ud, sidetrack_verify_report *rep,
+                                  char *msg, size_t msglen);
+
+/* plot.c: a generic figure (DIR/NAME.png and .svg) of one or two panels of
+ * up to 6 lines and 3 dashed vertical marks, for plot_uq.c. */
+typedef struct {
+  const double *x, *y;
+  size_t n;
+  const char *label;
+  int markers_only, dashed;
+} st_plot_line;
+typedef struct {
+  const char *title, *xlabel, *ylabel, *note;
+  int legend_pos; /* 0 top right, 1 bottom centre, 2 bottom right, 3 bottom left, 4 top left */
+  int equal;
+  st_plot_line lines[6];
+  int nlines;
+  double marks[3];
+  const char *mark_labels[3];
+  int nmarks;
+} st_plot_panel;
+sidetrack_status st_plot_write(const char *dir, const char *name, int width, int height,
+                               const st_plot_panel *panels, int npanels, char *msg, size_t msglen);
 
 #endif

@@ -27,6 +27,9 @@ sidetrack_test(test_batch)
 sidetrack_test(test_physics)
 sidetrack_test(test_baseline)
 sidetrack_test(test_sensitivity)
+sidetrack_test(test_uq)
+sidetrack_test(test_calibrate)
+target_link_libraries(test_calibrate PRIVATE PkgConfig::GSL)
 
 # Command-line behaviour: exit statuses, messages, no partial output.
 add_test(NAME cli_errors
@@ -60,4 +63,7 @@ add_test(NAME cli_hostile
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_sweep
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_sweep.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_uq
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_uq.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

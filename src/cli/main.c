@@ -19,7 +19,9 @@
   X(journal)                  \
   X(keys)                     \
   X(sweep)                    \
-  X(sensitivity)
+  X(sensitivity)              \
+  X(uq)                       \
+  X(calibrate)
 
 #define DECLARE(name) extern const cli_command cli_cmd_##name;
 SIDETRACK_COMMANDS(DECLARE)
