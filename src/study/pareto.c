@@ -709,9 +709,9 @@ sidetrack_status sidetrack_pareto_thin(const sidetrack_problem pb, sidetrack_par
     res->front = NULL;
     res->npoints = 0;
   }
-  size_t n = res->nnondominated, nd = sidetrack_problem_ndesign(pb), nm = sidetrack_metric_count();
-  size_t i1 = (size_t)sidetrack_metric_index(sidetrack_problem_objective(pb, 0)->metric);
-  size_t i2 = (size_t)sidetrack_metric_index(sidetrack_problem_objective(pb, 1)->metric);
+  size_t n = res->nnondominated, nd = sidetrack_problem_ndesign(pb), nm = sidetrack_problem_metric_count(pb);
+  size_t i1 = (size_t)sidetrack_problem_metric_index(pb, sidetrack_problem_objective(pb, 0)->metric);
+  size_t i2 = (size_t)sidetrack_problem_metric_index(pb, sidetrack_problem_objective(pb, 1)->metric);
   double *f = malloc((2 * n + 1) * sizeof *f);
   int *flags = malloc((2 * n + 1) * sizeof *flags);
   res->front = calloc(n + 1, sizeof *res->front);
