@@ -21,7 +21,6 @@ static void on_sigint(int sig) {
   sidetrack_cal_stop(g_cal);
 }
 
-
 static void print_summary(FILE *f, const sidetrack_problem pb, const sidetrack_cal_result *r,
                           const char *journal) {
   fprintf(f, "\nsidetrack calibrate %s: %s after %d iterations (start %d of %d)\n",

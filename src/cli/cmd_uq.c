@@ -22,7 +22,6 @@ static void on_sigint(int sig) {
   sidetrack_uq_stop(g_uq);
 }
 
-
 static int st_cli_sampling(const char *name, sidetrack_sampling *out) {
   if (strcmp(name, "sobol") == 0)
     *out = SIDETRACK_SAMPLING_SOBOL;
