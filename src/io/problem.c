@@ -947,27 +947,35 @@ static sidetrack_status parse_design(const char *name, const char *value, design
   return SIDETRACK_OK;
 }
 
-static sidetrack_status design_check(const frame *f, const char *name, const char *value, char *key,
-                                     size_t keylen, char *why, size_t whylen) {
-  (void)key, (void)keylen;
+/* [design] and [parameters] lines, KEY = LOWER, UPPER [, START]: the line
+ * parses, its key is not given twice in the section, and the section holds
+ * at most MAX_DESIGN of them ("what" names a line in messages). */
+static sidetrack_status range_line_check(const frame *f, const char *section, const char *what,
+                                         const char *name, const char *value, char *why, size_t whylen) {
   design_item d;
   sidetrack_status st = parse_design(name, value, &d, why, whylen);
   if (st != SIDETRACK_OK) return st;
   size_t count = 0;
   for (size_t i = 0; i < f->n; i++) {
     const entry *e = &f->entries[i];
-    if (!same_section(e, "design")) continue;
+    if (!same_section(e, section)) continue;
     count++;
     if (strcmp(e->name, name) == 0) {
-      st_msg(why, whylen, "duplicate design variable, first given on line %d", e->line);
+      st_msg(why, whylen, "duplicate %s, first given on line %d", what, e->line);
       return SIDETRACK_ESYNTAX;
     }
   }
   if (count >= MAX_DESIGN) {
-    st_msg(why, whylen, "more than %d design variables", MAX_DESIGN);
+    st_msg(why, whylen, "more than %d %ss", MAX_DESIGN, what);
     return SIDETRACK_EINVAL;
   }
   return SIDETRACK_OK;
+}
+
+static sidetrack_status design_check(const frame *f, const char *name, const char *value, char *key,
+                                     size_t keylen, char *why, size_t whylen) {
+  (void)key, (void)keylen;
+  return range_line_check(f, "design", "design variable", name, value, why, whylen);
 }
 
 static sidetrack_status design_apply(sidetrack_problem pb, const char *file, int line, const char *name,
@@ -1946,24 +1954,7 @@ static sidetrack_status calibrate_apply(sidetrack_problem pb, const char *file, 
 static sidetrack_status parameters_check(const frame *f, const char *name, const char *value, char *key,
                                          size_t keylen, char *why, size_t whylen) {
   (void)key, (void)keylen;
-  design_item d;
-  sidetrack_status st = parse_design(name, value, &d, why, whylen);
-  if (st != SIDETRACK_OK) return st;
-  size_t count = 0;
-  for (size_t i = 0; i < f->n; i++) {
-    const entry *e = &f->entries[i];
-    if (!same_section(e, "parameters")) continue;
-    count++;
-    if (strcmp(e->name, name) == 0) {
-      st_msg(why, whylen, "duplicate parameter, first given on line %d", e->line);
-      return SIDETRACK_ESYNTAX;
-    }
-  }
-  if (count >= MAX_DESIGN) {
-    st_msg(why, whylen, "more than %d parameters", MAX_DESIGN);
-    return SIDETRACK_EINVAL;
-  }
-  return SIDETRACK_OK;
+  return range_line_check(f, "parameters", "parameter", name, value, why, whylen);
 }
 
 static sidetrack_status parameters_apply(sidetrack_problem pb, const char *file, int line, const char *name,
