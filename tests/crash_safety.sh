@@ -2,7 +2,7 @@
 # crash_safety.sh SIDETRACK_BINARY PROJECT_ROOT
 #
 # The journal survives SIGKILL. A small real problem (min-overcut.ini with
-# max_evaluations = 30, 0.4 s per stage so that an evaluation takes long
+# max_evaluations = 30, 2 s per stage so that an evaluation takes long
 # enough for several kills on a fast machine) is optimised once uninterrupted (ref.sqlite,
 # ref.json), then again with --journal crash.sqlite --resume --json
 # crash.json, started in the background and SIGKILLed after a random delay
@@ -52,7 +52,7 @@ cd "$TMP" || exit 2
 TAP_WHY_LINES=12
 . "$ROOT/tests/tap.sh"
 
-printf '[problem]\nbase = %s/problems/min-overcut.ini\n[simulation]\nduration = 0.4 s\n[optimiser]\nmax_evaluations = 30\n' "$ROOT" >small.ini
+printf '[problem]\nbase = %s/problems/min-overcut.ini\n[simulation]\nduration = 2 s\n[optimiser]\nmax_evaluations = 30\n' "$ROOT" >small.ini
 
 # ---- the uninterrupted reference
 t0=$SECONDS
