@@ -385,6 +385,8 @@ why=$(why_status other 2)
 verdict "a journal of another problem: status 2, 'another problem', no JSON" "$why"
 
 # ---- 6. SIGINT: status 130, no JSON, an intact journal, --resume continues
+# (1 s per stage: the whole optimisation takes a few seconds at 0.2 s, and
+# the signal must land while it runs)
 K=$TMP/K.sqlite
 KJ=$TMP/K.json
 # Started through exec with SIGINT at its default disposition: an
@@ -392,7 +394,7 @@ KJ=$TMP/K.json
 python3 -c 'import os, signal, sys
 signal.signal(signal.SIGINT, signal.SIG_DFL)
 os.execv(sys.argv[1], sys.argv[1:])' "$BIN" optimise "$OVERCUT" --max-evaluations 200 \
-  --journal "$K" --json "$KJ" >"$TMP/int.out" 2>"$TMP/int.err" &
+  --set "simulation.duration=1 s" --journal "$K" --json "$KJ" >"$TMP/int.out" 2>"$TMP/int.err" &
 BGPID=$!
 seen=0
 deadline=$((SECONDS + 30))
@@ -416,7 +418,7 @@ if [ "$seen" -ge 3 ] && kill -INT "$BGPID" 2>/dev/null; then
   krows=$(rows "$K")
   if [ "$krows" -ge 3 ]; then
     m=$((krows + 2))
-    run int2 optimise "$OVERCUT" --max-evaluations "$m" --journal "$K" --json "$KJ" --resume
+    run int2 optimise "$OVERCUT" --max-evaluations "$m" --set "simulation.duration=1 s" --journal "$K" --json "$KJ" --resume
     verdict "--resume --max-evaluations $m after SIGINT exits 0" "$(why_status int2 0)"
     fj=$(from_journal int2)
     verdict "--resume after SIGINT answers >= $krows evaluations from the journal" \
