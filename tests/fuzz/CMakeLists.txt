@@ -20,7 +20,7 @@ target_compile_options(sidetrack_fuzzlib PRIVATE ${SIDETRACK_WARNINGS} -fsanitiz
 target_link_libraries(sidetrack_fuzzlib
   PRIVATE SUNDIALS::arkode_shared SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
-          PkgConfig::INIH PkgConfig::JANSSON PkgConfig::GSL PkgConfig::PLPLOT PkgConfig::SQLITE3 NLopt::nlopt
+          PkgConfig::INIH PkgConfig::JANSSON PkgConfig::GSL PkgConfig::PLPLOT PkgConfig::SQLITE3 PkgConfig::NETTLE NLopt::nlopt
   PUBLIC m Threads::Threads)
 
 foreach(name fuzz_problem fuzz_quantity fuzz_result_json)
