@@ -729,7 +729,7 @@ int sidetrack_sim_stage_threads(const sidetrack_sim sim);
 /* The problem-file name of a method: "erk", "cvode", "erk8" ("?" otherwise). */
 const char *sidetrack_method_name(sidetrack_method m);
 
-/* ------------------------------------- limits, signals, outputs (issue 10) */
+/* ---------------------------------------------- limits, signals, outputs */
 
 /* Ask every running simulation of the process to stop at its next
  * integrator step (it returns SIDETRACK_EINTERRUPTED, which an optimisation
