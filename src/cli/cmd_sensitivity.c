@@ -72,8 +72,6 @@ static const cli_option options[] = {
 
 static int cmd_sensitivity(int argc, char **argv) {
   const char *problem = NULL, *json = NULL, *csv = NULL, *plot = NULL, *journal = NULL, *metric_list = NULL;
-  const char *sets[256];
-  size_t nset = 0;
   long jobs = 0, v = 0;
   int resume = 0, quiet = 0, code = 0;
   char msg[2048];
@@ -118,11 +116,6 @@ static int cmd_sensitivity(int argc, char **argv) {
   problem = cp.pos[0], json = cp.common.json, journal = cp.common.journal;
   jobs = cp.common.jobs, resume = cp.common.resume, quiet = cp.common.quiet;
   if (cp.common.have_seed) so.seed = cp.common.seed;
-  for (size_t i = 0; i < cp.common.nsets && nset < sizeof sets / sizeof sets[0]; i++)
-    sets[nset++] = cp.common.sets[i];
-  if (cp.common.nsets > sizeof sets / sizeof sets[0]) code = cli_fail(EXIT_USAGE, "--set: too many");
-  cli_end(&cp);
-  if (code) return code;
 
   int rank = 0, nranks = 1;
   cli_mpi_begin(&rank, &nranks);
@@ -142,19 +135,7 @@ static int cmd_sensitivity(int argc, char **argv) {
     code = cli_fail(EXIT_FAIL, "out of memory");
     goto done;
   }
-  if (sidetrack_problem_load(pb, problem) != SIDETRACK_OK) {
-    code = cli_fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
-    goto done;
-  }
-  for (size_t i = 0; i < nset; i++)
-    if (sidetrack_problem_set(pb, sets[i]) != SIDETRACK_OK) {
-      code = cli_fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
-      goto done;
-    }
-  if (sidetrack_problem_validate_model(pb) != SIDETRACK_OK) {
-    code = cli_fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
-    goto done;
-  }
+  if ((code = load_problem(pb, problem, &cp.common, 0)) != 0) goto done;
   k = sidetrack_problem_ndesign(pb);
   if (k == 0) {
     snprintf(msg, sizeof msg, "%s: no [design] variables: they are the factors of a sensitivity study",
@@ -256,6 +237,7 @@ done:
   free(x), free(y), free(ysel), free(status), free(ok);
   sidetrack_problem_destroy(pb);
   cli_mpi_end();
+  cli_end(&cp);
   return code;
 }
 

@@ -189,8 +189,8 @@ static const cli_option options[] = {
 static int cmd_sweep(int argc, char **argv) {
   const char *problem = NULL, *json = NULL, *csv = NULL, *plot = NULL, *journal = NULL, *designs_csv = NULL,
              *metric_list = NULL;
-  const char *grids[MAXAXES + 1], *sets[256];
-  size_t ngrid = 0, nset = 0;
+  const char *grids[MAXAXES + 1];
+  size_t ngrid = 0;
   long jobs = 0;
   int resume = 0, quiet = 0, code = 0;
   char msg[2048];
@@ -218,11 +218,6 @@ static int cmd_sweep(int argc, char **argv) {
   if (cli_finish(&cp, 1, 1)) return cli_end(&cp);
   problem = cp.pos[0], json = cp.common.json, journal = cp.common.journal;
   jobs = cp.common.jobs, resume = cp.common.resume, quiet = cp.common.quiet;
-  for (size_t i = 0; i < cp.common.nsets && nset < sizeof sets / sizeof sets[0]; i++)
-    sets[nset++] = cp.common.sets[i];
-  if (cp.common.nsets > sizeof sets / sizeof sets[0]) code = cli_fail(EXIT_USAGE, "--set: too many");
-  cli_end(&cp);
-  if (code) return code;
 
   int rank = 0, nranks = 1;
   cli_mpi_begin(&rank, &nranks);
@@ -241,19 +236,7 @@ static int cmd_sweep(int argc, char **argv) {
     code = cli_fail(EXIT_FAIL, "out of memory");
     goto done;
   }
-  if (sidetrack_problem_load(pb, problem) != SIDETRACK_OK) {
-    code = cli_fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
-    goto done;
-  }
-  for (size_t i = 0; i < nset; i++)
-    if (sidetrack_problem_set(pb, sets[i]) != SIDETRACK_OK) {
-      code = cli_fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
-      goto done;
-    }
-  if (sidetrack_problem_validate_model(pb) != SIDETRACK_OK) {
-    code = cli_fail(EXIT_USAGE, sidetrack_problem_errmsg(pb));
-    goto done;
-  }
+  if ((code = load_problem(pb, problem, &cp.common, 0)) != 0) goto done;
   if (designs_csv && ngrid > 0) {
     code = cli_fail(EXIT_USAGE, "--designs and --grid exclude each other");
     goto done;
@@ -385,6 +368,7 @@ done:
   free(x), free(y), free(status), free(reasons);
   sidetrack_problem_destroy(pb);
   cli_mpi_end();
+  cli_end(&cp);
   return code;
 }
 
