@@ -342,6 +342,20 @@ int cli_merge_rank_journals(const char *path, int nranks, const char *digest, si
   return rc;
 }
 
+void cli_journal_id_add(cli_journal_id *id, const char *key) {
+  if (id->nkeys < sizeof id->keys / sizeof id->keys[0])
+    snprintf(id->keys[id->nkeys++], sizeof id->keys[0], "%s", key);
+}
+
+int cli_merge_after_run(const char *path, int rank, int nranks, const cli_journal_id *id, char *msg,
+                        size_t n) {
+  cli_mpi_any(0); /* every rank has closed its journal */
+  if (rank != 0) return 0;
+  const char *kp[sizeof id->keys / sizeof id->keys[0]];
+  for (size_t k = 0; k < id->nkeys; k++) kp[k] = id->keys[k];
+  return cli_merge_rank_journals(path, nranks, id->digest, id->nkeys, kp, msg, n);
+}
+
 int cli_merge_rank_journals_into(sidetrack_batch b, const char *path, int nranks, char *msg, size_t n) {
   if (nranks <= 1 || !path[0]) return 0;
   return merge_ranks(NULL, b, path, nranks, msg, n);

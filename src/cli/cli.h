@@ -80,6 +80,19 @@ void cli_rank_journal(const char *path, int rank, char *out, size_t n);
  * each merged file with its -wal/-shm. 0, or -1 with the reason in msg. */
 int cli_merge_rank_journals(const char *path, int nranks, const char *digest, size_t nkeys,
                             const char *const *keys, char *msg, size_t n);
+/* The identity of a study's batch journal (its digest and keys), copied
+ * from the study handle before the handle is destroyed: destroying closes
+ * the journal and releases its writer lock, after which rank 0 can merge the
+ * other ranks' files into it with cli_merge_after_run (every rank calls it:
+ * it waits for all of them first). */
+typedef struct {
+  char digest[17];
+  size_t nkeys;
+  char keys[128][SIDETRACK_NAME_MAX];
+} cli_journal_id;
+void cli_journal_id_add(cli_journal_id *id, const char *key);
+int cli_merge_after_run(const char *path, int rank, int nranks, const cli_journal_id *id, char *msg,
+                        size_t n);
 /* The same into the journal a batch holds open (sidetrack_batch_import):
  * the journal's single-writer lock forbids a second handle on it. */
 int cli_merge_rank_journals_into(sidetrack_batch b, const char *path, int nranks, char *msg, size_t n);

@@ -14,13 +14,6 @@
 #include <time.h>
 #include <unistd.h>
 
-static sidetrack_cal g_cal;
-
-static void on_sigint(int sig) {
-  (void)sig;
-  sidetrack_cal_stop(g_cal);
-}
-
 static void print_summary(FILE *f, const sidetrack_problem pb, const sidetrack_cal_result *r,
                           const char *journal) {
   fprintf(f, "\nsidetrack calibrate %s: %s after %d iterations (start %d of %d)\n",
@@ -142,19 +135,14 @@ static int cmd_calibrate(int argc, char **argv) {
   progress_state ps = {isatty(2) && !quiet && rank == 0, {0, 0}, ""};
   clock_gettime(CLOCK_MONOTONIC, &ps.t0);
   sidetrack_cal_set_progress(cal, on_progress, &ps);
-  g_cal = cal;
-  struct sigaction sa, old;
-  memset(&sa, 0, sizeof sa);
-  sa.sa_handler = on_sigint;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, &old);
+  /* Ctrl-C, SIGTERM, SIGHUP: main.c's cli_install_signals() handler calls
+   * sidetrack_interrupt(): the batch under the study stops within a step */
   sidetrack_cal_result res;
   st = sidetrack_cal_run(cal, &res);
-  sigaction(SIGINT, &old, NULL);
-  g_cal = NULL;
   if (ps.live) fputc('\n', stderr);
   if (res.stopped) {
-    code = cli_fail(130, "interrupted: the journal keeps every finished simulation; rerun with --resume");
+    code = cli_fail(cli_interrupt_code(),
+                    "interrupted: the journal keeps every finished simulation; rerun with --resume");
   } else if (st != SIDETRACK_OK) {
     snprintf(msg, sizeof msg, "%s: %s", problem, sidetrack_cal_errmsg(cal));
     code = cli_fail(st == SIDETRACK_EIO ? EXIT_USAGE : EXIT_FAIL, msg);
@@ -170,19 +158,13 @@ static int cmd_calibrate(int argc, char **argv) {
     }
   }
   if (nranks > 1) {
-    char keys[128][SIDETRACK_NAME_MAX], digest[17];
-    const char *kp[128];
-    size_t nk = sidetrack_cal_nkeys(cal);
-    for (size_t k = 0; k < nk && k < 128; k++) {
-      snprintf(keys[k], sizeof keys[k], "%s", sidetrack_cal_key(cal, k));
-      kp[k] = keys[k];
-    }
-    snprintf(digest, sizeof digest, "%s", sidetrack_cal_digest(cal));
+    /* every rank closes its journal (destroy), then rank 0 merges them */
+    cli_journal_id id = {"", 0, {""}};
+    snprintf(id.digest, sizeof id.digest, "%s", sidetrack_cal_digest(cal));
+    for (size_t k = 0; k < sidetrack_cal_nkeys(cal); k++) cli_journal_id_add(&id, sidetrack_cal_key(cal, k));
     sidetrack_cal_destroy(cal);
     cal = NULL;
-    cli_mpi_any(0);
-    if (rank == 0 && cli_merge_rank_journals(jpath, nranks, digest, nk, kp, msg, sizeof msg) != 0)
-      code = cli_fail(EXIT_USAGE, msg);
+    if (cli_merge_after_run(jpath, rank, nranks, &id, msg, sizeof msg) != 0) code = cli_fail(EXIT_USAGE, msg);
   }
 done:
   sidetrack_cal_destroy(cal);

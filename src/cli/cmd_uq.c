@@ -15,13 +15,6 @@
 #include <time.h>
 #include <unistd.h>
 
-static sidetrack_uq g_uq;
-
-static void on_sigint(int sig) {
-  (void)sig;
-  sidetrack_uq_stop(g_uq);
-}
-
 static int st_cli_sampling(const char *name, sidetrack_sampling *out) {
   if (strcmp(name, "sobol") == 0)
     *out = SIDETRACK_SAMPLING_SOBOL;
@@ -186,16 +179,10 @@ static int cmd_uq(int argc, char **argv) {
   progress_state ps = {isatty(2) && !quiet && rank == 0, {0, 0}, ""};
   clock_gettime(CLOCK_MONOTONIC, &ps.t0);
   sidetrack_uq_set_progress(uq, on_progress, &ps);
-  g_uq = uq;
-  struct sigaction sa, old;
-  memset(&sa, 0, sizeof sa);
-  sa.sa_handler = on_sigint;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, &old);
+  /* Ctrl-C, SIGTERM, SIGHUP: main.c's cli_install_signals() handler calls
+   * sidetrack_interrupt(): the batch under the study stops within a step */
   sidetrack_uq_result res;
   sidetrack_status st = sidetrack_uq_run(uq, NULL, &res);
-  sigaction(SIGINT, &old, NULL);
-  g_uq = NULL;
   if (ps.live) fputc('\n', stderr);
   if (cli_mpi_any(st != SIDETRACK_OK)) {
     snprintf(msg, sizeof msg, "%s: %s", problem,
@@ -204,7 +191,8 @@ static int cmd_uq(int argc, char **argv) {
     goto done;
   }
   if (res.stopped) {
-    code = cli_fail(130, "interrupted: the journal keeps every finished sample; rerun with --resume");
+    code = cli_fail(cli_interrupt_code(),
+                    "interrupted: the journal keeps every finished sample; rerun with --resume");
     goto done;
   }
   if (rank == 0) {
@@ -226,19 +214,12 @@ static int cmd_uq(int argc, char **argv) {
   }
   if (nranks > 1) {
     /* every rank closes its journal (destroy), then rank 0 merges them */
-    char keys[128][SIDETRACK_NAME_MAX], digest[17];
-    const char *kp[128];
-    size_t nk = sidetrack_uq_nkeys(uq);
-    for (size_t k = 0; k < nk && k < 128; k++) {
-      snprintf(keys[k], sizeof keys[k], "%s", sidetrack_uq_key(uq, k));
-      kp[k] = keys[k];
-    }
-    snprintf(digest, sizeof digest, "%s", sidetrack_uq_digest(uq));
+    cli_journal_id id = {"", 0, {""}};
+    snprintf(id.digest, sizeof id.digest, "%s", sidetrack_uq_digest(uq));
+    for (size_t k = 0; k < sidetrack_uq_nkeys(uq); k++) cli_journal_id_add(&id, sidetrack_uq_key(uq, k));
     sidetrack_uq_destroy(uq);
     uq = NULL;
-    cli_mpi_any(0);
-    if (rank == 0 && cli_merge_rank_journals(jpath, nranks, digest, nk, kp, msg, sizeof msg) != 0)
-      code = cli_fail(EXIT_USAGE, msg);
+    if (cli_merge_after_run(jpath, rank, nranks, &id, msg, sizeof msg) != 0) code = cli_fail(EXIT_USAGE, msg);
   }
 done:
   sidetrack_uq_destroy(uq);
