@@ -727,7 +727,9 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
   res->failed_evaluations = opt->failed;
   res->cached_evaluations = opt->cached;
   res->ndesign = opt->nd;
-  res->stopped = opt->stop && !opt->too_many_failures && !opt->fail_msg[0];
+  /* stopped by sidetrack_opt_stop() or by the process-wide interrupt, which
+   * must_stop() honours between evaluations as well as inside one */
+  res->stopped = (opt->stop || sidetrack_interrupted()) && !opt->too_many_failures && !opt->fail_msg[0];
   res->status = opt->too_many_failures ? "TOO_MANY_FAILURES" : res->stopped ? "INTERRUPTED" : result_name(r0);
   res->start_design = opt->start_x;
   res->start_metrics = opt->start_m;
