@@ -538,6 +538,20 @@ sidetrack_status sidetrack_batch_import(sidetrack_batch b, const char *other_pat
                                         size_t msglen);
 /* Ask a running batch to stop after the rows under way (async-signal-safe). */
 void sidetrack_batch_stop(sidetrack_batch b);
+/* A batch whose rows are designs evaluated under the problem's [uncertain]
+ * parameters: each row is the nominal model and the problem's samples
+ * (common random numbers), and its values are the problem's metric list
+ * (sidetrack_problem_metric_count: the nominal base metrics, then the
+ * statistics the problem names). The journal's keys are keys followed by
+ * the uncertain keys, as uq's and a robust optimisation's. The counters of
+ * a run count simulations (1 + samples per row), and a row fails when its
+ * nominal model or any sample fails. NULL when pb has no [uncertain] keys
+ * or a key is also uncertain (or as sidetrack_batch_create). */
+sidetrack_batch sidetrack_batch_create_uncertain(const sidetrack_problem pb, size_t nkeys,
+                                                 const char *const *keys);
+/* Values per row: sidetrack_metric_count(), or the problem's metric count
+ * for a batch of sidetrack_batch_create_uncertain. */
+size_t sidetrack_batch_metric_count(const sidetrack_batch b);
 const char *sidetrack_batch_errmsg(const sidetrack_batch b);
 
 /* ------------------------------------------------------------------ pareto */
@@ -769,11 +783,13 @@ sidetrack_status sidetrack_journal_export_path(sidetrack_journal j, const char *
 
 /* ------------------------------------------------ sweep and sensitivity */
 
-/* The metrics a study reports (sweep, sensitivity): count and names for a
- * problem. Today every study reports the sidetrack_metric_count() named
- * metrics of a full evaluation, in sidetrack_metric_name() order (the rows
- * of sidetrack_batch_run); a per-problem metric list (statistics of
- * [uncertain] parameters) changes only these two functions. */
+/* The metrics a study reports (sweep, sensitivity): the problem's metric
+ * list (sidetrack_problem_metric_count/name), i.e. the sidetrack_metric_count()
+ * base metrics in sidetrack_metric_name() order, then the statistics
+ * (METRIC.STAT) that its objectives, constraints, [sweep] metrics and
+ * sidetrack_problem_add_metric() name. A study with statistics among its
+ * metrics evaluates on sidetrack_batch_create_uncertain; without pb, the
+ * base metrics. */
 size_t sidetrack_study_metric_count(const sidetrack_problem pb);
 const char *sidetrack_study_metric_name(const sidetrack_problem pb, size_t i);
 /* Index of a study metric by name, or -1. */
@@ -977,6 +993,12 @@ size_t sidetrack_problem_metric_count(const sidetrack_problem pb);
 const char *sidetrack_problem_metric_name(const sidetrack_problem pb, size_t i);
 /* Index in the problem's list, or -1. */
 int sidetrack_problem_metric_index(const sidetrack_problem pb, const char *name);
+/* Append a statistic metric (METRIC.STAT) to the problem's list (e.g. a
+ * study output named on the command line); a name already listed is kept
+ * where it is. OK; EKEY for a bad name (reason in msg), EINVAL without
+ * [uncertain] or beyond 64 metrics. */
+sidetrack_status sidetrack_problem_add_metric(sidetrack_problem pb, const char *name, char *msg,
+                                              size_t msglen);
 /* Check a metric name (base or statistic) without a problem: OK, or EKEY
  * with the reason ("unknown statistic 'p100' ..."). *base (may be NULL)
  * gets the base metric's index. */
@@ -991,6 +1013,11 @@ sidetrack_status sidetrack_statistic(const double *v, size_t n, const char *stat
 
 /* Inverse CDF of a distribution at probability q in (0, 1). */
 double sidetrack_uncertain_quantile(const sidetrack_uncertain_var *u, double q);
+/* The value of an [uncertain] key as a sensitivity factor at t in [0, 1]:
+ * the quantile at t for uniform and triangular (t = 0, 1: the bounds), at
+ * 0.001 + 0.998 t for normal and lognormal (their 0.1 % .. 99.9 % span);
+ * a uniform t thus samples the distribution. NaN outside [0, 1]. */
+double sidetrack_uncertain_factor(const sidetrack_uncertain_var *u, double t);
 
 /* The sample set of a problem: o->samples rows of nuncertain SI values
  * (row-major) into out; deterministic given o (sampling, seed, samples).

@@ -142,6 +142,18 @@ void st_verify_input_free(st_verify_input *in);
 /* ---- uncertainty and calibration (uq.c, calibrate.c) */
 #define ST_MAX_UNCERTAIN 16
 #define ST_MAX_PMETRICS 64
+/* The statistic metrics of a problem's metric list (the entries after the
+ * base metrics): base metric index and statistic name of each. */
+typedef struct {
+  size_t n;
+  int base[ST_MAX_PMETRICS];
+  char stat[ST_MAX_PMETRICS][16];
+} st_stat_list;
+void st_stat_list_of(const sidetrack_problem pb, st_stat_list *out);
+/* out[j] = statistic j of l over ns samples, every one successful: sm holds
+ * ns rows of nm base metrics. ENOMEM, or EKEY for a bad statistic. */
+sidetrack_status st_stat_list_eval(const st_stat_list *l, size_t ns, const double *sm, size_t nm,
+                                   double *out);
 /* One [uncertain] line: KEY = DIST(ARGS) in the key's unit syntax. */
 sidetrack_status st_parse_uncertain(const char *key, const char *value, sidetrack_uncertain_var *u, char *why,
                                     size_t whylen);

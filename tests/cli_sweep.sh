@@ -168,7 +168,7 @@ check "Morris answered entirely from the sweep's journal" "grep -q '9 evaluation
 check "Morris JSON: shape, ranking by mu*, exact zero effects" "python3 - '$TMP/sa.json' <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
-assert set(d) == {'problem', 'method', 'evaluations', 'failed_evaluations', 'factors', 'metrics'}
+assert set(d) == {'problem', 'method', 'evaluations', 'failed_evaluations', 'factors', 'factor_ranges', 'metrics'}
 assert d['method'] == 'morris' and d['evaluations'] == 9 and d['failed_evaluations'] == 0
 assert d['factors'] == ['tool.L2', 'tool.window_mill_diameter']
 assert len(d['metrics']) == 12
@@ -205,6 +205,102 @@ if command -v mpirun >/dev/null 2>&1; then
   check "Sobol under mpirun -n 2 gives the serial JSON" "[ $? -eq 0 ] && cmp -s '$TMP/sb.json' '$TMP/sm.json'"
 fi
 
+# ---- statistics over [uncertain] samples as study outputs
+cat >"$TMP/rob.ini" <<INI
+[problem]
+base = $ROOT/problems/robust-min-overcut.ini
+[simulation]
+duration = 0.02 s
+[uncertain]
+damping.torsional = uniform(50 N*m*s/rad, 200 N*m*s/rad)
+damping.lateral = uniform(2500 N*s/m, 10000 N*s/m)
+samples = 4
+INI
+RGRID=(--grid "operation.wob=40 kN:60 kN:2")
+"$BIN" sweep "$TMP/rob.ini" "${RGRID[@]}" --metrics overcut_mm.std,clearance_mm.p50 --jobs 2 \
+  --journal "$TMP/rob.sqlite" --json "$TMP/rob.json" >"$TMP/rob.out" 2>"$TMP/rob.err"
+check "a sweep with statistic outputs exits 0, each point = nominal + 4 samples" "[ $? -eq 0 ] && grep -q 'each point is 5 evaluations' '$TMP/rob.out' && python3 - '$TMP/rob.json' <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d['evaluations'] == 10 and d['uncertain'] == {'keys': ['damping.torsional', 'damping.lateral'], 'samples': 4, 'sampling': 'sobol', 'seed': 1}, d
+names = list(d['points'][0]['metrics'])
+assert names[-5:] == ['overcut_mm.p90', 'clearance_mm.min', 'milling_time_h.max', 'overcut_mm.std', 'clearance_mm.p50'], names
+PY"
+# the statistics, recomputed here from uq's per-sample metrics at each point
+for j in 0 1; do
+  wob=$([ $j -eq 0 ] && echo "40 kN" || echo "60 kN")
+  "$BIN" uq "$TMP/rob.ini" --set "operation.wob=$wob" --jobs 2 --journal "$TMP/robu$j.sqlite" --json "$TMP/robu$j.json" \
+    --quiet >/dev/null 2>&1
+done
+check "each point's statistics are those of its samples (std n-1, type-7 percentiles, min, max)" "python3 - '$TMP/rob.json' '$TMP/robu0.json' '$TMP/robu1.json' <<'PY'
+import json, sys, math
+d = json.load(open(sys.argv[1]))
+def pct(v, q):
+    v = sorted(v); h = (len(v) - 1) * q / 100; f = math.floor(h)
+    return v[f] + (h - f) * (v[f + 1] - v[f]) if f + 1 < len(v) else v[-1]
+for j in (0, 1):
+    u = json.load(open(sys.argv[2 + j])); m = d['points'][j]['metrics']
+    col = lambda k: [p['metrics'][k] for p in u['points']]
+    oc, cl, mt = col('overcut_mm'), col('clearance_mm'), col('milling_time_h')
+    mean = sum(oc) / 4; std = math.sqrt(sum((x - mean) ** 2 for x in oc) / 3)
+    want = {'overcut_mm.p90': pct(oc, 90), 'clearance_mm.min': min(cl), 'milling_time_h.max': max(mt),
+            'overcut_mm.std': std, 'clearance_mm.p50': pct(cl, 50)}
+    for k, w in want.items():
+        assert abs(m[k] - w) <= 1e-12 * max(abs(w), 1), (j, k, m[k], w)
+    assert all(m[k] == u['nominal'][k] for k in u['nominal']), j
+    assert len(set(oc)) == 4  # the samples differ: the statistics are not trivial
+PY"
+if command -v mpirun >/dev/null 2>&1; then
+  ASAN_OPTIONS="${ASAN_OPTIONS:-}:detect_leaks=0" \
+    OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 \
+    mpirun -n 2 "$BIN" sweep "$TMP/rob.ini" "${RGRID[@]}" --metrics overcut_mm.std,clearance_mm.p50 --jobs 1 \
+    --journal "$TMP/robm.sqlite" --json "$TMP/robm.json" --quiet >/dev/null 2>&1
+  check "statistic outputs under mpirun -n 2 (samples dealt over the ranks) give the serial JSON" "[ $? -eq 0 ] && same_json '$TMP/rob.json' '$TMP/robm.json'"
+fi
+# a sweep over the [design] keys in their order shares the journal of uq
+# (and of robust optimise): the design uq evaluated costs nothing
+python3 - "$TMP/robu0.json" "$TMP/robd.csv" <<'PY'
+import json, sys
+u = json.load(open(sys.argv[1]))
+open(sys.argv[2], 'w').write(','.join(u['design']) + '\n' + ','.join(repr(v) for v in u['design'].values()) + '\n')
+PY
+"$BIN" sweep "$TMP/rob.ini" --designs "$TMP/robd.csv" --set "operation.wob=40 kN" --journal "$TMP/robu0.sqlite" --resume \
+  --json "$TMP/robd.json" >"$TMP/robd.out" 2>&1
+check "a sweep at uq's design is answered from uq's journal, same statistics" "grep -q '5 evaluations (5 from the journal, 0 failed)' '$TMP/robd.out' && python3 -c '
+import json; a=json.load(open(\"$TMP/robd.json\"))[\"points\"][0][\"metrics\"]; b=json.load(open(\"$TMP/rob.json\"))[\"points\"][0][\"metrics\"]
+assert all(a[k]==b[k] for k in a) and len(a)==len(b)-2, (a, b)'"
+# sensitivity to the [uncertain] parameters themselves, on their distributions
+cat >"$TMP/unc.ini" <<INI
+[problem]
+base = $ROOT/problems/paper.ini
+[simulation]
+duration = 0.02 s
+[uncertain]
+damping.torsional = uniform(50 N*m*s/rad, 200 N*m*s/rad)
+contact.friction = normal(0.1, 0.02)
+INI
+"$BIN" sensitivity "$TMP/unc.ini" --factors uncertain --trajectories 4 --metrics overcut_mm,clearance_mm,stick_slip \
+  --journal "$TMP/unc.sqlite" --json "$TMP/unc.json" >"$TMP/unc.out" 2>&1
+"$BIN" journal "$TMP/unc.sqlite" --csv "$TMP/unc.csv" >/dev/null 2>&1
+check "--factors uncertain: Morris levels mapped through the distributions, no casing contact = no friction effect" "python3 - '$TMP/unc.json' '$TMP/unc.csv' <<'PY'
+import json, sys, csv
+from statistics import NormalDist
+d = json.load(open(sys.argv[1]))
+assert d['factors'] == ['damping.torsional', 'contact.friction']
+fr = d['factor_ranges'][1]
+assert fr['from'] == 'normal' and abs(fr['lower'] - NormalDist(0.1, 0.02).inv_cdf(0.001)) < 1e-12
+for m, rows in d['metrics'].items():
+    by = {r['factor']: r for r in rows}
+    assert by['contact.friction']['mu_star'] == 0, (m, by)   # the paper case has 13 mm clearance
+    assert by['damping.torsional']['mu_star'] > 0, (m, by)
+# the 4 Morris levels t = 0, 1/3, 2/3, 1 in SI: uniform ends exact, normal at 0.001 + 0.998 t
+rows = list(csv.DictReader(open(sys.argv[2])))
+lv = [j / 3 for j in range(4)]
+ct = {50 + 150 * t for t in lv}; mu = [NormalDist(0.1, 0.02).inv_cdf(0.001 + 0.998 * t) for t in lv]
+for r in rows:
+    assert min(abs(float(r['damping.torsional']) - c) for c in ct) <= 1e-9, r
+    assert min(abs(float(r['contact.friction']) - c) for c in mu) <= 1e-12, r
+PY"
 check "sweep --help exits 0 with the usage" "'$BIN' sweep --help | grep -q '^usage: sidetrack sweep PROBLEM'"
 check "sensitivity --help exits 0 with the usage" "'$BIN' sensitivity --help | grep -q '^usage: sidetrack sensitivity PROBLEM'"
 # the shipped map problems load (their [sweep] replaced by a 2 x 2 grid here)

@@ -5,6 +5,12 @@
  * i % nranks, stop leaves rows SKIPPED, and one row through the real
  * simulation equals sidetrack_sim_run of the same parameters bit for bit.
  *
+ * Statistics mode (sidetrack_batch_create_uncertain): a row's values are
+ * the nominal base metrics and statistics over the problem's samples,
+ * checked against the closed form below evaluated on the sample set, with
+ * failed samples and a failed nominal model naming themselves, threads and
+ * ranks giving the serial rows, and the journal shared with a uq handle.
+ *
  * Closed form (analytic evaluator): with u = tool.L2 and w = operation.wob,
  *   overcut_mm   = 1000 u^2 + w / 1000
  *   clearance_mm = u - w
@@ -300,6 +306,153 @@ static void test_simulation_row(void **state) {
   sidetrack_problem_destroy(pb);
 }
 
+/* ---- statistics mode */
+
+/* c = damping.torsional, b = damping.lateral (uncertain), u = tool.L2:
+ *   overcut_mm = 1000 u, clearance_mm = 1000 u c / 100 - 200, stick_slip = b;
+ * fails when u > 0.45 (every row of the design, nominal included) or when
+ * u c > 56 (at u = 0.4 the samples with c > 140 only). */
+static sidetrack_status uncertain_form(void *ud, const sidetrack_params *p, double *m, long *steps, long *rhs,
+                                       char *reason, size_t n) {
+  analytic *a = ud;
+  a->calls++;
+  *steps = *rhs = 0;
+  for (size_t i = 0; i < sidetrack_metric_count(); i++) m[i] = 0;
+  if (p->L2 > 0.45 || p->L2 * p->c_t > 56) {
+    snprintf(reason, n, "scripted failure at L2 = %g, c = %g", p->L2, p->c_t);
+    return SIDETRACK_ESOLVER;
+  }
+  m[sidetrack_metric_index("overcut_mm")] = 1000 * p->L2;
+  m[sidetrack_metric_index("clearance_mm")] = 1000 * p->L2 * p->c_t / 100 - 200;
+  m[sidetrack_metric_index("stick_slip")] = p->c_b;
+  return SIDETRACK_OK;
+}
+
+static sidetrack_problem robust_problem(void) {
+  char path[300];
+  snprintf(path, sizeof path, "%s/robust.ini", dir);
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fprintf(f,
+          "[problem]\nbase = %s/problems/paper.ini\n"
+          "[design]\ntool.L2 = 200 mm, 500 mm\n"
+          "[objective]\novercut_mm.p90 = minimize\n"
+          "[constraints]\nclearance_mm.min >= 10\n"
+          "[uncertain]\ndamping.torsional = uniform(50 N*m*s/rad, 150 N*m*s/rad)\n"
+          "damping.lateral = uniform(1000 N*s/m, 9000 N*s/m)\nsamples = 16\n",
+          getcwd((char[4096]){0}, 4096));
+  fclose(f);
+  sidetrack_problem pb = sidetrack_problem_create();
+  assert_int_equal(sidetrack_problem_load(pb, path), SIDETRACK_OK);
+  assert_int_equal(sidetrack_problem_validate(pb), SIDETRACK_OK);
+  return pb;
+}
+
+static void test_uncertain_rows(void **state) {
+  (void)state;
+  sidetrack_problem pb = robust_problem();
+  size_t nb = sidetrack_metric_count();
+  char msg[300];
+  /* the metric list: base, the file's statistics, then the added ones */
+  assert_int_equal(sidetrack_problem_add_metric(pb, "clearance_mm.mean", msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_problem_add_metric(pb, "stick_slip.max", msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_problem_add_metric(pb, "overcut_mm.p90", msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_problem_add_metric(pb, "clearance_mm.p100", msg, sizeof msg), SIDETRACK_EKEY);
+  assert_int_equal(sidetrack_study_metric_count(pb), nb + 4);
+  assert_string_equal(sidetrack_study_metric_name(pb, nb), "overcut_mm.p90");
+  assert_string_equal(sidetrack_study_metric_name(pb, nb + 2), "clearance_mm.mean");
+  assert_string_equal(sidetrack_study_metric_name(pb, nb + 3), "stick_slip.max");
+  sidetrack_problem plain = paper();
+  assert_int_equal(sidetrack_problem_add_metric(plain, "clearance_mm.mean", msg, sizeof msg),
+                   SIDETRACK_EINVAL);
+  assert_null(sidetrack_batch_create_uncertain(plain, 1, keys));
+  sidetrack_problem_destroy(plain);
+  const char *ukey[1] = {"damping.torsional"};
+  assert_null(sidetrack_batch_create_uncertain(pb, 1, ukey)); /* a row key that is uncertain */
+
+  double s[32];
+  assert_int_equal(sidetrack_uq_samples(pb, sidetrack_problem_uq_options(pb), s, msg, sizeof msg),
+                   SIDETRACK_OK);
+  double cmin = INFINITY, csum = 0, bmax = -INFINITY;
+  size_t over140 = 0, first140 = 0;
+  for (size_t i = 0; i < 16; i++) {
+    cmin = fmin(cmin, s[2 * i]), csum += s[2 * i], bmax = fmax(bmax, s[2 * i + 1]);
+    if (s[2 * i] > 140 && over140++ == 0) first140 = i + 1;
+  }
+  assert_true(over140 > 0); /* the u = 0.4 row has a failing sample */
+
+  const double x[3] = {0.3, 0.4, 0.46};
+  double m[3 * 64], ref[3 * 64];
+  sidetrack_eval_status st[3], rst[3];
+  sidetrack_batch_result r;
+  analytic a = {0};
+  char jpath[300];
+  snprintf(jpath, sizeof jpath, "%s/robust.sqlite", dir);
+  sidetrack_batch b = sidetrack_batch_create_uncertain(pb, 1, keys); /* keys[0] = tool.L2 */
+  assert_non_null(b);
+  assert_int_equal(sidetrack_batch_metric_count(b), nb + 4);
+  sidetrack_batch_set_evaluator(b, uncertain_form, &a);
+  sidetrack_batch_set_jobs(b, 3);
+  sidetrack_batch_set_journal(b, jpath, 0);
+  assert_int_equal(sidetrack_batch_run(b, 3, x, m, st, &r), SIDETRACK_OK);
+  assert_int_equal(r.evaluations, 3 * 17); /* simulations: nominal + 16 samples per row */
+  assert_int_equal(a.calls, 3 * 17);
+  /* row 0: closed forms on the sample set (same expressions: exact) */
+  assert_int_equal(st[0], SIDETRACK_EVAL_OK);
+  int io = sidetrack_metric_index("overcut_mm"), ic = sidetrack_metric_index("clearance_mm");
+  assert_true(m[io] == 1000 * 0.3);
+  assert_true(m[ic] == 1000 * 0.3 * 100.0 / 100 - 200); /* nominal c = 100 */
+  assert_true(m[nb] == 1000 * 0.3);                     /* p90 of a constant */
+  assert_true(m[nb + 1] == 1000 * 0.3 * cmin / 100 - 200);
+  assert_true(fabs(m[nb + 2] - (1000 * 0.3 * (csum / 16) / 100 - 200)) <= 1e-12);
+  assert_true(m[nb + 3] == bmax);
+  /* row 1: its first sample with c > 140 fails it, and says which */
+  assert_int_equal(st[1], SIDETRACK_EVAL_FAILED);
+  char want[64];
+  snprintf(want, sizeof want, "sample %zu of 16 failed: scripted failure", first140);
+  assert_non_null(strstr(sidetrack_batch_reason(b, 1), want));
+  size_t nm = nb + 4;
+  assert_true(isnan(m[nm + nb]));
+  /* row 2: the nominal model fails first */
+  assert_int_equal(st[2], SIDETRACK_EVAL_FAILED);
+  assert_non_null(strstr(sidetrack_batch_reason(b, 2), "nominal model: scripted failure"));
+  memcpy(ref, m, 3 * nm * sizeof *m);
+  memcpy(rst, st, sizeof st);
+  sidetrack_batch_destroy(b);
+
+  /* a uq handle at u = 0.3 (keys: the design key, then the uncertain ones)
+   * is answered entirely from that journal, with the same statistics */
+  sidetrack_uq uq = sidetrack_uq_create(pb);
+  sidetrack_uq_set_evaluator(uq, uncertain_form, &a);
+  sidetrack_uq_set_journal(uq, jpath, 1);
+  sidetrack_uq_result ur;
+  assert_int_equal(sidetrack_uq_run(uq, &x[0], &ur), SIDETRACK_OK);
+  assert_int_equal(ur.cached_evaluations, 17);
+  double um[64];
+  assert_int_equal(sidetrack_uq_problem_metrics(uq, &ur, um, msg, sizeof msg), SIDETRACK_OK);
+  for (size_t k = 0; k < nm; k++) assert_true(um[k] == ref[k]);
+  sidetrack_uq_destroy(uq);
+
+  /* three ranks with a gather: every inner row simulated once, the serial rows */
+  fake_mpi f = {{NULL, NULL, NULL}, 0, 0};
+  a.calls = 0;
+  for (f.rank = 0; f.rank < 3; f.rank++) {
+    b = sidetrack_batch_create_uncertain(pb, 1, keys);
+    sidetrack_batch_set_evaluator(b, uncertain_form, &a);
+    sidetrack_batch_set_ranks(b, f.rank, 3, fake_gather, &f);
+    assert_int_equal(sidetrack_batch_run(b, 3, x, m, st, &r), SIDETRACK_OK);
+    if (f.rank == 2) {
+      assert_memory_equal(st, rst, sizeof st);
+      for (size_t k = 0; k < 3 * nm; k++) assert_true(m[k] == ref[k] || (isnan(m[k]) && isnan(ref[k])));
+      assert_non_null(strstr(sidetrack_batch_reason(b, 1), want));
+    }
+    sidetrack_batch_destroy(b);
+  }
+  assert_int_equal(a.calls, 3 * 17);
+  for (int k = 0; k < 3; k++) free(f.blocks[k]);
+  sidetrack_problem_destroy(pb);
+}
+
 static int setup(void **state) {
   (void)state;
   snprintf(dir, sizeof dir, "/tmp/sidetrack-test-batch-XXXXXX");
@@ -322,6 +475,7 @@ int main(void) {
       cmocka_unit_test(test_gather),
       cmocka_unit_test(test_stop),
       cmocka_unit_test(test_simulation_row),
+      cmocka_unit_test(test_uncertain_rows),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -447,6 +447,70 @@ static void model_zero_effects(sidetrack_sa_method method) {
   sidetrack_problem_destroy(pb);
 }
 
+/* ----------------------------------------------- [uncertain] factors */
+
+/* sidetrack_uncertain_factor: t in [0, 1] -> a value; the bounds exactly
+ * for uniform and triangular, the 0.1 % and 99.9 % quantiles for normal
+ * and lognormal (z(0.999) = 3.090232306167813). */
+static void test_uncertain_factor_scale(void **state) {
+  (void)state;
+  const double z = 3.090232306167813;
+  sidetrack_uncertain_var u = {"damping.torsional", SIDETRACK_DIST_UNIFORM, 50, 200, 0, 0};
+  assert_true(sidetrack_uncertain_factor(&u, 0) == 50 && sidetrack_uncertain_factor(&u, 1) == 200);
+  assert_true(fabs(sidetrack_uncertain_factor(&u, 0.25) - 87.5) <= 1e-13);
+  assert_true(isnan(sidetrack_uncertain_factor(&u, -0.01)) && isnan(sidetrack_uncertain_factor(&u, 1.01)));
+  u.dist = SIDETRACK_DIST_NORMAL, u.a = 100, u.b = 10;
+  assert_true(fabs(sidetrack_uncertain_factor(&u, 0) - (100 - 10 * z)) <= 1e-9);
+  assert_true(fabs(sidetrack_uncertain_factor(&u, 1) - (100 + 10 * z)) <= 1e-9);
+  assert_true(fabs(sidetrack_uncertain_factor(&u, 0.5) - 100) <= 1e-12);
+  u.dist = SIDETRACK_DIST_LOGNORMAL, u.a = 100, u.b = 0.5;
+  assert_true(fabs(sidetrack_uncertain_factor(&u, 0.5) - 100) <= 1e-12);
+  assert_true(fabs(sidetrack_uncertain_factor(&u, 1) - 100 * exp(0.5 * z)) <= 1e-7);
+  /* triangular(0, 1, 4): ends, and F(mode) = 1/4 */
+  u.dist = SIDETRACK_DIST_TRIANGULAR, u.a = 0, u.b = 1, u.c = 4;
+  assert_true(sidetrack_uncertain_factor(&u, 0) == 0 && sidetrack_uncertain_factor(&u, 1) == 4);
+  assert_true(fabs(sidetrack_uncertain_factor(&u, 0.25) - 1) <= 1e-15);
+}
+
+/* Sampled uniformly in t, the factors carry their distributions' variance:
+ * y = X1 + X2, X1 normal(0, 1) cut at +-z (variance 1 - 2 z phi(z)/0.998 =
+ * 0.979152), X2 uniform(0, 1) (variance 1/12) -- S1 = ST = V_i / (V1 + V2):
+ * 0.92158 and 0.07842. Treating t itself as the factor would give 0.5 each. */
+static int normal_plus_uniform(void *ud, const double *t, double *y) {
+  const sidetrack_uncertain_var *u = ud;
+  y[0] = sidetrack_uncertain_factor(&u[0], t[0]) + sidetrack_uncertain_factor(&u[1], t[1]);
+  return 0;
+}
+
+static void test_sobol_on_distributions(void **state) {
+  (void)state;
+  const double z = 3.090232306167813, phi = exp(-z * z / 2) / sqrt(2 * M_PI);
+  double v1 = 1 - 2 * z * phi / 0.998, v2 = 1.0 / 12, S[2] = {v1 / (v1 + v2), v2 / (v1 + v2)};
+  sidetrack_uncertain_var u[2] = {{"damping.torsional", SIDETRACK_DIST_NORMAL, 0, 1, 0, 0},
+                                  {"damping.lateral", SIDETRACK_DIST_UNIFORM, 0, 1, 0, 0}};
+  sidetrack_sa_options o;
+  sidetrack_sa_options_preset(&o, "default");
+  o.method = SIDETRACK_SOBOL;
+  o.samples = 8192;
+  o.bootstrap = 200;
+  double lo[2] = {0, 0}, hi[2] = {1, 1};
+  sidetrack_sa_result r;
+  char msg[256];
+  assert_int_equal(sidetrack_sa_run(&o, 2, lo, hi, 1, normal_plus_uniform, u, &r, msg, sizeof msg),
+                   SIDETRACK_OK);
+  for (size_t i = 0; i < 2; i++) {
+    const sidetrack_sa_index *e = find(&r, 0, i);
+    /* 3 bootstrap standard errors, as for Ishigami (at N = 8192 they are
+     * 0.011-0.015, measured errors <= 0.003); t as the factor would be off
+     * by 0.42 */
+    double se1 = e->S1_conf / 1.96, set = e->ST_conf / 1.96;
+    assert_true(se1 < 0.03 && set < 0.03);
+    assert_true(fabs(e->S1 - S[i]) < 3 * se1);
+    assert_true(fabs(e->ST - S[i]) < 3 * set);
+  }
+  sidetrack_sa_result_free(&r);
+}
+
 static void test_model_zero_morris(void **state) {
   (void)state;
   model_zero_effects(SIDETRACK_MORRIS);
@@ -467,6 +531,8 @@ int main(void) {
       cmocka_unit_test(test_failures),
       cmocka_unit_test(test_options),
       cmocka_unit_test(test_sweep_grid),
+      cmocka_unit_test(test_uncertain_factor_scale),
+      cmocka_unit_test(test_sobol_on_distributions),
       cmocka_unit_test(test_problem_sweep),
       cmocka_unit_test(test_model_zero_morris),
       cmocka_unit_test(test_model_zero_sobol),

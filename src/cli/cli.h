@@ -262,20 +262,30 @@ typedef struct {
   int resume;
   int quiet;
   int rank, nranks; /* from cli_mpi_begin */
+  int nominal;      /* 1: base metrics only, even when the problem names statistics */
 } study_run_options;
+/* The values per row study_run gives: the study metrics of pb
+ * (sidetrack_study_metric_count: statistics included), or the base metrics
+ * with o->nominal. */
+size_t study_metric_count(const sidetrack_problem pb, const study_run_options *o);
 /* Evaluate n rows of nkeys keys on the batch evaluator: threads, the
  * journal (this rank's file), ranks with every row gathered on all of them,
  * the progress line on rank 0, Ctrl-C = sidetrack_batch_stop. On rank 0
  * the ranks' journals are merged afterwards. Returns the batch (for the
  * reasons; destroy it) or NULL with msg set and *code the exit status
- * (2: bad input or journal, 1: evaluation plumbing failed, 130: stopped). */
+ * (2: bad input or journal, 1: evaluation plumbing failed, 130: stopped).
+ * When the study metrics hold statistics (and not o->nominal) every row is
+ * a design on the problem's [uncertain] samples
+ * (sidetrack_batch_create_uncertain). */
 sidetrack_batch study_run(const sidetrack_problem pb, size_t nkeys, const char *const *keys, size_t n,
                           const double *designs, double *metrics, sidetrack_eval_status *status,
                           const study_run_options *o, sidetrack_batch_result *res, int *code, char *msg,
                           size_t msglen);
 /* "A,B,C" (what: the option or key, for messages) -> study metric indices
- * (at most the metric count, each once); -1 with msg. */
-int study_parse_metrics(const sidetrack_problem pb, const char *what, const char *list, size_t *idx,
+ * (at most the metric count, each once); -1 with msg. A statistic the
+ * problem does not list yet (METRIC.STAT) is added to its metric list
+ * (sidetrack_problem_add_metric) when stats is 1, refused when 0. */
+int study_parse_metrics(sidetrack_problem pb, const char *what, const char *list, int stats, size_t *idx,
                         size_t *n, char *msg, size_t msglen);
 /* A whole number in [min, max] from an option's text; -1 with msg. */
 int study_parse_long(const char *opt, const char *text, long min, long max, long *out, char *msg, size_t n);

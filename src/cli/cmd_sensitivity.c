@@ -1,6 +1,9 @@
 /*
  * cmd_sensitivity.c -- `sidetrack sensitivity`: Morris screening or Sobol'
- * indices of the [design] factors, evaluated on the batch evaluator.
+ * indices of the [design] factors, of the [uncertain] parameters (on their
+ * distributions, sidetrack_uncertain_factor) or of both, evaluated on the
+ * batch evaluator. With [design] factors the outputs may be statistics over
+ * the [uncertain] samples (each point then is a design on the samples).
  */
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
@@ -24,6 +27,12 @@ static void print_table(FILE *f, const sidetrack_problem pb, const char *problem
           "%.2f s, %d rank(s)\n",
           problem, sobol ? "Sobol'" : "Morris", k, r->evaluations, cached, r->failed_evaluations, wall,
           nranks);
+  int stats = 0;
+  for (size_t m = 0; m < r->nmetrics; m++) stats |= mi[m] >= sidetrack_metric_count();
+  if (stats)
+    fprintf(f,
+            "  statistics over %ld [uncertain] samples: each point is %ld evaluations (nominal + samples)\n",
+            sidetrack_problem_uq_options(pb)->samples, sidetrack_problem_uq_options(pb)->samples + 1);
   for (size_t m = 0; m < r->nmetrics; m++) {
     fprintf(f, "\n  %s\n", sidetrack_study_metric_name(pb, mi[m]));
     if (sobol)
@@ -44,7 +53,18 @@ static void print_table(FILE *f, const sidetrack_problem pb, const char *problem
 
 extern const cli_command cli_cmd_sensitivity;
 
-enum { OPT_METHOD = CLI_OPT_COMMAND, OPT_TRAJ, OPT_LEVELS, OPT_SAMPLES, OPT_METRICS, OPT_CSV, OPT_PLOT };
+enum {
+  OPT_METHOD = CLI_OPT_COMMAND,
+  OPT_TRAJ,
+  OPT_LEVELS,
+  OPT_SAMPLES,
+  OPT_METRICS,
+  OPT_CSV,
+  OPT_PLOT,
+  OPT_FACTORS
+};
+
+enum { FACTORS_DESIGN = 1, FACTORS_UNCERTAIN = 2, FACTORS_ALL = 3 };
 
 static const cli_option options[] = {
     {"method", 0, OPT_METHOD, "M",
@@ -54,7 +74,13 @@ static const cli_option options[] = {
      "Morris trajectories (10), chosen among max(10 R, 50) for spread (Campolongo\net al. 2007)"},
     {"levels", 0, OPT_LEVELS, "P", "Morris grid levels, even (4)"},
     {"samples", 0, OPT_SAMPLES, "N", "Sobol' base points (256)"},
-    {"metrics", 0, OPT_METRICS, "A,B", "the metrics to analyse (default: all)"},
+    {"factors", 0, OPT_FACTORS, "F",
+     "design: the [design] variables, uniform over their bounds (default);\nuncertain: the [uncertain] "
+     "parameters over their distributions (normal and\nlognormal cut at 0.1 % and 99.9 %), the design at its "
+     "model values; all: both"},
+    {"metrics", 0, OPT_METRICS, "A,B",
+     "the metrics to analyse (default: all); with --factors design also\nstatistics over the [uncertain] "
+     "samples, e.g. overcut_mm.p90"},
     CLI_OPTION_SET,
     CLI_OPTION_JOBS,
     {"journal", 0, CLI_OPT_JOURNAL, "FILE",
@@ -73,7 +99,7 @@ static const cli_option options[] = {
 static int cmd_sensitivity(int argc, char **argv) {
   const char *problem = NULL, *json = NULL, *csv = NULL, *plot = NULL, *journal = NULL, *metric_list = NULL;
   long jobs = 0, v = 0;
-  int resume = 0, quiet = 0, code = 0;
+  int resume = 0, quiet = 0, code = 0, which = FACTORS_DESIGN;
   char msg[2048];
   sidetrack_sa_options so;
   sidetrack_sa_options_preset(&so, "default");
@@ -103,6 +129,15 @@ static int cmd_sensitivity(int argc, char **argv) {
       if (study_parse_long("--samples", arg, 2, 10000000, &v, msg, sizeof msg))
         cp.stop = cli_fail(EXIT_USAGE, msg);
       so.samples = v;
+    } else if (o == OPT_FACTORS) {
+      which = strcmp(arg, "design") == 0      ? FACTORS_DESIGN
+              : strcmp(arg, "uncertain") == 0 ? FACTORS_UNCERTAIN
+              : strcmp(arg, "all") == 0       ? FACTORS_ALL
+                                              : 0;
+      if (!which) {
+        snprintf(msg, sizeof msg, "--factors %s: expected design, uncertain or all", arg);
+        cp.stop = cli_fail(EXIT_USAGE, msg);
+      }
     } else if (o == OPT_METRICS)
       metric_list = arg;
     else if (o == OPT_CSV && !cli_path_arg("--csv", arg, 1))
@@ -121,11 +156,12 @@ static int cmd_sensitivity(int argc, char **argv) {
   cli_mpi_begin(&rank, &nranks);
   sidetrack_problem pb = sidetrack_problem_create();
   sidetrack_batch b = NULL;
-  double *x = NULL, *y = NULL, *ysel = NULL;
+  double *x = NULL, *xs = NULL, *y = NULL, *ysel = NULL;
   sidetrack_eval_status *status = NULL;
   int *ok = NULL;
   size_t n = 0, k = 0, nsel = 0, sel[64];
   const char *factors[MAXK];
+  const sidetrack_uncertain_var *unc[MAXK]; /* per factor: its distribution, NULL for a design factor */
   double lo[MAXK], hi[MAXK];
   char jpath[4096] = "";
   sidetrack_sa_result r;
@@ -136,26 +172,48 @@ static int cmd_sensitivity(int argc, char **argv) {
     goto done;
   }
   if ((code = load_problem(pb, problem, &cp.common, 0)) != 0) goto done;
-  k = sidetrack_problem_ndesign(pb);
-  if (k == 0) {
-    snprintf(msg, sizeof msg, "%s: no [design] variables: they are the factors of a sensitivity study",
-             problem);
+  size_t nd = which & FACTORS_DESIGN ? sidetrack_problem_ndesign(pb) : 0;
+  size_t nu = which & FACTORS_UNCERTAIN ? sidetrack_problem_nuncertain(pb) : 0;
+  if ((which & FACTORS_DESIGN) && nd == 0) {
+    snprintf(msg, sizeof msg, "%s: no [design] variables: they are the factors of a sensitivity study%s",
+             problem, which == FACTORS_DESIGN ? " (or --factors uncertain)" : "");
     code = cli_fail(EXIT_USAGE, msg);
     goto done;
   }
-  for (size_t i = 0; i < k && i < MAXK; i++) {
-    const sidetrack_design_var *dv = sidetrack_problem_design(pb, i);
-    factors[i] = dv->key, lo[i] = dv->lower, hi[i] = dv->upper;
+  if ((which & FACTORS_UNCERTAIN) && nu == 0) {
+    snprintf(msg, sizeof msg, "%s: --factors %s: the problem has no [uncertain] parameters", problem,
+             which == FACTORS_ALL ? "all" : "uncertain");
+    code = cli_fail(EXIT_USAGE, msg);
+    goto done;
   }
-  size_t nm = sidetrack_study_metric_count(pb);
+  k = nd + nu;
+  if (k > MAXK) {
+    snprintf(msg, sizeof msg, "%s: %zu factors, at most %d", problem, k, MAXK);
+    code = cli_fail(EXIT_USAGE, msg);
+    goto done;
+  }
+  for (size_t i = 0; i < nd; i++) {
+    const sidetrack_design_var *dv = sidetrack_problem_design(pb, i);
+    factors[i] = dv->key, lo[i] = dv->lower, hi[i] = dv->upper, unc[i] = NULL;
+  }
+  /* an uncertain factor is sampled on t in [0, 1] and analysed there (its
+   * Morris effects are per the span of its distribution) */
+  for (size_t j = 0; j < nu; j++) {
+    unc[nd + j] = sidetrack_problem_uncertain(pb, j);
+    factors[nd + j] = unc[nd + j]->key, lo[nd + j] = 0.0, hi[nd + j] = 1.0;
+  }
+  /* statistics over the samples are outputs only while the samples are not
+   * themselves the factors */
+  study_run_options ro = {(int)jobs, jpath, resume, quiet, rank, nranks, nu > 0};
   if (metric_list) {
-    if (study_parse_metrics(pb, "--metrics", metric_list, sel, &nsel, msg, sizeof msg) != 0) {
+    if (study_parse_metrics(pb, "--metrics", metric_list, nu == 0, sel, &nsel, msg, sizeof msg) != 0) {
       code = cli_fail(EXIT_USAGE, msg);
       goto done;
     }
-  } else {
-    for (size_t i = 0; i < nm && i < 64; i++) sel[nsel++] = i;
   }
+  size_t nm = study_metric_count(pb, &ro);
+  if (!metric_list)
+    for (size_t i = 0; i < nm && i < 64; i++) sel[nsel++] = i;
   if (sidetrack_sa_options_validate(&so, k, msg, sizeof msg) != SIDETRACK_OK) {
     code = cli_fail(EXIT_USAGE, msg);
     goto done;
@@ -182,16 +240,18 @@ static int cmd_sensitivity(int argc, char **argv) {
   ysel = malloc(n * nsel * sizeof *ysel);
   status = malloc(n * sizeof *status);
   ok = malloc(n * sizeof *ok);
-  if (!y || !ysel || !status || !ok) {
+  xs = malloc(n * k * sizeof *xs);
+  if (!y || !ysel || !status || !ok || !xs) {
     code = cli_fail(EXIT_FAIL, "out of memory");
     goto done;
   }
+  /* the rows in SI: uncertain factors through their distributions */
+  for (size_t i = 0; i < n * k; i++) xs[i] = unc[i % k] ? sidetrack_uncertain_factor(unc[i % k], x[i]) : x[i];
   if (!quiet && rank == 0 && isatty(2))
     fprintf(stderr, "  %s: %zu evaluations of %zu factors, %d rank(s) ...\n",
             so.method == SIDETRACK_SOBOL ? "Sobol'" : "Morris", n, k, nranks);
-  study_run_options ro = {(int)jobs, jpath, resume, quiet, rank, nranks};
   sidetrack_batch_result br;
-  b = study_run(pb, k, factors, n, x, y, status, &ro, &br, &code, msg, sizeof msg);
+  b = study_run(pb, k, factors, n, xs, y, status, &ro, &br, &code, msg, sizeof msg);
   if (!b) {
     code = rank == 0 || code != 130 ? cli_fail(code, msg) : code;
     goto done;
@@ -204,6 +264,9 @@ static int cmd_sensitivity(int argc, char **argv) {
     code = cli_fail(EXIT_FAIL, msg);
     goto done;
   }
+  /* evaluations are simulations, as in sweep: with statistic outputs a
+   * point is the nominal model and every sample */
+  r.evaluations = br.evaluations, r.failed_evaluations = br.failed_evaluations;
   if (rank == 0) {
     if ((json && sidetrack_write_sa_json(json, pb, factors, sel, &r, msg, sizeof msg) != SIDETRACK_OK) ||
         (csv && sidetrack_write_sa_csv(csv, pb, factors, sel, &r, msg, sizeof msg) != SIDETRACK_OK) ||
@@ -234,7 +297,7 @@ static int cmd_sensitivity(int argc, char **argv) {
 done:
   sidetrack_sa_result_free(&r);
   sidetrack_batch_destroy(b);
-  free(x), free(y), free(ysel), free(status), free(ok);
+  free(x), free(xs), free(y), free(ysel), free(status), free(ok);
   sidetrack_problem_destroy(pb);
   cli_mpi_end();
   cli_end(&cp);
@@ -245,16 +308,19 @@ const cli_command cli_cmd_sensitivity = {
     "sensitivity",
     NULL,
     "PROBLEM",
-    "Morris screening or Sobol' indices of the [design] factors",
+    "Morris screening or Sobol' indices of the [design] or [uncertain] factors",
     "Global sensitivity of the metrics to the [design] variables of PROBLEM (the\n"
-    "factors, uniform over their bounds); every sample point is one full evaluation.\n"
+    "factors, uniform over their bounds), or with --factors uncertain to its\n"
+    "[uncertain] parameters over their distributions; every sample point is one full\n"
+    "evaluation, or with statistic outputs (overcut_mm.p90) a design on the samples.\n"
     "Morris: mu, mu* and sigma per factor in the metric's unit per factor range, with\n"
     "a bootstrap interval of mu*. Sobol: S1 and ST with bootstrap intervals, and a\n"
     "warning when an interval is wider than its index. Under mpirun the points are\n"
     "dealt over the ranks; rank 0 analyses and writes.",
     options,
     "sidetrack sensitivity problems/min-overcut.ini --json morris.json --plot sa\n"
-    "sidetrack sensitivity problems/min-overcut.ini --method sobol --samples 64 --metrics overcut_mm",
+    "sidetrack sensitivity problems/min-overcut.ini --method sobol --samples 64 --metrics overcut_mm\n"
+    "sidetrack sensitivity problems/robust-min-overcut.ini --factors uncertain --method sobol",
     "0 ok\n"
     "1 no usable evaluation\n"
     "2 bad input (problem file, options, output paths)\n"

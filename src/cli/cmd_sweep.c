@@ -144,6 +144,10 @@ static void print_summary(FILE *f, const sidetrack_problem pb, const char *probl
         lo = fmin(lo, d->metrics[p * nm + i]), hi = fmax(hi, d->metrics[p * nm + i]);
     if (lo <= hi) fprintf(f, "  %-22s %16.8g %16.8g\n", sidetrack_study_metric_name(pb, i), lo, hi);
   }
+  if (nm > sidetrack_metric_count())
+    fprintf(f,
+            "  statistics over %ld [uncertain] samples: each point is %ld evaluations (nominal + samples)\n",
+            sidetrack_problem_uq_options(pb)->samples, sidetrack_problem_uq_options(pb)->samples + 1);
   fprintf(f, "  %ld evaluations (%ld from the journal, %ld failed), %.2f s, %.2f evaluations/s\n",
           d->evaluations, cached, d->failed_evaluations, wall,
           wall > 0 ? (double)(d->evaluations - cached) / wall : 0.0);
@@ -309,13 +313,17 @@ static int cmd_sweep(int argc, char **argv) {
     goto done;
   }
 
-  size_t nm = sidetrack_study_metric_count(pb), plot_idx[64], nplot = 0;
+  /* --metrics may name statistics the problem does not list yet: parsed
+   * (and added) before the row width is known */
+  size_t plot_idx[64], nplot = 0;
   const char *plot_list = metric_list ? metric_list : sidetrack_problem_sweep_metrics(pb);
-  if (plot_list[0] && study_parse_metrics(pb, metric_list ? "--metrics" : "[sweep] metrics =", plot_list,
+  if (plot_list[0] && study_parse_metrics(pb, metric_list ? "--metrics" : "[sweep] metrics =", plot_list, 1,
                                           plot_idx, &nplot, msg, sizeof msg) != 0) {
     code = cli_fail(EXIT_USAGE, msg);
     goto done;
   }
+  study_run_options ro = {(int)jobs, jpath, resume, quiet, rank, nranks, 0};
+  size_t nm = study_metric_count(pb, &ro);
   y = malloc(n * nm * sizeof *y);
   status = malloc(n * sizeof *status);
   reasons = malloc(n * sizeof *reasons);
@@ -325,7 +333,6 @@ static int cmd_sweep(int argc, char **argv) {
   }
   if (!quiet && rank == 0 && isatty(2))
     fprintf(stderr, "  sweeping %zu points over %zu key(s), %d rank(s) ...\n", n, nkeys, nranks);
-  study_run_options ro = {(int)jobs, jpath, resume, quiet, rank, nranks};
   sidetrack_batch_result br;
   b = study_run(pb, nkeys, kp, n, x, y, status, &ro, &br, &code, msg, sizeof msg);
   if (!b) {
@@ -361,7 +368,9 @@ static int cmd_sweep(int argc, char **argv) {
     if (!quiet || !to_stdout)
       print_summary(to_stdout ? stderr : stdout, pb, problem, &d, br.cached_evaluations, br.wall_s, nranks);
   }
-  if (br.failed_evaluations == br.evaluations)
+  size_t points_ok = 0;
+  for (size_t p = 0; p < n; p++) points_ok += status[p] == SIDETRACK_EVAL_OK;
+  if (points_ok == 0)
     code = rank == 0 ? cli_fail(EXIT_FAIL, "no point of the sweep succeeded (see the reasons)") : EXIT_FAIL;
 done:
   sidetrack_batch_destroy(b);

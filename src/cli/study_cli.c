@@ -26,9 +26,13 @@ static void on_row(void *ud, const sidetrack_evaluation *ev, long done, long lim
   if (ev->status != SIDETRACK_EVAL_OK) sp->failed++;
   if (!sp->ps.live) return;
   double e = elapsed(&sp->ps.t0);
-  fprintf(stderr, "\r  point %ld/%ld  %ld failed  %.1f eval/s  %02d:%02d   ", done, limit, sp->failed,
+  fprintf(stderr, "\r  evaluation %ld/%ld  %ld failed  %.1f eval/s  %02d:%02d   ", done, limit, sp->failed,
           e > 0 ? (double)done / e : 0.0, (int)(e / 60), (int)e % 60);
   fflush(stderr);
+}
+
+size_t study_metric_count(const sidetrack_problem pb, const study_run_options *o) {
+  return o->nominal ? sidetrack_metric_count() : sidetrack_study_metric_count(pb);
 }
 
 sidetrack_batch study_run(const sidetrack_problem pb, size_t nkeys, const char *const *keys, size_t n,
@@ -36,7 +40,20 @@ sidetrack_batch study_run(const sidetrack_problem pb, size_t nkeys, const char *
                           const study_run_options *o, sidetrack_batch_result *res, int *code, char *msg,
                           size_t msglen) {
   *code = 0;
-  sidetrack_batch b = sidetrack_batch_create(pb, nkeys, keys);
+  int robust = study_metric_count(pb, o) > sidetrack_metric_count();
+  for (size_t k = 0; robust && k < nkeys; k++)
+    for (size_t u = 0; u < sidetrack_problem_nuncertain(pb); u++)
+      if (strcmp(keys[k], sidetrack_problem_uncertain(pb, u)->key) == 0) {
+        snprintf(msg, msglen,
+                 "%s is an [uncertain] parameter: a study whose outputs are statistics over its samples "
+                 "cannot also set it (study it with `sensitivity --factors uncertain`, or take it out of "
+                 "[uncertain])",
+                 keys[k]);
+        *code = EXIT_USAGE;
+        return NULL;
+      }
+  sidetrack_batch b =
+      robust ? sidetrack_batch_create_uncertain(pb, nkeys, keys) : sidetrack_batch_create(pb, nkeys, keys);
   if (!b) {
     snprintf(msg, msglen, "cannot create the batch (a key is unknown, repeated or not numeric)");
     *code = EXIT_USAGE;
@@ -102,9 +119,9 @@ void study_default_journal(const char *problem, const char *json, const char *ki
 }
 
 /* "a,b,c" -> metric indices; -1 with msg on an unknown name. */
-int study_parse_metrics(const sidetrack_problem pb, const char *what, const char *list, size_t *idx,
+int study_parse_metrics(sidetrack_problem pb, const char *what, const char *list, int stats, size_t *idx,
                         size_t *n, char *msg, size_t msglen) {
-  size_t nm = sidetrack_study_metric_count(pb), k = 0;
+  size_t k = 0;
   const char *p = list;
   for (;;) {
     const char *comma = strchr(p, ',');
@@ -119,10 +136,27 @@ int study_parse_metrics(const sidetrack_problem pb, const char *what, const char
     memcpy(name, p, len);
     name[len] = '\0';
     int i = sidetrack_study_metric_index(pb, name);
+    if ((i < 0 || (size_t)i >= sidetrack_metric_count()) && strchr(name, '.')) {
+      char why[512] = "";
+      if (!stats) {
+        snprintf(msg, msglen,
+                 "%s %s: '%s' is a statistic over the [uncertain] samples, not an output of this study", what,
+                 list, name);
+        return -1;
+      }
+      if (sidetrack_problem_add_metric(pb, name, why, sizeof why) != SIDETRACK_OK) {
+        snprintf(msg, msglen, "%s %s: %s", what, list, why);
+        return -1;
+      }
+      i = sidetrack_study_metric_index(pb, name);
+    }
     if (i < 0) {
-      size_t used = (size_t)snprintf(msg, msglen, "%s %s: unknown metric '%s' (metrics:", what, list, name);
+      size_t nm = stats ? sidetrack_study_metric_count(pb) : sidetrack_metric_count(),
+             used = (size_t)snprintf(msg, msglen, "%s %s: unknown metric '%s' (metrics:", what, list, name);
       for (size_t j = 0; j < nm && used < msglen; j++)
         used += (size_t)snprintf(msg + used, msglen - used, " %s", sidetrack_study_metric_name(pb, j));
+      if (stats && sidetrack_problem_nuncertain(pb) > 0 && used < msglen)
+        used += (size_t)snprintf(msg + used, msglen - used, ", or a statistic METRIC.STAT");
       if (used < msglen) snprintf(msg + used, msglen - used, ")");
       return -1;
     }

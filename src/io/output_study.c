@@ -83,6 +83,21 @@ static int sweep_ok(const sidetrack_sweep_data *d) {
 
 /* ----------------------------------------------------------------- sweep */
 
+/* "uncertain": the sample set behind a study's statistic outputs (every
+ * point is the nominal model and these samples). */
+static void uncertain_block(jw *w, json_t *root, const sidetrack_problem pb) {
+  static const char *const sname[] = {"sobol", "lhs", "random"};
+  const sidetrack_uq_options *uo = sidetrack_problem_uq_options(pb);
+  json_t *u = json_object(), *keys = json_array();
+  jw_set(w, root, "uncertain", u);
+  jw_set(w, u, "keys", keys);
+  for (size_t k = 0; k < sidetrack_problem_nuncertain(pb); k++)
+    jw_append(w, keys, json_string(sidetrack_problem_uncertain(pb, k)->key));
+  jw_set(w, u, "samples", json_integer((json_int_t)uo->samples));
+  jw_set(w, u, "sampling", json_string(sname[uo->sampling]));
+  jw_set(w, u, "seed", json_integer((json_int_t)uo->seed));
+}
+
 sidetrack_status sidetrack_write_sweep_json(const char *path, const sidetrack_problem pb,
                                             const sidetrack_sweep_data *d, char *msg, size_t msglen) {
   if (!path || !*path || !pb || !sweep_ok(d)) {
@@ -133,6 +148,7 @@ sidetrack_status sidetrack_write_sweep_json(const char *path, const sidetrack_pr
   }
   jw_set(&w, root, "evaluations", json_integer((json_int_t)d->evaluations));
   jw_set(&w, root, "failed_evaluations", json_integer((json_int_t)d->failed_evaluations));
+  if (nm > sidetrack_metric_count()) uncertain_block(&w, root, pb);
   jw_set(&w, root, "journal", json_string(d->journal ? d->journal : ""));
   return jw_finish(&w, root, path, msg, msglen);
 }
@@ -218,6 +234,31 @@ sidetrack_status sidetrack_write_sa_json(const char *path, const sidetrack_probl
   json_t *fac = json_array();
   jw_set(&w, root, "factors", fac);
   for (size_t i = 0; i < k; i++) jw_append(&w, fac, json_string(factors[i]));
+  /* what a factor's range is: its [design] bounds, or the span of its
+   * [uncertain] distribution the sample covers (sidetrack_uncertain_factor) */
+  static const char *const dname[] = {"uniform", "normal", "lognormal", "triangular"};
+  json_t *scales = json_array();
+  jw_set(&w, root, "factor_ranges", scales);
+  for (size_t i = 0; i < k; i++) {
+    json_t *o = json_object();
+    jw_append(&w, scales, o);
+    jw_set(&w, o, "key", json_string(factors[i]));
+    const sidetrack_uncertain_var *u = NULL;
+    for (size_t j = 0; j < sidetrack_problem_nuncertain(pb); j++)
+      if (strcmp(sidetrack_problem_uncertain(pb, j)->key, factors[i]) == 0)
+        u = sidetrack_problem_uncertain(pb, j);
+    double lo = NAN, hi = NAN;
+    for (size_t j = 0; !u && j < sidetrack_problem_ndesign(pb); j++)
+      if (strcmp(sidetrack_problem_design(pb, j)->key, factors[i]) == 0)
+        lo = sidetrack_problem_design(pb, j)->lower, hi = sidetrack_problem_design(pb, j)->upper;
+    if (u) lo = sidetrack_uncertain_factor(u, 0.0), hi = sidetrack_uncertain_factor(u, 1.0);
+    jw_set(&w, o, "from", json_string(u ? dname[u->dist] : "design"));
+    jw_set(&w, o, "lower", real_or_null(lo));
+    jw_set(&w, o, "upper", real_or_null(hi));
+  }
+  int stats = 0;
+  for (size_t m = 0; m < r->nmetrics; m++) stats |= metrics[m] >= sidetrack_metric_count();
+  if (stats) uncertain_block(&w, root, pb);
   json_t *mo = json_object();
   jw_set(&w, root, "metrics", mo);
   for (size_t m = 0; m < r->nmetrics && w.status == SIDETRACK_OK; m++) {

@@ -117,6 +117,7 @@ struct sidetrack_problem_s {
   sidetrack_sweep_axis sweep[MAX_SWEEP]; /* [sweep] axes */
   size_t nsweep;
   char sweep_metrics[512]; /* [sweep] metrics = A, B: the maps to draw ("" all) */
+  origin_t sweep_metrics_at;
   char digest[17];
   size_t nkeys;
   origin_t *origin; /* per key of the table: where it was last assigned */
@@ -1013,7 +1014,15 @@ static sidetrack_status sweep_metric_list(const char *value, char *why, size_t w
       st_msg(why, whylen, "empty metric name (expected METRIC, METRIC, ...)");
       return SIDETRACK_ESYNTAX;
     }
-    if (sidetrack_study_metric_index(NULL, name) < 0) {
+    if (strchr(name, '.')) {
+      /* METRIC.STAT: a statistic over the [uncertain] samples (checked
+       * against the section in validate_uncertain) */
+      char reason[300];
+      if (sidetrack_metric_parse(name, NULL, reason, sizeof reason) != SIDETRACK_OK) {
+        st_msg(why, whylen, "%s", reason);
+        return SIDETRACK_EKEY;
+      }
+    } else if (sidetrack_study_metric_index(NULL, name) < 0) {
       suggest_metric(name, hint, sizeof hint);
       st_msg(why, whylen, "unknown metric '%s'%s", name, hint);
       return SIDETRACK_EKEY;
@@ -1056,10 +1065,12 @@ static sidetrack_status sweep_check(const frame *f, const char *name, const char
 
 static sidetrack_status sweep_apply(sidetrack_problem pb, const char *file, int line, const char *name,
                                     const char *value, char *why, size_t whylen) {
-  (void)file;
   if (strcmp(name, "metrics") == 0) {
     sidetrack_status ms = sweep_metric_list(value, why, whylen);
-    if (ms == SIDETRACK_OK) snprintf(pb->sweep_metrics, sizeof pb->sweep_metrics, "%s", value);
+    if (ms == SIDETRACK_OK) {
+      snprintf(pb->sweep_metrics, sizeof pb->sweep_metrics, "%s", value);
+      pb->sweep_metrics_at = (origin_t){file, line};
+    }
     return ms;
   }
   sidetrack_sweep_axis ax;
@@ -1604,6 +1615,7 @@ static int names_key(const char *msg, size_t i, const char *about) {
 }
 
 static sidetrack_status validate_study(sidetrack_problem pb);
+static sidetrack_status validate_uncertain(sidetrack_problem pb);
 
 static sidetrack_status validate(sidetrack_problem pb, int study) {
   if (!pb) return SIDETRACK_EINVAL;
@@ -1613,7 +1625,10 @@ static sidetrack_status validate(sidetrack_problem pb, int study) {
   char why[1024] = "";
   sidetrack_status st = sidetrack_params_validate(&pb->p, why, sizeof why);
   if (st == SIDETRACK_OK) {
-    if (study) st = validate_study(pb);
+    /* [uncertain] and the statistics that need it: every command (a
+     * sweep's statistic outputs as much as an optimisation's objective) */
+    st = validate_uncertain(pb);
+    if (st == SIDETRACK_OK && study) st = validate_study(pb);
     if (st == SIDETRACK_OK) pb->errmsg[0] = '\0';
     return st;
   }
@@ -1719,8 +1734,6 @@ static sidetrack_status validate_study(sidetrack_problem pb) {
   char why[1024] = "";
   sidetrack_status st = sidetrack_optimiser_options_validate(&pb->opt, why, sizeof why);
   if (st != SIDETRACK_OK) return seterr(pb, st, pb->path, 0, NULL, "%s", why);
-  st = validate_uncertain(pb);
-  if (st != SIDETRACK_OK) return st;
   if (pb->ndesign == 0) return SIDETRACK_OK;
   const design_meta *m0 = &pb->dmeta[0];
   if (pb->nobj == 0) {
@@ -1987,6 +2000,34 @@ static void compute_metrics(sidetrack_problem pb) {
   for (size_t i = 0; i < sidetrack_metric_count(); i++) add_pmetric(pb, sidetrack_metric_name(i));
   for (size_t i = 0; i < pb->nobj; i++) add_pmetric(pb, pb->obj[i].metric);
   for (size_t i = 0; i < pb->ncon; i++) add_pmetric(pb, pb->con[i].metric);
+  /* [sweep] metrics = A, B, ...: statistics among them are study outputs */
+  const char *p = pb->sweep_metrics;
+  while (*p) {
+    size_t len = strcspn(p, ",");
+    char name[MAX_NAME + 1];
+    trim_copy(p, len, name, sizeof name);
+    if (strchr(name, '.')) add_pmetric(pb, name);
+    p += len;
+    if (*p == ',') p++;
+  }
+}
+
+sidetrack_status sidetrack_problem_add_metric(sidetrack_problem pb, const char *name, char *msg,
+                                              size_t msglen) {
+  if (!pb || !name) return SIDETRACK_EINVAL;
+  sidetrack_status st = sidetrack_metric_parse(name, NULL, msg, msglen);
+  if (st != SIDETRACK_OK) return st;
+  if (sidetrack_problem_metric_index(pb, name) >= 0) return SIDETRACK_OK;
+  if (pb->nunc == 0) {
+    st_msg(msg, msglen, "%s: a statistic over samples needs an [uncertain] section", name);
+    return SIDETRACK_EINVAL;
+  }
+  if (pb->npmetric >= ST_MAX_PMETRICS) {
+    st_msg(msg, msglen, "%s: more than %d metrics", name, ST_MAX_PMETRICS);
+    return SIDETRACK_EINVAL;
+  }
+  add_pmetric(pb, name);
+  return SIDETRACK_OK;
 }
 
 static sidetrack_status validate_uncertain(sidetrack_problem pb) {
@@ -2003,6 +2044,9 @@ static sidetrack_status validate_uncertain(sidetrack_problem pb) {
       return seterr(pb, SIDETRACK_EKEY, pb->con_at[i].file, pb->con_at[i].line, key,
                     "a statistic over samples needs an [uncertain] section");
     }
+  if (strchr(pb->sweep_metrics, '.') && pb->nunc == 0)
+    return seterr(pb, SIDETRACK_EKEY, pb->sweep_metrics_at.file, pb->sweep_metrics_at.line, "sweep.metrics",
+                  "a statistic over samples needs an [uncertain] section");
   if (pb->nunc == 0) return SIDETRACK_OK;
   sidetrack_status st = sidetrack_uq_options_validate(&pb->uqo, why, sizeof why);
   if (st != SIDETRACK_OK) return seterr(pb, st, pb->unc_file, 0, NULL, "[uncertain]: %s", why);

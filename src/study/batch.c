@@ -35,6 +35,23 @@
  * does not depend on the number of threads or on timing (only the
  * journal's id column does).
  *
+ * Statistics mode (sidetrack_batch_create_uncertain). A row is a design
+ * evaluated under the problem's [uncertain] parameters, as robust
+ * optimisation and `uq` evaluate it (uq.c): it expands into 1 + S inner
+ * rows over the caller's keys followed by the uncertain keys -- the nominal
+ * model (uncertain keys at their model values), then the problem's S
+ * samples (sidetrack_uq_samples: the same set for every row, common random
+ * numbers) -- and its values are the problem's metric list: the nominal
+ * row's base metrics, then the statistics the problem names. All n (1 + S)
+ * inner rows are one run (threads and ranks take simulations, not designs,
+ * so a sweep of few points still fills every core), journaled under the
+ * inner keys: a sweep over the [design] keys in their order shares its
+ * journal with robust optimisations and `uq` of the same problem. A row
+ * whose nominal model or any sample failed is a failed row (a statistic
+ * over the survivors would be biased towards the easy samples); one with an
+ * unfinished inner row is SKIPPED. The counters of the result count
+ * simulations.
+ *
  * Distributed runs. With set_ranks(rank, nranks, gather, ud) a run
  * evaluates only rows i with i % nranks == rank. Then, when gather is set,
  * every rank packs its rows (counters, status, metrics, reasons) into one
@@ -87,6 +104,13 @@ struct sidetrack_batch_s {
   int journal_failed;
   char fail_msg[512];
   char err[1024];
+  /* statistics mode: nk = nouter + nu inner keys */
+  size_t nouter, nu, ns;
+  double *samples; /* ns x nu, SI */
+  double nominal[BATCH_MAXK];
+  st_stat_list stats;
+  char *oreasons; /* the caller's rows' reasons, n x BATCH_REASON */
+  size_t noreasons;
 };
 
 sidetrack_batch sidetrack_batch_create(const sidetrack_problem pb, size_t nkeys, const char *const *keys) {
@@ -115,11 +139,39 @@ sidetrack_batch sidetrack_batch_create(const sidetrack_problem pb, size_t nkeys,
   return b;
 }
 
+sidetrack_batch sidetrack_batch_create_uncertain(const sidetrack_problem pb, size_t nkeys,
+                                                 const char *const *keys) {
+  size_t nu = sidetrack_problem_nuncertain(pb);
+  if (!pb || nu == 0 || nkeys + nu > BATCH_MAXK || (nkeys > 0 && !keys)) return NULL;
+  const char *all[BATCH_MAXK];
+  for (size_t i = 0; i < nkeys; i++) all[i] = keys[i];
+  for (size_t k = 0; k < nu; k++) all[nkeys + k] = sidetrack_problem_uncertain(pb, k)->key;
+  /* a key that is both a row key and uncertain is a repeated key: refused */
+  sidetrack_batch b = sidetrack_batch_create(pb, nkeys + nu, all);
+  if (!b) return NULL;
+  const sidetrack_uq_options *o = sidetrack_problem_uq_options(pb);
+  b->nouter = nkeys, b->nu = nu, b->ns = (size_t)o->samples;
+  b->samples = malloc(b->ns * nu * sizeof *b->samples);
+  if (!b->samples || sidetrack_uq_samples(pb, o, b->samples, b->err, sizeof b->err) != SIDETRACK_OK) {
+    sidetrack_batch_destroy(b);
+    return NULL;
+  }
+  for (size_t k = 0; k < nu; k++) sidetrack_params_get(&b->base, all[nkeys + k], &b->nominal[k]);
+  st_stat_list_of(pb, &b->stats);
+  return b;
+}
+
+size_t sidetrack_batch_metric_count(const sidetrack_batch b) {
+  return sidetrack_metric_count() + (b && b->nu ? b->stats.n : 0);
+}
+
 void sidetrack_batch_destroy(sidetrack_batch b) {
   if (!b) return;
   sidetrack_journal_close(b->journal);
   pthread_mutex_destroy(&b->lock);
   free(b->reasons);
+  free(b->oreasons);
+  free(b->samples);
   free(b);
 }
 
@@ -224,6 +276,7 @@ void sidetrack_batch_stop(sidetrack_batch b) {
 }
 
 const char *sidetrack_batch_reason(const sidetrack_batch b, size_t i) {
+  if (b && b->nu) return b->oreasons && i < b->noreasons ? b->oreasons + i * BATCH_REASON : "";
   if (!b || !b->reasons || i >= b->nreasons) return "";
   return b->reasons + i * BATCH_REASON;
 }
@@ -310,9 +363,9 @@ static void *worker(void *arg) {
   return NULL;
 }
 
-sidetrack_status sidetrack_batch_run(sidetrack_batch b, size_t n, const double *designs, double *metrics,
-                                     sidetrack_eval_status *status, sidetrack_batch_result *res) {
-  if (!b || (n > 0 && (!designs || !metrics || !status)) || !res) return SIDETRACK_EINVAL;
+/* n rows over the nk inner keys, sidetrack_metric_count() values each. */
+static sidetrack_status run_rows(sidetrack_batch b, size_t n, const double *designs, double *metrics,
+                                 sidetrack_eval_status *status, sidetrack_batch_result *res) {
   memset(res, 0, sizeof *res);
   b->err[0] = b->fail_msg[0] = '\0';
   double t0 = st_now();
@@ -374,6 +427,70 @@ sidetrack_status sidetrack_batch_run(sidetrack_batch b, size_t n, const double *
     return SIDETRACK_EIO;
   }
   return SIDETRACK_OK;
+}
+
+/* Statistics mode: row i -> inner rows i (1 + S) .. i (1 + S) + S. */
+static sidetrack_status run_uncertain(sidetrack_batch b, size_t n, const double *designs, double *metrics,
+                                      sidetrack_eval_status *status, sidetrack_batch_result *res) {
+  size_t per = 1 + b->ns, rows = n * per, nk = b->nk, no = b->nouter, nu = b->nu;
+  size_t nb = sidetrack_metric_count(), nm = nb + b->stats.n;
+  if (n > 0 && rows / per != n) return SIDETRACK_ENOMEM;
+  double *x = malloc((rows ? rows : 1) * nk * sizeof *x), *m = malloc((rows ? rows : 1) * nb * sizeof *m);
+  sidetrack_eval_status *es = malloc((rows ? rows : 1) * sizeof *es);
+  char *r = realloc(b->oreasons, (n ? n : 1) * BATCH_REASON);
+  if (r) b->oreasons = r;
+  if (!x || !m || !es || !r) {
+    free(x), free(m), free(es);
+    st_msg(b->err, sizeof b->err, "out of memory for %zu designs x %zu samples", n, b->ns);
+    return SIDETRACK_ENOMEM;
+  }
+  b->noreasons = n;
+  for (size_t i = 0; i < n; i++)
+    for (size_t j = 0; j < per; j++) {
+      double *row = x + (i * per + j) * nk;
+      memcpy(row, designs + i * no, no * sizeof *row);
+      memcpy(row + no, j == 0 ? b->nominal : b->samples + (j - 1) * nu, nu * sizeof *row);
+    }
+  sidetrack_status st = run_rows(b, rows, x, m, es, res);
+  for (size_t i = 0; i < n; i++) {
+    char *why = b->oreasons + i * BATCH_REASON;
+    double *out = metrics + i * nm;
+    const sidetrack_eval_status *e = es + i * per;
+    size_t bad = per;
+    why[0] = '\0';
+    status[i] = SIDETRACK_EVAL_OK;
+    for (size_t j = 0; j < per; j++)
+      if (e[j] == SIDETRACK_EVAL_SKIPPED) status[i] = SIDETRACK_EVAL_SKIPPED;
+    for (size_t j = 0; j < per && bad == per; j++)
+      if (e[j] == SIDETRACK_EVAL_FAILED) bad = j;
+    for (size_t k = 0; k < nm; k++) out[k] = NAN;
+    if (status[i] == SIDETRACK_EVAL_SKIPPED) continue;
+    if (bad < per) {
+      status[i] = SIDETRACK_EVAL_FAILED;
+      const char *inner = b->reasons + (i * per + bad) * BATCH_REASON;
+      if (bad == 0)
+        st_msg(why, BATCH_REASON, "nominal model: %s", inner);
+      else
+        st_msg(why, BATCH_REASON, "sample %zu of %zu failed: %s", bad, b->ns, inner);
+      continue;
+    }
+    memcpy(out, m + i * per * nb, nb * sizeof *out);
+    sidetrack_status ss = st_stat_list_eval(&b->stats, b->ns, m + (i * per + 1) * nb, nb, out + nb);
+    if (ss != SIDETRACK_OK) {
+      status[i] = SIDETRACK_EVAL_FAILED;
+      st_msg(why, BATCH_REASON, "statistics: %s", sidetrack_strerror(ss));
+      for (size_t k = 0; k < nm; k++) out[k] = NAN;
+    }
+  }
+  free(x), free(m), free(es);
+  return st;
+}
+
+sidetrack_status sidetrack_batch_run(sidetrack_batch b, size_t n, const double *designs, double *metrics,
+                                     sidetrack_eval_status *status, sidetrack_batch_result *res) {
+  if (!b || (n > 0 && (!designs || !metrics || !status)) || !res) return SIDETRACK_EINVAL;
+  if (b->nu) return run_uncertain(b, n, designs, metrics, status, res);
+  return run_rows(b, n, designs, metrics, status, res);
 }
 
 sidetrack_status sidetrack_batch_import(sidetrack_batch b, const char *other_path, long *imported, char *msg,

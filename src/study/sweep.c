@@ -24,15 +24,14 @@
 /* ------------------------------------------------------- study metrics */
 
 /* The one place that says which metrics a study reports (see the header):
- * the rows of sidetrack_batch_run hold sidetrack_metric_count() of them. */
-size_t sidetrack_study_metric_count(const sidetrack_problem pb) {
-  (void)pb;
-  return sidetrack_metric_count();
-}
+ * the problem's metric list -- the base metrics, then the statistics its
+ * objectives, constraints, [sweep] metrics and sidetrack_problem_add_metric
+ * name (a batch of sidetrack_batch_create_uncertain returns exactly these);
+ * the base metrics alone without pb or [uncertain]. */
+size_t sidetrack_study_metric_count(const sidetrack_problem pb) { return sidetrack_problem_metric_count(pb); }
 
 const char *sidetrack_study_metric_name(const sidetrack_problem pb, size_t i) {
-  (void)pb;
-  return sidetrack_metric_name(i);
+  return sidetrack_problem_metric_name(pb, i);
 }
 
 int sidetrack_study_metric_index(const sidetrack_problem pb, const char *name) {

@@ -268,6 +268,29 @@ double sidetrack_uncertain_quantile(const sidetrack_uncertain_var *u, double q) 
   return NAN;
 }
 
+/* The factor scale of a sensitivity study over [uncertain] keys: t in
+ * [0, 1] is the probability the value has below it, except that the
+ * unbounded distributions are cut at their 0.1 % and 99.9 % quantiles --
+ * the span validate_uncertain (problem.c) proves to be valid model values;
+ * a Morris level at t = 0 or 1 would otherwise be infinite. Sampling t
+ * uniformly then samples the distribution itself (truncated to 99.8 % of its
+ * mass for normal and lognormal), so Sobol' indices decompose the variance
+ * the uncertainty causes, and a Morris effect is per this span. */
+#define FACTOR_TAIL 0.001
+double sidetrack_uncertain_factor(const sidetrack_uncertain_var *u, double t) {
+  if (!u || !(t >= 0 && t <= 1)) return NAN;
+  switch (u->dist) {
+    case SIDETRACK_DIST_UNIFORM:
+      return t == 1 ? u->b : u->a + t * (u->b - u->a);
+    case SIDETRACK_DIST_TRIANGULAR:
+      return t == 0 ? u->a : t == 1 ? u->c : sidetrack_uncertain_quantile(u, t);
+    case SIDETRACK_DIST_NORMAL:
+    case SIDETRACK_DIST_LOGNORMAL:
+      return sidetrack_uncertain_quantile(u, FACTOR_TAIL + (1 - 2 * FACTOR_TAIL) * t);
+  }
+  return NAN;
+}
+
 /* ------------------------------------------------------------ samples */
 
 static double open_unit(double u) {
@@ -426,6 +449,33 @@ sidetrack_status sidetrack_statistic(const double *v, size_t n, const char *stat
   return SIDETRACK_OK;
 }
 
+void st_stat_list_of(const sidetrack_problem pb, st_stat_list *out) {
+  memset(out, 0, sizeof *out);
+  size_t nb = sidetrack_metric_count(), npm = sidetrack_problem_metric_count(pb);
+  for (size_t i = nb; i < npm && out->n < ST_MAX_PMETRICS; i++) {
+    const char *name = sidetrack_problem_metric_name(pb, i), *dot = strrchr(name, '.');
+    int b = -1;
+    if (!dot || sidetrack_metric_parse(name, &b, NULL, 0) != SIDETRACK_OK) continue;
+    out->base[out->n] = b;
+    snprintf(out->stat[out->n], sizeof out->stat[0], "%s", dot + 1);
+    out->n++;
+  }
+}
+
+sidetrack_status st_stat_list_eval(const st_stat_list *l, size_t ns, const double *sm, size_t nm,
+                                   double *out) {
+  if (l->n == 0) return SIDETRACK_OK;
+  double *v = malloc((ns ? ns : 1) * sizeof *v);
+  if (!v) return SIDETRACK_ENOMEM;
+  sidetrack_status st = SIDETRACK_OK;
+  for (size_t j = 0; j < l->n && st == SIDETRACK_OK; j++) {
+    for (size_t i = 0; i < ns; i++) v[i] = sm[i * nm + (size_t)l->base[j]];
+    st = sidetrack_statistic(v, ns, l->stat[j], &out[j]);
+  }
+  free(v);
+  return st;
+}
+
 /* -------------------------------------------------------- the uq handle */
 
 #define UQ_MAXK 64
@@ -437,10 +487,7 @@ struct sidetrack_uq_s {
   double nominal[UQ_MAXK]; /* model values of the uncertain keys */
   sidetrack_uncertain_var unc[ST_MAX_UNCERTAIN];
   sidetrack_uq_options o;
-  /* the problem's metric list: statistic metrics after the base ones */
-  size_t npm;
-  int pm_base[ST_MAX_PMETRICS];
-  char pm_stat[ST_MAX_PMETRICS][16];
+  st_stat_list stats; /* the problem's statistic metrics, after the base ones */
   sidetrack_batch batch;
   double *samples; /* n x nu */
   double *rows;    /* (n + 1) x nk */
@@ -489,15 +536,7 @@ sidetrack_uq sidetrack_uq_create(const sidetrack_problem pb) {
   }
   for (size_t i = 0; i < uq->nk; i++) kp[i] = uq->keys[i];
   uq->o = *sidetrack_problem_uq_options(pb);
-  size_t npm = sidetrack_problem_metric_count(pb);
-  for (size_t i = uq->nm; i < npm && uq->npm < ST_MAX_PMETRICS; i++) {
-    const char *name = sidetrack_problem_metric_name(pb, i), *dot = strrchr(name, '.');
-    int b = -1;
-    if (!dot || sidetrack_metric_parse(name, &b, NULL, 0) != SIDETRACK_OK) continue;
-    uq->pm_base[uq->npm] = b;
-    snprintf(uq->pm_stat[uq->npm], sizeof uq->pm_stat[0], "%s", dot + 1);
-    uq->npm++;
-  }
+  st_stat_list_of(pb, &uq->stats);
   pthread_mutex_init(&uq->lock, NULL);
   uq->batch = sidetrack_batch_create(pb, uq->nk, kp);
   if (!uq->batch || make_samples(uq) != SIDETRACK_OK) {
@@ -632,7 +671,7 @@ sidetrack_status sidetrack_uq_stat(const sidetrack_uq_result *res, size_t k, con
 sidetrack_status sidetrack_uq_problem_metrics(const sidetrack_uq uq, const sidetrack_uq_result *res,
                                               double *metrics, char *reason, size_t reasonlen) {
   if (!uq || !res || !metrics) return SIDETRACK_EINVAL;
-  size_t total = uq->nm + uq->npm;
+  size_t total = uq->nm + uq->stats.n;
   for (size_t k = 0; k < total; k++) metrics[k] = NAN;
   if (res->stopped) {
     st_msg(reason, reasonlen, "stopped before every sample was evaluated");
@@ -648,15 +687,12 @@ sidetrack_status sidetrack_uq_problem_metrics(const sidetrack_uq uq, const sidet
              sidetrack_batch_reason(uq->batch, i + 1));
       return SIDETRACK_ESOLVER;
     }
-  memcpy(metrics, res->nominal, uq->nm * sizeof *metrics);
-  for (size_t j = 0; j < uq->npm; j++) {
-    sidetrack_status st =
-        sidetrack_uq_stat(res, (size_t)uq->pm_base[j], uq->pm_stat[j], &metrics[uq->nm + j]);
-    if (st != SIDETRACK_OK) {
-      st_msg(reason, reasonlen, "statistic %s: %s", uq->pm_stat[j], sidetrack_strerror(st));
-      return st;
-    }
+  sidetrack_status st = st_stat_list_eval(&uq->stats, res->nsamples, res->metrics, uq->nm, metrics + uq->nm);
+  if (st != SIDETRACK_OK) {
+    st_msg(reason, reasonlen, "statistics: %s", sidetrack_strerror(st));
+    return st;
   }
+  memcpy(metrics, res->nominal, uq->nm * sizeof *metrics);
   return SIDETRACK_OK;
 }
 
@@ -668,7 +704,7 @@ sidetrack_status st_uq_eval_design(sidetrack_uq uq, const double *x, double *met
   sidetrack_status st = run_locked(uq, x, &res);
   if (st != SIDETRACK_OK) {
     st_msg(reason, reasonlen, "%s", uq->err);
-    size_t total = uq->nm + uq->npm;
+    size_t total = uq->nm + uq->stats.n;
     for (size_t k = 0; k < total; k++) metrics[k] = NAN;
   } else {
     st = sidetrack_uq_problem_metrics(uq, &res, metrics, reason, reasonlen);
