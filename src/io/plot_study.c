@@ -175,19 +175,49 @@ static sidetrack_status emit(const char *dir, const char *name, draw_fn draw, co
   return SIDETRACK_OK;
 }
 
+/* The note under a title at character scale `scale`: one line when it fits
+ * the viewport, else two, split at the "; " nearest the middle (a long
+ * constraint list would run off both edges). The width of a character is
+ * taken as 0.6 of its height (PLplot 5.15 has no string-length query). */
+static void draw_note(const char *note, double scale) {
+  plschr(0.0, scale);
+  PLFLT def, ht, xmin, xmax, ymin, ymax, vx0, vx1, vy0, vy1;
+  plgchr(&def, &ht);
+  plgspa(&xmin, &xmax, &ymin, &ymax);
+  plgvpd(&vx0, &vx1, &vy0, &vy1);
+  double width_mm = (xmax - xmin) * (vx1 - vx0), len = (double)strlen(note);
+  const char *cut = NULL;
+  if (ht > 0 && len * 0.6 * ht > width_mm)
+    for (const char *q = strstr(note, "; "); q; q = strstr(q + 1, "; "))
+      if (!cut || fabs((double)(q - note) - len / 2) < fabs((double)(cut - note) - len / 2)) cut = q;
+  if (!cut) {
+    plmtex("t", 0.9, 0.5, 0.5, note);
+  } else {
+    char first[1024];
+    size_t n = (size_t)(cut - note) < sizeof first - 1 ? (size_t)(cut - note) : sizeof first - 1;
+    memcpy(first, note, n);
+    first[n] = '\0';
+    plmtex("t", 2.7, 0.5, 0.5, first);
+    plmtex("t", 1.5, 0.5, 0.5, cut + 2);
+  }
+  plschr(0.0, 1.0);
+}
+
 /* ------------------------------------------------------------- labels */
 
 /* "overcut_mm" -> "overcut [mm]", "peak_bit_torque_Nm" -> "peak bit torque
- * [N m]", "stick_slip" -> "stick slip [1]". */
+ * [N m]", "stick_slip" -> "stick slip [1]"; a statistic keeps its base
+ * metric's unit: "clearance_mm.min" -> "clearance min [mm]". */
 static void metric_label(const char *name, char *buf, size_t n) {
   static const struct {
     const char *suffix, *unit;
   } units[] = {{"_m_per_h", "m/h"}, {"_mm", "mm"}, {"_Nm", "N m"}, {"_h", "h"}, {"_m", "m"}};
-  size_t len = strlen(name);
+  const char *dot = strchr(name, '.');
+  size_t len = dot ? (size_t)(dot - name) : strlen(name);
   const char *unit = "1";
   for (size_t k = 0; k < sizeof units / sizeof units[0]; k++) {
     size_t sl = strlen(units[k].suffix);
-    if (len > sl && strcmp(name + len - sl, units[k].suffix) == 0) {
+    if (len > sl && strncmp(name + len - sl, units[k].suffix, sl) == 0) {
       unit = units[k].unit;
       len -= sl;
       break;
@@ -197,7 +227,10 @@ static void metric_label(const char *name, char *buf, size_t n) {
   if (len >= sizeof q) len = sizeof q - 1;
   for (size_t i = 0; i < len; i++) q[i] = name[i] == '_' ? ' ' : name[i];
   q[len] = '\0';
-  snprintf(buf, n, "%s [%s]", q, unit);
+  if (dot)
+    snprintf(buf, n, "%s %s [%s]", q, dot + 1, unit);
+  else
+    snprintf(buf, n, "%s [%s]", q, unit);
 }
 
 /* A display unit for a key's values: scale * SI, and the unit's name. */
@@ -407,10 +440,8 @@ static void draw_map(const void *ud) {
   plbox(X->log ? "bcnstl" : "bcnst", 0.0, 0, Y->log ? "bcnstvl" : "bcnstv", 0.0, 0);
   pllab(m->xlabel, m->ylabel, "");
   plschr(0.0, 0.85);
-  plmtex("t", 2.6, 0.5, 0.5, m->title);
-  plschr(0.0, 0.62);
-  plmtex("t", 0.9, 0.5, 0.5, m->note);
-  plschr(0.0, 1.0);
+  plmtex("t", 3.6, 0.5, 0.5, m->title);
+  draw_note(m->note, 0.62);
 
   /* colour bar */
   PLFLT cw, ch;
@@ -478,10 +509,8 @@ static void draw_line_fig(const void *ud) {
   plbox(X->log ? "bcnstl" : "bcnst", 0.0, 0, "bcnstv", 0.0, 0);
   pllab(f->xlabel, f->ylabel, "");
   plschr(0.0, 0.85);
-  plmtex("t", 2.6, 0.5, 0.5, f->title);
-  plschr(0.0, 0.68);
-  plmtex("t", 0.9, 0.5, 0.5, f->note);
-  plschr(0.0, 1.0);
+  plmtex("t", 3.6, 0.5, 0.5, f->title);
+  draw_note(f->note, 0.68);
   for (size_t c = 0; c < sidetrack_problem_nconstraints(f->pb); c++) {
     const sidetrack_constraint *con = sidetrack_problem_constraint(f->pb, c);
     if (strcmp(con->metric, mname) != 0) continue;
@@ -652,10 +681,8 @@ static void draw_morris(const void *ud) {
   plbox("bcnst", 0.0, 0, "bcnstv", 0.0, 0);
   pllab(f->xlabel, f->ylabel, "");
   plschr(0.0, 0.85);
-  plmtex("t", 2.6, 0.5, 0.5, f->title);
-  plschr(0.0, 0.68);
-  plmtex("t", 0.9, 0.5, 0.5, f->note);
-  plschr(0.0, 1.0);
+  plmtex("t", 3.6, 0.5, 0.5, f->title);
+  draw_note(f->note, 0.68);
   plcol0(C_HATCH);
   pllsty(2);
   double t = fmin(xmax, ymax);
@@ -700,10 +727,8 @@ static void draw_sobol(const void *ud) {
   plbox("bc", 1.0, 0, "bcnstv", 0.0, 0);
   pllab("", f->ylabel, "");
   plschr(0.0, 0.85);
-  plmtex("t", 2.6, 0.5, 0.5, f->title);
-  plschr(0.0, 0.68);
-  plmtex("t", 0.9, 0.5, 0.5, f->note);
-  plschr(0.0, 1.0);
+  plmtex("t", 3.6, 0.5, 0.5, f->title);
+  draw_note(f->note, 0.68);
   double bw = 0.36;
   for (size_t i = 0; i < k; i++) {
     double xc = (double)i;
