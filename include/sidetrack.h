@@ -509,6 +509,12 @@ sidetrack_status sidetrack_batch_set_jobs(sidetrack_batch b, int jobs);
 /* Journal path ("" or NULL: none) and resume (an existing non-empty journal
  * is refused without it). Opened at the first run, kept open until destroy. */
 sidetrack_status sidetrack_batch_set_journal(sidetrack_batch b, const char *path, int resume);
+/* A journal whose rows are copied into the batch's own when the first run
+ * opens it (sidetrack_journal_import: same digest and keys, else the run
+ * fails with EINVAL; a path that does not exist is skipped). Under MPI a
+ * rank journals to FILE.rankN and, resuming, is seeded from FILE, the merge
+ * of an earlier run's ranks, so it reuses the rows every rank computed. */
+sidetrack_status sidetrack_batch_set_journal_seed(sidetrack_batch b, const char *path);
 /* The evaluator (NULL: the full simulation), as for sidetrack_opt. */
 sidetrack_status sidetrack_batch_set_evaluator(sidetrack_batch b, sidetrack_evaluator_fn fn, void *ud);
 /* Called under the batch's lock after every row (best = NaN). */
@@ -1055,6 +1061,8 @@ sidetrack_status sidetrack_uq_set_options(sidetrack_uq uq, const sidetrack_uq_op
 const sidetrack_uq_options *sidetrack_uq_options_of(const sidetrack_uq uq);
 sidetrack_status sidetrack_uq_set_jobs(sidetrack_uq uq, int jobs);
 sidetrack_status sidetrack_uq_set_journal(sidetrack_uq uq, const char *path, int resume);
+/* As sidetrack_batch_set_journal_seed, for the uq's batch. */
+sidetrack_status sidetrack_uq_set_journal_seed(sidetrack_uq uq, const char *path);
 sidetrack_status sidetrack_uq_set_evaluator(sidetrack_uq uq, sidetrack_evaluator_fn fn, void *ud);
 sidetrack_status sidetrack_uq_set_progress(sidetrack_uq uq, sidetrack_progress_fn fn, void *ud);
 sidetrack_status sidetrack_uq_set_ranks(sidetrack_uq uq, int rank, int nranks, sidetrack_allgather_fn gather,
@@ -1147,6 +1155,8 @@ sidetrack_status sidetrack_cal_create(sidetrack_cal *out, const sidetrack_proble
 void sidetrack_cal_destroy(sidetrack_cal cal);
 sidetrack_status sidetrack_cal_set_jobs(sidetrack_cal cal, int jobs);
 sidetrack_status sidetrack_cal_set_journal(sidetrack_cal cal, const char *path, int resume);
+/* As sidetrack_batch_set_journal_seed, for the calibration's batch. */
+sidetrack_status sidetrack_cal_set_journal_seed(sidetrack_cal cal, const char *path);
 sidetrack_status sidetrack_cal_set_evaluator(sidetrack_cal cal, sidetrack_evaluator_fn fn, void *ud);
 sidetrack_status sidetrack_cal_set_progress(sidetrack_cal cal, sidetrack_progress_fn fn, void *ud);
 sidetrack_status sidetrack_cal_set_ranks(sidetrack_cal cal, int rank, int nranks,

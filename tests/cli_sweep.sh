@@ -256,6 +256,11 @@ if command -v mpirun >/dev/null 2>&1; then
     mpirun -n 2 "$BIN" sweep "$TMP/rob.ini" "${RGRID[@]}" --metrics overcut_mm.std,clearance_mm.p50 --jobs 1 \
     --journal "$TMP/robm.sqlite" --json "$TMP/robm.json" --quiet >/dev/null 2>&1
   check "statistic outputs under mpirun -n 2 (samples dealt over the ranks) give the serial JSON" "[ $? -eq 0 ] && same_json '$TMP/rob.json' '$TMP/robm.json'"
+  ASAN_OPTIONS="${ASAN_OPTIONS:-}:detect_leaks=0" \
+    OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 \
+    mpirun -n 2 "$BIN" sweep "$TMP/rob.ini" "${RGRID[@]}" --metrics overcut_mm.std,clearance_mm.p50 --jobs 1 \
+    --journal "$TMP/robm.sqlite" --resume --json "$TMP/robm2.json" >"$TMP/robm2.out" 2>&1
+  check "mpirun --resume: every rank reuses the merged journal (all 10 from it), the serial JSON" "[ $? -eq 0 ] && grep -q '10 evaluations (10 from the journal, 0 failed)' '$TMP/robm2.out' && same_json '$TMP/rob.json' '$TMP/robm2.json'"
 fi
 # a sweep over the [design] keys in their order shares the journal of uq
 # (and of robust optimise): the design uq evaluated costs nothing

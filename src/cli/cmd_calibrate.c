@@ -130,6 +130,7 @@ static int cmd_calibrate(int argc, char **argv) {
   cli_rank_journal(jpath, rank, myjournal, sizeof myjournal);
   sidetrack_cal_set_jobs(cal, (int)jobs);
   sidetrack_cal_set_journal(cal, myjournal, resume);
+  if (resume && rank > 0) sidetrack_cal_set_journal_seed(cal, jpath); /* the earlier run's merged rows */
   sidetrack_cal_set_starts(cal, (int)starts, (unsigned long)seed);
   if (nranks > 1) sidetrack_cal_set_ranks(cal, rank, nranks, cli_mpi_allgather, NULL);
   progress_state ps = {isatty(2) && !quiet && rank == 0, {0, 0}, ""};

@@ -175,6 +175,7 @@ static int cmd_uq(int argc, char **argv) {
   cli_rank_journal(jpath, rank, myjournal, sizeof myjournal);
   sidetrack_uq_set_jobs(uq, (int)jobs);
   sidetrack_uq_set_journal(uq, myjournal, resume);
+  if (resume && rank > 0) sidetrack_uq_set_journal_seed(uq, jpath); /* the earlier run's merged rows */
   if (nranks > 1) sidetrack_uq_set_ranks(uq, rank, nranks, cli_mpi_allgather, NULL);
   progress_state ps = {isatty(2) && !quiet && rank == 0, {0, 0}, ""};
   clock_gettime(CLOCK_MONOTONIC, &ps.t0);

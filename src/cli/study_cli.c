@@ -63,6 +63,9 @@ sidetrack_batch study_run(const sidetrack_problem pb, size_t nkeys, const char *
   if (o->journal && o->journal[0]) cli_rank_journal(o->journal, o->rank, jpath, sizeof jpath);
   sidetrack_batch_set_jobs(b, o->jobs);
   sidetrack_batch_set_journal(b, jpath, o->resume);
+  /* resuming under mpirun: this rank's file also learns the merged rows of
+   * every rank of the earlier run */
+  if (o->resume && o->rank > 0 && jpath[0]) sidetrack_batch_set_journal_seed(b, o->journal);
   if (o->nranks > 1) sidetrack_batch_set_ranks(b, o->rank, o->nranks, cli_mpi_allgather, NULL);
   study_progress sp;
   memset(&sp, 0, sizeof sp);

@@ -60,7 +60,9 @@
  * whole batch, identical to a serial run, so iterative studies (calibrate's
  * Levenberg-Marquardt steps) go on in step on all ranks. Without gather the
  * other ranks' rows stay SIDETRACK_EVAL_SKIPPED. Each rank journals to its
- * own file; the caller merges them with sidetrack_journal_import().
+ * own file; the caller merges them with sidetrack_journal_import(). A rank
+ * other than 0 resuming is seeded (set_journal_seed) from the merged file,
+ * so a resumed distributed run reuses every rank's earlier rows.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "internal.h"
@@ -70,6 +72,7 @@
 #include <signal.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #define BATCH_MAXK 64
 #define BATCH_REASON 256
@@ -89,6 +92,7 @@ struct sidetrack_batch_s {
   sidetrack_progress_fn progress;
   void *progress_ud;
   char journal_path[4096];
+  char seed_path[4096]; /* rows to copy into the journal when it is opened */
   int resume;
   sidetrack_journal journal;
   volatile sig_atomic_t stop;
@@ -257,6 +261,16 @@ sidetrack_status sidetrack_batch_set_journal(sidetrack_batch b, const char *path
   return SIDETRACK_OK;
 }
 
+sidetrack_status sidetrack_batch_set_journal_seed(sidetrack_batch b, const char *path) {
+  if (!b) return SIDETRACK_EINVAL;
+  if (b->journal) {
+    st_msg(b->err, sizeof b->err, "the journal is already open");
+    return SIDETRACK_EINVAL;
+  }
+  snprintf(b->seed_path, sizeof b->seed_path, "%s", path ? path : "");
+  return SIDETRACK_OK;
+}
+
 sidetrack_status sidetrack_batch_set_evaluator(sidetrack_batch b, sidetrack_evaluator_fn fn, void *ud) {
   if (!b) return SIDETRACK_EINVAL;
   b->eval = fn;
@@ -375,6 +389,18 @@ static sidetrack_status run_rows(sidetrack_batch b, size_t n, const double *desi
     sidetrack_status js = sidetrack_journal_open(&b->journal, b->journal_path, b->digest, b->nk, kp, 0,
                                                  b->resume, b->err, sizeof b->err);
     if (js != SIDETRACK_OK) return js;
+    /* a rank's file seeded from the merged journal of earlier runs; a
+     * missing seed is a first run, not an error */
+    if (b->seed_path[0] && access(b->seed_path, F_OK) == 0) {
+      char why[768];
+      js = sidetrack_journal_import(b->journal, b->seed_path, NULL, why, sizeof why);
+      if (js != SIDETRACK_OK) {
+        st_msg(b->err, sizeof b->err, "%s", why);
+        sidetrack_journal_close(b->journal);
+        b->journal = NULL;
+        return js;
+      }
+    }
   }
   char *r = realloc(b->reasons, (n > 0 ? n : 1) * BATCH_REASON);
   if (!r) return SIDETRACK_ENOMEM;

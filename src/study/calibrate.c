@@ -457,6 +457,10 @@ sidetrack_status sidetrack_cal_set_jobs(sidetrack_cal cal, int jobs) {
 sidetrack_status sidetrack_cal_set_journal(sidetrack_cal cal, const char *path, int resume) {
   return cal ? sidetrack_batch_set_journal(cal->batch, path, resume) : SIDETRACK_EINVAL;
 }
+
+sidetrack_status sidetrack_cal_set_journal_seed(sidetrack_cal cal, const char *path) {
+  return cal ? sidetrack_batch_set_journal_seed(cal->batch, path) : SIDETRACK_EINVAL;
+}
 sidetrack_status sidetrack_cal_set_evaluator(sidetrack_cal cal, sidetrack_evaluator_fn fn, void *ud) {
   return cal ? sidetrack_batch_set_evaluator(cal->batch, fn, ud) : SIDETRACK_EINVAL;
 }

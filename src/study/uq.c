@@ -598,6 +598,10 @@ sidetrack_status sidetrack_uq_set_journal(sidetrack_uq uq, const char *path, int
   return st;
 }
 
+sidetrack_status sidetrack_uq_set_journal_seed(sidetrack_uq uq, const char *path) {
+  return uq ? sidetrack_batch_set_journal_seed(uq->batch, path) : SIDETRACK_EINVAL;
+}
+
 sidetrack_status sidetrack_uq_set_evaluator(sidetrack_uq uq, sidetrack_evaluator_fn fn, void *ud) {
   return uq ? sidetrack_batch_set_evaluator(uq->batch, fn, ud) : SIDETRACK_EINVAL;
 }
