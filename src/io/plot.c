@@ -383,8 +383,6 @@ static void draw_panel(const panel_t *pn, double vy0, double vy1) {
 }
 
 static void draw_figure(const figure_t *fig) {
-  pladv(0);
-  plschr(0.0, 1.0);
   if (fig->npanels == 1) {
     draw_panel(&fig->panel[0], fig->panel[0].legend_below ? 0.19 : 0.11, 0.875);
   } else {
@@ -410,8 +408,12 @@ static void plot_abort_handler(PLCHAR_VECTOR m) {
 }
 
 /* One figure into one file with one driver, in a stream of our own. */
-static sidetrack_status render(const figure_t *fig, const char *driver, const char *file, const char *shown,
-                               char *msg, size_t msglen) {
+/* One stream: page, colour maps, then draw(ud); PLplot's fatal errors come
+ * back through plot_jmp (the exit handler) and its recoverable ones through
+ * plsError, so the library never exits. */
+static sidetrack_status render(const st_plot_page *page, st_plot_draw_fn draw, const void *ud,
+                               const char *driver, const char *file, const char *shown, char *msg,
+                               size_t msglen) {
   static PLINT errcode;
   static char errbuf[1024];
   static volatile int created, cleaning;
@@ -434,10 +436,26 @@ static sidetrack_status render(const figure_t *fig, const char *driver, const ch
   plsError(&errcode, errbuf);
   plsdev(driver);
   plsfnam(file);
-  plspage(0.0, 0.0, fig->width, fig->height, 0, 0);
-  plscmap0(cmap_r, cmap_g, cmap_b, (PLINT)(sizeof cmap_r / sizeof cmap_r[0]));
+  plspage(0.0, 0.0, page->width, page->height, 0, 0);
+  if (page->ncolours > 0) {
+    PLINT r[16], g[16], b[16];
+    int n = page->ncolours < 16 ? page->ncolours : 16;
+    for (int i = 0; i < n; i++) r[i] = page->r[i], g[i] = page->g[i], b[i] = page->b[i];
+    plscmap0(r, g, b, n);
+  } else {
+    plscmap0(cmap_r, cmap_g, cmap_b, (PLINT)(sizeof cmap_r / sizeof cmap_r[0]));
+  }
+  if (page->continuous) {
+    /* cmap1: dark blue - teal - yellow (viridis-like, readable in grey) */
+    static const PLFLT pos[3] = {0.0, 0.5, 1.0}, r1[3] = {0.27, 0.13, 0.99}, g1[3] = {0.00, 0.57, 0.91},
+                       b1[3] = {0.33, 0.55, 0.14};
+    plscmap1n(256);
+    plscmap1l(1, 3, pos, r1, g1, b1, NULL);
+  }
   plinit();
-  draw_figure(fig);
+  pladv(0);
+  plschr(0.0, 1.0);
+  draw(ud);
   plend1();
   created = 0;
   plsstrm(old);
@@ -472,7 +490,8 @@ static sidetrack_status check_drivers(char *msg, size_t msglen) {
 }
 
 /* BASE.png and BASE.svg, each through a temporary file. */
-static sidetrack_status emit_base(const char *base, const figure_t *fig, char *msg, size_t msglen) {
+static sidetrack_status emit_base(const char *base, const st_plot_page *page, st_plot_draw_fn draw,
+                                  const void *ud, char *msg, size_t msglen) {
   static const char *const drv[2] = {"pngcairo", "svgcairo"};
   static const char *const ext[2] = {"png", "svg"};
   for (int k = 0; k < 2; k++) {
@@ -488,7 +507,7 @@ static sidetrack_status emit_base(const char *base, const figure_t *fig, char *m
     sidetrack_status st = st_output_check(path, real, sizeof real, &direct, msg, msglen);
     if (st != SIDETRACK_OK) return st;
     if (direct) {
-      st = render(fig, drv[k], real, path, msg, msglen);
+      st = render(page, draw, ud, drv[k], real, path, msg, msglen);
       if (st != SIDETRACK_OK) return st;
       continue;
     }
@@ -501,7 +520,7 @@ static sidetrack_status emit_base(const char *base, const figure_t *fig, char *m
     }
     fclose(f);
     int slot = st_temp_register(tmp);
-    st = render(fig, drv[k], tmp, path, msg, msglen);
+    st = render(page, draw, ud, drv[k], tmp, path, msg, msglen);
     struct stat sb;
     if (st == SIDETRACK_OK && (stat(tmp, &sb) != 0 || sb.st_size == 0)) {
       st_msg(msg, msglen, "%s: PLplot wrote nothing", path);
@@ -518,18 +537,41 @@ static sidetrack_status emit_base(const char *base, const figure_t *fig, char *m
   return SIDETRACK_OK;
 }
 
-/* DIR/NAME.png and DIR/NAME.svg. */
-static sidetrack_status emit(const char *dir, const figure_t *fig, char *msg, size_t msglen) {
+sidetrack_status st_plot_emit(const char *dir, const char *name, const st_plot_page *page,
+                              st_plot_draw_fn draw, const void *ud, char *msg, size_t msglen) {
   char base[4096];
   if (sidetrack_interrupted()) { /* Ctrl-C between figures (PLplot has no hook inside one) */
     st_msg(msg, msglen, "%s: interrupted while drawing", dir);
     return SIDETRACK_EINTERRUPTED;
   }
-  if ((size_t)snprintf(base, sizeof base, "%s/%s", dir, fig->name) >= sizeof base) {
+  if ((size_t)snprintf(base, sizeof base, "%s/%s", dir, name) >= sizeof base) {
     st_msg(msg, msglen, "%s: path too long", dir);
     return SIDETRACK_EIO;
   }
-  return emit_base(base, fig, msg, msglen);
+  return emit_base(base, page, draw, ud, msg, msglen);
+}
+
+sidetrack_status st_plot_begin(char *msg, size_t msglen) {
+  pthread_mutex_lock(&plot_lock);
+  plsexit(plot_exit_handler);
+  plsabort(plot_abort_handler);
+  sidetrack_status st = check_drivers(msg, msglen);
+  if (st != SIDETRACK_OK) st_plot_end();
+  return st;
+}
+
+void st_plot_end(void) {
+  plsexit(NULL);
+  plsabort(NULL);
+  pthread_mutex_unlock(&plot_lock);
+}
+
+static void draw_figure_cb(const void *ud) { draw_figure(ud); }
+
+/* DIR/NAME.png and DIR/NAME.svg of one of this file's figures. */
+static sidetrack_status emit(const char *dir, const figure_t *fig, char *msg, size_t msglen) {
+  st_plot_page page = {fig->width, fig->height, NULL, NULL, NULL, 0, 0};
+  return st_plot_emit(dir, fig->name, &page, draw_figure_cb, fig, msg, msglen);
 }
 
 /* ---------------------------------------------------------------- figures */
@@ -822,10 +864,8 @@ sidetrack_status sidetrack_write_plots(const char *dir, const sidetrack_sim sim,
   }
   b->dir = dir, b->msg = msg, b->msglen = msglen;
 
-  pthread_mutex_lock(&plot_lock);
-  plsexit(plot_exit_handler);
-  plsabort(plot_abort_handler);
-  st = check_drivers(msg, msglen);
+  st = st_plot_begin(msg, msglen);
+  int began = st == SIDETRACK_OK;
   for (int s = 1; s <= 2 && st == SIDETRACK_OK; s++) st = fig_lateral(b, &ser[s - 1]);
   for (int s = 1; s <= 3 && st == SIDETRACK_OK; s++) st = fig_rotation(b, &ser[s - 1], 0);
   for (int s = 1; s <= 3 && st == SIDETRACK_OK; s++) st = fig_rotation(b, &ser[s - 1], 1);
@@ -833,9 +873,7 @@ sidetrack_status sidetrack_write_plots(const char *dir, const sidetrack_sim sim,
     for (int j = 0; j < 2 && st == SIDETRACK_OK; j++) st = fig_orbit(b, &ser[s - 1], j, p);
   if (st == SIDETRACK_OK) st = fig_deflection(b, p, res);
   if (st == SIDETRACK_OK) st = fig_window(b, p, res);
-  plsexit(NULL);
-  plsabort(NULL);
-  pthread_mutex_unlock(&plot_lock);
+  if (began) st_plot_end();
 
   arena_free(&b->arena);
   free(b);
@@ -1037,14 +1075,12 @@ sidetrack_status sidetrack_write_pareto_plot(const char *path, const sidetrack_p
     return SIDETRACK_ENOMEM;
   }
 
-  pthread_mutex_lock(&plot_lock);
-  plsexit(plot_exit_handler);
-  plsabort(plot_abort_handler);
-  sidetrack_status st = check_drivers(msg, msglen);
-  if (st == SIDETRACK_OK) st = emit_base(base, &fig, msg, msglen);
-  plsexit(NULL);
-  plsabort(NULL);
-  pthread_mutex_unlock(&plot_lock);
+  st_plot_page page = {fig.width, fig.height, NULL, NULL, NULL, 0, 0};
+  sidetrack_status st = st_plot_begin(msg, msglen);
+  if (st == SIDETRACK_OK) {
+    st = emit_base(base, &page, draw_figure_cb, &fig, msg, msglen);
+    st_plot_end();
+  }
 
   arena_free(a);
   free(b);
@@ -1054,7 +1090,7 @@ sidetrack_status sidetrack_write_pareto_plot(const char *path, const sidetrack_p
 /* ------------------------------------------- generic figures (plot_uq.c) */
 
 /* One figure of st_plot_panel panels through the same renderer (stream,
- * locks, error capture, atomic files) as the figures above. */
+ * lock, error capture, the output layer) as the figures above. */
 sidetrack_status st_plot_write(const char *dir, const char *name, int width, int height,
                                const st_plot_panel *panels, int npanels, char *msg, size_t msglen) {
   if (!dir || !name || !panels || npanels < 1 || npanels > MAX_PANELS) {
@@ -1083,5 +1119,9 @@ sidetrack_status st_plot_write(const char *dir, const char *name, int width, int
     pn->nmarks = in->nmarks < MAX_MARKS ? in->nmarks : MAX_MARKS;
     for (int k = 0; k < pn->nmarks; k++) pn->mark[k] = in->marks[k], pn->mark_label[k] = in->mark_labels[k];
   }
-  return emit(dir, &fig, msg, msglen);
+  sidetrack_status st = st_plot_begin(msg, msglen);
+  if (st != SIDETRACK_OK) return st;
+  st = emit(dir, &fig, msg, msglen);
+  st_plot_end();
+  return st;
 }

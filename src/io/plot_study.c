@@ -34,145 +34,31 @@
 #define _POSIX_C_SOURCE 200809L
 #include "internal.h"
 
-#include <errno.h>
 #include <math.h>
 #include <plplot.h>
-#include <pthread.h>
-#include <setjmp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #define NSHADES 12
 #define MAXCON 16
 
-/* cmap0: 0 background, 1 axes/text, 2 curve, 3 failed, 4 S1, 5 ST, 6 hatch, 7 grid */
-static const PLINT cm_r[] = {255, 0, 31, 214, 31, 255, 90, 200};
-static const PLINT cm_g[] = {255, 0, 119, 39, 119, 127, 90, 200};
-static const PLINT cm_b[] = {255, 0, 180, 40, 180, 14, 90, 200};
+/* cmap0 (cm_r/g/b below): 0 background, 1 axes/text, 2 curve, 3 failed, 4 S1, 5 ST, 6 hatch, 7 grid */
 enum { C_BG = 0, C_FG = 1, C_CURVE = 2, C_FAIL = 3, C_S1 = 4, C_ST = 5, C_HATCH = 6, C_GRID = 7 };
 
 /* ------------------------------------------------------ PLplot sessions */
 
+/* plot.c's renderer (st_plot_begin/emit/end): lock, error capture, the
+ * output layer; these figures' palette and the continuous scale of the maps */
 typedef void (*draw_fn)(const void *ud);
+static const int cm_r[] = {255, 0, 31, 214, 31, 255, 90, 200};
+static const int cm_g[] = {255, 0, 119, 39, 119, 127, 90, 200};
+static const int cm_b[] = {255, 0, 180, 40, 180, 14, 90, 200};
 
-static pthread_mutex_t study_plot_lock = PTHREAD_MUTEX_INITIALIZER;
-static jmp_buf sp_jmp;
-static char sp_exitmsg[512], sp_abortmsg[512];
-
-static int sp_exit_handler(PLCHAR_VECTOR m) {
-  snprintf(sp_exitmsg, sizeof sp_exitmsg, "%s", m ? m : "fatal error");
-  longjmp(sp_jmp, 1);
-}
-
-static void sp_abort_handler(PLCHAR_VECTOR m) {
-  if (!sp_abortmsg[0]) snprintf(sp_abortmsg, sizeof sp_abortmsg, "%s", m ? m : "error");
-}
-
-static sidetrack_status render(draw_fn draw, const void *ud, const char *driver, const char *file,
-                               const char *shown, char *msg, size_t msglen) {
-  static PLINT errcode;
-  static char errbuf[1024];
-  static volatile int created, cleaning;
-  PLINT old = 0;
-  plgstrm(&old);
-  created = 0, cleaning = 0;
-  errcode = 0, errbuf[0] = '\0', sp_abortmsg[0] = '\0';
-  if (setjmp(sp_jmp) != 0) {
-    if (created && !cleaning) {
-      cleaning = 1;
-      if (setjmp(sp_jmp) == 0) plend1();
-    }
-    plsstrm(old);
-    st_msg(msg, msglen, "%s: PLplot: %s", shown, sp_exitmsg);
-    return SIDETRACK_EIO;
-  }
-  PLINT strm = 0;
-  plmkstrm(&strm);
-  created = 1;
-  plsError(&errcode, errbuf);
-  plsdev(driver);
-  plsfnam(file);
-  plspage(0.0, 0.0, 1100, 850, 0, 0);
-  plscmap0(cm_r, cm_g, cm_b, (PLINT)(sizeof cm_r / sizeof cm_r[0]));
-  /* cmap1: dark blue - teal - yellow (viridis-like, readable in grey) */
-  static const PLFLT pos[3] = {0.0, 0.5, 1.0}, r[3] = {0.27, 0.13, 0.99}, g[3] = {0.00, 0.57, 0.91},
-                     b[3] = {0.33, 0.55, 0.14};
-  plscmap1n(256);
-  plscmap1l(1, 3, pos, r, g, b, NULL);
-  plinit();
-  pladv(0);
-  plschr(0.0, 1.0);
-  draw(ud);
-  plend1();
-  created = 0;
-  plsstrm(old);
-  if (errcode) {
-    st_msg(msg, msglen, "%s: PLplot: %s", shown, sp_abortmsg[0] ? sp_abortmsg : errbuf);
-    return SIDETRACK_EIO;
-  }
-  return SIDETRACK_OK;
-}
-
-static sidetrack_status check_drivers(char *msg, size_t msglen) {
-  static PLCHAR_VECTOR menu[128], dev[128];
-  static int ndev;
-  static const char *const need[2] = {"pngcairo", "svgcairo"};
-  ndev = (int)(sizeof dev / sizeof dev[0]);
-  if (setjmp(sp_jmp) != 0) {
-    st_msg(msg, msglen, "PLplot: %s", sp_exitmsg);
-    return SIDETRACK_EIO;
-  }
-  PLCHAR_VECTOR *pm = menu, *pd = dev;
-  plgFileDevs(&pm, &pd, &ndev);
-  for (int k = 0; k < 2; k++) {
-    int found = 0;
-    for (int i = 0; i < ndev && !found; i++) found = pd[i] && strcmp(pd[i], need[k]) == 0;
-    if (!found) {
-      st_msg(msg, msglen, "PLplot driver %s is not available (install the PLplot cairo driver)", need[k]);
-      return SIDETRACK_EIO;
-    }
-  }
-  return SIDETRACK_OK;
-}
-
-/* DIR/NAME.png and DIR/NAME.svg, each through a temporary file; the caller
- * holds the lock and has set the handlers. */
 static sidetrack_status emit(const char *dir, const char *name, draw_fn draw, const void *ud, char *msg,
                              size_t msglen) {
-  static const char *const drv[2] = {"pngcairo", "svgcairo"};
-  static const char *const ext[2] = {"png", "svg"};
-  for (int k = 0; k < 2; k++) {
-    char path[4096], tmp[4200];
-    if ((size_t)snprintf(path, sizeof path, "%s/%s.%s", dir, name, ext[k]) >= sizeof path) {
-      st_msg(msg, msglen, "%s: path too long", dir);
-      return SIDETRACK_EIO;
-    }
-    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
-    FILE *f = fopen(tmp, "wb"); /* PLplot's own open loops and exits */
-    if (!f) {
-      st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
-      return SIDETRACK_EIO;
-    }
-    fclose(f);
-    sidetrack_status st = render(draw, ud, drv[k], tmp, path, msg, msglen);
-    struct stat sb;
-    if (st == SIDETRACK_OK && (stat(tmp, &sb) != 0 || sb.st_size == 0)) {
-      st_msg(msg, msglen, "%s: PLplot wrote nothing", path);
-      st = SIDETRACK_EIO;
-    }
-    if (st == SIDETRACK_OK && rename(tmp, path) != 0) {
-      st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
-      st = SIDETRACK_EIO;
-    }
-    if (st != SIDETRACK_OK) {
-      remove(tmp);
-      return st;
-    }
-  }
-  return SIDETRACK_OK;
+  const st_plot_page page = {1100, 850, cm_r, cm_g, cm_b, (int)(sizeof cm_r / sizeof cm_r[0]), 1};
+  return st_plot_emit(dir, name, &page, draw, ud, msg, msglen);
 }
 
 /* The note under a title at character scale `scale`: one line when it fits
@@ -580,10 +466,8 @@ sidetrack_status sidetrack_write_sweep_plots(const char *dir, const sidetrack_pr
   sidetrack_status st = st_mkdirs(dir, msg, msglen);
   if (st != SIDETRACK_OK) return st;
   size_t nm = sidetrack_study_metric_count(pb);
-  pthread_mutex_lock(&study_plot_lock);
-  plsexit(sp_exit_handler);
-  plsabort(sp_abort_handler);
-  st = check_drivers(msg, msglen);
+  st = st_plot_begin(msg, msglen);
+  int began = st == SIDETRACK_OK;
   size_t nplot = d->plot ? d->nplot : nm;
   for (size_t q = 0; q < nplot && st == SIDETRACK_OK; q++) {
     size_t mi = d->plot ? d->plot[q] : q;
@@ -643,9 +527,7 @@ sidetrack_status sidetrack_write_sweep_plots(const char *dir, const sidetrack_pr
       st = emit(dir, name, draw_map, &m, msg, msglen);
     }
   }
-  plsexit(NULL);
-  plsabort(NULL);
-  pthread_mutex_unlock(&study_plot_lock);
+  if (began) st_plot_end();
   return st;
 }
 
@@ -775,10 +657,8 @@ sidetrack_status sidetrack_write_sa_plots(const char *dir, const sidetrack_probl
   sidetrack_status st = st_mkdirs(dir, msg, msglen);
   if (st != SIDETRACK_OK) return st;
   int sobol = r->method == SIDETRACK_SOBOL;
-  pthread_mutex_lock(&study_plot_lock);
-  plsexit(sp_exit_handler);
-  plsabort(sp_abort_handler);
-  st = check_drivers(msg, msglen);
+  st = st_plot_begin(msg, msglen);
+  int began = st == SIDETRACK_OK;
   for (size_t m = 0; m < r->nmetrics && st == SIDETRACK_OK; m++) {
     const char *mname = sidetrack_study_metric_name(pb, metrics[m]);
     if (!mname) {
@@ -813,8 +693,6 @@ sidetrack_status sidetrack_write_sa_plots(const char *dir, const sidetrack_probl
       st = emit(dir, name, draw_morris, &f, msg, msglen);
     }
   }
-  plsexit(NULL);
-  plsabort(NULL);
-  pthread_mutex_unlock(&study_plot_lock);
+  if (began) st_plot_end();
   return st;
 }
