@@ -289,6 +289,11 @@ int study_parse_metrics(sidetrack_problem pb, const char *what, const char *list
                         size_t *n, char *msg, size_t msglen);
 /* A whole number in [min, max] from an option's text; -1 with msg. */
 int study_parse_long(const char *opt, const char *text, long min, long max, long *out, char *msg, size_t n);
+/* The journal of a study (--journal, else the default of KIND) into jpath,
+ * and every output probed on rank 0 before anything is computed (all ranks
+ * learn the verdict): 0, or the exit status with the message printed. */
+int study_prepare_outputs(const char *problem, const char *kind, const char *journal, const char *json,
+                          const char *csv, const char *plot, int rank, char *jpath, size_t jlen);
 /* The default journal of a study: NAME.KIND.journal.sqlite (beside the
  * JSON, else in the working directory). */
 void study_default_journal(const char *problem, const char *json, const char *kind, char *out, size_t n);

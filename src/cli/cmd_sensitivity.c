@@ -218,20 +218,11 @@ static int cmd_sensitivity(int argc, char **argv) {
     code = cli_fail(EXIT_USAGE, msg);
     goto done;
   }
-  if (journal)
-    snprintf(jpath, sizeof jpath, "%s", journal);
-  else
-    study_default_journal(problem, json, "sensitivity", jpath, sizeof jpath);
-  int bad =
-      rank == 0 &&
-      ((json && probe_file(json, msg, sizeof msg) != 0) || (csv && probe_file(csv, msg, sizeof msg) != 0) ||
-       (plot && probe_dir(plot, msg, sizeof msg) != 0) ||
-       (json && csv && strcmp(json, "-") == 0 && strcmp(csv, "-") == 0 &&
-        snprintf(msg, sizeof msg, "--json - and --csv -: only one can be standard output")));
-  if (cli_mpi_any(bad)) {
-    code = bad ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
+  /* the journal path, and outputs that cannot be written fail now, before
+   * computing (rank 0 writes) */
+  if ((code = study_prepare_outputs(problem, "sensitivity", journal, json, csv, plot, rank, jpath,
+                                    sizeof jpath)) != 0)
     goto done;
-  }
   if (sidetrack_sa_sample(&so, k, lo, hi, &n, &x, msg, sizeof msg) != SIDETRACK_OK) {
     code = cli_fail(EXIT_USAGE, msg);
     goto done;

@@ -297,21 +297,11 @@ static int cmd_sweep(int argc, char **argv) {
     for (size_t a = 0; a < naxes; a++) memcpy(keys[a], axes[a].key, SIDETRACK_NAME_MAX);
   }
   for (size_t k = 0; k < nkeys; k++) kp[k] = keys[k];
-  if (journal)
-    snprintf(jpath, sizeof jpath, "%s", journal);
-  else
-    study_default_journal(problem, json, "sweep", jpath, sizeof jpath);
-  /* outputs that cannot be written fail now, before computing (rank 0 writes) */
-  int bad =
-      rank == 0 &&
-      ((json && probe_file(json, msg, sizeof msg) != 0) || (csv && probe_file(csv, msg, sizeof msg) != 0) ||
-       (plot && probe_dir(plot, msg, sizeof msg) != 0) ||
-       (json && csv && strcmp(json, "-") == 0 && strcmp(csv, "-") == 0 &&
-        snprintf(msg, sizeof msg, "--json - and --csv -: only one can be standard output")));
-  if (cli_mpi_any(bad)) {
-    code = bad ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
+  /* the journal path, and outputs that cannot be written fail now, before
+   * computing (rank 0 writes) */
+  if ((code = study_prepare_outputs(problem, "sweep", journal, json, csv, plot, rank, jpath, sizeof jpath)) !=
+      0)
     goto done;
-  }
 
   /* --metrics may name statistics the problem does not list yet: parsed
    * (and added) before the row width is known */

@@ -121,6 +121,23 @@ void study_default_journal(const char *problem, const char *json, const char *ki
   snprintf(out, n, "%.*s.%s%s", (int)len, base, kind, suffix);
 }
 
+int study_prepare_outputs(const char *problem, const char *kind, const char *journal, const char *json,
+                          const char *csv, const char *plot, int rank, char *jpath, size_t jlen) {
+  char msg[2048];
+  if (journal)
+    snprintf(jpath, jlen, "%s", journal);
+  else
+    study_default_journal(problem, json, kind, jpath, jlen);
+  int bad =
+      rank == 0 &&
+      ((json && probe_file(json, msg, sizeof msg) != 0) || (csv && probe_file(csv, msg, sizeof msg) != 0) ||
+       (plot && probe_dir(plot, msg, sizeof msg) != 0) ||
+       (json && csv && strcmp(json, "-") == 0 && strcmp(csv, "-") == 0 &&
+        snprintf(msg, sizeof msg, "--json - and --csv -: only one can be standard output")));
+  if (cli_mpi_any(bad)) return bad ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
+  return 0;
+}
+
 /* "a,b,c" -> metric indices; -1 with msg on an unknown name. */
 int study_parse_metrics(sidetrack_problem pb, const char *what, const char *list, int stats, size_t *idx,
                         size_t *n, char *msg, size_t msglen) {
