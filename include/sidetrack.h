@@ -659,6 +659,40 @@ void sidetrack_verify_report_free(sidetrack_verify_report *rep);
 sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_verify_report *rep, char *msg,
                                              size_t msglen);
 
+/* ------------------------------------------ verify: options, robust optima */
+
+/* verify on a robust design (a problem with [uncertain]) runs every check
+ * above on the problem's metrics -- the nominal base metrics and the
+ * statistics it names -- each evaluation a batch over the problem's samples
+ * (common random numbers; no journal), on `jobs` threads:
+ *   same-samples      (1) on the same samples: every metric exactly;
+ *   tight-tolerance, other-integrator, long-duration: every sample at the
+ *                     other settings; a statistic's tolerance is on the
+ *                     scale max_i |sample_i| (times sqrt(n/(n-1)) for std);
+ *   perturbation      the +-1 % neighbours evaluated robustly; feasibility =
+ *                     every constraint (statistics) holds; front points:
+ *                     no feasible neighbour dominating;
+ *   twice-samples     twice the samples: how far each statistic moves and
+ *                     whether each constraint holds (stated, always passes).
+ * A deterministic design ignores jobs (its checks are single runs). */
+typedef struct {
+  int jobs; /* threads of a robust design's sample batches; 0 = one per core (the preset) */
+} sidetrack_verify_options;
+
+void sidetrack_verify_options_preset(sidetrack_verify_options *o);
+sidetrack_status sidetrack_verify_options_validate(const sidetrack_verify_options *o, char *msg,
+                                                   size_t msglen);
+/* sidetrack_verify_design / _file with options (those use the preset).
+ * ref_metrics: sidetrack_problem_metric_count values. */
+sidetrack_status sidetrack_verify_design_opts(const sidetrack_problem pb, const double *design,
+                                              const double *ref_metrics, int front_point,
+                                              sidetrack_evaluator_fn eval, void *eval_ud,
+                                              const sidetrack_verify_options *opts,
+                                              sidetrack_verify_report *rep, char *msg, size_t msglen);
+sidetrack_status sidetrack_verify_file_opts(const char *result_json, long point,
+                                            const sidetrack_verify_options *opts, sidetrack_verify_report *rep,
+                                            char *msg, size_t msglen);
+
 /* ----------------------------------------------------------- journal rows */
 
 /* Called once per journaled evaluation, in id order. ev's arrays and reason

@@ -129,11 +129,12 @@ void st_opt_share_robust(sidetrack_opt opt, sidetrack_uq uq);
  * objective names and design keys against it; never simulates. On success
  * *out owns the problem and the design (free with st_verify_input_free);
  * on failure *out is empty and msg holds the one-line reason. */
-#define ST_VERIFY_MAXM 32
+/* base metrics plus the statistics a robust problem names (ST_MAX_PMETRICS) */
+#define ST_VERIFY_MAXM 96
 typedef struct {
   sidetrack_problem pb;           /* loaded and validated */
   double *design;                 /* SI values in the problem's design order (ndesign, >= 1 allocated) */
-  double metrics[ST_VERIFY_MAXM]; /* the reported metrics, sidetrack_metric_count() of them */
+  double metrics[ST_VERIFY_MAXM]; /* the reported metrics, sidetrack_problem_metric_count() of them */
   int front_point;                /* 1: a pareto front point, 0: an optimise best */
 } st_verify_input;
 sidetrack_status st_verify_read(const char *path, long point, st_verify_input *out, char *msg, size_t msglen);
@@ -161,14 +162,25 @@ const char *st_uq_reason(const sidetrack_uq uq, size_t i);
 struct json_t;
 sidetrack_status st_write_json_doc(const char *path, struct json_t *root, char *msg, size_t msglen);
 
-/* verify_uq.c: verify a robust optimum (a problem with [uncertain]):
- * the problem metrics (nominal base metrics and statistics, ref_metrics in
- * sidetrack_problem_metric_count order) reproduce exactly on the same
- * samples; with twice the samples, how much each statistic moves and
- * whether each constraint still holds (stated, not a pass criterion). */
-sidetrack_status st_verify_robust(const sidetrack_problem pb, const double *design, const double *ref_metrics,
-                                  sidetrack_evaluator_fn eval, void *eval_ud, sidetrack_verify_report *rep,
-                                  char *msg, size_t msglen);
+/* verify_uq.c: the robust evaluation step of verify.c. A uq batch over the
+ * problem's samples (no journal; jobs threads) whose every simulation runs
+ * at settings' rtol, atol, method, duration and max_steps. st_vuq_eval:
+ * the problem metrics of design x (sidetrack_problem_metric_count: the
+ * nominal base metrics, then the statistics) and, when scale is not NULL,
+ * per metric the magnitude a relative per-simulation error applies to
+ * (|value| for a base metric; max over the samples of |base metric| for a
+ * statistic, times sqrt(n / (n - 1)) for a std; derivation in
+ * verify_uq.c). st_vuq_twice: the same on twice the samples (the handle
+ * keeps them). */
+typedef struct st_vuq st_vuq;
+st_vuq *st_vuq_create(const sidetrack_problem pb, sidetrack_evaluator_fn eval, void *eval_ud, int jobs,
+                      char *msg, size_t msglen);
+void st_vuq_destroy(st_vuq *r);
+long st_vuq_samples(const st_vuq *r);
+sidetrack_status st_vuq_eval(st_vuq *r, const sidetrack_params *settings, const double *x, double *m,
+                             double *scale, char *reason, size_t n);
+sidetrack_status st_vuq_twice(st_vuq *r, const sidetrack_params *settings, const double *x, double *m,
+                              long *nsamples, char *reason, size_t n);
 
 /* plot.c: a generic figure (DIR/NAME.png and .svg) of one or two panels of
  * up to 6 lines and 3 dashed vertical marks, for plot_uq.c. */

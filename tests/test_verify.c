@@ -468,6 +468,249 @@ static void verify_json(void **state) {
   assert_int_equal(sidetrack_write_verify_json(NULL, &rep, msg, sizeof msg), SIDETRACK_EINVAL);
 }
 
+/* ------------------------------------------------------ robust designs */
+
+/* A robust problem on the analytic model (u = tool.L2, v = tool.L3, c =
+ * damping.torsional, uncertain uniform in [50, 150] N m s/rad over 16
+ * Sobol' samples, the lateral damping too, unused):
+ *   overcut_mm   = (10 u c + 1000 (v - 0.3)^2) (1 + k rtol) (1 + grow (T/0.2 s - 1))
+ *   clearance_mm = 10 u c - 200
+ * minimise overcut_mm.p90 subject to clearance_mm.min >= 10 (and an
+ * inactive overcut_mm.std <= 200, so a std is among the checked metrics):
+ * the statistics are monotone in u and c, so overcut_mm.p90 = 10 u
+ * p90(c) + 1000 (v - 0.3)^2 and clearance_mm.min = 10 u c_min - 200; the
+ * robust optimum is u* = 21 / c_min, v* = 0.3 (the clearance bound active
+ * for the worst sample). The front: overcut_mm.p90 (min) against
+ * clearance_mm.min (max), no constraints: every (u, 0.3) is on it, and a
+ * point with v != 0.3 is dominated by its neighbour towards 0.3. */
+typedef struct {
+  double k_erk, k_cvode, grow;
+} robust_model;
+
+/* Not inlined: GCC's -Wstringop-overread otherwise misjudges the row's size. */
+__attribute__((noinline)) static int quantity_has(const sidetrack_verify_check *c, const char *part) {
+  return c && strstr(c->quantity, part) != NULL;
+}
+
+static sidetrack_status robust_form(void *ud, const sidetrack_params *p, double *m, long *steps, long *rhs,
+                                    char *reason, size_t n) {
+  const robust_model *a = ud; /* read only: called on the batch's threads */
+  (void)reason, (void)n;
+  *steps = *rhs = 0;
+  for (size_t i = 0; i < sidetrack_metric_count(); i++) m[i] = 0;
+  double u = p->L2, v = p->L3, c = p->c_t, stretch = p->duration / 0.2 - 1.0;
+  double k = p->method == SIDETRACK_CVODE ? a->k_cvode : a->k_erk;
+  m[sidetrack_metric_index("overcut_mm")] =
+      (10 * u * c + 1000 * (v - 0.3) * (v - 0.3)) * (1.0 + k * p->rtol) * (1.0 + a->grow * stretch);
+  m[sidetrack_metric_index("clearance_mm")] = 10 * u * c - 200;
+  return SIDETRACK_OK;
+}
+
+static const char *write_robust(const char *name, int pareto) {
+  const char *path = path_in(name);
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fprintf(f,
+          "[problem]\nbase = %s/problems/paper.ini\n"
+          "[design]\ntool.L2 = 0.2, 0.5, 0.3\ntool.L3 = 0.2, 0.5, 0.3\n"
+          "[objective]\novercut_mm.p90 = minimize\n%s"
+          "[simulation]\nrtol = 1e-8\natol = 1e-12\n"
+          "[uncertain]\ndamping.torsional = uniform(50 N*m*s/rad, 150 N*m*s/rad)\n"
+          "damping.lateral = uniform(1000 N*s/m, 9000 N*s/m)\nsamples = 16\n",
+          cwd,
+          pareto ? "clearance_mm.min = maximize\n"
+                 : "[constraints]\nclearance_mm.min >= 10\novercut_mm.std <= 200\n");
+  fclose(f);
+  return path;
+}
+
+/* The sampled torsional dampings: smallest, and max over the samples of
+ * |overcut| at (u, v) without the error factors. */
+static void robust_samples(const sidetrack_problem pb, double u, double v, double *cmin, double *omax) {
+  double s[32];
+  char msg[256];
+  assert_int_equal(sidetrack_uq_samples(pb, sidetrack_problem_uq_options(pb), s, msg, sizeof msg),
+                   SIDETRACK_OK);
+  *cmin = INFINITY, *omax = 0;
+  for (int i = 0; i < 16; i++) {
+    *cmin = fmin(*cmin, s[2 * i]);
+    *omax = fmax(*omax, 10 * u * s[2 * i] + 1000 * (v - 0.3) * (v - 0.3));
+  }
+}
+
+/* Verify (u, v) of a robust problem; the reported metrics are the design's
+ * problem metrics at the problem's settings (one uq run of the model). */
+static void verify_robust(const sidetrack_problem pb, robust_model *a, double u, double v, int front_point,
+                          int jobs, sidetrack_verify_report *rep) {
+  double x[2] = {u, v}, m[96];
+  sidetrack_uq uq = sidetrack_uq_create(pb);
+  assert_non_null(uq);
+  sidetrack_uq_set_evaluator(uq, robust_form, a);
+  sidetrack_uq_result r;
+  char msg[512] = "";
+  assert_int_equal(sidetrack_uq_run(uq, x, &r), SIDETRACK_OK);
+  assert_int_equal(sidetrack_uq_problem_metrics(uq, &r, m, msg, sizeof msg), SIDETRACK_OK);
+  sidetrack_uq_destroy(uq);
+  sidetrack_verify_options o;
+  sidetrack_verify_options_preset(&o);
+  o.jobs = jobs;
+  memset(rep, 0xab, sizeof *rep);
+  assert_int_equal(
+      sidetrack_verify_design_opts(pb, x, m, front_point, robust_form, a, &o, rep, msg, sizeof msg),
+      SIDETRACK_OK);
+  print_report(rep);
+}
+
+static void robust_optimum_verifies(void **state) {
+  (void)state;
+  sidetrack_problem pb = load(write_robust("robust.ini", 0));
+  double cmin, omax;
+  robust_samples(pb, 0.3, 0.3, &cmin, &omax);
+  double us = 21 / cmin;
+  assert_true(us > 0.2 && us < 0.5);
+  robust_samples(pb, us, 0.3, &cmin, &omax);
+  /* ERK and CVODE errors 300 rtol and -200 rtol: inside the tolerances */
+  robust_model a = {300, -200, 0};
+  sidetrack_verify_report rep, rep3;
+  verify_robust(pb, &a, us, 0.3, 0, 1, &rep);
+  assert_true(rep.verified);
+  assert_string_equal(rep.active, "clearance_mm.min");
+  assert_true(fabs(rep.tolerance - 1e-5) < 1e-20);
+  size_t npm = sidetrack_problem_metric_count(pb), nb = sidetrack_metric_count();
+  assert_int_equal(npm, nb + 3); /* overcut_mm.p90, clearance_mm.min, overcut_mm.std */
+  assert_int_equal(count_rows(&rep, "same-samples", 0), npm);
+  assert_int_equal(count_rows(&rep, "same-settings", 0), 0);
+  assert_int_equal(count_rows(&rep, "tight-tolerance", 0), 3);
+  assert_int_equal(count_rows(&rep, "other-integrator", 0), 3);
+  assert_int_equal(count_rows(&rep, "long-duration", 0), 3);
+  /* two design rows, 2 variables x 2 sides */
+  assert_int_equal(count_rows(&rep, "perturbation", 0), 6);
+  /* 3 statistics + 2 constraints, stated */
+  assert_int_equal(count_rows(&rep, "twice-samples", 0), 5);
+  const sidetrack_verify_check *c = find_row(&rep, "perturbation", "tool.L2 -1%");
+  assert_non_null(c);
+  assert_non_null(strstr(c->quantity, "infeasible: clearance_mm.min")); /* the worst sample crosses 10 */
+  c = find_row(&rep, "perturbation", "tool.L2 +1%");
+  assert_non_null(c);
+  assert_true(c->value > c->reference); /* feasible, worse */
+  /* a statistic's tolerance is on the scale of its samples: the tight run
+   * is allowed 1.01 tol max_i |overcut_i| on the p90, sqrt(16/15) that on
+   * the std (the rtol error 300 rtol = 3e-6 of every sample moves the p90 by
+   * 3e-6 of it, the std by 3e-6 of it, both inside) */
+  c = find_row(&rep, "tight-tolerance", "overcut_mm.p90");
+  assert_non_null(c);
+  double om = omax * (1 + 300 * 1e-8);
+  assert_true(fabs(c->tolerance - 1.01e-5 * om) <= 1e-12 * om);
+  assert_true(fabs(c->diff / c->reference + 300 * 0.99e-8) <= 1e-10);
+  c = find_row(&rep, "tight-tolerance", "overcut_mm.std");
+  assert_non_null(c);
+  assert_true(fabs(c->tolerance - 1.01e-5 * om * sqrt(16.0 / 15.0)) <= 1e-12 * om);
+  /* the same rows on 3 threads */
+  verify_robust(pb, &a, us, 0.3, 0, 3, &rep3);
+  assert_int_equal(rep3.nchecks, rep.nchecks);
+  for (size_t i = 0; i < rep.nchecks; i++) {
+    assert_string_equal(rep.checks[i].quantity, rep3.checks[i].quantity);
+    assert_true(rep.checks[i].value == rep3.checks[i].value ||
+                (isnan(rep.checks[i].value) && isnan(rep3.checks[i].value)));
+  }
+  sidetrack_verify_report_free(&rep3);
+  sidetrack_verify_report_free(&rep);
+  sidetrack_problem_destroy(pb);
+}
+
+static void robust_moved_design_fails(void **state) {
+  (void)state;
+  sidetrack_problem pb = load(write_robust("robust.ini", 0));
+  robust_model a = {0, 0, 0};
+  sidetrack_verify_report rep;
+  /* u = 0.45 > u*: its clearance min has 10 (0.45 - u*) c_min to spare,
+   * and u - 1 % is feasible and better by 0.03 p90(c) >> the tolerance */
+  verify_robust(pb, &a, 0.45, 0.3, 0, 2, &rep);
+  assert_false(rep.verified);
+  assert_string_equal(rep.active, "");
+  const sidetrack_verify_check *c = find_row(&rep, "perturbation", "tool.L2 -1%: overcut_mm.p90");
+  assert_non_null(c);
+  assert_false(c->pass);
+  assert_non_null(strstr(c->quantity, "(better)"));
+  assert_true(c->value < c->reference - c->tolerance);
+  assert_int_equal(count_rows(&rep, "perturbation", 1), 1);
+  assert_int_equal(count_rows(&rep, "same-samples", 1), 0);
+  assert_int_equal(count_rows(&rep, "tight-tolerance", 1), 0);
+  sidetrack_verify_report_free(&rep);
+  sidetrack_problem_destroy(pb);
+}
+
+static void robust_accuracy_rows_can_fail(void **state) {
+  (void)state;
+  sidetrack_problem pb = load(write_robust("robust.ini", 0));
+  double cmin, omax;
+  robust_samples(pb, 0.3, 0.3, &cmin, &omax);
+  double us = 21 / cmin;
+  /* ERK error 1e4 rtol: the tight run moves every sample by 0.99e-4 of
+   * itself, the p90 by ~0.99e-4 p90 > 1.01e-5 max|overcut| (p90 >= 0.9
+   * max here); CVODE's 0: the other-integrator run differs by 1e-4 */
+  robust_model a = {1e4, 0, 0};
+  sidetrack_verify_report rep;
+  verify_robust(pb, &a, us, 0.3, 0, 2, &rep);
+  assert_false(rep.verified);
+  const sidetrack_verify_check *c = find_row(&rep, "tight-tolerance", "overcut_mm.p90");
+  assert_non_null(c);
+  assert_false(c->pass);
+  c = find_row(&rep, "tight-tolerance", "overcut_mm.std");
+  assert_non_null(c);
+  assert_false(c->pass);
+  c = find_row(&rep, "tight-tolerance", "clearance_mm.min");
+  assert_non_null(c);
+  assert_true(c->pass && c->diff == 0); /* the clearance has no rtol error */
+  assert_false(find_row(&rep, "other-integrator", "overcut_mm.p90")->pass);
+  assert_int_equal(count_rows(&rep, "long-duration", 1), 0);
+  sidetrack_verify_report_free(&rep);
+  /* the maxima grow 1 % with twice the duration: the p90 of them grows
+   * (a statistic of maxima may not), the std changes (it must match), the
+   * clearance min does not shrink */
+  robust_model g = {0, 0, 0.01};
+  verify_robust(pb, &g, us, 0.3, 0, 2, &rep);
+  assert_false(rep.verified);
+  c = find_row(&rep, "long-duration", "overcut_mm.p90");
+  assert_true(quantity_has(c, "grows: duration too short"));
+  assert_false(c->pass);
+  c = find_row(&rep, "long-duration", "overcut_mm.std");
+  assert_true(quantity_has(c, "changes with the duration"));
+  assert_false(c->pass);
+  assert_true(find_row(&rep, "long-duration", "clearance_mm.min")->pass);
+  assert_int_equal(count_rows(&rep, "tight-tolerance", 1), 0);
+  sidetrack_verify_report_free(&rep);
+  sidetrack_problem_destroy(pb);
+}
+
+static void robust_front_points(void **state) {
+  (void)state;
+  sidetrack_problem pb = load(write_robust("rfront.ini", 1));
+  robust_model a = {0, 0, 0};
+  sidetrack_verify_report rep;
+  /* (0.4, 0.3): on the front; no neighbour dominates */
+  verify_robust(pb, &a, 0.4, 0.3, 1, 2, &rep);
+  assert_true(rep.verified);
+  assert_int_equal(count_rows(&rep, "perturbation", 0), 8); /* 4 neighbours x 2 objectives */
+  assert_int_equal(count_rows(&rep, "tight-tolerance", 0), 2);
+  sidetrack_verify_report_free(&rep);
+  /* (0.4, 0.35): v - 1 % lowers overcut_mm.p90 by 1000 (0.05^2 - 0.047^2)
+   * = 0.291 at the same clearance_mm.min: it dominates */
+  verify_robust(pb, &a, 0.4, 0.35, 1, 2, &rep);
+  assert_false(rep.verified);
+  const sidetrack_verify_check *c = find_row(&rep, "perturbation", "tool.L3 -1%: overcut_mm.p90");
+  assert_non_null(c);
+  assert_false(c->pass);
+  assert_non_null(strstr(c->quantity, "(dominates)"));
+  assert_true(fabs(c->diff + 0.291) <= 1e-9);
+  c = find_row(&rep, "perturbation", "tool.L3 -1%: clearance_mm.min");
+  assert_false(c->pass);
+  assert_true(c->diff == 0);
+  assert_int_equal(count_rows(&rep, "perturbation", 1), 2);
+  sidetrack_verify_report_free(&rep);
+  sidetrack_problem_destroy(pb);
+}
+
 /* --------------------------------------------------- real simulator */
 
 static void paper_design_real_simulator(void **state) {
@@ -766,6 +1009,10 @@ int main(void) {
       cmocka_unit_test(verify_json),
       cmocka_unit_test(file_malformed),
       cmocka_unit_test(file_optimise_and_pareto),
+      cmocka_unit_test(robust_optimum_verifies),
+      cmocka_unit_test(robust_moved_design_fails),
+      cmocka_unit_test(robust_accuracy_rows_can_fail),
+      cmocka_unit_test(robust_front_points),
       cmocka_unit_test(paper_design_real_simulator),
   };
   return cmocka_run_group_tests(tests, setup, teardown);

@@ -21,12 +21,13 @@ enum { OPT_POINT = CLI_OPT_COMMAND };
 
 static const cli_option options[] = {
     {"point", 0, OPT_POINT, "I", "verify front point I of a pareto JSON (0, 1, ...; required for one)"},
+    CLI_OPTION_JOBS,
     CLI_OPTION_JSON,
     CLI_OPTION_HELP,
     {0},
 };
 
-static int run_verify(const char *path, long point, const char *json, char *msg, size_t msglen);
+static int run_verify(const char *path, long point, const char *json, int jobs, char *msg, size_t msglen);
 
 static int cmd_verify(int argc, char **argv) {
   long point = -1;
@@ -45,17 +46,20 @@ static int cmd_verify(int argc, char **argv) {
   }
   if (cli_finish(&cp, 1, 1)) return cli_end(&cp);
   const char *path = cp.pos[0], *json = cp.common.json;
-  int code = run_verify(path, point, json, msg, sizeof msg);
+  int code = run_verify(path, point, json, (int)cp.common.jobs, msg, sizeof msg);
   cli_end(&cp);
   return code;
 }
 
-static int run_verify(const char *path, long point, const char *json, char *msg, size_t msglen) {
+static int run_verify(const char *path, long point, const char *json, int jobs, char *msg, size_t msglen) {
   if (json && (probe_file(json, msg, msglen) != 0 || probe_distinct(json, path, msg, msglen) != 0))
     return cli_fail(EXIT_USAGE, msg);
   sidetrack_verify_report rep;
   memset(&rep, 0, sizeof rep);
-  sidetrack_status st = sidetrack_verify_file(path, point, &rep, msg, msglen);
+  sidetrack_verify_options vo;
+  sidetrack_verify_options_preset(&vo);
+  vo.jobs = jobs; /* 0 (not given): one per core */
+  sidetrack_status st = sidetrack_verify_file_opts(path, point, &vo, &rep, msg, msglen);
   if (st == SIDETRACK_OK && cli_interrupted()) /* the checks cut short say nothing */
     st = SIDETRACK_EINTERRUPTED, snprintf(msg, msglen, "%s: interrupted", path);
   if (st != SIDETRACK_OK) {
@@ -90,10 +94,14 @@ const cli_command cli_cmd_verify = {
     "Re-simulates the best design of an optimise JSON, or front point --point I of a\n"
     "pareto JSON: the same settings (exactly reproduced), tighter tolerances, the\n"
     "other integrator, twice the duration, and +-1 % of each design range (no\n"
-    "feasible neighbour better beyond the tolerance); prints the checks.",
+    "feasible neighbour better beyond the tolerance); prints the checks. On a\n"
+    "robust optimum (a problem with [uncertain]) every check evaluates the design\n"
+    "on the problem's samples (--jobs threads) and compares the statistics;\n"
+    "twice the samples is then stated.",
     options,
     "sidetrack verify results/min-overcut.json\n"
-    "sidetrack verify results/pareto-overcut-vs-clearance.json --point 3",
+    "sidetrack verify results/pareto-overcut-vs-clearance.json --point 3\n"
+    "sidetrack verify results/robust-min-overcut.json --jobs 2",
     "0 verified (every check passed)\n"
     "1 not verified, or a re-simulation failed\n"
     "2 bad input (unreadable or malformed RESULT.json, --point out of range)",

@@ -100,15 +100,31 @@ void sidetrack_verify_report_free(sidetrack_verify_report *rep) {
   memset(rep, 0, sizeof *rep);
 }
 
-typedef struct {
+typedef struct vctx vctx;
+
+/* The "evaluate this design at these settings" step every check calls:
+ * settings = the problem's model values with the design set and the
+ * check's numerical settings changed, x = the design (problem order); m
+ * gets the problem metrics (sidetrack_problem_metric_count), scale (may be
+ * NULL) per metric the magnitude a relative per-run error bound applies
+ * to. Deterministic: one simulation, scale |m|. Robust (verify_uq.c): a uq
+ * batch over the problem's samples, scale max_i |sample| for a statistic. */
+typedef sidetrack_status (*design_eval_fn)(vctx *v, const sidetrack_params *settings, const double *x,
+                                           double *m, double *scale, char *reason, size_t n);
+
+struct vctx {
   sidetrack_problem pb;
+  size_t npm; /* problem metrics: the base ones, then the statistics */
+  design_eval_fn run;
   sidetrack_evaluator_fn eval;
   void *eval_ud;
-  sidetrack_sim sim; /* created on first use when eval is NULL */
+  sidetrack_sim sim;   /* created on first use when eval is NULL */
+  st_vuq *robust;      /* the robust step's uq batch, NULL when deterministic */
+  const double *scale; /* of the reference run (1), per problem metric */
   sidetrack_verify_report *rep;
   size_t cap;
   int nomem;
-} vctx;
+};
 
 static void add_row(vctx *v, const char *check, double reference, double value, double tolerance, int pass,
                     const char *fmt, ...) ST_PRINTF(7, 8);
@@ -143,8 +159,11 @@ static void add_row(vctx *v, const char *check, double reference, double value, 
 
 /* ------------------------------------------------------------ evaluation */
 
-static sidetrack_status evaluate(vctx *v, const sidetrack_params *p, double *m, char *reason, size_t n) {
+/* The deterministic step: one simulation (or the plugged-in evaluator). */
+static sidetrack_status det_run(vctx *v, const sidetrack_params *p, const double *x, double *m, double *scale,
+                                char *reason, size_t n) {
   size_t nm = sidetrack_metric_count();
+  (void)x; /* p holds the design */
   reason[0] = '\0';
   for (size_t k = 0; k < nm; k++) m[k] = NAN;
   sidetrack_status st = sidetrack_params_validate(p, reason, n);
@@ -176,7 +195,14 @@ static sidetrack_status evaluate(vctx *v, const sidetrack_params *p, double *m, 
     if (!reason[0]) st_msg(reason, n, "%s", sidetrack_strerror(st));
     for (size_t k = 0; k < nm; k++) m[k] = NAN;
   }
+  for (size_t k = 0; scale && k < nm; k++) scale[k] = fabs(m[k]);
   return st;
+}
+
+/* The robust step: verify_uq.c's batch over the samples. */
+static sidetrack_status robust_run(vctx *v, const sidetrack_params *p, const double *x, double *m,
+                                   double *scale, char *reason, size_t n) {
+  return st_vuq_eval(v->robust, p, x, m, scale, reason, n);
 }
 
 /* ------------------------------------------------------ checked metrics */
@@ -194,8 +220,21 @@ static duration_kind kind_of(const char *name) {
   return KIND_FIXED;
 }
 
+/* A statistic inherits its base metric's kind: mean, min, max and pNN are
+ * non-decreasing in every sample, so a statistic of maxima that may not
+ * grow may not grow either (and of a minimum not shrink); a std is not
+ * monotone in the samples and is held to a match. */
+static duration_kind kind_of_metric(const sidetrack_problem pb, int k) {
+  const char *name = sidetrack_problem_metric_name(pb, (size_t)k), *dot = strrchr(name, '.');
+  int b = -1;
+  if ((size_t)k < sidetrack_metric_count() || !dot) return kind_of(name);
+  if (strcmp(dot + 1, "std") == 0 || sidetrack_metric_parse(name, &b, NULL, 0) != SIDETRACK_OK || b < 0)
+    return KIND_FIXED;
+  return kind_of(sidetrack_metric_name((size_t)b));
+}
+
 typedef struct {
-  int metric;     /* index into the metric vector */
+  int metric;     /* index into the problem's metric vector */
   int constraint; /* listed as a constraint (not an objective) */
   double floor;   /* scale floor of its tolerance */
 } checked;
@@ -203,7 +242,7 @@ typedef struct {
 static size_t checked_metrics(const sidetrack_problem pb, checked *out, size_t cap) {
   size_t n = 0;
   for (size_t k = 0; k < sidetrack_problem_nobjectives(pb) && k < 2; k++) {
-    int mi = sidetrack_metric_index(sidetrack_problem_objective(pb, k)->metric);
+    int mi = sidetrack_problem_metric_index(pb, sidetrack_problem_objective(pb, k)->metric);
     int dup = 0;
     for (size_t j = 0; j < n; j++) dup |= out[j].metric == mi;
     if (mi < 0 || dup || n == cap) continue;
@@ -211,7 +250,7 @@ static size_t checked_metrics(const sidetrack_problem pb, checked *out, size_t c
   }
   for (size_t c = 0; c < sidetrack_problem_nconstraints(pb); c++) {
     const sidetrack_constraint *k = sidetrack_problem_constraint(pb, c);
-    int mi = sidetrack_metric_index(k->metric);
+    int mi = sidetrack_problem_metric_index(pb, k->metric);
     if (mi < 0) continue;
     double fl = TOL_FLOOR + fabs(k->bound);
     size_t j = 0;
@@ -226,44 +265,51 @@ static size_t checked_metrics(const sidetrack_problem pb, checked *out, size_t c
   return n;
 }
 
-static void quantity_of(const checked *c, char *buf, size_t n) {
-  st_msg(buf, n, "%s%s", sidetrack_metric_name((size_t)c->metric), c->constraint ? " (constraint)" : "");
+static void quantity_of(const vctx *v, const checked *c, char *buf, size_t n) {
+  st_msg(buf, n, "%s%s", sidetrack_problem_metric_name(v->pb, (size_t)c->metric),
+         c->constraint ? " (constraint)" : "");
+}
+
+/* One run's error bound on metric k, in its unit: tol times its scale
+ * (the reference run's), floored. */
+static double run_bound(const vctx *v, int k, double tol, double floor) {
+  return tol * fmax(v->scale[k], floor);
 }
 
 /* (2) and (3): |value - reference| within factor * tol * scale. */
-static void compare_run(vctx *v, const char *check, const sidetrack_params *p, const double *m0,
-                        const checked *cm, size_t ncm, double tol, double factor) {
+static void compare_run(vctx *v, const char *check, const sidetrack_params *p, const double *x,
+                        const double *m0, const checked *cm, size_t ncm, double tol, double factor) {
   double m[MAXM];
   char reason[256];
-  sidetrack_status st = evaluate(v, p, m, reason, sizeof reason);
+  sidetrack_status st = v->run(v, p, x, m, NULL, reason, sizeof reason);
   if (st != SIDETRACK_OK) {
     add_row(v, check, NAN, NAN, NAN, 0, "evaluation failed: %s", reason);
     return;
   }
   for (size_t j = 0; j < ncm; j++) {
     char q[96];
-    quantity_of(&cm[j], q, sizeof q);
+    quantity_of(v, &cm[j], q, sizeof q);
     double ref = m0[cm[j].metric], val = m[cm[j].metric];
-    double t = factor * tol * fmax(fabs(ref), cm[j].floor);
+    double t = factor * run_bound(v, cm[j].metric, tol, cm[j].floor);
     add_row(v, check, ref, val, t, fabs(val - ref) <= t, "%s", q);
   }
 }
 
 /* (4): the maxima must not grow, the minimum not shrink, the rest match. */
-static void duration_run(vctx *v, const sidetrack_params *p, const double *m0, const checked *cm, size_t ncm,
-                         double tol) {
+static void duration_run(vctx *v, const sidetrack_params *p, const double *x, const double *m0,
+                         const checked *cm, size_t ncm, double tol) {
   double m[MAXM];
   char reason[256];
-  if (evaluate(v, p, m, reason, sizeof reason) != SIDETRACK_OK) {
+  if (v->run(v, p, x, m, NULL, reason, sizeof reason) != SIDETRACK_OK) {
     add_row(v, "long-duration", NAN, NAN, NAN, 0, "evaluation failed: %s", reason);
     return;
   }
   for (size_t j = 0; j < ncm; j++) {
     char q[96];
-    quantity_of(&cm[j], q, sizeof q);
+    quantity_of(v, &cm[j], q, sizeof q);
     double ref = m0[cm[j].metric], val = m[cm[j].metric], d = val - ref;
-    double t = 3.0 * tol * fmax(fabs(ref), cm[j].floor);
-    duration_kind kd = kind_of(sidetrack_metric_name((size_t)cm[j].metric));
+    double t = 3.0 * run_bound(v, cm[j].metric, tol, cm[j].floor);
+    duration_kind kd = kind_of_metric(v->pb, cm[j].metric);
     int pass = kd == KIND_MAX ? d <= t : kd == KIND_MIN ? -d <= t : fabs(d) <= t;
     if (pass)
       add_row(v, "long-duration", ref, val, t, 1, "%s", q);
@@ -276,15 +322,15 @@ static void duration_run(vctx *v, const sidetrack_params *p, const double *m0, c
 }
 
 /* Does metric vector m satisfy constraint k (exactly, or within slack)? */
-static int holds(const sidetrack_constraint *k, const double *m, double slack) {
-  int mi = sidetrack_metric_index(k->metric);
+static int holds(const sidetrack_problem pb, const sidetrack_constraint *k, const double *m, double slack) {
+  int mi = sidetrack_problem_metric_index(pb, k->metric);
   if (mi < 0) return 1; /* not a metric: the problem loader refuses it */
   double v = m[mi];
   return k->op == SIDETRACK_LE ? v - k->bound <= slack : k->bound - v <= slack;
 }
 
-static int is_active(const sidetrack_constraint *k, const double *m) {
-  int mi = sidetrack_metric_index(k->metric);
+static int is_active(const sidetrack_problem pb, const sidetrack_constraint *k, const double *m) {
+  int mi = sidetrack_problem_metric_index(pb, k->metric);
   if (mi < 0) return 0;
   double v = m[mi];
   return fabs(v - k->bound) <= ACTIVE_REL * fmax(fabs(k->bound), 1.0);
@@ -324,8 +370,8 @@ static void perturbation(vctx *v, const sidetrack_params *base, const double *de
   int nobj = front_point ? 2 : 1;
   const sidetrack_objective *obj[2] = {sidetrack_problem_objective(pb, 0),
                                        front_point ? sidetrack_problem_objective(pb, 1) : NULL};
-  int oi[2] = {sidetrack_metric_index(obj[0]->metric),
-               front_point ? sidetrack_metric_index(obj[1]->metric) : -1};
+  int oi[2] = {sidetrack_problem_metric_index(pb, obj[0]->metric),
+               front_point ? sidetrack_problem_metric_index(pb, obj[1]->metric) : -1};
 
   /* the design itself: inside its bounds, every constraint satisfied */
   for (size_t i = 0; i < nd; i++) {
@@ -339,15 +385,17 @@ static void perturbation(vctx *v, const sidetrack_params *base, const double *de
   v->rep->active[0] = '\0';
   for (size_t c = 0; c < nc; c++) {
     const sidetrack_constraint *k = sidetrack_problem_constraint(pb, c);
-    if (sidetrack_metric_index(k->metric) < 0) continue;
-    double val = m0[sidetrack_metric_index(k->metric)];
-    double t = tol * fmax(fabs(val), TOL_FLOOR + fabs(k->bound)); /* one run's bound */
-    add_row(v, "perturbation", k->bound, val, t, holds(k, m0, t), "design: %s %s %.6g", k->metric,
+    int mi = sidetrack_problem_metric_index(pb, k->metric);
+    if (mi < 0) continue;
+    double val = m0[mi];
+    double t = run_bound(v, mi, tol, TOL_FLOOR + fabs(k->bound)); /* one run's bound */
+    add_row(v, "perturbation", k->bound, val, t, holds(pb, k, m0, t), "design: %s %s %.6g", k->metric,
             k->op == SIDETRACK_LE ? "<=" : ">=", k->bound);
-    if (is_active(k, m0) && !list_has(v->rep->active, k->metric))
+    if (is_active(pb, k, m0) && !list_has(v->rep->active, k->metric))
       append_list(v->rep->active, sizeof v->rep->active, k->metric);
   }
 
+  double x[MAXM];
   for (size_t i = 0; i < nd; i++) {
     const sidetrack_design_var *d = sidetrack_problem_design(pb, i);
     double h = STEP_FRACTION * (d->upper - d->lower);
@@ -363,9 +411,11 @@ static void perturbation(vctx *v, const sidetrack_params *base, const double *de
         add_row(v, "perturbation", NAN, NAN, NAN, 0, "%s: cannot set %s", label, d->key);
         continue;
       }
+      memcpy(x, design, nd * sizeof *x);
+      x[i] = xi;
       double m[MAXM];
       char reason[256];
-      if (evaluate(v, &q, m, reason, sizeof reason) != SIDETRACK_OK) {
+      if (v->run(v, &q, x, m, NULL, reason, sizeof reason) != SIDETRACK_OK) {
         add_row(v, "perturbation", m0[oi[0]], NAN, NAN, 0, "%s: failed: %s", label, reason);
         continue;
       }
@@ -373,14 +423,14 @@ static void perturbation(vctx *v, const sidetrack_params *base, const double *de
       int inactive_crossed = 0, feasible = 1;
       for (size_t c = 0; c < nc; c++) {
         const sidetrack_constraint *k = sidetrack_problem_constraint(pb, c);
-        if (holds(k, m, 0.0)) continue;
+        if (holds(pb, k, m, 0.0)) continue;
         feasible = 0;
         if (!list_has(crossed, k->metric)) append_list(crossed, sizeof crossed, k->metric);
-        if (!is_active(k, m0)) inactive_crossed = 1;
+        if (!is_active(pb, k, m0)) inactive_crossed = 1;
       }
       double t[2] = {0, 0}, gain[2] = {0, 0};
       for (int k = 0; k < nobj; k++) {
-        t[k] = 2.0 * tol * fmax(fabs(m0[oi[k]]), TOL_FLOOR);
+        t[k] = 2.0 * run_bound(v, oi[k], tol, TOL_FLOOR);
         gain[k] = objective_gain(obj[k], m0[oi[k]], m[oi[k]]);
       }
       int beaten;
@@ -400,12 +450,68 @@ static void perturbation(vctx *v, const sidetrack_params *base, const double *de
   }
 }
 
+/* Robust only, after the checks: twice the samples, stated (never a
+ * failure: a min or max over more samples moves outwards by construction,
+ * so an active bound on one would fail every time). */
+static void twice_samples(vctx *v, const sidetrack_params *base, const double *design, const double *m0) {
+  const sidetrack_problem pb = v->pb;
+  size_t nb = sidetrack_metric_count();
+  double m2[MAXM];
+  long ns = 0;
+  char reason[512];
+  if (st_vuq_twice(v->robust, base, design, m2, &ns, reason, sizeof reason) != SIDETRACK_OK) {
+    add_row(v, "twice-samples", NAN, NAN, 0.0, 0, "%ld samples: %s", ns, reason);
+    return;
+  }
+  for (size_t k = nb; k < v->npm; k++)
+    add_row(v, "twice-samples", m0[k], m2[k], 0.0, 1, "%s (%ld samples, stated)",
+            sidetrack_problem_metric_name(pb, k), ns);
+  for (size_t i = 0; i < sidetrack_problem_nconstraints(pb); i++) {
+    const sidetrack_constraint *c = sidetrack_problem_constraint(pb, i);
+    int mi = sidetrack_problem_metric_index(pb, c->metric);
+    if (mi < 0) continue;
+    add_row(v, "twice-samples", c->bound, m2[mi], 0.0, 1, "%s %s %g %s with %ld samples", c->metric,
+            c->op == SIDETRACK_LE ? "<=" : ">=", c->bound, holds(pb, c, m2, 0.0) ? "holds" : "does NOT hold",
+            ns);
+  }
+}
+
 /* ---------------------------------------------------------------- design */
+
+void sidetrack_verify_options_preset(sidetrack_verify_options *o) {
+  if (!o) return;
+  memset(o, 0, sizeof *o);
+  o->jobs = 0;
+}
+
+sidetrack_status sidetrack_verify_options_validate(const sidetrack_verify_options *o, char *msg,
+                                                   size_t msglen) {
+  if (!o) {
+    st_msg(msg, msglen, "verify: no options");
+    return SIDETRACK_EINVAL;
+  }
+  if (o->jobs < 0 || o->jobs > 4096) {
+    st_msg(msg, msglen, "verify: jobs %d is not in 0..4096 (0: one per core)", o->jobs);
+    return SIDETRACK_EINVAL;
+  }
+  return SIDETRACK_OK;
+}
 
 sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const double *design,
                                          const double *ref_metrics, int front_point,
                                          sidetrack_evaluator_fn eval, void *eval_ud,
                                          sidetrack_verify_report *rep, char *msg, size_t msglen) {
+  sidetrack_verify_options o;
+  sidetrack_verify_options_preset(&o);
+  return sidetrack_verify_design_opts(pb, design, ref_metrics, front_point, eval, eval_ud, &o, rep, msg,
+                                      msglen);
+}
+
+sidetrack_status sidetrack_verify_design_opts(const sidetrack_problem pb, const double *design,
+                                              const double *ref_metrics, int front_point,
+                                              sidetrack_evaluator_fn eval, void *eval_ud,
+                                              const sidetrack_verify_options *opts,
+                                              sidetrack_verify_report *rep, char *msg, size_t msglen) {
   if (!rep) {
     st_msg(msg, msglen, "verify: no report");
     return SIDETRACK_EINVAL;
@@ -415,16 +521,20 @@ sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const doubl
     st_msg(msg, msglen, "verify: missing problem, design or reference metrics");
     return SIDETRACK_EINVAL;
   }
-  /* a robust optimum: its statistics over the samples (verify_uq.c) */
-  if (sidetrack_problem_nuncertain(pb) > 0)
-    return st_verify_robust(pb, design, ref_metrics, eval, eval_ud, rep, msg, msglen);
-  size_t nm = sidetrack_metric_count(), nd = sidetrack_problem_ndesign(pb);
-  if (nm > MAXM) {
-    st_msg(msg, msglen, "verify: %zu metrics exceed the %d supported", nm, MAXM);
+  if (sidetrack_verify_options_validate(opts, msg, msglen) != SIDETRACK_OK) return SIDETRACK_EINVAL;
+  int robust = sidetrack_problem_nuncertain(pb) > 0;
+  size_t nm = sidetrack_metric_count(), npm = sidetrack_problem_metric_count(pb),
+         nd = sidetrack_problem_ndesign(pb);
+  if (npm > MAXM) {
+    st_msg(msg, msglen, "verify: %zu metrics exceed the %d supported", npm, MAXM);
     return SIDETRACK_EINVAL;
   }
   if (nd == 0) {
     st_msg(msg, msglen, "verify: the problem has no [design] variables");
+    return SIDETRACK_EINVAL;
+  }
+  if (nd > MAXM) {
+    st_msg(msg, msglen, "verify: %zu [design] variables exceed the %d supported", nd, MAXM);
     return SIDETRACK_EINVAL;
   }
   size_t nobj = sidetrack_problem_nobjectives(pb);
@@ -435,7 +545,7 @@ sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const doubl
     return SIDETRACK_EINVAL;
   }
   for (size_t k = 0; k < nobj && k < 2; k++)
-    if (sidetrack_metric_index(sidetrack_problem_objective(pb, k)->metric) < 0) {
+    if (sidetrack_problem_metric_index(pb, sidetrack_problem_objective(pb, k)->metric) < 0) {
       st_msg(msg, msglen, "verify: objective %s is not a metric", sidetrack_problem_objective(pb, k)->metric);
       return SIDETRACK_EINVAL;
     }
@@ -449,23 +559,31 @@ sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const doubl
     }
   }
 
-  vctx v = {pb, eval, eval_ud, NULL, rep, 0, 0};
+  double scale[MAXM];
+  vctx v = {pb, npm, det_run, eval, eval_ud, NULL, NULL, scale, rep, 0, 0};
+  if (robust) {
+    v.robust = st_vuq_create(pb, eval, eval_ud, opts->jobs, msg, msglen);
+    if (!v.robust) return SIDETRACK_ENOMEM;
+    v.run = robust_run;
+  }
   double tol = fmin(fmax(PERIODS * base.rtol, TOL_FLOOR), TOL_CAP);
   rep->tolerance = tol;
   checked cm[MAXM];
   size_t ncm = checked_metrics(pb, cm, MAXM);
 
-  /* (1) same settings */
+  /* (1) same settings (robust: same samples) */
+  const char *same = robust ? "same-samples" : "same-settings";
   double m0[MAXM];
-  char reason[256];
-  if (evaluate(&v, &base, m0, reason, sizeof reason) != SIDETRACK_OK) {
-    add_row(&v, "same-settings", NAN, NAN, 0.0, 0, "evaluation failed: %s", reason);
+  char reason[512];
+  if (v.run(&v, &base, design, m0, scale, reason, sizeof reason) != SIDETRACK_OK) {
+    add_row(&v, same, NAN, NAN, 0.0, 0, "evaluation failed: %s", reason);
     /* the reported values stand in as the reference of the other checks */
-    memcpy(m0, ref_metrics, nm * sizeof *m0);
+    memcpy(m0, ref_metrics, npm * sizeof *m0);
+    for (size_t k = 0; k < npm; k++) scale[k] = fabs(m0[k]);
   } else {
-    for (size_t k = 0; k < nm; k++)
-      add_row(&v, "same-settings", ref_metrics[k], m0[k], 0.0, m0[k] == ref_metrics[k], "%s",
-              sidetrack_metric_name(k));
+    for (size_t k = 0; k < npm; k++)
+      add_row(&v, same, ref_metrics[k], m0[k], 0.0, m0[k] == ref_metrics[k], "%s%s",
+              sidetrack_problem_metric_name(pb, k), robust && k < nm ? " (nominal)" : "");
   }
 
   /* (2) tolerances / 100 (rtol kept inside the validated range) */
@@ -473,23 +591,27 @@ sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const doubl
   q.rtol = fmax(base.rtol / 100.0, 1e-14);
   q.atol = base.atol / 100.0;
   q.max_steps = base.max_steps * 10.0;
-  compare_run(&v, "tight-tolerance", &q, m0, cm, ncm, tol, 1.0 + 1.0 / 100.0);
+  compare_run(&v, "tight-tolerance", &q, design, m0, cm, ncm, tol, 1.0 + 1.0 / 100.0);
 
   /* (3) the other integrator */
   q = base;
   q.method = base.method == SIDETRACK_CVODE ? SIDETRACK_ERK : SIDETRACK_CVODE; /* explicit <-> implicit */
-  compare_run(&v, "other-integrator", &q, m0, cm, ncm, tol, 2.0);
+  compare_run(&v, "other-integrator", &q, design, m0, cm, ncm, tol, 2.0);
 
   /* (4) twice the duration */
   q = base;
   q.duration = 2.0 * base.duration;
   q.max_steps = 2.0 * base.max_steps;
-  duration_run(&v, &q, m0, cm, ncm, tol);
+  duration_run(&v, &q, design, m0, cm, ncm, tol);
 
   /* (5) neighbours */
   perturbation(&v, &base, design, m0, front_point, tol);
 
+  /* (6) robust: twice the samples, stated */
+  if (robust) twice_samples(&v, &base, design, m0);
+
   sidetrack_sim_destroy(v.sim);
+  st_vuq_destroy(v.robust);
   if (v.nomem) {
     sidetrack_verify_report_free(rep);
     st_msg(msg, msglen, "verify: out of memory");
@@ -886,18 +1008,27 @@ done:
 
 sidetrack_status sidetrack_verify_file(const char *result_json, long point, sidetrack_verify_report *rep,
                                        char *msg, size_t msglen) {
+  sidetrack_verify_options o;
+  sidetrack_verify_options_preset(&o);
+  return sidetrack_verify_file_opts(result_json, point, &o, rep, msg, msglen);
+}
+
+sidetrack_status sidetrack_verify_file_opts(const char *result_json, long point,
+                                            const sidetrack_verify_options *opts,
+                                            sidetrack_verify_report *rep, char *msg, size_t msglen) {
   if (rep) memset(rep, 0, sizeof *rep);
   if (msg && msglen) msg[0] = '\0';
   if (!result_json || !result_json[0] || !rep) {
     st_msg(msg, msglen, "verify: missing RESULT.json or report");
     return SIDETRACK_EINVAL;
   }
+  if (sidetrack_verify_options_validate(opts, msg, msglen) != SIDETRACK_OK) return SIDETRACK_EINVAL;
   st_verify_input in;
   sidetrack_status st = st_verify_read(result_json, point, &in, msg, msglen);
   if (st != SIDETRACK_OK) return st;
   char vmsg[512] = "";
-  st = sidetrack_verify_design(in.pb, in.design, in.metrics, in.front_point, NULL, NULL, rep, vmsg,
-                               sizeof vmsg);
+  st = sidetrack_verify_design_opts(in.pb, in.design, in.metrics, in.front_point, NULL, NULL, opts, rep, vmsg,
+                                    sizeof vmsg);
   if (st != SIDETRACK_OK) st_msg(msg, msglen, "%s: %s", result_json, vmsg);
   st_verify_input_free(&in);
   return st;

@@ -1,126 +1,165 @@
 /*
- * verify_uq.c -- `verify` of a robust optimum (a problem with [uncertain]).
+ * verify_uq.c -- the robust evaluation step of `verify` (a problem with
+ * [uncertain]): the design's problem metrics -- the nominal base metrics and
+ * the statistics its objectives and constraints name -- from one uq batch
+ * over the problem's sample set, at the settings a check asks for.
  *
- * A robust design's metrics are statistics over a fixed sample set, so the
- * checks of verify.c (one re-simulation per setting) do not apply as they
- * are. Instead:
- *   same-samples   the design on the problem's own samples (same sampling,
- *                  count and seed): the nominal base metrics and every
- *                  statistic reproduce exactly (common random numbers make
- *                  the robust objective a deterministic function);
- *   twice-samples  the design on twice the samples (same sampling and seed:
- *                  for sobol and random the first n points are the same
- *                  set plus n more): each statistic's value and how far it
- *                  moved, and each constraint's value and whether it still
- *                  holds. These rows state the sampling error; they always
- *                  pass (a min or max over more samples moves outwards by
- *                  construction, so an active bound on it would fail every
- *                  time), and the report's note says so.
- * The report's active list names the constraints within 1e-9 (relative) of
- * their bound on the same samples.
+ * verify.c runs the same checks on a robust design as on a deterministic
+ * one (same-samples, tight-tolerance, other-integrator, long-duration,
+ * perturbation, then twice-samples); only this "evaluate the design at
+ * these settings" step differs. Every check evaluates on the SAME sample
+ * set (common random numbers), so a statistic is a deterministic function
+ * of the design and the settings, and two checks differ only by what they
+ * changed.
+ *
+ * Settings. The uq batch sets the design and uncertain keys on the
+ * problem's model values; the evaluator plugged into it (at_settings) then
+ * copies the check's numerical settings -- simulation.rtol, .atol, .method,
+ * .duration, .max_steps, the only keys verify.c changes -- onto every row
+ * before simulating, and validates the result.
+ *
+ * No journal. The batch runs without one: a same-samples check answered
+ * from the optimisation's journal would compare the journal with itself,
+ * and the other-settings runs (another rtol, method or duration) are not
+ * evaluations of the problem as stated and must not land in (or be
+ * answered from) its journal. Every check therefore re-simulates.
+ *
+ * Scale. Per metric, the magnitude that a per-simulation error bound of
+ * tol (relative) applies to, for verify.c's tolerances: |value| for a
+ * nominal base metric; for a statistic of base metric x over the samples
+ * x_1..x_n with per-sample errors |e_i| <= tol |x_i| <= tol max_i |x_i|:
+ *   mean          moves by |mean(e)| <= max|e_i|;
+ *   min, max,     are 1-Lipschitz in the sup norm (each order statistic
+ *   pNN           x_(j) of x + e lies within max|e_i| of x_(j); pNN is a
+ *                 convex combination of two order statistics);
+ *   std           s = |x - xbar 1| / sqrt(n - 1), so by the triangle
+ *                 inequality |s(x + e) - s(x)| <= |e - ebar 1| / sqrt(n - 1)
+ *                 <= |e| / sqrt(n - 1) <= sqrt(n / (n - 1)) max|e_i|
+ *                 (the centring is a projection; |e| <= sqrt(n) max|e_i|).
+ * So scale = max_i |x_i|, times sqrt(n / (n - 1)) (<= sqrt 2) for std:
+ * the bound is absolute, on the scale of the samples, not of the statistic
+ * (a std or a small mean of large values is not held to its own size).
  */
 #define _POSIX_C_SOURCE 200809L
 #include "internal.h"
 
 #include <math.h>
-#include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
 
-static int add(sidetrack_verify_report *rep, size_t *cap, const char *check, double ref, double value,
-               double tol, int pass, const char *fmt, ...) ST_PRINTF(8, 9);
-static int add(sidetrack_verify_report *rep, size_t *cap, const char *check, double ref, double value,
-               double tol, int pass, const char *fmt, ...) {
-  if (rep->nchecks == *cap) {
-    size_t nc = *cap ? 2 * *cap : 32;
-    sidetrack_verify_check *c = realloc(rep->checks, nc * sizeof *c);
-    if (!c) return -1;
-    rep->checks = c;
-    *cap = nc;
+struct st_vuq {
+  sidetrack_uq uq;
+  size_t npm, nb;
+  int base[ST_VERIFY_MAXM]; /* base metric of each problem metric (itself for k < nb) */
+  int is_std[ST_VERIFY_MAXM];
+  sidetrack_evaluator_fn inner; /* NULL: the simulator */
+  void *inner_ud;
+  const sidetrack_params *settings; /* of the current run; read-only while it runs */
+};
+
+/* The batch's evaluator: the row's parameters at the check's settings. */
+static sidetrack_status at_settings(void *ud, const sidetrack_params *p, double *m, long *steps, long *rhs,
+                                    char *reason, size_t n) {
+  const st_vuq *r = ud;
+  sidetrack_params q = *p;
+  q.rtol = r->settings->rtol;
+  q.atol = r->settings->atol;
+  q.method = r->settings->method;
+  q.duration = r->settings->duration;
+  q.max_steps = r->settings->max_steps;
+  sidetrack_status st = sidetrack_params_validate(&q, reason, n);
+  if (st != SIDETRACK_OK) return st;
+  if (r->inner) return r->inner(r->inner_ud, &q, m, steps, rhs, reason, n);
+  /* one simulator per call: rows run concurrently on the batch's threads,
+   * and creating one costs nothing next to a simulation */
+  sidetrack_sim sim = sidetrack_sim_create();
+  if (!sim) {
+    st_msg(reason, n, "cannot create a simulator (out of memory)");
+    return SIDETRACK_ENOMEM;
   }
-  sidetrack_verify_check *c = &rep->checks[rep->nchecks++];
-  memset(c, 0, sizeof *c);
-  snprintf(c->check, sizeof c->check, "%s", check);
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(c->quantity, sizeof c->quantity, fmt, ap);
-  va_end(ap);
-  c->reference = ref, c->value = value, c->diff = value - ref, c->tolerance = tol;
-  c->pass = pass != 0;
-  return 0;
+  st = st_evaluate(NULL, sim, &q, m, steps, rhs, reason, n);
+  sidetrack_sim_destroy(sim);
+  return st;
 }
 
-static int holds(const sidetrack_constraint *c, double v) {
-  return c->op == SIDETRACK_LE ? v <= c->bound : v >= c->bound;
-}
-
-sidetrack_status st_verify_robust(const sidetrack_problem pb, const double *design, const double *ref_metrics,
-                                  sidetrack_evaluator_fn eval, void *eval_ud, sidetrack_verify_report *rep,
-                                  char *msg, size_t msglen) {
+st_vuq *st_vuq_create(const sidetrack_problem pb, sidetrack_evaluator_fn eval, void *eval_ud, int jobs,
+                      char *msg, size_t msglen) {
   size_t npm = sidetrack_problem_metric_count(pb), nb = sidetrack_metric_count();
-  sidetrack_uq uq = sidetrack_uq_create(pb);
-  double *m1 = calloc(npm, sizeof *m1), *m2 = calloc(npm, sizeof *m2);
-  if (!uq || !m1 || !m2) {
-    sidetrack_uq_destroy(uq), free(m1), free(m2);
+  if (npm > ST_VERIFY_MAXM) {
+    st_msg(msg, msglen, "verify: %zu problem metrics exceed the %d supported", npm, ST_VERIFY_MAXM);
+    return NULL;
+  }
+  st_vuq *r = calloc(1, sizeof *r);
+  if (!r || !(r->uq = sidetrack_uq_create(pb))) {
+    free(r);
     st_msg(msg, msglen, "verify: cannot create the uncertainty study");
-    return SIDETRACK_ENOMEM;
+    return NULL;
   }
-  sidetrack_uq_set_evaluator(uq, eval, eval_ud);
-  size_t cap = 0;
-  int nomem = 0;
+  r->npm = npm, r->nb = nb, r->inner = eval, r->inner_ud = eval_ud;
+  for (size_t k = 0; k < npm; k++) {
+    r->base[k] = (int)k;
+    if (k < nb) continue;
+    const char *name = sidetrack_problem_metric_name(pb, k), *dot = strrchr(name, '.');
+    int b = -1;
+    if (!dot || sidetrack_metric_parse(name, &b, NULL, 0) != SIDETRACK_OK || b < 0) b = -1;
+    r->base[k] = b;
+    r->is_std[k] = dot && strcmp(dot + 1, "std") == 0;
+  }
+  sidetrack_uq_set_evaluator(r->uq, at_settings, r);
+  if (sidetrack_uq_set_jobs(r->uq, jobs) != SIDETRACK_OK) {
+    st_msg(msg, msglen, "verify: %s", sidetrack_uq_errmsg(r->uq));
+    st_vuq_destroy(r);
+    return NULL;
+  }
+  return r;
+}
+
+void st_vuq_destroy(st_vuq *r) {
+  if (!r) return;
+  sidetrack_uq_destroy(r->uq);
+  free(r);
+}
+
+long st_vuq_samples(const st_vuq *r) { return r ? sidetrack_uq_options_of(r->uq)->samples : 0; }
+
+sidetrack_status st_vuq_eval(st_vuq *r, const sidetrack_params *settings, const double *x, double *m,
+                             double *scale, char *reason, size_t n) {
   sidetrack_uq_result res;
-  char reason[512] = "";
-  sidetrack_status st = sidetrack_uq_run(uq, design, &res);
-  if (st == SIDETRACK_OK) st = sidetrack_uq_problem_metrics(uq, &res, m1, reason, sizeof reason);
+  reason[0] = '\0';
+  r->settings = settings;
+  sidetrack_status st = sidetrack_uq_run(r->uq, x, &res);
   if (st != SIDETRACK_OK) {
-    st_msg(msg, msglen, "verify: the design on its samples: %s",
-           reason[0] ? reason : sidetrack_uq_errmsg(uq));
-    sidetrack_uq_destroy(uq), free(m1), free(m2);
-    return SIDETRACK_ESOLVER;
-  }
-  for (size_t k = 0; k < npm && !nomem; k++)
-    nomem |= add(rep, &cap, "same-samples", ref_metrics[k], m1[k], 0.0, m1[k] == ref_metrics[k], "%s%s",
-                 sidetrack_problem_metric_name(pb, k), k < nb ? " (nominal)" : "") != 0;
-  rep->active[0] = '\0';
-  for (size_t i = 0; i < sidetrack_problem_nconstraints(pb); i++) {
-    const sidetrack_constraint *c = sidetrack_problem_constraint(pb, i);
-    int mi = sidetrack_problem_metric_index(pb, c->metric);
-    if (mi < 0) continue;
-    if (fabs(m1[mi] - c->bound) <= 1e-9 * fmax(fabs(c->bound), 1.0)) {
-      size_t used = strlen(rep->active);
-      snprintf(rep->active + used, sizeof rep->active - used, "%s%s", used ? ", " : "", c->metric);
-    }
-  }
-  /* twice the samples */
-  sidetrack_uq_options o = *sidetrack_uq_options_of(uq);
-  o.samples *= 2;
-  st = sidetrack_uq_set_options(uq, &o);
-  if (st == SIDETRACK_OK) st = sidetrack_uq_run(uq, design, &res);
-  if (st == SIDETRACK_OK) st = sidetrack_uq_problem_metrics(uq, &res, m2, reason, sizeof reason);
-  if (st != SIDETRACK_OK) {
-    nomem |= add(rep, &cap, "twice-samples", NAN, NAN, 0.0, 0, "%ld samples: %s", o.samples,
-                 reason[0] ? reason : sidetrack_uq_errmsg(uq)) != 0;
+    st_msg(reason, n, "%s", sidetrack_uq_errmsg(r->uq));
+    for (size_t k = 0; k < r->npm; k++) m[k] = NAN;
   } else {
-    for (size_t k = nb; k < npm && !nomem; k++)
-      nomem |= add(rep, &cap, "twice-samples", m1[k], m2[k], 0.0, 1, "%s (%ld samples, stated)",
-                   sidetrack_problem_metric_name(pb, k), o.samples) != 0;
-    for (size_t i = 0; i < sidetrack_problem_nconstraints(pb) && !nomem; i++) {
-      const sidetrack_constraint *c = sidetrack_problem_constraint(pb, i);
-      int mi = sidetrack_problem_metric_index(pb, c->metric);
-      if (mi < 0) continue;
-      nomem |= add(rep, &cap, "twice-samples", c->bound, m2[mi], 0.0, 1, "%s %s %g %s with %ld samples",
-                   c->metric, c->op == SIDETRACK_LE ? "<=" : ">=", c->bound,
-                   holds(c, m2[mi]) ? "holds" : "does NOT hold", o.samples) != 0;
+    st = sidetrack_uq_problem_metrics(r->uq, &res, m, reason, n);
+  }
+  if (st != SIDETRACK_OK) return st;
+  if (!scale) return SIDETRACK_OK;
+  double ns = (double)res.nsamples;
+  for (size_t k = 0; k < r->npm; k++) {
+    if (k < r->nb || r->base[k] < 0) {
+      scale[k] = fabs(m[k]);
+      continue;
     }
+    double s = 0;
+    for (size_t i = 0; i < res.nsamples; i++)
+      s = fmax(s, fabs(res.metrics[i * res.nmetrics + (size_t)r->base[k]]));
+    scale[k] = r->is_std[k] && ns > 1 ? s * sqrt(ns / (ns - 1.0)) : s;
   }
-  sidetrack_uq_destroy(uq), free(m1), free(m2);
-  if (nomem) {
-    sidetrack_verify_report_free(rep);
-    st_msg(msg, msglen, "verify: out of memory");
-    return SIDETRACK_ENOMEM;
-  }
-  rep->verified = 1;
-  for (size_t i = 0; i < rep->nchecks; i++) rep->verified &= rep->checks[i].pass;
-  rep->tolerance = 0.0;
   return SIDETRACK_OK;
+}
+
+sidetrack_status st_vuq_twice(st_vuq *r, const sidetrack_params *settings, const double *x, double *m,
+                              long *nsamples, char *reason, size_t n) {
+  sidetrack_uq_options o = *sidetrack_uq_options_of(r->uq);
+  o.samples *= 2;
+  *nsamples = o.samples;
+  reason[0] = '\0';
+  for (size_t k = 0; k < r->npm; k++) m[k] = NAN;
+  if (sidetrack_uq_set_options(r->uq, &o) != SIDETRACK_OK) {
+    st_msg(reason, n, "%s", sidetrack_uq_errmsg(r->uq));
+    return SIDETRACK_EINVAL;
+  }
+  return st_vuq_eval(r, settings, x, m, NULL, reason, n);
 }
