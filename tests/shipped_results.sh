@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # shipped_results.sh SIDETRACK PROJECT_ROOT -- `verify` passes on the
 # optimisation results shipped in results/ (made by the README's commands).
-# The same-settings check is exact; results made on a machine whose libm
+# The same-settings (robust: same-samples) check is exact; results made on a machine whose libm
 # takes another code path (e.g. without FMA) may differ in the last bits, so
 # a failure that is only same-settings differences below 1e-12 relative is
 # reported and accepted; every other check must pass as is.
@@ -23,7 +23,7 @@ run() { # name, verify arguments...
 import json, sys
 d = json.load(open(sys.argv[1]))
 bad = [c for c in d["checks"] if not c["pass"]]
-ok = all(c["check"] == "same-settings" and abs(c["diff"]) <= 1e-12 * max(abs(c["reference"]), 1e-300)
+ok = all(c["check"] in ("same-settings", "same-samples") and abs(c["diff"]) <= 1e-12 * max(abs(c["reference"]), 1e-300)
          for c in bad)
 print("# only last-bit same-settings differences: %d" % len(bad) if ok else "# failed: %s" % bad)
 sys.exit(0 if ok else 1)
@@ -37,5 +37,7 @@ run "results/min-overcut.json" results/min-overcut.json
 run "results/min-milling-time.json" results/min-milling-time.json
 run "knee of results/pareto-overcut-vs-clearance.json" results/pareto-overcut-vs-clearance.json \
   --point "$(python3 -c 'import json; print(json.load(open("results/pareto-overcut-vs-clearance.json"))["knee"])')"
+# the robust optimum: every check on its 16 samples (about 240 simulations)
+run "results/robust-min-overcut.json (robust: checks on its samples)" results/robust-min-overcut.json --jobs 2
 echo "$pass passed, $failn failed"
 [ "$failn" -eq 0 ]

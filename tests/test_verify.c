@@ -594,9 +594,10 @@ static void robust_optimum_verifies(void **state) {
   assert_non_null(c);
   assert_true(c->value > c->reference); /* feasible, worse */
   /* a statistic's tolerance is on the scale of its samples: the tight run
-   * is allowed 1.01 tol max_i |overcut_i| on the p90, sqrt(16/15) that on
-   * the std (the rtol error 300 rtol = 3e-6 of every sample moves the p90 by
-   * 3e-6 of it, the std by 3e-6 of it, both inside) */
+   * is allowed 1.01 tol max_i |overcut_i| on the p90, sqrt(16/15) times
+   * that on the std; the ERK error 300 rtol moves every sample, hence the
+   * p90 and the std, by (1 + 300 rtol/100) / (1 + 300 rtol) - 1 = -2.97e-6
+   * of themselves, inside both */
   c = find_row(&rep, "tight-tolerance", "overcut_mm.p90");
   assert_non_null(c);
   double om = omax * (1 + 300 * 1e-8);
@@ -879,6 +880,79 @@ static void file_optimise_and_pareto(void **state) {
   assert_non_null(strstr(msg, "objectives"));
 }
 
+/* A robust front point read from a pareto JSON (--point), real simulator,
+ * short stages, 2 samples: the file's statistics reproduce exactly on the
+ * same samples and every check runs on the two statistic objectives. */
+static void file_robust_front_point(void **state) {
+  (void)state;
+  const char *problem = path_in("short-rfront.ini");
+  FILE *f = fopen(problem, "w");
+  assert_non_null(f);
+  fprintf(f,
+          "[problem]\nbase = %s/problems/paper.ini\n"
+          "[design]\ntool.L2 = 0.2, 0.5, 0.25\ntool.L3 = 0.2, 0.5, 0.25\n"
+          "[objective]\novercut_mm.p90 = minimize\nclearance_mm.min = maximize\n"
+          "[simulation]\nrtol = 1e-8\natol = 1e-12\n%s"
+          "[uncertain]\ndamping.torsional = uniform(50 N*m*s/rad, 200 N*m*s/rad)\nsamples = 2\n",
+          cwd, SHORT);
+  fclose(f);
+  sidetrack_problem pb = load(problem);
+  double x[2] = {0.30, 0.32}, m[96];
+  sidetrack_uq uq = sidetrack_uq_create(pb);
+  assert_non_null(uq);
+  sidetrack_uq_result r;
+  char msg[1024], metrics[4096], text[8192];
+  assert_int_equal(sidetrack_uq_run(uq, x, &r), SIDETRACK_OK);
+  assert_int_equal(sidetrack_uq_problem_metrics(uq, &r, m, msg, sizeof msg), SIDETRACK_OK);
+  sidetrack_uq_destroy(uq);
+  size_t nb = sidetrack_metric_count();
+  assert_int_equal(sidetrack_problem_metric_count(pb), nb + 2);
+  metrics_json(metrics, sizeof metrics, m, NULL, NULL);
+  size_t len = strlen(metrics) - 1; /* before the closing brace */
+  snprintf(metrics + len, sizeof metrics - len, ", \"overcut_mm.p90\": %.17g, \"clearance_mm.min\": %.17g}",
+           m[nb], m[nb + 1]);
+  sidetrack_problem_destroy(pb);
+  snprintf(text, sizeof text,
+           "{\"problem\": \"short-rfront.ini\", \"objectives\": [\"overcut_mm.p90\", \"clearance_mm.min\"],"
+           " \"front\": [{\"design\": {\"tool.L2\": 0.3, \"tool.L3\": 0.32}, \"metrics\": %s}]}",
+           metrics);
+  const char *pj = path_in("rfront.json");
+  write_text(pj, text);
+  sidetrack_verify_options o;
+  sidetrack_verify_options_preset(&o);
+  o.jobs = 2;
+  sidetrack_verify_report rep;
+  double t0 = now();
+  sidetrack_status st = sidetrack_verify_file_opts(pj, 0, &o, &rep, msg, sizeof msg);
+  print_message("  verify_file_opts(%s, 0): %s: %s (%.2f s)\n", pj, sidetrack_strerror(st), msg, now() - t0);
+  assert_int_equal(st, SIDETRACK_OK);
+  print_report(&rep);
+  assert_int_equal(count_rows(&rep, "same-samples", 0), nb + 2);
+  assert_int_equal(count_rows(&rep, "same-samples", 1), 0);
+  assert_int_equal(count_rows(&rep, "tight-tolerance", 0), 2);
+  assert_int_equal(count_rows(&rep, "other-integrator", 0), 2);
+  assert_int_equal(count_rows(&rep, "long-duration", 0), 2);
+  assert_int_equal(count_rows(&rep, "perturbation", 0), 4 * 2); /* 4 neighbours x 2 objectives */
+  assert_non_null(find_row(&rep, "perturbation", "tool.L3 +1%: clearance_mm.min"));
+  assert_int_equal(count_rows(&rep, "twice-samples", 0), 2);
+  /* this point is not on the robust front: shorter tool sections lower the
+   * p90 overcut and raise the worst clearance (measured: by 1.1e-2 mm and
+   * 9.4e-3 mm, against tolerances of 2.5e-5 and 2.7e-4 mm) */
+  assert_false(rep.verified);
+  const sidetrack_verify_check *c = find_row(&rep, "perturbation", "tool.L2 -1%: overcut_mm.p90");
+  assert_non_null(c);
+  assert_false(c->pass);
+  assert_non_null(strstr(c->quantity, "(dominates)"));
+  /* the accuracy rows of a real run sit far inside their tolerance */
+  assert_int_equal(count_rows(&rep, "tight-tolerance", 1), 0);
+  assert_int_equal(count_rows(&rep, "other-integrator", 1), 0);
+  sidetrack_verify_report_free(&rep);
+  /* bad options are bad input */
+  o.jobs = -1;
+  assert_int_equal(sidetrack_verify_file_opts(pj, 0, &o, &rep, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_non_null(strstr(msg, "jobs"));
+}
+
 typedef struct {
   const char *name;
   const char *text; /* %1$s problem path, %2$s metrics */
@@ -1009,6 +1083,7 @@ int main(void) {
       cmocka_unit_test(verify_json),
       cmocka_unit_test(file_malformed),
       cmocka_unit_test(file_optimise_and_pareto),
+      cmocka_unit_test(file_robust_front_point),
       cmocka_unit_test(robust_optimum_verifies),
       cmocka_unit_test(robust_moved_design_fails),
       cmocka_unit_test(robust_accuracy_rows_can_fail),
