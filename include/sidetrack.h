@@ -690,8 +690,8 @@ sidetrack_status sidetrack_verify_design_opts(const sidetrack_problem pb, const 
                                               const sidetrack_verify_options *opts,
                                               sidetrack_verify_report *rep, char *msg, size_t msglen);
 sidetrack_status sidetrack_verify_file_opts(const char *result_json, long point,
-                                            const sidetrack_verify_options *opts, sidetrack_verify_report *rep,
-                                            char *msg, size_t msglen);
+                                            const sidetrack_verify_options *opts,
+                                            sidetrack_verify_report *rep, char *msg, size_t msglen);
 
 /* ----------------------------------------------------------- journal rows */
 
