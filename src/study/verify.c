@@ -72,6 +72,24 @@
  *
  * A failed evaluation (invalid parameters, solver error, step budget, NaN)
  * is a failed row whose quantity carries the reason.
+ *
+ * Robust designs (a problem with [uncertain]). The same checks run on the
+ * problem's metrics -- the nominal base metrics, then the statistics its
+ * objectives and constraints name -- through one "evaluate this design at
+ * these settings" callback (design_eval_fn): det_run is one simulation,
+ * robust_run a uq batch over the problem's samples (verify_uq.c) with every
+ * simulation at the check's settings and the SAME samples every time
+ * (common random numbers), without a journal. (1) is then "same-samples";
+ * a statistic's scale in the tolerances above is max_i |x_i| over its
+ * samples (times sqrt(n/(n-1)) for a std), the bound a per-sample error of
+ * tol relative puts on it (derivation in verify_uq.c), so e.g. a p90 is
+ * allowed 1.01 tol max|x_i| in the tight run; a statistic of maxima may not
+ * grow with the duration (mean, min, max and pNN are non-decreasing in each
+ * sample), a std must match; the neighbours are evaluated robustly and
+ * feasibility is every (statistic) constraint. A last, informational
+ * "twice-samples" check states how far each statistic moves on twice the
+ * samples and whether each constraint still holds there (never a failure:
+ * a min or max over more samples moves outwards by construction).
  */
 #define _POSIX_C_SOURCE 200809L
 #include "internal.h"
