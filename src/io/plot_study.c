@@ -61,11 +61,12 @@ static sidetrack_status emit(const char *dir, const char *name, draw_fn draw, co
   return st_plot_emit(dir, name, &page, draw, ud, msg, msglen);
 }
 
-/* The note under a title at character scale `scale`: one line when it fits
- * the viewport, else two, split at the "; " nearest the middle (a long
- * constraint list would run off both edges). The width of a character is
- * taken as 0.6 of its height (PLplot 5.15 has no string-length query). */
-static void draw_note(const char *note, double scale) {
+/* A title and the note under it (at character scale `scale`): the note on
+ * one line when it fits the viewport, else two, split at the "; " nearest
+ * the middle (a long constraint list would run off both edges), the title
+ * raised above them. The width of a character is taken as 0.6 of its
+ * height (PLplot 5.15 has no string-length query). */
+static void draw_heading(const char *title, const char *note, double scale) {
   plschr(0.0, scale);
   PLFLT def, ht, xmin, xmax, ymin, ymax, vx0, vx1, vy0, vy1;
   plgchr(&def, &ht);
@@ -78,6 +79,8 @@ static void draw_note(const char *note, double scale) {
       if (!cut || fabs((double)(q - note) - len / 2) < fabs((double)(cut - note) - len / 2)) cut = q;
   if (!cut) {
     plmtex("t", 0.9, 0.5, 0.5, note);
+    plschr(0.0, 0.85);
+    plmtex("t", 2.6, 0.5, 0.5, title);
   } else {
     char first[1024];
     size_t n = (size_t)(cut - note) < sizeof first - 1 ? (size_t)(cut - note) : sizeof first - 1;
@@ -85,6 +88,8 @@ static void draw_note(const char *note, double scale) {
     first[n] = '\0';
     plmtex("t", 2.7, 0.5, 0.5, first);
     plmtex("t", 1.5, 0.5, 0.5, cut + 2);
+    plschr(0.0, 0.85);
+    plmtex("t", 3.6, 0.5, 0.5, title);
   }
   plschr(0.0, 1.0);
 }
@@ -325,9 +330,7 @@ static void draw_map(const void *ud) {
   plcol0(C_FG);
   plbox(X->log ? "bcnstl" : "bcnst", 0.0, 0, Y->log ? "bcnstvl" : "bcnstv", 0.0, 0);
   pllab(m->xlabel, m->ylabel, "");
-  plschr(0.0, 0.85);
-  plmtex("t", 3.6, 0.5, 0.5, m->title);
-  draw_note(m->note, 0.62);
+  draw_heading(m->title, m->note, 0.62);
 
   /* colour bar */
   PLFLT cw, ch;
@@ -394,9 +397,7 @@ static void draw_line_fig(const void *ud) {
   plcol0(C_FG);
   plbox(X->log ? "bcnstl" : "bcnst", 0.0, 0, "bcnstv", 0.0, 0);
   pllab(f->xlabel, f->ylabel, "");
-  plschr(0.0, 0.85);
-  plmtex("t", 3.6, 0.5, 0.5, f->title);
-  draw_note(f->note, 0.68);
+  draw_heading(f->title, f->note, 0.68);
   for (size_t c = 0; c < sidetrack_problem_nconstraints(f->pb); c++) {
     const sidetrack_constraint *con = sidetrack_problem_constraint(f->pb, c);
     if (strcmp(con->metric, mname) != 0) continue;
@@ -562,9 +563,7 @@ static void draw_morris(const void *ud) {
   plcol0(C_FG);
   plbox("bcnst", 0.0, 0, "bcnstv", 0.0, 0);
   pllab(f->xlabel, f->ylabel, "");
-  plschr(0.0, 0.85);
-  plmtex("t", 3.6, 0.5, 0.5, f->title);
-  draw_note(f->note, 0.68);
+  draw_heading(f->title, f->note, 0.68);
   plcol0(C_HATCH);
   pllsty(2);
   double t = fmin(xmax, ymax);
@@ -608,9 +607,7 @@ static void draw_sobol(const void *ud) {
   plcol0(C_FG);
   plbox("bc", 1.0, 0, "bcnstv", 0.0, 0);
   pllab("", f->ylabel, "");
-  plschr(0.0, 0.85);
-  plmtex("t", 3.6, 0.5, 0.5, f->title);
-  draw_note(f->note, 0.68);
+  draw_heading(f->title, f->note, 0.68);
   double bw = 0.36;
   for (size_t i = 0; i < k; i++) {
     double xc = (double)i;
