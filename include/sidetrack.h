@@ -805,6 +805,10 @@ void sidetrack_remove_temporaries(void);
  * "-", a new name, a regular file or a character device, not an input of
  * this process? OK, or EINVAL/EIO with "PATH: reason" in msg. */
 sidetrack_status sidetrack_output_check(const char *path, char *msg, size_t msglen);
+/* Open an input file for reading as the library opens its own: without
+ * blocking on a FIFO, regular files only, and noted as an input of this
+ * process (no output may then replace it). NULL with "PATH: reason" in msg. */
+FILE *sidetrack_input_open(const char *path, char *msg, size_t msglen);
 
 /* Reproducibility: the --set assignments applied to a problem, in order
  * ("tool.L2=250 mm", as given), and the files read by the last load in

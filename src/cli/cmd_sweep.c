@@ -18,11 +18,8 @@
 /* --designs: a header of numeric keys, rows of values. */
 static int read_designs(const char *path, char keys[][SIDETRACK_NAME_MAX], size_t *nkeys, double **designs,
                         size_t *npoints, char *msg, size_t msglen) {
-  FILE *f = fopen(path, "r");
-  if (!f) {
-    snprintf(msg, msglen, "%s: cannot open: %s", path, strerror(errno));
-    return -1;
-  }
+  FILE *f = sidetrack_input_open(path, msg, msglen); /* no FIFO wait, regular files only */
+  if (!f) return -1;
   char line[8192];
   int lineno = 0, have_header = 0, rc = 0;
   const sidetrack_param_info *info[MAXKEYS];

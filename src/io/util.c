@@ -159,6 +159,26 @@ sidetrack_status st_open_input(const char *path, int *fd_out, struct stat *sb, c
   return SIDETRACK_OK;
 }
 
+FILE *sidetrack_input_open(const char *path, char *msg, size_t msglen) {
+  int fd = -1;
+  struct stat sb;
+  char why[300];
+  if (!path) {
+    st_msg(msg, msglen, "no input path");
+    return NULL;
+  }
+  if (st_open_input(path, &fd, &sb, why, sizeof why) != SIDETRACK_OK) {
+    st_msg(msg, msglen, "%s: %s", path, why);
+    return NULL;
+  }
+  FILE *f = fdopen(fd, "r");
+  if (!f) {
+    st_msg(msg, msglen, "%s: cannot read: %s", path, strerror(errno));
+    close(fd);
+  }
+  return f;
+}
+
 const char *st_file_kind(unsigned m) {
   if (S_ISDIR(m)) return "is a directory";
   if (S_ISFIFO(m)) return "is a FIFO";

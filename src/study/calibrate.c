@@ -163,8 +163,12 @@ static sidetrack_status fail(char *msg, size_t len, sidetrack_status st, const c
 }
 
 static sidetrack_status read_data(sidetrack_cal cal, const char *path, char *msg, size_t msglen) {
-  FILE *f = fopen(path, "r");
-  if (!f) return fail(msg, msglen, SIDETRACK_EIO, path, 0, NULL, "cannot open: %s", strerror(errno));
+  char why[600];
+  FILE *f = sidetrack_input_open(path, why, sizeof why); /* no FIFO wait, regular files only */
+  if (!f) {
+    st_msg(msg, msglen, "%s", why);
+    return SIDETRACK_EIO;
+  }
   char *line = malloc(CAL_LINE);
   column *cols = calloc(CAL_MAXCOL, sizeof *cols);
   size_t ncols = 0, cap = 0;
