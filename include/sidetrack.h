@@ -1139,6 +1139,33 @@ sidetrack_status sidetrack_write_cal_json(const char *path, const sidetrack_prob
 sidetrack_status sidetrack_write_cal_plot(const char *dir, const sidetrack_cal_result *res, char *msg,
                                           size_t msglen);
 
+/* ------------------------------------------------ optimisation on ranks */
+
+/* Run an optimisation on nranks cooperating processes (MPI ranks in the
+ * CLI), this one being rank (0 .. nranks-1). gather is an allgather (every
+ * rank sends `bytes` and receives nranks x bytes, in rank order; the CLI's
+ * MPI_Allgather); the library itself makes no MPI call. Every rank must
+ * call sidetrack_opt_run with the same problem and options.
+ * - A problem with [uncertain]: every rank runs the same optimiser in
+ *   lockstep and each design's 1 + n simulations are dealt over the ranks
+ *   (row i on rank i % nranks, gathered on all), so every rank sees the
+ *   serial result bit for bit and NLopt takes identical steps; the starts
+ *   run one after the other. Every stop decision is agreed through gather
+ *   after each design: a stop (sidetrack_opt_stop, sidetrack_interrupt) on
+ *   any rank stops all of them at the same design, and max_time is the
+ *   elapsed time of the slowest rank (not NLopt's own clock).
+ * - Otherwise the starts are dealt: start k runs on rank k % nranks, and
+ *   the run ends with one gather after which every rank holds the serial
+ *   result (the best by the same rule; evaluation counts summed; best_id
+ *   as a serial --jobs 1 run numbers it).
+ * Journals: give each rank its own file (FILE.rankN) and merge them after
+ * the run (sidetrack_journal_import); a rank that cannot open its journal
+ * makes every rank's run fail (EIO) instead of leaving the others waiting.
+ * nranks = 1 (the default) is the ordinary run. EINVAL for a rank outside
+ * 0 .. nranks-1 or nranks > 1 without gather. */
+sidetrack_status sidetrack_opt_set_ranks(sidetrack_opt opt, int rank, int nranks,
+                                         sidetrack_allgather_fn gather, void *ud);
+
 #ifdef __cplusplus
 }
 #endif

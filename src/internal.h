@@ -157,6 +157,8 @@ sidetrack_status st_uq_eval_design(sidetrack_uq uq, const double *x, double *met
  * failure reason of sample i of the last run. */
 double st_uq_design_value(const sidetrack_uq uq, size_t k, double fallback);
 const char *st_uq_reason(const sidetrack_uq uq, size_t i);
+/* Open the uq batch's journal without evaluating (optimise.c on ranks). */
+sidetrack_status st_uq_open_journal(sidetrack_uq uq, char *msg, size_t msglen);
 /* Write a JSON document (consumed) atomically, "-": standard output. */
 struct json_t;
 sidetrack_status st_write_json_doc(const char *path, struct json_t *root, char *msg, size_t msglen);

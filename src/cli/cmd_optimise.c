@@ -48,6 +48,98 @@ static void print_opt_summary(FILE *f, const sidetrack_problem pb, const sidetra
   fprintf(f, "  journal %s\n", journal);
 }
 
+/* ---- MPI ranks (see sidetrack_opt_set_ranks)
+ *
+ * Under mpirun every rank runs this command. A robust problem runs in
+ * lockstep (each design's simulations dealt over the ranks), a
+ * deterministic one deals its --starts (start k on rank k % R). Rank 0
+ * probes the outputs, prints and writes the JSON; rank r journals to
+ * FILE.rankr (cli_rank_journal) and rank 0 merges those files into FILE
+ * after the run -- also after an interrupt, so that a serial or an MPI
+ * --resume finds every finished evaluation in FILE. With --resume, ranks
+ * r > 0 first import FILE into their own file, so that their part of the
+ * retraced path is answered from the journal too. */
+
+/* What the journal of this optimisation is: a robust one journals the
+ * samples' simulations (the uq batch's digest and keys, no constraints),
+ * another one its designs (the problem digest, design keys, constraints). */
+static int journal_identity(const sidetrack_problem pb, cli_journal_id *id, size_t *ncon) {
+  memset(id, 0, sizeof *id);
+  *ncon = 0;
+  if (sidetrack_problem_nuncertain(pb) > 0) {
+    sidetrack_uq uq = sidetrack_uq_create(pb);
+    if (!uq) return -1;
+    snprintf(id->digest, sizeof id->digest, "%s", sidetrack_uq_digest(uq));
+    for (size_t k = 0; k < sidetrack_uq_nkeys(uq); k++) cli_journal_id_add(id, sidetrack_uq_key(uq, k));
+    sidetrack_uq_destroy(uq);
+    return 0;
+  }
+  snprintf(id->digest, sizeof id->digest, "%s", sidetrack_problem_digest(pb));
+  for (size_t k = 0; k < sidetrack_problem_ndesign(pb); k++)
+    cli_journal_id_add(id, sidetrack_problem_design(pb, k)->key);
+  *ncon = sidetrack_problem_nconstraints(pb);
+  return 0;
+}
+
+static sidetrack_status open_id(sidetrack_journal *j, const char *path, const cli_journal_id *id, size_t ncon,
+                                char *msg, size_t n) {
+  const char *kp[sizeof id->keys / sizeof id->keys[0]];
+  for (size_t k = 0; k < id->nkeys; k++) kp[k] = id->keys[k];
+  return sidetrack_journal_open(j, path, id->digest, id->nkeys, kp, ncon, 1, msg, n);
+}
+
+/* --resume on rank r > 0: FILE.rankr gets every row of FILE. */
+static int rank_resume_import(const char *path, const char *mine, const cli_journal_id *id, size_t ncon,
+                              char *msg, size_t n) {
+  struct stat sb;
+  if (stat(path, &sb) != 0) return 0; /* nothing journaled yet */
+  sidetrack_journal j = NULL;
+  long imported = 0;
+  if (open_id(&j, mine, id, ncon, msg, n) != SIDETRACK_OK) return -1;
+  int rc = sidetrack_journal_import(j, path, &imported, msg, n) == SIDETRACK_OK ? 0 : -1;
+  sidetrack_journal_close(j);
+  return rc;
+}
+
+/* After the run (every rank has closed its journal: the barrier): rank 0
+ * imports FILE.rank1 .. into FILE and removes each with its -wal/-shm. */
+static int merge_rank_files(const char *path, int rank, int nranks, const cli_journal_id *id, size_t ncon,
+                            char *msg, size_t n) {
+  cli_mpi_any(0);
+  if (rank != 0 || nranks <= 1) return 0;
+  sidetrack_journal j = NULL;
+  if (open_id(&j, path, id, ncon, msg, n) != SIDETRACK_OK) return -1;
+  int rc = 0;
+  for (int r = 1; r < nranks && rc == 0; r++) {
+    static const char *const suffix[] = {"", "-wal", "-shm"};
+    char other[4200], f[4300];
+    long imported = 0;
+    cli_rank_journal(path, r, other, sizeof other);
+    struct stat sb;
+    if (stat(other, &sb) != 0) continue; /* that rank journaled nothing */
+    if (sidetrack_journal_import(j, other, &imported, msg, n) != SIDETRACK_OK) {
+      rc = -1;
+      break;
+    }
+    for (int k = 0; k < 3; k++) {
+      snprintf(f, sizeof f, "%s%s", other, suffix[k]);
+      remove(f);
+    }
+  }
+  sidetrack_journal_close(j);
+  return rc;
+}
+
+/* An error message of this rank: rank 0 says everything; another rank only
+ * its own failures (a "ranks: ..." message repeats another rank's). */
+static int rank_fail(int rank, int own, int code, const char *msg) {
+  if (rank == 0) return cli_fail(code, msg);
+  if (!own || strncmp(msg, "ranks: ", 7) == 0) return code;
+  char m[1200];
+  snprintf(m, sizeof m, "rank %d: %s", rank, msg);
+  return cli_fail(code, m);
+}
+
 extern const cli_command cli_cmd_optimise;
 
 enum { OPT_ALGORITHM = CLI_OPT_COMMAND, OPT_MAXEVAL, OPT_STARTS, OPT_VERIFY };
@@ -96,6 +188,10 @@ static int cmd_optimise(int argc, char **argv) {
   unsigned long seed = cp.common.seed;
   sidetrack_problem pb = sidetrack_problem_create();
   sidetrack_opt opt = NULL;
+  int rank = 0, nranks = 1, ran = 0;
+  cli_journal_id jid;
+  size_t jncon = 0;
+  char jpath[4096] = "", myjournal[4200] = "";
   int code = load_problem(pb, problem, &cp.common, 1);
   if (code) goto done;
   if (sidetrack_problem_ndesign(pb) == 0 || sidetrack_problem_nobjectives(pb) == 0) {
@@ -103,19 +199,24 @@ static int cmd_optimise(int argc, char **argv) {
     code = cli_fail(EXIT_USAGE, msg);
     goto done;
   }
-  char jpath[4096];
   if (journal)
     snprintf(jpath, sizeof jpath, "%s", journal);
   else
     default_journal(problem, json, jpath, sizeof jpath);
-  if ((json && probe_file(json, msg, sizeof msg) != 0) || probe_journal(journal, msg, sizeof msg) != 0 ||
-      (json && probe_distinct(json, jpath, msg, sizeof msg) != 0)) {
-    code = cli_fail(EXIT_USAGE, msg);
+  cli_mpi_begin(&rank, &nranks);
+  cli_rank_journal(jpath, rank, myjournal, sizeof myjournal);
+  /* the outputs are rank 0's: only it probes them (a probe writes a
+   * temporary file), every rank learns the verdict */
+  int bad = rank == 0 && ((json && probe_file(json, msg, sizeof msg) != 0) ||
+                          probe_journal(journal, msg, sizeof msg) != 0 ||
+                          (json && probe_distinct(json, jpath, msg, sizeof msg) != 0));
+  if (cli_mpi_any(bad)) {
+    code = rank_fail(rank, bad, EXIT_USAGE, msg);
     goto done;
   }
   opt = sidetrack_opt_create(pb);
-  if (!opt) {
-    code = cli_fail(EXIT_FAIL, "cannot create the optimiser");
+  if (cli_mpi_any(!opt)) {
+    code = rank_fail(rank, !opt, EXIT_FAIL, "cannot create the optimiser");
     goto done;
   }
   const sidetrack_optimiser_options *oo = sidetrack_problem_optimiser(pb);
@@ -126,36 +227,67 @@ static int cmd_optimise(int argc, char **argv) {
       (have_seed && sidetrack_opt_set_seed(opt, seed) != SIDETRACK_OK) ||
       sidetrack_opt_set_starts(opt, (int)nstarts, (int)(jobs ? jobs : (ncores > 0 ? ncores : 1))) !=
           SIDETRACK_OK) {
+    /* the same options on every rank: the same verdict */
     snprintf(msg, sizeof msg, "%s: %s", problem, sidetrack_opt_errmsg(opt));
-    code = cli_fail(EXIT_USAGE, msg);
+    code = rank_fail(rank, 0, EXIT_USAGE, msg);
     goto done;
   }
-  sidetrack_opt_set_journal(opt, jpath, resume);
-  progress_state ps = {isatty(2) && !quiet, {0, 0}, ""};
+  int robust = sidetrack_problem_nuncertain(pb) > 0;
+  if (nranks > 1) {
+    bad = journal_identity(pb, &jid, &jncon) != 0;
+    if (bad)
+      snprintf(msg, sizeof msg, "%s: cannot create the uq study", problem);
+    else if (resume && rank > 0)
+      bad = rank_resume_import(jpath, myjournal, &jid, jncon, msg, sizeof msg) != 0;
+    if (cli_mpi_any(bad)) {
+      code = rank_fail(rank, bad, EXIT_USAGE, bad ? msg : "another rank could not prepare its journal");
+      goto done;
+    }
+    sidetrack_opt_set_ranks(opt, rank, nranks, cli_mpi_allgather, NULL);
+    if (rank == 0 && !robust && nstarts < nranks && !quiet)
+      fprintf(stderr,
+              "sidetrack: note: %ld start(s) dealt over %d ranks (start k on rank k %% %d): %ld rank(s) "
+              "idle; use --starts %d or more\n",
+              nstarts, nranks, nranks, (long)nranks - nstarts, nranks);
+  }
+  sidetrack_opt_set_journal(opt, myjournal, resume);
+  progress_state ps = {isatty(2) && !quiet && rank == 0, {0, 0}, ""};
   clock_gettime(CLOCK_MONOTONIC, &ps.t0);
-  sidetrack_opt_set_progress(opt, on_progress, &ps);
+  if (rank == 0) sidetrack_opt_set_progress(opt, on_progress, &ps);
   sidetrack_opt_result res; /* Ctrl-C: cli_install_signals (main.c) */
   sidetrack_status st = sidetrack_opt_run(opt, &res);
+  ran = nranks > 1;
   if (ps.live) fputc('\n', stderr);
+  /* on ranks: an interrupt that landed on any rank, even after the last
+   * agreement, ends every rank with 130 and no JSON */
+  int stopped = nranks > 1 ? cli_mpi_any(res.stopped || cli_interrupted()) : res.stopped;
   if (st != SIDETRACK_OK && res.evaluations == 0) {
     snprintf(msg, sizeof msg, "%s", sidetrack_opt_errmsg(opt));
-    code = cli_fail(cli_status_code(st), msg);
+    code = rank_fail(rank, 1, cli_status_code(st), msg);
+    goto done;
+  }
+  if (rank > 0) { /* rank 0 reports; the others exit as it does */
+    code = st != SIDETRACK_OK ? EXIT_FAIL : stopped ? cli_interrupt_code() : !res.feasible ? EXIT_FAIL : 0;
     goto done;
   }
   int json_stdout = json && strcmp(json, "-") == 0;
-  if (st == SIDETRACK_OK && !res.stopped && json &&
+  if (st == SIDETRACK_OK && !stopped && json &&
       sidetrack_write_opt_json(json, pb, opt, &res, msg, sizeof msg) != SIDETRACK_OK) {
     code = cli_fail(EXIT_USAGE, msg);
     goto done;
   }
-  if (!json_stdout || st != SIDETRACK_OK || res.stopped)
+  if (!json_stdout || st != SIDETRACK_OK || stopped)
     print_opt_summary(json_stdout ? stderr : stdout, pb, &res, algorithm ? algorithm : oo->algorithm, jpath);
   if (st != SIDETRACK_OK) {
     snprintf(msg, sizeof msg, "%s: %s", problem, sidetrack_opt_errmsg(opt));
     code = cli_fail(EXIT_FAIL, msg);
-  } else if (res.stopped) {
-    code = cli_fail(cli_interrupt_code(),
-                    "interrupted: the journal keeps every finished evaluation; rerun with --resume");
+  } else if (stopped) {
+    code =
+        cli_fail(cli_interrupt_code(), nranks > 1 ? "interrupted: the ranks' journals are merged into the "
+                                                    "journal, which keeps every finished evaluation; rerun "
+                                                    "with --resume"
+                                                  : "interrupted: the journal keeps every finished "
+                                                    "evaluation; rerun with --resume");
   } else if (!res.feasible) {
     code = cli_fail(EXIT_FAIL, "no feasible design found");
   } else if (verify) {
@@ -171,8 +303,16 @@ static int cmd_optimise(int argc, char **argv) {
     sidetrack_verify_report_free(&rep);
   }
 done:
-  sidetrack_opt_destroy(opt);
+  sidetrack_opt_destroy(opt); /* closes this rank's journal */
+  opt = NULL;
+  if (ran && merge_rank_files(jpath, rank, nranks, &jid, jncon, msg, sizeof msg) != 0) {
+    char m[1300];
+    snprintf(m, sizeof m, "merging the ranks' journals: %s (the files %s.rankN are kept)", msg, jpath);
+    int c = cli_fail(EXIT_USAGE, m);
+    if (code == 0) code = c;
+  }
   sidetrack_problem_destroy(pb);
+  cli_mpi_end();
   cli_end(&cp);
   return code;
 }

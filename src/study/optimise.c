@@ -43,6 +43,28 @@
  * on threads / start threads of them (1..3; sidetrack_sim_set_stage_threads),
  * so starts x stage threads never exceed it and threads = 1 is strictly
  * serial. Stage threads do not change any result (bit-identical).
+ *
+ * Ranks (sidetrack_opt_set_ranks; MPI in the CLI, which hands in an
+ * allgather callback: this file makes no MPI call). Two modes:
+ * - lockstep (a problem with [uncertain]): every rank runs the same
+ *   deterministic optimiser; the uq batch deals each design's rows over the
+ *   ranks and gathers them on all, so every rank computes the same metrics
+ *   bit for bit and NLopt takes the same steps. Whatever can differ between
+ *   ranks -- a signal arrives at slightly different moments, a
+ *   sidetrack_opt_stop, the clock of max_time -- is agreed after every
+ *   design with one tiny allgather (flags ORed over the ranks), and only
+ *   the agreed flags stop the run, so no rank ever waits in a gather the
+ *   others left. NLopt's own maxtime is therefore not used under ranks.
+ *   Starts run one after the other (threads inside each batch): concurrent
+ *   starts would reach the shared uq in a timing-dependent order.
+ * - dealt starts (a deterministic problem): start k runs on rank k %
+ *   nranks (with threads), and one gather at the end combines the ranks'
+ *   best points with the serial rule (feasible first, objective, start,
+ *   sequence) and sums the counters; best_id is renumbered as a serial
+ *   --jobs 1 run counts (the evaluations of the starts before, plus the
+ *   sequence).
+ * In both, a rank whose journal cannot be opened tells the others (one
+ * agreed flag) before any other exchange.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "internal.h"
@@ -99,6 +121,15 @@ struct sidetrack_opt_s {
   int resume, threads;
   sidetrack_journal journal;
   volatile sig_atomic_t stop;
+  /* ranks: a stop asked on this rank (sidetrack_opt_stop) that lockstep
+   * runs act on only once every rank agreed; max_time reached by the
+   * agreed clock (lockstep) */
+  volatile sig_atomic_t stop_asked;
+  int rank, nranks;
+  sidetrack_allgather_fn gather;
+  void *gather_ud;
+  int time_up;
+  double run_t0;
   pthread_mutex_t lock;
   /* shared state, under lock */
   long done, failed, cached;
@@ -202,6 +233,7 @@ sidetrack_opt sidetrack_opt_create(const sidetrack_problem pb) {
   snprintf(opt->digest, sizeof opt->digest, "%s", sidetrack_problem_digest(pb));
   st_problem_source(pb, opt->source, sizeof opt->source);
   opt->threads = 0;
+  opt->nranks = 1;
   pthread_mutex_init(&opt->lock, NULL);
   return opt;
 }
@@ -274,9 +306,71 @@ sidetrack_status sidetrack_opt_set_progress(sidetrack_opt opt, sidetrack_progres
   return SIDETRACK_OK;
 }
 
+/* Lockstep: a robust problem on several ranks with a gather. */
+static int lockstep(const sidetrack_opt opt) { return opt->robust && opt->nranks > 1 && opt->gather; }
+/* Dealt starts: a deterministic problem on several ranks with a gather. */
+static int dealt(const sidetrack_opt opt) { return !opt->robust && opt->nranks > 1 && opt->gather; }
+
 void sidetrack_opt_stop(sidetrack_opt opt) {
-  if (opt) opt->stop = 1;
-  if (opt && !opt->borrowed_robust) sidetrack_uq_stop(opt->robust);
+  if (!opt) return;
+  opt->stop_asked = 1;
+  if (!lockstep(opt)) opt->stop = 1; /* lockstep: at the next agreement */
+  if (!opt->borrowed_robust) sidetrack_uq_stop(opt->robust);
+}
+
+sidetrack_status sidetrack_opt_set_ranks(sidetrack_opt opt, int rank, int nranks,
+                                         sidetrack_allgather_fn gather, void *ud) {
+  if (!opt) return SIDETRACK_EINVAL;
+  if (nranks < 1 || rank < 0 || rank >= nranks || (nranks > 1 && !gather)) {
+    st_msg(opt->err, sizeof opt->err, "ranks: rank %d of %d ranks%s", rank, nranks,
+           nranks > 1 && !gather ? " needs a gather callback" : " is not a rank");
+    return SIDETRACK_EINVAL;
+  }
+  if (opt->borrowed_robust) {
+    st_msg(opt->err, sizeof opt->err, "ranks: an optimiser sharing another's uq cannot have ranks");
+    return SIDETRACK_EINVAL;
+  }
+  opt->rank = rank;
+  opt->nranks = nranks;
+  opt->gather = nranks > 1 ? gather : NULL;
+  opt->gather_ud = ud;
+  return SIDETRACK_OK;
+}
+
+/* OR of nf (<= 4) flags over the ranks through the gather callback; 0, or
+ * -1 when the exchange failed (then *any is mine). */
+static int ranks_any(const sidetrack_opt opt, int nf, const int *mine, int *any) {
+  int32_t send[4] = {0, 0, 0, 0};
+  for (int k = 0; k < nf; k++) {
+    send[k] = mine[k] != 0;
+    any[k] = mine[k] != 0;
+  }
+  int32_t *all = malloc((size_t)opt->nranks * sizeof send);
+  if (!all || opt->gather(opt->gather_ud, send, sizeof send, all) != 0) {
+    free(all);
+    return -1;
+  }
+  for (int r = 0; r < opt->nranks; r++)
+    for (int k = 0; k < nf; k++) any[k] |= all[r * 4 + k] != 0;
+  free(all);
+  return 0;
+}
+
+/* Before anything is gathered: every rank's status of its set-up (the
+ * journal opened). A rank that failed keeps its own status and message;
+ * the others fail with EIO naming the reason. */
+static sidetrack_status agree_setup(sidetrack_opt opt, sidetrack_status mine) {
+  int bad = mine != SIDETRACK_OK, any = bad;
+  if (ranks_any(opt, 1, &bad, &any) != 0) {
+    st_msg(opt->err, sizeof opt->err, "ranks: the set-up could not be agreed between ranks");
+    return SIDETRACK_EIO;
+  }
+  if (mine != SIDETRACK_OK) return mine;
+  if (any) {
+    st_msg(opt->err, sizeof opt->err, "ranks: another rank could not open its journal");
+    return SIDETRACK_EIO;
+  }
+  return SIDETRACK_OK;
 }
 
 /* ---- one evaluation */
@@ -312,6 +406,9 @@ static double reported(const sidetrack_opt opt, double fmin) {
 }
 
 static int must_stop(const start_ctx *sc) {
+  /* lockstep: only what every rank agreed on (a local interrupt is
+   * exchanged after the design under way) */
+  if (lockstep(sc->opt)) return sc->opt->stop || sc->opt->too_many_failures || sc->opt->time_up;
   return sc->opt->stop || sc->opt->too_many_failures || sidetrack_interrupted();
 }
 
@@ -339,6 +436,14 @@ static void evaluate(start_ctx *sc, const double *u) {
     double t0 = st_now();
     if (st == SIDETRACK_OK && opt->robust) {
       st = st_uq_eval_design(opt->robust, x, m, &cached, reason, sizeof reason);
+      if (st == SIDETRACK_EIO) { /* the sample journal could not be written: stop (as opt's own) */
+        pthread_mutex_lock(&opt->lock);
+        if (!opt->fail_msg[0]) st_msg(opt->fail_msg, sizeof opt->fail_msg, "%s", reason);
+        opt->journal_failed = 1;
+        opt->stop = 1;
+        pthread_mutex_unlock(&opt->lock);
+        st = SIDETRACK_EINTERRUPTED; /* not a result of the design: not recorded */
+      }
     } else if (st == SIDETRACK_OK) {
       st = sidetrack_params_validate(&p, reason, sizeof reason);
       if (st == SIDETRACK_OK)
@@ -348,6 +453,24 @@ static void evaluate(start_ctx *sc, const double *u) {
       st_msg(reason, sizeof reason, "cannot set a design variable");
     }
     wall = st_now() - t0;
+    if (lockstep(opt)) {
+      /* every rank ran this design's batch (the gather inside it made the
+       * rows identical); now agree on what only one rank may have seen: a
+       * stop or interrupt, and the clock of max_time */
+      int mine[2] = {st == SIDETRACK_EINTERRUPTED || opt->stop_asked || opt->stop || sidetrack_interrupted(),
+                     opt->o.max_time > 0 && st_now() - opt->run_t0 >= opt->o.max_time};
+      int any[2];
+      if (ranks_any(opt, 2, mine, any) != 0) {
+        pthread_mutex_lock(&opt->lock);
+        if (!opt->fail_msg[0])
+          st_msg(opt->fail_msg, sizeof opt->fail_msg, "ranks: the stop flags could not be exchanged");
+        opt->journal_failed = 1;
+        pthread_mutex_unlock(&opt->lock);
+        any[0] = 1;
+      }
+      if (any[0]) st = SIDETRACK_EINTERRUPTED;
+      if (any[1]) opt->time_up = 1;
+    }
     if (st == SIDETRACK_EINTERRUPTED) { /* harden: cut short, not a result: never journaled */
       opt->stop = 1;
       sc->memo_f = sc->have_f ? sc->f_worst + fmax(1.0, sc->f_worst - sc->f_best) : 1e10;
@@ -489,7 +612,7 @@ static void set_stops(nlopt_opt o, const sidetrack_optimiser_options *op, unsign
   nlopt_set_xtol_abs1(o, op->xtol_rel); /* u is a fraction of the range */
   nlopt_set_ftol_rel(o, op->ftol_rel);
   nlopt_set_maxeval(o, (int)op->max_evaluations);
-  if (op->max_time > 0) nlopt_set_maxtime(o, op->max_time);
+  if (op->max_time > 0) nlopt_set_maxtime(o, op->max_time); /* lockstep: 0 here, agreed in evaluate */
   double *dx = malloc(n * sizeof *dx);
   if (dx) {
     for (unsigned i = 0; i < n; i++) dx[i] = op->initial_step;
@@ -504,6 +627,8 @@ static nlopt_opt build(start_ctx *sc, con_ref *crefs) {
   const char *a = opt->algorithm;
   unsigned n = (unsigned)opt->nd;
   nlopt_opt top = NULL, sub = NULL;
+  sidetrack_optimiser_options so = opt->o;
+  if (lockstep(opt)) so.max_time = 0; /* each rank's clock differs: agreed in evaluate() */
   if (strcmp(a, "cobyla") == 0)
     top = nlopt_create(NLOPT_LN_COBYLA, n);
   else if (strcmp(a, "isres") == 0)
@@ -523,7 +648,7 @@ static nlopt_opt build(start_ctx *sc, con_ref *crefs) {
         nlopt_destroy(top);
         return NULL;
       }
-      set_stops(loc, &opt->o, n);
+      set_stops(loc, &so, n);
       nlopt_set_local_optimizer(sub, loc);
       nlopt_destroy(loc);
     } else
@@ -532,10 +657,10 @@ static nlopt_opt build(start_ctx *sc, con_ref *crefs) {
       nlopt_destroy(top);
       return NULL;
     }
-    set_stops(sub, &opt->o, n);
+    set_stops(sub, &so, n);
   }
   if (!top) return NULL;
-  set_stops(top, &opt->o, n);
+  set_stops(top, &so, n);
   if (sub) {
     nlopt_set_local_optimizer(top, sub);
     nlopt_destroy(sub);
@@ -590,6 +715,8 @@ static void *worker(void *arg) {
   if (sim) sidetrack_sim_set_stage_threads(sim, pl->stage_threads);
   for (;;) {
     pthread_mutex_lock(&opt->lock);
+    /* dealt starts: only this rank's (k % nranks == rank) */
+    while (dealt(opt) && pl->next < pl->nstarts && pl->next % opt->nranks != opt->rank) pl->next++;
     int k = pl->next < pl->nstarts && !opt->stop ? pl->next++ : -1;
     pthread_mutex_unlock(&opt->lock);
     if (k < 0) break;
@@ -629,6 +756,83 @@ static const char *result_name(nlopt_result r) {
   }
 }
 
+/* Dealt starts: after this rank's starts, one gather of every rank's
+ * state; afterwards every rank holds the serial result. Block of a rank
+ * (doubles, then the failure message):
+ *   have_best feasible obj viol start seq done failed cached too_many
+ *   journal_failed stopped start_ok r0 | evaluations of each start (ns) |
+ *   best_x (nd) best_m (nm) best_c (ncon) start_x (nd) start_m (nm) */
+#define RK_HEAD 14
+static sidetrack_status combine_ranks(sidetrack_opt opt, const start_ctx *ctx, int ns, nlopt_result *r0) {
+  size_t nd = opt->nd, nm = opt->nm, nc = opt->ncon, nmsg = sizeof opt->fail_msg;
+  size_t nv = RK_HEAD + (size_t)ns + 2 * nd + 2 * nm + nc, bytes = nv * sizeof(double) + nmsg;
+  char *mine = calloc(1, bytes), *all = malloc(bytes * (size_t)opt->nranks);
+  if (!mine || !all) {
+    free(mine), free(all);
+    st_msg(opt->err, sizeof opt->err, "ranks: out of memory gathering the results");
+    return SIDETRACK_ENOMEM;
+  }
+  double *d = (double *)(void *)mine;
+  d[0] = opt->have_best, d[1] = opt->best_feasible, d[2] = opt->best_obj, d[3] = opt->best_viol;
+  d[4] = opt->best_start, d[5] = (double)opt->best_seq, d[6] = (double)opt->done, d[7] = (double)opt->failed;
+  d[8] = (double)opt->cached, d[9] = opt->too_many_failures, d[10] = opt->journal_failed;
+  d[11] = opt->stop || sidetrack_interrupted(), d[12] = opt->start_ok, d[13] = (double)*r0;
+  for (int k = 0; k < ns; k++) d[RK_HEAD + k] = (double)ctx[k].seq;
+  double *v = d + RK_HEAD + ns;
+  memcpy(v, opt->best_x, nd * sizeof *v), v += nd;
+  memcpy(v, opt->best_m, nm * sizeof *v), v += nm;
+  memcpy(v, opt->best_c, nc * sizeof *v), v += nc;
+  memcpy(v, opt->start_x, nd * sizeof *v), v += nd;
+  memcpy(v, opt->start_m, nm * sizeof *v);
+  memcpy(mine + nv * sizeof(double), opt->fail_msg, nmsg);
+  if (opt->gather(opt->gather_ud, mine, bytes, all) != 0) {
+    free(mine), free(all);
+    st_msg(opt->err, sizeof opt->err, "ranks: the results could not be gathered");
+    return SIDETRACK_EIO;
+  }
+  opt->have_best = 0;
+  opt->done = opt->failed = opt->cached = 0;
+  opt->fail_msg[0] = '\0';
+  int stopped = 0;
+  for (int r = 0; r < opt->nranks; r++) {
+    const char *blk = all + (size_t)r * bytes;
+    const double *o = (const double *)(const void *)blk;
+    const double *ov = o + RK_HEAD + ns;
+    opt->done += (long)o[6], opt->failed += (long)o[7], opt->cached += (long)o[8];
+    opt->too_many_failures |= o[9] != 0;
+    opt->journal_failed |= o[10] != 0;
+    stopped |= o[11] != 0;
+    if (!opt->fail_msg[0] && blk[nv * sizeof(double)])
+      snprintf(opt->fail_msg, nmsg, "%.*s", (int)nmsg - 1, blk + nv * sizeof(double));
+    if (r == 0) { /* start 0 is rank 0's */
+      opt->start_ok = o[12] != 0;
+      *r0 = (nlopt_result)(int)o[13];
+      memcpy(opt->start_x, ov + nd + nm + nc, nd * sizeof *ov);
+      memcpy(opt->start_m, ov + 2 * nd + nm + nc, nm * sizeof *ov);
+    }
+    if (o[0] != 0 && better(opt, o[1] != 0, o[2], o[3], (int)o[4], (long)o[5])) {
+      opt->have_best = 1;
+      opt->best_feasible = o[1] != 0;
+      opt->best_obj = o[2], opt->best_viol = o[3];
+      opt->best_start = (int)o[4], opt->best_seq = (long)o[5];
+      memcpy(opt->best_x, ov, nd * sizeof *ov);
+      memcpy(opt->best_m, ov + nd, nm * sizeof *ov);
+      memcpy(opt->best_c, ov + nd + nm, nc * sizeof *ov);
+    }
+  }
+  if (opt->have_best) { /* numbered as a serial --jobs 1 run: the starts before, then the sequence */
+    long id = opt->best_seq + 1;
+    for (int k = 0; k < opt->best_start - opt->start_offset && k < ns; k++) {
+      const double *o = (const double *)(const void *)(all + (size_t)(k % opt->nranks) * bytes);
+      id += (long)o[RK_HEAD + k];
+    }
+    opt->best_id = id;
+  }
+  opt->stop = stopped;
+  free(mine), free(all);
+  return SIDETRACK_OK;
+}
+
 sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res) {
   if (!opt || !res) return SIDETRACK_EINVAL;
   memset(res, 0, sizeof *res);
@@ -645,8 +849,10 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
     return SIDETRACK_EINVAL;
   opt->done = opt->failed = opt->cached = 0;
   opt->have_best = opt->start_ok = opt->too_many_failures = opt->journal_failed = 0;
-  opt->stop = 0;
+  opt->stop = opt->stop_asked = 0;
+  opt->time_up = 0;
   double t0 = st_now();
+  opt->run_t0 = t0;
   /* harden: NLopt's original DIRECT allocates its whole work space for
    * max_evaluations up front (measured: see ST_DIRECT_BYTES) */
   if (strcmp(opt->o.algorithm, "direct") == 0) {
@@ -669,6 +875,16 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
       opt->robust_journal_set = 1;
     }
     if (!opt->borrowed_robust) sidetrack_uq_set_jobs(opt->robust, opt->threads);
+    if (lockstep(opt)) {
+      /* open this rank's sample journal alone (no gather yet), agree, then
+       * deal the rows of every design over the ranks */
+      sidetrack_uq_set_ranks(opt->robust, 0, 1, NULL, NULL);
+      sidetrack_status js = SIDETRACK_OK;
+      if (opt->journal_path[0]) js = st_uq_open_journal(opt->robust, opt->err, sizeof opt->err);
+      js = agree_setup(opt, js);
+      if (js != SIDETRACK_OK) return js;
+      sidetrack_uq_set_ranks(opt->robust, opt->rank, opt->nranks, opt->gather, opt->gather_ud);
+    }
   } else if (opt->journal_path[0] && !opt->borrowed_journal) {
     const char *keys[MAXD];
     for (size_t i = 0; i < opt->nd; i++) keys[i] = opt->dv[i].key;
@@ -676,16 +892,21 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
     opt->journal = NULL;
     sidetrack_status js = sidetrack_journal_open(&opt->journal, opt->journal_path, opt->digest, opt->nd, keys,
                                                  opt->ncon, opt->resume, opt->err, sizeof opt->err);
-    if (js != SIDETRACK_OK) return js;
-    /* harden: the objective/feasible columns follow one definition */
-    char defs[2048];
-    st_opt_definitions(opt, defs, sizeof defs);
-    js = st_journal_definitions(opt->journal, defs, opt->err, sizeof opt->err);
+    if (js == SIDETRACK_OK) {
+      /* harden: the objective/feasible columns follow one definition */
+      char defs[2048];
+      st_opt_definitions(opt, defs, sizeof defs);
+      js = st_journal_definitions(opt->journal, defs, opt->err, sizeof opt->err);
+    }
     if (js == SIDETRACK_OK && opt->source[0] &&
         st_journal_set_meta(opt->journal, "source", opt->source) != SIDETRACK_OK) {
       st_msg(opt->err, sizeof opt->err, "%s", sidetrack_journal_errmsg(opt->journal));
       js = SIDETRACK_EIO;
     }
+    if (dealt(opt)) js = agree_setup(opt, js);
+    if (js != SIDETRACK_OK) return js;
+  } else if (dealt(opt)) {
+    sidetrack_status js = agree_setup(opt, SIDETRACK_OK);
     if (js != SIDETRACK_OK) return js;
   }
   int ns = opt->o.starts;
@@ -706,7 +927,12 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
     }
   }
   unsigned budget = opt->threads > 0 ? (unsigned)opt->threads : 1u;
-  unsigned nthreads = budget > (unsigned)ns ? (unsigned)ns : budget;
+  /* dealt: this rank's starts; lockstep: one start at a time (the batch
+   * has the threads) */
+  int mine = ns;
+  if (dealt(opt)) mine = ns / opt->nranks + (opt->rank < ns % opt->nranks);
+  unsigned nthreads = budget > (unsigned)mine ? (unsigned)(mine > 0 ? mine : 1) : budget;
+  if (lockstep(opt)) nthreads = 1;
   unsigned per = budget / nthreads; /* stage threads per simulator */
   pool pl = {opt, ctx, ns, 0, per > SIDETRACK_NSTAGES ? SIDETRACK_NSTAGES : (int)per};
   if (nthreads <= 1) {
@@ -722,6 +948,13 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
   }
   /* the status reported: start 0's NLopt result, or the stop reason */
   nlopt_result r0 = ctx[0].result;
+  if (dealt(opt)) {
+    sidetrack_status gs = combine_ranks(opt, ctx, ns, &r0);
+    if (gs != SIDETRACK_OK) {
+      free(ctx);
+      return gs;
+    }
+  }
   free(ctx);
   res->evaluations = opt->done;
   res->failed_evaluations = opt->failed;
@@ -729,8 +962,15 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
   res->ndesign = opt->nd;
   /* stopped by sidetrack_opt_stop() or by the process-wide interrupt, which
    * must_stop() honours between evaluations as well as inside one */
-  res->stopped = (opt->stop || sidetrack_interrupted()) && !opt->too_many_failures && !opt->fail_msg[0];
-  res->status = opt->too_many_failures ? "TOO_MANY_FAILURES" : res->stopped ? "INTERRUPTED" : result_name(r0);
+  /* on ranks only the agreed (lockstep) or gathered (dealt) stop counts: a
+   * signal that lands on one rank after the last exchange changes nothing
+   * here (the CLI ORs cli_interrupted() over the ranks afterwards) */
+  int stopped = lockstep(opt) || dealt(opt) ? opt->stop : opt->stop || sidetrack_interrupted();
+  res->stopped = stopped && !opt->too_many_failures && !opt->fail_msg[0];
+  res->status = opt->too_many_failures ? "TOO_MANY_FAILURES"
+                : res->stopped         ? "INTERRUPTED"
+                : opt->time_up         ? "MAXTIME_REACHED"
+                                       : result_name(r0);
   res->start_design = opt->start_x;
   res->start_metrics = opt->start_m;
   res->start_ok = opt->start_ok;

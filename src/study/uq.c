@@ -686,3 +686,15 @@ double st_uq_design_value(const sidetrack_uq uq, size_t k, double fallback) {
 const char *st_uq_reason(const sidetrack_uq uq, size_t i) {
   return uq ? sidetrack_batch_reason(uq->batch, i + 1) : "";
 }
+
+/* Open the batch's journal now, without evaluating (optimise.c under MPI
+ * ranks: a rank that cannot open its journal must say so before the first
+ * run that gathers over the ranks). */
+sidetrack_status st_uq_open_journal(sidetrack_uq uq, char *msg, size_t msglen) {
+  sidetrack_batch_result br;
+  pthread_mutex_lock(&uq->lock);
+  sidetrack_status st = sidetrack_batch_run(uq->batch, 0, NULL, NULL, NULL, &br);
+  if (st != SIDETRACK_OK) st_msg(msg, msglen, "%s", sidetrack_batch_errmsg(uq->batch));
+  pthread_mutex_unlock(&uq->lock);
+  return st;
+}
