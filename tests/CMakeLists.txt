@@ -29,6 +29,7 @@ sidetrack_test(test_baseline)
 sidetrack_test(test_sensitivity)
 sidetrack_test(test_uq)
 sidetrack_test(test_calibrate)
+sidetrack_test(test_opt_ranks)
 target_link_libraries(test_calibrate PRIVATE PkgConfig::GSL)
 
 # Command-line behaviour: exit statuses, messages, no partial output.
@@ -43,6 +44,9 @@ add_test(NAME bad_inputs COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs.sh $<TAR
 add_test(NAME crash_safety COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/crash_safety.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 add_test(NAME reproducibility COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/reproducibility.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 add_test(NAME step_budget COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/step_budget.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_robust_mpi
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_robust_mpi.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_pareto
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_pareto.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
