@@ -253,6 +253,11 @@ static int cmd_optimise(int argc, char **argv) {
   const sidetrack_optimiser_options *oo = sidetrack_problem_optimiser(pb);
   long nstarts = starts ? starts : oo->starts;
   long ncores = sysconf(_SC_NPROCESSORS_ONLN);
+  /* without --jobs under mpirun: the cores shared by the ranks of this node
+   * (OpenMPI's local size), not all of them for each rank */
+  const char *local = getenv("OMPI_COMM_WORLD_LOCAL_SIZE");
+  long nlocal = nranks > 1 && local ? strtol(local, NULL, 10) : 1;
+  if (nlocal > 1 && ncores > 0) ncores = ncores / nlocal > 0 ? ncores / nlocal : 1;
   if ((algorithm && sidetrack_opt_set_algorithm(opt, algorithm) != SIDETRACK_OK) ||
       (maxeval && sidetrack_opt_set_max_evaluations(opt, maxeval) != SIDETRACK_OK) ||
       (have_seed && sidetrack_opt_set_seed(opt, seed) != SIDETRACK_OK) ||
@@ -275,7 +280,7 @@ static int cmd_optimise(int argc, char **argv) {
       goto done;
     }
     sidetrack_opt_set_ranks(opt, rank, nranks, idle_allgather, NULL);
-    if (rank == 0 && !robust && nstarts < nranks && !quiet)
+    if (rank == 0 && !robust && nstarts < nranks)
       fprintf(stderr,
               "sidetrack: note: %ld start(s) dealt over %d ranks (start k on rank k %% %d): %ld rank(s) "
               "idle; use --starts %d or more\n",
@@ -357,11 +362,16 @@ const cli_command cli_cmd_optimise = {
     "[constraints] with NLopt. Every evaluation goes to an SQLite journal; with\n"
     "--resume the evaluations already journaled are answered from it, so an\n"
     "interrupted run (Ctrl-C) continues where it stopped. Prints the start and best\n"
-    "designs and the constraint margins (or, with --json -, only the JSON).",
+    "designs and the constraint margins (or, with --json -, only the JSON).\n"
+    "Under mpirun a problem with [uncertain] runs in lockstep on every rank, each\n"
+    "design's simulations spread over the ranks; any other problem spreads its\n"
+    "--starts (start k on rank k % R). The result is the serial one; rank 0 prints\n"
+    "and writes the JSON and merges the ranks' journals (FILE.rankN) into FILE.",
     options,
     "sidetrack optimise problems/min-overcut.ini --json min-overcut.json --verify\n"
     "sidetrack optimise problems/min-overcut.ini --starts 4 --jobs 2 --seed 7\n"
-    "sidetrack optimise problems/min-overcut.ini --journal run.sqlite --resume",
+    "sidetrack optimise problems/min-overcut.ini --journal run.sqlite --resume\n"
+    "mpirun -n 2 sidetrack optimise problems/robust-min-overcut.ini --jobs 1",
     "0 a feasible best design (and, with --verify, it verified)\n"
     "1 no feasible design, no evaluation succeeded, or --verify failed\n"
     "2 bad input (options, problem file, journal of another problem, output paths)\n"
