@@ -329,8 +329,13 @@ static int cmd_optimise(int argc, char **argv) {
   } else if (verify) {
     sidetrack_verify_report rep;
     memset(&rep, 0, sizeof rep);
-    if (sidetrack_verify_design(pb, res.best_design, res.best_metrics, 0, NULL, NULL, &rep, msg,
-                                sizeof msg) != SIDETRACK_OK) {
+    /* a robust optimum's checks run their sample batches on --jobs threads
+     * (rank 0 alone, the others wait) */
+    sidetrack_verify_options vo;
+    sidetrack_verify_options_preset(&vo);
+    vo.jobs = (int)jobs;
+    if (sidetrack_verify_design_opts(pb, res.best_design, res.best_metrics, 0, NULL, NULL, &vo, &rep, msg,
+                                     sizeof msg) != SIDETRACK_OK) {
       code = cli_fail(EXIT_FAIL, msg);
     } else {
       print_verify(json_stdout ? stderr : stdout, &rep);
