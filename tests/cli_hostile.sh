@@ -110,7 +110,7 @@ verdict "--json naming a hard link of the problem file is refused, the input unc
 # ---- signals
 why=""
 "$BIN" optimise "$OC" --max-evaluations 30 --journal sig.sqlite --json sig.json --quiet \
-  --set simulation.duration=3 >s.out 2>s.err &
+  --set simulation.duration=10 >s.out 2>s.err &
 pid=$!
 sleep 3
 t0=$(now)
@@ -130,13 +130,16 @@ verdict "SIGINT during an evaluation: exit 130 in $dt s, $n1 finished evaluation
 
 why=""
 "$BIN" optimise "$OC" --max-evaluations 2 --journal sig.sqlite --json sig.json --resume --quiet \
-  --set simulation.duration=3 >s.out 2>s.err || why="resume exit $?: $(cat s.err)"
+  --set simulation.duration=10 >s.out 2>s.err || why="resume exit $?: $(cat s.err)"
 [ -s sig.json ] || why="$why; no JSON after the resumed run"
 verdict "--resume after the interruption completes" "$why"
 
 for sig in TERM HUP; do
   why=""
-  "$BIN" simulate paper.ini --set simulation.duration=20 --json t.json >t.out 2>t.err &
+  # 100 s of stage time: about 4.7 s of computing on an idle machine (the
+  # damped transients die out and the steps grow: 20 s took only 1.2 s and
+  # sometimes ended before the signal)
+  "$BIN" simulate paper.ini --set simulation.duration=100 --json t.json >t.out 2>t.err &
   pid=$!
   sleep 1
   kill -$sig $pid
@@ -151,7 +154,7 @@ for sig in TERM HUP; do
 done
 
 why=""
-"$BIN" optimise "$OC" --max-evaluations 30 --journal two.sqlite --quiet --set simulation.duration=3 \
+"$BIN" optimise "$OC" --max-evaluations 30 --journal two.sqlite --quiet --set simulation.duration=10 \
   >s.out 2>s.err &
 pid=$!
 sleep 2
@@ -202,7 +205,10 @@ verdict "RLIMIT_FSIZE (SIGXFSZ): --csv fails with 'File too large', exit 2, no t
 # ---- limits
 why=""
 t0=$(now)
-"$BIN" simulate paper.ini --set simulation.max_wall_time=0.05 --json w.json >w.out 2>w.err
+# a run of seconds against a 0.05 s budget (the default 0.2 s stages take
+# about 44 ms on an idle machine: under the budget)
+"$BIN" simulate paper.ini --set simulation.duration=100 --set simulation.max_wall_time=0.05 --json w.json \
+  >w.out 2>w.err
 rc=$?
 dt=$(python3 -c "print(round($(now) - $t0, 3))")
 [ $rc -eq 1 ] || why="exit $rc, want 1"
@@ -212,7 +218,7 @@ verdict "simulation.max_wall_time = 0.05 s: exit 1 after $dt s naming the key" "
 
 # ---- one writer per journal
 why=""
-"$BIN" optimise "$OC" --max-evaluations 30 --journal lock.sqlite --quiet --set simulation.duration=2 \
+"$BIN" optimise "$OC" --max-evaluations 30 --journal lock.sqlite --quiet --set simulation.duration=10 \
   >l.out 2>l.err &
 pid=$!
 sleep 1.5
