@@ -273,14 +273,28 @@ void cli_mpi_end(void) {
   mpi_began = 0;
 }
 
+/* The allgather of the batches and of lockstep optimisation, which happens
+ * once per batch after each rank's share of its rows: a rank done first
+ * would spin inside a blocking MPI_Allgather at 100 % of a core (OpenMPI
+ * polls) for the rest of the batch, taking that core from the ranks still
+ * simulating whenever the machine has more work than cores. So the
+ * collective is started non-blocking and tested every 0.5 ms with a sleep
+ * in between: at most about 1 ms per batch, which costs seconds. */
 int cli_mpi_allgather(void *ud, const void *send, size_t bytes, void *recv) {
   (void)ud;
 #ifdef SIDETRACK_HAVE_MPI
-  if (mpi_began && bytes <= (size_t)2147483647)
-    return MPI_Allgather(send, (int)bytes, MPI_BYTE, recv, (int)bytes, MPI_BYTE, MPI_COMM_WORLD) ==
-                   MPI_SUCCESS
-               ? 0
-               : -1;
+  if (mpi_began && bytes <= (size_t)2147483647) {
+    MPI_Request rq;
+    if (MPI_Iallgather(send, (int)bytes, MPI_BYTE, recv, (int)bytes, MPI_BYTE, MPI_COMM_WORLD, &rq) !=
+        MPI_SUCCESS)
+      return -1;
+    for (int done = 0;;) {
+      if (MPI_Test(&rq, &done, MPI_STATUS_IGNORE) != MPI_SUCCESS) return -1;
+      if (done) return 0;
+      struct timespec ts = {0, 500000};
+      nanosleep(&ts, NULL);
+    }
+  }
 #endif
   if (!mpi_began) {
     memcpy(recv, send, bytes);

@@ -14,10 +14,6 @@
 #include <time.h>
 #include <unistd.h>
 
-#ifdef SIDETRACK_HAVE_MPI
-#include <mpi.h>
-#endif
-
 static void print_opt_summary(FILE *f, const sidetrack_problem pb, const sidetrack_opt_result *r,
                               const char *algorithm, const char *journal) {
   const sidetrack_objective *ob = sidetrack_problem_objective(pb, 0);
@@ -63,33 +59,6 @@ static void print_opt_summary(FILE *f, const sidetrack_problem pb, const sidetra
  * --resume finds every finished evaluation in FILE. With --resume, ranks
  * r > 0 first import FILE into their own file, so that their part of the
  * retraced path is answered from the journal too. */
-
-/* The allgather of a lockstep run, which happens once per design after
- * each rank's share of its simulations: a rank that is done first would
- * spin inside MPI_Allgather at 100 % of a core for the rest of the
- * design (OpenMPI polls), taking that core from the ranks still
- * simulating whenever the machine has more work than cores. So the
- * collective is started non-blocking and polled every 0.5 ms with a sleep
- * in between: 1 ms at most per design (a design costs seconds). */
-static int idle_allgather(void *ud, const void *send, size_t bytes, void *recv) {
-#ifdef SIDETRACK_HAVE_MPI
-  int began = 0;
-  MPI_Initialized(&began);
-  if (began && bytes <= (size_t)2147483647) {
-    MPI_Request rq;
-    if (MPI_Iallgather(send, (int)bytes, MPI_BYTE, recv, (int)bytes, MPI_BYTE, MPI_COMM_WORLD, &rq) !=
-        MPI_SUCCESS)
-      return -1;
-    for (int done = 0;;) {
-      if (MPI_Test(&rq, &done, MPI_STATUS_IGNORE) != MPI_SUCCESS) return -1;
-      if (done) return 0;
-      struct timespec ts = {0, 500000};
-      nanosleep(&ts, NULL);
-    }
-  }
-#endif
-  return cli_mpi_allgather(ud, send, bytes, recv);
-}
 
 /* What the journal of this optimisation is: a robust one journals the
  * samples' simulations (the uq batch's digest and keys, no constraints),
@@ -279,7 +248,7 @@ static int cmd_optimise(int argc, char **argv) {
       code = rank_fail(rank, bad, EXIT_USAGE, bad ? msg : "another rank could not prepare its journal");
       goto done;
     }
-    sidetrack_opt_set_ranks(opt, rank, nranks, idle_allgather, NULL);
+    sidetrack_opt_set_ranks(opt, rank, nranks, cli_mpi_allgather, NULL);
     if (rank == 0 && !robust && nstarts < nranks)
       fprintf(stderr,
               "sidetrack: note: %ld start(s) dealt over %d ranks (start k on rank k %% %d): %ld rank(s) "
