@@ -317,7 +317,8 @@ done:
   opt = NULL;
   if (ran && merge_rank_files(jpath, rank, nranks, &jid, jncon, msg, sizeof msg) != 0) {
     char m[1300];
-    snprintf(m, sizeof m, "merging the ranks' journals: %.600s (the files %.600s.rankN are kept)", msg, jpath);
+    snprintf(m, sizeof m, "merging the ranks' journals: %.600s (the files %.600s.rankN are kept)", msg,
+             jpath);
     int c = cli_fail(EXIT_USAGE, m);
     if (code == 0) code = c;
   }
