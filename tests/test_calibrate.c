@@ -31,7 +31,8 @@
 
 #include "sidetrack.h"
 
-static char dir[256], paper[4200];
+#define TMPDIR_TAG "cal"
+#include "test_tmpdir.h"
 
 static double m_overcut(double W, double th, double ct, double cb) {
   (void)th, (void)cb;
@@ -280,23 +281,6 @@ static void test_bad_data(void **state) {
   bad("operation.wob,clearance_mm.sigma,overcut_mm\n1,2,3\n", "bad.csv:1: clearance_mm.sigma: no column");
   bad("damping.torsional,overcut_mm\n1,2\n", "bad.csv:1: damping.torsional: is a [parameters] key");
   bad("operation.wob,operation.speed\n1,2\n", "bad.csv:1: no measured metric column");
-}
-
-static int setup(void **state) {
-  (void)state;
-  snprintf(dir, sizeof dir, "/tmp/sidetrack_test_cal.XXXXXX");
-  if (!mkdtemp(dir)) return -1;
-  char cwd[4096];
-  if (!getcwd(cwd, sizeof cwd)) return -1;
-  snprintf(paper, sizeof paper, "%s/problems/paper.ini", cwd);
-  return 0;
-}
-
-static int teardown(void **state) {
-  (void)state;
-  char cmd[600];
-  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-  return system(cmd) == 0 ? 0 : -1;
 }
 
 int main(void) {

@@ -45,8 +45,10 @@
 
 #include "sidetrack.h"
 
+#define TMPDIR_TAG "opt_ranks"
+#include "test_tmpdir.h"
+
 #define MAXR 4
-static char dir[256], paper[4200];
 
 static sidetrack_problem load(const char *name, const char *body) {
   char path[512], text[8192];
@@ -393,23 +395,6 @@ static void test_set_ranks_checks(void **state) {
   assert_int_equal(sidetrack_opt_set_ranks(NULL, 0, 1, NULL, NULL), SIDETRACK_EINVAL);
   sidetrack_opt_destroy(opt);
   sidetrack_problem_destroy(pb);
-}
-
-static int setup(void **state) {
-  (void)state;
-  snprintf(dir, sizeof dir, "/tmp/sidetrack_test_opt_ranks.XXXXXX");
-  if (!mkdtemp(dir)) return -1;
-  char cwd[4096];
-  if (!getcwd(cwd, sizeof cwd)) return -1;
-  snprintf(paper, sizeof paper, "%s/problems/paper.ini", cwd);
-  return 0;
-}
-
-static int teardown(void **state) {
-  (void)state;
-  char cmd[600];
-  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-  return system(cmd) == 0 ? 0 : -1;
 }
 
 int main(void) {

@@ -29,7 +29,8 @@
 
 #include "sidetrack.h"
 
-static char dir[256], paper[4200];
+#define TMPDIR_TAG "uq"
+#include "test_tmpdir.h"
 
 static void write_file(const char *path, const char *text) {
   FILE *f = fopen(path, "w");
@@ -365,23 +366,6 @@ static void test_robust_pareto(void **state) {
   assert_true(fabs(res.front[res.npoints - 1].design[0] - 0.5) <= 1e-3);
   sidetrack_pareto_result_free(&res);
   sidetrack_problem_destroy(pb);
-}
-
-static int setup(void **state) {
-  (void)state;
-  snprintf(dir, sizeof dir, "/tmp/sidetrack_test_uq.XXXXXX");
-  if (!mkdtemp(dir)) return -1;
-  char cwd[4096];
-  if (!getcwd(cwd, sizeof cwd)) return -1;
-  snprintf(paper, sizeof paper, "%s/problems/paper.ini", cwd);
-  return 0;
-}
-
-static int teardown(void **state) {
-  (void)state;
-  char cmd[600];
-  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-  return system(cmd) == 0 ? 0 : -1;
 }
 
 int main(void) {
