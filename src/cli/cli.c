@@ -338,6 +338,7 @@ static int merge_ranks(sidetrack_journal j, sidetrack_batch b, const char *path,
     char other[4200];
     long imported = 0;
     cli_rank_journal(path, r, other, sizeof other);
+    if (access(other, F_OK) != 0) continue; /* that rank journaled nothing */
     sidetrack_status st = j ? sidetrack_journal_import(j, other, &imported, msg, n)
                             : sidetrack_batch_import(b, other, &imported, msg, n);
     if (st != SIDETRACK_OK) return -1;
@@ -346,11 +347,35 @@ static int merge_ranks(sidetrack_journal j, sidetrack_batch b, const char *path,
   return 0;
 }
 
-int cli_merge_rank_journals(const char *path, int nranks, const char *digest, size_t nkeys,
-                            const char *const *keys, char *msg, size_t n) {
+/* Open PATH as the journal id describes (created if missing). */
+static sidetrack_status open_id(sidetrack_journal *j, const char *path, const cli_journal_id *id, char *msg,
+                                size_t n) {
+  const char *kp[sizeof id->keys / sizeof id->keys[0]];
+  for (size_t k = 0; k < id->nkeys; k++) kp[k] = id->keys[k];
+  return sidetrack_journal_open(j, path, id->digest, id->nkeys, kp, id->ncon, 1, msg, n);
+}
+
+int cli_problem_journal_id(const sidetrack_problem pb, cli_journal_id *id) {
+  memset(id, 0, sizeof *id);
+  if (sidetrack_problem_nuncertain(pb) > 0) {
+    sidetrack_uq uq = sidetrack_uq_create(pb);
+    if (!uq) return -1;
+    snprintf(id->digest, sizeof id->digest, "%s", sidetrack_uq_digest(uq));
+    for (size_t k = 0; k < sidetrack_uq_nkeys(uq); k++) cli_journal_id_add(id, sidetrack_uq_key(uq, k));
+    sidetrack_uq_destroy(uq);
+    return 0;
+  }
+  snprintf(id->digest, sizeof id->digest, "%s", sidetrack_problem_digest(pb));
+  for (size_t k = 0; k < sidetrack_problem_ndesign(pb); k++)
+    cli_journal_id_add(id, sidetrack_problem_design(pb, k)->key);
+  id->ncon = sidetrack_problem_nconstraints(pb);
+  return 0;
+}
+
+int cli_merge_rank_journals(const char *path, int nranks, const cli_journal_id *id, char *msg, size_t n) {
   if (nranks <= 1 || !path[0]) return 0;
   sidetrack_journal j = NULL;
-  if (sidetrack_journal_open(&j, path, digest, nkeys, keys, 0, 1, msg, n) != SIDETRACK_OK) return -1;
+  if (open_id(&j, path, id, msg, n) != SIDETRACK_OK) return -1;
   int rc = merge_ranks(j, NULL, path, nranks, msg, n);
   sidetrack_journal_close(j);
   return rc;
@@ -365,9 +390,17 @@ int cli_merge_after_run(const char *path, int rank, int nranks, const cli_journa
                         size_t n) {
   cli_mpi_any(0); /* every rank has closed its journal */
   if (rank != 0) return 0;
-  const char *kp[sizeof id->keys / sizeof id->keys[0]];
-  for (size_t k = 0; k < id->nkeys; k++) kp[k] = id->keys[k];
-  return cli_merge_rank_journals(path, nranks, id->digest, id->nkeys, kp, msg, n);
+  return cli_merge_rank_journals(path, nranks, id, msg, n);
+}
+
+int cli_seed_rank_journal(const char *path, const char *mine, const cli_journal_id *id, char *msg, size_t n) {
+  if (access(path, F_OK) != 0) return 0; /* nothing journaled yet */
+  sidetrack_journal j = NULL;
+  long imported = 0;
+  if (open_id(&j, mine, id, msg, n) != SIDETRACK_OK) return -1;
+  int rc = sidetrack_journal_import(j, path, &imported, msg, n) == SIDETRACK_OK ? 0 : -1;
+  sidetrack_journal_close(j);
+  return rc;
 }
 
 int cli_merge_rank_journals_into(sidetrack_batch b, const char *path, int nranks, char *msg, size_t n) {

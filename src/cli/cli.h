@@ -75,24 +75,34 @@ int cli_mpi_allgather(void *ud, const void *send, size_t bytes, void *recv);
 int cli_mpi_any(int bad);
 /* The journal of a rank: PATH for rank 0, PATH.rankN for the others. */
 void cli_rank_journal(const char *path, int rank, char *out, size_t n);
-/* On rank 0 after a distributed run: import PATH.rank1 .. PATH.rank(n-1)
- * into PATH (a batch journal: digest and keys as the batch's) and remove
- * each merged file with its -wal/-shm. 0, or -1 with the reason in msg. */
-int cli_merge_rank_journals(const char *path, int nranks, const char *digest, size_t nkeys,
-                            const char *const *keys, char *msg, size_t n);
-/* The identity of a study's batch journal (its digest and keys), copied
- * from the study handle before the handle is destroyed: destroying closes
- * the journal and releases its writer lock, after which rank 0 can merge the
- * other ranks' files into it with cli_merge_after_run (every rank calls it:
- * it waits for all of them first). */
+/* The identity of a journal (its digest, keys and constraint columns: 0
+ * for a batch's), e.g. copied from a study handle before the handle is
+ * destroyed: destroying closes the journal and releases its writer lock,
+ * after which rank 0 can merge the other ranks' files into it with
+ * cli_merge_after_run (every rank calls it: it waits for all of them
+ * first). */
 typedef struct {
   char digest[17];
   size_t nkeys;
   char keys[128][SIDETRACK_NAME_MAX];
+  size_t ncon;
 } cli_journal_id;
 void cli_journal_id_add(cli_journal_id *id, const char *key);
+/* The journal of an optimisation or a front of pb: a robust one journals
+ * the samples' simulations (the uq batch's digest and keys, no constraint
+ * columns), another one its designs (the problem digest, the design keys,
+ * its constraints). 0, or -1 when the uq cannot be made. */
+int cli_problem_journal_id(const sidetrack_problem pb, cli_journal_id *id);
+/* On rank 0 after a distributed run: import PATH.rank1 .. PATH.rank(n-1)
+ * (those that exist) into PATH, a journal as id describes, and remove each
+ * merged file with its -wal/-shm. 0, or -1 with the reason in msg. */
+int cli_merge_rank_journals(const char *path, int nranks, const cli_journal_id *id, char *msg, size_t n);
 int cli_merge_after_run(const char *path, int rank, int nranks, const cli_journal_id *id, char *msg,
                         size_t n);
+/* Resuming on rank r > 0 of a run whose own journal is not a batch's
+ * (optimise): copy every row of PATH, if it exists, into this rank's file
+ * MINE (the batches do this themselves, sidetrack_batch_set_journal_seed). */
+int cli_seed_rank_journal(const char *path, const char *mine, const cli_journal_id *id, char *msg, size_t n);
 /* The same into the journal a batch holds open (sidetrack_batch_import):
  * the journal's single-writer lock forbids a second handle on it. */
 int cli_merge_rank_journals_into(sidetrack_batch b, const char *path, int nranks, char *msg, size_t n);

@@ -160,7 +160,7 @@ static int cmd_calibrate(int argc, char **argv) {
   }
   if (nranks > 1) {
     /* every rank closes its journal (destroy), then rank 0 merges them */
-    cli_journal_id id = {"", 0, {""}};
+    cli_journal_id id = {"", 0, {""}, 0};
     snprintf(id.digest, sizeof id.digest, "%s", sidetrack_cal_digest(cal));
     for (size_t k = 0; k < sidetrack_cal_nkeys(cal); k++) cli_journal_id_add(&id, sidetrack_cal_key(cal, k));
     sidetrack_cal_destroy(cal);

@@ -10,7 +10,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -59,76 +58,6 @@ static void print_opt_summary(FILE *f, const sidetrack_problem pb, const sidetra
  * --resume finds every finished evaluation in FILE. With --resume, ranks
  * r > 0 first import FILE into their own file, so that their part of the
  * retraced path is answered from the journal too. */
-
-/* What the journal of this optimisation is: a robust one journals the
- * samples' simulations (the uq batch's digest and keys, no constraints),
- * another one its designs (the problem digest, design keys, constraints). */
-static int journal_identity(const sidetrack_problem pb, cli_journal_id *id, size_t *ncon) {
-  memset(id, 0, sizeof *id);
-  *ncon = 0;
-  if (sidetrack_problem_nuncertain(pb) > 0) {
-    sidetrack_uq uq = sidetrack_uq_create(pb);
-    if (!uq) return -1;
-    snprintf(id->digest, sizeof id->digest, "%s", sidetrack_uq_digest(uq));
-    for (size_t k = 0; k < sidetrack_uq_nkeys(uq); k++) cli_journal_id_add(id, sidetrack_uq_key(uq, k));
-    sidetrack_uq_destroy(uq);
-    return 0;
-  }
-  snprintf(id->digest, sizeof id->digest, "%s", sidetrack_problem_digest(pb));
-  for (size_t k = 0; k < sidetrack_problem_ndesign(pb); k++)
-    cli_journal_id_add(id, sidetrack_problem_design(pb, k)->key);
-  *ncon = sidetrack_problem_nconstraints(pb);
-  return 0;
-}
-
-static sidetrack_status open_id(sidetrack_journal *j, const char *path, const cli_journal_id *id, size_t ncon,
-                                char *msg, size_t n) {
-  const char *kp[sizeof id->keys / sizeof id->keys[0]];
-  for (size_t k = 0; k < id->nkeys; k++) kp[k] = id->keys[k];
-  return sidetrack_journal_open(j, path, id->digest, id->nkeys, kp, ncon, 1, msg, n);
-}
-
-/* --resume on rank r > 0: FILE.rankr gets every row of FILE. */
-static int rank_resume_import(const char *path, const char *mine, const cli_journal_id *id, size_t ncon,
-                              char *msg, size_t n) {
-  struct stat sb;
-  if (stat(path, &sb) != 0) return 0; /* nothing journaled yet */
-  sidetrack_journal j = NULL;
-  long imported = 0;
-  if (open_id(&j, mine, id, ncon, msg, n) != SIDETRACK_OK) return -1;
-  int rc = sidetrack_journal_import(j, path, &imported, msg, n) == SIDETRACK_OK ? 0 : -1;
-  sidetrack_journal_close(j);
-  return rc;
-}
-
-/* After the run (every rank has closed its journal: the barrier): rank 0
- * imports FILE.rank1 .. into FILE and removes each with its -wal/-shm. */
-static int merge_rank_files(const char *path, int rank, int nranks, const cli_journal_id *id, size_t ncon,
-                            char *msg, size_t n) {
-  cli_mpi_any(0);
-  if (rank != 0 || nranks <= 1) return 0;
-  sidetrack_journal j = NULL;
-  if (open_id(&j, path, id, ncon, msg, n) != SIDETRACK_OK) return -1;
-  int rc = 0;
-  for (int r = 1; r < nranks && rc == 0; r++) {
-    static const char *const suffix[] = {"", "-wal", "-shm"};
-    char other[4200], f[4300];
-    long imported = 0;
-    cli_rank_journal(path, r, other, sizeof other);
-    struct stat sb;
-    if (stat(other, &sb) != 0) continue; /* that rank journaled nothing */
-    if (sidetrack_journal_import(j, other, &imported, msg, n) != SIDETRACK_OK) {
-      rc = -1;
-      break;
-    }
-    for (int k = 0; k < 3; k++) {
-      snprintf(f, sizeof f, "%s%s", other, suffix[k]);
-      remove(f);
-    }
-  }
-  sidetrack_journal_close(j);
-  return rc;
-}
 
 /* An error message of this rank: rank 0 says everything; another rank only
  * its own failures (a "ranks: ..." message repeats another rank's). */
@@ -190,7 +119,6 @@ static int cmd_optimise(int argc, char **argv) {
   sidetrack_opt opt = NULL;
   int rank = 0, nranks = 1, ran = 0;
   cli_journal_id jid;
-  size_t jncon = 0;
   char jpath[4096] = "", myjournal[4200] = "";
   int code = load_problem(pb, problem, &cp.common, 1);
   if (code) goto done;
@@ -239,11 +167,11 @@ static int cmd_optimise(int argc, char **argv) {
   }
   int robust = sidetrack_problem_nuncertain(pb) > 0;
   if (nranks > 1) {
-    bad = journal_identity(pb, &jid, &jncon) != 0;
+    bad = cli_problem_journal_id(pb, &jid) != 0;
     if (bad)
       snprintf(msg, sizeof msg, "%s: cannot create the uq study", problem);
     else if (resume && rank > 0)
-      bad = rank_resume_import(jpath, myjournal, &jid, jncon, msg, sizeof msg) != 0;
+      bad = cli_seed_rank_journal(jpath, myjournal, &jid, msg, sizeof msg) != 0;
     if (cli_mpi_any(bad)) {
       code = rank_fail(rank, bad, EXIT_USAGE, bad ? msg : "another rank could not prepare its journal");
       goto done;
@@ -315,7 +243,7 @@ static int cmd_optimise(int argc, char **argv) {
 done:
   sidetrack_opt_destroy(opt); /* closes this rank's journal */
   opt = NULL;
-  if (ran && merge_rank_files(jpath, rank, nranks, &jid, jncon, msg, sizeof msg) != 0) {
+  if (ran && cli_merge_after_run(jpath, rank, nranks, &jid, msg, sizeof msg) != 0) {
     char m[1300];
     snprintf(m, sizeof m, "merging the ranks' journals: %.600s (the files %.600s.rankN are kept)", msg,
              jpath);

@@ -174,42 +174,13 @@ static int cmd_pareto(int argc, char **argv) {
         res.evaluations = sums[0];
         res.failed_evaluations = sums[1];
         /* merge the ranks' journals into rank 0's: a robust front's journal
-         * is its uq batch's (sample simulations: the uq's digest and keys,
-         * no constraints), another one's the designs' */
-        sidetrack_journal j = NULL;
-        const char *keys[64];
-        size_t nd = sidetrack_problem_ndesign(pb), ncon = sidetrack_problem_nconstraints(pb);
-        for (size_t i = 0; i < nd && i < 64; i++) keys[i] = sidetrack_problem_design(pb, i)->key;
-        char digest[32];
-        snprintf(digest, sizeof digest, "%s", sidetrack_problem_digest(pb));
-        sidetrack_uq uq = sidetrack_problem_nuncertain(pb) > 0 ? sidetrack_uq_create(pb) : NULL;
-        if (uq) {
-          snprintf(digest, sizeof digest, "%s", sidetrack_uq_digest(uq));
-          nd = sidetrack_uq_nkeys(uq) < 64 ? sidetrack_uq_nkeys(uq) : 64;
-          for (size_t i = 0; i < nd; i++) keys[i] = sidetrack_uq_key(uq, i);
-          ncon = 0;
-        }
+         * is its uq batch's (sample simulations), another one's the designs' */
+        cli_journal_id id;
         if (st == SIDETRACK_OK &&
-            sidetrack_journal_open(&j, jpath, digest, nd, keys, ncon, 1, msg, sizeof msg) != SIDETRACK_OK)
+            ((cli_problem_journal_id(pb, &id) != 0 &&
+              snprintf(msg, sizeof msg, "cannot make the uncertainty study of %s", problem)) ||
+             cli_merge_rank_journals(jpath, nranks, &id, msg, sizeof msg) != 0))
           fprintf(stderr, "sidetrack: warning: the ranks' journals are not merged: %s\n", msg);
-        if (j) {
-          for (int r = 1; r < nranks; r++) {
-            char other[4200];
-            long imported = 0;
-            snprintf(other, sizeof other, "%s.rank%d", jpath, r);
-            if (sidetrack_journal_import(j, other, &imported, msg, sizeof msg) != SIDETRACK_OK) {
-              fprintf(stderr, "sidetrack: warning: %s\n", msg);
-            } else {
-              remove(other);
-              snprintf(other, sizeof other, "%s.rank%d-wal", jpath, r);
-              remove(other);
-              snprintf(other, sizeof other, "%s.rank%d-shm", jpath, r);
-              remove(other);
-            }
-          }
-          sidetrack_journal_close(j);
-        }
-        sidetrack_uq_destroy(uq); /* after the journal: keys[] point into it */
       }
       free(ns), free(displ), free(all);
     }

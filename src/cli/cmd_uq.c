@@ -215,7 +215,7 @@ static int cmd_uq(int argc, char **argv) {
   }
   if (nranks > 1) {
     /* every rank closes its journal (destroy), then rank 0 merges them */
-    cli_journal_id id = {"", 0, {""}};
+    cli_journal_id id = {"", 0, {""}, 0};
     snprintf(id.digest, sizeof id.digest, "%s", sidetrack_uq_digest(uq));
     for (size_t k = 0; k < sidetrack_uq_nkeys(uq); k++) cli_journal_id_add(&id, sidetrack_uq_key(uq, k));
     sidetrack_uq_destroy(uq);
