@@ -1038,8 +1038,8 @@ const char *sidetrack_problem_metric_name(const sidetrack_problem pb, size_t i);
 /* Index in the problem's list, or -1. */
 int sidetrack_problem_metric_index(const sidetrack_problem pb, const char *name);
 /* Append a statistic metric (METRIC.STAT) to the problem's list (e.g. a
- * study output named on the command line); a name already listed is kept
- * where it is. OK; EKEY for a bad name (reason in msg), EINVAL without
+ * study output named on the command line), kept until the next load; a
+ * name already listed is kept where it is. OK; EKEY for a bad name (reason in msg), EINVAL without
  * [uncertain] or beyond 64 metrics. */
 sidetrack_status sidetrack_problem_add_metric(sidetrack_problem pb, const char *name, char *msg,
                                               size_t msglen);

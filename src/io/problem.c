@@ -141,6 +141,8 @@ struct sidetrack_problem_s {
   sidetrack_uq_options uqo;
   char pmetric[ST_MAX_PMETRICS][SIDETRACK_NAME_MAX];
   size_t npmetric;
+  char xmetric[ST_MAX_PMETRICS][SIDETRACK_NAME_MAX]; /* sidetrack_problem_add_metric's, kept over validations */
+  size_t nxmetric;
   char *cal_data; /* resolved against the file that names it */
   const char *cal_file;
   int cal_line;
@@ -214,6 +216,7 @@ static void reset(sidetrack_problem pb) {
   free(pb->name), pb->name = NULL;
   free(pb->description), pb->description = NULL;
   pb->nunc = pb->ncal = 0;
+  pb->nxmetric = 0;
   pb->unc_file = pb->cal_file = NULL;
   pb->cal_line = 0;
   free(pb->cal_data), pb->cal_data = NULL;
@@ -2010,6 +2013,7 @@ static void compute_metrics(sidetrack_problem pb) {
     p += len;
     if (*p == ',') p++;
   }
+  for (size_t i = 0; i < pb->nxmetric; i++) add_pmetric(pb, pb->xmetric[i]);
 }
 
 sidetrack_status sidetrack_problem_add_metric(sidetrack_problem pb, const char *name, char *msg,
@@ -2022,10 +2026,11 @@ sidetrack_status sidetrack_problem_add_metric(sidetrack_problem pb, const char *
     st_msg(msg, msglen, "%s: a statistic over samples needs an [uncertain] section", name);
     return SIDETRACK_EINVAL;
   }
-  if (pb->npmetric >= ST_MAX_PMETRICS) {
+  if (pb->npmetric >= ST_MAX_PMETRICS || pb->nxmetric >= ST_MAX_PMETRICS) {
     st_msg(msg, msglen, "%s: more than %d metrics", name, ST_MAX_PMETRICS);
     return SIDETRACK_EINVAL;
   }
+  snprintf(pb->xmetric[pb->nxmetric++], SIDETRACK_NAME_MAX, "%s", name);
   add_pmetric(pb, name);
   return SIDETRACK_OK;
 }
