@@ -141,7 +141,8 @@ struct sidetrack_problem_s {
   sidetrack_uq_options uqo;
   char pmetric[ST_MAX_PMETRICS][SIDETRACK_NAME_MAX];
   size_t npmetric;
-  char xmetric[ST_MAX_PMETRICS][SIDETRACK_NAME_MAX]; /* sidetrack_problem_add_metric's, kept over validations */
+  char xmetric[ST_MAX_PMETRICS]
+              [SIDETRACK_NAME_MAX]; /* sidetrack_problem_add_metric's, kept over validations */
   size_t nxmetric;
   char *cal_data; /* resolved against the file that names it */
   const char *cal_file;
