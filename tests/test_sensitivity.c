@@ -511,6 +511,35 @@ static void test_sobol_on_distributions(void **state) {
   sidetrack_sa_result_free(&r);
 }
 
+/* A factor that enters a billion times more weakly than the other: its S1
+ * is 1.9e-12 +- 1.7e-10 (the estimator's noise scales with the factor's
+ * weight), ST 1e-18: resolved as negligible, not "wide" as the bare rule
+ * |index| < half-width would say (more samples would not make it matter);
+ * the strong factor's indices are 1 and not wide either. */
+static int weak_second(void *ud, const double *x, double *y) {
+  (void)ud;
+  y[0] = x[0] + 1e-9 * x[1];
+  return 0;
+}
+
+static void test_sobol_negligible_not_wide(void **state) {
+  (void)state;
+  sidetrack_sa_options o;
+  sidetrack_sa_options_preset(&o, "default");
+  o.method = SIDETRACK_SOBOL;
+  o.samples = 256;
+  o.bootstrap = 200;
+  double lo[2] = {0, 0}, hi[2] = {1, 1};
+  sidetrack_sa_result r;
+  char msg[256];
+  assert_int_equal(sidetrack_sa_run(&o, 2, lo, hi, 1, weak_second, NULL, &r, msg, sizeof msg), SIDETRACK_OK);
+  const sidetrack_sa_index *a = find(&r, 0, 0), *b = find(&r, 0, 1);
+  assert_true(fabs(a->S1 - 1) < 0.05 && !a->wide);
+  assert_true(fabs(b->S1) < 1e-8 && b->S1_conf < 1e-8 && fabs(b->ST) < 1e-8);
+  assert_false(b->wide);
+  sidetrack_sa_result_free(&r);
+}
+
 static void test_model_zero_morris(void **state) {
   (void)state;
   model_zero_effects(SIDETRACK_MORRIS);
@@ -533,6 +562,7 @@ int main(void) {
       cmocka_unit_test(test_sweep_grid),
       cmocka_unit_test(test_uncertain_factor_scale),
       cmocka_unit_test(test_sobol_on_distributions),
+      cmocka_unit_test(test_sobol_negligible_not_wide),
       cmocka_unit_test(test_problem_sweep),
       cmocka_unit_test(test_model_zero_morris),
       cmocka_unit_test(test_model_zero_sobol),

@@ -44,10 +44,14 @@
  * (with replacement) of the effects (Morris) or base points (Sobol); the
  * half-width is z_{(1+c)/2} times the standard deviation of the resampled
  * estimates. `wide` flags an index whose half-width exceeds its magnitude
- * (the interval reaches across zero). Everything is deterministic for a seed
- * (gsl_rng_mt19937).
+ * (the interval reaches across zero) -- for Sobol' only when the interval
+ * is wider than SOBOL_RESOLUTION of the variance: a factor that enters a
+ * metric a billion times more weakly than the others gets S1 = 2e-12 +-
+ * 2e-10 -- resolved as negligible, which more samples would not change. Everything is deterministic for a
+ * seed (gsl_rng_mt19937).
  */
 #define _POSIX_C_SOURCE 200809L
+#define SOBOL_RESOLUTION 1e-6
 #include "internal.h"
 
 #include <gsl/gsl_cdf.h>
@@ -436,7 +440,8 @@ static sidetrack_status sobol_analyse(const sidetrack_sa_options *o, size_t k, s
         if (isfinite(b1[b]) && isfinite(bt[b])) b1[g] = b1[b], bt[g] = bt[b], g++;
       e->S1_conf = z * sample_sd(b1, g);
       e->ST_conf = z * sample_sd(bt, g);
-      e->wide = e->S1_conf > fabs(e->S1) || e->ST_conf > fabs(e->ST);
+      e->wide = (e->S1_conf > fabs(e->S1) || e->ST_conf > fabs(e->ST)) &&
+                fmax(e->S1_conf, e->ST_conf) > SOBOL_RESOLUTION;
     }
     qsort(res->index + m * k, k, sizeof *res->index, by_st);
   }
