@@ -179,7 +179,18 @@ static sidetrack_status finish(jb *b, json_t *root, const char *path, char *msg,
       st_msg(msg, msglen, "%s: invalid result field %s", path, b->field);
     return b->status;
   }
-  char *text = json_dumps(root, JSON_INDENT(2) | JSON_REAL_PRECISION(17) | JSON_PRESERVE_ORDER);
+  return st_write_json_doc(path, root, msg, msglen);
+}
+
+/* The one serialisation of every JSON output: 17 significant digits (a
+ * value reads back to the same double), keys in insertion order (jansson
+ * >= 2.8 always keeps it), written atomically or to standard output. */
+sidetrack_status st_write_json_doc(const char *path, json_t *root, char *msg, size_t msglen) {
+  if (!root) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
+  char *text = json_dumps(root, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
   json_decref(root);
   if (!text) {
     st_msg(msg, msglen, "%s: out of memory", path);

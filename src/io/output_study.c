@@ -65,15 +65,7 @@ static sidetrack_status jw_finish(jw *w, json_t *root, const char *path, char *m
       st_msg(msg, msglen, "%s: out of memory at %s", path, w->field);
     return w->status;
   }
-  char *text = json_dumps(root, JSON_INDENT(2) | JSON_REAL_PRECISION(17) | JSON_PRESERVE_ORDER);
-  json_decref(root);
-  if (!text) {
-    st_msg(msg, msglen, "%s: out of memory", path);
-    return SIDETRACK_ENOMEM;
-  }
-  sidetrack_status st = st_write_text(path, text, msg, msglen);
-  free(text);
-  return st;
+  return st_write_json_doc(path, root, msg, msglen);
 }
 
 static int sweep_ok(const sidetrack_sweep_data *d) {

@@ -1,6 +1,6 @@
 /*
  * output_uq.c -- the JSON of `uq` (and of `calibrate`, calibrate.c builds
- * its own document and writes it with st_write_json_doc).
+ * its own document and writes it with st_write_json_doc, output.c).
  *
  * uq: {"problem", "samples", "sampling", "seed", "design": {KEY: SI},
  *      "nominal": {METRIC: value}, "statistics": {METRIC: {"mean", "std",
@@ -24,22 +24,6 @@
 
 /* A finite number, or null (JSON has no NaN). */
 static json_t *num(double v) { return isfinite(v) ? json_real(v) : json_null(); }
-
-sidetrack_status st_write_json_doc(const char *path, json_t *root, char *msg, size_t msglen) {
-  if (!root) {
-    st_msg(msg, msglen, "%s: out of memory", path);
-    return SIDETRACK_ENOMEM;
-  }
-  char *text = json_dumps(root, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
-  json_decref(root);
-  if (!text) {
-    st_msg(msg, msglen, "%s: out of memory", path);
-    return SIDETRACK_ENOMEM;
-  }
-  sidetrack_status st = st_write_text(path, text, msg, msglen);
-  free(text);
-  return st;
-}
 
 static const char *const report_stats[] = {"mean", "std", "min", "max", "p05", "p10", "p50", "p90", "p95"};
 #define NREPORT (sizeof report_stats / sizeof report_stats[0])
