@@ -214,10 +214,10 @@ static int cmd_uq(int argc, char **argv) {
               res.failed_samples, res.nsamples);
   }
   if (nranks > 1) {
-    /* every rank closes its journal (destroy), then rank 0 merges them */
-    cli_journal_id id = {"", 0, {""}, 0};
-    snprintf(id.digest, sizeof id.digest, "%s", sidetrack_uq_digest(uq));
-    for (size_t k = 0; k < sidetrack_uq_nkeys(uq); k++) cli_journal_id_add(&id, sidetrack_uq_key(uq, k));
+    /* every rank closes its journal (destroy), then rank 0 merges them
+     * into the problem's robust journal (the uq batch's digest and keys) */
+    cli_journal_id id;
+    (void)cli_problem_journal_id(pb, &id); /* a uq of pb exists: it cannot fail */
     sidetrack_uq_destroy(uq);
     uq = NULL;
     if (cli_merge_after_run(jpath, rank, nranks, &id, msg, sizeof msg) != 0) code = cli_fail(EXIT_USAGE, msg);
