@@ -37,22 +37,29 @@ if(SIDETRACK_SANITIZE)
 endif()
 
 set(SIDETRACK_LIB_SOURCES
-  src/io/util.c
-  src/io/units.c
+  # base: platform helpers (text, units, files and atomic outputs, versions)
+  src/base/util.c
+  src/base/units.c
+  src/base/version.c
+  # model: the physics, one piece per file
   src/model/params.c
-  src/io/problem.c
   src/model/model.c
   src/model/contact.c
   src/model/bit.c
   src/model/beam.c
   src/model/stages.c
+  src/model/window.c
+  src/model/metrics.c
+  # solve: time integration and the observer
   src/solve/integrate.c
   src/solve/observe.c
   src/solve/simulate.c
-  src/model/window.c
-  src/model/metrics.c
+  # spec: the problem file
+  src/spec/problem.c
+  # store: the journal
+  src/store/journal.c
+  # study: evaluation and the studies
   src/study/study.c
-  src/io/journal.c
   src/study/optimise.c
   src/study/batch.c
   src/study/pareto.c
@@ -62,13 +69,13 @@ set(SIDETRACK_LIB_SOURCES
   src/study/uq.c
   src/study/verify_uq.c
   src/study/calibrate.c
-  src/io/output.c
-  src/io/output_uq.c
-  src/io/plot.c
-  src/io/version.c
-  src/io/output_study.c
-  src/io/plot_study.c
-  src/io/plot_uq.c
+  # report: JSON, CSV and plots
+  src/report/output.c
+  src/report/output_uq.c
+  src/report/plot.c
+  src/report/output_study.c
+  src/report/plot_study.c
+  src/report/plot_uq.c
 )
 
 add_library(libsidetrack ${SIDETRACK_LIB_SOURCES})
@@ -78,8 +85,9 @@ set_target_properties(libsidetrack PROPERTIES OUTPUT_NAME sidetrack
 target_include_directories(libsidetrack PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-# Layers (README "The library"): model -> solve -> study, io beside them;
-# internal.h (src/) is what the modules share and is not API.
+# Layers, one folder each (README "The library"): base <- model <- solve <-
+# spec <- store <- study <- report <- cli; internal.h (src/) is what the
+# modules share and is not API.
 set(SIDETRACK_PRIVATE_INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}/src/model
   ${CMAKE_CURRENT_SOURCE_DIR}/src/solve)
 target_include_directories(libsidetrack PRIVATE ${SIDETRACK_PRIVATE_INCLUDES})
@@ -91,7 +99,7 @@ target_link_libraries(libsidetrack
   PUBLIC m Threads::Threads)
 add_library(sidetrack::sidetrack ALIAS libsidetrack)
 # nlopt.h has no version macro: the built-with version comes from its package.
-set_property(SOURCE src/io/version.c APPEND PROPERTY COMPILE_DEFINITIONS SIDETRACK_NLOPT_BUILT="${NLopt_VERSION}")
+set_property(SOURCE src/base/version.c APPEND PROPERTY COMPILE_DEFINITIONS SIDETRACK_NLOPT_BUILT="${NLopt_VERSION}")
 
 # The CLI is a pure client of the public header. MPI lives only here: the
 # library is rank-aware (sidetrack_pareto_options.rank/nranks), the CLI
