@@ -71,3 +71,8 @@ add_test(NAME cli_sweep
 add_test(NAME cli_uq
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_uq.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+# Every command's JSON against docs/schema/outputs.schema.json (python3-jsonschema; skipped without it).
+add_test(NAME schema_outputs
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/schema_outputs.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(schema_outputs PROPERTIES SKIP_RETURN_CODE 77)
