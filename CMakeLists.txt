@@ -54,12 +54,15 @@ set(SIDETRACK_LIB_SOURCES
   src/solve/integrate.c
   src/solve/observe.c
   src/solve/simulate.c
-  # spec: the problem file
+  # spec: the problem file and its grammars
   src/spec/problem.c
+  src/spec/options.c
+  src/spec/axis.c
+  src/spec/distribution.c
+  src/spec/metric_name.c
   # store: the journal
   src/store/journal.c
   # study: evaluation and the studies
-  src/study/study.c
   src/study/optimise.c
   src/study/batch.c
   src/study/pareto.c
@@ -86,10 +89,10 @@ target_include_directories(libsidetrack PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # Layers, one folder each (README "The library"): base <- model <- solve <-
-# spec <- store <- study <- report <- cli; internal.h (src/) is what the
-# modules share and is not API.
-set(SIDETRACK_PRIVATE_INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}/src/model
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/solve)
+# spec <- store <- study <- report <- cli; each has one internal header
+# (src/LAYER/LAYER.h, not API), included as "LAYER/LAYER.h" from src/;
+# scripts/check-layers.sh checks that no layer reaches one above it.
+set(SIDETRACK_PRIVATE_INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(libsidetrack PRIVATE ${SIDETRACK_PRIVATE_INCLUDES})
 target_compile_options(libsidetrack PRIVATE ${SIDETRACK_WARNINGS})
 target_link_libraries(libsidetrack

@@ -14,7 +14,7 @@
  * nearly zero is not charged a vanishing denominator.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "base/base.h"
 #include "sidetrack.h"
 
 #include <math.h>

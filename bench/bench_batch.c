@@ -11,7 +11,7 @@
  * sum of the bit patterns), which must not depend on JOBS.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "base/base.h"
 #include "sidetrack.h"
 
 #include <pthread.h>

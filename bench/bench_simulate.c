@@ -16,7 +16,7 @@
  * critical path max(s1, s2 + s3) on two threads, max(s1, s2, s3) on three.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "integrate.h"
+#include "solve/solve.h"
 #include "sidetrack.h"
 
 #include <stdio.h>

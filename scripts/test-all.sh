@@ -22,7 +22,7 @@ echo "== clang-format"
 clang-format --dry-run -Werror "${SOURCES[@]}"
 echo "== cppcheck"
 cppcheck --quiet --enable=warning,performance,portability --std=c11 --error-exitcode=1 --inline-suppr \
-  --suppressions-list=.cppcheck-suppressions -Iinclude -Isrc -Isrc/model -Isrc/solve src/
+  --suppressions-list=.cppcheck-suppressions -Iinclude -Isrc src/
 
 echo "== Release build, -Werror"
 cmake -S . -B build-ci -DCMAKE_BUILD_TYPE=Release -DSIDETRACK_WERROR=ON >/dev/null

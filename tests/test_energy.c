@@ -31,7 +31,7 @@
 #include <cmocka.h>
 #include <math.h>
 
-#include "integrate.h"
+#include "solve/solve.h"
 
 #include <arkode/arkode_erkstep.h>
 #include <nvector/nvector_serial.h>

@@ -24,7 +24,7 @@
 #include <math.h>
 #include <stdlib.h>
 
-#include "integrate.h"
+#include "solve/solve.h"
 
 #define CLOSE(a, b, rel)                                                                              \
   do {                                                                                                \

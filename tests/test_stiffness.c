@@ -9,7 +9,7 @@
 #include <cmocka.h>
 #include <math.h>
 
-#include "model.h"
+#include "model/model.h"
 
 #define REL(a, b, tol) assert_true(fabs((a) - (b)) <= (tol)*fabs(b))
 

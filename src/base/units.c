@@ -6,7 +6,7 @@
  * number is SI. "t" is the tonne-force (9.80665 kN), as drillers say "5 t"
  * of weight on bit.
  */
-#include "internal.h"
+#include "base.h"
 
 #include <ctype.h>
 #include <errno.h>

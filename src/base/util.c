@@ -23,7 +23,7 @@
  * remove them (sidetrack_remove_temporaries, async-signal-safe).
  */
 #define _XOPEN_SOURCE 700
-#include "internal.h"
+#include "base.h"
 
 #include <errno.h>
 #include <fcntl.h>

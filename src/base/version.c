@@ -5,7 +5,7 @@
  * upgraded since the build). NLopt's header has no version macro: CMake
  * passes the version its package reported (SIDETRACK_NLOPT_BUILT).
  */
-#include "sidetrack.h"
+#include "base.h"
 
 #include <gsl/gsl_version.h>
 #include <jansson.h>

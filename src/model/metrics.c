@@ -3,7 +3,7 @@
  * their names carry. Objectives and constraints of problem files, the
  * journal and the JSON outputs all use these names.
  */
-#include "internal.h"
+#include "model.h"
 
 #include <string.h>
 

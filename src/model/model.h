@@ -11,7 +11,7 @@
 #ifndef SIDETRACK_MODEL_H
 #define SIDETRACK_MODEL_H
 
-#include "internal.h"
+#include "base/base.h"
 
 #define ST_MAX_AX 3
 #define ST_MAX_FREE 2

@@ -6,7 +6,7 @@
  * knows each key's dimension (hence the units it accepts), its default and
  * where in the paper the value comes from.
  */
-#include "internal.h"
+#include "model.h"
 
 #include <float.h>
 #include <math.h>
@@ -212,6 +212,18 @@ static const char *trim(const char *s, char *buf, size_t n) {
   memcpy(buf, s, l);
   buf[l] = '\0';
   return buf;
+}
+
+const char *sidetrack_method_name(sidetrack_method m) {
+  switch (m) {
+    case SIDETRACK_ERK:
+      return "erk";
+    case SIDETRACK_CVODE:
+      return "cvode";
+    case SIDETRACK_ERK8:
+      return "erk8";
+  }
+  return "?";
 }
 
 sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, const char *text, char *msg,

@@ -12,7 +12,7 @@
  * (368.30 mm); sidetrack reports max W = d and says so in the README.
  * Where the circles do not meet (x > d) the radicand is negative: W = 0.
  */
-#include "internal.h"
+#include "model.h"
 
 #include <math.h>
 

@@ -9,7 +9,7 @@
  * the target, so a failed write never leaves a partial file.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "report.h"
 
 #include <errno.h>
 #include <jansson.h>

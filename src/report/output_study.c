@@ -9,7 +9,7 @@
  * not defined (a metric that does not vary: no variance) is null.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "report.h"
 
 #include <jansson.h>
 #include <math.h>

@@ -14,7 +14,7 @@
  * standard output for "-".
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "report.h"
 
 #include <gsl/gsl_cdf.h>
 #include <jansson.h>

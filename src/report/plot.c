@@ -26,7 +26,7 @@
  * bucket, so peaks are kept.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "report.h"
 
 #include <errno.h>
 #include <math.h>

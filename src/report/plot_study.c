@@ -32,7 +32,7 @@
  * file serialises its figures; the CLI never draws from two threads.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "report.h"
 
 #include <math.h>
 #include <plplot.h>

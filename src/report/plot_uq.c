@@ -11,7 +11,7 @@
  * against predicted at the fit, with the identity line.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "report.h"
 
 #include <math.h>
 #include <stdlib.h>

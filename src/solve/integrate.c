@@ -28,7 +28,7 @@
  * Integrator memory is created once per (stage size, method) and reused with
  * ReInit; the SUNContext belongs to the owning simulator (one per thread).
  */
-#include "integrate.h"
+#include "solve.h"
 
 #include <arkode/arkode_erkstep.h>
 #include <cvode/cvode.h>

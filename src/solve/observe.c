@@ -12,7 +12,7 @@
  * step); the integrator restarts at every bit lift-off, so W_b is smooth
  * inside a step.
  */
-#include "integrate.h"
+#include "solve.h"
 
 #include <math.h>
 #include <stdlib.h>

@@ -20,7 +20,7 @@
  * the serial one; a failure is reported for the lowest failing stage, as the
  * serial loop would.
  */
-#include "integrate.h"
+#include "solve.h"
 
 #include <math.h>
 #include <pthread.h>
@@ -63,18 +63,6 @@ void sidetrack_sim_destroy(sidetrack_sim sim) {
     if (sim->ctx[s]) SUNContext_Free(&sim->ctx[s]);
   }
   free(sim);
-}
-
-const char *sidetrack_method_name(sidetrack_method m) {
-  switch (m) {
-    case SIDETRACK_ERK:
-      return "erk";
-    case SIDETRACK_CVODE:
-      return "cvode";
-    case SIDETRACK_ERK8:
-      return "erk8";
-  }
-  return "?";
 }
 
 sidetrack_status sidetrack_sim_set_stage_threads(sidetrack_sim sim, int threads) {

@@ -61,7 +61,7 @@
  * each design key in file order; 16 lowercase hex digits.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "spec.h"
 
 #include <ini.h>
 #include <jansson.h>

@@ -68,7 +68,7 @@
  * process: every entry point takes the handle's mutex.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "store.h"
 
 #include <errno.h>
 #include <fcntl.h>

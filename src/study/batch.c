@@ -65,7 +65,7 @@
  * so a resumed distributed run reuses every rank's earlier rows.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "study.h"
 
 #include <math.h>
 #include <pthread.h>

@@ -52,7 +52,7 @@
  * lowest chi2 wins (ties: the lower start).
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "study.h"
 
 #include <gsl/gsl_blas.h>
 #include <gsl/gsl_cdf.h>

@@ -67,7 +67,7 @@
  * agreed flag) before any other exchange.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "study.h"
 
 #include <math.h>
 #include <nlopt.h>
@@ -181,7 +181,7 @@ static sidetrack_status sim_evaluator(void *ud, const sidetrack_params *p, doubl
   return SIDETRACK_OK;
 }
 
-/* One evaluation of validated parameters (internal.h): the plugged-in
+/* One evaluation of validated parameters (study.h): the plugged-in
  * evaluator, or the full simulation on sim; a metric that is not finite
  * is a failure (ENONFINITE) with the metric named. */
 sidetrack_status st_evaluate(sidetrack_evaluator_fn fn, void *ud_or_sim, const sidetrack_params *p,
@@ -1014,7 +1014,7 @@ void st_opt_definitions(const sidetrack_opt opt, char *buf, size_t n) {
   }
 }
 
-/* ---- hooks for pareto.c (internal.h) */
+/* ---- hooks for pareto.c (study.h) */
 
 sidetrack_status st_opt_set_terms(sidetrack_opt opt, int n, const int *metric, const double *w,
                                   const double *scale) {

@@ -33,7 +33,7 @@
  * moves the full set to nondominated.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "study.h"
 
 #include <math.h>
 #include <pthread.h>

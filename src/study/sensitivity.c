@@ -52,7 +52,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #define SOBOL_RESOLUTION 1e-6
-#include "internal.h"
+#include "study.h"
 
 #include <gsl/gsl_cdf.h>
 #include <gsl/gsl_qrng.h>

@@ -1,7 +1,8 @@
 /*
- * uq.c -- uncertainty propagation: [uncertain] distributions, the sample
- * set, statistics of metrics over it, and the uq handle that evaluates a
- * design on the samples through a batch (robust optimisation and `uq`).
+ * uq.c -- uncertainty propagation: the sample set, statistics of metrics
+ * over it, and the uq handle that evaluates a design on the samples through
+ * a batch (robust optimisation and `uq`). The [uncertain] distributions and
+ * their grammar are spec/distribution.c's.
  *
  * Sample set. The problem's nu uncertain keys get n points u in (0, 1)^nu,
  * mapped through each key's inverse CDF (GSL's gsl_cdf_*_Pinv; the
@@ -40,256 +41,18 @@
  * statistic over the survivors would be biased towards the easy samples).
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "study.h"
 
-#include <gsl/gsl_cdf.h>
 #include <gsl/gsl_qrng.h>
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 
-#include <errno.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
-#define UQ_MAX_SAMPLES 100000L
 #define SOBOL_MAX_DIM 40
-
-/* ------------------------------------------------------------- options */
-
-sidetrack_status sidetrack_uq_options_preset(sidetrack_uq_options *o, const char *name) {
-  if (!o || !name || strcmp(name, "default") != 0) return SIDETRACK_EINVAL;
-  o->samples = 32;
-  o->sampling = SIDETRACK_SAMPLING_SOBOL;
-  o->seed = 1;
-  return SIDETRACK_OK;
-}
-
-sidetrack_status sidetrack_uq_options_validate(const sidetrack_uq_options *o, char *msg, size_t msglen) {
-  if (!o) return SIDETRACK_EINVAL;
-  if (o->samples < 2 || o->samples > UQ_MAX_SAMPLES) {
-    st_msg(msg, msglen, "samples: %ld is not in 2..%ld", o->samples, UQ_MAX_SAMPLES);
-    return SIDETRACK_EINVAL;
-  }
-  if (o->sampling != SIDETRACK_SAMPLING_SOBOL && o->sampling != SIDETRACK_SAMPLING_LHS &&
-      o->sampling != SIDETRACK_SAMPLING_RANDOM) {
-    st_msg(msg, msglen, "sampling: not sobol, lhs or random");
-    return SIDETRACK_EINVAL;
-  }
-  return SIDETRACK_OK;
-}
-
-static void trim(const char *s, size_t n, char *buf, size_t bufn) {
-  while (n > 0 && (*s == ' ' || *s == '\t')) s++, n--;
-  while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t')) n--;
-  if (n >= bufn) n = bufn - 1;
-  memcpy(buf, s, n);
-  buf[n] = '\0';
-}
-
-static int parse_ulong(const char *text, unsigned long long *out) {
-  if (!text[0]) return -1;
-  for (const char *p = text; *p; p++)
-    if (*p < '0' || *p > '9') return -1;
-  errno = 0;
-  char *end;
-  *out = strtoull(text, &end, 10);
-  return errno || *end ? -1 : 0;
-}
-
-sidetrack_status st_uq_set_option(sidetrack_uq_options *o, const char *name, const char *value, char *why,
-                                  size_t whylen) {
-  char v[128];
-  trim(value, strlen(value), v, sizeof v);
-  unsigned long long n;
-  if (strcmp(name, "samples") == 0) {
-    if (parse_ulong(v, &n) != 0 || n < 2 || n > (unsigned long long)UQ_MAX_SAMPLES) {
-      st_msg(why, whylen, "'%s' is not a whole number in 2..%ld", v, UQ_MAX_SAMPLES);
-      return SIDETRACK_EINVAL;
-    }
-    o->samples = (long)n;
-  } else if (strcmp(name, "sampling") == 0) {
-    if (strcmp(v, "sobol") == 0)
-      o->sampling = SIDETRACK_SAMPLING_SOBOL;
-    else if (strcmp(v, "lhs") == 0)
-      o->sampling = SIDETRACK_SAMPLING_LHS;
-    else if (strcmp(v, "random") == 0)
-      o->sampling = SIDETRACK_SAMPLING_RANDOM;
-    else {
-      st_msg(why, whylen, "'%s' is not sobol, lhs or random", v);
-      return SIDETRACK_EINVAL;
-    }
-  } else if (strcmp(name, "seed") == 0) {
-    if (parse_ulong(v, &n) != 0 || n > 0xffffffffULL) {
-      st_msg(why, whylen, "'%s' is not a whole number in 0..4294967295", v);
-      return SIDETRACK_EINVAL;
-    }
-    o->seed = (unsigned long)n;
-  } else {
-    st_msg(why, whylen, "unknown option");
-    return SIDETRACK_EKEY;
-  }
-  return SIDETRACK_OK;
-}
-
-/* -------------------------------------------------------- distributions */
-
-static const struct {
-  const char *name;
-  sidetrack_dist dist;
-  int nargs;
-  const char *args;
-} dists[] = {
-    {"uniform", SIDETRACK_DIST_UNIFORM, 2, "LOWER, UPPER"},
-    {"normal", SIDETRACK_DIST_NORMAL, 2, "MEAN, SD"},
-    {"lognormal", SIDETRACK_DIST_LOGNORMAL, 2, "MEDIAN, LOG_SD"},
-    {"triangular", SIDETRACK_DIST_TRIANGULAR, 3, "LOWER, MODE, UPPER"},
-};
-#define NDISTS (sizeof dists / sizeof dists[0])
-
-sidetrack_status st_parse_uncertain(const char *key, const char *value, sidetrack_uncertain_var *u, char *why,
-                                    size_t whylen) {
-  memset(u, 0, sizeof *u);
-  const sidetrack_param_info *info = sidetrack_param_find(key);
-  if (!info) {
-    st_msg(why, whylen,
-           "unknown model key '%s' (an [uncertain] line is KEY = DISTRIBUTION(...), or "
-           "samples, sampling, seed)",
-           key);
-    return SIDETRACK_EKEY;
-  }
-  if (info->dim == SIDETRACK_DIM_CHOICE || info->choices) {
-    st_msg(why, whylen, "not a numeric key, it cannot be uncertain");
-    return SIDETRACK_EINVAL;
-  }
-  char v[512];
-  trim(value, strlen(value), v, sizeof v);
-  const char *open = strchr(v, '('), *close = strrchr(v, ')');
-  if (!open || !close || close < open || close[1] != '\0') {
-    st_msg(why, whylen,
-           "'%s' is not DISTRIBUTION(ARGS): uniform(LOWER, UPPER), normal(MEAN, SD), "
-           "lognormal(MEDIAN, LOG_SD) or triangular(LOWER, MODE, UPPER)",
-           v);
-    return SIDETRACK_ESYNTAX;
-  }
-  char dname[32];
-  trim(v, (size_t)(open - v), dname, sizeof dname);
-  size_t di = NDISTS;
-  for (size_t i = 0; i < NDISTS; i++)
-    if (strcmp(dists[i].name, dname) == 0) di = i;
-  if (di == NDISTS) {
-    st_msg(why, whylen, "unknown distribution '%s' (uniform, normal, lognormal, triangular)", dname);
-    return SIDETRACK_EKEY;
-  }
-  /* the arguments */
-  double a[3] = {0, 0, 0};
-  char args[512];
-  trim(open + 1, (size_t)(close - open - 1), args, sizeof args);
-  int na = 0;
-  const char *p = args;
-  for (;;) {
-    const char *comma = strchr(p, ',');
-    size_t len = comma ? (size_t)(comma - p) : strlen(p);
-    char one[256], sub[512] = "";
-    trim(p, len, one, sizeof one);
-    if (na < 3) {
-      sidetrack_dim dim =
-          dists[di].dist == SIDETRACK_DIST_LOGNORMAL && na == 1 ? SIDETRACK_DIM_NONE : info->dim;
-      if (!one[0]) {
-        st_msg(why, whylen, "%s(%s): empty argument %d", dname, dists[di].args, na + 1);
-        return SIDETRACK_ESYNTAX;
-      }
-      sidetrack_status st = sidetrack_parse_quantity(one, dim, &a[na], sub, sizeof sub);
-      if (st != SIDETRACK_OK) {
-        st_msg(why, whylen, "%s(%s): argument %d: %s", dname, dists[di].args, na + 1, sub);
-        return st;
-      }
-    }
-    na++;
-    if (!comma) break;
-    p = comma + 1;
-  }
-  if (na != dists[di].nargs) {
-    st_msg(why, whylen, "%s(%s) takes %d arguments, got %d", dname, dists[di].args, dists[di].nargs, na);
-    return SIDETRACK_ESYNTAX;
-  }
-  switch (dists[di].dist) {
-    case SIDETRACK_DIST_UNIFORM:
-      if (!(a[0] < a[1])) {
-        st_msg(why, whylen, "uniform(LOWER, UPPER): LOWER %g >= UPPER %g (SI)", a[0], a[1]);
-        return SIDETRACK_EINVAL;
-      }
-      break;
-    case SIDETRACK_DIST_NORMAL:
-      if (!(a[1] > 0)) {
-        st_msg(why, whylen, "normal(MEAN, SD): SD %g is not > 0", a[1]);
-        return SIDETRACK_EINVAL;
-      }
-      break;
-    case SIDETRACK_DIST_LOGNORMAL:
-      if (!(a[0] > 0) || !(a[1] > 0)) {
-        st_msg(why, whylen, "lognormal(MEDIAN, LOG_SD): %s %g is not > 0", a[0] > 0 ? "LOG_SD" : "MEDIAN",
-               a[0] > 0 ? a[1] : a[0]);
-        return SIDETRACK_EINVAL;
-      }
-      break;
-    case SIDETRACK_DIST_TRIANGULAR:
-      if (!(a[0] < a[2]) || !(a[1] >= a[0] && a[1] <= a[2])) {
-        st_msg(why, whylen,
-               "triangular(LOWER, MODE, UPPER): need LOWER < UPPER and LOWER <= MODE <= UPPER (got %g, %g, "
-               "%g SI)",
-               a[0], a[1], a[2]);
-        return SIDETRACK_EINVAL;
-      }
-      break;
-  }
-  snprintf(u->key, sizeof u->key, "%s", info->key);
-  u->dist = dists[di].dist;
-  u->a = a[0], u->b = a[1], u->c = a[2];
-  return SIDETRACK_OK;
-}
-
-double sidetrack_uncertain_quantile(const sidetrack_uncertain_var *u, double q) {
-  if (!u || !(q > 0 && q < 1)) return NAN;
-  switch (u->dist) {
-    case SIDETRACK_DIST_UNIFORM:
-      return u->a + q * (u->b - u->a);
-    case SIDETRACK_DIST_NORMAL:
-      return u->a + u->b * gsl_cdf_ugaussian_Pinv(q);
-    case SIDETRACK_DIST_LOGNORMAL:
-      return u->a * exp(u->b * gsl_cdf_ugaussian_Pinv(q));
-    case SIDETRACK_DIST_TRIANGULAR: {
-      /* F(x) = (x-a)^2/((c-a)(m-a)) below the mode m, 1 - (c-x)^2/((c-a)(c-m)) above */
-      double a = u->a, m = u->b, c = u->c, fm = (m - a) / (c - a);
-      return q < fm ? a + sqrt(q * (c - a) * (m - a)) : c - sqrt((1 - q) * (c - a) * (c - m));
-    }
-  }
-  return NAN;
-}
-
-/* The factor scale of a sensitivity study over [uncertain] keys: t in
- * [0, 1] is the probability the value has below it, except that the
- * unbounded distributions are cut at their 0.1 % and 99.9 % quantiles --
- * the span validate_uncertain (problem.c) proves to be valid model values;
- * a Morris level at t = 0 or 1 would otherwise be infinite. Sampling t
- * uniformly then samples the distribution itself (truncated to 99.8 % of its
- * mass for normal and lognormal), so Sobol' indices decompose the variance
- * the uncertainty causes, and a Morris effect is per this span. */
-#define FACTOR_TAIL 0.001
-double sidetrack_uncertain_factor(const sidetrack_uncertain_var *u, double t) {
-  if (!u || !(t >= 0 && t <= 1)) return NAN;
-  switch (u->dist) {
-    case SIDETRACK_DIST_UNIFORM:
-      return t == 1 ? u->b : u->a + t * (u->b - u->a);
-    case SIDETRACK_DIST_TRIANGULAR:
-      return t == 0 ? u->a : t == 1 ? u->c : sidetrack_uncertain_quantile(u, t);
-    case SIDETRACK_DIST_NORMAL:
-    case SIDETRACK_DIST_LOGNORMAL:
-      return sidetrack_uncertain_quantile(u, FACTOR_TAIL + (1 - 2 * FACTOR_TAIL) * t);
-  }
-  return NAN;
-}
 
 /* ------------------------------------------------------------ samples */
 
@@ -363,56 +126,6 @@ sidetrack_status sidetrack_uq_samples(const sidetrack_problem pb, const sidetrac
 
 /* ---------------------------------------------------------- statistics */
 
-/* "mean" .. "pNN": kind 0 mean, 1 std, 2 min, 3 max, 4 percentile. */
-static int stat_kind(const char *stat, double *pct) {
-  if (strcmp(stat, "mean") == 0) return 0;
-  if (strcmp(stat, "std") == 0) return 1;
-  if (strcmp(stat, "min") == 0) return 2;
-  if (strcmp(stat, "max") == 0) return 3;
-  if (stat[0] == 'p' && stat[1] >= '0' && stat[1] <= '9' &&
-      (stat[2] == '\0' || (stat[2] >= '0' && stat[2] <= '9' && stat[3] == '\0'))) {
-    int v = atoi(stat + 1);
-    if (v >= 1 && v <= 99) {
-      *pct = v;
-      return 4;
-    }
-  }
-  return -1;
-}
-
-sidetrack_status sidetrack_metric_parse(const char *name, int *base, char *msg, size_t msglen) {
-  if (!name) return SIDETRACK_EINVAL;
-  int bi = sidetrack_metric_index(name);
-  if (bi >= 0) {
-    if (base) *base = bi;
-    return SIDETRACK_OK;
-  }
-  const char *dot = strrchr(name, '.');
-  if (!dot) {
-    st_msg(msg, msglen, "unknown metric '%s'", name);
-    return SIDETRACK_EKEY;
-  }
-  char b[SIDETRACK_NAME_MAX];
-  size_t bl = (size_t)(dot - name);
-  if (bl >= sizeof b) bl = sizeof b - 1;
-  memcpy(b, name, bl);
-  b[bl] = '\0';
-  bi = sidetrack_metric_index(b);
-  if (bi < 0) {
-    st_msg(msg, msglen, "unknown metric '%s' in the statistic '%s'", b, name);
-    return SIDETRACK_EKEY;
-  }
-  double pct;
-  if (stat_kind(dot + 1, &pct) < 0) {
-    st_msg(msg, msglen,
-           "unknown statistic '%s' of %s (mean, std, min, max, or pNN with NN in 1..99, e.g. p90)", dot + 1,
-           b);
-    return SIDETRACK_EKEY;
-  }
-  if (base) *base = bi;
-  return SIDETRACK_OK;
-}
-
 static int cmp_double(const void *a, const void *b) {
   double x = *(const double *)a, y = *(const double *)b;
   return x < y ? -1 : x > y;
@@ -421,7 +134,7 @@ static int cmp_double(const void *a, const void *b) {
 sidetrack_status sidetrack_statistic(const double *v, size_t n, const char *stat, double *out) {
   if (!v || !stat || !out || n == 0) return SIDETRACK_EINVAL;
   double pct = 0;
-  int kind = stat_kind(stat, &pct);
+  int kind = st_stat_kind(stat, &pct);
   if (kind < 0) return SIDETRACK_EKEY;
   double mean = 0;
   for (size_t i = 0; i < n; i++) mean += v[i];

@@ -92,7 +92,7 @@
  * a min or max over more samples moves outwards by construction).
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "study.h"
 
 #include <errno.h>
 #include <jansson.h>
@@ -875,7 +875,7 @@ void st_verify_input_free(st_verify_input *in) {
   memset(in, 0, sizeof *in);
 }
 
-/* Read and check RESULT.json (see internal.h); never simulates. */
+/* Read and check RESULT.json (see study.h); never simulates. */
 sidetrack_status st_verify_read(const char *path, long point, st_verify_input *out, char *msg,
                                 size_t msglen) {
   if (out) memset(out, 0, sizeof *out);

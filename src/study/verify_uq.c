@@ -41,7 +41,7 @@
  * (a std or a small mean of large values is not held to its own size).
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "study.h"
 
 #include <math.h>
 #include <stdlib.h>

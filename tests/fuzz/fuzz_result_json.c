@@ -19,7 +19,7 @@
  */
 #include "fuzz_common.h"
 
-#include "internal.h"
+#include "study/study.h"
 
 #include <math.h>
 

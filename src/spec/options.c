@@ -1,12 +1,15 @@
 /*
- * study.c -- the optimiser options of a problem: the "default" preset and
- * the one validation function. Problem files ([optimiser]) and the CLI both
- * go through sidetrack_optimiser_options_validate(), so their messages are
- * the same "optimiser.KEY: reason".
+ * options.c -- the optimiser and uq options of a problem: the "default"
+ * preset and the one validation function of each. Problem files
+ * ([optimiser], [uncertain]) and the CLI both go through
+ * sidetrack_optimiser_options_validate(), so their messages are the same
+ * "optimiser.KEY: reason".
  */
-#include "internal.h"
+#include "spec.h"
 
+#include <errno.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 static const char *const algorithms[] = {"cobyla", "neldermead", "sbplx", "bobyqa", "direct",
@@ -104,6 +107,85 @@ sidetrack_status sidetrack_optimiser_options_validate(const sidetrack_optimiser_
     st_msg(msg, msglen, "optimiser.max_consecutive_failures: must be at least 1, got %d",
            o->max_consecutive_failures);
     return SIDETRACK_EINVAL;
+  }
+  return SIDETRACK_OK;
+}
+
+/* ---------------------------------------------------------- uq options */
+
+#define UQ_MAX_SAMPLES 100000L
+
+sidetrack_status sidetrack_uq_options_preset(sidetrack_uq_options *o, const char *name) {
+  if (!o || !name || strcmp(name, "default") != 0) return SIDETRACK_EINVAL;
+  o->samples = 32;
+  o->sampling = SIDETRACK_SAMPLING_SOBOL;
+  o->seed = 1;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_uq_options_validate(const sidetrack_uq_options *o, char *msg, size_t msglen) {
+  if (!o) return SIDETRACK_EINVAL;
+  if (o->samples < 2 || o->samples > UQ_MAX_SAMPLES) {
+    st_msg(msg, msglen, "samples: %ld is not in 2..%ld", o->samples, UQ_MAX_SAMPLES);
+    return SIDETRACK_EINVAL;
+  }
+  if (o->sampling != SIDETRACK_SAMPLING_SOBOL && o->sampling != SIDETRACK_SAMPLING_LHS &&
+      o->sampling != SIDETRACK_SAMPLING_RANDOM) {
+    st_msg(msg, msglen, "sampling: not sobol, lhs or random");
+    return SIDETRACK_EINVAL;
+  }
+  return SIDETRACK_OK;
+}
+
+static void trim(const char *s, size_t n, char *buf, size_t bufn) {
+  while (n > 0 && (*s == ' ' || *s == '\t')) s++, n--;
+  while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t')) n--;
+  if (n >= bufn) n = bufn - 1;
+  memcpy(buf, s, n);
+  buf[n] = '\0';
+}
+
+static int parse_ulong(const char *text, unsigned long long *out) {
+  if (!text[0]) return -1;
+  for (const char *p = text; *p; p++)
+    if (*p < '0' || *p > '9') return -1;
+  errno = 0;
+  char *end;
+  *out = strtoull(text, &end, 10);
+  return errno || *end ? -1 : 0;
+}
+
+sidetrack_status st_uq_set_option(sidetrack_uq_options *o, const char *name, const char *value, char *why,
+                                  size_t whylen) {
+  char v[128];
+  trim(value, strlen(value), v, sizeof v);
+  unsigned long long n;
+  if (strcmp(name, "samples") == 0) {
+    if (parse_ulong(v, &n) != 0 || n < 2 || n > (unsigned long long)UQ_MAX_SAMPLES) {
+      st_msg(why, whylen, "'%s' is not a whole number in 2..%ld", v, UQ_MAX_SAMPLES);
+      return SIDETRACK_EINVAL;
+    }
+    o->samples = (long)n;
+  } else if (strcmp(name, "sampling") == 0) {
+    if (strcmp(v, "sobol") == 0)
+      o->sampling = SIDETRACK_SAMPLING_SOBOL;
+    else if (strcmp(v, "lhs") == 0)
+      o->sampling = SIDETRACK_SAMPLING_LHS;
+    else if (strcmp(v, "random") == 0)
+      o->sampling = SIDETRACK_SAMPLING_RANDOM;
+    else {
+      st_msg(why, whylen, "'%s' is not sobol, lhs or random", v);
+      return SIDETRACK_EINVAL;
+    }
+  } else if (strcmp(name, "seed") == 0) {
+    if (parse_ulong(v, &n) != 0 || n > 0xffffffffULL) {
+      st_msg(why, whylen, "'%s' is not a whole number in 0..4294967295", v);
+      return SIDETRACK_EINVAL;
+    }
+    o->seed = (unsigned long)n;
+  } else {
+    st_msg(why, whylen, "unknown option");
+    return SIDETRACK_EKEY;
   }
   return SIDETRACK_OK;
 }

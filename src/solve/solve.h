@@ -1,11 +1,12 @@
 /*
- * integrate.h -- SUNDIALS time integration of one stage, with switching
- * roots, restarts and continuous-solution observation. Internal.
+ * solve.h -- the solve layer's internals (src/solve/): SUNDIALS time
+ * integration of one stage, with switching roots, restarts and
+ * continuous-solution observation. Internal. Uses only model/ and base/.
  */
-#ifndef SIDETRACK_INTEGRATE_H
-#define SIDETRACK_INTEGRATE_H
+#ifndef SIDETRACK_SOLVE_H
+#define SIDETRACK_SOLVE_H
 
-#include "model.h"
+#include "model/model.h"
 
 #include <sundials/sundials_context.h>
 

@@ -1,0 +1,88 @@
+/*
+ * base.h -- the base layer's internals (src/base/): messages, the clock,
+ * files and atomic outputs, inputs, the interrupt and wall-clock guard.
+ * Not API. The lowest layer: includes only sidetrack.h.
+ *
+ * Layers, lowest first: base < model < solve < spec < store < study <
+ * report < cli. A file includes its own layer's header (which includes the
+ * one below it) and never a header of a layer above; scripts/check-layers.sh
+ * checks the includes and the symbols of the object files.
+ */
+#ifndef SIDETRACK_BASE_H
+#define SIDETRACK_BASE_H
+
+#include "sidetrack.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+#if defined(__GNUC__)
+#define ST_PRINTF(a, b) __attribute__((format(printf, a, b)))
+#else
+#define ST_PRINTF(a, b)
+#endif
+
+/* snprintf into an optional message buffer. */
+void st_msg(char *msg, size_t len, const char *fmt, ...) ST_PRINTF(3, 4);
+const char *st_dim_name(sidetrack_dim d);
+
+/* Monotonic wall clock [s]. */
+double st_now(void);
+
+/* The output layer (util.c; policy at the top of util.c): write a file
+ * atomically: "path.tmp.PID" beside it, the caller writes, then
+ * st_atomic_commit() renames it over path (or st_atomic_abort() removes it).
+ * "-" is standard output and a character device is written directly; an
+ * input of the process, a directory, FIFO, socket or block device is refused. */
+typedef struct {
+  FILE *f;
+  char tmp[4096];
+  char path[4096];  /* where the data goes (a symbolic link resolved) */
+  char shown[4096]; /* the path as given, for messages */
+  int is_stdout, direct;
+  int slot; /* in the table of temporaries, -1 if none */
+} st_atomic_file;
+sidetrack_status st_atomic_open(st_atomic_file *af, const char *path, char *msg, size_t msglen);
+sidetrack_status st_atomic_commit(st_atomic_file *af, char *msg, size_t msglen);
+void st_atomic_abort(st_atomic_file *af);
+/* A failed write: message with errno, abort; returns SIDETRACK_EIO. */
+sidetrack_status st_atomic_write_error(st_atomic_file *af, char *msg, size_t msglen);
+/* Check an output path (not "-"): resolved gets the file to write (a link
+ * followed), direct = 1 for a character device. */
+sidetrack_status st_output_check(const char *path, char *resolved, size_t rn, int *direct, char *msg,
+                                 size_t msglen);
+/* A temporary file of another writer (plot.c), removed by
+ * sidetrack_remove_temporaries(); returns a slot (or -1) for release. */
+int st_temp_register(const char *path);
+void st_temp_release(int slot);
+
+/* Inputs: open a file for reading with O_NONBLOCK (a FIFO never blocks),
+ * refuse what is not a regular file ("cannot open: ...", "cannot read: is a
+ * FIFO, not a regular file"), note it as an input of the process (outputs
+ * may not replace it). */
+struct stat;
+sidetrack_status st_open_input(const char *path, int *fd, struct stat *sb, char *why, size_t whylen);
+void st_input_note(const char *path, const struct stat *sb);
+const char *st_file_kind(unsigned mode);
+
+/* Interrupt and wall-clock guard of the simulation running on this thread:
+ * st_guard_begin at the start of a simulation (simulate.c), st_guard_check
+ * once per integrator step (integrate.c): SIDETRACK_EINTERRUPTED after
+ * sidetrack_interrupt(), SIDETRACK_ESTEPS past simulation.max_wall_time. */
+void st_guard_begin(double max_wall_time);
+sidetrack_status st_guard_check(int stage, double t, double T, char *msg, size_t msglen);
+
+/* Write text and a newline to path atomically ("-": standard output). */
+sidetrack_status st_write_text(const char *path, const char *text, char *msg, size_t msglen);
+
+/* mkdir -p; EIO with the reason in msg. */
+sidetrack_status st_mkdirs(const char *dir, char *msg, size_t msglen);
+
+/* Number of online cores (>= 1). */
+unsigned st_ncores(void);
+
+#endif

@@ -1,0 +1,177 @@
+/*
+ * distribution.c -- the distributions of [uncertain]: the grammar KEY =
+ * DIST(ARGS) in the key's unit syntax, each distribution's inverse CDF
+ * (GSL's gsl_cdf_*_Pinv; the triangular one in closed form) and the factor
+ * scale of a sensitivity study over uncertain keys. The sample set drawn
+ * through these is uq.c's.
+ */
+#include "spec.h"
+
+#include <gsl/gsl_cdf.h>
+
+#include <math.h>
+#include <string.h>
+
+static void trim(const char *s, size_t n, char *buf, size_t bufn) {
+  while (n > 0 && (*s == ' ' || *s == '\t')) s++, n--;
+  while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t')) n--;
+  if (n >= bufn) n = bufn - 1;
+  memcpy(buf, s, n);
+  buf[n] = '\0';
+}
+
+static const struct {
+  const char *name;
+  sidetrack_dist dist;
+  int nargs;
+  const char *args;
+} dists[] = {
+    {"uniform", SIDETRACK_DIST_UNIFORM, 2, "LOWER, UPPER"},
+    {"normal", SIDETRACK_DIST_NORMAL, 2, "MEAN, SD"},
+    {"lognormal", SIDETRACK_DIST_LOGNORMAL, 2, "MEDIAN, LOG_SD"},
+    {"triangular", SIDETRACK_DIST_TRIANGULAR, 3, "LOWER, MODE, UPPER"},
+};
+#define NDISTS (sizeof dists / sizeof dists[0])
+
+sidetrack_status st_parse_uncertain(const char *key, const char *value, sidetrack_uncertain_var *u, char *why,
+                                    size_t whylen) {
+  memset(u, 0, sizeof *u);
+  const sidetrack_param_info *info = sidetrack_param_find(key);
+  if (!info) {
+    st_msg(why, whylen,
+           "unknown model key '%s' (an [uncertain] line is KEY = DISTRIBUTION(...), or "
+           "samples, sampling, seed)",
+           key);
+    return SIDETRACK_EKEY;
+  }
+  if (info->dim == SIDETRACK_DIM_CHOICE || info->choices) {
+    st_msg(why, whylen, "not a numeric key, it cannot be uncertain");
+    return SIDETRACK_EINVAL;
+  }
+  char v[512];
+  trim(value, strlen(value), v, sizeof v);
+  const char *open = strchr(v, '('), *close = strrchr(v, ')');
+  if (!open || !close || close < open || close[1] != '\0') {
+    st_msg(why, whylen,
+           "'%s' is not DISTRIBUTION(ARGS): uniform(LOWER, UPPER), normal(MEAN, SD), "
+           "lognormal(MEDIAN, LOG_SD) or triangular(LOWER, MODE, UPPER)",
+           v);
+    return SIDETRACK_ESYNTAX;
+  }
+  char dname[32];
+  trim(v, (size_t)(open - v), dname, sizeof dname);
+  size_t di = NDISTS;
+  for (size_t i = 0; i < NDISTS; i++)
+    if (strcmp(dists[i].name, dname) == 0) di = i;
+  if (di == NDISTS) {
+    st_msg(why, whylen, "unknown distribution '%s' (uniform, normal, lognormal, triangular)", dname);
+    return SIDETRACK_EKEY;
+  }
+  /* the arguments */
+  double a[3] = {0, 0, 0};
+  char args[512];
+  trim(open + 1, (size_t)(close - open - 1), args, sizeof args);
+  int na = 0;
+  const char *p = args;
+  for (;;) {
+    const char *comma = strchr(p, ',');
+    size_t len = comma ? (size_t)(comma - p) : strlen(p);
+    char one[256], sub[512] = "";
+    trim(p, len, one, sizeof one);
+    if (na < 3) {
+      sidetrack_dim dim =
+          dists[di].dist == SIDETRACK_DIST_LOGNORMAL && na == 1 ? SIDETRACK_DIM_NONE : info->dim;
+      if (!one[0]) {
+        st_msg(why, whylen, "%s(%s): empty argument %d", dname, dists[di].args, na + 1);
+        return SIDETRACK_ESYNTAX;
+      }
+      sidetrack_status st = sidetrack_parse_quantity(one, dim, &a[na], sub, sizeof sub);
+      if (st != SIDETRACK_OK) {
+        st_msg(why, whylen, "%s(%s): argument %d: %s", dname, dists[di].args, na + 1, sub);
+        return st;
+      }
+    }
+    na++;
+    if (!comma) break;
+    p = comma + 1;
+  }
+  if (na != dists[di].nargs) {
+    st_msg(why, whylen, "%s(%s) takes %d arguments, got %d", dname, dists[di].args, dists[di].nargs, na);
+    return SIDETRACK_ESYNTAX;
+  }
+  switch (dists[di].dist) {
+    case SIDETRACK_DIST_UNIFORM:
+      if (!(a[0] < a[1])) {
+        st_msg(why, whylen, "uniform(LOWER, UPPER): LOWER %g >= UPPER %g (SI)", a[0], a[1]);
+        return SIDETRACK_EINVAL;
+      }
+      break;
+    case SIDETRACK_DIST_NORMAL:
+      if (!(a[1] > 0)) {
+        st_msg(why, whylen, "normal(MEAN, SD): SD %g is not > 0", a[1]);
+        return SIDETRACK_EINVAL;
+      }
+      break;
+    case SIDETRACK_DIST_LOGNORMAL:
+      if (!(a[0] > 0) || !(a[1] > 0)) {
+        st_msg(why, whylen, "lognormal(MEDIAN, LOG_SD): %s %g is not > 0", a[0] > 0 ? "LOG_SD" : "MEDIAN",
+               a[0] > 0 ? a[1] : a[0]);
+        return SIDETRACK_EINVAL;
+      }
+      break;
+    case SIDETRACK_DIST_TRIANGULAR:
+      if (!(a[0] < a[2]) || !(a[1] >= a[0] && a[1] <= a[2])) {
+        st_msg(why, whylen,
+               "triangular(LOWER, MODE, UPPER): need LOWER < UPPER and LOWER <= MODE <= UPPER (got %g, %g, "
+               "%g SI)",
+               a[0], a[1], a[2]);
+        return SIDETRACK_EINVAL;
+      }
+      break;
+  }
+  snprintf(u->key, sizeof u->key, "%s", info->key);
+  u->dist = dists[di].dist;
+  u->a = a[0], u->b = a[1], u->c = a[2];
+  return SIDETRACK_OK;
+}
+
+double sidetrack_uncertain_quantile(const sidetrack_uncertain_var *u, double q) {
+  if (!u || !(q > 0 && q < 1)) return NAN;
+  switch (u->dist) {
+    case SIDETRACK_DIST_UNIFORM:
+      return u->a + q * (u->b - u->a);
+    case SIDETRACK_DIST_NORMAL:
+      return u->a + u->b * gsl_cdf_ugaussian_Pinv(q);
+    case SIDETRACK_DIST_LOGNORMAL:
+      return u->a * exp(u->b * gsl_cdf_ugaussian_Pinv(q));
+    case SIDETRACK_DIST_TRIANGULAR: {
+      /* F(x) = (x-a)^2/((c-a)(m-a)) below the mode m, 1 - (c-x)^2/((c-a)(c-m)) above */
+      double a = u->a, m = u->b, c = u->c, fm = (m - a) / (c - a);
+      return q < fm ? a + sqrt(q * (c - a) * (m - a)) : c - sqrt((1 - q) * (c - a) * (c - m));
+    }
+  }
+  return NAN;
+}
+
+/* The factor scale of a sensitivity study over [uncertain] keys: t in
+ * [0, 1] is the probability the value has below it, except that the
+ * unbounded distributions are cut at their 0.1 % and 99.9 % quantiles --
+ * the span validate_uncertain (problem.c) proves to be valid model values;
+ * a Morris level at t = 0 or 1 would otherwise be infinite. Sampling t
+ * uniformly then samples the distribution itself (truncated to 99.8 % of its
+ * mass for normal and lognormal), so Sobol' indices decompose the variance
+ * the uncertainty causes, and a Morris effect is per this span. */
+#define FACTOR_TAIL 0.001
+double sidetrack_uncertain_factor(const sidetrack_uncertain_var *u, double t) {
+  if (!u || !(t >= 0 && t <= 1)) return NAN;
+  switch (u->dist) {
+    case SIDETRACK_DIST_UNIFORM:
+      return t == 1 ? u->b : u->a + t * (u->b - u->a);
+    case SIDETRACK_DIST_TRIANGULAR:
+      return t == 0 ? u->a : t == 1 ? u->c : sidetrack_uncertain_quantile(u, t);
+    case SIDETRACK_DIST_NORMAL:
+    case SIDETRACK_DIST_LOGNORMAL:
+      return sidetrack_uncertain_quantile(u, FACTOR_TAIL + (1 - 2 * FACTOR_TAIL) * t);
+  }
+  return NAN;
+}

@@ -1,0 +1,19 @@
+/*
+ * store.h -- the store layer's internals (src/store/): the journal. Not
+ * API. Uses only the layers below it.
+ */
+#ifndef SIDETRACK_STORE_H
+#define SIDETRACK_STORE_H
+
+#include "spec/spec.h"
+
+/* journal.c: the objective and constraint definitions a journal's
+ * objective/feasible columns were computed with ("minimize overcut_mm;
+ * clearance_mm >= 10"): recorded on first use; a journal holding rows
+ * computed for other definitions is refused (EINVAL, message in msg). */
+sidetrack_status st_journal_definitions(sidetrack_journal j, const char *defs, char *msg, size_t msglen);
+
+/* A journal meta row (journal.c). */
+sidetrack_status st_journal_set_meta(sidetrack_journal j, const char *key, const char *value);
+
+#endif

@@ -1,0 +1,101 @@
+/*
+ * study.h -- the study layer's internals (src/study/): evaluation, the
+ * optimiser's hooks for pareto and output, uq and verify helpers. Not API.
+ * Uses only the layers below it.
+ */
+#ifndef SIDETRACK_STUDY_H
+#define SIDETRACK_STUDY_H
+
+#include "store/store.h"
+
+/* One evaluation of validated parameters (optimise.c): fn(ud_or_sim, ...)
+ * when fn is set, else the full simulation on the simulator ud_or_sim;
+ * a non-finite metric is a failure (ENONFINITE) naming the metric. */
+sidetrack_status st_evaluate(sidetrack_evaluator_fn fn, void *ud_or_sim, const sidetrack_params *p,
+                             double *metrics, long *steps, long *rhs, char *reason, size_t n);
+
+/* Read access to an optimiser's definition (optimise.c), for output.c. */
+size_t st_opt_nconstraints(const sidetrack_opt opt);
+const sidetrack_constraint *st_opt_constraint(const sidetrack_opt opt, size_t i);
+const sidetrack_design_var *st_opt_design(const sidetrack_opt opt, size_t i);
+const sidetrack_objective *st_opt_objective(const sidetrack_opt opt);
+const char *st_opt_algorithm(const sidetrack_opt opt);
+unsigned long st_opt_seed(const sidetrack_opt opt);
+const char *st_opt_journal(const sidetrack_opt opt);
+void st_opt_definitions(const sidetrack_opt opt, char *buf, size_t n);
+
+/* Hooks of optimise.c for pareto.c: a weighted objective (f = sum w_k
+ * m_k / scale_k, minimised; signs in w), an extra (epsilon) constraint, a
+ * warm start design, a journal shared by several optimisers. */
+sidetrack_status st_opt_set_terms(sidetrack_opt opt, int n, const int *metric, const double *w,
+                                  const double *scale);
+sidetrack_status st_opt_set_objective(sidetrack_opt opt, const sidetrack_objective *o);
+sidetrack_status st_opt_add_constraint(sidetrack_opt opt, const sidetrack_constraint *c);
+void st_opt_set_start_design(sidetrack_opt opt, const double *x);
+void st_opt_share_journal(sidetrack_opt opt, sidetrack_journal j, int start_offset);
+/* A robust problem's uq shared by several optimisers (pareto), borrowed:
+ * its journal and evaluator are the owner's. */
+void st_opt_share_robust(sidetrack_opt opt, sidetrack_uq uq);
+
+/* verify.c: the reading half of sidetrack_verify_file. Reads RESULT.json of
+ * `optimise` (best) or `pareto` (front[point]), loads and validates the
+ * problem it names (as written, else next to the JSON) and checks the
+ * objective names and design keys against it; never simulates. On success
+ * *out owns the problem and the design (free with st_verify_input_free);
+ * on failure *out is empty and msg holds the one-line reason. */
+/* base metrics plus the statistics a robust problem names (ST_MAX_PMETRICS) */
+#define ST_VERIFY_MAXM 96
+typedef struct {
+  sidetrack_problem pb;           /* loaded and validated */
+  double *design;                 /* SI values in the problem's design order (ndesign, >= 1 allocated) */
+  double metrics[ST_VERIFY_MAXM]; /* the reported metrics, sidetrack_problem_metric_count() of them */
+  int front_point;                /* 1: a pareto front point, 0: an optimise best */
+} st_verify_input;
+sidetrack_status st_verify_read(const char *path, long point, st_verify_input *out, char *msg, size_t msglen);
+void st_verify_input_free(st_verify_input *in);
+
+/* ---- uncertainty and calibration (uq.c, calibrate.c) */
+/* The statistic metrics of a problem's metric list (the entries after the
+ * base metrics): base metric index and statistic name of each. */
+typedef struct {
+  size_t n;
+  int base[ST_MAX_PMETRICS];
+  char stat[ST_MAX_PMETRICS][16];
+} st_stat_list;
+void st_stat_list_of(const sidetrack_problem pb, st_stat_list *out);
+/* out[j] = statistic j of l over ns samples, every one successful: sm holds
+ * ns rows of nm base metrics. ENOMEM, or EKEY for a bad statistic. */
+sidetrack_status st_stat_list_eval(const st_stat_list *l, size_t ns, const double *sm, size_t nm,
+                                   double *out);
+/* The robust evaluation (optimise.c): the problem metrics of design x (the
+ * nominal base metrics, then the statistics) from one batch over the
+ * samples; *all_cached when every row came from the journal. */
+sidetrack_status st_uq_eval_design(sidetrack_uq uq, const double *x, double *metrics, int *all_cached,
+                                   char *reason, size_t reasonlen);
+/* Design value k of the last run (fallback before any run), and the
+ * failure reason of sample i of the last run. */
+double st_uq_design_value(const sidetrack_uq uq, size_t k, double fallback);
+const char *st_uq_reason(const sidetrack_uq uq, size_t i);
+/* Open the uq batch's journal without evaluating (optimise.c on ranks). */
+sidetrack_status st_uq_open_journal(sidetrack_uq uq, char *msg, size_t msglen);
+/* verify_uq.c: the robust evaluation step of verify.c. A uq batch over the
+ * problem's samples (no journal; jobs threads) whose every simulation runs
+ * at settings' rtol, atol, method, duration and max_steps. st_vuq_eval:
+ * the problem metrics of design x (sidetrack_problem_metric_count: the
+ * nominal base metrics, then the statistics) and, when scale is not NULL,
+ * per metric the magnitude a relative per-simulation error applies to
+ * (|value| for a base metric; max over the samples of |base metric| for a
+ * statistic, times sqrt(n / (n - 1)) for a std; derivation in
+ * verify_uq.c). st_vuq_twice: the same on twice the samples (the handle
+ * keeps them). */
+typedef struct st_vuq st_vuq;
+st_vuq *st_vuq_create(const sidetrack_problem pb, sidetrack_evaluator_fn eval, void *eval_ud, int jobs,
+                      char *msg, size_t msglen);
+void st_vuq_destroy(st_vuq *r);
+long st_vuq_samples(const st_vuq *r);
+sidetrack_status st_vuq_eval(st_vuq *r, const sidetrack_params *settings, const double *x, double *m,
+                             double *scale, char *reason, size_t n);
+sidetrack_status st_vuq_twice(st_vuq *r, const sidetrack_params *settings, const double *x, double *m,
+                              long *nsamples, char *reason, size_t n);
+
+#endif
