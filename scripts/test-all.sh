@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite (CI runs it through .ci/run):
 #   1. dependencies (Debian packages), then static checks: clang-format with
-#      the committed .clang-format, cppcheck with the committed suppressions;
+#      the committed .clang-format, the layer direction (check-layers.sh),
+#      cppcheck with the committed suppressions;
 #   2. a Release build with -Wall -Wextra -Wshadow -Wconversion -Werror and
 #      every CTest test;
 #   3. the same tests in an AddressSanitizer + UndefinedBehaviorSanitizer
@@ -16,10 +17,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 jobs=$(nproc)
-SOURCES=(src/*.h src/*/*.c src/*/*.h include/*.h bench/*.c tests/*.c tests/fuzz/*.c tests/fuzz/*.h examples/*.c)
+SOURCES=(src/*/*.c src/*/*.h include/*.h bench/*.c tests/*.c tests/fuzz/*.c tests/fuzz/*.h examples/*.c)
 
 echo "== clang-format"
 clang-format --dry-run -Werror "${SOURCES[@]}"
+echo "== layers (includes; the symbols once built: the CTest test check_layers)"
+bash scripts/check-layers.sh
 echo "== cppcheck"
 cppcheck --quiet --enable=warning,performance,portability --std=c11 --error-exitcode=1 --inline-suppr \
   --suppressions-list=.cppcheck-suppressions -Iinclude -Isrc src/

@@ -32,6 +32,11 @@ sidetrack_test(test_calibrate)
 sidetrack_test(test_opt_ranks)
 target_link_libraries(test_calibrate PRIVATE PkgConfig::GSL)
 
+# The layers of src/ call only downwards: the includes, and the symbols of
+# the built object files (scripts/check-layers.sh).
+add_test(NAME check_layers COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-layers.sh ${PROJECT_BINARY_DIR}
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+
 # Command-line behaviour: exit statuses, messages, no partial output.
 add_test(NAME cli_errors
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
