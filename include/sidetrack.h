@@ -308,6 +308,18 @@ typedef enum { SIDETRACK_LE = 0, SIDETRACK_GE = 1 } sidetrack_op;
 
 #define SIDETRACK_NAME_MAX 64
 
+/* Limits of a problem and of the studies (arrays of these sizes hold any
+ * valid problem's): [design] variables (and calibration [parameters]),
+ * [constraints], objectives, [sweep] axes, keys a batch or a study varies,
+ * [uncertain] keys, entries of a problem's metric list. */
+#define SIDETRACK_MAX_DESIGN 32
+#define SIDETRACK_MAX_CONSTRAINTS 16
+#define SIDETRACK_MAX_OBJECTIVES 2
+#define SIDETRACK_MAX_AXES 8
+#define SIDETRACK_MAX_KEYS 64
+#define SIDETRACK_MAX_UNCERTAIN 16
+#define SIDETRACK_MAX_METRICS 64
+
 /* [design]: KEY = LOWER, UPPER [, START] (units of the key). */
 typedef struct {
   char key[SIDETRACK_NAME_MAX];
@@ -782,6 +794,8 @@ int sidetrack_sim_stage_threads(const sidetrack_sim sim);
 
 /* The problem-file name of a method: "erk", "cvode", "erk8" ("?" otherwise). */
 const char *sidetrack_method_name(sidetrack_method m);
+/* The method of a problem-file name: OK, or EINVAL for another word. */
+sidetrack_status sidetrack_method_parse(const char *name, sidetrack_method *out);
 
 /* ---------------------------------------------- limits, signals, outputs */
 
@@ -850,7 +864,7 @@ typedef struct {
 } sidetrack_sweep_axis;
 
 /* The [sweep] axes of a problem, in file order (a file with a [sweep]
- * header replaces its base's list). At most 8 axes. */
+ * header replaces its base's list). At most SIDETRACK_MAX_AXES axes. */
 size_t sidetrack_problem_nsweep(const sidetrack_problem pb);
 const sidetrack_sweep_axis *sidetrack_problem_sweep(const sidetrack_problem pb, size_t i);
 /* [sweep] metrics = A, B, ...: the metrics whose maps `sweep --plot` draws,
@@ -904,6 +918,9 @@ sidetrack_status sidetrack_write_sweep_plots(const char *dir, const sidetrack_pr
                                              const sidetrack_sweep_data *d, char *msg, size_t msglen);
 
 typedef enum { SIDETRACK_MORRIS = 0, SIDETRACK_SOBOL = 1 } sidetrack_sa_method;
+/* "morris", "sobol" ("?" otherwise); the method of a name: OK or EINVAL. */
+const char *sidetrack_sa_method_name(sidetrack_sa_method m);
+sidetrack_status sidetrack_sa_method_parse(const char *name, sidetrack_sa_method *out);
 
 /* Options of a sensitivity analysis (preset "default"). */
 typedef struct {
@@ -998,6 +1015,8 @@ typedef enum {
   SIDETRACK_DIST_LOGNORMAL = 2,
   SIDETRACK_DIST_TRIANGULAR = 3
 } sidetrack_dist;
+/* "uniform", "normal", "lognormal", "triangular" ("?" otherwise). */
+const char *sidetrack_dist_name(sidetrack_dist d);
 
 typedef struct {
   char key[SIDETRACK_NAME_MAX];
@@ -1011,6 +1030,10 @@ typedef enum {
   SIDETRACK_SAMPLING_LHS = 1,   /* Latin hypercube: one point per stratum per dimension */
   SIDETRACK_SAMPLING_RANDOM = 2 /* independent uniforms (MT19937) */
 } sidetrack_sampling;
+/* "sobol", "lhs", "random" ("?" otherwise); the sampling of a name: OK or
+ * EINVAL. */
+const char *sidetrack_sampling_name(sidetrack_sampling s);
+sidetrack_status sidetrack_sampling_parse(const char *name, sidetrack_sampling *out);
 
 typedef struct {
   long samples; /* 32 */
@@ -1040,7 +1063,7 @@ int sidetrack_problem_metric_index(const sidetrack_problem pb, const char *name)
 /* Append a statistic metric (METRIC.STAT) to the problem's list (e.g. a
  * study output named on the command line), kept until the next load; a
  * name already listed is kept where it is. OK; EKEY for a bad name (reason in msg), EINVAL without
- * [uncertain] or beyond 64 metrics. */
+ * [uncertain] or beyond SIDETRACK_MAX_METRICS metrics. */
 sidetrack_status sidetrack_problem_add_metric(sidetrack_problem pb, const char *name, char *msg,
                                               size_t msglen);
 /* Check a metric name (base or statistic) without a problem: OK, or EKEY

@@ -15,8 +15,6 @@
 #include <string.h>
 #include <unistd.h>
 
-#define MAXK 64
-
 static void print_table(FILE *f, const sidetrack_problem pb, const char *problem, const char *const *factors,
                         const size_t *mi, const sidetrack_sa_result *r, double wall, long cached,
                         int nranks) {
@@ -108,11 +106,7 @@ static int cmd_sensitivity(int argc, char **argv) {
   const char *arg;
   for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
     if (o == OPT_METHOD) {
-      if (strcmp(arg, "morris") == 0)
-        so.method = SIDETRACK_MORRIS;
-      else if (strcmp(arg, "sobol") == 0)
-        so.method = SIDETRACK_SOBOL;
-      else {
+      if (sidetrack_sa_method_parse(arg, &so.method) != SIDETRACK_OK) {
         snprintf(msg, sizeof msg, "--method %s: expected morris or sobol", arg);
         cp.stop = cli_fail(EXIT_USAGE, msg);
       }
@@ -159,10 +153,11 @@ static int cmd_sensitivity(int argc, char **argv) {
   double *x = NULL, *xs = NULL, *y = NULL, *ysel = NULL;
   sidetrack_eval_status *status = NULL;
   int *ok = NULL;
-  size_t n = 0, k = 0, nsel = 0, sel[64];
-  const char *factors[MAXK];
-  const sidetrack_uncertain_var *unc[MAXK]; /* per factor: its distribution, NULL for a design factor */
-  double lo[MAXK], hi[MAXK];
+  size_t n = 0, k = 0, nsel = 0, sel[SIDETRACK_MAX_METRICS];
+  const char *factors[SIDETRACK_MAX_KEYS];
+  const sidetrack_uncertain_var
+      *unc[SIDETRACK_MAX_KEYS]; /* per factor: its distribution, NULL for a design factor */
+  double lo[SIDETRACK_MAX_KEYS], hi[SIDETRACK_MAX_KEYS];
   char jpath[4096] = "";
   sidetrack_sa_result r;
   memset(&r, 0, sizeof r);
@@ -187,8 +182,8 @@ static int cmd_sensitivity(int argc, char **argv) {
     goto done;
   }
   k = nd + nu;
-  if (k > MAXK) {
-    snprintf(msg, sizeof msg, "%s: %zu factors, at most %d", problem, k, MAXK);
+  if (k > SIDETRACK_MAX_KEYS) {
+    snprintf(msg, sizeof msg, "%s: %zu factors, at most %d", problem, k, SIDETRACK_MAX_KEYS);
     code = cli_fail(EXIT_USAGE, msg);
     goto done;
   }
@@ -213,7 +208,7 @@ static int cmd_sensitivity(int argc, char **argv) {
   }
   size_t nm = study_metric_count(pb, &ro);
   if (!metric_list)
-    for (size_t i = 0; i < nm && i < 64; i++) sel[nsel++] = i;
+    for (size_t i = 0; i < nm && i < SIDETRACK_MAX_METRICS; i++) sel[nsel++] = i;
   if (sidetrack_sa_options_validate(&so, k, msg, sizeof msg) != SIDETRACK_OK) {
     code = cli_fail(EXIT_USAGE, msg);
     goto done;

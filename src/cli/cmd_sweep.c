@@ -12,9 +12,6 @@
 #include <string.h>
 #include <unistd.h>
 
-#define MAXAXES 8
-#define MAXKEYS 64
-
 /* --designs: a header of numeric keys, rows of values. */
 static int read_designs(const char *path, char keys[][SIDETRACK_NAME_MAX], size_t *nkeys, double **designs,
                         size_t *npoints, char *msg, size_t msglen) {
@@ -22,7 +19,7 @@ static int read_designs(const char *path, char keys[][SIDETRACK_NAME_MAX], size_
   if (!f) return -1;
   char line[8192];
   int lineno = 0, have_header = 0, rc = 0;
-  const sidetrack_param_info *info[MAXKEYS];
+  const sidetrack_param_info *info[SIDETRACK_MAX_KEYS];
   size_t nk = 0, n = 0, cap = 0;
   double *x = NULL;
   while (rc == 0 && fgets(line, sizeof line, f)) {
@@ -40,7 +37,7 @@ static int read_designs(const char *path, char keys[][SIDETRACK_NAME_MAX], size_
       s += 3; /* UTF-8 byte order mark */
     while (*s == ' ' || *s == '\t') s++;
     if (*s == '\0' || *s == '#') continue;
-    char *field[MAXKEYS + 1];
+    char *field[SIDETRACK_MAX_KEYS + 1];
     size_t nf = 0;
     for (char *p = s;;) {
       char *comma = strchr(p, ',');
@@ -48,14 +45,14 @@ static int read_designs(const char *path, char keys[][SIDETRACK_NAME_MAX], size_
       while (*p == ' ' || *p == '\t') p++;
       char *e = p + strlen(p);
       while (e > p && (e[-1] == ' ' || e[-1] == '\t')) *--e = '\0';
-      if (nf <= MAXKEYS) field[nf] = p;
+      if (nf <= SIDETRACK_MAX_KEYS) field[nf] = p;
       nf++;
       if (!comma) break;
       p = comma + 1;
     }
     if (!have_header) {
-      if (nf > MAXKEYS) {
-        snprintf(msg, msglen, "%s:%d: more than %d columns", path, lineno, MAXKEYS);
+      if (nf > SIDETRACK_MAX_KEYS) {
+        snprintf(msg, msglen, "%s:%d: more than %d columns", path, lineno, SIDETRACK_MAX_KEYS);
         rc = -1;
         break;
       }
@@ -190,7 +187,7 @@ static const cli_option options[] = {
 static int cmd_sweep(int argc, char **argv) {
   const char *problem = NULL, *json = NULL, *csv = NULL, *plot = NULL, *journal = NULL, *designs_csv = NULL,
              *metric_list = NULL;
-  const char *grids[MAXAXES + 1];
+  const char *grids[SIDETRACK_MAX_AXES + 1];
   size_t ngrid = 0;
   long jobs = 0;
   int resume = 0, quiet = 0, code = 0;
@@ -200,8 +197,8 @@ static int cmd_sweep(int argc, char **argv) {
   const char *arg;
   for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
     if (o == OPT_GRID) {
-      if (ngrid >= MAXAXES) {
-        snprintf(msg, sizeof msg, "--grid: at most %d axes", MAXAXES);
+      if (ngrid >= SIDETRACK_MAX_AXES) {
+        snprintf(msg, sizeof msg, "--grid: at most %d axes", SIDETRACK_MAX_AXES);
         cp.stop = cli_fail(EXIT_USAGE, msg);
       } else
         grids[ngrid++] = arg;
@@ -227,10 +224,10 @@ static int cmd_sweep(int argc, char **argv) {
   double *x = NULL, *y = NULL;
   sidetrack_eval_status *status = NULL;
   const char **reasons = NULL;
-  sidetrack_sweep_axis axes[MAXAXES];
+  sidetrack_sweep_axis axes[SIDETRACK_MAX_AXES];
   size_t naxes = 0, nkeys = 0, n = 0;
-  char keys[MAXKEYS][SIDETRACK_NAME_MAX];
-  const char *kp[MAXKEYS];
+  char keys[SIDETRACK_MAX_KEYS][SIDETRACK_NAME_MAX];
+  const char *kp[SIDETRACK_MAX_KEYS];
   char jpath[4096] = "";
 
   if (!pb) {
@@ -279,7 +276,7 @@ static int cmd_sweep(int argc, char **argv) {
     }
     if (ngrid == 0) {
       naxes = sidetrack_problem_nsweep(pb);
-      for (size_t a = 0; a < naxes && a < MAXAXES; a++) axes[a] = *sidetrack_problem_sweep(pb, a);
+      for (size_t a = 0; a < naxes && a < SIDETRACK_MAX_AXES; a++) axes[a] = *sidetrack_problem_sweep(pb, a);
     }
     if (naxes == 0) {
       snprintf(msg, sizeof msg, "%s: no [sweep] section, --grid or --designs: nothing to sweep", problem);
@@ -302,7 +299,7 @@ static int cmd_sweep(int argc, char **argv) {
 
   /* --metrics may name statistics the problem does not list yet: parsed
    * (and added) before the row width is known */
-  size_t plot_idx[64], nplot = 0;
+  size_t plot_idx[SIDETRACK_MAX_METRICS], nplot = 0;
   const char *plot_list = metric_list ? metric_list : sidetrack_problem_sweep_metrics(pb);
   if (plot_list[0] && study_parse_metrics(pb, metric_list ? "--metrics" : "[sweep] metrics =", plot_list, 1,
                                           plot_idx, &nplot, msg, sizeof msg) != 0) {

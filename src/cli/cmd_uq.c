@@ -15,27 +15,14 @@
 #include <time.h>
 #include <unistd.h>
 
-static int st_cli_sampling(const char *name, sidetrack_sampling *out) {
-  if (strcmp(name, "sobol") == 0)
-    *out = SIDETRACK_SAMPLING_SOBOL;
-  else if (strcmp(name, "lhs") == 0)
-    *out = SIDETRACK_SAMPLING_LHS;
-  else if (strcmp(name, "random") == 0)
-    *out = SIDETRACK_SAMPLING_RANDOM;
-  else
-    return -1;
-  return 0;
-}
-
 static const char *const stat_cols[] = {"mean", "std", "min", "p05", "p50", "p95", "max"};
 #define NCOLS (sizeof stat_cols / sizeof stat_cols[0])
 
 static void print_summary(FILE *f, const sidetrack_problem pb, const sidetrack_uq uq,
                           const sidetrack_uq_result *r, const char *journal) {
-  static const char *const sname[] = {"sobol", "lhs", "random"};
   const sidetrack_uq_options *o = sidetrack_uq_options_of(uq);
   fprintf(f, "\nsidetrack uq %s: %zu %s samples (seed %lu) of", sidetrack_problem_path(pb), r->nsamples,
-          sname[o->sampling], o->seed);
+          sidetrack_sampling_name(o->sampling), o->seed);
   for (size_t k = 0; k < r->nuncertain; k++)
     fprintf(f, " %s", sidetrack_uq_key(uq, sidetrack_uq_nkeys(uq) - r->nuncertain + k));
   fprintf(f, "\n  %-20s %12s", "metric", "nominal");
@@ -146,7 +133,7 @@ static int cmd_uq(int argc, char **argv) {
   if (have_seed) uo.seed = (unsigned long)seed;
   if (sampling) {
     char why[256];
-    if (st_cli_sampling(sampling, &uo.sampling) != 0) {
+    if (sidetrack_sampling_parse(sampling, &uo.sampling) != SIDETRACK_OK) {
       snprintf(why, sizeof why, "--sampling %s: not sobol, lhs or random", sampling);
       code = cli_fail(EXIT_USAGE, why);
       goto done;

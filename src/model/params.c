@@ -214,16 +214,26 @@ static const char *trim(const char *s, char *buf, size_t n) {
   return buf;
 }
 
+/* The one table of method names. */
+static const struct {
+  const char *name;
+  sidetrack_method method;
+} methods[] = {{"erk", SIDETRACK_ERK}, {"cvode", SIDETRACK_CVODE}, {"erk8", SIDETRACK_ERK8}};
+#define NMETHODS (sizeof methods / sizeof methods[0])
+
 const char *sidetrack_method_name(sidetrack_method m) {
-  switch (m) {
-    case SIDETRACK_ERK:
-      return "erk";
-    case SIDETRACK_CVODE:
-      return "cvode";
-    case SIDETRACK_ERK8:
-      return "erk8";
-  }
+  for (size_t i = 0; i < NMETHODS; i++)
+    if (methods[i].method == m) return methods[i].name;
   return "?";
+}
+
+sidetrack_status sidetrack_method_parse(const char *name, sidetrack_method *out) {
+  for (size_t i = 0; name && out && i < NMETHODS; i++)
+    if (strcmp(name, methods[i].name) == 0) {
+      *out = methods[i].method;
+      return SIDETRACK_OK;
+    }
+  return SIDETRACK_EINVAL;
 }
 
 sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, const char *text, char *msg,
@@ -238,13 +248,7 @@ sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, cons
   trim(text, word, sizeof word);
   switch (k->kind) {
     case K_METHOD:
-      if (strcmp(word, "erk") == 0)
-        p->method = SIDETRACK_ERK;
-      else if (strcmp(word, "cvode") == 0)
-        p->method = SIDETRACK_CVODE;
-      else if (strcmp(word, "erk8") == 0)
-        p->method = SIDETRACK_ERK8;
-      else {
+      if (sidetrack_method_parse(word, &p->method) != SIDETRACK_OK) {
         st_msg(msg, msglen, "'%s' is not one of erk, cvode, erk8", word);
         return SIDETRACK_ESYNTAX;
       }

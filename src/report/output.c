@@ -105,7 +105,7 @@ static void build_metric_values(jb *b, json_t *parent, const char *key, const do
 }
 
 static void build_metrics(jb *b, json_t *root, const sidetrack_result *r) {
-  double v[64];
+  double v[SIDETRACK_MAX_METRICS];
   sidetrack_metrics_vector(r, v);
   build_metric_values(b, root, "metrics", v);
 }
@@ -284,10 +284,9 @@ sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_prob
   jb_int(&b, root, "", "seed", (json_int_t)st_opt_seed(opt));
   if (sidetrack_problem_nuncertain(pb) > 0) { /* a robust optimisation: its sample set */
     const sidetrack_uq_options *uo = sidetrack_problem_uq_options(pb);
-    static const char *const sname[] = {"sobol", "lhs", "random"};
     json_t *u = jb_obj(&b, root, "uncertain", "");
     jb_int(&b, u, "uncertain.", "samples", (json_int_t)uo->samples);
-    jb_str(&b, u, "uncertain.", "sampling", sname[uo->sampling]);
+    jb_str(&b, u, "uncertain.", "sampling", sidetrack_sampling_name(uo->sampling));
     jb_int(&b, u, "uncertain.", "seed", (json_int_t)uo->seed);
   }
   json_t *start = jb_obj(&b, root, "start", "");

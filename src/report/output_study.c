@@ -78,7 +78,6 @@ static int sweep_ok(const sidetrack_sweep_data *d) {
 /* "uncertain": the sample set behind a study's statistic outputs (every
  * point is the nominal model and these samples). */
 static void uncertain_block(jw *w, json_t *root, const sidetrack_problem pb) {
-  static const char *const sname[] = {"sobol", "lhs", "random"};
   const sidetrack_uq_options *uo = sidetrack_problem_uq_options(pb);
   json_t *u = json_object(), *keys = json_array();
   jw_set(w, root, "uncertain", u);
@@ -86,7 +85,7 @@ static void uncertain_block(jw *w, json_t *root, const sidetrack_problem pb) {
   for (size_t k = 0; k < sidetrack_problem_nuncertain(pb); k++)
     jw_append(w, keys, json_string(sidetrack_problem_uncertain(pb, k)->key));
   jw_set(w, u, "samples", json_integer((json_int_t)uo->samples));
-  jw_set(w, u, "sampling", json_string(sname[uo->sampling]));
+  jw_set(w, u, "sampling", json_string(sidetrack_sampling_name(uo->sampling)));
   jw_set(w, u, "seed", json_integer((json_int_t)uo->seed));
 }
 
@@ -220,7 +219,7 @@ sidetrack_status sidetrack_write_sa_json(const char *path, const sidetrack_probl
     return SIDETRACK_ENOMEM;
   }
   jw_set(&w, root, "problem", json_string(sidetrack_problem_path(pb) ? sidetrack_problem_path(pb) : ""));
-  jw_set(&w, root, "method", json_string(sobol ? "sobol" : "morris"));
+  jw_set(&w, root, "method", json_string(sidetrack_sa_method_name(r->method)));
   jw_set(&w, root, "evaluations", json_integer((json_int_t)r->evaluations));
   jw_set(&w, root, "failed_evaluations", json_integer((json_int_t)r->failed_evaluations));
   json_t *fac = json_array();
@@ -228,7 +227,6 @@ sidetrack_status sidetrack_write_sa_json(const char *path, const sidetrack_probl
   for (size_t i = 0; i < k; i++) jw_append(&w, fac, json_string(factors[i]));
   /* what a factor's range is: its [design] bounds, or the span of its
    * [uncertain] distribution the sample covers (sidetrack_uncertain_factor) */
-  static const char *const dname[] = {"uniform", "normal", "lognormal", "triangular"};
   json_t *scales = json_array();
   jw_set(&w, root, "factor_ranges", scales);
   for (size_t i = 0; i < k; i++) {
@@ -244,7 +242,7 @@ sidetrack_status sidetrack_write_sa_json(const char *path, const sidetrack_probl
       if (strcmp(sidetrack_problem_design(pb, j)->key, factors[i]) == 0)
         lo = sidetrack_problem_design(pb, j)->lower, hi = sidetrack_problem_design(pb, j)->upper;
     if (u) lo = sidetrack_uncertain_factor(u, 0.0), hi = sidetrack_uncertain_factor(u, 1.0);
-    jw_set(&w, o, "from", json_string(u ? dname[u->dist] : "design"));
+    jw_set(&w, o, "from", json_string(u ? sidetrack_dist_name(u->dist) : "design"));
     jw_set(&w, o, "lower", real_or_null(lo));
     jw_set(&w, o, "upper", real_or_null(hi));
   }

@@ -34,7 +34,6 @@ sidetrack_status sidetrack_write_uq_json(const char *path, const sidetrack_probl
     st_msg(msg, msglen, "write_uq_json: missing argument");
     return SIDETRACK_EINVAL;
   }
-  static const char *const sname[] = {"sobol", "lhs", "random"};
   const sidetrack_uq_options *o = sidetrack_uq_options_of(uq);
   size_t nm = res->nmetrics, nd = sidetrack_uq_nkeys(uq) - res->nuncertain;
   json_t *root = json_object(), *design = json_object(), *nominal = json_object(), *stats = json_object(),
@@ -43,7 +42,7 @@ sidetrack_status sidetrack_write_uq_json(const char *path, const sidetrack_probl
   if (!bad) {
     bad |= json_object_set_new(root, "problem", json_string(sidetrack_problem_path(pb))) != 0;
     bad |= json_object_set_new(root, "samples", json_integer((json_int_t)res->nsamples)) != 0;
-    bad |= json_object_set_new(root, "sampling", json_string(sname[o->sampling])) != 0;
+    bad |= json_object_set_new(root, "sampling", json_string(sidetrack_sampling_name(o->sampling))) != 0;
     bad |= json_object_set_new(root, "seed", json_integer((json_int_t)o->seed)) != 0;
     json_t *unc = json_array();
     for (size_t k = 0; unc && k < res->nuncertain; k++)

@@ -41,7 +41,6 @@
 #include <string.h>
 
 #define NSHADES 12
-#define MAXCON 16
 
 /* cmap0 (cm_r/g/b below): 0 background, 1 axes/text, 2 curve, 3 failed, 4 S1, 5 ST, 6 hatch, 7 grid */
 enum { C_BG = 0, C_FG = 1, C_CURVE = 2, C_FAIL = 3, C_S1 = 4, C_ST = 5, C_HATCH = 6, C_GRID = 7 };
@@ -173,7 +172,7 @@ typedef struct {
   size_t metric;
   /* the map: axes ax0 (x) and ax1 (y), others fixed at fix[] */
   size_t ax0, ax1;
-  int fix[8];
+  int fix[SIDETRACK_MAX_AXES];
   char title[640], xlabel[128], ylabel[128], note[512], zlabel[128];
 } map_t;
 
@@ -236,7 +235,7 @@ static void draw_map(const void *ud) {
   if (!xg || !yg || !okp || !z || !g || !gall) goto out;
   for (int i = 0; i < nx; i++) xg[i] = world(X, sidetrack_sweep_axis_value(X, i), sx);
   for (int j = 0; j < ny; j++) yg[j] = world(Y, sidetrack_sweep_axis_value(Y, j), sy);
-  int idx[8];
+  int idx[SIDETRACK_MAX_AXES];
   memcpy(idx, m->fix, sizeof idx);
   double zmin = INFINITY, zmax = -INFINITY;
   for (int i = 0; i < nx; i++)
@@ -275,7 +274,7 @@ static void draw_map(const void *ud) {
   int drawn = 0;
   for (int i = 0; i < nx; i++)
     for (int j = 0; j < ny; j++) gall[i][j] = INFINITY;
-  for (size_t c = 0; c < nc && c < MAXCON; c++) {
+  for (size_t c = 0; c < nc && c < SIDETRACK_MAX_CONSTRAINTS; c++) {
     const sidetrack_constraint *con = sidetrack_problem_constraint(m->pb, c);
     int mi = sidetrack_study_metric_index(m->pb, con->metric);
     if (mi < 0) continue;
@@ -435,7 +434,7 @@ static void constraint_note(const sidetrack_problem pb, char *buf, size_t n, int
   size_t used = 0;
   buf[0] = '\0';
   size_t nc = sidetrack_problem_nconstraints(pb);
-  for (size_t c = 0; c < nc && c < MAXCON; c++) {
+  for (size_t c = 0; c < nc && c < SIDETRACK_MAX_CONSTRAINTS; c++) {
     const sidetrack_constraint *con = sidetrack_problem_constraint(pb, c);
     if (sidetrack_study_metric_index(pb, con->metric) < 0) continue;
     int w = lines ? snprintf(buf + used, n - used, "%s%s %s %g (%s)", used ? ", " : "", con->metric,
@@ -460,7 +459,7 @@ sidetrack_status sidetrack_write_sweep_plots(const char *dir, const sidetrack_pr
     st_msg(msg, msglen, "write_sweep_plots: missing argument");
     return SIDETRACK_EINVAL;
   }
-  if (d->naxes == 0 || !d->axes || d->naxes > 8) {
+  if (d->naxes == 0 || !d->axes || d->naxes > SIDETRACK_MAX_AXES) {
     st_msg(msg, msglen, "%s: sweep plots need a grid of 1 to 8 axes (not a list of designs)", dir);
     return SIDETRACK_EINVAL;
   }
@@ -668,7 +667,7 @@ sidetrack_status sidetrack_write_sa_plots(const char *dir, const sidetrack_probl
     f.r = r, f.factors = factors, f.m = m;
     char ml[128], name[128];
     metric_label(mname, ml, sizeof ml);
-    snprintf(name, sizeof name, "%s_%s", sobol ? "sobol" : "morris", mname);
+    snprintf(name, sizeof name, "%s_%s", sidetrack_sa_method_name(r->method), mname);
     if (sobol) {
       snprintf(f.title, sizeof f.title, "Sobol' indices of %s (%s)", ml, problem_name(pb));
       snprintf(f.ylabel, sizeof f.ylabel, "index [1]");

@@ -33,6 +33,12 @@ static const struct {
 };
 #define NDISTS (sizeof dists / sizeof dists[0])
 
+const char *sidetrack_dist_name(sidetrack_dist d) {
+  for (size_t i = 0; i < NDISTS; i++)
+    if (dists[i].dist == d) return dists[i].name;
+  return "?";
+}
+
 sidetrack_status st_parse_uncertain(const char *key, const char *value, sidetrack_uncertain_var *u, char *why,
                                     size_t whylen) {
   memset(u, 0, sizeof *u);

@@ -115,6 +115,30 @@ sidetrack_status sidetrack_optimiser_options_validate(const sidetrack_optimiser_
 
 #define UQ_MAX_SAMPLES 100000L
 
+/* The one table of sampling names. */
+static const struct {
+  const char *name;
+  sidetrack_sampling sampling;
+} samplings[] = {{"sobol", SIDETRACK_SAMPLING_SOBOL},
+                 {"lhs", SIDETRACK_SAMPLING_LHS},
+                 {"random", SIDETRACK_SAMPLING_RANDOM}};
+#define NSAMPLINGS (sizeof samplings / sizeof samplings[0])
+
+const char *sidetrack_sampling_name(sidetrack_sampling s) {
+  for (size_t i = 0; i < NSAMPLINGS; i++)
+    if (samplings[i].sampling == s) return samplings[i].name;
+  return "?";
+}
+
+sidetrack_status sidetrack_sampling_parse(const char *name, sidetrack_sampling *out) {
+  for (size_t i = 0; name && out && i < NSAMPLINGS; i++)
+    if (strcmp(name, samplings[i].name) == 0) {
+      *out = samplings[i].sampling;
+      return SIDETRACK_OK;
+    }
+  return SIDETRACK_EINVAL;
+}
+
 sidetrack_status sidetrack_uq_options_preset(sidetrack_uq_options *o, const char *name) {
   if (!o || !name || strcmp(name, "default") != 0) return SIDETRACK_EINVAL;
   o->samples = 32;
@@ -167,13 +191,7 @@ sidetrack_status st_uq_set_option(sidetrack_uq_options *o, const char *name, con
     }
     o->samples = (long)n;
   } else if (strcmp(name, "sampling") == 0) {
-    if (strcmp(v, "sobol") == 0)
-      o->sampling = SIDETRACK_SAMPLING_SOBOL;
-    else if (strcmp(v, "lhs") == 0)
-      o->sampling = SIDETRACK_SAMPLING_LHS;
-    else if (strcmp(v, "random") == 0)
-      o->sampling = SIDETRACK_SAMPLING_RANDOM;
-    else {
+    if (sidetrack_sampling_parse(v, &o->sampling) != SIDETRACK_OK) {
       st_msg(why, whylen, "'%s' is not sobol, lhs or random", v);
       return SIDETRACK_EINVAL;
     }

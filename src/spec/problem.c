@@ -82,11 +82,7 @@
 #define MAX_FILE_BYTES (1L << 20) /* a problem file is text of a few kB */
 #define MAX_SECTIONS 32
 #define MAX_NAME 63 /* longest key or section name accepted */
-#define MAX_DESIGN 32
-#define MAX_OBJECTIVES 2
-#define MAX_CONSTRAINTS 16
 #define TEXT_MAX 48 /* a bound as typed, kept for messages */
-#define MAX_SWEEP 8
 
 /* ------------------------------------------------------------- the handle */
 
@@ -104,17 +100,17 @@ typedef struct {
 
 struct sidetrack_problem_s {
   sidetrack_params p;
-  sidetrack_design_var design[MAX_DESIGN];
-  design_meta dmeta[MAX_DESIGN];
+  sidetrack_design_var design[SIDETRACK_MAX_DESIGN];
+  design_meta dmeta[SIDETRACK_MAX_DESIGN];
   size_t ndesign;
-  sidetrack_objective obj[MAX_OBJECTIVES];
-  origin_t obj_at[MAX_OBJECTIVES];
+  sidetrack_objective obj[SIDETRACK_MAX_OBJECTIVES];
+  origin_t obj_at[SIDETRACK_MAX_OBJECTIVES];
   size_t nobj;
-  sidetrack_constraint con[MAX_CONSTRAINTS];
-  origin_t con_at[MAX_CONSTRAINTS];
+  sidetrack_constraint con[SIDETRACK_MAX_CONSTRAINTS];
+  origin_t con_at[SIDETRACK_MAX_CONSTRAINTS];
   size_t ncon;
   sidetrack_optimiser_options opt;
-  sidetrack_sweep_axis sweep[MAX_SWEEP]; /* [sweep] axes */
+  sidetrack_sweep_axis sweep[SIDETRACK_MAX_AXES]; /* [sweep] axes */
   size_t nsweep;
   char sweep_metrics[512]; /* [sweep] metrics = A, B: the maps to draw ("" all) */
   origin_t sweep_metrics_at;
@@ -135,20 +131,20 @@ struct sidetrack_problem_s {
   /* [uncertain] (uq.c parses the lines), the problem's metric list (base
    * metrics, then the statistic metrics objectives and constraints name),
    * [calibrate] and [parameters] (calibrate.c) */
-  sidetrack_uncertain_var unc[ST_MAX_UNCERTAIN];
+  sidetrack_uncertain_var unc[SIDETRACK_MAX_UNCERTAIN];
   size_t nunc;
   const char *unc_file; /* file of the [uncertain] lines */
   sidetrack_uq_options uqo;
-  char pmetric[ST_MAX_PMETRICS][SIDETRACK_NAME_MAX];
+  char pmetric[SIDETRACK_MAX_METRICS][SIDETRACK_NAME_MAX];
   size_t npmetric;
-  char xmetric[ST_MAX_PMETRICS]
+  char xmetric[SIDETRACK_MAX_METRICS]
               [SIDETRACK_NAME_MAX]; /* sidetrack_problem_add_metric's, kept over validations */
   size_t nxmetric;
   char *cal_data; /* resolved against the file that names it */
   const char *cal_file;
   int cal_line;
-  sidetrack_design_var cal[MAX_DESIGN];
-  const char *cal_at[MAX_DESIGN];
+  sidetrack_design_var cal[SIDETRACK_MAX_DESIGN];
+  const char *cal_at[SIDETRACK_MAX_DESIGN];
   size_t ncal;
   char errmsg[ERRLEN];
 };
@@ -954,7 +950,7 @@ static sidetrack_status parse_design(const char *name, const char *value, design
 
 /* [design] and [parameters] lines, KEY = LOWER, UPPER [, START]: the line
  * parses, its key is not given twice in the section, and the section holds
- * at most MAX_DESIGN of them ("what" names a line in messages). */
+ * at most SIDETRACK_MAX_DESIGN of them ("what" names a line in messages). */
 static sidetrack_status range_line_check(const frame *f, const char *section, const char *what,
                                          const char *name, const char *value, char *why, size_t whylen) {
   design_item d;
@@ -970,8 +966,8 @@ static sidetrack_status range_line_check(const frame *f, const char *section, co
       return SIDETRACK_ESYNTAX;
     }
   }
-  if (count >= MAX_DESIGN) {
-    st_msg(why, whylen, "more than %d %ss", MAX_DESIGN, what);
+  if (count >= SIDETRACK_MAX_DESIGN) {
+    st_msg(why, whylen, "more than %d %ss", SIDETRACK_MAX_DESIGN, what);
     return SIDETRACK_EINVAL;
   }
   return SIDETRACK_OK;
@@ -988,8 +984,8 @@ static sidetrack_status design_apply(sidetrack_problem pb, const char *file, int
   design_item d;
   sidetrack_status st = parse_design(name, value, &d, why, whylen);
   if (st != SIDETRACK_OK) return st;
-  if (pb->ndesign >= MAX_DESIGN) {
-    st_msg(why, whylen, "more than %d design variables", MAX_DESIGN);
+  if (pb->ndesign >= SIDETRACK_MAX_DESIGN) {
+    st_msg(why, whylen, "more than %d design variables", SIDETRACK_MAX_DESIGN);
     return SIDETRACK_EINVAL;
   }
   d.v.line = line;
@@ -1060,8 +1056,8 @@ static sidetrack_status sweep_check(const frame *f, const char *name, const char
       return SIDETRACK_ESYNTAX;
     }
   }
-  if (count >= MAX_SWEEP) {
-    st_msg(why, whylen, "more than %d sweep axes", MAX_SWEEP);
+  if (count >= SIDETRACK_MAX_AXES) {
+    st_msg(why, whylen, "more than %d sweep axes", SIDETRACK_MAX_AXES);
     return SIDETRACK_EINVAL;
   }
   return SIDETRACK_OK;
@@ -1080,8 +1076,8 @@ static sidetrack_status sweep_apply(sidetrack_problem pb, const char *file, int 
   sidetrack_sweep_axis ax;
   sidetrack_status st = sidetrack_sweep_axis_parse(name, value, ',', &ax, why, whylen);
   if (st != SIDETRACK_OK) return st;
-  if (pb->nsweep >= MAX_SWEEP) {
-    st_msg(why, whylen, "more than %d sweep axes", MAX_SWEEP);
+  if (pb->nsweep >= SIDETRACK_MAX_AXES) {
+    st_msg(why, whylen, "more than %d sweep axes", SIDETRACK_MAX_AXES);
     return SIDETRACK_EINVAL;
   }
   ax.line = line;
@@ -1128,7 +1124,7 @@ static sidetrack_status objective_check(const frame *f, const char *name, const 
   sidetrack_objective o;
   sidetrack_status st = parse_objective(name, value, &o, why, whylen);
   if (st != SIDETRACK_OK) return st;
-  int lines[MAX_OBJECTIVES];
+  int lines[SIDETRACK_MAX_OBJECTIVES];
   size_t count = 0;
   for (size_t i = 0; i < f->n; i++) {
     const entry *e = &f->entries[i];
@@ -1137,13 +1133,13 @@ static sidetrack_status objective_check(const frame *f, const char *name, const 
       st_msg(why, whylen, "duplicate objective, first given on line %d", e->line);
       return SIDETRACK_ESYNTAX;
     }
-    if (count < MAX_OBJECTIVES) lines[count] = e->line;
+    if (count < SIDETRACK_MAX_OBJECTIVES) lines[count] = e->line;
     count++;
   }
-  if (count >= MAX_OBJECTIVES) {
+  if (count >= SIDETRACK_MAX_OBJECTIVES) {
     st_msg(why, whylen,
            "a third objective: at most %d (one, or two for a Pareto front), given on lines %d and %d",
-           MAX_OBJECTIVES, lines[0], lines[1]);
+           SIDETRACK_MAX_OBJECTIVES, lines[0], lines[1]);
     return SIDETRACK_EINVAL;
   }
   return SIDETRACK_OK;
@@ -1154,8 +1150,8 @@ static sidetrack_status objective_apply(sidetrack_problem pb, const char *file, 
   sidetrack_objective o;
   sidetrack_status st = parse_objective(name, value, &o, why, whylen);
   if (st != SIDETRACK_OK) return st;
-  if (pb->nobj >= MAX_OBJECTIVES) {
-    st_msg(why, whylen, "at most %d objectives", MAX_OBJECTIVES);
+  if (pb->nobj >= SIDETRACK_MAX_OBJECTIVES) {
+    st_msg(why, whylen, "at most %d objectives", SIDETRACK_MAX_OBJECTIVES);
     return SIDETRACK_EINVAL;
   }
   pb->obj_at[pb->nobj] = (origin_t){file, line};
@@ -1248,8 +1244,8 @@ static sidetrack_status constraint_check(const frame *f, const char *name, const
       return SIDETRACK_EINVAL;
     }
   }
-  if (count >= MAX_CONSTRAINTS) {
-    st_msg(why, whylen, "more than %d constraints", MAX_CONSTRAINTS);
+  if (count >= SIDETRACK_MAX_CONSTRAINTS) {
+    st_msg(why, whylen, "more than %d constraints", SIDETRACK_MAX_CONSTRAINTS);
     return SIDETRACK_EINVAL;
   }
   return SIDETRACK_OK;
@@ -1260,8 +1256,8 @@ static sidetrack_status constraint_apply(sidetrack_problem pb, const char *file,
   sidetrack_constraint c;
   sidetrack_status st = parse_constraint(name, value, &c, why, whylen);
   if (st != SIDETRACK_OK) return st;
-  if (pb->ncon >= MAX_CONSTRAINTS) {
-    st_msg(why, whylen, "more than %d constraints", MAX_CONSTRAINTS);
+  if (pb->ncon >= SIDETRACK_MAX_CONSTRAINTS) {
+    st_msg(why, whylen, "more than %d constraints", SIDETRACK_MAX_CONSTRAINTS);
     return SIDETRACK_EINVAL;
   }
   pb->con_at[pb->ncon] = (origin_t){file, line};
@@ -1722,8 +1718,8 @@ void st_digest_params(const sidetrack_params *p, size_t nkeys, const char *const
 }
 
 static void compute_digest(sidetrack_problem pb) {
-  const char *keys[MAX_DESIGN] = {NULL};
-  size_t n = pb->ndesign < MAX_DESIGN ? pb->ndesign : MAX_DESIGN;
+  const char *keys[SIDETRACK_MAX_DESIGN] = {NULL};
+  size_t n = pb->ndesign < SIDETRACK_MAX_DESIGN ? pb->ndesign : SIDETRACK_MAX_DESIGN;
   for (size_t i = 0; i < n; i++) keys[i] = pb->design[i].key;
   st_digest_params(&pb->p, n, keys, pb->digest);
 }
@@ -1914,8 +1910,8 @@ static sidetrack_status uncertain_check(const frame *f, const char *name, const 
     }
     count += !is_uq_option(e->name);
   }
-  if (!is_uq_option(name) && count >= ST_MAX_UNCERTAIN) {
-    st_msg(why, whylen, "more than %d uncertain keys", ST_MAX_UNCERTAIN);
+  if (!is_uq_option(name) && count >= SIDETRACK_MAX_UNCERTAIN) {
+    st_msg(why, whylen, "more than %d uncertain keys", SIDETRACK_MAX_UNCERTAIN);
     return SIDETRACK_EINVAL;
   }
   return SIDETRACK_OK;
@@ -1927,8 +1923,8 @@ static sidetrack_status uncertain_apply(sidetrack_problem pb, const char *file, 
   sidetrack_uncertain_var u;
   sidetrack_status st = st_parse_uncertain(name, value, &u, why, whylen);
   if (st != SIDETRACK_OK) return st;
-  if (pb->nunc >= ST_MAX_UNCERTAIN) {
-    st_msg(why, whylen, "more than %d uncertain keys", ST_MAX_UNCERTAIN);
+  if (pb->nunc >= SIDETRACK_MAX_UNCERTAIN) {
+    st_msg(why, whylen, "more than %d uncertain keys", SIDETRACK_MAX_UNCERTAIN);
     return SIDETRACK_EINVAL;
   }
   u.line = line;
@@ -1979,8 +1975,8 @@ static sidetrack_status parameters_apply(sidetrack_problem pb, const char *file,
   design_item d;
   sidetrack_status st = parse_design(name, value, &d, why, whylen);
   if (st != SIDETRACK_OK) return st;
-  if (pb->ncal >= MAX_DESIGN) {
-    st_msg(why, whylen, "more than %d parameters", MAX_DESIGN);
+  if (pb->ncal >= SIDETRACK_MAX_DESIGN) {
+    st_msg(why, whylen, "more than %d parameters", SIDETRACK_MAX_DESIGN);
     return SIDETRACK_EINVAL;
   }
   d.v.line = line;
@@ -1994,7 +1990,8 @@ static void parameters_clear(sidetrack_problem pb) { pb->ncal = 0; }
 static void add_pmetric(sidetrack_problem pb, const char *name) {
   for (size_t i = 0; i < pb->npmetric; i++)
     if (strcmp(pb->pmetric[i], name) == 0) return;
-  if (pb->npmetric < ST_MAX_PMETRICS) snprintf(pb->pmetric[pb->npmetric++], SIDETRACK_NAME_MAX, "%s", name);
+  if (pb->npmetric < SIDETRACK_MAX_METRICS)
+    snprintf(pb->pmetric[pb->npmetric++], SIDETRACK_NAME_MAX, "%s", name);
 }
 
 /* The base metrics, then every statistic metric named by an objective or
@@ -2027,8 +2024,8 @@ sidetrack_status sidetrack_problem_add_metric(sidetrack_problem pb, const char *
     st_msg(msg, msglen, "%s: a statistic over samples needs an [uncertain] section", name);
     return SIDETRACK_EINVAL;
   }
-  if (pb->npmetric >= ST_MAX_PMETRICS || pb->nxmetric >= ST_MAX_PMETRICS) {
-    st_msg(msg, msglen, "%s: more than %d metrics", name, ST_MAX_PMETRICS);
+  if (pb->npmetric >= SIDETRACK_MAX_METRICS || pb->nxmetric >= SIDETRACK_MAX_METRICS) {
+    st_msg(msg, msglen, "%s: more than %d metrics", name, SIDETRACK_MAX_METRICS);
     return SIDETRACK_EINVAL;
   }
   snprintf(pb->xmetric[pb->nxmetric++], SIDETRACK_NAME_MAX, "%s", name);

@@ -8,10 +8,6 @@
 
 #include "base/base.h"
 
-/* [uncertain] keys of a problem; entries of its metric list. */
-#define ST_MAX_UNCERTAIN 16
-#define ST_MAX_PMETRICS 64
-
 /* The journal digest of parameters p with nkeys keys varied (problem.c):
  * FNV-1a 64 over "KEY=VALUE\n" of every other key of the table, then
  * "design:KEY\n" per varied key; sidetrack_problem_digest() is this with

@@ -74,13 +74,12 @@
 #include <string.h>
 #include <unistd.h>
 
-#define BATCH_MAXK 64
 #define BATCH_REASON 256
 
 struct sidetrack_batch_s {
   sidetrack_params base;
   size_t nk;
-  char keys[BATCH_MAXK][SIDETRACK_NAME_MAX];
+  char keys[SIDETRACK_MAX_KEYS][SIDETRACK_NAME_MAX];
   char digest[17];
   int jobs;
   int stage_threads; /* per simulator, for the current run */
@@ -111,14 +110,14 @@ struct sidetrack_batch_s {
   /* statistics mode: nk = nouter + nu inner keys */
   size_t nouter, nu, ns;
   double *samples; /* ns x nu, SI */
-  double nominal[BATCH_MAXK];
+  double nominal[SIDETRACK_MAX_KEYS];
   st_stat_list stats;
   char *oreasons; /* the caller's rows' reasons, n x BATCH_REASON */
   size_t noreasons;
 };
 
 sidetrack_batch sidetrack_batch_create(const sidetrack_problem pb, size_t nkeys, const char *const *keys) {
-  if (!pb || nkeys > BATCH_MAXK || (nkeys > 0 && !keys)) return NULL;
+  if (!pb || nkeys > SIDETRACK_MAX_KEYS || (nkeys > 0 && !keys)) return NULL;
   sidetrack_batch b = calloc(1, sizeof *b);
   if (!b) return NULL;
   b->base = *sidetrack_problem_params(pb);
@@ -135,7 +134,7 @@ sidetrack_batch sidetrack_batch_create(const sidetrack_problem pb, size_t nkeys,
     }
     snprintf(b->keys[i], sizeof b->keys[i], "%s", keys[i]);
   }
-  const char *kp[BATCH_MAXK];
+  const char *kp[SIDETRACK_MAX_KEYS];
   for (size_t i = 0; i < nkeys; i++) kp[i] = b->keys[i];
   st_digest_params(&b->base, nkeys, kp, b->digest);
   b->nranks = 1;
@@ -146,8 +145,8 @@ sidetrack_batch sidetrack_batch_create(const sidetrack_problem pb, size_t nkeys,
 sidetrack_batch sidetrack_batch_create_uncertain(const sidetrack_problem pb, size_t nkeys,
                                                  const char *const *keys) {
   size_t nu = sidetrack_problem_nuncertain(pb);
-  if (!pb || nu == 0 || nkeys + nu > BATCH_MAXK || (nkeys > 0 && !keys)) return NULL;
-  const char *all[BATCH_MAXK];
+  if (!pb || nu == 0 || nkeys + nu > SIDETRACK_MAX_KEYS || (nkeys > 0 && !keys)) return NULL;
+  const char *all[SIDETRACK_MAX_KEYS];
   for (size_t i = 0; i < nkeys; i++) all[i] = keys[i];
   for (size_t k = 0; k < nu; k++) all[nkeys + k] = sidetrack_problem_uncertain(pb, k)->key;
   /* a key that is both a row key and uncertain is a repeated key: refused */
@@ -384,7 +383,7 @@ static sidetrack_status run_rows(sidetrack_batch b, size_t n, const double *desi
   b->err[0] = b->fail_msg[0] = '\0';
   double t0 = st_now();
   if (b->journal_path[0] && !b->journal) {
-    const char *kp[BATCH_MAXK];
+    const char *kp[SIDETRACK_MAX_KEYS];
     for (size_t k = 0; k < b->nk; k++) kp[k] = b->keys[k];
     sidetrack_status js = sidetrack_journal_open(&b->journal, b->journal_path, b->digest, b->nk, kp, 0,
                                                  b->resume, b->err, sizeof b->err);

@@ -66,9 +66,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define CAL_MAXK 64
 #define CAL_MAXCOL 96
-#define CAL_MAXP 32
 #define CAL_MAXROWS 10000
 #define CAL_LINE 8192
 
@@ -84,8 +82,8 @@ typedef struct {
 struct sidetrack_cal_s {
   sidetrack_params base;
   size_t ncond, np, nk; /* condition keys, parameters, batch keys = ncond + np */
-  char keys[CAL_MAXK][SIDETRACK_NAME_MAX];
-  sidetrack_design_var par[CAL_MAXP];
+  char keys[SIDETRACK_MAX_KEYS][SIDETRACK_NAME_MAX];
+  sidetrack_design_var par[SIDETRACK_MAX_DESIGN];
   size_t nrows;
   int *row_line; /* CSV line of each row */
   double *cond;  /* nrows x ncond, SI */
@@ -105,8 +103,8 @@ struct sidetrack_cal_s {
   long evals, cached, failed;
   int batch_failed, stopped;
   char fail_reason[512];
-  sidetrack_cal_param out_par[CAL_MAXP];
-  double corr[CAL_MAXP * CAL_MAXP];
+  sidetrack_cal_param out_par[SIDETRACK_MAX_DESIGN];
+  double corr[SIDETRACK_MAX_DESIGN * SIDETRACK_MAX_DESIGN];
   sidetrack_cal_residual *out_res;
   char err[1024];
 };
@@ -257,8 +255,8 @@ static sidetrack_status read_data(sidetrack_cal cal, const char *path, char *msg
       }
       if (st == SIDETRACK_OK && nmeasured == 0)
         st = fail(msg, msglen, SIDETRACK_EINVAL, path, lineno, NULL, "no measured metric column");
-      if (cal->ncond + cal->np > CAL_MAXK)
-        st = fail(msg, msglen, SIDETRACK_EINVAL, path, lineno, NULL, "more than %d keys", CAL_MAXK);
+      if (cal->ncond + cal->np > SIDETRACK_MAX_KEYS)
+        st = fail(msg, msglen, SIDETRACK_EINVAL, path, lineno, NULL, "more than %d keys", SIDETRACK_MAX_KEYS);
       have_header = 1;
       continue;
     }
@@ -393,8 +391,8 @@ sidetrack_status sidetrack_cal_create(sidetrack_cal *out, const sidetrack_proble
     st_msg(msg, msglen, "%s: no [parameters] to fit", path);
     return SIDETRACK_EKEY;
   }
-  if (np > CAL_MAXP) {
-    st_msg(msg, msglen, "%s: more than %d [parameters]", path, CAL_MAXP);
+  if (np > SIDETRACK_MAX_DESIGN) {
+    st_msg(msg, msglen, "%s: more than %d [parameters]", path, SIDETRACK_MAX_DESIGN);
     return SIDETRACK_EINVAL;
   }
   sidetrack_cal cal = calloc(1, sizeof *cal);
@@ -419,7 +417,7 @@ sidetrack_status sidetrack_cal_create(sidetrack_cal *out, const sidetrack_proble
   cal->nk = cal->ncond + np;
   for (size_t i = 0; i < np; i++)
     snprintf(cal->keys[cal->ncond + i], SIDETRACK_NAME_MAX, "%s", cal->par[i].key);
-  const char *kp[CAL_MAXK];
+  const char *kp[SIDETRACK_MAX_KEYS];
   for (size_t k = 0; k < cal->nk; k++) kp[k] = cal->keys[k];
   cal->batch = sidetrack_batch_create(pb, cal->nk, kp);
   cal->out_res = calloc(cal->nres, sizeof *cal->out_res);
@@ -559,7 +557,7 @@ static void thetas(const sidetrack_cal cal, const gsl_vector *z, double *t) {
 
 static int gsl_f(const gsl_vector *z, void *ud, gsl_vector *f) {
   sidetrack_cal cal = ud;
-  double t[CAL_MAXP];
+  double t[SIDETRACK_MAX_DESIGN];
   thetas(cal, z, t);
   if (simulate(cal, 1, t) != 0) return GSL_EBADFUNC;
   for (size_t i = 0; i < cal->nres; i++) gsl_vector_set(f, i, residual(cal, 0, i));
@@ -593,7 +591,7 @@ static int jacobian_theta(sidetrack_cal cal, const double *t, gsl_matrix *J, dou
 
 static int gsl_df(const gsl_vector *z, void *ud, gsl_matrix *J) {
   sidetrack_cal cal = ud;
-  double t[CAL_MAXP], hk[CAL_MAXP];
+  double t[SIDETRACK_MAX_DESIGN], hk[SIDETRACK_MAX_DESIGN];
   thetas(cal, z, t);
   if (jacobian_theta(cal, t, J, hk) != 0) return GSL_EBADFUNC;
   for (size_t k = 0; k < cal->np; k++) {
@@ -672,7 +670,8 @@ sidetrack_status sidetrack_cal_run(sidetrack_cal cal, sidetrack_cal_result *res)
   gsl_set_error_handler_off(); /* the library never aborts: GSL errors are return codes */
   double t0 = st_now();
   size_t np = cal->np, n = cal->nres;
-  double best[CAL_MAXP], best_chi2 = INFINITY, theta0[CAL_MAXP], theta[CAL_MAXP];
+  double best[SIDETRACK_MAX_DESIGN], best_chi2 = INFINITY, theta0[SIDETRACK_MAX_DESIGN],
+                                     theta[SIDETRACK_MAX_DESIGN];
   int best_start = -1, best_iters = 0, best_conv = 0;
   gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
   if (!rng) return SIDETRACK_ENOMEM;
@@ -722,7 +721,7 @@ sidetrack_status sidetrack_cal_run(sidetrack_cal cal, sidetrack_cal_result *res)
     if (C) gsl_matrix_free(C);
     return SIDETRACK_ENOMEM;
   }
-  double hk[CAL_MAXP];
+  double hk[SIDETRACK_MAX_DESIGN];
   if (jacobian_theta(cal, best, J, hk) != 0) {
     gsl_matrix_free(J), gsl_matrix_free(C);
     st_msg(cal->err, sizeof cal->err, "%s", cal->fail_reason);
@@ -752,7 +751,7 @@ sidetrack_status sidetrack_cal_run(sidetrack_cal cal, sidetrack_cal_result *res)
     gsl_vector *ev = gsl_vector_alloc(np);
     gsl_eigen_symm_workspace *ew = gsl_eigen_symm_alloc(np);
     if (A && ev && ew) {
-      double norm[CAL_MAXP];
+      double norm[SIDETRACK_MAX_DESIGN];
       for (size_t k = 0; k < np; k++) {
         double ss = 0;
         for (size_t i = 0; i < n; i++) ss += gsl_matrix_get(J, i, k) * gsl_matrix_get(J, i, k);

@@ -77,9 +77,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define MAXD 32
-#define MAXC 16
-#define MAXM ST_MAX_PMETRICS
 /* NLopt 2.7's GN_ORIG_DIRECT_L allocates and touches its work space for
  * max_evaluations before the first evaluation: 36 bytes per allowed
  * evaluation measured (peak RSS, 1e5 vs 2e6 evaluations, 1, 6 and 12 design
@@ -93,21 +90,21 @@ struct sidetrack_opt_s {
    * [uncertain] every design is evaluated on the samples by `robust` (uq.c),
    * whose batch journals the sample simulations instead of opt's journal */
   size_t nm;
-  char mnames[MAXM][SIDETRACK_NAME_MAX];
+  char mnames[SIDETRACK_MAX_METRICS][SIDETRACK_NAME_MAX];
   sidetrack_uq robust;
   int robust_journal_set, borrowed_robust;
   size_t nd, ncon;
-  sidetrack_design_var dv[MAXD];
+  sidetrack_design_var dv[SIDETRACK_MAX_DESIGN];
   sidetrack_objective obj;
   /* the minimised scalar f = sum_k w_k sign_k m_k / scale_k: one term
    * (w = scale = 1) for optimise, two for pareto's weighted sums */
   int nterms;
   int term_metric[2];
   double term_w[2], term_scale[2];
-  sidetrack_constraint con[MAXC];
+  sidetrack_constraint con[SIDETRACK_MAX_CONSTRAINTS];
   int have_x0;
-  double x0[MAXD];  /* start design override (pareto warm starts) */
-  int start_offset; /* journal/tie-break index of start 0 */
+  double x0[SIDETRACK_MAX_DESIGN]; /* start design override (pareto warm starts) */
+  int start_offset;                /* journal/tie-break index of start 0 */
   int borrowed_journal;
   sidetrack_optimiser_options o;
   char digest[32];
@@ -136,9 +133,9 @@ struct sidetrack_opt_s {
   int have_best, best_feasible, best_start;
   long best_seq, best_id;
   double best_obj, best_viol;
-  double best_x[MAXD], best_m[MAXM], best_c[MAXC];
+  double best_x[SIDETRACK_MAX_DESIGN], best_m[SIDETRACK_MAX_METRICS], best_c[SIDETRACK_MAX_CONSTRAINTS];
   int start_ok;
-  double start_x[MAXD], start_m[MAXM];
+  double start_x[SIDETRACK_MAX_DESIGN], start_m[SIDETRACK_MAX_METRICS];
   int too_many_failures;
   int journal_failed;
   char fail_msg[512];
@@ -156,11 +153,11 @@ typedef struct {
   double f_best, f_worst; /* minimised sense */
   /* memo of the last evaluated point (NLopt asks f and each c separately) */
   int memo_valid;
-  double memo_u[MAXD];
-  double memo_f, memo_c[MAXC];
+  double memo_u[SIDETRACK_MAX_DESIGN];
+  double memo_f, memo_c[SIDETRACK_MAX_CONSTRAINTS];
   nlopt_opt nl;
   nlopt_result result;
-  double u0[MAXD];
+  double u0[SIDETRACK_MAX_DESIGN];
 } start_ctx;
 
 static sidetrack_status sim_evaluator(void *ud, const sidetrack_params *p, double *metrics, long *steps,
@@ -209,7 +206,7 @@ sidetrack_opt sidetrack_opt_create(const sidetrack_problem pb) {
   if (!opt) return NULL;
   opt->base = *sidetrack_problem_params(pb);
   opt->nm = sidetrack_problem_metric_count(pb);
-  for (size_t i = 0; i < opt->nm && i < MAXM; i++)
+  for (size_t i = 0; i < opt->nm && i < SIDETRACK_MAX_METRICS; i++)
     snprintf(opt->mnames[i], SIDETRACK_NAME_MAX, "%s", sidetrack_problem_metric_name(pb, i));
   if (sidetrack_problem_nuncertain(pb) > 0 && !(opt->robust = sidetrack_uq_create(pb))) {
     free(opt);
@@ -217,7 +214,8 @@ sidetrack_opt sidetrack_opt_create(const sidetrack_problem pb) {
   }
   opt->nd = sidetrack_problem_ndesign(pb);
   opt->ncon = sidetrack_problem_nconstraints(pb);
-  if (opt->nd > MAXD || opt->ncon > MAXC || opt->nm > MAXM) {
+  if (opt->nd > SIDETRACK_MAX_DESIGN || opt->ncon > SIDETRACK_MAX_CONSTRAINTS ||
+      opt->nm > SIDETRACK_MAX_METRICS) {
     sidetrack_uq_destroy(opt->robust);
     free(opt);
     return NULL;
@@ -416,7 +414,7 @@ static int must_stop(const start_ctx *sc) {
 static void evaluate(start_ctx *sc, const double *u) {
   sidetrack_opt opt = sc->opt;
   size_t nm = opt->nm;
-  double x[MAXD], m[MAXM], cv[MAXC];
+  double x[SIDETRACK_MAX_DESIGN], m[SIDETRACK_MAX_METRICS], cv[SIDETRACK_MAX_CONSTRAINTS];
   char reason[512] = "";
   long steps = 0, rhs = 0;
   double wall = 0;
@@ -694,14 +692,14 @@ typedef struct {
 
 static void run_start(start_ctx *sc) {
   sidetrack_opt opt = sc->opt;
-  con_ref crefs[MAXC];
+  con_ref crefs[SIDETRACK_MAX_CONSTRAINTS];
   sc->nl = build(sc, crefs);
   if (!sc->nl) {
     sc->result = NLOPT_OUT_OF_MEMORY;
     return;
   }
   nlopt_srand(opt->o.seed + (unsigned long)sc->start);
-  double u[MAXD], f;
+  double u[SIDETRACK_MAX_DESIGN], f;
   memcpy(u, sc->u0, opt->nd * sizeof *u);
   sc->result = nlopt_optimize(sc->nl, u, &f);
   nlopt_destroy(sc->nl);
@@ -886,7 +884,7 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
       sidetrack_uq_set_ranks(opt->robust, opt->rank, opt->nranks, opt->gather, opt->gather_ud);
     }
   } else if (opt->journal_path[0] && !opt->borrowed_journal) {
-    const char *keys[MAXD];
+    const char *keys[SIDETRACK_MAX_DESIGN];
     for (size_t i = 0; i < opt->nd; i++) keys[i] = opt->dv[i].key;
     sidetrack_journal_close(opt->journal);
     opt->journal = NULL;
@@ -1037,7 +1035,7 @@ sidetrack_status st_opt_set_objective(sidetrack_opt opt, const sidetrack_objecti
 }
 
 sidetrack_status st_opt_add_constraint(sidetrack_opt opt, const sidetrack_constraint *c) {
-  if (opt->ncon >= MAXC) return SIDETRACK_EINVAL;
+  if (opt->ncon >= SIDETRACK_MAX_CONSTRAINTS) return SIDETRACK_EINVAL;
   opt->con[opt->ncon++] = *c;
   return SIDETRACK_OK;
 }

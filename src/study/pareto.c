@@ -464,8 +464,8 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
       sidetrack_uq_set_journal(pl.robust, path, resume);
     }
   } else if (journal && journal[0]) {
-    const char *keys[64];
-    for (size_t i = 0; i < nd && i < 64; i++) keys[i] = sidetrack_problem_design(pb, i)->key;
+    const char *keys[SIDETRACK_MAX_KEYS];
+    for (size_t i = 0; i < nd && i < SIDETRACK_MAX_KEYS; i++) keys[i] = sidetrack_problem_design(pb, i)->key;
     /* ranks > 0 keep their own journal beside rank 0's */
     char path[4200];
     if (nranks > 1 && rank > 0)

@@ -64,6 +64,28 @@
 
 #define SOBOL_MAXK 20 /* gsl_qrng_sobol: 40 dimensions = 2k */
 
+/* The one table of sensitivity method names. */
+static const struct {
+  const char *name;
+  sidetrack_sa_method method;
+} sa_methods[] = {{"morris", SIDETRACK_MORRIS}, {"sobol", SIDETRACK_SOBOL}};
+#define NSA_METHODS (sizeof sa_methods / sizeof sa_methods[0])
+
+const char *sidetrack_sa_method_name(sidetrack_sa_method m) {
+  for (size_t i = 0; i < NSA_METHODS; i++)
+    if (sa_methods[i].method == m) return sa_methods[i].name;
+  return "?";
+}
+
+sidetrack_status sidetrack_sa_method_parse(const char *name, sidetrack_sa_method *out) {
+  for (size_t i = 0; name && out && i < NSA_METHODS; i++)
+    if (strcmp(name, sa_methods[i].name) == 0) {
+      *out = sa_methods[i].method;
+      return SIDETRACK_OK;
+    }
+  return SIDETRACK_EINVAL;
+}
+
 sidetrack_status sidetrack_sa_options_preset(sidetrack_sa_options *o, const char *name) {
   if (!o || !name || strcmp(name, "default") != 0) return SIDETRACK_EINVAL;
   memset(o, 0, sizeof *o);

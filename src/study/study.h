@@ -43,7 +43,7 @@ void st_opt_share_robust(sidetrack_opt opt, sidetrack_uq uq);
  * objective names and design keys against it; never simulates. On success
  * *out owns the problem and the design (free with st_verify_input_free);
  * on failure *out is empty and msg holds the one-line reason. */
-/* base metrics plus the statistics a robust problem names (ST_MAX_PMETRICS) */
+/* base metrics plus the statistics a robust problem names (SIDETRACK_MAX_METRICS) */
 #define ST_VERIFY_MAXM 96
 typedef struct {
   sidetrack_problem pb;           /* loaded and validated */
@@ -59,8 +59,8 @@ void st_verify_input_free(st_verify_input *in);
  * base metrics): base metric index and statistic name of each. */
 typedef struct {
   size_t n;
-  int base[ST_MAX_PMETRICS];
-  char stat[ST_MAX_PMETRICS][16];
+  int base[SIDETRACK_MAX_METRICS];
+  char stat[SIDETRACK_MAX_METRICS][16];
 } st_stat_list;
 void st_stat_list_of(const sidetrack_problem pb, st_stat_list *out);
 /* out[j] = statistic j of l over ns samples, every one successful: sm holds

@@ -119,8 +119,8 @@ static sidetrack_status draw(size_t nu, const sidetrack_uncertain_var *unc, cons
 sidetrack_status sidetrack_uq_samples(const sidetrack_problem pb, const sidetrack_uq_options *o, double *out,
                                       char *msg, size_t msglen) {
   size_t nu = sidetrack_problem_nuncertain(pb);
-  sidetrack_uncertain_var unc[ST_MAX_UNCERTAIN];
-  for (size_t k = 0; k < nu && k < ST_MAX_UNCERTAIN; k++) unc[k] = *sidetrack_problem_uncertain(pb, k);
+  sidetrack_uncertain_var unc[SIDETRACK_MAX_UNCERTAIN];
+  for (size_t k = 0; k < nu && k < SIDETRACK_MAX_UNCERTAIN; k++) unc[k] = *sidetrack_problem_uncertain(pb, k);
   return draw(nu, unc, o, out, msg, msglen);
 }
 
@@ -165,7 +165,7 @@ sidetrack_status sidetrack_statistic(const double *v, size_t n, const char *stat
 void st_stat_list_of(const sidetrack_problem pb, st_stat_list *out) {
   memset(out, 0, sizeof *out);
   size_t nb = sidetrack_metric_count(), npm = sidetrack_problem_metric_count(pb);
-  for (size_t i = nb; i < npm && out->n < ST_MAX_PMETRICS; i++) {
+  for (size_t i = nb; i < npm && out->n < SIDETRACK_MAX_METRICS; i++) {
     const char *name = sidetrack_problem_metric_name(pb, i), *dot = strrchr(name, '.');
     int b = -1;
     if (!dot || sidetrack_metric_parse(name, &b, NULL, 0) != SIDETRACK_OK) continue;
@@ -191,14 +191,12 @@ sidetrack_status st_stat_list_eval(const st_stat_list *l, size_t ns, const doubl
 
 /* -------------------------------------------------------- the uq handle */
 
-#define UQ_MAXK 64
-
 struct sidetrack_uq_s {
   size_t nd, nu, nk, nm; /* design keys, uncertain keys, nd + nu, base metrics */
-  char keys[UQ_MAXK][SIDETRACK_NAME_MAX];
-  double design0[UQ_MAXK]; /* model values of the design keys */
-  double nominal[UQ_MAXK]; /* model values of the uncertain keys */
-  sidetrack_uncertain_var unc[ST_MAX_UNCERTAIN];
+  char keys[SIDETRACK_MAX_KEYS][SIDETRACK_NAME_MAX];
+  double design0[SIDETRACK_MAX_KEYS]; /* model values of the design keys */
+  double nominal[SIDETRACK_MAX_KEYS]; /* model values of the uncertain keys */
+  sidetrack_uncertain_var unc[SIDETRACK_MAX_UNCERTAIN];
   sidetrack_uq_options o;
   st_stat_list stats; /* the problem's statistic metrics, after the base ones */
   sidetrack_batch batch;
@@ -232,12 +230,12 @@ static sidetrack_status make_samples(sidetrack_uq uq) {
 
 sidetrack_uq sidetrack_uq_create(const sidetrack_problem pb) {
   size_t nd = sidetrack_problem_ndesign(pb), nu = sidetrack_problem_nuncertain(pb);
-  if (!pb || nu == 0 || nd + nu > UQ_MAXK) return NULL;
+  if (!pb || nu == 0 || nd + nu > SIDETRACK_MAX_KEYS) return NULL;
   sidetrack_uq uq = calloc(1, sizeof *uq);
   if (!uq) return NULL;
   uq->nd = nd, uq->nu = nu, uq->nk = nd + nu, uq->nm = sidetrack_metric_count();
   const sidetrack_params *p = sidetrack_problem_params(pb);
-  const char *kp[UQ_MAXK];
+  const char *kp[SIDETRACK_MAX_KEYS];
   for (size_t i = 0; i < nd; i++) {
     snprintf(uq->keys[i], SIDETRACK_NAME_MAX, "%s", sidetrack_problem_design(pb, i)->key);
     sidetrack_params_get(p, uq->keys[i], &uq->design0[i]);
