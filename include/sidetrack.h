@@ -156,6 +156,17 @@ sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, cons
 /* Set a numeric key from an SI value (design variables). */
 sidetrack_status sidetrack_params_set_si(sidetrack_params *p, const char *key, double value);
 
+/* A whole number, all of text: an optional '+' (or '-' when
+ * allow_negative), then decimal digits; no blanks. OK with the value in
+ * *out (allow_negative) or *uout (not); ESYNTAX for other text, EINVAL
+ * beyond the range of long (unsigned long). */
+sidetrack_status sidetrack_parse_integer(const char *text, int allow_negative, long *out,
+                                         unsigned long *uout);
+/* The edit distance behind every suggestion: optimal string alignment
+ * (insertions, deletions, substitutions and transpositions of neighbours
+ * cost one each); strings longer than 64 are max(length) apart. */
+size_t sidetrack_edit_distance(const char *a, const char *b);
+
 /* Parse "NUMBER [UNIT]" for a dimension into SI. */
 sidetrack_status sidetrack_parse_quantity(const char *text, sidetrack_dim dim, double *si, char *msg,
                                           size_t msglen);

@@ -93,6 +93,11 @@ with_base ukey.ini '[tool]\nL11 = 640 mm\n'
 expect_error "unknown key" "$TMP/ukey.ini:4: tool.L11: unknown key 'L11' in [tool]" "did you mean 'L1'" \
   -- simulate "$TMP/ukey.ini" --json "$OUT"
 
+# a transposition is one edit, as for a mistyped option (--jsno)
+with_base tkey.ini '[tool]\n3L = 300 mm\n'
+expect_error "transposed key" "$TMP/tkey.ini:4: tool.3L: unknown key '3L' in [tool]" "did you mean 'L3'" \
+  -- simulate "$TMP/tkey.ini" --json "$OUT"
+
 with_base usec.ini '[tol]\nL1 = 640 mm\n'
 expect_error "unknown section" "$TMP/usec.ini:3: unknown section [tol]" \
   -- simulate "$TMP/usec.ini" --json "$OUT"

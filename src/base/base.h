@@ -85,4 +85,10 @@ sidetrack_status st_mkdirs(const char *dir, char *msg, size_t msglen);
 /* Number of online cores (>= 1). */
 unsigned st_ncores(void);
 
+/* Copy s[0..n) without its leading and trailing blanks (space, tab, CR,
+ * LF) into buf[bufn], truncated to fit; buf may be s (text.c). Returns buf.
+ * The whole numbers and the edit distance are public:
+ * sidetrack_parse_integer, sidetrack_edit_distance. */
+char *st_trim(const char *s, size_t n, char *buf, size_t bufn);
+
 #endif

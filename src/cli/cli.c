@@ -641,10 +641,8 @@ int cli_finish(cli_parser *p, size_t min, size_t max) {
 /* ---------------------------------------------------------- option values */
 
 int cli_long_arg(const char *opt, const char *v, long lo, long hi, long *out) {
-  char *end = NULL;
-  errno = 0;
-  long n = (v && *v && !isspace((unsigned char)*v)) ? strtol(v, &end, 10) : 0;
-  if (!v || !*v || !end || *end || errno || n < lo || n > hi) {
+  long n = 0;
+  if (!v || sidetrack_parse_integer(v, 1, &n, NULL) != SIDETRACK_OK || n < lo || n > hi) {
     char msg[512];
     if (lo == 1)
       snprintf(msg, sizeof msg, "%s %.100s: expected a positive integer up to %ld", opt, v ? v : "", hi);
@@ -659,16 +657,14 @@ int cli_long_arg(const char *opt, const char *v, long lo, long hi, long *out) {
 }
 
 int cli_seed_arg(const char *opt, const char *v, unsigned long *out) {
-  char *end = NULL;
-  errno = 0;
-  unsigned long long n = (v && isdigit((unsigned char)*v)) ? strtoull(v, &end, 10) : 0;
-  if (!v || !isdigit((unsigned char)*v) || !end || *end || errno || n > ULONG_MAX) {
+  unsigned long n = 0;
+  if (!v || sidetrack_parse_integer(v, 0, NULL, &n) != SIDETRACK_OK) {
     char msg[512];
     snprintf(msg, sizeof msg, "%s %.100s: expected a non-negative integer up to %lu", opt, v ? v : "",
              ULONG_MAX);
     return cli_fail(EXIT_USAGE, msg);
   }
-  *out = (unsigned long)n;
+  *out = n;
   return 0;
 }
 
@@ -766,32 +762,11 @@ void cli_print_help(FILE *f, const cli_command *cmd) {
 
 /* ------------------------------------------------------------ suggestions */
 
-size_t cli_edit_distance(const char *a, const char *b) {
-  /* optimal string alignment: insertions, deletions, substitutions and
-   * transpositions of neighbours ("jsno" -> "json") cost one each */
-  enum { MAXLEN = 64 };
-  size_t na = strlen(a), nb = strlen(b);
-  if (na > MAXLEN || nb > MAXLEN) return na > nb ? na : nb;
-  size_t d[MAXLEN + 1][MAXLEN + 1];
-  for (size_t i = 0; i <= na; i++) d[i][0] = i;
-  for (size_t j = 0; j <= nb; j++) d[0][j] = j;
-  for (size_t i = 1; i <= na; i++)
-    for (size_t j = 1; j <= nb; j++) {
-      size_t best = d[i - 1][j - 1] + (a[i - 1] != b[j - 1]);
-      if (d[i - 1][j] + 1 < best) best = d[i - 1][j] + 1;
-      if (d[i][j - 1] + 1 < best) best = d[i][j - 1] + 1;
-      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] && d[i - 2][j - 2] + 1 < best)
-        best = d[i - 2][j - 2] + 1;
-      d[i][j] = best;
-    }
-  return d[na][nb];
-}
-
 const char *cli_nearest(const char *word, const char *const *names, size_t n) {
   const char *best = NULL;
   size_t bestd = (size_t)-1;
   for (size_t i = 0; i < n; i++) {
-    size_t d = cli_edit_distance(word, names[i]);
+    size_t d = sidetrack_edit_distance(word, names[i]);
     if (d < bestd) bestd = d, best = names[i];
   }
   /* a typo: at most a third of the word wrong (one edit for short words) */

@@ -255,8 +255,6 @@ void cli_print_help(FILE *f, const cli_command *cmd);
 /* The candidate of names[0..n) nearest to word in edit distance, if near
  * enough to be a likely typo; else NULL. */
 const char *cli_nearest(const char *word, const char *const *names, size_t n);
-/* Edit distance (Levenshtein) of two short strings. */
-size_t cli_edit_distance(const char *a, const char *b);
 
 /* The manual page (roff) from the command tables (man.c). */
 void cli_print_man(FILE *f);

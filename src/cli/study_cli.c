@@ -101,10 +101,8 @@ sidetrack_batch study_run(const sidetrack_problem pb, size_t nkeys, const char *
 }
 
 int study_parse_long(const char *opt, const char *text, long min, long max, long *out, char *msg, size_t n) {
-  char *end = NULL;
-  errno = 0;
-  long v = strtol(text, &end, 10);
-  if (!*text || *end || errno || v < min || v > max) {
+  long v = 0;
+  if (sidetrack_parse_integer(text, 1, &v, NULL) != SIDETRACK_OK || v < min || v > max) {
     snprintf(msg, n, "%s %s: expected a whole number in %ld..%ld", opt, text, min, max);
     return -1;
   }

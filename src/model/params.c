@@ -203,17 +203,6 @@ sidetrack_status sidetrack_params_set_si(sidetrack_params *p, const char *key, d
   return SIDETRACK_OK;
 }
 
-/* Trim leading and trailing blanks into buf. */
-static const char *trim(const char *s, char *buf, size_t n) {
-  while (*s == ' ' || *s == '\t') s++;
-  size_t l = strlen(s);
-  while (l > 0 && (s[l - 1] == ' ' || s[l - 1] == '\t' || s[l - 1] == '\r' || s[l - 1] == '\n')) l--;
-  if (l >= n) l = n - 1;
-  memcpy(buf, s, l);
-  buf[l] = '\0';
-  return buf;
-}
-
 /* The one table of method names. */
 static const struct {
   const char *name;
@@ -245,7 +234,7 @@ sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, cons
     return SIDETRACK_EKEY;
   }
   char word[64];
-  trim(text, word, sizeof word);
+  st_trim(text, strlen(text), word, sizeof word);
   switch (k->kind) {
     case K_METHOD:
       if (sidetrack_method_parse(word, &p->method) != SIDETRACK_OK) {

@@ -8,19 +8,10 @@
 #define _POSIX_C_SOURCE 200809L
 #include "spec.h"
 
-#include <errno.h>
 #include <stdlib.h>
 #include <string.h>
 
 /* ---------------------------------------------------------------- axes */
-
-static void trim(const char *s, size_t n, char *buf, size_t bufn) {
-  while (n > 0 && (*s == ' ' || *s == '\t')) s++, n--;
-  while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t')) n--;
-  if (n >= bufn) n = bufn - 1;
-  memcpy(buf, s, n);
-  buf[n] = '\0';
-}
 
 sidetrack_status sidetrack_sweep_axis_parse(const char *key, const char *text, char sep,
                                             sidetrack_sweep_axis *ax, char *msg, size_t msglen) {
@@ -45,7 +36,7 @@ sidetrack_status sidetrack_sweep_axis_parse(const char *key, const char *text, c
   for (;;) {
     const char *end = strchr(p, sep);
     size_t len = end ? (size_t)(end - p) : strlen(p);
-    if (nf < 4) trim(p, len, field[nf], sizeof field[nf]);
+    if (nf < 4) st_trim(p, len, field[nf], sizeof field[nf]);
     nf++;
     if (!end) break;
     p = end + 1;
@@ -67,10 +58,8 @@ sidetrack_status sidetrack_sweep_axis_parse(const char *key, const char *text, c
       return st;
     }
   }
-  char *end = NULL;
-  errno = 0;
-  long n = strtol(field[2], &end, 10);
-  if (!field[2][0] || *end || errno || field[2][0] == '+') {
+  long n = 0;
+  if (sidetrack_parse_integer(field[2], 1, &n, NULL) != SIDETRACK_OK) {
     st_msg(msg, msglen, "N '%s' is not a whole number of points", field[2]);
     return SIDETRACK_ESYNTAX;
   }

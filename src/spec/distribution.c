@@ -12,14 +12,6 @@
 #include <math.h>
 #include <string.h>
 
-static void trim(const char *s, size_t n, char *buf, size_t bufn) {
-  while (n > 0 && (*s == ' ' || *s == '\t')) s++, n--;
-  while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t')) n--;
-  if (n >= bufn) n = bufn - 1;
-  memcpy(buf, s, n);
-  buf[n] = '\0';
-}
-
 static const struct {
   const char *name;
   sidetrack_dist dist;
@@ -55,7 +47,7 @@ sidetrack_status st_parse_uncertain(const char *key, const char *value, sidetrac
     return SIDETRACK_EINVAL;
   }
   char v[512];
-  trim(value, strlen(value), v, sizeof v);
+  st_trim(value, strlen(value), v, sizeof v);
   const char *open = strchr(v, '('), *close = strrchr(v, ')');
   if (!open || !close || close < open || close[1] != '\0') {
     st_msg(why, whylen,
@@ -65,7 +57,7 @@ sidetrack_status st_parse_uncertain(const char *key, const char *value, sidetrac
     return SIDETRACK_ESYNTAX;
   }
   char dname[32];
-  trim(v, (size_t)(open - v), dname, sizeof dname);
+  st_trim(v, (size_t)(open - v), dname, sizeof dname);
   size_t di = NDISTS;
   for (size_t i = 0; i < NDISTS; i++)
     if (strcmp(dists[i].name, dname) == 0) di = i;
@@ -76,14 +68,14 @@ sidetrack_status st_parse_uncertain(const char *key, const char *value, sidetrac
   /* the arguments */
   double a[3] = {0, 0, 0};
   char args[512];
-  trim(open + 1, (size_t)(close - open - 1), args, sizeof args);
+  st_trim(open + 1, (size_t)(close - open - 1), args, sizeof args);
   int na = 0;
   const char *p = args;
   for (;;) {
     const char *comma = strchr(p, ',');
     size_t len = comma ? (size_t)(comma - p) : strlen(p);
     char one[256], sub[512] = "";
-    trim(p, len, one, sizeof one);
+    st_trim(p, len, one, sizeof one);
     if (na < 3) {
       sidetrack_dim dim =
           dists[di].dist == SIDETRACK_DIST_LOGNORMAL && na == 1 ? SIDETRACK_DIM_NONE : info->dim;

@@ -7,7 +7,6 @@
  */
 #include "spec.h"
 
-#include <errno.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -161,31 +160,14 @@ sidetrack_status sidetrack_uq_options_validate(const sidetrack_uq_options *o, ch
   return SIDETRACK_OK;
 }
 
-static void trim(const char *s, size_t n, char *buf, size_t bufn) {
-  while (n > 0 && (*s == ' ' || *s == '\t')) s++, n--;
-  while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t')) n--;
-  if (n >= bufn) n = bufn - 1;
-  memcpy(buf, s, n);
-  buf[n] = '\0';
-}
-
-static int parse_ulong(const char *text, unsigned long long *out) {
-  if (!text[0]) return -1;
-  for (const char *p = text; *p; p++)
-    if (*p < '0' || *p > '9') return -1;
-  errno = 0;
-  char *end;
-  *out = strtoull(text, &end, 10);
-  return errno || *end ? -1 : 0;
-}
-
 sidetrack_status st_uq_set_option(sidetrack_uq_options *o, const char *name, const char *value, char *why,
                                   size_t whylen) {
   char v[128];
-  trim(value, strlen(value), v, sizeof v);
-  unsigned long long n;
+  st_trim(value, strlen(value), v, sizeof v);
+  unsigned long n = 0;
   if (strcmp(name, "samples") == 0) {
-    if (parse_ulong(v, &n) != 0 || n < 2 || n > (unsigned long long)UQ_MAX_SAMPLES) {
+    if (sidetrack_parse_integer(v, 0, NULL, &n) != SIDETRACK_OK || n < 2 ||
+        n > (unsigned long)UQ_MAX_SAMPLES) {
       st_msg(why, whylen, "'%s' is not a whole number in 2..%ld", v, UQ_MAX_SAMPLES);
       return SIDETRACK_EINVAL;
     }
@@ -196,7 +178,7 @@ sidetrack_status st_uq_set_option(sidetrack_uq_options *o, const char *name, con
       return SIDETRACK_EINVAL;
     }
   } else if (strcmp(name, "seed") == 0) {
-    if (parse_ulong(v, &n) != 0 || n > 0xffffffffULL) {
+    if (sidetrack_parse_integer(v, 0, NULL, &n) != SIDETRACK_OK || n > 0xffffffffUL) {
       st_msg(why, whylen, "'%s' is not a whole number in 0..4294967295", v);
       return SIDETRACK_EINVAL;
     }

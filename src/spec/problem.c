@@ -264,28 +264,10 @@ static size_t key_index(const char *key) {
   return (size_t)-1;
 }
 
-/* Levenshtein distance, for "did you mean"; large for long strings. */
-static size_t edit_distance(const char *a, const char *b) {
-  size_t la = strlen(a), lb = strlen(b);
-  if (la > MAX_NAME || lb > MAX_NAME) return 1000;
-  size_t prev[MAX_NAME + 1], cur[MAX_NAME + 1];
-  for (size_t j = 0; j <= lb; j++) prev[j] = j;
-  for (size_t i = 1; i <= la; i++) {
-    cur[0] = i;
-    for (size_t j = 1; j <= lb; j++) {
-      size_t sub = prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1);
-      size_t del = prev[j] + 1, ins = cur[j - 1] + 1;
-      cur[j] = sub < del ? (sub < ins ? sub : ins) : (del < ins ? del : ins);
-    }
-    memcpy(prev, cur, (lb + 1) * sizeof prev[0]);
-  }
-  return prev[lb];
-}
-
 /* Distance for suggestions: the edit distance, but a typed prefix of at
  * least 3 characters ("mat" for "material") counts as 1. */
 static size_t closeness(const char *typed, const char *cand) {
-  size_t tl = strlen(typed), d = edit_distance(typed, cand);
+  size_t tl = strlen(typed), d = sidetrack_edit_distance(typed, cand);
   if (tl >= 3 && tl < strlen(cand) && strncmp(typed, cand, tl) == 0 && d > 1) d = 1;
   return d;
 }
@@ -835,15 +817,6 @@ static void free_entries(frame *f) {
 
 /* ------------------------------------------- [design], [objective], ... */
 
-/* Copy s[0..n) without leading and trailing blanks into buf. */
-static void trim_copy(const char *s, size_t n, char *buf, size_t bufn) {
-  while (n > 0 && is_blank(*s)) s++, n--;
-  while (n > 0 && is_blank(s[n - 1])) n--;
-  if (n >= bufn) n = bufn - 1;
-  memcpy(buf, s, n);
-  buf[n] = '\0';
-}
-
 /* " (did you mean 'overcut_mm'?)", or the list of metrics. */
 static void suggest_metric(const char *name, char *buf, size_t n) {
   size_t best = 3, nm = sidetrack_metric_count();
@@ -905,7 +878,7 @@ static sidetrack_status parse_design(const char *name, const char *value, design
     p = comma + 1;
   }
   char first[TEXT_MAX];
-  trim_copy(fields[0], flen[0], first, sizeof first);
+  st_trim(fields[0], flen[0], first, sizeof first);
   if (nf == 1 && first[0] == '\0') {
     st_msg(why, whylen, "empty value (expected LOWER, UPPER or LOWER, UPPER, START)");
     return SIDETRACK_ESYNTAX;
@@ -920,8 +893,8 @@ static sidetrack_status parse_design(const char *name, const char *value, design
   double v[3] = {0, 0, 0};
   for (size_t i = 0; i < nf; i++) {
     char buf[256], sub[1024] = "";
-    trim_copy(fields[i], flen[i], buf, sizeof buf);
-    trim_copy(buf, strlen(buf), text[i], TEXT_MAX);
+    st_trim(fields[i], flen[i], buf, sizeof buf);
+    st_trim(buf, strlen(buf), text[i], TEXT_MAX);
     sidetrack_status st = sidetrack_parse_quantity(buf, info->dim, &v[i], sub, sizeof sub);
     if (st != SIDETRACK_OK) {
       st_msg(why, whylen, "%s: %s", what[i], sub);
@@ -1009,7 +982,7 @@ static sidetrack_status sweep_metric_list(const char *value, char *why, size_t w
     const char *comma = strchr(p, ',');
     size_t len = comma ? (size_t)(comma - p) : strlen(p);
     char name[MAX_NAME + 1], hint[400];
-    trim_copy(p, len, name, sizeof name);
+    st_trim(p, len, name, sizeof name);
     if (!name[0]) {
       st_msg(why, whylen, "empty metric name (expected METRIC, METRIC, ...)");
       return SIDETRACK_ESYNTAX;
@@ -1102,7 +1075,7 @@ static sidetrack_status parse_objective(const char *name, const char *value, sid
     return SIDETRACK_EKEY;
   }
   char w[64];
-  trim_copy(value, strlen(value), w, sizeof w);
+  st_trim(value, strlen(value), w, sizeof w);
   if (strcmp(w, "minimize") == 0 || strcmp(w, "minimise") == 0 || strcmp(w, "min") == 0)
     o->sense = SIDETRACK_MINIMIZE;
   else if (strcmp(w, "maximize") == 0 || strcmp(w, "maximise") == 0 || strcmp(w, "max") == 0)
@@ -1166,7 +1139,7 @@ static void constraint_metric(const char *name, char *buf, size_t n) {
   size_t l = strlen(name);
   while (l > 0 && is_blank(name[l - 1])) l--;
   if (l > 0 && (name[l - 1] == '<' || name[l - 1] == '>')) l--;
-  trim_copy(name, l, buf, n);
+  st_trim(name, l, buf, n);
 }
 
 /* "METRIC <" + "BOUND" or "METRIC >" + "BOUND" (inih split "<=" / ">="). */
@@ -1178,7 +1151,7 @@ static sidetrack_status parse_constraint(const char *name, const char *value, si
   char op = l > 0 ? name[l - 1] : '\0';
   char metric[MAX_NAME + 1], v[256];
   constraint_metric(name, metric, sizeof metric);
-  trim_copy(value, strlen(value), v, sizeof v);
+  st_trim(value, strlen(value), v, sizeof v);
   if ((op != '<' && op != '>') || v[0] == '=' || v[0] == '<' || v[0] == '>' || metric[0] == '\0') {
     st_msg(why, whylen, "expected METRIC <= BOUND or METRIC >= BOUND");
     return SIDETRACK_ESYNTAX;
@@ -1271,26 +1244,17 @@ static void constraint_clear(sidetrack_problem pb) { pb->ncon = 0; }
 static sidetrack_status parse_integer(const char *text, int allow_negative, long *out, unsigned long *uout,
                                       char *why, size_t whylen) {
   char v[128];
-  trim_copy(text, strlen(text), v, sizeof v);
-  const char *p = v;
-  if (*p == '+' || (*p == '-' && allow_negative)) p++;
-  int digits = *p != '\0';
-  for (const char *q = p; *q; q++)
-    if (*q < '0' || *q > '9') digits = 0;
+  st_trim(text, strlen(text), v, sizeof v);
   if (!v[0]) {
     st_msg(why, whylen, "empty value");
     return SIDETRACK_ESYNTAX;
   }
-  if (!digits) {
+  sidetrack_status st = sidetrack_parse_integer(v, allow_negative, out, uout);
+  if (st == SIDETRACK_ESYNTAX) {
     st_msg(why, whylen, "'%s' is not %s integer", v, allow_negative ? "an" : "a non-negative");
     return SIDETRACK_ESYNTAX;
   }
-  errno = 0;
-  if (allow_negative)
-    *out = strtol(v, NULL, 10);
-  else
-    *uout = strtoul(v, NULL, 10);
-  if (errno == ERANGE) {
+  if (st != SIDETRACK_OK) {
     st_msg(why, whylen, "'%s' is out of range", v);
     return SIDETRACK_ESYNTAX;
   }
@@ -1307,7 +1271,7 @@ static sidetrack_status set_option(sidetrack_optimiser_options *o, const char *n
   if (strcmp(name, "algorithm") == 0 || strcmp(name, "local_algorithm") == 0) {
     char *dst = name[0] == 'a' ? o->algorithm : o->local_algorithm;
     char w[256];
-    trim_copy(value, strlen(value), w, sizeof w);
+    st_trim(value, strlen(value), w, sizeof w);
     if (!w[0]) {
       st_msg(why, whylen, "empty value");
       return SIDETRACK_ESYNTAX;
@@ -1946,7 +1910,7 @@ static sidetrack_status calibrate_apply(sidetrack_problem pb, const char *file, 
     return SIDETRACK_EKEY;
   }
   char v[4096];
-  trim_copy(value, strlen(value), v, sizeof v);
+  st_trim(value, strlen(value), v, sizeof v);
   if (!v[0]) {
     st_msg(why, whylen, "empty file name");
     return SIDETRACK_ESYNTAX;
@@ -2006,7 +1970,7 @@ static void compute_metrics(sidetrack_problem pb) {
   while (*p) {
     size_t len = strcspn(p, ",");
     char name[MAX_NAME + 1];
-    trim_copy(p, len, name, sizeof name);
+    st_trim(p, len, name, sizeof name);
     if (strchr(name, '.')) add_pmetric(pb, name);
     p += len;
     if (*p == ',') p++;

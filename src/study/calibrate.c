@@ -111,15 +111,6 @@ struct sidetrack_cal_s {
 
 /* ------------------------------------------------------------ the data */
 
-static void trim(char *s) {
-  size_t n = strlen(s);
-  while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t' || s[n - 1] == '\r' || s[n - 1] == '\n'))
-    s[--n] = '\0';
-  size_t i = 0;
-  while (s[i] == ' ' || s[i] == '\t') i++;
-  if (i) memmove(s, s + i, n - i + 1);
-}
-
 /* Split line at commas into cells (in place); returns the count. */
 static size_t split(char *line, char **cells, size_t max) {
   size_t n = 0;
@@ -132,7 +123,8 @@ static size_t split(char *line, char **cells, size_t max) {
     if (!c) break;
     p = c + 1;
   }
-  for (size_t i = 0; i < n && i < max; i++) trim(cells[i]);
+  for (size_t i = 0; i < n && i < max; i++)
+    st_trim(cells[i], strlen(cells[i]), cells[i], strlen(cells[i]) + 1);
   return n;
 }
 
