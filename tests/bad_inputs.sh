@@ -73,7 +73,7 @@ echo 'a regular file' >"$FIX/afile"
 : >"$FIX/empty.sqlite"
 python3 -c 'import sqlite3, sys
 c = sqlite3.connect(sys.argv[1]); c.execute("CREATE TABLE t (x)"); c.commit(); c.close()' "$FIX/other.sqlite"
-# hostile paths (issue 10), all inside this test's own directory, never the
+# hostile paths, all inside this test's own directory, never the
 # system's /dev: a character device like /dev/full (mknod, as root), a FIFO,
 # a dangling symbolic link, and a journal with a malformed row
 mknod "$FIX/full" c 1 7 2>/dev/null || fixture_err="$fixture_err mknod (run as root)"

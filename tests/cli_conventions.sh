@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # cli_conventions.sh SIDETRACK_BINARY PROJECT_ROOT
 #
-# The command-line conventions (docs/notes/cli.md): per-command help, the
+# The command-line conventions (cli.h): per-command help, the
 # option syntax of getopt_long (--opt=value, --opt value, "--" ends the
 # options), suggestions for unknown options, option values checked before
 # any work, --version, read-only journals that stay read-only, pareto

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # cli_hostile.sh SIDETRACK_BINARY PROJECT_ROOT
 #
-# Hostile paths, shared journals and resource limits (issue 10), as root and
+# Hostile paths, shared journals and resource limits, as root and
 # always inside this test's own mktemp -d directory (device nodes made with
 # mknod, FIFOs with mkfifo; never the system's /dev):
 #   - outputs: a character device is written directly and stays a device

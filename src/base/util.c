@@ -2,7 +2,7 @@
  * util.c -- messages, clock, the output layer (atomic file output), the
  * input registry and the interrupt/wall-clock guard.
  *
- * Output policy (issue 10), one place for every writer of the library:
+ * Output policy, one place for every writer of the library:
  *   "-"                  standard output, written directly; every write and
  *                        the final flush are checked;
  *   a new name           written to "NAME.tmp.PID" beside it (O_EXCL), then

@@ -45,7 +45,7 @@ int cli_fail(int code, const char *msg) {
   return code;
 }
 
-/* ---- signals (issue 10) */
+/* ---- signals */
 
 static volatile sig_atomic_t g_signal = 0; /* the first signal received */
 

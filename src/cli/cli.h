@@ -26,7 +26,7 @@ int cli_fail(int code, const char *msg);
  * created: 0 ok, -1 with the reason in msg. */
 int probe_file(const char *path, char *msg, size_t n);
 int probe_dir(const char *dir, char *msg, size_t n);
-/* Hostile paths (issue 10): an output that names the input in (-1 with
+/* Hostile paths: an output that names the input in (-1 with
  * "OUT: cannot write: it is the same file as the input IN"), an empty
  * --journal. */
 int probe_distinct(const char *out, const char *in, char *msg, size_t n);
@@ -109,7 +109,7 @@ int cli_merge_rank_journals_into(sidetrack_batch b, const char *path, int nranks
 
 /* ================================================================ commands
  *
- * The convention (docs/notes/cli.md): one command per file, cmd_NAME.c,
+ * The convention: one command per file, cmd_NAME.c,
  * which defines
  *
  *   static const cli_option options[] = { CLI_OPTION_JSON, ...,

@@ -228,8 +228,8 @@ sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *
 
 /* ------------------------------------------------------ optimisation JSON */
 
-/* What reproduces a study's result besides the problem file's name (issue
- * 10): every --set assignment in order, and each file read (the problem
+/* What reproduces a study's result besides the problem file's name: every
+ * --set assignment in order, and each file read (the problem
  * file, its base, ...) with the SHA-256 of its content; verify applies the
  * assignments and refuses a file whose content changed. */
 static void build_source(jb *b, json_t *root, const sidetrack_problem pb) {

@@ -447,9 +447,8 @@ sidetrack_status st_integ_run(st_integ *ig, const st_stage *sm, const double *y0
       st = SIDETRACK_ESTEPS;
       break;
     }
-    /* ---- harden (issue 10): Ctrl-C and the wall-clock budget, once per step */
+    /* Ctrl-C and the wall-clock budget, once per step */
     if ((st = st_guard_check(sm->stage, t, T, msg, msglen)) != SIDETRACK_OK) break;
-    /* ---- end harden */
     flag = ig->method != SIDETRACK_CVODE ? ERKStepEvolve(ig->mem, T, ig->y, &t, ARK_ONE_STEP)
                                          : CVode(ig->mem, T, ig->y, &t, CV_ONE_STEP);
     if (flag < 0) {

@@ -87,7 +87,7 @@ static sidetrack_status prepare(sidetrack_sim sim, const sidetrack_params *p) {
   sidetrack_status st = sidetrack_params_validate(p, sim->err, sizeof sim->err);
   if (st != SIDETRACK_OK) return st;
   sim->params = *p;
-  /* harden (issue 10): a recorded series is bounded before it is grown */
+  /* a recorded series is bounded before it is grown */
   if (sim->record && !(p->duration / p->output_step + 1 <= SIDETRACK_MAX_SERIES_ROWS)) {
     st_msg(sim->err, sizeof sim->err,
            "simulation.output_step: %g s gives %.3g rows per stage over simulation.duration = %g s, more "
@@ -96,7 +96,7 @@ static sidetrack_status prepare(sidetrack_sim sim, const sidetrack_params *p) {
            p->duration / (SIDETRACK_MAX_SERIES_ROWS - 1));
     return SIDETRACK_EINVAL;
   }
-  st_guard_begin(p->max_wall_time); /* harden: the budget covers the whole run */
+  st_guard_begin(p->max_wall_time); /* the budget covers the whole run */
   return SIDETRACK_OK;
 }
 
@@ -235,7 +235,7 @@ sidetrack_status sidetrack_sim_run(sidetrack_sim sim, const sidetrack_params *p,
   b->P = q->P3_auto ? q->W0 : q->P3;
   b->T = q->T3_auto ? res->stage[2].max_abs_bit_torque : q->T3;
   b->F_lat = q->F_lat;
-  /* harden (issue 10): the auto torque against Greenhill's critical torque
+  /* the auto torque against Greenhill's critical torque
    * of the clamped-free tool, P/P_E + (T/T_G)^2 < 1 (params.c checks a
    * given stage3.torque at validation) */
   {

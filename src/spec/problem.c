@@ -119,7 +119,7 @@ struct sidetrack_problem_s {
   origin_t *origin; /* per key of the table: where it was last assigned */
   char **names;     /* owned strings (file paths, --set texts) origins point to */
   size_t nnames, capnames;
-  /* reproducibility (issue 10): the files read, in loading order, with the
+  /* reproducibility: the files read, in loading order, with the
    * SHA-256 of their content, and the --set assignments, in order */
   const char *files[MAX_BASE_DEPTH + 2];
   char file_sha[MAX_BASE_DEPTH + 2][2 * SHA256_DIGEST_SIZE + 1];

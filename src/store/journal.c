@@ -23,7 +23,7 @@
  *     metric_names    sidetrack_metric_name(0..count-1), comma-separated
  *     created         UTC creation time, ISO 8601
  *     writer          PID of the process that last opened it for writing
- *                     (the holder of the single-writer lock, issue 10)
+ *                     (the holder of the single-writer lock)
  *     definitions     the objective and constraints its objective and
  *                     feasible columns were computed with; a run with other
  *                     ones is refused while the journal holds rows
@@ -695,7 +695,7 @@ done:
   return s;
 }
 
-/* ---- hostile paths and the single writer (issue 10) */
+/* ---- hostile paths and the single writer */
 
 /* An existing journal path must be a regular file: opened with O_NONBLOCK
  * first (SQLite's own open of a FIFO would wait for a writer forever) and
@@ -1015,7 +1015,7 @@ sidetrack_status sidetrack_journal_open_read(sidetrack_journal *out, const char 
     return SIDETRACK_ENOMEM;
   }
   j->readonly = 1;
-  sidetrack_status s = check_input(j, 0); /* harden: a FIFO never blocks */
+  sidetrack_status s = check_input(j, 0); /* a FIFO never blocks */
   if (s == SIDETRACK_OK) s = open_db_readonly(j, "cannot open journal");
   if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
   int kind;

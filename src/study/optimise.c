@@ -80,7 +80,7 @@
 /* NLopt 2.7's GN_ORIG_DIRECT_L allocates and touches its work space for
  * max_evaluations before the first evaluation: 36 bytes per allowed
  * evaluation measured (peak RSS, 1e5 vs 2e6 evaluations, 1, 6 and 12 design
- * variables alike; docs/notes/harden.md), 40 taken; and the limit on it */
+ * variables alike), 40 taken; and the limit on it */
 #define ST_DIRECT_BYTES(n) (40.0 + 0.0 * (n))
 #define ST_DIRECT_MAX_BYTES (256.0 * 1048576.0)
 
@@ -114,7 +114,7 @@ struct sidetrack_opt_s {
   sidetrack_progress_fn progress;
   void *progress_ud;
   char journal_path[4096];
-  char source[4096]; /* harden: overrides and file hashes, for the journal */
+  char source[4096]; /* overrides and file hashes, for the journal */
   int resume, threads;
   sidetrack_journal journal;
   volatile sig_atomic_t stop;
@@ -469,7 +469,7 @@ static void evaluate(start_ctx *sc, const double *u) {
       if (any[0]) st = SIDETRACK_EINTERRUPTED;
       if (any[1]) opt->time_up = 1;
     }
-    if (st == SIDETRACK_EINTERRUPTED) { /* harden: cut short, not a result: never journaled */
+    if (st == SIDETRACK_EINTERRUPTED) { /* cut short, not a result: never journaled */
       opt->stop = 1;
       sc->memo_f = sc->have_f ? sc->f_worst + fmax(1.0, sc->f_worst - sc->f_best) : 1e10;
       for (size_t c = 0; c < opt->ncon; c++) sc->memo_c[c] = 1.0;
@@ -851,7 +851,7 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
   opt->time_up = 0;
   double t0 = st_now();
   opt->run_t0 = t0;
-  /* harden: NLopt's original DIRECT allocates its whole work space for
+  /* NLopt's original DIRECT allocates its whole work space for
    * max_evaluations up front (measured: see ST_DIRECT_BYTES) */
   if (strcmp(opt->o.algorithm, "direct") == 0) {
     double bytes = (double)opt->o.max_evaluations * ST_DIRECT_BYTES((double)opt->nd);
@@ -891,7 +891,7 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
     sidetrack_status js = sidetrack_journal_open(&opt->journal, opt->journal_path, opt->digest, opt->nd, keys,
                                                  opt->ncon, opt->resume, opt->err, sizeof opt->err);
     if (js == SIDETRACK_OK) {
-      /* harden: the objective/feasible columns follow one definition */
+      /* the objective/feasible columns follow one definition */
       char defs[2048];
       st_opt_definitions(opt, defs, sizeof defs);
       js = st_journal_definitions(opt->journal, defs, opt->err, sizeof opt->err);
@@ -998,8 +998,8 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
   return SIDETRACK_OK;
 }
 
-/* The definitions behind the journal's objective and feasible columns
- * (harden): "minimize overcut_mm; clearance_mm >= 10; ...". */
+/* The definitions behind the journal's objective and feasible columns:
+ * "minimize overcut_mm; clearance_mm >= 10; ...". */
 void st_opt_definitions(const sidetrack_opt opt, char *buf, size_t n) {
   int w = snprintf(buf, n, "%s %s", opt->obj.sense == SIDETRACK_MAXIMIZE ? "maximize" : "minimize",
                    opt->obj.metric);

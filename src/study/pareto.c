@@ -474,7 +474,7 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
       snprintf(path, sizeof path, "%s", journal);
     st = sidetrack_journal_open(&pl.journal, path, sidetrack_problem_digest(pb), nd, keys,
                                 sidetrack_problem_nconstraints(pb), resume, msg, msglen);
-    if (st == SIDETRACK_OK) { /* harden: one definition behind the journal's columns */
+    if (st == SIDETRACK_OK) { /* one definition behind the journal's columns */
       char defs[2048];
       size_t used = 0;
       for (size_t k = 0; k < 2 && used < sizeof defs; k++) {

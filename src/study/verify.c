@@ -748,7 +748,7 @@ static sidetrack_status read_metrics(const char *file, json_t *mo, const char *w
  * relative to the JSON file's directory. */
 /* The result's "overrides" (every --set of the run, applied in order) and
  * "problem_files" (the SHA-256 of each file read: a changed file cannot
- * reproduce the result) of issue 10; results written before them have
+ * reproduce the result); results written before these fields existed have
  * neither and load as before. */
 static sidetrack_status apply_source(const char *file, sidetrack_problem pb, json_t *root, char *msg,
                                      size_t msglen) {
@@ -888,7 +888,7 @@ sidetrack_status st_verify_read(const char *path, long point, st_verify_input *o
   struct stat sb;
   int fd;
   char why[256];
-  /* O_NONBLOCK and a regular file only: a FIFO never blocks (issue 10) */
+  /* O_NONBLOCK and a regular file only: a FIFO never blocks */
   if (st_open_input(file, &fd, &sb, why, sizeof why) != SIDETRACK_OK) {
     const char *r = strncmp(why, "cannot open: ", 13) == 0 ? why + 13 : why;
     st_msg(msg, msglen, "%s: %s%s", file, r == why ? "" : "cannot read: ", r);
