@@ -316,6 +316,11 @@ void sidetrack_metrics_vector(const sidetrack_result *r, double *v);
 
 typedef enum { SIDETRACK_MINIMIZE = 0, SIDETRACK_MAXIMIZE = 1 } sidetrack_sense;
 typedef enum { SIDETRACK_LE = 0, SIDETRACK_GE = 1 } sidetrack_op;
+/* "minimize", "maximize"; "<=", ">=" ("?" otherwise). The sense of a name
+ * (minimize, minimise, min, maximize, maximise, max): OK or EINVAL. */
+const char *sidetrack_sense_name(sidetrack_sense s);
+sidetrack_status sidetrack_sense_parse(const char *name, sidetrack_sense *out);
+const char *sidetrack_op_name(sidetrack_op op);
 
 #define SIDETRACK_NAME_MAX 64
 
@@ -586,6 +591,9 @@ const char *sidetrack_batch_errmsg(const sidetrack_batch b);
 /* ------------------------------------------------------------------ pareto */
 
 typedef enum { SIDETRACK_PARETO_EPSILON = 0, SIDETRACK_PARETO_WEIGHTED = 1 } sidetrack_pareto_method;
+/* "epsilon", "weighted" ("?" otherwise); the method of a name: OK or EINVAL. */
+const char *sidetrack_pareto_method_name(sidetrack_pareto_method m);
+sidetrack_status sidetrack_pareto_method_parse(const char *name, sidetrack_pareto_method *out);
 
 /* Distributed runs: broadcast n doubles of buf from rank root to all ranks
  * (MPI_Bcast in the CLI). Return 0 on success. */

@@ -38,8 +38,8 @@ static void print_opt_summary(FILE *f, const sidetrack_problem pb, const sidetra
     const sidetrack_constraint *c = sidetrack_problem_constraint(pb, i);
     double v = r->best_constraints[i];
     double margin = c->op == SIDETRACK_LE ? c->bound - v : v - c->bound;
-    fprintf(f, "  %-30s %4s %12.6g %16.10g %14.6g  %s\n", c->metric,
-            c->op == SIDETRACK_LE ? "<=" : ">=", c->bound, v, margin, margin >= 0 ? "yes" : "NO");
+    fprintf(f, "  %-30s %4s %12.6g %16.10g %14.6g  %s\n", c->metric, sidetrack_op_name(c->op), c->bound, v,
+            margin, margin >= 0 ? "yes" : "NO");
   }
   fprintf(f, "\n  status %s; %ld evaluations (%ld from the journal, %ld failed), %.2f s; %s\n", r->status,
           r->evaluations, r->cached_evaluations, r->failed_evaluations, r->wall_s,

@@ -83,11 +83,7 @@ static int cmd_pareto(int argc, char **argv) {
     else if (o == OPT_ALGORITHM)
       algorithm = arg;
     else if (o == OPT_METHOD) {
-      if (strcmp(arg, "epsilon") == 0)
-        method = SIDETRACK_PARETO_EPSILON;
-      else if (strcmp(arg, "weighted") == 0)
-        method = SIDETRACK_PARETO_WEIGHTED;
-      else {
+      if (sidetrack_pareto_method_parse(arg, &method) != SIDETRACK_OK) {
         snprintf(msg, sizeof msg, "--method %.200s: expected epsilon or weighted", arg);
         cp.stop = cli_fail(EXIT_USAGE, msg);
       }
@@ -207,7 +203,7 @@ static int cmd_pareto(int argc, char **argv) {
       printf("sidetrack pareto %s: %s %s vs %s %s, %d points (%s), %d rank(s)\n", problem,
              o1->sense == SIDETRACK_MAXIMIZE ? "max" : "min", o1->metric,
              o2->sense == SIDETRACK_MAXIMIZE ? "max" : "min", o2->metric, po.points,
-             method == SIDETRACK_PARETO_WEIGHTED ? "weighted" : "epsilon", nranks);
+             sidetrack_pareto_method_name(method), nranks);
       printf("  %5s %22s %22s\n", "point", o1->metric, o2->metric);
       for (size_t i = 0; i < res.npoints; i++)
         printf("  %5zu %22.10g %22.10g%s\n", i, res.front[i].metrics[i1], res.front[i].metrics[i2],

@@ -58,9 +58,8 @@ static void print_summary(FILE *f, const sidetrack_problem pb, const sidetrack_u
         viol += c->op == SIDETRACK_LE ? x > c->bound : x < c->bound;
       }
       int ok = c->op == SIDETRACK_LE ? v <= c->bound : v >= c->bound;
-      fprintf(f, "  %-26s %4s %10.6g %14.8g %-4s %ld of %ld (%s)\n", c->metric,
-              c->op == SIDETRACK_LE ? "<=" : ">=", c->bound, v, ok ? "yes" : "NO", viol, nok,
-              dot ? "of the base metric" : "nominal value shown");
+      fprintf(f, "  %-26s %4s %10.6g %14.8g %-4s %ld of %ld (%s)\n", c->metric, sidetrack_op_name(c->op),
+              c->bound, v, ok ? "yes" : "NO", viol, nok, dot ? "of the base metric" : "nominal value shown");
     }
   }
   fprintf(f, "\n  %ld evaluations (%ld from the journal, %ld failed; %ld failed samples), %.2f s\n",

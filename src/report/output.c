@@ -315,7 +315,7 @@ sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_prob
     }
     double v = res->best_constraints[i];
     jb_str(&b, e, "best.constraints.", "metric", c->metric);
-    jb_str(&b, e, "best.constraints.", "op", c->op == SIDETRACK_LE ? "<=" : ">=");
+    jb_str(&b, e, "best.constraints.", "op", sidetrack_op_name(c->op));
     jb_real(&b, e, "best.constraints.", "bound", c->bound);
     jb_real(&b, e, "best.constraints.", "value", v);
     jb_real(&b, e, "best.constraints.", "margin", c->op == SIDETRACK_LE ? c->bound - v : v - c->bound);
@@ -388,7 +388,7 @@ sidetrack_status sidetrack_write_pareto_json(const char *path, const sidetrack_p
     build_front_points(&b, nondom, "nondominated.", pb, res->front, res->npoints);
   jb_real(&b, root, "", "resolution", res->resolution);
   jb_int(&b, root, "", "evaluations", (json_int_t)res->evaluations);
-  jb_str(&b, root, "", "method", po->method == SIDETRACK_PARETO_WEIGHTED ? "weighted" : "epsilon");
+  jb_str(&b, root, "", "method", sidetrack_pareto_method_name(po->method));
   jb_int(&b, root, "", "points", po->points);
   jb_int(&b, root, "", "feasible_evaluations", (json_int_t)res->feasible_evaluations);
   jb_int(&b, root, "", "failed_evaluations", (json_int_t)res->failed_evaluations);

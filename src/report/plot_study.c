@@ -438,9 +438,9 @@ static void constraint_note(const sidetrack_problem pb, char *buf, size_t n, int
     const sidetrack_constraint *con = sidetrack_problem_constraint(pb, c);
     if (sidetrack_study_metric_index(pb, con->metric) < 0) continue;
     int w = lines ? snprintf(buf + used, n - used, "%s%s %s %g (%s)", used ? ", " : "", con->metric,
-                             con->op == SIDETRACK_LE ? "<=" : ">=", con->bound, style[c % 8])
+                             sidetrack_op_name(con->op), con->bound, style[c % 8])
                   : snprintf(buf + used, n - used, "%s%s %s %g", used ? ", " : "", con->metric,
-                             con->op == SIDETRACK_LE ? "<=" : ">=", con->bound);
+                             sidetrack_op_name(con->op), con->bound);
     if (w < 0 || (size_t)w >= n - used) break;
     used += (size_t)w;
   }
@@ -494,7 +494,7 @@ sidetrack_status sidetrack_write_sweep_plots(const char *dir, const sidetrack_pr
         const sidetrack_constraint *con = sidetrack_problem_constraint(pb, c);
         if (strcmp(con->metric, mname) != 0) continue;
         int w = snprintf(cons + used, sizeof cons - used, "; dashed: %s %s %g", con->metric,
-                         con->op == SIDETRACK_LE ? "<=" : ">=", con->bound);
+                         sidetrack_op_name(con->op), con->bound);
         if (w > 0 && (size_t)w < sizeof cons - used) used += (size_t)w;
       }
       snprintf(f.note, sizeof f.note, "%zu points, %ld failed (red crosses)%s", d->npoints,

@@ -94,8 +94,8 @@ sidetrack_status sidetrack_write_uq_plots(const char *dir, const sidetrack_probl
       const sidetrack_constraint *con = sidetrack_problem_constraint(pb, c);
       int base = -1;
       if (sidetrack_metric_parse(con->metric, &base, NULL, 0) != SIDETRACK_OK || base != (int)m) continue;
-      snprintf(marklabel[nmk], sizeof marklabel[nmk], "%s %s %g", con->metric,
-               con->op == SIDETRACK_LE ? "<=" : ">=", con->bound);
+      snprintf(marklabel[nmk], sizeof marklabel[nmk], "%s %s %g", con->metric, sidetrack_op_name(con->op),
+               con->bound);
       bx[nmk][0] = bx[nmk][1] = con->bound;
       double top[2] = {0, 1};
       for (size_t q = 0; q < np; q++) top[0] = fmax(top[0], hy[q]);

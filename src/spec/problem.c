@@ -1063,6 +1063,34 @@ static void sweep_clear(sidetrack_problem pb) {
   pb->sweep_metrics[0] = '\0';
 }
 
+/* The one table of objective senses; the first name of each is its own. */
+static const struct {
+  const char *name;
+  sidetrack_sense sense;
+} senses[] = {{"minimize", SIDETRACK_MINIMIZE}, {"maximize", SIDETRACK_MAXIMIZE},
+              {"minimise", SIDETRACK_MINIMIZE}, {"min", SIDETRACK_MINIMIZE},
+              {"maximise", SIDETRACK_MAXIMIZE}, {"max", SIDETRACK_MAXIMIZE}};
+#define NSENSES (sizeof senses / sizeof senses[0])
+
+const char *sidetrack_sense_name(sidetrack_sense s) {
+  for (size_t i = 0; i < NSENSES; i++)
+    if (senses[i].sense == s) return senses[i].name;
+  return "?";
+}
+
+sidetrack_status sidetrack_sense_parse(const char *name, sidetrack_sense *out) {
+  for (size_t i = 0; name && out && i < NSENSES; i++)
+    if (strcmp(name, senses[i].name) == 0) {
+      *out = senses[i].sense;
+      return SIDETRACK_OK;
+    }
+  return SIDETRACK_EINVAL;
+}
+
+const char *sidetrack_op_name(sidetrack_op op) {
+  return op == SIDETRACK_LE ? "<=" : op == SIDETRACK_GE ? ">=" : "?";
+}
+
 /* METRIC = minimize | maximize */
 static sidetrack_status parse_objective(const char *name, const char *value, sidetrack_objective *o,
                                         char *why, size_t whylen) {
@@ -1076,11 +1104,7 @@ static sidetrack_status parse_objective(const char *name, const char *value, sid
   }
   char w[64];
   st_trim(value, strlen(value), w, sizeof w);
-  if (strcmp(w, "minimize") == 0 || strcmp(w, "minimise") == 0 || strcmp(w, "min") == 0)
-    o->sense = SIDETRACK_MINIMIZE;
-  else if (strcmp(w, "maximize") == 0 || strcmp(w, "maximise") == 0 || strcmp(w, "max") == 0)
-    o->sense = SIDETRACK_MAXIMIZE;
-  else {
+  if (sidetrack_sense_parse(w, &o->sense) != SIDETRACK_OK) {
     if (w[0])
       st_msg(why, whylen, "'%s' is not minimize or maximize (or min, max, minimise, maximise)", w);
     else
@@ -1206,14 +1230,13 @@ static sidetrack_status constraint_check(const frame *f, const char *name, const
     if (strcmp(o.metric, c.metric) != 0) continue;
     if (o.op == c.op) {
       st_msg(why, whylen, "duplicate constraint %s %s, first given on line %d", c.metric,
-             c.op == SIDETRACK_LE ? "<=" : ">=", e->line);
+             sidetrack_op_name(c.op), e->line);
       return SIDETRACK_ESYNTAX;
     }
     double lo = c.op == SIDETRACK_GE ? c.bound : o.bound, hi = c.op == SIDETRACK_LE ? c.bound : o.bound;
     if (lo > hi) {
       st_msg(why, whylen, "%s %s %g contradicts %s %s %g on line %d: no value satisfies both", c.metric,
-             c.op == SIDETRACK_LE ? "<=" : ">=", c.bound, o.metric,
-             o.op == SIDETRACK_LE ? "<=" : ">=", o.bound, e->line);
+             sidetrack_op_name(c.op), c.bound, o.metric, sidetrack_op_name(o.op), o.bound, e->line);
       return SIDETRACK_EINVAL;
     }
   }

@@ -1001,12 +1001,11 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
 /* The definitions behind the journal's objective and feasible columns:
  * "minimize overcut_mm; clearance_mm >= 10; ...". */
 void st_opt_definitions(const sidetrack_opt opt, char *buf, size_t n) {
-  int w = snprintf(buf, n, "%s %s", opt->obj.sense == SIDETRACK_MAXIMIZE ? "maximize" : "minimize",
-                   opt->obj.metric);
+  int w = snprintf(buf, n, "%s %s", sidetrack_sense_name(opt->obj.sense), opt->obj.metric);
   size_t used = w > 0 && (size_t)w < n ? (size_t)w : 0;
   for (size_t c = 0; c < opt->ncon && used < n; c++) {
-    w = snprintf(buf + used, n - used, "; %s %s %.17g", opt->con[c].metric,
-                 opt->con[c].op == SIDETRACK_LE ? "<=" : ">=", opt->con[c].bound);
+    w = snprintf(buf + used, n - used, "; %s %s %.17g", opt->con[c].metric, sidetrack_op_name(opt->con[c].op),
+                 opt->con[c].bound);
     if (w < 0) break;
     used += (size_t)w < n - used ? (size_t)w : n - used - 1;
   }

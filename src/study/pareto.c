@@ -50,6 +50,28 @@ typedef struct {
   long evaluations, failed;
 } collector;
 
+/* The one table of front-tracing method names. */
+static const struct {
+  const char *name;
+  sidetrack_pareto_method method;
+} pareto_methods[] = {{"epsilon", SIDETRACK_PARETO_EPSILON}, {"weighted", SIDETRACK_PARETO_WEIGHTED}};
+#define NPARETO_METHODS (sizeof pareto_methods / sizeof pareto_methods[0])
+
+const char *sidetrack_pareto_method_name(sidetrack_pareto_method m) {
+  for (size_t i = 0; i < NPARETO_METHODS; i++)
+    if (pareto_methods[i].method == m) return pareto_methods[i].name;
+  return "?";
+}
+
+sidetrack_status sidetrack_pareto_method_parse(const char *name, sidetrack_pareto_method *out) {
+  for (size_t i = 0; name && out && i < NPARETO_METHODS; i++)
+    if (strcmp(name, pareto_methods[i].name) == 0) {
+      *out = pareto_methods[i].method;
+      return SIDETRACK_OK;
+    }
+  return SIDETRACK_EINVAL;
+}
+
 static void collect(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best,
                     int feasible) {
   collector *c = ud;
@@ -480,14 +502,13 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
       for (size_t k = 0; k < 2 && used < sizeof defs; k++) {
         const sidetrack_objective *o = sidetrack_problem_objective(pb, k);
         int w = snprintf(defs + used, sizeof defs - used, "%s%s %s",
-                         k ? ", " : "pareto: ", o->sense == SIDETRACK_MAXIMIZE ? "maximize" : "minimize",
-                         o->metric);
+                         k ? ", " : "pareto: ", sidetrack_sense_name(o->sense), o->metric);
         if (w > 0) used += (size_t)w < sizeof defs - used ? (size_t)w : sizeof defs - used - 1;
       }
       for (size_t c = 0; c < sidetrack_problem_nconstraints(pb) && used < sizeof defs; c++) {
         const sidetrack_constraint *k = sidetrack_problem_constraint(pb, c);
         int w = snprintf(defs + used, sizeof defs - used, "; %s %s %.17g", k->metric,
-                         k->op == SIDETRACK_LE ? "<=" : ">=", k->bound);
+                         sidetrack_op_name(k->op), k->bound);
         if (w > 0) used += (size_t)w < sizeof defs - used ? (size_t)w : sizeof defs - used - 1;
       }
       st = st_journal_definitions(pl.journal, defs, msg, msglen);

@@ -408,7 +408,7 @@ static void perturbation(vctx *v, const sidetrack_params *base, const double *de
     double val = m0[mi];
     double t = run_bound(v, mi, tol, TOL_FLOOR + fabs(k->bound)); /* one run's bound */
     add_row(v, "perturbation", k->bound, val, t, holds(pb, k, m0, t), "design: %s %s %.6g", k->metric,
-            k->op == SIDETRACK_LE ? "<=" : ">=", k->bound);
+            sidetrack_op_name(k->op), k->bound);
     if (is_active(pb, k, m0) && !list_has(v->rep->active, k->metric))
       append_list(v->rep->active, sizeof v->rep->active, k->metric);
   }
@@ -489,8 +489,7 @@ static void twice_samples(vctx *v, const sidetrack_params *base, const double *d
     int mi = sidetrack_problem_metric_index(pb, c->metric);
     if (mi < 0) continue;
     add_row(v, "twice-samples", c->bound, m2[mi], 0.0, 1, "%s %s %g %s with %ld samples", c->metric,
-            c->op == SIDETRACK_LE ? "<=" : ">=", c->bound, holds(pb, c, m2, 0.0) ? "holds" : "does NOT hold",
-            ns);
+            sidetrack_op_name(c->op), c->bound, holds(pb, c, m2, 0.0) ? "holds" : "does NOT hold", ns);
   }
 }
 
