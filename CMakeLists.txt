@@ -61,6 +61,7 @@ set(SIDETRACK_LIB_SOURCES
   src/spec/axis.c
   src/spec/distribution.c
   src/spec/metric_name.c
+  src/spec/result_file.c
   # store: the journal
   src/store/journal.c
   # study: evaluation and the studies

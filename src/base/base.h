@@ -90,5 +90,8 @@ unsigned st_ncores(void);
  * The whole numbers and the edit distance are public:
  * sidetrack_parse_integer, sidetrack_edit_distance. */
 char *st_trim(const char *s, size_t n, char *buf, size_t bufn);
+/* Append name to the ", "-separated list in buf[n] (text.c); a name that
+ * does not fit whole is left out. */
+void st_list_append(char *buf, size_t n, const char *name);
 
 #endif

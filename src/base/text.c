@@ -21,6 +21,13 @@ char *st_trim(const char *s, size_t n, char *buf, size_t bufn) {
   return buf;
 }
 
+void st_list_append(char *buf, size_t n, const char *name) {
+  size_t used = strlen(buf);
+  size_t need = strlen(name) + (used ? 2 : 0);
+  if (used + need + 1 > n) return; /* keep whole names only */
+  snprintf(buf + used, n - used, "%s%s", used ? ", " : "", name);
+}
+
 sidetrack_status sidetrack_parse_integer(const char *text, int allow_negative, long *out,
                                          unsigned long *uout) {
   if (!text || (allow_negative ? !out : !uout)) return SIDETRACK_EINVAL;

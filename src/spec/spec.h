@@ -29,4 +29,21 @@ sidetrack_status st_uq_set_option(sidetrack_uq_options *o, const char *name, con
  * kind 0 mean, 1 std, 2 min, 3 max, 4 percentile (*pct = NN); -1 if none. */
 int st_stat_kind(const char *stat, double *pct);
 
+/* result_file.c: the reading half of sidetrack_verify_file. Reads RESULT.json of
+ * `optimise` (best) or `pareto` (front[point]), loads and validates the
+ * problem it names (as written, else next to the JSON) and checks the
+ * objective names and design keys against it; never simulates. On success
+ * *out owns the problem and the design (free with st_verify_input_free);
+ * on failure *out is empty and msg holds the one-line reason. */
+/* base metrics plus the statistics a robust problem names (SIDETRACK_MAX_METRICS) */
+#define ST_VERIFY_MAXM 96
+typedef struct {
+  sidetrack_problem pb;           /* loaded and validated */
+  double *design;                 /* SI values in the problem's design order (ndesign, >= 1 allocated) */
+  double metrics[ST_VERIFY_MAXM]; /* the reported metrics, sidetrack_problem_metric_count() of them */
+  int front_point;                /* 1: a pareto front point, 0: an optimise best */
+} st_verify_input;
+sidetrack_status st_verify_read(const char *path, long point, st_verify_input *out, char *msg, size_t msglen);
+void st_verify_input_free(st_verify_input *in);
+
 #endif

@@ -37,23 +37,6 @@ void st_opt_share_journal(sidetrack_opt opt, sidetrack_journal j, int start_offs
  * its journal and evaluator are the owner's. */
 void st_opt_share_robust(sidetrack_opt opt, sidetrack_uq uq);
 
-/* verify.c: the reading half of sidetrack_verify_file. Reads RESULT.json of
- * `optimise` (best) or `pareto` (front[point]), loads and validates the
- * problem it names (as written, else next to the JSON) and checks the
- * objective names and design keys against it; never simulates. On success
- * *out owns the problem and the design (free with st_verify_input_free);
- * on failure *out is empty and msg holds the one-line reason. */
-/* base metrics plus the statistics a robust problem names (SIDETRACK_MAX_METRICS) */
-#define ST_VERIFY_MAXM 96
-typedef struct {
-  sidetrack_problem pb;           /* loaded and validated */
-  double *design;                 /* SI values in the problem's design order (ndesign, >= 1 allocated) */
-  double metrics[ST_VERIFY_MAXM]; /* the reported metrics, sidetrack_problem_metric_count() of them */
-  int front_point;                /* 1: a pareto front point, 0: an optimise best */
-} st_verify_input;
-sidetrack_status st_verify_read(const char *path, long point, st_verify_input *out, char *msg, size_t msglen);
-void st_verify_input_free(st_verify_input *in);
-
 /* ---- uncertainty and calibration (uq.c, calibrate.c) */
 /* The statistic metrics of a problem's metric list (the entries after the
  * base metrics): base metric index and statistic name of each. */
