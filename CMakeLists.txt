@@ -65,6 +65,7 @@ set(SIDETRACK_LIB_SOURCES
   # store: the journal
   src/store/journal.c
   # study: evaluation and the studies
+  src/study/evaluate.c
   src/study/optimise.c
   src/study/batch.c
   src/study/pareto.c

@@ -8,7 +8,7 @@
 
 #include "store/store.h"
 
-/* One evaluation of validated parameters (optimise.c): fn(ud_or_sim, ...)
+/* One evaluation of validated parameters (evaluate.c): fn(ud_or_sim, ...)
  * when fn is set, else the full simulation on the simulator ud_or_sim;
  * a non-finite metric is a failure (ENONFINITE) naming the metric. */
 sidetrack_status st_evaluate(sidetrack_evaluator_fn fn, void *ud_or_sim, const sidetrack_params *p,
