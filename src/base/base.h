@@ -94,4 +94,14 @@ char *st_trim(const char *s, size_t n, char *buf, size_t bufn);
  * does not fit whole is left out. */
 void st_list_append(char *buf, size_t n, const char *name);
 
+/* The name table of an enum, its names' one spelling (text.c): st_name_of
+ * gives the first name of value ("?" if none), st_value_of the value of a
+ * name (0, or -1 when no entry has it). */
+typedef struct {
+  const char *name;
+  int value;
+} st_name;
+const char *st_name_of(const st_name *t, size_t n, int value);
+int st_value_of(const st_name *t, size_t n, const char *name, int *value);
+
 #endif

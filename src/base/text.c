@@ -28,6 +28,21 @@ void st_list_append(char *buf, size_t n, const char *name) {
   snprintf(buf + used, n - used, "%s%s", used ? ", " : "", name);
 }
 
+const char *st_name_of(const st_name *t, size_t n, int value) {
+  for (size_t i = 0; i < n; i++)
+    if (t[i].value == value) return t[i].name;
+  return "?";
+}
+
+int st_value_of(const st_name *t, size_t n, const char *name, int *value) {
+  for (size_t i = 0; name && i < n; i++)
+    if (strcmp(name, t[i].name) == 0) {
+      *value = t[i].value;
+      return 0;
+    }
+  return -1;
+}
+
 sidetrack_status sidetrack_parse_integer(const char *text, int allow_negative, long *out,
                                          unsigned long *uout) {
   if (!text || (allow_negative ? !out : !uout)) return SIDETRACK_EINVAL;

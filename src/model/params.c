@@ -204,25 +204,17 @@ sidetrack_status sidetrack_params_set_si(sidetrack_params *p, const char *key, d
 }
 
 /* The one table of method names. */
-static const struct {
-  const char *name;
-  sidetrack_method method;
-} methods[] = {{"erk", SIDETRACK_ERK}, {"cvode", SIDETRACK_CVODE}, {"erk8", SIDETRACK_ERK8}};
+static const st_name methods[] = {
+    {"erk", SIDETRACK_ERK}, {"cvode", SIDETRACK_CVODE}, {"erk8", SIDETRACK_ERK8}};
 #define NMETHODS (sizeof methods / sizeof methods[0])
 
-const char *sidetrack_method_name(sidetrack_method m) {
-  for (size_t i = 0; i < NMETHODS; i++)
-    if (methods[i].method == m) return methods[i].name;
-  return "?";
-}
+const char *sidetrack_method_name(sidetrack_method m) { return st_name_of(methods, NMETHODS, (int)m); }
 
 sidetrack_status sidetrack_method_parse(const char *name, sidetrack_method *out) {
-  for (size_t i = 0; name && out && i < NMETHODS; i++)
-    if (strcmp(name, methods[i].name) == 0) {
-      *out = methods[i].method;
-      return SIDETRACK_OK;
-    }
-  return SIDETRACK_EINVAL;
+  int v = 0;
+  if (!out || st_value_of(methods, NMETHODS, name, &v) != 0) return SIDETRACK_EINVAL;
+  *out = (sidetrack_method)v;
+  return SIDETRACK_OK;
 }
 
 sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, const char *text, char *msg,

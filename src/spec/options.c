@@ -115,27 +115,20 @@ sidetrack_status sidetrack_optimiser_options_validate(const sidetrack_optimiser_
 #define UQ_MAX_SAMPLES 100000L
 
 /* The one table of sampling names. */
-static const struct {
-  const char *name;
-  sidetrack_sampling sampling;
-} samplings[] = {{"sobol", SIDETRACK_SAMPLING_SOBOL},
-                 {"lhs", SIDETRACK_SAMPLING_LHS},
-                 {"random", SIDETRACK_SAMPLING_RANDOM}};
+static const st_name samplings[] = {{"sobol", SIDETRACK_SAMPLING_SOBOL},
+                                    {"lhs", SIDETRACK_SAMPLING_LHS},
+                                    {"random", SIDETRACK_SAMPLING_RANDOM}};
 #define NSAMPLINGS (sizeof samplings / sizeof samplings[0])
 
 const char *sidetrack_sampling_name(sidetrack_sampling s) {
-  for (size_t i = 0; i < NSAMPLINGS; i++)
-    if (samplings[i].sampling == s) return samplings[i].name;
-  return "?";
+  return st_name_of(samplings, NSAMPLINGS, (int)s);
 }
 
 sidetrack_status sidetrack_sampling_parse(const char *name, sidetrack_sampling *out) {
-  for (size_t i = 0; name && out && i < NSAMPLINGS; i++)
-    if (strcmp(name, samplings[i].name) == 0) {
-      *out = samplings[i].sampling;
-      return SIDETRACK_OK;
-    }
-  return SIDETRACK_EINVAL;
+  int v = 0;
+  if (!out || st_value_of(samplings, NSAMPLINGS, name, &v) != 0) return SIDETRACK_EINVAL;
+  *out = (sidetrack_sampling)v;
+  return SIDETRACK_OK;
 }
 
 sidetrack_status sidetrack_uq_options_preset(sidetrack_uq_options *o, const char *name) {

@@ -1064,27 +1064,18 @@ static void sweep_clear(sidetrack_problem pb) {
 }
 
 /* The one table of objective senses; the first name of each is its own. */
-static const struct {
-  const char *name;
-  sidetrack_sense sense;
-} senses[] = {{"minimize", SIDETRACK_MINIMIZE}, {"maximize", SIDETRACK_MAXIMIZE},
-              {"minimise", SIDETRACK_MINIMIZE}, {"min", SIDETRACK_MINIMIZE},
-              {"maximise", SIDETRACK_MAXIMIZE}, {"max", SIDETRACK_MAXIMIZE}};
+static const st_name senses[] = {{"minimize", SIDETRACK_MINIMIZE}, {"maximize", SIDETRACK_MAXIMIZE},
+                                 {"minimise", SIDETRACK_MINIMIZE}, {"min", SIDETRACK_MINIMIZE},
+                                 {"maximise", SIDETRACK_MAXIMIZE}, {"max", SIDETRACK_MAXIMIZE}};
 #define NSENSES (sizeof senses / sizeof senses[0])
 
-const char *sidetrack_sense_name(sidetrack_sense s) {
-  for (size_t i = 0; i < NSENSES; i++)
-    if (senses[i].sense == s) return senses[i].name;
-  return "?";
-}
+const char *sidetrack_sense_name(sidetrack_sense s) { return st_name_of(senses, NSENSES, (int)s); }
 
 sidetrack_status sidetrack_sense_parse(const char *name, sidetrack_sense *out) {
-  for (size_t i = 0; name && out && i < NSENSES; i++)
-    if (strcmp(name, senses[i].name) == 0) {
-      *out = senses[i].sense;
-      return SIDETRACK_OK;
-    }
-  return SIDETRACK_EINVAL;
+  int v = 0;
+  if (!out || st_value_of(senses, NSENSES, name, &v) != 0) return SIDETRACK_EINVAL;
+  *out = (sidetrack_sense)v;
+  return SIDETRACK_OK;
 }
 
 const char *sidetrack_op_name(sidetrack_op op) {

@@ -51,25 +51,19 @@ typedef struct {
 } collector;
 
 /* The one table of front-tracing method names. */
-static const struct {
-  const char *name;
-  sidetrack_pareto_method method;
-} pareto_methods[] = {{"epsilon", SIDETRACK_PARETO_EPSILON}, {"weighted", SIDETRACK_PARETO_WEIGHTED}};
+static const st_name pareto_methods[] = {{"epsilon", SIDETRACK_PARETO_EPSILON},
+                                         {"weighted", SIDETRACK_PARETO_WEIGHTED}};
 #define NPARETO_METHODS (sizeof pareto_methods / sizeof pareto_methods[0])
 
 const char *sidetrack_pareto_method_name(sidetrack_pareto_method m) {
-  for (size_t i = 0; i < NPARETO_METHODS; i++)
-    if (pareto_methods[i].method == m) return pareto_methods[i].name;
-  return "?";
+  return st_name_of(pareto_methods, NPARETO_METHODS, (int)m);
 }
 
 sidetrack_status sidetrack_pareto_method_parse(const char *name, sidetrack_pareto_method *out) {
-  for (size_t i = 0; name && out && i < NPARETO_METHODS; i++)
-    if (strcmp(name, pareto_methods[i].name) == 0) {
-      *out = pareto_methods[i].method;
-      return SIDETRACK_OK;
-    }
-  return SIDETRACK_EINVAL;
+  int v = 0;
+  if (!out || st_value_of(pareto_methods, NPARETO_METHODS, name, &v) != 0) return SIDETRACK_EINVAL;
+  *out = (sidetrack_pareto_method)v;
+  return SIDETRACK_OK;
 }
 
 static void collect(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best,

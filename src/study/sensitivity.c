@@ -65,25 +65,18 @@
 #define SOBOL_MAXK 20 /* gsl_qrng_sobol: 40 dimensions = 2k */
 
 /* The one table of sensitivity method names. */
-static const struct {
-  const char *name;
-  sidetrack_sa_method method;
-} sa_methods[] = {{"morris", SIDETRACK_MORRIS}, {"sobol", SIDETRACK_SOBOL}};
+static const st_name sa_methods[] = {{"morris", SIDETRACK_MORRIS}, {"sobol", SIDETRACK_SOBOL}};
 #define NSA_METHODS (sizeof sa_methods / sizeof sa_methods[0])
 
 const char *sidetrack_sa_method_name(sidetrack_sa_method m) {
-  for (size_t i = 0; i < NSA_METHODS; i++)
-    if (sa_methods[i].method == m) return sa_methods[i].name;
-  return "?";
+  return st_name_of(sa_methods, NSA_METHODS, (int)m);
 }
 
 sidetrack_status sidetrack_sa_method_parse(const char *name, sidetrack_sa_method *out) {
-  for (size_t i = 0; name && out && i < NSA_METHODS; i++)
-    if (strcmp(name, sa_methods[i].name) == 0) {
-      *out = sa_methods[i].method;
-      return SIDETRACK_OK;
-    }
-  return SIDETRACK_EINVAL;
+  int v = 0;
+  if (!out || st_value_of(sa_methods, NSA_METHODS, name, &v) != 0) return SIDETRACK_EINVAL;
+  *out = (sidetrack_sa_method)v;
+  return SIDETRACK_OK;
 }
 
 sidetrack_status sidetrack_sa_options_preset(sidetrack_sa_options *o, const char *name) {
