@@ -14,6 +14,14 @@
  *  - SI units everywhere (m, kg, s, N, Pa, rad); conversion happens only when
  *    a problem file or a --set value is read, and when results are written;
  *  - the library never prints and never exits.
+ *
+ * Grouped by concept: status; parameters and keys; problem (the problem
+ * file as a description: design, objectives, constraints, optimiser
+ * options, [sweep], [uncertain], metric lists, [calibrate]); simulate;
+ * evaluation (evaluator, batch, journal); the studies A-Z (calibrate,
+ * optimise, pareto, sensitivity, sweep, uq, verify), each with its create,
+ * setters, run, results and writers together; runtime (interrupt, outputs,
+ * versions).
  */
 #ifndef SIDETRACK_H
 #define SIDETRACK_H
@@ -48,11 +56,16 @@ typedef enum {
 /* A short constant description of a status ("unknown key", ...). */
 const char *sidetrack_strerror(sidetrack_status s);
 
-/* -------------------------------------------------------------- parameters */
+/* ----------------------------------------------------- parameters and keys */
 
 /* simulation.method: erk = ARKODE ERKStep, Dormand-Prince 5(4); cvode = CVODE
  * BDF; erk8 = ERKStep with Hairer's DOP853 8(5) (see "Evaluation speed"). */
 typedef enum { SIDETRACK_ERK = 0, SIDETRACK_CVODE = 1, SIDETRACK_ERK8 = 2 } sidetrack_method;
+
+/* The problem-file name of a method: "erk", "cvode", "erk8" ("?" otherwise). */
+const char *sidetrack_method_name(sidetrack_method m);
+/* The method of a problem-file name: OK, or EINVAL for another word. */
+sidetrack_status sidetrack_method_parse(const char *name, sidetrack_method *out);
 
 /* MODEL 2: `beam` = inverse flexibility of a pinned-pinned beam (baseline),
  * `paper` = the printed diagonal values 33 EI/L^3 and 48 EI/L^3. */
@@ -171,7 +184,7 @@ size_t sidetrack_edit_distance(const char *a, const char *b);
 sidetrack_status sidetrack_parse_quantity(const char *text, sidetrack_dim dim, double *si, char *msg,
                                           size_t msglen);
 
-/* ----------------------------------------------------------- problem files */
+/* ----------------------------------------------------------------- problem */
 
 /* A problem: the model parameters read from an INI file plus --set overrides.
  * Errors carry "FILE:LINE: KEY: reason" in sidetrack_problem_errmsg(). */
@@ -191,128 +204,15 @@ const sidetrack_params *sidetrack_problem_params(const sidetrack_problem pb);
 const char *sidetrack_problem_path(const sidetrack_problem pb);
 const char *sidetrack_problem_errmsg(const sidetrack_problem pb);
 
-/* ----------------------------------------------------------------- results */
-
-#define SIDETRACK_NSTAGES 3
-
-typedef struct {
-  char name;         /* 'A' or 'B' */
-  double max_abs_x;  /* max_t |x_i(t)| [m] */
-  double max_radius; /* max_t sqrt(x_i^2 + y_i^2) [m] */
-} sidetrack_node_result;
-
-typedef struct {
-  int stage; /* 1, 2, 3 */
-  int dof;   /* 10, 6, 2 */
-  int nfree; /* laterally free nodes listed in nodes[] */
-  sidetrack_node_result nodes[2];
-  double tip_min_speed, tip_max_speed; /* min/max of phi_tip' [rad/s] */
-  double mean_wob;                     /* (1/T) integral of W_b dt [N] */
-  double max_abs_bit_torque;           /* max_t |T_b| [N m] */
-  long steps, rhs_evals, restarts;     /* internal steps, RHS calls, restarts at switches */
-  double wall_s;                       /* wall time of the stage [s] */
-  sidetrack_method method;
-} sidetrack_stage_result;
-
-typedef struct {
-  double P, T, F_lat;    /* loads used [N, N m, N] */
-  double x_at_A, y_at_A; /* deflection at z = L1 [m] */
-  double y_tip;          /* y at z = L [m] */
-} sidetrack_static_result;
-
-typedef struct {
-  double overcut, w1, w2, w3;      /* [m] */
-  double ideal_width, final_width; /* [m] */
-  double clearance;                /* [m], negative = contact */
-  double rop;                      /* [m/s] */
-  double window_length;            /* [m] */
-  double milling_time;             /* [s] */
-  double peak_bit_torque;          /* [N m] */
-  double stick_slip;               /* [1] */
-} sidetrack_metrics;
-
-typedef struct {
-  sidetrack_metrics metrics;
-  sidetrack_stage_result stage[SIDETRACK_NSTAGES];
-  sidetrack_static_result stage3_static;
-} sidetrack_result;
-
-/* -------------------------------------------------------------- simulation */
-
-/* A simulator: owns one SUNContext and the integrator memories of the three
- * stages, reused (ReInit) from run to run. One per thread. */
-typedef struct sidetrack_sim_s *sidetrack_sim;
-
-sidetrack_sim sidetrack_sim_create(void);
-void sidetrack_sim_destroy(sidetrack_sim sim);
-/* Record time series on the p->output_step grid during the next runs. */
-sidetrack_status sidetrack_sim_set_record(sidetrack_sim sim, int on);
-/* The full evaluation: three stages, the stage-3 beam, Eq. 59, the metrics. */
-sidetrack_status sidetrack_sim_run(sidetrack_sim sim, const sidetrack_params *p, sidetrack_result *res);
-/* Only stage s (1..3); res->stage[s-1] is filled. */
-sidetrack_status sidetrack_sim_run_stage(sidetrack_sim sim, const sidetrack_params *p, int stage,
-                                         sidetrack_result *res);
-const char *sidetrack_sim_errmsg(const sidetrack_sim sim);
-
-/* A recorded time series of one stage (valid until the next run). Row r has
- * ncols values; column names and units describe them. */
-typedef struct {
-  int stage;
-  size_t nrows, ncols;
-  const double *data;       /* row-major nrows x ncols */
-  const char *const *names; /* "t", "x_A", ..., "phi_C_dot", "W_b", "T_b" */
-  const char *const *units; /* "s", "m", ... */
-} sidetrack_series;
-
-sidetrack_status sidetrack_sim_series(const sidetrack_sim sim, int stage, sidetrack_series *out);
-
-/* ------------------------------------------------------------ model pieces */
-
-/* Section properties, Eqs. 3-4: A_s [m^2], I [m^4]. */
-void sidetrack_section(double Do, double Di, double *A_s, double *I_2nd);
-
-/* MODEL 2: lateral stiffness of n (1 or 2) free nodes at positions z[] on a
- * pinned-pinned beam of span S: K = F^-1, row-major n x n. */
-sidetrack_status sidetrack_lateral_stiffness(double EI, double S, int n, const double *z, double *K);
-
-/* MODEL 6: static beam-column, clamped at 0, free at L, tip load F in +y,
- * compression P >= 0, axial torque T. Deflection at nz points z[]. */
-sidetrack_status sidetrack_beam_column(double EI, double L, double P, double T, double F, size_t nz,
-                                       const double *z, double *x, double *y);
-
-/* MODEL 7, Eq. 59: window width at offset x in [0, d + delta], D > d > 0. */
-sidetrack_status sidetrack_window_width(double D, double d, double delta, double x, double *W);
-/* max over the domain of W (equals d when the maximiser lies inside). */
-sidetrack_status sidetrack_window_ideal(double D, double d, double delta, double *Wmax, double *x_at_max);
-
-/* Eq. 57: ROP = c1 W0 sqrt(theta) + c2 [m/s]. */
-double sidetrack_rop(const sidetrack_params *p);
-
-/* ------------------------------------------------------------------ output */
-
-/* JSON of `simulate` (shape in the README); written to a temporary file and
- * renamed, or to stdout when path is "-". */
-sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *p,
-                                      const sidetrack_result *res, char *msg, size_t msglen);
-/* One CSV per stage, stageN.csv, header row with units. */
-sidetrack_status sidetrack_write_csv(const char *dir, const sidetrack_sim sim, char *msg, size_t msglen);
-/* PNG and SVG figures (MODEL figures 6-16). */
-sidetrack_status sidetrack_write_plots(const char *dir, const sidetrack_sim sim, const sidetrack_params *p,
-                                       const sidetrack_result *res, char *msg, size_t msglen);
-
-/* ----------------------------------------------------------------- metrics */
-
-/* The named metrics of a result, as in `simulate --json` ("overcut_mm",
- * "milling_time_h", ...), in the unit their name says. Index order is fixed:
- * metric i of sidetrack_metric_name(i). */
-size_t sidetrack_metric_count(void);
-const char *sidetrack_metric_name(size_t i);
-/* Index of a metric name, or -1. */
-int sidetrack_metric_index(const char *name);
-/* All metrics of a result into v[sidetrack_metric_count()]. */
-void sidetrack_metrics_vector(const sidetrack_result *r, double *v);
-
-/* ------------------------------------------------------------ optimisation */
+/* Reproducibility: the --set assignments applied to a problem, in order
+ * ("tool.L2=250 mm", as given), and the files read by the last load in
+ * loading order (the problem file, its base, ...) with the SHA-256 of each
+ * one's content (64 hex digits, what sha256sum prints). */
+size_t sidetrack_problem_noverrides(const sidetrack_problem pb);
+const char *sidetrack_problem_override(const sidetrack_problem pb, size_t i);
+size_t sidetrack_problem_nfiles(const sidetrack_problem pb);
+const char *sidetrack_problem_file(const sidetrack_problem pb, size_t i);
+const char *sidetrack_problem_file_sha256(const sidetrack_problem pb, size_t i);
 
 typedef enum { SIDETRACK_MINIMIZE = 0, SIDETRACK_MAXIMIZE = 1 } sidetrack_sense;
 typedef enum { SIDETRACK_LE = 0, SIDETRACK_GE = 1 } sidetrack_op;
@@ -392,6 +292,245 @@ sidetrack_optimiser_options *sidetrack_problem_optimiser_mut(sidetrack_problem p
  * metrics stay valid when those change. */
 const char *sidetrack_problem_digest(const sidetrack_problem pb);
 
+/* One axis of a sweep: [sweep] KEY = LOWER, UPPER, N [, log] in a problem
+ * file (values in the key's unit syntax), or --grid "KEY=LO:HI:N[:log]". */
+typedef struct {
+  char key[SIDETRACK_NAME_MAX];
+  double lower, upper; /* SI, lower < upper (both > 0 on a log axis) */
+  int n;               /* points, >= 2 */
+  int log;             /* 1: logarithmic spacing */
+  int line;            /* problem-file line (0: the command line) */
+} sidetrack_sweep_axis;
+
+/* The [sweep] axes of a problem, in file order (a file with a [sweep]
+ * header replaces its base's list). At most SIDETRACK_MAX_AXES axes. */
+size_t sidetrack_problem_nsweep(const sidetrack_problem pb);
+const sidetrack_sweep_axis *sidetrack_problem_sweep(const sidetrack_problem pb, size_t i);
+/* [sweep] metrics = A, B, ...: the metrics whose maps `sweep --plot` draws,
+ * as written ("" when not given: all). */
+const char *sidetrack_problem_sweep_metrics(const sidetrack_problem pb);
+
+/* [uncertain]: model keys whose values are not known exactly, each with a
+ * distribution given in the key's unit syntax:
+ *   KEY = uniform(LOWER, UPPER)         a = LOWER, b = UPPER
+ *   KEY = normal(MEAN, SD)              a = MEAN, b = SD
+ *   KEY = lognormal(MEDIAN, LOG_SD)     a = MEDIAN, b = LOG_SD (of ln KEY, bare number)
+ *   KEY = triangular(LOWER, MODE, UPPER) a, b = MODE, c = UPPER
+ * and the options samples = N (32), sampling = sobol | lhs | random
+ * (sobol), seed = S (1). Every design of a study is evaluated on the same
+ * sample set (common random numbers). */
+typedef enum {
+  SIDETRACK_DIST_UNIFORM = 0,
+  SIDETRACK_DIST_NORMAL = 1,
+  SIDETRACK_DIST_LOGNORMAL = 2,
+  SIDETRACK_DIST_TRIANGULAR = 3
+} sidetrack_dist;
+/* "uniform", "normal", "lognormal", "triangular" ("?" otherwise). */
+const char *sidetrack_dist_name(sidetrack_dist d);
+
+typedef struct {
+  char key[SIDETRACK_NAME_MAX];
+  sidetrack_dist dist;
+  double a, b, c; /* SI, see above */
+  int line;       /* where it was given */
+} sidetrack_uncertain_var;
+
+typedef enum {
+  SIDETRACK_SAMPLING_SOBOL = 0, /* Sobol' points (GSL), randomly shifted by the seed */
+  SIDETRACK_SAMPLING_LHS = 1,   /* Latin hypercube: one point per stratum per dimension */
+  SIDETRACK_SAMPLING_RANDOM = 2 /* independent uniforms (MT19937) */
+} sidetrack_sampling;
+/* "sobol", "lhs", "random" ("?" otherwise); the sampling of a name: OK or
+ * EINVAL. */
+const char *sidetrack_sampling_name(sidetrack_sampling s);
+sidetrack_status sidetrack_sampling_parse(const char *name, sidetrack_sampling *out);
+
+typedef struct {
+  long samples; /* 32 */
+  sidetrack_sampling sampling;
+  unsigned long seed; /* 1 */
+} sidetrack_uq_options;
+
+sidetrack_status sidetrack_uq_options_preset(sidetrack_uq_options *o, const char *name);
+sidetrack_status sidetrack_uq_options_validate(const sidetrack_uq_options *o, char *msg, size_t msglen);
+
+size_t sidetrack_problem_nuncertain(const sidetrack_problem pb);
+const sidetrack_uncertain_var *sidetrack_problem_uncertain(const sidetrack_problem pb, size_t i);
+const sidetrack_uq_options *sidetrack_problem_uq_options(const sidetrack_problem pb);
+sidetrack_uq_options *sidetrack_problem_uq_options_mut(sidetrack_problem pb);
+
+/* Metric lists. Metric values are indexed by one of two lists:
+ *  - the base metrics, sidetrack_metric_count/_name/_index (under
+ *    "simulate"): the named metrics of one simulation, fixed by the library;
+ *  - a problem's metric list, sidetrack_problem_metric_count/_name/_index:
+ *    the base metrics in that order, then the statistics (METRIC.STAT) that
+ *    its objectives, constraints, [sweep] metrics and
+ *    sidetrack_problem_add_metric() name; the base metrics alone without
+ *    [uncertain] (or without pb).
+ * sidetrack_study_metric_count/_name/_index are the problem's list under
+ * the name the studies' writers use. sidetrack_batch_metric_count is the
+ * width of a batch's rows: the base count, or the problem's count for a
+ * batch of sidetrack_batch_create_uncertain. A study with statistics among
+ * its metrics evaluates on such a batch. */
+
+/* Statistics as metrics. "METRIC.STAT" with STAT = mean | std | min | max
+ * | pNN (NN = 1..99, the NN-th percentile) is a metric wherever a metric
+ * is (objective, constraints): its value at a design is that statistic of
+ * METRIC over the problem's samples. The problem's metric list is the base
+ * metrics (sidetrack_metric_name order) followed by every statistic metric
+ * its objectives and constraints name, in file order. Without [uncertain]
+ * it is the base list. */
+size_t sidetrack_problem_metric_count(const sidetrack_problem pb);
+const char *sidetrack_problem_metric_name(const sidetrack_problem pb, size_t i);
+/* Index in the problem's list, or -1. */
+int sidetrack_problem_metric_index(const sidetrack_problem pb, const char *name);
+/* Append a statistic metric (METRIC.STAT) to the problem's list (e.g. a
+ * study output named on the command line), kept until the next load; a
+ * name already listed is kept where it is. OK; EKEY for a bad name (reason in msg), EINVAL without
+ * [uncertain] or beyond SIDETRACK_MAX_METRICS metrics. */
+sidetrack_status sidetrack_problem_add_metric(sidetrack_problem pb, const char *name, char *msg,
+                                              size_t msglen);
+/* Check a metric name (base or statistic) without a problem: OK, or EKEY
+ * with the reason ("unknown statistic 'p100' ..."). *base (may be NULL)
+ * gets the base metric's index. */
+sidetrack_status sidetrack_metric_parse(const char *name, int *base, char *msg, size_t msglen);
+
+/* The problem's metric list under the studies' name (see "Metric lists"). */
+size_t sidetrack_study_metric_count(const sidetrack_problem pb);
+const char *sidetrack_study_metric_name(const sidetrack_problem pb, size_t i);
+/* Index of a study metric by name, or -1. */
+int sidetrack_study_metric_index(const sidetrack_problem pb, const char *name);
+
+/* [calibrate] data = FILE.csv (resolved against the problem file that names
+ * it; NULL when absent) and [parameters] KEY = LOWER, UPPER [, START]
+ * (the syntax of [design]): the unknowns to fit. */
+const char *sidetrack_problem_calibrate_data(const sidetrack_problem pb);
+size_t sidetrack_problem_ncalibrate(const sidetrack_problem pb);
+const sidetrack_design_var *sidetrack_problem_calibrate_param(const sidetrack_problem pb, size_t i);
+
+/* ---------------------------------------------------------------- simulate */
+
+#define SIDETRACK_NSTAGES 3
+
+typedef struct {
+  char name;         /* 'A' or 'B' */
+  double max_abs_x;  /* max_t |x_i(t)| [m] */
+  double max_radius; /* max_t sqrt(x_i^2 + y_i^2) [m] */
+} sidetrack_node_result;
+
+typedef struct {
+  int stage; /* 1, 2, 3 */
+  int dof;   /* 10, 6, 2 */
+  int nfree; /* laterally free nodes listed in nodes[] */
+  sidetrack_node_result nodes[2];
+  double tip_min_speed, tip_max_speed; /* min/max of phi_tip' [rad/s] */
+  double mean_wob;                     /* (1/T) integral of W_b dt [N] */
+  double max_abs_bit_torque;           /* max_t |T_b| [N m] */
+  long steps, rhs_evals, restarts;     /* internal steps, RHS calls, restarts at switches */
+  double wall_s;                       /* wall time of the stage [s] */
+  sidetrack_method method;
+} sidetrack_stage_result;
+
+typedef struct {
+  double P, T, F_lat;    /* loads used [N, N m, N] */
+  double x_at_A, y_at_A; /* deflection at z = L1 [m] */
+  double y_tip;          /* y at z = L [m] */
+} sidetrack_static_result;
+
+typedef struct {
+  double overcut, w1, w2, w3;      /* [m] */
+  double ideal_width, final_width; /* [m] */
+  double clearance;                /* [m], negative = contact */
+  double rop;                      /* [m/s] */
+  double window_length;            /* [m] */
+  double milling_time;             /* [s] */
+  double peak_bit_torque;          /* [N m] */
+  double stick_slip;               /* [1] */
+} sidetrack_metrics;
+
+typedef struct {
+  sidetrack_metrics metrics;
+  sidetrack_stage_result stage[SIDETRACK_NSTAGES];
+  sidetrack_static_result stage3_static;
+} sidetrack_result;
+
+/* A simulator: owns one SUNContext and the integrator memories of the three
+ * stages, reused (ReInit) from run to run. One per thread. */
+typedef struct sidetrack_sim_s *sidetrack_sim;
+
+sidetrack_sim sidetrack_sim_create(void);
+void sidetrack_sim_destroy(sidetrack_sim sim);
+/* Record time series on the p->output_step grid during the next runs. */
+sidetrack_status sidetrack_sim_set_record(sidetrack_sim sim, int on);
+/* The full evaluation: three stages, the stage-3 beam, Eq. 59, the metrics. */
+sidetrack_status sidetrack_sim_run(sidetrack_sim sim, const sidetrack_params *p, sidetrack_result *res);
+/* Only stage s (1..3); res->stage[s-1] is filled. */
+sidetrack_status sidetrack_sim_run_stage(sidetrack_sim sim, const sidetrack_params *p, int stage,
+                                         sidetrack_result *res);
+const char *sidetrack_sim_errmsg(const sidetrack_sim sim);
+
+/* Run the three stages of one evaluation on up to `threads` threads (1..3;
+ * larger values mean 3): the caller and threads - 1 helpers, each stage with
+ * its own SUNContext. Results are bit-identical to the serial run (1, the
+ * default). Studies (optimise, pareto) set it themselves from their thread
+ * budget, so that starts x stage threads never exceed the threads asked for. */
+sidetrack_status sidetrack_sim_set_stage_threads(sidetrack_sim sim, int threads);
+int sidetrack_sim_stage_threads(const sidetrack_sim sim);
+
+/* A recorded time series of one stage (valid until the next run). Row r has
+ * ncols values; column names and units describe them. */
+typedef struct {
+  int stage;
+  size_t nrows, ncols;
+  const double *data;       /* row-major nrows x ncols */
+  const char *const *names; /* "t", "x_A", ..., "phi_C_dot", "W_b", "T_b" */
+  const char *const *units; /* "s", "m", ... */
+} sidetrack_series;
+
+sidetrack_status sidetrack_sim_series(const sidetrack_sim sim, int stage, sidetrack_series *out);
+
+/* The named metrics of a result, as in `simulate --json` ("overcut_mm",
+ * "milling_time_h", ...), in the unit their name says. Index order is fixed:
+ * metric i of sidetrack_metric_name(i). */
+size_t sidetrack_metric_count(void);
+const char *sidetrack_metric_name(size_t i);
+/* Index of a metric name, or -1. */
+int sidetrack_metric_index(const char *name);
+/* All metrics of a result into v[sidetrack_metric_count()]. */
+void sidetrack_metrics_vector(const sidetrack_result *r, double *v);
+
+/* Section properties, Eqs. 3-4: A_s [m^2], I [m^4]. */
+void sidetrack_section(double Do, double Di, double *A_s, double *I_2nd);
+
+/* MODEL 2: lateral stiffness of n (1 or 2) free nodes at positions z[] on a
+ * pinned-pinned beam of span S: K = F^-1, row-major n x n. */
+sidetrack_status sidetrack_lateral_stiffness(double EI, double S, int n, const double *z, double *K);
+
+/* MODEL 6: static beam-column, clamped at 0, free at L, tip load F in +y,
+ * compression P >= 0, axial torque T. Deflection at nz points z[]. */
+sidetrack_status sidetrack_beam_column(double EI, double L, double P, double T, double F, size_t nz,
+                                       const double *z, double *x, double *y);
+
+/* MODEL 7, Eq. 59: window width at offset x in [0, d + delta], D > d > 0. */
+sidetrack_status sidetrack_window_width(double D, double d, double delta, double x, double *W);
+/* max over the domain of W (equals d when the maximiser lies inside). */
+sidetrack_status sidetrack_window_ideal(double D, double d, double delta, double *Wmax, double *x_at_max);
+
+/* Eq. 57: ROP = c1 W0 sqrt(theta) + c2 [m/s]. */
+double sidetrack_rop(const sidetrack_params *p);
+
+/* JSON of `simulate` (shape in the README); written to a temporary file and
+ * renamed, or to stdout when path is "-". */
+sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *p,
+                                      const sidetrack_result *res, char *msg, size_t msglen);
+/* One CSV per stage, stageN.csv, header row with units. */
+sidetrack_status sidetrack_write_csv(const char *dir, const sidetrack_sim sim, char *msg, size_t msglen);
+/* PNG and SVG figures (MODEL figures 6-16). */
+sidetrack_status sidetrack_write_plots(const char *dir, const sidetrack_sim sim, const sidetrack_params *p,
+                                       const sidetrack_result *res, char *msg, size_t msglen);
+
+/* --------------------------------------------------- evaluation: evaluator */
+
 /* One evaluation of a design: what the optimiser, journal and progress see. */
 typedef enum {
   SIDETRACK_EVAL_OK = 0,
@@ -428,84 +567,7 @@ typedef sidetrack_status (*sidetrack_evaluator_fn)(void *ud, const sidetrack_par
 typedef void (*sidetrack_progress_fn)(void *ud, const sidetrack_evaluation *ev, long done, long limit,
                                       double best, int best_feasible);
 
-typedef struct sidetrack_opt_s *sidetrack_opt;
-
-typedef struct {
-  int feasible; /* a feasible evaluation was found */
-  int stopped;  /* interrupted by sidetrack_opt_stop() */
-  long evaluations, failed_evaluations, cached_evaluations;
-  const char *status; /* NLopt's result, e.g. "XTOL_REACHED", or "INTERRUPTED" */
-  size_t ndesign;
-  double *start_design, *start_metrics; /* owned by the handle */
-  int start_ok;
-  double *best_design, *best_metrics, *best_constraints;
-  double best_objective;
-  long best_id;
-  double wall_s;
-} sidetrack_opt_result;
-
-/* Create from a loaded, validated problem (copied: pb may go). */
-sidetrack_opt sidetrack_opt_create(const sidetrack_problem pb);
-void sidetrack_opt_destroy(sidetrack_opt opt);
-sidetrack_status sidetrack_opt_set_algorithm(sidetrack_opt opt, const char *name);
-sidetrack_status sidetrack_opt_set_max_evaluations(sidetrack_opt opt, long n);
-sidetrack_status sidetrack_opt_set_seed(sidetrack_opt opt, unsigned long seed);
-sidetrack_status sidetrack_opt_set_starts(sidetrack_opt opt, int starts, int threads);
-sidetrack_status sidetrack_opt_set_journal(sidetrack_opt opt, const char *path, int resume);
-sidetrack_status sidetrack_opt_set_evaluator(sidetrack_opt opt, sidetrack_evaluator_fn fn, void *ud);
-sidetrack_status sidetrack_opt_set_progress(sidetrack_opt opt, sidetrack_progress_fn fn, void *ud);
-/* Run to convergence, the evaluation limit, a stop or too many failures
- * (SIDETRACK_ESOLVER); a journal that cannot be written stops it with
- * SIDETRACK_EIO. */
-sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res);
-/* Ask a running optimisation to stop (async-signal-safe). */
-void sidetrack_opt_stop(sidetrack_opt opt);
-const char *sidetrack_opt_errmsg(const sidetrack_opt opt);
-
-/* JSON of `optimise` (shape in the README). */
-sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_problem pb,
-                                          const sidetrack_opt opt, const sidetrack_opt_result *res, char *msg,
-                                          size_t msglen);
-
-/* ----------------------------------------------------------------- journal */
-
-/* An SQLite journal of evaluations. One handle is safe to share between the
- * threads of one process (serialised internally). */
-typedef struct sidetrack_journal_s *sidetrack_journal;
-
-/* Open or create. A journal records the problem digest and design keys; an
- * existing one with another digest is refused (SIDETRACK_EINVAL). With
- * resume = 0 an existing non-empty journal is refused too. */
-sidetrack_status sidetrack_journal_open(sidetrack_journal *out, const char *path, const char *digest,
-                                        size_t ndesign, const char *const *design_keys, size_t nconstraints,
-                                        int resume, char *msg, size_t msglen);
-/* Open read-only for listing. */
-sidetrack_status sidetrack_journal_open_read(sidetrack_journal *out, const char *path, char *msg,
-                                             size_t msglen);
-void sidetrack_journal_close(sidetrack_journal j);
-/* Append one completed evaluation (a transaction of its own). */
-sidetrack_status sidetrack_journal_append(sidetrack_journal j, const sidetrack_evaluation *ev);
-/* Look up an exact design vector; fills ev's arrays (caller's buffers of
- * ndesign, sidetrack_metric_count() and nconstraints doubles and a reason
- * buffer). Returns 1 when found, 0 when not, < 0 on error. */
-int sidetrack_journal_lookup(sidetrack_journal j, const double *design, double *metrics, double *constraints,
-                             sidetrack_eval_status *status, char *reason, size_t reasonlen, long *steps,
-                             long *rhs_evals, double *wall_s);
-long sidetrack_journal_count(sidetrack_journal j);
-/* Merge another journal into j (opened for writing): every evaluation of the
- * journal at other_path whose design_key j does not hold yet is appended (the
- * first row of each key; start, status, reason, counters and creation time
- * kept, ids are j's), all in one transaction, and j's lookup cache follows.
- * other must have j's digest, design keys and metrics, else EINVAL with a
- * one-line message; nothing is copied on any error. *imported (may be NULL)
- * gets the number of rows copied. MPI rank 0 merges FILE.rankN this way. */
-sidetrack_status sidetrack_journal_import(sidetrack_journal j, const char *other_path, long *imported,
-                                          char *msg, size_t msglen);
-/* List (human table) or export (CSV) every evaluation. */
-sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int csv, char *msg, size_t msglen);
-const char *sidetrack_journal_errmsg(const sidetrack_journal j);
-
-/* ------------------------------------------------------------------ batch */
+/* ------------------------------------------------------- evaluation: batch */
 
 /* A batch evaluates a list of parameter sets -- nkeys numeric keys set on
  * top of a problem's model values -- on a pool of threads, one simulator
@@ -588,7 +650,208 @@ sidetrack_batch sidetrack_batch_create_uncertain(const sidetrack_problem pb, siz
 size_t sidetrack_batch_metric_count(const sidetrack_batch b);
 const char *sidetrack_batch_errmsg(const sidetrack_batch b);
 
-/* ------------------------------------------------------------------ pareto */
+/* ----------------------------------------------------- evaluation: journal */
+
+/* An SQLite journal of evaluations. One handle is safe to share between the
+ * threads of one process (serialised internally). */
+typedef struct sidetrack_journal_s *sidetrack_journal;
+
+/* Open or create. A journal records the problem digest and design keys; an
+ * existing one with another digest is refused (SIDETRACK_EINVAL). With
+ * resume = 0 an existing non-empty journal is refused too. */
+sidetrack_status sidetrack_journal_open(sidetrack_journal *out, const char *path, const char *digest,
+                                        size_t ndesign, const char *const *design_keys, size_t nconstraints,
+                                        int resume, char *msg, size_t msglen);
+/* Open read-only for listing. */
+sidetrack_status sidetrack_journal_open_read(sidetrack_journal *out, const char *path, char *msg,
+                                             size_t msglen);
+void sidetrack_journal_close(sidetrack_journal j);
+/* Append one completed evaluation (a transaction of its own). */
+sidetrack_status sidetrack_journal_append(sidetrack_journal j, const sidetrack_evaluation *ev);
+/* Look up an exact design vector; fills ev's arrays (caller's buffers of
+ * ndesign, sidetrack_metric_count() and nconstraints doubles and a reason
+ * buffer). Returns 1 when found, 0 when not, < 0 on error. */
+int sidetrack_journal_lookup(sidetrack_journal j, const double *design, double *metrics, double *constraints,
+                             sidetrack_eval_status *status, char *reason, size_t reasonlen, long *steps,
+                             long *rhs_evals, double *wall_s);
+long sidetrack_journal_count(sidetrack_journal j);
+/* Merge another journal into j (opened for writing): every evaluation of the
+ * journal at other_path whose design_key j does not hold yet is appended (the
+ * first row of each key; start, status, reason, counters and creation time
+ * kept, ids are j's), all in one transaction, and j's lookup cache follows.
+ * other must have j's digest, design keys and metrics, else EINVAL with a
+ * one-line message; nothing is copied on any error. *imported (may be NULL)
+ * gets the number of rows copied. MPI rank 0 merges FILE.rankN this way. */
+sidetrack_status sidetrack_journal_import(sidetrack_journal j, const char *other_path, long *imported,
+                                          char *msg, size_t msglen);
+/* List (human table) or export (CSV) every evaluation. */
+sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int csv, char *msg, size_t msglen);
+const char *sidetrack_journal_errmsg(const sidetrack_journal j);
+
+/* Called once per journaled evaluation, in id order. ev's arrays and reason
+ * are valid during the call only; ev->metrics follows sidetrack_metric_name
+ * (index it with sidetrack_metric_index), ev->design the journal's design
+ * keys, ev->cached is 1. Return nonzero to stop. Do not call other journal
+ * functions on the same handle from it. */
+typedef int (*sidetrack_journal_row_fn)(void *ud, const sidetrack_evaluation *ev);
+/* Iterate the evaluations of a journal (opened either way). EINVAL when the
+ * journal was written with another metric table than this library's. */
+sidetrack_status sidetrack_journal_each(sidetrack_journal j, sidetrack_journal_row_fn fn, void *ud, char *msg,
+                                        size_t msglen);
+/* The journal's design variables (the problem's [design] keys, in order). */
+size_t sidetrack_journal_ndesign(const sidetrack_journal j);
+const char *sidetrack_journal_design_key(const sidetrack_journal j, size_t i);
+
+/* `sidetrack journal FILE --csv PATH`: export to a path through the output
+ * layer ("-": standard output). */
+sidetrack_status sidetrack_journal_export_path(sidetrack_journal j, const char *path, int csv, char *msg,
+                                               size_t msglen);
+
+/* -------------------------------------------------------- study: calibrate */
+
+/* A calibration: weighted nonlinear least squares of the [parameters] to
+ * the measurements of the [calibrate] data file (README "calibrate").
+ * Each CSV row is one job: condition columns are model keys (values in
+ * the key's unit syntax, a bare number SI; an empty cell keeps the model
+ * value), measured columns are metric names in the metric's unit, an
+ * optional METRIC.sigma column is the standard deviation of that
+ * measurement (else each metric's residuals are scaled by the RMS of its
+ * measured values); an empty measured cell is "not measured". The
+ * residual of a measurement is (predicted - measured) / sigma. */
+typedef struct sidetrack_cal_s *sidetrack_cal;
+
+typedef struct {
+  char key[SIDETRACK_NAME_MAX];
+  double value, start; /* SI */
+  double lower, upper; /* SI bounds */
+  double std_error;    /* INFINITY when not identifiable */
+  double ci95[2];      /* value -+ t(0.975, dof) std_error */
+  int at_bound;        /* within 1e-3 of the range of a bound */
+  int identifiable;    /* its Jacobian column is independent of the others */
+} sidetrack_cal_param;
+
+typedef struct {
+  int row; /* line of the CSV file */
+  char metric[SIDETRACK_NAME_MAX];
+  double measured, predicted, sigma, normalised;
+} sidetrack_cal_residual;
+
+typedef struct {
+  const char *status; /* "converged", "max_iterations", "simulation_failed", "interrupted" */
+  int converged, stopped;
+  long evaluations, cached_evaluations, failed_evaluations;
+  int iterations, starts, best_start;
+  size_t nparams;
+  const sidetrack_cal_param *params;
+  const double *correlation; /* nparams x nparams, NaN for unidentifiable rows */
+  size_t nresiduals;
+  const sidetrack_cal_residual *residuals;
+  double chi2;
+  long dof;
+  double reduced_chi2;
+  int sigmas_given;        /* every measurement had its METRIC.sigma */
+  double condition_number; /* of the column-scaled J^T J */
+  int identifiable;        /* no warning below */
+  char warnings[2048];     /* one per line */
+  double fd_step;          /* relative finite-difference step (of each range) */
+  double wall_s;
+} sidetrack_cal_result;
+
+/* Read the problem's [calibrate] data and [parameters]; bad input returns
+ * an error status with "FILE:LINE: COLUMN: reason" in msg and *out NULL. */
+sidetrack_status sidetrack_cal_create(sidetrack_cal *out, const sidetrack_problem pb, char *msg,
+                                      size_t msglen);
+void sidetrack_cal_destroy(sidetrack_cal cal);
+sidetrack_status sidetrack_cal_set_jobs(sidetrack_cal cal, int jobs);
+sidetrack_status sidetrack_cal_set_journal(sidetrack_cal cal, const char *path, int resume);
+/* As sidetrack_batch_set_journal_seed, for the calibration's batch. */
+sidetrack_status sidetrack_cal_set_journal_seed(sidetrack_cal cal, const char *path);
+sidetrack_status sidetrack_cal_set_evaluator(sidetrack_cal cal, sidetrack_evaluator_fn fn, void *ud);
+sidetrack_status sidetrack_cal_set_progress(sidetrack_cal cal, sidetrack_progress_fn fn, void *ud);
+sidetrack_status sidetrack_cal_set_ranks(sidetrack_cal cal, int rank, int nranks,
+                                         sidetrack_allgather_fn gather, void *ud);
+/* Starts (1: the START values; more: seeded uniform points in the box). */
+sidetrack_status sidetrack_cal_set_starts(sidetrack_cal cal, int starts, unsigned long seed);
+/* Fit. The result's arrays belong to cal, valid until the next run. */
+sidetrack_status sidetrack_cal_run(sidetrack_cal cal, sidetrack_cal_result *res);
+void sidetrack_cal_stop(sidetrack_cal cal);
+const char *sidetrack_cal_digest(const sidetrack_cal cal);
+size_t sidetrack_cal_nkeys(const sidetrack_cal cal);
+const char *sidetrack_cal_key(const sidetrack_cal cal, size_t i);
+const char *sidetrack_cal_errmsg(const sidetrack_cal cal);
+sidetrack_status sidetrack_write_cal_json(const char *path, const sidetrack_problem pb,
+                                          const sidetrack_cal_result *res, char *msg, size_t msglen);
+/* Measured against predicted, one panel per metric (PNG and SVG in dir). */
+sidetrack_status sidetrack_write_cal_plot(const char *dir, const sidetrack_cal_result *res, char *msg,
+                                          size_t msglen);
+
+/* --------------------------------------------------------- study: optimise */
+
+typedef struct sidetrack_opt_s *sidetrack_opt;
+
+typedef struct {
+  int feasible; /* a feasible evaluation was found */
+  int stopped;  /* interrupted by sidetrack_opt_stop() */
+  long evaluations, failed_evaluations, cached_evaluations;
+  const char *status; /* NLopt's result, e.g. "XTOL_REACHED", or "INTERRUPTED" */
+  size_t ndesign;
+  double *start_design, *start_metrics; /* owned by the handle */
+  int start_ok;
+  double *best_design, *best_metrics, *best_constraints;
+  double best_objective;
+  long best_id;
+  double wall_s;
+} sidetrack_opt_result;
+
+/* Create from a loaded, validated problem (copied: pb may go). */
+sidetrack_opt sidetrack_opt_create(const sidetrack_problem pb);
+void sidetrack_opt_destroy(sidetrack_opt opt);
+sidetrack_status sidetrack_opt_set_algorithm(sidetrack_opt opt, const char *name);
+sidetrack_status sidetrack_opt_set_max_evaluations(sidetrack_opt opt, long n);
+sidetrack_status sidetrack_opt_set_seed(sidetrack_opt opt, unsigned long seed);
+sidetrack_status sidetrack_opt_set_starts(sidetrack_opt opt, int starts, int threads);
+sidetrack_status sidetrack_opt_set_journal(sidetrack_opt opt, const char *path, int resume);
+sidetrack_status sidetrack_opt_set_evaluator(sidetrack_opt opt, sidetrack_evaluator_fn fn, void *ud);
+sidetrack_status sidetrack_opt_set_progress(sidetrack_opt opt, sidetrack_progress_fn fn, void *ud);
+/* Run to convergence, the evaluation limit, a stop or too many failures
+ * (SIDETRACK_ESOLVER); a journal that cannot be written stops it with
+ * SIDETRACK_EIO. */
+sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res);
+/* Ask a running optimisation to stop (async-signal-safe). */
+void sidetrack_opt_stop(sidetrack_opt opt);
+const char *sidetrack_opt_errmsg(const sidetrack_opt opt);
+
+/* Run an optimisation on nranks cooperating processes (MPI ranks in the
+ * CLI), this one being rank (0 .. nranks-1). gather is an allgather (every
+ * rank sends `bytes` and receives nranks x bytes, in rank order; the CLI's
+ * MPI_Allgather); the library itself makes no MPI call. Every rank must
+ * call sidetrack_opt_run with the same problem and options.
+ * - A problem with [uncertain]: every rank runs the same optimiser in
+ *   lockstep and each design's 1 + n simulations are dealt over the ranks
+ *   (row i on rank i % nranks, gathered on all), so every rank sees the
+ *   serial result bit for bit and NLopt takes identical steps; the starts
+ *   run one after the other. Every stop decision is agreed through gather
+ *   after each design: a stop (sidetrack_opt_stop, sidetrack_interrupt) on
+ *   any rank stops all of them at the same design, and max_time is the
+ *   elapsed time of the slowest rank (not NLopt's own clock).
+ * - Otherwise the starts are dealt: start k runs on rank k % nranks, and
+ *   the run ends with one gather after which every rank holds the serial
+ *   result (the best by the same rule; evaluation counts summed; best_id
+ *   as a serial --jobs 1 run numbers it).
+ * Journals: give each rank its own file (FILE.rankN) and merge them after
+ * the run (sidetrack_journal_import); a rank that cannot open its journal
+ * makes every rank's run fail (EIO) instead of leaving the others waiting.
+ * nranks = 1 (the default) is the ordinary run. EINVAL for a rank outside
+ * 0 .. nranks-1 or nranks > 1 without gather. */
+sidetrack_status sidetrack_opt_set_ranks(sidetrack_opt opt, int rank, int nranks,
+                                         sidetrack_allgather_fn gather, void *ud);
+
+/* JSON of `optimise` (shape in the README). */
+sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_problem pb,
+                                          const sidetrack_opt opt, const sidetrack_opt_result *res, char *msg,
+                                          size_t msglen);
+
+/* ----------------------------------------------------------- study: pareto */
 
 typedef enum { SIDETRACK_PARETO_EPSILON = 0, SIDETRACK_PARETO_WEIGHTED = 1 } sidetrack_pareto_method;
 /* "epsilon", "weighted" ("?" otherwise); the method of a name: OK or EINVAL. */
@@ -668,100 +931,6 @@ sidetrack_status sidetrack_write_pareto_csv(const char *path, const sidetrack_pr
 sidetrack_status sidetrack_write_pareto_plot(const char *path, const sidetrack_problem pb,
                                              const sidetrack_pareto_result *res, char *msg, size_t msglen);
 
-/* ------------------------------------------------------------------ verify */
-
-/* One check of `verify`: a re-simulated value against the reference. */
-typedef struct {
-  char check[32];    /* "same-settings", "tight-tolerance", "other-integrator", "long-duration",
-                        "perturbation" */
-  char quantity[96]; /* "overcut_mm", "clearance_mm (constraint)", "tool.L2 -1%: overcut_mm", ... */
-  double reference, value, diff, tolerance;
-  int pass;
-} sidetrack_verify_check;
-
-typedef struct {
-  int verified; /* every check passed */
-  size_t nchecks;
-  sidetrack_verify_check *checks; /* owned; sidetrack_verify_report_free */
-  char active[512];               /* active constraints, comma-separated ("" if none) */
-  double tolerance;               /* the stated relative tolerance of the re-simulation checks */
-} sidetrack_verify_report;
-
-/* Re-simulate a design (SI values of the problem's design keys) whose
- * metrics were reported as ref_metrics (sidetrack_metric_count values):
- * (1) same settings: every metric reproduced exactly; (2) rtol and atol 100
- * times tighter and (3) the other integrator: objective and constraint
- * metrics within the stated tolerance; (4) twice the duration: the maxima
- * do not grow beyond it; (5) each design variable moved by +-1 % of its
- * range (inside the bounds): no feasible neighbour better than the design
- * by more than the tolerance (front points: none dominating it), and the
- * active constraints named. front_point = 1 for a Pareto-front point. */
-sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const double *design,
-                                         const double *ref_metrics, int front_point,
-                                         sidetrack_evaluator_fn eval, void *eval_ud,
-                                         sidetrack_verify_report *rep, char *msg, size_t msglen);
-/* Read RESULT.json of `optimise` (best) or of `pareto` (front[point]),
- * load its problem and verify. Bad input (unreadable, malformed, point out
- * of range, design keys that do not match the problem) returns an error
- * status with a one-line message. */
-sidetrack_status sidetrack_verify_file(const char *result_json, long point, sidetrack_verify_report *rep,
-                                       char *msg, size_t msglen);
-void sidetrack_verify_report_free(sidetrack_verify_report *rep);
-sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_verify_report *rep, char *msg,
-                                             size_t msglen);
-
-/* ------------------------------------------ verify: options, robust optima */
-
-/* verify on a robust design (a problem with [uncertain]) runs every check
- * above on the problem's metrics -- the nominal base metrics and the
- * statistics it names -- each evaluation a batch over the problem's samples
- * (common random numbers; no journal), on `jobs` threads:
- *   same-samples      (1) on the same samples: every metric exactly;
- *   tight-tolerance, other-integrator, long-duration: every sample at the
- *                     other settings; a statistic's tolerance is on the
- *                     scale max_i |sample_i| (times sqrt(n/(n-1)) for std);
- *   perturbation      the +-1 % neighbours evaluated robustly; feasibility =
- *                     every constraint (statistics) holds; front points:
- *                     no feasible neighbour dominating;
- *   twice-samples     twice the samples: how far each statistic moves and
- *                     whether each constraint holds (stated, always passes).
- * A deterministic design ignores jobs (its checks are single runs). */
-typedef struct {
-  int jobs; /* threads of a robust design's sample batches; 0 = one per core (the preset) */
-} sidetrack_verify_options;
-
-void sidetrack_verify_options_preset(sidetrack_verify_options *o);
-sidetrack_status sidetrack_verify_options_validate(const sidetrack_verify_options *o, char *msg,
-                                                   size_t msglen);
-/* sidetrack_verify_design / _file with options (those use the preset).
- * ref_metrics: sidetrack_problem_metric_count values. */
-sidetrack_status sidetrack_verify_design_opts(const sidetrack_problem pb, const double *design,
-                                              const double *ref_metrics, int front_point,
-                                              sidetrack_evaluator_fn eval, void *eval_ud,
-                                              const sidetrack_verify_options *opts,
-                                              sidetrack_verify_report *rep, char *msg, size_t msglen);
-sidetrack_status sidetrack_verify_file_opts(const char *result_json, long point,
-                                            const sidetrack_verify_options *opts,
-                                            sidetrack_verify_report *rep, char *msg, size_t msglen);
-
-/* ----------------------------------------------------------- journal rows */
-
-/* Called once per journaled evaluation, in id order. ev's arrays and reason
- * are valid during the call only; ev->metrics follows sidetrack_metric_name
- * (index it with sidetrack_metric_index), ev->design the journal's design
- * keys, ev->cached is 1. Return nonzero to stop. Do not call other journal
- * functions on the same handle from it. */
-typedef int (*sidetrack_journal_row_fn)(void *ud, const sidetrack_evaluation *ev);
-/* Iterate the evaluations of a journal (opened either way). EINVAL when the
- * journal was written with another metric table than this library's. */
-sidetrack_status sidetrack_journal_each(sidetrack_journal j, sidetrack_journal_row_fn fn, void *ud, char *msg,
-                                        size_t msglen);
-/* The journal's design variables (the problem's [design] keys, in order). */
-size_t sidetrack_journal_ndesign(const sidetrack_journal j);
-const char *sidetrack_journal_design_key(const sidetrack_journal j, size_t i);
-
-/* ------------------------------------------------------- pareto resolution */
-
 /* Epsilon-box thinning of a non-dominated set (Laumanns et al. 2002,
  * "Combining convergence and diversity in evolutionary multiobjective
  * optimization"): each objective's range over the n points is cut into boxes
@@ -788,153 +957,7 @@ size_t sidetrack_epsilon_thin(size_t n, const double *f1, const double *f2, cons
 sidetrack_status sidetrack_pareto_thin(const sidetrack_problem pb, sidetrack_pareto_result *res,
                                        double resolution);
 
-/* ---------------------------------------------------------------- versions */
-
-/* The version of sidetrack and of the libraries it was built with. */
-typedef struct {
-  char name[16];    /* "sidetrack", "SUNDIALS", "NLopt", "SQLite", "GSL", "jansson", "PLplot" */
-  char built[32];   /* the version of the headers sidetrack was compiled against */
-  char runtime[32]; /* the version of the library loaded now, "" where it cannot say */
-} sidetrack_component_version;
-
-/* Fill out[0..n) (sidetrack first, then its dependencies); returns how many
- * components there are (may exceed n: call with n = 0 to count). */
-size_t sidetrack_versions(sidetrack_component_version *out, size_t n);
-
-/* ---------------------------------------------------------- evaluation speed */
-
-/* Run the three stages of one evaluation on up to `threads` threads (1..3;
- * larger values mean 3): the caller and threads - 1 helpers, each stage with
- * its own SUNContext. Results are bit-identical to the serial run (1, the
- * default). Studies (optimise, pareto) set it themselves from their thread
- * budget, so that starts x stage threads never exceed the threads asked for. */
-sidetrack_status sidetrack_sim_set_stage_threads(sidetrack_sim sim, int threads);
-int sidetrack_sim_stage_threads(const sidetrack_sim sim);
-
-/* The problem-file name of a method: "erk", "cvode", "erk8" ("?" otherwise). */
-const char *sidetrack_method_name(sidetrack_method m);
-/* The method of a problem-file name: OK, or EINVAL for another word. */
-sidetrack_status sidetrack_method_parse(const char *name, sidetrack_method *out);
-
-/* ---------------------------------------------- limits, signals, outputs */
-
-/* Ask every running simulation of the process to stop at its next
- * integrator step (it returns SIDETRACK_EINTERRUPTED, which an optimisation
- * never journals) and every optimisation to stop after it. Async-signal-safe:
- * meant for a SIGINT/SIGTERM handler. The flag stays set until cleared. */
-void sidetrack_interrupt(void);
-void sidetrack_interrupt_clear(void);
-int sidetrack_interrupted(void);
-/* Bounds checked before anything runs: simulation.max_steps at most 2^53;
- * a recorded series (--csv, --plot) at most this many rows per stage
- * (simulation.duration / simulation.output_step + 1): 1e6 rows are 184 MB
- * of stage-1 data in memory and about 390 MB of CSV. */
-#define SIDETRACK_MAX_STEPS_LIMIT 9007199254740992.0
-#define SIDETRACK_MAX_SERIES_ROWS 1000000.0
-/* Remove every temporary output file the library has open (async-signal-safe;
- * for a handler that then _exits). */
-void sidetrack_remove_temporaries(void);
-/* Would an output path be accepted (see the output policy in the README):
- * "-", a new name, a regular file or a character device, not an input of
- * this process? OK, or EINVAL/EIO with "PATH: reason" in msg. */
-sidetrack_status sidetrack_output_check(const char *path, char *msg, size_t msglen);
-/* Open an input file for reading as the library opens its own: without
- * blocking on a FIFO, regular files only, and noted as an input of this
- * process (no output may then replace it). NULL with "PATH: reason" in msg. */
-FILE *sidetrack_input_open(const char *path, char *msg, size_t msglen);
-
-/* Reproducibility: the --set assignments applied to a problem, in order
- * ("tool.L2=250 mm", as given), and the files read by the last load in
- * loading order (the problem file, its base, ...) with the SHA-256 of each
- * one's content (64 hex digits, what sha256sum prints). */
-size_t sidetrack_problem_noverrides(const sidetrack_problem pb);
-const char *sidetrack_problem_override(const sidetrack_problem pb, size_t i);
-size_t sidetrack_problem_nfiles(const sidetrack_problem pb);
-const char *sidetrack_problem_file(const sidetrack_problem pb, size_t i);
-const char *sidetrack_problem_file_sha256(const sidetrack_problem pb, size_t i);
-
-/* `sidetrack journal FILE --csv PATH`: export to a path through the output
- * layer ("-": standard output). */
-sidetrack_status sidetrack_journal_export_path(sidetrack_journal j, const char *path, int csv, char *msg,
-                                               size_t msglen);
-
-/* ------------------------------------------------ sweep and sensitivity */
-
-/* The metrics a study reports (sweep, sensitivity): the problem's metric
- * list (sidetrack_problem_metric_count/name), i.e. the sidetrack_metric_count()
- * base metrics in sidetrack_metric_name() order, then the statistics
- * (METRIC.STAT) that its objectives, constraints, [sweep] metrics and
- * sidetrack_problem_add_metric() name. A study with statistics among its
- * metrics evaluates on sidetrack_batch_create_uncertain; without pb, the
- * base metrics. */
-size_t sidetrack_study_metric_count(const sidetrack_problem pb);
-const char *sidetrack_study_metric_name(const sidetrack_problem pb, size_t i);
-/* Index of a study metric by name, or -1. */
-int sidetrack_study_metric_index(const sidetrack_problem pb, const char *name);
-
-/* One axis of a sweep: [sweep] KEY = LOWER, UPPER, N [, log] in a problem
- * file (values in the key's unit syntax), or --grid "KEY=LO:HI:N[:log]". */
-typedef struct {
-  char key[SIDETRACK_NAME_MAX];
-  double lower, upper; /* SI, lower < upper (both > 0 on a log axis) */
-  int n;               /* points, >= 2 */
-  int log;             /* 1: logarithmic spacing */
-  int line;            /* problem-file line (0: the command line) */
-} sidetrack_sweep_axis;
-
-/* The [sweep] axes of a problem, in file order (a file with a [sweep]
- * header replaces its base's list). At most SIDETRACK_MAX_AXES axes. */
-size_t sidetrack_problem_nsweep(const sidetrack_problem pb);
-const sidetrack_sweep_axis *sidetrack_problem_sweep(const sidetrack_problem pb, size_t i);
-/* [sweep] metrics = A, B, ...: the metrics whose maps `sweep --plot` draws,
- * as written ("" when not given: all). */
-const char *sidetrack_problem_sweep_metrics(const sidetrack_problem pb);
-
-/* Parse one axis: "LOWER, UPPER, N [, log]" (sep ',', the problem file) or
- * "LOWER:UPPER:N[:log]" (sep ':', --grid) for a numeric model key. On
- * failure msg gets the reason (without the key) and ax is untouched. */
-sidetrack_status sidetrack_sweep_axis_parse(const char *key, const char *text, char sep,
-                                            sidetrack_sweep_axis *ax, char *msg, size_t msglen);
-/* Value j (0..n-1) of an axis, SI: lower + j (upper - lower) / (n - 1), or
- * lower (upper/lower)^(j/(n-1)) on a log axis; the ends are exact. */
-double sidetrack_sweep_axis_value(const sidetrack_sweep_axis *ax, int j);
-/* The full-factorial grid of naxes axes in row-major order (the last axis
- * varies fastest): *designs (malloc'ed, free()) gets npoints x naxes SI
- * values. EINVAL for a bad axis, a repeated key or more than 1e7 points. */
-sidetrack_status sidetrack_sweep_grid(size_t naxes, const sidetrack_sweep_axis *axes, size_t *npoints,
-                                      double **designs, char *msg, size_t msglen);
-
-/* A finished sweep, as the writers see it (the caller owns every array). */
-typedef struct {
-  size_t nkeys;
-  const char *const *keys;          /* the swept keys */
-  size_t naxes;                     /* = nkeys for a grid, 0 for a list of designs */
-  const sidetrack_sweep_axis *axes; /* the grid's axes (naxes) */
-  size_t npoints;
-  const double *designs;               /* npoints x nkeys, SI */
-  const double *metrics;               /* npoints x sidetrack_study_metric_count(pb), NaN if failed */
-  const sidetrack_eval_status *status; /* npoints */
-  const char *const *reasons;          /* npoints ("" when ok) */
-  long evaluations, failed_evaluations;
-  const char *journal; /* path, "" without one */
-  size_t nplot;        /* metrics to plot: indices into the study metrics; */
-  const size_t *plot;  /* NULL: every metric */
-} sidetrack_sweep_data;
-
-/* JSON: {"problem", "axes": [{"key", "values"}], "points": [{"design",
- * "metrics", "status": "ok"|"failed", "reason"}], "evaluations",
- * "failed_evaluations", "journal"}; failed points have no metrics. */
-sidetrack_status sidetrack_write_sweep_json(const char *path, const sidetrack_problem pb,
-                                            const sidetrack_sweep_data *d, char *msg, size_t msglen);
-/* CSV: one row per point: the keys (SI), status, every metric, reason. */
-sidetrack_status sidetrack_write_sweep_csv(const char *path, const sidetrack_problem pb,
-                                           const sidetrack_sweep_data *d, char *msg, size_t msglen);
-/* Figures into dir (PNG and SVG), one per metric: sweep_METRIC against one
- * axis; a filled contour map over two axes with the problem's
- * [constraints] as boundary lines and the infeasible side hatched; slices
- * through the middle of the other axes for more. Failed points are holes. */
-sidetrack_status sidetrack_write_sweep_plots(const char *dir, const sidetrack_problem pb,
-                                             const sidetrack_sweep_data *d, char *msg, size_t msglen);
+/* ------------------------------------------------------ study: sensitivity */
 
 typedef enum { SIDETRACK_MORRIS = 0, SIDETRACK_SOBOL = 1 } sidetrack_sa_method;
 /* "morris", "sobol" ("?" otherwise); the method of a name: OK or EINVAL. */
@@ -1017,78 +1040,55 @@ sidetrack_status sidetrack_write_sa_plots(const char *dir, const sidetrack_probl
                                           const char *const *factors, const size_t *metrics,
                                           const sidetrack_sa_result *res, char *msg, size_t msglen);
 
-/* ------------------------------------------------------------- uncertainty */
+/* ------------------------------------------------------------ study: sweep */
 
-/* [uncertain]: model keys whose values are not known exactly, each with a
- * distribution given in the key's unit syntax:
- *   KEY = uniform(LOWER, UPPER)         a = LOWER, b = UPPER
- *   KEY = normal(MEAN, SD)              a = MEAN, b = SD
- *   KEY = lognormal(MEDIAN, LOG_SD)     a = MEDIAN, b = LOG_SD (of ln KEY, bare number)
- *   KEY = triangular(LOWER, MODE, UPPER) a, b = MODE, c = UPPER
- * and the options samples = N (32), sampling = sobol | lhs | random
- * (sobol), seed = S (1). Every design of a study is evaluated on the same
- * sample set (common random numbers). */
-typedef enum {
-  SIDETRACK_DIST_UNIFORM = 0,
-  SIDETRACK_DIST_NORMAL = 1,
-  SIDETRACK_DIST_LOGNORMAL = 2,
-  SIDETRACK_DIST_TRIANGULAR = 3
-} sidetrack_dist;
-/* "uniform", "normal", "lognormal", "triangular" ("?" otherwise). */
-const char *sidetrack_dist_name(sidetrack_dist d);
+/* Parse one axis: "LOWER, UPPER, N [, log]" (sep ',', the problem file) or
+ * "LOWER:UPPER:N[:log]" (sep ':', --grid) for a numeric model key. On
+ * failure msg gets the reason (without the key) and ax is untouched. */
+sidetrack_status sidetrack_sweep_axis_parse(const char *key, const char *text, char sep,
+                                            sidetrack_sweep_axis *ax, char *msg, size_t msglen);
+/* Value j (0..n-1) of an axis, SI: lower + j (upper - lower) / (n - 1), or
+ * lower (upper/lower)^(j/(n-1)) on a log axis; the ends are exact. */
+double sidetrack_sweep_axis_value(const sidetrack_sweep_axis *ax, int j);
+/* The full-factorial grid of naxes axes in row-major order (the last axis
+ * varies fastest): *designs (malloc'ed, free()) gets npoints x naxes SI
+ * values. EINVAL for a bad axis, a repeated key or more than 1e7 points. */
+sidetrack_status sidetrack_sweep_grid(size_t naxes, const sidetrack_sweep_axis *axes, size_t *npoints,
+                                      double **designs, char *msg, size_t msglen);
 
+/* A finished sweep, as the writers see it (the caller owns every array). */
 typedef struct {
-  char key[SIDETRACK_NAME_MAX];
-  sidetrack_dist dist;
-  double a, b, c; /* SI, see above */
-  int line;       /* where it was given */
-} sidetrack_uncertain_var;
+  size_t nkeys;
+  const char *const *keys;          /* the swept keys */
+  size_t naxes;                     /* = nkeys for a grid, 0 for a list of designs */
+  const sidetrack_sweep_axis *axes; /* the grid's axes (naxes) */
+  size_t npoints;
+  const double *designs;               /* npoints x nkeys, SI */
+  const double *metrics;               /* npoints x sidetrack_study_metric_count(pb), NaN if failed */
+  const sidetrack_eval_status *status; /* npoints */
+  const char *const *reasons;          /* npoints ("" when ok) */
+  long evaluations, failed_evaluations;
+  const char *journal; /* path, "" without one */
+  size_t nplot;        /* metrics to plot: indices into the study metrics; */
+  const size_t *plot;  /* NULL: every metric */
+} sidetrack_sweep_data;
 
-typedef enum {
-  SIDETRACK_SAMPLING_SOBOL = 0, /* Sobol' points (GSL), randomly shifted by the seed */
-  SIDETRACK_SAMPLING_LHS = 1,   /* Latin hypercube: one point per stratum per dimension */
-  SIDETRACK_SAMPLING_RANDOM = 2 /* independent uniforms (MT19937) */
-} sidetrack_sampling;
-/* "sobol", "lhs", "random" ("?" otherwise); the sampling of a name: OK or
- * EINVAL. */
-const char *sidetrack_sampling_name(sidetrack_sampling s);
-sidetrack_status sidetrack_sampling_parse(const char *name, sidetrack_sampling *out);
+/* JSON: {"problem", "axes": [{"key", "values"}], "points": [{"design",
+ * "metrics", "status": "ok"|"failed", "reason"}], "evaluations",
+ * "failed_evaluations", "journal"}; failed points have no metrics. */
+sidetrack_status sidetrack_write_sweep_json(const char *path, const sidetrack_problem pb,
+                                            const sidetrack_sweep_data *d, char *msg, size_t msglen);
+/* CSV: one row per point: the keys (SI), status, every metric, reason. */
+sidetrack_status sidetrack_write_sweep_csv(const char *path, const sidetrack_problem pb,
+                                           const sidetrack_sweep_data *d, char *msg, size_t msglen);
+/* Figures into dir (PNG and SVG), one per metric: sweep_METRIC against one
+ * axis; a filled contour map over two axes with the problem's
+ * [constraints] as boundary lines and the infeasible side hatched; slices
+ * through the middle of the other axes for more. Failed points are holes. */
+sidetrack_status sidetrack_write_sweep_plots(const char *dir, const sidetrack_problem pb,
+                                             const sidetrack_sweep_data *d, char *msg, size_t msglen);
 
-typedef struct {
-  long samples; /* 32 */
-  sidetrack_sampling sampling;
-  unsigned long seed; /* 1 */
-} sidetrack_uq_options;
-
-sidetrack_status sidetrack_uq_options_preset(sidetrack_uq_options *o, const char *name);
-sidetrack_status sidetrack_uq_options_validate(const sidetrack_uq_options *o, char *msg, size_t msglen);
-
-size_t sidetrack_problem_nuncertain(const sidetrack_problem pb);
-const sidetrack_uncertain_var *sidetrack_problem_uncertain(const sidetrack_problem pb, size_t i);
-const sidetrack_uq_options *sidetrack_problem_uq_options(const sidetrack_problem pb);
-sidetrack_uq_options *sidetrack_problem_uq_options_mut(sidetrack_problem pb);
-
-/* Statistics as metrics. "METRIC.STAT" with STAT = mean | std | min | max
- * | pNN (NN = 1..99, the NN-th percentile) is a metric wherever a metric
- * is (objective, constraints): its value at a design is that statistic of
- * METRIC over the problem's samples. The problem's metric list is the base
- * metrics (sidetrack_metric_name order) followed by every statistic metric
- * its objectives and constraints name, in file order. Without [uncertain]
- * it is the base list. */
-size_t sidetrack_problem_metric_count(const sidetrack_problem pb);
-const char *sidetrack_problem_metric_name(const sidetrack_problem pb, size_t i);
-/* Index in the problem's list, or -1. */
-int sidetrack_problem_metric_index(const sidetrack_problem pb, const char *name);
-/* Append a statistic metric (METRIC.STAT) to the problem's list (e.g. a
- * study output named on the command line), kept until the next load; a
- * name already listed is kept where it is. OK; EKEY for a bad name (reason in msg), EINVAL without
- * [uncertain] or beyond SIDETRACK_MAX_METRICS metrics. */
-sidetrack_status sidetrack_problem_add_metric(sidetrack_problem pb, const char *name, char *msg,
-                                              size_t msglen);
-/* Check a metric name (base or statistic) without a problem: OK, or EKEY
- * with the reason ("unknown statistic 'p100' ..."). *base (may be NULL)
- * gets the base metric's index. */
-sidetrack_status sidetrack_metric_parse(const char *name, int *base, char *msg, size_t msglen);
+/* --------------------------------------------------------------- study: uq */
 
 /* The statistic STAT ("mean", "p90", ...) of n values (n >= 1): mean;
  * std = sample standard deviation (n - 1 in the denominator, 0 for n = 1);
@@ -1171,117 +1171,117 @@ sidetrack_status sidetrack_write_uq_json(const char *path, const sidetrack_probl
 sidetrack_status sidetrack_write_uq_plots(const char *dir, const sidetrack_problem pb,
                                           const sidetrack_uq_result *res, char *msg, size_t msglen);
 
-/* ------------------------------------------------------------- calibration */
+/* ----------------------------------------------------------- study: verify */
 
-/* [calibrate] data = FILE.csv (resolved against the problem file that names
- * it; NULL when absent) and [parameters] KEY = LOWER, UPPER [, START]
- * (the syntax of [design]): the unknowns to fit. */
-const char *sidetrack_problem_calibrate_data(const sidetrack_problem pb);
-size_t sidetrack_problem_ncalibrate(const sidetrack_problem pb);
-const sidetrack_design_var *sidetrack_problem_calibrate_param(const sidetrack_problem pb, size_t i);
-
-/* A calibration: weighted nonlinear least squares of the [parameters] to
- * the measurements of the [calibrate] data file (README "calibrate").
- * Each CSV row is one job: condition columns are model keys (values in
- * the key's unit syntax, a bare number SI; an empty cell keeps the model
- * value), measured columns are metric names in the metric's unit, an
- * optional METRIC.sigma column is the standard deviation of that
- * measurement (else each metric's residuals are scaled by the RMS of its
- * measured values); an empty measured cell is "not measured". The
- * residual of a measurement is (predicted - measured) / sigma. */
-typedef struct sidetrack_cal_s *sidetrack_cal;
+/* One check of `verify`: a re-simulated value against the reference. */
+typedef struct {
+  char check[32];    /* "same-settings", "tight-tolerance", "other-integrator", "long-duration",
+                        "perturbation" */
+  char quantity[96]; /* "overcut_mm", "clearance_mm (constraint)", "tool.L2 -1%: overcut_mm", ... */
+  double reference, value, diff, tolerance;
+  int pass;
+} sidetrack_verify_check;
 
 typedef struct {
-  char key[SIDETRACK_NAME_MAX];
-  double value, start; /* SI */
-  double lower, upper; /* SI bounds */
-  double std_error;    /* INFINITY when not identifiable */
-  double ci95[2];      /* value -+ t(0.975, dof) std_error */
-  int at_bound;        /* within 1e-3 of the range of a bound */
-  int identifiable;    /* its Jacobian column is independent of the others */
-} sidetrack_cal_param;
+  int verified; /* every check passed */
+  size_t nchecks;
+  sidetrack_verify_check *checks; /* owned; sidetrack_verify_report_free */
+  char active[512];               /* active constraints, comma-separated ("" if none) */
+  double tolerance;               /* the stated relative tolerance of the re-simulation checks */
+} sidetrack_verify_report;
 
+/* Re-simulate a design (SI values of the problem's design keys) whose
+ * metrics were reported as ref_metrics (sidetrack_metric_count values):
+ * (1) same settings: every metric reproduced exactly; (2) rtol and atol 100
+ * times tighter and (3) the other integrator: objective and constraint
+ * metrics within the stated tolerance; (4) twice the duration: the maxima
+ * do not grow beyond it; (5) each design variable moved by +-1 % of its
+ * range (inside the bounds): no feasible neighbour better than the design
+ * by more than the tolerance (front points: none dominating it), and the
+ * active constraints named. front_point = 1 for a Pareto-front point. */
+sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const double *design,
+                                         const double *ref_metrics, int front_point,
+                                         sidetrack_evaluator_fn eval, void *eval_ud,
+                                         sidetrack_verify_report *rep, char *msg, size_t msglen);
+/* Read RESULT.json of `optimise` (best) or of `pareto` (front[point]),
+ * load its problem and verify. Bad input (unreadable, malformed, point out
+ * of range, design keys that do not match the problem) returns an error
+ * status with a one-line message. */
+sidetrack_status sidetrack_verify_file(const char *result_json, long point, sidetrack_verify_report *rep,
+                                       char *msg, size_t msglen);
+void sidetrack_verify_report_free(sidetrack_verify_report *rep);
+sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_verify_report *rep, char *msg,
+                                             size_t msglen);
+
+/* verify on a robust design (a problem with [uncertain]) runs every check
+ * above on the problem's metrics -- the nominal base metrics and the
+ * statistics it names -- each evaluation a batch over the problem's samples
+ * (common random numbers; no journal), on `jobs` threads:
+ *   same-samples      (1) on the same samples: every metric exactly;
+ *   tight-tolerance, other-integrator, long-duration: every sample at the
+ *                     other settings; a statistic's tolerance is on the
+ *                     scale max_i |sample_i| (times sqrt(n/(n-1)) for std);
+ *   perturbation      the +-1 % neighbours evaluated robustly; feasibility =
+ *                     every constraint (statistics) holds; front points:
+ *                     no feasible neighbour dominating;
+ *   twice-samples     twice the samples: how far each statistic moves and
+ *                     whether each constraint holds (stated, always passes).
+ * A deterministic design ignores jobs (its checks are single runs). */
 typedef struct {
-  int row; /* line of the CSV file */
-  char metric[SIDETRACK_NAME_MAX];
-  double measured, predicted, sigma, normalised;
-} sidetrack_cal_residual;
+  int jobs; /* threads of a robust design's sample batches; 0 = one per core (the preset) */
+} sidetrack_verify_options;
 
+void sidetrack_verify_options_preset(sidetrack_verify_options *o);
+sidetrack_status sidetrack_verify_options_validate(const sidetrack_verify_options *o, char *msg,
+                                                   size_t msglen);
+/* sidetrack_verify_design / _file with options (those use the preset).
+ * ref_metrics: sidetrack_problem_metric_count values. */
+sidetrack_status sidetrack_verify_design_opts(const sidetrack_problem pb, const double *design,
+                                              const double *ref_metrics, int front_point,
+                                              sidetrack_evaluator_fn eval, void *eval_ud,
+                                              const sidetrack_verify_options *opts,
+                                              sidetrack_verify_report *rep, char *msg, size_t msglen);
+sidetrack_status sidetrack_verify_file_opts(const char *result_json, long point,
+                                            const sidetrack_verify_options *opts,
+                                            sidetrack_verify_report *rep, char *msg, size_t msglen);
+
+/* ----------------------------------------------------------------- runtime */
+
+/* Ask every running simulation of the process to stop at its next
+ * integrator step (it returns SIDETRACK_EINTERRUPTED, which an optimisation
+ * never journals) and every optimisation to stop after it. Async-signal-safe:
+ * meant for a SIGINT/SIGTERM handler. The flag stays set until cleared. */
+void sidetrack_interrupt(void);
+void sidetrack_interrupt_clear(void);
+int sidetrack_interrupted(void);
+/* Bounds checked before anything runs: simulation.max_steps at most 2^53;
+ * a recorded series (--csv, --plot) at most this many rows per stage
+ * (simulation.duration / simulation.output_step + 1): 1e6 rows are 184 MB
+ * of stage-1 data in memory and about 390 MB of CSV. */
+#define SIDETRACK_MAX_STEPS_LIMIT 9007199254740992.0
+#define SIDETRACK_MAX_SERIES_ROWS 1000000.0
+/* Remove every temporary output file the library has open (async-signal-safe;
+ * for a handler that then _exits). */
+void sidetrack_remove_temporaries(void);
+/* Would an output path be accepted (see the output policy in the README):
+ * "-", a new name, a regular file or a character device, not an input of
+ * this process? OK, or EINVAL/EIO with "PATH: reason" in msg. */
+sidetrack_status sidetrack_output_check(const char *path, char *msg, size_t msglen);
+/* Open an input file for reading as the library opens its own: without
+ * blocking on a FIFO, regular files only, and noted as an input of this
+ * process (no output may then replace it). NULL with "PATH: reason" in msg. */
+FILE *sidetrack_input_open(const char *path, char *msg, size_t msglen);
+
+/* The version of sidetrack and of the libraries it was built with. */
 typedef struct {
-  const char *status; /* "converged", "max_iterations", "simulation_failed", "interrupted" */
-  int converged, stopped;
-  long evaluations, cached_evaluations, failed_evaluations;
-  int iterations, starts, best_start;
-  size_t nparams;
-  const sidetrack_cal_param *params;
-  const double *correlation; /* nparams x nparams, NaN for unidentifiable rows */
-  size_t nresiduals;
-  const sidetrack_cal_residual *residuals;
-  double chi2;
-  long dof;
-  double reduced_chi2;
-  int sigmas_given;        /* every measurement had its METRIC.sigma */
-  double condition_number; /* of the column-scaled J^T J */
-  int identifiable;        /* no warning below */
-  char warnings[2048];     /* one per line */
-  double fd_step;          /* relative finite-difference step (of each range) */
-  double wall_s;
-} sidetrack_cal_result;
+  char name[16];    /* "sidetrack", "SUNDIALS", "NLopt", "SQLite", "GSL", "jansson", "PLplot" */
+  char built[32];   /* the version of the headers sidetrack was compiled against */
+  char runtime[32]; /* the version of the library loaded now, "" where it cannot say */
+} sidetrack_component_version;
 
-/* Read the problem's [calibrate] data and [parameters]; bad input returns
- * an error status with "FILE:LINE: COLUMN: reason" in msg and *out NULL. */
-sidetrack_status sidetrack_cal_create(sidetrack_cal *out, const sidetrack_problem pb, char *msg,
-                                      size_t msglen);
-void sidetrack_cal_destroy(sidetrack_cal cal);
-sidetrack_status sidetrack_cal_set_jobs(sidetrack_cal cal, int jobs);
-sidetrack_status sidetrack_cal_set_journal(sidetrack_cal cal, const char *path, int resume);
-/* As sidetrack_batch_set_journal_seed, for the calibration's batch. */
-sidetrack_status sidetrack_cal_set_journal_seed(sidetrack_cal cal, const char *path);
-sidetrack_status sidetrack_cal_set_evaluator(sidetrack_cal cal, sidetrack_evaluator_fn fn, void *ud);
-sidetrack_status sidetrack_cal_set_progress(sidetrack_cal cal, sidetrack_progress_fn fn, void *ud);
-sidetrack_status sidetrack_cal_set_ranks(sidetrack_cal cal, int rank, int nranks,
-                                         sidetrack_allgather_fn gather, void *ud);
-/* Starts (1: the START values; more: seeded uniform points in the box). */
-sidetrack_status sidetrack_cal_set_starts(sidetrack_cal cal, int starts, unsigned long seed);
-/* Fit. The result's arrays belong to cal, valid until the next run. */
-sidetrack_status sidetrack_cal_run(sidetrack_cal cal, sidetrack_cal_result *res);
-void sidetrack_cal_stop(sidetrack_cal cal);
-const char *sidetrack_cal_digest(const sidetrack_cal cal);
-size_t sidetrack_cal_nkeys(const sidetrack_cal cal);
-const char *sidetrack_cal_key(const sidetrack_cal cal, size_t i);
-const char *sidetrack_cal_errmsg(const sidetrack_cal cal);
-sidetrack_status sidetrack_write_cal_json(const char *path, const sidetrack_problem pb,
-                                          const sidetrack_cal_result *res, char *msg, size_t msglen);
-/* Measured against predicted, one panel per metric (PNG and SVG in dir). */
-sidetrack_status sidetrack_write_cal_plot(const char *dir, const sidetrack_cal_result *res, char *msg,
-                                          size_t msglen);
-
-/* ------------------------------------------------ optimisation on ranks */
-
-/* Run an optimisation on nranks cooperating processes (MPI ranks in the
- * CLI), this one being rank (0 .. nranks-1). gather is an allgather (every
- * rank sends `bytes` and receives nranks x bytes, in rank order; the CLI's
- * MPI_Allgather); the library itself makes no MPI call. Every rank must
- * call sidetrack_opt_run with the same problem and options.
- * - A problem with [uncertain]: every rank runs the same optimiser in
- *   lockstep and each design's 1 + n simulations are dealt over the ranks
- *   (row i on rank i % nranks, gathered on all), so every rank sees the
- *   serial result bit for bit and NLopt takes identical steps; the starts
- *   run one after the other. Every stop decision is agreed through gather
- *   after each design: a stop (sidetrack_opt_stop, sidetrack_interrupt) on
- *   any rank stops all of them at the same design, and max_time is the
- *   elapsed time of the slowest rank (not NLopt's own clock).
- * - Otherwise the starts are dealt: start k runs on rank k % nranks, and
- *   the run ends with one gather after which every rank holds the serial
- *   result (the best by the same rule; evaluation counts summed; best_id
- *   as a serial --jobs 1 run numbers it).
- * Journals: give each rank its own file (FILE.rankN) and merge them after
- * the run (sidetrack_journal_import); a rank that cannot open its journal
- * makes every rank's run fail (EIO) instead of leaving the others waiting.
- * nranks = 1 (the default) is the ordinary run. EINVAL for a rank outside
- * 0 .. nranks-1 or nranks > 1 without gather. */
-sidetrack_status sidetrack_opt_set_ranks(sidetrack_opt opt, int rank, int nranks,
-                                         sidetrack_allgather_fn gather, void *ud);
+/* Fill out[0..n) (sidetrack first, then its dependencies); returns how many
+ * components there are (may exceed n: call with n = 0 to count). */
+size_t sidetrack_versions(sidetrack_component_version *out, size_t n);
 
 #ifdef __cplusplus
 }
