@@ -6,7 +6,7 @@
  * knows each key's dimension (hence the units it accepts), its default and
  * where in the paper the value comes from.
  */
-#include "internal.h"
+#include "model.h"
 
 #include <float.h>
 #include <math.h>
@@ -203,15 +203,18 @@ sidetrack_status sidetrack_params_set_si(sidetrack_params *p, const char *key, d
   return SIDETRACK_OK;
 }
 
-/* Trim leading and trailing blanks into buf. */
-static const char *trim(const char *s, char *buf, size_t n) {
-  while (*s == ' ' || *s == '\t') s++;
-  size_t l = strlen(s);
-  while (l > 0 && (s[l - 1] == ' ' || s[l - 1] == '\t' || s[l - 1] == '\r' || s[l - 1] == '\n')) l--;
-  if (l >= n) l = n - 1;
-  memcpy(buf, s, l);
-  buf[l] = '\0';
-  return buf;
+/* The one table of method names. */
+static const st_name methods[] = {
+    {"erk", SIDETRACK_ERK}, {"cvode", SIDETRACK_CVODE}, {"erk8", SIDETRACK_ERK8}};
+#define NMETHODS (sizeof methods / sizeof methods[0])
+
+const char *sidetrack_method_name(sidetrack_method m) { return st_name_of(methods, NMETHODS, (int)m); }
+
+sidetrack_status sidetrack_method_parse(const char *name, sidetrack_method *out) {
+  int v = 0;
+  if (!out || st_value_of(methods, NMETHODS, name, &v) != 0) return SIDETRACK_EINVAL;
+  *out = (sidetrack_method)v;
+  return SIDETRACK_OK;
 }
 
 sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, const char *text, char *msg,
@@ -223,16 +226,10 @@ sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, cons
     return SIDETRACK_EKEY;
   }
   char word[64];
-  trim(text, word, sizeof word);
+  st_trim(text, strlen(text), word, sizeof word);
   switch (k->kind) {
     case K_METHOD:
-      if (strcmp(word, "erk") == 0)
-        p->method = SIDETRACK_ERK;
-      else if (strcmp(word, "cvode") == 0)
-        p->method = SIDETRACK_CVODE;
-      else if (strcmp(word, "erk8") == 0)
-        p->method = SIDETRACK_ERK8;
-      else {
+      if (sidetrack_method_parse(word, &p->method) != SIDETRACK_OK) {
         st_msg(msg, msglen, "'%s' is not one of erk, cvode, erk8", word);
         return SIDETRACK_ESYNTAX;
       }

@@ -9,7 +9,7 @@
  * the target, so a failed write never leaves a partial file.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "report.h"
 
 #include <errno.h>
 #include <jansson.h>
@@ -105,7 +105,7 @@ static void build_metric_values(jb *b, json_t *parent, const char *key, const do
 }
 
 static void build_metrics(jb *b, json_t *root, const sidetrack_result *r) {
-  double v[64];
+  double v[SIDETRACK_MAX_METRICS];
   sidetrack_metrics_vector(r, v);
   build_metric_values(b, root, "metrics", v);
 }
@@ -228,8 +228,8 @@ sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *
 
 /* ------------------------------------------------------ optimisation JSON */
 
-/* What reproduces a study's result besides the problem file's name (issue
- * 10): every --set assignment in order, and each file read (the problem
+/* What reproduces a study's result besides the problem file's name: every
+ * --set assignment in order, and each file read (the problem
  * file, its base, ...) with the SHA-256 of its content; verify applies the
  * assignments and refuses a file whose content changed. */
 static void build_source(jb *b, json_t *root, const sidetrack_problem pb) {
@@ -284,10 +284,9 @@ sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_prob
   jb_int(&b, root, "", "seed", (json_int_t)st_opt_seed(opt));
   if (sidetrack_problem_nuncertain(pb) > 0) { /* a robust optimisation: its sample set */
     const sidetrack_uq_options *uo = sidetrack_problem_uq_options(pb);
-    static const char *const sname[] = {"sobol", "lhs", "random"};
     json_t *u = jb_obj(&b, root, "uncertain", "");
     jb_int(&b, u, "uncertain.", "samples", (json_int_t)uo->samples);
-    jb_str(&b, u, "uncertain.", "sampling", sname[uo->sampling]);
+    jb_str(&b, u, "uncertain.", "sampling", sidetrack_sampling_name(uo->sampling));
     jb_int(&b, u, "uncertain.", "seed", (json_int_t)uo->seed);
   }
   json_t *start = jb_obj(&b, root, "start", "");
@@ -316,7 +315,7 @@ sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_prob
     }
     double v = res->best_constraints[i];
     jb_str(&b, e, "best.constraints.", "metric", c->metric);
-    jb_str(&b, e, "best.constraints.", "op", c->op == SIDETRACK_LE ? "<=" : ">=");
+    jb_str(&b, e, "best.constraints.", "op", sidetrack_op_name(c->op));
     jb_real(&b, e, "best.constraints.", "bound", c->bound);
     jb_real(&b, e, "best.constraints.", "value", v);
     jb_real(&b, e, "best.constraints.", "margin", c->op == SIDETRACK_LE ? c->bound - v : v - c->bound);
@@ -389,7 +388,7 @@ sidetrack_status sidetrack_write_pareto_json(const char *path, const sidetrack_p
     build_front_points(&b, nondom, "nondominated.", pb, res->front, res->npoints);
   jb_real(&b, root, "", "resolution", res->resolution);
   jb_int(&b, root, "", "evaluations", (json_int_t)res->evaluations);
-  jb_str(&b, root, "", "method", po->method == SIDETRACK_PARETO_WEIGHTED ? "weighted" : "epsilon");
+  jb_str(&b, root, "", "method", sidetrack_pareto_method_name(po->method));
   jb_int(&b, root, "", "points", po->points);
   jb_int(&b, root, "", "feasible_evaluations", (json_int_t)res->feasible_evaluations);
   jb_int(&b, root, "", "failed_evaluations", (json_int_t)res->failed_evaluations);

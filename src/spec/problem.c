@@ -61,7 +61,7 @@
  * each design key in file order; 16 lowercase hex digits.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "spec.h"
 
 #include <ini.h>
 #include <jansson.h>
@@ -82,11 +82,7 @@
 #define MAX_FILE_BYTES (1L << 20) /* a problem file is text of a few kB */
 #define MAX_SECTIONS 32
 #define MAX_NAME 63 /* longest key or section name accepted */
-#define MAX_DESIGN 32
-#define MAX_OBJECTIVES 2
-#define MAX_CONSTRAINTS 16
 #define TEXT_MAX 48 /* a bound as typed, kept for messages */
-#define MAX_SWEEP 8
 
 /* ------------------------------------------------------------- the handle */
 
@@ -104,17 +100,17 @@ typedef struct {
 
 struct sidetrack_problem_s {
   sidetrack_params p;
-  sidetrack_design_var design[MAX_DESIGN];
-  design_meta dmeta[MAX_DESIGN];
+  sidetrack_design_var design[SIDETRACK_MAX_DESIGN];
+  design_meta dmeta[SIDETRACK_MAX_DESIGN];
   size_t ndesign;
-  sidetrack_objective obj[MAX_OBJECTIVES];
-  origin_t obj_at[MAX_OBJECTIVES];
+  sidetrack_objective obj[SIDETRACK_MAX_OBJECTIVES];
+  origin_t obj_at[SIDETRACK_MAX_OBJECTIVES];
   size_t nobj;
-  sidetrack_constraint con[MAX_CONSTRAINTS];
-  origin_t con_at[MAX_CONSTRAINTS];
+  sidetrack_constraint con[SIDETRACK_MAX_CONSTRAINTS];
+  origin_t con_at[SIDETRACK_MAX_CONSTRAINTS];
   size_t ncon;
   sidetrack_optimiser_options opt;
-  sidetrack_sweep_axis sweep[MAX_SWEEP]; /* [sweep] axes */
+  sidetrack_sweep_axis sweep[SIDETRACK_MAX_AXES]; /* [sweep] axes */
   size_t nsweep;
   char sweep_metrics[512]; /* [sweep] metrics = A, B: the maps to draw ("" all) */
   origin_t sweep_metrics_at;
@@ -123,7 +119,7 @@ struct sidetrack_problem_s {
   origin_t *origin; /* per key of the table: where it was last assigned */
   char **names;     /* owned strings (file paths, --set texts) origins point to */
   size_t nnames, capnames;
-  /* reproducibility (issue 10): the files read, in loading order, with the
+  /* reproducibility: the files read, in loading order, with the
    * SHA-256 of their content, and the --set assignments, in order */
   const char *files[MAX_BASE_DEPTH + 2];
   char file_sha[MAX_BASE_DEPTH + 2][2 * SHA256_DIGEST_SIZE + 1];
@@ -135,20 +131,20 @@ struct sidetrack_problem_s {
   /* [uncertain] (uq.c parses the lines), the problem's metric list (base
    * metrics, then the statistic metrics objectives and constraints name),
    * [calibrate] and [parameters] (calibrate.c) */
-  sidetrack_uncertain_var unc[ST_MAX_UNCERTAIN];
+  sidetrack_uncertain_var unc[SIDETRACK_MAX_UNCERTAIN];
   size_t nunc;
   const char *unc_file; /* file of the [uncertain] lines */
   sidetrack_uq_options uqo;
-  char pmetric[ST_MAX_PMETRICS][SIDETRACK_NAME_MAX];
+  char pmetric[SIDETRACK_MAX_METRICS][SIDETRACK_NAME_MAX];
   size_t npmetric;
-  char xmetric[ST_MAX_PMETRICS]
+  char xmetric[SIDETRACK_MAX_METRICS]
               [SIDETRACK_NAME_MAX]; /* sidetrack_problem_add_metric's, kept over validations */
   size_t nxmetric;
   char *cal_data; /* resolved against the file that names it */
   const char *cal_file;
   int cal_line;
-  sidetrack_design_var cal[MAX_DESIGN];
-  const char *cal_at[MAX_DESIGN];
+  sidetrack_design_var cal[SIDETRACK_MAX_DESIGN];
+  const char *cal_at[SIDETRACK_MAX_DESIGN];
   size_t ncal;
   char errmsg[ERRLEN];
 };
@@ -268,28 +264,10 @@ static size_t key_index(const char *key) {
   return (size_t)-1;
 }
 
-/* Levenshtein distance, for "did you mean"; large for long strings. */
-static size_t edit_distance(const char *a, const char *b) {
-  size_t la = strlen(a), lb = strlen(b);
-  if (la > MAX_NAME || lb > MAX_NAME) return 1000;
-  size_t prev[MAX_NAME + 1], cur[MAX_NAME + 1];
-  for (size_t j = 0; j <= lb; j++) prev[j] = j;
-  for (size_t i = 1; i <= la; i++) {
-    cur[0] = i;
-    for (size_t j = 1; j <= lb; j++) {
-      size_t sub = prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1);
-      size_t del = prev[j] + 1, ins = cur[j - 1] + 1;
-      cur[j] = sub < del ? (sub < ins ? sub : ins) : (del < ins ? del : ins);
-    }
-    memcpy(prev, cur, (lb + 1) * sizeof prev[0]);
-  }
-  return prev[lb];
-}
-
 /* Distance for suggestions: the edit distance, but a typed prefix of at
  * least 3 characters ("mat" for "material") counts as 1. */
 static size_t closeness(const char *typed, const char *cand) {
-  size_t tl = strlen(typed), d = edit_distance(typed, cand);
+  size_t tl = strlen(typed), d = sidetrack_edit_distance(typed, cand);
   if (tl >= 3 && tl < strlen(cand) && strncmp(typed, cand, tl) == 0 && d > 1) d = 1;
   return d;
 }
@@ -839,15 +817,6 @@ static void free_entries(frame *f) {
 
 /* ------------------------------------------- [design], [objective], ... */
 
-/* Copy s[0..n) without leading and trailing blanks into buf. */
-static void trim_copy(const char *s, size_t n, char *buf, size_t bufn) {
-  while (n > 0 && is_blank(*s)) s++, n--;
-  while (n > 0 && is_blank(s[n - 1])) n--;
-  if (n >= bufn) n = bufn - 1;
-  memcpy(buf, s, n);
-  buf[n] = '\0';
-}
-
 /* " (did you mean 'overcut_mm'?)", or the list of metrics. */
 static void suggest_metric(const char *name, char *buf, size_t n) {
   size_t best = 3, nm = sidetrack_metric_count();
@@ -909,7 +878,7 @@ static sidetrack_status parse_design(const char *name, const char *value, design
     p = comma + 1;
   }
   char first[TEXT_MAX];
-  trim_copy(fields[0], flen[0], first, sizeof first);
+  st_trim(fields[0], flen[0], first, sizeof first);
   if (nf == 1 && first[0] == '\0') {
     st_msg(why, whylen, "empty value (expected LOWER, UPPER or LOWER, UPPER, START)");
     return SIDETRACK_ESYNTAX;
@@ -924,8 +893,8 @@ static sidetrack_status parse_design(const char *name, const char *value, design
   double v[3] = {0, 0, 0};
   for (size_t i = 0; i < nf; i++) {
     char buf[256], sub[1024] = "";
-    trim_copy(fields[i], flen[i], buf, sizeof buf);
-    trim_copy(buf, strlen(buf), text[i], TEXT_MAX);
+    st_trim(fields[i], flen[i], buf, sizeof buf);
+    st_trim(buf, strlen(buf), text[i], TEXT_MAX);
     sidetrack_status st = sidetrack_parse_quantity(buf, info->dim, &v[i], sub, sizeof sub);
     if (st != SIDETRACK_OK) {
       st_msg(why, whylen, "%s: %s", what[i], sub);
@@ -954,7 +923,7 @@ static sidetrack_status parse_design(const char *name, const char *value, design
 
 /* [design] and [parameters] lines, KEY = LOWER, UPPER [, START]: the line
  * parses, its key is not given twice in the section, and the section holds
- * at most MAX_DESIGN of them ("what" names a line in messages). */
+ * at most SIDETRACK_MAX_DESIGN of them ("what" names a line in messages). */
 static sidetrack_status range_line_check(const frame *f, const char *section, const char *what,
                                          const char *name, const char *value, char *why, size_t whylen) {
   design_item d;
@@ -970,8 +939,8 @@ static sidetrack_status range_line_check(const frame *f, const char *section, co
       return SIDETRACK_ESYNTAX;
     }
   }
-  if (count >= MAX_DESIGN) {
-    st_msg(why, whylen, "more than %d %ss", MAX_DESIGN, what);
+  if (count >= SIDETRACK_MAX_DESIGN) {
+    st_msg(why, whylen, "more than %d %ss", SIDETRACK_MAX_DESIGN, what);
     return SIDETRACK_EINVAL;
   }
   return SIDETRACK_OK;
@@ -988,8 +957,8 @@ static sidetrack_status design_apply(sidetrack_problem pb, const char *file, int
   design_item d;
   sidetrack_status st = parse_design(name, value, &d, why, whylen);
   if (st != SIDETRACK_OK) return st;
-  if (pb->ndesign >= MAX_DESIGN) {
-    st_msg(why, whylen, "more than %d design variables", MAX_DESIGN);
+  if (pb->ndesign >= SIDETRACK_MAX_DESIGN) {
+    st_msg(why, whylen, "more than %d design variables", SIDETRACK_MAX_DESIGN);
     return SIDETRACK_EINVAL;
   }
   d.v.line = line;
@@ -1013,7 +982,7 @@ static sidetrack_status sweep_metric_list(const char *value, char *why, size_t w
     const char *comma = strchr(p, ',');
     size_t len = comma ? (size_t)(comma - p) : strlen(p);
     char name[MAX_NAME + 1], hint[400];
-    trim_copy(p, len, name, sizeof name);
+    st_trim(p, len, name, sizeof name);
     if (!name[0]) {
       st_msg(why, whylen, "empty metric name (expected METRIC, METRIC, ...)");
       return SIDETRACK_ESYNTAX;
@@ -1060,8 +1029,8 @@ static sidetrack_status sweep_check(const frame *f, const char *name, const char
       return SIDETRACK_ESYNTAX;
     }
   }
-  if (count >= MAX_SWEEP) {
-    st_msg(why, whylen, "more than %d sweep axes", MAX_SWEEP);
+  if (count >= SIDETRACK_MAX_AXES) {
+    st_msg(why, whylen, "more than %d sweep axes", SIDETRACK_MAX_AXES);
     return SIDETRACK_EINVAL;
   }
   return SIDETRACK_OK;
@@ -1080,8 +1049,8 @@ static sidetrack_status sweep_apply(sidetrack_problem pb, const char *file, int 
   sidetrack_sweep_axis ax;
   sidetrack_status st = sidetrack_sweep_axis_parse(name, value, ',', &ax, why, whylen);
   if (st != SIDETRACK_OK) return st;
-  if (pb->nsweep >= MAX_SWEEP) {
-    st_msg(why, whylen, "more than %d sweep axes", MAX_SWEEP);
+  if (pb->nsweep >= SIDETRACK_MAX_AXES) {
+    st_msg(why, whylen, "more than %d sweep axes", SIDETRACK_MAX_AXES);
     return SIDETRACK_EINVAL;
   }
   ax.line = line;
@@ -1092,6 +1061,25 @@ static sidetrack_status sweep_apply(sidetrack_problem pb, const char *file, int 
 static void sweep_clear(sidetrack_problem pb) {
   pb->nsweep = 0;
   pb->sweep_metrics[0] = '\0';
+}
+
+/* The one table of objective senses; the first name of each is its own. */
+static const st_name senses[] = {{"minimize", SIDETRACK_MINIMIZE}, {"maximize", SIDETRACK_MAXIMIZE},
+                                 {"minimise", SIDETRACK_MINIMIZE}, {"min", SIDETRACK_MINIMIZE},
+                                 {"maximise", SIDETRACK_MAXIMIZE}, {"max", SIDETRACK_MAXIMIZE}};
+#define NSENSES (sizeof senses / sizeof senses[0])
+
+const char *sidetrack_sense_name(sidetrack_sense s) { return st_name_of(senses, NSENSES, (int)s); }
+
+sidetrack_status sidetrack_sense_parse(const char *name, sidetrack_sense *out) {
+  int v = 0;
+  if (!out || st_value_of(senses, NSENSES, name, &v) != 0) return SIDETRACK_EINVAL;
+  *out = (sidetrack_sense)v;
+  return SIDETRACK_OK;
+}
+
+const char *sidetrack_op_name(sidetrack_op op) {
+  return op == SIDETRACK_LE ? "<=" : op == SIDETRACK_GE ? ">=" : "?";
 }
 
 /* METRIC = minimize | maximize */
@@ -1106,12 +1094,8 @@ static sidetrack_status parse_objective(const char *name, const char *value, sid
     return SIDETRACK_EKEY;
   }
   char w[64];
-  trim_copy(value, strlen(value), w, sizeof w);
-  if (strcmp(w, "minimize") == 0 || strcmp(w, "minimise") == 0 || strcmp(w, "min") == 0)
-    o->sense = SIDETRACK_MINIMIZE;
-  else if (strcmp(w, "maximize") == 0 || strcmp(w, "maximise") == 0 || strcmp(w, "max") == 0)
-    o->sense = SIDETRACK_MAXIMIZE;
-  else {
+  st_trim(value, strlen(value), w, sizeof w);
+  if (sidetrack_sense_parse(w, &o->sense) != SIDETRACK_OK) {
     if (w[0])
       st_msg(why, whylen, "'%s' is not minimize or maximize (or min, max, minimise, maximise)", w);
     else
@@ -1128,7 +1112,7 @@ static sidetrack_status objective_check(const frame *f, const char *name, const 
   sidetrack_objective o;
   sidetrack_status st = parse_objective(name, value, &o, why, whylen);
   if (st != SIDETRACK_OK) return st;
-  int lines[MAX_OBJECTIVES];
+  int lines[SIDETRACK_MAX_OBJECTIVES];
   size_t count = 0;
   for (size_t i = 0; i < f->n; i++) {
     const entry *e = &f->entries[i];
@@ -1137,13 +1121,13 @@ static sidetrack_status objective_check(const frame *f, const char *name, const 
       st_msg(why, whylen, "duplicate objective, first given on line %d", e->line);
       return SIDETRACK_ESYNTAX;
     }
-    if (count < MAX_OBJECTIVES) lines[count] = e->line;
+    if (count < SIDETRACK_MAX_OBJECTIVES) lines[count] = e->line;
     count++;
   }
-  if (count >= MAX_OBJECTIVES) {
+  if (count >= SIDETRACK_MAX_OBJECTIVES) {
     st_msg(why, whylen,
            "a third objective: at most %d (one, or two for a Pareto front), given on lines %d and %d",
-           MAX_OBJECTIVES, lines[0], lines[1]);
+           SIDETRACK_MAX_OBJECTIVES, lines[0], lines[1]);
     return SIDETRACK_EINVAL;
   }
   return SIDETRACK_OK;
@@ -1154,8 +1138,8 @@ static sidetrack_status objective_apply(sidetrack_problem pb, const char *file, 
   sidetrack_objective o;
   sidetrack_status st = parse_objective(name, value, &o, why, whylen);
   if (st != SIDETRACK_OK) return st;
-  if (pb->nobj >= MAX_OBJECTIVES) {
-    st_msg(why, whylen, "at most %d objectives", MAX_OBJECTIVES);
+  if (pb->nobj >= SIDETRACK_MAX_OBJECTIVES) {
+    st_msg(why, whylen, "at most %d objectives", SIDETRACK_MAX_OBJECTIVES);
     return SIDETRACK_EINVAL;
   }
   pb->obj_at[pb->nobj] = (origin_t){file, line};
@@ -1170,7 +1154,7 @@ static void constraint_metric(const char *name, char *buf, size_t n) {
   size_t l = strlen(name);
   while (l > 0 && is_blank(name[l - 1])) l--;
   if (l > 0 && (name[l - 1] == '<' || name[l - 1] == '>')) l--;
-  trim_copy(name, l, buf, n);
+  st_trim(name, l, buf, n);
 }
 
 /* "METRIC <" + "BOUND" or "METRIC >" + "BOUND" (inih split "<=" / ">="). */
@@ -1182,7 +1166,7 @@ static sidetrack_status parse_constraint(const char *name, const char *value, si
   char op = l > 0 ? name[l - 1] : '\0';
   char metric[MAX_NAME + 1], v[256];
   constraint_metric(name, metric, sizeof metric);
-  trim_copy(value, strlen(value), v, sizeof v);
+  st_trim(value, strlen(value), v, sizeof v);
   if ((op != '<' && op != '>') || v[0] == '=' || v[0] == '<' || v[0] == '>' || metric[0] == '\0') {
     st_msg(why, whylen, "expected METRIC <= BOUND or METRIC >= BOUND");
     return SIDETRACK_ESYNTAX;
@@ -1237,19 +1221,18 @@ static sidetrack_status constraint_check(const frame *f, const char *name, const
     if (strcmp(o.metric, c.metric) != 0) continue;
     if (o.op == c.op) {
       st_msg(why, whylen, "duplicate constraint %s %s, first given on line %d", c.metric,
-             c.op == SIDETRACK_LE ? "<=" : ">=", e->line);
+             sidetrack_op_name(c.op), e->line);
       return SIDETRACK_ESYNTAX;
     }
     double lo = c.op == SIDETRACK_GE ? c.bound : o.bound, hi = c.op == SIDETRACK_LE ? c.bound : o.bound;
     if (lo > hi) {
       st_msg(why, whylen, "%s %s %g contradicts %s %s %g on line %d: no value satisfies both", c.metric,
-             c.op == SIDETRACK_LE ? "<=" : ">=", c.bound, o.metric,
-             o.op == SIDETRACK_LE ? "<=" : ">=", o.bound, e->line);
+             sidetrack_op_name(c.op), c.bound, o.metric, sidetrack_op_name(o.op), o.bound, e->line);
       return SIDETRACK_EINVAL;
     }
   }
-  if (count >= MAX_CONSTRAINTS) {
-    st_msg(why, whylen, "more than %d constraints", MAX_CONSTRAINTS);
+  if (count >= SIDETRACK_MAX_CONSTRAINTS) {
+    st_msg(why, whylen, "more than %d constraints", SIDETRACK_MAX_CONSTRAINTS);
     return SIDETRACK_EINVAL;
   }
   return SIDETRACK_OK;
@@ -1260,8 +1243,8 @@ static sidetrack_status constraint_apply(sidetrack_problem pb, const char *file,
   sidetrack_constraint c;
   sidetrack_status st = parse_constraint(name, value, &c, why, whylen);
   if (st != SIDETRACK_OK) return st;
-  if (pb->ncon >= MAX_CONSTRAINTS) {
-    st_msg(why, whylen, "more than %d constraints", MAX_CONSTRAINTS);
+  if (pb->ncon >= SIDETRACK_MAX_CONSTRAINTS) {
+    st_msg(why, whylen, "more than %d constraints", SIDETRACK_MAX_CONSTRAINTS);
     return SIDETRACK_EINVAL;
   }
   pb->con_at[pb->ncon] = (origin_t){file, line};
@@ -1275,26 +1258,17 @@ static void constraint_clear(sidetrack_problem pb) { pb->ncon = 0; }
 static sidetrack_status parse_integer(const char *text, int allow_negative, long *out, unsigned long *uout,
                                       char *why, size_t whylen) {
   char v[128];
-  trim_copy(text, strlen(text), v, sizeof v);
-  const char *p = v;
-  if (*p == '+' || (*p == '-' && allow_negative)) p++;
-  int digits = *p != '\0';
-  for (const char *q = p; *q; q++)
-    if (*q < '0' || *q > '9') digits = 0;
+  st_trim(text, strlen(text), v, sizeof v);
   if (!v[0]) {
     st_msg(why, whylen, "empty value");
     return SIDETRACK_ESYNTAX;
   }
-  if (!digits) {
+  sidetrack_status st = sidetrack_parse_integer(v, allow_negative, out, uout);
+  if (st == SIDETRACK_ESYNTAX) {
     st_msg(why, whylen, "'%s' is not %s integer", v, allow_negative ? "an" : "a non-negative");
     return SIDETRACK_ESYNTAX;
   }
-  errno = 0;
-  if (allow_negative)
-    *out = strtol(v, NULL, 10);
-  else
-    *uout = strtoul(v, NULL, 10);
-  if (errno == ERANGE) {
+  if (st != SIDETRACK_OK) {
     st_msg(why, whylen, "'%s' is out of range", v);
     return SIDETRACK_ESYNTAX;
   }
@@ -1311,7 +1285,7 @@ static sidetrack_status set_option(sidetrack_optimiser_options *o, const char *n
   if (strcmp(name, "algorithm") == 0 || strcmp(name, "local_algorithm") == 0) {
     char *dst = name[0] == 'a' ? o->algorithm : o->local_algorithm;
     char w[256];
-    trim_copy(value, strlen(value), w, sizeof w);
+    st_trim(value, strlen(value), w, sizeof w);
     if (!w[0]) {
       st_msg(why, whylen, "empty value");
       return SIDETRACK_ESYNTAX;
@@ -1722,8 +1696,8 @@ void st_digest_params(const sidetrack_params *p, size_t nkeys, const char *const
 }
 
 static void compute_digest(sidetrack_problem pb) {
-  const char *keys[MAX_DESIGN] = {NULL};
-  size_t n = pb->ndesign < MAX_DESIGN ? pb->ndesign : MAX_DESIGN;
+  const char *keys[SIDETRACK_MAX_DESIGN] = {NULL};
+  size_t n = pb->ndesign < SIDETRACK_MAX_DESIGN ? pb->ndesign : SIDETRACK_MAX_DESIGN;
   for (size_t i = 0; i < n; i++) keys[i] = pb->design[i].key;
   st_digest_params(&pb->p, n, keys, pb->digest);
 }
@@ -1914,8 +1888,8 @@ static sidetrack_status uncertain_check(const frame *f, const char *name, const 
     }
     count += !is_uq_option(e->name);
   }
-  if (!is_uq_option(name) && count >= ST_MAX_UNCERTAIN) {
-    st_msg(why, whylen, "more than %d uncertain keys", ST_MAX_UNCERTAIN);
+  if (!is_uq_option(name) && count >= SIDETRACK_MAX_UNCERTAIN) {
+    st_msg(why, whylen, "more than %d uncertain keys", SIDETRACK_MAX_UNCERTAIN);
     return SIDETRACK_EINVAL;
   }
   return SIDETRACK_OK;
@@ -1927,8 +1901,8 @@ static sidetrack_status uncertain_apply(sidetrack_problem pb, const char *file, 
   sidetrack_uncertain_var u;
   sidetrack_status st = st_parse_uncertain(name, value, &u, why, whylen);
   if (st != SIDETRACK_OK) return st;
-  if (pb->nunc >= ST_MAX_UNCERTAIN) {
-    st_msg(why, whylen, "more than %d uncertain keys", ST_MAX_UNCERTAIN);
+  if (pb->nunc >= SIDETRACK_MAX_UNCERTAIN) {
+    st_msg(why, whylen, "more than %d uncertain keys", SIDETRACK_MAX_UNCERTAIN);
     return SIDETRACK_EINVAL;
   }
   u.line = line;
@@ -1950,7 +1924,7 @@ static sidetrack_status calibrate_apply(sidetrack_problem pb, const char *file, 
     return SIDETRACK_EKEY;
   }
   char v[4096];
-  trim_copy(value, strlen(value), v, sizeof v);
+  st_trim(value, strlen(value), v, sizeof v);
   if (!v[0]) {
     st_msg(why, whylen, "empty file name");
     return SIDETRACK_ESYNTAX;
@@ -1979,8 +1953,8 @@ static sidetrack_status parameters_apply(sidetrack_problem pb, const char *file,
   design_item d;
   sidetrack_status st = parse_design(name, value, &d, why, whylen);
   if (st != SIDETRACK_OK) return st;
-  if (pb->ncal >= MAX_DESIGN) {
-    st_msg(why, whylen, "more than %d parameters", MAX_DESIGN);
+  if (pb->ncal >= SIDETRACK_MAX_DESIGN) {
+    st_msg(why, whylen, "more than %d parameters", SIDETRACK_MAX_DESIGN);
     return SIDETRACK_EINVAL;
   }
   d.v.line = line;
@@ -1994,7 +1968,8 @@ static void parameters_clear(sidetrack_problem pb) { pb->ncal = 0; }
 static void add_pmetric(sidetrack_problem pb, const char *name) {
   for (size_t i = 0; i < pb->npmetric; i++)
     if (strcmp(pb->pmetric[i], name) == 0) return;
-  if (pb->npmetric < ST_MAX_PMETRICS) snprintf(pb->pmetric[pb->npmetric++], SIDETRACK_NAME_MAX, "%s", name);
+  if (pb->npmetric < SIDETRACK_MAX_METRICS)
+    snprintf(pb->pmetric[pb->npmetric++], SIDETRACK_NAME_MAX, "%s", name);
 }
 
 /* The base metrics, then every statistic metric named by an objective or
@@ -2009,7 +1984,7 @@ static void compute_metrics(sidetrack_problem pb) {
   while (*p) {
     size_t len = strcspn(p, ",");
     char name[MAX_NAME + 1];
-    trim_copy(p, len, name, sizeof name);
+    st_trim(p, len, name, sizeof name);
     if (strchr(name, '.')) add_pmetric(pb, name);
     p += len;
     if (*p == ',') p++;
@@ -2027,8 +2002,8 @@ sidetrack_status sidetrack_problem_add_metric(sidetrack_problem pb, const char *
     st_msg(msg, msglen, "%s: a statistic over samples needs an [uncertain] section", name);
     return SIDETRACK_EINVAL;
   }
-  if (pb->npmetric >= ST_MAX_PMETRICS || pb->nxmetric >= ST_MAX_PMETRICS) {
-    st_msg(msg, msglen, "%s: more than %d metrics", name, ST_MAX_PMETRICS);
+  if (pb->npmetric >= SIDETRACK_MAX_METRICS || pb->nxmetric >= SIDETRACK_MAX_METRICS) {
+    st_msg(msg, msglen, "%s: more than %d metrics", name, SIDETRACK_MAX_METRICS);
     return SIDETRACK_EINVAL;
   }
   snprintf(pb->xmetric[pb->nxmetric++], SIDETRACK_NAME_MAX, "%s", name);

@@ -67,7 +67,7 @@
  * agreed flag) before any other exchange.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "study.h"
 
 #include <math.h>
 #include <nlopt.h>
@@ -77,13 +77,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define MAXD 32
-#define MAXC 16
-#define MAXM ST_MAX_PMETRICS
 /* NLopt 2.7's GN_ORIG_DIRECT_L allocates and touches its work space for
  * max_evaluations before the first evaluation: 36 bytes per allowed
  * evaluation measured (peak RSS, 1e5 vs 2e6 evaluations, 1, 6 and 12 design
- * variables alike; docs/notes/harden.md), 40 taken; and the limit on it */
+ * variables alike), 40 taken; and the limit on it */
 #define ST_DIRECT_BYTES(n) (40.0 + 0.0 * (n))
 #define ST_DIRECT_MAX_BYTES (256.0 * 1048576.0)
 
@@ -93,21 +90,21 @@ struct sidetrack_opt_s {
    * [uncertain] every design is evaluated on the samples by `robust` (uq.c),
    * whose batch journals the sample simulations instead of opt's journal */
   size_t nm;
-  char mnames[MAXM][SIDETRACK_NAME_MAX];
+  char mnames[SIDETRACK_MAX_METRICS][SIDETRACK_NAME_MAX];
   sidetrack_uq robust;
   int robust_journal_set, borrowed_robust;
   size_t nd, ncon;
-  sidetrack_design_var dv[MAXD];
+  sidetrack_design_var dv[SIDETRACK_MAX_DESIGN];
   sidetrack_objective obj;
   /* the minimised scalar f = sum_k w_k sign_k m_k / scale_k: one term
    * (w = scale = 1) for optimise, two for pareto's weighted sums */
   int nterms;
   int term_metric[2];
   double term_w[2], term_scale[2];
-  sidetrack_constraint con[MAXC];
+  sidetrack_constraint con[SIDETRACK_MAX_CONSTRAINTS];
   int have_x0;
-  double x0[MAXD];  /* start design override (pareto warm starts) */
-  int start_offset; /* journal/tie-break index of start 0 */
+  double x0[SIDETRACK_MAX_DESIGN]; /* start design override (pareto warm starts) */
+  int start_offset;                /* journal/tie-break index of start 0 */
   int borrowed_journal;
   sidetrack_optimiser_options o;
   char digest[32];
@@ -117,7 +114,7 @@ struct sidetrack_opt_s {
   sidetrack_progress_fn progress;
   void *progress_ud;
   char journal_path[4096];
-  char source[4096]; /* harden: overrides and file hashes, for the journal */
+  char source[4096]; /* overrides and file hashes, for the journal */
   int resume, threads;
   sidetrack_journal journal;
   volatile sig_atomic_t stop;
@@ -136,9 +133,9 @@ struct sidetrack_opt_s {
   int have_best, best_feasible, best_start;
   long best_seq, best_id;
   double best_obj, best_viol;
-  double best_x[MAXD], best_m[MAXM], best_c[MAXC];
+  double best_x[SIDETRACK_MAX_DESIGN], best_m[SIDETRACK_MAX_METRICS], best_c[SIDETRACK_MAX_CONSTRAINTS];
   int start_ok;
-  double start_x[MAXD], start_m[MAXM];
+  double start_x[SIDETRACK_MAX_DESIGN], start_m[SIDETRACK_MAX_METRICS];
   int too_many_failures;
   int journal_failed;
   char fail_msg[512];
@@ -156,46 +153,12 @@ typedef struct {
   double f_best, f_worst; /* minimised sense */
   /* memo of the last evaluated point (NLopt asks f and each c separately) */
   int memo_valid;
-  double memo_u[MAXD];
-  double memo_f, memo_c[MAXC];
+  double memo_u[SIDETRACK_MAX_DESIGN];
+  double memo_f, memo_c[SIDETRACK_MAX_CONSTRAINTS];
   nlopt_opt nl;
   nlopt_result result;
-  double u0[MAXD];
+  double u0[SIDETRACK_MAX_DESIGN];
 } start_ctx;
-
-static sidetrack_status sim_evaluator(void *ud, const sidetrack_params *p, double *metrics, long *steps,
-                                      long *rhs, char *reason, size_t n) {
-  sidetrack_sim sim = ud;
-  sidetrack_result r;
-  sidetrack_status st = sidetrack_sim_run(sim, p, &r);
-  *steps = *rhs = 0;
-  for (int s = 0; s < SIDETRACK_NSTAGES; s++) {
-    *steps += r.stage[s].steps;
-    *rhs += r.stage[s].rhs_evals;
-  }
-  if (st != SIDETRACK_OK) {
-    st_msg(reason, n, "%s", sidetrack_sim_errmsg(sim));
-    return st;
-  }
-  sidetrack_metrics_vector(&r, metrics);
-  return SIDETRACK_OK;
-}
-
-/* One evaluation of validated parameters (internal.h): the plugged-in
- * evaluator, or the full simulation on sim; a metric that is not finite
- * is a failure (ENONFINITE) with the metric named. */
-sidetrack_status st_evaluate(sidetrack_evaluator_fn fn, void *ud_or_sim, const sidetrack_params *p,
-                             double *metrics, long *steps, long *rhs, char *reason, size_t n) {
-  sidetrack_status st = fn ? fn(ud_or_sim, p, metrics, steps, rhs, reason, n)
-                           : sim_evaluator(ud_or_sim, p, metrics, steps, rhs, reason, n);
-  size_t nm = sidetrack_metric_count();
-  for (size_t k = 0; st == SIDETRACK_OK && k < nm; k++)
-    if (!isfinite(metrics[k])) {
-      st = SIDETRACK_ENONFINITE;
-      st_msg(reason, n, "metric %s is not finite", sidetrack_metric_name(k));
-    }
-  return st;
-}
 
 static int metric_index(const sidetrack_opt opt, const char *name) {
   for (size_t i = 0; i < opt->nm; i++)
@@ -209,7 +172,7 @@ sidetrack_opt sidetrack_opt_create(const sidetrack_problem pb) {
   if (!opt) return NULL;
   opt->base = *sidetrack_problem_params(pb);
   opt->nm = sidetrack_problem_metric_count(pb);
-  for (size_t i = 0; i < opt->nm && i < MAXM; i++)
+  for (size_t i = 0; i < opt->nm && i < SIDETRACK_MAX_METRICS; i++)
     snprintf(opt->mnames[i], SIDETRACK_NAME_MAX, "%s", sidetrack_problem_metric_name(pb, i));
   if (sidetrack_problem_nuncertain(pb) > 0 && !(opt->robust = sidetrack_uq_create(pb))) {
     free(opt);
@@ -217,7 +180,8 @@ sidetrack_opt sidetrack_opt_create(const sidetrack_problem pb) {
   }
   opt->nd = sidetrack_problem_ndesign(pb);
   opt->ncon = sidetrack_problem_nconstraints(pb);
-  if (opt->nd > MAXD || opt->ncon > MAXC || opt->nm > MAXM) {
+  if (opt->nd > SIDETRACK_MAX_DESIGN || opt->ncon > SIDETRACK_MAX_CONSTRAINTS ||
+      opt->nm > SIDETRACK_MAX_METRICS) {
     sidetrack_uq_destroy(opt->robust);
     free(opt);
     return NULL;
@@ -416,7 +380,7 @@ static int must_stop(const start_ctx *sc) {
 static void evaluate(start_ctx *sc, const double *u) {
   sidetrack_opt opt = sc->opt;
   size_t nm = opt->nm;
-  double x[MAXD], m[MAXM], cv[MAXC];
+  double x[SIDETRACK_MAX_DESIGN], m[SIDETRACK_MAX_METRICS], cv[SIDETRACK_MAX_CONSTRAINTS];
   char reason[512] = "";
   long steps = 0, rhs = 0;
   double wall = 0;
@@ -471,7 +435,7 @@ static void evaluate(start_ctx *sc, const double *u) {
       if (any[0]) st = SIDETRACK_EINTERRUPTED;
       if (any[1]) opt->time_up = 1;
     }
-    if (st == SIDETRACK_EINTERRUPTED) { /* harden: cut short, not a result: never journaled */
+    if (st == SIDETRACK_EINTERRUPTED) { /* cut short, not a result: never journaled */
       opt->stop = 1;
       sc->memo_f = sc->have_f ? sc->f_worst + fmax(1.0, sc->f_worst - sc->f_best) : 1e10;
       for (size_t c = 0; c < opt->ncon; c++) sc->memo_c[c] = 1.0;
@@ -694,14 +658,14 @@ typedef struct {
 
 static void run_start(start_ctx *sc) {
   sidetrack_opt opt = sc->opt;
-  con_ref crefs[MAXC];
+  con_ref crefs[SIDETRACK_MAX_CONSTRAINTS];
   sc->nl = build(sc, crefs);
   if (!sc->nl) {
     sc->result = NLOPT_OUT_OF_MEMORY;
     return;
   }
   nlopt_srand(opt->o.seed + (unsigned long)sc->start);
-  double u[MAXD], f;
+  double u[SIDETRACK_MAX_DESIGN], f;
   memcpy(u, sc->u0, opt->nd * sizeof *u);
   sc->result = nlopt_optimize(sc->nl, u, &f);
   nlopt_destroy(sc->nl);
@@ -853,7 +817,7 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
   opt->time_up = 0;
   double t0 = st_now();
   opt->run_t0 = t0;
-  /* harden: NLopt's original DIRECT allocates its whole work space for
+  /* NLopt's original DIRECT allocates its whole work space for
    * max_evaluations up front (measured: see ST_DIRECT_BYTES) */
   if (strcmp(opt->o.algorithm, "direct") == 0) {
     double bytes = (double)opt->o.max_evaluations * ST_DIRECT_BYTES((double)opt->nd);
@@ -886,14 +850,14 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
       sidetrack_uq_set_ranks(opt->robust, opt->rank, opt->nranks, opt->gather, opt->gather_ud);
     }
   } else if (opt->journal_path[0] && !opt->borrowed_journal) {
-    const char *keys[MAXD];
+    const char *keys[SIDETRACK_MAX_DESIGN];
     for (size_t i = 0; i < opt->nd; i++) keys[i] = opt->dv[i].key;
     sidetrack_journal_close(opt->journal);
     opt->journal = NULL;
     sidetrack_status js = sidetrack_journal_open(&opt->journal, opt->journal_path, opt->digest, opt->nd, keys,
                                                  opt->ncon, opt->resume, opt->err, sizeof opt->err);
     if (js == SIDETRACK_OK) {
-      /* harden: the objective/feasible columns follow one definition */
+      /* the objective/feasible columns follow one definition */
       char defs[2048];
       st_opt_definitions(opt, defs, sizeof defs);
       js = st_journal_definitions(opt->journal, defs, opt->err, sizeof opt->err);
@@ -1000,21 +964,20 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
   return SIDETRACK_OK;
 }
 
-/* The definitions behind the journal's objective and feasible columns
- * (harden): "minimize overcut_mm; clearance_mm >= 10; ...". */
+/* The definitions behind the journal's objective and feasible columns:
+ * "minimize overcut_mm; clearance_mm >= 10; ...". */
 void st_opt_definitions(const sidetrack_opt opt, char *buf, size_t n) {
-  int w = snprintf(buf, n, "%s %s", opt->obj.sense == SIDETRACK_MAXIMIZE ? "maximize" : "minimize",
-                   opt->obj.metric);
+  int w = snprintf(buf, n, "%s %s", sidetrack_sense_name(opt->obj.sense), opt->obj.metric);
   size_t used = w > 0 && (size_t)w < n ? (size_t)w : 0;
   for (size_t c = 0; c < opt->ncon && used < n; c++) {
-    w = snprintf(buf + used, n - used, "; %s %s %.17g", opt->con[c].metric,
-                 opt->con[c].op == SIDETRACK_LE ? "<=" : ">=", opt->con[c].bound);
+    w = snprintf(buf + used, n - used, "; %s %s %.17g", opt->con[c].metric, sidetrack_op_name(opt->con[c].op),
+                 opt->con[c].bound);
     if (w < 0) break;
     used += (size_t)w < n - used ? (size_t)w : n - used - 1;
   }
 }
 
-/* ---- hooks for pareto.c (internal.h) */
+/* ---- hooks for pareto.c (study.h) */
 
 sidetrack_status st_opt_set_terms(sidetrack_opt opt, int n, const int *metric, const double *w,
                                   const double *scale) {
@@ -1037,7 +1000,7 @@ sidetrack_status st_opt_set_objective(sidetrack_opt opt, const sidetrack_objecti
 }
 
 sidetrack_status st_opt_add_constraint(sidetrack_opt opt, const sidetrack_constraint *c) {
-  if (opt->ncon >= MAXC) return SIDETRACK_EINVAL;
+  if (opt->ncon >= SIDETRACK_MAX_CONSTRAINTS) return SIDETRACK_EINVAL;
   opt->con[opt->ncon++] = *c;
   return SIDETRACK_OK;
 }

@@ -33,7 +33,7 @@
  * moves the full set to nondominated.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "internal.h"
+#include "study.h"
 
 #include <math.h>
 #include <pthread.h>
@@ -49,6 +49,22 @@ typedef struct {
   size_t n, cap;
   long evaluations, failed;
 } collector;
+
+/* The one table of front-tracing method names. */
+static const st_name pareto_methods[] = {{"epsilon", SIDETRACK_PARETO_EPSILON},
+                                         {"weighted", SIDETRACK_PARETO_WEIGHTED}};
+#define NPARETO_METHODS (sizeof pareto_methods / sizeof pareto_methods[0])
+
+const char *sidetrack_pareto_method_name(sidetrack_pareto_method m) {
+  return st_name_of(pareto_methods, NPARETO_METHODS, (int)m);
+}
+
+sidetrack_status sidetrack_pareto_method_parse(const char *name, sidetrack_pareto_method *out) {
+  int v = 0;
+  if (!out || st_value_of(pareto_methods, NPARETO_METHODS, name, &v) != 0) return SIDETRACK_EINVAL;
+  *out = (sidetrack_pareto_method)v;
+  return SIDETRACK_OK;
+}
 
 static void collect(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best,
                     int feasible) {
@@ -464,8 +480,8 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
       sidetrack_uq_set_journal(pl.robust, path, resume);
     }
   } else if (journal && journal[0]) {
-    const char *keys[64];
-    for (size_t i = 0; i < nd && i < 64; i++) keys[i] = sidetrack_problem_design(pb, i)->key;
+    const char *keys[SIDETRACK_MAX_KEYS];
+    for (size_t i = 0; i < nd && i < SIDETRACK_MAX_KEYS; i++) keys[i] = sidetrack_problem_design(pb, i)->key;
     /* ranks > 0 keep their own journal beside rank 0's */
     char path[4200];
     if (nranks > 1 && rank > 0)
@@ -474,20 +490,19 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
       snprintf(path, sizeof path, "%s", journal);
     st = sidetrack_journal_open(&pl.journal, path, sidetrack_problem_digest(pb), nd, keys,
                                 sidetrack_problem_nconstraints(pb), resume, msg, msglen);
-    if (st == SIDETRACK_OK) { /* harden: one definition behind the journal's columns */
+    if (st == SIDETRACK_OK) { /* one definition behind the journal's columns */
       char defs[2048];
       size_t used = 0;
       for (size_t k = 0; k < 2 && used < sizeof defs; k++) {
         const sidetrack_objective *o = sidetrack_problem_objective(pb, k);
         int w = snprintf(defs + used, sizeof defs - used, "%s%s %s",
-                         k ? ", " : "pareto: ", o->sense == SIDETRACK_MAXIMIZE ? "maximize" : "minimize",
-                         o->metric);
+                         k ? ", " : "pareto: ", sidetrack_sense_name(o->sense), o->metric);
         if (w > 0) used += (size_t)w < sizeof defs - used ? (size_t)w : sizeof defs - used - 1;
       }
       for (size_t c = 0; c < sidetrack_problem_nconstraints(pb) && used < sizeof defs; c++) {
         const sidetrack_constraint *k = sidetrack_problem_constraint(pb, c);
         int w = snprintf(defs + used, sizeof defs - used, "; %s %s %.17g", k->metric,
-                         k->op == SIDETRACK_LE ? "<=" : ">=", k->bound);
+                         sidetrack_op_name(k->op), k->bound);
         if (w > 0) used += (size_t)w < sizeof defs - used ? (size_t)w : sizeof defs - used - 1;
       }
       st = st_journal_definitions(pl.journal, defs, msg, msglen);

@@ -52,7 +52,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #define SOBOL_RESOLUTION 1e-6
-#include "internal.h"
+#include "study.h"
 
 #include <gsl/gsl_cdf.h>
 #include <gsl/gsl_qrng.h>
@@ -63,6 +63,21 @@
 #include <string.h>
 
 #define SOBOL_MAXK 20 /* gsl_qrng_sobol: 40 dimensions = 2k */
+
+/* The one table of sensitivity method names. */
+static const st_name sa_methods[] = {{"morris", SIDETRACK_MORRIS}, {"sobol", SIDETRACK_SOBOL}};
+#define NSA_METHODS (sizeof sa_methods / sizeof sa_methods[0])
+
+const char *sidetrack_sa_method_name(sidetrack_sa_method m) {
+  return st_name_of(sa_methods, NSA_METHODS, (int)m);
+}
+
+sidetrack_status sidetrack_sa_method_parse(const char *name, sidetrack_sa_method *out) {
+  int v = 0;
+  if (!out || st_value_of(sa_methods, NSA_METHODS, name, &v) != 0) return SIDETRACK_EINVAL;
+  *out = (sidetrack_sa_method)v;
+  return SIDETRACK_OK;
+}
 
 sidetrack_status sidetrack_sa_options_preset(sidetrack_sa_options *o, const char *name) {
   if (!o || !name || strcmp(name, "default") != 0) return SIDETRACK_EINVAL;

@@ -1,12 +1,14 @@
 /*
- * study.c -- the optimiser options of a problem: the "default" preset and
- * the one validation function. Problem files ([optimiser]) and the CLI both
- * go through sidetrack_optimiser_options_validate(), so their messages are
- * the same "optimiser.KEY: reason".
+ * options.c -- the optimiser and uq options of a problem: the "default"
+ * preset and the one validation function of each. Problem files
+ * ([optimiser], [uncertain]) and the CLI both go through
+ * sidetrack_optimiser_options_validate(), so their messages are the same
+ * "optimiser.KEY: reason".
  */
-#include "internal.h"
+#include "spec.h"
 
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 static const char *const algorithms[] = {"cobyla", "neldermead", "sbplx", "bobyqa", "direct",
@@ -104,6 +106,79 @@ sidetrack_status sidetrack_optimiser_options_validate(const sidetrack_optimiser_
     st_msg(msg, msglen, "optimiser.max_consecutive_failures: must be at least 1, got %d",
            o->max_consecutive_failures);
     return SIDETRACK_EINVAL;
+  }
+  return SIDETRACK_OK;
+}
+
+/* ---------------------------------------------------------- uq options */
+
+#define UQ_MAX_SAMPLES 100000L
+
+/* The one table of sampling names. */
+static const st_name samplings[] = {{"sobol", SIDETRACK_SAMPLING_SOBOL},
+                                    {"lhs", SIDETRACK_SAMPLING_LHS},
+                                    {"random", SIDETRACK_SAMPLING_RANDOM}};
+#define NSAMPLINGS (sizeof samplings / sizeof samplings[0])
+
+const char *sidetrack_sampling_name(sidetrack_sampling s) {
+  return st_name_of(samplings, NSAMPLINGS, (int)s);
+}
+
+sidetrack_status sidetrack_sampling_parse(const char *name, sidetrack_sampling *out) {
+  int v = 0;
+  if (!out || st_value_of(samplings, NSAMPLINGS, name, &v) != 0) return SIDETRACK_EINVAL;
+  *out = (sidetrack_sampling)v;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_uq_options_preset(sidetrack_uq_options *o, const char *name) {
+  if (!o || !name || strcmp(name, "default") != 0) return SIDETRACK_EINVAL;
+  o->samples = 32;
+  o->sampling = SIDETRACK_SAMPLING_SOBOL;
+  o->seed = 1;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_uq_options_validate(const sidetrack_uq_options *o, char *msg, size_t msglen) {
+  if (!o) return SIDETRACK_EINVAL;
+  if (o->samples < 2 || o->samples > UQ_MAX_SAMPLES) {
+    st_msg(msg, msglen, "samples: %ld is not in 2..%ld", o->samples, UQ_MAX_SAMPLES);
+    return SIDETRACK_EINVAL;
+  }
+  if (o->sampling != SIDETRACK_SAMPLING_SOBOL && o->sampling != SIDETRACK_SAMPLING_LHS &&
+      o->sampling != SIDETRACK_SAMPLING_RANDOM) {
+    st_msg(msg, msglen, "sampling: not sobol, lhs or random");
+    return SIDETRACK_EINVAL;
+  }
+  return SIDETRACK_OK;
+}
+
+sidetrack_status st_uq_set_option(sidetrack_uq_options *o, const char *name, const char *value, char *why,
+                                  size_t whylen) {
+  char v[128];
+  st_trim(value, strlen(value), v, sizeof v);
+  unsigned long n = 0;
+  if (strcmp(name, "samples") == 0) {
+    if (sidetrack_parse_integer(v, 0, NULL, &n) != SIDETRACK_OK || n < 2 ||
+        n > (unsigned long)UQ_MAX_SAMPLES) {
+      st_msg(why, whylen, "'%s' is not a whole number in 2..%ld", v, UQ_MAX_SAMPLES);
+      return SIDETRACK_EINVAL;
+    }
+    o->samples = (long)n;
+  } else if (strcmp(name, "sampling") == 0) {
+    if (sidetrack_sampling_parse(v, &o->sampling) != SIDETRACK_OK) {
+      st_msg(why, whylen, "'%s' is not sobol, lhs or random", v);
+      return SIDETRACK_EINVAL;
+    }
+  } else if (strcmp(name, "seed") == 0) {
+    if (sidetrack_parse_integer(v, 0, NULL, &n) != SIDETRACK_OK || n > 0xffffffffUL) {
+      st_msg(why, whylen, "'%s' is not a whole number in 0..4294967295", v);
+      return SIDETRACK_EINVAL;
+    }
+    o->seed = (unsigned long)n;
+  } else {
+    st_msg(why, whylen, "unknown option");
+    return SIDETRACK_EKEY;
   }
   return SIDETRACK_OK;
 }
