@@ -809,6 +809,20 @@ sidetrack_status sidetrack_output_check(const char *path, char *msg, size_t msgl
  * blocking on a FIFO, regular files only, and noted as an input of this
  * process (no output may then replace it). NULL with "PATH: reason" in msg. */
 FILE *sidetrack_input_open(const char *path, char *msg, size_t msglen);
+/* The outputs of one run as one transaction: after sidetrack_outputs_begin,
+ * every file output (not "-", not a device) is written completely to its
+ * temporary and kept there; sidetrack_outputs_commit renames all of them
+ * into place (the previous results stay until then), sidetrack_outputs_abort
+ * removes the temporaries and nothing else. A second output of the run at
+ * the same file is refused. */
+void sidetrack_outputs_begin(void);
+sidetrack_status sidetrack_outputs_commit(char *msg, size_t msglen);
+void sidetrack_outputs_abort(void);
+/* Name a file of this run before any work: an output (input NULL) or an
+ * input that may not exist yet (input = its kind, "journal"; a string that
+ * outlives the run). Two outputs at one file, or an output at an input, are
+ * refused (EINVAL, "PATH: cannot write: ..."). "-" is never a conflict. */
+sidetrack_status sidetrack_output_claim(const char *path, const char *input, char *msg, size_t msglen);
 
 /* Reproducibility: the --set assignments applied to a problem, in order
  * ("tool.L2=250 mm", as given), and the files read by the last load in

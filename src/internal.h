@@ -52,6 +52,11 @@ sidetrack_status st_output_check(const char *path, char *resolved, size_t rn, in
  * sidetrack_remove_temporaries(); returns a slot (or -1) for release. */
 int st_temp_register(const char *path);
 void st_temp_release(int slot);
+/* A complete temporary tmp of path (slot from st_temp_register): renamed
+ * over path, or, inside sidetrack_outputs_begin .. commit, kept until the
+ * commit renames every output of the run; removed on failure. */
+sidetrack_status st_temp_finish(const char *tmp, const char *path, const char *shown, int slot, char *msg,
+                                size_t msglen);
 
 /* Inputs: open a file for reading with O_NONBLOCK (a FIFO never blocks),
  * refuse what is not a regular file ("cannot open: ...", "cannot read: is a

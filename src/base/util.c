@@ -192,7 +192,7 @@ const char *st_file_kind(unsigned m) {
 
 /* ------------------------------------------------------------ temporaries */
 
-#define ST_MAX_TEMPS 32
+#define ST_MAX_TEMPS 256
 static struct {
   volatile sig_atomic_t used;
   char path[4096];
@@ -224,6 +224,173 @@ void sidetrack_remove_temporaries(void) {
   /* async-signal-safe: unlink(2) of complete paths, no locks */
   for (int i = 0; i < ST_MAX_TEMPS; i++)
     if (g_temps[i].used) unlink(g_temps[i].path);
+}
+
+/* ------------------------------------------------- a run's transaction */
+
+/* Between sidetrack_outputs_begin and sidetrack_outputs_commit/abort, a
+ * complete temporary is not renamed over its target but kept (still listed
+ * for the signal handler) until the commit renames every one of them: the
+ * outputs of a run become visible together or not at all. */
+typedef struct {
+  int slot;
+  char *tmp, *path, *shown;
+} st_pending;
+static struct {
+  int active;
+  size_t n, cap;
+  st_pending *p;
+} g_tx;
+static pthread_mutex_t g_tx_mu = PTHREAD_MUTEX_INITIALIZER;
+
+/* A file's identity: its device and inode when it exists (links followed),
+ * else its directory's real path and its name. */
+typedef struct {
+  int exists;
+  dev_t dev;
+  ino_t ino;
+  char name[8200];
+} st_file_id;
+
+static void file_id(const char *path, st_file_id *id) {
+  struct stat sb;
+  memset(id, 0, sizeof *id);
+  if (stat(path, &sb) == 0) {
+    id->exists = 1, id->dev = sb.st_dev, id->ino = sb.st_ino;
+    return;
+  }
+  const char *slash = strrchr(path, '/');
+  char dir[4096];
+  snprintf(dir, sizeof dir, "%.*s", slash ? (int)(slash - path) + 1 : 1, slash ? path : ".");
+  char *real = realpath(dir, NULL);
+  snprintf(id->name, sizeof id->name, "%.4000s/%.4000s", real ? real : dir, slash ? slash + 1 : path);
+  free(real);
+}
+
+static int same_id(const st_file_id *a, const st_file_id *b) {
+  if (a->exists || b->exists) return a->exists && b->exists && a->dev == b->dev && a->ino == b->ino;
+  return strcmp(a->name, b->name) == 0;
+}
+
+void sidetrack_outputs_begin(void) {
+  pthread_mutex_lock(&g_tx_mu);
+  g_tx.active = 1;
+  pthread_mutex_unlock(&g_tx_mu);
+}
+
+static void pending_free(st_pending *q) {
+  st_temp_release(q->slot);
+  free(q->tmp), free(q->path), free(q->shown);
+}
+
+void sidetrack_outputs_abort(void) {
+  pthread_mutex_lock(&g_tx_mu);
+  for (size_t i = 0; i < g_tx.n; i++) {
+    unlink(g_tx.p[i].tmp);
+    pending_free(&g_tx.p[i]);
+  }
+  free(g_tx.p);
+  g_tx.p = NULL, g_tx.n = g_tx.cap = 0, g_tx.active = 0;
+  pthread_mutex_unlock(&g_tx_mu);
+}
+
+sidetrack_status sidetrack_outputs_commit(char *msg, size_t msglen) {
+  sidetrack_status st = SIDETRACK_OK;
+  pthread_mutex_lock(&g_tx_mu);
+  for (size_t i = 0; i < g_tx.n; i++) {
+    if (st == SIDETRACK_OK && rename(g_tx.p[i].tmp, g_tx.p[i].path) != 0) {
+      st_msg(msg, msglen, "%s: cannot write: %s", g_tx.p[i].shown, strerror(errno));
+      st = SIDETRACK_EIO;
+    }
+    if (st != SIDETRACK_OK) unlink(g_tx.p[i].tmp); /* the rest stay as they were */
+    pending_free(&g_tx.p[i]);
+  }
+  free(g_tx.p);
+  g_tx.p = NULL, g_tx.n = g_tx.cap = 0, g_tx.active = 0;
+  pthread_mutex_unlock(&g_tx_mu);
+  return st;
+}
+
+/* Is path the target of an output this transaction already holds? */
+static int pending_target(const char *path, char *shown, size_t n) {
+  st_file_id a, b;
+  int found = 0;
+  file_id(path, &a);
+  pthread_mutex_lock(&g_tx_mu);
+  for (size_t i = 0; i < g_tx.n && !found; i++) {
+    file_id(g_tx.p[i].path, &b);
+    if (same_id(&a, &b)) found = 1, snprintf(shown, n, "%s", g_tx.p[i].shown);
+  }
+  pthread_mutex_unlock(&g_tx_mu);
+  return found;
+}
+
+/* A complete temporary of path: renamed now, or kept for the commit. */
+sidetrack_status st_temp_finish(const char *tmp, const char *path, const char *shown, int slot, char *msg,
+                                size_t msglen) {
+  pthread_mutex_lock(&g_tx_mu);
+  if (g_tx.active) {
+    if (g_tx.n == g_tx.cap) {
+      size_t cap = g_tx.cap ? 2 * g_tx.cap : 16;
+      st_pending *p = realloc(g_tx.p, cap * sizeof *p);
+      if (p) g_tx.p = p, g_tx.cap = cap;
+    }
+    st_pending q = {slot, strdup(tmp), strdup(path), strdup(shown)};
+    int ok = g_tx.n < g_tx.cap && q.tmp && q.path && q.shown;
+    if (ok) g_tx.p[g_tx.n++] = q;
+    pthread_mutex_unlock(&g_tx_mu);
+    if (ok) return SIDETRACK_OK;
+    free(q.tmp), free(q.path), free(q.shown);
+    unlink(tmp);
+    st_temp_release(slot);
+    st_msg(msg, msglen, "%s: cannot write: out of memory", shown);
+    return SIDETRACK_EIO;
+  }
+  pthread_mutex_unlock(&g_tx_mu);
+  sidetrack_status st = SIDETRACK_OK;
+  if (rename(tmp, path) != 0) {
+    st_msg(msg, msglen, "%s: cannot write: %s", shown, strerror(errno));
+    unlink(tmp);
+    st = SIDETRACK_EIO;
+  }
+  st_temp_release(slot);
+  return st;
+}
+
+/* ------------------------------------------------- the files of a run */
+
+/* Outputs and inputs named before any work (sidetrack_output_claim): no two
+ * outputs at one file, no output at an input (a journal not yet created
+ * included). */
+#define ST_MAX_CLAIMS 32
+static struct {
+  const char *kind; /* NULL: an output; else the input's kind, "journal" */
+  st_file_id id;
+  char path[512];
+} g_claims[ST_MAX_CLAIMS];
+static size_t g_nclaims = 0;
+
+sidetrack_status sidetrack_output_claim(const char *path, const char *input, char *msg, size_t msglen) {
+  if (!path || !path[0] || strcmp(path, "-") == 0) return SIDETRACK_OK;
+  st_file_id id;
+  file_id(path, &id);
+  for (size_t i = 0; i < g_nclaims; i++) {
+    if ((input && g_claims[i].kind) || !same_id(&id, &g_claims[i].id)) continue;
+    if (!input && !g_claims[i].kind)
+      st_msg(msg, msglen, "%s: cannot write: it is also the output %s of this run (two outputs at one file)",
+             path, g_claims[i].path);
+    else
+      st_msg(msg, msglen, "%s: cannot write: it is the %s %s of this run", input ? g_claims[i].path : path,
+             input ? input : g_claims[i].kind, input ? path : g_claims[i].path);
+    return SIDETRACK_EINVAL;
+  }
+  if (g_nclaims < ST_MAX_CLAIMS && strlen(path) < sizeof g_claims[0].path) {
+    g_claims[g_nclaims].kind = input;
+    g_claims[g_nclaims].id = id;
+    snprintf(g_claims[g_nclaims].path, sizeof g_claims[0].path, "%s", path);
+    g_nclaims++;
+  }
+  return SIDETRACK_OK;
 }
 
 /* ------------------------------------------------------------ the layer */
@@ -302,6 +469,12 @@ sidetrack_status st_atomic_open(st_atomic_file *af, const char *path, char *msg,
   sidetrack_status st = st_output_check(path, af->path, sizeof af->path, &direct, msg, msglen);
   if (st != SIDETRACK_OK) return st;
   snprintf(af->shown, sizeof af->shown, "%s", path);
+  char other[4096];
+  if (!direct && pending_target(af->path, other, sizeof other)) {
+    st_msg(msg, msglen, "%s: cannot write: it is also the output %s of this run (two outputs at one file)",
+           path, other);
+    return SIDETRACK_EINVAL;
+  }
   if (direct) {
     int fd = open(af->path, O_WRONLY | O_NOCTTY | O_CLOEXEC);
     if (fd < 0 || !(af->f = fdopen(fd, "w"))) {
@@ -352,14 +525,16 @@ sidetrack_status st_atomic_commit(st_atomic_file *af, char *msg, size_t msglen) 
   int err = errno;
   if (fclose(af->f) != 0 && !bad) bad = 1, err = errno;
   af->f = NULL;
-  if (!bad && !af->direct && rename(af->tmp, af->path) != 0) bad = 1, err = errno;
   if (bad) {
     st_msg(msg, msglen, "%s: cannot write: %s", af->shown, err ? strerror(err) : "I/O error");
-    if (!af->direct) unlink(af->tmp);
+    if (!af->direct) unlink(af->tmp), st_temp_release(af->slot);
+    af->slot = -1;
+    return SIDETRACK_EIO;
   }
-  if (!af->direct) st_temp_release(af->slot);
+  if (af->direct) return SIDETRACK_OK;
+  sidetrack_status st = st_temp_finish(af->tmp, af->path, af->shown, af->slot, msg, msglen);
   af->slot = -1;
-  return bad ? SIDETRACK_EIO : SIDETRACK_OK;
+  return st;
 }
 
 void st_atomic_abort(st_atomic_file *af) {

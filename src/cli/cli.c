@@ -6,6 +6,7 @@
 
 #include <ctype.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <getopt.h>
 #include <limits.h>
 #include <math.h>
@@ -134,6 +135,10 @@ int probe_journal(const char *journal, char *msg, size_t n) {
   return 0;
 }
 
+int probe_journal_path(const char *jpath, char *msg, size_t n) {
+  return jpath && jpath[0] && sidetrack_output_claim(jpath, "journal", msg, n) != SIDETRACK_OK ? -1 : 0;
+}
+
 int probe_file(const char *path, char *msg, size_t n) {
   if (strcmp(path, "-") == 0) return 0;
   if (!path[0]) {
@@ -144,6 +149,7 @@ int probe_file(const char *path, char *msg, size_t n) {
    * directly, nothing to probe) */
   struct stat sb;
   if (sidetrack_output_check(path, msg, n) != SIDETRACK_OK) return -1;
+  if (sidetrack_output_claim(path, NULL, msg, n) != SIDETRACK_OK) return -1; /* two outputs at one file */
   if (stat(path, &sb) == 0 && S_ISCHR(sb.st_mode)) return 0;
   if (stat(path, &sb) == 0 && S_ISDIR(sb.st_mode)) {
     snprintf(msg, n, "%s: is a directory, not a file", path);
@@ -151,13 +157,13 @@ int probe_file(const char *path, char *msg, size_t n) {
   }
   char tmp[4200];
   snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
-  FILE *f = fopen(tmp, "w");
-  if (!f) {
+  /* O_EXCL: only a file this probe created is removed */
+  int fd = open(tmp, O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0666);
+  if (fd < 0 && errno != EEXIST) {
     snprintf(msg, n, "%s: cannot write: %s", path, strerror(errno));
     return -1;
   }
-  fclose(f);
-  remove(tmp);
+  if (fd >= 0) close(fd), unlink(tmp);
   return 0;
 }
 

@@ -31,6 +31,9 @@ int probe_dir(const char *dir, char *msg, size_t n);
  * --journal. */
 int probe_distinct(const char *out, const char *in, char *msg, size_t n);
 int probe_journal(const char *journal, char *msg, size_t n);
+/* The journal of the run (created if missing) as an input: no output may be
+ * it (before or after this call): 0, or -1 with the reason. */
+int probe_journal_path(const char *jpath, char *msg, size_t n);
 /* Signals: SIGINT, SIGTERM, SIGHUP: the first stops the running simulation
  * within one integrator step and the study after it (exit 128 + signal:
  * 130 for Ctrl-C); the second removes the temporaries and exits at once.

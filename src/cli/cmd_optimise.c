@@ -135,9 +135,9 @@ static int cmd_optimise(int argc, char **argv) {
   cli_rank_journal(jpath, rank, myjournal, sizeof myjournal);
   /* the outputs are rank 0's: only it probes them (a probe writes a
    * temporary file), every rank learns the verdict */
-  int bad = rank == 0 && ((json && probe_file(json, msg, sizeof msg) != 0) ||
-                          probe_journal(journal, msg, sizeof msg) != 0 ||
-                          (json && probe_distinct(json, jpath, msg, sizeof msg) != 0));
+  int bad = rank == 0 &&
+            ((json && probe_file(json, msg, sizeof msg) != 0) ||
+             probe_journal(journal, msg, sizeof msg) != 0 || probe_journal_path(jpath, msg, sizeof msg) != 0);
   if (cli_mpi_any(bad)) {
     code = rank_fail(rank, bad, EXIT_USAGE, msg);
     goto done;

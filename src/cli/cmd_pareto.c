@@ -130,7 +130,7 @@ static int cmd_pareto(int argc, char **argv) {
   if (!code && rank == 0 &&
       ((json && probe_file(json, msg, sizeof msg) != 0) || (csv && probe_file(csv, msg, sizeof msg) != 0) ||
        (plot && probe_file(plot, msg, sizeof msg) != 0) || probe_journal(journal, msg, sizeof msg) != 0 ||
-       probe_distinct(json, jpath, msg, sizeof msg) || probe_distinct(csv, jpath, msg, sizeof msg)))
+       probe_journal_path(jpath, msg, sizeof msg) != 0))
     code = cli_fail(EXIT_USAGE, msg);
   sidetrack_pareto_options po = {method, (int)points, (int)jobs, rank, nranks, NULL, NULL, resolution};
 #ifdef SIDETRACK_HAVE_MPI
@@ -195,9 +195,7 @@ static int cmd_pareto(int argc, char **argv) {
     } else if ((json && sidetrack_write_pareto_json(json, pb, &po, &res, jpath, msg, sizeof msg)) ||
                (csv && sidetrack_write_pareto_csv(csv, pb, &res, msg, sizeof msg)) ||
                (plot && sidetrack_write_pareto_plot(plot, pb, &res, msg, sizeof msg))) {
-      /* leave no partial set of outputs */
-      if (json && strcmp(json, "-") != 0) remove(json);
-      if (csv) remove(csv);
+      /* no partial set of outputs: main.c aborts the run's transaction */
       code = cli_fail(EXIT_USAGE, msg);
     } else if (!json || strcmp(json, "-") != 0) {
       const sidetrack_objective *o1 = sidetrack_problem_objective(pb, 0),

@@ -262,8 +262,7 @@ static int cmd_sensitivity(int argc, char **argv) {
     if ((json && sidetrack_write_sa_json(json, pb, factors, sel, &r, msg, sizeof msg) != SIDETRACK_OK) ||
         (csv && sidetrack_write_sa_csv(csv, pb, factors, sel, &r, msg, sizeof msg) != SIDETRACK_OK) ||
         (plot && sidetrack_write_sa_plots(plot, pb, factors, sel, &r, msg, sizeof msg) != SIDETRACK_OK)) {
-      if (json && strcmp(json, "-") != 0) remove(json);
-      if (csv && strcmp(csv, "-") != 0) remove(csv);
+      /* no partial set of outputs: main.c aborts the run's transaction */
       code = cli_fail(EXIT_USAGE, msg);
       goto done;
     }

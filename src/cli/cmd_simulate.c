@@ -124,19 +124,10 @@ static int cmd_simulate(int argc, char **argv) {
     code = cli_fail(EXIT_USAGE, msg);
     goto done;
   }
-  /* a later output that fails takes the earlier ones with it */
-  if (csv && sidetrack_write_csv(csv, sim, msg, sizeof msg) != SIDETRACK_OK) {
-    if (json && !json_stdout) remove(json);
-    code = cli_fail(cli_interrupted() ? cli_interrupt_code() : EXIT_USAGE, msg);
-    goto done;
-  }
-  if (plot && sidetrack_write_plots(plot, sim, p, &res, msg, sizeof msg) != SIDETRACK_OK) {
-    if (json && !json_stdout) remove(json);
-    for (int s3 = 1; csv && s3 <= SIDETRACK_NSTAGES; s3++) {
-      char f[4200];
-      snprintf(f, sizeof f, "%s/stage%d.csv", csv, s3);
-      remove(f);
-    }
+  /* a later output that fails: the run's outputs are one transaction
+   * (main.c aborts it), no earlier one replaces its predecessor */
+  if ((csv && sidetrack_write_csv(csv, sim, msg, sizeof msg) != SIDETRACK_OK) ||
+      (plot && sidetrack_write_plots(plot, sim, p, &res, msg, sizeof msg) != SIDETRACK_OK)) {
     code = cli_fail(cli_interrupted() ? cli_interrupt_code() : EXIT_USAGE, msg);
     goto done;
   }

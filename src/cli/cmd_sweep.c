@@ -345,9 +345,7 @@ static int cmd_sweep(int argc, char **argv) {
     if ((json && sidetrack_write_sweep_json(json, pb, &d, msg, sizeof msg) != SIDETRACK_OK) ||
         (csv && sidetrack_write_sweep_csv(csv, pb, &d, msg, sizeof msg) != SIDETRACK_OK) ||
         (plot && sidetrack_write_sweep_plots(plot, pb, &d, msg, sizeof msg) != SIDETRACK_OK)) {
-      /* leave no partial set of outputs */
-      if (json && strcmp(json, "-") != 0) remove(json);
-      if (csv && strcmp(csv, "-") != 0) remove(csv);
+      /* no partial set of outputs: main.c aborts the run's transaction */
       code = cli_fail(EXIT_USAGE, msg);
       goto done;
     }

@@ -161,7 +161,8 @@ static int cmd_uq(int argc, char **argv) {
     snprintf(jpath, sizeof jpath, "%s", journal);
   else
     default_journal(problem, json, jpath, sizeof jpath);
-  if ((json && probe_file(json, msg, sizeof msg) != 0) || (plot && probe_dir(plot, msg, sizeof msg) != 0)) {
+  if (probe_journal(journal, msg, sizeof msg) != 0 || probe_journal_path(jpath, msg, sizeof msg) != 0 ||
+      (json && probe_file(json, msg, sizeof msg) != 0) || (plot && probe_dir(plot, msg, sizeof msg) != 0)) {
     code = cli_fail(EXIT_USAGE, msg);
     goto done;
   }

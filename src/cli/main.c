@@ -113,5 +113,17 @@ int main(int argc, char **argv) {
   if (strcmp(cmd, "--version") == 0 || strcmp(cmd, "-V") == 0) return cli_exit(print_versions());
   const cli_command *c = find_command(cmd);
   if (!c) return unknown_command(cmd);
-  return cli_exit(c->run(argc - 2, argv + 2));
+  /* every output of the command is one transaction (issue 17): all of them
+   * replace their predecessors when it succeeds (0) or ends with a result
+   * (1: failed points, no feasible design), none when it fails or is
+   * interrupted */
+  sidetrack_outputs_begin();
+  int code = c->run(argc - 2, argv + 2);
+  if (code == 0 || code == EXIT_FAIL) {
+    char msg[4096] = "";
+    if (sidetrack_outputs_commit(msg, sizeof msg) != SIDETRACK_OK) code = cli_fail(EXIT_USAGE, msg);
+  } else {
+    sidetrack_outputs_abort();
+  }
+  return cli_exit(code);
 }

@@ -130,7 +130,8 @@ int study_prepare_outputs(const char *problem, const char *kind, const char *jou
     study_default_journal(problem, json, kind, jpath, jlen);
   int bad =
       rank == 0 &&
-      ((json && probe_file(json, msg, sizeof msg) != 0) || (csv && probe_file(csv, msg, sizeof msg) != 0) ||
+      (probe_journal(journal, msg, sizeof msg) != 0 || probe_journal_path(jpath, msg, sizeof msg) != 0 ||
+       (json && probe_file(json, msg, sizeof msg) != 0) || (csv && probe_file(csv, msg, sizeof msg) != 0) ||
        (plot && probe_dir(plot, msg, sizeof msg) != 0) ||
        (json && csv && strcmp(json, "-") == 0 && strcmp(csv, "-") == 0 &&
         snprintf(msg, sizeof msg, "--json - and --csv -: only one can be standard output")));

@@ -29,6 +29,7 @@
 #include "internal.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <plplot.h>
 #include <pthread.h>
@@ -489,6 +490,42 @@ static sidetrack_status check_drivers(char *msg, size_t msglen) {
   return SIDETRACK_OK;
 }
 
+/* PLplot's cairo drivers do not report write errors: a PNG is complete
+ * when it ends with its IEND chunk, an SVG when it ends with </svg>. When
+ * it is not, the reason is what a write at its end says now (a full disk:
+ * "No space left on device", RLIMIT_FSIZE: "File too large"). */
+static sidetrack_status check_complete(const char *tmp, int png, int rendered, const char *path, char *msg,
+                                       size_t msglen) {
+  static const unsigned char iend[12] = {0, 0, 0, 0, 'I', 'E', 'N', 'D', 0xAE, 0x42, 0x60, 0x82};
+  unsigned char tail[256];
+  size_t got = 0;
+  int ok = 0;
+  FILE *f = fopen(tmp, "rb");
+  if (f && fseek(f, 0, SEEK_END) == 0) {
+    long size = ftell(f);
+    long from = size > (long)sizeof tail ? size - (long)sizeof tail : 0;
+    if (size > 0 && fseek(f, from, SEEK_SET) == 0) got = fread(tail, 1, sizeof tail, f);
+  }
+  if (f) fclose(f);
+  if (png) {
+    ok = got >= sizeof iend && memcmp(tail + got - sizeof iend, iend, sizeof iend) == 0;
+  } else {
+    while (got > 0 && (tail[got - 1] == '\n' || tail[got - 1] == ' ' || tail[got - 1] == '\r')) got--;
+    ok = got >= 6 && memcmp(tail + got - 6, "</svg>", 6) == 0;
+  }
+  if (ok && rendered) return SIDETRACK_OK;
+  const char *why = rendered ? "PLplot wrote an incomplete file" : NULL; /* else PLplot's message */
+  int fd = open(tmp, O_WRONLY | O_APPEND | O_CLOEXEC);
+  if (fd >= 0) {
+    static const char block[4096];
+    errno = 0;
+    if (write(fd, block, sizeof block) < 0 || fsync(fd) != 0) why = strerror(errno);
+    close(fd);
+  }
+  if (why) st_msg(msg, msglen, "%s: cannot write: %s", path, why);
+  return SIDETRACK_EIO;
+}
+
 /* BASE.png and BASE.svg, each through a temporary file. */
 static sidetrack_status emit_base(const char *base, const st_plot_page *page, st_plot_draw_fn draw,
                                   const void *ud, char *msg, size_t msglen) {
@@ -512,26 +549,28 @@ static sidetrack_status emit_base(const char *base, const st_plot_page *page, st
       continue;
     }
     snprintf(tmp, sizeof tmp, "%.4000s.tmp.%ld", real, (long)getpid());
-    /* Probe the temporary file first: PLplot's own open loops and exits. */
-    FILE *f = fopen(tmp, "wb");
-    if (!f) {
+    /* Create the temporary first (O_EXCL: never someone else's file):
+     * PLplot's own open loops and exits. */
+    int fd = -1;
+    for (int attempt = 0; attempt < 2 && fd < 0; attempt++) {
+      fd = open(tmp, O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0666);
+      if (fd < 0 && errno == EEXIST && attempt == 0) unlink(tmp); /* stale, of a dead process */
+    }
+    if (fd < 0) {
       st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
       return SIDETRACK_EIO;
     }
-    fclose(f);
+    close(fd);
     int slot = st_temp_register(tmp);
     st = render(page, draw, ud, drv[k], tmp, path, msg, msglen);
-    struct stat sb;
-    if (st == SIDETRACK_OK && (stat(tmp, &sb) != 0 || sb.st_size == 0)) {
-      st_msg(msg, msglen, "%s: PLplot wrote nothing", path);
-      st = SIDETRACK_EIO;
+    st = check_complete(tmp, k == 0, st == SIDETRACK_OK, path, msg, msglen);
+    if (st != SIDETRACK_OK) {
+      unlink(tmp);
+      st_temp_release(slot);
+      return st;
     }
-    if (st == SIDETRACK_OK && rename(tmp, real) != 0) {
-      st_msg(msg, msglen, "%s: cannot write: %s", path, strerror(errno));
-      st = SIDETRACK_EIO;
-    }
-    if (st != SIDETRACK_OK) remove(tmp);
-    st_temp_release(slot);
+    /* renamed now, or with the run's other outputs (the transaction) */
+    st = st_temp_finish(tmp, real, path, slot, msg, msglen);
     if (st != SIDETRACK_OK) return st;
   }
   return SIDETRACK_OK;

@@ -875,16 +875,18 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
       opt->robust_journal_set = 1;
     }
     if (!opt->borrowed_robust) sidetrack_uq_set_jobs(opt->robust, opt->threads);
-    if (lockstep(opt)) {
-      /* open this rank's sample journal alone (no gather yet), agree, then
-       * deal the rows of every design over the ranks */
-      sidetrack_uq_set_ranks(opt->robust, 0, 1, NULL, NULL);
-      sidetrack_status js = SIDETRACK_OK;
-      if (opt->journal_path[0]) js = st_uq_open_journal(opt->robust, opt->err, sizeof opt->err);
-      js = agree_setup(opt, js);
-      if (js != SIDETRACK_OK) return js;
+    /* open this rank's sample journal alone (no gather yet) before the
+     * first evaluation, in every mode: a refusal (another writer, another
+     * problem, non-empty without resume) is the run's error, not a failed
+     * evaluation; with ranks agree, then (lockstep) deal the rows of every
+     * design over the ranks */
+    if (lockstep(opt)) sidetrack_uq_set_ranks(opt->robust, 0, 1, NULL, NULL);
+    sidetrack_status js = SIDETRACK_OK;
+    if (opt->journal_path[0]) js = st_uq_open_journal(opt->robust, opt->err, sizeof opt->err);
+    if (lockstep(opt) || dealt(opt)) js = agree_setup(opt, js);
+    if (js != SIDETRACK_OK) return js;
+    if (lockstep(opt))
       sidetrack_uq_set_ranks(opt->robust, opt->rank, opt->nranks, opt->gather, opt->gather_ud);
-    }
   } else if (opt->journal_path[0] && !opt->borrowed_journal) {
     const char *keys[MAXD];
     for (size_t i = 0; i < opt->nd; i++) keys[i] = opt->dv[i].key;

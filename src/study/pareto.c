@@ -462,6 +462,15 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
       else
         snprintf(path, sizeof path, "%s", journal);
       sidetrack_uq_set_journal(pl.robust, path, resume);
+      /* opened now: a journal of another writer or problem, or non-empty
+       * without resume, is refused before the first evaluation, not
+       * turned into failed ones */
+      st = st_uq_open_journal(pl.robust, msg, msglen);
+      if (st != SIDETRACK_OK) {
+        if (!(nranks > 1 && po->share)) goto out;
+        pl.st = st; /* take part in the exchange with the error, as below */
+        snprintf(pl.err, sizeof pl.err, "%s", msg);
+      }
     }
   } else if (journal && journal[0]) {
     const char *keys[64];
