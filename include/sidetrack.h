@@ -809,6 +809,18 @@ sidetrack_status sidetrack_output_check(const char *path, char *msg, size_t msgl
  * blocking on a FIFO, regular files only, and noted as an input of this
  * process (no output may then replace it). NULL with "PATH: reason" in msg. */
 FILE *sidetrack_input_open(const char *path, char *msg, size_t msglen);
+/* The one reader of the CSV inputs (calibrate data, sweep --designs):
+ * opened as sidetrack_input_open opens; a UTF-8 BOM is skipped; a NUL byte
+ * or a double quote (quoted cells are not supported) is refused with
+ * "PATH:LINE: reason"; blank and '#' lines are skipped; cells are split at
+ * commas and trimmed. sidetrack_csv_row: 1 a row (cells[0..min(n, max)) point
+ * into the reader's line, valid until the next call; *ncells is the true
+ * count), 0 at the end, -1 with the reason in msg. */
+typedef struct sidetrack_csv_s *sidetrack_csv;
+sidetrack_csv sidetrack_csv_open(const char *path, size_t max_line, char *msg, size_t msglen);
+int sidetrack_csv_row(sidetrack_csv c, char **cells, size_t max, size_t *ncells, char *msg, size_t msglen);
+int sidetrack_csv_line(const sidetrack_csv c);
+void sidetrack_csv_close(sidetrack_csv c);
 /* The outputs of one run as one transaction: after sidetrack_outputs_begin,
  * every file output (not "-", not a device) is written completely to its
  * temporary and kept there; sidetrack_outputs_commit renames all of them

@@ -16,43 +16,26 @@
 #define MAXKEYS 64
 
 /* --designs: a header of numeric keys, rows of values. */
+/* At most as many designs as grid points (sidetrack_sweep_grid). */
+#define MAX_DESIGNS 10000000
+
 static int read_designs(const char *path, char keys[][SIDETRACK_NAME_MAX], size_t *nkeys, double **designs,
                         size_t *npoints, char *msg, size_t msglen) {
-  FILE *f = sidetrack_input_open(path, msg, msglen); /* no FIFO wait, regular files only */
-  if (!f) return -1;
-  char line[8192];
-  int lineno = 0, have_header = 0, rc = 0;
+  /* the library's one CSV reader: BOM, NUL, quotes and blank lines as for
+   * the [calibrate] data; a regular file, never a FIFO wait */
+  sidetrack_csv in = sidetrack_csv_open(path, 8190, msg, msglen);
+  if (!in) return -1;
+  int have_header = 0, rc = 0, got;
   const sidetrack_param_info *info[MAXKEYS];
-  size_t nk = 0, n = 0, cap = 0;
+  size_t nk = 0, n = 0, cap = 0, nf = 0;
   double *x = NULL;
-  while (rc == 0 && fgets(line, sizeof line, f)) {
-    lineno++;
-    size_t len = strlen(line);
-    if (len == sizeof line - 1 && line[len - 1] != '\n') {
-      snprintf(msg, msglen, "%s:%d: line longer than %zu characters", path, lineno, sizeof line - 2);
+  char *field[MAXKEYS + 1];
+  while (rc == 0 && (got = sidetrack_csv_row(in, field, MAXKEYS + 1, &nf, msg, msglen)) != 0) {
+    if (got < 0) {
       rc = -1;
       break;
     }
-    while (len > 0 && (line[len - 1] == '\n' || line[len - 1] == '\r')) line[--len] = '\0';
-    char *s = line;
-    if (lineno == 1 && (unsigned char)s[0] == 0xef && (unsigned char)s[1] == 0xbb &&
-        (unsigned char)s[2] == 0xbf)
-      s += 3; /* UTF-8 byte order mark */
-    while (*s == ' ' || *s == '\t') s++;
-    if (*s == '\0' || *s == '#') continue;
-    char *field[MAXKEYS + 1];
-    size_t nf = 0;
-    for (char *p = s;;) {
-      char *comma = strchr(p, ',');
-      if (comma) *comma = '\0';
-      while (*p == ' ' || *p == '\t') p++;
-      char *e = p + strlen(p);
-      while (e > p && (e[-1] == ' ' || e[-1] == '\t')) *--e = '\0';
-      if (nf <= MAXKEYS) field[nf] = p;
-      nf++;
-      if (!comma) break;
-      p = comma + 1;
-    }
+    int lineno = sidetrack_csv_line(in);
     if (!have_header) {
       if (nf > MAXKEYS) {
         snprintf(msg, msglen, "%s:%d: more than %d columns", path, lineno, MAXKEYS);
@@ -86,11 +69,17 @@ static int read_designs(const char *path, char keys[][SIDETRACK_NAME_MAX], size_
       rc = -1;
       break;
     }
+    if (n >= MAX_DESIGNS) { /* the grid's cap: a file is no way around it */
+      snprintf(msg, msglen, "%s:%d: more than %d designs (the limit of a sweep, as for --grid)", path, lineno,
+               MAX_DESIGNS);
+      rc = -1;
+      break;
+    }
     if (n == cap) {
       cap = cap ? 2 * cap : 64;
       double *nx = realloc(x, cap * nk * sizeof *nx);
       if (!nx) {
-        snprintf(msg, msglen, "%s: out of memory", path);
+        snprintf(msg, msglen, "%s: out of memory at %zu designs", path, n);
         rc = -1;
         break;
       }
@@ -105,11 +94,7 @@ static int read_designs(const char *path, char keys[][SIDETRACK_NAME_MAX], size_
     }
     n++;
   }
-  if (rc == 0 && ferror(f)) {
-    snprintf(msg, msglen, "%s: read error", path);
-    rc = -1;
-  }
-  fclose(f);
+  sidetrack_csv_close(in);
   if (rc == 0 && n == 0) {
     snprintf(msg, msglen, "%s: no designs (expected a header of keys and at least one row)", path);
     rc = -1;
@@ -286,7 +271,11 @@ static int cmd_sweep(int argc, char **argv) {
       code = cli_fail(EXIT_USAGE, msg);
       goto done;
     }
-    if (sidetrack_sweep_grid(naxes, axes, &n, &x, msg, sizeof msg) != SIDETRACK_OK) {
+    char why[1024];
+    if (sidetrack_sweep_grid(naxes, axes, &n, &x, why, sizeof why) != SIDETRACK_OK) {
+      /* name where the axes came from */
+      snprintf(msg, sizeof msg, "%s: %s", ngrid ? "--grid" : problem, why);
+      if (!ngrid) snprintf(msg, sizeof msg, "%s: [sweep]: %s", problem, why);
       code = cli_fail(EXIT_USAGE, msg);
       goto done;
     }

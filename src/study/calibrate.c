@@ -113,37 +113,6 @@ struct sidetrack_cal_s {
 
 /* ------------------------------------------------------------ the data */
 
-static void trim(char *s) {
-  size_t n = strlen(s);
-  while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t' || s[n - 1] == '\r' || s[n - 1] == '\n'))
-    s[--n] = '\0';
-  size_t i = 0;
-  while (s[i] == ' ' || s[i] == '\t') i++;
-  if (i) memmove(s, s + i, n - i + 1);
-}
-
-/* Split line at commas into cells (in place); returns the count. */
-static size_t split(char *line, char **cells, size_t max) {
-  size_t n = 0;
-  char *p = line;
-  for (;;) {
-    char *c = strchr(p, ',');
-    if (c) *c = '\0';
-    if (n < max) cells[n] = p;
-    n++;
-    if (!c) break;
-    p = c + 1;
-  }
-  for (size_t i = 0; i < n && i < max; i++) trim(cells[i]);
-  return n;
-}
-
-static int is_skipped(const char *line) {
-  const char *p = line;
-  while (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n') p++;
-  return *p == '\0' || *p == '#';
-}
-
 static sidetrack_status fail(char *msg, size_t len, sidetrack_status st, const char *file, int line,
                              const char *col, const char *fmt, ...) ST_PRINTF(7, 8);
 static sidetrack_status fail(char *msg, size_t len, sidetrack_status st, const char *file, int line,
@@ -164,32 +133,27 @@ static sidetrack_status fail(char *msg, size_t len, sidetrack_status st, const c
 
 static sidetrack_status read_data(sidetrack_cal cal, const char *path, char *msg, size_t msglen) {
   char why[600];
-  FILE *f = sidetrack_input_open(path, why, sizeof why); /* no FIFO wait, regular files only */
-  if (!f) {
+  /* the library's one CSV reader (csv.c): BOM, NUL bytes, quotes, blank
+   * and '#' lines as for sweep --designs; no FIFO wait, regular files only */
+  sidetrack_csv in = sidetrack_csv_open(path, CAL_LINE - 2, why, sizeof why);
+  if (!in) {
     st_msg(msg, msglen, "%s", why);
     return SIDETRACK_EIO;
   }
-  char *line = malloc(CAL_LINE);
   column *cols = calloc(CAL_MAXCOL, sizeof *cols);
-  size_t ncols = 0, cap = 0;
-  int lineno = 0, have_header = 0;
+  size_t ncols = 0, cap = 0, nc = 0;
+  int lineno = 0, have_header = 0, got;
   sidetrack_status st = SIDETRACK_OK;
-  if (!line || !cols) st = SIDETRACK_ENOMEM;
-  while (st == SIDETRACK_OK && fgets(line, CAL_LINE, f)) {
-    lineno++;
-    size_t len = strlen(line);
-    if (len == CAL_LINE - 1 && line[len - 1] != '\n') {
-      st =
-          fail(msg, msglen, SIDETRACK_ESYNTAX, path, lineno, NULL, "line longer than %d bytes", CAL_LINE - 2);
+  if (!cols) st = SIDETRACK_ENOMEM;
+  char *cells[CAL_MAXCOL + 1];
+  while (st == SIDETRACK_OK &&
+         (got = sidetrack_csv_row(in, cells, CAL_MAXCOL + 1, &nc, why, sizeof why)) != 0) {
+    if (got < 0) {
+      st_msg(msg, msglen, "%s", why);
+      st = SIDETRACK_ESYNTAX;
       break;
     }
-    if (memchr(line, '\0', len) != NULL || strchr(line, '"')) {
-      st = fail(msg, msglen, SIDETRACK_ESYNTAX, path, lineno, NULL, "quoted cells are not supported");
-      break;
-    }
-    if (is_skipped(line)) continue;
-    char *cells[CAL_MAXCOL + 1];
-    size_t nc = split(line, cells, CAL_MAXCOL + 1);
+    lineno = sidetrack_csv_line(in);
     if (!have_header) {
       if (nc > CAL_MAXCOL) {
         st = fail(msg, msglen, SIDETRACK_EINVAL, path, lineno, NULL, "more than %d columns", CAL_MAXCOL);
@@ -343,8 +307,6 @@ static sidetrack_status read_data(sidetrack_cal cal, const char *path, char *msg
     }
     cal->nrows++;
   }
-  if (st == SIDETRACK_OK && ferror(f))
-    st = fail(msg, msglen, SIDETRACK_EIO, path, 0, NULL, "read error: %s", strerror(errno));
   if (st == SIDETRACK_OK && !have_header)
     st = fail(msg, msglen, SIDETRACK_ESYNTAX, path, 0, NULL, "no header row");
   if (st == SIDETRACK_OK && cal->nrows == 0)
@@ -353,8 +315,7 @@ static sidetrack_status read_data(sidetrack_cal cal, const char *path, char *msg
     st = fail(msg, msglen, SIDETRACK_EINVAL, path, 0, NULL,
               "%zu measurements for %zu parameters: at least one per parameter", cal->nres, cal->np);
   if (st == SIDETRACK_ENOMEM) st_msg(msg, msglen, "%s: out of memory", path);
-  fclose(f);
-  free(line);
+  sidetrack_csv_close(in);
   free(cols);
   if (st != SIDETRACK_OK) return st;
   /* sigmas: given, or the RMS of the metric's measurements */
@@ -362,11 +323,16 @@ static sidetrack_status read_data(sidetrack_cal cal, const char *path, char *msg
   for (size_t i = 0; i < cal->nres; i++) {
     if (!isnan(cal->res_sigma[i])) continue;
     cal->sigmas_given = 0;
-    double ss = 0;
+    /* the RMS scaled by the largest magnitude: no overflow (1e308) */
+    double big = 0, ss = 0;
     size_t m = 0;
     for (size_t j = 0; j < cal->nres; j++)
-      if (cal->res_metric[j] == cal->res_metric[i]) ss += cal->res_meas[j] * cal->res_meas[j], m++;
-    double rms = sqrt(ss / (double)m);
+      if (cal->res_metric[j] == cal->res_metric[i] && fabs(cal->res_meas[j]) > big)
+        big = fabs(cal->res_meas[j]);
+    for (size_t j = 0; j < cal->nres && big > 0; j++)
+      if (cal->res_metric[j] == cal->res_metric[i])
+        ss += (cal->res_meas[j] / big) * (cal->res_meas[j] / big), m++;
+    double rms = big > 0 ? big * sqrt(ss / (double)m) : 0;
     if (!(rms > 0))
       return fail(msg, msglen, SIDETRACK_EINVAL, path, cal->row_line[cal->res_row[i]],
                   sidetrack_metric_name((size_t)cal->res_metric[i]),
