@@ -1012,9 +1012,13 @@ sidetrack_status sidetrack_write_sa_plots(const char *dir, const sidetrack_probl
 /* [uncertain]: model keys whose values are not known exactly, each with a
  * distribution given in the key's unit syntax:
  *   KEY = uniform(LOWER, UPPER)         a = LOWER, b = UPPER
- *   KEY = normal(MEAN, SD)              a = MEAN, b = SD
- *   KEY = lognormal(MEDIAN, LOG_SD)     a = MEDIAN, b = LOG_SD (of ln KEY, bare number)
+ *   KEY = normal(MEAN, SD [, LO, HI])   a = MEAN, b = SD
+ *   KEY = lognormal(MEDIAN, LOG_SD [, LO, HI]) a = MEDIAN, b = LOG_SD (of ln KEY, bare number)
  *   KEY = triangular(LOWER, MODE, UPPER) a, b = MODE, c = UPPER
+ * LO, HI (the key's unit) truncate a normal or lognormal to [LO, HI]
+ * (truncated = 1). The support (the bounds of a uniform or triangular, of a
+ * truncation, else -inf or 0 and +inf) must hold valid model values only,
+ * so an untruncated normal of a key with a bounded range is refused.
  * and the options samples = N (32), sampling = sobol | lhs | random
  * (sobol), seed = S (1). Every design of a study is evaluated on the same
  * sample set (common random numbers). */
@@ -1030,6 +1034,8 @@ typedef struct {
   sidetrack_dist dist;
   double a, b, c; /* SI, see above */
   int line;       /* where it was given */
+  int truncated;  /* a normal or lognormal cut to [lo, hi] (SI) */
+  double lo, hi;
 } sidetrack_uncertain_var;
 
 typedef enum {
@@ -1038,6 +1044,10 @@ typedef enum {
   SIDETRACK_SAMPLING_RANDOM = 2 /* independent uniforms (MT19937) */
 } sidetrack_sampling;
 
+/* Every seed (--seed, [optimiser] seed, [uncertain] seed) is a whole number
+ * in 1..SIDETRACK_SEED_MAX: the generators (GSL's and NLopt's MT19937) use
+ * 32 bits of it, and GSL replaces 0 by its default 4357. */
+#define SIDETRACK_SEED_MAX 4294967295UL
 typedef struct {
   long samples; /* 32 */
   sidetrack_sampling sampling;

@@ -176,6 +176,11 @@ sidetrack_status st_uq_eval_design(sidetrack_uq uq, const double *x, double *met
 double st_uq_design_value(const sidetrack_uq uq, size_t k, double fallback);
 const char *st_uq_reason(const sidetrack_uq uq, size_t i);
 /* Open the uq batch's journal without evaluating (optimise.c on ranks). */
+/* The CDF of a normal or lognormal [uncertain] variable, untruncated. */
+double st_uncertain_cdf(const sidetrack_uncertain_var *u, double x);
+/* The support of an [uncertain] variable: every sample is in [lo, hi]
+ * (infinite for an untruncated normal, lo = 0 for a lognormal). */
+void st_uncertain_support(const sidetrack_uncertain_var *u, double *lo, double *hi);
 sidetrack_status st_uq_open_journal(sidetrack_uq uq, char *msg, size_t msglen);
 /* Write a JSON document (consumed) atomically, "-": standard output. */
 struct json_t;

@@ -282,7 +282,7 @@ base = $ROOT/problems/paper.ini
 duration = 0.02 s
 [uncertain]
 damping.torsional = uniform(50 N*m*s/rad, 200 N*m*s/rad)
-contact.friction = normal(0.1, 0.02)
+contact.friction = normal(0.1, 0.02, 0, 1)
 INI
 "$BIN" sensitivity "$TMP/unc.ini" --factors uncertain --trajectories 4 --metrics overcut_mm,clearance_mm,stick_slip \
   --journal "$TMP/unc.sqlite" --json "$TMP/unc.json" >"$TMP/unc.out" 2>&1
@@ -293,7 +293,10 @@ from statistics import NormalDist
 d = json.load(open(sys.argv[1]))
 assert d['factors'] == ['damping.torsional', 'contact.friction']
 fr = d['factor_ranges'][1]
-assert fr['from'] == 'normal' and abs(fr['lower'] - NormalDist(0.1, 0.02).inv_cdf(0.001)) < 1e-12
+# truncated to [0, 1] (a friction is not negative): the quantiles of the mass between
+N = NormalDist(0.1, 0.02); F0, F1 = N.cdf(0), N.cdf(1)
+tq = lambda q: N.inv_cdf(F0 + q * (F1 - F0))
+assert fr['from'] == 'normal' and abs(fr['lower'] - tq(0.001)) < 1e-12
 for m, rows in d['metrics'].items():
     by = {r['factor']: r for r in rows}
     assert by['contact.friction']['mu_star'] == 0, (m, by)   # the paper case has 13 mm clearance
@@ -301,7 +304,7 @@ for m, rows in d['metrics'].items():
 # the 4 Morris levels t = 0, 1/3, 2/3, 1 in SI: uniform ends exact, normal at 0.001 + 0.998 t
 rows = list(csv.DictReader(open(sys.argv[2])))
 lv = [j / 3 for j in range(4)]
-ct = {50 + 150 * t for t in lv}; mu = [NormalDist(0.1, 0.02).inv_cdf(0.001 + 0.998 * t) for t in lv]
+ct = {50 + 150 * t for t in lv}; mu = [tq(0.001 + 0.998 * t) for t in lv]
 for r in rows:
     assert min(abs(float(r['damping.torsional']) - c) for c in ct) <= 1e-9, r
     assert min(abs(float(r['contact.friction']) - c) for c in mu) <= 1e-12, r

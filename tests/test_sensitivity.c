@@ -455,7 +455,7 @@ static void model_zero_effects(sidetrack_sa_method method) {
 static void test_uncertain_factor_scale(void **state) {
   (void)state;
   const double z = 3.090232306167813;
-  sidetrack_uncertain_var u = {"damping.torsional", SIDETRACK_DIST_UNIFORM, 50, 200, 0, 0};
+  sidetrack_uncertain_var u = {"damping.torsional", SIDETRACK_DIST_UNIFORM, 50, 200, 0, 0, 0, 0, 0};
   assert_true(sidetrack_uncertain_factor(&u, 0) == 50 && sidetrack_uncertain_factor(&u, 1) == 200);
   assert_true(fabs(sidetrack_uncertain_factor(&u, 0.25) - 87.5) <= 1e-13);
   assert_true(isnan(sidetrack_uncertain_factor(&u, -0.01)) && isnan(sidetrack_uncertain_factor(&u, 1.01)));
@@ -486,8 +486,8 @@ static void test_sobol_on_distributions(void **state) {
   (void)state;
   const double z = 3.090232306167813, phi = exp(-z * z / 2) / sqrt(2 * M_PI);
   double v1 = 1 - 2 * z * phi / 0.998, v2 = 1.0 / 12, S[2] = {v1 / (v1 + v2), v2 / (v1 + v2)};
-  sidetrack_uncertain_var u[2] = {{"damping.torsional", SIDETRACK_DIST_NORMAL, 0, 1, 0, 0},
-                                  {"damping.lateral", SIDETRACK_DIST_UNIFORM, 0, 1, 0, 0}};
+  sidetrack_uncertain_var u[2] = {{"damping.torsional", SIDETRACK_DIST_NORMAL, 0, 1, 0, 0, 0, 0, 0},
+                                  {"damping.lateral", SIDETRACK_DIST_UNIFORM, 0, 1, 0, 0, 0, 0, 0}};
   sidetrack_sa_options o;
   sidetrack_sa_options_preset(&o, "default");
   o.method = SIDETRACK_SOBOL;

@@ -107,7 +107,7 @@ static void test_statistics(void **state) {
 
 static void test_quantiles(void **state) {
   (void)state;
-  sidetrack_uncertain_var u = {"damping.torsional", SIDETRACK_DIST_UNIFORM, 50, 200, 0, 0};
+  sidetrack_uncertain_var u = {"damping.torsional", SIDETRACK_DIST_UNIFORM, 50, 200, 0, 0, 0, 0, 0};
   assert_true(fabs(sidetrack_uncertain_quantile(&u, 0.25) - 87.5) <= 1e-13);
   u.dist = SIDETRACK_DIST_NORMAL, u.a = 100, u.b = 10;
   assert_true(fabs(sidetrack_uncertain_quantile(&u, 0.5) - 100) <= 1e-12);

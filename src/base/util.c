@@ -380,8 +380,9 @@ sidetrack_status sidetrack_output_claim(const char *path, const char *input, cha
       st_msg(msg, msglen, "%s: cannot write: it is also the output %s of this run (two outputs at one file)",
              path, g_claims[i].path);
     else
-      st_msg(msg, msglen, "%s: cannot write: it is the %s %s of this run", input ? g_claims[i].path : path,
-             input ? input : g_claims[i].kind, input ? path : g_claims[i].path);
+      st_msg(msg, msglen, "%s: cannot write: it is the same file as the input %s (the %s of this run)",
+             input ? g_claims[i].path : path, input ? path : g_claims[i].path,
+             input ? input : g_claims[i].kind);
     return SIDETRACK_EINVAL;
   }
   if (g_nclaims < ST_MAX_CLAIMS && strlen(path) < sizeof g_claims[0].path) {

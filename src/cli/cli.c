@@ -668,10 +668,11 @@ int cli_seed_arg(const char *opt, const char *v, unsigned long *out) {
   char *end = NULL;
   errno = 0;
   unsigned long long n = (v && isdigit((unsigned char)*v)) ? strtoull(v, &end, 10) : 0;
-  if (!v || !isdigit((unsigned char)*v) || !end || *end || errno || n > ULONG_MAX) {
+  if (!v || !isdigit((unsigned char)*v) || !end || *end || errno || n < 1 || n > SIDETRACK_SEED_MAX) {
     char msg[512];
-    snprintf(msg, sizeof msg, "%s %.100s: expected a non-negative integer up to %lu", opt, v ? v : "",
-             ULONG_MAX);
+    snprintf(msg, sizeof msg,
+             "%s %.100s: expected a whole number from 1 to %lu (the generators, MT19937, use 32 bits)", opt,
+             v ? v : "", SIDETRACK_SEED_MAX);
     return cli_fail(EXIT_USAGE, msg);
   }
   *out = (unsigned long)n;

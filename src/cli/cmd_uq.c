@@ -113,7 +113,7 @@ static int cmd_uq(int argc, char **argv) {
   for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
     long v = 0;
     if (o == OPT_SAMPLES) {
-      if (cli_long_arg("--samples", arg, 1, 100000, &v))
+      if (cli_long_arg("--samples", arg, 2, 100000, &v)) /* the study's own range (a spread needs 2) */
         cp.stop = EXIT_USAGE;
       else
         samples = (unsigned long long)v;

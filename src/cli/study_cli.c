@@ -90,9 +90,15 @@ sidetrack_batch study_run(const sidetrack_problem pb, size_t nkeys, const char *
       cli_merge_rank_journals_into(b, o->journal, o->nranks, msg, msglen) != 0)
     fprintf(stderr, "sidetrack: warning: merging the rank journals: %s\n", msg);
   if (anystop) {
-    snprintf(msg, msglen,
-             "interrupted after %ld of %zu points: the journal keeps every finished one; rerun with --resume",
-             res->evaluations, n);
+    /* points, not simulations (a robust point is many): the rows that
+     * finished here (another rank's rows are not counted) */
+    size_t finished = 0;
+    for (size_t p = 0; p < n; p++) finished += status[p] != SIDETRACK_EVAL_SKIPPED;
+    snprintf(
+        msg, msglen,
+        "interrupted after %zu of %zu points (%ld simulations): the journal keeps every finished one; rerun "
+        "with --resume",
+        finished, n, res->evaluations);
     *code = cli_interrupt_code();
     sidetrack_batch_destroy(b);
     return NULL;

@@ -68,6 +68,7 @@
 #include <nettle/sha2.h>
 
 #include <errno.h>
+#include <float.h>
 #include <limits.h>
 #include <math.h>
 #include <stdint.h>
@@ -1323,6 +1324,11 @@ static sidetrack_status set_option(sidetrack_optimiser_options *o, const char *n
     if (st == SIDETRACK_OK) o->max_evaluations = l;
   } else if (strcmp(name, "seed") == 0) {
     st = parse_integer(value, 0, &l, &u, why, whylen);
+    if (st == SIDETRACK_OK && (u < 1 || u > SIDETRACK_SEED_MAX)) {
+      st_msg(why, whylen, "%lu is not a whole number in 1..%lu (the generators, MT19937, use 32 bits)", u,
+             SIDETRACK_SEED_MAX);
+      st = SIDETRACK_EINVAL;
+    }
     if (st == SIDETRACK_OK) o->seed = u;
   } else if (strcmp(name, "starts") == 0 || strcmp(name, "max_consecutive_failures") == 0) {
     st = parse_integer(value, 1, &l, &u, why, whylen);
@@ -1620,6 +1626,7 @@ static int names_key(const char *msg, size_t i, const char *about) {
 
 static sidetrack_status validate_study(sidetrack_problem pb);
 static sidetrack_status validate_uncertain(sidetrack_problem pb);
+static sidetrack_status validate_parameters(sidetrack_problem pb);
 
 static sidetrack_status validate(sidetrack_problem pb, int study) {
   if (!pb) return SIDETRACK_EINVAL;
@@ -1632,6 +1639,7 @@ static sidetrack_status validate(sidetrack_problem pb, int study) {
     /* [uncertain] and the statistics that need it: every command (a
      * sweep's statistic outputs as much as an optimisation's objective) */
     st = validate_uncertain(pb);
+    if (st == SIDETRACK_OK) st = validate_parameters(pb);
     if (st == SIDETRACK_OK && study) st = validate_study(pb);
     if (st == SIDETRACK_OK) pb->errmsg[0] = '\0';
     return st;
@@ -1799,7 +1807,8 @@ static sidetrack_status validate_study(sidetrack_problem pb) {
       if (st != SIDETRACK_OK) {
         snprintf(key, sizeof key, "design.%s", d->key);
         return seterr(pb, st, m->file, d->line, key, "%s bound %s is not a valid model value: %s",
-                      b ? "upper" : "lower", b ? m->upper : m->lower, why);
+                      b ? "upper" : "lower", b ? m->upper : m->lower,
+                      why[0] ? why : "out of the key's range");
       }
     }
   }
@@ -1991,6 +2000,27 @@ static sidetrack_status parameters_apply(sidetrack_problem pb, const char *file,
 
 static void parameters_clear(sidetrack_problem pb) { pb->ncal = 0; }
 
+/* [parameters] bounds are model values as [design] bounds are: a bound
+ * the model refuses would fail every simulation of the fit. */
+static sidetrack_status validate_parameters(sidetrack_problem pb) {
+  char why[1024], key[2 * MAX_NAME + 2];
+  for (size_t i = 0; i < pb->ncal; i++) {
+    const sidetrack_design_var *d = &pb->cal[i];
+    for (int b = 0; b < 2; b++) {
+      sidetrack_params q = pb->p;
+      double v = b ? d->upper : d->lower;
+      why[0] = '\0';
+      sidetrack_status st = sidetrack_params_set_si(&q, d->key, v);
+      if (st == SIDETRACK_OK) st = sidetrack_params_validate(&q, why, sizeof why);
+      if (st == SIDETRACK_OK) continue;
+      snprintf(key, sizeof key, "parameters.%s", d->key);
+      return seterr(pb, st, pb->cal_at[i], d->line, key, "%s bound %g is not a valid model value: %s",
+                    b ? "upper" : "lower", v, why[0] ? why : "out of the key's range");
+    }
+  }
+  return SIDETRACK_OK;
+}
+
 static void add_pmetric(sidetrack_problem pb, const char *name) {
   for (size_t i = 0; i < pb->npmetric; i++)
     if (strcmp(pb->pmetric[i], name) == 0) return;
@@ -2063,17 +2093,38 @@ static sidetrack_status validate_uncertain(sidetrack_problem pb) {
         return seterr(pb, SIDETRACK_EINVAL, pb->unc_file, pb->unc[i].line, key,
                       "is also a design variable (line %d of %s)", pb->design[k].line,
                       pb->dmeta[k].file ? pb->dmeta[k].file : "?");
-    /* the model must be valid at the distribution's 0.1 % and 99.9 %
-     * quantiles: a sample outside the key's range would fail every design */
+    /* every value the distribution can give must be a valid model value:
+     * its support, not only its central quantiles (a sample outside the
+     * key's range would fail every design); an unbounded normal or
+     * lognormal is probed at the largest doubles and must be truncated
+     * when the key's range is bounded */
+    const sidetrack_uncertain_var *u = &pb->unc[i];
+    int unbounded = u->dist == SIDETRACK_DIST_NORMAL || u->dist == SIDETRACK_DIST_LOGNORMAL;
+    double ends[2];
+    st_uncertain_support(u, &ends[0], &ends[1]);
     for (int e = 0; e < 2; e++) {
       sidetrack_params q = pb->p;
-      double v = sidetrack_uncertain_quantile(&pb->unc[i], e ? 0.999 : 0.001);
+      double end = ends[e];
+      double v = isfinite(end) ? end : e ? DBL_MAX : -DBL_MAX;
+      if (u->dist == SIDETRACK_DIST_LOGNORMAL && !e && !(end > 0)) v = DBL_MIN; /* ln: (0, ...) */
       why[0] = '\0';
-      st = sidetrack_params_set_si(&q, pb->unc[i].key, v);
+      st = sidetrack_params_set_si(&q, u->key, v);
+      if (st != SIDETRACK_OK) snprintf(why, sizeof why, "%s cannot take the value %g", u->key, v);
       if (st == SIDETRACK_OK) st = sidetrack_params_validate(&q, why, sizeof why);
-      if (st != SIDETRACK_OK)
-        return seterr(pb, st, pb->unc_file, pb->unc[i].line, key,
-                      "its %s quantile %g is not a valid model value: %s", e ? "99.9 %" : "0.1 %", v, why);
+      if (st == SIDETRACK_OK) continue;
+      if (!why[0]) snprintf(why, sizeof why, "out of the range of %s", u->key);
+      if (unbounded && !isfinite(end))
+        return seterr(pb, st, pb->unc_file, u->line, key,
+                      "its support reaches %s, which is not a valid model value (%s): truncate it to the "
+                      "key's valid range, e.g. %s(%s, %s, LO, HI)",
+                      e                                     ? "+infinity"
+                      : u->dist == SIDETRACK_DIST_LOGNORMAL ? "0"
+                                                            : "-infinity",
+                      why, u->dist == SIDETRACK_DIST_NORMAL ? "normal" : "lognormal",
+                      u->dist == SIDETRACK_DIST_NORMAL ? "MEAN" : "MEDIAN",
+                      u->dist == SIDETRACK_DIST_NORMAL ? "SD" : "LOG_SD");
+      return seterr(pb, st, pb->unc_file, u->line, key, "its %s %g is not a valid model value: %s",
+                    e ? "upper end" : "lower end", v, why);
     }
   }
   return SIDETRACK_OK;

@@ -120,6 +120,7 @@ struct sidetrack_journal_s {
   size_t *slots;
   size_t nslots;
   char errmsg[ERRLEN];
+  int remove_on_fail; /* this open created the file (and holds its lock) */
 };
 
 /* ------------------------------------------------------------ small helpers */
@@ -812,7 +813,21 @@ sidetrack_status st_journal_set_meta(sidetrack_journal j, const char *key, const
 
 static sidetrack_status open_fail(sidetrack_journal j, sidetrack_status s, char *msg, size_t msglen) {
   st_msg(msg, msglen, "%s", j->errmsg);
+  /* a journal this open created and could not complete (a full disk): no
+   * stub file, -wal or -shm is left behind */
+  char *stub = j->remove_on_fail && j->path ? st_strdup(j->path) : NULL;
   sidetrack_journal_close(j);
+  if (stub) {
+    static const char *const ext[] = {"-wal", "-shm", "-journal"};
+    size_t n = strlen(stub);
+    char *side = malloc(n + 16);
+    for (size_t e = 0; side && e < sizeof ext / sizeof ext[0]; e++) {
+      snprintf(side, n + 16, "%s%s", stub, ext[e]);
+      unlink(side);
+    }
+    unlink(stub);
+    free(side), free(stub);
+  }
   return s;
 }
 
@@ -904,6 +919,8 @@ sidetrack_status sidetrack_journal_open(sidetrack_journal *out, const char *path
 
   sidetrack_status s = check_input(j, 1);
   if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
+  struct stat before;
+  int existed = lstat(path, &before) == 0;
   s = open_db(j, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, "cannot open journal");
   if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
   /* SQLite falls back to read-only when it cannot open for writing: refuse
@@ -915,6 +932,7 @@ sidetrack_status sidetrack_journal_open(sidetrack_journal *out, const char *path
   }
   s = take_lock(j);
   if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
+  j->remove_on_fail = !existed; /* ours alone now: a failure below removes it */
   {
     struct stat sb;
     if (stat(path, &sb) == 0) st_input_note(path, &sb);
@@ -998,6 +1016,7 @@ sidetrack_status sidetrack_journal_open(sidetrack_journal *out, const char *path
                           " strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))",
                           -1, SQLITE_PREPARE_PERSISTENT, &j->insert, NULL);
   if (rc != SQLITE_OK) return open_fail(j, jfail(j, rc, "cannot prepare journal"), msg, msglen);
+  j->remove_on_fail = 0;
   *out = j;
   return SIDETRACK_OK;
 }

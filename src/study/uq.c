@@ -121,8 +121,9 @@ sidetrack_status st_uq_set_option(sidetrack_uq_options *o, const char *name, con
       return SIDETRACK_EINVAL;
     }
   } else if (strcmp(name, "seed") == 0) {
-    if (parse_ulong(v, &n) != 0 || n > 0xffffffffULL) {
-      st_msg(why, whylen, "'%s' is not a whole number in 0..4294967295", v);
+    if (parse_ulong(v, &n) != 0 || n < 1 || n > SIDETRACK_SEED_MAX) {
+      st_msg(why, whylen, "'%s' is not a whole number in 1..%lu (the generator, MT19937, uses 32 bits)", v,
+             SIDETRACK_SEED_MAX);
       return SIDETRACK_EINVAL;
     }
     o->seed = (unsigned long)n;
@@ -142,8 +143,8 @@ static const struct {
   const char *args;
 } dists[] = {
     {"uniform", SIDETRACK_DIST_UNIFORM, 2, "LOWER, UPPER"},
-    {"normal", SIDETRACK_DIST_NORMAL, 2, "MEAN, SD"},
-    {"lognormal", SIDETRACK_DIST_LOGNORMAL, 2, "MEDIAN, LOG_SD"},
+    {"normal", SIDETRACK_DIST_NORMAL, 2, "MEAN, SD [, LO, HI]"},
+    {"lognormal", SIDETRACK_DIST_LOGNORMAL, 2, "MEDIAN, LOG_SD [, LO, HI]"},
     {"triangular", SIDETRACK_DIST_TRIANGULAR, 3, "LOWER, MODE, UPPER"},
 };
 #define NDISTS (sizeof dists / sizeof dists[0])
@@ -168,8 +169,8 @@ sidetrack_status st_parse_uncertain(const char *key, const char *value, sidetrac
   const char *open = strchr(v, '('), *close = strrchr(v, ')');
   if (!open || !close || close < open || close[1] != '\0') {
     st_msg(why, whylen,
-           "'%s' is not DISTRIBUTION(ARGS): uniform(LOWER, UPPER), normal(MEAN, SD), "
-           "lognormal(MEDIAN, LOG_SD) or triangular(LOWER, MODE, UPPER)",
+           "'%s' is not DISTRIBUTION(ARGS): uniform(LOWER, UPPER), normal(MEAN, SD [, LO, HI]), "
+           "lognormal(MEDIAN, LOG_SD [, LO, HI]) or triangular(LOWER, MODE, UPPER)",
            v);
     return SIDETRACK_ESYNTAX;
   }
@@ -183,7 +184,10 @@ sidetrack_status st_parse_uncertain(const char *key, const char *value, sidetrac
     return SIDETRACK_EKEY;
   }
   /* the arguments */
-  double a[3] = {0, 0, 0};
+  double a[5] = {0, 0, 0, 0, 0};
+  /* normal and lognormal take LO, HI after their two: a truncation */
+  int truncatable = dists[di].dist == SIDETRACK_DIST_NORMAL || dists[di].dist == SIDETRACK_DIST_LOGNORMAL;
+  int maxargs = truncatable ? 4 : dists[di].nargs;
   char args[512];
   trim(open + 1, (size_t)(close - open - 1), args, sizeof args);
   int na = 0;
@@ -193,7 +197,7 @@ sidetrack_status st_parse_uncertain(const char *key, const char *value, sidetrac
     size_t len = comma ? (size_t)(comma - p) : strlen(p);
     char one[256], sub[512] = "";
     trim(p, len, one, sizeof one);
-    if (na < 3) {
+    if (na < maxargs) {
       sidetrack_dim dim =
           dists[di].dist == SIDETRACK_DIST_LOGNORMAL && na == 1 ? SIDETRACK_DIM_NONE : info->dim;
       if (!one[0]) {
@@ -210,9 +214,18 @@ sidetrack_status st_parse_uncertain(const char *key, const char *value, sidetrac
     if (!comma) break;
     p = comma + 1;
   }
-  if (na != dists[di].nargs) {
-    st_msg(why, whylen, "%s(%s) takes %d arguments, got %d", dname, dists[di].args, dists[di].nargs, na);
+  if (na != dists[di].nargs && !(truncatable && na == 4)) {
+    if (truncatable)
+      st_msg(why, whylen, "%s(%s) takes 2 arguments, or 4 with the truncation LO, HI; got %d", dname,
+             dists[di].args, na);
+    else
+      st_msg(why, whylen, "%s(%s) takes %d arguments, got %d", dname, dists[di].args, dists[di].nargs, na);
     return SIDETRACK_ESYNTAX;
+  }
+  int truncated = na == 4;
+  if (truncated && !(a[2] < a[3])) {
+    st_msg(why, whylen, "%s(%s): the truncation LO %g >= HI %g (SI)", dname, dists[di].args, a[2], a[3]);
+    return SIDETRACK_EINVAL;
   }
   switch (dists[di].dist) {
     case SIDETRACK_DIST_UNIFORM:
@@ -246,12 +259,58 @@ sidetrack_status st_parse_uncertain(const char *key, const char *value, sidetrac
   }
   snprintf(u->key, sizeof u->key, "%s", info->key);
   u->dist = dists[di].dist;
-  u->a = a[0], u->b = a[1], u->c = a[2];
+  u->a = a[0], u->b = a[1], u->c = truncated ? 0 : a[2];
+  if (truncated) u->truncated = 1, u->lo = a[2], u->hi = a[3];
+  if (truncated && !(st_uncertain_cdf(u, u->hi) - st_uncertain_cdf(u, u->lo) > 1e-12)) {
+    st_msg(why, whylen, "%s(%s): the truncation [%g, %g] (SI) holds no probability", dname, dists[di].args,
+           a[2], a[3]);
+    return SIDETRACK_EINVAL;
+  }
   return SIDETRACK_OK;
+}
+
+/* The untruncated distribution's CDF at x (normal and lognormal). */
+static double base_cdf(const sidetrack_uncertain_var *u, double x) {
+  if (u->dist == SIDETRACK_DIST_NORMAL) return gsl_cdf_ugaussian_P((x - u->a) / u->b);
+  return x > 0 ? gsl_cdf_ugaussian_P(log(x / u->a) / u->b) : 0;
+}
+
+double st_uncertain_cdf(const sidetrack_uncertain_var *u, double x) {
+  if (u->dist != SIDETRACK_DIST_NORMAL && u->dist != SIDETRACK_DIST_LOGNORMAL) return NAN;
+  return base_cdf(u, x);
+}
+
+/* A normal or lognormal truncated to [lo, hi]? */
+static int is_truncated(const sidetrack_uncertain_var *u) {
+  return u->truncated && (u->dist == SIDETRACK_DIST_NORMAL || u->dist == SIDETRACK_DIST_LOGNORMAL);
+}
+
+void st_uncertain_support(const sidetrack_uncertain_var *u, double *lo, double *hi) {
+  switch (u->dist) {
+    case SIDETRACK_DIST_UNIFORM:
+      *lo = u->a, *hi = u->b;
+      return;
+    case SIDETRACK_DIST_TRIANGULAR:
+      *lo = u->a, *hi = u->c;
+      return;
+    case SIDETRACK_DIST_NORMAL:
+      *lo = is_truncated(u) ? u->lo : -INFINITY, *hi = is_truncated(u) ? u->hi : INFINITY;
+      return;
+    case SIDETRACK_DIST_LOGNORMAL:
+      *lo = is_truncated(u) && u->lo > 0 ? u->lo : 0, *hi = is_truncated(u) ? u->hi : INFINITY;
+      return;
+  }
+  *lo = *hi = NAN;
 }
 
 double sidetrack_uncertain_quantile(const sidetrack_uncertain_var *u, double q) {
   if (!u || !(q > 0 && q < 1)) return NAN;
+  if (is_truncated(u)) { /* the quantile of the mass between lo and hi */
+    double flo = base_cdf(u, u->lo), fhi = base_cdf(u, u->hi), p = flo + q * (fhi - flo);
+    double z = gsl_cdf_ugaussian_Pinv(p);
+    double x = u->dist == SIDETRACK_DIST_NORMAL ? u->a + u->b * z : u->a * exp(u->b * z);
+    return x < u->lo ? u->lo : x > u->hi ? u->hi : x;
+  }
   switch (u->dist) {
     case SIDETRACK_DIST_UNIFORM:
       return u->a + q * (u->b - u->a);
