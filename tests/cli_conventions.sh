@@ -97,7 +97,7 @@ usage_error "--starts 1e8 names --starts" "--starts 1e8: expected a positive int
   -- optimise "$OC" --starts 1e8 --journal "$TMP/never.sqlite"
 usage_error "--jobs 0" "--jobs 0: expected a positive integer" -- optimise "$OC" --jobs 0
 usage_error "-j 0 names --jobs" "--jobs 0: expected a positive integer" -- optimise "$OC" -j 0
-usage_error "--seed -1" "--seed -1: expected a non-negative integer" -- optimise "$OC" --seed -1
+usage_error "--seed -1" "--seed -1: expected a whole number from 1 to 4294967295" -- optimise "$OC" --seed -1
 usage_error "--max-evaluations ' 5' (space)" "--max-evaluations  5: expected a positive integer" \
   -- optimise "$OC" --max-evaluations " 5"
 usage_error "--points 0x10" "--points 0x10: expected an integer from 2" -- pareto "$OC" --points 0x10

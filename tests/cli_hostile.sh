@@ -21,7 +21,17 @@
 #     user nobody via setpriv) are refused before computing;
 #   - a full standard output (a mknod'ed full device) fails simulate, keys,
 #     journal and optimise --json - with one clean line, exit 2;
-#   - control characters of a path are escaped: one stderr line.
+#   - control characters of a path are escaped: one stderr line;
+#   - issue 17 (a small tmpfs mounted in this directory, filled up): a
+#     failing output deletes nothing it was given (a device, a symlink, the
+#     previous result, the other outputs of the run), a plot on a full disk
+#     leaves no truncated file and says "No space left on device", an output
+#     at an existing journal is refused before computing and the journal
+#     keeps its rows, a failed journal creation leaves no stub; robust
+#     optimise/pareto refuse a journal (non-empty, another writer, another
+#     problem) with exit 2 and the reason; the calibrate CSV refuses a NUL,
+#     strips a BOM, scales a 1e308 measurement; an interrupted robust sweep
+#     counts points, not simulations.
 # Prints "ok N - ..." / "not ok N - ..." lines and "P passed, F failed";
 # exits non-zero if any check failed.
 set -u
@@ -41,7 +51,7 @@ if [ ! -x "$BIN" ] || ! command -v python3 >/dev/null 2>&1; then
 fi
 
 TMP=$(mktemp -d "${TMPDIR:-/tmp}/sidetrack_hostile.XXXXXX") || exit 2
-trap 'rm -rf "$TMP"' EXIT
+trap 'umount "$TMP/fullfs" 2>/dev/null; rm -rf "$TMP"' EXIT
 chmod 755 "$TMP"
 cp problems/*.ini "$TMP/"
 cd "$TMP" || exit 2
@@ -307,6 +317,173 @@ if [ $ROOTUSER -eq 1 ]; then
     verdict "sidetrack ${c%% *} to a full standard output: exit 2, one clean line" "$why"
   done
 fi
+
+# ---- issue 17: failing outputs delete nothing they were given
+G17=(--grid operation.wob=15kN:60kN:2 --quiet)
+FS=0
+if [ $ROOTUSER -eq 1 ] && mkdir -p fullfs && mount -t tmpfs -o size=256k tmpfs fullfs 2>/dev/null; then
+  FS=1
+fi
+fill() { dd if=/dev/zero of=fullfs/fill bs=4k >/dev/null 2>&1; true; }
+unfill() { rm -f fullfs/fill; }
+if [ $FS -eq 1 ]; then
+  fill
+  mknod null17 c 1 3
+  why=""
+  "$BIN" sweep paper.ini "${G17[@]}" --journal d17.sqlite --json null17 --csv fullfs/s.csv >o.out 2>o.err
+  rc=$?
+  [ $rc -eq 2 ] || why="exit $rc, want 2"
+  grep -q 'fullfs/s.csv: cannot write: No space left on device' o.err || why="$why; message: $(cat o.err)"
+  [ -c null17 ] || why="$why; the --json device node was removed"
+  verdict "sweep --json DEVICE with a --csv that fails: the device node stays" "$why"
+
+  why=""
+  echo old >t17.json
+  ln -s t17.json l17.json
+  "$BIN" sweep paper.ini "${G17[@]}" --journal d17.sqlite --resume --json l17.json --csv fullfs/s.csv >o.out 2>o.err
+  rc=$?
+  [ $rc -eq 2 ] || why="exit $rc, want 2"
+  [ -L l17.json ] || why="$why; the symbolic link was removed"
+  [ "$(cat t17.json 2>/dev/null)" = old ] || why="$why; the link's target changed: $(head -c 80 t17.json)"
+  verdict "sweep --json SYMLINK with a --csv that fails: the link stays, its target keeps the previous result" "$why"
+
+  why=""
+  unfill
+  echo '{"previous": 1}' >fullfs/old.json
+  fill
+  "$BIN" sweep paper.ini "${G17[@]}" --journal d17.sqlite --resume --json fullfs/old.json >o.out 2>o.err
+  rc=$?
+  [ $rc -eq 2 ] || why="exit $rc, want 2"
+  grep -q 'old.json: cannot write: No space left on device' o.err || why="$why; message: $(cat o.err)"
+  [ "$(cat fullfs/old.json 2>/dev/null)" = '{"previous": 1}' ] || why="$why; the previous old.json is gone or changed"
+  [ -z "$(tmp_left)" ] || why="$why; temporaries left: $(tmp_left)"
+  verdict "sweep --json OLD on a full disk: exit 2 'No space left on device', the previous OLD intact" "$why"
+
+  for c in "sweep paper.ini ${G17[*]} --journal d17.sqlite --resume --json p17.json --csv p17.csv" \
+    "simulate paper.ini --json p17.json --csv p17dir"; do
+    why=""
+    echo previous >p17.json
+    echo previous >p17.csv
+    mkdir -p p17dir && echo previous >p17dir/stage1.csv
+    rm -rf fullfs/pl
+    # shellcheck disable=SC2086
+    "$BIN" $c --plot fullfs/pl >o.out 2>o.err
+    rc=$?
+    [ $rc -eq 2 ] || why="exit $rc, want 2"
+    grep -q 'fullfs/pl/.*: cannot write: No space left on device' o.err || why="$why; message: $(cat o.err)"
+    [ "$(cat p17.json)" = previous ] || why="$why; the previous JSON was replaced or removed"
+    case $c in sweep*) [ "$(cat p17.csv)" = previous ] || why="$why; the previous CSV was replaced or removed" ;; esac
+    case $c in simulate*) [ "$(cat p17dir/stage1.csv)" = previous ] || why="$why; the previous stage1.csv changed" ;; esac
+    left=$(find fullfs/pl -name '*.png' -o -name '*.svg' -o -name '*.tmp.*' 2>/dev/null | head -n 3)
+    [ -z "$left" ] || why="$why; plot files left on the full disk: $left"
+    verdict "${c%% *} --plot on a full disk: no plot left, the run's other outputs keep their predecessors" "$why"
+  done
+
+  why=""
+  rm -f fullfs/j17.sqlite*
+  "$BIN" sweep paper.ini "${G17[@]}" --journal fullfs/j17.sqlite >o.out 2>o.err
+  rc=$?
+  [ $rc -eq 2 ] || why="exit $rc, want 2"
+  left=$(ls fullfs/j17.sqlite* 2>/dev/null)
+  [ -z "$left" ] || why="$why; stub journal files left: $left"
+  verdict "a journal that cannot be created on a full disk leaves no stub file" "$why"
+  unfill
+else
+  verdict "# SKIP issue 17 full-disk checks need root and a tmpfs mount" ""
+fi
+
+why=""
+"$BIN" sweep paper.ini "${G17[@]}" --journal e17.sqlite >o.out 2>o.err || why="first sweep exit $?: $(cat o.err)"
+before=$(rows e17.sqlite 2>/dev/null)
+t0=$(now)
+"$BIN" sweep paper.ini --grid operation.wob=15kN:60kN:5 --quiet --journal e17.sqlite --resume --json e17.sqlite >o.out 2>o.err
+rc=$?
+t1=$(now)
+[ $rc -eq 2 ] || why="$why; exit $rc, want 2"
+grep -q 'e17.sqlite: cannot write: it is the same file as the input e17.sqlite' o.err || why="$why; message: $(cat o.err)"
+[ "$(rows e17.sqlite 2>/dev/null)" = "$before" ] && [ -n "$before" ] || why="$why; the journal lost its rows ($before -> $(rows e17.sqlite 2>&1 | tail -n 1))"
+python3 -c 'import sys; sys.exit(0 if float(sys.argv[2]) - float(sys.argv[1]) < 1.0 else 1)' "$t0" "$t1" ||
+  why="$why; refused only after $(python3 -c "print(round($t1 - $t0, 2))") s (computed first)"
+verdict "sweep --json J --journal J (an existing journal): refused before computing, the journal keeps its rows" "$why"
+
+# robust optimise and pareto: journal refusals are exit 2 with the reason
+sed 's/^samples = 16/samples = 4/' robust-min-overcut.ini >r17.ini
+"$BIN" optimise r17.ini --max-evaluations 2 --journal r17.sqlite --quiet >o.out 2>o.err ||
+  verdict "robust optimise makes its journal" "exit $?: $(cat o.err)"
+for jobs in 1 2; do
+  why=""
+  "$BIN" optimise r17.ini --max-evaluations 2 --jobs $jobs --journal r17.sqlite --quiet >o.out 2>o.err
+  rc=$?
+  [ $rc -eq 2 ] || why="exit $rc, want 2"
+  grep -q 'r17.sqlite: journal already holds' o.err || why="$why; message: $(cat o.err)"
+  verdict "robust optimise --jobs $jobs on a non-empty journal without --resume: exit 2 with the reason" "$why"
+done
+why=""
+"$BIN" optimise r17.ini --set bit.decay=0.9 --max-evaluations 2 --journal r17.sqlite --resume --quiet >o.out 2>o.err
+rc=$?
+[ $rc -eq 2 ] || why="exit $rc, want 2"
+grep -q 'r17.sqlite: journal belongs to another problem' o.err || why="$why; message: $(cat o.err)"
+verdict "robust optimise --resume on another problem's journal: exit 2 with the reason" "$why"
+why=""
+printf '[problem]\nbase = pareto-overcut-vs-clearance.ini\n[uncertain]\ndamping.torsional = uniform(50, 200)\nsamples = 4\n' >rp17.ini
+"$BIN" pareto rp17.ini --points 2 --max-evaluations 2 --journal r17.sqlite --quiet >o.out 2>o.err
+rc=$?
+[ $rc -eq 2 ] || why="exit $rc, want 2"
+grep -q 'r17.sqlite: journal' o.err || why="$why; message: $(cat o.err)"
+verdict "robust pareto on a non-empty journal without --resume: exit 2 with the reason" "$why"
+why=""
+python3 -c 'import fcntl, sys, time
+f = open(sys.argv[1], "rb"); fcntl.flock(f, fcntl.LOCK_EX); open(sys.argv[2], "w").close(); time.sleep(30)' r17.sqlite held17 &
+hold=$!
+for _ in $(seq 50); do [ -e held17 ] && break; sleep 0.1; done
+"$BIN" optimise r17.ini --max-evaluations 2 --journal r17.sqlite --resume --quiet >o.out 2>o.err
+rc=$?
+kill $hold 2>/dev/null
+wait $hold 2>/dev/null
+[ $rc -eq 2 ] || why="exit $rc, want 2"
+grep -q 'r17.sqlite: journal is in use by another writer' o.err || why="$why; message: $(cat o.err)"
+verdict "robust optimise on a journal held by another writer: exit 2 with the reason" "$why"
+
+# the calibrate data CSV
+printf '[problem]\nbase = paper.ini\n[simulation]\nduration = 0.05 s\n[calibrate]\ndata = c17.csv\n[parameters]\ndamping.torsional = 30, 400\n' >c17.ini
+why=""
+printf 'operation.wob,overcut_mm\n20 kN,5\00033\n30 kN,1.2\n' >c17.csv
+"$BIN" calibrate c17.ini --journal c17a.sqlite >o.out 2>o.err
+rc=$?
+[ $rc -eq 2 ] || why="exit $rc, want 2"
+grep -q 'c17.csv:2: a NUL byte (column 8): not a text file' o.err || why="$why; message: $(cat o.err)"
+verdict "a NUL byte in a calibrate CSV cell is refused (not read as the number before it)" "$why"
+why=""
+printf '\xef\xbb\xbfoperation.wob,overcut_mm\n20 kN,1.1x\n' >c17.csv
+"$BIN" calibrate c17.ini --journal c17b.sqlite >o.out 2>o.err
+rc=$?
+[ $rc -eq 2 ] || why="exit $rc, want 2"
+grep -q 'c17.csv:2: overcut_mm:' o.err || why="$why; message: $(cat -v o.err)"
+! grep -q $'\xef\xbb\xbf' o.err || why="$why; the BOM is in the message"
+verdict "a UTF-8 BOM in a calibrate CSV is stripped (the header is read, line 2 is blamed)" "$why"
+why=""
+printf 'operation.wob,overcut_mm\n20 kN,1e308\n30 kN,1.2\n' >c17.csv
+"$BIN" calibrate c17.ini --journal c17c.sqlite >o.out 2>o.err
+grep -q 'no measured metric depends on it' o.out o.err && why="the automatic sigma overflowed: $(grep -h chi2 o.out)"
+grep -q 'chi2 0,' o.out && why="$why; chi2 0"
+verdict "a 1e308 measurement does not overflow calibrate's automatic sigma" "$why"
+
+# an interrupted robust sweep counts points
+why=""
+printf '[problem]\nbase = paper.ini\n[simulation]\nduration = 10 s\n[uncertain]\ndamping.torsional = uniform(50, 200)\nsamples = 8\n[sweep]\noperation.wob = 15 kN, 60 kN, 3\nmetrics = overcut_mm.p90\n' >s17.ini
+"$BIN" sweep s17.ini --journal s17.sqlite --quiet --jobs 2 >o.out 2>o.err &
+pid=$!
+sleep 2
+kill -INT $pid
+wait $pid
+rc=$?
+[ $rc -eq 130 ] || why="exit $rc, want 130"
+python3 - o.err <<'PY' || why="$why; message: $(cat o.err)"
+import re, sys
+m = re.search(r"interrupted after (\d+) of (\d+) points \((\d+) simulations\)", open(sys.argv[1]).read())
+sys.exit(0 if m and int(m.group(1)) <= int(m.group(2)) == 3 else 1)
+PY
+verdict "an interrupted robust sweep says 'after F of 3 points (S simulations)', F <= 3" "$why"
 
 # ---- control characters
 why=""

@@ -1066,7 +1066,7 @@ static void test_study_parsing(void **state) {
              "ftol_rel = 1e-6\n"
              "max_time = 30 min\n"
              "initial_step = 0.25\n"
-             "seed = 18446744073709551615\n"
+             "seed = 4294967295\n"
              "starts = 8\n"
              "max_consecutive_failures = 5\n",
              paper_abs);
@@ -1094,7 +1094,7 @@ static void test_study_parsing(void **state) {
   assert_true(o->ftol_rel == 1e-6);
   assert_true(o->max_time == 1800);
   assert_true(o->initial_step == 0.25);
-  assert_true(o->seed == 18446744073709551615UL);
+  assert_true(o->seed == 4294967295UL);
   assert_int_equal(o->starts, 8);
   assert_int_equal(o->max_consecutive_failures, 5);
   /* the study does not touch the model */

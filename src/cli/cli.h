@@ -277,6 +277,13 @@ typedef struct {
   int rank, nranks; /* from cli_mpi_begin */
   int nominal;      /* 1: base metrics only, even when the problem names statistics */
 } study_run_options;
+/* Refuse (-1, msg naming option) a study of n points whose arrays (and the
+ * JSON tree when json) would not fit in the memory available (MemAvailable,
+ * ulimit -v/-d); 0 otherwise or when unknown. STUDY_JSON_BYTES: bytes of
+ * the JSON tree per number of a point (measured: 4.2 kB for 14 numbers). */
+#define STUDY_JSON_BYTES 300.0
+int study_check_memory(const sidetrack_problem pb, size_t n, size_t nkeys, const study_run_options *o,
+                       int json, const char *option, char *msg, size_t msglen);
 /* The values per row study_run gives: the study metrics of pb
  * (sidetrack_study_metric_count: statistics included), or the base metrics
  * with o->nominal. */

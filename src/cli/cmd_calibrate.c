@@ -112,19 +112,22 @@ static int cmd_calibrate(int argc, char **argv) {
   sidetrack_cal cal = NULL;
   int code = load_problem(pb, problem, &cp.common, 1);
   if (code) goto done;
-  sidetrack_status st = sidetrack_cal_create(&cal, pb, msg, sizeof msg);
-  if (st != SIDETRACK_OK) {
-    code = cli_fail(st == SIDETRACK_ENOMEM ? EXIT_FAIL : EXIT_USAGE, msg);
-    goto done;
-  }
+  /* the outputs and the journal first: refused before the data is read */
   char jpath[4096], myjournal[4200];
   if (journal)
     snprintf(jpath, sizeof jpath, "%s", journal);
   else
     default_journal(problem, json, jpath, sizeof jpath);
+  const char *data = sidetrack_problem_calibrate_data(pb);
   if (probe_journal(journal, msg, sizeof msg) != 0 || probe_journal_path(jpath, msg, sizeof msg) != 0 ||
+      (data && sidetrack_output_claim(data, "[calibrate] data", msg, sizeof msg) != SIDETRACK_OK) ||
       (json && probe_file(json, msg, sizeof msg) != 0) || (plot && probe_dir(plot, msg, sizeof msg) != 0)) {
     code = cli_fail(EXIT_USAGE, msg);
+    goto done;
+  }
+  sidetrack_status st = sidetrack_cal_create(&cal, pb, msg, sizeof msg);
+  if (st != SIDETRACK_OK) {
+    code = cli_fail(st == SIDETRACK_ENOMEM ? EXIT_FAIL : EXIT_USAGE, msg);
     goto done;
   }
   cli_mpi_begin(&rank, &nranks);

@@ -227,6 +227,13 @@ static int cmd_sensitivity(int argc, char **argv) {
     code = cli_fail(EXIT_USAGE, msg);
     goto done;
   }
+  int toobig = rank == 0 && study_check_memory(pb, n, k, &ro, json != NULL,
+                                               so.method == SIDETRACK_SOBOL ? "--samples" : "--trajectories",
+                                               msg, sizeof msg) != 0;
+  if (cli_mpi_any(toobig)) { /* every rank stops: none waits for the others */
+    code = toobig ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
+    goto done;
+  }
   y = malloc(n * nm * sizeof *y);
   ysel = malloc(n * nsel * sizeof *ysel);
   status = malloc(n * sizeof *status);

@@ -300,6 +300,19 @@ static int cmd_sweep(int argc, char **argv) {
   }
   study_run_options ro = {(int)jobs, jpath, resume, quiet, rank, nranks, 0};
   size_t nm = study_metric_count(pb, &ro);
+  char where[4200];
+  snprintf(where, sizeof where, "%s%s",
+           designs_csv ? "--designs "
+           : ngrid     ? "--grid"
+                       : problem,
+           designs_csv ? designs_csv
+           : ngrid     ? ""
+                       : ": [sweep]");
+  int toobig = rank == 0 && study_check_memory(pb, n, nkeys, &ro, json != NULL, where, msg, sizeof msg) != 0;
+  if (cli_mpi_any(toobig)) { /* every rank stops: none waits for the others */
+    code = toobig ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
+    goto done;
+  }
   y = malloc(n * nm * sizeof *y);
   status = malloc(n * sizeof *status);
   reasons = malloc(n * sizeof *reasons);

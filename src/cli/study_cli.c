@@ -8,6 +8,7 @@
 #include <errno.h>
 #include <math.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -82,6 +83,7 @@ sidetrack_batch study_run(const sidetrack_problem pb, size_t nkeys, const char *
   int anybad = cli_mpi_any(bad), anystop = cli_mpi_any(stopped);
   if (anybad) {
     snprintf(msg, msglen, "%s", bad ? sidetrack_batch_errmsg(b) : "another rank failed");
+    if (!msg[0]) snprintf(msg, msglen, "%s", sidetrack_strerror(st)); /* never "no reason given" */
     *code = st == SIDETRACK_EIO || st == SIDETRACK_EINVAL || !bad ? EXIT_USAGE : EXIT_FAIL;
     sidetrack_batch_destroy(b);
     return NULL;
@@ -104,6 +106,59 @@ sidetrack_batch study_run(const sidetrack_problem pb, size_t nkeys, const char *
     return NULL;
   }
   return b;
+}
+
+/* Bytes the process may still allocate: MemAvailable, and the room left
+ * under RLIMIT_AS and RLIMIT_DATA (ulimit -v, -d). 0: unknown. */
+static double available_bytes(void) {
+  double avail = 0;
+  FILE *f = fopen("/proc/meminfo", "r");
+  char line[256];
+  while (f && fgets(line, sizeof line, f)) {
+    double kb;
+    if (sscanf(line, "MemAvailable: %lf kB", &kb) == 1) avail = kb * 1024;
+  }
+  if (f) fclose(f);
+  double used = 0; /* the address space already taken (VmSize) */
+  f = fopen("/proc/self/status", "r");
+  while (f && fgets(line, sizeof line, f)) {
+    double kb;
+    if (sscanf(line, "VmSize: %lf kB", &kb) == 1) used = kb * 1024;
+  }
+  if (f) fclose(f);
+  static const int lim[2] = {RLIMIT_AS, RLIMIT_DATA};
+  for (int i = 0; i < 2; i++) {
+    struct rlimit rl;
+    if (getrlimit(lim[i], &rl) != 0 || rl.rlim_cur == RLIM_INFINITY) continue;
+    double room = (double)rl.rlim_cur - used;
+    if (room < 0) room = 0;
+    if (avail == 0 || room < avail) avail = room > 0 ? room : 1;
+  }
+  return avail;
+}
+
+int study_check_memory(const sidetrack_problem pb, size_t n, size_t nkeys, const study_run_options *o,
+                       int json, const char *option, char *msg, size_t msglen) {
+  /* measured (issue 17): a row holds its design and metrics twice at most
+   * (the caller's arrays and the batch's), its status and two reason
+   * pointers; a robust row 1 + S inner rows; the JSON tree (jansson) about
+   * STUDY_JSON_BYTES per number of a point while it is written */
+  double nm = (double)study_metric_count(pb, o), nb = (double)sidetrack_metric_count();
+  double per = 8.0 * ((double)nkeys + 2 * nm) + 32;
+  if (study_metric_count(pb, o) > sidetrack_metric_count()) {
+    double s = (double)sidetrack_problem_uq_options(pb)->samples + 1;
+    per += s * (8.0 * ((double)nkeys + (double)sidetrack_problem_nuncertain(pb) + nb) + 16);
+  }
+  if (json) per += STUDY_JSON_BYTES * (1 + (double)nkeys + nm);
+  double need = per * (double)n, have = available_bytes();
+  if (have <= 0 || need <= have) return 0;
+  snprintf(
+      msg, msglen,
+      "%s: %zu points need about %.0f MiB (%.0f bytes each%s), more than the %.0f MiB of memory available: "
+      "fewer points%s",
+      option, n, need / 1048576, per, json ? " with the --json tree" : "", have / 1048576,
+      json ? ", or --csv instead of --json (written row by row)" : "");
+  return -1;
 }
 
 int study_parse_long(const char *opt, const char *text, long min, long max, long *out, char *msg, size_t n) {

@@ -102,8 +102,8 @@ struct sidetrack_batch_s {
   const double *designs;
   double *metrics;
   sidetrack_eval_status *status;
-  char *reasons; /* n x BATCH_REASON */
-  size_t nreasons;
+  char **reasons; /* n: a failed row's reason (malloc'ed), NULL for "" */
+  size_t nreasons, nset;
   long done, todo, failed, cached;
   int journal_failed;
   char fail_msg[512];
@@ -113,8 +113,8 @@ struct sidetrack_batch_s {
   double *samples; /* ns x nu, SI */
   double nominal[BATCH_MAXK];
   st_stat_list stats;
-  char *oreasons; /* the caller's rows' reasons, n x BATCH_REASON */
-  size_t noreasons;
+  char **oreasons; /* the caller's rows' reasons, the same way */
+  size_t noreasons, onset;
 };
 
 sidetrack_batch sidetrack_batch_create(const sidetrack_problem pb, size_t nkeys, const char *const *keys) {
@@ -169,12 +169,19 @@ size_t sidetrack_batch_metric_count(const sidetrack_batch b) {
   return sidetrack_metric_count() + (b && b->nu ? b->stats.n : 0);
 }
 
+/* nset: how many were ever set (0: no row to visit, 1e7 rows freed at once) */
+static void free_reasons(char **r, size_t n, size_t *nset) {
+  for (size_t i = 0; r && *nset > 0 && i < n; i++) free(r[i]);
+  free(r);
+  *nset = 0;
+}
+
 void sidetrack_batch_destroy(sidetrack_batch b) {
   if (!b) return;
   sidetrack_journal_close(b->journal);
   pthread_mutex_destroy(&b->lock);
-  free(b->reasons);
-  free(b->oreasons);
+  free_reasons(b->reasons, b->nreasons, &b->nset);
+  free_reasons(b->oreasons, b->noreasons, &b->onset);
   free(b->samples);
   free(b);
 }
@@ -204,6 +211,15 @@ sidetrack_status sidetrack_batch_set_ranks(sidetrack_batch b, int rank, int nran
   return SIDETRACK_OK;
 }
 
+/* Reasons only for the rows that failed (issue 17: 256 bytes for every
+ * row of a 1e7-point grid were 2.5 GB): one pointer per row, a string only
+ * when there is something to say. */
+static void set_reason(char **slot, const char *text, size_t *nset) {
+  free(*slot);
+  *slot = text && text[0] ? strdup(text) : NULL; /* out of memory: the reason is lost, not the row */
+  if (*slot) ++*nset;
+}
+
 /* Block of one rank: 4 counters (done, failed, cached, journal_failed),
  * then per row its status, metrics and reason (only the owner's rows are
  * meaningful). Doubles first, then the reasons, so the block is aligned. */
@@ -225,7 +241,9 @@ static sidetrack_status share_rows(sidetrack_batch b, size_t nm) {
     d[4 + i * (1 + nm)] = (double)b->status[i];
     memcpy(d + 4 + i * (1 + nm) + 1, b->metrics + i * nm, nm * sizeof *d);
   }
-  memcpy(mine + (4 + n * (1 + nm)) * sizeof(double), b->reasons, n * BATCH_REASON);
+  char *rs = mine + (4 + n * (1 + nm)) * sizeof(double);
+  for (size_t i = 0; i < n; i++)
+    snprintf(rs + i * BATCH_REASON, BATCH_REASON, "%s", b->reasons[i] ? b->reasons[i] : "");
   if (b->gather(b->gather_ud, mine, bytes, all) != 0) {
     free(mine), free(all);
     st_msg(b->err, sizeof b->err, "sharing the rows between ranks failed");
@@ -243,8 +261,11 @@ static sidetrack_status share_rows(sidetrack_batch b, size_t nm) {
     const double *o = (const double *)(const void *)blk;
     b->status[i] = (sidetrack_eval_status)(int)o[4 + i * (1 + nm)];
     memcpy(b->metrics + i * nm, o + 4 + i * (1 + nm) + 1, nm * sizeof *o);
-    memcpy(b->reasons + i * BATCH_REASON, blk + (4 + n * (1 + nm)) * sizeof(double) + i * BATCH_REASON,
-           BATCH_REASON);
+    const char *r = blk + (4 + n * (1 + nm)) * sizeof(double) + i * BATCH_REASON;
+    char one[BATCH_REASON];
+    memcpy(one, r, BATCH_REASON);
+    one[BATCH_REASON - 1] = '\0';
+    set_reason(&b->reasons[i], one, &b->nset);
   }
   free(mine), free(all);
   return SIDETRACK_OK;
@@ -290,9 +311,9 @@ void sidetrack_batch_stop(sidetrack_batch b) {
 }
 
 const char *sidetrack_batch_reason(const sidetrack_batch b, size_t i) {
-  if (b && b->nu) return b->oreasons && i < b->noreasons ? b->oreasons + i * BATCH_REASON : "";
-  if (!b || !b->reasons || i >= b->nreasons) return "";
-  return b->reasons + i * BATCH_REASON;
+  if (b && b->nu) return b->oreasons && i < b->noreasons && b->oreasons[i] ? b->oreasons[i] : "";
+  if (!b || !b->reasons || i >= b->nreasons || !b->reasons[i]) return "";
+  return b->reasons[i];
 }
 
 /* ---- one row */
@@ -301,7 +322,7 @@ static void eval_row(sidetrack_batch b, sidetrack_sim sim, size_t i) {
   size_t nm = sidetrack_metric_count();
   const double *x = b->designs + i * b->nk;
   double *m = b->metrics + i * nm;
-  char *reason = b->reasons + i * BATCH_REASON;
+  char reason[BATCH_REASON];
   long steps = 0, rhs = 0;
   double wall = 0;
   sidetrack_eval_status es = SIDETRACK_EVAL_OK;
@@ -337,6 +358,7 @@ static void eval_row(sidetrack_batch b, sidetrack_sim sim, size_t i) {
   }
   pthread_mutex_lock(&b->lock);
   b->status[i] = es;
+  if (es != SIDETRACK_EVAL_OK) set_reason(&b->reasons[i], reason, &b->nset);
   long id = ++b->done;
   if (es != SIDETRACK_EVAL_OK) b->failed++;
   if (cached) b->cached++;
@@ -366,7 +388,7 @@ static void *worker(void *arg) {
     if (!b->eval && !sim) { /* no simulator: every row of this worker fails */
       pthread_mutex_lock(&b->lock);
       b->status[i] = SIDETRACK_EVAL_FAILED;
-      st_msg(b->reasons + i * BATCH_REASON, BATCH_REASON, "cannot create a simulator");
+      set_reason(&b->reasons[i], "cannot create a simulator", &b->nset);
       b->done++, b->failed++;
       pthread_mutex_unlock(&b->lock);
       continue;
@@ -402,16 +424,20 @@ static sidetrack_status run_rows(sidetrack_batch b, size_t n, const double *desi
       }
     }
   }
-  char *r = realloc(b->reasons, (n > 0 ? n : 1) * BATCH_REASON);
-  if (!r) return SIDETRACK_ENOMEM;
-  b->reasons = r;
-  b->nreasons = n;
-  size_t nm = sidetrack_metric_count();
-  for (size_t i = 0; i < n; i++) {
-    status[i] = SIDETRACK_EVAL_SKIPPED;
-    b->reasons[i * BATCH_REASON] = '\0';
-    for (size_t k = 0; k < nm; k++) metrics[i * nm + k] = NAN;
+  free_reasons(b->reasons, b->nreasons, &b->nset);
+  b->reasons = calloc(n > 0 ? n : 1, sizeof *b->reasons);
+  b->nreasons = b->reasons ? n : 0;
+  if (!b->reasons) {
+    st_msg(b->err, sizeof b->err, "out of memory for %zu rows", n);
+    return SIDETRACK_ENOMEM;
   }
+  size_t nm = sidetrack_metric_count();
+  for (size_t i = 0; i < n; i++) status[i] = SIDETRACK_EVAL_SKIPPED;
+  /* the NaNs touch every page of the metrics (1 GB for 1e7 rows): a Ctrl-C
+   * stops the set-up too (no row is then run; the callers read no metric
+   * of a stopped batch) */
+  for (size_t i = 0; i < n && ((i & 0x3fff) != 0 || !sidetrack_interrupted()); i++)
+    for (size_t k = 0; k < nm; k++) metrics[i * nm + k] = NAN;
   b->n = n;
   b->next = 0;
   b->designs = designs;
@@ -463,15 +489,16 @@ static sidetrack_status run_uncertain(sidetrack_batch b, size_t n, const double 
   if (n > 0 && rows / per != n) return SIDETRACK_ENOMEM;
   double *x = malloc((rows ? rows : 1) * nk * sizeof *x), *m = malloc((rows ? rows : 1) * nb * sizeof *m);
   sidetrack_eval_status *es = malloc((rows ? rows : 1) * sizeof *es);
-  char *r = realloc(b->oreasons, (n ? n : 1) * BATCH_REASON);
-  if (r) b->oreasons = r;
+  free_reasons(b->oreasons, b->noreasons, &b->onset);
+  b->noreasons = 0;
+  char **r = b->oreasons = calloc(n ? n : 1, sizeof *b->oreasons);
   if (!x || !m || !es || !r) {
     free(x), free(m), free(es);
     st_msg(b->err, sizeof b->err, "out of memory for %zu designs x %zu samples", n, b->ns);
     return SIDETRACK_ENOMEM;
   }
   b->noreasons = n;
-  for (size_t i = 0; i < n; i++)
+  for (size_t i = 0; i < n && ((i & 0x3ff) != 0 || !sidetrack_interrupted()); i++) /* Ctrl-C: as run_rows */
     for (size_t j = 0; j < per; j++) {
       double *row = x + (i * per + j) * nk;
       memcpy(row, designs + i * no, no * sizeof *row);
@@ -479,7 +506,7 @@ static sidetrack_status run_uncertain(sidetrack_batch b, size_t n, const double 
     }
   sidetrack_status st = run_rows(b, rows, x, m, es, res);
   for (size_t i = 0; i < n; i++) {
-    char *why = b->oreasons + i * BATCH_REASON;
+    char why[BATCH_REASON];
     double *out = metrics + i * nm;
     const sidetrack_eval_status *e = es + i * per;
     size_t bad = per;
@@ -493,11 +520,12 @@ static sidetrack_status run_uncertain(sidetrack_batch b, size_t n, const double 
     if (status[i] == SIDETRACK_EVAL_SKIPPED) continue;
     if (bad < per) {
       status[i] = SIDETRACK_EVAL_FAILED;
-      const char *inner = b->reasons + (i * per + bad) * BATCH_REASON;
+      const char *inner = b->reasons[i * per + bad] ? b->reasons[i * per + bad] : "";
       if (bad == 0)
         st_msg(why, BATCH_REASON, "nominal model: %s", inner);
       else
         st_msg(why, BATCH_REASON, "sample %zu of %zu failed: %s", bad, b->ns, inner);
+      set_reason(&b->oreasons[i], why, &b->onset);
       continue;
     }
     memcpy(out, m + i * per * nb, nb * sizeof *out);
@@ -505,6 +533,7 @@ static sidetrack_status run_uncertain(sidetrack_batch b, size_t n, const double 
     if (ss != SIDETRACK_OK) {
       status[i] = SIDETRACK_EVAL_FAILED;
       st_msg(why, BATCH_REASON, "statistics: %s", sidetrack_strerror(ss));
+      set_reason(&b->oreasons[i], why, &b->onset);
       for (size_t k = 0; k < nm; k++) out[k] = NAN;
     }
   }
