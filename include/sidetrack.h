@@ -893,7 +893,8 @@ sidetrack_status sidetrack_sweep_axis_parse(const char *key, const char *text, c
 double sidetrack_sweep_axis_value(const sidetrack_sweep_axis *ax, int j);
 /* The full-factorial grid of naxes axes in row-major order (the last axis
  * varies fastest): *designs (malloc'ed, free()) gets npoints x naxes SI
- * values. EINVAL for a bad axis, a repeated key or more than 1e7 points. */
+ * values. EINVAL for a bad axis, a repeated key or more than 1e7 points;
+ * EINTERRUPTED after sidetrack_interrupt() (nothing allocated). */
 sidetrack_status sidetrack_sweep_grid(size_t naxes, const sidetrack_sweep_axis *axes, size_t *npoints,
                                       double **designs, char *msg, size_t msglen);
 

@@ -406,61 +406,50 @@ python3 -c 'import sys; sys.exit(0 if float(sys.argv[2]) - float(sys.argv[1]) < 
   why="$why; refused only after $(python3 -c "print(round($t1 - $t0, 2))") s (computed first)"
 verdict "sweep --json J --journal J (an existing journal): refused before computing, the journal keeps its rows" "$why"
 
+# expect2 DESCRIPTION PATTERN ARGS...: sidetrack ARGS exits 2, stderr holds PATTERN
+expect2() {
+  local desc=$1 pat=$2 rc
+  shift 2
+  why=""
+  "$BIN" "$@" >o.out 2>o.err
+  rc=$?
+  [ $rc -eq 2 ] || why="exit $rc, want 2"
+  grep -q -- "$pat" o.err || why="$why; message: $(cat -v o.err)"
+  verdict "$desc" "$why"
+}
+
 # robust optimise and pareto: journal refusals are exit 2 with the reason
 sed 's/^samples = 16/samples = 4/' robust-min-overcut.ini >r17.ini
 "$BIN" optimise r17.ini --max-evaluations 2 --journal r17.sqlite --quiet >o.out 2>o.err ||
   verdict "robust optimise makes its journal" "exit $?: $(cat o.err)"
 for jobs in 1 2; do
-  why=""
-  "$BIN" optimise r17.ini --max-evaluations 2 --jobs $jobs --journal r17.sqlite --quiet >o.out 2>o.err
-  rc=$?
-  [ $rc -eq 2 ] || why="exit $rc, want 2"
-  grep -q 'r17.sqlite: journal already holds' o.err || why="$why; message: $(cat o.err)"
-  verdict "robust optimise --jobs $jobs on a non-empty journal without --resume: exit 2 with the reason" "$why"
+  expect2 "robust optimise --jobs $jobs on a non-empty journal without --resume: exit 2 with the reason" \
+    'r17.sqlite: journal already holds' optimise r17.ini --max-evaluations 2 --jobs $jobs --journal r17.sqlite --quiet
 done
-why=""
-"$BIN" optimise r17.ini --set bit.decay=0.9 --max-evaluations 2 --journal r17.sqlite --resume --quiet >o.out 2>o.err
-rc=$?
-[ $rc -eq 2 ] || why="exit $rc, want 2"
-grep -q 'r17.sqlite: journal belongs to another problem' o.err || why="$why; message: $(cat o.err)"
-verdict "robust optimise --resume on another problem's journal: exit 2 with the reason" "$why"
-why=""
+expect2 "robust optimise --resume on another problem's journal: exit 2 with the reason" \
+  'r17.sqlite: journal belongs to another problem' \
+  optimise r17.ini --set bit.decay=0.9 --max-evaluations 2 --journal r17.sqlite --resume --quiet
 printf '[problem]\nbase = pareto-overcut-vs-clearance.ini\n[uncertain]\ndamping.torsional = uniform(50, 200)\nsamples = 4\n' >rp17.ini
-"$BIN" pareto rp17.ini --points 2 --max-evaluations 2 --journal r17.sqlite --quiet >o.out 2>o.err
-rc=$?
-[ $rc -eq 2 ] || why="exit $rc, want 2"
-grep -q 'r17.sqlite: journal' o.err || why="$why; message: $(cat o.err)"
-verdict "robust pareto on a non-empty journal without --resume: exit 2 with the reason" "$why"
-why=""
+expect2 "robust pareto on a non-empty journal without --resume: exit 2 with the reason" 'r17.sqlite: journal' \
+  pareto rp17.ini --points 2 --max-evaluations 2 --journal r17.sqlite --quiet
 python3 -c 'import fcntl, sys, time
 f = open(sys.argv[1], "rb"); fcntl.flock(f, fcntl.LOCK_EX); open(sys.argv[2], "w").close(); time.sleep(30)' r17.sqlite held17 &
 hold=$!
 for _ in $(seq 50); do [ -e held17 ] && break; sleep 0.1; done
-"$BIN" optimise r17.ini --max-evaluations 2 --journal r17.sqlite --resume --quiet >o.out 2>o.err
-rc=$?
+expect2 "robust optimise on a journal held by another writer: exit 2 with the reason" \
+  'r17.sqlite: journal is in use by another writer' \
+  optimise r17.ini --max-evaluations 2 --journal r17.sqlite --resume --quiet
 kill $hold 2>/dev/null
 wait $hold 2>/dev/null
-[ $rc -eq 2 ] || why="exit $rc, want 2"
-grep -q 'r17.sqlite: journal is in use by another writer' o.err || why="$why; message: $(cat o.err)"
-verdict "robust optimise on a journal held by another writer: exit 2 with the reason" "$why"
 
 # the calibrate data CSV
 printf '[problem]\nbase = paper.ini\n[simulation]\nduration = 0.05 s\n[calibrate]\ndata = c17.csv\n[parameters]\ndamping.torsional = 30, 400\n' >c17.ini
-why=""
 printf 'operation.wob,overcut_mm\n20 kN,5\00033\n30 kN,1.2\n' >c17.csv
-"$BIN" calibrate c17.ini --journal c17a.sqlite >o.out 2>o.err
-rc=$?
-[ $rc -eq 2 ] || why="exit $rc, want 2"
-grep -q 'c17.csv:2: a NUL byte (column 8): not a text file' o.err || why="$why; message: $(cat o.err)"
-verdict "a NUL byte in a calibrate CSV cell is refused (not read as the number before it)" "$why"
-why=""
+expect2 "a NUL byte in a calibrate CSV cell is refused (not read as the number before it)" \
+  'c17.csv:2: a NUL byte (column 8): not a text file' calibrate c17.ini --journal c17a.sqlite
 printf '\xef\xbb\xbfoperation.wob,overcut_mm\n20 kN,1.1x\n' >c17.csv
-"$BIN" calibrate c17.ini --journal c17b.sqlite >o.out 2>o.err
-rc=$?
-[ $rc -eq 2 ] || why="exit $rc, want 2"
-grep -q 'c17.csv:2: overcut_mm:' o.err || why="$why; message: $(cat -v o.err)"
-! grep -q $'\xef\xbb\xbf' o.err || why="$why; the BOM is in the message"
-verdict "a UTF-8 BOM in a calibrate CSV is stripped (the header is read, line 2 is blamed)" "$why"
+expect2 "a UTF-8 BOM in a calibrate CSV is stripped (the header is read, line 2 is blamed)" \
+  '^sidetrack: c17.csv:2: overcut_mm:' calibrate c17.ini --journal c17b.sqlite
 why=""
 printf 'operation.wob,overcut_mm\n20 kN,1e308\n30 kN,1.2\n' >c17.csv
 "$BIN" calibrate c17.ini --journal c17c.sqlite >o.out 2>o.err

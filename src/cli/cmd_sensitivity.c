@@ -223,8 +223,9 @@ static int cmd_sensitivity(int argc, char **argv) {
   if ((code = study_prepare_outputs(problem, "sensitivity", journal, json, csv, plot, rank, jpath,
                                     sizeof jpath)) != 0)
     goto done;
-  if (sidetrack_sa_sample(&so, k, lo, hi, &n, &x, msg, sizeof msg) != SIDETRACK_OK) {
-    code = cli_fail(EXIT_USAGE, msg);
+  sidetrack_status sst = sidetrack_sa_sample(&so, k, lo, hi, &n, &x, msg, sizeof msg);
+  if (sst != SIDETRACK_OK) {
+    code = cli_fail(sst == SIDETRACK_EINTERRUPTED ? cli_interrupt_code() : EXIT_USAGE, msg);
     goto done;
   }
   int toobig = rank == 0 && study_check_memory(pb, n, k, &ro, json != NULL,
@@ -244,7 +245,9 @@ static int cmd_sensitivity(int argc, char **argv) {
     goto done;
   }
   /* the rows in SI: uncertain factors through their distributions */
-  for (size_t i = 0; i < n * k; i++) xs[i] = unc[i % k] ? sidetrack_uncertain_factor(unc[i % k], x[i]) : x[i];
+  /* (a Ctrl-C meanwhile: the rest is left, study_run then runs no row) */
+  for (size_t i = 0; i < n * k && ((i & 0xffff) != 0 || !cli_interrupted()); i++)
+    xs[i] = unc[i % k] ? sidetrack_uncertain_factor(unc[i % k], x[i]) : x[i];
   if (!quiet && rank == 0 && isatty(2))
     fprintf(stderr, "  %s: %zu evaluations of %zu factors, %d rank(s) ...\n",
             so.method == SIDETRACK_SOBOL ? "Sobol'" : "Morris", n, k, nranks);

@@ -272,7 +272,12 @@ static int cmd_sweep(int argc, char **argv) {
       goto done;
     }
     char why[1024];
-    if (sidetrack_sweep_grid(naxes, axes, &n, &x, why, sizeof why) != SIDETRACK_OK) {
+    sidetrack_status gst = sidetrack_sweep_grid(naxes, axes, &n, &x, why, sizeof why);
+    if (gst == SIDETRACK_EINTERRUPTED) {
+      code = cli_fail(cli_interrupt_code(), why);
+      goto done;
+    }
+    if (gst != SIDETRACK_OK) {
       /* name where the axes came from */
       snprintf(msg, sizeof msg, "%s: %s", ngrid ? "--grid" : problem, why);
       if (!ngrid) snprintf(msg, sizeof msg, "%s: [sweep]: %s", problem, why);

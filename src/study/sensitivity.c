@@ -226,6 +226,11 @@ static sidetrack_status sobol_sample(const sidetrack_sa_options *o, size_t k, do
   }
   gsl_qrng_get(g, q); /* point 0: all zeros */
   for (size_t j = 0; j < N; j++) {
+    if ((j & 0x3fff) == 0 && sidetrack_interrupted()) { /* Ctrl-C while 1e7 points are drawn */
+      free(x), gsl_qrng_free(g);
+      st_msg(msg, msglen, "interrupted while drawing %zu Sobol' points", n);
+      return SIDETRACK_EINTERRUPTED;
+    }
     gsl_qrng_get(g, q);
     double *a = x + j * k, *b = x + (N + j) * k;
     for (size_t i = 0; i < k; i++) a[i] = q[i], b[i] = q[k + i];
@@ -257,11 +262,17 @@ sidetrack_status sidetrack_sa_sample(const sidetrack_sa_options *o, size_t k, co
                                      : sobol_sample(o, k, &u, &nu, msg, msglen);
   if (st != SIDETRACK_OK) return st;
   /* u = 0 and u = 1 map to the bounds exactly */
-  for (size_t r = 0; r < nu; r++)
+  for (size_t r = 0; r < nu; r++) {
+    if ((r & 0xffff) == 0 && sidetrack_interrupted()) {
+      free(u);
+      st_msg(msg, msglen, "interrupted while scaling %zu points", nu);
+      return SIDETRACK_EINTERRUPTED;
+    }
     for (size_t i = 0; i < k; i++) {
       double v = u[r * k + i];
       u[r * k + i] = v <= 0 ? lower[i] : v >= 1 ? upper[i] : lower[i] + v * (upper[i] - lower[i]);
     }
+  }
   *n = nu, *x = u;
   return SIDETRACK_OK;
 }

@@ -172,6 +172,11 @@ sidetrack_status sidetrack_sweep_grid(size_t naxes, const sidetrack_sweep_axis *
     return SIDETRACK_ENOMEM;
   }
   for (size_t p = 0; p < n; p++) {
+    if ((p & 0xffff) == 0 && sidetrack_interrupted()) { /* Ctrl-C while a 1e7-point grid is laid out */
+      free(x);
+      st_msg(msg, msglen, "interrupted while laying out %zu grid points", n);
+      return SIDETRACK_EINTERRUPTED;
+    }
     size_t rest = p;
     for (size_t a = naxes; a-- > 0;) { /* the last axis varies fastest */
       size_t na = (size_t)axes[a].n;
