@@ -379,6 +379,21 @@ if [ $FS -eq 1 ]; then
     verdict "${c%% *} --plot on a full disk: no plot left, the run's other outputs keep their predecessors" "$why"
   done
 
+  # the space runs out in the SVG after the PNG fitted: no half SVG, exit 2
+  why=""
+  unfill
+  dd if=/dev/zero of=fullfs/fill bs=1k count=96 >/dev/null 2>&1
+  rm -rf fullfs/pl
+  "$BIN" sweep paper.ini --grid operation.wob=15kN:60kN:3 --grid operation.speed=1:5:3 --metrics overcut_mm \
+    --journal d17.sqlite --resume --plot fullfs/pl --quiet >o.out 2>o.err
+  rc=$?
+  [ $rc -eq 2 ] || why="exit $rc, want 2"
+  grep -q 'sweep_overcut_mm.svg: cannot write: No space left on device' o.err || why="$why; message: $(cat o.err)"
+  left=$(find fullfs/pl -type f 2>/dev/null | head -n 3)
+  [ -z "$left" ] || why="$why; files left: $left ($(du -b $left | tr '\n' ' '))"
+  verdict "the disk filling up inside the SVG: exit 2 'No space left on device', no half-written SVG" "$why"
+  fill
+
   why=""
   rm -f fullfs/j17.sqlite*
   "$BIN" sweep paper.ini "${G17[@]}" --journal fullfs/j17.sqlite >o.out 2>o.err
