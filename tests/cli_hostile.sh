@@ -385,7 +385,7 @@ if [ $FS -eq 1 ]; then
   dd if=/dev/zero of=fullfs/fill bs=1k count=96 >/dev/null 2>&1
   rm -rf fullfs/pl
   "$BIN" sweep paper.ini --grid operation.wob=15kN:60kN:3 --grid operation.speed=1:5:3 --metrics overcut_mm \
-    --journal d17.sqlite --resume --plot fullfs/pl --quiet >o.out 2>o.err
+    --journal svg17.sqlite --plot fullfs/pl --quiet >o.out 2>o.err
   rc=$?
   [ $rc -eq 2 ] || why="exit $rc, want 2"
   grep -q 'sweep_overcut_mm.svg: cannot write: No space left on device' o.err || why="$why; message: $(cat o.err)"

@@ -240,7 +240,11 @@ const cli_command cli_cmd_uq = {
     "included, after --set -- on the sample set of its [uncertain] section (plus\n"
     "the nominal model) and prints the statistics of every metric (mean, std, min,\n"
     "max, percentiles, a 95 % interval of the mean). The samples' simulations go to\n"
-    "the journal; under mpirun the samples are spread over the ranks.",
+    "the journal; under mpirun the samples are spread over the ranks.\n"
+    "A distribution is uniform(LOWER, UPPER), triangular(LOWER, MODE, UPPER),\n"
+    "normal(MEAN, SD [, LO, HI]) or lognormal(MEDIAN, LOG_SD [, LO, HI]); every\n"
+    "value it can give must be a valid model value, so a normal or lognormal of a\n"
+    "key with a bounded range needs its truncation to [LO, HI] (the key's unit).",
     options,
     "sidetrack uq problems/robust-min-overcut.ini --json uq.json --plot uq\n"
     "sidetrack uq problems/robust-min-overcut.ini --samples 64 --sampling lhs",
