@@ -313,9 +313,13 @@ const char *sidetrack_problem_sweep_metrics(const sidetrack_problem pb);
 /* [uncertain]: model keys whose values are not known exactly, each with a
  * distribution given in the key's unit syntax:
  *   KEY = uniform(LOWER, UPPER)         a = LOWER, b = UPPER
- *   KEY = normal(MEAN, SD)              a = MEAN, b = SD
- *   KEY = lognormal(MEDIAN, LOG_SD)     a = MEDIAN, b = LOG_SD (of ln KEY, bare number)
+ *   KEY = normal(MEAN, SD [, LO, HI])   a = MEAN, b = SD
+ *   KEY = lognormal(MEDIAN, LOG_SD [, LO, HI]) a = MEDIAN, b = LOG_SD (of ln KEY, bare number)
  *   KEY = triangular(LOWER, MODE, UPPER) a, b = MODE, c = UPPER
+ * LO, HI (the key's unit) truncate a normal or lognormal to [LO, HI]
+ * (truncated = 1). The support (the bounds of a uniform or triangular, of a
+ * truncation, else -inf or 0 and +inf) must hold valid model values only,
+ * so an untruncated normal of a key with a bounded range is refused.
  * and the options samples = N (32), sampling = sobol | lhs | random
  * (sobol), seed = S (1). Every design of a study is evaluated on the same
  * sample set (common random numbers). */
@@ -333,6 +337,8 @@ typedef struct {
   sidetrack_dist dist;
   double a, b, c; /* SI, see above */
   int line;       /* where it was given */
+  int truncated;  /* a normal or lognormal cut to [lo, hi] (SI) */
+  double lo, hi;
 } sidetrack_uncertain_var;
 
 typedef enum {
@@ -344,6 +350,11 @@ typedef enum {
  * EINVAL. */
 const char *sidetrack_sampling_name(sidetrack_sampling s);
 sidetrack_status sidetrack_sampling_parse(const char *name, sidetrack_sampling *out);
+
+/* Every seed (--seed, [optimiser] seed, [uncertain] seed) is a whole number
+ * in 1..SIDETRACK_SEED_MAX: the generators (GSL's and NLopt's MT19937) use
+ * 32 bits of it, and GSL replaces 0 by its default 4357. */
+#define SIDETRACK_SEED_MAX 4294967295UL
 
 typedef struct {
   long samples; /* 32 */
@@ -1052,7 +1063,8 @@ sidetrack_status sidetrack_sweep_axis_parse(const char *key, const char *text, c
 double sidetrack_sweep_axis_value(const sidetrack_sweep_axis *ax, int j);
 /* The full-factorial grid of naxes axes in row-major order (the last axis
  * varies fastest): *designs (malloc'ed, free()) gets npoints x naxes SI
- * values. EINVAL for a bad axis, a repeated key or more than 1e7 points. */
+ * values. EINVAL for a bad axis, a repeated key or more than 1e7 points;
+ * EINTERRUPTED after sidetrack_interrupt() (nothing allocated). */
 sidetrack_status sidetrack_sweep_grid(size_t naxes, const sidetrack_sweep_axis *axes, size_t *npoints,
                                       double **designs, char *msg, size_t msglen);
 
@@ -1271,6 +1283,32 @@ sidetrack_status sidetrack_output_check(const char *path, char *msg, size_t msgl
  * blocking on a FIFO, regular files only, and noted as an input of this
  * process (no output may then replace it). NULL with "PATH: reason" in msg. */
 FILE *sidetrack_input_open(const char *path, char *msg, size_t msglen);
+/* The one reader of the CSV inputs (calibrate data, sweep --designs):
+ * opened as sidetrack_input_open opens; a UTF-8 BOM is skipped; a NUL byte
+ * or a double quote (quoted cells are not supported) is refused with
+ * "PATH:LINE: reason"; blank and '#' lines are skipped; cells are split at
+ * commas and trimmed. sidetrack_csv_row: 1 a row (cells[0..min(n, max)) point
+ * into the reader's line, valid until the next call; *ncells is the true
+ * count), 0 at the end, -1 with the reason in msg. */
+typedef struct sidetrack_csv_s *sidetrack_csv;
+sidetrack_csv sidetrack_csv_open(const char *path, size_t max_line, char *msg, size_t msglen);
+int sidetrack_csv_row(sidetrack_csv c, char **cells, size_t max, size_t *ncells, char *msg, size_t msglen);
+int sidetrack_csv_line(const sidetrack_csv c);
+void sidetrack_csv_close(sidetrack_csv c);
+/* The outputs of one run as one transaction: after sidetrack_outputs_begin,
+ * every file output (not "-", not a device) is written completely to its
+ * temporary and kept there; sidetrack_outputs_commit renames all of them
+ * into place (the previous results stay until then), sidetrack_outputs_abort
+ * removes the temporaries and nothing else. A second output of the run at
+ * the same file is refused. */
+void sidetrack_outputs_begin(void);
+sidetrack_status sidetrack_outputs_commit(char *msg, size_t msglen);
+void sidetrack_outputs_abort(void);
+/* Name a file of this run before any work: an output (input NULL) or an
+ * input that may not exist yet (input = its kind, "journal"; a string that
+ * outlives the run). Two outputs at one file, or an output at an input, are
+ * refused (EINVAL, "PATH: cannot write: ..."). "-" is never a conflict. */
+sidetrack_status sidetrack_output_claim(const char *path, const char *input, char *msg, size_t msglen);
 
 /* The version of sidetrack and of the libraries it was built with. */
 typedef struct {

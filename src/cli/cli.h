@@ -31,6 +31,9 @@ int probe_dir(const char *dir, char *msg, size_t n);
  * --journal. */
 int probe_distinct(const char *out, const char *in, char *msg, size_t n);
 int probe_journal(const char *journal, char *msg, size_t n);
+/* The journal of the run (created if missing) as an input: no output may be
+ * it (before or after this call): 0, or -1 with the reason. */
+int probe_journal_path(const char *jpath, char *msg, size_t n);
 /* Signals: SIGINT, SIGTERM, SIGHUP: the first stops the running simulation
  * within one integrator step and the study after it (exit 128 + signal:
  * 130 for Ctrl-C); the second removes the temporaries and exits at once.
@@ -272,6 +275,13 @@ typedef struct {
   int rank, nranks; /* from cli_mpi_begin */
   int nominal;      /* 1: base metrics only, even when the problem names statistics */
 } study_run_options;
+/* Refuse (-1, msg naming option) a study of n points whose arrays (and the
+ * JSON tree when json) would not fit in the memory available (MemAvailable,
+ * ulimit -v/-d); 0 otherwise or when unknown. STUDY_JSON_BYTES: bytes of
+ * the JSON tree per number of a point (measured: 4.2 kB for 14 numbers). */
+#define STUDY_JSON_BYTES 300.0
+int study_check_memory(const sidetrack_problem pb, size_t n, size_t nkeys, const study_run_options *o,
+                       int json, const char *option, char *msg, size_t msglen);
 /* The values per row study_run gives: the study metrics of pb
  * (sidetrack_study_metric_count: statistics included), or the base metrics
  * with o->nominal. */

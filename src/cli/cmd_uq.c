@@ -99,7 +99,7 @@ static int cmd_uq(int argc, char **argv) {
   for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
     long v = 0;
     if (o == OPT_SAMPLES) {
-      if (cli_long_arg("--samples", arg, 1, 100000, &v))
+      if (cli_long_arg("--samples", arg, 2, 100000, &v)) /* the study's own range (a spread needs 2) */
         cp.stop = EXIT_USAGE;
       else
         samples = (unsigned long long)v;
@@ -147,7 +147,8 @@ static int cmd_uq(int argc, char **argv) {
     snprintf(jpath, sizeof jpath, "%s", journal);
   else
     default_journal(problem, json, jpath, sizeof jpath);
-  if ((json && probe_file(json, msg, sizeof msg) != 0) || (plot && probe_dir(plot, msg, sizeof msg) != 0)) {
+  if (probe_journal(journal, msg, sizeof msg) != 0 || probe_journal_path(jpath, msg, sizeof msg) != 0 ||
+      (json && probe_file(json, msg, sizeof msg) != 0) || (plot && probe_dir(plot, msg, sizeof msg) != 0)) {
     code = cli_fail(EXIT_USAGE, msg);
     goto done;
   }
@@ -225,7 +226,11 @@ const cli_command cli_cmd_uq = {
     "included, after --set -- on the sample set of its [uncertain] section (plus\n"
     "the nominal model) and prints the statistics of every metric (mean, std, min,\n"
     "max, percentiles, a 95 % interval of the mean). The samples' simulations go to\n"
-    "the journal; under mpirun the samples are spread over the ranks.",
+    "the journal; under mpirun the samples are spread over the ranks.\n"
+    "A distribution is uniform(LOWER, UPPER), triangular(LOWER, MODE, UPPER),\n"
+    "normal(MEAN, SD [, LO, HI]) or lognormal(MEDIAN, LOG_SD [, LO, HI]); every\n"
+    "value it can give must be a valid model value, so a normal or lognormal of a\n"
+    "key with a bounded range needs its truncation to [LO, HI] (the key's unit).",
     options,
     "sidetrack uq problems/robust-min-overcut.ini --json uq.json --plot uq\n"
     "sidetrack uq problems/robust-min-overcut.ini --samples 64 --sampling lhs",

@@ -171,8 +171,9 @@ sidetrack_status st_uq_set_option(sidetrack_uq_options *o, const char *name, con
       return SIDETRACK_EINVAL;
     }
   } else if (strcmp(name, "seed") == 0) {
-    if (sidetrack_parse_integer(v, 0, NULL, &n) != SIDETRACK_OK || n > 0xffffffffUL) {
-      st_msg(why, whylen, "'%s' is not a whole number in 0..4294967295", v);
+    if (sidetrack_parse_integer(v, 0, NULL, &n) != SIDETRACK_OK || n < 1 || n > SIDETRACK_SEED_MAX) {
+      st_msg(why, whylen, "'%s' is not a whole number in 1..%lu (the generator, MT19937, uses 32 bits)", v,
+             SIDETRACK_SEED_MAX);
       return SIDETRACK_EINVAL;
     }
     o->seed = (unsigned long)n;

@@ -21,6 +21,11 @@ void st_problem_source(const sidetrack_problem pb, char *buf, size_t n);
 /* One [uncertain] line: KEY = DIST(ARGS) in the key's unit syntax. */
 sidetrack_status st_parse_uncertain(const char *key, const char *value, sidetrack_uncertain_var *u, char *why,
                                     size_t whylen);
+/* The CDF of a normal or lognormal [uncertain] variable, untruncated. */
+double st_uncertain_cdf(const sidetrack_uncertain_var *u, double x);
+/* The support of an [uncertain] variable: every sample is in [lo, hi]
+ * (infinite for an untruncated normal, lo = 0 for a lognormal). */
+void st_uncertain_support(const sidetrack_uncertain_var *u, double *lo, double *hi);
 /* One [uncertain] option (samples, sampling, seed). */
 sidetrack_status st_uq_set_option(sidetrack_uq_options *o, const char *name, const char *value, char *why,
                                   size_t whylen);
