@@ -416,12 +416,12 @@ def extremum(stage, sol, name, tg, Sg, kind, ncand=8):
     return kind * best, best_t
 
 
-def run_stage(model, k, T, ts, rtol, atol, method, grid, log):
+def run_stage(model, k, T, ts, rtol, atol, method, grid, log, max_step=1e-4):
     st = Stage(model, k)
     t0 = time.time()
     sol = solve_ivp(st.rhs, (0.0, T), st.y_init(), method=method, rtol=rtol,
                     atol=st.atol_vector(rtol) if atol is None else atol,
-                    dense_output=True)
+                    dense_output=True, max_step=max_step if max_step > 0 else np.inf)
     if not sol.success:
         raise SystemExit("stage %d: solver failed: %s" % (k, sol.message))
     tint = time.time() - t0
@@ -455,7 +455,8 @@ def run_stage(model, k, T, ts, rtol, atol, method, grid, log):
         tip["mean_x_mm"] = (qT[-2] - qs[-2]) / (T - ts) * 1e3
         tip["min_x_mm"], tip["max_x_mm"] = xmin * 1e3, xmax * 1e3
     res["tip"] = tip
-    res["solver"] = {"method": method, "rtol": rtol, "atol": atol, "steps": int(sol.t.size - 1),
+    res["solver"] = {"method": method, "rtol": rtol, "atol": atol, "max_step": max_step,
+                     "steps": int(sol.t.size - 1),
                      "rhs_evals": int(sol.nfev), "jac_evals": int(sol.njev),
                      "wall_s": time.time() - t0, "integrate_s": tint}
     res["stick_slip"] = (wmax - wmin) / (2 * model.theta)
@@ -466,8 +467,28 @@ def run_stage(model, k, T, ts, rtol, atol, method, grid, log):
 
 
 # ---------------------------------------------------------------- MODEL 6
-def beam_column(EI, L, P, T, F, z):
-    """w = x + i y at z of EI w'' - i T w' + P w = P w(L) + i F (L - z), w(0) = w'(0) = 0."""
+def beam_column(EI, L, P, T, F, z, digits=40):
+    """w = x + i y at z of EI w'' - i T w' + P w = P w(L) + i F (L - z), w(0) = w'(0) = 0
+    (MODEL 6), closed form for P > 0.  x is ~1e-5 of y and of the terms that cancel
+    (F L / P is about 1 m), so the closed form runs in mpmath at `digits` digits when
+    python3-mpmath is installed (numpy complex128 otherwise: x to about 1e-6 relative)."""
+    try:
+        import mpmath as mp
+    except ImportError:
+        mp = None
+    if P > 0 and mp is not None:
+        with mp.workdps(digits):
+            EI_, L_, P_, T_, F_, z_ = (mp.mpf(v) for v in (EI, L, P, T, F, z))
+            I = mp.mpc(0, 1)
+            disc = mp.sqrt(T_ * T_ + 4 * EI_ * P_)
+            k1, k2 = (T_ + disc) / (2 * EI_), (T_ - disc) / (2 * EI_)
+            b = -I * F_ / P_
+            c = I * F_ * L_ / P_ + T_ * F_ / P_ ** 2
+            A = mp.matrix([[1, 1, 1], [I * k1, I * k2, 0],
+                           [mp.exp(I * k1 * L_), mp.exp(I * k2 * L_), 0]])
+            C1, C2, wL = mp.lu_solve(A, mp.matrix([-c, -b, -c - b * L_]))
+            w = C1 * mp.exp(I * k1 * z_) + C2 * mp.exp(I * k2 * z_) + wL + c + b * z_
+            return complex(w)
     if P > 0:
         disc = np.sqrt(complex(T * T + 4 * EI * P))
         k1, k2 = (T + disc) / (2 * EI), (T - disc) / (2 * EI)
@@ -482,16 +503,27 @@ def beam_column(EI, L, P, T, F, z):
         C1, C2, wL = np.linalg.solve(A, rhs)
         a = wL + c
         return C1 * np.exp(1j * k1 * z) + C2 * np.exp(1j * k2 * z) + a + b * z
-    # P = 0: EI w'' = i T w' + i F (L - z): solve the linear ODE numerically
-    from scipy.integrate import solve_ivp as _s
-    f = lambda zz, Y: [Y[1], (1j * T * Y[1] + 1j * F * (L - zz)) / EI]
-    s = _s(f, (0, z), np.array([0j, 0j]), rtol=1e-12, atol=1e-20, method="DOP853")
-    return s.y[0, -1]
+    return beam_column_ode(EI, L, P, T, F, z)
+
+
+def beam_column_ode(EI, L, P, T, F, z):
+    """The same boundary-value problem by shooting (linear in the unknown w(L)):
+    w(L) = w0(L) + wL w1(L) with w0 the solution for the load with w(L) = 0 and w1 the
+    response to P wL; valid for every P >= 0 (the P = 0 limit of MODEL 6)."""
+    def solve(wL, load):
+        f = lambda zz, Y: [Y[1], (1j * T * Y[1] - P * Y[0] + P * wL + load * 1j * F * (L - zz)) / EI]
+        s = solve_ivp(f, (0, L), np.array([0j, 0j]), rtol=1e-13, atol=1e-22, method="DOP853",
+                      dense_output=True)
+        return s.sol
+    s0, s1 = solve(0.0, 1.0), solve(1.0, 0.0)
+    # w(L) = s0(L) + wL s1(L) = wL  ->  wL = s0(L) / (1 - s1(L))
+    wL = s0(L)[0] / (1 - s1(L)[0]) if P > 0 else 0.0
+    return s0(z)[0] + wL * s1(z)[0]
 
 
 # ---------------------------------------------------------------- driver
 def simulate(over, duration=None, settle=None, rtol=1e-9, atol=None, method="Radau",
-             grid=2e-5, stages=(1, 2, 3), log=True):
+             grid=2e-5, stages=(1, 2, 3), log=True, max_step=1e-4):
     p = make_params(over)
     if duration is not None:
         p["simulation.duration"] = duration
@@ -502,7 +534,7 @@ def simulate(over, duration=None, settle=None, rtol=1e-9, atol=None, method="Rad
     model = Model(p)
     out_st = []
     for k in stages:
-        res, st, sol = run_stage(model, k, T, ts, rtol, atol, method, grid, log)
+        res, st, sol = run_stage(model, k, T, ts, rtol, atol, method, grid, log, max_step)
         out_st.append(res)
     ideal, wl, mt = model.window()
     by = {s["stage"]: s for s in out_st}
@@ -552,6 +584,9 @@ def main(argv=None):
     ap.add_argument("--method", default="Radau")
     ap.add_argument("--grid", type=float, default=2e-5, help="extremum search grid, s")
     ap.add_argument("--stages", default="1,2,3")
+    ap.add_argument("--max-step", type=float, default=1e-4,
+                    help="largest step, s (0: none); see the module doc: keeps Radau from "
+                         "damping the tool's 600 Hz torsional mode numerically")
     ap.add_argument("--json")
     a = ap.parse_args(argv)
     over = {}
@@ -564,7 +599,7 @@ def main(argv=None):
         a.duration = float(over.pop("simulation.duration"))
     t0 = time.time()
     doc = simulate(over, a.duration, a.settle, a.rtol, a.atol, a.method, a.grid,
-                   tuple(int(s) for s in a.stages.split(",")))
+                   tuple(int(s) for s in a.stages.split(",")), max_step=a.max_step)
     doc["wall_s"] = time.time() - t0
     txt = json.dumps(doc, indent=2)
     if a.json and a.json != "-":

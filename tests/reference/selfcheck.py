@@ -1,0 +1,133 @@
+#!/usr/bin/python3
+"""selfcheck.py -- checks of milling_ref.py that need no C code (MODEL.md sections 6, 9).
+
+  /usr/bin/python3 selfcheck.py [--quick]
+
+1. The steady start of MODEL 9.4 is an exact equilibrium with bit.surface_amplitude = 0,
+   tool.eccentricity = 0: the right-hand side at t = 0 vanishes to rounding in every stage,
+   and a run stays put where the steady rotation is stable (30 kN, 3.14 rad/s) and departs
+   from it where the bit's weakening outweighs the damping (15 kN, 1.5 rad/s).
+2. MODEL 6's closed forms (T = P = 0; T = 0, P > 0; x = 0 when T = 0) and the closed form
+   against the shooting solution of the same boundary-value problem.
+3. Numbers that MODEL 9 states: the tip stiffness (3e7 N/m), 2 sqrt(k_t J_C) (about 7200),
+   f of Eq. 58 with eps = 20 (peak near 0.26 at 0.3 rad/s, 0.16 at 3.14), the static offset
+   (mean x about -0.6 mm) and clearance (10.24 mm).
+4. (without --quick) MODEL 9.6's stage-1 table and 9.7's stage-3 stick_slip 1.70123408
+   (20 s runs; a few minutes).
+Prints "ok"/"not ok" lines; exit 1 on a failure.
+"""
+import math
+import sys
+import time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+sys.path.insert(0, __file__.rsplit("/", 1)[0] if "/" in __file__ else ".")
+import milling_ref as M  # noqa: E402
+
+fails = 0
+
+
+def check(cond, msg):
+    global fails
+    print(("ok - " if cond else "not ok - ") + msg)
+    fails += not cond
+
+
+def main():
+    quick = "--quick" in sys.argv
+    # 1. equilibrium
+    for op, stable in (({"operation.wob": "30000", "operation.speed": "3.14"}, True),
+                       ({"operation.wob": "15000", "operation.speed": "1.5"}, False)):
+        over = dict(op, **{"bit.surface_amplitude": "0", "tool.eccentricity": "0"})
+        m = M.Model(M.make_params(over))
+        for k in (1, 2, 3):
+            st = M.Stage(m, k)
+            y0 = st.y_init()
+            d = st.rhs(0.0, y0)
+            acc = np.abs(d[st.npos:2 * st.npos]).max()
+            if stable:
+                check(acc < 1e-8, "stage %d steady start is an equilibrium: max |acceleration| %.2e "
+                      "(m/s^2, rad/s^2; rounding of forces ~1e5 N over masses ~40 kg)" % (k, acc))
+            T = 2.0
+            s = solve_ivp(st.rhs, (0, T), y0, method="Radau", rtol=1e-9,
+                          atol=st.atol_vector(1e-9), dense_output=True)
+            tg = np.linspace(0, T, 20001)
+            S = s.sol(tg)
+            dev = np.abs(S[:2 * st.npos] - y0[:2 * st.npos, None]).max(axis=1)
+            w = st.sig("w_tip", tg, S)
+            msg = ("stage %d, %s kN %s rad/s, 2 s: max |phi_tip' - theta| %.2e rad/s, max |x-x0|,|y-y0| "
+                   "%.2e m, max |u| %.2e m" % (k, float(op["operation.wob"]) / 1e3, op["operation.speed"],
+                                               np.abs(w - m.theta).max(),
+                                               dev[:2 * st.nl].max() if st.nl else 0.0,
+                                               dev[st.iu:st.iu + st.n].max()))
+            if stable:
+                check(np.abs(w - m.theta).max() < 1e-6 and (dev[:2 * st.nl].max() if st.nl else 0) < 1e-10,
+                      msg + ": stays put")
+            else:
+                print("# (unstable point, departs as MODEL 9.4 says) " + msg)
+    # 2. MODEL 6
+    m = M.Model(M.make_params({}))
+    EI, L, L1, F = m.EI, m.L, m.L1, 23.3e3
+    for z in (L1, L):
+        w = M.beam_column_ode(EI, L, 0.0, 0.0, F, z)
+        ex = F * z * z * (3 * L - z) / (6 * EI)
+        check(abs(w.imag - ex) < 1e-12 * ex and abs(w.real) < 1e-20,
+              "MODEL 6 T = P = 0 at z = %.2f: y %.12e vs F z^2 (3L - z)/(6EI) %.12e, x %.1e" % (z, w.imag, ex, w.real))
+    P = 30e3
+    k = math.sqrt(P / EI)
+    w = M.beam_column(EI, L, P, 0.0, F, L)
+    ex = F * (math.tan(k * L) - k * L) / (P * k)
+    check(abs(w.imag - ex) < 1e-12 * ex and w.real == 0.0,
+          "MODEL 6 T = 0, P = 30 kN: tip y %.12e vs F (tan kL - kL)/(P k) %.12e, x %.1e" % (w.imag, ex, w.real))
+    for (P, T) in ((30e3, 716.7), (5 * 9.80665e3, 130e3), (30e3, 5e3)):
+        a = M.beam_column(EI, L, P, T, F, L1)
+        b = M.beam_column_ode(EI, L, P, T, F, L1)
+        check(abs(a.real - b.real) < 1e-7 * abs(a.real) and abs(a.imag - b.imag) < 1e-10 * abs(a.imag),
+              "MODEL 6 closed form vs shooting, P %.0f N, T %.0f N m: x(A) %.10e / %.10e m" % (P, T, a.real, b.real))
+    # 3. numbers MODEL 9 states
+    st = M.Stage(m, 1)
+    ktip = 1.0 / np.linalg.inv(st.Klat)[-1, -1]
+    check(2.9e7 < ktip < 3.2e7, "MODEL 9.6 tip stiffness 3e7 N/m: %.4g N/m (= 3 EI / L^3 %.4g)" % (ktip, 3 * EI / L ** 3))
+    crit = 2 * math.sqrt(st.kt[-1] * m.JC)
+    check(7000 < crit < 7400, "MODEL 9.1 2 sqrt(k_t J) for the tip against L3: %.0f N m s/rad (about 7200)" % crit)
+    ws = np.linspace(0.01, 4, 40000)
+    fs = m.f_vec(ws)
+    i = int(np.argmax(fs))
+    check(abs(fs[i] - 0.26) < 0.01 and abs(ws[i] - 0.3) < 0.05 and abs(m.f(3.14) - 0.16) < 0.005,
+          "MODEL 9.1 Eq. 58 with eps 20: peak %.4f at %.3f rad/s, f(3.14) %.4f" % (fs[i], ws[i], m.f(3.14)))
+    check(abs(st.x0[-1] * 1e3 + 0.6) < 0.05,
+          "MODEL 9.6 static tip offset x_tip(0) %.4f mm (about -0.6)" % (st.x0[-1] * 1e3))
+    rho = max(math.hypot(st.x0[i], st.y0[i]) for i in range(2))
+    check(abs((m.beta - rho) * 1e3 - 10.24) < 0.02,
+          "MODEL 9.6 static clearance %.4f mm (10.24 with the dynamics)" % ((m.beta - rho) * 1e3))
+    if quick:
+        return
+    # 4. MODEL 9.6 / 9.7
+    table = {(15e3, 1.5): (0.127, 1.65), (15e3, 3.14): (0.073, 0.12), (30e3, 1.5): (0.152, 1.75),
+             (30e3, 3.14): (0.093, 0.16), (30e3, 8.0): (0.076, 0.014), (60e3, 1.5): (0.210, 1.90),
+             (60e3, 3.14): (0.121, 0.73), (60e3, 6.0): (0.082, 0.034)}
+    print("# MODEL 9.6, stage 1 over [10 s, 20 s], rtol 1e-9 (Radau): w1 mm, stick_slip (MODEL's value)")
+    for (W, th), (w1, ss) in table.items():
+        t0 = time.time()
+        d = M.simulate({"operation.wob": W, "operation.speed": th}, rtol=1e-9, stages=(1,), log=False)
+        s = d["stages"][0]
+        got_w, got_s = s["tip"]["x_range_mm"], s["stick_slip"]
+        dec = 3 if w1 >= 0.1 else 3
+        okw = round(got_w, dec) == round(w1, dec)
+        oks = abs(got_s - ss) <= 0.5 * 10 ** -(2 if ss >= 0.1 else 3) + 1e-12
+        check(okw and oks, "%4.0f kN %4.2f rad/s: w1 %.5f (%.3f), stick_slip %.5f (%s), %.0f s"
+              % (W / 1e3, th, got_w, w1, got_s, ss, time.time() - t0))
+    for rt in (1e-9, 1e-10):
+        d = M.simulate({"operation.wob": 15e3, "operation.speed": 1.5}, rtol=rt, stages=(3,), log=False)
+        ss = d["stages"][0]["stick_slip"]
+        check(abs(ss - 1.70123408) < 1e-6 * 1.7,
+              "MODEL 9.7 stage-3 stick_slip at 15 kN, 1.5 rad/s, rtol %g: %.9f (1.70123408), rel %.1e"
+              % (rt, ss, abs(ss - 1.70123408) / 1.70123408))
+
+
+if __name__ == "__main__":
+    main()
+    print("%s" % ("all checks passed" if not fails else "%d check(s) failed" % fails))
+    sys.exit(1 if fails else 0)
