@@ -8,8 +8,9 @@
 # 1e-4, env TOL). Prints a table per case and "P passed, F failed"; exit 1 on a failure.
 #
 # Solver tolerances: sidetrack with simulation.method = ${C_METHOD:-dirk}, simulation.rtol =
-# ${C_RTOL:-1e-8} (atol its default 1e-12); the reference with Radau, rtol ${REF_RTOL:-1e-9}
-# and its scaled atol vector (milling_ref.py --help). Cases (all SI):
+# ${C_RTOL:-1e-8} (atol its default 1e-12); the reference with Radau, rtol ${REF_RTOL:-1e-9},
+# its scaled atol vector and max step ${REF_MAX_STEP:-2e-4} s (milling_ref.py --help).
+# Cases (all SI):
 #   short-default   milling defaults (30 kN, 3.14 rad/s), 3 s, settle 1 s
 #   short-stick     15 kN, 1.5 rad/s, 4 s, settle 1 s (onset of stick-slip)
 #   short-fast      60 kN, 6 rad/s, 2 s, settle 1 s
@@ -24,7 +25,7 @@
 # With no CASE, all of them run.
 set -u
 if [ $# -lt 1 ]; then
-  sed -n '2,24p' "$0" >&2
+  sed -n '2,26p' "$0" >&2
   exit 2
 fi
 BIN=$1; shift
@@ -35,6 +36,7 @@ TOL=${TOL:-1e-4}
 C_METHOD=${C_METHOD:-dirk}
 C_RTOL=${C_RTOL:-1e-8}
 REF_RTOL=${REF_RTOL:-1e-9}
+REF_MAX_STEP=${REF_MAX_STEP:-2e-4}
 mkdir -p "$OUT" || exit 2
 
 declare -A CASE
@@ -58,7 +60,7 @@ for name in $ORDER; do
   dur=${timing% *}; settle=${timing#* }
   cargs=(--set simulation.duration=$dur --set simulation.settle_time=$settle
          --set simulation.method=$C_METHOD --set simulation.rtol=$C_RTOL)
-  rargs=(--set simulation.duration=$dur --set simulation.settle_time=$settle --rtol $REF_RTOL)
+  rargs=(--set simulation.duration=$dur --set simulation.settle_time=$settle --rtol $REF_RTOL --max-step $REF_MAX_STEP)
   for kv in $sets; do cargs+=(--set "$kv"); rargs+=(--set "$kv"); done
   t0=$(date +%s.%N)
   if ! nice "$BIN" simulate "$HERE/milling-defaults.ini" "${cargs[@]}" --json "$OUT/$name.c.json" \

@@ -14,7 +14,15 @@ Values of --set are SI numbers (m, rad, N, Pa, s, kg), or "auto" for
 simulation.settle_time / stage3.wob / stage3.torque.
 
 Method: each stage is integrated with scipy.integrate.solve_ivp (Radau IIA order 5 by
-default, finite-difference Jacobian, dense_output=True).  The state is written as
+default, finite-difference Jacobian, dense_output=True, rtol 1e-9 by default with the scaled
+atol vector of Stage.atol_vector, max_step 2e-4 s).  The max step matters: Radau is
+L-stable and, with steps of 1e-2 s that its error control allows, damps numerically any
+oscillation of the tool's torsional modes, also one that the model makes unstable.  The
+tool's first torsional mode (the tool against segment 1, 3750 rad/s = 600 Hz, damped only by
+c_seg on segment 1) is unstable while the bit's weakening -W_b (2/3) r f'(w) exceeds about
+c_seg: at 60 kN and 1.5 rad/s, during the slip phase (W_b 75-85 kN, w 0.4-1.2 rad/s), growth
+rate up to 72 /s (selfcheck.py).  With h <= 2e-4 s (h w = 0.75) Radau damps that mode by
+0.35 /s only, so it grows as the model says.  The state is written as
 deviations from the steady motion of MODEL 9.4 (z_i = z_s,i + v0 t + u_i,
 phi_i = phi_i(0) + theta t + psi_i; lateral x, y absolute), which is an exact change of
 variables and keeps every component O(its oscillation).  Two quadrature states carry
@@ -370,6 +378,111 @@ class Stage:
         out[-1] = Wb
         return out
 
+    def prepare_fast(self):
+        """Constants of rhs_fast, the same right-hand side as rhs in scalar Python (about
+        3x faster for these small vectors; selfcheck.py checks the two agree)."""
+        p, m = self.p, self.m
+        self._c = dict(
+            n=self.n, nl=self.nl, npos=self.npos, ix=self.ix, iy=self.iy, iu=self.iu, ip=self.ip,
+            th=m.theta, v0=m.v0, r=m.r, g=p["simulation.gravity"], ca=p["damping.axial"],
+            mass=[float(v) for v in self.mass], J=[p["drive.string_inertia"]] + [float(v) for v in self.J],
+            zs=[float(v) for v in self.zs], ka=[float(v) for v in self.ka], kt=[float(v) for v in self.kt],
+            Tsp=[float(v) for v in self.Tspring], phi0=[float(v) for v in self.phi0], zr0=self.zr0,
+            kds=p["drive.string_stiffness"], cds=p["drive.string_damping"],
+            cseg=p["damping.torsional_segment"], ct=p["damping.torsional"],
+            s0=p["bit.surface_amplitude"], nb=p["bit.lobes"], kc=p["bit.stiffness"],
+            Fobs=p["whipstock.support_force"] * math.sin(p["whipstock.angle"]),
+            cb=p["damping.lateral"], e=p["tool.eccentricity"],
+            K=[[float(v) for v in row] for row in self.Klat], latmass=[float(v) for v in self.latmass],
+            free=list(self.free), yf=self.yf, kw=p["whipstock.face_stiffness"],
+            cw=p["whipstock.face_damping"], muw=p["whipstock.face_friction"],
+            vw=p["whipstock.slip_velocity"], chi=p["bit.side_share"], kap=p["bit.radial_ratio"],
+            vs=p["contact.axial_slip_velocity"], mur=p["contact.friction"],
+            eps=p["bit.steepness"], tau=p["bit.decay"], mue=p["bit.static_friction"],
+            mud=p["bit.dynamic_friction"], cut=m.cut)
+
+    def rhs_fast(self, t, s):
+        c = self._c
+        n, nl, np_ = c["n"], c["nl"], c["npos"]
+        th, r = c["th"], c["r"]
+        sl = s.tolist()
+        iu, ip = c["iu"], c["ip"]
+        u = sl[iu:iu + n]
+        ud = sl[np_ + iu:np_ + iu + n]
+        psi = sl[ip:ip + n + 1]
+        psid = sl[np_ + ip:np_ + ip + n + 1]
+        phi = [c["phi0"][j] + th * t + psi[j] for j in range(n + 1)]
+        phid = [th + v for v in psid]
+        zd = [c["v0"] + v for v in ud]
+        mass, zs, ka = c["mass"], c["zs"], c["ka"]
+        Fz = [mass[j] * c["g"] - c["ca"] * zd[j] for j in range(n)]
+        prev_z = 0.0
+        for j in range(n):
+            zj = zs[j] + u[j]
+            f = ka[j] * (zj - prev_z)
+            Fz[j] -= f
+            if j:
+                Fz[j - 1] += f
+            prev_z = zj
+        kt, Tsp, cseg, ct = c["kt"], c["Tsp"], c["cseg"], c["ct"]
+        Tq = [0.0] * (n + 1)
+        Tq[0] = (Tsp[0] - c["kds"] * psi[0]) + c["cds"] * (th - phid[0])
+        for j in range(n):
+            tw = Tsp[j] + kt[j] * (psi[j] - psi[j + 1]) + cseg * (psid[j] - psid[j + 1])
+            Tq[j] -= tw
+            Tq[j + 1] += tw - ct * phid[j + 1]
+        pen = (zs[-1] + u[-1]) - c["zr0"] - c["s0"] * math.sin(c["nb"] * phi[-1])
+        Wb = c["kc"] * pen if pen > 0 else 0.0
+        w = phid[-1]
+        fw = (2 / math.pi) * math.atan(c["eps"] * w) * ((c["mue"] - c["mud"]) / (1 + c["tau"] * abs(w)) + c["mud"])
+        Tb = Wb * ((2.0 / 3.0) * r * fw + c["cut"])
+        Fz[-1] -= Wb + c["Fobs"]
+        Tq[-1] -= Tb
+        out = np.empty(self.nq)
+        out[:np_] = s[np_:2 * np_]
+        if nl:
+            ix, iy = c["ix"], c["iy"]
+            x = sl[ix:ix + nl]
+            y = sl[iy:iy + nl]
+            xd = sl[np_ + ix:np_ + ix + nl]
+            yd = sl[np_ + iy:np_ + iy + nl]
+            K, cb, e, lm = c["K"], c["cb"], c["e"], c["latmass"]
+            Fx = [-cb * xd[i] - sum(K[i][j] * x[j] for j in range(nl)) for i in range(nl)]
+            Fy = [-cb * yd[i] - sum(K[i][j] * y[j] for j in range(nl)) for i in range(nl)]
+            for li, ci in enumerate(c["free"]):
+                cx, cy, Fn, Tc = self.contact(x[li], y[li], xd[li], yd[li], phid[ci + 1])
+                if Fn > 0:
+                    Fx[li] += cx
+                    Fy[li] += cy
+                    Fz[ci] -= math.tanh(zd[ci] / c["vs"]) * c["mur"] * Fn
+                    Tq[ci + 1] -= Tc
+                fu = lm[li] * e * phid[ci + 1] ** 2
+                Fx[li] += fu * math.cos(phi[ci + 1])
+                Fy[li] += fu * math.sin(phi[ci + 1])
+            pw = c["yf"] - y[-1]
+            N = 0.0
+            if pw > 0:
+                N = max(0.0, c["kw"] * pw - c["cw"] * yd[-1])
+            vf = xd[-1] + r * w
+            Ff = -c["muw"] * N * math.tanh(vf / c["vw"])
+            fu = lm[-1] * e * w * w
+            Fx[-1] += Ff + c["chi"] * Tb / r + fu * math.cos(phi[-1])
+            Fy[-1] += N - c["kap"] * c["chi"] * abs(Tb) / r + fu * math.sin(phi[-1])
+            Tq[-1] += r * Ff
+            for i in range(nl):
+                out[np_ + ix + i] = Fx[i] / lm[i]
+                out[np_ + iy + i] = Fy[i] / lm[i]
+            out[-2] = x[-1]
+        else:
+            out[-2] = 0.0
+        for j in range(n):
+            out[np_ + iu + j] = Fz[j] / mass[j]
+        J = c["J"]
+        for j in range(n + 1):
+            out[np_ + ip + j] = Tq[j] / J[j]
+        out[-1] = Wb
+        return out
+
     # ---- derived signals on arrays of dense-output states (columns = times)
     def sig(self, name, t, S):
         m, p = self.m, self.p
@@ -416,10 +529,11 @@ def extremum(stage, sol, name, tg, Sg, kind, ncand=8):
     return kind * best, best_t
 
 
-def run_stage(model, k, T, ts, rtol, atol, method, grid, log, max_step=1e-4):
+def run_stage(model, k, T, ts, rtol, atol, method, grid, log, max_step=2e-4):
     st = Stage(model, k)
     t0 = time.time()
-    sol = solve_ivp(st.rhs, (0.0, T), st.y_init(), method=method, rtol=rtol,
+    st.prepare_fast()
+    sol = solve_ivp(st.rhs_fast, (0.0, T), st.y_init(), method=method, rtol=rtol,
                     atol=st.atol_vector(rtol) if atol is None else atol,
                     dense_output=True, max_step=max_step if max_step > 0 else np.inf)
     if not sol.success:
@@ -523,7 +637,7 @@ def beam_column_ode(EI, L, P, T, F, z):
 
 # ---------------------------------------------------------------- driver
 def simulate(over, duration=None, settle=None, rtol=1e-9, atol=None, method="Radau",
-             grid=2e-5, stages=(1, 2, 3), log=True, max_step=1e-4):
+             grid=2e-5, stages=(1, 2, 3), log=True, max_step=2e-4):
     p = make_params(over)
     if duration is not None:
         p["simulation.duration"] = duration
@@ -584,7 +698,7 @@ def main(argv=None):
     ap.add_argument("--method", default="Radau")
     ap.add_argument("--grid", type=float, default=2e-5, help="extremum search grid, s")
     ap.add_argument("--stages", default="1,2,3")
-    ap.add_argument("--max-step", type=float, default=1e-4,
+    ap.add_argument("--max-step", type=float, default=2e-4,
                     help="largest step, s (0: none); see the module doc: keeps Radau from "
                          "damping the tool's 600 Hz torsional mode numerically")
     ap.add_argument("--json")

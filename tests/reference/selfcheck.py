@@ -12,7 +12,8 @@
 3. Numbers that MODEL 9 states: the tip stiffness (3e7 N/m), 2 sqrt(k_t J_C) (about 7200),
    f of Eq. 58 with eps = 20 (peak near 0.26 at 0.3 rad/s, 0.16 at 3.14), the static offset
    (mean x about -0.6 mm) and clearance (10.24 mm).
-4. (without --quick) MODEL 9.6's stage-1 table and 9.7's stage-3 stick_slip 1.70123408
+4. (without --quick) the 600 Hz torsional mode along the 60 kN, 1.5 rad/s cycle (growth
+   rate from the Jacobian's eigenvalues), MODEL 9.6's stage-1 table and 9.7's stage-3 stick_slip 1.70123408
    (20 s runs; a few minutes).
 Prints "ok"/"not ok" lines; exit 1 on a failure.
 """
@@ -35,6 +36,20 @@ def check(cond, msg):
     fails += not cond
 
 
+def eigs(st, t, y0):
+    """eigenvalues of the finite-difference Jacobian (quadratures dropped), largest real first"""
+    n = y0.size
+    J = np.zeros((n, n))
+    f0 = st.rhs(t, y0)
+    for i in range(n):
+        h = 1e-8 * max(1e-3, abs(y0[i]))
+        y = y0.copy()
+        y[i] += h
+        J[:, i] = (st.rhs(t, y) - f0) / h
+    ev = np.linalg.eigvals(J[:-2, :-2])
+    return ev[np.argsort(-ev.real)]
+
+
 def main():
     quick = "--quick" in sys.argv
     # 1. equilibrium
@@ -52,7 +67,7 @@ def main():
                       "(m/s^2, rad/s^2; rounding of forces ~1e5 N over masses ~40 kg)" % (k, acc))
             T = 2.0
             s = solve_ivp(st.rhs, (0, T), y0, method="Radau", rtol=1e-9,
-                          atol=st.atol_vector(1e-9), dense_output=True)
+                          atol=st.atol_vector(1e-9), dense_output=True, max_step=2e-4)
             tg = np.linspace(0, T, 20001)
             S = s.sol(tg)
             dev = np.abs(S[:2 * st.npos] - y0[:2 * st.npos, None]).max(axis=1)
@@ -66,7 +81,34 @@ def main():
                 check(np.abs(w - m.theta).max() < 1e-6 and (dev[:2 * st.nl].max() if st.nl else 0) < 1e-10,
                       msg + ": stays put")
             else:
-                print("# (unstable point, departs as MODEL 9.4 says) " + msg)
+                print("# (linearly unstable point, see below; the departure from a rounding seed "
+                      "takes longer than 2 s) " + msg)
+    # linear stability of the steady start (Jacobian eigenvalues, stage 1)
+    for op in ({"operation.wob": "30000", "operation.speed": "3.14"},
+               {"operation.wob": "15000", "operation.speed": "1.5"}):
+        over = dict(op, **{"bit.surface_amplitude": "0", "tool.eccentricity": "0"})
+        m = M.Model(M.make_params(over))
+        st = M.Stage(m, 1)
+        ev = eigs(st, 0.0, st.y_init())
+        print("# steady start, stage 1, %s kN %s rad/s: largest real part of the eigenvalues %.4g "
+              "(imag %.4g): %s" % (float(op["operation.wob"]) / 1e3, op["operation.speed"], ev[0].real,
+                                   ev[0].imag, "stable" if ev[0].real < 0 else "unstable"))
+    # rhs_fast (used for the runs) against the readable rhs, random states
+    rng = np.random.default_rng(1)
+    worst = 0.0
+    for over in ({"operation.wob": 60000, "operation.speed": 1.5}, {"casing.inner_diameter": 0.2219}):
+        m = M.Model(M.make_params(over))
+        for k in (1, 2, 3):
+            st = M.Stage(m, k)
+            st.prepare_fast()
+            y0 = st.y_init()
+            for _ in range(50):
+                y = y0 + rng.normal(size=y0.size) * np.concatenate(
+                    (np.full(st.npos, 1e-3), np.full(st.npos, 1.0), [0, 0]))
+                a, b = st.rhs(0.37, y), st.rhs_fast(0.37, y)
+                worst = max(worst, float(np.max(np.abs(a - b) / (np.abs(a) + 1e-12))))
+    check(worst < 1e-12, "rhs_fast equals rhs at 300 random states (casing contact included): "
+          "max rel diff %.1e" % worst)
     # 2. MODEL 6
     m = M.Model(M.make_params({}))
     EI, L, L1, F = m.EI, m.L, m.L1, 23.3e3
@@ -104,14 +146,34 @@ def main():
           "MODEL 9.6 static clearance %.4f mm (10.24 with the dynamics)" % ((m.beta - rho) * 1e3))
     if quick:
         return
+    # the 600 Hz mode along the 60 kN, 1.5 rad/s stick-slip cycle (stage 1)
+    m = M.Model(M.make_params({"operation.wob": 60000, "operation.speed": 1.5}))
+    st = M.Stage(m, 1)
+    st.prepare_fast()
+    s = solve_ivp(st.rhs_fast, (0, 12.6), st.y_init(), method="Radau", rtol=1e-8,
+                  atol=st.atol_vector(1e-8), dense_output=True, max_step=2e-4)
+    worst = (-1e9, 0, 0, 0)
+    for t in np.arange(11.0, 12.6, 0.05):
+        y = s.sol(t)
+        ev = eigs(st, t, y)
+        ev = ev[np.abs(ev.imag) > 1000]
+        Wb = float(st.sig("Wb", np.array([t]), y.reshape(-1, 1))[0])
+        if ev[0].real > worst[0]:
+            worst = (ev[0].real, abs(ev[0].imag), t, Wb)
+    print("# 60 kN, 1.5 rad/s, stage 1, t in [11, 12.6] s: the tool's torsional mode at %.0f rad/s "
+          "reaches a growth rate of %.1f /s at t = %.2f s (W_b %.0f N): %s" %
+          (worst[1], worst[0], worst[2], worst[3],
+           "UNSTABLE under the milling defaults (MODEL 9.7 says they are clear of it)"
+           if worst[0] > 0 else "stable"))
     # 4. MODEL 9.6 / 9.7
     table = {(15e3, 1.5): (0.127, 1.65), (15e3, 3.14): (0.073, 0.12), (30e3, 1.5): (0.152, 1.75),
              (30e3, 3.14): (0.093, 0.16), (30e3, 8.0): (0.076, 0.014), (60e3, 1.5): (0.210, 1.90),
              (60e3, 3.14): (0.121, 0.73), (60e3, 6.0): (0.082, 0.034)}
-    print("# MODEL 9.6, stage 1 over [10 s, 20 s], rtol 1e-9 (Radau): w1 mm, stick_slip (MODEL's value)")
+    print("# MODEL 9.6, stage 1 over [10 s, 20 s], rtol 1e-8 (Radau, max step 2e-4 s): w1 mm, "
+          "stick_slip (MODEL's value)")
     for (W, th), (w1, ss) in table.items():
         t0 = time.time()
-        d = M.simulate({"operation.wob": W, "operation.speed": th}, rtol=1e-9, stages=(1,), log=False)
+        d = M.simulate({"operation.wob": W, "operation.speed": th}, rtol=1e-8, stages=(1,), log=False)
         s = d["stages"][0]
         got_w, got_s = s["tip"]["x_range_mm"], s["stick_slip"]
         dec = 3 if w1 >= 0.1 else 3
