@@ -5,10 +5,11 @@
 # independent reference tests/reference/milling_ref.py (Debian /usr/bin/python3 with
 # python3-numpy, python3-scipy) on the same cases and compares every metric both write
 # (metrics, and per stage the tip and node entries) with a relative tolerance (default
-# 1e-4, env TOL). Prints a table per case and "P passed, F failed"; exit 1 on a failure.
+# 1e-4, env TOL) plus an absolute floor (default 1e-8 in the metric's unit, env FLOOR: the
+# steady case's widening is 1e-14 mm in the reference and 1e-11 mm in sidetrack). Prints a table per case and "P passed, F failed"; exit 1 on a failure.
 #
 # Solver tolerances: sidetrack with simulation.method = ${C_METHOD:-dirk}, simulation.rtol =
-# ${C_RTOL:-1e-8} (atol its default 1e-12); the reference with Radau, rtol ${REF_RTOL:-1e-9},
+# ${C_RTOL:-1e-8} (atol: its milling preset, 1e-9 in the build of 08:07 UTC); the reference with Radau, rtol ${REF_RTOL:-1e-9},
 # its scaled atol vector and max step ${REF_MAX_STEP:-2e-4} s (milling_ref.py --help).
 # Cases (all SI):
 #   short-default   milling defaults (30 kN, 3.14 rad/s), 3 s, settle 1 s
@@ -22,10 +23,13 @@
 #   short-steady    bit.surface_amplitude 0, tool.eccentricity 0 (the steady start), 2 s
 #   default-20s     milling defaults, 20 s, settle auto (10 s)
 #   stick-20s       15 kN, 1.5 rad/s, 20 s, settle auto (the MODEL 9.6 stick-slip cell)
+#   chatter-20s     60 kN, 1.5 rad/s, 20 s, settle auto: the tool's 600 Hz torsional mode is
+#                   unstable during each slip (README, finding 1); expected to differ unless
+#                   both sides resolve that mode (and then by the noise it amplifies)
 # With no CASE, all of them run.
 set -u
 if [ $# -lt 1 ]; then
-  sed -n '2,26p' "$0" >&2
+  sed -n '2,31p' "$0" >&2
   exit 2
 fi
 BIN=$1; shift
@@ -33,6 +37,7 @@ OUT=${1:-/tmp/sidetrack_reference_compare}; [ $# -gt 0 ] && shift
 HERE=$(cd "$(dirname "$0")" && pwd)
 PY=/usr/bin/python3
 TOL=${TOL:-1e-4}
+FLOOR=${FLOOR:-1e-8}
 C_METHOD=${C_METHOD:-dirk}
 C_RTOL=${C_RTOL:-1e-8}
 REF_RTOL=${REF_RTOL:-1e-9}
@@ -49,6 +54,7 @@ CASE[short-contact]="2 1|casing.inner_diameter=0.2219"
 CASE[short-steady]="2 1|bit.surface_amplitude=0 tool.eccentricity=0"
 CASE[default-20s]="20 auto|"
 CASE[stick-20s]="20 auto|operation.wob=15000 operation.speed=1.5"
+CASE[chatter-20s]="20 auto|operation.wob=60000 operation.speed=1.5"
 ORDER="short-default short-stick short-fast short-geometry short-options short-contact short-steady default-20s stick-20s"
 [ $# -gt 0 ] && ORDER="$*"
 
@@ -74,10 +80,11 @@ for name in $ORDER; do
   fi
   t2=$(date +%s.%N)
   echo "# case $name (duration $dur s, settle $settle; ${sets:-milling defaults}); wall: sidetrack $(echo "$t1 - $t0" | bc) s, reference $(echo "$t2 - $t1" | bc) s"
-  if $PY - "$OUT/$name.ref.json" "$OUT/$name.c.json" "$TOL" "$name" <<'EOF'
+  if $PY - "$OUT/$name.ref.json" "$OUT/$name.c.json" "$TOL" "$name" "$FLOOR" <<'EOF'
 import json, sys
 ref, c = (json.load(open(f)) for f in sys.argv[1:3])
 tol, name = float(sys.argv[3]), sys.argv[4]
+floor = float(sys.argv[5])
 def flat(d):
     out = dict(("metrics." + k, v) for k, v in d["metrics"].items())
     for s in d["stages"]:
@@ -99,8 +106,11 @@ for k in R:
     r, cv = float(R[k]), float(C[k])
     den = max(abs(r), abs(cv))
     rel = abs(r - cv) / den if den > 0 else 0.0
-    flag = "" if rel <= tol else "  <-- FAIL"
-    bad += rel > tol
+    okk = abs(r - cv) <= tol * den + floor
+    flag = "" if okk else "  <-- FAIL"
+    if okk and rel > tol:
+        flag = "  (below the absolute floor %g)" % floor
+    bad += not okk
     print("  %-36s %20.12g %20.12g %10.2e%s" % (k, r, cv, rel, flag))
 only_r = [k for k in R if k not in C]
 only_c = [k for k in C if k not in R]
