@@ -688,7 +688,9 @@ def simulate(over, duration=None, settle=None, rtol=1e-9, atol=None, method="Rad
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(
+        description="independent reference of the window-milling model (MODEL.md section 9); "
+                    "the method is in the module docstring and README.md")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--duration", type=float)
     ap.add_argument("--settle", type=float)
