@@ -26,10 +26,11 @@
 #   chatter-20s     60 kN, 1.5 rad/s, 20 s, settle auto: the tool's 600 Hz torsional mode is
 #                   unstable during each slip (README, finding 1); expected to differ unless
 #                   both sides resolve that mode (and then by the noise it amplifies)
-# With no CASE, all of them run.
+# With no CASE, all of them run. REUSE_REF=1 reuses OUTDIR's reference JSONs of a
+# previous run (the same settings), to re-check a new sidetrack build quickly.
 set -u
 if [ $# -lt 1 ]; then
-  sed -n '2,31p' "$0" >&2
+  sed -n '2,33p' "$0" >&2
   exit 2
 fi
 BIN=$1; shift
@@ -74,7 +75,9 @@ for name in $ORDER; do
     echo "not ok - $name: sidetrack failed"; sed 's/^/#   /' "$OUT/$name.c.log" | head; fail=$((fail + 1)); continue
   fi
   t1=$(date +%s.%N)
-  if ! nice $PY "$HERE/milling_ref.py" "${rargs[@]}" --json "$OUT/$name.ref.json" \
+  if [ -n "${REUSE_REF:-}" ] && [ -s "$OUT/$name.ref.json" ]; then
+    echo "# (reusing $OUT/$name.ref.json: REUSE_REF set)"
+  elif ! nice $PY "$HERE/milling_ref.py" "${rargs[@]}" --json "$OUT/$name.ref.json" \
        >"$OUT/$name.ref.log" 2>&1; then
     echo "not ok - $name: milling_ref.py failed"; sed 's/^/#   /' "$OUT/$name.ref.log" | head; fail=$((fail + 1)); continue
   fi
