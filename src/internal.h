@@ -62,12 +62,19 @@ sidetrack_status st_open_input(const char *path, int *fd, struct stat *sb, char 
 void st_input_note(const char *path, const struct stat *sb);
 const char *st_file_kind(unsigned mode);
 
-/* Interrupt and wall-clock guard of the simulation running on this thread:
- * st_guard_begin at the start of a simulation (simulate.c), st_guard_check
- * once per integrator step (integrate.c): SIDETRACK_EINTERRUPTED after
- * sidetrack_interrupt(), SIDETRACK_ESTEPS past simulation.max_wall_time. */
-void st_guard_begin(double max_wall_time);
-sidetrack_status st_guard_check(int stage, double t, double T, char *msg, size_t msglen);
+/* Interrupt and wall-clock guard of one evaluation (issue 20: owned by
+ * the evaluation, not by a thread): st_guard_begin at the start of a
+ * simulation (simulate.c), a copy per stage, st_guard_check once per
+ * integrator step (integrate.c) on whichever thread runs the stage:
+ * SIDETRACK_EINTERRUPTED after sidetrack_interrupt(), SIDETRACK_ESTEPS past
+ * the deadline. A NULL guard checks the interrupt only. */
+typedef struct {
+  double deadline; /* st_now() past which the evaluation stops; 0: none */
+  double budget;   /* simulation.max_wall_time it came from (for the message) */
+  unsigned calls;  /* steps checked: the clock is read every 64th */
+} st_guard;
+void st_guard_begin(st_guard *g, double max_wall_time);
+sidetrack_status st_guard_check(st_guard *g, int stage, double t, double T, char *msg, size_t msglen);
 
 /* Write text and a newline to path atomically ("-": standard output). */
 sidetrack_status st_write_text(const char *path, const char *text, char *msg, size_t msglen);

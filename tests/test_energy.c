@@ -64,7 +64,7 @@ static void run(int stage, sidetrack_method m, double rtol, int damped, double *
   st_obs_init(&ob, &sm, 1, 1e-5);
   st_run_stats rs;
   char msg[256];
-  assert_int_equal(st_integ_run(ig, &sm, y0, &ob, &rs, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(st_integ_run(ig, &sm, y0, &ob, NULL, &rs, msg, sizeof msg), SIDETRACK_OK);
   double E0 = st_stage_energy(&sm, 0, y0), dmax = 0, rmax = 0, Eprev = E0;
   for (size_t r = 0; r < ob.nrows; r++) {
     const double *row = ob.rows + r * ob.ncols;

@@ -31,6 +31,7 @@
 #include <pthread.h>
 #include <signal.h>
 #include <stdarg.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -54,34 +55,35 @@ double st_now(void) {
 
 /* ------------------------------------------------------ interrupt, guard */
 
-static volatile sig_atomic_t g_interrupt = 0;
+/* Set from a signal handler, read by every thread of every evaluation: a
+ * lock-free atomic (async-signal-safe and race-free across threads). */
+static atomic_int g_interrupt = 0;
 
-void sidetrack_interrupt(void) { g_interrupt = 1; }
-void sidetrack_interrupt_clear(void) { g_interrupt = 0; }
-int sidetrack_interrupted(void) { return g_interrupt != 0; }
+void sidetrack_interrupt(void) { atomic_store_explicit(&g_interrupt, 1, memory_order_relaxed); }
+void sidetrack_interrupt_clear(void) { atomic_store_explicit(&g_interrupt, 0, memory_order_relaxed); }
+int sidetrack_interrupted(void) { return atomic_load_explicit(&g_interrupt, memory_order_relaxed) != 0; }
 
-/* The running simulation of this thread: its wall-clock deadline. */
-static _Thread_local double tls_deadline = 0; /* 0: none */
-static _Thread_local double tls_budget = 0;
-static _Thread_local unsigned tls_calls = 0;
-
-void st_guard_begin(double max_wall_time) {
-  tls_budget = max_wall_time > 0 ? max_wall_time : 0;
-  tls_deadline = tls_budget > 0 ? st_now() + tls_budget : 0;
-  tls_calls = 0;
+/* The deadline belongs to the evaluation (issue 20): simulate.c starts one
+ * guard per run and hands a copy to each stage's integrator, whichever
+ * thread runs the stage. */
+void st_guard_begin(st_guard *g, double max_wall_time) {
+  g->budget = max_wall_time > 0 ? max_wall_time : 0;
+  g->deadline = g->budget > 0 ? st_now() + g->budget : 0;
+  g->calls = 0;
 }
 
-sidetrack_status st_guard_check(int stage, double t, double T, char *msg, size_t msglen) {
-  if (g_interrupt) {
+sidetrack_status st_guard_check(st_guard *g, int stage, double t, double T, char *msg, size_t msglen) {
+  if (sidetrack_interrupted()) {
     st_msg(msg, msglen, "stage %d: interrupted at t = %.6g s of %.6g s", stage, t, T);
     return SIDETRACK_EINTERRUPTED;
   }
-  /* the clock every 64 steps (about 0.1 ms of integration): clock_gettime
-   * costs 0.3 us on this project's VM, a sixth of a step */
-  if (tls_deadline > 0 && (++tls_calls & 63) == 0 && st_now() > tls_deadline) {
+  /* the clock on the first step and every 64 steps after it (about 0.1 ms
+   * of integration): clock_gettime costs 0.3 us on this project's VM, a
+   * sixth of a step */
+  if (g && g->deadline > 0 && (g->calls++ & 63) == 0 && st_now() > g->deadline) {
     st_msg(msg, msglen,
            "stage %d: wall-clock budget simulation.max_wall_time = %g s exhausted at t = %.6g s of %.6g s",
-           stage, tls_budget, t, T);
+           stage, g->budget, t, T);
     return SIDETRACK_ESTEPS;
   }
   return SIDETRACK_OK;

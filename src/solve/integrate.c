@@ -402,7 +402,7 @@ static int restart(st_integ *ig, double t, int first) {
 }
 
 sidetrack_status st_integ_run(st_integ *ig, const st_stage *sm, const double *y0, st_observer *ob,
-                              st_run_stats *stats, char *msg, size_t msglen) {
+                              st_guard *guard, st_run_stats *stats, char *msg, size_t msglen) {
   const sidetrack_params *p = sm->p;
   double t0 = st_now();
   memset(stats, 0, sizeof *stats);
@@ -448,7 +448,7 @@ sidetrack_status st_integ_run(st_integ *ig, const st_stage *sm, const double *y0
       break;
     }
     /* ---- harden (issue 10): Ctrl-C and the wall-clock budget, once per step */
-    if ((st = st_guard_check(sm->stage, t, T, msg, msglen)) != SIDETRACK_OK) break;
+    if ((st = st_guard_check(guard, sm->stage, t, T, msg, msglen)) != SIDETRACK_OK) break;
     /* ---- end harden */
     flag = ig->method != SIDETRACK_CVODE ? ERKStepEvolve(ig->mem, T, ig->y, &t, ARK_ONE_STEP)
                                          : CVode(ig->mem, T, ig->y, &t, CV_ONE_STEP);

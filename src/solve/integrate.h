@@ -56,9 +56,10 @@ typedef struct {
   double wall_s;
 } st_run_stats;
 
-/* Integrate stage sm from 0 to p->duration from y0, feeding ob. */
+/* Integrate stage sm from 0 to p->duration from y0, feeding ob; guard (the
+ * evaluation's deadline; NULL: the interrupt only) checked once per step. */
 sidetrack_status st_integ_run(st_integ *ig, const st_stage *sm, const double *y0, st_observer *ob,
-                              st_run_stats *stats, char *msg, size_t msglen);
+                              st_guard *guard, st_run_stats *stats, char *msg, size_t msglen);
 
 /* Quantities and their time derivatives at (t, y) (observe.c). */
 void st_quantities(const st_stage *sm, double t, const double *y, double *q, double *dq, double *W_b,

@@ -39,6 +39,7 @@ struct sidetrack_sim_s {
   st_observer obs[SIDETRACK_NSTAGES];
   sidetrack_params params;           /* the stages point at this copy */
   char serr[SIDETRACK_NSTAGES][512]; /* per-stage messages */
+  st_guard guard[SIDETRACK_NSTAGES]; /* the run's deadline, one copy per stage (issue 20) */
   char err[512];
 };
 
@@ -108,7 +109,9 @@ static sidetrack_status prepare(sidetrack_sim sim, const sidetrack_params *p) {
            p->duration / (SIDETRACK_MAX_SERIES_ROWS - 1));
     return SIDETRACK_EINVAL;
   }
-  st_guard_begin(p->max_wall_time); /* harden: the budget covers the whole run */
+  /* harden: the budget covers the whole run, on every stage's thread */
+  st_guard_begin(&sim->guard[0], p->max_wall_time);
+  for (int s = 1; s < SIDETRACK_NSTAGES; s++) sim->guard[s] = sim->guard[0];
   return SIDETRACK_OK;
 }
 
@@ -139,7 +142,7 @@ static sidetrack_status run_stage(sidetrack_sim sim, int s, sidetrack_stage_resu
   ob->rows = rows;
   ob->cap = cap;
   st_run_stats rs;
-  st = st_integ_run(*ig, sm, y0, ob, &rs, err, errlen);
+  st = st_integ_run(*ig, sm, y0, ob, &sim->guard[s - 1], &rs, err, errlen);
   if (st != SIDETRACK_OK) return st;
   sim->have_series[s - 1] = sim->record;
 
