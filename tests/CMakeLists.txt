@@ -31,6 +31,8 @@ sidetrack_test(test_uq)
 sidetrack_test(test_calibrate)
 sidetrack_test(test_opt_ranks)
 sidetrack_test(test_budget)
+sidetrack_test(test_study_values)
+target_link_libraries(test_study_values PRIVATE PkgConfig::GSL PkgConfig::JANSSON)
 target_link_libraries(test_calibrate PRIVATE PkgConfig::GSL)
 
 # Command-line behaviour: exit statuses, messages, no partial output.
