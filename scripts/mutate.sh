@@ -3,18 +3,24 @@
 #
 # Applies each mutation of LIST (default tests/mutations.txt; format in its
 # header) to a scratch copy of the tree (the committed files, git ls-files;
-# the working tree is never touched), rebuilds, and runs a fast subset of
-# the suite, stopping at the first failing test. A mutation that no test
-# kills is a SURVIVOR; a mutation whose code fragment no longer matches (or
-# matches more than once) is an ERROR, never a pass. Exit 0 only when every
+# the working tree is never touched), rebuilds, and runs the tests that can
+# see the mutated file: the CTest labels of its layer (tests/CMakeLists.txt:
+# src/model, src/solve -> physics; src/study -> study; src/store -> store;
+# src/spec -> spec; src/report -> report; src/cli -> cli; src/base ->
+# physics and study), cheapest first by their time on the unmutated tree,
+# stopping at the first failing test. A mutation that no test kills is a
+# SURVIVOR; a mutation whose code fragment no longer matches (or matches
+# more than once) is an ERROR, never a pass. Exit 0 only when every
 # mutation was applied and killed.
 #   -k PATTERN   only the mutations whose "FILE: description" contains PATTERN
 #   MUTATE_JOBS  build parallelism (default 2)
 #   MUTATE_KEEP=1  keep the scratch tree (its path is printed)
-#   MUTATE_ALL=1   run every test of the subset on each mutation and list
+#   MUTATE_ALL=1   run every labelled test on each mutation and list
 #                  all the tests that kill it (slower; shows which tests
 #                  see which wrong line)
-# Takes about 15-25 min for the whole list on 2 cores.
+#   MUTATE_LABELS=REGEX  the labels to run for every mutation instead
+# Takes about 15-25 min for the physics list on 2 cores, 1 min or less
+# per killed study mutation.
 set -u
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 LIST=$ROOT/tests/mutations.txt
@@ -22,17 +28,29 @@ FILTER=""
 while [ $# -gt 0 ]; do
   case $1 in
     -k) FILTER=$2; shift 2 ;;
-    -h | --help) sed -n '2,16p' "$0"; exit 0 ;;
+    -h | --help) sed -n '2,22p' "$0"; exit 0 ;;
     *) LIST=$(cd "$(dirname "$1")" && pwd)/$(basename "$1"); shift ;;
   esac
 done
 JOBS=${MUTATE_JOBS:-2}
 [ -r "$LIST" ] || { echo "mutate.sh: $LIST: cannot read" >&2; exit 2; }
 
-# fast subset, cheapest first (cli_documented only matters for the journal)
-TESTS=(test_physics test_window test_stiffness test_beam test_energy test_baseline test_verify test_convergence)
-TARGETS=(sidetrack "${TESTS[@]}")
-CLI_TESTS=(cli_documented)
+# the labels of a mutated file's layer (a CTest label regular expression)
+labels_of() {
+  if [ -n "${MUTATE_LABELS:-}" ]; then
+    echo "$MUTATE_LABELS"
+    return
+  fi
+  case $1 in
+    src/model/* | src/solve/*) echo '^physics$' ;;
+    src/study/*) echo '^study$' ;;
+    src/store/*) echo '^store$' ;;
+    src/spec/*) echo '^spec$' ;;
+    src/report/*) echo '^report$' ;;
+    src/cli/*) echo '^cli$' ;;
+    *) echo '^(physics|study)$' ;;
+  esac
+}
 
 SCRATCH=$(mktemp -d /tmp/sidetrack-mutate.XXXXXX)
 [ "${MUTATE_KEEP:-0}" = 1 ] || trap 'rm -rf "$SCRATCH"' EXIT
@@ -41,45 +59,68 @@ mkdir -p "$TREE"
 (cd "$ROOT" && git ls-files -z | xargs -0 tar -cf - --) | tar -xf - -C "$TREE" || exit 2
 echo "# scratch tree $TREE"
 
-build() { cmake --build "$TREE/build" -j"$JOBS" --target "${TARGETS[@]}" >"$SCRATCH/build.log" 2>&1; }
+# the tests of a label expression, cheapest first (by their time on the
+# unmutated tree, measured the first time the expression is used)
+declare -A ORDER
+tests_of() { # LABELS -> names in CTest order
+  (cd "$TREE/build" && ctest -N -L "$1") | sed -n 's/^ *Test *#[0-9]*: *//p'
+}
+build() { # TESTS...: the library, the CLI and the tests' executables
+  local targets=(sidetrack) t
+  for t in "$@"; do [ -f "$TREE/tests/$t.c" ] && targets+=("$t"); done
+  cmake --build "$TREE/build" -j"$JOBS" --target "${targets[@]}" >"$SCRATCH/build.log" 2>&1
+}
+run_one() { # TEST: 0 if it passes (through ctest: its command, environment, directory)
+  (cd "$TREE/build" && ctest -R "^$1\$" --timeout 300 --output-on-failure) >"$SCRATCH/$1.log" 2>&1
+}
 
-# run the subset; prints the first failing test and returns 1, or returns 0
+# run the tests of a label expression; prints the failing tests (the first,
+# or all with MUTATE_ALL=1) and returns 1, or returns 0
 run_suite() {
   local t killers=""
-  for t in "${TESTS[@]}"; do
-    if ! (cd "$TREE" && timeout 300 "build/tests/$t" >"$SCRATCH/$t.log" 2>&1); then
+  for t in ${ORDER[$1]}; do
+    if ! run_one "$t"; then
       killers="$killers${killers:+,}$t"
       [ "${MUTATE_ALL:-0}" = 1 ] || break
     fi
   done
-  if [ -z "$killers" ] || [ "${MUTATE_ALL:-0}" = 1 ]; then
-    for t in "${CLI_TESTS[@]}"; do
-      if ! (cd "$TREE" && timeout 300 bash "tests/$t.sh" "$TREE/build/sidetrack" "$TREE" >"$SCRATCH/$t.log" 2>&1); then
-        killers="$killers${killers:+,}$t"
-      fi
-    done
-  fi
   [ -z "$killers" ] && return 0
   echo "$killers"
   return 1
+}
+
+# the unmutated tree must pass the tests of a label expression; their order
+ensure_order() { # LABELS
+  [ -n "${ORDER[$1]+x}" ] && return 0
+  local names t t0 timed=""
+  names=$(tests_of "$1")
+  if [ -z "$names" ]; then
+    echo "mutate.sh: no test has the labels $1" >&2
+    exit 2
+  fi
+  # shellcheck disable=SC2086
+  build $names || {
+    tail -n 30 "$SCRATCH/build.log"
+    echo "mutate.sh: the unmutated tree does not build" >&2
+    exit 2
+  }
+  for t in $names; do
+    t0=$(date +%s%N)
+    if ! run_one "$t"; then
+      echo "mutate.sh: the unmutated tree fails $t; fix that first" >&2
+      tail -n 20 "$SCRATCH/$t.log" >&2
+      exit 2
+    fi
+    timed="$timed$(($(date +%s%N) - t0)) $t"$'\n'
+  done
+  ORDER[$1]=$(printf '%s' "$timed" | sort -n | awk '{print $2}' | tr '\n' ' ')
+  echo "# unmutated tree passes labels $1 (cheapest first): ${ORDER[$1]}"
 }
 
 cmake -S "$TREE" -B "$TREE/build" -DCMAKE_BUILD_TYPE=Release >"$SCRATCH/cmake.log" 2>&1 || {
   cat "$SCRATCH/cmake.log"
   exit 2
 }
-if ! build; then
-  tail -n 30 "$SCRATCH/build.log"
-  echo "mutate.sh: the unmutated tree does not build" >&2
-  exit 2
-fi
-if failed=$(run_suite); then
-  echo "# unmutated tree: the fast suite passes"
-else
-  echo "mutate.sh: the unmutated tree fails $failed; fix that first" >&2
-  tail -n 20 "$SCRATCH/${failed%%,*}.log" >&2
-  exit 2
-fi
 
 # apply.py FILE PATTERN REPLACEMENT: exit 0 applied, 3 no match, 4 ambiguous
 cat >"$SCRATCH/apply.py" <<'PY'
@@ -118,11 +159,15 @@ mutate() { # FILE DESC PATTERN REPLACEMENT
     echo "ERROR    $file: $desc: $why"
     return
   fi
-  local t0=$SECONDS verdict
-  if ! build; then
+  local labels verdict
+  labels=$(labels_of "$file")
+  ensure_order "$labels"
+  local t0=$SECONDS
+  # shellcheck disable=SC2086
+  if ! build ${ORDER[$labels]}; then
     verdict="killed   (does not compile)"
     killed=$((killed + 1))
-  elif failed=$(run_suite); then
+  elif failed=$(run_suite "$labels"); then
     verdict="SURVIVED"
     survived=$((survived + 1)); SURVIVORS+=("$file: $desc")
   else

@@ -74,3 +74,23 @@ add_test(NAME cli_sweep
 add_test(NAME cli_uq
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_uq.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+
+# Labels (issue 20): the layer whose wrong lines a test can see.
+# scripts/mutate.sh runs, for a mutated file, the tests labelled with its
+# folder's layer (src/model, src/solve: physics; src/study: study;
+# src/store: store; src/spec: spec; src/report: report; src/cli: cli;
+# src/base: physics and study), cheapest first.
+set_tests_properties(test_stiffness test_beam test_window test_energy test_convergence test_physics
+                     test_baseline test_budget PROPERTIES LABELS "physics")
+set_tests_properties(test_verify PROPERTIES LABELS "physics;study")
+set_tests_properties(test_sensitivity test_uq test_calibrate test_opt_ranks test_optimise test_pareto
+                     PROPERTIES LABELS "study")
+set_tests_properties(test_study_values PROPERTIES LABELS "study;report")
+set_tests_properties(test_batch PROPERTIES LABELS "study;store")
+set_tests_properties(test_journal PROPERTIES LABELS "store")
+set_tests_properties(test_problem PROPERTIES LABELS "spec")
+set_tests_properties(test_output PROPERTIES LABELS "report")
+set_tests_properties(cli_errors cli_simulate cli_optimise bad_inputs crash_safety reproducibility step_budget
+                     cli_robust_mpi cli_pareto memory_flat shipped_results cli_conventions cli_hostile cli_sweep
+                     cli_uq PROPERTIES LABELS "cli")
+set_tests_properties(cli_documented PROPERTIES LABELS "cli;store")
