@@ -149,6 +149,9 @@ mutate() { # FILE DESC PATTERN REPLACEMENT
     echo "ERROR    $file: $desc: no such file"
     return
   fi
+  local labels
+  labels=$(labels_of "$file")
+  ensure_order "$labels" # on the unmutated tree
   cp -p "$f" "$SCRATCH/orig"
   python3 "$SCRATCH/apply.py" "$f" "$pat" "$rep"
   local rc=$?
@@ -159,10 +162,7 @@ mutate() { # FILE DESC PATTERN REPLACEMENT
     echo "ERROR    $file: $desc: $why"
     return
   fi
-  local labels verdict
-  labels=$(labels_of "$file")
-  ensure_order "$labels"
-  local t0=$SECONDS
+  local t0=$SECONDS verdict
   # shellcheck disable=SC2086
   if ! build ${ORDER[$labels]}; then
     verdict="killed   (does not compile)"
