@@ -223,7 +223,12 @@ verdict "simulation.max_wall_time = 0.05 s: exit 1 after $dt s (< 1.0 s) naming 
 why=""
 "$BIN" simulate paper.ini --set simulation.duration=100 --json wi.json >wi.out 2>wi.err &
 pid=$!
-sleep 0.5
+# the signal once the stages run (a stage thread exists; on one core, 1 s)
+for _ in $(seq 1 100); do
+  [ "$(ls /proc/$pid/task 2>/dev/null | wc -l)" -ge 2 ] && break
+  sleep 0.01
+done
+sleep 0.2
 t0=$(now)
 kill -INT $pid
 wait $pid

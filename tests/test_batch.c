@@ -134,6 +134,16 @@ static void test_bad_keys(void **state) {
   sidetrack_problem_destroy(pb);
 }
 
+/* rows in a journal file (read-only; the batch that wrote it closed) */
+static long journal_rows(const char *path) {
+  sidetrack_journal j = NULL;
+  char msg[512];
+  assert_int_equal(sidetrack_journal_open_read(&j, path, msg, sizeof msg), SIDETRACK_OK);
+  long n = sidetrack_journal_count(j);
+  sidetrack_journal_close(j);
+  return n;
+}
+
 static void test_journal_cache_and_resume(void **state) {
   (void)state;
   fill_designs();
@@ -157,6 +167,7 @@ static void test_journal_cache_and_resume(void **state) {
   assert_int_equal(r.cached_evaluations, 7);
   check_rows(m, st, b);
   sidetrack_batch_destroy(b);
+  assert_int_equal(journal_rows(path), NROWS); /* the cached rows are not journaled again */
   /* a new handle without resume refuses the non-empty journal */
   b = sidetrack_batch_create(pb, 2, keys);
   sidetrack_batch_set_evaluator(b, closed_form, &a);
@@ -172,6 +183,7 @@ static void test_journal_cache_and_resume(void **state) {
   assert_int_equal(r.cached_evaluations, NROWS);
   check_rows(m, st, b);
   sidetrack_batch_destroy(b);
+  assert_int_equal(journal_rows(path), NROWS);
   /* another set of keys is another digest: refused */
   const char *other[2] = {"tool.L3", "operation.wob"};
   b = sidetrack_batch_create(pb, 2, other);
