@@ -587,6 +587,17 @@ static void robust_optimum_verifies(void **state) {
   assert_int_equal(count_rows(&rep, "perturbation", 0), 6);
   /* 3 statistics + 2 constraints, stated */
   assert_int_equal(count_rows(&rep, "twice-samples", 0), 5);
+  { /* twice the samples: the first 32 of the set, min over them recomputed */
+    sidetrack_uq_options o2 = *sidetrack_problem_uq_options(pb);
+    o2.samples = 32;
+    double s32[64], c32 = INFINITY;
+    char m32[256];
+    assert_int_equal(sidetrack_uq_samples(pb, &o2, s32, m32, sizeof m32), SIDETRACK_OK);
+    for (int i = 0; i < 32; i++) c32 = fmin(c32, s32[2 * i]);
+    const sidetrack_verify_check *tw = find_row(&rep, "twice-samples", "clearance_mm.min (32 samples");
+    assert_non_null(tw);
+    assert_true(fabs(tw->value - (10 * us * c32 - 200)) <= 1e-9);
+  }
   const sidetrack_verify_check *c = find_row(&rep, "perturbation", "tool.L2 -1%");
   assert_non_null(c);
   assert_non_null(strstr(c->quantity, "infeasible: clearance_mm.min")); /* the worst sample crosses 10 */
