@@ -13,8 +13,12 @@
  *   - a batch of two rows on two threads (batch threads x stage threads).
  * BOUND_S = 0.5 s is ten times the budget. What is left after the deadline
  * is at most 64 steps per stage (0.1 ms; the clock is read every 64th
- * step) plus thread start and join; measured on the project's 2-core VM
- * with 7 builds running: 0.05-0.12 s end to end. Before issue 20 the
+ * step) plus thread start and join. Measured on the project's 2-core VM
+ * at load average 9 (20 runs each), the time past the budget or the
+ * interrupt: budget serial mean 0.006 s, max 0.018 s; budget on 3 stage
+ * threads mean 0.007, max 0.016; two batch rows on 2 threads mean 0.021,
+ * max 0.053; interrupt serial max 0.043, on 3 threads max 0.061 (these
+ * include waking the interrupting thread). Before issue 20 the
  * deadline was thread-local and set only in the caller, so the two helper
  * threads ignored it (a 0.05 s budget ended after 8.2 s).
  */
@@ -69,6 +73,7 @@ static double timed_run(int threads, double max_wall_time, sidetrack_status want
 
 static void budget_on(int threads) {
   double dt = timed_run(threads, BUDGET_S, SIDETRACK_ESTEPS, "simulation.max_wall_time = 0.05 s exhausted");
+  print_message("budget, threads %d: overshoot %.3f s\n", threads, dt - BUDGET_S);
   if (!(dt >= BUDGET_S && dt < BUDGET_S + BOUND_S))
     fail_msg("threads %d: a %g s budget ended the run after %.3f s (bound %g s)", threads, BUDGET_S, dt,
              BUDGET_S + BOUND_S);
@@ -101,6 +106,7 @@ static void interrupt_on(int threads) {
   double dt = timed_run(threads, 0, SIDETRACK_EINTERRUPTED, "interrupted at t = ");
   pthread_join(th, NULL);
   sidetrack_interrupt_clear();
+  print_message("interrupt, threads %d: overshoot %.3f s\n", threads, dt - delay);
   if (!(dt >= delay && dt < delay + BOUND_S))
     fail_msg("threads %d: an interrupt %g s in ended the run after %.3f s (bound %g s)", threads, delay, dt,
              delay + BOUND_S);
@@ -139,7 +145,7 @@ static void budget_batch_threads(void **state) {
   for (size_t i = 0; i < 2; i++)
     if (!strstr(sidetrack_batch_reason(b, i), "simulation.max_wall_time = 0.05 s exhausted"))
       fail_msg("row %zu: %s", i, sidetrack_batch_reason(b, i));
-  print_message("batch of 2 on 2 threads: stopped after %.3f s\n", dt);
+  print_message("budget, batch of 2 on 2 threads: overshoot %.3f s\n", dt - BUDGET_S);
   if (!(dt < BUDGET_S + BOUND_S))
     fail_msg("two rows of a %g s budget on two threads took %.3f s (bound %g s)", BUDGET_S, dt,
              BUDGET_S + BOUND_S);
