@@ -498,6 +498,34 @@ static double type7(const double *v, size_t n, double pct) {
   return out;
 }
 
+/* sidetrack_statistic on short vectors, the extremes at every position and
+ * the values in every order: min and max look at each value, the
+ * percentiles and std do not depend on the order */
+static void test_statistic_every_position(void **state) {
+  (void)state;
+  static const char *const stats[] = {"mean", "std", "min", "max", "p05", "p10",
+                                      "p25",  "p50", "p90", "p95", "p99"};
+  double v[7], got;
+  for (size_t n = 1; n <= 7; n++)
+    for (size_t j = 0; j < n; j++) {
+      for (size_t i = 0; i < n; i++) v[i] = 0.25 * (double)((i * 5 + j * 3) % 7);
+      v[j] = -100;
+      if (n > 1) v[(j + 1) % n] = 100;
+      double mn = v[0], mx = v[0];
+      for (size_t i = 1; i < n; i++) mn = fmin(mn, v[i]), mx = fmax(mx, v[i]);
+      assert_true(mn == -100 && (n == 1 || mx == 100));
+      for (size_t k = 0; k < sizeof stats / sizeof stats[0]; k++) {
+        assert_int_equal(sidetrack_statistic(v, n, stats[k], &got), SIDETRACK_OK);
+        double want = k == 0   ? mean_of(v, n)
+                      : k == 1 ? (n > 1 ? sd_of(v, n) : 0.0)
+                      : k == 2 ? mn
+                      : k == 3 ? mx
+                               : type7(v, n, atof(stats[k] + 1));
+        NEAR(got, want, 1e-13, 1e-13);
+      }
+    }
+}
+
 static double json_num(json_t *o, const char *path1, const char *path2, const char *path3) {
   json_t *v = json_object_get(o, path1);
   if (v && path2) v = json_object_get(v, path2);
@@ -814,9 +842,13 @@ static void test_calibration_rms_sigmas(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_morris_values),          cmocka_unit_test(test_sobol_values),
-      cmocka_unit_test(test_uq_sample_sets),         cmocka_unit_test(test_uq_nominal_fails),
-      cmocka_unit_test(test_uq_samples_fail),        cmocka_unit_test(test_calibration_given_sigmas),
+      cmocka_unit_test(test_morris_values),
+      cmocka_unit_test(test_sobol_values),
+      cmocka_unit_test(test_uq_sample_sets),
+      cmocka_unit_test(test_statistic_every_position),
+      cmocka_unit_test(test_uq_nominal_fails),
+      cmocka_unit_test(test_uq_samples_fail),
+      cmocka_unit_test(test_calibration_given_sigmas),
       cmocka_unit_test(test_calibration_rms_sigmas),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
