@@ -50,23 +50,6 @@
 
 #define MAXR 4
 
-static sidetrack_problem load(const char *name, const char *body) {
-  char path[512], text[8192];
-  snprintf(path, sizeof path, "%s/%s.ini", dir, name);
-  snprintf(text, sizeof text, "[problem]\nbase = %s\n%s", paper, body);
-  FILE *f = fopen(path, "w");
-  assert_non_null(f);
-  fputs(text, f);
-  fclose(f);
-  sidetrack_problem pb = sidetrack_problem_create();
-  assert_non_null(pb);
-  sidetrack_status st = sidetrack_problem_load(pb, path);
-  if (st == SIDETRACK_OK) st = sidetrack_problem_validate(pb);
-  if (st != SIDETRACK_OK) fprintf(stderr, "%s: %s\n", name, sidetrack_problem_errmsg(pb));
-  assert_int_equal(st, SIDETRACK_OK);
-  return pb;
-}
-
 /* ---- the in-process "MPI world" */
 
 typedef struct {
@@ -251,7 +234,7 @@ static void assert_same_run(const rank_run *a, const rank_run *b, size_t nm, siz
 
 static void test_lockstep_equals_serial(void **state) {
   (void)state;
-  sidetrack_problem pb = load("robust", ROBUST);
+  sidetrack_problem pb = tmp_problem("robust", ROBUST, SIDETRACK_OK);
   size_t nm = sidetrack_problem_metric_count(pb), nc = sidetrack_problem_nconstraints(pb);
   world w;
   rank_run serial[1], ranks[MAXR];
@@ -281,7 +264,7 @@ static void test_lockstep_equals_serial(void **state) {
 
 static void test_lockstep_stop_on_one_rank(void **state) {
   (void)state;
-  sidetrack_problem pb = load("robust_stop", ROBUST);
+  sidetrack_problem pb = tmp_problem("robust_stop", ROBUST, SIDETRACK_OK);
   world w;
   rank_run ranks[MAXR];
   /* rank 1 holds 8 of the 17 rows of a design: stop during the 4th design */
@@ -297,7 +280,7 @@ static void test_lockstep_stop_on_one_rank(void **state) {
 
 static void test_lockstep_max_time(void **state) {
   (void)state;
-  sidetrack_problem pb = load("robust_time", ROBUST_WITH("max_time = 1e-9 s\n"));
+  sidetrack_problem pb = tmp_problem("robust_time", ROBUST_WITH("max_time = 1e-9 s\n"), SIDETRACK_OK);
   world w;
   rank_run ranks[MAXR];
   run_world(pb, 2, 1, 0, NULL, ranks, &w);
@@ -312,7 +295,7 @@ static void test_lockstep_max_time(void **state) {
 
 static void test_dealt_starts(void **state) {
   (void)state;
-  sidetrack_problem pb = load("dealt", DETERMINISTIC);
+  sidetrack_problem pb = tmp_problem("dealt", DETERMINISTIC, SIDETRACK_OK);
   size_t nm = sidetrack_problem_metric_count(pb), nc = sidetrack_problem_nconstraints(pb);
   world w;
   rank_run serial[1], ranks[MAXR];
@@ -339,7 +322,7 @@ static void test_dealt_starts(void **state) {
  * above would number by completion): check it on one thread. */
 static void test_dealt_best_id(void **state) {
   (void)state;
-  sidetrack_problem pb = load("dealt_id", DETERMINISTIC);
+  sidetrack_problem pb = tmp_problem("dealt_id", DETERMINISTIC, SIDETRACK_OK);
   sidetrack_opt opt = sidetrack_opt_create(pb);
   evalctx ec = {0, 0, opt};
   sidetrack_opt_set_evaluator(opt, analytic, &ec);
@@ -358,7 +341,7 @@ static void test_dealt_best_id(void **state) {
 
 static void test_journal_fails_on_one_rank(void **state) {
   (void)state;
-  sidetrack_problem pb = load("jfail", ROBUST);
+  sidetrack_problem pb = tmp_problem("jfail", ROBUST, SIDETRACK_OK);
   /* rank 1's journal is a directory: it cannot be opened */
   char path[600];
   snprintf(path, sizeof path, "%s/j.sqlite.rank1", dir);
@@ -371,7 +354,7 @@ static void test_journal_fails_on_one_rank(void **state) {
   assert_non_null(strstr(ranks[0].err, "another rank could not open its journal"));
   assert_int_equal(ranks[0].ec.calls + ranks[1].ec.calls, 0);
   /* the same for dealt starts */
-  sidetrack_problem pd = load("jfail_d", DETERMINISTIC);
+  sidetrack_problem pd = tmp_problem("jfail_d", DETERMINISTIC, SIDETRACK_OK);
   snprintf(path, sizeof path, "%s/k.sqlite.rank1", dir);
   assert_int_equal(mkdir(path, 0700), 0);
   run_world(pd, 2, 2, 0, "k.sqlite", ranks, &w);
@@ -383,7 +366,7 @@ static void test_journal_fails_on_one_rank(void **state) {
 
 static void test_set_ranks_checks(void **state) {
   (void)state;
-  sidetrack_problem pb = load("checks", DETERMINISTIC);
+  sidetrack_problem pb = tmp_problem("checks", DETERMINISTIC, SIDETRACK_OK);
   sidetrack_opt opt = sidetrack_opt_create(pb);
   rank_ref rr = {NULL, 0};
   assert_int_equal(sidetrack_opt_set_ranks(opt, 2, 2, fake_allgather, &rr), SIDETRACK_EINVAL);

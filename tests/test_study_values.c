@@ -360,20 +360,6 @@ static void write_file(const char *path, const char *text) {
   fclose(f);
 }
 
-static sidetrack_problem load(const char *name, const char *body) {
-  char path[512], text[8192];
-  snprintf(path, sizeof path, "%s/%s.ini", dir, name);
-  snprintf(text, sizeof text, "[problem]\nbase = %s\n%s", paper, body);
-  write_file(path, text);
-  sidetrack_problem pb = sidetrack_problem_create();
-  assert_non_null(pb);
-  sidetrack_status st = sidetrack_problem_load(pb, path);
-  if (st == SIDETRACK_OK) st = sidetrack_problem_validate(pb);
-  if (st != SIDETRACK_OK) fprintf(stderr, "%s: %s\n", name, sidetrack_problem_errmsg(pb));
-  assert_int_equal(st, SIDETRACK_OK);
-  return pb;
-}
-
 /* c_t uniform(50, 150), c_b normal(5000, 800), tau triangular(0.5, 1, 3) */
 #define THREE_KEYS                                             \
   "[uncertain]\n"                                              \
@@ -426,7 +412,7 @@ static void reference_draw(sidetrack_sampling how, size_t n, unsigned long seed,
 
 static void test_uq_sample_sets(void **state) {
   (void)state;
-  sidetrack_problem pb = load("sets", THREE_KEYS);
+  sidetrack_problem pb = tmp_problem("sets", THREE_KEYS, SIDETRACK_OK);
   const sidetrack_sampling how[3] = {SIDETRACK_SAMPLING_SOBOL, SIDETRACK_SAMPLING_LHS,
                                      SIDETRACK_SAMPLING_RANDOM};
   char msg[256];
@@ -536,7 +522,8 @@ static double json_num(json_t *o, const char *path1, const char *path2, const ch
 
 /* run uq at the model design with the script; check every statistic */
 static void uq_case(const char *name, uq_script sc, size_t want_failed, int want_nominal_ok) {
-  sidetrack_problem pb = load(name, THREE_KEYS "samples = 24\nsampling = lhs\nseed = 4\n");
+  sidetrack_problem pb =
+      tmp_problem(name, THREE_KEYS "samples = 24\nsampling = lhs\nseed = 4\n", SIDETRACK_OK);
   sidetrack_uq uq = sidetrack_uq_create(pb);
   assert_non_null(uq);
   assert_int_equal(sidetrack_uq_set_evaluator(uq, uq_model, &sc), SIDETRACK_OK);
@@ -642,7 +629,8 @@ static void test_uq_nominal_fails(void **state) {
 static void test_uq_samples_fail(void **state) {
   (void)state;
   /* samples with c_t > 120 fail (LHS over (50, 150): 7 of 24 strata above 120 or so) */
-  sidetrack_problem pb = load("count", THREE_KEYS "samples = 24\nsampling = lhs\nseed = 4\n");
+  sidetrack_problem pb =
+      tmp_problem("count", THREE_KEYS "samples = 24\nsampling = lhs\nseed = 4\n", SIDETRACK_OK);
   double s[72];
   char msg[256];
   assert_int_equal(sidetrack_uq_samples(pb, sidetrack_problem_uq_options(pb), s, msg, sizeof msg),

@@ -33,4 +33,24 @@ static int teardown(void **state) {
   return system(cmd) == 0 ? 0 : -1;
 }
 
+/* A problem file NAME.ini in dir: "[problem] base = paper" then body;
+ * loaded and validated, the status must be expect (the reader's message
+ * on stderr otherwise). Needs sidetrack.h. */
+static inline sidetrack_problem tmp_problem(const char *name, const char *body, sidetrack_status expect) {
+  char path[512], text[8192];
+  snprintf(path, sizeof path, "%s/%s.ini", dir, name);
+  snprintf(text, sizeof text, "[problem]\nbase = %s\n%s", paper, body);
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fputs(text, f);
+  fclose(f);
+  sidetrack_problem pb = sidetrack_problem_create();
+  assert_non_null(pb);
+  sidetrack_status st = sidetrack_problem_load(pb, path);
+  if (st == SIDETRACK_OK) st = sidetrack_problem_validate(pb);
+  if (st != expect) fprintf(stderr, "%s: %s\n", name, sidetrack_problem_errmsg(pb));
+  assert_int_equal(st, expect);
+  return pb;
+}
+
 #endif

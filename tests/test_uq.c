@@ -32,28 +32,6 @@
 #define TMPDIR_TAG "uq"
 #include "test_tmpdir.h"
 
-static void write_file(const char *path, const char *text) {
-  FILE *f = fopen(path, "w");
-  assert_non_null(f);
-  fputs(text, f);
-  fclose(f);
-}
-
-/* A problem: base paper.ini, then body. */
-static sidetrack_problem load(const char *name, const char *body, sidetrack_status expect) {
-  char path[512], text[8192];
-  snprintf(path, sizeof path, "%s/%s.ini", dir, name);
-  snprintf(text, sizeof text, "[problem]\nbase = %s\n%s", paper, body);
-  write_file(path, text);
-  sidetrack_problem pb = sidetrack_problem_create();
-  assert_non_null(pb);
-  sidetrack_status st = sidetrack_problem_load(pb, path);
-  if (st == SIDETRACK_OK) st = sidetrack_problem_validate(pb);
-  if (st != expect) fprintf(stderr, "%s: %s\n", name, sidetrack_problem_errmsg(pb));
-  assert_int_equal(st, expect);
-  return pb;
-}
-
 /* ---- statistics */
 
 static void test_statistics(void **state) {
@@ -135,7 +113,8 @@ static void test_quantiles(void **state) {
 
 static void test_lhs_strata(void **state) {
   (void)state;
-  sidetrack_problem pb = load("lhs", TWO_UNIFORMS "sampling = lhs\nsamples = 20\nseed = 7\n", SIDETRACK_OK);
+  sidetrack_problem pb =
+      tmp_problem("lhs", TWO_UNIFORMS "sampling = lhs\nsamples = 20\nseed = 7\n", SIDETRACK_OK);
   const sidetrack_uq_options *o = sidetrack_problem_uq_options(pb);
   assert_int_equal(o->sampling, SIDETRACK_SAMPLING_LHS);
   assert_int_equal(o->samples, 20);
@@ -165,7 +144,7 @@ static void test_lhs_strata(void **state) {
 
 static void test_sobol_mean(void **state) {
   (void)state;
-  sidetrack_problem pb = load("sobol", TWO_UNIFORMS, SIDETRACK_OK);
+  sidetrack_problem pb = tmp_problem("sobol", TWO_UNIFORMS, SIDETRACK_OK);
   sidetrack_uq_options o = *sidetrack_problem_uq_options(pb);
   assert_int_equal(o.sampling, SIDETRACK_SAMPLING_SOBOL);
   assert_int_equal(o.samples, 32); /* the default */
@@ -239,7 +218,7 @@ static sidetrack_status analytic(void *ud, const sidetrack_params *p, double *m,
 
 static void test_common_random_numbers(void **state) {
   (void)state;
-  sidetrack_problem pb = load("crn", ROBUST, SIDETRACK_OK);
+  sidetrack_problem pb = tmp_problem("crn", ROBUST, SIDETRACK_OK);
   /* the problem's metric list: the base metrics, then the statistics */
   size_t nb = sidetrack_metric_count();
   assert_int_equal(sidetrack_problem_metric_count(pb), nb + 2);
@@ -288,7 +267,7 @@ static void test_common_random_numbers(void **state) {
 
 static void test_robust_optimum(void **state) {
   (void)state;
-  sidetrack_problem pb = load("robust", ROBUST, SIDETRACK_OK);
+  sidetrack_problem pb = tmp_problem("robust", ROBUST, SIDETRACK_OK);
   double s[32];
   char msg[256];
   assert_int_equal(sidetrack_uq_samples(pb, sidetrack_problem_uq_options(pb), s, msg, sizeof msg),
@@ -334,11 +313,11 @@ static void test_robust_optimum(void **state) {
  * point's statistics follow from L2 and the sample set in closed form. */
 static void test_robust_pareto(void **state) {
   (void)state;
-  sidetrack_problem pb = load("rpareto",
-                              "[design]\ntool.L2 = 200 mm, 500 mm, 450 mm\n"
-                              "[objective]\novercut_mm.p90 = minimize\nclearance_mm.min = maximize\n"
-                              "[optimiser]\nmax_evaluations = 30\n" TWO_UNIFORMS "samples = 8\n",
-                              SIDETRACK_OK);
+  sidetrack_problem pb = tmp_problem("rpareto",
+                                     "[design]\ntool.L2 = 200 mm, 500 mm, 450 mm\n"
+                                     "[objective]\novercut_mm.p90 = minimize\nclearance_mm.min = maximize\n"
+                                     "[optimiser]\nmax_evaluations = 30\n" TWO_UNIFORMS "samples = 8\n",
+                                     SIDETRACK_OK);
   double s[16];
   char msg[512];
   assert_int_equal(sidetrack_uq_samples(pb, sidetrack_problem_uq_options(pb), s, msg, sizeof msg),
