@@ -10,7 +10,8 @@
  * must end within BOUND_S of the budget or of the interrupt:
  *   - the budget 0.05 s with the stages serial (1 thread) and at once (3);
  *   - sidetrack_interrupt() from another thread 0.1 s in, serial and 3;
- *   - a batch of two rows on two threads (batch threads x stage threads).
+ *   - a batch of two rows on two threads (batch threads x stage threads),
+ *     under the budget, and of four rows interrupted.
  * BOUND_S = 0.5 s is ten times the budget. What is left after the deadline
  * is at most 64 steps per stage (0.1 ms; the clock is read every 64th
  * step) plus thread start and join. Measured on the project's 2-core VM
@@ -122,14 +123,19 @@ static void interrupt_stage_threads(void **state) {
   interrupt_on(3);
 }
 
-/* two rows at once on a batch's threads, each with its stage threads */
-static void budget_batch_threads(void **state) {
-  (void)state;
+static sidetrack_problem long_problem(const char *max_wall_time) {
   sidetrack_problem pb = sidetrack_problem_create();
   assert_non_null(pb);
   assert_int_equal(sidetrack_problem_load(pb, "problems/paper.ini"), SIDETRACK_OK);
   assert_int_equal(sidetrack_problem_set(pb, "simulation.duration=100"), SIDETRACK_OK);
-  assert_int_equal(sidetrack_problem_set(pb, "simulation.max_wall_time=0.05"), SIDETRACK_OK);
+  assert_int_equal(sidetrack_problem_set(pb, max_wall_time), SIDETRACK_OK);
+  return pb;
+}
+
+/* two rows at once on a batch's threads, each with its stage threads */
+static void budget_batch_threads(void **state) {
+  (void)state;
+  sidetrack_problem pb = long_problem("simulation.max_wall_time=0.05");
   const char *keys[] = {"tool.L2"};
   sidetrack_batch b = sidetrack_batch_create(pb, 1, keys);
   assert_non_null(b);
@@ -153,11 +159,43 @@ static void budget_batch_threads(void **state) {
   sidetrack_problem_destroy(pb);
 }
 
+/* four rows on two batch threads, interrupted 0.1 s in: the rows under
+ * way stop within a step, the others are not started (SKIPPED) */
+static void interrupt_batch_threads(void **state) {
+  (void)state;
+  sidetrack_problem pb = long_problem("simulation.max_wall_time=0");
+  const char *keys[] = {"tool.L2"};
+  sidetrack_batch b = sidetrack_batch_create(pb, 1, keys);
+  assert_non_null(b);
+  assert_int_equal(sidetrack_batch_set_jobs(b, 2), SIDETRACK_OK);
+  double x[4] = {0.32, 0.33, 0.34, 0.35}, m[4 * 32], delay = 0.1;
+  assert_true(sidetrack_batch_metric_count(b) <= 32);
+  sidetrack_eval_status es[4];
+  sidetrack_batch_result r;
+  pthread_t th;
+  sidetrack_interrupt_clear();
+  assert_int_equal(pthread_create(&th, NULL, interrupt_later, &delay), 0);
+  double t0 = now();
+  assert_int_equal(sidetrack_batch_run(b, 4, x, m, es, &r), SIDETRACK_OK);
+  double dt = now() - t0;
+  pthread_join(th, NULL);
+  sidetrack_interrupt_clear();
+  assert_true(r.stopped);
+  assert_int_equal(r.evaluations, 0); /* an interrupted row is not a result */
+  for (size_t i = 0; i < 4; i++) assert_int_equal(es[i], SIDETRACK_EVAL_SKIPPED);
+  print_message("interrupt, batch of 4 on 2 threads: overshoot %.3f s\n", dt - delay);
+  if (!(dt >= delay && dt < delay + BOUND_S))
+    fail_msg("an interrupt %g s into a batch on two threads ended it after %.3f s (bound %g s)", delay, dt,
+             delay + BOUND_S);
+  sidetrack_batch_destroy(b);
+  sidetrack_problem_destroy(pb);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(budget_serial),        cmocka_unit_test(budget_stage_threads),
       cmocka_unit_test(interrupt_serial),     cmocka_unit_test(interrupt_stage_threads),
-      cmocka_unit_test(budget_batch_threads),
+      cmocka_unit_test(budget_batch_threads), cmocka_unit_test(interrupt_batch_threads),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
