@@ -214,10 +214,12 @@ dt=$(python3 -c "print(round($(now) - $t0, 3))")
 [ $rc -eq 1 ] || why="exit $rc, want 1"
 grep -q 'wall-clock budget simulation.max_wall_time = 0.05 s exhausted' w.err || why="$why; message: $(cat w.err)"
 [ ! -e w.json ] || why="$why; JSON written"
-# issue 20: every stage thread stops at the deadline (test_budget: within
-# 0.5 s of it in the library; here process start and loading on top)
-python3 -c "import sys; sys.exit(0 if $dt < 1.0 else 1)" || why="$why; took $dt s (want < 1.0 s)"
-verdict "simulation.max_wall_time = 0.05 s: exit 1 after $dt s (< 1.0 s) naming the key" "$why"
+# issue 20: every stage thread stops at the deadline (test_budget holds the
+# library to 0.5 s past it); here process start and loading come on top,
+# 0.1 s idle, up to 0.6 s with two suites at once: 2 s, where a stage
+# thread ignoring the budget runs for 8 s or more
+python3 -c "import sys; sys.exit(0 if $dt < 2.0 else 1)" || why="$why; took $dt s (want < 2 s)"
+verdict "simulation.max_wall_time = 0.05 s: exit 1 after $dt s (< 2 s) naming the key" "$why"
 
 # SIGINT to a single long simulation (its stages on every core) stops it
 why=""
@@ -235,10 +237,11 @@ wait $pid
 rc=$?
 dt=$(python3 -c "print(round($(now) - $t0, 3))")
 [ $rc -eq 130 ] || why="exit $rc, want 130"
-python3 -c "import sys; sys.exit(0 if $dt < 0.5 else 1)" || why="$why; took $dt s after SIGINT (want < 0.5 s)"
+# (0.05 s idle, up to 0.22 s with two suites at once; unstopped: seconds)
+python3 -c "import sys; sys.exit(0 if $dt < 1.0 else 1)" || why="$why; took $dt s after SIGINT (want < 1 s)"
 grep -q 'interrupted at t = ' wi.err || why="$why; message: $(cat wi.err)"
 [ ! -e wi.json ] || why="$why; JSON written"
-verdict "SIGINT during simulate (stage threads): exit 130 $dt s after the signal (< 0.5 s)" "$why"
+verdict "SIGINT during simulate (stage threads): exit 130 $dt s after the signal (< 1 s)" "$why"
 
 # ---- one writer per journal
 why=""
