@@ -30,6 +30,9 @@ sidetrack_test(test_sensitivity)
 sidetrack_test(test_uq)
 sidetrack_test(test_calibrate)
 sidetrack_test(test_opt_ranks)
+sidetrack_test(test_budget)
+sidetrack_test(test_study_values)
+target_link_libraries(test_study_values PRIVATE PkgConfig::GSL PkgConfig::JANSSON)
 target_link_libraries(test_calibrate PRIVATE PkgConfig::GSL)
 
 # The layers of src/ call only downwards: the includes, and the symbols of
@@ -81,3 +84,23 @@ add_test(NAME schema_outputs
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/schema_outputs.sh $<TARGET_FILE:sidetrack> ${PROJECT_SOURCE_DIR}
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(schema_outputs PROPERTIES SKIP_RETURN_CODE 77)
+
+# Labels: the layer whose wrong lines a test can see.
+# scripts/mutate.sh runs, for a mutated file, the tests labelled with its
+# folder's layer (src/model, src/solve: physics; src/study: study;
+# src/store: store; src/spec: spec; src/report: report; src/cli: cli;
+# src/base: physics and study), cheapest first.
+set_tests_properties(test_stiffness test_beam test_window test_energy test_convergence test_physics
+                     test_baseline test_budget PROPERTIES LABELS "physics")
+set_tests_properties(test_verify PROPERTIES LABELS "physics;study")
+set_tests_properties(test_sensitivity test_uq test_calibrate test_opt_ranks test_optimise test_pareto
+                     PROPERTIES LABELS "study")
+set_tests_properties(test_study_values PROPERTIES LABELS "study;report")
+set_tests_properties(test_batch PROPERTIES LABELS "study;store")
+set_tests_properties(test_journal PROPERTIES LABELS "store")
+set_tests_properties(test_problem PROPERTIES LABELS "spec")
+set_tests_properties(test_output PROPERTIES LABELS "report")
+set_tests_properties(cli_errors cli_simulate cli_optimise bad_inputs crash_safety reproducibility step_budget
+                     cli_robust_mpi cli_pareto memory_flat shipped_results cli_conventions cli_hostile cli_sweep
+                     cli_uq schema_outputs PROPERTIES LABELS "cli")
+set_tests_properties(cli_documented PROPERTIES LABELS "cli;store")
