@@ -283,6 +283,11 @@ double sidetrack_rop(const sidetrack_params *p);
  * renamed, or to stdout when path is "-". */
 sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *p,
                                       const sidetrack_result *res, char *msg, size_t msglen);
+/* The same JSON, led by what reproduces it: "problem" (the path), the
+ * "overrides" (--set) and "problem_files" [{"path", "sha256"}] of pb; the
+ * parameters are pb's. */
+sidetrack_status sidetrack_write_problem_json(const char *path, const sidetrack_problem pb,
+                                              const sidetrack_result *res, char *msg, size_t msglen);
 /* One CSV per stage, stageN.csv, header row with units. */
 sidetrack_status sidetrack_write_csv(const char *dir, const sidetrack_sim sim, char *msg, size_t msglen);
 /* PNG and SVG figures (MODEL figures 6-16). */
@@ -654,6 +659,11 @@ typedef struct {
   sidetrack_verify_check *checks; /* owned; sidetrack_verify_report_free */
   char active[512];               /* active constraints, comma-separated ("" if none) */
   double tolerance;               /* the stated relative tolerance of the re-simulation checks */
+  /* what was verified (sidetrack_verify_file*; "" and -1 otherwise) */
+  char result[1024];  /* the RESULT.json as given */
+  long point;         /* the front point of a pareto result, -1 for an optimum */
+  char problem[1024]; /* the problem file used (where verify found it) */
+  char digest[17];    /* sidetrack_problem_digest of it with the result's overrides */
 } sidetrack_verify_report;
 
 /* Re-simulate a design (SI values of the problem's design keys) whose
@@ -888,12 +898,48 @@ typedef struct {
   const size_t *plot;  /* NULL: every metric */
 } sidetrack_sweep_data;
 
-/* JSON: {"problem", "axes": [{"key", "values"}], "points": [{"design",
- * "metrics", "status": "ok"|"failed", "reason"}], "evaluations",
+/* Feasibility against a problem's [constraints] (the rule of optimise: a
+ * constraint holds when its margin >= 0). The margin of one constraint at
+ * value v of its metric, in the metric's unit: bound - v for METRIC <=
+ * BOUND, v - bound for >=; NaN when v is NaN (a failed point). */
+double sidetrack_constraint_margin(const sidetrack_constraint *c, double v);
+/* A study metric vector (sidetrack_study_metric_count(pb) values) against
+ * every constraint of pb: 1 all hold, 0 one does not (or its metric is NaN
+ * or not in the vector), -1 pb has no constraints (nothing assessed).
+ * margins (NULL or sidetrack_problem_nconstraints(pb) values) gets each
+ * constraint's margin. */
+int sidetrack_study_feasible(const sidetrack_problem pb, const double *metrics, double *margins);
+
+/* The operating window of a sweep. Row r of a grid is the points with
+ * index r on the first axis; with two axes, lower/upper are the smallest
+ * and largest feasible value of the second axis in the row (NaN when none)
+ * and gaps says that an infeasible or failed point lies between them; with
+ * one axis there is one row and the range is over that axis; with three or
+ * more axes (or a list of designs) only the counts are defined. */
+typedef struct {
+  double value;        /* the first axis' value of the row (NaN with one axis) */
+  size_t points;       /* points in the row */
+  size_t feasible;     /* feasible points in the row */
+  double lower, upper; /* the feasible range of the ranged axis, SI (NaN: none) */
+  int gaps;            /* 1: the feasible points of the row are not one run */
+} sidetrack_sweep_window_row;
+/* feasible[p] (npoints, may be NULL) gets sidetrack_study_feasible of
+ * point p (0 for a failed point, -1 everywhere without constraints); rows
+ * (NULL, or room for axes[0].n) the rows, *nrows their number (0 without
+ * a range). Returns the number of feasible points (0 without constraints). */
+size_t sidetrack_sweep_window(const sidetrack_problem pb, const sidetrack_sweep_data *d, int *feasible,
+                              sidetrack_sweep_window_row *rows, size_t *nrows);
+
+/* JSON: {"sidetrack_version", "problem", "overrides", "problem_files",
+ * "axes": [{"key", "values"}], "constraints": [{"metric", "op", "bound"}],
+ * "points": [{"design", "metrics", "status": "ok"|"failed", "reason",
+ * "feasible" (true|false, null without constraints), "margins": [one per
+ * constraint, in its order; null when failed]}], "window", "evaluations",
  * "failed_evaluations", "journal"}; failed points have no metrics. */
 sidetrack_status sidetrack_write_sweep_json(const char *path, const sidetrack_problem pb,
                                             const sidetrack_sweep_data *d, char *msg, size_t msglen);
-/* CSV: one row per point: the keys (SI), status, every metric, reason. */
+/* CSV: one row per point: the keys (SI), status, every metric, then with
+ * constraints feasible (yes|no) and one margin column per constraint, reason. */
 sidetrack_status sidetrack_write_sweep_csv(const char *path, const sidetrack_problem pb,
                                            const sidetrack_sweep_data *d, char *msg, size_t msglen);
 /* Figures into dir (PNG and SVG), one per metric: sweep_METRIC against one

@@ -175,6 +175,13 @@ sidetrack_status st_uq_open_journal(sidetrack_uq uq, char *msg, size_t msglen);
 /* Write a JSON document (consumed) atomically, "-": standard output. */
 struct json_t;
 sidetrack_status st_write_json_doc(const char *path, struct json_t *root, char *msg, size_t msglen);
+/* "overrides", "problem_files" [{"path", "sha256"}] and, with [uncertain],
+ * "distributions" [{"key", "distribution", its parameters (SI)}] of pb into
+ * a JSON object (output.c): 0, or -1 out of memory. */
+int st_json_source(struct json_t *root, const sidetrack_problem pb);
+/* v as the shortest of %.15g/%.16g/%.17g that reads back to the same double
+ * (CSV outputs, output.c); returns buf. */
+const char *st_fmt_real(char *buf, size_t n, double v);
 
 /* verify_uq.c: the robust evaluation step of verify.c. A uq batch over the
  * problem's samples (no journal; jobs threads) whose every simulation runs

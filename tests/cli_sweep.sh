@@ -37,13 +37,17 @@ check "serial sweep exits 0" "[ $? -eq 0 ]"
 check "JSON shape, row-major order (last axis fastest), log axis" "python3 - '$TMP/s.json' <<'PY'
 import json, sys, math
 d = json.load(open(sys.argv[1]))
-assert set(d) == {'problem', 'axes', 'points', 'evaluations', 'failed_evaluations', 'journal'}, d.keys()
+assert set(d) == {'sidetrack_version', 'problem', 'problem_abspath', 'overrides', 'problem_files', 'axes', 'constraints', 'points',
+                  'window', 'evaluations', 'failed_evaluations', 'journal'}, d.keys()
+assert d['constraints'] == [] and d['window']['feasible_points'] is None and d['overrides'] == ['simulation.duration=0.02']
+assert [f['path'] for f in d['problem_files']] == ['problems/paper.ini'] and len(d['problem_files'][0]['sha256']) == 64
 assert [a['key'] for a in d['axes']] == ['operation.wob', 'operation.speed']
 assert d['axes'][0]['values'] == [15000, 37500, 60000]
 assert d['axes'][1]['values'] == [1.5, 8]
 assert d['evaluations'] == 6 and d['failed_evaluations'] == 0 and len(d['points']) == 6
 for p, pt in enumerate(d['points']):
-    assert set(pt) == {'design', 'metrics', 'status', 'reason'}
+    assert set(pt) == {'design', 'metrics', 'status', 'reason', 'feasible', 'margins'}
+    assert pt['feasible'] is None and pt['margins'] == []
     assert pt['status'] == 'ok' and pt['reason'] == ''
     assert pt['design'] == {'operation.wob': d['axes'][0]['values'][p // 2], 'operation.speed': d['axes'][1]['values'][p % 2]}
     assert len(pt['metrics']) == 12 and all(math.isfinite(v) for v in pt['metrics'].values())
@@ -168,7 +172,7 @@ check "Morris answered entirely from the sweep's journal" "grep -q '9 evaluation
 check "Morris JSON: shape, ranking by mu*, exact zero effects" "python3 - '$TMP/sa.json' <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
-assert set(d) == {'problem', 'method', 'evaluations', 'failed_evaluations', 'factors', 'factor_ranges', 'metrics'}
+assert set(d) == {'sidetrack_version', 'problem', 'problem_abspath', 'overrides', 'problem_files', 'method', 'evaluations', 'failed_evaluations', 'factors', 'factor_ranges', 'metrics'}
 assert d['method'] == 'morris' and d['evaluations'] == 9 and d['failed_evaluations'] == 0
 assert d['factors'] == ['tool.L2', 'tool.window_mill_diameter']
 assert len(d['metrics']) == 12
@@ -305,6 +309,42 @@ ct = {50 + 150 * t for t in lv}; mu = [NormalDist(0.1, 0.02).inv_cdf(0.001 + 0.9
 for r in rows:
     assert min(abs(float(r['damping.torsional']) - c) for c in ct) <= 1e-9, r
     assert min(abs(float(r['contact.friction']) - c) for c in mu) <= 1e-12, r
+PY"
+# the operating window (issue 18): every point's feasibility and margins,
+# the CSV's columns and the summary's counts, against the constraints
+# re-applied here from the per-point metrics
+W=(--grid "operation.wob=15 kN:60 kN:4" --grid "operation.speed=1.5:8:3")
+"$BIN" sweep problems/map-wob-speed.ini "${W[@]}" --set simulation.duration=0.05 --jobs 2 --journal "$TMP/w.sqlite" \
+  --json "$TMP/w.json" --csv "$TMP/w.csv" >"$TMP/w.out" 2>"$TMP/w.err"
+check "sweep with [constraints] exits 0" "[ $? -eq 0 ]"
+check "feasible and margins per point, the window per row, the CSV and the summary agree with the constraints" "python3 - '$TMP/w.json' '$TMP/w.csv' '$TMP/w.out' <<'PY'
+import json, sys, csv
+d = json.load(open(sys.argv[1]))
+cons = d['constraints']
+assert [(c['metric'], c['op'], c['bound']) for c in cons] == [('peak_bit_torque_Nm', '<=', 500), ('milling_time_h', '<=', 2)], cons
+def margin(c, m):
+    v = m[c['metric']]
+    return c['bound'] - v if c['op'] == '<=' else v - c['bound']
+nfeas = 0
+for pt in d['points']:
+    mg = [margin(c, pt['metrics']) for c in cons]
+    assert pt['margins'] == mg, (pt['margins'], mg)
+    assert pt['feasible'] == all(x >= 0 for x in mg)
+    nfeas += pt['feasible']
+assert 0 < nfeas < 12, nfeas
+w = d['window']
+assert w['points'] == 12 and w['ok_points'] == 12 and w['feasible_points'] == nfeas
+assert w['row_key'] == 'operation.wob' and w['range_key'] == 'operation.speed' and len(w['rows']) == 4
+for r, row in enumerate(w['rows']):
+    pts = d['points'][3 * r:3 * r + 3]
+    sp = [pt['design']['operation.speed'] for pt in pts if pt['feasible']]
+    assert row['value'] == d['axes'][0]['values'][r] and row['points'] == 3 and row['feasible'] == len(sp)
+    assert (row['lower'], row['upper']) == ((min(sp), max(sp)) if sp else (None, None)), row
+rows = list(csv.DictReader(open(sys.argv[2])))
+assert [r['feasible'] == 'yes' for r in rows] == [pt['feasible'] for pt in d['points']]
+assert all(float(r['margin milling_time_h <= 2']) == pt['margins'][1] for r, pt in zip(rows, d['points']))
+out = open(sys.argv[3]).read()
+assert 'operating window: %d of 12 points meet peak_bit_torque_Nm <= 500, milling_time_h <= 2' % nfeas in out, out
 PY"
 check "sweep --help exits 0 with the usage" "'$BIN' sweep --help | grep -q '^usage: sidetrack sweep PROBLEM'"
 check "sensitivity --help exits 0 with the usage" "'$BIN' sensitivity --help | grep -q '^usage: sidetrack sensitivity PROBLEM'"

@@ -8,6 +8,7 @@
 set -u
 BIN=$1
 cd "$2" || exit 2
+ROOT=$(pwd)
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 pass=0 failn=0 n=0
@@ -15,7 +16,7 @@ run() { # name, verify arguments...
   local name=$1
   shift
   n=$((n + 1))
-  "$BIN" verify "$@" --json "$TMP/v$n.json" >/dev/null 2>"$TMP/e$n"
+  (cd "${RUN_IN:-.}" && "$BIN" verify "$@" --json "$TMP/v$n.json" >/dev/null 2>"$TMP/e$n")
   local rc=$?
   if [ $rc -eq 0 ]; then
     pass=$((pass + 1)); echo "ok $n - $name verifies"
@@ -34,7 +35,20 @@ PY
   fi
 }
 run "results/min-overcut.json" results/min-overcut.json
-run "results/min-milling-time.json" results/min-milling-time.json
+# from another directory (issue 18): the problem is found from the JSON's place
+RUN_IN=$TMP run "results/min-milling-time.json (from another directory)" "$ROOT/results/min-milling-time.json"
+n=$((n + 1))
+if python3 - "$TMP/v2.json" "$ROOT" <<'PY'; then
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["result"] == sys.argv[2] + "/results/min-milling-time.json" and d["point"] is None, d
+assert d["problem"] == sys.argv[2] + "/results/../problems/min-milling-time.ini", d["problem"]
+assert len(d["problem_digest"]) == 16 and d["sidetrack_version"]
+PY
+  pass=$((pass + 1)); echo "ok $n - verify's JSON names the result, the point and the problem it verified"
+else
+  failn=$((failn + 1)); echo "not ok $n - verify's JSON names the result, the point and the problem it verified"
+fi
 run "knee of results/pareto-overcut-vs-clearance.json" results/pareto-overcut-vs-clearance.json \
   --point "$(python3 -c 'import json; print(json.load(open("results/pareto-overcut-vs-clearance.json"))["knee"])')"
 # the robust optimum: every check on its 16 samples (about 240 simulations)

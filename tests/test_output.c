@@ -155,8 +155,9 @@ static void test_json_shape(void **state) {
   fill_result(&r);
   json_t *root = write_and_load("result.json", &p, &r);
 
-  static const char *const top[] = {"parameters", "metrics", "stages", "stage3_static"};
-  assert_keys(root, top, 4);
+  static const char *const top[] = {"sidetrack_version", "parameters", "metrics", "stages", "stage3_static"};
+  assert_keys(root, top, 5);
+  assert_string_equal(json_string_value(get(root, "sidetrack_version")), SIDETRACK_VERSION);
 
   /* parameters: every key of the table, in table order; SI numbers, words for
    * choices and "auto". */

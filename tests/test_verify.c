@@ -436,7 +436,7 @@ static void verify_json(void **state) {
       {"same-settings", "overcut_mm", 1.25, 1.25, 0.0, 0.0, 1},
       {"perturbation", "tool.L2 -1%: failed: \"solver\" \\ error", 1.25, NAN, NAN, NAN, 0},
   };
-  sidetrack_verify_report rep = {0, 2, rows, "clearance_mm, milling_time_h", 1e-5};
+  sidetrack_verify_report rep = {0, 2, rows, "clearance_mm, milling_time_h", 1e-5, "", -1, "", ""};
   char msg[512];
   const char *out = path_in("verify.json");
   assert_int_equal(sidetrack_write_verify_json(out, &rep, msg, sizeof msg), SIDETRACK_OK);
@@ -456,7 +456,7 @@ static void verify_json(void **state) {
   snprintf(tmp, sizeof tmp, "%s.tmp.%ld", out, (long)getpid());
   assert_int_equal(access(tmp, F_OK), -1);
   /* no active constraint: an empty array */
-  sidetrack_verify_report none = {1, 1, rows, "", 1e-5};
+  sidetrack_verify_report none = {1, 1, rows, "", 1e-5, "", -1, "", ""};
   assert_int_equal(sidetrack_write_verify_json(out, &none, msg, sizeof msg), SIDETRACK_OK);
   t = read_text(out);
   assert_non_null(strstr(t, "\"active_constraints\": []"));

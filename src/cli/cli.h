@@ -307,5 +307,8 @@ int study_prepare_outputs(const char *problem, const char *kind, const char *jou
 /* The default journal of a study: NAME.KIND.journal.sqlite (beside the
  * JSON, else in the working directory). */
 void study_default_journal(const char *problem, const char *json, const char *kind, char *out, size_t n);
+/* An SI value of a key's dimension in the units an engineer reads (mm, kN,
+ * rad/s with rpm, N m, s or h), 4 significant digits, into buf. */
+const char *cli_eng(char *buf, size_t n, sidetrack_dim dim, double si);
 
 #endif

@@ -120,7 +120,7 @@ static int cmd_simulate(int argc, char **argv) {
     goto done;
   }
   int json_stdout = json && strcmp(json, "-") == 0;
-  if (json && sidetrack_write_json(json, p, &res, msg, sizeof msg) != SIDETRACK_OK) {
+  if (json && sidetrack_write_problem_json(json, pb, &res, msg, sizeof msg) != SIDETRACK_OK) {
     code = cli_fail(EXIT_USAGE, msg);
     goto done;
   }

@@ -122,6 +122,46 @@ static int read_designs(const char *path, char keys[][SIDETRACK_NAME_MAX], size_
   return 0;
 }
 
+/* The operating window: how many points meet every [constraints] line,
+ * and per row of the grid the feasible range of the other axis. */
+static void print_window(FILE *f, const sidetrack_problem pb, const sidetrack_sweep_data *d) {
+  size_t nc = sidetrack_problem_nconstraints(pb);
+  if (nc == 0) {
+    fprintf(f, "  operating window: no [constraints], nothing assessed\n");
+    return;
+  }
+  sidetrack_sweep_window_row *rows = d->naxes ? malloc((size_t)d->axes[0].n * sizeof *rows) : NULL;
+  size_t nrows = 0, nfeas = sidetrack_sweep_window(pb, d, NULL, rows, &nrows);
+  fprintf(f, "  operating window: %zu of %zu points meet", nfeas, d->npoints);
+  for (size_t c = 0; c < nc; c++) {
+    const sidetrack_constraint *con = sidetrack_problem_constraint(pb, c);
+    fprintf(f, "%s %s %s %.6g", c ? "," : "", con->metric, con->op == SIDETRACK_LE ? "<=" : ">=", con->bound);
+  }
+  fprintf(f, "\n");
+  if (rows && nrows > 0) {
+    const sidetrack_sweep_axis *ranged = &d->axes[d->naxes - 1];
+    const sidetrack_param_info *ri = sidetrack_param_find(ranged->key);
+    const sidetrack_param_info *ci = d->naxes == 2 ? sidetrack_param_find(d->axes[0].key) : NULL;
+    char a[64], b[64], c[64];
+    if (d->naxes == 2) fprintf(f, "    %-24s feasible  %s\n", d->axes[0].key, ranged->key);
+    for (size_t r = 0; r < nrows; r++) {
+      if (d->naxes == 2)
+        fprintf(f, "    %-24s %3zu/%-4zu ",
+                cli_eng(a, sizeof a, ci ? ci->dim : SIDETRACK_DIM_SI, rows[r].value), rows[r].feasible,
+                rows[r].points);
+      else
+        fprintf(f, "    %s: %zu/%zu feasible, ", ranged->key, rows[r].feasible, rows[r].points);
+      if (rows[r].feasible == 0)
+        fprintf(f, " none\n");
+      else
+        fprintf(f, " %s to %s%s\n", cli_eng(b, sizeof b, ri ? ri->dim : SIDETRACK_DIM_SI, rows[r].lower),
+                cli_eng(c, sizeof c, ri ? ri->dim : SIDETRACK_DIM_SI, rows[r].upper),
+                rows[r].gaps ? " (with infeasible points between)" : "");
+    }
+  }
+  free(rows);
+}
+
 static void print_summary(FILE *f, const sidetrack_problem pb, const char *problem,
                           const sidetrack_sweep_data *d, long cached, double wall, int nranks) {
   fprintf(f, "sidetrack sweep %s: %zu points over", problem, d->npoints);
@@ -141,6 +181,7 @@ static void print_summary(FILE *f, const sidetrack_problem pb, const char *probl
         lo = fmin(lo, d->metrics[p * nm + i]), hi = fmax(hi, d->metrics[p * nm + i]);
     if (lo <= hi) fprintf(f, "  %-22s %16.8g %16.8g\n", sidetrack_study_metric_name(pb, i), lo, hi);
   }
+  print_window(f, pb, d);
   if (nm > sidetrack_metric_count())
     fprintf(f,
             "  statistics over %ld [uncertain] samples: each point is %ld evaluations (nominal + samples)\n",

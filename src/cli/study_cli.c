@@ -192,3 +192,32 @@ int study_parse_metrics(sidetrack_problem pb, const char *what, const char *list
   *n = k;
   return 0;
 }
+
+const char *cli_eng(char *buf, size_t n, sidetrack_dim dim, double si) {
+  switch (dim) {
+    case SIDETRACK_DIM_LENGTH:
+      snprintf(buf, n, "%.4g mm", si * 1e3);
+      break;
+    case SIDETRACK_DIM_FORCE:
+      snprintf(buf, n, "%.4g kN", si * 1e-3);
+      break;
+    case SIDETRACK_DIM_ANGULAR_SPEED:
+      snprintf(buf, n, "%.4g rad/s (%.3g rpm)", si, si * 30.0 / 3.14159265358979323846);
+      break;
+    case SIDETRACK_DIM_TORQUE:
+      snprintf(buf, n, "%.4g N m", si);
+      break;
+    case SIDETRACK_DIM_TIME:
+      if (si >= 3600)
+        snprintf(buf, n, "%.4g h", si / 3600);
+      else
+        snprintf(buf, n, "%.4g s", si);
+      break;
+    case SIDETRACK_DIM_STIFFNESS:
+      snprintf(buf, n, "%.4g kN/mm", si * 1e-6);
+      break;
+    default:
+      snprintf(buf, n, "%.4g", si);
+  }
+  return buf;
+}

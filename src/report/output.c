@@ -8,7 +8,7 @@
  * written. Both writers go through st_atomic_*: a temporary file renamed over
  * the target, so a failed write never leaves a partial file.
  */
-#define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700 /* realpath */
 #include "internal.h"
 
 #include <errno.h>
@@ -190,8 +190,20 @@ sidetrack_status st_write_json_doc(const char *path, json_t *root, char *msg, si
     st_msg(msg, msglen, "%s: out of memory", path);
     return SIDETRACK_ENOMEM;
   }
-  char *text = json_dumps(root, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
+  /* every document names the sidetrack that wrote it, first */
+  json_t *doc = json_object();
+  if (doc && (json_object_set_new(doc, "sidetrack_version", json_string(SIDETRACK_VERSION)) != 0 ||
+              json_object_update(doc, root) != 0)) {
+    json_decref(doc);
+    doc = NULL;
+  }
   json_decref(root);
+  if (!doc) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
+  char *text = json_dumps(doc, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
+  json_decref(doc);
   if (!text) {
     st_msg(msg, msglen, "%s: out of memory", path);
     return SIDETRACK_ENOMEM;
@@ -201,8 +213,21 @@ sidetrack_status st_write_json_doc(const char *path, json_t *root, char *msg, si
   return st;
 }
 
-sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *p,
-                                      const sidetrack_result *res, char *msg, size_t msglen) {
+/* The shortest of %.15g, %.16g and %.17g that reads back (strtod) to the
+ * same double: 0.35 for 0.35, 0.30000000000000004 for 0.1 + 0.2. 15 digits
+ * are always enough when the shortest representation has 15 or fewer (a
+ * double is within half an ulp, 1.1e-16 relative, of it). */
+const char *st_fmt_real(char *buf, size_t n, double v) {
+  for (int digits = 15; digits <= 17; digits++) {
+    snprintf(buf, n, "%.*g", digits, v);
+    if (!isfinite(v) || strtod(buf, NULL) == v) break;
+  }
+  return buf;
+}
+
+static sidetrack_status write_sim_json(const char *path, const sidetrack_problem pb,
+                                       const sidetrack_params *p, const sidetrack_result *res, char *msg,
+                                       size_t msglen) {
   if (!path || !*path || !p || !res) {
     st_msg(msg, msglen, "write_json: missing path, parameters or result");
     return SIDETRACK_EINVAL;
@@ -212,6 +237,11 @@ sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *
   if (!root) {
     st_msg(msg, msglen, "%s: out of memory", path);
     return SIDETRACK_ENOMEM;
+  }
+  if (pb) {
+    jb_str(&b, root, "", "problem", sidetrack_problem_path(pb) ? sidetrack_problem_path(pb) : "");
+    if (b.status == SIDETRACK_OK && st_json_source(root, pb) != 0)
+      jb_fail(&b, SIDETRACK_ENOMEM, "", "problem_files");
   }
   build_parameters(&b, root, p);
   build_metrics(&b, root, res);
@@ -226,6 +256,16 @@ sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *
   return finish(&b, root, path, msg, msglen);
 }
 
+sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *p,
+                                      const sidetrack_result *res, char *msg, size_t msglen) {
+  return write_sim_json(path, NULL, p, res, msg, msglen);
+}
+
+sidetrack_status sidetrack_write_problem_json(const char *path, const sidetrack_problem pb,
+                                              const sidetrack_result *res, char *msg, size_t msglen) {
+  return write_sim_json(path, pb, pb ? sidetrack_problem_params(pb) : NULL, res, msg, msglen);
+}
+
 /* ------------------------------------------------------ optimisation JSON */
 
 /* What reproduces a study's result besides the problem file's name (issue
@@ -233,28 +273,56 @@ sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *
  * file, its base, ...) with the SHA-256 of its content; verify applies the
  * assignments and refuses a file whose content changed. */
 static void build_source(jb *b, json_t *root, const sidetrack_problem pb) {
+  if (b->status == SIDETRACK_OK && st_json_source(root, pb) != 0)
+    jb_fail(b, SIDETRACK_ENOMEM, "", "problem_files");
+}
+
+/* The source of every study JSON (issue 18: a result reproduces from its
+ * file): "overrides" and "problem_files" [{"path", "sha256"}]. */
+int st_json_source(json_t *root, const sidetrack_problem pb) {
+  /* where verify looks for the problem after the JSON's own directory */
+  const char *pp = sidetrack_problem_path(pb);
+  char *abs = pp && pp[0] ? realpath(pp, NULL) : NULL;
+  int bad = abs && json_object_set_new(root, "problem_abspath", json_string(abs)) != 0;
+  free(abs);
+  if (bad) return -1;
   json_t *ov = json_array(), *files = json_array();
   if (!ov || !files || json_object_set_new(root, "overrides", ov) != 0) {
     json_decref(files);
-    jb_fail(b, SIDETRACK_ENOMEM, "", "overrides");
-    return;
+    return -1;
   }
-  if (json_object_set_new(root, "problem_files", files) != 0) {
-    jb_fail(b, SIDETRACK_ENOMEM, "", "problem_files");
-    return;
-  }
-  for (size_t i = 0; i < sidetrack_problem_noverrides(pb) && b->status == SIDETRACK_OK; i++)
-    if (json_array_append_new(ov, json_string(sidetrack_problem_override(pb, i))) != 0)
-      jb_fail(b, SIDETRACK_ENOMEM, "", "overrides");
-  for (size_t i = 0; i < sidetrack_problem_nfiles(pb) && b->status == SIDETRACK_OK; i++) {
+  if (json_object_set_new(root, "problem_files", files) != 0) return -1;
+  for (size_t i = 0; i < sidetrack_problem_noverrides(pb); i++)
+    if (json_array_append_new(ov, json_string(sidetrack_problem_override(pb, i))) != 0) return -1;
+  for (size_t i = 0; i < sidetrack_problem_nfiles(pb); i++) {
     json_t *e = json_object();
-    if (!e || json_array_append_new(files, e) != 0) {
-      jb_fail(b, SIDETRACK_ENOMEM, "", "problem_files");
-      return;
-    }
-    jb_str(b, e, "problem_files.", "path", sidetrack_problem_file(pb, i));
-    jb_str(b, e, "problem_files.", "sha256", sidetrack_problem_file_sha256(pb, i));
+    if (!e || json_array_append_new(files, e) != 0) return -1;
+    if (json_object_set_new(e, "path", json_string(sidetrack_problem_file(pb, i))) != 0 ||
+        json_object_set_new(e, "sha256", json_string(sidetrack_problem_file_sha256(pb, i))) != 0)
+      return -1;
   }
+  /* the [uncertain] distributions, SI, with their parameters named */
+  size_t nu = sidetrack_problem_nuncertain(pb);
+  if (nu == 0) return 0;
+  static const char *const dname[] = {"uniform", "normal", "lognormal", "triangular"};
+  static const char *const pname[][3] = {
+      {"lower", "upper", NULL}, {"mean", "sd", NULL}, {"median", "log_sd", NULL}, {"lower", "mode", "upper"}};
+  json_t *dists = json_array();
+  if (!dists || json_object_set_new(root, "distributions", dists) != 0) return -1;
+  for (size_t u = 0; u < nu; u++) {
+    const sidetrack_uncertain_var *v = sidetrack_problem_uncertain(pb, u);
+    int d = v->dist >= SIDETRACK_DIST_UNIFORM && v->dist <= SIDETRACK_DIST_TRIANGULAR ? (int)v->dist : 0;
+    json_t *e = json_object();
+    if (!e || json_array_append_new(dists, e) != 0) return -1;
+    const double par[3] = {v->a, v->b, v->c};
+    if (json_object_set_new(e, "key", json_string(v->key)) != 0 ||
+        json_object_set_new(e, "distribution", json_string(dname[d])) != 0)
+      return -1;
+    for (int k = 0; k < 3 && pname[d][k]; k++)
+      if (json_object_set_new(e, pname[d][k], isfinite(par[k]) ? json_real(par[k]) : json_null()) != 0)
+        return -1;
+  }
+  return 0;
 }
 
 static void build_design(jb *b, json_t *parent, const sidetrack_opt opt, size_t nd, const double *x) {
@@ -412,8 +480,11 @@ sidetrack_status sidetrack_write_pareto_csv(const char *path, const sidetrack_pr
   fputc('\n', af.f);
   for (size_t i = 0; i < res->npoints; i++) {
     fprintf(af.f, "%zu,%d", i, (long)i == res->knee);
-    for (size_t k = 0; k < nd; k++) fprintf(af.f, ",%.17g", res->front[i].design[k]);
-    for (size_t k = 0; k < nm; k++) fprintf(af.f, ",%.17g", res->front[i].metrics[k]);
+    char num[40];
+    for (size_t k = 0; k < nd; k++)
+      fprintf(af.f, ",%s", st_fmt_real(num, sizeof num, res->front[i].design[k]));
+    for (size_t k = 0; k < nm; k++)
+      fprintf(af.f, ",%s", st_fmt_real(num, sizeof num, res->front[i].metrics[k]));
     fputc('\n', af.f);
   }
   return st_atomic_commit(&af, msg, msglen);
@@ -432,6 +503,15 @@ sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_v
   if (!root) {
     st_msg(msg, msglen, "%s: out of memory", path);
     return SIDETRACK_ENOMEM;
+  }
+  if (rep->result[0]) { /* what was verified */
+    jb_str(&b, root, "", "result", rep->result);
+    if (rep->point >= 0)
+      jb_int(&b, root, "", "point", (json_int_t)rep->point);
+    else if (b.status == SIDETRACK_OK)
+      json_object_set_new(root, "point", json_null());
+    jb_str(&b, root, "", "problem", rep->problem);
+    jb_str(&b, root, "", "problem_digest", rep->digest);
   }
   if (json_object_set_new(root, "verified", json_boolean(rep->verified)) != 0)
     jb_fail(&b, SIDETRACK_ENOMEM, "", "verified");

@@ -104,6 +104,7 @@ sidetrack_status sidetrack_write_sweep_json(const char *path, const sidetrack_pr
     return SIDETRACK_ENOMEM;
   }
   jw_set(&w, root, "problem", json_string(sidetrack_problem_path(pb) ? sidetrack_problem_path(pb) : ""));
+  if (st_json_source(root, pb) != 0) jw_fail(&w, SIDETRACK_ENOMEM, "problem_files");
   json_t *axes = json_array();
   jw_set(&w, root, "axes", axes);
   for (size_t a = 0; a < d->naxes && w.status == SIDETRACK_OK; a++) {
@@ -114,6 +115,23 @@ sidetrack_status sidetrack_write_sweep_json(const char *path, const sidetrack_pr
     for (int j = 0; j < d->axes[a].n; j++)
       jw_append(&w, vals, jw_real(&w, "axes.values", sidetrack_sweep_axis_value(&d->axes[a], j)));
   }
+  size_t nc = sidetrack_problem_nconstraints(pb);
+  json_t *cons = json_array();
+  jw_set(&w, root, "constraints", cons);
+  for (size_t c = 0; c < nc && w.status == SIDETRACK_OK; c++) {
+    const sidetrack_constraint *con = sidetrack_problem_constraint(pb, c);
+    json_t *o = json_object();
+    jw_append(&w, cons, o);
+    jw_set(&w, o, "metric", json_string(con->metric));
+    jw_set(&w, o, "op", json_string(con->op == SIDETRACK_LE ? "<=" : ">="));
+    jw_set(&w, o, "bound", jw_real(&w, "constraints.bound", con->bound));
+  }
+  int *feas = malloc(d->npoints * sizeof *feas);
+  sidetrack_sweep_window_row *rows = d->naxes ? malloc((size_t)d->axes[0].n * sizeof *rows) : NULL;
+  double *margins = malloc((nc ? nc : 1) * sizeof *margins);
+  if (!feas || !margins || (d->naxes && !rows)) jw_fail(&w, SIDETRACK_ENOMEM, "window");
+  size_t nrows = 0, nfeas = 0;
+  if (w.status == SIDETRACK_OK) nfeas = sidetrack_sweep_window(pb, d, feas, rows, &nrows);
   json_t *points = json_array();
   jw_set(&w, root, "points", points);
   for (size_t p = 0; p < d->npoints && w.status == SIDETRACK_OK; p++) {
@@ -137,7 +155,42 @@ sidetrack_status sidetrack_write_sweep_json(const char *path, const sidetrack_pr
                                                                : "skipped"));
     const char *reason = d->reasons && d->reasons[p] ? d->reasons[p] : "";
     jw_set(&w, pt, "reason", json_string(ok ? "" : reason));
+    jw_set(&w, pt, "feasible", feas[p] < 0 ? json_null() : json_boolean(feas[p]));
+    if (ok && nc) {
+      json_t *mg = json_array();
+      jw_set(&w, pt, "margins", mg);
+      sidetrack_study_feasible(pb, d->metrics + p * nm, margins);
+      for (size_t c = 0; c < nc; c++) jw_append(&w, mg, real_or_null(margins[c]));
+    } else {
+      jw_set(&w, pt, "margins", nc ? json_null() : json_array());
+    }
   }
+  /* the operating window: how many points are feasible, and per row of the
+   * grid the feasible range of the other axis */
+  json_t *win = json_object();
+  jw_set(&w, root, "window", win);
+  size_t nok = 0;
+  for (size_t p = 0; p < d->npoints; p++) nok += d->status[p] == SIDETRACK_EVAL_OK;
+  jw_set(&w, win, "points", json_integer((json_int_t)d->npoints));
+  jw_set(&w, win, "ok_points", json_integer((json_int_t)nok));
+  jw_set(&w, win, "feasible_points", nc ? json_integer((json_int_t)nfeas) : json_null());
+  if (nrows > 0) {
+    json_t *ra = json_array();
+    jw_set(&w, win, "row_key", json_string(d->naxes == 2 ? d->axes[0].key : ""));
+    jw_set(&w, win, "range_key", json_string(d->axes[d->naxes - 1].key));
+    jw_set(&w, win, "rows", ra);
+    for (size_t r = 0; r < nrows && w.status == SIDETRACK_OK; r++) {
+      json_t *o = json_object();
+      jw_append(&w, ra, o);
+      jw_set(&w, o, "value", real_or_null(rows[r].value));
+      jw_set(&w, o, "points", json_integer((json_int_t)rows[r].points));
+      jw_set(&w, o, "feasible", json_integer((json_int_t)rows[r].feasible));
+      jw_set(&w, o, "lower", real_or_null(rows[r].lower));
+      jw_set(&w, o, "upper", real_or_null(rows[r].upper));
+      jw_set(&w, o, "contiguous", json_boolean(!rows[r].gaps));
+    }
+  }
+  free(feas), free(rows), free(margins);
   jw_set(&w, root, "evaluations", json_integer((json_int_t)d->evaluations));
   jw_set(&w, root, "failed_evaluations", json_integer((json_int_t)d->failed_evaluations));
   if (nm > sidetrack_metric_count()) uncertain_block(&w, root, pb);
@@ -178,18 +231,41 @@ sidetrack_status sidetrack_write_sweep_csv(const char *path, const sidetrack_pro
   }
   fprintf(f, ",status");
   for (size_t i = 0; i < nm; i++) fprintf(f, ",%s", sidetrack_study_metric_name(pb, i));
+  /* with [constraints]: feasibility and each constraint's margin (in the
+   * metric's unit, >= 0 where it holds) */
+  size_t nc = sidetrack_problem_nconstraints(pb);
+  double margins[64];
+  if (nc > 64) nc = 64;
+  if (nc) fprintf(f, ",feasible");
+  for (size_t c = 0; c < nc; c++) {
+    const sidetrack_constraint *con = sidetrack_problem_constraint(pb, c);
+    fprintf(f, ",margin %s %s ", con->metric, con->op == SIDETRACK_LE ? "<=" : ">=");
+    char num[40];
+    fputs(st_fmt_real(num, sizeof num, con->bound), f);
+  }
   fprintf(f, ",reason\n");
+  char num[40];
   for (size_t p = 0; p < d->npoints; p++) {
     int ok = d->status[p] == SIDETRACK_EVAL_OK;
     fprintf(f, "%zu", p);
-    for (size_t k = 0; k < nk; k++) fprintf(f, ",%.17g", d->designs[p * nk + k]);
+    for (size_t k = 0; k < nk; k++) fprintf(f, ",%s", st_fmt_real(num, sizeof num, d->designs[p * nk + k]));
     fprintf(f, ",%s", ok ? "ok" : d->status[p] == SIDETRACK_EVAL_FAILED ? "failed" : "skipped");
     for (size_t i = 0; i < nm; i++) {
       double v = d->metrics[p * nm + i];
       if (ok && isfinite(v))
-        fprintf(f, ",%.17g", v);
+        fprintf(f, ",%s", st_fmt_real(num, sizeof num, v));
       else
         fputc(',', f);
+    }
+    if (nc) {
+      int feas = ok ? sidetrack_study_feasible(pb, d->metrics + p * nm, margins) : 0;
+      fprintf(f, ",%s", feas == 1 ? "yes" : "no");
+      for (size_t c = 0; c < nc; c++) {
+        if (ok && isfinite(margins[c]))
+          fprintf(f, ",%s", st_fmt_real(num, sizeof num, margins[c]));
+        else
+          fputc(',', f);
+      }
     }
     fputc(',', f);
     csv_text(f, ok || !d->reasons || !d->reasons[p] ? "" : d->reasons[p]);
@@ -220,6 +296,7 @@ sidetrack_status sidetrack_write_sa_json(const char *path, const sidetrack_probl
     return SIDETRACK_ENOMEM;
   }
   jw_set(&w, root, "problem", json_string(sidetrack_problem_path(pb) ? sidetrack_problem_path(pb) : ""));
+  if (st_json_source(root, pb) != 0) jw_fail(&w, SIDETRACK_ENOMEM, "problem_files");
   jw_set(&w, root, "method", json_string(sobol ? "sobol" : "morris"));
   jw_set(&w, root, "evaluations", json_integer((json_int_t)r->evaluations));
   jw_set(&w, root, "failed_evaluations", json_integer((json_int_t)r->failed_evaluations));
@@ -288,8 +365,9 @@ sidetrack_status sidetrack_write_sa_json(const char *path, const sidetrack_probl
 }
 
 static void csv_real(FILE *f, double v) {
+  char num[40];
   if (isfinite(v))
-    fprintf(f, ",%.17g", v);
+    fprintf(f, ",%s", st_fmt_real(num, sizeof num, v));
   else
     fputc(',', f);
 }

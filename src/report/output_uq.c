@@ -42,6 +42,7 @@ sidetrack_status sidetrack_write_uq_json(const char *path, const sidetrack_probl
   int bad = !root || !design || !nominal || !stats || !points;
   if (!bad) {
     bad |= json_object_set_new(root, "problem", json_string(sidetrack_problem_path(pb))) != 0;
+    bad |= st_json_source(root, pb) != 0;
     bad |= json_object_set_new(root, "samples", json_integer((json_int_t)res->nsamples)) != 0;
     bad |= json_object_set_new(root, "sampling", json_string(sname[o->sampling])) != 0;
     bad |= json_object_set_new(root, "seed", json_integer((json_int_t)o->seed)) != 0;
@@ -149,6 +150,11 @@ sidetrack_status sidetrack_write_cal_json(const char *path, const sidetrack_prob
     return SIDETRACK_ENOMEM;
   }
   json_object_set_new(root, "problem", json_string(sidetrack_problem_path(pb)));
+  if (st_json_source(root, pb) != 0) {
+    json_decref(root), json_decref(pars), json_decref(corr), json_decref(resid), json_decref(warn);
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
+  }
   json_object_set_new(root, "status", json_string(res->status ? res->status : ""));
   json_object_set_new(root, "evaluations", json_integer(res->evaluations));
   json_object_set_new(root, "cached_evaluations", json_integer(res->cached_evaluations));

@@ -182,3 +182,65 @@ sidetrack_status sidetrack_sweep_grid(size_t naxes, const sidetrack_sweep_axis *
   *npoints = n, *designs = x;
   return SIDETRACK_OK;
 }
+
+/* ---------------------------------------------------- operating window */
+
+double sidetrack_constraint_margin(const sidetrack_constraint *c, double v) {
+  if (!c || isnan(v)) return NAN;
+  return c->op == SIDETRACK_LE ? c->bound - v : v - c->bound;
+}
+
+int sidetrack_study_feasible(const sidetrack_problem pb, const double *metrics, double *margins) {
+  size_t nc = sidetrack_problem_nconstraints(pb);
+  if (nc == 0) return -1;
+  int feasible = 1;
+  for (size_t c = 0; c < nc; c++) {
+    const sidetrack_constraint *con = sidetrack_problem_constraint(pb, c);
+    int mi = sidetrack_study_metric_index(pb, con->metric);
+    double m = mi >= 0 && metrics ? sidetrack_constraint_margin(con, metrics[mi]) : NAN;
+    if (margins) margins[c] = m;
+    if (!(m >= 0)) feasible = 0; /* NaN too */
+  }
+  return feasible;
+}
+
+size_t sidetrack_sweep_window(const sidetrack_problem pb, const sidetrack_sweep_data *d, int *feasible,
+                              sidetrack_sweep_window_row *rows, size_t *nrows) {
+  if (nrows) *nrows = 0;
+  if (!pb || !d) return 0;
+  size_t nm = sidetrack_study_metric_count(pb), count = 0;
+  int assessed = sidetrack_problem_nconstraints(pb) > 0;
+  for (size_t p = 0; p < d->npoints; p++) {
+    int f = -1;
+    if (assessed)
+      f = d->status[p] == SIDETRACK_EVAL_OK ? sidetrack_study_feasible(pb, d->metrics + p * nm, NULL) : 0;
+    if (feasible) feasible[p] = f;
+    count += f == 1;
+  }
+  if (!assessed || d->naxes < 1 || d->naxes > 2 || !d->axes) return count;
+  size_t nr = d->naxes == 1 ? 1 : (size_t)d->axes[0].n;
+  size_t nper = d->naxes == 1 ? (size_t)d->axes[0].n : (size_t)d->axes[1].n;
+  const sidetrack_sweep_axis *ranged = &d->axes[d->naxes - 1];
+  if (nr * nper != d->npoints) return count;
+  for (size_t r = 0; rows && r < nr; r++) {
+    sidetrack_sweep_window_row w = {
+        d->naxes == 1 ? NAN : sidetrack_sweep_axis_value(&d->axes[0], (int)r), nper, 0, NAN, NAN, 0};
+    long first = -1, last = -1;
+    for (size_t j = 0; j < nper; j++) {
+      size_t p = r * nper + j;
+      int f = d->status[p] == SIDETRACK_EVAL_OK ? sidetrack_study_feasible(pb, d->metrics + p * nm, NULL) : 0;
+      if (f != 1) continue;
+      if (first < 0) first = (long)j;
+      last = (long)j;
+      w.feasible++;
+    }
+    if (first >= 0) {
+      w.lower = sidetrack_sweep_axis_value(ranged, (int)first);
+      w.upper = sidetrack_sweep_axis_value(ranged, (int)last);
+      w.gaps = (size_t)(last - first + 1) != w.feasible;
+    }
+    rows[r] = w;
+  }
+  if (nrows) *nrows = nr;
+  return count;
+}

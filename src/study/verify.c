@@ -744,8 +744,6 @@ static sidetrack_status read_metrics(const char *file, json_t *mo, const char *w
   return SIDETRACK_OK;
 }
 
-/* The problem path as written (relative to the working directory), else
- * relative to the JSON file's directory. */
 /* The result's "overrides" (every --set of the run, applied in order) and
  * "problem_files" (the SHA-256 of each file read: a changed file cannot
  * reproduce the result) of issue 10; results written before them have
@@ -793,20 +791,10 @@ static sidetrack_status apply_source(const char *file, sidetrack_problem pb, jso
   return SIDETRACK_OK;
 }
 
-static sidetrack_status load_problem(const char *file, const char *ppath, json_t *root,
-                                     sidetrack_problem *out, char *msg, size_t msglen) {
-  char alt[4096] = "";
-  const char *use = ppath;
-  if (access(ppath, F_OK) != 0 && ppath[0] != '/') {
-    const char *slash = strrchr(file, '/');
-    if (slash) {
-      int w = snprintf(alt, sizeof alt, "%.*s/%s", (int)(slash - file), file, ppath);
-      if (w <= 0 || (size_t)w >= sizeof alt)
-        alt[0] = '\0';
-      else if (access(alt, F_OK) == 0)
-        use = alt;
-    }
-  }
+/* One candidate location of the problem: loaded, the result's source
+ * applied (its SHA-256 checked) and validated; *out on success. */
+static sidetrack_status try_problem(const char *file, const char *use, json_t *root, sidetrack_problem *out,
+                                    char *msg, size_t msglen) {
   sidetrack_problem pb = sidetrack_problem_create();
   if (!pb) {
     st_msg(msg, msglen, "%s: out of memory", file);
@@ -822,16 +810,69 @@ static sidetrack_status load_problem(const char *file, const char *ppath, json_t
     st = sidetrack_problem_validate(pb);
   }
   if (st != SIDETRACK_OK) {
-    if (use == ppath && alt[0])
-      st_msg(msg, msglen, "%s: problem %s (not found next to the JSON either, %s): %s", file, ppath, alt,
-             sidetrack_problem_errmsg(pb));
-    else
-      st_msg(msg, msglen, "%s: problem %s: %s", file, ppath, sidetrack_problem_errmsg(pb));
+    st_msg(msg, msglen, "%s: problem %s: %s", file, use, sidetrack_problem_errmsg(pb));
     sidetrack_problem_destroy(pb);
     return st;
   }
   *out = pb;
   return SIDETRACK_OK;
+}
+
+/* The problem a result names, looked for (issue 18) next to the JSON --
+ * its recorded path relative to the JSON's directory and to each directory
+ * above (results/x.json naming problems/x.ini finds ../problems/x.ini), and
+ * its file name in the JSON's directory -- then at the absolute path the
+ * run recorded ("problem_abspath"), then relative to the working
+ * directory. The first candidate that exists and whose files have the
+ * recorded SHA-256 is used; with none, the first one's failure is said. */
+static sidetrack_status load_problem(const char *file, const char *ppath, json_t *root,
+                                     sidetrack_problem *out, char *msg, size_t msglen) {
+  enum { NCAND = 8 };
+  char cand[NCAND][4096];
+  size_t nc = 0;
+  const char *slash = strrchr(file, '/');
+  char dir[4096];
+  snprintf(dir, sizeof dir, "%.*s", slash ? (int)(slash - file) : 1, slash ? file : ".");
+  if (slash && slash == file) snprintf(dir, sizeof dir, "/");
+  if (ppath[0] != '/') {
+    /* the JSON's directory and up to four above it */
+    char up[4096] = "";
+    for (int level = 0; level < 5 && nc < NCAND - 3; level++) {
+      int w = snprintf(cand[nc], sizeof cand[nc], "%s/%s%s", dir, up, ppath);
+      if (w > 0 && (size_t)w < sizeof cand[nc]) nc++;
+      size_t ul = strlen(up);
+      if (ul + 4 >= sizeof up) break;
+      memcpy(up + ul, "../", 4);
+    }
+    const char *base = strrchr(ppath, '/');
+    if (base) {
+      int w = snprintf(cand[nc], sizeof cand[nc], "%s/%s", dir, base + 1);
+      if (w > 0 && (size_t)w < sizeof cand[nc]) nc++;
+    }
+  }
+  const char *abs = json_string_value(json_object_get(root, "problem_abspath"));
+  if (abs && abs[0] == '/') snprintf(cand[nc++], sizeof cand[0], "%s", abs);
+  snprintf(cand[nc++], sizeof cand[0], "%s", ppath);
+  char first[2048] = "";
+  sidetrack_status first_st = SIDETRACK_OK;
+  for (size_t c = 0; c < nc; c++) {
+    if (access(cand[c], F_OK) != 0) continue;
+    sidetrack_status st = try_problem(file, cand[c], root, out, msg, msglen);
+    if (st == SIDETRACK_OK) return st;
+    if (first_st == SIDETRACK_OK) {
+      first_st = st;
+      snprintf(first, sizeof first, "%s", msg ? msg : "");
+    }
+  }
+  if (first_st != SIDETRACK_OK) {
+    st_msg(msg, msglen, "%s", first);
+    return first_st;
+  }
+  /* nowhere: the loader's own message for the path as written */
+  sidetrack_status st = try_problem(file, ppath, root, out, msg, msglen);
+  if (st != SIDETRACK_OK && msg && strlen(msg) + 64 < msglen)
+    snprintf(msg + strlen(msg), msglen - strlen(msg), " (nor next to the JSON, in %s)", dir);
+  return st;
 }
 
 /* The objective names a result claims must be the problem's. */
@@ -1048,6 +1089,10 @@ sidetrack_status sidetrack_verify_file_opts(const char *result_json, long point,
   st = sidetrack_verify_design_opts(in.pb, in.design, in.metrics, in.front_point, NULL, NULL, opts, rep, vmsg,
                                     sizeof vmsg);
   if (st != SIDETRACK_OK) st_msg(msg, msglen, "%s: %s", result_json, vmsg);
+  snprintf(rep->result, sizeof rep->result, "%s", result_json);
+  rep->point = in.front_point ? point : -1;
+  snprintf(rep->problem, sizeof rep->problem, "%s", sidetrack_problem_path(in.pb));
+  snprintf(rep->digest, sizeof rep->digest, "%s", sidetrack_problem_digest(in.pb));
   st_verify_input_free(&in);
   return st;
 }
