@@ -385,7 +385,7 @@ typedef struct {
   const double *metrics;     /* all metrics (sidetrack_metric_count), NaN when failed */
   const double *constraints; /* constraint values in their metric's unit */
   double objective;          /* the first objective's metric value */
-  int feasible;
+  int feasible;              /* 1, 0, or -1: not assessed (journaled as NULL, listed as -) */
   sidetrack_eval_status status;
   const char *reason; /* failure reason, "" when ok */
   long steps, rhs_evals;

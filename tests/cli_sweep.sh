@@ -346,6 +346,21 @@ assert all(float(r['margin milling_time_h <= 2']) == pt['margins'][1] for r, pt 
 out = open(sys.argv[3]).read()
 assert 'operating window: %d of 12 points meet peak_bit_torque_Nm <= 500, milling_time_h <= 2' % nfeas in out, out
 PY"
+"$BIN" journal "$TMP/w.sqlite" --csv "$TMP/wj.csv" >/dev/null 2>&1
+"$BIN" journal "$TMP/s.sqlite" >"$TMP/sj.txt" 2>&1
+check "journal: a sweep's feasible column is the constraints' verdict; '-' where nothing was assessed" "python3 - '$TMP/w.json' '$TMP/wj.csv' '$TMP/sj.txt' <<'PY'
+import json, sys, csv
+d = json.load(open(sys.argv[1]))
+want = {(pt['design']['operation.wob'], pt['design']['operation.speed']): pt['feasible'] for pt in d['points']}
+rows = list(csv.DictReader(open(sys.argv[2])))
+assert len(rows) == 12
+got = {(float(r['operation.wob']), float(r['operation.speed'])): r['feasible'] == '1' for r in rows}
+assert got == want, (got, want)
+assert any(want.values()) and not all(want.values())
+# paper.ini has no [constraints]: not assessed, never 'yes'
+t = [l.split() for l in open(sys.argv[3]) if l.strip() and not l.startswith('#')]
+assert t[0][3] == 'feas' and len(t) == 7 and all(r[3] == '-' for r in t[1:]), t
+PY"
 check "sweep --help exits 0 with the usage" "'$BIN' sweep --help | grep -q '^usage: sidetrack sweep PROBLEM'"
 check "sensitivity --help exits 0 with the usage" "'$BIN' sensitivity --help | grep -q '^usage: sidetrack sensitivity PROBLEM'"
 # the shipped map problems load (their [sweep] replaced by a 2 x 2 grid here)

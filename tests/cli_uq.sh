@@ -48,6 +48,14 @@ v=[p[\"metrics\"][\"overcut_mm\"] for p in d[\"points\"]]
 assert abs(min(v)-s[\"min\"])==0 and abs(sum(v)/6-s[\"mean\"])<=1e-12*abs(s[\"mean\"])
 assert all(50<=p[\"parameters\"][\"damping.torsional\"]<=200 for p in d[\"points\"])
 '"
+check "uq JSON echoes the [uncertain] distributions and its source; its journal assesses no sample" "python3 - '$TMP/u.json' <<'PY' && '$BIN' journal '$TMP/u.sqlite' | awk 'NR > 2 && \$4 != \"-\" { bad = 1 } END { exit bad || NR < 9 }'
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d['distributions'] == [
+    {'key': 'damping.torsional', 'distribution': 'uniform', 'lower': 50, 'upper': 200},
+    {'key': 'damping.lateral', 'distribution': 'triangular', 'lower': 2500, 'mode': 5000, 'upper': 10000}], d['distributions']
+assert d['sidetrack_version'] and d['overrides'] == [] and len(d['problem_files']) == 2
+PY"
 check "uq plots written" "head -c 8 '$TMP/uplot/uq_overcut_mm.png' | od -An -tx1 | grep -q '89 50 4e 47' && grep -q '<svg' '$TMP/uplot/uq_overcut_mm.svg'"
 check "uq summary names the constraint" "grep -q 'clearance_mm.min' '$TMP/u.out'"
 "$BIN" uq "$TMP/u.ini" --jobs 2 --journal "$TMP/u.sqlite" --resume --json "$TMP/r.json" --quiet >/dev/null 2>&1

@@ -55,8 +55,12 @@ const cli_command cli_cmd_journal = {
     NULL,
     "FILE",
     "list the evaluations of a journal, or export them as CSV",
-    "Lists every evaluation of the SQLite journal FILE (written by optimise and\n"
-    "pareto) as a table, or exports it as CSV. The journal is only read: no file is\n"
+    "Lists every evaluation of the SQLite journal FILE (written by optimise, pareto,\n"
+    "sweep, sensitivity, uq and calibrate, and by robust optimisations: one row per\n"
+    "simulation) as a table, or exports it as CSV. The feasible column is the\n"
+    "verdict of the study's [constraints] on the row's metrics; '-' (empty in the\n"
+    "CSV) where nothing was assessed: no constraints, or constraints on statistics\n"
+    "(the row is one sample of [uncertain]). The journal is only read: no file is\n"
     "created or changed beside it, and a read-only file or directory is fine.",
     options,
     "sidetrack journal min-overcut.journal.sqlite\n"

@@ -40,7 +40,9 @@
  *                                      -- order, their units), %.17g, NaN as null
  *     constraints TEXT                 -- JSON array of the constraint values
  *     objective   REAL                 -- NULL when NaN
- *     feasible    INTEGER              -- 0 | 1
+ *     feasible    INTEGER              -- 0 | 1, NULL when nothing was assessed
+ *                                      -- (no constraints, or constraints on
+ *                                      -- statistics: a sample row)
  *     status      TEXT                 -- 'ok' | 'failed'
  *     reason      TEXT                 -- failure reason, '' when ok
  *     steps       INTEGER, rhs_evals INTEGER, wall_s REAL
@@ -1072,7 +1074,10 @@ sidetrack_status sidetrack_journal_append(sidetrack_journal j, const sidetrack_e
     sqlite3_bind_null(st, 6);
   else
     sqlite3_bind_double(st, 6, ev->objective);
-  sqlite3_bind_int(st, 7, ev->feasible ? 1 : 0);
+  if (ev->feasible < 0)
+    sqlite3_bind_null(st, 7);
+  else
+    sqlite3_bind_int(st, 7, ev->feasible ? 1 : 0);
   sqlite3_bind_text(st, 8, ev->status == SIDETRACK_EVAL_OK ? "ok" : "failed", -1, SQLITE_STATIC);
   sqlite3_bind_text(st, 9, reason, -1, SQLITE_STATIC);
   sqlite3_bind_int64(st, 10, ev->steps);
@@ -1427,10 +1432,13 @@ sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int cs
       goto out;
     }
     double objective = col_double(st, 4), wall = col_double(st, 10);
-    int feasible = (int)sqlite3_column_int(st, 3);
+    int feasible = sqlite3_column_type(st, 3) == SQLITE_NULL ? -1 : (int)sqlite3_column_int(st, 3);
     long start = (long)sqlite3_column_int64(st, 1);
     if (csv) {
-      fprintf(out, "%ld,%ld,%s,%d,", id, start, status ? status : "", feasible);
+      if (feasible < 0)
+        fprintf(out, "%ld,%ld,%s,,", id, start, status ? status : "");
+      else
+        fprintf(out, "%ld,%ld,%s,%d,", id, start, status ? status : "", feasible);
       csv_number(out, objective);
       for (size_t i = 0; i < nd; i++) {
         fputc(',', out);
@@ -1451,7 +1459,10 @@ sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int cs
       csv_quoted(out, reason);
       fputc('\n', out);
     } else {
-      fprintf(out, "%6ld %5ld %-6s %4s", id, start, status ? status : "?", feasible ? "yes" : "no");
+      fprintf(out, "%6ld %5ld %-6s %4s", id, start, status ? status : "?",
+              feasible < 0 ? "-"
+              : feasible   ? "yes"
+                           : "no");
       table_value(out, 12, objective);
       for (size_t i = 0; i < nd; i++) table_value(out, name_width(j->design_keys[i]), dv[i]);
       for (size_t k = 0; k < nk; k++) table_value(out, name_width(j->metric_names[kidx[k]]), mv[kidx[k]]);
@@ -1541,7 +1552,7 @@ sidetrack_status sidetrack_journal_each(sidetrack_journal j, sidetrack_journal_r
     ev.metrics = buf + nd;
     ev.constraints = buf + nd + nm;
     ev.objective = col_double(st, 4);
-    ev.feasible = sqlite3_column_int(st, 3);
+    ev.feasible = sqlite3_column_type(st, 3) == SQLITE_NULL ? -1 : sqlite3_column_int(st, 3);
     ev.status = status && strcmp(status, "ok") == 0 ? SIDETRACK_EVAL_OK : SIDETRACK_EVAL_FAILED;
     ev.reason = reason ? reason : "";
     ev.steps = (long)sqlite3_column_int64(st, 8);

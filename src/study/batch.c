@@ -75,6 +75,7 @@
 #include <unistd.h>
 
 #define BATCH_MAXK 64
+#define BATCH_MAXCON 16
 #define BATCH_REASON 256
 
 struct sidetrack_batch_s {
@@ -115,7 +116,47 @@ struct sidetrack_batch_s {
   st_stat_list stats;
   char *oreasons; /* the caller's rows' reasons, n x BATCH_REASON */
   size_t noreasons;
+  /* the journal's objective and feasible columns (issue 18): the problem's
+   * first objective and its constraints when each names a base metric;
+   * otherwise (a statistic: the rows are samples) nothing is assessed */
+  int assess, obj_metric, con_metric[BATCH_MAXCON];
+  size_t ncon;
+  sidetrack_constraint con[BATCH_MAXCON];
+  char defs[2048];
 };
+
+/* What the journal's objective and feasible columns mean for this batch,
+ * in the words of st_opt_definitions ("minimize overcut_mm; clearance_mm >=
+ * 13"), so a journal shared with an optimisation of the same problem
+ * agrees with it. */
+static void assessment_of(sidetrack_batch b, const sidetrack_problem pb) {
+  size_t nm = sidetrack_metric_count(), nc = sidetrack_problem_nconstraints(pb);
+  b->assess = 0, b->obj_metric = -1, b->ncon = 0;
+  if (nc > BATCH_MAXCON) return;
+  for (size_t c = 0; c < nc; c++) {
+    int mi = sidetrack_study_metric_index(pb, sidetrack_problem_constraint(pb, c)->metric);
+    if (mi < 0 || (size_t)mi >= nm) return; /* a statistic */
+    b->con[c] = *sidetrack_problem_constraint(pb, c);
+    b->con_metric[c] = mi;
+  }
+  b->ncon = nc;
+  const sidetrack_objective *o =
+      sidetrack_problem_nobjectives(pb) ? sidetrack_problem_objective(pb, 0) : NULL;
+  int oi = o ? sidetrack_study_metric_index(pb, o->metric) : -1;
+  if (oi >= 0 && (size_t)oi < nm) b->obj_metric = oi;
+  b->assess = nc > 0 || b->obj_metric >= 0;
+  if (!b->assess) return;
+  int w = snprintf(b->defs, sizeof b->defs, "%s %s",
+                   o && o->sense == SIDETRACK_MAXIMIZE ? "maximize" : "minimize",
+                   b->obj_metric >= 0 ? o->metric : "(none)");
+  size_t used = w > 0 && (size_t)w < sizeof b->defs ? (size_t)w : 0;
+  for (size_t c = 0; c < nc && used < sizeof b->defs; c++) {
+    w = snprintf(b->defs + used, sizeof b->defs - used, "; %s %s %.17g", b->con[c].metric,
+                 b->con[c].op == SIDETRACK_LE ? "<=" : ">=", b->con[c].bound);
+    if (w < 0) break;
+    used += (size_t)w < sizeof b->defs - used ? (size_t)w : sizeof b->defs - used - 1;
+  }
+}
 
 sidetrack_batch sidetrack_batch_create(const sidetrack_problem pb, size_t nkeys, const char *const *keys) {
   if (!pb || nkeys > BATCH_MAXK || (nkeys > 0 && !keys)) return NULL;
@@ -139,6 +180,7 @@ sidetrack_batch sidetrack_batch_create(const sidetrack_problem pb, size_t nkeys,
   for (size_t i = 0; i < nkeys; i++) kp[i] = b->keys[i];
   st_digest_params(&b->base, nkeys, kp, b->digest);
   b->nranks = 1;
+  assessment_of(b, pb);
   pthread_mutex_init(&b->lock, NULL);
   return b;
 }
@@ -162,6 +204,7 @@ sidetrack_batch sidetrack_batch_create_uncertain(const sidetrack_problem pb, siz
   }
   for (size_t k = 0; k < nu; k++) sidetrack_params_get(&b->base, all[nkeys + k], &b->nominal[k]);
   st_stat_list_of(pb, &b->stats);
+  b->assess = 0, b->ncon = 0, b->obj_metric = -1; /* the journal's rows are samples: nothing assessed */
   return b;
 }
 
@@ -340,8 +383,19 @@ static void eval_row(sidetrack_batch b, sidetrack_sim sim, size_t i) {
   long id = ++b->done;
   if (es != SIDETRACK_EVAL_OK) b->failed++;
   if (cached) b->cached++;
-  sidetrack_evaluation ev = {id, 0,      cached, b->nk, x,   m, NULL, NAN, es == SIDETRACK_EVAL_OK,
-                             es, reason, steps,  rhs,   wall};
+  /* the objective and feasibility, where the problem's are on base metrics */
+  double objective = NAN, cv[BATCH_MAXCON];
+  int feasible = -1;
+  if (b->assess) {
+    feasible = b->ncon > 0 ? es == SIDETRACK_EVAL_OK : -1;
+    for (size_t c = 0; c < b->ncon; c++) {
+      cv[c] = m[b->con_metric[c]];
+      if (!(sidetrack_constraint_margin(&b->con[c], cv[c]) >= 0)) feasible = 0;
+    }
+    if (b->obj_metric >= 0) objective = m[b->obj_metric];
+  }
+  sidetrack_evaluation ev = {id,        0,        cached, b->nk,  x,     m,   b->ncon ? cv : NULL,
+                             objective, feasible, es,     reason, steps, rhs, wall};
   if (b->journal && !cached && sidetrack_journal_append(b->journal, &ev) != SIDETRACK_OK && !b->fail_msg[0]) {
     st_msg(b->fail_msg, sizeof b->fail_msg, "journal: %s", sidetrack_journal_errmsg(b->journal));
     b->journal_failed = 1;
@@ -386,9 +440,16 @@ static sidetrack_status run_rows(sidetrack_batch b, size_t n, const double *desi
   if (b->journal_path[0] && !b->journal) {
     const char *kp[BATCH_MAXK];
     for (size_t k = 0; k < b->nk; k++) kp[k] = b->keys[k];
-    sidetrack_status js = sidetrack_journal_open(&b->journal, b->journal_path, b->digest, b->nk, kp, 0,
+    sidetrack_status js = sidetrack_journal_open(&b->journal, b->journal_path, b->digest, b->nk, kp, b->ncon,
                                                  b->resume, b->err, sizeof b->err);
-    if (js != SIDETRACK_OK) return js;
+    /* its objective and feasible columns follow one definition */
+    if (js == SIDETRACK_OK && b->assess)
+      js = st_journal_definitions(b->journal, b->defs, b->err, sizeof b->err);
+    if (js != SIDETRACK_OK) {
+      sidetrack_journal_close(b->journal);
+      b->journal = NULL;
+      return js;
+    }
     /* a rank's file seeded from the merged journal of earlier runs; a
      * missing seed is a first run, not an error */
     if (b->seed_path[0] && access(b->seed_path, F_OK) == 0) {
