@@ -305,6 +305,19 @@ const char *sidetrack_metric_name(size_t i);
 int sidetrack_metric_index(const char *name);
 /* All metrics of a result into v[sidetrack_metric_count()]. */
 void sidetrack_metrics_vector(const sidetrack_result *r, double *v);
+/* What a metric means (`sidetrack keys --metrics`, the man page): its unit,
+ * its formula in words, and over which part of the run it is taken. The
+ * table also defines per-stage result fields; NULL for an unknown name. A
+ * statistic METRIC.STAT is STAT of METRIC over the [uncertain] samples. */
+typedef struct {
+  const char *name;       /* "stick_slip" */
+  const char *unit;       /* "mm", "N m", "1" (dimensionless) */
+  const char *definition; /* the formula in words */
+  const char *over;       /* the part of the run: "max over the stages, whole runs" */
+} sidetrack_metric_info;
+const sidetrack_metric_info *sidetrack_metric_info_find(const char *name);
+size_t sidetrack_metric_info_count(void);
+const sidetrack_metric_info *sidetrack_metric_info_at(size_t i);
 
 /* ------------------------------------------------------------ optimisation */
 

@@ -6,7 +6,7 @@
 #   options            the option lines of `sidetrack COMMAND --help`
 #   option values      by the option's value name in that help:
 #                        KEY=VALUE  problem-file keys (`sidetrack keys --names`), then "="
-#                        METRIC     metric names (`sidetrack keys --metrics`)
+#                        METRIC     metric names (`sidetrack keys --metrics --names`)
 #                        DIR        directories; PATH, FILE, PATH|-  files
 #                        A          NLopt algorithms; M  epsilon | weighted
 #   arguments          PROBLEM: *.ini files; RESULT.json: *.json; FILE: files
@@ -43,7 +43,7 @@ _sidetrack_value() { # complete the value of an option with metavar $1
       compopt -o nospace 2>/dev/null
     fi
     ;;
-  METRIC*) COMPREPLY=($(compgen -W "$("$(_sidetrack_bin)" keys --metrics 2>/dev/null)" -- "$cur")) ;;
+  METRIC*) COMPREPLY=($(compgen -W "$("$(_sidetrack_bin)" keys --metrics --names 2>/dev/null)" -- "$cur")) ;;
   DIR)
     COMPREPLY=($(compgen -d -- "$cur"))
     compopt -o filenames 2>/dev/null

@@ -40,6 +40,26 @@ rtol = 1e-8
 atol = 1e-12
 EOF
 
+# ---- metric definitions (issue 18): keys --metrics and the man page, one table
+"$BIN" keys --metrics --names >"$TMP/mnames" 2>&1
+"$BIN" keys --metrics >"$TMP/mdefs" 2>&1
+"$BIN" help --man >"$TMP/man" 2>&1
+check "every metric is defined (unit, part of the run, formula) in keys --metrics and the man page" "python3 - '$TMP/mnames' '$TMP/mdefs' '$TMP/man' <<'PY'
+import sys, re
+names = open(sys.argv[1]).read().split()
+assert names[:3] == ['overcut_mm', 'w1_mm', 'w2_mm'] and 'stick_slip' in names, names
+defs, man = open(sys.argv[2]).read(), open(sys.argv[3]).read()
+units = {'mm': 'mm', 'm_per_h': 'm/h', 'h': 'h', 'Nm': 'N m', 'm': 'm'}
+for n in names:
+    m = re.search(r'^%s +\[([^]]+)\]  (\S.*)\n    (\S.*)' % re.escape(n), defs, re.M)
+    assert m, n
+    suffix = n.rsplit('_', 1)[1] if '_' in n else ''
+    suffix = 'm_per_h' if n.endswith('_m_per_h') else suffix
+    assert m.group(1) == units.get(suffix, '1'), (n, m.group(1))
+    assert '.TP\n\\\\fB%s\\\\fR [%s]\n' % (n, m.group(1)) in man, n
+assert '(max - min of the tip speed' in defs and '(2 theta)' in defs
+assert 'Every extreme is over the continuous solution' in man
+PY"
 # ---- keys: every MODEL 8 key with its default and SI unit
 "$BIN" keys >"$TMP/keys.out" 2>"$TMP/keys.err"
 check "keys exits 0 with nothing on stderr" "[ $? -eq 0 ] && [ ! -s '$TMP/keys.err' ]"

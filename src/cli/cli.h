@@ -260,6 +260,9 @@ size_t cli_edit_distance(const char *a, const char *b);
 
 /* The manual page (roff) from the command tables (man.c). */
 void cli_print_man(FILE *f);
+/* The metric table of `keys --metrics` (man.c): every metric with its
+ * unit, the part of the run and its definition (sidetrack_metric_info). */
+void cli_print_metrics(FILE *f);
 
 /* The command table of main.c. */
 extern const cli_command *const cli_commands[];

@@ -19,7 +19,9 @@ extern const cli_command cli_cmd_keys;
 enum { OPT_METRICS = CLI_OPT_COMMAND, OPT_NAMES };
 
 static const cli_option options[] = {
-    {"metrics", 0, OPT_METRICS, NULL, "list the metric names of objectives and constraints instead"},
+    {"metrics", 0, OPT_METRICS, NULL,
+     "list the metrics of objectives and constraints instead: name, unit, the part\nof the run, the "
+     "definition (with --names: the names only)"},
     {"names", 0, OPT_NAMES, NULL, "names only, one a line (for scripts and shell completion)"},
     CLI_OPTION_HELP,
     {0},
@@ -36,8 +38,12 @@ static int cmd_keys(int argc, char **argv) {
   }
   if (cli_finish(&cp, 0, 0)) return cli_end(&cp);
   cli_end(&cp);
-  if (metrics) {
+  if (metrics && names) {
     for (size_t i = 0; i < sidetrack_metric_count(); i++) printf("%s\n", sidetrack_metric_name(i));
+    return 0;
+  }
+  if (metrics) {
+    cli_print_metrics(stdout);
     return 0;
   }
   for (size_t i = 0; i < sidetrack_param_count(); i++) {

@@ -41,6 +41,41 @@ static void lines_block(FILE *f, const char *s) {
   fputs("\n.fi\n.RE\n", f);
 }
 
+/* Text wrapped at width after an indent (the first line's indent is the
+ * caller's). */
+static void wrapped(FILE *f, const char *s, int indent, int width) {
+  int col = indent;
+  while (*s) {
+    size_t w = strcspn(s, " ");
+    if (col > indent && col + 1 + (int)w > width) {
+      fprintf(f, "\n%*s", indent, "");
+      col = indent;
+    } else if (col > indent) {
+      fputc(' ', f);
+      col++;
+    }
+    fprintf(f, "%.*s", (int)w, s);
+    col += (int)w;
+    s += w;
+    while (*s == ' ') s++;
+  }
+  fputc('\n', f);
+}
+
+void cli_print_metrics(FILE *f) {
+  fprintf(f,
+          "Metrics of objectives, constraints and study outputs, in the unit their name carries.\n"
+          "Every extreme is over the continuous solution of a stage's whole run (t = 0 to\n"
+          "simulation.duration, the start-up from the static state included). METRIC.STAT\n"
+          "(mean, std, min, max, pNN) is that statistic over the [uncertain] samples.\n\n");
+  for (size_t i = 0; i < sidetrack_metric_count(); i++) {
+    const char *name = sidetrack_metric_name(i);
+    const sidetrack_metric_info *m = sidetrack_metric_info_find(name);
+    fprintf(f, "%-20s [%s]  %s\n    ", name, m ? m->unit : "?", m ? m->over : "");
+    wrapped(f, m ? m->definition : "(no definition)", 4, 80);
+  }
+}
+
 void cli_print_man(FILE *f) {
   fprintf(f, ".TH SIDETRACK 1 \"\" \"sidetrack %s\" \"User Commands\"\n.nh\n", SIDETRACK_VERSION);
   fputs(
@@ -103,6 +138,24 @@ void cli_print_man(FILE *f) {
     lines_block(f, c->examples);
     fputs(".PP\nExit status:\n", f);
     lines_block(f, c->exits);
+  }
+  fputs(
+      ".SH METRICS\n"
+      "Every extreme is over the continuous solution of a stage's whole run (t = 0 to "
+      "simulation.duration, the start-up from the static state included). METRIC.STAT (mean, std, "
+      "min, max, pNN) is that statistic over the [uncertain] samples.\n",
+      f);
+  for (size_t i = 0; i < sidetrack_metric_count(); i++) {
+    const sidetrack_metric_info *m = sidetrack_metric_info_find(sidetrack_metric_name(i));
+    fputs(".TP\n\\fB", f);
+    roff(f, sidetrack_metric_name(i));
+    fputs("\\fR [", f);
+    roff(f, m ? m->unit : "?");
+    fputs("]\n", f);
+    roff(f, m ? m->definition : "(no definition)");
+    fputs("; ", f);
+    roff(f, m ? m->over : "");
+    fputs(".\n", f);
   }
   fputs(
       ".SH EXIT STATUS\n"
