@@ -166,7 +166,9 @@ add_custom_target(sidetrack_man ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/sidetrac
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
 install(FILES scripts/sidetrack-completion.bash DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions
   RENAME sidetrack)
-install(DIRECTORY problems/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sidetrack/problems FILES_MATCHING PATTERN "*.ini")
+# every file a shipped problem reads: the problem files and their data (calibrate-damping.csv)
+install(DIRECTORY problems/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sidetrack/problems FILES_MATCHING PATTERN "*.ini"
+        PATTERN "*.csv")
 # A relocatable pkg-config file: prefix relative to where it is installed
 # (${pcfiledir}), so `cmake --install --prefix P` anywhere gives a right one.
 if(IS_ABSOLUTE "${CMAKE_INSTALL_LIBDIR}")

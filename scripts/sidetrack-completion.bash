@@ -5,10 +5,13 @@
 #   commands           the "commands:" list of `sidetrack --help`
 #   options            the option lines of `sidetrack COMMAND --help`
 #   option values      by the option's value name in that help:
-#                        KEY=VALUE  problem-file keys (`sidetrack keys --names`), then "="
-#                        METRIC     metric names (`sidetrack keys --metrics --names`)
+#                        KEY=...    problem-file keys (`sidetrack keys --names`), then "="
+#                                   (--set KEY=VALUE, --grid KEY=LO:HI:N[:log])
+#                        METRIC...  metric names (`sidetrack keys --metrics --names`),
+#                                   each item of a comma-separated list
+#                        a|b|c      one of the words (--method, --sampling, --factors)
 #                        DIR        directories; PATH, FILE, PATH|-  files
-#                        A          NLopt algorithms; M  epsilon | weighted
+#                        A          NLopt algorithms
 #   arguments          PROBLEM: *.ini files; RESULT.json: *.json; FILE: files
 
 _sidetrack_bin() {
@@ -37,23 +40,29 @@ _sidetrack_args() { # the positional argument names from the usage line
 _sidetrack_value() { # complete the value of an option with metavar $1
   local cur=$2
   case $1 in
-  KEY=VALUE)
+  KEY=*)
     if [[ $cur != *=* ]]; then
       COMPREPLY=($(compgen -W "$("$(_sidetrack_bin)" keys --names 2>/dev/null)" -S = -- "$cur"))
       compopt -o nospace 2>/dev/null
     fi
     ;;
-  METRIC*) COMPREPLY=($(compgen -W "$("$(_sidetrack_bin)" keys --metrics --names 2>/dev/null)" -- "$cur")) ;;
+  METRIC*)
+    # the item after the last comma of a list, the items before kept
+    local head="" item=$cur
+    [[ $cur == *,* ]] && head=${cur%,*}, item=${cur##*,}
+    COMPREPLY=($(compgen -P "$head" -W "$("$(_sidetrack_bin)" keys --metrics --names 2>/dev/null)" -- "$item"))
+    compopt -o nospace 2>/dev/null
+    ;;
   DIR)
     COMPREPLY=($(compgen -d -- "$cur"))
     compopt -o filenames 2>/dev/null
     ;;
   A) COMPREPLY=($(compgen -W "cobyla neldermead sbplx bobyqa direct crs2 isres mlsl" -- "$cur")) ;;
-  M) COMPREPLY=($(compgen -W "epsilon weighted" -- "$cur")) ;;
   PATH* | FILE*)
     COMPREPLY=($(compgen -f -- "$cur"))
     compopt -o filenames 2>/dev/null
     ;;
+  [a-z]*\|*) COMPREPLY=($(compgen -W "${1//|/ }" -- "$cur")) ;; # morris|sobol
   *) COMPREPLY=() ;;
   esac
 }

@@ -191,6 +191,9 @@ else
 fi
 verdict "sidetrack.1: renders without groff warnings, one section per command" "$why"
 
+"$BIN" optimise "$OC" --algorithm nelder --json "$TMP/nelder.json" >/dev/null 2>"$TMP/nelder.err"
+verdict "--algorithm nelder: a bad option value (exit 2), not a problem-file error" "$( [ $? -eq 2 ] && grep -q '^sidetrack: --algorithm nelder: not an algorithm (cobyla, neldermead' "$TMP/nelder.err" || cat "$TMP/nelder.err")"
+
 # ---- bash completion
 COMP=$ROOT/scripts/sidetrack-completion.bash
 # complete WORD...: the candidates for the last word
@@ -218,6 +221,11 @@ check_complete "--method values" "weighted" pareto "$OC" --method w
 check_complete "PROBLEM files" "$(ls -1 problems/pape*.ini | LC_ALL=C sort)" \
   simulate problems/pape
 check_complete "DIR values are directories" "problems" simulate "$PAPER" --plot prob
+check_complete "sensitivity --method: its own methods" "$(printf 'morris\nsobol')" sensitivity "$OC" --method ""
+check_complete "sensitivity --factors" "$(printf 'all\ndesign\nuncertain')" sensitivity "$OC" --factors ""
+check_complete "uq --sampling" "$(printf 'lhs\nrandom\nsobol')" uq "$OC" --sampling ""
+check_complete "--metrics: the item after the comma" "$(printf 'overcut_mm,clearance_mm')" sweep "$OC" --metrics overcut_mm,cl
+check_complete "--grid keys" "$(printf 'tool.L1=\ntool.L2=\ntool.L3=')" sweep "$PAPER" --grid tool.L
 check_complete "keys --metrics and --names" "$(printf -- '--metrics')" keys --me
 echo "$passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -361,6 +361,13 @@ assert any(want.values()) and not all(want.values())
 t = [l.split() for l in open(sys.argv[3]) if l.strip() and not l.startswith('#')]
 assert t[0][3] == 'feas' and len(t) == 7 and all(r[3] == '-' for r in t[1:]), t
 PY"
+# a second, different sweep beside the first: refused with the way out
+mkdir -p "$TMP/d1"
+(cd "$TMP/d1" && "$BIN" sweep "$ROOT/$P" --grid "operation.wob=15 kN:60 kN:2" --set simulation.duration=0.03 >/dev/null 2>&1)
+(cd "$TMP/d1" && "$BIN" sweep "$ROOT/$P" --grid "operation.wob=15 kN:60 kN:2" --set simulation.duration=0.02 >/dev/null 2>"$TMP/d1.err")
+check "a second sweep of another problem in one directory: exit 2, 'choose another --journal or remove FILE'" "[ $? -eq 2 ] && grep -q 'choose another --journal or remove paper.sweep.journal.sqlite' '$TMP/d1.err'"
+"$BIN" sweep "$P" --grid "operation.wob=15 kN:60 kN:2" "${DUR[@]}" --journal "$TMP/csvdash.sqlite" --csv - 2>"$TMP/c.err" >"$TMP/c.csv"
+check "sweep --csv -: only the CSV on stdout, the summary on stderr" "[ $? -eq 0 ] && head -1 '$TMP/c.csv' | grep -q '^point,operation.wob' && [ \$(wc -l <'$TMP/c.csv') -eq 3 ] && grep -q 'operating window' '$TMP/c.err'"
 check "sweep --help exits 0 with the usage" "'$BIN' sweep --help | grep -q '^usage: sidetrack sweep PROBLEM'"
 check "sensitivity --help exits 0 with the usage" "'$BIN' sensitivity --help | grep -q '^usage: sidetrack sensitivity PROBLEM'"
 # the shipped map problems load (their [sweep] replaced by a 2 x 2 grid here)

@@ -313,5 +313,8 @@ void study_default_journal(const char *problem, const char *json, const char *ki
 /* An SI value of a key's dimension in the units an engineer reads (mm, kN,
  * rad/s with rpm, N m, s or h), 4 significant digits, into buf. */
 const char *cli_eng(char *buf, size_t n, sidetrack_dim dim, double si);
+/* --algorithm's value: one of NLopt's algorithms sidetrack offers, else a
+ * usage error (exit 2) naming the option and the nearest name. */
+int cli_algorithm_arg(const char *opt, const char *v);
 
 #endif

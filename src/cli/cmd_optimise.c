@@ -101,7 +101,9 @@ static int cmd_optimise(int argc, char **argv) {
   cli_begin(&cp, &cli_cmd_optimise, argc, argv);
   const char *arg;
   for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
-    if (o == OPT_ALGORITHM)
+    if (o == OPT_ALGORITHM && cli_algorithm_arg("--algorithm", arg))
+      cp.stop = EXIT_USAGE;
+    else if (o == OPT_ALGORITHM)
       algorithm = arg;
     else if (o == OPT_MAXEVAL && cli_long_arg("--max-evaluations", arg, 1, 100000000, &maxeval))
       cp.stop = EXIT_USAGE;

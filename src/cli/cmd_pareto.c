@@ -39,7 +39,8 @@ enum {
 
 static const cli_option options[] = {
     {"points", 0, OPT_POINTS, "N", "sub-problems: the two anchors and N - 2 between them (default 8)"},
-    {"method", 0, OPT_METHOD, "M", "epsilon (epsilon-constraint, default) or weighted (weighted sums)"},
+    {"method", 0, OPT_METHOD, "epsilon|weighted",
+     "epsilon (epsilon-constraint, default) or weighted (weighted sums)"},
     {"resolution", 0, OPT_RESOLUTION, "R",
      "keep one point per box of R times each objective's range on the front (epsilon-dominance; the "
      "sub-problem optima are always kept; 0 keeps every non-dominated point; default 1e-3)"},
@@ -80,6 +81,8 @@ static int cmd_pareto(int argc, char **argv) {
       csv = arg;
     else if (o == OPT_PLOT)
       plot = arg;
+    else if (o == OPT_ALGORITHM && cli_algorithm_arg("--algorithm", arg))
+      cp.stop = EXIT_USAGE;
     else if (o == OPT_ALGORITHM)
       algorithm = arg;
     else if (o == OPT_METHOD) {

@@ -67,18 +67,18 @@ enum {
 enum { FACTORS_DESIGN = 1, FACTORS_UNCERTAIN = 2, FACTORS_ALL = 3 };
 
 static const cli_option options[] = {
-    {"method", 0, OPT_METHOD, "M",
+    {"method", 0, OPT_METHOD, "morris|sobol",
      "morris: elementary effects (default; R (k + 1) evaluations); sobol: S1\n(Saltelli 2010) and ST (Jansen "
      "1999) indices, N (k + 2) evaluations"},
     {"trajectories", 0, OPT_TRAJ, "R",
      "Morris trajectories (10), chosen among max(10 R, 50) for spread (Campolongo\net al. 2007)"},
     {"levels", 0, OPT_LEVELS, "P", "Morris grid levels, even (4)"},
     {"samples", 0, OPT_SAMPLES, "N", "Sobol' base points (256)"},
-    {"factors", 0, OPT_FACTORS, "F",
+    {"factors", 0, OPT_FACTORS, "design|uncertain|all",
      "design: the [design] variables, uniform over their bounds (default);\nuncertain: the [uncertain] "
      "parameters over their distributions (normal and\nlognormal cut at 0.1 % and 99.9 %), the design at its "
      "model values; all: both"},
-    {"metrics", 0, OPT_METRICS, "A,B",
+    {"metrics", 0, OPT_METRICS, "METRIC,...",
      "the metrics to analyse (default: all); with --factors design also\nstatistics over the [uncertain] "
      "samples, e.g. overcut_mm.p90"},
     CLI_OPTION_SET,

@@ -221,7 +221,8 @@ static const cli_option options[] = {
      "sweep_METRIC.png/.svg: curves (1 axis), contour maps with the [constraints]\nas the operating window "
      "(2 "
      "axes), slices (more)"},
-    {"metrics", 0, OPT_METRICS, "A,B", "the metrics to plot (default: [sweep] metrics = ..., else all)"},
+    {"metrics", 0, OPT_METRICS, "METRIC,...",
+     "the metrics to plot (default: [sweep] metrics = ..., else all)"},
     CLI_OPTION_QUIET,
     {"seed", 0, CLI_OPT_SEED, "S", "accepted for symmetry with the other studies (a grid has no randomness)"},
     CLI_OPTION_HELP,

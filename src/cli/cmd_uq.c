@@ -87,7 +87,7 @@ enum { OPT_SAMPLES = CLI_OPT_COMMAND, OPT_SAMPLING, OPT_PLOT };
 
 static const cli_option options[] = {
     {"samples", 0, OPT_SAMPLES, "N", "sample count (default: the problem's [uncertain] samples, 32)"},
-    {"sampling", 0, OPT_SAMPLING, "S", "sobol (default), lhs or random"},
+    {"sampling", 0, OPT_SAMPLING, "sobol|lhs|random", "sobol (default), lhs or random"},
     {"seed", 0, CLI_OPT_SEED, "S", "seed of the sample set (default: the problem's seed, 1)"},
     CLI_OPTION_SET,
     CLI_OPTION_JOBS,

@@ -221,3 +221,23 @@ const char *cli_eng(char *buf, size_t n, sidetrack_dim dim, double si) {
   }
   return buf;
 }
+
+int cli_algorithm_arg(const char *opt, const char *v) {
+  static const char *const names[] = {"cobyla", "neldermead", "sbplx", "bobyqa",
+                                      "direct", "crs2",       "isres", "mlsl"};
+  sidetrack_optimiser_options o;
+  sidetrack_optimiser_options_preset(&o, "default");
+  char why[256] = "";
+  int fits = v && strlen(v) < sizeof o.algorithm;
+  if (fits) {
+    snprintf(o.algorithm, sizeof o.algorithm, "%s", v);
+    fits = sidetrack_optimiser_options_validate(&o, why, sizeof why) == SIDETRACK_OK;
+  }
+  if (fits) return 0;
+  char msg[512];
+  const char *near = cli_nearest(v ? v : "", names, sizeof names / sizeof names[0]);
+  snprintf(msg, sizeof msg,
+           "%s %.60s: not an algorithm (cobyla, neldermead, sbplx, bobyqa, direct, crs2, isres, mlsl)%s%s%s",
+           opt, v ? v : "", near ? "; did you mean " : "", near ? near : "", near ? "?" : "");
+  return cli_fail(EXIT_USAGE, msg);
+}

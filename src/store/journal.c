@@ -650,16 +650,18 @@ static sidetrack_status read_meta(sidetrack_journal j, int writing) {
   if (writing) {
     if (strcmp(digest, j->digest) != 0) {
       snprintf(j->errmsg, sizeof j->errmsg,
-               "%s: journal belongs to another problem (digest %s, this problem %s)", j->path, digest,
-               j->digest);
+               "%s: journal belongs to another problem (digest %s, this problem %s): choose another "
+               "--journal or remove %s",
+               j->path, digest, j->digest, j->path);
       s = SIDETRACK_EINVAL;
       goto done;
     }
     if (!lists_equal(klist, nk, (const char *const *)j->design_keys, j->ndesign)) {
       char *mine = join_list((const char *const *)j->design_keys, j->ndesign);
       snprintf(j->errmsg, sizeof j->errmsg,
-               "%s: journal belongs to another problem (design variables %s, this problem %s)", j->path, keys,
-               mine ? mine : "?");
+               "%s: journal belongs to another problem (design variables %s, this problem %s): choose "
+               "another --journal or remove %s",
+               j->path, keys, mine ? mine : "?", j->path);
       free(mine);
       s = SIDETRACK_EINVAL;
       goto done;
