@@ -194,6 +194,21 @@ verdict "sidetrack.1: renders without groff warnings, one section per command" "
 "$BIN" optimise "$OC" --algorithm nelder --json "$TMP/nelder.json" >/dev/null 2>"$TMP/nelder.err"
 verdict "--algorithm nelder: a bad option value (exit 2), not a problem-file error" "$( [ $? -eq 2 ] && grep -q '^sidetrack: --algorithm nelder: not an algorithm (cobyla, neldermead' "$TMP/nelder.err" || cat "$TMP/nelder.err")"
 
+# cmake --install copies every file a shipped problem reads (issue 18: calibrate-damping.csv)
+verdict "install: the problems/ rule covers every data file a shipped problem names" "$(python3 - "$ROOT" <<'PY'
+import re, sys, glob, os, fnmatch
+root = sys.argv[1]
+cm = open(os.path.join(root, 'CMakeLists.txt')).read()
+rule = re.search(r'install\(DIRECTORY problems/ [^)]*\)', cm).group(0)
+pats = re.findall(r'PATTERN "([^"]+)"', rule)
+for ini in glob.glob(os.path.join(root, 'problems', '*.ini')):
+    for m in re.finditer(r'^\s*data\s*=\s*(\S+)', open(ini).read(), re.M):
+        f = m.group(1)
+        if not any(fnmatch.fnmatch(f, p) for p in pats):
+            print('%s: data = %s is not installed (patterns %s)' % (ini, f, pats))
+PY
+)"
+
 # ---- bash completion
 COMP=$ROOT/scripts/sidetrack-completion.bash
 # complete WORD...: the candidates for the last word
