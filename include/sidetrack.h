@@ -1256,6 +1256,11 @@ sidetrack_status sidetrack_cal_set_journal(sidetrack_cal cal, const char *path, 
 sidetrack_status sidetrack_cal_set_journal_seed(sidetrack_cal cal, const char *path);
 sidetrack_status sidetrack_cal_set_evaluator(sidetrack_cal cal, sidetrack_evaluator_fn fn, void *ud);
 sidetrack_status sidetrack_cal_set_progress(sidetrack_cal cal, sidetrack_progress_fn fn, void *ud);
+/* For the progress callback of a calibration (whose done counts every
+ * simulation of the run and best is the lowest chi2 so far, NaN before the
+ * first; limit 0): the Levenberg-Marquardt iteration under way (0: the
+ * first evaluation of a start) and the start (*start, may be NULL). */
+int sidetrack_cal_progress_iteration(const sidetrack_cal cal, int *start);
 sidetrack_status sidetrack_cal_set_ranks(sidetrack_cal cal, int rank, int nranks,
                                          sidetrack_allgather_fn gather, void *ud);
 /* Starts (1: the START values; more: seeded uniform points in the box). */

@@ -56,6 +56,8 @@ assert d['distributions'] == [
     {'key': 'damping.lateral', 'distribution': 'triangular', 'lower': 2500, 'mode': 5000, 'upper': 10000}], d['distributions']
 assert d['sidetrack_version'] and d['overrides'] == [] and len(d['problem_files']) == 2
 PY"
+"$BIN" uq "$TMP/u.ini" --jobs 1 --journal "$TMP/up.sqlite" --progress >/dev/null 2>"$TMP/up.err"
+check "uq --progress: lines without 'best nan', the last one complete" "grep -q '^  evaluation 7/7  ' '$TMP/up.err' && ! grep -q 'nan' '$TMP/up.err' && grep -q 'ETA' '$TMP/up.err'"
 check "uq plots written" "head -c 8 '$TMP/uplot/uq_overcut_mm.png' | od -An -tx1 | grep -q '89 50 4e 47' && grep -q '<svg' '$TMP/uplot/uq_overcut_mm.svg'"
 check "uq summary names the constraint" "grep -q 'clearance_mm.min' '$TMP/u.out'"
 "$BIN" uq "$TMP/u.ini" --jobs 2 --journal "$TMP/u.sqlite" --resume --json "$TMP/r.json" --quiet >/dev/null 2>&1
@@ -145,9 +147,23 @@ data = jobs.csv
 [parameters]
 damping.torsional = 50 N*m*s/rad, 300 N*m*s/rad, 100 N*m*s/rad
 INI
-"$BIN" calibrate "$TMP/c.ini" --jobs 2 --journal "$TMP/c.sqlite" --json "$TMP/c.json" --plot "$TMP/cplot" --quiet \
+"$BIN" calibrate "$TMP/c.ini" --jobs 2 --journal "$TMP/c.sqlite" --json "$TMP/c.json" --plot "$TMP/cplot" --progress \
   >"$TMP/c.out" 2>"$TMP/c.err"
 check "calibrate exits 0" "[ $? -eq 0 ]"
+check "calibrate --progress off a terminal: lines with the iteration and chi2, simulations counted over the run" "python3 - '$TMP/c.err' '$TMP/c.out' <<'PY'
+import sys, re
+lines = [l for l in open(sys.argv[1]).read().split('\\n') if l.startswith('  evaluation ')]
+assert lines and '\\r' not in open(sys.argv[1]).read(), lines
+assert all('nan' not in l for l in lines), lines
+it = [int(re.search(r'iteration (\\d+)', l).group(1)) for l in lines]
+n = [int(re.search(r'evaluation (\\d+)', l).group(1)) for l in lines]
+assert it == sorted(it) and n == sorted(n) and it[-1] >= 1, lines
+assert re.search(r'chi2 [0-9.e+-]+', lines[-1]), lines[-1]
+out = open(sys.argv[2]).read()
+res = [l.split()[-1] for l in out.splitlines() if re.match(r'  \\d+ +overcut_mm', l)]
+assert res and all(r not in ('0.000', '-0.000') for r in res), res
+assert 'repeats of this run' in out, out
+PY"
 check "calibrate recovers c_t = 150 within its interval and 1e-3" "python3 -c '
 import json; d=json.load(open(\"$TMP/c.json\")); p=d[\"parameters\"][0]
 assert d[\"status\"]==\"converged\" and p[\"key\"]==\"damping.torsional\"

@@ -223,17 +223,63 @@ double elapsed(const struct timespec *t0) {
   return (double)(t.tv_sec - t0->tv_sec) + 1e-9 * (double)(t.tv_nsec - t0->tv_nsec);
 }
 
+int cli_progress_forced = 0;
+
+void progress_begin(progress_state *ps, int quiet, int rank) {
+  memset(ps, 0, sizeof *ps);
+  ps->unit = "";
+  ps->tty = isatty(2);
+  ps->live = (ps->tty || cli_progress_forced) && !quiet && rank == 0;
+  ps->printed = -1;
+  clock_gettime(CLOCK_MONOTONIC, &ps->t0);
+}
+
+static void mmss(char *buf, size_t n, double s) {
+  if (!(s >= 0) || s > 359999) {
+    snprintf(buf, n, "--:--");
+    return;
+  }
+  int t = (int)(s + 0.5); /* < 100 h */
+  if (t >= 3600)
+    snprintf(buf, n, "%d:%02d:%02d", t / 3600 % 100, t / 60 % 60, t % 60);
+  else
+    snprintf(buf, n, "%02d:%02d", t / 60 % 60, t % 60);
+}
+
+void progress_line(progress_state *ps, long done, long limit, int budget, const char *text) {
+  if (!ps->live) return;
+  double e = elapsed(&ps->t0);
+  int last = limit > 0 && done >= limit;
+  if (!ps->tty && !last && ps->printed >= 0 && e - ps->printed < 1.0) return; /* a log: one a second */
+  ps->printed = e;
+  char el[32], eta[48] = "";
+  mmss(el, sizeof el, e);
+  if (limit > 0 && done > 0 && !last) {
+    char t[32];
+    mmss(t, sizeof t, e / (double)done * (double)(limit - done));
+    snprintf(eta, sizeof eta, "  ETA %s%s", budget ? "<= " : "", t);
+  }
+  char count[48];
+  if (limit > 0)
+    snprintf(count, sizeof count, "%ld/%ld", done, limit);
+  else
+    snprintf(count, sizeof count, "%ld", done);
+  fprintf(stderr, "%s  evaluation %s%s%s  %.1f eval/s  %s%s%s", ps->tty ? "\r" : "", count,
+          text[0] ? "  " : "", text, e > 0 ? (double)done / e : 0.0, el, eta, ps->tty ? "   " : "\n");
+  fflush(stderr);
+}
+
+void progress_end(progress_state *ps) {
+  if (ps->live && ps->tty) fputc('\n', stderr);
+}
+
 void on_progress(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best, int feasible) {
   progress_state *ps = ud;
   (void)ev;
-  if (!ps->live) return;
-  double e = elapsed(&ps->t0);
-  fprintf(stderr, "\r  evaluation %ld/%ld  best %.6g%s  %.1f eval/s  %02d:%02d   ", done, limit, best,
-          isnan(best) ? ""
-          : feasible  ? " (feasible)"
-                      : " (infeasible)",
-          e > 0 ? (double)done / e : 0.0, (int)(e / 60), (int)e % 60);
-  fflush(stderr);
+  char text[96] = "";
+  if (!isnan(best)) /* uq and calibrate have no best */
+    snprintf(text, sizeof text, "best %.6g%s", best, feasible ? " (feasible)" : " (infeasible)");
+  progress_line(ps, done, limit, ps->budget, text);
 }
 
 void print_verify(FILE *f, const sidetrack_verify_report *rep) {
@@ -557,6 +603,9 @@ static int common_option(cli_parser *p, int id, const char *arg) {
       return 1;
     case CLI_OPT_QUIET:
       c->quiet = 1;
+      return 1;
+    case CLI_OPT_PROGRESS:
+      cli_progress_forced = 1;
       return 1;
     case CLI_OPT_JOBS:
       bad = cli_long_arg("--jobs", arg, 1, 4096, &c->jobs);

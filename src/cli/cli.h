@@ -51,12 +51,25 @@ int load_problem(sidetrack_problem pb, const char *problem, const struct cli_com
 /* Default journal: NAME.journal.sqlite beside the JSON output, else in the
  * working directory, NAME from the problem file. */
 void default_journal(const char *problem, const char *json, char *out, size_t n);
-/* The live progress line of the studies (stderr, only on a terminal). */
+/* The live progress line of the studies on stderr: on a terminal one line
+ * rewritten in place, with --progress elsewhere (a log) a line a second.
+ * progress_begin sets live from --quiet, --progress and the rank. */
 typedef struct {
   int live;
   struct timespec t0;
   const char *unit;
+  int tty;        /* stderr is a terminal: rewrite the line */
+  int budget;     /* limit is a budget the study may not use up (optimise): ETA "<=" */
+  double printed; /* elapsed time of the last line written (not a terminal) */
 } progress_state;
+extern int cli_progress_forced; /* --progress was given */
+void progress_begin(progress_state *ps, int quiet, int rank);
+/* One progress line "evaluation DONE/LIMIT  TEXT  R eval/s  mm:ss  ETA mm:ss"
+ * (the ETA from the rate, "<=" when LIMIT is a budget the study may not
+ * use up; none when limit <= 0); the last one (done == limit) always. */
+void progress_line(progress_state *ps, long done, long limit, int budget, const char *text);
+/* Ends the line (a newline on a terminal). */
+void progress_end(progress_state *ps);
 double elapsed(const struct timespec *t0);
 void on_progress(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best, int feasible);
 /* The table of verify's checks. */
@@ -137,6 +150,7 @@ enum {
   CLI_OPT_JOURNAL,
   CLI_OPT_RESUME,
   CLI_OPT_SEED,
+  CLI_OPT_PROGRESS,
   CLI_OPT_COMMAND = 300
 };
 
@@ -174,8 +188,12 @@ typedef struct {
   }
 #define CLI_OPTION_JOBS \
   { "jobs", 'j', CLI_OPT_JOBS, "N", "threads (default: one per core)" }
-#define CLI_OPTION_QUIET \
-  { "quiet", 'q', CLI_OPT_QUIET, NULL, "no live progress line on standard error" }
+/* two options: --quiet and --progress */
+#define CLI_OPTION_QUIET                                                                         \
+  {"quiet", 'q', CLI_OPT_QUIET, NULL, "no live progress line on standard error"}, {              \
+    "progress", 0, CLI_OPT_PROGRESS, NULL,                                                       \
+        "progress lines on standard error even when it is not a terminal (a log:\none a second)" \
+  }
 #define CLI_OPTION_SEED                                                             \
   {                                                                                 \
     "seed", 0, CLI_OPT_SEED, "S",                                                   \
@@ -316,5 +334,10 @@ const char *cli_eng(char *buf, size_t n, sidetrack_dim dim, double si);
 /* --algorithm's value: one of NLopt's algorithms sidetrack offers, else a
  * usage error (exit 2) naming the option and the nearest name. */
 int cli_algorithm_arg(const char *opt, const char *v);
+/* The words for the rows a journal answered in a summary: "from the journal",
+ * or "repeats of this run's designs" when the journal did not exist before
+ * the run (cli_note_journal, called with the path before the run). */
+void cli_note_journal(const char *jpath);
+const char *cli_cached_words(void);
 
 #endif

@@ -37,7 +37,7 @@ static void print_summary(FILE *f, const sidetrack_problem pb, const sidetrack_c
           "residual");
   for (size_t i = 0; i < r->nresiduals; i++) {
     const sidetrack_cal_residual *e = &r->residuals[i];
-    fprintf(f, "  %-6d %-20s %14.8g %14.8g %12.4g %10.3f\n", e->row, e->metric, e->measured, e->predicted,
+    fprintf(f, "  %-6d %-20s %14.8g %14.8g %12.4g %10.3g\n", e->row, e->metric, e->measured, e->predicted,
             e->sigma, e->normalised);
   }
   fprintf(f, "\n  chi2 %.6g, %ld degrees of freedom, reduced chi2 %.4g (sigmas %s)\n", r->chi2, r->dof,
@@ -55,11 +55,33 @@ static void print_summary(FILE *f, const sidetrack_problem pb, const sidetrack_c
       p += len + (nl ? 1 : 0);
     }
   }
-  fprintf(f, "\n  %ld simulations (%ld from the journal, %ld failed), %.2f s\n  journal %s\n", r->evaluations,
-          r->cached_evaluations, r->failed_evaluations, r->wall_s, journal);
+  fprintf(f, "\n  %ld simulations (%ld %s, %ld failed), %.2f s\n  journal %s\n", r->evaluations,
+          r->cached_evaluations, cli_cached_words(), r->failed_evaluations, r->wall_s, journal);
 }
 
 extern const cli_command cli_cmd_calibrate;
+
+/* The progress line: start, Levenberg-Marquardt iteration and the lowest
+ * chi2 so far, simulations counted over the whole run. */
+typedef struct {
+  progress_state ps;
+  sidetrack_cal cal;
+  int starts;
+} cal_progress;
+
+static void on_cal_progress(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best,
+                            int feasible) {
+  cal_progress *c = ud;
+  (void)ev, (void)limit, (void)feasible;
+  int start = 0, iter = sidetrack_cal_progress_iteration(c->cal, &start);
+  char text[128], s[32] = "";
+  if (c->starts > 1) snprintf(s, sizeof s, "start %d/%d  ", start + 1, c->starts);
+  if (isnan(best))
+    snprintf(text, sizeof text, "%siteration %d  chi2 -", s, iter);
+  else
+    snprintf(text, sizeof text, "%siteration %d  chi2 %.6g", s, iter, best);
+  progress_line(&c->ps, done, 0, 0, text);
+}
 
 enum { OPT_STARTS = CLI_OPT_COMMAND, OPT_PLOT };
 
@@ -122,6 +144,7 @@ static int cmd_calibrate(int argc, char **argv) {
     snprintf(jpath, sizeof jpath, "%s", journal);
   else
     default_journal(problem, json, jpath, sizeof jpath);
+  cli_note_journal(jpath);
   if ((json && probe_file(json, msg, sizeof msg) != 0) || (plot && probe_dir(plot, msg, sizeof msg) != 0)) {
     code = cli_fail(EXIT_USAGE, msg);
     goto done;
@@ -133,14 +156,14 @@ static int cmd_calibrate(int argc, char **argv) {
   if (resume && rank > 0) sidetrack_cal_set_journal_seed(cal, jpath); /* the earlier run's merged rows */
   sidetrack_cal_set_starts(cal, (int)starts, (unsigned long)seed);
   if (nranks > 1) sidetrack_cal_set_ranks(cal, rank, nranks, cli_mpi_allgather, NULL);
-  progress_state ps = {isatty(2) && !quiet && rank == 0, {0, 0}, ""};
-  clock_gettime(CLOCK_MONOTONIC, &ps.t0);
-  sidetrack_cal_set_progress(cal, on_progress, &ps);
+  cal_progress cp_ = {{0}, cal, (int)starts};
+  progress_begin(&cp_.ps, quiet, rank);
+  sidetrack_cal_set_progress(cal, on_cal_progress, &cp_);
   /* Ctrl-C, SIGTERM, SIGHUP: main.c's cli_install_signals() handler calls
    * sidetrack_interrupt(): the batch under the study stops within a step */
   sidetrack_cal_result res;
   st = sidetrack_cal_run(cal, &res);
-  if (ps.live) fputc('\n', stderr);
+  progress_end(&cp_.ps);
   if (res.stopped) {
     code = cli_fail(cli_interrupt_code(),
                     "interrupted: the journal keeps every finished simulation; rerun with --resume");

@@ -186,13 +186,14 @@ static int cmd_optimise(int argc, char **argv) {
               nstarts, nranks, nranks, (long)nranks - nstarts, nranks);
   }
   sidetrack_opt_set_journal(opt, myjournal, resume);
-  progress_state ps = {isatty(2) && !quiet && rank == 0, {0, 0}, ""};
-  clock_gettime(CLOCK_MONOTONIC, &ps.t0);
+  progress_state ps;
+  progress_begin(&ps, quiet, rank);
+  ps.budget = 1; /* --max-evaluations: the optimiser may stop sooner */
   if (rank == 0) sidetrack_opt_set_progress(opt, on_progress, &ps);
   sidetrack_opt_result res; /* Ctrl-C: cli_install_signals (main.c) */
   sidetrack_status st = sidetrack_opt_run(opt, &res);
   ran = nranks > 1;
-  if (ps.live) fputc('\n', stderr);
+  progress_end(&ps);
   /* on ranks: an interrupt that landed on any rank, even after the last
    * agreement, ends every rank with 130 and no JSON */
   int stopped = nranks > 1 ? cli_mpi_any(res.stopped || cli_interrupted()) : res.stopped;

@@ -143,7 +143,7 @@ static int cmd_pareto(int argc, char **argv) {
   memset(&res, 0, sizeof res);
   sidetrack_status st = SIDETRACK_OK;
   if (!code) {
-    if (!quiet && rank == 0 && isatty(2))
+    if (!quiet && rank == 0 && (isatty(2) || cli_progress_forced))
       fprintf(stderr, "  tracing %ld points (%s), %d rank(s) ...\n", points,
               method == SIDETRACK_PARETO_WEIGHTED ? "weighted sums" : "epsilon-constraint", nranks);
     st = sidetrack_pareto_run(pb, &po, jpath, resume, NULL, NULL, &res, msg, sizeof msg);

@@ -23,10 +23,10 @@ static void print_table(FILE *f, const sidetrack_problem pb, const char *problem
   int sobol = r->method == SIDETRACK_SOBOL;
   size_t k = r->nfactors;
   fprintf(f,
-          "sidetrack sensitivity %s: %s, %zu factors, %ld evaluations (%ld from the journal, %ld failed), "
+          "sidetrack sensitivity %s: %s, %zu factors, %ld evaluations (%ld %s, %ld failed), "
           "%.2f s, %d rank(s)\n",
-          problem, sobol ? "Sobol'" : "Morris", k, r->evaluations, cached, r->failed_evaluations, wall,
-          nranks);
+          problem, sobol ? "Sobol'" : "Morris", k, r->evaluations, cached, cli_cached_words(),
+          r->failed_evaluations, wall, nranks);
   int stats = 0;
   for (size_t m = 0; m < r->nmetrics; m++) stats |= mi[m] >= sidetrack_metric_count();
   if (stats)
@@ -238,7 +238,7 @@ static int cmd_sensitivity(int argc, char **argv) {
   }
   /* the rows in SI: uncertain factors through their distributions */
   for (size_t i = 0; i < n * k; i++) xs[i] = unc[i % k] ? sidetrack_uncertain_factor(unc[i % k], x[i]) : x[i];
-  if (!quiet && rank == 0 && isatty(2))
+  if (!quiet && rank == 0 && (isatty(2) || cli_progress_forced))
     fprintf(stderr, "  %s: %zu evaluations of %zu factors, %d rank(s) ...\n",
             so.method == SIDETRACK_SOBOL ? "Sobol'" : "Morris", n, k, nranks);
   sidetrack_batch_result br;

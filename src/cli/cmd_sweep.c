@@ -186,8 +186,8 @@ static void print_summary(FILE *f, const sidetrack_problem pb, const char *probl
     fprintf(f,
             "  statistics over %ld [uncertain] samples: each point is %ld evaluations (nominal + samples)\n",
             sidetrack_problem_uq_options(pb)->samples, sidetrack_problem_uq_options(pb)->samples + 1);
-  fprintf(f, "  %ld evaluations (%ld from the journal, %ld failed), %.2f s, %.2f evaluations/s\n",
-          d->evaluations, cached, d->failed_evaluations, wall,
+  fprintf(f, "  %ld evaluations (%ld %s, %ld failed), %.2f s, %.2f evaluations/s\n", d->evaluations, cached,
+          cli_cached_words(), d->failed_evaluations, wall,
           wall > 0 ? (double)(d->evaluations - cached) / wall : 0.0);
   if (d->failed_evaluations > 0) {
     for (size_t p = 0, shown = 0; p < d->npoints && shown < 3; p++)
@@ -360,7 +360,7 @@ static int cmd_sweep(int argc, char **argv) {
     code = cli_fail(EXIT_FAIL, "out of memory");
     goto done;
   }
-  if (!quiet && rank == 0 && isatty(2))
+  if (!quiet && rank == 0 && (isatty(2) || cli_progress_forced))
     fprintf(stderr, "  sweeping %zu points over %zu key(s), %d rank(s) ...\n", n, nkeys, nranks);
   sidetrack_batch_result br;
   b = study_run(pb, nkeys, kp, n, x, y, status, &ro, &br, &code, msg, sizeof msg);

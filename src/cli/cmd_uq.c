@@ -76,8 +76,8 @@ static void print_summary(FILE *f, const sidetrack_problem pb, const sidetrack_u
               dot ? "of the base metric" : "nominal value shown");
     }
   }
-  fprintf(f, "\n  %ld evaluations (%ld from the journal, %ld failed; %ld failed samples), %.2f s\n",
-          r->evaluations, r->cached_evaluations, r->failed_evaluations, r->failed_samples, r->wall_s);
+  fprintf(f, "\n  %ld evaluations (%ld %s, %ld failed; %ld failed samples), %.2f s\n", r->evaluations,
+          r->cached_evaluations, cli_cached_words(), r->failed_evaluations, r->failed_samples, r->wall_s);
   fprintf(f, "  journal %s\n", journal);
 }
 
@@ -161,6 +161,7 @@ static int cmd_uq(int argc, char **argv) {
     snprintf(jpath, sizeof jpath, "%s", journal);
   else
     default_journal(problem, json, jpath, sizeof jpath);
+  cli_note_journal(jpath);
   if ((json && probe_file(json, msg, sizeof msg) != 0) || (plot && probe_dir(plot, msg, sizeof msg) != 0)) {
     code = cli_fail(EXIT_USAGE, msg);
     goto done;
@@ -177,14 +178,14 @@ static int cmd_uq(int argc, char **argv) {
   sidetrack_uq_set_journal(uq, myjournal, resume);
   if (resume && rank > 0) sidetrack_uq_set_journal_seed(uq, jpath); /* the earlier run's merged rows */
   if (nranks > 1) sidetrack_uq_set_ranks(uq, rank, nranks, cli_mpi_allgather, NULL);
-  progress_state ps = {isatty(2) && !quiet && rank == 0, {0, 0}, ""};
-  clock_gettime(CLOCK_MONOTONIC, &ps.t0);
+  progress_state ps;
+  progress_begin(&ps, quiet, rank);
   sidetrack_uq_set_progress(uq, on_progress, &ps);
   /* Ctrl-C, SIGTERM, SIGHUP: main.c's cli_install_signals() handler calls
    * sidetrack_interrupt(): the batch under the study stops within a step */
   sidetrack_uq_result res;
   sidetrack_status st = sidetrack_uq_run(uq, NULL, &res);
-  if (ps.live) fputc('\n', stderr);
+  progress_end(&ps);
   if (cli_mpi_any(st != SIDETRACK_OK)) {
     snprintf(msg, sizeof msg, "%s: %s", problem,
              st != SIDETRACK_OK ? sidetrack_uq_errmsg(uq) : "another rank failed");

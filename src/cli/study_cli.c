@@ -24,11 +24,9 @@ static void on_row(void *ud, const sidetrack_evaluation *ev, long done, long lim
   study_progress *sp = ud;
   (void)best, (void)feasible;
   if (ev->status != SIDETRACK_EVAL_OK) sp->failed++;
-  if (!sp->ps.live) return;
-  double e = elapsed(&sp->ps.t0);
-  fprintf(stderr, "\r  evaluation %ld/%ld  %ld failed  %.1f eval/s  %02d:%02d   ", done, limit, sp->failed,
-          e > 0 ? (double)done / e : 0.0, (int)(e / 60), (int)e % 60);
-  fflush(stderr);
+  char text[48];
+  snprintf(text, sizeof text, "%ld failed", sp->failed);
+  progress_line(&sp->ps, done, limit, 0, text);
 }
 
 size_t study_metric_count(const sidetrack_problem pb, const study_run_options *o) {
@@ -69,14 +67,13 @@ sidetrack_batch study_run(const sidetrack_problem pb, size_t nkeys, const char *
   if (o->nranks > 1) sidetrack_batch_set_ranks(b, o->rank, o->nranks, cli_mpi_allgather, NULL);
   study_progress sp;
   memset(&sp, 0, sizeof sp);
-  sp.ps.live = isatty(2) && !o->quiet && o->rank == 0;
-  clock_gettime(CLOCK_MONOTONIC, &sp.ps.t0);
+  progress_begin(&sp.ps, o->quiet, o->rank);
   sidetrack_batch_set_progress(b, on_row, &sp);
   /* Ctrl-C, SIGTERM, SIGHUP: main.c's cli_install_signals() handler calls
    * sidetrack_interrupt(), which stops the rows under way within a step
    * and the batch after them (unfinished rows are not journaled) */
   sidetrack_status st = sidetrack_batch_run(b, n, designs, metrics, status, res);
-  if (sp.ps.live) fputc('\n', stderr);
+  progress_end(&sp.ps);
   /* every rank learns whether any rank failed or was stopped */
   int bad = st != SIDETRACK_OK, stopped = res->stopped;
   int anybad = cli_mpi_any(bad), anystop = cli_mpi_any(stopped);
@@ -128,6 +125,7 @@ int study_prepare_outputs(const char *problem, const char *kind, const char *jou
     snprintf(jpath, jlen, "%s", journal);
   else
     study_default_journal(problem, json, kind, jpath, jlen);
+  cli_note_journal(jpath);
   int bad =
       rank == 0 &&
       ((json && probe_file(json, msg, sizeof msg) != 0) || (csv && probe_file(csv, msg, sizeof msg) != 0) ||
@@ -240,4 +238,14 @@ int cli_algorithm_arg(const char *opt, const char *v) {
            "%s %.60s: not an algorithm (cobyla, neldermead, sbplx, bobyqa, direct, crs2, isres, mlsl)%s%s%s",
            opt, v ? v : "", near ? "; did you mean " : "", near ? near : "", near ? "?" : "");
   return cli_fail(EXIT_USAGE, msg);
+}
+
+/* Whether the run's journal held rows before it (set by cli_note_journal):
+ * without, every row answered by the journal repeats a design of this run. */
+static int journal_existed = 1;
+
+void cli_note_journal(const char *jpath) { journal_existed = jpath && jpath[0] && access(jpath, F_OK) == 0; }
+
+const char *cli_cached_words(void) {
+  return journal_existed ? "from the journal" : "repeats of this run's designs";
 }

@@ -104,6 +104,12 @@ struct sidetrack_cal_s {
   size_t cap_rows;
   long evals, cached, failed;
   int batch_failed, stopped;
+  /* progress: the caller's callback, the start and Levenberg-Marquardt
+   * iteration under way, the lowest chi2 seen */
+  sidetrack_progress_fn progress;
+  void *progress_ud;
+  int cur_start, cur_iter;
+  double chi2_seen;
   char fail_reason[512];
   sidetrack_cal_param out_par[CAL_MAXP];
   double corr[CAL_MAXP * CAL_MAXP];
@@ -468,8 +474,28 @@ sidetrack_status sidetrack_cal_set_journal_seed(sidetrack_cal cal, const char *p
 sidetrack_status sidetrack_cal_set_evaluator(sidetrack_cal cal, sidetrack_evaluator_fn fn, void *ud) {
   return cal ? sidetrack_batch_set_evaluator(cal->batch, fn, ud) : SIDETRACK_EINVAL;
 }
+/* The batch's rows as the caller sees them: simulations counted over the
+ * whole calibration (not per Jacobian batch), best = the lowest chi2 so far
+ * (NaN before the first), limit 0 (not known in advance). */
+static void cal_row(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best,
+                    int feasible) {
+  sidetrack_cal cal = ud;
+  (void)limit, (void)best, (void)feasible;
+  if (cal->progress)
+    cal->progress(cal->progress_ud, ev, cal->evals + done, 0, isfinite(cal->chi2_seen) ? cal->chi2_seen : NAN,
+                  1);
+}
+
 sidetrack_status sidetrack_cal_set_progress(sidetrack_cal cal, sidetrack_progress_fn fn, void *ud) {
-  return cal ? sidetrack_batch_set_progress(cal->batch, fn, ud) : SIDETRACK_EINVAL;
+  if (!cal) return SIDETRACK_EINVAL;
+  cal->progress = fn, cal->progress_ud = ud;
+  return sidetrack_batch_set_progress(cal->batch, fn ? cal_row : NULL, fn ? cal : NULL);
+}
+
+int sidetrack_cal_progress_iteration(const sidetrack_cal cal, int *start) {
+  if (!cal) return 0;
+  if (start) *start = cal->cur_start;
+  return cal->cur_iter;
 }
 sidetrack_status sidetrack_cal_set_ranks(sidetrack_cal cal, int rank, int nranks,
                                          sidetrack_allgather_fn gather, void *ud) {
@@ -562,8 +588,21 @@ static int gsl_f(const gsl_vector *z, void *ud, gsl_vector *f) {
   double t[CAL_MAXP];
   thetas(cal, z, t);
   if (simulate(cal, 1, t) != 0) return GSL_EBADFUNC;
-  for (size_t i = 0; i < cal->nres; i++) gsl_vector_set(f, i, residual(cal, 0, i));
+  double c2 = 0;
+  for (size_t i = 0; i < cal->nres; i++) {
+    double r = residual(cal, 0, i);
+    gsl_vector_set(f, i, r);
+    c2 += r * r;
+  }
+  if (!(c2 >= cal->chi2_seen)) cal->chi2_seen = c2;
   return GSL_SUCCESS;
+}
+
+/* GSL's per-iteration callback: the iteration under way, for progress. */
+static void on_iteration(const size_t iter, void *params, const gsl_multifit_nlinear_workspace *w) {
+  sidetrack_cal cal = params;
+  (void)w;
+  cal->cur_iter = (int)iter + 1;
 }
 
 /* Forward-difference Jacobian in theta at t: all columns (and the base
@@ -630,7 +669,9 @@ static int fit(sidetrack_cal cal, const double *theta0, double *theta, double *c
   int rc = gsl_multifit_nlinear_init(z0, &fdf, w), info = 0;
   /* xtol: relative change of z (radians of the sine map) -- 1e-10 is far
    * below what the data resolve; gtol: GSL's scaled gradient test */
-  if (rc == GSL_SUCCESS) rc = gsl_multifit_nlinear_driver(200, 1e-10, 1e-12, 0.0, NULL, NULL, &info, w);
+  cal->cur_iter = 0;
+  if (rc == GSL_SUCCESS)
+    rc = gsl_multifit_nlinear_driver(200, 1e-10, 1e-12, 0.0, on_iteration, cal, &info, w);
   *iters = (int)gsl_multifit_nlinear_niter(w);
   *converged = rc == GSL_SUCCESS;
   int failed = rc == GSL_EBADFUNC || cal->stopped || cal->batch_failed;
@@ -668,6 +709,7 @@ sidetrack_status sidetrack_cal_run(sidetrack_cal cal, sidetrack_cal_result *res)
   memset(res, 0, sizeof *res);
   cal->err[0] = cal->fail_reason[0] = '\0';
   cal->evals = cal->cached = cal->failed = 0;
+  cal->chi2_seen = INFINITY, cal->cur_iter = cal->cur_start = 0;
   cal->batch_failed = cal->stopped = 0;
   gsl_set_error_handler_off(); /* the library never aborts: GSL errors are return codes */
   double t0 = st_now();
@@ -686,6 +728,7 @@ sidetrack_status sidetrack_cal_run(sidetrack_cal cal, sidetrack_cal_result *res)
     }
     double chi2;
     int iters, conv;
+    cal->cur_start = s;
     if (fit(cal, theta0, theta, &chi2, &iters, &conv) != 0) {
       if (cal->stopped || cal->batch_failed) break;
       continue; /* this start failed (a simulation): try the others */
