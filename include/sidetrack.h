@@ -862,6 +862,16 @@ const char *sidetrack_study_metric_name(const sidetrack_problem pb, size_t i);
 /* Index of a study metric by name, or -1. */
 int sidetrack_study_metric_index(const sidetrack_problem pb, const char *name);
 
+/* The rule for a metric whose variation is numerical noise (issue 18): it
+ * is constant over a set of evaluations when max - min <=
+ * SIDETRACK_CONSTANT_RTOL x max(|min|, |max|) (or both are 0). 1e-7 is the
+ * integrator's default relative tolerance (simulation.rtol): a variation
+ * below it is not resolved by the simulation (what remains is rounding,
+ * e.g. 3e-16 mm of w3_mm); studies report such a metric as constant and do
+ * not plot it (uq, Morris, Sobol', sweep maps). */
+#define SIDETRACK_CONSTANT_RTOL 1e-7
+int sidetrack_is_constant(double min, double max);
+
 /* One axis of a sweep: [sweep] KEY = LOWER, UPPER, N [, log] in a problem
  * file (values in the key's unit syntax), or --grid "KEY=LO:HI:N[:log]". */
 typedef struct {
@@ -988,6 +998,8 @@ typedef struct {
   long effects;                            /* elementary effects used (failed points dropped) */
   double S1, S1_conf, ST, ST_conf;         /* Sobol; *_conf = half-width of the interval */
   int wide;                                /* an interval is wider than its index (|index| < half-width) */
+  int constant; /* the metric is constant (sidetrack_is_constant over every evaluation): Morris
+                   effects 0, Sobol' indices NaN (undefined: no variance), not plotted */
 } sidetrack_sa_index;
 
 typedef struct {

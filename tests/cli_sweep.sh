@@ -89,7 +89,12 @@ check "--resume answers every point from the journal, same JSON" "same_json '$TM
 "$BIN" sweep "$P" "${GRID[@]}" "${DUR[@]}" --journal "$TMP/s.sqlite" --json "$TMP/x.json" >/dev/null 2>"$TMP/x.err"
 check "an existing journal without --resume is refused (exit 2, one line)" "[ $? -eq 2 ] && [ \$(wc -l <'$TMP/x.err') -eq 1 ] && [ ! -e '$TMP/x.json' ]"
 check "CSV: header with units and one row per point" "[ \$(wc -l <'$TMP/s.csv') -eq 7 ] && head -1 '$TMP/s.csv' | grep -q '^point,operation.wob \[N\],operation.speed \[rad/s\],status,overcut_mm,' && sed -n 2p '$TMP/s.csv' | grep -q '^0,15000,1.5,ok,'"
-check "plots: a PNG and an SVG per metric" "[ \$(ls '$TMP/plots'/sweep_*.png | wc -l) -eq 12 ] && [ \$(ls '$TMP/plots'/sweep_*.svg | wc -l) -eq 12 ] && head -c 8 '$TMP/plots/sweep_overcut_mm.png' | od -An -tx1 | grep -q '89 50 4e 47' && grep -q '<svg' '$TMP/plots/sweep_overcut_mm.svg' && ! ls '$TMP/plots' | grep -q tmp"
+NVAR=$(python3 -c "
+import json, sys
+d = json.load(open(sys.argv[1]))
+def const(v): return max(v) - min(v) <= 1e-7 * max(abs(min(v)), abs(max(v)))
+print(sum(not const([p['metrics'][m] for p in d['points']]) for m in d['points'][0]['metrics']))" "$TMP/s.json")
+check "plots: a PNG and an SVG per metric that varies ($NVAR of 12; constant ones said in the summary)" "[ $NVAR -ge 8 ] && [ $NVAR -lt 12 ] && grep -q 'ideal_width_mm .*constant (not plotted)' '$TMP/s.out' && [ \$(ls '$TMP/plots'/sweep_*.png | wc -l) -eq $NVAR ] && [ \$(ls '$TMP/plots'/sweep_*.svg | wc -l) -eq $NVAR ] && head -c 8 '$TMP/plots/sweep_overcut_mm.png' | od -An -tx1 | grep -q '89 50 4e 47' && grep -q '<svg' '$TMP/plots/sweep_overcut_mm.svg' && ! ls '$TMP/plots' | grep -q tmp"
 "$BIN" sweep "$P" "${GRID[@]}" "${DUR[@]}" --journal "$TMP/js.sqlite" --json - --quiet >"$TMP/stdout.json" 2>"$TMP/stdout.err"
 check "--json - puts only JSON on standard output" "same_json '$TMP/s.json' '$TMP/stdout.json'"
 
@@ -172,7 +177,7 @@ check "Morris answered entirely from the sweep's journal" "grep -q '9 evaluation
 check "Morris JSON: shape, ranking by mu*, exact zero effects" "python3 - '$TMP/sa.json' <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
-assert set(d) == {'sidetrack_version', 'problem', 'problem_abspath', 'overrides', 'problem_files', 'method', 'evaluations', 'failed_evaluations', 'factors', 'factor_ranges', 'metrics'}
+assert set(d) == {'sidetrack_version', 'problem', 'problem_abspath', 'overrides', 'problem_files', 'method', 'evaluations', 'failed_evaluations', 'factors', 'factor_ranges', 'constant_metrics', 'metrics'}
 assert d['method'] == 'morris' and d['evaluations'] == 9 and d['failed_evaluations'] == 0
 assert d['factors'] == ['tool.L2', 'tool.window_mill_diameter']
 assert len(d['metrics']) == 12
@@ -186,7 +191,16 @@ assert by('peak_bit_torque_Nm', 'tool.window_mill_diameter')['mu_star'] == 0
 assert by('milling_time_h', 'tool.L2')['mu_star'] == 0
 assert by('overcut_mm', 'tool.L2')['mu_star'] > 0
 PY"
-check "Morris plots and CSV" "[ \$(ls '$TMP/saplots'/morris_*.png | wc -l) -eq 12 ] && [ \$(wc -l <'$TMP/sa.csv') -eq 25 ]"
+NCONST=$(python3 -c "import json, sys; print(len(json.load(open(sys.argv[1]))['constant_metrics']))" "$TMP/sa.json")
+check "Morris: constant metrics listed, all effects 0, not plotted; plots of the others and the CSV" "python3 - '$TMP/sa.json' <<'PY' && [ \$(ls '$TMP/saplots'/morris_*.png | wc -l) -eq \$((12 - NCONST)) ] && [ \$(wc -l <'$TMP/sa.csv') -eq 25 ]
+import json, sys, os
+d = json.load(open(sys.argv[1]))
+c = d['constant_metrics']
+assert c and 'overcut_mm' not in c, c
+for m in c:
+    assert all(r['mu'] == r['mu_star'] == r['sigma'] == 0 for r in d['metrics'][m]), d['metrics'][m]
+    assert not os.path.exists(os.path.join(os.path.dirname(sys.argv[1]), 'saplots', 'morris_%s.png' % m)), m
+PY"
 "$BIN" sensitivity "$TMP/sa.ini" --method=sobol --samples 4 --metrics milling_time_h,peak_bit_torque_Nm --jobs 2 \
   --journal "$TMP/sb.sqlite" --json "$TMP/sb.json" --plot "$TMP/sbplots" >/dev/null 2>"$TMP/sb.err"
 check "Sobol JSON: N (k + 2) evaluations, S1/ST, exact zeros" "python3 - '$TMP/sb.json' <<'PY'

@@ -34,6 +34,11 @@ static void print_table(FILE *f, const sidetrack_problem pb, const char *problem
             "  statistics over %ld [uncertain] samples: each point is %ld evaluations (nominal + samples)\n",
             sidetrack_problem_uq_options(pb)->samples, sidetrack_problem_uq_options(pb)->samples + 1);
   for (size_t m = 0; m < r->nmetrics; m++) {
+    if (r->index[m * k].constant) { /* the same words for either method */
+      fprintf(f, "\n  %s: constant (its variation is below %g of its magnitude: no effect to analyse)\n",
+              sidetrack_study_metric_name(pb, mi[m]), SIDETRACK_CONSTANT_RTOL);
+      continue;
+    }
     fprintf(f, "\n  %s\n", sidetrack_study_metric_name(pb, mi[m]));
     if (sobol)
       fprintf(f, "    %-28s %10s %10s %10s %10s\n", "factor", "S1", "+-", "ST", "+-");

@@ -179,7 +179,9 @@ static void print_summary(FILE *f, const sidetrack_problem pb, const char *probl
     for (size_t p = 0; p < d->npoints; p++)
       if (d->status[p] == SIDETRACK_EVAL_OK && isfinite(d->metrics[p * nm + i]))
         lo = fmin(lo, d->metrics[p * nm + i]), hi = fmax(hi, d->metrics[p * nm + i]);
-    if (lo <= hi) fprintf(f, "  %-22s %16.8g %16.8g\n", sidetrack_study_metric_name(pb, i), lo, hi);
+    if (lo <= hi)
+      fprintf(f, "  %-22s %16.8g %16.8g%s\n", sidetrack_study_metric_name(pb, i), lo, hi,
+              sidetrack_is_constant(lo, hi) ? "  constant (not plotted)" : "");
   }
   print_window(f, pb, d);
   if (nm > sidetrack_metric_count())

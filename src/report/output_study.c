@@ -328,6 +328,12 @@ sidetrack_status sidetrack_write_sa_json(const char *path, const sidetrack_probl
   int stats = 0;
   for (size_t m = 0; m < r->nmetrics; m++) stats |= metrics[m] >= sidetrack_metric_count();
   if (stats) uncertain_block(&w, root, pb);
+  /* metrics whose variation is numerical noise (sidetrack_is_constant) */
+  json_t *cm = json_array();
+  jw_set(&w, root, "constant_metrics", cm);
+  for (size_t m = 0; m < r->nmetrics && w.status == SIDETRACK_OK; m++)
+    if (r->index[m * k].constant && sidetrack_study_metric_name(pb, metrics[m]))
+      jw_append(&w, cm, json_string(sidetrack_study_metric_name(pb, metrics[m])));
   json_t *mo = json_object();
   jw_set(&w, root, "metrics", mo);
   for (size_t m = 0; m < r->nmetrics && w.status == SIDETRACK_OK; m++) {

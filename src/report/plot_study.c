@@ -478,6 +478,12 @@ sidetrack_status sidetrack_write_sweep_plots(const char *dir, const sidetrack_pr
       st = SIDETRACK_EINVAL;
       break;
     }
+    /* a metric constant over the grid (numerical noise only) is not drawn */
+    double lo = INFINITY, hi = -INFINITY;
+    for (size_t p = 0; p < d->npoints; p++)
+      if (d->status[p] == SIDETRACK_EVAL_OK && isfinite(d->metrics[p * nm + mi]))
+        lo = fmin(lo, d->metrics[p * nm + mi]), hi = fmax(hi, d->metrics[p * nm + mi]);
+    if (lo <= hi && sidetrack_is_constant(lo, hi)) continue;
     char name[128];
     snprintf(name, sizeof name, "sweep_%s", mname);
     double scale;
@@ -663,6 +669,7 @@ sidetrack_status sidetrack_write_sa_plots(const char *dir, const sidetrack_probl
       st = SIDETRACK_EINVAL;
       break;
     }
+    if (r->index[m * r->nfactors].constant) continue; /* numerical noise only: nothing to draw */
     sa_fig f;
     memset(&f, 0, sizeof f);
     f.r = r, f.factors = factors, f.m = m;

@@ -48,7 +48,7 @@ sidetrack_status sidetrack_write_uq_plots(const char *dir, const sidetrack_probl
     if (k < 2) continue;
     qsort(v, k, sizeof *v, cmp_double);
     double lo = v[0], hi = v[k - 1];
-    if (!(hi - lo > 1e-12 * fmax(fabs(hi), 1e-300))) continue; /* constant: nothing to draw */
+    if (sidetrack_is_constant(lo, hi)) continue; /* numerical noise only: nothing to draw */
     /* histogram outline */
     size_t nb = (size_t)ceil(sqrt((double)k));
     if (nb < 5) nb = 5;

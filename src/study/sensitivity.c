@@ -296,6 +296,7 @@ static void blank(sidetrack_sa_index *e, size_t factor) {
   e->S1 = e->S1_conf = e->ST = e->ST_conf = NAN;
   e->effects = 0;
   e->wide = 0;
+  e->constant = 0;
 }
 
 static sidetrack_status morris_analyse(const sidetrack_sa_options *o, size_t k, size_t n, const double *x,
@@ -472,6 +473,23 @@ sidetrack_status sidetrack_sa_analyse(const sidetrack_sa_options *o, size_t k, s
   st = o->method == SIDETRACK_MORRIS ? morris_analyse(o, k, n, x, nm, y, ok, res, rng, msg, msglen)
                                      : sobol_analyse(o, k, n, nm, y, ok, res, rng, msg, msglen);
   gsl_rng_free(rng);
+  /* a metric whose variation is numerical noise is constant, the same way
+   * for every metric: no Morris effect (0), no Sobol' index (no variance) */
+  for (size_t m = 0; st == SIDETRACK_OK && m < nm; m++) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (size_t i = 0; i < n; i++)
+      if (ok[i] && isfinite(y[i * nm + m])) lo = fmin(lo, y[i * nm + m]), hi = fmax(hi, y[i * nm + m]);
+    if (!(lo <= hi) || !sidetrack_is_constant(lo, hi)) continue;
+    for (size_t i = 0; i < k; i++) {
+      sidetrack_sa_index *e = &res->index[m * k + i];
+      e->constant = 1, e->wide = 0;
+      if (o->method == SIDETRACK_MORRIS)
+        e->mu = e->mu_star = e->sigma = e->mu_star_conf = 0;
+      else
+        e->S1 = e->S1_conf = e->ST = e->ST_conf = NAN;
+    }
+    qsort(res->index + m * k, k, sizeof *res->index, o->method == SIDETRACK_MORRIS ? by_mu_star : by_st);
+  }
   if (st != SIDETRACK_OK) sidetrack_sa_result_free(res);
   return st;
 }

@@ -244,3 +244,8 @@ size_t sidetrack_sweep_window(const sidetrack_problem pb, const sidetrack_sweep_
   if (nrows) *nrows = nr;
   return count;
 }
+
+int sidetrack_is_constant(double min, double max) {
+  if (!isfinite(min) || !isfinite(max)) return 0;
+  return max - min <= SIDETRACK_CONSTANT_RTOL * fmax(fabs(min), fabs(max));
+}
