@@ -18,6 +18,19 @@ ARGS=(--points 4 --max-evaluations 8 --quiet)
 "$BIN" pareto "$P" "${ARGS[@]}" --jobs 1 --journal "$TMP/s.sqlite" --json "$TMP/s.json" \
   --csv "$TMP/s.csv" --plot "$TMP/front" >"$TMP/s.out" 2>"$TMP/s.err"
 check "serial run exits 0" "[ $? -eq 0 ]"
+check "the summary's front table gives each point's design (the keys as columns, values in mm)" "python3 - '$TMP/s.out' '$TMP/s.json' <<'PY'
+import json, sys
+out = open(sys.argv[1]).read().splitlines()
+d = json.load(open(sys.argv[2]))
+keys = list(d['front'][0]['design'])
+head = [l for l in out if l.strip().startswith('point ')][0]
+assert all(k in head for k in keys), (head, keys)
+rows = [l.split() for l in out if l.strip() and l.split()[0].isdigit()]
+assert len(rows) == len(d['front']), rows
+for r, pt in zip(rows, d['front']):
+    k = keys[0]
+    assert 'mm' in r and abs(float(r[3]) - pt['design'][k] * 1e3) <= 1e-3 * abs(pt['design'][k] * 1e3), (r, pt['design'])
+PY"
 "$BIN" pareto "$P" "${ARGS[@]}" --jobs 2 --journal "$TMP/t.sqlite" --json "$TMP/t.json" >/dev/null 2>&1
 check "threaded run exits 0" "[ $? -eq 0 ]"
 

@@ -60,6 +60,7 @@ PY"
 check "uq --progress: lines without 'best nan', the last one complete" "grep -q '^  evaluation 7/7  ' '$TMP/up.err' && ! grep -q 'nan' '$TMP/up.err' && grep -q 'ETA' '$TMP/up.err'"
 check "uq plots written" "head -c 8 '$TMP/uplot/uq_overcut_mm.png' | od -An -tx1 | grep -q '89 50 4e 47' && grep -q '<svg' '$TMP/uplot/uq_overcut_mm.svg'"
 check "uq summary names the constraint" "grep -q 'clearance_mm.min' '$TMP/u.out'"
+check "uq table: p90 (the usual objective) beside p50 and p95; rounding-noise metrics said constant" "grep -q '^  metric .* p50 .* p90 .* p95 ' '$TMP/u.out' && grep -q '^  w3_mm .*constant over the samples' '$TMP/u.out' && grep -q '^  ideal_width_mm .*constant over the samples' '$TMP/u.out'"
 "$BIN" uq "$TMP/u.ini" --jobs 2 --journal "$TMP/u.sqlite" --resume --json "$TMP/r.json" --quiet >/dev/null 2>&1
 check "resumed uq answers every sample from the journal, same statistics" "python3 -c '
 import json; a=json.load(open(\"$TMP/u.json\")); b=json.load(open(\"$TMP/r.json\"))

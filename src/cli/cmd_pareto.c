@@ -211,10 +211,20 @@ static int cmd_pareto(int argc, char **argv) {
              o1->sense == SIDETRACK_MAXIMIZE ? "max" : "min", o1->metric,
              o2->sense == SIDETRACK_MAXIMIZE ? "max" : "min", o2->metric, po.points,
              method == SIDETRACK_PARETO_WEIGHTED ? "weighted" : "epsilon", nranks);
-      printf("  %5s %22s %22s\n", "point", o1->metric, o2->metric);
-      for (size_t i = 0; i < res.npoints; i++)
-        printf("  %5zu %22.10g %22.10g%s\n", i, res.front[i].metrics[i1], res.front[i].metrics[i2],
-               (long)i == res.knee ? "   <- knee" : "");
+      /* each point with its design, in engineering units */
+      size_t nd = sidetrack_problem_ndesign(pb);
+      printf("  %5s %20s %20s", "point", o1->metric, o2->metric);
+      for (size_t k = 0; k < nd; k++) printf("  %-20s", sidetrack_problem_design(pb, k)->key);
+      printf("\n");
+      for (size_t i = 0; i < res.npoints; i++) {
+        printf("  %5zu %20.10g %20.10g", i, res.front[i].metrics[i1], res.front[i].metrics[i2]);
+        for (size_t k = 0; k < nd; k++) {
+          const sidetrack_param_info *info = sidetrack_param_find(sidetrack_problem_design(pb, k)->key);
+          char v[64];
+          printf("  %-20s", cli_eng(v, sizeof v, info ? info->dim : SIDETRACK_DIM_SI, res.front[i].design[k]));
+        }
+        printf("%s\n", (long)i == res.knee ? "   <- knee" : "");
+      }
       size_t nnd = res.nondominated ? res.nnondominated : res.npoints;
       if (resolution > 0)
         printf("  front of %zu points, one per box of %g of each objective's range, of %zu non-dominated\n",

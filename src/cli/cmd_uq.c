@@ -27,7 +27,7 @@ static int st_cli_sampling(const char *name, sidetrack_sampling *out) {
   return 0;
 }
 
-static const char *const stat_cols[] = {"mean", "std", "min", "p05", "p50", "p95", "max"};
+static const char *const stat_cols[] = {"mean", "std", "min", "p05", "p50", "p90", "p95", "max"};
 #define NCOLS (sizeof stat_cols / sizeof stat_cols[0])
 
 static void print_summary(FILE *f, const sidetrack_problem pb, const sidetrack_uq uq,
@@ -43,6 +43,14 @@ static void print_summary(FILE *f, const sidetrack_problem pb, const sidetrack_u
   fputc('\n', f);
   for (size_t m = 0; m < r->nmetrics; m++) {
     fprintf(f, "  %-20s %12.6g", sidetrack_metric_name(m), r->nominal_ok ? r->nominal[m] : NAN);
+    double lo = NAN, hi = NAN;
+    sidetrack_uq_stat(r, m, "min", &lo);
+    sidetrack_uq_stat(r, m, "max", &hi);
+    if (sidetrack_is_constant(lo, hi)) { /* rounding noise is not uncertainty */
+      fprintf(f, "  constant over the samples (range %.2g, below %g of the value)\n", hi - lo,
+              SIDETRACK_CONSTANT_RTOL);
+      continue;
+    }
     for (size_t c = 0; c < NCOLS; c++) {
       double v = NAN;
       sidetrack_uq_stat(r, m, stat_cols[c], &v);
