@@ -664,6 +664,8 @@ typedef struct {
   char quantity[96]; /* "overcut_mm", "clearance_mm (constraint)", "tool.L2 -1%: overcut_mm", ... */
   double reference, value, diff, tolerance;
   int pass;
+  int informative; /* stated for information only, never a failure (a neighbour that is infeasible,
+                      twice the samples): pass is 1 whatever the difference */
 } sidetrack_verify_check;
 
 typedef struct {

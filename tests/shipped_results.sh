@@ -53,5 +53,20 @@ run "knee of results/pareto-overcut-vs-clearance.json" results/pareto-overcut-vs
   --point "$(python3 -c 'import json; print(json.load(open("results/pareto-overcut-vs-clearance.json"))["knee"])')"
 # the robust optimum: every check on its 16 samples (about 240 simulations)
 run "results/robust-min-overcut.json (robust: checks on its samples)" results/robust-min-overcut.json --jobs 2
+# informative rows (issue 18): stated, never a failure, flagged as such
+n=$((n + 1))
+if python3 - "$TMP" <<'PY'; then
+import json, sys, glob
+rows = [c for f in glob.glob(sys.argv[1] + '/v*.json') for c in json.load(open(f)).get('checks', [])]
+info = [c for c in rows if c['informative']]
+assert all(c['pass'] for c in info), info
+assert all(c['informative'] for c in rows if c['check'] == 'twice-samples' or '(infeasible' in c['quantity'])
+assert any(c['check'] == 'twice-samples' for c in info), 'no twice-samples row'
+assert not any(c['informative'] for c in rows if c['check'] in ('same-settings', 'same-samples', 'tight-tolerance'))
+PY
+  pass=$((pass + 1)); echo "ok $n - informative rows (infeasible neighbours, twice the samples) are flagged, not checks"
+else
+  failn=$((failn + 1)); echo "not ok $n - informative rows (infeasible neighbours, twice the samples) are flagged, not checks"
+fi
 echo "$pass passed, $failn failed"
 [ "$failn" -eq 0 ]

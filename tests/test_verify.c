@@ -433,8 +433,8 @@ static void bound_sides_skipped(void **state) {
 static void verify_json(void **state) {
   (void)state;
   sidetrack_verify_check rows[2] = {
-      {"same-settings", "overcut_mm", 1.25, 1.25, 0.0, 0.0, 1},
-      {"perturbation", "tool.L2 -1%: failed: \"solver\" \\ error", 1.25, NAN, NAN, NAN, 0},
+      {"same-settings", "overcut_mm", 1.25, 1.25, 0.0, 0.0, 1, 0},
+      {"perturbation", "tool.L2 -1%: failed: \"solver\" \\ error", 1.25, NAN, NAN, NAN, 0, 0},
   };
   sidetrack_verify_report rep = {0, 2, rows, "clearance_mm, milling_time_h", 1e-5, "", -1, "", ""};
   char msg[512];

@@ -285,11 +285,22 @@ void on_progress(void *ud, const sidetrack_evaluation *ev, long done, long limit
 void print_verify(FILE *f, const sidetrack_verify_report *rep) {
   fprintf(f, "\n  %-17s %-50s %16s %16s %11s %10s  %s\n", "check", "quantity", "reference", "value",
           "difference", "tolerance", "result");
+  size_t ninfo = 0;
   for (size_t i = 0; i < rep->nchecks; i++) {
     const sidetrack_verify_check *c = &rep->checks[i];
+    /* information is not a pass; a one-sided check passes beyond its tolerance */
+    const char *verdict = !c->pass         ? "FAIL"
+                          : c->informative ? "info"
+                          : isfinite(c->diff) && isfinite(c->tolerance) && fabs(c->diff) > c->tolerance
+                              ? "pass (one-sided)"
+                              : "pass";
     fprintf(f, "  %-17s %-50s %16.10g %16.10g %11.3e %10.3e  %s\n", c->check, c->quantity, c->reference,
-            c->value, c->diff, c->tolerance, c->pass ? "pass" : "FAIL");
+            c->value, c->diff, c->tolerance, verdict);
+    ninfo += c->informative != 0;
   }
+  if (ninfo)
+    fprintf(f,
+            "  info: stated for information (an infeasible neighbour, twice the samples), never a failure\n");
   fprintf(f, "\n  active constraints: %s\n  verified: %s (tolerance %.3g relative)\n",
           rep->active[0] ? rep->active : "none", rep->verified ? "yes" : "NO", rep->tolerance);
 }

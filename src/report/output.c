@@ -552,6 +552,8 @@ sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_v
     jb_real_or_null(&b, e, "checks.", "tolerance", c->tolerance);
     if (b.status == SIDETRACK_OK && json_object_set_new(e, "pass", json_boolean(c->pass)) != 0)
       jb_fail(&b, SIDETRACK_ENOMEM, "checks.", "pass");
+    if (b.status == SIDETRACK_OK && json_object_set_new(e, "informative", json_boolean(c->informative)) != 0)
+      jb_fail(&b, SIDETRACK_ENOMEM, "checks.", "informative");
   }
   return finish(&b, root, path, msg, msglen);
 }

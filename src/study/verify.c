@@ -175,6 +175,11 @@ static void add_row(vctx *v, const char *check, double reference, double value, 
   c->pass = pass != 0;
 }
 
+/* The row just added is information, not a check (see the header). */
+static void mark_informative(vctx *v) {
+  if (!v->nomem && v->rep->nchecks > 0) v->rep->checks[v->rep->nchecks - 1].informative = 1;
+}
+
 /* ------------------------------------------------------------ evaluation */
 
 /* The deterministic step: one simulation (or the plugged-in evaluator). */
@@ -459,7 +464,8 @@ static void perturbation(vctx *v, const sidetrack_params *base, const double *de
       for (int k = 0; k < nobj; k++) {
         if (!feasible)
           add_row(v, "perturbation", m0[oi[k]], m[oi[k]], t[k], 1, "%s: %s (infeasible: %s%s)", label,
-                  obj[k]->metric, crossed, inactive_crossed ? "; inactive" : "");
+                  obj[k]->metric, crossed, inactive_crossed ? "; inactive" : ""),
+              mark_informative(v);
         else
           add_row(v, "perturbation", m0[oi[k]], m[oi[k]], t[k], !beaten, "%s: %s%s", label, obj[k]->metric,
                   beaten ? (nobj == 1 ? " (better)" : " (dominates)") : "");
@@ -483,14 +489,16 @@ static void twice_samples(vctx *v, const sidetrack_params *base, const double *d
   }
   for (size_t k = nb; k < v->npm; k++)
     add_row(v, "twice-samples", m0[k], m2[k], 0.0, 1, "%s (%ld samples, stated)",
-            sidetrack_problem_metric_name(pb, k), ns);
+            sidetrack_problem_metric_name(pb, k), ns),
+        mark_informative(v);
   for (size_t i = 0; i < sidetrack_problem_nconstraints(pb); i++) {
     const sidetrack_constraint *c = sidetrack_problem_constraint(pb, i);
     int mi = sidetrack_problem_metric_index(pb, c->metric);
     if (mi < 0) continue;
     add_row(v, "twice-samples", c->bound, m2[mi], 0.0, 1, "%s %s %g %s with %ld samples", c->metric,
             c->op == SIDETRACK_LE ? "<=" : ">=", c->bound, holds(pb, c, m2, 0.0) ? "holds" : "does NOT hold",
-            ns);
+            ns),
+        mark_informative(v);
   }
 }
 
