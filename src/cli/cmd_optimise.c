@@ -25,10 +25,14 @@ static void print_opt_summary(FILE *f, const sidetrack_problem pb, const sidetra
             r->failed_evaluations, journal);
     return;
   }
-  fprintf(f, "  %-30s %22s %22s\n", "design variable (SI)", "start", "best");
-  for (size_t i = 0; i < r->ndesign; i++)
-    fprintf(f, "  %-30s %22.10g %22.10g\n", sidetrack_problem_design(pb, i)->key, r->start_design[i],
-            r->best_design[i]);
+  fprintf(f, "  %-30s %22s %22s  %s\n", "design variable (SI)", "start", "best", "best (engineering units)");
+  for (size_t i = 0; i < r->ndesign; i++) {
+    const char *key = sidetrack_problem_design(pb, i)->key;
+    const sidetrack_param_info *info = sidetrack_param_find(key);
+    char eng[64];
+    fprintf(f, "  %-30s %22.10g %22.10g  %s\n", key, r->start_design[i], r->best_design[i],
+            cli_eng(eng, sizeof eng, info ? info->dim : SIDETRACK_DIM_SI, r->best_design[i]));
+  }
   if (r->start_ok)
     fprintf(f, "  %-30s %22.10g %22.10g\n", ob->metric, r->start_metrics[oi], r->best_objective);
   else
