@@ -238,6 +238,8 @@ typedef struct {
   double marks[3];
   const char *mark_labels[3];
   int nmarks;
+  int pad_x;     /* pad the x range by 4 % each side: no bound or point on the frame */
+  int no_legend; /* the title says what the one curve is */
 } st_plot_panel;
 /* (takes the lock itself: not between st_plot_begin and st_plot_end) */
 sidetrack_status st_plot_write(const char *dir, const char *name, int width, int height,

@@ -82,6 +82,8 @@ typedef struct {
   int equal;        /* same data scale on both axes */
   int fixed;        /* use xr/yr instead of the data range */
   double xr[2], yr[2];
+  int pad_x;  /* the data range of x padded by 4 % each side */
+  double vx0; /* left edge of the frame (0: 0.11; wider for long tick labels) */
   line_t lines[MAX_LINES];
   int nlines;
   double mark[MAX_MARKS]; /* dashed vertical lines at x = mark[i] */
@@ -284,17 +286,31 @@ static void draw_panel(const panel_t *pn, double vy0, double vy1) {
   } else {
     range_of(pn, 0, xr);
     range_of(pn, 1, yr);
+    if (pn->pad_x) {
+      double w = xr[1] - xr[0];
+      xr[0] -= 0.04 * w, xr[1] += 0.04 * w;
+    }
   }
   if (pn->equal) {
     /* Equal scale: a square window around the centre of the path. */
     double w = 1.12 * fmax(xr[1] - xr[0], yr[1] - yr[0]);
     double cx = 0.5 * (xr[0] + xr[1]), cy = 0.5 * (yr[0] + yr[1]);
     xr[0] = cx - 0.5 * w, xr[1] = cx + 0.5 * w, yr[0] = cy - 0.5 * w, yr[1] = cy + 0.5 * w;
-    plvpas(0.12, 0.95, vy0, vy1, 1.0);
+    plvpas(pn->vx0 > 0 ? pn->vx0 + 0.02 : 0.12, 0.95, vy0, vy1, 1.0);
   } else {
-    plvpor(0.11, 0.96, vy0, vy1);
+    plvpor(pn->vx0 > 0 ? pn->vx0 : 0.11, 0.96, vy0, vy1);
   }
   plwind(xr[0], xr[1], yr[0], yr[1]);
+  /* a narrow range far from 0 (13.357 to 13.361): enough decimals for the
+   * ticks to differ (PLplot's automatic labels would all read 13.36) */
+  if (pn->vx0 > 0) plsxax(7, 0), plsyax(7, 0); /* 0.25, not 2.5 (x10^-1) cut off at the edge */
+  int ydec = 0;
+  for (int a = 0; a < 2; a++) {
+    const double *r = a == 0 ? xr : yr;
+    double w = r[1] - r[0], mag = fmax(fabs(r[0]), fabs(r[1]));
+    int dec = w > 0 && w < 1e-2 * mag ? (int)ceil(-log10(w / 5.0)) : 0;
+    if (dec > 0 && dec < 12) plprec(1, dec), ydec = dec, a = 2; /* one setting for both axes */
+  }
 
   plwidth(0.5);
   plcol0(COL_GRID);
@@ -303,7 +319,16 @@ static void draw_panel(const panel_t *pn, double vy0, double vy1) {
   plwidth(1.0);
   plcol0(COL_FG);
   plbox("bcnst", 0.0, 0, "bcnstv", 0.0, 0);
-  pllab(pn->xlabel, pn->ylabel, "");
+  plprec(0, 0);
+  plsxax(0, 0), plsyax(0, 0);
+  if (pn->vx0 > 0) { /* the y label clear of the tick labels, however long */
+    double mag = fmax(fabs(yr[0]), fabs(yr[1]));
+    int chars = (mag >= 1 ? (int)log10(mag) + 1 : 1) + (ydec ? ydec + 1 : 2) + (yr[0] < 0);
+    pllab(pn->xlabel, "", "");
+    plmtex("l", fmax(3.5, 1.6 + 0.85 * chars), 0.5, 0.5, pn->ylabel ? pn->ylabel : "");
+  } else {
+    pllab(pn->xlabel, pn->ylabel, "");
+  }
   plmtex("t", pn->note && pn->note_above ? 2.6 : 1.6, 0.5, 0.5, pn->title);
 
   for (int i = 0; i < pn->nmarks; i++) {
@@ -1106,6 +1131,9 @@ sidetrack_status st_plot_write(const char *dir, const char *name, int width, int
     pn->title = in->title, pn->xlabel = in->xlabel, pn->ylabel = in->ylabel, pn->note = in->note;
     pn->legend_pos = in->legend_pos;
     pn->equal = in->equal;
+    pn->pad_x = in->pad_x;
+    pn->no_legend = in->no_legend;
+    pn->vx0 = 0.14; /* room for the y label beside vertical tick labels */
     pn->nlines = in->nlines < MAX_LINES ? in->nlines : MAX_LINES;
     for (int l = 0; l < pn->nlines; l++) {
       line_t *ln = &pn->lines[l];

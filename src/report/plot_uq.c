@@ -73,19 +73,35 @@ sidetrack_status sidetrack_write_uq_plots(const char *dir, const sidetrack_probl
       if (i + 1 < k) cx[nc] = v[i + 1], cy[nc++] = (double)(i + 1) / (double)k;
     }
     const char *name = sidetrack_metric_name(m);
-    char title[2][160], note[160], name_png[96], marklabel[3][96];
+    const sidetrack_metric_info *mi = sidetrack_metric_info_find(name);
+    char title[2][160], note[160], name_png[96], marklabel[3][96], xlabel[128];
+    snprintf(xlabel, sizeof xlabel, "%s [%s]", name, mi ? mi->unit : "1");
+    /* the histogram's legend on the side of the frame (bounds included)
+     * with fewer samples */
+    double xlo = lo, xhi = hi;
+    for (size_t c = 0; c < sidetrack_problem_nconstraints(pb); c++) {
+      const sidetrack_constraint *con = sidetrack_problem_constraint(pb, c);
+      int base = -1;
+      if (sidetrack_metric_parse(con->metric, &base, NULL, 0) == SIDETRACK_OK && base == (int)m)
+        xlo = fmin(xlo, con->bound), xhi = fmax(xhi, con->bound);
+    }
+    size_t left = 0;
+    for (size_t i = 0; i < k; i++) left += v[i] < 0.5 * (xlo + xhi);
     snprintf(title[0], sizeof title[0], "%s over %zu samples: histogram", name, k);
     snprintf(title[1], sizeof title[1], "%s: empirical CDF", name);
     snprintf(name_png, sizeof name_png, "uq_%s", name);
     st_plot_panel pn[2];
     memset(pn, 0, sizeof pn);
-    pn[0].title = title[0], pn[0].xlabel = name, pn[0].ylabel = "count";
+    pn[0].title = title[0], pn[0].xlabel = xlabel, pn[0].ylabel = "samples per bin";
     pn[0].lines[0] = (st_plot_line){hx, hy, np, "samples", 0, 0};
     pn[0].nlines = 1;
-    pn[1].title = title[1], pn[1].xlabel = name, pn[1].ylabel = "F(x)";
+    pn[0].legend_pos = 2 * left < k ? 4 : 0; /* top left when the mass is on the right */
+    pn[0].pad_x = 1;
+    pn[1].title = title[1], pn[1].xlabel = xlabel, pn[1].ylabel = "fraction <= x";
     pn[1].lines[0] = (st_plot_line){cx, cy, nc, "empirical CDF", 0, 0};
     pn[1].nlines = 1;
-    pn[1].legend_pos = 2;
+    pn[1].legend_pos = 4; /* a CDF never reaches the top left corner */
+    pn[1].pad_x = 1;
     /* constraint bounds on this metric or a statistic of it: dashed
      * vertical lines (drawn as lines so that the axes include them) */
     int nmk = 0;
@@ -105,6 +121,7 @@ sidetrack_status sidetrack_write_uq_plots(const char *dir, const sidetrack_probl
       }
       nmk++;
     }
+    for (int p = 0; p < 2; p++) pn[p].no_legend = pn[p].nlines == 1; /* no bound to name */
     (void)note;
     st = st_plot_write(dir, name_png, 1100, 1300, pn, 2, msg, msglen);
   }
@@ -122,8 +139,9 @@ sidetrack_status sidetrack_write_cal_plot(const char *dir, const sidetrack_cal_r
   if (st != SIDETRACK_OK) return st;
   size_t n = res->nresiduals;
   double *x = malloc((n ? n : 1) * sizeof *x), *y = malloc((n ? n : 1) * sizeof *y);
-  if (!x || !y) {
-    free(x), free(y);
+  double *ex = malloc((3 * n + 1) * sizeof *ex), *ey = malloc((3 * n + 1) * sizeof *ey);
+  if (!x || !y || !ex || !ey) {
+    free(x), free(y), free(ex), free(ey);
     return SIDETRACK_ENOMEM;
   }
   for (size_t i = 0; i < n && st == SIDETRACK_OK; i++) {
@@ -143,17 +161,33 @@ sidetrack_status sidetrack_write_cal_plot(const char *dir, const sidetrack_cal_r
     double idx[2] = {lo, hi};
     char title[160], xl[96], yl[96], name[96];
     snprintf(title, sizeof title, "calibration: %s, measured against predicted (%zu jobs)", metric, k);
-    snprintf(xl, sizeof xl, "measured %s", metric);
-    snprintf(yl, sizeof yl, "predicted %s", metric);
+    const sidetrack_metric_info *mi = sidetrack_metric_info_find(metric);
+    snprintf(xl, sizeof xl, "measured %s [%s]", metric, mi ? mi->unit : "1");
+    snprintf(yl, sizeof yl, "predicted %s [%s]", metric, mi ? mi->unit : "1");
     snprintf(name, sizeof name, "calibrate_%s", metric);
     st_plot_panel pn;
     memset(&pn, 0, sizeof pn);
-    pn.title = title, pn.xlabel = xl, pn.ylabel = yl, pn.legend_pos = 2;
+    /* the same scale on both axes around the points (a constant measured
+     * value is a column of points, not a degenerate axis), none on the
+     * frame; with given sigmas each job's +-sigma as a vertical bar */
+    pn.title = title, pn.xlabel = xl, pn.ylabel = yl, pn.legend_pos = 2, pn.equal = 1;
     pn.lines[0] = (st_plot_line){idx, idx, 2, "predicted = measured", 0, 1};
     pn.lines[1] = (st_plot_line){x, y, k, "jobs", 1, 0};
     pn.nlines = 2;
+    if (res->sigmas_given && ex && ey) {
+      size_t ne = 0;
+      for (size_t j = i; j < n; j++)
+        if (strcmp(res->residuals[j].metric, metric) == 0) {
+          const sidetrack_cal_residual *e = &res->residuals[j];
+          ex[ne] = ex[ne + 1] = e->measured, ex[ne + 2] = NAN;
+          ey[ne] = e->predicted - e->sigma, ey[ne + 1] = e->predicted + e->sigma, ey[ne + 2] = NAN;
+          ne += 3;
+        }
+      pn.lines[2] = (st_plot_line){ex, ey, ne, "+- sigma", 0, 0};
+      pn.nlines = 3;
+    }
     st = st_plot_write(dir, name, 1000, 850, &pn, 1, msg, msglen);
   }
-  free(x), free(y);
+  free(x), free(y), free(ex), free(ey);
   return st;
 }
