@@ -78,18 +78,18 @@ static void draw_heading(const char *title, const char *note, double scale) {
     for (const char *q = strstr(note, "; "); q; q = strstr(q + 1, "; "))
       if (!cut || fabs((double)(q - note) - len / 2) < fabs((double)(cut - note) - len / 2)) cut = q;
   if (!cut) {
-    plmtex("t", 0.9, 0.5, 0.5, note);
+    plmtex("t", 2.4, 0.5, 0.5, note); /* clear of the top tick label */
     plschr(0.0, 0.85);
-    plmtex("t", 2.6, 0.5, 0.5, title);
+    plmtex("t", 3.6, 0.5, 0.5, title);
   } else {
     char first[1024];
     size_t n = (size_t)(cut - note) < sizeof first - 1 ? (size_t)(cut - note) : sizeof first - 1;
     memcpy(first, note, n);
     first[n] = '\0';
-    plmtex("t", 2.7, 0.5, 0.5, first);
-    plmtex("t", 1.5, 0.5, 0.5, cut + 2);
+    plmtex("t", 3.6, 0.5, 0.5, first);
+    plmtex("t", 2.4, 0.5, 0.5, cut + 2);
     plschr(0.0, 0.85);
-    plmtex("t", 3.6, 0.5, 0.5, title);
+    plmtex("t", 4.3, 0.5, 0.5, title);
   }
   plschr(0.0, 1.0);
 }
@@ -262,52 +262,73 @@ static void draw_map(const void *ud) {
   plwind(xg[0], xg[nx - 1], yg[0], yg[ny - 1]);
   plshades((PLFLT_MATRIX)z, nx, ny, NULL, xg[0], xg[nx - 1], yg[0], yg[ny - 1], edge, NSHADES + 1, 0, 0, 0,
            plfill, 0, pltr1, &cg);
-  /* labelled contour lines */
+  /* labelled contour lines, with the significant digits their steps need
+   * (0.0007 mm steps at 1.27 mm: 5) */
+  double zstep = (zmax - zmin) / NSHADES, zmag = fmax(fabs(zmin), fabs(zmax));
+  int sig = zstep > 0 && zmag > 0 ? (int)ceil(log10(zmag / zstep)) + 1 : 3;
+  sig = sig < 3 ? 3 : sig > 8 ? 8 : sig;
+  int dec = zstep > 0 ? (int)ceil(-log10(zstep)) : 0; /* colour-bar decimals */
   plcol0(C_FG);
   plwidth(0.6);
-  pl_setcontlabelformat(4, 4);
-  pl_setcontlabelparam(0.006, 0.45, 0.35, 1);
+  pl_setcontlabelformat(4, sig);
+  pl_setcontlabelparam(0.006, 0.6, 0.3, 1);
   plcont((PLFLT_MATRIX)z, nx, ny, 1, nx, 1, ny, lines, NSHADES - 1, pltr1, &cg);
   pl_setcontlabelparam(0.006, 0.45, 0.35, 0);
 
-  /* constraints: boundary lines and the infeasible side hatched */
+  /* constraints: the infeasible side hatched, then each boundary line on
+   * top (pass 0 builds the worst margin gall, pass 1 draws the lines) */
   size_t nc = sidetrack_problem_nconstraints(m->pb);
   int drawn = 0;
   for (int i = 0; i < nx; i++)
     for (int j = 0; j < ny; j++) gall[i][j] = INFINITY;
-  for (size_t c = 0; c < nc && c < MAXCON; c++) {
-    const sidetrack_constraint *con = sidetrack_problem_constraint(m->pb, c);
-    int mi = sidetrack_study_metric_index(m->pb, con->metric);
-    if (mi < 0) continue;
-    double scale = fabs(con->bound) > 0 ? fabs(con->bound) : 1.0;
-    for (int i = 0; i < nx; i++)
-      for (int j = 0; j < ny; j++) {
-        idx[m->ax0] = i, idx[m->ax1] = j;
-        size_t p = point_of(d, idx);
-        double v = okp[i * ny + j] ? d->metrics[p * nm + (size_t)mi] : NAN;
-        g[i][j] = con->op == SIDETRACK_LE ? (con->bound - v) / scale : (v - con->bound) / scale;
+  for (int pass = 0; pass < 2; pass++) {
+    for (size_t c = 0; c < nc && c < MAXCON; c++) {
+      const sidetrack_constraint *con = sidetrack_problem_constraint(m->pb, c);
+      int mi = sidetrack_study_metric_index(m->pb, con->metric);
+      if (mi < 0) continue;
+      double scale = fabs(con->bound) > 0 ? fabs(con->bound) : 1.0;
+      for (int i = 0; i < nx; i++)
+        for (int j = 0; j < ny; j++) {
+          idx[m->ax0] = i, idx[m->ax1] = j;
+          size_t p = point_of(d, idx);
+          double v = okp[i * ny + j] ? d->metrics[p * nm + (size_t)mi] : NAN;
+          g[i][j] = con->op == SIDETRACK_LE ? (con->bound - v) / scale : (v - con->bound) / scale;
+        }
+      fill_holes(g, nx, ny);
+      if (pass == 0) {
+        for (int i = 0; i < nx; i++)
+          for (int j = 0; j < ny; j++) gall[i][j] = fmin(gall[i][j], g[i][j]);
+        drawn++;
+        continue;
       }
-    fill_holes(g, nx, ny);
-    for (int i = 0; i < nx; i++)
-      for (int j = 0; j < ny; j++) gall[i][j] = fmin(gall[i][j], g[i][j]);
-    PLFLT zero[1] = {0.0};
-    plcol0(C_FG);
-    plwidth(2.6);
-    pllsty((PLINT)(c % 8) + 1);
-    plcont((PLFLT_MATRIX)g, nx, ny, 1, nx, 1, ny, zero, 1, pltr1, &cg);
-    pllsty(1);
-    drawn++;
-  }
-  if (drawn) {
-    double gmin = INFINITY;
-    for (int i = 0; i < nx; i++)
-      for (int j = 0; j < ny; j++) gmin = fmin(gmin, gall[i][j]);
-    if (gmin < 0) {
-      plpsty(3); /* hatching at 45 degrees */
-      plwidth(0.8);
-      plshade((PLFLT_MATRIX)gall, nx, ny, NULL, xg[0], xg[nx - 1], yg[0], yg[ny - 1], gmin - 1.0, 0.0, 0,
-              (PLFLT)C_HATCH, 0.8, 0, 0, 0, 0, plfill, 0, pltr1, &cg);
-      plpsty(0);
+      PLFLT zero[1] = {0.0};
+      /* solid, then long dashes, dots, dash-dot: told apart at a glance */
+      static const PLINT dmark[4][2] = {{0, 0}, {9000, 0}, {1500, 0}, {9000, 1500}},
+                         dspace[4][2] = {{0, 0}, {5000, 0}, {3500, 0}, {3500, 3500}};
+      static const PLINT dn[4] = {0, 1, 1, 2};
+      plcol0(C_FG);
+      plwidth(2.6);
+      if (c % 4 == 0)
+        pllsty(1);
+      else
+        plstyl(dn[c % 4], dmark[c % 4], dspace[c % 4]);
+      plcont((PLFLT_MATRIX)g, nx, ny, 1, nx, 1, ny, zero, 1, pltr1, &cg);
+      pllsty(1);
+    }
+    if (pass == 0 && drawn) {
+      double gmin = INFINITY;
+      for (int i = 0; i < nx; i++)
+        for (int j = 0; j < ny; j++) gmin = fmin(gmin, gall[i][j]);
+      if (gmin < 0) {
+        plpsty(3); /* hatching at 45 degrees: white under dark, seen on any colour */
+        plwidth(2.4);
+        plshade((PLFLT_MATRIX)gall, nx, ny, NULL, xg[0], xg[nx - 1], yg[0], yg[ny - 1], gmin - 1.0, 0.0, 0,
+                (PLFLT)C_BG, 2.4, 0, 0, 0, 0, plfill, 0, pltr1, &cg);
+        plwidth(1.0);
+        plshade((PLFLT_MATRIX)gall, nx, ny, NULL, xg[0], xg[nx - 1], yg[0], yg[ny - 1], gmin - 1.0, 0.0, 0,
+                (PLFLT)C_HATCH, 1.0, 0, 0, 0, 0, plfill, 0, pltr1, &cg);
+        plpsty(0);
+      }
     }
   }
   /* holes: the cell of every failed point, white with a red cross */
@@ -340,9 +361,11 @@ static void draw_map(const void *ud) {
   PLFLT ticks[1] = {0.0};
   const PLFLT *vals[1] = {edge};
   plschr(0.0, 0.8);
+  if (dec > 0 && dec < 10) plprec(1, dec); /* labels that differ from step to step */
   plcolorbar(&cw, &ch, PL_COLORBAR_SHADE | PL_COLORBAR_SHADE_LABEL, PL_POSITION_RIGHT | PL_POSITION_OUTSIDE,
              0.025, 0.0, 0.035, 0.8, 0, 1, 1, 0.0, 0.0, 0, 0.0, 1, lopt, lab, 1, aopt, ticks, sub, nval,
              (PLFLT_MATRIX)vals);
+  plprec(0, 0);
   plschr(0.0, 1.0);
 out:
   free(xg), free(yg), free(okp);
