@@ -608,11 +608,51 @@ static void draw_morris(const void *ud) {
     }
     plcol0(C_CURVE);
     plpoin(1, &x, &y, 17);
-    plcol0(C_FG);
-    plschr(0.0, 0.75);
-    plptex(x, y + 0.02 * ymax, 1, 0, x > 0.7 * xmax ? 1.0 : 0.0, f->factors[e[i].factor]);
-    plschr(0.0, 1.0);
   }
+  /* labels: a factor without any effect is named once in a corner, not at
+   * the origin; the others are placed in rank order, each moved up past
+   * the labels already placed (a leader line when moved) so none overprint */
+  PLFLT sx0, sx1, sy0, sy1, vx0, vx1, vy0, vy1, wx0, wx1, wy0, wy1, def, ht;
+  plschr(0.0, 0.75);
+  plgchr(&def, &ht);
+  plgspa(&sx0, &sx1, &sy0, &sy1);
+  plgvpd(&vx0, &vx1, &vy0, &vy1);
+  plgvpw(&wx0, &wx1, &wy0, &wy1);
+  double mmx = (vx1 - vx0) * (sx1 - sx0), mmy = (vy1 - vy0) * (sy1 - sy0);
+  double cw = mmx > 0 ? 0.62 * ht * (wx1 - wx0) / mmx : 0, lh = mmy > 0 ? 1.35 * ht * (wy1 - wy0) / mmy : 0;
+  double bx0[64], bx1[64], by0[64];
+  size_t nb = 0;
+  char none[512] = "";
+  size_t used = 0;
+  plcol0(C_FG);
+  for (size_t i = 0; i < k; i++) {
+    if (!isfinite(e[i].mu_star)) continue;
+    const char *name = f->factors[e[i].factor];
+    if (e[i].mu_star == 0 && (!isfinite(e[i].sigma) || e[i].sigma == 0)) {
+      int w = snprintf(none + used, sizeof none - used, "%s%s", used ? ", " : "no effect: ", name);
+      if (w > 0 && (size_t)w < sizeof none - used) used += (size_t)w;
+      continue;
+    }
+    double x = e[i].mu_star, y = isfinite(e[i].sigma) ? e[i].sigma : 0;
+    double just = x > 0.7 * xmax ? 1.0 : 0.0, wd = cw * (double)strlen(name);
+    double l0 = x - just * wd, l1 = l0 + wd, ly = y + 0.02 * ymax;
+    for (int tries = 0; tries < 40; tries++) {
+      int hit = 0;
+      for (size_t b = 0; b < nb && !hit; b++)
+        hit = l0 < bx1[b] && bx0[b] < l1 && ly < by0[b] + lh && by0[b] < ly + lh;
+      if (!hit) break;
+      ly += 0.5 * lh;
+    }
+    if (ly > y + 0.02 * ymax + 0.1 * lh) {
+      plwidth(0.5);
+      pljoin(x, y, x + (just > 0 ? -0.3 : 0.3) * cw, ly);
+      plwidth(1.0);
+    }
+    plptex(x + (just > 0 ? -0.3 : 0.3) * cw, ly, 1, 0, just, name);
+    if (nb < 64) bx0[nb] = l0, bx1[nb] = l1, by0[nb] = ly, nb++;
+  }
+  if (none[0]) plmtex("t", -1.5, 0.98, 1.0, none);
+  plschr(0.0, 1.0);
 }
 
 static void draw_sobol(const void *ud) {
