@@ -839,14 +839,13 @@ static sidetrack_status load_problem(const char *file, const char *ppath, json_t
   char cand[NCAND][4096];
   size_t nc = 0;
   const char *slash = strrchr(file, '/');
-  char dir[4096];
-  snprintf(dir, sizeof dir, "%.*s", slash ? (int)(slash - file) : 1, slash ? file : ".");
-  if (slash && slash == file) snprintf(dir, sizeof dir, "/");
+  char dir[4096]; /* with its '/', "" for the working directory */
+  snprintf(dir, sizeof dir, "%.*s", slash ? (int)(slash - file) + 1 : 0, slash ? file : "");
   if (ppath[0] != '/') {
     /* the JSON's directory and up to four above it */
     char up[4096] = "";
     for (int level = 0; level < 5 && nc < NCAND - 3; level++) {
-      int w = snprintf(cand[nc], sizeof cand[nc], "%s/%s%s", dir, up, ppath);
+      int w = snprintf(cand[nc], sizeof cand[nc], "%s%s%s", dir, up, ppath);
       if (w > 0 && (size_t)w < sizeof cand[nc]) nc++;
       size_t ul = strlen(up);
       if (ul + 4 >= sizeof up) break;
@@ -854,7 +853,7 @@ static sidetrack_status load_problem(const char *file, const char *ppath, json_t
     }
     const char *base = strrchr(ppath, '/');
     if (base) {
-      int w = snprintf(cand[nc], sizeof cand[nc], "%s/%s", dir, base + 1);
+      int w = snprintf(cand[nc], sizeof cand[nc], "%s%s", dir, base + 1);
       if (w > 0 && (size_t)w < sizeof cand[nc]) nc++;
     }
   }
@@ -879,7 +878,7 @@ static sidetrack_status load_problem(const char *file, const char *ppath, json_t
   /* nowhere: the loader's own message for the path as written */
   sidetrack_status st = try_problem(file, ppath, root, out, msg, msglen);
   if (st != SIDETRACK_OK && msg && strlen(msg) + 64 < msglen)
-    snprintf(msg + strlen(msg), msglen - strlen(msg), " (nor next to the JSON, in %s)", dir);
+    snprintf(msg + strlen(msg), msglen - strlen(msg), " (nor next to the JSON, in %s)", dir[0] ? dir : "./");
   return st;
 }
 
