@@ -52,6 +52,7 @@ set(SIDETRACK_LIB_SOURCES
   src/model/stages.c
   src/model/window.c
   src/model/metrics.c
+  src/model/metric_info.c
   # solve: time integration and the observer
   src/solve/integrate.c
   src/solve/observe.c
@@ -172,7 +173,9 @@ add_custom_target(sidetrack_man ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/sidetrac
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sidetrack.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
 install(FILES scripts/sidetrack-completion.bash DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions
   RENAME sidetrack)
-install(DIRECTORY problems/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sidetrack/problems FILES_MATCHING PATTERN "*.ini")
+# every file a shipped problem reads: the problem files and their data (calibrate-damping.csv)
+install(DIRECTORY problems/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sidetrack/problems FILES_MATCHING PATTERN "*.ini"
+        PATTERN "*.csv")
 # A relocatable pkg-config file: prefix relative to where it is installed
 # (${pcfiledir}), so `cmake --install --prefix P` anywhere gives a right one.
 if(IS_ABSOLUTE "${CMAKE_INSTALL_LIBDIR}")

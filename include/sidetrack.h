@@ -412,6 +412,16 @@ const char *sidetrack_study_metric_name(const sidetrack_problem pb, size_t i);
 /* Index of a study metric by name, or -1. */
 int sidetrack_study_metric_index(const sidetrack_problem pb, const char *name);
 
+/* The rule for a metric whose variation is numerical noise: it is constant
+ * over a set of evaluations when max - min <= SIDETRACK_CONSTANT_RTOL x
+ * max(|min|, |max|) (or both are 0). 1e-7 is the integrator's default
+ * relative tolerance (simulation.rtol): a variation below it is not
+ * resolved by the simulation (what remains is rounding, e.g. 3e-16 mm of
+ * w3_mm); studies report such a metric as constant and do not plot it (uq,
+ * Morris, Sobol', sweep maps). */
+#define SIDETRACK_CONSTANT_RTOL 1e-7
+int sidetrack_is_constant(double min, double max);
+
 /* [calibrate] data = FILE.csv (resolved against the problem file that names
  * it; NULL when absent) and [parameters] KEY = LOWER, UPPER [, START]
  * (the syntax of [design]): the unknowns to fit. */
@@ -509,6 +519,19 @@ const char *sidetrack_metric_name(size_t i);
 int sidetrack_metric_index(const char *name);
 /* All metrics of a result into v[sidetrack_metric_count()]. */
 void sidetrack_metrics_vector(const sidetrack_result *r, double *v);
+/* What a metric means (`sidetrack keys --metrics`, the man page): its unit,
+ * its formula in words, and over which part of the run it is taken. The
+ * table also defines per-stage result fields; NULL for an unknown name. A
+ * statistic METRIC.STAT is STAT of METRIC over the [uncertain] samples. */
+typedef struct {
+  const char *name;       /* "stick_slip" */
+  const char *unit;       /* "mm", "N m", "1" (dimensionless) */
+  const char *definition; /* the formula in words */
+  const char *over;       /* the part of the run: "max over the stages, whole runs" */
+} sidetrack_metric_info;
+const sidetrack_metric_info *sidetrack_metric_info_find(const char *name);
+size_t sidetrack_metric_info_count(void);
+const sidetrack_metric_info *sidetrack_metric_info_at(size_t i);
 
 /* Section properties, Eqs. 3-4: A_s [m^2], I [m^4]. */
 void sidetrack_section(double Do, double Di, double *A_s, double *I_2nd);
@@ -534,6 +557,11 @@ double sidetrack_rop(const sidetrack_params *p);
  * renamed, or to stdout when path is "-". */
 sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *p,
                                       const sidetrack_result *res, char *msg, size_t msglen);
+/* The same JSON, led by what reproduces it: "problem" (the path), the
+ * "overrides" (--set) and "problem_files" [{"path", "sha256"}] of pb; the
+ * parameters are pb's. */
+sidetrack_status sidetrack_write_problem_json(const char *path, const sidetrack_problem pb,
+                                              const sidetrack_result *res, char *msg, size_t msglen);
 /* One CSV per stage, stageN.csv, header row with units. */
 sidetrack_status sidetrack_write_csv(const char *dir, const sidetrack_sim sim, char *msg, size_t msglen);
 /* PNG and SVG figures (MODEL figures 6-16). */
@@ -558,7 +586,7 @@ typedef struct {
   const double *metrics;     /* all metrics (sidetrack_metric_count), NaN when failed */
   const double *constraints; /* constraint values in their metric's unit */
   double objective;          /* the first objective's metric value */
-  int feasible;
+  int feasible;              /* 1, 0, or -1: not assessed (journaled as NULL, listed as -) */
   sidetrack_eval_status status;
   const char *reason; /* failure reason, "" when ok */
   long steps, rhs_evals;
@@ -779,6 +807,11 @@ sidetrack_status sidetrack_cal_set_journal(sidetrack_cal cal, const char *path, 
 sidetrack_status sidetrack_cal_set_journal_seed(sidetrack_cal cal, const char *path);
 sidetrack_status sidetrack_cal_set_evaluator(sidetrack_cal cal, sidetrack_evaluator_fn fn, void *ud);
 sidetrack_status sidetrack_cal_set_progress(sidetrack_cal cal, sidetrack_progress_fn fn, void *ud);
+/* For the progress callback of a calibration (whose done counts every
+ * simulation of the run and best is the lowest chi2 so far, NaN before the
+ * first; limit 0): the Levenberg-Marquardt iteration under way (0: the
+ * first evaluation of a start) and the start (*start, may be NULL). */
+int sidetrack_cal_progress_iteration(const sidetrack_cal cal, int *start);
 sidetrack_status sidetrack_cal_set_ranks(sidetrack_cal cal, int rank, int nranks,
                                          sidetrack_allgather_fn gather, void *ud);
 /* Starts (1: the START values; more: seeded uniform points in the box). */
@@ -999,6 +1032,8 @@ typedef struct {
   long effects;                            /* elementary effects used (failed points dropped) */
   double S1, S1_conf, ST, ST_conf;         /* Sobol; *_conf = half-width of the interval */
   int wide;                                /* an interval is wider than its index (|index| < half-width) */
+  int constant; /* the metric is constant (sidetrack_is_constant over every evaluation): Morris
+                   effects 0, Sobol' indices NaN (undefined: no variance), not plotted */
 } sidetrack_sa_index;
 
 typedef struct {
@@ -1085,12 +1120,48 @@ typedef struct {
   const size_t *plot;  /* NULL: every metric */
 } sidetrack_sweep_data;
 
-/* JSON: {"problem", "axes": [{"key", "values"}], "points": [{"design",
- * "metrics", "status": "ok"|"failed", "reason"}], "evaluations",
+/* Feasibility against a problem's [constraints] (the rule of optimise: a
+ * constraint holds when its margin >= 0). The margin of one constraint at
+ * value v of its metric, in the metric's unit: bound - v for METRIC <=
+ * BOUND, v - bound for >=; NaN when v is NaN (a failed point). */
+double sidetrack_constraint_margin(const sidetrack_constraint *c, double v);
+/* A study metric vector (sidetrack_study_metric_count(pb) values) against
+ * every constraint of pb: 1 all hold, 0 one does not (or its metric is NaN
+ * or not in the vector), -1 pb has no constraints (nothing assessed).
+ * margins (NULL or sidetrack_problem_nconstraints(pb) values) gets each
+ * constraint's margin. */
+int sidetrack_study_feasible(const sidetrack_problem pb, const double *metrics, double *margins);
+
+/* The operating window of a sweep. Row r of a grid is the points with
+ * index r on the first axis; with two axes, lower/upper are the smallest
+ * and largest feasible value of the second axis in the row (NaN when none)
+ * and gaps says that an infeasible or failed point lies between them; with
+ * one axis there is one row and the range is over that axis; with three or
+ * more axes (or a list of designs) only the counts are defined. */
+typedef struct {
+  double value;        /* the first axis' value of the row (NaN with one axis) */
+  size_t points;       /* points in the row */
+  size_t feasible;     /* feasible points in the row */
+  double lower, upper; /* the feasible range of the ranged axis, SI (NaN: none) */
+  int gaps;            /* 1: the feasible points of the row are not one run */
+} sidetrack_sweep_window_row;
+/* feasible[p] (npoints, may be NULL) gets sidetrack_study_feasible of
+ * point p (0 for a failed point, -1 everywhere without constraints); rows
+ * (NULL, or room for axes[0].n) the rows, *nrows their number (0 without
+ * a range). Returns the number of feasible points (0 without constraints). */
+size_t sidetrack_sweep_window(const sidetrack_problem pb, const sidetrack_sweep_data *d, int *feasible,
+                              sidetrack_sweep_window_row *rows, size_t *nrows);
+
+/* JSON: {"sidetrack_version", "problem", "overrides", "problem_files",
+ * "axes": [{"key", "values"}], "constraints": [{"metric", "op", "bound"}],
+ * "points": [{"design", "metrics", "status": "ok"|"failed", "reason",
+ * "feasible" (true|false, null without constraints), "margins": [one per
+ * constraint, in its order; null when failed]}], "window", "evaluations",
  * "failed_evaluations", "journal"}; failed points have no metrics. */
 sidetrack_status sidetrack_write_sweep_json(const char *path, const sidetrack_problem pb,
                                             const sidetrack_sweep_data *d, char *msg, size_t msglen);
-/* CSV: one row per point: the keys (SI), status, every metric, reason. */
+/* CSV: one row per point: the keys (SI), status, every metric, then with
+ * constraints feasible (yes|no) and one margin column per constraint, reason. */
 sidetrack_status sidetrack_write_sweep_csv(const char *path, const sidetrack_problem pb,
                                            const sidetrack_sweep_data *d, char *msg, size_t msglen);
 /* Figures into dir (PNG and SVG), one per metric: sweep_METRIC against one
@@ -1192,6 +1263,8 @@ typedef struct {
   char quantity[96]; /* "overcut_mm", "clearance_mm (constraint)", "tool.L2 -1%: overcut_mm", ... */
   double reference, value, diff, tolerance;
   int pass;
+  int informative; /* stated for information only, never a failure (a neighbour that is infeasible,
+                      twice the samples): pass is 1 whatever the difference */
 } sidetrack_verify_check;
 
 typedef struct {
@@ -1200,6 +1273,11 @@ typedef struct {
   sidetrack_verify_check *checks; /* owned; sidetrack_verify_report_free */
   char active[512];               /* active constraints, comma-separated ("" if none) */
   double tolerance;               /* the stated relative tolerance of the re-simulation checks */
+  /* what was verified (sidetrack_verify_file*; "" and -1 otherwise) */
+  char result[1024];  /* the RESULT.json as given */
+  long point;         /* the front point of a pareto result, -1 for an optimum */
+  char problem[1024]; /* the problem file used (where verify found it) */
+  char digest[17];    /* sidetrack_problem_digest of it with the result's overrides */
 } sidetrack_verify_report;
 
 /* Re-simulate a design (SI values of the problem's design keys) whose

@@ -37,13 +37,17 @@ check "serial sweep exits 0" "[ $? -eq 0 ]"
 check "JSON shape, row-major order (last axis fastest), log axis" "python3 - '$TMP/s.json' <<'PY'
 import json, sys, math
 d = json.load(open(sys.argv[1]))
-assert set(d) == {'problem', 'axes', 'points', 'evaluations', 'failed_evaluations', 'journal'}, d.keys()
+assert set(d) == {'sidetrack_version', 'problem', 'problem_abspath', 'overrides', 'problem_files', 'axes', 'constraints', 'points',
+                  'window', 'evaluations', 'failed_evaluations', 'journal'}, d.keys()
+assert d['constraints'] == [] and d['window']['feasible_points'] is None and d['overrides'] == ['simulation.duration=0.02']
+assert [f['path'] for f in d['problem_files']] == ['problems/paper.ini'] and len(d['problem_files'][0]['sha256']) == 64
 assert [a['key'] for a in d['axes']] == ['operation.wob', 'operation.speed']
 assert d['axes'][0]['values'] == [15000, 37500, 60000]
 assert d['axes'][1]['values'] == [1.5, 8]
 assert d['evaluations'] == 6 and d['failed_evaluations'] == 0 and len(d['points']) == 6
 for p, pt in enumerate(d['points']):
-    assert set(pt) == {'design', 'metrics', 'status', 'reason'}
+    assert set(pt) == {'design', 'metrics', 'status', 'reason', 'feasible', 'margins'}
+    assert pt['feasible'] is None and pt['margins'] == []
     assert pt['status'] == 'ok' and pt['reason'] == ''
     assert pt['design'] == {'operation.wob': d['axes'][0]['values'][p // 2], 'operation.speed': d['axes'][1]['values'][p % 2]}
     assert len(pt['metrics']) == 12 and all(math.isfinite(v) for v in pt['metrics'].values())
@@ -85,7 +89,12 @@ check "--resume answers every point from the journal, same JSON" "same_json '$TM
 "$BIN" sweep "$P" "${GRID[@]}" "${DUR[@]}" --journal "$TMP/s.sqlite" --json "$TMP/x.json" >/dev/null 2>"$TMP/x.err"
 check "an existing journal without --resume is refused (exit 2, one line)" "[ $? -eq 2 ] && [ \$(wc -l <'$TMP/x.err') -eq 1 ] && [ ! -e '$TMP/x.json' ]"
 check "CSV: header with units and one row per point" "[ \$(wc -l <'$TMP/s.csv') -eq 7 ] && head -1 '$TMP/s.csv' | grep -q '^point,operation.wob \[N\],operation.speed \[rad/s\],status,overcut_mm,' && sed -n 2p '$TMP/s.csv' | grep -q '^0,15000,1.5,ok,'"
-check "plots: a PNG and an SVG per metric" "[ \$(ls '$TMP/plots'/sweep_*.png | wc -l) -eq 12 ] && [ \$(ls '$TMP/plots'/sweep_*.svg | wc -l) -eq 12 ] && head -c 8 '$TMP/plots/sweep_overcut_mm.png' | od -An -tx1 | grep -q '89 50 4e 47' && grep -q '<svg' '$TMP/plots/sweep_overcut_mm.svg' && ! ls '$TMP/plots' | grep -q tmp"
+NVAR=$(python3 -c "
+import json, sys
+d = json.load(open(sys.argv[1]))
+def const(v): return max(v) - min(v) <= 1e-7 * max(abs(min(v)), abs(max(v)))
+print(sum(not const([p['metrics'][m] for p in d['points']]) for m in d['points'][0]['metrics']))" "$TMP/s.json")
+check "plots: a PNG and an SVG per metric that varies ($NVAR of 12; constant ones said in the summary)" "[ $NVAR -ge 8 ] && [ $NVAR -lt 12 ] && grep -q 'ideal_width_mm .*constant (not plotted)' '$TMP/s.out' && [ \$(ls '$TMP/plots'/sweep_*.png | wc -l) -eq $NVAR ] && [ \$(ls '$TMP/plots'/sweep_*.svg | wc -l) -eq $NVAR ] && head -c 8 '$TMP/plots/sweep_overcut_mm.png' | od -An -tx1 | grep -q '89 50 4e 47' && grep -q '<svg' '$TMP/plots/sweep_overcut_mm.svg' && ! ls '$TMP/plots' | grep -q tmp"
 "$BIN" sweep "$P" "${GRID[@]}" "${DUR[@]}" --journal "$TMP/js.sqlite" --json - --quiet >"$TMP/stdout.json" 2>"$TMP/stdout.err"
 check "--json - puts only JSON on standard output" "same_json '$TMP/s.json' '$TMP/stdout.json'"
 
@@ -168,7 +177,7 @@ check "Morris answered entirely from the sweep's journal" "grep -q '9 evaluation
 check "Morris JSON: shape, ranking by mu*, exact zero effects" "python3 - '$TMP/sa.json' <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
-assert set(d) == {'problem', 'method', 'evaluations', 'failed_evaluations', 'factors', 'factor_ranges', 'metrics'}
+assert set(d) == {'sidetrack_version', 'problem', 'problem_abspath', 'overrides', 'problem_files', 'method', 'evaluations', 'failed_evaluations', 'factors', 'factor_ranges', 'constant_metrics', 'metrics'}
 assert d['method'] == 'morris' and d['evaluations'] == 9 and d['failed_evaluations'] == 0
 assert d['factors'] == ['tool.L2', 'tool.window_mill_diameter']
 assert len(d['metrics']) == 12
@@ -182,7 +191,16 @@ assert by('peak_bit_torque_Nm', 'tool.window_mill_diameter')['mu_star'] == 0
 assert by('milling_time_h', 'tool.L2')['mu_star'] == 0
 assert by('overcut_mm', 'tool.L2')['mu_star'] > 0
 PY"
-check "Morris plots and CSV" "[ \$(ls '$TMP/saplots'/morris_*.png | wc -l) -eq 12 ] && [ \$(wc -l <'$TMP/sa.csv') -eq 25 ]"
+NCONST=$(python3 -c "import json, sys; print(len(json.load(open(sys.argv[1]))['constant_metrics']))" "$TMP/sa.json")
+check "Morris: constant metrics listed, all effects 0, not plotted; plots of the others and the CSV" "python3 - '$TMP/sa.json' <<'PY' && [ \$(ls '$TMP/saplots'/morris_*.png | wc -l) -eq \$((12 - NCONST)) ] && [ \$(wc -l <'$TMP/sa.csv') -eq 25 ]
+import json, sys, os
+d = json.load(open(sys.argv[1]))
+c = d['constant_metrics']
+assert c and 'overcut_mm' not in c, c
+for m in c:
+    assert all(r['mu'] == r['mu_star'] == r['sigma'] == 0 for r in d['metrics'][m]), d['metrics'][m]
+    assert not os.path.exists(os.path.join(os.path.dirname(sys.argv[1]), 'saplots', 'morris_%s.png' % m)), m
+PY"
 "$BIN" sensitivity "$TMP/sa.ini" --method=sobol --samples 4 --metrics milling_time_h,peak_bit_torque_Nm --jobs 2 \
   --journal "$TMP/sb.sqlite" --json "$TMP/sb.json" --plot "$TMP/sbplots" >/dev/null 2>"$TMP/sb.err"
 check "Sobol JSON: N (k + 2) evaluations, S1/ST, exact zeros" "python3 - '$TMP/sb.json' <<'PY'
@@ -309,6 +327,64 @@ for r in rows:
     assert min(abs(float(r['damping.torsional']) - c) for c in ct) <= 1e-9, r
     assert min(abs(float(r['contact.friction']) - c) for c in mu) <= 1e-12, r
 PY"
+# the operating window (issue 18): every point's feasibility and margins,
+# the CSV's columns and the summary's counts, against the constraints
+# re-applied here from the per-point metrics
+W=(--grid "operation.wob=15 kN:60 kN:4" --grid "operation.speed=1.5:8:3")
+"$BIN" sweep problems/map-wob-speed.ini "${W[@]}" --set simulation.duration=0.05 --jobs 2 --journal "$TMP/w.sqlite" \
+  --json "$TMP/w.json" --csv "$TMP/w.csv" >"$TMP/w.out" 2>"$TMP/w.err"
+check "sweep with [constraints] exits 0" "[ $? -eq 0 ]"
+check "feasible and margins per point, the window per row, the CSV and the summary agree with the constraints" "python3 - '$TMP/w.json' '$TMP/w.csv' '$TMP/w.out' <<'PY'
+import json, sys, csv
+d = json.load(open(sys.argv[1]))
+cons = d['constraints']
+assert [(c['metric'], c['op'], c['bound']) for c in cons] == [('peak_bit_torque_Nm', '<=', 500), ('milling_time_h', '<=', 2)], cons
+def margin(c, m):
+    v = m[c['metric']]
+    return c['bound'] - v if c['op'] == '<=' else v - c['bound']
+nfeas = 0
+for pt in d['points']:
+    mg = [margin(c, pt['metrics']) for c in cons]
+    assert pt['margins'] == mg, (pt['margins'], mg)
+    assert pt['feasible'] == all(x >= 0 for x in mg)
+    nfeas += pt['feasible']
+assert 0 < nfeas < 12, nfeas
+w = d['window']
+assert w['points'] == 12 and w['ok_points'] == 12 and w['feasible_points'] == nfeas
+assert w['row_key'] == 'operation.wob' and w['range_key'] == 'operation.speed' and len(w['rows']) == 4
+for r, row in enumerate(w['rows']):
+    pts = d['points'][3 * r:3 * r + 3]
+    sp = [pt['design']['operation.speed'] for pt in pts if pt['feasible']]
+    assert row['value'] == d['axes'][0]['values'][r] and row['points'] == 3 and row['feasible'] == len(sp)
+    assert (row['lower'], row['upper']) == ((min(sp), max(sp)) if sp else (None, None)), row
+rows = list(csv.DictReader(open(sys.argv[2])))
+assert [r['feasible'] == 'yes' for r in rows] == [pt['feasible'] for pt in d['points']]
+assert all(float(r['margin milling_time_h <= 2']) == pt['margins'][1] for r, pt in zip(rows, d['points']))
+out = open(sys.argv[3]).read()
+assert 'operating window: %d of 12 points meet peak_bit_torque_Nm <= 500, milling_time_h <= 2' % nfeas in out, out
+PY"
+"$BIN" journal "$TMP/w.sqlite" --csv "$TMP/wj.csv" >/dev/null 2>&1
+"$BIN" journal "$TMP/s.sqlite" >"$TMP/sj.txt" 2>&1
+check "journal: a sweep's feasible column is the constraints' verdict; '-' where nothing was assessed" "python3 - '$TMP/w.json' '$TMP/wj.csv' '$TMP/sj.txt' <<'PY'
+import json, sys, csv
+d = json.load(open(sys.argv[1]))
+want = {(pt['design']['operation.wob'], pt['design']['operation.speed']): pt['feasible'] for pt in d['points']}
+rows = list(csv.DictReader(open(sys.argv[2])))
+assert len(rows) == 12
+got = {(float(r['operation.wob']), float(r['operation.speed'])): r['feasible'] == '1' for r in rows}
+assert got == want, (got, want)
+assert any(want.values()) and not all(want.values())
+# paper.ini has no [constraints]: not assessed, never 'yes'
+t = [l.split() for l in open(sys.argv[3]) if l.strip() and not l.startswith('#')]
+assert t[0][3] == 'feas' and len(t) == 7 and all(r[3] == '-' for r in t[1:]), t
+PY"
+# a second, different sweep beside the first: refused with the way out
+mkdir -p "$TMP/d1"
+(cd "$TMP/d1" && "$BIN" sweep "$ROOT/$P" --grid "operation.wob=15 kN:60 kN:2" --set simulation.duration=0.03 >/dev/null 2>&1)
+(cd "$TMP/d1" && "$BIN" sweep "$ROOT/$P" --grid "operation.wob=15 kN:60 kN:2" --set simulation.duration=0.02 >/dev/null 2>"$TMP/d1.err")
+check "a second sweep of another problem in one directory: exit 2, 'choose another --journal or remove FILE'" "[ $? -eq 2 ] && grep -q 'choose another --journal or remove paper.sweep.journal.sqlite' '$TMP/d1.err'"
+"$BIN" sweep "$P" --grid "operation.wob=15 kN:60 kN:2" "${DUR[@]}" --journal "$TMP/csvdash.sqlite" --csv - 2>"$TMP/c.err" >"$TMP/c.csv"
+check "sweep --csv -: only the CSV on stdout, the summary on stderr" "[ $? -eq 0 ] && head -1 '$TMP/c.csv' | grep -q '^point,operation.wob' && [ \$(wc -l <'$TMP/c.csv') -eq 3 ] && grep -q 'operating window' '$TMP/c.err'"
 check "sweep --help exits 0 with the usage" "'$BIN' sweep --help | grep -q '^usage: sidetrack sweep PROBLEM'"
 check "sensitivity --help exits 0 with the usage" "'$BIN' sensitivity --help | grep -q '^usage: sidetrack sensitivity PROBLEM'"
 # the shipped map problems load (their [sweep] replaced by a 2 x 2 grid here)

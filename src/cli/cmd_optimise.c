@@ -25,10 +25,14 @@ static void print_opt_summary(FILE *f, const sidetrack_problem pb, const sidetra
             r->failed_evaluations, journal);
     return;
   }
-  fprintf(f, "  %-30s %22s %22s\n", "design variable (SI)", "start", "best");
-  for (size_t i = 0; i < r->ndesign; i++)
-    fprintf(f, "  %-30s %22.10g %22.10g\n", sidetrack_problem_design(pb, i)->key, r->start_design[i],
-            r->best_design[i]);
+  fprintf(f, "  %-30s %22s %22s  %s\n", "design variable (SI)", "start", "best", "best (engineering units)");
+  for (size_t i = 0; i < r->ndesign; i++) {
+    const char *key = sidetrack_problem_design(pb, i)->key;
+    const sidetrack_param_info *info = sidetrack_param_find(key);
+    char eng[64];
+    fprintf(f, "  %-30s %22.10g %22.10g  %s\n", key, r->start_design[i], r->best_design[i],
+            cli_eng(eng, sizeof eng, info ? info->dim : SIDETRACK_DIM_SI, r->best_design[i]));
+  }
   if (r->start_ok)
     fprintf(f, "  %-30s %22.10g %22.10g\n", ob->metric, r->start_metrics[oi], r->best_objective);
   else
@@ -101,7 +105,9 @@ static int cmd_optimise(int argc, char **argv) {
   cli_begin(&cp, &cli_cmd_optimise, argc, argv);
   const char *arg;
   for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
-    if (o == OPT_ALGORITHM)
+    if (o == OPT_ALGORITHM && cli_algorithm_arg("--algorithm", arg))
+      cp.stop = EXIT_USAGE;
+    else if (o == OPT_ALGORITHM)
       algorithm = arg;
     else if (o == OPT_MAXEVAL && cli_long_arg("--max-evaluations", arg, 1, 100000000, &maxeval))
       cp.stop = EXIT_USAGE;
@@ -184,13 +190,14 @@ static int cmd_optimise(int argc, char **argv) {
               nstarts, nranks, nranks, (long)nranks - nstarts, nranks);
   }
   sidetrack_opt_set_journal(opt, myjournal, resume);
-  progress_state ps = {isatty(2) && !quiet && rank == 0, {0, 0}, ""};
-  clock_gettime(CLOCK_MONOTONIC, &ps.t0);
+  progress_state ps;
+  progress_begin(&ps, quiet, rank);
+  ps.budget = 1; /* --max-evaluations: the optimiser may stop sooner */
   if (rank == 0) sidetrack_opt_set_progress(opt, on_progress, &ps);
   sidetrack_opt_result res; /* Ctrl-C: cli_install_signals (main.c) */
   sidetrack_status st = sidetrack_opt_run(opt, &res);
   ran = nranks > 1;
-  if (ps.live) fputc('\n', stderr);
+  progress_end(&ps);
   /* on ranks: an interrupt that landed on any rank, even after the last
    * agreement, ends every rank with 130 and no JSON */
   int stopped = nranks > 1 ? cli_mpi_any(res.stopped || cli_interrupted()) : res.stopped;

@@ -39,7 +39,8 @@ enum {
 
 static const cli_option options[] = {
     {"points", 0, OPT_POINTS, "N", "sub-problems: the two anchors and N - 2 between them (default 8)"},
-    {"method", 0, OPT_METHOD, "M", "epsilon (epsilon-constraint, default) or weighted (weighted sums)"},
+    {"method", 0, OPT_METHOD, "epsilon|weighted",
+     "epsilon (epsilon-constraint, default) or weighted (weighted sums)"},
     {"resolution", 0, OPT_RESOLUTION, "R",
      "keep one point per box of R times each objective's range on the front (epsilon-dominance; the "
      "sub-problem optima are always kept; 0 keeps every non-dominated point; default 1e-3)"},
@@ -80,6 +81,8 @@ static int cmd_pareto(int argc, char **argv) {
       csv = arg;
     else if (o == OPT_PLOT)
       plot = arg;
+    else if (o == OPT_ALGORITHM && cli_algorithm_arg("--algorithm", arg))
+      cp.stop = EXIT_USAGE;
     else if (o == OPT_ALGORITHM)
       algorithm = arg;
     else if (o == OPT_METHOD) {
@@ -136,7 +139,7 @@ static int cmd_pareto(int argc, char **argv) {
   memset(&res, 0, sizeof res);
   sidetrack_status st = SIDETRACK_OK;
   if (!code) {
-    if (!quiet && rank == 0 && isatty(2))
+    if (!quiet && rank == 0 && (isatty(2) || cli_progress_forced))
       fprintf(stderr, "  tracing %ld points (%s), %d rank(s) ...\n", points,
               method == SIDETRACK_PARETO_WEIGHTED ? "weighted sums" : "epsilon-constraint", nranks);
     st = sidetrack_pareto_run(pb, &po, jpath, resume, NULL, NULL, &res, msg, sizeof msg);
@@ -202,10 +205,21 @@ static int cmd_pareto(int argc, char **argv) {
              o1->sense == SIDETRACK_MAXIMIZE ? "max" : "min", o1->metric,
              o2->sense == SIDETRACK_MAXIMIZE ? "max" : "min", o2->metric, po.points,
              sidetrack_pareto_method_name(method), nranks);
-      printf("  %5s %22s %22s\n", "point", o1->metric, o2->metric);
-      for (size_t i = 0; i < res.npoints; i++)
-        printf("  %5zu %22.10g %22.10g%s\n", i, res.front[i].metrics[i1], res.front[i].metrics[i2],
-               (long)i == res.knee ? "   <- knee" : "");
+      /* each point with its design, in engineering units */
+      size_t nd = sidetrack_problem_ndesign(pb);
+      printf("  %5s %20s %20s", "point", o1->metric, o2->metric);
+      for (size_t k = 0; k < nd; k++) printf("  %-20s", sidetrack_problem_design(pb, k)->key);
+      printf("\n");
+      for (size_t i = 0; i < res.npoints; i++) {
+        printf("  %5zu %20.10g %20.10g", i, res.front[i].metrics[i1], res.front[i].metrics[i2]);
+        for (size_t k = 0; k < nd; k++) {
+          const sidetrack_param_info *info = sidetrack_param_find(sidetrack_problem_design(pb, k)->key);
+          char v[64];
+          printf("  %-20s",
+                 cli_eng(v, sizeof v, info ? info->dim : SIDETRACK_DIM_SI, res.front[i].design[k]));
+        }
+        printf("%s\n", (long)i == res.knee ? "   <- knee" : "");
+      }
       size_t nnd = res.nondominated ? res.nnondominated : res.npoints;
       if (resolution > 0)
         printf("  front of %zu points, one per box of %g of each objective's range, of %zu non-dominated\n",

@@ -21,10 +21,10 @@ static void print_table(FILE *f, const sidetrack_problem pb, const char *problem
   int sobol = r->method == SIDETRACK_SOBOL;
   size_t k = r->nfactors;
   fprintf(f,
-          "sidetrack sensitivity %s: %s, %zu factors, %ld evaluations (%ld from the journal, %ld failed), "
+          "sidetrack sensitivity %s: %s, %zu factors, %ld evaluations (%ld %s, %ld failed), "
           "%.2f s, %d rank(s)\n",
-          problem, sobol ? "Sobol'" : "Morris", k, r->evaluations, cached, r->failed_evaluations, wall,
-          nranks);
+          problem, sobol ? "Sobol'" : "Morris", k, r->evaluations, cached, cli_cached_words(),
+          r->failed_evaluations, wall, nranks);
   int stats = 0;
   for (size_t m = 0; m < r->nmetrics; m++) stats |= mi[m] >= sidetrack_metric_count();
   if (stats)
@@ -32,6 +32,11 @@ static void print_table(FILE *f, const sidetrack_problem pb, const char *problem
             "  statistics over %ld [uncertain] samples: each point is %ld evaluations (nominal + samples)\n",
             sidetrack_problem_uq_options(pb)->samples, sidetrack_problem_uq_options(pb)->samples + 1);
   for (size_t m = 0; m < r->nmetrics; m++) {
+    if (r->index[m * k].constant) { /* the same words for either method */
+      fprintf(f, "\n  %s: constant (its variation is below %g of its magnitude: no effect to analyse)\n",
+              sidetrack_study_metric_name(pb, mi[m]), SIDETRACK_CONSTANT_RTOL);
+      continue;
+    }
     fprintf(f, "\n  %s\n", sidetrack_study_metric_name(pb, mi[m]));
     if (sobol)
       fprintf(f, "    %-28s %10s %10s %10s %10s\n", "factor", "S1", "+-", "ST", "+-");
@@ -65,18 +70,18 @@ enum {
 enum { FACTORS_DESIGN = 1, FACTORS_UNCERTAIN = 2, FACTORS_ALL = 3 };
 
 static const cli_option options[] = {
-    {"method", 0, OPT_METHOD, "M",
+    {"method", 0, OPT_METHOD, "morris|sobol",
      "morris: elementary effects (default; R (k + 1) evaluations); sobol: S1\n(Saltelli 2010) and ST (Jansen "
      "1999) indices, N (k + 2) evaluations"},
     {"trajectories", 0, OPT_TRAJ, "R",
      "Morris trajectories (10), chosen among max(10 R, 50) for spread (Campolongo\net al. 2007)"},
     {"levels", 0, OPT_LEVELS, "P", "Morris grid levels, even (4)"},
     {"samples", 0, OPT_SAMPLES, "N", "Sobol' base points (256)"},
-    {"factors", 0, OPT_FACTORS, "F",
+    {"factors", 0, OPT_FACTORS, "design|uncertain|all",
      "design: the [design] variables, uniform over their bounds (default);\nuncertain: the [uncertain] "
      "parameters over their distributions (normal and\nlognormal cut at 0.1 % and 99.9 %), the design at its "
      "model values; all: both"},
-    {"metrics", 0, OPT_METRICS, "A,B",
+    {"metrics", 0, OPT_METRICS, "METRIC,...",
      "the metrics to analyse (default: all); with --factors design also\nstatistics over the [uncertain] "
      "samples, e.g. overcut_mm.p90"},
     CLI_OPTION_SET,
@@ -243,7 +248,7 @@ static int cmd_sensitivity(int argc, char **argv) {
   /* (a Ctrl-C meanwhile: the rest is left, study_run then runs no row) */
   for (size_t i = 0; i < n * k && ((i & 0xffff) != 0 || !cli_interrupted()); i++)
     xs[i] = unc[i % k] ? sidetrack_uncertain_factor(unc[i % k], x[i]) : x[i];
-  if (!quiet && rank == 0 && isatty(2))
+  if (!quiet && rank == 0 && (isatty(2) || cli_progress_forced))
     fprintf(stderr, "  %s: %zu evaluations of %zu factors, %d rank(s) ...\n",
             so.method == SIDETRACK_SOBOL ? "Sobol'" : "Morris", n, k, nranks);
   sidetrack_batch_result br;

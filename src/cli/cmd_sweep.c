@@ -104,6 +104,46 @@ static int read_designs(const char *path, char keys[][SIDETRACK_NAME_MAX], size_
   return 0;
 }
 
+/* The operating window: how many points meet every [constraints] line,
+ * and per row of the grid the feasible range of the other axis. */
+static void print_window(FILE *f, const sidetrack_problem pb, const sidetrack_sweep_data *d) {
+  size_t nc = sidetrack_problem_nconstraints(pb);
+  if (nc == 0) {
+    fprintf(f, "  operating window: no [constraints], nothing assessed\n");
+    return;
+  }
+  sidetrack_sweep_window_row *rows = d->naxes ? malloc((size_t)d->axes[0].n * sizeof *rows) : NULL;
+  size_t nrows = 0, nfeas = sidetrack_sweep_window(pb, d, NULL, rows, &nrows);
+  fprintf(f, "  operating window: %zu of %zu points meet", nfeas, d->npoints);
+  for (size_t c = 0; c < nc; c++) {
+    const sidetrack_constraint *con = sidetrack_problem_constraint(pb, c);
+    fprintf(f, "%s %s %s %.6g", c ? "," : "", con->metric, con->op == SIDETRACK_LE ? "<=" : ">=", con->bound);
+  }
+  fprintf(f, "\n");
+  if (rows && nrows > 0) {
+    const sidetrack_sweep_axis *ranged = &d->axes[d->naxes - 1];
+    const sidetrack_param_info *ri = sidetrack_param_find(ranged->key);
+    const sidetrack_param_info *ci = d->naxes == 2 ? sidetrack_param_find(d->axes[0].key) : NULL;
+    char a[64], b[64], c[64];
+    if (d->naxes == 2) fprintf(f, "    %-24s feasible  %s\n", d->axes[0].key, ranged->key);
+    for (size_t r = 0; r < nrows; r++) {
+      if (d->naxes == 2)
+        fprintf(f, "    %-24s %3zu/%-4zu ",
+                cli_eng(a, sizeof a, ci ? ci->dim : SIDETRACK_DIM_SI, rows[r].value), rows[r].feasible,
+                rows[r].points);
+      else
+        fprintf(f, "    %s: %zu/%zu feasible, ", ranged->key, rows[r].feasible, rows[r].points);
+      if (rows[r].feasible == 0)
+        fprintf(f, " none\n");
+      else
+        fprintf(f, " %s to %s%s\n", cli_eng(b, sizeof b, ri ? ri->dim : SIDETRACK_DIM_SI, rows[r].lower),
+                cli_eng(c, sizeof c, ri ? ri->dim : SIDETRACK_DIM_SI, rows[r].upper),
+                rows[r].gaps ? " (with infeasible points between)" : "");
+    }
+  }
+  free(rows);
+}
+
 static void print_summary(FILE *f, const sidetrack_problem pb, const char *problem,
                           const sidetrack_sweep_data *d, long cached, double wall, int nranks) {
   fprintf(f, "sidetrack sweep %s: %zu points over", problem, d->npoints);
@@ -121,14 +161,17 @@ static void print_summary(FILE *f, const sidetrack_problem pb, const char *probl
     for (size_t p = 0; p < d->npoints; p++)
       if (d->status[p] == SIDETRACK_EVAL_OK && isfinite(d->metrics[p * nm + i]))
         lo = fmin(lo, d->metrics[p * nm + i]), hi = fmax(hi, d->metrics[p * nm + i]);
-    if (lo <= hi) fprintf(f, "  %-22s %16.8g %16.8g\n", sidetrack_study_metric_name(pb, i), lo, hi);
+    if (lo <= hi)
+      fprintf(f, "  %-22s %16.8g %16.8g%s\n", sidetrack_study_metric_name(pb, i), lo, hi,
+              sidetrack_is_constant(lo, hi) ? "  constant (not plotted)" : "");
   }
+  print_window(f, pb, d);
   if (nm > sidetrack_metric_count())
     fprintf(f,
             "  statistics over %ld [uncertain] samples: each point is %ld evaluations (nominal + samples)\n",
             sidetrack_problem_uq_options(pb)->samples, sidetrack_problem_uq_options(pb)->samples + 1);
-  fprintf(f, "  %ld evaluations (%ld from the journal, %ld failed), %.2f s, %.2f evaluations/s\n",
-          d->evaluations, cached, d->failed_evaluations, wall,
+  fprintf(f, "  %ld evaluations (%ld %s, %ld failed), %.2f s, %.2f evaluations/s\n", d->evaluations, cached,
+          cli_cached_words(), d->failed_evaluations, wall,
           wall > 0 ? (double)(d->evaluations - cached) / wall : 0.0);
   if (d->failed_evaluations > 0) {
     for (size_t p = 0, shown = 0; p < d->npoints && shown < 3; p++)
@@ -162,7 +205,8 @@ static const cli_option options[] = {
      "sweep_METRIC.png/.svg: curves (1 axis), contour maps with the [constraints]\nas the operating window "
      "(2 "
      "axes), slices (more)"},
-    {"metrics", 0, OPT_METRICS, "A,B", "the metrics to plot (default: [sweep] metrics = ..., else all)"},
+    {"metrics", 0, OPT_METRICS, "METRIC,...",
+     "the metrics to plot (default: [sweep] metrics = ..., else all)"},
     CLI_OPTION_QUIET,
     {"seed", 0, CLI_OPT_SEED, "S", "accepted for symmetry with the other studies (a grid has no randomness)"},
     CLI_OPTION_HELP,
@@ -322,7 +366,7 @@ static int cmd_sweep(int argc, char **argv) {
     code = cli_fail(EXIT_FAIL, "out of memory");
     goto done;
   }
-  if (!quiet && rank == 0 && isatty(2))
+  if (!quiet && rank == 0 && (isatty(2) || cli_progress_forced))
     fprintf(stderr, "  sweeping %zu points over %zu key(s), %d rank(s) ...\n", n, nkeys, nranks);
   sidetrack_batch_result br;
   b = study_run(pb, nkeys, kp, n, x, y, status, &ro, &br, &code, msg, sizeof msg);

@@ -15,7 +15,7 @@
 #include <time.h>
 #include <unistd.h>
 
-static const char *const stat_cols[] = {"mean", "std", "min", "p05", "p50", "p95", "max"};
+static const char *const stat_cols[] = {"mean", "std", "min", "p05", "p50", "p90", "p95", "max"};
 #define NCOLS (sizeof stat_cols / sizeof stat_cols[0])
 
 static void print_summary(FILE *f, const sidetrack_problem pb, const sidetrack_uq uq,
@@ -30,6 +30,14 @@ static void print_summary(FILE *f, const sidetrack_problem pb, const sidetrack_u
   fputc('\n', f);
   for (size_t m = 0; m < r->nmetrics; m++) {
     fprintf(f, "  %-20s %12.6g", sidetrack_metric_name(m), r->nominal_ok ? r->nominal[m] : NAN);
+    double lo = NAN, hi = NAN;
+    sidetrack_uq_stat(r, m, "min", &lo);
+    sidetrack_uq_stat(r, m, "max", &hi);
+    if (sidetrack_is_constant(lo, hi)) { /* rounding noise is not uncertainty */
+      fprintf(f, "  constant over the samples (range %.2g, below %g of the value)\n", hi - lo,
+              SIDETRACK_CONSTANT_RTOL);
+      continue;
+    }
     for (size_t c = 0; c < NCOLS; c++) {
       double v = NAN;
       sidetrack_uq_stat(r, m, stat_cols[c], &v);
@@ -62,8 +70,8 @@ static void print_summary(FILE *f, const sidetrack_problem pb, const sidetrack_u
               c->bound, v, ok ? "yes" : "NO", viol, nok, dot ? "of the base metric" : "nominal value shown");
     }
   }
-  fprintf(f, "\n  %ld evaluations (%ld from the journal, %ld failed; %ld failed samples), %.2f s\n",
-          r->evaluations, r->cached_evaluations, r->failed_evaluations, r->failed_samples, r->wall_s);
+  fprintf(f, "\n  %ld evaluations (%ld %s, %ld failed; %ld failed samples), %.2f s\n", r->evaluations,
+          r->cached_evaluations, cli_cached_words(), r->failed_evaluations, r->failed_samples, r->wall_s);
   fprintf(f, "  journal %s\n", journal);
 }
 
@@ -73,7 +81,7 @@ enum { OPT_SAMPLES = CLI_OPT_COMMAND, OPT_SAMPLING, OPT_PLOT };
 
 static const cli_option options[] = {
     {"samples", 0, OPT_SAMPLES, "N", "sample count (default: the problem's [uncertain] samples, 32)"},
-    {"sampling", 0, OPT_SAMPLING, "S", "sobol (default), lhs or random"},
+    {"sampling", 0, OPT_SAMPLING, "sobol|lhs|random", "sobol (default), lhs or random"},
     {"seed", 0, CLI_OPT_SEED, "S", "seed of the sample set (default: the problem's seed, 1)"},
     CLI_OPTION_SET,
     CLI_OPTION_JOBS,
@@ -147,6 +155,7 @@ static int cmd_uq(int argc, char **argv) {
     snprintf(jpath, sizeof jpath, "%s", journal);
   else
     default_journal(problem, json, jpath, sizeof jpath);
+  cli_note_journal(jpath);
   if (probe_journal(journal, msg, sizeof msg) != 0 || probe_journal_path(jpath, msg, sizeof msg) != 0 ||
       (json && probe_file(json, msg, sizeof msg) != 0) || (plot && probe_dir(plot, msg, sizeof msg) != 0)) {
     code = cli_fail(EXIT_USAGE, msg);
@@ -164,14 +173,14 @@ static int cmd_uq(int argc, char **argv) {
   sidetrack_uq_set_journal(uq, myjournal, resume);
   if (resume && rank > 0) sidetrack_uq_set_journal_seed(uq, jpath); /* the earlier run's merged rows */
   if (nranks > 1) sidetrack_uq_set_ranks(uq, rank, nranks, cli_mpi_allgather, NULL);
-  progress_state ps = {isatty(2) && !quiet && rank == 0, {0, 0}, ""};
-  clock_gettime(CLOCK_MONOTONIC, &ps.t0);
+  progress_state ps;
+  progress_begin(&ps, quiet, rank);
   sidetrack_uq_set_progress(uq, on_progress, &ps);
   /* Ctrl-C, SIGTERM, SIGHUP: main.c's cli_install_signals() handler calls
    * sidetrack_interrupt(): the batch under the study stops within a step */
   sidetrack_uq_result res;
   sidetrack_status st = sidetrack_uq_run(uq, NULL, &res);
-  if (ps.live) fputc('\n', stderr);
+  progress_end(&ps);
   if (cli_mpi_any(st != SIDETRACK_OK)) {
     snprintf(msg, sizeof msg, "%s: %s", problem,
              st != SIDETRACK_OK ? sidetrack_uq_errmsg(uq) : "another rank failed");

@@ -77,18 +77,18 @@ static void draw_heading(const char *title, const char *note, double scale) {
     for (const char *q = strstr(note, "; "); q; q = strstr(q + 1, "; "))
       if (!cut || fabs((double)(q - note) - len / 2) < fabs((double)(cut - note) - len / 2)) cut = q;
   if (!cut) {
-    plmtex("t", 0.9, 0.5, 0.5, note);
+    plmtex("t", 2.4, 0.5, 0.5, note); /* clear of the top tick label */
     plschr(0.0, 0.85);
-    plmtex("t", 2.6, 0.5, 0.5, title);
+    plmtex("t", 3.6, 0.5, 0.5, title);
   } else {
     char first[1024];
     size_t n = (size_t)(cut - note) < sizeof first - 1 ? (size_t)(cut - note) : sizeof first - 1;
     memcpy(first, note, n);
     first[n] = '\0';
-    plmtex("t", 2.7, 0.5, 0.5, first);
-    plmtex("t", 1.5, 0.5, 0.5, cut + 2);
+    plmtex("t", 3.6, 0.5, 0.5, first);
+    plmtex("t", 2.4, 0.5, 0.5, cut + 2);
     plschr(0.0, 0.85);
-    plmtex("t", 3.6, 0.5, 0.5, title);
+    plmtex("t", 4.3, 0.5, 0.5, title);
   }
   plschr(0.0, 1.0);
 }
@@ -261,52 +261,73 @@ static void draw_map(const void *ud) {
   plwind(xg[0], xg[nx - 1], yg[0], yg[ny - 1]);
   plshades((PLFLT_MATRIX)z, nx, ny, NULL, xg[0], xg[nx - 1], yg[0], yg[ny - 1], edge, NSHADES + 1, 0, 0, 0,
            plfill, 0, pltr1, &cg);
-  /* labelled contour lines */
+  /* labelled contour lines, with the significant digits their steps need
+   * (0.0007 mm steps at 1.27 mm: 5) */
+  double zstep = (zmax - zmin) / NSHADES, zmag = fmax(fabs(zmin), fabs(zmax));
+  int sig = zstep > 0 && zmag > 0 ? (int)ceil(log10(zmag / zstep)) + 1 : 3;
+  sig = sig < 3 ? 3 : sig > 8 ? 8 : sig;
+  int dec = zstep > 0 ? (int)ceil(-log10(zstep)) : 0; /* colour-bar decimals */
   plcol0(C_FG);
   plwidth(0.6);
-  pl_setcontlabelformat(4, 4);
-  pl_setcontlabelparam(0.006, 0.45, 0.35, 1);
+  pl_setcontlabelformat(4, sig);
+  pl_setcontlabelparam(0.006, 0.6, 0.3, 1);
   plcont((PLFLT_MATRIX)z, nx, ny, 1, nx, 1, ny, lines, NSHADES - 1, pltr1, &cg);
   pl_setcontlabelparam(0.006, 0.45, 0.35, 0);
 
-  /* constraints: boundary lines and the infeasible side hatched */
+  /* constraints: the infeasible side hatched, then each boundary line on
+   * top (pass 0 builds the worst margin gall, pass 1 draws the lines) */
   size_t nc = sidetrack_problem_nconstraints(m->pb);
   int drawn = 0;
   for (int i = 0; i < nx; i++)
     for (int j = 0; j < ny; j++) gall[i][j] = INFINITY;
-  for (size_t c = 0; c < nc && c < SIDETRACK_MAX_CONSTRAINTS; c++) {
-    const sidetrack_constraint *con = sidetrack_problem_constraint(m->pb, c);
-    int mi = sidetrack_study_metric_index(m->pb, con->metric);
-    if (mi < 0) continue;
-    double scale = fabs(con->bound) > 0 ? fabs(con->bound) : 1.0;
-    for (int i = 0; i < nx; i++)
-      for (int j = 0; j < ny; j++) {
-        idx[m->ax0] = i, idx[m->ax1] = j;
-        size_t p = point_of(d, idx);
-        double v = okp[i * ny + j] ? d->metrics[p * nm + (size_t)mi] : NAN;
-        g[i][j] = con->op == SIDETRACK_LE ? (con->bound - v) / scale : (v - con->bound) / scale;
+  for (int pass = 0; pass < 2; pass++) {
+    for (size_t c = 0; c < nc && c < SIDETRACK_MAX_CONSTRAINTS; c++) {
+      const sidetrack_constraint *con = sidetrack_problem_constraint(m->pb, c);
+      int mi = sidetrack_study_metric_index(m->pb, con->metric);
+      if (mi < 0) continue;
+      double scale = fabs(con->bound) > 0 ? fabs(con->bound) : 1.0;
+      for (int i = 0; i < nx; i++)
+        for (int j = 0; j < ny; j++) {
+          idx[m->ax0] = i, idx[m->ax1] = j;
+          size_t p = point_of(d, idx);
+          double v = okp[i * ny + j] ? d->metrics[p * nm + (size_t)mi] : NAN;
+          g[i][j] = con->op == SIDETRACK_LE ? (con->bound - v) / scale : (v - con->bound) / scale;
+        }
+      fill_holes(g, nx, ny);
+      if (pass == 0) {
+        for (int i = 0; i < nx; i++)
+          for (int j = 0; j < ny; j++) gall[i][j] = fmin(gall[i][j], g[i][j]);
+        drawn++;
+        continue;
       }
-    fill_holes(g, nx, ny);
-    for (int i = 0; i < nx; i++)
-      for (int j = 0; j < ny; j++) gall[i][j] = fmin(gall[i][j], g[i][j]);
-    PLFLT zero[1] = {0.0};
-    plcol0(C_FG);
-    plwidth(2.6);
-    pllsty((PLINT)(c % 8) + 1);
-    plcont((PLFLT_MATRIX)g, nx, ny, 1, nx, 1, ny, zero, 1, pltr1, &cg);
-    pllsty(1);
-    drawn++;
-  }
-  if (drawn) {
-    double gmin = INFINITY;
-    for (int i = 0; i < nx; i++)
-      for (int j = 0; j < ny; j++) gmin = fmin(gmin, gall[i][j]);
-    if (gmin < 0) {
-      plpsty(3); /* hatching at 45 degrees */
-      plwidth(0.8);
-      plshade((PLFLT_MATRIX)gall, nx, ny, NULL, xg[0], xg[nx - 1], yg[0], yg[ny - 1], gmin - 1.0, 0.0, 0,
-              (PLFLT)C_HATCH, 0.8, 0, 0, 0, 0, plfill, 0, pltr1, &cg);
-      plpsty(0);
+      PLFLT zero[1] = {0.0};
+      /* solid, then long dashes, dots, dash-dot: told apart at a glance */
+      static const PLINT dmark[4][2] = {{0, 0}, {9000, 0}, {1500, 0}, {9000, 1500}},
+                         dspace[4][2] = {{0, 0}, {5000, 0}, {3500, 0}, {3500, 3500}};
+      static const PLINT dn[4] = {0, 1, 1, 2};
+      plcol0(C_FG);
+      plwidth(2.6);
+      if (c % 4 == 0)
+        pllsty(1);
+      else
+        plstyl(dn[c % 4], dmark[c % 4], dspace[c % 4]);
+      plcont((PLFLT_MATRIX)g, nx, ny, 1, nx, 1, ny, zero, 1, pltr1, &cg);
+      pllsty(1);
+    }
+    if (pass == 0 && drawn) {
+      double gmin = INFINITY;
+      for (int i = 0; i < nx; i++)
+        for (int j = 0; j < ny; j++) gmin = fmin(gmin, gall[i][j]);
+      if (gmin < 0) {
+        plpsty(3); /* hatching at 45 degrees: white under dark, seen on any colour */
+        plwidth(2.4);
+        plshade((PLFLT_MATRIX)gall, nx, ny, NULL, xg[0], xg[nx - 1], yg[0], yg[ny - 1], gmin - 1.0, 0.0, 0,
+                (PLFLT)C_BG, 2.4, 0, 0, 0, 0, plfill, 0, pltr1, &cg);
+        plwidth(1.0);
+        plshade((PLFLT_MATRIX)gall, nx, ny, NULL, xg[0], xg[nx - 1], yg[0], yg[ny - 1], gmin - 1.0, 0.0, 0,
+                (PLFLT)C_HATCH, 1.0, 0, 0, 0, 0, plfill, 0, pltr1, &cg);
+        plpsty(0);
+      }
     }
   }
   /* holes: the cell of every failed point, white with a red cross */
@@ -339,9 +360,11 @@ static void draw_map(const void *ud) {
   PLFLT ticks[1] = {0.0};
   const PLFLT *vals[1] = {edge};
   plschr(0.0, 0.8);
+  if (dec > 0 && dec < 10) plprec(1, dec); /* labels that differ from step to step */
   plcolorbar(&cw, &ch, PL_COLORBAR_SHADE | PL_COLORBAR_SHADE_LABEL, PL_POSITION_RIGHT | PL_POSITION_OUTSIDE,
              0.025, 0.0, 0.035, 0.8, 0, 1, 1, 0.0, 0.0, 0, 0.0, 1, lopt, lab, 1, aopt, ticks, sub, nval,
              (PLFLT_MATRIX)vals);
+  plprec(0, 0);
   plschr(0.0, 1.0);
 out:
   free(xg), free(yg), free(okp);
@@ -477,6 +500,12 @@ sidetrack_status sidetrack_write_sweep_plots(const char *dir, const sidetrack_pr
       st = SIDETRACK_EINVAL;
       break;
     }
+    /* a metric constant over the grid (numerical noise only) is not drawn */
+    double lo = INFINITY, hi = -INFINITY;
+    for (size_t p = 0; p < d->npoints; p++)
+      if (d->status[p] == SIDETRACK_EVAL_OK && isfinite(d->metrics[p * nm + mi]))
+        lo = fmin(lo, d->metrics[p * nm + mi]), hi = fmax(hi, d->metrics[p * nm + mi]);
+    if (lo <= hi && sidetrack_is_constant(lo, hi)) continue;
     char name[128];
     snprintf(name, sizeof name, "sweep_%s", mname);
     double scale;
@@ -578,11 +607,51 @@ static void draw_morris(const void *ud) {
     }
     plcol0(C_CURVE);
     plpoin(1, &x, &y, 17);
-    plcol0(C_FG);
-    plschr(0.0, 0.75);
-    plptex(x, y + 0.02 * ymax, 1, 0, x > 0.7 * xmax ? 1.0 : 0.0, f->factors[e[i].factor]);
-    plschr(0.0, 1.0);
   }
+  /* labels: a factor without any effect is named once in a corner, not at
+   * the origin; the others are placed in rank order, each moved up past
+   * the labels already placed (a leader line when moved) so none overprint */
+  PLFLT sx0, sx1, sy0, sy1, vx0, vx1, vy0, vy1, wx0, wx1, wy0, wy1, def, ht;
+  plschr(0.0, 0.75);
+  plgchr(&def, &ht);
+  plgspa(&sx0, &sx1, &sy0, &sy1);
+  plgvpd(&vx0, &vx1, &vy0, &vy1);
+  plgvpw(&wx0, &wx1, &wy0, &wy1);
+  double mmx = (vx1 - vx0) * (sx1 - sx0), mmy = (vy1 - vy0) * (sy1 - sy0);
+  double cw = mmx > 0 ? 0.62 * ht * (wx1 - wx0) / mmx : 0, lh = mmy > 0 ? 1.35 * ht * (wy1 - wy0) / mmy : 0;
+  double bx0[64], bx1[64], by0[64];
+  size_t nb = 0;
+  char none[512] = "";
+  size_t used = 0;
+  plcol0(C_FG);
+  for (size_t i = 0; i < k; i++) {
+    if (!isfinite(e[i].mu_star)) continue;
+    const char *name = f->factors[e[i].factor];
+    if (e[i].mu_star == 0 && (!isfinite(e[i].sigma) || e[i].sigma == 0)) {
+      int w = snprintf(none + used, sizeof none - used, "%s%s", used ? ", " : "no effect: ", name);
+      if (w > 0 && (size_t)w < sizeof none - used) used += (size_t)w;
+      continue;
+    }
+    double x = e[i].mu_star, y = isfinite(e[i].sigma) ? e[i].sigma : 0;
+    double just = x > 0.7 * xmax ? 1.0 : 0.0, wd = cw * (double)strlen(name);
+    double l0 = x - just * wd, l1 = l0 + wd, ly = y + 0.02 * ymax;
+    for (int tries = 0; tries < 40; tries++) {
+      int hit = 0;
+      for (size_t b = 0; b < nb && !hit; b++)
+        hit = l0 < bx1[b] && bx0[b] < l1 && ly < by0[b] + lh && by0[b] < ly + lh;
+      if (!hit) break;
+      ly += 0.5 * lh;
+    }
+    if (ly > y + 0.02 * ymax + 0.1 * lh) {
+      plwidth(0.5);
+      pljoin(x, y, x + (just > 0 ? -0.3 : 0.3) * cw, ly);
+      plwidth(1.0);
+    }
+    plptex(x + (just > 0 ? -0.3 : 0.3) * cw, ly, 1, 0, just, name);
+    if (nb < 64) bx0[nb] = l0, bx1[nb] = l1, by0[nb] = ly, nb++;
+  }
+  if (none[0]) plmtex("t", -1.5, 0.98, 1.0, none);
+  plschr(0.0, 1.0);
 }
 
 static void draw_sobol(const void *ud) {
@@ -662,6 +731,7 @@ sidetrack_status sidetrack_write_sa_plots(const char *dir, const sidetrack_probl
       st = SIDETRACK_EINVAL;
       break;
     }
+    if (r->index[m * r->nfactors].constant) continue; /* numerical noise only: nothing to draw */
     sa_fig f;
     memset(&f, 0, sizeof f);
     f.r = r, f.factors = factors, f.m = m;

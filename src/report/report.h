@@ -10,6 +10,13 @@
 /* Write a JSON document (consumed) atomically, "-": standard output. */
 struct json_t;
 sidetrack_status st_write_json_doc(const char *path, struct json_t *root, char *msg, size_t msglen);
+/* "overrides", "problem_files" [{"path", "sha256"}] and, with [uncertain],
+ * "distributions" [{"key", "distribution", its parameters (SI)}] of pb into
+ * a JSON object (output.c): 0, or -1 out of memory. */
+int st_json_source(struct json_t *root, const sidetrack_problem pb);
+/* v as the shortest of %.15g/%.16g/%.17g that reads back to the same double
+ * (CSV outputs, output.c); returns buf. */
+const char *st_fmt_real(char *buf, size_t n, double v);
 
 /* plot.c: the one PLplot renderer. st_plot_begin takes the plot lock,
  * routes PLplot's fatal errors back to the caller (never exit) and checks
@@ -46,6 +53,8 @@ typedef struct {
   double marks[3];
   const char *mark_labels[3];
   int nmarks;
+  int pad_x;     /* pad the x range by 4 % each side: no bound or point on the frame */
+  int no_legend; /* the title says what the one curve is */
 } st_plot_panel;
 /* (takes the lock itself: not between st_plot_begin and st_plot_end) */
 sidetrack_status st_plot_write(const char *dir, const char *name, int width, int height,
