@@ -50,6 +50,7 @@ set(SIDETRACK_LIB_SOURCES
   src/model/stages.c
   src/model/window.c
   src/model/metrics.c
+  src/model/milling.c
   # solve: time integration and the observer
   src/solve/integrate.c
   src/solve/observe.c

@@ -52,11 +52,22 @@ const char *sidetrack_strerror(sidetrack_status s);
 
 /* simulation.method: erk = ARKODE ERKStep, Dormand-Prince 5(4); cvode = CVODE
  * BDF; erk8 = ERKStep with Hairer's DOP853 8(5) (see "Evaluation speed"). */
-typedef enum { SIDETRACK_ERK = 0, SIDETRACK_CVODE = 1, SIDETRACK_ERK8 = 2 } sidetrack_method;
+typedef enum {
+  SIDETRACK_ERK = 0,
+  SIDETRACK_CVODE = 1,
+  SIDETRACK_ERK8 = 2,
+  SIDETRACK_DIRK = 3
+} sidetrack_method;
 
 /* MODEL 2: `beam` = inverse flexibility of a pinned-pinned beam (baseline),
  * `paper` = the printed diagonal values 33 EI/L^3 and 48 EI/L^3. */
 typedef enum { SIDETRACK_LATERAL_BEAM = 0, SIDETRACK_LATERAL_PAPER = 1 } sidetrack_lateral;
+
+/* simulation.model: `baseline` = sections 1-8 of docs/model.md (the paper,
+ * the default); `milling` = the window-milling model of docs/model.md
+ * section 9 (drill-string compliance, steady start, the cutting mill free
+ * against the whipstock face, metrics over the settled window). */
+typedef enum { SIDETRACK_MODEL_BASELINE = 0, SIDETRACK_MODEL_MILLING = 1 } sidetrack_model;
 
 /* Model switches for verification runs (not problem-file keys). */
 enum {
@@ -101,7 +112,20 @@ typedef struct {
   sidetrack_lateral lateral;  /* simulation.lateral_stiffness: beam | paper */
   unsigned flags;             /* SIDETRACK_NO_* switches; 0 for the model */
   double max_wall_time;       /* simulation.max_wall_time: wall-clock budget per simulation [s], 0 = none */
+  /* the window-milling model (docs/model.md section 9.1); the baseline ignores these */
+  sidetrack_model model;      /* simulation.model: baseline | milling */
+  double k_ds, J_0, c_ds;     /* drive.string_stiffness [N m/rad], string_inertia [kg m^2], string_damping */
+  double k_w, c_w, mu_w, v_w; /* whipstock.face_stiffness/face_damping/face_friction/slip_velocity */
+  double chi, kappa;          /* bit.side_share, bit.radial_ratio */
+  double c_seg;               /* damping.torsional_segment [N m s/rad] */
+  double t_settle;            /* simulation.settle_time [s], used when not settle_auto */
+  int settle_auto;            /* 1: settle time 0 (baseline) or duration/2 (milling) */
+  unsigned long long
+      set_mask; /* bit i: key i of the table was set explicitly (the milling preset keeps it) */
 } sidetrack_params;
+
+/* The settle time t_s in effect: extrema and means are taken over [t_s, T]. */
+double sidetrack_settle_time(const sidetrack_params *p);
 
 /* Named presets: "paper" (MODEL 8 defaults, the paper's case). */
 sidetrack_status sidetrack_params_preset(sidetrack_params *p, const char *name);
@@ -129,7 +153,9 @@ typedef enum {
   SIDETRACK_DIM_VELOCITY,
   SIDETRACK_DIM_INV_ANGULAR_SPEED, /* s/rad */
   SIDETRACK_DIM_SI,                /* composite SI unit: bare number only */
-  SIDETRACK_DIM_CHOICE             /* a word from a fixed list (e.g. erk | cvode) */
+  SIDETRACK_DIM_CHOICE,            /* a word from a fixed list (e.g. erk | cvode) */
+  SIDETRACK_DIM_ROT_STIFFNESS,     /* N m/rad */
+  SIDETRACK_DIM_ROT_INERTIA        /* kg m^2 */
 } sidetrack_dim;
 
 typedef struct {
@@ -201,6 +227,10 @@ typedef struct {
   long steps, rhs_evals, restarts;     /* internal steps, RHS calls, restarts at switches */
   double wall_s;                       /* wall time of the stage [s] */
   sidetrack_method method;
+  /* over [t_s, T]; the tip's lateral path is the milling model's (0 in the baseline) */
+  double tip_x_range;      /* max - min of x_tip [m] (the stage's widening w_k, section 9.5) */
+  double tip_mean_x;       /* (1/(T - t_s)) integral of x_tip dt [m] */
+  double max_drive_torque; /* max |string torque| (milling) or |k_t,1 (phi_top - phi_1)| (baseline) [N m] */
 } sidetrack_stage_result;
 
 typedef struct {
@@ -218,6 +248,7 @@ typedef struct {
   double milling_time;             /* [s] */
   double peak_bit_torque;          /* [N m] */
   double stick_slip;               /* [1] */
+  double peak_drive_torque;        /* [N m], max over stages of max_drive_torque */
 } sidetrack_metrics;
 
 typedef struct {

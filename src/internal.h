@@ -22,6 +22,10 @@
 /* snprintf into an optional message buffer. */
 void st_msg(char *msg, size_t len, const char *fmt, ...) ST_PRINTF(3, 4);
 const char *st_dim_name(sidetrack_dim d);
+/* Key i of the table is a key of the milling model only (docs/model.md
+ * section 9.1): a baseline problem need not have its section, and the
+ * digest of a baseline problem leaves it out (older journals stay valid). */
+int st_param_milling_only(size_t i);
 
 /* Monotonic wall clock [s]. */
 double st_now(void);

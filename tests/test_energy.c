@@ -58,7 +58,7 @@ static void run(int stage, sidetrack_method m, double rtol, int damped, double *
   y0[sm.ndof + st_iz(&sm, 0)] = 1e-3;
   SUNContext ctx;
   assert_int_equal(SUNContext_Create(NULL, &ctx), 0);
-  st_integ *ig = st_integ_create(ctx, m, sm.neq);
+  st_integ *ig = st_integ_create(ctx, m, sm.neq, 0);
   assert_non_null(ig);
   st_observer ob;
   st_obs_init(&ob, &sm, 1, 1e-5);

@@ -23,6 +23,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "internal.h"
 #include "sidetrack.h"
 
 #ifndef M_PI
@@ -232,22 +233,23 @@ static void test_handles(void **state) {
   sidetrack_problem_destroy(pb);
 }
 
-/* The ten sections of the file format are the key prefixes of the table. */
+/* The eleven sections of the file format are the key prefixes of the table
+ * ([drive] holds milling-model keys only, docs/model.md section 9.1). */
 static void test_sections_are_key_prefixes(void **state) {
   (void)state;
-  static const char *const secs[] = {"tool",    "material", "casing",  "whipstock", "operation",
-                                     "contact", "bit",      "damping", "stage3",    "simulation"};
-  int used[10] = {0};
+  static const char *const secs[] = {"tool", "material", "casing", "whipstock",  "operation", "contact",
+                                     "bit",  "damping",  "stage3", "simulation", "drive"};
+  int used[11] = {0};
   for (size_t i = 0; i < sidetrack_param_count(); i++) {
     const char *k = sidetrack_param_at(i)->key, *dot = strchr(k, '.');
     assert_non_null(dot);
     size_t j;
-    for (j = 0; j < 10; j++)
+    for (j = 0; j < 11; j++)
       if (strlen(secs[j]) == (size_t)(dot - k) && strncmp(secs[j], k, (size_t)(dot - k)) == 0) break;
-    if (j == 10) fail_msg("key %s has no section of the format", k);
+    if (j == 11) fail_msg("key %s has no section of the format", k);
     used[j] = 1;
   }
-  for (size_t j = 0; j < 10; j++) assert_true(used[j]);
+  for (size_t j = 0; j < 11; j++) assert_true(used[j]);
 }
 
 static void test_paper_equals_preset(void **state) {
@@ -266,10 +268,10 @@ static void test_paper_equals_preset(void **state) {
 }
 
 /* paper.ini names every key of the table, not only the ones that differ
- * from the preset. */
-static void test_paper_lists_every_key(void **state) {
-  (void)state;
-  FILE *f = fopen("problems/paper.ini", "r");
+ * from the preset (the milling model's keys excepted: a baseline problem
+ * refuses them); milling.ini names every key. */
+static void lists_every_key(const char *path, int milling) {
+  FILE *f = fopen(path, "r");
   assert_non_null(f);
   char line[512], sec[64] = "";
   int seen[128] = {0};
@@ -295,7 +297,16 @@ static void test_paper_lists_every_key(void **state) {
   }
   fclose(f);
   for (size_t i = 0; i < n; i++)
-    if (!seen[i]) fail_msg("problems/paper.ini does not list %s", sidetrack_param_at(i)->key);
+    if (!seen[i] && (milling || !st_param_milling_only(i)))
+      fail_msg("%s does not list %s", path, sidetrack_param_at(i)->key);
+    else if (seen[i] && !milling && st_param_milling_only(i))
+      fail_msg("%s lists the milling key %s", path, sidetrack_param_at(i)->key);
+}
+
+static void test_paper_lists_every_key(void **state) {
+  (void)state;
+  lists_every_key("problems/paper.ini", 0);
+  lists_every_key("problems/milling.ini", 1);
 }
 
 static void test_paper_variants(void **state) {
@@ -1260,6 +1271,8 @@ static void digest_by_hand(const sidetrack_problem pb, char out[17]) {
     for (size_t j = 0; j < sidetrack_problem_ndesign(pb); j++)
       if (strcmp(sidetrack_problem_design(pb, j)->key, key) == 0) design = 1;
     if (design || strcmp(key, "simulation.max_wall_time") == 0) continue; /* a budget, not a value */
+    /* inert in a baseline problem, and not in its digest: older journals stay valid */
+    if (p->model == SIDETRACK_MODEL_BASELINE && st_param_milling_only(i)) continue;
     char v[64];
     assert_int_equal(sidetrack_params_format(p, key, v, sizeof v), SIDETRACK_OK);
     h = fnv(fnv(fnv(fnv(h, key), "="), v), "\n");

@@ -64,6 +64,9 @@ static const unit_def units[] = {
     {"mm/s", SIDETRACK_DIM_VELOCITY, 1e-3},
     {"m/h", SIDETRACK_DIM_VELOCITY, 1.0 / 3600.0},
     {"s/rad", SIDETRACK_DIM_INV_ANGULAR_SPEED, 1.0},
+    {"N*m/rad", SIDETRACK_DIM_ROT_STIFFNESS, 1.0},
+    {"kN*m/rad", SIDETRACK_DIM_ROT_STIFFNESS, 1e3},
+    {"kg*m^2", SIDETRACK_DIM_ROT_INERTIA, 1.0},
 };
 
 static const char *dim_names[] = {"dimensionless",
@@ -83,7 +86,9 @@ static const char *dim_names[] = {"dimensionless",
                                   "velocity",
                                   "inverse angular speed",
                                   "composite SI quantity",
-                                  "choice"};
+                                  "choice",
+                                  "rotational stiffness",
+                                  "rotational inertia"};
 
 const char *st_dim_name(sidetrack_dim d) {
   size_t i = (size_t)d;

@@ -8,9 +8,19 @@
 #include <string.h>
 
 static const char *const names[] = {
-    "overcut_mm",         "w1_mm",        "w2_mm",       "w3_mm",           "ideal_width_mm",
-    "final_width_mm",     "clearance_mm", "rop_m_per_h", "window_length_m", "milling_time_h",
-    "peak_bit_torque_Nm", "stick_slip",
+    "overcut_mm",
+    "w1_mm",
+    "w2_mm",
+    "w3_mm",
+    "ideal_width_mm",
+    "final_width_mm",
+    "clearance_mm",
+    "rop_m_per_h",
+    "window_length_m",
+    "milling_time_h",
+    "peak_bit_torque_Nm",
+    "stick_slip",
+    "peak_drive_torque_Nm",
 };
 #define NMETRICS (sizeof names / sizeof names[0])
 
@@ -39,4 +49,5 @@ void sidetrack_metrics_vector(const sidetrack_result *r, double *v) {
   v[9] = m->milling_time / 3600.0;
   v[10] = m->peak_bit_torque;
   v[11] = m->stick_slip;
+  v[12] = m->peak_drive_torque; /* docs/model.md section 9.5; appended: older journals are a prefix */
 }

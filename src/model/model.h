@@ -7,6 +7,13 @@
  * (MODEL 2 table): q = [x_1 y_1 ... x_nf y_nf, z_1..z_na, phi_1..phi_na],
  * y = [q, q'], neq = 2 * (2 nf + 2 na). Node 1 is A; the last axial node
  * is the tip (the mill on the whipstock).
+ *
+ * The milling model (docs/model.md section 9.2, milling.c) adds the tip's
+ * lateral pair after the free nodes' and the string's node 0 before the
+ * tool's torsional nodes: q = [x_1 y_1 .. x_nl y_nl, z_1..z_na, phi_0,
+ * phi_1..phi_na] with nl = nf + 1 (stages 1, 2) and nt = na + 1 torsional
+ * nodes; the baseline has nl = nf, nt = na, so the index helpers below give
+ * it exactly the layout above.
  */
 #ifndef SIDETRACK_MODEL_H
 #define SIDETRACK_MODEL_H
@@ -15,7 +22,8 @@
 
 #define ST_MAX_AX 3
 #define ST_MAX_FREE 2
-#define ST_MAX_NEQ 20
+#define ST_MAX_LAT 3 /* lateral nodes: the free ones, plus the tip in the milling model */
+#define ST_MAX_NEQ 26
 
 /* Derived, stage-independent quantities. */
 typedef struct {
@@ -46,6 +54,18 @@ typedef struct {
   double zr0;           /* rock surface at t = 0 */
   double zs[ST_MAX_AX]; /* static axial state */
   int bit_on, contact_on, unbalance_on;
+  /* the milling model (docs/model.md section 9); 0 / copies in the baseline */
+  int milling;
+  int nl;                                 /* lateral nodes: nf (+1 tip in milling stages 1-2) */
+  int nt;                                 /* torsional nodes: na (+1 node 0 in milling) */
+  int tip_lateral;                        /* 1: the tip has x, y (milling stages 1 and 2) */
+  double Klat_m[ST_MAX_LAT * ST_MAX_LAT]; /* clamped-free stiffness over the nl lateral nodes */
+  double T_b0, N0, F_f0, T_tip0;          /* steady tip loads (section 9.4) */
+  double phi0[ST_MAX_AX + 1];             /* pre-twisted start, node 0 first */
+  double phi_td0;                         /* top drive angle at t = 0 */
+  double xs[ST_MAX_LAT], ys[ST_MAX_LAT];  /* static lateral state */
+  double y_f;                             /* whipstock face position */
+  double t_settle;                        /* extrema and means over [t_settle, T] */
 } st_stage;
 
 /* Fill derived quantities. */
@@ -80,7 +100,9 @@ int st_stage_rhs(const st_stage *sm, double t, const double *y, double *ydot);
  * (kinetic + strain + gravity and constant-load potentials), for tests. */
 double st_stage_energy(const st_stage *sm, double t, const double *y);
 
-/* Index helpers. */
+/* Index helpers. Lateral node i (free nodes first, then the milling tip),
+ * axial node k, torsional node k of the tool; st_iphi0: the string's node 0
+ * (milling only). */
 static inline int st_ix(const st_stage *sm, int i) {
   (void)sm;
   return 2 * i;
@@ -89,7 +111,33 @@ static inline int st_iy(const st_stage *sm, int i) {
   (void)sm;
   return 2 * i + 1;
 }
-static inline int st_iz(const st_stage *sm, int k) { return 2 * sm->nf + k; }
-static inline int st_iphi(const st_stage *sm, int k) { return 2 * sm->nf + sm->na + k; }
+static inline int st_iz(const st_stage *sm, int k) { return 2 * sm->nl + k; }
+static inline int st_iphi(const st_stage *sm, int k) { return 2 * sm->nl + sm->na + (sm->nt - sm->na) + k; }
+static inline int st_iphi0(const st_stage *sm) { return 2 * sm->nl + sm->na; }
+
+/* ---- the milling model (milling.c, docs/model.md section 9) */
+
+/* Clamped-free flexibility a^2 (3 b - a) / (6 EI) for a <= b (section 9.2). */
+double st_flex_clamped_free(double EI, double a, double b);
+/* Stage set-up after st_stage_init's common part: node 0, the tip's
+ * lateral DOFs, the steady start (section 9.4). */
+sidetrack_status st_milling_init(st_stage *sm, char *msg, size_t msglen);
+void st_milling_initial_state(const st_stage *sm, double *y0);
+int st_milling_rhs(const st_stage *sm, double t, const double *y, double *ydot);
+
+/* Forces on the tip (section 9.3) at one state, for the right-hand side and tests. */
+typedef struct {
+  double W_b, T_b;       /* bit (Eqs. 54-55) */
+  double N, F_f, T_f;    /* face normal force, face friction (x), its torque r F_f */
+  double Fx_cut, Fy_cut; /* one-sided cut: chi T_b / r, -kappa chi |T_b| / r */
+  double v_f;            /* slip speed at the face contact point */
+} st_tip_forces;
+void st_milling_tip_forces(const st_stage *sm, double t, const double *y, st_tip_forces *f);
+/* String torque k_ds (phi_td - phi_0) + c_ds (theta - phi_0') (section 9.5). */
+double st_milling_drive_torque(const st_stage *sm, double t, const double *y);
+/* Power balance (tests): stored energy (kinetic + springs + potentials of
+ * the constant loads), the power the top drive puts in, and the power every
+ * other force takes out, at (t, y). */
+void st_milling_power(const st_stage *sm, double t, const double *y, double *E, double *P_in, double *P_out);
 
 #endif

@@ -14,17 +14,21 @@
 #include <stdlib.h>
 #include <string.h>
 
-typedef enum { K_DOUBLE, K_METHOD, K_LATERAL, K_AUTO_P3, K_AUTO_T3 } kind_t;
+typedef enum { K_DOUBLE, K_METHOD, K_LATERAL, K_AUTO_P3, K_AUTO_T3, K_MODEL, K_AUTO_SETTLE } kind_t;
 
 typedef struct {
   sidetrack_param_info info;
   kind_t kind;
   size_t off;   /* offset of the double field */
   int positive; /* 1: must be > 0; 2: must be >= 0; 0: any finite */
+  int milling;  /* 1: a key of the milling model only (docs/model.md section 9.1) */
 } key_def;
 
 #define D(key, field, dim, unit, pos, help) \
-  { {key, dim, unit, NULL, help}, K_DOUBLE, offsetof(sidetrack_params, field), pos }
+  { {key, dim, unit, NULL, help}, K_DOUBLE, offsetof(sidetrack_params, field), pos, 0 }
+/* a key of the milling model (docs/model.md section 9.1): refused in a baseline problem */
+#define DM(key, field, dim, unit, pos, help) \
+  { {key, dim, unit, NULL, help}, K_DOUBLE, offsetof(sidetrack_params, field), pos, 1 }
 
 static const key_def keys[] = {
     D("tool.L1", L1, SIDETRACK_DIM_LENGTH, "m", 1,
@@ -59,39 +63,82 @@ static const key_def keys[] = {
       "k_c, Eq. 54 (Table 1 '25e3', read as 25 kN/mm)"),
     D("bit.static_friction", mu_e, SIDETRACK_DIM_NONE, "", 2, "mu_e, Eq. 58 (Table 1: 0.35)"),
     D("bit.dynamic_friction", mu_d, SIDETRACK_DIM_NONE, "", 2, "mu_d, Eq. 58 (Table 1: 0.1)"),
-    D("bit.steepness", eps, SIDETRACK_DIM_INV_ANGULAR_SPEED, "s/rad", 2, "eps, Eq. 58 (Table 1: 0.5)"),
+    D("bit.steepness", eps, SIDETRACK_DIM_INV_ANGULAR_SPEED, "s/rad", 2,
+      "eps, Eq. 58 (Table 1: 0.5; milling default 20 s/rad: Eq. 58 weakens with speed, section 9.1)"),
     D("bit.decay", tau, SIDETRACK_DIM_INV_ANGULAR_SPEED, "s/rad", 2, "tau, Eq. 58 (not given: 1 s/rad)"),
     D("bit.cutting_coefficient", zeta, SIDETRACK_DIM_NONE, "", 2, "zeta, Eq. 55 (Table 1: 0.1)"),
     D("bit.surface_amplitude", s0, SIDETRACK_DIM_LENGTH, "m", 2, "s0, Eq. 54 (Table 1: 0.001 m)"),
     D("bit.lobes", n_b, SIDETRACK_DIM_NONE, "", 2, "n_b, Eq. 54 (Table 1: 3)"),
+    DM("bit.side_share", chi, SIDETRACK_DIM_NONE, "", 2,
+       "chi, share of T_b cut on the casing side of the mill, in [0, 1] (milling, section 9.3: 0.5)"),
+    DM("bit.radial_ratio", kappa, SIDETRACK_DIM_NONE, "", 2,
+       "kappa, radial to tangential cutting force (milling, section 9.3: 0.4)"),
     D("bit.rop_c1", c1, SIDETRACK_DIM_SI, "m/(s*N*(rad/s)^0.5)", 2, "c1, Eq. 57 (Table 1: 1.35e-8)"),
     D("bit.rop_c2", c2, SIDETRACK_DIM_VELOCITY, "m/s", 2, "c2, Eq. 57 (Table 1: 1.9e-4 m/s)"),
     D("damping.axial", c_a, SIDETRACK_DIM_DAMPING, "N*s/m", 2, "c_a, Eq. 12 (not given: 5e3)"),
     D("damping.lateral", c_b, SIDETRACK_DIM_DAMPING, "N*s/m", 2, "c_b, Eq. 12 (not given: 5e3)"),
-    D("damping.torsional", c_t, SIDETRACK_DIM_ROT_DAMPING, "N*m*s/rad", 2, "c_t, Eq. 12 (not given: 100)"),
+    D("damping.torsional", c_t, SIDETRACK_DIM_ROT_DAMPING, "N*m*s/rad", 2,
+      "c_t, Eq. 12 (not given: 100; milling default 5, section 9.1)"),
+    DM("damping.torsional_segment", c_seg, SIDETRACK_DIM_ROT_DAMPING, "N*m*s/rad", 2,
+       "c_seg, internal damping across each tool segment's torsional spring (milling default 400, "
+       "section 9.1)"),
+    DM("drive.string_stiffness", k_ds, SIDETRACK_DIM_ROT_STIFFNESS, "N*m/rad", 1,
+       "k_ds, drill string's torsional stiffness above the tool (milling, section 9.1: 457 N m/rad)"),
+    DM("drive.string_inertia", J_0, SIDETRACK_DIM_ROT_INERTIA, "kg*m^2", 1,
+       "J_0, drill string's lumped inertia at node 0 (milling, section 9.1: 117 kg m^2)"),
+    DM("drive.string_damping", c_ds, SIDETRACK_DIM_ROT_DAMPING, "N*m*s/rad", 2,
+       "c_ds, damping across the string spring (milling, section 9.1: 20 N m s/rad)"),
+    DM("whipstock.face_stiffness", k_w, SIDETRACK_DIM_STIFFNESS, "N/m", 1,
+       "k_w, whipstock face penalty stiffness (milling, section 9.3: 1e9 N/m)"),
+    DM("whipstock.face_damping", c_w, SIDETRACK_DIM_DAMPING, "N*s/m", 2,
+       "c_w, whipstock face damping (milling, section 9.3: 5e3 N s/m)"),
+    DM("whipstock.face_friction", mu_w, SIDETRACK_DIM_NONE, "", 2,
+       "mu_w, mill/face friction (milling, section 9.3: 0.1)"),
+    DM("whipstock.slip_velocity", v_w, SIDETRACK_DIM_VELOCITY, "m/s", 1,
+       "v_w, regularises the face friction's sign; a model parameter (milling, section 9.1: 1e-4 m/s)"),
     D("stage3.lateral_force", F_lat, SIDETRACK_DIM_FORCE, "N", 2, "F_lat, Sec. 3.3 (23.3 kN)"),
     {{"stage3.wob", SIDETRACK_DIM_FORCE, "N", "auto", "P: auto = operation.wob (paper printed 5 t)"},
      K_AUTO_P3,
      offsetof(sidetrack_params, P3),
-     2},
+     2,
+     0},
     {{"stage3.torque", SIDETRACK_DIM_TORQUE, "N*m", "auto",
       "T: auto = max |T_b| of stage 3 (paper printed 130 kN m)"},
      K_AUTO_T3,
      offsetof(sidetrack_params, T3),
+     0,
      0},
-    D("simulation.duration", duration, SIDETRACK_DIM_TIME, "s", 1, "simulated time per stage (0.2 s)"),
+    D("simulation.duration", duration, SIDETRACK_DIM_TIME, "s", 1,
+      "simulated time per stage (0.2 s; milling default 20 s)"),
+    {{"simulation.model", SIDETRACK_DIM_CHOICE, "", "baseline|milling",
+      "baseline: the paper (sections 1-8); milling: the window-milling model (section 9), which also "
+      "changes the defaults of the keys marked 'milling default' unless the problem sets them"},
+     K_MODEL,
+     0,
+     0,
+     0},
+    {{"simulation.settle_time", SIDETRACK_DIM_TIME, "s", "auto",
+      "t_s, extrema and means over [t_s, T]; auto = 0 (baseline), duration/2 (milling, section 9.5)"},
+     K_AUTO_SETTLE,
+     offsetof(sidetrack_params, t_settle),
+     2,
+     1},
     {{"simulation.lateral_stiffness", SIDETRACK_DIM_CHOICE, "", "beam|paper",
       "beam: pinned-pinned flexibility (Eq. 11); paper: printed 33 and 48 EI/L^3"},
      K_LATERAL,
      0,
+     0,
      0},
-    {{"simulation.method", SIDETRACK_DIM_CHOICE, "", "erk|cvode|erk8",
-      "erk: ARKODE explicit RK (Dormand-Prince 5(4)); erk8: DOP853; cvode: CVODE BDF"},
+    {{"simulation.method", SIDETRACK_DIM_CHOICE, "", "erk|cvode|erk8|dirk",
+      "erk: ARKODE explicit RK (Dormand-Prince 5(4)); erk8: DOP853; cvode: CVODE BDF (BDF2 in milling); "
+      "dirk: ARKStep ESDIRK5(4)7L[2]SA2 (milling default, section 9.7)"},
      K_METHOD,
+     0,
      0,
      0},
     D("simulation.rtol", rtol, SIDETRACK_DIM_NONE, "", 1,
-      "relative tolerance (1e-7: the accuracy budget, every metric within 1e-6; MODEL 8: 1e-8)"),
+      "relative tolerance (1e-7: the accuracy budget, every metric within 1e-6; MODEL 8: 1e-8; milling "
+      "default 1e-4: every metric within 1e-4, section 9.7)"),
     D("simulation.atol", atol, SIDETRACK_DIM_NONE, "", 1, "absolute tolerance, scalar, SI (1e-12)"),
     D("simulation.gravity", g, SIDETRACK_DIM_ACCELERATION, "m/s^2", 2, "g (9.81 m/s^2)"),
     D("simulation.max_steps", max_steps, SIDETRACK_DIM_NONE, "", 1, "step budget per stage (2e6)"),
@@ -102,10 +149,32 @@ static const key_def keys[] = {
 };
 
 #define NKEYS (sizeof keys / sizeof keys[0])
+_Static_assert(NKEYS <= 64, "sidetrack_params.set_mask has one bit per key");
+
+/* The milling preset (docs/model.md section 9.1): keys whose default differs
+ * under simulation.model = milling. A key the problem sets explicitly (its
+ * bit in set_mask) keeps its value; setting simulation.model (in either
+ * direction, in a base file, a problem or --set) re-applies the defaults of
+ * the model to the others. simulation.settle_time auto is resolved at run
+ * time (sidetrack_settle_time), so an explicit duration moves it too. */
+static const struct {
+  const char *key;
+  double baseline, milling;
+} model_defaults[] = {
+    {"simulation.duration", 0.2, 20.0},
+    {"bit.steepness", 0.5, 20.0},
+    {"damping.torsional", 100.0, 5.0},
+    {"damping.torsional_segment", 0.0, 400.0},
+    /* extension: the method and tolerance the milling model's accuracy
+     * budget chose (docs/model.md section 9.7) */
+    {"simulation.rtol", 1e-7, 1e-4},
+};
 
 size_t sidetrack_param_count(void) { return NKEYS; }
 
 const sidetrack_param_info *sidetrack_param_at(size_t i) { return i < NKEYS ? &keys[i].info : NULL; }
+
+int st_param_milling_only(size_t i) { return i < NKEYS && (keys[i].milling || keys[i].kind == K_MODEL); }
 
 static const key_def *find(const char *key) {
   if (!key) return NULL;
@@ -119,6 +188,8 @@ const sidetrack_param_info *sidetrack_param_find(const char *key) {
   return k ? &k->info : NULL;
 }
 
+static size_t key_index_of(const key_def *k) { return (size_t)(k - keys); }
+
 /* The field a key names: offsetof into the struct (the table is checked
  * against the struct by construction, D() takes the member name). */
 static double *field(sidetrack_params *p, const key_def *k) {
@@ -128,9 +199,23 @@ static const double *cfield(const sidetrack_params *p, const key_def *k) {
   return (const double *)((const char *)p + k->off); /* cppcheck-suppress invalidPointerCast */
 }
 
+static void apply_model_defaults(sidetrack_params *p) {
+  for (size_t i = 0; i < sizeof model_defaults / sizeof model_defaults[0]; i++) {
+    const key_def *k = find(model_defaults[i].key);
+    if (p->set_mask & (1ULL << key_index_of(k))) continue;
+    *field(p, k) =
+        p->model == SIDETRACK_MODEL_MILLING ? model_defaults[i].milling : model_defaults[i].baseline;
+  }
+}
+
+double sidetrack_settle_time(const sidetrack_params *p) {
+  if (!p->settle_auto) return p->t_settle;
+  return p->model == SIDETRACK_MODEL_MILLING ? p->duration / 2.0 : 0.0;
+}
+
 sidetrack_status sidetrack_params_preset(sidetrack_params *p, const char *name) {
   if (!p) return SIDETRACK_EINVAL;
-  if (name && strcmp(name, "paper") != 0) return SIDETRACK_EINVAL;
+  if (name && strcmp(name, "paper") != 0 && strcmp(name, "milling") != 0) return SIDETRACK_EINVAL;
   memset(p, 0, sizeof *p);
   const double mm = 1e-3, deg = M_PI / 180.0;
   p->L1 = 640 * mm, p->L2 = 320 * mm, p->L3 = 320 * mm;
@@ -152,6 +237,16 @@ sidetrack_status sidetrack_params_preset(sidetrack_params *p, const char *name) 
   p->duration = 0.2, p->rtol = 1e-7, p->atol = 1e-12, p->g = 9.81;
   p->max_steps = 2e6, p->output_step = 1e-5, p->max_wall_time = 600.0;
   p->method = SIDETRACK_ERK, p->lateral = SIDETRACK_LATERAL_BEAM, p->flags = 0;
+  /* the milling model's keys (docs/model.md section 9.1); inert in the baseline */
+  p->model = SIDETRACK_MODEL_BASELINE;
+  p->k_ds = 457.0, p->J_0 = 117.0, p->c_ds = 20.0;
+  p->k_w = 1e9, p->c_w = 5e3, p->mu_w = 0.1, p->v_w = 1e-4;
+  p->chi = 0.5, p->kappa = 0.4, p->c_seg = 0.0;
+  p->t_settle = 0.0, p->settle_auto = 1, p->set_mask = 0;
+  if (name && strcmp(name, "milling") == 0) {
+    p->model = SIDETRACK_MODEL_MILLING;
+    apply_model_defaults(p);
+  }
   return SIDETRACK_OK;
 }
 
@@ -165,6 +260,16 @@ sidetrack_status sidetrack_params_format(const sidetrack_params *p, const char *
       break;
     case K_LATERAL:
       snprintf(buf, buflen, "%s", p->lateral == SIDETRACK_LATERAL_PAPER ? "paper" : "beam");
+      break;
+    case K_MODEL:
+      snprintf(buf, buflen, "%s", p->model == SIDETRACK_MODEL_MILLING ? "milling" : "baseline");
+      break;
+    case K_AUTO_SETTLE:
+      if (p->settle_auto) {
+        snprintf(buf, buflen, "auto");
+        break;
+      }
+      snprintf(buf, buflen, "%.17g", *cfield(p, k));
       break;
     case K_AUTO_P3:
     case K_AUTO_T3: {
@@ -185,8 +290,10 @@ sidetrack_status sidetrack_params_get(const sidetrack_params *p, const char *key
   const key_def *k = find(key);
   if (!p || !value) return SIDETRACK_EINVAL;
   if (!k) return SIDETRACK_EKEY;
-  if (k->kind == K_METHOD || k->kind == K_LATERAL) return SIDETRACK_EINVAL;
-  if ((k->kind == K_AUTO_P3 && p->P3_auto) || (k->kind == K_AUTO_T3 && p->T3_auto)) return SIDETRACK_EINVAL;
+  if (k->kind == K_METHOD || k->kind == K_LATERAL || k->kind == K_MODEL) return SIDETRACK_EINVAL;
+  if ((k->kind == K_AUTO_P3 && p->P3_auto) || (k->kind == K_AUTO_T3 && p->T3_auto) ||
+      (k->kind == K_AUTO_SETTLE && p->settle_auto))
+    return SIDETRACK_EINVAL;
   *value = *cfield(p, k);
   return SIDETRACK_OK;
 }
@@ -195,11 +302,13 @@ sidetrack_status sidetrack_params_set_si(sidetrack_params *p, const char *key, d
   const key_def *k = find(key);
   if (!p) return SIDETRACK_EINVAL;
   if (!k) return SIDETRACK_EKEY;
-  if (k->kind == K_METHOD || k->kind == K_LATERAL) return SIDETRACK_EINVAL;
+  if (k->kind == K_METHOD || k->kind == K_LATERAL || k->kind == K_MODEL) return SIDETRACK_EINVAL;
   if (!isfinite(value)) return SIDETRACK_ENONFINITE;
   *field(p, k) = value;
+  p->set_mask |= 1ULL << key_index_of(k);
   if (k->kind == K_AUTO_P3) p->P3_auto = 0;
   if (k->kind == K_AUTO_T3) p->T3_auto = 0;
+  if (k->kind == K_AUTO_SETTLE) p->settle_auto = 0;
   return SIDETRACK_OK;
 }
 
@@ -225,6 +334,24 @@ sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, cons
   char word[64];
   trim(text, word, sizeof word);
   switch (k->kind) {
+    case K_MODEL:
+      if (strcmp(word, "baseline") == 0)
+        p->model = SIDETRACK_MODEL_BASELINE;
+      else if (strcmp(word, "milling") == 0)
+        p->model = SIDETRACK_MODEL_MILLING;
+      else {
+        st_msg(msg, msglen, "'%s' is not one of baseline, milling", word);
+        return SIDETRACK_ESYNTAX;
+      }
+      apply_model_defaults(p);
+      return SIDETRACK_OK;
+    case K_AUTO_SETTLE:
+      if (strcmp(word, "auto") == 0) {
+        p->settle_auto = 1;
+        p->set_mask |= 1ULL << key_index_of(k);
+        return SIDETRACK_OK;
+      }
+      break;
     case K_METHOD:
       if (strcmp(word, "erk") == 0)
         p->method = SIDETRACK_ERK;
@@ -232,10 +359,13 @@ sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, cons
         p->method = SIDETRACK_CVODE;
       else if (strcmp(word, "erk8") == 0)
         p->method = SIDETRACK_ERK8;
+      else if (strcmp(word, "dirk") == 0)
+        p->method = SIDETRACK_DIRK;
       else {
-        st_msg(msg, msglen, "'%s' is not one of erk, cvode, erk8", word);
+        st_msg(msg, msglen, "'%s' is not one of erk, cvode, erk8, dirk", word);
         return SIDETRACK_ESYNTAX;
       }
+      p->set_mask |= 1ULL << key_index_of(k);
       return SIDETRACK_OK;
     case K_LATERAL:
       if (strcmp(word, "beam") == 0)
@@ -246,6 +376,7 @@ sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, cons
         st_msg(msg, msglen, "'%s' is not one of beam, paper", word);
         return SIDETRACK_ESYNTAX;
       }
+      p->set_mask |= 1ULL << key_index_of(k);
       return SIDETRACK_OK;
     case K_AUTO_P3:
     case K_AUTO_T3:
@@ -254,6 +385,7 @@ sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, cons
           p->P3_auto = 1;
         else
           p->T3_auto = 1;
+        p->set_mask |= 1ULL << key_index_of(k);
         return SIDETRACK_OK;
       }
       break;
@@ -278,12 +410,62 @@ sidetrack_status sidetrack_params_set(sidetrack_params *p, const char *key, cons
   return sidetrack_params_set_si(p, key, v);
 }
 
+/* The model choice and the milling keys (docs/model.md section 9.1). */
+static sidetrack_status validate_model(const sidetrack_params *p, char *msg, size_t msglen) {
+  if (p->model != SIDETRACK_MODEL_BASELINE && p->model != SIDETRACK_MODEL_MILLING) {
+    st_msg(msg, msglen, "simulation.model: not baseline or milling");
+    return SIDETRACK_EINVAL;
+  }
+  if (p->model == SIDETRACK_MODEL_BASELINE) {
+    /* a milling key in a baseline problem is refused, not ignored: the
+     * author meant a model that is not running */
+    for (size_t i = 0; i < NKEYS; i++)
+      if (keys[i].milling && (p->set_mask & (1ULL << i))) {
+        st_msg(msg, msglen,
+               "%s: a key of the milling model only, but simulation.model is baseline (set simulation.model "
+               "= milling, or remove the key)",
+               keys[i].info.key);
+        return SIDETRACK_EINVAL;
+      }
+    return SIDETRACK_OK;
+  }
+  if (p->lateral == SIDETRACK_LATERAL_PAPER) {
+    st_msg(msg, msglen,
+           "simulation.lateral_stiffness: paper is refused with simulation.model = milling (the printed "
+           "stiffnesses assume a pinned tip; the milling tip is free against the face, section 9.2)");
+    return SIDETRACK_EINVAL;
+  }
+  if (!(p->chi <= 1.0)) {
+    st_msg(msg, msglen, "bit.side_share: %g is outside [0, 1]", p->chi);
+    return SIDETRACK_EINVAL;
+  }
+  double ts = sidetrack_settle_time(p);
+  if (!(ts < p->duration)) {
+    st_msg(msg, msglen, "simulation.settle_time: %g s is not below simulation.duration = %g s", ts,
+           p->duration);
+    return SIDETRACK_EINVAL;
+  }
+  /* the face must be able to hold the mill against the steady side cut:
+   * N0 = F_ob cos(alpha) > 0 (section 9.4); with no support force the mill
+   * would leave the face at t = 0 and the steady start is not a state */
+  if ((p->flags & SIDETRACK_NO_WHIPSTOCK) == 0 && !(p->F_ob * cos(p->alpha) > 0)) {
+    st_msg(msg, msglen,
+           "whipstock.support_force: %g N gives no face preload N0 = F_ob cos(alpha); the face cannot reach "
+           "the mill (milling model, section 9.4)",
+           p->F_ob);
+    return SIDETRACK_EGEOMETRY;
+  }
+  return SIDETRACK_OK;
+}
+
 sidetrack_status sidetrack_params_validate(const sidetrack_params *p, char *msg, size_t msglen) {
   if (!p) return SIDETRACK_EINVAL;
   for (size_t i = 0; i < NKEYS; i++) {
     const key_def *k = &keys[i];
-    if (k->kind == K_METHOD || k->kind == K_LATERAL) continue;
-    if ((k->kind == K_AUTO_P3 && p->P3_auto) || (k->kind == K_AUTO_T3 && p->T3_auto)) continue;
+    if (k->kind == K_METHOD || k->kind == K_LATERAL || k->kind == K_MODEL) continue;
+    if ((k->kind == K_AUTO_P3 && p->P3_auto) || (k->kind == K_AUTO_T3 && p->T3_auto) ||
+        (k->kind == K_AUTO_SETTLE && p->settle_auto))
+      continue;
     double v = *cfield(p, k);
     if (!isfinite(v)) {
       st_msg(msg, msglen, "%s: not a finite number", k->info.key);
@@ -323,8 +505,9 @@ sidetrack_status sidetrack_params_validate(const sidetrack_params *p, char *msg,
       return SIDETRACK_EINVAL;
     }
   }
-  if (p->method != SIDETRACK_ERK && p->method != SIDETRACK_CVODE && p->method != SIDETRACK_ERK8) {
-    st_msg(msg, msglen, "simulation.method: not erk, cvode or erk8");
+  if (p->method != SIDETRACK_ERK && p->method != SIDETRACK_CVODE && p->method != SIDETRACK_ERK8 &&
+      p->method != SIDETRACK_DIRK) {
+    st_msg(msg, msglen, "simulation.method: not erk, cvode, erk8 or dirk");
     return SIDETRACK_EINVAL;
   }
   if (p->lateral != SIDETRACK_LATERAL_BEAM && p->lateral != SIDETRACK_LATERAL_PAPER) {
@@ -421,7 +604,7 @@ sidetrack_status sidetrack_params_validate(const sidetrack_params *p, char *msg,
     st_msg(msg, msglen, "bit.rop_c2: Eq. 57 gives no positive ROP");
     return SIDETRACK_EINVAL;
   }
-  return SIDETRACK_OK;
+  return validate_model(p, msg, msglen);
 }
 
 double sidetrack_rop(const sidetrack_params *p) { return p->c1 * p->W0 * sqrt(p->theta) + p->c2; }

@@ -49,8 +49,11 @@ sidetrack_status st_stage_init(st_stage *sm, const sidetrack_params *p, int stag
   double L = p->L1 + p->L2 + p->L3;
   sm->na = 4 - stage;
   sm->nf = 3 - stage;
+  sm->nl = sm->nf; /* the baseline: no lateral tip, no node 0 */
+  sm->nt = sm->na;
   sm->ndof = 2 * sm->nf + 2 * sm->na;
   sm->neq = 2 * sm->ndof;
+  int milling = p->model == SIDETRACK_MODEL_MILLING;
   double z = 0;
   for (int k = 0; k < sm->na; k++) {
     z += seg[k];
@@ -67,7 +70,7 @@ sidetrack_status st_stage_init(st_stage *sm, const sidetrack_params *p, int stag
     sm->J[sm->na - 1] += d->J[k];
   }
   sm->span = sm->zpos[sm->na - 1];
-  if (sm->nf > 0) {
+  if (sm->nf > 0 && !milling) {
     if (p->lateral == SIDETRACK_LATERAL_PAPER) {
       /* Eqs. 19 and 35 as printed: diagonal, L the whole tool length */
       double kr = (stage == 1 ? 33.0 : 48.0) * d->EI / (L * L * L);
@@ -103,10 +106,15 @@ sidetrack_status st_stage_init(st_stage *sm, const sidetrack_params *p, int stag
   sm->zs[n - 1] = f[n - 1] / b[n - 1];
   for (int k = n - 2; k >= 0; k--) sm->zs[k] = (f[k] - c[k] * sm->zs[k + 1]) / b[k];
   sm->zr0 = sm->zs[n - 1] - (sm->bit_on ? p->W0 / p->k_c : 0.0);
+  if (milling) return st_milling_init(sm, msg, msglen); /* docs/model.md section 9 */
   return SIDETRACK_OK;
 }
 
 void st_stage_initial_state(const st_stage *sm, double *y0) {
+  if (sm->milling) {
+    st_milling_initial_state(sm, y0);
+    return;
+  }
   int nq = sm->ndof;
   memset(y0, 0, (size_t)sm->neq * sizeof *y0);
   for (int k = 0; k < sm->na; k++) {
@@ -118,6 +126,7 @@ void st_stage_initial_state(const st_stage *sm, double *y0) {
 }
 
 int st_stage_rhs(const st_stage *sm, double t, const double *y, double *ydot) {
+  if (sm->milling) return st_milling_rhs(sm, t, y, ydot);
   const sidetrack_params *p = sm->p;
   const int nq = sm->ndof, nf = sm->nf, na = sm->na;
   const double *q = y, *v = y + nq;

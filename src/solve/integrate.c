@@ -30,6 +30,7 @@
  */
 #include "integrate.h"
 
+#include <arkode/arkode_arkstep.h>
 #include <arkode/arkode_erkstep.h>
 #include <cvode/cvode.h>
 #include <math.h>
@@ -38,6 +39,12 @@
 #include <string.h>
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
+
+/* simulation.method = dirk: ARKStep, fully implicit, with Kennedy and
+ * Carpenter's ESDIRK5(4)7L[2]SA2 (L-stable, stiffly accurate, order 5,
+ * 7 stages): chosen for the milling model by measurement among ARKODE's
+ * DIRK tables (bench/bench_milling.c; docs/model.md section 9.7). */
+#define DIRK_TABLE ARKODE_ESDIRK547L2SA2_7_4_5
 
 struct st_integ {
   SUNContext ctx;
@@ -172,6 +179,101 @@ static void use_fast_kernels(N_Vector v) {
   v->ops->nvprod = k_prod;
   v->ops->nvmin = k_min;
   v->ops->nvminlocal = k_min;
+}
+
+/* ---- dense linear algebra of the implicit methods (milling model)
+ *
+ * The Debian SUNDIALS is built at -O0, and a milling stage under the
+ * implicit methods spent 55 % of its instructions in SUNDlsMat_denseGETRS
+ * (the back substitution of the 26 x 26 Newton matrix) and 6 % in
+ * denseGETRF (callgrind). These replace the dense solver's setup/solve and
+ * the matrix's copy/scale-add-identity with the same algorithms (column
+ * oriented LU with partial pivoting, as SUNDlsMat_denseGETRF/GETRS),
+ * compiled with the project. Installed on the milling model's integrators
+ * only: the baseline's cvode runs keep the library's kernels. */
+static int f_ls_setup(SUNLinearSolver S, SUNMatrix A) {
+  SUNLinearSolverContent_Dense c = (SUNLinearSolverContent_Dense)S->content;
+  double **a = SM_COLS_D(A);
+  sunindextype n = SM_COLUMNS_D(A), *piv = c->pivots;
+  for (sunindextype k = 0; k < n; k++) {
+    double *ck = a[k];
+    sunindextype l = k;
+    for (sunindextype i = k + 1; i < n; i++)
+      if (fabs(ck[i]) > fabs(ck[l])) l = i;
+    piv[k] = l;
+    if (ck[l] == 0.0) {
+      c->last_flag = k + 1;
+      return SUNLS_LUFACT_FAIL;
+    }
+    if (l != k)
+      for (sunindextype j = 0; j < n; j++) {
+        double t = a[j][l];
+        a[j][l] = a[j][k];
+        a[j][k] = t;
+      }
+    double mult = 1.0 / ck[k];
+    for (sunindextype i = k + 1; i < n; i++) ck[i] *= mult;
+    for (sunindextype j = k + 1; j < n; j++) {
+      double *cj = a[j], akj = cj[k];
+      if (akj != 0.0)
+        for (sunindextype i = k + 1; i < n; i++) cj[i] -= akj * ck[i];
+    }
+  }
+  c->last_flag = SUNLS_SUCCESS;
+  return SUNLS_SUCCESS;
+}
+
+static int f_ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, realtype tol) {
+  (void)tol;
+  SUNLinearSolverContent_Dense c = (SUNLinearSolverContent_Dense)S->content;
+  double **a = SM_COLS_D(A);
+  sunindextype n = SM_COLUMNS_D(A), *piv = c->pivots;
+  double *xd = NVD(x);
+  if (x != b) memcpy(xd, NVD(b), (size_t)n * sizeof *xd);
+  for (sunindextype k = 0; k < n; k++) {
+    sunindextype pk = piv[k];
+    if (pk != k) {
+      double t = xd[pk];
+      xd[pk] = xd[k];
+      xd[k] = t;
+    }
+  }
+  for (sunindextype k = 0; k < n - 1; k++) { /* L y = P b */
+    const double *ck = a[k];
+    double bk = xd[k];
+    for (sunindextype i = k + 1; i < n; i++) xd[i] -= ck[i] * bk;
+  }
+  for (sunindextype k = n - 1; k >= 0; k--) { /* U x = y */
+    const double *ck = a[k];
+    xd[k] /= ck[k];
+    double bk = -xd[k];
+    for (sunindextype i = 0; i < k; i++) xd[i] += ck[i] * bk;
+  }
+  c->last_flag = SUNLS_SUCCESS;
+  return SUNLS_SUCCESS;
+}
+
+static int f_mat_copy(SUNMatrix A, SUNMatrix B) {
+  memcpy(SM_DATA_D(B), SM_DATA_D(A), (size_t)SM_LDATA_D(A) * sizeof(double));
+  return SUNMAT_SUCCESS;
+}
+
+static int f_mat_scaleaddi(realtype c, SUNMatrix A) {
+  double **a = SM_COLS_D(A);
+  sunindextype n = SM_COLUMNS_D(A);
+  for (sunindextype j = 0; j < n; j++) {
+    double *cj = a[j];
+    for (sunindextype i = 0; i < n; i++) cj[i] *= c;
+    cj[j] += 1.0;
+  }
+  return SUNMAT_SUCCESS;
+}
+
+static void use_fast_dense(SUNLinearSolver LS, SUNMatrix A) {
+  LS->ops->setup = f_ls_setup;
+  LS->ops->solve = f_ls_solve;
+  A->ops->copy = f_mat_copy;
+  A->ops->scaleaddi = f_mat_scaleaddi;
 }
 
 /* ---- DOP853 (Hairer, Norsett & Wanner, "Solving Ordinary Differential
@@ -309,10 +411,14 @@ static int roots(realtype t, N_Vector yv, realtype *g, void *ud) {
     int tip = sm->na - 1;
     g[n++] = st_bit_penetration(sm, t, y[st_iz(sm, tip)], y[st_iphi(sm, tip)]);
   }
+  /* the milling tip leaving the whipstock face (docs/model.md section 9.3) */
+  if (sm->milling && sm->tip_lateral) g[n++] = sm->y_f - y[st_iy(sm, sm->nl - 1)];
   return 0;
 }
 
-static int nroots(const st_stage *sm) { return (sm->contact_on ? sm->nf : 0) + (sm->bit_on ? 1 : 0); }
+static int nroots(const st_stage *sm) {
+  return (sm->contact_on ? sm->nf : 0) + (sm->bit_on ? 1 : 0) + (sm->milling && sm->tip_lateral ? 1 : 0);
+}
 
 static void errh(int code, const char *module, const char *function, char *msg, void *ud) {
   st_integ *ig = ud;
@@ -320,7 +426,7 @@ static void errh(int code, const char *module, const char *function, char *msg, 
   snprintf(ig->err, sizeof ig->err, "%s %s: %s", module, function, msg);
 }
 
-st_integ *st_integ_create(SUNContext ctx, sidetrack_method method, int neq) {
+st_integ *st_integ_create(SUNContext ctx, sidetrack_method method, int neq, int milling) {
   st_integ *ig = calloc(1, sizeof *ig);
   if (!ig) return NULL;
   ig->ctx = ctx;
@@ -337,7 +443,19 @@ st_integ *st_integ_create(SUNContext ctx, sidetrack_method method, int neq) {
   use_fast_kernels(ig->y);
   use_fast_kernels(ig->ydky);
   N_VConst(0.0, ig->y);
-  if (method != SIDETRACK_CVODE) {
+  if (method == SIDETRACK_DIRK) {
+    ig->mem = ARKStepCreate(NULL, rhs, 0.0, ig->y, ctx);
+    if (!ig->mem) goto fail;
+    ARKStepSetErrHandlerFn(ig->mem, errh, ig);
+    ARKStepSetUserData(ig->mem, ig);
+    if (ARKStepSetTableNum(ig->mem, DIRK_TABLE, ARKODE_ERK_NONE) != ARK_SUCCESS) goto fail;
+    ig->A = SUNDenseMatrix(neq, neq, ctx);
+    ig->LS = SUNLinSol_Dense(ig->y, ig->A, ctx);
+    if (!ig->A || !ig->LS) goto fail;
+    if (milling) use_fast_dense(ig->LS, ig->A);
+    if (ARKStepSetLinearSolver(ig->mem, ig->LS, ig->A) != ARK_SUCCESS) goto fail;
+    ARKStepSetNoInactiveRootWarn(ig->mem);
+  } else if (method != SIDETRACK_CVODE) {
     ig->mem = ERKStepCreate(rhs, 0.0, ig->y, ctx);
     if (!ig->mem) goto fail;
     ERKStepSetErrHandlerFn(ig->mem, errh, ig);
@@ -359,7 +477,9 @@ st_integ *st_integ_create(SUNContext ctx, sidetrack_method method, int neq) {
     CVodeSetUserData(ig->mem, ig);
     ig->A = SUNDenseMatrix(neq, neq, ctx);
     ig->LS = SUNLinSol_Dense(ig->y, ig->A, ctx);
-    if (!ig->A || !ig->LS || CVodeSetLinearSolver(ig->mem, ig->LS, ig->A) != CV_SUCCESS) goto fail;
+    if (!ig->A || !ig->LS) goto fail;
+    if (milling) use_fast_dense(ig->LS, ig->A);
+    if (CVodeSetLinearSolver(ig->mem, ig->LS, ig->A) != CV_SUCCESS) goto fail;
     CVodeSetNoInactiveRootWarn(ig->mem);
   }
   return ig;
@@ -371,7 +491,9 @@ fail:
 void st_integ_destroy(st_integ *ig) {
   if (!ig) return;
   if (ig->mem) {
-    if (ig->method != SIDETRACK_CVODE)
+    if (ig->method == SIDETRACK_DIRK)
+      ARKStepFree(&ig->mem);
+    else if (ig->method != SIDETRACK_CVODE)
       ERKStepFree(&ig->mem);
     else
       CVodeFree(&ig->mem);
@@ -385,8 +507,9 @@ void st_integ_destroy(st_integ *ig) {
 
 static int dense(void *ud, double t, double *out) {
   st_integ *ig = ud;
-  int flag = ig->method != SIDETRACK_CVODE ? ERKStepGetDky(ig->mem, t, 0, ig->ydky)
-                                           : CVodeGetDky(ig->mem, t, 0, ig->ydky);
+  int flag = ig->method == SIDETRACK_DIRK    ? ARKStepGetDky(ig->mem, t, 0, ig->ydky)
+             : ig->method != SIDETRACK_CVODE ? ERKStepGetDky(ig->mem, t, 0, ig->ydky)
+                                             : CVodeGetDky(ig->mem, t, 0, ig->ydky);
   if (flag != 0) return -1;
   memcpy(out, N_VGetArrayPointer(ig->ydky), (size_t)ig->neq * sizeof *out);
   return 0;
@@ -394,11 +517,21 @@ static int dense(void *ud, double t, double *out) {
 
 /* (Re)start the integrator at (t, y): used at t = 0 and at every switch. */
 static int restart(st_integ *ig, double t, int first) {
+  if (ig->method == SIDETRACK_DIRK) {
+    if (first) return ARKStepReInit(ig->mem, NULL, rhs, t, ig->y);
+    return ARKStepReset(ig->mem, t, ig->y);
+  }
   if (ig->method != SIDETRACK_CVODE) {
     if (first) return ERKStepReInit(ig->mem, rhs, t, ig->y);
     return ERKStepReset(ig->mem, t, ig->y);
   }
   return CVodeReInit(ig->mem, t, ig->y);
+}
+
+static int set_stop(st_integ *ig, double t) {
+  if (ig->method == SIDETRACK_DIRK) return ARKStepSetStopTime(ig->mem, t);
+  if (ig->method != SIDETRACK_CVODE) return ERKStepSetStopTime(ig->mem, t);
+  return CVodeSetStopTime(ig->mem, t);
 }
 
 sidetrack_status st_integ_run(st_integ *ig, const st_stage *sm, const double *y0, st_observer *ob,
@@ -413,19 +546,35 @@ sidetrack_status st_integ_run(st_integ *ig, const st_stage *sm, const double *y0
   double *y = N_VGetArrayPointer(ig->y);
   memcpy(y, y0, (size_t)sm->neq * sizeof *y);
   double T = p->duration;
+  /* the milling model's extrema and means start at t_s (docs/model.md
+   * section 9.5): the integrator stops there exactly, then goes on to T */
+  double ts = sm->t_settle;
+  int settled = !(ts > 0 && ts < T);
+  double tstop = settled ? T : ts;
   int flag;
   int nr = nroots(sm);
-  if (ig->method != SIDETRACK_CVODE) {
+  if (ig->method == SIDETRACK_DIRK) {
+    flag = restart(ig, 0.0, 1);
+    if (!flag) flag = ARKStepSStolerances(ig->mem, p->rtol, p->atol);
+    if (!flag) flag = ARKStepSetStopTime(ig->mem, tstop);
+    if (!flag) flag = ARKStepSetMaxNumSteps(ig->mem, -1);
+    if (!flag) flag = ARKStepRootInit(ig->mem, nr, nr ? roots : NULL);
+  } else if (ig->method != SIDETRACK_CVODE) {
     flag = restart(ig, 0.0, 1);
     if (!flag) flag = ERKStepSStolerances(ig->mem, p->rtol, p->atol);
-    if (!flag) flag = ERKStepSetStopTime(ig->mem, T);
+    if (!flag) flag = ERKStepSetStopTime(ig->mem, tstop);
     if (!flag) flag = ERKStepSetMaxNumSteps(ig->mem, -1); /* the budget is ours */
     if (!flag) flag = ERKStepRootInit(ig->mem, nr, nr ? roots : NULL);
   } else {
     flag = restart(ig, 0.0, 1);
     if (!flag) flag = CVodeSStolerances(ig->mem, p->rtol, p->atol);
-    if (!flag) flag = CVodeSetStopTime(ig->mem, T);
+    if (!flag) flag = CVodeSetStopTime(ig->mem, tstop);
     if (!flag) flag = CVodeSetMaxNumSteps(ig->mem, -1);
+    /* the milling model's stages: BDF orders 3-5 are not stable near the
+     * imaginary axis, and the tool's lightly damped axial modes (about
+     * 2e4 rad/s, 0.3 % of critical) held them to steps of 1e-5 s; BDF2
+     * is A-stable (10x fewer steps, measured; docs/model.md section 9.7) */
+    if (!flag && sm->milling) flag = CVodeSetMaxOrd(ig->mem, 2);
     if (!flag) flag = CVodeRootInit(ig->mem, nr, nr ? roots : NULL);
   }
   if (flag) {
@@ -450,12 +599,15 @@ sidetrack_status st_integ_run(st_integ *ig, const st_stage *sm, const double *y0
     /* ---- harden (issue 10): Ctrl-C and the wall-clock budget, once per step */
     if ((st = st_guard_check(sm->stage, t, T, msg, msglen)) != SIDETRACK_OK) break;
     /* ---- end harden */
-    flag = ig->method != SIDETRACK_CVODE ? ERKStepEvolve(ig->mem, T, ig->y, &t, ARK_ONE_STEP)
-                                         : CVode(ig->mem, T, ig->y, &t, CV_ONE_STEP);
+    flag = ig->method == SIDETRACK_DIRK    ? ARKStepEvolve(ig->mem, T, ig->y, &t, ARK_ONE_STEP)
+           : ig->method != SIDETRACK_CVODE ? ERKStepEvolve(ig->mem, T, ig->y, &t, ARK_ONE_STEP)
+                                           : CVode(ig->mem, T, ig->y, &t, CV_ONE_STEP);
     if (flag < 0) {
       st_msg(msg, msglen, "stage %d: %s at t = %.6g s: %s", sm->stage,
-             ig->method != SIDETRACK_CVODE ? ERKStepGetReturnFlagName(flag) : CVodeGetReturnFlagName(flag), t,
-             ig->err[0] ? ig->err : "integration failed");
+             ig->method == SIDETRACK_DIRK    ? ARKStepGetReturnFlagName(flag)
+             : ig->method != SIDETRACK_CVODE ? ERKStepGetReturnFlagName(flag)
+                                             : CVodeGetReturnFlagName(flag),
+             t, ig->err[0] ? ig->err : "integration failed");
       st = SIDETRACK_ESOLVER;
       break;
     }
@@ -472,6 +624,16 @@ sidetrack_status st_integ_run(st_integ *ig, const st_stage *sm, const double *y0
       st = SIDETRACK_ESOLVER;
       break;
     }
+    if (!settled && t >= ts) {
+      settled = 1;
+      tstop = T;
+      st_obs_settle(ob, t, y);
+      if (set_stop(ig, T) != 0) {
+        st_msg(msg, msglen, "stage %d: stop time failed at t = %.6g s: %s", sm->stage, t, ig->err);
+        st = SIDETRACK_ESOLVER;
+        break;
+      }
+    }
     if (flag == ARK_ROOT_RETURN /* == CV_ROOT_RETURN */) {
       stats->roots++;
       if (t < T) {
@@ -479,8 +641,7 @@ sidetrack_status st_integ_run(st_integ *ig, const st_stage *sm, const double *y0
          * it (SUNDIALS 6.4), and the steps after a switch then ran past T,
          * so the maxima were taken over more than [0, T] (test_physics,
          * observer_against_series, the top held at phi_t0 = pi) */
-        if (restart(ig, t, 0) != 0 || (ig->method == SIDETRACK_ERK ? ERKStepSetStopTime(ig->mem, T)
-                                                                   : CVodeSetStopTime(ig->mem, T)) != 0) {
+        if (restart(ig, t, 0) != 0 || set_stop(ig, tstop) != 0) {
           st_msg(msg, msglen, "stage %d: restart failed at t = %.6g s: %s", sm->stage, t, ig->err);
           st = SIDETRACK_ESOLVER;
           break;

@@ -11,21 +11,30 @@
 
 /* ---- observer (observe.c): extrema and means over the continuous solution */
 
-/* Tracked quantities: per free node i: x_i, rho_i; tip: phi_tip', T_b. */
-#define ST_MAX_Q (2 * ST_MAX_FREE + 2)
+/* Tracked quantities: per free node i: x_i, rho_i; tip: phi_tip', T_b
+ * (the first group, nbase of them: the baseline's own); then the drive
+ * torque and, in milling stages 1 and 2, x_tip (the second group: a step
+ * sampled for them alone feeds them alone, so the first group's extrema
+ * are exactly what they were before the second group existed). */
+#define ST_MAX_Q (2 * ST_MAX_FREE + 4)
+enum { ST_Q_ABS = 0, ST_Q_MAX = 1, ST_Q_BOTH = 2 }; /* which extremes count: |q|, max q, max and min */
 
 /* Dense output of the integrator: y(t) (k = 0) for t in the last step. */
 typedef int (*st_dense_fn)(void *ctx, double t, double *y);
 
 typedef struct {
   const st_stage *sm;
-  int nq; /* number of tracked quantities */
+  int nq;    /* number of tracked quantities */
+  int nbase; /* the first group */
+  int kind[ST_MAX_Q];
   double qmax[ST_MAX_Q], qmin[ST_MAX_Q];
   double t_prev; /* last observed time */
   double q_prev[ST_MAX_Q], dq_prev[ST_MAX_Q];
-  double wob_prev;     /* W_b at t_prev */
-  double dwob_prev;    /* dW_b/dt at t_prev */
-  double wob_integral; /* integral of W_b dt */
+  double wob_prev;                    /* W_b at t_prev */
+  double dwob_prev;                   /* dW_b/dt at t_prev */
+  double wob_integral;                /* integral of W_b dt */
+  double t_from;                      /* start of the window of extrema and means (t_s) */
+  double x_prev, dx_prev, x_integral; /* x_tip, x_tip' at t_prev; integral of x_tip dt (milling) */
   long refinements;
   long samples; /* steps that needed dense output (may_beat) */
   /* time-series recording on the grid k * dt_out */
@@ -40,6 +49,9 @@ void st_obs_init(st_observer *ob, const st_stage *sm, int record, double dt_out)
 void st_obs_free(st_observer *ob);
 /* First point (t0, y0). Returns 0, or -1 on allocation failure. */
 int st_obs_start(st_observer *ob, double t0, const double *y0);
+/* Restart the extrema and means at (t, y), the settle time; the series
+ * recording goes on. */
+void st_obs_settle(st_observer *ob, double t, const double *y);
 /* The solution on (t_prev, t1] is available through dense(ctx, t, y);
  * y1 = y(t1) exactly. Returns 0, or < 0 on failure. */
 int st_obs_advance(st_observer *ob, double t1, const double *y1, st_dense_fn dense, void *ctx);
@@ -48,7 +60,8 @@ int st_obs_advance(st_observer *ob, double t1, const double *y1, st_dense_fn den
 
 typedef struct st_integ st_integ;
 
-st_integ *st_integ_create(SUNContext ctx, sidetrack_method method, int neq);
+/* milling = 1: the milling model's stages (project-compiled dense LU). */
+st_integ *st_integ_create(SUNContext ctx, sidetrack_method method, int neq, int milling);
 void st_integ_destroy(st_integ *ig);
 
 typedef struct {

@@ -11,6 +11,11 @@
  * The same Lobatto nodes integrate the WOB (exact for degree 5 on each
  * step); the integrator restarts at every bit lift-off, so W_b is smooth
  * inside a step.
+ *
+ * The milling model (docs/model.md section 9.5) takes its extrema and means
+ * over [t_s, T]: the integrator stops at t_s and st_obs_settle() starts the
+ * window there. The drive torque (both models) and the milling tip's x are
+ * a second group of quantities; see integrate.h.
  */
 #include "integrate.h"
 
@@ -26,8 +31,15 @@ static double bit_friction_deriv(const sidetrack_params *p, double w) {
   return (2.0 / M_PI) * (p->eps / (1.0 + p->eps * p->eps * w * w) * gw + atan(p->eps * w) * dg);
 }
 
+static void milling_quantities(const st_stage *sm, double t, const double *y, double *q, double *dq,
+                               double *W_b, double *dW_b);
+
 void st_quantities(const st_stage *sm, double t, const double *y, double *q, double *dq, double *W_b,
                    double *dW_b) {
+  if (sm->milling) {
+    milling_quantities(sm, t, y, q, dq, W_b, dW_b);
+    return;
+  }
   const sidetrack_params *p = sm->p;
   const int nq = sm->ndof, tip = sm->na - 1;
   const double *pos = y, *vel = y + nq;
@@ -60,6 +72,58 @@ void st_quantities(const st_stage *sm, double t, const double *y, double *q, dou
   }
   q[j] = T;
   dq[j++] = dT;
+  /* second group: the torque through the restraint, k_t,1 (phi_top - phi_1) */
+  q[j] = sm->kt[0] * (st_phitop(sm, t) - pos[st_iphi(sm, 0)]);
+  dq[j++] = sm->kt[0] * (sm->d.omega - vel[st_iphi(sm, 0)]);
+  *W_b = W;
+  *dW_b = dW;
+}
+
+/* The milling model's quantities: the same first group (free nodes' x and
+ * rho, phi_tip', T_b), then the string torque and x_tip; the accelerations
+ * come from the right-hand side itself. */
+static void milling_quantities(const st_stage *sm, double t, const double *y, double *q, double *dq,
+                               double *W_b, double *dW_b) {
+  const sidetrack_params *p = sm->p;
+  const int nq = sm->ndof, tip = sm->na - 1;
+  const double *pos = y, *vel = y + nq;
+  double ydot[ST_MAX_NEQ];
+  st_milling_rhs(sm, t, y, ydot);
+  const double *acc = ydot + nq;
+  int j = 0;
+  for (int i = 0; i < sm->nf; i++) {
+    double x = pos[st_ix(sm, i)], yy = pos[st_iy(sm, i)];
+    double xd = vel[st_ix(sm, i)], yd = vel[st_iy(sm, i)];
+    q[j] = x;
+    dq[j++] = xd;
+    double rho = sqrt(x * x + yy * yy);
+    q[j] = rho;
+    dq[j++] = rho > 0 ? (x * xd + yy * yd) / rho : hypot(xd, yd);
+  }
+  int ip = st_iphi(sm, tip), iz = st_iz(sm, tip);
+  double phi = pos[ip], phid = vel[ip], a_tip = acc[ip];
+  double W, T;
+  st_bit_forces(sm, t, pos[iz], phi, phid, &W, &T);
+  q[j] = phid;
+  dq[j++] = a_tip;
+  double dT = 0, dW = 0;
+  if (sm->bit_on) {
+    double r = sm->d.r;
+    double pen = st_bit_penetration(sm, t, pos[iz], phi);
+    dW = pen > 0 ? p->k_c * (vel[iz] - sm->d.v0 - p->s0 * p->n_b * cos(p->n_b * phi) * phid) : 0.0;
+    double h = (2.0 / 3.0) * r * st_bit_friction(p, phid) + sm->d.torque_static;
+    dT = dW * h + W * (2.0 / 3.0) * r * bit_friction_deriv(p, phid) * a_tip;
+  }
+  q[j] = T;
+  dq[j++] = dT;
+  int i0 = st_iphi0(sm);
+  q[j] = st_milling_drive_torque(sm, t, y);
+  dq[j++] = p->k_ds * (sm->d.omega - vel[i0]) - p->c_ds * acc[i0];
+  if (sm->tip_lateral) {
+    int ix = st_ix(sm, sm->nl - 1);
+    q[j] = pos[ix];
+    dq[j++] = vel[ix];
+  }
   *W_b = W;
   *dW_b = dW;
 }
@@ -67,10 +131,27 @@ void st_quantities(const st_stage *sm, double t, const double *y, double *q, dou
 void st_obs_init(st_observer *ob, const st_stage *sm, int record, double dt_out) {
   memset(ob, 0, sizeof *ob);
   ob->sm = sm;
-  ob->nq = 2 * sm->nf + 2;
+  ob->nbase = 2 * sm->nf + 2;
+  ob->nq = ob->nbase + 1 + (sm->milling && sm->tip_lateral ? 1 : 0);
+  for (int j = 0; j < 2 * sm->nf; j++) ob->kind[j] = j % 2 ? ST_Q_MAX : ST_Q_ABS; /* x_i, rho_i */
+  ob->kind[2 * sm->nf] = ST_Q_BOTH;                                               /* tip speed */
+  ob->kind[2 * sm->nf + 1] = ST_Q_ABS;                                            /* T_b */
+  ob->kind[ob->nbase] = ST_Q_ABS;                                                 /* drive torque */
+  if (ob->nq > ob->nbase + 1) ob->kind[ob->nbase + 1] = ST_Q_BOTH;                /* x_tip */
   ob->record = record;
   ob->dt_out = dt_out;
-  ob->ncols = 1 + (size_t)sm->neq + 2;
+  ob->ncols = 1 + (size_t)sm->neq + 2 + (sm->milling ? 1 : 0);
+}
+
+/* x_tip and x_tip' of the milling model (0 elsewhere). */
+static void tip_x(const st_stage *sm, const double *y, double *x, double *xd) {
+  if (!(sm->milling && sm->tip_lateral)) {
+    *x = *xd = 0.0;
+    return;
+  }
+  int ix = st_ix(sm, sm->nl - 1);
+  *x = y[ix];
+  *xd = y[sm->ndof + ix];
 }
 
 void st_obs_free(st_observer *ob) {
@@ -79,8 +160,9 @@ void st_obs_free(st_observer *ob) {
   ob->nrows = ob->cap = 0;
 }
 
-static void take(st_observer *ob, const double *q) {
-  for (int j = 0; j < ob->nq; j++) {
+/* Feed quantities lo..nq-1 of a point to the extrema. */
+static void take(st_observer *ob, const double *q, int lo) {
+  for (int j = lo; j < ob->nq; j++) {
     if (q[j] > ob->qmax[j]) ob->qmax[j] = q[j];
     if (q[j] < ob->qmin[j]) ob->qmin[j] = q[j];
   }
@@ -101,6 +183,7 @@ static int record_row(st_observer *ob, double t, const double *y) {
   memcpy(row + 1, y, (size_t)sm->neq * sizeof *y);
   st_bit_forces(sm, t, y[st_iz(sm, tip)], y[st_iphi(sm, tip)], y[sm->ndof + st_iphi(sm, tip)],
                 &row[1 + sm->neq], &row[2 + sm->neq]);
+  if (sm->milling) row[3 + sm->neq] = st_milling_drive_torque(sm, t, y);
   ob->nrows++;
   return 0;
 }
@@ -111,7 +194,10 @@ int st_obs_start(st_observer *ob, double t0, const double *y0) {
   memcpy(ob->dq_prev, dq, sizeof dq);
   for (int j = 0; j < ob->nq; j++) ob->qmax[j] = ob->qmin[j] = ob->q_prev[j];
   ob->t_prev = t0;
+  ob->t_from = t0;
   ob->wob_integral = 0;
+  ob->x_integral = 0;
+  tip_x(ob->sm, y0, &ob->x_prev, &ob->dx_prev);
   ob->nrows = 0;
   ob->next_out = 0;
   if (ob->record) {
@@ -119,6 +205,16 @@ int st_obs_start(st_observer *ob, double t0, const double *y0) {
     ob->next_out = 1;
   }
   return 0;
+}
+
+void st_obs_settle(st_observer *ob, double t, const double *y) {
+  st_quantities(ob->sm, t, y, ob->q_prev, ob->dq_prev, &ob->wob_prev, &ob->dwob_prev);
+  for (int j = 0; j < ob->nq; j++) ob->qmax[j] = ob->qmin[j] = ob->q_prev[j];
+  ob->t_prev = t;
+  ob->t_from = t;
+  ob->wob_integral = 0;
+  ob->x_integral = 0;
+  tip_x(ob->sm, y, &ob->x_prev, &ob->dx_prev);
 }
 
 /* Locate the zero of dq_j on [ta, tb] (opposite signs) by the Illinois
@@ -133,7 +229,7 @@ static int refine(st_observer *ob, int j, double ta, double fa, double tb, doubl
     if (!(tc > fmin(ta, tb) && tc < fmax(ta, tb))) tc = 0.5 * (ta + tb);
     if (dense(ctx, tc, y) != 0) return -1;
     st_quantities(ob->sm, tc, y, q, dq, &W, &dW);
-    take(ob, q);
+    take(ob, q, j < ob->nbase ? 0 : ob->nbase); /* a second-group search feeds the second group only */
     double fc = dq[j];
     if (fc == 0.0) break;
     if ((fc > 0) == (fb > 0)) {
@@ -160,13 +256,12 @@ static int refine(st_observer *ob, int j, double ta, double fa, double tb, doubl
  * w2), max rho_i (clearance), max and min phi_tip' (stick-slip), max |T_b|. */
 #define SCREEN 2.0
 static int may_beat(const st_observer *ob, double h, const double *q0, const double *dq0, const double *q1,
-                    const double *dq1) {
-  const int nf = ob->sm->nf, jt = 2 * nf;
-  for (int j = 0; j < ob->nq; j++) {
+                    const double *dq1, int lo, int hi) {
+  for (int j = lo; j < hi; j++) {
     double slack = SCREEN * h * fmax(fabs(dq0[j]), fabs(dq1[j]));
-    if (j < jt && j % 2 == 1) { /* rho_i: maximum only */
+    if (ob->kind[j] == ST_Q_MAX) { /* rho_i: maximum only */
       if (fmax(q0[j], q1[j]) + slack > ob->qmax[j]) return 1;
-    } else if (j == jt) { /* tip speed: maximum and minimum */
+    } else if (ob->kind[j] == ST_Q_BOTH) { /* tip speed, x_tip: maximum and minimum */
       if (fmax(q0[j], q1[j]) + slack > ob->qmax[j] || fmin(q0[j], q1[j]) - slack < ob->qmin[j]) return 1;
     } else { /* x_i and T_b: the largest magnitude */
       double m = fmax(ob->qmax[j], -ob->qmin[j]);
@@ -187,8 +282,13 @@ int st_obs_advance(st_observer *ob, double t1, const double *y1, st_dense_fn den
    * for cubics; W_b is smooth inside a step (the integrator stops at every
    * lift-off) */
   ob->wob_integral += 0.5 * h * (ob->wob_prev + W1) + h * h / 12.0 * (ob->dwob_prev - dW1);
-  int sample = may_beat(ob, h, ob->q_prev, ob->dq_prev, q1, dq1);
-  take(ob, q1);
+  double x1, dx1;
+  tip_x(sm, y1, &x1, &dx1);
+  ob->x_integral += 0.5 * h * (ob->x_prev + x1) + h * h / 12.0 * (ob->dx_prev - dx1);
+  int sample_base = may_beat(ob, h, ob->q_prev, ob->dq_prev, q1, dq1, 0, ob->nbase);
+  int sample = sample_base || may_beat(ob, h, ob->q_prev, ob->dq_prev, q1, dq1, ob->nbase, ob->nq);
+  int lo = sample_base ? 0 : ob->nbase; /* the interior samples feed the groups that asked */
+  take(ob, q1, 0);
   if (sample) {
     /* 4-point Gauss-Lobatto nodes on [t0, t1]: the ends and two interior
      * dense-output samples; between neighbouring samples a sign change of
@@ -206,12 +306,12 @@ int st_obs_advance(st_observer *ob, double t1, const double *y1, st_dense_fn den
       ts[k] = t0 + c[k] * h;
       if (dense(ctx, ts[k], y) != 0) return -1;
       st_quantities(sm, ts[k], y, qs[k], dqs[k], &W, &dW);
-      take(ob, qs[k]);
+      take(ob, qs[k], lo);
     }
     ob->samples++;
     for (int k = 1; k < 4; k++) {
       double dt = ts[k] - ts[k - 1];
-      for (int j = 0; j < ob->nq; j++) {
+      for (int j = lo; j < ob->nq; j++) {
         double da = dqs[k - 1][j], db = dqs[k][j];
         if (da > 0 && db < 0) { /* interior maximum */
           double bound = fmax(qs[k - 1][j], qs[k][j]) + 0.5 * dt * (da - db);
@@ -244,5 +344,7 @@ int st_obs_advance(st_observer *ob, double t1, const double *y1, st_dense_fn den
   memcpy(ob->dq_prev, dq1, sizeof ob->dq_prev);
   ob->wob_prev = W1;
   ob->dwob_prev = dW1;
+  ob->x_prev = x1;
+  ob->dx_prev = dx1;
   return 0;
 }

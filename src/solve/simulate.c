@@ -27,11 +27,11 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define NMETHODS 3
+#define NMETHODS 4
 
 struct sidetrack_sim_s {
-  SUNContext ctx[SIDETRACK_NSTAGES];         /* one per stage: a stage may run on its own thread */
-  st_integ *ig[NMETHODS][SIDETRACK_NSTAGES]; /* [method][stage-1], created on first use */
+  SUNContext ctx[SIDETRACK_NSTAGES];            /* one per stage: a stage may run on its own thread */
+  st_integ *ig[NMETHODS][SIDETRACK_NSTAGES][2]; /* [method][stage-1][model], created on first use */
   int record;
   int threads; /* stage threads, 1..3 */
   int have_series[SIDETRACK_NSTAGES];
@@ -57,7 +57,8 @@ sidetrack_sim sidetrack_sim_create(void) {
 void sidetrack_sim_destroy(sidetrack_sim sim) {
   if (!sim) return;
   for (int m = 0; m < NMETHODS; m++)
-    for (int s = 0; s < SIDETRACK_NSTAGES; s++) st_integ_destroy(sim->ig[m][s]);
+    for (int s = 0; s < SIDETRACK_NSTAGES; s++)
+      for (int k = 0; k < 2; k++) st_integ_destroy(sim->ig[m][s][k]);
   for (int s = 0; s < SIDETRACK_NSTAGES; s++) {
     st_obs_free(&sim->obs[s]);
     if (sim->ctx[s]) SUNContext_Free(&sim->ctx[s]);
@@ -73,6 +74,8 @@ const char *sidetrack_method_name(sidetrack_method m) {
       return "cvode";
     case SIDETRACK_ERK8:
       return "erk8";
+    case SIDETRACK_DIRK:
+      return "dirk";
   }
   return "?";
 }
@@ -124,8 +127,8 @@ static sidetrack_status run_stage(sidetrack_sim sim, int s, sidetrack_stage_resu
   if (st != SIDETRACK_OK) return st;
   int m = (int)p->method;
   if (m < 0 || m >= NMETHODS) return SIDETRACK_EINVAL;
-  st_integ **ig = &sim->ig[m][s - 1];
-  if (!*ig && !(*ig = st_integ_create(sim->ctx[s - 1], p->method, sm->neq))) {
+  st_integ **ig = &sim->ig[m][s - 1][sm->milling]; /* the models' stages differ in size */
+  if (!*ig && !(*ig = st_integ_create(sim->ctx[s - 1], p->method, sm->neq, sm->milling))) {
     st_msg(err, errlen, "stage %d: cannot create the integrator", s);
     return SIDETRACK_ENOMEM;
   }
@@ -156,7 +159,15 @@ static sidetrack_status run_stage(sidetrack_sim sim, int s, sidetrack_stage_resu
   out->tip_min_speed = ob->qmin[jt];
   out->tip_max_speed = ob->qmax[jt];
   out->max_abs_bit_torque = fmax(ob->qmax[jt + 1], -ob->qmin[jt + 1]);
-  out->mean_wob = ob->wob_integral / p->duration;
+  /* the means over [t_s, T] (t_s = 0 in the baseline) */
+  double window = p->duration - sm->t_settle;
+  out->mean_wob = ob->wob_integral / window;
+  int jd = ob->nbase;
+  out->max_drive_torque = fmax(ob->qmax[jd], -ob->qmin[jd]);
+  if (ob->nq > jd + 1) { /* the milling tip's path along the face (section 9.5) */
+    out->tip_x_range = ob->qmax[jd + 1] - ob->qmin[jd + 1];
+    out->tip_mean_x = ob->x_integral / window;
+  }
   out->steps = rs.steps;
   out->rhs_evals = rs.rhs_evals;
   out->restarts = rs.restarts;
@@ -274,10 +285,16 @@ sidetrack_status sidetrack_sim_run(sidetrack_sim sim, const sidetrack_params *p,
   b->y_at_A = yy[0];
   b->y_tip = yy[1];
 
-  /* MODEL 7: window and metrics */
+  /* MODEL 7: window and metrics; the milling model's widening is the
+   * range of the cutting mill's x over [t_s, T] (docs/model.md section 9.5) */
   sidetrack_metrics *mt = &res->metrics;
-  mt->w1 = fmax(res->stage[0].nodes[0].max_abs_x, res->stage[0].nodes[1].max_abs_x);
-  mt->w2 = res->stage[1].nodes[0].max_abs_x;
+  if (q->model == SIDETRACK_MODEL_MILLING) {
+    mt->w1 = res->stage[0].tip_x_range;
+    mt->w2 = res->stage[1].tip_x_range;
+  } else {
+    mt->w1 = fmax(res->stage[0].nodes[0].max_abs_x, res->stage[0].nodes[1].max_abs_x);
+    mt->w2 = res->stage[1].nodes[0].max_abs_x;
+  }
   mt->w3 = fabs(b->x_at_A);
   mt->overcut = mt->w1 + mt->w2 + mt->w3;
   st = sidetrack_window_ideal(q->D, q->d_mill, q->wall, &mt->ideal_width, NULL);
@@ -286,13 +303,15 @@ sidetrack_status sidetrack_sim_run(sidetrack_sim sim, const sidetrack_params *p,
     return st;
   }
   mt->final_width = mt->ideal_width + mt->overcut;
-  double rmax = 0, tmax = 0, ss = 0;
+  double rmax = 0, tmax = 0, ss = 0, dmax = 0;
   for (int s = 0; s < SIDETRACK_NSTAGES; s++) {
     const sidetrack_stage_result *r = &res->stage[s];
     for (int i = 0; i < r->nfree; i++) rmax = fmax(rmax, r->nodes[i].max_radius);
     tmax = fmax(tmax, r->max_abs_bit_torque);
     ss = fmax(ss, (r->tip_max_speed - r->tip_min_speed) / (2.0 * q->theta));
+    dmax = fmax(dmax, r->max_drive_torque);
   }
+  mt->peak_drive_torque = dmax;
   mt->clearance = d->beta - rmax;
   mt->rop = d->rop;
   mt->window_length = (q->d_mill + q->wall) / tan(q->alpha);
@@ -325,6 +344,27 @@ static const char *const units2[] = {"s",   "m",   "m",   "m",     "m",     "rad
 static const char *const names3[] = {"t", "z_A", "phi_A", "z_A_dot", "phi_A_dot", "W_b", "T_b"};
 static const char *const units3[] = {"s", "m", "rad", "m/s", "rad/s", "N", "N*m"};
 
+/* the milling model's stages (docs/model.md section 9.2) */
+static const char *const mnames1[] = {
+    "t",         "x_A",       "y_A",       "x_B",     "y_B",     "x_C",     "y_C",     "z_A",
+    "z_B",       "z_C",       "phi_0",     "phi_A",   "phi_B",   "phi_C",   "x_A_dot", "y_A_dot",
+    "x_B_dot",   "y_B_dot",   "x_C_dot",   "y_C_dot", "z_A_dot", "z_B_dot", "z_C_dot", "phi_0_dot",
+    "phi_A_dot", "phi_B_dot", "phi_C_dot", "W_b",     "T_b",     "T_drive"};
+static const char *const munits1[] = {"s",     "m",     "m",     "m",   "m",   "m",   "m",   "m",
+                                      "m",     "m",     "rad",   "rad", "rad", "rad", "m/s", "m/s",
+                                      "m/s",   "m/s",   "m/s",   "m/s", "m/s", "m/s", "m/s", "rad/s",
+                                      "rad/s", "rad/s", "rad/s", "N",   "N*m", "N*m"};
+static const char *const mnames2[] = {"t",         "x_A",     "y_A",     "x_B",     "y_B",       "z_A",
+                                      "z_B",       "phi_0",   "phi_A",   "phi_B",   "x_A_dot",   "y_A_dot",
+                                      "x_B_dot",   "y_B_dot", "z_A_dot", "z_B_dot", "phi_0_dot", "phi_A_dot",
+                                      "phi_B_dot", "W_b",     "T_b",     "T_drive"};
+static const char *const munits2[] = {"s",     "m",     "m",     "m",   "m",   "m",   "m",   "rad",
+                                      "rad",   "rad",   "m/s",   "m/s", "m/s", "m/s", "m/s", "m/s",
+                                      "rad/s", "rad/s", "rad/s", "N",   "N*m", "N*m"};
+static const char *const mnames3[] = {"t",         "z_A",       "phi_0", "phi_A", "z_A_dot",
+                                      "phi_0_dot", "phi_A_dot", "W_b",   "T_b",   "T_drive"};
+static const char *const munits3[] = {"s", "m", "rad", "rad", "m/s", "rad/s", "rad/s", "N", "N*m", "N*m"};
+
 sidetrack_status sidetrack_sim_series(const sidetrack_sim sim, int stage, sidetrack_series *out) {
   if (!sim || !out || stage < 1 || stage > SIDETRACK_NSTAGES) return SIDETRACK_EINVAL;
   memset(out, 0, sizeof *out);
@@ -334,7 +374,12 @@ sidetrack_status sidetrack_sim_series(const sidetrack_sim sim, int stage, sidetr
   out->nrows = ob->nrows;
   out->ncols = ob->ncols;
   out->data = ob->rows;
-  out->names = stage == 1 ? names1 : stage == 2 ? names2 : names3;
-  out->units = stage == 1 ? units1 : stage == 2 ? units2 : units3;
+  if (sim->stage[stage - 1].milling) {
+    out->names = stage == 1 ? mnames1 : stage == 2 ? mnames2 : mnames3;
+    out->units = stage == 1 ? munits1 : stage == 2 ? munits2 : munits3;
+  } else {
+    out->names = stage == 1 ? names1 : stage == 2 ? names2 : names3;
+    out->units = stage == 1 ? units1 : stage == 2 ? units2 : units3;
+  }
   return SIDETRACK_OK;
 }

@@ -300,6 +300,17 @@ typedef struct {
   size_t len;
 } secname;
 
+/* A section of milling-model keys only ([drive]) is optional: a baseline
+ * problem has none (docs/model.md section 9.1). */
+static int section_optional(const secname *sec) {
+  size_t nk = sidetrack_param_count();
+  for (size_t i = 0; i < nk; i++) {
+    const char *k = sidetrack_param_at(i)->key;
+    if (strncmp(k, sec->name, sec->len) == 0 && k[sec->len] == '.' && !st_param_milling_only(i)) return 0;
+  }
+  return 1;
+}
+
 static size_t param_sections(secname *out, size_t max) {
   size_t n = 0, nk = sidetrack_param_count();
   for (size_t i = 0; i < nk; i++) {
@@ -1519,6 +1530,7 @@ sidetrack_status sidetrack_problem_load(sidetrack_problem pb, const char *path) 
     int first = -1;
     for (size_t i = 0; i < ls.S.nps; i++) {
       if (ls.seen & (1ull << i)) continue;
+      if (section_optional(&ls.S.ps[i])) continue;
       if (first < 0)
         first = (int)i;
       else {
@@ -1706,6 +1718,10 @@ void st_digest_params(const sidetrack_params *p, size_t nkeys, const char *const
     /* a wall-clock budget decides whether a run may finish, not its values;
      * left out so that journals of earlier versions stay valid */
     if (strcmp(key, "simulation.max_wall_time") == 0) continue;
+    /* the milling model's keys (and simulation.model itself) are inert in
+     * the baseline: left out of a baseline digest, so that journals written
+     * before they existed stay valid */
+    if (p->model == SIDETRACK_MODEL_BASELINE && st_param_milling_only(i)) continue;
     char val[64] = "";
     sidetrack_params_format(p, key, val, sizeof val);
     h = fnv1a(h, key);
