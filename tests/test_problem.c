@@ -1394,7 +1394,7 @@ static void test_err_design(void **state) {
   load_expect("de2.ini", SIDETRACK_EKEY, 4, "design.L2", "(did you mean 'tool.L2'?)");
   DESIGN("de3.ini", "simulation.method = 1, 2");
   load_expect("de3.ini", SIDETRACK_EINVAL, 4, "design.simulation.method",
-              "not a numeric key (a choice of erk|cvode|erk8)");
+              "not a numeric key (a choice of erk|cvode|erk8|dirk)");
   DESIGN("de4.ini", "stage3.wob = 10 kN, 50 kN");
   load_expect("de4.ini", SIDETRACK_EINVAL, 4, "design.stage3.wob", "not a numeric key (it may be 'auto')");
   DESIGN("de5.ini", "tool.L2 = 250 mm");
