@@ -98,6 +98,7 @@ typedef struct {
   char *reason;
   long steps, rhs_evals;
   double wall_s;
+  int legacy; /* a row of an older build, without this build's newer metrics: not a cache answer */
 } st_jentry;
 
 struct sidetrack_journal_s {
@@ -113,6 +114,7 @@ struct sidetrack_journal_s {
   size_t nconstraints;
   size_t nmetrics;
   char **metric_names;
+  size_t nmetrics_old; /* rows of an older build may hold only the first nmetrics_old metrics (0: none) */
   long count;
   /* hash table: slots hold entry index + 1, 0 = empty; capacity a power of 2 */
   st_jentry *entries;
@@ -374,7 +376,9 @@ static int table_grow(sidetrack_journal j) {
   return 0;
 }
 
-/* Take ownership of *e. A key already present keeps its first entry. */
+/* Take ownership of *e. A key already present keeps its first entry, unless
+ * that is a legacy row (older build, fewer metrics) and e is not: the
+ * re-evaluation of a legacy row replaces it. */
 static int table_insert(sidetrack_journal j, st_jentry *e) {
   e->hash = fnv1a(e->key);
   if (j->nslots == 0 || 2 * (j->nentries + 1) > j->nslots) {
@@ -385,6 +389,14 @@ static int table_insert(sidetrack_journal j, st_jentry *e) {
   }
   size_t *s = table_find(j, e->key, e->hash);
   if (*s != 0) {
+    st_jentry *old = &j->entries[*s - 1];
+    if (old->legacy && !e->legacy) {
+      uint64_t h = old->hash;
+      entry_free(old);
+      *old = *e;
+      old->hash = h;
+      return 0;
+    }
     entry_free(e);
     return 0;
   }
@@ -404,7 +416,7 @@ static int table_insert(sidetrack_journal j, st_jentry *e) {
 }
 
 /* Build an entry from the row's texts (copies everything). */
-static int entry_make(st_jentry *e, size_t nmetrics, const char *key, const char *metrics_json,
+static int entry_make(st_jentry *e, size_t nmetrics, size_t nmin, const char *key, const char *metrics_json,
                       const double *metrics, const char *cons_json, const double *cons, size_t ncons,
                       sidetrack_eval_status status, const char *reason, long steps, long rhs_evals,
                       double wall_s) {
@@ -414,7 +426,12 @@ static int entry_make(st_jentry *e, size_t nmetrics, const char *key, const char
   e->metrics = malloc((nmetrics ? nmetrics : 1) * sizeof *e->metrics);
   if (!e->key || !e->reason || !e->metrics) goto nomem;
   if (metrics_json) {
-    if (parse_array(metrics_json, e->metrics, nmetrics) != (long)nmetrics) goto bad;
+    /* a row of an older build (nmin metrics, a prefix of this build's
+     * list): the metrics it did not know read as NaN, "not recorded" */
+    long n = parse_array(metrics_json, e->metrics, nmetrics);
+    if (n != (long)nmetrics && !(nmin > 0 && n == (long)nmin)) goto bad;
+    for (size_t i = (size_t)n; i < nmetrics; i++) e->metrics[i] = NAN;
+    e->legacy = n < (long)nmetrics;
   } else {
     for (size_t i = 0; i < nmetrics; i++) e->metrics[i] = metrics ? metrics[i] : NAN;
   }
@@ -472,7 +489,7 @@ static sidetrack_status table_load(sidetrack_journal j) {
     }
     st_jentry e;
     int r =
-        entry_make(&e, j->nmetrics, key, mj, NULL, cj, NULL, 0,
+        entry_make(&e, j->nmetrics, j->nmetrics_old, key, mj, NULL, cj, NULL, 0,
                    strcmp(status, "ok") == 0 ? SIDETRACK_EVAL_OK : SIDETRACK_EVAL_FAILED, col_text(st, 5),
                    (long)sqlite3_column_int64(st, 6), (long)sqlite3_column_int64(st, 7), col_double(st, 8));
     if (r == -2) {
@@ -662,7 +679,13 @@ static sidetrack_status read_meta(sidetrack_journal j, int writing) {
       s = SIDETRACK_EINVAL;
       goto done;
     }
-    if (!lists_equal(mlist, nm, (const char *const *)j->metric_names, j->nmetrics)) {
+    /* a journal of an older build whose metric list is a prefix of this
+     * build's (metrics are appended, never reordered: peak_drive_torque_Nm
+     * came with the milling model) resumes; its rows read the new metrics
+     * as NaN and the list is upgraded when the run resumes (open) */
+    if (nm < j->nmetrics && lists_equal(mlist, nm, (const char *const *)j->metric_names, nm)) {
+      j->nmetrics_old = nm;
+    } else if (!lists_equal(mlist, nm, (const char *const *)j->metric_names, j->nmetrics)) {
       char *mine = join_list((const char *const *)j->metric_names, j->nmetrics);
       snprintf(j->errmsg, sizeof j->errmsg,
                "%s: journal was written with other metrics (%s; this build has %s)", j->path, metrics,
@@ -683,6 +706,15 @@ static sidetrack_status read_meta(sidetrack_journal j, int writing) {
     char *end;
     unsigned long long v = strtoull(ncons, &end, 10);
     j->nconstraints = (end != ncons && *end == '\0') ? (size_t)v : 0;
+  }
+  if (!j->nmetrics_old) { /* upgraded before: rows of the older build hold the first legacy_metrics */
+    char *leg = NULL;
+    if (meta_get(j->db, "legacy_metrics", &leg) == SQLITE_OK && leg) {
+      char *end;
+      unsigned long long v = strtoull(leg, &end, 10);
+      if (end != leg && *end == '\0' && v > 0 && v < j->nmetrics) j->nmetrics_old = (size_t)v;
+    }
+    free(leg);
   }
 done:
   free_list(klist, nk);
@@ -985,6 +1017,13 @@ sidetrack_status sidetrack_journal_open(sidetrack_journal *out, const char *path
     rc = meta_get(j->db, "nconstraints", &old);
     if (rc == SQLITE_OK && (!old || strcmp(old, buf) != 0)) rc = meta_set(j->db, "nconstraints", buf);
     free(old);
+    if (rc == SQLITE_OK && j->nmetrics_old) { /* upgrade an older build's metric list */
+      char *names = join_list((const char *const *)j->metric_names, j->nmetrics), cnt[32];
+      snprintf(cnt, sizeof cnt, "%zu", j->nmetrics_old);
+      rc = names ? meta_set(j->db, "metric_names", names) : SQLITE_NOMEM;
+      if (rc == SQLITE_OK) rc = meta_set(j->db, "legacy_metrics", cnt);
+      free(names);
+    }
     if (rc != SQLITE_OK) return open_fail(j, jfail(j, rc, "cannot write journal"), msg, msglen);
     s = table_load(j);
     if (s != SIDETRACK_OK) return open_fail(j, s, msg, msglen);
@@ -1093,7 +1132,7 @@ sidetrack_status sidetrack_journal_append(sidetrack_journal j, const sidetrack_e
   sqlite3_clear_bindings(st);
   j->count++;
   st_jentry e;
-  if (entry_make(&e, j->nmetrics, key, NULL, ev->metrics, NULL, ev->constraints, j->nconstraints,
+  if (entry_make(&e, j->nmetrics, 0, key, NULL, ev->metrics, NULL, ev->constraints, j->nconstraints,
                  ev->status == SIDETRACK_EVAL_OK ? SIDETRACK_EVAL_OK : SIDETRACK_EVAL_FAILED, reason,
                  ev->steps, ev->rhs_evals, ev->wall_s) != 0 ||
       table_insert(j, &e) != 0) {
@@ -1136,6 +1175,7 @@ int sidetrack_journal_lookup(sidetrack_journal j, const double *design, double *
   free(key);
   if (*slot == 0) goto out;
   const st_jentry *e = &j->entries[*slot - 1];
+  if (e->legacy) goto out; /* evaluated again, for the metrics its build did not have */
   if (metrics) memcpy(metrics, e->metrics, j->nmetrics * sizeof *metrics);
   if (constraints) {
     /* rows written under another constraint set cannot answer for this one */
@@ -1264,7 +1304,7 @@ sidetrack_status sidetrack_journal_import(sidetrack_journal j, const char *other
     }
     if (j->nslots && *table_find(j, key, fnv1a(key)) != 0) continue; /* held (or just copied) */
     st_jentry e;
-    int r = entry_make(&e, j->nmetrics, key, mj, NULL, cj, NULL, 0,
+    int r = entry_make(&e, j->nmetrics, 0, key, mj, NULL, cj, NULL, 0,
                        strcmp(status, "ok") == 0 ? SIDETRACK_EVAL_OK : SIDETRACK_EVAL_FAILED,
                        col_text(sel, 9), (long)sqlite3_column_int64(sel, 10),
                        (long)sqlite3_column_int64(sel, 11), col_double(sel, 12));
