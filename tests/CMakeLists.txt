@@ -30,6 +30,7 @@ sidetrack_test(test_sensitivity)
 sidetrack_test(test_uq)
 sidetrack_test(test_calibrate)
 sidetrack_test(test_opt_ranks)
+sidetrack_test(test_milling)
 target_link_libraries(test_calibrate PRIVATE PkgConfig::GSL)
 
 # Command-line behaviour: exit statuses, messages, no partial output.

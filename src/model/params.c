@@ -206,6 +206,9 @@ static void apply_model_defaults(sidetrack_params *p) {
     *field(p, k) =
         p->model == SIDETRACK_MODEL_MILLING ? model_defaults[i].milling : model_defaults[i].baseline;
   }
+  const key_def *m = find("simulation.method");
+  if (!(p->set_mask & (1ULL << key_index_of(m))))
+    p->method = p->model == SIDETRACK_MODEL_MILLING ? SIDETRACK_DIRK : SIDETRACK_ERK;
 }
 
 double sidetrack_settle_time(const sidetrack_params *p) {

@@ -448,6 +448,9 @@ st_integ *st_integ_create(SUNContext ctx, sidetrack_method method, int neq, int 
     if (!ig->mem) goto fail;
     ARKStepSetErrHandlerFn(ig->mem, errh, ig);
     ARKStepSetUserData(ig->mem, ig);
+    /* Lagrange dense output, which ARKODE recommends for stiff problems: the
+     * Hermite one takes the stiff derivatives at the step ends */
+    if (ARKStepSetInterpolantType(ig->mem, ARK_INTERP_LAGRANGE) != ARK_SUCCESS) goto fail;
     if (ARKStepSetTableNum(ig->mem, DIRK_TABLE, ARKODE_ERK_NONE) != ARK_SUCCESS) goto fail;
     ig->A = SUNDenseMatrix(neq, neq, ctx);
     ig->LS = SUNLinSol_Dense(ig->y, ig->A, ctx);
@@ -558,6 +561,12 @@ sidetrack_status st_integ_run(st_integ *ig, const st_stage *sm, const double *y0
     if (!flag) flag = ARKStepSStolerances(ig->mem, p->rtol, p->atol);
     if (!flag) flag = ARKStepSetStopTime(ig->mem, tstop);
     if (!flag) flag = ARKStepSetMaxNumSteps(ig->mem, -1);
+    /* the milling model's steady rotation lets steps grow to seconds, and
+     * the extrema come from the dense output inside them: at most 10 ms
+     * (a twentieth of a lobe period of the bit at 8 rad/s) kept the tip
+     * speed of an exact equilibrium within 2e-6 rad/s at rtol 1e-4, where
+     * 0.25 s steps showed +-0.01 rad/s that is not there (measured) */
+    if (!flag && sm->milling) flag = ARKStepSetMaxStep(ig->mem, 0.01);
     if (!flag) flag = ARKStepRootInit(ig->mem, nr, nr ? roots : NULL);
   } else if (ig->method != SIDETRACK_CVODE) {
     flag = restart(ig, 0.0, 1);
