@@ -139,7 +139,9 @@ static const key_def keys[] = {
     D("simulation.rtol", rtol, SIDETRACK_DIM_NONE, "", 1,
       "relative tolerance (1e-7: the accuracy budget, every metric within 1e-6; MODEL 8: 1e-8; milling "
       "default 1e-4: every metric within 1e-4, section 9.7)"),
-    D("simulation.atol", atol, SIDETRACK_DIM_NONE, "", 1, "absolute tolerance, scalar, SI (1e-12)"),
+    D("simulation.atol", atol, SIDETRACK_DIM_NONE, "", 1,
+      "absolute tolerance, scalar, SI (1e-12; milling default 1e-9: 2.7x fewer steps, metrics within 1e-7 of "
+      "1e-12, section 9.7)"),
     D("simulation.gravity", g, SIDETRACK_DIM_ACCELERATION, "m/s^2", 2, "g (9.81 m/s^2)"),
     D("simulation.max_steps", max_steps, SIDETRACK_DIM_NONE, "", 1, "step budget per stage (2e6)"),
     D("simulation.output_step", output_step, SIDETRACK_DIM_TIME, "s", 1,
@@ -168,6 +170,7 @@ static const struct {
     /* extension: the method and tolerance the milling model's accuracy
      * budget chose (docs/model.md section 9.7) */
     {"simulation.rtol", 1e-7, 1e-4},
+    {"simulation.atol", 1e-12, 1e-9},
 };
 
 size_t sidetrack_param_count(void) { return NKEYS; }

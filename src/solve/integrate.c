@@ -191,10 +191,26 @@ static void use_fast_kernels(N_Vector v) {
  * oriented LU with partial pivoting, as SUNDlsMat_denseGETRF/GETRS),
  * compiled with the project. Installed on the milling model's integrators
  * only: the baseline's cvode runs keep the library's kernels. */
+/* The Newton matrix of y' = f(y) with y = (q, v), q' = v, is
+ *     A = I - gamma J = [[I, D], [B, C]],
+ * D = -gamma I (the DQ Jacobian gives a diagonal within rounding of it),
+ * B = -gamma dv'/dq, C = I - gamma dv'/dv. Eliminating x1 = b1 - D x2,
+ * the n/2 x n/2 Schur complement S = C - B D solves the rest:
+ *     S x2 = b2 - B b1.
+ * S is factored (LU with partial pivoting, column oriented as
+ * SUNDlsMat_denseGETRF) in the top-left block of A, whose I is known;
+ * B and D stay where they are. An eighth of the factorisation's work and
+ * half of the solve's. */
 static int f_ls_setup(SUNLinearSolver S, SUNMatrix A) {
   SUNLinearSolverContent_Dense c = (SUNLinearSolverContent_Dense)S->content;
   double **a = SM_COLS_D(A);
-  sunindextype n = SM_COLUMNS_D(A), *piv = c->pivots;
+  sunindextype n2 = SM_COLUMNS_D(A), n = n2 / 2, *piv = c->pivots;
+  for (sunindextype j = 0; j < n; j++) { /* S_ij = C_ij - B_ij D_jj into the top-left block */
+    double dj = a[n + j][j];
+    const double *bj = a[j] + n, *cj = a[n + j] + n;
+    double *sj = a[j];
+    for (sunindextype i = 0; i < n; i++) sj[i] = cj[i] - bj[i] * dj;
+  }
   for (sunindextype k = 0; k < n; k++) {
     double *ck = a[k];
     sunindextype l = k;
@@ -227,27 +243,39 @@ static int f_ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, re
   (void)tol;
   SUNLinearSolverContent_Dense c = (SUNLinearSolverContent_Dense)S->content;
   double **a = SM_COLS_D(A);
-  sunindextype n = SM_COLUMNS_D(A), *piv = c->pivots;
-  double *xd = NVD(x);
-  if (x != b) memcpy(xd, NVD(b), (size_t)n * sizeof *xd);
+  sunindextype n2 = SM_COLUMNS_D(A), n = n2 / 2, *piv = c->pivots;
+  double *xd = NVD(x), r[ST_MAX_NEQ / 2];
+  const double *bd = NVD(b);
+  /* r = b2 - B b1 (B: the bottom-left block, rows n.. of columns 0..n-1) */
+  for (sunindextype i = 0; i < n; i++) r[i] = bd[n + i];
+  for (sunindextype j = 0; j < n; j++) {
+    const double *bj = a[j] + n;
+    double b1 = bd[j];
+    for (sunindextype i = 0; i < n; i++) r[i] -= bj[i] * b1;
+  }
   for (sunindextype k = 0; k < n; k++) {
     sunindextype pk = piv[k];
     if (pk != k) {
-      double t = xd[pk];
-      xd[pk] = xd[k];
-      xd[k] = t;
+      double t = r[pk];
+      r[pk] = r[k];
+      r[k] = t;
     }
   }
-  for (sunindextype k = 0; k < n - 1; k++) { /* L y = P b */
+  for (sunindextype k = 0; k < n - 1; k++) { /* L y = P r */
     const double *ck = a[k];
-    double bk = xd[k];
-    for (sunindextype i = k + 1; i < n; i++) xd[i] -= ck[i] * bk;
+    double bk = r[k];
+    for (sunindextype i = k + 1; i < n; i++) r[i] -= ck[i] * bk;
   }
-  for (sunindextype k = n - 1; k >= 0; k--) { /* U x = y */
+  for (sunindextype k = n - 1; k >= 0; k--) { /* U x2 = y */
     const double *ck = a[k];
-    xd[k] /= ck[k];
-    double bk = -xd[k];
-    for (sunindextype i = 0; i < k; i++) xd[i] += ck[i] * bk;
+    r[k] /= ck[k];
+    double bk = -r[k];
+    for (sunindextype i = 0; i < k; i++) r[i] += ck[i] * bk;
+  }
+  for (sunindextype i = 0; i < n; i++) { /* x1 = b1 - D x2 */
+    double x2 = r[i];
+    xd[i] = bd[i] - a[n + i][i] * x2;
+    xd[n + i] = x2;
   }
   c->last_flag = SUNLS_SUCCESS;
   return SUNLS_SUCCESS;
