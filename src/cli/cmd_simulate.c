@@ -32,6 +32,7 @@ static void print_summary(FILE *f, const char *path, const sidetrack_params *p, 
   fprintf(f, "  %-28s %14.4f h\n", "milling time", m->milling_time / 3600.0);
   fprintf(f, "  %-28s %14.3f N*m\n", "peak bit torque", m->peak_bit_torque);
   fprintf(f, "  %-28s %14.3f\n", "stick-slip", m->stick_slip);
+  fprintf(f, "  %-28s %14.3f N*m\n", "peak drive torque", m->peak_drive_torque);
   fprintf(f, "\n  %-5s %-4s %11s %11s %10s %10s %10s %8s %9s %7s\n", "stage", "node", "max|x| mm",
           "max rho mm", "min w", "max w", "mean WOB", "max|Tb|", "steps", "wall s");
   for (int s = 0; s < SIDETRACK_NSTAGES; s++) {
@@ -52,6 +53,20 @@ static void print_summary(FILE *f, const char *path, const sidetrack_params *p, 
       else
         fprintf(f, "  %-5s %-4s %11.6f %11.6f\n", "", node, mx, mr);
       if (st->nfree == 0) break;
+    }
+  }
+  if (p->model == SIDETRACK_MODEL_MILLING) {
+    /* the cutting mill's path along the whipstock face (docs/model.md section 9.5) */
+    double ts = sidetrack_settle_time(p);
+    fprintf(f, "\n  milling model: extrema and means over [%g s, %g s]\n", ts, p->duration);
+    fprintf(f, "  %-5s %4s %11s %11s %14s\n", "stage", "tip", "x range mm", "mean x mm", "max T_drive N*m");
+    for (int s = 0; s < SIDETRACK_NSTAGES; s++) {
+      const sidetrack_stage_result *st = &r->stage[s];
+      if (s < 2)
+        fprintf(f, "  %-5d %4c %11.6f %11.6f %14.3f\n", st->stage, s == 0 ? 'C' : 'B', st->tip_x_range * 1e3,
+                st->tip_mean_x * 1e3, st->max_drive_torque);
+      else
+        fprintf(f, "  %-5d %4c %11s %11s %14.3f\n", st->stage, 'A', "-", "-", st->max_drive_torque);
     }
   }
   const sidetrack_static_result *b = &r->stage3_static;

@@ -74,6 +74,8 @@ static void build_parameters(jb *b, json_t *root, const sidetrack_params *p) {
   size_t n = sidetrack_param_count();
   for (size_t i = 0; i < n && b->status == SIDETRACK_OK; i++) {
     const sidetrack_param_info *info = sidetrack_param_at(i);
+    /* the milling model's keys are inert in a baseline problem: not listed */
+    if (p->model == SIDETRACK_MODEL_BASELINE && st_param_milling_only(i)) continue;
     double v;
     if (info->dim != SIDETRACK_DIM_CHOICE && sidetrack_params_get(p, info->key, &v) == SIDETRACK_OK) {
       jb_real(b, o, "parameters.", info->key, v);
@@ -110,7 +112,7 @@ static void build_metrics(jb *b, json_t *root, const sidetrack_result *r) {
   build_metric_values(b, root, "metrics", v);
 }
 
-static void build_stage(jb *b, json_t *arr, int i, const sidetrack_stage_result *s) {
+static void build_stage(jb *b, json_t *arr, int i, const sidetrack_stage_result *s, int milling) {
   char px[64];
   if (b->status != SIDETRACK_OK) return;
   json_t *o = json_object();
@@ -148,6 +150,11 @@ static void build_stage(jb *b, json_t *arr, int i, const sidetrack_stage_result 
   jb_real(b, tip, tpx, "max_speed_rad_s", s->tip_max_speed);
   jb_real(b, tip, tpx, "mean_wob_N", s->mean_wob);
   jb_real(b, tip, tpx, "max_abs_bit_torque_Nm", s->max_abs_bit_torque);
+  jb_real(b, tip, tpx, "max_drive_torque_Nm", s->max_drive_torque);
+  if (milling && i < 2) { /* the cutting mill's path along the face over [t_s, T] (docs/model.md 9.5) */
+    jb_real(b, tip, tpx, "x_range_mm", s->tip_x_range * 1000.0);
+    jb_real(b, tip, tpx, "mean_x_mm", s->tip_mean_x * 1000.0);
+  }
 
   json_t *sol = jb_obj(b, o, "solver", px);
   jb_str(b, sol, spx, "method", sidetrack_method_name(s->method));
@@ -219,7 +226,8 @@ sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *
   if (!stages || json_object_set_new(root, "stages", stages) != 0) {
     jb_fail(&b, SIDETRACK_ENOMEM, "stages", "");
   } else {
-    for (int i = 0; i < SIDETRACK_NSTAGES; i++) build_stage(&b, stages, i, &res->stage[i]);
+    for (int i = 0; i < SIDETRACK_NSTAGES; i++)
+      build_stage(&b, stages, i, &res->stage[i], p->model == SIDETRACK_MODEL_MILLING);
   }
   build_static(&b, root, &res->stage3_static);
 

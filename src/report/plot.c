@@ -42,7 +42,7 @@
 #include <unistd.h>
 
 #define MAX_LINES 6
-#define MAX_PANELS 2
+#define MAX_PANELS 3
 #define MAX_MARKS 3
 #define NBUCKETS 1500   /* envelope buckets of a time series */
 #define MAX_ORBIT 40000 /* points of an x-y path before striding */
@@ -385,6 +385,10 @@ static void draw_panel(const panel_t *pn, double vy0, double vy1) {
 static void draw_figure(const figure_t *fig) {
   if (fig->npanels == 1) {
     draw_panel(&fig->panel[0], fig->panel[0].legend_below ? 0.19 : 0.11, 0.875);
+  } else if (fig->npanels == 3) { /* the milling model's cycle */
+    draw_panel(&fig->panel[0], 0.745, 0.93);
+    draw_panel(&fig->panel[1], 0.425, 0.61);
+    draw_panel(&fig->panel[2], 0.105, 0.29);
   } else {
     draw_panel(&fig->panel[0], 0.585, 0.89);
     draw_panel(&fig->panel[1], 0.10, 0.405);
@@ -714,6 +718,52 @@ static sidetrack_status fig_orbit(builder *b, const sidetrack_series *s, int j, 
   return finish(b, &fig);
 }
 
+/* The milling model's stick-slip cycle over the settled window [t_s, T]
+ * (docs/model.md section 9.5): the cutting mill's speed, the torque the
+ * top drive delivers through the string and the mill's x along the face
+ * (stages 1 and 2; the range of x is the stage's widening). */
+static sidetrack_status fig_cycle(builder *b, const sidetrack_series *s0, const sidetrack_params *p) {
+  static const char tipname[3] = {'C', 'B', 'A'};
+  int st = s0->stage;
+  char cs[16], cx[8];
+  snprintf(cs, sizeof cs, "phi_%c_dot", tipname[st - 1]);
+  snprintf(cx, sizeof cx, "x_%c", tipname[st - 1]);
+  int ct = col(s0, "t"), isp = col(s0, cs), itd = col(s0, "T_drive"), ix = st < 3 ? col(s0, cx) : -1;
+  if (ct < 0 || isp < 0 || itd < 0) return SIDETRACK_OK;
+  double ts = sidetrack_settle_time(p);
+  size_t r0 = 0;
+  while (r0 + 2 < s0->nrows && cell(s0, r0, ct) < ts) r0++;
+  sidetrack_series s = *s0; /* the settled rows only */
+  s.data = s0->data + r0 * s0->ncols;
+  s.nrows = s0->nrows - r0;
+  figure_t fig;
+  memset(&fig, 0, sizeof fig);
+  char *name = btext(b);
+  snprintf(name, 160, "stage%d_cycle", st);
+  fig.name = name, fig.width = 1100, fig.height = ix >= 0 ? 1200 : 900;
+  const struct {
+    int c;
+    double scale;
+    const char *what, *unit;
+  } rows[3] = {{isp, 1.0, "speed of the cutting mill", "d#gf/dt [rad/s]"},
+               {itd, 1e-3, "torque the top drive delivers", "T#ddrive#u [kN m]"},
+               {ix, 1e3, "cutting mill along the whipstock face", "x [mm]"}};
+  for (int k = 0; k < 3; k++) {
+    if (rows[k].c < 0) continue;
+    panel_t *pn = &fig.panel[fig.npanels++];
+    char *title = btext(b);
+    snprintf(title, 160, "Stage %d: %s (%c), %g-%g s", st, rows[k].what, tipname[st - 1], ts, p->duration);
+    pn->title = title;
+    pn->xlabel = "time t [s]";
+    pn->ylabel = rows[k].unit;
+    pn->no_legend = 1;
+    ts_line(&b->arena, &s, ct, rows[k].c, rows[k].scale, &pn->lines[0]);
+    pn->lines[0].color = curve_color[k], pn->lines[0].style = 1;
+    pn->nlines = 1;
+  }
+  return finish(b, &fig);
+}
+
 static sidetrack_status fig_deflection(builder *b, const sidetrack_params *p, const sidetrack_result *res) {
   figure_t fig;
   memset(&fig, 0, sizeof fig);
@@ -871,6 +921,8 @@ sidetrack_status sidetrack_write_plots(const char *dir, const sidetrack_sim sim,
   for (int s = 1; s <= 3 && st == SIDETRACK_OK; s++) st = fig_rotation(b, &ser[s - 1], 1);
   for (int s = 1; s <= 2; s++)
     for (int j = 0; j < 2 && st == SIDETRACK_OK; j++) st = fig_orbit(b, &ser[s - 1], j, p);
+  if (p->model == SIDETRACK_MODEL_MILLING)
+    for (int s = 1; s <= 3 && st == SIDETRACK_OK; s++) st = fig_cycle(b, &ser[s - 1], p);
   if (st == SIDETRACK_OK) st = fig_deflection(b, p, res);
   if (st == SIDETRACK_OK) st = fig_window(b, p, res);
   if (began) st_plot_end();
