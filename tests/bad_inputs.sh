@@ -51,11 +51,12 @@ PAPER=$ROOT/problems/paper.ini
 OC=$ROOT/problems/min-overcut.ini
 MT=$ROOT/problems/min-milling-time.ini
 PO=$ROOT/problems/pareto-overcut-vs-clearance.ini
+MILL=$ROOT/problems/milling.ini
 JSON=$OUT/out.json
 CSV=$OUT/csv
 PLOT=$OUT/plot
 JNL=$OUT/journal.sqlite
-PLACEHOLDERS="IN2 IN PAPER OC MT PO JSON CSV PLOT JNL FIX"
+PLACEHOLDERS="IN2 IN PAPER OC MT PO MILL JSON CSV PLOT JNL FIX"
 
 # ---- fixtures (one real optimise of 2 evaluations, one pareto of 2 points)
 fixture_err=""
