@@ -30,7 +30,7 @@ JOBS=${MUTATE_JOBS:-2}
 [ -r "$LIST" ] || { echo "mutate.sh: $LIST: cannot read" >&2; exit 2; }
 
 # fast subset, cheapest first (cli_documented only matters for the journal)
-TESTS=(test_physics test_window test_stiffness test_beam test_energy test_baseline test_verify test_convergence)
+TESTS=(test_physics test_window test_stiffness test_beam test_energy test_baseline test_verify test_convergence test_milling)
 TARGETS=(sidetrack "${TESTS[@]}")
 CLI_TESTS=(cli_documented)
 

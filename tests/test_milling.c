@@ -663,6 +663,70 @@ static void defaults_clear_of_chatter(void **state) {
   assert_true(d[1] > 10 * d[0]);
 }
 
+/* The observer's window and extrema (docs/model.md section 9.5): the tip's
+ * x range, mean x, speed extremes and drive torque of a stage against its
+ * recorded series over [t_s, T] (a 0.1 ms grid: the continuous extrema may
+ * only exceed the grid's, by little); and the baseline's drive torque, the
+ * torque through the restraint k_t,1 (phi_top - phi_1). */
+static void observer_window(void **state) {
+  (void)state;
+  sidetrack_params p = milling();
+  p.W0 = 15e3, p.theta = 1.5, p.duration = 6.0, p.output_step = 1e-4; /* stick-slip, t_s = 3 s */
+  sidetrack_sim sim = sidetrack_sim_create();
+  sidetrack_sim_set_record(sim, 1);
+  sidetrack_result res;
+  for (int s = 1; s <= 2; s++) {
+    if (sidetrack_sim_run_stage(sim, &p, s, &res) != SIDETRACK_OK) fail_msg("%s", sidetrack_sim_errmsg(sim));
+    sidetrack_series ser;
+    assert_int_equal(sidetrack_sim_series(sim, s, &ser), SIDETRACK_OK);
+    char xn[8], wn[16];
+    snprintf(xn, sizeof xn, "x_%c", s == 1 ? 'C' : 'B');
+    snprintf(wn, sizeof wn, "phi_%c_dot", s == 1 ? 'C' : 'B');
+    int cx = -1, cw = -1, cd = -1;
+    for (size_t c = 0; c < ser.ncols; c++) {
+      if (strcmp(ser.names[c], xn) == 0) cx = (int)c;
+      if (strcmp(ser.names[c], wn) == 0) cw = (int)c;
+      if (strcmp(ser.names[c], "T_drive") == 0) cd = (int)c;
+    }
+    assert_true(cx > 0 && cw > 0 && cd > 0);
+    double xmin = INFINITY, xmax = -INFINITY, wmin = INFINITY, wmax = -INFINITY, dmax = 0, xint = 0,
+           tprev = 0, xprev = 0;
+    int first = 1;
+    for (size_t r = 0; r < ser.nrows; r++) {
+      const double *R = ser.data + r * ser.ncols;
+      if (R[0] < 3.0 - 1e-12) continue;
+      xmin = fmin(xmin, R[cx]), xmax = fmax(xmax, R[cx]);
+      wmin = fmin(wmin, R[cw]), wmax = fmax(wmax, R[cw]);
+      dmax = fmax(dmax, fabs(R[cd]));
+      if (!first) xint += 0.5 * (R[0] - tprev) * (R[cx] + xprev);
+      first = 0, tprev = R[0], xprev = R[cx];
+    }
+    const sidetrack_stage_result *st = &res.stage[s - 1];
+    print_message(
+        "stage %d: x range %.9g / grid %.9g mm, mean x %.9g / %.9g mm, speed %.6g..%.6g / %.6g..%.6g, "
+        "drive %.7g / %.7g\n",
+        s, st->tip_x_range * 1e3, (xmax - xmin) * 1e3, st->tip_mean_x * 1e3, xint / 3.0 * 1e3,
+        st->tip_min_speed, st->tip_max_speed, wmin, wmax, st->max_drive_torque, dmax);
+    assert_true(st->tip_x_range >= xmax - xmin && st->tip_x_range <= (xmax - xmin) * (1 + 1e-4));
+    assert_true(fabs(st->tip_mean_x - xint / 3.0) <= 1e-6 * fabs(st->tip_mean_x));
+    assert_true(st->tip_max_speed >= wmax && st->tip_max_speed - wmax <= 1e-3);
+    assert_true(st->tip_min_speed <= wmin && wmin - st->tip_min_speed <= 1e-3);
+    assert_true(st->max_drive_torque >= dmax && st->max_drive_torque <= dmax * (1 + 1e-6));
+  }
+  sidetrack_sim_destroy(sim);
+  /* the baseline: peak_drive_torque = max |k_t,1 (phi_top - phi_A)|; its largest is at t = 0, the twist */
+  sidetrack_params_preset(&p, "paper");
+  sim = sidetrack_sim_create();
+  if (sidetrack_sim_run(sim, &p, &res) != SIDETRACK_OK) fail_msg("%s", sidetrack_sim_errmsg(sim));
+  double I = M_PI / 64 * (pow(p.Do, 4) - pow(p.Di, 4)), kt1 = p.G * 2 * I / p.L1;
+  print_message("baseline: peak drive torque %.9g N m, k_t,1 phi_t0 = %.9g\n", res.metrics.peak_drive_torque,
+                kt1 * p.phi_t0);
+  assert_true(res.metrics.peak_drive_torque >= kt1 * p.phi_t0);
+  assert_true(res.metrics.peak_drive_torque < 1.2 * kt1 * p.phi_t0);
+  for (int s = 0; s < 3; s++) assert_true(res.stage[s].tip_x_range == 0.0 && res.stage[s].tip_mean_x == 0.0);
+  sidetrack_sim_destroy(sim);
+}
+
 /* ---------------------------------------------------------------- preset */
 
 static void preset_keeps_explicit_keys(void **state) {
@@ -738,7 +802,9 @@ static void validation(void **state) {
 }
 
 int main(void) {
-  const struct CMUnitTest tests[] = {
+  /* the formulas and short runs first: a wrong line of section 9 fails
+   * here in seconds (scripts/mutate.sh), the long runs only after */
+  const struct CMUnitTest fast[] = {
       cmocka_unit_test(flexibility),
       cmocka_unit_test(steady_start),
       cmocka_unit_test(forces_against_formulas),
@@ -746,12 +812,15 @@ int main(void) {
       cmocka_unit_test(preset_keeps_explicit_keys),
       cmocka_unit_test(validation),
       cmocka_unit_test(steady_is_equilibrium),
-      cmocka_unit_test(weakening_makes_it_unstable),
       cmocka_unit_test(power_balance),
-      cmocka_unit_test(methods_agree),
-      cmocka_unit_test(convergence_in_rtol),
-      cmocka_unit_test(no_weakening_no_stick_slip),
+      cmocka_unit_test(observer_window),
+  };
+  const struct CMUnitTest slow[] = {
+      cmocka_unit_test(weakening_makes_it_unstable), cmocka_unit_test(methods_agree),
+      cmocka_unit_test(convergence_in_rtol),         cmocka_unit_test(no_weakening_no_stick_slip),
       cmocka_unit_test(defaults_clear_of_chatter),
   };
-  return cmocka_run_group_tests(tests, NULL, NULL);
+  int failed = cmocka_run_group_tests_name("milling: formulas and short runs", fast, NULL, NULL);
+  if (failed) return failed;
+  return cmocka_run_group_tests_name("milling: long runs", slow, NULL, NULL);
 }

@@ -199,9 +199,9 @@ void st_milling_tip_forces(const st_stage *sm, double t, const double *y, st_tip
 
 /* All forces per DOF: Fc the conservative ones (springs, gravity, the
  * constant whipstock load, the drive's springs), Fn the others (dampers,
- * contact, friction, bit, face, cut, unbalance). Returns c_ds (theta -
- * phi_0'), the string damper's torque. */
-static double forces(const st_stage *sm, double t, const double *y, double *Fc, double *Fn) {
+ * contact, friction, bit, face, cut, unbalance); tests/test_milling.c
+ * checks the power balance of exactly this split. */
+static void forces(const st_stage *sm, double t, const double *y, double *Fc, double *Fn) {
   const sidetrack_params *p = sm->p;
   const int nq = sm->ndof, nf = sm->nf, na = sm->na, nl = sm->nl;
   const double *q = y, *v = y + nq;
@@ -282,7 +282,6 @@ static double forces(const st_stage *sm, double t, const double *y, double *Fc, 
     Fn[ik] -= p->c_t * v[ik];
     iprev = ik;
   }
-  return Tds;
 }
 
 /* Mass of each DOF. */
@@ -303,45 +302,4 @@ int st_milling_rhs(const st_stage *sm, double t, const double *y, double *ydot) 
   for (int i = 0; i < 2 * nq; i++)
     if (!isfinite(ydot[i])) return 1;
   return 0;
-}
-
-void st_milling_power(const st_stage *sm, double t, const double *y, double *E, double *P_in, double *P_out) {
-  const sidetrack_params *p = sm->p;
-  const int nq = sm->ndof, nl = sm->nl, na = sm->na;
-  const double *q = y, *v = y + nq;
-  double Fc[ST_MAX_NEQ / 2], Fn[ST_MAX_NEQ / 2];
-  double Tds = forces(sm, t, y, Fc, Fn);
-  /* stored energy, written from the model, not from Fc */
-  double e = 0;
-  for (int i = 0; i < nq; i++) e += 0.5 * dof_mass(sm, i) * v[i] * v[i];
-  for (int i = 0; i < nl; i++)
-    for (int j = 0; j < nl; j++) {
-      double K = sm->Klat_m[i * nl + j];
-      e += 0.5 * K * (q[st_ix(sm, i)] * q[st_ix(sm, j)] + q[st_iy(sm, i)] * q[st_iy(sm, j)]);
-    }
-  double zprev = st_ztop(sm, t);
-  for (int k = 0; k < na; k++) {
-    double zk = q[st_iz(sm, k)];
-    e += 0.5 * sm->ka[k] * (zk - zprev) * (zk - zprev) - sm->m[k] * sm->d.g * zk;
-    zprev = zk;
-  }
-  e += sm->d.F_whip * q[st_iz(sm, na - 1)];
-  int i0 = st_iphi0(sm), iprev = i0;
-  double ds = phi_td(sm, t) - q[i0];
-  e += 0.5 * p->k_ds * ds * ds;
-  for (int k = 0; k < na; k++) {
-    double dp = q[iprev] - q[st_iphi(sm, k)];
-    e += 0.5 * sm->kt[k] * dp * dp;
-    iprev = st_iphi(sm, k);
-  }
-  *E = e;
-  /* the top drive: the string's torque times theta, the axial feed's force times v0 */
-  double Pax = sm->ka[0] * (st_ztop(sm, t) - q[st_iz(sm, 0)]) * sm->d.v0;
-  double Pin = (p->k_ds * ds + Tds) * sm->d.omega + Pax;
-  /* dE/dt = spring inputs + sum Fn v; the rest of Pin is dissipated */
-  double Pn = 0;
-  for (int i = 0; i < nq; i++) Pn += Fn[i] * v[i];
-  double Pspring = p->k_ds * ds * sm->d.omega + Pax;
-  *P_in = Pin;
-  *P_out = Pin - Pspring - Pn;
 }

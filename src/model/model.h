@@ -135,9 +135,5 @@ typedef struct {
 void st_milling_tip_forces(const st_stage *sm, double t, const double *y, st_tip_forces *f);
 /* String torque k_ds (phi_td - phi_0) + c_ds (theta - phi_0') (section 9.5). */
 double st_milling_drive_torque(const st_stage *sm, double t, const double *y);
-/* Power balance (tests): stored energy (kinetic + springs + potentials of
- * the constant loads), the power the top drive puts in, and the power every
- * other force takes out, at (t, y). */
-void st_milling_power(const st_stage *sm, double t, const double *y, double *E, double *P_in, double *P_out);
 
 #endif
