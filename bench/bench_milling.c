@@ -222,7 +222,8 @@ static int cmd_budget(double rtol) {
   }
   printf("\nper metric, largest relative difference rtol %g vs %g:\n", rtol > 0 ? rtol : 1e-4,
          (rtol > 0 ? rtol : 1e-4) / 100);
-  for (size_t i = 0; i < nm; i++) printf("  %-22s %.1e (%s)\n", sidetrack_metric_name(i), worst[i], where[i] ? where[i] : "-");
+  for (size_t i = 0; i < nm; i++)
+    printf("  %-22s %.1e (%s)\n", sidetrack_metric_name(i), worst[i], where[i] ? where[i] : "-");
   sidetrack_sim_destroy(sim);
   return 0;
 }
@@ -244,12 +245,18 @@ static int cmd_table(void) {
       sidetrack_params_preset(&p, "milling");
       p.W0 = wobs[i], p.theta = speeds[j];
       double m[NM];
-      if (eval(sim, &p, m, NULL) != 0) return 1;
-      printf(" %.3f, %.2f; %.3f, %.2f |", m[mi("w1_mm")], m[mi("stick_slip")], m[mi("overcut_mm")],
+      sidetrack_result res;
+      if (eval(sim, &p, m, &res) != 0) return 1;
+      double ss1 = (res.stage[0].tip_max_speed - res.stage[0].tip_min_speed) / (2 * p.theta);
+      printf(" %.3f, %.2f; %.3f, %.2f, %.2f |", m[mi("w1_mm")], ss1, m[mi("overcut_mm")], m[mi("stick_slip")],
              m[mi("peak_drive_torque_Nm")] / 1e3);
       fflush(stdout);
     }
     printf("\n");
+  }
+  if (getenv("BENCH_GRID_ONLY")) {
+    sidetrack_sim_destroy(sim);
+    return 0;
   }
   printf("\none at a time from the milling preset:\n");
   printf(

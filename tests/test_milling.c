@@ -727,6 +727,23 @@ static void observer_window(void **state) {
   sidetrack_sim_destroy(sim);
 }
 
+/* An independent implementation of docs/model.md section 9 (the reference
+ * of the issue, MODEL 9.7): stage-3 stick_slip at 15 kN, 1.5 rad/s is
+ * 1.70123408 at rtol 1e-6 and at 1e-9. Measured here: 1.70123299 at the
+ * default rtol 1e-4 (6.4e-7 relative), 1.70123387 at 1e-6. */
+static void reference_stage3(void **state) {
+  (void)state;
+  sidetrack_params p = milling();
+  p.W0 = 15e3, p.theta = 1.5;
+  sidetrack_sim sim = sidetrack_sim_create();
+  sidetrack_result r;
+  if (sidetrack_sim_run_stage(sim, &p, 3, &r) != SIDETRACK_OK) fail_msg("%s", sidetrack_sim_errmsg(sim));
+  double ss = (r.stage[2].tip_max_speed - r.stage[2].tip_min_speed) / (2 * p.theta);
+  print_message("stage-3 stick_slip %.9f, reference 1.70123408: %.1e\n", ss, rel(ss, 1.70123408));
+  assert_true(rel(ss, 1.70123408) < 2e-6);
+  sidetrack_sim_destroy(sim);
+}
+
 /* ---------------------------------------------------------------- preset */
 
 static void preset_keeps_explicit_keys(void **state) {
@@ -818,7 +835,7 @@ int main(void) {
   const struct CMUnitTest slow[] = {
       cmocka_unit_test(weakening_makes_it_unstable), cmocka_unit_test(methods_agree),
       cmocka_unit_test(convergence_in_rtol),         cmocka_unit_test(no_weakening_no_stick_slip),
-      cmocka_unit_test(defaults_clear_of_chatter),
+      cmocka_unit_test(defaults_clear_of_chatter),   cmocka_unit_test(reference_stage3),
   };
   int failed = cmocka_run_group_tests_name("milling: formulas and short runs", fast, NULL, NULL);
   if (failed) return failed;
