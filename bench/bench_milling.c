@@ -233,8 +233,9 @@ static int cmd_table(void) {
   sidetrack_sim_set_stage_threads(sim, 3);
   static const double wobs[] = {15e3, 30e3, 45e3, 60e3}, speeds[] = {1.5, 3.14, 6.0, 8.0};
   printf(
-      "stage-1 widening w1 (mm), stick_slip; overcut (mm), peak drive torque (kN m) [t_s = 10 s, T = 20 "
-      "s]\n");
+      "stage 1: w1 (mm), stick_slip of stage 1; all stages: overcut (mm), largest stick_slip, peak drive "
+      "torque "
+      "(kN m) [t_s = 10 s, T = 20 s]\n");
   printf("| WOB \\ speed |");
   for (int j = 0; j < 4; j++) printf(" %.2f rad/s |", speeds[j]);
   printf("\n|---|---|---|---|---|\n");
