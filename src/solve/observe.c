@@ -31,18 +31,14 @@ static double bit_friction_deriv(const sidetrack_params *p, double w) {
   return (2.0 / M_PI) * (p->eps / (1.0 + p->eps * p->eps * w * w) * gw + atan(p->eps * w) * dg);
 }
 
-static void milling_quantities(const st_stage *sm, double t, const double *y, double *q, double *dq,
-                               double *W_b, double *dW_b);
-
 void st_quantities(const st_stage *sm, double t, const double *y, double *q, double *dq, double *W_b,
                    double *dW_b) {
-  if (sm->milling) {
-    milling_quantities(sm, t, y, q, dq, W_b, dW_b);
-    return;
-  }
   const sidetrack_params *p = sm->p;
   const int nq = sm->ndof, tip = sm->na - 1;
   const double *pos = y, *vel = y + nq;
+  /* the milling model's accelerations come from its right-hand side */
+  double ydot[ST_MAX_NEQ];
+  if (sm->milling) st_milling_rhs(sm, t, y, ydot);
   int j = 0;
   for (int i = 0; i < sm->nf; i++) {
     double x = pos[st_ix(sm, i)], yy = pos[st_iy(sm, i)];
@@ -58,8 +54,13 @@ void st_quantities(const st_stage *sm, double t, const double *y, double *q, dou
   double W, T;
   st_bit_forces(sm, t, z, phi, phid, &W, &T);
   /* tip torsional acceleration: its own row of the equation of motion */
-  double phi_up = tip > 0 ? pos[st_iphi(sm, tip - 1)] : st_phitop(sm, t);
-  double acc = (-p->c_t * phid - sm->kt[tip] * (phi - phi_up) - T) / sm->J[tip];
+  double acc;
+  if (sm->milling) {
+    acc = ydot[nq + st_iphi(sm, tip)];
+  } else {
+    double phi_up = tip > 0 ? pos[st_iphi(sm, tip - 1)] : st_phitop(sm, t);
+    acc = (-p->c_t * phid - sm->kt[tip] * (phi - phi_up) - T) / sm->J[tip];
+  }
   q[j] = phid;
   dq[j++] = acc;
   double dT = 0, dW = 0;
@@ -72,57 +73,20 @@ void st_quantities(const st_stage *sm, double t, const double *y, double *q, dou
   }
   q[j] = T;
   dq[j++] = dT;
-  /* second group: the torque through the restraint, k_t,1 (phi_top - phi_1) */
-  q[j] = sm->kt[0] * (st_phitop(sm, t) - pos[st_iphi(sm, 0)]);
-  dq[j++] = sm->kt[0] * (sm->d.omega - vel[st_iphi(sm, 0)]);
-  *W_b = W;
-  *dW_b = dW;
-}
-
-/* The milling model's quantities: the same first group (free nodes' x and
- * rho, phi_tip', T_b), then the string torque and x_tip; the accelerations
- * come from the right-hand side itself. */
-static void milling_quantities(const st_stage *sm, double t, const double *y, double *q, double *dq,
-                               double *W_b, double *dW_b) {
-  const sidetrack_params *p = sm->p;
-  const int nq = sm->ndof, tip = sm->na - 1;
-  const double *pos = y, *vel = y + nq;
-  double ydot[ST_MAX_NEQ];
-  st_milling_rhs(sm, t, y, ydot);
-  const double *acc = ydot + nq;
-  int j = 0;
-  for (int i = 0; i < sm->nf; i++) {
-    double x = pos[st_ix(sm, i)], yy = pos[st_iy(sm, i)];
-    double xd = vel[st_ix(sm, i)], yd = vel[st_iy(sm, i)];
-    q[j] = x;
-    dq[j++] = xd;
-    double rho = sqrt(x * x + yy * yy);
-    q[j] = rho;
-    dq[j++] = rho > 0 ? (x * xd + yy * yd) / rho : hypot(xd, yd);
-  }
-  int ip = st_iphi(sm, tip), iz = st_iz(sm, tip);
-  double phi = pos[ip], phid = vel[ip], a_tip = acc[ip];
-  double W, T;
-  st_bit_forces(sm, t, pos[iz], phi, phid, &W, &T);
-  q[j] = phid;
-  dq[j++] = a_tip;
-  double dT = 0, dW = 0;
-  if (sm->bit_on) {
-    double r = sm->d.r;
-    double pen = st_bit_penetration(sm, t, pos[iz], phi);
-    dW = pen > 0 ? p->k_c * (vel[iz] - sm->d.v0 - p->s0 * p->n_b * cos(p->n_b * phi) * phid) : 0.0;
-    double h = (2.0 / 3.0) * r * st_bit_friction(p, phid) + sm->d.torque_static;
-    dT = dW * h + W * (2.0 / 3.0) * r * bit_friction_deriv(p, phid) * a_tip;
-  }
-  q[j] = T;
-  dq[j++] = dT;
-  int i0 = st_iphi0(sm);
-  q[j] = st_milling_drive_torque(sm, t, y);
-  dq[j++] = p->k_ds * (sm->d.omega - vel[i0]) - p->c_ds * acc[i0];
-  if (sm->tip_lateral) {
-    int ix = st_ix(sm, sm->nl - 1);
-    q[j] = pos[ix];
-    dq[j++] = vel[ix];
+  if (sm->milling) {
+    /* second group: the string's torque (docs/model.md section 9.5), x_tip */
+    int i0 = st_iphi0(sm);
+    q[j] = st_milling_drive_torque(sm, t, y);
+    dq[j++] = p->k_ds * (sm->d.omega - vel[i0]) - p->c_ds * ydot[nq + i0];
+    if (sm->tip_lateral) {
+      int ix = st_ix(sm, sm->nl - 1);
+      q[j] = pos[ix];
+      dq[j++] = vel[ix];
+    }
+  } else {
+    /* second group: the torque through the restraint, k_t,1 (phi_top - phi_1) */
+    q[j] = sm->kt[0] * (st_phitop(sm, t) - pos[st_iphi(sm, 0)]);
+    dq[j++] = sm->kt[0] * (sm->d.omega - vel[st_iphi(sm, 0)]);
   }
   *W_b = W;
   *dW_b = dW;
