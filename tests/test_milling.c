@@ -529,9 +529,9 @@ static void power_balance(void **state) {
     sidetrack_params p = milling();
     p.W0 = 15e3, p.theta = 1.5; /* stick-slip: every force works */
     p.Dc = p.Do + 2 * 3.5e-3;   /* the free nodes touch the casing */
-    p.duration = 3.0, p.rtol = 1e-9, p.atol = 1e-13;
+    p.duration = 1.5, p.rtol = 1e-9, p.atol = 1e-13;
     p.settle_auto = 0, p.t_settle = 0;
-    p.output_step = 2e-6;
+    p.output_step = 4e-6;
     st_stage sm;
     assert_int_equal(st_stage_init(&sm, &p, s, NULL, 0), SIDETRACK_OK);
     double y0[ST_MAX_NEQ];
@@ -563,8 +563,8 @@ static void power_balance(void **state) {
     print_message(
         "stage %d: drive work %.6g J = dissipated %.6g J + stored %.6g J; residual %.2e of %.4g J\n", s, Win,
         Wout, dE, res, Aabs);
-    /* measured 1e-9 .. 1e-7 (Simpson on the 2 us grid) */
-    assert_true(res < 1e-6);
+    /* measured 2e-11 .. 1e-8 (Simpson on the 4 us grid) */
+    assert_true(res < 1e-7);
     assert_true(Wout > 0);
     st_obs_free(&ob);
     st_integ_destroy(ig);
@@ -819,25 +819,28 @@ static void validation(void **state) {
 }
 
 int main(void) {
-  /* the formulas and short runs first: a wrong line of section 9 fails
-   * here in seconds (scripts/mutate.sh), the long runs only after */
-  const struct CMUnitTest fast[] = {
+  /* cheapest first, each group only when the ones before passed: a wrong
+   * line of section 9 fails in seconds (scripts/mutate.sh) */
+  const struct CMUnitTest formulas[] = {
       cmocka_unit_test(flexibility),
       cmocka_unit_test(steady_start),
       cmocka_unit_test(forces_against_formulas),
       cmocka_unit_test(tip_forces),
       cmocka_unit_test(preset_keeps_explicit_keys),
       cmocka_unit_test(validation),
-      cmocka_unit_test(steady_is_equilibrium),
-      cmocka_unit_test(power_balance),
-      cmocka_unit_test(observer_window),
   };
-  const struct CMUnitTest slow[] = {
+  const struct CMUnitTest short_runs[] = {
+      cmocka_unit_test(steady_is_equilibrium),
+      cmocka_unit_test(observer_window),
+      cmocka_unit_test(power_balance),
+  };
+  const struct CMUnitTest long_runs[] = {
       cmocka_unit_test(weakening_makes_it_unstable), cmocka_unit_test(methods_agree),
       cmocka_unit_test(convergence_in_rtol),         cmocka_unit_test(no_weakening_no_stick_slip),
       cmocka_unit_test(defaults_clear_of_chatter),   cmocka_unit_test(reference_stage3),
   };
-  int failed = cmocka_run_group_tests_name("milling: formulas and short runs", fast, NULL, NULL);
-  if (failed) return failed;
-  return cmocka_run_group_tests_name("milling: long runs", slow, NULL, NULL);
+  int failed = cmocka_run_group_tests_name("milling: formulas", formulas, NULL, NULL);
+  if (!failed) failed = cmocka_run_group_tests_name("milling: short runs", short_runs, NULL, NULL);
+  if (!failed) failed = cmocka_run_group_tests_name("milling: long runs", long_runs, NULL, NULL);
+  return failed;
 }
