@@ -19,7 +19,7 @@
  *       relative difference per metric and per case (w3 relative to the
  *       overcut, as in bench_accuracy).
  *   bench_milling table
- *       the MODEL 9.6-style tables: the stage-1 widening w1 and stick_slip
+ *       the tables of docs/model.md section 9.6: the stage-1 widening w1 and stick_slip
  *       over WOB x speed, and the one-at-a-time table of overcut, clearance,
  *       milling time, stick_slip and peak drive torque.
  */
