@@ -129,7 +129,7 @@ import json, math, re, sys
 
 METRICS = ["overcut_mm", "w1_mm", "w2_mm", "w3_mm", "ideal_width_mm", "final_width_mm",
            "clearance_mm", "rop_m_per_h", "window_length_m", "milling_time_h",
-           "peak_bit_torque_Nm", "stick_slip"]
+           "peak_bit_torque_Nm", "stick_slip", "peak_drive_torque_Nm"]
 TOP = ["problem", "overrides", "problem_files", "algorithm", "status", "evaluations", "failed_evaluations", "seed", "start",
        "best", "journal"]
 
@@ -323,11 +323,11 @@ verdict "optimise $OVERCUT --max-evaluations 10 --json --journal --quiet exits 0
 have_r=0
 [ -s "$R" ] && have_r=1 && cp "$R" "$TMP/R1.json"
 if [ $have_r = 1 ]; then
-  verdict "JSON result: keys in order, design, 12 metrics, objective, 3 constraints, feasible" \
+  verdict "JSON result: keys in order, design, 13 metrics, objective, 3 constraints, feasible" \
     "$(jc structure "$R" "$OVERCUT" 10)"
   verdict "best design is feasible and its overcut <= the start's" "$(jc improved "$R")"
 else
-  not_ok "JSON result: keys in order, design, 12 metrics, objective, 3 constraints, feasible" "no $R"
+  not_ok "JSON result: keys in order, design, 13 metrics, objective, 3 constraints, feasible" "no $R"
   not_ok "best design is feasible and its overcut <= the start's" "no $R"
 fi
 evals1=-1
