@@ -600,8 +600,9 @@ sidetrack_status sidetrack_verify_design_opts(const sidetrack_problem pb, const 
     for (size_t k = 0; k < npm; k++) scale[k] = fabs(m0[k]);
   } else {
     for (size_t k = 0; k < npm; k++)
-      add_row(&v, same, ref_metrics[k], m0[k], 0.0, m0[k] == ref_metrics[k], "%s%s",
-              sidetrack_problem_metric_name(pb, k), robust && k < nm ? " (nominal)" : "");
+      add_row(&v, same, ref_metrics[k], m0[k], 0.0, m0[k] == ref_metrics[k] || isnan(ref_metrics[k]),
+              "%s%s%s", sidetrack_problem_metric_name(pb, k), robust && k < nm ? " (nominal)" : "",
+              isnan(ref_metrics[k]) ? " (not in the result: written before this metric)" : "");
   }
 
   /* (2) tolerances / 100 (rtol kept inside the validated range) */
@@ -735,9 +736,18 @@ static sidetrack_status read_design(const char *file, const sidetrack_problem pb
   return SIDETRACK_OK;
 }
 
+/* Metrics appended after the first twelve (peak_drive_torque_Nm, with the
+ * milling model) may be missing from a result written before them: they
+ * read as NaN, "not recorded", and their same-settings row passes. */
+#define ST_METRICS_V1 12
+
 static sidetrack_status read_metrics(const char *file, json_t *mo, const char *where, double *m, char *msg,
                                      size_t msglen) {
   for (size_t k = 0; k < sidetrack_metric_count(); k++) {
+    if (k >= ST_METRICS_V1 && !json_object_get(mo, sidetrack_metric_name(k))) {
+      m[k] = NAN;
+      continue;
+    }
     sidetrack_status st = get_number(file, mo, where, sidetrack_metric_name(k), &m[k], msg, msglen);
     if (st != SIDETRACK_OK) return st;
   }
