@@ -46,7 +46,7 @@ for p, pt in enumerate(d['points']):
     assert set(pt) == {'design', 'metrics', 'status', 'reason'}
     assert pt['status'] == 'ok' and pt['reason'] == ''
     assert pt['design'] == {'operation.wob': d['axes'][0]['values'][p // 2], 'operation.speed': d['axes'][1]['values'][p % 2]}
-    assert len(pt['metrics']) == 12 and all(math.isfinite(v) for v in pt['metrics'].values())
+    assert len(pt['metrics']) == 13 and all(math.isfinite(v) for v in pt['metrics'].values())
 # more weight on bit: faster milling, at either speed
 t = [pt['metrics']['milling_time_h'] for pt in d['points']]
 assert t[0] > t[2] > t[4] and t[1] > t[3] > t[5]
@@ -85,7 +85,7 @@ check "--resume answers every point from the journal, same JSON" "same_json '$TM
 "$BIN" sweep "$P" "${GRID[@]}" "${DUR[@]}" --journal "$TMP/s.sqlite" --json "$TMP/x.json" >/dev/null 2>"$TMP/x.err"
 check "an existing journal without --resume is refused (exit 2, one line)" "[ $? -eq 2 ] && [ \$(wc -l <'$TMP/x.err') -eq 1 ] && [ ! -e '$TMP/x.json' ]"
 check "CSV: header with units and one row per point" "[ \$(wc -l <'$TMP/s.csv') -eq 7 ] && head -1 '$TMP/s.csv' | grep -q '^point,operation.wob \[N\],operation.speed \[rad/s\],status,overcut_mm,' && sed -n 2p '$TMP/s.csv' | grep -q '^0,15000,1.5,ok,'"
-check "plots: a PNG and an SVG per metric" "[ \$(ls '$TMP/plots'/sweep_*.png | wc -l) -eq 12 ] && [ \$(ls '$TMP/plots'/sweep_*.svg | wc -l) -eq 12 ] && head -c 8 '$TMP/plots/sweep_overcut_mm.png' | od -An -tx1 | grep -q '89 50 4e 47' && grep -q '<svg' '$TMP/plots/sweep_overcut_mm.svg' && ! ls '$TMP/plots' | grep -q tmp"
+check "plots: a PNG and an SVG per metric" "[ \$(ls '$TMP/plots'/sweep_*.png | wc -l) -eq 13 ] && [ \$(ls '$TMP/plots'/sweep_*.svg | wc -l) -eq 13 ] && head -c 8 '$TMP/plots/sweep_overcut_mm.png' | od -An -tx1 | grep -q '89 50 4e 47' && grep -q '<svg' '$TMP/plots/sweep_overcut_mm.svg' && ! ls '$TMP/plots' | grep -q tmp"
 "$BIN" sweep "$P" "${GRID[@]}" "${DUR[@]}" --journal "$TMP/js.sqlite" --json - --quiet >"$TMP/stdout.json" 2>"$TMP/stdout.err"
 check "--json - puts only JSON on standard output" "same_json '$TMP/s.json' '$TMP/stdout.json'"
 
@@ -171,7 +171,7 @@ d = json.load(open(sys.argv[1]))
 assert set(d) == {'problem', 'method', 'evaluations', 'failed_evaluations', 'factors', 'factor_ranges', 'metrics'}
 assert d['method'] == 'morris' and d['evaluations'] == 9 and d['failed_evaluations'] == 0
 assert d['factors'] == ['tool.L2', 'tool.window_mill_diameter']
-assert len(d['metrics']) == 12
+assert len(d['metrics']) == 13
 for m, rows in d['metrics'].items():
     assert [set(r) for r in rows] == [{'factor', 'mu', 'mu_star', 'sigma', 'mu_star_conf'}] * 2
     ms = [r['mu_star'] for r in rows]
@@ -182,7 +182,7 @@ assert by('peak_bit_torque_Nm', 'tool.window_mill_diameter')['mu_star'] == 0
 assert by('milling_time_h', 'tool.L2')['mu_star'] == 0
 assert by('overcut_mm', 'tool.L2')['mu_star'] > 0
 PY"
-check "Morris plots and CSV" "[ \$(ls '$TMP/saplots'/morris_*.png | wc -l) -eq 12 ] && [ \$(wc -l <'$TMP/sa.csv') -eq 25 ]"
+check "Morris plots and CSV" "[ \$(ls '$TMP/saplots'/morris_*.png | wc -l) -eq 13 ] && [ \$(wc -l <'$TMP/sa.csv') -eq 27 ]"
 "$BIN" sensitivity "$TMP/sa.ini" --method=sobol --samples 4 --metrics milling_time_h,peak_bit_torque_Nm --jobs 2 \
   --journal "$TMP/sb.sqlite" --json "$TMP/sb.json" --plot "$TMP/sbplots" >/dev/null 2>"$TMP/sb.err"
 check "Sobol JSON: N (k + 2) evaluations, S1/ST, exact zeros" "python3 - '$TMP/sb.json' <<'PY'

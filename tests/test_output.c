@@ -22,6 +22,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "internal.h"
 #include "sidetrack.h"
 
 #ifndef M_PI
@@ -159,12 +160,15 @@ static void test_json_shape(void **state) {
   assert_keys(root, top, 4);
 
   /* parameters: every key of the table, in table order; SI numbers, words for
-   * choices and "auto". */
+   * choices and "auto" (a baseline result leaves out the milling model's
+   * keys, docs/model.md section 9.1). */
   json_t *par = get(root, "parameters");
-  size_t n = sidetrack_param_count();
-  assert_int_equal(json_object_size(par), n);
+  size_t n = sidetrack_param_count(), nb = 0;
+  for (size_t i = 0; i < n; i++) nb += !st_param_milling_only(i);
+  assert_int_equal(json_object_size(par), nb);
   void *it = json_object_iter(par);
-  for (size_t i = 0; i < n; i++, it = json_object_iter_next(par, it)) {
+  for (size_t i = 0; i < n; i++) {
+    if (st_param_milling_only(i)) continue;
     const sidetrack_param_info *info = sidetrack_param_at(i);
     assert_non_null(it);
     assert_string_equal(json_object_iter_key(it), info->key);
@@ -179,6 +183,7 @@ static void test_json_shape(void **state) {
       assert_true(json_is_real(v));
       if (json_real_value(v) != x) fail_msg("%s = %.17g, expected %.17g", info->key, json_real_value(v), x);
     }
+    it = json_object_iter_next(par, it);
   }
   assert_string_equal(json_string_value(get(par, "simulation.method")), "erk");
   assert_string_equal(json_string_value(get(par, "simulation.lateral_stiffness")), "beam");
@@ -188,12 +193,21 @@ static void test_json_shape(void **state) {
   assert_real(par, "operation.initial_twist", p.phi_t0);
 
   /* metrics: unit conversions exactly as documented. */
-  static const char *const mk[] = {
-      "overcut_mm",         "w1_mm",        "w2_mm",       "w3_mm",           "ideal_width_mm",
-      "final_width_mm",     "clearance_mm", "rop_m_per_h", "window_length_m", "milling_time_h",
-      "peak_bit_torque_Nm", "stick_slip"};
+  static const char *const mk[] = {"overcut_mm",
+                                   "w1_mm",
+                                   "w2_mm",
+                                   "w3_mm",
+                                   "ideal_width_mm",
+                                   "final_width_mm",
+                                   "clearance_mm",
+                                   "rop_m_per_h",
+                                   "window_length_m",
+                                   "milling_time_h",
+                                   "peak_bit_torque_Nm",
+                                   "stick_slip",
+                                   "peak_drive_torque_Nm"};
   json_t *met = get(root, "metrics");
-  assert_keys(met, mk, 12);
+  assert_keys(met, mk, 13);
   const sidetrack_metrics *m = &r.metrics;
   assert_real(met, "overcut_mm", m->overcut * 1000.0);
   assert_real(met, "w1_mm", m->w1 * 1000.0);
@@ -207,6 +221,7 @@ static void test_json_shape(void **state) {
   assert_real(met, "milling_time_h", m->milling_time / 3600.0);
   assert_real(met, "peak_bit_torque_Nm", m->peak_bit_torque);
   assert_real(met, "stick_slip", m->stick_slip);
+  assert_real(met, "peak_drive_torque_Nm", m->peak_drive_torque);
 
   /* stages */
   json_t *stages = get(root, "stages");
@@ -215,7 +230,7 @@ static void test_json_shape(void **state) {
   static const char *const sk[] = {"stage", "dof", "nodes", "tip", "solver"};
   static const char *const nk[] = {"max_abs_x_mm", "max_radius_mm"};
   static const char *const tk[] = {"min_speed_rad_s", "max_speed_rad_s", "mean_wob_N",
-                                   "max_abs_bit_torque_Nm"};
+                                   "max_abs_bit_torque_Nm", "max_drive_torque_Nm"};
   static const char *const vk[] = {"method", "steps", "rhs_evals", "wall_s"};
   static const char *const names_all[] = {"A", "B"};
   for (int i = 0; i < 3; i++) {
@@ -237,11 +252,12 @@ static void test_json_shape(void **state) {
     }
 
     json_t *tip = get(js, "tip");
-    assert_keys(tip, tk, 4);
+    assert_keys(tip, tk, 5);
     assert_real(tip, "min_speed_rad_s", s->tip_min_speed);
     assert_real(tip, "max_speed_rad_s", s->tip_max_speed);
     assert_real(tip, "mean_wob_N", s->mean_wob);
     assert_real(tip, "max_abs_bit_torque_Nm", s->max_abs_bit_torque);
+    assert_real(tip, "max_drive_torque_Nm", s->max_drive_torque);
 
     json_t *sol = get(js, "solver");
     assert_keys(sol, vk, 4);
