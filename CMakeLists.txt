@@ -53,6 +53,7 @@ set(SIDETRACK_LIB_SOURCES
   src/model/window.c
   src/model/metrics.c
   src/model/metric_info.c
+  src/model/milling.c
   # solve: time integration and the observer
   src/solve/integrate.c
   src/solve/observe.c
@@ -129,7 +130,7 @@ add_executable(bench_simulate bench/bench_simulate.c)
 target_compile_options(bench_simulate PRIVATE ${SIDETRACK_WARNINGS})
 target_include_directories(bench_simulate PRIVATE ${SIDETRACK_PRIVATE_INCLUDES})
 target_link_libraries(bench_simulate PRIVATE libsidetrack)
-foreach(b bench_accuracy bench_batch)
+foreach(b bench_accuracy bench_batch bench_milling)
   add_executable(${b} bench/${b}.c)
   target_compile_options(${b} PRIVATE ${SIDETRACK_WARNINGS})
   target_include_directories(${b} PRIVATE ${SIDETRACK_PRIVATE_INCLUDES})

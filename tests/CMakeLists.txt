@@ -33,6 +33,7 @@ sidetrack_test(test_opt_ranks)
 sidetrack_test(test_budget)
 sidetrack_test(test_study_values)
 target_link_libraries(test_study_values PRIVATE PkgConfig::GSL PkgConfig::JANSSON)
+sidetrack_test(test_milling)
 target_link_libraries(test_calibrate PRIVATE PkgConfig::GSL)
 
 # The layers of src/ call only downwards: the includes, and the symbols of
@@ -91,7 +92,7 @@ set_tests_properties(schema_outputs PROPERTIES SKIP_RETURN_CODE 77)
 # src/store: store; src/spec: spec; src/report: report; src/cli: cli;
 # src/base: physics and study), cheapest first.
 set_tests_properties(test_stiffness test_beam test_window test_energy test_convergence test_physics
-                     test_baseline test_budget PROPERTIES LABELS "physics")
+                     test_baseline test_budget test_milling PROPERTIES LABELS "physics")
 set_tests_properties(test_verify PROPERTIES LABELS "physics;study")
 set_tests_properties(test_sensitivity test_uq test_calibrate test_opt_ranks test_optimise test_pareto
                      PROPERTIES LABELS "study")

@@ -50,7 +50,7 @@ for p, pt in enumerate(d['points']):
     assert pt['feasible'] is None and pt['margins'] == []
     assert pt['status'] == 'ok' and pt['reason'] == ''
     assert pt['design'] == {'operation.wob': d['axes'][0]['values'][p // 2], 'operation.speed': d['axes'][1]['values'][p % 2]}
-    assert len(pt['metrics']) == 12 and all(math.isfinite(v) for v in pt['metrics'].values())
+    assert len(pt['metrics']) == 13 and all(math.isfinite(v) for v in pt['metrics'].values())
 # more weight on bit: faster milling, at either speed
 t = [pt['metrics']['milling_time_h'] for pt in d['points']]
 assert t[0] > t[2] > t[4] and t[1] > t[3] > t[5]
@@ -94,7 +94,7 @@ import json, sys
 d = json.load(open(sys.argv[1]))
 def const(v): return max(v) - min(v) <= 1e-7 * max(abs(min(v)), abs(max(v)))
 print(sum(not const([p['metrics'][m] for p in d['points']]) for m in d['points'][0]['metrics']))" "$TMP/s.json")
-check "plots: a PNG and an SVG per metric that varies ($NVAR of 12; constant ones said in the summary)" "[ $NVAR -ge 8 ] && [ $NVAR -lt 12 ] && grep -q 'ideal_width_mm .*constant (not plotted)' '$TMP/s.out' && [ \$(ls '$TMP/plots'/sweep_*.png | wc -l) -eq $NVAR ] && [ \$(ls '$TMP/plots'/sweep_*.svg | wc -l) -eq $NVAR ] && head -c 8 '$TMP/plots/sweep_overcut_mm.png' | od -An -tx1 | grep -q '89 50 4e 47' && grep -q '<svg' '$TMP/plots/sweep_overcut_mm.svg' && ! ls '$TMP/plots' | grep -q tmp"
+check "plots: a PNG and an SVG per metric that varies ($NVAR of 13; constant ones said in the summary)" "[ $NVAR -ge 8 ] && [ $NVAR -lt 13 ] && grep -q 'ideal_width_mm .*constant (not plotted)' '$TMP/s.out' && [ \$(ls '$TMP/plots'/sweep_*.png | wc -l) -eq $NVAR ] && [ \$(ls '$TMP/plots'/sweep_*.svg | wc -l) -eq $NVAR ] && head -c 8 '$TMP/plots/sweep_overcut_mm.png' | od -An -tx1 | grep -q '89 50 4e 47' && grep -q '<svg' '$TMP/plots/sweep_overcut_mm.svg' && ! ls '$TMP/plots' | grep -q tmp"
 "$BIN" sweep "$P" "${GRID[@]}" "${DUR[@]}" --journal "$TMP/js.sqlite" --json - --quiet >"$TMP/stdout.json" 2>"$TMP/stdout.err"
 check "--json - puts only JSON on standard output" "same_json '$TMP/s.json' '$TMP/stdout.json'"
 
@@ -180,7 +180,7 @@ d = json.load(open(sys.argv[1]))
 assert set(d) == {'sidetrack_version', 'problem', 'problem_abspath', 'overrides', 'problem_files', 'method', 'evaluations', 'failed_evaluations', 'factors', 'factor_ranges', 'constant_metrics', 'metrics'}
 assert d['method'] == 'morris' and d['evaluations'] == 9 and d['failed_evaluations'] == 0
 assert d['factors'] == ['tool.L2', 'tool.window_mill_diameter']
-assert len(d['metrics']) == 12
+assert len(d['metrics']) == 13
 for m, rows in d['metrics'].items():
     assert [set(r) for r in rows] == [{'factor', 'mu', 'mu_star', 'sigma', 'mu_star_conf'}] * 2
     ms = [r['mu_star'] for r in rows]
@@ -192,7 +192,7 @@ assert by('milling_time_h', 'tool.L2')['mu_star'] == 0
 assert by('overcut_mm', 'tool.L2')['mu_star'] > 0
 PY"
 NCONST=$(python3 -c "import json, sys; print(len(json.load(open(sys.argv[1]))['constant_metrics']))" "$TMP/sa.json")
-check "Morris: constant metrics listed, all effects 0, not plotted; plots of the others and the CSV" "python3 - '$TMP/sa.json' <<'PY' && [ \$(ls '$TMP/saplots'/morris_*.png | wc -l) -eq \$((12 - NCONST)) ] && [ \$(wc -l <'$TMP/sa.csv') -eq 25 ]
+check "Morris: constant metrics listed, all effects 0, not plotted; plots of the others and the CSV" "python3 - '$TMP/sa.json' <<'PY' && [ \$(ls '$TMP/saplots'/morris_*.png | wc -l) -eq \$((13 - NCONST)) ] && [ \$(wc -l <'$TMP/sa.csv') -eq 27 ]
 import json, sys, os
 d = json.load(open(sys.argv[1]))
 c = d['constant_metrics']

@@ -110,9 +110,18 @@ static sidetrack_status read_design(const char *file, const sidetrack_problem pb
   return SIDETRACK_OK;
 }
 
+/* Metrics appended after the first twelve (peak_drive_torque_Nm, with the
+ * milling model) may be missing from a result written before them: they
+ * read as NaN, "not recorded", and their same-settings row passes. */
+#define ST_METRICS_V1 12
+
 static sidetrack_status read_metrics(const char *file, json_t *mo, const char *where, double *m, char *msg,
                                      size_t msglen) {
   for (size_t k = 0; k < sidetrack_metric_count(); k++) {
+    if (k >= ST_METRICS_V1 && !json_object_get(mo, sidetrack_metric_name(k))) {
+      m[k] = NAN;
+      continue;
+    }
     sidetrack_status st = get_number(file, mo, where, sidetrack_metric_name(k), &m[k], msg, msglen);
     if (st != SIDETRACK_OK) return st;
   }

@@ -7,6 +7,7 @@
 #define SIDETRACK_SPEC_H
 
 #include "base/base.h"
+#include "model/model.h" /* the key table's internals (st_param_milling_only) */
 
 /* The journal digest of parameters p with nkeys keys varied (problem.c):
  * FNV-1a 64 over "KEY=VALUE\n" of every other key of the table, then

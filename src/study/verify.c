@@ -596,8 +596,9 @@ sidetrack_status sidetrack_verify_design_opts(const sidetrack_problem pb, const 
     for (size_t k = 0; k < npm; k++) scale[k] = fabs(m0[k]);
   } else {
     for (size_t k = 0; k < npm; k++)
-      add_row(&v, same, ref_metrics[k], m0[k], 0.0, m0[k] == ref_metrics[k], "%s%s",
-              sidetrack_problem_metric_name(pb, k), robust && k < nm ? " (nominal)" : "");
+      add_row(&v, same, ref_metrics[k], m0[k], 0.0, m0[k] == ref_metrics[k] || isnan(ref_metrics[k]),
+              "%s%s%s", sidetrack_problem_metric_name(pb, k), robust && k < nm ? " (nominal)" : "",
+              isnan(ref_metrics[k]) ? " (not in the result: written before this metric)" : "");
   }
 
   /* (2) tolerances / 100 (rtol kept inside the validated range) */
