@@ -94,7 +94,7 @@ set_target_properties(libsidetrack PROPERTIES OUTPUT_NAME sidetrack
 target_include_directories(libsidetrack PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-# Layers, one folder each (README "The library"): base <- model <- solve <-
+# Layers, one folder each (docs/design.md "Layers"): base <- model <- solve <-
 # spec <- store <- study <- report <- cli; each has one internal header
 # (src/LAYER/LAYER.h, not API), included as "LAYER/LAYER.h" from src/;
 # scripts/check-layers.sh checks that no layer reaches one above it.

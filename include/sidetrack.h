@@ -4,8 +4,9 @@
  * libsidetrack simulates a casing-window sidetracking tool (watermelon mill A,
  * pilot mill B, window mill C on one body) in the three milling stages of
  * Energies 2023, 16, 588, and turns the vibration into window geometry. The
- * model is the project's baseline reading of the paper, ../shared/MODEL.md;
- * section numbers below ("MODEL 3") refer to it.
+ * model is documented in docs/model.md: sections 1-8 the baseline (the
+ * project's reading of the paper), section 9 the window-milling model;
+ * section numbers below ("docs/model.md 3") refer to it.
  *
  * Conventions (NLopt-like):
  *  - every call returns a sidetrack_status; sidetrack_strerror() names it;
@@ -73,7 +74,7 @@ const char *sidetrack_method_name(sidetrack_method m);
 /* The method of a problem-file name: OK, or EINVAL for another word. */
 sidetrack_status sidetrack_method_parse(const char *name, sidetrack_method *out);
 
-/* MODEL 2: `beam` = inverse flexibility of a pinned-pinned beam (baseline),
+/* docs/model.md 2: `beam` = inverse flexibility of a pinned-pinned beam (baseline),
  * `paper` = the printed diagonal values 33 EI/L^3 and 48 EI/L^3. */
 typedef enum { SIDETRACK_LATERAL_BEAM = 0, SIDETRACK_LATERAL_PAPER = 1 } sidetrack_lateral;
 
@@ -94,7 +95,7 @@ enum {
 };
 
 /* All model inputs, SI. Field comments give the problem-file key
- * (MODEL 8). Fill with sidetrack_params_preset() and check with
+ * (docs/model.md 8). Fill with sidetrack_params_preset() and check with
  * sidetrack_params_validate(). */
 typedef struct {
   double L1, L2, L3;          /* tool.L1/L2/L3: top-A, A-B, B-C spacing [m] */
@@ -116,7 +117,7 @@ typedef struct {
   double c_a, c_b, c_t;       /* damping.axial, lateral [N s/m], torsional [N m s/rad] */
   double F_lat;               /* stage3.lateral_force [N] */
   double P3, T3;              /* stage3.wob [N], stage3.torque [N m]; used when not auto */
-  int P3_auto, T3_auto;       /* 1: P3 = W0, T3 = max |T_b| of stage 3 (MODEL 6) */
+  int P3_auto, T3_auto;       /* 1: P3 = W0, T3 = max |T_b| of stage 3 (docs/model.md 6) */
   double duration;            /* simulation.duration, per stage [s] */
   double rtol, atol;          /* simulation.rtol, simulation.atol (scalar, SI) */
   double g;                   /* simulation.gravity [m/s^2] */
@@ -141,7 +142,7 @@ typedef struct {
 /* The settle time t_s in effect: extrema and means are taken over [t_s, T]. */
 double sidetrack_settle_time(const sidetrack_params *p);
 
-/* Named presets: "paper" (MODEL 8 defaults, the paper's case). */
+/* Named presets: "paper" (docs/model.md 8 defaults, the paper's case). */
 sidetrack_status sidetrack_params_preset(sidetrack_params *p, const char *name);
 
 /* One validation function: finiteness, positivity, geometry. On failure
@@ -180,7 +181,7 @@ typedef struct {
   const char *help;    /* symbol and source, one line */
 } sidetrack_param_info;
 
-/* The key table (MODEL 8), in problem-file order. */
+/* The key table (docs/model.md 8), in problem-file order. */
 size_t sidetrack_param_count(void);
 const sidetrack_param_info *sidetrack_param_at(size_t i);
 const sidetrack_param_info *sidetrack_param_find(const char *key);
@@ -568,16 +569,16 @@ const sidetrack_metric_info *sidetrack_metric_info_at(size_t i);
 /* Section properties, Eqs. 3-4: A_s [m^2], I [m^4]. */
 void sidetrack_section(double Do, double Di, double *A_s, double *I_2nd);
 
-/* MODEL 2: lateral stiffness of n (1 or 2) free nodes at positions z[] on a
+/* docs/model.md 2: lateral stiffness of n (1 or 2) free nodes at positions z[] on a
  * pinned-pinned beam of span S: K = F^-1, row-major n x n. */
 sidetrack_status sidetrack_lateral_stiffness(double EI, double S, int n, const double *z, double *K);
 
-/* MODEL 6: static beam-column, clamped at 0, free at L, tip load F in +y,
+/* docs/model.md 6: static beam-column, clamped at 0, free at L, tip load F in +y,
  * compression P >= 0, axial torque T. Deflection at nz points z[]. */
 sidetrack_status sidetrack_beam_column(double EI, double L, double P, double T, double F, size_t nz,
                                        const double *z, double *x, double *y);
 
-/* MODEL 7, Eq. 59: window width at offset x in [0, d + delta], D > d > 0. */
+/* docs/model.md 7, Eq. 59: window width at offset x in [0, d + delta], D > d > 0. */
 sidetrack_status sidetrack_window_width(double D, double d, double delta, double x, double *W);
 /* max over the domain of W (equals d when the maximiser lies inside). */
 sidetrack_status sidetrack_window_ideal(double D, double d, double delta, double *Wmax, double *x_at_max);
@@ -596,7 +597,7 @@ sidetrack_status sidetrack_write_problem_json(const char *path, const sidetrack_
                                               const sidetrack_result *res, char *msg, size_t msglen);
 /* One CSV per stage, stageN.csv, header row with units. */
 sidetrack_status sidetrack_write_csv(const char *dir, const sidetrack_sim sim, char *msg, size_t msglen);
-/* PNG and SVG figures (MODEL figures 6-16). */
+/* PNG and SVG figures (the paper's Figs. 6-16). */
 sidetrack_status sidetrack_write_plots(const char *dir, const sidetrack_sim sim, const sidetrack_params *p,
                                        const sidetrack_result *res, char *msg, size_t msglen);
 
@@ -781,7 +782,7 @@ sidetrack_status sidetrack_journal_export_path(sidetrack_journal j, const char *
 /* -------------------------------------------------------- study: calibrate */
 
 /* A calibration: weighted nonlinear least squares of the [parameters] to
- * the measurements of the [calibrate] data file (README "calibrate").
+ * the measurements of the [calibrate] data file (docs/guide.md, "Calibrate to field data").
  * Each CSV row is one job: condition columns are model keys (values in
  * the key's unit syntax, a bare number SI; an empty cell keeps the model
  * value), measured columns are metric names in the metric's unit, an
@@ -982,7 +983,7 @@ typedef struct {
 size_t sidetrack_nondominated(size_t n, const double *f1, const double *f2, const sidetrack_sense sense[2],
                               int *keep);
 
-/* Trace the front of a two-objective problem (MODEL-independent: each
+/* Trace the front of a two-objective problem (model-independent: each
  * sub-problem is an optimise run through the same plumbing). The journal
  * (optional, path) is shared by every sub-problem; eval may be NULL (full
  * simulation). Distributed runs (nranks > 1) compute only this rank's

@@ -5,7 +5,7 @@ export DEBIAN_FRONTEND=noninteractive
 pkgs=(build-essential cmake pkg-config
       libsundials-dev libnlopt-dev libinih-dev libjansson-dev libgsl-dev
       libplplot-dev plplot-driver-cairo libsqlite3-dev sqlite3 nettle-dev
-      libcmocka-dev python3 python3-jsonschema valgrind libopenmpi-dev openmpi-bin clang libclang-rt-14-dev
+      libcmocka-dev python3 python3-jsonschema python3-numpy python3-scipy python3-mpmath valgrind libopenmpi-dev openmpi-bin clang libclang-rt-14-dev
       clang-format cppcheck groff-base strace time)
 missing=()
 for p in "${pkgs[@]}"; do

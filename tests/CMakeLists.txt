@@ -105,3 +105,12 @@ set_tests_properties(cli_errors cli_simulate cli_optimise bad_inputs crash_safet
                      cli_robust_mpi cli_pareto memory_flat shipped_results cli_conventions cli_hostile cli_sweep
                      cli_uq schema_outputs PROPERTIES LABELS "cli")
 set_tests_properties(cli_documented PROPERTIES LABELS "cli;store")
+
+# The milling model against an independent implementation of docs/model.md
+# section 9 (tests/reference/milling_ref.py, Debian's python3-scipy): every
+# common metric of five short cases within 1e-4 relative.
+add_test(NAME reference_milling
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reference/compare.sh $<TARGET_FILE:sidetrack>
+          ${CMAKE_CURRENT_BINARY_DIR}/reference_milling short-default short-steady short-geometry short-options short-contact
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(reference_milling PROPERTIES LABELS "physics")

@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
 """physics_values.py -- the hand values of tests/test_physics.c, computed
-from MODEL.md's formulas and Table 1 (MODEL 8) alone, with no sidetrack code.
+from docs/model.md's formulas and Table 1 (docs/model.md 8) alone, with no sidetrack code.
 Run it to re-derive every literal of test_physics.c:  python3 tests/physics_values.py
 """
 from math import pi, sqrt, tan, atan, tanh, sin, cos, radians
 
-# Table 1 / MODEL 8 defaults, SI
+# Table 1 / docs/model.md 8 defaults, SI
 L1, L2, L3 = 0.640, 0.320, 0.320
 Do, Di = 0.2159, 0.0861
 d_mill, e = 0.18415, 0.008
@@ -18,14 +18,14 @@ k_c, mu_e, mu_d, eps, tau = 2.5e7, 0.35, 0.1, 0.5, 1.0
 zeta, s0, n_b, c1, c2 = 0.1, 1e-3, 3, 1.35e-8, 1.9e-4
 c_a, c_b, c_t, g = 5e3, 5e3, 100.0, 9.81
 
-# MODEL 1
+# docs/model.md 1
 A_s = pi / 4 * (Do**2 - Di**2)
 I = pi / 64 * (Do**4 - Di**4)
 Ip = 2 * I
 mA, mB, mC = rho * A_s * (L1 + L2) / 2, rho * A_s * (L2 + L3) / 2, rho * A_s * L3 / 2
 jr = (Do**2 + Di**2) / 8
 JA, JB, JC = mA * jr, mB * jr, mC * jr
-# MODEL 3, 4, 7
+# docs/model.md 3, 4, 7
 beta = (Dc - Do) / 2
 r = Do / 2
 ROP = c1 * W0 * sqrt(theta) + c2
@@ -37,7 +37,7 @@ milling_time = window_length / ROP
 def f(w):  # Eq. 58
     return (2 / pi) * atan(eps * w) * ((mu_e - mu_d) / (1 + tau * abs(w)) + mu_d)
 
-def contact(x, y, xd, yd, phid):  # MODEL 3
+def contact(x, y, xd, yd, phid):  # docs/model.md 3
     rh = sqrt(x * x + y * y)
     dl = rh - beta
     if dl <= 0:
@@ -64,7 +64,7 @@ c = contact(0.6 * rh, 0.8 * rh, 0.1, -0.2, theta)
 for n, v in zip(("c1 Fx", "c1 Fy", "c1 Fn", "c1 Ft", "c1 T"), c):
     P(n, v)
 
-# stage-1 static axial state (MODEL 5): K_ax z_s = f_s, top held at 0
+# stage-1 static axial state (docs/model.md 5): K_ax z_s = f_s, top held at 0
 ka = [E * A_s / l for l in (L1, L2, L3)]
 m = [mA, mB, mC]
 fs = [mi * g - c_a * v0 for mi in m]
@@ -94,8 +94,8 @@ Tb = Wb * ((2 / 3) * r * f(phd) + zeta * sqrt(r * delta_c))
 P("bit pen", pen); P("bit W_b", Wb); P("bit T_b", Tb)
 P("T_b(0) at W0, theta", W0 * ((2 / 3) * r * f(theta) + zeta * sqrt(r * delta_c)))
 
-# stage-1 RHS at one state with every force on (MODEL 2): node A in contact
-# lateral stiffness (MODEL 2, pinned-pinned beam flexibility, span S = L)
+# stage-1 RHS at one state with every force on (docs/model.md 2): node A in contact
+# lateral stiffness (docs/model.md 2, pinned-pinned beam flexibility, span S = L)
 S = L1 + L2 + L3
 EI = E * I
 def flex(a, b):

@@ -1,13 +1,13 @@
 /*
- * test_baseline -- MODEL 7's "What moves the baseline's metrics" table and
+ * test_baseline -- docs/model.md 7's "What moves the baseline's metrics" table and
  * its "Expected magnitudes", as a regression test against numbers that come
- * from an independent implementation of the baseline (MODEL.md), not from
+ * from an independent implementation of the baseline (docs/model.md), not from
  * files sidetrack wrote.
  *
  * Every row is a full three-stage evaluation of the paper case with one
- * value changed, at rtol 1e-8, atol 1e-12 set here (MODEL 8's defaults, so
+ * value changed, at rtol 1e-8, atol 1e-12 set here (docs/model.md 8's defaults, so
  * the test holds whatever simulation.rtol defaults to). A metric passes when
- * it rounds to the digits printed in MODEL 7: |value - printed| <= half a
+ * it rounds to the digits printed in docs/model.md 7: |value - printed| <= half a
  * unit of the last printed digit.
  */
 #include <setjmp.h>
@@ -30,7 +30,7 @@ typedef struct {
   int td;
 } row;
 
-/* MODEL 7, row by row (a/b columns split into two rows) */
+/* docs/model.md 7, row by row (a/b columns split into two rows) */
 static const row table[] = {
     {NULL, 1.264, 3, 13.27, 2, 1.735, 3},
     {"tool.L2=250 mm", 1.025, 3, 13.46, 2, 1.735, 3},
@@ -90,7 +90,7 @@ static void what_moves_the_metrics(void **state) {
   assert_int_equal(bad, 0);
 }
 
-/* MODEL 7's "Expected magnitudes for the baseline paper case": the printed
+/* docs/model.md 7's "Expected magnitudes for the baseline paper case": the printed
  * "about" values, to their printed digits (two significant figures unless
  * more are printed). */
 static void expected_magnitudes(void **state) {

@@ -1,5 +1,5 @@
 /*
- * test_beam -- the stage-3 static beam-column (MODEL 6) against its closed
+ * test_beam -- the stage-3 static beam-column (docs/model.md 6) against its closed
  * forms: T = P = 0 (cantilever), T = 0 < P (beam-column), and the general
  * complex solution with k1,2 = (T +- sqrt(T^2 + 4 EI P)) / (2 EI).
  */
@@ -28,7 +28,7 @@ static int setup(void **state) {
   return 0;
 }
 
-/* MODEL 6 closed form for P > 0 (any T). */
+/* docs/model.md 6 closed form for P > 0 (any T). */
 static double complex closed(double P, double T, double z) {
   double complex r = csqrt(T * T + 4.0 * EI * P);
   double complex k1 = (T + r) / (2 * EI), k2 = (T - r) / (2 * EI);

@@ -1,7 +1,7 @@
 /*
  * test_budget -- the wall-clock budget (simulation.max_wall_time) and the
  * interrupt (sidetrack_interrupt, which the CLI's SIGINT handler calls)
- * stop every thread of an evaluation (issue 20): the deadline belongs to
+ * stop every thread of an evaluation: the deadline belongs to
  * the evaluation and is handed to each stage's integrator, whichever
  * thread runs the stage.
  *
@@ -19,8 +19,8 @@
  * interrupt: budget serial mean 0.006 s, max 0.018 s; budget on 3 stage
  * threads mean 0.007, max 0.016; two batch rows on 2 threads mean 0.021,
  * max 0.053; interrupt serial max 0.043, on 3 threads max 0.061 (these
- * include waking the interrupting thread). Before issue 20 the
- * deadline was thread-local and set only in the caller, so the two helper
+ * include waking the interrupting thread). When the deadline was
+ * thread-local and set only in the caller, the two helper
  * threads ignored it (a 0.05 s budget ended after 8.2 s).
  */
 #define _POSIX_C_SOURCE 200809L

@@ -9,7 +9,7 @@
  * the rtol/2 run must be no worse, and ERK and CVODE must agree within the
  * sum of their bounds.
  *
- * The accuracy budget (README "Accuracy budget"; the full study, eight
+ * The accuracy budget (docs/reproduction.md "The accuracy budget"; the full study, eight
  * designs x rtol x method, is bench/bench_accuracy): at the default rtol
  * every metric of the paper case, a design in casing contact, a high-speed
  * operating point and the short-spacing design (whose stage-2 peak bit

@@ -1,5 +1,5 @@
 /*
- * test_energy -- mechanical energy of the stage models (MODEL 2).
+ * test_energy -- mechanical energy of the stage models (docs/model.md 2).
  *
  * With damping, contact, bit, unbalance and whipstock load switched off and
  * the top held still, each stage is a conservative linear system (gravity
@@ -20,7 +20,7 @@
  *     bit          - W_b z_tip' - T_b phi_tip'
  *     top drive    - k_a,1 (z_1 - z_top) v0 - k_t,1 (phi_1 - phi_top) theta
  * (E: kinetic + strain relative to the moving top + gravity + whipstock).
- * P is assembled here from MODEL 2's list of forces, not from the RHS, so a
+ * P is assembled here from docs/model.md 2's list of forces, not from the RHS, so a
  * force the RHS gets wrong (sign, factor, missing term) breaks the balance.
  * Scale: A = integral of |P| dt (a third extra state).
  */

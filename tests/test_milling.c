@@ -726,7 +726,7 @@ static void observer_window(void **state) {
 }
 
 /* An independent implementation of docs/model.md section 9 (the reference
- * of issue 21, docs/model.md section 9.7): stage-3 stick_slip at 15 kN, 1.5 rad/s is
+ * of docs/model.md section 9.7): stage-3 stick_slip at 15 kN, 1.5 rad/s is
  * 1.70123408 at rtol 1e-6 and at 1e-9. Measured here: 1.70123299 at the
  * default rtol 1e-4 (6.4e-7 relative), 1.70123387 at 1e-6. */
 static void reference_stage3(void **state) {

@@ -1,9 +1,9 @@
 /*
- * test_physics -- every force law and derived metric of MODEL 1-7 against
- * values worked out by hand from MODEL.md's formulas and Table 1 (MODEL 8),
+ * test_physics -- every force law and derived metric of docs/model.md 1-7 against
+ * values worked out by hand from docs/model.md's formulas and Table 1 (docs/model.md 8),
  * and against invariants.
  *
- * The literals below were computed from MODEL.md alone by
+ * The literals below were computed from docs/model.md alone by
  * tests/physics_values.py (no sidetrack code; run it to re-derive them);
  * the short ones are worked out in the comments. Table 1, SI:
  *   Do = 0.2159, Di = 0.0861, Dc = 0.2445, L1, L2, L3 = 0.64, 0.32, 0.32,
@@ -42,7 +42,7 @@ static sidetrack_params paper(void) {
   return p;
 }
 
-/* ---------------------------------------------------- MODEL 1, 4, 7 constants */
+/* ---------------------------------------------------- docs/model.md 1, 4, 7 constants */
 
 static void section_masses_constants(void **state) {
   (void)state;
@@ -75,7 +75,7 @@ static void section_masses_constants(void **state) {
   CLOSE(d.g, 9.81, 0);
 }
 
-/* ------------------------------------------------------ MODEL 3: contact */
+/* ------------------------------------------------------ docs/model.md 3: contact */
 
 static void contact_hand_values(void **state) {
   (void)state;
@@ -159,7 +159,7 @@ static void contact_invariants(void **state) {
   assert_true(c.Ft == 0);
 }
 
-/* ---------------------------------------------------------- MODEL 4: bit */
+/* ---------------------------------------------------------- docs/model.md 4: bit */
 
 static void bit_friction_limits(void **state) {
   (void)state;
@@ -183,7 +183,7 @@ static void bit_forces_hand_values(void **state) {
   sidetrack_params p = paper();
   st_stage sm;
   assert_int_equal(st_stage_init(&sm, &p, 1, NULL, 0), SIDETRACK_OK);
-  /* MODEL 5: the static state (Cramer's rule in physics_values.py) and the
+  /* docs/model.md 5: the static state (Cramer's rule in physics_values.py) and the
    * rock surface z_r0 = z_s,C - W0/k_c = z_s,C - 1.2 mm */
   CLOSE(sm.zs[0], -3.4380999434152347e-06, 1e-11);
   CLOSE(sm.zs[1], -5.2128927440585364e-06, 1e-11);
@@ -223,7 +223,7 @@ static void bit_forces_hand_values(void **state) {
   CLOSE(T1 + Tp, 2 * 2500.0 * 0.1 * sqrt(0.10795 * 0.0018162444153957478), 1e-9);
 }
 
-/* --------------------------------------- MODEL 2: the stage right-hand side */
+/* --------------------------------------- docs/model.md 2: the stage right-hand side */
 
 /* Stage 1 at one state with every force on: node A 1 mm into the casing
  * (contact, its friction torque and the axial friction), node B free, the
@@ -284,7 +284,7 @@ static void unbalance_force(void **state) {
   }
 }
 
-/* --------------------------------------- MODEL 7: metrics of the paper case */
+/* --------------------------------------- docs/model.md 7: metrics of the paper case */
 
 static void paper_metrics(void **state) {
   (void)state;
@@ -297,7 +297,7 @@ static void paper_metrics(void **state) {
   CLOSE(m->rop, 0.00090766182844010854, 1e-13);
   /* (d + delta)/tan(alpha) = 0.19799 / 0.0349208 = 5.66969 m */
   CLOSE(m->window_length, 5.6696917874844601, 1e-13);
-  /* window_length / ROP = 6246.48 s = 1.73513 h (MODEL 7's table: 1.735) */
+  /* window_length / ROP = 6246.48 s = 1.73513 h (docs/model.md 7's table: 1.735) */
   CLOSE(m->milling_time, 6246.4803628773188, 1e-13);
   /* Eq. 59 maximum = d */
   CLOSE(m->ideal_width, 0.18415, 1e-12);
@@ -313,7 +313,7 @@ static void paper_metrics(void **state) {
   CLOSE(m->clearance, 0.0143 - rmax, 1e-13);
   assert_int_equal(r.stage[2].nfree, 0);
   /* stick_slip = max over the stages of (max - min of phi_tip')/(2 theta);
-   * MODEL 7: the tip speed swings between about -1060 and +1170 rad/s,
+   * docs/model.md 7: the tip speed swings between about -1060 and +1170 rad/s,
    * so about 2230/6.28 = 355 */
   double ss = 0;
   for (int s = 0; s < 3; s++)

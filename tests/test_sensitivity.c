@@ -392,8 +392,8 @@ static void test_problem_sweep(void **state) {
 
 /* ----------------------------------------------------------------- model */
 
-/* The window mill diameter enters only Eq. 59 and the window length (MODEL
- * 7), never the dynamics: its effect on the peak bit torque is exactly 0.
+/* The window mill diameter enters only Eq. 59 and the window length
+ * (docs/model.md 7), never the dynamics: its effect on the peak bit torque is exactly 0.
  * The spacings L2, L3 enter the dynamics but not the milling time (window
  * length / ROP, Eq. 57): exactly 0 there too. Short stages keep it fast. */
 static void model_zero_effects(sidetrack_sa_method method) {

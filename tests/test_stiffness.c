@@ -1,6 +1,6 @@
 /*
  * test_stiffness -- lateral, axial and torsional stiffness of the stages
- * against the paper's closed forms (MODEL 2; Eqs. 11, 19, 35).
+ * against the paper's closed forms (docs/model.md 2; Eqs. 11, 19, 35).
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -86,7 +86,7 @@ static void paper_option(void **state) {
   REL(s1.ka[1], 4.0 * p.E * s1.d.A_s / L, 1e-15);
 }
 
-/* Lumped masses (MODEL 1): 230 kg in all for the paper's tool; carried
+/* Lumped masses (docs/model.md 1): 230 kg in all for the paper's tool; carried
  * masses in stages 2 and 3 add up to the same total. */
 static void masses(void **state) {
   (void)state;

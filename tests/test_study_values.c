@@ -1,6 +1,6 @@
 /*
  * test_study_values -- every number a study reports, against an independent
- * computation of the same quantity from its definition (issue 20): the
+ * computation of the same quantity from its definition: the
  * sample set recomputed from its seed and rule, each statistic from the
  * per-sample values, each interval from its quantile and standard error,
  * the covariance from the Jacobian. Exact (bit for bit or to a few ulps)

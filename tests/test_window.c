@@ -1,5 +1,5 @@
 /*
- * test_window -- Eq. 59 (MODEL 7): the chord of two circles.
+ * test_window -- Eq. 59 (docs/model.md 7): the chord of two circles.
  */
 #include <setjmp.h>
 #include <stdarg.h>

@@ -1,6 +1,6 @@
 /*
  * csv.c -- the one reader of the CSV inputs (the [calibrate] data file and
- * `sweep --designs`), so that both follow one set of rules (issue 17):
+ * `sweep --designs`), so that both follow one set of rules:
  *   - the file is opened as every input (sidetrack_input_open: regular
  *     files only, never waiting on a FIFO, noted as an input);
  *   - a UTF-8 byte order mark at the start is skipped;

@@ -63,7 +63,7 @@ void sidetrack_interrupt(void) { atomic_store_explicit(&g_interrupt, 1, memory_o
 void sidetrack_interrupt_clear(void) { atomic_store_explicit(&g_interrupt, 0, memory_order_relaxed); }
 int sidetrack_interrupted(void) { return atomic_load_explicit(&g_interrupt, memory_order_relaxed) != 0; }
 
-/* The deadline belongs to the evaluation (issue 20): simulate.c starts one
+/* The deadline belongs to the evaluation: simulate.c starts one
  * guard per run and hands a copy to each stage's integrator, whichever
  * thread runs the stage. */
 void st_guard_begin(st_guard *g, double max_wall_time) {

@@ -113,7 +113,7 @@ int main(int argc, char **argv) {
   if (strcmp(cmd, "--version") == 0 || strcmp(cmd, "-V") == 0) return cli_exit(print_versions());
   const cli_command *c = find_command(cmd);
   if (!c) return unknown_command(cmd);
-  /* every output of the command is one transaction (issue 17): all of them
+  /* every output of the command is one transaction: all of them
    * replace their predecessors when it succeeds (0) or ends with a result
    * (1: failed points, no feasible design), none when it fails or is
    * interrupted */

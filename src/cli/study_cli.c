@@ -136,7 +136,7 @@ static double available_bytes(void) {
 
 int study_check_memory(const sidetrack_problem pb, size_t n, size_t nkeys, const study_run_options *o,
                        int json, const char *option, char *msg, size_t msglen) {
-  /* measured (issue 17): a row holds its design and metrics twice at most
+  /* measured: a row holds its design and metrics twice at most
    * (the caller's arrays and the batch's), its status and two reason
    * pointers; a robust row 1 + S inner rows; the JSON tree (jansson) about
    * STUDY_JSON_BYTES per number of a point while it is written */

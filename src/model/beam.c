@@ -1,7 +1,7 @@
 /*
  * beam.c -- beam theory of the tool body.
  *
- * 1. Lateral stiffness of the laterally free nodes (MODEL 2, baseline
+ * 1. Lateral stiffness of the laterally free nodes (docs/model.md 2, baseline
  *    `beam`): the tool between the top (z = 0) and the tip node (z = S) is a
  *    pinned-pinned Euler-Bernoulli beam; the flexibility for a <= b is
  *        f(a, b) = (S - b) a (S^2 - (S - b)^2 - a^2) / (6 E I S),
@@ -9,18 +9,18 @@
  *    this is exactly the Hessian of Eq. 11, EI/L^3 [[300.52, -367.30],
  *    [-367.30, 534.26]], and one node at mid-span gives 48 EI/S^3 (Eq. 35).
  *
- * 2. The stage-3 static beam-column (MODEL 6, paper Sec. 3.3): clamped at
+ * 2. The stage-3 static beam-column (docs/model.md 6, paper Sec. 3.3): clamped at
  *    z = 0, free at z = L, tip load F in +y, compression P, axial torque T
  *    (Greenhill coupling). With w = x + i y,
  *        EI w'' - i T w' + P w = P w(L) + i F (L - z),  w(0) = w'(0) = 0.
- *    The closed form of MODEL 6 (roots k = (T +- sqrt(T^2 + 4 EI P))/(2 EI))
+ *    The closed form of docs/model.md 6 (roots k = (T +- sqrt(T^2 + 4 EI P))/(2 EI))
  *    loses digits as P -> 0 and needs a separate limit at P = 0. Here the
  *    linear ODE is written as Y' = B Y for Y = (w, w', 1, z, c) with the
  *    constant c = w(L), so that Y(z) = exp(z B) Y(0) holds uniformly for all
  *    P >= 0 and T; w(L) then follows from one scalar linear equation,
  *        w(L) = E02(L) + E04(L) w(L).
  *    The complex 5x5 exponential is taken as a real 10x10 one (GSL, scaling
- *    and squaring). Tests compare it with the closed forms of MODEL 6.
+ *    and squaring). Tests compare it with the closed forms of docs/model.md 6.
  */
 #include "model.h"
 

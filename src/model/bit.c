@@ -1,5 +1,5 @@
 /*
- * bit.c -- bit-rock interaction of the cutting mill (MODEL 4, Eqs. 54-58).
+ * bit.c -- bit-rock interaction of the cutting mill (docs/model.md 4, Eqs. 54-58).
  *
  *   z_rock(t) = z_r0 + v0 t,  p = z_tip - z_rock(t) - s0 sin(n_b phi_tip)
  *   W_b = k_c p for p > 0, else 0                       (Eq. 54, z downhole)

@@ -1,5 +1,5 @@
 /*
- * contact.c -- mill/casing contact of one laterally free node (MODEL 3,
+ * contact.c -- mill/casing contact of one laterally free node (docs/model.md 3,
  * Eqs. 44-53 made geometrically consistent).
  *
  *   rho = sqrt(x^2 + y^2), beta = (D_c - Do)/2, delta = rho - beta
@@ -9,7 +9,7 @@
  *   F_t = mu_r [tanh(2 v_r) + 2 v_r / (1 + 4 v_r^2)] F_n             (Eq. 49)
  *   F_x = -F_n n_x - F_t t_x,  F_y = -F_n n_y - F_t t_y,  T = F_t Do/2
  * The printed Eqs. 50-52 exchange x and y inside the projections; that form
- * does not point along the radius, so MODEL 3 (and this code) does not use it.
+ * does not point along the radius, so docs/model.md 3 (and this code) does not use it.
  */
 #include "model.h"
 

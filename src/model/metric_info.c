@@ -1,8 +1,8 @@
 /*
- * metric_info.c -- what each metric means (issue 18): its unit, its formula
+ * metric_info.c -- what each metric means: its unit, its formula
  * in words and the part of the run it is taken over. `sidetrack keys
  * --metrics` and the man page print this table; the definitions follow
- * src/solve/simulate.c (MODEL 7) and src/model/metrics.c.
+ * src/solve/simulate.c (docs/model.md 7) and src/model/metrics.c.
  *
  * Every extreme is over the continuous solution of a stage's whole run,
  * t = 0 to simulation.duration, the start-up from the static state

@@ -1,5 +1,5 @@
 /*
- * metrics.c -- the named metrics of a result (MODEL 7 table), in the units
+ * metrics.c -- the named metrics of a result (docs/model.md 7 table), in the units
  * their names carry. Objectives and constraints of problem files, the
  * journal and the JSON outputs all use these names.
  */

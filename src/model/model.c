@@ -1,9 +1,9 @@
 /*
- * model.c -- section, lumped masses and the derived constants (MODEL 1, 4).
+ * model.c -- section, lumped masses and the derived constants (docs/model.md 1, 4).
  *
  *   A_s = pi/4 (Do^2 - Di^2),  I = pi/64 (Do^4 - Di^4),  Ip = 2 I   (Eqs. 3-4)
  *   m_A = rho A_s (L1+L2)/2, m_B = rho A_s (L2+L3)/2, m_C = rho A_s L3/2,
- *   J_i = m_i (Do^2 + Di^2)/8                                      (MODEL 1)
+ *   J_i = m_i (Do^2 + Di^2)/8                                      (docs/model.md 1)
  *   ROP = c1 W0 sqrt(theta) + c2 (Eq. 57), v0 = ROP, omega_d = theta,
  *   delta_c = 2 pi ROP / omega_d (Eq. 56), beta = (D_c - Do)/2 (Eq. 45).
  */

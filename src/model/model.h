@@ -1,10 +1,10 @@
 /*
- * model.h -- the stage models of MODEL 2-5 as plain data plus pure
- * functions: derived quantities, contact (MODEL 3), bit (MODEL 4), the
+ * model.h -- the stage models of docs/model.md 2-5 as plain data plus pure
+ * functions: derived quantities, contact (docs/model.md 3), bit (docs/model.md 4), the
  * stage right-hand side and initial state. Internal, not API.
  *
  * State vector of a stage with nf laterally free nodes and na axial nodes
- * (MODEL 2 table): q = [x_1 y_1 ... x_nf y_nf, z_1..z_na, phi_1..phi_na],
+ * (docs/model.md 2 table): q = [x_1 y_1 ... x_nf y_nf, z_1..z_na, phi_1..phi_na],
  * y = [q, q'], neq = 2 * (2 nf + 2 na). Node 1 is A; the last axial node
  * is the tip (the mill on the whipstock).
  *
@@ -34,7 +34,7 @@ int st_param_milling_only(size_t i);
 /* Derived, stage-independent quantities. */
 typedef struct {
   double A_s, I, Ip, EI; /* Eqs. 3-4 */
-  double m[3], J[3];     /* own lumped masses of A, B, C (MODEL 1) */
+  double m[3], J[3];     /* own lumped masses of A, B, C (docs/model.md 1) */
   double rop, v0;        /* Eq. 57; feed v0 = ROP (0 when the top is fixed) */
   double omega;          /* top speed theta (0 when the top is fixed) */
   double delta_c;        /* Eq. 56 */
@@ -76,11 +76,11 @@ typedef struct {
 
 /* Fill derived quantities. */
 void st_derive(const sidetrack_params *p, st_derived *d);
-/* Build stage s (1..3) of MODEL 2; initial state y0[neq] (MODEL 5). */
+/* Build stage s (1..3) of docs/model.md 2; initial state y0[neq] (docs/model.md 5). */
 sidetrack_status st_stage_init(st_stage *sm, const sidetrack_params *p, int stage, char *msg, size_t msglen);
 void st_stage_initial_state(const st_stage *sm, double *y0);
 
-/* Casing contact of one free node (MODEL 3). */
+/* Casing contact of one free node (docs/model.md 3). */
 typedef struct {
   double Fx, Fy, Fn, Ft, T;
   double delta; /* rho - beta */
@@ -88,7 +88,7 @@ typedef struct {
 void st_contact_force(double k_p, double c_p, double mu_r, double beta, double r, double x, double y,
                       double xd, double yd, double phid, st_contact *c);
 
-/* Bit-rock interaction (MODEL 4): penetration, W_b, T_b. */
+/* Bit-rock interaction (docs/model.md 4): penetration, W_b, T_b. */
 double st_bit_penetration(const st_stage *sm, double t, double z_tip, double phi_tip);
 void st_bit_forces(const st_stage *sm, double t, double z_tip, double phi_tip, double phid_tip, double *W_b,
                    double *T_b);

@@ -1,5 +1,5 @@
 /*
- * params.c -- the key table of MODEL 8, the "paper" preset, and the one
+ * params.c -- the key table of docs/model.md 8, the "paper" preset, and the one
  * validation function.
  *
  * Every problem-file key maps to one field of sidetrack_params. The table
@@ -137,7 +137,8 @@ static const key_def keys[] = {
      0,
      0},
     D("simulation.rtol", rtol, SIDETRACK_DIM_NONE, "", 1,
-      "relative tolerance (1e-7: the accuracy budget, every metric within 1e-6; MODEL 8: 1e-8; milling "
+      "relative tolerance (1e-7: the accuracy budget, every metric within 1e-6; docs/model.md 8: 1e-8; "
+      "milling "
       "default 1e-4: every metric within 1e-4, section 9.7)"),
     D("simulation.atol", atol, SIDETRACK_DIM_NONE, "", 1,
       "absolute tolerance, scalar, SI (1e-12; milling default 1e-9: 2.7x fewer steps, metrics within 1e-7 of "
@@ -147,7 +148,7 @@ static const key_def keys[] = {
     D("simulation.output_step", output_step, SIDETRACK_DIM_TIME, "s", 1,
       "time-series grid of --csv/--plot (10 us)"),
     D("simulation.max_wall_time", max_wall_time, SIDETRACK_DIM_TIME, "s", 2,
-      "wall-clock budget per simulation, 0 = none (extension, not in MODEL 8: 600 s)"),
+      "wall-clock budget per simulation, 0 = none (extension, not in docs/model.md 8: 600 s)"),
 };
 
 #define NKEYS (sizeof keys / sizeof keys[0])
@@ -236,10 +237,10 @@ sidetrack_status sidetrack_params_preset(sidetrack_params *p, const char *name) 
   p->zeta = 0.1, p->s0 = 1e-3, p->n_b = 3.0, p->c1 = 1.35e-8, p->c2 = 1.9e-4;
   p->c_a = 5e3, p->c_b = 5e3, p->c_t = 100.0;
   p->F_lat = 23.3e3, p->P3 = 0.0, p->T3 = 0.0, p->P3_auto = 1, p->T3_auto = 1;
-  /* rtol: MODEL 8 says 1e-8 and lets the default come from a documented
+  /* rtol: docs/model.md 8 says 1e-8 and lets the default come from a documented
    * accuracy budget; at 1e-7 every metric of the paper case and seven
    * varied designs is within 1e-6 (relative) of the converged value
-   * (README "Accuracy budget", bench/bench_accuracy.c, test_convergence) */
+   * (docs/reproduction.md, bench/bench_accuracy.c, test_convergence) */
   p->duration = 0.2, p->rtol = 1e-7, p->atol = 1e-12, p->g = 9.81;
   p->max_steps = 2e6, p->output_step = 1e-5, p->max_wall_time = 600.0;
   p->method = SIDETRACK_ERK, p->lateral = SIDETRACK_LATERAL_BEAM, p->flags = 0;
@@ -540,7 +541,7 @@ sidetrack_status sidetrack_params_validate(const sidetrack_params *p, char *msg,
   }
   /* the three segments must make a tool a slender beam model can describe:
    * the total length is at least ten outer diameters (Euler-Bernoulli) and
-   * at most 20 m (beyond that the "tool" is a drill string, MODEL 1). */
+   * at most 20 m (beyond that the "tool" is a drill string, docs/model.md 1). */
   double L = p->L1 + p->L2 + p->L3;
   if (!(L <= 20.0)) {
     st_msg(msg, msglen, "tool.L3: L1+L2+L3 = %g m does not fit the 20 m model limit", L);
@@ -558,12 +559,12 @@ sidetrack_status sidetrack_params_validate(const sidetrack_params *p, char *msg,
     st_msg(msg, msglen, "simulation.output_step: longer than simulation.duration");
     return SIDETRACK_EINVAL;
   }
-  /* Greenhill: the linear beam-column of MODEL 6 holds below the critical
+  /* Greenhill: the linear beam-column of docs/model.md 6 holds below the critical
    * loads of the clamped-free tool (effective length 2 L): Euler P_E =
    * pi^2 EI / (4 L^2) and Greenhill's torque T_G = 2 pi EI / (2 L) =
    * pi EI / L, combined as P/P_E + (T/T_G)^2 < 1 (Greenhill's interaction).
    * Past it the "deflection" it returns is meaningless (and tiny). */
-  /* the moduli through the stiffnesses they make: MODEL 2 inverts the 2x2
+  /* the moduli through the stiffnesses they make: docs/model.md 2 inverts the 2x2
    * lateral flexibility (entries ~ L^3/(E I)), whose determinant must stay
    * finite; a modulus that small is no solid anyway */
   {
@@ -573,7 +574,7 @@ sidetrack_status sidetrack_params_validate(const sidetrack_params *p, char *msg,
     if (!(flex < 1e150)) {
       st_msg(msg, msglen,
              "material.youngs_modulus: %g Pa makes the lateral flexibility L^3/(E I) = %g m/N, beyond 1e150 "
-             "(MODEL 2 cannot invert it); not a modulus of a solid",
+             "(docs/model.md 2 cannot invert it); not a modulus of a solid",
              p->E, flex);
       return SIDETRACK_EINVAL;
     }
@@ -596,7 +597,8 @@ sidetrack_status sidetrack_params_validate(const sidetrack_params *p, char *msg,
       st_msg(
           msg, msglen,
           "stage3.torque: %g N*m is beyond the Greenhill critical torque of the tool (T_G = pi EI/L = %.4g "
-          "N*m, with P = %g N: P/P_E + (T/T_G)^2 = %.3g >= 1); the beam-column of MODEL 6 does not hold",
+          "N*m, with P = %g N: P/P_E + (T/T_G)^2 = %.3g >= 1); the beam-column of docs/model.md 6 does not "
+          "hold",
           p->T3, TG, P, r);
       return SIDETRACK_EINVAL;
     }

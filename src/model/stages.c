@@ -1,6 +1,6 @@
 /*
- * stages.c -- the three stage models of MODEL 2 and their initial state
- * (MODEL 5).
+ * stages.c -- the three stage models of docs/model.md 2 and their initial state
+ * (docs/model.md 5).
  *
  * Equation of motion of every stage (Eq. 38 form):
  *     M q'' + C q' + K q = F(q, q', t)
@@ -11,7 +11,7 @@
  *   axial:    chain of springs k_a,j = E A_s / l_j from the top through the
  *             nodes, top held, its motion z_top = v0 t entering F;
  *   torsion:  chain k_t,j = G Ip / l_j, phi_top = phi_t0 + theta t.
- * Forces F per node i (MODEL 2):
+ * Forces F per node i (docs/model.md 2):
  *   lateral (free nodes): casing contact (contact.c) + m_i e phi_i'^2 (cos, sin) (Eq. 18)
  *   axial: m_i g; free nodes - tanh(z_i'/v_s) mu_r F_n,i; tip - W_b - F_ob sin(alpha)
  *   torsion: free nodes - T_i (Eq. 53); tip - T_b (Eq. 55)
@@ -64,7 +64,7 @@ sidetrack_status st_stage_init(st_stage *sm, const sidetrack_params *p, int stag
     sm->ka[k] = p->E * d->A_s / seg[k];
     sm->kt[k] = p->G * d->Ip / seg[k];
   }
-  /* parts below the tip node ride with it (MODEL 1) */
+  /* parts below the tip node ride with it (docs/model.md 1) */
   for (int k = sm->na; k < 3; k++) {
     sm->m[sm->na - 1] += d->m[k];
     sm->J[sm->na - 1] += d->J[k];

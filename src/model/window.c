@@ -1,5 +1,5 @@
 /*
- * window.c -- the window geometry of Eq. 59 (MODEL 7).
+ * window.c -- the window geometry of Eq. 59 (docs/model.md 7).
  *
  * The window is the chord common to the casing circle (diameter D) and the
  * mill circle (diameter d) whose centres are s = (D - d)/2 + x apart:

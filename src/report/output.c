@@ -285,7 +285,7 @@ static void build_source(jb *b, json_t *root, const sidetrack_problem pb) {
     jb_fail(b, SIDETRACK_ENOMEM, "", "problem_files");
 }
 
-/* The source of every study JSON (issue 18: a result reproduces from its
+/* The source of every study JSON (a result reproduces from its
  * file): "overrides" and "problem_files" [{"path", "sha256"}]. */
 int st_json_source(json_t *root, const sidetrack_problem pb) {
   /* where verify looks for the problem after the JSON's own directory */

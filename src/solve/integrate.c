@@ -5,7 +5,7 @@
  *   erk   ARKODE ERKStep with the Dormand-Prince 5(4) table (7 stages,
  *         FSAL) and quintic Hermite dense output; the default: the stage
  *         models are not stiff away from contact (fastest mode about
- *         3e4 rad/s). The Fehlberg 7(8) table was tried first: with MODEL's
+ *         3e4 rad/s). The Fehlberg 7(8) table was tried first: with docs/model.md's
  *         scalar atol = 1e-12 its error estimate (which rests on four stages
  *         only) stalls at about 1e-10 rad/s where a node's speed crosses
  *         zero, and stage 2 of the paper case fails with h -> 1e-8 s;

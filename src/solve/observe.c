@@ -1,5 +1,5 @@
 /*
- * observe.c -- extrema and means over the continuous solution (MODEL 7).
+ * observe.c -- extrema and means over the continuous solution (docs/model.md 7).
  *
  * Every maximum and minimum the model reports (|x_i|, rho_i, phi_tip',
  * |T_b|) is taken over the continuous solution, not over solver steps: the

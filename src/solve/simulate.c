@@ -1,7 +1,7 @@
 /*
  * simulate.c -- the full evaluation of a design: the three stage
- * simulations (MODEL 2-5), the stage-3 beam-column (MODEL 6), Eq. 59 and the
- * derived metrics (MODEL 7).
+ * simulations (docs/model.md 2-5), the stage-3 beam-column (docs/model.md 6), Eq. 59 and the
+ * derived metrics (docs/model.md 7).
  *
  *   w1 = max_t max_{A,B} |x_i(t)| (stage 1),  w2 = max_t |x_A(t)| (stage 2),
  *   w3 = |x(z = L1)| of the stage-3 beam-column, overcut = w1 + w2 + w3,
@@ -11,7 +11,7 @@
  *   peak_bit_torque = max over stages of max_t |T_b|,
  *   stick_slip = max over stages of (max - min of phi_tip')/(2 theta).
  *
- * The three stages are independent simulations of one design (MODEL 2: each
+ * The three stages are independent simulations of one design (docs/model.md 2: each
  * starts from its own static state), so they may run at once: with
  * sidetrack_sim_set_stage_threads(sim, n), n - 1 helper threads and the
  * caller take the stages 1, 2, 3 in turn from a queue. Every stage has its
@@ -39,7 +39,7 @@ struct sidetrack_sim_s {
   st_observer obs[SIDETRACK_NSTAGES];
   sidetrack_params params;           /* the stages point at this copy */
   char serr[SIDETRACK_NSTAGES][512]; /* per-stage messages */
-  st_guard guard[SIDETRACK_NSTAGES]; /* the run's deadline, one copy per stage (issue 20) */
+  st_guard guard[SIDETRACK_NSTAGES]; /* the run's deadline, one copy per stage */
   char err[512];
 };
 
@@ -241,7 +241,7 @@ sidetrack_status sidetrack_sim_run(sidetrack_sim sim, const sidetrack_params *p,
   const sidetrack_params *q = &sim->params;
   const st_derived *d = &sim->stage[0].d;
 
-  /* MODEL 6: the stage-3 static beam-column over the whole tool */
+  /* docs/model.md 6: the stage-3 static beam-column over the whole tool */
   sidetrack_static_result *b = &res->stage3_static;
   double L = q->L1 + q->L2 + q->L3;
   b->P = q->P3_auto ? q->W0 : q->P3;
@@ -257,7 +257,8 @@ sidetrack_status sidetrack_sim_run(sidetrack_sim sim, const sidetrack_params *p,
       st_msg(sim->err, sizeof sim->err,
              "stage3.torque: auto = max |T_b| of stage 3 = %g N*m is beyond the Greenhill critical torque "
              "(T_G = "
-             "pi EI/L = %.4g N*m; P/P_E + (T/T_G)^2 = %.3g >= 1): the beam-column of MODEL 6 does not hold",
+             "pi EI/L = %.4g N*m; P/P_E + (T/T_G)^2 = %.3g >= 1): the beam-column of docs/model.md 6 does "
+             "not hold",
              b->T, TG, r);
       return SIDETRACK_EDOMAIN;
     }
@@ -274,7 +275,7 @@ sidetrack_status sidetrack_sim_run(sidetrack_sim sim, const sidetrack_params *p,
   b->y_at_A = yy[0];
   b->y_tip = yy[1];
 
-  /* MODEL 7: window and metrics; the milling model's widening is the
+  /* docs/model.md 7: window and metrics; the milling model's widening is the
    * range of the cutting mill's x over [t_s, T] (docs/model.md section 9.5) */
   sidetrack_metrics *mt = &res->metrics;
   if (q->model == SIDETRACK_MODEL_MILLING) {

@@ -1,7 +1,7 @@
 /*
  * problem.c -- problem files (INI) and --set overrides.
  *
- * A problem file has one INI section per key prefix of the MODEL 8 table
+ * A problem file has one INI section per key prefix of the docs/model.md 8 table
  * ([tool], [material], ..., [simulation]); `L1 = 640 mm` in [tool] sets the
  * key "tool.L1". Omitted keys keep the "paper" preset. An optional
  * [problem] section names a base file (loaded first, its values then

@@ -252,7 +252,7 @@ sidetrack_status sidetrack_batch_set_ranks(sidetrack_batch b, int rank, int nran
   return SIDETRACK_OK;
 }
 
-/* Reasons only for the rows that failed (issue 17: 256 bytes for every
+/* Reasons only for the rows that failed (256 bytes for every
  * row of a 1e7-point grid were 2.5 GB): one pointer per row, a string only
  * when there is something to say. */
 static void set_reason(char **slot, const char *text, size_t *nset) {

@@ -22,7 +22,7 @@
 #                   casing, section 3 with its axial friction and torque), 2 s, settle 1 s
 #   short-steady    bit.surface_amplitude 0, tool.eccentricity 0 (the steady start), 2 s
 #   default-20s     milling defaults, 20 s, settle auto (10 s)
-#   stick-20s       15 kN, 1.5 rad/s, 20 s, settle auto (the MODEL 9.6 stick-slip cell)
+#   stick-20s       15 kN, 1.5 rad/s, 20 s, settle auto (the docs/model.md 9.6 stick-slip cell)
 #   chatter-20s     60 kN, 1.5 rad/s, 20 s, settle auto: the tool's 600 Hz torsional mode is
 #                   unstable during each slip (README, finding 1); expected to differ unless
 #                   both sides resolve that mode (and then by the noise it amplifies)

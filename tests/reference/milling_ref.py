@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """milling_ref.py -- an independent reference implementation of the window-milling
-model (MODEL.md section 9, with sections 1-5 and 7 that it builds on), written from
-/work/shared/MODEL.md alone (no sidetrack C source was read).
+model (docs/model.md section 9, with sections 1-5 and 7 that it builds on), written from
+the model specification alone (docs/model.md) (no sidetrack C source was read).
 
 Runs with Debian's python3 and its packages python3-numpy and python3-scipy
 (apt-get install -y python3-numpy python3-scipy); use /usr/bin/python3, not a pyenv one.
@@ -23,7 +23,7 @@ c_seg on segment 1) is unstable while the bit's weakening -W_b (2/3) r f'(w) exc
 c_seg: at 60 kN and 1.5 rad/s, during the slip phase (W_b 75-85 kN, w 0.4-1.2 rad/s), growth
 rate up to 72 /s (selfcheck.py).  With h <= 2e-4 s (h w = 0.75) Radau damps that mode by
 0.35 /s only, so it grows as the model says.  The state is written as
-deviations from the steady motion of MODEL 9.4 (z_i = z_s,i + v0 t + u_i,
+deviations from the steady motion of docs/model.md 9.4 (z_i = z_s,i + v0 t + u_i,
 phi_i = phi_i(0) + theta t + psi_i; lateral x, y absolute), which is an exact change of
 variables and keeps every component O(its oscillation).  Two quadrature states carry
 int x_tip dt and int W_b dt, so the means over [t_s, T] are exact to solver tolerance.
@@ -43,7 +43,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
 # ---------------------------------------------------------------- parameters
-# MODEL 8 defaults (SI), then the new keys of MODEL 9.1
+# docs/model.md 8 defaults (SI), then the new keys of docs/model.md 9.1
 DEFAULTS = {
     "tool.L1": 0.640, "tool.L2": 0.320, "tool.L3": 0.320,
     "tool.outer_diameter": 0.2159, "tool.inner_diameter": 0.0861,
@@ -65,7 +65,7 @@ DEFAULTS = {
     "damping.axial": 5e3, "damping.lateral": 5e3, "damping.torsional": 100.0,
     "stage3.lateral_force": 23.3e3, "stage3.wob": "auto", "stage3.torque": "auto",
     "simulation.duration": 0.2, "simulation.gravity": 9.81,
-    # MODEL 9.1
+    # docs/model.md 9.1
     "drive.string_stiffness": 457.0, "drive.string_inertia": 117.0,
     "drive.string_damping": 20.0,
     "whipstock.face_stiffness": 1e9, "whipstock.face_damping": 5e3,
@@ -73,7 +73,7 @@ DEFAULTS = {
     "bit.side_share": 0.5, "bit.radial_ratio": 0.4,
     "damping.torsional_segment": 0.0, "simulation.settle_time": "auto",
 }
-# MODEL 9.1: the milling preset changes these defaults
+# docs/model.md 9.1: the milling preset changes these defaults
 MILLING_PRESET = {
     "simulation.duration": 20.0, "bit.steepness": 20.0,
     "damping.torsional": 5.0, "damping.torsional_segment": 400.0,
@@ -108,7 +108,7 @@ def make_params(overrides):
 
 # ---------------------------------------------------------------- the model
 class Model:
-    """Everything derived from the parameters that all stages share (MODEL 1, 4, 7)."""
+    """Everything derived from the parameters that all stages share (docs/model.md 1, 4, 7)."""
 
     def __init__(self, p):
         self.p = p
@@ -149,7 +149,7 @@ class Model:
     def bit_torque_factor(self, w):  # T_b / W_b, Eq. 55
         return (2.0 / 3.0) * self.r * self.f(w) + self.cut
 
-    # MODEL 7
+    # docs/model.md 7
     def window(self):
         p = self.p
         D, d, dl = p["casing.diameter"], p["tool.window_mill_diameter"], p["casing.wall_thickness"]
@@ -171,7 +171,7 @@ class Model:
 
 
 def clamped_free_klat(EI, zs):
-    """MODEL 9.2: flexibility f(a,b) = a^2 (3b - a)/(6EI), a <= b; K = F^-1."""
+    """docs/model.md 9.2: flexibility f(a,b) = a^2 (3b - a)/(6EI), a <= b; K = F^-1."""
     n = len(zs)
     F = np.zeros((n, n))
     for i in range(n):
@@ -214,7 +214,7 @@ class Stage:
         ca, ct = p["damping.axial"], p["damping.torsional"]
         W0, th, v0 = m.W0, m.theta, m.v0
         alpha, Fob = p["whipstock.angle"], p["whipstock.support_force"]
-        # axial steady state (MODEL 5): K_ax z_s = f_s, top held at 0
+        # axial steady state (docs/model.md 5): K_ax z_s = f_s, top held at 0
         K = np.zeros((n, n))
         for j in range(n):
             K[j, j] += self.ka[j]
@@ -226,7 +226,7 @@ class Stage:
         fs[-1] -= W0 + Fob * math.sin(alpha)
         self.zs = np.linalg.solve(K, fs)
         self.zr0 = self.zs[-1] - W0 / p["bit.stiffness"]
-        # steady torsion (MODEL 9.4)
+        # steady torsion (docs/model.md 9.4)
         r = m.r
         self.Tb0 = W0 * m.bit_torque_factor(th)
         if k < 3:
@@ -243,7 +243,7 @@ class Stage:
             phi0[j - 1] = phi0[j] + self.Tspring[j - 1] / self.kt[j - 1]
         self.phi0 = phi0
         self.phi_td0 = phi0[0] + self.Tspring[0] / p["drive.string_stiffness"]
-        # lateral (MODEL 9.2, 9.4)
+        # lateral (docs/model.md 9.2, 9.4)
         if self.nl:
             self.Klat = clamped_free_klat(m.EI, self.latz)
             chi, kap = p["bit.side_share"], p["bit.radial_ratio"]
@@ -287,7 +287,7 @@ class Stage:
         return y
 
     # ---- helpers on absolute quantities
-    def contact(self, x, y, xd, yd, phid):  # MODEL 3
+    def contact(self, x, y, xd, yd, phid):  # docs/model.md 3
         p, m = self.p, self.m
         rh = math.hypot(x, y)
         dl = rh - m.beta
@@ -332,7 +332,7 @@ class Stage:
         Tq[:-1] -= tw
         Tq[1:] += tw
         Tq[1:] -= ct * phid[1:]
-        # --- bit (MODEL 4)
+        # --- bit (docs/model.md 4)
         ztip_rel = (self.zs[-1] + u[-1]) - self.zr0     # z_tip - z_rock(t)
         pen = ztip_rel - p["bit.surface_amplitude"] * math.sin(p["bit.lobes"] * phi[-1])
         Wb = p["bit.stiffness"] * pen if pen > 0 else 0.0
@@ -354,7 +354,7 @@ class Stage:
                 fu = self.latmass[li] * e * phid[ci + 1] ** 2
                 Fx[li] += fu * math.cos(phi[ci + 1])
                 Fy[li] += fu * math.sin(phi[ci + 1])
-            # tip (MODEL 9.3)
+            # tip (docs/model.md 9.3)
             pw = self.yf - y[-1]
             N = 0.0
             if pw > 0:
@@ -580,10 +580,10 @@ def run_stage(model, k, T, ts, rtol, atol, method, grid, log, max_step=2e-4):
     return res, st, sol
 
 
-# ---------------------------------------------------------------- MODEL 6
+# ---------------------------------------------------------------- docs/model.md 6
 def beam_column(EI, L, P, T, F, z, digits=40):
     """w = x + i y at z of EI w'' - i T w' + P w = P w(L) + i F (L - z), w(0) = w'(0) = 0
-    (MODEL 6), closed form for P > 0.  x is ~1e-5 of y and of the terms that cancel
+    (docs/model.md 6), closed form for P > 0.  x is ~1e-5 of y and of the terms that cancel
     (F L / P is about 1 m), so the closed form runs in mpmath at `digits` digits when
     python3-mpmath is installed (numpy complex128 otherwise: x to about 1e-6 relative)."""
     try:
@@ -623,7 +623,7 @@ def beam_column(EI, L, P, T, F, z, digits=40):
 def beam_column_ode(EI, L, P, T, F, z):
     """The same boundary-value problem by shooting (linear in the unknown w(L)):
     w(L) = w0(L) + wL w1(L) with w0 the solution for the load with w(L) = 0 and w1 the
-    response to P wL; valid for every P >= 0 (the P = 0 limit of MODEL 6)."""
+    response to P wL; valid for every P >= 0 (the P = 0 limit of docs/model.md 6)."""
     def solve(wL, load):
         f = lambda zz, Y: [Y[1], (1j * T * Y[1] - P * Y[0] + P * wL + load * 1j * F * (L - zz)) / EI]
         s = solve_ivp(f, (0, L), np.array([0j, 0j]), rtol=1e-13, atol=1e-22, method="DOP853",
@@ -689,7 +689,7 @@ def simulate(over, duration=None, settle=None, rtol=1e-9, atol=None, method="Rad
 
 def main(argv=None):
     ap = argparse.ArgumentParser(
-        description="independent reference of the window-milling model (MODEL.md section 9); "
+        description="independent reference of the window-milling model (docs/model.md section 9); "
                     "the method is in the module docstring and README.md")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--duration", type=float)

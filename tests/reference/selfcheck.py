@@ -1,19 +1,19 @@
 #!/usr/bin/python3
-"""selfcheck.py -- checks of milling_ref.py that need no C code (MODEL.md sections 6, 9).
+"""selfcheck.py -- checks of milling_ref.py that need no C code (docs/model.md section 6, 9).
 
   /usr/bin/python3 selfcheck.py [--quick]
 
-1. The steady start of MODEL 9.4 is an exact equilibrium with bit.surface_amplitude = 0,
+1. The steady start of docs/model.md 9.4 is an exact equilibrium with bit.surface_amplitude = 0,
    tool.eccentricity = 0: the right-hand side at t = 0 vanishes to rounding in every stage,
    and a run stays put where the steady rotation is stable (30 kN, 3.14 rad/s) and departs
    from it where the bit's weakening outweighs the damping (15 kN, 1.5 rad/s).
-2. MODEL 6's closed forms (T = P = 0; T = 0, P > 0; x = 0 when T = 0) and the closed form
+2. docs/model.md 6's closed forms (T = P = 0; T = 0, P > 0; x = 0 when T = 0) and the closed form
    against the shooting solution of the same boundary-value problem.
-3. Numbers that MODEL 9 states: the tip stiffness (3e7 N/m), 2 sqrt(k_t J_C) (about 7200),
+3. Numbers that docs/model.md 9 states: the tip stiffness (3e7 N/m), 2 sqrt(k_t J_C) (about 7200),
    f of Eq. 58 with eps = 20 (peak near 0.26 at 0.3 rad/s, 0.16 at 3.14), the static offset
    (mean x about -0.6 mm) and clearance (10.24 mm).
 4. (without --quick) the 600 Hz torsional mode along the 60 kN, 1.5 rad/s cycle (growth
-   rate from the Jacobian's eigenvalues), MODEL 9.6's stage-1 table and 9.7's stage-3 stick_slip 1.70123408
+   rate from the Jacobian's eigenvalues), docs/model.md 9.6's stage-1 table and 9.7's stage-3 stick_slip 1.70123408
    (20 s runs; a few minutes).
 Prints "ok"/"not ok" lines; exit 1 on a failure.
 """
@@ -109,41 +109,41 @@ def main():
                 worst = max(worst, float(np.max(np.abs(a - b) / (np.abs(a) + 1e-12))))
     check(worst < 1e-12, "rhs_fast equals rhs at 300 random states (casing contact included): "
           "max rel diff %.1e" % worst)
-    # 2. MODEL 6
+    # 2. docs/model.md 6
     m = M.Model(M.make_params({}))
     EI, L, L1, F = m.EI, m.L, m.L1, 23.3e3
     for z in (L1, L):
         w = M.beam_column_ode(EI, L, 0.0, 0.0, F, z)
         ex = F * z * z * (3 * L - z) / (6 * EI)
         check(abs(w.imag - ex) < 1e-12 * ex and abs(w.real) < 1e-20,
-              "MODEL 6 T = P = 0 at z = %.2f: y %.12e vs F z^2 (3L - z)/(6EI) %.12e, x %.1e" % (z, w.imag, ex, w.real))
+              "docs/model.md 6 T = P = 0 at z = %.2f: y %.12e vs F z^2 (3L - z)/(6EI) %.12e, x %.1e" % (z, w.imag, ex, w.real))
     P = 30e3
     k = math.sqrt(P / EI)
     w = M.beam_column(EI, L, P, 0.0, F, L)
     ex = F * (math.tan(k * L) - k * L) / (P * k)
     check(abs(w.imag - ex) < 1e-12 * ex and w.real == 0.0,
-          "MODEL 6 T = 0, P = 30 kN: tip y %.12e vs F (tan kL - kL)/(P k) %.12e, x %.1e" % (w.imag, ex, w.real))
+          "docs/model.md 6 T = 0, P = 30 kN: tip y %.12e vs F (tan kL - kL)/(P k) %.12e, x %.1e" % (w.imag, ex, w.real))
     for (P, T) in ((30e3, 716.7), (5 * 9.80665e3, 130e3), (30e3, 5e3)):
         a = M.beam_column(EI, L, P, T, F, L1)
         b = M.beam_column_ode(EI, L, P, T, F, L1)
         check(abs(a.real - b.real) < 1e-7 * abs(a.real) and abs(a.imag - b.imag) < 1e-10 * abs(a.imag),
-              "MODEL 6 closed form vs shooting, P %.0f N, T %.0f N m: x(A) %.10e / %.10e m" % (P, T, a.real, b.real))
-    # 3. numbers MODEL 9 states
+              "docs/model.md 6 closed form vs shooting, P %.0f N, T %.0f N m: x(A) %.10e / %.10e m" % (P, T, a.real, b.real))
+    # 3. numbers docs/model.md 9 states
     st = M.Stage(m, 1)
     ktip = 1.0 / np.linalg.inv(st.Klat)[-1, -1]
-    check(2.9e7 < ktip < 3.2e7, "MODEL 9.6 tip stiffness 3e7 N/m: %.4g N/m (= 3 EI / L^3 %.4g)" % (ktip, 3 * EI / L ** 3))
+    check(2.9e7 < ktip < 3.2e7, "docs/model.md 9.6 tip stiffness 3e7 N/m: %.4g N/m (= 3 EI / L^3 %.4g)" % (ktip, 3 * EI / L ** 3))
     crit = 2 * math.sqrt(st.kt[-1] * m.JC)
-    check(7000 < crit < 7400, "MODEL 9.1 2 sqrt(k_t J) for the tip against L3: %.0f N m s/rad (about 7200)" % crit)
+    check(7000 < crit < 7400, "docs/model.md 9.1 2 sqrt(k_t J) for the tip against L3: %.0f N m s/rad (about 7200)" % crit)
     ws = np.linspace(0.01, 4, 40000)
     fs = m.f_vec(ws)
     i = int(np.argmax(fs))
     check(abs(fs[i] - 0.26) < 0.01 and abs(ws[i] - 0.3) < 0.05 and abs(m.f(3.14) - 0.16) < 0.005,
-          "MODEL 9.1 Eq. 58 with eps 20: peak %.4f at %.3f rad/s, f(3.14) %.4f" % (fs[i], ws[i], m.f(3.14)))
+          "docs/model.md 9.1 Eq. 58 with eps 20: peak %.4f at %.3f rad/s, f(3.14) %.4f" % (fs[i], ws[i], m.f(3.14)))
     check(abs(st.x0[-1] * 1e3 + 0.6) < 0.05,
-          "MODEL 9.6 static tip offset x_tip(0) %.4f mm (about -0.6)" % (st.x0[-1] * 1e3))
+          "docs/model.md 9.6 static tip offset x_tip(0) %.4f mm (about -0.6)" % (st.x0[-1] * 1e3))
     rho = max(math.hypot(st.x0[i], st.y0[i]) for i in range(2))
     check(abs((m.beta - rho) * 1e3 - 10.24) < 0.02,
-          "MODEL 9.6 static clearance %.4f mm (10.24 with the dynamics)" % ((m.beta - rho) * 1e3))
+          "docs/model.md 9.6 static clearance %.4f mm (10.24 with the dynamics)" % ((m.beta - rho) * 1e3))
     if quick:
         return
     # the 600 Hz mode along the 60 kN, 1.5 rad/s stick-slip cycle (stage 1)
@@ -163,14 +163,14 @@ def main():
     print("# 60 kN, 1.5 rad/s, stage 1, t in [11, 12.6] s: the tool's torsional mode at %.0f rad/s "
           "reaches a growth rate of %.1f /s at t = %.2f s (W_b %.0f N): %s" %
           (worst[1], worst[0], worst[2], worst[3],
-           "UNSTABLE under the milling defaults (MODEL 9.7 says they are clear of it)"
+           "UNSTABLE under the milling defaults (docs/model.md 9.7 says they are clear of it)"
            if worst[0] > 0 else "stable"))
-    # 4. MODEL 9.6 / 9.7
+    # 4. docs/model.md 9.6 / 9.7
     table = {(15e3, 1.5): (0.127, 1.65), (15e3, 3.14): (0.073, 0.12), (30e3, 1.5): (0.152, 1.75),
              (30e3, 3.14): (0.093, 0.16), (30e3, 8.0): (0.076, 0.014), (60e3, 1.5): (0.210, 1.90),
              (60e3, 3.14): (0.121, 0.73), (60e3, 6.0): (0.082, 0.034)}
-    print("# MODEL 9.6, stage 1 over [10 s, 20 s], rtol 1e-8 (Radau, max step 2e-4 s): w1 mm, "
-          "stick_slip (MODEL's value)")
+    print("# docs/model.md 9.6, stage 1 over [10 s, 20 s], rtol 1e-8 (Radau, max step 2e-4 s): w1 mm, "
+          "stick_slip (the specification's value)")
     for (W, th), (w1, ss) in table.items():
         t0 = time.time()
         d = M.simulate({"operation.wob": W, "operation.speed": th}, rtol=1e-8, stages=(1,), log=False)
@@ -191,7 +191,7 @@ def main():
         d = M.simulate({"operation.wob": 15e3, "operation.speed": 1.5}, rtol=rt, stages=(3,), log=False)
         ss = d["stages"][0]["stick_slip"]
         check(abs(ss - 1.70123408) < 1e-6 * 1.7,
-              "MODEL 9.7 stage-3 stick_slip at 15 kN, 1.5 rad/s, rtol %g: %.9f (1.70123408), rel %.1e"
+              "docs/model.md 9.7 stage-3 stick_slip at 15 kN, 1.5 rad/s, rtol %g: %.9f (1.70123408), rel %.1e"
               % (rt, ss, abs(ss - 1.70123408) / 1.70123408))
 
 
