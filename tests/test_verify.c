@@ -110,6 +110,7 @@ typedef struct {
    * the accuracy rows see an error that scales with rtol and differs
    * between ERK and CVODE, as a real simulation's does */
   double k_erk, k_cvode;
+  double drive; /* peak_drive_torque_Nm = 1000 (1 + drive (duration / 0.2 s - 1)) */
 } analytic;
 
 static sidetrack_status closed_form(void *ud, const sidetrack_params *p, double *m, long *steps, long *rhs,
@@ -127,6 +128,7 @@ static sidetrack_status closed_form(void *ud, const sidetrack_params *p, double 
   double k = p->method == SIDETRACK_CVODE ? a->k_cvode : a->k_erk;
   m[sidetrack_metric_index("overcut_mm")] = f * (1.0 + a->grow * stretch) * (1.0 + k * p->rtol);
   m[sidetrack_metric_index("clearance_mm")] = 1000 * (a->C - u - v) - a->shrink * stretch;
+  m[sidetrack_metric_index("peak_drive_torque_Nm")] = 1000 * (1.0 + a->drive * stretch);
   if (a->pareto)
     m[sidetrack_metric_index("milling_time_h")] = 1000 * ((u - 0.45) * (u - 0.45) + (v - 0.30) * (v - 0.30));
   return SIDETRACK_OK;
@@ -183,7 +185,7 @@ static void verify_closed(const char *problem, analytic *a, double u, double v, 
 
 static void optimum_verifies(void **state) {
   (void)state;
-  analytic a = {0.70, 0, 0, 0, 0, 0, 0, 0};
+  analytic a = {0.70, 0, 0, 0, 0, 0, 0, 0, 0};
   sidetrack_verify_report rep;
   verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.275, 0.425, 0, &rep);
   assert_true(rep.verified);
@@ -211,7 +213,7 @@ static void optimum_verifies(void **state) {
 
 static void moved_design_fails(void **state) {
   (void)state;
-  analytic a = {0.70, 0, 0, 0, 0, 0, 0, 0};
+  analytic a = {0.70, 0, 0, 0, 0, 0, 0, 0, 0};
   sidetrack_verify_report rep;
   verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.30, 0.35, 0, &rep);
   assert_false(rep.verified);
@@ -233,7 +235,7 @@ static void moved_design_fails(void **state) {
 static void short_duration_fails(void **state) {
   (void)state;
   /* the maximum grows 1 % when the duration doubles: far above 3e-5 */
-  analytic a = {0.70, 0, 0.01, 0, 0, 0, 0, 0};
+  analytic a = {0.70, 0, 0.01, 0, 0, 0, 0, 0, 0};
   sidetrack_verify_report rep;
   verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.275, 0.425, 0, &rep);
   assert_false(rep.verified);
@@ -247,7 +249,7 @@ static void short_duration_fails(void **state) {
 
   /* a minimum (the clearance) that shrinks with the duration fails too;
    * at the optimum the clearance is 0, judged on the floor scale 1e-6 */
-  analytic b = {0.70, 0, 0, 1e-3, 0, 0, 0, 0};
+  analytic b = {0.70, 0, 0, 1e-3, 0, 0, 0, 0, 0};
   verify_closed(write_problem("opt.ini", 0, NULL), &b, 0.275, 0.425, 0, &rep);
   c = find_row(&rep, "long-duration", "clearance_mm");
   assert_non_null(c);
@@ -256,7 +258,7 @@ static void short_duration_fails(void **state) {
   sidetrack_verify_report_free(&rep);
 
   /* ... while a growing clearance is no sign of a short run */
-  analytic g = {0.70, 0, 0, -1.0, 0, 0, 0, 0};
+  analytic g = {0.70, 0, 0, -1.0, 0, 0, 0, 0, 0};
   verify_closed(write_problem("opt.ini", 0, NULL), &g, 0.275, 0.425, 0, &rep);
   c = find_row(&rep, "long-duration", "clearance_mm");
   assert_non_null(c);
@@ -284,7 +286,7 @@ static void accuracy_rows_can_fail(void **state) {
       {"1e-10", 10500, 10500, 0, 1}, {"1e-10", 0, 19000, 1, 1},  {"1e-10", 0, 21000, 1, 0},
   };
   for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
-    analytic a = {0.70, 0, 0, 0, 0, 0, cases[i].k_erk, cases[i].k_cvode};
+    analytic a = {0.70, 0, 0, 0, 0, 0, cases[i].k_erk, cases[i].k_cvode, 0};
     sidetrack_verify_report rep;
     print_message("rtol %s, k_erk %g, k_cvode %g:\n", cases[i].rtol, a.k_erk, a.k_cvode);
     verify_closed(write_problem_rtol("acc.ini", 0, cases[i].rtol, NULL), &a, 0.275, 0.425, 0, &rep);
@@ -309,7 +311,7 @@ static void duration_row_threshold(void **state) {
   double grow[] = {2.9e-5, 3.1e-5, -0.5};
   int pass[] = {1, 0, 1};
   for (int i = 0; i < 3; i++) {
-    analytic a = {0.70, 0, grow[i], 0, 0, 0, 0, 0};
+    analytic a = {0.70, 0, grow[i], 0, 0, 0, 0, 0, 0};
     sidetrack_verify_report rep;
     verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.275, 0.425, 0, &rep);
     const sidetrack_verify_check *c = find_row(&rep, "long-duration", "overcut_mm");
@@ -320,9 +322,42 @@ static void duration_row_threshold(void **state) {
   }
 }
 
+/* The peak drive torque is a maximum over the run like the overcut: as a
+ * constraint it may shrink when the duration doubles (a longer settled
+ * window of the milling model samples another part of the cycle) but not
+ * grow beyond 3 tol; held to a match it would fail on the shrinking. */
+static void drive_torque_is_a_maximum(void **state) {
+  (void)state;
+  /* as a constraint its tolerance scale is the bound, 2000 N m: 3 tol =
+   * 0.06 N m, i.e. 6e-5 of the 1000 N m value */
+  double drive[] = {-0.01, 5.9e-5, 6.1e-5};
+  int pass[] = {1, 1, 0};
+  for (int i = 0; i < 3; i++) {
+    const char *path = path_in("drive.ini");
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fprintf(f,
+            "[problem]\nbase = %s/problems/paper.ini\n"
+            "[design]\ntool.L2 = 0.2, 0.5, 0.25\ntool.L3 = 0.2, 0.5, 0.25\n"
+            "[objective]\novercut_mm = minimize\n"
+            "[constraints]\nclearance_mm >= 0\npeak_drive_torque_Nm <= 2000\n"
+            "[simulation]\nrtol = 1e-8\natol = 1e-12\n",
+            cwd);
+    fclose(f);
+    analytic a = {0.70, 0, 0, 0, 0, 0, 0, 0, drive[i]};
+    sidetrack_verify_report rep;
+    verify_closed(path, &a, 0.275, 0.425, 0, &rep);
+    const sidetrack_verify_check *c = find_row(&rep, "long-duration", "peak_drive_torque_Nm");
+    assert_non_null(c);
+    assert_int_equal(c->pass, pass[i]);
+    if (!pass[i]) assert_non_null(strstr(c->quantity, "grows"));
+    sidetrack_verify_report_free(&rep);
+  }
+}
+
 static void failed_evaluation_is_a_failed_row(void **state) {
   (void)state;
-  analytic a = {0.70, 0, 0, 0, 1, 0, 0, 0};
+  analytic a = {0.70, 0, 0, 0, 1, 0, 0, 0, 0};
   sidetrack_verify_report rep;
   verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.275, 0.425, 0, &rep);
   assert_false(rep.verified);
@@ -337,7 +372,7 @@ static void failed_evaluation_is_a_failed_row(void **state) {
 
 static void not_reproduced_fails(void **state) {
   (void)state;
-  analytic a = {0.70, 0, 0, 0, 0, 0, 0, 0};
+  analytic a = {0.70, 0, 0, 0, 0, 0, 0, 0, 0};
   const char *problem = write_problem("opt.ini", 0, NULL);
   sidetrack_problem pb = load(problem);
   double x[2] = {0.275, 0.425}, m[32];
@@ -378,7 +413,7 @@ static void not_reproduced_fails(void **state) {
 
 static void front_points(void **state) {
   (void)state;
-  analytic a = {0.80, 1, 0, 0, 0, 0, 0, 0};
+  analytic a = {0.80, 1, 0, 0, 0, 0, 0, 0, 0};
   const char *problem = write_problem("front.ini", 1, NULL);
   sidetrack_verify_report rep;
   /* on the Pareto segment: every neighbour trades one objective for the other */
@@ -414,7 +449,7 @@ static void front_points(void **state) {
 /* A design on an upper bound has no neighbour above it. */
 static void bound_sides_skipped(void **state) {
   (void)state;
-  analytic a = {1.0, 0, 0, 0, 0, 0, 0, 0};
+  analytic a = {1.0, 0, 0, 0, 0, 0, 0, 0, 0};
   sidetrack_verify_report rep;
   verify_closed(write_problem("opt.ini", 0, NULL), &a, 0.30, 0.45, 0, &rep);
   assert_true(rep.verified);
@@ -1087,6 +1122,7 @@ int main(void) {
       cmocka_unit_test(short_duration_fails),
       cmocka_unit_test(accuracy_rows_can_fail),
       cmocka_unit_test(duration_row_threshold),
+      cmocka_unit_test(drive_torque_is_a_maximum),
       cmocka_unit_test(failed_evaluation_is_a_failed_row),
       cmocka_unit_test(not_reproduced_fails),
       cmocka_unit_test(front_points),

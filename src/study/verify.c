@@ -45,7 +45,7 @@
  *   judged on the scale of its bound, not on a vanishing one).
  *
  * Long duration. The maxima (overcut_mm, w1..w3_mm, final_width_mm,
- * peak_bit_torque_Nm, stick_slip) must not grow beyond the tolerance: if
+ * peak_bit_torque_Nm, stick_slip, peak_drive_torque_Nm) must not grow beyond the tolerance: if
  * they do, the stage runs were too short to reach them and the reported
  * optimum is an artefact of the duration. clearance_mm (a minimum) must not
  * shrink; ideal_width_mm, rop_m_per_h, window_length_m and milling_time_h do
@@ -229,8 +229,9 @@ static sidetrack_status robust_run(vctx *v, const sidetrack_params *p, const dou
 typedef enum { KIND_MAX, KIND_MIN, KIND_FIXED } duration_kind;
 
 static duration_kind kind_of(const char *name) {
-  static const char *const maxima[] = {"overcut_mm",         "w1_mm",     "w2_mm", "w3_mm", "final_width_mm",
-                                       "peak_bit_torque_Nm", "stick_slip"};
+  static const char *const maxima[] = {
+      "overcut_mm",          "w1_mm", "w2_mm", "w3_mm", "final_width_mm", "peak_bit_torque_Nm", "stick_slip",
+      "peak_drive_torque_Nm"};
   for (size_t i = 0; i < sizeof maxima / sizeof maxima[0]; i++)
     if (strcmp(name, maxima[i]) == 0) return KIND_MAX;
   if (strcmp(name, "clearance_mm") == 0) return KIND_MIN;
