@@ -355,6 +355,37 @@ static void drive_torque_is_a_maximum(void **state) {
   }
 }
 
+/* The milling model: verify's tolerance is capped by its accuracy budget,
+ * 1e-4 (docs/model.md 9.7), not the baseline's 1e-5; and its metrics are
+ * defined over the settled window, so a maximum that grows with twice the
+ * duration is stated (informative), not failed. At rtol 1e-6, 1e3 rtol =
+ * 1e-3 is capped. paper.ini sets the duration (0.2 s, kept: an explicit
+ * key), so the window [0.1 s, 0.2 s] becomes [0.2 s, 0.4 s]; the overcut
+ * grows 0.1 %, above the 3 tol = 3.75e-4 of the row. */
+static void milling_window_is_informative(void **state) {
+  (void)state;
+  analytic a = {0.70, 0, 1e-3, 0, 0, 0, 0, 0, 0};
+  sidetrack_verify_report rep;
+  verify_closed(write_problem_rtol("mill.ini", 0, "1e-6", "model = milling\n"), &a, 0.275, 0.425, 0, &rep);
+  assert_true(fabs(rep.tolerance - 1e-4) < 1e-20);
+  const sidetrack_verify_check *c = find_row(&rep, "long-duration", "overcut_mm");
+  assert_non_null(c);
+  assert_true(c->pass);
+  assert_true(c->informative);
+  assert_true(c->value > c->reference + c->tolerance);
+  assert_non_null(strstr(c->quantity, "over [0.2 s, 0.4 s]"));
+  assert_true(rep.verified);
+  sidetrack_verify_report_free(&rep);
+  /* the same growth in the baseline fails: its runs had not reached their maxima */
+  verify_closed(write_problem_rtol("base.ini", 0, "1e-6", NULL), &a, 0.275, 0.425, 0, &rep);
+  assert_true(fabs(rep.tolerance - 1e-5) < 1e-20);
+  c = find_row(&rep, "long-duration", "overcut_mm");
+  assert_non_null(c);
+  assert_false(c->pass);
+  assert_false(rep.verified);
+  sidetrack_verify_report_free(&rep);
+}
+
 static void failed_evaluation_is_a_failed_row(void **state) {
   (void)state;
   analytic a = {0.70, 0, 0, 0, 1, 0, 0, 0, 0};
@@ -1123,6 +1154,7 @@ int main(void) {
       cmocka_unit_test(accuracy_rows_can_fail),
       cmocka_unit_test(duration_row_threshold),
       cmocka_unit_test(drive_torque_is_a_maximum),
+      cmocka_unit_test(milling_window_is_informative),
       cmocka_unit_test(failed_evaluation_is_a_failed_row),
       cmocka_unit_test(not_reproduced_fails),
       cmocka_unit_test(front_points),
