@@ -60,6 +60,7 @@ typedef struct {
   int no_line;      /* markers only */
   int marker;       /* MARK_* drawn at every point, 0: none */
   double marker_mm; /* its radius [mm] */
+  double width;     /* pen width, 0: 1.6 */
 } line_t;
 
 /* Markers are filled polygons in world coordinates (exactly centred,
@@ -79,9 +80,12 @@ typedef struct {
   int legend_pos; /* 0 top right, 1 bottom centre, 2 bottom right, 3 bottom left,
                      4 top left */
   int no_legend;
-  int legend_below; /* one row under the frame, outside the data */
-  int equal;        /* same data scale on both axes */
-  int fixed;        /* use xr/yr instead of the data range */
+  int legend_below;  /* one row under the frame, outside the data */
+  double legend_dx;  /* inset of the legend from the frame (fraction), 0: default */
+  double legend_chr; /* text scale of the legend, 0: 0.85 */
+  int draw_reverse;  /* draw the last line first (legend order unchanged) */
+  int equal;         /* same data scale on both axes */
+  int fixed;         /* use xr/yr instead of the data range */
   double xr[2], yr[2];
   int pad_x;  /* the data range of x padded by 4 % each side */
   double vx0; /* left edge of the frame (0: 0.11; wider for long tick labels) */
@@ -342,11 +346,11 @@ static void draw_panel(const panel_t *pn, double vy0, double vy1) {
       plptex(pn->mark[i], yr[0] + 0.04 * (yr[1] - yr[0]), 1.0, 0.0, -0.3, pn->mark_label[i]);
   }
 
-  for (int i = 0; i < pn->nlines; i++) {
-    const line_t *ln = &pn->lines[i];
+  for (int k = 0; k < pn->nlines; k++) {
+    const line_t *ln = &pn->lines[pn->draw_reverse ? pn->nlines - 1 - k : k];
     plcol0(ln->color);
     pllsty(ln->style ? ln->style : 1);
-    plwidth(1.6);
+    plwidth(ln->width > 0 ? ln->width : 1.6);
     if (!ln->no_line) draw_line(ln);
     if (ln->marker) draw_markers(ln);
   }
@@ -386,7 +390,7 @@ static void draw_panel(const panel_t *pn, double vy0, double vy1) {
       tcol[i] = COL_FG;
       lcol[i] = ln->color;
       lsty[i] = ln->style ? ln->style : 1;
-      lw[i] = 1.6;
+      lw[i] = ln->width > 0 ? ln->width : 1.6;
       text[i] = ln->label ? ln->label : " ";
       int mk = ln->marker >= 0 && ln->marker <= MARK_DIAMOND ? ln->marker : 0;
       sym[i] = mark_glyph[mk];
@@ -395,10 +399,10 @@ static void draw_panel(const panel_t *pn, double vy0, double vy1) {
       any_mark |= ln->marker != MARK_NONE;
     }
     PLFLT lgw, lgh;
-    plschr(0.0, 0.85);
+    plschr(0.0, pn->legend_chr > 0 ? pn->legend_chr : 0.85);
     PLINT lpos = pn->legend_below ? PL_POSITION_BOTTOM | PL_POSITION_OUTSIDE
                                   : legend_position[pn->legend_pos] | PL_POSITION_INSIDE;
-    PLFLT lx = pn->legend_below || pn->legend_pos == 1 ? 0.0 : 0.01;
+    PLFLT lx = pn->legend_dx > 0 ? pn->legend_dx : pn->legend_below || pn->legend_pos == 1 ? 0.0 : 0.01;
     PLFLT ly = pn->legend_below ? 0.14 : pn->legend_pos == 1 ? 0.03 : 0.01;
     pllegend(&lgw, &lgh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, lpos, lx, ly, 0.06, 0, COL_FG, 1,
              pn->legend_below ? 1 : 0, pn->legend_below ? pn->nlines : 0, pn->nlines, opt, 0.8, 1.0, 2.0, 0.0,
@@ -721,32 +725,82 @@ static sidetrack_status fig_lateral(builder *b, const sidetrack_series *s) {
   return finish(b, &fig);
 }
 
-/* phi (rate = 0) or phi' (rate = 1) of every node. */
-static sidetrack_status fig_rotation(builder *b, const sidetrack_series *s, int rate) {
+/* The curves of nodes A, B, C: where they coincide (the speeds once the
+ * string has settled) the thick solid A stays visible under the dashed B
+ * and the thin dotted C drawn over it. */
+static const int node_style[3] = {1, 2, 3};
+static const double node_width[3] = {3.4, 2.2, 1.2};
+
+static void node_line(line_t *ln, int j) {
+  ln->color = curve_color[j], ln->style = node_style[j], ln->width = node_width[j];
+}
+
+/* The first row at or after t (at most the last but one row). */
+static sidetrack_series series_from(const sidetrack_series *s0, double t) {
+  int ct = col(s0, "t");
+  size_t r0 = 0;
+  while (ct >= 0 && r0 + 2 < s0->nrows && cell(s0, r0, ct) < t) r0++;
+  sidetrack_series s = *s0;
+  s.data = s0->data + r0 * s0->ncols;
+  s.nrows = s0->nrows - r0;
+  return s;
+}
+
+/* Where the speed plot's lower panel starts: the settled window [t_s, T]
+ * when the problem sets one, and at least the second half of the stage, so
+ * that the start-up transient (about +-1100 rad/s at the baseline, where the
+ * operating speed is 3.14 rad/s) does not set the scale. */
+static double zoom_start(const sidetrack_series *s, const sidetrack_params *p) {
+  int ct = col(s, "t");
+  double t0 = cell(s, 0, ct), t1 = cell(s, s->nrows - 1, ct);
+  double ts = sidetrack_settle_time(p), half = t0 + 0.5 * (t1 - t0);
+  return ts > half && ts < t1 ? ts : half;
+}
+
+/* phi (rate = 0) or phi' (rate = 1) of every node; the speed in two panels:
+ * the whole stage with the start-up transient, and the operating part. */
+static sidetrack_status fig_rotation(builder *b, const sidetrack_series *s, int rate,
+                                     const sidetrack_params *p) {
   figure_t fig;
   memset(&fig, 0, sizeof fig);
   char *name = btext(b), *title = btext(b), ref[48];
   snprintf(name, 160, "stage%d_%s", s->stage, rate ? "speed" : "angle");
-  fig.name = name, fig.width = 1100, fig.height = 700, fig.npanels = 1;
+  fig.name = name, fig.width = 1100, fig.height = rate ? 1000 : 700, fig.npanels = rate ? 2 : 1;
   cf(ref, sizeof ref, s->stage, rate ? 2 : 1);
   snprintf(title, 160, "Stage %d: angular %s of the nodes%s", s->stage, rate ? "speed" : "displacement", ref);
-  panel_t *pn = &fig.panel[0];
-  pn->title = title;
-  pn->xlabel = "time t [s]";
-  pn->ylabel = rate ? "angular speed d#gf/dt [rad/s]" : "angular displacement #gf [rad]";
-  pn->legend_pos = rate ? 0 : 2; /* phi grows with t: bottom right is free */
-  int ct = col(s, "t");
-  for (int j = 0; j < 3; j++) {
-    char cn[16];
-    snprintf(cn, sizeof cn, rate ? "phi_%c_dot" : "phi_%c", 'A' + j);
-    int c = col(s, cn);
-    if (c < 0) continue;
-    line_t *ln = &pn->lines[pn->nlines];
-    char *lab = btext(b);
-    snprintf(lab, 160, rate ? "d#gf#d%c#u/dt (%s) " : "#gf#d%c#u (%s) ", 'A' + j, node_part[j]);
-    ts_line(&b->arena, s, ct, c, 1.0, ln);
-    ln->label = lab, ln->color = curve_color[pn->nlines], ln->style = 1;
-    pn->nlines++;
+  double tz = rate ? zoom_start(s, p) : 0.0;
+  sidetrack_series sz = rate ? series_from(s, tz) : *s;
+  for (int q = 0; q < fig.npanels; q++) {
+    panel_t *pn = &fig.panel[q];
+    const sidetrack_series *src = q == 0 ? s : &sz;
+    pn->title = title;
+    pn->xlabel = "time t [s]";
+    /* short enough for a half-height panel (clear of PLplot's x10^3) */
+    pn->ylabel = rate ? "d#gf/dt [rad/s]" : "angular displacement #gf [rad]";
+    pn->legend_pos = rate ? 0 : 2; /* phi grows with t: bottom right is free */
+    pn->no_legend = q == 1;        /* the same curves as above */
+    int ct = col(src, "t");
+    for (int j = 0; j < 3; j++) {
+      char cn[16];
+      snprintf(cn, sizeof cn, rate ? "phi_%c_dot" : "phi_%c", 'A' + j);
+      int c = col(src, cn);
+      if (c < 0) continue;
+      line_t *ln = &pn->lines[pn->nlines];
+      char *lab = btext(b);
+      snprintf(lab, 160, rate ? "d#gf#d%c#u/dt (%s) " : "#gf#d%c#u (%s) ", 'A' + j, node_part[j]);
+      ts_line(&b->arena, src, ct, c, 1.0, ln);
+      ln->label = lab;
+      node_line(ln, j);
+      pn->nlines++;
+    }
+  }
+  if (rate) {
+    panel_t *top = &fig.panel[0], *z = &fig.panel[1];
+    char *zt = btext(b), *ml = btext(b);
+    snprintf(zt, 160, "Stage %d: operating part, t \u2265 %.3g s (own scale; curves as above)", s->stage, tz);
+    z->title = zt;
+    snprintf(ml, 160, "zoom below from %.3g s ", tz);
+    top->mark[0] = tz, top->mark_label[0] = ml, top->nmarks = 1;
   }
   return finish(b, &fig);
 }
@@ -981,8 +1035,8 @@ sidetrack_status sidetrack_write_plots(const char *dir, const sidetrack_sim sim,
   st = st_plot_begin(msg, msglen);
   int began = st == SIDETRACK_OK;
   for (int s = 1; s <= 2 && st == SIDETRACK_OK; s++) st = fig_lateral(b, &ser[s - 1]);
-  for (int s = 1; s <= 3 && st == SIDETRACK_OK; s++) st = fig_rotation(b, &ser[s - 1], 0);
-  for (int s = 1; s <= 3 && st == SIDETRACK_OK; s++) st = fig_rotation(b, &ser[s - 1], 1);
+  for (int s = 1; s <= 3 && st == SIDETRACK_OK; s++) st = fig_rotation(b, &ser[s - 1], 0, p);
+  for (int s = 1; s <= 3 && st == SIDETRACK_OK; s++) st = fig_rotation(b, &ser[s - 1], 1, p);
   for (int s = 1; s <= 2; s++)
     for (int j = 0; j < 2 && st == SIDETRACK_OK; j++) st = fig_orbit(b, &ser[s - 1], j, p);
   if (p->model == SIDETRACK_MODEL_MILLING)
