@@ -717,8 +717,10 @@ static sidetrack_status fig_lateral(builder *b, const sidetrack_series *s) {
     pn->ylabel = "lateral displacement [mm]";
     ts_line(&b->arena, s, ct, ix, 1000.0, &pn->lines[0]);
     ts_line(&b->arena, s, ct, iy, 1000.0, &pn->lines[1]);
+    /* x solid and y dashed: told apart where they cross, also in grey */
     pn->lines[0].label = lx, pn->lines[0].color = curve_color[0], pn->lines[0].style = 1;
-    pn->lines[1].label = ly, pn->lines[1].color = curve_color[1], pn->lines[1].style = 1;
+    pn->lines[0].width = 2.0;
+    pn->lines[1].label = ly, pn->lines[1].color = curve_color[1], pn->lines[1].style = 2;
     pn->nlines = 2;
   }
   if (fig.npanels == 1) fig.height = 700;
@@ -805,7 +807,13 @@ static sidetrack_status fig_rotation(builder *b, const sidetrack_series *s, int 
   return finish(b, &fig);
 }
 
-static sidetrack_status fig_orbit(builder *b, const sidetrack_series *s, int j, const sidetrack_params *p) {
+/* The x-y path of node j: the start-up part (t < t_z of the speed plot)
+ * thin and grey, the operating part over it in colour, so the settled orbit
+ * is not hidden under the transient's loops. The note gives this node's
+ * largest radius and the summary's clearance (beta minus the largest radius
+ * of any free node over stages 1-2, docs/model.md 7), not beta alone. */
+static sidetrack_status fig_orbit(builder *b, const sidetrack_series *s, int j, const sidetrack_params *p,
+                                  const sidetrack_result *res) {
   char cx[8], cy[8];
   snprintf(cx, sizeof cx, "x_%c", 'A' + j);
   snprintf(cy, sizeof cy, "y_%c", 'A' + j);
@@ -822,17 +830,39 @@ static sidetrack_status fig_orbit(builder *b, const sidetrack_series *s, int j, 
   snprintf(lx, 160, "x#d%c#u [mm] (parallel to the whipstock face)", 'A' + j);
   snprintf(ly, 160, "y#d%c#u [mm]", 'A' + j);
   double rmax = 0.0;
+  size_t rm = 0;
   for (size_t r = 0; r < s->nrows; r++) {
     double rr = hypot(cell(s, r, ix), cell(s, r, iy));
-    if (rr > rmax) rmax = rr;
+    if (rr > rmax) rmax = rr, rm = r;
   }
-  snprintf(note, 160, "max radius %.4g mm, casing clearance %.4g mm", 1000.0 * rmax,
-           1000.0 * 0.5 * (p->Dc - p->Do));
+  double beta = 0.5 * (p->Dc - p->Do), cl = res->metrics.clearance;
+  snprintf(note, 160, "clearance %.4g mm = #gb %.4g mm - largest free-node radius %.4g mm", 1000.0 * cl,
+           1000.0 * beta, 1000.0 * (beta - cl));
   panel_t *pn = &fig.panel[0];
+  char *rl = btext(b);
+  double *pm = arena_alloc(&b->arena, 2);
+  if (pm) pm[0] = 1000.0 * cell(s, rm, ix), pm[1] = 1000.0 * cell(s, rm, iy);
+  snprintf(rl, 160, "max radius of %c: %.4g mm", 'A' + j, 1000.0 * rmax);
   pn->title = title, pn->xlabel = lx, pn->ylabel = ly, pn->note = note, pn->equal = 1;
-  xy_line(&b->arena, s, ix, iy, 1000.0, &pn->lines[0]);
-  pn->lines[0].color = curve_color[0], pn->lines[0].style = 1;
-  pn->nlines = 1;
+  pn->note_above = 1;
+  pn->legend_pos = 3;
+  double tz = zoom_start(s, p);
+  sidetrack_series late = series_from(s, tz), early = *s;
+  early.nrows = s->nrows - late.nrows + 1; /* up to the first row of the late part */
+  char *l0 = btext(b), *l1 = btext(b);
+  snprintf(l0, 160, "t < %.3g s (start-up)", tz);
+  snprintf(l1, 160, "t \u2265 %.3g s", tz);
+  xy_line(&b->arena, &early, ix, iy, 1000.0, &pn->lines[0]);
+  xy_line(&b->arena, &late, ix, iy, 1000.0, &pn->lines[1]);
+  pn->lines[0].label = l0, pn->lines[0].color = COL_CLOUD, pn->lines[0].style = 1, pn->lines[0].width = 1.0;
+  pn->lines[1].label = l1, pn->lines[1].color = curve_color[0], pn->lines[1].style = 1,
+  pn->lines[1].width = 2.4;
+  pn->nlines = 2;
+  if (pm) {
+    line_t *lm = &pn->lines[pn->nlines++];
+    lm->x = pm, lm->y = pm + 1, lm->n = 1, lm->label = rl, lm->color = COL_FG;
+    lm->no_line = 1, lm->marker = MARK_CIRCLE, lm->marker_mm = 1.4;
+  }
   return finish(b, &fig);
 }
 
@@ -1038,7 +1068,7 @@ sidetrack_status sidetrack_write_plots(const char *dir, const sidetrack_sim sim,
   for (int s = 1; s <= 3 && st == SIDETRACK_OK; s++) st = fig_rotation(b, &ser[s - 1], 0, p);
   for (int s = 1; s <= 3 && st == SIDETRACK_OK; s++) st = fig_rotation(b, &ser[s - 1], 1, p);
   for (int s = 1; s <= 2; s++)
-    for (int j = 0; j < 2 && st == SIDETRACK_OK; j++) st = fig_orbit(b, &ser[s - 1], j, p);
+    for (int j = 0; j < 2 && st == SIDETRACK_OK; j++) st = fig_orbit(b, &ser[s - 1], j, p, res);
   if (p->model == SIDETRACK_MODEL_MILLING)
     for (int s = 1; s <= 3 && st == SIDETRACK_OK; s++) st = fig_cycle(b, &ser[s - 1], p);
   if (st == SIDETRACK_OK) st = fig_deflection(b, p, res);
