@@ -983,6 +983,7 @@ static sidetrack_status fig_window(builder *b, const sidetrack_params *p, const 
                                      "(3) + w#d1#u + w#d2#u (pilot mill, stage 2)",
                                      "(4) + w#d1#u + w#d2#u + w#d3#u (watermelon mill, stage 3)"};
   static const int sty[4] = {1, 2, 3, 1};
+  static const double wid[4] = {1.6, 1.6, 1.6, 4.0};
   char *note = btext(b);
   snprintf(note, 160, "ideal width %.2f mm, overcut %.3f mm, final width %.2f mm", 1000.0 * m->ideal_width,
            1000.0 * m->overcut, 1000.0 * m->final_width);
@@ -993,13 +994,19 @@ static sidetrack_status fig_window(builder *b, const sidetrack_params *p, const 
     for (int k = 0; k < 4; k++) {
       pn->lines[k].x = xs, pn->lines[k].y = w[k], pn->lines[k].n = NX_WINDOW;
       pn->lines[k].label = lab[k], pn->lines[k].color = curve_color[k], pn->lines[k].style = sty[k];
+      pn->lines[k].width = wid[k];
     }
     pn->nlines = 4;
+    pn->draw_reverse = 1; /* (4), wide, under (3): w3 is often ~1e-6 mm */
   }
   fig.panel[0].title = "Window profile: Eq. 59 and the widening by each stage (cf. paper Fig. 16)";
   fig.panel[0].note = note;
   fig.panel[0].note_above = 1;
-  fig.panel[0].legend_pos = 1;
+  /* under the arch, between the steep rise at x ~ 0 and the fall to 0 at
+   * x = d: the only part of the frame without data */
+  fig.panel[0].legend_pos = 3;
+  fig.panel[0].legend_dx = 0.035;
+  fig.panel[0].legend_chr = 0.62;
   /* Zoom on the maximum, where the overcut (about 1 mm of 184 mm) is visible. */
   panel_t *z = &fig.panel[1];
   z->title = "Window profile near the maximum width (curves as above)";
