@@ -57,6 +57,12 @@ json_metric() { # FILE KEY -> repr of metrics[KEY]
 is_png() { # non-empty, PNG signature
   [ -s "$1" ] && [ "$(head -c 8 "$1" | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ]
 }
+# png_size FILE W H: the IHDR's width and height (the figure's layout, not its pixels)
+png_size() {
+  is_png "$1" || { echo "$1: not a PNG"; return 1; }
+  got=$(od -An -j16 -N8 -tu1 "$1" | awk '{ print $1 * 16777216 + $2 * 65536 + $3 * 256 + $4 "x" $5 * 16777216 + $6 * 65536 + $7 * 256 + $8 }')
+  [ "$got" = "$2x$3" ] || { echo "$1: ${got}, expected $2x$3"; return 1; }
+}
 is_svg() { [ -s "$1" ] && head -c 4096 "$1" | grep -q '<svg'; }
 # csv_ok FILE NCOLS: header "t [s],NAME [UNIT],...", > 100 data rows, NCOLS on every row.
 csv_ok() {
@@ -128,6 +134,15 @@ for f in $figures; do
   check "figure $f.png is a PNG" is_png "$TMP/plots/$f.png"
   check "figure $f.svg is an SVG" is_svg "$TMP/plots/$f.svg"
 done
+
+# the speed figures have a second panel (the operating part on its own
+# scale, under the start-up transient), the others keep their sizes
+for f in stage1_speed stage2_speed stage3_speed; do
+  check "figure $f.png has two panels (1100x1000)" png_size "$TMP/plots/$f.png" 1100 1000
+done
+check "figure stage1_angle.png is one panel (1100x700)" png_size "$TMP/plots/stage1_angle.png" 1100 700
+check "figure stage1_orbit_A.png is square (900x900)" png_size "$TMP/plots/stage1_orbit_A.png" 900 900
+check "figure window_profile.png (1100x950)" png_size "$TMP/plots/window_profile.png" 1100 950
 
 check "stage1.csv: header + >100 rows of 23 columns" csv_ok "$TMP/csv/stage1.csv" 23
 check "stage2.csv: header + >100 rows of 15 columns" csv_ok "$TMP/csv/stage2.csv" 15

@@ -84,6 +84,7 @@ typedef struct {
   double legend_dx;  /* inset of the legend from the frame (fraction), 0: default */
   double legend_chr; /* text scale of the legend, 0: 0.85 */
   int draw_reverse;  /* draw the last line first (legend order unchanged) */
+  double headroom;   /* empty band above the data for the legend (fraction of the y range) */
   int equal;         /* same data scale on both axes */
   int fixed;         /* use xr/yr instead of the data range */
   double xr[2], yr[2];
@@ -295,6 +296,7 @@ static void draw_panel(const panel_t *pn, double vy0, double vy1) {
       double w = xr[1] - xr[0];
       xr[0] -= 0.04 * w, xr[1] += 0.04 * w;
     }
+    if (pn->headroom > 0) yr[1] += pn->headroom * (yr[1] - yr[0]);
   }
   if (pn->equal) {
     /* Equal scale: a square window around the centre of the path. */
@@ -729,7 +731,7 @@ static sidetrack_status fig_lateral(builder *b, const sidetrack_series *s) {
 
 /* The curves of nodes A, B, C: where they coincide (the speeds once the
  * string has settled) the thick solid A stays visible under the dashed B
- * and the thin dotted C drawn over it. */
+ * and the thin long-dashed C drawn over it. */
 static const int node_style[3] = {1, 2, 3};
 static const double node_width[3] = {3.4, 2.2, 1.2};
 
@@ -798,6 +800,20 @@ static sidetrack_status fig_rotation(builder *b, const sidetrack_series *s, int 
   }
   if (rate) {
     panel_t *top = &fig.panel[0], *z = &fig.panel[1];
+    /* The legend sits top right; when the curves reach there (a stick-slip
+     * cycle fills the whole stage) an empty band above the data holds it. */
+    double lo = INFINITY, hi = -INFINITY, right = -INFINITY, t0 = INFINITY, t1 = -INFINITY;
+    for (int i = 0; i < top->nlines; i++)
+      for (size_t k = 0; k < top->lines[i].n; k++) {
+        double x = top->lines[i].x[k], y = top->lines[i].y[k];
+        if (!isfinite(x) || !isfinite(y)) continue;
+        lo = fmin(lo, y), hi = fmax(hi, y), t0 = fmin(t0, x), t1 = fmax(t1, x);
+      }
+    for (int i = 0; i < top->nlines; i++)
+      for (size_t k = 0; k < top->lines[i].n; k++)
+        if (top->lines[i].x[k] >= t0 + 0.45 * (t1 - t0) && isfinite(top->lines[i].y[k]))
+          right = fmax(right, top->lines[i].y[k]);
+    if (hi > lo && right > lo + 0.6 * (hi - lo)) top->headroom = 0.6;
     char *zt = btext(b), *ml = btext(b);
     snprintf(zt, 160, "Stage %d: operating part, t \u2265 %.3g s (own scale; curves as above)", s->stage, tz);
     z->title = zt;
