@@ -330,7 +330,11 @@ static void draw_panel(const panel_t *pn, double vy0, double vy1) {
   plsxax(0, 0), plsyax(0, 0);
   if (pn->vx0 > 0) { /* the y label clear of the tick labels, however long */
     double mag = fmax(fabs(yr[0]), fabs(yr[1]));
-    int chars = (mag >= 1 ? (int)log10(mag) + 1 : 1) + (ydec ? ydec + 1 : 2) + (yr[0] < 0);
+    /* decimals of PLplot's own labels: about those of a fifth of the range */
+    double yw = yr[1] - yr[0];
+    int tdec = ydec ? ydec : yw > 0 && yw < 0.5 ? (int)ceil(-log10(yw / 5.0)) : 1;
+    if (tdec < 1 || tdec > 12) tdec = 1;
+    int chars = (mag >= 1 ? (int)log10(mag) + 1 : 1) + tdec + 1 + (yr[0] < 0);
     pllab(pn->xlabel, "", "");
     plmtex("l", fmax(3.5, 1.6 + 0.85 * chars), 0.5, 0.5, pn->ylabel ? pn->ylabel : "");
   } else {
@@ -921,6 +925,7 @@ static sidetrack_status fig_cycle(builder *b, const sidetrack_series *s0, const 
     pn->xlabel = "time t [s]";
     pn->ylabel = rows[k].unit;
     pn->no_legend = 1;
+    pn->vx0 = 0.13; /* the y label clear of the page edge and of the tick labels */
     ts_line(&b->arena, &s, ct, rows[k].c, rows[k].scale, &pn->lines[0]);
     pn->lines[0].color = curve_color[k], pn->lines[0].style = 1;
     pn->nlines = 1;
