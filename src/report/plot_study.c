@@ -227,12 +227,11 @@ static void draw_map(const void *ud) {
   double sx = display_unit(X->key, X->upper, u0, sizeof u0),
          sy = display_unit(Y->key, Y->upper, u1, sizeof u1);
   PLFLT *xg = malloc((size_t)nx * sizeof *xg), *yg = malloc((size_t)ny * sizeof *yg);
-  PLFLT **z = NULL, **g = NULL, **gall = NULL;
+  PLFLT **z = NULL, **g = NULL;
   int *okp = malloc((size_t)nx * (size_t)ny * sizeof *okp);
   plAlloc2dGrid(&z, nx, ny);
   plAlloc2dGrid(&g, nx, ny);
-  plAlloc2dGrid(&gall, nx, ny);
-  if (!xg || !yg || !okp || !z || !g || !gall) goto out;
+  if (!xg || !yg || !okp || !z || !g) goto out;
   for (int i = 0; i < nx; i++) xg[i] = world(X, sidetrack_sweep_axis_value(X, i), sx);
   for (int j = 0; j < ny; j++) yg[j] = world(Y, sidetrack_sweep_axis_value(Y, j), sy);
   int idx[SIDETRACK_MAX_AXES];
@@ -274,12 +273,14 @@ static void draw_map(const void *ud) {
   plcont((PLFLT_MATRIX)z, nx, ny, 1, nx, 1, ny, lines, NSHADES - 1, pltr1, &cg);
   pl_setcontlabelparam(0.006, 0.45, 0.35, 0);
 
-  /* constraints: the infeasible side hatched, then each boundary line on
-   * top (pass 0 builds the worst margin gall, pass 1 draws the lines) */
+  /* constraints: the infeasible side of each hatched, then each boundary
+   * line on top. Each constraint is hatched from its own margin g, the field
+   * its line is the zero contour of: a hatching of the worst margin
+   * min over c of g_c, interpolated across a cell, ends elsewhere than the
+   * lines on a coarse grid (min of interpolants is not the interpolant of the
+   * min). Where hatchings overlap they coincide (the pattern is fixed to the
+   * page). */
   size_t nc = sidetrack_problem_nconstraints(m->pb);
-  int drawn = 0;
-  for (int i = 0; i < nx; i++)
-    for (int j = 0; j < ny; j++) gall[i][j] = INFINITY;
   for (int pass = 0; pass < 2; pass++) {
     for (size_t c = 0; c < nc && c < SIDETRACK_MAX_CONSTRAINTS; c++) {
       const sidetrack_constraint *con = sidetrack_problem_constraint(m->pb, c);
@@ -295,9 +296,19 @@ static void draw_map(const void *ud) {
         }
       fill_holes(g, nx, ny);
       if (pass == 0) {
+        double gmin = INFINITY;
         for (int i = 0; i < nx; i++)
-          for (int j = 0; j < ny; j++) gall[i][j] = fmin(gall[i][j], g[i][j]);
-        drawn++;
+          for (int j = 0; j < ny; j++) gmin = fmin(gmin, g[i][j]);
+        if (gmin < 0) {
+          plpsty(3); /* hatching at 45 degrees: white under dark, seen on any colour */
+          plwidth(2.4);
+          plshade((PLFLT_MATRIX)g, nx, ny, NULL, xg[0], xg[nx - 1], yg[0], yg[ny - 1], gmin - 1.0, 0.0, 0,
+                  (PLFLT)C_BG, 2.4, 0, 0, 0, 0, plfill, 0, pltr1, &cg);
+          plwidth(1.0);
+          plshade((PLFLT_MATRIX)g, nx, ny, NULL, xg[0], xg[nx - 1], yg[0], yg[ny - 1], gmin - 1.0, 0.0, 0,
+                  (PLFLT)C_HATCH, 1.0, 0, 0, 0, 0, plfill, 0, pltr1, &cg);
+          plpsty(0);
+        }
         continue;
       }
       PLFLT zero[1] = {0.0};
@@ -313,21 +324,6 @@ static void draw_map(const void *ud) {
         plstyl(dn[c % 4], dmark[c % 4], dspace[c % 4]);
       plcont((PLFLT_MATRIX)g, nx, ny, 1, nx, 1, ny, zero, 1, pltr1, &cg);
       pllsty(1);
-    }
-    if (pass == 0 && drawn) {
-      double gmin = INFINITY;
-      for (int i = 0; i < nx; i++)
-        for (int j = 0; j < ny; j++) gmin = fmin(gmin, gall[i][j]);
-      if (gmin < 0) {
-        plpsty(3); /* hatching at 45 degrees: white under dark, seen on any colour */
-        plwidth(2.4);
-        plshade((PLFLT_MATRIX)gall, nx, ny, NULL, xg[0], xg[nx - 1], yg[0], yg[ny - 1], gmin - 1.0, 0.0, 0,
-                (PLFLT)C_BG, 2.4, 0, 0, 0, 0, plfill, 0, pltr1, &cg);
-        plwidth(1.0);
-        plshade((PLFLT_MATRIX)gall, nx, ny, NULL, xg[0], xg[nx - 1], yg[0], yg[ny - 1], gmin - 1.0, 0.0, 0,
-                (PLFLT)C_HATCH, 1.0, 0, 0, 0, 0, plfill, 0, pltr1, &cg);
-        plpsty(0);
-      }
     }
   }
   /* holes: the cell of every failed point, white with a red cross */
@@ -370,7 +366,6 @@ out:
   free(xg), free(yg), free(okp);
   if (z) plFree2dGrid(z, nx, ny);
   if (g) plFree2dGrid(g, nx, ny);
-  if (gall) plFree2dGrid(gall, nx, ny);
 }
 
 /* One axis: the metric against it. */
