@@ -126,6 +126,14 @@ for p in d['points'][4:]:
 PY"
 check "failed rows in the CSV, plots drawn around the holes (--metrics: one map)" "grep -c ',failed,' '$TMP/f.csv' | grep -qx 2 && [ -s '$TMP/fplots/sweep_overcut_mm.png' ] && [ \$(ls '$TMP/fplots' | wc -l) -eq 2 ]"
 
+# a coarse map with both constraints of map-spacing.ini active (each one's
+# infeasible side hatched from its own margin): the maps are drawn and the
+# summary's window is a proper part of the grid
+"$BIN" sweep problems/map-spacing.ini --grid "tool.L2=250 mm:450 mm:3" --grid "tool.L3=250 mm:450 mm:3" \
+  "${DUR[@]}" --journal "$TMP/coarse.sqlite" --plot "$TMP/cplots" >"$TMP/coarse.out" 2>&1
+check "coarse 3x3 map-spacing sweep exits 0" "[ $? -eq 0 ]"
+check "coarse map: a window of some but not all points, a PNG and an SVG per map" "grep -Eq 'operating window: [1-8] of 9 points' '$TMP/coarse.out' && (for m in overcut_mm clearance_mm; do head -c 8 \"$TMP/cplots/sweep_\$m.png\" | od -An -tx1 | grep -q '89 50 4e 47' && grep -q '<svg' \"$TMP/cplots/sweep_\$m.svg\" || exit 1; done)"
+
 # Ctrl-C: exit 130, the journal keeps the finished points, --resume completes
 BIG=(--grid "operation.wob=15 kN:60 kN:6" --grid "operation.speed=1.5:8:6" --set simulation.duration=0.05)
 "$BIN" sweep "$P" "${BIG[@]}" --jobs 1 --journal "$TMP/c.sqlite" --json "$TMP/c.json" --quiet >/dev/null 2>"$TMP/c.err" &

@@ -819,7 +819,8 @@ static sidetrack_status fig_rotation(builder *b, const sidetrack_series *s, int 
           right = fmax(right, top->lines[i].y[k]);
     if (hi > lo && right > lo + 0.6 * (hi - lo)) top->headroom = 0.6;
     char *zt = btext(b), *ml = btext(b);
-    snprintf(zt, 160, "Stage %d: operating part, t \u2265 %.3g s (own scale; curves as above)", s->stage, tz);
+    snprintf(zt, 160, "Stage %d: the later part, t \u2265 %.3g s, on its own scale (curves as above)",
+             s->stage, tz);
     z->title = zt;
     snprintf(ml, 160, "zoom below from %.3g s ", tz);
     top->mark[0] = tz, top->mark_label[0] = ml, top->nmarks = 1;
