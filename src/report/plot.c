@@ -411,9 +411,10 @@ static void draw_panel(const panel_t *pn, double vy0, double vy1) {
     PLFLT lx = pn->legend_dx > 0 ? pn->legend_dx : pn->legend_below || pn->legend_pos == 1 ? 0.0 : 0.01;
     PLFLT ly = pn->legend_below ? 0.14 : pn->legend_pos == 1 ? 0.03 : 0.01;
     pllegend(&lgw, &lgh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, lpos, lx, ly, 0.06, 0, COL_FG, 1,
-             pn->legend_below ? 1 : 0, pn->legend_below ? pn->nlines : 0, pn->nlines, opt, 0.8, 1.0, 2.0, 0.0,
-             tcol, text, NULL, NULL, NULL, NULL, lcol, lsty, lw, any_mark ? lcol : NULL,
-             any_mark ? sscale : NULL, any_mark ? snum : NULL, any_mark ? sym : NULL);
+             pn->legend_below ? 1 : 0, pn->legend_below ? pn->nlines : 0, pn->nlines, opt, 0.8,
+             pn->legend_chr > 0 ? pn->legend_chr : 1.0, 2.0, 0.0, tcol, text, NULL, NULL, NULL, NULL, lcol,
+             lsty, lw, any_mark ? lcol : NULL, any_mark ? sscale : NULL, any_mark ? snum : NULL,
+             any_mark ? sym : NULL);
     plschr(0.0, 1.0);
   }
 }
@@ -1028,7 +1029,7 @@ static sidetrack_status fig_window(builder *b, const sidetrack_params *p, const 
    * x = d: the only part of the frame without data */
   fig.panel[0].legend_pos = 3;
   fig.panel[0].legend_dx = 0.035;
-  fig.panel[0].legend_chr = 0.62;
+  fig.panel[0].legend_chr = 0.8;
   /* Zoom on the maximum, where the overcut (about 1 mm of 184 mm) is visible. */
   panel_t *z = &fig.panel[1];
   z->title = "Window profile near the maximum width (curves as above)";
