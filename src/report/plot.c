@@ -60,6 +60,7 @@ typedef struct {
   int no_line;      /* markers only */
   int marker;       /* MARK_* drawn at every point, 0: none */
   double marker_mm; /* its radius [mm] */
+  double width;     /* pen width, 0: 1.6 */
 } line_t;
 
 /* Markers are filled polygons in world coordinates (exactly centred,
@@ -79,9 +80,13 @@ typedef struct {
   int legend_pos; /* 0 top right, 1 bottom centre, 2 bottom right, 3 bottom left,
                      4 top left */
   int no_legend;
-  int legend_below; /* one row under the frame, outside the data */
-  int equal;        /* same data scale on both axes */
-  int fixed;        /* use xr/yr instead of the data range */
+  int legend_below;  /* one row under the frame, outside the data */
+  double legend_dx;  /* inset of the legend from the frame (fraction), 0: default */
+  double legend_chr; /* text scale of the legend, 0: 0.85 */
+  int draw_reverse;  /* draw the last line first (legend order unchanged) */
+  double headroom;   /* empty band above the data for the legend (fraction of the y range) */
+  int equal;         /* same data scale on both axes */
+  int fixed;         /* use xr/yr instead of the data range */
   double xr[2], yr[2];
   int pad_x;  /* the data range of x padded by 4 % each side */
   double vx0; /* left edge of the frame (0: 0.11; wider for long tick labels) */
@@ -291,6 +296,7 @@ static void draw_panel(const panel_t *pn, double vy0, double vy1) {
       double w = xr[1] - xr[0];
       xr[0] -= 0.04 * w, xr[1] += 0.04 * w;
     }
+    if (pn->headroom > 0) yr[1] += pn->headroom * (yr[1] - yr[0]);
   }
   if (pn->equal) {
     /* Equal scale: a square window around the centre of the path. */
@@ -324,7 +330,11 @@ static void draw_panel(const panel_t *pn, double vy0, double vy1) {
   plsxax(0, 0), plsyax(0, 0);
   if (pn->vx0 > 0) { /* the y label clear of the tick labels, however long */
     double mag = fmax(fabs(yr[0]), fabs(yr[1]));
-    int chars = (mag >= 1 ? (int)log10(mag) + 1 : 1) + (ydec ? ydec + 1 : 2) + (yr[0] < 0);
+    /* decimals of PLplot's own labels: about those of a fifth of the range */
+    double yw = yr[1] - yr[0];
+    int tdec = ydec ? ydec : yw > 0 && yw < 0.5 ? (int)ceil(-log10(yw / 5.0)) : 1;
+    if (tdec < 1 || tdec > 12) tdec = 1;
+    int chars = (mag >= 1 ? (int)log10(mag) + 1 : 1) + tdec + 1 + (yr[0] < 0);
     pllab(pn->xlabel, "", "");
     plmtex("l", fmax(3.5, 1.6 + 0.85 * chars), 0.5, 0.5, pn->ylabel ? pn->ylabel : "");
   } else {
@@ -342,11 +352,11 @@ static void draw_panel(const panel_t *pn, double vy0, double vy1) {
       plptex(pn->mark[i], yr[0] + 0.04 * (yr[1] - yr[0]), 1.0, 0.0, -0.3, pn->mark_label[i]);
   }
 
-  for (int i = 0; i < pn->nlines; i++) {
-    const line_t *ln = &pn->lines[i];
+  for (int k = 0; k < pn->nlines; k++) {
+    const line_t *ln = &pn->lines[pn->draw_reverse ? pn->nlines - 1 - k : k];
     plcol0(ln->color);
     pllsty(ln->style ? ln->style : 1);
-    plwidth(1.6);
+    plwidth(ln->width > 0 ? ln->width : 1.6);
     if (!ln->no_line) draw_line(ln);
     if (ln->marker) draw_markers(ln);
   }
@@ -386,7 +396,7 @@ static void draw_panel(const panel_t *pn, double vy0, double vy1) {
       tcol[i] = COL_FG;
       lcol[i] = ln->color;
       lsty[i] = ln->style ? ln->style : 1;
-      lw[i] = 1.6;
+      lw[i] = ln->width > 0 ? ln->width : 1.6;
       text[i] = ln->label ? ln->label : " ";
       int mk = ln->marker >= 0 && ln->marker <= MARK_DIAMOND ? ln->marker : 0;
       sym[i] = mark_glyph[mk];
@@ -395,15 +405,16 @@ static void draw_panel(const panel_t *pn, double vy0, double vy1) {
       any_mark |= ln->marker != MARK_NONE;
     }
     PLFLT lgw, lgh;
-    plschr(0.0, 0.85);
+    plschr(0.0, pn->legend_chr > 0 ? pn->legend_chr : 0.85);
     PLINT lpos = pn->legend_below ? PL_POSITION_BOTTOM | PL_POSITION_OUTSIDE
                                   : legend_position[pn->legend_pos] | PL_POSITION_INSIDE;
-    PLFLT lx = pn->legend_below || pn->legend_pos == 1 ? 0.0 : 0.01;
+    PLFLT lx = pn->legend_dx > 0 ? pn->legend_dx : pn->legend_below || pn->legend_pos == 1 ? 0.0 : 0.01;
     PLFLT ly = pn->legend_below ? 0.14 : pn->legend_pos == 1 ? 0.03 : 0.01;
     pllegend(&lgw, &lgh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, lpos, lx, ly, 0.06, 0, COL_FG, 1,
-             pn->legend_below ? 1 : 0, pn->legend_below ? pn->nlines : 0, pn->nlines, opt, 0.8, 1.0, 2.0, 0.0,
-             tcol, text, NULL, NULL, NULL, NULL, lcol, lsty, lw, any_mark ? lcol : NULL,
-             any_mark ? sscale : NULL, any_mark ? snum : NULL, any_mark ? sym : NULL);
+             pn->legend_below ? 1 : 0, pn->legend_below ? pn->nlines : 0, pn->nlines, opt, 0.8,
+             pn->legend_chr > 0 ? pn->legend_chr : 1.0, 2.0, 0.0, tcol, text, NULL, NULL, NULL, NULL, lcol,
+             lsty, lw, any_mark ? lcol : NULL, any_mark ? sscale : NULL, any_mark ? snum : NULL,
+             any_mark ? sym : NULL);
     plschr(0.0, 1.0);
   }
 }
@@ -713,45 +724,118 @@ static sidetrack_status fig_lateral(builder *b, const sidetrack_series *s) {
     pn->ylabel = "lateral displacement [mm]";
     ts_line(&b->arena, s, ct, ix, 1000.0, &pn->lines[0]);
     ts_line(&b->arena, s, ct, iy, 1000.0, &pn->lines[1]);
+    /* x solid and y dashed: told apart where they cross, also in grey */
     pn->lines[0].label = lx, pn->lines[0].color = curve_color[0], pn->lines[0].style = 1;
-    pn->lines[1].label = ly, pn->lines[1].color = curve_color[1], pn->lines[1].style = 1;
+    pn->lines[0].width = 2.0;
+    pn->lines[1].label = ly, pn->lines[1].color = curve_color[1], pn->lines[1].style = 2;
     pn->nlines = 2;
   }
   if (fig.npanels == 1) fig.height = 700;
   return finish(b, &fig);
 }
 
-/* phi (rate = 0) or phi' (rate = 1) of every node. */
-static sidetrack_status fig_rotation(builder *b, const sidetrack_series *s, int rate) {
+/* The curves of nodes A, B, C: where they coincide (the speeds once the
+ * string has settled) the thick solid A stays visible under the dashed B
+ * and the thin long-dashed C drawn over it. */
+static const int node_style[3] = {1, 2, 3};
+static const double node_width[3] = {3.4, 2.2, 1.2};
+
+static void node_line(line_t *ln, int j) {
+  ln->color = curve_color[j], ln->style = node_style[j], ln->width = node_width[j];
+}
+
+/* The first row at or after t (at most the last but one row). */
+static sidetrack_series series_from(const sidetrack_series *s0, double t) {
+  int ct = col(s0, "t");
+  size_t r0 = 0;
+  while (ct >= 0 && r0 + 2 < s0->nrows && cell(s0, r0, ct) < t) r0++;
+  sidetrack_series s = *s0;
+  s.data = s0->data + r0 * s0->ncols;
+  s.nrows = s0->nrows - r0;
+  return s;
+}
+
+/* Where the speed plot's lower panel starts: the settled window [t_s, T]
+ * when the problem sets one, and at least the second half of the stage, so
+ * that the start-up transient (about +-1100 rad/s at the baseline, where the
+ * operating speed is 3.14 rad/s) does not set the scale. */
+static double zoom_start(const sidetrack_series *s, const sidetrack_params *p) {
+  int ct = col(s, "t");
+  double t0 = cell(s, 0, ct), t1 = cell(s, s->nrows - 1, ct);
+  double ts = sidetrack_settle_time(p), half = t0 + 0.5 * (t1 - t0);
+  return ts > half && ts < t1 ? ts : half;
+}
+
+/* phi (rate = 0) or phi' (rate = 1) of every node; the speed in two panels:
+ * the whole stage with the start-up transient, and the operating part. */
+static sidetrack_status fig_rotation(builder *b, const sidetrack_series *s, int rate,
+                                     const sidetrack_params *p) {
   figure_t fig;
   memset(&fig, 0, sizeof fig);
   char *name = btext(b), *title = btext(b), ref[48];
   snprintf(name, 160, "stage%d_%s", s->stage, rate ? "speed" : "angle");
-  fig.name = name, fig.width = 1100, fig.height = 700, fig.npanels = 1;
+  fig.name = name, fig.width = 1100, fig.height = rate ? 1000 : 700, fig.npanels = rate ? 2 : 1;
   cf(ref, sizeof ref, s->stage, rate ? 2 : 1);
   snprintf(title, 160, "Stage %d: angular %s of the nodes%s", s->stage, rate ? "speed" : "displacement", ref);
-  panel_t *pn = &fig.panel[0];
-  pn->title = title;
-  pn->xlabel = "time t [s]";
-  pn->ylabel = rate ? "angular speed d#gf/dt [rad/s]" : "angular displacement #gf [rad]";
-  pn->legend_pos = rate ? 0 : 2; /* phi grows with t: bottom right is free */
-  int ct = col(s, "t");
-  for (int j = 0; j < 3; j++) {
-    char cn[16];
-    snprintf(cn, sizeof cn, rate ? "phi_%c_dot" : "phi_%c", 'A' + j);
-    int c = col(s, cn);
-    if (c < 0) continue;
-    line_t *ln = &pn->lines[pn->nlines];
-    char *lab = btext(b);
-    snprintf(lab, 160, rate ? "d#gf#d%c#u/dt (%s) " : "#gf#d%c#u (%s) ", 'A' + j, node_part[j]);
-    ts_line(&b->arena, s, ct, c, 1.0, ln);
-    ln->label = lab, ln->color = curve_color[pn->nlines], ln->style = 1;
-    pn->nlines++;
+  double tz = rate ? zoom_start(s, p) : 0.0;
+  sidetrack_series sz = rate ? series_from(s, tz) : *s;
+  for (int q = 0; q < fig.npanels; q++) {
+    panel_t *pn = &fig.panel[q];
+    const sidetrack_series *src = q == 0 ? s : &sz;
+    pn->title = title;
+    pn->xlabel = "time t [s]";
+    /* short enough for a half-height panel (clear of PLplot's x10^3) */
+    pn->ylabel = rate ? "d#gf/dt [rad/s]" : "angular displacement #gf [rad]";
+    pn->legend_pos = rate ? 0 : 2; /* phi grows with t: bottom right is free */
+    pn->no_legend = q == 1;        /* the same curves as above */
+    int ct = col(src, "t");
+    for (int j = 0; j < 3; j++) {
+      char cn[16];
+      snprintf(cn, sizeof cn, rate ? "phi_%c_dot" : "phi_%c", 'A' + j);
+      int c = col(src, cn);
+      if (c < 0) continue;
+      line_t *ln = &pn->lines[pn->nlines];
+      char *lab = btext(b);
+      snprintf(lab, 160, rate ? "d#gf#d%c#u/dt (%s) " : "#gf#d%c#u (%s) ", 'A' + j, node_part[j]);
+      ts_line(&b->arena, src, ct, c, 1.0, ln);
+      ln->label = lab;
+      node_line(ln, j);
+      pn->nlines++;
+    }
+  }
+  if (rate) {
+    panel_t *top = &fig.panel[0], *z = &fig.panel[1];
+    /* The legend sits top right; when the curves reach there (a stick-slip
+     * cycle fills the whole stage) an empty band above the data holds it. */
+    double lo = INFINITY, hi = -INFINITY, right = -INFINITY, t0 = INFINITY, t1 = -INFINITY;
+    for (int i = 0; i < top->nlines; i++)
+      for (size_t k = 0; k < top->lines[i].n; k++) {
+        double x = top->lines[i].x[k], y = top->lines[i].y[k];
+        if (!isfinite(x) || !isfinite(y)) continue;
+        lo = fmin(lo, y), hi = fmax(hi, y), t0 = fmin(t0, x), t1 = fmax(t1, x);
+      }
+    for (int i = 0; i < top->nlines; i++)
+      for (size_t k = 0; k < top->lines[i].n; k++)
+        if (top->lines[i].x[k] >= t0 + 0.45 * (t1 - t0) && isfinite(top->lines[i].y[k]))
+          right = fmax(right, top->lines[i].y[k]);
+    if (hi > lo && right > lo + 0.6 * (hi - lo)) top->headroom = 0.6;
+    char *zt = btext(b), *ml = btext(b);
+    snprintf(zt, 160, "Stage %d: the later part, t \u2265 %.3g s, on its own scale (curves as above)",
+             s->stage, tz);
+    z->title = zt;
+    snprintf(ml, 160, "zoom below from %.3g s ", tz);
+    top->mark[0] = tz, top->mark_label[0] = ml, top->nmarks = 1;
   }
   return finish(b, &fig);
 }
 
-static sidetrack_status fig_orbit(builder *b, const sidetrack_series *s, int j, const sidetrack_params *p) {
+/* The x-y path of node j: the start-up part (t < t_z of the speed plot)
+ * thin and grey, the operating part over it in colour, so the settled orbit
+ * is not hidden under the transient's loops. The note gives this node's
+ * largest radius and the summary's clearance (beta minus the largest radius
+ * of any free node over stages 1-2, docs/model.md 7), not beta alone. */
+static sidetrack_status fig_orbit(builder *b, const sidetrack_series *s, int j, const sidetrack_params *p,
+                                  const sidetrack_result *res) {
   char cx[8], cy[8];
   snprintf(cx, sizeof cx, "x_%c", 'A' + j);
   snprintf(cy, sizeof cy, "y_%c", 'A' + j);
@@ -768,17 +852,39 @@ static sidetrack_status fig_orbit(builder *b, const sidetrack_series *s, int j, 
   snprintf(lx, 160, "x#d%c#u [mm] (parallel to the whipstock face)", 'A' + j);
   snprintf(ly, 160, "y#d%c#u [mm]", 'A' + j);
   double rmax = 0.0;
+  size_t rm = 0;
   for (size_t r = 0; r < s->nrows; r++) {
     double rr = hypot(cell(s, r, ix), cell(s, r, iy));
-    if (rr > rmax) rmax = rr;
+    if (rr > rmax) rmax = rr, rm = r;
   }
-  snprintf(note, 160, "max radius %.4g mm, casing clearance %.4g mm", 1000.0 * rmax,
-           1000.0 * 0.5 * (p->Dc - p->Do));
+  double beta = 0.5 * (p->Dc - p->Do), cl = res->metrics.clearance;
+  snprintf(note, 160, "clearance %.4g mm = #gb %.4g mm - largest free-node radius %.4g mm", 1000.0 * cl,
+           1000.0 * beta, 1000.0 * (beta - cl));
   panel_t *pn = &fig.panel[0];
+  char *rl = btext(b);
+  double *pm = arena_alloc(&b->arena, 2);
+  if (pm) pm[0] = 1000.0 * cell(s, rm, ix), pm[1] = 1000.0 * cell(s, rm, iy);
+  snprintf(rl, 160, "max radius of %c: %.4g mm", 'A' + j, 1000.0 * rmax);
   pn->title = title, pn->xlabel = lx, pn->ylabel = ly, pn->note = note, pn->equal = 1;
-  xy_line(&b->arena, s, ix, iy, 1000.0, &pn->lines[0]);
-  pn->lines[0].color = curve_color[0], pn->lines[0].style = 1;
-  pn->nlines = 1;
+  pn->note_above = 1;
+  pn->legend_pos = 3;
+  double tz = zoom_start(s, p);
+  sidetrack_series late = series_from(s, tz), early = *s;
+  early.nrows = s->nrows - late.nrows + 1; /* up to the first row of the late part */
+  char *l0 = btext(b), *l1 = btext(b);
+  snprintf(l0, 160, "t < %.3g s (start-up)", tz);
+  snprintf(l1, 160, "t \u2265 %.3g s", tz);
+  xy_line(&b->arena, &early, ix, iy, 1000.0, &pn->lines[0]);
+  xy_line(&b->arena, &late, ix, iy, 1000.0, &pn->lines[1]);
+  pn->lines[0].label = l0, pn->lines[0].color = COL_CLOUD, pn->lines[0].style = 1, pn->lines[0].width = 1.0;
+  pn->lines[1].label = l1, pn->lines[1].color = curve_color[0], pn->lines[1].style = 1,
+  pn->lines[1].width = 2.4;
+  pn->nlines = 2;
+  if (pm) {
+    line_t *lm = &pn->lines[pn->nlines++];
+    lm->x = pm, lm->y = pm + 1, lm->n = 1, lm->label = rl, lm->color = COL_FG;
+    lm->no_line = 1, lm->marker = MARK_CIRCLE, lm->marker_mm = 1.4;
+  }
   return finish(b, &fig);
 }
 
@@ -821,6 +927,7 @@ static sidetrack_status fig_cycle(builder *b, const sidetrack_series *s0, const 
     pn->xlabel = "time t [s]";
     pn->ylabel = rows[k].unit;
     pn->no_legend = 1;
+    pn->vx0 = 0.13; /* the y label clear of the page edge and of the tick labels */
     ts_line(&b->arena, &s, ct, rows[k].c, rows[k].scale, &pn->lines[0]);
     pn->lines[0].color = curve_color[k], pn->lines[0].style = 1;
     pn->nlines = 1;
@@ -899,6 +1006,7 @@ static sidetrack_status fig_window(builder *b, const sidetrack_params *p, const 
                                      "(3) + w#d1#u + w#d2#u (pilot mill, stage 2)",
                                      "(4) + w#d1#u + w#d2#u + w#d3#u (watermelon mill, stage 3)"};
   static const int sty[4] = {1, 2, 3, 1};
+  static const double wid[4] = {1.6, 1.6, 1.6, 4.0};
   char *note = btext(b);
   snprintf(note, 160, "ideal width %.2f mm, overcut %.3f mm, final width %.2f mm", 1000.0 * m->ideal_width,
            1000.0 * m->overcut, 1000.0 * m->final_width);
@@ -909,13 +1017,19 @@ static sidetrack_status fig_window(builder *b, const sidetrack_params *p, const 
     for (int k = 0; k < 4; k++) {
       pn->lines[k].x = xs, pn->lines[k].y = w[k], pn->lines[k].n = NX_WINDOW;
       pn->lines[k].label = lab[k], pn->lines[k].color = curve_color[k], pn->lines[k].style = sty[k];
+      pn->lines[k].width = wid[k];
     }
     pn->nlines = 4;
+    pn->draw_reverse = 1; /* (4), wide, under (3): w3 is often ~1e-6 mm */
   }
   fig.panel[0].title = "Window profile: Eq. 59 and the widening by each stage (cf. paper Fig. 16)";
   fig.panel[0].note = note;
   fig.panel[0].note_above = 1;
-  fig.panel[0].legend_pos = 1;
+  /* under the arch, between the steep rise at x ~ 0 and the fall to 0 at
+   * x = d: the only part of the frame without data */
+  fig.panel[0].legend_pos = 3;
+  fig.panel[0].legend_dx = 0.035;
+  fig.panel[0].legend_chr = 0.8;
   /* Zoom on the maximum, where the overcut (about 1 mm of 184 mm) is visible. */
   panel_t *z = &fig.panel[1];
   z->title = "Window profile near the maximum width (curves as above)";
@@ -981,10 +1095,10 @@ sidetrack_status sidetrack_write_plots(const char *dir, const sidetrack_sim sim,
   st = st_plot_begin(msg, msglen);
   int began = st == SIDETRACK_OK;
   for (int s = 1; s <= 2 && st == SIDETRACK_OK; s++) st = fig_lateral(b, &ser[s - 1]);
-  for (int s = 1; s <= 3 && st == SIDETRACK_OK; s++) st = fig_rotation(b, &ser[s - 1], 0);
-  for (int s = 1; s <= 3 && st == SIDETRACK_OK; s++) st = fig_rotation(b, &ser[s - 1], 1);
+  for (int s = 1; s <= 3 && st == SIDETRACK_OK; s++) st = fig_rotation(b, &ser[s - 1], 0, p);
+  for (int s = 1; s <= 3 && st == SIDETRACK_OK; s++) st = fig_rotation(b, &ser[s - 1], 1, p);
   for (int s = 1; s <= 2; s++)
-    for (int j = 0; j < 2 && st == SIDETRACK_OK; j++) st = fig_orbit(b, &ser[s - 1], j, p);
+    for (int j = 0; j < 2 && st == SIDETRACK_OK; j++) st = fig_orbit(b, &ser[s - 1], j, p, res);
   if (p->model == SIDETRACK_MODEL_MILLING)
     for (int s = 1; s <= 3 && st == SIDETRACK_OK; s++) st = fig_cycle(b, &ser[s - 1], p);
   if (st == SIDETRACK_OK) st = fig_deflection(b, p, res);
