@@ -52,11 +52,12 @@ OC=$ROOT/problems/min-overcut.ini
 MT=$ROOT/problems/min-milling-time.ini
 PO=$ROOT/problems/pareto-overcut-vs-clearance.ini
 MILL=$ROOT/problems/milling.ini
+CAL=$ROOT/problems/calibrate-damping.ini
 JSON=$OUT/out.json
 CSV=$OUT/csv
 PLOT=$OUT/plot
 JNL=$OUT/journal.sqlite
-PLACEHOLDERS="IN2 IN PAPER OC MT PO MILL JSON CSV PLOT JNL FIX"
+PLACEHOLDERS="IN2 IN PAPER OC MT PO MILL CAL JSON CSV PLOT JNL FIX"
 
 # ---- fixtures (one real optimise of 2 evaluations, one pareto of 2 points)
 fixture_err=""

@@ -230,6 +230,30 @@ double elapsed(const struct timespec *t0) {
 }
 
 int cli_progress_forced = 0;
+double cli_max_memory = 0;
+
+/* "512M", "2G", "1.5GiB", "4096": bytes (K, M, G, T: powers of 1024). */
+static int memory_size_arg(const char *v, double *out) {
+  char *end = NULL;
+  errno = 0;
+  double x = v && *v && *v != '-' && *v != '+' ? strtod(v, &end) : 0;
+  if (!end || end == v || errno || !isfinite(x) || x <= 0) return -1;
+  static const char units[] = "KMGT";
+  const char *u = *end ? strchr(units, toupper((unsigned char)*end)) : NULL;
+  if (*end && !u) {
+    if ((*end != 'B' && *end != 'b') || end[1]) return -1;
+    end++;
+  }
+  if (u) {
+    x *= pow(1024.0, (double)(u - units + 1));
+    end++;
+    if (*end == 'i') end++;
+    if (*end == 'B' || *end == 'b') end++;
+  }
+  if (*end || x < 1 || x > 1e18) return -1;
+  *out = floor(x);
+  return 0;
+}
 
 void progress_begin(progress_state *ps, int quiet, int rank) {
   memset(ps, 0, sizeof *ps);
@@ -626,6 +650,14 @@ static int common_option(cli_parser *p, int id, const char *arg) {
       return 1;
     case CLI_OPT_JOBS:
       bad = cli_long_arg("--jobs", arg, 1, 4096, &c->jobs);
+      break;
+    case CLI_OPT_MAX_MEMORY:
+      if (memory_size_arg(arg, &cli_max_memory) != 0) {
+        char msg[256];
+        snprintf(msg, sizeof msg, "--max-memory %.60s: expected a size such as 512M or 2G (K, M, G, T)",
+                 arg ? arg : "");
+        bad = cli_fail(EXIT_USAGE, msg);
+      }
       break;
     case CLI_OPT_SEED:
       bad = cli_seed_arg("--seed", arg, &c->seed);

@@ -66,6 +66,7 @@ typedef struct {
   double printed; /* elapsed time of the last line written (not a terminal) */
 } progress_state;
 extern int cli_progress_forced; /* --progress was given */
+extern double cli_max_memory;   /* --max-memory in bytes, 0: not given */
 void progress_begin(progress_state *ps, int quiet, int rank);
 /* One progress line "evaluation DONE/LIMIT  TEXT  R eval/s  mm:ss  ETA mm:ss"
  * (the ETA from the rate, "<=" when LIMIT is a budget the study may not
@@ -154,6 +155,7 @@ enum {
   CLI_OPT_RESUME,
   CLI_OPT_SEED,
   CLI_OPT_PROGRESS,
+  CLI_OPT_MAX_MEMORY,
   CLI_OPT_COMMAND = 300
 };
 
@@ -202,6 +204,12 @@ typedef struct {
     "seed", 0, CLI_OPT_SEED, "S",                                                   \
         "seed of the stochastic algorithms and start points (default: [optimiser] " \
         "seed, 1)"                                                                  \
+  }
+#define CLI_OPTION_MAX_MEMORY                                                               \
+  {                                                                                         \
+    "max-memory", 0, CLI_OPT_MAX_MEMORY, "SIZE",                                            \
+        "memory the study may use, e.g. 512M or 2G (K, M, G, T: powers of 1024;\ndefault: " \
+        "MemAvailable and ulimit -v/-d); a study estimated to need more is refused"         \
   }
 #define CLI_OPTION_HELP \
   { "help", 'h', CLI_OPT_HELP, NULL, "print this help and exit" }
@@ -303,6 +311,19 @@ typedef struct {
 #define STUDY_JSON_BYTES 300.0
 int study_check_memory(const sidetrack_problem pb, size_t n, size_t nkeys, const study_run_options *o,
                        int json, const char *option, char *msg, size_t msglen);
+/* Bytes the study may use: --max-memory when given, else MemAvailable and
+ * the room under ulimit -v/-d; 0: unknown. */
+double cli_memory_available(void);
+/* Refuse (-1, msg) a study of n units (what: "evaluations", "samples") of
+ * per bytes each, plus base bytes, that needs more than
+ * cli_memory_available(); option names what to lower. 0: it fits or the
+ * limit is unknown. */
+int cli_check_memory(double n, double per, double base, const char *what, const char *option, char *msg,
+                     size_t msglen);
+/* Bytes one evaluation of pb keeps in memory for its study's history and
+ * journal batch: its design, every study metric, status and reason, and for
+ * a robust problem its 1 + S inner simulations. */
+double cli_evaluation_bytes(const sidetrack_problem pb);
 /* The values per row study_run gives: the study metrics of pb
  * (sidetrack_study_metric_count: statistics included), or the base metrics
  * with o->nominal. */

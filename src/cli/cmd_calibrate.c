@@ -90,6 +90,7 @@ static const cli_option options[] = {
     {"seed", 0, CLI_OPT_SEED, "S", "seed of the extra starts (1)"},
     CLI_OPTION_SET,
     CLI_OPTION_JOBS,
+    CLI_OPTION_MAX_MEMORY,
     {"journal", 0, CLI_OPT_JOURNAL, "FILE",
      "SQLite journal of every simulation (default NAME.journal.sqlite beside --json,\nelse in the working "
      "directory)"},
@@ -100,6 +101,17 @@ static const cli_option options[] = {
     CLI_OPTION_HELP,
     {0},
 };
+
+/* Lines of a text file (its data rows are fewer); 1 when unreadable. */
+static size_t count_lines(const char *path) {
+  FILE *f = path ? fopen(path, "rb") : NULL;
+  size_t n = 1;
+  char buf[65536];
+  for (size_t got; f && (got = fread(buf, 1, sizeof buf, f)) > 0;)
+    for (size_t i = 0; i < got; i++) n += buf[i] == '\n';
+  if (f) fclose(f);
+  return n;
+}
 
 static int cmd_calibrate(int argc, char **argv) {
   const char *json = NULL, *journal = NULL, *plot = NULL;
@@ -152,6 +164,21 @@ static int cmd_calibrate(int argc, char **argv) {
   if (st != SIDETRACK_OK) {
     code = cli_fail(st == SIDETRACK_ENOMEM ? EXIT_FAIL : EXIT_USAGE, msg);
     goto done;
+  }
+  {
+    /* a Jacobian is one batch of (P + 1) x ROWS simulations per start (P
+     * parameters, ROWS data rows: at most the data file's lines), each row
+     * its design and metrics twice, status and reason; GSL keeps about three
+     * residual x parameter matrices (residuals: at most ROWS x metrics) */
+    double rows = (double)count_lines(data), np = (double)sidetrack_problem_ncalibrate(pb),
+           nb = (double)sidetrack_metric_count();
+    double per = cli_evaluation_bytes(pb) + 8.0 * (np + 16);
+    if (cli_check_memory((np + 1) * rows * (double)starts, per, 3 * 8.0 * rows * nb * np * (double)starts,
+                         "simulations (([parameters] + 1) x data rows x --starts)", "[calibrate] data", msg,
+                         sizeof msg) != 0) {
+      code = cli_fail(EXIT_USAGE, msg);
+      goto done;
+    }
   }
   cli_mpi_begin(&rank, &nranks);
   cli_rank_journal(jpath, rank, myjournal, sizeof myjournal);

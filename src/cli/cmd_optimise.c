@@ -85,6 +85,7 @@ static const cli_option options[] = {
      "N local searches from seeded start points, run on --jobs threads (default: "
      "[optimiser] starts, 1)"},
     CLI_OPTION_JOBS,
+    CLI_OPTION_MAX_MEMORY,
     CLI_OPTION_SEED,
     CLI_OPTION_JOURNAL,
     CLI_OPTION_RESUME,
@@ -155,6 +156,15 @@ static int cmd_optimise(int argc, char **argv) {
   }
   const sidetrack_optimiser_options *oo = sidetrack_problem_optimiser(pb);
   long nstarts = starts ? starts : oo->starts;
+  /* each start holds its state and the optimiser's (NLopt's simplex or
+   * population: about 10 (n + 1) points of n + 1 values) and one evaluation
+   * under way; the same verdict on every rank */
+  double nd1 = (double)sidetrack_problem_ndesign(pb) + 1;
+  if (cli_check_memory((double)nstarts, 1024 + 80 * nd1 * nd1 + cli_evaluation_bytes(pb), 0, "starts",
+                       "--starts", msg, sizeof msg) != 0) {
+    code = rank_fail(rank, 0, EXIT_USAGE, msg);
+    goto done;
+  }
   long ncores = sysconf(_SC_NPROCESSORS_ONLN);
   /* without --jobs under mpirun: the cores shared by the ranks of this node
    * (OpenMPI's local size), not all of them for each rank */

@@ -45,6 +45,7 @@ static const cli_option options[] = {
      "keep one point per box of R times each objective's range on the front (epsilon-dominance; the "
      "sub-problem optima are always kept; 0 keeps every non-dominated point; default 1e-3)"},
     CLI_OPTION_JOBS,
+    CLI_OPTION_MAX_MEMORY,
     CLI_OPTION_JOURNAL,
     CLI_OPTION_RESUME,
     CLI_OPTION_JSON,
@@ -119,6 +120,16 @@ static int cmd_pareto(int argc, char **argv) {
   if (!code && maxeval) oo->max_evaluations = maxeval;
   if (!code && sidetrack_optimiser_options_validate(oo, msg, sizeof msg) != SIDETRACK_OK)
     code = cli_fail(EXIT_USAGE, msg);
+  /* every evaluation of every sub-problem is kept for the front: its status,
+   * design and metrics (the record array grows by doubling) */
+  if (!code) {
+    double rec =
+        2 * 8.0 * (1 + (double)sidetrack_problem_ndesign(pb) + (double)sidetrack_study_metric_count(pb));
+    if (cli_check_memory((double)points * (double)oo->max_evaluations, rec + cli_evaluation_bytes(pb) / 8, 0,
+                         "evaluations (--points x --max-evaluations)", "--max-evaluations", msg,
+                         sizeof msg) != 0)
+      code = cli_fail(EXIT_USAGE, msg);
+  }
   char jpath[4096] = "";
   if (!code) {
     if (journal)

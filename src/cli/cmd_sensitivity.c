@@ -86,6 +86,7 @@ static const cli_option options[] = {
      "samples, e.g. overcut_mm.p90"},
     CLI_OPTION_SET,
     CLI_OPTION_JOBS,
+    CLI_OPTION_MAX_MEMORY,
     {"journal", 0, CLI_OPT_JOURNAL, "FILE",
      "SQLite journal (default NAME.sensitivity.journal.sqlite; a sweep's journal\nwith --resume reuses its "
      "points: same keys, same order)"},

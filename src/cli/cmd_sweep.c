@@ -193,6 +193,7 @@ static const cli_option options[] = {
      "a CSV file: a header of keys, one design per row (SI, or with a unit)"},
     CLI_OPTION_SET,
     CLI_OPTION_JOBS,
+    CLI_OPTION_MAX_MEMORY,
     {"journal", 0, CLI_OPT_JOURNAL, "FILE",
      "SQLite journal (default NAME.sweep.journal.sqlite beside --json, else in the\nworking directory)"},
     {"resume", 0, CLI_OPT_RESUME, NULL,

@@ -85,6 +85,7 @@ static const cli_option options[] = {
     {"seed", 0, CLI_OPT_SEED, "S", "seed of the sample set (default: the problem's seed, 1)"},
     CLI_OPTION_SET,
     CLI_OPTION_JOBS,
+    CLI_OPTION_MAX_MEMORY,
     {"journal", 0, CLI_OPT_JOURNAL, "FILE",
      "SQLite journal of the samples' simulations, shared with robust optimise runs\n(default "
      "NAME.journal.sqlite beside --json, else in the working directory)"},
@@ -149,6 +150,17 @@ static int cmd_uq(int argc, char **argv) {
   if (sidetrack_uq_options_validate(&uo, msg, sizeof msg) != SIDETRACK_OK) {
     code = cli_fail(EXIT_USAGE, msg);
     goto done;
+  }
+  {
+    /* every sample and the nominal point: its values, the base metrics
+     * twice (the batch's and the study's), status and reason; the --json
+     * tree holds every sample */
+    double nu = (double)sidetrack_problem_nuncertain(pb), nb = (double)sidetrack_metric_count();
+    double per = 8.0 * (nu + 2 * nb) + 32 + (json ? STUDY_JSON_BYTES * (nu + nb) : 0);
+    if (cli_check_memory((double)uo.samples + 1, per, 0, "samples", "--samples", msg, sizeof msg) != 0) {
+      code = cli_fail(EXIT_USAGE, msg);
+      goto done;
+    }
   }
   char jpath[4096], myjournal[4200];
   if (journal)

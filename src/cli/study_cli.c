@@ -108,6 +108,7 @@ sidetrack_batch study_run(const sidetrack_problem pb, size_t nkeys, const char *
 /* Bytes the process may still allocate: MemAvailable, and the room left
  * under RLIMIT_AS and RLIMIT_DATA (ulimit -v, -d). 0: unknown. */
 static double available_bytes(void) {
+  if (cli_max_memory > 0) return cli_max_memory; /* --max-memory overrides */
   double avail = 0;
   FILE *f = fopen("/proc/meminfo", "r");
   char line[256];
@@ -134,6 +135,19 @@ static double available_bytes(void) {
   return avail;
 }
 
+/* bytes as "12.3 GiB", "512 MiB", "3.1 KiB" or "200 bytes" into buf */
+static const char *human(char *buf, size_t n, double b) {
+  if (b >= 1073741824.0)
+    snprintf(buf, n, "%.1f GiB", b / 1073741824.0);
+  else if (b >= 1048576.0)
+    snprintf(buf, n, "%.0f MiB", b / 1048576.0);
+  else if (b >= 1024.0)
+    snprintf(buf, n, "%.1f KiB", b / 1024.0);
+  else
+    snprintf(buf, n, "%.0f bytes", b);
+  return buf;
+}
+
 int study_check_memory(const sidetrack_problem pb, size_t n, size_t nkeys, const study_run_options *o,
                        int json, const char *option, char *msg, size_t msglen) {
   /* measured: a row holds its design and metrics twice at most
@@ -149,13 +163,43 @@ int study_check_memory(const sidetrack_problem pb, size_t n, size_t nkeys, const
   if (json) per += STUDY_JSON_BYTES * (1 + (double)nkeys + nm);
   double need = per * (double)n, have = available_bytes();
   if (have <= 0 || need <= have) return 0;
-  snprintf(
-      msg, msglen,
-      "%s: %zu points need about %.0f MiB (%.0f bytes each%s), more than the %.0f MiB of memory available: "
-      "fewer points%s",
-      option, n, need / 1048576, per, json ? " with the --json tree" : "", have / 1048576,
-      json ? ", or --csv instead of --json (written row by row)" : "");
+  char hn[32], hh[32];
+  snprintf(msg, msglen,
+           "%s: %zu points need about %s (%.0f bytes each%s), more than the %s of memory %s: "
+           "fewer points%s%s",
+           option, n, human(hn, sizeof hn, need), per, json ? " with the --json tree" : "",
+           human(hh, sizeof hh, have), cli_max_memory > 0 ? "allowed by --max-memory" : "available",
+           json ? ", or --csv instead of --json (written row by row)" : "",
+           cli_max_memory > 0 ? ", or a larger --max-memory" : " (or --max-memory SIZE to override)");
   return -1;
+}
+
+double cli_memory_available(void) { return available_bytes(); }
+
+int cli_check_memory(double n, double per, double base, const char *what, const char *option, char *msg,
+                     size_t msglen) {
+  double need = base + per * n, have = available_bytes();
+  if (have <= 0 || need <= have) return 0;
+  char hn[32], hh[32];
+  snprintf(msg, msglen,
+           "%s: %.0f %s need about %s (%.0f bytes each), more than the %s of memory %s: "
+           "fewer %s%s",
+           option, n, what, human(hn, sizeof hn, need), per, human(hh, sizeof hh, have),
+           cli_max_memory > 0 ? "allowed by --max-memory" : "available", what,
+           cli_max_memory > 0 ? ", or a larger --max-memory" : " (or --max-memory SIZE to override)");
+  return -1;
+}
+
+double cli_evaluation_bytes(const sidetrack_problem pb) {
+  /* as study_check_memory: the design and the metrics twice (the study's
+   * copy and the batch's), status and reason pointers; a robust evaluation
+   * also holds its 1 + S inner rows (keys, samples, base metrics) */
+  double nk = (double)sidetrack_problem_ndesign(pb), nm = (double)sidetrack_study_metric_count(pb),
+         nb = (double)sidetrack_metric_count(), nu = (double)sidetrack_problem_nuncertain(pb);
+  double per = 8.0 * (2 * nk + 2 * nm) + 32;
+  if (nu > 0 && sidetrack_study_metric_count(pb) > sidetrack_metric_count())
+    per += ((double)sidetrack_problem_uq_options(pb)->samples + 1) * (8.0 * (nk + nu + nb) + 16);
+  return per;
 }
 
 int study_parse_long(const char *opt, const char *text, long min, long max, long *out, char *msg, size_t n) {
