@@ -39,6 +39,7 @@ endif()
 set(SIDETRACK_LIB_SOURCES
   # base: platform helpers (text, units, files and atomic outputs, versions)
   src/base/util.c
+  src/base/bigalloc.c
   src/base/text.c
   src/base/csv.c
   src/base/units.c

@@ -492,11 +492,11 @@ static sidetrack_status run_rows(sidetrack_batch b, size_t n, const double *desi
   }
   size_t nm = sidetrack_metric_count();
   for (size_t i = 0; i < n; i++) status[i] = SIDETRACK_EVAL_SKIPPED;
-  /* the NaNs touch every page of the metrics (1 GB for 1e7 rows): a Ctrl-C
-   * stops the set-up too (no row is then run; the callers read no metric
-   * of a stopped batch) */
-  for (size_t i = 0; i < n && ((i & 0x3fff) != 0 || !sidetrack_interrupted()); i++)
-    for (size_t k = 0; k < nm; k++) metrics[i * nm + k] = NAN;
+  /* the metrics are written row by row as rows finish, and the NaNs of rows
+   * left SKIPPED after the run: never all of them up front, which touched
+   * every page (1 GB for 1e7 rows) that a Ctrl-C then had to give back to
+   * the kernel at exit (50-100 ms); the callers read no metric of a stopped
+   * batch */
   b->n = n;
   b->next = 0;
   b->designs = designs;
@@ -531,6 +531,10 @@ static sidetrack_status run_rows(sidetrack_batch b, size_t n, const double *desi
   res->failed_evaluations = b->failed;
   res->cached_evaluations = b->cached;
   res->stopped = (b->stop || sidetrack_interrupted()) && !b->journal_failed;
+  if (!res->stopped) /* another rank's rows without a gather: NaN */
+    for (size_t i = 0; i < n; i++)
+      if (status[i] == SIDETRACK_EVAL_SKIPPED)
+        for (size_t k = 0; k < nm; k++) metrics[i * nm + k] = NAN;
   res->wall_s = st_now() - t0;
   if (b->journal_failed) {
     st_msg(b->err, sizeof b->err, "%s",
@@ -546,7 +550,8 @@ static sidetrack_status run_uncertain(sidetrack_batch b, size_t n, const double 
   size_t per = 1 + b->ns, rows = n * per, nk = b->nk, no = b->nouter, nu = b->nu;
   size_t nb = sidetrack_metric_count(), nm = nb + b->stats.n;
   if (n > 0 && rows / per != n) return SIDETRACK_ENOMEM;
-  double *x = malloc((rows ? rows : 1) * nk * sizeof *x), *m = malloc((rows ? rows : 1) * nb * sizeof *m);
+  double *x = st_malloc_big((rows ? rows : 1) * nk * sizeof *x),
+         *m = st_malloc_big((rows ? rows : 1) * nb * sizeof *m);
   sidetrack_eval_status *es = malloc((rows ? rows : 1) * sizeof *es);
   free_reasons(b->oreasons, b->noreasons, &b->onset);
   b->noreasons = 0;
@@ -575,6 +580,8 @@ static sidetrack_status run_uncertain(sidetrack_batch b, size_t n, const double 
       if (e[j] == SIDETRACK_EVAL_SKIPPED) status[i] = SIDETRACK_EVAL_SKIPPED;
     for (size_t j = 0; j < per && bad == per; j++)
       if (e[j] == SIDETRACK_EVAL_FAILED) bad = j;
+    /* a stopped row's metrics are never read: untouched (see run_rows) */
+    if (status[i] == SIDETRACK_EVAL_SKIPPED && res->stopped) continue;
     for (size_t k = 0; k < nm; k++) out[k] = NAN;
     if (status[i] == SIDETRACK_EVAL_SKIPPED) continue;
     if (bad < per) {
