@@ -12,6 +12,8 @@
 #     the journal keeps only finished evaluations and passes
 #     integrity_check, --resume continues; SIGTERM (143) and SIGHUP (129);
 #     two SIGINTs exit at once; SIGXFSZ (RLIMIT_FSIZE) leaves no temporary;
+#     SIGINT to a running sweep of 1e7 points exits within 0.5 s with a
+#     peak RSS under 700 MiB (the metrics not touched up front);
 #   - simulation.max_wall_time stops a simulation (exit 1 naming the key);
 #   - a second writer on a journal is refused with the holder's PID;
 #   - reproducibility: --set overrides and the file hashes are in the result
@@ -515,6 +517,39 @@ m = re.search(r"interrupted after (\d+) of (\d+) points \((\d+) simulations\)", 
 sys.exit(0 if m and int(m.group(1)) <= int(m.group(2)) == 3 else 1)
 PY
 verdict "an interrupted robust sweep says 'after F of 3 points (S simulations)', F <= 3" "$why"
+
+# ---- Ctrl-C at the largest allowed size: 1e7 grid points, interrupted while
+# its rows run. The time from the signal to the exit is below 100 ms on an
+# idle machine and measured 18-50 ms under a load of 5-8 on 2 cores; the
+# bound checked is 0.5 s (a loaded CI machine must not fail a correct build)
+# and, deterministic, the peak resident size: the metrics (1 GB at 1e7 points)
+# are written row by row, never all touched before the rows run (which made
+# the exit take 130-280 ms to hand them back).
+why=""
+python3 - "$BIN" paper.ini >big.out 2>big.err <<'PY'
+import resource, signal, subprocess, sys, time
+cmd = [sys.argv[1], "sweep", sys.argv[2], "--grid", "operation.wob=15kN:60kN:3125",
+       "--grid", "operation.speed=1:2:3200", "--journal", "big.sqlite", "--progress"]
+p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+start = time.monotonic()
+for line in p.stderr:  # the progress lines: the rows run once one counts a point
+    if "sweeping" not in line and "/10000000" in line or time.monotonic() - start > 60:
+        break
+t0 = time.monotonic()
+p.send_signal(signal.SIGINT)
+p.stderr.read()
+rc = p.wait()
+dt = time.monotonic() - t0
+rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+print("%d %.3f %.0f" % (rc, dt, rss))
+PY
+read -r rc dt rss <big.out
+[ "${rc:-x}" = 130 ] || why="exit ${rc:-?}, want 130: $(tail -n 3 big.err)"
+python3 -c "import sys; sys.exit(0 if ${dt:-9} < 0.5 else 1)" || why="$why; took ${dt:-?} s after SIGINT (want < 0.5 s)"
+python3 -c "import sys; sys.exit(0 if ${rss:-9999} < 700 else 1)" || why="$why; peak RSS ${rss:-?} MiB (want < 700: the metrics are touched only by rows that ran)"
+[ "$(integrity big.sqlite)" = ok ] || why="$why; integrity_check: $(integrity big.sqlite)"
+verdict "SIGINT to a running sweep of 1e7 points: exit 130 ${dt:-?} s after the signal, peak RSS ${rss:-?} MiB, the journal intact" "$why"
+rm -f big.sqlite big.sqlite-wal big.sqlite-shm
 
 # ---- control characters
 why=""
