@@ -193,6 +193,7 @@ static const cli_option options[] = {
      "a CSV file: a header of keys, one design per row (SI, or with a unit)"},
     CLI_OPTION_SET,
     CLI_OPTION_JOBS,
+    CLI_OPTION_MAX_MEMORY,
     {"journal", 0, CLI_OPT_JOURNAL, "FILE",
      "SQLite journal (default NAME.sweep.journal.sqlite beside --json, else in the\nworking directory)"},
     {"resume", 0, CLI_OPT_RESUME, NULL,
@@ -359,9 +360,9 @@ static int cmd_sweep(int argc, char **argv) {
     code = toobig ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
     goto done;
   }
-  y = malloc(n * nm * sizeof *y);
-  status = malloc(n * sizeof *status);
-  reasons = malloc(n * sizeof *reasons);
+  y = cli_malloc_big(n * nm * sizeof *y);
+  status = cli_malloc_big(n * sizeof *status);
+  reasons = cli_malloc_big(n * sizeof *reasons);
   if (!y || !status || !reasons) {
     code = cli_fail(EXIT_FAIL, "out of memory");
     goto done;
