@@ -544,9 +544,15 @@ rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
 print("%d %.3f %.0f" % (rc, dt, rss))
 PY
 read -r rc dt rss <big.out
+# Under AddressSanitizer the allocator poisons and quarantines what it hands
+# out (the shadow of 1 GB is 128 MB, written), so neither the resident size
+# nor the exit time measures the code: there only the exit status and the
+# journal are checked, and the time against 2 s.
+big_time=0.5 big_rss=700
+if ldd "$BIN" 2>/dev/null | grep -q libasan; then big_time=2 big_rss=999999; fi
 [ "${rc:-x}" = 130 ] || why="exit ${rc:-?}, want 130: $(tail -n 3 big.err)"
-python3 -c "import sys; sys.exit(0 if ${dt:-9} < 0.5 else 1)" || why="$why; took ${dt:-?} s after SIGINT (want < 0.5 s)"
-python3 -c "import sys; sys.exit(0 if ${rss:-9999} < 700 else 1)" || why="$why; peak RSS ${rss:-?} MiB (want < 700: the metrics are touched only by rows that ran)"
+python3 -c "import sys; sys.exit(0 if ${dt:-9} < $big_time else 1)" || why="$why; took ${dt:-?} s after SIGINT (want < $big_time s)"
+python3 -c "import sys; sys.exit(0 if ${rss:-9999} < $big_rss else 1)" || why="$why; peak RSS ${rss:-?} MiB (want < $big_rss: the metrics are touched only by rows that ran)"
 [ "$(integrity big.sqlite)" = ok ] || why="$why; integrity_check: $(integrity big.sqlite)"
 verdict "SIGINT to a running sweep of 1e7 points: exit 130 ${dt:-?} s after the signal, peak RSS ${rss:-?} MiB, the journal intact" "$why"
 rm -f big.sqlite big.sqlite-wal big.sqlite-shm
