@@ -48,7 +48,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   else
     FUZZ_CHECK(point <= 0);
   for (size_t i = 0; i < sidetrack_problem_ndesign(in.pb); i++) FUZZ_CHECK(isfinite(in.design[i]));
-  for (size_t k = 0; k < sidetrack_metric_count(); k++) FUZZ_CHECK(isfinite(in.metrics[k]));
+  /* the first twelve metrics are required and finite; those appended later
+   * (peak_drive_torque_Nm) read as NaN, "not recorded", from a result written
+   * before them (spec/result_file.c), never as an infinity */
+  for (size_t k = 0; k < sidetrack_metric_count(); k++)
+    FUZZ_CHECK(isfinite(in.metrics[k]) || (k >= 12 && isnan(in.metrics[k])));
   st_verify_input_free(&in);
   FUZZ_CHECK(in.pb == NULL && in.design == NULL);
   return 0;
