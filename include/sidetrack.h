@@ -1386,6 +1386,11 @@ int sidetrack_interrupted(void);
 /* Remove every temporary output file the library has open (async-signal-safe;
  * for a handler that then _exits). */
 void sidetrack_remove_temporaries(void);
+/* malloc for the big arrays of a study (samples, grids, metrics): from
+ * 8 MiB up the pages are transparent huge pages where the kernel offers them
+ * (madvise mode), so that handing 400 MB back at exit or after a Ctrl-C
+ * takes a millisecond instead of 30-50 on a loaded machine. free() it. */
+void *sidetrack_malloc_big(size_t bytes);
 /* Would an output path be accepted (see the output policy in the README):
  * "-", a new name, a regular file or a character device, not an input of
  * this process? OK, or EINVAL/EIO with "PATH: reason" in msg. */

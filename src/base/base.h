@@ -33,12 +33,6 @@ const char *st_dim_name(sidetrack_dim d);
 /* Monotonic wall clock [s]. */
 double st_now(void);
 
-/* malloc for the big arrays of a study (samples, grids, metrics): from
- * 8 MiB up the pages are transparent huge pages where the kernel offers them
- * (madvise mode), so that handing 400 MB back at exit or after a Ctrl-C
- * takes a millisecond instead of 30-50 on a loaded machine. free() it. */
-void *st_malloc_big(size_t bytes);
-
 /* The output layer (util.c; policy at the top of util.c): write a file
  * atomically: "path.tmp.PID" beside it, the caller writes, then
  * st_atomic_commit() renames it over path (or st_atomic_abort() removes it).

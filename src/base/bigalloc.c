@@ -1,5 +1,5 @@
 /*
- * bigalloc.c -- st_malloc_big (base.h): the big arrays of a study on
+ * bigalloc.c -- sidetrack_malloc_big (sidetrack.h; the CLI uses it too): the big arrays of a study on
  * transparent huge pages, so that giving them back (at exit, after a
  * Ctrl-C) costs a page table walk over 2 MiB pages, not 4 KiB ones.
  */
@@ -11,7 +11,7 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
-void *st_malloc_big(size_t bytes) {
+void *sidetrack_malloc_big(size_t bytes) {
   void *p = malloc(bytes ? bytes : 1);
 #ifdef MADV_HUGEPAGE
   if (p && bytes >= ((size_t)8 << 20)) {

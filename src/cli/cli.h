@@ -314,10 +314,6 @@ int study_check_memory(const sidetrack_problem pb, size_t n, size_t nkeys, const
 /* Bytes the study may use: --max-memory when given, else MemAvailable and
  * the room under ulimit -v/-d; 0: unknown. */
 double cli_memory_available(void);
-/* malloc for a study's big arrays: from 8 MiB up on transparent huge pages
- * (madvise), which the kernel takes back at exit in a millisecond instead of
- * tens (bigalloc.c). free() it. */
-void *cli_malloc_big(size_t bytes);
 /* Refuse (-1, msg) a study of n units (what: "evaluations", "samples") of
  * per bytes each, plus base bytes, that needs more than
  * cli_memory_available(); option names what to lower. 0: it fits or the

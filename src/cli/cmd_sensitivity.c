@@ -236,11 +236,11 @@ static int cmd_sensitivity(int argc, char **argv) {
     code = toobig ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
     goto done;
   }
-  y = cli_malloc_big(n * nm * sizeof *y);
-  ysel = cli_malloc_big(n * nsel * sizeof *ysel);
-  status = cli_malloc_big(n * sizeof *status);
-  ok = cli_malloc_big(n * sizeof *ok);
-  xs = cli_malloc_big(n * k * sizeof *xs);
+  y = sidetrack_malloc_big(n * nm * sizeof *y);
+  ysel = sidetrack_malloc_big(n * nsel * sizeof *ysel);
+  status = sidetrack_malloc_big(n * sizeof *status);
+  ok = sidetrack_malloc_big(n * sizeof *ok);
+  xs = sidetrack_malloc_big(n * k * sizeof *xs);
   if (!y || !ysel || !status || !ok || !xs) {
     code = cli_fail(EXIT_FAIL, "out of memory");
     goto done;

@@ -360,9 +360,9 @@ static int cmd_sweep(int argc, char **argv) {
     code = toobig ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
     goto done;
   }
-  y = cli_malloc_big(n * nm * sizeof *y);
-  status = cli_malloc_big(n * sizeof *status);
-  reasons = cli_malloc_big(n * sizeof *reasons);
+  y = sidetrack_malloc_big(n * nm * sizeof *y);
+  status = sidetrack_malloc_big(n * sizeof *status);
+  reasons = sidetrack_malloc_big(n * sizeof *reasons);
   if (!y || !status || !reasons) {
     code = cli_fail(EXIT_FAIL, "out of memory");
     goto done;

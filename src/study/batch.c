@@ -550,8 +550,8 @@ static sidetrack_status run_uncertain(sidetrack_batch b, size_t n, const double 
   size_t per = 1 + b->ns, rows = n * per, nk = b->nk, no = b->nouter, nu = b->nu;
   size_t nb = sidetrack_metric_count(), nm = nb + b->stats.n;
   if (n > 0 && rows / per != n) return SIDETRACK_ENOMEM;
-  double *x = st_malloc_big((rows ? rows : 1) * nk * sizeof *x),
-         *m = st_malloc_big((rows ? rows : 1) * nb * sizeof *m);
+  double *x = sidetrack_malloc_big((rows ? rows : 1) * nk * sizeof *x),
+         *m = sidetrack_malloc_big((rows ? rows : 1) * nb * sizeof *m);
   sidetrack_eval_status *es = malloc((rows ? rows : 1) * sizeof *es);
   free_reasons(b->oreasons, b->noreasons, &b->onset);
   b->noreasons = 0;

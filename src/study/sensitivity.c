@@ -156,7 +156,7 @@ static sidetrack_status morris_sample(const sidetrack_sa_options *o, size_t k, d
   double *sgn = malloc(k * sizeof *sgn);
   char *in = malloc(M);
   gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
-  double *x = st_malloc_big(R * np * k * sizeof *x);
+  double *x = sidetrack_malloc_big(R * np * k * sizeof *x);
   if (!cand || !d2 || !rowsum || !perm || !sgn || !in || !rng || !x) {
     free(cand), free(d2), free(rowsum), free(perm), free(sgn), free(in), free(x);
     if (rng) gsl_rng_free(rng);
@@ -231,7 +231,7 @@ static sidetrack_status morris_sample(const sidetrack_sa_options *o, size_t k, d
 static sidetrack_status sobol_sample(const sidetrack_sa_options *o, size_t k, double **out, size_t *nout,
                                      char *msg, size_t msglen) {
   size_t N = (size_t)o->samples, n = N * (k + 2);
-  double *x = st_malloc_big(n * k * sizeof *x), q[2 * SOBOL_MAXK];
+  double *x = sidetrack_malloc_big(n * k * sizeof *x), q[2 * SOBOL_MAXK];
   gsl_qrng *g = gsl_qrng_alloc(gsl_qrng_sobol, (unsigned)(2 * k));
   if (!x || !g) {
     free(x);

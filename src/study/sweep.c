@@ -55,7 +55,7 @@ sidetrack_status sidetrack_sweep_grid(size_t naxes, const sidetrack_sweep_axis *
     return SIDETRACK_EINVAL;
   }
   size_t n = (size_t)total;
-  double *x = st_malloc_big(n * naxes * sizeof *x);
+  double *x = sidetrack_malloc_big(n * naxes * sizeof *x);
   if (!x) {
     st_msg(msg, msglen, "out of memory for %zu grid points", n);
     return SIDETRACK_ENOMEM;
