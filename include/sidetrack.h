@@ -185,6 +185,10 @@ typedef struct {
 size_t sidetrack_param_count(void);
 const sidetrack_param_info *sidetrack_param_at(size_t i);
 const sidetrack_param_info *sidetrack_param_find(const char *key);
+/* Key i of the table is a key of the milling model only (docs/model.md
+ * 9.1): inert in a baseline problem, which need not list it. 0 beyond the
+ * table. */
+int sidetrack_param_milling_only(size_t i);
 
 /* Read one key as text in SI ("0.64", "erk", "auto"), for JSON and listings. */
 sidetrack_status sidetrack_params_format(const sidetrack_params *p, const char *key, char *buf,
@@ -897,6 +901,17 @@ sidetrack_status sidetrack_opt_run(sidetrack_opt opt, sidetrack_opt_result *res)
 /* Ask a running optimisation to stop (async-signal-safe). */
 void sidetrack_opt_stop(sidetrack_opt opt);
 const char *sidetrack_opt_errmsg(const sidetrack_opt opt);
+/* What the optimiser was set up with (from the problem and the setters):
+ * NULL or 0 for a NULL handle, NULL for an index out of range. The journal
+ * is "" without one. */
+const char *sidetrack_opt_algorithm(const sidetrack_opt opt);
+unsigned long sidetrack_opt_seed(const sidetrack_opt opt);
+const sidetrack_objective *sidetrack_opt_objective(const sidetrack_opt opt);
+size_t sidetrack_opt_ndesign(const sidetrack_opt opt);
+const sidetrack_design_var *sidetrack_opt_design_var(const sidetrack_opt opt, size_t i);
+size_t sidetrack_opt_nconstraints(const sidetrack_opt opt);
+const sidetrack_constraint *sidetrack_opt_constraint(const sidetrack_opt opt, size_t i);
+const char *sidetrack_opt_journal(const sidetrack_opt opt);
 
 /* Run an optimisation on nranks cooperating processes (MPI ranks in the
  * CLI), this one being rank (0 .. nranks-1). gather is an allgather (every
@@ -1278,6 +1293,11 @@ void sidetrack_uq_stop(sidetrack_uq uq);
 const char *sidetrack_uq_digest(const sidetrack_uq uq);
 size_t sidetrack_uq_nkeys(const sidetrack_uq uq);
 const char *sidetrack_uq_key(const sidetrack_uq uq, size_t i);
+/* Design value k (keys 0 .. nkeys - nuncertain - 1) of the last run, the
+ * model value before any run; NaN beyond the design keys. */
+double sidetrack_uq_design_value(const sidetrack_uq uq, size_t k);
+/* Why sample i of the last run failed: "" when it did not or out of range. */
+const char *sidetrack_uq_reason(const sidetrack_uq uq, size_t i);
 const char *sidetrack_uq_errmsg(const sidetrack_uq uq);
 
 /* JSON of `uq` (shape in the README) and its plots (histogram and empirical

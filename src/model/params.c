@@ -646,3 +646,7 @@ const char *sidetrack_strerror(sidetrack_status s) {
   }
   return "unknown status";
 }
+
+/* Public: key i of the table belongs to the milling model only (docs/model.md
+ * 9.1); 0 beyond the table. */
+int sidetrack_param_milling_only(size_t i) { return st_param_milling_only(i); }

@@ -1033,3 +1033,21 @@ const sidetrack_objective *st_opt_objective(const sidetrack_opt opt) { return &o
 const char *st_opt_algorithm(const sidetrack_opt opt) { return opt->algorithm; }
 unsigned long st_opt_seed(const sidetrack_opt opt) { return opt->o.seed; }
 const char *st_opt_journal(const sidetrack_opt opt) { return opt->journal_path; }
+
+/* ------------------------------------------------ public read access */
+
+/* What an optimiser was set up with, for the writers of report/ (which
+ * use only sidetrack.h). A NULL handle reads as NULL or 0; an index beyond
+ * the design or the constraints as NULL. */
+const char *sidetrack_opt_algorithm(const sidetrack_opt opt) { return opt ? opt->algorithm : NULL; }
+unsigned long sidetrack_opt_seed(const sidetrack_opt opt) { return opt ? opt->o.seed : 0; }
+const sidetrack_objective *sidetrack_opt_objective(const sidetrack_opt opt) { return opt ? &opt->obj : NULL; }
+size_t sidetrack_opt_ndesign(const sidetrack_opt opt) { return opt ? opt->nd : 0; }
+const sidetrack_design_var *sidetrack_opt_design_var(const sidetrack_opt opt, size_t i) {
+  return opt && i < opt->nd ? &opt->dv[i] : NULL;
+}
+size_t sidetrack_opt_nconstraints(const sidetrack_opt opt) { return opt ? opt->ncon : 0; }
+const sidetrack_constraint *sidetrack_opt_constraint(const sidetrack_opt opt, size_t i) {
+  return opt && i < opt->ncon ? &opt->con[i] : NULL;
+}
+const char *sidetrack_opt_journal(const sidetrack_opt opt) { return opt ? opt->journal_path : NULL; }

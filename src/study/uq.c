@@ -449,3 +449,15 @@ sidetrack_status st_uq_open_journal(sidetrack_uq uq, char *msg, size_t msglen) {
   pthread_mutex_unlock(&uq->lock);
   return st;
 }
+
+/* ------------------------------------------------ public read access */
+
+/* Design value k (the design keys are the first nkeys - nuncertain of
+ * sidetrack_uq_key) of the last run, before any run the model value; NaN
+ * beyond the design keys or for a NULL handle. */
+double sidetrack_uq_design_value(const sidetrack_uq uq, size_t k) {
+  return uq && k < uq->nd ? st_uq_design_value(uq, k, NAN) : NAN;
+}
+
+/* Why sample i of the last run failed ("" when it did not, or out of range). */
+const char *sidetrack_uq_reason(const sidetrack_uq uq, size_t i) { return uq ? st_uq_reason(uq, i) : ""; }
