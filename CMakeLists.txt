@@ -81,6 +81,7 @@ set(SIDETRACK_LIB_SOURCES
   src/study/calibrate.c
   # report: JSON, CSV and plots
   src/report/output.c
+  src/report/output_blocks.c
   src/report/output_uq.c
   src/report/plot.c
   src/report/output_study.c

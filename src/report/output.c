@@ -22,202 +22,93 @@
 
 /* ------------------------------------------------------------------ JSON */
 
-/* Builder state: the first failure wins (non-finite field or no memory). */
-typedef struct {
-  sidetrack_status status;
-  char field[160];
-} jb;
-
-static void jb_fail(jb *b, sidetrack_status s, const char *prefix, const char *key) {
-  if (b->status != SIDETRACK_OK) return;
-  b->status = s;
-  snprintf(b->field, sizeof b->field, "%s%s", prefix, key);
-}
-
-static json_t *jb_obj(jb *b, json_t *parent, const char *key, const char *prefix) {
-  json_t *o = json_object();
-  if (!o || json_object_set_new(parent, key, o) != 0) {
-    jb_fail(b, SIDETRACK_ENOMEM, prefix, key);
-    return NULL;
-  }
-  return o;
-}
-
-static void jb_real(jb *b, json_t *obj, const char *prefix, const char *key, double v) {
-  if (!obj || b->status != SIDETRACK_OK) return;
-  if (!isfinite(v)) {
-    jb_fail(b, SIDETRACK_ENONFINITE, prefix, key);
-    return;
-  }
-  if (json_object_set_new(obj, key, json_real(v)) != 0) jb_fail(b, SIDETRACK_ENOMEM, prefix, key);
-}
-
-/* A real that may be NaN or infinite: null in the JSON. */
-static void jb_real_or_null(jb *b, json_t *obj, const char *prefix, const char *key, double v) {
-  if (!obj || b->status != SIDETRACK_OK) return;
-  if (json_object_set_new(obj, key, isfinite(v) ? json_real(v) : json_null()) != 0)
-    jb_fail(b, SIDETRACK_ENOMEM, prefix, key);
-}
-
-static void jb_int(jb *b, json_t *obj, const char *prefix, const char *key, json_int_t v) {
-  if (!obj || b->status != SIDETRACK_OK) return;
-  if (json_object_set_new(obj, key, json_integer(v)) != 0) jb_fail(b, SIDETRACK_ENOMEM, prefix, key);
-}
-
-static void jb_str(jb *b, json_t *obj, const char *prefix, const char *key, const char *v) {
-  if (!obj || b->status != SIDETRACK_OK) return;
-  if (json_object_set_new(obj, key, json_string(v)) != 0) jb_fail(b, SIDETRACK_ENOMEM, prefix, key);
-}
-
-static void build_parameters(jb *b, json_t *root, const sidetrack_params *p) {
-  json_t *o = jb_obj(b, root, "parameters", "");
+static void build_parameters(st_jb *b, json_t *root, const sidetrack_params *p) {
+  json_t *o = st_jb_obj(b, root, "", "parameters");
   size_t n = sidetrack_param_count();
   for (size_t i = 0; i < n && b->status == SIDETRACK_OK; i++) {
     const sidetrack_param_info *info = sidetrack_param_at(i);
     /* the milling model's keys are inert in a baseline problem: not listed */
-    if (p->model == SIDETRACK_MODEL_BASELINE && st_param_milling_only(i)) continue;
+    if (p->model == SIDETRACK_MODEL_BASELINE && sidetrack_param_milling_only(i)) continue;
     double v;
     if (info->dim != SIDETRACK_DIM_CHOICE && sidetrack_params_get(p, info->key, &v) == SIDETRACK_OK) {
-      jb_real(b, o, "parameters.", info->key, v);
+      st_jb_real(b, o, "parameters.", info->key, v);
     } else {
       char text[64];
       if (sidetrack_params_format(p, info->key, text, sizeof text) != SIDETRACK_OK) {
-        jb_fail(b, SIDETRACK_EKEY, "parameters.", info->key);
+        st_jb_fail(b, SIDETRACK_EKEY, "parameters.", info->key);
         return;
       }
-      jb_str(b, o, "parameters.", info->key, text);
+      st_jb_str(b, o, "parameters.", info->key, text);
     }
   }
 }
 
-/* All named metrics (metrics.c) from a vector in their named units; with a
- * problem, its metric list (the base metrics, then its statistics). */
-static void build_problem_metric_values(jb *b, json_t *parent, const char *key, const double *v,
-                                        const sidetrack_problem pb) {
-  json_t *o = jb_obj(b, parent, key, "");
-  char px[64];
-  snprintf(px, sizeof px, "%s.", key);
-  size_t n = pb ? sidetrack_problem_metric_count(pb) : sidetrack_metric_count();
-  for (size_t i = 0; i < n; i++)
-    jb_real(b, o, px, pb ? sidetrack_problem_metric_name(pb, i) : sidetrack_metric_name(i), v[i]);
-}
-
-static void build_metric_values(jb *b, json_t *parent, const char *key, const double *v) {
-  build_problem_metric_values(b, parent, key, v, NULL);
-}
-
-static void build_metrics(jb *b, json_t *root, const sidetrack_result *r) {
+static void build_metrics(st_jb *b, json_t *root, const sidetrack_result *r) {
   double v[SIDETRACK_MAX_METRICS];
   sidetrack_metrics_vector(r, v);
-  build_metric_values(b, root, "metrics", v);
+  st_json_metrics(b, root, "metrics", NULL, v, 0);
 }
 
-static void build_stage(jb *b, json_t *arr, int i, const sidetrack_stage_result *s, int milling) {
+static void build_stage(st_jb *b, json_t *arr, int i, const sidetrack_stage_result *s, int milling) {
   char px[64];
   if (b->status != SIDETRACK_OK) return;
   json_t *o = json_object();
   if (!o || json_array_append_new(arr, o) != 0) {
-    jb_fail(b, SIDETRACK_ENOMEM, "stages", "");
+    st_jb_fail(b, SIDETRACK_ENOMEM, "stages", "");
     return;
   }
   snprintf(px, sizeof px, "stages[%d].", i);
-  jb_int(b, o, px, "stage", i + 1);
-  jb_int(b, o, px, "dof", s->dof);
+  st_jb_int(b, o, px, "stage", i + 1);
+  st_jb_int(b, o, px, "dof", s->dof);
 
-  json_t *nodes = jb_obj(b, o, "nodes", px);
+  json_t *nodes = st_jb_obj(b, o, px, "nodes");
   if (s->nfree < 0 || s->nfree > 2) {
-    jb_fail(b, SIDETRACK_EINVAL, px, "nfree (not 0, 1 or 2)");
+    st_jb_fail(b, SIDETRACK_EINVAL, px, "nfree (not 0, 1 or 2)");
     return;
   }
   for (int j = 0; j < s->nfree && b->status == SIDETRACK_OK; j++) {
     char name[2] = {s->nodes[j].name, '\0'};
     char npx[96];
     if (name[0] != 'A' && name[0] != 'B') {
-      jb_fail(b, SIDETRACK_EINVAL, px, "nodes (name is not A or B)");
+      st_jb_fail(b, SIDETRACK_EINVAL, px, "nodes (name is not A or B)");
       return;
     }
     snprintf(npx, sizeof npx, "%snodes.%s.", px, name);
-    json_t *nd = jb_obj(b, nodes, name, px);
-    jb_real(b, nd, npx, "max_abs_x_mm", s->nodes[j].max_abs_x * 1000.0);
-    jb_real(b, nd, npx, "max_radius_mm", s->nodes[j].max_radius * 1000.0);
+    json_t *nd = st_jb_obj(b, nodes, px, name);
+    st_jb_real(b, nd, npx, "max_abs_x_mm", s->nodes[j].max_abs_x * 1000.0);
+    st_jb_real(b, nd, npx, "max_radius_mm", s->nodes[j].max_radius * 1000.0);
   }
 
   char tpx[96], spx[96];
   snprintf(tpx, sizeof tpx, "%stip.", px);
   snprintf(spx, sizeof spx, "%ssolver.", px);
-  json_t *tip = jb_obj(b, o, "tip", px);
-  jb_real(b, tip, tpx, "min_speed_rad_s", s->tip_min_speed);
-  jb_real(b, tip, tpx, "max_speed_rad_s", s->tip_max_speed);
-  jb_real(b, tip, tpx, "mean_wob_N", s->mean_wob);
-  jb_real(b, tip, tpx, "max_abs_bit_torque_Nm", s->max_abs_bit_torque);
-  jb_real(b, tip, tpx, "max_drive_torque_Nm", s->max_drive_torque);
+  json_t *tip = st_jb_obj(b, o, px, "tip");
+  st_jb_real(b, tip, tpx, "min_speed_rad_s", s->tip_min_speed);
+  st_jb_real(b, tip, tpx, "max_speed_rad_s", s->tip_max_speed);
+  st_jb_real(b, tip, tpx, "mean_wob_N", s->mean_wob);
+  st_jb_real(b, tip, tpx, "max_abs_bit_torque_Nm", s->max_abs_bit_torque);
+  st_jb_real(b, tip, tpx, "max_drive_torque_Nm", s->max_drive_torque);
   if (milling && i < 2) { /* the cutting mill's path along the face over [t_s, T] (docs/model.md 9.5) */
-    jb_real(b, tip, tpx, "x_range_mm", s->tip_x_range * 1000.0);
-    jb_real(b, tip, tpx, "mean_x_mm", s->tip_mean_x * 1000.0);
+    st_jb_real(b, tip, tpx, "x_range_mm", s->tip_x_range * 1000.0);
+    st_jb_real(b, tip, tpx, "mean_x_mm", s->tip_mean_x * 1000.0);
   }
 
-  json_t *sol = jb_obj(b, o, "solver", px);
-  jb_str(b, sol, spx, "method", sidetrack_method_name(s->method));
-  jb_int(b, sol, spx, "steps", (json_int_t)s->steps);
-  jb_int(b, sol, spx, "rhs_evals", (json_int_t)s->rhs_evals);
-  jb_real(b, sol, spx, "wall_s", s->wall_s);
+  json_t *sol = st_jb_obj(b, o, px, "solver");
+  st_jb_str(b, sol, spx, "method", sidetrack_method_name(s->method));
+  st_jb_int(b, sol, spx, "steps", s->steps);
+  st_jb_int(b, sol, spx, "rhs_evals", s->rhs_evals);
+  st_jb_real(b, sol, spx, "wall_s", s->wall_s);
 }
 
-static void build_static(jb *b, json_t *root, const sidetrack_static_result *s) {
-  json_t *o = jb_obj(b, root, "stage3_static", "");
+static void build_static(st_jb *b, json_t *root, const sidetrack_static_result *s) {
+  json_t *o = st_jb_obj(b, root, "", "stage3_static");
   const char *px = "stage3_static.";
-  jb_real(b, o, px, "P_N", s->P);
-  jb_real(b, o, px, "T_Nm", s->T);
-  jb_real(b, o, px, "F_lat_N", s->F_lat);
-  jb_real(b, o, px, "x_at_A_mm", s->x_at_A * 1000.0);
-  jb_real(b, o, px, "y_at_A_mm", s->y_at_A * 1000.0);
-  jb_real(b, o, px, "y_tip_mm", s->y_tip * 1000.0);
-}
-
-/* Check the builder, serialise and write atomically (or to stdout). */
-static sidetrack_status finish(jb *b, json_t *root, const char *path, char *msg, size_t msglen) {
-  if (b->status != SIDETRACK_OK) {
-    json_decref(root);
-    if (b->status == SIDETRACK_ENONFINITE)
-      st_msg(msg, msglen, "%s: %s is not finite; no JSON written", path, b->field);
-    else if (b->status == SIDETRACK_ENOMEM)
-      st_msg(msg, msglen, "%s: out of memory at %s", path, b->field);
-    else
-      st_msg(msg, msglen, "%s: invalid result field %s", path, b->field);
-    return b->status;
-  }
-  return st_write_json_doc(path, root, msg, msglen);
-}
-
-/* The one serialisation of every JSON output: 17 significant digits (a
- * value reads back to the same double), keys in insertion order (jansson
- * >= 2.8 always keeps it), written atomically or to standard output. */
-sidetrack_status st_write_json_doc(const char *path, json_t *root, char *msg, size_t msglen) {
-  if (!root) {
-    st_msg(msg, msglen, "%s: out of memory", path);
-    return SIDETRACK_ENOMEM;
-  }
-  /* every document names the sidetrack that wrote it, first */
-  json_t *doc = json_object();
-  if (doc && (json_object_set_new(doc, "sidetrack_version", json_string(SIDETRACK_VERSION)) != 0 ||
-              json_object_update(doc, root) != 0)) {
-    json_decref(doc);
-    doc = NULL;
-  }
-  json_decref(root);
-  if (!doc) {
-    st_msg(msg, msglen, "%s: out of memory", path);
-    return SIDETRACK_ENOMEM;
-  }
-  char *text = json_dumps(doc, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
-  json_decref(doc);
-  if (!text) {
-    st_msg(msg, msglen, "%s: out of memory", path);
-    return SIDETRACK_ENOMEM;
-  }
-  sidetrack_status st = st_write_text(path, text, msg, msglen);
-  free(text);
-  return st;
+  st_jb_real(b, o, px, "P_N", s->P);
+  st_jb_real(b, o, px, "T_Nm", s->T);
+  st_jb_real(b, o, px, "F_lat_N", s->F_lat);
+  st_jb_real(b, o, px, "x_at_A_mm", s->x_at_A * 1000.0);
+  st_jb_real(b, o, px, "y_at_A_mm", s->y_at_A * 1000.0);
+  st_jb_real(b, o, px, "y_tip_mm", s->y_tip * 1000.0);
 }
 
 /* The shortest of %.15g, %.16g and %.17g that reads back (strtod) to the
@@ -239,29 +130,25 @@ static sidetrack_status write_sim_json(const char *path, const sidetrack_problem
     st_msg(msg, msglen, "write_json: missing path, parameters or result");
     return SIDETRACK_EINVAL;
   }
-  jb b = {SIDETRACK_OK, ""};
+  st_jb b = {SIDETRACK_OK, ""};
   json_t *root = json_object();
   if (!root) {
     st_msg(msg, msglen, "%s: out of memory", path);
     return SIDETRACK_ENOMEM;
   }
-  if (pb) {
-    jb_str(&b, root, "", "problem", sidetrack_problem_path(pb) ? sidetrack_problem_path(pb) : "");
-    if (b.status == SIDETRACK_OK && st_json_source(root, pb) != 0)
-      jb_fail(&b, SIDETRACK_ENOMEM, "", "problem_files");
-  }
+  if (pb) st_json_problem(&b, root, pb);
   build_parameters(&b, root, p);
   build_metrics(&b, root, res);
   json_t *stages = json_array();
   if (!stages || json_object_set_new(root, "stages", stages) != 0) {
-    jb_fail(&b, SIDETRACK_ENOMEM, "stages", "");
+    st_jb_fail(&b, SIDETRACK_ENOMEM, "stages", "");
   } else {
     for (int i = 0; i < SIDETRACK_NSTAGES; i++)
       build_stage(&b, stages, i, &res->stage[i], p->model == SIDETRACK_MODEL_MILLING);
   }
   build_static(&b, root, &res->stage3_static);
 
-  return finish(&b, root, path, msg, msglen);
+  return st_jb_finish(&b, root, path, msg, msglen);
 }
 
 sidetrack_status sidetrack_write_json(const char *path, const sidetrack_params *p,
@@ -276,66 +163,9 @@ sidetrack_status sidetrack_write_problem_json(const char *path, const sidetrack_
 
 /* ------------------------------------------------------ optimisation JSON */
 
-/* What reproduces a study's result besides the problem file's name: every
- * --set assignment in order, and each file read (the problem
- * file, its base, ...) with the SHA-256 of its content; verify applies the
- * assignments and refuses a file whose content changed. */
-static void build_source(jb *b, json_t *root, const sidetrack_problem pb) {
-  if (b->status == SIDETRACK_OK && st_json_source(root, pb) != 0)
-    jb_fail(b, SIDETRACK_ENOMEM, "", "problem_files");
-}
-
-/* The source of every study JSON (a result reproduces from its
- * file): "overrides" and "problem_files" [{"path", "sha256"}]. */
-int st_json_source(json_t *root, const sidetrack_problem pb) {
-  /* where verify looks for the problem after the JSON's own directory */
-  const char *pp = sidetrack_problem_path(pb);
-  char *abs = pp && pp[0] ? realpath(pp, NULL) : NULL;
-  int bad = abs && json_object_set_new(root, "problem_abspath", json_string(abs)) != 0;
-  free(abs);
-  if (bad) return -1;
-  json_t *ov = json_array(), *files = json_array();
-  if (!ov || !files || json_object_set_new(root, "overrides", ov) != 0) {
-    json_decref(files);
-    return -1;
-  }
-  if (json_object_set_new(root, "problem_files", files) != 0) return -1;
-  for (size_t i = 0; i < sidetrack_problem_noverrides(pb); i++)
-    if (json_array_append_new(ov, json_string(sidetrack_problem_override(pb, i))) != 0) return -1;
-  for (size_t i = 0; i < sidetrack_problem_nfiles(pb); i++) {
-    json_t *e = json_object();
-    if (!e || json_array_append_new(files, e) != 0) return -1;
-    if (json_object_set_new(e, "path", json_string(sidetrack_problem_file(pb, i))) != 0 ||
-        json_object_set_new(e, "sha256", json_string(sidetrack_problem_file_sha256(pb, i))) != 0)
-      return -1;
-  }
-  /* the [uncertain] distributions, SI, with their parameters named */
-  size_t nu = sidetrack_problem_nuncertain(pb);
-  if (nu == 0) return 0;
-  static const char *const dname[] = {"uniform", "normal", "lognormal", "triangular"};
-  static const char *const pname[][3] = {
-      {"lower", "upper", NULL}, {"mean", "sd", NULL}, {"median", "log_sd", NULL}, {"lower", "mode", "upper"}};
-  json_t *dists = json_array();
-  if (!dists || json_object_set_new(root, "distributions", dists) != 0) return -1;
-  for (size_t u = 0; u < nu; u++) {
-    const sidetrack_uncertain_var *v = sidetrack_problem_uncertain(pb, u);
-    int d = v->dist >= SIDETRACK_DIST_UNIFORM && v->dist <= SIDETRACK_DIST_TRIANGULAR ? (int)v->dist : 0;
-    json_t *e = json_object();
-    if (!e || json_array_append_new(dists, e) != 0) return -1;
-    const double par[3] = {v->a, v->b, v->c};
-    if (json_object_set_new(e, "key", json_string(v->key)) != 0 ||
-        json_object_set_new(e, "distribution", json_string(dname[d])) != 0)
-      return -1;
-    for (int k = 0; k < 3 && pname[d][k]; k++)
-      if (json_object_set_new(e, pname[d][k], isfinite(par[k]) ? json_real(par[k]) : json_null()) != 0)
-        return -1;
-  }
-  return 0;
-}
-
-static void build_design(jb *b, json_t *parent, const sidetrack_opt opt, size_t nd, const double *x) {
-  json_t *o = jb_obj(b, parent, "design", "");
-  for (size_t i = 0; i < nd; i++) jb_real(b, o, "design.", st_opt_design(opt, i)->key, x[i]);
+static void build_design(st_jb *b, json_t *parent, const sidetrack_opt opt, size_t nd, const double *x) {
+  json_t *o = st_jb_obj(b, parent, "", "design");
+  for (size_t i = 0; i < nd; i++) st_jb_real(b, o, "design.", sidetrack_opt_design_var(opt, i)->key, x[i]);
 }
 
 sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_problem pb,
@@ -345,69 +175,46 @@ sidetrack_status sidetrack_write_opt_json(const char *path, const sidetrack_prob
     st_msg(msg, msglen, "write_opt_json: missing argument");
     return SIDETRACK_EINVAL;
   }
-  jb b = {SIDETRACK_OK, ""};
+  st_jb b = {SIDETRACK_OK, ""};
   json_t *root = json_object();
   if (!root) {
     st_msg(msg, msglen, "%s: out of memory", path);
     return SIDETRACK_ENOMEM;
   }
-  jb_str(&b, root, "", "problem", sidetrack_problem_path(pb));
-  build_source(&b, root, pb);
-  jb_str(&b, root, "", "algorithm", st_opt_algorithm(opt));
-  jb_str(&b, root, "", "status", res->status ? res->status : "");
-  jb_int(&b, root, "", "evaluations", (json_int_t)res->evaluations);
-  jb_int(&b, root, "", "failed_evaluations", (json_int_t)res->failed_evaluations);
-  jb_int(&b, root, "", "seed", (json_int_t)st_opt_seed(opt));
-  if (sidetrack_problem_nuncertain(pb) > 0) { /* a robust optimisation: its sample set */
-    const sidetrack_uq_options *uo = sidetrack_problem_uq_options(pb);
-    json_t *u = jb_obj(&b, root, "uncertain", "");
-    jb_int(&b, u, "uncertain.", "samples", (json_int_t)uo->samples);
-    jb_str(&b, u, "uncertain.", "sampling", sidetrack_sampling_name(uo->sampling));
-    jb_int(&b, u, "uncertain.", "seed", (json_int_t)uo->seed);
-  }
-  json_t *start = jb_obj(&b, root, "start", "");
+  st_json_problem(&b, root, pb);
+  st_jb_str(&b, root, "", "algorithm", sidetrack_opt_algorithm(opt));
+  st_jb_str(&b, root, "", "status", res->status ? res->status : "");
+  st_json_counts(&b, root, res->evaluations, res->failed_evaluations, -1);
+  st_jb_int(&b, root, "", "seed", (long)sidetrack_opt_seed(opt));
+  /* a robust optimisation: its sample set */
+  if (sidetrack_problem_nuncertain(pb) > 0) st_json_uncertain(&b, root, pb, sidetrack_problem_uq_options(pb));
+  json_t *start = st_jb_obj(&b, root, "", "start");
   build_design(&b, start, opt, res->ndesign, res->start_design);
   if (res->start_ok)
-    build_problem_metric_values(&b, start, "metrics", res->start_metrics, pb);
-  else if (b.status == SIDETRACK_OK)
-    json_object_set_new(start, "metrics", json_null());
-  json_t *best = jb_obj(&b, root, "best", "");
+    st_json_metrics(&b, start, "metrics", pb, res->start_metrics, 0);
+  else
+    st_jb_set(&b, start, "start.", "metrics", json_null());
+  json_t *best = st_jb_obj(&b, root, "", "best");
   build_design(&b, best, opt, res->ndesign, res->best_design);
-  build_problem_metric_values(&b, best, "metrics", res->best_metrics, pb);
-  json_t *ob = jb_obj(&b, best, "objective", "best.");
-  const sidetrack_objective *o = st_opt_objective(opt);
-  jb_str(&b, ob, "best.objective.", "name", o->metric);
-  jb_str(&b, ob, "best.objective.", "sense", o->sense == SIDETRACK_MAXIMIZE ? "max" : "min");
-  jb_real(&b, ob, "best.objective.", "value", res->best_objective);
-  json_t *cons = json_array();
-  if (!cons || json_object_set_new(best, "constraints", cons) != 0)
-    jb_fail(&b, SIDETRACK_ENOMEM, "best.", "constraints");
-  for (size_t i = 0; cons && i < st_opt_nconstraints(opt) && b.status == SIDETRACK_OK; i++) {
-    const sidetrack_constraint *c = st_opt_constraint(opt, i);
-    json_t *e = json_object();
-    if (!e || json_array_append_new(cons, e) != 0) {
-      jb_fail(&b, SIDETRACK_ENOMEM, "best.", "constraints");
-      break;
-    }
-    double v = res->best_constraints[i];
-    jb_str(&b, e, "best.constraints.", "metric", c->metric);
-    jb_str(&b, e, "best.constraints.", "op", sidetrack_op_name(c->op));
-    jb_real(&b, e, "best.constraints.", "bound", c->bound);
-    jb_real(&b, e, "best.constraints.", "value", v);
-    jb_real(&b, e, "best.constraints.", "margin", c->op == SIDETRACK_LE ? c->bound - v : v - c->bound);
-    if (b.status == SIDETRACK_OK)
-      json_object_set_new(e, "satisfied",
-                          json_boolean(c->op == SIDETRACK_LE ? v <= c->bound : v >= c->bound));
-  }
-  if (b.status == SIDETRACK_OK) json_object_set_new(best, "feasible", json_boolean(res->feasible));
-  jb_str(&b, root, "", "journal", st_opt_journal(opt));
-  return finish(&b, root, path, msg, msglen);
+  st_json_metrics(&b, best, "metrics", pb, res->best_metrics, 0);
+  json_t *ob = st_jb_obj(&b, best, "best.", "objective");
+  const sidetrack_objective *o = sidetrack_opt_objective(opt);
+  st_jb_str(&b, ob, "best.objective.", "name", o->metric);
+  st_jb_str(&b, ob, "best.objective.", "sense", o->sense == SIDETRACK_MAXIMIZE ? "max" : "min");
+  st_jb_real(&b, ob, "best.objective.", "value", res->best_objective);
+  json_t *cons = st_jb_arr(&b, best, "best.", "constraints");
+  for (size_t i = 0; i < sidetrack_opt_nconstraints(opt); i++)
+    st_json_constraint(&b, cons, "best.constraints", sidetrack_opt_constraint(opt, i),
+                       &res->best_constraints[i]);
+  st_jb_bool(&b, best, "best.", "feasible", res->feasible);
+  st_jb_str(&b, root, "", "journal", sidetrack_opt_journal(opt));
+  return st_jb_finish(&b, root, path, msg, msglen);
 }
 
 /* ------------------------------------------------------------ pareto JSON */
 
 /* Front points as JSON objects {design, metrics, optimum} appended to arr. */
-static void build_front_points(jb *b, json_t *arr, const char *where, const sidetrack_problem pb,
+static void build_front_points(st_jb *b, json_t *arr, const char *where, const sidetrack_problem pb,
                                const sidetrack_pareto_point *pts, size_t n) {
   size_t nd = sidetrack_problem_ndesign(pb);
   char dwhere[64];
@@ -415,13 +222,13 @@ static void build_front_points(jb *b, json_t *arr, const char *where, const side
   for (size_t i = 0; arr && i < n && b->status == SIDETRACK_OK; i++) {
     json_t *pt = json_object();
     if (!pt || json_array_append_new(arr, pt) != 0) {
-      jb_fail(b, SIDETRACK_ENOMEM, where, "");
+      st_jb_fail(b, SIDETRACK_ENOMEM, where, "");
       break;
     }
-    json_t *d = jb_obj(b, pt, "design", where);
+    json_t *d = st_jb_obj(b, pt, where, "design");
     for (size_t k = 0; k < nd; k++)
-      jb_real(b, d, dwhere, sidetrack_problem_design(pb, k)->key, pts[i].design[k]);
-    build_problem_metric_values(b, pt, "metrics", pts[i].metrics, pb);
+      st_jb_real(b, d, dwhere, sidetrack_problem_design(pb, k)->key, pts[i].design[k]);
+    st_json_metrics(b, pt, "metrics", pb, pts[i].metrics, 0);
     if (b->status == SIDETRACK_OK) json_object_set_new(pt, "optimum", json_boolean(pts[i].optimum));
   }
 }
@@ -434,18 +241,17 @@ sidetrack_status sidetrack_write_pareto_json(const char *path, const sidetrack_p
     st_msg(msg, msglen, "write_pareto_json: missing argument");
     return SIDETRACK_EINVAL;
   }
-  jb b = {SIDETRACK_OK, ""};
+  st_jb b = {SIDETRACK_OK, ""};
   json_t *root = json_object();
   if (!root) {
     st_msg(msg, msglen, "%s: out of memory", path);
     return SIDETRACK_ENOMEM;
   }
-  jb_str(&b, root, "", "problem", sidetrack_problem_path(pb));
-  build_source(&b, root, pb);
+  st_json_problem(&b, root, pb);
   json_t *names = json_array(), *senses = json_array(), *front = json_array();
   if (!names || !senses || !front || json_object_set_new(root, "objectives", names) ||
       json_object_set_new(root, "senses", senses) || json_object_set_new(root, "front", front)) {
-    jb_fail(&b, SIDETRACK_ENOMEM, "", "front");
+    st_jb_fail(&b, SIDETRACK_ENOMEM, "", "front");
   }
   for (size_t k = 0; k < 2 && b.status == SIDETRACK_OK; k++) {
     const sidetrack_objective *o = sidetrack_problem_objective(pb, k);
@@ -457,21 +263,21 @@ sidetrack_status sidetrack_write_pareto_json(const char *path, const sidetrack_p
    * when it was not thinned) */
   json_t *nondom = json_array();
   if (!nondom || json_object_set_new(root, "nondominated", nondom))
-    jb_fail(&b, SIDETRACK_ENOMEM, "", "nondominated");
+    st_jb_fail(&b, SIDETRACK_ENOMEM, "", "nondominated");
   if (res->nondominated)
     build_front_points(&b, nondom, "nondominated.", pb, res->nondominated, res->nnondominated);
   else
     build_front_points(&b, nondom, "nondominated.", pb, res->front, res->npoints);
-  jb_real(&b, root, "", "resolution", res->resolution);
-  jb_int(&b, root, "", "evaluations", (json_int_t)res->evaluations);
-  jb_str(&b, root, "", "method", sidetrack_pareto_method_name(po->method));
-  jb_int(&b, root, "", "points", po->points);
-  jb_int(&b, root, "", "feasible_evaluations", (json_int_t)res->feasible_evaluations);
-  jb_int(&b, root, "", "failed_evaluations", (json_int_t)res->failed_evaluations);
+  st_jb_real(&b, root, "", "resolution", res->resolution);
+  st_json_counts(&b, root, res->evaluations, -1, -1);
+  st_jb_str(&b, root, "", "method", sidetrack_pareto_method_name(po->method));
+  st_jb_int(&b, root, "", "points", po->points);
+  st_jb_int(&b, root, "", "feasible_evaluations", res->feasible_evaluations);
+  st_jb_int(&b, root, "", "failed_evaluations", res->failed_evaluations);
   if (b.status == SIDETRACK_OK)
     json_object_set_new(root, "knee", res->knee >= 0 ? json_integer(res->knee) : json_null());
-  jb_str(&b, root, "", "journal", journal ? journal : "");
-  return finish(&b, root, path, msg, msglen);
+  st_jb_str(&b, root, "", "journal", journal ? journal : "");
+  return st_jb_finish(&b, root, path, msg, msglen);
 }
 
 sidetrack_status sidetrack_write_pareto_csv(const char *path, const sidetrack_problem pb,
@@ -505,29 +311,29 @@ sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_v
     st_msg(msg, msglen, "write_verify_json: missing path or report");
     return SIDETRACK_EINVAL;
   }
-  jb b = {SIDETRACK_OK, ""};
+  st_jb b = {SIDETRACK_OK, ""};
   json_t *root = json_object();
   if (!root) {
     st_msg(msg, msglen, "%s: out of memory", path);
     return SIDETRACK_ENOMEM;
   }
   if (rep->result[0]) { /* what was verified */
-    jb_str(&b, root, "", "result", rep->result);
+    st_jb_str(&b, root, "", "result", rep->result);
     if (rep->point >= 0)
-      jb_int(&b, root, "", "point", (json_int_t)rep->point);
+      st_jb_int(&b, root, "", "point", rep->point);
     else if (b.status == SIDETRACK_OK)
       json_object_set_new(root, "point", json_null());
-    jb_str(&b, root, "", "problem", rep->problem);
-    jb_str(&b, root, "", "problem_digest", rep->digest);
+    st_jb_str(&b, root, "", "problem", rep->problem);
+    st_jb_str(&b, root, "", "problem_digest", rep->digest);
   }
   if (json_object_set_new(root, "verified", json_boolean(rep->verified)) != 0)
-    jb_fail(&b, SIDETRACK_ENOMEM, "", "verified");
-  jb_real_or_null(&b, root, "", "tolerance", rep->tolerance);
+    st_jb_fail(&b, SIDETRACK_ENOMEM, "", "verified");
+  st_jb_real_or_null(&b, root, "", "tolerance", rep->tolerance);
   json_t *active = json_array(), *checks = json_array();
   if (!active || json_object_set_new(root, "active_constraints", active) != 0)
-    jb_fail(&b, SIDETRACK_ENOMEM, "", "active_constraints");
+    st_jb_fail(&b, SIDETRACK_ENOMEM, "", "active_constraints");
   if (!checks || json_object_set_new(root, "checks", checks) != 0)
-    jb_fail(&b, SIDETRACK_ENOMEM, "", "checks");
+    st_jb_fail(&b, SIDETRACK_ENOMEM, "", "checks");
   char names[sizeof rep->active + 1];
   snprintf(names, sizeof names, "%.*s", (int)sizeof rep->active, rep->active);
   for (char *s = names; *s && b.status == SIDETRACK_OK;) {
@@ -535,7 +341,7 @@ sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_v
     if (comma) *comma = '\0';
     while (*s == ' ') s++;
     if (*s && json_array_append_new(active, json_string(s)) != 0)
-      jb_fail(&b, SIDETRACK_ENOMEM, "", "active_constraints");
+      st_jb_fail(&b, SIDETRACK_ENOMEM, "", "active_constraints");
     if (!comma) break;
     s = comma + 1;
   }
@@ -543,7 +349,7 @@ sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_v
     const sidetrack_verify_check *c = &rep->checks[i];
     json_t *e = json_object();
     if (!e || json_array_append_new(checks, e) != 0) {
-      jb_fail(&b, SIDETRACK_ENOMEM, "", "checks");
+      st_jb_fail(&b, SIDETRACK_ENOMEM, "", "checks");
       break;
     }
     char check[sizeof c->check + 1], quantity[sizeof c->quantity + 1];
@@ -551,18 +357,18 @@ sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_v
     snprintf(quantity, sizeof quantity, "%.*s", (int)sizeof c->quantity, c->quantity);
     /* json_string() refuses invalid UTF-8 too (a quantity is built from
      * problem keys and messages): reported as a failed field */
-    jb_str(&b, e, "checks.", "check", check);
-    jb_str(&b, e, "checks.", "quantity", quantity);
-    jb_real_or_null(&b, e, "checks.", "reference", c->reference);
-    jb_real_or_null(&b, e, "checks.", "value", c->value);
-    jb_real_or_null(&b, e, "checks.", "diff", c->diff);
-    jb_real_or_null(&b, e, "checks.", "tolerance", c->tolerance);
+    st_jb_str(&b, e, "checks.", "check", check);
+    st_jb_str(&b, e, "checks.", "quantity", quantity);
+    st_jb_real_or_null(&b, e, "checks.", "reference", c->reference);
+    st_jb_real_or_null(&b, e, "checks.", "value", c->value);
+    st_jb_real_or_null(&b, e, "checks.", "diff", c->diff);
+    st_jb_real_or_null(&b, e, "checks.", "tolerance", c->tolerance);
     if (b.status == SIDETRACK_OK && json_object_set_new(e, "pass", json_boolean(c->pass)) != 0)
-      jb_fail(&b, SIDETRACK_ENOMEM, "checks.", "pass");
+      st_jb_fail(&b, SIDETRACK_ENOMEM, "checks.", "pass");
     if (b.status == SIDETRACK_OK && json_object_set_new(e, "informative", json_boolean(c->informative)) != 0)
-      jb_fail(&b, SIDETRACK_ENOMEM, "checks.", "informative");
+      st_jb_fail(&b, SIDETRACK_ENOMEM, "checks.", "informative");
   }
-  return finish(&b, root, path, msg, msglen);
+  return st_jb_finish(&b, root, path, msg, msglen);
 }
 
 /* ------------------------------------------------------------------- CSV */

@@ -17,77 +17,12 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* The first failure wins (no memory, a non-finite design value). */
-typedef struct {
-  sidetrack_status status;
-  char field[160];
-} jw;
-
-static void jw_fail(jw *w, sidetrack_status s, const char *field) {
-  if (w->status != SIDETRACK_OK) return;
-  w->status = s;
-  snprintf(w->field, sizeof w->field, "%s", field);
-}
-
-static void jw_set(jw *w, json_t *obj, const char *key, json_t *v) {
-  if (w->status != SIDETRACK_OK || !obj) {
-    json_decref(v);
-    return;
-  }
-  if (!v || json_object_set_new(obj, key, v) != 0) jw_fail(w, SIDETRACK_ENOMEM, key);
-}
-
-static void jw_append(jw *w, json_t *arr, json_t *v) {
-  if (w->status != SIDETRACK_OK || !arr) {
-    json_decref(v);
-    return;
-  }
-  if (!v || json_array_append_new(arr, v) != 0) jw_fail(w, SIDETRACK_ENOMEM, "array");
-}
-
-/* A value that must be finite (designs, axis values). */
-static json_t *jw_real(jw *w, const char *field, double v) {
-  if (!isfinite(v)) {
-    jw_fail(w, SIDETRACK_ENONFINITE, field);
-    return NULL;
-  }
-  return json_real(v);
-}
-
-static json_t *real_or_null(double v) { return isfinite(v) ? json_real(v) : json_null(); }
-
-static sidetrack_status jw_finish(jw *w, json_t *root, const char *path, char *msg, size_t msglen) {
-  if (w->status != SIDETRACK_OK) {
-    json_decref(root);
-    if (w->status == SIDETRACK_ENONFINITE)
-      st_msg(msg, msglen, "%s: %s is not finite; no JSON written", path, w->field);
-    else
-      st_msg(msg, msglen, "%s: out of memory at %s", path, w->field);
-    return w->status;
-  }
-  return st_write_json_doc(path, root, msg, msglen);
-}
-
 static int sweep_ok(const sidetrack_sweep_data *d) {
   return d && d->npoints > 0 && d->nkeys > 0 && d->keys && d->designs && d->metrics && d->status &&
          (d->naxes == 0 || d->axes);
 }
 
 /* ----------------------------------------------------------------- sweep */
-
-/* "uncertain": the sample set behind a study's statistic outputs (every
- * point is the nominal model and these samples). */
-static void uncertain_block(jw *w, json_t *root, const sidetrack_problem pb) {
-  const sidetrack_uq_options *uo = sidetrack_problem_uq_options(pb);
-  json_t *u = json_object(), *keys = json_array();
-  jw_set(w, root, "uncertain", u);
-  jw_set(w, u, "keys", keys);
-  for (size_t k = 0; k < sidetrack_problem_nuncertain(pb); k++)
-    jw_append(w, keys, json_string(sidetrack_problem_uncertain(pb, k)->key));
-  jw_set(w, u, "samples", json_integer((json_int_t)uo->samples));
-  jw_set(w, u, "sampling", json_string(sidetrack_sampling_name(uo->sampling)));
-  jw_set(w, u, "seed", json_integer((json_int_t)uo->seed));
-}
 
 sidetrack_status sidetrack_write_sweep_json(const char *path, const sidetrack_problem pb,
                                             const sidetrack_sweep_data *d, char *msg, size_t msglen) {
@@ -96,105 +31,97 @@ sidetrack_status sidetrack_write_sweep_json(const char *path, const sidetrack_pr
     return SIDETRACK_EINVAL;
   }
   size_t nm = sidetrack_study_metric_count(pb), nk = d->nkeys;
-  jw w = {SIDETRACK_OK, ""};
+  st_jb w = {SIDETRACK_OK, ""};
   json_t *root = json_object();
   if (!root) {
     st_msg(msg, msglen, "%s: out of memory", path);
     return SIDETRACK_ENOMEM;
   }
-  jw_set(&w, root, "problem", json_string(sidetrack_problem_path(pb) ? sidetrack_problem_path(pb) : ""));
-  if (st_json_source(root, pb) != 0) jw_fail(&w, SIDETRACK_ENOMEM, "problem_files");
+  st_json_problem(&w, root, pb);
   json_t *axes = json_array();
-  jw_set(&w, root, "axes", axes);
+  st_jb_set(&w, root, "", "axes", axes);
   for (size_t a = 0; a < d->naxes && w.status == SIDETRACK_OK; a++) {
     json_t *ax = json_object(), *vals = json_array();
-    jw_append(&w, axes, ax);
-    jw_set(&w, ax, "key", json_string(d->axes[a].key));
-    jw_set(&w, ax, "values", vals);
+    st_jb_append(&w, axes, "axes", ax);
+    st_jb_set(&w, ax, "", "key", json_string(d->axes[a].key));
+    st_jb_set(&w, ax, "", "values", vals);
     for (int j = 0; j < d->axes[a].n; j++)
-      jw_append(&w, vals, jw_real(&w, "axes.values", sidetrack_sweep_axis_value(&d->axes[a], j)));
+      st_jb_append(&w, vals, "axes.values",
+                   st_jb_number(&w, "axes.values", sidetrack_sweep_axis_value(&d->axes[a], j)));
   }
   size_t nc = sidetrack_problem_nconstraints(pb);
   json_t *cons = json_array();
-  jw_set(&w, root, "constraints", cons);
+  st_jb_set(&w, root, "", "constraints", cons);
   for (size_t c = 0; c < nc && w.status == SIDETRACK_OK; c++) {
-    const sidetrack_constraint *con = sidetrack_problem_constraint(pb, c);
-    json_t *o = json_object();
-    jw_append(&w, cons, o);
-    jw_set(&w, o, "metric", json_string(con->metric));
-    jw_set(&w, o, "op", json_string(con->op == SIDETRACK_LE ? "<=" : ">="));
-    jw_set(&w, o, "bound", jw_real(&w, "constraints.bound", con->bound));
+    st_json_constraint(&w, cons, "constraints", sidetrack_problem_constraint(pb, c), NULL);
   }
   int *feas = malloc(d->npoints * sizeof *feas);
   sidetrack_sweep_window_row *rows = d->naxes ? malloc((size_t)d->axes[0].n * sizeof *rows) : NULL;
   double *margins = malloc((nc ? nc : 1) * sizeof *margins);
-  if (!feas || !margins || (d->naxes && !rows)) jw_fail(&w, SIDETRACK_ENOMEM, "window");
+  if (!feas || !margins || (d->naxes && !rows)) st_jb_fail(&w, SIDETRACK_ENOMEM, "window", "");
   size_t nrows = 0, nfeas = 0;
   if (w.status == SIDETRACK_OK) nfeas = sidetrack_sweep_window(pb, d, feas, rows, &nrows);
   json_t *points = json_array();
-  jw_set(&w, root, "points", points);
+  st_jb_set(&w, root, "", "points", points);
   for (size_t p = 0; p < d->npoints && w.status == SIDETRACK_OK; p++) {
     json_t *pt = json_object(), *des = json_object();
-    jw_append(&w, points, pt);
-    jw_set(&w, pt, "design", des);
+    st_jb_append(&w, points, "points", pt);
+    st_jb_set(&w, pt, "", "design", des);
     for (size_t k = 0; k < nk; k++)
-      jw_set(&w, des, d->keys[k], jw_real(&w, "points.design", d->designs[p * nk + k]));
+      st_jb_set(&w, des, "", d->keys[k], st_jb_number(&w, "points.design", d->designs[p * nk + k]));
     int ok = d->status[p] == SIDETRACK_EVAL_OK;
     if (ok) {
-      json_t *m = json_object();
-      jw_set(&w, pt, "metrics", m);
-      for (size_t i = 0; i < nm; i++)
-        jw_set(&w, m, sidetrack_study_metric_name(pb, i), real_or_null(d->metrics[p * nm + i]));
+      st_json_metrics(&w, pt, "metrics", pb, d->metrics + p * nm, 1);
     } else {
-      jw_set(&w, pt, "metrics", json_null());
+      st_jb_set(&w, pt, "", "metrics", json_null());
     }
-    jw_set(&w, pt, "status",
-           json_string(ok                                      ? "ok"
-                       : d->status[p] == SIDETRACK_EVAL_FAILED ? "failed"
-                                                               : "skipped"));
+    st_jb_set(&w, pt, "", "status",
+              json_string(ok                                      ? "ok"
+                          : d->status[p] == SIDETRACK_EVAL_FAILED ? "failed"
+                                                                  : "skipped"));
     const char *reason = d->reasons && d->reasons[p] ? d->reasons[p] : "";
-    jw_set(&w, pt, "reason", json_string(ok ? "" : reason));
-    jw_set(&w, pt, "feasible", feas[p] < 0 ? json_null() : json_boolean(feas[p]));
+    st_jb_set(&w, pt, "", "reason", json_string(ok ? "" : reason));
+    st_jb_set(&w, pt, "", "feasible", feas[p] < 0 ? json_null() : json_boolean(feas[p]));
     if (ok && nc) {
       json_t *mg = json_array();
-      jw_set(&w, pt, "margins", mg);
+      st_jb_set(&w, pt, "", "margins", mg);
       sidetrack_study_feasible(pb, d->metrics + p * nm, margins);
-      for (size_t c = 0; c < nc; c++) jw_append(&w, mg, real_or_null(margins[c]));
+      for (size_t c = 0; c < nc; c++)
+        st_jb_append(&w, mg, "points.margins", st_jb_number_or_null(margins[c]));
     } else {
-      jw_set(&w, pt, "margins", nc ? json_null() : json_array());
+      st_jb_set(&w, pt, "", "margins", nc ? json_null() : json_array());
     }
   }
   /* the operating window: how many points are feasible, and per row of the
    * grid the feasible range of the other axis */
   json_t *win = json_object();
-  jw_set(&w, root, "window", win);
+  st_jb_set(&w, root, "", "window", win);
   size_t nok = 0;
   for (size_t p = 0; p < d->npoints; p++) nok += d->status[p] == SIDETRACK_EVAL_OK;
-  jw_set(&w, win, "points", json_integer((json_int_t)d->npoints));
-  jw_set(&w, win, "ok_points", json_integer((json_int_t)nok));
-  jw_set(&w, win, "feasible_points", nc ? json_integer((json_int_t)nfeas) : json_null());
+  st_jb_set(&w, win, "", "points", json_integer((json_int_t)d->npoints));
+  st_jb_set(&w, win, "", "ok_points", json_integer((json_int_t)nok));
+  st_jb_set(&w, win, "", "feasible_points", nc ? json_integer((json_int_t)nfeas) : json_null());
   if (nrows > 0) {
     json_t *ra = json_array();
-    jw_set(&w, win, "row_key", json_string(d->naxes == 2 ? d->axes[0].key : ""));
-    jw_set(&w, win, "range_key", json_string(d->axes[d->naxes - 1].key));
-    jw_set(&w, win, "rows", ra);
+    st_jb_set(&w, win, "", "row_key", json_string(d->naxes == 2 ? d->axes[0].key : ""));
+    st_jb_set(&w, win, "", "range_key", json_string(d->axes[d->naxes - 1].key));
+    st_jb_set(&w, win, "", "rows", ra);
     for (size_t r = 0; r < nrows && w.status == SIDETRACK_OK; r++) {
       json_t *o = json_object();
-      jw_append(&w, ra, o);
-      jw_set(&w, o, "value", real_or_null(rows[r].value));
-      jw_set(&w, o, "points", json_integer((json_int_t)rows[r].points));
-      jw_set(&w, o, "feasible", json_integer((json_int_t)rows[r].feasible));
-      jw_set(&w, o, "lower", real_or_null(rows[r].lower));
-      jw_set(&w, o, "upper", real_or_null(rows[r].upper));
-      jw_set(&w, o, "contiguous", json_boolean(!rows[r].gaps));
+      st_jb_append(&w, ra, "window.rows", o);
+      st_jb_set(&w, o, "", "value", st_jb_number_or_null(rows[r].value));
+      st_jb_set(&w, o, "", "points", json_integer((json_int_t)rows[r].points));
+      st_jb_set(&w, o, "", "feasible", json_integer((json_int_t)rows[r].feasible));
+      st_jb_set(&w, o, "", "lower", st_jb_number_or_null(rows[r].lower));
+      st_jb_set(&w, o, "", "upper", st_jb_number_or_null(rows[r].upper));
+      st_jb_set(&w, o, "", "contiguous", json_boolean(!rows[r].gaps));
     }
   }
   free(feas), free(rows), free(margins);
-  jw_set(&w, root, "evaluations", json_integer((json_int_t)d->evaluations));
-  jw_set(&w, root, "failed_evaluations", json_integer((json_int_t)d->failed_evaluations));
-  if (nm > sidetrack_metric_count()) uncertain_block(&w, root, pb);
-  jw_set(&w, root, "journal", json_string(d->journal ? d->journal : ""));
-  return jw_finish(&w, root, path, msg, msglen);
+  st_json_counts(&w, root, d->evaluations, d->failed_evaluations, -1);
+  if (nm > sidetrack_metric_count()) st_json_uncertain(&w, root, pb, sidetrack_problem_uq_options(pb));
+  st_jb_set(&w, root, "", "journal", json_string(d->journal ? d->journal : ""));
+  return st_jb_finish(&w, root, path, msg, msglen);
 }
 
 /* A CSV field: quoted when it holds a comma, a quote or a line break. */
@@ -288,28 +215,26 @@ sidetrack_status sidetrack_write_sa_json(const char *path, const sidetrack_probl
   }
   size_t k = r->nfactors;
   int sobol = r->method == SIDETRACK_SOBOL;
-  jw w = {SIDETRACK_OK, ""};
+  st_jb w = {SIDETRACK_OK, ""};
   json_t *root = json_object();
   if (!root) {
     st_msg(msg, msglen, "%s: out of memory", path);
     return SIDETRACK_ENOMEM;
   }
-  jw_set(&w, root, "problem", json_string(sidetrack_problem_path(pb) ? sidetrack_problem_path(pb) : ""));
-  if (st_json_source(root, pb) != 0) jw_fail(&w, SIDETRACK_ENOMEM, "problem_files");
-  jw_set(&w, root, "method", json_string(sidetrack_sa_method_name(r->method)));
-  jw_set(&w, root, "evaluations", json_integer((json_int_t)r->evaluations));
-  jw_set(&w, root, "failed_evaluations", json_integer((json_int_t)r->failed_evaluations));
+  st_json_problem(&w, root, pb);
+  st_jb_set(&w, root, "", "method", json_string(sidetrack_sa_method_name(r->method)));
+  st_json_counts(&w, root, r->evaluations, r->failed_evaluations, -1);
   json_t *fac = json_array();
-  jw_set(&w, root, "factors", fac);
-  for (size_t i = 0; i < k; i++) jw_append(&w, fac, json_string(factors[i]));
+  st_jb_set(&w, root, "", "factors", fac);
+  for (size_t i = 0; i < k; i++) st_jb_append(&w, fac, "factors", json_string(factors[i]));
   /* what a factor's range is: its [design] bounds, or the span of its
    * [uncertain] distribution the sample covers (sidetrack_uncertain_factor) */
   json_t *scales = json_array();
-  jw_set(&w, root, "factor_ranges", scales);
+  st_jb_set(&w, root, "", "factor_ranges", scales);
   for (size_t i = 0; i < k; i++) {
     json_t *o = json_object();
-    jw_append(&w, scales, o);
-    jw_set(&w, o, "key", json_string(factors[i]));
+    st_jb_append(&w, scales, "factor_ranges", o);
+    st_jb_set(&w, o, "", "key", json_string(factors[i]));
     const sidetrack_uncertain_var *u = NULL;
     for (size_t j = 0; j < sidetrack_problem_nuncertain(pb); j++)
       if (strcmp(sidetrack_problem_uncertain(pb, j)->key, factors[i]) == 0)
@@ -319,44 +244,44 @@ sidetrack_status sidetrack_write_sa_json(const char *path, const sidetrack_probl
       if (strcmp(sidetrack_problem_design(pb, j)->key, factors[i]) == 0)
         lo = sidetrack_problem_design(pb, j)->lower, hi = sidetrack_problem_design(pb, j)->upper;
     if (u) lo = sidetrack_uncertain_factor(u, 0.0), hi = sidetrack_uncertain_factor(u, 1.0);
-    jw_set(&w, o, "from", json_string(u ? sidetrack_dist_name(u->dist) : "design"));
-    jw_set(&w, o, "lower", real_or_null(lo));
-    jw_set(&w, o, "upper", real_or_null(hi));
+    st_jb_set(&w, o, "", "from", json_string(u ? sidetrack_dist_name(u->dist) : "design"));
+    st_jb_set(&w, o, "", "lower", st_jb_number_or_null(lo));
+    st_jb_set(&w, o, "", "upper", st_jb_number_or_null(hi));
   }
   int stats = 0;
   for (size_t m = 0; m < r->nmetrics; m++) stats |= metrics[m] >= sidetrack_metric_count();
-  if (stats) uncertain_block(&w, root, pb);
+  if (stats) st_json_uncertain(&w, root, pb, sidetrack_problem_uq_options(pb));
   /* metrics whose variation is numerical noise (sidetrack_is_constant) */
   json_t *cm = json_array();
-  jw_set(&w, root, "constant_metrics", cm);
+  st_jb_set(&w, root, "", "constant_metrics", cm);
   for (size_t m = 0; m < r->nmetrics && w.status == SIDETRACK_OK; m++)
     if (r->index[m * k].constant && sidetrack_study_metric_name(pb, metrics[m]))
-      jw_append(&w, cm, json_string(sidetrack_study_metric_name(pb, metrics[m])));
+      st_jb_append(&w, cm, "constant_metrics", json_string(sidetrack_study_metric_name(pb, metrics[m])));
   json_t *mo = json_object();
-  jw_set(&w, root, "metrics", mo);
+  st_jb_set(&w, root, "", "metrics", mo);
   for (size_t m = 0; m < r->nmetrics && w.status == SIDETRACK_OK; m++) {
     const char *name = sidetrack_study_metric_name(pb, metrics[m]);
     if (!name) {
-      jw_fail(&w, SIDETRACK_EINVAL, "metrics");
+      st_jb_fail(&w, SIDETRACK_EINVAL, "metrics", "");
       break;
     }
     json_t *arr = json_array();
-    jw_set(&w, mo, name, arr);
+    st_jb_set(&w, mo, "", name, arr);
     for (size_t i = 0; i < k; i++) {
       const sidetrack_sa_index *e = &r->index[m * k + i];
       json_t *o = json_object();
-      jw_append(&w, arr, o);
-      jw_set(&w, o, "factor", json_string(e->factor < k ? factors[e->factor] : "?"));
+      st_jb_append(&w, arr, "metrics", o);
+      st_jb_set(&w, o, "", "factor", json_string(e->factor < k ? factors[e->factor] : "?"));
       if (sobol) {
-        jw_set(&w, o, "S1", real_or_null(e->S1));
-        jw_set(&w, o, "S1_conf", real_or_null(e->S1_conf));
-        jw_set(&w, o, "ST", real_or_null(e->ST));
-        jw_set(&w, o, "ST_conf", real_or_null(e->ST_conf));
+        st_jb_set(&w, o, "", "S1", st_jb_number_or_null(e->S1));
+        st_jb_set(&w, o, "", "S1_conf", st_jb_number_or_null(e->S1_conf));
+        st_jb_set(&w, o, "", "ST", st_jb_number_or_null(e->ST));
+        st_jb_set(&w, o, "", "ST_conf", st_jb_number_or_null(e->ST_conf));
       } else {
-        jw_set(&w, o, "mu", real_or_null(e->mu));
-        jw_set(&w, o, "mu_star", real_or_null(e->mu_star));
-        jw_set(&w, o, "sigma", real_or_null(e->sigma));
-        jw_set(&w, o, "mu_star_conf", real_or_null(e->mu_star_conf));
+        st_jb_set(&w, o, "", "mu", st_jb_number_or_null(e->mu));
+        st_jb_set(&w, o, "", "mu_star", st_jb_number_or_null(e->mu_star));
+        st_jb_set(&w, o, "", "sigma", st_jb_number_or_null(e->sigma));
+        st_jb_set(&w, o, "", "mu_star_conf", st_jb_number_or_null(e->mu_star_conf));
       }
     }
   }
@@ -365,7 +290,7 @@ sidetrack_status sidetrack_write_sa_json(const char *path, const sidetrack_probl
     st_msg(msg, msglen, "%s: a metric index is out of range", path);
     return SIDETRACK_EINVAL;
   }
-  return jw_finish(&w, root, path, msg, msglen);
+  return st_jb_finish(&w, root, path, msg, msglen);
 }
 
 static void csv_real(FILE *f, double v) {

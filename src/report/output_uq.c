@@ -22,9 +22,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* A finite number, or null (JSON has no NaN). */
-static json_t *num(double v) { return isfinite(v) ? json_real(v) : json_null(); }
-
 static const char *const report_stats[] = {"mean", "std", "min", "max", "p05", "p10", "p50", "p90", "p95"};
 #define NREPORT (sizeof report_stats / sizeof report_stats[0])
 
@@ -36,93 +33,62 @@ sidetrack_status sidetrack_write_uq_json(const char *path, const sidetrack_probl
   }
   const sidetrack_uq_options *o = sidetrack_uq_options_of(uq);
   size_t nm = res->nmetrics, nd = sidetrack_uq_nkeys(uq) - res->nuncertain;
-  json_t *root = json_object(), *design = json_object(), *nominal = json_object(), *stats = json_object(),
-         *points = json_array();
-  int bad = !root || !design || !nominal || !stats || !points;
-  if (!bad) {
-    bad |= json_object_set_new(root, "problem", json_string(sidetrack_problem_path(pb))) != 0;
-    bad |= st_json_source(root, pb) != 0;
-    bad |= json_object_set_new(root, "samples", json_integer((json_int_t)res->nsamples)) != 0;
-    bad |= json_object_set_new(root, "sampling", json_string(sidetrack_sampling_name(o->sampling))) != 0;
-    bad |= json_object_set_new(root, "seed", json_integer((json_int_t)o->seed)) != 0;
-    json_t *unc = json_array();
-    for (size_t k = 0; unc && k < res->nuncertain; k++)
-      json_array_append_new(unc, json_string(sidetrack_uq_key(uq, nd + k)));
-    bad |= json_object_set_new(root, "uncertain", unc) != 0;
+  st_jb b = {SIDETRACK_OK, ""};
+  json_t *root = json_object();
+  if (!root) {
+    st_msg(msg, msglen, "%s: out of memory", path);
+    return SIDETRACK_ENOMEM;
   }
+  st_json_problem(&b, root, pb);
+  st_jb_int(&b, root, "", "samples", (long)res->nsamples);
+  st_jb_str(&b, root, "", "sampling", sidetrack_sampling_name(o->sampling));
+  st_jb_int(&b, root, "", "seed", (long)o->seed);
+  st_json_uncertain(&b, root, pb, o);
   /* the design of the last run (the caller's, or the model values) */
-  const sidetrack_params *p = sidetrack_problem_params(pb);
-  for (size_t k = 0; !bad && k < nd; k++) {
-    double v = NAN;
-    sidetrack_params_get(p, sidetrack_uq_key(uq, k), &v);
-    bad |= json_object_set_new(design, sidetrack_uq_key(uq, k), num(st_uq_design_value(uq, k, v))) != 0;
-  }
-  if (!bad) {
-    bad |= json_object_set_new(root, "design", design) != 0;
-    design = NULL;
-    bad |= json_object_set_new(root, "nominal", res->nominal_ok ? nominal : json_null()) != 0;
-    if (!res->nominal_ok) json_decref(nominal);
-    nominal = NULL;
-  }
-  for (size_t m = 0; !bad && m < nm; m++) {
-    if (res->nominal_ok) {
-      json_t *nom = json_object_get(root, "nominal");
-      bad |= json_object_set_new(nom, sidetrack_metric_name(m), num(res->nominal[m])) != 0;
-    }
-    json_t *s = json_object();
-    for (size_t k = 0; s && k < NREPORT; k++) {
+  json_t *design = st_jb_obj(&b, root, "", "design");
+  for (size_t k = 0; k < nd; k++)
+    st_jb_real_or_null(&b, design, "design.", sidetrack_uq_key(uq, k), sidetrack_uq_design_value(uq, k));
+  if (res->nominal_ok)
+    st_json_metrics(&b, root, "nominal", NULL, res->nominal, 1);
+  else
+    st_jb_set(&b, root, "", "nominal", json_null());
+  json_t *stats = st_jb_obj(&b, root, "", "statistics");
+  for (size_t m = 0; m < nm && b.status == SIDETRACK_OK; m++) {
+    json_t *s = st_jb_obj(&b, stats, "statistics.", sidetrack_metric_name(m));
+    for (size_t k = 0; k < NREPORT; k++) {
       double v = NAN;
       sidetrack_uq_stat(res, m, report_stats[k], &v);
-      json_object_set_new(s, report_stats[k], num(v));
+      st_jb_real_or_null(&b, s, "statistics.", report_stats[k], v);
     }
     double mean = NAN, sd = NAN;
     sidetrack_uq_stat(res, m, "mean", &mean);
     sidetrack_uq_stat(res, m, "std", &sd);
     size_t nok = res->nsamples - (size_t)res->failed_samples;
     double half = nok > 1 ? gsl_cdf_tdist_Pinv(0.975, (double)(nok - 1)) * sd / sqrt((double)nok) : NAN;
-    json_t *ci = json_array();
-    if (ci) json_array_append_new(ci, num(mean - half)), json_array_append_new(ci, num(mean + half));
-    if (s && ci) json_object_set_new(s, "mean_conf95", ci);
-    bad |= !s || !ci || json_object_set_new(stats, sidetrack_metric_name(m), s) != 0;
+    json_t *ci = st_jb_arr(&b, s, "statistics.", "mean_conf95");
+    st_jb_append(&b, ci, "statistics.mean_conf95", st_jb_number_or_null(mean - half));
+    st_jb_append(&b, ci, "statistics.mean_conf95", st_jb_number_or_null(mean + half));
   }
-  if (!bad) {
-    bad |= json_object_set_new(root, "statistics", stats) != 0;
-    stats = NULL;
-    bad |= json_object_set_new(root, "failed_samples", json_integer((json_int_t)res->failed_samples)) != 0;
-    bad |= json_object_set_new(root, "evaluations", json_integer((json_int_t)res->evaluations)) != 0;
-    bad |= json_object_set_new(root, "cached_evaluations",
-                               json_integer((json_int_t)res->cached_evaluations)) != 0;
-    bad |= json_object_set_new(root, "journal_digest", json_string(sidetrack_uq_digest(uq))) != 0;
-  }
-  for (size_t i = 0; !bad && i < res->nsamples; i++) {
-    json_t *pt = json_object(), *par = json_object(), *met = NULL;
-    bad |= !pt || !par || json_array_append_new(points, pt) != 0;
-    if (bad) {
-      json_decref(par);
-      break;
-    }
+  st_jb_int(&b, root, "", "failed_samples", res->failed_samples);
+  st_json_counts(&b, root, res->evaluations, -1, res->cached_evaluations);
+  st_jb_str(&b, root, "", "journal_digest", sidetrack_uq_digest(uq));
+  json_t *points = st_jb_arr(&b, root, "", "points");
+  for (size_t i = 0; i < res->nsamples && b.status == SIDETRACK_OK; i++) {
+    json_t *pt = json_object();
+    st_jb_append(&b, points, "points", pt);
+    json_t *par = st_jb_obj(&b, pt, "points.", "parameters");
     for (size_t k = 0; k < res->nuncertain; k++)
-      json_object_set_new(par, sidetrack_uq_key(uq, nd + k), num(res->samples[i * res->nuncertain + k]));
-    json_object_set_new(pt, "parameters", par);
+      st_jb_real_or_null(&b, par, "points.parameters.", sidetrack_uq_key(uq, nd + k),
+                         res->samples[i * res->nuncertain + k]);
     int ok = res->status[i] == SIDETRACK_EVAL_OK;
-    if (ok && (met = json_object()) != NULL)
-      for (size_t m = 0; m < nm; m++)
-        json_object_set_new(met, sidetrack_metric_name(m), num(res->metrics[i * nm + m]));
-    json_object_set_new(pt, "metrics", ok && met ? met : json_null());
-    json_object_set_new(pt, "status", json_string(ok ? "ok" : "failed"));
-    json_object_set_new(pt, "reason", json_string(ok ? "" : st_uq_reason(uq, i)));
+    if (ok)
+      st_json_metrics(&b, pt, "metrics", NULL, res->metrics + i * nm, 1);
+    else
+      st_jb_set(&b, pt, "points.", "metrics", json_null());
+    st_jb_str(&b, pt, "points.", "status", ok ? "ok" : "failed");
+    st_jb_str(&b, pt, "points.", "reason", ok ? "" : sidetrack_uq_reason(uq, i));
   }
-  if (!bad) {
-    bad |= json_object_set_new(root, "points", points) != 0;
-    points = NULL;
-  }
-  json_decref(design), json_decref(nominal), json_decref(stats), json_decref(points);
-  if (bad) {
-    json_decref(root);
-    st_msg(msg, msglen, "%s: out of memory building the JSON", path);
-    return SIDETRACK_ENOMEM;
-  }
-  return st_write_json_doc(path, root, msg, msglen);
+  return st_jb_finish(&b, root, path, msg, msglen);
 }
 
 /* ---------------------------------------------------------- calibrate */
@@ -141,74 +107,64 @@ sidetrack_status sidetrack_write_cal_json(const char *path, const sidetrack_prob
     st_msg(msg, msglen, "write_cal_json: missing argument");
     return SIDETRACK_EINVAL;
   }
-  json_t *root = json_object(), *pars = json_array(), *corr = json_array(), *resid = json_array(),
-         *warn = json_array();
-  if (!root || !pars || !corr || !resid || !warn) {
-    json_decref(root), json_decref(pars), json_decref(corr), json_decref(resid), json_decref(warn);
+  st_jb b = {SIDETRACK_OK, ""};
+  json_t *root = json_object();
+  if (!root) {
     st_msg(msg, msglen, "%s: out of memory", path);
     return SIDETRACK_ENOMEM;
   }
-  json_object_set_new(root, "problem", json_string(sidetrack_problem_path(pb)));
-  if (st_json_source(root, pb) != 0) {
-    json_decref(root), json_decref(pars), json_decref(corr), json_decref(resid), json_decref(warn);
-    st_msg(msg, msglen, "%s: out of memory", path);
-    return SIDETRACK_ENOMEM;
-  }
-  json_object_set_new(root, "status", json_string(res->status ? res->status : ""));
-  json_object_set_new(root, "evaluations", json_integer(res->evaluations));
-  json_object_set_new(root, "cached_evaluations", json_integer(res->cached_evaluations));
-  json_object_set_new(root, "iterations", json_integer(res->iterations));
-  json_object_set_new(root, "starts", json_integer(res->starts));
-  json_object_set_new(root, "best_start", json_integer(res->best_start));
-  for (size_t k = 0; k < res->nparams; k++) {
+  st_json_problem(&b, root, pb);
+  st_jb_str(&b, root, "", "status", res->status ? res->status : "");
+  st_json_counts(&b, root, res->evaluations, -1, res->cached_evaluations);
+  st_jb_int(&b, root, "", "iterations", res->iterations);
+  st_jb_int(&b, root, "", "starts", res->starts);
+  st_jb_int(&b, root, "", "best_start", res->best_start);
+  json_t *pars = json_array(), *corr = json_array();
+  for (size_t k = 0; k < res->nparams && b.status == SIDETRACK_OK; k++) {
     const sidetrack_cal_param *p = &res->params[k];
-    json_t *o = json_object(), *ci = json_array();
-    if (!o || !ci) {
-      json_decref(o), json_decref(ci);
-      continue;
-    }
-    json_object_set_new(o, "key", json_string(p->key));
-    json_object_set_new(o, "value", num(p->value));
-    json_object_set_new(o, "start", num(p->start));
-    json_object_set_new(o, "lower", num(p->lower));
-    json_object_set_new(o, "upper", num(p->upper));
-    json_object_set_new(o, "std_error", num(p->std_error));
-    json_array_append_new(ci, num(p->ci95[0]));
-    json_array_append_new(ci, num(p->ci95[1]));
-    json_object_set_new(o, "ci95", ci);
-    json_object_set_new(o, "at_bound", json_boolean(p->at_bound));
-    json_object_set_new(o, "identifiable", json_boolean(p->identifiable));
-    json_array_append_new(pars, o);
+    json_t *o = json_object();
+    st_jb_append(&b, pars, "parameters", o);
+    st_jb_str(&b, o, "parameters.", "key", p->key);
+    st_jb_real_or_null(&b, o, "parameters.", "value", p->value);
+    st_jb_real_or_null(&b, o, "parameters.", "start", p->start);
+    st_jb_real_or_null(&b, o, "parameters.", "lower", p->lower);
+    st_jb_real_or_null(&b, o, "parameters.", "upper", p->upper);
+    st_jb_real_or_null(&b, o, "parameters.", "std_error", p->std_error);
+    json_t *ci = st_jb_arr(&b, o, "parameters.", "ci95");
+    st_jb_append(&b, ci, "parameters.ci95", st_jb_number_or_null(p->ci95[0]));
+    st_jb_append(&b, ci, "parameters.ci95", st_jb_number_or_null(p->ci95[1]));
+    st_jb_bool(&b, o, "parameters.", "at_bound", p->at_bound);
+    st_jb_bool(&b, o, "parameters.", "identifiable", p->identifiable);
     json_t *row = json_array();
-    for (size_t j = 0; row && j < res->nparams; j++)
-      json_array_append_new(row, num(res->correlation[k * res->nparams + j]));
-    if (row) json_array_append_new(corr, row);
+    st_jb_append(&b, corr, "correlation", row);
+    for (size_t j = 0; j < res->nparams; j++)
+      st_jb_append(&b, row, "correlation", st_jb_number_or_null(res->correlation[k * res->nparams + j]));
   }
-  for (size_t i = 0; i < res->nresiduals; i++) {
+  json_t *resid = json_array();
+  for (size_t i = 0; i < res->nresiduals && b.status == SIDETRACK_OK; i++) {
     const sidetrack_cal_residual *r = &res->residuals[i];
     json_t *o = json_object();
-    if (!o) continue;
-    json_object_set_new(o, "row", json_integer(r->row));
-    json_object_set_new(o, "metric", json_string(r->metric));
-    json_object_set_new(o, "measured", num(r->measured));
-    json_object_set_new(o, "predicted", num(r->predicted));
-    json_object_set_new(o, "sigma", num(r->sigma));
-    json_object_set_new(o, "normalised", num(r->normalised));
-    json_array_append_new(resid, o);
+    st_jb_append(&b, resid, "residuals", o);
+    st_jb_int(&b, o, "residuals.", "row", r->row);
+    st_jb_str(&b, o, "residuals.", "metric", r->metric);
+    st_jb_real_or_null(&b, o, "residuals.", "measured", r->measured);
+    st_jb_real_or_null(&b, o, "residuals.", "predicted", r->predicted);
+    st_jb_real_or_null(&b, o, "residuals.", "sigma", r->sigma);
+    st_jb_real_or_null(&b, o, "residuals.", "normalised", r->normalised);
   }
-  json_object_set_new(root, "parameters", pars);
-  json_object_set_new(root, "correlation", corr);
-  json_object_set_new(root, "residuals", resid);
-  json_object_set_new(root, "chi2", num(res->chi2));
-  json_object_set_new(root, "dof", json_integer(res->dof));
-  json_object_set_new(root, "reduced_chi2", num(res->reduced_chi2));
-  json_object_set_new(root, "sigmas", json_string(res->sigmas_given ? "given" : "rms of the measurements"));
-  json_object_set_new(root, "condition_number", num(res->condition_number));
-  json_object_set_new(root, "fd_step", num(res->fd_step));
+  st_jb_set(&b, root, "", "parameters", pars);
+  st_jb_set(&b, root, "", "correlation", corr);
+  st_jb_set(&b, root, "", "residuals", resid);
+  st_jb_real_or_null(&b, root, "", "chi2", res->chi2);
+  st_jb_int(&b, root, "", "dof", res->dof);
+  st_jb_real_or_null(&b, root, "", "reduced_chi2", res->reduced_chi2);
+  st_jb_str(&b, root, "", "sigmas", res->sigmas_given ? "given" : "rms of the measurements");
+  st_jb_real_or_null(&b, root, "", "condition_number", res->condition_number);
+  st_jb_real_or_null(&b, root, "", "fd_step", res->fd_step);
+  json_t *warn = st_jb_arr(&b, root, "", "warnings");
   char w[sizeof res->warnings];
   snprintf(w, sizeof w, "%s", res->warnings);
   for (char *line = strtok(w, "\n"); line; line = strtok(NULL, "\n"))
-    json_array_append_new(warn, json_string(line));
-  json_object_set_new(root, "warnings", warn);
-  return st_write_json_doc(path, root, msg, msglen);
+    st_jb_append(&b, warn, "warnings", json_string(line));
+  return st_jb_finish(&b, root, path, msg, msglen);
 }

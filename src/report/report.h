@@ -5,15 +5,67 @@
 #ifndef SIDETRACK_REPORT_H
 #define SIDETRACK_REPORT_H
 
-#include "study/study.h"
+/* report/ uses of the layers below only the public API (sidetrack.h) and
+ * base/'s helpers (messages, atomic files, temporaries): it writes what
+ * any client could, from what the handles tell (scripts/check-layers.sh). */
+#include "base/base.h"
 
-/* Write a JSON document (consumed) atomically, "-": standard output. */
 struct json_t;
+
+/* ---- output_blocks.c: the one JSON builder of every writer */
+
+/* Builder state: the first failure (a non-finite value where the field
+ * must be finite, no memory, an invalid field) wins and names its field
+ * (prefix then key); every call after a failure, or on a NULL parent (one
+ * whose creation failed), does nothing and consumes its value. */
+typedef struct {
+  sidetrack_status status;
+  char field[160];
+} st_jb;
+void st_jb_fail(st_jb *b, sidetrack_status s, const char *prefix, const char *key);
+/* parent[key] = v / append v to arr (v consumed; NULL v: out of memory). */
+void st_jb_set(st_jb *b, struct json_t *parent, const char *prefix, const char *key, struct json_t *v);
+void st_jb_append(st_jb *b, struct json_t *arr, const char *where, struct json_t *v);
+/* A new object / array at parent[key], NULL after a failure. */
+struct json_t *st_jb_obj(st_jb *b, struct json_t *parent, const char *prefix, const char *key);
+struct json_t *st_jb_arr(st_jb *b, struct json_t *parent, const char *prefix, const char *key);
+/* A number that must be finite (NULL and a failure naming field if not), or
+ * one that is null when not finite (JSON has no NaN). */
+struct json_t *st_jb_number(st_jb *b, const char *field, double v);
+struct json_t *st_jb_number_or_null(double v);
+void st_jb_real(st_jb *b, struct json_t *obj, const char *prefix, const char *key, double v);
+void st_jb_real_or_null(st_jb *b, struct json_t *obj, const char *prefix, const char *key, double v);
+void st_jb_int(st_jb *b, struct json_t *obj, const char *prefix, const char *key, long v);
+void st_jb_str(st_jb *b, struct json_t *obj, const char *prefix, const char *key, const char *v);
+void st_jb_bool(st_jb *b, struct json_t *obj, const char *prefix, const char *key, int v);
+/* After a failure: root freed, msg names the field, its status returned;
+ * else st_write_json_doc. */
+sidetrack_status st_jb_finish(st_jb *b, struct json_t *root, const char *path, char *msg, size_t msglen);
+/* Write a JSON document (consumed) atomically, "-": standard output; the
+ * sidetrack version first, 17 significant digits. */
 sidetrack_status st_write_json_doc(const char *path, struct json_t *root, char *msg, size_t msglen);
-/* "overrides", "problem_files" [{"path", "sha256"}] and, with [uncertain],
- * "distributions" [{"key", "distribution", its parameters (SI)}] of pb into
- * a JSON object (output.c): 0, or -1 out of memory. */
-int st_json_source(struct json_t *root, const sidetrack_problem pb);
+
+/* The blocks every study's JSON shares, each built here only. */
+/* "problem" (its path), "problem_abspath", "overrides", "problem_files"
+ * [{"path", "sha256"}] and, with [uncertain], "distributions" [{"key",
+ * "distribution", its parameters (SI)}]. */
+void st_json_problem(st_jb *b, struct json_t *root, const sidetrack_problem pb);
+/* "uncertain": {"keys", "samples", "sampling", "seed"}: pb's [uncertain]
+ * keys and the sample set uo. */
+void st_json_uncertain(st_jb *b, struct json_t *root, const sidetrack_problem pb,
+                       const sidetrack_uq_options *uo);
+/* parent[key] = {METRIC: v[i]} over pb's metric list (NULL pb: the base
+ * metrics); non-finite: null when or_null, else a failure. */
+void st_json_metrics(st_jb *b, struct json_t *parent, const char *key, const sidetrack_problem pb,
+                     const double *v, int or_null);
+/* {"metric", "op", "bound"[, "value", "margin", "satisfied"]} appended to
+ * arr (where: its field name in messages); value NULL: the definition only. */
+void st_json_constraint(st_jb *b, struct json_t *arr, const char *where, const sidetrack_constraint *c,
+                        const double *value);
+/* "evaluations", then "failed_evaluations" and "cached_evaluations" where
+ * given (>= 0). */
+void st_json_counts(st_jb *b, struct json_t *root, long evaluations, long failed, long cached);
+
 /* v as the shortest of %.15g/%.16g/%.17g that reads back to the same double
  * (CSV outputs, output.c); returns buf. */
 const char *st_fmt_real(char *buf, size_t n, double v);
