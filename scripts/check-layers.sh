@@ -4,16 +4,20 @@
 # The library's layers, lowest first, one folder of src/ each:
 #   base < model < solve < spec < store < study < report < cli
 # A file of a layer may use its own layer and the layers below it, never a
-# layer above; cli/ is a pure client of include/sidetrack.h.
+# layer above; cli/ is a pure client of include/sidetrack.h, and report/
+# uses of the layers model .. study only what include/sidetrack.h declares
+# (base/'s helpers besides): its writers are what any client could write.
 #
 # 1. Includes (no build needed): every src/LAYER/*.c includes its own
 #    layer's header (LAYER.h); no file includes a header of a layer above
 #    its own ("LAYER/NAME.h" names the layer, a bare "NAME.h" is the file's
-#    own folder or include/); cli/ includes no header of another layer.
+#    own folder or include/); cli/ includes no header of another layer,
+#    report/ none but base/'s.
 # 2. Symbols (with BUILD_DIR, after a build): nm on the object files of
 #    libsidetrack and sidetrack; a symbol an object file uses must be
-#    defined in its own layer or one below (or outside the project), and
-#    cli/ may use no st_* internal.
+#    defined in its own layer or one below (or outside the project), cli/
+#    may use no st_* internal, and report/ no st_* internal of model, solve,
+#    spec, store or study.
 # Prints one line per violation and exits 1 if there is any.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -60,6 +64,8 @@ while IFS=: read -r f inc; do
     fail "$f: includes \"$inc\" of $il, a layer above $layer"
   elif [ "$layer" = cli ] && [ "$il" != cli ]; then
     fail "$f: includes \"$inc\": the CLI uses only sidetrack.h and cli/"
+  elif [ "$layer" = report ] && [ "$il" != report ] && [ "$il" != base ]; then
+    fail "$f: includes \"$inc\": report/ uses only sidetrack.h, base/ and report/"
   fi
 done < <(grep -H '^[[:space:]]*#[[:space:]]*include[[:space:]]*"' src/*/*.c src/*/*.h |
   sed 's/^\([^:]*\):[^"]*"\([^"]*\)".*/\1:\2/')
@@ -88,6 +94,7 @@ if [ $# -ge 1 ]; then
         if (me == "cli" && s[i] ~ /^st_/ && layer(def[s[i]]) != "cli") { print f[i] ": uses the internal " s[i] " (" def[s[i]] "): the CLI uses only sidetrack.h"; continue }
         if (!(s[i] in def)) continue
         other = layer(def[s[i]])
+        if (me == "report" && s[i] ~ /^st_/ && other != "base" && other != "report") { print f[i] ": uses the internal " s[i] " (" def[s[i]] "): report/ uses only sidetrack.h and base/"; continue }
         if (R[other] > R[me]) print f[i] ": uses " s[i] " of " def[s[i]] ", a layer above " me
       }
     }' | sort -u)
