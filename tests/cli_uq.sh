@@ -112,7 +112,7 @@ check "robust optimise exits 0" "[ $? -eq 0 ]"
 "$BIN" optimise "$TMP/o.ini" --jobs 1 --journal "$TMP/o.sqlite" --resume --json "$TMP/o2.json" --quiet >/dev/null 2>&1
 check "resumed robust optimise: every design from the sample journal, same best" "python3 -c '
 import json; a=json.load(open(\"$TMP/o.json\")); b=json.load(open(\"$TMP/o2.json\"))
-assert a[\"best\"]==b[\"best\"] and b[\"evaluations\"]==4 and a[\"uncertain\"]=={\"samples\":4,\"sampling\":\"sobol\",\"seed\":1}
+assert a[\"best\"]==b[\"best\"] and b[\"evaluations\"]==4 and a[\"uncertain\"]=={\"keys\":[\"damping.torsional\"],\"samples\":4,\"sampling\":\"sobol\",\"seed\":1}
 m=b[\"best\"][\"metrics\"]; assert \"overcut_mm.p90\" in m and \"clearance_mm.min\" in m
 ' && [ \"\$('$BIN' journal '$TMP/o.sqlite' --csv - | wc -l)\" -le 21 ]"
 "$BIN" verify "$TMP/o.json" --json "$TMP/v.json" >"$TMP/v.out" 2>&1

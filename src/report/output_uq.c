@@ -1,8 +1,9 @@
 /*
- * output_uq.c -- the JSON of `uq` (and of `calibrate`, calibrate.c builds
- * its own document and writes it with st_write_json_doc, output.c).
+ * output_uq.c -- the JSON of `uq` and of `calibrate`, built with the
+ * builder and blocks of output_blocks.c.
  *
- * uq: {"problem", "samples", "sampling", "seed", "design": {KEY: SI},
+ * uq: {"problem", "samples", "sampling", "seed", "uncertain": {"keys",
+ *      "samples", "sampling", "seed"} (output_blocks.c), "design": {KEY: SI},
  *      "nominal": {METRIC: value}, "statistics": {METRIC: {"mean", "std",
  *      "min", "max", "p05", "p10", "p50", "p90", "p95", "mean_conf95":
  *      [lo, hi]}}, "failed_samples", "evaluations", "cached_evaluations",
