@@ -1,7 +1,9 @@
 /*
  * test_output.c -- the JSON writer: exact shape, exact numbers (mm, m/h, h
  * conversions; 17-digit round trip), non-finite values refused with nothing
- * left on disk, unwritable paths reported with the path.
+ * left on disk, unwritable paths reported with the path. The builder and
+ * the shared blocks of output_blocks.c, and the public getters the writers
+ * read the optimiser and the uq handle through.
  *
  * The result is built by hand, so this test does not depend on the
  * simulator. CSV and plot output need a real run: tests/cli_simulate.sh.
@@ -23,6 +25,7 @@
 #include <unistd.h>
 
 #include "model/model.h"
+#include "report/report.h"
 #include "sidetrack.h"
 
 #ifndef M_PI
@@ -165,11 +168,11 @@ static void test_json_shape(void **state) {
    * keys, docs/model.md section 9.1). */
   json_t *par = get(root, "parameters");
   size_t n = sidetrack_param_count(), nb = 0;
-  for (size_t i = 0; i < n; i++) nb += !st_param_milling_only(i);
+  for (size_t i = 0; i < n; i++) nb += !sidetrack_param_milling_only(i);
   assert_int_equal(json_object_size(par), nb);
   void *it = json_object_iter(par);
   for (size_t i = 0; i < n; i++) {
-    if (st_param_milling_only(i)) continue;
+    if (sidetrack_param_milling_only(i)) continue;
     const sidetrack_param_info *info = sidetrack_param_at(i);
     assert_non_null(it);
     assert_string_equal(json_object_iter_key(it), info->key);
@@ -421,6 +424,245 @@ static void test_no_series(void **state) {
   sidetrack_sim_destroy(sim);
 }
 
+/* ------------------------------------------ public getters and the blocks */
+
+/* The public flag is the key table's: milling keys flagged, the others not,
+ * nothing beyond the table. */
+static void test_param_milling_only(void **state) {
+  (void)state;
+  size_t n = sidetrack_param_count(), nm = 0;
+  for (size_t i = 0; i < n; i++) {
+    assert_int_equal(sidetrack_param_milling_only(i) != 0, st_param_milling_only(i) != 0);
+    nm += sidetrack_param_milling_only(i) != 0;
+  }
+  assert_true(nm > 0 && nm < n);
+  assert_int_equal(sidetrack_param_milling_only(n), 0);
+  const sidetrack_param_info *l2 = sidetrack_param_find("tool.L2");
+  for (size_t i = 0; i < n; i++)
+    if (sidetrack_param_at(i) == l2) assert_int_equal(sidetrack_param_milling_only(i), 0);
+}
+
+/* A robust problem: two design keys, two constraints, two [uncertain] keys
+ * sampled by LHS (3 samples, seed 7). */
+static sidetrack_problem robust_problem(void) {
+  char path[512], cwd[256];
+  if (!getcwd(cwd, sizeof cwd)) fail();
+  snprintf(path, sizeof path, "%s/robust.ini", tmpdir);
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fprintf(f,
+          "[problem]\nbase = %s/problems/paper.ini\n"
+          "[design]\ntool.L2 = 0.2, 0.5, 0.25\ntool.L3 = 0.2, 0.5, 0.25\n"
+          "[objective]\novercut_mm.p90 = minimize\n"
+          "[constraints]\nclearance_mm.min >= 0\novercut_mm <= 5\n"
+          "[uncertain]\ndamping.torsional = uniform(50, 200)\n"
+          "damping.lateral = triangular(2500, 5000, 10000)\nsamples = 3\nsampling = lhs\nseed = 7\n",
+          cwd);
+  fclose(f);
+  sidetrack_problem pb = sidetrack_problem_create();
+  if (sidetrack_problem_load(pb, path) != SIDETRACK_OK || sidetrack_problem_validate(pb) != SIDETRACK_OK)
+    fail_msg("%s", sidetrack_problem_errmsg(pb));
+  return pb;
+}
+
+static void test_opt_getters(void **state) {
+  (void)state;
+  sidetrack_problem pb = robust_problem();
+  sidetrack_opt opt = sidetrack_opt_create(pb);
+  assert_non_null(opt);
+  char journal[512];
+  snprintf(journal, sizeof journal, "%s/o.sqlite", tmpdir);
+  assert_int_equal(sidetrack_opt_set_algorithm(opt, "cobyla"), SIDETRACK_OK);
+  assert_int_equal(sidetrack_opt_set_seed(opt, 42), SIDETRACK_OK);
+  assert_int_equal(sidetrack_opt_set_journal(opt, journal, 0), SIDETRACK_OK);
+  assert_string_equal(sidetrack_opt_algorithm(opt), "cobyla");
+  assert_int_equal(sidetrack_opt_seed(opt), 42);
+  assert_string_equal(sidetrack_opt_journal(opt), journal);
+  assert_string_equal(sidetrack_opt_objective(opt)->metric, "overcut_mm.p90");
+  assert_int_equal(sidetrack_opt_objective(opt)->sense, SIDETRACK_MINIMIZE);
+  assert_int_equal(sidetrack_opt_ndesign(opt), 2);
+  assert_string_equal(sidetrack_opt_design_var(opt, 1)->key, "tool.L3");
+  assert_true(sidetrack_opt_design_var(opt, 0)->lower == 0.2 &&
+              sidetrack_opt_design_var(opt, 0)->upper == 0.5);
+  assert_null(sidetrack_opt_design_var(opt, 2));
+  assert_int_equal(sidetrack_opt_nconstraints(opt), 2);
+  assert_string_equal(sidetrack_opt_constraint(opt, 0)->metric, "clearance_mm.min");
+  assert_int_equal(sidetrack_opt_constraint(opt, 0)->op, SIDETRACK_GE);
+  assert_true(sidetrack_opt_constraint(opt, 1)->bound == 5 &&
+              sidetrack_opt_constraint(opt, 1)->op == SIDETRACK_LE);
+  assert_null(sidetrack_opt_constraint(opt, 2));
+  /* a NULL handle reads as nothing */
+  assert_null(sidetrack_opt_algorithm(NULL));
+  assert_int_equal(sidetrack_opt_seed(NULL), 0);
+  assert_null(sidetrack_opt_objective(NULL));
+  assert_int_equal(sidetrack_opt_ndesign(NULL) + sidetrack_opt_nconstraints(NULL), 0);
+  assert_null(sidetrack_opt_design_var(NULL, 0));
+  assert_null(sidetrack_opt_constraint(NULL, 0));
+  assert_null(sidetrack_opt_journal(NULL));
+  sidetrack_opt_destroy(opt);
+  sidetrack_problem_destroy(pb);
+}
+
+/* Fails where damping.torsional > 150 N m s/rad (the top LHS stratum). */
+static sidetrack_status damped_form(void *ud, const sidetrack_params *p, double *m, long *steps, long *rhs,
+                                    char *reason, size_t n) {
+  (void)ud;
+  *steps = *rhs = 0;
+  double c = 0, l2 = 0;
+  sidetrack_params_get(p, "damping.torsional", &c);
+  sidetrack_params_get(p, "tool.L2", &l2);
+  for (size_t i = 0; i < sidetrack_metric_count(); i++) m[i] = 1.0 + (double)i + l2;
+  if (c > 150) {
+    snprintf(reason, n, "scripted failure at c = %g", c);
+    return SIDETRACK_ESOLVER;
+  }
+  return SIDETRACK_OK;
+}
+
+static json_t *load_json(const char *path) {
+  json_error_t err;
+  json_t *root = json_load_file(path, 0, &err);
+  if (!root) fail_msg("%s:%d: %s", path, err.line, err.text);
+  return root;
+}
+
+/* The uq getters before and after a run, and the uq JSON's blocks. */
+static void test_uq_getters_and_json(void **state) {
+  (void)state;
+  sidetrack_problem pb = robust_problem();
+  sidetrack_uq uq = sidetrack_uq_create(pb);
+  assert_non_null(uq);
+  double l2 = 0;
+  assert_int_equal(sidetrack_params_get(sidetrack_problem_params(pb), "tool.L2", &l2), SIDETRACK_OK);
+  assert_true(sidetrack_uq_design_value(uq, 0) == l2);  /* before a run: the model value */
+  assert_true(isnan(sidetrack_uq_design_value(uq, 2))); /* an uncertain key, not a design key */
+  assert_true(isnan(sidetrack_uq_design_value(NULL, 0)));
+  assert_string_equal(sidetrack_uq_reason(uq, 0), "");
+  assert_string_equal(sidetrack_uq_reason(NULL, 0), "");
+
+  sidetrack_uq_set_evaluator(uq, damped_form, NULL);
+  const double x[2] = {0.3, 0.4};
+  sidetrack_uq_result r;
+  assert_int_equal(sidetrack_uq_run(uq, x, &r), SIDETRACK_OK);
+  assert_true(sidetrack_uq_design_value(uq, 0) == 0.3 && sidetrack_uq_design_value(uq, 1) == 0.4);
+  assert_int_equal(r.nsamples, 3);
+  int nfailed = 0;
+  for (size_t i = 0; i < r.nsamples; i++) {
+    int bad = r.samples[i * r.nuncertain] > 150;
+    nfailed += bad;
+    assert_int_equal(r.status[i] == SIDETRACK_EVAL_OK, !bad);
+    if (bad)
+      assert_non_null(strstr(sidetrack_uq_reason(uq, i), "scripted failure at c = "));
+    else
+      assert_string_equal(sidetrack_uq_reason(uq, i), "");
+  }
+  assert_int_equal(nfailed, 1); /* one sample per third of [50, 200] */
+  assert_string_equal(sidetrack_uq_reason(uq, r.nsamples + 5), "");
+
+  char path[512], msg[512] = "";
+  snprintf(path, sizeof path, "%s/uq.json", tmpdir);
+  assert_int_equal(sidetrack_write_uq_json(path, pb, uq, &r, msg, sizeof msg), SIDETRACK_OK);
+  json_t *root = load_json(path);
+  json_t *u = get(root, "uncertain");
+  static const char *const ukeys[] = {"keys", "samples", "sampling", "seed"};
+  assert_keys(u, ukeys, 4);
+  assert_int_equal(json_array_size(get(u, "keys")), 2);
+  assert_string_equal(json_string_value(json_array_get(get(u, "keys"), 0)), "damping.torsional");
+  assert_string_equal(json_string_value(json_array_get(get(u, "keys"), 1)), "damping.lateral");
+  assert_int_equal(json_integer_value(get(u, "samples")), 3);
+  assert_string_equal(json_string_value(get(u, "sampling")), "lhs");
+  assert_int_equal(json_integer_value(get(u, "seed")), 7);
+  assert_real(get(root, "design"), "tool.L2", 0.3);
+  assert_int_equal(json_integer_value(get(root, "failed_samples")), 1);
+  assert_int_equal(json_integer_value(get(root, "evaluations")), r.evaluations);
+  assert_int_equal(json_integer_value(get(root, "cached_evaluations")), r.cached_evaluations);
+  assert_null(json_object_get(root, "failed_evaluations"));
+  for (size_t i = 0; i < r.nsamples; i++) {
+    json_t *pt = json_array_get(get(root, "points"), i);
+    int ok = r.status[i] == SIDETRACK_EVAL_OK;
+    assert_string_equal(json_string_value(get(pt, "reason")), sidetrack_uq_reason(uq, i));
+    assert_int_equal(json_is_null(get(pt, "metrics")), !ok);
+    if (ok)
+      assert_real(get(pt, "metrics"), "overcut_mm",
+                  r.metrics[i * r.nmetrics + (size_t)sidetrack_metric_index("overcut_mm")]);
+  }
+  /* the distributions of the problem block */
+  json_t *d1 = json_array_get(get(root, "distributions"), 1);
+  assert_string_equal(json_string_value(get(d1, "distribution")), "triangular");
+  assert_real(d1, "mode", 5000);
+
+  /* the robust optimum's JSON has the same "uncertain" block */
+  sidetrack_opt opt = sidetrack_opt_create(pb);
+  assert_non_null(opt);
+  double design[2] = {0.3, 0.4}, m[SIDETRACK_MAX_METRICS], cons[2] = {-1.0, 4.0};
+  for (size_t i = 0; i < SIDETRACK_MAX_METRICS; i++) m[i] = 0.5 + (double)i;
+  sidetrack_opt_result o = {0};
+  o.status = "XTOL_REACHED";
+  o.evaluations = 9, o.failed_evaluations = 1, o.cached_evaluations = 2;
+  o.ndesign = 2, o.start_design = design, o.start_metrics = m, o.start_ok = 1;
+  o.best_design = design, o.best_metrics = m, o.best_constraints = cons, o.best_objective = 2.5;
+  snprintf(path, sizeof path, "%s/opt.json", tmpdir);
+  assert_int_equal(sidetrack_write_opt_json(path, pb, opt, &o, msg, sizeof msg), SIDETRACK_OK);
+  json_t *oroot = load_json(path);
+  assert_true(json_equal(get(oroot, "uncertain"), u));
+  assert_int_equal(json_integer_value(get(oroot, "evaluations")), 9);
+  assert_int_equal(json_integer_value(get(oroot, "failed_evaluations")), 1);
+  assert_null(json_object_get(oroot, "cached_evaluations"));
+  json_t *bc = get(get(oroot, "best"), "constraints");
+  static const char *const ckeys[] = {"metric", "op", "bound", "value", "margin", "satisfied"};
+  assert_keys(json_array_get(bc, 0), ckeys, 6);
+  json_t *c0 = json_array_get(bc, 0), *c1 = json_array_get(bc, 1);
+  assert_string_equal(json_string_value(get(c0, "op")), ">=");
+  assert_real(c0, "margin", -1.0); /* clearance_mm.min >= 0 at -1: violated by 1 */
+  assert_true(json_is_false(get(c0, "satisfied")));
+  assert_string_equal(json_string_value(get(c1, "op")), "<=");
+  assert_real(c1, "margin", 1.0); /* overcut_mm <= 5 at 4 */
+  assert_true(json_is_true(get(c1, "satisfied")));
+  assert_real(get(get(oroot, "best"), "metrics"), "overcut_mm.p90",
+              m[sidetrack_problem_metric_index(pb, "overcut_mm.p90")]);
+
+  /* a non-finite constraint value is refused, naming the field */
+  cons[1] = NAN;
+  snprintf(path, sizeof path, "%s/bad.json", tmpdir);
+  assert_int_equal(sidetrack_write_opt_json(path, pb, opt, &o, msg, sizeof msg), SIDETRACK_ENONFINITE);
+  assert_non_null(strstr(msg, "best.constraints.value"));
+  struct stat sb;
+  assert_int_not_equal(stat(path, &sb), 0);
+
+  json_decref(root), json_decref(oroot);
+  sidetrack_opt_destroy(opt);
+  sidetrack_uq_destroy(uq);
+  sidetrack_problem_destroy(pb);
+}
+
+/* The builder itself: the first failure wins and names its field, later
+ * calls do nothing; counts only where given; finish writes nothing then. */
+static void test_builder(void **state) {
+  (void)state;
+  st_jb b = {SIDETRACK_OK, ""};
+  json_t *root = json_object();
+  st_json_counts(&b, root, 5, -1, 2);
+  static const char *const keys[] = {"evaluations", "cached_evaluations"};
+  assert_keys(root, keys, 2);
+  st_jb_real_or_null(&b, root, "", "maybe", NAN);
+  assert_true(json_is_null(get(root, "maybe")));
+  json_t *o = st_jb_obj(&b, root, "", "inner");
+  st_jb_real(&b, o, "inner.", "x", INFINITY);
+  assert_int_equal(b.status, SIDETRACK_ENONFINITE);
+  assert_string_equal(b.field, "inner.x");
+  st_jb_str(&b, root, "", "later", "ignored");
+  st_jb_fail(&b, SIDETRACK_ENOMEM, "", "other");
+  assert_null(json_object_get(root, "later"));
+  assert_int_equal(b.status, SIDETRACK_ENONFINITE);
+  assert_string_equal(b.field, "inner.x");
+  assert_null(st_jb_obj(&b, root, "", "more"));
+  char path[512], msg[512] = "";
+  snprintf(path, sizeof path, "%s/b.json", tmpdir);
+  assert_int_equal(st_jb_finish(&b, root, path, msg, sizeof msg), SIDETRACK_ENONFINITE);
+  assert_non_null(strstr(msg, "inner.x is not finite"));
+  assert_int_equal(count_entries(tmpdir), 0);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test_setup_teardown(test_json_shape, setup, teardown),
@@ -430,6 +672,10 @@ int main(void) {
       cmocka_unit_test_setup_teardown(test_json_unwritable, setup, teardown),
       cmocka_unit_test_setup_teardown(test_bad_arguments, setup, teardown),
       cmocka_unit_test_setup_teardown(test_no_series, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_param_milling_only, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_opt_getters, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_uq_getters_and_json, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_builder, setup, teardown),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
