@@ -1,5 +1,6 @@
 /*
- * output.c -- the JSON result of `simulate` and the per-stage CSV series.
+ * output.c -- the JSON of `simulate`, `optimise`, `pareto` and `verify`
+ * (built with output_blocks.c), the pareto CSV and the per-stage CSV series.
  *
  * JSON: every number is written with 17 significant digits, so it reads back
  * to the same double; SI values except where a key names its unit (_mm, _h,
@@ -8,7 +9,6 @@
  * written. Both writers go through st_atomic_*: a temporary file renamed over
  * the target, so a failed write never leaves a partial file.
  */
-#define _XOPEN_SOURCE 700 /* realpath */
 #include "report.h"
 
 #include <errno.h>
