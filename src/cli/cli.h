@@ -14,7 +14,7 @@
 
 #include "sidetrack.h"
 
-#include <stddef.h>
+#include <stddef.h> /* offsetof of the bindings */
 #include <stdio.h>
 #include <time.h>
 
@@ -90,6 +90,8 @@ void cli_mpi_begin(int *rank, int *nranks);
 void cli_mpi_end(void);
 int cli_mpi_allgather(void *ud, const void *send, size_t bytes, void *recv);
 int cli_mpi_any(int bad);
+/* The largest v of all ranks, on every rank (v itself without MPI). */
+int cli_mpi_max(int v);
 /* The journal of a rank: PATH for rank 0, PATH.rankN for the others. */
 void cli_rank_journal(const char *path, int rank, char *out, size_t n);
 /* The identity of a journal (its digest, keys and constraint columns: 0
@@ -159,6 +161,21 @@ enum {
   CLI_OPT_COMMAND = 300
 };
 
+/* Where an option's value goes (git's OPT_INTEGER(&var)): a bound option is
+ * parsed inside cli_next into the field at `offset` of the values given to
+ * cli_parse, with the option's own message on a bad value ("--starts 0:
+ * expected a positive integer up to 1024"); an unbound one (CLI_ARG_ID)
+ * comes back from cli_next as its id. */
+typedef enum {
+  CLI_ARG_ID = 0,  /* not bound: cli_next returns the id */
+  CLI_ARG_FLAG,    /* int: set to 1 */
+  CLI_ARG_LONG,    /* long in [lo, hi] (cli_long_arg) */
+  CLI_ARG_DOUBLE,  /* double in [lo, hi] (cli_double_arg) */
+  CLI_ARG_STRING,  /* const char *: the text as given (checked later by the command) */
+  CLI_ARG_PATH,    /* const char *: a path (cli_path_arg; "-" allowed when lo is 1) */
+  CLI_ARG_CALLBACK /* parse("--NAME", text, field): 0, or the exit status after its message */
+} cli_arg_kind;
+
 /* One option of a command. */
 typedef struct {
   const char *name;    /* long name without "--"; NULL ends a table */
@@ -166,7 +183,24 @@ typedef struct {
   int id;              /* what cli_parse reports for it */
   const char *metavar; /* the value's name ("N", "PATH|-"); NULL: a flag */
   const char *help;    /* one sentence with the default, wrapped when printed */
+  cli_arg_kind kind;   /* the binding (CLI_FLAG, CLI_LONG, ...); 0: none */
+  size_t offset;       /* of the bound field in the command's values */
+  double lo, hi;       /* the range of a number; lo = 1: a path may be "-" */
+  int (*parse)(const char *opt, const char *text, void *field);
 } cli_option;
+
+/* The tables name their fields in order and leave the binding of an unbound
+ * option out (zero: CLI_ARG_ID), as C allows. */
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
+
+/* Bindings, the last fields of a cli_option: the field FIELD of the
+ * command's values struct TYPE. */
+#define CLI_FLAG(TYPE, FIELD) CLI_ARG_FLAG, offsetof(TYPE, FIELD), 0, 0, NULL
+#define CLI_LONG(TYPE, FIELD, LO, HI) CLI_ARG_LONG, offsetof(TYPE, FIELD), LO, HI, NULL
+#define CLI_DOUBLE(TYPE, FIELD, LO, HI) CLI_ARG_DOUBLE, offsetof(TYPE, FIELD), LO, HI, NULL
+#define CLI_STRING(TYPE, FIELD) CLI_ARG_STRING, offsetof(TYPE, FIELD), 0, 0, NULL
+#define CLI_PATH(TYPE, FIELD, DASH_OK) CLI_ARG_PATH, offsetof(TYPE, FIELD), DASH_OK, 0, NULL
+#define CLI_CALLBACK(TYPE, FIELD, FN) CLI_ARG_CALLBACK, offsetof(TYPE, FIELD), 0, 0, FN
 
 /* The options most commands share, parsed by cli_common_option. */
 #define CLI_OPTION_SET                                                                                 \
@@ -247,6 +281,7 @@ typedef struct {
   size_t npos;
   cli_common common;
   int stop;           /* -1 while parsing; else the command returns this status */
+  void *values;       /* where bound options go (cli_parse), NULL: none */
   void *getopt_table; /* private */
 } cli_parser;
 
@@ -267,6 +302,10 @@ int cli_next(cli_parser *p, const char **arg);
  * arguments (messages name cmd->args); sets p->stop on error. Returns 1
  * when the command must return cli_end(p) now. */
 int cli_finish(cli_parser *p, size_t min, size_t max);
+/* Every option at once, the bound ones into values (their fields keep the
+ * command's defaults when an option is not given), then cli_finish(p, min,
+ * max): returns 1 when the command must return cli_end(p) now. */
+int cli_parse(cli_parser *p, void *values, size_t min, size_t max);
 /* Free the parser; returns p->stop (or 0 while parsing). */
 int cli_end(cli_parser *p);
 
@@ -295,7 +334,105 @@ void cli_print_metrics(FILE *f);
 extern const cli_command *const cli_commands[];
 extern const size_t cli_ncommands;
 
-/* Studies on sidetrack_batch (sweep, sensitivity; study_cli.c). */
+/* ============================================================ the studies
+ *
+ * One sequence for every study command (study.c):
+ *
+ *   cli_study s = {.kind = NULL, .plot = a.plot};
+ *   int code = cli_study_begin(&s, &cp, check, &a);  load, ranks, journal, probes
+ *   ... create the handle h, set the command's own options ...
+ *   if (!code) code = cli_study_attach(&s, h, &ops, NULL, NULL);  jobs, journal, ranks, progress
+ *   if (!code) code = cli_study_ran(&s, RUN(h, &res), res.stopped);  agreement, exit status
+ *   ... on rank 0: write the outputs, print the summary ...
+ *   return cli_study_end(&s, code);  destroy h, merge the rank journals, finish MPI
+ *
+ * Under mpirun every rank runs the command: rank 0 probes and writes the
+ * outputs and merges the other ranks' journals (PATH.rankN) into PATH after
+ * the run -- also after an interrupt, so that a --resume finds every
+ * finished evaluation there. */
+
+/* How the driver reaches a study handle (the library's setters, each
+ * wrapped to take void *). NULL entries are skipped: set_jobs when the
+ * command passes its threads itself; set_journal_seed when the library
+ * cannot seed a rank's journal, then the driver copies PATH into this
+ * rank's file before the run (cli_seed_rank_journal). journal_id: the
+ * identity of the merged journal (NULL: cli_problem_journal_id). */
+typedef struct {
+  sidetrack_status (*set_jobs)(void *h, int jobs);
+  sidetrack_status (*set_journal)(void *h, const char *path, int resume);
+  sidetrack_status (*set_journal_seed)(void *h, const char *path);
+  sidetrack_status (*set_ranks)(void *h, int rank, int nranks, sidetrack_allgather_fn fn, void *ud);
+  sidetrack_status (*set_progress)(void *h, sidetrack_progress_fn fn, void *ud);
+  int (*journal_id)(void *h, const sidetrack_problem pb, cli_journal_id *id);
+  void (*destroy)(void *h);
+} cli_study_ops;
+
+typedef struct cli_study {
+  /* the command's, before cli_study_begin (zero: none) */
+  const char *kind;       /* the default journal: NULL NAME.journal.sqlite, else NAME.KIND.journal.sqlite */
+  const char *csv, *plot; /* outputs besides --json: a file (or -), a directory */
+  const char *input;      /* a file the run reads besides PROBLEM, kept apart from the outputs */
+  const char *input_what; /* its name in messages ("[calibrate] data") */
+  /* cli_study_begin's */
+  const cli_parser *cp;
+  const char *problem, *json;
+  sidetrack_problem pb;
+  int rank, nranks;
+  char jpath[4096];     /* the run's journal */
+  char myjournal[4200]; /* this rank's file of it (cli_rank_journal) */
+  progress_state ps;    /* the progress line (cli_study_attach) */
+  /* cli_study_attach's and cli_study_ran's */
+  void *handle;
+  const cli_study_ops *ops;
+  cli_journal_id id;
+  int have_id, ran;
+  int failed;  /* the exit status of a failed run (on any rank), 0 none */
+  int own;     /* this rank's run failed */
+  int stopped; /* stopped on any rank (Ctrl-C, SIGTERM, SIGHUP) */
+} cli_study;
+
+/* Create and load the problem (PROBLEM with cp's --set), start MPI, let
+ * check (if any) refuse what the command cannot do (0, or the exit status
+ * after its message), then the journal path (--journal, else the default of
+ * s->kind) and this rank's file of it, and probe every output on rank 0
+ * (the probes write temporary files), all ranks learning the verdict.
+ * Returns 0 or the exit status, the message printed; cli_study_end must
+ * follow in either case. */
+int cli_study_begin(cli_study *s, const cli_parser *cp, int (*check)(cli_study *s, void *ud), void *ud);
+/* Give the handle h (ops) its threads (--jobs), this rank's journal (with
+ * --resume), on a rank r > 0 of a resumed run the merged rows of the
+ * earlier run, the ranks and on rank 0 the progress line (fn with ud, NULL:
+ * on_progress with s->ps). cli_study_end destroys h. 0, or the exit status
+ * after the message. */
+int cli_study_attach(cli_study *s, void *h, const cli_study_ops *ops, sidetrack_progress_fn fn, void *ud);
+/* After the run (st its status, stopped its result's flag): every rank
+ * learns whether a rank failed or stopped. Returns the exit status by one
+ * rule: stopped, on any rank, cli_interrupt_code(); else a failure,
+ * cli_status_code of the failed status (the largest over the ranks); else
+ * 0. Prints nothing (see cli_study_verdict). */
+int cli_study_ran(cli_study *s, sidetrack_status st, int stopped);
+/* The exit status of cli_study_ran with its message (cli_study_fail):
+ * stopped_msg when stopped, else when failed "PROBLEM: errmsg" (errmsg:
+ * this rank's handle's message; "another rank failed" when the failure was
+ * another rank's). 0 when neither. */
+int cli_study_verdict(cli_study *s, const char *errmsg, const char *stopped_msg);
+/* The exit status of a stopped or failed run, by cli_study_ran's rule;
+ * stopped wins (a stop is no failure of the study). */
+int cli_study_exit_code(int stopped, sidetrack_status st);
+/* An error message of this rank: rank 0 says everything; another rank only
+ * its own failures (own; a "ranks: ..." message repeats another rank's),
+ * prefixed "rank N: ". Returns code. */
+int cli_study_fail(const cli_study *s, int own, int code, const char *msg);
+/* Destroy the handle (closing this rank's journal), merge the ranks'
+ * journals into the run's on rank 0 when the run took place on ranks (a
+ * merge that fails is exit 2 when code was 0), destroy the problem and
+ * finish MPI. Returns code. */
+int cli_study_end(cli_study *s, int code);
+/* The option value of --algorithm (CLI_CALLBACK): cli_algorithm_arg, then
+ * the text into the const char * field. */
+int cli_algorithm_value(const char *opt, const char *text, void *field);
+
+/* Studies on sidetrack_batch (sweep, sensitivity; study.c). */
 typedef struct {
   int jobs;            /* threads, 0: one per core */
   const char *journal; /* path; "" none */

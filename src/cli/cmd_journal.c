@@ -18,24 +18,24 @@ extern const cli_command cli_cmd_journal;
 
 enum { OPT_CSV = CLI_OPT_COMMAND };
 
+typedef struct {
+  const char *csv;
+} journal_args;
+
 static const cli_option options[] = {
-    {"csv", 0, OPT_CSV, "PATH|-", "export every evaluation as CSV to PATH (\"-\": standard output)"},
+    {"csv", 0, OPT_CSV, "PATH|-", "export every evaluation as CSV to PATH (\"-\": standard output)",
+     CLI_PATH(journal_args, csv, 1)},
     CLI_OPTION_HELP,
     {0},
 };
 
 static int cmd_journal(int argc, char **argv) {
-  const char *csv = NULL;
+  journal_args a = {NULL};
   char msg[1024];
   cli_parser cp;
   cli_begin(&cp, &cli_cmd_journal, argc, argv);
-  const char *arg;
-  for (int o; (o = cli_next(&cp, &arg)) != CLI_END;)
-    if (o == OPT_CSV && cli_path_arg("--csv", arg, 1))
-      cp.stop = EXIT_USAGE;
-    else if (o == OPT_CSV)
-      csv = arg;
-  if (cli_finish(&cp, 1, 1)) return cli_end(&cp);
+  if (cli_parse(&cp, &a, 1, 1)) return cli_end(&cp);
+  const char *csv = a.csv;
   const char *path = cp.pos[0];
   sidetrack_journal j = NULL;
   if (sidetrack_journal_open_read(&j, path, msg, sizeof msg) != SIDETRACK_OK) {

@@ -18,25 +18,27 @@ extern const cli_command cli_cmd_keys;
 
 enum { OPT_METRICS = CLI_OPT_COMMAND, OPT_NAMES };
 
+typedef struct {
+  int metrics, names;
+} keys_args;
+
 static const cli_option options[] = {
     {"metrics", 0, OPT_METRICS, NULL,
      "list the metrics of objectives and constraints instead: name, unit, the part\nof the run, the "
-     "definition (with --names: the names only)"},
-    {"names", 0, OPT_NAMES, NULL, "names only, one a line (for scripts and shell completion)"},
+     "definition (with --names: the names only)",
+     CLI_FLAG(keys_args, metrics)},
+    {"names", 0, OPT_NAMES, NULL, "names only, one a line (for scripts and shell completion)",
+     CLI_FLAG(keys_args, names)},
     CLI_OPTION_HELP,
     {0},
 };
 
 static int cmd_keys(int argc, char **argv) {
-  int metrics = 0, names = 0;
+  keys_args a = {0, 0};
   cli_parser cp;
   cli_begin(&cp, &cli_cmd_keys, argc, argv);
-  const char *arg;
-  for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
-    if (o == OPT_METRICS) metrics = 1;
-    if (o == OPT_NAMES) names = 1;
-  }
-  if (cli_finish(&cp, 0, 0)) return cli_end(&cp);
+  if (cli_parse(&cp, &a, 0, 0)) return cli_end(&cp);
+  int metrics = a.metrics, names = a.names;
   cli_end(&cp);
   if (metrics && names) {
     for (size_t i = 0; i < sidetrack_metric_count(); i++) printf("%s\n", sidetrack_metric_name(i));

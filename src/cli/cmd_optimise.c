@@ -57,33 +57,31 @@ static void print_opt_summary(FILE *f, const sidetrack_problem pb, const sidetra
  * lockstep (each design's simulations dealt over the ranks), a
  * deterministic one deals its --starts (start k on rank k % R). Rank 0
  * probes the outputs, prints and writes the JSON; rank r journals to
- * FILE.rankr (cli_rank_journal) and rank 0 merges those files into FILE
- * after the run -- also after an interrupt, so that a serial or an MPI
- * --resume finds every finished evaluation in FILE. With --resume, ranks
- * r > 0 first import FILE into their own file, so that their part of the
- * retraced path is answered from the journal too. */
-
-/* An error message of this rank: rank 0 says everything; another rank only
- * its own failures (a "ranks: ..." message repeats another rank's). */
-static int rank_fail(int rank, int own, int code, const char *msg) {
-  if (rank == 0) return cli_fail(code, msg);
-  if (!own || strncmp(msg, "ranks: ", 7) == 0) return code;
-  char m[1200];
-  snprintf(m, sizeof m, "rank %d: %s", rank, msg);
-  return cli_fail(code, m);
-}
+ * FILE.rankr and rank 0 merges those files into FILE after the run (the
+ * study driver, cli.h). With --resume, ranks r > 0 first import FILE into
+ * their own file, so that their part of the retraced path is answered from
+ * the journal too. */
 
 extern const cli_command cli_cmd_optimise;
 
 enum { OPT_ALGORITHM = CLI_OPT_COMMAND, OPT_MAXEVAL, OPT_STARTS, OPT_VERIFY };
 
+typedef struct {
+  const char *algorithm;
+  long maxeval, starts;
+  int verify;
+} optimise_args;
+
 static const cli_option options[] = {
     {"algorithm", 0, OPT_ALGORITHM, "A",
-     "cobyla, neldermead, sbplx, bobyqa, direct, crs2, isres, mlsl (default: [optimiser] algorithm, cobyla)"},
-    {"max-evaluations", 0, OPT_MAXEVAL, "N", "evaluation budget (default: [optimiser] max_evaluations, 200)"},
+     "cobyla, neldermead, sbplx, bobyqa, direct, crs2, isres, mlsl (default: [optimiser] algorithm, cobyla)",
+     CLI_CALLBACK(optimise_args, algorithm, cli_algorithm_value)},
+    {"max-evaluations", 0, OPT_MAXEVAL, "N", "evaluation budget (default: [optimiser] max_evaluations, 200)",
+     CLI_LONG(optimise_args, maxeval, 1, 100000000)},
     {"starts", 0, OPT_STARTS, "N",
      "N local searches from seeded start points, run on --jobs threads (default: "
-     "[optimiser] starts, 1)"},
+     "[optimiser] starts, 1)",
+     CLI_LONG(optimise_args, starts, 1, 100000000)},
     CLI_OPTION_JOBS,
     CLI_OPTION_MAX_MEMORY,
     CLI_OPTION_SEED,
@@ -91,184 +89,148 @@ static const cli_option options[] = {
     CLI_OPTION_RESUME,
     CLI_OPTION_JSON,
     CLI_OPTION_SET,
-    {"verify", 0, OPT_VERIFY, NULL, "re-simulate the best design at the end (see sidetrack help verify)"},
+    {"verify", 0, OPT_VERIFY, NULL, "re-simulate the best design at the end (see sidetrack help verify)",
+     CLI_FLAG(optimise_args, verify)},
     CLI_OPTION_QUIET,
     CLI_OPTION_HELP,
     {0},
 };
 
-static int cmd_optimise(int argc, char **argv) {
-  const char *algorithm = NULL;
-  long maxeval = 0, starts = 0;
-  int verify = 0;
+/* The optimiser as the study driver reaches it. */
+static sidetrack_status opt_journal(void *h, const char *path, int resume) {
+  return sidetrack_opt_set_journal(h, path, resume);
+}
+static sidetrack_status opt_ranks(void *h, int rank, int nranks, sidetrack_allgather_fn fn, void *ud) {
+  return sidetrack_opt_set_ranks(h, rank, nranks, fn, ud);
+}
+static sidetrack_status opt_progress(void *h, sidetrack_progress_fn fn, void *ud) {
+  return sidetrack_opt_set_progress(h, fn, ud);
+}
+static void opt_destroy(void *h) { sidetrack_opt_destroy(h); }
+static const cli_study_ops opt_ops = {NULL, opt_journal, NULL, opt_ranks, opt_progress, NULL, opt_destroy};
+
+static int check_problem(cli_study *s, void *ud) {
+  (void)ud;
+  if (sidetrack_problem_ndesign(s->pb) > 0 && sidetrack_problem_nobjectives(s->pb) > 0) return 0;
+  char msg[4200];
+  snprintf(msg, sizeof msg, "%s: no [design] variables or no [objective]: nothing to optimise", s->problem);
+  return cli_fail(EXIT_USAGE, msg);
+}
+
+/* The memory the starts need and the options on the optimiser: 0 or the
+ * exit status (the same options on every rank: the same verdict). */
+static int configure(const cli_study *s, sidetrack_opt opt, const optimise_args *a, long nstarts) {
   char msg[1024];
-  cli_parser cp;
-  cli_begin(&cp, &cli_cmd_optimise, argc, argv);
-  const char *arg;
-  for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
-    if (o == OPT_ALGORITHM && cli_algorithm_arg("--algorithm", arg))
-      cp.stop = EXIT_USAGE;
-    else if (o == OPT_ALGORITHM)
-      algorithm = arg;
-    else if (o == OPT_MAXEVAL && cli_long_arg("--max-evaluations", arg, 1, 100000000, &maxeval))
-      cp.stop = EXIT_USAGE;
-    else if (o == OPT_STARTS && cli_long_arg("--starts", arg, 1, 100000000, &starts))
-      cp.stop = EXIT_USAGE;
-    else if (o == OPT_VERIFY)
-      verify = 1;
-  }
-  if (cli_finish(&cp, 1, 1)) return cli_end(&cp);
-  const char *problem = cp.pos[0], *json = cp.common.json, *journal = cp.common.journal;
-  long jobs = cp.common.jobs;
-  int resume = cp.common.resume, quiet = cp.common.quiet, have_seed = cp.common.have_seed;
-  unsigned long seed = cp.common.seed;
-  sidetrack_problem pb = sidetrack_problem_create();
-  sidetrack_opt opt = NULL;
-  int rank = 0, nranks = 1, ran = 0;
-  cli_journal_id jid;
-  char jpath[4096] = "", myjournal[4200] = "";
-  int code = load_problem(pb, problem, &cp.common, 1);
-  if (code) goto done;
-  if (sidetrack_problem_ndesign(pb) == 0 || sidetrack_problem_nobjectives(pb) == 0) {
-    snprintf(msg, sizeof msg, "%s: no [design] variables or no [objective]: nothing to optimise", problem);
-    code = cli_fail(EXIT_USAGE, msg);
-    goto done;
-  }
-  if (journal)
-    snprintf(jpath, sizeof jpath, "%s", journal);
-  else
-    default_journal(problem, json, jpath, sizeof jpath);
-  cli_mpi_begin(&rank, &nranks);
-  cli_rank_journal(jpath, rank, myjournal, sizeof myjournal);
-  /* the outputs are rank 0's: only it probes them (a probe writes a
-   * temporary file), every rank learns the verdict */
-  int bad = rank == 0 &&
-            ((json && probe_file(json, msg, sizeof msg) != 0) ||
-             probe_journal(journal, msg, sizeof msg) != 0 || probe_journal_path(jpath, msg, sizeof msg) != 0);
-  if (cli_mpi_any(bad)) {
-    code = rank_fail(rank, bad, EXIT_USAGE, msg);
-    goto done;
-  }
-  opt = sidetrack_opt_create(pb);
-  if (cli_mpi_any(!opt)) {
-    code = rank_fail(rank, !opt, EXIT_FAIL, "cannot create the optimiser");
-    goto done;
-  }
-  const sidetrack_optimiser_options *oo = sidetrack_problem_optimiser(pb);
-  long nstarts = starts ? starts : oo->starts;
   /* each start holds its state and the optimiser's (NLopt's simplex or
    * population: about 10 (n + 1) points of n + 1 values) and one evaluation
-   * under way; the same verdict on every rank */
-  double nd1 = (double)sidetrack_problem_ndesign(pb) + 1;
-  if (cli_check_memory((double)nstarts, 1024 + 80 * nd1 * nd1 + cli_evaluation_bytes(pb), 0, "starts",
-                       "--starts", msg, sizeof msg) != 0) {
-    code = rank_fail(rank, 0, EXIT_USAGE, msg);
-    goto done;
-  }
-  long ncores = sysconf(_SC_NPROCESSORS_ONLN);
+   * under way */
+  double nd1 = (double)sidetrack_problem_ndesign(s->pb) + 1;
+  if (cli_check_memory((double)nstarts, 1024 + 80 * nd1 * nd1 + cli_evaluation_bytes(s->pb), 0, "starts",
+                       "--starts", msg, sizeof msg) != 0)
+    return cli_study_fail(s, 0, EXIT_USAGE, msg);
+  long ncores = sysconf(_SC_NPROCESSORS_ONLN), jobs = s->cp->common.jobs;
   /* without --jobs under mpirun: the cores shared by the ranks of this node
    * (OpenMPI's local size), not all of them for each rank */
   const char *local = getenv("OMPI_COMM_WORLD_LOCAL_SIZE");
-  long nlocal = nranks > 1 && local ? strtol(local, NULL, 10) : 1;
+  long nlocal = s->nranks > 1 && local ? strtol(local, NULL, 10) : 1;
   if (nlocal > 1 && ncores > 0) ncores = ncores / nlocal > 0 ? ncores / nlocal : 1;
-  if ((algorithm && sidetrack_opt_set_algorithm(opt, algorithm) != SIDETRACK_OK) ||
-      (maxeval && sidetrack_opt_set_max_evaluations(opt, maxeval) != SIDETRACK_OK) ||
-      (have_seed && sidetrack_opt_set_seed(opt, seed) != SIDETRACK_OK) ||
+  const cli_common *c = &s->cp->common;
+  if ((a->algorithm && sidetrack_opt_set_algorithm(opt, a->algorithm) != SIDETRACK_OK) ||
+      (a->maxeval && sidetrack_opt_set_max_evaluations(opt, a->maxeval) != SIDETRACK_OK) ||
+      (c->have_seed && sidetrack_opt_set_seed(opt, c->seed) != SIDETRACK_OK) ||
       sidetrack_opt_set_starts(opt, (int)nstarts, (int)(jobs ? jobs : (ncores > 0 ? ncores : 1))) !=
           SIDETRACK_OK) {
-    /* the same options on every rank: the same verdict */
-    snprintf(msg, sizeof msg, "%s: %s", problem, sidetrack_opt_errmsg(opt));
-    code = rank_fail(rank, 0, EXIT_USAGE, msg);
-    goto done;
+    snprintf(msg, sizeof msg, "%s: %s", s->problem, sidetrack_opt_errmsg(opt));
+    return cli_study_fail(s, 0, EXIT_USAGE, msg);
   }
-  int robust = sidetrack_problem_nuncertain(pb) > 0;
-  if (nranks > 1) {
-    bad = cli_problem_journal_id(pb, &jid) != 0;
-    if (bad)
-      snprintf(msg, sizeof msg, "%s: cannot create the uq study", problem);
-    else if (resume && rank > 0)
-      bad = cli_seed_rank_journal(jpath, myjournal, &jid, msg, sizeof msg) != 0;
-    if (cli_mpi_any(bad)) {
-      code = rank_fail(rank, bad, EXIT_USAGE, bad ? msg : "another rank could not prepare its journal");
-      goto done;
-    }
-    sidetrack_opt_set_ranks(opt, rank, nranks, cli_mpi_allgather, NULL);
-    if (rank == 0 && !robust && nstarts < nranks)
-      fprintf(stderr,
-              "sidetrack: note: %ld start(s) dealt over %d ranks (start k on rank k %% %d): %ld rank(s) "
-              "idle; use --starts %d or more\n",
-              nstarts, nranks, nranks, (long)nranks - nstarts, nranks);
-  }
-  sidetrack_opt_set_journal(opt, myjournal, resume);
-  progress_state ps;
-  progress_begin(&ps, quiet, rank);
-  ps.budget = 1; /* --max-evaluations: the optimiser may stop sooner */
-  if (rank == 0) sidetrack_opt_set_progress(opt, on_progress, &ps);
-  sidetrack_opt_result res; /* Ctrl-C: cli_install_signals (main.c) */
-  sidetrack_status st = sidetrack_opt_run(opt, &res);
-  ran = nranks > 1;
-  progress_end(&ps);
-  /* on ranks: an interrupt that landed on any rank, even after the last
-   * agreement, ends every rank with 130 and no JSON */
-  int stopped = nranks > 1 ? cli_mpi_any(res.stopped || cli_interrupted()) : res.stopped;
-  if (st != SIDETRACK_OK && res.evaluations == 0) {
-    snprintf(msg, sizeof msg, "%s", sidetrack_opt_errmsg(opt));
-    code = rank_fail(rank, 1, cli_status_code(st), msg);
-    goto done;
-  }
-  if (rank > 0) { /* rank 0 reports; the others exit as it does */
-    code = st != SIDETRACK_OK ? EXIT_FAIL : stopped ? cli_interrupt_code() : !res.feasible ? EXIT_FAIL : 0;
-    goto done;
-  }
-  int json_stdout = json && strcmp(json, "-") == 0;
+  return 0;
+}
+
+/* Rank 0's report of a run that made evaluations: the JSON, the summary,
+ * the verdict and --verify. */
+static int report(const cli_study *s, sidetrack_opt opt, const sidetrack_opt_result *res, sidetrack_status st,
+                  const optimise_args *a) {
+  char msg[1024];
+  const char *json = s->json;
+  int json_stdout = json && strcmp(json, "-") == 0, stopped = s->stopped;
   if (st == SIDETRACK_OK && !stopped && json &&
-      sidetrack_write_opt_json(json, pb, opt, &res, msg, sizeof msg) != SIDETRACK_OK) {
-    code = cli_fail(EXIT_USAGE, msg);
-    goto done;
-  }
+      sidetrack_write_opt_json(json, s->pb, opt, res, msg, sizeof msg) != SIDETRACK_OK)
+    return cli_fail(EXIT_USAGE, msg);
+  FILE *out = json_stdout ? stderr : stdout;
   if (!json_stdout || st != SIDETRACK_OK || stopped)
-    print_opt_summary(json_stdout ? stderr : stdout, pb, &res, algorithm ? algorithm : oo->algorithm, jpath);
+    print_opt_summary(out, s->pb, res,
+                      a->algorithm ? a->algorithm : sidetrack_problem_optimiser(s->pb)->algorithm, s->jpath);
   if (st != SIDETRACK_OK) {
-    snprintf(msg, sizeof msg, "%s: %s", problem, sidetrack_opt_errmsg(opt));
+    snprintf(msg, sizeof msg, "%s: %s", s->problem, sidetrack_opt_errmsg(opt));
+    return cli_fail(EXIT_FAIL, msg);
+  }
+  if (stopped)
+    return cli_fail(cli_interrupt_code(), s->nranks > 1
+                                              ? "interrupted: the ranks' journals are merged into the "
+                                                "journal, which keeps every finished evaluation; rerun "
+                                                "with --resume"
+                                              : "interrupted: the journal keeps every finished "
+                                                "evaluation; rerun with --resume");
+  if (!res->feasible) return cli_fail(EXIT_FAIL, "no feasible design found");
+  if (!a->verify) return 0;
+  sidetrack_verify_report rep;
+  memset(&rep, 0, sizeof rep);
+  /* a robust optimum's checks run their sample batches on --jobs threads
+   * (rank 0 alone, the others wait) */
+  sidetrack_verify_options vo;
+  sidetrack_verify_options_preset(&vo);
+  vo.jobs = (int)s->cp->common.jobs;
+  int code = 0;
+  if (sidetrack_verify_design_opts(s->pb, res->best_design, res->best_metrics, 0, NULL, NULL, &vo, &rep, msg,
+                                   sizeof msg) != SIDETRACK_OK) {
     code = cli_fail(EXIT_FAIL, msg);
-  } else if (stopped) {
-    code =
-        cli_fail(cli_interrupt_code(), nranks > 1 ? "interrupted: the ranks' journals are merged into the "
-                                                    "journal, which keeps every finished evaluation; rerun "
-                                                    "with --resume"
-                                                  : "interrupted: the journal keeps every finished "
-                                                    "evaluation; rerun with --resume");
-  } else if (!res.feasible) {
-    code = cli_fail(EXIT_FAIL, "no feasible design found");
-  } else if (verify) {
-    sidetrack_verify_report rep;
-    memset(&rep, 0, sizeof rep);
-    /* a robust optimum's checks run their sample batches on --jobs threads
-     * (rank 0 alone, the others wait) */
-    sidetrack_verify_options vo;
-    sidetrack_verify_options_preset(&vo);
-    vo.jobs = (int)jobs;
-    if (sidetrack_verify_design_opts(pb, res.best_design, res.best_metrics, 0, NULL, NULL, &vo, &rep, msg,
-                                     sizeof msg) != SIDETRACK_OK) {
-      code = cli_fail(EXIT_FAIL, msg);
-    } else {
-      print_verify(json_stdout ? stderr : stdout, &rep);
-      if (!rep.verified) code = cli_fail(EXIT_FAIL, "the best design did not verify");
-    }
-    sidetrack_verify_report_free(&rep);
+  } else {
+    print_verify(out, &rep);
+    if (!rep.verified) code = cli_fail(EXIT_FAIL, "the best design did not verify");
   }
-done:
-  sidetrack_opt_destroy(opt); /* closes this rank's journal */
-  opt = NULL;
-  if (ran && cli_merge_after_run(jpath, rank, nranks, &jid, msg, sizeof msg) != 0) {
-    char m[1300];
-    snprintf(m, sizeof m, "merging the ranks' journals: %.600s (the files %.600s.rankN are kept)", msg,
-             jpath);
-    int c = cli_fail(EXIT_USAGE, m);
-    if (code == 0) code = c;
+  sidetrack_verify_report_free(&rep);
+  return code;
+}
+
+static int cmd_optimise(int argc, char **argv) {
+  optimise_args a = {NULL, 0, 0, 0};
+  cli_parser cp;
+  cli_begin(&cp, &cli_cmd_optimise, argc, argv);
+  if (cli_parse(&cp, &a, 1, 1)) return cli_end(&cp);
+  cli_study s = {0};
+  sidetrack_opt opt = NULL;
+  int code = cli_study_begin(&s, &cp, check_problem, NULL);
+  if (!code) {
+    opt = sidetrack_opt_create(s.pb);
+    if (cli_mpi_any(!opt)) code = cli_study_fail(&s, !opt, EXIT_FAIL, "cannot create the optimiser");
   }
-  sidetrack_problem_destroy(pb);
-  cli_mpi_end();
+  long nstarts = a.starts ? a.starts : !code ? sidetrack_problem_optimiser(s.pb)->starts : 1;
+  if (!code) code = configure(&s, opt, &a, nstarts);
+  if (!code)
+    code = cli_study_attach(&s, opt, &opt_ops, NULL, NULL); /* the driver destroys it */
+  else
+    sidetrack_opt_destroy(opt);
+  if (code) {
+    cli_end(&cp);
+    return cli_study_end(&s, code);
+  }
+  int robust = sidetrack_problem_nuncertain(s.pb) > 0;
+  if (s.nranks > 1 && s.rank == 0 && !robust && nstarts < s.nranks)
+    fprintf(stderr,
+            "sidetrack: note: %ld start(s) dealt over %d ranks (start k on rank k %% %d): %ld rank(s) "
+            "idle; use --starts %d or more\n",
+            nstarts, s.nranks, s.nranks, (long)s.nranks - nstarts, s.nranks);
+  s.ps.budget = 1;          /* --max-evaluations: the optimiser may stop sooner */
+  sidetrack_opt_result res; /* Ctrl-C: cli_install_signals (main.c) */
+  sidetrack_status st = sidetrack_opt_run(s.handle, &res);
+  cli_study_ran(&s, st, res.stopped);
+  if (st != SIDETRACK_OK && res.evaluations == 0)
+    code = cli_study_fail(&s, 1, cli_study_exit_code(0, st), sidetrack_opt_errmsg(s.handle));
+  else if (s.rank > 0) /* rank 0 reports; the others exit as it does */
+    code = st != SIDETRACK_OK ? EXIT_FAIL : s.stopped ? cli_interrupt_code() : !res.feasible ? EXIT_FAIL : 0;
+  else
+    code = report(&s, s.handle, &res, st, &a);
+  code = cli_study_end(&s, code);
   cli_end(&cp);
   return code;
 }

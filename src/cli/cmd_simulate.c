@@ -80,30 +80,28 @@ extern const cli_command cli_cmd_simulate;
 
 enum { OPT_CSV = CLI_OPT_COMMAND, OPT_PLOT };
 
+typedef struct {
+  const char *csv, *plot;
+} simulate_args;
+
 static const cli_option options[] = {
     CLI_OPTION_SET,
     CLI_OPTION_JSON,
-    {"csv", 0, OPT_CSV, "DIR", "write stage1.csv, stage2.csv, stage3.csv time series into DIR (created)"},
-    {"plot", 0, OPT_PLOT, "DIR", "draw the paper's figures (PNG and SVG) into DIR (created)"},
+    {"csv", 0, OPT_CSV, "DIR", "write stage1.csv, stage2.csv, stage3.csv time series into DIR (created)",
+     CLI_PATH(simulate_args, csv, 0)},
+    {"plot", 0, OPT_PLOT, "DIR", "draw the paper's figures (PNG and SVG) into DIR (created)",
+     CLI_PATH(simulate_args, plot, 0)},
     CLI_OPTION_HELP,
     {0},
 };
 
 static int cmd_simulate(int argc, char **argv) {
-  const char *csv = NULL, *plot = NULL;
+  simulate_args a = {NULL, NULL};
   char msg[1024];
   cli_parser cp;
   cli_begin(&cp, &cli_cmd_simulate, argc, argv);
-  const char *arg;
-  for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
-    if (cli_path_arg(o == OPT_CSV ? "--csv" : "--plot", arg, 0))
-      cp.stop = EXIT_USAGE;
-    else if (o == OPT_CSV)
-      csv = arg;
-    else
-      plot = arg;
-  }
-  if (cli_finish(&cp, 1, 1)) return cli_end(&cp);
+  if (cli_parse(&cp, &a, 1, 1)) return cli_end(&cp);
+  const char *csv = a.csv, *plot = a.plot;
   const char *problem = cp.pos[0], *json = cp.common.json;
   sidetrack_problem pb = sidetrack_problem_create();
   if (!pb) {

@@ -79,6 +79,17 @@ int cli_mpi_any(int bad) {
   return bad != 0;
 }
 
+int cli_mpi_max(int v) {
+#ifdef SIDETRACK_HAVE_MPI
+  if (mpi_began) {
+    int max = v;
+    MPI_Allreduce(&v, &max, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    return max;
+  }
+#endif
+  return v;
+}
+
 void cli_rank_journal(const char *path, int rank, char *out, size_t n) {
   if (rank == 0)
     snprintf(out, n, "%s", path);

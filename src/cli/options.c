@@ -211,6 +211,47 @@ static int common_option(cli_parser *p, int id, const char *arg) {
   return 1;
 }
 
+/* A bound option's value into its field of p->values: 0, or the exit
+ * status after the option's message. */
+static int bind_option(const cli_parser *p, const cli_option *o, const char *arg) {
+  char opt[80];
+  snprintf(opt, sizeof opt, "--%s", o->name);
+  void *field = (char *)p->values + o->offset;
+  long v = 0;
+  double x = 0;
+  switch (o->kind) {
+    case CLI_ARG_FLAG:
+      *(int *)field = 1;
+      return 0;
+    case CLI_ARG_LONG:
+      if (cli_long_arg(opt, arg, (long)o->lo, (long)o->hi, &v)) return EXIT_USAGE;
+      *(long *)field = v;
+      return 0;
+    case CLI_ARG_DOUBLE:
+      if (cli_double_arg(opt, arg, o->lo, o->hi, &x)) return EXIT_USAGE;
+      *(double *)field = x;
+      return 0;
+    case CLI_ARG_PATH:
+      if (cli_path_arg(opt, arg, o->lo != 0)) return EXIT_USAGE;
+      *(const char **)field = arg;
+      return 0;
+    case CLI_ARG_STRING:
+      *(const char **)field = arg;
+      return 0;
+    case CLI_ARG_CALLBACK:
+      return o->parse(opt, arg, field);
+    default:
+      return 0;
+  }
+}
+
+int cli_parse(cli_parser *p, void *values, size_t min, size_t max) {
+  const char *arg;
+  p->values = values;
+  while (cli_next(p, &arg) != CLI_END) continue; /* a bound table leaves nothing to the command */
+  return cli_finish(p, min, max);
+}
+
 int cli_next(cli_parser *p, const char **arg) {
   getopt_table *t = p->getopt_table;
   *arg = NULL;
@@ -252,6 +293,12 @@ int cli_next(cli_parser *p, const char **arg) {
         break;
       }
     if (common_option(p, o, optarg)) continue;
+    const cli_option *bound = p->values ? find_by_id(p->cmd, o) : NULL;
+    if (bound && bound->kind != CLI_ARG_ID) {
+      int bad = bind_option(p, bound, optarg);
+      if (bad) p->stop = bad;
+      continue;
+    }
     *arg = optarg;
     return o;
   }

@@ -1,6 +1,8 @@
 /*
- * study_cli.c -- what `sweep` and `sensitivity` share: one batch run with
- * threads, journal, ranks, the progress line and Ctrl-C (cli.h).
+ * study.c -- the study driver of the CLI (cli.h "the studies"): one
+ * sequence begin, attach, run, end for every study command; the batch run
+ * of `sweep` and `sensitivity` with threads, journal, ranks, the progress
+ * line and Ctrl-C; memory checks, metric lists and the default journals.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
@@ -14,6 +16,148 @@
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
+
+/* ---------------------------------------------------------------- driver */
+
+int cli_study_exit_code(int stopped, sidetrack_status st) {
+  return stopped ? cli_interrupt_code() : cli_status_code(st);
+}
+
+int cli_study_fail(const cli_study *s, int own, int code, const char *msg) {
+  if (s->rank == 0) return cli_fail(code, msg);
+  if (!own || strncmp(msg, "ranks: ", 7) == 0) return code;
+  char m[1200];
+  snprintf(m, sizeof m, "rank %d: %.1100s", s->rank, msg);
+  return cli_fail(code, m);
+}
+
+/* The outputs of a study probed in one order (the journal, an input the run
+ * reads, --json, --csv, --plot): 0, or -1 with the reason. journal: the
+ * --journal value (NULL: the default jpath). */
+static int probe_outputs(const char *journal, const char *jpath, const char *input, const char *input_what,
+                         const char *json, const char *csv, const char *plot, char *msg, size_t n) {
+  if (probe_journal(journal, msg, n) != 0 || probe_journal_path(jpath, msg, n) != 0) return -1;
+  if (input && sidetrack_output_claim(input, input_what, msg, n) != SIDETRACK_OK) return -1;
+  if ((json && probe_file(json, msg, n) != 0) || (csv && probe_file(csv, msg, n) != 0) ||
+      (plot && probe_dir(plot, msg, n) != 0))
+    return -1;
+  if (json && csv && strcmp(json, "-") == 0 && strcmp(csv, "-") == 0) {
+    snprintf(msg, n, "--json - and --csv -: only one can be standard output");
+    return -1;
+  }
+  return 0;
+}
+
+/* The journal of a study: --journal, else the default of kind. */
+static void study_journal(const char *problem, const char *kind, const char *journal, const char *json,
+                          char *jpath, size_t jlen) {
+  if (journal)
+    snprintf(jpath, jlen, "%s", journal);
+  else if (kind)
+    study_default_journal(problem, json, kind, jpath, jlen);
+  else
+    default_journal(problem, json, jpath, jlen);
+}
+
+int cli_study_begin(cli_study *s, const cli_parser *cp, int (*check)(cli_study *s, void *ud), void *ud) {
+  s->cp = cp;
+  s->problem = cp->pos[0];
+  s->json = cp->common.json;
+  s->rank = 0, s->nranks = 1;
+  s->pb = sidetrack_problem_create();
+  if (!s->pb) return cli_fail(EXIT_FAIL, "out of memory");
+  cli_mpi_begin(&s->rank, &s->nranks);
+  int code = load_problem(s->pb, s->problem, &cp->common, 1);
+  if (!code && check) code = check(s, ud);
+  if (code) return code;
+  study_journal(s->problem, s->kind, cp->common.journal, s->json, s->jpath, sizeof s->jpath);
+  cli_rank_journal(s->jpath, s->rank, s->myjournal, sizeof s->myjournal);
+  cli_note_journal(s->jpath);
+  /* the outputs are rank 0's: only it probes them (a probe writes a
+   * temporary file), every rank learns the verdict */
+  char msg[2048];
+  int bad = s->rank == 0 && probe_outputs(cp->common.journal, s->jpath, s->input, s->input_what, s->json,
+                                          s->csv, s->plot, msg, sizeof msg) != 0;
+  return cli_mpi_any(bad) ? cli_study_fail(s, bad, EXIT_USAGE, msg) : 0;
+}
+
+int cli_study_attach(cli_study *s, void *h, const cli_study_ops *ops, sidetrack_progress_fn fn, void *ud) {
+  const cli_common *c = &s->cp->common;
+  char msg[2048] = "";
+  s->handle = h;
+  s->ops = ops;
+  if (s->nranks > 1 && !ops->set_journal_seed) {
+    /* the merged rows of an earlier run copied into this rank's file: its
+     * part of the retraced path is answered from the journal too */
+    int bad =
+        (ops->journal_id ? ops->journal_id(h, s->pb, &s->id) : cli_problem_journal_id(s->pb, &s->id)) != 0;
+    if (bad)
+      snprintf(msg, sizeof msg, "%s: cannot create the uq study", s->problem);
+    else if (c->resume && s->rank > 0)
+      bad = cli_seed_rank_journal(s->jpath, s->myjournal, &s->id, msg, sizeof msg) != 0;
+    s->have_id = !bad;
+    if (cli_mpi_any(bad))
+      return cli_study_fail(s, bad, EXIT_USAGE, bad ? msg : "another rank could not prepare its journal");
+  }
+  if (ops->set_jobs) ops->set_jobs(h, (int)c->jobs);
+  ops->set_journal(h, s->myjournal, c->resume);
+  if (ops->set_journal_seed && c->resume && s->rank > 0 && s->jpath[0])
+    ops->set_journal_seed(h, s->jpath); /* the earlier run's merged rows */
+  if (s->nranks > 1) ops->set_ranks(h, s->rank, s->nranks, cli_mpi_allgather, NULL);
+  progress_begin(&s->ps, c->quiet, s->rank);
+  if (s->rank == 0) ops->set_progress(h, fn ? fn : on_progress, fn ? ud : &s->ps);
+  /* Ctrl-C, SIGTERM, SIGHUP from here: main.c's cli_install_signals()
+   * handler calls sidetrack_interrupt(), which stops the simulations under
+   * way within a step and the study after them */
+  return 0;
+}
+
+int cli_study_ran(cli_study *s, sidetrack_status st, int stopped) {
+  progress_end(&s->ps);
+  s->ran = 1;
+  int own = st != SIDETRACK_OK ? cli_study_exit_code(0, st) : 0;
+  s->own = own != 0;
+  s->failed = s->nranks > 1 ? cli_mpi_max(own) : own;
+  /* on ranks: an interrupt that landed on any rank, even after the last
+   * agreement, ends every rank with the same status */
+  s->stopped = s->nranks > 1 ? cli_mpi_any(stopped || cli_interrupted()) : stopped != 0;
+  return s->stopped ? cli_study_exit_code(1, st) : s->failed;
+}
+
+int cli_study_verdict(cli_study *s, const char *errmsg, const char *stopped_msg) {
+  if (s->stopped) return cli_study_fail(s, 0, cli_interrupt_code(), stopped_msg);
+  if (!s->failed) return 0;
+  char msg[2048];
+  snprintf(msg, sizeof msg, "%s: %s", s->problem, s->own ? errmsg : "another rank failed");
+  return cli_study_fail(s, s->own, s->failed, msg);
+}
+
+int cli_study_end(cli_study *s, int code) {
+  char msg[2048];
+  if (s->ran && s->nranks > 1 && !s->have_id)
+    s->have_id = (s->ops->journal_id ? s->ops->journal_id(s->handle, s->pb, &s->id)
+                                     : cli_problem_journal_id(s->pb, &s->id)) == 0;
+  if (s->handle && s->ops->destroy) s->ops->destroy(s->handle); /* closes this rank's journal */
+  s->handle = NULL;
+  if (s->ran && s->nranks > 1) {
+    int rc = s->have_id
+                 ? cli_merge_after_run(s->jpath, s->rank, s->nranks, &s->id, msg, sizeof msg)
+                 : (cli_mpi_any(0), snprintf(msg, sizeof msg, "no journal identity"), s->rank == 0 ? -1 : 0);
+    if (rc != 0) {
+      char m[1300];
+      snprintf(m, sizeof m, "merging the ranks' journals: %.600s (the files %.600s.rankN are kept)", msg,
+               s->jpath);
+      int c = cli_fail(EXIT_USAGE, m);
+      if (code == 0) code = c;
+    }
+  }
+  sidetrack_problem_destroy(s->pb);
+  s->pb = NULL;
+  cli_mpi_end();
+  return code;
+}
+
+/* ------------------------------------------------------------ batch runs */
 
 typedef struct {
   progress_state ps;
@@ -81,7 +225,8 @@ sidetrack_batch study_run(const sidetrack_problem pb, size_t nkeys, const char *
   if (anybad) {
     snprintf(msg, msglen, "%s", bad ? sidetrack_batch_errmsg(b) : "another rank failed");
     if (!msg[0]) snprintf(msg, msglen, "%s", sidetrack_strerror(st)); /* never "no reason given" */
-    *code = st == SIDETRACK_EIO || st == SIDETRACK_EINVAL || !bad ? EXIT_USAGE : EXIT_FAIL;
+    /* the failed rank's status on every rank */
+    *code = cli_mpi_max(bad ? cli_study_exit_code(0, st) : 0);
     sidetrack_batch_destroy(b);
     return NULL;
   }
@@ -224,18 +369,9 @@ void study_default_journal(const char *problem, const char *json, const char *ki
 int study_prepare_outputs(const char *problem, const char *kind, const char *journal, const char *json,
                           const char *csv, const char *plot, int rank, char *jpath, size_t jlen) {
   char msg[2048];
-  if (journal)
-    snprintf(jpath, jlen, "%s", journal);
-  else
-    study_default_journal(problem, json, kind, jpath, jlen);
+  study_journal(problem, kind, journal, json, jpath, jlen);
   cli_note_journal(jpath);
-  int bad =
-      rank == 0 &&
-      (probe_journal(journal, msg, sizeof msg) != 0 || probe_journal_path(jpath, msg, sizeof msg) != 0 ||
-       (json && probe_file(json, msg, sizeof msg) != 0) || (csv && probe_file(csv, msg, sizeof msg) != 0) ||
-       (plot && probe_dir(plot, msg, sizeof msg) != 0) ||
-       (json && csv && strcmp(json, "-") == 0 && strcmp(csv, "-") == 0 &&
-        snprintf(msg, sizeof msg, "--json - and --csv -: only one can be standard output")));
+  int bad = rank == 0 && probe_outputs(journal, jpath, NULL, NULL, json, csv, plot, msg, sizeof msg) != 0;
   if (cli_mpi_any(bad)) return bad ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
   return 0;
 }
@@ -322,6 +458,12 @@ const char *cli_eng(char *buf, size_t n, sidetrack_dim dim, double si) {
       snprintf(buf, n, "%.4g", si);
   }
   return buf;
+}
+
+int cli_algorithm_value(const char *opt, const char *text, void *field) {
+  int bad = cli_algorithm_arg(opt, text);
+  if (!bad) *(const char **)field = text;
+  return bad;
 }
 
 int cli_algorithm_arg(const char *opt, const char *v) {
