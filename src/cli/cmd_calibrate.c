@@ -64,7 +64,7 @@ extern const cli_command cli_cmd_calibrate;
 /* The progress line: start, Levenberg-Marquardt iteration and the lowest
  * chi2 so far, simulations counted over the whole run. */
 typedef struct {
-  progress_state ps;
+  progress_state *ps;
   sidetrack_cal cal;
   int starts;
 } cal_progress;
@@ -80,13 +80,19 @@ static void on_cal_progress(void *ud, const sidetrack_evaluation *ev, long done,
     snprintf(text, sizeof text, "%siteration %d  chi2 -", s, iter);
   else
     snprintf(text, sizeof text, "%siteration %d  chi2 %.6g", s, iter, best);
-  progress_line(&c->ps, done, 0, 0, text);
+  progress_line(c->ps, done, 0, 0, text);
 }
 
 enum { OPT_STARTS = CLI_OPT_COMMAND, OPT_PLOT };
 
+typedef struct {
+  long starts;
+  const char *plot;
+} calibrate_args;
+
 static const cli_option options[] = {
-    {"starts", 0, OPT_STARTS, "N", "N fits: the START values, then seeded uniform points (1)"},
+    {"starts", 0, OPT_STARTS, "N", "N fits: the START values, then seeded uniform points (1)",
+     CLI_LONG(calibrate_args, starts, 1, 1024)},
     {"seed", 0, CLI_OPT_SEED, "S", "seed of the extra starts (1)"},
     CLI_OPTION_SET,
     CLI_OPTION_JOBS,
@@ -96,11 +102,37 @@ static const cli_option options[] = {
      "directory)"},
     CLI_OPTION_RESUME,
     {"json", 0, CLI_OPT_JSON, "PATH|-", "the fit as JSON"},
-    {"plot", 0, OPT_PLOT, "DIR", "measured against predicted (PNG, SVG)"},
+    {"plot", 0, OPT_PLOT, "DIR", "measured against predicted (PNG, SVG)", CLI_PATH(calibrate_args, plot, 0)},
     CLI_OPTION_QUIET,
     CLI_OPTION_HELP,
     {0},
 };
+
+/* The calibration as the study driver reaches it. */
+static sidetrack_status cal_jobs(void *h, int jobs) { return sidetrack_cal_set_jobs(h, jobs); }
+static sidetrack_status cal_journal(void *h, const char *path, int resume) {
+  return sidetrack_cal_set_journal(h, path, resume);
+}
+static sidetrack_status cal_seed(void *h, const char *path) {
+  return sidetrack_cal_set_journal_seed(h, path);
+}
+static sidetrack_status cal_ranks(void *h, int rank, int nranks, sidetrack_allgather_fn fn, void *ud) {
+  return sidetrack_cal_set_ranks(h, rank, nranks, fn, ud);
+}
+static sidetrack_status cal_progress_set(void *h, sidetrack_progress_fn fn, void *ud) {
+  return sidetrack_cal_set_progress(h, fn, ud);
+}
+/* the merged journal is the calibration batch's: its digest and keys */
+static int cal_journal_id(void *h, const sidetrack_problem pb, cli_journal_id *id) {
+  (void)pb;
+  memset(id, 0, sizeof *id);
+  snprintf(id->digest, sizeof id->digest, "%s", sidetrack_cal_digest(h));
+  for (size_t k = 0; k < sidetrack_cal_nkeys(h); k++) cli_journal_id_add(id, sidetrack_cal_key(h, k));
+  return 0;
+}
+static void cal_destroy(void *h) { sidetrack_cal_destroy(h); }
+static const cli_study_ops cal_ops = {cal_jobs,         cal_journal,    cal_seed,   cal_ranks,
+                                      cal_progress_set, cal_journal_id, cal_destroy};
 
 /* Lines of a text file (its data rows are fewer); 1 when unreadable. */
 static size_t count_lines(const char *path) {
@@ -113,118 +145,77 @@ static size_t count_lines(const char *path) {
   return n;
 }
 
-static int cmd_calibrate(int argc, char **argv) {
-  const char *json = NULL, *journal = NULL, *plot = NULL;
-  unsigned long long starts = 1, seed = 1, jobs = 0;
-  int resume = 0, quiet = 0, have_seed = 0;
+/* The outputs and the journal first, refused before the data is read: the
+ * data file is an input no output may be. */
+static int check_data(cli_study *s, void *ud) {
+  (void)ud;
+  s->input = sidetrack_problem_calibrate_data(s->pb);
+  s->input_what = "[calibrate] data";
+  return 0;
+}
+
+/* The calibration of s->pb with its starts, when the simulations of the
+ * data rows fit in memory: the handle, or NULL with *code the exit status. */
+static sidetrack_cal create(const cli_study *s, long starts, int *code) {
   char msg[2048];
+  sidetrack_cal cal = NULL;
+  sidetrack_status st = sidetrack_cal_create(&cal, s->pb, msg, sizeof msg);
+  if (st != SIDETRACK_OK) {
+    *code = cli_fail(cli_status_code(st), msg);
+    return NULL;
+  }
+  /* a Jacobian is one batch of (P + 1) x ROWS simulations per start (P
+   * parameters, ROWS data rows: at most the data file's lines), each row
+   * its design and metrics twice, status and reason; GSL keeps about three
+   * residual x parameter matrices (residuals: at most ROWS x metrics) */
+  double rows = (double)count_lines(s->input), np = (double)sidetrack_problem_ncalibrate(s->pb),
+         nb = (double)sidetrack_metric_count();
+  double per = cli_evaluation_bytes(s->pb) + 8.0 * (np + 16);
+  if (cli_check_memory((np + 1) * rows * (double)starts, per, 3 * 8.0 * rows * nb * np * (double)starts,
+                       "simulations (([parameters] + 1) x data rows x --starts)", "[calibrate] data", msg,
+                       sizeof msg) != 0) {
+    *code = cli_fail(EXIT_USAGE, msg);
+    sidetrack_cal_destroy(cal);
+    return NULL;
+  }
+  const cli_common *c = &s->cp->common;
+  sidetrack_cal_set_starts(cal, (int)starts, c->have_seed ? c->seed : 1);
+  return cal;
+}
+
+/* Rank 0's outputs of a fit: the JSON, the plot, the summary, the verdict. */
+static int report(const cli_study *s, const sidetrack_cal_result *res, const calibrate_args *a) {
+  char msg[2048];
+  const char *json = s->json;
+  if (json && sidetrack_write_cal_json(json, s->pb, res, msg, sizeof msg) != SIDETRACK_OK)
+    return cli_fail(EXIT_USAGE, msg);
+  if (a->plot && sidetrack_write_cal_plot(a->plot, res, msg, sizeof msg) != SIDETRACK_OK)
+    return cli_fail(EXIT_USAGE, msg);
+  print_summary(json && strcmp(json, "-") == 0 ? stderr : stdout, s->pb, res, s->jpath);
+  if (!res->converged) return cli_fail(EXIT_FAIL, "the fit did not converge (see the iterations)");
+  return 0;
+}
+
+static int cmd_calibrate(int argc, char **argv) {
+  calibrate_args a = {1, NULL};
   cli_parser cp;
   cli_begin(&cp, &cli_cmd_calibrate, argc, argv);
-  const char *arg;
-  for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
-    long v = 0;
-    if (o == OPT_STARTS) {
-      if (cli_long_arg("--starts", arg, 1, 1024, &v))
-        cp.stop = EXIT_USAGE;
-      else
-        starts = (unsigned long long)v;
-    } else if (o == OPT_PLOT && !cli_path_arg("--plot", arg, 0))
-      plot = arg;
-    else if (o == OPT_PLOT)
-      cp.stop = EXIT_USAGE;
+  if (cli_parse(&cp, &a, 1, 1)) return cli_end(&cp);
+  cli_study s = {.plot = a.plot};
+  int code = cli_study_begin(&s, &cp, check_data, NULL);
+  sidetrack_cal cal = code ? NULL : create(&s, a.starts, &code);
+  cal_progress cprog = {&s.ps, cal, (int)a.starts};
+  if (!code) code = cli_study_attach(&s, cal, &cal_ops, on_cal_progress, &cprog); /* the driver destroys it */
+  if (!code) {
+    /* Ctrl-C, SIGTERM, SIGHUP: the batch under the fit stops within a step */
+    sidetrack_cal_result res;
+    sidetrack_status st = sidetrack_cal_run(cal, &res);
+    cli_study_ran(&s, st, res.stopped);
+    code = cli_study_verdict(&s, sidetrack_cal_errmsg(cal),
+                             "interrupted: the journal keeps every finished simulation; rerun with --resume");
+    if (!code && s.rank == 0) code = report(&s, &res, &a);
   }
-  if (cli_finish(&cp, 1, 1)) return cli_end(&cp);
-  const char *problem = cp.pos[0];
-  json = cp.common.json, journal = cp.common.journal;
-  jobs = cp.common.jobs > 0 ? (unsigned long long)cp.common.jobs : 0;
-  resume = cp.common.resume, quiet = cp.common.quiet;
-  if (cp.common.have_seed) seed = cp.common.seed, have_seed = 1;
-  (void)have_seed;
-
-  int rank = 0, nranks = 1;
-  sidetrack_problem pb = sidetrack_problem_create();
-  sidetrack_cal cal = NULL;
-  int code = load_problem(pb, problem, &cp.common, 1);
-  if (code) goto done;
-  /* the outputs and the journal first: refused before the data is read */
-  char jpath[4096], myjournal[4200];
-  if (journal)
-    snprintf(jpath, sizeof jpath, "%s", journal);
-  else
-    default_journal(problem, json, jpath, sizeof jpath);
-  cli_note_journal(jpath);
-  const char *data = sidetrack_problem_calibrate_data(pb);
-  if (probe_journal(journal, msg, sizeof msg) != 0 || probe_journal_path(jpath, msg, sizeof msg) != 0 ||
-      (data && sidetrack_output_claim(data, "[calibrate] data", msg, sizeof msg) != SIDETRACK_OK) ||
-      (json && probe_file(json, msg, sizeof msg) != 0) || (plot && probe_dir(plot, msg, sizeof msg) != 0)) {
-    code = cli_fail(EXIT_USAGE, msg);
-    goto done;
-  }
-  sidetrack_status st = sidetrack_cal_create(&cal, pb, msg, sizeof msg);
-  if (st != SIDETRACK_OK) {
-    code = cli_fail(st == SIDETRACK_ENOMEM ? EXIT_FAIL : EXIT_USAGE, msg);
-    goto done;
-  }
-  {
-    /* a Jacobian is one batch of (P + 1) x ROWS simulations per start (P
-     * parameters, ROWS data rows: at most the data file's lines), each row
-     * its design and metrics twice, status and reason; GSL keeps about three
-     * residual x parameter matrices (residuals: at most ROWS x metrics) */
-    double rows = (double)count_lines(data), np = (double)sidetrack_problem_ncalibrate(pb),
-           nb = (double)sidetrack_metric_count();
-    double per = cli_evaluation_bytes(pb) + 8.0 * (np + 16);
-    if (cli_check_memory((np + 1) * rows * (double)starts, per, 3 * 8.0 * rows * nb * np * (double)starts,
-                         "simulations (([parameters] + 1) x data rows x --starts)", "[calibrate] data", msg,
-                         sizeof msg) != 0) {
-      code = cli_fail(EXIT_USAGE, msg);
-      goto done;
-    }
-  }
-  cli_mpi_begin(&rank, &nranks);
-  cli_rank_journal(jpath, rank, myjournal, sizeof myjournal);
-  sidetrack_cal_set_jobs(cal, (int)jobs);
-  sidetrack_cal_set_journal(cal, myjournal, resume);
-  if (resume && rank > 0) sidetrack_cal_set_journal_seed(cal, jpath); /* the earlier run's merged rows */
-  sidetrack_cal_set_starts(cal, (int)starts, (unsigned long)seed);
-  if (nranks > 1) sidetrack_cal_set_ranks(cal, rank, nranks, cli_mpi_allgather, NULL);
-  cal_progress cp_ = {{0}, cal, (int)starts};
-  progress_begin(&cp_.ps, quiet, rank);
-  sidetrack_cal_set_progress(cal, on_cal_progress, &cp_);
-  /* Ctrl-C, SIGTERM, SIGHUP: main.c's cli_install_signals() handler calls
-   * sidetrack_interrupt(): the batch under the study stops within a step */
-  sidetrack_cal_result res;
-  st = sidetrack_cal_run(cal, &res);
-  progress_end(&cp_.ps);
-  if (res.stopped) {
-    code = cli_fail(cli_interrupt_code(),
-                    "interrupted: the journal keeps every finished simulation; rerun with --resume");
-  } else if (st != SIDETRACK_OK) {
-    snprintf(msg, sizeof msg, "%s: %s", problem, sidetrack_cal_errmsg(cal));
-    code = cli_fail(st == SIDETRACK_EIO ? EXIT_USAGE : EXIT_FAIL, msg);
-  } else if (rank == 0) {
-    int json_stdout = json && strcmp(json, "-") == 0;
-    if (json && sidetrack_write_cal_json(json, pb, &res, msg, sizeof msg) != SIDETRACK_OK) {
-      code = cli_fail(EXIT_USAGE, msg);
-    } else if (plot && sidetrack_write_cal_plot(plot, &res, msg, sizeof msg) != SIDETRACK_OK) {
-      code = cli_fail(EXIT_USAGE, msg);
-    } else {
-      print_summary(json_stdout ? stderr : stdout, pb, &res, jpath);
-      if (!res.converged) code = cli_fail(EXIT_FAIL, "the fit did not converge (see the iterations)");
-    }
-  }
-  if (nranks > 1) {
-    /* every rank closes its journal (destroy), then rank 0 merges them */
-    cli_journal_id id = {"", 0, {""}, 0};
-    snprintf(id.digest, sizeof id.digest, "%s", sidetrack_cal_digest(cal));
-    for (size_t k = 0; k < sidetrack_cal_nkeys(cal); k++) cli_journal_id_add(&id, sidetrack_cal_key(cal, k));
-    sidetrack_cal_destroy(cal);
-    cal = NULL;
-    if (cli_merge_after_run(jpath, rank, nranks, &id, msg, sizeof msg) != 0) code = cli_fail(EXIT_USAGE, msg);
-  }
-done:
-  sidetrack_cal_destroy(cal);
-  sidetrack_problem_destroy(pb);
-  cli_mpi_end();
+  code = cli_study_end(&s, code);
   cli_end(&cp);
   return code;
 }

@@ -79,9 +79,18 @@ extern const cli_command cli_cmd_uq;
 
 enum { OPT_SAMPLES = CLI_OPT_COMMAND, OPT_SAMPLING, OPT_PLOT };
 
+typedef struct {
+  long samples; /* 0: the problem's */
+  const char *sampling, *plot;
+  sidetrack_uq_options uo; /* the problem's with the options (check_options) */
+} uq_args;
+
 static const cli_option options[] = {
-    {"samples", 0, OPT_SAMPLES, "N", "sample count (default: the problem's [uncertain] samples, 32)"},
-    {"sampling", 0, OPT_SAMPLING, "sobol|lhs|random", "sobol (default), lhs or random"},
+    /* the study's own range of --samples (a spread needs 2) */
+    {"samples", 0, OPT_SAMPLES, "N", "sample count (default: the problem's [uncertain] samples, 32)",
+     CLI_LONG(uq_args, samples, 2, 100000)},
+    {"sampling", 0, OPT_SAMPLING, "sobol|lhs|random", "sobol (default), lhs or random",
+     CLI_STRING(uq_args, sampling)},
     {"seed", 0, CLI_OPT_SEED, "S", "seed of the sample set (default: the problem's seed, 1)"},
     CLI_OPTION_SET,
     CLI_OPTION_JOBS,
@@ -91,149 +100,103 @@ static const cli_option options[] = {
      "NAME.journal.sqlite beside --json, else in the working directory)"},
     CLI_OPTION_RESUME,
     {"json", 0, CLI_OPT_JSON, "PATH|-", "the statistics and every sample as JSON"},
-    {"plot", 0, OPT_PLOT, "DIR", "histogram and empirical CDF of every metric (PNG, SVG)"},
+    {"plot", 0, OPT_PLOT, "DIR", "histogram and empirical CDF of every metric (PNG, SVG)",
+     CLI_PATH(uq_args, plot, 0)},
     CLI_OPTION_QUIET,
     CLI_OPTION_HELP,
     {0},
 };
 
-static int cmd_uq(int argc, char **argv) {
-  const char *json = NULL, *journal = NULL, *plot = NULL, *sampling = NULL;
-  unsigned long long samples = 0, seed = 0, jobs = 0;
-  int have_seed = 0, resume = 0, quiet = 0;
+/* The uq study as the study driver reaches it. */
+static sidetrack_status uq_jobs(void *h, int jobs) { return sidetrack_uq_set_jobs(h, jobs); }
+static sidetrack_status uq_journal(void *h, const char *path, int resume) {
+  return sidetrack_uq_set_journal(h, path, resume);
+}
+static sidetrack_status uq_seed(void *h, const char *path) { return sidetrack_uq_set_journal_seed(h, path); }
+static sidetrack_status uq_ranks(void *h, int rank, int nranks, sidetrack_allgather_fn fn, void *ud) {
+  return sidetrack_uq_set_ranks(h, rank, nranks, fn, ud);
+}
+static sidetrack_status uq_progress(void *h, sidetrack_progress_fn fn, void *ud) {
+  return sidetrack_uq_set_progress(h, fn, ud);
+}
+static void uq_destroy(void *h) { sidetrack_uq_destroy(h); }
+/* the merged journal is the problem's robust one (the uq batch's digest and
+ * keys): cli_problem_journal_id */
+static const cli_study_ops uq_ops = {uq_jobs, uq_journal, uq_seed, uq_ranks, uq_progress, NULL, uq_destroy};
+
+/* Before the outputs: an [uncertain] section, the sample options and the
+ * memory the samples need. */
+static int check_options(cli_study *s, void *ud) {
+  uq_args *a = ud;
   char msg[2048];
+  if (sidetrack_problem_nuncertain(s->pb) == 0) {
+    snprintf(msg, sizeof msg, "%s: no [uncertain] section: nothing to propagate", s->problem);
+    return cli_fail(EXIT_USAGE, msg);
+  }
+  sidetrack_uq_options *uo = &a->uo;
+  *uo = *sidetrack_problem_uq_options(s->pb);
+  if (a->samples) uo->samples = a->samples;
+  if (s->cp->common.have_seed) uo->seed = s->cp->common.seed;
+  if (a->sampling && sidetrack_sampling_parse(a->sampling, &uo->sampling) != SIDETRACK_OK) {
+    snprintf(msg, sizeof msg, "--sampling %s: not sobol, lhs or random", a->sampling);
+    return cli_fail(EXIT_USAGE, msg);
+  }
+  if (sidetrack_uq_options_validate(uo, msg, sizeof msg) != SIDETRACK_OK) return cli_fail(EXIT_USAGE, msg);
+  /* every sample and the nominal point: its values, the base metrics twice
+   * (the batch's and the study's), status and reason; the --json tree
+   * holds every sample */
+  double nu = (double)sidetrack_problem_nuncertain(s->pb), nb = (double)sidetrack_metric_count();
+  double per = 8.0 * (nu + 2 * nb) + 32 + (s->json ? STUDY_JSON_BYTES * (nu + nb) : 0);
+  if (cli_check_memory((double)uo->samples + 1, per, 0, "samples", "--samples", msg, sizeof msg) != 0)
+    return cli_fail(EXIT_USAGE, msg);
+  return 0;
+}
+
+/* Rank 0's outputs of a run: the JSON, the plots, the summary, the verdict. */
+static int report(const cli_study *s, sidetrack_uq uq, const sidetrack_uq_result *res, const uq_args *a) {
+  char msg[2048];
+  const char *json = s->json;
+  if (json && sidetrack_write_uq_json(json, s->pb, uq, res, msg, sizeof msg) != SIDETRACK_OK)
+    return cli_fail(EXIT_USAGE, msg);
+  if (a->plot && sidetrack_write_uq_plots(a->plot, s->pb, res, msg, sizeof msg) != SIDETRACK_OK)
+    return cli_fail(EXIT_USAGE, msg);
+  print_summary(json && strcmp(json, "-") == 0 ? stderr : stdout, s->pb, uq, res, s->jpath);
+  if (!res->nominal_ok || res->failed_samples == (long)res->nsamples)
+    return cli_fail(EXIT_FAIL, !res->nominal_ok ? "the nominal model failed" : "every sample failed");
+  if (res->failed_samples > 0)
+    fprintf(stderr, "sidetrack: warning: %ld of %zu samples failed (statistics are over the others)\n",
+            res->failed_samples, res->nsamples);
+  return 0;
+}
+
+static int cmd_uq(int argc, char **argv) {
+  uq_args a;
+  memset(&a, 0, sizeof a);
   cli_parser cp;
   cli_begin(&cp, &cli_cmd_uq, argc, argv);
-  const char *arg;
-  for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
-    long v = 0;
-    if (o == OPT_SAMPLES) {
-      if (cli_long_arg("--samples", arg, 2, 100000, &v)) /* the study's own range (a spread needs 2) */
-        cp.stop = EXIT_USAGE;
-      else
-        samples = (unsigned long long)v;
-    } else if (o == OPT_SAMPLING)
-      sampling = arg;
-    else if (o == OPT_PLOT && !cli_path_arg("--plot", arg, 0))
-      plot = arg;
-    else if (o == OPT_PLOT)
-      cp.stop = EXIT_USAGE;
-  }
-  if (cli_finish(&cp, 1, 1)) return cli_end(&cp);
-  const char *problem = cp.pos[0];
-  json = cp.common.json, journal = cp.common.journal;
-  jobs = cp.common.jobs > 0 ? (unsigned long long)cp.common.jobs : 0;
-  resume = cp.common.resume, quiet = cp.common.quiet;
-  if (cp.common.have_seed) seed = cp.common.seed, have_seed = 1;
-
-  int rank = 0, nranks = 1;
-  sidetrack_problem pb = sidetrack_problem_create();
-  sidetrack_uq uq = NULL;
-  int code = load_problem(pb, problem, &cp.common, 1);
-  if (code) goto done;
-  if (sidetrack_problem_nuncertain(pb) == 0) {
-    snprintf(msg, sizeof msg, "%s: no [uncertain] section: nothing to propagate", problem);
+  if (cli_parse(&cp, &a, 1, 1)) return cli_end(&cp);
+  cli_study s = {.plot = a.plot};
+  int code = cli_study_begin(&s, &cp, check_options, &a);
+  sidetrack_uq uq = code ? NULL : sidetrack_uq_create(s.pb);
+  if (!code && (!uq || sidetrack_uq_set_options(uq, &a.uo) != SIDETRACK_OK)) {
+    char msg[2048];
+    snprintf(msg, sizeof msg, "%s: %s", s.problem,
+             uq ? sidetrack_uq_errmsg(uq) : "cannot create the uq study");
     code = cli_fail(EXIT_USAGE, msg);
-    goto done;
   }
-  sidetrack_uq_options uo = *sidetrack_problem_uq_options(pb);
-  if (samples) uo.samples = (long)samples;
-  if (have_seed) uo.seed = (unsigned long)seed;
-  if (sampling) {
-    char why[256];
-    if (sidetrack_sampling_parse(sampling, &uo.sampling) != SIDETRACK_OK) {
-      snprintf(why, sizeof why, "--sampling %s: not sobol, lhs or random", sampling);
-      code = cli_fail(EXIT_USAGE, why);
-      goto done;
-    }
-  }
-  if (sidetrack_uq_options_validate(&uo, msg, sizeof msg) != SIDETRACK_OK) {
-    code = cli_fail(EXIT_USAGE, msg);
-    goto done;
-  }
-  {
-    /* every sample and the nominal point: its values, the base metrics
-     * twice (the batch's and the study's), status and reason; the --json
-     * tree holds every sample */
-    double nu = (double)sidetrack_problem_nuncertain(pb), nb = (double)sidetrack_metric_count();
-    double per = 8.0 * (nu + 2 * nb) + 32 + (json ? STUDY_JSON_BYTES * (nu + nb) : 0);
-    if (cli_check_memory((double)uo.samples + 1, per, 0, "samples", "--samples", msg, sizeof msg) != 0) {
-      code = cli_fail(EXIT_USAGE, msg);
-      goto done;
-    }
-  }
-  char jpath[4096], myjournal[4200];
-  if (journal)
-    snprintf(jpath, sizeof jpath, "%s", journal);
+  if (!code)
+    code = cli_study_attach(&s, uq, &uq_ops, NULL, NULL); /* the driver destroys it */
   else
-    default_journal(problem, json, jpath, sizeof jpath);
-  cli_note_journal(jpath);
-  if (probe_journal(journal, msg, sizeof msg) != 0 || probe_journal_path(jpath, msg, sizeof msg) != 0 ||
-      (json && probe_file(json, msg, sizeof msg) != 0) || (plot && probe_dir(plot, msg, sizeof msg) != 0)) {
-    code = cli_fail(EXIT_USAGE, msg);
-    goto done;
-  }
-  uq = sidetrack_uq_create(pb);
-  if (!uq || sidetrack_uq_set_options(uq, &uo) != SIDETRACK_OK) {
-    snprintf(msg, sizeof msg, "%s: %s", problem, uq ? sidetrack_uq_errmsg(uq) : "cannot create the uq study");
-    code = cli_fail(EXIT_USAGE, msg);
-    goto done;
-  }
-  cli_mpi_begin(&rank, &nranks);
-  cli_rank_journal(jpath, rank, myjournal, sizeof myjournal);
-  sidetrack_uq_set_jobs(uq, (int)jobs);
-  sidetrack_uq_set_journal(uq, myjournal, resume);
-  if (resume && rank > 0) sidetrack_uq_set_journal_seed(uq, jpath); /* the earlier run's merged rows */
-  if (nranks > 1) sidetrack_uq_set_ranks(uq, rank, nranks, cli_mpi_allgather, NULL);
-  progress_state ps;
-  progress_begin(&ps, quiet, rank);
-  sidetrack_uq_set_progress(uq, on_progress, &ps);
-  /* Ctrl-C, SIGTERM, SIGHUP: main.c's cli_install_signals() handler calls
-   * sidetrack_interrupt(): the batch under the study stops within a step */
-  sidetrack_uq_result res;
-  sidetrack_status st = sidetrack_uq_run(uq, NULL, &res);
-  progress_end(&ps);
-  if (cli_mpi_any(st != SIDETRACK_OK)) {
-    snprintf(msg, sizeof msg, "%s: %s", problem,
-             st != SIDETRACK_OK ? sidetrack_uq_errmsg(uq) : "another rank failed");
-    code = cli_fail(st == SIDETRACK_EIO || st == SIDETRACK_EINVAL ? EXIT_USAGE : EXIT_FAIL, msg);
-    goto done;
-  }
-  if (res.stopped) {
-    code = cli_fail(cli_interrupt_code(),
-                    "interrupted: the journal keeps every finished sample; rerun with --resume");
-    goto done;
-  }
-  if (rank == 0) {
-    int json_stdout = json && strcmp(json, "-") == 0;
-    if (json && sidetrack_write_uq_json(json, pb, uq, &res, msg, sizeof msg) != SIDETRACK_OK) {
-      code = cli_fail(EXIT_USAGE, msg);
-      goto done;
-    }
-    if (plot && sidetrack_write_uq_plots(plot, pb, &res, msg, sizeof msg) != SIDETRACK_OK) {
-      code = cli_fail(EXIT_USAGE, msg);
-      goto done;
-    }
-    print_summary(json_stdout ? stderr : stdout, pb, uq, &res, jpath);
-    if (!res.nominal_ok || res.failed_samples == (long)res.nsamples)
-      code = cli_fail(EXIT_FAIL, !res.nominal_ok ? "the nominal model failed" : "every sample failed");
-    else if (res.failed_samples > 0)
-      fprintf(stderr, "sidetrack: warning: %ld of %zu samples failed (statistics are over the others)\n",
-              res.failed_samples, res.nsamples);
-  }
-  if (nranks > 1) {
-    /* every rank closes its journal (destroy), then rank 0 merges them
-     * into the problem's robust journal (the uq batch's digest and keys) */
-    cli_journal_id id;
-    (void)cli_problem_journal_id(pb, &id); /* a uq of pb exists: it cannot fail */
     sidetrack_uq_destroy(uq);
-    uq = NULL;
-    if (cli_merge_after_run(jpath, rank, nranks, &id, msg, sizeof msg) != 0) code = cli_fail(EXIT_USAGE, msg);
+  if (!code) {
+    sidetrack_uq_result res;
+    sidetrack_status st = sidetrack_uq_run(uq, NULL, &res);
+    cli_study_ran(&s, st, res.stopped);
+    code = cli_study_verdict(&s, sidetrack_uq_errmsg(uq),
+                             "interrupted: the journal keeps every finished sample; rerun with --resume");
+    if (!code && s.rank == 0) code = report(&s, uq, &res, &a);
   }
-done:
-  sidetrack_uq_destroy(uq);
-  sidetrack_problem_destroy(pb);
-  cli_mpi_end();
+  code = cli_study_end(&s, code);
   cli_end(&cp);
   return code;
 }
