@@ -34,6 +34,11 @@ sidetrack_test(test_budget)
 sidetrack_test(test_study_values)
 target_link_libraries(test_study_values PRIVATE PkgConfig::GSL PkgConfig::JANSSON)
 sidetrack_test(test_milling)
+# The CLI's study driver and option tables, built from its sources (a pure
+# client of sidetrack.h).
+sidetrack_test(test_cli)
+target_sources(test_cli PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/run.c ${PROJECT_SOURCE_DIR}/src/cli/mpi.c
+  ${PROJECT_SOURCE_DIR}/src/cli/options.c ${PROJECT_SOURCE_DIR}/src/cli/study.c)
 target_link_libraries(test_calibrate PRIVATE PkgConfig::GSL)
 
 # The layers of src/ call only downwards: the includes, and the symbols of
