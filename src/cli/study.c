@@ -81,6 +81,13 @@ int cli_study_begin(cli_study *s, const cli_parser *cp, int (*check)(cli_study *
   return cli_mpi_any(bad) ? cli_study_fail(s, bad, EXIT_USAGE, msg) : 0;
 }
 
+/* The identity of the run's journal (cli_study_ops.journal_id): 0 or -1. */
+static int study_journal_id(cli_study *s) {
+  int rc = s->ops->journal_id ? s->ops->journal_id(s->handle, s->pb, &s->id)
+                              : cli_problem_journal_id(s->pb, &s->id);
+  return rc == 0 ? 0 : -1;
+}
+
 int cli_study_attach(cli_study *s, void *h, const cli_study_ops *ops, sidetrack_progress_fn fn, void *ud) {
   const cli_common *c = &s->cp->common;
   char msg[2048] = "";
@@ -89,8 +96,7 @@ int cli_study_attach(cli_study *s, void *h, const cli_study_ops *ops, sidetrack_
   if (s->nranks > 1 && !ops->set_journal_seed) {
     /* the merged rows of an earlier run copied into this rank's file: its
      * part of the retraced path is answered from the journal too */
-    int bad =
-        (ops->journal_id ? ops->journal_id(h, s->pb, &s->id) : cli_problem_journal_id(s->pb, &s->id)) != 0;
+    int bad = study_journal_id(s) != 0;
     if (bad)
       snprintf(msg, sizeof msg, "%s: cannot create the uq study", s->problem);
     else if (c->resume && s->rank > 0)
@@ -133,23 +139,26 @@ int cli_study_verdict(cli_study *s, const char *errmsg, const char *stopped_msg)
 }
 
 int cli_study_end(cli_study *s, int code) {
-  char msg[2048];
-  if (s->ran && s->nranks > 1 && !s->have_id)
-    s->have_id = (s->ops->journal_id ? s->ops->journal_id(s->handle, s->pb, &s->id)
-                                     : cli_problem_journal_id(s->pb, &s->id)) == 0;
+  char msg[2048] = "";
+  int merge = s->ran && s->nranks > 1;
+  /* the identity from the problem and the handle: the same on every rank */
+  if (merge && !s->have_id) s->have_id = study_journal_id(s) == 0;
   if (s->handle && s->ops->destroy) s->ops->destroy(s->handle); /* closes this rank's journal */
   s->handle = NULL;
-  if (s->ran && s->nranks > 1) {
-    int rc = s->have_id
-                 ? cli_merge_after_run(s->jpath, s->rank, s->nranks, &s->id, msg, sizeof msg)
-                 : (cli_mpi_any(0), snprintf(msg, sizeof msg, "no journal identity"), s->rank == 0 ? -1 : 0);
-    if (rc != 0) {
-      char m[1300];
-      snprintf(m, sizeof m, "merging the ranks' journals: %.600s (the files %.600s.rankN are kept)", msg,
-               s->jpath);
-      int c = cli_fail(EXIT_USAGE, m);
-      if (code == 0) code = c;
-    }
+  int rc = 0;
+  if (merge && s->have_id) {
+    rc = cli_merge_after_run(s->jpath, s->rank, s->nranks, &s->id, msg, sizeof msg);
+  } else if (merge) {
+    cli_mpi_any(0); /* as cli_merge_after_run: no rank waits for this one */
+    snprintf(msg, sizeof msg, "the journal's identity cannot be made");
+    rc = s->rank == 0 ? -1 : 0;
+  }
+  if (rc != 0) {
+    char m[1300];
+    snprintf(m, sizeof m, "merging the ranks' journals: %.600s (the files %.600s.rankN are kept)", msg,
+             s->jpath);
+    int c = cli_fail(EXIT_USAGE, m);
+    if (code == 0) code = c;
   }
   sidetrack_problem_destroy(s->pb);
   s->pb = NULL;
