@@ -352,11 +352,12 @@ extern const size_t cli_ncommands;
  * finished evaluation there. */
 
 /* How the driver reaches a study handle (the library's setters, each
- * wrapped to take void *). NULL entries are skipped: set_jobs when the
- * command passes its threads itself; set_journal_seed when the library
- * cannot seed a rank's journal, then the driver copies PATH into this
- * rank's file before the run (cli_seed_rank_journal). journal_id: the
- * identity of the merged journal (NULL: cli_problem_journal_id). */
+ * wrapped to take void *). set_journal, set_ranks and set_progress are
+ * required; set_jobs is NULL when the command passes its threads itself
+ * (optimise: sidetrack_opt_set_starts); set_journal_seed NULL when the
+ * library cannot seed a rank's journal, then the driver copies PATH into
+ * this rank's file before the run (cli_seed_rank_journal); journal_id is
+ * the identity of the merged journal (NULL: cli_problem_journal_id). */
 typedef struct {
   sidetrack_status (*set_jobs)(void *h, int jobs);
   sidetrack_status (*set_journal)(void *h, const char *path, int resume);
