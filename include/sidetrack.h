@@ -779,6 +779,13 @@ const char *sidetrack_journal_design_key(const sidetrack_journal j, size_t i);
 sidetrack_status sidetrack_journal_export_path(sidetrack_journal j, const char *path, int csv, char *msg,
                                                size_t msglen);
 
+/* The journal file of MPI rank `rank` of `nranks` for a run journaling to
+ * base: base itself on rank 0, base.rankN on rank N > 0 (merged into base
+ * after the run with sidetrack_journal_import). The one place that names
+ * them. EINVAL for a rank outside 0 .. nranks-1 or a name longer than len
+ * (buf is then ""). */
+sidetrack_status sidetrack_rank_journal_path(const char *base, int rank, int nranks, char *buf, size_t len);
+
 /* -------------------------------------------------------- study: calibrate */
 
 /* A calibration: weighted nonlinear least squares of the [parameters] to
@@ -935,8 +942,9 @@ typedef enum { SIDETRACK_PARETO_EPSILON = 0, SIDETRACK_PARETO_WEIGHTED = 1 } sid
 const char *sidetrack_pareto_method_name(sidetrack_pareto_method m);
 sidetrack_status sidetrack_pareto_method_parse(const char *name, sidetrack_pareto_method *out);
 
-/* Distributed runs: broadcast n doubles of buf from rank root to all ranks
- * (MPI_Bcast in the CLI). Return 0 on success. */
+/* Distributed runs of sidetrack_pareto_run: broadcast n doubles of buf
+ * from rank root to all ranks (MPI_Bcast). Return 0 on success. The handle
+ * takes an allgather instead (sidetrack_pareto_set_ranks). */
 typedef int (*sidetrack_pareto_share_fn)(void *ud, double *buf, size_t n, int root);
 
 typedef struct {
@@ -975,6 +983,7 @@ typedef struct {
   size_t nnondominated;
   sidetrack_pareto_point *nondominated;
   double resolution; /* the resolution front was thinned with (0: not thinned) */
+  int stopped;       /* sidetrack_pareto_stop() ended the run early (no front then) */
 } sidetrack_pareto_result;
 
 /* The non-dominated subset of n points (f1[i], f2[i]) where sense says
@@ -983,11 +992,60 @@ typedef struct {
 size_t sidetrack_nondominated(size_t n, const double *f1, const double *f2, const sidetrack_sense sense[2],
                               int *keep);
 
-/* Trace the front of a two-objective problem (model-independent: each
- * sub-problem is an optimise run through the same plumbing). The journal
- * (optional, path) is shared by every sub-problem; eval may be NULL (full
- * simulation). Distributed runs (nranks > 1) compute only this rank's
- * sub-problems; merge them with sidetrack_pareto_merge. */
+/* A front tracer, in the shape of the other studies: create from a loaded,
+ * validated problem with two objectives (borrowed: pb must outlive the
+ * handle), set what differs from the defaults (epsilon method, 8 points,
+ * resolution 0, one thread per core, no journal, the full simulation, one
+ * rank), trace, read the result. Each sub-problem is an optimise run
+ * through the same plumbing (model-independent); the journal is shared by
+ * every sub-problem (a robust front's journal is its uq batch's). */
+typedef struct sidetrack_pareto_s *sidetrack_pareto;
+
+/* NULL when pb is NULL (or out of memory); the problem is checked by the run. */
+sidetrack_pareto sidetrack_pareto_create(const sidetrack_problem pb);
+void sidetrack_pareto_destroy(sidetrack_pareto pt);
+/* method, points (2..1000), resolution ([0, 1]) and jobs of po; its rank,
+ * nranks and share fields are sidetrack_pareto_run's (see set_ranks). */
+sidetrack_status sidetrack_pareto_set_options(sidetrack_pareto pt, const sidetrack_pareto_options *po);
+const sidetrack_pareto_options *sidetrack_pareto_options_of(const sidetrack_pareto pt);
+/* Threads (0: one per core): sub-problems at once, the rest for their stages. */
+sidetrack_status sidetrack_pareto_set_jobs(sidetrack_pareto pt, int jobs);
+/* Journal path ("" or NULL: none); rank N > 0 of a distributed run writes
+ * sidetrack_rank_journal_path(path, N, ...) instead. resume as for optimise. */
+sidetrack_status sidetrack_pareto_set_journal(sidetrack_pareto pt, const char *path, int resume);
+/* The evaluator (NULL: the full simulation), as for sidetrack_opt. */
+sidetrack_status sidetrack_pareto_set_evaluator(sidetrack_pareto pt, sidetrack_evaluator_fn fn, void *ud);
+/* Called after every evaluation of every sub-problem, one at a time: done
+ * counts this rank's evaluations, limit = points x max_evaluations, best NaN. */
+sidetrack_status sidetrack_pareto_set_progress(sidetrack_pareto pt, sidetrack_progress_fn fn, void *ud);
+/* Distributed runs on nranks cooperating processes, this one being rank.
+ * With gather (an allgather, see sidetrack_batch_set_ranks; the library
+ * makes no MPI call): anchor a is computed by rank a % nranks and shared
+ * through gather, interior sub-problem k runs on rank k % nranks, and the
+ * ranks' records are joined by gather, so every rank ends with the serial
+ * front (evaluation counts summed; subproblems counts this rank's). An
+ * error on any rank fails the run on all of them (no rank waits). Without
+ * gather every rank computes both anchors and its share (k - 2) % nranks of
+ * the interior ones; join the results with sidetrack_pareto_from_records.
+ * Every rank must trace with the same problem and options. EINVAL for a
+ * rank outside 0 .. nranks-1. */
+sidetrack_status sidetrack_pareto_set_ranks(sidetrack_pareto pt, int rank, int nranks,
+                                            sidetrack_allgather_fn gather, void *ud);
+/* Trace the front. The result (sidetrack_pareto_result_of) belongs to pt,
+ * valid until the next trace or destroy. Concurrent traces are serialised. */
+sidetrack_status sidetrack_pareto_trace(sidetrack_pareto pt);
+const sidetrack_pareto_result *sidetrack_pareto_result_of(const sidetrack_pareto pt);
+/* Ask a running trace to stop: every sub-problem ends after its evaluation
+ * under way and the rest are not started; the trace then returns
+ * EINTERRUPTED with res->stopped set (async-signal-safe). */
+void sidetrack_pareto_stop(sidetrack_pareto pt);
+const char *sidetrack_pareto_errmsg(const sidetrack_pareto pt);
+
+/* The front in one call (a tracer with po's options, rank and nranks;
+ * eval may be NULL): res is the caller's (sidetrack_pareto_result_free),
+ * msg gets the error. With nranks > 1 the share hook, when given, shares
+ * the anchors; each rank's result holds its own records (join them with
+ * sidetrack_pareto_from_records). */
 sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrack_pareto_options *po,
                                       const char *journal, int resume, sidetrack_evaluator_fn eval,
                                       void *eval_ud, sidetrack_pareto_result *res, char *msg, size_t msglen);

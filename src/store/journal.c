@@ -1655,3 +1655,17 @@ sidetrack_status sidetrack_journal_export_path(sidetrack_journal j, const char *
   }
   return st_atomic_commit(&af, msg, msglen);
 }
+
+/* ---- the journal of one MPI rank */
+
+sidetrack_status sidetrack_rank_journal_path(const char *base, int rank, int nranks, char *buf, size_t len) {
+  if (!base || !buf || len == 0 || nranks < 1 || rank < 0 || rank >= nranks) return SIDETRACK_EINVAL;
+  /* rank 0 writes the journal itself, so that a later serial run (or the
+   * merge) finds every row there; the others keep theirs beside it */
+  int w = rank == 0 ? snprintf(buf, len, "%s", base) : snprintf(buf, len, "%s.rank%d", base, rank);
+  if (w < 0 || (size_t)w >= len) {
+    buf[0] = '\0';
+    return SIDETRACK_EINVAL;
+  }
+  return SIDETRACK_OK;
+}

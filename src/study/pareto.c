@@ -37,6 +37,7 @@
 
 #include <math.h>
 #include <pthread.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -48,7 +49,17 @@ typedef struct {
   double *rec; /* n records of reclen doubles: [ok, design..., metrics...] */
   size_t n, cap;
   long evaluations, failed;
+  sidetrack_progress_fn progress; /* the handle's, after every evaluation (NULL: none) */
+  void *progress_ud;
+  long limit;                        /* points x max_evaluations, the progress' limit */
+  const volatile sig_atomic_t *stop; /* the handle's stop flag */
 } collector;
+
+/* The progress hook of one sub-problem's optimiser. */
+typedef struct {
+  collector *col;
+  sidetrack_opt opt;
+} sub_hook;
 
 /* The one table of front-tracing method names. */
 static const st_name pareto_methods[] = {{"epsilon", SIDETRACK_PARETO_EPSILON},
@@ -68,7 +79,8 @@ sidetrack_status sidetrack_pareto_method_parse(const char *name, sidetrack_paret
 
 static void collect(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best,
                     int feasible) {
-  collector *c = ud;
+  sub_hook *h = ud;
+  collector *c = h->col;
   (void)done, (void)limit, (void)best, (void)feasible;
   pthread_mutex_lock(&c->lock);
   c->evaluations++;
@@ -76,19 +88,22 @@ static void collect(void *ud, const sidetrack_evaluation *ev, long done, long li
   if (c->n == c->cap) {
     size_t cap = c->cap ? 2 * c->cap : 256;
     double *r = realloc(c->rec, cap * c->reclen * sizeof *r);
-    if (!r) {
-      pthread_mutex_unlock(&c->lock);
-      return; /* the point is lost to the front, not to the journal */
+    if (r) {
+      c->rec = r;
+      c->cap = cap;
     }
-    c->rec = r;
-    c->cap = cap;
   }
-  double *r = c->rec + c->n * c->reclen;
-  r[0] = ev->status == SIDETRACK_EVAL_OK ? 1.0 : 0.0;
-  memcpy(r + 1, ev->design, c->nd * sizeof *r);
-  memcpy(r + 1 + c->nd, ev->metrics, c->nm * sizeof *r);
-  c->n++;
+  if (c->n < c->cap) { /* else the point is lost to the front, not to the journal */
+    double *r = c->rec + c->n * c->reclen;
+    r[0] = ev->status == SIDETRACK_EVAL_OK ? 1.0 : 0.0;
+    memcpy(r + 1, ev->design, c->nd * sizeof *r);
+    memcpy(r + 1 + c->nd, ev->metrics, c->nm * sizeof *r);
+    c->n++;
+  }
+  if (c->progress) c->progress(c->progress_ud, ev, c->evaluations, c->limit, NAN, 0);
   pthread_mutex_unlock(&c->lock);
+  /* a stop of the front: this optimiser ends after the evaluation under way */
+  if (c->stop && *c->stop) sidetrack_opt_stop(h->opt);
 }
 
 size_t sidetrack_nondominated(size_t n, const double *f1, const double *f2, const sidetrack_sense sense[2],
@@ -333,7 +348,8 @@ static void run_sub(plan *pl, int k) {
   if (pl->has_start[k]) st_opt_set_start_design(opt, pl->start + (size_t)k * nd);
   st_opt_share_journal(opt, pl->journal, k);
   if (pl->robust) st_opt_share_robust(opt, pl->robust);
-  sidetrack_opt_set_progress(opt, collect, pl->col);
+  sub_hook hook = {pl->col, opt};
+  sidetrack_opt_set_progress(opt, collect, &hook);
   if (pl->eval) sidetrack_opt_set_evaluator(opt, pl->eval, pl->eval_ud);
   sidetrack_opt_set_starts(opt, 1, pl->stage_threads); /* one start: all of it for the stages */
   sidetrack_opt_result r;
@@ -359,6 +375,10 @@ static void *sub_worker(void *arg) {
     int i = pl->next < pl->count ? pl->next++ : -1;
     pthread_mutex_unlock(&pl->lock);
     if (i < 0) break;
+    if (pl->col->stop && *pl->col->stop) { /* stopped: the rest are not started */
+      pl->ok[pl->list[i]] = 0;
+      continue;
+    }
     run_sub(pl, pl->list[i]);
   }
   return NULL;
@@ -387,27 +407,252 @@ static void run_list(plan *pl, int *list, int count, int jobs) {
   for (int t = 0; t < started; t++) pthread_join(th[t], NULL);
 }
 
-sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrack_pareto_options *po,
-                                      const char *journal, int resume, sidetrack_evaluator_fn eval,
-                                      void *eval_ud, sidetrack_pareto_result *res, char *msg, size_t msglen) {
-  if (!pb || !po || !res) return SIDETRACK_EINVAL;
-  memset(res, 0, sizeof *res);
-  size_t nd = sidetrack_problem_ndesign(pb), nm = sidetrack_problem_metric_count(pb);
-  if (sidetrack_problem_nobjectives(pb) != 2 || nd == 0) {
-    st_msg(msg, msglen, "%s: a Pareto problem needs [design] variables and two [objective] lines",
-           sidetrack_problem_path(pb));
-    return SIDETRACK_EINVAL;
-  }
-  int N = po->points;
-  if (N < 2 || N > 1000) {
-    st_msg(msg, msglen, "--points: %d is outside 2..1000", N);
+/* ---- the handle */
+
+struct sidetrack_pareto_s {
+  const sidetrack_problem pb;  /* borrowed: outlives the handle */
+  sidetrack_pareto_options o;  /* method, points, resolution */
+  int jobs;
+  char journal[4096];
+  int resume;
+  sidetrack_evaluator_fn eval;
+  void *eval_ud;
+  sidetrack_progress_fn progress;
+  void *progress_ud;
+  int rank, nranks;
+  sidetrack_allgather_fn gather; /* NULL: every rank traces alone (both anchors, its share) */
+  void *gather_ud;
+  int gather_records; /* 1: the ranks' records are joined (every rank holds the whole front) */
+  volatile sig_atomic_t stop;
+  pthread_mutex_t run_lock;
+  sidetrack_pareto_result res;
+  char errmsg[1024];
+};
+
+sidetrack_pareto sidetrack_pareto_create(const sidetrack_problem pb) {
+  if (!pb) return NULL;
+  sidetrack_pareto pt = calloc(1, sizeof *pt);
+  if (!pt) return NULL;
+  *(sidetrack_problem *)&pt->pb = pb;
+  pt->o.method = SIDETRACK_PARETO_EPSILON;
+  pt->o.points = 8;
+  pt->o.rank = 0, pt->o.nranks = 1;
+  pt->rank = 0, pt->nranks = 1;
+  pt->gather_records = 1;
+  pthread_mutex_init(&pt->run_lock, NULL);
+  return pt;
+}
+
+void sidetrack_pareto_destroy(sidetrack_pareto pt) {
+  if (!pt) return;
+  sidetrack_pareto_result_free(&pt->res);
+  pthread_mutex_destroy(&pt->run_lock);
+  free(pt);
+}
+
+/* The checks of the options alone, with the messages the run gives. */
+static sidetrack_status check_options(const sidetrack_pareto_options *po, char *msg, size_t msglen) {
+  if (po->points < 2 || po->points > 1000) {
+    st_msg(msg, msglen, "--points: %d is outside 2..1000", po->points);
     return SIDETRACK_EINVAL;
   }
   if (!(po->resolution >= 0 && po->resolution <= 1)) {
     st_msg(msg, msglen, "--resolution: %g is outside [0, 1]", po->resolution);
     return SIDETRACK_EINVAL;
   }
-  int nranks = po->nranks > 0 ? po->nranks : 1, rank = po->rank;
+  if (po->method != SIDETRACK_PARETO_EPSILON && po->method != SIDETRACK_PARETO_WEIGHTED) {
+    st_msg(msg, msglen, "method %d is neither epsilon nor weighted", (int)po->method);
+    return SIDETRACK_EINVAL;
+  }
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_pareto_set_options(sidetrack_pareto pt, const sidetrack_pareto_options *po) {
+  if (!pt || !po) return SIDETRACK_EINVAL;
+  sidetrack_status st = check_options(po, pt->errmsg, sizeof pt->errmsg);
+  if (st != SIDETRACK_OK) return st;
+  pt->o.method = po->method;
+  pt->o.points = po->points;
+  pt->o.resolution = po->resolution;
+  pt->o.jobs = pt->jobs = po->jobs;
+  return SIDETRACK_OK;
+}
+
+const sidetrack_pareto_options *sidetrack_pareto_options_of(const sidetrack_pareto pt) {
+  return pt ? &pt->o : NULL;
+}
+
+sidetrack_status sidetrack_pareto_set_jobs(sidetrack_pareto pt, int jobs) {
+  if (!pt || jobs < 0) return SIDETRACK_EINVAL;
+  pt->o.jobs = pt->jobs = jobs;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_pareto_set_journal(sidetrack_pareto pt, const char *path, int resume) {
+  if (!pt) return SIDETRACK_EINVAL;
+  if (path && strlen(path) >= sizeof pt->journal) {
+    st_msg(pt->errmsg, sizeof pt->errmsg, "journal path too long");
+    return SIDETRACK_EINVAL;
+  }
+  snprintf(pt->journal, sizeof pt->journal, "%s", path ? path : "");
+  pt->resume = resume != 0;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_pareto_set_evaluator(sidetrack_pareto pt, sidetrack_evaluator_fn fn, void *ud) {
+  if (!pt) return SIDETRACK_EINVAL;
+  pt->eval = fn;
+  pt->eval_ud = fn ? ud : NULL;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_pareto_set_progress(sidetrack_pareto pt, sidetrack_progress_fn fn, void *ud) {
+  if (!pt) return SIDETRACK_EINVAL;
+  pt->progress = fn;
+  pt->progress_ud = ud;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_pareto_set_ranks(sidetrack_pareto pt, int rank, int nranks,
+                                            sidetrack_allgather_fn gather, void *ud) {
+  if (!pt) return SIDETRACK_EINVAL;
+  if (nranks < 1 || rank < 0 || rank >= nranks) {
+    st_msg(pt->errmsg, sizeof pt->errmsg, "rank %d is outside 0..%d", rank, nranks - 1);
+    return SIDETRACK_EINVAL;
+  }
+  pt->rank = rank, pt->nranks = nranks;
+  pt->o.rank = rank, pt->o.nranks = nranks;
+  pt->gather = nranks > 1 ? gather : NULL;
+  pt->gather_ud = ud;
+  pt->gather_records = 1;
+  return SIDETRACK_OK;
+}
+
+void sidetrack_pareto_stop(sidetrack_pareto pt) {
+  if (pt) pt->stop = 1;
+}
+
+const sidetrack_pareto_result *sidetrack_pareto_result_of(const sidetrack_pareto pt) {
+  return pt ? &pt->res : NULL;
+}
+
+const char *sidetrack_pareto_errmsg(const sidetrack_pareto pt) { return pt ? pt->errmsg : ""; }
+
+/* The journal's definitions: what the sub-problems optimise (one line). */
+static sidetrack_status journal_definitions(const sidetrack_problem pb, sidetrack_journal j, char *msg,
+                                            size_t msglen) {
+  char defs[2048];
+  size_t used = 0;
+  for (size_t k = 0; k < 2 && used < sizeof defs; k++) {
+    const sidetrack_objective *o = sidetrack_problem_objective(pb, k);
+    int w = snprintf(defs + used, sizeof defs - used, "%s%s %s", k ? ", " : "pareto: ",
+                     sidetrack_sense_name(o->sense), o->metric);
+    if (w > 0) used += (size_t)w < sizeof defs - used ? (size_t)w : sizeof defs - used - 1;
+  }
+  for (size_t c = 0; c < sidetrack_problem_nconstraints(pb) && used < sizeof defs; c++) {
+    const sidetrack_constraint *k = sidetrack_problem_constraint(pb, c);
+    int w = snprintf(defs + used, sizeof defs - used, "; %s %s %.17g", k->metric, sidetrack_op_name(k->op),
+                     k->bound);
+    if (w > 0) used += (size_t)w < sizeof defs - used ? (size_t)w : sizeof defs - used - 1;
+  }
+  sidetrack_status st = st_journal_definitions(j, defs, msg, msglen);
+  char src[4096];
+  st_problem_source(pb, src, sizeof src);
+  if (st == SIDETRACK_OK && src[0] && st_journal_set_meta(j, "source", src) != SIDETRACK_OK) {
+    st_msg(msg, msglen, "%s", sidetrack_journal_errmsg(j));
+    st = SIDETRACK_EIO;
+  }
+  return st;
+}
+
+/* The anchors' exchange: per anchor [state, design..., f1, f2] (state 1
+ * ok, 0 infeasible, -1 error), then this rank's own error flag. */
+#define ANCHOR_LEN (2 + SIDETRACK_MAX_DESIGN + 2)
+typedef struct {
+  double anchor[2][ANCHOR_LEN];
+  double failed;
+} anchor_block;
+
+/* Join the ranks' records: every rank sends [failed, records, evaluations,
+ * failed evaluations], then its records padded to the longest; the union
+ * in rank order rebuilds the front on every rank (duplicates count once),
+ * as the records of one process would. mine: this rank's status so far. */
+static sidetrack_status join_ranks(sidetrack_pareto pt, sidetrack_status mine, char *msg, size_t msglen) {
+  sidetrack_pareto_result *res = &pt->res;
+  int nranks = pt->nranks;
+  double head[4] = {mine != SIDETRACK_OK ? 1.0 : 0.0, (double)res->nrecords, (double)res->evaluations,
+                    (double)res->failed_evaluations};
+  double *heads = malloc((size_t)nranks * sizeof head);
+  if (!heads) return SIDETRACK_ENOMEM;
+  if (pt->gather(pt->gather_ud, head, sizeof head, heads) != 0) {
+    free(heads);
+    st_msg(msg, msglen, "the ranks' evaluations could not be gathered");
+    return SIDETRACK_EIO;
+  }
+  size_t most = 0, total = 0;
+  long ev = 0, failed = 0;
+  int bad = -1;
+  for (int r = 0; r < nranks; r++) {
+    const double *h = heads + 4 * r;
+    if (h[0] != 0 && bad < 0) bad = r;
+    size_t n = (size_t)h[1];
+    most = n > most ? n : most;
+    total += n;
+    ev += (long)h[2], failed += (long)h[3];
+  }
+  if (mine != SIDETRACK_OK || bad >= 0) { /* every rank stops here, none waits */
+    free(heads);
+    if (mine == SIDETRACK_OK) st_msg(msg, msglen, "rank %d failed", bad);
+    return mine != SIDETRACK_OK ? mine : SIDETRACK_ESOLVER;
+  }
+  size_t reclen = res->reclen, blk = (most + 1) * reclen;
+  double *send = calloc(blk, sizeof *send), *all = malloc((size_t)nranks * blk * sizeof *all);
+  double *joined = malloc((total + 1) * reclen * sizeof *joined);
+  sidetrack_status st = SIDETRACK_OK;
+  if (!send || !all || !joined)
+    st = SIDETRACK_ENOMEM;
+  else {
+    if (res->nrecords) memcpy(send, res->records, res->nrecords * reclen * sizeof *send);
+    if (pt->gather(pt->gather_ud, send, blk * sizeof *send, all) != 0) {
+      st_msg(msg, msglen, "the ranks' evaluations could not be gathered");
+      st = SIDETRACK_EIO;
+    }
+  }
+  if (st == SIDETRACK_OK) {
+    size_t at = 0;
+    for (int r = 0; r < nranks; r++) {
+      size_t n = (size_t)heads[4 * r + 1];
+      if (n) memcpy(joined + at * reclen, all + (size_t)r * blk, n * reclen * sizeof *joined);
+      at += n;
+    }
+    st = sidetrack_pareto_from_records(pt->pb, joined, total, reclen, res);
+    if (st == SIDETRACK_OK) st = sidetrack_pareto_thin(pt->pb, res, pt->o.resolution);
+    res->evaluations = ev;
+    res->failed_evaluations = failed;
+  }
+  free(heads), free(send), free(all), free(joined);
+  return st;
+}
+
+/* One front: the anchors, their exchange, the interior sub-problems, the
+ * front of the records (joined over the ranks with a gather). */
+static sidetrack_status trace(sidetrack_pareto pt, char *msg, size_t msglen) {
+  const sidetrack_problem pb = pt->pb;
+  const sidetrack_pareto_options *po = &pt->o;
+  const char *journal = pt->journal;
+  int resume = pt->resume;
+  sidetrack_pareto_result *res = &pt->res;
+  sidetrack_pareto_result_free(res);
+  size_t nd = sidetrack_problem_ndesign(pb), nm = sidetrack_problem_metric_count(pb);
+  if (sidetrack_problem_nobjectives(pb) != 2 || nd == 0) {
+    st_msg(msg, msglen, "%s: a Pareto problem needs [design] variables and two [objective] lines",
+           sidetrack_problem_path(pb));
+    return SIDETRACK_EINVAL;
+  }
+  sidetrack_status st = check_options(po, msg, msglen);
+  if (st != SIDETRACK_OK) return st;
+  int N = po->points;
+  int nranks = pt->nranks > 0 ? pt->nranks : 1, rank = pt->rank;
   if (rank < 0 || rank >= nranks) {
     st_msg(msg, msglen, "rank %d is outside 0..%d", rank, nranks - 1);
     return SIDETRACK_EINVAL;
@@ -441,23 +686,35 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
       return SIDETRACK_EINVAL;
     }
   }
+  /* with a gather, anchor a is computed by rank a % nranks and shared;
+   * without one every rank computes both (they are deterministic, so all
+   * ranks agree either way) */
+  int sharing = nranks > 1 && pt->gather != NULL;
   double t0 = st_now();
-  collector col = {nd, nm, 1 + nd + nm, PTHREAD_MUTEX_INITIALIZER, NULL, 0, 0, 0, 0};
+  collector col = {nd, nm, 1 + nd + nm, PTHREAD_MUTEX_INITIALIZER, NULL, 0, 0, 0, 0,
+                   pt->progress, pt->progress_ud, 0, &pt->stop};
+  col.limit = (long)N * sidetrack_problem_optimiser(pb)->max_evaluations;
   plan pl;
   memset(&pl, 0, sizeof pl);
   *(sidetrack_problem *)&pl.pb = pb;
   pl.po = po;
-  pl.eval = eval;
-  pl.eval_ud = eval_ud;
+  pl.eval = pt->eval;
+  pl.eval_ud = pt->eval_ud;
   pl.col = &col;
   pthread_mutex_init(&pl.lock, NULL);
   pl.start = calloc((size_t)N * nd, sizeof(double));
   pl.best = calloc((size_t)N * nd, sizeof(double));
   pl.has_start = calloc((size_t)N, sizeof(int));
   pl.ok = calloc((size_t)N, sizeof(int));
-  sidetrack_status st = SIDETRACK_OK;
+  int nanch = 0, nint = 0;
   if (!pl.start || !pl.best || !pl.has_start || !pl.ok) {
     st = SIDETRACK_ENOMEM;
+    goto out;
+  }
+  char path[4200] = ""; /* this rank's journal */
+  if (journal[0] && sidetrack_rank_journal_path(journal, rank, nranks, path, sizeof path) != SIDETRACK_OK) {
+    st_msg(msg, msglen, "%s: journal path too long for rank %d", journal, rank);
+    st = SIDETRACK_EINVAL;
     goto out;
   }
   if (sidetrack_problem_nuncertain(pb) > 0) {
@@ -469,86 +726,44 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
       st = SIDETRACK_ENOMEM;
       goto out;
     }
-    sidetrack_uq_set_evaluator(pl.robust, eval, eval_ud);
+    sidetrack_uq_set_evaluator(pl.robust, pt->eval, pt->eval_ud);
     sidetrack_uq_set_jobs(pl.robust, po->jobs);
-    if (journal && journal[0]) {
-      char path[4200];
-      if (nranks > 1 && rank > 0)
-        snprintf(path, sizeof path, "%s.rank%d", journal, rank);
-      else
-        snprintf(path, sizeof path, "%s", journal);
+    if (path[0]) {
       sidetrack_uq_set_journal(pl.robust, path, resume);
       /* opened now: a journal of another writer or problem, or non-empty
        * without resume, is refused before the first evaluation, not
        * turned into failed ones */
       st = st_uq_open_journal(pl.robust, msg, msglen);
-      if (st != SIDETRACK_OK) {
-        if (!(nranks > 1 && po->share)) goto out;
-        pl.st = st; /* take part in the exchange with the error, as below */
-        snprintf(pl.err, sizeof pl.err, "%s", msg);
-      }
     }
-  } else if (journal && journal[0]) {
+  } else if (path[0]) {
     const char *keys[SIDETRACK_MAX_KEYS];
     for (size_t i = 0; i < nd && i < SIDETRACK_MAX_KEYS; i++) keys[i] = sidetrack_problem_design(pb, i)->key;
-    /* ranks > 0 keep their own journal beside rank 0's */
-    char path[4200];
-    if (nranks > 1 && rank > 0)
-      snprintf(path, sizeof path, "%s.rank%d", journal, rank);
-    else
-      snprintf(path, sizeof path, "%s", journal);
     st = sidetrack_journal_open(&pl.journal, path, sidetrack_problem_digest(pb), nd, keys,
                                 sidetrack_problem_nconstraints(pb), resume, msg, msglen);
-    if (st == SIDETRACK_OK) { /* one definition behind the journal's columns */
-      char defs[2048];
-      size_t used = 0;
-      for (size_t k = 0; k < 2 && used < sizeof defs; k++) {
-        const sidetrack_objective *o = sidetrack_problem_objective(pb, k);
-        int w = snprintf(defs + used, sizeof defs - used, "%s%s %s",
-                         k ? ", " : "pareto: ", sidetrack_sense_name(o->sense), o->metric);
-        if (w > 0) used += (size_t)w < sizeof defs - used ? (size_t)w : sizeof defs - used - 1;
-      }
-      for (size_t c = 0; c < sidetrack_problem_nconstraints(pb) && used < sizeof defs; c++) {
-        const sidetrack_constraint *k = sidetrack_problem_constraint(pb, c);
-        int w = snprintf(defs + used, sizeof defs - used, "; %s %s %.17g", k->metric,
-                         sidetrack_op_name(k->op), k->bound);
-        if (w > 0) used += (size_t)w < sizeof defs - used ? (size_t)w : sizeof defs - used - 1;
-      }
-      st = st_journal_definitions(pl.journal, defs, msg, msglen);
-      char src[4096];
-      st_problem_source(pb, src, sizeof src);
-      if (st == SIDETRACK_OK && src[0] && st_journal_set_meta(pl.journal, "source", src) != SIDETRACK_OK) {
-        st_msg(msg, msglen, "%s", sidetrack_journal_errmsg(pl.journal));
-        st = SIDETRACK_EIO;
-      }
-    }
-    if (st != SIDETRACK_OK) {
-      if (!(nranks > 1 && po->share)) goto out;
-      /* the other ranks wait for this rank's anchor: take part in the
-       * exchange with an error state instead of leaving them blocked */
-      pl.st = st;
-      snprintf(pl.err, sizeof pl.err, "%s", msg);
-    }
+    if (st == SIDETRACK_OK) st = journal_definitions(pb, pl.journal, msg, msglen);
   }
-  int jobs = po->jobs > 0 ? po->jobs : (int)sysconf(_SC_NPROCESSORS_ONLN);
+  if (st != SIDETRACK_OK) {
+    if (!sharing) goto out;
+    /* the other ranks wait for this rank's anchor: take part in the
+     * exchange with an error state instead of leaving them blocked */
+    pl.st = st;
+    snprintf(pl.err, sizeof pl.err, "%s", msg);
+    st = SIDETRACK_OK;
+  }
+  int jobs = pt->jobs > 0 ? pt->jobs : (int)sysconf(_SC_NPROCESSORS_ONLN);
   if (jobs < 1) jobs = 1;
-  /* anchors: with a share hook, anchor a is computed by rank a % nranks and
-   * broadcast; without one every rank computes both (they are
-   * deterministic, so all ranks agree either way) */
-  int sharing = nranks > 1 && po->share != NULL;
-  int anchors[2], nanch = 0;
+  int anchors[2];
   for (int a = 0; a < 2; a++)
     if (!sharing || a % nranks == rank) anchors[nanch++] = a;
   if (pl.st == SIDETRACK_OK) run_list(&pl, anchors, nanch, jobs);
-  res->subproblems = nanch;
   size_t i1 = (size_t)sidetrack_problem_metric_index(pb, sidetrack_problem_objective(pb, 0)->metric);
   size_t i2 = (size_t)sidetrack_problem_metric_index(pb, sidetrack_problem_objective(pb, 1)->metric);
-  /* pack [state, design..., f1, f2] per anchor: state 1 ok, 0 infeasible,
-   * -1 error; the metrics are re-read from the collected records */
-  double pack[2][2 + 64 + 2];
+  /* the metrics of an anchor's optimum are re-read from the collected records */
+  anchor_block mine;
+  memset(&mine, 0, sizeof mine);
+  mine.failed = pl.st != SIDETRACK_OK;
   for (int a = 0; a < 2; a++) {
-    double *b = pack[a];
-    memset(b, 0, sizeof pack[a]);
+    double *b = mine.anchor[a];
     if (sharing && a % nranks != rank) continue;
     b[0] = pl.st != SIDETRACK_OK ? -1.0 : pl.ok[a] ? 1.0 : 0.0;
     memcpy(b + 1, pl.best + (size_t)a * nd, nd * sizeof *b);
@@ -563,42 +778,58 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
     }
     if (b[0] == 1.0 && !found) b[0] = -1.0;
   }
-  for (int a = 0; sharing && a < 2; a++)
-    if (po->share(po->share_ud, pack[a], nd + 3, a % nranks) != 0) {
-      st = SIDETRACK_EIO;
-      st_msg(msg, msglen, "anchor %d: could not be shared between ranks", a);
+  anchor_block pack = mine;
+  int other_failed = -1;
+  if (sharing) {
+    anchor_block *all = malloc((size_t)nranks * sizeof *all);
+    if (!all || pt->gather(pt->gather_ud, &mine, sizeof mine, all) != 0) {
+      free(all);
+      st = all ? SIDETRACK_EIO : SIDETRACK_ENOMEM;
+      st_msg(msg, msglen, "anchor 0: could not be shared between ranks");
       goto out;
     }
+    for (int a = 0; a < 2; a++) memcpy(pack.anchor[a], all[a % nranks].anchor[a], sizeof pack.anchor[a]);
+    for (int r = 0; r < nranks && other_failed < 0; r++)
+      if (r != rank && all[r].failed != 0) other_failed = r;
+    free(all);
+  }
   if (pl.st != SIDETRACK_OK) {
     st = pl.st;
     st_msg(msg, msglen, "%s", pl.err);
     goto out;
   }
   for (int a = 0; a < 2; a++) {
-    if (pack[a][0] < 0) {
+    if (pack.anchor[a][0] < 0) {
       st = SIDETRACK_ESOLVER;
       st_msg(msg, msglen, "anchor %d (%s) failed on rank %d", a,
              sidetrack_problem_objective(pb, (size_t)a)->metric, sharing ? a % nranks : rank);
       goto out;
     }
-    if (pack[a][0] == 0) {
+  }
+  if (other_failed >= 0) { /* a rank without an anchor could not start (its journal) */
+    st = SIDETRACK_ESOLVER;
+    st_msg(msg, msglen, "rank %d failed", other_failed);
+    goto out;
+  }
+  for (int a = 0; a < 2; a++) {
+    if (pack.anchor[a][0] == 0) {
       st = SIDETRACK_ESOLVER;
       st_msg(msg, msglen, "%s: the single-objective optimum of %s has no feasible design",
              sidetrack_problem_path(pb), sidetrack_problem_objective(pb, (size_t)a)->metric);
       goto out;
     }
     pl.ok[a] = 1;
-    memcpy(pl.best + (size_t)a * nd, pack[a] + 1, nd * sizeof(double));
-    pl.anchor_f[a][0] = pack[a][1 + nd];
-    pl.anchor_f[a][1] = pack[a][2 + nd];
+    memcpy(pl.best + (size_t)a * nd, pack.anchor[a] + 1, nd * sizeof(double));
+    pl.anchor_f[a][0] = pack.anchor[a][1 + nd];
+    pl.anchor_f[a][1] = pack.anchor[a][2 + nd];
   }
   for (int i = 0; i < 2; i++) {
     double r = fabs(pl.anchor_f[0][i] - pl.anchor_f[1][i]);
     pl.range[i] = r > 0 ? r : 1.0;
   }
   /* interior sub-problems k = 2..N-1 (j = 1..N-2) */
-  int nint = 0, *mine = calloc((size_t)N, sizeof(int));
-  if (!mine) {
+  int *list = calloc((size_t)N, sizeof(int));
+  if (!list) {
     st = SIDETRACK_ENOMEM;
     goto out;
   }
@@ -612,44 +843,119 @@ sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrac
       pl.start[(size_t)k * nd + i] = a2 + (a1 - a2) * frac;
     }
     pl.has_start[k] = 1;
-    if ((sharing ? k : k - 2) % nranks == rank) mine[nint++] = k;
+    if ((sharing ? k : k - 2) % nranks == rank) list[nint++] = k;
   }
-  run_list(&pl, mine, nint, jobs);
-  free(mine);
-  res->subproblems += nint;
+  run_list(&pl, list, nint, jobs);
+  free(list);
   for (int k = 0; k < N; k++)
     if (((k < 2 && !sharing) || (sharing ? k : k - 2) % nranks == rank) && !pl.ok[k])
       res->subproblems_failed++;
   if (pl.st != SIDETRACK_OK) {
     st = pl.st;
     st_msg(msg, msglen, "%s", pl.err);
-    goto out;
   }
-  /* mark the records of this rank's sub-problem optima (state 2) */
-  for (int k = 0; k < N; k++) {
-    int mine_k =
-        (k < 2 && (!sharing || k % nranks == rank)) || (k >= 2 && (sharing ? k : k - 2) % nranks == rank);
-    if (!mine_k || !pl.ok[k]) continue;
-    for (size_t r = 0; r < col.n; r++) {
-      double *rr = col.rec + r * col.reclen;
-      if (rr[0] >= 1.0 && memcmp(rr + 1, pl.best + (size_t)k * nd, nd * sizeof(double)) == 0) rr[0] = 2.0;
+  if (st == SIDETRACK_OK) {
+    /* mark the records of this rank's sub-problem optima (state 2) */
+    for (int k = 0; k < N; k++) {
+      int mine_k = (k < 2 && (!sharing || k % nranks == rank)) ||
+                   (k >= 2 && (sharing ? k : k - 2) % nranks == rank);
+      if (!mine_k || !pl.ok[k]) continue;
+      for (size_t r = 0; r < col.n; r++) {
+        double *rr = col.rec + r * col.reclen;
+        if (rr[0] >= 1.0 && memcmp(rr + 1, pl.best + (size_t)k * nd, nd * sizeof(double)) == 0) rr[0] = 2.0;
+      }
+    }
+    res->evaluations = col.evaluations;
+    res->failed_evaluations = col.failed;
+    res->subproblems = nanch + nint;
+    st = sidetrack_pareto_from_records(pb, col.rec, col.n, col.reclen, res);
+    if (st == SIDETRACK_OK) st = sidetrack_pareto_thin(pb, res, po->resolution);
+    res->evaluations = col.evaluations;
+    res->failed_evaluations = col.failed;
+  }
+  /* the journals are closed before the exchange: a rank that has its
+   * answer may merge them (sidetrack_journal_import) at once */
+  sidetrack_journal_close(pl.journal);
+  pl.journal = NULL;
+  sidetrack_uq_destroy(pl.robust);
+  pl.robust = NULL;
+  if (sharing && pt->gather_records) st = join_ranks(pt, st, msg, msglen);
+out:
+  res->subproblems = nanch + nint;
+  res->wall_s = st_now() - t0;
+  if (pt->stop) {
+    res->stopped = 1;
+    if (st == SIDETRACK_OK || st == SIDETRACK_ESOLVER) {
+      st = SIDETRACK_EINTERRUPTED;
+      st_msg(msg, msglen, "stopped before the front was traced");
     }
   }
-  res->evaluations = col.evaluations;
-  res->failed_evaluations = col.failed;
-  st = sidetrack_pareto_from_records(pb, col.rec, col.n, col.reclen, res);
-  if (st == SIDETRACK_OK) st = sidetrack_pareto_thin(pb, res, po->resolution);
-  res->evaluations = col.evaluations;
-  res->failed_evaluations = col.failed;
-  res->subproblems = nanch + nint;
-out:
-  res->wall_s = st_now() - t0;
   sidetrack_journal_close(pl.journal);
   sidetrack_uq_destroy(pl.robust);
   free(col.rec);
   free(pl.start), free(pl.best), free(pl.has_start), free(pl.ok);
   pthread_mutex_destroy(&pl.lock);
   pthread_mutex_destroy(&col.lock);
+  return st;
+}
+
+sidetrack_status sidetrack_pareto_trace(sidetrack_pareto pt) {
+  if (!pt) return SIDETRACK_EINVAL;
+  pthread_mutex_lock(&pt->run_lock);
+  pt->stop = 0;
+  pt->errmsg[0] = '\0';
+  sidetrack_status st = trace(pt, pt->errmsg, sizeof pt->errmsg);
+  pthread_mutex_unlock(&pt->run_lock);
+  return st;
+}
+
+/* The share hook of sidetrack_pareto_run as an allgather: rank r's block
+ * broadcast from r, for every r (the blocks are whole doubles). */
+typedef struct {
+  const sidetrack_pareto_options *po;
+  int rank, nranks;
+} share_gather;
+
+static int gather_by_share(void *ud, const void *send, size_t bytes, void *recv) {
+  share_gather *g = ud;
+  for (int r = 0; r < g->nranks; r++) {
+    double *blk = (double *)((char *)recv + (size_t)r * bytes);
+    if (r == g->rank) memcpy(blk, send, bytes);
+    if (g->po->share(g->po->share_ud, blk, bytes / sizeof(double), r) != 0) return -1;
+  }
+  return 0;
+}
+
+sidetrack_status sidetrack_pareto_run(const sidetrack_problem pb, const sidetrack_pareto_options *po,
+                                      const char *journal, int resume, sidetrack_evaluator_fn eval,
+                                      void *eval_ud, sidetrack_pareto_result *res, char *msg, size_t msglen) {
+  if (!pb || !po || !res) return SIDETRACK_EINVAL;
+  memset(res, 0, sizeof *res);
+  sidetrack_pareto pt = sidetrack_pareto_create(pb);
+  if (!pt) {
+    st_msg(msg, msglen, "out of memory");
+    return SIDETRACK_ENOMEM;
+  }
+  /* the options as given: the run checks them, in its order */
+  pt->o = *po;
+  pt->jobs = po->jobs;
+  sidetrack_pareto_set_journal(pt, journal, resume);
+  sidetrack_pareto_set_evaluator(pt, eval, eval_ud);
+  pt->rank = po->rank;
+  pt->nranks = po->nranks > 0 ? po->nranks : 1;
+  /* the share hook exchanges the anchors only: each rank keeps the front
+   * of its own records, as the callers of this function merge them */
+  share_gather g = {po, pt->rank, pt->nranks};
+  if (pt->nranks > 1 && po->share) {
+    pt->gather = gather_by_share;
+    pt->gather_ud = &g;
+    pt->gather_records = 0;
+  }
+  sidetrack_status st = sidetrack_pareto_trace(pt);
+  *res = pt->res;
+  memset(&pt->res, 0, sizeof pt->res);
+  st_msg(msg, msglen, "%s", pt->errmsg);
+  sidetrack_pareto_destroy(pt);
   return st;
 }
 
