@@ -14,17 +14,6 @@
 #include <time.h>
 #include <unistd.h>
 
-#ifdef SIDETRACK_HAVE_MPI
-#include <mpi.h>
-#endif
-
-#ifdef SIDETRACK_HAVE_MPI
-static int mpi_share(void *ud, double *buf, size_t n, int root) {
-  (void)ud;
-  return MPI_Bcast(buf, (int)n, MPI_DOUBLE, root, MPI_COMM_WORLD) == MPI_SUCCESS ? 0 : -1;
-}
-#endif
-
 extern const cli_command cli_cmd_pareto;
 
 enum {
@@ -98,15 +87,7 @@ static int cmd_pareto(int argc, char **argv) {
   long jobs = cp.common.jobs;
   int resume = cp.common.resume, quiet = cp.common.quiet;
   int rank = 0, nranks = 1;
-#ifdef SIDETRACK_HAVE_MPI
-  /* only under a launcher: a plain run stays free of MPI start-up */
-  int use_mpi = getenv("OMPI_COMM_WORLD_SIZE") || getenv("PMI_SIZE") || getenv("PMIX_RANK");
-  if (use_mpi) {
-    MPI_Init(NULL, NULL);
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &nranks);
-  }
-#endif
+  cli_mpi_begin(&rank, &nranks);
   int code = 0;
   sidetrack_problem pb = sidetrack_problem_create();
   if (!code) code = load_problem(pb, problem, &cp.common, 1);
@@ -142,69 +123,60 @@ static int cmd_pareto(int argc, char **argv) {
        (plot && probe_file(plot, msg, sizeof msg) != 0) || probe_journal(journal, msg, sizeof msg) != 0 ||
        probe_journal_path(jpath, msg, sizeof msg) != 0))
     code = cli_fail(EXIT_USAGE, msg);
+  /* a refused output on rank 0 stops every rank before any work */
+  if (nranks > 1 && cli_mpi_any(code != 0) && !code) code = EXIT_FAIL;
   sidetrack_pareto_options po = {method, (int)points, (int)jobs, rank, nranks, NULL, NULL, resolution};
-#ifdef SIDETRACK_HAVE_MPI
-  if (nranks > 1) po.share = mpi_share;
-#endif
-  sidetrack_pareto_result res;
-  memset(&res, 0, sizeof res);
+  sidetrack_pareto pt = NULL;
   sidetrack_status st = SIDETRACK_OK;
   if (!code) {
+    pt = sidetrack_pareto_create(pb);
+    if (!pt || sidetrack_pareto_set_options(pt, &po) != SIDETRACK_OK) {
+      snprintf(msg, sizeof msg, "%s: %s", problem, pt ? sidetrack_pareto_errmsg(pt) : "out of memory");
+      code = cli_fail(EXIT_USAGE, msg);
+    }
+  }
+  if (!code) {
+    sidetrack_pareto_set_journal(pt, jpath, resume);
+    /* the sub-problems spread over the ranks; every rank ends with the
+     * whole front (anchors and records exchanged by the allgather) */
+    if (nranks > 1) sidetrack_pareto_set_ranks(pt, rank, nranks, cli_mpi_allgather, NULL);
     if (!quiet && rank == 0 && (isatty(2) || cli_progress_forced))
       fprintf(stderr, "  tracing %ld points (%s), %d rank(s) ...\n", points,
               method == SIDETRACK_PARETO_WEIGHTED ? "weighted sums" : "epsilon-constraint", nranks);
-    st = sidetrack_pareto_run(pb, &po, jpath, resume, NULL, NULL, &res, msg, sizeof msg);
+    st = sidetrack_pareto_trace(pt);
+    if (st != SIDETRACK_OK) snprintf(msg, sizeof msg, "%s", sidetrack_pareto_errmsg(pt));
   }
-#ifdef SIDETRACK_HAVE_MPI
+  const sidetrack_pareto_result *res = pt ? sidetrack_pareto_result_of(pt) : NULL;
   if (nranks > 1) {
     /* every rank learns whether any failed, so nobody waits forever */
-    int bad = code || st != SIDETRACK_OK, anybad = 0;
-    MPI_Allreduce(&bad, &anybad, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-    if (anybad) {
+    int bad = code || st != SIDETRACK_OK;
+    if (cli_mpi_any(bad)) {
       if (bad && !code) code = cli_fail(EXIT_FAIL, msg);
       if (!code) code = EXIT_FAIL; /* another rank failed and said so */
     } else {
-      long counts[2] = {res.evaluations, res.failed_evaluations}, sums[2] = {0, 0};
-      MPI_Reduce(counts, sums, 2, MPI_LONG, MPI_SUM, 0, MPI_COMM_WORLD);
-      int n = (int)(res.nrecords * res.reclen);
-      int *ns = rank == 0 ? calloc((size_t)nranks, sizeof *ns) : NULL;
-      MPI_Gather(&n, 1, MPI_INT, ns, 1, MPI_INT, 0, MPI_COMM_WORLD);
-      int *displ = NULL, total = 0;
-      double *all = NULL;
-      if (rank == 0) {
-        displ = calloc((size_t)nranks, sizeof *displ);
-        for (int r = 0; r < nranks; r++) displ[r] = total, total += ns[r];
-        all = malloc(((size_t)total + 1) * sizeof *all);
-      }
-      MPI_Gatherv(res.records, n, MPI_DOUBLE, all, ns, displ, MPI_DOUBLE, 0, MPI_COMM_WORLD);
-      if (rank == 0) {
-        size_t reclen = res.reclen;
-        st = sidetrack_pareto_from_records(pb, all, (size_t)total / reclen, reclen, &res);
-        if (st == SIDETRACK_OK) st = sidetrack_pareto_thin(pb, &res, resolution);
-        res.evaluations = sums[0];
-        res.failed_evaluations = sums[1];
-        /* merge the ranks' journals into rank 0's: a robust front's journal
-         * is its uq batch's (sample simulations), another one's the designs' */
-        cli_journal_id id;
-        if (st == SIDETRACK_OK &&
-            ((cli_problem_journal_id(pb, &id) != 0 &&
-              snprintf(msg, sizeof msg, "cannot make the uncertainty study of %s", problem)) ||
-             cli_merge_rank_journals(jpath, nranks, &id, msg, sizeof msg) != 0))
-          fprintf(stderr, "sidetrack: warning: the ranks' journals are not merged: %s\n", msg);
-      }
-      free(ns), free(displ), free(all);
+      /* merge the ranks' journals into rank 0's (each rank closed its own
+       * at the end of the trace): a robust front's journal is its uq
+       * batch's (sample simulations), another one's the designs' */
+      cli_journal_id id;
+      if (cli_problem_journal_id(pb, &id) != 0) {
+        if (rank == 0)
+          fprintf(stderr,
+                  "sidetrack: warning: the ranks' journals are not merged: cannot make the uncertainty "
+                  "study of %s\n",
+                  problem);
+      } else if (cli_merge_after_run(jpath, rank, nranks, &id, msg, sizeof msg) != 0)
+        fprintf(stderr, "sidetrack: warning: the ranks' journals are not merged: %s\n", msg);
     }
   }
-#endif
   if (!code && cli_interrupted()) /* no outputs from a front cut short */
     code = cli_fail(cli_interrupt_code(),
                     "interrupted: the journal keeps every finished evaluation; rerun with --resume");
   if (!code && rank == 0) {
     if (st != SIDETRACK_OK) {
       code = cli_fail(cli_status_code(st), msg);
-    } else if ((json && sidetrack_write_pareto_json(json, pb, &po, &res, jpath, msg, sizeof msg)) ||
-               (csv && sidetrack_write_pareto_csv(csv, pb, &res, msg, sizeof msg)) ||
-               (plot && sidetrack_write_pareto_plot(plot, pb, &res, msg, sizeof msg))) {
+    } else if ((json && sidetrack_write_pareto_json(json, pb, sidetrack_pareto_options_of(pt), res, jpath, msg, sizeof msg)) ||
+               (csv && sidetrack_write_pareto_csv(csv, pb, res, msg, sizeof msg)) ||
+               (plot && sidetrack_write_pareto_plot(plot, pb, res, msg, sizeof msg))) {
       /* no partial set of outputs: main.c aborts the run's transaction */
       code = cli_fail(EXIT_USAGE, msg);
     } else if (!json || strcmp(json, "-") != 0) {
@@ -221,31 +193,29 @@ static int cmd_pareto(int argc, char **argv) {
       printf("  %5s %20s %20s", "point", o1->metric, o2->metric);
       for (size_t k = 0; k < nd; k++) printf("  %-20s", sidetrack_problem_design(pb, k)->key);
       printf("\n");
-      for (size_t i = 0; i < res.npoints; i++) {
-        printf("  %5zu %20.10g %20.10g", i, res.front[i].metrics[i1], res.front[i].metrics[i2]);
+      for (size_t i = 0; i < res->npoints; i++) {
+        printf("  %5zu %20.10g %20.10g", i, res->front[i].metrics[i1], res->front[i].metrics[i2]);
         for (size_t k = 0; k < nd; k++) {
           const sidetrack_param_info *info = sidetrack_param_find(sidetrack_problem_design(pb, k)->key);
           char v[64];
           printf("  %-20s",
-                 cli_eng(v, sizeof v, info ? info->dim : SIDETRACK_DIM_SI, res.front[i].design[k]));
+                 cli_eng(v, sizeof v, info ? info->dim : SIDETRACK_DIM_SI, res->front[i].design[k]));
         }
-        printf("%s\n", (long)i == res.knee ? "   <- knee" : "");
+        printf("%s\n", (long)i == res->knee ? "   <- knee" : "");
       }
-      size_t nnd = res.nondominated ? res.nnondominated : res.npoints;
+      size_t nnd = res->nondominated ? res->nnondominated : res->npoints;
       if (resolution > 0)
         printf("  front of %zu points, one per box of %g of each objective's range, of %zu non-dominated\n",
-               res.npoints, resolution, nnd);
+               res->npoints, resolution, nnd);
       else
-        printf("  front of %zu points (every non-dominated evaluation)\n", res.npoints);
+        printf("  front of %zu points (every non-dominated evaluation)\n", res->npoints);
       printf("  from %ld distinct feasible designs; %ld evaluations (%ld failed), %.2f s\n  journal %s\n",
-             res.feasible_evaluations, res.evaluations, res.failed_evaluations, res.wall_s, jpath);
+             res->feasible_evaluations, res->evaluations, res->failed_evaluations, res->wall_s, jpath);
     }
   }
-  sidetrack_pareto_result_free(&res);
+  sidetrack_pareto_destroy(pt);
   sidetrack_problem_destroy(pb);
-#ifdef SIDETRACK_HAVE_MPI
-  if (use_mpi) MPI_Finalize();
-#endif
+  cli_mpi_end();
   cli_end(&cp);
   return code;
 }
