@@ -21,12 +21,15 @@
 #include <stdint.h>
 #include <cmocka.h>
 #include <dirent.h>
+#include <errno.h>
+#include <pthread.h>
 #include <math.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "sidetrack.h"
@@ -983,6 +986,342 @@ static void pareto_thin_result(void **state) {
   sidetrack_problem_destroy(pb);
 }
 
+/* ------------------------------------------------------------- the handle */
+
+typedef struct {
+  long calls, last_done, limit;
+  int monotone;
+  long stop_at; /* stop the tracer at this evaluation (0: never) */
+  sidetrack_pareto pt;
+} progress_log;
+
+static void on_progress(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best,
+                        int best_feasible) {
+  progress_log *l = ud;
+  (void)best_feasible;
+  assert_non_null(ev);
+  assert_true(isnan(best));
+  l->calls++;
+  if (done != l->last_done + 1) l->monotone = 0;
+  l->last_done = done;
+  l->limit = limit;
+  if (l->stop_at && done == l->stop_at) sidetrack_pareto_stop(l->pt);
+}
+
+/* The handle traces what sidetrack_pareto_run traces, bit for bit; the
+ * progress sees every evaluation once. */
+static void handle_equals_function(void **state) {
+  (void)state;
+  spec s = {"maximize", 0, 0, NULL, NULL};
+  const char *path = write_problem("handle.ini", &s);
+  for (int m = 0; m < 2; m++) {
+    sidetrack_pareto_method method = m ? SIDETRACK_PARETO_WEIGHTED : SIDETRACK_PARETO_EPSILON;
+    sidetrack_pareto_options po = options(method, 7, 2);
+    po.resolution = 1e-3;
+    analytic a = {0, 1, 0, 0}, b = {0, 1, 0, 0};
+    sidetrack_pareto_result old;
+    char msg[512];
+    assert_int_equal(run_front(path, &po, &a, NULL, 0, &old, msg, sizeof msg), SIDETRACK_OK);
+    sidetrack_problem pb = load(path);
+    sidetrack_pareto pt = sidetrack_pareto_create(pb);
+    assert_non_null(pt);
+    assert_int_equal(sidetrack_pareto_set_options(pt, &po), SIDETRACK_OK);
+    assert_int_equal(sidetrack_pareto_options_of(pt)->points, 7);
+    assert_int_equal(sidetrack_pareto_options_of(pt)->method, method);
+    assert_int_equal(sidetrack_pareto_set_evaluator(pt, closed_form, &b), SIDETRACK_OK);
+    progress_log log = {0, 0, 0, 1, 0, pt};
+    assert_int_equal(sidetrack_pareto_set_progress(pt, on_progress, &log), SIDETRACK_OK);
+    assert_int_equal(sidetrack_pareto_trace(pt), SIDETRACK_OK);
+    const sidetrack_pareto_result *r = sidetrack_pareto_result_of(pt);
+    expect_same_front(&old, r);
+    assert_int_equal(r->evaluations, old.evaluations);
+    assert_int_equal(r->subproblems, 7);
+    assert_true(r->resolution == 1e-3);
+    assert_int_equal(r->nnondominated, old.nnondominated);
+    assert_false(r->stopped);
+    assert_int_equal(a.calls, b.calls);
+    assert_int_equal(log.calls, r->evaluations);
+    assert_true(log.monotone);
+    assert_int_equal(log.limit, 7 * 600);
+    /* a second trace on the same handle: the same again */
+    assert_int_equal(sidetrack_pareto_trace(pt), SIDETRACK_OK);
+    expect_same_front(&old, sidetrack_pareto_result_of(pt));
+    sidetrack_pareto_destroy(pt);
+    sidetrack_problem_destroy(pb);
+    sidetrack_pareto_result_free(&old);
+  }
+}
+
+static void handle_checks(void **state) {
+  (void)state;
+  assert_null(sidetrack_pareto_create(NULL));
+  sidetrack_pareto_destroy(NULL);
+  assert_null(sidetrack_pareto_result_of(NULL));
+  assert_int_equal(sidetrack_pareto_trace(NULL), SIDETRACK_EINVAL);
+  sidetrack_pareto_stop(NULL);
+  spec s = {"minimize", 0, 0, NULL, NULL};
+  const char *path = write_problem("checks.ini", &s);
+  sidetrack_problem pb = load(path);
+  sidetrack_pareto pt = sidetrack_pareto_create(pb);
+  assert_non_null(pt);
+  /* the defaults: epsilon, 8 points, no thinning */
+  const sidetrack_pareto_options *o = sidetrack_pareto_options_of(pt);
+  assert_int_equal(o->method, SIDETRACK_PARETO_EPSILON);
+  assert_int_equal(o->points, 8);
+  assert_true(o->resolution == 0);
+  sidetrack_pareto_options bad = options(SIDETRACK_PARETO_EPSILON, 1, 1);
+  assert_int_equal(sidetrack_pareto_set_options(pt, &bad), SIDETRACK_EINVAL);
+  assert_non_null(strstr(sidetrack_pareto_errmsg(pt), "--points: 1 is outside 2..1000"));
+  bad = options(SIDETRACK_PARETO_EPSILON, 5, 1);
+  bad.resolution = 2;
+  assert_int_equal(sidetrack_pareto_set_options(pt, &bad), SIDETRACK_EINVAL);
+  assert_non_null(strstr(sidetrack_pareto_errmsg(pt), "--resolution"));
+  assert_int_equal(sidetrack_pareto_options_of(pt)->points, 8); /* refused options change nothing */
+  assert_int_equal(sidetrack_pareto_set_jobs(pt, -1), SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_pareto_set_ranks(pt, 2, 2, NULL, NULL), SIDETRACK_EINVAL);
+  assert_non_null(strstr(sidetrack_pareto_errmsg(pt), "rank 2 is outside 0..1"));
+  assert_int_equal(sidetrack_pareto_set_ranks(pt, -1, 2, NULL, NULL), SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_pareto_set_ranks(pt, 0, 0, NULL, NULL), SIDETRACK_EINVAL);
+  /* a stop from the progress: the sub-problem under way ends, no other
+   * starts, EINTERRUPTED and no front */
+  analytic a = {0, 0, 0, 0};
+  sidetrack_pareto_set_evaluator(pt, closed_form, &a);
+  sidetrack_pareto_set_jobs(pt, 1);
+  progress_log log = {0, 0, 0, 1, 5, pt};
+  sidetrack_pareto_set_progress(pt, on_progress, &log);
+  assert_int_equal(sidetrack_pareto_trace(pt), SIDETRACK_EINTERRUPTED);
+  const sidetrack_pareto_result *r = sidetrack_pareto_result_of(pt);
+  assert_true(r->stopped);
+  assert_int_equal(r->npoints, 0);
+  print_message("stopped after %ld evaluations: %s\n", a.calls, sidetrack_pareto_errmsg(pt));
+  assert_true(a.calls >= 5 && a.calls <= 6); /* the stop is seen after the 5th */
+  /* the next trace starts afresh */
+  log.stop_at = 0;
+  assert_int_equal(sidetrack_pareto_trace(pt), SIDETRACK_OK);
+  assert_false(sidetrack_pareto_result_of(pt)->stopped);
+  assert_true(sidetrack_pareto_result_of(pt)->npoints >= 2);
+  sidetrack_pareto_destroy(pt);
+  sidetrack_problem_destroy(pb);
+}
+
+/* ---- ranks simulated by threads in one process: the allgather joins the
+ * blocks every rank gives in one call (a generation barrier, 20 s timeout) */
+
+typedef struct {
+  pthread_mutex_t mu;
+  pthread_cond_t cv;
+  int nranks, arrived, timeout, mismatch;
+  unsigned long generation;
+  size_t bytes;
+  char *buf;
+  long calls;
+} world;
+
+typedef struct {
+  world *w;
+  int rank;
+} rank_ref;
+
+static int barrier(world *w) {
+  unsigned long gen = w->generation;
+  if (++w->arrived == w->nranks) {
+    w->arrived = 0;
+    w->generation++;
+    pthread_cond_broadcast(&w->cv);
+    return 0;
+  }
+  struct timespec until;
+  clock_gettime(CLOCK_REALTIME, &until);
+  until.tv_sec += 20;
+  while (gen == w->generation && !w->timeout)
+    if (pthread_cond_timedwait(&w->cv, &w->mu, &until) == ETIMEDOUT) {
+      w->timeout = 1;
+      pthread_cond_broadcast(&w->cv);
+    }
+  return w->timeout ? -1 : 0;
+}
+
+static int fake_allgather(void *ud, const void *send, size_t bytes, void *recv) {
+  rank_ref *rr = ud;
+  world *w = rr->w;
+  pthread_mutex_lock(&w->mu);
+  if (w->arrived == 0) {
+    w->bytes = bytes;
+    free(w->buf);
+    w->buf = malloc(bytes * (size_t)w->nranks + 1);
+  } else if (bytes != w->bytes) {
+    w->mismatch = 1;
+  }
+  int rc = -1;
+  if (w->buf && bytes == w->bytes) {
+    memcpy(w->buf + (size_t)rr->rank * bytes, send, bytes);
+    rc = barrier(w);
+    if (rc == 0) {
+      memcpy(recv, w->buf, bytes * (size_t)w->nranks);
+      if (rr->rank == 0) w->calls++;
+      rc = barrier(w);
+    }
+  }
+  if (w->mismatch) rc = -1;
+  pthread_mutex_unlock(&w->mu);
+  return rc;
+}
+
+typedef struct {
+  const char *path, *journal;
+  sidetrack_pareto_options po;
+  rank_ref ref;
+  int nranks;
+  analytic a;
+  sidetrack_status st;
+  sidetrack_pareto_result res; /* a copy of the front, records and counters */
+  char err[1024];
+} rank_run;
+
+static void *run_rank(void *arg) {
+  rank_run *r = arg;
+  sidetrack_problem pb = sidetrack_problem_create();
+  sidetrack_problem_load(pb, r->path);
+  sidetrack_problem_validate(pb);
+  sidetrack_pareto pt = sidetrack_pareto_create(pb);
+  sidetrack_pareto_set_options(pt, &r->po);
+  sidetrack_pareto_set_evaluator(pt, closed_form, &r->a);
+  if (r->journal) sidetrack_pareto_set_journal(pt, r->journal, 0);
+  sidetrack_pareto_set_ranks(pt, r->ref.rank, r->nranks, fake_allgather, &r->ref);
+  r->st = sidetrack_pareto_trace(pt);
+  snprintf(r->err, sizeof r->err, "%s", sidetrack_pareto_errmsg(pt));
+  /* keep the result beyond the handle: rebuilt from its records, counters copied */
+  const sidetrack_pareto_result *res = sidetrack_pareto_result_of(pt);
+  memset(&r->res, 0, sizeof r->res);
+  if (r->st == SIDETRACK_OK) {
+    r->res.evaluations = res->evaluations;
+    r->res.subproblems = res->subproblems;
+    sidetrack_pareto_from_records(pb, res->records, res->nrecords, res->reclen, &r->res);
+    sidetrack_pareto_thin(pb, &r->res, r->po.resolution);
+    r->res.evaluations = res->evaluations;
+  }
+  sidetrack_pareto_destroy(pt);
+  sidetrack_problem_destroy(pb);
+  return NULL;
+}
+
+static void run_world(const char *path, const char *journal, const sidetrack_pareto_options *po, int nranks,
+                      rank_run *out) {
+  world w;
+  memset(&w, 0, sizeof w);
+  pthread_mutex_init(&w.mu, NULL);
+  pthread_cond_init(&w.cv, NULL);
+  w.nranks = nranks;
+  pthread_t th[4];
+  for (int r = 0; r < nranks; r++) {
+    memset(&out[r], 0, sizeof out[r]);
+    out[r].path = path, out[r].journal = journal, out[r].po = *po, out[r].nranks = nranks;
+    out[r].ref.w = &w, out[r].ref.rank = r;
+    assert_int_equal(pthread_create(&th[r], NULL, run_rank, &out[r]), 0);
+  }
+  for (int r = 0; r < nranks; r++) pthread_join(th[r], NULL);
+  free(w.buf);
+  pthread_cond_destroy(&w.cv);
+  pthread_mutex_destroy(&w.mu);
+  assert_false(w.timeout);  /* no rank was left waiting */
+  assert_false(w.mismatch); /* every gather was the same call on every rank */
+}
+
+/* Two (three) handles as ranks: the anchors shared, the interior
+ * sub-problems dealt, the records joined by the allgather; every rank
+ * holds the serial front, with the evaluations summed. */
+static void handle_ranks(void **state) {
+  (void)state;
+  spec s = {"minimize", 0, 0, NULL, NULL};
+  const char *path = write_problem("handle-ranks.ini", &s);
+  for (int m = 0; m < 2; m++) {
+    sidetrack_pareto_method method = m ? SIDETRACK_PARETO_WEIGHTED : SIDETRACK_PARETO_EPSILON;
+    sidetrack_pareto_options po = options(method, 8, 1);
+    po.resolution = m ? 0 : 1e-3;
+    analytic a = {0, 0, 0, 0};
+    sidetrack_pareto_result serial;
+    char msg[512];
+    assert_int_equal(run_front(path, &po, &a, NULL, 0, &serial, msg, sizeof msg), SIDETRACK_OK);
+    for (int nranks = 1; nranks <= 3; nranks++) {
+      char jpath[400];
+      snprintf(jpath, sizeof jpath, "%s/handle-ranks-%d-%d.sqlite", dir, m, nranks);
+      rank_run runs[3];
+      run_world(path, jpath, &po, nranks, runs);
+      int subproblems = 0;
+      long calls = 0;
+      for (int r = 0; r < nranks; r++) {
+        if (runs[r].st != SIDETRACK_OK) fail_msg("rank %d/%d: %s", r, nranks, runs[r].err);
+        expect_same_front(&serial, &runs[r].res);
+        assert_int_equal(runs[r].res.evaluations, serial.evaluations);
+        subproblems += runs[r].res.subproblems;
+        calls += runs[r].a.calls;
+        /* each rank its own journal, named by sidetrack_rank_journal_path */
+        char mine[420];
+        assert_int_equal(sidetrack_rank_journal_path(jpath, r, nranks, mine, sizeof mine), SIDETRACK_OK);
+        assert_int_equal(access(mine, F_OK), 0);
+      }
+      /* every sub-problem once: the anchors are computed once, not per rank */
+      assert_int_equal(subproblems, po.points);
+      /* the journal of a rank answers that rank's repeated designs */
+      assert_true(calls > 0 && calls <= a.calls);
+      for (int r = 0; r < nranks; r++) sidetrack_pareto_result_free(&runs[r].res);
+    }
+    sidetrack_pareto_result_free(&serial);
+  }
+}
+
+/* A rank that cannot open its journal fails the trace on every rank, and
+ * none waits for it. */
+static void handle_ranks_journal_fails(void **state) {
+  (void)state;
+  spec s = {"minimize", 0, 0, NULL, NULL};
+  const char *path = write_problem("handle-fail.ini", &s);
+  for (int nranks = 2; nranks <= 3; nranks++) {
+    char jpath[400], other[420];
+    snprintf(jpath, sizeof jpath, "%s/handle-fail-%d.sqlite", dir, nranks);
+    /* the last rank's file belongs to another problem */
+    assert_int_equal(sidetrack_rank_journal_path(jpath, nranks - 1, nranks, other, sizeof other), SIDETRACK_OK);
+    sidetrack_journal j;
+    const char *keys[2] = {"tool.L2", "tool.L3"};
+    char msg[512];
+    assert_int_equal(sidetrack_journal_open(&j, other, "0123456789abcdef", 2, keys, 0, 0, msg, sizeof msg),
+                     SIDETRACK_OK);
+    sidetrack_journal_close(j);
+    sidetrack_pareto_options po = options(SIDETRACK_PARETO_EPSILON, 6, 1);
+    rank_run runs[3];
+    run_world(path, jpath, &po, nranks, runs);
+    for (int r = 0; r < nranks; r++) {
+      print_message("%d ranks, rank %d: %s: %s\n", nranks, r, sidetrack_strerror(runs[r].st), runs[r].err);
+      assert_int_not_equal(runs[r].st, SIDETRACK_OK);
+    }
+    assert_non_null(strstr(runs[nranks - 1].err, "another problem"));
+    for (int r = 0; r < nranks - 1; r++) assert_non_null(strstr(runs[r].err, "rank"));
+  }
+}
+
+static void rank_journal_path(void **state) {
+  (void)state;
+  char buf[64];
+  assert_int_equal(sidetrack_rank_journal_path("runs/j.sqlite", 0, 1, buf, sizeof buf), SIDETRACK_OK);
+  assert_string_equal(buf, "runs/j.sqlite");
+  assert_int_equal(sidetrack_rank_journal_path("runs/j.sqlite", 0, 4, buf, sizeof buf), SIDETRACK_OK);
+  assert_string_equal(buf, "runs/j.sqlite");
+  assert_int_equal(sidetrack_rank_journal_path("runs/j.sqlite", 3, 4, buf, sizeof buf), SIDETRACK_OK);
+  assert_string_equal(buf, "runs/j.sqlite.rank3");
+  assert_int_equal(sidetrack_rank_journal_path("j", 12, 13, buf, sizeof buf), SIDETRACK_OK);
+  assert_string_equal(buf, "j.rank12");
+  assert_int_equal(sidetrack_rank_journal_path("j", 4, 4, buf, sizeof buf), SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_rank_journal_path("j", -1, 4, buf, sizeof buf), SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_rank_journal_path("j", 0, 0, buf, sizeof buf), SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_rank_journal_path(NULL, 0, 1, buf, sizeof buf), SIDETRACK_EINVAL);
+  /* too long: refused and empty, never a truncated name of another file */
+  char small[8];
+  assert_int_equal(sidetrack_rank_journal_path("j.sqlite", 1, 2, small, sizeof small), SIDETRACK_EINVAL);
+  assert_string_equal(small, "");
+  assert_int_equal(sidetrack_rank_journal_path("j.sqli", 0, 2, small, sizeof small), SIDETRACK_OK);
+  assert_string_equal(small, "j.sqli");
+}
+
 static int teardown(void **state) {
   (void)state;
   char cmd[300];
@@ -998,7 +1337,9 @@ int main(void) {
       cmocka_unit_test(rank_split),         cmocka_unit_test(failures),
       cmocka_unit_test(constraint_limit),   cmocka_unit_test(plot_files),
       cmocka_unit_test(epsilon_thin_hand),  cmocka_unit_test(epsilon_thin_random),
-      cmocka_unit_test(pareto_thin_result),
+      cmocka_unit_test(pareto_thin_result), cmocka_unit_test(handle_equals_function),
+      cmocka_unit_test(handle_checks),      cmocka_unit_test(handle_ranks),
+      cmocka_unit_test(handle_ranks_journal_fails), cmocka_unit_test(rank_journal_path),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }
