@@ -1364,40 +1364,50 @@ typedef struct {
   sidetrack_verify_check *checks; /* owned; sidetrack_verify_report_free */
   char active[512];               /* active constraints, comma-separated ("" if none) */
   double tolerance;               /* the stated relative tolerance of the re-simulation checks */
-  /* what was verified (sidetrack_verify_file*; "" and -1 otherwise) */
+  /* what was verified: a RESULT.json (result "" for a design of a problem) */
   char result[1024];  /* the RESULT.json as given */
   long point;         /* the front point of a pareto result, -1 for an optimum */
   char problem[1024]; /* the problem file used (where verify found it) */
   char digest[17];    /* sidetrack_problem_digest of it with the result's overrides */
 } sidetrack_verify_report;
 
-/* Re-simulate a design (SI values of the problem's design keys) whose
- * metrics were reported as ref_metrics (sidetrack_metric_count values):
- * (1) same settings: every metric reproduced exactly; (2) rtol and atol 100
- * times tighter and (3) the other integrator: objective and constraint
- * metrics within the stated tolerance; (4) twice the duration: the maxima
- * do not grow beyond it; (5) each design variable moved by +-1 % of its
- * range (inside the bounds): no feasible neighbour better than the design
- * by more than the tolerance (front points: none dominating it), and the
- * active constraints named. front_point = 1 for a Pareto-front point. */
-sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const double *design,
-                                         const double *ref_metrics, int front_point,
-                                         sidetrack_evaluator_fn eval, void *eval_ud,
-                                         sidetrack_verify_report *rep, char *msg, size_t msglen);
-/* Read RESULT.json of `optimise` (best) or of `pareto` (front[point]),
- * load its problem and verify. Bad input (unreadable, malformed, point out
- * of range, design keys that do not match the problem) returns an error
- * status with a one-line message. */
-sidetrack_status sidetrack_verify_file(const char *result_json, long point, sidetrack_verify_report *rep,
-                                       char *msg, size_t msglen);
-void sidetrack_verify_report_free(sidetrack_verify_report *rep);
-sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_verify_report *rep, char *msg,
-                                             size_t msglen);
+/* What verify checks: the best design of an `optimise` RESULT.json or
+ * front[point] of a `pareto` one (result set), or a design of a loaded
+ * problem (result NULL): its SI values of the problem's design keys and the
+ * metrics reported for it (sidetrack_problem_metric_count values). */
+typedef struct {
+  const char *result;            /* RESULT.json, or NULL for the design below */
+  long point;                    /* the front point of a pareto result (-1 for an optimum) */
+  sidetrack_problem problem;     /* with result NULL: the problem (borrowed), */
+  const double *design;          /* its design, */
+  const double *metrics;         /* the metrics reported at it, */
+  int front_point;               /* 1 for a Pareto-front point (checked against dominance) */
+} sidetrack_verify_subject;
 
-/* verify on a robust design (a problem with [uncertain]) runs every check
- * above on the problem's metrics -- the nominal base metrics and the
- * statistics it names -- each evaluation a batch over the problem's samples
- * (common random numbers; no journal), on `jobs` threads:
+/* How verify evaluates. */
+typedef struct {
+  int jobs;                    /* threads of a robust design's sample batches; 0 = one per core */
+  sidetrack_evaluator_fn eval; /* NULL: the full simulation (tests plug in closed forms) */
+  void *eval_ud;
+} sidetrack_verify_options;
+
+/* The defaults: one thread per core, the full simulation. */
+void sidetrack_verify_options_preset(sidetrack_verify_options *o);
+sidetrack_status sidetrack_verify_options_validate(const sidetrack_verify_options *o, char *msg,
+                                                   size_t msglen);
+
+/* Verify: re-simulate the design whose metrics were reported: (1) same
+ * settings: every metric reproduced exactly; (2) rtol and atol 100 times
+ * tighter and (3) the other integrator: objective and constraint metrics
+ * within the stated tolerance; (4) twice the duration: the maxima do not
+ * grow beyond it; (5) each design variable moved by +-1 % of its range
+ * (inside the bounds): no feasible neighbour better than the design by
+ * more than the tolerance (front points: none dominating it), and the
+ * active constraints named.
+ * On a robust design (a problem with [uncertain]) every check runs on the
+ * problem's metrics -- the nominal base metrics and the statistics it
+ * names -- each evaluation a batch over the problem's samples (common
+ * random numbers; no journal), on o->jobs threads:
  *   same-samples      (1) on the same samples: every metric exactly;
  *   tight-tolerance, other-integrator, long-duration: every sample at the
  *                     other settings; a statistic's tolerance is on the
@@ -1407,21 +1417,31 @@ sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_v
  *                     no feasible neighbour dominating;
  *   twice-samples     twice the samples: how far each statistic moves and
  *                     whether each constraint holds (stated, always passes).
- * A deterministic design ignores jobs (its checks are single runs). */
-typedef struct {
-  int jobs; /* threads of a robust design's sample batches; 0 = one per core (the preset) */
-} sidetrack_verify_options;
+ * A deterministic design ignores jobs (its checks are single runs).
+ * A RESULT.json is read and its problem loaded; bad input (unreadable,
+ * malformed, point out of range, design keys that do not match the
+ * problem) returns an error status with a one-line message, and the
+ * report then says what was verified (result, point, problem, digest). */
+sidetrack_status sidetrack_verify(const sidetrack_verify_subject *what, const sidetrack_verify_options *o,
+                                  sidetrack_verify_report *rep, char *msg, size_t msglen);
+void sidetrack_verify_report_free(sidetrack_verify_report *rep);
+sidetrack_status sidetrack_write_verify_json(const char *path, const sidetrack_verify_report *rep, char *msg,
+                                             size_t msglen);
 
-void sidetrack_verify_options_preset(sidetrack_verify_options *o);
-sidetrack_status sidetrack_verify_options_validate(const sidetrack_verify_options *o, char *msg,
-                                                   size_t msglen);
-/* sidetrack_verify_design / _file with options (those use the preset).
- * ref_metrics: sidetrack_problem_metric_count values. */
+/* sidetrack_verify for a design (the preset options, or opts, with the
+ * evaluator eval) and for a RESULT.json (the preset, or opts), as the
+ * tests and `optimise --verify` call it. ref_metrics: the reported metrics. */
+sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const double *design,
+                                         const double *ref_metrics, int front_point,
+                                         sidetrack_evaluator_fn eval, void *eval_ud,
+                                         sidetrack_verify_report *rep, char *msg, size_t msglen);
 sidetrack_status sidetrack_verify_design_opts(const sidetrack_problem pb, const double *design,
                                               const double *ref_metrics, int front_point,
                                               sidetrack_evaluator_fn eval, void *eval_ud,
                                               const sidetrack_verify_options *opts,
                                               sidetrack_verify_report *rep, char *msg, size_t msglen);
+sidetrack_status sidetrack_verify_file(const char *result_json, long point, sidetrack_verify_report *rep,
+                                       char *msg, size_t msglen);
 sidetrack_status sidetrack_verify_file_opts(const char *result_json, long point,
                                             const sidetrack_verify_options *opts,
                                             sidetrack_verify_report *rep, char *msg, size_t msglen);

@@ -1130,6 +1130,94 @@ static void file_malformed(void **state) {
   assert_int_equal(sidetrack_verify_file(NULL, -1, &rep, msg, sizeof msg), SIDETRACK_EINVAL);
 }
 
+/* ------------------------------------------------------ one entry point */
+
+static void options_defaults(void **state) {
+  (void)state;
+  sidetrack_verify_options o;
+  memset(&o, 0xab, sizeof o); /* the preset sets every field */
+  sidetrack_verify_options_preset(&o);
+  assert_int_equal(o.jobs, 0);
+  assert_null(o.eval);
+  assert_null(o.eval_ud);
+  char msg[256] = "";
+  assert_int_equal(sidetrack_verify_options_validate(&o, msg, sizeof msg), SIDETRACK_OK);
+  o.jobs = -1;
+  assert_int_equal(sidetrack_verify_options_validate(&o, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_non_null(strstr(msg, "jobs -1"));
+  assert_int_equal(sidetrack_verify_options_validate(NULL, msg, sizeof msg), SIDETRACK_EINVAL);
+}
+
+static void same_report(const sidetrack_verify_report *x, const sidetrack_verify_report *y) {
+  assert_int_equal(x->nchecks, y->nchecks);
+  for (size_t i = 0; i < x->nchecks; i++) {
+    assert_string_equal(x->checks[i].check, y->checks[i].check);
+    assert_string_equal(x->checks[i].quantity, y->checks[i].quantity);
+    assert_memory_equal(&x->checks[i].reference, &y->checks[i].reference, sizeof(double));
+    assert_memory_equal(&x->checks[i].value, &y->checks[i].value, sizeof(double));
+    assert_int_equal(x->checks[i].pass, y->checks[i].pass);
+    assert_int_equal(x->checks[i].informative, y->checks[i].informative);
+  }
+  assert_int_equal(x->verified, y->verified);
+  assert_string_equal(x->active, y->active);
+  assert_string_equal(x->result, y->result);
+  assert_string_equal(x->problem, y->problem);
+}
+
+/* sidetrack_verify on a design takes the evaluator of its options and
+ * gives the report of sidetrack_verify_design; on a RESULT.json that of
+ * sidetrack_verify_file; with nothing to verify it refuses. */
+static void entry_point(void **state) {
+  (void)state;
+  const char *problem = write_problem("entry.ini", 1, NULL);
+  sidetrack_problem pb = load(problem);
+  analytic a = {0.70, 1, 0, 0, 0, 0, 0, 0, 0}, b = a;
+  double x[2] = {0.36, 0.39}, m[32];
+  reference(pb, &a, x, m);
+  a.calls = 0;
+  char msg[512] = "";
+  sidetrack_verify_report r1, r2;
+  assert_int_equal(sidetrack_verify_design(pb, x, m, 1, closed_form, &a, &r1, msg, sizeof msg), SIDETRACK_OK);
+  sidetrack_verify_options o;
+  sidetrack_verify_options_preset(&o);
+  o.eval = closed_form;
+  o.eval_ud = &b;
+  sidetrack_verify_subject what = {NULL, -1, pb, x, m, 1};
+  assert_int_equal(sidetrack_verify(&what, &o, &r2, msg, sizeof msg), SIDETRACK_OK);
+  assert_true(a.calls > 0);
+  assert_int_equal(b.calls, a.calls); /* every evaluation through the options' evaluator */
+  same_report(&r1, &r2);
+  assert_true(count_rows(&r2, "perturbation", 0) > 0);
+  sidetrack_verify_report_free(&r2);
+  /* a front point needs two objectives: the design's checks apply */
+  sidetrack_problem one = load(write_problem("entry-one.ini", 0, NULL));
+  what.problem = one;
+  assert_int_equal(sidetrack_verify(&what, &o, &r2, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_non_null(strstr(msg, "a front point needs two objectives"));
+  sidetrack_problem_destroy(one);
+  sidetrack_verify_report_free(&r1);
+  sidetrack_problem_destroy(pb);
+
+  /* a RESULT.json: the same report as verify_file (here a malformed one:
+   * the same refusal, the file named) */
+  const char *bad = path_in("entry-bad.json");
+  write_text(bad, "{\"problem\": 3}");
+  sidetrack_verify_subject file = {bad, -1, NULL, NULL, NULL, 0};
+  char msg2[512] = "";
+  sidetrack_status s1 = sidetrack_verify_file(bad, -1, &r1, msg, sizeof msg);
+  sidetrack_status s2 = sidetrack_verify(&file, &o, &r2, msg2, sizeof msg2);
+  assert_int_not_equal(s1, SIDETRACK_OK);
+  assert_int_equal(s2, s1);
+  assert_string_equal(msg2, msg);
+  assert_non_null(strstr(msg2, bad));
+  /* options are checked on every path */
+  o.jobs = -2;
+  assert_int_equal(sidetrack_verify(&file, &o, &r2, msg2, sizeof msg2), SIDETRACK_EINVAL);
+  assert_non_null(strstr(msg2, "jobs -2"));
+  assert_int_equal(sidetrack_verify(NULL, &o, &r2, msg2, sizeof msg2), SIDETRACK_EINVAL);
+  assert_non_null(strstr(msg2, "nothing to verify"));
+}
+
 /* ------------------------------------------------------------- main */
 
 static int setup(void **state) {
@@ -1148,6 +1236,8 @@ static int teardown(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(options_defaults),
+      cmocka_unit_test(entry_point),
       cmocka_unit_test(optimum_verifies),
       cmocka_unit_test(moved_design_fails),
       cmocka_unit_test(short_duration_fails),

@@ -59,7 +59,8 @@ static int run_verify(const char *path, long point, const char *json, int jobs, 
   sidetrack_verify_options vo;
   sidetrack_verify_options_preset(&vo);
   vo.jobs = jobs; /* 0 (not given): one per core */
-  sidetrack_status st = sidetrack_verify_file_opts(path, point, &vo, &rep, msg, msglen);
+  sidetrack_verify_subject what = {path, point, NULL, NULL, NULL, 0};
+  sidetrack_status st = sidetrack_verify(&what, &vo, &rep, msg, msglen);
   if (st == SIDETRACK_OK && cli_interrupted()) /* the checks cut short say nothing */
     st = SIDETRACK_EINTERRUPTED, snprintf(msg, msglen, "%s: interrupted", path);
   if (st != SIDETRACK_OK) {

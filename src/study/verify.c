@@ -509,6 +509,8 @@ void sidetrack_verify_options_preset(sidetrack_verify_options *o) {
   if (!o) return;
   memset(o, 0, sizeof *o);
   o->jobs = 0;
+  o->eval = NULL; /* the full simulation */
+  o->eval_ud = NULL;
 }
 
 sidetrack_status sidetrack_verify_options_validate(const sidetrack_verify_options *o, char *msg,
@@ -524,21 +526,10 @@ sidetrack_status sidetrack_verify_options_validate(const sidetrack_verify_option
   return SIDETRACK_OK;
 }
 
-sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const double *design,
-                                         const double *ref_metrics, int front_point,
-                                         sidetrack_evaluator_fn eval, void *eval_ud,
-                                         sidetrack_verify_report *rep, char *msg, size_t msglen) {
-  sidetrack_verify_options o;
-  sidetrack_verify_options_preset(&o);
-  return sidetrack_verify_design_opts(pb, design, ref_metrics, front_point, eval, eval_ud, &o, rep, msg,
-                                      msglen);
-}
-
-sidetrack_status sidetrack_verify_design_opts(const sidetrack_problem pb, const double *design,
-                                              const double *ref_metrics, int front_point,
-                                              sidetrack_evaluator_fn eval, void *eval_ud,
-                                              const sidetrack_verify_options *opts,
-                                              sidetrack_verify_report *rep, char *msg, size_t msglen) {
+/* Verify a design of a loaded problem (the checks of the header). */
+static sidetrack_status verify_design(const sidetrack_problem pb, const double *design, const double *ref_metrics,
+                                      int front_point, const sidetrack_verify_options *opts,
+                                      sidetrack_verify_report *rep, char *msg, size_t msglen) {
   if (!rep) {
     st_msg(msg, msglen, "verify: no report");
     return SIDETRACK_EINVAL;
@@ -587,9 +578,9 @@ sidetrack_status sidetrack_verify_design_opts(const sidetrack_problem pb, const 
   }
 
   double scale[MAXM];
-  vctx v = {pb, npm, det_run, eval, eval_ud, NULL, NULL, scale, rep, 0, 0};
+  vctx v = {pb, npm, det_run, opts->eval, opts->eval ? opts->eval_ud : NULL, NULL, NULL, scale, rep, 0, 0};
   if (robust) {
-    v.robust = st_vuq_create(pb, eval, eval_ud, opts->jobs, msg, msglen);
+    v.robust = st_vuq_create(pb, v.eval, v.eval_ud, opts->jobs, msg, msglen);
     if (!v.robust) return SIDETRACK_ENOMEM;
     v.run = robust_run;
   }
@@ -655,16 +646,8 @@ sidetrack_status sidetrack_verify_design_opts(const sidetrack_problem pb, const 
 /* ------------------------------------------------------------------ file */
 
 /* RESULT.json is read (and its problem loaded) by spec/result_file.c. */
-sidetrack_status sidetrack_verify_file(const char *result_json, long point, sidetrack_verify_report *rep,
-                                       char *msg, size_t msglen) {
-  sidetrack_verify_options o;
-  sidetrack_verify_options_preset(&o);
-  return sidetrack_verify_file_opts(result_json, point, &o, rep, msg, msglen);
-}
-
-sidetrack_status sidetrack_verify_file_opts(const char *result_json, long point,
-                                            const sidetrack_verify_options *opts,
-                                            sidetrack_verify_report *rep, char *msg, size_t msglen) {
+static sidetrack_status verify_file(const char *result_json, long point, const sidetrack_verify_options *opts,
+                                    sidetrack_verify_report *rep, char *msg, size_t msglen) {
   if (rep) memset(rep, 0, sizeof *rep);
   if (msg && msglen) msg[0] = '\0';
   if (!result_json || !result_json[0] || !rep) {
@@ -676,8 +659,7 @@ sidetrack_status sidetrack_verify_file_opts(const char *result_json, long point,
   sidetrack_status st = st_verify_read(result_json, point, &in, msg, msglen);
   if (st != SIDETRACK_OK) return st;
   char vmsg[512] = "";
-  st = sidetrack_verify_design_opts(in.pb, in.design, in.metrics, in.front_point, NULL, NULL, opts, rep, vmsg,
-                                    sizeof vmsg);
+  st = verify_design(in.pb, in.design, in.metrics, in.front_point, opts, rep, vmsg, sizeof vmsg);
   if (st != SIDETRACK_OK) st_msg(msg, msglen, "%s: %s", result_json, vmsg);
   snprintf(rep->result, sizeof rep->result, "%s", result_json);
   rep->point = in.front_point ? point : -1;
@@ -685,4 +667,55 @@ sidetrack_status sidetrack_verify_file_opts(const char *result_json, long point,
   snprintf(rep->digest, sizeof rep->digest, "%s", sidetrack_problem_digest(in.pb));
   st_verify_input_free(&in);
   return st;
+}
+
+/* ----------------------------------------------------------- entry point */
+
+sidetrack_status sidetrack_verify(const sidetrack_verify_subject *what, const sidetrack_verify_options *opts,
+                                  sidetrack_verify_report *rep, char *msg, size_t msglen) {
+  if (!what) {
+    if (rep) memset(rep, 0, sizeof *rep);
+    st_msg(msg, msglen, "verify: nothing to verify (no RESULT.json, no problem)");
+    return SIDETRACK_EINVAL;
+  }
+  if (what->result) return verify_file(what->result, what->point, opts, rep, msg, msglen);
+  return verify_design(what->problem, what->design, what->metrics, what->front_point, opts, rep, msg, msglen);
+}
+
+/* The earlier entry points, for their callers: the preset or the given
+ * options, the evaluator as an argument. */
+sidetrack_status sidetrack_verify_design_opts(const sidetrack_problem pb, const double *design,
+                                              const double *ref_metrics, int front_point,
+                                              sidetrack_evaluator_fn eval, void *eval_ud,
+                                              const sidetrack_verify_options *opts,
+                                              sidetrack_verify_report *rep, char *msg, size_t msglen) {
+  sidetrack_verify_options o;
+  sidetrack_verify_options_preset(&o);
+  if (opts) o = *opts;
+  o.eval = eval, o.eval_ud = eval_ud;
+  sidetrack_verify_subject what = {NULL, -1, pb, design, ref_metrics, front_point};
+  return sidetrack_verify(&what, opts ? &o : NULL, rep, msg, msglen);
+}
+
+sidetrack_status sidetrack_verify_design(const sidetrack_problem pb, const double *design,
+                                         const double *ref_metrics, int front_point,
+                                         sidetrack_evaluator_fn eval, void *eval_ud,
+                                         sidetrack_verify_report *rep, char *msg, size_t msglen) {
+  sidetrack_verify_options o;
+  sidetrack_verify_options_preset(&o);
+  return sidetrack_verify_design_opts(pb, design, ref_metrics, front_point, eval, eval_ud, &o, rep, msg,
+                                      msglen);
+}
+
+sidetrack_status sidetrack_verify_file_opts(const char *result_json, long point,
+                                            const sidetrack_verify_options *opts,
+                                            sidetrack_verify_report *rep, char *msg, size_t msglen) {
+  return verify_file(result_json, point, opts, rep, msg, msglen);
+}
+
+sidetrack_status sidetrack_verify_file(const char *result_json, long point, sidetrack_verify_report *rep,
+                                       char *msg, size_t msglen) {
+  sidetrack_verify_options o;
+  sidetrack_verify_options_preset(&o);
+  return verify_file(result_json, point, &o, rep, msg, msglen);
 }
