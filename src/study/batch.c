@@ -364,39 +364,21 @@ static void eval_row(sidetrack_batch b, sidetrack_sim sim, size_t i) {
   const double *x = b->designs + i * b->nk;
   double *m = b->metrics + i * nm;
   char reason[BATCH_REASON];
-  long steps = 0, rhs = 0;
-  double wall = 0;
-  sidetrack_eval_status es = SIDETRACK_EVAL_OK;
-  int cached = 0;
-  reason[0] = '\0';
-  if (b->journal)
-    cached =
-        sidetrack_journal_lookup(b->journal, x, m, NULL, &es, reason, BATCH_REASON, &steps, &rhs, &wall) == 1;
-  if (!cached) {
-    sidetrack_params p = b->base;
-    sidetrack_status st = SIDETRACK_OK;
-    for (size_t k = 0; k < b->nk && st == SIDETRACK_OK; k++)
-      st = sidetrack_params_set_si(&p, b->keys[k], x[k]);
-    double t0 = st_now();
-    if (st != SIDETRACK_OK)
-      st_msg(reason, BATCH_REASON, "cannot set a key");
-    else
-      st = sidetrack_params_validate(&p, reason, BATCH_REASON);
-    if (st == SIDETRACK_OK)
-      st = st_evaluate(b->eval, b->eval ? b->eval_ud : sim, &p, m, &steps, &rhs, reason, BATCH_REASON);
-    wall = st_now() - t0;
-    if (st == SIDETRACK_EINTERRUPTED) {
-      pthread_mutex_lock(&b->lock);
-      b->stop = 1; /* status[i] stays SKIPPED */
-      pthread_mutex_unlock(&b->lock);
-      return;
-    }
-    if (st != SIDETRACK_OK) {
-      es = SIDETRACK_EVAL_FAILED;
-      if (!reason[0]) st_msg(reason, BATCH_REASON, "%s", sidetrack_strerror(st));
-      for (size_t k = 0; k < nm; k++) m[k] = NAN;
-    }
+  const char *keys[SIDETRACK_MAX_KEYS];
+  for (size_t k = 0; k < b->nk; k++) keys[k] = b->keys[k];
+  st_eval_spec spec = {&b->base, b->nk, keys, "cannot set a key", b->journal, b->eval, b->eval_ud, NULL, nm};
+  st_eval_out out = {m, NULL, reason, BATCH_REASON, SIDETRACK_EVAL_OK, 0, 0, 0, 0, 0};
+  sidetrack_status st = st_eval_design(&spec, sim, x, &out);
+  if (st == SIDETRACK_EINTERRUPTED) {
+    pthread_mutex_lock(&b->lock);
+    b->stop = 1; /* status[i] stays SKIPPED */
+    pthread_mutex_unlock(&b->lock);
+    return;
   }
+  sidetrack_eval_status es = out.status;
+  int cached = out.cached;
+  long steps = out.steps, rhs = out.rhs;
+  double wall = out.wall_s;
   pthread_mutex_lock(&b->lock);
   b->status[i] = es;
   if (es != SIDETRACK_EVAL_OK) set_reason(&b->reasons[i], reason, &b->nset);
@@ -416,12 +398,11 @@ static void eval_row(sidetrack_batch b, sidetrack_sim sim, size_t i) {
   }
   sidetrack_evaluation ev = {id,        0,        cached, b->nk,  x,     m,   b->ncon ? cv : NULL,
                              objective, feasible, es,     reason, steps, rhs, wall};
-  if (b->journal && !cached && sidetrack_journal_append(b->journal, &ev) != SIDETRACK_OK && !b->fail_msg[0]) {
-    st_msg(b->fail_msg, sizeof b->fail_msg, "journal: %s", sidetrack_journal_errmsg(b->journal));
+  if (st_eval_record(b->journal, &ev, b->progress, b->progress_ud, b->done, b->todo, NAN, 0, b->fail_msg,
+                     sizeof b->fail_msg) != SIDETRACK_OK) {
     b->journal_failed = 1;
     b->stop = 1;
   }
-  if (b->progress) b->progress(b->progress_ud, &ev, b->done, b->todo, NAN, 0);
   pthread_mutex_unlock(&b->lock);
 }
 

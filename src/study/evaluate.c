@@ -1,8 +1,11 @@
 /*
- * evaluate.c -- one evaluation of a parameter set, the step every study
- * shares (optimise.c, batch.c, verify_uq.c): the plugged-in evaluator or
- * the full simulation, and the rule that a metric that is not finite is a
- * failure.
+ * evaluate.c -- one evaluation of a parameter set, the routine every study
+ * shares (optimise.c, batch.c, verify.c; verify_uq.c's evaluator): the
+ * journal's answer when it holds the design, else the keys set on the
+ * base model, the model validated and evaluated (the plugged-in evaluator
+ * or the full simulation; a metric that is not finite is a failure), a
+ * failure kept with its reason; then the journal append of a new
+ * evaluation and the progress report.
  */
 #include "study.h"
 
@@ -39,5 +42,57 @@ sidetrack_status st_evaluate(sidetrack_evaluator_fn fn, void *ud_or_sim, const s
       st = SIDETRACK_ENONFINITE;
       st_msg(reason, n, "metric %s is not finite", sidetrack_metric_name(k));
     }
+  return st;
+}
+
+sidetrack_status st_eval_design(const st_eval_spec *s, sidetrack_sim sim, const double *x, st_eval_out *out) {
+  out->reason[0] = '\0';
+  out->status = SIDETRACK_EVAL_OK;
+  out->cached = out->journaled = 0;
+  out->steps = out->rhs = 0;
+  out->wall_s = 0;
+  /* a journaled design is answered as it was recorded, failures included:
+   * the same design would fail the same way */
+  if (s->journal &&
+      sidetrack_journal_lookup(s->journal, x, out->metrics, out->constraints, &out->status, out->reason,
+                               out->reasonlen, &out->steps, &out->rhs, &out->wall_s) == 1) {
+    out->cached = out->journaled = 1;
+    return out->status == SIDETRACK_EVAL_OK ? SIDETRACK_OK : SIDETRACK_ESOLVER;
+  }
+  sidetrack_params p = *s->base;
+  sidetrack_status st = SIDETRACK_OK;
+  for (size_t k = 0; k < s->nkeys && st == SIDETRACK_OK; k++) st = sidetrack_params_set_si(&p, s->keys[k], x[k]);
+  double t0 = st_now();
+  if (st != SIDETRACK_OK)
+    st_msg(out->reason, out->reasonlen, "%s", s->set_failure);
+  else if (s->robust) /* the problem metrics over the samples: uq's batch validates each of them */
+    st = st_uq_eval_design(s->robust, x, out->metrics, &out->cached, out->reason, out->reasonlen);
+  else {
+    st = sidetrack_params_validate(&p, out->reason, out->reasonlen);
+    if (st == SIDETRACK_OK)
+      st = st_evaluate(s->eval, s->eval ? s->eval_ud : (void *)sim, &p, out->metrics, &out->steps, &out->rhs,
+                       out->reason, out->reasonlen);
+  }
+  out->wall_s = st_now() - t0;
+  if (st != SIDETRACK_OK && st != SIDETRACK_EINTERRUPTED) {
+    /* recorded, never fatal: the study goes on without this design */
+    out->status = SIDETRACK_EVAL_FAILED;
+    if (!out->reason[0]) st_msg(out->reason, out->reasonlen, "%s", sidetrack_strerror(st));
+    for (size_t k = 0; k < s->nmetrics; k++) out->metrics[k] = NAN;
+  }
+  return st;
+}
+
+sidetrack_status st_eval_record(sidetrack_journal j, const sidetrack_evaluation *ev, sidetrack_progress_fn fn,
+                                void *ud, long done, long limit, double best, int best_feasible, char *fail,
+                                size_t faillen) {
+  sidetrack_status st = SIDETRACK_OK;
+  /* appended before it counts as done: a resumed run finds every
+   * evaluation that was reported */
+  if (j && !ev->cached && sidetrack_journal_append(j, ev) != SIDETRACK_OK && !fail[0]) {
+    st_msg(fail, faillen, "journal: %s", sidetrack_journal_errmsg(j));
+    st = SIDETRACK_EIO;
+  }
+  if (fn) fn(ud, ev, done, limit, best, best_feasible);
   return st;
 }

@@ -382,41 +382,26 @@ static void evaluate(start_ctx *sc, const double *u) {
   size_t nm = opt->nm;
   double x[SIDETRACK_MAX_DESIGN], m[SIDETRACK_MAX_METRICS], cv[SIDETRACK_MAX_CONSTRAINTS];
   char reason[512] = "";
-  long steps = 0, rhs = 0;
-  double wall = 0;
-  sidetrack_eval_status es = SIDETRACK_EVAL_OK;
-  int cached = 0;
   design_of(opt, u, x);
-  if (opt->journal && !opt->robust) {
-    int hit =
-        sidetrack_journal_lookup(opt->journal, x, m, cv, &es, reason, sizeof reason, &steps, &rhs, &wall);
-    cached = hit == 1;
-  }
-  if (!cached) {
-    sidetrack_params p = opt->base;
-    sidetrack_status st = SIDETRACK_OK;
-    for (size_t i = 0; i < opt->nd && st == SIDETRACK_OK; i++)
-      st = sidetrack_params_set_si(&p, opt->dv[i].key, x[i]);
-    double t0 = st_now();
-    if (st == SIDETRACK_OK && opt->robust) {
-      st = st_uq_eval_design(opt->robust, x, m, &cached, reason, sizeof reason);
-      if (st == SIDETRACK_EIO) { /* the sample journal could not be written: stop (as opt's own) */
-        pthread_mutex_lock(&opt->lock);
-        if (!opt->fail_msg[0]) st_msg(opt->fail_msg, sizeof opt->fail_msg, "%s", reason);
-        opt->journal_failed = 1;
-        opt->stop = 1;
-        pthread_mutex_unlock(&opt->lock);
-        st = SIDETRACK_EINTERRUPTED; /* not a result of the design: not recorded */
-      }
-    } else if (st == SIDETRACK_OK) {
-      st = sidetrack_params_validate(&p, reason, sizeof reason);
-      if (st == SIDETRACK_OK)
-        st = st_evaluate(opt->eval, opt->eval ? opt->eval_ud : (void *)sc->sim, &p, m, &steps, &rhs, reason,
-                         sizeof reason);
-    } else {
-      st_msg(reason, sizeof reason, "cannot set a design variable");
+  const char *keys[SIDETRACK_MAX_DESIGN];
+  for (size_t i = 0; i < opt->nd; i++) keys[i] = opt->dv[i].key;
+  st_eval_spec spec = {&opt->base,     opt->nd,   keys,        "cannot set a design variable",
+                       opt->robust ? NULL : opt->journal, opt->eval, opt->eval_ud, opt->robust, nm};
+  st_eval_out out = {m, cv, reason, sizeof reason, SIDETRACK_EVAL_OK, 0, 0, 0, 0, 0};
+  sidetrack_status st = st_eval_design(&spec, sc->sim, x, &out);
+  sidetrack_eval_status es = out.status;
+  int cached = out.cached;
+  long steps = out.steps, rhs = out.rhs;
+  double wall = out.wall_s;
+  if (!out.journaled) {
+    if (st == SIDETRACK_EIO && opt->robust) { /* the sample journal could not be written: stop (as opt's own) */
+      pthread_mutex_lock(&opt->lock);
+      if (!opt->fail_msg[0]) st_msg(opt->fail_msg, sizeof opt->fail_msg, "%s", reason);
+      opt->journal_failed = 1;
+      opt->stop = 1;
+      pthread_mutex_unlock(&opt->lock);
+      st = SIDETRACK_EINTERRUPTED; /* not a result of the design: not recorded */
     }
-    wall = st_now() - t0;
     if (lockstep(opt)) {
       /* every rank ran this design's batch (the gather inside it made the
        * rows identical); now agree on what only one rank may have seen: a
@@ -442,11 +427,6 @@ static void evaluate(start_ctx *sc, const double *u) {
       memcpy(sc->memo_u, u, opt->nd * sizeof *u);
       sc->memo_valid = 1;
       return;
-    }
-    if (st != SIDETRACK_OK) {
-      es = SIDETRACK_EVAL_FAILED;
-      if (!reason[0]) st_msg(reason, sizeof reason, "%s", sidetrack_strerror(st));
-      for (size_t k = 0; k < nm; k++) m[k] = NAN;
     }
   }
   /* constraint values are metrics: recomputed from the metrics even on a
@@ -512,9 +492,10 @@ static void evaluate(start_ctx *sc, const double *u) {
   }
   sidetrack_evaluation ev = {id,        start_tag, cached, opt->nd, x,     m,   cv,
                              objective, feasible,  es,     reason,  steps, rhs, wall};
-  if (opt->journal && !opt->robust && !cached &&
-      sidetrack_journal_append(opt->journal, &ev) != SIDETRACK_OK && !opt->fail_msg[0]) {
-    st_msg(opt->fail_msg, sizeof opt->fail_msg, "journal: %s", sidetrack_journal_errmsg(opt->journal));
+  double best = opt->have_best ? reported(opt, opt->best_obj) : NAN;
+  if (st_eval_record(opt->robust ? NULL : opt->journal, &ev, opt->progress, opt->progress_ud, opt->done,
+                     opt->o.max_evaluations * opt->o.starts, best, opt->have_best && opt->best_feasible,
+                     opt->fail_msg, sizeof opt->fail_msg) != SIDETRACK_OK) {
     opt->journal_failed = 1;
     opt->stop = 1;
   }
@@ -522,11 +503,6 @@ static void evaluate(start_ctx *sc, const double *u) {
     opt->too_many_failures = 1;
     st_msg(opt->fail_msg, sizeof opt->fail_msg, "%ld evaluations in a row failed (last: %s); stopping",
            sc->consecutive_failures, reason);
-  }
-  if (opt->progress) {
-    double best = opt->have_best ? reported(opt, opt->best_obj) : NAN;
-    opt->progress(opt->progress_ud, &ev, opt->done, opt->o.max_evaluations * opt->o.starts, best,
-                  opt->have_best && opt->best_feasible);
   }
   pthread_mutex_unlock(&opt->lock);
 }

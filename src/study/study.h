@@ -14,6 +14,45 @@
 sidetrack_status st_evaluate(sidetrack_evaluator_fn fn, void *ud_or_sim, const sidetrack_params *p,
                              double *metrics, long *steps, long *rhs, char *reason, size_t n);
 
+/* The one evaluation routine of the studies (evaluate.c). st_eval_design
+ * answers design x (nkeys SI values of keys, set on base) from the journal
+ * when it holds it (out->journaled; its recorded status and reason), else
+ * sets the keys, validates and evaluates (robust: the problem metrics of
+ * st_uq_eval_design instead) and times it. It returns the evaluation's
+ * status: OK; EINTERRUPTED, a run cut short (not a result: never journal
+ * it); any other is a failure, already captured: out->status FAILED, the
+ * reason (the status' text when the evaluator gave none), nmetrics NaN.
+ * st_eval_record, under the study's lock once ev is filled: appends a new
+ * evaluation (not ev->cached) to j (NULL: none) and calls the progress fn
+ * (NULL: none). EIO when the append failed and fail was still empty ("journal:
+ * REASON" written there: the first failure of a run is the one reported). */
+typedef struct {
+  const sidetrack_params *base; /* the model the keys are set on */
+  size_t nkeys;
+  const char *const *keys;
+  const char *set_failure;   /* the reason when a key cannot be set */
+  sidetrack_journal journal; /* looked up first (NULL: none) */
+  sidetrack_evaluator_fn eval;
+  void *eval_ud;             /* eval NULL: the full simulation on the sim argument */
+  sidetrack_uq robust;       /* a robust optimisation's uq (NULL: deterministic) */
+  size_t nmetrics;           /* values of out->metrics, NaN on a failure */
+} st_eval_spec;
+typedef struct {
+  double *metrics;     /* the caller's buffer */
+  double *constraints; /* journaled constraint values on a hit (NULL: not wanted) */
+  char *reason;
+  size_t reasonlen;
+  sidetrack_eval_status status;
+  int cached;    /* answered without simulating: the journal, or every sample from uq's */
+  int journaled; /* answered by the lookup: nothing was evaluated */
+  long steps, rhs;
+  double wall_s; /* of the evaluation, or as journaled */
+} st_eval_out;
+sidetrack_status st_eval_design(const st_eval_spec *s, sidetrack_sim sim, const double *x, st_eval_out *out);
+sidetrack_status st_eval_record(sidetrack_journal j, const sidetrack_evaluation *ev, sidetrack_progress_fn fn,
+                                void *ud, long done, long limit, double best, int best_feasible, char *fail,
+                                size_t faillen);
+
 /* Read access to an optimiser's definition (optimise.c), for output.c. */
 size_t st_opt_nconstraints(const sidetrack_opt opt);
 const sidetrack_constraint *st_opt_constraint(const sidetrack_opt opt, size_t i);

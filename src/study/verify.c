@@ -182,39 +182,24 @@ static void mark_informative(vctx *v) {
 
 /* ------------------------------------------------------------ evaluation */
 
-/* The deterministic step: one simulation (or the plugged-in evaluator). */
+/* The deterministic step: one simulation (or the plugged-in evaluator)
+ * through the studies' evaluation routine; p holds the design, there is
+ * no journal. */
 static sidetrack_status det_run(vctx *v, const sidetrack_params *p, const double *x, double *m, double *scale,
                                 char *reason, size_t n) {
   size_t nm = sidetrack_metric_count();
   (void)x; /* p holds the design */
   reason[0] = '\0';
-  for (size_t k = 0; k < nm; k++) m[k] = NAN;
-  sidetrack_status st = sidetrack_params_validate(p, reason, n);
-  if (st == SIDETRACK_OK) {
-    if (v->eval) {
-      long steps = 0, rhs = 0;
-      st = v->eval(v->eval_ud, p, m, &steps, &rhs, reason, n);
-    } else {
-      if (!v->sim) v->sim = sidetrack_sim_create();
-      if (!v->sim) {
-        st_msg(reason, n, "cannot create a simulator (out of memory)");
-        return SIDETRACK_ENOMEM;
-      }
-      sidetrack_result r;
-      memset(&r, 0, sizeof r);
-      st = sidetrack_sim_run(v->sim, p, &r);
-      if (st != SIDETRACK_OK)
-        st_msg(reason, n, "%s", sidetrack_sim_errmsg(v->sim));
-      else
-        sidetrack_metrics_vector(&r, m);
-    }
+  for (size_t k = 0; k < nm; k++) m[k] = NAN; /* what an evaluator leaves unwritten */
+  if (!v->eval && !v->sim) v->sim = sidetrack_sim_create();
+  if (!v->eval && !v->sim) {
+    st_msg(reason, n, "cannot create a simulator (out of memory)");
+    return SIDETRACK_ENOMEM;
   }
-  for (size_t k = 0; st == SIDETRACK_OK && k < nm; k++)
-    if (!isfinite(m[k])) {
-      st = SIDETRACK_ENONFINITE;
-      st_msg(reason, n, "metric %s is not finite", sidetrack_metric_name(k));
-    }
-  if (st != SIDETRACK_OK) {
+  st_eval_spec spec = {p, 0, NULL, "", NULL, v->eval, v->eval_ud, NULL, nm};
+  st_eval_out out = {m, NULL, reason, n, SIDETRACK_EVAL_OK, 0, 0, 0, 0, 0};
+  sidetrack_status st = st_eval_design(&spec, v->sim, NULL, &out);
+  if (st == SIDETRACK_EINTERRUPTED) { /* a failed check like any other here */
     if (!reason[0]) st_msg(reason, n, "%s", sidetrack_strerror(st));
     for (size_t k = 0; k < nm; k++) m[k] = NAN;
   }
