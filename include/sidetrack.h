@@ -1376,12 +1376,12 @@ typedef struct {
  * problem (result NULL): its SI values of the problem's design keys and the
  * metrics reported for it (sidetrack_problem_metric_count values). */
 typedef struct {
-  const char *result;            /* RESULT.json, or NULL for the design below */
-  long point;                    /* the front point of a pareto result (-1 for an optimum) */
-  sidetrack_problem problem;     /* with result NULL: the problem (borrowed), */
-  const double *design;          /* its design, */
-  const double *metrics;         /* the metrics reported at it, */
-  int front_point;               /* 1 for a Pareto-front point (checked against dominance) */
+  const char *result;        /* RESULT.json, or NULL for the design below */
+  long point;                /* the front point of a pareto result (-1 for an optimum) */
+  sidetrack_problem problem; /* with result NULL: the problem (borrowed), */
+  const double *design;      /* its design, */
+  const double *metrics;     /* the metrics reported at it, */
+  int front_point;           /* 1 for a Pareto-front point (checked against dominance) */
 } sidetrack_verify_subject;
 
 /* How verify evaluates. */

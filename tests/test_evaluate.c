@@ -78,16 +78,17 @@ typedef struct {
 static void fixture_init(fixture *f, sidetrack_journal j) {
   memset(f, 0, sizeof *f);
   assert_int_equal(sidetrack_params_preset(&f->base, "paper"), SIDETRACK_OK);
-  f->spec = (st_eval_spec){&f->base, 1, KEYS, "cannot set a key", j, closed_form, &f->a, NULL,
-                           sidetrack_metric_count()};
+  f->spec = (st_eval_spec){&f->base,    1,     KEYS, "cannot set a key",      j,
+                           closed_form, &f->a, NULL, sidetrack_metric_count()};
   f->out = (st_eval_out){f->m, NULL, f->reason, sizeof f->reason, SIDETRACK_EVAL_OK, 0, 0, 0, 0, 0};
 }
 
 /* The evaluation as a study records it. */
 static sidetrack_status record(sidetrack_journal j, fixture *f, const double *x, long id, progress_log *log,
                                char *fail, size_t faillen) {
-  sidetrack_evaluation ev = {id,   0, f->out.cached, 1, x, f->m, NULL, NAN, -1, f->out.status, f->reason,
-                             f->out.steps, f->out.rhs, f->out.wall_s};
+  sidetrack_evaluation ev = {
+      id,           0,          f->out.cached, 1, x, f->m, NULL, NAN, -1, f->out.status, f->reason,
+      f->out.steps, f->out.rhs, f->out.wall_s};
   return st_eval_record(j, &ev, on_progress, log, id, 10, NAN, 0, fail, faillen);
 }
 

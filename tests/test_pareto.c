@@ -1280,7 +1280,8 @@ static void handle_ranks_journal_fails(void **state) {
     char jpath[400], other[420];
     snprintf(jpath, sizeof jpath, "%s/handle-fail-%d.sqlite", dir, nranks);
     /* the last rank's file belongs to another problem */
-    assert_int_equal(sidetrack_rank_journal_path(jpath, nranks - 1, nranks, other, sizeof other), SIDETRACK_OK);
+    assert_int_equal(sidetrack_rank_journal_path(jpath, nranks - 1, nranks, other, sizeof other),
+                     SIDETRACK_OK);
     sidetrack_journal j;
     const char *keys[2] = {"tool.L2", "tool.L3"};
     char msg[512];
@@ -1331,15 +1332,24 @@ static int teardown(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(nondominated_hand),  cmocka_unit_test(nondominated_random),
-      cmocka_unit_test(analytic_epsilon),   cmocka_unit_test(analytic_weighted),
-      cmocka_unit_test(analytic_maximise),  cmocka_unit_test(serial_threads),
-      cmocka_unit_test(rank_split),         cmocka_unit_test(failures),
-      cmocka_unit_test(constraint_limit),   cmocka_unit_test(plot_files),
-      cmocka_unit_test(epsilon_thin_hand),  cmocka_unit_test(epsilon_thin_random),
-      cmocka_unit_test(pareto_thin_result), cmocka_unit_test(handle_equals_function),
-      cmocka_unit_test(handle_checks),      cmocka_unit_test(handle_ranks),
-      cmocka_unit_test(handle_ranks_journal_fails), cmocka_unit_test(rank_journal_path),
+      cmocka_unit_test(nondominated_hand),
+      cmocka_unit_test(nondominated_random),
+      cmocka_unit_test(analytic_epsilon),
+      cmocka_unit_test(analytic_weighted),
+      cmocka_unit_test(analytic_maximise),
+      cmocka_unit_test(serial_threads),
+      cmocka_unit_test(rank_split),
+      cmocka_unit_test(failures),
+      cmocka_unit_test(constraint_limit),
+      cmocka_unit_test(plot_files),
+      cmocka_unit_test(epsilon_thin_hand),
+      cmocka_unit_test(epsilon_thin_random),
+      cmocka_unit_test(pareto_thin_result),
+      cmocka_unit_test(handle_equals_function),
+      cmocka_unit_test(handle_checks),
+      cmocka_unit_test(handle_ranks),
+      cmocka_unit_test(handle_ranks_journal_fails),
+      cmocka_unit_test(rank_journal_path),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

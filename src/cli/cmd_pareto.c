@@ -174,7 +174,8 @@ static int cmd_pareto(int argc, char **argv) {
   if (!code && rank == 0) {
     if (st != SIDETRACK_OK) {
       code = cli_fail(cli_status_code(st), msg);
-    } else if ((json && sidetrack_write_pareto_json(json, pb, sidetrack_pareto_options_of(pt), res, jpath, msg, sizeof msg)) ||
+    } else if ((json && sidetrack_write_pareto_json(json, pb, sidetrack_pareto_options_of(pt), res, jpath,
+                                                    msg, sizeof msg)) ||
                (csv && sidetrack_write_pareto_csv(csv, pb, res, msg, sizeof msg)) ||
                (plot && sidetrack_write_pareto_plot(plot, pb, res, msg, sizeof msg))) {
       /* no partial set of outputs: main.c aborts the run's transaction */

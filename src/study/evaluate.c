@@ -61,7 +61,8 @@ sidetrack_status st_eval_design(const st_eval_spec *s, sidetrack_sim sim, const 
   }
   sidetrack_params p = *s->base;
   sidetrack_status st = SIDETRACK_OK;
-  for (size_t k = 0; k < s->nkeys && st == SIDETRACK_OK; k++) st = sidetrack_params_set_si(&p, s->keys[k], x[k]);
+  for (size_t k = 0; k < s->nkeys && st == SIDETRACK_OK; k++)
+    st = sidetrack_params_set_si(&p, s->keys[k], x[k]);
   double t0 = st_now();
   if (st != SIDETRACK_OK)
     st_msg(out->reason, out->reasonlen, "%s", s->set_failure);

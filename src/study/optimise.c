@@ -385,8 +385,15 @@ static void evaluate(start_ctx *sc, const double *u) {
   design_of(opt, u, x);
   const char *keys[SIDETRACK_MAX_DESIGN];
   for (size_t i = 0; i < opt->nd; i++) keys[i] = opt->dv[i].key;
-  st_eval_spec spec = {&opt->base,     opt->nd,   keys,        "cannot set a design variable",
-                       opt->robust ? NULL : opt->journal, opt->eval, opt->eval_ud, opt->robust, nm};
+  st_eval_spec spec = {.base = &opt->base,
+                       .nkeys = opt->nd,
+                       .keys = keys,
+                       .set_failure = "cannot set a design variable",
+                       .journal = opt->robust ? NULL : opt->journal,
+                       .eval = opt->eval,
+                       .eval_ud = opt->eval_ud,
+                       .robust = opt->robust,
+                       .nmetrics = nm};
   st_eval_out out = {m, cv, reason, sizeof reason, SIDETRACK_EVAL_OK, 0, 0, 0, 0, 0};
   sidetrack_status st = st_eval_design(&spec, sc->sim, x, &out);
   sidetrack_eval_status es = out.status;
@@ -394,7 +401,8 @@ static void evaluate(start_ctx *sc, const double *u) {
   long steps = out.steps, rhs = out.rhs;
   double wall = out.wall_s;
   if (!out.journaled) {
-    if (st == SIDETRACK_EIO && opt->robust) { /* the sample journal could not be written: stop (as opt's own) */
+    /* the sample journal could not be written: stop (as opt's own) */
+    if (st == SIDETRACK_EIO && opt->robust) {
       pthread_mutex_lock(&opt->lock);
       if (!opt->fail_msg[0]) st_msg(opt->fail_msg, sizeof opt->fail_msg, "%s", reason);
       opt->journal_failed = 1;

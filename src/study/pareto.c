@@ -410,8 +410,8 @@ static void run_list(plan *pl, int *list, int count, int jobs) {
 /* ---- the handle */
 
 struct sidetrack_pareto_s {
-  const sidetrack_problem pb;  /* borrowed: outlives the handle */
-  sidetrack_pareto_options o;  /* method, points, resolution */
+  const sidetrack_problem pb; /* borrowed: outlives the handle */
+  sidetrack_pareto_options o; /* method, points, resolution */
   int jobs;
   char journal[4096];
   int resume;
@@ -545,8 +545,8 @@ static sidetrack_status journal_definitions(const sidetrack_problem pb, sidetrac
   size_t used = 0;
   for (size_t k = 0; k < 2 && used < sizeof defs; k++) {
     const sidetrack_objective *o = sidetrack_problem_objective(pb, k);
-    int w = snprintf(defs + used, sizeof defs - used, "%s%s %s", k ? ", " : "pareto: ",
-                     sidetrack_sense_name(o->sense), o->metric);
+    int w = snprintf(defs + used, sizeof defs - used, "%s%s %s",
+                     k ? ", " : "pareto: ", sidetrack_sense_name(o->sense), o->metric);
     if (w > 0) used += (size_t)w < sizeof defs - used ? (size_t)w : sizeof defs - used - 1;
   }
   for (size_t c = 0; c < sidetrack_problem_nconstraints(pb) && used < sizeof defs; c++) {
@@ -691,8 +691,8 @@ static sidetrack_status trace(sidetrack_pareto pt, char *msg, size_t msglen) {
    * ranks agree either way) */
   int sharing = nranks > 1 && pt->gather != NULL;
   double t0 = st_now();
-  collector col = {nd, nm, 1 + nd + nm, PTHREAD_MUTEX_INITIALIZER, NULL, 0, 0, 0, 0,
-                   pt->progress, pt->progress_ud, 0, &pt->stop};
+  collector col = {nd, nm, 1 + nd + nm,  PTHREAD_MUTEX_INITIALIZER, NULL, 0,        0,
+                   0,  0,  pt->progress, pt->progress_ud,           0,    &pt->stop};
   col.limit = (long)N * sidetrack_problem_optimiser(pb)->max_evaluations;
   plan pl;
   memset(&pl, 0, sizeof pl);
@@ -857,8 +857,8 @@ static sidetrack_status trace(sidetrack_pareto pt, char *msg, size_t msglen) {
   if (st == SIDETRACK_OK) {
     /* mark the records of this rank's sub-problem optima (state 2) */
     for (int k = 0; k < N; k++) {
-      int mine_k = (k < 2 && (!sharing || k % nranks == rank)) ||
-                   (k >= 2 && (sharing ? k : k - 2) % nranks == rank);
+      int mine_k =
+          (k < 2 && (!sharing || k % nranks == rank)) || (k >= 2 && (sharing ? k : k - 2) % nranks == rank);
       if (!mine_k || !pl.ok[k]) continue;
       for (size_t r = 0; r < col.n; r++) {
         double *rr = col.rec + r * col.reclen;
@@ -919,7 +919,7 @@ typedef struct {
 static int gather_by_share(void *ud, const void *send, size_t bytes, void *recv) {
   share_gather *g = ud;
   for (int r = 0; r < g->nranks; r++) {
-    double *blk = (double *)((char *)recv + (size_t)r * bytes);
+    double *blk = (double *)recv + (size_t)r * (bytes / sizeof(double));
     if (r == g->rank) memcpy(blk, send, bytes);
     if (g->po->share(g->po->share_ud, blk, bytes / sizeof(double), r) != 0) return -1;
   }

@@ -33,9 +33,9 @@ typedef struct {
   const char *set_failure;   /* the reason when a key cannot be set */
   sidetrack_journal journal; /* looked up first (NULL: none) */
   sidetrack_evaluator_fn eval;
-  void *eval_ud;             /* eval NULL: the full simulation on the sim argument */
-  sidetrack_uq robust;       /* a robust optimisation's uq (NULL: deterministic) */
-  size_t nmetrics;           /* values of out->metrics, NaN on a failure */
+  void *eval_ud;       /* eval NULL: the full simulation on the sim argument */
+  sidetrack_uq robust; /* a robust optimisation's uq (NULL: deterministic) */
+  size_t nmetrics;     /* values of out->metrics, NaN on a failure */
 } st_eval_spec;
 typedef struct {
   double *metrics;     /* the caller's buffer */

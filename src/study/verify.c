@@ -512,9 +512,10 @@ sidetrack_status sidetrack_verify_options_validate(const sidetrack_verify_option
 }
 
 /* Verify a design of a loaded problem (the checks of the header). */
-static sidetrack_status verify_design(const sidetrack_problem pb, const double *design, const double *ref_metrics,
-                                      int front_point, const sidetrack_verify_options *opts,
-                                      sidetrack_verify_report *rep, char *msg, size_t msglen) {
+static sidetrack_status verify_design(const sidetrack_problem pb, const double *design,
+                                      const double *ref_metrics, int front_point,
+                                      const sidetrack_verify_options *opts, sidetrack_verify_report *rep,
+                                      char *msg, size_t msglen) {
   if (!rep) {
     st_msg(msg, msglen, "verify: no report");
     return SIDETRACK_EINVAL;
