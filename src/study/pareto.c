@@ -31,6 +31,14 @@
  * keeps one representative per epsilon-box (po->resolution times each
  * objective's range; the optima and the two ends always kept) in front and
  * moves the full set to nondominated.
+ *
+ * Ranks (sidetrack_pareto_set_ranks with an allgather): anchor a runs on
+ * rank a % nranks and both are shared by one allgather (with every rank's
+ * error flag, so a rank that cannot start fails them all instead of
+ * leaving them waiting); interior sub-problem k runs on rank k % nranks;
+ * a second exchange joins the ranks' records in rank order, and the front
+ * of that union is the serial front (the warm starts depend on the anchors
+ * only, duplicates count once).
  */
 #define _POSIX_C_SOURCE 200809L
 #include "study.h"
