@@ -1300,6 +1300,110 @@ static void handle_ranks_journal_fails(void **state) {
   }
 }
 
+/* sidetrack_pareto_run with the share hook (a broadcast): the anchors are
+ * computed once and shared, each rank keeps its own records, and their
+ * union is the serial front. */
+static int fake_share(void *ud, double *buf, size_t n, int root) {
+  rank_ref *rr = ud;
+  world *w = rr->w;
+  pthread_mutex_lock(&w->mu);
+  if (w->arrived == 0) {
+    w->bytes = n * sizeof *buf;
+    free(w->buf);
+    w->buf = malloc(w->bytes + 1);
+  } else if (n * sizeof *buf != w->bytes) {
+    w->mismatch = 1;
+  }
+  int rc = -1;
+  if (w->buf && !w->mismatch) {
+    if (rr->rank == root) memcpy(w->buf, buf, w->bytes);
+    rc = barrier(w);
+    if (rc == 0) {
+      memcpy(buf, w->buf, w->bytes);
+      rc = barrier(w);
+    }
+  }
+  pthread_mutex_unlock(&w->mu);
+  return rc;
+}
+
+typedef struct {
+  const char *path;
+  sidetrack_pareto_options po;
+  rank_ref ref;
+  analytic a;
+  sidetrack_status st;
+  sidetrack_pareto_result res;
+  char err[512];
+} share_run;
+
+static void *run_share_rank(void *arg) {
+  share_run *r = arg;
+  r->po.share = fake_share;
+  r->po.share_ud = &r->ref;
+  r->po.rank = r->ref.rank;
+  sidetrack_problem pb = sidetrack_problem_create();
+  sidetrack_problem_load(pb, r->path);
+  sidetrack_problem_validate(pb);
+  r->st = sidetrack_pareto_run(pb, &r->po, NULL, 0, closed_form, &r->a, &r->res, r->err, sizeof r->err);
+  sidetrack_problem_destroy(pb);
+  return NULL;
+}
+
+static void run_with_share(void **state) {
+  (void)state;
+  spec s = {"minimize", 0, 0, NULL, NULL};
+  const char *path = write_problem("share.ini", &s);
+  sidetrack_pareto_options po = options(SIDETRACK_PARETO_EPSILON, 7, 1);
+  analytic a = {0, 0, 0, 0};
+  sidetrack_pareto_result serial;
+  char msg[512];
+  assert_int_equal(run_front(path, &po, &a, NULL, 0, &serial, msg, sizeof msg), SIDETRACK_OK);
+  world w;
+  memset(&w, 0, sizeof w);
+  pthread_mutex_init(&w.mu, NULL);
+  pthread_cond_init(&w.cv, NULL);
+  w.nranks = 2;
+  share_run runs[2];
+  pthread_t th[2];
+  for (int r = 0; r < 2; r++) {
+    memset(&runs[r], 0, sizeof runs[r]);
+    runs[r].path = path, runs[r].po = po, runs[r].po.nranks = 2;
+    runs[r].ref.w = &w, runs[r].ref.rank = r;
+    assert_int_equal(pthread_create(&th[r], NULL, run_share_rank, &runs[r]), 0);
+  }
+  for (int r = 0; r < 2; r++) pthread_join(th[r], NULL);
+  free(w.buf);
+  pthread_cond_destroy(&w.cv);
+  pthread_mutex_destroy(&w.mu);
+  assert_false(w.timeout);
+  assert_false(w.mismatch);
+  size_t total = 0, reclen = serial.reclen;
+  int subproblems = 0;
+  for (int r = 0; r < 2; r++) {
+    if (runs[r].st != SIDETRACK_OK) fail_msg("rank %d: %s", r, runs[r].err);
+    total += runs[r].res.nrecords;
+    subproblems += runs[r].res.subproblems;
+  }
+  assert_int_equal(subproblems, po.points); /* each anchor on one rank only */
+  double *buf = malloc((total + 1) * reclen * sizeof *buf), *p = buf;
+  assert_non_null(buf);
+  for (int r = 0; r < 2; r++) {
+    memcpy(p, runs[r].res.records, runs[r].res.nrecords * reclen * sizeof *buf);
+    p += runs[r].res.nrecords * reclen;
+  }
+  sidetrack_problem pb = load(path);
+  sidetrack_pareto_result merged;
+  memset(&merged, 0, sizeof merged);
+  assert_int_equal(sidetrack_pareto_from_records(pb, buf, total, reclen, &merged), SIDETRACK_OK);
+  expect_same_front(&serial, &merged);
+  sidetrack_pareto_result_free(&merged);
+  sidetrack_problem_destroy(pb);
+  free(buf);
+  for (int r = 0; r < 2; r++) sidetrack_pareto_result_free(&runs[r].res);
+  sidetrack_pareto_result_free(&serial);
+}
+
 static void rank_journal_path(void **state) {
   (void)state;
   char buf[64];
@@ -1350,6 +1454,7 @@ int main(void) {
       cmocka_unit_test(handle_ranks),
       cmocka_unit_test(handle_ranks_journal_fails),
       cmocka_unit_test(rank_journal_path),
+      cmocka_unit_test(run_with_share),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }
