@@ -66,6 +66,7 @@ set(SIDETRACK_LIB_SOURCES
   src/spec/distribution.c
   src/spec/metric_name.c
   src/spec/result_file.c
+  src/spec/designs.c
   # store: the journal
   src/store/journal.c
   # study: evaluation and the studies

@@ -1078,6 +1078,78 @@ typedef struct {
   long used; /* trajectories (Morris) or base points (Sobol) without a failed evaluation */
 } sidetrack_sa_result;
 
+/* A sensitivity study: the factors -- the problem's [design] variables,
+ * uniform over their bounds, its [uncertain] parameters over their
+ * distributions (sidetrack_uncertain_factor), or both -- sampled by the
+ * method (Morris or Sobol'), every point evaluated on the batch evaluator
+ * (threads, journal, ranks), then analysed. With [design] factors only and
+ * statistics in the problem's metric list every point is a design on the
+ * [uncertain] samples; with uncertain factors the outputs are the base
+ * metrics.
+ *
+ *   sidetrack_sensitivity s = sidetrack_sensitivity_create(pb);   (Morris)
+ *   if (sidetrack_sensitivity_run(s, NULL) == SIDETRACK_OK)
+ *     r = sidetrack_sensitivity_result(s, NULL);   (r->index: per metric, ranked)
+ *   sidetrack_sensitivity_destroy(s);
+ */
+typedef struct sidetrack_sensitivity_s *sidetrack_sensitivity;
+typedef enum {
+  SIDETRACK_FACTORS_DESIGN = 1,    /* the [design] variables (the default) */
+  SIDETRACK_FACTORS_UNCERTAIN = 2, /* the [uncertain] parameters */
+  SIDETRACK_FACTORS_ALL = 3        /* both, design first */
+} sidetrack_sa_factors;
+
+/* NULL when pb is NULL. pb is borrowed, as for sidetrack_sweep_create.
+ * Options: preset "default"; factors: design. */
+sidetrack_sensitivity sidetrack_sensitivity_create(const sidetrack_problem pb);
+void sidetrack_sensitivity_destroy(sidetrack_sensitivity s);
+/* EINVAL (errmsg) when the problem has none of the factors asked for or
+ * more than SIDETRACK_MAX_KEYS of them. */
+sidetrack_status sidetrack_sensitivity_set_factors(sidetrack_sensitivity s, sidetrack_sa_factors which);
+/* The method's options, validated for the factors (set those first). */
+sidetrack_status sidetrack_sensitivity_set_options(sidetrack_sensitivity s, const sidetrack_sa_options *o);
+/* The metrics to analyse: indices into the study metrics (into the base
+ * metrics with uncertain factors); n = 0: every one (the default). */
+sidetrack_status sidetrack_sensitivity_set_metrics(sidetrack_sensitivity s, size_t n, const size_t *idx);
+size_t sidetrack_sensitivity_nfactors(const sidetrack_sensitivity s);
+/* The factor keys in order (the names the writers take). */
+const char *const *sidetrack_sensitivity_factors(const sidetrack_sensitivity s);
+/* 1 when the outputs are the base metrics only (uncertain factors). */
+int sidetrack_sensitivity_nominal(const sidetrack_sensitivity s);
+/* As the batch's setters (sidetrack_batch_set_*), applied at the run. */
+sidetrack_status sidetrack_sensitivity_set_jobs(sidetrack_sensitivity s, int jobs);
+sidetrack_status sidetrack_sensitivity_set_journal(sidetrack_sensitivity s, const char *path, int resume);
+sidetrack_status sidetrack_sensitivity_set_journal_seed(sidetrack_sensitivity s, const char *path);
+sidetrack_status sidetrack_sensitivity_set_evaluator(sidetrack_sensitivity s, sidetrack_evaluator_fn fn,
+                                                     void *ud);
+sidetrack_status sidetrack_sensitivity_set_progress(sidetrack_sensitivity s, sidetrack_progress_fn fn,
+                                                    void *ud);
+sidetrack_status sidetrack_sensitivity_set_ranks(sidetrack_sensitivity s, int rank, int nranks,
+                                                 sidetrack_allgather_fn gather, void *ud);
+/* Draw the sample now (run does it otherwise): its size is then known
+ * (sidetrack_sensitivity_npoints) before anything is evaluated. EINVAL,
+ * ENOMEM, EINTERRUPTED after sidetrack_interrupt(). */
+sidetrack_status sidetrack_sensitivity_prepare(sidetrack_sensitivity s);
+size_t sidetrack_sensitivity_npoints(const sidetrack_sensitivity s); /* 0 before prepare */
+/* Evaluate the sample and analyse it (res, may be NULL: the batch's
+ * counters). EINVAL for a factor also [uncertain] in a study of
+ * statistics; the batch's status (EIO: the journal); a stop returns OK
+ * with res->stopped and nothing analysed (sidetrack_sensitivity_result
+ * NULL). The result's evaluations count simulations. */
+sidetrack_status sidetrack_sensitivity_run(sidetrack_sensitivity s, sidetrack_batch_result *res);
+/* The indices of the last run (NULL before one), owned by s; metrics (may
+ * be NULL) gets the analysed metrics' indices, r->nmetrics of them. */
+const sidetrack_sa_result *sidetrack_sensitivity_result(const sidetrack_sensitivity s,
+                                                        const size_t **metrics);
+/* The status of every point of the last run (npoints; SKIPPED: not
+ * finished, after a stop); NULL before a run. The batch of the last run,
+ * as sidetrack_sweep_batch. */
+const sidetrack_eval_status *sidetrack_sensitivity_status(const sidetrack_sensitivity s);
+sidetrack_batch sidetrack_sensitivity_batch(const sidetrack_sensitivity s);
+void sidetrack_sensitivity_stop(sidetrack_sensitivity s);
+const char *sidetrack_sensitivity_errmsg(const sidetrack_sensitivity s);
+
+/* The building blocks of the handle, generic over the evaluation. */
 /* The sample: *n points (malloc'ed *x, n x k SI values, free()) for k
  * factors uniform on [lower[i], upper[i]]. Morris: R trajectories of k + 1
  * points on a P-level grid (Morris 1991), chosen among `candidates` random
@@ -1121,22 +1193,22 @@ sidetrack_status sidetrack_write_sa_plots(const char *dir, const sidetrack_probl
 
 /* ------------------------------------------------------------ study: sweep */
 
-/* Parse one axis: "LOWER, UPPER, N [, log]" (sep ',', the problem file) or
- * "LOWER:UPPER:N[:log]" (sep ':', --grid) for a numeric model key. On
- * failure msg gets the reason (without the key) and ax is untouched. */
-sidetrack_status sidetrack_sweep_axis_parse(const char *key, const char *text, char sep,
-                                            sidetrack_sweep_axis *ax, char *msg, size_t msglen);
-/* Value j (0..n-1) of an axis, SI: lower + j (upper - lower) / (n - 1), or
- * lower (upper/lower)^(j/(n-1)) on a log axis; the ends are exact. */
-double sidetrack_sweep_axis_value(const sidetrack_sweep_axis *ax, int j);
-/* The full-factorial grid of naxes axes in row-major order (the last axis
- * varies fastest): *designs (malloc'ed, free()) gets npoints x naxes SI
- * values. EINVAL for a bad axis, a repeated key or more than 1e7 points;
- * EINTERRUPTED after sidetrack_interrupt() (nothing allocated). */
-sidetrack_status sidetrack_sweep_grid(size_t naxes, const sidetrack_sweep_axis *axes, size_t *npoints,
-                                      double **designs, char *msg, size_t msglen);
+/* A sweep evaluates every point of a full-factorial grid -- the problem's
+ * [sweep] axes unless others are set -- or of a list of designs, on the
+ * batch evaluator (threads, journal cache and resume, per-point failures,
+ * MPI ranks). When the problem's metric list holds statistics over its
+ * [uncertain] samples (overcut_mm.p90), every point is a design on the
+ * samples (sidetrack_batch_create_uncertain), else one simulation.
+ *
+ *   sidetrack_sweep s = sidetrack_sweep_create(pb);   (axes: [sweep])
+ *   if (sidetrack_sweep_run(s, NULL) == SIDETRACK_OK)
+ *     sidetrack_write_sweep_csv("map.csv", pb, sidetrack_sweep_result(s), msg, sizeof msg);
+ *   sidetrack_sweep_destroy(s);
+ */
+typedef struct sidetrack_sweep_s *sidetrack_sweep;
 
-/* A finished sweep, as the writers see it (the caller owns every array). */
+/* A finished sweep, as the writers see it (sidetrack_sweep_result; or a
+ * caller's own arrays). */
 typedef struct {
   size_t nkeys;
   const char *const *keys;          /* the swept keys */
@@ -1153,18 +1225,6 @@ typedef struct {
   const size_t *plot;  /* NULL: every metric */
 } sidetrack_sweep_data;
 
-/* Feasibility against a problem's [constraints] (the rule of optimise: a
- * constraint holds when its margin >= 0). The margin of one constraint at
- * value v of its metric, in the metric's unit: bound - v for METRIC <=
- * BOUND, v - bound for >=; NaN when v is NaN (a failed point). */
-double sidetrack_constraint_margin(const sidetrack_constraint *c, double v);
-/* A study metric vector (sidetrack_study_metric_count(pb) values) against
- * every constraint of pb: 1 all hold, 0 one does not (or its metric is NaN
- * or not in the vector), -1 pb has no constraints (nothing assessed).
- * margins (NULL or sidetrack_problem_nconstraints(pb) values) gets each
- * constraint's margin. */
-int sidetrack_study_feasible(const sidetrack_problem pb, const double *metrics, double *margins);
-
 /* The operating window of a sweep. Row r of a grid is the points with
  * index r on the first axis; with two axes, lower/upper are the smallest
  * and largest feasible value of the second axis in the row (NaN when none)
@@ -1178,12 +1238,58 @@ typedef struct {
   double lower, upper; /* the feasible range of the ranged axis, SI (NaN: none) */
   int gaps;            /* 1: the feasible points of the row are not one run */
 } sidetrack_sweep_window_row;
-/* feasible[p] (npoints, may be NULL) gets sidetrack_study_feasible of
- * point p (0 for a failed point, -1 everywhere without constraints); rows
- * (NULL, or room for axes[0].n) the rows, *nrows their number (0 without
- * a range). Returns the number of feasible points (0 without constraints). */
-size_t sidetrack_sweep_window(const sidetrack_problem pb, const sidetrack_sweep_data *d, int *feasible,
-                              sidetrack_sweep_window_row *rows, size_t *nrows);
+
+/* NULL when pb is NULL. pb is borrowed (it must outlive the handle) and
+ * read when the points are laid out and at each run: metrics added to it
+ * (sidetrack_problem_add_metric) are outputs of the next run. */
+sidetrack_sweep sidetrack_sweep_create(const sidetrack_problem pb);
+void sidetrack_sweep_destroy(sidetrack_sweep s);
+/* The points, each setter replacing the others' choice: a grid over naxes
+ * axes (1..SIDETRACK_MAX_AXES, copied; 0 axes: back to the problem's
+ * [sweep]); n designs of nkeys numeric keys (n x nkeys SI values, copied);
+ * or the designs file PATH (a CSV header of keys, one design per row, SI
+ * or with a unit): EIO or EINVAL with "PATH:LINE: reason" in errmsg. */
+sidetrack_status sidetrack_sweep_set_axes(sidetrack_sweep s, size_t naxes, const sidetrack_sweep_axis *axes);
+sidetrack_status sidetrack_sweep_set_designs(sidetrack_sweep s, size_t nkeys, const char *const *keys,
+                                             size_t n, const double *designs);
+sidetrack_status sidetrack_sweep_read_designs(sidetrack_sweep s, const char *path);
+/* As the batch's setters (sidetrack_batch_set_*), applied at each run. */
+sidetrack_status sidetrack_sweep_set_jobs(sidetrack_sweep s, int jobs);
+sidetrack_status sidetrack_sweep_set_journal(sidetrack_sweep s, const char *path, int resume);
+sidetrack_status sidetrack_sweep_set_journal_seed(sidetrack_sweep s, const char *path);
+sidetrack_status sidetrack_sweep_set_evaluator(sidetrack_sweep s, sidetrack_evaluator_fn fn, void *ud);
+sidetrack_status sidetrack_sweep_set_progress(sidetrack_sweep s, sidetrack_progress_fn fn, void *ud);
+sidetrack_status sidetrack_sweep_set_ranks(sidetrack_sweep s, int rank, int nranks,
+                                           sidetrack_allgather_fn gather, void *ud);
+/* Lay out the points now (run does it otherwise), so that their number is
+ * known before anything is evaluated: EINVAL (no axes, a bad axis, more
+ * than 1e7 points; the reason in errmsg), ENOMEM, EINTERRUPTED after
+ * sidetrack_interrupt(). */
+sidetrack_status sidetrack_sweep_prepare(sidetrack_sweep s);
+size_t sidetrack_sweep_npoints(const sidetrack_sweep s); /* 0 before prepare */
+size_t sidetrack_sweep_nkeys(const sidetrack_sweep s);
+/* 1 when a run evaluates each point on the [uncertain] samples. */
+int sidetrack_sweep_uncertain(const sidetrack_sweep s);
+/* Evaluate every point (res, may be NULL: the batch's counters and wall
+ * time). EINVAL when a swept key is also [uncertain] in an uncertain
+ * sweep, or not a numeric key; the batch's status otherwise (EIO: the
+ * journal). A stop (sidetrack_sweep_stop, sidetrack_interrupt) returns OK
+ * with res->stopped and the unfinished points SKIPPED. */
+sidetrack_status sidetrack_sweep_run(sidetrack_sweep s, sidetrack_batch_result *res);
+/* The last run's points, metrics, statuses and reasons (journal: the path
+ * set; every metric plotted); owned by s, valid until the next run or
+ * destroy. NULL before a run. */
+const sidetrack_sweep_data *sidetrack_sweep_result(const sidetrack_sweep s);
+/* The last run's feasibility and operating window: sidetrack_sweep_window
+ * of sidetrack_sweep_result. */
+size_t sidetrack_sweep_window_of(const sidetrack_sweep s, int *feasible, sidetrack_sweep_window_row *rows,
+                                 size_t *nrows);
+/* The batch of the last run (its journal is open: sidetrack_batch_import
+ * merges the ranks' journals into it); NULL before a run. */
+sidetrack_batch sidetrack_sweep_batch(const sidetrack_sweep s);
+/* Stop a run under way after the points being evaluated. */
+void sidetrack_sweep_stop(sidetrack_sweep s);
+const char *sidetrack_sweep_errmsg(const sidetrack_sweep s);
 
 /* JSON: {"sidetrack_version", "problem", "overrides", "problem_files",
  * "axes": [{"key", "values"}], "constraints": [{"metric", "op", "bound"}],
@@ -1203,6 +1309,39 @@ sidetrack_status sidetrack_write_sweep_csv(const char *path, const sidetrack_pro
  * through the middle of the other axes for more. Failed points are holes. */
 sidetrack_status sidetrack_write_sweep_plots(const char *dir, const sidetrack_problem pb,
                                              const sidetrack_sweep_data *d, char *msg, size_t msglen);
+
+/* The building blocks of the handle. */
+/* Parse one axis: "LOWER, UPPER, N [, log]" (sep ',', the problem file) or
+ * "LOWER:UPPER:N[:log]" (sep ':', --grid) for a numeric model key. On
+ * failure msg gets the reason (without the key) and ax is untouched. */
+sidetrack_status sidetrack_sweep_axis_parse(const char *key, const char *text, char sep,
+                                            sidetrack_sweep_axis *ax, char *msg, size_t msglen);
+/* Value j (0..n-1) of an axis, SI: lower + j (upper - lower) / (n - 1), or
+ * lower (upper/lower)^(j/(n-1)) on a log axis; the ends are exact. */
+double sidetrack_sweep_axis_value(const sidetrack_sweep_axis *ax, int j);
+/* The full-factorial grid of naxes axes in row-major order (the last axis
+ * varies fastest): *designs (malloc'ed, free()) gets npoints x naxes SI
+ * values. EINVAL for a bad axis, a repeated key or more than 1e7 points;
+ * EINTERRUPTED after sidetrack_interrupt() (nothing allocated). */
+sidetrack_status sidetrack_sweep_grid(size_t naxes, const sidetrack_sweep_axis *axes, size_t *npoints,
+                                      double **designs, char *msg, size_t msglen);
+/* Feasibility against a problem's [constraints] (the rule of optimise: a
+ * constraint holds when its margin >= 0). The margin of one constraint at
+ * value v of its metric, in the metric's unit: bound - v for METRIC <=
+ * BOUND, v - bound for >=; NaN when v is NaN (a failed point). */
+double sidetrack_constraint_margin(const sidetrack_constraint *c, double v);
+/* A study metric vector (sidetrack_study_metric_count(pb) values) against
+ * every constraint of pb: 1 all hold, 0 one does not (or its metric is NaN
+ * or not in the vector), -1 pb has no constraints (nothing assessed).
+ * margins (NULL or sidetrack_problem_nconstraints(pb) values) gets each
+ * constraint's margin. */
+int sidetrack_study_feasible(const sidetrack_problem pb, const double *metrics, double *margins);
+/* feasible[p] (npoints, may be NULL) gets sidetrack_study_feasible of
+ * point p (0 for a failed point, -1 everywhere without constraints); rows
+ * (NULL, or room for axes[0].n) the rows, *nrows their number (0 without
+ * a range). Returns the number of feasible points (0 without constraints). */
+size_t sidetrack_sweep_window(const sidetrack_problem pb, const sidetrack_sweep_data *d, int *feasible,
+                              sidetrack_sweep_window_row *rows, size_t *nrows);
 
 /* --------------------------------------------------------------- study: uq */
 

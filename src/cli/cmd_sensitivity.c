@@ -54,6 +54,62 @@ static void print_table(FILE *f, const sidetrack_problem pb, const char *problem
   }
 }
 
+typedef struct {
+  progress_state ps;
+  long failed;
+} sa_progress;
+
+static void on_row(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best,
+                   int feasible) {
+  sa_progress *sp = ud;
+  (void)best, (void)feasible;
+  if (ev->status != SIDETRACK_EVAL_OK) sp->failed++;
+  char text[48];
+  snprintf(text, sizeof text, "%ld failed", sp->failed);
+  progress_line(&sp->ps, done, limit, 0, text);
+}
+
+/* Run the study with the progress line; every rank learns whether any rank
+ * failed or was stopped; rank 0 merges the ranks' journals. 0, or the exit
+ * status with msg set (2: bad input or journal, 1: evaluation plumbing or
+ * the analysis failed, 130: stopped). */
+static int run_sensitivity(sidetrack_sensitivity s, const char *journal, int quiet, int rank, int nranks,
+                           sidetrack_batch_result *res, char *msg, size_t msglen) {
+  sa_progress sp;
+  memset(&sp, 0, sizeof sp);
+  progress_begin(&sp.ps, quiet, rank);
+  sidetrack_sensitivity_set_progress(s, on_row, &sp);
+  /* Ctrl-C, SIGTERM, SIGHUP: main.c's cli_install_signals() handler calls
+   * sidetrack_interrupt(), which stops the rows under way within a step
+   * and the batch after them (unfinished rows are not journaled) */
+  sidetrack_status st = sidetrack_sensitivity_run(s, res);
+  progress_end(&sp.ps);
+  int bad = st != SIDETRACK_OK, stopped = res->stopped;
+  int anybad = cli_mpi_any(bad), anystop = cli_mpi_any(stopped);
+  if (anybad) {
+    snprintf(msg, msglen, "%s", bad ? sidetrack_sensitivity_errmsg(s) : "another rank failed");
+    if (!msg[0]) snprintf(msg, msglen, "%s", sidetrack_strerror(st)); /* never "no reason given" */
+    return st == SIDETRACK_EIO || st == SIDETRACK_EINVAL || !bad ? EXIT_USAGE : EXIT_FAIL;
+  }
+  if (rank == 0 && nranks > 1 && journal && journal[0] &&
+      cli_merge_rank_journals_into(sidetrack_sensitivity_batch(s), journal, nranks, msg, msglen) != 0)
+    fprintf(stderr, "sidetrack: warning: merging the rank journals: %s\n", msg);
+  if (anystop) {
+    /* points, not simulations (a robust point is many): the rows that
+     * finished here (another rank's rows are not counted) */
+    const sidetrack_eval_status *status = sidetrack_sensitivity_status(s);
+    size_t finished = 0, n = sidetrack_sensitivity_npoints(s);
+    for (size_t p = 0; status && p < n; p++) finished += status[p] != SIDETRACK_EVAL_SKIPPED;
+    snprintf(
+        msg, msglen,
+        "interrupted after %zu of %zu points (%ld simulations): the journal keeps every finished one; rerun "
+        "with --resume",
+        finished, n, res->evaluations);
+    return cli_interrupt_code();
+  }
+  return 0;
+}
+
 extern const cli_command cli_cmd_sensitivity;
 
 enum {
@@ -155,68 +211,49 @@ static int cmd_sensitivity(int argc, char **argv) {
   int rank = 0, nranks = 1;
   cli_mpi_begin(&rank, &nranks);
   sidetrack_problem pb = sidetrack_problem_create();
-  sidetrack_batch b = NULL;
-  double *x = NULL, *xs = NULL, *y = NULL, *ysel = NULL;
-  sidetrack_eval_status *status = NULL;
-  int *ok = NULL;
-  size_t n = 0, k = 0, nsel = 0, sel[SIDETRACK_MAX_METRICS];
-  const char *factors[SIDETRACK_MAX_KEYS];
-  const sidetrack_uncertain_var
-      *unc[SIDETRACK_MAX_KEYS]; /* per factor: its distribution, NULL for a design factor */
-  double lo[SIDETRACK_MAX_KEYS], hi[SIDETRACK_MAX_KEYS];
+  sidetrack_sensitivity s = NULL;
+  size_t nsel = 0, sel[SIDETRACK_MAX_METRICS];
   char jpath[4096] = "";
-  sidetrack_sa_result r;
-  memset(&r, 0, sizeof r);
 
   if (!pb) {
     code = cli_fail(EXIT_FAIL, "out of memory");
     goto done;
   }
   if ((code = load_problem(pb, problem, &cp.common, 0)) != 0) goto done;
-  size_t nd = which & FACTORS_DESIGN ? sidetrack_problem_ndesign(pb) : 0;
-  size_t nu = which & FACTORS_UNCERTAIN ? sidetrack_problem_nuncertain(pb) : 0;
-  if ((which & FACTORS_DESIGN) && nd == 0) {
-    snprintf(msg, sizeof msg, "%s: no [design] variables: they are the factors of a sensitivity study%s",
-             problem, which == FACTORS_DESIGN ? " (or --factors uncertain)" : "");
+  if (!(s = sidetrack_sensitivity_create(pb))) {
+    code = cli_fail(EXIT_FAIL, "out of memory");
+    goto done;
+  }
+  if (sidetrack_sensitivity_set_factors(s, (sidetrack_sa_factors)which) != SIDETRACK_OK) {
+    /* the handle's reason, with the option that chose the factors */
+    int none_design = (which & FACTORS_DESIGN) && sidetrack_problem_ndesign(pb) == 0;
+    int none_unc = !none_design && (which & FACTORS_UNCERTAIN) && sidetrack_problem_nuncertain(pb) == 0;
+    if (none_design)
+      snprintf(msg, sizeof msg, "%s: %s%s", problem, sidetrack_sensitivity_errmsg(s),
+               which == FACTORS_DESIGN ? " (or --factors uncertain)" : "");
+    else if (none_unc)
+      snprintf(msg, sizeof msg, "%s: --factors %s: %s", problem, which == FACTORS_ALL ? "all" : "uncertain",
+               sidetrack_sensitivity_errmsg(s));
+    else
+      snprintf(msg, sizeof msg, "%s: %s", problem, sidetrack_sensitivity_errmsg(s));
     code = cli_fail(EXIT_USAGE, msg);
     goto done;
   }
-  if ((which & FACTORS_UNCERTAIN) && nu == 0) {
-    snprintf(msg, sizeof msg, "%s: --factors %s: the problem has no [uncertain] parameters", problem,
-             which == FACTORS_ALL ? "all" : "uncertain");
-    code = cli_fail(EXIT_USAGE, msg);
-    goto done;
-  }
-  k = nd + nu;
-  if (k > SIDETRACK_MAX_KEYS) {
-    snprintf(msg, sizeof msg, "%s: %zu factors, at most %d", problem, k, SIDETRACK_MAX_KEYS);
-    code = cli_fail(EXIT_USAGE, msg);
-    goto done;
-  }
-  for (size_t i = 0; i < nd; i++) {
-    const sidetrack_design_var *dv = sidetrack_problem_design(pb, i);
-    factors[i] = dv->key, lo[i] = dv->lower, hi[i] = dv->upper, unc[i] = NULL;
-  }
-  /* an uncertain factor is sampled on t in [0, 1] and analysed there (its
-   * Morris effects are per the span of its distribution) */
-  for (size_t j = 0; j < nu; j++) {
-    unc[nd + j] = sidetrack_problem_uncertain(pb, j);
-    factors[nd + j] = unc[nd + j]->key, lo[nd + j] = 0.0, hi[nd + j] = 1.0;
-  }
+  size_t k = sidetrack_sensitivity_nfactors(s);
+  const char *const *factors = sidetrack_sensitivity_factors(s);
   /* statistics over the samples are outputs only while the samples are not
    * themselves the factors */
-  study_run_options ro = {(int)jobs, jpath, resume, quiet, rank, nranks, nu > 0};
+  int nominal = sidetrack_sensitivity_nominal(s);
+  study_run_options ro = {(int)jobs, jpath, resume, quiet, rank, nranks, nominal};
   if (metric_list) {
-    if (study_parse_metrics(pb, "--metrics", metric_list, nu == 0, sel, &nsel, msg, sizeof msg) != 0) {
+    if (study_parse_metrics(pb, "--metrics", metric_list, !nominal, sel, &nsel, msg, sizeof msg) != 0) {
       code = cli_fail(EXIT_USAGE, msg);
       goto done;
     }
+    sidetrack_sensitivity_set_metrics(s, nsel, sel);
   }
-  size_t nm = study_metric_count(pb, &ro);
-  if (!metric_list)
-    for (size_t i = 0; i < nm && i < SIDETRACK_MAX_METRICS; i++) sel[nsel++] = i;
-  if (sidetrack_sa_options_validate(&so, k, msg, sizeof msg) != SIDETRACK_OK) {
-    code = cli_fail(EXIT_USAGE, msg);
+  if (sidetrack_sensitivity_set_options(s, &so) != SIDETRACK_OK) {
+    code = cli_fail(EXIT_USAGE, sidetrack_sensitivity_errmsg(s));
     goto done;
   }
   /* the journal path, and outputs that cannot be written fail now, before
@@ -224,11 +261,13 @@ static int cmd_sensitivity(int argc, char **argv) {
   if ((code = study_prepare_outputs(problem, "sensitivity", journal, json, csv, plot, rank, jpath,
                                     sizeof jpath)) != 0)
     goto done;
-  sidetrack_status sst = sidetrack_sa_sample(&so, k, lo, hi, &n, &x, msg, sizeof msg);
+  sidetrack_status sst = sidetrack_sensitivity_prepare(s);
   if (sst != SIDETRACK_OK) {
-    code = cli_fail(sst == SIDETRACK_EINTERRUPTED ? cli_interrupt_code() : EXIT_USAGE, msg);
+    code = cli_fail(sst == SIDETRACK_EINTERRUPTED ? cli_interrupt_code() : EXIT_USAGE,
+                    sidetrack_sensitivity_errmsg(s));
     goto done;
   }
+  size_t n = sidetrack_sensitivity_npoints(s);
   int toobig = rank == 0 && study_check_memory(pb, n, k, &ro, json != NULL,
                                                so.method == SIDETRACK_SOBOL ? "--samples" : "--trajectories",
                                                msg, sizeof msg) != 0;
@@ -236,53 +275,39 @@ static int cmd_sensitivity(int argc, char **argv) {
     code = toobig ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
     goto done;
   }
-  y = sidetrack_malloc_big(n * nm * sizeof *y);
-  ysel = sidetrack_malloc_big(n * nsel * sizeof *ysel);
-  status = sidetrack_malloc_big(n * sizeof *status);
-  ok = sidetrack_malloc_big(n * sizeof *ok);
-  xs = sidetrack_malloc_big(n * k * sizeof *xs);
-  if (!y || !ysel || !status || !ok || !xs) {
-    code = cli_fail(EXIT_FAIL, "out of memory");
-    goto done;
-  }
-  /* the rows in SI: uncertain factors through their distributions */
-  /* (a Ctrl-C meanwhile: the rest is left, study_run then runs no row) */
-  for (size_t i = 0; i < n * k && ((i & 0xffff) != 0 || !cli_interrupted()); i++)
-    xs[i] = unc[i % k] ? sidetrack_uncertain_factor(unc[i % k], x[i]) : x[i];
+  /* this rank's journal; resuming under mpirun it also learns the merged
+   * rows of every rank of the earlier run */
+  char rpath[4200] = "";
+  cli_rank_journal(jpath, rank, rpath, sizeof rpath);
+  sidetrack_sensitivity_set_jobs(s, (int)jobs);
+  sidetrack_sensitivity_set_journal(s, rpath, resume);
+  if (resume && rank > 0) sidetrack_sensitivity_set_journal_seed(s, jpath);
+  if (nranks > 1) sidetrack_sensitivity_set_ranks(s, rank, nranks, cli_mpi_allgather, NULL);
   if (!quiet && rank == 0 && (isatty(2) || cli_progress_forced))
     fprintf(stderr, "  %s: %zu evaluations of %zu factors, %d rank(s) ...\n",
             so.method == SIDETRACK_SOBOL ? "Sobol'" : "Morris", n, k, nranks);
   sidetrack_batch_result br;
-  b = study_run(pb, k, factors, n, xs, y, status, &ro, &br, &code, msg, sizeof msg);
-  if (!b) {
+  if ((code = run_sensitivity(s, jpath, quiet, rank, nranks, &br, msg, sizeof msg)) != 0) {
     code = rank == 0 || code != 130 ? cli_fail(code, msg) : code;
     goto done;
   }
-  for (size_t i = 0; i < n; i++) {
-    ok[i] = status[i] == SIDETRACK_EVAL_OK;
-    for (size_t m = 0; m < nsel; m++) ysel[i * nsel + m] = y[i * nm + sel[m]];
-  }
-  if (sidetrack_sa_analyse(&so, k, n, x, nsel, ysel, ok, &r, msg, sizeof msg) != SIDETRACK_OK) {
-    code = cli_fail(EXIT_FAIL, msg);
-    goto done;
-  }
-  /* evaluations are simulations, as in sweep: with statistic outputs a
-   * point is the nominal model and every sample */
-  r.evaluations = br.evaluations, r.failed_evaluations = br.failed_evaluations;
+  const size_t *mi = NULL;
+  const sidetrack_sa_result *r = sidetrack_sensitivity_result(s, &mi);
+  nsel = r->nmetrics;
   if (rank == 0) {
-    if ((json && sidetrack_write_sa_json(json, pb, factors, sel, &r, msg, sizeof msg) != SIDETRACK_OK) ||
-        (csv && sidetrack_write_sa_csv(csv, pb, factors, sel, &r, msg, sizeof msg) != SIDETRACK_OK) ||
-        (plot && sidetrack_write_sa_plots(plot, pb, factors, sel, &r, msg, sizeof msg) != SIDETRACK_OK)) {
+    if ((json && sidetrack_write_sa_json(json, pb, factors, mi, r, msg, sizeof msg) != SIDETRACK_OK) ||
+        (csv && sidetrack_write_sa_csv(csv, pb, factors, mi, r, msg, sizeof msg) != SIDETRACK_OK) ||
+        (plot && sidetrack_write_sa_plots(plot, pb, factors, mi, r, msg, sizeof msg) != SIDETRACK_OK)) {
       /* no partial set of outputs: main.c aborts the run's transaction */
       code = cli_fail(EXIT_USAGE, msg);
       goto done;
     }
     int to_stdout = (json && strcmp(json, "-") == 0) || (csv && strcmp(csv, "-") == 0);
     if (!quiet || !to_stdout)
-      print_table(to_stdout ? stderr : stdout, pb, problem, factors, sel, &r, br.wall_s,
-                  br.cached_evaluations, nranks);
+      print_table(to_stdout ? stderr : stdout, pb, problem, factors, mi, r, br.wall_s, br.cached_evaluations,
+                  nranks);
     long wide = 0;
-    for (size_t i = 0; i < nsel * k; i++) wide += r.index[i].wide;
+    for (size_t i = 0; i < nsel * k; i++) wide += r->index[i].wide;
     fflush(stdout);
     if (wide)
       fprintf(stderr,
@@ -291,14 +316,12 @@ static int cmd_sensitivity(int argc, char **argv) {
               "more %s narrow them\n",
               wide, nsel * k, so.method == SIDETRACK_SOBOL ? "--samples" : "--trajectories");
   }
-  if (r.used == 0)
+  if (r->used == 0)
     code = rank == 0
                ? cli_fail(EXIT_FAIL, "no usable evaluation: every trajectory or base point has a failure")
                : EXIT_FAIL;
 done:
-  sidetrack_sa_result_free(&r);
-  sidetrack_batch_destroy(b);
-  free(x), free(xs), free(y), free(ysel), free(status), free(ok);
+  sidetrack_sensitivity_destroy(s);
   sidetrack_problem_destroy(pb);
   cli_mpi_end();
   cli_end(&cp);

@@ -12,98 +12,6 @@
 #include <string.h>
 #include <unistd.h>
 
-/* --designs: a header of numeric keys, rows of values. */
-/* At most as many designs as grid points (sidetrack_sweep_grid). */
-#define MAX_DESIGNS 10000000
-
-static int read_designs(const char *path, char keys[][SIDETRACK_NAME_MAX], size_t *nkeys, double **designs,
-                        size_t *npoints, char *msg, size_t msglen) {
-  /* the library's one CSV reader: BOM, NUL, quotes and blank lines as for
-   * the [calibrate] data; a regular file, never a FIFO wait */
-  sidetrack_csv in = sidetrack_csv_open(path, 8190, msg, msglen);
-  if (!in) return -1;
-  int have_header = 0, rc = 0, got;
-  const sidetrack_param_info *info[SIDETRACK_MAX_KEYS];
-  size_t nk = 0, n = 0, cap = 0, nf = 0;
-  double *x = NULL;
-  char *field[SIDETRACK_MAX_KEYS + 1];
-  while (rc == 0 && (got = sidetrack_csv_row(in, field, SIDETRACK_MAX_KEYS + 1, &nf, msg, msglen)) != 0) {
-    if (got < 0) {
-      rc = -1;
-      break;
-    }
-    int lineno = sidetrack_csv_line(in);
-    if (!have_header) {
-      if (nf > SIDETRACK_MAX_KEYS) {
-        snprintf(msg, msglen, "%s:%d: more than %d columns", path, lineno, SIDETRACK_MAX_KEYS);
-        rc = -1;
-        break;
-      }
-      for (size_t c = 0; c < nf && rc == 0; c++) {
-        info[c] = sidetrack_param_find(field[c]);
-        if (!info[c]) {
-          snprintf(msg, msglen, "%s:%d: column %zu: unknown model key '%s' (see sidetrack keys)", path,
-                   lineno, c + 1, field[c]);
-          rc = -1;
-        } else if (info[c]->dim == SIDETRACK_DIM_CHOICE || info[c]->choices) {
-          snprintf(msg, msglen, "%s:%d: %s: not a numeric key, it cannot be a design column", path, lineno,
-                   field[c]);
-          rc = -1;
-        }
-        for (size_t b = 0; b < c && rc == 0; b++)
-          if (strcmp(keys[b], field[c]) == 0) {
-            snprintf(msg, msglen, "%s:%d: %s: column %zu repeats column %zu", path, lineno, field[c], c + 1,
-                     b + 1);
-            rc = -1;
-          }
-        if (rc == 0) snprintf(keys[c], SIDETRACK_NAME_MAX, "%s", field[c]);
-      }
-      nk = nf, have_header = 1;
-      continue;
-    }
-    if (nf != nk) {
-      snprintf(msg, msglen, "%s:%d: %zu values, the header has %zu columns", path, lineno, nf, nk);
-      rc = -1;
-      break;
-    }
-    if (n >= MAX_DESIGNS) { /* the grid's cap: a file is no way around it */
-      snprintf(msg, msglen, "%s:%d: more than %d designs (the limit of a sweep, as for --grid)", path, lineno,
-               MAX_DESIGNS);
-      rc = -1;
-      break;
-    }
-    if (n == cap) {
-      cap = cap ? 2 * cap : 64;
-      double *nx = realloc(x, cap * nk * sizeof *nx);
-      if (!nx) {
-        snprintf(msg, msglen, "%s: out of memory at %zu designs", path, n);
-        rc = -1;
-        break;
-      }
-      x = nx;
-    }
-    for (size_t c = 0; c < nk && rc == 0; c++) {
-      char why[512] = "";
-      if (sidetrack_parse_quantity(field[c], info[c]->dim, &x[n * nk + c], why, sizeof why) != SIDETRACK_OK) {
-        snprintf(msg, msglen, "%s:%d: %s (column %zu): %s", path, lineno, keys[c], c + 1, why);
-        rc = -1;
-      }
-    }
-    n++;
-  }
-  sidetrack_csv_close(in);
-  if (rc == 0 && n == 0) {
-    snprintf(msg, msglen, "%s: no designs (expected a header of keys and at least one row)", path);
-    rc = -1;
-  }
-  if (rc != 0) {
-    free(x);
-    return -1;
-  }
-  *nkeys = nk, *designs = x, *npoints = n;
-  return 0;
-}
-
 /* The operating window: how many points meet every [constraints] line,
  * and per row of the grid the feasible range of the other axis. */
 static void print_window(FILE *f, const sidetrack_problem pb, const sidetrack_sweep_data *d) {
@@ -214,6 +122,62 @@ static const cli_option options[] = {
     {0},
 };
 
+typedef struct {
+  progress_state ps;
+  long failed;
+} sweep_progress;
+
+static void on_row(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best,
+                   int feasible) {
+  sweep_progress *sp = ud;
+  (void)best, (void)feasible;
+  if (ev->status != SIDETRACK_EVAL_OK) sp->failed++;
+  char text[48];
+  snprintf(text, sizeof text, "%ld failed", sp->failed);
+  progress_line(&sp->ps, done, limit, 0, text);
+}
+
+/* Run the sweep with the progress line; every rank learns whether any rank
+ * failed or was stopped; rank 0 merges the ranks' journals. 0, or the exit
+ * status with msg set (2: bad input or journal, 1: evaluation plumbing
+ * failed, 130: stopped). */
+static int run_sweep(sidetrack_sweep s, const char *journal, int quiet, int rank, int nranks,
+                     sidetrack_batch_result *res, char *msg, size_t msglen) {
+  sweep_progress sp;
+  memset(&sp, 0, sizeof sp);
+  progress_begin(&sp.ps, quiet, rank);
+  sidetrack_sweep_set_progress(s, on_row, &sp);
+  /* Ctrl-C, SIGTERM, SIGHUP: main.c's cli_install_signals() handler calls
+   * sidetrack_interrupt(), which stops the rows under way within a step
+   * and the batch after them (unfinished rows are not journaled) */
+  sidetrack_status st = sidetrack_sweep_run(s, res);
+  progress_end(&sp.ps);
+  int bad = st != SIDETRACK_OK, stopped = res->stopped;
+  int anybad = cli_mpi_any(bad), anystop = cli_mpi_any(stopped);
+  if (anybad) {
+    snprintf(msg, msglen, "%s", bad ? sidetrack_sweep_errmsg(s) : "another rank failed");
+    if (!msg[0]) snprintf(msg, msglen, "%s", sidetrack_strerror(st)); /* never "no reason given" */
+    return st == SIDETRACK_EIO || st == SIDETRACK_EINVAL || !bad ? EXIT_USAGE : EXIT_FAIL;
+  }
+  if (rank == 0 && nranks > 1 && journal && journal[0] &&
+      cli_merge_rank_journals_into(sidetrack_sweep_batch(s), journal, nranks, msg, msglen) != 0)
+    fprintf(stderr, "sidetrack: warning: merging the rank journals: %s\n", msg);
+  if (anystop) {
+    /* points, not simulations (a robust point is many): the rows that
+     * finished here (another rank's rows are not counted) */
+    const sidetrack_sweep_data *d = sidetrack_sweep_result(s);
+    size_t finished = 0, n = sidetrack_sweep_npoints(s);
+    for (size_t p = 0; d && p < n; p++) finished += d->status[p] != SIDETRACK_EVAL_SKIPPED;
+    snprintf(
+        msg, msglen,
+        "interrupted after %zu of %zu points (%ld simulations): the journal keeps every finished one; rerun "
+        "with --resume",
+        finished, n, res->evaluations);
+    return cli_interrupt_code();
+  }
+  return 0;
+}
+
 static int cmd_sweep(int argc, char **argv) {
   const char *problem = NULL, *json = NULL, *csv = NULL, *plot = NULL, *journal = NULL, *designs_csv = NULL,
              *metric_list = NULL;
@@ -250,14 +214,9 @@ static int cmd_sweep(int argc, char **argv) {
   int rank = 0, nranks = 1;
   cli_mpi_begin(&rank, &nranks);
   sidetrack_problem pb = sidetrack_problem_create();
-  sidetrack_batch b = NULL;
-  double *x = NULL, *y = NULL;
-  sidetrack_eval_status *status = NULL;
-  const char **reasons = NULL;
+  sidetrack_sweep s = NULL;
   sidetrack_sweep_axis axes[SIDETRACK_MAX_AXES];
-  size_t naxes = 0, nkeys = 0, n = 0;
-  char keys[SIDETRACK_MAX_KEYS][SIDETRACK_NAME_MAX];
-  const char *kp[SIDETRACK_MAX_KEYS];
+  size_t naxes = 0;
   char jpath[4096] = "";
 
   if (!pb) {
@@ -265,13 +224,17 @@ static int cmd_sweep(int argc, char **argv) {
     goto done;
   }
   if ((code = load_problem(pb, problem, &cp.common, 0)) != 0) goto done;
+  if (!(s = sidetrack_sweep_create(pb))) {
+    code = cli_fail(EXIT_FAIL, "out of memory");
+    goto done;
+  }
   if (designs_csv && ngrid > 0) {
     code = cli_fail(EXIT_USAGE, "--designs and --grid exclude each other");
     goto done;
   }
   if (designs_csv) {
-    if (read_designs(designs_csv, keys, &nkeys, &x, &n, msg, sizeof msg) != 0) {
-      code = cli_fail(EXIT_USAGE, msg);
+    if (sidetrack_sweep_read_designs(s, designs_csv) != SIDETRACK_OK) {
+      code = cli_fail(EXIT_USAGE, sidetrack_sweep_errmsg(s));
       goto done;
     }
     if (plot) {
@@ -304,32 +267,32 @@ static int cmd_sweep(int argc, char **argv) {
         }
       naxes++;
     }
-    if (ngrid == 0) {
-      naxes = sidetrack_problem_nsweep(pb);
-      for (size_t a = 0; a < naxes && a < SIDETRACK_MAX_AXES; a++) axes[a] = *sidetrack_problem_sweep(pb, a);
-    }
-    if (naxes == 0) {
+    if (ngrid == 0 && sidetrack_problem_nsweep(pb) == 0) {
       snprintf(msg, sizeof msg, "%s: no [sweep] section, --grid or --designs: nothing to sweep", problem);
       code = cli_fail(EXIT_USAGE, msg);
       goto done;
     }
-    char why[1024];
-    sidetrack_status gst = sidetrack_sweep_grid(naxes, axes, &n, &x, why, sizeof why);
+    sidetrack_sweep_set_axes(s, naxes, axes); /* 0: the [sweep] section */
+    sidetrack_status gst = sidetrack_sweep_prepare(s);
     if (gst == SIDETRACK_EINTERRUPTED) {
-      code = cli_fail(cli_interrupt_code(), why);
+      code = cli_fail(cli_interrupt_code(), sidetrack_sweep_errmsg(s));
       goto done;
     }
     if (gst != SIDETRACK_OK) {
       /* name where the axes came from */
-      snprintf(msg, sizeof msg, "%s: %s", ngrid ? "--grid" : problem, why);
-      if (!ngrid) snprintf(msg, sizeof msg, "%s: [sweep]: %s", problem, why);
+      if (ngrid)
+        snprintf(msg, sizeof msg, "--grid: %s", sidetrack_sweep_errmsg(s));
+      else
+        snprintf(msg, sizeof msg, "%s: [sweep]: %s", problem, sidetrack_sweep_errmsg(s));
       code = cli_fail(EXIT_USAGE, msg);
       goto done;
     }
-    nkeys = naxes;
-    for (size_t a = 0; a < naxes; a++) memcpy(keys[a], axes[a].key, SIDETRACK_NAME_MAX);
   }
-  for (size_t k = 0; k < nkeys; k++) kp[k] = keys[k];
+  if (sidetrack_sweep_prepare(s) != SIDETRACK_OK) {
+    code = cli_fail(EXIT_FAIL, sidetrack_sweep_errmsg(s));
+    goto done;
+  }
+  size_t n = sidetrack_sweep_npoints(s), nkeys = sidetrack_sweep_nkeys(s);
   /* the journal path, and outputs that cannot be written fail now, before
    * computing (rank 0 writes) */
   if ((code = study_prepare_outputs(problem, "sweep", journal, json, csv, plot, rank, jpath, sizeof jpath)) !=
@@ -346,7 +309,6 @@ static int cmd_sweep(int argc, char **argv) {
     goto done;
   }
   study_run_options ro = {(int)jobs, jpath, resume, quiet, rank, nranks, 0};
-  size_t nm = study_metric_count(pb, &ro);
   char where[4200];
   snprintf(where, sizeof where, "%s%s",
            designs_csv ? "--designs "
@@ -360,36 +322,24 @@ static int cmd_sweep(int argc, char **argv) {
     code = toobig ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
     goto done;
   }
-  y = sidetrack_malloc_big(n * nm * sizeof *y);
-  status = sidetrack_malloc_big(n * sizeof *status);
-  reasons = sidetrack_malloc_big(n * sizeof *reasons);
-  if (!y || !status || !reasons) {
-    code = cli_fail(EXIT_FAIL, "out of memory");
-    goto done;
-  }
+  /* this rank's journal; resuming under mpirun it also learns the merged
+   * rows of every rank of the earlier run */
+  char rpath[4200] = "";
+  cli_rank_journal(jpath, rank, rpath, sizeof rpath);
+  sidetrack_sweep_set_jobs(s, (int)jobs);
+  sidetrack_sweep_set_journal(s, rpath, resume);
+  if (resume && rank > 0) sidetrack_sweep_set_journal_seed(s, jpath);
+  if (nranks > 1) sidetrack_sweep_set_ranks(s, rank, nranks, cli_mpi_allgather, NULL);
   if (!quiet && rank == 0 && (isatty(2) || cli_progress_forced))
     fprintf(stderr, "  sweeping %zu points over %zu key(s), %d rank(s) ...\n", n, nkeys, nranks);
   sidetrack_batch_result br;
-  b = study_run(pb, nkeys, kp, n, x, y, status, &ro, &br, &code, msg, sizeof msg);
-  if (!b) {
+  if ((code = run_sweep(s, jpath, quiet, rank, nranks, &br, msg, sizeof msg)) != 0) {
     code = rank == 0 || code != 130 ? cli_fail(code, msg) : code;
     goto done;
   }
-  for (size_t p = 0; p < n; p++) reasons[p] = sidetrack_batch_reason(b, p);
-  sidetrack_sweep_data d = {nkeys,
-                            kp,
-                            designs_csv ? 0 : naxes,
-                            axes,
-                            n,
-                            x,
-                            y,
-                            status,
-                            reasons,
-                            br.evaluations,
-                            br.failed_evaluations,
-                            jpath,
-                            nplot,
-                            nplot ? plot_idx : NULL};
+  /* the merged journal's path (every rank's is PATH.rankN), the metrics to plot */
+  sidetrack_sweep_data d = *sidetrack_sweep_result(s);
+  d.journal = jpath, d.nplot = nplot, d.plot = nplot ? plot_idx : NULL;
   if (rank == 0) {
     if ((json && sidetrack_write_sweep_json(json, pb, &d, msg, sizeof msg) != SIDETRACK_OK) ||
         (csv && sidetrack_write_sweep_csv(csv, pb, &d, msg, sizeof msg) != SIDETRACK_OK) ||
@@ -403,12 +353,11 @@ static int cmd_sweep(int argc, char **argv) {
       print_summary(to_stdout ? stderr : stdout, pb, problem, &d, br.cached_evaluations, br.wall_s, nranks);
   }
   size_t points_ok = 0;
-  for (size_t p = 0; p < n; p++) points_ok += status[p] == SIDETRACK_EVAL_OK;
+  for (size_t p = 0; p < n; p++) points_ok += d.status[p] == SIDETRACK_EVAL_OK;
   if (points_ok == 0)
     code = rank == 0 ? cli_fail(EXIT_FAIL, "no point of the sweep succeeded (see the reasons)") : EXIT_FAIL;
 done:
-  sidetrack_batch_destroy(b);
-  free(x), free(y), free(status), free(reasons);
+  sidetrack_sweep_destroy(s);
   sidetrack_problem_destroy(pb);
   cli_mpi_end();
   cli_end(&cp);

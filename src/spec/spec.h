@@ -52,4 +52,13 @@ typedef struct {
 sidetrack_status st_verify_read(const char *path, long point, st_verify_input *out, char *msg, size_t msglen);
 void st_verify_input_free(st_verify_input *in);
 
+/* The designs file of a sweep (designs.c): a CSV header of numeric model
+ * keys (into keys, *nkeys of them), then one design per row, SI or with a
+ * unit; *designs (malloc'ed) gets *npoints x *nkeys SI values. At most
+ * ST_DESIGNS_MAX rows, the cap of a grid. EIO (cannot open), EINVAL or
+ * ENOMEM with "PATH:LINE: reason" in msg; nothing allocated then. */
+#define ST_DESIGNS_MAX 10000000
+sidetrack_status st_designs_read(const char *path, char keys[][SIDETRACK_NAME_MAX], size_t *nkeys,
+                                 double **designs, size_t *npoints, char *msg, size_t msglen);
+
 #endif

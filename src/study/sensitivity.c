@@ -49,6 +49,13 @@
  * metric a billion times more weakly than the others gets S1 = 2e-12 +-
  * 2e-10 -- resolved as negligible, which more samples would not change. Everything is deterministic for a
  * seed (gsl_rng_mt19937).
+ *
+ * The sensitivity handle makes the factor list of a problem (design
+ * variables on their bounds, uncertain parameters on t in [0, 1] through
+ * sidetrack_uncertain_factor, so that a Morris effect is per the span of
+ * the distribution), samples it, evaluates the rows in SI on a batch made
+ * at the run (uncertain when the outputs are statistics over the samples),
+ * and analyses the chosen metrics.
  */
 #define _POSIX_C_SOURCE 200809L
 #define SOBOL_RESOLUTION 1e-6
@@ -59,6 +66,8 @@
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 #include <math.h>
+#include <signal.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -546,4 +555,304 @@ void sidetrack_sa_result_free(sidetrack_sa_result *res) {
   if (!res) return;
   free(res->index);
   memset(res, 0, sizeof *res);
+}
+
+/* ------------------------------------------------------------- handle */
+
+struct sidetrack_sensitivity_s {
+  sidetrack_problem pb;
+  sidetrack_sa_factors which;
+  int have_factors; /* the list below is which's */
+  size_t k, nd, nu;
+  const char *factors[SIDETRACK_MAX_KEYS];
+  const sidetrack_uncertain_var *unc[SIDETRACK_MAX_KEYS]; /* per factor, NULL for a design factor */
+  double lo[SIDETRACK_MAX_KEYS], hi[SIDETRACK_MAX_KEYS];
+  sidetrack_sa_options o;
+  size_t nsel, sel[SIDETRACK_MAX_METRICS]; /* nsel 0: every metric */
+  double *x;                               /* the sample, n x k (NULL: not drawn) */
+  size_t n;
+  /* the batch's settings, applied at the run */
+  int jobs, resume;
+  char journal[4200], seed[4200];
+  sidetrack_evaluator_fn eval;
+  void *eval_ud;
+  sidetrack_progress_fn progress;
+  void *progress_ud;
+  int rank, nranks;
+  sidetrack_allgather_fn gather;
+  void *gather_ud;
+  /* the last run */
+  sidetrack_batch batch;
+  volatile sig_atomic_t stop;
+  size_t used_sel[SIDETRACK_MAX_METRICS];
+  sidetrack_eval_status *status; /* per point (SKIPPED: not finished) */
+  sidetrack_sa_result r;
+  int have_result;
+  char err[2048];
+};
+
+static void sens_drop_run(sidetrack_sensitivity s) {
+  sidetrack_batch_destroy(s->batch);
+  sidetrack_sa_result_free(&s->r);
+  free(s->status);
+  s->batch = NULL, s->status = NULL, s->have_result = 0;
+}
+
+static void sens_drop_sample(sidetrack_sensitivity s) {
+  sens_drop_run(s);
+  free(s->x);
+  s->x = NULL, s->n = 0;
+}
+
+sidetrack_sensitivity sidetrack_sensitivity_create(const sidetrack_problem pb) {
+  if (!pb) return NULL;
+  sidetrack_sensitivity s = calloc(1, sizeof *s);
+  if (!s) return NULL;
+  s->pb = pb, s->which = SIDETRACK_FACTORS_DESIGN, s->nranks = 1;
+  sidetrack_sa_options_preset(&s->o, "default");
+  return s;
+}
+
+void sidetrack_sensitivity_destroy(sidetrack_sensitivity s) {
+  if (!s) return;
+  sens_drop_sample(s);
+  free(s);
+}
+
+/* The factor list of s->which from the problem. */
+static sidetrack_status build_factors(sidetrack_sensitivity s) {
+  const sidetrack_problem pb = s->pb;
+  size_t nd = s->which & SIDETRACK_FACTORS_DESIGN ? sidetrack_problem_ndesign(pb) : 0;
+  size_t nu = s->which & SIDETRACK_FACTORS_UNCERTAIN ? sidetrack_problem_nuncertain(pb) : 0;
+  s->have_factors = 0;
+  if ((s->which & SIDETRACK_FACTORS_DESIGN) && nd == 0) {
+    st_msg(s->err, sizeof s->err, "no [design] variables: they are the factors of a sensitivity study");
+    return SIDETRACK_EINVAL;
+  }
+  if ((s->which & SIDETRACK_FACTORS_UNCERTAIN) && nu == 0) {
+    st_msg(s->err, sizeof s->err, "the problem has no [uncertain] parameters");
+    return SIDETRACK_EINVAL;
+  }
+  if (nd + nu > SIDETRACK_MAX_KEYS) {
+    st_msg(s->err, sizeof s->err, "%zu factors, at most %d", nd + nu, SIDETRACK_MAX_KEYS);
+    return SIDETRACK_EINVAL;
+  }
+  for (size_t i = 0; i < nd; i++) {
+    const sidetrack_design_var *dv = sidetrack_problem_design(pb, i);
+    s->factors[i] = dv->key, s->lo[i] = dv->lower, s->hi[i] = dv->upper, s->unc[i] = NULL;
+  }
+  for (size_t j = 0; j < nu; j++) {
+    s->unc[nd + j] = sidetrack_problem_uncertain(pb, j);
+    s->factors[nd + j] = s->unc[nd + j]->key, s->lo[nd + j] = 0.0, s->hi[nd + j] = 1.0;
+  }
+  s->k = nd + nu, s->nd = nd, s->nu = nu, s->have_factors = 1;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_sensitivity_set_factors(sidetrack_sensitivity s, sidetrack_sa_factors which) {
+  if (!s || which < SIDETRACK_FACTORS_DESIGN || which > SIDETRACK_FACTORS_ALL) return SIDETRACK_EINVAL;
+  sens_drop_sample(s);
+  s->which = which;
+  return build_factors(s);
+}
+
+sidetrack_status sidetrack_sensitivity_set_options(sidetrack_sensitivity s, const sidetrack_sa_options *o) {
+  if (!s || !o) return SIDETRACK_EINVAL;
+  if (!s->have_factors) {
+    sidetrack_status st = build_factors(s);
+    if (st != SIDETRACK_OK) return st;
+  }
+  sidetrack_status st = sidetrack_sa_options_validate(o, s->k, s->err, sizeof s->err);
+  if (st != SIDETRACK_OK) return st;
+  sens_drop_sample(s);
+  s->o = *o;
+  return SIDETRACK_OK;
+}
+
+int sidetrack_sensitivity_nominal(const sidetrack_sensitivity s) {
+  return s && (s->which & SIDETRACK_FACTORS_UNCERTAIN) != 0;
+}
+
+/* Values per row: the base metrics with uncertain factors (the samples
+ * are the factors), else the study metrics. */
+static size_t row_metrics(const sidetrack_sensitivity s) {
+  return sidetrack_sensitivity_nominal(s) ? sidetrack_metric_count() : sidetrack_study_metric_count(s->pb);
+}
+
+sidetrack_status sidetrack_sensitivity_set_metrics(sidetrack_sensitivity s, size_t n, const size_t *idx) {
+  if (!s || n > SIDETRACK_MAX_METRICS || (n > 0 && !idx)) return SIDETRACK_EINVAL;
+  for (size_t m = 0; m < n; m++)
+    if (idx[m] >= row_metrics(s)) {
+      st_msg(s->err, sizeof s->err, "metric index %zu: not an output of this study", idx[m]);
+      return SIDETRACK_EINVAL;
+    }
+  s->nsel = n;
+  if (n) memcpy(s->sel, idx, n * sizeof *idx);
+  return SIDETRACK_OK;
+}
+
+size_t sidetrack_sensitivity_nfactors(const sidetrack_sensitivity s) {
+  return s && s->have_factors ? s->k : 0;
+}
+
+const char *const *sidetrack_sensitivity_factors(const sidetrack_sensitivity s) {
+  return s && s->have_factors ? s->factors : NULL;
+}
+
+sidetrack_status sidetrack_sensitivity_set_jobs(sidetrack_sensitivity s, int jobs) {
+  if (!s || jobs < 0) return SIDETRACK_EINVAL;
+  s->jobs = jobs;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_sensitivity_set_journal(sidetrack_sensitivity s, const char *path, int resume) {
+  if (!s || (path && strlen(path) >= sizeof s->journal)) return SIDETRACK_EINVAL;
+  snprintf(s->journal, sizeof s->journal, "%s", path ? path : "");
+  s->resume = resume;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_sensitivity_set_journal_seed(sidetrack_sensitivity s, const char *path) {
+  if (!s || (path && strlen(path) >= sizeof s->seed)) return SIDETRACK_EINVAL;
+  snprintf(s->seed, sizeof s->seed, "%s", path ? path : "");
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_sensitivity_set_evaluator(sidetrack_sensitivity s, sidetrack_evaluator_fn fn,
+                                                     void *ud) {
+  if (!s) return SIDETRACK_EINVAL;
+  s->eval = fn, s->eval_ud = ud;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_sensitivity_set_progress(sidetrack_sensitivity s, sidetrack_progress_fn fn,
+                                                    void *ud) {
+  if (!s) return SIDETRACK_EINVAL;
+  s->progress = fn, s->progress_ud = ud;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_sensitivity_set_ranks(sidetrack_sensitivity s, int rank, int nranks,
+                                                 sidetrack_allgather_fn gather, void *ud) {
+  if (!s || nranks < 1 || rank < 0 || rank >= nranks) return SIDETRACK_EINVAL;
+  s->rank = rank, s->nranks = nranks, s->gather = gather, s->gather_ud = ud;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_sensitivity_prepare(sidetrack_sensitivity s) {
+  if (!s) return SIDETRACK_EINVAL;
+  if (s->x) return SIDETRACK_OK;
+  sidetrack_status st = s->have_factors ? SIDETRACK_OK : build_factors(s);
+  if (st == SIDETRACK_OK) st = sidetrack_sa_options_validate(&s->o, s->k, s->err, sizeof s->err);
+  if (st == SIDETRACK_OK)
+    st = sidetrack_sa_sample(&s->o, s->k, s->lo, s->hi, &s->n, &s->x, s->err, sizeof s->err);
+  return st;
+}
+
+size_t sidetrack_sensitivity_npoints(const sidetrack_sensitivity s) { return s && s->x ? s->n : 0; }
+
+/* The batch of the run: uncertain when the outputs are statistics over the
+ * samples, which a factor then must not be among. */
+static sidetrack_status sens_make_batch(sidetrack_sensitivity s) {
+  int robust = row_metrics(s) > sidetrack_metric_count();
+  for (size_t k = 0; robust && k < s->k; k++)
+    for (size_t u = 0; u < sidetrack_problem_nuncertain(s->pb); u++)
+      if (strcmp(s->factors[k], sidetrack_problem_uncertain(s->pb, u)->key) == 0) {
+        st_msg(s->err, sizeof s->err,
+               "%s is an [uncertain] parameter: a study whose outputs are statistics over its samples "
+               "cannot also set it (study it with `sensitivity --factors uncertain`, or take it out of "
+               "[uncertain])",
+               s->factors[k]);
+        return SIDETRACK_EINVAL;
+      }
+  s->batch = robust ? sidetrack_batch_create_uncertain(s->pb, s->k, s->factors)
+                    : sidetrack_batch_create(s->pb, s->k, s->factors);
+  if (!s->batch) {
+    st_msg(s->err, sizeof s->err, "cannot create the batch (a key is unknown, repeated or not numeric)");
+    return SIDETRACK_EINVAL;
+  }
+  sidetrack_batch b = s->batch;
+  sidetrack_status st = sidetrack_batch_set_jobs(b, s->jobs);
+  if (st == SIDETRACK_OK) st = sidetrack_batch_set_journal(b, s->journal, s->resume);
+  if (st == SIDETRACK_OK && s->seed[0]) st = sidetrack_batch_set_journal_seed(b, s->seed);
+  if (st == SIDETRACK_OK && s->eval) st = sidetrack_batch_set_evaluator(b, s->eval, s->eval_ud);
+  if (st == SIDETRACK_OK && s->nranks > 1)
+    st = sidetrack_batch_set_ranks(b, s->rank, s->nranks, s->gather, s->gather_ud);
+  if (st == SIDETRACK_OK && s->progress) st = sidetrack_batch_set_progress(b, s->progress, s->progress_ud);
+  if (st != SIDETRACK_OK) st_msg(s->err, sizeof s->err, "%s", sidetrack_batch_errmsg(b));
+  return st;
+}
+
+sidetrack_status sidetrack_sensitivity_run(sidetrack_sensitivity s, sidetrack_batch_result *res) {
+  sidetrack_batch_result br;
+  memset(&br, 0, sizeof br);
+  if (res) *res = br;
+  if (!s) return SIDETRACK_EINVAL;
+  s->stop = 0;
+  s->err[0] = '\0';
+  sidetrack_status st = sidetrack_sensitivity_prepare(s);
+  if (st != SIDETRACK_OK) return st;
+  sens_drop_run(s);
+  size_t n = s->n, k = s->k, nm = row_metrics(s), nsel = s->nsel;
+  if (nsel == 0)
+    for (size_t i = 0; i < nm && i < SIDETRACK_MAX_METRICS; i++) s->used_sel[nsel++] = i;
+  else
+    memcpy(s->used_sel, s->sel, nsel * sizeof *s->sel);
+  if ((st = sens_make_batch(s)) != SIDETRACK_OK) return st;
+  double *xs = sidetrack_malloc_big(n * k * sizeof *xs), *y = sidetrack_malloc_big(n * nm * sizeof *y),
+         *ysel = sidetrack_malloc_big(n * nsel * sizeof *ysel);
+  sidetrack_eval_status *status = s->status = sidetrack_malloc_big(n * sizeof *status);
+  int *ok = sidetrack_malloc_big(n * sizeof *ok);
+  if (!xs || !y || !ysel || !status || !ok) {
+    st_msg(s->err, sizeof s->err, "out of memory for %zu evaluations", n);
+    st = SIDETRACK_ENOMEM;
+    goto done;
+  }
+  /* the rows in SI: uncertain factors through their distributions (a
+   * Ctrl-C meanwhile leaves the rest: the batch then runs no row) */
+  for (size_t i = 0; i < n * k && ((i & 0xffff) != 0 || !sidetrack_interrupted()); i++)
+    xs[i] = s->unc[i % k] ? sidetrack_uncertain_factor(s->unc[i % k], s->x[i]) : s->x[i];
+  if (s->stop) sidetrack_batch_stop(s->batch);
+  st = sidetrack_batch_run(s->batch, n, xs, y, status, &br);
+  if (res) *res = br;
+  if (st != SIDETRACK_OK) {
+    st_msg(s->err, sizeof s->err, "%s", sidetrack_batch_errmsg(s->batch));
+    goto done;
+  }
+  if (br.stopped) goto done;
+  for (size_t i = 0; i < n; i++) {
+    ok[i] = status[i] == SIDETRACK_EVAL_OK;
+    for (size_t m = 0; m < nsel; m++) ysel[i * nsel + m] = y[i * nm + s->used_sel[m]];
+  }
+  st = sidetrack_sa_analyse(&s->o, k, n, s->x, nsel, ysel, ok, &s->r, s->err, sizeof s->err);
+  if (st != SIDETRACK_OK) goto done;
+  /* evaluations are simulations, as in sweep: with statistic outputs a
+   * point is the nominal model and every sample */
+  s->r.evaluations = br.evaluations, s->r.failed_evaluations = br.failed_evaluations;
+  s->have_result = 1;
+done:
+  free(xs), free(y), free(ysel), free(ok);
+  return st;
+}
+
+const sidetrack_sa_result *sidetrack_sensitivity_result(const sidetrack_sensitivity s,
+                                                        const size_t **metrics) {
+  if (metrics) *metrics = s && s->have_result ? s->used_sel : NULL;
+  return s && s->have_result ? &s->r : NULL;
+}
+
+const sidetrack_eval_status *sidetrack_sensitivity_status(const sidetrack_sensitivity s) {
+  return s ? s->status : NULL;
+}
+
+sidetrack_batch sidetrack_sensitivity_batch(const sidetrack_sensitivity s) { return s ? s->batch : NULL; }
+
+void sidetrack_sensitivity_stop(sidetrack_sensitivity s) {
+  if (!s) return;
+  s->stop = 1;
+  if (s->batch) sidetrack_batch_stop(s->batch);
+}
+
+const char *sidetrack_sensitivity_errmsg(const sidetrack_sensitivity s) {
+  return s ? s->err : "no sensitivity study";
 }

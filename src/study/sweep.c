@@ -11,13 +11,19 @@
  * computed from the index alone (never accumulated), so the ends are the
  * bounds exactly and a point's design is the same in every run.
  *
- * Evaluation goes through sidetrack_batch (batch.c); this file only makes
- * the rows.
+ * The sweep handle lays out the rows (the grid, a list of designs, or a
+ * designs file, spec/designs.c) and evaluates them on a sidetrack_batch
+ * (batch.c) it makes at each run: a plain batch, or when the problem's
+ * metric list holds statistics over the [uncertain] samples an uncertain
+ * one, each row a design on the samples (docs/model.md on robust
+ * designs). The batch is made at run time because metrics may be added to
+ * the problem between create and run.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "study.h"
 
 #include <math.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -143,3 +149,289 @@ int sidetrack_is_constant(double min, double max) {
   if (!isfinite(min) || !isfinite(max)) return 0;
   return max - min <= SIDETRACK_CONSTANT_RTOL * fmax(fabs(min), fabs(max));
 }
+
+/* ------------------------------------------------------------- handle */
+
+struct sidetrack_sweep_s {
+  sidetrack_problem pb;
+  /* the points: explicit axes, designs, or (neither) the problem's [sweep] */
+  int have_axes, have_designs;
+  sidetrack_sweep_axis axes[SIDETRACK_MAX_AXES];
+  size_t naxes, nkeys;
+  char keys[SIDETRACK_MAX_KEYS][SIDETRACK_NAME_MAX];
+  const char *kp[SIDETRACK_MAX_KEYS];
+  double *user; /* the designs given (have_designs), npoints x nkeys */
+  size_t nuser; /* their number */
+  double *x;    /* the laid-out rows (NULL: not yet) */
+  size_t n;     /* their number */
+  /* the batch's settings, applied at each run */
+  int jobs, resume;
+  char journal[4200], seed[4200];
+  sidetrack_evaluator_fn eval;
+  void *eval_ud;
+  sidetrack_progress_fn progress;
+  void *progress_ud;
+  int rank, nranks;
+  sidetrack_allgather_fn gather;
+  void *gather_ud;
+  /* the last run */
+  sidetrack_batch batch;
+  volatile sig_atomic_t stop;
+  double *y;
+  sidetrack_eval_status *status;
+  const char **reasons;
+  int have_run;
+  sidetrack_sweep_data d;
+  char err[2048];
+};
+
+sidetrack_sweep sidetrack_sweep_create(const sidetrack_problem pb) {
+  if (!pb) return NULL;
+  sidetrack_sweep s = calloc(1, sizeof *s);
+  if (!s) return NULL;
+  s->pb = pb;
+  s->nranks = 1;
+  return s;
+}
+
+static void drop_run(sidetrack_sweep s) {
+  sidetrack_batch_destroy(s->batch);
+  free(s->y), free(s->status), free(s->reasons);
+  s->batch = NULL, s->y = NULL, s->status = NULL, s->reasons = NULL, s->have_run = 0;
+}
+
+static void drop_points(sidetrack_sweep s) {
+  drop_run(s);
+  free(s->x);
+  s->x = NULL, s->n = 0;
+}
+
+void sidetrack_sweep_destroy(sidetrack_sweep s) {
+  if (!s) return;
+  drop_points(s);
+  free(s->user);
+  free(s);
+}
+
+sidetrack_status sidetrack_sweep_set_axes(sidetrack_sweep s, size_t naxes, const sidetrack_sweep_axis *axes) {
+  if (!s || naxes > SIDETRACK_MAX_AXES || (naxes > 0 && !axes)) return SIDETRACK_EINVAL;
+  drop_points(s);
+  free(s->user);
+  s->user = NULL, s->nuser = 0, s->have_designs = 0;
+  s->have_axes = naxes > 0, s->naxes = naxes;
+  if (naxes) memcpy(s->axes, axes, naxes * sizeof *axes);
+  return SIDETRACK_OK;
+}
+
+/* Take over keys and n x nkeys designs (malloc'ed) as the points. */
+static sidetrack_status take_designs(sidetrack_sweep s, size_t nkeys, char keys[][SIDETRACK_NAME_MAX],
+                                     size_t n, double *x) {
+  drop_points(s);
+  free(s->user);
+  s->user = x, s->nuser = n, s->have_designs = 1, s->have_axes = 0, s->naxes = 0, s->nkeys = nkeys;
+  for (size_t k = 0; k < nkeys; k++) memcpy(s->keys[k], keys[k], SIDETRACK_NAME_MAX);
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_sweep_set_designs(sidetrack_sweep s, size_t nkeys, const char *const *keys,
+                                             size_t n, const double *designs) {
+  if (!s || nkeys == 0 || nkeys > SIDETRACK_MAX_KEYS || !keys || n == 0 || !designs) {
+    if (s)
+      st_msg(s->err, sizeof s->err, "a list of designs needs 1..%d keys and at least one design",
+             SIDETRACK_MAX_KEYS);
+    return SIDETRACK_EINVAL;
+  }
+  if (n > ST_DESIGNS_MAX) {
+    st_msg(s->err, sizeof s->err, "more than %d designs (the limit of a sweep)", ST_DESIGNS_MAX);
+    return SIDETRACK_EINVAL;
+  }
+  char names[SIDETRACK_MAX_KEYS][SIDETRACK_NAME_MAX];
+  for (size_t k = 0; k < nkeys; k++) {
+    if (!keys[k] || strlen(keys[k]) >= SIDETRACK_NAME_MAX) {
+      st_msg(s->err, sizeof s->err, "key %zu: missing or too long", k + 1);
+      return SIDETRACK_EINVAL;
+    }
+    snprintf(names[k], SIDETRACK_NAME_MAX, "%s", keys[k]);
+  }
+  double *x = malloc(n * nkeys * sizeof *x);
+  if (!x) {
+    st_msg(s->err, sizeof s->err, "out of memory for %zu designs", n);
+    return SIDETRACK_ENOMEM;
+  }
+  memcpy(x, designs, n * nkeys * sizeof *x);
+  return take_designs(s, nkeys, names, n, x);
+}
+
+sidetrack_status sidetrack_sweep_read_designs(sidetrack_sweep s, const char *path) {
+  if (!s || !path) return SIDETRACK_EINVAL;
+  char keys[SIDETRACK_MAX_KEYS][SIDETRACK_NAME_MAX];
+  size_t nk = 0, n = 0;
+  double *x = NULL;
+  sidetrack_status st = st_designs_read(path, keys, &nk, &x, &n, s->err, sizeof s->err);
+  if (st != SIDETRACK_OK) return st;
+  return take_designs(s, nk, keys, n, x);
+}
+
+sidetrack_status sidetrack_sweep_set_jobs(sidetrack_sweep s, int jobs) {
+  if (!s || jobs < 0) return SIDETRACK_EINVAL;
+  s->jobs = jobs;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_sweep_set_journal(sidetrack_sweep s, const char *path, int resume) {
+  if (!s || (path && strlen(path) >= sizeof s->journal)) return SIDETRACK_EINVAL;
+  snprintf(s->journal, sizeof s->journal, "%s", path ? path : "");
+  s->resume = resume;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_sweep_set_journal_seed(sidetrack_sweep s, const char *path) {
+  if (!s || (path && strlen(path) >= sizeof s->seed)) return SIDETRACK_EINVAL;
+  snprintf(s->seed, sizeof s->seed, "%s", path ? path : "");
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_sweep_set_evaluator(sidetrack_sweep s, sidetrack_evaluator_fn fn, void *ud) {
+  if (!s) return SIDETRACK_EINVAL;
+  s->eval = fn, s->eval_ud = ud;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_sweep_set_progress(sidetrack_sweep s, sidetrack_progress_fn fn, void *ud) {
+  if (!s) return SIDETRACK_EINVAL;
+  s->progress = fn, s->progress_ud = ud;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_sweep_set_ranks(sidetrack_sweep s, int rank, int nranks,
+                                           sidetrack_allgather_fn gather, void *ud) {
+  if (!s || nranks < 1 || rank < 0 || rank >= nranks) return SIDETRACK_EINVAL;
+  s->rank = rank, s->nranks = nranks, s->gather = gather, s->gather_ud = ud;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status sidetrack_sweep_prepare(sidetrack_sweep s) {
+  if (!s) return SIDETRACK_EINVAL;
+  if (s->x) return SIDETRACK_OK;
+  if (s->have_designs) {
+    s->x = malloc(s->nuser * s->nkeys * sizeof *s->x);
+    if (!s->x) {
+      st_msg(s->err, sizeof s->err, "out of memory for %zu designs", s->nuser);
+      return SIDETRACK_ENOMEM;
+    }
+    memcpy(s->x, s->user, s->nuser * s->nkeys * sizeof *s->x);
+    s->n = s->nuser;
+  } else {
+    if (!s->have_axes) {
+      size_t na = sidetrack_problem_nsweep(s->pb);
+      s->naxes = na < SIDETRACK_MAX_AXES ? na : SIDETRACK_MAX_AXES;
+      for (size_t a = 0; a < s->naxes; a++) s->axes[a] = *sidetrack_problem_sweep(s->pb, a);
+    }
+    if (s->naxes == 0) {
+      st_msg(s->err, sizeof s->err, "no [sweep] section, axes or designs: nothing to sweep");
+      return SIDETRACK_EINVAL;
+    }
+    sidetrack_status st = sidetrack_sweep_grid(s->naxes, s->axes, &s->n, &s->x, s->err, sizeof s->err);
+    if (st != SIDETRACK_OK) return st;
+    s->nkeys = s->naxes;
+    for (size_t a = 0; a < s->naxes; a++) memcpy(s->keys[a], s->axes[a].key, SIDETRACK_NAME_MAX);
+  }
+  for (size_t k = 0; k < s->nkeys; k++) s->kp[k] = s->keys[k];
+  return SIDETRACK_OK;
+}
+
+size_t sidetrack_sweep_npoints(const sidetrack_sweep s) { return s && s->x ? s->n : 0; }
+
+size_t sidetrack_sweep_nkeys(const sidetrack_sweep s) { return s && s->x ? s->nkeys : 0; }
+
+int sidetrack_sweep_uncertain(const sidetrack_sweep s) {
+  return s && sidetrack_study_metric_count(s->pb) > sidetrack_metric_count();
+}
+
+/* The batch of a run: uncertain when the outputs are statistics over the
+ * samples, which a swept key then must not be among. */
+static sidetrack_status make_batch(sidetrack_sweep s) {
+  int robust = sidetrack_sweep_uncertain(s);
+  for (size_t k = 0; robust && k < s->nkeys; k++)
+    for (size_t u = 0; u < sidetrack_problem_nuncertain(s->pb); u++)
+      if (strcmp(s->keys[k], sidetrack_problem_uncertain(s->pb, u)->key) == 0) {
+        st_msg(s->err, sizeof s->err,
+               "%s is an [uncertain] parameter: a study whose outputs are statistics over its samples "
+               "cannot also set it (study it with `sensitivity --factors uncertain`, or take it out of "
+               "[uncertain])",
+               s->keys[k]);
+        return SIDETRACK_EINVAL;
+      }
+  s->batch = robust ? sidetrack_batch_create_uncertain(s->pb, s->nkeys, s->kp)
+                    : sidetrack_batch_create(s->pb, s->nkeys, s->kp);
+  if (!s->batch) {
+    st_msg(s->err, sizeof s->err, "cannot create the batch (a key is unknown, repeated or not numeric)");
+    return SIDETRACK_EINVAL;
+  }
+  sidetrack_batch b = s->batch;
+  sidetrack_status st = sidetrack_batch_set_jobs(b, s->jobs);
+  if (st == SIDETRACK_OK) st = sidetrack_batch_set_journal(b, s->journal, s->resume);
+  if (st == SIDETRACK_OK && s->seed[0]) st = sidetrack_batch_set_journal_seed(b, s->seed);
+  if (st == SIDETRACK_OK && s->eval) st = sidetrack_batch_set_evaluator(b, s->eval, s->eval_ud);
+  if (st == SIDETRACK_OK && s->nranks > 1)
+    st = sidetrack_batch_set_ranks(b, s->rank, s->nranks, s->gather, s->gather_ud);
+  if (st == SIDETRACK_OK && s->progress) st = sidetrack_batch_set_progress(b, s->progress, s->progress_ud);
+  if (st != SIDETRACK_OK) st_msg(s->err, sizeof s->err, "%s", sidetrack_batch_errmsg(b));
+  return st;
+}
+
+sidetrack_status sidetrack_sweep_run(sidetrack_sweep s, sidetrack_batch_result *res) {
+  sidetrack_batch_result br;
+  memset(&br, 0, sizeof br);
+  if (res) *res = br;
+  if (!s) return SIDETRACK_EINVAL;
+  s->stop = 0;
+  s->err[0] = '\0';
+  sidetrack_status st = sidetrack_sweep_prepare(s);
+  if (st != SIDETRACK_OK) return st;
+  drop_run(s);
+  size_t n = s->n, nm = sidetrack_study_metric_count(s->pb);
+  if ((st = make_batch(s)) != SIDETRACK_OK) return st;
+  s->y = sidetrack_malloc_big(n * nm * sizeof *s->y);
+  s->status = sidetrack_malloc_big(n * sizeof *s->status);
+  s->reasons = sidetrack_malloc_big(n * sizeof *s->reasons);
+  if (!s->y || !s->status || !s->reasons) {
+    st_msg(s->err, sizeof s->err, "out of memory for %zu points", n);
+    return SIDETRACK_ENOMEM;
+  }
+  if (s->stop) sidetrack_batch_stop(s->batch);
+  st = sidetrack_batch_run(s->batch, n, s->x, s->y, s->status, &br);
+  if (res) *res = br;
+  if (st != SIDETRACK_OK) {
+    st_msg(s->err, sizeof s->err, "%s", sidetrack_batch_errmsg(s->batch));
+    return st;
+  }
+  for (size_t p = 0; p < n; p++) s->reasons[p] = sidetrack_batch_reason(s->batch, p);
+  sidetrack_sweep_data d = {
+      s->nkeys,   s->kp,          s->have_designs ? 0 : s->naxes, s->axes,    n, s->x, s->y, s->status,
+      s->reasons, br.evaluations, br.failed_evaluations,          s->journal, 0, NULL};
+  s->d = d;
+  s->have_run = 1;
+  return SIDETRACK_OK;
+}
+
+const sidetrack_sweep_data *sidetrack_sweep_result(const sidetrack_sweep s) {
+  return s && s->have_run ? &s->d : NULL;
+}
+
+size_t sidetrack_sweep_window_of(const sidetrack_sweep s, int *feasible, sidetrack_sweep_window_row *rows,
+                                 size_t *nrows) {
+  if (nrows) *nrows = 0;
+  if (!s || !s->have_run) return 0;
+  return sidetrack_sweep_window(s->pb, &s->d, feasible, rows, nrows);
+}
+
+sidetrack_batch sidetrack_sweep_batch(const sidetrack_sweep s) { return s ? s->batch : NULL; }
+
+void sidetrack_sweep_stop(sidetrack_sweep s) {
+  if (!s) return;
+  s->stop = 1;
+  if (s->batch) sidetrack_batch_stop(s->batch);
+}
+
+const char *sidetrack_sweep_errmsg(const sidetrack_sweep s) { return s ? s->err : "no sweep"; }
