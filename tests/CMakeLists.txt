@@ -27,6 +27,7 @@ sidetrack_test(test_batch)
 sidetrack_test(test_physics)
 sidetrack_test(test_baseline)
 sidetrack_test(test_sensitivity)
+sidetrack_test(test_sweep)
 sidetrack_test(test_uq)
 sidetrack_test(test_calibrate)
 sidetrack_test(test_opt_ranks)
@@ -114,3 +115,4 @@ add_test(NAME reference_milling
           ${CMAKE_CURRENT_BINARY_DIR}/reference_milling short-default short-steady short-geometry short-options short-contact
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(reference_milling PROPERTIES LABELS "physics")
+set_tests_properties(test_sweep PROPERTIES LABELS "study")

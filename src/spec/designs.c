@@ -6,7 +6,7 @@
  * quotes and blank lines as for the [calibrate] data, a regular file only.
  */
 #define _POSIX_C_SOURCE 200809L
-#include "spec/spec.h"
+#include "spec.h"
 
 #include <stdio.h>
 #include <stdlib.h>
