@@ -11,6 +11,7 @@
 
 #include <cmocka.h>
 #include <math.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -550,6 +551,179 @@ static void test_model_zero_sobol(void **state) {
   model_zero_effects(SIDETRACK_SOBOL);
 }
 
+/* ---------------------------------------------------------------- handle */
+
+/* Closed form on the handle's rows: with u = tool.L2, w = operation.wob
+ * and c = damping.torsional, overcut_mm = 1000 u + w / 1000 and
+ * clearance_mm = c. Linear: every Morris elementary effect of a factor is
+ * its slope times its range (span of the distribution for an uncertain
+ * one), so mu = mu* = that and sigma = 0. */
+static _Atomic long sa_calls;
+
+static sidetrack_status sa_form(void *ud, const sidetrack_params *p, double *m, long *steps, long *rhs,
+                                char *reason, size_t n) {
+  (void)ud, (void)reason, (void)n;
+  sa_calls++;
+  *steps = *rhs = 0;
+  for (size_t i = 0; i < sidetrack_metric_count(); i++) m[i] = 0;
+  m[sidetrack_metric_index("overcut_mm")] = 1000 * p->L2 + p->W0 / 1000;
+  m[sidetrack_metric_index("clearance_mm")] = p->c_t;
+  return SIDETRACK_OK;
+}
+
+static sidetrack_problem sa_problem(const char *name, int uncertain) {
+  char dir[] = "/tmp/test_sa_handle_XXXXXX", path[256], cwd[1024];
+  assert_non_null(mkdtemp(dir));
+  assert_non_null(getcwd(cwd, sizeof cwd));
+  snprintf(path, sizeof path, "%s/%s.ini", dir, name);
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fprintf(f,
+          "[problem]\nbase = %s/problems/paper.ini\n[design]\ntool.L2 = 250 mm, 450 mm\n"
+          "operation.wob = 10 kN, 50 kN\n[objective]\novercut_mm = minimize\n%s",
+          cwd,
+          uncertain ? "[uncertain]\ndamping.torsional = uniform(50 N*m*s/rad, 150 N*m*s/rad)\nsamples = 3\n"
+                    : "");
+  fclose(f);
+  sidetrack_problem pb = sidetrack_problem_create();
+  assert_int_equal(sidetrack_problem_load(pb, path), SIDETRACK_OK);
+  assert_int_equal(sidetrack_problem_validate(pb), SIDETRACK_OK);
+  remove(path), rmdir(dir);
+  return pb;
+}
+
+static sidetrack_sensitivity sa_handle(sidetrack_problem pb) {
+  sidetrack_sensitivity s = sidetrack_sensitivity_create(pb);
+  assert_non_null(s);
+  assert_int_equal(sidetrack_sensitivity_set_evaluator(s, sa_form, NULL), SIDETRACK_OK);
+  assert_int_equal(sidetrack_sensitivity_set_jobs(s, 2), SIDETRACK_OK);
+  return s;
+}
+
+static void test_handle_morris_linear(void **state) {
+  (void)state;
+  assert_null(sidetrack_sensitivity_create(NULL));
+  sidetrack_sensitivity_destroy(NULL);
+  sidetrack_problem pb = sa_problem("lin", 1);
+  sidetrack_sensitivity s = sa_handle(pb);
+  assert_int_equal(sidetrack_sensitivity_set_factors(s, SIDETRACK_FACTORS_ALL), SIDETRACK_OK);
+  assert_int_equal(sidetrack_sensitivity_nfactors(s), 3);
+  const char *const *f = sidetrack_sensitivity_factors(s);
+  assert_string_equal(f[0], "tool.L2"); /* design first, then uncertain */
+  assert_string_equal(f[1], "operation.wob");
+  assert_string_equal(f[2], "damping.torsional");
+  assert_int_equal(sidetrack_sensitivity_nominal(s), 1);
+  sidetrack_sa_options o;
+  sidetrack_sa_options_preset(&o, "default");
+  o.trajectories = 4, o.bootstrap = 20;
+  assert_int_equal(sidetrack_sensitivity_set_options(s, &o), SIDETRACK_OK);
+  size_t io = (size_t)sidetrack_metric_index("overcut_mm"),
+         ic = (size_t)sidetrack_metric_index("clearance_mm");
+  const size_t sel[2] = {io, ic};
+  assert_int_equal(sidetrack_sensitivity_set_metrics(s, 2, sel), SIDETRACK_OK);
+  assert_int_equal(sidetrack_sensitivity_prepare(s), SIDETRACK_OK);
+  assert_int_equal(sidetrack_sensitivity_npoints(s), 4 * (3 + 1));
+  sa_calls = 0;
+  sidetrack_batch_result br;
+  assert_int_equal(sidetrack_sensitivity_run(s, &br), SIDETRACK_OK);
+  assert_int_equal(br.evaluations, 16); /* uncertain factors: one simulation a point */
+  assert_int_equal(sa_calls, 16);
+  const size_t *mi = NULL;
+  const sidetrack_sa_result *r = sidetrack_sensitivity_result(s, &mi);
+  assert_non_null(r);
+  assert_int_equal(r->nmetrics, 2);
+  assert_true(mi[0] == io && mi[1] == ic);
+  assert_int_equal(r->evaluations, 16);
+  assert_int_equal(r->used, 4);
+  /* slope x range: overcut 1000 x 0.2 m and 40 kN / 1000; clearance 100 */
+  const double want[2][3] = {{200, 40, 0}, {0, 0, 100}};
+  for (size_t m = 0; m < 2; m++)
+    for (size_t i = 0; i < 3; i++) {
+      const sidetrack_sa_index *e = find(r, m, i);
+      assert_non_null(e);
+      if (fabs(e->mu_star - want[m][i]) > 1e-9 * (1 + want[m][i]) ||
+          fabs(e->mu - want[m][i]) > 1e-9 * (1 + want[m][i]))
+        fail_msg("metric %zu factor %zu: mu %g mu* %g, want %g", m, i, e->mu, e->mu_star, want[m][i]);
+      assert_true(fabs(e->sigma) < 1e-6 * (1 + want[m][i]));
+    }
+  /* with uncertain factors the outputs are base metrics only */
+  const size_t stat[1] = {sidetrack_metric_count()};
+  assert_int_equal(sidetrack_sensitivity_set_metrics(s, 1, stat), SIDETRACK_EINVAL);
+  sidetrack_sensitivity_destroy(s);
+  sidetrack_problem_destroy(pb);
+}
+
+/* The handle's indices equal the building blocks' (sidetrack_sa_run) on the
+ * same closed form and options: the same sample, the same analysis. */
+static int sa_form_direct(void *ud, const double *x, double *y) {
+  (void)ud;
+  y[0] = 1000 * x[0] + x[1] / 1000;
+  return 0;
+}
+
+static void test_handle_equals_sa_run(void **state) {
+  (void)state;
+  sidetrack_problem pb = sa_problem("sobol", 0);
+  sidetrack_sensitivity s = sa_handle(pb);
+  sidetrack_sa_options o;
+  sidetrack_sa_options_preset(&o, "default");
+  o.method = SIDETRACK_SOBOL, o.samples = 16, o.bootstrap = 30;
+  assert_int_equal(sidetrack_sensitivity_set_options(s, &o), SIDETRACK_OK); /* factors: design */
+  size_t io = (size_t)sidetrack_metric_index("overcut_mm");
+  assert_int_equal(sidetrack_sensitivity_set_metrics(s, 1, &io), SIDETRACK_OK);
+  assert_int_equal(sidetrack_sensitivity_run(s, NULL), SIDETRACK_OK);
+  const sidetrack_sa_result *r = sidetrack_sensitivity_result(s, NULL);
+  assert_non_null(r);
+  sidetrack_sa_result ref;
+  double lo[2] = {0.25, 10000}, hi[2] = {0.45, 50000};
+  char msg[256];
+  assert_int_equal(sidetrack_sa_run(&o, 2, lo, hi, 1, sa_form_direct, NULL, &ref, msg, sizeof msg),
+                   SIDETRACK_OK);
+  assert_int_equal(r->nfactors, 2);
+  assert_int_equal(r->evaluations, 16 * (2 + 2));
+  for (size_t i = 0; i < 2; i++) {
+    assert_int_equal(r->index[i].factor, ref.index[i].factor);
+    assert_true(fabs(r->index[i].S1 - ref.index[i].S1) < 1e-12 &&
+                fabs(r->index[i].ST - ref.index[i].ST) < 1e-12);
+  }
+  sidetrack_sa_result_free(&ref);
+  /* a problem without [uncertain]: those factors are refused */
+  assert_int_equal(sidetrack_sensitivity_set_factors(s, SIDETRACK_FACTORS_UNCERTAIN), SIDETRACK_EINVAL);
+  assert_string_equal(sidetrack_sensitivity_errmsg(s), "the problem has no [uncertain] parameters");
+  assert_null(sidetrack_sensitivity_result(s, NULL));
+  sidetrack_sensitivity_destroy(s);
+  sidetrack_problem_destroy(pb);
+}
+
+/* [design] factors with a statistic among the outputs: each point is a
+ * design on the samples (1 + 3 simulations); the statistic is analysed. */
+static void test_handle_uncertain_batch(void **state) {
+  (void)state;
+  sidetrack_problem pb = sa_problem("robust", 1);
+  char msg[256];
+  assert_int_equal(sidetrack_problem_add_metric(pb, "overcut_mm.max", msg, sizeof msg), SIDETRACK_OK);
+  sidetrack_sensitivity s = sa_handle(pb);
+  assert_int_equal(sidetrack_sensitivity_nominal(s), 0);
+  sidetrack_sa_options o;
+  sidetrack_sa_options_preset(&o, "default");
+  o.trajectories = 2, o.bootstrap = 20;
+  assert_int_equal(sidetrack_sensitivity_set_options(s, &o), SIDETRACK_OK);
+  size_t is = (size_t)sidetrack_study_metric_index(pb, "overcut_mm.max");
+  assert_int_equal(sidetrack_sensitivity_set_metrics(s, 1, &is), SIDETRACK_OK);
+  sa_calls = 0;
+  sidetrack_batch_result br;
+  assert_int_equal(sidetrack_sensitivity_run(s, &br), SIDETRACK_OK);
+  assert_int_equal(sa_calls, 2 * 3 * (1 + 3));
+  const sidetrack_sa_result *r = sidetrack_sensitivity_result(s, NULL);
+  assert_int_equal(r->evaluations, 2 * 3 * (1 + 3)); /* simulations, not points */
+  /* overcut does not depend on c: its max over the samples is the nominal */
+  assert_true(fabs(find(r, 0, 0)->mu_star - 200) < 1e-9 && fabs(find(r, 0, 1)->mu_star - 40) < 1e-9);
+  const sidetrack_eval_status *st = sidetrack_sensitivity_status(s);
+  for (size_t p = 0; p < sidetrack_sensitivity_npoints(s); p++) assert_int_equal(st[p], SIDETRACK_EVAL_OK);
+  sidetrack_sensitivity_destroy(s);
+  sidetrack_problem_destroy(pb);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_ishigami_exact_values),
@@ -566,6 +740,9 @@ int main(void) {
       cmocka_unit_test(test_problem_sweep),
       cmocka_unit_test(test_model_zero_morris),
       cmocka_unit_test(test_model_zero_sobol),
+      cmocka_unit_test(test_handle_morris_linear),
+      cmocka_unit_test(test_handle_equals_sa_run),
+      cmocka_unit_test(test_handle_uncertain_batch),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
