@@ -24,7 +24,7 @@ set(SIDETRACK_EXAMPLE_PROBLEMS "${CMAKE_CURRENT_SOURCE_DIR}/../problems" CACHE P
   "Directory of the problem files the example tests read")
 set(P ${SIDETRACK_EXAMPLE_PROBLEMS})
 
-foreach(ex evaluate_design parameter_sweep nlopt_loop journal_best threads)
+foreach(ex evaluate_design parameter_sweep nlopt_loop journal_best threads sweep_map uq_design calibrate_tool)
   add_executable(example_${ex} ${ex}.c)
   target_link_libraries(example_${ex} PRIVATE sidetrack::sidetrack)
   if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
@@ -61,5 +61,21 @@ add_test(NAME example_threads COMMAND example_threads ${P}/paper.ini 4 2)
 set_tests_properties(example_threads PROPERTIES
   PASS_REGULAR_EXPRESSION "4 designs on 2 threads: identical to the serial run")
 
+# a 3 x 3 map of map-spacing.ini (its 12 x 12 made coarser through the API)
+add_test(NAME example_sweep_map COMMAND example_sweep_map ${P}/map-spacing.ini 3
+  ${CMAKE_CURRENT_BINARY_DIR}/example_map.csv)
+set_tests_properties(example_sweep_map PROPERTIES
+  PASS_REGULAR_EXPRESSION "^9 points over tool\\.L2 tool\\.L3, 9 ok\noperating window: [0-9] of 9 points feasible\n  tool\\.L2 = 0\\.[0-9]+: [0-3]/3 feasible[^\n]*\n  tool\\.L2 = 0\\.[0-9]+: [0-3]/3 feasible[^\n]*\n  tool\\.L2 = 0\\.[0-9]+: [0-3]/3 feasible[^\n]*\n$")
+
+add_test(NAME example_uq_design COMMAND example_uq_design ${P}/robust-min-overcut.ini 6)
+set_tests_properties(example_uq_design PROPERTIES
+  PASS_REGULAR_EXPRESSION "^6 samples of damping\\.torsional damping\\.lateral, 0 failed\novercut_mm: nominal [0-9.]+, mean [0-9.]+, p10 [0-9.]+, p90 [0-9.]+\n  overcut_mm\\.p90 +[0-9.]+\n")
+
+# a one-parameter, one-job calibration beside this file (seconds)
+add_test(NAME example_calibrate_tool COMMAND example_calibrate_tool
+  ${CMAKE_CURRENT_SOURCE_DIR}/calibrate-torsional.ini)
+set_tests_properties(example_calibrate_tool PROPERTIES
+  PASS_REGULAR_EXPRESSION "^converged after [0-9]+ iterations, [0-9]+ simulations\n  damping\\.torsional +1[0-9][0-9]\\.?[0-9]* \\+- ")
+
 set_tests_properties(example_evaluate_design example_parameter_sweep example_nlopt_loop example_journal_best
-  example_threads PROPERTIES LABELS example)
+  example_threads example_sweep_map example_uq_design example_calibrate_tool PROPERTIES LABELS example)

@@ -5,6 +5,9 @@
  * on a copy of the problem's parameters), reusing one simulator for every
  * run, and writing a CSV with a header row: the design variable and a few
  * metrics (by name, so the columns follow the library's metric table).
+ * This is the loop by hand, one simulator and one key; sweep_map.c runs
+ * a grid of several keys on threads, with the operating window, through
+ * the sweep handle (sidetrack_sweep).
  *
  * Run:   ./example_parameter_sweep problems/paper.ini tool.L2 0.25 0.45 5 > sweep.csv
  *        (KEY FROM TO N: N values of KEY from FROM to TO, SI units)
