@@ -1149,6 +1149,26 @@ sidetrack_batch sidetrack_sensitivity_batch(const sidetrack_sensitivity s);
 void sidetrack_sensitivity_stop(sidetrack_sensitivity s);
 const char *sidetrack_sensitivity_errmsg(const sidetrack_sensitivity s);
 
+/* The writers take the handle's result: sidetrack_sensitivity_factors,
+ * and the metrics and result of sidetrack_sensitivity_result.
+ * JSON: {"problem", "method", "evaluations", "failed_evaluations",
+ * "factors": [KEY...], "metrics": {METRIC: [{"factor", "mu", "mu_star",
+ * "sigma", "mu_star_conf"}]}} (Morris) or [{"factor", "S1", "S1_conf",
+ * "ST", "ST_conf"}] (Sobol), factors ranked; metrics[] are indices into the
+ * study metrics (nm of them). An index that is not finite is null. */
+sidetrack_status sidetrack_write_sa_json(const char *path, const sidetrack_problem pb,
+                                         const char *const *factors, const size_t *metrics,
+                                         const sidetrack_sa_result *res, char *msg, size_t msglen);
+/* CSV: metric, factor, then the method's columns, one row per pair. */
+sidetrack_status sidetrack_write_sa_csv(const char *path, const sidetrack_problem pb,
+                                        const char *const *factors, const size_t *metrics,
+                                        const sidetrack_sa_result *res, char *msg, size_t msglen);
+/* Figures into dir: morris_METRIC (mu* against sigma, one labelled point
+ * per factor) or sobol_METRIC (S1 and ST bars with their intervals). */
+sidetrack_status sidetrack_write_sa_plots(const char *dir, const sidetrack_problem pb,
+                                          const char *const *factors, const size_t *metrics,
+                                          const sidetrack_sa_result *res, char *msg, size_t msglen);
+
 /* The building blocks of the handle, generic over the evaluation. */
 /* The sample: *n points (malloc'ed *x, n x k SI values, free()) for k
  * factors uniform on [lower[i], upper[i]]. Morris: R trajectories of k + 1
@@ -1172,24 +1192,6 @@ sidetrack_status sidetrack_sa_run(const sidetrack_sa_options *o, size_t k, const
                                   const double *upper, size_t nm, sidetrack_sa_fn f, void *ud,
                                   sidetrack_sa_result *res, char *msg, size_t msglen);
 void sidetrack_sa_result_free(sidetrack_sa_result *res);
-
-/* JSON: {"problem", "method", "evaluations", "failed_evaluations",
- * "factors": [KEY...], "metrics": {METRIC: [{"factor", "mu", "mu_star",
- * "sigma", "mu_star_conf"}]}} (Morris) or [{"factor", "S1", "S1_conf",
- * "ST", "ST_conf"}] (Sobol), factors ranked; metrics[] are indices into the
- * study metrics (nm of them). An index that is not finite is null. */
-sidetrack_status sidetrack_write_sa_json(const char *path, const sidetrack_problem pb,
-                                         const char *const *factors, const size_t *metrics,
-                                         const sidetrack_sa_result *res, char *msg, size_t msglen);
-/* CSV: metric, factor, then the method's columns, one row per pair. */
-sidetrack_status sidetrack_write_sa_csv(const char *path, const sidetrack_problem pb,
-                                        const char *const *factors, const size_t *metrics,
-                                        const sidetrack_sa_result *res, char *msg, size_t msglen);
-/* Figures into dir: morris_METRIC (mu* against sigma, one labelled point
- * per factor) or sobol_METRIC (S1 and ST bars with their intervals). */
-sidetrack_status sidetrack_write_sa_plots(const char *dir, const sidetrack_problem pb,
-                                          const char *const *factors, const size_t *metrics,
-                                          const sidetrack_sa_result *res, char *msg, size_t msglen);
 
 /* ------------------------------------------------------------ study: sweep */
 
