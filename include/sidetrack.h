@@ -1116,7 +1116,8 @@ size_t sidetrack_sensitivity_nfactors(const sidetrack_sensitivity s);
 const char *const *sidetrack_sensitivity_factors(const sidetrack_sensitivity s);
 /* 1 when the outputs are the base metrics only (uncertain factors). */
 int sidetrack_sensitivity_nominal(const sidetrack_sensitivity s);
-/* As the batch's setters (sidetrack_batch_set_*), applied at the run. */
+/* As the batch's setters, and kept from run to run, as for the sweep's
+ * (sidetrack_sweep_set_jobs); new factors start a new batch too. */
 sidetrack_status sidetrack_sensitivity_set_jobs(sidetrack_sensitivity s, int jobs);
 sidetrack_status sidetrack_sensitivity_set_journal(sidetrack_sensitivity s, const char *path, int resume);
 sidetrack_status sidetrack_sensitivity_set_journal_seed(sidetrack_sensitivity s, const char *path);
@@ -1255,7 +1256,10 @@ sidetrack_status sidetrack_sweep_set_axes(sidetrack_sweep s, size_t naxes, const
 sidetrack_status sidetrack_sweep_set_designs(sidetrack_sweep s, size_t nkeys, const char *const *keys,
                                              size_t n, const double *designs);
 sidetrack_status sidetrack_sweep_read_designs(sidetrack_sweep s, const char *path);
-/* As the batch's setters (sidetrack_batch_set_*), applied at each run. */
+/* As the batch's setters (sidetrack_batch_set_*), applied at each run. The
+ * batch, with its journal open, is kept from run to run while the points,
+ * the journal, seed and ranks and the metric count stay; setting any of
+ * those makes the next run start a new one (and drops the last result). */
 sidetrack_status sidetrack_sweep_set_jobs(sidetrack_sweep s, int jobs);
 sidetrack_status sidetrack_sweep_set_journal(sidetrack_sweep s, const char *path, int resume);
 sidetrack_status sidetrack_sweep_set_journal_seed(sidetrack_sweep s, const char *path);

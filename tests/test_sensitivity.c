@@ -720,7 +720,23 @@ static void test_handle_uncertain_batch(void **state) {
   assert_true(fabs(find(r, 0, 0)->mu_star - 200) < 1e-9 && fabs(find(r, 0, 1)->mu_star - 40) < 1e-9);
   const sidetrack_eval_status *st = sidetrack_sensitivity_status(s);
   for (size_t p = 0; p < sidetrack_sensitivity_npoints(s); p++) assert_int_equal(st[p], SIDETRACK_EVAL_OK);
+  /* with a journal, a second run of the same handle is answered by it */
+  char jdir[] = "/tmp/test_sa_journal_XXXXXX", jpath[300];
+  assert_non_null(mkdtemp(jdir));
+  snprintf(jpath, sizeof jpath, "%s/sa.sqlite", jdir);
+  assert_int_equal(sidetrack_sensitivity_set_journal(s, jpath, 0), SIDETRACK_OK);
+  assert_int_equal(sidetrack_sensitivity_run(s, &br), SIDETRACK_OK);
+  assert_int_equal(br.cached_evaluations, 0);
+  sa_calls = 0;
+  assert_int_equal(sidetrack_sensitivity_run(s, &br), SIDETRACK_OK);
+  assert_int_equal(sa_calls, 0);
+  assert_int_equal(br.cached_evaluations, br.evaluations);
+  assert_true(fabs(find(sidetrack_sensitivity_result(s, NULL), 0, 0)->mu_star - 200) < 1e-9);
   sidetrack_sensitivity_destroy(s);
+  char side[320];
+  snprintf(side, sizeof side, "%s-wal", jpath), remove(side);
+  snprintf(side, sizeof side, "%s-shm", jpath), remove(side);
+  remove(jpath), rmdir(jdir);
   sidetrack_problem_destroy(pb);
 }
 

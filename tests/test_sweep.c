@@ -253,7 +253,22 @@ static void test_journal_resume(void **state) {
   const sidetrack_sweep_data *db = sidetrack_sweep_result(b), *dc = sidetrack_sweep_result(c);
   for (size_t i = 0; i < 6 * nm; i++)
     assert_true(db->metrics[i] == dc->metrics[i] || (isnan(db->metrics[i]) && isnan(dc->metrics[i])));
+  /* the same handle again: its batch and open journal answer every point */
+  calls = 0;
+  assert_int_equal(sidetrack_sweep_run(b, &rb), SIDETRACK_OK);
+  assert_int_equal(calls, 0);
+  assert_int_equal(rb.cached_evaluations, 6);
   sidetrack_sweep_destroy(b), sidetrack_sweep_destroy(c);
+  /* a fresh journal, run twice on one handle without resume: the second
+   * run is its own journal's repeat, not a refused non-empty journal */
+  snprintf(jpath, sizeof jpath, "%s/twice.sqlite", dir);
+  sidetrack_sweep t = closed_sweep(pb);
+  sidetrack_sweep_set_journal(t, jpath, 0);
+  assert_int_equal(sidetrack_sweep_run(t, &ra), SIDETRACK_OK);
+  assert_int_equal(sidetrack_sweep_run(t, &rb), SIDETRACK_OK);
+  assert_int_equal(ra.cached_evaluations, 0);
+  assert_int_equal(rb.cached_evaluations, 6);
+  sidetrack_sweep_destroy(t);
   sidetrack_problem_destroy(pb);
 }
 

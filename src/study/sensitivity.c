@@ -581,8 +581,11 @@ struct sidetrack_sensitivity_s {
   int rank, nranks;
   sidetrack_allgather_fn gather;
   void *gather_ud;
-  /* the last run */
+  /* the batch, kept from run to run (its journal stays open) while the
+   * factors, the journal settings and the row width stay */
   sidetrack_batch batch;
+  int batch_robust;
+  /* the last run */
   volatile sig_atomic_t stop;
   size_t used_sel[SIDETRACK_MAX_METRICS];
   sidetrack_eval_status *status; /* per point (SKIPPED: not finished) */
@@ -592,10 +595,15 @@ struct sidetrack_sensitivity_s {
 };
 
 static void sens_drop_run(sidetrack_sensitivity s) {
-  sidetrack_batch_destroy(s->batch);
   sidetrack_sa_result_free(&s->r);
   free(s->status);
-  s->batch = NULL, s->status = NULL, s->have_result = 0;
+  s->status = NULL, s->have_result = 0;
+}
+
+static void sens_drop_batch(sidetrack_sensitivity s) {
+  sens_drop_run(s);
+  sidetrack_batch_destroy(s->batch);
+  s->batch = NULL;
 }
 
 static void sens_drop_sample(sidetrack_sensitivity s) {
@@ -616,6 +624,7 @@ sidetrack_sensitivity sidetrack_sensitivity_create(const sidetrack_problem pb) {
 void sidetrack_sensitivity_destroy(sidetrack_sensitivity s) {
   if (!s) return;
   sens_drop_sample(s);
+  sens_drop_batch(s);
   free(s);
 }
 
@@ -652,6 +661,7 @@ static sidetrack_status build_factors(sidetrack_sensitivity s) {
 sidetrack_status sidetrack_sensitivity_set_factors(sidetrack_sensitivity s, sidetrack_sa_factors which) {
   if (!s || which < SIDETRACK_FACTORS_DESIGN || which > SIDETRACK_FACTORS_ALL) return SIDETRACK_EINVAL;
   sens_drop_sample(s);
+  sens_drop_batch(s); /* other keys */
   s->which = which;
   return build_factors(s);
 }
@@ -700,13 +710,18 @@ const char *const *sidetrack_sensitivity_factors(const sidetrack_sensitivity s) 
 }
 
 sidetrack_status sidetrack_sensitivity_set_jobs(sidetrack_sensitivity s, int jobs) {
-  if (!s || jobs < 0) return SIDETRACK_EINVAL;
+  if (!s) return SIDETRACK_EINVAL;
+  if (jobs < 0 || jobs > 1024) {
+    st_msg(s->err, sizeof s->err, "jobs must be in 0..1024 (0: one per core)");
+    return SIDETRACK_EINVAL;
+  }
   s->jobs = jobs;
   return SIDETRACK_OK;
 }
 
 sidetrack_status sidetrack_sensitivity_set_journal(sidetrack_sensitivity s, const char *path, int resume) {
   if (!s || (path && strlen(path) >= sizeof s->journal)) return SIDETRACK_EINVAL;
+  sens_drop_batch(s);
   snprintf(s->journal, sizeof s->journal, "%s", path ? path : "");
   s->resume = resume;
   return SIDETRACK_OK;
@@ -714,6 +729,7 @@ sidetrack_status sidetrack_sensitivity_set_journal(sidetrack_sensitivity s, cons
 
 sidetrack_status sidetrack_sensitivity_set_journal_seed(sidetrack_sensitivity s, const char *path) {
   if (!s || (path && strlen(path) >= sizeof s->seed)) return SIDETRACK_EINVAL;
+  sens_drop_batch(s);
   snprintf(s->seed, sizeof s->seed, "%s", path ? path : "");
   return SIDETRACK_OK;
 }
@@ -735,6 +751,7 @@ sidetrack_status sidetrack_sensitivity_set_progress(sidetrack_sensitivity s, sid
 sidetrack_status sidetrack_sensitivity_set_ranks(sidetrack_sensitivity s, int rank, int nranks,
                                                  sidetrack_allgather_fn gather, void *ud) {
   if (!s || nranks < 1 || rank < 0 || rank >= nranks) return SIDETRACK_EINVAL;
+  sens_drop_batch(s);
   s->rank = rank, s->nranks = nranks, s->gather = gather, s->gather_ud = ud;
   return SIDETRACK_OK;
 }
@@ -752,9 +769,17 @@ sidetrack_status sidetrack_sensitivity_prepare(sidetrack_sensitivity s) {
 size_t sidetrack_sensitivity_npoints(const sidetrack_sensitivity s) { return s && s->x ? s->n : 0; }
 
 /* The batch of the run: uncertain when the outputs are statistics over the
- * samples, which a factor then must not be among. */
-static sidetrack_status sens_make_batch(sidetrack_sensitivity s) {
-  int robust = row_metrics(s) > sidetrack_metric_count();
+ * samples, which a factor then must not be among; the last run's when it
+ * still fits (same kind, same row width: no metric added). */
+static sidetrack_status sens_make_batch(sidetrack_sensitivity s, size_t nm) {
+  int robust = nm > sidetrack_metric_count();
+  if (s->batch && s->batch_robust == robust && sidetrack_batch_metric_count(s->batch) == nm) {
+    sidetrack_batch_set_jobs(s->batch, s->jobs);
+    sidetrack_batch_set_evaluator(s->batch, s->eval, s->eval_ud);
+    sidetrack_batch_set_progress(s->batch, s->progress, s->progress_ud);
+    return SIDETRACK_OK;
+  }
+  sens_drop_batch(s);
   for (size_t k = 0; robust && k < s->k; k++)
     for (size_t u = 0; u < sidetrack_problem_nuncertain(s->pb); u++)
       if (strcmp(s->factors[k], sidetrack_problem_uncertain(s->pb, u)->key) == 0) {
@@ -767,6 +792,7 @@ static sidetrack_status sens_make_batch(sidetrack_sensitivity s) {
       }
   s->batch = robust ? sidetrack_batch_create_uncertain(s->pb, s->k, s->factors)
                     : sidetrack_batch_create(s->pb, s->k, s->factors);
+  s->batch_robust = robust;
   if (!s->batch) {
     st_msg(s->err, sizeof s->err, "cannot create the batch (a key is unknown, repeated or not numeric)");
     return SIDETRACK_EINVAL;
@@ -779,7 +805,10 @@ static sidetrack_status sens_make_batch(sidetrack_sensitivity s) {
   if (st == SIDETRACK_OK && s->nranks > 1)
     st = sidetrack_batch_set_ranks(b, s->rank, s->nranks, s->gather, s->gather_ud);
   if (st == SIDETRACK_OK && s->progress) st = sidetrack_batch_set_progress(b, s->progress, s->progress_ud);
-  if (st != SIDETRACK_OK) st_msg(s->err, sizeof s->err, "%s", sidetrack_batch_errmsg(b));
+  if (st != SIDETRACK_OK) {
+    st_msg(s->err, sizeof s->err, "%s", sidetrack_batch_errmsg(b));
+    sens_drop_batch(s);
+  }
   return st;
 }
 
@@ -798,7 +827,7 @@ sidetrack_status sidetrack_sensitivity_run(sidetrack_sensitivity s, sidetrack_ba
     for (size_t i = 0; i < nm && i < SIDETRACK_MAX_METRICS; i++) s->used_sel[nsel++] = i;
   else
     memcpy(s->used_sel, s->sel, nsel * sizeof *s->sel);
-  if ((st = sens_make_batch(s)) != SIDETRACK_OK) return st;
+  if ((st = sens_make_batch(s, nm)) != SIDETRACK_OK) return st;
   double *xs = sidetrack_malloc_big(n * k * sizeof *xs), *y = sidetrack_malloc_big(n * nm * sizeof *y),
          *ysel = sidetrack_malloc_big(n * nsel * sizeof *ysel);
   sidetrack_eval_status *status = s->status = sidetrack_malloc_big(n * sizeof *status);
@@ -812,11 +841,12 @@ sidetrack_status sidetrack_sensitivity_run(sidetrack_sensitivity s, sidetrack_ba
    * Ctrl-C meanwhile leaves the rest: the batch then runs no row) */
   for (size_t i = 0; i < n * k && ((i & 0xffff) != 0 || !sidetrack_interrupted()); i++)
     xs[i] = s->unc[i % k] ? sidetrack_uncertain_factor(s->unc[i % k], s->x[i]) : s->x[i];
-  if (s->stop) sidetrack_batch_stop(s->batch);
   st = sidetrack_batch_run(s->batch, n, xs, y, status, &br);
   if (res) *res = br;
-  if (st != SIDETRACK_OK) {
+  if (st != SIDETRACK_OK) { /* the next run starts from a new batch */
     st_msg(s->err, sizeof s->err, "%s", sidetrack_batch_errmsg(s->batch));
+    sidetrack_batch_destroy(s->batch);
+    s->batch = NULL;
     goto done;
   }
   if (br.stopped) goto done;

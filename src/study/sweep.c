@@ -174,8 +174,11 @@ struct sidetrack_sweep_s {
   int rank, nranks;
   sidetrack_allgather_fn gather;
   void *gather_ud;
-  /* the last run */
+  /* the batch, kept from run to run (its journal stays open) while the
+   * keys, the journal settings and the row width stay */
   sidetrack_batch batch;
+  int batch_robust;
+  /* the last run */
   volatile sig_atomic_t stop;
   double *y;
   sidetrack_eval_status *status;
@@ -195,13 +198,19 @@ sidetrack_sweep sidetrack_sweep_create(const sidetrack_problem pb) {
 }
 
 static void drop_run(sidetrack_sweep s) {
-  sidetrack_batch_destroy(s->batch);
   free(s->y), free(s->status), free(s->reasons);
-  s->batch = NULL, s->y = NULL, s->status = NULL, s->reasons = NULL, s->have_run = 0;
+  s->y = NULL, s->status = NULL, s->reasons = NULL, s->have_run = 0;
+}
+
+/* The result's reasons live in the batch: they go with it. */
+static void drop_batch(sidetrack_sweep s) {
+  drop_run(s);
+  sidetrack_batch_destroy(s->batch);
+  s->batch = NULL;
 }
 
 static void drop_points(sidetrack_sweep s) {
-  drop_run(s);
+  drop_batch(s);
   free(s->x);
   s->x = NULL, s->n = 0;
 }
@@ -273,13 +282,18 @@ sidetrack_status sidetrack_sweep_read_designs(sidetrack_sweep s, const char *pat
 }
 
 sidetrack_status sidetrack_sweep_set_jobs(sidetrack_sweep s, int jobs) {
-  if (!s || jobs < 0) return SIDETRACK_EINVAL;
+  if (!s) return SIDETRACK_EINVAL;
+  if (jobs < 0 || jobs > 1024) {
+    st_msg(s->err, sizeof s->err, "jobs must be in 0..1024 (0: one per core)");
+    return SIDETRACK_EINVAL;
+  }
   s->jobs = jobs;
   return SIDETRACK_OK;
 }
 
 sidetrack_status sidetrack_sweep_set_journal(sidetrack_sweep s, const char *path, int resume) {
   if (!s || (path && strlen(path) >= sizeof s->journal)) return SIDETRACK_EINVAL;
+  drop_batch(s);
   snprintf(s->journal, sizeof s->journal, "%s", path ? path : "");
   s->resume = resume;
   return SIDETRACK_OK;
@@ -287,6 +301,7 @@ sidetrack_status sidetrack_sweep_set_journal(sidetrack_sweep s, const char *path
 
 sidetrack_status sidetrack_sweep_set_journal_seed(sidetrack_sweep s, const char *path) {
   if (!s || (path && strlen(path) >= sizeof s->seed)) return SIDETRACK_EINVAL;
+  drop_batch(s);
   snprintf(s->seed, sizeof s->seed, "%s", path ? path : "");
   return SIDETRACK_OK;
 }
@@ -306,6 +321,7 @@ sidetrack_status sidetrack_sweep_set_progress(sidetrack_sweep s, sidetrack_progr
 sidetrack_status sidetrack_sweep_set_ranks(sidetrack_sweep s, int rank, int nranks,
                                            sidetrack_allgather_fn gather, void *ud) {
   if (!s || nranks < 1 || rank < 0 || rank >= nranks) return SIDETRACK_EINVAL;
+  drop_batch(s);
   s->rank = rank, s->nranks = nranks, s->gather = gather, s->gather_ud = ud;
   return SIDETRACK_OK;
 }
@@ -349,9 +365,17 @@ int sidetrack_sweep_uncertain(const sidetrack_sweep s) {
 }
 
 /* The batch of a run: uncertain when the outputs are statistics over the
- * samples, which a swept key then must not be among. */
-static sidetrack_status make_batch(sidetrack_sweep s) {
+ * samples, which a swept key then must not be among; the last run's when
+ * it still fits (same kind, same row width: no metric added). */
+static sidetrack_status make_batch(sidetrack_sweep s, size_t nm) {
   int robust = sidetrack_sweep_uncertain(s);
+  if (s->batch && s->batch_robust == robust && sidetrack_batch_metric_count(s->batch) == nm) {
+    sidetrack_batch_set_jobs(s->batch, s->jobs);
+    sidetrack_batch_set_evaluator(s->batch, s->eval, s->eval_ud);
+    sidetrack_batch_set_progress(s->batch, s->progress, s->progress_ud);
+    return SIDETRACK_OK;
+  }
+  drop_batch(s);
   for (size_t k = 0; robust && k < s->nkeys; k++)
     for (size_t u = 0; u < sidetrack_problem_nuncertain(s->pb); u++)
       if (strcmp(s->keys[k], sidetrack_problem_uncertain(s->pb, u)->key) == 0) {
@@ -364,6 +388,7 @@ static sidetrack_status make_batch(sidetrack_sweep s) {
       }
   s->batch = robust ? sidetrack_batch_create_uncertain(s->pb, s->nkeys, s->kp)
                     : sidetrack_batch_create(s->pb, s->nkeys, s->kp);
+  s->batch_robust = robust;
   if (!s->batch) {
     st_msg(s->err, sizeof s->err, "cannot create the batch (a key is unknown, repeated or not numeric)");
     return SIDETRACK_EINVAL;
@@ -376,7 +401,10 @@ static sidetrack_status make_batch(sidetrack_sweep s) {
   if (st == SIDETRACK_OK && s->nranks > 1)
     st = sidetrack_batch_set_ranks(b, s->rank, s->nranks, s->gather, s->gather_ud);
   if (st == SIDETRACK_OK && s->progress) st = sidetrack_batch_set_progress(b, s->progress, s->progress_ud);
-  if (st != SIDETRACK_OK) st_msg(s->err, sizeof s->err, "%s", sidetrack_batch_errmsg(b));
+  if (st != SIDETRACK_OK) {
+    st_msg(s->err, sizeof s->err, "%s", sidetrack_batch_errmsg(b));
+    drop_batch(s);
+  }
   return st;
 }
 
@@ -391,7 +419,7 @@ sidetrack_status sidetrack_sweep_run(sidetrack_sweep s, sidetrack_batch_result *
   if (st != SIDETRACK_OK) return st;
   drop_run(s);
   size_t n = s->n, nm = sidetrack_study_metric_count(s->pb);
-  if ((st = make_batch(s)) != SIDETRACK_OK) return st;
+  if ((st = make_batch(s, nm)) != SIDETRACK_OK) return st;
   s->y = sidetrack_malloc_big(n * nm * sizeof *s->y);
   s->status = sidetrack_malloc_big(n * sizeof *s->status);
   s->reasons = sidetrack_malloc_big(n * sizeof *s->reasons);
@@ -399,11 +427,11 @@ sidetrack_status sidetrack_sweep_run(sidetrack_sweep s, sidetrack_batch_result *
     st_msg(s->err, sizeof s->err, "out of memory for %zu points", n);
     return SIDETRACK_ENOMEM;
   }
-  if (s->stop) sidetrack_batch_stop(s->batch);
   st = sidetrack_batch_run(s->batch, n, s->x, s->y, s->status, &br);
   if (res) *res = br;
-  if (st != SIDETRACK_OK) {
+  if (st != SIDETRACK_OK) { /* the next run starts from a new batch */
     st_msg(s->err, sizeof s->err, "%s", sidetrack_batch_errmsg(s->batch));
+    drop_batch(s);
     return st;
   }
   for (size_t p = 0; p < n; p++) s->reasons[p] = sidetrack_batch_reason(s->batch, p);
