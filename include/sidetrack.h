@@ -1280,12 +1280,17 @@ int sidetrack_sweep_uncertain(const sidetrack_sweep s);
  * time). EINVAL when a swept key is also [uncertain] in an uncertain
  * sweep, or not a numeric key; the batch's status otherwise (EIO: the
  * journal). A stop (sidetrack_sweep_stop, sidetrack_interrupt) returns OK
- * with res->stopped and the unfinished points SKIPPED. */
+ * with res->stopped and no result: sidetrack_sweep_status says which
+ * points finished (the others are SKIPPED; the journal keeps the
+ * finished ones for a resumed run). */
 sidetrack_status sidetrack_sweep_run(sidetrack_sweep s, sidetrack_batch_result *res);
 /* The last run's points, metrics, statuses and reasons (journal: the path
  * set; every metric plotted); owned by s, valid until the next run or
  * destroy. NULL before a run. */
 const sidetrack_sweep_data *sidetrack_sweep_result(const sidetrack_sweep s);
+/* The status of every point of the last run, also a stopped one (npoints);
+ * NULL before a run. */
+const sidetrack_eval_status *sidetrack_sweep_status(const sidetrack_sweep s);
 /* The last run's feasibility and operating window: sidetrack_sweep_window
  * of sidetrack_sweep_result. */
 size_t sidetrack_sweep_window_of(const sidetrack_sweep s, int *feasible, sidetrack_sweep_window_row *rows,

@@ -322,6 +322,40 @@ static void test_uncertain_choice(void **state) {
   sidetrack_problem_destroy(pb);
 }
 
+/* A stop from the progress callback after two points: OK with stopped,
+ * no result, the statuses say which points finished. */
+static sidetrack_sweep stopping;
+
+static void stop_after_two(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best,
+                           int feasible) {
+  (void)ud, (void)ev, (void)limit, (void)best, (void)feasible;
+  if (done == 2) sidetrack_sweep_stop(stopping);
+}
+
+static void test_stop(void **state) {
+  (void)state;
+  sidetrack_problem pb = tmp_problem("map5", map_body, SIDETRACK_OK);
+  stopping = closed_sweep(pb);
+  sidetrack_sweep_set_jobs(stopping, 1);
+  sidetrack_sweep_set_progress(stopping, stop_after_two, NULL);
+  sidetrack_batch_result br;
+  assert_int_equal(sidetrack_sweep_run(stopping, &br), SIDETRACK_OK);
+  assert_true(br.stopped);
+  assert_null(sidetrack_sweep_result(stopping));
+  const sidetrack_eval_status *st = sidetrack_sweep_status(stopping);
+  assert_non_null(st);
+  size_t finished = 0;
+  for (size_t p = 0; p < sidetrack_sweep_npoints(stopping); p++) finished += st[p] != SIDETRACK_EVAL_SKIPPED;
+  assert_int_equal(finished, 2);
+  /* the next run starts again and finishes */
+  sidetrack_sweep_set_progress(stopping, NULL, NULL);
+  assert_int_equal(sidetrack_sweep_run(stopping, &br), SIDETRACK_OK);
+  assert_false(br.stopped);
+  assert_non_null(sidetrack_sweep_result(stopping));
+  sidetrack_sweep_destroy(stopping);
+  sidetrack_problem_destroy(pb);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_create),
@@ -330,6 +364,7 @@ int main(void) {
       cmocka_unit_test(test_bad_designs),
       cmocka_unit_test(test_journal_resume),
       cmocka_unit_test(test_uncertain_choice),
+      cmocka_unit_test(test_stop),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

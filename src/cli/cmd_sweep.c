@@ -165,9 +165,9 @@ static int run_sweep(sidetrack_sweep s, const char *journal, int quiet, int rank
   if (anystop) {
     /* points, not simulations (a robust point is many): the rows that
      * finished here (another rank's rows are not counted) */
-    const sidetrack_sweep_data *d = sidetrack_sweep_result(s);
+    const sidetrack_eval_status *status = sidetrack_sweep_status(s);
     size_t finished = 0, n = sidetrack_sweep_npoints(s);
-    for (size_t p = 0; d && p < n; p++) finished += d->status[p] != SIDETRACK_EVAL_SKIPPED;
+    for (size_t p = 0; status && p < n; p++) finished += status[p] != SIDETRACK_EVAL_SKIPPED;
     snprintf(
         msg, msglen,
         "interrupted after %zu of %zu points (%ld simulations): the journal keeps every finished one; rerun "

@@ -434,6 +434,9 @@ sidetrack_status sidetrack_sweep_run(sidetrack_sweep s, sidetrack_batch_result *
     drop_batch(s);
     return st;
   }
+  /* stopped: no result (its reasons would touch every point of a grid
+   * that may be 1e7 points, at Ctrl-C); the statuses tell what finished */
+  if (br.stopped) return SIDETRACK_OK;
   for (size_t p = 0; p < n; p++) s->reasons[p] = sidetrack_batch_reason(s->batch, p);
   sidetrack_sweep_data d = {
       s->nkeys,   s->kp,          s->have_designs ? 0 : s->naxes, s->axes,    n, s->x, s->y, s->status,
@@ -453,6 +456,8 @@ size_t sidetrack_sweep_window_of(const sidetrack_sweep s, int *feasible, sidetra
   if (!s || !s->have_run) return 0;
   return sidetrack_sweep_window(s->pb, &s->d, feasible, rows, nrows);
 }
+
+const sidetrack_eval_status *sidetrack_sweep_status(const sidetrack_sweep s) { return s ? s->status : NULL; }
 
 sidetrack_batch sidetrack_sweep_batch(const sidetrack_sweep s) { return s ? s->batch : NULL; }
 
