@@ -1286,10 +1286,10 @@ int sidetrack_sweep_uncertain(const sidetrack_sweep s);
 sidetrack_status sidetrack_sweep_run(sidetrack_sweep s, sidetrack_batch_result *res);
 /* The last run's points, metrics, statuses and reasons (journal: the path
  * set; every metric plotted); owned by s, valid until the next run or
- * destroy. NULL before a run. */
+ * destroy. NULL before a run and after a failed or stopped one. */
 const sidetrack_sweep_data *sidetrack_sweep_result(const sidetrack_sweep s);
 /* The status of every point of the last run, also a stopped one (npoints);
- * NULL before a run. */
+ * NULL before a run and after a failed one. */
 const sidetrack_eval_status *sidetrack_sweep_status(const sidetrack_sweep s);
 /* The last run's feasibility and operating window: sidetrack_sweep_window
  * of sidetrack_sweep_result. */
