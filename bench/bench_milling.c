@@ -189,18 +189,18 @@ static int cmd_budget(double rtol) {
   double worst[NM] = {0};
   const char *where[NM] = {0};
   /* the WOB x speed cells of section 9.6 and the variants */
-  static const double wobs[] = {15e3, 30e3, 60e3}, speeds[] = {1.5, 3.14, 6.0, 8.0};
-  size_t ncase = 12 + NVAR;
+  static const double wobs[] = {15e3, 21e3, 30e3, 60e3}, speeds[] = {1.5, 3.14, 6.0, 8.0};
+  size_t ncase = 16 + NVAR;
   for (size_t c = 0; c < ncase; c++) {
     sidetrack_params p;
     char name[96];
-    if (c < 12) {
+    if (c < 16) {
       sidetrack_params_preset(&p, "milling");
       p.W0 = wobs[c / 4], p.theta = speeds[c % 4];
       snprintf(name, sizeof name, "%.0f kN, %.2f rad/s", p.W0 / 1e3, p.theta);
     } else {
-      if (make(&variants[c - 12], &p) != 0) return 1;
-      snprintf(name, sizeof name, "%s", variants[c - 12].name);
+      if (make(&variants[c - 16], &p) != 0) return 1;
+      snprintf(name, sizeof name, "%s", variants[c - 16].name);
     }
     if (rtol > 0) p.rtol = rtol;
     double a[NM], b[NM];
@@ -214,7 +214,7 @@ static int cmd_budget(double rtol) {
     for (size_t i = 0; i < nm; i++) {
       double d = fabs(a[i] - b[i]) / fmax(fabs(b[i]), 1e-300);
       if (strcmp(sidetrack_metric_name(i), "w3_mm") == 0) d = fabs(a[i] - b[i]) / fabs(b[0]);
-      if (d > worst[i]) worst[i] = d, where[i] = c < 12 ? "cell" : variants[c - 12].name;
+      if (d > worst[i]) worst[i] = d, where[i] = c < 16 ? "cell" : variants[c - 16].name;
       if (d > cw) cw = d, cwn = sidetrack_metric_name(i);
     }
     printf("%-36s largest %.1e (%s), stick_slip %.4f, cpu %.2f s\n", name, cw, cwn, b[mi("stick_slip")], t1);
