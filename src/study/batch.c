@@ -603,3 +603,90 @@ sidetrack_status sidetrack_batch_import(sidetrack_batch b, const char *other_pat
   }
   return sidetrack_journal_import(b->journal, other_path, imported, msg, msglen);
 }
+
+/* ---- the batch of a study of many points (study.h) */
+
+void st_study_batch_init(st_study_batch *sb) {
+  memset(sb, 0, sizeof *sb);
+  sb->nranks = 1;
+}
+
+void st_study_batch_drop(st_study_batch *sb) {
+  sidetrack_batch_destroy(sb->batch);
+  sb->batch = NULL;
+}
+
+sidetrack_status st_study_batch_set_jobs(st_study_batch *sb, int jobs, char *err, size_t errlen) {
+  if (jobs < 0 || jobs > 1024) {
+    st_msg(err, errlen, "jobs must be in 0..1024 (0: one per core)");
+    return SIDETRACK_EINVAL;
+  }
+  sb->jobs = jobs;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status st_study_batch_set_journal(st_study_batch *sb, const char *path, int resume) {
+  if (path && strlen(path) >= sizeof sb->journal) return SIDETRACK_EINVAL;
+  st_study_batch_drop(sb);
+  snprintf(sb->journal, sizeof sb->journal, "%s", path ? path : "");
+  sb->resume = resume;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status st_study_batch_set_seed(st_study_batch *sb, const char *path) {
+  if (path && strlen(path) >= sizeof sb->seed) return SIDETRACK_EINVAL;
+  st_study_batch_drop(sb);
+  snprintf(sb->seed, sizeof sb->seed, "%s", path ? path : "");
+  return SIDETRACK_OK;
+}
+
+sidetrack_status st_study_batch_set_ranks(st_study_batch *sb, int rank, int nranks,
+                                          sidetrack_allgather_fn gather, void *ud) {
+  if (nranks < 1 || rank < 0 || rank >= nranks) return SIDETRACK_EINVAL;
+  st_study_batch_drop(sb);
+  sb->rank = rank, sb->nranks = nranks, sb->gather = gather, sb->gather_ud = ud;
+  return SIDETRACK_OK;
+}
+
+sidetrack_status st_study_batch_make(st_study_batch *sb, const sidetrack_problem pb, size_t nkeys,
+                                     const char *const *keys, int robust, size_t nm, char *err,
+                                     size_t errlen) {
+  if (sb->batch && sb->robust == robust && sidetrack_batch_metric_count(sb->batch) == nm) {
+    sidetrack_batch_set_jobs(sb->batch, sb->jobs);
+    sidetrack_batch_set_evaluator(sb->batch, sb->eval, sb->eval_ud);
+    sidetrack_batch_set_progress(sb->batch, sb->progress, sb->progress_ud);
+    return SIDETRACK_OK;
+  }
+  st_study_batch_drop(sb);
+  /* the samples set the uncertain parameters: a point may not set one too */
+  for (size_t k = 0; robust && k < nkeys; k++)
+    for (size_t u = 0; u < sidetrack_problem_nuncertain(pb); u++)
+      if (strcmp(keys[k], sidetrack_problem_uncertain(pb, u)->key) == 0) {
+        st_msg(err, errlen,
+               "%s is an [uncertain] parameter: a study whose outputs are statistics over its samples "
+               "cannot also set it (study it with `sensitivity --factors uncertain`, or take it out of "
+               "[uncertain])",
+               keys[k]);
+        return SIDETRACK_EINVAL;
+      }
+  sb->batch =
+      robust ? sidetrack_batch_create_uncertain(pb, nkeys, keys) : sidetrack_batch_create(pb, nkeys, keys);
+  sb->robust = robust;
+  if (!sb->batch) {
+    st_msg(err, errlen, "cannot create the batch (a key is unknown, repeated or not numeric)");
+    return SIDETRACK_EINVAL;
+  }
+  sidetrack_batch b = sb->batch;
+  sidetrack_status st = sidetrack_batch_set_jobs(b, sb->jobs);
+  if (st == SIDETRACK_OK) st = sidetrack_batch_set_journal(b, sb->journal, sb->resume);
+  if (st == SIDETRACK_OK && sb->seed[0]) st = sidetrack_batch_set_journal_seed(b, sb->seed);
+  if (st == SIDETRACK_OK && sb->eval) st = sidetrack_batch_set_evaluator(b, sb->eval, sb->eval_ud);
+  if (st == SIDETRACK_OK && sb->nranks > 1)
+    st = sidetrack_batch_set_ranks(b, sb->rank, sb->nranks, sb->gather, sb->gather_ud);
+  if (st == SIDETRACK_OK && sb->progress) st = sidetrack_batch_set_progress(b, sb->progress, sb->progress_ud);
+  if (st != SIDETRACK_OK) {
+    st_msg(err, errlen, "%s", sidetrack_batch_errmsg(b));
+    st_study_batch_drop(sb);
+  }
+  return st;
+}

@@ -571,20 +571,7 @@ struct sidetrack_sensitivity_s {
   size_t nsel, sel[SIDETRACK_MAX_METRICS]; /* nsel 0: every metric */
   double *x;                               /* the sample, n x k (NULL: not drawn) */
   size_t n;
-  /* the batch's settings, applied at the run */
-  int jobs, resume;
-  char journal[4200], seed[4200];
-  sidetrack_evaluator_fn eval;
-  void *eval_ud;
-  sidetrack_progress_fn progress;
-  void *progress_ud;
-  int rank, nranks;
-  sidetrack_allgather_fn gather;
-  void *gather_ud;
-  /* the batch, kept from run to run (its journal stays open) while the
-   * factors, the journal settings and the row width stay */
-  sidetrack_batch batch;
-  int batch_robust;
+  st_study_batch sb; /* the batch's settings and the batch (study.h) */
   /* the last run */
   volatile sig_atomic_t stop;
   size_t used_sel[SIDETRACK_MAX_METRICS];
@@ -602,8 +589,7 @@ static void sens_drop_run(sidetrack_sensitivity s) {
 
 static void sens_drop_batch(sidetrack_sensitivity s) {
   sens_drop_run(s);
-  sidetrack_batch_destroy(s->batch);
-  s->batch = NULL;
+  st_study_batch_drop(&s->sb);
 }
 
 static void sens_drop_sample(sidetrack_sensitivity s) {
@@ -616,7 +602,8 @@ sidetrack_sensitivity sidetrack_sensitivity_create(const sidetrack_problem pb) {
   if (!pb) return NULL;
   sidetrack_sensitivity s = calloc(1, sizeof *s);
   if (!s) return NULL;
-  s->pb = pb, s->which = SIDETRACK_FACTORS_DESIGN, s->nranks = 1;
+  s->pb = pb, s->which = SIDETRACK_FACTORS_DESIGN;
+  st_study_batch_init(&s->sb);
   sidetrack_sa_options_preset(&s->o, "default");
   return s;
 }
@@ -710,50 +697,43 @@ const char *const *sidetrack_sensitivity_factors(const sidetrack_sensitivity s) 
 }
 
 sidetrack_status sidetrack_sensitivity_set_jobs(sidetrack_sensitivity s, int jobs) {
-  if (!s) return SIDETRACK_EINVAL;
-  if (jobs < 0 || jobs > 1024) {
-    st_msg(s->err, sizeof s->err, "jobs must be in 0..1024 (0: one per core)");
-    return SIDETRACK_EINVAL;
-  }
-  s->jobs = jobs;
-  return SIDETRACK_OK;
+  return s ? st_study_batch_set_jobs(&s->sb, jobs, s->err, sizeof s->err) : SIDETRACK_EINVAL;
 }
 
 sidetrack_status sidetrack_sensitivity_set_journal(sidetrack_sensitivity s, const char *path, int resume) {
-  if (!s || (path && strlen(path) >= sizeof s->journal)) return SIDETRACK_EINVAL;
-  sens_drop_batch(s);
-  snprintf(s->journal, sizeof s->journal, "%s", path ? path : "");
-  s->resume = resume;
-  return SIDETRACK_OK;
+  if (!s) return SIDETRACK_EINVAL;
+  sidetrack_status st = st_study_batch_set_journal(&s->sb, path, resume);
+  if (st == SIDETRACK_OK) sens_drop_run(s);
+  return st;
 }
 
 sidetrack_status sidetrack_sensitivity_set_journal_seed(sidetrack_sensitivity s, const char *path) {
-  if (!s || (path && strlen(path) >= sizeof s->seed)) return SIDETRACK_EINVAL;
-  sens_drop_batch(s);
-  snprintf(s->seed, sizeof s->seed, "%s", path ? path : "");
-  return SIDETRACK_OK;
+  if (!s) return SIDETRACK_EINVAL;
+  sidetrack_status st = st_study_batch_set_seed(&s->sb, path);
+  if (st == SIDETRACK_OK) sens_drop_run(s);
+  return st;
 }
 
 sidetrack_status sidetrack_sensitivity_set_evaluator(sidetrack_sensitivity s, sidetrack_evaluator_fn fn,
                                                      void *ud) {
   if (!s) return SIDETRACK_EINVAL;
-  s->eval = fn, s->eval_ud = ud;
+  s->sb.eval = fn, s->sb.eval_ud = ud;
   return SIDETRACK_OK;
 }
 
 sidetrack_status sidetrack_sensitivity_set_progress(sidetrack_sensitivity s, sidetrack_progress_fn fn,
                                                     void *ud) {
   if (!s) return SIDETRACK_EINVAL;
-  s->progress = fn, s->progress_ud = ud;
+  s->sb.progress = fn, s->sb.progress_ud = ud;
   return SIDETRACK_OK;
 }
 
 sidetrack_status sidetrack_sensitivity_set_ranks(sidetrack_sensitivity s, int rank, int nranks,
                                                  sidetrack_allgather_fn gather, void *ud) {
-  if (!s || nranks < 1 || rank < 0 || rank >= nranks) return SIDETRACK_EINVAL;
-  sens_drop_batch(s);
-  s->rank = rank, s->nranks = nranks, s->gather = gather, s->gather_ud = ud;
-  return SIDETRACK_OK;
+  if (!s) return SIDETRACK_EINVAL;
+  sidetrack_status st = st_study_batch_set_ranks(&s->sb, rank, nranks, gather, ud);
+  if (st == SIDETRACK_OK) sens_drop_run(s);
+  return st;
 }
 
 sidetrack_status sidetrack_sensitivity_prepare(sidetrack_sensitivity s) {
@@ -768,48 +748,11 @@ sidetrack_status sidetrack_sensitivity_prepare(sidetrack_sensitivity s) {
 
 size_t sidetrack_sensitivity_npoints(const sidetrack_sensitivity s) { return s && s->x ? s->n : 0; }
 
-/* The batch of the run: uncertain when the outputs are statistics over the
- * samples, which a factor then must not be among; the last run's when it
- * still fits (same kind, same row width: no metric added). */
+/* The batch of the run (study.h; the last result is dropped before): an
+ * uncertain one when the outputs are statistics over the samples. */
 static sidetrack_status sens_make_batch(sidetrack_sensitivity s, size_t nm) {
-  int robust = nm > sidetrack_metric_count();
-  if (s->batch && s->batch_robust == robust && sidetrack_batch_metric_count(s->batch) == nm) {
-    sidetrack_batch_set_jobs(s->batch, s->jobs);
-    sidetrack_batch_set_evaluator(s->batch, s->eval, s->eval_ud);
-    sidetrack_batch_set_progress(s->batch, s->progress, s->progress_ud);
-    return SIDETRACK_OK;
-  }
-  sens_drop_batch(s);
-  for (size_t k = 0; robust && k < s->k; k++)
-    for (size_t u = 0; u < sidetrack_problem_nuncertain(s->pb); u++)
-      if (strcmp(s->factors[k], sidetrack_problem_uncertain(s->pb, u)->key) == 0) {
-        st_msg(s->err, sizeof s->err,
-               "%s is an [uncertain] parameter: a study whose outputs are statistics over its samples "
-               "cannot also set it (study it with `sensitivity --factors uncertain`, or take it out of "
-               "[uncertain])",
-               s->factors[k]);
-        return SIDETRACK_EINVAL;
-      }
-  s->batch = robust ? sidetrack_batch_create_uncertain(s->pb, s->k, s->factors)
-                    : sidetrack_batch_create(s->pb, s->k, s->factors);
-  s->batch_robust = robust;
-  if (!s->batch) {
-    st_msg(s->err, sizeof s->err, "cannot create the batch (a key is unknown, repeated or not numeric)");
-    return SIDETRACK_EINVAL;
-  }
-  sidetrack_batch b = s->batch;
-  sidetrack_status st = sidetrack_batch_set_jobs(b, s->jobs);
-  if (st == SIDETRACK_OK) st = sidetrack_batch_set_journal(b, s->journal, s->resume);
-  if (st == SIDETRACK_OK && s->seed[0]) st = sidetrack_batch_set_journal_seed(b, s->seed);
-  if (st == SIDETRACK_OK && s->eval) st = sidetrack_batch_set_evaluator(b, s->eval, s->eval_ud);
-  if (st == SIDETRACK_OK && s->nranks > 1)
-    st = sidetrack_batch_set_ranks(b, s->rank, s->nranks, s->gather, s->gather_ud);
-  if (st == SIDETRACK_OK && s->progress) st = sidetrack_batch_set_progress(b, s->progress, s->progress_ud);
-  if (st != SIDETRACK_OK) {
-    st_msg(s->err, sizeof s->err, "%s", sidetrack_batch_errmsg(b));
-    sens_drop_batch(s);
-  }
-  return st;
+  return st_study_batch_make(&s->sb, s->pb, s->k, s->factors, nm > sidetrack_metric_count(), nm, s->err,
+                             sizeof s->err);
 }
 
 sidetrack_status sidetrack_sensitivity_run(sidetrack_sensitivity s, sidetrack_batch_result *res) {
@@ -841,12 +784,12 @@ sidetrack_status sidetrack_sensitivity_run(sidetrack_sensitivity s, sidetrack_ba
    * Ctrl-C meanwhile leaves the rest: the batch then runs no row) */
   for (size_t i = 0; i < n * k && ((i & 0xffff) != 0 || !sidetrack_interrupted()); i++)
     xs[i] = s->unc[i % k] ? sidetrack_uncertain_factor(s->unc[i % k], s->x[i]) : s->x[i];
-  st = sidetrack_batch_run(s->batch, n, xs, y, status, &br);
+  st = sidetrack_batch_run(s->sb.batch, n, xs, y, status, &br);
   if (res) *res = br;
   if (st != SIDETRACK_OK) { /* the next run starts from a new batch */
-    st_msg(s->err, sizeof s->err, "%s", sidetrack_batch_errmsg(s->batch));
-    sidetrack_batch_destroy(s->batch);
-    s->batch = NULL;
+    st_msg(s->err, sizeof s->err, "%s", sidetrack_batch_errmsg(s->sb.batch));
+    sidetrack_batch_destroy(s->sb.batch);
+    s->sb.batch = NULL;
     goto done;
   }
   if (br.stopped) goto done;
@@ -875,12 +818,12 @@ const sidetrack_eval_status *sidetrack_sensitivity_status(const sidetrack_sensit
   return s ? s->status : NULL;
 }
 
-sidetrack_batch sidetrack_sensitivity_batch(const sidetrack_sensitivity s) { return s ? s->batch : NULL; }
+sidetrack_batch sidetrack_sensitivity_batch(const sidetrack_sensitivity s) { return s ? s->sb.batch : NULL; }
 
 void sidetrack_sensitivity_stop(sidetrack_sensitivity s) {
   if (!s) return;
   s->stop = 1;
-  if (s->batch) sidetrack_batch_stop(s->batch);
+  if (s->sb.batch) sidetrack_batch_stop(s->sb.batch);
 }
 
 const char *sidetrack_sensitivity_errmsg(const sidetrack_sensitivity s) {

@@ -120,4 +120,42 @@ sidetrack_status st_vuq_eval(st_vuq *r, const sidetrack_params *settings, const 
 sidetrack_status st_vuq_twice(st_vuq *r, const sidetrack_params *settings, const double *x, double *m,
                               long *nsamples, char *reason, size_t n);
 
+/* batch.c: the batch of a study of many points (sweep, sensitivity): the
+ * settings its setters gave, applied when the batch is made, and the batch
+ * itself, kept from run to run (its journal open) while the keys, the
+ * journal settings and the row width stay. A study with statistics among
+ * its outputs (robust) runs an uncertain batch, whose keys then may not be
+ * [uncertain] parameters. */
+typedef struct {
+  int jobs, resume;
+  char journal[4200], seed[4200];
+  sidetrack_evaluator_fn eval;
+  void *eval_ud;
+  sidetrack_progress_fn progress;
+  void *progress_ud;
+  int rank, nranks;
+  sidetrack_allgather_fn gather;
+  void *gather_ud;
+  sidetrack_batch batch; /* NULL: made at the next run */
+  int robust;            /* the kind of batch */
+} st_study_batch;
+void st_study_batch_init(st_study_batch *sb);
+/* Destroy the batch (the settings stay). */
+void st_study_batch_drop(st_study_batch *sb);
+/* The setters of the handles; a journal, seed or rank change drops the
+ * batch. EINVAL (reason in err) for a value the batch would refuse. */
+sidetrack_status st_study_batch_set_jobs(st_study_batch *sb, int jobs, char *err, size_t errlen);
+sidetrack_status st_study_batch_set_journal(st_study_batch *sb, const char *path, int resume);
+sidetrack_status st_study_batch_set_seed(st_study_batch *sb, const char *path);
+sidetrack_status st_study_batch_set_ranks(st_study_batch *sb, int rank, int nranks,
+                                          sidetrack_allgather_fn gather, void *ud);
+/* The batch of a run over keys with rows of nm metrics: the last one when
+ * it still fits (same kind, same width; jobs, evaluator and progress
+ * applied again), else a new one with every setting; EINVAL with the
+ * reason in err (a key among the [uncertain] parameters of a robust
+ * batch, a key the batch refuses, a setting it refuses). */
+sidetrack_status st_study_batch_make(st_study_batch *sb, const sidetrack_problem pb, size_t nkeys,
+                                     const char *const *keys, int robust, size_t nm, char *err,
+                                     size_t errlen);
+
 #endif

@@ -160,24 +160,11 @@ struct sidetrack_sweep_s {
   size_t naxes, nkeys;
   char keys[SIDETRACK_MAX_KEYS][SIDETRACK_NAME_MAX];
   const char *kp[SIDETRACK_MAX_KEYS];
-  double *user; /* the designs given (have_designs), npoints x nkeys */
-  size_t nuser; /* their number */
-  double *x;    /* the laid-out rows (NULL: not yet) */
-  size_t n;     /* their number */
-  /* the batch's settings, applied at each run */
-  int jobs, resume;
-  char journal[4200], seed[4200];
-  sidetrack_evaluator_fn eval;
-  void *eval_ud;
-  sidetrack_progress_fn progress;
-  void *progress_ud;
-  int rank, nranks;
-  sidetrack_allgather_fn gather;
-  void *gather_ud;
-  /* the batch, kept from run to run (its journal stays open) while the
-   * keys, the journal settings and the row width stay */
-  sidetrack_batch batch;
-  int batch_robust;
+  double *user;      /* the designs given (have_designs), npoints x nkeys */
+  size_t nuser;      /* their number */
+  double *x;         /* the laid-out rows (NULL: not yet) */
+  size_t n;          /* their number */
+  st_study_batch sb; /* the batch's settings and the batch (study.h) */
   /* the last run */
   volatile sig_atomic_t stop;
   double *y;
@@ -193,7 +180,7 @@ sidetrack_sweep sidetrack_sweep_create(const sidetrack_problem pb) {
   sidetrack_sweep s = calloc(1, sizeof *s);
   if (!s) return NULL;
   s->pb = pb;
-  s->nranks = 1;
+  st_study_batch_init(&s->sb);
   return s;
 }
 
@@ -205,8 +192,7 @@ static void drop_run(sidetrack_sweep s) {
 /* The result's reasons live in the batch: they go with it. */
 static void drop_batch(sidetrack_sweep s) {
   drop_run(s);
-  sidetrack_batch_destroy(s->batch);
-  s->batch = NULL;
+  st_study_batch_drop(&s->sb);
 }
 
 static void drop_points(sidetrack_sweep s) {
@@ -282,48 +268,41 @@ sidetrack_status sidetrack_sweep_read_designs(sidetrack_sweep s, const char *pat
 }
 
 sidetrack_status sidetrack_sweep_set_jobs(sidetrack_sweep s, int jobs) {
-  if (!s) return SIDETRACK_EINVAL;
-  if (jobs < 0 || jobs > 1024) {
-    st_msg(s->err, sizeof s->err, "jobs must be in 0..1024 (0: one per core)");
-    return SIDETRACK_EINVAL;
-  }
-  s->jobs = jobs;
-  return SIDETRACK_OK;
+  return s ? st_study_batch_set_jobs(&s->sb, jobs, s->err, sizeof s->err) : SIDETRACK_EINVAL;
 }
 
 sidetrack_status sidetrack_sweep_set_journal(sidetrack_sweep s, const char *path, int resume) {
-  if (!s || (path && strlen(path) >= sizeof s->journal)) return SIDETRACK_EINVAL;
-  drop_batch(s);
-  snprintf(s->journal, sizeof s->journal, "%s", path ? path : "");
-  s->resume = resume;
-  return SIDETRACK_OK;
+  if (!s) return SIDETRACK_EINVAL;
+  sidetrack_status st = st_study_batch_set_journal(&s->sb, path, resume);
+  if (st == SIDETRACK_OK) drop_run(s); /* its reasons lived in the batch */
+  return st;
 }
 
 sidetrack_status sidetrack_sweep_set_journal_seed(sidetrack_sweep s, const char *path) {
-  if (!s || (path && strlen(path) >= sizeof s->seed)) return SIDETRACK_EINVAL;
-  drop_batch(s);
-  snprintf(s->seed, sizeof s->seed, "%s", path ? path : "");
-  return SIDETRACK_OK;
+  if (!s) return SIDETRACK_EINVAL;
+  sidetrack_status st = st_study_batch_set_seed(&s->sb, path);
+  if (st == SIDETRACK_OK) drop_run(s);
+  return st;
 }
 
 sidetrack_status sidetrack_sweep_set_evaluator(sidetrack_sweep s, sidetrack_evaluator_fn fn, void *ud) {
   if (!s) return SIDETRACK_EINVAL;
-  s->eval = fn, s->eval_ud = ud;
+  s->sb.eval = fn, s->sb.eval_ud = ud;
   return SIDETRACK_OK;
 }
 
 sidetrack_status sidetrack_sweep_set_progress(sidetrack_sweep s, sidetrack_progress_fn fn, void *ud) {
   if (!s) return SIDETRACK_EINVAL;
-  s->progress = fn, s->progress_ud = ud;
+  s->sb.progress = fn, s->sb.progress_ud = ud;
   return SIDETRACK_OK;
 }
 
 sidetrack_status sidetrack_sweep_set_ranks(sidetrack_sweep s, int rank, int nranks,
                                            sidetrack_allgather_fn gather, void *ud) {
-  if (!s || nranks < 1 || rank < 0 || rank >= nranks) return SIDETRACK_EINVAL;
-  drop_batch(s);
-  s->rank = rank, s->nranks = nranks, s->gather = gather, s->gather_ud = ud;
-  return SIDETRACK_OK;
+  if (!s) return SIDETRACK_EINVAL;
+  sidetrack_status st = st_study_batch_set_ranks(&s->sb, rank, nranks, gather, ud);
+  if (st == SIDETRACK_OK) drop_run(s);
+  return st;
 }
 
 sidetrack_status sidetrack_sweep_prepare(sidetrack_sweep s) {
@@ -364,48 +343,11 @@ int sidetrack_sweep_uncertain(const sidetrack_sweep s) {
   return s && sidetrack_study_metric_count(s->pb) > sidetrack_metric_count();
 }
 
-/* The batch of a run: uncertain when the outputs are statistics over the
- * samples, which a swept key then must not be among; the last run's when
- * it still fits (same kind, same row width: no metric added). */
+/* The batch of a run (study.h; the last result is dropped before): an
+ * uncertain one when the outputs are statistics over the samples. */
 static sidetrack_status make_batch(sidetrack_sweep s, size_t nm) {
-  int robust = sidetrack_sweep_uncertain(s);
-  if (s->batch && s->batch_robust == robust && sidetrack_batch_metric_count(s->batch) == nm) {
-    sidetrack_batch_set_jobs(s->batch, s->jobs);
-    sidetrack_batch_set_evaluator(s->batch, s->eval, s->eval_ud);
-    sidetrack_batch_set_progress(s->batch, s->progress, s->progress_ud);
-    return SIDETRACK_OK;
-  }
-  drop_batch(s);
-  for (size_t k = 0; robust && k < s->nkeys; k++)
-    for (size_t u = 0; u < sidetrack_problem_nuncertain(s->pb); u++)
-      if (strcmp(s->keys[k], sidetrack_problem_uncertain(s->pb, u)->key) == 0) {
-        st_msg(s->err, sizeof s->err,
-               "%s is an [uncertain] parameter: a study whose outputs are statistics over its samples "
-               "cannot also set it (study it with `sensitivity --factors uncertain`, or take it out of "
-               "[uncertain])",
-               s->keys[k]);
-        return SIDETRACK_EINVAL;
-      }
-  s->batch = robust ? sidetrack_batch_create_uncertain(s->pb, s->nkeys, s->kp)
-                    : sidetrack_batch_create(s->pb, s->nkeys, s->kp);
-  s->batch_robust = robust;
-  if (!s->batch) {
-    st_msg(s->err, sizeof s->err, "cannot create the batch (a key is unknown, repeated or not numeric)");
-    return SIDETRACK_EINVAL;
-  }
-  sidetrack_batch b = s->batch;
-  sidetrack_status st = sidetrack_batch_set_jobs(b, s->jobs);
-  if (st == SIDETRACK_OK) st = sidetrack_batch_set_journal(b, s->journal, s->resume);
-  if (st == SIDETRACK_OK && s->seed[0]) st = sidetrack_batch_set_journal_seed(b, s->seed);
-  if (st == SIDETRACK_OK && s->eval) st = sidetrack_batch_set_evaluator(b, s->eval, s->eval_ud);
-  if (st == SIDETRACK_OK && s->nranks > 1)
-    st = sidetrack_batch_set_ranks(b, s->rank, s->nranks, s->gather, s->gather_ud);
-  if (st == SIDETRACK_OK && s->progress) st = sidetrack_batch_set_progress(b, s->progress, s->progress_ud);
-  if (st != SIDETRACK_OK) {
-    st_msg(s->err, sizeof s->err, "%s", sidetrack_batch_errmsg(b));
-    drop_batch(s);
-  }
-  return st;
+  return st_study_batch_make(&s->sb, s->pb, s->nkeys, s->kp, sidetrack_sweep_uncertain(s), nm, s->err,
+                             sizeof s->err);
 }
 
 sidetrack_status sidetrack_sweep_run(sidetrack_sweep s, sidetrack_batch_result *res) {
@@ -427,20 +369,20 @@ sidetrack_status sidetrack_sweep_run(sidetrack_sweep s, sidetrack_batch_result *
     st_msg(s->err, sizeof s->err, "out of memory for %zu points", n);
     return SIDETRACK_ENOMEM;
   }
-  st = sidetrack_batch_run(s->batch, n, s->x, s->y, s->status, &br);
+  st = sidetrack_batch_run(s->sb.batch, n, s->x, s->y, s->status, &br);
   if (res) *res = br;
   if (st != SIDETRACK_OK) { /* the next run starts from a new batch */
-    st_msg(s->err, sizeof s->err, "%s", sidetrack_batch_errmsg(s->batch));
+    st_msg(s->err, sizeof s->err, "%s", sidetrack_batch_errmsg(s->sb.batch));
     drop_batch(s);
     return st;
   }
   /* stopped: no result (its reasons would touch every point of a grid
    * that may be 1e7 points, at Ctrl-C); the statuses tell what finished */
   if (br.stopped) return SIDETRACK_OK;
-  for (size_t p = 0; p < n; p++) s->reasons[p] = sidetrack_batch_reason(s->batch, p);
+  for (size_t p = 0; p < n; p++) s->reasons[p] = sidetrack_batch_reason(s->sb.batch, p);
   sidetrack_sweep_data d = {
-      s->nkeys,   s->kp,          s->have_designs ? 0 : s->naxes, s->axes,    n, s->x, s->y, s->status,
-      s->reasons, br.evaluations, br.failed_evaluations,          s->journal, 0, NULL};
+      s->nkeys,   s->kp,          s->have_designs ? 0 : s->naxes, s->axes,       n, s->x, s->y, s->status,
+      s->reasons, br.evaluations, br.failed_evaluations,          s->sb.journal, 0, NULL};
   s->d = d;
   s->have_run = 1;
   return SIDETRACK_OK;
@@ -459,12 +401,12 @@ size_t sidetrack_sweep_window_of(const sidetrack_sweep s, int *feasible, sidetra
 
 const sidetrack_eval_status *sidetrack_sweep_status(const sidetrack_sweep s) { return s ? s->status : NULL; }
 
-sidetrack_batch sidetrack_sweep_batch(const sidetrack_sweep s) { return s ? s->batch : NULL; }
+sidetrack_batch sidetrack_sweep_batch(const sidetrack_sweep s) { return s ? s->sb.batch : NULL; }
 
 void sidetrack_sweep_stop(sidetrack_sweep s) {
   if (!s) return;
   s->stop = 1;
-  if (s->batch) sidetrack_batch_stop(s->batch);
+  if (s->sb.batch) sidetrack_batch_stop(s->sb.batch);
 }
 
 const char *sidetrack_sweep_errmsg(const sidetrack_sweep s) { return s ? s->err : "no sweep"; }
