@@ -122,4 +122,4 @@ add_test(NAME reference_milling
           ${CMAKE_CURRENT_BINARY_DIR}/reference_milling short-default short-steady short-geometry short-options short-contact
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(reference_milling PROPERTIES LABELS "physics")
-set_tests_properties(test_sweep PROPERTIES LABELS "study")
+set_tests_properties(test_sweep PROPERTIES LABELS "study;spec") # spec: the designs reader

@@ -259,6 +259,18 @@ static void test_journal_resume(void **state) {
   assert_int_equal(calls, 0);
   assert_int_equal(rb.cached_evaluations, 6);
   sidetrack_sweep_destroy(b), sidetrack_sweep_destroy(c);
+  /* a new journal seeded from the first (a rank resuming from the merge of
+   * an earlier run): every point is a row copied in, none evaluated */
+  char spath[512];
+  snprintf(spath, sizeof spath, "%s/seeded.sqlite", dir);
+  sidetrack_sweep sd = closed_sweep(pb);
+  sidetrack_sweep_set_journal(sd, spath, 1);
+  assert_int_equal(sidetrack_sweep_set_journal_seed(sd, jpath), SIDETRACK_OK);
+  calls = 0;
+  assert_int_equal(sidetrack_sweep_run(sd, &rb), SIDETRACK_OK);
+  assert_int_equal(calls, 0);
+  assert_int_equal(rb.cached_evaluations, 6);
+  sidetrack_sweep_destroy(sd);
   /* a fresh journal, run twice on one handle without resume: the second
    * run is its own journal's repeat, not a refused non-empty journal */
   snprintf(jpath, sizeof jpath, "%s/twice.sqlite", dir);
@@ -311,6 +323,21 @@ static void test_uncertain_choice(void **state) {
   assert_true(is >= (int)sidetrack_metric_count());
   for (size_t p = 0; p < 6; p++)
     assert_true(fabs(d->metrics[p * nm + (size_t)is] - d->designs[2 * p] * cmax) < 1e-12);
+  /* a second statistic: rows one wider, so a new batch over the same
+   * samples; the new column is the min, the old one still the max */
+  assert_int_equal(sidetrack_problem_add_metric(pb, "clearance_mm.min", msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_sweep_run(s, &br), SIDETRACK_OK);
+  double cmin = INFINITY;
+  for (int i = 0; i < 5; i++) cmin = fmin(cmin, sm[i]);
+  d = sidetrack_sweep_result(s);
+  nm = sidetrack_study_metric_count(pb);
+  int imin = sidetrack_study_metric_index(pb, "clearance_mm.min");
+  is = sidetrack_study_metric_index(pb, "clearance_mm.max");
+  assert_int_equal(imin, is + 1);
+  for (size_t p = 0; p < 6; p++) {
+    assert_true(fabs(d->metrics[p * nm + (size_t)imin] - d->designs[2 * p] * cmin) < 1e-12);
+    assert_true(fabs(d->metrics[p * nm + (size_t)is] - d->designs[2 * p] * cmax) < 1e-12);
+  }
   /* sweeping the uncertain key itself is refused with the reason */
   sidetrack_sweep_axis ax;
   assert_int_equal(sidetrack_sweep_axis_parse("damping.torsional", "60:140:2", ':', &ax, msg, sizeof msg),
