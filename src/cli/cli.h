@@ -92,8 +92,9 @@ int cli_mpi_allgather(void *ud, const void *send, size_t bytes, void *recv);
 int cli_mpi_any(int bad);
 /* The largest v of all ranks, on every rank (v itself without MPI). */
 int cli_mpi_max(int v);
-/* The journal of a rank: PATH for rank 0, PATH.rankN for the others. */
-void cli_rank_journal(const char *path, int rank, char *out, size_t n);
+/* The journal of a rank of nranks (sidetrack_rank_journal_path): PATH for
+ * rank 0, PATH.rankN for the others; "" when it does not fit in n. */
+void cli_rank_journal(const char *path, int rank, int nranks, char *out, size_t n);
 /* The identity of a journal (its digest, keys and constraint columns: 0
  * for a batch's), e.g. copied from a study handle before the handle is
  * destroyed: destroying closes the journal and releases its writer lock,
@@ -366,14 +367,21 @@ typedef struct {
   sidetrack_status (*set_progress)(void *h, sidetrack_progress_fn fn, void *ud);
   int (*journal_id)(void *h, const sidetrack_problem pb, cli_journal_id *id);
   void (*destroy)(void *h);
+  /* 1: the handle names its rank's file of the journal itself
+   * (sidetrack_rank_journal_path): set_journal takes the run's journal */
+  int names_rank_files;
 } cli_study_ops;
 
 typedef struct cli_study {
   /* the command's, before cli_study_begin (zero: none) */
   const char *kind;       /* the default journal: NULL NAME.journal.sqlite, else NAME.KIND.journal.sqlite */
   const char *csv, *plot; /* outputs besides --json: a file (or -), a directory */
+  const char *plot_file;  /* an output file prefix (PATH.png, PATH.svg), probed as a file */
   const char *input;      /* a file the run reads besides PROBLEM, kept apart from the outputs */
   const char *input_what; /* its name in messages ("[calibrate] data") */
+  int reads_result;       /* PROBLEM is a result file the command reads (verify): no problem,
+                             journal or ranks; --json probed and kept apart from it */
+  int errmsg_whole;       /* the handle's messages name what failed: printed as they are */
   /* cli_study_begin's */
   const cli_parser *cp;
   const char *problem, *json;
@@ -414,8 +422,8 @@ int cli_study_attach(cli_study *s, void *h, const cli_study_ops *ops, sidetrack_
 int cli_study_ran(cli_study *s, sidetrack_status st, int stopped);
 /* The exit status of cli_study_ran with its message (cli_study_fail):
  * stopped_msg when stopped, else when failed "PROBLEM: errmsg" (errmsg:
- * this rank's handle's message; "another rank failed" when the failure was
- * another rank's). 0 when neither. */
+ * this rank's handle's message, alone with s->errmsg_whole; "another rank
+ * failed" when the failure was another rank's). 0 when neither. */
 int cli_study_verdict(cli_study *s, const char *errmsg, const char *stopped_msg);
 /* The exit status of a stopped or failed run, by cli_study_ran's rule;
  * stopped wins (a stop is no failure of the study). */

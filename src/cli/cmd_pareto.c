@@ -26,197 +26,184 @@ enum {
   OPT_RESOLUTION
 };
 
+typedef struct {
+  long points, maxeval;
+  double resolution;
+  sidetrack_pareto_method method;
+  const char *csv, *plot, *algorithm;
+} pareto_args;
+
+/* --method's value (CLI_CALLBACK) into a sidetrack_pareto_method field. */
+static int method_value(const char *opt, const char *text, void *field) {
+  if (sidetrack_pareto_method_parse(text, field) == SIDETRACK_OK) return 0;
+  char msg[1024];
+  snprintf(msg, sizeof msg, "%s %.200s: expected epsilon or weighted", opt, text);
+  return cli_fail(EXIT_USAGE, msg);
+}
+
 static const cli_option options[] = {
-    {"points", 0, OPT_POINTS, "N", "sub-problems: the two anchors and N - 2 between them (default 8)"},
+    {"points", 0, OPT_POINTS, "N", "sub-problems: the two anchors and N - 2 between them (default 8)",
+     CLI_LONG(pareto_args, points, 2, 1000)},
     {"method", 0, OPT_METHOD, "epsilon|weighted",
-     "epsilon (epsilon-constraint, default) or weighted (weighted sums)"},
+     "epsilon (epsilon-constraint, default) or weighted (weighted sums)",
+     CLI_CALLBACK(pareto_args, method, method_value)},
     {"resolution", 0, OPT_RESOLUTION, "R",
      "keep one point per box of R times each objective's range on the front (epsilon-dominance; the "
-     "sub-problem optima are always kept; 0 keeps every non-dominated point; default 1e-3)"},
+     "sub-problem optima are always kept; 0 keeps every non-dominated point; default 1e-3)",
+     CLI_DOUBLE(pareto_args, resolution, 0, 1)},
     CLI_OPTION_JOBS,
     CLI_OPTION_MAX_MEMORY,
     CLI_OPTION_JOURNAL,
     CLI_OPTION_RESUME,
     CLI_OPTION_JSON,
-    {"csv", 0, OPT_CSV, "PATH", "write the front as CSV"},
-    {"plot", 0, OPT_PLOT, "PATH", "draw the front (PATH.png and PATH.svg)"},
+    {"csv", 0, OPT_CSV, "PATH", "write the front as CSV", CLI_PATH(pareto_args, csv, 0)},
+    {"plot", 0, OPT_PLOT, "PATH", "draw the front (PATH.png and PATH.svg)", CLI_PATH(pareto_args, plot, 0)},
     {"algorithm", 0, OPT_ALGORITHM, "A",
-     "NLopt algorithm of every sub-problem (default: [optimiser] algorithm)"},
-    {"max-evaluations", 0, OPT_MAXEVAL, "N", "evaluation budget of each sub-problem (default: [optimiser])"},
+     "NLopt algorithm of every sub-problem (default: [optimiser] algorithm)",
+     CLI_CALLBACK(pareto_args, algorithm, cli_algorithm_value)},
+    {"max-evaluations", 0, OPT_MAXEVAL, "N", "evaluation budget of each sub-problem (default: [optimiser])",
+     CLI_LONG(pareto_args, maxeval, 1, 100000000)},
     CLI_OPTION_SET,
     CLI_OPTION_QUIET,
     CLI_OPTION_HELP,
     {0},
 };
 
-static int cmd_pareto(int argc, char **argv) {
-  const char *plot = NULL, *csv = NULL, *algorithm = NULL;
-  long points = 8, maxeval = 0;
-  double resolution = 1e-3;
-  sidetrack_pareto_method method = SIDETRACK_PARETO_EPSILON;
-  char msg[1024];
-  cli_parser cp;
-  cli_begin(&cp, &cli_cmd_pareto, argc, argv);
-  const char *arg;
-  for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
-    if (o == OPT_POINTS && cli_long_arg("--points", arg, 2, 1000, &points))
-      cp.stop = EXIT_USAGE;
-    else if (o == OPT_MAXEVAL && cli_long_arg("--max-evaluations", arg, 1, 100000000, &maxeval))
-      cp.stop = EXIT_USAGE;
-    else if (o == OPT_RESOLUTION && cli_double_arg("--resolution", arg, 0, 1, &resolution))
-      cp.stop = EXIT_USAGE;
-    else if ((o == OPT_CSV || o == OPT_PLOT) && cli_path_arg(o == OPT_CSV ? "--csv" : "--plot", arg, 0))
-      cp.stop = EXIT_USAGE;
-    else if (o == OPT_CSV)
-      csv = arg;
-    else if (o == OPT_PLOT)
-      plot = arg;
-    else if (o == OPT_ALGORITHM && cli_algorithm_arg("--algorithm", arg))
-      cp.stop = EXIT_USAGE;
-    else if (o == OPT_ALGORITHM)
-      algorithm = arg;
-    else if (o == OPT_METHOD) {
-      if (sidetrack_pareto_method_parse(arg, &method) != SIDETRACK_OK) {
-        snprintf(msg, sizeof msg, "--method %.200s: expected epsilon or weighted", arg);
-        cp.stop = cli_fail(EXIT_USAGE, msg);
-      }
-    }
-  }
-  if (cli_finish(&cp, 1, 1)) return cli_end(&cp);
-  const char *problem = cp.pos[0], *json = cp.common.json, *journal = cp.common.journal;
-  long jobs = cp.common.jobs;
-  int resume = cp.common.resume, quiet = cp.common.quiet;
-  int rank = 0, nranks = 1;
-  cli_mpi_begin(&rank, &nranks);
-  int code = 0;
-  sidetrack_problem pb = sidetrack_problem_create();
-  if (!code) code = load_problem(pb, problem, &cp.common, 1);
-  if (!code && (sidetrack_problem_nobjectives(pb) != 2 || sidetrack_problem_ndesign(pb) == 0)) {
+/* The tracer as the study driver reaches it. */
+static sidetrack_status pareto_jobs(void *h, int jobs) { return sidetrack_pareto_set_jobs(h, jobs); }
+static sidetrack_status pareto_journal(void *h, const char *path, int resume) {
+  return sidetrack_pareto_set_journal(h, path, resume);
+}
+static sidetrack_status pareto_ranks(void *h, int rank, int nranks, sidetrack_allgather_fn fn, void *ud) {
+  return sidetrack_pareto_set_ranks(h, rank, nranks, fn, ud);
+}
+/* no live line: a front says once what it traces (cmd_pareto) */
+static sidetrack_status pareto_progress(void *h, sidetrack_progress_fn fn, void *ud) {
+  (void)h, (void)fn, (void)ud;
+  return SIDETRACK_OK;
+}
+static void pareto_destroy(void *h) { sidetrack_pareto_destroy(h); }
+/* the tracer names its rank's journal file itself (set_journal takes the
+ * run's); the merged journal is the problem's (cli_problem_journal_id) */
+static const cli_study_ops pareto_ops = {.set_jobs = pareto_jobs,
+                                         .set_journal = pareto_journal,
+                                         .set_ranks = pareto_ranks,
+                                         .set_progress = pareto_progress,
+                                         .destroy = pareto_destroy,
+                                         .names_rank_files = 1};
+
+/* Before the outputs: two objectives over [design] variables, the
+ * optimiser options of every sub-problem and the memory of its records. */
+static int check_problem(cli_study *s, void *ud) {
+  const pareto_args *a = ud;
+  char msg[4200];
+  if (sidetrack_problem_nobjectives(s->pb) != 2 || sidetrack_problem_ndesign(s->pb) == 0) {
     snprintf(msg, sizeof msg, "%s: a Pareto problem needs [design] variables and two [objective] lines",
-             problem);
-    code = cli_fail(EXIT_USAGE, msg);
+             s->problem);
+    return cli_fail(EXIT_USAGE, msg);
   }
-  sidetrack_optimiser_options *oo = code ? NULL : sidetrack_problem_optimiser_mut(pb);
-  if (!code && algorithm) snprintf(oo->algorithm, sizeof oo->algorithm, "%s", algorithm);
-  if (!code && maxeval) oo->max_evaluations = maxeval;
-  if (!code && sidetrack_optimiser_options_validate(oo, msg, sizeof msg) != SIDETRACK_OK)
-    code = cli_fail(EXIT_USAGE, msg);
+  sidetrack_optimiser_options *oo = sidetrack_problem_optimiser_mut(s->pb);
+  if (a->algorithm) snprintf(oo->algorithm, sizeof oo->algorithm, "%s", a->algorithm);
+  if (a->maxeval) oo->max_evaluations = a->maxeval;
+  if (sidetrack_optimiser_options_validate(oo, msg, sizeof msg) != SIDETRACK_OK)
+    return cli_fail(EXIT_USAGE, msg);
   /* every evaluation of every sub-problem is kept for the front: its status,
    * design and metrics (the record array grows by doubling) */
-  if (!code) {
-    double rec =
-        2 * 8.0 * (1 + (double)sidetrack_problem_ndesign(pb) + (double)sidetrack_study_metric_count(pb));
-    if (cli_check_memory((double)points * (double)oo->max_evaluations, rec + cli_evaluation_bytes(pb) / 8, 0,
-                         "evaluations (--points x --max-evaluations)", "--max-evaluations", msg,
-                         sizeof msg) != 0)
-      code = cli_fail(EXIT_USAGE, msg);
+  double rec =
+      2 * 8.0 * (1 + (double)sidetrack_problem_ndesign(s->pb) + (double)sidetrack_study_metric_count(s->pb));
+  if (cli_check_memory((double)a->points * (double)oo->max_evaluations, rec + cli_evaluation_bytes(s->pb) / 8,
+                       0, "evaluations (--points x --max-evaluations)", "--max-evaluations", msg,
+                       sizeof msg) != 0)
+    return cli_fail(EXIT_USAGE, msg);
+  return 0;
+}
+
+/* The front on standard output: each point with its design, in
+ * engineering units, the knee marked. */
+static void print_front(const cli_study *s, const sidetrack_pareto_options *po,
+                        const sidetrack_pareto_result *res) {
+  const sidetrack_problem pb = s->pb;
+  const sidetrack_objective *o1 = sidetrack_problem_objective(pb, 0),
+                            *o2 = sidetrack_problem_objective(pb, 1);
+  int i1 = sidetrack_problem_metric_index(pb, o1->metric),
+      i2 = sidetrack_problem_metric_index(pb, o2->metric);
+  printf("sidetrack pareto %s: %s %s vs %s %s, %d points (%s), %d rank(s)\n", s->problem,
+         o1->sense == SIDETRACK_MAXIMIZE ? "max" : "min", o1->metric,
+         o2->sense == SIDETRACK_MAXIMIZE ? "max" : "min", o2->metric, po->points,
+         sidetrack_pareto_method_name(po->method), s->nranks);
+  size_t nd = sidetrack_problem_ndesign(pb);
+  printf("  %5s %20s %20s", "point", o1->metric, o2->metric);
+  for (size_t k = 0; k < nd; k++) printf("  %-20s", sidetrack_problem_design(pb, k)->key);
+  printf("\n");
+  for (size_t i = 0; i < res->npoints; i++) {
+    printf("  %5zu %20.10g %20.10g", i, res->front[i].metrics[i1], res->front[i].metrics[i2]);
+    for (size_t k = 0; k < nd; k++) {
+      const sidetrack_param_info *info = sidetrack_param_find(sidetrack_problem_design(pb, k)->key);
+      char v[64];
+      printf("  %-20s", cli_eng(v, sizeof v, info ? info->dim : SIDETRACK_DIM_SI, res->front[i].design[k]));
+    }
+    printf("%s\n", (long)i == res->knee ? "   <- knee" : "");
   }
-  char jpath[4096] = "";
-  if (!code) {
-    if (journal)
-      snprintf(jpath, sizeof jpath, "%s", journal);
-    else
-      default_journal(problem, json, jpath, sizeof jpath);
-  }
-  if (!code && rank == 0 &&
-      ((json && probe_file(json, msg, sizeof msg) != 0) || (csv && probe_file(csv, msg, sizeof msg) != 0) ||
-       (plot && probe_file(plot, msg, sizeof msg) != 0) || probe_journal(journal, msg, sizeof msg) != 0 ||
-       probe_journal_path(jpath, msg, sizeof msg) != 0))
+  size_t nnd = res->nondominated ? res->nnondominated : res->npoints;
+  if (po->resolution > 0)
+    printf("  front of %zu points, one per box of %g of each objective's range, of %zu non-dominated\n",
+           res->npoints, po->resolution, nnd);
+  else
+    printf("  front of %zu points (every non-dominated evaluation)\n", res->npoints);
+  printf("  from %ld distinct feasible designs; %ld evaluations (%ld failed), %.2f s\n  journal %s\n",
+         res->feasible_evaluations, res->evaluations, res->failed_evaluations, res->wall_s, s->jpath);
+}
+
+/* Rank 0's outputs of a traced front: the JSON, the CSV, the plot (no
+ * partial set: main.c aborts the run's transaction on a failure), the
+ * front on standard output unless it is the JSON's. */
+static int report(const cli_study *s, sidetrack_pareto pt, const char *csv, const char *plot) {
+  char msg[1024];
+  const char *json = s->json;
+  const sidetrack_pareto_options *po = sidetrack_pareto_options_of(pt);
+  const sidetrack_pareto_result *res = sidetrack_pareto_result_of(pt);
+  if ((json && sidetrack_write_pareto_json(json, s->pb, po, res, s->jpath, msg, sizeof msg)) ||
+      (csv && sidetrack_write_pareto_csv(csv, s->pb, res, msg, sizeof msg)) ||
+      (plot && sidetrack_write_pareto_plot(plot, s->pb, res, msg, sizeof msg)))
+    return cli_fail(EXIT_USAGE, msg);
+  if (!json || strcmp(json, "-") != 0) print_front(s, po, res);
+  return 0;
+}
+
+static int cmd_pareto(int argc, char **argv) {
+  pareto_args a = {8, 0, 1e-3, SIDETRACK_PARETO_EPSILON, NULL, NULL, NULL};
+  cli_parser cp;
+  cli_begin(&cp, &cli_cmd_pareto, argc, argv);
+  if (cli_parse(&cp, &a, 1, 1)) return cli_end(&cp);
+  /* --plot names a file prefix (PATH.png, PATH.svg): probed as a file */
+  cli_study s = {.csv = a.csv, .plot_file = a.plot, .errmsg_whole = 1};
+  int code = cli_study_begin(&s, &cp, check_problem, &a);
+  sidetrack_pareto_options po = {a.method, (int)a.points, (int)cp.common.jobs, s.rank, s.nranks,
+                                 NULL,     NULL,          a.resolution};
+  sidetrack_pareto pt = code ? NULL : sidetrack_pareto_create(s.pb);
+  if (!code && (!pt || sidetrack_pareto_set_options(pt, &po) != SIDETRACK_OK)) {
+    char msg[4200];
+    snprintf(msg, sizeof msg, "%s: %s", s.problem, pt ? sidetrack_pareto_errmsg(pt) : "out of memory");
     code = cli_fail(EXIT_USAGE, msg);
-  /* a refused output on rank 0 stops every rank before any work */
-  if (nranks > 1 && cli_mpi_any(code != 0) && !code) code = EXIT_FAIL;
-  sidetrack_pareto_options po = {method, (int)points, (int)jobs, rank, nranks, NULL, NULL, resolution};
-  sidetrack_pareto pt = NULL;
-  sidetrack_status st = SIDETRACK_OK;
+  }
+  /* the sub-problems spread over the ranks; every rank ends with the whole
+   * front (anchors and records exchanged by the allgather) */
+  if (!code)
+    code = cli_study_attach(&s, pt, &pareto_ops, NULL, NULL); /* the driver destroys it */
+  else
+    sidetrack_pareto_destroy(pt);
   if (!code) {
-    pt = sidetrack_pareto_create(pb);
-    if (!pt || sidetrack_pareto_set_options(pt, &po) != SIDETRACK_OK) {
-      snprintf(msg, sizeof msg, "%s: %s", problem, pt ? sidetrack_pareto_errmsg(pt) : "out of memory");
-      code = cli_fail(EXIT_USAGE, msg);
-    }
+    if (!cp.common.quiet && s.rank == 0 && (isatty(2) || cli_progress_forced))
+      fprintf(stderr, "  tracing %ld points (%s), %d rank(s) ...\n", a.points,
+              a.method == SIDETRACK_PARETO_WEIGHTED ? "weighted sums" : "epsilon-constraint", s.nranks);
+    sidetrack_status st = sidetrack_pareto_trace(pt);
+    /* no outputs from a front cut short, even one finished when the signal came */
+    cli_study_ran(&s, st, sidetrack_pareto_result_of(pt)->stopped || cli_interrupted());
+    code = cli_study_verdict(&s, sidetrack_pareto_errmsg(pt),
+                             "interrupted: the journal keeps every finished evaluation; rerun with --resume");
+    if (!code && s.rank == 0) code = report(&s, pt, a.csv, a.plot);
   }
-  if (!code) {
-    sidetrack_pareto_set_journal(pt, jpath, resume);
-    /* the sub-problems spread over the ranks; every rank ends with the
-     * whole front (anchors and records exchanged by the allgather) */
-    if (nranks > 1) sidetrack_pareto_set_ranks(pt, rank, nranks, cli_mpi_allgather, NULL);
-    if (!quiet && rank == 0 && (isatty(2) || cli_progress_forced))
-      fprintf(stderr, "  tracing %ld points (%s), %d rank(s) ...\n", points,
-              method == SIDETRACK_PARETO_WEIGHTED ? "weighted sums" : "epsilon-constraint", nranks);
-    st = sidetrack_pareto_trace(pt);
-    if (st != SIDETRACK_OK) snprintf(msg, sizeof msg, "%s", sidetrack_pareto_errmsg(pt));
-  }
-  const sidetrack_pareto_result *res = pt ? sidetrack_pareto_result_of(pt) : NULL;
-  if (nranks > 1) {
-    /* every rank learns whether any failed, so nobody waits forever */
-    int bad = code || st != SIDETRACK_OK;
-    if (cli_mpi_any(bad)) {
-      if (bad && !code) code = cli_fail(EXIT_FAIL, msg);
-      if (!code) code = EXIT_FAIL; /* another rank failed and said so */
-    } else {
-      /* merge the ranks' journals into rank 0's (each rank closed its own
-       * at the end of the trace): a robust front's journal is its uq
-       * batch's (sample simulations), another one's the designs' */
-      cli_journal_id id;
-      if (cli_problem_journal_id(pb, &id) != 0) {
-        if (rank == 0)
-          fprintf(stderr,
-                  "sidetrack: warning: the ranks' journals are not merged: cannot make the uncertainty "
-                  "study of %s\n",
-                  problem);
-      } else if (cli_merge_after_run(jpath, rank, nranks, &id, msg, sizeof msg) != 0)
-        fprintf(stderr, "sidetrack: warning: the ranks' journals are not merged: %s\n", msg);
-    }
-  }
-  if (!code && cli_interrupted()) /* no outputs from a front cut short */
-    code = cli_fail(cli_interrupt_code(),
-                    "interrupted: the journal keeps every finished evaluation; rerun with --resume");
-  if (!code && rank == 0) {
-    if (st != SIDETRACK_OK) {
-      code = cli_fail(cli_status_code(st), msg);
-    } else if ((json && sidetrack_write_pareto_json(json, pb, sidetrack_pareto_options_of(pt), res, jpath,
-                                                    msg, sizeof msg)) ||
-               (csv && sidetrack_write_pareto_csv(csv, pb, res, msg, sizeof msg)) ||
-               (plot && sidetrack_write_pareto_plot(plot, pb, res, msg, sizeof msg))) {
-      /* no partial set of outputs: main.c aborts the run's transaction */
-      code = cli_fail(EXIT_USAGE, msg);
-    } else if (!json || strcmp(json, "-") != 0) {
-      const sidetrack_objective *o1 = sidetrack_problem_objective(pb, 0),
-                                *o2 = sidetrack_problem_objective(pb, 1);
-      int i1 = sidetrack_problem_metric_index(pb, o1->metric),
-          i2 = sidetrack_problem_metric_index(pb, o2->metric);
-      printf("sidetrack pareto %s: %s %s vs %s %s, %d points (%s), %d rank(s)\n", problem,
-             o1->sense == SIDETRACK_MAXIMIZE ? "max" : "min", o1->metric,
-             o2->sense == SIDETRACK_MAXIMIZE ? "max" : "min", o2->metric, po.points,
-             sidetrack_pareto_method_name(method), nranks);
-      /* each point with its design, in engineering units */
-      size_t nd = sidetrack_problem_ndesign(pb);
-      printf("  %5s %20s %20s", "point", o1->metric, o2->metric);
-      for (size_t k = 0; k < nd; k++) printf("  %-20s", sidetrack_problem_design(pb, k)->key);
-      printf("\n");
-      for (size_t i = 0; i < res->npoints; i++) {
-        printf("  %5zu %20.10g %20.10g", i, res->front[i].metrics[i1], res->front[i].metrics[i2]);
-        for (size_t k = 0; k < nd; k++) {
-          const sidetrack_param_info *info = sidetrack_param_find(sidetrack_problem_design(pb, k)->key);
-          char v[64];
-          printf("  %-20s",
-                 cli_eng(v, sizeof v, info ? info->dim : SIDETRACK_DIM_SI, res->front[i].design[k]));
-        }
-        printf("%s\n", (long)i == res->knee ? "   <- knee" : "");
-      }
-      size_t nnd = res->nondominated ? res->nnondominated : res->npoints;
-      if (resolution > 0)
-        printf("  front of %zu points, one per box of %g of each objective's range, of %zu non-dominated\n",
-               res->npoints, resolution, nnd);
-      else
-        printf("  front of %zu points (every non-dominated evaluation)\n", res->npoints);
-      printf("  from %ld distinct feasible designs; %ld evaluations (%ld failed), %.2f s\n  journal %s\n",
-             res->feasible_evaluations, res->evaluations, res->failed_evaluations, res->wall_s, jpath);
-    }
-  }
-  sidetrack_pareto_destroy(pt);
-  sidetrack_problem_destroy(pb);
-  cli_mpi_end();
+  code = cli_study_end(&s, code);
   cli_end(&cp);
   return code;
 }

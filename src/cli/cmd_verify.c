@@ -19,71 +19,83 @@ extern const cli_command cli_cmd_verify;
 
 enum { OPT_POINT = CLI_OPT_COMMAND };
 
+typedef struct {
+  long point; /* -1: the optimum of an optimise result */
+} verify_args;
+
+/* --point's value (CLI_CALLBACK): a front index, digits only. */
+static int point_value(const char *opt, const char *text, void *field) {
+  char *end = NULL;
+  errno = 0;
+  long v = isdigit((unsigned char)text[0]) ? strtol(text, &end, 10) : -1;
+  if (end && !*end && !errno) {
+    *(long *)field = v;
+    return 0;
+  }
+  char msg[1024];
+  snprintf(msg, sizeof msg, "%s %.200s: expected a front index 0, 1, ...", opt, text);
+  return cli_fail(EXIT_USAGE, msg);
+}
+
 static const cli_option options[] = {
-    {"point", 0, OPT_POINT, "I", "verify front point I of a pareto JSON (0, 1, ...; required for one)"},
+    {"point", 0, OPT_POINT, "I", "verify front point I of a pareto JSON (0, 1, ...; required for one)",
+     CLI_CALLBACK(verify_args, point, point_value)},
     CLI_OPTION_JOBS,
     CLI_OPTION_JSON,
     CLI_OPTION_HELP,
     {0},
 };
 
-static int run_verify(const char *path, long point, const char *json, int jobs, char *msg, size_t msglen);
-
-static int cmd_verify(int argc, char **argv) {
-  long point = -1;
+/* The checks' outputs: the JSON, the table unless standard output is the
+ * JSON, and the verdict (exit 1 when a check failed). */
+static int report(const cli_study *s, long point, const sidetrack_verify_report *rep) {
   char msg[1024];
-  cli_parser cp;
-  cli_begin(&cp, &cli_cmd_verify, argc, argv);
-  const char *arg;
-  for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
-    char *end = NULL;
-    errno = 0;
-    point = o == OPT_POINT && isdigit((unsigned char)arg[0]) ? strtol(arg, &end, 10) : -1;
-    if (!end || *end || errno) {
-      snprintf(msg, sizeof msg, "--point %.200s: expected a front index 0, 1, ...", arg);
-      cp.stop = cli_fail(EXIT_USAGE, msg);
-    }
-  }
-  if (cli_finish(&cp, 1, 1)) return cli_end(&cp);
-  const char *path = cp.pos[0], *json = cp.common.json;
-  int code = run_verify(path, point, json, (int)cp.common.jobs, msg, sizeof msg);
-  cli_end(&cp);
-  return code;
-}
-
-static int run_verify(const char *path, long point, const char *json, int jobs, char *msg, size_t msglen) {
-  if (json && (probe_file(json, msg, msglen) != 0 || probe_distinct(json, path, msg, msglen) != 0))
-    return cli_fail(EXIT_USAGE, msg);
-  sidetrack_verify_report rep;
-  memset(&rep, 0, sizeof rep);
-  sidetrack_verify_options vo;
-  sidetrack_verify_options_preset(&vo);
-  vo.jobs = jobs; /* 0 (not given): one per core */
-  sidetrack_verify_subject what = {path, point, NULL, NULL, NULL, 0};
-  sidetrack_status st = sidetrack_verify(&what, &vo, &rep, msg, msglen);
-  if (st == SIDETRACK_OK && cli_interrupted()) /* the checks cut short say nothing */
-    st = SIDETRACK_EINTERRUPTED, snprintf(msg, msglen, "%s: interrupted", path);
-  if (st != SIDETRACK_OK) {
-    sidetrack_verify_report_free(&rep);
-    return cli_fail(cli_status_code(st), msg);
-  }
-  int code = rep.verified ? 0 : EXIT_FAIL;
-  if (json && sidetrack_write_verify_json(json, &rep, msg, msglen) != SIDETRACK_OK)
+  const char *path = s->problem, *json = s->json;
+  int code = rep->verified ? 0 : EXIT_FAIL;
+  if (json && sidetrack_write_verify_json(json, rep, msg, sizeof msg) != SIDETRACK_OK)
     code = cli_fail(EXIT_USAGE, msg);
   if (!json || strcmp(json, "-") != 0) {
     if (point >= 0)
       printf("sidetrack verify %s --point %ld\n", path, point);
     else
       printf("sidetrack verify %s\n", path);
-    print_verify(stdout, &rep);
+    print_verify(stdout, rep);
   }
   if (code == EXIT_FAIL) {
     size_t nfail = 0;
-    for (size_t i = 0; i < rep.nchecks; i++) nfail += !rep.checks[i].pass;
-    snprintf(msg, msglen, "%s: not verified: %zu of %zu checks failed", path, nfail, rep.nchecks);
+    for (size_t i = 0; i < rep->nchecks; i++) nfail += !rep->checks[i].pass;
+    snprintf(msg, sizeof msg, "%s: not verified: %zu of %zu checks failed", path, nfail, rep->nchecks);
     cli_fail(EXIT_FAIL, msg);
   }
-  sidetrack_verify_report_free(&rep);
+  return code;
+}
+
+static int cmd_verify(int argc, char **argv) {
+  verify_args a = {-1};
+  cli_parser cp;
+  cli_begin(&cp, &cli_cmd_verify, argc, argv);
+  if (cli_parse(&cp, &a, 1, 1)) return cli_end(&cp);
+  /* serial, on the result file: its messages name it */
+  cli_study s = {.reads_result = 1, .errmsg_whole = 1};
+  int code = cli_study_begin(&s, &cp, NULL, NULL);
+  if (!code) {
+    char msg[1024] = "";
+    sidetrack_verify_report rep;
+    memset(&rep, 0, sizeof rep);
+    sidetrack_verify_options vo;
+    sidetrack_verify_options_preset(&vo);
+    vo.jobs = (int)cp.common.jobs; /* 0 (not given): one per core */
+    sidetrack_verify_subject what = {s.problem, a.point, NULL, NULL, NULL, 0};
+    sidetrack_status st = sidetrack_verify(&what, &vo, &rep, msg, sizeof msg);
+    if (st == SIDETRACK_OK && cli_interrupted()) /* the checks cut short say nothing */
+      st = SIDETRACK_EINTERRUPTED, snprintf(msg, sizeof msg, "%s: interrupted", s.problem);
+    cli_study_ran(&s, st, 0);
+    code = cli_study_verdict(&s, msg, NULL);
+    if (!code) code = report(&s, a.point, &rep);
+    sidetrack_verify_report_free(&rep);
+  }
+  code = cli_study_end(&s, code);
+  cli_end(&cp);
   return code;
 }
 

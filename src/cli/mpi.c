@@ -90,11 +90,8 @@ int cli_mpi_max(int v) {
   return v;
 }
 
-void cli_rank_journal(const char *path, int rank, char *out, size_t n) {
-  if (rank == 0)
-    snprintf(out, n, "%s", path);
-  else
-    snprintf(out, n, "%s.rank%d", path, rank);
+void cli_rank_journal(const char *path, int rank, int nranks, char *out, size_t n) {
+  sidetrack_rank_journal_path(path, rank, nranks, out, n); /* out "" when it does not fit */
 }
 
 /* Remove PATH.rankR and its -wal/-shm once merged. */
@@ -113,7 +110,7 @@ static int merge_ranks(sidetrack_journal j, sidetrack_batch b, const char *path,
   for (int r = 1; r < nranks; r++) {
     char other[4200];
     long imported = 0;
-    cli_rank_journal(path, r, other, sizeof other);
+    cli_rank_journal(path, r, nranks, other, sizeof other);
     if (access(other, F_OK) != 0) continue; /* that rank journaled nothing */
     sidetrack_status st = j ? sidetrack_journal_import(j, other, &imported, msg, n)
                             : sidetrack_batch_import(b, other, &imported, msg, n);

@@ -35,11 +35,12 @@ int cli_study_fail(const cli_study *s, int own, int code, const char *msg) {
  * reads, --json, --csv, --plot): 0, or -1 with the reason. journal: the
  * --journal value (NULL: the default jpath). */
 static int probe_outputs(const char *journal, const char *jpath, const char *input, const char *input_what,
-                         const char *json, const char *csv, const char *plot, char *msg, size_t n) {
+                         const char *json, const char *csv, const char *plot, const char *plot_file,
+                         char *msg, size_t n) {
   if (probe_journal(journal, msg, n) != 0 || probe_journal_path(jpath, msg, n) != 0) return -1;
   if (input && sidetrack_output_claim(input, input_what, msg, n) != SIDETRACK_OK) return -1;
   if ((json && probe_file(json, msg, n) != 0) || (csv && probe_file(csv, msg, n) != 0) ||
-      (plot && probe_dir(plot, msg, n) != 0))
+      (plot && probe_dir(plot, msg, n) != 0) || (plot_file && probe_file(plot_file, msg, n) != 0))
     return -1;
   if (json && csv && strcmp(json, "-") == 0 && strcmp(csv, "-") == 0) {
     snprintf(msg, n, "--json - and --csv -: only one can be standard output");
@@ -64,6 +65,14 @@ int cli_study_begin(cli_study *s, const cli_parser *cp, int (*check)(cli_study *
   s->problem = cp->pos[0];
   s->json = cp->common.json;
   s->rank = 0, s->nranks = 1;
+  if (s->reads_result) {
+    /* the result read is an input: no output may overwrite it */
+    char msg[2048];
+    if (s->json && (probe_file(s->json, msg, sizeof msg) != 0 ||
+                    probe_distinct(s->json, s->problem, msg, sizeof msg) != 0))
+      return cli_fail(EXIT_USAGE, msg);
+    return 0;
+  }
   s->pb = sidetrack_problem_create();
   if (!s->pb) return cli_fail(EXIT_FAIL, "out of memory");
   cli_mpi_begin(&s->rank, &s->nranks);
@@ -71,13 +80,13 @@ int cli_study_begin(cli_study *s, const cli_parser *cp, int (*check)(cli_study *
   if (!code && check) code = check(s, ud);
   if (code) return code;
   study_journal(s->problem, s->kind, cp->common.journal, s->json, s->jpath, sizeof s->jpath);
-  cli_rank_journal(s->jpath, s->rank, s->myjournal, sizeof s->myjournal);
+  cli_rank_journal(s->jpath, s->rank, s->nranks, s->myjournal, sizeof s->myjournal);
   cli_note_journal(s->jpath);
   /* the outputs are rank 0's: only it probes them (a probe writes a
    * temporary file), every rank learns the verdict */
   char msg[2048];
   int bad = s->rank == 0 && probe_outputs(cp->common.journal, s->jpath, s->input, s->input_what, s->json,
-                                          s->csv, s->plot, msg, sizeof msg) != 0;
+                                          s->csv, s->plot, s->plot_file, msg, sizeof msg) != 0;
   return cli_mpi_any(bad) ? cli_study_fail(s, bad, EXIT_USAGE, msg) : 0;
 }
 
@@ -106,7 +115,7 @@ int cli_study_attach(cli_study *s, void *h, const cli_study_ops *ops, sidetrack_
       return cli_study_fail(s, bad, EXIT_USAGE, bad ? msg : "another rank could not prepare its journal");
   }
   if (ops->set_jobs) ops->set_jobs(h, (int)c->jobs);
-  ops->set_journal(h, s->myjournal, c->resume);
+  ops->set_journal(h, ops->names_rank_files ? s->jpath : s->myjournal, c->resume);
   if (ops->set_journal_seed && c->resume && s->rank > 0 && s->jpath[0])
     ops->set_journal_seed(h, s->jpath); /* the earlier run's merged rows */
   if (s->nranks > 1) ops->set_ranks(h, s->rank, s->nranks, cli_mpi_allgather, NULL);
@@ -134,7 +143,10 @@ int cli_study_verdict(cli_study *s, const char *errmsg, const char *stopped_msg)
   if (s->stopped) return cli_study_fail(s, 0, cli_interrupt_code(), stopped_msg);
   if (!s->failed) return 0;
   char msg[2048];
-  snprintf(msg, sizeof msg, "%s: %s", s->problem, s->own ? errmsg : "another rank failed");
+  if (s->own && s->errmsg_whole)
+    snprintf(msg, sizeof msg, "%s", errmsg);
+  else
+    snprintf(msg, sizeof msg, "%s: %s", s->problem, s->own ? errmsg : "another rank failed");
   return cli_study_fail(s, s->own, s->failed, msg);
 }
 
@@ -212,7 +224,7 @@ sidetrack_batch study_run(const sidetrack_problem pb, size_t nkeys, const char *
     return NULL;
   }
   char jpath[4200] = "";
-  if (o->journal && o->journal[0]) cli_rank_journal(o->journal, o->rank, jpath, sizeof jpath);
+  if (o->journal && o->journal[0]) cli_rank_journal(o->journal, o->rank, o->nranks, jpath, sizeof jpath);
   sidetrack_batch_set_jobs(b, o->jobs);
   sidetrack_batch_set_journal(b, jpath, o->resume);
   /* resuming under mpirun: this rank's file also learns the merged rows of
@@ -380,7 +392,8 @@ int study_prepare_outputs(const char *problem, const char *kind, const char *jou
   char msg[2048];
   study_journal(problem, kind, journal, json, jpath, jlen);
   cli_note_journal(jpath);
-  int bad = rank == 0 && probe_outputs(journal, jpath, NULL, NULL, json, csv, plot, msg, sizeof msg) != 0;
+  int bad =
+      rank == 0 && probe_outputs(journal, jpath, NULL, NULL, json, csv, plot, NULL, msg, sizeof msg) != 0;
   if (cli_mpi_any(bad)) return bad ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
   return 0;
 }
