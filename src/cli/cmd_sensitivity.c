@@ -278,7 +278,7 @@ static int cmd_sensitivity(int argc, char **argv) {
   /* this rank's journal; resuming under mpirun it also learns the merged
    * rows of every rank of the earlier run */
   char rpath[4200] = "";
-  cli_rank_journal(jpath, rank, rpath, sizeof rpath);
+  cli_rank_journal(jpath, rank, nranks, rpath, sizeof rpath);
   sidetrack_sensitivity_set_jobs(s, (int)jobs);
   sidetrack_sensitivity_set_journal(s, rpath, resume);
   if (resume && rank > 0) sidetrack_sensitivity_set_journal_seed(s, jpath);
