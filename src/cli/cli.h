@@ -370,6 +370,11 @@ typedef struct {
   /* 1: the handle names its rank's file of the journal itself
    * (sidetrack_rank_journal_path): set_journal takes the run's journal */
   int names_rank_files;
+  /* On rank 0 after a run on ranks that failed on none, before destroy:
+   * import the ranks' files PATH.rankN into the journal the handle holds
+   * open (a batch's: cli_merge_rank_journals_into); 0, or -1 with the
+   * reason. NULL: the driver merges into PATH after destroy (journal_id). */
+  int (*merge_into)(void *h, const char *path, int nranks, char *msg, size_t n);
 } cli_study_ops;
 
 typedef struct cli_study {
@@ -379,6 +384,7 @@ typedef struct cli_study {
   const char *plot_file;  /* an output file prefix (PATH.png, PATH.svg), probed as a file */
   const char *input;      /* a file the run reads besides PROBLEM, kept apart from the outputs */
   const char *input_what; /* its name in messages ("[calibrate] data") */
+  int model_only;         /* validate the model values only (load_problem study = 0) */
   int reads_result;       /* PROBLEM is a result file the command reads (verify): no problem,
                              journal or ranks; --json probed and kept apart from it */
   int errmsg_whole;       /* the handle's messages name what failed: printed as they are */
@@ -441,22 +447,26 @@ int cli_study_end(cli_study *s, int code);
  * the text into the const char * field. */
 int cli_algorithm_value(const char *opt, const char *text, void *field);
 
-/* Studies on sidetrack_batch (sweep, sensitivity; study.c). */
+/* The progress line of a study of rows (sweep, sensitivity): "N failed"
+ * (a sidetrack_progress_fn with a cli_row_progress as ud). */
 typedef struct {
-  int jobs;            /* threads, 0: one per core */
-  const char *journal; /* path; "" none */
-  int resume;
-  int quiet;
-  int rank, nranks; /* from cli_mpi_begin */
-  int nominal;      /* 1: base metrics only, even when the problem names statistics */
-} study_run_options;
+  progress_state *ps;
+  long failed;
+} cli_row_progress;
+void cli_on_row(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best, int feasible);
+/* The message of a stopped study of rows: the rows that finished here out
+ * of n (status of each, SKIPPED: not run) and the simulations made. */
+void cli_rows_stopped(char *msg, size_t n, const sidetrack_eval_status *status, size_t npoints,
+                      long evaluations);
 /* Refuse (-1, msg naming option) a study of n points whose arrays (and the
  * JSON tree when json) would not fit in the memory available (MemAvailable,
- * ulimit -v/-d); 0 otherwise or when unknown. STUDY_JSON_BYTES: bytes of
- * the JSON tree per number of a point (measured: 4.2 kB for 14 numbers). */
+ * ulimit -v/-d); 0 otherwise or when unknown. nominal: base metrics only
+ * (else the study metrics of pb, statistics included). STUDY_JSON_BYTES:
+ * bytes of the JSON tree per number of a point (measured: 4.2 kB for 14
+ * numbers). */
 #define STUDY_JSON_BYTES 300.0
-int study_check_memory(const sidetrack_problem pb, size_t n, size_t nkeys, const study_run_options *o,
-                       int json, const char *option, char *msg, size_t msglen);
+int study_check_memory(const sidetrack_problem pb, size_t n, size_t nkeys, int nominal, int json,
+                       const char *option, char *msg, size_t msglen);
 /* Bytes the study may use: --max-memory when given, else MemAvailable and
  * the room under ulimit -v/-d; 0: unknown. */
 double cli_memory_available(void);
@@ -470,23 +480,6 @@ int cli_check_memory(double n, double per, double base, const char *what, const 
  * journal batch: its design, every study metric, status and reason, and for
  * a robust problem its 1 + S inner simulations. */
 double cli_evaluation_bytes(const sidetrack_problem pb);
-/* The values per row study_run gives: the study metrics of pb
- * (sidetrack_study_metric_count: statistics included), or the base metrics
- * with o->nominal. */
-size_t study_metric_count(const sidetrack_problem pb, const study_run_options *o);
-/* Evaluate n rows of nkeys keys on the batch evaluator: threads, the
- * journal (this rank's file), ranks with every row gathered on all of them,
- * the progress line on rank 0, Ctrl-C = sidetrack_batch_stop. On rank 0
- * the ranks' journals are merged afterwards. Returns the batch (for the
- * reasons; destroy it) or NULL with msg set and *code the exit status
- * (2: bad input or journal, 1: evaluation plumbing failed, 130: stopped).
- * When the study metrics hold statistics (and not o->nominal) every row is
- * a design on the problem's [uncertain] samples
- * (sidetrack_batch_create_uncertain). */
-sidetrack_batch study_run(const sidetrack_problem pb, size_t nkeys, const char *const *keys, size_t n,
-                          const double *designs, double *metrics, sidetrack_eval_status *status,
-                          const study_run_options *o, sidetrack_batch_result *res, int *code, char *msg,
-                          size_t msglen);
 /* "A,B,C" (what: the option or key, for messages) -> study metric indices
  * (at most the metric count, each once); -1 with msg. A statistic the
  * problem does not list yet (METRIC.STAT) is added to its metric list
@@ -495,11 +488,6 @@ int study_parse_metrics(sidetrack_problem pb, const char *what, const char *list
                         size_t *n, char *msg, size_t msglen);
 /* A whole number in [min, max] from an option's text; -1 with msg. */
 int study_parse_long(const char *opt, const char *text, long min, long max, long *out, char *msg, size_t n);
-/* The journal of a study (--journal, else the default of KIND) into jpath,
- * and every output probed on rank 0 before anything is computed (all ranks
- * learn the verdict): 0, or the exit status with the message printed. */
-int study_prepare_outputs(const char *problem, const char *kind, const char *journal, const char *json,
-                          const char *csv, const char *plot, int rank, char *jpath, size_t jlen);
 /* The default journal of a study: NAME.KIND.journal.sqlite (beside the
  * JSON, else in the working directory). */
 void study_default_journal(const char *problem, const char *json, const char *kind, char *out, size_t n);

@@ -54,62 +54,6 @@ static void print_table(FILE *f, const sidetrack_problem pb, const char *problem
   }
 }
 
-typedef struct {
-  progress_state ps;
-  long failed;
-} sa_progress;
-
-static void on_row(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best,
-                   int feasible) {
-  sa_progress *sp = ud;
-  (void)best, (void)feasible;
-  if (ev->status != SIDETRACK_EVAL_OK) sp->failed++;
-  char text[48];
-  snprintf(text, sizeof text, "%ld failed", sp->failed);
-  progress_line(&sp->ps, done, limit, 0, text);
-}
-
-/* Run the study with the progress line; every rank learns whether any rank
- * failed or was stopped; rank 0 merges the ranks' journals. 0, or the exit
- * status with msg set (2: bad input or journal, 1: evaluation plumbing or
- * the analysis failed, 130: stopped). */
-static int run_sensitivity(sidetrack_sensitivity s, const char *journal, int quiet, int rank, int nranks,
-                           sidetrack_batch_result *res, char *msg, size_t msglen) {
-  sa_progress sp;
-  memset(&sp, 0, sizeof sp);
-  progress_begin(&sp.ps, quiet, rank);
-  sidetrack_sensitivity_set_progress(s, on_row, &sp);
-  /* Ctrl-C, SIGTERM, SIGHUP: main.c's cli_install_signals() handler calls
-   * sidetrack_interrupt(), which stops the rows under way within a step
-   * and the batch after them (unfinished rows are not journaled) */
-  sidetrack_status st = sidetrack_sensitivity_run(s, res);
-  progress_end(&sp.ps);
-  int bad = st != SIDETRACK_OK, stopped = res->stopped;
-  int anybad = cli_mpi_any(bad), anystop = cli_mpi_any(stopped);
-  if (anybad) {
-    snprintf(msg, msglen, "%s", bad ? sidetrack_sensitivity_errmsg(s) : "another rank failed");
-    if (!msg[0]) snprintf(msg, msglen, "%s", sidetrack_strerror(st)); /* never "no reason given" */
-    return st == SIDETRACK_EIO || st == SIDETRACK_EINVAL || !bad ? EXIT_USAGE : EXIT_FAIL;
-  }
-  if (rank == 0 && nranks > 1 && journal && journal[0] &&
-      cli_merge_rank_journals_into(sidetrack_sensitivity_batch(s), journal, nranks, msg, msglen) != 0)
-    fprintf(stderr, "sidetrack: warning: merging the rank journals: %s\n", msg);
-  if (anystop) {
-    /* points, not simulations (a robust point is many): the rows that
-     * finished here (another rank's rows are not counted) */
-    const sidetrack_eval_status *status = sidetrack_sensitivity_status(s);
-    size_t finished = 0, n = sidetrack_sensitivity_npoints(s);
-    for (size_t p = 0; status && p < n; p++) finished += status[p] != SIDETRACK_EVAL_SKIPPED;
-    snprintf(
-        msg, msglen,
-        "interrupted after %zu of %zu points (%ld simulations): the journal keeps every finished one; rerun "
-        "with --resume",
-        finished, n, res->evaluations);
-    return cli_interrupt_code();
-  }
-  return 0;
-}
-
 extern const cli_command cli_cmd_sensitivity;
 
 enum {
@@ -125,21 +69,76 @@ enum {
 
 enum { FACTORS_DESIGN = 1, FACTORS_UNCERTAIN = 2, FACTORS_ALL = 3 };
 
+typedef struct {
+  sidetrack_sa_options so;
+  int which; /* FACTORS_* */
+  const char *metrics, *csv, *plot;
+  sidetrack_sensitivity sa; /* made by check_study */
+} sa_args;
+
+/* The option values of the method (CLI_CALLBACK): the whole numbers in
+ * their ranges, --levels even. */
+static int method_value(const char *opt, const char *text, void *field) {
+  if (sidetrack_sa_method_parse(text, field) == SIDETRACK_OK) return 0;
+  char msg[1024];
+  snprintf(msg, sizeof msg, "%s %s: expected morris or sobol", opt, text);
+  return cli_fail(EXIT_USAGE, msg);
+}
+static int int_value(const char *opt, const char *text, long lo, long hi, int even, void *field) {
+  char msg[1024];
+  long v = 0;
+  if (study_parse_long(opt, text, lo, hi, &v, msg, sizeof msg) ||
+      (even && v % 2 != 0 && snprintf(msg, sizeof msg, "%s %s: expected an even number", opt, text)))
+    return cli_fail(EXIT_USAGE, msg);
+  *(int *)field = (int)v;
+  return 0;
+}
+static int trajectories_value(const char *opt, const char *text, void *field) {
+  return int_value(opt, text, 2, 100000, 0, field);
+}
+static int levels_value(const char *opt, const char *text, void *field) {
+  return int_value(opt, text, 2, 1000, 1, field);
+}
+static int samples_value(const char *opt, const char *text, void *field) {
+  char msg[1024];
+  if (study_parse_long(opt, text, 2, 10000000, field, msg, sizeof msg)) return cli_fail(EXIT_USAGE, msg);
+  return 0;
+}
+static int factors_value(const char *opt, const char *text, void *field) {
+  int which = strcmp(text, "design") == 0      ? FACTORS_DESIGN
+              : strcmp(text, "uncertain") == 0 ? FACTORS_UNCERTAIN
+              : strcmp(text, "all") == 0       ? FACTORS_ALL
+                                               : 0;
+  if (which) {
+    *(int *)field = which;
+    return 0;
+  }
+  char msg[1024];
+  snprintf(msg, sizeof msg, "%s %s: expected design, uncertain or all", opt, text);
+  return cli_fail(EXIT_USAGE, msg);
+}
+
 static const cli_option options[] = {
     {"method", 0, OPT_METHOD, "morris|sobol",
      "morris: elementary effects (default; R (k + 1) evaluations); sobol: S1\n(Saltelli 2010) and ST (Jansen "
-     "1999) indices, N (k + 2) evaluations"},
+     "1999) indices, N (k + 2) evaluations",
+     CLI_CALLBACK(sa_args, so.method, method_value)},
     {"trajectories", 0, OPT_TRAJ, "R",
-     "Morris trajectories (10), chosen among max(10 R, 50) for spread (Campolongo\net al. 2007)"},
-    {"levels", 0, OPT_LEVELS, "P", "Morris grid levels, even (4)"},
-    {"samples", 0, OPT_SAMPLES, "N", "Sobol' base points (256)"},
+     "Morris trajectories (10), chosen among max(10 R, 50) for spread (Campolongo\net al. 2007)",
+     CLI_CALLBACK(sa_args, so.trajectories, trajectories_value)},
+    {"levels", 0, OPT_LEVELS, "P", "Morris grid levels, even (4)",
+     CLI_CALLBACK(sa_args, so.levels, levels_value)},
+    {"samples", 0, OPT_SAMPLES, "N", "Sobol' base points (256)",
+     CLI_CALLBACK(sa_args, so.samples, samples_value)},
     {"factors", 0, OPT_FACTORS, "design|uncertain|all",
      "design: the [design] variables, uniform over their bounds (default);\nuncertain: the [uncertain] "
      "parameters over their distributions (normal and\nlognormal cut at 0.1 % and 99.9 %), the design at its "
-     "model values; all: both"},
+     "model values; all: both",
+     CLI_CALLBACK(sa_args, which, factors_value)},
     {"metrics", 0, OPT_METRICS, "METRIC,...",
      "the metrics to analyse (default: all); with --factors design also\nstatistics over the [uncertain] "
-     "samples, e.g. overcut_mm.p90"},
+     "samples, e.g. overcut_mm.p90",
+     CLI_STRING(sa_args, metrics)},
     CLI_OPTION_SET,
     CLI_OPTION_JOBS,
     CLI_OPTION_MAX_MEMORY,
@@ -148,182 +147,163 @@ static const cli_option options[] = {
      "points: same keys, same order)"},
     CLI_OPTION_RESUME,
     CLI_OPTION_JSON,
-    {"csv", 0, OPT_CSV, "PATH|-", "the indices, one row per metric and factor"},
-    {"plot", 0, OPT_PLOT, "DIR", "morris_METRIC (mu* against sigma) or sobol_METRIC (S1/ST bars)"},
+    {"csv", 0, OPT_CSV, "PATH|-", "the indices, one row per metric and factor", CLI_PATH(sa_args, csv, 1)},
+    {"plot", 0, OPT_PLOT, "DIR", "morris_METRIC (mu* against sigma) or sobol_METRIC (S1/ST bars)",
+     CLI_PATH(sa_args, plot, 0)},
     CLI_OPTION_QUIET,
     {"seed", 0, CLI_OPT_SEED, "S", "Morris trajectories and the bootstrap (1)"},
     CLI_OPTION_HELP,
     {0},
 };
 
-static int cmd_sensitivity(int argc, char **argv) {
-  const char *problem = NULL, *json = NULL, *csv = NULL, *plot = NULL, *journal = NULL, *metric_list = NULL;
-  long jobs = 0, v = 0;
-  int resume = 0, quiet = 0, code = 0, which = FACTORS_DESIGN;
+/* The study as the study driver reaches it. */
+static sidetrack_status sa_jobs(void *h, int jobs) { return sidetrack_sensitivity_set_jobs(h, jobs); }
+static sidetrack_status sa_journal(void *h, const char *path, int resume) {
+  return sidetrack_sensitivity_set_journal(h, path, resume);
+}
+static sidetrack_status sa_seed(void *h, const char *path) {
+  return sidetrack_sensitivity_set_journal_seed(h, path);
+}
+static sidetrack_status sa_ranks(void *h, int rank, int nranks, sidetrack_allgather_fn fn, void *ud) {
+  return sidetrack_sensitivity_set_ranks(h, rank, nranks, fn, ud);
+}
+static sidetrack_status sa_progress(void *h, sidetrack_progress_fn fn, void *ud) {
+  return sidetrack_sensitivity_set_progress(h, fn, ud);
+}
+static void sa_destroy(void *h) { sidetrack_sensitivity_destroy(h); }
+/* the ranks' files merged into the journal the study's batch holds open */
+static int sa_merge(void *h, const char *path, int nranks, char *msg, size_t n) {
+  return cli_merge_rank_journals_into(sidetrack_sensitivity_batch(h), path, nranks, msg, n);
+}
+static const cli_study_ops sa_ops = {.set_jobs = sa_jobs,
+                                     .set_journal = sa_journal,
+                                     .set_journal_seed = sa_seed,
+                                     .set_ranks = sa_ranks,
+                                     .set_progress = sa_progress,
+                                     .destroy = sa_destroy,
+                                     .merge_into = sa_merge};
+
+/* Before the outputs: the factors, the metrics and the method's options on
+ * the study (check of cli_study_begin; a->sa is the command's to destroy
+ * until the driver takes it). */
+static int check_study(cli_study *s, void *ud) {
+  sa_args *a = ud;
   char msg[2048];
-  sidetrack_sa_options so;
-  sidetrack_sa_options_preset(&so, "default");
-  cli_parser cp;
-  cli_begin(&cp, &cli_cmd_sensitivity, argc, argv);
-  const char *arg;
-  for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
-    if (o == OPT_METHOD) {
-      if (sidetrack_sa_method_parse(arg, &so.method) != SIDETRACK_OK) {
-        snprintf(msg, sizeof msg, "--method %s: expected morris or sobol", arg);
-        cp.stop = cli_fail(EXIT_USAGE, msg);
-      }
-    } else if (o == OPT_TRAJ) {
-      if (study_parse_long("--trajectories", arg, 2, 100000, &v, msg, sizeof msg))
-        cp.stop = cli_fail(EXIT_USAGE, msg);
-      so.trajectories = (int)v;
-    } else if (o == OPT_LEVELS) {
-      if (study_parse_long("--levels", arg, 2, 1000, &v, msg, sizeof msg) ||
-          (v % 2 != 0 && snprintf(msg, sizeof msg, "--levels %s: expected an even number", arg)))
-        cp.stop = cli_fail(EXIT_USAGE, msg);
-      so.levels = (int)v;
-    } else if (o == OPT_SAMPLES) {
-      if (study_parse_long("--samples", arg, 2, 10000000, &v, msg, sizeof msg))
-        cp.stop = cli_fail(EXIT_USAGE, msg);
-      so.samples = v;
-    } else if (o == OPT_FACTORS) {
-      which = strcmp(arg, "design") == 0      ? FACTORS_DESIGN
-              : strcmp(arg, "uncertain") == 0 ? FACTORS_UNCERTAIN
-              : strcmp(arg, "all") == 0       ? FACTORS_ALL
-                                              : 0;
-      if (!which) {
-        snprintf(msg, sizeof msg, "--factors %s: expected design, uncertain or all", arg);
-        cp.stop = cli_fail(EXIT_USAGE, msg);
-      }
-    } else if (o == OPT_METRICS)
-      metric_list = arg;
-    else if (o == OPT_CSV && !cli_path_arg("--csv", arg, 1))
-      csv = arg;
-    else if (o == OPT_PLOT && !cli_path_arg("--plot", arg, 0))
-      plot = arg;
-    else if (o == OPT_CSV || o == OPT_PLOT)
-      cp.stop = EXIT_USAGE;
-  }
-  if (cli_finish(&cp, 1, 1)) return cli_end(&cp);
-  problem = cp.pos[0], json = cp.common.json, journal = cp.common.journal;
-  jobs = cp.common.jobs, resume = cp.common.resume, quiet = cp.common.quiet;
-  if (cp.common.have_seed) so.seed = cp.common.seed;
-
-  int rank = 0, nranks = 1;
-  cli_mpi_begin(&rank, &nranks);
-  sidetrack_problem pb = sidetrack_problem_create();
-  sidetrack_sensitivity s = NULL;
-  size_t nsel = 0, sel[SIDETRACK_MAX_METRICS];
-  char jpath[4096] = "";
-
-  if (!pb) {
-    code = cli_fail(EXIT_FAIL, "out of memory");
-    goto done;
-  }
-  if ((code = load_problem(pb, problem, &cp.common, 0)) != 0) goto done;
-  if (!(s = sidetrack_sensitivity_create(pb))) {
-    code = cli_fail(EXIT_FAIL, "out of memory");
-    goto done;
-  }
-  if (sidetrack_sensitivity_set_factors(s, (sidetrack_sa_factors)which) != SIDETRACK_OK) {
+  if (s->cp->common.have_seed) a->so.seed = s->cp->common.seed;
+  if (!(a->sa = sidetrack_sensitivity_create(s->pb))) return cli_fail(EXIT_FAIL, "out of memory");
+  if (sidetrack_sensitivity_set_factors(a->sa, (sidetrack_sa_factors)a->which) != SIDETRACK_OK) {
     /* the handle's reason, with the option that chose the factors */
-    int none_design = (which & FACTORS_DESIGN) && sidetrack_problem_ndesign(pb) == 0;
-    int none_unc = !none_design && (which & FACTORS_UNCERTAIN) && sidetrack_problem_nuncertain(pb) == 0;
+    int none_design = (a->which & FACTORS_DESIGN) && sidetrack_problem_ndesign(s->pb) == 0;
+    int none_unc = !none_design && (a->which & FACTORS_UNCERTAIN) && sidetrack_problem_nuncertain(s->pb) == 0;
     if (none_design)
-      snprintf(msg, sizeof msg, "%s: %s%s", problem, sidetrack_sensitivity_errmsg(s),
-               which == FACTORS_DESIGN ? " (or --factors uncertain)" : "");
+      snprintf(msg, sizeof msg, "%s: %s%s", s->problem, sidetrack_sensitivity_errmsg(a->sa),
+               a->which == FACTORS_DESIGN ? " (or --factors uncertain)" : "");
     else if (none_unc)
-      snprintf(msg, sizeof msg, "%s: --factors %s: %s", problem, which == FACTORS_ALL ? "all" : "uncertain",
-               sidetrack_sensitivity_errmsg(s));
+      snprintf(msg, sizeof msg, "%s: --factors %s: %s", s->problem,
+               a->which == FACTORS_ALL ? "all" : "uncertain", sidetrack_sensitivity_errmsg(a->sa));
     else
-      snprintf(msg, sizeof msg, "%s: %s", problem, sidetrack_sensitivity_errmsg(s));
-    code = cli_fail(EXIT_USAGE, msg);
-    goto done;
+      snprintf(msg, sizeof msg, "%s: %s", s->problem, sidetrack_sensitivity_errmsg(a->sa));
+    return cli_fail(EXIT_USAGE, msg);
   }
-  size_t k = sidetrack_sensitivity_nfactors(s);
-  const char *const *factors = sidetrack_sensitivity_factors(s);
   /* statistics over the samples are outputs only while the samples are not
    * themselves the factors */
-  int nominal = sidetrack_sensitivity_nominal(s);
-  study_run_options ro = {(int)jobs, jpath, resume, quiet, rank, nranks, nominal};
-  if (metric_list) {
-    if (study_parse_metrics(pb, "--metrics", metric_list, !nominal, sel, &nsel, msg, sizeof msg) != 0) {
-      code = cli_fail(EXIT_USAGE, msg);
-      goto done;
-    }
-    sidetrack_sensitivity_set_metrics(s, nsel, sel);
+  int nominal = sidetrack_sensitivity_nominal(a->sa);
+  size_t nsel = 0, sel[SIDETRACK_MAX_METRICS];
+  if (a->metrics) {
+    if (study_parse_metrics(s->pb, "--metrics", a->metrics, !nominal, sel, &nsel, msg, sizeof msg) != 0)
+      return cli_fail(EXIT_USAGE, msg);
+    sidetrack_sensitivity_set_metrics(a->sa, nsel, sel);
   }
-  if (sidetrack_sensitivity_set_options(s, &so) != SIDETRACK_OK) {
-    code = cli_fail(EXIT_USAGE, sidetrack_sensitivity_errmsg(s));
-    goto done;
-  }
-  /* the journal path, and outputs that cannot be written fail now, before
-   * computing (rank 0 writes) */
-  if ((code = study_prepare_outputs(problem, "sensitivity", journal, json, csv, plot, rank, jpath,
-                                    sizeof jpath)) != 0)
-    goto done;
-  sidetrack_status sst = sidetrack_sensitivity_prepare(s);
-  if (sst != SIDETRACK_OK) {
-    code = cli_fail(sst == SIDETRACK_EINTERRUPTED ? cli_interrupt_code() : EXIT_USAGE,
-                    sidetrack_sensitivity_errmsg(s));
-    goto done;
-  }
-  size_t n = sidetrack_sensitivity_npoints(s);
-  int toobig = rank == 0 && study_check_memory(pb, n, k, &ro, json != NULL,
-                                               so.method == SIDETRACK_SOBOL ? "--samples" : "--trajectories",
-                                               msg, sizeof msg) != 0;
-  if (cli_mpi_any(toobig)) { /* every rank stops: none waits for the others */
-    code = toobig ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
-    goto done;
-  }
-  /* this rank's journal; resuming under mpirun it also learns the merged
-   * rows of every rank of the earlier run */
-  char rpath[4200] = "";
-  cli_rank_journal(jpath, rank, nranks, rpath, sizeof rpath);
-  sidetrack_sensitivity_set_jobs(s, (int)jobs);
-  sidetrack_sensitivity_set_journal(s, rpath, resume);
-  if (resume && rank > 0) sidetrack_sensitivity_set_journal_seed(s, jpath);
-  if (nranks > 1) sidetrack_sensitivity_set_ranks(s, rank, nranks, cli_mpi_allgather, NULL);
-  if (!quiet && rank == 0 && (isatty(2) || cli_progress_forced))
-    fprintf(stderr, "  %s: %zu evaluations of %zu factors, %d rank(s) ...\n",
-            so.method == SIDETRACK_SOBOL ? "Sobol'" : "Morris", n, k, nranks);
-  sidetrack_batch_result br;
-  if ((code = run_sensitivity(s, jpath, quiet, rank, nranks, &br, msg, sizeof msg)) != 0) {
-    code = rank == 0 || code != 130 ? cli_fail(code, msg) : code;
-    goto done;
-  }
+  if (sidetrack_sensitivity_set_options(a->sa, &a->so) != SIDETRACK_OK)
+    return cli_fail(EXIT_USAGE, sidetrack_sensitivity_errmsg(a->sa));
+  return 0;
+}
+
+/* After the outputs are probed: the sample points made and their memory,
+ * refused on every rank alike. */
+static int check_points(const cli_study *s, const sa_args *a) {
+  char msg[2048];
+  sidetrack_status sst = sidetrack_sensitivity_prepare(a->sa);
+  if (sst != SIDETRACK_OK)
+    return cli_fail(sst == SIDETRACK_EINTERRUPTED ? cli_interrupt_code() : EXIT_USAGE,
+                    sidetrack_sensitivity_errmsg(a->sa));
+  size_t n = sidetrack_sensitivity_npoints(a->sa), k = sidetrack_sensitivity_nfactors(a->sa);
+  int toobig =
+      s->rank == 0 && study_check_memory(s->pb, n, k, sidetrack_sensitivity_nominal(a->sa), s->json != NULL,
+                                         a->so.method == SIDETRACK_SOBOL ? "--samples" : "--trajectories",
+                                         msg, sizeof msg) != 0;
+  if (cli_mpi_any(toobig)) /* every rank stops: none waits for the others */
+    return toobig ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
+  return 0;
+}
+
+/* The outputs of a finished study, rank 0's: the JSON, the CSV, the plots
+ * (no partial set: main.c aborts the run's transaction on a failure), the
+ * table and a warning on wide intervals; then the verdict of every rank
+ * (exit 1: no usable evaluation). */
+static int report(const cli_study *s, const sa_args *a, const sidetrack_batch_result *br) {
   const size_t *mi = NULL;
-  const sidetrack_sa_result *r = sidetrack_sensitivity_result(s, &mi);
-  nsel = r->nmetrics;
-  if (rank == 0) {
-    if ((json && sidetrack_write_sa_json(json, pb, factors, mi, r, msg, sizeof msg) != SIDETRACK_OK) ||
-        (csv && sidetrack_write_sa_csv(csv, pb, factors, mi, r, msg, sizeof msg) != SIDETRACK_OK) ||
-        (plot && sidetrack_write_sa_plots(plot, pb, factors, mi, r, msg, sizeof msg) != SIDETRACK_OK)) {
-      /* no partial set of outputs: main.c aborts the run's transaction */
-      code = cli_fail(EXIT_USAGE, msg);
-      goto done;
-    }
-    int to_stdout = (json && strcmp(json, "-") == 0) || (csv && strcmp(csv, "-") == 0);
-    if (!quiet || !to_stdout)
-      print_table(to_stdout ? stderr : stdout, pb, problem, factors, mi, r, br.wall_s, br.cached_evaluations,
-                  nranks);
-    long wide = 0;
-    for (size_t i = 0; i < nsel * k; i++) wide += r->index[i].wide;
-    fflush(stdout);
-    if (wide)
-      fprintf(stderr,
-              "sidetrack: warning: %ld of %zu indices have a confidence interval wider than the index "
-              "(marked *); "
-              "more %s narrow them\n",
-              wide, nsel * k, so.method == SIDETRACK_SOBOL ? "--samples" : "--trajectories");
-  }
+  const sidetrack_sa_result *r = sidetrack_sensitivity_result(a->sa, &mi);
+  if (s->rank > 0) return r->used == 0 ? EXIT_FAIL : 0;
+  char msg[2048];
+  const char *json = s->json, *csv = a->csv;
+  const char *const *factors = sidetrack_sensitivity_factors(a->sa);
+  size_t nsel = r->nmetrics, k = sidetrack_sensitivity_nfactors(a->sa);
+  if ((json && sidetrack_write_sa_json(json, s->pb, factors, mi, r, msg, sizeof msg) != SIDETRACK_OK) ||
+      (csv && sidetrack_write_sa_csv(csv, s->pb, factors, mi, r, msg, sizeof msg) != SIDETRACK_OK) ||
+      (a->plot && sidetrack_write_sa_plots(a->plot, s->pb, factors, mi, r, msg, sizeof msg) != SIDETRACK_OK))
+    return cli_fail(EXIT_USAGE, msg);
+  int to_stdout = (json && strcmp(json, "-") == 0) || (csv && strcmp(csv, "-") == 0);
+  if (!s->cp->common.quiet || !to_stdout)
+    print_table(to_stdout ? stderr : stdout, s->pb, s->problem, factors, mi, r, br->wall_s,
+                br->cached_evaluations, s->nranks);
+  long wide = 0;
+  for (size_t i = 0; i < nsel * k; i++) wide += r->index[i].wide;
+  fflush(stdout);
+  if (wide)
+    fprintf(stderr,
+            "sidetrack: warning: %ld of %zu indices have a confidence interval wider than the index "
+            "(marked *); "
+            "more %s narrow them\n",
+            wide, nsel * k, a->so.method == SIDETRACK_SOBOL ? "--samples" : "--trajectories");
   if (r->used == 0)
-    code = rank == 0
-               ? cli_fail(EXIT_FAIL, "no usable evaluation: every trajectory or base point has a failure")
-               : EXIT_FAIL;
-done:
-  sidetrack_sensitivity_destroy(s);
-  sidetrack_problem_destroy(pb);
-  cli_mpi_end();
+    return cli_fail(EXIT_FAIL, "no usable evaluation: every trajectory or base point has a failure");
+  return 0;
+}
+
+static int cmd_sensitivity(int argc, char **argv) {
+  sa_args a;
+  memset(&a, 0, sizeof a);
+  sidetrack_sa_options_preset(&a.so, "default");
+  a.which = FACTORS_DESIGN;
+  cli_parser cp;
+  cli_begin(&cp, &cli_cmd_sensitivity, argc, argv);
+  if (cli_parse(&cp, &a, 1, 1)) return cli_end(&cp);
+  /* the model values validated only: the study sets the keys it varies */
+  cli_study s = {.kind = "sensitivity", .csv = a.csv, .plot = a.plot, .model_only = 1, .errmsg_whole = 1};
+  int code = cli_study_begin(&s, &cp, check_study, &a);
+  if (!code) code = check_points(&s, &a);
+  cli_row_progress rp = {&s.ps, 0};
+  if (!code)
+    code = cli_study_attach(&s, a.sa, &sa_ops, cli_on_row, &rp); /* the driver destroys it */
+  else
+    sidetrack_sensitivity_destroy(a.sa);
+  if (!code) {
+    size_t n = sidetrack_sensitivity_npoints(a.sa);
+    if (!cp.common.quiet && s.rank == 0 && (isatty(2) || cli_progress_forced))
+      fprintf(stderr, "  %s: %zu evaluations of %zu factors, %d rank(s) ...\n",
+              a.so.method == SIDETRACK_SOBOL ? "Sobol'" : "Morris", n, sidetrack_sensitivity_nfactors(a.sa),
+              s.nranks);
+    sidetrack_batch_result br; /* Ctrl-C: cli_install_signals (main.c) */
+    sidetrack_status st = sidetrack_sensitivity_run(a.sa, &br);
+    cli_study_ran(&s, st, br.stopped);
+    const char *why = sidetrack_sensitivity_errmsg(a.sa);
+    char stopped[512];
+    cli_rows_stopped(stopped, sizeof stopped, sidetrack_sensitivity_status(a.sa), n, br.evaluations);
+    code = cli_study_verdict(&s, why[0] ? why : sidetrack_strerror(st), stopped);
+    if (!code) code = report(&s, &a, &br);
+  }
+  code = cli_study_end(&s, code);
   cli_end(&cp);
   return code;
 }

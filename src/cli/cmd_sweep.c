@@ -93,12 +93,37 @@ extern const cli_command cli_cmd_sweep;
 
 enum { OPT_GRID = CLI_OPT_COMMAND, OPT_DESIGNS, OPT_CSV, OPT_PLOT, OPT_METRICS };
 
+typedef struct {
+  const char *v[SIDETRACK_MAX_AXES];
+  size_t n;
+} sweep_grids;
+
+typedef struct {
+  sweep_grids grid; /* --grid, in order */
+  const char *designs, *csv, *plot, *metrics;
+  sidetrack_sweep sw; /* made by check_sweep */
+} sweep_args;
+
+/* --grid's value (CLI_CALLBACK, repeatable): one more axis. */
+static int grid_value(const char *opt, const char *text, void *field) {
+  sweep_grids *g = field;
+  if (g->n < SIDETRACK_MAX_AXES) {
+    g->v[g->n++] = text;
+    return 0;
+  }
+  char msg[128];
+  snprintf(msg, sizeof msg, "%s: at most %d axes", opt, SIDETRACK_MAX_AXES);
+  return cli_fail(EXIT_USAGE, msg);
+}
+
 static const cli_option options[] = {
     {"grid", 0, OPT_GRID, "KEY=LO:HI:N[:log]",
      "an axis, values in the key's units (\"operation.wob=15 kN:60 kN:16\"), N >= 2\npoints, log spacing "
-     "with :log; repeatable; replaces the [sweep] section"},
+     "with :log; repeatable; replaces the [sweep] section",
+     CLI_CALLBACK(sweep_args, grid, grid_value)},
     {"designs", 0, OPT_DESIGNS, "FILE",
-     "a CSV file: a header of keys, one design per row (SI, or with a unit)"},
+     "a CSV file: a header of keys, one design per row (SI, or with a unit)",
+     CLI_STRING(sweep_args, designs)},
     CLI_OPTION_SET,
     CLI_OPTION_JOBS,
     CLI_OPTION_MAX_MEMORY,
@@ -109,257 +134,189 @@ static const cli_option options[] = {
      "same "
      "keys reuses them)"},
     CLI_OPTION_JSON,
-    {"csv", 0, OPT_CSV, "PATH|-", "one row per point"},
+    {"csv", 0, OPT_CSV, "PATH|-", "one row per point", CLI_PATH(sweep_args, csv, 1)},
     {"plot", 0, OPT_PLOT, "DIR",
      "sweep_METRIC.png/.svg: curves (1 axis), contour maps with the [constraints]\nas the operating window "
      "(2 "
-     "axes), slices (more)"},
+     "axes), slices (more)",
+     CLI_PATH(sweep_args, plot, 0)},
     {"metrics", 0, OPT_METRICS, "METRIC,...",
-     "the metrics to plot (default: [sweep] metrics = ..., else all)"},
+     "the metrics to plot (default: [sweep] metrics = ..., else all)", CLI_STRING(sweep_args, metrics)},
     CLI_OPTION_QUIET,
     {"seed", 0, CLI_OPT_SEED, "S", "accepted for symmetry with the other studies (a grid has no randomness)"},
     CLI_OPTION_HELP,
     {0},
 };
 
-typedef struct {
-  progress_state ps;
-  long failed;
-} sweep_progress;
+/* The sweep as the study driver reaches it. */
+static sidetrack_status sweep_jobs(void *h, int jobs) { return sidetrack_sweep_set_jobs(h, jobs); }
+static sidetrack_status sweep_journal(void *h, const char *path, int resume) {
+  return sidetrack_sweep_set_journal(h, path, resume);
+}
+static sidetrack_status sweep_seed(void *h, const char *path) {
+  return sidetrack_sweep_set_journal_seed(h, path);
+}
+static sidetrack_status sweep_ranks(void *h, int rank, int nranks, sidetrack_allgather_fn fn, void *ud) {
+  return sidetrack_sweep_set_ranks(h, rank, nranks, fn, ud);
+}
+static sidetrack_status sweep_progress(void *h, sidetrack_progress_fn fn, void *ud) {
+  return sidetrack_sweep_set_progress(h, fn, ud);
+}
+static void sweep_destroy(void *h) { sidetrack_sweep_destroy(h); }
+/* the ranks' files merged into the journal the sweep's batch holds open */
+static int sweep_merge(void *h, const char *path, int nranks, char *msg, size_t n) {
+  return cli_merge_rank_journals_into(sidetrack_sweep_batch(h), path, nranks, msg, n);
+}
+static const cli_study_ops sweep_ops = {.set_jobs = sweep_jobs,
+                                        .set_journal = sweep_journal,
+                                        .set_journal_seed = sweep_seed,
+                                        .set_ranks = sweep_ranks,
+                                        .set_progress = sweep_progress,
+                                        .destroy = sweep_destroy,
+                                        .merge_into = sweep_merge};
 
-static void on_row(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best,
-                   int feasible) {
-  sweep_progress *sp = ud;
-  (void)best, (void)feasible;
-  if (ev->status != SIDETRACK_EVAL_OK) sp->failed++;
-  char text[48];
-  snprintf(text, sizeof text, "%ld failed", sp->failed);
-  progress_line(&sp->ps, done, limit, 0, text);
+/* The --grid axes onto the sweep (none: the [sweep] section) and the grid
+ * made: 0, or the exit status after the message naming where the axes came
+ * from. */
+static int set_grid(const cli_study *s, sidetrack_sweep sw, const sweep_grids *g) {
+  sidetrack_sweep_axis axes[SIDETRACK_MAX_AXES];
+  char msg[2048];
+  for (size_t i = 0; i < g->n; i++) {
+    const char *eq = strchr(g->v[i], '=');
+    char key[SIDETRACK_NAME_MAX + 8], why[1024] = "";
+    size_t kl = eq ? (size_t)(eq - g->v[i]) : 0;
+    while (kl > 0 && g->v[i][kl - 1] == ' ') kl--;
+    if (!eq || kl == 0 || kl >= SIDETRACK_NAME_MAX) {
+      snprintf(msg, sizeof msg, "--grid %s: expected KEY=LO:HI:N[:log]", g->v[i]);
+      return cli_fail(EXIT_USAGE, msg);
+    }
+    memcpy(key, g->v[i], kl);
+    key[kl] = '\0';
+    if (sidetrack_sweep_axis_parse(key, eq + 1, ':', &axes[i], why, sizeof why) != SIDETRACK_OK) {
+      snprintf(msg, sizeof msg, "--grid %s: %s: %s", g->v[i], key, why);
+      return cli_fail(EXIT_USAGE, msg);
+    }
+    for (size_t a = 0; a < i; a++)
+      if (strcmp(axes[a].key, axes[i].key) == 0) {
+        snprintf(msg, sizeof msg, "--grid %s: %s: swept twice", g->v[i], key);
+        return cli_fail(EXIT_USAGE, msg);
+      }
+  }
+  if (g->n == 0 && sidetrack_problem_nsweep(s->pb) == 0) {
+    snprintf(msg, sizeof msg, "%s: no [sweep] section, --grid or --designs: nothing to sweep", s->problem);
+    return cli_fail(EXIT_USAGE, msg);
+  }
+  sidetrack_sweep_set_axes(sw, g->n, axes); /* 0: the [sweep] section */
+  sidetrack_status gst = sidetrack_sweep_prepare(sw);
+  if (gst == SIDETRACK_EINTERRUPTED) return cli_fail(cli_interrupt_code(), sidetrack_sweep_errmsg(sw));
+  if (gst == SIDETRACK_OK) return 0;
+  if (g->n)
+    snprintf(msg, sizeof msg, "--grid: %s", sidetrack_sweep_errmsg(sw));
+  else
+    snprintf(msg, sizeof msg, "%s: [sweep]: %s", s->problem, sidetrack_sweep_errmsg(sw));
+  return cli_fail(EXIT_USAGE, msg);
 }
 
-/* Run the sweep with the progress line; every rank learns whether any rank
- * failed or was stopped; rank 0 merges the ranks' journals. 0, or the exit
- * status with msg set (2: bad input or journal, 1: evaluation plumbing
- * failed, 130: stopped). */
-static int run_sweep(sidetrack_sweep s, const char *journal, int quiet, int rank, int nranks,
-                     sidetrack_batch_result *res, char *msg, size_t msglen) {
-  sweep_progress sp;
-  memset(&sp, 0, sizeof sp);
-  progress_begin(&sp.ps, quiet, rank);
-  sidetrack_sweep_set_progress(s, on_row, &sp);
-  /* Ctrl-C, SIGTERM, SIGHUP: main.c's cli_install_signals() handler calls
-   * sidetrack_interrupt(), which stops the rows under way within a step
-   * and the batch after them (unfinished rows are not journaled) */
-  sidetrack_status st = sidetrack_sweep_run(s, res);
-  progress_end(&sp.ps);
-  int bad = st != SIDETRACK_OK, stopped = res->stopped;
-  int anybad = cli_mpi_any(bad), anystop = cli_mpi_any(stopped);
-  if (anybad) {
-    snprintf(msg, msglen, "%s", bad ? sidetrack_sweep_errmsg(s) : "another rank failed");
-    if (!msg[0]) snprintf(msg, msglen, "%s", sidetrack_strerror(st)); /* never "no reason given" */
-    return st == SIDETRACK_EIO || st == SIDETRACK_EINVAL || !bad ? EXIT_USAGE : EXIT_FAIL;
+/* Before the outputs: the sweep of the problem with its points, from
+ * --designs or the grid (check of cli_study_begin; a->sw is the command's
+ * to destroy until the driver takes it). */
+static int check_sweep(cli_study *s, void *ud) {
+  sweep_args *a = ud;
+  if (!(a->sw = sidetrack_sweep_create(s->pb))) return cli_fail(EXIT_FAIL, "out of memory");
+  if (a->designs && a->grid.n > 0) return cli_fail(EXIT_USAGE, "--designs and --grid exclude each other");
+  if (a->designs) {
+    if (sidetrack_sweep_read_designs(a->sw, a->designs) != SIDETRACK_OK)
+      return cli_fail(EXIT_USAGE, sidetrack_sweep_errmsg(a->sw));
+    if (a->plot) return cli_fail(EXIT_USAGE, "--plot needs a grid ([sweep] or --grid), not --designs");
+  } else {
+    int code = set_grid(s, a->sw, &a->grid);
+    if (code) return code;
   }
-  if (rank == 0 && nranks > 1 && journal && journal[0] &&
-      cli_merge_rank_journals_into(sidetrack_sweep_batch(s), journal, nranks, msg, msglen) != 0)
-    fprintf(stderr, "sidetrack: warning: merging the rank journals: %s\n", msg);
-  if (anystop) {
-    /* points, not simulations (a robust point is many): the rows that
-     * finished here (another rank's rows are not counted) */
-    const sidetrack_eval_status *status = sidetrack_sweep_status(s);
-    size_t finished = 0, n = sidetrack_sweep_npoints(s);
-    for (size_t p = 0; status && p < n; p++) finished += status[p] != SIDETRACK_EVAL_SKIPPED;
-    snprintf(
-        msg, msglen,
-        "interrupted after %zu of %zu points (%ld simulations): the journal keeps every finished one; rerun "
-        "with --resume",
-        finished, n, res->evaluations);
-    return cli_interrupt_code();
-  }
+  if (sidetrack_sweep_prepare(a->sw) != SIDETRACK_OK)
+    return cli_fail(EXIT_FAIL, sidetrack_sweep_errmsg(a->sw));
   return 0;
 }
 
-static int cmd_sweep(int argc, char **argv) {
-  const char *problem = NULL, *json = NULL, *csv = NULL, *plot = NULL, *journal = NULL, *designs_csv = NULL,
-             *metric_list = NULL;
-  const char *grids[SIDETRACK_MAX_AXES + 1];
-  size_t ngrid = 0;
-  long jobs = 0;
-  int resume = 0, quiet = 0, code = 0;
+/* After the outputs are probed: the metrics to plot (--metrics may name
+ * statistics the problem does not list yet: added before the row width is
+ * known) and the memory of the points, refused on every rank alike. */
+static int check_size(const cli_study *s, const sweep_args *a, size_t *plot_idx, size_t *nplot) {
   char msg[2048];
-  cli_parser cp;
-  cli_begin(&cp, &cli_cmd_sweep, argc, argv);
-  const char *arg;
-  for (int o; (o = cli_next(&cp, &arg)) != CLI_END;) {
-    if (o == OPT_GRID) {
-      if (ngrid >= SIDETRACK_MAX_AXES) {
-        snprintf(msg, sizeof msg, "--grid: at most %d axes", SIDETRACK_MAX_AXES);
-        cp.stop = cli_fail(EXIT_USAGE, msg);
-      } else
-        grids[ngrid++] = arg;
-    } else if (o == OPT_DESIGNS)
-      designs_csv = arg;
-    else if (o == OPT_CSV && !cli_path_arg("--csv", arg, 1))
-      csv = arg;
-    else if (o == OPT_PLOT && !cli_path_arg("--plot", arg, 0))
-      plot = arg;
-    else if (o == OPT_METRICS)
-      metric_list = arg;
-    else if (o == OPT_CSV || o == OPT_PLOT)
-      cp.stop = EXIT_USAGE;
-  }
-  if (cli_finish(&cp, 1, 1)) return cli_end(&cp);
-  problem = cp.pos[0], json = cp.common.json, journal = cp.common.journal;
-  jobs = cp.common.jobs, resume = cp.common.resume, quiet = cp.common.quiet;
-
-  int rank = 0, nranks = 1;
-  cli_mpi_begin(&rank, &nranks);
-  sidetrack_problem pb = sidetrack_problem_create();
-  sidetrack_sweep s = NULL;
-  sidetrack_sweep_axis axes[SIDETRACK_MAX_AXES];
-  size_t naxes = 0;
-  char jpath[4096] = "";
-
-  if (!pb) {
-    code = cli_fail(EXIT_FAIL, "out of memory");
-    goto done;
-  }
-  if ((code = load_problem(pb, problem, &cp.common, 0)) != 0) goto done;
-  if (!(s = sidetrack_sweep_create(pb))) {
-    code = cli_fail(EXIT_FAIL, "out of memory");
-    goto done;
-  }
-  if (designs_csv && ngrid > 0) {
-    code = cli_fail(EXIT_USAGE, "--designs and --grid exclude each other");
-    goto done;
-  }
-  if (designs_csv) {
-    if (sidetrack_sweep_read_designs(s, designs_csv) != SIDETRACK_OK) {
-      code = cli_fail(EXIT_USAGE, sidetrack_sweep_errmsg(s));
-      goto done;
-    }
-    if (plot) {
-      code = cli_fail(EXIT_USAGE, "--plot needs a grid ([sweep] or --grid), not --designs");
-      goto done;
-    }
-  } else {
-    for (size_t g = 0; g < ngrid; g++) {
-      const char *eq = strchr(grids[g], '=');
-      char key[SIDETRACK_NAME_MAX + 8], why[1024] = "";
-      size_t kl = eq ? (size_t)(eq - grids[g]) : 0;
-      while (kl > 0 && grids[g][kl - 1] == ' ') kl--;
-      if (!eq || kl == 0 || kl >= SIDETRACK_NAME_MAX) {
-        snprintf(msg, sizeof msg, "--grid %s: expected KEY=LO:HI:N[:log]", grids[g]);
-        code = cli_fail(EXIT_USAGE, msg);
-        goto done;
-      }
-      memcpy(key, grids[g], kl);
-      key[kl] = '\0';
-      if (sidetrack_sweep_axis_parse(key, eq + 1, ':', &axes[naxes], why, sizeof why) != SIDETRACK_OK) {
-        snprintf(msg, sizeof msg, "--grid %s: %s: %s", grids[g], key, why);
-        code = cli_fail(EXIT_USAGE, msg);
-        goto done;
-      }
-      for (size_t a = 0; a < naxes; a++)
-        if (strcmp(axes[a].key, axes[naxes].key) == 0) {
-          snprintf(msg, sizeof msg, "--grid %s: %s: swept twice", grids[g], key);
-          code = cli_fail(EXIT_USAGE, msg);
-          goto done;
-        }
-      naxes++;
-    }
-    if (ngrid == 0 && sidetrack_problem_nsweep(pb) == 0) {
-      snprintf(msg, sizeof msg, "%s: no [sweep] section, --grid or --designs: nothing to sweep", problem);
-      code = cli_fail(EXIT_USAGE, msg);
-      goto done;
-    }
-    sidetrack_sweep_set_axes(s, naxes, axes); /* 0: the [sweep] section */
-    sidetrack_status gst = sidetrack_sweep_prepare(s);
-    if (gst == SIDETRACK_EINTERRUPTED) {
-      code = cli_fail(cli_interrupt_code(), sidetrack_sweep_errmsg(s));
-      goto done;
-    }
-    if (gst != SIDETRACK_OK) {
-      /* name where the axes came from */
-      if (ngrid)
-        snprintf(msg, sizeof msg, "--grid: %s", sidetrack_sweep_errmsg(s));
-      else
-        snprintf(msg, sizeof msg, "%s: [sweep]: %s", problem, sidetrack_sweep_errmsg(s));
-      code = cli_fail(EXIT_USAGE, msg);
-      goto done;
-    }
-  }
-  if (sidetrack_sweep_prepare(s) != SIDETRACK_OK) {
-    code = cli_fail(EXIT_FAIL, sidetrack_sweep_errmsg(s));
-    goto done;
-  }
-  size_t n = sidetrack_sweep_npoints(s), nkeys = sidetrack_sweep_nkeys(s);
-  /* the journal path, and outputs that cannot be written fail now, before
-   * computing (rank 0 writes) */
-  if ((code = study_prepare_outputs(problem, "sweep", journal, json, csv, plot, rank, jpath, sizeof jpath)) !=
-      0)
-    goto done;
-
-  /* --metrics may name statistics the problem does not list yet: parsed
-   * (and added) before the row width is known */
-  size_t plot_idx[SIDETRACK_MAX_METRICS], nplot = 0;
-  const char *plot_list = metric_list ? metric_list : sidetrack_problem_sweep_metrics(pb);
-  if (plot_list[0] && study_parse_metrics(pb, metric_list ? "--metrics" : "[sweep] metrics =", plot_list, 1,
-                                          plot_idx, &nplot, msg, sizeof msg) != 0) {
-    code = cli_fail(EXIT_USAGE, msg);
-    goto done;
-  }
-  study_run_options ro = {(int)jobs, jpath, resume, quiet, rank, nranks, 0};
+  const char *plot_list = a->metrics ? a->metrics : sidetrack_problem_sweep_metrics(s->pb);
+  if (plot_list[0] && study_parse_metrics(s->pb, a->metrics ? "--metrics" : "[sweep] metrics =", plot_list, 1,
+                                          plot_idx, nplot, msg, sizeof msg) != 0)
+    return cli_fail(EXIT_USAGE, msg);
   char where[4200];
   snprintf(where, sizeof where, "%s%s",
-           designs_csv ? "--designs "
-           : ngrid     ? "--grid"
-                       : problem,
-           designs_csv ? designs_csv
-           : ngrid     ? ""
+           a->designs  ? "--designs "
+           : a->grid.n ? "--grid"
+                       : s->problem,
+           a->designs  ? a->designs
+           : a->grid.n ? ""
                        : ": [sweep]");
-  int toobig = rank == 0 && study_check_memory(pb, n, nkeys, &ro, json != NULL, where, msg, sizeof msg) != 0;
-  if (cli_mpi_any(toobig)) { /* every rank stops: none waits for the others */
-    code = toobig ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
-    goto done;
-  }
-  /* this rank's journal; resuming under mpirun it also learns the merged
-   * rows of every rank of the earlier run */
-  char rpath[4200] = "";
-  cli_rank_journal(jpath, rank, nranks, rpath, sizeof rpath);
-  sidetrack_sweep_set_jobs(s, (int)jobs);
-  sidetrack_sweep_set_journal(s, rpath, resume);
-  if (resume && rank > 0) sidetrack_sweep_set_journal_seed(s, jpath);
-  if (nranks > 1) sidetrack_sweep_set_ranks(s, rank, nranks, cli_mpi_allgather, NULL);
-  if (!quiet && rank == 0 && (isatty(2) || cli_progress_forced))
-    fprintf(stderr, "  sweeping %zu points over %zu key(s), %d rank(s) ...\n", n, nkeys, nranks);
-  sidetrack_batch_result br;
-  if ((code = run_sweep(s, jpath, quiet, rank, nranks, &br, msg, sizeof msg)) != 0) {
-    code = rank == 0 || code != 130 ? cli_fail(code, msg) : code;
-    goto done;
-  }
+  size_t n = sidetrack_sweep_npoints(a->sw), nkeys = sidetrack_sweep_nkeys(a->sw);
+  int toobig =
+      s->rank == 0 && study_check_memory(s->pb, n, nkeys, 0, s->json != NULL, where, msg, sizeof msg) != 0;
+  if (cli_mpi_any(toobig)) /* every rank stops: none waits for the others */
+    return toobig ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
+  return 0;
+}
+
+/* The outputs of a finished sweep, rank 0's: the JSON, the CSV, the plots
+ * (no partial set: main.c aborts the run's transaction on a failure) and
+ * the summary; then the verdict of every rank (exit 1: no point succeeded). */
+static int report(const cli_study *s, const sweep_args *a, const sidetrack_batch_result *br,
+                  const size_t *plot_idx, size_t nplot) {
   /* the merged journal's path (every rank's is PATH.rankN), the metrics to plot */
-  sidetrack_sweep_data d = *sidetrack_sweep_result(s);
-  d.journal = jpath, d.nplot = nplot, d.plot = nplot ? plot_idx : NULL;
-  if (rank == 0) {
-    if ((json && sidetrack_write_sweep_json(json, pb, &d, msg, sizeof msg) != SIDETRACK_OK) ||
-        (csv && sidetrack_write_sweep_csv(csv, pb, &d, msg, sizeof msg) != SIDETRACK_OK) ||
-        (plot && sidetrack_write_sweep_plots(plot, pb, &d, msg, sizeof msg) != SIDETRACK_OK)) {
-      /* no partial set of outputs: main.c aborts the run's transaction */
-      code = cli_fail(EXIT_USAGE, msg);
-      goto done;
-    }
-    int to_stdout = (json && strcmp(json, "-") == 0) || (csv && strcmp(csv, "-") == 0);
-    if (!quiet || !to_stdout)
-      print_summary(to_stdout ? stderr : stdout, pb, problem, &d, br.cached_evaluations, br.wall_s, nranks);
-  }
+  sidetrack_sweep_data dd = *sidetrack_sweep_result(a->sw), *d = &dd;
+  dd.journal = s->jpath, dd.nplot = nplot, dd.plot = nplot ? plot_idx : NULL;
   size_t points_ok = 0;
-  for (size_t p = 0; p < n; p++) points_ok += d.status[p] == SIDETRACK_EVAL_OK;
-  if (points_ok == 0)
-    code = rank == 0 ? cli_fail(EXIT_FAIL, "no point of the sweep succeeded (see the reasons)") : EXIT_FAIL;
-done:
-  sidetrack_sweep_destroy(s);
-  sidetrack_problem_destroy(pb);
-  cli_mpi_end();
+  for (size_t p = 0; p < d->npoints; p++) points_ok += d->status[p] == SIDETRACK_EVAL_OK;
+  if (s->rank > 0) return points_ok ? 0 : EXIT_FAIL;
+  char msg[2048];
+  const char *json = s->json, *csv = a->csv;
+  if ((json && sidetrack_write_sweep_json(json, s->pb, d, msg, sizeof msg) != SIDETRACK_OK) ||
+      (csv && sidetrack_write_sweep_csv(csv, s->pb, d, msg, sizeof msg) != SIDETRACK_OK) ||
+      (a->plot && sidetrack_write_sweep_plots(a->plot, s->pb, d, msg, sizeof msg) != SIDETRACK_OK))
+    return cli_fail(EXIT_USAGE, msg);
+  int to_stdout = (json && strcmp(json, "-") == 0) || (csv && strcmp(csv, "-") == 0);
+  if (!s->cp->common.quiet || !to_stdout)
+    print_summary(to_stdout ? stderr : stdout, s->pb, s->problem, d, br->cached_evaluations, br->wall_s,
+                  s->nranks);
+  return points_ok ? 0 : cli_fail(EXIT_FAIL, "no point of the sweep succeeded (see the reasons)");
+}
+
+static int cmd_sweep(int argc, char **argv) {
+  sweep_args a;
+  memset(&a, 0, sizeof a);
+  cli_parser cp;
+  cli_begin(&cp, &cli_cmd_sweep, argc, argv);
+  if (cli_parse(&cp, &a, 1, 1)) return cli_end(&cp);
+  /* the model values validated only: the sweep sets the keys it varies */
+  cli_study s = {.kind = "sweep", .csv = a.csv, .plot = a.plot, .model_only = 1, .errmsg_whole = 1};
+  size_t plot_idx[SIDETRACK_MAX_METRICS], nplot = 0;
+  int code = cli_study_begin(&s, &cp, check_sweep, &a);
+  if (!code) code = check_size(&s, &a, plot_idx, &nplot);
+  cli_row_progress rp = {&s.ps, 0};
+  if (!code)
+    code = cli_study_attach(&s, a.sw, &sweep_ops, cli_on_row, &rp); /* the driver destroys it */
+  else
+    sidetrack_sweep_destroy(a.sw);
+  if (!code) {
+    size_t n = sidetrack_sweep_npoints(a.sw);
+    if (!cp.common.quiet && s.rank == 0 && (isatty(2) || cli_progress_forced))
+      fprintf(stderr, "  sweeping %zu points over %zu key(s), %d rank(s) ...\n", n,
+              sidetrack_sweep_nkeys(a.sw), s.nranks);
+    sidetrack_batch_result br; /* Ctrl-C: cli_install_signals (main.c) */
+    sidetrack_status st = sidetrack_sweep_run(a.sw, &br);
+    cli_study_ran(&s, st, br.stopped);
+    const char *why = sidetrack_sweep_errmsg(a.sw);
+    char stopped[512];
+    cli_rows_stopped(stopped, sizeof stopped, sidetrack_sweep_status(a.sw), n, br.evaluations);
+    code = cli_study_verdict(&s, why[0] ? why : sidetrack_strerror(st), stopped);
+    if (!code) code = report(&s, &a, &br, plot_idx, nplot);
+  }
+  code = cli_study_end(&s, code);
   cli_end(&cp);
   return code;
 }

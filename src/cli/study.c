@@ -1,8 +1,8 @@
 /*
  * study.c -- the study driver of the CLI (cli.h "the studies"): one
- * sequence begin, attach, run, end for every study command; the batch run
- * of `sweep` and `sensitivity` with threads, journal, ranks, the progress
- * line and Ctrl-C; memory checks, metric lists and the default journals.
+ * sequence begin, attach, run, end for every study command; the progress
+ * and the stop message of the row studies (sweep, sensitivity); memory
+ * checks, metric lists and the default journals.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
@@ -76,7 +76,7 @@ int cli_study_begin(cli_study *s, const cli_parser *cp, int (*check)(cli_study *
   s->pb = sidetrack_problem_create();
   if (!s->pb) return cli_fail(EXIT_FAIL, "out of memory");
   cli_mpi_begin(&s->rank, &s->nranks);
-  int code = load_problem(s->pb, s->problem, &cp->common, 1);
+  int code = load_problem(s->pb, s->problem, &cp->common, !s->model_only);
   if (!code && check) code = check(s, ud);
   if (code) return code;
   study_journal(s->problem, s->kind, cp->common.journal, s->json, s->jpath, sizeof s->jpath);
@@ -152,15 +152,22 @@ int cli_study_verdict(cli_study *s, const char *errmsg, const char *stopped_msg)
 
 int cli_study_end(cli_study *s, int code) {
   char msg[2048] = "";
-  int merge = s->ran && s->nranks > 1;
+  int merge = s->ran && s->nranks > 1, into = merge && s->ops->merge_into;
+  int rc = 0;
+  if (into && !s->failed) {
+    /* every rank has run: rank 0 imports their files into the journal
+     * its handle holds open (its single-writer lock forbids a second one);
+     * after a failure it may hold none, and the files are kept */
+    cli_mpi_any(0);
+    rc = s->rank == 0 ? s->ops->merge_into(s->handle, s->jpath, s->nranks, msg, sizeof msg) : 0;
+  }
   /* the identity from the problem and the handle: the same on every rank */
-  if (merge && !s->have_id) s->have_id = study_journal_id(s) == 0;
+  if (merge && !into && !s->have_id) s->have_id = study_journal_id(s) == 0;
   if (s->handle && s->ops->destroy) s->ops->destroy(s->handle); /* closes this rank's journal */
   s->handle = NULL;
-  int rc = 0;
-  if (merge && s->have_id) {
+  if (merge && !into && s->have_id) {
     rc = cli_merge_after_run(s->jpath, s->rank, s->nranks, &s->id, msg, sizeof msg);
-  } else if (merge) {
+  } else if (merge && !into) {
     cli_mpi_any(0); /* as cli_merge_after_run: no rank waits for this one */
     snprintf(msg, sizeof msg, "the journal's identity cannot be made");
     rc = s->rank == 0 ? -1 : 0;
@@ -178,97 +185,28 @@ int cli_study_end(cli_study *s, int code) {
   return code;
 }
 
-/* ------------------------------------------------------------ batch runs */
+/* ------------------------------------------------------------ row studies */
 
-typedef struct {
-  progress_state ps;
-  long failed;
-} study_progress;
-
-static void on_row(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best,
-                   int feasible) {
-  study_progress *sp = ud;
+void cli_on_row(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best, int feasible) {
+  cli_row_progress *rp = ud;
   (void)best, (void)feasible;
-  if (ev->status != SIDETRACK_EVAL_OK) sp->failed++;
+  if (ev->status != SIDETRACK_EVAL_OK) rp->failed++;
   char text[48];
-  snprintf(text, sizeof text, "%ld failed", sp->failed);
-  progress_line(&sp->ps, done, limit, 0, text);
+  snprintf(text, sizeof text, "%ld failed", rp->failed);
+  progress_line(rp->ps, done, limit, 0, text);
 }
 
-size_t study_metric_count(const sidetrack_problem pb, const study_run_options *o) {
-  return o->nominal ? sidetrack_metric_count() : sidetrack_study_metric_count(pb);
-}
-
-sidetrack_batch study_run(const sidetrack_problem pb, size_t nkeys, const char *const *keys, size_t n,
-                          const double *designs, double *metrics, sidetrack_eval_status *status,
-                          const study_run_options *o, sidetrack_batch_result *res, int *code, char *msg,
-                          size_t msglen) {
-  *code = 0;
-  int robust = study_metric_count(pb, o) > sidetrack_metric_count();
-  for (size_t k = 0; robust && k < nkeys; k++)
-    for (size_t u = 0; u < sidetrack_problem_nuncertain(pb); u++)
-      if (strcmp(keys[k], sidetrack_problem_uncertain(pb, u)->key) == 0) {
-        snprintf(msg, msglen,
-                 "%s is an [uncertain] parameter: a study whose outputs are statistics over its samples "
-                 "cannot also set it (study it with `sensitivity --factors uncertain`, or take it out of "
-                 "[uncertain])",
-                 keys[k]);
-        *code = EXIT_USAGE;
-        return NULL;
-      }
-  sidetrack_batch b =
-      robust ? sidetrack_batch_create_uncertain(pb, nkeys, keys) : sidetrack_batch_create(pb, nkeys, keys);
-  if (!b) {
-    snprintf(msg, msglen, "cannot create the batch (a key is unknown, repeated or not numeric)");
-    *code = EXIT_USAGE;
-    return NULL;
-  }
-  char jpath[4200] = "";
-  if (o->journal && o->journal[0]) cli_rank_journal(o->journal, o->rank, o->nranks, jpath, sizeof jpath);
-  sidetrack_batch_set_jobs(b, o->jobs);
-  sidetrack_batch_set_journal(b, jpath, o->resume);
-  /* resuming under mpirun: this rank's file also learns the merged rows of
-   * every rank of the earlier run */
-  if (o->resume && o->rank > 0 && jpath[0]) sidetrack_batch_set_journal_seed(b, o->journal);
-  if (o->nranks > 1) sidetrack_batch_set_ranks(b, o->rank, o->nranks, cli_mpi_allgather, NULL);
-  study_progress sp;
-  memset(&sp, 0, sizeof sp);
-  progress_begin(&sp.ps, o->quiet, o->rank);
-  sidetrack_batch_set_progress(b, on_row, &sp);
-  /* Ctrl-C, SIGTERM, SIGHUP: main.c's cli_install_signals() handler calls
-   * sidetrack_interrupt(), which stops the rows under way within a step
-   * and the batch after them (unfinished rows are not journaled) */
-  sidetrack_status st = sidetrack_batch_run(b, n, designs, metrics, status, res);
-  progress_end(&sp.ps);
-  /* every rank learns whether any rank failed or was stopped */
-  int bad = st != SIDETRACK_OK, stopped = res->stopped;
-  int anybad = cli_mpi_any(bad), anystop = cli_mpi_any(stopped);
-  if (anybad) {
-    snprintf(msg, msglen, "%s", bad ? sidetrack_batch_errmsg(b) : "another rank failed");
-    if (!msg[0]) snprintf(msg, msglen, "%s", sidetrack_strerror(st)); /* never "no reason given" */
-    /* the failed rank's status on every rank */
-    *code = cli_mpi_max(bad ? cli_study_exit_code(0, st) : 0);
-    sidetrack_batch_destroy(b);
-    return NULL;
-  }
-  if (o->rank == 0 && o->nranks > 1 && o->journal && o->journal[0] &&
-      cli_merge_rank_journals_into(b, o->journal, o->nranks, msg, msglen) != 0)
-    fprintf(stderr, "sidetrack: warning: merging the rank journals: %s\n", msg);
-  if (anystop) {
-    /* points, not simulations (a robust point is many): the rows that
-     * finished here (another rank's rows are not counted) */
-    size_t finished = 0;
-    for (size_t p = 0; p < n; p++) finished += status[p] != SIDETRACK_EVAL_SKIPPED;
-    snprintf(
-        msg, msglen,
-        "interrupted after %zu of %zu points (%ld simulations): the journal keeps every finished one; rerun "
-        "with --resume",
-        finished, n, res->evaluations);
-    *code = cli_interrupt_code();
-    sidetrack_batch_destroy(b);
-    return NULL;
-  }
-  return b;
+void cli_rows_stopped(char *msg, size_t n, const sidetrack_eval_status *status, size_t npoints,
+                      long evaluations) {
+  /* points, not simulations (a robust point is many): the rows that
+   * finished here (another rank's rows are not counted) */
+  size_t finished = 0;
+  for (size_t p = 0; status && p < npoints; p++) finished += status[p] != SIDETRACK_EVAL_SKIPPED;
+  snprintf(
+      msg, n,
+      "interrupted after %zu of %zu points (%ld simulations): the journal keeps every finished one; rerun "
+      "with --resume",
+      finished, npoints, evaluations);
 }
 
 /* Bytes the process may still allocate: MemAvailable, and the room left
@@ -314,15 +252,16 @@ static const char *human(char *buf, size_t n, double b) {
   return buf;
 }
 
-int study_check_memory(const sidetrack_problem pb, size_t n, size_t nkeys, const study_run_options *o,
-                       int json, const char *option, char *msg, size_t msglen) {
+int study_check_memory(const sidetrack_problem pb, size_t n, size_t nkeys, int nominal, int json,
+                       const char *option, char *msg, size_t msglen) {
   /* measured: a row holds its design and metrics twice at most
    * (the caller's arrays and the batch's), its status and two reason
    * pointers; a robust row 1 + S inner rows; the JSON tree (jansson) about
    * STUDY_JSON_BYTES per number of a point while it is written */
-  double nm = (double)study_metric_count(pb, o), nb = (double)sidetrack_metric_count();
+  size_t nmetrics = nominal ? sidetrack_metric_count() : sidetrack_study_metric_count(pb);
+  double nm = (double)nmetrics, nb = (double)sidetrack_metric_count();
   double per = 8.0 * ((double)nkeys + 2 * nm) + 32;
-  if (study_metric_count(pb, o) > sidetrack_metric_count()) {
+  if (nmetrics > sidetrack_metric_count()) {
     double s = (double)sidetrack_problem_uq_options(pb)->samples + 1;
     per += s * (8.0 * ((double)nkeys + (double)sidetrack_problem_nuncertain(pb) + nb) + 16);
   }
@@ -385,17 +324,6 @@ void study_default_journal(const char *problem, const char *json, const char *ki
   size_t len = strlen(base), sl = sizeof suffix - 1;
   if (len >= sl && strcmp(base + len - sl, suffix) == 0) len -= sl;
   snprintf(out, n, "%.*s.%s%s", (int)len, base, kind, suffix);
-}
-
-int study_prepare_outputs(const char *problem, const char *kind, const char *journal, const char *json,
-                          const char *csv, const char *plot, int rank, char *jpath, size_t jlen) {
-  char msg[2048];
-  study_journal(problem, kind, journal, json, jpath, jlen);
-  cli_note_journal(jpath);
-  int bad =
-      rank == 0 && probe_outputs(journal, jpath, NULL, NULL, json, csv, plot, NULL, msg, sizeof msg) != 0;
-  if (cli_mpi_any(bad)) return bad ? cli_fail(EXIT_USAGE, msg) : EXIT_USAGE;
-  return 0;
 }
 
 /* "a,b,c" -> metric indices; -1 with msg on an unknown name. */
