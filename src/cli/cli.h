@@ -467,12 +467,10 @@ void cli_rows_stopped(char *msg, size_t n, const sidetrack_eval_status *status, 
 #define STUDY_JSON_BYTES 300.0
 int study_check_memory(const sidetrack_problem pb, size_t n, size_t nkeys, int nominal, int json,
                        const char *option, char *msg, size_t msglen);
-/* Bytes the study may use: --max-memory when given, else MemAvailable and
- * the room under ulimit -v/-d; 0: unknown. */
-double cli_memory_available(void);
 /* Refuse (-1, msg) a study of n units (what: "evaluations", "samples") of
- * per bytes each, plus base bytes, that needs more than
- * cli_memory_available(); option names what to lower. 0: it fits or the
+ * per bytes each, plus base bytes, that needs more than the bytes the
+ * study may use (--max-memory when given, else MemAvailable and the room
+ * under ulimit -v/-d); option names what to lower. 0: it fits or the
  * limit is unknown. */
 int cli_check_memory(double n, double per, double base, const char *what, const char *option, char *msg,
                      size_t msglen);

@@ -279,8 +279,6 @@ int study_check_memory(const sidetrack_problem pb, size_t n, size_t nkeys, int n
   return -1;
 }
 
-double cli_memory_available(void) { return available_bytes(); }
-
 int cli_check_memory(double n, double per, double base, const char *what, const char *option, char *msg,
                      size_t msglen) {
   double need = base + per * n, have = available_bytes();

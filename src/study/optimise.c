@@ -1009,15 +1009,6 @@ void st_opt_share_journal(sidetrack_opt opt, sidetrack_journal j, int start_offs
   opt->start_offset = start_offset;
 }
 
-/* accessors for the JSON writer */
-size_t st_opt_nconstraints(const sidetrack_opt opt) { return opt->ncon; }
-const sidetrack_constraint *st_opt_constraint(const sidetrack_opt opt, size_t i) { return &opt->con[i]; }
-const sidetrack_design_var *st_opt_design(const sidetrack_opt opt, size_t i) { return &opt->dv[i]; }
-const sidetrack_objective *st_opt_objective(const sidetrack_opt opt) { return &opt->obj; }
-const char *st_opt_algorithm(const sidetrack_opt opt) { return opt->algorithm; }
-unsigned long st_opt_seed(const sidetrack_opt opt) { return opt->o.seed; }
-const char *st_opt_journal(const sidetrack_opt opt) { return opt->journal_path; }
-
 /* ------------------------------------------------ public read access */
 
 /* What an optimiser was set up with, for the writers of report/ (which

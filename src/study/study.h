@@ -53,14 +53,7 @@ sidetrack_status st_eval_record(sidetrack_journal j, const sidetrack_evaluation 
                                 void *ud, long done, long limit, double best, int best_feasible, char *fail,
                                 size_t faillen);
 
-/* Read access to an optimiser's definition (optimise.c), for output.c. */
-size_t st_opt_nconstraints(const sidetrack_opt opt);
-const sidetrack_constraint *st_opt_constraint(const sidetrack_opt opt, size_t i);
-const sidetrack_design_var *st_opt_design(const sidetrack_opt opt, size_t i);
-const sidetrack_objective *st_opt_objective(const sidetrack_opt opt);
-const char *st_opt_algorithm(const sidetrack_opt opt);
-unsigned long st_opt_seed(const sidetrack_opt opt);
-const char *st_opt_journal(const sidetrack_opt opt);
+/* The definitions line of an optimiser's journal (optimise.c). */
 void st_opt_definitions(const sidetrack_opt opt, char *buf, size_t n);
 
 /* Hooks of optimise.c for pareto.c: a weighted objective (f = sum w_k
