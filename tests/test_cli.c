@@ -94,7 +94,7 @@ static const cli_option test_options[] = {
     {"path", 0, 303, "PATH|-", "a path", CLI_PATH(bound, path, 1)},
     {"name", 0, 304, "NAME", "a name", CLI_STRING(bound, name)},
     {"upper", 0, 305, "U", "a callback", CLI_CALLBACK(bound, algorithm, upper_only)},
-    {"free", 0, 306, "V", "not bound"},
+    {"free", 0, 306, "V", "not bound", CLI_UNBOUND},
     CLI_OPTION_JOBS,
     CLI_OPTION_HELP,
     {0},

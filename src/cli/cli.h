@@ -190,12 +190,10 @@ typedef struct {
   int (*parse)(const char *opt, const char *text, void *field);
 } cli_option;
 
-/* The tables name their fields in order and leave the binding of an unbound
- * option out (zero: CLI_ARG_ID), as C allows. */
-#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
-
 /* Bindings, the last fields of a cli_option: the field FIELD of the
- * command's values struct TYPE. */
+ * command's values struct TYPE; CLI_UNBOUND for an option cli_next
+ * returns (every field given: -Wmissing-field-initializers stays on). */
+#define CLI_UNBOUND CLI_ARG_ID, 0, 0, 0, NULL
 #define CLI_FLAG(TYPE, FIELD) CLI_ARG_FLAG, offsetof(TYPE, FIELD), 0, 0, NULL
 #define CLI_LONG(TYPE, FIELD, LO, HI) CLI_ARG_LONG, offsetof(TYPE, FIELD), LO, HI, NULL
 #define CLI_DOUBLE(TYPE, FIELD, LO, HI) CLI_ARG_DOUBLE, offsetof(TYPE, FIELD), LO, HI, NULL
@@ -209,45 +207,54 @@ typedef struct {
     "set", 0, CLI_OPT_SET, "KEY=VALUE",                                                                \
         "override a problem-file key, e.g. --set \"tool.L2=250 mm\" (bare number = SI);\nrepeatable, " \
         "applied "                                                                                     \
-        "in order after PROBLEM is read; keys: sidetrack keys"                                         \
+        "in order after PROBLEM is read; keys: sidetrack keys",                                        \
+        CLI_UNBOUND                                                                                    \
   }
-#define CLI_OPTION_JSON \
-  { "json", 0, CLI_OPT_JSON, "PATH|-", "write the result as JSON (\"-\": JSON is all of standard output)" }
+#define CLI_OPTION_JSON                                                                                    \
+  {                                                                                                        \
+    "json", 0, CLI_OPT_JSON, "PATH|-", "write the result as JSON (\"-\": JSON is all of standard output)", \
+        CLI_UNBOUND                                                                                        \
+  }
 #define CLI_OPTION_JOURNAL                                                                             \
   {                                                                                                    \
     "journal", 0, CLI_OPT_JOURNAL, "FILE",                                                             \
         "SQLite journal of every evaluation (default NAME.journal.sqlite beside\n--json, else in the " \
         "working "                                                                                     \
-        "directory)"                                                                                   \
+        "directory)",                                                                                  \
+        CLI_UNBOUND                                                                                    \
   }
 #define CLI_OPTION_RESUME                                                       \
   {                                                                             \
     "resume", 0, CLI_OPT_RESUME, NULL,                                          \
         "answer evaluations already in the journal from it (default: refuse a " \
-        "non-empty journal)"                                                    \
+        "non-empty journal)",                                                   \
+        CLI_UNBOUND                                                             \
   }
 #define CLI_OPTION_JOBS \
-  { "jobs", 'j', CLI_OPT_JOBS, "N", "threads (default: one per core)" }
+  { "jobs", 'j', CLI_OPT_JOBS, "N", "threads (default: one per core)", CLI_UNBOUND }
 /* two options: --quiet and --progress */
-#define CLI_OPTION_QUIET                                                                         \
-  {"quiet", 'q', CLI_OPT_QUIET, NULL, "no live progress line on standard error"}, {              \
-    "progress", 0, CLI_OPT_PROGRESS, NULL,                                                       \
-        "progress lines on standard error even when it is not a terminal (a log:\none a second)" \
+#define CLI_OPTION_QUIET                                                                          \
+  {"quiet", 'q', CLI_OPT_QUIET, NULL, "no live progress line on standard error", CLI_UNBOUND}, {  \
+    "progress", 0, CLI_OPT_PROGRESS, NULL,                                                        \
+        "progress lines on standard error even when it is not a terminal (a log:\none a second)", \
+        CLI_UNBOUND                                                                               \
   }
 #define CLI_OPTION_SEED                                                             \
   {                                                                                 \
     "seed", 0, CLI_OPT_SEED, "S",                                                   \
         "seed of the stochastic algorithms and start points (default: [optimiser] " \
-        "seed, 1)"                                                                  \
+        "seed, 1)",                                                                 \
+        CLI_UNBOUND                                                                 \
   }
 #define CLI_OPTION_MAX_MEMORY                                                               \
   {                                                                                         \
     "max-memory", 0, CLI_OPT_MAX_MEMORY, "SIZE",                                            \
         "memory the study may use, e.g. 512M or 2G (K, M, G, T: powers of 1024;\ndefault: " \
-        "MemAvailable and ulimit -v/-d); a study estimated to need more is refused"         \
+        "MemAvailable and ulimit -v/-d); a study estimated to need more is refused",        \
+        CLI_UNBOUND                                                                         \
   }
 #define CLI_OPTION_HELP \
-  { "help", 'h', CLI_OPT_HELP, NULL, "print this help and exit" }
+  { "help", 'h', CLI_OPT_HELP, NULL, "print this help and exit", CLI_UNBOUND }
 
 /* A command: its usage text lives in these fields, beside its code. */
 typedef struct cli_command {

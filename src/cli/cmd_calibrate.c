@@ -93,15 +93,16 @@ typedef struct {
 static const cli_option options[] = {
     {"starts", 0, OPT_STARTS, "N", "N fits: the START values, then seeded uniform points (1)",
      CLI_LONG(calibrate_args, starts, 1, 1024)},
-    {"seed", 0, CLI_OPT_SEED, "S", "seed of the extra starts (1)"},
+    {"seed", 0, CLI_OPT_SEED, "S", "seed of the extra starts (1)", CLI_UNBOUND},
     CLI_OPTION_SET,
     CLI_OPTION_JOBS,
     CLI_OPTION_MAX_MEMORY,
     {"journal", 0, CLI_OPT_JOURNAL, "FILE",
      "SQLite journal of every simulation (default NAME.journal.sqlite beside --json,\nelse in the working "
-     "directory)"},
+     "directory)",
+     CLI_UNBOUND},
     CLI_OPTION_RESUME,
-    {"json", 0, CLI_OPT_JSON, "PATH|-", "the fit as JSON"},
+    {"json", 0, CLI_OPT_JSON, "PATH|-", "the fit as JSON", CLI_UNBOUND},
     {"plot", 0, OPT_PLOT, "DIR", "measured against predicted (PNG, SVG)", CLI_PATH(calibrate_args, plot, 0)},
     CLI_OPTION_QUIET,
     CLI_OPTION_HELP,
@@ -131,8 +132,13 @@ static int cal_journal_id(void *h, const sidetrack_problem pb, cli_journal_id *i
   return 0;
 }
 static void cal_destroy(void *h) { sidetrack_cal_destroy(h); }
-static const cli_study_ops cal_ops = {cal_jobs,         cal_journal,    cal_seed,   cal_ranks,
-                                      cal_progress_set, cal_journal_id, cal_destroy};
+static const cli_study_ops cal_ops = {.set_jobs = cal_jobs,
+                                      .set_journal = cal_journal,
+                                      .set_journal_seed = cal_seed,
+                                      .set_ranks = cal_ranks,
+                                      .set_progress = cal_progress_set,
+                                      .journal_id = cal_journal_id,
+                                      .destroy = cal_destroy};
 
 /* Lines of a text file (its data rows are fewer); 1 when unreadable. */
 static size_t count_lines(const char *path) {

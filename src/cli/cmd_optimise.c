@@ -107,7 +107,8 @@ static sidetrack_status opt_progress(void *h, sidetrack_progress_fn fn, void *ud
   return sidetrack_opt_set_progress(h, fn, ud);
 }
 static void opt_destroy(void *h) { sidetrack_opt_destroy(h); }
-static const cli_study_ops opt_ops = {NULL, opt_journal, NULL, opt_ranks, opt_progress, NULL, opt_destroy};
+static const cli_study_ops opt_ops = {
+    .set_journal = opt_journal, .set_ranks = opt_ranks, .set_progress = opt_progress, .destroy = opt_destroy};
 
 static int check_problem(cli_study *s, void *ud) {
   (void)ud;

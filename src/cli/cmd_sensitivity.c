@@ -144,14 +144,15 @@ static const cli_option options[] = {
     CLI_OPTION_MAX_MEMORY,
     {"journal", 0, CLI_OPT_JOURNAL, "FILE",
      "SQLite journal (default NAME.sensitivity.journal.sqlite; a sweep's journal\nwith --resume reuses its "
-     "points: same keys, same order)"},
+     "points: same keys, same order)",
+     CLI_UNBOUND},
     CLI_OPTION_RESUME,
     CLI_OPTION_JSON,
     {"csv", 0, OPT_CSV, "PATH|-", "the indices, one row per metric and factor", CLI_PATH(sa_args, csv, 1)},
     {"plot", 0, OPT_PLOT, "DIR", "morris_METRIC (mu* against sigma) or sobol_METRIC (S1/ST bars)",
      CLI_PATH(sa_args, plot, 0)},
     CLI_OPTION_QUIET,
-    {"seed", 0, CLI_OPT_SEED, "S", "Morris trajectories and the bootstrap (1)"},
+    {"seed", 0, CLI_OPT_SEED, "S", "Morris trajectories and the bootstrap (1)", CLI_UNBOUND},
     CLI_OPTION_HELP,
     {0},
 };

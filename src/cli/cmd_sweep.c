@@ -128,11 +128,13 @@ static const cli_option options[] = {
     CLI_OPTION_JOBS,
     CLI_OPTION_MAX_MEMORY,
     {"journal", 0, CLI_OPT_JOURNAL, "FILE",
-     "SQLite journal (default NAME.sweep.journal.sqlite beside --json, else in the\nworking directory)"},
+     "SQLite journal (default NAME.sweep.journal.sqlite beside --json, else in the\nworking directory)",
+     CLI_UNBOUND},
     {"resume", 0, CLI_OPT_RESUME, NULL,
      "answer the points already in the journal from it (an interrupted sweep\ncontinues; a study over the "
      "same "
-     "keys reuses them)"},
+     "keys reuses them)",
+     CLI_UNBOUND},
     CLI_OPTION_JSON,
     {"csv", 0, OPT_CSV, "PATH|-", "one row per point", CLI_PATH(sweep_args, csv, 1)},
     {"plot", 0, OPT_PLOT, "DIR",
@@ -143,7 +145,8 @@ static const cli_option options[] = {
     {"metrics", 0, OPT_METRICS, "METRIC,...",
      "the metrics to plot (default: [sweep] metrics = ..., else all)", CLI_STRING(sweep_args, metrics)},
     CLI_OPTION_QUIET,
-    {"seed", 0, CLI_OPT_SEED, "S", "accepted for symmetry with the other studies (a grid has no randomness)"},
+    {"seed", 0, CLI_OPT_SEED, "S", "accepted for symmetry with the other studies (a grid has no randomness)",
+     CLI_UNBOUND},
     CLI_OPTION_HELP,
     {0},
 };

@@ -91,15 +91,16 @@ static const cli_option options[] = {
      CLI_LONG(uq_args, samples, 2, 100000)},
     {"sampling", 0, OPT_SAMPLING, "sobol|lhs|random", "sobol (default), lhs or random",
      CLI_STRING(uq_args, sampling)},
-    {"seed", 0, CLI_OPT_SEED, "S", "seed of the sample set (default: the problem's seed, 1)"},
+    {"seed", 0, CLI_OPT_SEED, "S", "seed of the sample set (default: the problem's seed, 1)", CLI_UNBOUND},
     CLI_OPTION_SET,
     CLI_OPTION_JOBS,
     CLI_OPTION_MAX_MEMORY,
     {"journal", 0, CLI_OPT_JOURNAL, "FILE",
      "SQLite journal of the samples' simulations, shared with robust optimise runs\n(default "
-     "NAME.journal.sqlite beside --json, else in the working directory)"},
+     "NAME.journal.sqlite beside --json, else in the working directory)",
+     CLI_UNBOUND},
     CLI_OPTION_RESUME,
-    {"json", 0, CLI_OPT_JSON, "PATH|-", "the statistics and every sample as JSON"},
+    {"json", 0, CLI_OPT_JSON, "PATH|-", "the statistics and every sample as JSON", CLI_UNBOUND},
     {"plot", 0, OPT_PLOT, "DIR", "histogram and empirical CDF of every metric (PNG, SVG)",
      CLI_PATH(uq_args, plot, 0)},
     CLI_OPTION_QUIET,
@@ -122,7 +123,12 @@ static sidetrack_status uq_progress(void *h, sidetrack_progress_fn fn, void *ud)
 static void uq_destroy(void *h) { sidetrack_uq_destroy(h); }
 /* the merged journal is the problem's robust one (the uq batch's digest and
  * keys): cli_problem_journal_id */
-static const cli_study_ops uq_ops = {uq_jobs, uq_journal, uq_seed, uq_ranks, uq_progress, NULL, uq_destroy};
+static const cli_study_ops uq_ops = {.set_jobs = uq_jobs,
+                                     .set_journal = uq_journal,
+                                     .set_journal_seed = uq_seed,
+                                     .set_ranks = uq_ranks,
+                                     .set_progress = uq_progress,
+                                     .destroy = uq_destroy};
 
 /* Before the outputs: an [uncertain] section, the sample options and the
  * memory the samples need. */
