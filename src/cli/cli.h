@@ -92,8 +92,9 @@ int cli_mpi_allgather(void *ud, const void *send, size_t bytes, void *recv);
 int cli_mpi_any(int bad);
 /* The largest v of all ranks, on every rank (v itself without MPI). */
 int cli_mpi_max(int v);
-/* The journal of a rank: PATH for rank 0, PATH.rankN for the others. */
-void cli_rank_journal(const char *path, int rank, char *out, size_t n);
+/* The journal of a rank of nranks (sidetrack_rank_journal_path): PATH for
+ * rank 0, PATH.rankN for the others; "" when it does not fit in n. */
+void cli_rank_journal(const char *path, int rank, int nranks, char *out, size_t n);
 /* The identity of a journal (its digest, keys and constraint columns: 0
  * for a batch's), e.g. copied from a study handle before the handle is
  * destroyed: destroying closes the journal and releases its writer lock,
@@ -189,12 +190,10 @@ typedef struct {
   int (*parse)(const char *opt, const char *text, void *field);
 } cli_option;
 
-/* The tables name their fields in order and leave the binding of an unbound
- * option out (zero: CLI_ARG_ID), as C allows. */
-#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
-
 /* Bindings, the last fields of a cli_option: the field FIELD of the
- * command's values struct TYPE. */
+ * command's values struct TYPE; CLI_UNBOUND for an option cli_next
+ * returns (every field given: -Wmissing-field-initializers stays on). */
+#define CLI_UNBOUND CLI_ARG_ID, 0, 0, 0, NULL
 #define CLI_FLAG(TYPE, FIELD) CLI_ARG_FLAG, offsetof(TYPE, FIELD), 0, 0, NULL
 #define CLI_LONG(TYPE, FIELD, LO, HI) CLI_ARG_LONG, offsetof(TYPE, FIELD), LO, HI, NULL
 #define CLI_DOUBLE(TYPE, FIELD, LO, HI) CLI_ARG_DOUBLE, offsetof(TYPE, FIELD), LO, HI, NULL
@@ -208,45 +207,54 @@ typedef struct {
     "set", 0, CLI_OPT_SET, "KEY=VALUE",                                                                \
         "override a problem-file key, e.g. --set \"tool.L2=250 mm\" (bare number = SI);\nrepeatable, " \
         "applied "                                                                                     \
-        "in order after PROBLEM is read; keys: sidetrack keys"                                         \
+        "in order after PROBLEM is read; keys: sidetrack keys",                                        \
+        CLI_UNBOUND                                                                                    \
   }
-#define CLI_OPTION_JSON \
-  { "json", 0, CLI_OPT_JSON, "PATH|-", "write the result as JSON (\"-\": JSON is all of standard output)" }
+#define CLI_OPTION_JSON                                                                                    \
+  {                                                                                                        \
+    "json", 0, CLI_OPT_JSON, "PATH|-", "write the result as JSON (\"-\": JSON is all of standard output)", \
+        CLI_UNBOUND                                                                                        \
+  }
 #define CLI_OPTION_JOURNAL                                                                             \
   {                                                                                                    \
     "journal", 0, CLI_OPT_JOURNAL, "FILE",                                                             \
         "SQLite journal of every evaluation (default NAME.journal.sqlite beside\n--json, else in the " \
         "working "                                                                                     \
-        "directory)"                                                                                   \
+        "directory)",                                                                                  \
+        CLI_UNBOUND                                                                                    \
   }
 #define CLI_OPTION_RESUME                                                       \
   {                                                                             \
     "resume", 0, CLI_OPT_RESUME, NULL,                                          \
         "answer evaluations already in the journal from it (default: refuse a " \
-        "non-empty journal)"                                                    \
+        "non-empty journal)",                                                   \
+        CLI_UNBOUND                                                             \
   }
 #define CLI_OPTION_JOBS \
-  { "jobs", 'j', CLI_OPT_JOBS, "N", "threads (default: one per core)" }
+  { "jobs", 'j', CLI_OPT_JOBS, "N", "threads (default: one per core)", CLI_UNBOUND }
 /* two options: --quiet and --progress */
-#define CLI_OPTION_QUIET                                                                         \
-  {"quiet", 'q', CLI_OPT_QUIET, NULL, "no live progress line on standard error"}, {              \
-    "progress", 0, CLI_OPT_PROGRESS, NULL,                                                       \
-        "progress lines on standard error even when it is not a terminal (a log:\none a second)" \
+#define CLI_OPTION_QUIET                                                                          \
+  {"quiet", 'q', CLI_OPT_QUIET, NULL, "no live progress line on standard error", CLI_UNBOUND}, {  \
+    "progress", 0, CLI_OPT_PROGRESS, NULL,                                                        \
+        "progress lines on standard error even when it is not a terminal (a log:\none a second)", \
+        CLI_UNBOUND                                                                               \
   }
 #define CLI_OPTION_SEED                                                             \
   {                                                                                 \
     "seed", 0, CLI_OPT_SEED, "S",                                                   \
         "seed of the stochastic algorithms and start points (default: [optimiser] " \
-        "seed, 1)"                                                                  \
+        "seed, 1)",                                                                 \
+        CLI_UNBOUND                                                                 \
   }
 #define CLI_OPTION_MAX_MEMORY                                                               \
   {                                                                                         \
     "max-memory", 0, CLI_OPT_MAX_MEMORY, "SIZE",                                            \
         "memory the study may use, e.g. 512M or 2G (K, M, G, T: powers of 1024;\ndefault: " \
-        "MemAvailable and ulimit -v/-d); a study estimated to need more is refused"         \
+        "MemAvailable and ulimit -v/-d); a study estimated to need more is refused",        \
+        CLI_UNBOUND                                                                         \
   }
 #define CLI_OPTION_HELP \
-  { "help", 'h', CLI_OPT_HELP, NULL, "print this help and exit" }
+  { "help", 'h', CLI_OPT_HELP, NULL, "print this help and exit", CLI_UNBOUND }
 
 /* A command: its usage text lives in these fields, beside its code. */
 typedef struct cli_command {
@@ -366,14 +374,27 @@ typedef struct {
   sidetrack_status (*set_progress)(void *h, sidetrack_progress_fn fn, void *ud);
   int (*journal_id)(void *h, const sidetrack_problem pb, cli_journal_id *id);
   void (*destroy)(void *h);
+  /* 1: the handle names its rank's file of the journal itself
+   * (sidetrack_rank_journal_path): set_journal takes the run's journal */
+  int names_rank_files;
+  /* On rank 0 after a run on ranks that failed on none, before destroy:
+   * import the ranks' files PATH.rankN into the journal the handle holds
+   * open (a batch's: cli_merge_rank_journals_into); 0, or -1 with the
+   * reason. NULL: the driver merges into PATH after destroy (journal_id). */
+  int (*merge_into)(void *h, const char *path, int nranks, char *msg, size_t n);
 } cli_study_ops;
 
 typedef struct cli_study {
   /* the command's, before cli_study_begin (zero: none) */
   const char *kind;       /* the default journal: NULL NAME.journal.sqlite, else NAME.KIND.journal.sqlite */
   const char *csv, *plot; /* outputs besides --json: a file (or -), a directory */
+  const char *plot_file;  /* an output file prefix (PATH.png, PATH.svg), probed as a file */
   const char *input;      /* a file the run reads besides PROBLEM, kept apart from the outputs */
   const char *input_what; /* its name in messages ("[calibrate] data") */
+  int model_only;         /* validate the model values only (load_problem study = 0) */
+  int reads_result;       /* PROBLEM is a result file the command reads (verify): no problem,
+                             journal or ranks; --json probed and kept apart from it */
+  int errmsg_whole;       /* the handle's messages name what failed: printed as they are */
   /* cli_study_begin's */
   const cli_parser *cp;
   const char *problem, *json;
@@ -414,8 +435,8 @@ int cli_study_attach(cli_study *s, void *h, const cli_study_ops *ops, sidetrack_
 int cli_study_ran(cli_study *s, sidetrack_status st, int stopped);
 /* The exit status of cli_study_ran with its message (cli_study_fail):
  * stopped_msg when stopped, else when failed "PROBLEM: errmsg" (errmsg:
- * this rank's handle's message; "another rank failed" when the failure was
- * another rank's). 0 when neither. */
+ * this rank's handle's message, alone with s->errmsg_whole; "another rank
+ * failed" when the failure was another rank's). 0 when neither. */
 int cli_study_verdict(cli_study *s, const char *errmsg, const char *stopped_msg);
 /* The exit status of a stopped or failed run, by cli_study_ran's rule;
  * stopped wins (a stop is no failure of the study). */
@@ -433,28 +454,30 @@ int cli_study_end(cli_study *s, int code);
  * the text into the const char * field. */
 int cli_algorithm_value(const char *opt, const char *text, void *field);
 
-/* Studies on sidetrack_batch (sweep, sensitivity; study.c). */
+/* The progress line of a study of rows (sweep, sensitivity): "N failed"
+ * (a sidetrack_progress_fn with a cli_row_progress as ud). */
 typedef struct {
-  int jobs;            /* threads, 0: one per core */
-  const char *journal; /* path; "" none */
-  int resume;
-  int quiet;
-  int rank, nranks; /* from cli_mpi_begin */
-  int nominal;      /* 1: base metrics only, even when the problem names statistics */
-} study_run_options;
+  progress_state *ps;
+  long failed;
+} cli_row_progress;
+void cli_on_row(void *ud, const sidetrack_evaluation *ev, long done, long limit, double best, int feasible);
+/* The message of a stopped study of rows: the rows that finished here out
+ * of n (status of each, SKIPPED: not run) and the simulations made. */
+void cli_rows_stopped(char *msg, size_t n, const sidetrack_eval_status *status, size_t npoints,
+                      long evaluations);
 /* Refuse (-1, msg naming option) a study of n points whose arrays (and the
  * JSON tree when json) would not fit in the memory available (MemAvailable,
- * ulimit -v/-d); 0 otherwise or when unknown. STUDY_JSON_BYTES: bytes of
- * the JSON tree per number of a point (measured: 4.2 kB for 14 numbers). */
+ * ulimit -v/-d); 0 otherwise or when unknown. nominal: base metrics only
+ * (else the study metrics of pb, statistics included). STUDY_JSON_BYTES:
+ * bytes of the JSON tree per number of a point (measured: 4.2 kB for 14
+ * numbers). */
 #define STUDY_JSON_BYTES 300.0
-int study_check_memory(const sidetrack_problem pb, size_t n, size_t nkeys, const study_run_options *o,
-                       int json, const char *option, char *msg, size_t msglen);
-/* Bytes the study may use: --max-memory when given, else MemAvailable and
- * the room under ulimit -v/-d; 0: unknown. */
-double cli_memory_available(void);
+int study_check_memory(const sidetrack_problem pb, size_t n, size_t nkeys, int nominal, int json,
+                       const char *option, char *msg, size_t msglen);
 /* Refuse (-1, msg) a study of n units (what: "evaluations", "samples") of
- * per bytes each, plus base bytes, that needs more than
- * cli_memory_available(); option names what to lower. 0: it fits or the
+ * per bytes each, plus base bytes, that needs more than the bytes the
+ * study may use (--max-memory when given, else MemAvailable and the room
+ * under ulimit -v/-d); option names what to lower. 0: it fits or the
  * limit is unknown. */
 int cli_check_memory(double n, double per, double base, const char *what, const char *option, char *msg,
                      size_t msglen);
@@ -462,23 +485,6 @@ int cli_check_memory(double n, double per, double base, const char *what, const 
  * journal batch: its design, every study metric, status and reason, and for
  * a robust problem its 1 + S inner simulations. */
 double cli_evaluation_bytes(const sidetrack_problem pb);
-/* The values per row study_run gives: the study metrics of pb
- * (sidetrack_study_metric_count: statistics included), or the base metrics
- * with o->nominal. */
-size_t study_metric_count(const sidetrack_problem pb, const study_run_options *o);
-/* Evaluate n rows of nkeys keys on the batch evaluator: threads, the
- * journal (this rank's file), ranks with every row gathered on all of them,
- * the progress line on rank 0, Ctrl-C = sidetrack_batch_stop. On rank 0
- * the ranks' journals are merged afterwards. Returns the batch (for the
- * reasons; destroy it) or NULL with msg set and *code the exit status
- * (2: bad input or journal, 1: evaluation plumbing failed, 130: stopped).
- * When the study metrics hold statistics (and not o->nominal) every row is
- * a design on the problem's [uncertain] samples
- * (sidetrack_batch_create_uncertain). */
-sidetrack_batch study_run(const sidetrack_problem pb, size_t nkeys, const char *const *keys, size_t n,
-                          const double *designs, double *metrics, sidetrack_eval_status *status,
-                          const study_run_options *o, sidetrack_batch_result *res, int *code, char *msg,
-                          size_t msglen);
 /* "A,B,C" (what: the option or key, for messages) -> study metric indices
  * (at most the metric count, each once); -1 with msg. A statistic the
  * problem does not list yet (METRIC.STAT) is added to its metric list
@@ -487,11 +493,6 @@ int study_parse_metrics(sidetrack_problem pb, const char *what, const char *list
                         size_t *n, char *msg, size_t msglen);
 /* A whole number in [min, max] from an option's text; -1 with msg. */
 int study_parse_long(const char *opt, const char *text, long min, long max, long *out, char *msg, size_t n);
-/* The journal of a study (--journal, else the default of KIND) into jpath,
- * and every output probed on rank 0 before anything is computed (all ranks
- * learn the verdict): 0, or the exit status with the message printed. */
-int study_prepare_outputs(const char *problem, const char *kind, const char *journal, const char *json,
-                          const char *csv, const char *plot, int rank, char *jpath, size_t jlen);
 /* The default journal of a study: NAME.KIND.journal.sqlite (beside the
  * JSON, else in the working directory). */
 void study_default_journal(const char *problem, const char *json, const char *kind, char *out, size_t n);
