@@ -410,8 +410,7 @@ sidetrack_uq_options *sidetrack_problem_uq_options_mut(sidetrack_problem pb);
  *    its objectives, constraints, [sweep] metrics and
  *    sidetrack_problem_add_metric() name; the base metrics alone without
  *    [uncertain] (or without pb).
- * sidetrack_study_metric_count/_name/_index are the problem's list under
- * the name the studies' writers use. sidetrack_batch_metric_count is the
+ * Every study reports the problem's list. sidetrack_batch_metric_count is the
  * width of a batch's rows: the base count, or the problem's count for a
  * batch of sidetrack_batch_create_uncertain. A study with statistics among
  * its metrics evaluates on such a batch. */
@@ -437,12 +436,6 @@ sidetrack_status sidetrack_problem_add_metric(sidetrack_problem pb, const char *
  * with the reason ("unknown statistic 'p100' ..."). *base (may be NULL)
  * gets the base metric's index. */
 sidetrack_status sidetrack_metric_parse(const char *name, int *base, char *msg, size_t msglen);
-
-/* The problem's metric list under the studies' name (see "Metric lists"). */
-size_t sidetrack_study_metric_count(const sidetrack_problem pb);
-const char *sidetrack_study_metric_name(const sidetrack_problem pb, size_t i);
-/* Index of a study metric by name, or -1. */
-int sidetrack_study_metric_index(const sidetrack_problem pb, const char *name);
 
 /* The rule for a metric whose variation is numerical noise: it is constant
  * over a set of evaluations when max - min <= SIDETRACK_CONSTANT_RTOL x
@@ -1292,7 +1285,7 @@ typedef struct {
   const sidetrack_sweep_axis *axes; /* the grid's axes (naxes) */
   size_t npoints;
   const double *designs;               /* npoints x nkeys, SI */
-  const double *metrics;               /* npoints x sidetrack_study_metric_count(pb), NaN if failed */
+  const double *metrics;               /* npoints x sidetrack_problem_metric_count(pb), NaN if failed */
   const sidetrack_eval_status *status; /* npoints */
   const char *const *reasons;          /* npoints ("" when ok) */
   long evaluations, failed_evaluations;
@@ -1414,7 +1407,7 @@ sidetrack_status sidetrack_sweep_grid(size_t naxes, const sidetrack_sweep_axis *
  * value v of its metric, in the metric's unit: bound - v for METRIC <=
  * BOUND, v - bound for >=; NaN when v is NaN (a failed point). */
 double sidetrack_constraint_margin(const sidetrack_constraint *c, double v);
-/* A study metric vector (sidetrack_study_metric_count(pb) values) against
+/* A study metric vector (sidetrack_problem_metric_count(pb) values) against
  * every constraint of pb: 1 all hold, 0 one does not (or its metric is NaN
  * or not in the vector), -1 pb has no constraints (nothing assessed).
  * margins (NULL or sidetrack_problem_nconstraints(pb) values) gets each

@@ -370,12 +370,12 @@ static void test_uncertain_rows(void **state) {
   assert_int_equal(sidetrack_problem_add_metric(pb, "stick_slip.max", msg, sizeof msg), SIDETRACK_OK);
   assert_int_equal(sidetrack_problem_add_metric(pb, "overcut_mm.p90", msg, sizeof msg), SIDETRACK_OK);
   assert_int_equal(sidetrack_problem_add_metric(pb, "clearance_mm.p100", msg, sizeof msg), SIDETRACK_EKEY);
-  assert_int_equal(sidetrack_study_metric_count(pb), nb + 4);
+  assert_int_equal(sidetrack_problem_metric_count(pb), nb + 4);
   assert_int_equal(sidetrack_problem_validate(pb), SIDETRACK_OK); /* keeps the added ones */
-  assert_int_equal(sidetrack_study_metric_count(pb), nb + 4);
-  assert_string_equal(sidetrack_study_metric_name(pb, nb), "overcut_mm.p90");
-  assert_string_equal(sidetrack_study_metric_name(pb, nb + 2), "clearance_mm.mean");
-  assert_string_equal(sidetrack_study_metric_name(pb, nb + 3), "stick_slip.max");
+  assert_int_equal(sidetrack_problem_metric_count(pb), nb + 4);
+  assert_string_equal(sidetrack_problem_metric_name(pb, nb), "overcut_mm.p90");
+  assert_string_equal(sidetrack_problem_metric_name(pb, nb + 2), "clearance_mm.mean");
+  assert_string_equal(sidetrack_problem_metric_name(pb, nb + 3), "stick_slip.max");
   sidetrack_problem plain = paper();
   assert_int_equal(sidetrack_problem_add_metric(plain, "clearance_mm.mean", msg, sizeof msg),
                    SIDETRACK_EINVAL);

@@ -413,7 +413,7 @@ static void model_zero_effects(sidetrack_sa_method method) {
   double *x = NULL;
   char msg[512];
   assert_int_equal(sidetrack_sa_sample(&o, 4, lo, hi, &n, &x, msg, sizeof msg), SIDETRACK_OK);
-  size_t nm = sidetrack_study_metric_count(pb);
+  size_t nm = sidetrack_problem_metric_count(pb);
   double *y = malloc(n * nm * sizeof *y);
   sidetrack_eval_status *st = malloc(n * sizeof *st);
   int *ok = malloc(n * sizeof *ok);
@@ -426,9 +426,9 @@ static void model_zero_effects(sidetrack_sa_method method) {
   assert_int_equal(br.failed_evaluations, 0);
   sidetrack_sa_result r;
   assert_int_equal(sidetrack_sa_analyse(&o, 4, n, x, nm, y, ok, &r, msg, sizeof msg), SIDETRACK_OK);
-  int torque = sidetrack_study_metric_index(pb, "peak_bit_torque_Nm");
-  int mtime = sidetrack_study_metric_index(pb, "milling_time_h");
-  int overcut = sidetrack_study_metric_index(pb, "overcut_mm");
+  int torque = sidetrack_problem_metric_index(pb, "peak_bit_torque_Nm");
+  int mtime = sidetrack_problem_metric_index(pb, "milling_time_h");
+  int overcut = sidetrack_problem_metric_index(pb, "overcut_mm");
   assert_true(torque >= 0 && mtime >= 0 && overcut >= 0);
   const sidetrack_sa_index *d_t = find(&r, (size_t)torque, 0);
   const sidetrack_sa_index *l2_m = find(&r, (size_t)mtime, 1), *l3_m = find(&r, (size_t)mtime, 2);
@@ -708,7 +708,7 @@ static void test_handle_uncertain_batch(void **state) {
   sidetrack_sa_options_preset(&o, "default");
   o.trajectories = 2, o.bootstrap = 20;
   assert_int_equal(sidetrack_sensitivity_set_options(s, &o), SIDETRACK_OK);
-  size_t is = (size_t)sidetrack_study_metric_index(pb, "overcut_mm.max");
+  size_t is = (size_t)sidetrack_problem_metric_index(pb, "overcut_mm.max");
   assert_int_equal(sidetrack_sensitivity_set_metrics(s, 1, &is), SIDETRACK_OK);
   sa_calls = 0;
   sidetrack_batch_result br;

@@ -97,7 +97,7 @@ static void test_grid_points(void **state) {
   assert_int_equal(calls, 6);
   /* row-major, the last axis fastest: (0.30, 10k) (0.30, 20k) (0.32, 10k) ... */
   const double u[3] = {0.3, 0.32, 0.34}, w[2] = {10000, 20000};
-  size_t nm = sidetrack_study_metric_count(pb);
+  size_t nm = sidetrack_problem_metric_count(pb);
   int io = sidetrack_metric_index("overcut_mm");
   for (size_t p = 0; p < 6; p++) {
     assert_true(fabs(d->designs[p * 2] - u[p / 2]) < 1e-15);
@@ -157,7 +157,7 @@ static void test_designs_equal_grid(void **state) {
   const char *keys[2] = {"tool.L2", "operation.wob"};
   assert_int_equal(sidetrack_sweep_set_designs(l, 2, keys, dg->npoints, dg->designs), SIDETRACK_OK);
   assert_int_equal(sidetrack_sweep_run(l, NULL), SIDETRACK_OK);
-  size_t nm = sidetrack_study_metric_count(pb);
+  size_t nm = sidetrack_problem_metric_count(pb);
   for (int which = 0; which < 2; which++) {
     const sidetrack_sweep_data *d = sidetrack_sweep_result(which ? l : f);
     assert_int_equal(d->npoints, dg->npoints);
@@ -249,7 +249,7 @@ static void test_journal_resume(void **state) {
   assert_int_equal(rb.cached_evaluations, 6);
   assert_int_equal(rb.evaluations, 6);
   assert_int_equal(sidetrack_sweep_run(c, NULL), SIDETRACK_OK); /* no journal: computed */
-  size_t nm = sidetrack_study_metric_count(pb);
+  size_t nm = sidetrack_problem_metric_count(pb);
   const sidetrack_sweep_data *db = sidetrack_sweep_result(b), *dc = sidetrack_sweep_result(c);
   for (size_t i = 0; i < 6 * nm; i++)
     assert_true(db->metrics[i] == dc->metrics[i] || (isnan(db->metrics[i]) && isnan(dc->metrics[i])));
@@ -318,8 +318,8 @@ static void test_uncertain_choice(void **state) {
   double cmax = -INFINITY;
   for (int i = 0; i < 5; i++) cmax = fmax(cmax, sm[i]);
   const sidetrack_sweep_data *d = sidetrack_sweep_result(s);
-  size_t nm = sidetrack_study_metric_count(pb);
-  int is = sidetrack_study_metric_index(pb, "clearance_mm.max");
+  size_t nm = sidetrack_problem_metric_count(pb);
+  int is = sidetrack_problem_metric_index(pb, "clearance_mm.max");
   assert_true(is >= (int)sidetrack_metric_count());
   for (size_t p = 0; p < 6; p++)
     assert_true(fabs(d->metrics[p * nm + (size_t)is] - d->designs[2 * p] * cmax) < 1e-12);
@@ -330,9 +330,9 @@ static void test_uncertain_choice(void **state) {
   double cmin = INFINITY;
   for (int i = 0; i < 5; i++) cmin = fmin(cmin, sm[i]);
   d = sidetrack_sweep_result(s);
-  nm = sidetrack_study_metric_count(pb);
-  int imin = sidetrack_study_metric_index(pb, "clearance_mm.min");
-  is = sidetrack_study_metric_index(pb, "clearance_mm.max");
+  nm = sidetrack_problem_metric_count(pb);
+  int imin = sidetrack_problem_metric_index(pb, "clearance_mm.min");
+  is = sidetrack_problem_metric_index(pb, "clearance_mm.max");
   assert_int_equal(imin, is + 1);
   for (size_t p = 0; p < 6; p++) {
     assert_true(fabs(d->metrics[p * nm + (size_t)imin] - d->designs[2 * p] * cmin) < 1e-12);

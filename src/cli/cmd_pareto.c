@@ -109,8 +109,8 @@ static int check_problem(cli_study *s, void *ud) {
     return cli_fail(EXIT_USAGE, msg);
   /* every evaluation of every sub-problem is kept for the front: its status,
    * design and metrics (the record array grows by doubling) */
-  double rec =
-      2 * 8.0 * (1 + (double)sidetrack_problem_ndesign(s->pb) + (double)sidetrack_study_metric_count(s->pb));
+  double rec = 2 * 8.0 *
+               (1 + (double)sidetrack_problem_ndesign(s->pb) + (double)sidetrack_problem_metric_count(s->pb));
   if (cli_check_memory((double)a->points * (double)oo->max_evaluations, rec + cli_evaluation_bytes(s->pb) / 8,
                        0, "evaluations (--points x --max-evaluations)", "--max-evaluations", msg,
                        sizeof msg) != 0)

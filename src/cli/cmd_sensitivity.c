@@ -34,10 +34,10 @@ static void print_table(FILE *f, const sidetrack_problem pb, const char *problem
   for (size_t m = 0; m < r->nmetrics; m++) {
     if (r->index[m * k].constant) { /* the same words for either method */
       fprintf(f, "\n  %s: constant (its variation is below %g of its magnitude: no effect to analyse)\n",
-              sidetrack_study_metric_name(pb, mi[m]), SIDETRACK_CONSTANT_RTOL);
+              sidetrack_problem_metric_name(pb, mi[m]), SIDETRACK_CONSTANT_RTOL);
       continue;
     }
-    fprintf(f, "\n  %s\n", sidetrack_study_metric_name(pb, mi[m]));
+    fprintf(f, "\n  %s\n", sidetrack_problem_metric_name(pb, mi[m]));
     if (sobol)
       fprintf(f, "    %-28s %10s %10s %10s %10s\n", "factor", "S1", "+-", "ST", "+-");
     else

@@ -62,7 +62,7 @@ static void print_summary(FILE *f, const sidetrack_problem pb, const char *probl
     fprintf(f, ")");
   }
   fprintf(f, ", %d rank(s)\n", nranks);
-  size_t nm = sidetrack_study_metric_count(pb);
+  size_t nm = sidetrack_problem_metric_count(pb);
   fprintf(f, "  %-22s %16s %16s\n", "metric", "min", "max");
   for (size_t i = 0; i < nm; i++) {
     double lo = INFINITY, hi = -INFINITY;
@@ -70,7 +70,7 @@ static void print_summary(FILE *f, const sidetrack_problem pb, const char *probl
       if (d->status[p] == SIDETRACK_EVAL_OK && isfinite(d->metrics[p * nm + i]))
         lo = fmin(lo, d->metrics[p * nm + i]), hi = fmax(hi, d->metrics[p * nm + i]);
     if (lo <= hi)
-      fprintf(f, "  %-22s %16.8g %16.8g%s\n", sidetrack_study_metric_name(pb, i), lo, hi,
+      fprintf(f, "  %-22s %16.8g %16.8g%s\n", sidetrack_problem_metric_name(pb, i), lo, hi,
               sidetrack_is_constant(lo, hi) ? "  constant (not plotted)" : "");
   }
   print_window(f, pb, d);

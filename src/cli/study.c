@@ -258,7 +258,7 @@ int study_check_memory(const sidetrack_problem pb, size_t n, size_t nkeys, int n
    * (the caller's arrays and the batch's), its status and two reason
    * pointers; a robust row 1 + S inner rows; the JSON tree (jansson) about
    * STUDY_JSON_BYTES per number of a point while it is written */
-  size_t nmetrics = nominal ? sidetrack_metric_count() : sidetrack_study_metric_count(pb);
+  size_t nmetrics = nominal ? sidetrack_metric_count() : sidetrack_problem_metric_count(pb);
   double nm = (double)nmetrics, nb = (double)sidetrack_metric_count();
   double per = 8.0 * ((double)nkeys + 2 * nm) + 32;
   if (nmetrics > sidetrack_metric_count()) {
@@ -297,10 +297,10 @@ double cli_evaluation_bytes(const sidetrack_problem pb) {
   /* as study_check_memory: the design and the metrics twice (the study's
    * copy and the batch's), status and reason pointers; a robust evaluation
    * also holds its 1 + S inner rows (keys, samples, base metrics) */
-  double nk = (double)sidetrack_problem_ndesign(pb), nm = (double)sidetrack_study_metric_count(pb),
+  double nk = (double)sidetrack_problem_ndesign(pb), nm = (double)sidetrack_problem_metric_count(pb),
          nb = (double)sidetrack_metric_count(), nu = (double)sidetrack_problem_nuncertain(pb);
   double per = 8.0 * (2 * nk + 2 * nm) + 32;
-  if (nu > 0 && sidetrack_study_metric_count(pb) > sidetrack_metric_count())
+  if (nu > 0 && sidetrack_problem_metric_count(pb) > sidetrack_metric_count())
     per += ((double)sidetrack_problem_uq_options(pb)->samples + 1) * (8.0 * (nk + nu + nb) + 16);
   return per;
 }
@@ -341,7 +341,7 @@ int study_parse_metrics(sidetrack_problem pb, const char *what, const char *list
     }
     memcpy(name, p, len);
     name[len] = '\0';
-    int i = sidetrack_study_metric_index(pb, name);
+    int i = sidetrack_problem_metric_index(pb, name);
     if ((i < 0 || (size_t)i >= sidetrack_metric_count()) && strchr(name, '.')) {
       char why[512] = "";
       if (!stats) {
@@ -354,13 +354,13 @@ int study_parse_metrics(sidetrack_problem pb, const char *what, const char *list
         snprintf(msg, msglen, "%s %s: %s", what, list, why);
         return -1;
       }
-      i = sidetrack_study_metric_index(pb, name);
+      i = sidetrack_problem_metric_index(pb, name);
     }
     if (i < 0) {
-      size_t nm = stats ? sidetrack_study_metric_count(pb) : sidetrack_metric_count(),
+      size_t nm = stats ? sidetrack_problem_metric_count(pb) : sidetrack_metric_count(),
              used = (size_t)snprintf(msg, msglen, "%s %s: unknown metric '%s' (metrics:", what, list, name);
       for (size_t j = 0; j < nm && used < msglen; j++)
-        used += (size_t)snprintf(msg + used, msglen - used, " %s", sidetrack_study_metric_name(pb, j));
+        used += (size_t)snprintf(msg + used, msglen - used, " %s", sidetrack_problem_metric_name(pb, j));
       if (stats && sidetrack_problem_nuncertain(pb) > 0 && used < msglen)
         used += (size_t)snprintf(msg + used, msglen - used, ", or a statistic METRIC.STAT");
       if (used < msglen) snprintf(msg + used, msglen - used, ")");

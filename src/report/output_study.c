@@ -30,7 +30,7 @@ sidetrack_status sidetrack_write_sweep_json(const char *path, const sidetrack_pr
     st_msg(msg, msglen, "write_sweep_json: missing argument");
     return SIDETRACK_EINVAL;
   }
-  size_t nm = sidetrack_study_metric_count(pb), nk = d->nkeys;
+  size_t nm = sidetrack_problem_metric_count(pb), nk = d->nkeys;
   st_jb w = {SIDETRACK_OK, ""};
   json_t *root = json_object();
   if (!root) {
@@ -144,7 +144,7 @@ sidetrack_status sidetrack_write_sweep_csv(const char *path, const sidetrack_pro
     st_msg(msg, msglen, "write_sweep_csv: missing argument");
     return SIDETRACK_EINVAL;
   }
-  size_t nm = sidetrack_study_metric_count(pb), nk = d->nkeys;
+  size_t nm = sidetrack_problem_metric_count(pb), nk = d->nkeys;
   st_atomic_file af;
   sidetrack_status st = st_atomic_open(&af, path, msg, msglen);
   if (st != SIDETRACK_OK) return st;
@@ -156,7 +156,7 @@ sidetrack_status sidetrack_write_sweep_csv(const char *path, const sidetrack_pro
     if (info && info->si_unit[0]) fprintf(f, " [%s]", info->si_unit);
   }
   fprintf(f, ",status");
-  for (size_t i = 0; i < nm; i++) fprintf(f, ",%s", sidetrack_study_metric_name(pb, i));
+  for (size_t i = 0; i < nm; i++) fprintf(f, ",%s", sidetrack_problem_metric_name(pb, i));
   /* with [constraints]: feasibility and each constraint's margin (in the
    * metric's unit, >= 0 where it holds) */
   size_t nc = sidetrack_problem_nconstraints(pb);
@@ -255,12 +255,12 @@ sidetrack_status sidetrack_write_sa_json(const char *path, const sidetrack_probl
   json_t *cm = json_array();
   st_jb_set(&w, root, "", "constant_metrics", cm);
   for (size_t m = 0; m < r->nmetrics && w.status == SIDETRACK_OK; m++)
-    if (r->index[m * k].constant && sidetrack_study_metric_name(pb, metrics[m]))
-      st_jb_append(&w, cm, "constant_metrics", json_string(sidetrack_study_metric_name(pb, metrics[m])));
+    if (r->index[m * k].constant && sidetrack_problem_metric_name(pb, metrics[m]))
+      st_jb_append(&w, cm, "constant_metrics", json_string(sidetrack_problem_metric_name(pb, metrics[m])));
   json_t *mo = json_object();
   st_jb_set(&w, root, "", "metrics", mo);
   for (size_t m = 0; m < r->nmetrics && w.status == SIDETRACK_OK; m++) {
-    const char *name = sidetrack_study_metric_name(pb, metrics[m]);
+    const char *name = sidetrack_problem_metric_name(pb, metrics[m]);
     if (!name) {
       st_jb_fail(&w, SIDETRACK_EINVAL, "metrics", "");
       break;
@@ -319,7 +319,7 @@ sidetrack_status sidetrack_write_sa_csv(const char *path, const sidetrack_proble
   for (size_t m = 0; m < r->nmetrics; m++)
     for (size_t i = 0; i < k; i++) {
       const sidetrack_sa_index *e = &r->index[m * k + i];
-      fprintf(f, "%s,%zu,%s", sidetrack_study_metric_name(pb, metrics[m]), i + 1,
+      fprintf(f, "%s,%zu,%s", sidetrack_problem_metric_name(pb, metrics[m]), i + 1,
               e->factor < k ? factors[e->factor] : "?");
       if (sobol) {
         csv_real(f, e->S1), csv_real(f, e->S1_conf), csv_real(f, e->ST), csv_real(f, e->ST_conf);

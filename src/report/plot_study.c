@@ -222,7 +222,7 @@ static void draw_map(const void *ud) {
   const sidetrack_sweep_data *d = m->d;
   const sidetrack_sweep_axis *X = &d->axes[m->ax0], *Y = &d->axes[m->ax1];
   int nx = X->n, ny = Y->n;
-  size_t nm = sidetrack_study_metric_count(m->pb);
+  size_t nm = sidetrack_problem_metric_count(m->pb);
   char u0[32], u1[32];
   double sx = display_unit(X->key, X->upper, u0, sizeof u0),
          sy = display_unit(Y->key, Y->upper, u1, sizeof u1);
@@ -284,7 +284,7 @@ static void draw_map(const void *ud) {
   for (int pass = 0; pass < 2; pass++) {
     for (size_t c = 0; c < nc && c < SIDETRACK_MAX_CONSTRAINTS; c++) {
       const sidetrack_constraint *con = sidetrack_problem_constraint(m->pb, c);
-      int mi = sidetrack_study_metric_index(m->pb, con->metric);
+      int mi = sidetrack_problem_metric_index(m->pb, con->metric);
       if (mi < 0) continue;
       double scale = fabs(con->bound) > 0 ? fabs(con->bound) : 1.0;
       for (int i = 0; i < nx; i++)
@@ -380,7 +380,7 @@ static void draw_line_fig(const void *ud) {
   const line_fig *f = ud;
   const sidetrack_sweep_data *d = f->d;
   const sidetrack_sweep_axis *X = &d->axes[0];
-  size_t n = (size_t)X->n, nm = sidetrack_study_metric_count(f->pb);
+  size_t n = (size_t)X->n, nm = sidetrack_problem_metric_count(f->pb);
   char u[32];
   double sx = display_unit(X->key, X->upper, u, sizeof u);
   PLFLT *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y);
@@ -396,7 +396,7 @@ static void draw_line_fig(const void *ud) {
     if (isfinite(v)) lo = fmin(lo, v), hi = fmax(hi, v);
   }
   /* a constraint on this metric joins the range */
-  const char *mname = sidetrack_study_metric_name(f->pb, f->metric);
+  const char *mname = sidetrack_problem_metric_name(f->pb, f->metric);
   for (size_t c = 0; c < sidetrack_problem_nconstraints(f->pb); c++) {
     const sidetrack_constraint *con = sidetrack_problem_constraint(f->pb, c);
     if (strcmp(con->metric, mname) == 0) lo = fmin(lo, con->bound), hi = fmax(hi, con->bound);
@@ -454,7 +454,7 @@ static void constraint_note(const sidetrack_problem pb, char *buf, size_t n, int
   size_t nc = sidetrack_problem_nconstraints(pb);
   for (size_t c = 0; c < nc && c < SIDETRACK_MAX_CONSTRAINTS; c++) {
     const sidetrack_constraint *con = sidetrack_problem_constraint(pb, c);
-    if (sidetrack_study_metric_index(pb, con->metric) < 0) continue;
+    if (sidetrack_problem_metric_index(pb, con->metric) < 0) continue;
     int w = lines ? snprintf(buf + used, n - used, "%s%s %s %g (%s)", used ? ", " : "", con->metric,
                              sidetrack_op_name(con->op), con->bound, style[c % 8])
                   : snprintf(buf + used, n - used, "%s%s %s %g", used ? ", " : "", con->metric,
@@ -483,13 +483,13 @@ sidetrack_status sidetrack_write_sweep_plots(const char *dir, const sidetrack_pr
   }
   sidetrack_status st = st_mkdirs(dir, msg, msglen);
   if (st != SIDETRACK_OK) return st;
-  size_t nm = sidetrack_study_metric_count(pb);
+  size_t nm = sidetrack_problem_metric_count(pb);
   st = st_plot_begin(msg, msglen);
   int began = st == SIDETRACK_OK;
   size_t nplot = d->plot ? d->nplot : nm;
   for (size_t q = 0; q < nplot && st == SIDETRACK_OK; q++) {
     size_t mi = d->plot ? d->plot[q] : q;
-    const char *mname = sidetrack_study_metric_name(pb, mi);
+    const char *mname = sidetrack_problem_metric_name(pb, mi);
     if (!mname) {
       st_msg(msg, msglen, "%s: a metric index is out of range", dir);
       st = SIDETRACK_EINVAL;
@@ -720,7 +720,7 @@ sidetrack_status sidetrack_write_sa_plots(const char *dir, const sidetrack_probl
   st = st_plot_begin(msg, msglen);
   int began = st == SIDETRACK_OK;
   for (size_t m = 0; m < r->nmetrics && st == SIDETRACK_OK; m++) {
-    const char *mname = sidetrack_study_metric_name(pb, metrics[m]);
+    const char *mname = sidetrack_problem_metric_name(pb, metrics[m]);
     if (!mname) {
       st_msg(msg, msglen, "%s: a metric index is out of range", dir);
       st = SIDETRACK_EINVAL;

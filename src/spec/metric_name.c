@@ -1,34 +1,14 @@
 /*
- * metric_name.c -- the metric-name grammar and the metric list a study
- * reports. A metric name is a base metric (sidetrack_metric_name) or
- * BASE.STAT with STAT one of mean, std, min, max or pNN (NN in 1..99): a
- * statistic over a problem's [uncertain] samples (computed in uq.c).
+ * metric_name.c -- the metric-name grammar. A metric name is a base metric
+ * (sidetrack_metric_name) or BASE.STAT with STAT one of mean, std, min, max
+ * or pNN (NN in 1..99): a statistic over a problem's [uncertain] samples
+ * (computed in uq.c). The list of metrics a study reports is the
+ * problem's (problem.c, sidetrack_problem_metric_*).
  */
 #include "spec.h"
 
 #include <stdlib.h>
 #include <string.h>
-
-/* ------------------------------------------------------- study metrics */
-
-/* The one place that says which metrics a study reports (see the header):
- * the problem's metric list -- the base metrics, then the statistics its
- * objectives, constraints, [sweep] metrics and sidetrack_problem_add_metric
- * name (a batch of sidetrack_batch_create_uncertain returns exactly these);
- * the base metrics alone without pb or [uncertain]. */
-size_t sidetrack_study_metric_count(const sidetrack_problem pb) { return sidetrack_problem_metric_count(pb); }
-
-const char *sidetrack_study_metric_name(const sidetrack_problem pb, size_t i) {
-  return sidetrack_problem_metric_name(pb, i);
-}
-
-int sidetrack_study_metric_index(const sidetrack_problem pb, const char *name) {
-  if (!name) return -1;
-  size_t nm = sidetrack_study_metric_count(pb);
-  for (size_t i = 0; i < nm; i++)
-    if (strcmp(sidetrack_study_metric_name(pb, i), name) == 0) return (int)i;
-  return -1;
-}
 
 /* ---------------------------------------------------------- statistics */
 

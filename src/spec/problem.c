@@ -1007,7 +1007,7 @@ static sidetrack_status sweep_metric_list(const char *value, char *why, size_t w
         st_msg(why, whylen, "%s", reason);
         return SIDETRACK_EKEY;
       }
-    } else if (sidetrack_study_metric_index(NULL, name) < 0) {
+    } else if (sidetrack_problem_metric_index(NULL, name) < 0) {
       suggest_metric(name, hint, sizeof hint);
       st_msg(why, whylen, "unknown metric '%s'%s", name, hint);
       return SIDETRACK_EKEY;

@@ -132,7 +132,7 @@ static void assessment_of(sidetrack_batch b, const sidetrack_problem pb) {
   b->assess = 0, b->obj_metric = -1, b->ncon = 0;
   if (nc > SIDETRACK_MAX_CONSTRAINTS) return;
   for (size_t c = 0; c < nc; c++) {
-    int mi = sidetrack_study_metric_index(pb, sidetrack_problem_constraint(pb, c)->metric);
+    int mi = sidetrack_problem_metric_index(pb, sidetrack_problem_constraint(pb, c)->metric);
     if (mi < 0 || (size_t)mi >= nm) return; /* a statistic */
     b->con[c] = *sidetrack_problem_constraint(pb, c);
     b->con_metric[c] = mi;
@@ -140,7 +140,7 @@ static void assessment_of(sidetrack_batch b, const sidetrack_problem pb) {
   b->ncon = nc;
   const sidetrack_objective *o =
       sidetrack_problem_nobjectives(pb) ? sidetrack_problem_objective(pb, 0) : NULL;
-  int oi = o ? sidetrack_study_metric_index(pb, o->metric) : -1;
+  int oi = o ? sidetrack_problem_metric_index(pb, o->metric) : -1;
   if (oi >= 0 && (size_t)oi < nm) b->obj_metric = oi;
   b->assess = nc > 0 || b->obj_metric >= 0;
   if (!b->assess) return;

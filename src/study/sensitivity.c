@@ -673,7 +673,7 @@ int sidetrack_sensitivity_nominal(const sidetrack_sensitivity s) {
 /* Values per row: the base metrics with uncertain factors (the samples
  * are the factors), else the study metrics. */
 static size_t row_metrics(const sidetrack_sensitivity s) {
-  return sidetrack_sensitivity_nominal(s) ? sidetrack_metric_count() : sidetrack_study_metric_count(s->pb);
+  return sidetrack_sensitivity_nominal(s) ? sidetrack_metric_count() : sidetrack_problem_metric_count(s->pb);
 }
 
 sidetrack_status sidetrack_sensitivity_set_metrics(sidetrack_sensitivity s, size_t n, const size_t *idx) {

@@ -96,7 +96,7 @@ int sidetrack_study_feasible(const sidetrack_problem pb, const double *metrics, 
   int feasible = 1;
   for (size_t c = 0; c < nc; c++) {
     const sidetrack_constraint *con = sidetrack_problem_constraint(pb, c);
-    int mi = sidetrack_study_metric_index(pb, con->metric);
+    int mi = sidetrack_problem_metric_index(pb, con->metric);
     double m = mi >= 0 && metrics ? sidetrack_constraint_margin(con, metrics[mi]) : NAN;
     if (margins) margins[c] = m;
     if (!(m >= 0)) feasible = 0; /* NaN too */
@@ -108,7 +108,7 @@ size_t sidetrack_sweep_window(const sidetrack_problem pb, const sidetrack_sweep_
                               sidetrack_sweep_window_row *rows, size_t *nrows) {
   if (nrows) *nrows = 0;
   if (!pb || !d) return 0;
-  size_t nm = sidetrack_study_metric_count(pb), count = 0;
+  size_t nm = sidetrack_problem_metric_count(pb), count = 0;
   int assessed = sidetrack_problem_nconstraints(pb) > 0;
   for (size_t p = 0; p < d->npoints; p++) {
     int f = -1;
@@ -340,7 +340,7 @@ size_t sidetrack_sweep_npoints(const sidetrack_sweep s) { return s && s->x ? s->
 size_t sidetrack_sweep_nkeys(const sidetrack_sweep s) { return s && s->x ? s->nkeys : 0; }
 
 int sidetrack_sweep_uncertain(const sidetrack_sweep s) {
-  return s && sidetrack_study_metric_count(s->pb) > sidetrack_metric_count();
+  return s && sidetrack_problem_metric_count(s->pb) > sidetrack_metric_count();
 }
 
 /* The batch of a run (study.h; the last result is dropped before): an
@@ -360,7 +360,7 @@ sidetrack_status sidetrack_sweep_run(sidetrack_sweep s, sidetrack_batch_result *
   sidetrack_status st = sidetrack_sweep_prepare(s);
   if (st != SIDETRACK_OK) return st;
   drop_run(s);
-  size_t n = s->n, nm = sidetrack_study_metric_count(s->pb);
+  size_t n = s->n, nm = sidetrack_problem_metric_count(s->pb);
   if ((st = make_batch(s, nm)) != SIDETRACK_OK) return st;
   s->y = sidetrack_malloc_big(n * nm * sizeof *s->y);
   s->status = sidetrack_malloc_big(n * sizeof *s->status);
