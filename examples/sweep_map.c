@@ -70,7 +70,8 @@ int main(int argc, char **argv) {
     fprintf(stderr, "%s\n", msg);
     code = 2;
   }
-  sidetrack_sweep_destroy(s);
+  if (!code && ok != d->npoints) code = 1; /* a point failed */
+  sidetrack_sweep_destroy(s);              /* d belongs to s */
   sidetrack_problem_destroy(pb);
-  return code ? code : ok == d->npoints ? 0 : 1;
+  return code;
 }
