@@ -27,7 +27,8 @@
 #include "sidetrack.h"
 #include "study/study.h"
 
-static char dir[256];
+#define TMPDIR_TAG "evaluate"
+#include "test_tmpdir.h"
 
 typedef struct {
   long calls;
@@ -240,19 +241,6 @@ static void journal_failure_named_once(void **state) {
   assert_int_equal(record(NULL, &f, x, 3, &log, none, sizeof none), SIDETRACK_OK);
   assert_string_equal(none, "");
   sidetrack_journal_close(j);
-}
-
-static int setup(void **state) {
-  (void)state;
-  snprintf(dir, sizeof dir, "/tmp/test_evaluate.XXXXXX");
-  return mkdtemp(dir) ? 0 : -1;
-}
-
-static int teardown(void **state) {
-  (void)state;
-  char cmd[300];
-  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-  return system(cmd) == 0 ? 0 : -1;
 }
 
 int main(void) {

@@ -33,6 +33,7 @@
 #include <unistd.h>
 
 #include "sidetrack.h"
+#include "test_ranks.h"
 
 static char dir[256];
 
@@ -1104,68 +1105,7 @@ static void handle_checks(void **state) {
   sidetrack_problem_destroy(pb);
 }
 
-/* ---- ranks simulated by threads in one process: the allgather joins the
- * blocks every rank gives in one call (a generation barrier, 20 s timeout) */
-
-typedef struct {
-  pthread_mutex_t mu;
-  pthread_cond_t cv;
-  int nranks, arrived, timeout, mismatch;
-  unsigned long generation;
-  size_t bytes;
-  char *buf;
-  long calls;
-} world;
-
-typedef struct {
-  world *w;
-  int rank;
-} rank_ref;
-
-static int barrier(world *w) {
-  unsigned long gen = w->generation;
-  if (++w->arrived == w->nranks) {
-    w->arrived = 0;
-    w->generation++;
-    pthread_cond_broadcast(&w->cv);
-    return 0;
-  }
-  struct timespec until;
-  clock_gettime(CLOCK_REALTIME, &until);
-  until.tv_sec += 20;
-  while (gen == w->generation && !w->timeout)
-    if (pthread_cond_timedwait(&w->cv, &w->mu, &until) == ETIMEDOUT) {
-      w->timeout = 1;
-      pthread_cond_broadcast(&w->cv);
-    }
-  return w->timeout ? -1 : 0;
-}
-
-static int fake_allgather(void *ud, const void *send, size_t bytes, void *recv) {
-  rank_ref *rr = ud;
-  world *w = rr->w;
-  pthread_mutex_lock(&w->mu);
-  if (w->arrived == 0) {
-    w->bytes = bytes;
-    free(w->buf);
-    w->buf = malloc(bytes * (size_t)w->nranks + 1);
-  } else if (bytes != w->bytes) {
-    w->mismatch = 1;
-  }
-  int rc = -1;
-  if (w->buf && bytes == w->bytes) {
-    memcpy(w->buf + (size_t)rr->rank * bytes, send, bytes);
-    rc = barrier(w);
-    if (rc == 0) {
-      memcpy(recv, w->buf, bytes * (size_t)w->nranks);
-      if (rr->rank == 0) w->calls++;
-      rc = barrier(w);
-    }
-  }
-  if (w->mismatch) rc = -1;
-  pthread_mutex_unlock(&w->mu);
-  return rc;
-}
+/* ---- ranks simulated by threads in one process (test_ranks.h) */
 
 typedef struct {
   const char *path, *journal;
