@@ -88,8 +88,8 @@ int main(int argc, char **argv) {
   memset(&b, 0, sizeof b);
   b.metric = sidetrack_metric_index(ob->metric);
   b.sense = ob->sense;
-  sidetrack_status st = sidetrack_journal_each(j, on_row, &b, msg, sizeof msg);
-  if (st != SIDETRACK_OK) fprintf(stderr, "%s\n", msg);
+  sidetrack_status st = sidetrack_journal_each(j, on_row, &b);
+  if (st != SIDETRACK_OK) fprintf(stderr, "%s\n", sidetrack_journal_errmsg(j));
   printf("%s: %ld evaluations, %ld feasible\n", jpath, b.rows, b.feasible);
   if (st == SIDETRACK_OK && b.best_id > 0) {
     printf("best feasible: evaluation %ld, %s = %.6g\n", b.best_id, ob->metric, b.best_value);

@@ -428,10 +428,9 @@ const char *sidetrack_problem_metric_name(const sidetrack_problem pb, size_t i);
 int sidetrack_problem_metric_index(const sidetrack_problem pb, const char *name);
 /* Append a statistic metric (METRIC.STAT) to the problem's list (e.g. a
  * study output named on the command line), kept until the next load; a
- * name already listed is kept where it is. OK; EKEY for a bad name (reason in msg), EINVAL without
- * [uncertain] or beyond SIDETRACK_MAX_METRICS metrics. */
-sidetrack_status sidetrack_problem_add_metric(sidetrack_problem pb, const char *name, char *msg,
-                                              size_t msglen);
+ * name already listed is kept where it is. OK; EKEY for a bad name (reason in sidetrack_problem_errmsg),
+ * EINVAL without [uncertain] or beyond SIDETRACK_MAX_METRICS metrics. */
+sidetrack_status sidetrack_problem_add_metric(sidetrack_problem pb, const char *name);
 /* Check a metric name (base or statistic) without a problem: OK, or EKEY
  * with the reason ("unknown statistic 'p100' ..."). *base (may be NULL)
  * gets the base metric's index. */
@@ -699,8 +698,7 @@ const char *sidetrack_batch_digest(const sidetrack_batch b);
 /* Merge another rank's journal (FILE.rankN) into the batch's own, which a
  * run opened and holds (its single-writer lock included): see
  * sidetrack_journal_import. EINVAL when the batch has no journal open. */
-sidetrack_status sidetrack_batch_import(sidetrack_batch b, const char *other_path, long *imported, char *msg,
-                                        size_t msglen);
+sidetrack_status sidetrack_batch_import(sidetrack_batch b, const char *other_path, long *imported);
 /* Ask a running batch to stop after the rows under way (async-signal-safe). */
 void sidetrack_batch_stop(sidetrack_batch b);
 /* A batch whose rows are designs evaluated under the problem's [uncertain]
@@ -751,10 +749,9 @@ long sidetrack_journal_count(sidetrack_journal j);
  * other must have j's digest, design keys and metrics, else EINVAL with a
  * one-line message; nothing is copied on any error. *imported (may be NULL)
  * gets the number of rows copied. MPI rank 0 merges FILE.rankN this way. */
-sidetrack_status sidetrack_journal_import(sidetrack_journal j, const char *other_path, long *imported,
-                                          char *msg, size_t msglen);
+sidetrack_status sidetrack_journal_import(sidetrack_journal j, const char *other_path, long *imported);
 /* List (human table) or export (CSV) every evaluation. */
-sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int csv, char *msg, size_t msglen);
+sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int csv);
 const char *sidetrack_journal_errmsg(const sidetrack_journal j);
 
 /* Called once per journaled evaluation, in id order. ev's arrays and reason
@@ -765,16 +762,14 @@ const char *sidetrack_journal_errmsg(const sidetrack_journal j);
 typedef int (*sidetrack_journal_row_fn)(void *ud, const sidetrack_evaluation *ev);
 /* Iterate the evaluations of a journal (opened either way). EINVAL when the
  * journal was written with another metric table than this library's. */
-sidetrack_status sidetrack_journal_each(sidetrack_journal j, sidetrack_journal_row_fn fn, void *ud, char *msg,
-                                        size_t msglen);
+sidetrack_status sidetrack_journal_each(sidetrack_journal j, sidetrack_journal_row_fn fn, void *ud);
 /* The journal's design variables (the problem's [design] keys, in order). */
 size_t sidetrack_journal_ndesign(const sidetrack_journal j);
 const char *sidetrack_journal_design_key(const sidetrack_journal j, size_t i);
 
 /* `sidetrack journal FILE --csv PATH`: export to a path through the output
  * layer ("-": standard output). */
-sidetrack_status sidetrack_journal_export_path(sidetrack_journal j, const char *path, int csv, char *msg,
-                                               size_t msglen);
+sidetrack_status sidetrack_journal_export_path(sidetrack_journal j, const char *path, int csv);
 
 /* The journal file of MPI rank `rank` of `nranks` for a run journaling to
  * base: base itself on rank 0, base.rankN on rank N > 0 (merged into base

@@ -366,10 +366,14 @@ static void test_uncertain_rows(void **state) {
   size_t nb = sidetrack_metric_count();
   char msg[300];
   /* the metric list: base, the file's statistics, then the added ones */
-  assert_int_equal(sidetrack_problem_add_metric(pb, "clearance_mm.mean", msg, sizeof msg), SIDETRACK_OK);
-  assert_int_equal(sidetrack_problem_add_metric(pb, "stick_slip.max", msg, sizeof msg), SIDETRACK_OK);
-  assert_int_equal(sidetrack_problem_add_metric(pb, "overcut_mm.p90", msg, sizeof msg), SIDETRACK_OK);
-  assert_int_equal(sidetrack_problem_add_metric(pb, "clearance_mm.p100", msg, sizeof msg), SIDETRACK_EKEY);
+  assert_int_equal(sidetrack_problem_add_metric(pb, "clearance_mm.mean"), SIDETRACK_OK);
+  snprintf(msg, sizeof msg, "%s", sidetrack_problem_errmsg(pb));
+  assert_int_equal(sidetrack_problem_add_metric(pb, "stick_slip.max"), SIDETRACK_OK);
+  snprintf(msg, sizeof msg, "%s", sidetrack_problem_errmsg(pb));
+  assert_int_equal(sidetrack_problem_add_metric(pb, "overcut_mm.p90"), SIDETRACK_OK);
+  snprintf(msg, sizeof msg, "%s", sidetrack_problem_errmsg(pb));
+  assert_int_equal(sidetrack_problem_add_metric(pb, "clearance_mm.p100"), SIDETRACK_EKEY);
+  snprintf(msg, sizeof msg, "%s", sidetrack_problem_errmsg(pb));
   assert_int_equal(sidetrack_problem_metric_count(pb), nb + 4);
   assert_int_equal(sidetrack_problem_validate(pb), SIDETRACK_OK); /* keeps the added ones */
   assert_int_equal(sidetrack_problem_metric_count(pb), nb + 4);
@@ -377,8 +381,8 @@ static void test_uncertain_rows(void **state) {
   assert_string_equal(sidetrack_problem_metric_name(pb, nb + 2), "clearance_mm.mean");
   assert_string_equal(sidetrack_problem_metric_name(pb, nb + 3), "stick_slip.max");
   sidetrack_problem plain = paper();
-  assert_int_equal(sidetrack_problem_add_metric(plain, "clearance_mm.mean", msg, sizeof msg),
-                   SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_problem_add_metric(plain, "clearance_mm.mean"), SIDETRACK_EINVAL);
+  snprintf(msg, sizeof msg, "%s", sidetrack_problem_errmsg(plain));
   assert_null(sidetrack_batch_create_uncertain(plain, 1, keys));
   sidetrack_problem_destroy(plain);
   const char *ukey[1] = {"damping.torsional"};

@@ -364,7 +364,8 @@ static void export_csv(void **state) {
   }
   FILE *fp = fopen(out, "w");
   assert_non_null(fp);
-  assert_int_equal(sidetrack_journal_export(j, fp, 1, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_journal_export(j, fp, 1), SIDETRACK_OK);
+  snprintf(msg, sizeof msg, "%s", sidetrack_journal_errmsg(j));
   fclose(fp);
   sidetrack_journal_close(j);
 
@@ -397,7 +398,8 @@ static void export_csv(void **state) {
   assert_int_equal(sidetrack_journal_open_read(&j, path, msg, sizeof msg), SIDETRACK_OK);
   fp = fopen(out, "w+");
   assert_non_null(fp);
-  assert_int_equal(sidetrack_journal_export(j, fp, 0, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_journal_export(j, fp, 0), SIDETRACK_OK);
+  snprintf(msg, sizeof msg, "%s", sidetrack_journal_errmsg(j));
   sidetrack_journal_close(j);
   rewind(fp);
   int lines = 0;
@@ -454,7 +456,8 @@ static void iterate(void **state) {
     assert_int_equal(sidetrack_journal_append(j, &t.ev), SIDETRACK_OK);
   }
   each_state es = {0, 0, {0}, 0};
-  assert_int_equal(sidetrack_journal_each(j, each_row, &es, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_journal_each(j, each_row, &es), SIDETRACK_OK);
+  snprintf(msg, sizeof msg, "%s", sidetrack_journal_errmsg(j));
   assert_int_equal(es.rows, N);
   assert_int_equal(es.bad, 0);
   sidetrack_journal_close(j);
@@ -463,10 +466,12 @@ static void iterate(void **state) {
   for (size_t i = 0; i < ND; i++) assert_string_equal(sidetrack_journal_design_key(j, i), KEYS[i]);
   assert_null(sidetrack_journal_design_key(j, ND));
   each_state stop = {0, 3, {0}, 0};
-  assert_int_equal(sidetrack_journal_each(j, each_row, &stop, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_journal_each(j, each_row, &stop), SIDETRACK_OK);
+  snprintf(msg, sizeof msg, "%s", sidetrack_journal_errmsg(j));
   assert_int_equal(stop.rows, 3);
   assert_int_equal(stop.bad, 0);
-  assert_int_equal(sidetrack_journal_each(j, NULL, NULL, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_journal_each(j, NULL, NULL), SIDETRACK_EINVAL);
+  snprintf(msg, sizeof msg, "%s", sidetrack_journal_errmsg(j));
   sidetrack_journal_close(j);
 }
 
@@ -510,7 +515,8 @@ static void import_rank(void **state) {
   assert_int_equal(journal_rows(other), 11);
 
   long n = -1;
-  assert_int_equal(sidetrack_journal_import(j, other, &n, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_journal_import(j, other, &n), SIDETRACK_OK);
+  snprintf(msg, sizeof msg, "%s", sidetrack_journal_errmsg(j));
   assert_int_equal(n, 5);
   assert_int_equal(sidetrack_journal_count(j), 15);
   for (long k = 0; k < 10; k++) {
@@ -524,11 +530,13 @@ static void import_rank(void **state) {
     expect_found(j, &t); /* answered from the cache without reopening */
   }
   /* again: nothing left to copy */
-  assert_int_equal(sidetrack_journal_import(j, other, &n, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_journal_import(j, other, &n), SIDETRACK_OK);
+  snprintf(msg, sizeof msg, "%s", sidetrack_journal_errmsg(j));
   assert_int_equal(n, 0);
   assert_int_equal(sidetrack_journal_count(j), 15);
   /* importing itself copies nothing either */
-  assert_int_equal(sidetrack_journal_import(j, main_path, &n, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_journal_import(j, main_path, &n), SIDETRACK_OK);
+  snprintf(msg, sizeof msg, "%s", sidetrack_journal_errmsg(j));
   assert_int_equal(n, 0);
 
   /* the copies keep start, status, reason and creation time; ids are j's */
@@ -567,7 +575,8 @@ static void import_rank(void **state) {
   assert_int_equal(sidetrack_journal_append(b, &x.ev), SIDETRACK_OK);
   sidetrack_journal_close(b);
   n = -1;
-  assert_int_equal(sidetrack_journal_import(j, bad, &n, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_journal_import(j, bad, &n), SIDETRACK_EINVAL);
+  snprintf(msg, sizeof msg, "%s", sidetrack_journal_errmsg(j));
   assert_int_equal(n, 0);
   assert_non_null(strstr(msg, bad));
   assert_non_null(strstr(msg, "another problem (digest fedcba9876543210"));
@@ -578,11 +587,13 @@ static void import_rank(void **state) {
                    SIDETRACK_OK);
   assert_int_equal(sidetrack_journal_append(b, &x.ev), SIDETRACK_OK);
   sidetrack_journal_close(b);
-  assert_int_equal(sidetrack_journal_import(j, bad, &n, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_journal_import(j, bad, &n), SIDETRACK_EINVAL);
+  snprintf(msg, sizeof msg, "%s", sidetrack_journal_errmsg(j));
   assert_non_null(strstr(msg, "design variables tool.L1,operation.wob,operation.speed"));
   assert_null(strchr(msg, '\n'));
   path_of(bad, sizeof bad, "merge-missing.sqlite");
-  assert_int_equal(sidetrack_journal_import(j, bad, &n, msg, sizeof msg), SIDETRACK_EIO);
+  assert_int_equal(sidetrack_journal_import(j, bad, &n), SIDETRACK_EIO);
+  snprintf(msg, sizeof msg, "%s", sidetrack_journal_errmsg(j));
   assert_non_null(strstr(msg, bad));
   assert_int_equal(sidetrack_journal_count(j), 15);
   assert_int_equal(sidetrack_journal_lookup(j, x.design, NULL, NULL, NULL, NULL, 0, NULL, NULL, NULL), 0);
@@ -604,7 +615,8 @@ static void import_rank(void **state) {
         SQLITE_OK);
     sqlite3_close(db);
   }
-  assert_int_equal(sidetrack_journal_import(j, bad, &n, msg, sizeof msg), SIDETRACK_EIO);
+  assert_int_equal(sidetrack_journal_import(j, bad, &n), SIDETRACK_EIO);
+  snprintf(msg, sizeof msg, "%s", sidetrack_journal_errmsg(j));
   assert_int_equal(n, 0);
   assert_non_null(strstr(msg, "evaluation 3: malformed"));
   assert_int_equal(sidetrack_journal_count(j), 15);
@@ -628,7 +640,8 @@ static void import_rank(void **state) {
 
   /* a read-only handle cannot import */
   assert_int_equal(sidetrack_journal_open_read(&j, main_path, msg, sizeof msg), SIDETRACK_OK);
-  assert_int_equal(sidetrack_journal_import(j, other, &n, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_journal_import(j, other, &n), SIDETRACK_EINVAL);
+  snprintf(msg, sizeof msg, "%s", sidetrack_journal_errmsg(j));
   assert_non_null(strstr(msg, "read-only"));
   sidetrack_journal_close(j);
 
@@ -642,13 +655,15 @@ static void import_rank(void **state) {
   }
   sidetrack_journal_close(j);
   expect_integrity(main_path);
-  assert_int_equal(sidetrack_journal_import(NULL, other, &n, msg, sizeof msg), SIDETRACK_EINVAL);
+  assert_int_equal(sidetrack_journal_import(NULL, other, &n), SIDETRACK_EINVAL);
+  snprintf(msg, sizeof msg, "%s", sidetrack_journal_errmsg(NULL));
 
   /* into a fresh, empty journal: every distinct design of the other */
   char fresh[512];
   path_of(fresh, sizeof fresh, "merge-fresh.sqlite");
   j = open_j(fresh, 0);
-  assert_int_equal(sidetrack_journal_import(j, other, &n, msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_journal_import(j, other, &n), SIDETRACK_OK);
+  snprintf(msg, sizeof msg, "%s", sidetrack_journal_errmsg(j));
   assert_int_equal(n, 10);
   assert_int_equal(sidetrack_journal_count(j), 10);
   for (long k = 0; k < 5; k++) {

@@ -579,7 +579,8 @@ static void rank_split(void **state) {
         char other[420];
         long n = -1;
         snprintf(other, sizeof other, "%s.rank%d", jpath, rank);
-        if (sidetrack_journal_import(j, other, &n, msg, sizeof msg) != SIDETRACK_OK) fail_msg("%s", msg);
+        if (sidetrack_journal_import(j, other, &n) != SIDETRACK_OK)
+          fail_msg("%s", sidetrack_journal_errmsg(j));
         assert_true(n > 0);
       }
       /* one row per distinct design; with threads, two sub-problems may

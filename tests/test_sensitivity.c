@@ -701,7 +701,8 @@ static void test_handle_uncertain_batch(void **state) {
   (void)state;
   sidetrack_problem pb = sa_problem("robust", 1);
   char msg[256];
-  assert_int_equal(sidetrack_problem_add_metric(pb, "overcut_mm.max", msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_problem_add_metric(pb, "overcut_mm.max"), SIDETRACK_OK);
+  snprintf(msg, sizeof msg, "%s", sidetrack_problem_errmsg(pb));
   sidetrack_sensitivity s = sa_handle(pb);
   assert_int_equal(sidetrack_sensitivity_nominal(s), 0);
   sidetrack_sa_options o;

@@ -305,7 +305,8 @@ static void test_uncertain_choice(void **state) {
   assert_int_equal(calls, 6);
   /* a statistic added after create: the next run is over the samples */
   char msg[256];
-  assert_int_equal(sidetrack_problem_add_metric(pb, "clearance_mm.max", msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_problem_add_metric(pb, "clearance_mm.max"), SIDETRACK_OK);
+  snprintf(msg, sizeof msg, "%s", sidetrack_problem_errmsg(pb));
   assert_int_equal(sidetrack_sweep_uncertain(s), 1);
   calls = 0;
   assert_int_equal(sidetrack_sweep_run(s, &br), SIDETRACK_OK);
@@ -325,7 +326,8 @@ static void test_uncertain_choice(void **state) {
     assert_true(fabs(d->metrics[p * nm + (size_t)is] - d->designs[2 * p] * cmax) < 1e-12);
   /* a second statistic: rows one wider, so a new batch over the same
    * samples; the new column is the min, the old one still the max */
-  assert_int_equal(sidetrack_problem_add_metric(pb, "clearance_mm.min", msg, sizeof msg), SIDETRACK_OK);
+  assert_int_equal(sidetrack_problem_add_metric(pb, "clearance_mm.min"), SIDETRACK_OK);
+  snprintf(msg, sizeof msg, "%s", sidetrack_problem_errmsg(pb));
   assert_int_equal(sidetrack_sweep_run(s, &br), SIDETRACK_OK);
   double cmin = INFINITY;
   for (int i = 0; i < 5; i++) cmin = fmin(cmin, sm[i]);

@@ -43,8 +43,9 @@ static int cmd_journal(int argc, char **argv) {
     return cli_fail(EXIT_USAGE, msg);
   }
   int code = 0;
-  sidetrack_status st = sidetrack_journal_export_path(j, csv ? csv : "-", csv != NULL, msg, sizeof msg);
-  if (st != SIDETRACK_OK) code = cli_fail(cli_status_code(st), msg); /* a malformed row is bad input: 2 */
+  sidetrack_status st = sidetrack_journal_export_path(j, csv ? csv : "-", csv != NULL);
+  if (st != SIDETRACK_OK) /* a malformed row is bad input: 2 */
+    code = cli_fail(cli_status_code(st), sidetrack_journal_errmsg(j));
   sidetrack_journal_close(j);
   cli_end(&cp);
   return code;

@@ -112,9 +112,12 @@ static int merge_ranks(sidetrack_journal j, sidetrack_batch b, const char *path,
     long imported = 0;
     cli_rank_journal(path, r, nranks, other, sizeof other);
     if (access(other, F_OK) != 0) continue; /* that rank journaled nothing */
-    sidetrack_status st = j ? sidetrack_journal_import(j, other, &imported, msg, n)
-                            : sidetrack_batch_import(b, other, &imported, msg, n);
-    if (st != SIDETRACK_OK) return -1;
+    sidetrack_status st =
+        j ? sidetrack_journal_import(j, other, &imported) : sidetrack_batch_import(b, other, &imported);
+    if (st != SIDETRACK_OK) {
+      snprintf(msg, n, "%s", j ? sidetrack_journal_errmsg(j) : sidetrack_batch_errmsg(b));
+      return -1;
+    }
     remove_rank_journal(other);
   }
   return 0;
@@ -171,7 +174,11 @@ int cli_seed_rank_journal(const char *path, const char *mine, const cli_journal_
   sidetrack_journal j = NULL;
   long imported = 0;
   if (open_id(&j, mine, id, msg, n) != SIDETRACK_OK) return -1;
-  int rc = sidetrack_journal_import(j, path, &imported, msg, n) == SIDETRACK_OK ? 0 : -1;
+  int rc = 0;
+  if (sidetrack_journal_import(j, path, &imported) != SIDETRACK_OK) {
+    snprintf(msg, n, "%s", sidetrack_journal_errmsg(j));
+    rc = -1;
+  }
   sidetrack_journal_close(j);
   return rc;
 }

@@ -343,15 +343,14 @@ int study_parse_metrics(sidetrack_problem pb, const char *what, const char *list
     name[len] = '\0';
     int i = sidetrack_problem_metric_index(pb, name);
     if ((i < 0 || (size_t)i >= sidetrack_metric_count()) && strchr(name, '.')) {
-      char why[512] = "";
       if (!stats) {
         snprintf(msg, msglen,
                  "%s %s: '%s' is a statistic over the [uncertain] samples, not an output of this study", what,
                  list, name);
         return -1;
       }
-      if (sidetrack_problem_add_metric(pb, name, why, sizeof why) != SIDETRACK_OK) {
-        snprintf(msg, msglen, "%s %s: %s", what, list, why);
+      if (sidetrack_problem_add_metric(pb, name) != SIDETRACK_OK) {
+        snprintf(msg, msglen, "%s %s: %s", what, list, sidetrack_problem_errmsg(pb));
         return -1;
       }
       i = sidetrack_problem_metric_index(pb, name);

@@ -2038,18 +2038,21 @@ static void compute_metrics(sidetrack_problem pb) {
   for (size_t i = 0; i < pb->nxmetric; i++) add_pmetric(pb, pb->xmetric[i]);
 }
 
-sidetrack_status sidetrack_problem_add_metric(sidetrack_problem pb, const char *name, char *msg,
-                                              size_t msglen) {
-  if (!pb || !name) return SIDETRACK_EINVAL;
-  sidetrack_status st = sidetrack_metric_parse(name, NULL, msg, msglen);
+sidetrack_status sidetrack_problem_add_metric(sidetrack_problem pb, const char *name) {
+  if (!pb) return SIDETRACK_EINVAL;
+  if (!name) {
+    st_msg(pb->errmsg, sizeof pb->errmsg, "add_metric: no name");
+    return SIDETRACK_EINVAL;
+  }
+  sidetrack_status st = sidetrack_metric_parse(name, NULL, pb->errmsg, sizeof pb->errmsg);
   if (st != SIDETRACK_OK) return st;
   if (sidetrack_problem_metric_index(pb, name) >= 0) return SIDETRACK_OK;
   if (pb->nunc == 0) {
-    st_msg(msg, msglen, "%s: a statistic over samples needs an [uncertain] section", name);
+    st_msg(pb->errmsg, sizeof pb->errmsg, "%s: a statistic over samples needs an [uncertain] section", name);
     return SIDETRACK_EINVAL;
   }
   if (pb->npmetric >= SIDETRACK_MAX_METRICS || pb->nxmetric >= SIDETRACK_MAX_METRICS) {
-    st_msg(msg, msglen, "%s: more than %d metrics", name, SIDETRACK_MAX_METRICS);
+    st_msg(pb->errmsg, sizeof pb->errmsg, "%s: more than %d metrics", name, SIDETRACK_MAX_METRICS);
     return SIDETRACK_EINVAL;
   }
   snprintf(pb->xmetric[pb->nxmetric++], SIDETRACK_NAME_MAX, "%s", name);

@@ -1248,18 +1248,22 @@ static void table_clear(sidetrack_journal j) {
  * of each design_key only, inside one BEGIN IMMEDIATE ... COMMIT. The table
  * takes each copied row as it goes; if anything fails the transaction is
  * rolled back and the table reloaded from the file, so j stays as it was. */
-sidetrack_status sidetrack_journal_import(sidetrack_journal j, const char *other_path, long *imported,
-                                          char *msg, size_t msglen) {
+sidetrack_status sidetrack_journal_import(sidetrack_journal j, const char *other_path, long *imported) {
   if (imported) *imported = 0;
-  if (!j || !other_path || !*other_path) {
-    st_msg(msg, msglen, "journal import: invalid arguments");
+  if (!j) return SIDETRACK_EINVAL;
+  if (!other_path || !*other_path) {
+    pthread_mutex_lock(&j->mu);
+    snprintf(j->errmsg, sizeof j->errmsg, "journal import: invalid arguments");
+    pthread_mutex_unlock(&j->mu);
     return SIDETRACK_EINVAL;
   }
   sidetrack_journal o = NULL;
   char omsg[ERRLEN];
   sidetrack_status s = sidetrack_journal_open_read(&o, other_path, omsg, sizeof omsg);
   if (s != SIDETRACK_OK) {
-    st_msg(msg, msglen, "%s", omsg);
+    pthread_mutex_lock(&j->mu);
+    snprintf(j->errmsg, sizeof j->errmsg, "%s", omsg);
+    pthread_mutex_unlock(&j->mu);
     return s;
   }
   pthread_mutex_lock(&j->mu);
@@ -1392,7 +1396,6 @@ out:
       }
     }
   }
-  if (s != SIDETRACK_OK) st_msg(msg, msglen, "%s", j->errmsg);
   pthread_mutex_unlock(&j->mu);
   sidetrack_journal_close(o);
   return s;
@@ -1432,9 +1435,12 @@ static int name_width(const char *name) {
   return n < 12 ? 12 : (int)n;
 }
 
-sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int csv, char *msg, size_t msglen) {
-  if (!j || !out) {
-    st_msg(msg, msglen, "journal: invalid arguments");
+sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int csv) {
+  if (!j) return SIDETRACK_EINVAL;
+  if (!out) {
+    pthread_mutex_lock(&j->mu);
+    snprintf(j->errmsg, sizeof j->errmsg, "journal: invalid arguments");
+    pthread_mutex_unlock(&j->mu);
     return SIDETRACK_EINVAL;
   }
   pthread_mutex_lock(&j->mu);
@@ -1545,7 +1551,6 @@ sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int cs
 out:
   if (st) sqlite3_finalize(st);
   free(buf);
-  if (s != SIDETRACK_OK) st_msg(msg, msglen, "%s", j->errmsg);
   pthread_mutex_unlock(&j->mu);
   return s;
 }
@@ -1558,10 +1563,12 @@ const char *sidetrack_journal_design_key(const sidetrack_journal j, size_t i) {
   return j && i < j->ndesign ? j->design_keys[i] : NULL;
 }
 
-sidetrack_status sidetrack_journal_each(sidetrack_journal j, sidetrack_journal_row_fn fn, void *ud, char *msg,
-                                        size_t msglen) {
-  if (!j || !fn) {
-    st_msg(msg, msglen, "journal: invalid arguments");
+sidetrack_status sidetrack_journal_each(sidetrack_journal j, sidetrack_journal_row_fn fn, void *ud) {
+  if (!j) return SIDETRACK_EINVAL;
+  if (!fn) {
+    pthread_mutex_lock(&j->mu);
+    snprintf(j->errmsg, sizeof j->errmsg, "journal: invalid arguments");
+    pthread_mutex_unlock(&j->mu);
     return SIDETRACK_EINVAL;
   }
   pthread_mutex_lock(&j->mu);
@@ -1628,32 +1635,39 @@ sidetrack_status sidetrack_journal_each(sidetrack_journal j, sidetrack_journal_r
 out:
   if (st) sqlite3_finalize(st);
   free(buf);
-  if (s != SIDETRACK_OK) st_msg(msg, msglen, "%s", j->errmsg);
   pthread_mutex_unlock(&j->mu);
   return s;
 }
 
-sidetrack_status sidetrack_journal_export_path(sidetrack_journal j, const char *path, int csv, char *msg,
-                                               size_t msglen) {
-  if (!j || !path) {
-    st_msg(msg, msglen, "journal export: invalid arguments");
-    return SIDETRACK_EINVAL;
-  }
+/* The message of an export to a file, into the journal's. */
+static sidetrack_status export_fail(sidetrack_journal j, sidetrack_status s, const char *msg) {
+  pthread_mutex_lock(&j->mu);
+  snprintf(j->errmsg, sizeof j->errmsg, "%s", msg);
+  pthread_mutex_unlock(&j->mu);
+  return s;
+}
+
+sidetrack_status sidetrack_journal_export_path(sidetrack_journal j, const char *path, int csv) {
+  if (!j) return SIDETRACK_EINVAL;
+  if (!path) return export_fail(j, SIDETRACK_EINVAL, "journal export: invalid arguments");
+  char msg[ERRLEN];
   st_atomic_file af; /* the output layer: no input replaced, devices written directly */
-  sidetrack_status s = st_atomic_open(&af, path, msg, msglen);
-  if (s != SIDETRACK_OK) return s;
-  s = sidetrack_journal_export(j, af.f, csv, msg, msglen);
+  sidetrack_status s = st_atomic_open(&af, path, msg, sizeof msg);
+  if (s != SIDETRACK_OK) return export_fail(j, s, msg);
+  s = sidetrack_journal_export(j, af.f, csv);
   if (s != SIDETRACK_OK) {
-    if (ferror(af.f) && msg) { /* a write error: name the output, not the journal */
+    snprintf(msg, sizeof msg, "%s", sidetrack_journal_errmsg(j));
+    if (ferror(af.f)) { /* a write error: name the output, not the journal */
       char reason[256];
       const char *r = strrchr(msg, ':');
       snprintf(reason, sizeof reason, "%s", r ? r + 2 : "I/O error");
-      st_msg(msg, msglen, "%s: %s: %s", af.shown, af.is_stdout ? "write error" : "cannot write", reason);
+      st_msg(msg, sizeof msg, "%s: %s: %s", af.shown, af.is_stdout ? "write error" : "cannot write", reason);
     }
     st_atomic_abort(&af);
-    return s;
+    return export_fail(j, s, msg);
   }
-  return st_atomic_commit(&af, msg, msglen);
+  s = st_atomic_commit(&af, msg, sizeof msg);
+  return s == SIDETRACK_OK ? s : export_fail(j, s, msg);
 }
 
 /* ---- the journal of one MPI rank */

@@ -454,10 +454,9 @@ static sidetrack_status run_rows(sidetrack_batch b, size_t n, const double *desi
     /* a rank's file seeded from the merged journal of earlier runs; a
      * missing seed is a first run, not an error */
     if (b->seed_path[0] && access(b->seed_path, F_OK) == 0) {
-      char why[768];
-      js = sidetrack_journal_import(b->journal, b->seed_path, NULL, why, sizeof why);
+      js = sidetrack_journal_import(b->journal, b->seed_path, NULL);
       if (js != SIDETRACK_OK) {
-        st_msg(b->err, sizeof b->err, "%s", why);
+        st_msg(b->err, sizeof b->err, "%s", sidetrack_journal_errmsg(b->journal));
         sidetrack_journal_close(b->journal);
         b->journal = NULL;
         return js;
@@ -595,13 +594,16 @@ sidetrack_status sidetrack_batch_run(sidetrack_batch b, size_t n, const double *
   return run_rows(b, n, designs, metrics, status, res);
 }
 
-sidetrack_status sidetrack_batch_import(sidetrack_batch b, const char *other_path, long *imported, char *msg,
-                                        size_t msglen) {
-  if (!b || !b->journal || !other_path) {
-    st_msg(msg, msglen, "batch import: no journal open (run the batch with a journal first)");
+sidetrack_status sidetrack_batch_import(sidetrack_batch b, const char *other_path, long *imported) {
+  if (imported) *imported = 0;
+  if (!b) return SIDETRACK_EINVAL;
+  if (!b->journal || !other_path) {
+    st_msg(b->err, sizeof b->err, "batch import: no journal open (run the batch with a journal first)");
     return SIDETRACK_EINVAL;
   }
-  return sidetrack_journal_import(b->journal, other_path, imported, msg, msglen);
+  sidetrack_status st = sidetrack_journal_import(b->journal, other_path, imported);
+  if (st != SIDETRACK_OK) st_msg(b->err, sizeof b->err, "%s", sidetrack_journal_errmsg(b->journal));
+  return st;
 }
 
 /* ---- the batch of a study of many points (study.h) */
