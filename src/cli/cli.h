@@ -64,6 +64,12 @@ typedef struct {
   int tty;        /* stderr is a terminal: rewrite the line */
   int budget;     /* limit is a budget the study may not use up (optimise): ETA "<=" */
   double printed; /* elapsed time of the last line written (not a terminal) */
+  /* off a terminal, the last line held back by the one-a-second rule, written
+   * by progress_end so that a log ends with the final count */
+  int held;
+  long held_done, held_limit;
+  int held_budget;
+  char held_text[96];
 } progress_state;
 extern int cli_progress_forced; /* --progress was given */
 extern double cli_max_memory;   /* --max-memory in bytes, 0: not given */

@@ -252,8 +252,13 @@ void progress_line(progress_state *ps, long done, long limit, int budget, const 
   if (!ps->live) return;
   double e = elapsed(&ps->t0);
   int last = limit > 0 && done >= limit;
-  if (!ps->tty && !last && ps->printed >= 0 && e - ps->printed < 1.0) return; /* a log: one a second */
+  if (!ps->tty && !last && ps->printed >= 0 && e - ps->printed < 1.0) { /* a log: one a second */
+    ps->held = 1, ps->held_done = done, ps->held_limit = limit, ps->held_budget = budget;
+    snprintf(ps->held_text, sizeof ps->held_text, "%s", text);
+    return;
+  }
   ps->printed = e;
+  ps->held = 0;
   char el[32], eta[48] = "";
   mmss(el, sizeof el, e);
   if (limit > 0 && done > 0 && !last) {
@@ -272,6 +277,12 @@ void progress_line(progress_state *ps, long done, long limit, int budget, const 
 }
 
 void progress_end(progress_state *ps) {
+  if (ps->live && !ps->tty && ps->held) {
+    char text[96];
+    snprintf(text, sizeof text, "%s", ps->held_text);
+    ps->printed = -1; /* written now, whatever the time */
+    progress_line(ps, ps->held_done, ps->held_limit, ps->held_budget, text);
+  }
   if (ps->live && ps->tty) fputc('\n', stderr);
 }
 
