@@ -298,6 +298,15 @@ static sidetrack_status jfail(sidetrack_journal j, int rc, const char *what) {
   return sql_status(rc);
 }
 
+/* A method's own message into the handle, outside its lock (the methods
+ * report through sidetrack_journal_errmsg); returns s. */
+static sidetrack_status jset(sidetrack_journal j, sidetrack_status s, const char *msg) {
+  pthread_mutex_lock(&j->mu);
+  snprintf(j->errmsg, sizeof j->errmsg, "%s", msg);
+  pthread_mutex_unlock(&j->mu);
+  return s;
+}
+
 static int exec(sqlite3 *db, const char *sql) { return sqlite3_exec(db, sql, NULL, NULL, NULL); }
 
 /* Read meta[key] (malloc'd) into *val; *val = NULL when missing. */
@@ -1251,21 +1260,11 @@ static void table_clear(sidetrack_journal j) {
 sidetrack_status sidetrack_journal_import(sidetrack_journal j, const char *other_path, long *imported) {
   if (imported) *imported = 0;
   if (!j) return SIDETRACK_EINVAL;
-  if (!other_path || !*other_path) {
-    pthread_mutex_lock(&j->mu);
-    snprintf(j->errmsg, sizeof j->errmsg, "journal import: invalid arguments");
-    pthread_mutex_unlock(&j->mu);
-    return SIDETRACK_EINVAL;
-  }
+  if (!other_path || !*other_path) return jset(j, SIDETRACK_EINVAL, "journal import: invalid arguments");
   sidetrack_journal o = NULL;
   char omsg[ERRLEN];
   sidetrack_status s = sidetrack_journal_open_read(&o, other_path, omsg, sizeof omsg);
-  if (s != SIDETRACK_OK) {
-    pthread_mutex_lock(&j->mu);
-    snprintf(j->errmsg, sizeof j->errmsg, "%s", omsg);
-    pthread_mutex_unlock(&j->mu);
-    return s;
-  }
+  if (s != SIDETRACK_OK) return jset(j, s, omsg);
   pthread_mutex_lock(&j->mu);
   sqlite3_stmt *sel = NULL, *ins = NULL;
   int in_tx = 0, touched = 0;
@@ -1437,12 +1436,7 @@ static int name_width(const char *name) {
 
 sidetrack_status sidetrack_journal_export(sidetrack_journal j, FILE *out, int csv) {
   if (!j) return SIDETRACK_EINVAL;
-  if (!out) {
-    pthread_mutex_lock(&j->mu);
-    snprintf(j->errmsg, sizeof j->errmsg, "journal: invalid arguments");
-    pthread_mutex_unlock(&j->mu);
-    return SIDETRACK_EINVAL;
-  }
+  if (!out) return jset(j, SIDETRACK_EINVAL, "journal: invalid arguments");
   pthread_mutex_lock(&j->mu);
   sidetrack_status s = SIDETRACK_OK;
   sqlite3_stmt *st = NULL;
@@ -1565,12 +1559,7 @@ const char *sidetrack_journal_design_key(const sidetrack_journal j, size_t i) {
 
 sidetrack_status sidetrack_journal_each(sidetrack_journal j, sidetrack_journal_row_fn fn, void *ud) {
   if (!j) return SIDETRACK_EINVAL;
-  if (!fn) {
-    pthread_mutex_lock(&j->mu);
-    snprintf(j->errmsg, sizeof j->errmsg, "journal: invalid arguments");
-    pthread_mutex_unlock(&j->mu);
-    return SIDETRACK_EINVAL;
-  }
+  if (!fn) return jset(j, SIDETRACK_EINVAL, "journal: invalid arguments");
   pthread_mutex_lock(&j->mu);
   sidetrack_status s = SIDETRACK_OK;
   sqlite3_stmt *st = NULL;
@@ -1639,21 +1628,13 @@ out:
   return s;
 }
 
-/* The message of an export to a file, into the journal's. */
-static sidetrack_status export_fail(sidetrack_journal j, sidetrack_status s, const char *msg) {
-  pthread_mutex_lock(&j->mu);
-  snprintf(j->errmsg, sizeof j->errmsg, "%s", msg);
-  pthread_mutex_unlock(&j->mu);
-  return s;
-}
-
 sidetrack_status sidetrack_journal_export_path(sidetrack_journal j, const char *path, int csv) {
   if (!j) return SIDETRACK_EINVAL;
-  if (!path) return export_fail(j, SIDETRACK_EINVAL, "journal export: invalid arguments");
+  if (!path) return jset(j, SIDETRACK_EINVAL, "journal export: invalid arguments");
   char msg[ERRLEN];
   st_atomic_file af; /* the output layer: no input replaced, devices written directly */
   sidetrack_status s = st_atomic_open(&af, path, msg, sizeof msg);
-  if (s != SIDETRACK_OK) return export_fail(j, s, msg);
+  if (s != SIDETRACK_OK) return jset(j, s, msg);
   s = sidetrack_journal_export(j, af.f, csv);
   if (s != SIDETRACK_OK) {
     snprintf(msg, sizeof msg, "%s", sidetrack_journal_errmsg(j));
@@ -1664,10 +1645,10 @@ sidetrack_status sidetrack_journal_export_path(sidetrack_journal j, const char *
       st_msg(msg, sizeof msg, "%s: %s: %s", af.shown, af.is_stdout ? "write error" : "cannot write", reason);
     }
     st_atomic_abort(&af);
-    return export_fail(j, s, msg);
+    return jset(j, s, msg);
   }
   s = st_atomic_commit(&af, msg, sizeof msg);
-  return s == SIDETRACK_OK ? s : export_fail(j, s, msg);
+  return s == SIDETRACK_OK ? s : jset(j, s, msg);
 }
 
 /* ---- the journal of one MPI rank */
